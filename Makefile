@@ -1,0 +1,80 @@
+# The two commands of the README:
+#   make demo   builds the svdag tool and writes, validates and summarises a
+#               generated 2048^3 colored scene (out/demo.svdag)
+#   make test   Release build with -Werror and its tests, the tests again
+#               under ASan+UBSan, the fuzz targets for a bounded time, and a
+#               staged install used by an outside consumer project
+# Both install missing Debian packages first (scripts/bootstrap.sh).
+
+SHELL := /bin/bash
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+TEST_JOBS ?= 2
+CTEST := ctest --output-on-failure -j$(TEST_JOBS) --no-tests=error --timeout 900
+
+# Pick Ninja only for a fresh build folder: CMake refuses to switch the
+# generator of an existing one.
+configure = cmake -S . -B $(1) $(if $(wildcard $(1)/CMakeCache.txt),,-G Ninja) $(2)
+
+SYMBOLIZER := $(firstword $(wildcard /usr/lib/llvm-14/bin/llvm-symbolizer))
+SANITIZER_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+	UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+	$(if $(SYMBOLIZER),ASAN_SYMBOLIZER_PATH=$(SYMBOLIZER))
+
+.PHONY: all build demo test bootstrap test-release test-asan test-fuzz test-package clean
+# The stages share the machine's cores; run them one after another.
+.NOTPARALLEL:
+
+all: build
+
+bootstrap:
+	@scripts/bootstrap.sh
+
+build: bootstrap
+	$(call configure,build,-DCMAKE_BUILD_TYPE=Release)
+	cmake --build build -j$(JOBS)
+
+demo: bootstrap
+	$(call configure,build,-DCMAKE_BUILD_TYPE=Release)
+	cmake --build build -j$(JOBS) --target svdag_tool
+	mkdir -p out
+	build/tools/svdag demo out/demo.svdag
+
+test: bootstrap test-release test-asan test-fuzz test-package
+	@echo "make test: all stages passed"
+
+test-release: bootstrap
+	@echo "== Release build with -Werror (build/)"
+	$(call configure,build,-DCMAKE_BUILD_TYPE=Release -DSVDAG_WERROR=ON)
+	cmake --build build -j$(JOBS)
+	cd build && $(CTEST)
+
+# Benchmarks are not tests; sanitizer builds leave them out. Warnings are
+# gated by the Release build: gcc's sanitizer instrumentation adds false
+# positives of its own.
+test-asan: bootstrap
+	@echo "== ASan+UBSan build (build-asan/)"
+	$(call configure,build-asan,-DCMAKE_BUILD_TYPE=RelWithDebInfo -DSVDAG_SANITIZE=ON \
+		-DSVDAG_BUILD_BENCH=OFF)
+	cmake --build build-asan -j$(JOBS)
+	cd build-asan && $(SANITIZER_ENV) $(CTEST)
+
+test-fuzz: bootstrap
+	@echo "== libFuzzer targets, clang-14 (build-fuzz/)"
+	$(call configure,build-fuzz,-DCMAKE_C_COMPILER=clang-14 -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+		-DSVDAG_BUILD_FUZZ=ON -DSVDAG_SHARED=OFF -DSVDAG_BUILD_TESTS=OFF \
+		-DSVDAG_BUILD_TOOLS=OFF -DSVDAG_BUILD_BENCH=OFF)
+	cmake --build build-fuzz -j$(JOBS)
+	cd build-fuzz && $(SANITIZER_ENV) $(CTEST) -L fuzz
+
+# The shared library from build/, then a static libsvdag on its own.
+test-package: test-release
+	@echo "== installed package, shared libsvdag (build/stage)"
+	scripts/check_package.sh build
+	@echo "== installed package, static libsvdag (build-static/stage)"
+	$(call configure,build-static,-DCMAKE_BUILD_TYPE=Release -DSVDAG_SHARED=OFF \
+		-DSVDAG_BUILD_TESTS=OFF -DSVDAG_BUILD_TOOLS=OFF -DSVDAG_BUILD_BENCH=OFF)
+	cmake --build build-static -j$(JOBS)
+	scripts/check_package.sh build-static
+
+clean:
+	rm -rf build build-asan build-fuzz build-static out

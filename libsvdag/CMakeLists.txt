@@ -1,0 +1,77 @@
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+find_package(Threads REQUIRED)
+
+add_library(svdag
+  src/result.c
+  src/alloc.c
+  src/checksum.c
+  src/morton.c
+  src/radix_sort.c
+  src/builder.c
+  src/dag_build.c
+  src/writer.c
+  src/file_io.c
+  src/reader.c
+  src/validate.c
+  src/counters.c
+  src/attributes.c
+  src/query.c
+  src/metadata.c
+)
+add_library(svdag::svdag ALIAS svdag)
+target_include_directories(svdag PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_options(svdag PRIVATE ${SVDAG_WARNINGS})
+target_compile_definitions(svdag PRIVATE SVDAG_BUILDING _POSIX_C_SOURCE=200809L)
+set_target_properties(svdag PROPERTIES C_VISIBILITY_PRESET hidden
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+target_link_libraries(svdag PRIVATE PkgConfig::ZSTD Threads::Threads m)
+
+# ---- installation: headers, library, CMake package, pkg-config file ----
+include(CMakePackageConfigHelpers)
+
+get_target_property(svdag_library_type svdag TYPE)
+if(svdag_library_type STREQUAL "SHARED_LIBRARY")
+  set(SVDAG_PACKAGE_STATIC FALSE)
+  # svdag.h picks dllimport on Windows only when told the library is shared.
+  target_compile_definitions(svdag PUBLIC SVDAG_SHARED)
+  set(SVDAG_PC_DEFINES " -DSVDAG_SHARED")
+else()
+  set(SVDAG_PACKAGE_STATIC TRUE)
+  set(SVDAG_PC_DEFINES "")
+endif()
+
+install(TARGETS svdag EXPORT svdagTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES include/svdag.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+set(svdag_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/svdag)
+install(EXPORT svdagTargets NAMESPACE svdag:: DESTINATION ${svdag_cmake_dir})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/svdagConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/svdagConfig.cmake
+  INSTALL_DESTINATION ${svdag_cmake_dir})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/svdagConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/svdagConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/svdagConfigVersion.cmake
+  DESTINATION ${svdag_cmake_dir})
+
+# The .pc file locates the prefix from its own place (${pcfiledir}), so an
+# install staged with `cmake --install --prefix` works where it lands.
+file(RELATIVE_PATH SVDAG_PC_TO_PREFIX "/p/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/p")
+string(REGEX REPLACE "/$" "" SVDAG_PC_TO_PREFIX "${SVDAG_PC_TO_PREFIX}")
+foreach(kind LIBDIR INCLUDEDIR)
+  if(IS_ABSOLUTE "${CMAKE_INSTALL_${kind}}")
+    set(SVDAG_PC_${kind} "${CMAKE_INSTALL_${kind}}")
+  else()
+    set(SVDAG_PC_${kind} "\${prefix}/${CMAKE_INSTALL_${kind}}")
+  endif()
+endforeach()
+configure_file(${PROJECT_SOURCE_DIR}/cmake/svdag.pc.in
+  ${CMAKE_CURRENT_BINARY_DIR}/svdag.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/svdag.pc
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

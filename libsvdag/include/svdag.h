@@ -1,0 +1,423 @@
+/*
+ * svdag.h - the public interface of libsvdag, the reference SDK for the
+ * .svdag sparse voxel DAG container (spec/svdag-format.md, version 1.0-draft).
+ *
+ * This header is the manual. Conventions:
+ *   - every function returns an svdag_result (SVDAG_OK == 0) unless it is a
+ *     pure accessor; outputs come last and are named out_*;
+ *   - options structs are valid when zero-initialised (zero means "default");
+ *   - handles are opaque; every *_destroy / *_close accepts NULL;
+ *   - in-memory counts are size_t, anything stored on disk is fixed width;
+ *   - a reader is immutable after open: concurrent queries from many threads
+ *     are safe. svdag_reader_append (streaming) needs exclusive access.
+ *
+ * Coordinates are voxel coordinates inside a part's grid, 0 <= x,y,z < 2^d
+ * where d is the part's depth (svdag_part_info.depth). Morton codes
+ * interleave x into bit 3k, y into bit 3k+1, z into bit 3k+2.
+ */
+#ifndef SVDAG_H
+#define SVDAG_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#if defined(_WIN32) && defined(SVDAG_SHARED)
+#  ifdef SVDAG_BUILDING
+#    define SVDAG_API __declspec(dllexport)
+#  else
+#    define SVDAG_API __declspec(dllimport)
+#  endif
+#elif defined(__GNUC__)
+#  define SVDAG_API __attribute__((visibility("default")))
+#else
+#  define SVDAG_API
+#endif
+
+#define SVDAG_VERSION_MAJOR 1
+#define SVDAG_VERSION_MINOR 0
+/* Library version string, e.g. "1.0.0". */
+SVDAG_API const char *svdag_version_string(void);
+
+/* ------------------------------------------------------------------ */
+/* Results. The numeric values are stable and never reused.            */
+/* ------------------------------------------------------------------ */
+typedef enum svdag_result {
+    SVDAG_OK = 0,
+    SVDAG_ERR_INVALID_ARGUMENT = 1,  /* caller passed something unusable      */
+    SVDAG_ERR_OUT_OF_MEMORY = 2,     /* the allocator returned NULL           */
+    SVDAG_ERR_IO = 3,                /* open/read/write/rename failed         */
+    SVDAG_ERR_NOT_SVDAG = 4,         /* identifier does not match             */
+    SVDAG_ERR_TRANSFER_DAMAGE = 5,   /* identifier mangled by text transfer   */
+    SVDAG_ERR_UNSUPPORTED_VERSION = 6, /* unknown major version               */
+    SVDAG_ERR_UNSUPPORTED_FEATURE = 7, /* required feature bit not understood */
+    SVDAG_ERR_UNKNOWN_REQUIRED_SECTION = 8,
+    SVDAG_ERR_TRUNCATED = 9,         /* the data ends before the file does   */
+    SVDAG_ERR_CHECKSUM = 10,         /* header, directory or section checksum */
+    SVDAG_ERR_OUT_OF_BOUNDS = 11,    /* offset/length outside its container  */
+    SVDAG_ERR_LIMIT_EXCEEDED = 12,   /* a size is above a caller/spec limit  */
+    SVDAG_ERR_MALFORMED = 13,        /* structure violates the spec          */
+    SVDAG_ERR_BAD_POINTER = 14,      /* child pointer not to a node start    */
+    SVDAG_ERR_EMPTY_NODE = 15,       /* zero child mask or zero leaf mask    */
+    SVDAG_ERR_COUNTER_MISMATCH = 16, /* counters disagree with the subtrees  */
+    SVDAG_ERR_CODEC = 17,            /* a compressed section failed to decode */
+    SVDAG_ERR_UNSUPPORTED_CODEC = 18,
+    SVDAG_ERR_NOT_AVAILABLE = 19,    /* streaming: that depth has not arrived */
+    SVDAG_ERR_NOT_FOUND = 20,        /* no voxel / no such section or key     */
+    SVDAG_ERR_METADATA = 21,         /* metadata section malformed           */
+    SVDAG_ERR_NO_ATTRIBUTES = 22,    /* file has no counters / attribute data */
+    SVDAG_RESULT_COUNT_
+} svdag_result;
+
+/* Short stable English name of a result, e.g. "checksum mismatch". */
+SVDAG_API const char *svdag_result_string(svdag_result r);
+
+/* Filled on failure by functions that take one. rule is the spec rule id
+ * ("GEOM-007") or "" when the failure is not a format violation; offset is
+ * the absolute byte offset in the file of the offending item, or
+ * UINT64_MAX when it has none. */
+typedef struct svdag_error {
+    svdag_result result;
+    char rule[16];
+    uint64_t offset;
+    char message[256];
+} svdag_error;
+
+/* ------------------------------------------------------------------ */
+/* Memory.                                                             */
+/* ------------------------------------------------------------------ */
+/* All library allocations go through this. A zeroed allocator means
+ * malloc/free. free receives the size that was allocated. */
+typedef struct svdag_allocator {
+    void *(*alloc)(void *user, size_t size);
+    void (*free)(void *user, void *ptr, size_t size);
+    void *user;
+} svdag_allocator;
+
+/* Frees a buffer returned by the library (svdag_builder_write_memory). */
+SVDAG_API void svdag_buffer_free(const svdag_allocator *allocator, void *data, size_t size);
+
+/* ------------------------------------------------------------------ */
+/* Enumerations stored in files.                                        */
+/* ------------------------------------------------------------------ */
+/* Values are the file's counter_mode field, so zero (the default of an
+ * options struct) is per-node counters. */
+typedef enum svdag_counter_mode {
+    SVDAG_COUNTERS_PER_NODE = 0,    /* 24-bit subtree count in node headers */
+    SVDAG_COUNTERS_PER_POINTER = 1, /* a prefix count next to every pointer */
+    SVDAG_COUNTERS_NONE = 2         /* geometry only, no attribute indexing */
+} svdag_counter_mode;
+
+typedef enum svdag_attribute_mode {
+    SVDAG_ATTRIBUTES_LEAF = 0,      /* one attribute per voxel, Morton order */
+    SVDAG_ATTRIBUTES_LOD = 1        /* one per octree node, depth-first pre-order */
+} svdag_attribute_mode;
+
+typedef enum svdag_channel_type {
+    SVDAG_CHANNEL_U8 = 0,
+    SVDAG_CHANNEL_U16 = 1,
+    SVDAG_CHANNEL_F32 = 2
+} svdag_channel_type;
+
+typedef enum svdag_semantic {
+    SVDAG_SEMANTIC_GENERIC = 0,
+    SVDAG_SEMANTIC_COLOR_SRGB = 1,  /* 3 or 4 channels, sRGB-encoded */
+    SVDAG_SEMANTIC_COLOR_LINEAR = 2,
+    SVDAG_SEMANTIC_NORMAL = 3,
+    SVDAG_SEMANTIC_SCALAR = 4
+} svdag_semantic;
+
+typedef enum svdag_codec {
+    SVDAG_CODEC_NONE = 0,
+    SVDAG_CODEC_ZSTD = 1
+} svdag_codec;
+
+/* ------------------------------------------------------------------ */
+/* Builder: voxels in, a DAG out.                                       */
+/* ------------------------------------------------------------------ */
+typedef struct svdag_builder svdag_builder;
+
+/* Layout of the optional per-voxel attribute given to the builder. */
+typedef struct svdag_attribute_format {
+    uint32_t channel_count;          /* 0 = no attributes, else 1..16 */
+    svdag_channel_type channel_type;
+    svdag_semantic semantic;
+} svdag_attribute_format;
+
+typedef struct svdag_builder_options {
+    svdag_allocator allocator;
+    uint32_t depth;                  /* grid is 2^depth per axis; 2..21; 0 = 10 */
+    svdag_counter_mode counters;     /* 0 = per node */
+    svdag_attribute_mode attribute_mode;
+    svdag_attribute_format attribute; /* zeroed: geometry only */
+    uint32_t thread_count;           /* 0 = 1 */
+} svdag_builder_options;
+
+SVDAG_API svdag_result svdag_builder_create(const svdag_builder_options *options,
+                                            svdag_builder **out_builder);
+SVDAG_API void svdag_builder_destroy(svdag_builder *builder);
+
+/* Adds a part of depth part_depth (<= the builder depth); its root is stored
+ * at level (depth - part_depth) so all parts share the leaf level. Part 0
+ * exists implicitly with the full depth if no part was added before the
+ * first svdag_builder_add_voxels. Returns the part index. */
+SVDAG_API svdag_result svdag_builder_add_part(svdag_builder *builder, uint32_t part_depth,
+                                              uint32_t *out_part);
+
+/* Adds count voxels to a part. xyz holds 3*count coordinates (x,y,z,x,y,z..);
+ * any order, duplicates allowed: a voxel added twice keeps the attribute of
+ * the last addition. attributes holds count elements of the builder's
+ * attribute format, tightly packed, or NULL when the format has none.
+ * Coordinates outside the part's grid fail with SVDAG_ERR_INVALID_ARGUMENT. */
+SVDAG_API svdag_result svdag_builder_add_voxels(svdag_builder *builder, uint32_t part,
+                                                const uint32_t *xyz, const void *attributes,
+                                                size_t count);
+
+/* Metadata entry (UTF-8 key and value). Setting a key again replaces it. */
+SVDAG_API svdag_result svdag_builder_set_metadata(svdag_builder *builder, const char *key,
+                                                  const char *value);
+
+/* Index-space coordinate of grid voxel (0,0,0), stored in the file so that
+ * sources with negative coordinates (.vox scenes, OpenVDB grids) keep their
+ * positions: index = grid coordinate + origin. Default 0,0,0. */
+SVDAG_API svdag_result svdag_builder_set_origin(svdag_builder *builder, int32_t x, int32_t y,
+                                                int32_t z);
+
+/* Sorts, deduplicates and builds the DAG. Called by the write functions if
+ * not called before; afterwards no voxels can be added. */
+SVDAG_API svdag_result svdag_builder_finish(svdag_builder *builder);
+
+typedef struct svdag_build_stats {
+    uint64_t voxel_count;            /* unique voxels, all parts */
+    uint64_t input_count;            /* voxels given, duplicates included */
+    uint64_t attribute_count;
+    uint32_t depth;
+    uint32_t level_count;            /* depth - 1 level sections */
+    uint64_t nodes_per_level[22];    /* unique nodes (last level: leaves) */
+    uint64_t dag_bytes;              /* node and leaf words of all levels */
+    uint64_t counter_overflow_count; /* overflow table entries, all levels */
+    uint64_t tree_nodes;             /* nodes of the equivalent octree */
+} svdag_build_stats;
+
+SVDAG_API svdag_result svdag_builder_stats(const svdag_builder *builder,
+                                           svdag_build_stats *out_stats);
+
+typedef struct svdag_write_options {
+    svdag_codec codec;               /* codec for level and attribute sections */
+    int zstd_level;                  /* 0 = 19 */
+} svdag_write_options;
+
+/* Writes atomically: a temporary file in the same folder, then rename. On
+ * failure the previous file at path, if any, is untouched. */
+SVDAG_API svdag_result svdag_builder_write_file(svdag_builder *builder,
+                                                const svdag_write_options *options,
+                                                const char *path, svdag_error *out_error);
+/* Writes to a buffer allocated with the builder's allocator; release it
+ * with svdag_buffer_free. */
+SVDAG_API svdag_result svdag_builder_write_memory(svdag_builder *builder,
+                                                  const svdag_write_options *options,
+                                                  void **out_data, size_t *out_size);
+
+/* ------------------------------------------------------------------ */
+/* Reader.                                                              */
+/* ------------------------------------------------------------------ */
+typedef struct svdag_reader svdag_reader;
+
+typedef struct svdag_read_limits {
+    uint64_t max_file_size;          /* 0 = 1 TiB */
+    uint64_t max_decoded_section;    /* 0 = 16 GiB; bound on any allocation */
+    uint64_t max_total_memory;       /* 0 = 64 GiB; all decoded sections + index */
+    uint32_t max_depth;              /* 0 = 21 */
+    uint32_t max_sections;           /* 0 = 4096 */
+    uint32_t max_parts;              /* 0 = 65536 */
+    uint32_t max_metadata_entries;   /* 0 = 65536 */
+} svdag_read_limits;
+
+typedef struct svdag_read_options {
+    svdag_allocator allocator;
+    svdag_read_limits limits;
+    /* Non-zero: skip section checksums (structure is still validated). */
+    int skip_checksums;
+} svdag_read_options;
+
+/* Opens and fully validates a complete file held in memory. The memory must
+ * outlive the reader (it is not copied unless a section is compressed). */
+SVDAG_API svdag_result svdag_reader_open_memory(const void *data, size_t size,
+                                                const svdag_read_options *options,
+                                                svdag_reader **out_reader,
+                                                svdag_error *out_error);
+/* Reads the whole file into memory, then as svdag_reader_open_memory. */
+SVDAG_API svdag_result svdag_reader_open_file(const char *path, const svdag_read_options *options,
+                                              svdag_reader **out_reader, svdag_error *out_error);
+/* Maps the file read-only; the mapping lives as long as the reader. */
+SVDAG_API svdag_result svdag_reader_open_mmap(const char *path, const svdag_read_options *options,
+                                              svdag_reader **out_reader, svdag_error *out_error);
+
+/* Streaming: a reader that starts with no bytes and is fed the file from its
+ * start in pieces with svdag_reader_append (the bytes are copied). Each
+ * section is validated as soon as it is complete; queries work down to
+ * svdag_reader_available_depth. Once every byte has arrived the reader is
+ * equivalent to one from svdag_reader_open_memory. A truncated file is never
+ * accepted as complete. */
+SVDAG_API svdag_result svdag_reader_open_prefix(const svdag_read_options *options,
+                                                svdag_reader **out_reader);
+SVDAG_API svdag_result svdag_reader_append(svdag_reader *reader, const void *bytes, size_t size,
+                                           svdag_error *out_error);
+/* Number of geometry levels (from the root) fully available, 0..level_count.
+ * Queries at a level L need L < available levels; voxel queries need all. */
+SVDAG_API uint32_t svdag_reader_available_levels(const svdag_reader *reader);
+/* Non-zero once the whole file has arrived and validated. */
+SVDAG_API int svdag_reader_is_complete(const svdag_reader *reader);
+
+SVDAG_API void svdag_reader_close(svdag_reader *reader);
+
+typedef struct svdag_info {
+    uint16_t version_major, version_minor;
+    uint64_t file_size;
+    uint32_t depth;                  /* grid 2^depth per axis */
+    uint32_t level_count;            /* geometry level sections: depth - 1 */
+    svdag_counter_mode counters;
+    svdag_attribute_mode attribute_mode;
+    uint64_t voxel_count;            /* all parts */
+    uint64_t attribute_count;
+    int32_t origin[3];               /* index-space coordinate of grid voxel (0,0,0) */
+    uint32_t part_count;
+    uint32_t section_count;
+    uint32_t attribute_stream_count;
+    uint64_t required_features;
+} svdag_info;
+
+SVDAG_API svdag_result svdag_reader_info(const svdag_reader *reader, svdag_info *out_info);
+
+typedef struct svdag_section_info {
+    uint32_t type;
+    uint32_t flags;                  /* bit 0: required */
+    uint64_t offset;
+    uint64_t stored_length;
+    uint64_t decoded_length;
+    uint32_t codec;
+    uint32_t param;                  /* level index, stream index, ... */
+    uint64_t checksum;
+    const char *type_name;           /* "geometry-level", or "unknown" */
+} svdag_section_info;
+
+SVDAG_API svdag_result svdag_reader_section(const svdag_reader *reader, uint32_t index,
+                                            svdag_section_info *out_section);
+
+typedef struct svdag_level_info {
+    uint64_t node_count;             /* nodes, or leaves on the leaf level */
+    uint64_t word_count;             /* 32-bit words (leaf level: 2 per leaf) */
+    uint64_t overflow_count;         /* counter overflow entries */
+    uint64_t bytes;                  /* decoded payload size of the section */
+} svdag_level_info;
+
+SVDAG_API svdag_result svdag_reader_level(const svdag_reader *reader, uint32_t level,
+                                          svdag_level_info *out_level);
+
+typedef struct svdag_part_info {
+    uint32_t root_level;             /* level of the root node */
+    uint32_t depth;                  /* part grid 2^depth; = file depth - root_level */
+    uint32_t root;                   /* word offset (leaf index at the leaf level) */
+    uint64_t voxel_count;
+    uint64_t attribute_base;         /* first attribute index of the part */
+    uint64_t attribute_count;
+} svdag_part_info;
+
+SVDAG_API svdag_result svdag_reader_part(const svdag_reader *reader, uint32_t part,
+                                         svdag_part_info *out_part);
+
+typedef struct svdag_attribute_stream_info {
+    uint32_t stream;                 /* index to pass to svdag_reader_attribute */
+    uint32_t channel_count;
+    svdag_channel_type channel_type;
+    svdag_semantic semantic;
+    uint64_t element_count;
+    uint32_t element_size;           /* bytes per element */
+    const void *data;                /* element_count * element_size bytes */
+} svdag_attribute_stream_info;
+
+SVDAG_API svdag_result svdag_reader_attribute_stream(const svdag_reader *reader, uint32_t stream,
+                                                     svdag_attribute_stream_info *out_stream);
+
+/* Metadata: entries in key order. */
+SVDAG_API uint32_t svdag_reader_metadata_count(const svdag_reader *reader);
+SVDAG_API svdag_result svdag_reader_metadata_entry(const svdag_reader *reader, uint32_t index,
+                                                   const char **out_key, size_t *out_key_length,
+                                                   const char **out_value,
+                                                   size_t *out_value_length);
+/* Looks a key up; SVDAG_ERR_NOT_FOUND when absent. Values are not
+ * NUL-terminated in the file: use out_length. */
+SVDAG_API svdag_result svdag_reader_metadata_get(const svdag_reader *reader, const char *key,
+                                                 const char **out_value, size_t *out_length);
+
+/* ---- queries (thread-safe) ---------------------------------------- */
+
+/* *out_found = 1 when the voxel is set. Needs all levels. */
+SVDAG_API svdag_result svdag_reader_contains(const svdag_reader *reader, uint32_t part,
+                                             uint32_t x, uint32_t y, uint32_t z, int *out_found);
+
+/* Attribute index of a voxel (leaf mode: its rank in Morton order within
+ * the file's attribute array; LOD mode: its pre-order index). An empty
+ * voxel gives SVDAG_ERR_NOT_FOUND. */
+SVDAG_API svdag_result svdag_reader_attribute_index(const svdag_reader *reader, uint32_t part,
+                                                    uint32_t x, uint32_t y, uint32_t z,
+                                                    uint64_t *out_index);
+
+/* The node at level (0 = the part's root, part depth = voxel) that contains
+ * the voxel (x,y,z). */
+typedef struct svdag_node_ref {
+    uint32_t level;                  /* level relative to the part root */
+    uint32_t file_level;             /* level section it lives in (leaf level for
+                                        the last two levels) */
+    uint64_t offset;                 /* word offset / leaf index in file_level */
+    uint32_t child_mask;             /* 8 bits; for a voxel 1 */
+    uint64_t attribute_index;        /* LOD: the node's own index; leaf mode: the
+                                        first voxel of the subtree */
+    uint64_t attribute_count;        /* attributes in the subtree (incl. itself) */
+} svdag_node_ref;
+
+SVDAG_API svdag_result svdag_reader_node_at(const svdag_reader *reader, uint32_t part,
+                                            uint32_t x, uint32_t y, uint32_t z, uint32_t level,
+                                            svdag_node_ref *out_node);
+
+/* Raw attribute element `index` of a stream copied into out (size bytes,
+ * at least the element size). */
+SVDAG_API svdag_result svdag_reader_attribute(const svdag_reader *reader, uint32_t stream,
+                                              uint64_t index, void *out, size_t size);
+
+/* Batched queries over count points (xyz as in the builder). They are much
+ * faster on Morton-sorted input: each query restarts from the deepest node
+ * it shares with the previous one. out_found: 0/1 bytes; out_index:
+ * UINT64_MAX for empty voxels. */
+SVDAG_API svdag_result svdag_reader_contains_batch(const svdag_reader *reader, uint32_t part,
+                                                   const uint32_t *xyz, size_t count,
+                                                   uint8_t *out_found);
+SVDAG_API svdag_result svdag_reader_attribute_index_batch(const svdag_reader *reader,
+                                                          uint32_t part, const uint32_t *xyz,
+                                                          size_t count, uint64_t *out_index);
+
+/* Enumerates the voxels of a part in Morton order. The callback gets
+ * batches (xyz: 3*count coordinates, index: attribute indices or NULL when
+ * the file has no counters) and returns non-zero to stop early. */
+typedef int (*svdag_voxel_callback)(void *user, const uint32_t *xyz, const uint64_t *index,
+                                    size_t count);
+SVDAG_API svdag_result svdag_reader_foreach_voxel(const svdag_reader *reader, uint32_t part,
+                                                  svdag_voxel_callback callback, void *user);
+
+/* Re-runs every check of open (checksums, pointers, counters) on an open
+ * reader and reports the first failure; for tools that open with
+ * skip_checksums and validate later. */
+SVDAG_API svdag_result svdag_reader_validate(const svdag_reader *reader, svdag_error *out_error);
+
+/* Helpers. */
+SVDAG_API uint64_t svdag_morton_encode(uint32_t x, uint32_t y, uint32_t z);
+SVDAG_API void svdag_morton_decode(uint64_t code, uint32_t *out_x, uint32_t *out_y,
+                                   uint32_t *out_z);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* SVDAG_H */

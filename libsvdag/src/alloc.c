@@ -1,0 +1,59 @@
+/* The replaceable allocator: every allocation of the library goes here. */
+#include "internal.h"
+
+#include <stdlib.h>
+
+static void *default_alloc(void *user, size_t size) {
+    (void)user;
+    return malloc(size);
+}
+static void default_free(void *user, void *ptr, size_t size) {
+    (void)user;
+    (void)size;
+    free(ptr);
+}
+
+svdag_allocator svdag_allocator_or_default(const svdag_allocator *a) {
+    if (a && a->alloc && a->free) return *a;
+    svdag_allocator d = {default_alloc, default_free, NULL};
+    return d;
+}
+
+void *svdag_alloc(const svdag_allocator *a, size_t size) {
+    return a->alloc(a->user, size ? size : 1);
+}
+
+void *svdag_calloc(const svdag_allocator *a, size_t count, size_t size) {
+    if (size && count > SIZE_MAX / size) return NULL;
+    void *p = svdag_alloc(a, count * size);
+    if (p) memset(p, 0, count * size);
+    return p;
+}
+
+void svdag_free(const svdag_allocator *a, void *ptr, size_t size) {
+    if (ptr) a->free(a->user, ptr, size ? size : 1);
+}
+
+bool svdag_grow(const svdag_allocator *a, void **ptr, size_t *capacity, size_t need,
+                size_t element_size) {
+    if (need <= *capacity) return true;
+    size_t cap = *capacity ? *capacity : 64;
+    while (cap < need) {
+        if (cap > SIZE_MAX / 2 / element_size) return false;
+        cap *= 2;
+    }
+    void *p = svdag_alloc(a, cap * element_size);
+    if (!p) return false;
+    if (*ptr) {
+        memcpy(p, *ptr, *capacity * element_size);
+        svdag_free(a, *ptr, *capacity * element_size);
+    }
+    *ptr = p;
+    *capacity = cap;
+    return true;
+}
+
+void svdag_buffer_free(const svdag_allocator *allocator, void *data, size_t size) {
+    svdag_allocator a = svdag_allocator_or_default(allocator);
+    svdag_free(&a, data, size);
+}

@@ -1,0 +1,192 @@
+/* Builder API: collects voxels per part and metadata; dag_build.c turns
+ * them into levels, writer.c into bytes. */
+#include "builder_internal.h"
+
+#include <stdlib.h>
+
+static uint32_t channel_size(svdag_channel_type t) {
+    switch (t) {
+    case SVDAG_CHANNEL_U8: return 1;
+    case SVDAG_CHANNEL_U16: return 2;
+    case SVDAG_CHANNEL_F32: return 4;
+    }
+    return 0;
+}
+
+svdag_result svdag_builder_create(const svdag_builder_options *options,
+                                  svdag_builder **out_builder) {
+    if (!out_builder) return SVDAG_ERR_INVALID_ARGUMENT;
+    *out_builder = NULL;
+    svdag_builder_options o;
+    memset(&o, 0, sizeof o);
+    if (options) o = *options;
+    if (o.depth == 0) o.depth = 10;
+    if (o.depth < SVDAG_MIN_DEPTH || o.depth > SVDAG_MAX_DEPTH) return SVDAG_ERR_INVALID_ARGUMENT;
+    if ((unsigned)o.counters > SVDAG_COUNTERS_NONE) return SVDAG_ERR_INVALID_ARGUMENT;
+    if ((unsigned)o.attribute_mode > SVDAG_ATTRIBUTES_LOD) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (o.attribute.channel_count > SVDAG_RAW_MAX_CHANNELS) return SVDAG_ERR_INVALID_ARGUMENT;
+    uint32_t cs = channel_size(o.attribute.channel_type);
+    if (o.attribute.channel_count && !cs) return SVDAG_ERR_INVALID_ARGUMENT;
+    /* Attributes and LOD indexing need counters to be addressable [RAW-003]. */
+    if (o.counters == SVDAG_COUNTERS_NONE &&
+        (o.attribute.channel_count || o.attribute_mode == SVDAG_ATTRIBUTES_LOD))
+        return SVDAG_ERR_INVALID_ARGUMENT;
+    svdag_allocator a = svdag_allocator_or_default(&o.allocator);
+    svdag_builder *b = svdag_calloc(&a, 1, sizeof *b);
+    if (!b) return SVDAG_ERR_OUT_OF_MEMORY;
+    b->allocator = a;
+    b->depth = o.depth;
+    b->counters = o.counters;
+    b->attribute_mode = o.attribute_mode;
+    b->attribute = o.attribute;
+    b->element_size = o.attribute.channel_count * cs;
+    b->thread_count = o.thread_count ? o.thread_count : 1;
+    *out_builder = b;
+    return SVDAG_OK;
+}
+
+void svdag_builder_destroy(svdag_builder *b) {
+    if (!b) return;
+    svdag_allocator a = b->allocator;
+    for (uint32_t p = 0; p < b->part_count; p++) {
+        svdag_free(&a, b->parts[p].keys, b->parts[p].capacity * sizeof(uint64_t));
+        svdag_free(&a, b->parts[p].attributes, b->parts[p].attribute_capacity * b->element_size);
+    }
+    svdag_free(&a, b->parts, b->part_capacity * sizeof *b->parts);
+    for (size_t i = 0; i < b->metadata_count; i++) {
+        svdag_free(&a, b->metadata[i].key, strlen(b->metadata[i].key) + 1);
+        svdag_free(&a, b->metadata[i].value, strlen(b->metadata[i].value) + 1);
+    }
+    svdag_free(&a, b->metadata, b->metadata_capacity * sizeof *b->metadata);
+    svdag_built_levels_free(b);
+    svdag_free(&a, b->attributes, (size_t)b->attribute_count * b->element_size);
+    svdag_free(&a, b, sizeof *b);
+}
+
+svdag_result svdag_builder_add_part(svdag_builder *b, uint32_t part_depth, uint32_t *out_part) {
+    if (!b || b->finished) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (part_depth < SVDAG_MIN_DEPTH || part_depth > b->depth) return SVDAG_ERR_INVALID_ARGUMENT;
+    size_t cap = b->part_capacity;
+    if (!svdag_grow(&b->allocator, (void **)&b->parts, &cap, (size_t)b->part_count + 1,
+                    sizeof *b->parts))
+        return SVDAG_ERR_OUT_OF_MEMORY;
+    b->part_capacity = (uint32_t)cap;
+    builder_part *p = &b->parts[b->part_count];
+    memset(p, 0, sizeof *p);
+    p->depth = part_depth;
+    if (out_part) *out_part = b->part_count;
+    b->part_count++;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_builder_add_voxels(svdag_builder *b, uint32_t part, const uint32_t *xyz,
+                                      const void *attributes, size_t count) {
+    if (!b || b->finished || (count && !xyz)) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (b->element_size && count && !attributes) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (b->part_count == 0 && part == 0) {
+        svdag_result r = svdag_builder_add_part(b, b->depth, NULL);
+        if (r) return r;
+    }
+    if (part >= b->part_count) return SVDAG_ERR_INVALID_ARGUMENT;
+    builder_part *p = &b->parts[part];
+    /* Attribute element indices travel through the sort as u32. */
+    if (b->element_size && p->count + count > UINT32_MAX) return SVDAG_ERR_LIMIT_EXCEEDED;
+    uint32_t limit = 1u << p->depth;
+    for (size_t i = 0; i < 3 * count; i++)
+        if (xyz[i] >= limit) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (!svdag_grow(&b->allocator, (void **)&p->keys, &p->capacity, p->count + count,
+                    sizeof(uint64_t)))
+        return SVDAG_ERR_OUT_OF_MEMORY;
+    if (b->element_size) {
+        if (!svdag_grow(&b->allocator, (void **)&p->attributes, &p->attribute_capacity,
+                        p->count + count, b->element_size))
+            return SVDAG_ERR_OUT_OF_MEMORY;
+        memcpy(p->attributes + p->count * b->element_size, attributes, count * b->element_size);
+    }
+    uint64_t *k = p->keys + p->count;
+    for (size_t i = 0; i < count; i++)
+        k[i] = svdag_morton_encode(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+    p->count += count;
+    b->input_count += count;
+    return SVDAG_OK;
+}
+
+static char *dup_string(const svdag_allocator *a, const char *s) {
+    size_t n = strlen(s) + 1;
+    char *d = svdag_alloc(a, n);
+    if (d) memcpy(d, s, n);
+    return d;
+}
+
+svdag_result svdag_builder_set_metadata(svdag_builder *b, const char *key, const char *value) {
+    if (!b || !key || !value || !key[0]) return SVDAG_ERR_INVALID_ARGUMENT;
+    /* [META-002] limits are checked here so the writer cannot emit them. */
+    if (strlen(key) > SVDAG_META_MAX_KEY || strlen(value) > SVDAG_META_MAX_VALUE)
+        return SVDAG_ERR_LIMIT_EXCEEDED;
+    for (size_t i = 0; i < b->metadata_count; i++) {
+        if (strcmp(b->metadata[i].key, key) == 0) {
+            char *v = dup_string(&b->allocator, value);
+            if (!v) return SVDAG_ERR_OUT_OF_MEMORY;
+            svdag_free(&b->allocator, b->metadata[i].value, strlen(b->metadata[i].value) + 1);
+            b->metadata[i].value = v;
+            return SVDAG_OK;
+        }
+    }
+    if (!svdag_grow(&b->allocator, (void **)&b->metadata, &b->metadata_capacity,
+                    b->metadata_count + 1, sizeof *b->metadata))
+        return SVDAG_ERR_OUT_OF_MEMORY;
+    metadata_entry *e = &b->metadata[b->metadata_count];
+    e->key = dup_string(&b->allocator, key);
+    e->value = dup_string(&b->allocator, value);
+    if (!e->key || !e->value) {
+        if (e->key) svdag_free(&b->allocator, e->key, strlen(e->key) + 1);
+        if (e->value) svdag_free(&b->allocator, e->value, strlen(e->value) + 1);
+        return SVDAG_ERR_OUT_OF_MEMORY;
+    }
+    b->metadata_count++;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_builder_set_origin(svdag_builder *b, int32_t x, int32_t y, int32_t z) {
+    if (!b) return SVDAG_ERR_INVALID_ARGUMENT;
+    /* [GEOM-005] the far corner of the grid must stay representable. */
+    int64_t extent = ((int64_t)1 << b->depth) - 1;
+    if ((int64_t)x + extent > INT32_MAX || (int64_t)y + extent > INT32_MAX ||
+        (int64_t)z + extent > INT32_MAX)
+        return SVDAG_ERR_INVALID_ARGUMENT;
+    b->origin[0] = x;
+    b->origin[1] = y;
+    b->origin[2] = z;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_builder_finish(svdag_builder *b) {
+    if (!b) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (b->finished) return SVDAG_OK;
+    if (b->part_count == 0) {
+        svdag_result r = svdag_builder_add_part(b, b->depth, NULL);
+        if (r) return r;
+    }
+    svdag_result r = svdag_build_dag(b);
+    if (r == SVDAG_OK) b->finished = 1;
+    return r;
+}
+
+svdag_result svdag_builder_stats(const svdag_builder *b, svdag_build_stats *out) {
+    if (!b || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (!b->finished) return SVDAG_ERR_INVALID_ARGUMENT;
+    memset(out, 0, sizeof *out);
+    out->input_count = b->input_count;
+    out->attribute_count = b->attribute_count;
+    out->depth = b->depth;
+    out->level_count = b->depth - 1;
+    for (uint32_t p = 0; p < b->part_count; p++) out->voxel_count += b->parts[p].voxel_count;
+    for (uint32_t l = 0; l + 1 < b->depth; l++) {
+        const built_level *lv = &b->levels[l];
+        out->nodes_per_level[l] = lv->node_count;
+        out->dag_bytes += lv->word_count * 4 + lv->leaf_count * 8 + lv->overflow_count * 16;
+        out->counter_overflow_count += lv->overflow_count;
+        out->tree_nodes += lv->tree_nodes;
+    }
+    return SVDAG_OK;
+}

@@ -1,0 +1,66 @@
+/* The builder's state, shared by builder.c (API, input), dag_build.c
+ * (sorting, level construction, attributes) and writer.c (serialization). */
+#ifndef SVDAG_BUILDER_INTERNAL_H
+#define SVDAG_BUILDER_INTERNAL_H
+
+#include "internal.h"
+
+typedef struct builder_part {
+    uint32_t depth;              /* the part's grid is 2^depth */
+    uint64_t *keys;              /* Morton codes as added */
+    size_t count, capacity;
+    uint8_t *attributes;         /* count elements, in addition order */
+    size_t attribute_capacity;   /* in elements */
+    /* results of the build */
+    uint32_t root;
+    uint64_t voxel_count;
+    uint64_t attribute_base;
+    uint64_t attribute_count;
+} builder_part;
+
+/* One file level under construction. Node levels keep 32-bit words, the
+ * leaf level 64-bit masks. The hash table maps node content to its offset
+ * so that identical subtrees are stored once. */
+typedef struct built_level {
+    uint32_t *words;
+    size_t word_count, word_capacity;
+    uint64_t *leaves;
+    size_t leaf_count, leaf_capacity;
+    uint64_t *overflow;          /* pairs {word_offset, value} */
+    size_t overflow_count, overflow_capacity; /* in pairs */
+    uint32_t *table;             /* offsets, SVDAG_PART_EMPTY_ROOT = empty slot */
+    size_t table_capacity, table_used;
+    uint64_t node_count;
+    uint64_t tree_nodes;         /* octree nodes at this level, all parts */
+} built_level;
+
+typedef struct metadata_entry {
+    char *key;
+    char *value;
+} metadata_entry;
+
+struct svdag_builder {
+    svdag_allocator allocator;
+    uint32_t depth;
+    svdag_counter_mode counters;
+    svdag_attribute_mode attribute_mode;
+    svdag_attribute_format attribute;
+    uint32_t element_size;       /* bytes per attribute element, 0 = none */
+    uint32_t thread_count;
+    int32_t origin[3];
+    builder_part *parts;
+    uint32_t part_count, part_capacity;
+    metadata_entry *metadata;
+    size_t metadata_count, metadata_capacity;
+    int finished;
+    built_level *levels;         /* depth - 1 */
+    uint8_t *attributes;         /* final attribute array in index order */
+    uint64_t attribute_count;
+    uint64_t input_count;
+};
+
+/* dag_build.c */
+svdag_result svdag_build_dag(svdag_builder *b);
+void svdag_built_levels_free(svdag_builder *b);
+
+#endif

@@ -1,0 +1,498 @@
+/* Bottom-up DAG construction (Kampe, Sintorn, Assarsson 2013): sort the
+ * Morton codes, group them into 4x4x4 leaves, then repeatedly group cells
+ * into parent nodes, storing each distinct node once per level (hash
+ * deduplication). Parts are built one after another into the same levels,
+ * so identical subtrees are shared across parts as well. */
+#include "builder_internal.h"
+
+#include <math.h>
+
+/* A cell of the level being built: the Morton prefix of the cell, the
+ * offset of its (deduplicated) node in the level below, and the number of
+ * attributes in its subtree. Cells stay in Morton order. */
+typedef struct cell_list {
+    uint64_t *key;
+    uint32_t *ref;
+    uint64_t *count;
+    size_t n;
+} cell_list;
+
+static uint64_t mix64(uint64_t h) {
+    h ^= h >> 33;
+    h *= 0xff51afd7ed558ccdull;
+    h ^= h >> 33;
+    h *= 0xc4ceb9fe1a85ec53ull;
+    h ^= h >> 33;
+    return h;
+}
+
+static uint64_t hash_words(const uint32_t *w, size_t n) {
+    uint64_t h = 0x9E3779B97F4A7C15ull ^ n;
+    for (size_t i = 0; i < n; i++) h = (h ^ w[i]) * 0x100000001B3ull + (h >> 29);
+    return mix64(h);
+}
+
+static size_t node_words(uint32_t header, svdag_counter_mode mode) {
+    size_t n = svdag_popcount32(header & 0xFFu);
+    return mode == SVDAG_COUNTERS_PER_POINTER ? 1 + 2 * n : 1 + n;
+}
+
+static bool table_init(const svdag_allocator *a, built_level *lv, size_t capacity) {
+    lv->table = svdag_alloc(a, capacity * sizeof(uint32_t));
+    if (!lv->table) return false;
+    memset(lv->table, 0xFF, capacity * sizeof(uint32_t));
+    lv->table_capacity = capacity;
+    lv->table_used = 0;
+    return true;
+}
+
+static uint64_t entry_hash(const built_level *lv, uint32_t ref, bool leaf,
+                           svdag_counter_mode mode) {
+    if (leaf) return mix64(lv->leaves[ref]);
+    return hash_words(lv->words + ref, node_words(lv->words[ref], mode));
+}
+
+/* Doubles the table when it is half full, re-hashing the stored content. */
+static bool table_reserve(const svdag_allocator *a, built_level *lv, bool leaf,
+                          svdag_counter_mode mode) {
+    if (lv->table_used * 2 < lv->table_capacity) return true;
+    uint32_t *old = lv->table;
+    size_t old_cap = lv->table_capacity;
+    if (!table_init(a, lv, old_cap ? old_cap * 2 : 1024)) {
+        lv->table = old;
+        lv->table_capacity = old_cap;
+        return false;
+    }
+    size_t mask = lv->table_capacity - 1;
+    for (size_t i = 0; i < old_cap; i++) {
+        if (old[i] == SVDAG_PART_EMPTY_ROOT) continue;
+        size_t s = (size_t)entry_hash(lv, old[i], leaf, mode) & mask;
+        while (lv->table[s] != SVDAG_PART_EMPTY_ROOT) s = (s + 1) & mask;
+        lv->table[s] = old[i];
+        lv->table_used++;
+    }
+    svdag_free(a, old, old_cap * sizeof(uint32_t));
+    return true;
+}
+
+/* Returns the leaf index of mask, appending it if new; UINT32_MAX on failure. */
+static uint32_t intern_leaf(const svdag_allocator *a, built_level *lv, uint64_t mask) {
+    if (!table_reserve(a, lv, true, SVDAG_COUNTERS_NONE)) return UINT32_MAX;
+    size_t m = lv->table_capacity - 1;
+    size_t s = (size_t)mix64(mask) & m;
+    while (lv->table[s] != SVDAG_PART_EMPTY_ROOT) {
+        if (lv->leaves[lv->table[s]] == mask) return lv->table[s];
+        s = (s + 1) & m;
+    }
+    if (lv->leaf_count >= SVDAG_PART_EMPTY_ROOT) return UINT32_MAX;
+    if (!svdag_grow(a, (void **)&lv->leaves, &lv->leaf_capacity, lv->leaf_count + 1,
+                    sizeof(uint64_t)))
+        return UINT32_MAX;
+    uint32_t idx = (uint32_t)lv->leaf_count++;
+    lv->leaves[idx] = mask;
+    lv->table[s] = idx;
+    lv->table_used++;
+    lv->node_count++;
+    return idx;
+}
+
+/* Returns the word offset of the node w[0..n), appending it (with its
+ * counter overflow entries) if new; UINT32_MAX on failure. */
+static uint32_t intern_node(const svdag_allocator *a, built_level *lv, const uint32_t *w,
+                            size_t n, svdag_counter_mode mode, const uint64_t *overflow_values,
+                            const size_t *overflow_words, size_t overflow_n) {
+    if (!table_reserve(a, lv, false, mode)) return UINT32_MAX;
+    size_t m = lv->table_capacity - 1;
+    size_t s = (size_t)hash_words(w, n) & m;
+    while (lv->table[s] != SVDAG_PART_EMPTY_ROOT) {
+        uint32_t off = lv->table[s];
+        if (lv->words[off] == w[0] && memcmp(lv->words + off, w, n * 4) == 0) {
+            /* Escaped counters compare equal as words; the values behind
+             * them are equal too because equal children have equal counts. */
+            return off;
+        }
+        s = (s + 1) & m;
+    }
+    if (lv->word_count + n >= SVDAG_PART_EMPTY_ROOT) return UINT32_MAX;
+    if (!svdag_grow(a, (void **)&lv->words, &lv->word_capacity, lv->word_count + n,
+                    sizeof(uint32_t)))
+        return UINT32_MAX;
+    if (overflow_n && !svdag_grow(a, (void **)&lv->overflow, &lv->overflow_capacity,
+                                  lv->overflow_count + overflow_n, 2 * sizeof(uint64_t)))
+        return UINT32_MAX;
+    uint32_t off = (uint32_t)lv->word_count;
+    memcpy(lv->words + off, w, n * 4);
+    lv->word_count += n;
+    for (size_t i = 0; i < overflow_n; i++) {
+        lv->overflow[2 * lv->overflow_count] = off + overflow_words[i];
+        lv->overflow[2 * lv->overflow_count + 1] = overflow_values[i];
+        lv->overflow_count++;
+    }
+    lv->table[s] = off;
+    lv->table_used++;
+    lv->node_count++;
+    return off;
+}
+
+/* Leaf level: group sorted unique codes by brick. */
+static svdag_result build_leaves(svdag_builder *b, built_level *lv, const uint64_t *codes,
+                                 size_t n, cell_list *cells) {
+    size_t c = 0;
+    for (size_t i = 0; i < n;) {
+        uint64_t brick = codes[i] >> 6;
+        uint64_t mask = 0;
+        while (i < n && (codes[i] >> 6) == brick) mask |= 1ull << (codes[i++] & 63);
+        uint32_t ref = intern_leaf(&b->allocator, lv, mask);
+        if (ref == UINT32_MAX) return SVDAG_ERR_OUT_OF_MEMORY;
+        cells->key[c] = brick;
+        cells->ref[c] = ref;
+        cells->count[c] = svdag_leaf_attribute_count(mask, b->attribute_mode);
+        c++;
+    }
+    cells->n = c;
+    lv->tree_nodes += c;
+    return SVDAG_OK;
+}
+
+/* One node level: group the cells of the level below by parent, in place. */
+static svdag_result build_node_level(svdag_builder *b, built_level *lv, cell_list *cells) {
+    svdag_counter_mode mode = b->counters;
+    bool lod = b->attribute_mode == SVDAG_ATTRIBUTES_LOD;
+    uint32_t w[17];
+    uint64_t ov_values[8];
+    size_t ov_words[8];
+    size_t out = 0;
+    for (size_t i = 0; i < cells->n;) {
+        uint64_t parent = cells->key[i] >> 3;
+        uint32_t mask = 0, k = 0;
+        uint32_t child_ref[8];
+        uint64_t child_count[8];
+        while (i < cells->n && (cells->key[i] >> 3) == parent) {
+            mask |= 1u << (cells->key[i] & 7);
+            child_ref[k] = cells->ref[i];
+            child_count[k] = cells->count[i];
+            k++;
+            i++;
+        }
+        uint64_t total = lod ? 1 : 0;
+        for (uint32_t j = 0; j < k; j++) total += child_count[j];
+        size_t ov_n = 0;
+        uint32_t header = mask;
+        if (mode == SVDAG_COUNTERS_PER_NODE) {
+            if (total >= SVDAG_NODE_COUNTER_ESCAPE) {
+                header |= SVDAG_NODE_COUNTER_ESCAPE << 8;
+                ov_words[ov_n] = 0;
+                ov_values[ov_n++] = total;
+            } else {
+                header |= (uint32_t)total << 8;
+            }
+        }
+        w[0] = header;
+        for (uint32_t j = 0; j < k; j++) w[1 + j] = child_ref[j];
+        size_t nw = 1 + k;
+        if (mode == SVDAG_COUNTERS_PER_POINTER) {
+            uint64_t prefix = 0;
+            for (uint32_t j = 0; j < k; j++) {
+                if (prefix >= SVDAG_POINTER_COUNTER_ESCAPE) {
+                    w[1 + k + j] = SVDAG_POINTER_COUNTER_ESCAPE;
+                    ov_words[ov_n] = 1 + k + j;
+                    ov_values[ov_n++] = prefix;
+                } else {
+                    w[1 + k + j] = (uint32_t)prefix;
+                }
+                prefix += child_count[j];
+            }
+            nw = 1 + 2 * (size_t)k;
+        }
+        uint32_t ref = intern_node(&b->allocator, lv, w, nw, mode, ov_values, ov_words, ov_n);
+        if (ref == UINT32_MAX) return SVDAG_ERR_LIMIT_EXCEEDED;
+        cells->key[out] = parent;
+        cells->ref[out] = ref;
+        cells->count[out] = total;
+        out++;
+    }
+    cells->n = out;
+    lv->tree_nodes += out;
+    return SVDAG_OK;
+}
+
+/* ---- attributes ---------------------------------------------------- */
+
+static float srgb_to_linear_table[256];
+static int srgb_table_ready;
+
+static void srgb_init(void) {
+    if (srgb_table_ready) return;
+    for (int i = 0; i < 256; i++) {
+        double c = i / 255.0;
+        srgb_to_linear_table[i] =
+            (float)(c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4));
+    }
+    srgb_table_ready = 1;
+}
+
+static uint8_t linear_to_srgb8(double l) {
+    if (l <= 0) return 0;
+    if (l >= 1) return 255;
+    double c = l <= 0.0031308 ? l * 12.92 : 1.055 * pow(l, 1 / 2.4) - 0.055;
+    return (uint8_t)lround(c * 255.0);
+}
+
+typedef struct lod_accumulator {
+    double sum[SVDAG_RAW_MAX_CHANNELS];
+    uint64_t n;
+    uint64_t slot;
+} lod_accumulator;
+
+/* Decodes channel ch of an element into the averaging space. */
+static double attribute_value(const svdag_builder *b, const uint8_t *e, uint32_t ch) {
+    switch (b->attribute.channel_type) {
+    case SVDAG_CHANNEL_U8:
+        if (b->attribute.semantic == SVDAG_SEMANTIC_COLOR_SRGB && ch < 3)
+            return srgb_to_linear_table[e[ch]];
+        return e[ch];
+    case SVDAG_CHANNEL_U16: {
+        uint16_t v;
+        memcpy(&v, e + 2 * ch, 2);
+        return v;
+    }
+    case SVDAG_CHANNEL_F32: {
+        float v;
+        memcpy(&v, e + 4 * ch, 4);
+        return v;
+    }
+    }
+    return 0;
+}
+
+static void store_average(const svdag_builder *b, uint8_t *e, const lod_accumulator *acc) {
+    for (uint32_t ch = 0; ch < b->attribute.channel_count; ch++) {
+        double v = acc->sum[ch] / (double)acc->n;
+        switch (b->attribute.channel_type) {
+        case SVDAG_CHANNEL_U8:
+            if (b->attribute.semantic == SVDAG_SEMANTIC_COLOR_SRGB && ch < 3)
+                e[ch] = linear_to_srgb8(v);
+            else
+                e[ch] = (uint8_t)lround(v < 0 ? 0 : v > 255 ? 255 : v);
+            break;
+        case SVDAG_CHANNEL_U16: {
+            uint16_t u = (uint16_t)lround(v < 0 ? 0 : v > 65535 ? 65535 : v);
+            memcpy(e + 2 * ch, &u, 2);
+            break;
+        }
+        case SVDAG_CHANNEL_F32: {
+            float f = (float)v;
+            memcpy(e + 4 * ch, &f, 4);
+            break;
+        }
+        }
+    }
+}
+
+/* LOD attributes in pre-order (spec 7.4): a node's slot is taken when the
+ * first voxel below it arrives (sorted codes visit the octree in pre-order)
+ * and filled with the mean of its voxels when its last voxel has passed.
+ * Colors declared sRGB are averaged in linear light. */
+static void lod_attributes(const svdag_builder *b, const builder_part *p, const uint64_t *codes,
+                           const uint32_t *order, size_t n, uint8_t *out, uint64_t *out_count) {
+    uint32_t dp = p->depth;
+    uint32_t es = b->element_size;
+    lod_accumulator acc[SVDAG_MAX_DEPTH + 1];
+    uint64_t next = 0;
+    for (size_t i = 0; i < n; i++) {
+        uint32_t l0 = 0;
+        if (i > 0) {
+            uint64_t diff = codes[i] ^ codes[i - 1];
+            uint32_t bit = 63u - (uint32_t)__builtin_clzll(diff);
+            l0 = dp - bit / 3;
+            for (uint32_t l = dp; l >= l0 && l > 0; l--) {
+                if (l < dp) store_average(b, out + acc[l].slot * es, &acc[l]);
+                for (uint32_t ch = 0; ch < b->attribute.channel_count; ch++)
+                    acc[l - 1].sum[ch] += acc[l].sum[ch];
+                acc[l - 1].n += acc[l].n;
+            }
+        }
+        const uint8_t *e = p->attributes + (size_t)order[i] * es;
+        for (uint32_t l = l0; l <= dp; l++) {
+            acc[l].slot = next++;
+            acc[l].n = 0;
+            memset(acc[l].sum, 0, sizeof acc[l].sum);
+        }
+        memcpy(out + acc[dp].slot * es, e, es);
+        for (uint32_t ch = 0; ch < b->attribute.channel_count; ch++)
+            acc[dp].sum[ch] = attribute_value(b, e, ch);
+        acc[dp].n = 1;
+    }
+    if (n > 0) {
+        for (uint32_t l = dp; l > 0; l--) {
+            if (l < dp) store_average(b, out + acc[l].slot * es, &acc[l]);
+            for (uint32_t ch = 0; ch < b->attribute.channel_count; ch++)
+                acc[l - 1].sum[ch] += acc[l].sum[ch];
+            acc[l - 1].n += acc[l].n;
+        }
+        store_average(b, out + acc[0].slot * es, &acc[0]);
+    }
+    *out_count = next;
+}
+
+/* ---- driver ---------------------------------------------------------- */
+
+void svdag_built_levels_free(svdag_builder *b) {
+    if (!b->levels) return;
+    const svdag_allocator *a = &b->allocator;
+    for (uint32_t l = 0; l + 1 < b->depth; l++) {
+        built_level *lv = &b->levels[l];
+        svdag_free(a, lv->words, lv->word_capacity * 4);
+        svdag_free(a, lv->leaves, lv->leaf_capacity * 8);
+        svdag_free(a, lv->overflow, lv->overflow_capacity * 16);
+        svdag_free(a, lv->table, lv->table_capacity * 4);
+    }
+    svdag_free(a, b->levels, (b->depth - 1) * sizeof *b->levels);
+    b->levels = NULL;
+}
+
+static uint32_t key_bits_of(const uint64_t *k, size_t n) {
+    uint64_t all = 0;
+    for (size_t i = 0; i < n; i++) all |= k[i];
+    return all ? 64u - (uint32_t)__builtin_clzll(all) : 0;
+}
+
+/* Sorts a part's codes and drops duplicates, keeping the last addition of
+ * each voxel. Returns the unique codes (and their element indices) in
+ * buffers the caller frees with the given sizes. */
+static svdag_result sort_part(svdag_builder *b, builder_part *p, uint64_t **out_codes,
+                              uint32_t **out_order, size_t *out_n) {
+    const svdag_allocator *a = &b->allocator;
+    size_t n = p->count;
+    bool with_values = b->element_size != 0;
+    uint64_t *scratch = svdag_alloc(a, n * sizeof(uint64_t));
+    uint32_t *values = NULL, *scratch_values = NULL;
+    if (!scratch) return SVDAG_ERR_OUT_OF_MEMORY;
+    if (with_values) {
+        values = svdag_alloc(a, n * sizeof(uint32_t));
+        scratch_values = svdag_alloc(a, n * sizeof(uint32_t));
+        if (!values || !scratch_values) {
+            svdag_free(a, scratch, n * 8);
+            svdag_free(a, values, n * 4);
+            svdag_free(a, scratch_values, n * 4);
+            return SVDAG_ERR_OUT_OF_MEMORY;
+        }
+        for (size_t i = 0; i < n; i++) values[i] = (uint32_t)i;
+    }
+    int in_scratch = svdag_radix_sort(p->keys, values, scratch, scratch_values, n,
+                                      key_bits_of(p->keys, n), b->thread_count);
+    uint64_t *codes = in_scratch ? scratch : p->keys;
+    uint32_t *order = in_scratch ? scratch_values : values;
+    /* Stable sort: the last of a run of equal codes is the last added. */
+    size_t u = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (i + 1 < n && codes[i + 1] == codes[i]) continue;
+        codes[u] = codes[i];
+        if (order) order[u] = order[i];
+        u++;
+    }
+    /* Keep the result in p->keys' slot so one buffer is freed later. */
+    if (in_scratch) {
+        svdag_free(a, p->keys, p->capacity * 8);
+        p->keys = scratch;
+        p->capacity = n;
+        if (with_values) {
+            svdag_free(a, values, n * 4);
+            values = scratch_values;
+        }
+    } else {
+        svdag_free(a, scratch, n * 8);
+        if (with_values) svdag_free(a, scratch_values, n * 4);
+    }
+    *out_codes = p->keys;
+    *out_order = values;
+    *out_n = u;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_build_dag(svdag_builder *b) {
+    const svdag_allocator *a = &b->allocator;
+    uint32_t level_count = b->depth - 1;
+    uint32_t leaf_level = level_count - 1;
+    b->levels = svdag_calloc(a, level_count, sizeof *b->levels);
+    if (!b->levels) return SVDAG_ERR_OUT_OF_MEMORY;
+    if (b->element_size) srgb_init();
+    svdag_result r = SVDAG_OK;
+    uint64_t attribute_base = 0;
+    for (uint32_t pi = 0; pi < b->part_count && r == SVDAG_OK; pi++) {
+        builder_part *p = &b->parts[pi];
+        uint32_t root_level = b->depth - p->depth;
+        uint64_t *codes = NULL;
+        uint32_t *order = NULL;
+        size_t n = 0;
+        r = sort_part(b, p, &codes, &order, &n);
+        if (r) break;
+        p->voxel_count = n;
+        p->attribute_base = attribute_base;
+        p->root = SVDAG_PART_EMPTY_ROOT;
+        p->attribute_count = 0;
+        cell_list cells = {0};
+        size_t cells_n = n ? (n + 63) / 64 + n : 0; /* at most one brick per voxel */
+        if (cells_n > n) cells_n = n;
+        if (n) {
+            cells.key = svdag_alloc(a, cells_n * 8);
+            cells.ref = svdag_alloc(a, cells_n * 4);
+            cells.count = svdag_alloc(a, cells_n * 8);
+            if (!cells.key || !cells.ref || !cells.count) r = SVDAG_ERR_OUT_OF_MEMORY;
+            if (!r) r = build_leaves(b, &b->levels[leaf_level], codes, n, &cells);
+            for (uint32_t l = leaf_level; l-- > root_level && !r;)
+                r = build_node_level(b, &b->levels[l], &cells);
+            if (!r) {
+                p->root = cells.ref[0];
+                p->attribute_count = b->counters != SVDAG_COUNTERS_NONE ? cells.count[0] : 0;
+            }
+        }
+        if (!r && b->element_size) {
+            uint64_t count = b->attribute_mode == SVDAG_ATTRIBUTES_LOD ? p->attribute_count : n;
+            size_t old = (size_t)b->attribute_count * b->element_size;
+            size_t add = (size_t)count * b->element_size;
+            uint8_t *grown = svdag_alloc(a, old + add);
+            if (!grown) {
+                r = SVDAG_ERR_OUT_OF_MEMORY;
+            } else {
+                if (b->attributes) memcpy(grown, b->attributes, old);
+                svdag_free(a, b->attributes, old);
+                b->attributes = grown;
+                uint8_t *dst = grown + old;
+                if (b->attribute_mode == SVDAG_ATTRIBUTES_LOD) {
+                    uint64_t written = 0;
+                    lod_attributes(b, p, codes, order, n, dst, &written);
+                    if (written != count) r = SVDAG_ERR_COUNTER_MISMATCH; /* internal bug guard */
+                } else {
+                    for (size_t i = 0; i < n; i++)
+                        memcpy(dst + i * b->element_size,
+                               p->attributes + (size_t)order[i] * b->element_size,
+                               b->element_size);
+                }
+                b->attribute_count += count;
+            }
+        } else if (!r) {
+            b->attribute_count += p->attribute_count;
+        }
+        attribute_base += p->attribute_count;
+        svdag_free(a, cells.key, cells_n * 8);
+        svdag_free(a, cells.ref, cells_n * 4);
+        svdag_free(a, cells.count, cells_n * 8);
+        if (order) svdag_free(a, order, p->count * 4);
+        /* The input is consumed; keep memory bounded by the DAG. */
+        svdag_free(a, p->attributes, p->attribute_capacity * b->element_size);
+        p->attributes = NULL;
+        p->attribute_capacity = 0;
+        svdag_free(a, p->keys, p->capacity * 8);
+        p->keys = NULL;
+        p->capacity = 0;
+        p->count = 0;
+    }
+    /* The hash tables are only needed while building. */
+    for (uint32_t l = 0; l < level_count; l++) {
+        svdag_free(a, b->levels[l].table, b->levels[l].table_capacity * 4);
+        b->levels[l].table = NULL;
+        b->levels[l].table_capacity = 0;
+    }
+    return r;
+}

@@ -1,0 +1,100 @@
+/* Internal declarations shared by the libsvdag sources. Not installed. */
+#ifndef SVDAG_INTERNAL_H
+#define SVDAG_INTERNAL_H
+
+#include "svdag.h"
+#include "format.h"
+
+#include <stdbool.h>
+#include <string.h>
+
+/* ---- allocation (alloc.c) ------------------------------------------ */
+svdag_allocator svdag_allocator_or_default(const svdag_allocator *a);
+void *svdag_alloc(const svdag_allocator *a, size_t size);
+void *svdag_calloc(const svdag_allocator *a, size_t count, size_t size);
+void svdag_free(const svdag_allocator *a, void *ptr, size_t size);
+/* Grows *ptr (capacity in elements) to hold at least need elements. */
+bool svdag_grow(const svdag_allocator *a, void **ptr, size_t *capacity, size_t need,
+                size_t element_size);
+
+/* ---- little-endian loads and stores -------------------------------- */
+static inline uint16_t svdag_load16(const uint8_t *p) {
+    return (uint16_t)(p[0] | (p[1] << 8));
+}
+static inline uint32_t svdag_load32(const uint8_t *p) {
+    uint32_t v;
+    memcpy(&v, p, 4);
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+    v = __builtin_bswap32(v);
+#endif
+    return v;
+}
+static inline uint64_t svdag_load64(const uint8_t *p) {
+    uint64_t v;
+    memcpy(&v, p, 8);
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+    v = __builtin_bswap64(v);
+#endif
+    return v;
+}
+static inline void svdag_store16(uint8_t *p, uint16_t v) {
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+}
+static inline void svdag_store32(uint8_t *p, uint32_t v) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+    v = __builtin_bswap32(v);
+#endif
+    memcpy(p, &v, 4);
+}
+static inline void svdag_store64(uint8_t *p, uint64_t v) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+    v = __builtin_bswap64(v);
+#endif
+    memcpy(p, &v, 8);
+}
+
+static inline uint32_t svdag_popcount64(uint64_t v) { return (uint32_t)__builtin_popcountll(v); }
+static inline uint32_t svdag_popcount32(uint32_t v) { return (uint32_t)__builtin_popcount(v); }
+
+/* ---- errors (result.c) --------------------------------------------- */
+/* Fills *err (if non-NULL) and returns r. rule may be NULL. */
+svdag_result svdag_fail(svdag_error *err, svdag_result r, const char *rule, uint64_t offset,
+                        const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 5, 6)))
+#endif
+    ;
+
+/* ---- checksum.c ------------------------------------------------------ */
+uint64_t svdag_xxh64(const void *data, size_t size);
+
+/* ---- radix_sort.c ---------------------------------------------------- */
+/* Sorts keys ascending (stable), permuting values alongside when values is
+ * non-NULL. scratch_keys/scratch_values hold count elements. Only the low
+ * key_bits bits are compared. Returns which buffer holds the result: 0 the
+ * input arrays, 1 the scratch arrays. */
+int svdag_radix_sort(uint64_t *keys, uint32_t *values, uint64_t *scratch_keys,
+                     uint32_t *scratch_values, size_t count, uint32_t key_bits,
+                     uint32_t thread_count);
+
+/* ---- file_io.c ------------------------------------------------------- */
+svdag_result svdag_write_file_atomic(const char *path, const void *data, size_t size,
+                                     svdag_error *err);
+
+/* ---- leaf helpers ---------------------------------------------------- */
+/* Number of non-empty 2x2x2 cells of a 4x4x4 leaf mask. */
+static inline uint32_t svdag_leaf_cell_count(uint64_t mask) {
+    uint64_t m = mask;
+    m |= m >> 4;
+    m |= m >> 2;
+    m |= m >> 1;
+    return svdag_popcount64(m & 0x0101010101010101ull);
+}
+/* Attribute count of a leaf brick's subtree (spec 7.3). */
+static inline uint64_t svdag_leaf_attribute_count(uint64_t mask, svdag_attribute_mode mode) {
+    return mode == SVDAG_ATTRIBUTES_LOD ? 1u + svdag_leaf_cell_count(mask) + svdag_popcount64(mask)
+                                        : svdag_popcount64(mask);
+}
+
+#endif

@@ -1,0 +1,643 @@
+/* Container parsing (spec sections 2-4), section decoding, the complete and
+ * the streaming (prefix) open paths, and the reader's accessors. Both open
+ * paths run every section through process_section, so a file fed in pieces
+ * gets exactly the checks of a file opened whole. */
+#include "reader_internal.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zstd.h>
+
+#define KIB 1024ull
+#define GIB (KIB * KIB * KIB)
+
+static void apply_default_limits(svdag_read_limits *l) {
+    if (!l->max_file_size) l->max_file_size = 1024 * GIB;
+    if (!l->max_decoded_section) l->max_decoded_section = 16 * GIB;
+    if (!l->max_total_memory) l->max_total_memory = 64 * GIB;
+    if (!l->max_depth || l->max_depth > SVDAG_MAX_DEPTH) l->max_depth = SVDAG_MAX_DEPTH;
+    if (!l->max_sections) l->max_sections = 4096;
+    if (!l->max_parts) l->max_parts = 65536;
+    if (!l->max_metadata_entries) l->max_metadata_entries = 65536;
+}
+
+static svdag_result reader_new(const svdag_read_options *o, svdag_reader **out) {
+    svdag_allocator a = svdag_allocator_or_default(o ? &o->allocator : NULL);
+    svdag_reader *r = svdag_calloc(&a, 1, sizeof *r);
+    if (!r) return SVDAG_ERR_OUT_OF_MEMORY;
+    r->allocator = a;
+    if (o) {
+        r->limits = o->limits;
+        r->skip_checksums = o->skip_checksums;
+    }
+    apply_default_limits(&r->limits);
+    *out = r;
+    return SVDAG_OK;
+}
+
+/* Reserves decoded memory against max_total_memory [LIM-002]. */
+static bool reserve_memory(svdag_reader *r, uint64_t bytes) {
+    if (bytes > r->limits.max_total_memory - r->memory_used) return false;
+    r->memory_used += bytes;
+    return true;
+}
+
+const char *svdag_section_type_name(uint32_t type);
+const char *svdag_section_type_name(uint32_t type) {
+    switch (type) {
+    case SVDAG_SECTION_METADATA: return "metadata";
+    case SVDAG_SECTION_GEOMETRY_INFO: return "geometry-info";
+    case SVDAG_SECTION_GEOMETRY_LEVEL: return "geometry-level";
+    case SVDAG_SECTION_PART_TABLE: return "part-table";
+    case SVDAG_SECTION_ATTRIBUTE_RAW: return "attribute-raw";
+    default: return "unknown";
+    }
+}
+
+static bool type_known(uint32_t t) {
+    return t == SVDAG_SECTION_METADATA || t == SVDAG_SECTION_GEOMETRY_INFO ||
+           t == SVDAG_SECTION_GEOMETRY_LEVEL || t == SVDAG_SECTION_PART_TABLE ||
+           t == SVDAG_SECTION_ATTRIBUTE_RAW;
+}
+
+static bool type_required(uint32_t t) {
+    return t == SVDAG_SECTION_GEOMETRY_INFO || t == SVDAG_SECTION_GEOMETRY_LEVEL ||
+           t == SVDAG_SECTION_PART_TABLE;
+}
+
+/* Identifier check on however many bytes there are (>= 1). */
+static svdag_result check_identifier(const uint8_t *p, size_t n, svdag_error *e) {
+    size_t m = n < SVDAG_IDENTIFIER_SIZE ? n : SVDAG_IDENTIFIER_SIZE;
+    if (memcmp(p, SVDAG_IDENTIFIER, m) == 0) {
+        if (m < SVDAG_IDENTIFIER_SIZE)
+            return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", n,
+                              "file ends after %zu bytes, inside the identifier", n);
+        return SVDAG_OK;
+    }
+    /* [CONT-010] text-mode transfers rewrite CR/LF and strip the high bit,
+     * but leave the letters alone. */
+    if (n >= 6 && memcmp(p + 1, "SVDAG", 5) == 0)
+        return svdag_fail(e, SVDAG_ERR_TRANSFER_DAMAGE, "CONT-010", 0,
+                          "identifier damaged (CR/LF or 8-bit translation in transfer)");
+    return svdag_fail(e, SVDAG_ERR_NOT_SVDAG, "CONT-010", 0, "not an svdag file");
+}
+
+static svdag_result parse_header(svdag_reader *r, const uint8_t *h, svdag_error *e) {
+    svdag_result res = check_identifier(h, SVDAG_HEADER_SIZE, e);
+    if (res) return res;
+    r->version_major = svdag_load16(h + SVDAG_HDR_VERSION_MAJOR);
+    r->version_minor = svdag_load16(h + SVDAG_HDR_VERSION_MINOR);
+    if (r->version_major != SVDAG_VERSION_MAJOR)
+        return svdag_fail(e, SVDAG_ERR_UNSUPPORTED_VERSION, "CONT-020", SVDAG_HDR_VERSION_MAJOR,
+                          "major version %u (this reader implements %d)", r->version_major,
+                          SVDAG_VERSION_MAJOR);
+    if (svdag_load64(h + SVDAG_HDR_HEADER_CHECKSUM) != svdag_xxh64(h, SVDAG_HDR_HEADER_CHECKSUM))
+        return svdag_fail(e, SVDAG_ERR_CHECKSUM, "CONT-011", SVDAG_HDR_HEADER_CHECKSUM,
+                          "header checksum mismatch");
+    if (svdag_load16(h + SVDAG_HDR_HEADER_SIZE) != SVDAG_HEADER_SIZE ||
+        svdag_load32(h + SVDAG_HDR_ENTRY_SIZE) != SVDAG_DIR_ENTRY_SIZE)
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-012", SVDAG_HDR_HEADER_SIZE,
+                          "header size %u / directory entry size %u (expected 64 / 48)",
+                          svdag_load16(h + SVDAG_HDR_HEADER_SIZE),
+                          svdag_load32(h + SVDAG_HDR_ENTRY_SIZE));
+    if (svdag_load64(h + SVDAG_HDR_DIRECTORY_OFFSET) != SVDAG_HEADER_SIZE)
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-003", SVDAG_HDR_DIRECTORY_OFFSET,
+                          "directory offset is not 64");
+    r->file_size = svdag_load64(h + SVDAG_HDR_FILE_SIZE);
+    if (r->file_size > r->limits.max_file_size)
+        return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", SVDAG_HDR_FILE_SIZE,
+                          "declared file size %llu exceeds the limit %llu",
+                          (unsigned long long)r->file_size,
+                          (unsigned long long)r->limits.max_file_size);
+    r->section_count = svdag_load32(h + SVDAG_HDR_SECTION_COUNT);
+    if (r->section_count > r->limits.max_sections)
+        return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", SVDAG_HDR_SECTION_COUNT,
+                          "%u sections exceed the limit %u", r->section_count,
+                          r->limits.max_sections);
+    uint64_t dir_end = SVDAG_HEADER_SIZE + (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
+    if (dir_end > r->file_size)
+        return svdag_fail(e, SVDAG_ERR_OUT_OF_BOUNDS, "CONT-004", SVDAG_HDR_SECTION_COUNT,
+                          "directory of %u entries does not fit in the declared file size",
+                          r->section_count);
+    r->required_features = svdag_load64(h + SVDAG_HDR_REQUIRED_FEATURES);
+    if (r->required_features & ~SVDAG_FEATURES_KNOWN)
+        return svdag_fail(e, SVDAG_ERR_UNSUPPORTED_FEATURE, "CONT-031",
+                          SVDAG_HDR_REQUIRED_FEATURES, "unknown required feature bits 0x%llx",
+                          (unsigned long long)(r->required_features & ~SVDAG_FEATURES_KNOWN));
+    if (!(r->required_features & SVDAG_FEATURE_GEOMETRY))
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
+                          "the geometry feature bit is not set");
+    r->have_header = 1;
+    return SVDAG_OK;
+}
+
+/* Position of a section type in the order of [DIR-010]. */
+static int order_rank(uint32_t type) {
+    switch (type) {
+    case SVDAG_SECTION_METADATA: return 0;
+    case SVDAG_SECTION_GEOMETRY_INFO: return 1;
+    case SVDAG_SECTION_PART_TABLE: return 2;
+    case SVDAG_SECTION_GEOMETRY_LEVEL: return 3;
+    default: return 4;
+    }
+}
+
+static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uint8_t *d,
+                                    svdag_error *e) {
+    uint64_t dir_size = (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
+    if (svdag_load64(h + SVDAG_HDR_DIRECTORY_CHECKSUM) != svdag_xxh64(d, (size_t)dir_size))
+        return svdag_fail(e, SVDAG_ERR_CHECKSUM, "CONT-013", SVDAG_HDR_DIRECTORY_CHECKSUM,
+                          "directory checksum mismatch");
+    r->sections = svdag_calloc(&r->allocator, r->section_count ? r->section_count : 1,
+                               sizeof *r->sections);
+    if (!r->sections) return SVDAG_ERR_OUT_OF_MEMORY;
+    uint64_t previous_end = SVDAG_HEADER_SIZE + dir_size;
+    int rank = 0, seen_geometry = 0, seen_parts = 0, seen_meta = 0;
+    uint32_t next_level = 0, next_stream = 0;
+    for (uint32_t i = 0; i < r->section_count; i++) {
+        const uint8_t *p = d + (size_t)i * SVDAG_DIR_ENTRY_SIZE;
+        uint64_t at = SVDAG_HEADER_SIZE + (uint64_t)i * SVDAG_DIR_ENTRY_SIZE;
+        svdag_section_info *s = &r->sections[i].info;
+        s->type = svdag_load32(p + SVDAG_DIR_TYPE);
+        s->flags = svdag_load32(p + SVDAG_DIR_FLAGS);
+        s->offset = svdag_load64(p + SVDAG_DIR_OFFSET);
+        s->stored_length = svdag_load64(p + SVDAG_DIR_STORED_LENGTH);
+        s->decoded_length = svdag_load64(p + SVDAG_DIR_DECODED_LENGTH);
+        s->codec = svdag_load32(p + SVDAG_DIR_CODEC);
+        s->param = svdag_load32(p + SVDAG_DIR_PARAM);
+        s->checksum = svdag_load64(p + SVDAG_DIR_CHECKSUM);
+        s->type_name = svdag_section_type_name(s->type);
+        if (s->flags & ~SVDAG_SECTION_FLAG_REQUIRED)
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-001", at + SVDAG_DIR_FLAGS,
+                              "section %u: reserved flag bits set", i);
+        bool known = type_known(s->type);
+        if (!known && (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
+            return svdag_fail(e, SVDAG_ERR_UNKNOWN_REQUIRED_SECTION, "DIR-006", at,
+                              "section %u: unknown required section type 0x%04x", i, s->type);
+        if (known && type_required(s->type) && !(s->flags & SVDAG_SECTION_FLAG_REQUIRED))
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-007", at + SVDAG_DIR_FLAGS,
+                              "section %u (%s) must be flagged required", i, s->type_name);
+        if (s->offset % SVDAG_SECTION_ALIGNMENT)
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-004", at + SVDAG_DIR_OFFSET,
+                              "section %u offset %llu is not a multiple of 64", i,
+                              (unsigned long long)s->offset);
+        if (s->offset < previous_end)
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-005", at + SVDAG_DIR_OFFSET,
+                              "section %u overlaps the previous section or the directory", i);
+        if (s->stored_length > r->file_size || s->offset > r->file_size - s->stored_length)
+            return svdag_fail(e, SVDAG_ERR_OUT_OF_BOUNDS, "CONT-004", at + SVDAG_DIR_OFFSET,
+                              "section %u (offset %llu, %llu bytes) extends past the file end "
+                              "%llu",
+                              i, (unsigned long long)s->offset,
+                              (unsigned long long)s->stored_length,
+                              (unsigned long long)r->file_size);
+        previous_end = s->offset + s->stored_length;
+        if (s->codec == SVDAG_CODEC_NONE && s->decoded_length != s->stored_length)
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-002", at + SVDAG_DIR_DECODED_LENGTH,
+                              "section %u: uncompressed but decoded length differs", i);
+        if (s->codec > SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
+            return svdag_fail(e, SVDAG_ERR_UNSUPPORTED_CODEC, "DIR-004", at + SVDAG_DIR_CODEC,
+                              "section %u: unknown codec %u", i, s->codec);
+        if (s->codec == SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED) &&
+            !(r->required_features & SVDAG_FEATURE_ZSTD))
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
+                              "section %u is zstd-compressed but the zstd feature bit is clear",
+                              i);
+        if (known && s->decoded_length > r->limits.max_decoded_section)
+            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001",
+                              at + SVDAG_DIR_DECODED_LENGTH,
+                              "section %u declares %llu decoded bytes, above the limit %llu", i,
+                              (unsigned long long)s->decoded_length,
+                              (unsigned long long)r->limits.max_decoded_section);
+        if (!known) continue; /* [DIR-006] skipped; may appear after the levels */
+        int k = order_rank(s->type);
+        if (k < rank || (k < 3 && k == rank && (k == 0 ? seen_meta : k == 1 ? seen_geometry
+                                                                            : seen_parts)))
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, k == rank ? "DIR-008" : "DIR-010", at,
+                              "section %u (%s) is out of order or repeated", i, s->type_name);
+        rank = k;
+        if (k == 0) seen_meta = 1;
+        if (k == 1) seen_geometry = 1;
+        if (k == 2) seen_parts = 1;
+        if (k >= 1 && !seen_geometry)
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at,
+                              "section %u (%s) comes before geometry-info", i, s->type_name);
+        if (k >= 3 && !seen_parts)
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at,
+                              "section %u (%s) comes before the part table", i, s->type_name);
+        if (s->type == SVDAG_SECTION_GEOMETRY_LEVEL) {
+            if (s->param != next_level)
+                return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at + SVDAG_DIR_PARAM,
+                                  "geometry level %u where level %u was expected", s->param,
+                                  next_level);
+            next_level++;
+        } else if (s->type == SVDAG_SECTION_ATTRIBUTE_RAW) {
+            if (s->param != next_stream)
+                return svdag_fail(e, SVDAG_ERR_MALFORMED, "RAW-004", at + SVDAG_DIR_PARAM,
+                                  "attribute stream %u where %u was expected", s->param,
+                                  next_stream);
+            next_stream++;
+        } else if (s->param != 0) {
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-008", at + SVDAG_DIR_PARAM,
+                              "section %u (%s) has param %u, expected 0", i, s->type_name,
+                              s->param);
+        }
+    }
+    if (!seen_geometry || !seen_parts)
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", SVDAG_HEADER_SIZE,
+                          "the file has no %s section", seen_geometry ? "part-table"
+                                                                      : "geometry-info");
+    r->stream_count = next_stream;
+    return SVDAG_OK;
+}
+
+/* Verifies, decodes and interprets one section. stored points at its
+ * stored bytes; copy requests a private copy (streaming). */
+static svdag_result process_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
+                                    int copy, svdag_error *e) {
+    reader_section *rs = &r->sections[index];
+    const svdag_section_info *s = &rs->info;
+    rs->processed = 1;
+    if (!type_known(s->type) || s->codec > SVDAG_CODEC_ZSTD) return SVDAG_OK; /* [DIR-004/006] */
+    if (!r->skip_checksums && svdag_xxh64(stored, (size_t)s->stored_length) != s->checksum)
+        return svdag_fail(e, SVDAG_ERR_CHECKSUM, "DIR-005", s->offset,
+                          "section %u (%s) checksum mismatch", index, s->type_name);
+    if (s->codec == SVDAG_CODEC_ZSTD) {
+        /* [DIR-003] exactly one frame of exactly decoded_length bytes. */
+        size_t frame = ZSTD_findFrameCompressedSize(stored, (size_t)s->stored_length);
+        unsigned long long content = ZSTD_getFrameContentSize(stored, (size_t)s->stored_length);
+        if (ZSTD_isError(frame) || frame != s->stored_length ||
+            (content != ZSTD_CONTENTSIZE_UNKNOWN && content != s->decoded_length))
+            return svdag_fail(e, SVDAG_ERR_CODEC, "DIR-003", s->offset,
+                              "section %u (%s): not one zstd frame of %llu bytes", index,
+                              s->type_name, (unsigned long long)s->decoded_length);
+        if (!reserve_memory(r, s->decoded_length))
+            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", s->offset,
+                              "decoding section %u would exceed the memory limit", index);
+        rs->owned_size = (size_t)s->decoded_length;
+        rs->owned = svdag_alloc(&r->allocator, rs->owned_size);
+        if (!rs->owned) return SVDAG_ERR_OUT_OF_MEMORY;
+        size_t n = ZSTD_decompress(rs->owned, rs->owned_size, stored, (size_t)s->stored_length);
+        if (ZSTD_isError(n) || n != s->decoded_length)
+            return svdag_fail(e, SVDAG_ERR_CODEC, "DIR-003", s->offset,
+                              "section %u (%s) fails to decode: %s", index, s->type_name,
+                              ZSTD_isError(n) ? ZSTD_getErrorName(n) : "wrong size");
+        rs->data = rs->owned;
+    } else if (copy) {
+        if (!reserve_memory(r, s->stored_length))
+            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", s->offset,
+                              "section %u would exceed the memory limit", index);
+        rs->owned_size = (size_t)s->stored_length;
+        rs->owned = svdag_alloc(&r->allocator, rs->owned_size);
+        if (!rs->owned) return SVDAG_ERR_OUT_OF_MEMORY;
+        memcpy(rs->owned, stored, rs->owned_size);
+        rs->data = rs->owned;
+    } else {
+        rs->data = stored;
+    }
+    switch (s->type) {
+    case SVDAG_SECTION_METADATA: return svdag_parse_metadata(r, rs, e);
+    case SVDAG_SECTION_GEOMETRY_INFO: return svdag_check_geometry_info(r, rs, e);
+    case SVDAG_SECTION_PART_TABLE: return svdag_check_part_table(r, rs, e);
+    case SVDAG_SECTION_GEOMETRY_LEVEL: return svdag_check_level(r, rs, e);
+    case SVDAG_SECTION_ATTRIBUTE_RAW: return svdag_check_raw_stream(r, rs, e);
+    }
+    return SVDAG_OK;
+}
+
+/* Checks that need the whole file. */
+static svdag_result finish_file(svdag_reader *r, svdag_error *e) {
+    if (r->levels_ready != r->level_count)
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "GEOM-001", SVDAG_HEADER_SIZE,
+                          "%u geometry level sections for %u levels", r->levels_ready,
+                          r->level_count);
+    svdag_result res = svdag_check_counters(r, e);
+    if (res) return res;
+    r->complete = 1;
+    return SVDAG_OK;
+}
+
+static svdag_result open_complete(svdag_reader *r, const uint8_t *data, size_t size,
+                                  svdag_error *e) {
+    if (size == 0)
+        return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", 0, "the file is empty");
+    svdag_result res = check_identifier(data, size, e);
+    if (res) return res;
+    if (size < SVDAG_HEADER_SIZE)
+        return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", size,
+                          "file ends after %zu bytes, inside the header", size);
+    res = parse_header(r, data, e);
+    if (res) return res;
+    if (size < r->file_size)
+        return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", size,
+                          "file has %zu bytes, the header declares %llu", size,
+                          (unsigned long long)r->file_size);
+    if (size > r->file_size)
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-007", r->file_size,
+                          "file has %zu bytes, %llu more than the header declares", size,
+                          (unsigned long long)(size - r->file_size));
+    r->base = data;
+    r->received = size;
+    res = parse_directory(r, data, data + SVDAG_HEADER_SIZE, e);
+    for (uint32_t i = 0; i < r->section_count && !res; i++)
+        res = process_section(r, i, data + r->sections[i].info.offset, 0, e);
+    r->next_section = r->section_count;
+    if (!res) res = finish_file(r, e);
+    return res;
+}
+
+svdag_result svdag_reader_open_memory(const void *data, size_t size,
+                                      const svdag_read_options *options,
+                                      svdag_reader **out_reader, svdag_error *out_error) {
+    if (!out_reader || (!data && size))
+        return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
+                          "no data or output");
+    *out_reader = NULL;
+    svdag_reader *r;
+    svdag_result res = reader_new(options, &r);
+    if (res) return svdag_fail(out_error, res, NULL, UINT64_MAX, "out of memory");
+    res = open_complete(r, data, size, out_error);
+    if (res) {
+        svdag_reader_close(r);
+        return res;
+    }
+    *out_reader = r;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_reader_open_file(const char *path, const svdag_read_options *options,
+                                    svdag_reader **out_reader, svdag_error *out_error) {
+    if (!path || !out_reader)
+        return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX, "no path");
+    *out_reader = NULL;
+    svdag_reader *r;
+    svdag_result res = reader_new(options, &r);
+    if (res) return svdag_fail(out_error, res, NULL, UINT64_MAX, "out of memory");
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        res = svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot open %s: %s", path,
+                         strerror(errno));
+        svdag_reader_close(r);
+        return res;
+    }
+    struct stat st;
+    if (fstat(fileno(f), &st) != 0 || st.st_size < 0) {
+        res = svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot stat %s", path);
+        goto done;
+    }
+    /* The file size bounds the allocation [LIM-001]. */
+    if ((uint64_t)st.st_size > r->limits.max_file_size || (uint64_t)st.st_size > SIZE_MAX) {
+        res = svdag_fail(out_error, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", UINT64_MAX,
+                         "%s is larger than the file size limit", path);
+        goto done;
+    }
+    r->file_copy_size = (size_t)st.st_size;
+    r->file_copy = svdag_alloc(&r->allocator, r->file_copy_size);
+    if (!r->file_copy) {
+        res = svdag_fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
+        goto done;
+    }
+    if (r->file_copy_size && fread(r->file_copy, 1, r->file_copy_size, f) != r->file_copy_size) {
+        res = svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot read %s", path);
+        goto done;
+    }
+    res = open_complete(r, r->file_copy, r->file_copy_size, out_error);
+done:
+    fclose(f);
+    if (res) {
+        svdag_reader_close(r);
+        return res;
+    }
+    *out_reader = r;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_reader_open_mmap(const char *path, const svdag_read_options *options,
+                                    svdag_reader **out_reader, svdag_error *out_error) {
+    if (!path || !out_reader)
+        return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX, "no path");
+    *out_reader = NULL;
+    svdag_reader *r;
+    svdag_result res = reader_new(options, &r);
+    if (res) return svdag_fail(out_error, res, NULL, UINT64_MAX, "out of memory");
+    int fd = open(path, O_RDONLY);
+    if (fd < 0) {
+        res = svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot open %s: %s", path,
+                         strerror(errno));
+        svdag_reader_close(r);
+        return res;
+    }
+    struct stat st;
+    if (fstat(fd, &st) != 0 || st.st_size < 0) {
+        close(fd);
+        svdag_reader_close(r);
+        return svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot stat %s", path);
+    }
+    size_t size = (size_t)st.st_size;
+    const uint8_t *data = (const uint8_t *)"";
+    if (size > 0) {
+        void *m = mmap(NULL, size, PROT_READ, MAP_PRIVATE, fd, 0);
+        if (m == MAP_FAILED) {
+            close(fd);
+            svdag_reader_close(r);
+            return svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot map %s: %s",
+                              path, strerror(errno));
+        }
+        r->map = m;
+        r->map_size = size;
+        data = m;
+    }
+    close(fd);
+    res = open_complete(r, data, size, out_error);
+    if (res) {
+        svdag_reader_close(r);
+        return res;
+    }
+    *out_reader = r;
+    return SVDAG_OK;
+}
+
+/* ---- streaming ----------------------------------------------------- */
+
+svdag_result svdag_reader_open_prefix(const svdag_read_options *options,
+                                      svdag_reader **out_reader) {
+    if (!out_reader) return SVDAG_ERR_INVALID_ARGUMENT;
+    *out_reader = NULL;
+    svdag_reader *r;
+    svdag_result res = reader_new(options, &r);
+    if (res) return res;
+    r->streaming = 1;
+    *out_reader = r;
+    return SVDAG_OK;
+}
+
+/* Drops pending bytes before file offset keep_from. */
+static void consume_pending(svdag_reader *r, uint64_t keep_from) {
+    if (keep_from <= r->pending_offset) return;
+    uint64_t drop = keep_from - r->pending_offset;
+    if (drop > r->pending_length) drop = r->pending_length;
+    memmove(r->pending, r->pending + drop, r->pending_length - (size_t)drop);
+    r->pending_length -= (size_t)drop;
+    r->pending_offset += drop;
+}
+
+static svdag_result stream_progress(svdag_reader *r, svdag_error *e) {
+    if (!r->have_header) {
+        if (r->pending_length == 0) return SVDAG_OK;
+        size_t n = r->pending_length;
+        svdag_result res = check_identifier(r->pending, n, e);
+        if (res && res != SVDAG_ERR_TRUNCATED) return res;
+        if (n < SVDAG_HEADER_SIZE) return SVDAG_OK;
+        res = parse_header(r, r->pending, e);
+        if (res) return res;
+    }
+    if (!r->sections) {
+        uint64_t dir_end = SVDAG_HEADER_SIZE + (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
+        if (r->received < dir_end) return SVDAG_OK;
+        svdag_result res = parse_directory(r, r->pending, r->pending + SVDAG_HEADER_SIZE, e);
+        if (res) return res;
+    }
+    while (r->next_section < r->section_count) {
+        const svdag_section_info *s = &r->sections[r->next_section].info;
+        if (r->received < s->offset + s->stored_length) break;
+        svdag_result res = process_section(
+            r, r->next_section, r->pending + (size_t)(s->offset - r->pending_offset), 1, e);
+        if (res) return res;
+        r->next_section++;
+        consume_pending(r, s->offset + s->stored_length);
+    }
+    if (r->received > r->file_size)
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-007", r->file_size,
+                          "data continues past the declared file size %llu",
+                          (unsigned long long)r->file_size);
+    if (r->next_section == r->section_count && r->received == r->file_size) {
+        consume_pending(r, r->file_size);
+        return finish_file(r, e);
+    }
+    return SVDAG_OK;
+}
+
+svdag_result svdag_reader_append(svdag_reader *r, const void *bytes, size_t size,
+                                 svdag_error *out_error) {
+    if (!r || !r->streaming || (size && !bytes))
+        return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
+                          "not a streaming reader");
+    if (r->complete) {
+        if (size == 0) return SVDAG_OK;
+        return svdag_fail(out_error, SVDAG_ERR_MALFORMED, "CONT-007", r->file_size,
+                          "data continues past the declared file size");
+    }
+    if (r->have_header && size > r->file_size - r->received + 1) {
+        /* Accept one byte too many so stream_progress reports it as such. */
+        size = (size_t)(r->file_size - r->received + 1);
+    }
+    if (!svdag_grow(&r->allocator, (void **)&r->pending, &r->pending_capacity,
+                    r->pending_length + size, 1))
+        return svdag_fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
+    memcpy(r->pending + r->pending_length, bytes, size);
+    r->pending_length += size;
+    r->received += size;
+    return stream_progress(r, out_error);
+}
+
+uint32_t svdag_reader_available_levels(const svdag_reader *r) { return r ? r->levels_ready : 0; }
+
+int svdag_reader_is_complete(const svdag_reader *r) { return r && r->complete; }
+
+void svdag_reader_close(svdag_reader *r) {
+    if (!r) return;
+    svdag_allocator a = r->allocator;
+    for (uint32_t i = 0; r->sections && i < r->section_count; i++)
+        svdag_free(&a, r->sections[i].owned, r->sections[i].owned_size);
+    svdag_free(&a, r->sections, (r->section_count ? r->section_count : 1) * sizeof *r->sections);
+    if (r->levels) {
+        for (uint32_t l = 0; l < r->level_count; l++)
+            svdag_free(&a, r->levels[l].starts, r->levels[l].starts_words * 8);
+        svdag_free(&a, r->levels, r->level_count * sizeof *r->levels);
+    }
+    svdag_free(&a, r->parts, r->part_count * sizeof *r->parts);
+    svdag_free(&a, r->meta, r->meta_count * sizeof *r->meta);
+    svdag_free(&a, r->streams, (r->stream_count ? r->stream_count : 1) * sizeof *r->streams);
+    svdag_free(&a, r->pending, r->pending_capacity);
+    svdag_free(&a, r->file_copy, r->file_copy_size);
+    if (r->map) munmap(r->map, r->map_size);
+    svdag_free(&a, r, sizeof *r);
+}
+
+/* ---- accessors ------------------------------------------------------ */
+
+svdag_result svdag_reader_info(const svdag_reader *r, svdag_info *out) {
+    if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (!r->have_geometry) return SVDAG_ERR_NOT_AVAILABLE;
+    memset(out, 0, sizeof *out);
+    out->version_major = r->version_major;
+    out->version_minor = r->version_minor;
+    out->file_size = r->file_size;
+    out->depth = r->depth;
+    out->level_count = r->level_count;
+    out->counters = r->counters;
+    out->attribute_mode = r->attribute_mode;
+    out->voxel_count = r->voxel_count;
+    out->attribute_count = r->attribute_count;
+    memcpy(out->origin, r->origin, sizeof out->origin);
+    out->part_count = r->parts ? r->part_count : 0;
+    out->section_count = r->section_count;
+    out->attribute_stream_count = r->stream_count;
+    out->required_features = r->required_features;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_reader_section(const svdag_reader *r, uint32_t index,
+                                  svdag_section_info *out) {
+    if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (!r->sections) return SVDAG_ERR_NOT_AVAILABLE;
+    if (index >= r->section_count) return SVDAG_ERR_NOT_FOUND;
+    *out = r->sections[index].info;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_reader_level(const svdag_reader *r, uint32_t level, svdag_level_info *out) {
+    if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (!r->levels || level >= r->level_count) return SVDAG_ERR_NOT_FOUND;
+    if (level >= r->levels_ready) return SVDAG_ERR_NOT_AVAILABLE;
+    const reader_level *lv = &r->levels[level];
+    out->node_count = lv->node_count;
+    out->word_count = level + 1 == r->level_count ? 2 * lv->item_count : lv->item_count;
+    out->overflow_count = lv->overflow_count;
+    out->bytes = lv->bytes;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_reader_part(const svdag_reader *r, uint32_t part, svdag_part_info *out) {
+    if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (!r->parts) return SVDAG_ERR_NOT_AVAILABLE;
+    if (part >= r->part_count) return SVDAG_ERR_NOT_FOUND;
+    *out = r->parts[part].info;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_reader_attribute_stream(const svdag_reader *r, uint32_t stream,
+                                           svdag_attribute_stream_info *out) {
+    if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
+    if (!r->streams || !r->streams[stream].info.data) return SVDAG_ERR_NOT_AVAILABLE;
+    *out = r->streams[stream].info;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_reader_attribute(const svdag_reader *r, uint32_t stream, uint64_t index,
+                                    void *out, size_t size) {
+    if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
+    if (!r->streams || !r->streams[stream].info.data) return SVDAG_ERR_NOT_AVAILABLE;
+    const svdag_attribute_stream_info *s = &r->streams[stream].info;
+    if (size < s->element_size) return SVDAG_ERR_INVALID_ARGUMENT;
+    /* [ATTR-001] indices are checked before they address data. */
+    if (index >= s->element_count) return SVDAG_ERR_OUT_OF_BOUNDS;
+    memcpy(out, (const uint8_t *)s->data + index * s->element_size, s->element_size);
+    return SVDAG_OK;
+}

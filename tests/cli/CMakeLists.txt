@@ -1,0 +1,43 @@
+# Command-line tests of the svdag tool, driven by cli_test.sh (bash). Each
+# case builds, extracts, inspects or breaks files in its own folder under
+# the build tree. Exit code 77 means skipped (missing python3 or data).
+if(NOT TARGET svdag_tool)
+  return()
+endif()
+
+find_program(SVDAG_BASH bash REQUIRED)
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  set(SVDAG_CLI_PYTHON ${Python3_EXECUTABLE})
+else()
+  set(SVDAG_CLI_PYTHON python3)
+endif()
+
+set(SVDAG_CLI_TEST ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh)
+set(SVDAG_CLI_CASES
+  text_roundtrip     # build from text, extract back exactly, per option set
+  binary_roundtrip   # .svpts in and out
+  info_validate      # info and validate, text and json
+  bad_inputs         # exit codes and messages for broken command lines and files
+)
+foreach(case IN LISTS SVDAG_CLI_CASES)
+  add_test(NAME cli_${case}
+    COMMAND ${SVDAG_BASH} ${SVDAG_CLI_TEST} ${case} $<TARGET_FILE:svdag_tool>
+            ${CMAKE_CURRENT_BINARY_DIR}/work/${case})
+  set_tests_properties(cli_${case} PROPERTIES
+    SKIP_RETURN_CODE 77
+    ENVIRONMENT "PYTHON=${SVDAG_CLI_PYTHON}")
+endforeach()
+
+# Every shared .vox model: build, validate, and extract exactly the voxels
+# and colors the importer gives (vox_dump prints those).
+if(TARGET svdag_vox)
+  add_executable(cli_vox_dump vox_dump.c)
+  target_compile_options(cli_vox_dump PRIVATE ${SVDAG_WARNINGS})
+  target_link_libraries(cli_vox_dump PRIVATE svdag_vox)
+  add_test(NAME cli_vox_build_matches_importer
+    COMMAND ${SVDAG_BASH} ${SVDAG_CLI_TEST} vox $<TARGET_FILE:svdag_tool>
+            ${CMAKE_CURRENT_BINARY_DIR}/work/vox $<TARGET_FILE:cli_vox_dump>
+            ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data/vox)
+  set_tests_properties(cli_vox_build_matches_importer PROPERTIES SKIP_RETURN_CODE 77)
+endif()

@@ -1,0 +1,408 @@
+#!/usr/bin/env bash
+# Command-line tests of the svdag tool. One CTest test per case:
+#   cli_test.sh CASE SVDAG WORKDIR [extra arguments of the case]
+# Exit 0 pass, 1 fail, 77 skip (SKIP_RETURN_CODE).
+set -u
+
+CASE=$1
+SVDAG=$2
+WORK=$3
+shift 3
+PYTHON=${PYTHON:-python3}
+export LC_ALL=C
+
+rm -rf "$WORK"
+mkdir -p "$WORK" || exit 1
+cd "$WORK" || exit 1
+
+FAILURES=0
+fail() {
+    echo "FAIL: $*" >&2
+    FAILURES=$((FAILURES + 1))
+}
+
+# run EXPECTED_EXIT NAME COMMAND...: stdout to NAME.out, stderr to NAME.err.
+run() {
+    local expected=$1 name=$2
+    shift 2
+    "$@" >"$name.out" 2>"$name.err"
+    local code=$?
+    if [ "$code" -ne "$expected" ]; then
+        fail "$name: '$*' exited $code, expected $expected; stderr:"
+        sed 's/^/    /' "$name.err" >&2
+        return 1
+    fi
+    return 0
+}
+
+expect_empty() {
+    [ -s "$1" ] && fail "$1 should be empty, holds: $(head -c 300 "$1")"
+    return 0
+}
+
+expect_grep() { # FILE PATTERN (fixed string)
+    grep -qF -- "$2" "$1" || fail "$1 lacks '$2'; holds: $(head -c 500 "$1")"
+}
+
+need_python() {
+    if ! "$PYTHON" -c 'import json' 2>/dev/null; then
+        echo "SKIP: $PYTHON is needed to parse the JSON output" >&2
+        exit 77
+    fi
+}
+
+# json_check FILE EXPRESSION: EXPRESSION (python, over `d`) must be true.
+json_check() {
+    "$PYTHON" -c '
+import json, sys
+d = json.load(open(sys.argv[1]))
+if not eval(sys.argv[2]):
+    sys.exit("false: " + sys.argv[2])' "$1" "$2" || fail "$1: $2"
+}
+
+# A deterministic point list with negative coordinates, duplicates (whose
+# last color must win), comments, blank lines and CR LF endings.
+make_points() { # FILE WITH_COLORS
+    awk -v colors="$2" 'BEGIN {
+        srand(12345)
+        print "# svdag cli test points"
+        print ""
+        for (i = 0; i < 3000; i++) {
+            x = int(rand() * 90) - 40; y = int(rand() * 37) - 3; z = int(rand() * 60)
+            if (i % 97 == 0) { x = 7; y = 8; z = 9 }   # repeated position
+            if (colors == 1)
+                printf "%d %d %d %d %d %d%s\n", x, y, z, int(rand() * 256), int(rand() * 256), i % 256, (i % 5 == 0 ? "\r" : "")
+            else
+                printf "%d\t%d  %d%s\n", x, y, z, (i % 7 == 0 ? "  # comment" : "")
+        }
+    }' >"$1"
+}
+
+# The unique voxels of a text point list, last color winning, sorted.
+expected_voxels() { # FILE
+    tr -d '\r' <"$1" | sed 's/#.*//' | awk 'NF > 0 {
+        key = $1 " " $2 " " $3
+        value[key] = (NF == 6 ? " " $4 " " $5 " " $6 : "")
+    } END { for (k in value) print k value[k] }' | sort
+}
+
+case_text_roundtrip() {
+    make_points colored.xyz 1
+    make_points plain.txt 0
+    expected_voxels colored.xyz >colored.expected
+    expected_voxels plain.txt >plain.expected
+    [ -s colored.expected ] || fail "no expected voxels"
+    for options in "" "--counters per-pointer" "--lod" "--zstd" "--zstd 3 --threads 2" \
+                   "--counters per-node --depth 12" "--resolution 1000"; do
+        tag=$(echo "x$options" | tr -c 'a-z0-9' '_')
+        # shellcheck disable=SC2086
+        run 0 "build$tag" "$SVDAG" build colored.xyz "c$tag.svdag" $options || continue
+        expect_empty "build$tag.out"
+        expect_grep "build$tag.err" "voxels"
+        run 0 "extract$tag" "$SVDAG" extract "c$tag.svdag" "c$tag.xyz" || continue
+        expect_empty "extract$tag.out"
+        sort "c$tag.xyz" >"c$tag.sorted"
+        cmp -s "c$tag.sorted" colored.expected ||
+            fail "options '$options': extracted colored voxels differ: $(diff "c$tag.sorted" colored.expected | head -5)"
+    done
+    run 0 build_plain "$SVDAG" build plain.txt plain.svdag --quiet
+    expect_empty build_plain.err
+    run 0 extract_plain "$SVDAG" extract plain.svdag - && sort extract_plain.out >plain.sorted
+    cmp -s plain.sorted plain.expected || fail "extracted plain voxels differ"
+    # geometry only: --counters none drops the colors (with a warning)
+    run 0 build_none "$SVDAG" build colored.xyz none.svdag --counters none
+    expect_grep build_none.err "colors dropped"
+    run 0 extract_none "$SVDAG" extract none.svdag - && sort extract_none.out >none.sorted
+    cut -d' ' -f1-3 colored.expected | sort >colored.geometry
+    cmp -s none.sorted colored.geometry || fail "--counters none geometry differs"
+    # --format xyz drops colors from a colored list; --format xyzrgb needs them
+    run 0 build_forced "$SVDAG" build colored.xyz forced.svdag --format xyz -q
+    run 4 extract_forced_rgb "$SVDAG" extract forced.svdag - --format xyzrgb
+    expect_empty extract_forced_rgb.out
+    run 0 extract_forced "$SVDAG" extract forced.svdag - && sort extract_forced.out >forced.sorted
+    cmp -s forced.sorted colored.geometry || fail "--format xyz build kept colors or lost voxels"
+    # grid coordinates are the input shifted by its bounding-box minimum
+    run 0 extract_grid "$SVDAG" extract c_x.svdag - --grid --format xyz
+    min=$(cut -d' ' -f1-3 colored.expected | awk 'NR == 1 { mx = $1; my = $2; mz = $3 }
+        { if ($1 < mx) mx = $1; if ($2 < my) my = $2; if ($3 < mz) mz = $3 }
+        END { print mx, my, mz }')
+    read -r mx my mz <<<"$min"
+    awk -v mx="$mx" -v my="$my" -v mz="$mz" '{ print $1 - mx, $2 - my, $3 - mz }' \
+        colored.geometry | sort >grid.expected
+    sort extract_grid.out >grid.sorted
+    cmp -s grid.sorted grid.expected || fail "--grid coordinates are not the shifted input"
+}
+
+case_binary_roundtrip() {
+    need_python
+    # Written by an independent encoder: the format as POINTLISTS.md states it.
+    "$PYTHON" - <<'EOF' || fail "cannot write the .svpts input"
+import struct, random
+random.seed(7)
+points = [(random.randint(-500, 500), random.randint(-2**31, -2**31 + 300), random.randint(0, 700),
+           random.randint(0, 255), random.randint(0, 255), random.randint(0, 255)) for _ in range(2000)]
+with open("in.svpts", "wb") as f:
+    f.write(b"SVPTS\0\0\1" + struct.pack("<IIQ", 1, 0, len(points)))
+    for p in points:
+        f.write(struct.pack("<iiiBBB", *p))
+last = {}
+for p in points:
+    last[p[:3]] = p[3:]
+with open("in.expected", "w") as f:
+    for k, v in last.items():
+        f.write("%d %d %d %d %d %d\n" % (k + v))
+geometry = [p[:3] for p in points[:500]]
+with open("geometry.svpts", "wb") as f:
+    f.write(b"SVPTS\0\0\1" + struct.pack("<IIQ", 0, 0, len(geometry)))
+    for p in geometry:
+        f.write(struct.pack("<iii", *p))
+with open("geometry.expected", "w") as f:
+    for k in set(geometry):
+        f.write("%d %d %d\n" % k)
+EOF
+    sort -o in.expected in.expected
+    sort -o geometry.expected geometry.expected
+    run 0 build "$SVDAG" build in.svpts in.svdag -q || return
+    run 0 extract_text "$SVDAG" extract in.svdag - && sort extract_text.out >text.sorted
+    cmp -s text.sorted in.expected || fail "binary input: extracted voxels differ"
+    # .svdag -> .svpts -> .svdag -> text must be the identity
+    run 0 extract_bin "$SVDAG" extract in.svdag out.svpts || return
+    "$PYTHON" - <<'EOF' || fail "out.svpts header or size is wrong"
+import struct, os
+data = open("out.svpts", "rb").read()
+assert data[:8] == b"SVPTS\0\0\1", data[:8]
+flags, reserved, count = struct.unpack("<IIQ", data[8:24])
+assert flags == 1 and reserved == 0, (flags, reserved)
+assert len(data) == 24 + 15 * count, (len(data), count)
+assert count == sum(1 for _ in open("in.expected")), count
+EOF
+    run 0 rebuild "$SVDAG" build out.svpts again.svdag -q || return
+    run 0 extract_again "$SVDAG" extract again.svdag again.txt && sort again.txt >again.sorted
+    cmp -s again.sorted in.expected || fail "svpts round trip differs"
+    # without colors
+    run 0 build_geometry "$SVDAG" build geometry.svpts geometry.svdag -q || return
+    run 0 extract_geometry "$SVDAG" extract geometry.svdag geometry_out.svpts || return
+    "$PYTHON" -c '
+import struct
+d = open("geometry_out.svpts", "rb").read()
+flags, _, n = struct.unpack("<IIQ", d[8:24])
+assert flags == 0 and len(d) == 24 + 12 * n
+pts = sorted("%d %d %d" % struct.unpack_from("<iii", d, 24 + 12 * i) for i in range(n))
+exp = sorted(l.strip() for l in open("geometry.expected"))
+assert pts == exp, "points differ"' || fail "geometry-only svpts round trip differs"
+}
+
+case_info_validate() {
+    need_python
+    make_points colored.xyz 1
+    unique=$(expected_voxels colored.xyz | wc -l)
+    run 0 build "$SVDAG" build colored.xyz "a b.svdag" -q || return
+    run 0 info_text "$SVDAG" info "a b.svdag"
+    for field in "format version: 1.0" "depth: 7" "counter mode: per-node" "voxels: $unique" \
+                 "geometry-info" "geometry-level" "part-table" "svdag.generator" \
+                 "svdag.source: colored.xyz" "bits per voxel:" "leaf level" "color-srgb"; do
+        expect_grep info_text.out "$field"
+    done
+    expect_empty info_text.err
+    run 0 info_json "$SVDAG" info "a b.svdag" --format json
+    "$PYTHON" -m json.tool info_json.out >/dev/null || fail "info json does not parse"
+    json_check info_json.out "d['file'] == 'a b.svdag' and d['version'] == {'major': 1, 'minor': 0}"
+    json_check info_json.out "d['file_size'] == $(stat -c %s "a b.svdag")"
+    json_check info_json.out "d['geometry']['depth'] == 7 and d['geometry']['voxel_count'] == $unique"
+    json_check info_json.out "d['geometry']['counter_mode'] == 'per-node' and d['geometry']['attribute_mode'] == 'leaf'"
+    json_check info_json.out "len(d['levels']) == 6 and d['levels'][-1]['leaf']"
+    json_check info_json.out "d['levels'][0]['nodes'] == 1 and all(l['bytes'] > 0 for l in d['levels'])"
+    json_check info_json.out "len(d['parts']) == 1 and d['parts'][0]['voxel_count'] == $unique"
+    json_check info_json.out "d['attribute_streams'][0]['channel_count'] == 3 and d['attribute_streams'][0]['element_count'] == $unique"
+    json_check info_json.out "d['metadata']['svdag.source'] == 'colored.xyz' and d['metadata']['svdag.generator'].startswith('svdag ')"
+    json_check info_json.out "'svdag.origin' in d['metadata'] or d['geometry']['origin'] != [0, 0, 0]"
+    json_check info_json.out "abs(d['bits_per_voxel'] - 8.0 * d['file_size'] / $unique) < 1e-3"
+    json_check info_json.out "0 < d['dag_bits_per_voxel'] < d['bits_per_voxel']"
+    json_check info_json.out "[s['type_name'] for s in d['sections']].count('geometry-level') == 6"
+    json_check info_json.out "all(s['offset'] % 64 == 0 for s in d['sections'])"
+    run 0 info_zstd_build "$SVDAG" build colored.xyz z.svdag --zstd -q
+    run 0 info_zstd "$SVDAG" info z.svdag --format=json
+    json_check info_zstd.out "'zstd' in d['required_features']['names'] and any(s['codec'] == 'zstd' for s in d['sections'])"
+
+    run 0 validate_text "$SVDAG" validate "a b.svdag" z.svdag
+    expect_grep validate_text.out "a b.svdag: valid"
+    expect_grep validate_text.out "z.svdag: valid"
+    expect_empty validate_text.err
+    head -c 100 /dev/urandom >garbage.svdag
+    run 3 validate_mixed "$SVDAG" validate "a b.svdag" garbage.svdag --format json
+    "$PYTHON" -m json.tool validate_mixed.out >/dev/null || fail "validate json does not parse"
+    json_check validate_mixed.out "len(d) == 2 and d[0]['valid'] and not d[1]['valid']"
+    json_check validate_mixed.out "d[0]['file'] == 'a b.svdag' and d[0]['result_code'] == 0 and d[0]['rule'] is None"
+    json_check validate_mixed.out "set(d[1]) == {'file', 'valid', 'result', 'result_code', 'rule', 'offset', 'message'}"
+    json_check validate_mixed.out "d[1]['result_code'] != 0 and isinstance(d[1]['result'], str)"
+}
+
+case_bad_inputs() {
+    need_python
+    make_points good.xyz 1
+    run 0 build "$SVDAG" build good.xyz good.svdag -q || return
+
+    # usage errors: exit 1, a message on stderr, nothing on stdout
+    run 1 no_command "$SVDAG"
+    run 1 unknown_command "$SVDAG" frobnicate
+    run 1 info_no_file "$SVDAG" info
+    run 1 info_unknown_option "$SVDAG" info good.svdag --bogus
+    run 1 info_bad_format "$SVDAG" info good.svdag --format yaml
+    run 1 build_one_arg "$SVDAG" build good.xyz
+    run 1 build_bad_depth "$SVDAG" build good.xyz x.svdag --depth 99
+    run 1 build_bad_counters "$SVDAG" build good.xyz x.svdag --counters sometimes
+    run 1 build_lod_without_counters "$SVDAG" build good.xyz x.svdag --lod --counters none
+    run 1 build_unknown_extension "$SVDAG" build good.svdag x.svdag
+    run 1 build_depth_and_resolution "$SVDAG" build good.xyz x.svdag --depth 8 --resolution 256
+    run 1 extract_bad_part "$SVDAG" extract good.svdag - --part 5
+    run 1 validate_no_file "$SVDAG" validate
+    for name in no_command unknown_command info_no_file build_bad_depth extract_bad_part; do
+        expect_empty "$name.out"
+        [ -s "$name.err" ] || fail "$name: no message on stderr"
+    done
+    [ -e x.svdag ] && fail "a failed build left x.svdag behind"
+    run 0 help "$SVDAG" --help
+    expect_grep help.out "exit codes"
+    run 0 build_help "$SVDAG" build --help
+    expect_grep build_help.out "usage: svdag build"
+    run 0 version "$SVDAG" --version
+    expect_grep version.out "svdag "
+
+    # missing files: I/O error, exit 2
+    run 2 info_missing "$SVDAG" info does-not-exist.svdag
+    expect_grep info_missing.err "svdag info: does-not-exist.svdag:"
+    run 2 validate_missing "$SVDAG" validate does-not-exist.svdag
+    run 2 extract_missing "$SVDAG" extract does-not-exist.svdag out.xyz
+    run 2 build_missing "$SVDAG" build does-not-exist.xyz out.svdag
+    [ -e out.svdag ] && fail "a failed build created out.svdag"
+
+    # garbage, truncated and damaged files: invalid, exit 3
+    printf 'this is not a voxel file at all\n' >garbage.svdag
+    run 3 info_garbage "$SVDAG" info garbage.svdag
+    expect_empty info_garbage.out
+    expect_grep info_garbage.err "svdag info: garbage.svdag: "
+    run 3 validate_garbage "$SVDAG" validate garbage.svdag
+    expect_grep validate_garbage.out "garbage.svdag: invalid: "
+    : >empty.svdag
+    run 3 validate_empty "$SVDAG" validate empty.svdag
+    size=$(stat -c %s good.svdag)
+    head -c $((size / 2)) good.svdag >truncated.svdag
+    run 3 validate_truncated "$SVDAG" validate truncated.svdag
+    expect_grep validate_truncated.out "truncated.svdag: invalid: "
+    run 3 extract_truncated "$SVDAG" extract truncated.svdag t.xyz
+    [ -e t.xyz ] && fail "extract of an invalid file created t.xyz"
+    # flip one byte in the last section: a section checksum catches it
+    "$PYTHON" -c '
+import sys
+d = bytearray(open("good.svdag", "rb").read())
+d[-1] ^= 0x40
+open("damaged.svdag", "wb").write(d)'
+    run 3 validate_damaged "$SVDAG" validate damaged.svdag --format json
+    json_check validate_damaged.out "not d[0]['valid'] and d[0]['rule'] is not None and d[0]['offset'] is not None"
+    run 3 validate_damaged_text "$SVDAG" validate damaged.svdag
+    grep -qE '^damaged.svdag: invalid: .+ \[[A-Z]+-[0-9]+\]( at byte [0-9]+)?' validate_damaged_text.out ||
+        fail "damaged file line lacks a rule id: $(cat validate_damaged_text.out)"
+    # CR LF translation of the identifier is reported as transfer damage
+    "$PYTHON" -c '
+d = open("good.svdag", "rb").read()
+open("crlf.svdag", "wb").write(d[:6] + b"\r\r\n" + d[8:])'
+    run 3 validate_crlf "$SVDAG" validate crlf.svdag
+
+    # malformed point lists: the message names the line, exit 3
+    printf '1 2 3\n# fine\n\n4 5 x\n' >bad_token.xyz
+    run 3 bad_token "$SVDAG" build bad_token.xyz x.svdag
+    expect_grep bad_token.err "line 4"
+    expect_grep bad_token.err "svdag build: bad_token.xyz: "
+    printf '1 2 3\n4 5\n' >two_numbers.xyz
+    run 3 two_numbers "$SVDAG" build two_numbers.xyz x.svdag
+    expect_grep two_numbers.err "line 2"
+    printf '1 2 3 10 20 30\n1 2 4 10 20 300\n' >bad_color.xyz
+    run 3 bad_color "$SVDAG" build bad_color.xyz x.svdag
+    expect_grep bad_color.err "line 2"
+    printf '1 2 3 10 20 30\n\n\n1 2 4\n' >mixed.xyz
+    run 3 mixed "$SVDAG" build mixed.xyz x.svdag
+    expect_grep mixed.err "line 4"
+    printf '1 2 3\n1 2 99999999999\n' >big.xyz
+    run 3 big "$SVDAG" build big.xyz x.svdag
+    expect_grep big.err "line 2"
+    printf '1 2 3\n4 5 6\n1 2 3 4 5 6 7\n' >seven.xyz
+    run 3 seven "$SVDAG" build seven.xyz x.svdag
+    expect_grep seven.err "line 3"
+    printf '1 2 3\n4 5 6\n' >rgb_required.xyz
+    run 3 rgb_required "$SVDAG" build rgb_required.xyz x.svdag --format xyzrgb
+    expect_grep rgb_required.err "line 1"
+    [ -e x.svdag ] && fail "a failed build created x.svdag"
+    # coordinates that do not fit: runtime error
+    printf '0 0 0\n2000000 0 0\n' >wide.xyz
+    run 0 wide_default "$SVDAG" build wide.xyz wide.svdag -q
+    run 4 wide_depth "$SVDAG" build wide.xyz x.svdag --depth 10
+    printf '%s 0 0\n%s 0 0\n' -2147483648 2147483647 >too_wide.xyz
+    run 4 too_wide "$SVDAG" build too_wide.xyz x.svdag
+
+    # binary point lists whose header lies
+    "$PYTHON" - <<'EOF'
+import struct
+hdr = lambda flags, res, n: b"SVPTS\0\0\1" + struct.pack("<IIQ", flags, res, n)
+open("huge_count.svpts", "wb").write(hdr(0, 0, 2**62) + b"\0" * 24)
+open("short.svpts", "wb").write(hdr(1, 0, 3) + b"\0" * 30)
+open("trailing.svpts", "wb").write(hdr(0, 0, 1) + b"\0" * 13)
+open("bad_magic.svpts", "wb").write(b"SVPTS\0\0\2" + struct.pack("<IIQ", 0, 0, 0))
+open("bad_flags.svpts", "wb").write(hdr(6, 0, 0))
+open("bad_reserved.svpts", "wb").write(hdr(0, 1, 0))
+open("tiny.svpts", "wb").write(b"SVPTS\0")
+EOF
+    for f in huge_count short trailing bad_magic bad_flags bad_reserved tiny; do
+        run 3 "svpts_$f" "$SVDAG" build "$f.svpts" x.svdag
+        expect_grep "svpts_$f.err" "svdag build: $f.svpts: "
+    done
+    expect_grep svpts_huge_count.err "count"
+    [ -e x.svdag ] && fail "a failed build created x.svdag"
+    return 0
+}
+
+case_vox() {
+    VOX_DUMP=$1
+    DATA=$2
+    if [ ! -d "$DATA" ] || ! ls "$DATA"/*.vox >/dev/null 2>&1; then
+        echo "SKIP: no .vox test data in $DATA (../shared/data/vox)" >&2
+        exit 77
+    fi
+    for vox in "$DATA"/*.vox; do
+        name=$(basename "$vox" .vox)
+        run 0 "dump_$name" "$VOX_DUMP" "$vox" || continue
+        sort "dump_$name.out" >"$name.expected"
+        run 0 "dump_world_$name" "$VOX_DUMP" "$vox" --world || continue
+        sort "dump_world_$name.out" >"$name.world"
+        run 0 "build_$name" "$SVDAG" build "$vox" "$name.svdag" -q || continue
+        run 0 "validate_$name" "$SVDAG" validate "$name.svdag" || continue
+        expect_grep "validate_$name.out" "$name.svdag: valid"
+        run 0 "extract_$name" "$SVDAG" extract "$name.svdag" "$name.xyz" --grid --format xyzrgb ||
+            continue
+        sort "$name.xyz" >"$name.sorted"
+        cmp -s "$name.sorted" "$name.expected" ||
+            fail "$name: voxels or colors differ from the importer ($(wc -l <"$name.sorted") vs $(wc -l <"$name.expected") lines): $(diff "$name.sorted" "$name.expected" | head -4)"
+        run 0 "extract_world_$name" "$SVDAG" extract "$name.svdag" - --format xyzrgb || continue
+        sort "extract_world_$name.out" >"$name.world.sorted"
+        cmp -s "$name.world.sorted" "$name.world" ||
+            fail "$name: index-space coordinates differ from the importer's"
+        echo "ok: $name ($(wc -l <"$name.expected") voxels)"
+    done
+}
+
+case "$CASE" in
+text_roundtrip) case_text_roundtrip ;;
+binary_roundtrip) case_binary_roundtrip ;;
+info_validate) case_info_validate ;;
+bad_inputs) case_bad_inputs ;;
+vox) case_vox "$@" ;;
+*)
+    echo "unknown case $CASE" >&2
+    exit 1
+    ;;
+esac
+
+if [ "$FAILURES" -ne 0 ]; then
+    echo "$CASE: $FAILURES failure(s); files in $WORK" >&2
+    exit 1
+fi
+echo "$CASE: passed"

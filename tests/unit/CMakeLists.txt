@@ -1,0 +1,20 @@
+add_library(svdag_test_util STATIC test_util.c)
+target_link_libraries(svdag_test_util PUBLIC svdag)
+target_compile_options(svdag_test_util PRIVATE ${SVDAG_WARNINGS})
+
+# One executable per area; each test function is its own CTest test.
+function(svdag_unit_test name)
+  add_executable(${name} ${name}.c)
+  target_link_libraries(${name} PRIVATE svdag_test_util svdag)
+  target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS})
+  target_compile_definitions(${name} PRIVATE
+    SVDAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SVDAG_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+  foreach(case ${ARGN})
+    add_test(NAME ${name}.${case} COMMAND ${name} ${case})
+  endforeach()
+endfunction()
+
+svdag_unit_test(test_builder_queries
+  builder_matches_reference_in_every_mode single_voxel_and_full_brick
+  coordinates_outside_the_grid_are_rejected identical_subtrees_are_stored_once)

@@ -1,0 +1,32 @@
+# The `svdag` command-line tool: one source file per subcommand.
+set(SVDAG_TOOL_SOURCES
+  main.c
+  cli_common.c
+  pointlist.c
+  cmd_info.c
+  cmd_validate.c
+  cmd_build.c
+  cmd_extract.c
+)
+# cmd_demo.c (the procedural scene) is written separately; the tool builds
+# without it until it lands.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_demo.c)
+  list(APPEND SVDAG_TOOL_SOURCES cmd_demo.c)
+  set(SVDAG_TOOL_HAVE_DEMO ON)
+endif()
+
+add_executable(svdag_tool ${SVDAG_TOOL_SOURCES})
+set_target_properties(svdag_tool PROPERTIES OUTPUT_NAME svdag)
+target_compile_options(svdag_tool PRIVATE ${SVDAG_WARNINGS})
+target_compile_definitions(svdag_tool PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(svdag_tool PRIVATE svdag::svdag)
+if(SVDAG_TOOL_HAVE_DEMO)
+  target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_DEMO)
+endif()
+# .vox input needs the importer; without it `svdag build x.vox` says so.
+if(TARGET svdag_vox)
+  target_link_libraries(svdag_tool PRIVATE svdag_vox)
+  target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_VOX)
+endif()
+
+install(TARGETS svdag_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

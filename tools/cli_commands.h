@@ -1,0 +1,15 @@
+/*
+ * cli_commands.h - the subcommands of the svdag tool. Each takes the
+ * arguments after its name (argv[0] is the subcommand name) and returns an
+ * exit code from cli_common.h.
+ */
+#ifndef SVDAG_CLI_COMMANDS_H
+#define SVDAG_CLI_COMMANDS_H
+
+int cmd_info(int argc, char **argv);
+int cmd_validate(int argc, char **argv);
+int cmd_build(int argc, char **argv);
+int cmd_extract(int argc, char **argv);
+int cmd_demo(int argc, char **argv);
+
+#endif /* SVDAG_CLI_COMMANDS_H */

@@ -1,0 +1,120 @@
+/*
+ * cli_common.h - what every svdag subcommand shares: exit codes, error
+ * reporting, option parsing, JSON string output and terminal-only progress.
+ *
+ * Output discipline: stdout carries only what a command is for (a report, a
+ * point list written to "-"); errors, warnings, summaries and progress go to
+ * stderr, so scripts never have to filter anything.
+ */
+#ifndef SVDAG_CLI_COMMON_H
+#define SVDAG_CLI_COMMON_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "svdag.h"
+
+/* Exit codes, documented in EXIT_CODES.md and `svdag --help`. The values
+ * follow the KTX tools so that scripts written for those read ours too. */
+enum {
+    CLI_EXIT_OK = 0,
+    CLI_EXIT_USAGE = 1,
+    CLI_EXIT_IO = 2,
+    CLI_EXIT_INVALID = 3,
+    CLI_EXIT_RUNTIME = 4,
+    CLI_EXIT_UNSUPPORTED = 5,
+    CLI_EXIT_DIFFERENCE = 7
+};
+
+/* Maps a library result to the exit code a command returns for it. */
+int cli_exit_code_for_result(svdag_result result);
+
+/* "svdag <command>: <file>: <message>\n" on stderr; file may be NULL. */
+void cli_error(const char *command, const char *file, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+/* A library failure: "svdag <command>: <file>: <result string>[: <message>]
+ * [RULE] at byte N". error may be NULL or partly empty. */
+void cli_error_result(const char *command, const char *file, svdag_result result,
+                      const svdag_error *error);
+
+/* Appends " [RULE]" and " at byte N" for error, as in validator lines. */
+void cli_print_rule_and_offset(FILE *out, const svdag_error *error);
+
+/* Writes bytes as a JSON string literal, quotes included. Valid UTF-8 passes
+ * through; control characters are escaped; bytes that are not valid UTF-8
+ * become U+FFFD, so arbitrary file names still give valid JSON. */
+void cli_json_string(FILE *out, const char *bytes, size_t length);
+void cli_json_cstring(FILE *out, const char *text);
+
+/* Writes bytes for a human: printable ASCII and UTF-8 as they are, control
+ * characters as \xNN, so a metadata value cannot move the terminal cursor. */
+void cli_text_escaped(FILE *out, const char *bytes, size_t length);
+
+/* Option parsing. Options may appear before, between or after positional
+ * arguments; "--" ends options. */
+
+/* Non-zero when arg looks like an option ("-x", "--x"), not "-" alone. */
+int cli_is_option(const char *arg);
+
+/* If argv[*index] is `name` or `name=VALUE`, stores the value (taking the
+ * next argument in the first case, advancing *index) and returns 1; returns
+ * 0 when it is another argument; returns -1 (after printing a usage error)
+ * when the value is missing. */
+int cli_option_value(const char *command, int argc, char **argv, int *index, const char *name,
+                     const char **out_value);
+
+/* Parses a decimal unsigned integer in [min, max]; 0 on success, otherwise
+ * prints a usage error naming the option and returns -1. */
+int cli_parse_u32(const char *command, const char *option, const char *text, uint32_t min,
+                  uint32_t max, uint32_t *out_value);
+
+/* Non-zero when text is a non-empty string of decimal digits. */
+int cli_is_decimal(const char *text);
+
+/* "Run `svdag help <command>`" hint after a usage error; returns CLI_EXIT_USAGE. */
+int cli_usage_error(const char *command, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* The text after the last '/' of a path. */
+const char *cli_basename(const char *path);
+
+/* Lower-case extension of path without the dot into out ("" when none). */
+void cli_extension(const char *path, char *out, size_t out_size);
+
+/* Progress on stderr for long work, shown only when stderr is a terminal
+ * (never in logs or pipes) and redrawn at most a few times per second. */
+typedef struct cli_progress {
+    int enabled;
+    const char *label;
+    uint64_t total;
+    double last_draw;
+} cli_progress;
+
+void cli_progress_begin(cli_progress *progress, const char *label, uint64_t total, int quiet);
+void cli_progress_update(cli_progress *progress, uint64_t done);
+void cli_progress_end(cli_progress *progress);
+
+/* Monotonic seconds, for summaries. */
+double cli_now_seconds(void);
+
+/* Names of stored enumerations for reports; "unknown" for other values. */
+const char *cli_counter_mode_name(uint32_t mode);
+const char *cli_attribute_mode_name(uint32_t mode);
+const char *cli_channel_type_name(uint32_t type);
+const char *cli_semantic_name(uint32_t semantic);
+const char *cli_codec_name(uint32_t codec);
+
+/* The index-space coordinate of grid voxel (0,0,0): the file's origin, or
+ * while the builder cannot store one, the `svdag.origin` metadata that
+ * `svdag build` writes instead. */
+void cli_file_origin(const svdag_reader *reader, const svdag_info *info, int64_t out_origin[3]);
+
+#endif /* SVDAG_CLI_COMMON_H */

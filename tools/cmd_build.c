@@ -1,0 +1,603 @@
+/*
+ * svdag build - build a .svdag file from a .vox model or a point list
+ *
+ * SYNOPSIS
+ *   svdag build INPUT OUTPUT [--depth D | --resolution N]
+ *               [--counters per-node|per-pointer|none] [--lod]
+ *               [--zstd [LEVEL]] [--threads N] [--format vox|xyz|xyzrgb|bin]
+ *               [--quiet]
+ *
+ * DESCRIPTION
+ *   Reads the voxels of INPUT, builds the sparse voxel DAG and writes OUTPUT
+ *   atomically. The input format comes from --format or the extension:
+ *     .vox         MagicaVoxel model or scene (all visible models, colors)
+ *     .xyz, .txt   text point list, "x y z" or "x y z r g b" per line
+ *     .svpts       binary point list
+ *   (POINTLISTS.md describes the point lists.) Coordinates may be negative:
+ *   they are shifted by the bounding-box minimum so that the grid starts at
+ *   0, and the shift is recorded as the file's origin (for now in metadata
+ *   key svdag.origin as "x y z"), which `svdag extract` adds back.
+ *   Colors, when the input has them, are stored as an RGB8 sRGB attribute
+ *   stream. Metadata svdag.generator and svdag.source are set.
+ *   A one-line summary goes to stderr unless --quiet.
+ *
+ * OPTIONS
+ *   --depth D          grid of 2^D voxels per axis, 2..21. Default: the
+ *                      smallest depth (at least 2) that fits the input.
+ *   --resolution N     grid of N voxels per axis, rounded up to a power of 2.
+ *   --counters MODE    per-node (default), per-pointer, or none (geometry
+ *                      only; colors are then dropped with a warning).
+ *   --lod              one attribute per octree node (level-of-detail
+ *                      indexing) instead of one per voxel.
+ *   --zstd [LEVEL]     compress level and attribute sections with zstd,
+ *                      LEVEL 1..22 (default 19).
+ *   --threads N        builder threads (default 1).
+ *   --format F         vox, xyz (text, colors ignored), xyzrgb (text, colors
+ *                      required) or bin (.svpts); overrides the extension.
+ *   --quiet, -q        no summary, no progress.
+ *
+ * EXIT STATUS
+ *   0 written; 1 usage; 2 I/O error; 3 malformed input; 4 runtime error
+ *   (out of memory, coordinates that do not fit the depth); 5 unsupported
+ *   input (e.g. a .vox version, or .vox in a build without the importer).
+ */
+#include <errno.h>
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "cli_commands.h"
+#include "cli_common.h"
+#include "pointlist.h"
+#include "svdag.h"
+
+#ifdef SVDAG_TOOL_HAVE_VOX
+#include "svdag_vox.h"
+#endif
+
+#define SVDAG_MIN_BUILD_DEPTH 2u
+#define SVDAG_MAX_BUILD_DEPTH 21u
+
+/* Voxels handed to the builder per call: bounds the temporary coordinate
+ * buffer and sets the progress granularity. */
+#define ADD_BATCH ((size_t)1 << 16)
+
+typedef enum input_format {
+    INPUT_UNKNOWN = 0,
+    INPUT_VOX,
+    INPUT_TEXT,      /* colors when the lines have them */
+    INPUT_TEXT_XYZ,  /* colors ignored */
+    INPUT_TEXT_RGB,  /* colors required */
+    INPUT_BINARY
+} input_format;
+
+typedef struct build_options {
+    const char *input;
+    const char *output;
+    input_format format;
+    uint32_t depth;  /* 0: fit the input */
+    svdag_counter_mode counters;
+    svdag_attribute_mode attribute_mode;
+    int zstd;
+    int zstd_level;
+    uint32_t threads;
+    int quiet;
+} build_options;
+
+static void print_usage(FILE *out)
+{
+    fputs("usage: svdag build INPUT OUTPUT [--depth D | --resolution N]\n"
+          "                   [--counters per-node|per-pointer|none] [--lod]\n"
+          "                   [--zstd [LEVEL]] [--threads N]\n"
+          "                   [--format vox|xyz|xyzrgb|bin] [--quiet]\n"
+          "INPUT: .vox (MagicaVoxel), .xyz/.txt (text point list), .svpts (binary).\n"
+          "Depth defaults to the smallest that fits the input's bounding box.\n",
+          out);
+}
+
+static input_format format_from_name(const char *name)
+{
+    if (strcmp(name, "vox") == 0)
+        return INPUT_VOX;
+    if (strcmp(name, "xyz") == 0)
+        return INPUT_TEXT_XYZ;
+    if (strcmp(name, "xyzrgb") == 0)
+        return INPUT_TEXT_RGB;
+    if (strcmp(name, "bin") == 0)
+        return INPUT_BINARY;
+    return INPUT_UNKNOWN;
+}
+
+static input_format format_from_extension(const char *path)
+{
+    char extension[16];
+    cli_extension(path, extension, sizeof extension);
+    if (strcmp(extension, "vox") == 0)
+        return INPUT_VOX;
+    if (strcmp(extension, "xyz") == 0 || strcmp(extension, "txt") == 0)
+        return INPUT_TEXT;
+    if (strcmp(extension, "svpts") == 0)
+        return INPUT_BINARY;
+    return INPUT_UNKNOWN;
+}
+
+static uint32_t depth_for_resolution(uint32_t resolution)
+{
+    uint32_t depth = SVDAG_MIN_BUILD_DEPTH;
+    while (depth < SVDAG_MAX_BUILD_DEPTH && ((uint32_t)1 << depth) < resolution)
+        ++depth;
+    return depth;
+}
+
+static int parse_arguments(int argc, char **argv, build_options *options)
+{
+    int options_done = 0;
+    int have_depth = 0, have_resolution = 0;
+    memset(options, 0, sizeof *options);
+    options->counters = SVDAG_COUNTERS_PER_NODE;
+    options->attribute_mode = SVDAG_ATTRIBUTES_LEAF;
+    options->threads = 1;
+
+    for (int i = 1; i < argc; ++i) {
+        const char *arg = argv[i];
+        const char *value;
+        int matched;
+        if (options_done || !cli_is_option(arg)) {
+            if (!options->input)
+                options->input = arg;
+            else if (!options->output)
+                options->output = arg;
+            else
+                return cli_usage_error("build", "unexpected argument '%s'", arg);
+            continue;
+        }
+        if (strcmp(arg, "--") == 0) {
+            options_done = 1;
+            continue;
+        }
+        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
+            print_usage(stdout);
+            return -1;
+        }
+        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
+            options->quiet = 1;
+            continue;
+        }
+        if (strcmp(arg, "--lod") == 0) {
+            options->attribute_mode = SVDAG_ATTRIBUTES_LOD;
+            continue;
+        }
+        /* The level is optional, so only a following number is taken as it. */
+        if (strcmp(arg, "--zstd") == 0 || strncmp(arg, "--zstd=", 7) == 0) {
+            uint32_t level = 0;
+            const char *level_text = NULL;
+            if (arg[6] == '=')
+                level_text = arg + 7;
+            else if (i + 1 < argc && cli_is_decimal(argv[i + 1]))
+                level_text = argv[++i];
+            if (level_text && cli_parse_u32("build", "--zstd", level_text, 1, 22, &level) != 0)
+                return CLI_EXIT_USAGE;
+            options->zstd = 1;
+            options->zstd_level = (int)level;
+            continue;
+        }
+        if ((matched = cli_option_value("build", argc, argv, &i, "--depth", &value)) != 0) {
+            if (matched < 0 || cli_parse_u32("build", "--depth", value, SVDAG_MIN_BUILD_DEPTH,
+                                             SVDAG_MAX_BUILD_DEPTH, &options->depth) != 0)
+                return CLI_EXIT_USAGE;
+            have_depth = 1;
+            continue;
+        }
+        if ((matched = cli_option_value("build", argc, argv, &i, "--resolution", &value)) != 0) {
+            uint32_t resolution;
+            if (matched < 0 || cli_parse_u32("build", "--resolution", value, 1,
+                                             (uint32_t)1 << SVDAG_MAX_BUILD_DEPTH,
+                                             &resolution) != 0)
+                return CLI_EXIT_USAGE;
+            have_resolution = 1;
+            options->depth = depth_for_resolution(resolution);
+            continue;
+        }
+        if ((matched = cli_option_value("build", argc, argv, &i, "--counters", &value)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            if (strcmp(value, "per-node") == 0)
+                options->counters = SVDAG_COUNTERS_PER_NODE;
+            else if (strcmp(value, "per-pointer") == 0)
+                options->counters = SVDAG_COUNTERS_PER_POINTER;
+            else if (strcmp(value, "none") == 0)
+                options->counters = SVDAG_COUNTERS_NONE;
+            else
+                return cli_usage_error("build",
+                                       "--counters must be per-node, per-pointer or none, got '%s'",
+                                       value);
+            continue;
+        }
+        if ((matched = cli_option_value("build", argc, argv, &i, "--threads", &value)) != 0) {
+            if (matched < 0 ||
+                cli_parse_u32("build", "--threads", value, 1, 1024, &options->threads) != 0)
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((matched = cli_option_value("build", argc, argv, &i, "--format", &value)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            options->format = format_from_name(value);
+            if (options->format == INPUT_UNKNOWN)
+                return cli_usage_error("build", "--format must be vox, xyz, xyzrgb or bin, got '%s'",
+                                       value);
+            continue;
+        }
+        return cli_usage_error("build", "unknown option '%s'", arg);
+    }
+    if (have_depth && have_resolution)
+        return cli_usage_error("build", "give --depth or --resolution, not both");
+    if (!options->input || !options->output)
+        return cli_usage_error("build", "needs INPUT and OUTPUT");
+    if (options->counters == SVDAG_COUNTERS_NONE &&
+        options->attribute_mode == SVDAG_ATTRIBUTES_LOD)
+        return cli_usage_error("build", "--lod needs counters (not --counters none)");
+    if (options->format == INPUT_UNKNOWN) {
+        options->format = format_from_extension(options->input);
+        if (options->format == INPUT_UNKNOWN)
+            return cli_usage_error("build",
+                                   "cannot tell the format of '%s' from its extension; use --format",
+                                   options->input);
+    }
+    return 0;
+}
+
+static int exit_code_for_pointlist(pointlist_status status)
+{
+    switch (status) {
+    case POINTLIST_OK:
+        return CLI_EXIT_OK;
+    case POINTLIST_IO:
+        return CLI_EXIT_IO;
+    case POINTLIST_FORMAT:
+        return CLI_EXIT_INVALID;
+    default:
+        return CLI_EXIT_RUNTIME;
+    }
+}
+
+static int load_point_list(const build_options *options, pointlist *points)
+{
+    char message[256] = "";
+    pointlist_status status;
+    FILE *in = fopen(options->input, "rb");
+    if (!in) {
+        cli_error("build", options->input, "cannot open: %s", strerror(errno));
+        return CLI_EXIT_IO;
+    }
+    if (options->format == INPUT_BINARY) {
+        status = pointlist_read_binary(in, points, message, sizeof message);
+    } else {
+        pointlist_text_colors colors = options->format == INPUT_TEXT_XYZ   ? POINTLIST_COLORS_IGNORE
+                                       : options->format == INPUT_TEXT_RGB ? POINTLIST_COLORS_REQUIRE
+                                                                           : POINTLIST_COLORS_AUTO;
+        status = pointlist_read_text(in, colors, points, message, sizeof message);
+    }
+    fclose(in);
+    if (status != POINTLIST_OK) {
+        cli_error("build", options->input, "%s", message);
+        return exit_code_for_pointlist(status);
+    }
+    return CLI_EXIT_OK;
+}
+
+#ifdef SVDAG_TOOL_HAVE_VOX
+static int exit_code_for_vox(svdag_vox_result result)
+{
+    switch (result) {
+    case SVDAG_VOX_OK:
+        return CLI_EXIT_OK;
+    case SVDAG_VOX_ERR_IO:
+        return CLI_EXIT_IO;
+    case SVDAG_VOX_ERR_NOT_VOX:
+    case SVDAG_VOX_ERR_TRUNCATED:
+    case SVDAG_VOX_ERR_MALFORMED:
+        return CLI_EXIT_INVALID;
+    case SVDAG_VOX_ERR_UNSUPPORTED_VERSION:
+        return CLI_EXIT_UNSUPPORTED;
+    default:
+        return CLI_EXIT_RUNTIME;
+    }
+}
+
+static int load_vox(const build_options *options, pointlist *points)
+{
+    char message[256] = "";
+    svdag_vox_scene *scene = NULL;
+    svdag_vox_result result = svdag_vox_load_file(options->input, NULL, &scene, message,
+                                                  sizeof message);
+    if (result != SVDAG_VOX_OK) {
+        cli_error("build", options->input, "%s%s%s", svdag_vox_result_string(result),
+                  message[0] ? ": " : "", message);
+        return exit_code_for_vox(result);
+    }
+    points->has_rgb = 1;
+    for (size_t i = 0; i < scene->voxel_count; ++i) {
+        const int32_t xyz[3] = {scene->x[i], scene->y[i], scene->z[i]};
+        const uint8_t rgb[3] = {scene->r[i], scene->g[i], scene->b[i]};
+        if (pointlist_push(points, xyz, rgb) != POINTLIST_OK) {
+            svdag_vox_scene_free(scene);
+            cli_error("build", options->input, "out of memory");
+            return CLI_EXIT_RUNTIME;
+        }
+    }
+    svdag_vox_scene_free(scene);
+    return CLI_EXIT_OK;
+}
+#else
+static int load_vox(const build_options *options, pointlist *points)
+{
+    (void)points;
+    cli_error("build", options->input, ".vox input is not available in this build "
+                                       "(the svdag_vox importer was not found)");
+    return CLI_EXIT_UNSUPPORTED;
+}
+#endif
+
+/* The grid placement of the input: where grid voxel 0 sits in the input's
+ * coordinates, and the depth. */
+typedef struct placement {
+    int64_t origin[3];
+    uint32_t depth;
+} placement;
+
+static int place_points(const build_options *options, const pointlist *points,
+                        placement *out_placement)
+{
+    int64_t low[3] = {0, 0, 0}, high[3] = {0, 0, 0};
+    int64_t extent = 0;
+    uint32_t needed = SVDAG_MIN_BUILD_DEPTH;
+    int64_t side;
+    for (size_t i = 0; i < points->count; ++i) {
+        for (int axis = 0; axis < 3; ++axis) {
+            int64_t v = points->xyz[3 * i + axis];
+            if (i == 0 || v < low[axis])
+                low[axis] = v;
+            if (i == 0 || v > high[axis])
+                high[axis] = v;
+        }
+    }
+    for (int axis = 0; axis < 3; ++axis)
+        if (high[axis] - low[axis] > extent)
+            extent = high[axis] - low[axis];
+    while (needed <= SVDAG_MAX_BUILD_DEPTH && ((int64_t)1 << needed) <= extent)
+        ++needed;
+    if (needed > SVDAG_MAX_BUILD_DEPTH) {
+        cli_error("build", options->input,
+                  "the voxels span %" PRId64 " positions on one axis; at most 2^%u fit",
+                  extent + 1, SVDAG_MAX_BUILD_DEPTH);
+        return CLI_EXIT_RUNTIME;
+    }
+    if (options->depth != 0 && options->depth < needed) {
+        cli_error("build", options->input,
+                  "the voxels span %" PRId64 " positions on one axis, which needs depth %u "
+                  "(grid %" PRId64 "), more than the requested depth %u",
+                  extent + 1, needed, (int64_t)1 << needed, options->depth);
+        return CLI_EXIT_RUNTIME;
+    }
+    out_placement->depth = options->depth ? options->depth : needed;
+    side = (int64_t)1 << out_placement->depth;
+    /* The grid must not run past INT32_MAX ([GEOM-005]); a box near the top
+     * of the range starts its grid lower instead, which still contains it. */
+    for (int axis = 0; axis < 3; ++axis) {
+        int64_t origin = low[axis];
+        if (origin + side - 1 > INT32_MAX)
+            origin = (int64_t)INT32_MAX - (side - 1);
+        out_placement->origin[axis] = origin;
+    }
+    return CLI_EXIT_OK;
+}
+
+/* Metadata values must be UTF-8 ([META-002]); a file name need not be. */
+static void sanitize_utf8(char *text)
+{
+    unsigned char *s = (unsigned char *)text;
+    while (*s) {
+        size_t length = 0;
+        if (*s < 0x80)
+            length = 1;
+        else if (*s >= 0xC2 && *s <= 0xDF)
+            length = 2;
+        else if (*s >= 0xE0 && *s <= 0xEF)
+            length = 3;
+        else if (*s >= 0xF0 && *s <= 0xF4)
+            length = 4;
+        for (size_t k = 1; k < length; ++k)
+            if ((s[k] & 0xC0u) != 0x80u)
+                length = 0;
+        /* Overlong and surrogate forms are rare enough in file names that
+         * replacing only structurally broken bytes is enough here. */
+        if (length == 0) {
+            *s++ = '?';
+            continue;
+        }
+        s += length;
+    }
+}
+
+static int set_metadata(svdag_builder *builder, const build_options *options,
+                        const placement *place, int colors_stored)
+{
+    char generator[64];
+    char origin[64];
+    char *source;
+    svdag_result r;
+    size_t length;
+
+    snprintf(generator, sizeof generator, "svdag %s", svdag_version_string());
+    r = svdag_builder_set_metadata(builder, "svdag.generator", generator);
+    /* The file name only, so that the output does not depend on where the
+     * build ran. */
+    length = strlen(cli_basename(options->input));
+    source = malloc(length + 1);
+    if (r == SVDAG_OK && !source)
+        r = SVDAG_ERR_OUT_OF_MEMORY;
+    if (r == SVDAG_OK) {
+        memcpy(source, cli_basename(options->input), length + 1);
+        sanitize_utf8(source);
+        r = svdag_builder_set_metadata(builder, "svdag.source", source);
+    }
+    free(source);
+    /* TODO(lead): move to the geometry-info origin once the builder API can
+     * set it; cli_file_origin reads either. */
+    if (r == SVDAG_OK &&
+        (place->origin[0] != 0 || place->origin[1] != 0 || place->origin[2] != 0)) {
+        snprintf(origin, sizeof origin, "%" PRId64 " %" PRId64 " %" PRId64, place->origin[0],
+                 place->origin[1], place->origin[2]);
+        r = svdag_builder_set_metadata(builder, "svdag.origin", origin);
+    }
+    if (r == SVDAG_OK && colors_stored)
+        r = svdag_builder_set_metadata(builder, "svdag.color_space", "srgb");
+    if (r != SVDAG_OK) {
+        cli_error_result("build", options->output, r, NULL);
+        return cli_exit_code_for_result(r);
+    }
+    return CLI_EXIT_OK;
+}
+
+static int add_points(svdag_builder *builder, const build_options *options,
+                      const pointlist *points, const placement *place, int colors_stored)
+{
+    uint32_t *xyz = malloc(ADD_BATCH * 3 * sizeof *xyz);
+    cli_progress progress;
+    if (!xyz) {
+        cli_error("build", options->input, "out of memory");
+        return CLI_EXIT_RUNTIME;
+    }
+    cli_progress_begin(&progress, "adding voxels", points->count, options->quiet);
+    /* An empty input still makes a file (part 0 with an empty root), and
+     * the builder creates part 0 on the first call. */
+    if (points->count == 0) {
+        svdag_result r = svdag_builder_add_voxels(builder, 0, NULL, NULL, 0);
+        if (r != SVDAG_OK) {
+            free(xyz);
+            cli_error_result("build", options->input, r, NULL);
+            return cli_exit_code_for_result(r);
+        }
+    }
+    for (size_t start = 0; start < points->count; start += ADD_BATCH) {
+        size_t count = points->count - start < ADD_BATCH ? points->count - start : ADD_BATCH;
+        svdag_result r;
+        for (size_t i = 0; i < count; ++i)
+            for (int axis = 0; axis < 3; ++axis)
+                xyz[3 * i + axis] =
+                    (uint32_t)((int64_t)points->xyz[3 * (start + i) + axis] - place->origin[axis]);
+        r = svdag_builder_add_voxels(builder, 0, xyz,
+                                     colors_stored ? points->rgb + 3 * start : NULL, count);
+        if (r != SVDAG_OK) {
+            cli_progress_end(&progress);
+            free(xyz);
+            cli_error_result("build", options->input, r, NULL);
+            return cli_exit_code_for_result(r);
+        }
+        cli_progress_update(&progress, start + count);
+    }
+    cli_progress_end(&progress);
+    free(xyz);
+    return CLI_EXIT_OK;
+}
+
+static void print_summary(const build_options *options, svdag_builder *builder,
+                          const placement *place, double seconds)
+{
+    svdag_build_stats stats;
+    struct stat st;
+    uint64_t file_size = 0;
+    memset(&stats, 0, sizeof stats);
+    if (svdag_builder_stats(builder, &stats) != SVDAG_OK)
+        return;
+    if (stat(options->output, &st) == 0)
+        file_size = (uint64_t)st.st_size;
+    fprintf(stderr, "svdag build: %s: %" PRIu64 " voxels (%" PRIu64 " given), depth %u, %" PRIu64
+                    " bytes",
+            options->output, stats.voxel_count, stats.input_count, place->depth, file_size);
+    if (stats.voxel_count > 0)
+        fprintf(stderr, ", %.3f bits/voxel (DAG %.3f)",
+                8.0 * (double)file_size / (double)stats.voxel_count,
+                8.0 * (double)stats.dag_bytes / (double)stats.voxel_count);
+    fprintf(stderr, ", %.2f s\n", seconds);
+}
+
+int cmd_build(int argc, char **argv)
+{
+    build_options options;
+    pointlist points;
+    placement place;
+    svdag_builder_options builder_options;
+    svdag_write_options write_options;
+    svdag_builder *builder = NULL;
+    svdag_error error;
+    svdag_result r;
+    int colors_stored;
+    int status = parse_arguments(argc, argv, &options);
+    double start_time = cli_now_seconds();
+
+    if (status < 0)
+        return CLI_EXIT_OK; /* --help */
+    if (status != 0)
+        return status;
+
+    pointlist_init(&points);
+    status = options.format == INPUT_VOX ? load_vox(&options, &points)
+                                         : load_point_list(&options, &points);
+    if (status == CLI_EXIT_OK)
+        status = place_points(&options, &points, &place);
+    if (status != CLI_EXIT_OK) {
+        pointlist_free(&points);
+        return status;
+    }
+
+    colors_stored = points.has_rgb && options.counters != SVDAG_COUNTERS_NONE;
+    if (points.has_rgb && !colors_stored && !options.quiet)
+        fprintf(stderr, "svdag build: %s: warning: --counters none stores no attributes; "
+                        "colors dropped\n",
+                options.input);
+
+    memset(&builder_options, 0, sizeof builder_options);
+    builder_options.depth = place.depth;
+    builder_options.counters = options.counters;
+    builder_options.attribute_mode = options.attribute_mode;
+    builder_options.thread_count = options.threads;
+    if (colors_stored) {
+        builder_options.attribute.channel_count = 3;
+        builder_options.attribute.channel_type = SVDAG_CHANNEL_U8;
+        builder_options.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
+    }
+    r = svdag_builder_create(&builder_options, &builder);
+    if (r != SVDAG_OK) {
+        pointlist_free(&points);
+        cli_error_result("build", options.output, r, NULL);
+        return cli_exit_code_for_result(r);
+    }
+    status = add_points(builder, &options, &points, &place, colors_stored);
+    pointlist_free(&points);
+    if (status == CLI_EXIT_OK)
+        status = set_metadata(builder, &options, &place, colors_stored);
+    if (status != CLI_EXIT_OK) {
+        svdag_builder_destroy(builder);
+        return status;
+    }
+
+    memset(&write_options, 0, sizeof write_options);
+    write_options.codec = options.zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE;
+    write_options.zstd_level = options.zstd_level;
+    memset(&error, 0, sizeof error);
+    error.offset = UINT64_MAX;
+    r = svdag_builder_write_file(builder, &write_options, options.output, &error);
+    if (r != SVDAG_OK) {
+        cli_error_result("build", options.output, r, &error);
+        svdag_builder_destroy(builder);
+        return cli_exit_code_for_result(r);
+    }
+    if (!options.quiet)
+        print_summary(&options, builder, &place, cli_now_seconds() - start_time);
+    svdag_builder_destroy(builder);
+    return CLI_EXIT_OK;
+}

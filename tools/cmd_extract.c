@@ -1,0 +1,365 @@
+/*
+ * svdag extract - write the voxels of a .svdag file as a point list
+ *
+ * SYNOPSIS
+ *   svdag extract FILE OUTPUT [--part P] [--format xyz|xyzrgb|bin] [--grid]
+ *
+ * DESCRIPTION
+ *   Opens FILE with full validation and writes its voxels to OUTPUT in
+ *   Morton order (part by part), one point per voxel, with its color when
+ *   the file has an RGB8 attribute stream (3 u8 channels, color semantic).
+ *   Coordinates are index space: grid coordinate plus the file's origin
+ *   (the geometry origin, or the svdag.origin metadata `svdag build`
+ *   writes), so building from a point list and extracting gives the same
+ *   points back. OUTPUT "-" writes to standard output; a file is written
+ *   atomically (temporary file, then rename).
+ *
+ * OPTIONS
+ *   --part P        only part P (default: all parts, in part order).
+ *   --format F      xyz (text, no colors), xyzrgb (text with colors; an
+ *                   error when FILE has none) or bin (.svpts, with colors
+ *                   when FILE has them). Default from OUTPUT's extension:
+ *                   .svpts bin; .xyz, .txt and "-" text, colors when present.
+ *   --grid          grid coordinates, without the origin.
+ *
+ * EXIT STATUS
+ *   0 written; 1 usage; 2 I/O error; 3 FILE invalid; 4 runtime error
+ *   (e.g. xyzrgb from a file without colors); 5 unsupported FILE.
+ */
+#include <errno.h>
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "cli_commands.h"
+#include "cli_common.h"
+#include "pointlist.h"
+#include "svdag.h"
+
+typedef enum output_format {
+    OUTPUT_UNKNOWN = 0,
+    OUTPUT_TEXT,      /* colors when the file has them */
+    OUTPUT_TEXT_XYZ,
+    OUTPUT_TEXT_RGB,
+    OUTPUT_BINARY
+} output_format;
+
+typedef struct extract_options {
+    const char *input;
+    const char *output;
+    output_format format;
+    int all_parts;
+    uint32_t part;
+    int grid;
+} extract_options;
+
+/* State shared with the enumeration callback. */
+typedef struct extract_context {
+    FILE *out;
+    int binary;
+    const uint8_t *colors;   /* RGB8 elements, or NULL when none are written */
+    uint64_t color_count;
+    int64_t origin[3];
+    uint64_t written;
+    int failed;              /* a CLI_EXIT_* code once something went wrong */
+    const char *input;
+} extract_context;
+
+static void print_usage(FILE *out)
+{
+    fputs("usage: svdag extract FILE OUTPUT [--part P] [--format xyz|xyzrgb|bin] [--grid]\n"
+          "Writes FILE's voxels in Morton order, with colors when FILE has RGB8 ones.\n"
+          "OUTPUT '-' is standard output.\n",
+          out);
+}
+
+static int parse_arguments(int argc, char **argv, extract_options *options)
+{
+    int options_done = 0;
+    memset(options, 0, sizeof *options);
+    options->all_parts = 1;
+    for (int i = 1; i < argc; ++i) {
+        const char *arg = argv[i];
+        const char *value;
+        int matched;
+        /* "-" is a positional (standard output), not an option. */
+        if (options_done || !cli_is_option(arg)) {
+            if (!options->input)
+                options->input = arg;
+            else if (!options->output)
+                options->output = arg;
+            else
+                return cli_usage_error("extract", "unexpected argument '%s'", arg);
+            continue;
+        }
+        if (strcmp(arg, "--") == 0) {
+            options_done = 1;
+            continue;
+        }
+        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
+            print_usage(stdout);
+            return -1;
+        }
+        if (strcmp(arg, "--grid") == 0) {
+            options->grid = 1;
+            continue;
+        }
+        if ((matched = cli_option_value("extract", argc, argv, &i, "--part", &value)) != 0) {
+            if (matched < 0 ||
+                cli_parse_u32("extract", "--part", value, 0, UINT32_MAX, &options->part) != 0)
+                return CLI_EXIT_USAGE;
+            options->all_parts = 0;
+            continue;
+        }
+        if ((matched = cli_option_value("extract", argc, argv, &i, "--format", &value)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            if (strcmp(value, "xyz") == 0)
+                options->format = OUTPUT_TEXT_XYZ;
+            else if (strcmp(value, "xyzrgb") == 0)
+                options->format = OUTPUT_TEXT_RGB;
+            else if (strcmp(value, "bin") == 0)
+                options->format = OUTPUT_BINARY;
+            else
+                return cli_usage_error("extract", "--format must be xyz, xyzrgb or bin, got '%s'",
+                                       value);
+            continue;
+        }
+        return cli_usage_error("extract", "unknown option '%s'", arg);
+    }
+    if (!options->input || !options->output)
+        return cli_usage_error("extract", "needs FILE and OUTPUT");
+    if (options->format == OUTPUT_UNKNOWN) {
+        char extension[16];
+        cli_extension(options->output, extension, sizeof extension);
+        if (strcmp(options->output, "-") == 0 || strcmp(extension, "xyz") == 0 ||
+            strcmp(extension, "txt") == 0)
+            options->format = OUTPUT_TEXT;
+        else if (strcmp(extension, "svpts") == 0)
+            options->format = OUTPUT_BINARY;
+        else
+            return cli_usage_error("extract",
+                                   "cannot tell the format of '%s' from its extension; use --format",
+                                   options->output);
+    }
+    return 0;
+}
+
+/* The first RGB8 color stream, or NULL. */
+static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *info,
+                                  uint64_t *out_count)
+{
+    for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
+        svdag_attribute_stream_info stream;
+        if (svdag_reader_attribute_stream(reader, s, &stream) != SVDAG_OK)
+            continue;
+        if (stream.channel_count == 3 && stream.channel_type == SVDAG_CHANNEL_U8 &&
+            stream.element_size == 3 &&
+            (stream.semantic == SVDAG_SEMANTIC_COLOR_SRGB ||
+             stream.semantic == SVDAG_SEMANTIC_COLOR_LINEAR) &&
+            (stream.data || stream.element_count == 0)) {
+            *out_count = stream.element_count;
+            return stream.data;
+        }
+    }
+    return NULL;
+}
+
+static int write_voxels(void *user, const uint32_t *xyz, const uint64_t *index, size_t count)
+{
+    extract_context *context = user;
+    for (size_t i = 0; i < count; ++i) {
+        int32_t point[3];
+        const uint8_t *rgb = NULL;
+        pointlist_status status;
+        for (int axis = 0; axis < 3; ++axis) {
+            int64_t v = (int64_t)xyz[3 * i + axis] + context->origin[axis];
+            /* The metadata origin is not covered by [GEOM-005]. */
+            if (v < INT32_MIN || v > INT32_MAX) {
+                cli_error("extract", context->input,
+                          "voxel coordinate %" PRId64 " plus the origin leaves the 32-bit range",
+                          (int64_t)xyz[3 * i + axis]);
+                context->failed = CLI_EXIT_INVALID;
+                return 1;
+            }
+            point[axis] = (int32_t)v;
+        }
+        if (context->colors) {
+            /* [ATTR-001]: never trust an index before checking it. */
+            if (!index || index[i] >= context->color_count) {
+                cli_error("extract", context->input,
+                          "attribute index of voxel (%" PRIu32 ", %" PRIu32 ", %" PRIu32
+                          ") is outside the color stream [ATTR-001]",
+                          xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+                context->failed = CLI_EXIT_INVALID;
+                return 1;
+            }
+            rgb = context->colors + 3 * index[i];
+        }
+        status = context->binary ? pointlist_write_binary_point(context->out, point, rgb)
+                                 : pointlist_write_text_point(context->out, point, rgb);
+        if (status != POINTLIST_OK) {
+            context->failed = CLI_EXIT_IO;
+            return 1;
+        }
+        context->written += 1;
+    }
+    return 0;
+}
+
+/* Opens the destination: stdout for "-", otherwise a temporary file next to
+ * OUTPUT so that a failed extract never leaves a partial OUTPUT. */
+static FILE *open_output(const char *output, char **out_temporary)
+{
+    size_t length;
+    char *temporary;
+    int fd;
+    mode_t mask;
+    FILE *out;
+    *out_temporary = NULL;
+    if (strcmp(output, "-") == 0)
+        return stdout;
+    length = strlen(output);
+    temporary = malloc(length + 8);
+    if (!temporary)
+        return NULL;
+    memcpy(temporary, output, length);
+    memcpy(temporary + length, ".XXXXXX", 8);
+    fd = mkstemp(temporary);
+    if (fd < 0) {
+        free(temporary);
+        return NULL;
+    }
+    /* mkstemp creates 0600; give the result the permissions of any new file. */
+    mask = umask(0);
+    umask(mask);
+    fchmod(fd, 0666 & ~mask);
+    out = fdopen(fd, "wb");
+    if (!out) {
+        close(fd);
+        unlink(temporary);
+        free(temporary);
+        return NULL;
+    }
+    *out_temporary = temporary;
+    return out;
+}
+
+static int close_output(FILE *out, char *temporary, const char *output, int ok)
+{
+    int status = CLI_EXIT_OK;
+    if (out == stdout) {
+        if (fflush(stdout) != 0 || ferror(stdout))
+            status = CLI_EXIT_IO;
+    } else {
+        if (fclose(out) != 0)
+            status = CLI_EXIT_IO;
+        if (ok && status == CLI_EXIT_OK && rename(temporary, output) != 0)
+            status = CLI_EXIT_IO;
+        if (!ok || status != CLI_EXIT_OK)
+            unlink(temporary);
+    }
+    if (ok && status != CLI_EXIT_OK)
+        cli_error("extract", output, "cannot write: %s", strerror(errno));
+    free(temporary);
+    return status;
+}
+
+int cmd_extract(int argc, char **argv)
+{
+    extract_options options;
+    extract_context context;
+    svdag_reader *reader = NULL;
+    svdag_info info;
+    svdag_error error;
+    svdag_result r;
+    uint32_t first_part, end_part;
+    uint64_t expected = 0;
+    uint64_t color_count = 0;
+    const uint8_t *colors;
+    char *temporary = NULL;
+    int status = parse_arguments(argc, argv, &options);
+
+    if (status < 0)
+        return CLI_EXIT_OK; /* --help */
+    if (status != 0)
+        return status;
+
+    memset(&error, 0, sizeof error);
+    error.offset = UINT64_MAX;
+    r = svdag_reader_open_file(options.input, NULL, &reader, &error);
+    if (r == SVDAG_OK)
+        r = svdag_reader_info(reader, &info);
+    if (r != SVDAG_OK) {
+        cli_error_result("extract", options.input, r, &error);
+        svdag_reader_close(reader);
+        return cli_exit_code_for_result(r);
+    }
+    if (!options.all_parts && options.part >= info.part_count) {
+        cli_error("extract", options.input, "has %u parts; there is no part %u",
+                  (unsigned)info.part_count, (unsigned)options.part);
+        svdag_reader_close(reader);
+        return CLI_EXIT_USAGE;
+    }
+    first_part = options.all_parts ? 0 : options.part;
+    end_part = options.all_parts ? info.part_count : options.part + 1;
+    for (uint32_t p = first_part; p < end_part; ++p) {
+        svdag_part_info part;
+        r = svdag_reader_part(reader, p, &part);
+        if (r != SVDAG_OK) {
+            cli_error_result("extract", options.input, r, NULL);
+            svdag_reader_close(reader);
+            return cli_exit_code_for_result(r);
+        }
+        expected += part.voxel_count;
+    }
+
+    colors = info.counters != SVDAG_COUNTERS_NONE ? find_colors(reader, &info, &color_count)
+                                                   : NULL;
+    if (options.format == OUTPUT_TEXT_RGB && !colors) {
+        cli_error("extract", options.input, "has no RGB8 color stream for --format xyzrgb");
+        svdag_reader_close(reader);
+        return CLI_EXIT_RUNTIME;
+    }
+    memset(&context, 0, sizeof context);
+    context.input = options.input;
+    context.binary = options.format == OUTPUT_BINARY;
+    context.colors = options.format == OUTPUT_TEXT_XYZ ? NULL : colors;
+    context.color_count = color_count;
+    if (!options.grid)
+        cli_file_origin(reader, &info, context.origin);
+
+    context.out = open_output(options.output, &temporary);
+    if (!context.out) {
+        cli_error("extract", options.output, "cannot create: %s", strerror(errno));
+        svdag_reader_close(reader);
+        return CLI_EXIT_IO;
+    }
+    if (context.binary &&
+        pointlist_write_binary_header(context.out, context.colors != NULL, expected) !=
+            POINTLIST_OK)
+        context.failed = CLI_EXIT_IO;
+    for (uint32_t p = first_part; p < end_part && !context.failed; ++p) {
+        r = svdag_reader_foreach_voxel(reader, p, write_voxels, &context);
+        if (r != SVDAG_OK && !context.failed) {
+            cli_error_result("extract", options.input, r, NULL);
+            context.failed = cli_exit_code_for_result(r);
+        }
+    }
+    /* The binary header promised `expected` points; a validated file keeps
+     * that promise, so a difference is a library defect worth reporting. */
+    if (!context.failed && context.written != expected) {
+        cli_error("extract", options.input,
+                  "enumerated %" PRIu64 " voxels but the parts hold %" PRIu64, context.written,
+                  expected);
+        context.failed = CLI_EXIT_RUNTIME;
+    }
+    svdag_reader_close(reader);
+    if (context.failed == CLI_EXIT_IO)
+        cli_error("extract", options.output, "cannot write: %s", strerror(errno));
+    status = close_output(context.out, temporary, options.output, !context.failed);
+    return context.failed ? context.failed : status;
+}

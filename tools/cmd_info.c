@@ -1,0 +1,371 @@
+/*
+ * svdag info - describe a .svdag file
+ *
+ * SYNOPSIS
+ *   svdag info FILE [--format text|json]
+ *
+ * DESCRIPTION
+ *   Opens FILE with full validation and prints what it holds: format version,
+ *   file size and required features; the section directory (type, flags,
+ *   offset, stored and decoded length, codec, param, checksum); the geometry
+ *   (depth, resolution, counter mode, attribute mode, voxel and attribute
+ *   counts, origin); per level the node, word and overflow-entry counts and
+ *   bytes; the parts; the attribute streams; the metadata entries; and the
+ *   bits per voxel of the whole file (8 * file size / voxels) and of the DAG
+ *   alone (level sections only).
+ *
+ * OPTIONS
+ *   --format text|json   text (default) for people; json for scripts: one
+ *                        object whose 64-bit checksums are hex strings.
+ *
+ * EXIT STATUS
+ *   0 printed; 1 usage; 2 cannot read FILE; 3 FILE is invalid;
+ *   5 FILE needs a version, feature or codec this build lacks.
+ */
+#include <inttypes.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cli_commands.h"
+#include "cli_common.h"
+#include "svdag.h"
+
+static const char *const feature_names[] = {
+    "geometry", "per-pointer-counters", "lod-attributes", "zstd", "multi-part",
+};
+#define FEATURE_NAME_COUNT (sizeof feature_names / sizeof feature_names[0])
+
+static void print_usage(FILE *out)
+{
+    fputs("usage: svdag info FILE [--format text|json]\n"
+          "Describes FILE: header, section directory, geometry, levels, parts,\n"
+          "attribute streams, metadata and bits per voxel.\n",
+          out);
+}
+
+/* A query on an open, validated reader should not fail; if it does, say
+ * so rather than print a partial report as if it were whole. */
+static int query_failed(const char *path, svdag_result result)
+{
+    cli_error_result("info", path, result, NULL);
+    return cli_exit_code_for_result(result);
+}
+
+typedef struct info_report {
+    const char *path;
+    const svdag_reader *reader;
+    svdag_info info;
+    uint64_t dag_bytes;  /* decoded payload of all level sections */
+} info_report;
+
+static void print_features_text(uint64_t features)
+{
+    int first = 1;
+    printf("required features: 0x%" PRIx64 " (", features);
+    for (unsigned bit = 0; bit < 64; ++bit) {
+        if (!(features >> bit & 1u))
+            continue;
+        if (!first)
+            fputs(", ", stdout);
+        first = 0;
+        if (bit < FEATURE_NAME_COUNT)
+            fputs(feature_names[bit], stdout);
+        else
+            printf("bit %u", bit);
+    }
+    fputs(first ? "none)\n" : ")\n", stdout);
+}
+
+static int print_text(const info_report *report)
+{
+    const svdag_info *info = &report->info;
+    const svdag_reader *reader = report->reader;
+    uint32_t metadata_count = svdag_reader_metadata_count(reader);
+
+    printf("file: ");
+    cli_text_escaped(stdout, report->path, strlen(report->path));
+    printf("\nformat version: %u.%u\n", (unsigned)info->version_major,
+           (unsigned)info->version_minor);
+    printf("file size: %" PRIu64 " bytes\n", info->file_size);
+    print_features_text(info->required_features);
+
+    printf("\nsections: %u\n", (unsigned)info->section_count);
+    printf("  %3s  %-16s %-8s %10s %12s %12s %-5s %5s  %s\n", "#", "type", "flags", "offset",
+           "stored", "decoded", "codec", "param", "checksum");
+    for (uint32_t i = 0; i < info->section_count; ++i) {
+        svdag_section_info section;
+        svdag_result r = svdag_reader_section(reader, i, &section);
+        if (r != SVDAG_OK)
+            return query_failed(report->path, r);
+        printf("  %3u  %-16s %-8s %10" PRIu64 " %12" PRIu64 " %12" PRIu64 " %-5s %5u  %016" PRIx64
+               "\n",
+               (unsigned)i, section.type_name ? section.type_name : "unknown",
+               (section.flags & 1u) ? "required" : "optional", section.offset,
+               section.stored_length, section.decoded_length, cli_codec_name(section.codec),
+               (unsigned)section.param, section.checksum);
+    }
+
+    printf("\ngeometry:\n");
+    printf("  depth: %u (%" PRIu64 "^3 voxels)\n", (unsigned)info->depth,
+           info->depth < 64 ? (uint64_t)1 << info->depth : 0);
+    printf("  counter mode: %s\n", cli_counter_mode_name(info->counters));
+    printf("  attribute mode: %s\n", cli_attribute_mode_name(info->attribute_mode));
+    printf("  voxels: %" PRIu64 "\n", info->voxel_count);
+    printf("  attributes: %" PRIu64 "\n", info->attribute_count);
+    printf("  origin: %ld %ld %ld\n", (long)info->origin[0], (long)info->origin[1],
+           (long)info->origin[2]);
+
+    printf("\nlevels: %u\n", (unsigned)info->level_count);
+    printf("  %5s  %12s %12s %10s %14s\n", "level", "nodes", "words", "overflow", "bytes");
+    for (uint32_t level = 0; level < info->level_count; ++level) {
+        svdag_level_info li;
+        svdag_result r = svdag_reader_level(reader, level, &li);
+        if (r != SVDAG_OK)
+            return query_failed(report->path, r);
+        printf("  %5u  %12" PRIu64 " %12" PRIu64 " %10" PRIu64 " %14" PRIu64 "%s\n",
+               (unsigned)level, li.node_count, li.word_count, li.overflow_count, li.bytes,
+               level + 1 == info->level_count ? "  (leaf level)" : "");
+    }
+
+    printf("\nparts: %u\n", (unsigned)info->part_count);
+    printf("  %5s  %10s %5s %10s %14s %14s %14s\n", "part", "root level", "depth", "root",
+           "voxels", "attr base", "attr count");
+    for (uint32_t p = 0; p < info->part_count; ++p) {
+        svdag_part_info part;
+        svdag_result r = svdag_reader_part(reader, p, &part);
+        if (r != SVDAG_OK)
+            return query_failed(report->path, r);
+        printf("  %5u  %10u %5u %10" PRIu32 " %14" PRIu64 " %14" PRIu64 " %14" PRIu64 "\n",
+               (unsigned)p, (unsigned)part.root_level, (unsigned)part.depth, part.root,
+               part.voxel_count, part.attribute_base, part.attribute_count);
+    }
+
+    printf("\nattribute streams: %u\n", (unsigned)info->attribute_stream_count);
+    for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
+        svdag_attribute_stream_info stream;
+        svdag_result r = svdag_reader_attribute_stream(reader, s, &stream);
+        if (r != SVDAG_OK)
+            return query_failed(report->path, r);
+        printf("  stream %u: %u x %s, %s, %" PRIu64 " elements of %u bytes\n",
+               (unsigned)stream.stream, (unsigned)stream.channel_count,
+               cli_channel_type_name(stream.channel_type), cli_semantic_name(stream.semantic),
+               stream.element_count, (unsigned)stream.element_size);
+    }
+
+    printf("\nmetadata: %u\n", (unsigned)metadata_count);
+    for (uint32_t m = 0; m < metadata_count; ++m) {
+        const char *key, *value;
+        size_t key_length, value_length;
+        svdag_result r =
+            svdag_reader_metadata_entry(reader, m, &key, &key_length, &value, &value_length);
+        if (r != SVDAG_OK)
+            return query_failed(report->path, r);
+        fputs("  ", stdout);
+        cli_text_escaped(stdout, key, key_length);
+        fputs(": ", stdout);
+        cli_text_escaped(stdout, value, value_length);
+        fputc('\n', stdout);
+    }
+
+    printf("\nbits per voxel: ");
+    if (info->voxel_count == 0)
+        printf("n/a (no voxels)\n");
+    else
+        printf("%.4f (file), %.4f (DAG only)\n",
+               8.0 * (double)info->file_size / (double)info->voxel_count,
+               8.0 * (double)report->dag_bytes / (double)info->voxel_count);
+    return CLI_EXIT_OK;
+}
+
+static int print_json(const info_report *report)
+{
+    const svdag_info *info = &report->info;
+    const svdag_reader *reader = report->reader;
+    uint32_t metadata_count = svdag_reader_metadata_count(reader);
+    int first;
+
+    fputs("{\n  \"file\": ", stdout);
+    cli_json_cstring(stdout, report->path);
+    printf(",\n  \"version\": {\"major\": %u, \"minor\": %u},\n", (unsigned)info->version_major,
+           (unsigned)info->version_minor);
+    printf("  \"file_size\": %" PRIu64 ",\n", info->file_size);
+    printf("  \"required_features\": {\"bits\": %" PRIu64 ", \"names\": [", info->required_features);
+    first = 1;
+    for (unsigned bit = 0; bit < 64; ++bit) {
+        if (!(info->required_features >> bit & 1u))
+            continue;
+        if (!first)
+            fputs(", ", stdout);
+        first = 0;
+        if (bit < FEATURE_NAME_COUNT)
+            printf("\"%s\"", feature_names[bit]);
+        else
+            printf("\"bit-%u\"", bit);
+    }
+    fputs("]},\n", stdout);
+
+    fputs("  \"sections\": [", stdout);
+    for (uint32_t i = 0; i < info->section_count; ++i) {
+        svdag_section_info section;
+        svdag_result r = svdag_reader_section(reader, i, &section);
+        if (r != SVDAG_OK)
+            return query_failed(report->path, r);
+        printf("%s\n    {\"index\": %u, \"type\": %u, \"type_name\": ", i ? "," : "", (unsigned)i,
+               (unsigned)section.type);
+        cli_json_cstring(stdout, section.type_name ? section.type_name : "unknown");
+        printf(", \"flags\": %u, \"required\": %s, \"offset\": %" PRIu64
+               ", \"stored_length\": %" PRIu64 ", \"decoded_length\": %" PRIu64
+               ", \"codec\": \"%s\", \"param\": %u, \"checksum\": \"%016" PRIx64 "\"}",
+               (unsigned)section.flags, (section.flags & 1u) ? "true" : "false", section.offset,
+               section.stored_length, section.decoded_length, cli_codec_name(section.codec),
+               (unsigned)section.param, section.checksum);
+    }
+    fputs(info->section_count ? "\n  ],\n" : "],\n", stdout);
+
+    printf("  \"geometry\": {\"depth\": %u, \"resolution\": %" PRIu64
+           ", \"level_count\": %u, \"counter_mode\": \"%s\", \"attribute_mode\": \"%s\", "
+           "\"voxel_count\": %" PRIu64 ", \"attribute_count\": %" PRIu64
+           ", \"origin\": [%ld, %ld, %ld]},\n",
+           (unsigned)info->depth, info->depth < 64 ? (uint64_t)1 << info->depth : 0,
+           (unsigned)info->level_count, cli_counter_mode_name(info->counters),
+           cli_attribute_mode_name(info->attribute_mode), info->voxel_count,
+           info->attribute_count, (long)info->origin[0], (long)info->origin[1],
+           (long)info->origin[2]);
+
+    fputs("  \"levels\": [", stdout);
+    for (uint32_t level = 0; level < info->level_count; ++level) {
+        svdag_level_info li;
+        svdag_result r = svdag_reader_level(reader, level, &li);
+        if (r != SVDAG_OK)
+            return query_failed(report->path, r);
+        printf("%s\n    {\"level\": %u, \"leaf\": %s, \"nodes\": %" PRIu64 ", \"words\": %" PRIu64
+               ", \"overflow_entries\": %" PRIu64 ", \"bytes\": %" PRIu64 "}",
+               level ? "," : "", (unsigned)level,
+               level + 1 == info->level_count ? "true" : "false", li.node_count, li.word_count,
+               li.overflow_count, li.bytes);
+    }
+    fputs(info->level_count ? "\n  ],\n" : "],\n", stdout);
+
+    fputs("  \"parts\": [", stdout);
+    for (uint32_t p = 0; p < info->part_count; ++p) {
+        svdag_part_info part;
+        svdag_result r = svdag_reader_part(reader, p, &part);
+        if (r != SVDAG_OK)
+            return query_failed(report->path, r);
+        printf("%s\n    {\"part\": %u, \"root_level\": %u, \"depth\": %u, \"root\": %" PRIu32
+               ", \"voxel_count\": %" PRIu64 ", \"attribute_base\": %" PRIu64
+               ", \"attribute_count\": %" PRIu64 "}",
+               p ? "," : "", (unsigned)p, (unsigned)part.root_level, (unsigned)part.depth,
+               part.root, part.voxel_count, part.attribute_base, part.attribute_count);
+    }
+    fputs(info->part_count ? "\n  ],\n" : "],\n", stdout);
+
+    fputs("  \"attribute_streams\": [", stdout);
+    for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
+        svdag_attribute_stream_info stream;
+        svdag_result r = svdag_reader_attribute_stream(reader, s, &stream);
+        if (r != SVDAG_OK)
+            return query_failed(report->path, r);
+        printf("%s\n    {\"stream\": %u, \"channel_count\": %u, \"channel_type\": \"%s\", "
+               "\"semantic\": \"%s\", \"element_count\": %" PRIu64 ", \"element_size\": %u}",
+               s ? "," : "", (unsigned)stream.stream, (unsigned)stream.channel_count,
+               cli_channel_type_name(stream.channel_type), cli_semantic_name(stream.semantic),
+               stream.element_count, (unsigned)stream.element_size);
+    }
+    fputs(info->attribute_stream_count ? "\n  ],\n" : "],\n", stdout);
+
+    /* Keys are unique ([META-003]), so an object loses nothing. */
+    fputs("  \"metadata\": {", stdout);
+    for (uint32_t m = 0; m < metadata_count; ++m) {
+        const char *key, *value;
+        size_t key_length, value_length;
+        svdag_result r =
+            svdag_reader_metadata_entry(reader, m, &key, &key_length, &value, &value_length);
+        if (r != SVDAG_OK)
+            return query_failed(report->path, r);
+        fputs(m ? ",\n    " : "\n    ", stdout);
+        cli_json_string(stdout, key, key_length);
+        fputs(": ", stdout);
+        cli_json_string(stdout, value, value_length);
+    }
+    fputs(metadata_count ? "\n  },\n" : "},\n", stdout);
+
+    if (info->voxel_count == 0)
+        fputs("  \"bits_per_voxel\": null,\n  \"dag_bits_per_voxel\": null\n}\n", stdout);
+    else
+        printf("  \"bits_per_voxel\": %.6f,\n  \"dag_bits_per_voxel\": %.6f\n}\n",
+               8.0 * (double)info->file_size / (double)info->voxel_count,
+               8.0 * (double)report->dag_bytes / (double)info->voxel_count);
+    return CLI_EXIT_OK;
+}
+
+int cmd_info(int argc, char **argv)
+{
+    const char *path = NULL;
+    const char *format = "text";
+    int options_done = 0;
+    info_report report;
+    svdag_reader *reader = NULL;
+    svdag_error error;
+    svdag_result r;
+    int status;
+
+    for (int i = 1; i < argc; ++i) {
+        const char *value;
+        int matched;
+        if (!options_done && cli_is_option(argv[i])) {
+            if (strcmp(argv[i], "--") == 0) {
+                options_done = 1;
+                continue;
+            }
+            if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+                print_usage(stdout);
+                return CLI_EXIT_OK;
+            }
+            matched = cli_option_value("info", argc, argv, &i, "--format", &value);
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            if (matched) {
+                if (strcmp(value, "text") != 0 && strcmp(value, "json") != 0)
+                    return cli_usage_error("info", "--format must be text or json, got '%s'",
+                                           value);
+                format = value;
+                continue;
+            }
+            return cli_usage_error("info", "unknown option '%s'", argv[i]);
+        }
+        if (path)
+            return cli_usage_error("info", "takes one FILE (got '%s' and '%s')", path, argv[i]);
+        path = argv[i];
+    }
+    if (!path)
+        return cli_usage_error("info", "missing FILE");
+
+    memset(&error, 0, sizeof error);
+    r = svdag_reader_open_file(path, NULL, &reader, &error);
+    if (r != SVDAG_OK) {
+        cli_error_result("info", path, r, &error);
+        return cli_exit_code_for_result(r);
+    }
+    memset(&report, 0, sizeof report);
+    report.path = path;
+    report.reader = reader;
+    r = svdag_reader_info(reader, &report.info);
+    if (r != SVDAG_OK) {
+        cli_error_result("info", path, r, NULL);
+        svdag_reader_close(reader);
+        return cli_exit_code_for_result(r);
+    }
+    for (uint32_t level = 0; level < report.info.level_count; ++level) {
+        svdag_level_info li;
+        if (svdag_reader_level(reader, level, &li) == SVDAG_OK)
+            report.dag_bytes += li.bytes;
+    }
+    status = strcmp(format, "json") == 0 ? print_json(&report) : print_text(&report);
+    svdag_reader_close(reader);
+    if (status == CLI_EXIT_OK && (fflush(stdout) != 0 || ferror(stdout))) {
+        cli_error("info", NULL, "cannot write to standard output");
+        return CLI_EXIT_IO;
+    }
+    return status;
+}

@@ -1,0 +1,106 @@
+/*
+ * svdag - command-line tool for .svdag sparse voxel DAG files.
+ *
+ * SYNOPSIS
+ *   svdag <command> [arguments]
+ *   svdag --help | --version
+ *   svdag help <command>
+ *
+ * Each command lives in its own cmd_<name>.c, which begins with its manual.
+ * This file only dispatches and prints the global help.
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli_commands.h"
+#include "cli_common.h"
+#include "svdag.h"
+
+typedef struct command {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *summary;
+} command;
+
+static const command commands[] = {
+    {"info", cmd_info, "describe a file: header, sections, geometry, levels, metadata"},
+    {"validate", cmd_validate, "check files against the format specification"},
+    {"build", cmd_build, "build a file from a .vox model or a point list"},
+    {"extract", cmd_extract, "write a file's voxels (and colors) as a point list"},
+#ifdef SVDAG_TOOL_HAVE_DEMO
+    {"demo", cmd_demo, "write a procedural demonstration scene"},
+#endif
+};
+
+static void print_help(FILE *out)
+{
+    fputs("usage: svdag <command> [arguments]\n"
+          "       svdag --help | --version\n"
+          "       svdag help <command>\n"
+          "\n"
+          "commands:\n",
+          out);
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; ++i)
+        fprintf(out, "  %-10s %s\n", commands[i].name, commands[i].summary);
+    fputs("\n"
+          "Run 'svdag <command> --help' for a command's options.\n"
+          "\n"
+          "exit codes:\n"
+          "  0  success\n"
+          "  1  usage error (bad command line)\n"
+          "  2  I/O error (cannot open, read or write a file)\n"
+          "  3  invalid file (validation failed, malformed input)\n"
+          "  4  runtime error (out of memory, data does not fit, ...)\n"
+          "  5  unsupported (version, feature or codec this build lacks)\n"
+          "  7  difference (reserved for comparisons)\n",
+          out);
+}
+
+static const command *find_command(const char *name)
+{
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; ++i)
+        if (strcmp(commands[i].name, name) == 0)
+            return &commands[i];
+    return NULL;
+}
+
+int main(int argc, char **argv)
+{
+    const command *found;
+    if (argc < 2) {
+        print_help(stderr);
+        return CLI_EXIT_USAGE;
+    }
+    if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) {
+        print_help(stdout);
+        return CLI_EXIT_OK;
+    }
+    if (strcmp(argv[1], "--version") == 0) {
+        printf("svdag %s (format %d.%d)\n", svdag_version_string(), SVDAG_VERSION_MAJOR,
+               SVDAG_VERSION_MINOR);
+        return CLI_EXIT_OK;
+    }
+    if (strcmp(argv[1], "help") == 0) {
+        char help_flag[] = "--help";
+        char *help_argv[3];
+        if (argc < 3) {
+            print_help(stdout);
+            return CLI_EXIT_OK;
+        }
+        found = find_command(argv[2]);
+        if (!found) {
+            fprintf(stderr, "svdag: unknown command '%s'; run 'svdag --help'\n", argv[2]);
+            return CLI_EXIT_USAGE;
+        }
+        help_argv[0] = argv[2];
+        help_argv[1] = help_flag;
+        help_argv[2] = NULL;
+        return found->run(2, help_argv);
+    }
+    found = find_command(argv[1]);
+    if (!found) {
+        fprintf(stderr, "svdag: unknown command '%s'; run 'svdag --help'\n", argv[1]);
+        return CLI_EXIT_USAGE;
+    }
+    return found->run(argc - 1, argv + 1);
+}
