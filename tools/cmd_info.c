@@ -55,7 +55,7 @@ typedef struct info_report {
     const char *path;
     const svdag_reader *reader;
     svdag_info info;
-    uint64_t dag_bytes;  /* decoded payload of all level sections */
+    uint64_t dag_bytes;  /* node and leaf words of all levels */
 } info_report;
 
 static void print_features_text(uint64_t features)
@@ -358,8 +358,10 @@ int cmd_info(int argc, char **argv)
     }
     for (uint32_t level = 0; level < report.info.level_count; ++level) {
         svdag_level_info li;
+        /* Node and leaf words only, as svdag_build_stats.dag_bytes counts
+         * them: section headers and overflow tables are not the DAG. */
         if (svdag_reader_level(reader, level, &li) == SVDAG_OK)
-            report.dag_bytes += li.bytes;
+            report.dag_bytes += 4 * li.word_count;
     }
     status = strcmp(format, "json") == 0 ? print_json(&report) : print_text(&report);
     svdag_reader_close(reader);

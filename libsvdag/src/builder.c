@@ -91,9 +91,11 @@ svdag_result svdag_builder_add_voxels(svdag_builder *b, uint32_t part, const uin
     builder_part *p = &b->parts[part];
     /* Attribute element indices travel through the sort as u32. */
     if (b->element_size && p->count + count > UINT32_MAX) return SVDAG_ERR_LIMIT_EXCEEDED;
-    uint32_t limit = 1u << p->depth;
-    for (size_t i = 0; i < 3 * count; i++)
-        if (xyz[i] >= limit) return SVDAG_ERR_INVALID_ARGUMENT;
+    /* One pass finds any coordinate outside the grid: OR-ing the values
+     * shows whether a bit at or above the depth is set anywhere. */
+    uint32_t any = 0;
+    for (size_t i = 0; i < 3 * count; i++) any |= xyz[i];
+    if (any >> p->depth) return SVDAG_ERR_INVALID_ARGUMENT;
     if (!svdag_grow(&b->allocator, (void **)&p->keys, &p->capacity, p->count + count,
                     sizeof(uint64_t)))
         return SVDAG_ERR_OUT_OF_MEMORY;
@@ -103,9 +105,7 @@ svdag_result svdag_builder_add_voxels(svdag_builder *b, uint32_t part, const uin
             return SVDAG_ERR_OUT_OF_MEMORY;
         memcpy(p->attributes + p->count * b->element_size, attributes, count * b->element_size);
     }
-    uint64_t *k = p->keys + p->count;
-    for (size_t i = 0; i < count; i++)
-        k[i] = svdag_morton_encode(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+    svdag_morton_encode_many(xyz, p->keys + p->count, count, b->thread_count);
     p->count += count;
     b->input_count += count;
     return SVDAG_OK;

@@ -78,6 +78,11 @@ int svdag_radix_sort(uint64_t *keys, uint32_t *values, uint64_t *scratch_keys,
                      uint32_t *scratch_values, size_t count, uint32_t key_bits,
                      uint32_t thread_count);
 
+/* ---- morton.c -------------------------------------------------------- */
+/* Encodes count xyz triples into Morton codes, on up to thread_count threads. */
+void svdag_morton_encode_many(const uint32_t *xyz, uint64_t *out, size_t count,
+                              uint32_t thread_count);
+
 /* ---- file_io.c ------------------------------------------------------- */
 svdag_result svdag_write_file_atomic(const char *path, const void *data, size_t size,
                                      svdag_error *err);

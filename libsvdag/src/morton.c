@@ -1,6 +1,8 @@
 /* 64-bit Morton codes: 21 bits per axis, x in bit 3k, y in 3k+1, z in 3k+2. */
 #include "internal.h"
 
+#include <pthread.h>
+
 static uint64_t spread3(uint32_t v) {
     uint64_t x = v & 0x1FFFFFu;
     x = (x | x << 32) & 0x001F00000000FFFFull;
@@ -29,4 +31,37 @@ void svdag_morton_decode(uint64_t code, uint32_t *out_x, uint32_t *out_y, uint32
     if (out_x) *out_x = compact3(code);
     if (out_y) *out_y = compact3(code >> 1);
     if (out_z) *out_z = compact3(code >> 2);
+}
+
+typedef struct encode_job {
+    const uint32_t *xyz;
+    uint64_t *out;
+    size_t begin, end;
+} encode_job;
+
+static void *encode_range(void *arg) {
+    encode_job *j = arg;
+    for (size_t i = j->begin; i < j->end; i++)
+        j->out[i] = spread3(j->xyz[3 * i]) | spread3(j->xyz[3 * i + 1]) << 1 |
+                    spread3(j->xyz[3 * i + 2]) << 2;
+    return NULL;
+}
+
+#define MAX_ENCODE_THREADS 16
+
+void svdag_morton_encode_many(const uint32_t *xyz, uint64_t *out, size_t count,
+                              uint32_t thread_count) {
+    uint32_t n = thread_count ? thread_count : 1;
+    if (n > MAX_ENCODE_THREADS) n = MAX_ENCODE_THREADS;
+    if (count < (1u << 18)) n = 1; /* not worth a thread */
+    encode_job jobs[MAX_ENCODE_THREADS];
+    pthread_t threads[MAX_ENCODE_THREADS];
+    bool started[MAX_ENCODE_THREADS] = {false};
+    for (uint32_t t = 0; t < n; t++) jobs[t] = (encode_job){xyz, out, count * t / n, count * (t + 1) / n};
+    for (uint32_t t = 1; t < n; t++) started[t] = pthread_create(&threads[t], NULL, encode_range, &jobs[t]) == 0;
+    encode_range(&jobs[0]);
+    for (uint32_t t = 1; t < n; t++) {
+        if (started[t]) pthread_join(threads[t], NULL);
+        else encode_range(&jobs[t]);
+    }
 }

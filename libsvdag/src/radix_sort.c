@@ -1,112 +1,178 @@
-/* Stable LSD radix sort of 64-bit keys (optionally carrying a u32 value),
- * 8 bits per pass, passes over constant digits skipped. Threads split the
- * array into contiguous chunks: each counts its chunk, the counts become
- * per-thread bucket offsets, and each scatters its chunk; stability holds
- * because chunk t's elements land before chunk t+1's within every bucket. */
+/* Stable radix sort of 64-bit keys (optionally carrying a u32 value).
+ *
+ * Large inputs take one most-significant-digit pass that scatters the keys
+ * into buckets small enough to stay in cache, then sort each bucket with
+ * least-significant-digit passes of 8 bits. The MSD pass is split across
+ * threads by contiguous chunks (per-thread offsets keep it stable); the
+ * buckets are then shared out among the threads. Passes over a digit that
+ * is constant within the range are skipped. */
 #include "internal.h"
 
 #include <pthread.h>
 
-#define RADIX_BITS 8
-#define RADIX_BUCKETS (1u << RADIX_BITS)
-#define MAX_SORT_THREADS 16 /* workers live on the stack: 16 x 4 KiB */
+#define LSD_BITS 8
+#define LSD_BUCKETS (1u << LSD_BITS)
+#define MSD_MAX_BITS 12
+#define MSD_MAX_BUCKETS (1u << MSD_MAX_BITS)
+#define MAX_SORT_THREADS 16
+/* Target bucket size after the MSD pass: keys + values of a bucket and its
+ * scratch stay within a typical 1-2 MiB L2 cache. */
+#define BUCKET_TARGET 16384
 
-typedef struct sort_pass {
-    const uint64_t *src_keys;
-    const uint32_t *src_values;
-    uint64_t *dst_keys;
-    uint32_t *dst_values;
-    uint32_t shift;
-} sort_pass;
+typedef struct sort_arrays {
+    uint64_t *keys, *scratch_keys;
+    uint32_t *values, *scratch_values; /* NULL when there are none */
+} sort_arrays;
 
-typedef struct sort_worker {
-    const sort_pass *pass;
-    size_t begin, end;
-    size_t counts[RADIX_BUCKETS];
-    size_t offsets[RADIX_BUCKETS];
-} sort_worker;
+/* LSD-sorts [begin, end) on bits [0, bits); the result ends in keys. */
+static void lsd_range(const sort_arrays *a, size_t begin, size_t end, uint32_t bits) {
+    uint64_t *src_k = a->keys + begin, *dst_k = a->scratch_keys + begin;
+    uint32_t *src_v = a->values ? a->values + begin : NULL;
+    uint32_t *dst_v = a->values ? a->scratch_values + begin : NULL;
+    size_t n = end - begin;
+    if (n < 2) return;
+    bool in_scratch = false;
+    for (uint32_t shift = 0; shift < bits; shift += LSD_BITS) {
+        size_t count[LSD_BUCKETS] = {0};
+        for (size_t i = 0; i < n; i++) count[(src_k[i] >> shift) & (LSD_BUCKETS - 1)]++;
+        size_t sum = 0;
+        bool constant = false;
+        for (uint32_t d = 0; d < LSD_BUCKETS; d++) {
+            if (count[d] == n) constant = true;
+            size_t c = count[d];
+            count[d] = sum;
+            sum += c;
+        }
+        if (constant) continue;
+        if (src_v) {
+            for (size_t i = 0; i < n; i++) {
+                size_t d = count[(src_k[i] >> shift) & (LSD_BUCKETS - 1)]++;
+                dst_k[d] = src_k[i];
+                dst_v[d] = src_v[i];
+            }
+        } else {
+            for (size_t i = 0; i < n; i++) dst_k[count[(src_k[i] >> shift) & (LSD_BUCKETS - 1)]++] = src_k[i];
+        }
+        uint64_t *tk = src_k;
+        src_k = dst_k;
+        dst_k = tk;
+        uint32_t *tv = src_v;
+        src_v = dst_v;
+        dst_v = tv;
+        in_scratch = !in_scratch;
+    }
+    if (in_scratch) {
+        memcpy(a->keys + begin, src_k, n * sizeof(uint64_t));
+        if (src_v) memcpy(a->values + begin, src_v, n * sizeof(uint32_t));
+    }
+}
 
-static void *count_chunk(void *arg) {
-    sort_worker *w = arg;
-    const uint64_t *k = w->pass->src_keys;
-    uint32_t shift = w->pass->shift;
-    memset(w->counts, 0, sizeof w->counts);
-    for (size_t i = w->begin; i < w->end; i++) w->counts[(k[i] >> shift) & (RADIX_BUCKETS - 1)]++;
+typedef struct msd_worker {
+    const sort_arrays *a;
+    size_t begin, end;           /* MSD phase: chunk of the input */
+    uint32_t shift;              /* MSD digit position */
+    uint32_t low_bits;           /* bits left for the LSD phase */
+    size_t *count;               /* this worker's MSD histogram / offsets */
+    const size_t *bucket_start;  /* LSD phase: bucket boundaries */
+    uint32_t first_bucket, last_bucket;
+} msd_worker;
+
+static void *msd_count(void *arg) {
+    msd_worker *w = arg;
+    const uint64_t *k = w->a->keys;
+    for (size_t i = w->begin; i < w->end; i++) w->count[k[i] >> w->shift]++;
     return NULL;
 }
 
-static void *scatter_chunk(void *arg) {
-    sort_worker *w = arg;
-    const sort_pass *p = w->pass;
-    uint32_t shift = p->shift;
-    size_t *off = w->offsets;
-    if (p->src_values) {
+static void *msd_scatter(void *arg) {
+    msd_worker *w = arg;
+    const sort_arrays *a = w->a;
+    size_t *off = w->count;
+    if (a->values) {
         for (size_t i = w->begin; i < w->end; i++) {
-            uint64_t key = p->src_keys[i];
-            size_t d = off[(key >> shift) & (RADIX_BUCKETS - 1)]++;
-            p->dst_keys[d] = key;
-            p->dst_values[d] = p->src_values[i];
+            size_t d = off[a->keys[i] >> w->shift]++;
+            a->scratch_keys[d] = a->keys[i];
+            a->scratch_values[d] = a->values[i];
         }
     } else {
-        for (size_t i = w->begin; i < w->end; i++) {
-            uint64_t key = p->src_keys[i];
-            p->dst_keys[off[(key >> shift) & (RADIX_BUCKETS - 1)]++] = key;
-        }
+        for (size_t i = w->begin; i < w->end; i++) a->scratch_keys[off[a->keys[i] >> w->shift]++] = a->keys[i];
     }
     return NULL;
 }
 
-/* Runs fn on every worker, on threads when there is more than one. */
-static void run_workers(sort_worker *workers, uint32_t n, void *(*fn)(void *)) {
-    pthread_t threads[MAX_SORT_THREADS];
-    uint32_t started = 0;
-    for (uint32_t t = 1; t < n; t++) {
-        if (pthread_create(&threads[t], NULL, fn, &workers[t]) != 0) break;
-        started = t;
+/* Buckets were scattered into the scratch arrays; sort each one there with
+ * the roles swapped so the result lands back in keys. */
+static void *bucket_sort(void *arg) {
+    msd_worker *w = arg;
+    sort_arrays swapped = {w->a->scratch_keys, w->a->keys, w->a->scratch_values, w->a->values};
+    for (uint32_t b = w->first_bucket; b < w->last_bucket; b++) {
+        size_t begin = w->bucket_start[b], end = w->bucket_start[b + 1];
+        lsd_range(&swapped, begin, end, w->low_bits);
+        /* lsd_range leaves the bucket in swapped.keys (= scratch); move it. */
+        memcpy(w->a->keys + begin, w->a->scratch_keys + begin, (end - begin) * sizeof(uint64_t));
+        if (w->a->values)
+            memcpy(w->a->values + begin, w->a->scratch_values + begin,
+                   (end - begin) * sizeof(uint32_t));
     }
+    return NULL;
+}
+
+static void run_workers(msd_worker *workers, uint32_t n, void *(*fn)(void *)) {
+    pthread_t threads[MAX_SORT_THREADS];
+    bool started[MAX_SORT_THREADS] = {false};
+    for (uint32_t t = 1; t < n; t++) started[t] = pthread_create(&threads[t], NULL, fn, &workers[t]) == 0;
     fn(&workers[0]);
-    /* A thread that could not be created runs here instead. */
-    for (uint32_t t = started + 1; t < n; t++) fn(&workers[t]);
-    for (uint32_t t = 1; t <= started; t++) pthread_join(threads[t], NULL);
+    for (uint32_t t = 1; t < n; t++) {
+        if (started[t]) pthread_join(threads[t], NULL);
+        else fn(&workers[t]); /* could not start a thread: do its share here */
+    }
 }
 
 int svdag_radix_sort(uint64_t *keys, uint32_t *values, uint64_t *scratch_keys,
                      uint32_t *scratch_values, size_t count, uint32_t key_bits,
                      uint32_t thread_count) {
+    sort_arrays a = {keys, scratch_keys, values, scratch_values};
+    uint32_t msd_bits = 0;
+    while (msd_bits < MSD_MAX_BITS && (count >> msd_bits) > BUCKET_TARGET) msd_bits++;
+    if (msd_bits > key_bits) msd_bits = key_bits;
+    if (msd_bits == 0) {
+        lsd_range(&a, 0, count, key_bits);
+        return 0;
+    }
     uint32_t n = thread_count ? thread_count : 1;
     if (n > MAX_SORT_THREADS) n = MAX_SORT_THREADS;
-    if (count < 65536) n = 1;
-    sort_worker workers[MAX_SORT_THREADS];
-    int in_scratch = 0;
-    sort_pass pass;
-    for (uint32_t shift = 0; shift < key_bits; shift += RADIX_BITS) {
-        pass.src_keys = in_scratch ? scratch_keys : keys;
-        pass.src_values = values ? (in_scratch ? scratch_values : values) : NULL;
-        pass.dst_keys = in_scratch ? keys : scratch_keys;
-        pass.dst_values = values ? (in_scratch ? values : scratch_values) : NULL;
-        pass.shift = shift;
-        for (uint32_t t = 0; t < n; t++) {
-            workers[t].pass = &pass;
-            workers[t].begin = count * t / n;
-            workers[t].end = count * (t + 1) / n;
-        }
-        run_workers(workers, n, count_chunk);
-        size_t total[RADIX_BUCKETS] = {0};
-        uint32_t used = 0;
-        for (uint32_t b = 0; b < RADIX_BUCKETS; b++) {
-            for (uint32_t t = 0; t < n; t++) total[b] += workers[t].counts[b];
-            used += total[b] != 0;
-        }
-        if (used <= 1) continue; /* every key has the same digit: order unchanged */
-        size_t base = 0;
-        for (uint32_t b = 0; b < RADIX_BUCKETS; b++) {
-            for (uint32_t t = 0; t < n; t++) {
-                workers[t].offsets[b] = base;
-                base += workers[t].counts[b];
-            }
-        }
-        run_workers(workers, n, scatter_chunk);
-        in_scratch = !in_scratch;
+    if (count < 4 * BUCKET_TARGET) n = 1;
+    uint32_t buckets = 1u << msd_bits;
+    size_t counts_storage[MAX_SORT_THREADS][MSD_MAX_BUCKETS];
+    msd_worker workers[MAX_SORT_THREADS];
+    uint32_t shift = key_bits - msd_bits;
+    for (uint32_t t = 0; t < n; t++) {
+        memset(counts_storage[t], 0, buckets * sizeof(size_t));
+        workers[t] = (msd_worker){&a, count * t / n, count * (t + 1) / n, shift, shift,
+                                  counts_storage[t], NULL, 0, 0};
     }
-    return in_scratch;
+    run_workers(workers, n, msd_count);
+    size_t bucket_start[MSD_MAX_BUCKETS + 1];
+    size_t base = 0;
+    for (uint32_t b = 0; b < buckets; b++) {
+        bucket_start[b] = base;
+        for (uint32_t t = 0; t < n; t++) {
+            size_t c = counts_storage[t][b];
+            counts_storage[t][b] = base;
+            base += c;
+        }
+    }
+    bucket_start[buckets] = base;
+    run_workers(workers, n, msd_scatter);
+    /* Share the buckets out in contiguous runs of about equal size. */
+    uint32_t b = 0;
+    for (uint32_t t = 0; t < n; t++) {
+        workers[t].bucket_start = bucket_start;
+        workers[t].first_bucket = b;
+        size_t goal = count * (t + 1) / n;
+        while (b < buckets && (t + 1 == n || bucket_start[b + 1] <= goal)) b++;
+        workers[t].last_bucket = t + 1 == n ? buckets : b;
+    }
+    run_workers(workers, n, bucket_sort);
+    return 0;
 }

@@ -255,6 +255,16 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
     return SVDAG_OK;
 }
 
+/* [CONT-006] alignment gaps are zero. They are outside every checksum, so
+ * this is what catches a damaged byte there. */
+static svdag_result check_gap(const uint8_t *p, uint64_t from, uint64_t to, svdag_error *e) {
+    for (uint64_t i = from; i < to; i++)
+        if (p[i - from])
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-006", i,
+                              "non-zero byte in the padding before a section");
+    return SVDAG_OK;
+}
+
 /* Verifies, decodes and interprets one section. stored points at its
  * stored bytes; copy requests a private copy (streaming). */
 static svdag_result process_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
@@ -343,8 +353,13 @@ static svdag_result open_complete(svdag_reader *r, const uint8_t *data, size_t s
     r->base = data;
     r->received = size;
     res = parse_directory(r, data, data + SVDAG_HEADER_SIZE, e);
-    for (uint32_t i = 0; i < r->section_count && !res; i++)
-        res = process_section(r, i, data + r->sections[i].info.offset, 0, e);
+    uint64_t gap = SVDAG_HEADER_SIZE + (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
+    for (uint32_t i = 0; i < r->section_count && !res; i++) {
+        const svdag_section_info *s = &r->sections[i].info;
+        res = check_gap(data + gap, gap, s->offset, e);
+        if (!res) res = process_section(r, i, data + s->offset, 0, e);
+        gap = s->offset + s->stored_length;
+    }
     r->next_section = r->section_count;
     if (!res) res = finish_file(r, e);
     return res;
@@ -504,7 +519,14 @@ static svdag_result stream_progress(svdag_reader *r, svdag_error *e) {
     while (r->next_section < r->section_count) {
         const svdag_section_info *s = &r->sections[r->next_section].info;
         if (r->received < s->offset + s->stored_length) break;
-        svdag_result res = process_section(
+        uint64_t gap = r->next_section ? r->sections[r->next_section - 1].info.offset +
+                                             r->sections[r->next_section - 1].info.stored_length
+                                       : SVDAG_HEADER_SIZE +
+                                             (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
+        svdag_result res =
+            check_gap(r->pending + (size_t)(gap - r->pending_offset), gap, s->offset, e);
+        if (res) return res;
+        res = process_section(
             r, r->next_section, r->pending + (size_t)(s->offset - r->pending_offset), 1, e);
         if (res) return res;
         r->next_section++;

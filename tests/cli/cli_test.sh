@@ -94,7 +94,7 @@ case_text_roundtrip() {
     [ -s colored.expected ] || fail "no expected voxels"
     for options in "" "--counters per-pointer" "--lod" "--zstd" "--zstd 3 --threads 2" \
                    "--counters per-node --depth 12" "--resolution 1000"; do
-        tag=$(echo "x$options" | tr -c 'a-z0-9' '_')
+        tag=$(printf 'x%s' "$options" | tr -c 'a-z0-9' '_')
         # shellcheck disable=SC2086
         run 0 "build$tag" "$SVDAG" build colored.xyz "c$tag.svdag" $options || continue
         expect_empty "build$tag.out"
@@ -122,7 +122,7 @@ case_text_roundtrip() {
     run 0 extract_forced "$SVDAG" extract forced.svdag - && sort extract_forced.out >forced.sorted
     cmp -s forced.sorted colored.geometry || fail "--format xyz build kept colors or lost voxels"
     # grid coordinates are the input shifted by its bounding-box minimum
-    run 0 extract_grid "$SVDAG" extract c_x.svdag - --grid --format xyz
+    run 0 extract_grid "$SVDAG" extract cx.svdag - --grid --format xyz
     min=$(cut -d' ' -f1-3 colored.expected | awk 'NR == 1 { mx = $1; my = $2; mz = $3 }
         { if ($1 < mx) mx = $1; if ($2 < my) my = $2; if ($3 < mz) mz = $3 }
         END { print mx, my, mz }')

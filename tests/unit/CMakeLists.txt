@@ -5,7 +5,7 @@ target_compile_options(svdag_test_util PRIVATE ${SVDAG_WARNINGS})
 # One executable per area; each test function is its own CTest test.
 function(svdag_unit_test name)
   add_executable(${name} ${name}.c)
-  target_link_libraries(${name} PRIVATE svdag_test_util svdag)
+  target_link_libraries(${name} PRIVATE svdag_test_util svdag m)
   target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS})
   target_compile_definitions(${name} PRIVATE
     SVDAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -17,4 +17,9 @@ endfunction()
 
 svdag_unit_test(test_builder_queries
   builder_matches_reference_in_every_mode single_voxel_and_full_brick
-  coordinates_outside_the_grid_are_rejected identical_subtrees_are_stored_once)
+  coordinates_outside_the_grid_are_rejected identical_subtrees_are_stored_once
+  large_input_is_deterministic_across_thread_counts)
+
+svdag_unit_test(test_streaming
+  prefix_reader_grows_level_by_level prefix_reader_handles_zstd_sections
+  prefix_of_first_levels_reports_their_depth)

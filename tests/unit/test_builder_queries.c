@@ -339,12 +339,41 @@ static void identical_subtrees_are_stored_once(void) {
     svdag_builder_destroy(b);
 }
 
+/* Large inputs take the multi-threaded MSD+LSD sort path; the result must
+ * match the reference and be byte-identical for any thread count. */
+static void large_input_is_deterministic_across_thread_counts(void) {
+    run_case(12, 300000, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 1, 77);
+    uint64_t seed = 78;
+    uint8_t *rgb = NULL;
+    uint32_t *xyz = random_voxels(&seed, 14, 400000, &rgb);
+    void *files[3] = {NULL, NULL, NULL};
+    size_t sizes[3] = {0, 0, 0};
+    const uint32_t threads[3] = {1, 2, 5};
+    for (int t = 0; t < 3; t++) {
+        svdag_builder_options o;
+        memset(&o, 0, sizeof o);
+        o.depth = 14;
+        o.thread_count = threads[t];
+        o.attribute.channel_count = 3;
+        files[t] = test_build_file(&o, xyz, rgb, 400000, &sizes[t]);
+        CHECK(files[t] != NULL);
+    }
+    for (int t = 1; t < 3; t++)
+        CHECK(sizes[t] == sizes[0] && files[t] && files[0] &&
+              memcmp(files[t], files[0], sizes[0]) == 0);
+    for (int t = 0; t < 3; t++) free(files[t]);
+    free(xyz);
+    free(rgb);
+}
+
 int main(int argc, char **argv) {
     static const test_case tests[] = {
         {"builder_matches_reference_in_every_mode", builder_matches_reference_in_every_mode},
         {"single_voxel_and_full_brick", single_voxel_and_full_brick},
         {"coordinates_outside_the_grid_are_rejected", coordinates_outside_the_grid_are_rejected},
         {"identical_subtrees_are_stored_once", identical_subtrees_are_stored_once},
+        {"large_input_is_deterministic_across_thread_counts",
+         large_input_is_deterministic_across_thread_counts},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
 }

@@ -111,7 +111,7 @@ typedef struct svdag_vox_scene {
  * data may be released. On failure *out_scene is NULL and, when err is not
  * NULL, err receives a NUL-terminated message (truncated to err_size) that
  * names the chunk and its absolute byte offset, e.g.
- * "XYZI chunk at offset 48: 1000 voxels need 4004 bytes, the chunk holds 404".
+ * "XYZI chunk at offset 44: 1000 voxels need 4004 bytes, the chunk holds 8".
  * opts may be NULL for defaults. */
 svdag_vox_result svdag_vox_load_memory(const void *data, size_t size,
                                        const svdag_vox_options *opts,

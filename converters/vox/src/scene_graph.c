@@ -56,6 +56,8 @@ static const vox_node *find_node(const graph_walk *walk, int32_t id)
 
 static int layer_is_hidden(const graph_walk *walk, int32_t layer_id)
 {
+    if (walk->layer_count == 0)
+        return 0; /* bsearch must not see a NULL base */
     vox_layer key;
     key.id = layer_id;
     const vox_layer *layer =
@@ -151,8 +153,10 @@ static svdag_vox_result visit(graph_walk *walk, const vox_node *node,
 
 static svdag_vox_result sort_and_check_ids(vox_context *ctx, vox_file *file)
 {
+    /* qsort must not see a NULL base, which an empty vector has. */
     vox_node *nodes = file->nodes.data;
-    qsort(nodes, file->nodes.count, sizeof(vox_node), compare_node_id);
+    if (file->nodes.count > 1)
+        qsort(nodes, file->nodes.count, sizeof(vox_node), compare_node_id);
     for (size_t i = 1; i < file->nodes.count; i++)
         if (nodes[i].id == nodes[i - 1].id) {
             const vox_node *a = &nodes[i - 1], *b = &nodes[i];
@@ -168,7 +172,8 @@ static svdag_vox_result sort_and_check_ids(vox_context *ctx, vox_file *file)
                             a->chunk_offset);
         }
     vox_layer *layers = file->layers.data;
-    qsort(layers, file->layers.count, sizeof(vox_layer), compare_layer_id);
+    if (file->layers.count > 1)
+        qsort(layers, file->layers.count, sizeof(vox_layer), compare_layer_id);
     for (size_t i = 1; i < file->layers.count; i++)
         if (layers[i].id == layers[i - 1].id) {
             size_t first = layers[i - 1].chunk_offset, second = layers[i].chunk_offset;

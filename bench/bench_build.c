@@ -1,0 +1,188 @@
+/*
+ * bench_build - builder throughput from unsorted coordinates.
+ *
+ *   bench_build --depth D [--threads 1,2] [--geometry-only]
+ *               [--input unsorted|sorted] [--counters none|per-node|per-pointer]
+ *
+ * Generates the procedural scene at 2^D (not timed), shuffles it with a
+ * fixed seed (not timed; --input sorted keeps Morton order), then, for each
+ * thread count, times only the builder: svdag_builder_add_voxels over
+ * batches of 2^20 voxels plus svdag_builder_finish (sort, deduplicate, DAG,
+ * counters). Decoding the batches from the stored Morton codes is outside
+ * the timer. Prints one "build" line per thread count; voxels_per_s is
+ * voxels / (add + finish). builder_peak_mib is the growth of the process's
+ * resident-set high-water mark during the build, i.e. the builder's own
+ * peak memory.
+ */
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bench_common.h"
+#include "svdag.h"
+
+#define BATCH ((size_t)1 << 20)
+
+typedef struct build_timing {
+    double add_s, finish_s;
+    svdag_build_stats stats;
+    uint64_t peak_bytes;
+} build_timing;
+
+static const char *counter_name(svdag_counter_mode mode)
+{
+    switch (mode) {
+    case SVDAG_COUNTERS_NONE: return "none";
+    case SVDAG_COUNTERS_PER_NODE: return "per-node";
+    case SVDAG_COUNTERS_PER_POINTER: return "per-pointer";
+    }
+    return "unknown";
+}
+
+static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode counters,
+                     uint32_t *xyz_batch, build_timing *out)
+{
+    svdag_builder_options options;
+    svdag_builder *builder = NULL;
+    svdag_result r;
+    uint64_t rss_before;
+    double t;
+    memset(&options, 0, sizeof options);
+    memset(out, 0, sizeof *out);
+    options.depth = v->depth;
+    options.counters = counters;
+    options.thread_count = threads;
+    if (v->rgb && counters != SVDAG_COUNTERS_NONE) {
+        options.attribute.channel_count = 3;
+        options.attribute.channel_type = SVDAG_CHANNEL_U8;
+        options.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
+    }
+    bench_reset_peak_rss();
+    rss_before = bench_rss_bytes();
+    if ((r = svdag_builder_create(&options, &builder)) != SVDAG_OK) {
+        fprintf(stderr, "bench_build: create: %s\n", svdag_result_string(r));
+        return 1;
+    }
+    for (size_t done = 0; done < v->count; done += BATCH) {
+        size_t n = v->count - done < BATCH ? v->count - done : BATCH;
+        bench_decode_codes(v->codes + done, n, xyz_batch);
+        t = bench_now();
+        r = svdag_builder_add_voxels(builder, 0, xyz_batch,
+                                     options.attribute.channel_count ? v->rgb + 3 * done : NULL,
+                                     n);
+        out->add_s += bench_now() - t;
+        if (r != SVDAG_OK) {
+            fprintf(stderr, "bench_build: add: %s\n", svdag_result_string(r));
+            svdag_builder_destroy(builder);
+            return 1;
+        }
+    }
+    t = bench_now();
+    r = svdag_builder_finish(builder);
+    out->finish_s = bench_now() - t;
+    if (r == SVDAG_OK)
+        r = svdag_builder_stats(builder, &out->stats);
+    out->peak_bytes = bench_peak_rss_bytes() - rss_before;
+    svdag_builder_destroy(builder);
+    if (r != SVDAG_OK) {
+        fprintf(stderr, "bench_build: finish: %s\n", svdag_result_string(r));
+        return 1;
+    }
+    if (out->stats.voxel_count != v->count) {
+        fprintf(stderr, "bench_build: the builder kept %" PRIu64 " of %zu unique voxels\n",
+                out->stats.voxel_count, v->count);
+        return 1;
+    }
+    return 0;
+}
+
+static void usage(void)
+{
+    fprintf(stderr, "usage: bench_build --depth D [--threads 1,2] [--geometry-only]\n"
+                    "                   [--input unsorted|sorted]\n"
+                    "                   [--counters none|per-node|per-pointer]\n");
+}
+
+int main(int argc, char **argv)
+{
+    uint32_t depth = 0, thread_counts[8] = {1, 2};
+    size_t thread_count_count = 2;
+    int with_colors = 1, shuffled = 1;
+    svdag_counter_mode counters = SVDAG_COUNTERS_PER_NODE;
+    bench_voxels v;
+    uint32_t *xyz_batch;
+    double t, generate_s, shuffle_s = 0.0;
+    int failed = 0;
+
+    for (int i = 1; i < argc; ++i) {
+        if (strcmp(argv[i], "--depth") == 0 && i + 1 < argc) {
+            depth = (uint32_t)strtoul(argv[++i], NULL, 10);
+        } else if (strcmp(argv[i], "--threads") == 0 && i + 1 < argc) {
+            thread_count_count = bench_parse_list(argv[++i], thread_counts, 8);
+        } else if (strcmp(argv[i], "--geometry-only") == 0) {
+            with_colors = 0;
+        } else if (strcmp(argv[i], "--input") == 0 && i + 1 < argc) {
+            ++i;
+            if (strcmp(argv[i], "sorted") == 0)
+                shuffled = 0;
+            else if (strcmp(argv[i], "unsorted") != 0)
+                thread_count_count = 0;
+        } else if (strcmp(argv[i], "--counters") == 0 && i + 1 < argc) {
+            ++i;
+            if (strcmp(argv[i], "none") == 0)
+                counters = SVDAG_COUNTERS_NONE;
+            else if (strcmp(argv[i], "per-pointer") == 0)
+                counters = SVDAG_COUNTERS_PER_POINTER;
+            else if (strcmp(argv[i], "per-node") != 0)
+                thread_count_count = 0;
+        } else {
+            thread_count_count = 0;
+        }
+    }
+    if (depth < 4 || depth > 17 || thread_count_count == 0) {
+        usage();
+        return 2;
+    }
+
+    t = bench_now();
+    if (bench_voxels_procedural(depth, 2, with_colors, &v) != 0)
+        return 1;
+    generate_s = bench_now() - t;
+    if (shuffled) {
+        t = bench_now();
+        bench_voxels_shuffle(&v, 0x5eedu);
+        shuffle_s = bench_now() - t;
+    }
+    printf("scene name=procedural depth=%u voxels=%zu attributes=%s generate_s=%.2f "
+           "shuffle_s=%.2f held_mib=%.0f\n",
+           depth, v.count, with_colors ? "rgb8" : "none", generate_s, shuffle_s,
+           (double)(v.count * (8 + (with_colors ? 3 : 0))) / 1048576.0);
+    fflush(stdout);
+
+    xyz_batch = malloc(BATCH * 3 * sizeof *xyz_batch);
+    if (!xyz_batch) {
+        bench_voxels_free(&v);
+        return 1;
+    }
+    for (size_t k = 0; k < thread_count_count && !failed; ++k) {
+        build_timing timing;
+        double total;
+        if (run_build(&v, thread_counts[k], counters, xyz_batch, &timing) != 0) {
+            failed = 1;
+            break;
+        }
+        total = timing.add_s + timing.finish_s;
+        printf("build scene=procedural depth=%u input=%s attributes=%s counters=%s threads=%u "
+               "voxels=%zu add_s=%.3f finish_s=%.3f total_s=%.3f mvoxels_per_s=%.2f "
+               "dag_bytes=%" PRIu64 " builder_peak_mib=%.0f\n",
+               depth, shuffled ? "unsorted" : "sorted", with_colors ? "rgb8" : "none",
+               counter_name(counters), thread_counts[k], v.count, timing.add_s,
+               timing.finish_s, total, (double)v.count / total / 1e6, timing.stats.dag_bytes,
+               (double)timing.peak_bytes / 1048576.0);
+        fflush(stdout);
+    }
+    free(xyz_batch);
+    bench_voxels_free(&v);
+    return failed;
+}
