@@ -78,7 +78,9 @@ void cli_error_result(const char *command, const char *file, svdag_result result
     /* The library leaves the error untouched on some paths; only trust it
      * when it describes this very failure. */
     if (error && error->result == result) {
-        if (error->message[0] != '\0')
+        /* Some messages only repeat the result string. */
+        if (error->message[0] != '\0' &&
+            strncmp(error->message, svdag_result_string(result), sizeof error->message) != 0)
             fprintf(stderr, ": %.*s", (int)sizeof error->message, error->message);
         cli_print_rule_and_offset(stderr, error);
     }

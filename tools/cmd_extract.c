@@ -299,7 +299,7 @@ int cmd_extract(int argc, char **argv)
         return cli_exit_code_for_result(r);
     }
     if (!options.all_parts && options.part >= info.part_count) {
-        cli_error("extract", options.input, "has %u parts; there is no part %u",
+        cli_error("extract", options.input, "has %u part(s); there is no part %u",
                   (unsigned)info.part_count, (unsigned)options.part);
         svdag_reader_close(reader);
         return CLI_EXIT_USAGE;

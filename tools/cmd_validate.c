@@ -79,7 +79,8 @@ static void print_text_line(const char *path, const validation *v)
     cli_text_escaped(stdout, path, strlen(path));
     printf(": invalid: %s", svdag_result_string(v->result));
     cli_print_rule_and_offset(stdout, &v->error);
-    if (v->error.message[0] != '\0') {
+    if (v->error.message[0] != '\0' &&
+        strcmp(v->error.message, svdag_result_string(v->result)) != 0) {
         fputs(": ", stdout);
         cli_text_escaped(stdout, v->error.message, strlen(v->error.message));
     }

@@ -6,6 +6,7 @@
 #include "builder_internal.h"
 
 #include <math.h>
+#include <pthread.h>
 
 /* A cell of the level being built: the Morton prefix of the cell, the
  * offset of its (deduplicated) node in the level below, and the number of
@@ -219,17 +220,18 @@ static svdag_result build_node_level(svdag_builder *b, built_level *lv, cell_lis
 /* ---- attributes ---------------------------------------------------- */
 
 static float srgb_to_linear_table[256];
-static int srgb_table_ready;
+static pthread_once_t srgb_table_once = PTHREAD_ONCE_INIT;
 
-static void srgb_init(void) {
-    if (srgb_table_ready) return;
+static void srgb_fill(void) {
     for (int i = 0; i < 256; i++) {
         double c = i / 255.0;
         srgb_to_linear_table[i] =
             (float)(c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4));
     }
-    srgb_table_ready = 1;
 }
+
+/* Builders may run on several threads at once. */
+static void srgb_init(void) { pthread_once(&srgb_table_once, srgb_fill); }
 
 static uint8_t linear_to_srgb8(double l) {
     if (l <= 0) return 0;
@@ -379,10 +381,15 @@ static svdag_result sort_part(svdag_builder *b, builder_part *p, uint64_t **out_
         }
         for (size_t i = 0; i < n; i++) values[i] = (uint32_t)i;
     }
-    int in_scratch = svdag_radix_sort(p->keys, values, scratch, scratch_values, n,
-                                      key_bits_of(p->keys, n), b->thread_count);
-    uint64_t *codes = in_scratch ? scratch : p->keys;
-    uint32_t *order = in_scratch ? scratch_values : values;
+    if (!svdag_radix_sort(a, p->keys, values, scratch, scratch_values, n,
+                          key_bits_of(p->keys, n), b->thread_count)) {
+        svdag_free(a, scratch, n * 8);
+        svdag_free(a, values, n * 4);
+        svdag_free(a, scratch_values, n * 4);
+        return SVDAG_ERR_OUT_OF_MEMORY;
+    }
+    uint64_t *codes = p->keys;
+    uint32_t *order = values;
     /* Stable sort: the last of a run of equal codes is the last added. */
     size_t u = 0;
     for (size_t i = 0; i < n; i++) {
@@ -391,19 +398,8 @@ static svdag_result sort_part(svdag_builder *b, builder_part *p, uint64_t **out_
         if (order) order[u] = order[i];
         u++;
     }
-    /* Keep the result in p->keys' slot so one buffer is freed later. */
-    if (in_scratch) {
-        svdag_free(a, p->keys, p->capacity * 8);
-        p->keys = scratch;
-        p->capacity = n;
-        if (with_values) {
-            svdag_free(a, values, n * 4);
-            values = scratch_values;
-        }
-    } else {
-        svdag_free(a, scratch, n * 8);
-        if (with_values) svdag_free(a, scratch_values, n * 4);
-    }
+    svdag_free(a, scratch, n * 8);
+    if (with_values) svdag_free(a, scratch_values, n * 4);
     *out_codes = p->keys;
     *out_order = values;
     *out_n = u;

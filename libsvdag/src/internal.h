@@ -71,12 +71,12 @@ uint64_t svdag_xxh64(const void *data, size_t size);
 
 /* ---- radix_sort.c ---------------------------------------------------- */
 /* Sorts keys ascending (stable), permuting values alongside when values is
- * non-NULL. scratch_keys/scratch_values hold count elements. Only the low
- * key_bits bits are compared. Returns which buffer holds the result: 0 the
- * input arrays, 1 the scratch arrays. */
-int svdag_radix_sort(uint64_t *keys, uint32_t *values, uint64_t *scratch_keys,
-                     uint32_t *scratch_values, size_t count, uint32_t key_bits,
-                     uint32_t thread_count);
+ * non-NULL; the result is in keys/values. scratch_keys/scratch_values hold
+ * count elements. Only the low key_bits bits are compared. Returns false
+ * when a temporary allocation fails. */
+bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t *values,
+                      uint64_t *scratch_keys, uint32_t *scratch_values, size_t count,
+                      uint32_t key_bits, uint32_t thread_count);
 
 /* ---- morton.c -------------------------------------------------------- */
 /* Encodes count xyz triples into Morton codes, on up to thread_count threads. */

@@ -13,7 +13,6 @@
 #define LSD_BITS 8
 #define LSD_BUCKETS (1u << LSD_BITS)
 #define MSD_MAX_BITS 12
-#define MSD_MAX_BUCKETS (1u << MSD_MAX_BITS)
 #define MAX_SORT_THREADS 16
 /* Target bucket size after the MSD pass: keys + values of a bucket and its
  * scratch stay within a typical 1-2 MiB L2 cache. */
@@ -128,37 +127,39 @@ static void run_workers(msd_worker *workers, uint32_t n, void *(*fn)(void *)) {
     }
 }
 
-int svdag_radix_sort(uint64_t *keys, uint32_t *values, uint64_t *scratch_keys,
-                     uint32_t *scratch_values, size_t count, uint32_t key_bits,
-                     uint32_t thread_count) {
+bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t *values,
+                      uint64_t *scratch_keys, uint32_t *scratch_values, size_t count,
+                      uint32_t key_bits, uint32_t thread_count) {
     sort_arrays a = {keys, scratch_keys, values, scratch_values};
     uint32_t msd_bits = 0;
     while (msd_bits < MSD_MAX_BITS && (count >> msd_bits) > BUCKET_TARGET) msd_bits++;
     if (msd_bits > key_bits) msd_bits = key_bits;
     if (msd_bits == 0) {
         lsd_range(&a, 0, count, key_bits);
-        return 0;
+        return true;
     }
     uint32_t n = thread_count ? thread_count : 1;
     if (n > MAX_SORT_THREADS) n = MAX_SORT_THREADS;
     if (count < 4 * BUCKET_TARGET) n = 1;
     uint32_t buckets = 1u << msd_bits;
-    size_t counts_storage[MAX_SORT_THREADS][MSD_MAX_BUCKETS];
+    /* Histograms and bucket bounds are too big for a small thread stack. */
+    size_t table_bytes = ((size_t)n * buckets + buckets + 1) * sizeof(size_t);
+    size_t *tables = svdag_alloc(allocator, table_bytes);
+    if (!tables) return false;
+    memset(tables, 0, table_bytes);
+    size_t *bucket_start = tables + (size_t)n * buckets;
     msd_worker workers[MAX_SORT_THREADS];
     uint32_t shift = key_bits - msd_bits;
-    for (uint32_t t = 0; t < n; t++) {
-        memset(counts_storage[t], 0, buckets * sizeof(size_t));
+    for (uint32_t t = 0; t < n; t++)
         workers[t] = (msd_worker){&a, count * t / n, count * (t + 1) / n, shift, shift,
-                                  counts_storage[t], NULL, 0, 0};
-    }
+                                  tables + (size_t)t * buckets, NULL, 0, 0};
     run_workers(workers, n, msd_count);
-    size_t bucket_start[MSD_MAX_BUCKETS + 1];
     size_t base = 0;
     for (uint32_t b = 0; b < buckets; b++) {
         bucket_start[b] = base;
         for (uint32_t t = 0; t < n; t++) {
-            size_t c = counts_storage[t][b];
-            counts_storage[t][b] = base;
+            size_t c = workers[t].count[b];
+            workers[t].count[b] = base;
             base += c;
         }
     }
@@ -174,5 +175,6 @@ int svdag_radix_sort(uint64_t *keys, uint32_t *values, uint64_t *scratch_keys,
         workers[t].last_bucket = t + 1 == n ? buckets : b;
     }
     run_workers(workers, n, bucket_sort);
-    return 0;
+    svdag_free(allocator, tables, table_bytes);
+    return true;
 }
