@@ -51,8 +51,9 @@ load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 # Runs a benchmark, keeping its stdout lines and the command (relative to
 # the repository root, as a reader would type it).
 run() {
-    local shown="${*/#$root\//}"
+    local shown="$*"
     shown="${shown//$build\//build-bench/}"
+    shown="${shown//$root\//}"
     echo "$shown" >>"$commands"
     echo "+ $shown" >&2
     "$@" 2>>"$work/stderr" | tee -a "$lines"

@@ -8,10 +8,10 @@ set(SVDAG_TOOL_SOURCES
   cmd_build.c
   cmd_extract.c
 )
-# cmd_demo.c (the procedural scene) is written separately; the tool builds
-# without it until it lands.
+# `svdag demo` (cmd_demo.c with the procedural scene) is written separately;
+# the tool builds without it until it lands.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_demo.c)
-  list(APPEND SVDAG_TOOL_SOURCES cmd_demo.c)
+  list(APPEND SVDAG_TOOL_SOURCES cmd_demo.c scene_procedural.c)
   set(SVDAG_TOOL_HAVE_DEMO ON)
 endif()
 
@@ -21,7 +21,9 @@ target_compile_options(svdag_tool PRIVATE ${SVDAG_WARNINGS})
 target_compile_definitions(svdag_tool PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(svdag_tool PRIVATE svdag::svdag)
 if(SVDAG_TOOL_HAVE_DEMO)
+  find_package(Threads REQUIRED)
   target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_DEMO)
+  target_link_libraries(svdag_tool PRIVATE Threads::Threads m)
 endif()
 # .vox input needs the importer; without it `svdag build x.vox` says so.
 if(TARGET svdag_vox)

@@ -1,11 +1,12 @@
-add_library(svdag_test_util STATIC test_util.c)
+find_package(Threads REQUIRED)
+add_library(svdag_test_util STATIC test_util.c reference.c)
 target_link_libraries(svdag_test_util PUBLIC svdag)
 target_compile_options(svdag_test_util PRIVATE ${SVDAG_WARNINGS})
 
 # One executable per area; each test function is its own CTest test.
 function(svdag_unit_test name)
   add_executable(${name} ${name}.c)
-  target_link_libraries(${name} PRIVATE svdag_test_util svdag m)
+  target_link_libraries(${name} PRIVATE svdag_test_util svdag m Threads::Threads)
   target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS})
   target_compile_definitions(${name} PRIVATE
     SVDAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -18,8 +19,15 @@ endfunction()
 svdag_unit_test(test_builder_queries
   builder_matches_reference_in_every_mode single_voxel_and_full_brick
   coordinates_outside_the_grid_are_rejected identical_subtrees_are_stored_once
-  large_input_is_deterministic_across_thread_counts)
+  large_input_is_deterministic_across_thread_counts concurrent_queries_on_one_reader_agree)
 
 svdag_unit_test(test_streaming
   prefix_reader_grows_level_by_level prefix_reader_handles_zstd_sections
   prefix_of_first_levels_reports_their_depth)
+
+if(TARGET svdag_vox)
+  svdag_unit_test(test_real_vox every_shared_vox_file_matches_the_reference)
+  target_link_libraries(test_real_vox PRIVATE svdag_vox)
+  set_tests_properties(test_real_vox.every_shared_vox_file_matches_the_reference
+    PROPERTIES SKIP_RETURN_CODE 77)
+endif()

@@ -32,6 +32,7 @@
  *     has "_hidden" = "1", is skipped with its whole subtree, as MagicaVoxel
  *     does not show it. Set include_hidden to keep them.
  *   - Animation: only the first frame of nTRN and nSHP nodes is used.
+ *   - No global state: concurrent loads from several threads are safe.
  */
 #ifndef SVDAG_VOX_H
 #define SVDAG_VOX_H
