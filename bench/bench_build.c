@@ -13,6 +13,10 @@
  * voxels / (add + finish). builder_peak_mib is the growth of the process's
  * resident-set high-water mark during the build, i.e. the builder's own
  * peak memory.
+ *
+ * With unsorted input a "sort_baseline" line follows: a plain one-thread
+ * LSD radix sort (8-bit digits) of the same shuffled Morton codes, a
+ * reference for what the builder's sort alone should cost on this machine.
  */
 #include <inttypes.h>
 #include <stdio.h>
@@ -95,6 +99,52 @@ static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode
         return 1;
     }
     return 0;
+}
+
+/* Reference for the builder's sort: one thread, LSD radix sort with 8-bit
+ * digits over the 3*depth significant bits of the same shuffled codes, no
+ * attributes. Returns seconds, or a negative value without memory. */
+static double radix_sort_baseline(const bench_voxels *v, uint32_t *out_passes)
+{
+    uint64_t *keys = malloc(v->count * sizeof *keys + 1);
+    uint64_t *scratch = malloc(v->count * sizeof *scratch + 1);
+    uint32_t passes = (3 * v->depth + 7) / 8;
+    double t;
+    if (!keys || !scratch) {
+        free(keys);
+        free(scratch);
+        return -1.0;
+    }
+    memcpy(keys, v->codes, v->count * sizeof *keys);
+    t = bench_now();
+    for (uint32_t pass = 0; pass < passes; ++pass) {
+        size_t offsets[256] = {0}, sum = 0;
+        uint32_t shift = 8 * pass;
+        uint64_t *swap;
+        for (size_t i = 0; i < v->count; ++i)
+            offsets[(keys[i] >> shift) & 0xffu]++;
+        for (int d = 0; d < 256; ++d) {
+            size_t n = offsets[d];
+            offsets[d] = sum;
+            sum += n;
+        }
+        for (size_t i = 0; i < v->count; ++i)
+            scratch[offsets[(keys[i] >> shift) & 0xffu]++] = keys[i];
+        swap = keys;
+        keys = scratch;
+        scratch = swap;
+    }
+    t = bench_now() - t;
+    for (size_t i = 1; i < v->count; ++i)
+        if (keys[i - 1] > keys[i]) {
+            fprintf(stderr, "bench_build: the baseline sort is wrong\n");
+            t = -1.0;
+            break;
+        }
+    free(keys);
+    free(scratch);
+    *out_passes = passes;
+    return t;
 }
 
 static void usage(void)
@@ -183,6 +233,16 @@ int main(int argc, char **argv)
         fflush(stdout);
     }
     free(xyz_batch);
+    if (!failed && shuffled) {
+        uint32_t passes = 0;
+        double seconds = radix_sort_baseline(&v, &passes);
+        if (seconds < 0.0)
+            failed = 1;
+        else
+            printf("sort_baseline depth=%u keys=%zu passes=%u threads=1 seconds=%.3f "
+                   "mkeys_per_s=%.2f\n",
+                   depth, v.count, passes, seconds, (double)v.count / seconds / 1e6);
+    }
     bench_voxels_free(&v);
     return failed;
 }

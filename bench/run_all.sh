@@ -125,10 +125,21 @@ tables() {
             build[nb] = sprintf("| %s | %s | %s | %s | %s | %s | %s | %s | **%s** | %s |",
                 res(f["depth"]), f["voxels"], f["attributes"], f["input"], f["threads"],
                 f["add_s"], f["finish_s"], f["total_s"], f["mvoxels_per_s"], f["builder_peak_mib"])
+        } else if (t == "sort_baseline") {
+            ns_++
+            sorts[ns_] = sprintf("| %s | %s | %s | %s | %s |", res(f["depth"]), f["keys"],
+                f["passes"], f["seconds"], f["mkeys_per_s"])
+        } else if (t == "scene" && f["attributes"] != "") {
+            key = f["depth"] "/" f["attributes"]
+            if (!(key in scene_seen)) {
+                scene_seen[key] = 1; nsc++
+                scenes[nsc] = sprintf("| %s | %s | %s | %s |", res(f["depth"]), f["voxels"],
+                    f["attributes"], f["generate_s"])
+            }
         } else if (t == "size") {
             g = (f["scene"] == "procedural" ? "procedural " res(f["depth"]) : f["scene"] " (" res(f["depth"]) ")")
             if (!(g in group_seen)) { group_seen[g] = 1; ng++; groups[ng] = g; voxels[g] = f["voxels"] }
-            if (!(f["form"] in form_seen)) { form_seen[f["form"]] = 1; nf++; forms[nf] = f["form"] }
+            if (!(f["form"] in form_seen)) { form_seen[f["form"]] = 1; nx++; extra_forms[nx] = f["form"] }
             bpv[g, f["form"]] = f["bits_per_voxel"]
             bytes[g, f["form"]] = f["bytes"]
             secs[g, f["form"]] = f["seconds"]
@@ -147,6 +158,13 @@ tables() {
         }
     }
     END {
+        # Representations in a fixed order (baselines around the DAG rows),
+        # then any the script does not know yet.
+        nf = split("svo-node-bytes svo-brick-bytes dag-none dag-per-node dag-per-pointer " \
+                   "file-geometry-none file-geometry-zstd file-rgb8-none file-rgb8-zstd " \
+                   "zstd-morton-u64 zstd-morton-delta", forms, " ")
+        for (i = 1; i <= nf; i++) known[forms[i]] = 1
+        for (i = 1; i <= nx; i++) if (!(extra_forms[i] in known)) forms[++nf] = extra_forms[i]
         print "## Build throughput (unsorted input unless noted)"
         print ""
         print "Time of `svdag_builder_add_voxels` (batches of 2^20) plus `svdag_builder_finish` only;"
@@ -157,6 +175,19 @@ tables() {
         print "|---|---:|---|---|---:|---:|---:|---:|---:|---:|"
         for (i = 1; i <= nb; i++) print build[i]
         print ""
+        print "Reference in the same runs: a plain one-thread LSD radix sort (8-bit digits over the"
+        print "3 x depth significant bits) of the same shuffled Morton codes, keys only:"
+        print ""
+        print "| grid | keys | passes | seconds | M keys/s |"
+        print "|---|---:|---:|---:|---:|"
+        for (i = 1; i <= ns_; i++) print sorts[i]
+        print ""
+        print "Scene generation (`procedural_scene_generate_batches`, 2 threads, Morton codes collected):"
+        print ""
+        print "| grid | voxels | attributes | seconds |"
+        print "|---|---:|---|---:|"
+        for (i = 1; i <= nsc; i++) print scenes[i]
+        print ""
         print "## Size in bits per voxel"
         print ""
         header = "| representation |"; rule = "|---|"
@@ -166,6 +197,7 @@ tables() {
         for (i = 1; i <= ng; i++) line = line " " voxels[groups[i]] " |"
         print line
         for (j = 1; j <= nf; j++) {
+            if (!(forms[j] in form_seen)) continue
             line = "| " forms[j] " |"
             for (i = 1; i <= ng; i++) {
                 v = bpv[groups[i], forms[j]]
@@ -178,6 +210,7 @@ tables() {
         print ""
         print header; print rule
         for (j = 1; j <= nf; j++) {
+            if (!(forms[j] in form_seen)) continue
             line = "| " forms[j] " |"
             for (i = 1; i <= ng; i++) {
                 v = bytes[groups[i], forms[j]]; s = secs[groups[i], forms[j]]

@@ -4,7 +4,6 @@
 #include "cli_common.h"
 
 #include <errno.h>
-#include <limits.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -389,46 +388,5 @@ const char *cli_codec_name(uint32_t codec)
         return "zstd";
     default:
         return "unknown";
-    }
-}
-
-/* Parses "x y z" (decimal i32s separated by spaces) from a value that is
- * not NUL-terminated. */
-static int parse_origin_text(const char *value, size_t length, int64_t out_origin[3])
-{
-    char text[96];
-    const char *p = text;
-    if (length >= sizeof text)
-        return -1;
-    memcpy(text, value, length);
-    text[length] = '\0';
-    for (int axis = 0; axis < 3; ++axis) {
-        char *end;
-        long long v;
-        errno = 0;
-        v = strtoll(p, &end, 10);
-        if (end == p || errno != 0 || v < INT32_MIN || v > INT32_MAX)
-            return -1;
-        out_origin[axis] = v;
-        p = end;
-    }
-    while (*p == ' ')
-        ++p;
-    return *p == '\0' ? 0 : -1;
-}
-
-void cli_file_origin(const svdag_reader *reader, const svdag_info *info, int64_t out_origin[3])
-{
-    const char *value;
-    size_t length;
-    for (int axis = 0; axis < 3; ++axis)
-        out_origin[axis] = info->origin[axis];
-    if (info->origin[0] != 0 || info->origin[1] != 0 || info->origin[2] != 0)
-        return;
-    if (svdag_reader_metadata_get(reader, "svdag.origin", &value, &length) == SVDAG_OK) {
-        int64_t parsed[3];
-        if (parse_origin_text(value, length, parsed) == 0)
-            for (int axis = 0; axis < 3; ++axis)
-                out_origin[axis] = parsed[axis];
     }
 }

@@ -112,9 +112,4 @@ const char *cli_channel_type_name(uint32_t type);
 const char *cli_semantic_name(uint32_t semantic);
 const char *cli_codec_name(uint32_t codec);
 
-/* The index-space coordinate of grid voxel (0,0,0): the file's origin, or
- * while the builder cannot store one, the `svdag.origin` metadata that
- * `svdag build` writes instead. */
-void cli_file_origin(const svdag_reader *reader, const svdag_info *info, int64_t out_origin[3]);
-
 #endif /* SVDAG_CLI_COMMON_H */

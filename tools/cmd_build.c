@@ -15,8 +15,8 @@
  *     .svpts       binary point list
  *   (POINTLISTS.md describes the point lists.) Coordinates may be negative:
  *   they are shifted by the bounding-box minimum so that the grid starts at
- *   0, and the shift is recorded as the file's origin (for now in metadata
- *   key svdag.origin as "x y z"), which `svdag extract` adds back.
+ *   0, and the shift is recorded as the file's origin, which `svdag
+ *   extract` adds back.
  *   Colors, when the input has them, are stored as an RGB8 sRGB attribute
  *   stream. Metadata svdag.generator and svdag.source are set.
  *   A one-line summary goes to stderr unless --quiet.
@@ -422,11 +422,11 @@ static void sanitize_utf8(char *text)
     }
 }
 
-static int set_metadata(svdag_builder *builder, const build_options *options,
+/* Metadata and the origin: what the file records about where it came from. */
+static int record_provenance(svdag_builder *builder, const build_options *options,
                         const placement *place, int colors_stored)
 {
     char generator[64];
-    char origin[64];
     char *source;
     svdag_result r;
     size_t length;
@@ -445,14 +445,9 @@ static int set_metadata(svdag_builder *builder, const build_options *options,
         r = svdag_builder_set_metadata(builder, "svdag.source", source);
     }
     free(source);
-    /* TODO(lead): move to the geometry-info origin once the builder API can
-     * set it; cli_file_origin reads either. */
-    if (r == SVDAG_OK &&
-        (place->origin[0] != 0 || place->origin[1] != 0 || place->origin[2] != 0)) {
-        snprintf(origin, sizeof origin, "%" PRId64 " %" PRId64 " %" PRId64, place->origin[0],
-                 place->origin[1], place->origin[2]);
-        r = svdag_builder_set_metadata(builder, "svdag.origin", origin);
-    }
+    if (r == SVDAG_OK)
+        r = svdag_builder_set_origin(builder, (int32_t)place->origin[0], (int32_t)place->origin[1],
+                                     (int32_t)place->origin[2]);
     if (r == SVDAG_OK && colors_stored)
         r = svdag_builder_set_metadata(builder, "svdag.color_space", "srgb");
     if (r != SVDAG_OK) {
@@ -579,7 +574,7 @@ int cmd_build(int argc, char **argv)
     status = add_points(builder, &options, &points, &place, colors_stored);
     pointlist_free(&points);
     if (status == CLI_EXIT_OK)
-        status = set_metadata(builder, &options, &place, colors_stored);
+        status = record_provenance(builder, &options, &place, colors_stored);
     if (status != CLI_EXIT_OK) {
         svdag_builder_destroy(builder);
         return status;

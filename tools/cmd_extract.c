@@ -8,10 +8,9 @@
  *   Opens FILE with full validation and writes its voxels to OUTPUT in
  *   Morton order (part by part), one point per voxel, with its color when
  *   the file has an RGB8 attribute stream (3 u8 channels, color semantic).
- *   Coordinates are index space: grid coordinate plus the file's origin
- *   (the geometry origin, or the svdag.origin metadata `svdag build`
- *   writes), so building from a point list and extracting gives the same
- *   points back. OUTPUT "-" writes to standard output; a file is written
+ *   Coordinates are index space: grid coordinate plus the file's origin,
+ *   so building from a point list and extracting gives the same points
+ *   back. OUTPUT "-" writes to standard output; a file is written
  *   atomically (temporary file, then rename).
  *
  * OPTIONS
@@ -177,7 +176,8 @@ static int write_voxels(void *user, const uint32_t *xyz, const uint64_t *index, 
         pointlist_status status;
         for (int axis = 0; axis < 3; ++axis) {
             int64_t v = (int64_t)xyz[3 * i + axis] + context->origin[axis];
-            /* The metadata origin is not covered by [GEOM-005]. */
+            /* [GEOM-005] rules this out in a validated file; checked anyway
+             * because the cast below would otherwise be undefined. */
             if (v < INT32_MIN || v > INT32_MAX) {
                 cli_error("extract", context->input,
                           "voxel coordinate %" PRId64 " plus the origin leaves the 32-bit range",
@@ -330,7 +330,8 @@ int cmd_extract(int argc, char **argv)
     context.colors = options.format == OUTPUT_TEXT_XYZ ? NULL : colors;
     context.color_count = color_count;
     if (!options.grid)
-        cli_file_origin(reader, &info, context.origin);
+        for (int axis = 0; axis < 3; ++axis)
+            context.origin[axis] = info.origin[axis];
 
     context.out = open_output(options.output, &temporary);
     if (!context.out) {

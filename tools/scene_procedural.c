@@ -736,13 +736,13 @@ static void deliver_ready(generation *gen)
     while (!gen->delivering && gen->next_delivery < gen->tasks.count &&
            gen->tasks.tasks[gen->next_delivery].done) {
         task *tk = &gen->tasks.tasks[gen->next_delivery];
-        int stop = 0;
+        int stop = 0, still_running = gen->result == PROCEDURAL_SCENE_OK;
         procedural_scene_result failure = PROCEDURAL_SCENE_OK;
         gen->delivering = 1;
         pthread_mutex_unlock(&gen->lock);
         if (tk->voxels.failed)
             failure = PROCEDURAL_SCENE_OUT_OF_MEMORY;
-        else if (tk->voxels.count > 0 && gen->result == PROCEDURAL_SCENE_OK)
+        else if (tk->voxels.count > 0 && still_running)
             stop = gen->callback(gen->user, tk->voxels.xyz, tk->voxels.rgb, tk->voxels.count);
         free_buffer(&tk->voxels);
         pthread_mutex_lock(&gen->lock);
@@ -790,17 +790,14 @@ static void *worker_main(void *arg)
     return NULL;
 }
 
-/* Task cells of 2^7 voxels at moderate depths keep the per-task overhead
- * low; 2^9 at depth 13 and above keeps the task list short (a few
- * thousand cells) without making any one buffer large. */
+/* Task cells of 2^(depth-4) voxels: at most 4096 tasks, enough to balance
+ * the threads, few enough that the per-task overhead stays small. Capped
+ * at 2^9 so that no task buffer gets large at the deepest grids (a 512^3
+ * cell of this scene holds about a million voxels at most). */
 static uint32_t task_log2_for_depth(uint32_t depth)
 {
-    uint32_t log2 = depth > 4 ? depth - 4 : 1;
-    if (log2 > 9)
-        log2 = 9;
-    if (depth >= 13 && log2 < 9)
-        log2 = 9;
-    return log2;
+    uint32_t log2 = depth > 5 ? depth - 4 : 1;
+    return log2 > 9 ? 9 : log2;
 }
 
 procedural_scene_result procedural_scene_generate_batches(const procedural_scene_options *options,
@@ -929,8 +926,8 @@ procedural_scene_result procedural_scene_generate(const procedural_scene_options
     procedural_scene_result result;
     if (!options || !voxels)
         return PROCEDURAL_SCENE_INVALID_ARGUMENT;
-    /* Colors cannot be added to an array that has voxels without them. */
-    if (voxels->count > 0 && !options->geometry_only && !voxels->rgb)
+    /* One array holds colors for all of its voxels or for none. */
+    if (voxels->count > 0 && (options->geometry_only == 0) != (voxels->rgb != NULL))
         return PROCEDURAL_SCENE_INVALID_ARGUMENT;
     st.voxels = voxels;
     st.with_colors = !options->geometry_only;

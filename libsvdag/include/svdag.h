@@ -75,7 +75,8 @@ typedef enum svdag_result {
 /* Short stable English name of a result, e.g. "checksum mismatch". */
 SVDAG_API const char *svdag_result_string(svdag_result r);
 
-/* Filled on failure by functions that take one. rule is the spec rule id
+/* Filled on failure by every function that takes one (result equals the
+ * returned value; on success the content is unspecified). rule is the spec rule id
  * ("GEOM-007") or "" when the failure is not a format violation; offset is
  * the absolute byte offset in the file of the offending item, or
  * UINT64_MAX when it has none. */
@@ -151,9 +152,18 @@ typedef struct svdag_builder_options {
     svdag_allocator allocator;
     uint32_t depth;                  /* grid is 2^depth per axis; 2..21; 0 = 10 */
     svdag_counter_mode counters;     /* 0 = per node */
+    /* LOD mode stores an attribute for every octree node: the mean of the
+     * voxel attributes below it, per channel, rounded to nearest. Colors
+     * with semantic COLOR_SRGB (8-bit) are averaged in linear light. */
     svdag_attribute_mode attribute_mode;
     svdag_attribute_format attribute; /* zeroed: geometry only */
     uint32_t thread_count;           /* 0 = 1 */
+    /* Optional progress report for long builds and writes, called from the
+     * building thread between steps: stage is "sort", "levels",
+     * "attributes", "compress" or "write"; done/total count that stage's
+     * units (parts, sections, bytes). Return nothing; keep it cheap. */
+    void (*progress)(void *user, const char *stage, uint64_t done, uint64_t total);
+    void *progress_user;
 } svdag_builder_options;
 
 SVDAG_API svdag_result svdag_builder_create(const svdag_builder_options *options,
@@ -309,9 +319,11 @@ SVDAG_API svdag_result svdag_reader_section(const svdag_reader *reader, uint32_t
 
 typedef struct svdag_level_info {
     uint64_t node_count;             /* nodes, or leaves on the leaf level */
-    uint64_t word_count;             /* 32-bit words (leaf level: 2 per leaf) */
-    uint64_t overflow_count;         /* counter overflow entries */
-    uint64_t bytes;                  /* decoded payload size of the section */
+    uint64_t word_count;             /* 32-bit words of nodes (leaf level: 2 per leaf);
+                                        the DAG itself, without section framing */
+    uint64_t overflow_count;         /* counter overflow entries (16 bytes each) */
+    uint64_t bytes;                  /* decoded section size: 16-byte level header,
+                                        words, padding and overflow table */
 } svdag_level_info;
 
 SVDAG_API svdag_result svdag_reader_level(const svdag_reader *reader, uint32_t level,

@@ -41,6 +41,8 @@ svdag_result svdag_builder_create(const svdag_builder_options *options,
     b->attribute = o.attribute;
     b->element_size = o.attribute.channel_count * cs;
     b->thread_count = o.thread_count ? o.thread_count : 1;
+    b->progress = o.progress;
+    b->progress_user = o.progress_user;
     *out_builder = b;
     return SVDAG_OK;
 }

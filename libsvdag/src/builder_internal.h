@@ -48,6 +48,8 @@ struct svdag_builder {
     uint32_t element_size;       /* bytes per attribute element, 0 = none */
     uint32_t thread_count;
     int32_t origin[3];
+    void (*progress)(void *user, const char *stage, uint64_t done, uint64_t total);
+    void *progress_user;
     builder_part *parts;
     uint32_t part_count, part_capacity;
     metadata_entry *metadata;
@@ -58,6 +60,11 @@ struct svdag_builder {
     uint64_t attribute_count;
     uint64_t input_count;
 };
+
+static inline void builder_progress(const svdag_builder *b, const char *stage, uint64_t done,
+                                    uint64_t total) {
+    if (b->progress) b->progress(b->progress_user, stage, done, total);
+}
 
 /* dag_build.c */
 svdag_result svdag_build_dag(svdag_builder *b);

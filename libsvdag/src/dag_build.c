@@ -421,7 +421,9 @@ svdag_result svdag_build_dag(svdag_builder *b) {
         uint64_t *codes = NULL;
         uint32_t *order = NULL;
         size_t n = 0;
+        builder_progress(b, "sort", pi, b->part_count);
         r = sort_part(b, p, &codes, &order, &n);
+        builder_progress(b, "levels", pi, b->part_count);
         if (r) break;
         p->voxel_count = n;
         p->attribute_base = attribute_base;
@@ -444,6 +446,7 @@ svdag_result svdag_build_dag(svdag_builder *b) {
             }
         }
         if (!r && b->element_size) {
+            builder_progress(b, "attributes", pi, b->part_count);
             uint64_t count = b->attribute_mode == SVDAG_ATTRIBUTES_LOD ? p->attribute_count : n;
             size_t old = (size_t)b->attribute_count * b->element_size;
             size_t add = (size_t)count * b->element_size;

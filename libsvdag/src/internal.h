@@ -66,6 +66,11 @@ svdag_result svdag_fail(svdag_error *err, svdag_result r, const char *rule, uint
 #endif
     ;
 
+/* Clears *err (if non-NULL) at the start of a public call. */
+void svdag_error_reset(svdag_error *err);
+/* At the end of a public call: makes sure a failure left *err filled. */
+svdag_result svdag_error_finish(svdag_error *err, svdag_result r);
+
 /* ---- checksum.c ------------------------------------------------------ */
 uint64_t svdag_xxh64(const void *data, size_t size);
 

@@ -338,7 +338,14 @@ svdag_result svdag_reader_foreach_voxel(const svdag_reader *r, uint32_t part,
 
 /* ---- re-validation -------------------------------------------------- */
 
+static svdag_result validate_checked(const svdag_reader *r, svdag_error *out_error);
+
 svdag_result svdag_reader_validate(const svdag_reader *r, svdag_error *out_error) {
+    svdag_error_reset(out_error);
+    return svdag_error_finish(out_error, validate_checked(r, out_error));
+}
+
+static svdag_result validate_checked(const svdag_reader *r, svdag_error *out_error) {
     if (!r) return SVDAG_ERR_INVALID_ARGUMENT;
     if (!r->complete)
         return svdag_fail(out_error, SVDAG_ERR_NOT_AVAILABLE, "STRM-003", r->received,

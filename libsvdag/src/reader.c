@@ -331,8 +331,17 @@ static svdag_result finish_file(svdag_reader *r, svdag_error *e) {
     return SVDAG_OK;
 }
 
+static svdag_result open_complete_checked(svdag_reader *r, const uint8_t *data, size_t size,
+                                          svdag_error *e);
+
 static svdag_result open_complete(svdag_reader *r, const uint8_t *data, size_t size,
                                   svdag_error *e) {
+    svdag_error_reset(e);
+    return svdag_error_finish(e, open_complete_checked(r, data, size, e));
+}
+
+static svdag_result open_complete_checked(svdag_reader *r, const uint8_t *data, size_t size,
+                                          svdag_error *e) {
     if (size == 0)
         return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", 0, "the file is empty");
     svdag_result res = check_identifier(data, size, e);
@@ -563,7 +572,8 @@ svdag_result svdag_reader_append(svdag_reader *r, const void *bytes, size_t size
     memcpy(r->pending + r->pending_length, bytes, size);
     r->pending_length += size;
     r->received += size;
-    return stream_progress(r, out_error);
+    svdag_error_reset(out_error);
+    return svdag_error_finish(out_error, stream_progress(r, out_error));
 }
 
 uint32_t svdag_reader_available_levels(const svdag_reader *r) { return r ? r->levels_ready : 0; }

@@ -3,6 +3,7 @@
 
 #include <stdarg.h>
 #include <stdio.h>
+#include <string.h>
 
 const char *svdag_version_string(void) { return "1.0.0"; }
 
@@ -48,5 +49,20 @@ svdag_result svdag_fail(svdag_error *err, svdag_result r, const char *rule, uint
         vsnprintf(err->message, sizeof err->message, fmt, ap);
         va_end(ap);
     }
+    return r;
+}
+
+void svdag_error_reset(svdag_error *err) {
+    if (err) {
+        memset(err, 0, sizeof *err);
+        err->offset = UINT64_MAX;
+    }
+}
+
+svdag_result svdag_error_finish(svdag_error *err, svdag_result r) {
+    /* Internal paths that fail without a message (allocation failures)
+     * still leave a filled error behind, as svdag.h promises. */
+    if (r != SVDAG_OK && err && err->result != r)
+        svdag_fail(err, r, NULL, UINT64_MAX, "%s", svdag_result_string(r));
     return r;
 }

@@ -149,13 +149,14 @@ static svdag_result add_attributes(section_list *l, const svdag_builder *b) {
 
 /* Compresses the bulky sections; keeps a section raw when zstd does not
  * make it smaller, so a reader pays for decompression only where it helps. */
-static svdag_result compress_sections(section_list *l, const svdag_write_options *o,
-                                      bool *out_required_zstd) {
+static svdag_result compress_sections(const svdag_builder *b, section_list *l,
+                                      const svdag_write_options *o, bool *out_required_zstd) {
     *out_required_zstd = false;
     if (!o || o->codec != SVDAG_CODEC_ZSTD) return SVDAG_OK;
     int level = o->zstd_level ? o->zstd_level : 19;
     for (size_t i = 0; i < l->n; i++) {
         out_section *s = &l->s[i];
+        builder_progress(b, "compress", i, l->n);
         if (s->type != SVDAG_SECTION_GEOMETRY_LEVEL && s->type != SVDAG_SECTION_ATTRIBUTE_RAW)
             continue;
         size_t bound = ZSTD_compressBound(s->size);
@@ -193,7 +194,7 @@ static svdag_result serialize(svdag_builder *b, const svdag_write_options *o, vo
     if (!r) r = add_levels(&l, b);
     if (!r) r = add_attributes(&l, b);
     bool zstd_required = false;
-    if (!r) r = compress_sections(&l, o, &zstd_required);
+    if (!r) r = compress_sections(b, &l, o, &zstd_required);
     if (r) {
         free_sections(&l);
         return r;
@@ -273,7 +274,10 @@ svdag_result svdag_builder_write_file(svdag_builder *b, const svdag_write_option
     size_t size = 0;
     svdag_result r = svdag_builder_write_memory(b, options, &data, &size);
     if (r) return svdag_fail(out_error, r, NULL, UINT64_MAX, "%s", svdag_result_string(r));
+    svdag_error_reset(out_error);
+    builder_progress(b, "write", 0, size);
     r = svdag_write_file_atomic(path, data, size, out_error);
+    builder_progress(b, "write", size, size);
     svdag_free(&b->allocator, data, size);
     return r;
 }

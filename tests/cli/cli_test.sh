@@ -121,6 +121,11 @@ case_text_roundtrip() {
     expect_empty extract_forced_rgb.out
     run 0 extract_forced "$SVDAG" extract forced.svdag - && sort extract_forced.out >forced.sorted
     cmp -s forced.sorted colored.geometry || fail "--format xyz build kept colors or lost voxels"
+    # a box at the top of the i32 range: its grid must start lower ([GEOM-005])
+    printf '2147483647 5 5\n2147483646 -3 7\n' >top.xyz
+    run 0 build_top "$SVDAG" build top.xyz top.svdag -q &&
+        run 0 extract_top "$SVDAG" extract top.svdag - &&
+        { sort extract_top.out | cmp -s - <(sort top.xyz) || fail "top-of-range voxels differ"; }
     # grid coordinates are the input shifted by its bounding-box minimum
     run 0 extract_grid "$SVDAG" extract cx.svdag - --grid --format xyz
     min=$(cut -d' ' -f1-3 colored.expected | awk 'NR == 1 { mx = $1; my = $2; mz = $3 }
@@ -215,7 +220,11 @@ case_info_validate() {
     json_check info_json.out "len(d['parts']) == 1 and d['parts'][0]['voxel_count'] == $unique"
     json_check info_json.out "d['attribute_streams'][0]['channel_count'] == 3 and d['attribute_streams'][0]['element_count'] == $unique"
     json_check info_json.out "d['metadata']['svdag.source'] == 'colored.xyz' and d['metadata']['svdag.generator'].startswith('svdag ')"
-    json_check info_json.out "'svdag.origin' in d['metadata'] or d['geometry']['origin'] != [0, 0, 0]"
+    origin=$(expected_voxels colored.xyz | awk 'NR == 1 { mx = $1; my = $2; mz = $3 }
+        { if ($1 < mx) mx = $1; if ($2 < my) my = $2; if ($3 < mz) mz = $3 }
+        END { print mx ", " my ", " mz }')
+    json_check info_json.out "d['geometry']['origin'] == [$origin]"
+    expect_grep info_text.out "origin: ${origin//,/}"
     json_check info_json.out "abs(d['bits_per_voxel'] - 8.0 * d['file_size'] / $unique) < 1e-3"
     json_check info_json.out "0 < d['dag_bits_per_voxel'] < d['bits_per_voxel']"
     json_check info_json.out "[s['type_name'] for s in d['sections']].count('geometry-level') == 6"
