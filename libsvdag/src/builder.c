@@ -76,6 +76,8 @@ svdag_result svdag_builder_add_part(svdag_builder *b, uint32_t part_depth, uint3
     builder_part *p = &b->parts[b->part_count];
     memset(p, 0, sizeof *p);
     p->depth = part_depth;
+    if (b->element_size && 3 * part_depth + 8 * b->element_size <= 64)
+        p->payload_bits = 8 * b->element_size;
     if (out_part) *out_part = b->part_count;
     b->part_count++;
     return SVDAG_OK;
@@ -91,8 +93,9 @@ svdag_result svdag_builder_add_voxels(svdag_builder *b, uint32_t part, const uin
     }
     if (part >= b->part_count) return SVDAG_ERR_INVALID_ARGUMENT;
     builder_part *p = &b->parts[part];
-    /* Attribute element indices travel through the sort as u32. */
-    if (b->element_size && p->count + count > UINT32_MAX) return SVDAG_ERR_LIMIT_EXCEEDED;
+    /* Unpacked attribute element indices travel through the sort as u32. */
+    if (b->element_size && !p->payload_bits && p->count + count > UINT32_MAX)
+        return SVDAG_ERR_LIMIT_EXCEEDED;
     /* One pass finds any coordinate outside the grid: OR-ing the values
      * shows whether a bit at or above the depth is set anywhere. */
     uint32_t any = 0;
@@ -101,13 +104,14 @@ svdag_result svdag_builder_add_voxels(svdag_builder *b, uint32_t part, const uin
     if (!svdag_grow(&b->allocator, (void **)&p->keys, &p->capacity, p->count + count,
                     sizeof(uint64_t)))
         return SVDAG_ERR_OUT_OF_MEMORY;
-    if (b->element_size) {
+    if (b->element_size && !p->payload_bits) {
         if (!svdag_grow(&b->allocator, (void **)&p->attributes, &p->attribute_capacity,
                         p->count + count, b->element_size))
             return SVDAG_ERR_OUT_OF_MEMORY;
         memcpy(p->attributes + p->count * b->element_size, attributes, count * b->element_size);
     }
-    svdag_morton_encode_many(xyz, p->keys + p->count, count, b->thread_count);
+    svdag_morton_encode_many(xyz, p->payload_bits ? attributes : NULL, p->payload_bits / 8,
+                             p->keys + p->count, count, b->thread_count);
     p->count += count;
     b->input_count += count;
     return SVDAG_OK;

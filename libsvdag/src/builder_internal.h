@@ -7,8 +7,13 @@
 
 typedef struct builder_part {
     uint32_t depth;              /* the part's grid is 2^depth */
-    uint64_t *keys;              /* Morton codes as added */
+    uint64_t *keys;              /* Morton codes as added, shifted up by
+                                    payload_bits when attributes ride along */
     size_t count, capacity;
+    /* Attributes small enough to share the 64-bit key with the code travel
+     * inside it through the sort (payload_bits = 8 * element size); larger
+     * ones stay here, in addition order, and are gathered after sorting. */
+    uint32_t payload_bits;
     uint8_t *attributes;         /* count elements, in addition order */
     size_t attribute_capacity;   /* in elements */
     /* results of the build */

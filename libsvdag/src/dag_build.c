@@ -296,7 +296,7 @@ static void store_average(const svdag_builder *b, uint8_t *e, const lod_accumula
  * and filled with the mean of its voxels when its last voxel has passed.
  * Colors declared sRGB are averaged in linear light. */
 static void lod_attributes(const svdag_builder *b, const builder_part *p, const uint64_t *codes,
-                           const uint32_t *order, size_t n, uint8_t *out, uint64_t *out_count) {
+                           const uint8_t *sorted, size_t n, uint8_t *out, uint64_t *out_count) {
     uint32_t dp = p->depth;
     uint32_t es = b->element_size;
     lod_accumulator acc[SVDAG_MAX_DEPTH + 1];
@@ -314,7 +314,7 @@ static void lod_attributes(const svdag_builder *b, const builder_part *p, const 
                 acc[l - 1].n += acc[l].n;
             }
         }
-        const uint8_t *e = p->attributes + (size_t)order[i] * es;
+        const uint8_t *e = sorted + i * es;
         for (uint32_t l = l0; l <= dp; l++) {
             acc[l].slot = next++;
             acc[l].n = 0;
@@ -353,55 +353,70 @@ void svdag_built_levels_free(svdag_builder *b) {
     b->levels = NULL;
 }
 
-static uint32_t key_bits_of(const uint64_t *k, size_t n) {
+static uint32_t key_bits_of(const uint64_t *k, size_t n, uint32_t low_bit) {
     uint64_t all = 0;
     for (size_t i = 0; i < n; i++) all |= k[i];
+    all >>= low_bit;
     return all ? 64u - (uint32_t)__builtin_clzll(all) : 0;
 }
 
 /* Sorts a part's codes and drops duplicates, keeping the last addition of
- * each voxel. Returns the unique codes (and their element indices) in
- * buffers the caller frees with the given sizes. */
-static svdag_result sort_part(svdag_builder *b, builder_part *p, uint64_t **out_codes,
-                              uint32_t **out_order, size_t *out_n) {
+ * each voxel. On return p->keys holds the unique codes (count in *out_n)
+ * and, when the builder has attributes, *out_attributes their elements in
+ * the same order (freed by the caller with *out_n * element_size bytes). */
+static svdag_result sort_part(svdag_builder *b, builder_part *p, size_t *out_n,
+                              uint8_t **out_attributes) {
     const svdag_allocator *a = &b->allocator;
     size_t n = p->count;
-    bool with_values = b->element_size != 0;
+    uint32_t es = b->element_size;
+    uint32_t low = p->payload_bits;
+    bool gather = es && !low; /* attributes too big to ride in the key */
+    *out_attributes = NULL;
     uint64_t *scratch = svdag_alloc(a, n * sizeof(uint64_t));
     uint32_t *values = NULL, *scratch_values = NULL;
     if (!scratch) return SVDAG_ERR_OUT_OF_MEMORY;
-    if (with_values) {
+    svdag_result r = SVDAG_OK;
+    if (gather) {
         values = svdag_alloc(a, n * sizeof(uint32_t));
         scratch_values = svdag_alloc(a, n * sizeof(uint32_t));
-        if (!values || !scratch_values) {
-            svdag_free(a, scratch, n * 8);
-            svdag_free(a, values, n * 4);
-            svdag_free(a, scratch_values, n * 4);
-            return SVDAG_ERR_OUT_OF_MEMORY;
-        }
-        for (size_t i = 0; i < n; i++) values[i] = (uint32_t)i;
+        if (!values || !scratch_values) r = SVDAG_ERR_OUT_OF_MEMORY;
+        for (size_t i = 0; values && i < n; i++) values[i] = (uint32_t)i;
     }
-    if (!svdag_radix_sort(a, p->keys, values, scratch, scratch_values, n,
-                          key_bits_of(p->keys, n), b->thread_count)) {
-        svdag_free(a, scratch, n * 8);
-        svdag_free(a, values, n * 4);
-        svdag_free(a, scratch_values, n * 4);
-        return SVDAG_ERR_OUT_OF_MEMORY;
-    }
-    uint64_t *codes = p->keys;
-    uint32_t *order = values;
+    if (!r && !svdag_radix_sort(a, p->keys, values, scratch, scratch_values, n, low,
+                                key_bits_of(p->keys, n, low), b->thread_count))
+        r = SVDAG_ERR_OUT_OF_MEMORY;
+    svdag_free(a, scratch, n * 8);
+    svdag_free(a, scratch_values, n * 4);
+    uint64_t *k = p->keys;
     /* Stable sort: the last of a run of equal codes is the last added. */
     size_t u = 0;
-    for (size_t i = 0; i < n; i++) {
-        if (i + 1 < n && codes[i + 1] == codes[i]) continue;
-        codes[u] = codes[i];
-        if (order) order[u] = order[i];
+    for (size_t i = 0; !r && i < n; i++) {
+        if (i + 1 < n && (k[i + 1] >> low) == (k[i] >> low)) continue;
+        k[u] = k[i];
+        if (values) values[u] = values[i];
         u++;
     }
-    svdag_free(a, scratch, n * 8);
-    if (with_values) svdag_free(a, scratch_values, n * 4);
-    *out_codes = p->keys;
-    *out_order = values;
+    uint8_t *attributes = NULL;
+    if (!r && es) {
+        attributes = svdag_alloc(a, (u ? u : 1) * (size_t)es);
+        if (!attributes) r = SVDAG_ERR_OUT_OF_MEMORY;
+    }
+    if (!r && gather) {
+        for (size_t i = 0; i < u; i++)
+            memcpy(attributes + i * es, p->attributes + (size_t)values[i] * es, es);
+    } else if (!r && es) {
+        for (size_t i = 0; i < u; i++) {
+            uint64_t v = k[i];
+            for (uint32_t c = 0; c < es; c++) attributes[i * es + c] = (uint8_t)(v >> (8 * c));
+            k[i] = v >> low;
+        }
+    }
+    svdag_free(a, values, n * 4);
+    if (r) {
+        svdag_free(a, attributes, (u ? u : 1) * (size_t)es);
+        return r;
+    }
+    *out_attributes = attributes;
     *out_n = u;
     return SVDAG_OK;
 }
@@ -418,11 +433,11 @@ svdag_result svdag_build_dag(svdag_builder *b) {
     for (uint32_t pi = 0; pi < b->part_count && r == SVDAG_OK; pi++) {
         builder_part *p = &b->parts[pi];
         uint32_t root_level = b->depth - p->depth;
-        uint64_t *codes = NULL;
-        uint32_t *order = NULL;
+        uint8_t *sorted_attributes = NULL;
         size_t n = 0;
         builder_progress(b, "sort", pi, b->part_count);
-        r = sort_part(b, p, &codes, &order, &n);
+        r = sort_part(b, p, &n, &sorted_attributes);
+        const uint64_t *codes = p->keys;
         builder_progress(b, "levels", pi, b->part_count);
         if (r) break;
         p->voxel_count = n;
@@ -460,13 +475,10 @@ svdag_result svdag_build_dag(svdag_builder *b) {
                 uint8_t *dst = grown + old;
                 if (b->attribute_mode == SVDAG_ATTRIBUTES_LOD) {
                     uint64_t written = 0;
-                    lod_attributes(b, p, codes, order, n, dst, &written);
+                    lod_attributes(b, p, codes, sorted_attributes, n, dst, &written);
                     if (written != count) r = SVDAG_ERR_COUNTER_MISMATCH; /* internal bug guard */
-                } else {
-                    for (size_t i = 0; i < n; i++)
-                        memcpy(dst + i * b->element_size,
-                               p->attributes + (size_t)order[i] * b->element_size,
-                               b->element_size);
+                } else if (add) {
+                    memcpy(dst, sorted_attributes, add);
                 }
                 b->attribute_count += count;
             }
@@ -477,7 +489,7 @@ svdag_result svdag_build_dag(svdag_builder *b) {
         svdag_free(a, cells.key, cells_n * 8);
         svdag_free(a, cells.ref, cells_n * 4);
         svdag_free(a, cells.count, cells_n * 8);
-        if (order) svdag_free(a, order, p->count * 4);
+        svdag_free(a, sorted_attributes, (n ? n : 1) * (size_t)b->element_size);
         /* The input is consumed; keep memory bounded by the DAG. */
         svdag_free(a, p->attributes, p->attribute_capacity * b->element_size);
         p->attributes = NULL;

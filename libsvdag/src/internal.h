@@ -77,16 +77,19 @@ uint64_t svdag_xxh64(const void *data, size_t size);
 /* ---- radix_sort.c ---------------------------------------------------- */
 /* Sorts keys ascending (stable), permuting values alongside when values is
  * non-NULL; the result is in keys/values. scratch_keys/scratch_values hold
- * count elements. Only the low key_bits bits are compared. Returns false
- * when a temporary allocation fails. */
+ * count elements. Bits [low_bit, low_bit + key_bits) are compared; bits
+ * above them must be zero, bits below ride along (a packed payload).
+ * Returns false when a temporary allocation fails. */
 bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t *values,
                       uint64_t *scratch_keys, uint32_t *scratch_values, size_t count,
-                      uint32_t key_bits, uint32_t thread_count);
+                      uint32_t low_bit, uint32_t key_bits, uint32_t thread_count);
 
 /* ---- morton.c -------------------------------------------------------- */
-/* Encodes count xyz triples into Morton codes, on up to thread_count threads. */
-void svdag_morton_encode_many(const uint32_t *xyz, uint64_t *out, size_t count,
-                              uint32_t thread_count);
+/* Encodes count xyz triples into Morton codes, on up to thread_count
+ * threads. With payload_size > 0 each code is shifted up by 8*payload_size
+ * bits and the element's payload bytes (little-endian) fill the low bits. */
+void svdag_morton_encode_many(const uint32_t *xyz, const uint8_t *payload, uint32_t payload_size,
+                              uint64_t *out, size_t count, uint32_t thread_count);
 
 /* ---- file_io.c ------------------------------------------------------- */
 svdag_result svdag_write_file_atomic(const char *path, const void *data, size_t size,

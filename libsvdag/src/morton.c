@@ -35,29 +35,40 @@ void svdag_morton_decode(uint64_t code, uint32_t *out_x, uint32_t *out_y, uint32
 
 typedef struct encode_job {
     const uint32_t *xyz;
+    const uint8_t *payload;
+    uint32_t payload_size;
     uint64_t *out;
     size_t begin, end;
 } encode_job;
 
 static void *encode_range(void *arg) {
     encode_job *j = arg;
-    for (size_t i = j->begin; i < j->end; i++)
-        j->out[i] = spread3(j->xyz[3 * i]) | spread3(j->xyz[3 * i + 1]) << 1 |
-                    spread3(j->xyz[3 * i + 2]) << 2;
+    uint32_t ps = j->payload_size;
+    for (size_t i = j->begin; i < j->end; i++) {
+        uint64_t code = spread3(j->xyz[3 * i]) | spread3(j->xyz[3 * i + 1]) << 1 |
+                        spread3(j->xyz[3 * i + 2]) << 2;
+        if (ps) {
+            uint64_t v = 0;
+            const uint8_t *p = j->payload + (size_t)ps * i;
+            for (uint32_t k = 0; k < ps; k++) v |= (uint64_t)p[k] << (8 * k);
+            code = code << (8 * ps) | v;
+        }
+        j->out[i] = code;
+    }
     return NULL;
 }
 
 #define MAX_ENCODE_THREADS 16
 
-void svdag_morton_encode_many(const uint32_t *xyz, uint64_t *out, size_t count,
-                              uint32_t thread_count) {
+void svdag_morton_encode_many(const uint32_t *xyz, const uint8_t *payload, uint32_t payload_size,
+                              uint64_t *out, size_t count, uint32_t thread_count) {
     uint32_t n = thread_count ? thread_count : 1;
     if (n > MAX_ENCODE_THREADS) n = MAX_ENCODE_THREADS;
     if (count < (1u << 18)) n = 1; /* not worth a thread */
     encode_job jobs[MAX_ENCODE_THREADS];
     pthread_t threads[MAX_ENCODE_THREADS];
     bool started[MAX_ENCODE_THREADS] = {false};
-    for (uint32_t t = 0; t < n; t++) jobs[t] = (encode_job){xyz, out, count * t / n, count * (t + 1) / n};
+    for (uint32_t t = 0; t < n; t++) jobs[t] = (encode_job){xyz, payload, payload_size, out, count * t / n, count * (t + 1) / n};
     for (uint32_t t = 1; t < n; t++) started[t] = pthread_create(&threads[t], NULL, encode_range, &jobs[t]) == 0;
     encode_range(&jobs[0]);
     for (uint32_t t = 1; t < n; t++) {

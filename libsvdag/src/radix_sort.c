@@ -23,17 +23,22 @@ typedef struct sort_arrays {
     uint32_t *values, *scratch_values; /* NULL when there are none */
 } sort_arrays;
 
-/* LSD-sorts [begin, end) on bits [0, bits); the result ends in keys. */
-static void lsd_range(const sort_arrays *a, size_t begin, size_t end, uint32_t bits) {
+/* LSD-sorts [begin, end) on bits [low, low + bits); the result ends in keys. */
+static void lsd_range(const sort_arrays *a, size_t begin, size_t end, uint32_t low,
+                      uint32_t bits) {
     uint64_t *src_k = a->keys + begin, *dst_k = a->scratch_keys + begin;
     uint32_t *src_v = a->values ? a->values + begin : NULL;
     uint32_t *dst_v = a->values ? a->scratch_values + begin : NULL;
     size_t n = end - begin;
     if (n < 2) return;
     bool in_scratch = false;
-    for (uint32_t shift = 0; shift < bits; shift += LSD_BITS) {
+    for (uint32_t shift = low; shift < low + bits; shift += LSD_BITS) {
+        /* The last digit may be narrower; masking keeps higher bits (zero
+         * by construction) out of it. */
+        uint64_t digit_mask = low + bits - shift < LSD_BITS ? (1u << (low + bits - shift)) - 1
+                                                             : LSD_BUCKETS - 1;
         size_t count[LSD_BUCKETS] = {0};
-        for (size_t i = 0; i < n; i++) count[(src_k[i] >> shift) & (LSD_BUCKETS - 1)]++;
+        for (size_t i = 0; i < n; i++) count[(src_k[i] >> shift) & digit_mask]++;
         size_t sum = 0;
         bool constant = false;
         for (uint32_t d = 0; d < LSD_BUCKETS; d++) {
@@ -45,12 +50,12 @@ static void lsd_range(const sort_arrays *a, size_t begin, size_t end, uint32_t b
         if (constant) continue;
         if (src_v) {
             for (size_t i = 0; i < n; i++) {
-                size_t d = count[(src_k[i] >> shift) & (LSD_BUCKETS - 1)]++;
+                size_t d = count[(src_k[i] >> shift) & digit_mask]++;
                 dst_k[d] = src_k[i];
                 dst_v[d] = src_v[i];
             }
         } else {
-            for (size_t i = 0; i < n; i++) dst_k[count[(src_k[i] >> shift) & (LSD_BUCKETS - 1)]++] = src_k[i];
+            for (size_t i = 0; i < n; i++) dst_k[count[(src_k[i] >> shift) & digit_mask]++] = src_k[i];
         }
         uint64_t *tk = src_k;
         src_k = dst_k;
@@ -70,7 +75,7 @@ typedef struct msd_worker {
     const sort_arrays *a;
     size_t begin, end;           /* MSD phase: chunk of the input */
     uint32_t shift;              /* MSD digit position */
-    uint32_t low_bits;           /* bits left for the LSD phase */
+    uint32_t low, low_bits;      /* bits left for the LSD phase */
     size_t *count;               /* this worker's MSD histogram / offsets */
     const size_t *bucket_start;  /* LSD phase: bucket boundaries */
     uint32_t first_bucket, last_bucket;
@@ -106,7 +111,7 @@ static void *bucket_sort(void *arg) {
     sort_arrays swapped = {w->a->scratch_keys, w->a->keys, w->a->scratch_values, w->a->values};
     for (uint32_t b = w->first_bucket; b < w->last_bucket; b++) {
         size_t begin = w->bucket_start[b], end = w->bucket_start[b + 1];
-        lsd_range(&swapped, begin, end, w->low_bits);
+        lsd_range(&swapped, begin, end, w->low, w->low_bits);
         /* lsd_range leaves the bucket in swapped.keys (= scratch); move it. */
         memcpy(w->a->keys + begin, w->a->scratch_keys + begin, (end - begin) * sizeof(uint64_t));
         if (w->a->values)
@@ -129,13 +134,13 @@ static void run_workers(msd_worker *workers, uint32_t n, void *(*fn)(void *)) {
 
 bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t *values,
                       uint64_t *scratch_keys, uint32_t *scratch_values, size_t count,
-                      uint32_t key_bits, uint32_t thread_count) {
+                      uint32_t low_bit, uint32_t key_bits, uint32_t thread_count) {
     sort_arrays a = {keys, scratch_keys, values, scratch_values};
     uint32_t msd_bits = 0;
     while (msd_bits < MSD_MAX_BITS && (count >> msd_bits) > BUCKET_TARGET) msd_bits++;
     if (msd_bits > key_bits) msd_bits = key_bits;
     if (msd_bits == 0) {
-        lsd_range(&a, 0, count, key_bits);
+        lsd_range(&a, 0, count, low_bit, key_bits);
         return true;
     }
     uint32_t n = thread_count ? thread_count : 1;
@@ -149,10 +154,10 @@ bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t
     memset(tables, 0, table_bytes);
     size_t *bucket_start = tables + (size_t)n * buckets;
     msd_worker workers[MAX_SORT_THREADS];
-    uint32_t shift = key_bits - msd_bits;
+    uint32_t shift = low_bit + key_bits - msd_bits;
     for (uint32_t t = 0; t < n; t++)
-        workers[t] = (msd_worker){&a, count * t / n, count * (t + 1) / n, shift, shift,
-                                  tables + (size_t)t * buckets, NULL, 0, 0};
+        workers[t] = (msd_worker){&a, count * t / n, count * (t + 1) / n, shift, low_bit,
+                                  key_bits - msd_bits, tables + (size_t)t * buckets, NULL, 0, 0};
     run_workers(workers, n, msd_count);
     size_t base = 0;
     for (uint32_t b = 0; b < buckets; b++) {

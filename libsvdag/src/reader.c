@@ -14,6 +14,8 @@
 
 #define KIB 1024ull
 #define GIB (KIB * KIB * KIB)
+/* Largest output of a zstd frame per input byte (RLE blocks). */
+#define ZSTD_MAX_EXPANSION 32768u
 
 static void apply_default_limits(svdag_read_limits *l) {
     if (!l->max_file_size) l->max_file_size = 1024 * GIB;
@@ -83,6 +85,12 @@ static svdag_result check_identifier(const uint8_t *p, size_t n, svdag_error *e)
     if (n >= 6 && memcmp(p + 1, "SVDAG", 5) == 0)
         return svdag_fail(e, SVDAG_ERR_TRANSFER_DAMAGE, "CONT-010", 0,
                           "identifier damaged (CR/LF or 8-bit translation in transfer)");
+    /* Too few bytes to tell transfer damage from a foreign file: a
+     * streaming reader must wait, or its verdict would depend on how the
+     * bytes were split. */
+    if (n < 6 && memcmp(p + 1, "SVDAG", n - 1) == 0)
+        return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", n,
+                          "file ends after %zu bytes, inside the identifier", n);
     return svdag_fail(e, SVDAG_ERR_NOT_SVDAG, "CONT-010", 0, "not an svdag file");
 }
 
@@ -213,6 +221,16 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
                               "section %u declares %llu decoded bytes, above the limit %llu", i,
                               (unsigned long long)s->decoded_length,
                               (unsigned long long)r->limits.max_decoded_section);
+        /* [DIR-003] no zstd frame expands more than 32768-fold (an RLE
+         * block of 128 KiB takes 4 bytes), so a larger claim is refuted by
+         * the stored length before anything is allocated for it, even when
+         * the frame header carries no content size [LIM-001]. */
+        if (known && s->codec == SVDAG_CODEC_ZSTD &&
+            s->decoded_length / ZSTD_MAX_EXPANSION > s->stored_length)
+            return svdag_fail(e, SVDAG_ERR_CODEC, "DIR-003", at + SVDAG_DIR_DECODED_LENGTH,
+                              "section %u: %llu zstd bytes cannot decode to %llu bytes", i,
+                              (unsigned long long)s->stored_length,
+                              (unsigned long long)s->decoded_length);
         if (!known) continue; /* [DIR-006] skipped; may appear after the levels */
         int k = order_rank(s->type);
         if (k < rank || (k < 3 && k == rank && (k == 0 ? seen_meta : k == 1 ? seen_geometry
@@ -557,10 +575,19 @@ svdag_result svdag_reader_append(svdag_reader *r, const void *bytes, size_t size
     if (!r || !r->streaming || (size && !bytes))
         return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
                           "not a streaming reader");
+    if (r->failure) {
+        if (out_error) *out_error = r->failure_error;
+        return r->failure;
+    }
     if (r->complete) {
         if (size == 0) return SVDAG_OK;
-        return svdag_fail(out_error, SVDAG_ERR_MALFORMED, "CONT-007", r->file_size,
-                          "data continues past the declared file size");
+        /* A longer file is malformed [CONT-007], however its bytes were
+         * split: the reader no longer holds a valid complete file. */
+        r->complete = 0;
+        r->failure = svdag_fail(&r->failure_error, SVDAG_ERR_MALFORMED, "CONT-007", r->file_size,
+                                "data continues past the declared file size");
+        if (out_error) *out_error = r->failure_error;
+        return r->failure;
     }
     if (r->have_header && size > r->file_size - r->received + 1) {
         /* Accept one byte too many so stream_progress reports it as such. */
@@ -569,11 +596,19 @@ svdag_result svdag_reader_append(svdag_reader *r, const void *bytes, size_t size
     if (!svdag_grow(&r->allocator, (void **)&r->pending, &r->pending_capacity,
                     r->pending_length + size, 1))
         return svdag_fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
-    memcpy(r->pending + r->pending_length, bytes, size);
+    /* Before the first byte pending is NULL, and NULL + 0 is undefined. */
+    if (size) memcpy(r->pending + r->pending_length, bytes, size);
     r->pending_length += size;
     r->received += size;
-    svdag_error_reset(out_error);
-    return svdag_error_finish(out_error, stream_progress(r, out_error));
+    svdag_error local;
+    svdag_error *e = out_error ? out_error : &local;
+    svdag_error_reset(e);
+    svdag_result res = svdag_error_finish(e, stream_progress(r, e));
+    if (res) {
+        r->failure = res;
+        r->failure_error = *e;
+    }
+    return res;
 }
 
 uint32_t svdag_reader_available_levels(const svdag_reader *r) { return r ? r->levels_ready : 0; }
@@ -592,7 +627,8 @@ void svdag_reader_close(svdag_reader *r) {
         svdag_free(&a, r->levels, r->level_count * sizeof *r->levels);
     }
     svdag_free(&a, r->parts, r->part_count * sizeof *r->parts);
-    svdag_free(&a, r->meta, r->meta_count * sizeof *r->meta);
+    /* metadata.c allocates one entry for an empty table. */
+    svdag_free(&a, r->meta, (r->meta_count ? r->meta_count : 1) * sizeof *r->meta);
     svdag_free(&a, r->streams, (r->stream_count ? r->stream_count : 1) * sizeof *r->streams);
     svdag_free(&a, r->pending, r->pending_capacity);
     svdag_free(&a, r->file_copy, r->file_copy_size);

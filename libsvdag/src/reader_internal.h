@@ -88,6 +88,10 @@ struct svdag_reader {
 
     uint64_t memory_used;      /* decoded bytes held, against max_total_memory */
     int complete;
+    /* Streaming: the first failure, repeated by every later append. A
+     * failed section leaves state half-built, so nothing may resume. */
+    svdag_result failure;
+    svdag_error failure_error;
 };
 
 /* validate.c */
