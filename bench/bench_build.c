@@ -1,7 +1,7 @@
 /*
  * bench_build - builder throughput from unsorted coordinates.
  *
- *   bench_build --depth D [--threads 1,2] [--geometry-only]
+ *   bench_build --depth D [--threads 1,2] [--geometry-only] [--repeat R]
  *               [--input unsorted|sorted] [--counters none|per-node|per-pointer]
  *
  * Generates the procedural scene at 2^D (not timed), shuffles it with a
@@ -12,7 +12,14 @@
  * the timer. Prints one "build" line per thread count; voxels_per_s is
  * voxels / (add + finish). builder_peak_mib is the growth of the process's
  * resident-set high-water mark during the build, i.e. the builder's own
- * peak memory.
+ * peak memory (from the first of the R runs: later ones reuse memory the
+ * allocator kept). cpu_user_s and cpu_sys_s are the process's CPU time
+ * over the timed calls (sys is mostly page faults on fresh memory).
+ * sort_s, levels_s and attributes_s split finish_s by the stages the
+ * builder reports through its progress callback (sort and deduplicate;
+ * leaf and node levels with counters; attribute permutation).
+ *
+ * With --repeat R each line is the fastest of R builds (default 1).
  *
  * With unsorted input a "sort_baseline" line follows: a plain one-thread
  * LSD radix sort (8-bit digits) of the same shuffled Morton codes, a
@@ -23,16 +30,62 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <sys/resource.h>
+
 #include "bench_common.h"
 #include "svdag.h"
 
 #define BATCH ((size_t)1 << 20)
 
+/* Stage times inside svdag_builder_finish, from the builder's progress
+ * reports: a stage runs from its first report to the next stage's first
+ * report (the last one to the end of finish). */
+enum { MAX_STAGES = 8 };
+
+typedef struct stage_clock {
+    const char *names[MAX_STAGES];
+    double starts[MAX_STAGES];
+    int count;
+} stage_clock;
+
+static void on_progress(void *user, const char *stage, uint64_t done, uint64_t total)
+{
+    stage_clock *clock = user;
+    (void)done;
+    (void)total;
+    if (clock->count > 0 && strcmp(clock->names[clock->count - 1], stage) == 0)
+        return;
+    if (clock->count == MAX_STAGES)
+        return;
+    clock->names[clock->count] = stage;
+    clock->starts[clock->count] = bench_now();
+    clock->count++;
+}
+
+static double stage_seconds(const stage_clock *clock, const char *stage, double end)
+{
+    double seconds = 0.0;
+    for (int i = 0; i < clock->count; ++i)
+        if (strcmp(clock->names[i], stage) == 0)
+            seconds += (i + 1 < clock->count ? clock->starts[i + 1] : end) - clock->starts[i];
+    return seconds;
+}
+
 typedef struct build_timing {
     double add_s, finish_s;
+    double sort_s, levels_s, attributes_s; /* parts of finish_s */
+    double user_s, sys_s;    /* CPU time of the process over the timed calls */
     svdag_build_stats stats;
     uint64_t peak_bytes;
 } build_timing;
+
+static void cpu_times(double *user, double *sys)
+{
+    struct rusage usage;
+    getrusage(RUSAGE_SELF, &usage);
+    *user = (double)usage.ru_utime.tv_sec + (double)usage.ru_utime.tv_usec * 1e-6;
+    *sys = (double)usage.ru_stime.tv_sec + (double)usage.ru_stime.tv_usec * 1e-6;
+}
 
 static const char *counter_name(svdag_counter_mode mode)
 {
@@ -51,9 +104,13 @@ static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode
     svdag_builder *builder = NULL;
     svdag_result r;
     uint64_t rss_before;
+    stage_clock clock;
     double t;
     memset(&options, 0, sizeof options);
     memset(out, 0, sizeof *out);
+    memset(&clock, 0, sizeof clock);
+    options.progress = on_progress;
+    options.progress_user = &clock;
     options.depth = v->depth;
     options.counters = counters;
     options.thread_count = threads;
@@ -70,21 +127,36 @@ static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode
     }
     for (size_t done = 0; done < v->count; done += BATCH) {
         size_t n = v->count - done < BATCH ? v->count - done : BATCH;
+        double user0, sys0, user1, sys1;
         bench_decode_codes(v->codes + done, n, xyz_batch);
+        cpu_times(&user0, &sys0);
         t = bench_now();
         r = svdag_builder_add_voxels(builder, 0, xyz_batch,
                                      options.attribute.channel_count ? v->rgb + 3 * done : NULL,
                                      n);
         out->add_s += bench_now() - t;
+        cpu_times(&user1, &sys1);
+        out->user_s += user1 - user0;
+        out->sys_s += sys1 - sys0;
         if (r != SVDAG_OK) {
             fprintf(stderr, "bench_build: add: %s\n", svdag_result_string(r));
             svdag_builder_destroy(builder);
             return 1;
         }
     }
-    t = bench_now();
-    r = svdag_builder_finish(builder);
-    out->finish_s = bench_now() - t;
+    {
+        double user0, sys0, user1, sys1;
+        cpu_times(&user0, &sys0);
+        t = bench_now();
+        r = svdag_builder_finish(builder);
+        out->finish_s = bench_now() - t;
+        out->sort_s = stage_seconds(&clock, "sort", t + out->finish_s);
+        out->levels_s = stage_seconds(&clock, "levels", t + out->finish_s);
+        out->attributes_s = stage_seconds(&clock, "attributes", t + out->finish_s);
+        cpu_times(&user1, &sys1);
+        out->user_s += user1 - user0;
+        out->sys_s += sys1 - sys0;
+    }
     if (r == SVDAG_OK)
         r = svdag_builder_stats(builder, &out->stats);
     out->peak_bytes = bench_peak_rss_bytes() - rss_before;
@@ -149,7 +221,7 @@ static double radix_sort_baseline(const bench_voxels *v, uint32_t *out_passes)
 
 static void usage(void)
 {
-    fprintf(stderr, "usage: bench_build --depth D [--threads 1,2] [--geometry-only]\n"
+    fprintf(stderr, "usage: bench_build --depth D [--threads 1,2] [--geometry-only] [--repeat R]\n"
                     "                   [--input unsorted|sorted]\n"
                     "                   [--counters none|per-node|per-pointer]\n");
 }
@@ -158,7 +230,7 @@ int main(int argc, char **argv)
 {
     uint32_t depth = 0, thread_counts[8] = {1, 2};
     size_t thread_count_count = 2;
-    int with_colors = 1, shuffled = 1;
+    int with_colors = 1, shuffled = 1, repeat = 1;
     svdag_counter_mode counters = SVDAG_COUNTERS_PER_NODE;
     bench_voxels v;
     uint32_t *xyz_batch;
@@ -170,6 +242,8 @@ int main(int argc, char **argv)
             depth = (uint32_t)strtoul(argv[++i], NULL, 10);
         } else if (strcmp(argv[i], "--threads") == 0 && i + 1 < argc) {
             thread_count_count = bench_parse_list(argv[++i], thread_counts, 8);
+        } else if (strcmp(argv[i], "--repeat") == 0 && i + 1 < argc) {
+            repeat = (int)strtol(argv[++i], NULL, 10);
         } else if (strcmp(argv[i], "--geometry-only") == 0) {
             with_colors = 0;
         } else if (strcmp(argv[i], "--input") == 0 && i + 1 < argc) {
@@ -190,7 +264,7 @@ int main(int argc, char **argv)
             thread_count_count = 0;
         }
     }
-    if (depth < 4 || depth > 17 || thread_count_count == 0) {
+    if (depth < 4 || depth > 17 || thread_count_count == 0 || repeat < 1 || repeat > 100) {
         usage();
         return 2;
     }
@@ -217,18 +291,34 @@ int main(int argc, char **argv)
     }
     for (size_t k = 0; k < thread_count_count && !failed; ++k) {
         build_timing timing;
-        double total;
-        if (run_build(&v, thread_counts[k], counters, xyz_batch, &timing) != 0) {
-            failed = 1;
-            break;
+        double total = 0.0;
+        uint64_t first_peak = 0;
+        memset(&timing, 0, sizeof timing);
+        for (int run = 0; run < repeat && !failed; ++run) {
+            build_timing attempt;
+            if (run_build(&v, thread_counts[k], counters, xyz_batch, &attempt) != 0) {
+                failed = 1;
+                break;
+            }
+            /* Later runs reuse memory the allocator kept from the first. */
+            if (run == 0)
+                first_peak = attempt.peak_bytes;
+            if (run == 0 || attempt.add_s + attempt.finish_s < total) {
+                timing = attempt;
+                total = attempt.add_s + attempt.finish_s;
+            }
         }
-        total = timing.add_s + timing.finish_s;
+        if (failed)
+            break;
+        timing.peak_bytes = first_peak;
         printf("build scene=procedural depth=%u input=%s attributes=%s counters=%s threads=%u "
-               "voxels=%zu add_s=%.3f finish_s=%.3f total_s=%.3f mvoxels_per_s=%.2f "
-               "dag_bytes=%" PRIu64 " builder_peak_mib=%.0f\n",
+               "repeat=%d voxels=%zu add_s=%.3f finish_s=%.3f sort_s=%.3f levels_s=%.3f "
+               "attributes_s=%.3f total_s=%.3f mvoxels_per_s=%.2f "
+               "cpu_user_s=%.2f cpu_sys_s=%.2f dag_bytes=%" PRIu64 " builder_peak_mib=%.0f\n",
                depth, shuffled ? "unsorted" : "sorted", with_colors ? "rgb8" : "none",
-               counter_name(counters), thread_counts[k], v.count, timing.add_s,
-               timing.finish_s, total, (double)v.count / total / 1e6, timing.stats.dag_bytes,
+               counter_name(counters), thread_counts[k], repeat, v.count, timing.add_s,
+               timing.finish_s, timing.sort_s, timing.levels_s, timing.attributes_s, total, (double)v.count / total / 1e6, timing.user_s,
+               timing.sys_s, timing.stats.dag_bytes,
                (double)timing.peak_bytes / 1048576.0);
         fflush(stdout);
     }

@@ -1,7 +1,7 @@
 /*
  * bench_query - point-query throughput on one core.
  *
- *   bench_query --depth D [--random N] [--sorted-limit N]
+ *   bench_query --depth D [--random N] [--sorted-limit N] [--repeat R]
  *
  * Builds the procedural scene at 2^D (geometry only) twice, with per-node
  * and with per-pointer counters, into memory, opens both with
@@ -23,6 +23,9 @@
  *                         open-addressing hash set of the Morton codes
  *                         (linear probing, load factor <= 0.5, multiplicative
  *                         hashing; about 16 bytes per voxel)
+ *
+ * Each timing is the fastest of R runs (default 3), which filters out
+ * interference from other work on a shared machine.
  *
  * Every method's answers are checked (found counts, and indices equal to
  * the Morton rank); a wrong answer fails the run instead of timing it.
@@ -142,6 +145,7 @@ typedef struct query_set {
 
 typedef struct context {
     const bench_voxels *voxels;
+    int repeat;              /* each timing is the fastest of this many runs */
     uint8_t *found;
     uint64_t *index;
     int failed;
@@ -151,8 +155,9 @@ static void report(const context *c, const query_set *q, const char *method,
                    const char *counters, double seconds)
 {
     printf("query scene=procedural depth=%u voxels=%zu set=%s queries=%zu method=%s "
-           "counters=%s seconds=%.3f mqueries_per_s=%.2f ns_per_query=%.1f\n",
-           c->voxels->depth, c->voxels->count, q->name, q->count, method, counters, seconds,
+           "counters=%s repeat=%d seconds=%.3f mqueries_per_s=%.2f ns_per_query=%.1f\n",
+           c->voxels->depth, c->voxels->count, q->name, q->count, method, counters, c->repeat,
+           seconds,
            (double)q->count / seconds / 1e6, seconds * 1e9 / (double)q->count);
     fflush(stdout);
 }
@@ -183,30 +188,40 @@ static void check_indices(context *c, const query_set *q, const char *method)
     check_found(c, q, method, found);
 }
 
+static double fastest(int run, double best, double seconds)
+{
+    return run == 0 || seconds < best ? seconds : best;
+}
+
 static void run_reader_methods(context *c, const query_set *q, const dag_file *f,
                                const char *counters, int with_single_calls)
 {
-    double t;
+    double t = 0.0;
     size_t found = 0;
     if (with_single_calls) {
-        t = bench_now();
-        for (size_t i = 0; i < q->count; ++i) {
-            int hit = 0;
-            svdag_reader_contains(f->reader, 0, q->xyz[3 * i], q->xyz[3 * i + 1],
-                                  q->xyz[3 * i + 2], &hit);
-            found += (size_t)hit;
+        for (int run = 0; run < c->repeat; ++run) {
+            double start = bench_now();
+            found = 0;
+            for (size_t i = 0; i < q->count; ++i) {
+                int hit = 0;
+                svdag_reader_contains(f->reader, 0, q->xyz[3 * i], q->xyz[3 * i + 1],
+                                      q->xyz[3 * i + 2], &hit);
+                found += (size_t)hit;
+            }
+            t = fastest(run, t, bench_now() - start);
         }
-        t = bench_now() - t;
         check_found(c, q, "contains", found);
         report(c, q, "contains", counters, t);
     }
 
-    t = bench_now();
-    for (size_t done = 0; done < q->count; done += BATCH) {
-        size_t n = q->count - done < BATCH ? q->count - done : BATCH;
-        svdag_reader_contains_batch(f->reader, 0, q->xyz + 3 * done, n, c->found + done);
+    for (int run = 0; run < c->repeat; ++run) {
+        double start = bench_now();
+        for (size_t done = 0; done < q->count; done += BATCH) {
+            size_t n = q->count - done < BATCH ? q->count - done : BATCH;
+            svdag_reader_contains_batch(f->reader, 0, q->xyz + 3 * done, n, c->found + done);
+        }
+        t = fastest(run, t, bench_now() - start);
     }
-    t = bench_now() - t;
     found = 0;
     for (size_t i = 0; i < q->count; ++i)
         found += c->found[i];
@@ -214,24 +229,28 @@ static void run_reader_methods(context *c, const query_set *q, const dag_file *f
     report(c, q, "contains_batch", counters, t);
 
     if (with_single_calls) {
-        t = bench_now();
-        for (size_t i = 0; i < q->count; ++i) {
-            if (svdag_reader_attribute_index(f->reader, 0, q->xyz[3 * i], q->xyz[3 * i + 1],
-                                             q->xyz[3 * i + 2], &c->index[i]) != SVDAG_OK)
-                c->index[i] = UINT64_MAX;
+        for (int run = 0; run < c->repeat; ++run) {
+            double start = bench_now();
+            for (size_t i = 0; i < q->count; ++i) {
+                if (svdag_reader_attribute_index(f->reader, 0, q->xyz[3 * i], q->xyz[3 * i + 1],
+                                                 q->xyz[3 * i + 2], &c->index[i]) != SVDAG_OK)
+                    c->index[i] = UINT64_MAX;
+            }
+            t = fastest(run, t, bench_now() - start);
         }
-        t = bench_now() - t;
         check_indices(c, q, "attribute_index");
         report(c, q, "attribute_index", counters, t);
     }
 
-    t = bench_now();
-    for (size_t done = 0; done < q->count; done += BATCH) {
-        size_t n = q->count - done < BATCH ? q->count - done : BATCH;
-        svdag_reader_attribute_index_batch(f->reader, 0, q->xyz + 3 * done, n,
-                                           c->index + done);
+    for (int run = 0; run < c->repeat; ++run) {
+        double start = bench_now();
+        for (size_t done = 0; done < q->count; done += BATCH) {
+            size_t n = q->count - done < BATCH ? q->count - done : BATCH;
+            svdag_reader_attribute_index_batch(f->reader, 0, q->xyz + 3 * done, n,
+                                               c->index + done);
+        }
+        t = fastest(run, t, bench_now() - start);
     }
-    t = bench_now() - t;
     check_indices(c, q, "attribute_index_batch");
     report(c, q, "attribute_index_batch", counters, t);
 }
@@ -239,11 +258,15 @@ static void run_reader_methods(context *c, const query_set *q, const dag_file *f
 static void run_hash(context *c, const query_set *q, const hash_set *h)
 {
     size_t found = 0;
-    double t = bench_now();
-    for (size_t i = 0; i < q->count; ++i)
-        found += (size_t)hash_set_contains(
-            h, bench_morton(q->xyz[3 * i], q->xyz[3 * i + 1], q->xyz[3 * i + 2]));
-    t = bench_now() - t;
+    double t = 0.0;
+    for (int run = 0; run < c->repeat; ++run) {
+        double start = bench_now();
+        found = 0;
+        for (size_t i = 0; i < q->count; ++i)
+            found += (size_t)hash_set_contains(
+                h, bench_morton(q->xyz[3 * i], q->xyz[3 * i + 1], q->xyz[3 * i + 2]));
+        t = fastest(run, t, bench_now() - start);
+    }
     check_found(c, q, "hash_set", found);
     report(c, q, "hash_set", "none", t);
 }
@@ -259,7 +282,7 @@ int main(int argc, char **argv)
     context c;
     uint64_t state = 0x0123456789abcdefu;
     double t;
-    int bad = 0;
+    int bad = 0, repeat = 3;
 
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--depth") == 0 && i + 1 < argc)
@@ -268,11 +291,14 @@ int main(int argc, char **argv)
             random_count = (size_t)strtoull(argv[++i], NULL, 10);
         else if (strcmp(argv[i], "--sorted-limit") == 0 && i + 1 < argc)
             sorted_limit = (size_t)strtoull(argv[++i], NULL, 10);
+        else if (strcmp(argv[i], "--repeat") == 0 && i + 1 < argc)
+            repeat = (int)strtol(argv[++i], NULL, 10);
         else
             bad = 1;
     }
-    if (bad || depth < 4 || depth > 17 || random_count < 2) {
-        fprintf(stderr, "usage: bench_query --depth D [--random N] [--sorted-limit N]\n");
+    if (bad || depth < 4 || depth > 17 || random_count < 2 || repeat < 1 || repeat > 100) {
+        fprintf(stderr, "usage: bench_query --depth D [--random N] [--sorted-limit N] "
+                        "[--repeat R]\n");
         return 2;
     }
     random_count &= ~(size_t)1;
@@ -306,6 +332,7 @@ int main(int argc, char **argv)
         c.index = malloc(most * sizeof *c.index + 1);
     }
     c.voxels = &v;
+    c.repeat = repeat;
     c.failed = 0;
     if (!random_set.xyz || !sorted_set.xyz || !c.found || !c.index) {
         fprintf(stderr, "bench_query: out of memory\n");

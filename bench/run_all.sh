@@ -77,8 +77,9 @@ else
 fi
 
 # Builder throughput from unsorted input.
-run "$bin/bench_build" --depth "$small" --threads 1,2
-run "$bin/bench_build" --depth "$small" --threads 2 --input sorted
+run "$bin/bench_build" --depth "$small" --threads 1,2 --repeat 3
+run "$bin/bench_build" --depth "$small" --threads 1,2 --repeat 3 --geometry-only
+run "$bin/bench_build" --depth "$small" --threads 2 --repeat 3 --input sorted
 if [ "$largest" = 1 ] || [ "$quick" = 1 ]; then
     run "$bin/bench_build" --depth "$large" --threads 1,2
     run "$bin/bench_build" --depth "$large" --threads 1,2 --geometry-only
@@ -87,7 +88,7 @@ fi
 # Queries.
 run "$bin/bench_query" --depth "$small"
 if [ "$largest" = 1 ] || [ "$quick" = 1 ]; then
-    run "$bin/bench_query" --depth "$large" --sorted-limit 50000000
+    run "$bin/bench_query" --depth "$large" --sorted-limit 20000000 --repeat 2
 fi
 load_after=$(cut -d' ' -f1-3 /proc/loadavg)
 
@@ -122,9 +123,11 @@ tables() {
         t = f["_type"]
         if (t == "build") {
             nb++
-            build[nb] = sprintf("| %s | %s | %s | %s | %s | %s | %s | %s | **%s** | %s |",
+            build[nb] = sprintf("| %s | %s | %s | %s | %s | %s | %s (%s / %s / %s) | %s | **%s** | %s / %s | %s |",
                 res(f["depth"]), f["voxels"], f["attributes"], f["input"], f["threads"],
-                f["add_s"], f["finish_s"], f["total_s"], f["mvoxels_per_s"], f["builder_peak_mib"])
+                f["add_s"], f["finish_s"], f["sort_s"], f["levels_s"], f["attributes_s"],
+                f["total_s"], f["mvoxels_per_s"], f["cpu_user_s"], f["cpu_sys_s"],
+                f["builder_peak_mib"])
         } else if (t == "sort_baseline") {
             ns_++
             sorts[ns_] = sprintf("| %s | %s | %s | %s | %s |", res(f["depth"]), f["keys"],
@@ -171,8 +174,12 @@ tables() {
         print "generating, shuffling and decoding the batches are outside the timer."
         print "Per-node counters. Builder peak = growth of the process RSS high-water mark during the build."
         print ""
-        print "| grid | voxels | attributes | input | threads | add s | finish s | total s | M voxels/s | builder peak MiB |"
-        print "|---|---:|---|---|---:|---:|---:|---:|---:|---:|"
+        print "finish is split by the builder's progress stages: sort (sort + deduplicate) / levels"
+        print "(leaves, nodes, counters) / attributes (permutation of the colors)."
+        print "CPU user / sys: process CPU seconds over the timed calls (sys is mostly page faults)."
+        print ""
+        print "| grid | voxels | attributes | input | threads | add s | finish s (sort / levels / attributes) | total s | M voxels/s | CPU user / sys s | builder peak MiB |"
+        print "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|"
         for (i = 1; i <= nb; i++) print build[i]
         print ""
         print "Reference in the same runs: a plain one-thread LSD radix sort (8-bit digits over the"

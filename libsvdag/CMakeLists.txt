@@ -18,6 +18,7 @@ add_library(svdag
   src/attributes.c
   src/query.c
   src/metadata.c
+  src/metadata_keys.c
 )
 add_library(svdag::svdag ALIAS svdag)
 target_include_directories(svdag PUBLIC

@@ -1,5 +1,5 @@
 add_subdirectory(unit)
-foreach(dir vox cli)
+foreach(dir vox cli spec)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

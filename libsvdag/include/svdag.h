@@ -77,7 +77,7 @@ SVDAG_API const char *svdag_result_string(svdag_result r);
 
 /* Filled on failure by every function that takes one (result equals the
  * returned value; on success the content is unspecified). rule is the spec rule id
- * ("GEOM-007") or "" when the failure is not a format violation; offset is
+ * ("GEOM-020") or "" when the failure is not a format violation; offset is
  * the absolute byte offset in the file of the offending item, or
  * UINT64_MAX when it has none. */
 typedef struct svdag_error {

@@ -39,7 +39,7 @@ svdag_result svdag_check_raw_stream(svdag_reader *r, const reader_section *s, sv
     si->stream = s->info.param;
     si->channel_count = channels;
     si->channel_type = (svdag_channel_type)type;
-    /* Unknown semantics from later minor versions read as generic data. */
+    /* [RAW-005] unknown semantics from later minor versions read as generic. */
     si->semantic = semantic <= SVDAG_SEMANTIC_SCALAR ? (svdag_semantic)semantic
                                                       : SVDAG_SEMANTIC_GENERIC;
     si->element_count = count;

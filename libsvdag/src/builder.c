@@ -129,6 +129,8 @@ svdag_result svdag_builder_set_metadata(svdag_builder *b, const char *key, const
     /* [META-002] limits are checked here so the writer cannot emit them. */
     if (strlen(key) > SVDAG_META_MAX_KEY || strlen(value) > SVDAG_META_MAX_VALUE)
         return SVDAG_ERR_LIMIT_EXCEEDED;
+    svdag_result check = svdag_metadata_check(key, value); /* [META-004] */
+    if (check) return check;
     for (size_t i = 0; i < b->metadata_count; i++) {
         if (strcmp(b->metadata[i].key, key) == 0) {
             char *v = dup_string(&b->allocator, value);

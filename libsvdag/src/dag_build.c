@@ -76,8 +76,11 @@ static bool table_reserve(const svdag_allocator *a, built_level *lv, bool leaf,
     return true;
 }
 
-/* Returns the leaf index of mask, appending it if new; UINT32_MAX on failure. */
-static uint32_t intern_leaf(const svdag_allocator *a, built_level *lv, uint64_t mask) {
+/* Returns the leaf index of mask, appending it if new; UINT32_MAX on
+ * failure, with the reason in *failure. */
+static uint32_t intern_leaf(const svdag_allocator *a, built_level *lv, uint64_t mask,
+                            svdag_result *failure) {
+    *failure = SVDAG_ERR_OUT_OF_MEMORY;
     if (!table_reserve(a, lv, true, SVDAG_COUNTERS_NONE)) return UINT32_MAX;
     size_t m = lv->table_capacity - 1;
     size_t s = (size_t)mix64(mask) & m;
@@ -85,7 +88,11 @@ static uint32_t intern_leaf(const svdag_allocator *a, built_level *lv, uint64_t 
         if (lv->leaves[lv->table[s]] == mask) return lv->table[s];
         s = (s + 1) & m;
     }
-    if (lv->leaf_count >= SVDAG_PART_EMPTY_ROOT) return UINT32_MAX;
+    /* [GEOM-012] pointers are u32 and 0xFFFFFFFF marks an empty part. */
+    if (lv->leaf_count >= SVDAG_PART_EMPTY_ROOT) {
+        *failure = SVDAG_ERR_LIMIT_EXCEEDED;
+        return UINT32_MAX;
+    }
     if (!svdag_grow(a, (void **)&lv->leaves, &lv->leaf_capacity, lv->leaf_count + 1,
                     sizeof(uint64_t)))
         return UINT32_MAX;
@@ -98,10 +105,13 @@ static uint32_t intern_leaf(const svdag_allocator *a, built_level *lv, uint64_t 
 }
 
 /* Returns the word offset of the node w[0..n), appending it (with its
- * counter overflow entries) if new; UINT32_MAX on failure. */
+ * counter overflow entries) if new; UINT32_MAX on failure, with the reason
+ * in *failure. */
 static uint32_t intern_node(const svdag_allocator *a, built_level *lv, const uint32_t *w,
                             size_t n, svdag_counter_mode mode, const uint64_t *overflow_values,
-                            const size_t *overflow_words, size_t overflow_n) {
+                            const size_t *overflow_words, size_t overflow_n,
+                            svdag_result *failure) {
+    *failure = SVDAG_ERR_OUT_OF_MEMORY;
     if (!table_reserve(a, lv, false, mode)) return UINT32_MAX;
     size_t m = lv->table_capacity - 1;
     size_t s = (size_t)hash_words(w, n) & m;
@@ -114,7 +124,10 @@ static uint32_t intern_node(const svdag_allocator *a, built_level *lv, const uin
         }
         s = (s + 1) & m;
     }
-    if (lv->word_count + n >= SVDAG_PART_EMPTY_ROOT) return UINT32_MAX;
+    if (lv->word_count + n >= SVDAG_PART_EMPTY_ROOT) { /* [GEOM-012] */
+        *failure = SVDAG_ERR_LIMIT_EXCEEDED;
+        return UINT32_MAX;
+    }
     if (!svdag_grow(a, (void **)&lv->words, &lv->word_capacity, lv->word_count + n,
                     sizeof(uint32_t)))
         return UINT32_MAX;
@@ -143,8 +156,9 @@ static svdag_result build_leaves(svdag_builder *b, built_level *lv, const uint64
         uint64_t brick = codes[i] >> 6;
         uint64_t mask = 0;
         while (i < n && (codes[i] >> 6) == brick) mask |= 1ull << (codes[i++] & 63);
-        uint32_t ref = intern_leaf(&b->allocator, lv, mask);
-        if (ref == UINT32_MAX) return SVDAG_ERR_OUT_OF_MEMORY;
+        svdag_result failure;
+        uint32_t ref = intern_leaf(&b->allocator, lv, mask, &failure);
+        if (ref == UINT32_MAX) return failure;
         cells->key[c] = brick;
         cells->ref[c] = ref;
         cells->count[c] = svdag_leaf_attribute_count(mask, b->attribute_mode);
@@ -205,8 +219,10 @@ static svdag_result build_node_level(svdag_builder *b, built_level *lv, cell_lis
             }
             nw = 1 + 2 * (size_t)k;
         }
-        uint32_t ref = intern_node(&b->allocator, lv, w, nw, mode, ov_values, ov_words, ov_n);
-        if (ref == UINT32_MAX) return SVDAG_ERR_LIMIT_EXCEEDED;
+        svdag_result failure;
+        uint32_t ref =
+            intern_node(&b->allocator, lv, w, nw, mode, ov_values, ov_words, ov_n, &failure);
+        if (ref == UINT32_MAX) return failure;
         cells->key[out] = parent;
         cells->ref[out] = ref;
         cells->count[out] = total;

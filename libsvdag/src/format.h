@@ -1,6 +1,6 @@
 /* On-disk constants of spec/svdag-format.md, version 1.0-draft. Offsets are
  * from the start of the record they belong to. The spec is normative; this
- * file mirrors it (tests/test_format_constants checks the spec tables). */
+ * file mirrors it (tests/spec/check_format_constants.py checks them against the spec tables). */
 #ifndef SVDAG_FORMAT_H
 #define SVDAG_FORMAT_H
 

@@ -18,6 +18,7 @@ bool svdag_grow(const svdag_allocator *a, void **ptr, size_t *capacity, size_t n
                 size_t element_size);
 
 /* ---- little-endian loads and stores -------------------------------- */
+/* [CONT-001] every field is read with these, never by casting file bytes. */
 static inline uint16_t svdag_load16(const uint8_t *p) {
     return (uint16_t)(p[0] | (p[1] << 8));
 }
@@ -70,6 +71,13 @@ svdag_result svdag_fail(svdag_error *err, svdag_result r, const char *rule, uint
 void svdag_error_reset(svdag_error *err);
 /* At the end of a public call: makes sure a failure left *err filled. */
 svdag_result svdag_error_finish(svdag_error *err, svdag_result r);
+
+/* ---- metadata_keys.c ---------------------------------------------- */
+/* [META-004] SVDAG_ERR_METADATA for an undefined `svdag.` key or a value
+ * of a defined key that does not have the spec's syntax. */
+svdag_result svdag_metadata_check(const char *key, const char *value);
+/* [META-005] the transform's rows scale by the voxel size. */
+svdag_result svdag_metadata_check_transform(const char *voxel_size, const char *transform);
 
 /* ---- checksum.c ------------------------------------------------------ */
 uint64_t svdag_xxh64(const void *data, size_t size);

@@ -42,6 +42,9 @@ static int key_compare(const uint8_t *a, size_t an, const uint8_t *b, size_t bn)
     return an < bn ? -1 : an > bn;
 }
 
+/* Values are kept as they are: [META-007] an unknown key, or a known key
+ * whose value does not parse, is the application's business, not a reason
+ * to reject the file. */
 svdag_result svdag_parse_metadata(svdag_reader *r, const reader_section *s, svdag_error *e) {
     const uint8_t *d = s->data;
     uint64_t len = s->info.decoded_length;
@@ -49,6 +52,9 @@ svdag_result svdag_parse_metadata(svdag_reader *r, const reader_section *s, svda
     if (len < SVDAG_META_HEADER_SIZE)
         return svdag_fail(e, SVDAG_ERR_METADATA, "META-001", base, "metadata section too short");
     uint32_t count = svdag_load32(d);
+    if (svdag_load32(d + 4) != 0)
+        return svdag_fail(e, SVDAG_ERR_METADATA, "META-006", base + 4,
+                          "metadata reserved field is not zero");
     if (count > r->limits.max_metadata_entries)
         return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", base,
                           "%u metadata entries exceed the limit %u", count,

@@ -94,6 +94,9 @@ static svdag_result check_identifier(const uint8_t *p, size_t n, svdag_error *e)
     return svdag_fail(e, SVDAG_ERR_NOT_SVDAG, "CONT-010", 0, "not an svdag file");
 }
 
+/* [CONT-002] the 64-byte header. [CONT-021] only the major version is
+ * refused; any minor version of major 1 is read (it only adds optional
+ * sections and feature bits, which are checked where they appear). */
 static svdag_result parse_header(svdag_reader *r, const uint8_t *h, svdag_error *e) {
     svdag_result res = check_identifier(h, SVDAG_HEADER_SIZE, e);
     if (res) return res;
@@ -166,6 +169,7 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
     uint64_t previous_end = SVDAG_HEADER_SIZE + dir_size;
     int rank = 0, seen_geometry = 0, seen_parts = 0, seen_meta = 0;
     uint32_t next_level = 0, next_stream = 0;
+    bool any_required_zstd = false;
     for (uint32_t i = 0; i < r->section_count; i++) {
         const uint8_t *p = d + (size_t)i * SVDAG_DIR_ENTRY_SIZE;
         uint64_t at = SVDAG_HEADER_SIZE + (uint64_t)i * SVDAG_DIR_ENTRY_SIZE;
@@ -210,6 +214,8 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
         if (s->codec > SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
             return svdag_fail(e, SVDAG_ERR_UNSUPPORTED_CODEC, "DIR-004", at + SVDAG_DIR_CODEC,
                               "section %u: unknown codec %u", i, s->codec);
+        if (s->codec == SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
+            any_required_zstd = true;
         if (s->codec == SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED) &&
             !(r->required_features & SVDAG_FEATURE_ZSTD))
             return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
@@ -265,6 +271,15 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
                               s->param);
         }
     }
+    /* [CONT-008] nothing after the last section: no checksum would cover it. */
+    if (previous_end != r->file_size)
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-008", previous_end,
+                          "%llu bytes after the last section",
+                          (unsigned long long)(r->file_size - previous_end));
+    if (!!(r->required_features & SVDAG_FEATURE_ZSTD) != any_required_zstd)
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
+                          "the zstd feature bit disagrees with the codecs of the required "
+                          "sections");
     if (!seen_geometry || !seen_parts)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", SVDAG_HEADER_SIZE,
                           "the file has no %s section", seen_geometry ? "part-table"
@@ -337,7 +352,7 @@ static svdag_result process_section(svdag_reader *r, uint32_t index, const uint8
     return SVDAG_OK;
 }
 
-/* Checks that need the whole file. */
+/* Checks that need the whole file [STRM-002]: counters and part totals. */
 static svdag_result finish_file(svdag_reader *r, svdag_error *e) {
     if (r->levels_ready != r->level_count)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "GEOM-001", SVDAG_HEADER_SIZE,
@@ -527,6 +542,8 @@ static void consume_pending(svdag_reader *r, uint64_t keep_from) {
     r->pending_offset += drop;
 }
 
+/* [STRM-001] each section is checked as soon as its last byte arrives, so
+ * node queries work on the levels received so far. */
 static svdag_result stream_progress(svdag_reader *r, svdag_error *e) {
     if (!r->have_header) {
         if (r->pending_length == 0) return SVDAG_OK;

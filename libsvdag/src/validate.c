@@ -1,6 +1,8 @@
 /* Structural validation of the geometry sections (spec 6-9): everything a
  * query later relies on is proven here once, so queries can walk the DAG
- * without bounds checks. */
+ * without bounds checks. Deduplication [GEOM-025] and reachability
+ * [GEOM-026] are not required: a file with repeated or unreachable nodes
+ * is valid, only larger. */
 #include "reader_internal.h"
 
 static uint64_t section_at(const reader_section *s, uint64_t local) {

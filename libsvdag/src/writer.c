@@ -1,5 +1,5 @@
 /* Serialization of a built DAG (spec sections 2-9). Sections are written in
- * the streaming order of [DIR-010]; each starts on a 64-byte boundary
+ * directory order [STRM-004], the streaming order of [DIR-010]; each starts on a 64-byte boundary
  * [CONT-004] and the gaps are zero [CONT-006]. */
 #include "builder_internal.h"
 
@@ -51,8 +51,18 @@ static int compare_metadata(const void *x, const void *y) {
 
 /* [META-003] keys sorted bytewise; strcmp on unsigned chars orders UTF-8
  * bytewise. */
+static const char *metadata_value(const svdag_builder *b, const char *key) {
+    for (size_t i = 0; i < b->metadata_count; i++)
+        if (strcmp(b->metadata[i].key, key) == 0) return b->metadata[i].value;
+    return NULL;
+}
+
 static svdag_result add_metadata(section_list *l, svdag_builder *b) {
     if (b->metadata_count == 0) return SVDAG_OK;
+    const char *voxel_size = metadata_value(b, "svdag.voxel_size");
+    const char *transform = metadata_value(b, "svdag.transform");
+    if (voxel_size && transform && svdag_metadata_check_transform(voxel_size, transform)) /* [META-005] */
+        return SVDAG_ERR_METADATA;
     qsort(b->metadata, b->metadata_count, sizeof *b->metadata, compare_metadata);
     size_t size = SVDAG_META_HEADER_SIZE;
     for (size_t i = 0; i < b->metadata_count; i++)
@@ -239,6 +249,7 @@ static svdag_result serialize(svdag_builder *b, const svdag_write_options *o, vo
     }
     memcpy(f, SVDAG_IDENTIFIER, SVDAG_IDENTIFIER_SIZE);
     svdag_store16(f + SVDAG_HDR_VERSION_MAJOR, SVDAG_VERSION_MAJOR);
+    /* [CONT-022] 1.0 has no optional features, so the minor version is 0. */
     svdag_store16(f + SVDAG_HDR_VERSION_MINOR, SVDAG_VERSION_MINOR);
     svdag_store16(f + SVDAG_HDR_HEADER_SIZE, SVDAG_HEADER_SIZE);
     svdag_store64(f + SVDAG_HDR_FILE_SIZE, total);

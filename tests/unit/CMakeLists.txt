@@ -31,3 +31,26 @@ if(TARGET svdag_vox)
   set_tests_properties(test_real_vox.every_shared_vox_file_matches_the_reference
     PROPERTIES SKIP_RETURN_CODE 77)
 endif()
+
+# Malformed input: truncations, corruptions, one malicious file per rule.
+svdag_unit_test(test_malformed
+  base_files_open_and_validate solid_cube_with_overflow_counters_answers_queries
+  every_truncation_is_rejected streamed_prefixes_are_incomplete_until_the_last_byte
+  every_single_byte_corruption_is_detected every_allocation_failure_is_reported_cleanly
+  streaming_prefix_reader_rejects_the_same_files appending_after_an_error_keeps_failing
+  fuzz_seed_corpus_files_open)
+target_sources(test_malformed PRIVATE file_patch.c)
+# Every malicious file is its own test; the names come from the
+# MALICIOUS_CASES list in the source, so a new case is registered by
+# writing it.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS test_malformed.c)
+file(STRINGS test_malformed.c svdag_malicious_lines REGEX "^ +X\\([a-z0-9_]+,")
+foreach(line IN LISTS svdag_malicious_lines)
+  string(REGEX REPLACE "^ +X\\(([a-z0-9_]+),.*" "\\1" case "${line}")
+  add_test(NAME test_malformed.${case} COMMAND test_malformed ${case})
+endforeach()
+
+# Regenerates the fuzz seeds: make_fuzz_seeds fuzz/corpus/fuzz_reader
+add_executable(make_fuzz_seeds make_fuzz_seeds.c file_patch.c)
+target_link_libraries(make_fuzz_seeds PRIVATE svdag)
+target_compile_options(make_fuzz_seeds PRIVATE ${SVDAG_WARNINGS})

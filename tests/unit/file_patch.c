@@ -193,3 +193,77 @@ void patch_fix_checksums(uint8_t *data, size_t size) {
     patch_fix_directory_checksum(data, size);
     patch_fix_header_checksum(data);
 }
+
+uint8_t *patch_solid_cube(uint32_t depth, int per_pointer, size_t *out_size) {
+    patch_file f;
+    memset(&f, 0, sizeof f);
+    uint8_t *h = f.header;
+    memcpy(h, "\x89SVDAG\r\n\x1a\n", 10);
+    patch_put16(h + PATCH_HDR_VERSION_MAJOR, 1);
+    patch_put16(h + PATCH_HDR_VERSION_MINOR, 0);
+    patch_put16(h + PATCH_HDR_HEADER_SIZE, 64);
+    patch_put64(h + PATCH_HDR_DIRECTORY_OFFSET, 64);
+    patch_put32(h + PATCH_HDR_ENTRY_SIZE, 48);
+    patch_put64(h + PATCH_HDR_REQUIRED_FEATURES, per_pointer ? 3 : 1);
+    uint64_t voxels = 1ull << (3 * depth);
+
+    uint8_t gi[64] = {0};
+    patch_put32(gi + 0, depth);
+    patch_put32(gi + 4, depth - 1);
+    patch_put32(gi + 8, per_pointer ? 1 : 0);
+    patch_put64(gi + 16, voxels);
+    patch_put64(gi + 24, voxels);
+    patch_put32(gi + 44, 1);
+    patch_insert(&f, 0, PATCH_GEOMETRY_INFO, 1, 0, gi, sizeof gi);
+
+    uint8_t pt[48] = {0};
+    patch_put32(pt, 1);
+    patch_put64(pt + 8 + 8, voxels);
+    patch_put64(pt + 8 + 24, voxels);
+    patch_insert(&f, 1, PATCH_PART_TABLE, 1, 0, pt, sizeof pt);
+
+    for (uint32_t level = 0; level + 2 < depth; level++) {
+        uint64_t child = 1ull << (3 * (depth - level - 1));
+        uint32_t words = per_pointer ? 17 : 9;
+        uint64_t overflow[8][2];
+        uint32_t ov = 0;
+        uint32_t w[17] = {0};
+        w[0] = 0xFF;
+        if (per_pointer) {
+            for (uint32_t k = 0; k < 8; k++) {
+                uint64_t prefix = k * child;
+                w[9 + k] = prefix >= 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)prefix;
+                if (prefix >= 0xFFFFFFFFu) {
+                    overflow[ov][0] = 9 + k;
+                    overflow[ov++][1] = prefix;
+                }
+            }
+        } else {
+            uint64_t count = 8 * child;
+            w[0] |= (count >= 0xFFFFFFu ? 0xFFFFFFu : (uint32_t)count) << 8;
+            if (count >= 0xFFFFFFu) {
+                overflow[ov][0] = 0;
+                overflow[ov++][1] = count;
+            }
+        }
+        size_t payload = (4 * words + 7) & ~(size_t)7;
+        size_t length = 16 + payload + 16 * ov;
+        uint8_t *s = calloc(1, length);
+        patch_put64(s, words);
+        patch_put64(s + 8, ov);
+        for (uint32_t i = 0; i < words; i++) patch_put32(s + 16 + 4 * i, w[i]);
+        for (uint32_t i = 0; i < ov; i++) {
+            patch_put64(s + 16 + payload + 16 * i, overflow[i][0]);
+            patch_put64(s + 16 + payload + 16 * i + 8, overflow[i][1]);
+        }
+        patch_insert(&f, f.count, PATCH_GEOMETRY_LEVEL, 1, level, s, length);
+        free(s);
+    }
+    uint8_t leaves[24] = {0};
+    patch_put64(leaves, 1);
+    patch_put64(leaves + 16, UINT64_MAX);
+    patch_insert(&f, f.count, PATCH_GEOMETRY_LEVEL, 1, depth - 2, leaves, sizeof leaves);
+    uint8_t *d = patch_serialize(&f, out_size);
+    patch_free(&f);
+    return d;
+}

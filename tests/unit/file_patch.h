@@ -106,4 +106,11 @@ void patch_fix_checksums(uint8_t *data, size_t size);
 /* Pointer to directory entry i of a serialized file. */
 uint8_t *patch_entry(uint8_t *data, uint32_t i);
 
+/* A hand-made valid file: a solid cube of 2^depth voxels (leaf attribute
+ * mode, one part), one node per level. At depth 12 its counts pass both
+ * escape values, which no builder-made file of reasonable size does: the
+ * only cheap way to get real counter overflow tables. Returns a malloc'd
+ * buffer. */
+uint8_t *patch_solid_cube(uint32_t depth, int per_pointer, size_t *out_size);
+
 #endif

@@ -1,0 +1,345 @@
+/* libFuzzer target for the reader: any bytes must be rejected with an
+ * error or opened into a reader whose every query behaves, and the
+ * streaming reader fed the same bytes in pieces must agree on whether the
+ * file is valid.
+ *
+ * Each input runs twice: as given, and with its header, directory and
+ * section checksums recomputed. Random mutations almost never keep an
+ * xxh64 intact, so without the second run the fuzzer would only ever see
+ * the checksum checks; with it, the structure checks behind them.
+ *
+ * All allocations go through a counting allocator that aborts on a single
+ * request above 64 * size + 1 MiB or on a free with the wrong size. The
+ * read limits are set below that bound: with the default limits a legal
+ * file may decode 32768-fold (zstd RLE blocks), which would say nothing
+ * about the reader. */
+#include "svdag.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define XXH_INLINE_ALL
+#include <xxhash.h>
+
+#define MIB ((size_t)1 << 20)
+
+static size_t allocation_bound;
+static size_t live_bytes;
+
+static void *fuzz_alloc(void *user, size_t size) {
+    (void)user;
+    if (size > allocation_bound) {
+        fprintf(stderr, "fuzz_reader: allocation of %zu bytes exceeds the bound %zu\n", size,
+                allocation_bound);
+        abort();
+    }
+    unsigned char *p = malloc(size + 16);
+    if (!p) return NULL;
+    memcpy(p, &size, sizeof size);
+    live_bytes += size;
+    return p + 16;
+}
+
+static void fuzz_free(void *user, void *ptr, size_t size) {
+    (void)user;
+    unsigned char *p = (unsigned char *)ptr - 16;
+    size_t stored;
+    memcpy(&stored, p, sizeof stored);
+    if (stored != size) {
+        fprintf(stderr, "fuzz_reader: freed %zu bytes of a %zu-byte allocation\n", size, stored);
+        abort();
+    }
+    live_bytes -= size;
+    free(p);
+}
+
+#define REQUIRE(cond)                                                                 \
+    do {                                                                              \
+        if (!(cond)) {                                                                \
+            fprintf(stderr, "fuzz_reader: %s:%d: %s does not hold\n", __FILE__, __LINE__, \
+                    #cond);                                                           \
+            abort();                                                                  \
+        }                                                                             \
+    } while (0)
+
+/* ---- queries on an opened reader --------------------------------------- */
+
+typedef struct enumeration {
+    const svdag_reader *r;
+    svdag_part_info part;
+    int has_counters, has_stream;
+    size_t seen;
+} enumeration;
+
+#define ENUMERATION_CAP 2048
+
+/* Every enumerated index lies inside the part's range and addresses an
+ * element of the stream [ATTR-001]. */
+static void check_indices(const enumeration *en, const uint64_t *index, size_t count) {
+    if (!en->has_counters) {
+        REQUIRE(index == NULL);
+        return;
+    }
+    REQUIRE(index != NULL);
+    for (size_t i = 0; i < count; i++) {
+        REQUIRE(index[i] >= en->part.attribute_base &&
+                index[i] - en->part.attribute_base < en->part.attribute_count);
+        if (en->has_stream) {
+            unsigned char element[64];
+            REQUIRE(svdag_reader_attribute(en->r, 0, index[i], element, sizeof element) ==
+                    SVDAG_OK);
+        }
+    }
+}
+
+/* Every enumerated voxel is found by the point queries, with the same
+ * attribute index. */
+typedef struct part_walk {
+    enumeration en;
+    uint32_t part;
+} part_walk;
+
+static int check_part_voxels(void *user, const uint32_t *xyz, const uint64_t *index,
+                             size_t count) {
+    part_walk *w = user;
+    size_t n = count < ENUMERATION_CAP - w->en.seen ? count : ENUMERATION_CAP - w->en.seen;
+    for (size_t i = 0; i < n; i++) {
+        uint32_t x = xyz[3 * i], y = xyz[3 * i + 1], z = xyz[3 * i + 2];
+        int found = 0;
+        REQUIRE(svdag_reader_contains(w->en.r, w->part, x, y, z, &found) == SVDAG_OK);
+        REQUIRE(found);
+        if (w->en.has_counters) {
+            uint64_t at = 0;
+            REQUIRE(svdag_reader_attribute_index(w->en.r, w->part, x, y, z, &at) == SVDAG_OK);
+            REQUIRE(index && at == index[i]);
+            svdag_node_ref voxel;
+            REQUIRE(svdag_reader_node_at(w->en.r, w->part, x, y, z, w->en.part.depth, &voxel) ==
+                    SVDAG_OK);
+            REQUIRE(voxel.attribute_count == 1 && voxel.attribute_index == at);
+        }
+    }
+    check_indices(&w->en, index, n);
+    w->en.seen += n;
+    return w->en.seen >= ENUMERATION_CAP;
+}
+
+static void query_part(const svdag_reader *r, uint32_t part, const svdag_info *info,
+                       const uint8_t *data, size_t size) {
+    svdag_part_info pi;
+    REQUIRE(svdag_reader_part(r, part, &pi) == SVDAG_OK);
+    REQUIRE(pi.depth >= 2 && pi.depth <= info->depth);
+    part_walk w;
+    memset(&w, 0, sizeof w);
+    w.part = part;
+    w.en.r = r;
+    w.en.part = pi;
+    w.en.has_counters = info->counters != SVDAG_COUNTERS_NONE;
+    svdag_attribute_stream_info stream;
+    w.en.has_stream = info->attribute_stream_count > 0 &&
+                      svdag_reader_attribute_stream(r, 0, &stream) == SVDAG_OK;
+    REQUIRE(svdag_reader_foreach_voxel(r, part, check_part_voxels, &w) == SVDAG_OK);
+    /* Counters were verified on open, so a full enumeration finds exactly
+     * the declared voxels [PART-004]. */
+    if (pi.voxel_count < ENUMERATION_CAP) REQUIRE(w.en.seen == pi.voxel_count);
+
+    /* Points and nodes from the input bytes: in range, out of range, and
+     * every level, through the single and the batched paths. */
+    uint32_t xyz[3 * 16];
+    uint32_t mask = (1u << pi.depth) - 1;
+    for (size_t i = 0; i < 3 * 16; i++) {
+        uint32_t v = 0;
+        if (size) memcpy(&v, data + (i * 4) % (size >= 4 ? size - 3 : 1), size >= 4 ? 4 : 1);
+        xyz[i] = i % 7 == 6 ? v : v & mask;
+    }
+    uint8_t found[16];
+    uint64_t index[16];
+    REQUIRE(svdag_reader_contains_batch(r, part, xyz, 16, found) == SVDAG_OK);
+    svdag_result batch = svdag_reader_attribute_index_batch(r, part, xyz, 16, index);
+    REQUIRE(batch == SVDAG_OK || (batch == SVDAG_ERR_NO_ATTRIBUTES && !w.en.has_counters));
+    for (int i = 0; i < 16; i++) {
+        int one = 0;
+        REQUIRE(svdag_reader_contains(r, part, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], &one) ==
+                SVDAG_OK);
+        REQUIRE(one == found[i]);
+        if (batch == SVDAG_OK) {
+            REQUIRE((index[i] != UINT64_MAX) == (found[i] != 0));
+            if (found[i])
+                REQUIRE(index[i] >= pi.attribute_base &&
+                        index[i] - pi.attribute_base < pi.attribute_count);
+        }
+        for (uint32_t level = 0; level <= pi.depth; level++) {
+            svdag_node_ref node;
+            svdag_result res =
+                svdag_reader_node_at(r, part, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], level,
+                                     &node);
+            REQUIRE(res == SVDAG_OK || res == SVDAG_ERR_NOT_FOUND);
+            if (res == SVDAG_OK) REQUIRE(node.child_mask != 0 && node.child_mask <= 0xFF);
+        }
+    }
+}
+
+static void query_everything(const svdag_reader *r, const uint8_t *data, size_t size) {
+    svdag_info info;
+    REQUIRE(svdag_reader_info(r, &info) == SVDAG_OK);
+    for (uint32_t i = 0; i <= info.section_count; i++) {
+        svdag_section_info s;
+        svdag_result res = svdag_reader_section(r, i, &s);
+        REQUIRE(i < info.section_count ? res == SVDAG_OK : res == SVDAG_ERR_NOT_FOUND);
+    }
+    for (uint32_t l = 0; l <= info.level_count; l++) {
+        svdag_level_info li;
+        svdag_result res = svdag_reader_level(r, l, &li);
+        REQUIRE(l < info.level_count ? res == SVDAG_OK : res == SVDAG_ERR_NOT_FOUND);
+    }
+    uint32_t meta = svdag_reader_metadata_count(r);
+    for (uint32_t i = 0; i < meta; i++) {
+        const char *key, *value;
+        size_t kl, vl;
+        REQUIRE(svdag_reader_metadata_entry(r, i, &key, &kl, &value, &vl) == SVDAG_OK);
+        /* Keys are NUL-free, so a looked-up copy finds the entry itself. */
+        char copy[1025];
+        if (kl < sizeof copy) {
+            memcpy(copy, key, kl);
+            copy[kl] = 0;
+            const char *got;
+            size_t gl;
+            REQUIRE(svdag_reader_metadata_get(r, copy, &got, &gl) == SVDAG_OK);
+            REQUIRE(got == value && gl == vl);
+        }
+    }
+    for (uint32_t s = 0; s < info.attribute_stream_count; s++) {
+        svdag_attribute_stream_info si;
+        svdag_result res = svdag_reader_attribute_stream(r, s, &si);
+        REQUIRE(res == SVDAG_OK || res == SVDAG_ERR_NOT_AVAILABLE);
+        if (res == SVDAG_OK) {
+            REQUIRE(si.element_count == info.attribute_count);
+            unsigned char element[64];
+            REQUIRE(svdag_reader_attribute(r, s, si.element_count, element, sizeof element) ==
+                    SVDAG_ERR_OUT_OF_BOUNDS);
+        }
+    }
+    uint32_t parts = info.part_count < 4 ? info.part_count : 4;
+    for (uint32_t p = 0; p < parts; p++) query_part(r, p, &info, data, size);
+    REQUIRE(svdag_reader_validate(r, NULL) == SVDAG_OK);
+}
+
+/* What a partially streamed reader offers must be safe to ask for. */
+static void query_prefix(const svdag_reader *r, const uint8_t *data, size_t size) {
+    uint32_t levels = svdag_reader_available_levels(r);
+    svdag_part_info pi;
+    if (svdag_reader_part(r, 0, &pi) != SVDAG_OK) return;
+    uint32_t x = 0, y = 0, z = 0;
+    if (size >= 12) {
+        memcpy(&x, data, 4);
+        memcpy(&y, data + 4, 4);
+        memcpy(&z, data + 8, 4);
+    }
+    uint32_t mask = (1u << pi.depth) - 1;
+    for (uint32_t level = 0; level <= pi.depth; level++) {
+        svdag_node_ref node;
+        svdag_result res = svdag_reader_node_at(r, 0, x & mask, y & mask, z & mask, level, &node);
+        REQUIRE(res == SVDAG_OK || res == SVDAG_ERR_NOT_FOUND || res == SVDAG_ERR_NOT_AVAILABLE);
+        if (pi.root_level + level < levels && level < pi.depth - 2)
+            REQUIRE(res != SVDAG_ERR_NOT_AVAILABLE);
+    }
+    int found;
+    svdag_result res = svdag_reader_contains(r, 0, x & mask, y & mask, z & mask, &found);
+    REQUIRE(res == SVDAG_OK || res == SVDAG_ERR_NOT_AVAILABLE);
+}
+
+/* ---- one run ------------------------------------------------------------- */
+
+static svdag_read_options fuzz_options(size_t size) {
+    svdag_read_options o;
+    memset(&o, 0, sizeof o);
+    o.allocator.alloc = fuzz_alloc;
+    o.allocator.free = fuzz_free;
+    o.limits.max_decoded_section = 16 * (uint64_t)size + MIB / 4;
+    o.limits.max_total_memory = 16 * (uint64_t)size + MIB / 4;
+    return o;
+}
+
+static void run(const uint8_t *data, size_t size) {
+    svdag_read_options o = fuzz_options(size);
+    svdag_reader *whole = NULL;
+    svdag_error e;
+    svdag_result opened = svdag_reader_open_memory(data, size, &o, &whole, &e);
+    REQUIRE((opened == SVDAG_OK) == (whole != NULL));
+    if (opened) REQUIRE(e.result == opened && e.message[0]);
+    if (whole) query_everything(whole, data, size);
+    svdag_reader_close(whole);
+    REQUIRE(live_bytes == 0);
+
+    /* The same bytes in up to five pieces, cut where the input's hash says. */
+    svdag_reader *r = NULL;
+    REQUIRE(svdag_reader_open_prefix(&o, &r) == SVDAG_OK);
+    uint64_t h = XXH64(data, size, 1);
+    size_t at = 0;
+    svdag_result streamed = SVDAG_OK;
+    for (int piece = 0; piece < 5 && at < size && !streamed; piece++) {
+        size_t n = piece == 4 ? size - at : (size_t)(h & 0xFFF) % (size - at + 1);
+        h >>= 12;
+        streamed = svdag_reader_append(r, data + at, n, &e);
+        at += n;
+        if (!streamed) query_prefix(r, data, size);
+    }
+    if (!streamed && at < size) streamed = svdag_reader_append(r, data + at, size - at, &e);
+    if (streamed) {
+        /* A failed reader stays failed. */
+        svdag_error again;
+        REQUIRE(svdag_reader_append(r, data, size, &again) == streamed);
+        REQUIRE(!svdag_reader_is_complete(r));
+    }
+    int complete = !streamed && svdag_reader_is_complete(r);
+    /* Both readers accept exactly the same files. */
+    if ((opened == SVDAG_OK) != complete) {
+        fprintf(stderr, "fuzz_reader: open_memory says %s, the stream %s (%s)\n",
+                svdag_result_string(opened), complete ? "completed" : "did not complete",
+                svdag_result_string(streamed));
+        abort();
+    }
+    if (complete) query_everything(r, data, size);
+    svdag_reader_close(r);
+    REQUIRE(live_bytes == 0);
+}
+
+static uint64_t load_le(const uint8_t *p, int bytes) {
+    uint64_t v = 0;
+    for (int i = bytes - 1; i >= 0; i--) v = v << 8 | p[i];
+    return v;
+}
+
+static void store_le64(uint8_t *p, uint64_t v) {
+    for (int i = 0; i < 8; i++) p[i] = (uint8_t)(v >> (8 * i));
+}
+
+/* Recomputes the checksums a mutation broke, as far as the bytes allow
+ * (header and directory layout of spec sections 3 and 4). */
+static void fix_checksums(uint8_t *d, size_t size) {
+    uint64_t count = load_le(d + 32, 4);
+    uint64_t room = (size - 64) / 48;
+    size_t entries = (size_t)(count < room ? count : room);
+    for (size_t i = 0; i < entries; i++) {
+        uint8_t *e = d + 64 + 48 * i;
+        uint64_t offset = load_le(e + 8, 8), length = load_le(e + 16, 8);
+        if (offset > size || length > size - offset) continue;
+        store_le64(e + 40, XXH64(d + offset, (size_t)length, 0));
+    }
+    store_le64(d + 48, XXH64(d + 64, entries * 48, 0));
+    store_le64(d + 56, XXH64(d, 56, 0));
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+    allocation_bound = 64 * size + MIB;
+    run(data, size);
+    if (size >= 64) {
+        uint8_t *fixed = malloc(size);
+        memcpy(fixed, data, size);
+        fix_checksums(fixed, size);
+        if (memcmp(fixed, data, size) != 0) run(fixed, size);
+        free(fixed);
+    }
+    return 0;
+}

@@ -1,0 +1,419 @@
+/*
+ * svdag demo - write a procedural demonstration scene
+ *
+ * SYNOPSIS
+ *   svdag demo [OUTPUT] [--resolution N] [--threads N] [--zstd [LEVEL]]
+ *              [--quiet]
+ *
+ * DESCRIPTION
+ *   Generates the procedural scene of tools/scene_procedural.h (terrain,
+ *   spheres, tori, a holed box, thin columns, wires and a disc, all closed
+ *   voxel shells with procedural sRGB colors) at N^3 voxels, builds the
+ *   sparse voxel DAG with per-node counters and an RGB8 sRGB attribute
+ *   stream, writes OUTPUT atomically (creating its folder if missing),
+ *   reopens it with full validation and checks a few hundred point queries
+ *   against the generator: random voxels of the scene must be found with
+ *   their colors, and random grid points must agree with the generator's
+ *   per-voxel oracle.
+ *
+ *   A summary goes to stderr unless --quiet: resolution, voxel count, nodes
+ *   per level, file and DAG bytes, bits per voxel of the file and of the DAG
+ *   alone, and the time of each phase (generate, build, write, validate,
+ *   self-check).
+ *
+ *   Memory: about 15 bytes per voxel for the generated scene plus what the
+ *   builder needs; 2048^3 has about 25 million voxels, and each doubling of
+ *   the resolution multiplies that by 4.
+ *
+ * OPTIONS
+ *   OUTPUT            default out/demo.svdag
+ *   --resolution N    voxels per axis, a power of 2 in 16..131072
+ *                     (default 2048)
+ *   --threads N       threads for the generator and the builder, 1..64
+ *                     (default 2)
+ *   --zstd [LEVEL]    compress level and attribute sections with zstd,
+ *                     LEVEL 1..22 (default 19; slow on large scenes)
+ *   --quiet, -q       no summary
+ *
+ * EXIT STATUS
+ *   0 written and checked; 1 usage; 2 I/O error; 3 the written file failed
+ *   validation; 4 runtime error (out of memory, or a self-check query
+ *   disagreed with the generator).
+ */
+#include <errno.h>
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "cli_commands.h"
+#include "cli_common.h"
+#include "scene_procedural.h"
+#include "svdag.h"
+
+#define DEMO_DEFAULT_OUTPUT "out/demo.svdag"
+#define DEMO_DEFAULT_DEPTH 11u
+#define DEMO_SELF_CHECK_QUERIES 256u
+/* Voxels per builder call: granularity of the progress display. */
+#define DEMO_ADD_BATCH ((size_t)1 << 20)
+
+typedef struct demo_options {
+    const char *output;
+    uint32_t depth;
+    uint32_t threads;
+    int zstd;
+    int zstd_level;
+    int quiet;
+} demo_options;
+
+typedef struct demo_times {
+    double generate, build, write, validate, self_check;
+} demo_times;
+
+static void print_usage(FILE *out)
+{
+    fputs("usage: svdag demo [OUTPUT] [--resolution N] [--threads N] [--zstd [LEVEL]]\n"
+          "                  [--quiet]\n"
+          "Writes a procedural scene of N^3 voxels (default 2048, a power of 2 in\n"
+          "16..131072) with RGB8 colors to OUTPUT (default " DEMO_DEFAULT_OUTPUT "),\n"
+          "validates it and checks point queries against the generator.\n",
+          out);
+}
+
+static int parse_resolution(const char *text, uint32_t *out_depth)
+{
+    uint32_t resolution, depth = 0;
+    if (cli_parse_u32("demo", "--resolution", text, 1u << PROCEDURAL_SCENE_MIN_DEPTH,
+                      1u << PROCEDURAL_SCENE_MAX_DEPTH, &resolution) != 0)
+        return -1;
+    if ((resolution & (resolution - 1)) != 0) {
+        cli_usage_error("demo", "--resolution must be a power of 2, got '%s'", text);
+        return -1;
+    }
+    while ((1u << depth) < resolution)
+        ++depth;
+    *out_depth = depth;
+    return 0;
+}
+
+/* Returns 0 to go on, -1 after --help, or a usage exit code. */
+static int parse_arguments(int argc, char **argv, demo_options *options)
+{
+    int options_done = 0;
+    memset(options, 0, sizeof *options);
+    options->depth = DEMO_DEFAULT_DEPTH;
+    options->threads = 2;
+
+    for (int i = 1; i < argc; ++i) {
+        const char *arg = argv[i];
+        const char *value;
+        int matched;
+        if (options_done || !cli_is_option(arg)) {
+            if (options->output)
+                return cli_usage_error("demo", "unexpected argument '%s'", arg);
+            options->output = arg;
+            continue;
+        }
+        if (strcmp(arg, "--") == 0) {
+            options_done = 1;
+            continue;
+        }
+        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
+            print_usage(stdout);
+            return -1;
+        }
+        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
+            options->quiet = 1;
+            continue;
+        }
+        /* The level is optional, so only a following number is taken as it. */
+        if (strcmp(arg, "--zstd") == 0 || strncmp(arg, "--zstd=", 7) == 0) {
+            uint32_t level = 0;
+            const char *level_text = NULL;
+            if (arg[6] == '=')
+                level_text = arg + 7;
+            else if (i + 1 < argc && cli_is_decimal(argv[i + 1]))
+                level_text = argv[++i];
+            if (level_text && cli_parse_u32("demo", "--zstd", level_text, 1, 22, &level) != 0)
+                return CLI_EXIT_USAGE;
+            options->zstd = 1;
+            options->zstd_level = (int)level;
+            continue;
+        }
+        if ((matched = cli_option_value("demo", argc, argv, &i, "--resolution", &value)) != 0) {
+            if (matched < 0 || parse_resolution(value, &options->depth) != 0)
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((matched = cli_option_value("demo", argc, argv, &i, "--threads", &value)) != 0) {
+            if (matched < 0 || cli_parse_u32("demo", "--threads", value, 1,
+                                             PROCEDURAL_SCENE_MAX_THREADS,
+                                             &options->threads) != 0)
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        return cli_usage_error("demo", "unknown option '%s'", arg);
+    }
+    if (!options->output)
+        options->output = DEMO_DEFAULT_OUTPUT;
+    return 0;
+}
+
+/* mkdir -p of the folder part of path. */
+static int create_parent_folders(const char *path)
+{
+    size_t length = strlen(path);
+    char *folder = malloc(length + 1);
+    int status = 0;
+    if (!folder)
+        return -1;
+    memcpy(folder, path, length + 1);
+    for (size_t i = 1; i < length && status == 0; ++i) {
+        if (folder[i] != '/')
+            continue;
+        folder[i] = '\0';
+        if (mkdir(folder, 0777) != 0 && errno != EEXIST)
+            status = -1;
+        folder[i] = '/';
+    }
+    free(folder);
+    return status;
+}
+
+static uint64_t next_random(uint64_t *state)
+{
+    uint64_t z = (*state += 0x9e3779b97f4a7c15u);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
+    return z ^ (z >> 31);
+}
+
+/* Queries the written file: scene voxels must be found with their colors
+ * (one at a time and batched), random points must match the oracle.
+ * Returns the number of disagreements; *out_result is set on a library
+ * failure. */
+static size_t self_check(const svdag_reader *reader, uint32_t depth,
+                         const procedural_scene_voxels *scene, svdag_result *out_result)
+{
+    uint32_t hits[3 * DEMO_SELF_CHECK_QUERIES];
+    uint8_t found_batch[DEMO_SELF_CHECK_QUERIES];
+    uint64_t state = 0x5eed5eedu;
+    uint32_t mask = (1u << depth) - 1u;
+    size_t disagreements = 0;
+    svdag_result r = SVDAG_OK;
+
+    for (uint32_t q = 0; q < DEMO_SELF_CHECK_QUERIES && scene->count > 0; ++q) {
+        size_t pick = (size_t)(next_random(&state) % scene->count);
+        const uint32_t *p = scene->xyz + 3 * pick;
+        uint8_t rgb[3];
+        uint64_t index;
+        int found = 0;
+        memcpy(hits + 3 * q, p, sizeof hits[0] * 3);
+        if ((r = svdag_reader_contains(reader, 0, p[0], p[1], p[2], &found)) != SVDAG_OK)
+            break;
+        if (!found) {
+            ++disagreements;
+            continue;
+        }
+        if ((r = svdag_reader_attribute_index(reader, 0, p[0], p[1], p[2], &index)) != SVDAG_OK ||
+            (r = svdag_reader_attribute(reader, 0, index, rgb, sizeof rgb)) != SVDAG_OK)
+            break;
+        if (memcmp(rgb, scene->rgb + 3 * pick, 3) != 0)
+            ++disagreements;
+    }
+    if (r == SVDAG_OK && scene->count > 0) {
+        r = svdag_reader_contains_batch(reader, 0, hits, DEMO_SELF_CHECK_QUERIES, found_batch);
+        for (uint32_t q = 0; r == SVDAG_OK && q < DEMO_SELF_CHECK_QUERIES; ++q)
+            disagreements += found_batch[q] != 1;
+    }
+    for (uint32_t q = 0; r == SVDAG_OK && q < DEMO_SELF_CHECK_QUERIES; ++q) {
+        uint64_t bits = next_random(&state);
+        uint32_t x = (uint32_t)bits & mask, y = (uint32_t)(bits >> 21) & mask,
+                 z = (uint32_t)(bits >> 42) & mask;
+        int found = 0;
+        if ((r = svdag_reader_contains(reader, 0, x, y, z, &found)) != SVDAG_OK)
+            break;
+        disagreements += (found != 0) != (procedural_scene_voxel(depth, x, y, z, NULL) != 0);
+    }
+    *out_result = r;
+    return disagreements;
+}
+
+static void print_summary(const demo_options *options, const svdag_build_stats *stats,
+                          uint64_t file_size, const demo_times *times)
+{
+    uint32_t resolution = 1u << options->depth;
+    double voxels = stats->voxel_count ? (double)stats->voxel_count : 1.0;
+    fprintf(stderr, "svdag demo: wrote %s\n", options->output);
+    fprintf(stderr, "  resolution   %" PRIu32 "^3 (depth %" PRIu32 ")\n", resolution,
+            options->depth);
+    fprintf(stderr, "  voxels       %" PRIu64 "\n", stats->voxel_count);
+    fprintf(stderr, "  nodes        level:unique nodes (the last level: 4^3 leaves)\n");
+    for (uint32_t level = 0; level < stats->level_count && level < 22; ++level)
+        fprintf(stderr, "%s%" PRIu32 ":%" PRIu64 "%s", level % 6 == 0 ? "               " : "  ",
+                level, stats->nodes_per_level[level],
+                level % 6 == 5 || level + 1 == stats->level_count ? "\n" : "");
+    fprintf(stderr, "  file         %" PRIu64 " bytes, %.3f bits/voxel (%s)\n", file_size,
+            8.0 * (double)file_size / voxels,
+            options->zstd ? "zstd, RGB8 colors included" : "uncompressed, RGB8 colors included");
+    fprintf(stderr, "  DAG          %" PRIu64 " bytes, %.3f bits/voxel (geometry levels)\n",
+            stats->dag_bytes, 8.0 * (double)stats->dag_bytes / voxels);
+    fprintf(stderr, "  time         generate %.2f s, build %.2f s, write %.2f s, "
+                    "validate %.2f s, self-check %.3f s\n",
+            times->generate, times->build, times->write, times->validate, times->self_check);
+}
+
+static svdag_result build_scene(const demo_options *options,
+                                const procedural_scene_voxels *scene, svdag_builder **out_builder)
+{
+    svdag_builder_options builder_options;
+    svdag_builder *builder = NULL;
+    cli_progress progress;
+    char generator[64];
+    svdag_result r;
+
+    memset(&builder_options, 0, sizeof builder_options);
+    builder_options.depth = options->depth;
+    builder_options.counters = SVDAG_COUNTERS_PER_NODE;
+    builder_options.attribute_mode = SVDAG_ATTRIBUTES_LEAF;
+    builder_options.attribute.channel_count = 3;
+    builder_options.attribute.channel_type = SVDAG_CHANNEL_U8;
+    builder_options.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
+    builder_options.thread_count = options->threads;
+    if ((r = svdag_builder_create(&builder_options, &builder)) != SVDAG_OK)
+        return r;
+    snprintf(generator, sizeof generator, "svdag demo %s", svdag_version_string());
+    if ((r = svdag_builder_set_metadata(builder, "svdag.generator", generator)) != SVDAG_OK ||
+        (r = svdag_builder_set_metadata(builder, "svdag.source", "procedural scene")) !=
+            SVDAG_OK ||
+        (r = svdag_builder_set_metadata(builder, "svdag.color_space", "srgb")) != SVDAG_OK) {
+        svdag_builder_destroy(builder);
+        return r;
+    }
+    cli_progress_begin(&progress, "building", scene->count, options->quiet);
+    for (size_t done = 0; done < scene->count && r == SVDAG_OK; done += DEMO_ADD_BATCH) {
+        size_t n = scene->count - done < DEMO_ADD_BATCH ? scene->count - done : DEMO_ADD_BATCH;
+        r = svdag_builder_add_voxels(builder, 0, scene->xyz + 3 * done, scene->rgb + 3 * done, n);
+        cli_progress_update(&progress, done + n);
+    }
+    cli_progress_end(&progress);
+    if (r == SVDAG_OK)
+        r = svdag_builder_finish(builder);
+    if (r != SVDAG_OK) {
+        svdag_builder_destroy(builder);
+        return r;
+    }
+    *out_builder = builder;
+    return SVDAG_OK;
+}
+
+int cmd_demo(int argc, char **argv)
+{
+    demo_options options;
+    procedural_scene_options scene_options;
+    procedural_scene_voxels scene = {0};
+    procedural_scene_result generated;
+    svdag_builder *builder = NULL;
+    svdag_reader *reader = NULL;
+    svdag_build_stats stats;
+    svdag_write_options write_options;
+    svdag_info info;
+    svdag_error error;
+    demo_times times;
+    svdag_result r;
+    size_t disagreements;
+    double t;
+    int status = parse_arguments(argc, argv, &options);
+
+    if (status < 0)
+        return CLI_EXIT_OK; /* --help */
+    if (status != 0)
+        return status;
+    memset(&times, 0, sizeof times);
+    memset(&error, 0, sizeof error);
+    /* Before the long work, so that a bad path fails at once. */
+    if (create_parent_folders(options.output) != 0) {
+        cli_error("demo", options.output, "cannot create its folder: %s", strerror(errno));
+        return CLI_EXIT_IO;
+    }
+
+    t = cli_now_seconds();
+    memset(&scene_options, 0, sizeof scene_options);
+    scene_options.depth = options.depth;
+    scene_options.thread_count = options.threads;
+    generated = procedural_scene_generate(&scene_options, &scene);
+    times.generate = cli_now_seconds() - t;
+    if (generated != PROCEDURAL_SCENE_OK) {
+        cli_error("demo", NULL, "generating the scene: %s",
+                  procedural_scene_result_string(generated));
+        procedural_scene_voxels_free(&scene);
+        return CLI_EXIT_RUNTIME;
+    }
+
+    t = cli_now_seconds();
+    r = build_scene(&options, &scene, &builder);
+    times.build = cli_now_seconds() - t;
+    if (r == SVDAG_OK)
+        r = svdag_builder_stats(builder, &stats);
+    if (r != SVDAG_OK) {
+        cli_error_result("demo", NULL, r, NULL);
+        svdag_builder_destroy(builder);
+        procedural_scene_voxels_free(&scene);
+        return cli_exit_code_for_result(r);
+    }
+
+    memset(&write_options, 0, sizeof write_options);
+    write_options.codec = options.zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE;
+    write_options.zstd_level = options.zstd_level;
+    t = cli_now_seconds();
+    r = svdag_builder_write_file(builder, &write_options, options.output, &error);
+    times.write = cli_now_seconds() - t;
+    svdag_builder_destroy(builder);
+    if (r != SVDAG_OK) {
+        cli_error_result("demo", options.output, r, &error);
+        procedural_scene_voxels_free(&scene);
+        return cli_exit_code_for_result(r);
+    }
+
+    t = cli_now_seconds();
+    r = svdag_reader_open_file(options.output, NULL, &reader, &error);
+    if (r == SVDAG_OK)
+        r = svdag_reader_info(reader, &info);
+    times.validate = cli_now_seconds() - t;
+    if (r != SVDAG_OK) {
+        cli_error_result("demo", options.output, r, &error);
+        svdag_reader_close(reader);
+        procedural_scene_voxels_free(&scene);
+        return r == SVDAG_ERR_IO ? CLI_EXIT_IO : CLI_EXIT_INVALID;
+    }
+    if (info.voxel_count != scene.count || info.attribute_count != scene.count ||
+        info.depth != options.depth) {
+        cli_error("demo", options.output,
+                  "the file holds %" PRIu64 " voxels at depth %" PRIu32
+                  ", the scene %zu at depth %" PRIu32,
+                  info.voxel_count, info.depth, scene.count, options.depth);
+        svdag_reader_close(reader);
+        procedural_scene_voxels_free(&scene);
+        return CLI_EXIT_RUNTIME;
+    }
+
+    t = cli_now_seconds();
+    disagreements = self_check(reader, options.depth, &scene, &r);
+    times.self_check = cli_now_seconds() - t;
+    svdag_reader_close(reader);
+    procedural_scene_voxels_free(&scene);
+    if (r != SVDAG_OK) {
+        cli_error_result("demo", options.output, r, NULL);
+        return CLI_EXIT_RUNTIME;
+    }
+    if (disagreements != 0) {
+        cli_error("demo", options.output,
+                  "self-check: %zu of %u queries disagree with the generator", disagreements,
+                  3 * DEMO_SELF_CHECK_QUERIES);
+        return CLI_EXIT_RUNTIME;
+    }
+    if (!options.quiet)
+        print_summary(&options, &stats, info.file_size, &times);
+    return CLI_EXIT_OK;
+}
