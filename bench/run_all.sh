@@ -174,7 +174,7 @@ tables() {
         print "generating, shuffling and decoding the batches are outside the timer."
         print "Per-node counters. Builder peak = growth of the process RSS high-water mark during the build."
         print ""
-        print "finish is split by the builder's progress stages: sort (sort + deduplicate) / levels"
+        print "finish is split by the stages the builder reports through its progress callback: sort (sort + deduplicate) / levels"
         print "(leaves, nodes, counters) / attributes (permutation of the colors)."
         print "CPU user / sys: process CPU seconds over the timed calls (sys is mostly page faults)."
         print ""

@@ -91,11 +91,15 @@ typedef struct svdag_error {
 /* Memory.                                                             */
 /* ------------------------------------------------------------------ */
 /* All library allocations go through this. A zeroed allocator means
- * malloc/free. free receives the size that was allocated. */
+ * malloc/realloc/free. free receives the size that was allocated. realloc
+ * is optional (NULL: the library allocates, copies and frees); growing the
+ * builder's input arrays uses it, and a realloc that can remap pages
+ * (glibc's does for large blocks) avoids copying them. */
 typedef struct svdag_allocator {
     void *(*alloc)(void *user, size_t size);
     void (*free)(void *user, void *ptr, size_t size);
     void *user;
+    void *(*realloc)(void *user, void *ptr, size_t old_size, size_t new_size);
 } svdag_allocator;
 
 /* Frees a buffer returned by the library (svdag_builder_write_memory). */
@@ -185,6 +189,10 @@ SVDAG_API svdag_result svdag_builder_add_part(svdag_builder *builder, uint32_t p
 SVDAG_API svdag_result svdag_builder_add_voxels(svdag_builder *builder, uint32_t part,
                                                 const uint32_t *xyz, const void *attributes,
                                                 size_t count);
+
+/* Reserves room for count more voxels in a part, so that adding them in
+ * batches does not grow (and copy) the input arrays repeatedly. Optional. */
+SVDAG_API svdag_result svdag_builder_reserve(svdag_builder *builder, uint32_t part, size_t count);
 
 /* Metadata entry (UTF-8 key and value). Setting a key again replaces it. */
 SVDAG_API svdag_result svdag_builder_set_metadata(svdag_builder *builder, const char *key,

@@ -13,9 +13,15 @@ static void default_free(void *user, void *ptr, size_t size) {
     free(ptr);
 }
 
+static void *default_realloc(void *user, void *ptr, size_t old_size, size_t new_size) {
+    (void)user;
+    (void)old_size;
+    return realloc(ptr, new_size);
+}
+
 svdag_allocator svdag_allocator_or_default(const svdag_allocator *a) {
     if (a && a->alloc && a->free) return *a;
-    svdag_allocator d = {default_alloc, default_free, NULL};
+    svdag_allocator d = {default_alloc, default_free, NULL, default_realloc};
     return d;
 }
 
@@ -37,10 +43,19 @@ void svdag_free(const svdag_allocator *a, void *ptr, size_t size) {
 bool svdag_grow(const svdag_allocator *a, void **ptr, size_t *capacity, size_t need,
                 size_t element_size) {
     if (need <= *capacity) return true;
-    size_t cap = *capacity ? *capacity : 64;
-    while (cap < need) {
-        if (cap > SIZE_MAX / 2 / element_size) return false;
-        cap *= 2;
+    /* Doubling keeps appends amortized O(1); a jump straight to `need`
+     * keeps an explicit reservation exact instead of up to twice too big. */
+    if (need > SIZE_MAX / element_size) return false;
+    size_t cap = *capacity <= SIZE_MAX / 2 / element_size ? *capacity * 2 : need;
+    if (cap < need) cap = need;
+    if (cap < 64) cap = 64;
+    if (cap > SIZE_MAX / element_size) cap = need;
+    if (a->realloc && *ptr) {
+        void *q = a->realloc(a->user, *ptr, *capacity * element_size, cap * element_size);
+        if (!q) return false;
+        *ptr = q;
+        *capacity = cap;
+        return true;
     }
     void *p = svdag_alloc(a, cap * element_size);
     if (!p) return false;

@@ -117,6 +117,25 @@ svdag_result svdag_builder_add_voxels(svdag_builder *b, uint32_t part, const uin
     return SVDAG_OK;
 }
 
+svdag_result svdag_builder_reserve(svdag_builder *b, uint32_t part, size_t count) {
+    if (!b || b->finished) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (b->part_count == 0 && part == 0) {
+        svdag_result r = svdag_builder_add_part(b, b->depth, NULL);
+        if (r) return r;
+    }
+    if (part >= b->part_count) return SVDAG_ERR_INVALID_ARGUMENT;
+    builder_part *p = &b->parts[part];
+    if (count > SIZE_MAX / 8 - p->count) return SVDAG_ERR_LIMIT_EXCEEDED;
+    if (!svdag_grow(&b->allocator, (void **)&p->keys, &p->capacity, p->count + count,
+                    sizeof(uint64_t)))
+        return SVDAG_ERR_OUT_OF_MEMORY;
+    if (b->element_size && !p->payload_bits &&
+        !svdag_grow(&b->allocator, (void **)&p->attributes, &p->attribute_capacity,
+                    p->count + count, b->element_size))
+        return SVDAG_ERR_OUT_OF_MEMORY;
+    return SVDAG_OK;
+}
+
 static char *dup_string(const svdag_allocator *a, const char *s) {
     size_t n = strlen(s) + 1;
     char *d = svdag_alloc(a, n);

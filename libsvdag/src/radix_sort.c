@@ -14,9 +14,11 @@
 #define LSD_BUCKETS (1u << LSD_BITS)
 #define MSD_MAX_BITS 12
 #define MAX_SORT_THREADS 16
-/* Target bucket size after the MSD pass: keys + values of a bucket and its
- * scratch stay within a typical 1-2 MiB L2 cache. */
-#define BUCKET_TARGET 16384
+/* Target bucket size after the MSD pass. Smaller buckets fit L2 better but
+ * need more MSD buckets, and a scatter into more than a few hundred
+ * destinations stalls on TLB and write-combining misses; 2^16 keys (about
+ * 512 buckets for 2^25 keys) measured best on the development machine. */
+#define BUCKET_TARGET 65536
 
 typedef struct sort_arrays {
     uint64_t *keys, *scratch_keys;

@@ -9,8 +9,8 @@
 /* Clustered random voxels: blobs make repeated subtrees, so deduplication
  * and sibling counters are exercised, and duplicates appear. */
 static uint32_t *random_voxels(uint64_t *seed, uint32_t depth, size_t n, uint8_t **out_rgb) {
-    uint32_t *xyz = malloc((n ? n : 1) * 12);
-    uint8_t *rgb = malloc((n ? n : 1) * 3);
+    uint32_t *xyz = calloc(n ? n : 1, 12);
+    uint8_t *rgb = calloc(n ? n : 1, 3);
     uint32_t size = 1u << depth;
     uint32_t cx = 0, cy = 0, cz = 0;
     for (size_t i = 0; i < n; i++) {

@@ -308,6 +308,7 @@ static uint8_t *raw_patched(base_kind kind, raw_edit edit, fix_level fix, size_t
     X(file_size_above_the_limit_is_refused, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001")               \
     X(file_size_smaller_than_the_data_is_malformed, SVDAG_ERR_MALFORMED, "CONT-007")           \
     X(trailing_bytes_after_file_size_are_malformed, SVDAG_ERR_MALFORMED, "CONT-007")           \
+    X(bytes_after_the_last_section_are_malformed, SVDAG_ERR_MALFORMED, "CONT-008")             \
     X(section_count_above_the_limit_is_refused, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001")           \
     X(directory_larger_than_the_file_is_out_of_bounds, SVDAG_ERR_OUT_OF_BOUNDS, "CONT-004")    \
     X(directory_checksum_mismatch_is_detected, SVDAG_ERR_CHECKSUM, "CONT-013")                 \
@@ -322,6 +323,7 @@ static uint8_t *raw_patched(base_kind kind, raw_edit edit, fix_level fix, size_t
       "DIR-004")                                                                               \
     X(unknown_codec_in_an_optional_section_is_skipped, SVDAG_OK, "")                           \
     X(zstd_section_without_the_zstd_feature_bit_is_malformed, SVDAG_ERR_MALFORMED, "CONT-030") \
+    X(zstd_feature_bit_without_zstd_sections_is_malformed, SVDAG_ERR_MALFORMED, "CONT-030")    \
     X(zstd_decoded_length_of_a_terabyte_is_refused, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001")       \
     X(zstd_decoded_length_other_than_the_frame_is_a_codec_error, SVDAG_ERR_CODEC, "DIR-003")   \
     X(zstd_frame_without_content_size_cannot_claim_gigabytes, SVDAG_ERR_CODEC, "DIR-003")      \
@@ -549,6 +551,20 @@ static uint8_t *trailing_bytes_after_file_size_are_malformed_bytes(size_t *size,
     return d;
 }
 
+/* Zero bytes after the last section, counted in file_size: covered by no
+ * checksum, so they must not exist at all. */
+static uint8_t *bytes_after_the_last_section_are_malformed_bytes(size_t *size,
+                                                                 svdag_read_limits *limits) {
+    (void)limits;
+    uint8_t *d = make_base(BASE_RGB, size);
+    d = realloc(d, *size + 64);
+    memset(d + *size, 0, 64);
+    *size += 64;
+    patch_put64(d + PATCH_HDR_FILE_SIZE, *size);
+    patch_fix_header_checksum(d);
+    return d;
+}
+
 static void section_count_million(uint8_t *d, size_t n) {
     (void)n;
     patch_put32(d + PATCH_HDR_SECTION_COUNT, 1000000);
@@ -692,6 +708,16 @@ static uint8_t *zstd_section_without_the_zstd_feature_bit_is_malformed_bytes(
     size_t *size, svdag_read_limits *limits) {
     (void)limits;
     return raw_patched(BASE_ZSTD, clear_zstd_bit, FIX_HEADER, size);
+}
+
+static void set_zstd_bit(uint8_t *d, size_t n) {
+    (void)n;
+    d[PATCH_HDR_REQUIRED_FEATURES] |= 1u << 3;
+}
+static uint8_t *zstd_feature_bit_without_zstd_sections_is_malformed_bytes(
+    size_t *size, svdag_read_limits *limits) {
+    (void)limits;
+    return raw_patched(BASE_RGB, set_zstd_bit, FIX_HEADER, size);
 }
 
 /* First zstd-coded section of a model, for the codec cases. */
@@ -1520,6 +1546,10 @@ static const stream_exception stream_exceptions[] = {
      * else; a streaming reader never receives more than file_size + 1, and
      * the directory already points past the declared end. */
     {"file_size_smaller_than_the_data_is_malformed", SVDAG_ERR_OUT_OF_BOUNDS, "CONT-004"},
+    /* A complete reader sees the data end before the declared size; a
+     * streaming reader cannot, but sees at the directory that the
+     * declared size leaves bytes after the last section. */
+    {"file_size_of_a_terabyte_is_truncated", SVDAG_ERR_MALFORMED, "CONT-008"},
 };
 
 static void streaming_prefix_reader_rejects_the_same_files(void) {
