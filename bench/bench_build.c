@@ -2,18 +2,20 @@
  * bench_build - builder throughput from unsorted coordinates.
  *
  *   bench_build --depth D [--threads 1,2] [--geometry-only] [--repeat R]
- *               [--input unsorted|sorted] [--counters none|per-node|per-pointer]
+ *               [--input unsorted|sorted] [--no-reserve]
+ *               [--counters none|per-node|per-pointer]
  *
  * Generates the procedural scene at 2^D (not timed), shuffles it with a
  * fixed seed (not timed; --input sorted keeps Morton order), then, for each
- * thread count, times only the builder: svdag_builder_add_voxels over
- * batches of 2^20 voxels plus svdag_builder_finish (sort, deduplicate, DAG,
+ * thread count, times only the builder: svdag_builder_reserve for the
+ * whole count (unless --no-reserve), svdag_builder_add_voxels over
+ * batches of 2^20 voxels, and svdag_builder_finish (sort, deduplicate, DAG,
  * counters). Decoding the batches from the stored Morton codes is outside
  * the timer. Prints one "build" line per thread count; voxels_per_s is
  * voxels / (add + finish). builder_peak_mib is the growth of the process's
  * resident-set high-water mark during the build, i.e. the builder's own
- * peak memory (from the first of the R runs: later ones reuse memory the
- * allocator kept). cpu_user_s and cpu_sys_s are the process's CPU time
+ * peak memory (the largest of the R runs; freed memory is handed back to
+ * the system between builds). cpu_user_s and cpu_sys_s are the process's CPU time
  * over the timed calls (sys is mostly page faults on fresh memory).
  * sort_s, levels_s and attributes_s split finish_s by the stages the
  * builder reports through its progress callback (sort and deduplicate;
@@ -31,6 +33,9 @@
 #include <string.h>
 
 #include <sys/resource.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "bench_common.h"
 #include "svdag.h"
@@ -98,7 +103,7 @@ static const char *counter_name(svdag_counter_mode mode)
 }
 
 static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode counters,
-                     uint32_t *xyz_batch, build_timing *out)
+                     int reserve, uint32_t *xyz_batch, build_timing *out)
 {
     svdag_builder_options options;
     svdag_builder *builder = NULL;
@@ -124,6 +129,21 @@ static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode
     if ((r = svdag_builder_create(&options, &builder)) != SVDAG_OK) {
         fprintf(stderr, "bench_build: create: %s\n", svdag_result_string(r));
         return 1;
+    }
+    if (reserve) {
+        double user0, sys0, user1, sys1;
+        cpu_times(&user0, &sys0);
+        t = bench_now();
+        r = svdag_builder_reserve(builder, 0, v->count);
+        out->add_s += bench_now() - t;
+        cpu_times(&user1, &sys1);
+        out->user_s += user1 - user0;
+        out->sys_s += sys1 - sys0;
+        if (r != SVDAG_OK) {
+            fprintf(stderr, "bench_build: reserve: %s\n", svdag_result_string(r));
+            svdag_builder_destroy(builder);
+            return 1;
+        }
     }
     for (size_t done = 0; done < v->count; done += BATCH) {
         size_t n = v->count - done < BATCH ? v->count - done : BATCH;
@@ -161,6 +181,11 @@ static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode
         r = svdag_builder_stats(builder, &out->stats);
     out->peak_bytes = bench_peak_rss_bytes() - rss_before;
     svdag_builder_destroy(builder);
+#ifdef __GLIBC__
+    /* Give freed heap memory back, so the next build's growth of the
+     * resident set is its own again. */
+    malloc_trim(0);
+#endif
     if (r != SVDAG_OK) {
         fprintf(stderr, "bench_build: finish: %s\n", svdag_result_string(r));
         return 1;
@@ -222,7 +247,7 @@ static double radix_sort_baseline(const bench_voxels *v, uint32_t *out_passes)
 static void usage(void)
 {
     fprintf(stderr, "usage: bench_build --depth D [--threads 1,2] [--geometry-only] [--repeat R]\n"
-                    "                   [--input unsorted|sorted]\n"
+                    "                   [--input unsorted|sorted] [--no-reserve]\n"
                     "                   [--counters none|per-node|per-pointer]\n");
 }
 
@@ -230,7 +255,7 @@ int main(int argc, char **argv)
 {
     uint32_t depth = 0, thread_counts[8] = {1, 2};
     size_t thread_count_count = 2;
-    int with_colors = 1, shuffled = 1, repeat = 1;
+    int with_colors = 1, shuffled = 1, repeat = 1, reserve = 1;
     svdag_counter_mode counters = SVDAG_COUNTERS_PER_NODE;
     bench_voxels v;
     uint32_t *xyz_batch;
@@ -244,6 +269,8 @@ int main(int argc, char **argv)
             thread_count_count = bench_parse_list(argv[++i], thread_counts, 8);
         } else if (strcmp(argv[i], "--repeat") == 0 && i + 1 < argc) {
             repeat = (int)strtol(argv[++i], NULL, 10);
+        } else if (strcmp(argv[i], "--no-reserve") == 0) {
+            reserve = 0;
         } else if (strcmp(argv[i], "--geometry-only") == 0) {
             with_colors = 0;
         } else if (strcmp(argv[i], "--input") == 0 && i + 1 < argc) {
@@ -292,17 +319,16 @@ int main(int argc, char **argv)
     for (size_t k = 0; k < thread_count_count && !failed; ++k) {
         build_timing timing;
         double total = 0.0;
-        uint64_t first_peak = 0;
+        uint64_t peak = 0;
         memset(&timing, 0, sizeof timing);
         for (int run = 0; run < repeat && !failed; ++run) {
             build_timing attempt;
-            if (run_build(&v, thread_counts[k], counters, xyz_batch, &attempt) != 0) {
+            if (run_build(&v, thread_counts[k], counters, reserve, xyz_batch, &attempt) != 0) {
                 failed = 1;
                 break;
             }
-            /* Later runs reuse memory the allocator kept from the first. */
-            if (run == 0)
-                first_peak = attempt.peak_bytes;
+            if (attempt.peak_bytes > peak)
+                peak = attempt.peak_bytes;
             if (run == 0 || attempt.add_s + attempt.finish_s < total) {
                 timing = attempt;
                 total = attempt.add_s + attempt.finish_s;
@@ -310,13 +336,13 @@ int main(int argc, char **argv)
         }
         if (failed)
             break;
-        timing.peak_bytes = first_peak;
+        timing.peak_bytes = peak;
         printf("build scene=procedural depth=%u input=%s attributes=%s counters=%s threads=%u "
-               "repeat=%d voxels=%zu add_s=%.3f finish_s=%.3f sort_s=%.3f levels_s=%.3f "
+               "repeat=%d reserve=%d voxels=%zu add_s=%.3f finish_s=%.3f sort_s=%.3f levels_s=%.3f "
                "attributes_s=%.3f total_s=%.3f mvoxels_per_s=%.2f "
                "cpu_user_s=%.2f cpu_sys_s=%.2f dag_bytes=%" PRIu64 " builder_peak_mib=%.0f\n",
                depth, shuffled ? "unsorted" : "sorted", with_colors ? "rgb8" : "none",
-               counter_name(counters), thread_counts[k], repeat, v.count, timing.add_s,
+               counter_name(counters), thread_counts[k], repeat, reserve, v.count, timing.add_s,
                timing.finish_s, timing.sort_s, timing.levels_s, timing.attributes_s, total, (double)v.count / total / 1e6, timing.user_s,
                timing.sys_s, timing.stats.dag_bytes,
                (double)timing.peak_bytes / 1048576.0);

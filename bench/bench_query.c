@@ -108,6 +108,8 @@ static int make_file(const bench_voxels *v, svdag_counter_mode counters, dag_fil
     options.counters = counters;
     options.thread_count = 2;
     r = svdag_builder_create(&options, &builder);
+    if (r == SVDAG_OK)
+        r = svdag_builder_reserve(builder, 0, v->count);
     for (size_t done = 0; r == SVDAG_OK && done < v->count; done += (size_t)1 << 20) {
         size_t n = v->count - done < ((size_t)1 << 20) ? v->count - done : (size_t)1 << 20;
         bench_decode_codes(v->codes + done, n, xyz);

@@ -94,6 +94,8 @@ static int build(const bench_voxels *v, svdag_counter_mode counters, int with_co
         options.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
     }
     r = svdag_builder_create(&options, &builder);
+    if (r == SVDAG_OK)
+        r = svdag_builder_reserve(builder, 0, v->count);
     for (size_t done = 0; r == SVDAG_OK && done < v->count; done += BATCH) {
         size_t n = v->count - done < BATCH ? v->count - done : BATCH;
         bench_decode_codes(v->codes + done, n, xyz);

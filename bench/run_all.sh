@@ -80,6 +80,7 @@ fi
 run "$bin/bench_build" --depth "$small" --threads 1,2 --repeat 3
 run "$bin/bench_build" --depth "$small" --threads 1,2 --repeat 3 --geometry-only
 run "$bin/bench_build" --depth "$small" --threads 2 --repeat 3 --input sorted
+run "$bin/bench_build" --depth "$small" --threads 2 --repeat 3 --no-reserve
 if [ "$largest" = 1 ] || [ "$quick" = 1 ]; then
     run "$bin/bench_build" --depth "$large" --threads 1,2
     run "$bin/bench_build" --depth "$large" --threads 1,2 --geometry-only
@@ -123,8 +124,9 @@ tables() {
         t = f["_type"]
         if (t == "build") {
             nb++
-            build[nb] = sprintf("| %s | %s | %s | %s | %s | %s | %s (%s / %s / %s) | %s | **%s** | %s / %s | %s |",
-                res(f["depth"]), f["voxels"], f["attributes"], f["input"], f["threads"],
+            build[nb] = sprintf("| %s | %s | %s | %s%s | %s | %s | %s (%s / %s / %s) | %s | **%s** | %s / %s | %s |",
+                res(f["depth"]), f["voxels"], f["attributes"], f["input"],
+                (f["reserve"] == "0" ? ", no reserve" : ""), f["threads"],
                 f["add_s"], f["finish_s"], f["sort_s"], f["levels_s"], f["attributes_s"],
                 f["total_s"], f["mvoxels_per_s"], f["cpu_user_s"], f["cpu_sys_s"],
                 f["builder_peak_mib"])
@@ -170,7 +172,8 @@ tables() {
         for (i = 1; i <= nx; i++) if (!(extra_forms[i] in known)) forms[++nf] = extra_forms[i]
         print "## Build throughput (unsorted input unless noted)"
         print ""
-        print "Time of `svdag_builder_add_voxels` (batches of 2^20) plus `svdag_builder_finish` only;"
+        print "Time of `svdag_builder_reserve` (the whole count, unless \"no reserve\"), `svdag_builder_add_voxels`"
+        print "(batches of 2^20) and `svdag_builder_finish` only;"
         print "generating, shuffling and decoding the batches are outside the timer."
         print "Per-node counters. Builder peak = growth of the process RSS high-water mark during the build."
         print ""

@@ -28,6 +28,11 @@ foreach(source IN LISTS svdag_fuzz_sources)
   if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
     list(APPEND args ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
   endif()
+  # The .vox target seeds from the real files beside the repository (never
+  # copied into it); libFuzzer only reads seed folders after the first.
+  if(name STREQUAL "fuzz_vox" AND IS_DIRECTORY ${PROJECT_SOURCE_DIR}/../shared/data/vox)
+    list(APPEND args -max_len=65536 ${PROJECT_SOURCE_DIR}/../shared/data/vox)
+  endif()
   add_test(NAME ${name} COMMAND ${name} ${args})
   math(EXPR test_timeout "${SVDAG_FUZZ_SECONDS} + 120")
   set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT ${test_timeout})

@@ -291,6 +291,10 @@ static svdag_result build_scene(const demo_options *options,
         svdag_builder_destroy(builder);
         return r;
     }
+    if ((r = svdag_builder_reserve(builder, 0, scene->count)) != SVDAG_OK) {
+        svdag_builder_destroy(builder);
+        return r;
+    }
     cli_progress_begin(&progress, "building", scene->count, options->quiet);
     for (size_t done = 0; done < scene->count && r == SVDAG_OK; done += DEMO_ADD_BATCH) {
         size_t n = scene->count - done < DEMO_ADD_BATCH ? scene->count - done : DEMO_ADD_BATCH;

@@ -93,6 +93,7 @@ svdag_result svdag_builder_add_voxels(svdag_builder *b, uint32_t part, const uin
     }
     if (part >= b->part_count) return SVDAG_ERR_INVALID_ARGUMENT;
     builder_part *p = &b->parts[part];
+    if (count == 0) return SVDAG_OK;
     /* Unpacked attribute element indices travel through the sort as u32. */
     if (b->element_size && !p->payload_bits && p->count + count > UINT32_MAX)
         return SVDAG_ERR_LIMIT_EXCEEDED;

@@ -137,6 +137,7 @@ static void run_workers(msd_worker *workers, uint32_t n, void *(*fn)(void *)) {
 bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t *values,
                       uint64_t *scratch_keys, uint32_t *scratch_values, size_t count,
                       uint32_t low_bit, uint32_t key_bits, uint32_t thread_count) {
+    if (count < 2) return true; /* also keeps NULL arrays of empty parts out of the math */
     sort_arrays a = {keys, scratch_keys, values, scratch_values};
     uint32_t msd_bits = 0;
     while (msd_bits < MSD_MAX_BITS && (count >> msd_bits) > BUCKET_TARGET) msd_bits++;

@@ -44,9 +44,12 @@ target_sources(test_malformed PRIVATE file_patch.c)
 # MALICIOUS_CASES list in the source, so a new case is registered by
 # writing it.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS test_malformed.c)
-file(STRINGS test_malformed.c svdag_malicious_lines REGEX "^ +X\\([a-z0-9_]+,")
-foreach(line IN LISTS svdag_malicious_lines)
-  string(REGEX REPLACE "^ +X\\(([a-z0-9_]+),.*" "\\1" case "${line}")
+# (Matched in the whole text: the lines end in backslashes, which would
+# escape the separators of a per-line CMake list.)
+file(READ test_malformed.c svdag_malformed_source)
+string(REGEX MATCHALL "\n +X\\([a-z0-9_]+," svdag_malicious_cases "${svdag_malformed_source}")
+foreach(match IN LISTS svdag_malicious_cases)
+  string(REGEX REPLACE "^\n +X\\(([a-z0-9_]+),$" "\\1" case "${match}")
   add_test(NAME test_malformed.${case} COMMAND test_malformed ${case})
 endforeach()
 

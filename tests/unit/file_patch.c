@@ -98,8 +98,10 @@ void patch_resize(patch_section *s, size_t length) {
 void patch_insert(patch_file *f, uint32_t at, uint32_t type, uint32_t flags, uint32_t param,
                   const void *bytes, size_t length) {
     patch_section *n = xmalloc((f->count + 1) * sizeof *n);
-    memcpy(n, f->sections, at * sizeof *n);
-    memcpy(n + at + 1, f->sections + at, (f->count - at) * sizeof *n);
+    /* An empty model has no sections array, and memcpy from NULL is
+     * undefined even for zero bytes. */
+    if (at) memcpy(n, f->sections, at * sizeof *n);
+    if (f->count > at) memcpy(n + at + 1, f->sections + at, (f->count - at) * sizeof *n);
     patch_section *s = &n[at];
     memset(s, 0, sizeof *s);
     s->type = type;
