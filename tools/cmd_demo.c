@@ -13,7 +13,8 @@
  *   stream, writes OUTPUT atomically (creating its folder if missing),
  *   reopens it with full validation and checks a few hundred point queries
  *   against the generator: random voxels of the scene must be found with
- *   their colors, and random grid points must agree with the generator's
+ *   their colors (one at a time and batched), and random grid points and
+ *   random neighbours of scene voxels must agree with the generator's
  *   per-voxel oracle.
  *
  *   A summary goes to stderr unless --quiet: resolution, voxel count, nodes
@@ -227,11 +228,20 @@ static size_t self_check(const svdag_reader *reader, uint32_t depth,
         for (uint32_t q = 0; r == SVDAG_OK && q < DEMO_SELF_CHECK_QUERIES; ++q)
             disagreements += found_batch[q] != 1;
     }
+    /* Half uniform grid points (nearly all empty), half neighbours of scene
+     * voxels (about half of them set), so both answers are exercised. */
     for (uint32_t q = 0; r == SVDAG_OK && q < DEMO_SELF_CHECK_QUERIES; ++q) {
         uint64_t bits = next_random(&state);
         uint32_t x = (uint32_t)bits & mask, y = (uint32_t)(bits >> 21) & mask,
                  z = (uint32_t)(bits >> 42) & mask;
         int found = 0;
+        if (q % 2 == 1 && scene->count > 0) {
+            const uint32_t *p = scene->xyz + 3 * (size_t)(next_random(&state) % scene->count);
+            /* p +- 1 per axis, wrapped into the grid by the mask. */
+            x = (p[0] + (uint32_t)(bits % 3) - 1u) & mask;
+            y = (p[1] + (uint32_t)((bits >> 8) % 3) - 1u) & mask;
+            z = (p[2] + (uint32_t)((bits >> 16) % 3) - 1u) & mask;
+        }
         if ((r = svdag_reader_contains(reader, 0, x, y, z, &found)) != SVDAG_OK)
             break;
         disagreements += (found != 0) != (procedural_scene_voxel(depth, x, y, z, NULL) != 0);

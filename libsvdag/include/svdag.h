@@ -284,6 +284,15 @@ SVDAG_API svdag_result svdag_reader_open_prefix(const svdag_read_options *option
                                                 svdag_reader **out_reader);
 SVDAG_API svdag_result svdag_reader_append(svdag_reader *reader, const void *bytes, size_t size,
                                            svdag_error *out_error);
+/* A failed append leaves the reader failed: every later append returns the
+ * same error. Bytes past the declared file size fail it too (and it is no
+ * longer complete). */
+
+/* Call when the input has ended: SVDAG_OK if the whole file arrived and
+ * validated, SVDAG_ERR_TRUNCATED if it stopped short, or the error that
+ * failed the reader earlier. */
+SVDAG_API svdag_result svdag_reader_finish(const svdag_reader *reader, svdag_error *out_error);
+
 /* Number of geometry levels (from the root) fully available, 0..level_count.
  * Queries at a level L need L < available levels; voxel queries need all. */
 SVDAG_API uint32_t svdag_reader_available_levels(const svdag_reader *reader);

@@ -159,12 +159,7 @@ svdag_result svdag_check_counters(svdag_reader *r, svdag_error *e) {
                           (unsigned long long)r->voxel_count,
                           (unsigned long long)r->attribute_count, (unsigned long long)voxels,
                           (unsigned long long)attributes);
-    for (uint32_t s = 0; s < r->stream_count; s++)
-        if (r->streams && r->streams[s].info.data &&
-            r->streams[s].info.element_count != r->attribute_count)
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "RAW-002", UINT64_MAX,
-                              "attribute stream %u has %llu elements for %llu attributes", s,
-                              (unsigned long long)r->streams[s].info.element_count,
-                              (unsigned long long)r->attribute_count);
+    /* Attribute streams were matched against attribute_count on arrival
+     * [RAW-002]; the part sums above tie that count to the DAG. */
     return SVDAG_OK;
 }

@@ -632,6 +632,23 @@ uint32_t svdag_reader_available_levels(const svdag_reader *r) { return r ? r->le
 
 int svdag_reader_is_complete(const svdag_reader *r) { return r && r->complete; }
 
+svdag_result svdag_reader_finish(const svdag_reader *r, svdag_error *out_error) {
+    svdag_error_reset(out_error);
+    if (!r || !r->streaming)
+        return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
+                          "not a streaming reader");
+    if (r->failure) {
+        if (out_error) *out_error = r->failure_error;
+        return r->failure;
+    }
+    if (r->complete) return SVDAG_OK;
+    /* [STRM-003] the input ended before the file did. */
+    return svdag_fail(out_error, SVDAG_ERR_TRUNCATED, "STRM-003", r->received,
+                      "the input ended after %llu bytes%s",
+                      (unsigned long long)r->received,
+                      r->have_header ? ", before the declared file size" : "");
+}
+
 void svdag_reader_close(svdag_reader *r) {
     if (!r) return;
     svdag_allocator a = r->allocator;

@@ -344,6 +344,7 @@ static uint8_t *raw_patched(base_kind kind, raw_edit edit, fix_level fix, size_t
     X(metadata_invalid_utf8_is_refused, SVDAG_ERR_METADATA, "META-002")                        \
     X(metadata_overlong_utf8_is_refused, SVDAG_ERR_METADATA, "META-002")                       \
     X(metadata_key_with_nul_is_refused, SVDAG_ERR_METADATA, "META-002")                        \
+    X(metadata_reserved_field_not_zero_is_refused, SVDAG_ERR_METADATA, "META-006")             \
     X(metadata_keys_out_of_order_are_refused, SVDAG_ERR_METADATA, "META-003")                  \
     X(metadata_duplicate_keys_are_refused, SVDAG_ERR_METADATA, "META-003")                     \
     X(depth_22_is_malformed, SVDAG_ERR_MALFORMED, "GEOM-001")                                  \
@@ -892,6 +893,14 @@ static uint8_t *metadata_entry_count_of_2_31_does_not_fit_the_section_bytes(
     limits->max_metadata_entries = UINT32_MAX;
     base b = open_base(BASE_RGB);
     patch_put32(metadata(&b)->bytes, 1u << 31);
+    return close_base(&b, size);
+}
+
+static uint8_t *metadata_reserved_field_not_zero_is_refused_bytes(size_t *size,
+                                                                  svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_RGB);
+    patch_put32(metadata(&b)->bytes + 4, 1);
     return close_base(&b, size);
 }
 

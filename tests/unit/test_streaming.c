@@ -92,6 +92,7 @@ static void feed_in_pieces(svdag_codec codec) {
     }
     CHECK(saw_partial);
     CHECK(svdag_reader_is_complete(r));
+    CHECK_RESULT(svdag_reader_finish(r, NULL), SVDAG_OK);
     CHECK_EQ_U64(svdag_reader_available_levels(r), info.level_count);
     for (size_t i = 0; i < n; i += 13) {
         uint64_t a = 1, b = 2;
@@ -140,6 +141,10 @@ static void prefix_of_first_levels_reports_their_depth(void) {
         CHECK_RESULT(svdag_reader_append(r, file, (size_t)(s.offset + s.stored_length), NULL),
                      SVDAG_OK);
         CHECK_EQ_U64(svdag_reader_available_levels(r), s.param + 1);
+        /* The input ending here is a truncated file [STRM-003]. */
+        svdag_error err;
+        CHECK_RESULT(svdag_reader_finish(r, &err), SVDAG_ERR_TRUNCATED);
+        CHECK(strcmp(err.rule, "STRM-003") == 0);
         /* The complete-file open of the same prefix must say truncated. */
         svdag_reader *t = NULL;
         CHECK_RESULT(svdag_reader_open_memory(file, (size_t)(s.offset + s.stored_length), NULL,
