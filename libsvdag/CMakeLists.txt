@@ -7,6 +7,7 @@ add_library(svdag
   src/alloc.c
   src/checksum.c
   src/morton.c
+  src/parallel.c
   src/radix_sort.c
   src/builder.c
   src/dag_build.c

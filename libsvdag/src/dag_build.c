@@ -376,6 +376,49 @@ static uint32_t key_bits_of(const uint64_t *k, size_t n, uint32_t low_bit) {
     return all ? 64u - (uint32_t)__builtin_clzll(all) : 0;
 }
 
+/* One thread's share of the compaction after sorting: drop all but the
+ * last of each run of equal codes, unpack the codes, and put each survivor's
+ * attribute element in place (unpacked from the key, or gathered from the
+ * input by its index). Pass 1 only counts; pass 2 writes from out_begin. */
+typedef struct compact_job {
+    const uint64_t *keys;
+    const uint32_t *order;       /* input index per key (gather path) */
+    const uint8_t *input;        /* input attributes (gather path) */
+    size_t n, begin, end;
+    uint32_t low, element_size;
+    uint64_t *out_codes;
+    uint8_t *out_attributes;
+    size_t unique, out_begin;
+} compact_job;
+
+static bool last_of_run(const compact_job *j, size_t i) {
+    return i + 1 == j->n || (j->keys[i + 1] >> j->low) != (j->keys[i] >> j->low);
+}
+
+static void compact_count(void *arg) {
+    compact_job *j = arg;
+    size_t u = 0;
+    for (size_t i = j->begin; i < j->end; i++) u += last_of_run(j, i);
+    j->unique = u;
+}
+
+static void compact_write(void *arg) {
+    compact_job *j = arg;
+    size_t o = j->out_begin;
+    uint32_t es = j->element_size;
+    for (size_t i = j->begin; i < j->end; i++) {
+        if (!last_of_run(j, i)) continue;
+        uint64_t k = j->keys[i];
+        j->out_codes[o] = k >> j->low;
+        if (es && j->low) {
+            for (uint32_t c = 0; c < es; c++) j->out_attributes[o * es + c] = (uint8_t)(k >> (8 * c));
+        } else if (es) {
+            memcpy(j->out_attributes + o * es, j->input + (size_t)j->order[i] * es, es);
+        }
+        o++;
+    }
+}
+
 /* Sorts a part's codes and drops duplicates, keeping the last addition of
  * each voxel. On return p->keys holds the unique codes (count in *out_n)
  * and, when the builder has attributes, *out_attributes their elements in
@@ -388,6 +431,8 @@ static svdag_result sort_part(svdag_builder *b, builder_part *p, size_t *out_n,
     uint32_t low = p->payload_bits;
     bool gather = es && !low; /* attributes too big to ride in the key */
     *out_attributes = NULL;
+    *out_n = 0;
+    if (n == 0) return SVDAG_OK;
     uint64_t *scratch = svdag_alloc(a, n * sizeof(uint64_t));
     uint32_t *values = NULL, *scratch_values = NULL;
     if (!scratch) return SVDAG_ERR_OUT_OF_MEMORY;
@@ -401,37 +446,39 @@ static svdag_result sort_part(svdag_builder *b, builder_part *p, size_t *out_n,
     if (!r && !svdag_radix_sort(a, p->keys, values, scratch, scratch_values, n, low,
                                 key_bits_of(p->keys, n, low), b->thread_count))
         r = SVDAG_ERR_OUT_OF_MEMORY;
-    svdag_free(a, scratch, n * 8);
     svdag_free(a, scratch_values, n * 4);
-    uint64_t *k = p->keys;
-    /* Stable sort: the last of a run of equal codes is the last added. */
+    uint32_t t_count = b->thread_count > SVDAG_MAX_THREADS ? SVDAG_MAX_THREADS : b->thread_count;
+    if (n < (1u << 18)) t_count = 1;
+    compact_job jobs[SVDAG_MAX_THREADS];
     size_t u = 0;
-    for (size_t i = 0; !r && i < n; i++) {
-        if (i + 1 < n && (k[i + 1] >> low) == (k[i] >> low)) continue;
-        k[u] = k[i];
-        if (values) values[u] = values[i];
-        u++;
-    }
     uint8_t *attributes = NULL;
-    if (!r && es) {
-        attributes = svdag_alloc(a, (u ? u : 1) * (size_t)es);
-        if (!attributes) r = SVDAG_ERR_OUT_OF_MEMORY;
-    }
-    if (!r && gather) {
-        for (size_t i = 0; i < u; i++)
-            memcpy(attributes + i * es, p->attributes + (size_t)values[i] * es, es);
-    } else if (!r && es) {
-        for (size_t i = 0; i < u; i++) {
-            uint64_t v = k[i];
-            for (uint32_t c = 0; c < es; c++) attributes[i * es + c] = (uint8_t)(v >> (8 * c));
-            k[i] = v >> low;
+    if (!r) {
+        for (uint32_t t = 0; t < t_count; t++)
+            jobs[t] = (compact_job){p->keys, values, p->attributes, n, n * t / t_count,
+                                    n * (t + 1) / t_count, low, es, scratch, NULL, 0, 0};
+        svdag_parallel_run(t_count, compact_count, jobs, sizeof *jobs);
+        for (uint32_t t = 0; t < t_count; t++) {
+            jobs[t].out_begin = u;
+            u += jobs[t].unique;
+        }
+        if (es) {
+            attributes = svdag_alloc(a, u * (size_t)es);
+            if (!attributes) r = SVDAG_ERR_OUT_OF_MEMORY;
         }
     }
-    svdag_free(a, values, n * 4);
-    if (r) {
-        svdag_free(a, attributes, (u ? u : 1) * (size_t)es);
-        return r;
+    if (!r) {
+        for (uint32_t t = 0; t < t_count; t++) jobs[t].out_attributes = attributes;
+        svdag_parallel_run(t_count, compact_write, jobs, sizeof *jobs);
+        /* The unique codes are in the scratch buffer now: it becomes the
+         * part's key array and the sorted input goes. */
+        svdag_free(a, p->keys, p->capacity * 8);
+        p->keys = scratch;
+        p->capacity = n;
+        scratch = NULL;
     }
+    svdag_free(a, scratch, n * 8);
+    svdag_free(a, values, n * 4);
+    if (r) return r;
     *out_attributes = attributes;
     *out_n = u;
     return SVDAG_OK;
@@ -505,7 +552,7 @@ svdag_result svdag_build_dag(svdag_builder *b) {
         svdag_free(a, cells.key, cells_n * 8);
         svdag_free(a, cells.ref, cells_n * 4);
         svdag_free(a, cells.count, cells_n * 8);
-        svdag_free(a, sorted_attributes, (n ? n : 1) * (size_t)b->element_size);
+        svdag_free(a, sorted_attributes, n * (size_t)b->element_size);
         /* The input is consumed; keep memory bounded by the DAG. */
         svdag_free(a, p->attributes, p->attribute_capacity * b->element_size);
         p->attributes = NULL;

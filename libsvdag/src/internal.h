@@ -92,6 +92,12 @@ bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t
                       uint64_t *scratch_keys, uint32_t *scratch_values, size_t count,
                       uint32_t low_bit, uint32_t key_bits, uint32_t thread_count);
 
+/* ---- parallel.c ---------------------------------------------------- */
+#define SVDAG_MAX_THREADS 16
+/* Runs fn on each of count jobs (an array of job_size-byte records), on up
+ * to SVDAG_MAX_THREADS threads; returns when all are done. */
+void svdag_parallel_run(uint32_t count, void (*fn)(void *job), void *jobs, size_t job_size);
+
 /* ---- morton.c -------------------------------------------------------- */
 /* Encodes count xyz triples into Morton codes, on up to thread_count
  * threads. With payload_size > 0 each code is shifted up by 8*payload_size

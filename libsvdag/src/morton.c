@@ -1,8 +1,6 @@
 /* 64-bit Morton codes: 21 bits per axis, x in bit 3k, y in 3k+1, z in 3k+2. */
 #include "internal.h"
 
-#include <pthread.h>
-
 static uint64_t spread3(uint32_t v) {
     uint64_t x = v & 0x1FFFFFu;
     x = (x | x << 32) & 0x001F00000000FFFFull;
@@ -41,7 +39,7 @@ typedef struct encode_job {
     size_t begin, end;
 } encode_job;
 
-static void *encode_range(void *arg) {
+static void encode_range(void *arg) {
     encode_job *j = arg;
     uint32_t ps = j->payload_size;
     for (size_t i = j->begin; i < j->end; i++) {
@@ -55,24 +53,15 @@ static void *encode_range(void *arg) {
         }
         j->out[i] = code;
     }
-    return NULL;
 }
-
-#define MAX_ENCODE_THREADS 16
 
 void svdag_morton_encode_many(const uint32_t *xyz, const uint8_t *payload, uint32_t payload_size,
                               uint64_t *out, size_t count, uint32_t thread_count) {
     uint32_t n = thread_count ? thread_count : 1;
-    if (n > MAX_ENCODE_THREADS) n = MAX_ENCODE_THREADS;
+    if (n > SVDAG_MAX_THREADS) n = SVDAG_MAX_THREADS;
     if (count < (1u << 18)) n = 1; /* not worth a thread */
-    encode_job jobs[MAX_ENCODE_THREADS];
-    pthread_t threads[MAX_ENCODE_THREADS];
-    bool started[MAX_ENCODE_THREADS] = {false};
-    for (uint32_t t = 0; t < n; t++) jobs[t] = (encode_job){xyz, payload, payload_size, out, count * t / n, count * (t + 1) / n};
-    for (uint32_t t = 1; t < n; t++) started[t] = pthread_create(&threads[t], NULL, encode_range, &jobs[t]) == 0;
-    encode_range(&jobs[0]);
-    for (uint32_t t = 1; t < n; t++) {
-        if (started[t]) pthread_join(threads[t], NULL);
-        else encode_range(&jobs[t]);
-    }
+    encode_job jobs[SVDAG_MAX_THREADS];
+    for (uint32_t t = 0; t < n; t++)
+        jobs[t] = (encode_job){xyz, payload, payload_size, out, count * t / n, count * (t + 1) / n};
+    svdag_parallel_run(n, encode_range, jobs, sizeof *jobs);
 }

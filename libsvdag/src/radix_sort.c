@@ -8,12 +8,10 @@
  * is constant within the range are skipped. */
 #include "internal.h"
 
-#include <pthread.h>
 
 #define LSD_BITS 8
 #define LSD_BUCKETS (1u << LSD_BITS)
-#define MSD_MAX_BITS 12
-#define MAX_SORT_THREADS 16
+#define MSD_MAX_BITS 9
 /* Target bucket size after the MSD pass. Smaller buckets fit L2 better but
  * need more MSD buckets, and a scatter into more than a few hundred
  * destinations stalls on TLB and write-combining misses; 2^16 keys (about
@@ -83,14 +81,13 @@ typedef struct msd_worker {
     uint32_t first_bucket, last_bucket;
 } msd_worker;
 
-static void *msd_count(void *arg) {
+static void msd_count(void *arg) {
     msd_worker *w = arg;
     const uint64_t *k = w->a->keys;
     for (size_t i = w->begin; i < w->end; i++) w->count[k[i] >> w->shift]++;
-    return NULL;
 }
 
-static void *msd_scatter(void *arg) {
+static void msd_scatter(void *arg) {
     msd_worker *w = arg;
     const sort_arrays *a = w->a;
     size_t *off = w->count;
@@ -103,35 +100,65 @@ static void *msd_scatter(void *arg) {
     } else {
         for (size_t i = w->begin; i < w->end; i++) a->scratch_keys[off[a->keys[i] >> w->shift]++] = a->keys[i];
     }
-    return NULL;
 }
 
-/* Buckets were scattered into the scratch arrays; sort each one there with
- * the roles swapped so the result lands back in keys. */
-static void *bucket_sort(void *arg) {
+#define SUB_MSD_BITS 9
+
+/* Sorts [begin, end) on bits [low, low + bits); the range currently lives in
+ * the scratch arrays when in_scratch is set, and the result always ends in
+ * keys/values. Ranges too big for the cache are split by their top digit
+ * first (recursively), so every LSD pass runs on cache-resident data. */
+static void sort_range(const sort_arrays *a, bool in_scratch, size_t begin, size_t end,
+                       uint32_t low, uint32_t bits) {
+    size_t n = end - begin;
+    if (n <= 2 * (size_t)BUCKET_TARGET || bits <= SUB_MSD_BITS) {
+        if (!in_scratch) {
+            lsd_range(a, begin, end, low, bits);
+            return;
+        }
+        sort_arrays swapped = {a->scratch_keys, a->keys, a->scratch_values, a->values};
+        lsd_range(&swapped, begin, end, low, bits);
+        /* lsd_range left the range in the scratch arrays; move it home. */
+        memcpy(a->keys + begin, a->scratch_keys + begin, n * sizeof(uint64_t));
+        if (a->values)
+            memcpy(a->values + begin, a->scratch_values + begin, n * sizeof(uint32_t));
+        return;
+    }
+    /* Just enough digit bits to bring the pieces down to the target size. */
+    uint32_t msd = 1;
+    while (msd < SUB_MSD_BITS && (n >> msd) > BUCKET_TARGET) msd++;
+    uint32_t shift = low + bits - msd;
+    const uint64_t *src_k = in_scratch ? a->scratch_keys : a->keys;
+    const uint32_t *src_v = a->values ? (in_scratch ? a->scratch_values : a->values) : NULL;
+    uint64_t *dst_k = in_scratch ? a->keys : a->scratch_keys;
+    uint32_t *dst_v = a->values ? (in_scratch ? a->values : a->scratch_values) : NULL;
+    size_t count[1u << SUB_MSD_BITS] = {0};
+    size_t start[(1u << SUB_MSD_BITS) + 1];
+    const uint64_t mask = (1u << msd) - 1;
+    for (size_t i = begin; i < end; i++) count[(src_k[i] >> shift) & mask]++;
+    size_t pos = begin;
+    for (uint32_t d = 0; d < (1u << msd); d++) {
+        start[d] = pos;
+        pos += count[d];
+        count[d] = start[d];
+    }
+    start[1u << msd] = end;
+    for (size_t i = begin; i < end; i++) {
+        size_t d = count[(src_k[i] >> shift) & mask]++;
+        dst_k[d] = src_k[i];
+        if (dst_v) dst_v[d] = src_v[i];
+    }
+    for (uint32_t d = 0; d < (1u << msd); d++)
+        if (start[d + 1] > start[d])
+            sort_range(a, !in_scratch, start[d], start[d + 1], low, bits - msd);
+}
+
+/* Buckets were scattered into the scratch arrays by the parallel MSD pass;
+ * each worker sorts its run of buckets, ending in keys. */
+static void bucket_sort(void *arg) {
     msd_worker *w = arg;
-    sort_arrays swapped = {w->a->scratch_keys, w->a->keys, w->a->scratch_values, w->a->values};
-    for (uint32_t b = w->first_bucket; b < w->last_bucket; b++) {
-        size_t begin = w->bucket_start[b], end = w->bucket_start[b + 1];
-        lsd_range(&swapped, begin, end, w->low, w->low_bits);
-        /* lsd_range leaves the bucket in swapped.keys (= scratch); move it. */
-        memcpy(w->a->keys + begin, w->a->scratch_keys + begin, (end - begin) * sizeof(uint64_t));
-        if (w->a->values)
-            memcpy(w->a->values + begin, w->a->scratch_values + begin,
-                   (end - begin) * sizeof(uint32_t));
-    }
-    return NULL;
-}
-
-static void run_workers(msd_worker *workers, uint32_t n, void *(*fn)(void *)) {
-    pthread_t threads[MAX_SORT_THREADS];
-    bool started[MAX_SORT_THREADS] = {false};
-    for (uint32_t t = 1; t < n; t++) started[t] = pthread_create(&threads[t], NULL, fn, &workers[t]) == 0;
-    fn(&workers[0]);
-    for (uint32_t t = 1; t < n; t++) {
-        if (started[t]) pthread_join(threads[t], NULL);
-        else fn(&workers[t]); /* could not start a thread: do its share here */
-    }
+    for (uint32_t b = w->first_bucket; b < w->last_bucket; b++)
+        sort_range(w->a, true, w->bucket_start[b], w->bucket_start[b + 1], w->low, w->low_bits);
 }
 
 bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t *values,
@@ -147,7 +174,7 @@ bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t
         return true;
     }
     uint32_t n = thread_count ? thread_count : 1;
-    if (n > MAX_SORT_THREADS) n = MAX_SORT_THREADS;
+    if (n > SVDAG_MAX_THREADS) n = SVDAG_MAX_THREADS;
     if (count < 4 * BUCKET_TARGET) n = 1;
     uint32_t buckets = 1u << msd_bits;
     /* Histograms and bucket bounds are too big for a small thread stack. */
@@ -156,12 +183,12 @@ bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t
     if (!tables) return false;
     memset(tables, 0, table_bytes);
     size_t *bucket_start = tables + (size_t)n * buckets;
-    msd_worker workers[MAX_SORT_THREADS];
+    msd_worker workers[SVDAG_MAX_THREADS];
     uint32_t shift = low_bit + key_bits - msd_bits;
     for (uint32_t t = 0; t < n; t++)
         workers[t] = (msd_worker){&a, count * t / n, count * (t + 1) / n, shift, low_bit,
                                   key_bits - msd_bits, tables + (size_t)t * buckets, NULL, 0, 0};
-    run_workers(workers, n, msd_count);
+    svdag_parallel_run(n, msd_count, workers, sizeof *workers);
     size_t base = 0;
     for (uint32_t b = 0; b < buckets; b++) {
         bucket_start[b] = base;
@@ -172,7 +199,7 @@ bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t
         }
     }
     bucket_start[buckets] = base;
-    run_workers(workers, n, msd_scatter);
+    svdag_parallel_run(n, msd_scatter, workers, sizeof *workers);
     /* Share the buckets out in contiguous runs of about equal size. */
     uint32_t b = 0;
     for (uint32_t t = 0; t < n; t++) {
@@ -182,7 +209,7 @@ bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t
         while (b < buckets && (t + 1 == n || bucket_start[b + 1] <= goal)) b++;
         workers[t].last_bucket = t + 1 == n ? buckets : b;
     }
-    run_workers(workers, n, bucket_sort);
+    svdag_parallel_run(n, bucket_sort, workers, sizeof *workers);
     svdag_free(allocator, tables, table_bytes);
     return true;
 }
