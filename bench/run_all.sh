@@ -5,7 +5,8 @@
 # usage: bench/run_all.sh [--quick] [--skip-largest] [--build-dir DIR]
 #
 #   --quick         small depths only (9 and 10): checks the script in a
-#                   minute; RESULTS.md is then written to RESULTS.quick.md.
+#                   minute; the results go to RESULTS.quick.md in the build
+#                   folder, not into the repository.
 #   --skip-largest  leave out the 8192^3 runs (the longest: several minutes
 #                   and up to ~16 GiB of memory).
 #   --build-dir     build folder (default build-bench at the repository root).
@@ -31,7 +32,7 @@ while [ $# -gt 0 ]; do
 done
 
 if [ "$quick" = 1 ]; then
-    small=9; large=10; results="$root/bench/RESULTS.quick.md"
+    small=9; large=10; results="$build/RESULTS.quick.md"
 else
     small=11; large=13; results="$root/bench/RESULTS.md"
 fi

@@ -3,31 +3,10 @@
 
 #include <stdint.h>
 #include <stdlib.h>
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
-
-/* Large arrays (the builder's keys and scratch) are scattered into at
- * random: with 4 KiB pages nearly every store misses the TLB and every
- * first touch faults. Asking for transparent huge pages on such blocks
- * (Linux, where the system's THP mode is "madvise") cuts both. */
-static void *hint_huge_pages(void *p, size_t size) {
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-    const size_t huge = (size_t)2 << 20;
-    if (p && size >= 32 * huge) {
-        uintptr_t start = ((uintptr_t)p + huge - 1) & ~(uintptr_t)(huge - 1);
-        uintptr_t end = ((uintptr_t)p + size) & ~(uintptr_t)(huge - 1);
-        if (end > start) (void)madvise((void *)start, end - start, MADV_HUGEPAGE);
-    }
-#else
-    (void)size;
-#endif
-    return p;
-}
 
 static void *default_alloc(void *user, size_t size) {
     (void)user;
-    return hint_huge_pages(malloc(size), size);
+    return malloc(size);
 }
 static void default_free(void *user, void *ptr, size_t size) {
     (void)user;
@@ -38,7 +17,7 @@ static void default_free(void *user, void *ptr, size_t size) {
 static void *default_realloc(void *user, void *ptr, size_t old_size, size_t new_size) {
     (void)user;
     (void)old_size;
-    return hint_huge_pages(realloc(ptr, new_size), new_size);
+    return realloc(ptr, new_size);
 }
 
 svdag_allocator svdag_allocator_or_default(const svdag_allocator *a) {

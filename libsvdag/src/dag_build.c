@@ -369,6 +369,14 @@ void svdag_built_levels_free(svdag_builder *b) {
     b->levels = NULL;
 }
 
+/* Voxelizers and generators often emit Morton order already; one read
+ * pass spares them the sort. */
+static bool already_sorted(const uint64_t *k, size_t n, uint32_t low_bit) {
+    for (size_t i = 1; i < n; i++)
+        if ((k[i] >> low_bit) < (k[i - 1] >> low_bit)) return false;
+    return true;
+}
+
 static uint32_t key_bits_of(const uint64_t *k, size_t n, uint32_t low_bit) {
     uint64_t all = 0;
     for (size_t i = 0; i < n; i++) all |= k[i];
@@ -433,18 +441,21 @@ static svdag_result sort_part(svdag_builder *b, builder_part *p, size_t *out_n,
     *out_attributes = NULL;
     *out_n = 0;
     if (n == 0) return SVDAG_OK;
+    bool sorted = already_sorted(p->keys, n, low);
     uint64_t *scratch = svdag_alloc(a, n * sizeof(uint64_t));
     uint32_t *values = NULL, *scratch_values = NULL;
     if (!scratch) return SVDAG_ERR_OUT_OF_MEMORY;
+    if (!sorted) svdag_touch_pages(scratch, n * sizeof(uint64_t), b->thread_count);
     svdag_result r = SVDAG_OK;
     if (gather) {
         values = svdag_alloc(a, n * sizeof(uint32_t));
-        scratch_values = svdag_alloc(a, n * sizeof(uint32_t));
-        if (!values || !scratch_values) r = SVDAG_ERR_OUT_OF_MEMORY;
+        scratch_values = sorted ? NULL : svdag_alloc(a, n * sizeof(uint32_t));
+        if (!values || (!sorted && !scratch_values)) r = SVDAG_ERR_OUT_OF_MEMORY;
         for (size_t i = 0; values && i < n; i++) values[i] = (uint32_t)i;
     }
-    if (!r && !svdag_radix_sort(a, p->keys, values, scratch, scratch_values, n, low,
-                                key_bits_of(p->keys, n, low), b->thread_count))
+    if (!r && !sorted &&
+        !svdag_radix_sort(a, p->keys, values, scratch, scratch_values, n, low,
+                          key_bits_of(p->keys, n, low), b->thread_count))
         r = SVDAG_ERR_OUT_OF_MEMORY;
     svdag_free(a, scratch_values, n * 4);
     uint32_t t_count = b->thread_count > SVDAG_MAX_THREADS ? SVDAG_MAX_THREADS : b->thread_count;
@@ -528,15 +539,21 @@ svdag_result svdag_build_dag(svdag_builder *b) {
             uint64_t count = b->attribute_mode == SVDAG_ATTRIBUTES_LOD ? p->attribute_count : n;
             size_t old = (size_t)b->attribute_count * b->element_size;
             size_t add = (size_t)count * b->element_size;
-            uint8_t *grown = svdag_alloc(a, old + add);
+            /* Leaf attributes of the first part are already in their final
+             * order and size: adopt the buffer instead of copying it. */
+            bool adopt = old == 0 && b->attribute_mode == SVDAG_ATTRIBUTES_LEAF && sorted_attributes;
+            uint8_t *grown = adopt ? sorted_attributes : svdag_alloc(a, old + add);
+            if (adopt) sorted_attributes = NULL;
             if (!grown) {
                 r = SVDAG_ERR_OUT_OF_MEMORY;
             } else {
-                if (b->attributes) memcpy(grown, b->attributes, old);
+                if (b->attributes && !adopt) memcpy(grown, b->attributes, old);
                 svdag_free(a, b->attributes, old);
                 b->attributes = grown;
                 uint8_t *dst = grown + old;
-                if (b->attribute_mode == SVDAG_ATTRIBUTES_LOD) {
+                if (adopt) {
+                    /* in place already */
+                } else if (b->attribute_mode == SVDAG_ATTRIBUTES_LOD) {
                     uint64_t written = 0;
                     lod_attributes(b, p, codes, sorted_attributes, n, dst, &written);
                     if (written != count) r = SVDAG_ERR_COUNTER_MISMATCH; /* internal bug guard */

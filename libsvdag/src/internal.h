@@ -98,6 +98,11 @@ bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t
  * to SVDAG_MAX_THREADS threads; returns when all are done. */
 void svdag_parallel_run(uint32_t count, void (*fn)(void *job), void *jobs, size_t job_size);
 
+/* Faults the pages of a fresh block in on thread_count threads. A block
+ * that is then written at random (a radix scatter) would otherwise take its
+ * page faults one at a time, in the order of the scatter. */
+void svdag_touch_pages(void *memory, size_t size, uint32_t thread_count);
+
 /* ---- morton.c -------------------------------------------------------- */
 /* Encodes count xyz triples into Morton codes, on up to thread_count
  * threads. With payload_size > 0 each code is shifted up by 8*payload_size

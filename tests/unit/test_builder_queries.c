@@ -189,6 +189,72 @@ static void large_input_is_deterministic_across_thread_counts(void) {
     free(rgb);
 }
 
+static int compare_code(const void *a, const void *b) {
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Morton-ordered input skips the sort; it must give the same file as the
+ * same voxels shuffled, and keep the last of adjacent duplicates. */
+static void morton_ordered_input_gives_the_same_file(void) {
+    const size_t n = 300000;
+    uint64_t seed = 11;
+    uint64_t *codes = malloc(n * 8);
+    for (size_t i = 0; i < n; i++) codes[i] = test_rand(&seed) & ((1ull << 36) - 1);
+    qsort(codes, n, 8, compare_code);
+    uint32_t *sorted = malloc(n * 12), *shuffled = malloc(n * 12);
+    uint8_t *rgb_sorted = malloc(n * 3), *rgb_shuffled = malloc(n * 3);
+    size_t u = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (i && codes[i] == codes[i - 1]) continue;
+        svdag_morton_decode(codes[i], &sorted[3 * u], &sorted[3 * u + 1], &sorted[3 * u + 2]);
+        for (int c = 0; c < 3; c++) rgb_sorted[3 * u + c] = (uint8_t)(codes[i] >> (8 * c));
+        u++;
+    }
+    memcpy(shuffled, sorted, u * 12);
+    memcpy(rgb_shuffled, rgb_sorted, u * 3);
+    for (size_t i = u - 1; i > 0; i--) {
+        size_t j = (size_t)(test_rand(&seed) % (i + 1));
+        for (int c = 0; c < 3; c++) {
+            uint32_t t = shuffled[3 * i + c];
+            shuffled[3 * i + c] = shuffled[3 * j + c];
+            shuffled[3 * j + c] = t;
+            uint8_t q = rgb_shuffled[3 * i + c];
+            rgb_shuffled[3 * i + c] = rgb_shuffled[3 * j + c];
+            rgb_shuffled[3 * j + c] = q;
+        }
+    }
+    svdag_builder_options o;
+    memset(&o, 0, sizeof o);
+    o.depth = 12;
+    o.thread_count = 2;
+    o.attribute.channel_count = 3;
+    size_t size_a = 0, size_b = 0;
+    void *a = test_build_file(&o, sorted, rgb_sorted, u, &size_a);
+    void *b = test_build_file(&o, shuffled, rgb_shuffled, u, &size_b);
+    CHECK(a && b && size_a == size_b && memcmp(a, b, size_a) == 0);
+    free(a);
+    free(b);
+    /* Sorted input with an adjacent duplicate: the second color wins. */
+    uint32_t dup[9] = {1, 1, 1, 1, 1, 1, 2, 2, 2};
+    uint8_t dup_rgb[9] = {10, 10, 10, 20, 20, 20, 30, 30, 30};
+    void *f = test_build_file(&o, dup, dup_rgb, 3, &size_a);
+    svdag_reader *r = NULL;
+    CHECK_RESULT(svdag_reader_open_memory(f, size_a, NULL, &r, NULL), SVDAG_OK);
+    uint64_t idx = 9;
+    uint8_t c[3] = {0, 0, 0};
+    CHECK_RESULT(svdag_reader_attribute_index(r, 0, 1, 1, 1, &idx), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_attribute(r, 0, idx, c, 3), SVDAG_OK);
+    CHECK(c[0] == 20);
+    svdag_reader_close(r);
+    free(f);
+    free(codes);
+    free(sorted);
+    free(shuffled);
+    free(rgb_sorted);
+    free(rgb_shuffled);
+}
+
 typedef struct query_thread {
     const svdag_reader *r;
     const reference *ref;
@@ -247,6 +313,7 @@ int main(int argc, char **argv) {
         {"large_input_is_deterministic_across_thread_counts",
          large_input_is_deterministic_across_thread_counts},
         {"concurrent_queries_on_one_reader_agree", concurrent_queries_on_one_reader_agree},
+        {"morton_ordered_input_gives_the_same_file", morton_ordered_input_gives_the_same_file},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
 }
