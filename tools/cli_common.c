@@ -390,3 +390,17 @@ const char *cli_codec_name(uint32_t codec)
         return "unknown";
     }
 }
+
+int cli_zstd_option(const char *command, int argc, char **argv, int *index, int *out_level) {
+    const char *arg = argv[*index];
+    if (strcmp(arg, "--zstd") != 0 && strncmp(arg, "--zstd=", 7) != 0) return 0;
+    uint32_t level = 0;
+    const char *level_text = NULL;
+    if (arg[6] == '=')
+        level_text = arg + 7;
+    else if (*index + 1 < argc && cli_is_decimal(argv[*index + 1]))
+        level_text = argv[++*index];
+    if (level_text && cli_parse_u32(command, "--zstd", level_text, 1, 22, &level) != 0) return -1;
+    *out_level = (int)level;
+    return 1;
+}

@@ -58,6 +58,12 @@ void cli_text_escaped(FILE *out, const char *bytes, size_t length);
 /* Option parsing. Options may appear before, between or after positional
  * arguments; "--" ends options. */
 
+/* `--zstd [LEVEL]` / `--zstd=LEVEL`: the level is optional, so only a
+ * following decimal number is taken as it. Returns 1 when argv[*index] was
+ * the option (setting *out_level, 0 when absent, and advancing *index past
+ * a level), 0 for another argument, -1 after a usage error. */
+int cli_zstd_option(const char *command, int argc, char **argv, int *index, int *out_level);
+
 /* Non-zero when arg looks like an option ("-x", "--x"), not "-" alone. */
 int cli_is_option(const char *arg);
 

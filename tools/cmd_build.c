@@ -169,18 +169,9 @@ static int parse_arguments(int argc, char **argv, build_options *options)
             options->attribute_mode = SVDAG_ATTRIBUTES_LOD;
             continue;
         }
-        /* The level is optional, so only a following number is taken as it. */
-        if (strcmp(arg, "--zstd") == 0 || strncmp(arg, "--zstd=", 7) == 0) {
-            uint32_t level = 0;
-            const char *level_text = NULL;
-            if (arg[6] == '=')
-                level_text = arg + 7;
-            else if (i + 1 < argc && cli_is_decimal(argv[i + 1]))
-                level_text = argv[++i];
-            if (level_text && cli_parse_u32("build", "--zstd", level_text, 1, 22, &level) != 0)
-                return CLI_EXIT_USAGE;
+        if ((matched = cli_zstd_option("build", argc, argv, &i, &options->zstd_level)) != 0) {
+            if (matched < 0) return CLI_EXIT_USAGE;
             options->zstd = 1;
-            options->zstd_level = (int)level;
             continue;
         }
         if ((matched = cli_option_value("build", argc, argv, &i, "--depth", &value)) != 0) {
