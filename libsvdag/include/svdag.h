@@ -161,7 +161,8 @@ typedef struct svdag_builder_options {
      * with semantic COLOR_SRGB (8-bit) are averaged in linear light. */
     svdag_attribute_mode attribute_mode;
     svdag_attribute_format attribute; /* zeroed: geometry only */
-    uint32_t thread_count;           /* 0 = 1 */
+    uint32_t thread_count;           /* 0 = 1; more than 16 counts as 16. The output
+                                        is the same for any thread count. */
     /* Optional progress report for long builds and writes, called from the
      * building thread between steps: stage is "sort", "levels",
      * "attributes", "compress" or "write"; done/total count that stage's
