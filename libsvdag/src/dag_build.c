@@ -519,8 +519,7 @@ svdag_result svdag_build_dag(svdag_builder *b) {
         p->root = SVDAG_PART_EMPTY_ROOT;
         p->attribute_count = 0;
         cell_list cells = {0};
-        size_t cells_n = n ? (n + 63) / 64 + n : 0; /* at most one brick per voxel */
-        if (cells_n > n) cells_n = n;
+        size_t cells_n = n; /* at most one brick per voxel */
         if (n) {
             cells.key = svdag_alloc(a, cells_n * 8);
             cells.ref = svdag_alloc(a, cells_n * 4);

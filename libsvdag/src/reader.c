@@ -48,8 +48,7 @@ static bool reserve_memory(svdag_reader *r, uint64_t bytes) {
     return true;
 }
 
-const char *svdag_section_type_name(uint32_t type);
-const char *svdag_section_type_name(uint32_t type) {
+static const char *section_type_name(uint32_t type) {
     switch (type) {
     case SVDAG_SECTION_METADATA: return "metadata";
     case SVDAG_SECTION_GEOMETRY_INFO: return "geometry-info";
@@ -182,7 +181,7 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
         s->codec = svdag_load32(p + SVDAG_DIR_CODEC);
         s->param = svdag_load32(p + SVDAG_DIR_PARAM);
         s->checksum = svdag_load64(p + SVDAG_DIR_CHECKSUM);
-        s->type_name = svdag_section_type_name(s->type);
+        s->type_name = section_type_name(s->type);
         if (s->flags & ~SVDAG_SECTION_FLAG_REQUIRED)
             return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-001", at + SVDAG_DIR_FLAGS,
                               "section %u: reserved flag bits set", i);
@@ -354,6 +353,8 @@ static svdag_result process_section(svdag_reader *r, uint32_t index, const uint8
 
 /* Checks that need the whole file [STRM-002]: counters and part totals. */
 static svdag_result finish_file(svdag_reader *r, svdag_error *e) {
+    /* The directory checks make this hold; the counter pass below walks
+     * every level unchecked, so it stays as a guard. */
     if (r->levels_ready != r->level_count)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "GEOM-001", SVDAG_HEADER_SIZE,
                           "%u geometry level sections for %u levels", r->levels_ready,

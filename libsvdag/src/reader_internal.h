@@ -24,7 +24,6 @@ typedef struct reader_level {
      * still need to be checked against it. */
     uint64_t *starts;
     size_t starts_words;
-    int present;
 } reader_level;
 
 typedef struct reader_part {

@@ -316,7 +316,6 @@ svdag_result svdag_check_level(svdag_reader *r, const reader_section *s, svdag_e
         }
         lv->node_count = nodes;
     }
-    lv->present = 1;
     svdag_result res = SVDAG_OK;
     if (level > 0) res = check_pointers(r, level - 1, starts, e);
     /* Part roots on this level [PART-002]. */

@@ -23,4 +23,11 @@ long reference_find(const reference *ref, uint64_t code);
 void reference_check_reader(const svdag_reader *r, const reference *ref, svdag_counter_mode cm,
                             svdag_attribute_mode am, int with_rgb, uint64_t *seed);
 
+/* Builds a file from the voxels with the given modes (RGB8 sRGB colors when
+ * with_rgb), opens it and runs reference_check_reader on it. Returns the
+ * file size. */
+size_t reference_build_and_check(const uint32_t *xyz, const uint8_t *rgb, size_t n, uint32_t depth,
+                                 svdag_counter_mode cm, svdag_attribute_mode am, int with_rgb,
+                                 uint64_t seed);
+
 #endif

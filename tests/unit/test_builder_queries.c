@@ -36,35 +36,7 @@ static void run_case(uint32_t depth, size_t n, svdag_counter_mode cm, svdag_attr
                      int with_rgb, uint64_t seed) {
     uint8_t *rgb = NULL;
     uint32_t *xyz = random_voxels(&seed, depth, n, &rgb);
-    reference ref;
-    reference_build(&ref, xyz, rgb, n, depth);
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
-    o.depth = depth;
-    o.counters = cm;
-    o.attribute_mode = am;
-    o.thread_count = 2;
-    if (with_rgb) {
-        o.attribute.channel_count = 3;
-        o.attribute.channel_type = SVDAG_CHANNEL_U8;
-        o.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
-    }
-    size_t size = 0;
-    void *file = test_build_file(&o, xyz, with_rgb ? rgb : NULL, n, &size);
-    CHECK(file != NULL);
-    if (file) {
-        svdag_reader *r = NULL;
-        svdag_error err;
-        svdag_result res = svdag_reader_open_memory(file, size, NULL, &r, &err);
-        if (res != SVDAG_OK)
-            fprintf(stderr, "open failed: %s [%s] at %llu: %s\n", svdag_result_string(res),
-                    err.rule, (unsigned long long)err.offset, err.message);
-        CHECK_RESULT(res, SVDAG_OK);
-        if (r) reference_check_reader(r, &ref, cm, am, with_rgb, &seed);
-        svdag_reader_close(r);
-        free(file);
-    }
-    reference_free(&ref);
+    reference_build_and_check(xyz, rgb, n, depth, cm, am, with_rgb, seed);
     free(xyz);
     free(rgb);
 }

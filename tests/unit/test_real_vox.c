@@ -24,31 +24,10 @@ static int build_and_check(const char *path, svdag_counter_mode cm, svdag_attrib
     uint32_t depth = 2;
     while ((1u << depth) <= extent) depth++;
     for (size_t i = 0; i < n; i++) memcpy(rgb + 3 * i, rgba + 4 * i, 3);
-    reference ref;
-    reference_build(&ref, xyz, rgb, n, depth);
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
-    o.depth = depth;
-    o.counters = cm;
-    o.attribute_mode = am;
-    o.thread_count = 2;
     int with_rgb = cm != SVDAG_COUNTERS_NONE;
-    if (with_rgb) {
-        o.attribute.channel_count = 3;
-        o.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
-    }
-    size_t size = 0;
-    void *file = test_build_file(&o, xyz, with_rgb ? rgb : NULL, n, &size);
-    CHECK(file != NULL);
-    svdag_reader *r = NULL;
-    CHECK_RESULT(svdag_reader_open_memory(file, size, NULL, &r, NULL), SVDAG_OK);
-    uint64_t seed = 3;
-    if (r) reference_check_reader(r, &ref, cm, am, with_rgb, &seed);
-    printf("     %s: %zu voxels, depth %u, counters %d, attributes %d, %zu bytes\n", path,
-           ref.n, depth, (int)cm, (int)am, size);
-    svdag_reader_close(r);
-    free(file);
-    reference_free(&ref);
+    size_t size = reference_build_and_check(xyz, rgb, n, depth, cm, am, with_rgb, 3);
+    printf("     %s: %zu voxels, depth %u, counters %d, attributes %d, %zu bytes\n", path, n,
+           depth, (int)cm, (int)am, size);
     svdag_vox_scene_free(scene);
     free(xyz);
     free(rgba);
