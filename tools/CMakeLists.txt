@@ -32,3 +32,30 @@ if(TARGET svdag_vox)
 endif()
 
 install(TARGETS svdag_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Optional subcommands. Each cmd_<name>.c is added when it exists; the ones
+# that need a converter or the GPU runner also need its library target.
+# Helpers a command needs beyond its own file go into tools/<name>_*.c and
+# are listed in SVDAG_TOOL_EXTRA_<NAME> below by the command's owner.
+foreach(name encode compare render)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${name}.c)
+    string(TOUPPER ${name} upper)
+    target_sources(svdag_tool PRIVATE cmd_${name}.c)
+    target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_${upper})
+  endif()
+endforeach()
+if(TARGET svdag_mesh AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_voxelize.c)
+  target_sources(svdag_tool PRIVATE cmd_voxelize.c)
+  target_link_libraries(svdag_tool PRIVATE svdag_mesh)
+  target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_VOXELIZE)
+endif()
+if(TARGET svdag_openvdb AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_convert.c)
+  target_sources(svdag_tool PRIVATE cmd_convert.c)
+  target_link_libraries(svdag_tool PRIVATE svdag_openvdb)
+  target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_CONVERT)
+endif()
+if(TARGET svdag_gpu AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_gpu.c)
+  target_sources(svdag_tool PRIVATE cmd_gpu.c)
+  target_link_libraries(svdag_tool PRIVATE svdag_gpu)
+  target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_GPU)
+endif()

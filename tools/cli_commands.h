@@ -11,5 +11,11 @@ int cmd_validate(int argc, char **argv);
 int cmd_build(int argc, char **argv);
 int cmd_extract(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
+int cmd_encode(int argc, char **argv);
+int cmd_compare(int argc, char **argv);
+int cmd_voxelize(int argc, char **argv);
+int cmd_render(int argc, char **argv);
+int cmd_convert(int argc, char **argv);
+int cmd_gpu(int argc, char **argv);
 
 #endif /* SVDAG_CLI_COMMANDS_H */
