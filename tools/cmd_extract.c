@@ -148,21 +148,44 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
 }
 
 /* The first RGB8 color stream, or NULL. */
+/* The first RGB8 color stream. Raw streams are read in place; coded ones
+ * (legacy-ib, fixed-ia, native) are decoded once into *owned, which the
+ * caller frees. Returns NULL with *result set when decoding fails. */
 static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *info,
-                                  uint64_t *out_count)
+                                  uint64_t *out_count, uint8_t **owned, svdag_result *result)
 {
+    *owned = NULL;
+    *result = SVDAG_OK;
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
         svdag_attribute_stream_info stream;
+        uint8_t *decoded;
         if (svdag_reader_attribute_stream(reader, s, &stream) != SVDAG_OK)
             continue;
-        if (stream.channel_count == 3 && stream.channel_type == SVDAG_CHANNEL_U8 &&
-            stream.element_size == 3 &&
-            (stream.semantic == SVDAG_SEMANTIC_COLOR_SRGB ||
-             stream.semantic == SVDAG_SEMANTIC_COLOR_LINEAR) &&
-            (stream.data || stream.element_count == 0)) {
-            *out_count = stream.element_count;
+        if (!(stream.channel_count == 3 && stream.channel_type == SVDAG_CHANNEL_U8 &&
+              stream.element_size == 3 &&
+              (stream.semantic == SVDAG_SEMANTIC_COLOR_SRGB ||
+               stream.semantic == SVDAG_SEMANTIC_COLOR_LINEAR)))
+            continue;
+        *out_count = stream.element_count;
+        if (stream.data || stream.element_count == 0)
             return stream.data;
+        if (stream.element_count > SIZE_MAX / 3) {
+            *result = SVDAG_ERR_OUT_OF_MEMORY;
+            return NULL;
         }
+        decoded = malloc((size_t)stream.element_count * 3);
+        if (!decoded) {
+            *result = SVDAG_ERR_OUT_OF_MEMORY;
+            return NULL;
+        }
+        *result = svdag_reader_decode_attributes(reader, s, 0, stream.element_count, decoded,
+                                                 (size_t)stream.element_count * 3);
+        if (*result != SVDAG_OK) {
+            free(decoded);
+            return NULL;
+        }
+        *owned = decoded;
+        return decoded;
     }
     return NULL;
 }
@@ -280,6 +303,7 @@ int cmd_extract(int argc, char **argv)
     uint64_t expected = 0;
     uint64_t color_count = 0;
     const uint8_t *colors;
+    uint8_t *owned_colors = NULL;
     char *temporary = NULL;
     int status = parse_arguments(argc, argv, &options);
 
@@ -317,8 +341,15 @@ int cmd_extract(int argc, char **argv)
         expected += part.voxel_count;
     }
 
-    colors = info.counters != SVDAG_COUNTERS_NONE ? find_colors(reader, &info, &color_count)
-                                                   : NULL;
+    colors = NULL;
+    if (info.counters != SVDAG_COUNTERS_NONE) {
+        colors = find_colors(reader, &info, &color_count, &owned_colors, &r);
+        if (r != SVDAG_OK) {
+            cli_error_result("extract", options.input, r, NULL);
+            svdag_reader_close(reader);
+            return cli_exit_code_for_result(r);
+        }
+    }
     if (options.format == OUTPUT_TEXT_RGB && !colors) {
         cli_error("extract", options.input, "has no RGB8 color stream for --format xyzrgb");
         svdag_reader_close(reader);
@@ -336,6 +367,7 @@ int cmd_extract(int argc, char **argv)
     context.out = open_output(options.output, &temporary);
     if (!context.out) {
         cli_error("extract", options.output, "cannot create: %s", strerror(errno));
+        free(owned_colors);
         svdag_reader_close(reader);
         return CLI_EXIT_IO;
     }
@@ -358,6 +390,7 @@ int cmd_extract(int argc, char **argv)
                   expected);
         context.failed = CLI_EXIT_RUNTIME;
     }
+    free(owned_colors);
     svdag_reader_close(reader);
     if (context.failed == CLI_EXIT_IO)
         cli_error("extract", options.output, "cannot write: %s", strerror(errno));

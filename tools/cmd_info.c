@@ -10,7 +10,8 @@
  *   offset, stored and decoded length, codec, param, checksum); the geometry
  *   (depth, resolution, counter mode, attribute mode, voxel and attribute
  *   counts, origin); per level the node, word and overflow-entry counts and
- *   bytes; the parts; the attribute streams; the metadata entries; and the
+ *   bytes; the parts; the attribute streams (layout, codec, bytes stored
+ *   and bits per element, chunks); the metadata entries; and the
  *   bits per voxel of the whole file (8 * file size / voxels) and of the DAG
  *   alone (level sections only).
  *
@@ -49,6 +50,15 @@ static int query_failed(const char *path, svdag_result result)
 {
     cli_error_result("info", path, result, NULL);
     return cli_exit_code_for_result(result);
+}
+
+/* Bits in the file per element of a stream: its section(s), chunk index
+ * and headers included, so raw RGB8 reads a little above 24. */
+static double stream_bits_per_element(const svdag_attribute_stream_info *stream)
+{
+    return stream->element_count
+               ? 8.0 * (double)stream->stored_bytes / (double)stream->element_count
+               : 0.0;
 }
 
 typedef struct info_report {
@@ -150,6 +160,13 @@ static int print_text(const info_report *report)
                (unsigned)stream.stream, (unsigned)stream.channel_count,
                cli_channel_type_name(stream.channel_type), cli_semantic_name(stream.semantic),
                stream.element_count, (unsigned)stream.element_size);
+        printf("    codec %s%s, %" PRIu64 " bytes stored, %.3f bits per element",
+               svdag_color_codec_name(stream.color_codec),
+               stream.decodable ? "" : " (not decodable by this build)", stream.stored_bytes,
+               stream_bits_per_element(&stream));
+        if (stream.chunk_count > 1)
+            printf(", %" PRIu64 " chunks", stream.chunk_count);
+        putchar('\n');
     }
 
     printf("\nmetadata: %u\n", (unsigned)metadata_count);
@@ -267,10 +284,14 @@ static int print_json(const info_report *report)
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
         printf("%s\n    {\"stream\": %u, \"channel_count\": %u, \"channel_type\": \"%s\", "
-               "\"semantic\": \"%s\", \"element_count\": %" PRIu64 ", \"element_size\": %u}",
+               "\"semantic\": \"%s\", \"element_count\": %" PRIu64 ", \"element_size\": %u, "
+               "\"codec\": \"%s\", \"decodable\": %s, \"stored_bytes\": %" PRIu64
+               ", \"bits_per_element\": %.4f, \"chunk_count\": %" PRIu64 "}",
                s ? "," : "", (unsigned)stream.stream, (unsigned)stream.channel_count,
                cli_channel_type_name(stream.channel_type), cli_semantic_name(stream.semantic),
-               stream.element_count, (unsigned)stream.element_size);
+               stream.element_count, (unsigned)stream.element_size,
+               svdag_color_codec_name(stream.color_codec), stream.decodable ? "true" : "false",
+               stream.stored_bytes, stream_bits_per_element(&stream), stream.chunk_count);
     }
     fputs(info->attribute_stream_count ? "\n  ],\n" : "],\n", stdout);
 

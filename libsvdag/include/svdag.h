@@ -140,6 +140,52 @@ typedef enum svdag_codec {
     SVDAG_CODEC_ZSTD = 1
 } svdag_codec;
 
+/* Block colour codecs of attribute streams (spec 9.2-9.5). RAW is the plain
+ * attribute-raw section; the others are lossy block codecs for u8 channels
+ * (legacy-ib and fixed-ia: exactly 3, RGB). */
+typedef enum svdag_color_codec {
+    SVDAG_COLOR_RAW = 0,            /* section 0x0020: elements as they are      */
+    SVDAG_COLOR_LEGACY_IB = 1,      /* section 0x0030: paper IB macro blocks,
+                                       0-4 bits per weight, bit-exact published */
+    SVDAG_COLOR_FIXED_IA = 2,       /* section 0x0031: paper IA, fixed bits per weight */
+    SVDAG_COLOR_NATIVE = 3          /* section 0x0032: this project's own profile */
+} svdag_color_codec;
+
+/* "raw", "legacy-ib", "fixed-ia", "native"; "unknown" for other values. */
+SVDAG_API const char *svdag_color_codec_name(svdag_color_codec codec);
+
+/* What the encoder's error bound measures. Colours are normalized to
+ * [0, 1] per channel (value / 255) and compared by Euclidean distance over
+ * all channels (so the largest possible error of RGB is sqrt(3)). */
+typedef enum svdag_color_metric {
+    SVDAG_METRIC_MAX_RGB = 0,       /* every element's distance <= max_error (the
+                                       published encoders' metric) */
+    SVDAG_METRIC_RMS_RGB = 1        /* per block, the root mean square distance
+                                       <= max_error (fewer, longer blocks) */
+} svdag_color_metric;
+
+/* How an attribute stream is colour-coded when written. Zeroed: raw, as
+ * without this struct. */
+typedef struct svdag_color_encode_options {
+    svdag_color_codec codec;        /* 0 = raw */
+    svdag_color_metric metric;      /* 0 = max per-element distance */
+    double max_error;               /* bound in the metric's unit, e.g. 0.05; 0 = as
+                                       exact as the codec can be */
+    /* > 0: ignore max_error and pick the smallest bound whose stream stays
+     * at or below this many bits per element (bisection on the bound: about
+     * 15 encodes). */
+    double target_bits_per_element;
+    uint32_t bits_per_weight;       /* fixed-ia: 1..8, 0 = 2; ignored by the others */
+    /* > 0: store the stream as independent chunks of about this many
+     * elements (rounded up to whole 2^14-element macro blocks) with a chunk
+     * index section, for range requests and streaming. 0 = one chunk. */
+    uint64_t chunk_elements;
+    int chunk_zstd_level;           /* chunked: > 0 compresses each chunk with zstd
+                                       at this level (kept raw when not smaller) */
+    uint32_t thread_count;          /* 0 = the builder's (1 outside a builder); the
+                                       output is the same for any count */
+} svdag_color_encode_options;
+
 /* ------------------------------------------------------------------ */
 /* Builder: voxels in, a DAG out.                                       */
 /* ------------------------------------------------------------------ */
@@ -169,6 +215,10 @@ typedef struct svdag_builder_options {
      * units (parts, sections, bytes). Return nothing; keep it cheap. */
     void (*progress)(void *user, const char *stage, uint64_t done, uint64_t total);
     void *progress_user;
+    /* Colour coding of the attribute stream; zeroed: raw. A codec other than
+     * raw needs a format it supports (legacy-ib, fixed-ia: 3 x u8), else
+     * svdag_builder_create fails with SVDAG_ERR_INVALID_ARGUMENT. */
+    svdag_color_encode_options color;
 } svdag_builder_options;
 
 SVDAG_API svdag_result svdag_builder_create(const svdag_builder_options *options,
@@ -365,8 +415,17 @@ typedef struct svdag_attribute_stream_info {
     svdag_channel_type channel_type;
     svdag_semantic semantic;
     uint64_t element_count;
-    uint32_t element_size;           /* bytes per element */
-    const void *data;                /* element_count * element_size bytes */
+    uint32_t element_size;           /* bytes per element (decoded) */
+    /* element_count * element_size bytes for raw streams; NULL for coded
+     * ones (decode them with svdag_reader_attribute*, svdag_reader_decode_attributes). */
+    const void *data;
+    svdag_color_codec color_codec;   /* how the stream is stored */
+    uint64_t stored_bytes;           /* bytes in the file: its section(s), chunk index included */
+    uint64_t chunk_count;            /* coded streams: chunks (1 when not chunked); raw: 0 */
+    /* Coded streams whose codec this build lacks (native without the native
+     * codec): element_count is known but decoding returns
+     * SVDAG_ERR_UNSUPPORTED_CODEC. */
+    int decodable;
 } svdag_attribute_stream_info;
 
 SVDAG_API svdag_result svdag_reader_attribute_stream(const svdag_reader *reader, uint32_t stream,
@@ -413,10 +472,28 @@ SVDAG_API svdag_result svdag_reader_node_at(const svdag_reader *reader, uint32_t
                                             uint32_t x, uint32_t y, uint32_t z, uint32_t level,
                                             svdag_node_ref *out_node);
 
-/* Raw attribute element `index` of a stream copied into out (size bytes,
- * at least the element size). */
+/* Attribute element `index` of a stream copied into out (size bytes, at
+ * least the element size). Coded streams are decoded transparently (the
+ * same bytes every conforming decoder produces, spec 9). */
 SVDAG_API svdag_result svdag_reader_attribute(const svdag_reader *reader, uint32_t stream,
                                               uint64_t index, void *out, size_t size);
+
+/* Elements at count indices into out (count * element_size bytes, packed;
+ * out_size is checked). Any order is correct; non-decreasing indices (e.g.
+ * from svdag_reader_attribute_index_batch on Morton-sorted points) take the
+ * fast path: each lookup first tries the block of the previous index and
+ * the one after it. An index >= element_count fails with
+ * SVDAG_ERR_OUT_OF_BOUNDS before anything is written. Thread-safe. */
+SVDAG_API svdag_result svdag_reader_attribute_batch(const svdag_reader *reader, uint32_t stream,
+                                                    const uint64_t *indices, size_t count,
+                                                    void *out, size_t out_size);
+
+/* Elements [first, first + count) into out (count * element_size bytes):
+ * the whole stream with first = 0, count = element_count. */
+SVDAG_API svdag_result svdag_reader_decode_attributes(const svdag_reader *reader,
+                                                      uint32_t stream, uint64_t first,
+                                                      uint64_t count, void *out,
+                                                      size_t out_size);
 
 /* Batched queries over count points (xyz as in the builder). They are much
  * faster on Morton-sorted input: each query restarts from the deepest node
@@ -442,10 +519,78 @@ SVDAG_API svdag_result svdag_reader_foreach_voxel(const svdag_reader *reader, ui
  * skip_checksums and validate later. */
 SVDAG_API svdag_result svdag_reader_validate(const svdag_reader *reader, svdag_error *out_error);
 
+/* ---- re-encoding colour streams ------------------------------------ */
+typedef struct svdag_reencode_options {
+    svdag_allocator allocator;       /* for the output buffer and temporaries */
+    svdag_color_encode_options color;
+    /* Which streams to re-encode: bit s for stream s; 0 = every stream the
+     * codec accepts (legacy-ib, fixed-ia: 3 x u8 colour or generic). The
+     * others, the geometry, the metadata and unknown optional sections are
+     * copied unchanged (stored bytes, codec and checksum as they are). */
+    uint64_t stream_mask;
+    /* Non-zero: sections copied unchanged keep their codec; a re-encoded
+     * stream section is additionally zstd-compressed (level zstd_level,
+     * 0 = 19) when it is not chunked and that makes it smaller. */
+    int zstd;
+    int zstd_level;
+} svdag_reencode_options;
+
+/* Writes a new file, in memory, with the reader's colour streams re-encoded
+ * with options->color (decoding coded streams first: re-encoding a lossy
+ * stream adds its error to the first one). The reader must be complete.
+ * Release *out_data with svdag_buffer_free and the same allocator. */
+SVDAG_API svdag_result svdag_reencode_memory(const svdag_reader *reader,
+                                             const svdag_reencode_options *options,
+                                             void **out_data, size_t *out_size,
+                                             svdag_error *out_error);
+/* The same, written atomically to path. */
+SVDAG_API svdag_result svdag_reencode_file(const svdag_reader *reader,
+                                           const svdag_reencode_options *options,
+                                           const char *path, svdag_error *out_error);
+
 /* Helpers. */
 SVDAG_API uint64_t svdag_morton_encode(uint32_t x, uint32_t y, uint32_t z);
 SVDAG_API void svdag_morton_decode(uint64_t code, uint32_t *out_x, uint32_t *out_y,
                                    uint32_t *out_z);
+
+/* ------------------------------------------------------------------ */
+/* Direct traversal (traverse.c): read-only steps through a part's     */
+/* octree, one node at a time.                                          */
+/* ------------------------------------------------------------------ */
+/* For consumers that visit many nodes in an order of their own (a ray
+ * caster, an exporter): each call reads one node, where
+ * svdag_reader_node_at descends from the root every time. Nodes are
+ * svdag_node_ref values with the meaning given there; level counts from
+ * the part root (0) to the leaf bricks (part depth - 2), the 4x4x4 bricks
+ * whose cells and voxels are bits of a 64-bit mask (spec 7.2). Attribute
+ * fields are 0 when the file has no counters. References are checked
+ * against the file (a forged one fails with SVDAG_ERR_INVALID_ARGUMENT,
+ * never reads outside a level); thread-safe like every query. */
+
+/* The part's root node. SVDAG_ERR_NOT_FOUND for an empty part. */
+SVDAG_API svdag_result svdag_reader_root_node(const svdag_reader *reader, uint32_t part,
+                                              svdag_node_ref *out_root);
+
+/* The children of a node above the bricks (node->level < part depth - 2):
+ * out_children[c] is filled for every bit c of node->child_mask, the other
+ * entries are left as they were. A child that is a brick has its non-empty
+ * cells as child_mask. */
+SVDAG_API svdag_result svdag_reader_node_children(const svdag_reader *reader, uint32_t part,
+                                                  const svdag_node_ref *node,
+                                                  svdag_node_ref out_children[8]);
+
+/* The 64-bit mask of a brick (brick->level == part depth - 2): bit
+ * morton(x, y, z) of the local coordinates 0..3 is voxel (x, y, z). */
+SVDAG_API svdag_result svdag_reader_brick_mask(const svdag_reader *reader, uint32_t part,
+                                               const svdag_node_ref *brick, uint64_t *out_mask);
+
+/* Attribute index of a brick's cell (0..7, a non-empty byte of mask) or
+ * voxel (bit 0..63, a set bit of mask), from the brick's attribute_index
+ * (spec 7.4; in leaf mode a cell's index is that of its first voxel). */
+SVDAG_API uint64_t svdag_brick_cell_index(svdag_attribute_mode mode, uint64_t brick_index,
+                                          uint64_t mask, uint32_t cell);
+SVDAG_API uint64_t svdag_brick_voxel_index(svdag_attribute_mode mode, uint64_t brick_index,
+                                           uint64_t mask, uint32_t bit);
 
 #ifdef __cplusplus
 }

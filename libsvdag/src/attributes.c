@@ -30,11 +30,8 @@ svdag_result svdag_check_raw_stream(svdag_reader *r, const reader_section *s, sv
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "RAW-002", s->info.offset,
                           "attribute stream has %llu elements for %llu attributes",
                           (unsigned long long)count, (unsigned long long)r->attribute_count);
-    if (!r->streams) {
-        r->streams = svdag_calloc(&r->allocator, r->stream_count ? r->stream_count : 1,
-                                  sizeof *r->streams);
-        if (!r->streams) return SVDAG_ERR_OUT_OF_MEMORY;
-    }
+    svdag_result res = svdag_streams_alloc(r);
+    if (res) return res;
     svdag_attribute_stream_info *si = &r->streams[s->info.param].info;
     si->stream = s->info.param;
     si->channel_count = channels;
@@ -45,5 +42,8 @@ svdag_result svdag_check_raw_stream(svdag_reader *r, const reader_section *s, sv
     si->element_count = count;
     si->element_size = (uint32_t)element;
     si->data = d + SVDAG_RAW_HEADER_SIZE;
+    si->color_codec = SVDAG_COLOR_RAW;
+    si->stored_bytes = s->info.stored_length;
+    si->decodable = 1;
     return SVDAG_OK;
 }

@@ -31,6 +31,16 @@ svdag_result svdag_builder_create(const svdag_builder_options *options,
     if (o.counters == SVDAG_COUNTERS_NONE &&
         (o.attribute.channel_count || o.attribute_mode == SVDAG_ATTRIBUTES_LOD))
         return SVDAG_ERR_INVALID_ARGUMENT;
+    /* The block codecs take u8 channels; legacy-ib and fixed-ia RGB only. */
+    if (o.color.codec != SVDAG_COLOR_RAW) {
+        if ((unsigned)o.color.codec > SVDAG_COLOR_NATIVE || !o.attribute.channel_count ||
+            o.attribute.channel_type != SVDAG_CHANNEL_U8 ||
+            (o.color.codec != SVDAG_COLOR_NATIVE && o.attribute.channel_count != 3) ||
+            (unsigned)o.color.metric > SVDAG_METRIC_RMS_RGB || !(o.color.max_error >= 0) ||
+            !(o.color.target_bits_per_element >= 0) ||
+            o.color.bits_per_weight > SVDAG_FIXED_MAX_BPW)
+            return SVDAG_ERR_INVALID_ARGUMENT;
+    }
     svdag_allocator a = svdag_allocator_or_default(&o.allocator);
     svdag_builder *b = svdag_calloc(&a, 1, sizeof *b);
     if (!b) return SVDAG_ERR_OUT_OF_MEMORY;
@@ -41,6 +51,7 @@ svdag_result svdag_builder_create(const svdag_builder_options *options,
     b->attribute = o.attribute;
     b->element_size = o.attribute.channel_count * cs;
     b->thread_count = o.thread_count ? o.thread_count : 1;
+    b->color = o.color;
     b->progress = o.progress;
     b->progress_user = o.progress_user;
     *out_builder = b;

@@ -52,6 +52,7 @@ struct svdag_builder {
     svdag_attribute_format attribute;
     uint32_t element_size;       /* bytes per attribute element, 0 = none */
     uint32_t thread_count;
+    svdag_color_encode_options color; /* colour coding of the attribute stream */
     int32_t origin[3];
     void (*progress)(void *user, const char *stage, uint64_t done, uint64_t total);
     void *progress_user;

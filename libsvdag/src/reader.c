@@ -55,14 +55,25 @@ static const char *section_type_name(uint32_t type) {
     case SVDAG_SECTION_GEOMETRY_LEVEL: return "geometry-level";
     case SVDAG_SECTION_PART_TABLE: return "part-table";
     case SVDAG_SECTION_ATTRIBUTE_RAW: return "attribute-raw";
+    case SVDAG_SECTION_COLOR_LEGACY_IB: return "color-legacy-ib";
+    case SVDAG_SECTION_COLOR_FIXED_IA: return "color-fixed-ia";
+    case SVDAG_SECTION_COLOR_NATIVE: return "color-native";
+    case SVDAG_SECTION_CHUNK_INDEX: return "chunk-index";
     default: return "unknown";
     }
+}
+
+/* Attribute streams share one index space (the section param), whatever
+ * their codec [RAW-004]. */
+static bool type_is_stream(uint32_t t) {
+    return t == SVDAG_SECTION_ATTRIBUTE_RAW || t == SVDAG_SECTION_COLOR_LEGACY_IB ||
+           t == SVDAG_SECTION_COLOR_FIXED_IA || t == SVDAG_SECTION_COLOR_NATIVE;
 }
 
 static bool type_known(uint32_t t) {
     return t == SVDAG_SECTION_METADATA || t == SVDAG_SECTION_GEOMETRY_INFO ||
            t == SVDAG_SECTION_GEOMETRY_LEVEL || t == SVDAG_SECTION_PART_TABLE ||
-           t == SVDAG_SECTION_ATTRIBUTE_RAW;
+           type_is_stream(t) || t == SVDAG_SECTION_CHUNK_INDEX;
 }
 
 static bool type_required(uint32_t t) {
@@ -258,7 +269,17 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
                                   "geometry level %u where level %u was expected", s->param,
                                   next_level);
             next_level++;
-        } else if (s->type == SVDAG_SECTION_ATTRIBUTE_RAW) {
+        } else if (s->type == SVDAG_SECTION_CHUNK_INDEX) {
+            /* [CHK-001] right before the coded stream it indexes. */
+            const uint8_t *n = p + SVDAG_DIR_ENTRY_SIZE;
+            uint32_t next_type = i + 1 < r->section_count ? svdag_load32(n + SVDAG_DIR_TYPE) : 0;
+            if (i + 1 >= r->section_count || !type_is_stream(next_type) ||
+                next_type == SVDAG_SECTION_ATTRIBUTE_RAW ||
+                svdag_load32(n + SVDAG_DIR_PARAM) != s->param)
+                return svdag_fail(e, SVDAG_ERR_MALFORMED, "CHK-001", at,
+                                  "chunk index %u is not followed by coded stream %u", i,
+                                  s->param);
+        } else if (type_is_stream(s->type)) {
             if (s->param != next_stream)
                 return svdag_fail(e, SVDAG_ERR_MALFORMED, "RAW-004", at + SVDAG_DIR_PARAM,
                                   "attribute stream %u where %u was expected", s->param,
@@ -347,6 +368,10 @@ static svdag_result process_section(svdag_reader *r, uint32_t index, const uint8
     case SVDAG_SECTION_PART_TABLE: return svdag_check_part_table(r, rs, e);
     case SVDAG_SECTION_GEOMETRY_LEVEL: return svdag_check_level(r, rs, e);
     case SVDAG_SECTION_ATTRIBUTE_RAW: return svdag_check_raw_stream(r, rs, e);
+    case SVDAG_SECTION_CHUNK_INDEX: return svdag_check_chunk_index(r, index, e);
+    case SVDAG_SECTION_COLOR_LEGACY_IB:
+    case SVDAG_SECTION_COLOR_FIXED_IA:
+    case SVDAG_SECTION_COLOR_NATIVE: return svdag_check_coded_stream(r, index, e);
     }
     return SVDAG_OK;
 }
@@ -664,6 +689,7 @@ void svdag_reader_close(svdag_reader *r) {
     svdag_free(&a, r->parts, r->part_count * sizeof *r->parts);
     /* metadata.c allocates one entry for an empty table. */
     svdag_free(&a, r->meta, (r->meta_count ? r->meta_count : 1) * sizeof *r->meta);
+    svdag_streams_free(r);
     svdag_free(&a, r->streams, (r->stream_count ? r->stream_count : 1) * sizeof *r->streams);
     svdag_free(&a, r->pending, r->pending_capacity);
     svdag_free(&a, r->file_copy, r->file_copy_size);
@@ -727,7 +753,7 @@ svdag_result svdag_reader_attribute_stream(const svdag_reader *r, uint32_t strea
                                            svdag_attribute_stream_info *out) {
     if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
     if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
-    if (!r->streams || !r->streams[stream].info.data) return SVDAG_ERR_NOT_AVAILABLE;
+    if (!r->streams || !r->streams[stream].info.element_size) return SVDAG_ERR_NOT_AVAILABLE;
     *out = r->streams[stream].info;
     return SVDAG_OK;
 }
@@ -736,11 +762,13 @@ svdag_result svdag_reader_attribute(const svdag_reader *r, uint32_t stream, uint
                                     void *out, size_t size) {
     if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
     if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
-    if (!r->streams || !r->streams[stream].info.data) return SVDAG_ERR_NOT_AVAILABLE;
+    if (!r->streams || !r->streams[stream].info.element_size) return SVDAG_ERR_NOT_AVAILABLE;
     const svdag_attribute_stream_info *s = &r->streams[stream].info;
     if (size < s->element_size) return SVDAG_ERR_INVALID_ARGUMENT;
     /* [ATTR-001] indices are checked before they address data. */
     if (index >= s->element_count) return SVDAG_ERR_OUT_OF_BOUNDS;
+    if (s->color_codec != SVDAG_COLOR_RAW)
+        return svdag_stream_decode_one(&r->streams[stream], index, out);
     memcpy(out, (const uint8_t *)s->data + index * s->element_size, s->element_size);
     return SVDAG_OK;
 }

@@ -30,8 +30,27 @@ typedef struct reader_part {
     svdag_part_info info;
 } reader_part;
 
+struct codec_vtable;
+
+/* One independently decodable chunk of a coded stream (spec 9.3); an
+ * unchunked stream has one. */
+typedef struct reader_chunk {
+    uint64_t first, count;     /* global element range */
+    void *state;               /* the codec's decoder state */
+    uint8_t *owned;            /* decompressed payload (zstd chunks) */
+    size_t owned_size;
+} reader_chunk;
+
 typedef struct reader_stream {
     svdag_attribute_stream_info info;
+    /* Coded streams (coded_stream.c): the codec, NULL for raw streams and
+     * for codecs this build lacks (info.decodable = 0). */
+    const struct codec_vtable *codec;
+    reader_chunk *chunks;
+    uint64_t chunk_count;
+    /* Equal-size chunks (all but the last): index / chunk_size finds the
+     * chunk without a search; 0 when sizes vary. */
+    uint64_t chunk_size;
 } reader_stream;
 
 typedef struct reader_meta {
@@ -99,6 +118,21 @@ svdag_result svdag_check_part_table(svdag_reader *r, const reader_section *s, sv
 svdag_result svdag_check_level(svdag_reader *r, const reader_section *s, svdag_error *e);
 svdag_result svdag_check_counters(svdag_reader *r, svdag_error *e);
 svdag_result svdag_check_raw_stream(svdag_reader *r, const reader_section *s, svdag_error *e);
+
+/* coded_stream.c: the coded colour sections and their chunk indexes. */
+svdag_result svdag_check_chunk_index(svdag_reader *r, uint32_t index, svdag_error *e);
+svdag_result svdag_check_coded_stream(svdag_reader *r, uint32_t index, svdag_error *e);
+void svdag_streams_free(svdag_reader *r);
+/* Allocates r->streams on first use. */
+svdag_result svdag_streams_alloc(svdag_reader *r);
+svdag_result svdag_stream_decode_one(const reader_stream *s, uint64_t index, uint8_t *out);
+
+/* Reserves decoded memory against max_total_memory [LIM-002]. */
+static inline bool reader_reserve_memory(svdag_reader *r, uint64_t bytes) {
+    if (bytes > r->limits.max_total_memory - r->memory_used) return false;
+    r->memory_used += bytes;
+    return true;
+}
 
 /* metadata.c */
 svdag_result svdag_parse_metadata(svdag_reader *r, const reader_section *s, svdag_error *e);

@@ -2,6 +2,7 @@
  * directory order [STRM-004], the streaming order of [DIR-010]; each starts on a 64-byte boundary
  * [CONT-004] and the gaps are zero [CONT-006]. */
 #include "builder_internal.h"
+#include "color_codec.h"
 
 #include <stdlib.h>
 #include <zstd.h>
@@ -141,8 +142,33 @@ static svdag_result add_levels(section_list *l, const svdag_builder *b) {
     return SVDAG_OK;
 }
 
+/* A coded stream: its chunk index (when chunked) right before it
+ * [CHK-001], both optional [DIR-009], params = the stream index. */
+static svdag_result add_coded_attributes(section_list *l, const svdag_builder *b) {
+    codec_buffer section = {0}, index = {0};
+    uint32_t type = 0;
+    svdag_result r = svdag_color_encode_stream(
+        l->a, &b->color, b->thread_count, b->attribute.channel_count,
+        (uint32_t)b->attribute.semantic, b->attributes, b->attribute_count, &section, &index,
+        &type);
+    if (!r && index.size) {
+        uint8_t *d = add_section(l, SVDAG_SECTION_CHUNK_INDEX, 0, index.size, false);
+        if (d) memcpy(d, index.data, index.size);
+        else r = SVDAG_ERR_OUT_OF_MEMORY;
+    }
+    if (!r) {
+        uint8_t *d = add_section(l, type, 0, section.size, false);
+        if (d) memcpy(d, section.data, section.size);
+        else r = SVDAG_ERR_OUT_OF_MEMORY;
+    }
+    codec_buffer_free(&section);
+    codec_buffer_free(&index);
+    return r;
+}
+
 static svdag_result add_attributes(section_list *l, const svdag_builder *b) {
     if (!b->element_size) return SVDAG_OK;
+    if (b->color.codec != SVDAG_COLOR_RAW) return add_coded_attributes(l, b);
     size_t bytes = (size_t)b->attribute_count * b->element_size;
     uint8_t *d = add_section(l, SVDAG_SECTION_ATTRIBUTE_RAW, 0, SVDAG_RAW_HEADER_SIZE + bytes,
                              false);
@@ -167,7 +193,14 @@ static svdag_result compress_sections(const svdag_builder *b, section_list *l,
     for (size_t i = 0; i < l->n; i++) {
         out_section *s = &l->s[i];
         builder_progress(b, "compress", i, l->n);
-        if (s->type != SVDAG_SECTION_GEOMETRY_LEVEL && s->type != SVDAG_SECTION_ATTRIBUTE_RAW)
+        /* A chunked stream keeps codec none so that its chunks stay
+         * addressable in the file [CHK-005]; its chunks carry their own. */
+        bool coded = s->type == SVDAG_SECTION_COLOR_LEGACY_IB ||
+                     s->type == SVDAG_SECTION_COLOR_FIXED_IA ||
+                     s->type == SVDAG_SECTION_COLOR_NATIVE;
+        if (coded && svdag_load32(s->data + SVDAG_CSTR_CHUNK_COUNT)) continue;
+        if (s->type != SVDAG_SECTION_GEOMETRY_LEVEL && s->type != SVDAG_SECTION_ATTRIBUTE_RAW &&
+            !coded)
             continue;
         size_t bound = ZSTD_compressBound(s->size);
         uint8_t *c = svdag_alloc(l->a, bound);

@@ -91,6 +91,43 @@ LAYOUTS = {
         "element_count": None,
         "elements": "SVDAG_RAW_HEADER_SIZE",
     }, None),
+    "coded-stream-header": ({
+        "channel_count": "SVDAG_CSTR_CHANNEL_COUNT",
+        "channel_type": "SVDAG_CSTR_CHANNEL_TYPE",
+        "semantic": "SVDAG_CSTR_SEMANTIC",
+        "chunk_count": "SVDAG_CSTR_CHUNK_COUNT",
+        "element_count": "SVDAG_CSTR_ELEMENT_COUNT",
+        "reserved": "SVDAG_CSTR_RESERVED",
+        "payloads": "SVDAG_CSTR_HEADER_SIZE",
+    }, None),
+    "chunk-index-header": ({
+        "chunk_count": None,
+        "reserved": None,
+        "element_count": None,
+        "entries": "SVDAG_CHUNK_INDEX_HEADER_SIZE",
+    }, None),
+    "chunk-entry": ({
+        "first_element": "SVDAG_CHUNK_FIRST_ELEMENT",
+        "element_count": "SVDAG_CHUNK_ELEMENT_COUNT",
+        "offset": "SVDAG_CHUNK_OFFSET",
+        "stored_length": "SVDAG_CHUNK_STORED_LENGTH",
+        "decoded_length": "SVDAG_CHUNK_DECODED_LENGTH",
+        "codec": "SVDAG_CHUNK_CODEC",
+        "reserved": None,
+        "checksum": "SVDAG_CHUNK_CHECKSUM",
+    }, "SVDAG_CHUNK_ENTRY_SIZE"),
+    "legacy-ib-payload": ({
+        "macro_count": None,
+        "block_count": None,
+        "weight_word_count": None,
+        "arrays": "SVDAG_LEGACY_PAYLOAD_HEADER_SIZE",
+    }, None),
+    "fixed-ia-payload": ({
+        "bits_per_weight": None,
+        "reserved": None,
+        "block_count": None,
+        "arrays": "SVDAG_FIXED_PAYLOAD_HEADER_SIZE",
+    }, None),
     "metadata-header": ({
         "entry_count": None,
         "reserved": None,
@@ -118,6 +155,9 @@ CONSTANTS = {
     "maximum metadata key length": "SVDAG_META_MAX_KEY",
     "maximum metadata value length": "SVDAG_META_MAX_VALUE",
     "maximum channel count": "SVDAG_RAW_MAX_CHANNELS",
+    "legacy-ib macro block size": "SVDAG_LEGACY_MACRO_SIZE",
+    "legacy-ib bpw-0 sentinel": "SVDAG_LEGACY_BPW0_SENTINEL",
+    "fixed-ia maximum bits per weight": "SVDAG_FIXED_MAX_BPW",
 }
 
 # format.h macros that are not section types although they share the prefix.

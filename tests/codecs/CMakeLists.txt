@@ -1,0 +1,62 @@
+# Colour-codec tests: hand-built golden bytes and corrupt streams
+# (test_codec_golden), round trips, chunking, LOD, re-encoding, allocation
+# failures and the shared .vox files (test_codec_roundtrip), and the CLI
+# (encode, compare, info). Each test function is its own CTest test.
+find_package(Threads REQUIRED)
+add_library(svdag_codec_test_util STATIC codec_test_util.c)
+target_link_libraries(svdag_codec_test_util PUBLIC svdag_test_util svdag m)
+target_include_directories(svdag_codec_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+  ${PROJECT_SOURCE_DIR}/tests/unit)
+target_compile_options(svdag_codec_test_util PRIVATE ${SVDAG_WARNINGS})
+
+function(svdag_codec_test name)
+  add_executable(${name} ${name}.c)
+  target_link_libraries(${name} PRIVATE svdag_codec_test_util m Threads::Threads)
+  target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS})
+  target_compile_definitions(${name} PRIVATE
+    SVDAG_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data" _POSIX_C_SOURCE=200809L)
+  foreach(case ${ARGN})
+    add_test(NAME codecs.${name}.${case} COMMAND ${name} ${case})
+  endforeach()
+endfunction()
+
+svdag_codec_test(test_codec_golden
+  legacy_golden_bpw0_to_4_decode_exactly legacy_golden_macro_block_boundary
+  legacy_golden_exact_multiple_of_macro_size
+  legacy_encoder_exact_multiple_gives_no_empty_macro_block
+  legacy_corrupt_payloads_are_rejected_with_their_rule
+  fixed_ia_golden_decodes_and_corruptions_are_rejected coded_stream_header_rules
+  spec_worked_example_matches_the_golden_bytes damaged_payloads_never_read_out_of_bounds)
+target_compile_definitions(test_codec_golden PRIVATE SVDAG_SPEC="${PROJECT_SOURCE_DIR}/spec/svdag-format.md")
+
+svdag_codec_test(test_codec_roundtrip
+  round_trips_meet_the_bound_for_every_color legacy_ib_at_bound_zero_is_lossless
+  encoders_are_deterministic_across_thread_counts chunked_streams_decode_like_unchunked_ones
+  lod_node_colors_decode_at_every_level reencode_round_trips_and_keeps_other_sections
+  every_allocation_failure_is_reported_cleanly streamed_coded_files_decode_once_complete
+  empty_streams_encode_and_open)
+if(TARGET svdag_vox)
+  target_link_libraries(test_codec_roundtrip PRIVATE svdag_vox)
+  target_compile_definitions(test_codec_roundtrip PRIVATE CODEC_TEST_HAVE_VOX)
+  add_test(NAME codecs.test_codec_roundtrip.every_shared_vox_file_round_trips_within_the_bound
+    COMMAND test_codec_roundtrip every_shared_vox_file_round_trips_within_the_bound)
+  set_tests_properties(codecs.test_codec_roundtrip.every_shared_vox_file_round_trips_within_the_bound
+    PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+
+# The native codec (spec 9.6): worked example, rules, round trips, threads.
+svdag_codec_test(test_native
+  spec_worked_example_decodes_to_the_stated_colours spec_dump_matches_the_hand_built_bytes
+  corrupt_payloads_are_rejected_with_their_rule
+  every_truncation_of_a_payload_is_rejected round_trip_meets_the_bound_for_every_colour
+  edge_sizes_round_trip encoding_is_the_same_for_any_thread_count single_and_sorted_decodes_match_the_whole_stream
+  every_single_byte_corruption_of_a_native_file_is_detected_or_harmless)
+target_compile_definitions(test_native PRIVATE SVDAG_SPEC="${PROJECT_SOURCE_DIR}/spec/svdag-format.md")
+
+# The CLI: svdag encode, compare, info on coded files.
+if(TARGET svdag_tool)
+  find_program(SVDAG_CODECS_BASH bash REQUIRED)
+  add_test(NAME codecs.cli_encode_compare_info
+    COMMAND ${SVDAG_CODECS_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/cli_codecs.sh
+            $<TARGET_FILE:svdag_tool> ${CMAKE_CURRENT_BINARY_DIR}/work/cli)
+endif()

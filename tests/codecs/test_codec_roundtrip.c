@@ -1,0 +1,732 @@
+/* Colour codecs end to end through the public API: round trips with the
+ * error bound checked for every colour, the three decode paths agreeing,
+ * chunked streams, determinism across thread counts, LOD node colours,
+ * re-encoding, the shared .vox files, and allocation failures. */
+#include "codec_test_util.h"
+
+#include <math.h>
+
+#ifdef CODEC_TEST_HAVE_VOX
+#include "svdag_vox.h"
+#include <dirent.h>
+#endif
+
+typedef struct codec_case {
+    svdag_color_codec codec;
+    const char *name;
+} codec_case;
+
+static const codec_case codecs[] = {
+    {SVDAG_COLOR_LEGACY_IB, "legacy-ib"},
+    {SVDAG_COLOR_FIXED_IA, "fixed-ia"},
+    {SVDAG_COLOR_NATIVE, "native"},
+};
+#define CODEC_COUNT (sizeof codecs / sizeof *codecs)
+
+/* SVDAG_TEST_CODECS=legacy-ib,fixed-ia restricts the runs to those codecs
+ * (to look at one codec under a sanitizer); unset: all of them. */
+static int codec_enabled(size_t c) {
+    const char *only = getenv("SVDAG_TEST_CODECS");
+    return !only || strstr(only, codecs[c].name) != NULL;
+}
+
+/* n voxels at Morton codes spread over a depth-7 grid, so attribute order
+ * is the order of the colours given. */
+static uint32_t *spread_voxels(size_t n, uint32_t depth) {
+    uint32_t *xyz = malloc(n * 12);
+    uint64_t cells = 1ull << (3 * depth);
+    for (size_t i = 0; i < n; i++) {
+        uint64_t code = (uint64_t)i * (cells / n);
+        svdag_morton_decode(code, &xyz[3 * i], &xyz[3 * i + 1], &xyz[3 * i + 2]);
+    }
+    return xyz;
+}
+
+/* Builds with the given colour options; NULL when the codec is missing
+ * (native before it lands), with *out_result saying why. */
+static void *build(const uint32_t *xyz, const uint8_t *rgb, size_t n, uint32_t depth,
+                   svdag_attribute_mode mode, const svdag_color_encode_options *color,
+                   uint32_t threads, size_t *out_size, svdag_result *out_result) {
+    svdag_builder_options o;
+    memset(&o, 0, sizeof o);
+    o.depth = depth;
+    o.attribute_mode = mode;
+    o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
+    o.thread_count = threads;
+    if (color) o.color = *color;
+    svdag_builder *b = NULL;
+    svdag_result r = svdag_builder_create(&o, &b);
+    void *data = NULL;
+    if (!r) r = svdag_builder_add_voxels(b, 0, xyz, rgb, n);
+    if (!r) r = svdag_builder_write_memory(b, NULL, &data, out_size);
+    svdag_builder_destroy(b);
+    if (out_result) *out_result = r;
+    return r ? NULL : data;
+}
+
+/* Checks a coded file against the raw colours: every element within the
+ * bound (per the codec's promise), single, batch and range decodes equal. */
+static void check_bound(const svdag_reader *r, const uint8_t *want, uint64_t n,
+                        svdag_color_codec codec, svdag_color_metric metric, double max_error) {
+    uint8_t *all = malloc(3 * n + 3);
+    CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, all, 3 * n), SVDAG_OK);
+    double limit2 = max_error * 255.0 * max_error * 255.0 + 1e-6;
+    uint64_t over = 0;
+    double sum2 = 0;
+    for (uint64_t i = 0; i < n; i++) {
+        uint32_t e2 = test_error2(want + 3 * i, all + 3 * i);
+        sum2 += e2;
+        double bound = limit2;
+        /* fixed-ia cannot beat a lone colour's RGB565 round trip */
+        if (codec == SVDAG_COLOR_FIXED_IA && test_rgb565_error2(want + 3 * i) > bound)
+            bound = test_rgb565_error2(want + 3 * i);
+        if (metric == SVDAG_METRIC_MAX_RGB && e2 > bound) {
+            if (!over)
+                fprintf(stderr, "element %llu: error2 %u above %.1f\n", (unsigned long long)i,
+                        e2, bound);
+            over++;
+        }
+    }
+    CHECK_EQ_U64(over, 0);
+    if (metric == SVDAG_METRIC_RMS_RGB && n && codec != SVDAG_COLOR_FIXED_IA)
+        CHECK(sum2 / (double)n <= limit2);
+    /* single and batch decodes agree with the range decode */
+    uint64_t seed = n;
+    for (int k = 0; k < 200 && n; k++) {
+        uint64_t i = test_rand(&seed) % n;
+        uint8_t c[3];
+        CHECK_RESULT(svdag_reader_attribute(r, 0, i, c, 3), SVDAG_OK);
+        CHECK(memcmp(c, all + 3 * i, 3) == 0);
+    }
+    size_t q = n < 5000 ? (size_t)n : 5000;
+    uint64_t *idx = malloc(8 * (q + 1));
+    uint8_t *got = malloc(3 * (q + 1));
+    for (size_t k = 0; k < q; k++) idx[k] = (uint64_t)k * n / q + (test_rand(&seed) % 3 == 0);
+    for (size_t k = 0; k < q; k++)
+        if (idx[k] >= n) idx[k] = n - 1;
+    CHECK_RESULT(svdag_reader_attribute_batch(r, 0, idx, q, got, 3 * q), SVDAG_OK);
+    for (size_t k = 0; k < q; k++) CHECK(memcmp(got + 3 * k, all + 3 * idx[k], 3) == 0);
+    for (size_t k = 0; k < q; k++) idx[k] = test_rand(&seed) % n; /* unsorted */
+    CHECK_RESULT(svdag_reader_attribute_batch(r, 0, idx, q, got, 3 * q), SVDAG_OK);
+    for (size_t k = 0; k < q; k++) CHECK(memcmp(got + 3 * k, all + 3 * idx[k], 3) == 0);
+    idx[0] = n;
+    CHECK_RESULT(svdag_reader_attribute_batch(r, 0, idx, 1, got, 3), SVDAG_ERR_OUT_OF_BOUNDS);
+    free(idx);
+    free(got);
+    free(all);
+}
+
+static void round_trips_meet_the_bound_for_every_color(void) {
+    size_t n = 60000; /* 4 macro blocks, the last one partial */
+    uint8_t *rgb = malloc(3 * n);
+    test_colors(rgb, n, 7);
+    uint32_t *xyz = spread_voxels(n, 7);
+    static const double bounds[] = {0.0, 0.02, 0.05, 0.15};
+    for (size_t c = 0; c < CODEC_COUNT; c++) {
+        if (!codec_enabled(c)) continue;
+        for (size_t b = 0; b < sizeof bounds / sizeof *bounds; b++) {
+            for (int metric = 0; metric < 2; metric++) {
+                svdag_color_encode_options co;
+                memset(&co, 0, sizeof co);
+                co.codec = codecs[c].codec;
+                co.max_error = bounds[b];
+                co.metric = (svdag_color_metric)metric;
+                size_t size;
+                svdag_result res;
+                void *file = build(xyz, rgb, n, 7, SVDAG_ATTRIBUTES_LEAF, &co, 2, &size, &res);
+                if (!file && codecs[c].codec == SVDAG_COLOR_NATIVE &&
+                    res == SVDAG_ERR_UNSUPPORTED_CODEC)
+                    continue; /* not in this build yet */
+                CHECK(file != NULL);
+                if (!file) continue;
+                svdag_error e;
+                svdag_reader *r = test_open(file, size, &e);
+                CHECK(r != NULL);
+                if (!r) fprintf(stderr, "%s: %s [%s]\n", codecs[c].name, e.message, e.rule);
+                if (r) {
+                    svdag_attribute_stream_info si;
+                    CHECK_RESULT(svdag_reader_attribute_stream(r, 0, &si), SVDAG_OK);
+                    CHECK(si.color_codec == codecs[c].codec);
+                    check_bound(r, rgb, n, codecs[c].codec, co.metric, bounds[b]);
+                    if (bounds[b] == 0.05 && metric == 0)
+                        printf("  %s at 0.05: %.2f bits per colour\n", codecs[c].name,
+                               8.0 * (double)si.stored_bytes / (double)n);
+                }
+                svdag_reader_close(r);
+                free(file);
+            }
+        }
+    }
+    free(xyz);
+    free(rgb);
+}
+
+/* legacy-ib at bound 0 is lossless (bpw-0 blocks round-trip 8 bits). */
+static void legacy_ib_at_bound_zero_is_lossless(void) {
+    size_t n = 20000;
+    uint8_t *rgb = malloc(3 * n);
+    test_colors(rgb, n, 99);
+    uint32_t *xyz = spread_voxels(n, 7);
+    svdag_color_encode_options co = {0};
+    co.codec = SVDAG_COLOR_LEGACY_IB;
+    size_t size;
+    void *file = build(xyz, rgb, n, 7, SVDAG_ATTRIBUTES_LEAF, &co, 1, &size, NULL);
+    svdag_reader *r = file ? test_open(file, size, NULL) : NULL;
+    CHECK(r != NULL);
+    uint8_t *all = malloc(3 * n);
+    if (r) {
+        CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, all, 3 * n), SVDAG_OK);
+        CHECK(memcmp(all, rgb, 3 * n) == 0);
+    }
+    svdag_reader_close(r);
+    free(all);
+    free(file);
+    free(xyz);
+    free(rgb);
+}
+
+static void encoders_are_deterministic_across_thread_counts(void) {
+    size_t n = 70000;
+    uint8_t *rgb = malloc(3 * n);
+    test_colors(rgb, n, 3);
+    uint32_t *xyz = spread_voxels(n, 7);
+    static const uint32_t threads[] = {1, 2, 3, 7};
+    for (size_t c = 0; c < CODEC_COUNT; c++) {
+        if (!codec_enabled(c)) continue;
+        svdag_color_encode_options co = {0};
+        co.codec = codecs[c].codec;
+        co.max_error = 0.04;
+        void *first = NULL;
+        size_t first_size = 0;
+        for (size_t t = 0; t < 4; t++) {
+            size_t size;
+            svdag_result res;
+            void *file = build(xyz, rgb, n, 7, SVDAG_ATTRIBUTES_LEAF, &co, threads[t], &size, &res);
+            if (!file) {
+                CHECK(codecs[c].codec == SVDAG_COLOR_NATIVE && res == SVDAG_ERR_UNSUPPORTED_CODEC);
+                break;
+            }
+            if (!first) {
+                first = file;
+                first_size = size;
+                continue;
+            }
+            CHECK(size == first_size && memcmp(file, first, size) == 0);
+            free(file);
+        }
+        free(first);
+    }
+    free(xyz);
+    free(rgb);
+}
+
+/* Chunks of whole macro blocks, zstd per chunk: the same colours as one
+ * chunk, and a damaged chunk is caught by its checksum or rules. */
+static void chunked_streams_decode_like_unchunked_ones(void) {
+    size_t n = 50000;
+    uint8_t *rgb = malloc(3 * n);
+    test_colors(rgb, n, 11);
+    uint32_t *xyz = spread_voxels(n, 7);
+    for (size_t c = 0; c < CODEC_COUNT; c++) {
+        if (!codec_enabled(c)) continue;
+        svdag_color_encode_options co = {0};
+        co.codec = codecs[c].codec;
+        co.max_error = 0.05;
+        size_t s1, s2;
+        svdag_result res;
+        void *one = build(xyz, rgb, n, 7, SVDAG_ATTRIBUTES_LEAF, &co, 2, &s1, &res);
+        if (!one) continue;
+        co.chunk_elements = 20000; /* rounded up to 32768 */
+        co.chunk_zstd_level = 3;
+        void *chunked = build(xyz, rgb, n, 7, SVDAG_ATTRIBUTES_LEAF, &co, 2, &s2, &res);
+        CHECK(chunked != NULL);
+        svdag_error e;
+        svdag_reader *a = test_open(one, s1, &e), *b = chunked ? test_open(chunked, s2, &e) : NULL;
+        CHECK(a && b);
+        if (!b) fprintf(stderr, "%s chunked: %s [%s]\n", codecs[c].name, e.message, e.rule);
+        if (a && b) {
+            svdag_attribute_stream_info si;
+            CHECK_RESULT(svdag_reader_attribute_stream(b, 0, &si), SVDAG_OK);
+            CHECK_EQ_U64(si.chunk_count, 2);
+            uint8_t *x = malloc(3 * n), *y = malloc(3 * n);
+            CHECK_RESULT(svdag_reader_decode_attributes(a, 0, 0, n, x, 3 * n), SVDAG_OK);
+            CHECK_RESULT(svdag_reader_decode_attributes(b, 0, 0, n, y, 3 * n), SVDAG_OK);
+            CHECK(memcmp(x, y, 3 * n) == 0);
+            check_bound(b, rgb, n, codecs[c].codec, SVDAG_METRIC_MAX_RGB, 0.05);
+            free(x);
+            free(y);
+        }
+        svdag_reader_close(a);
+        svdag_reader_close(b);
+        /* Corrupt the chunk index and the stream (checksums recomputed by
+         * the test's own assembler, so the chunk rules must catch it). */
+        test_file f;
+        if (chunked && test_file_parse(chunked, s2, &f)) {
+            size_t ci = 0;
+            for (size_t i = 0; i < f.n; i++)
+                if (f.s[i].type == 0x38) ci = i;
+            CHECK(ci > 0 && ci + 1 < f.n);
+            struct {
+                size_t at;
+                uint8_t value;
+                const char *rule;
+                int in_stream;
+            } patches[] = {
+                {16 + 16, 40, "CHK-003", 0},        /* chunk 0 offset 40, not 32 */
+                {16 + 56 + 0, 1, "CHK-003", 0},     /* chunk 1 first element off by one */
+                {16 + 40, 7, "CHK-004", 0},         /* chunk 0 codec 7 */
+                {16 + 48, 0x5A, "CHK-006", 0},      /* chunk 0 checksum */
+                {0, 3, "CHK-002", 0},               /* chunk_count 3 */
+                {40, 0x77, "", 1},                  /* a payload byte: checksum or codec rule */
+            };
+            for (size_t k = 0; k < sizeof patches / sizeof *patches; k++) {
+                test_section *sec = &f.s[patches[k].in_stream ? ci + 1 : ci];
+                uint8_t old = sec->data.data[patches[k].at];
+                sec->data.data[patches[k].at] ^= patches[k].value;
+                size_t size;
+                uint8_t *bad = test_file_assemble(&f, &size);
+                svdag_error be;
+                memset(&be, 0, sizeof be);
+                svdag_reader *br = test_open(bad, size, &be);
+                CHECK(br == NULL);
+                if (br == NULL && patches[k].rule[0] && strcmp(be.rule, patches[k].rule) != 0) {
+                    fprintf(stderr, "patch %zu: expected [%s], got [%s] %s\n", k, patches[k].rule,
+                            be.rule, be.message);
+                    CHECK(0);
+                }
+                svdag_reader_close(br);
+                free(bad);
+                sec->data.data[patches[k].at] = old;
+            }
+            test_file_free(&f);
+        }
+        free(one);
+        free(chunked);
+    }
+    free(xyz);
+    free(rgb);
+}
+
+/* LOD: every node's colour at every level through a coded stream, within
+ * the bound of the raw LOD file's colour. */
+static void lod_node_colors_decode_at_every_level(void) {
+    size_t n = 6000;
+    uint32_t depth = 6;
+    uint32_t *xyz = malloc(n * 12);
+    uint8_t *rgb = malloc(3 * n);
+    uint64_t seed = 5;
+    for (size_t i = 0; i < n; i++) {
+        /* a noisy surface so internal nodes have children of many colours */
+        uint32_t x = (uint32_t)(test_rand(&seed) % 64), y = (uint32_t)(test_rand(&seed) % 64);
+        xyz[3 * i] = x;
+        xyz[3 * i + 1] = y;
+        xyz[3 * i + 2] = (x * 3 + y * 5) % 64 / 4;
+        rgb[3 * i] = (uint8_t)(x * 4);
+        rgb[3 * i + 1] = (uint8_t)(y * 4);
+        rgb[3 * i + 2] = (uint8_t)(test_rand(&seed) % 64 + 100);
+    }
+    size_t rs;
+    void *raw = build(xyz, rgb, n, depth, SVDAG_ATTRIBUTES_LOD, NULL, 1, &rs, NULL);
+    svdag_reader *rr = raw ? test_open(raw, rs, NULL) : NULL;
+    CHECK(rr != NULL);
+    for (size_t c = 0; c < CODEC_COUNT && rr; c++) {
+        if (!codec_enabled(c)) continue;
+        svdag_color_encode_options co = {0};
+        co.codec = codecs[c].codec;
+        co.max_error = 0.05;
+        size_t size;
+        void *file = build(xyz, rgb, n, depth, SVDAG_ATTRIBUTES_LOD, &co, 2, &size, NULL);
+        if (!file) continue;
+        svdag_reader *r = test_open(file, size, NULL);
+        CHECK(r != NULL);
+        uint64_t checked = 0, over = 0;
+        for (size_t i = 0; r && i < n; i += 7) {
+            for (uint32_t level = 0; level <= depth; level++) {
+                svdag_node_ref node;
+                CHECK_RESULT(svdag_reader_node_at(r, 0, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2],
+                                                  level, &node),
+                             SVDAG_OK);
+                uint8_t want[3], got[3];
+                CHECK_RESULT(svdag_reader_attribute(rr, 0, node.attribute_index, want, 3), SVDAG_OK);
+                CHECK_RESULT(svdag_reader_attribute(r, 0, node.attribute_index, got, 3), SVDAG_OK);
+                uint32_t e2 = test_error2(want, got);
+                double bound = 0.05 * 255 * 0.05 * 255 + 1e-6;
+                if (codecs[c].codec == SVDAG_COLOR_FIXED_IA && test_rgb565_error2(want) > bound)
+                    bound = test_rgb565_error2(want);
+                over += e2 > bound;
+                checked++;
+            }
+        }
+        CHECK(checked > 0);
+        CHECK_EQ_U64(over, 0);
+        svdag_reader_close(r);
+        free(file);
+    }
+    svdag_reader_close(rr);
+    free(raw);
+    free(xyz);
+    free(rgb);
+}
+
+/* Re-encoding keeps every other section byte for byte, goes back to raw,
+ * and takes a target rate. */
+static void reencode_round_trips_and_keeps_other_sections(void) {
+    size_t n = 30000;
+    uint8_t *rgb = malloc(3 * n);
+    test_colors(rgb, n, 21);
+    uint32_t *xyz = spread_voxels(n, 7);
+    size_t rs;
+    void *raw = build(xyz, rgb, n, 7, SVDAG_ATTRIBUTES_LEAF, NULL, 1, &rs, NULL);
+    svdag_reader *r = raw ? test_open(raw, rs, NULL) : NULL;
+    CHECK(r != NULL);
+    svdag_reencode_options o;
+    memset(&o, 0, sizeof o);
+    o.color.codec = SVDAG_COLOR_LEGACY_IB;
+    o.color.max_error = 0.05;
+    void *coded = NULL;
+    size_t cs = 0;
+    svdag_error e;
+    CHECK_RESULT(svdag_reencode_memory(r, &o, &coded, &cs, &e), SVDAG_OK);
+    svdag_reader *cr = coded ? test_open(coded, cs, &e) : NULL;
+    CHECK(cr != NULL);
+    if (cr) check_bound(cr, rgb, n, SVDAG_COLOR_LEGACY_IB, SVDAG_METRIC_MAX_RGB, 0.05);
+    test_file a, b;
+    CHECK(test_file_parse(raw, rs, &a) && coded && test_file_parse(coded, cs, &b));
+    CHECK_EQ_U64(a.n, b.n);
+    for (size_t i = 0; i < a.n && i < b.n; i++) {
+        if (a.s[i].type == 0x20) {
+            CHECK(b.s[i].type == 0x30);
+            continue;
+        }
+        CHECK(a.s[i].type == b.s[i].type && a.s[i].data.size == b.s[i].data.size &&
+              memcmp(a.s[i].data.data, b.s[i].data.data, a.s[i].data.size) == 0);
+    }
+    test_file_free(&a);
+    test_file_free(&b);
+    /* back to raw: exactly the decoded colours */
+    svdag_reencode_options back;
+    memset(&back, 0, sizeof back);
+    void *raw2 = NULL;
+    size_t rs2 = 0;
+    if (cr) CHECK_RESULT(svdag_reencode_memory(cr, &back, &raw2, &rs2, &e), SVDAG_OK);
+    svdag_reader *r2 = raw2 ? test_open(raw2, rs2, NULL) : NULL;
+    CHECK(r2 != NULL);
+    if (r2 && cr) {
+        uint8_t *x = malloc(3 * n), *y = malloc(3 * n);
+        svdag_attribute_stream_info si;
+        CHECK_RESULT(svdag_reader_attribute_stream(r2, 0, &si), SVDAG_OK);
+        CHECK(si.color_codec == SVDAG_COLOR_RAW && si.data != NULL);
+        CHECK_RESULT(svdag_reader_decode_attributes(cr, 0, 0, n, x, 3 * n), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_decode_attributes(r2, 0, 0, n, y, 3 * n), SVDAG_OK);
+        CHECK(memcmp(x, y, 3 * n) == 0);
+        free(x);
+        free(y);
+    }
+    /* a target rate: at or below it */
+    o.color.target_bits_per_element = 6.0;
+    void *rated = NULL;
+    size_t rts = 0;
+    CHECK_RESULT(svdag_reencode_memory(r, &o, &rated, &rts, &e), SVDAG_OK);
+    svdag_reader *rr = rated ? test_open(rated, rts, NULL) : NULL;
+    CHECK(rr != NULL);
+    if (rr) {
+        svdag_attribute_stream_info si;
+        CHECK_RESULT(svdag_reader_attribute_stream(rr, 0, &si), SVDAG_OK);
+        CHECK(8.0 * (double)si.stored_bytes / (double)n <= 6.0);
+        printf("  target 6 bits: %.2f bits per colour\n", 8.0 * (double)si.stored_bytes / (double)n);
+    }
+    /* native: unsupported until the codec exists, otherwise fine */
+    o.color.codec = SVDAG_COLOR_NATIVE;
+    o.color.target_bits_per_element = 0;
+    void *nat = NULL;
+    size_t ns = 0;
+    svdag_result nr = codec_enabled(2) ? svdag_reencode_memory(r, &o, &nat, &ns, &e) : SVDAG_OK;
+    CHECK(nr == SVDAG_OK || nr == SVDAG_ERR_UNSUPPORTED_CODEC);
+    svdag_buffer_free(NULL, nat, ns);
+    svdag_reader_close(rr);
+    svdag_reader_close(r2);
+    svdag_reader_close(cr);
+    svdag_reader_close(r);
+    svdag_buffer_free(NULL, rated, rts);
+    svdag_buffer_free(NULL, raw2, rs2);
+    svdag_buffer_free(NULL, coded, cs);
+    free(raw);
+    free(xyz);
+    free(rgb);
+}
+
+/* Every allocation of encoding and of opening a chunked, zstd coded file
+ * may fail: the call reports it cleanly and frees everything. */
+static void every_allocation_failure_is_reported_cleanly(void) {
+    size_t n = 20000;
+    uint8_t *rgb = malloc(3 * n);
+    test_colors(rgb, n, 13);
+    uint32_t *xyz = spread_voxels(n, 6);
+    for (size_t c = 0; c < 2; c++) {
+        svdag_color_encode_options co = {0};
+        co.codec = codecs[c].codec;
+        co.max_error = 0.05;
+        co.chunk_elements = 16384;
+        co.chunk_zstd_level = 1;
+        size_t good_size = 0;
+        void *good = build(xyz, rgb, n, 6, SVDAG_ATTRIBUTES_LEAF, &co, 2, &good_size, NULL);
+        CHECK(good != NULL);
+        for (size_t k = 0;; k++) {
+            failing_allocator fa = {0, k, 0};
+            svdag_builder_options o;
+            memset(&o, 0, sizeof o);
+            o.allocator = failing_allocator_make(&fa);
+            o.depth = 6;
+            o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
+            o.thread_count = 2;
+            o.color = co;
+            svdag_builder *b = NULL;
+            svdag_result r = svdag_builder_create(&o, &b);
+            void *data = NULL;
+            size_t size = 0;
+            if (!r) r = svdag_builder_add_voxels(b, 0, xyz, rgb, n);
+            if (!r) r = svdag_builder_write_memory(b, NULL, &data, &size);
+            CHECK(r == SVDAG_OK || r == SVDAG_ERR_OUT_OF_MEMORY);
+            if (!r) {
+                CHECK(size == good_size && memcmp(data, good, size) == 0);
+                svdag_buffer_free(&o.allocator, data, size);
+            }
+            svdag_builder_destroy(b);
+            CHECK_EQ_U64(fa.live, 0);
+            if (!r) break;
+        }
+        for (size_t k = 0;; k++) {
+            failing_allocator fa = {0, k, 0};
+            svdag_read_options ro;
+            memset(&ro, 0, sizeof ro);
+            ro.allocator = failing_allocator_make(&fa);
+            svdag_reader *r = NULL;
+            svdag_result res = svdag_reader_open_memory(good, good_size, &ro, &r, NULL);
+            CHECK(res == SVDAG_OK || res == SVDAG_ERR_OUT_OF_MEMORY);
+            if (!res) {
+                uint8_t cbuf[3];
+                CHECK_RESULT(svdag_reader_attribute(r, 0, n - 1, cbuf, 3), SVDAG_OK);
+                /* re-encoding through the same failing allocator */
+                for (size_t j = 0;; j++) {
+                    failing_allocator fb = {0, j, 0};
+                    svdag_reencode_options eo;
+                    memset(&eo, 0, sizeof eo);
+                    eo.allocator = failing_allocator_make(&fb);
+                    eo.color.codec = codecs[1 - c].codec;
+                    eo.color.max_error = 0.05;
+                    void *out = NULL;
+                    size_t os = 0;
+                    svdag_result er = svdag_reencode_memory(r, &eo, &out, &os, NULL);
+                    CHECK(er == SVDAG_OK || er == SVDAG_ERR_OUT_OF_MEMORY);
+                    if (!er) svdag_buffer_free(&eo.allocator, out, os);
+                    CHECK_EQ_U64(fb.live, 0);
+                    if (!er) break;
+                }
+            }
+            svdag_reader_close(r);
+            CHECK_EQ_U64(fa.live, 0);
+            if (!res) break;
+        }
+        free(good);
+    }
+    free(xyz);
+    free(rgb);
+}
+
+#ifdef CODEC_TEST_HAVE_VOX
+/* Every shared .vox model through every codec, the bound checked for
+ * every colour (skipped when the data is absent). */
+static int vox_files_status = 0;
+static void every_shared_vox_file_round_trips_within_the_bound(void) {
+    const char *dir = SVDAG_SHARED_DATA "/vox";
+    DIR *d = opendir(dir);
+    if (!d) {
+        vox_files_status = 77;
+        return;
+    }
+    struct dirent *ent;
+    int files = 0;
+    while ((ent = readdir(d))) {
+        size_t len = strlen(ent->d_name);
+        if (len < 5 || strcmp(ent->d_name + len - 4, ".vox")) continue;
+        char path[4096];
+        snprintf(path, sizeof path, "%s/%s", dir, ent->d_name);
+        svdag_vox_scene *scene = NULL;
+        char err[256];
+        if (svdag_vox_load_file(path, NULL, &scene, err, sizeof err) != 0 || !scene->voxel_count) {
+            svdag_vox_scene_free(scene);
+            continue;
+        }
+        size_t n = scene->voxel_count;
+        uint32_t *xyz = malloc(12 * n);
+        uint8_t *rgba = malloc(4 * n), *rgb = malloc(3 * n);
+        svdag_vox_scene_pack(scene, xyz, rgba);
+        for (size_t i = 0; i < n; i++) memcpy(rgb + 3 * i, rgba + 4 * i, 3);
+        uint32_t extent = 0;
+        for (int a = 0; a < 3; a++) {
+            uint32_t e = (uint32_t)(scene->bbox_max[a] - scene->bbox_min[a] + 1);
+            if (e > extent) extent = e;
+        }
+        uint32_t depth = 2;
+        while ((1u << depth) < extent) depth++;
+        size_t rs;
+        void *raw = build(xyz, rgb, n, depth, SVDAG_ATTRIBUTES_LEAF, NULL, 2, &rs, NULL);
+        svdag_reader *rr = raw ? test_open(raw, rs, NULL) : NULL;
+        CHECK(rr != NULL);
+        uint64_t count = 0;
+        uint8_t *want = NULL;
+        if (rr) {
+            svdag_info info;
+            svdag_reader_info(rr, &info);
+            count = info.attribute_count;
+            want = malloc(3 * count + 3);
+            CHECK_RESULT(svdag_reader_decode_attributes(rr, 0, 0, count, want, 3 * count), SVDAG_OK);
+        }
+        for (size_t c = 0; c < CODEC_COUNT && rr; c++) {
+            if (!codec_enabled(c)) continue;
+            svdag_reencode_options o;
+            memset(&o, 0, sizeof o);
+            o.color.codec = codecs[c].codec;
+            o.color.max_error = 0.05;
+            o.color.thread_count = 2;
+            void *coded = NULL;
+            size_t cs = 0;
+            svdag_result res = svdag_reencode_memory(rr, &o, &coded, &cs, NULL);
+            if (res == SVDAG_ERR_UNSUPPORTED_CODEC && codecs[c].codec == SVDAG_COLOR_NATIVE) continue;
+            CHECK_RESULT(res, SVDAG_OK);
+            svdag_reader *cr = coded ? test_open(coded, cs, NULL) : NULL;
+            CHECK(cr != NULL);
+            if (cr) {
+                svdag_attribute_stream_info si;
+                svdag_reader_attribute_stream(cr, 0, &si);
+                printf("  %-28s %-9s %8llu colours %6.2f bits/colour\n", ent->d_name,
+                       codecs[c].name, (unsigned long long)count,
+                       8.0 * (double)si.stored_bytes / (double)count);
+                check_bound(cr, want, count, codecs[c].codec, SVDAG_METRIC_MAX_RGB, 0.05);
+            }
+            svdag_reader_close(cr);
+            svdag_buffer_free(NULL, coded, cs);
+        }
+        files++;
+        free(want);
+        svdag_reader_close(rr);
+        free(raw);
+        free(xyz);
+        free(rgba);
+        free(rgb);
+        svdag_vox_scene_free(scene);
+    }
+    closedir(d);
+    if (!files) vox_files_status = 77;
+}
+#endif
+
+/* A coded, chunked file fed to a streaming reader in pieces decodes like
+ * the whole file, and not before its stream has arrived. */
+static void streamed_coded_files_decode_once_complete(void) {
+    size_t n = 40000;
+    uint8_t *rgb = malloc(3 * n);
+    test_colors(rgb, n, 17);
+    uint32_t *xyz = spread_voxels(n, 7);
+    svdag_color_encode_options co = {0};
+    co.codec = SVDAG_COLOR_LEGACY_IB;
+    co.max_error = 0.05;
+    co.chunk_elements = 16384;
+    co.chunk_zstd_level = 1;
+    size_t size;
+    uint8_t *file = build(xyz, rgb, n, 7, SVDAG_ATTRIBUTES_LEAF, &co, 2, &size, NULL);
+    CHECK(file != NULL);
+    svdag_reader *whole = file ? test_open(file, size, NULL) : NULL, *r = NULL;
+    CHECK_RESULT(svdag_reader_open_prefix(NULL, &r), SVDAG_OK);
+    uint8_t c[3];
+    for (size_t at = 0; file && at < size; at += 777) {
+        size_t piece = size - at < 777 ? size - at : 777;
+        CHECK_RESULT(svdag_reader_append(r, file + at, piece, NULL), SVDAG_OK);
+        if (at + piece < size)
+            CHECK(svdag_reader_attribute(r, 0, 0, c, 3) == SVDAG_ERR_NOT_AVAILABLE ||
+                  svdag_reader_attribute(r, 0, 0, c, 3) == SVDAG_ERR_NOT_FOUND);
+    }
+    CHECK(svdag_reader_is_complete(r));
+    uint8_t *x = malloc(3 * n), *y = malloc(3 * n);
+    CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, x, 3 * n), SVDAG_OK);
+    if (whole) CHECK_RESULT(svdag_reader_decode_attributes(whole, 0, 0, n, y, 3 * n), SVDAG_OK);
+    CHECK(memcmp(x, y, 3 * n) == 0);
+    /* a streaming reader's file re-encodes too (from decoded sections) */
+    svdag_reencode_options o;
+    memset(&o, 0, sizeof o);
+    o.color.codec = SVDAG_COLOR_FIXED_IA;
+    o.color.max_error = 0.05;
+    void *out = NULL;
+    size_t os = 0;
+    CHECK_RESULT(svdag_reencode_memory(r, &o, &out, &os, NULL), SVDAG_OK);
+    svdag_reader *rr = out ? test_open(out, os, NULL) : NULL;
+    CHECK(rr != NULL);
+    svdag_reader_close(rr);
+    svdag_buffer_free(NULL, out, os);
+    free(x);
+    free(y);
+    svdag_reader_close(r);
+    svdag_reader_close(whole);
+    free(file);
+    free(xyz);
+    free(rgb);
+}
+
+/* A file with no voxels still gets a valid (empty) coded stream, chunked
+ * or not. */
+static void empty_streams_encode_and_open(void) {
+    for (size_t c = 0; c < CODEC_COUNT; c++) {
+        if (!codec_enabled(c)) continue;
+        for (int chunked = 0; chunked < 2; chunked++) {
+            svdag_color_encode_options co = {0};
+            co.codec = codecs[c].codec;
+            co.max_error = 0.05;
+            co.chunk_elements = chunked ? 100 : 0;
+            size_t size;
+            svdag_result res;
+            uint32_t xyz[3] = {0, 0, 0};
+            void *file = build(xyz, NULL, 0, 4, SVDAG_ATTRIBUTES_LEAF, &co, 1, &size, &res);
+            CHECK(file != NULL);
+            svdag_error e;
+            svdag_reader *r = file ? test_open(file, size, &e) : NULL;
+            CHECK(r != NULL);
+            if (file && !r) fprintf(stderr, "%s: %s [%s]\n", codecs[c].name, e.message, e.rule);
+            svdag_attribute_stream_info si;
+            if (r) {
+                CHECK_RESULT(svdag_reader_attribute_stream(r, 0, &si), SVDAG_OK);
+                CHECK(si.element_count == 0 && si.color_codec == codecs[c].codec);
+                uint8_t out[3];
+                CHECK_RESULT(svdag_reader_attribute(r, 0, 0, out, 3), SVDAG_ERR_OUT_OF_BOUNDS);
+                CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, 0, out, 3), SVDAG_OK);
+            }
+            svdag_reader_close(r);
+            free(file);
+        }
+    }
+}
+
+static const test_case tests[] = {
+    {"empty_streams_encode_and_open", empty_streams_encode_and_open},
+    {"streamed_coded_files_decode_once_complete", streamed_coded_files_decode_once_complete},
+    {"round_trips_meet_the_bound_for_every_color", round_trips_meet_the_bound_for_every_color},
+    {"legacy_ib_at_bound_zero_is_lossless", legacy_ib_at_bound_zero_is_lossless},
+    {"encoders_are_deterministic_across_thread_counts",
+     encoders_are_deterministic_across_thread_counts},
+    {"chunked_streams_decode_like_unchunked_ones", chunked_streams_decode_like_unchunked_ones},
+    {"lod_node_colors_decode_at_every_level", lod_node_colors_decode_at_every_level},
+    {"reencode_round_trips_and_keeps_other_sections",
+     reencode_round_trips_and_keeps_other_sections},
+    {"every_allocation_failure_is_reported_cleanly", every_allocation_failure_is_reported_cleanly},
+#ifdef CODEC_TEST_HAVE_VOX
+    {"every_shared_vox_file_round_trips_within_the_bound",
+     every_shared_vox_file_round_trips_within_the_bound},
+#endif
+};
+
+int main(int argc, char **argv) {
+    int r = test_main(argc, argv, tests, sizeof tests / sizeof *tests);
+#ifdef CODEC_TEST_HAVE_VOX
+    if (r == 0 && vox_files_status == 77) return 77;
+#endif
+    return r;
+}

@@ -1,0 +1,283 @@
+/*
+ * svdag compare - PSNR and maximum error between the colours of two files
+ *
+ * SYNOPSIS
+ *   svdag compare A B [--stream S] [--tolerance E] [--min-psnr DB]
+ *                 [--format text|json]
+ *
+ * DESCRIPTION
+ *   Opens A and B with full validation, checks that they have the same
+ *   geometry (depth, counter and attribute modes, parts, and the geometry
+ *   level sections decoded byte for byte), decodes stream S of both
+ *   (whatever their codecs) and prints, over all elements:
+ *     elements   the number compared
+ *     psnr       10 log10(255^2 / MSE), MSE over every channel (dB;
+ *                "inf" when equal)
+ *     max_error  the largest per-element distance, channels normalized to
+ *                [0, 1] (the metric of `svdag encode --error`), and the
+ *                first element that has it
+ *     rms_error  root mean square of that distance
+ *     differing  elements that differ at all
+ *
+ * OPTIONS
+ *   --stream S       the stream to compare (default 0)
+ *   --tolerance E    the largest max_error accepted (default 0: identical)
+ *   --min-psnr DB    also require psnr >= DB
+ *   --format F       text (default) or json (one object)
+ *
+ * EXIT STATUS
+ *   0 within the tolerance; 7 the colours differ beyond it, or the
+ *   geometry or the stream layouts (element count, channels) differ;
+ *   1 usage; 2 I/O error; 3 a file is invalid; 5 a codec this build lacks.
+ */
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli_commands.h"
+#include "cli_common.h"
+#include "svdag.h"
+
+static void print_usage(FILE *out)
+{
+    fputs("usage: svdag compare A B [--stream S] [--tolerance E] [--min-psnr DB]\n"
+          "                     [--format text|json]\n"
+          "PSNR and maximum error between the colours of two files with the same geometry.\n",
+          out);
+}
+
+static svdag_reader *open_or_report(const char *path, int *exit_code)
+{
+    svdag_reader *reader = NULL;
+    svdag_error error;
+    svdag_result r = svdag_reader_open_file(path, NULL, &reader, &error);
+    if (r != SVDAG_OK) {
+        cli_error_result("compare", path, r, &error);
+        *exit_code = cli_exit_code_for_result(r);
+        return NULL;
+    }
+    return reader;
+}
+
+/* Same geometry, first by the cheap summaries: info fields, level sizes
+ * and parts; then (in cmd_compare) every voxel of A must be in B with the
+ * same attribute index. */
+static const char *geometry_difference(const svdag_reader *a, const svdag_reader *b)
+{
+    svdag_info ia, ib;
+    svdag_reader_info(a, &ia);
+    svdag_reader_info(b, &ib);
+    if (ia.depth != ib.depth || ia.counters != ib.counters ||
+        ia.attribute_mode != ib.attribute_mode || ia.voxel_count != ib.voxel_count ||
+        ia.attribute_count != ib.attribute_count || ia.part_count != ib.part_count ||
+        memcmp(ia.origin, ib.origin, sizeof ia.origin) != 0)
+        return "the geometry differs (depth, modes, counts, parts or origin)";
+    for (uint32_t l = 0; l < ia.level_count; ++l) {
+        svdag_level_info la, lb;
+        svdag_reader_level(a, l, &la);
+        svdag_reader_level(b, l, &lb);
+        if (la.node_count != lb.node_count || la.word_count != lb.word_count ||
+            la.bytes != lb.bytes)
+            return "the geometry levels differ";
+    }
+    for (uint32_t p = 0; p < ia.part_count; ++p) {
+        svdag_part_info pa, pb;
+        svdag_reader_part(a, p, &pa);
+        svdag_reader_part(b, p, &pb);
+        if (memcmp(&pa, &pb, sizeof pa) != 0)
+            return "the parts differ";
+    }
+    return NULL;
+}
+
+typedef struct walk {
+    const svdag_reader *other;
+    uint32_t part;
+    int differs;
+} walk;
+
+static int check_voxels(void *user, const uint32_t *xyz, const uint64_t *index, size_t count)
+{
+    walk *w = user;
+    uint64_t *other = malloc(count * sizeof *other);
+    if (!other) {
+        w->differs = 1;
+        return 1;
+    }
+    if (svdag_reader_attribute_index_batch(w->other, w->part, xyz, count, other) != SVDAG_OK)
+        w->differs = 1;
+    for (size_t i = 0; i < count && !w->differs; ++i)
+        if (index ? other[i] != index[i] : other[i] == UINT64_MAX)
+            w->differs = 1;
+    free(other);
+    return w->differs;
+}
+
+static int parse_number(const char *text, double *out)
+{
+    char *end;
+    double v = strtod(text, &end);
+    if (end == text || *end || !(v >= 0 && v < 1000)) {
+        cli_usage_error("compare", "'%s' is not a non-negative number", text);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+int cmd_compare(int argc, char **argv)
+{
+    const char *paths[2] = {NULL, NULL};
+    int count = 0, json = 0;
+    uint32_t stream = 0;
+    double tolerance = 0, min_psnr = -1;
+    for (int i = 1; i < argc; ++i) {
+        const char *arg = argv[i], *value = NULL;
+        int got;
+        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
+            print_usage(stdout);
+            return CLI_EXIT_OK;
+        }
+        if ((got = cli_option_value("compare", argc, argv, &i, "--stream", &value)) != 0) {
+            if (got < 0 || cli_parse_u32("compare", "--stream", value, 0, UINT32_MAX, &stream))
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((got = cli_option_value("compare", argc, argv, &i, "--tolerance", &value)) != 0) {
+            if (got < 0 || parse_number(value, &tolerance))
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((got = cli_option_value("compare", argc, argv, &i, "--min-psnr", &value)) != 0) {
+            if (got < 0 || parse_number(value, &min_psnr))
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((got = cli_option_value("compare", argc, argv, &i, "--format", &value)) != 0) {
+            if (got < 0)
+                return CLI_EXIT_USAGE;
+            if (strcmp(value, "json") == 0)
+                json = 1;
+            else if (strcmp(value, "text") != 0)
+                return cli_usage_error("compare", "unknown format '%s'", value);
+            continue;
+        }
+        if (cli_is_option(arg))
+            return cli_usage_error("compare", "unknown option '%s'", arg);
+        if (count == 2)
+            return cli_usage_error("compare", "unexpected argument '%s'", arg);
+        paths[count++] = arg;
+    }
+    if (count != 2)
+        return cli_usage_error("compare", "expected two files");
+
+    int exit_code = CLI_EXIT_OK;
+    svdag_reader *a = open_or_report(paths[0], &exit_code);
+    svdag_reader *b = a ? open_or_report(paths[1], &exit_code) : NULL;
+    if (!a || !b) {
+        svdag_reader_close(a);
+        return exit_code;
+    }
+    const char *difference = geometry_difference(a, b);
+    svdag_info info;
+    svdag_reader_info(a, &info);
+    if (!difference && info.counters != SVDAG_COUNTERS_NONE) {
+        for (uint32_t p = 0; p < info.part_count && !difference; ++p) {
+            walk w = {b, p, 0};
+            svdag_reader_foreach_voxel(a, p, check_voxels, &w);
+            if (w.differs)
+                difference = "the voxels differ";
+        }
+    }
+    svdag_attribute_stream_info sa, sb;
+    svdag_result ra = svdag_reader_attribute_stream(a, stream, &sa);
+    svdag_result rb = svdag_reader_attribute_stream(b, stream, &sb);
+    if (!difference && (ra != SVDAG_OK || rb != SVDAG_OK)) {
+        cli_error("compare", ra != SVDAG_OK ? paths[0] : paths[1], "has no stream %u",
+                  (unsigned)stream);
+        svdag_reader_close(a);
+        svdag_reader_close(b);
+        return CLI_EXIT_DIFFERENCE;
+    }
+    if (!difference && (sa.element_count != sb.element_count ||
+                        sa.channel_count != sb.channel_count ||
+                        sa.channel_type != SVDAG_CHANNEL_U8 ||
+                        sb.channel_type != SVDAG_CHANNEL_U8))
+        difference = "the streams differ in element count or channels (or are not u8)";
+    if (difference) {
+        cli_error("compare", NULL, "%s and %s: %s", paths[0], paths[1], difference);
+        svdag_reader_close(a);
+        svdag_reader_close(b);
+        return CLI_EXIT_DIFFERENCE;
+    }
+    uint64_t n = sa.element_count;
+    uint32_t channels = sa.channel_count;
+    enum { BATCH = 1 << 16 };
+    uint8_t *xa = malloc((size_t)BATCH * channels), *xb = malloc((size_t)BATCH * channels);
+    if (!xa || !xb) {
+        free(xa);
+        free(xb);
+        svdag_reader_close(a);
+        svdag_reader_close(b);
+        cli_error("compare", NULL, "out of memory");
+        return CLI_EXIT_RUNTIME;
+    }
+    double sum2 = 0, sum_dist2 = 0;
+    uint64_t max2 = 0, max_at = 0, differing = 0;
+    svdag_result r = SVDAG_OK;
+    for (uint64_t at = 0; at < n && r == SVDAG_OK; at += BATCH) {
+        uint64_t m = n - at < BATCH ? n - at : BATCH;
+        r = svdag_reader_decode_attributes(a, stream, at, m, xa, (size_t)BATCH * channels);
+        if (r == SVDAG_OK)
+            r = svdag_reader_decode_attributes(b, stream, at, m, xb, (size_t)BATCH * channels);
+        for (uint64_t i = 0; i < m && r == SVDAG_OK; ++i) {
+            uint64_t d2 = 0;
+            for (uint32_t c = 0; c < channels; ++c) {
+                int d = (int)xa[i * channels + c] - (int)xb[i * channels + c];
+                d2 += (uint64_t)(d * d);
+            }
+            sum2 += (double)d2;
+            sum_dist2 += (double)d2;
+            differing += d2 != 0;
+            if (d2 > max2) {
+                max2 = d2;
+                max_at = at + i;
+            }
+        }
+    }
+    free(xa);
+    free(xb);
+    svdag_reader_close(a);
+    svdag_reader_close(b);
+    if (r != SVDAG_OK) {
+        cli_error_result("compare", NULL, r, NULL);
+        return cli_exit_code_for_result(r);
+    }
+    double mse = n ? sum2 / ((double)n * channels) : 0;
+    double psnr = mse > 0 ? 10.0 * log10(255.0 * 255.0 / mse) : INFINITY;
+    double max_error = sqrt((double)max2) / 255.0;
+    double rms_error = n ? sqrt(sum_dist2 / (double)n) / 255.0 : 0;
+    int fails = max_error > tolerance + 1e-12 || (min_psnr >= 0 && psnr < min_psnr);
+    if (json) {
+        printf("{\"elements\": %" PRIu64 ", \"psnr\": ", n);
+        if (isinf(psnr))
+            fputs("null", stdout);
+        else
+            printf("%.4f", psnr);
+        printf(", \"max_error\": %.6f, \"max_error_element\": %" PRIu64
+               ", \"rms_error\": %.6f, \"differing\": %" PRIu64 ", \"within_tolerance\": %s}\n",
+               max_error, max_at, rms_error, differing, fails ? "false" : "true");
+    } else {
+        printf("elements: %" PRIu64 "\n", n);
+        if (isinf(psnr))
+            printf("psnr: inf\n");
+        else
+            printf("psnr: %.2f dB\n", psnr);
+        printf("max_error: %.6f (element %" PRIu64 ")\n", max_error, max_at);
+        printf("rms_error: %.6f\n", rms_error);
+        printf("differing: %" PRIu64 "\n", differing);
+    }
+    return fails ? CLI_EXIT_DIFFERENCE : CLI_EXIT_OK;
+}

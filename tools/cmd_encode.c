@@ -1,0 +1,253 @@
+/*
+ * svdag encode - re-encode the colour streams of a file with another codec
+ *
+ * SYNOPSIS
+ *   svdag encode IN OUT --codec native|legacy-ib|fixed-ia|raw
+ *                [--error E | --rate BITS] [--metric max|rms]
+ *                [--bpw N] [--chunk N [--chunk-zstd LEVEL]]
+ *                [--stream S] [--zstd [LEVEL]] [--threads N] [--quiet]
+ *
+ * DESCRIPTION
+ *   Reads IN with full validation, decodes each colour stream the codec
+ *   accepts (legacy-ib and fixed-ia: 3 x u8 streams) and writes OUT
+ *   atomically with those streams encoded by --codec (spec section 9); the
+ *   geometry, the metadata, the other streams and unknown optional sections
+ *   are copied byte for byte. Re-encoding a lossy stream starts from its
+ *   decoded colours, so the errors add up. `--codec raw` decodes coded
+ *   streams back to plain attribute-raw sections.
+ *
+ *   A summary goes to stderr unless --quiet: per stream the codec, bits
+ *   per colour before and after, and the time.
+ *
+ * OPTIONS
+ *   --codec C        legacy-ib (paper IB, bit-exact published layout),
+ *                    fixed-ia (paper IA), native (this project's profile),
+ *                    or raw
+ *   --error E        the bound, in the metric's unit (default 0.05): colours
+ *                    normalized to [0, 1], Euclidean distance over R, G, B
+ *   --metric M       max: every colour within E (default; the published
+ *                    encoders' metric); rms: each block's root mean square
+ *   --rate BITS      instead of --error: the best quality at or below BITS
+ *                    bits per colour (bisection on the bound)
+ *   --bpw N          fixed-ia bits per weight, 1..8 (default 2)
+ *   --chunk N        store the stream as independent chunks of about N
+ *                    colours (whole 2^14-colour macro blocks) with a chunk
+ *                    index, for range requests and streaming
+ *   --chunk-zstd L   compress each chunk with zstd at level L (1..22)
+ *   --stream S       re-encode only stream S (repeatable; default: all that
+ *                    the codec accepts)
+ *   --zstd [LEVEL]   zstd the re-encoded unchunked stream sections
+ *   --threads N      encoder threads, 1..64 (default 2); the output does not
+ *                    depend on it
+ *   --quiet, -q      no summary
+ *
+ * EXIT STATUS
+ *   0 written; 1 usage; 2 I/O error; 3 IN is invalid; 4 runtime error;
+ *   5 the codec is not in this build (native before it exists) or IN
+ *   needs a feature this build lacks.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli_commands.h"
+#include "cli_common.h"
+#include "svdag.h"
+
+static void print_usage(FILE *out)
+{
+    fputs("usage: svdag encode IN OUT --codec native|legacy-ib|fixed-ia|raw\n"
+          "                    [--error E | --rate BITS] [--metric max|rms] [--bpw N]\n"
+          "                    [--chunk N [--chunk-zstd LEVEL]] [--stream S]\n"
+          "                    [--zstd [LEVEL]] [--threads N] [--quiet]\n"
+          "Re-encodes the colour streams of IN into OUT; everything else is copied.\n",
+          out);
+}
+
+static int parse_codec(const char *text, svdag_color_codec *out)
+{
+    static const svdag_color_codec all[] = {SVDAG_COLOR_RAW, SVDAG_COLOR_LEGACY_IB,
+                                            SVDAG_COLOR_FIXED_IA, SVDAG_COLOR_NATIVE};
+    for (size_t i = 0; i < sizeof all / sizeof *all; ++i)
+        if (strcmp(text, svdag_color_codec_name(all[i])) == 0) {
+            *out = all[i];
+            return 0;
+        }
+    return -1;
+}
+
+static int parse_double(const char *option, const char *text, double min, double max,
+                        double *out)
+{
+    char *end;
+    double v = strtod(text, &end);
+    if (end == text || *end || !(v >= min && v <= max))
+        return cli_usage_error("encode", "%s expects a number in [%g, %g], not '%s'", option,
+                               min, max, text);
+    *out = v;
+    return 0;
+}
+
+static double stream_bits(const svdag_reader *reader, uint32_t stream)
+{
+    svdag_attribute_stream_info s;
+    if (svdag_reader_attribute_stream(reader, stream, &s) != SVDAG_OK || !s.element_count)
+        return 0;
+    return 8.0 * (double)s.stored_bytes / (double)s.element_count;
+}
+
+int cmd_encode(int argc, char **argv)
+{
+    const char *positional[2] = {NULL, NULL};
+    int positional_count = 0, quiet = 0, have_codec = 0, have_error = 0, zstd_level = -1;
+    svdag_reencode_options options;
+    memset(&options, 0, sizeof options);
+    options.color.max_error = 0.05;
+    uint32_t threads = 2;
+    for (int i = 1; i < argc; ++i) {
+        const char *arg = argv[i], *value = NULL;
+        int got;
+        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
+            print_usage(stdout);
+            return CLI_EXIT_OK;
+        }
+        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
+            quiet = 1;
+            continue;
+        }
+        if ((got = cli_zstd_option("encode", argc, argv, &i, &zstd_level)) != 0) {
+            if (got < 0)
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((got = cli_option_value("encode", argc, argv, &i, "--codec", &value)) != 0) {
+            if (got < 0)
+                return CLI_EXIT_USAGE;
+            if (parse_codec(value, &options.color.codec) != 0)
+                return cli_usage_error("encode", "unknown codec '%s' (native, legacy-ib, "
+                                                 "fixed-ia or raw)", value);
+            have_codec = 1;
+            continue;
+        }
+        if ((got = cli_option_value("encode", argc, argv, &i, "--error", &value)) != 0) {
+            if (got < 0 || parse_double("--error", value, 0, 2, &options.color.max_error))
+                return CLI_EXIT_USAGE;
+            have_error = 1;
+            continue;
+        }
+        if ((got = cli_option_value("encode", argc, argv, &i, "--rate", &value)) != 0) {
+            if (got < 0 ||
+                parse_double("--rate", value, 0.01, 64, &options.color.target_bits_per_element))
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((got = cli_option_value("encode", argc, argv, &i, "--metric", &value)) != 0) {
+            if (got < 0)
+                return CLI_EXIT_USAGE;
+            if (strcmp(value, "max") == 0)
+                options.color.metric = SVDAG_METRIC_MAX_RGB;
+            else if (strcmp(value, "rms") == 0)
+                options.color.metric = SVDAG_METRIC_RMS_RGB;
+            else
+                return cli_usage_error("encode", "unknown metric '%s' (max or rms)", value);
+            continue;
+        }
+        if ((got = cli_option_value("encode", argc, argv, &i, "--bpw", &value)) != 0) {
+            if (got < 0 || cli_parse_u32("encode", "--bpw", value, 1, 8,
+                                         &options.color.bits_per_weight))
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((got = cli_option_value("encode", argc, argv, &i, "--chunk", &value)) != 0) {
+            uint32_t n;
+            if (got < 0 || cli_parse_u32("encode", "--chunk", value, 1, UINT32_MAX, &n))
+                return CLI_EXIT_USAGE;
+            options.color.chunk_elements = n;
+            continue;
+        }
+        if ((got = cli_option_value("encode", argc, argv, &i, "--chunk-zstd", &value)) != 0) {
+            uint32_t n;
+            if (got < 0 || cli_parse_u32("encode", "--chunk-zstd", value, 1, 22, &n))
+                return CLI_EXIT_USAGE;
+            options.color.chunk_zstd_level = (int)n;
+            continue;
+        }
+        if ((got = cli_option_value("encode", argc, argv, &i, "--stream", &value)) != 0) {
+            uint32_t s;
+            if (got < 0 || cli_parse_u32("encode", "--stream", value, 0, 63, &s))
+                return CLI_EXIT_USAGE;
+            options.stream_mask |= 1ull << s;
+            continue;
+        }
+        if ((got = cli_option_value("encode", argc, argv, &i, "--threads", &value)) != 0) {
+            if (got < 0 || cli_parse_u32("encode", "--threads", value, 1, 64, &threads))
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if (strcmp(arg, "--") == 0) {
+            for (++i; i < argc; ++i) {
+                if (positional_count == 2)
+                    return cli_usage_error("encode", "unexpected argument '%s'", argv[i]);
+                positional[positional_count++] = argv[i];
+            }
+            break;
+        }
+        if (cli_is_option(arg))
+            return cli_usage_error("encode", "unknown option '%s'", arg);
+        if (positional_count == 2)
+            return cli_usage_error("encode", "unexpected argument '%s'", arg);
+        positional[positional_count++] = arg;
+    }
+    if (positional_count != 2)
+        return cli_usage_error("encode", "expected IN and OUT");
+    if (!have_codec)
+        return cli_usage_error("encode", "--codec is required");
+    if (have_error && options.color.target_bits_per_element > 0)
+        return cli_usage_error("encode", "--error and --rate exclude each other");
+    if (options.color.chunk_zstd_level && !options.color.chunk_elements)
+        return cli_usage_error("encode", "--chunk-zstd needs --chunk");
+    options.color.thread_count = threads;
+    if (zstd_level >= 0) {
+        options.zstd = 1;
+        options.zstd_level = zstd_level;
+    }
+
+    svdag_reader *reader = NULL;
+    svdag_error error;
+    svdag_result r = svdag_reader_open_file(positional[0], NULL, &reader, &error);
+    if (r != SVDAG_OK) {
+        cli_error_result("encode", positional[0], r, &error);
+        return cli_exit_code_for_result(r);
+    }
+    svdag_info info;
+    svdag_reader_info(reader, &info);
+    double before[64];
+    for (uint32_t s = 0; s < info.attribute_stream_count && s < 64; ++s)
+        before[s] = stream_bits(reader, s);
+    double t0 = cli_now_seconds();
+    r = svdag_reencode_file(reader, &options, positional[1], &error);
+    double seconds = cli_now_seconds() - t0;
+    svdag_reader_close(reader);
+    if (r != SVDAG_OK) {
+        cli_error_result("encode", r == SVDAG_ERR_IO ? positional[1] : positional[0], r, &error);
+        return cli_exit_code_for_result(r);
+    }
+    if (!quiet) {
+        svdag_reader *out = NULL;
+        if (svdag_reader_open_file(positional[1], NULL, &out, &error) != SVDAG_OK) {
+            cli_error_result("encode", positional[1], error.result, &error);
+            return CLI_EXIT_INVALID;
+        }
+        for (uint32_t s = 0; s < info.attribute_stream_count && s < 64; ++s) {
+            svdag_attribute_stream_info si;
+            if (svdag_reader_attribute_stream(out, s, &si) != SVDAG_OK)
+                continue;
+            fprintf(stderr, "svdag encode: stream %u: %s, %.3f -> %.3f bits per colour\n",
+                    (unsigned)s, svdag_color_codec_name(si.color_codec), before[s],
+                    stream_bits(out, s));
+        }
+        fprintf(stderr, "svdag encode: %s written in %.2f s\n", positional[1], seconds);
+        svdag_reader_close(out);
+    }
+    return CLI_EXIT_OK;
+}
