@@ -1,0 +1,166 @@
+/*
+ * svdag_mesh.h - mesh and colored point-cloud importer (converters/mesh,
+ * target svdag_mesh): loads a textured mesh (glTF 2.0, OBJ+MTL, PLY, and
+ * whatever else Assimp reads) or a PLY point cloud, voxelizes it
+ * conservatively into a grid of 2^depth voxels per axis and transfers the
+ * surface colors to the voxels (Dolonius et al. 2020). C interface over a
+ * C++17 implementation (Assimp, Embree 3, stb_image).
+ *
+ * Conventions (converters/mesh/README.md has the reasoning):
+ *   - The grid is fitted to the bounding box of the whole scene with one
+ *     uniform voxel size (the longest side spans the grid), grid voxel
+ *     (0,0,0) at the box minimum. Every part uses this box; a part of depth
+ *     d - k has voxels 2^k times larger.
+ *   - Voxelization is conservative: a voxel is set when its closed box
+ *     touches a triangle, so closed meshes give closed (26-separating)
+ *     shells with no holes between adjacent triangles.
+ *   - Voxels reach the sink in Morton order per part, each voxel once.
+ *   - Colors are computed in linear light and stored as RGB8, sRGB-encoded
+ *     unless linear output is asked for. Base-color textures are sRGB (glTF
+ *     declares them so; OBJ/MTL and PLY colors are taken as sRGB), glTF
+ *     vertex colors and factors linear.
+ *   - The same input and options give the same voxels and bytes for any
+ *     thread count.
+ */
+#ifndef SVDAG_MESH_H
+#define SVDAG_MESH_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "svdag.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct svdag_mesh_scene svdag_mesh_scene;
+
+typedef struct svdag_mesh_load_options {
+    /* Base-color texture for materials that have none (an OBJ without an
+     * MTL, such as Keenan Crane's spot); NULL: none. */
+    const char *texture_override;
+    /* Refuse point clouds above this many points and meshes above this many
+     * triangles; 0 = 2^31. */
+    uint64_t max_elements;
+} svdag_mesh_load_options;
+
+/* Loads path. Missing or unreadable files fail with SVDAG_ERR_IO, files
+ * that do not parse with SVDAG_ERR_MALFORMED, scenes without a usable
+ * triangle or point with SVDAG_ERR_NOT_FOUND; error->message says more.
+ * Missing or undecodable textures are not errors: the material color is
+ * used and a warning recorded (svdag_mesh_warning). */
+svdag_result svdag_mesh_load(const char *path, const svdag_mesh_load_options *options,
+                             svdag_mesh_scene **out_scene, svdag_error *out_error);
+void svdag_mesh_scene_destroy(svdag_mesh_scene *scene);
+
+typedef struct svdag_mesh_scene_info {
+    int is_point_cloud;
+    uint64_t point_count;
+    uint64_t triangle_count;     /* usable triangles, all mesh instances */
+    uint64_t degenerate_count;   /* zero-area or non-finite triangles, skipped */
+    uint32_t mesh_count;         /* mesh instances (node x mesh) */
+    uint32_t material_count;
+    uint32_t texture_count;      /* decoded base-color textures */
+    uint32_t missing_texture_count;
+    double bounds_min[3], bounds_max[3];
+} svdag_mesh_scene_info;
+
+void svdag_mesh_scene_get_info(const svdag_mesh_scene *scene, svdag_mesh_scene_info *out_info);
+
+/* Warnings collected while loading (missing textures, skipped primitives). */
+uint32_t svdag_mesh_warning_count(const svdag_mesh_scene *scene);
+const char *svdag_mesh_warning(const svdag_mesh_scene *scene, uint32_t index);
+
+typedef enum svdag_mesh_parts {
+    SVDAG_MESH_PARTS_NONE = 0,         /* one part for everything */
+    SVDAG_MESH_PARTS_PER_MESH = 1,     /* one part per mesh instance */
+    SVDAG_MESH_PARTS_PER_MATERIAL = 2  /* one part per material */
+} svdag_mesh_parts;
+
+/* How each color sample finds its closest surface point. */
+typedef enum svdag_mesh_color_query {
+    /* Among the triangles that overlap the voxel, collected while
+     * rasterizing: exactly "the surface inside the voxel", no BVH. */
+    SVDAG_MESH_COLOR_QUERY_OVERLAP = 0,
+    /* Embree rtcPointQuery over the whole part (closest-point-on-triangle
+     * callback), then points outside the voxel are dropped. Same colors
+     * up to ties, about 2-4x slower. */
+    SVDAG_MESH_COLOR_QUERY_EMBREE = 1
+} svdag_mesh_color_query;
+
+typedef struct svdag_mesh_voxelize_options {
+    uint32_t depth;              /* grid 2^depth per axis, 1..21; 0 = 10 */
+    svdag_mesh_parts parts;
+    /* Optional per-part depths (part_depths[i] for part i, 0 = depth); each
+     * must be <= depth. NULL: every part at depth. */
+    const uint32_t *part_depths;
+    size_t part_depth_count;
+    uint32_t samples;            /* color samples per voxel, 1..64; 0 = 4 */
+    svdag_mesh_color_query color_query;
+    int geometry_only;           /* non-zero: no colors, no attribute */
+    int normals;                 /* non-zero: 3 more u8 channels, the unit
+                                    surface normal as (n + 1) / 2 * 255 */
+    int linear_colors;           /* non-zero: store linear RGB8, not sRGB */
+    uint32_t thread_count;       /* 0 = all online processors */
+    /* Called from the calling thread: stage "voxelize" (done/total bricks
+     * of the current part, part index in part). */
+    void (*progress)(void *user, uint32_t part, uint64_t done, uint64_t total);
+    void *progress_user;
+} svdag_mesh_voxelize_options;
+
+/* Bytes per voxel attribute for these options: 0, 3 or 6. */
+uint32_t svdag_mesh_attribute_size(const svdag_mesh_voxelize_options *options);
+
+/* Parts for a mode, their names ("" when the source has none) and depths. */
+uint32_t svdag_mesh_part_count(const svdag_mesh_scene *scene, svdag_mesh_parts mode);
+const char *svdag_mesh_part_name(const svdag_mesh_scene *scene, svdag_mesh_parts mode,
+                                 uint32_t part);
+
+/* Receives a part's voxels in Morton order in batches; attributes holds
+ * count elements of svdag_mesh_attribute_size bytes, or NULL. Returns
+ * non-zero to stop (the voxelization then fails with
+ * SVDAG_ERR_INVALID_ARGUMENT, "stopped by the sink"). */
+typedef int (*svdag_mesh_voxel_sink)(void *user, uint32_t part, const uint32_t *xyz,
+                                     const uint8_t *attributes, size_t count);
+
+typedef struct svdag_mesh_stats {
+    uint64_t voxel_count;        /* all parts */
+    uint32_t part_count;
+    uint64_t triangle_brick_pairs;
+    uint64_t color_queries;      /* closest-point queries (samples) */
+    uint64_t color_fallbacks;    /* voxels colored from the overlapping triangle
+                                    because no query found a point inside */
+    double seconds_voxelize;     /* binning and rasterization (wall) */
+    double seconds_color;        /* wall time of the brick phase when colors are
+                                    on (rasterization and color interleave) */
+    double seconds_total;
+    /* World placement: voxel (x,y,z) of a depth-d part has its center at
+     * world_min + (x + 0.5) * voxel_size * 2^(depth - d). */
+    double world_min[3];
+    double voxel_size;
+} svdag_mesh_stats;
+
+/* Voxelizes every part in order and hands the voxels to sink. */
+svdag_result svdag_mesh_voxelize(const svdag_mesh_scene *scene,
+                                 const svdag_mesh_voxelize_options *options,
+                                 svdag_mesh_voxel_sink sink, void *sink_user,
+                                 svdag_mesh_stats *out_stats, svdag_error *out_error);
+
+/* Voxelizes into a new builder: its depth, parts, attribute format (RGB8
+ * sRGB or linear; 6 generic u8 channels with normals) and metadata
+ * (svdag.source, svdag.voxel_size, svdag.transform, svdag.color_space,
+ * mesh.*) are set here; the rest of builder_options (counters, attribute
+ * mode, threads, allocator, progress) is taken from base, which may be
+ * NULL. source_name goes to svdag.source (NULL: none). The caller writes
+ * and destroys the builder. */
+svdag_result svdag_mesh_build(const svdag_mesh_scene *scene,
+                              const svdag_mesh_voxelize_options *options,
+                              const svdag_builder_options *base, const char *source_name,
+                              svdag_builder **out_builder, svdag_mesh_stats *out_stats,
+                              svdag_error *out_error);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* SVDAG_MESH_H */

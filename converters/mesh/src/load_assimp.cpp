@@ -1,0 +1,349 @@
+// load_assimp.cpp - meshes through Assimp: glTF 2.0 (.gltf/.glb), OBJ+MTL,
+// PLY with faces, and the other formats Assimp reads. Flattens the scene
+// graph (node transforms applied, instances duplicated), resolves each
+// material's base color (factor, texture with its wrap modes and UV set,
+// vertex colors) and decodes the textures.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+
+#include <assimp/Importer.hpp>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include "scene.hpp"
+
+namespace svdag_mesh_impl {
+
+namespace {
+
+std::string lower(std::string s) {
+    for (char &c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+}
+
+std::string directory_of(const std::string &path) {
+    size_t slash = path.find_last_of('/');
+    return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
+}
+
+bool read_file(const std::string &path, std::vector<uint8_t> &out) {
+    FILE *f = std::fopen(path.c_str(), "rb");
+    if (!f) return false;
+    bool ok = std::fseek(f, 0, SEEK_END) == 0;
+    long size = ok ? std::ftell(f) : -1;
+    ok = ok && size >= 0 && std::fseek(f, 0, SEEK_SET) == 0;
+    if (ok) {
+        out.resize(size_t(size));
+        ok = size == 0 || std::fread(out.data(), 1, size_t(size), f) == size_t(size);
+    }
+    std::fclose(f);
+    return ok;
+}
+
+WrapMode wrap_of(int mode) {
+    switch (mode) {
+    case aiTextureMapMode_Clamp:
+    case aiTextureMapMode_Decal:
+        return WrapMode::Clamp;
+    case aiTextureMapMode_Mirror:
+        return WrapMode::Mirror;
+    default:
+        return WrapMode::Repeat;
+    }
+}
+
+struct Loader {
+    const aiScene *ai = nullptr;
+    std::string path, dir;
+    bool is_gltf = false;
+    svdag_mesh_scene &scene;
+    const svdag_mesh_load_options &options;
+    std::map<std::string, int> texture_by_key;  // resolved file or "*N"
+    uint64_t triangle_count = 0;
+
+    Loader(svdag_mesh_scene &s, const svdag_mesh_load_options &o) : scene(s), options(o) {}
+
+    void warn(const std::string &text) {
+        // Many materials can share one missing texture: say it once.
+        if (std::find(scene.warnings.begin(), scene.warnings.end(), text) == scene.warnings.end())
+            scene.warnings.push_back(text);
+    }
+
+    // Texture file for a reference as written in the source: Windows-style
+    // separators are turned around, relative paths are taken from the model's
+    // folder, and when that fails the bare file name is tried there (exports
+    // often carry the author's absolute paths).
+    std::string resolve_file(std::string ref) {
+        std::replace(ref.begin(), ref.end(), '\\', '/');
+        std::vector<std::string> candidates;
+        if (!ref.empty() && ref[0] == '/') candidates.push_back(ref);
+        else candidates.push_back(dir + ref);
+        size_t slash = ref.find_last_of('/');
+        if (slash != std::string::npos) candidates.push_back(dir + ref.substr(slash + 1));
+        for (const std::string &c : candidates) {
+            FILE *f = std::fopen(c.c_str(), "rb");
+            if (f) {
+                std::fclose(f);
+                return c;
+            }
+        }
+        return std::string();
+    }
+
+    int decode_into_new(Texture &&t, const std::string &key) {
+        scene.textures.push_back(std::move(t));
+        int index = int(scene.textures.size() - 1);
+        texture_by_key[key] = index;
+        return index;
+    }
+
+    // Index of the decoded texture for a reference, or -1 (warned).
+    int texture_for(const std::string &ref) {
+        const aiTexture *embedded = ai->GetEmbeddedTexture(ref.c_str());
+        std::string key = embedded ? "embedded:" + ref : resolve_file(ref);
+        if (key.empty()) {
+            warn("texture not found: " + ref + " (using the material color)");
+            scene.missing_texture_count++;
+            texture_by_key["missing:" + ref] = -1;
+            return -1;
+        }
+        auto found = texture_by_key.find(key);
+        if (found != texture_by_key.end()) return found->second;
+        Texture t;
+        t.name = ref;
+        std::string reason;
+        bool ok;
+        if (embedded && embedded->mHeight == 0) {
+            ok = t.decode(reinterpret_cast<const uint8_t *>(embedded->pcData), embedded->mWidth,
+                          &reason);
+        } else if (embedded) {
+            // Raw BGRA texels (aiTexel); reorder to RGBA.
+            uint64_t n = uint64_t(embedded->mWidth) * embedded->mHeight;
+            std::vector<uint8_t> rgba(size_t(n) * 4);
+            for (uint64_t i = 0; i < n; i++) {
+                const aiTexel &p = embedded->pcData[i];
+                rgba[i * 4 + 0] = p.r;
+                rgba[i * 4 + 1] = p.g;
+                rgba[i * 4 + 2] = p.b;
+                rgba[i * 4 + 3] = p.a;
+            }
+            ok = t.set_rgba(embedded->mWidth, embedded->mHeight, rgba.data(), &reason);
+        } else {
+            std::vector<uint8_t> bytes;
+            ok = read_file(key, bytes);
+            if (!ok) reason = "cannot read the file";
+            else ok = t.decode(bytes.data(), bytes.size(), &reason);
+        }
+        if (!ok) {
+            warn("texture " + ref + " cannot be decoded (" + reason + "; using the material color)");
+            scene.missing_texture_count++;
+            texture_by_key[key] = -1;
+            return -1;
+        }
+        return decode_into_new(std::move(t), key);
+    }
+
+    void load_materials() {
+        int override_texture = -1;
+        if (options.texture_override) {
+            override_texture = texture_for(options.texture_override);
+        }
+        for (unsigned i = 0; i < ai->mNumMaterials; i++) {
+            const aiMaterial *m = ai->mMaterials[i];
+            Material mat;
+            aiString name;
+            if (m->Get(AI_MATKEY_NAME, name) == AI_SUCCESS) mat.name = name.C_Str();
+            aiColor4D color(1, 1, 1, 1);
+            // glTF: baseColorFactor multiplies the texture (linear).
+            // OBJ/MTL and others: the diffuse color stands in for a texture
+            // that is absent; when a texture is present it alone gives the color,
+            // as Blender and most viewers show it.
+            bool have_base = m->Get(AI_MATKEY_BASE_COLOR, color) == AI_SUCCESS;
+            if (!have_base) have_base = m->Get(AI_MATKEY_COLOR_DIFFUSE, color) == AI_SUCCESS;
+            if (have_base) {
+                mat.base_color[0] = color.r;
+                mat.base_color[1] = color.g;
+                mat.base_color[2] = color.b;
+                mat.base_color[3] = color.a;
+            }
+            aiTextureType type = aiTextureType_BASE_COLOR;
+            if (m->GetTextureCount(type) == 0) type = aiTextureType_DIFFUSE;
+            aiString tex_path;
+            if (m->GetTextureCount(type) > 0 &&
+                m->Get(AI_MATKEY_TEXTURE(type, 0), tex_path) == AI_SUCCESS) {
+                mat.texture = texture_for(tex_path.C_Str());
+                int mode = aiTextureMapMode_Wrap;
+                if (m->Get(AI_MATKEY_MAPPINGMODE_U(type, 0), mode) == AI_SUCCESS)
+                    mat.wrap_u = wrap_of(mode);
+                mode = aiTextureMapMode_Wrap;
+                if (m->Get(AI_MATKEY_MAPPINGMODE_V(type, 0), mode) == AI_SUCCESS)
+                    mat.wrap_v = wrap_of(mode);
+                int uv = 0;
+                if (m->Get(AI_MATKEY_UVWSRC(type, 0), uv) == AI_SUCCESS && uv >= 0 &&
+                    uv < AI_MAX_NUMBER_OF_TEXTURECOORDS)
+                    mat.uv_set = uint32_t(uv);
+                if (mat.texture >= 0 && !is_gltf)
+                    mat.base_color[0] = mat.base_color[1] = mat.base_color[2] = 1.0f;
+            } else if (override_texture >= 0) {
+                mat.texture = override_texture;
+                mat.base_color[0] = mat.base_color[1] = mat.base_color[2] = 1.0f;
+            }
+            scene.materials.push_back(mat);
+        }
+        if (scene.materials.empty()) {
+            Material mat;
+            mat.name = "default";
+            mat.texture = override_texture;
+            scene.materials.push_back(mat);
+        }
+    }
+
+    svdag_result add_instance(const aiMesh *src, const aiMatrix4x4 &transform,
+                              const std::string &node_name, svdag_error *error) {
+        if (!(src->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) || src->mNumVertices == 0)
+            return SVDAG_OK;
+        Mesh mesh;
+        mesh.name = src->mName.length ? std::string(src->mName.C_Str()) : node_name;
+        if (mesh.name.empty()) mesh.name = "mesh" + std::to_string(scene.meshes.size());
+        mesh.material = src->mMaterialIndex < scene.materials.size() ? src->mMaterialIndex : 0;
+        const Material &mat = scene.materials[mesh.material];
+        uint32_t nv = src->mNumVertices;
+        mesh.positions.resize(size_t(nv) * 3);
+        aiMatrix3x3 normal_matrix = aiMatrix3x3(transform);
+        normal_matrix.Inverse().Transpose();
+        for (uint32_t v = 0; v < nv; v++) {
+            aiVector3D p = transform * src->mVertices[v];
+            mesh.positions[v * 3 + 0] = p.x;
+            mesh.positions[v * 3 + 1] = p.y;
+            mesh.positions[v * 3 + 2] = p.z;
+        }
+        uint32_t uv_set = mat.uv_set;
+        if (mat.texture >= 0 && !src->HasTextureCoords(uv_set)) {
+            if (src->HasTextureCoords(0)) {
+                uv_set = 0;
+            } else {
+                warn("mesh " + mesh.name + " has a texture but no texture coordinates "
+                     "(using the material color)");
+                uv_set = UINT32_MAX;
+            }
+        }
+        if (mat.texture >= 0 && uv_set != UINT32_MAX) {
+            mesh.uvs.resize(size_t(nv) * 2);
+            for (uint32_t v = 0; v < nv; v++) {
+                // Assimp's convention is v up (glTF is flipped on import);
+                // images store the top row first.
+                mesh.uvs[v * 2 + 0] = src->mTextureCoords[uv_set][v].x;
+                mesh.uvs[v * 2 + 1] = 1.0f - src->mTextureCoords[uv_set][v].y;
+            }
+        }
+        if (src->HasVertexColors(0)) {
+            mesh.colors.resize(size_t(nv) * 4);
+            for (uint32_t v = 0; v < nv; v++) {
+                const aiColor4D &c = src->mColors[0][v];
+                float rgb[3] = {c.r, c.g, c.b};
+                for (int k = 0; k < 3; k++) {
+                    float x = std::min(std::max(rgb[k], 0.0f), 1.0f);
+                    // glTF COLOR_0 is linear; PLY/OBJ vertex colors are 8-bit
+                    // display values.
+                    mesh.colors[v * 4 + k] = is_gltf ? x : srgb_to_linear(x);
+                }
+                mesh.colors[v * 4 + 3] = c.a;
+            }
+        }
+        if (src->HasNormals()) {
+            mesh.normals.resize(size_t(nv) * 3);
+            for (uint32_t v = 0; v < nv; v++) {
+                aiVector3D n = normal_matrix * src->mNormals[v];
+                n.NormalizeSafe();
+                mesh.normals[v * 3 + 0] = n.x;
+                mesh.normals[v * 3 + 1] = n.y;
+                mesh.normals[v * 3 + 2] = n.z;
+            }
+        }
+        mesh.indices.reserve(size_t(src->mNumFaces) * 3);
+        for (uint32_t f = 0; f < src->mNumFaces; f++) {
+            const aiFace &face = src->mFaces[f];
+            if (face.mNumIndices != 3) continue;  // points and lines are not surfaces
+            uint32_t a = face.mIndices[0], b = face.mIndices[1], c = face.mIndices[2];
+            if (a >= nv || b >= nv || c >= nv) {
+                return fail(error, SVDAG_ERR_MALFORMED, "%s: face index out of range", path.c_str());
+            }
+            const float *pa = &mesh.positions[a * 3], *pb = &mesh.positions[b * 3],
+                        *pc = &mesh.positions[c * 3];
+            double e1[3], e2[3], n[3];
+            bool finite = true;
+            for (int k = 0; k < 3; k++) {
+                finite = finite && std::isfinite(pa[k]) && std::isfinite(pb[k]) && std::isfinite(pc[k]);
+                e1[k] = double(pb[k]) - pa[k];
+                e2[k] = double(pc[k]) - pa[k];
+            }
+            n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+            n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+            n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+            if (!finite || (n[0] == 0 && n[1] == 0 && n[2] == 0)) {
+                scene.degenerate_count++;
+                continue;
+            }
+            mesh.indices.push_back(a);
+            mesh.indices.push_back(b);
+            mesh.indices.push_back(c);
+        }
+        triangle_count += mesh.indices.size() / 3;
+        uint64_t limit = options.max_elements ? options.max_elements : (uint64_t(1) << 31);
+        if (triangle_count > limit)
+            return fail(error, SVDAG_ERR_LIMIT_EXCEEDED, "%s: more than %llu triangles", path.c_str(),
+                        (unsigned long long)limit);
+        if (!mesh.indices.empty()) scene.meshes.push_back(std::move(mesh));
+        return SVDAG_OK;
+    }
+
+    svdag_result walk(const aiNode *node, const aiMatrix4x4 &parent, unsigned depth,
+                      svdag_error *error) {
+        if (depth > 1000) return fail(error, SVDAG_ERR_MALFORMED, "%s: scene graph too deep", path.c_str());
+        aiMatrix4x4 transform = parent * node->mTransformation;
+        for (unsigned i = 0; i < node->mNumMeshes; i++) {
+            unsigned m = node->mMeshes[i];
+            if (m >= ai->mNumMeshes) return fail(error, SVDAG_ERR_MALFORMED, "%s: bad mesh index", path.c_str());
+            svdag_result r = add_instance(ai->mMeshes[m], transform, node->mName.C_Str(), error);
+            if (r) return r;
+        }
+        for (unsigned i = 0; i < node->mNumChildren; i++) {
+            svdag_result r = walk(node->mChildren[i], transform, depth + 1, error);
+            if (r) return r;
+        }
+        return SVDAG_OK;
+    }
+};
+
+}  // namespace
+
+svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_options &options,
+                              svdag_mesh_scene &scene, svdag_error *error) {
+    Assimp::Importer importer;
+    // Points and lines are dropped (they have no surface to voxelize).
+    importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+    const aiScene *ai = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_SortByPType);
+    if (!ai || !ai->mRootNode)
+        return fail(error, SVDAG_ERR_MALFORMED, "%s: cannot import: %s", path.c_str(),
+                    importer.GetErrorString());
+    Loader loader(scene, options);
+    loader.ai = ai;
+    loader.path = path;
+    loader.dir = directory_of(path);
+    std::string ext = lower(path.substr(path.find_last_of('.') == std::string::npos ? path.size()
+                                                                                    : path.find_last_of('.')));
+    loader.is_gltf = ext == ".gltf" || ext == ".glb";
+    loader.load_materials();
+    svdag_result r = loader.walk(ai->mRootNode, aiMatrix4x4(), 0, error);
+    if (r) return r;
+    if (scene.meshes.empty())
+        return fail(error, SVDAG_ERR_NOT_FOUND, "%s: empty scene: no usable triangles%s", path.c_str(),
+                    scene.degenerate_count ? " (all degenerate)" : "");
+    return SVDAG_OK;
+}
+
+}  // namespace svdag_mesh_impl

@@ -1,0 +1,72 @@
+// scene.hpp - the importer's in-memory scene: world-space triangles with
+// their materials, decoded textures, or a colored point cloud. Everything the
+// loaders (Assimp, the PLY point reader) produce and the voxelizer reads.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "svdag.h"
+#include "svdag_mesh.h"
+#include "texture.hpp"
+
+namespace svdag_mesh_impl {
+
+struct Material {
+    std::string name;
+    float base_color[4] = {1, 1, 1, 1};  // linear
+    int texture = -1;                    // index into Scene::textures, -1: none
+    uint32_t uv_set = 0;
+    WrapMode wrap_u = WrapMode::Repeat, wrap_v = WrapMode::Repeat;
+};
+
+// One mesh instance (a mesh under one scene-graph node), in world space.
+struct Mesh {
+    std::string name;
+    uint32_t material = 0;
+    std::vector<float> positions;  // 3 per vertex, world space
+    std::vector<float> uvs;        // 2 per vertex (image v down), or empty
+    std::vector<float> colors;     // 4 per vertex, linear, or empty
+    std::vector<float> normals;    // 3 per vertex, world space, or empty
+    std::vector<uint32_t> indices; // 3 per usable triangle
+};
+
+struct PointCloud {
+    std::vector<float> positions;  // 3 per point
+    std::vector<uint8_t> colors;   // 3 per point, sRGB, or empty
+};
+
+}  // namespace svdag_mesh_impl
+
+struct svdag_mesh_scene {
+    std::vector<svdag_mesh_impl::Mesh> meshes;
+    std::vector<svdag_mesh_impl::Material> materials;
+    std::vector<svdag_mesh_impl::Texture> textures;
+    svdag_mesh_impl::PointCloud points;
+    bool is_point_cloud = false;
+    uint64_t degenerate_count = 0;
+    uint32_t missing_texture_count = 0;
+    double bounds_min[3] = {0, 0, 0}, bounds_max[3] = {0, 0, 0};
+    std::vector<std::string> warnings;
+};
+
+namespace svdag_mesh_impl {
+
+// Fills error (may be NULL) and returns result.
+svdag_result fail(svdag_error *error, svdag_result result, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+// Loaders. Both fill scene completely or return an error.
+svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_options &options,
+                              svdag_mesh_scene &scene, svdag_error *error);
+// PLY: *out_has_faces tells whether the file is a mesh (then nothing is loaded).
+svdag_result load_ply_points(const std::string &path, const svdag_mesh_load_options &options,
+                             svdag_mesh_scene &scene, bool *out_has_faces, svdag_error *error);
+
+void compute_bounds(svdag_mesh_scene &scene);
+
+}  // namespace svdag_mesh_impl

@@ -1,0 +1,47 @@
+// texture.hpp - decoded base-color textures with a mip chain, sampled
+// bilinearly in linear light between two mip levels (trilinear).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace svdag_mesh_impl {
+
+enum class WrapMode { Repeat, Clamp, Mirror };
+
+struct Texture {
+    std::string name;
+    bool srgb = true;
+    // levels[0] is the image; each next level halves both sizes (at least 1).
+    struct Level {
+        uint32_t width = 0, height = 0;
+        std::vector<uint8_t> rgba;  // 4 bytes per texel, row 0 at the top
+    };
+    std::vector<Level> levels;
+
+    // Decodes PNG/JPEG/... bytes (stb_image). Returns false with a reason.
+    bool decode(const uint8_t *bytes, size_t size, std::string *reason);
+    // Takes raw RGBA8 texels.
+    bool set_rgba(uint32_t width, uint32_t height, const uint8_t *rgba, std::string *reason);
+    // Builds the mip chain (box filter in linear light for sRGB data).
+    void build_mips();
+
+    // Linear RGBA at (u, v) (v = 0 at the top row) and level of detail lod
+    // (0 = full resolution, fractional values blend two levels).
+    void sample(float u, float v, float lod, WrapMode wrap_u, WrapMode wrap_v,
+                float out[4]) const;
+    // Bilinear lookup at one level.
+    void sample_level(uint32_t level, float u, float v, WrapMode wrap_u, WrapMode wrap_v,
+                      float out[4]) const;
+};
+
+// sRGB <-> linear.
+float srgb_to_linear(float c);
+float linear_to_srgb(float c);
+// Table of srgb_to_linear(i / 255).
+const float *srgb_decode_table();
+uint8_t encode_srgb8(float linear);
+uint8_t encode_linear8(float linear);
+
+}  // namespace svdag_mesh_impl

@@ -1,0 +1,49 @@
+#!/bin/sh
+# `svdag voxelize` end to end: exit codes of bad inputs, a file that
+# validates, the summary, and byte-identical output for two runs.
+# Usage: cli_voxelize_test.sh SVDAG DATA_DIR WORK_DIR
+svdag=$1 data=$2 work=$3
+fail=0
+expect() {  # expect CODE DESCRIPTION command...
+    want=$1 what=$2
+    shift 2
+    "$@" >"$work/cli.out" 2>"$work/cli.err"
+    got=$?
+    if [ "$got" != "$want" ]; then
+        echo "FAIL: $what: exit $got, expected $want"; cat "$work/cli.err"; fail=1
+    else
+        echo "ok: $what (exit $got): $(head -c 200 "$work/cli.err" | tr '\n' ' ')"
+    fi
+}
+expect 2 "missing input" "$svdag" voxelize "$work/nope.glb" "$work/x.svdag"
+printf '{"asset": {"version": "2.0"}, "meshes": [' >"$work/cli_corrupt.gltf"
+expect 3 "corrupt glTF" "$svdag" voxelize "$work/cli_corrupt.gltf" "$work/x.svdag"
+printf '# nothing\nv 0 0 0\n' >"$work/cli_empty.obj"
+expect 3 "empty scene" "$svdag" voxelize "$work/cli_empty.obj" "$work/x.svdag"
+expect 1 "bad --parts" "$svdag" voxelize "$work/cli_empty.obj" "$work/x.svdag" --parts some
+expect 1 "bad --samples" "$svdag" voxelize "$work/cli_empty.obj" "$work/x.svdag" --samples 0
+printf 'newmtl m\nKd 0 1 0\nmap_Kd missing.png\n' >"$work/cli_tex.mtl"
+printf 'mtllib cli_tex.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nf 1/1 2/1 3/1\nf 1/1 1/1 1/1\nf 1/1 2/1 4/1\n' >"$work/cli_tex.obj"
+expect 0 "missing texture warns" "$svdag" voxelize "$work/cli_tex.obj" "$work/tex.svdag" --resolution 32
+grep -q "texture not found: missing.png" "$work/cli.err" || { echo "FAIL: no missing-texture warning"; fail=1; }
+grep -q "skipped 1 degenerate" "$work/cli.err" || { echo "FAIL: no degenerate warning"; fail=1; }
+expect 0 "validate" "$svdag" validate "$work/tex.svdag"
+
+# 16384^3 without a dense grid: two small triangles at opposite corners.
+printf 'v 0 0 0\nv 0.01 0 0\nv 0 0.013 0.004\nv 1 1 1\nv 0.99 1 1\nv 1 0.99 0.993\nf 1 2 3\nf 4 5 6\n' >"$work/cli_far.obj"
+expect 0 "16384^3" "$svdag" voxelize "$work/cli_far.obj" "$work/far.svdag" --resolution 16384
+grep -q "voxels at 16384^3" "$work/cli.err" || { echo "FAIL: 16384^3 summary"; fail=1; }
+expect 0 "16384^3 validates" "$svdag" validate "$work/far.svdag"
+
+fox="$data/mesh_textured/Fox/Fox.glb"
+if [ -f "$fox" ]; then
+    expect 0 "Fox" "$svdag" voxelize "$fox" "$work/fox1.svdag" --resolution 128 --parts per-mesh
+    grep -q "voxels at 128^3" "$work/cli.err" || { echo "FAIL: no summary"; fail=1; }
+    expect 0 "Fox again, one thread" "$svdag" voxelize "$fox" "$work/fox2.svdag" --resolution 128 --parts per-mesh --threads 1 -q
+    cmp "$work/fox1.svdag" "$work/fox2.svdag" || { echo "FAIL: outputs differ"; fail=1; }
+    expect 0 "Fox validates" "$svdag" validate "$work/fox1.svdag"
+    expect 0 "geometry only" "$svdag" voxelize "$fox" "$work/fox3.svdag" --resolution 128 --no-colors -q
+    expect 0 "info" "$svdag" info "$work/fox1.svdag"
+    grep -q "svdag.color_space" "$work/cli.out" || { echo "FAIL: no color space metadata"; fail=1; }
+fi
+exit $fail

@@ -1,0 +1,488 @@
+/*
+ * svdag voxelize - voxelize a textured mesh or a colored point cloud
+ *
+ * SYNOPSIS
+ *   svdag voxelize INPUT OUTPUT [--resolution N | --depth D]
+ *                  [--parts none|per-mesh|per-material] [--part-depths D,D,...]
+ *                  [--samples K] [--color-query overlap|embree] [--normals]
+ *                  [--no-colors] [--linear] [--texture FILE] [--counters per-node|per-pointer|none]
+ *                  [--lod] [--zstd [LEVEL]] [--threads N] [--quiet]
+ *
+ * DESCRIPTION
+ *   Reads a mesh (glTF 2.0 .gltf/.glb, OBJ+MTL, PLY with faces, or another
+ *   format Assimp reads) or a PLY point cloud (vertices with red, green,
+ *   blue and no faces), voxelizes it into a grid of N voxels per axis fitted
+ *   to the scene's bounding box with one uniform voxel size, and writes the
+ *   sparse voxel DAG to OUTPUT atomically.
+ *   Meshes are voxelized conservatively: every voxel a triangle touches is
+ *   set, so closed meshes give closed shells. Each voxel's color is the
+ *   average of K closest-surface-point samples inside it (base-color
+ *   texture filtered at the voxel's footprint, times the material's color
+ *   factor and vertex colors), stored as RGB8 sRGB (or linear with
+ *   --linear). A point cloud's points are splatted into their voxels and
+ *   the colors of the points in one voxel averaged.
+ *   With --parts, each mesh instance or material is voxelized on its own
+ *   (no color bleeds between parts where they share a voxel) and the parts
+ *   are merged into one DAG that shares nodes between them.
+ *   Metadata: svdag.generator, svdag.source, svdag.voxel_size,
+ *   svdag.transform (index to world), svdag.color_space, mesh.parts,
+ *   mesh.samples, mesh.part.N.name.
+ *   Warnings (missing or undecodable textures: the material color is used)
+ *   and a summary go to stderr; a progress bar too when it is a terminal.
+ *
+ * OPTIONS
+ *   --resolution N     grid of N voxels per axis, rounded up to a power of
+ *                      2 (2..2097152). Default 1024.
+ *   --depth D          grid of 2^D voxels per axis, 1..21.
+ *   --parts MODE       none (default), per-mesh or per-material.
+ *   --part-depths LIST comma-separated depth per part (0 = the file's),
+ *                      for parts at lower resolution.
+ *   --samples K        color samples per voxel, 1..64 (default 4).
+ *   --color-query Q    how a sample finds its closest surface point:
+ *                      overlap (default) among the triangles that overlap
+ *                      the voxel, or embree (Embree point query over the
+ *                      whole part; same colors, slower).
+ *   --normals          store the surface normal too: 6 u8 channels
+ *                      r g b nx ny nz, generic semantic (one stream).
+ *   --no-colors        geometry only (fastest).
+ *   --linear           store linear-light RGB8 instead of sRGB.
+ *   --texture FILE     base-color texture for materials without one (an OBJ
+ *                      without MTL, e.g. spot).
+ *   --counters MODE    per-node (default), per-pointer, or none (implies
+ *                      --no-colors).
+ *   --lod              one attribute per octree node.
+ *   --zstd [LEVEL]     compress level and attribute sections with zstd.
+ *   --threads N        threads (default: all processors).
+ *   --quiet, -q        no warnings summary, no progress.
+ *
+ * EXIT STATUS
+ *   0 written; 1 usage; 2 I/O error (input missing or unreadable, output
+ *   not writable); 3 invalid input (does not parse, empty scene); 4
+ *   runtime error (out of memory); 5 unsupported.
+ */
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "cli_commands.h"
+#include "cli_common.h"
+#include "svdag.h"
+#include "svdag_mesh.h"
+
+#define MAX_PART_DEPTHS 4096
+
+typedef struct voxelize_options {
+    const char *input;
+    const char *output;
+    const char *texture;
+    uint32_t depth;
+    svdag_mesh_parts parts;
+    uint32_t samples;
+    svdag_mesh_color_query color_query;
+    int normals;
+    int no_colors;
+    int linear;
+    svdag_counter_mode counters;
+    svdag_attribute_mode attribute_mode;
+    int zstd;
+    int zstd_level;
+    uint32_t threads;
+    int quiet;
+    uint32_t *part_depths;
+    size_t part_depth_count;
+} voxelize_options;
+
+static void print_usage(FILE *out)
+{
+    fputs("usage: svdag voxelize INPUT OUTPUT [--resolution N | --depth D]\n"
+          "                      [--parts none|per-mesh|per-material] [--part-depths D,D,..]\n"
+          "                      [--samples K] [--color-query overlap|embree]\n"
+          "                      [--normals] [--no-colors] [--linear]\n"
+          "                      [--texture FILE] [--counters per-node|per-pointer|none]\n"
+          "                      [--lod] [--zstd [LEVEL]] [--threads N] [--quiet]\n"
+          "INPUT: a mesh (.gltf, .glb, .obj, .ply, ...) or a PLY point cloud.\n",
+          out);
+}
+
+static uint32_t depth_for_resolution(uint32_t resolution)
+{
+    uint32_t depth = 1;
+    while (depth < 21 && ((uint32_t)1 << depth) < resolution)
+        ++depth;
+    return depth;
+}
+
+static int parse_part_depths(const char *text, voxelize_options *options)
+{
+    const char *p = text;
+    options->part_depths = calloc(MAX_PART_DEPTHS, sizeof *options->part_depths);
+    if (!options->part_depths)
+        return cli_usage_error("voxelize", "out of memory");
+    while (*p) {
+        char *end = NULL;
+        unsigned long v = strtoul(p, &end, 10);
+        if (end == p || v > 21 || options->part_depth_count >= MAX_PART_DEPTHS)
+            return cli_usage_error("voxelize", "--part-depths wants depths 0..21 separated by "
+                                               "commas, got '%s'", text);
+        options->part_depths[options->part_depth_count++] = (uint32_t)v;
+        p = end;
+        if (*p == ',')
+            ++p;
+        else if (*p)
+            return cli_usage_error("voxelize", "--part-depths: unexpected '%c'", *p);
+    }
+    return 0;
+}
+
+static int parse_arguments(int argc, char **argv, voxelize_options *options)
+{
+    int options_done = 0, have_depth = 0, have_resolution = 0;
+    memset(options, 0, sizeof *options);
+    options->depth = 10;
+    options->samples = 4;
+    for (int i = 1; i < argc; ++i) {
+        const char *arg = argv[i];
+        const char *value;
+        int matched;
+        if (options_done || !cli_is_option(arg)) {
+            if (!options->input)
+                options->input = arg;
+            else if (!options->output)
+                options->output = arg;
+            else
+                return cli_usage_error("voxelize", "unexpected argument '%s'", arg);
+            continue;
+        }
+        if (strcmp(arg, "--") == 0) {
+            options_done = 1;
+            continue;
+        }
+        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
+            print_usage(stdout);
+            return -1;
+        }
+        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
+            options->quiet = 1;
+            continue;
+        }
+        if (strcmp(arg, "--normals") == 0) {
+            options->normals = 1;
+            continue;
+        }
+        if (strcmp(arg, "--no-colors") == 0 || strcmp(arg, "--geometry-only") == 0) {
+            options->no_colors = 1;
+            continue;
+        }
+        if (strcmp(arg, "--linear") == 0) {
+            options->linear = 1;
+            continue;
+        }
+        if (strcmp(arg, "--lod") == 0) {
+            options->attribute_mode = SVDAG_ATTRIBUTES_LOD;
+            continue;
+        }
+        if ((matched = cli_zstd_option("voxelize", argc, argv, &i, &options->zstd_level)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            options->zstd = 1;
+            continue;
+        }
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--resolution", &value)) != 0) {
+            uint32_t resolution;
+            if (matched < 0 || cli_parse_u32("voxelize", "--resolution", value, 2,
+                                             (uint32_t)1 << 21, &resolution) != 0)
+                return CLI_EXIT_USAGE;
+            options->depth = depth_for_resolution(resolution);
+            have_resolution = 1;
+            continue;
+        }
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--depth", &value)) != 0) {
+            if (matched < 0 || cli_parse_u32("voxelize", "--depth", value, 1, 21, &options->depth) != 0)
+                return CLI_EXIT_USAGE;
+            have_depth = 1;
+            continue;
+        }
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--samples", &value)) != 0) {
+            if (matched < 0 || cli_parse_u32("voxelize", "--samples", value, 1, 64, &options->samples) != 0)
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--threads", &value)) != 0) {
+            if (matched < 0 || cli_parse_u32("voxelize", "--threads", value, 1, 256, &options->threads) != 0)
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--texture", &value)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            options->texture = value;
+            continue;
+        }
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--part-depths", &value)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            free(options->part_depths);
+            options->part_depths = NULL;
+            options->part_depth_count = 0;
+            if (parse_part_depths(value, options) != 0)
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--parts", &value)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            if (strcmp(value, "none") == 0)
+                options->parts = SVDAG_MESH_PARTS_NONE;
+            else if (strcmp(value, "per-mesh") == 0)
+                options->parts = SVDAG_MESH_PARTS_PER_MESH;
+            else if (strcmp(value, "per-material") == 0)
+                options->parts = SVDAG_MESH_PARTS_PER_MATERIAL;
+            else
+                return cli_usage_error("voxelize",
+                                       "--parts must be none, per-mesh or per-material, got '%s'",
+                                       value);
+            continue;
+        }
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--color-query", &value)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            if (strcmp(value, "overlap") == 0)
+                options->color_query = SVDAG_MESH_COLOR_QUERY_OVERLAP;
+            else if (strcmp(value, "embree") == 0)
+                options->color_query = SVDAG_MESH_COLOR_QUERY_EMBREE;
+            else
+                return cli_usage_error("voxelize", "--color-query must be overlap or embree, got '%s'",
+                                       value);
+            continue;
+        }
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--counters", &value)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            if (strcmp(value, "per-node") == 0)
+                options->counters = SVDAG_COUNTERS_PER_NODE;
+            else if (strcmp(value, "per-pointer") == 0)
+                options->counters = SVDAG_COUNTERS_PER_POINTER;
+            else if (strcmp(value, "none") == 0)
+                options->counters = SVDAG_COUNTERS_NONE;
+            else
+                return cli_usage_error("voxelize",
+                                       "--counters must be per-node, per-pointer or none, got '%s'",
+                                       value);
+            continue;
+        }
+        return cli_usage_error("voxelize", "unknown option '%s'", arg);
+    }
+    if (have_depth && have_resolution)
+        return cli_usage_error("voxelize", "give --depth or --resolution, not both");
+    if (!options->input || !options->output)
+        return cli_usage_error("voxelize", "needs INPUT and OUTPUT");
+    if (options->counters == SVDAG_COUNTERS_NONE) {
+        if (options->attribute_mode == SVDAG_ATTRIBUTES_LOD)
+            return cli_usage_error("voxelize", "--lod needs counters (not --counters none)");
+        options->no_colors = 1;
+    }
+    if (options->no_colors && options->normals)
+        return cli_usage_error("voxelize", "--normals needs colors (not --no-colors)");
+    return 0;
+}
+
+/* Metadata values must be UTF-8 ([META-002]); a file name need not be. */
+static void sanitize_utf8(char *text)
+{
+    unsigned char *s = (unsigned char *)text;
+    while (*s) {
+        size_t length = 0;
+        if (*s < 0x80)
+            length = 1;
+        else if (*s >= 0xC2 && *s <= 0xDF)
+            length = 2;
+        else if (*s >= 0xE0 && *s <= 0xEF)
+            length = 3;
+        else if (*s >= 0xF0 && *s <= 0xF4)
+            length = 4;
+        for (size_t k = 1; k < length; ++k)
+            if ((s[k] & 0xC0u) != 0x80u)
+                length = 0;
+        if (length == 0) {
+            *s++ = '?';
+            continue;
+        }
+        s += length;
+    }
+}
+
+typedef struct progress_state {
+    cli_progress bar;
+    uint32_t part_count;
+    uint32_t current_part;
+    char label[64];
+} progress_state;
+
+static void on_progress(void *user, uint32_t part, uint64_t done, uint64_t total)
+{
+    progress_state *p = user;
+    p->current_part = part;
+    if (p->part_count > 1)
+        snprintf(p->label, sizeof p->label, "voxelizing part %u/%u", part + 1, p->part_count);
+    p->bar.label = p->label;
+    p->bar.total = total;
+    cli_progress_update(&p->bar, done);
+}
+
+static uint32_t online_processors(void)
+{
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1u : n > 256 ? 256u : (uint32_t)n;
+}
+
+static int exit_code_for(svdag_result r)
+{
+    switch (r) {
+    case SVDAG_OK:
+        return CLI_EXIT_OK;
+    case SVDAG_ERR_IO:
+        return CLI_EXIT_IO;
+    case SVDAG_ERR_MALFORMED:
+    case SVDAG_ERR_TRUNCATED:
+    case SVDAG_ERR_NOT_FOUND:
+        return CLI_EXIT_INVALID;
+    case SVDAG_ERR_INVALID_ARGUMENT:
+        return CLI_EXIT_USAGE;
+    default:
+        return cli_exit_code_for_result(r);
+    }
+}
+
+int cmd_voxelize(int argc, char **argv)
+{
+    voxelize_options options;
+    svdag_mesh_load_options load_options;
+    svdag_mesh_voxelize_options vox_options;
+    svdag_builder_options builder_options;
+    svdag_write_options write_options;
+    svdag_mesh_scene_info info;
+    svdag_mesh_stats stats;
+    svdag_build_stats build_stats;
+    svdag_mesh_scene *scene = NULL;
+    svdag_builder *builder = NULL;
+    svdag_error error;
+    svdag_result r;
+    progress_state progress;
+    char generator[64];
+    char *source;
+    struct stat st;
+    uint64_t file_size = 0;
+    double start = cli_now_seconds(), loaded, built;
+    int status = parse_arguments(argc, argv, &options);
+    if (status != 0) {
+        free(options.part_depths);
+        return status < 0 ? CLI_EXIT_OK : status;
+    }
+
+    memset(&error, 0, sizeof error);
+    memset(&load_options, 0, sizeof load_options);
+    load_options.texture_override = options.texture;
+    r = svdag_mesh_load(options.input, &load_options, &scene, &error);
+    if (r != SVDAG_OK) {
+        cli_error("voxelize", NULL, "%s", error.message[0] ? error.message : svdag_result_string(r));
+        free(options.part_depths);
+        return exit_code_for(r);
+    }
+    loaded = cli_now_seconds();
+    svdag_mesh_scene_get_info(scene, &info);
+    if (!options.quiet) {
+        for (uint32_t i = 0; i < svdag_mesh_warning_count(scene); ++i)
+            fprintf(stderr, "svdag voxelize: %s: warning: %s\n", options.input,
+                    svdag_mesh_warning(scene, i));
+        if (info.degenerate_count)
+            fprintf(stderr, "svdag voxelize: %s: warning: skipped %" PRIu64
+                            " degenerate %s (zero area or non-finite)\n",
+                    options.input, info.degenerate_count, info.is_point_cloud ? "points" : "triangles");
+    }
+
+    memset(&vox_options, 0, sizeof vox_options);
+    vox_options.depth = options.depth;
+    vox_options.parts = options.parts;
+    vox_options.part_depths = options.part_depths;
+    vox_options.part_depth_count = options.part_depth_count;
+    vox_options.samples = options.samples;
+    vox_options.color_query = options.color_query;
+    vox_options.geometry_only = options.no_colors;
+    vox_options.normals = options.normals;
+    vox_options.linear_colors = options.linear;
+    vox_options.thread_count = options.threads;
+    memset(&progress, 0, sizeof progress);
+    progress.part_count = svdag_mesh_part_count(scene, options.parts);
+    snprintf(progress.label, sizeof progress.label, "voxelizing");
+    cli_progress_begin(&progress.bar, progress.label, 0, options.quiet);
+    vox_options.progress = on_progress;
+    vox_options.progress_user = &progress;
+
+    memset(&builder_options, 0, sizeof builder_options);
+    builder_options.counters = options.counters;
+    builder_options.attribute_mode = options.attribute_mode;
+    builder_options.thread_count = options.threads ? options.threads : online_processors();
+    source = malloc(strlen(cli_basename(options.input)) + 1);
+    if (!source) {
+        svdag_mesh_scene_destroy(scene);
+        free(options.part_depths);
+        cli_error("voxelize", NULL, "out of memory");
+        return CLI_EXIT_RUNTIME;
+    }
+    strcpy(source, cli_basename(options.input));
+    sanitize_utf8(source);
+    r = svdag_mesh_build(scene, &vox_options, &builder_options, source, &builder, &stats, &error);
+    free(source);
+    cli_progress_end(&progress.bar);
+    free(options.part_depths);
+    if (r != SVDAG_OK) {
+        cli_error("voxelize", options.input, "%s", error.message[0] ? error.message : svdag_result_string(r));
+        svdag_mesh_scene_destroy(scene);
+        return exit_code_for(r);
+    }
+    snprintf(generator, sizeof generator, "svdag %s voxelize", svdag_version_string());
+    r = svdag_builder_set_metadata(builder, "svdag.generator", generator);
+    if (r == SVDAG_OK)
+        r = svdag_builder_finish(builder);
+    built = cli_now_seconds();
+    memset(&write_options, 0, sizeof write_options);
+    if (options.zstd) {
+        write_options.codec = SVDAG_CODEC_ZSTD;
+        write_options.zstd_level = options.zstd_level;
+    }
+    if (r == SVDAG_OK)
+        r = svdag_builder_write_file(builder, &write_options, options.output, &error);
+    if (r != SVDAG_OK) {
+        cli_error_result("voxelize", options.output, r, &error);
+        svdag_builder_destroy(builder);
+        svdag_mesh_scene_destroy(scene);
+        return cli_exit_code_for_result(r);
+    }
+    if (!options.quiet) {
+        memset(&build_stats, 0, sizeof build_stats);
+        svdag_builder_stats(builder, &build_stats);
+        if (stat(options.output, &st) == 0)
+            file_size = (uint64_t)st.st_size;
+        fprintf(stderr,
+                "svdag voxelize: %s: %" PRIu64 " %s, %u texture%s -> %" PRIu64 " voxels at %u^3 in %u part%s, "
+                "%" PRIu64 " bytes (DAG %.3f bits/voxel); load %.2f s, voxelize %.2f s",
+                options.output, info.is_point_cloud ? info.point_count : info.triangle_count,
+                info.is_point_cloud ? "points" : "triangles", info.texture_count,
+                info.texture_count == 1 ? "" : "s", build_stats.voxel_count,
+                1u << options.depth, stats.part_count, stats.part_count == 1 ? "" : "s", file_size,
+                build_stats.voxel_count ? 8.0 * (double)build_stats.dag_bytes / (double)build_stats.voxel_count : 0.0,
+                loaded - start, stats.seconds_total);
+        if (!options.no_colors && !info.is_point_cloud)
+            fprintf(stderr, " (%" PRIu64 " color queries, %" PRIu64 " fallbacks)",
+                    stats.color_queries, stats.color_fallbacks);
+        fprintf(stderr, ", build+write %.2f s, total %.2f s\n",
+                cli_now_seconds() - built + (built - loaded - stats.seconds_total),
+                cli_now_seconds() - start);
+    }
+    svdag_builder_destroy(builder);
+    svdag_mesh_scene_destroy(scene);
+    return CLI_EXIT_OK;
+}
