@@ -44,6 +44,13 @@ foreach(name encode compare render)
     target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_${upper})
   endif()
 endforeach()
+# `svdag render`: the ray caster, camera, shading and PNG output beside
+# cmd_render.c; threads for the pixel loop.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_render.c)
+  target_sources(svdag_tool PRIVATE render_trace.c render_camera.c render_shade.c render_png.c)
+  find_package(Threads REQUIRED)
+  target_link_libraries(svdag_tool PRIVATE Threads::Threads m)
+endif()
 if(TARGET svdag_mesh AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_voxelize.c)
   target_sources(svdag_tool PRIVATE cmd_voxelize.c)
   target_link_libraries(svdag_tool PRIVATE svdag_mesh)
