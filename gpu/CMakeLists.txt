@@ -1,0 +1,35 @@
+# svdag_gpu: the Vulkan runner of the GLSL decoders in shaders/ (C11).
+# The compute shaders are compiled to SPIR-V with glslangValidator at build
+# time and linked in as arrays, so the library needs no files at run time.
+find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GPU_ZSTD REQUIRED IMPORTED_TARGET libzstd)
+find_package(OpenEXR 3 CONFIG REQUIRED)
+find_package(Imath CONFIG REQUIRED)
+
+set(SVDAG_SHADER_DIR ${PROJECT_SOURCE_DIR}/shaders)
+set(spirv_dir ${CMAKE_CURRENT_BINARY_DIR}/spirv)
+file(MAKE_DIRECTORY ${spirv_dir})
+set(spirv_headers)
+foreach(shader query decode render)
+  set(src ${SVDAG_SHADER_DIR}/svdag_${shader}.comp)
+  set(out ${spirv_dir}/svdag_${shader}_comp.h)
+  add_custom_command(OUTPUT ${out}
+    COMMAND Vulkan::glslangValidator -V --target-env vulkan1.2 -I${SVDAG_SHADER_DIR}
+            --vn svdag_${shader}_comp -o ${out} ${src}
+    DEPENDS ${src} ${SVDAG_SHADER_DIR}/svdag_decode.h
+    COMMENT "glslang: svdag_${shader}.comp to SPIR-V"
+    VERBATIM)
+  list(APPEND spirv_headers ${out})
+endforeach()
+add_custom_target(svdag_spirv DEPENDS ${spirv_headers})
+
+add_library(svdag_gpu STATIC svdag_gpu.c svdag_gpu_image.c svdag_gpu_output.c svdag_gpu_protocol.c ${spirv_headers})
+add_dependencies(svdag_gpu svdag_spirv)
+target_include_directories(svdag_gpu PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${SVDAG_SHADER_DIR}
+  PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+target_compile_options(svdag_gpu PRIVATE ${SVDAG_WARNINGS})
+# setenv, opendir, getpid, clock_gettime
+target_compile_definitions(svdag_gpu PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(svdag_gpu PUBLIC svdag::svdag
+  PRIVATE Vulkan::Vulkan PkgConfig::GPU_ZSTD OpenEXR::OpenEXRCore Imath::Imath m)

@@ -1,0 +1,720 @@
+/* The conformance protocol (conformance/PROTOCOL.md) answered by the GLSL
+ * decoders: every geometry and attribute query (contains, index, node,
+ * attr, voxel_attr, node_attr) runs in the query compute shader over the
+ * uploaded image; the container queries (open, prefix, finish, info, part,
+ * meta, limit) use libsvdag on the host, which validates every file before
+ * anything reaches the GPU (a GPU decoder trusts validated input).
+ *
+ * Queries between two open/prefix lines form a segment over one reader:
+ * its GPU queries run as one dispatch per attribute stream they name, and
+ * the answers are written in query order. */
+#include "svdag_gpu_protocol.h"
+
+#include <errno.h>
+#include <inttypes.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "svdag_decode.h"
+#include "svdag_gpu.h"
+#include "svdag_gpu_image.h"
+
+#define MAX_TOKENS 16
+
+static const char *const gpu_profiles[] = {
+    "geometry", "counters-per-node", "counters-per-pointer", "lod", "parts",
+    "zstd", "metadata", "raw", "streaming", "validation", "limits", SVDAG_GPU_CODEC_PROFILES};
+
+void svdag_gpu_protocol_profiles(FILE *out) {
+    for (size_t i = 0; i < sizeof gpu_profiles / sizeof *gpu_profiles; i++)
+        if (gpu_profiles[i][0]) fprintf(out, "%s\n", gpu_profiles[i]);
+}
+
+/* PROTOCOL.md 4.3: the svdag_result name without SVDAG_ERR_, lowercased. */
+static const char *class_token(svdag_result r) {
+    switch (r) {
+    case SVDAG_OK: return "ok";
+    case SVDAG_ERR_INVALID_ARGUMENT: return "invalid_argument";
+    case SVDAG_ERR_OUT_OF_MEMORY: return "out_of_memory";
+    case SVDAG_ERR_IO: return "io";
+    case SVDAG_ERR_NOT_SVDAG: return "not_svdag";
+    case SVDAG_ERR_TRANSFER_DAMAGE: return "transfer_damage";
+    case SVDAG_ERR_UNSUPPORTED_VERSION: return "unsupported_version";
+    case SVDAG_ERR_UNSUPPORTED_FEATURE: return "unsupported_feature";
+    case SVDAG_ERR_UNKNOWN_REQUIRED_SECTION: return "unknown_required_section";
+    case SVDAG_ERR_TRUNCATED: return "truncated";
+    case SVDAG_ERR_CHECKSUM: return "checksum";
+    case SVDAG_ERR_OUT_OF_BOUNDS: return "out_of_bounds";
+    case SVDAG_ERR_LIMIT_EXCEEDED: return "limit_exceeded";
+    case SVDAG_ERR_MALFORMED: return "malformed";
+    case SVDAG_ERR_BAD_POINTER: return "bad_pointer";
+    case SVDAG_ERR_EMPTY_NODE: return "empty_node";
+    case SVDAG_ERR_COUNTER_MISMATCH: return "counter_mismatch";
+    case SVDAG_ERR_CODEC: return "codec";
+    case SVDAG_ERR_UNSUPPORTED_CODEC: return "unsupported_codec";
+    case SVDAG_ERR_NOT_AVAILABLE: return "not_available";
+    case SVDAG_ERR_NOT_FOUND: return "not_found";
+    case SVDAG_ERR_METADATA: return "metadata";
+    case SVDAG_ERR_NO_ATTRIBUTES: return "no_attributes";
+    default: return "unknown";
+    }
+}
+
+typedef enum query_kind { Q_CONTAINS, Q_INDEX, Q_NODE, Q_ATTR, Q_VOXEL_ATTR, Q_NODE_ATTR } query_kind;
+
+/* A query waiting for the GPU. */
+typedef struct pending {
+    size_t line;                     /* answer slot */
+    query_kind kind;
+    svdag_gpu_query q;
+    svdag_gpu_stream stream;         /* kind 0: none */
+    /* Attribute queries: the host's answer when the stream cannot be read
+     * (no_stream, not_available, unsupported), NULL when it can. */
+    const char *stream_answer;
+    uint64_t element_count;
+    uint32_t channel_type;
+    int counters;
+} pending;
+
+typedef struct protocol {
+    svdag_gpu *gpu;
+    const svdag_gpu_options *options;
+    const uint8_t *file;
+    size_t file_size;
+    svdag_read_options read_options;
+    svdag_reader *reader;
+    int reader_failed;
+    size_t reader_bytes;             /* bytes the reader holds */
+    char **answers;
+    size_t answer_count, answer_cap;
+    pending *pend;
+    size_t pend_count, pend_cap;
+    char message[512];
+    int gpu_failed;
+} protocol;
+
+static int add_answer(protocol *p, const char *format, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+static int add_answer(protocol *p, const char *format, ...) {
+    if (p->answer_count == p->answer_cap) {
+        size_t cap = p->answer_cap ? p->answer_cap * 2 : 256;
+        char **a = realloc(p->answers, cap * sizeof *a);
+        if (!a) return -1;
+        p->answers = a;
+        p->answer_cap = cap;
+    }
+    char buf[1024];
+    va_list ap;
+    va_start(ap, format);
+    vsnprintf(buf, sizeof buf, format, ap);
+    va_end(ap);
+    p->answers[p->answer_count] = strdup(buf);
+    if (!p->answers[p->answer_count]) return -1;
+    p->answer_count++;
+    return 0;
+}
+
+static void set_answer(protocol *p, size_t line, const char *text) {
+    char *t = strdup(text);
+    if (!t) return;
+    free(p->answers[line]);
+    p->answers[line] = t;
+}
+
+static int add_error(protocol *p, svdag_result r, const svdag_error *e) {
+    return add_answer(p, "error %s %s", class_token(r), e && e->rule[0] ? e->rule : "-");
+}
+
+/* Answers of results that are not errors of the file (PROTOCOL.md 4.2). */
+static const char *failure_answer(svdag_result r) {
+    switch (r) {
+    case SVDAG_ERR_NOT_FOUND: return "none";
+    case SVDAG_ERR_NOT_AVAILABLE: return "not_available";
+    case SVDAG_ERR_NO_ATTRIBUTES: return "no_attributes";
+    default: return NULL;
+    }
+}
+
+static int add_failure(protocol *p, svdag_result r) {
+    const char *a = failure_answer(r);
+    return a ? add_answer(p, "%s", a) : add_error(p, r, NULL);
+}
+
+/* ---- parsing ----------------------------------------------------------- */
+
+static int parse_u64(const char *s, uint64_t *out) {
+    if (!s || !*s || *s == '-' || *s == '+') return 0;
+    char *end = NULL;
+    errno = 0;
+    unsigned long long v = strtoull(s, &end, 10);
+    if (errno || *end) return 0;
+    *out = v;
+    return 1;
+}
+
+static int parse_u32(const char *s, uint32_t *out) {
+    uint64_t v = 0;
+    if (!parse_u64(s, &v) || v > UINT32_MAX) return 0;
+    *out = (uint32_t)v;
+    return 1;
+}
+
+static int parse_values(char **tok, int count, uint32_t *v) {
+    for (int i = 0; i < count; i++)
+        if (!parse_u32(tok[i], &v[i])) return 0;
+    return 1;
+}
+
+typedef struct stream_ref {
+    svdag_color_codec codec;
+    uint32_t param;
+} stream_ref;
+
+static int parse_stream(const char *s, stream_ref *out) {
+    static const struct {
+        const char *name;
+        svdag_color_codec codec;
+    } names[] = {{"raw", SVDAG_COLOR_RAW},
+                 {"legacy-ib", SVDAG_COLOR_LEGACY_IB},
+                 {"fixed-ia", SVDAG_COLOR_FIXED_IA},
+                 {"native", SVDAG_COLOR_NATIVE}};
+    const char *colon = strchr(s, ':');
+    if (!colon || !parse_u32(colon + 1, &out->param)) return 0;
+    for (size_t i = 0; i < sizeof names / sizeof *names; i++)
+        if (strlen(names[i].name) == (size_t)(colon - s) &&
+            !strncmp(s, names[i].name, (size_t)(colon - s))) {
+            out->codec = names[i].codec;
+            return 1;
+        }
+    return 0;
+}
+
+/* The decoder's stream kind of a codec (svdag_decode.h). */
+static uint32_t stream_kind(svdag_color_codec c) {
+    switch (c) {
+    case SVDAG_COLOR_RAW: return SVDAG_DEC_STREAM_RAW;
+    case SVDAG_COLOR_LEGACY_IB: return SVDAG_DEC_STREAM_LEGACY_IB;
+    case SVDAG_COLOR_FIXED_IA: return SVDAG_DEC_STREAM_FIXED_IA;
+    case SVDAG_COLOR_NATIVE: return SVDAG_DEC_STREAM_NATIVE;
+    }
+    return SVDAG_DEC_STREAM_NONE;
+}
+
+/* ---- the current reader -------------------------------------------------- */
+
+static void close_reader(protocol *p) {
+    svdag_reader_close(p->reader);
+    p->reader = NULL;
+    p->reader_failed = 0;
+}
+
+static void query_open(protocol *p) {
+    close_reader(p);
+    svdag_error e;
+    memset(&e, 0, sizeof e);
+    svdag_result r = svdag_reader_open_memory(p->file, p->file_size, &p->read_options, &p->reader, &e);
+    if (r) {
+        add_error(p, r, &e);
+        p->reader = NULL;
+        p->reader_failed = 1;
+        return;
+    }
+    p->reader_bytes = p->file_size;
+    add_answer(p, "ok");
+}
+
+/* Pieces of growing size, so that sections complete both inside a piece
+ * and at its end (as the reference adapter feeds them). */
+static void query_prefix(protocol *p, uint64_t n) {
+    close_reader(p);
+    if (n > p->file_size) n = p->file_size;
+    svdag_result r = svdag_reader_open_prefix(&p->read_options, &p->reader);
+    if (r) {
+        add_error(p, r, NULL);
+        p->reader_failed = 1;
+        return;
+    }
+    svdag_error e;
+    memset(&e, 0, sizeof e);
+    size_t at = 0, piece = 1;
+    while (at < n && !r) {
+        size_t take = n - at < piece ? (size_t)(n - at) : piece;
+        r = svdag_reader_append(p->reader, p->file + at, take, &e);
+        at += take;
+        piece = piece * 3 + 1;
+    }
+    if (r) {
+        add_error(p, r, &e);
+        p->reader_failed = 1;
+        return;
+    }
+    p->reader_bytes = (size_t)n;
+    add_answer(p, "prefix levels %" PRIu32 " complete %d", svdag_reader_available_levels(p->reader),
+               svdag_reader_is_complete(p->reader) ? 1 : 0);
+}
+
+static const char *counter_name(svdag_counter_mode m) {
+    return m == SVDAG_COUNTERS_PER_NODE ? "per-node" : m == SVDAG_COUNTERS_PER_POINTER ? "per-pointer" : "none";
+}
+
+static void query_info(protocol *p) {
+    svdag_info i;
+    svdag_result r = svdag_reader_info(p->reader, &i);
+    if (r) {
+        add_failure(p, r);
+        return;
+    }
+    add_answer(p,
+               "info depth %" PRIu32 " level_count %" PRIu32 " counters %s attribute_mode %s voxels %" PRIu64
+               " attributes %" PRIu64 " parts %" PRIu32 " origin %" PRId32 " %" PRId32 " %" PRId32,
+               i.depth, i.level_count, counter_name(i.counters),
+               i.attribute_mode == SVDAG_ATTRIBUTES_LOD ? "lod" : "leaf", i.voxel_count, i.attribute_count,
+               i.part_count, i.origin[0], i.origin[1], i.origin[2]);
+}
+
+static void query_part(protocol *p, uint32_t part) {
+    svdag_part_info pi;
+    svdag_result r = svdag_reader_part(p->reader, part, &pi);
+    if (r) {
+        add_failure(p, r);
+        return;
+    }
+    add_answer(p,
+               "part root_level %" PRIu32 " depth %" PRIu32 " root %" PRIu32 " voxels %" PRIu64
+               " attribute_base %" PRIu64 " attribute_count %" PRIu64,
+               pi.root_level, pi.depth, pi.root, pi.voxel_count, pi.attribute_base, pi.attribute_count);
+}
+
+static void query_meta(protocol *p, const char *key) {
+    const char *value = NULL;
+    size_t length = 0;
+    svdag_result r = svdag_reader_metadata_get(p->reader, key, &value, &length);
+    if (r) {
+        add_failure(p, r);
+        return;
+    }
+    char *hex = malloc(2 * length + 2);
+    if (!hex) return;
+    if (!length) strcpy(hex, "-");
+    for (size_t i = 0; i < length; i++) snprintf(hex + 2 * i, 3, "%02x", (unsigned)(uint8_t)value[i]);
+    /* Values can be long: add it whole, not through the formatting buffer. */
+    char head[64];
+    snprintf(head, sizeof head, "value %zu ", length);
+    char *line = malloc(strlen(head) + strlen(hex) + 1);
+    if (line) {
+        strcpy(line, head);
+        strcat(line, hex);
+        add_answer(p, "%s", "");
+        free(p->answers[p->answer_count - 1]);
+        p->answers[p->answer_count - 1] = line;
+    }
+    free(hex);
+}
+
+static int set_limit(protocol *p, const char *name, const char *value) {
+    uint64_t v = 0;
+    if (!parse_u64(value, &v)) return 0;
+    svdag_read_limits *l = &p->read_options.limits;
+    uint32_t v32 = v > UINT32_MAX ? UINT32_MAX : (uint32_t)v;
+    if (!strcmp(name, "max_file_size")) l->max_file_size = v;
+    else if (!strcmp(name, "max_decoded_section")) l->max_decoded_section = v;
+    else if (!strcmp(name, "max_total_memory")) l->max_total_memory = v;
+    else if (!strcmp(name, "max_depth")) l->max_depth = v32;
+    else if (!strcmp(name, "max_sections")) l->max_sections = v32;
+    else if (!strcmp(name, "max_parts")) l->max_parts = v32;
+    else if (!strcmp(name, "max_metadata_entries")) l->max_metadata_entries = v32;
+    else return 0;
+    return 1;
+}
+
+/* ---- GPU queries ---------------------------------------------------------- */
+
+/* What the reference reader would refuse before descending (its walker's
+ * checks, in its order), so that the GPU answers exactly the queries the
+ * reference answers from the geometry. levels_below_root: how deep the
+ * query goes (UINT32_MAX: to the voxel). */
+static svdag_result precheck(protocol *p, uint32_t part, uint32_t levels_below_root, int want_index,
+                             svdag_part_info *out_part) {
+    svdag_info info;
+    svdag_result r = svdag_reader_info(p->reader, &info);
+    if (r) return r;
+    r = svdag_reader_part(p->reader, part, out_part);
+    if (r) return r;
+    if (want_index && info.counters == SVDAG_COUNTERS_NONE) return SVDAG_ERR_NO_ATTRIBUTES;
+    uint64_t last = (uint64_t)out_part->root_level + levels_below_root;
+    if (last > info.level_count - 1) last = info.level_count - 1;
+    if (last >= svdag_reader_available_levels(p->reader)) return SVDAG_ERR_NOT_AVAILABLE;
+    return SVDAG_OK;
+}
+
+/* The host's view of a stream: NULL when the GPU can decode it, else the
+ * answer to give ("no_stream", "not_available", "unsupported"). */
+static const char *stream_status(protocol *p, const stream_ref *s, svdag_attribute_stream_info *out) {
+    svdag_info info;
+    svdag_result r = svdag_reader_info(p->reader, &info);
+    if (r) return failure_answer(r) ? failure_answer(r) : "not_available";
+    for (uint32_t i = 0; i < info.attribute_stream_count; i++) {
+        r = svdag_reader_attribute_stream(p->reader, i, out);
+        if (r == SVDAG_ERR_NOT_AVAILABLE) return "not_available";
+        if (r) continue;
+        if (out->stream == s->param && out->color_codec == s->codec)
+            return svdag_gpu_codec_supported(stream_kind(s->codec)) ? NULL : "unsupported";
+    }
+    return "no_stream";
+}
+
+static pending *add_pending(protocol *p, query_kind kind) {
+    if (p->pend_count == p->pend_cap) {
+        size_t cap = p->pend_cap ? p->pend_cap * 2 : 256;
+        pending *a = realloc(p->pend, cap * sizeof *a);
+        if (!a) return NULL;
+        p->pend = a;
+        p->pend_cap = cap;
+    }
+    pending *q = &p->pend[p->pend_count++];
+    memset(q, 0, sizeof *q);
+    q->line = p->answer_count;
+    q->kind = kind;
+    add_answer(p, "unanswered");
+    return q;
+}
+
+static void set_stream(protocol *p, pending *q, const stream_ref *s) {
+    svdag_attribute_stream_info si;
+    memset(&si, 0, sizeof si);
+    q->stream_answer = stream_status(p, s, &si);
+    if (!q->stream_answer) {
+        q->stream.kind = stream_kind(s->codec);
+        q->stream.param = s->param;
+        q->element_count = si.element_count;
+        q->channel_type = (uint32_t)si.channel_type;
+    }
+}
+
+/* contains / index / node / voxel_attr / node_attr: v = P X Y Z [L]. */
+static void query_point(protocol *p, query_kind kind, const uint32_t *v, const stream_ref *s) {
+    int with_level = kind == Q_NODE || kind == Q_NODE_ATTR;
+    int want_index = kind == Q_INDEX || kind == Q_VOXEL_ATTR;
+    svdag_part_info pi;
+    svdag_result r = precheck(p, v[0], with_level ? v[4] : UINT32_MAX, want_index, &pi);
+    if (r) {
+        add_failure(p, r);
+        return;
+    }
+    if (with_level && v[4] > pi.depth) {
+        add_answer(p, "none");
+        return;
+    }
+    svdag_info info;
+    svdag_reader_info(p->reader, &info);
+    pending *q = add_pending(p, kind);
+    if (!q) return;
+    q->q.x = v[1];
+    q->q.y = v[2];
+    q->q.z = v[3];
+    q->q.part_level = v[0] | (with_level ? v[4] : SVDAG_GPU_LEVEL_VOXEL) << 24;
+    q->counters = info.counters != SVDAG_COUNTERS_NONE;
+    if (s) set_stream(p, q, s);
+}
+
+static void query_attr(protocol *p, const stream_ref *s, uint64_t index) {
+    svdag_attribute_stream_info si;
+    const char *a = stream_status(p, s, &si);
+    if (a) {
+        add_answer(p, "%s", a);
+        return;
+    }
+    if (index >= si.element_count) {
+        add_answer(p, "none");
+        return;
+    }
+    pending *q = add_pending(p, Q_ATTR);
+    if (!q) return;
+    q->q.x = (uint32_t)index;
+    q->q.y = (uint32_t)(index >> 32);
+    q->q.part_level = SVDAG_GPU_LEVEL_ELEMENT << 24;
+    set_stream(p, q, s);
+}
+
+static void format_values(const svdag_gpu_query_result *res, uint32_t channel_type, char *out, size_t size) {
+    size_t at = 0;
+    out[0] = 0;
+    for (uint32_t c = 0; c < res->channel_count && c < 16 && at < size; c++) {
+        if (channel_type == SVDAG_CHANNEL_F32) {
+            float f;
+            memcpy(&f, &res->c[c], sizeof f);
+            at += (size_t)snprintf(out + at, size - at, "%s%.9g", c ? " " : "", (double)f);
+        } else {
+            at += (size_t)snprintf(out + at, size - at, "%s%" PRIu32, c ? " " : "", res->c[c]);
+        }
+    }
+}
+
+static void answer(protocol *p, const pending *q, const svdag_gpu_query_result *res) {
+    char text[1024];
+    int found = (res->flags & SVDAG_GPU_FOUND) != 0;
+    switch (q->kind) {
+    case Q_CONTAINS: set_answer(p, q->line, found ? "1" : "0"); return;
+    case Q_INDEX:
+        if (!found) set_answer(p, q->line, "none");
+        else {
+            snprintf(text, sizeof text, "%" PRIu64, res->index);
+            set_answer(p, q->line, text);
+        }
+        return;
+    case Q_NODE:
+        if (!found) {
+            set_answer(p, q->line, "none");
+        } else if (q->counters) {
+            snprintf(text, sizeof text, "node file_level %" PRIu32 " offset %" PRIu64 " mask %" PRIu32
+                     " index %" PRIu64 " count %" PRIu64, res->file_level, res->offset, res->child_mask,
+                     res->index, res->count);
+            set_answer(p, q->line, text);
+        } else {
+            snprintf(text, sizeof text, "node file_level %" PRIu32 " offset %" PRIu64 " mask %" PRIu32
+                     " index - count -", res->file_level, res->offset, res->child_mask);
+            set_answer(p, q->line, text);
+        }
+        return;
+    case Q_ATTR:
+    case Q_VOXEL_ATTR:
+    case Q_NODE_ATTR:
+        if (!found) set_answer(p, q->line, "none");
+        else if (q->stream_answer) set_answer(p, q->line, q->stream_answer);
+        else if (!(res->flags & SVDAG_GPU_VALUE)) set_answer(p, q->line, "none");
+        else {
+            format_values(res, q->channel_type, text, sizeof text);
+            set_answer(p, q->line, text);
+        }
+        return;
+    }
+}
+
+/* Runs the pending queries of the segment. */
+static int flush(protocol *p) {
+    if (p->pend_count == 0) return 0;
+    int status = 0;
+    svdag_gpu_image image;
+    svdag_error e;
+    memset(&image, 0, sizeof image);
+    svdag_gpu_buffer *buffer = NULL;
+    svdag_gpu_query *qs = malloc(p->pend_count * sizeof *qs);
+    svdag_gpu_query_result *rs = malloc(p->pend_count * sizeof *rs);
+    size_t *which = malloc(p->pend_count * sizeof *which);
+    int *done = calloc(p->pend_count, sizeof *done);
+    if (!qs || !rs || !which || !done) {
+        snprintf(p->message, sizeof p->message, "out of memory");
+        status = -1;
+    }
+    if (!status && !p->gpu) {
+        svdag_gpu_status gs = svdag_gpu_create(p->options, &p->gpu, p->message, sizeof p->message);
+        if (gs) status = gs == SVDAG_GPU_NO_DEVICE || gs == SVDAG_GPU_NO_FEATURE || gs == SVDAG_GPU_NO_LAYER ? -5 : -1;
+    }
+    if (!status && svdag_gpu_image_build(p->reader, p->file, p->reader_bytes, &image, &e)) {
+        snprintf(p->message, sizeof p->message, "building the decoder image: %s", e.message);
+        status = -1;
+    }
+    if (!status && svdag_gpu_upload(p->gpu, image.data, image.size, &buffer)) {
+        snprintf(p->message, sizeof p->message, "%s", svdag_gpu_message(p->gpu));
+        status = -1;
+    }
+    /* One dispatch per distinct stream. */
+    for (size_t first = 0; !status && first < p->pend_count; first++) {
+        if (done[first]) continue;
+        svdag_gpu_stream s = p->pend[first].stream;
+        size_t n = 0;
+        for (size_t i = first; i < p->pend_count; i++)
+            if (!done[i] && p->pend[i].stream.kind == s.kind && p->pend[i].stream.param == s.param) {
+                qs[n] = p->pend[i].q;
+                which[n++] = i;
+                done[i] = 1;
+            }
+        if (svdag_gpu_run_queries(p->gpu, buffer, s, qs, n, rs, NULL)) {
+            snprintf(p->message, sizeof p->message, "%s", svdag_gpu_message(p->gpu));
+            status = -1;
+            break;
+        }
+        for (size_t k = 0; k < n; k++) answer(p, &p->pend[which[k]], &rs[k]);
+    }
+    svdag_gpu_buffer_destroy(buffer);
+    svdag_gpu_image_free(&image);
+    free(qs);
+    free(rs);
+    free(which);
+    free(done);
+    p->pend_count = 0;
+    return status;
+}
+
+/* Runs one query line; 0 when it cannot be parsed, -1/-5 on a GPU failure. */
+static int run_query(protocol *p, char **tok, int n) {
+    const char *cmd = tok[0];
+    if (!strcmp(cmd, "limit")) {
+        if (n != 3 || !set_limit(p, tok[1], tok[2])) return 0;
+        add_answer(p, "ok");
+        return 1;
+    }
+    if (!strcmp(cmd, "open") || !strcmp(cmd, "prefix")) {
+        /* A new reader: the queries of the old one run first. */
+        int f = flush(p);
+        if (f) return f;
+        uint64_t bytes = 0;
+        if (!strcmp(cmd, "open")) {
+            if (n != 1) return 0;
+            query_open(p);
+        } else {
+            if (n != 2 || !parse_u64(tok[1], &bytes)) return 0;
+            query_prefix(p, bytes);
+        }
+        return 1;
+    }
+    if (!strcmp(cmd, "finish")) {
+        if (!p->reader) {
+            add_answer(p, "no_reader");
+            return 1;
+        }
+        svdag_error e;
+        memset(&e, 0, sizeof e);
+        svdag_result r = svdag_reader_finish(p->reader, &e);
+        if (r) add_error(p, r, &e);
+        else add_answer(p, "ok");
+        return 1;
+    }
+    if (!p->reader || p->reader_failed) {
+        add_answer(p, "no_reader");
+        return 1;
+    }
+    uint32_t v[5];
+    stream_ref s;
+    uint64_t index = 0;
+    if (!strcmp(cmd, "info") && n == 1) query_info(p);
+    else if (!strcmp(cmd, "part") && n == 2 && parse_u32(tok[1], &v[0])) query_part(p, v[0]);
+    else if (!strcmp(cmd, "contains") && n == 5 && parse_values(tok + 1, 4, v)) query_point(p, Q_CONTAINS, v, NULL);
+    else if (!strcmp(cmd, "index") && n == 5 && parse_values(tok + 1, 4, v)) query_point(p, Q_INDEX, v, NULL);
+    else if (!strcmp(cmd, "node") && n == 6 && parse_values(tok + 1, 5, v)) query_point(p, Q_NODE, v, NULL);
+    else if (!strcmp(cmd, "attr") && n == 3 && parse_stream(tok[1], &s) && parse_u64(tok[2], &index))
+        query_attr(p, &s, index);
+    else if (!strcmp(cmd, "voxel_attr") && n == 6 && parse_stream(tok[1], &s) && parse_values(tok + 2, 4, v))
+        query_point(p, Q_VOXEL_ATTR, v, &s);
+    else if (!strcmp(cmd, "node_attr") && n == 7 && parse_stream(tok[1], &s) && parse_values(tok + 2, 5, v))
+        query_point(p, Q_NODE_ATTR, v, &s);
+    else if (!strcmp(cmd, "meta") && n == 2) query_meta(p, tok[1]);
+    else if (!strcmp(cmd, "meta_count") && n == 1) add_answer(p, "%" PRIu32, svdag_reader_metadata_count(p->reader));
+    else return 0;
+    return 1;
+}
+
+static uint8_t *read_all(const char *path, size_t *out_size) {
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    size_t cap = 1 << 16, size = 0;
+    uint8_t *data = malloc(cap);
+    while (data) {
+        size_t got = fread(data + size, 1, cap - size, f);
+        size += got;
+        if (size < cap) break;
+        uint8_t *bigger = realloc(data, cap * 2);
+        if (!bigger) {
+            free(data);
+            data = NULL;
+            break;
+        }
+        data = bigger;
+        cap *= 2;
+    }
+    int failed = ferror(f);
+    fclose(f);
+    if (failed) {
+        free(data);
+        return NULL;
+    }
+    *out_size = size;
+    return data;
+}
+
+int svdag_gpu_protocol_run(const svdag_gpu_options *options, const char *file_path,
+                           const char *queries_path, const char *out_path, char *message,
+                           size_t message_size) {
+    protocol p;
+    memset(&p, 0, sizeof p);
+    p.options = options;
+    int status = 0;
+    uint8_t *file = read_all(file_path, &p.file_size);
+    if (!file) {
+        snprintf(message, message_size, "cannot read %s: %s", file_path, strerror(errno));
+        return 2;
+    }
+    p.file = file;
+    FILE *queries = fopen(queries_path, "r");
+    if (!queries) {
+        snprintf(message, message_size, "cannot read %s: %s", queries_path, strerror(errno));
+        free(file);
+        return 2;
+    }
+    char line[4096];
+    int first = 1;
+    unsigned long number = 0;
+    while (!status && fgets(line, sizeof line, queries)) {
+        number++;
+        size_t len = strlen(line);
+        while (len && (line[len - 1] == '\n' || line[len - 1] == '\r')) line[--len] = 0;
+        if (first) {
+            first = 0;
+            if (strcmp(line, "svdag-conformance-queries 1") != 0) {
+                snprintf(message, message_size, "%s is not a version 1 query file", queries_path);
+                status = 1;
+            }
+            continue;
+        }
+        if (!len || line[0] == '#') continue;
+        char *tok[MAX_TOKENS];
+        int n = 0;
+        for (char *save = NULL, *t = strtok_r(line, " ", &save); t && n < MAX_TOKENS;
+             t = strtok_r(NULL, " ", &save))
+            tok[n++] = t;
+        int r = n ? run_query(&p, tok, n) : 0;
+        if (r == 0) {
+            snprintf(message, message_size, "%s:%lu: cannot parse the query", queries_path, number);
+            status = 1;
+        } else if (r < 0) {
+            snprintf(message, message_size, "%s", p.message);
+            status = r == -5 ? 5 : 4;
+        }
+    }
+    fclose(queries);
+    if (!status) {
+        int r = flush(&p);
+        if (r) {
+            snprintf(message, message_size, "%s", p.message);
+            status = r == -5 ? 5 : 4;
+        }
+    }
+    if (!status && p.gpu && svdag_gpu_validation_count(p.gpu)) {
+        snprintf(message, message_size, "the validation layer reported %u messages",
+                 svdag_gpu_validation_count(p.gpu));
+        status = 4;
+    }
+    if (!status) {
+        FILE *out = fopen(out_path, "w");
+        if (!out) {
+            snprintf(message, message_size, "cannot write %s: %s", out_path, strerror(errno));
+            status = 2;
+        } else {
+            fprintf(out, "svdag-conformance-results 1\n");
+            for (size_t i = 0; i < p.answer_count; i++) fprintf(out, "%s\n", p.answers[i]);
+            if (fclose(out) != 0) status = 2;
+        }
+    }
+    close_reader(&p);
+    for (size_t i = 0; i < p.answer_count; i++) free(p.answers[i]);
+    free(p.answers);
+    free(p.pend);
+    svdag_gpu_destroy(p.gpu);
+    free(file);
+    return status;
+}

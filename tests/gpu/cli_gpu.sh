@@ -1,0 +1,60 @@
+#!/bin/sh
+# `svdag gpu` from the command line: no-device handling (exit 5 and a clear
+# message), render to PNG and EXR, decode, and the conformance profiles,
+# all under the validation layer.
+#   cli_gpu.sh SVDAG WORKDIR
+set -u
+svdag=$1
+work=$2
+rm -rf "$work" && mkdir -p "$work" || exit 1
+failures=0
+fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+
+# No Vulkan driver at all: exit 5 with a message that says so.
+VK_DRIVER_FILES=$work/no-such-icd.json VK_ICD_FILENAMES=$work/no-such-icd.json \
+    "$svdag" gpu info --device any >"$work/out" 2>"$work/err"
+rc=$?
+[ $rc -eq 5 ] || fail "no device: exit $rc, expected 5"
+grep -q "no Vulkan" "$work/err" || fail "no device: unclear message: $(cat "$work/err")"
+VK_DRIVER_FILES=$work/no-such-icd.json VK_ICD_FILENAMES=$work/no-such-icd.json \
+    "$svdag" gpu render "$work/missing.svdag" "$work/x.png" 2>/dev/null
+[ $? -ne 0 ] || fail "render of a missing file succeeded"
+
+# A small coloured scene from a point list.
+i=0
+: >"$work/pts.xyz"
+while [ $i -lt 12 ]; do
+    j=0
+    while [ $j -lt 12 ]; do
+        echo "$i $j $(( (i * j) % 7 )) $((i * 20)) $((j * 20)) 128" >>"$work/pts.xyz"
+        j=$((j + 1))
+    done
+    i=$((i + 1))
+done
+"$svdag" build "$work/pts.xyz" "$work/scene.svdag" >/dev/null 2>&1 || fail "build"
+
+"$svdag" gpu info --device lavapipe --validation >"$work/info" 2>"$work/err"
+rc=$?
+if [ $rc -eq 5 ]; then
+    echo "SKIP: no lavapipe device: $(cat "$work/err")"
+    exit 77
+fi
+[ $rc -eq 0 ] || fail "info: exit $rc: $(cat "$work/err")"
+grep -q "llvmpipe" "$work/info" || fail "info does not name llvmpipe: $(cat "$work/info")"
+
+"$svdag" gpu render --device lavapipe --validation "$work/scene.svdag" "$work/view.png" \
+    --exr "$work/view.exr" --size 64x48 2>"$work/err" || fail "render: $(cat "$work/err")"
+[ "$(od -An -tx1 -N4 "$work/view.png" | tr -d ' ')" = "89504e47" ] || fail "render: no PNG"
+[ "$(od -An -tx1 -N4 "$work/view.exr" | tr -d ' ')" = "762f3101" ] || fail "render: no OpenEXR"
+
+"$svdag" gpu decode --device lavapipe --validation "$work/scene.svdag" "$work/colours.txt" 2>"$work/err" ||
+    fail "decode: $(cat "$work/err")"
+lines=$(wc -l <"$work/colours.txt")
+[ "$lines" -eq 145 ] || fail "decode: $lines lines, expected 144 colours and a header"
+
+"$svdag" gpu query --profiles >"$work/profiles" || fail "profiles"
+for p in geometry raw legacy-ib fixed-ia native lod; do
+    grep -qx "$p" "$work/profiles" || fail "profile $p missing"
+done
+[ $failures -eq 0 ] && echo "ok: svdag gpu command line"
+exit $([ $failures -eq 0 ] && echo 0 || echo 1)
