@@ -1,0 +1,432 @@
+"""Reading .svdag files: svdag.open, svdag.validate, svdag.info, svdag.Reader."""
+
+from __future__ import annotations
+
+import mmap as mmap_module
+import os
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _svdag
+from ._points import query_points
+from .errors import InvalidArgumentError, NoAttributesError
+
+#: attribute_index of an empty voxel.
+NO_INDEX = np.uint64(0xFFFFFFFFFFFFFFFF)
+
+PathLike = Union[str, "os.PathLike[str]"]
+BytesLike = Union[bytes, bytearray, memoryview]
+
+_DTYPES = {"uint8": np.uint8, "uint16": np.uint16, "float32": np.float32}
+
+
+class Reader:
+    """An open, fully validated .svdag file.
+
+    Make one with :func:`svdag.open` (or :func:`svdag.open_prefix` to feed a
+    file as it arrives). A complete reader is immutable, and every query may
+    run from many threads at once: the batched queries release the GIL.
+    Use it as a context manager, or call :meth:`close`.
+
+    Lifetimes: arrays returned by :meth:`attributes` and :meth:`voxel_attributes`
+    may be zero-copy, read-only views of the reader's memory (the mapped file,
+    the bytes it was opened from, or its decoded sections). Each such view
+    keeps that memory alive by itself: it stays valid after :meth:`close` and
+    after the reader is garbage-collected, and the file is unmapped when the
+    reader and its last view are gone. Everything else returned is a fresh
+    array owned by the caller.
+    """
+
+    def __init__(self, core: "_svdag.Reader", path: Optional[str] = None,
+                 source: Optional[BytesLike] = None) -> None:
+        self._core = core
+        self._path = path
+        self._source = source
+
+    # ---- lifetime ----------------------------------------------------
+    def close(self) -> None:
+        """Releases this reader's hold on the file (views keep theirs)."""
+        self._core.close()
+        self._source = None
+
+    @property
+    def closed(self) -> bool:
+        return self._core.closed
+
+    def __enter__(self) -> "Reader":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        if self.closed:
+            return "<svdag.Reader closed>"
+        try:
+            i = self.info
+        except Exception:  # a streaming reader before its geometry info arrived
+            return f"<svdag.Reader streaming, {self.available_levels} levels available>"
+        where = f" {self._path!r}" if self._path else ""
+        return (f"<svdag.Reader{where} depth={i['depth']} voxels={i['voxel_count']} "
+                f"parts={i['part_count']} attributes={i['attribute_count']}>")
+
+    # ---- description -------------------------------------------------
+    @property
+    def path(self) -> Optional[str]:
+        """The file's path, or None when opened from bytes."""
+        return self._path
+
+    @property
+    def info(self) -> Dict[str, Any]:
+        """Header and geometry summary: version, file_size, depth, level_count,
+        counters ("per_node", "per_pointer", "none"), attribute_mode ("leaf",
+        "lod"), voxel_count, attribute_count, origin, part_count,
+        section_count, attribute_stream_count, required_features, complete."""
+        return self._core.info()
+
+    @property
+    def depth(self) -> int:
+        """The grid is 2**depth voxels per axis."""
+        return int(self.info["depth"])
+
+    @property
+    def voxel_count(self) -> int:
+        return int(self.info["voxel_count"])
+
+    @property
+    def part_count(self) -> int:
+        return int(self.info["part_count"])
+
+    @property
+    def origin(self) -> Tuple[int, int, int]:
+        """Index-space coordinate of grid voxel (0, 0, 0)."""
+        return tuple(self.info["origin"])  # type: ignore[return-value]
+
+    @property
+    def metadata(self) -> Dict[str, str]:
+        """Metadata entries, key to value."""
+        return self._core.metadata()
+
+    @property
+    def sections(self) -> List[Dict[str, Any]]:
+        """The section directory: type, type_name, required, offset,
+        stored_length, decoded_length, codec, param, checksum."""
+        return self._core.sections()
+
+    @property
+    def levels(self) -> List[Dict[str, Any]]:
+        """Per geometry level: node_count, word_count, overflow_count, bytes."""
+        return self._core.levels()
+
+    @property
+    def parts(self) -> List[Dict[str, Any]]:
+        """Per part: root_level, root (node word offset, leaf index, or 0xFFFFFFFF when empty), depth, voxel_count, attribute_base, attribute_count."""
+        return self._core.parts()
+
+    @property
+    def attribute_streams(self) -> List[Dict[str, Any]]:
+        """Per attribute stream: stream, channel_count, dtype, semantic,
+        element_count, element_size, zero_copy (stored raw, so
+        :meth:`attributes` is a view), color_codec ("raw", "legacy-ib",
+        "fixed-ia", "native"), stored_bytes, chunk_count, decodable."""
+        return self._core.attribute_streams()
+
+    @property
+    def transform(self) -> np.ndarray:
+        """The 4 x 4 index-to-world matrix (row-vector convention, translation
+        in row 3) from ``svdag.transform``, else ``svdag.voxel_size``, else
+        the identity (spec section 5.1)."""
+        meta = self.metadata
+        if "svdag.transform" in meta:
+            return np.array([float(v) for v in meta["svdag.transform"].split()]).reshape(4, 4)
+        m = np.eye(4)
+        if "svdag.voxel_size" in meta:
+            m[0, 0], m[1, 1], m[2, 2] = (float(v) for v in meta["svdag.voxel_size"].split())
+        return m
+
+    def index_to_world(self, coords: object) -> np.ndarray:
+        """World positions (N x 3 float64) of the centres of grid voxels."""
+        c = np.asarray(coords, dtype=np.float64).reshape(-1, 3) + np.asarray(self.origin, np.float64)
+        m = self.transform
+        return c @ m[:3, :3] + m[3, :3]
+
+    def validate(self) -> None:
+        """Re-runs every check (checksums included); raises the svdag.Error
+        subclass of the first failure."""
+        self._core.validate()
+
+    # ---- streaming -----------------------------------------------------
+    @property
+    def streaming(self) -> bool:
+        """Whether this reader came from :func:`open_prefix`."""
+        return self._core.streaming
+
+    @property
+    def complete(self) -> bool:
+        """Whether the whole file has arrived and validated."""
+        return self._core.complete
+
+    @property
+    def available_levels(self) -> int:
+        """Geometry levels (from the root) fully arrived: :meth:`node_at` at a
+        level L needs L < available_levels; voxel queries need them all."""
+        return self._core.available_levels
+
+    def append(self, data: BytesLike) -> None:
+        """Feeds the next bytes of the file to a streaming reader (they are
+        copied); each section is validated as soon as it is complete, and a
+        broken rule raises its :class:`svdag.Error` subclass. A failed reader
+        stays failed. Waits for queries running in other threads."""
+        self._core.append(bytes(memoryview(data).cast("B")))
+
+    def finish(self) -> None:
+        """Call when the input has ended: raises :class:`svdag.TruncatedError`
+        unless the whole file arrived (or the error that failed the reader)."""
+        self._core.finish()
+
+    # ---- queries -----------------------------------------------------
+    def node_at(self, points: object, level: int, part: int = 0) -> Dict[str, Any]:
+        """The octree nodes at ``level`` (0 = the part's root, part depth =
+        the voxel) containing each point, as a dict of arrays of N:
+        ``found`` (bool), ``file_level`` (the level section holding the node),
+        ``offset`` (word offset, or leaf index on the leaf level),
+        ``child_mask`` (8 bits; 1 for a voxel), ``attribute_index`` (LOD: the
+        node's own; leaf files: its first voxel's; NO_INDEX when not found)
+        and ``attribute_count`` (attributes in the subtree). Works on a
+        streaming reader for levels that have arrived. Runs without the GIL."""
+        p, single = query_points(points)
+        n = len(p)
+        found = np.empty(n, dtype=np.uint8)
+        where = np.empty((n, 3), dtype=np.uint32)
+        index = np.empty(n, dtype=np.uint64)
+        count = np.empty(n, dtype=np.uint64)
+        offset = np.empty(n, dtype=np.uint64)
+        self._core.node_at_into(part, int(level), p, found, where, index, count, offset)
+        out = {"found": found.view(np.bool_), "file_level": where[:, 1],
+               "offset": offset, "child_mask": where[:, 2].astype(np.uint8),
+               "attribute_index": index, "attribute_count": count}
+        if single:
+            return {k: v[0].item() for k, v in out.items()}
+        return out
+
+
+    def contains(self, points: object, part: int = 0) -> Union[bool, np.ndarray]:
+        """Whether each voxel is set: a bool array of N for an N x 3 array of
+        points, a bool for a single (x, y, z). Points outside the part's grid
+        are False. Runs without the GIL; Morton-sorted points are faster."""
+        p, single = query_points(points)
+        out = np.empty(len(p), dtype=np.uint8)
+        self._core.contains_into(part, p, out)
+        found = out.view(np.bool_)
+        return bool(found[0]) if single else found
+
+    def attribute_index(self, points: object, part: int = 0) -> Union[int, np.ndarray]:
+        """Attribute index of each voxel (uint64), :data:`svdag.NO_INDEX`
+        (2**64 - 1) where the voxel is empty. Leaf files: rank in Morton
+        order; LOD files: pre-order index. Raises NoAttributesError for a
+        file without counters. Runs without the GIL."""
+        p, single = query_points(points)
+        out = np.empty(len(p), dtype=np.uint64)
+        self._core.attribute_index_into(part, p, out)
+        return int(out[0]) if single else out
+
+    def colors_at(self, points: object, level: Optional[int] = None, part: int = 0,
+                  stream: int = 0, return_found: bool = False) -> Any:
+        """The attribute (colour) of the node at ``level`` that contains each
+        voxel: an N x channels array of the stream's dtype.
+
+        ``level`` counts from the part's root (0, the whole grid) to the part
+        depth (the voxel itself, the default). In LOD files each node's stored
+        colour is returned; in leaf files the mean of the voxels below the node
+        is computed, in the same way the LOD builder averages (sRGB 8-bit
+        colours in linear light), which costs time proportional to the voxels
+        below. Points in empty space get zeros; with ``return_found`` the
+        result is ``(colors, found)`` with a bool array telling them apart.
+        Runs without the GIL."""
+        streams = self.attribute_streams
+        if stream >= len(streams):
+            raise NoAttributesError(f"the file has no attribute stream {stream}")
+        s = streams[stream]
+        parts = self.parts
+        if part >= len(parts):
+            raise InvalidArgumentError(f"the file has no part {part}")
+        if level is None:
+            level = int(parts[part]["depth"])
+        if level < 0:
+            raise InvalidArgumentError("level must be >= 0")
+        p, single = query_points(points)
+        dtype = np.dtype(_DTYPES[s["dtype"]])
+        out = np.empty((len(p), int(s["channel_count"])), dtype=dtype)
+        found = np.empty(len(p), dtype=np.uint8)
+        self._core.attributes_at_into(part, stream, level, p, out.view(np.uint8).reshape(-1), found)
+        f = found.view(np.bool_)
+        if single:
+            return (out[0], bool(f[0])) if return_found else out[0]
+        return (out, f) if return_found else out
+
+    # ---- enumeration ---------------------------------------------------
+    def voxels(self, part: int = 0) -> np.ndarray:
+        """All voxels of a part, N x 3 uint32 grid coordinates in Morton order
+        (a new array). Runs without the GIL."""
+        n = int(self.parts[part]["voxel_count"])
+        coords = np.empty((n, 3), dtype=np.uint32)
+        self._core.voxels_into(part, coords, np.empty(0, dtype=np.uint64))
+        return coords
+
+    def voxels_with_index(self, part: int = 0) -> Tuple[np.ndarray, np.ndarray]:
+        """(coords, attribute indices): the voxels of a part in Morton order
+        and the uint64 attribute index of each (new arrays)."""
+        n = int(self.parts[part]["voxel_count"])
+        coords = np.empty((n, 3), dtype=np.uint32)
+        index = np.empty(n, dtype=np.uint64)
+        self._core.voxels_into(part, coords, index)
+        return coords, index
+
+    def reencode(self, destination: Optional[PathLike] = None, *, color_codec: str = "native",
+                 max_error: float = 0.0, color_metric: str = "max",
+                 target_bits_per_element: float = 0.0, bits_per_weight: int = 0,
+                 chunk_elements: int = 0, chunk_zstd_level: int = 0, threads: int = 1,
+                 streams: Optional[Sequence[int]] = None, zstd: bool = False,
+                 zstd_level: int = 0) -> Optional[bytes]:
+        """Writes this file with its colour streams re-encoded: to
+        ``destination`` (atomically; returns None) or, without one, as bytes.
+
+        ``color_codec``: "raw", "legacy-ib", "fixed-ia" or "native";
+        ``max_error``: the bound in normalised RGB distance (0: as exact as
+        the codec can be) under ``color_metric`` ("max" per element, "rms"
+        per block); ``target_bits_per_element`` > 0 searches the largest
+        bound that stays at that size; ``bits_per_weight`` for fixed-ia;
+        ``chunk_elements``/``chunk_zstd_level`` store independent chunks.
+        ``streams`` picks streams (default: every one the codec accepts);
+        ``zstd`` compresses the re-encoded sections when that is smaller.
+        Geometry, metadata and other sections are copied unchanged. Runs
+        without the GIL."""
+        return _reencode(self, destination, color_codec, max_error, color_metric,
+                         target_bits_per_element, bits_per_weight, chunk_elements,
+                         chunk_zstd_level, threads, streams, zstd, zstd_level)
+
+    def attributes(self, stream: int = 0) -> np.ndarray:
+        """The whole attribute stream, element_count x channel_count, in
+        attribute-index order, read-only.
+
+        Zero copy when the stream is stored raw (``attribute_streams[s]
+        ["zero_copy"]``): the array is a view of the reader's memory and
+        keeps it alive (see the class docs). Coded (compressed) streams are
+        decoded into a new array."""
+        return self._core.attributes(stream)
+
+    def voxel_attributes(self, part: int = 0, stream: int = 0) -> np.ndarray:
+        """The attribute of each voxel of :meth:`voxels` (same order).
+
+        In leaf files the voxels' attributes are the part's contiguous range
+        of the stream, so this is a zero-copy slice of :meth:`attributes`
+        when that is a view; in LOD files they are gathered (a copy)."""
+        p = self.parts[part]
+        data = self.attributes(stream)
+        if self.info["attribute_mode"] == "leaf":
+            base = int(p["attribute_base"])
+            return data[base:base + int(p["voxel_count"])]
+        _, index = self.voxels_with_index(part)
+        return data[index.astype(np.intp)]
+
+
+_COLOR_CODECS = {"raw": 0, "legacy-ib": 1, "fixed-ia": 2, "native": 3}
+_COLOR_METRICS = {"max": 0, "rms": 1}
+
+
+def _color_choice(table: Dict[str, int], value: str, what: str) -> int:
+    try:
+        return table[value]
+    except KeyError:
+        raise InvalidArgumentError(
+            f"{what} must be one of {', '.join(repr(k) for k in table)}, not {value!r}") from None
+
+
+def _reencode(reader: "Reader", destination: Optional[PathLike], color_codec: str,
+              max_error: float, color_metric: str, target_bits_per_element: float,
+              bits_per_weight: int, chunk_elements: int, chunk_zstd_level: int, threads: int,
+              streams: Optional[Sequence[int]], zstd: bool, zstd_level: int) -> Optional[bytes]:
+    mask = 0
+    for s in streams or ():
+        if not 0 <= s < 64:
+            raise InvalidArgumentError("stream indices are 0..63")
+        mask |= 1 << s
+    return reader._core.reencode(
+        None if destination is None else os.fspath(destination),
+        _color_choice(_COLOR_CODECS, color_codec, "color_codec"),
+        _color_choice(_COLOR_METRICS, color_metric, "color_metric"), float(max_error),
+        float(target_bits_per_element), int(bits_per_weight), int(chunk_elements),
+        int(chunk_zstd_level), int(threads), mask, bool(zstd), int(zstd_level))
+
+
+def _limits(kwargs: Dict[str, Any]) -> Dict[str, int]:
+    known = ("max_file_size", "max_decoded_section", "max_total_memory", "max_depth",
+             "max_sections", "max_parts", "max_metadata_entries")
+    unknown = set(kwargs) - set(known)
+    if unknown:
+        raise TypeError(f"unknown option(s): {', '.join(sorted(unknown))}")
+    return {k: int(kwargs.get(k, 0)) for k in known}
+
+
+def open(source: Union[PathLike, BytesLike], *, mmap: bool = True, skip_checksums: bool = False,
+         **limits: int) -> Reader:
+    """Opens and fully validates a .svdag file.
+
+    ``source`` is a path (mapped read-only with ``mmap=True``, else read into
+    memory) or a bytes-like object. Read-only buffers (``bytes``, a
+    read-only ``mmap`` or memoryview) are referenced, not copied, while the
+    reader or a view of it lives; writable ones (``bytearray``, numpy
+    arrays) are copied first, since the reader must not see its validated
+    bytes change. ``skip_checksums`` skips section checksums (the structure is
+    still checked; :meth:`Reader.validate` checks them later). Limits
+    (``max_file_size``, ``max_decoded_section``, ``max_total_memory``,
+    ``max_depth``, ``max_sections``, ``max_parts``, ``max_metadata_entries``:
+    the fields of ``svdag_read_limits``) bound what a hostile file can make
+    the reader allocate; 0 or absent takes libsvdag's defaults.
+
+    Raises the :class:`svdag.Error` subclass of the C result on failure
+    (e.g. :class:`svdag.ChecksumError` with ``rule`` and ``offset``)."""
+    lim = _limits(limits)
+    if isinstance(source, (bytes, bytearray, memoryview, np.ndarray, mmap_module.mmap)):
+        core = _svdag.Reader.open_buffer(source, skip_checksums, **lim)
+        return Reader(core, None, source)
+    path = os.fspath(source)
+    core = _svdag.Reader.open_file(path, mmap, skip_checksums, **lim)
+    return Reader(core, path)
+
+
+def open_prefix(*, skip_checksums: bool = False, **limits: int) -> Reader:
+    """A streaming reader that starts with no bytes: feed it the file from
+    its start with :meth:`Reader.append` as the bytes arrive, query it down
+    to :attr:`Reader.available_levels` meanwhile, and call
+    :meth:`Reader.finish` at the end of the input. Once every byte has
+    arrived it equals a reader from :func:`open`. Limits as in :func:`open`."""
+    return Reader(_svdag.Reader.open_prefix(skip_checksums, **_limits(limits)))
+
+
+def validate(source: Union[PathLike, BytesLike], **limits: int) -> None:
+    """Fully validates a file; returns None or raises the svdag.Error
+    subclass of the first broken rule (its ``rule`` and ``offset`` say which
+    and where)."""
+    with open(source, **limits):
+        pass
+
+
+def info(source: Union[PathLike, BytesLike]) -> Dict[str, Any]:
+    """The summary of :attr:`Reader.info` plus metadata, parts and
+    attribute streams, as one dict."""
+    with open(source) as r:
+        d = dict(r.info)
+        d["metadata"] = r.metadata
+        d["parts"] = r.parts
+        d["attribute_streams"] = r.attribute_streams
+        return d
+
+
+def reencode(source: Union[PathLike, BytesLike], destination: Optional[PathLike] = None,
+             **options: Any) -> Optional[bytes]:
+    """Re-encodes the colour streams of a file (see :meth:`Reader.reencode`
+    for the options): written to ``destination``, or returned as bytes."""
+    with open(source) as r:
+        return r.reencode(destination, **options)

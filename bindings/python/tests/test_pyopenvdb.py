@@ -1,0 +1,97 @@
+"""pyopenvdb grids to and from svdag, through numpy (no converter library)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import svdag
+from conftest import unique_last
+
+pyopenvdb = pytest.importorskip(
+    "pyopenvdb", reason="pyopenvdb comes with Debian's python3-openvdb (Debian's python3, numpy < 2)")
+
+
+def sorted_rows(a: np.ndarray) -> np.ndarray:
+    a = np.asarray(a, dtype=np.int64)
+    return a[np.lexsort(a.T[::-1])]
+
+
+def grid_voxels(grid) -> np.ndarray:
+    from svdag._openvdb import _active_voxels
+    return sorted_rows(_active_voxels(grid, None)[0])
+
+
+def test_svdag_to_pyopenvdb_and_back(rng):
+    coords = rng.integers(0, 40, size=(3000, 3))
+    colors = rng.integers(0, 256, size=(3000, 3), dtype=np.uint8)
+    coords, colors = unique_last(coords, colors)
+    matrix = np.diag([0.1, 0.1, 0.1, 1.0])
+    matrix[3, :3] = [5.0, 0.0, -1.0]
+    reader = svdag.build(coords, colors, origin=(-20, 3, 0), transform=matrix,
+                         metadata={"svdag.grid_name": "shape"}).open()
+    topology, cd = svdag.to_pyopenvdb(reader)
+    assert isinstance(topology, pyopenvdb.BoolGrid) and isinstance(cd, pyopenvdb.Vec3SGrid)
+    assert topology.name == "shape" and cd.name == "Cd"
+    index = coords.astype(np.int64) + (-20, 3, 0)
+    assert topology.activeVoxelCount() == len(coords)
+    np.testing.assert_array_equal(grid_voxels(topology), sorted_rows(index))
+    world = topology.transform.indexToWorld((1, 2, 3))
+    np.testing.assert_allclose(world, np.array([1, 2, 3]) @ matrix[:3, :3] + matrix[3, :3])
+
+    back = svdag.from_pyopenvdb(topology, cd).open()
+    assert back.origin == tuple(int(v) for v in index.min(axis=0))
+    assert back.metadata["svdag.grid_name"] == "shape"
+    np.testing.assert_allclose(back.transform, matrix)
+    got = back.voxels().astype(np.int64) + back.origin
+    order = np.lexsort(got.T[::-1])
+    want_order = np.lexsort(index.T[::-1])
+    np.testing.assert_array_equal(got[order], index[want_order])
+    # sRGB8 -> linear float32 in the Vec3SGrid -> sRGB8: exact.
+    np.testing.assert_array_equal(back.voxel_attributes()[order], colors[want_order])
+
+
+def test_level_set_from_pyopenvdb_with_tiles_and_threshold():
+    sphere = pyopenvdb.createLevelSetSphere(radius=12.0, center=(1.0, 2.0, 3.0), voxelSize=0.5)
+    b = svdag.from_pyopenvdb(sphere, voxels="active")
+    with b.open() as r:
+        assert r.voxel_count == sphere.activeVoxelCount()
+        np.testing.assert_array_equal(sorted_rows(r.voxels().astype(np.int64) + r.origin),
+                                      grid_voxels(sphere))
+        assert r.metadata["svdag.voxel_size"] == "0.5 0.5 0.5"
+    inside = svdag.from_pyopenvdb(sphere, voxels="threshold", threshold=0.0, scalar=True).open()
+    assert 0 < inside.voxel_count < sphere.activeVoxelCount()
+    assert (inside.attributes()[:, 0] > 0).all()
+    # An active tile counts as all of its voxels.
+    fog = pyopenvdb.FloatGrid()
+    fog.fill((0, 0, 0), (15, 15, 15), 1.0, True)
+    fog.getAccessor().setValueOn((40, 0, 0), 0.5)
+    with svdag.from_pyopenvdb(fog, scalar=True).open() as r:
+        assert r.voxel_count == 16 ** 3 + 1 == fog.activeVoxelCount()
+        assert r.colors_at([40, 0, 0])[0] == 0.5
+
+
+def test_pyopenvdb_bad_inputs():
+    with pytest.raises(svdag.InvalidArgumentError):
+        svdag.from_pyopenvdb(pyopenvdb.BoolGrid())  # no voxels
+    grid = pyopenvdb.BoolGrid()
+    grid.getAccessor().setValueOn((1, 1, 1), True)
+    with pytest.raises(svdag.InvalidArgumentError):  # a float grid cannot give colours
+        svdag.from_pyopenvdb(grid, pyopenvdb.FloatGrid())
+
+
+def test_surface_agrees_with_the_file_converter(tmp_path):
+    if not svdag.openvdb_available():
+        pytest.skip("built without the OpenVDB converter")
+    sphere = pyopenvdb.createLevelSetSphere(radius=9.0, center=(0.5, -3.0, 2.0), voxelSize=0.25)
+    sphere.name = "ball"
+    vdb = tmp_path / "ball.vdb"
+    pyopenvdb.write(str(vdb), grids=[sphere])
+    svdag.from_openvdb(vdb, tmp_path / "ball.svdag", voxels="surface")
+    with svdag.open(tmp_path / "ball.svdag") as by_file, \
+            svdag.from_pyopenvdb(sphere).open() as by_grid:  # auto: a level set's surface
+        assert 0 < by_grid.voxel_count < sphere.activeVoxelCount()
+        # Index space: the converter's origin is the band's corner, ours the shell's.
+        np.testing.assert_array_equal(sorted_rows(by_file.voxels().astype(np.int64) + by_file.origin),
+                                      sorted_rows(by_grid.voxels().astype(np.int64) + by_grid.origin))
+        np.testing.assert_allclose(by_file.transform, by_grid.transform)

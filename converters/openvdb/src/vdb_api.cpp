@@ -1,0 +1,388 @@
+/*
+ * vdb_api.cpp - the C entry points of svdag_openvdb.h: argument checks,
+ * exception-to-result mapping, file sniffing and grid selection. No
+ * OpenVDB headers here (they live in vdb_read.cpp / vdb_write.cpp).
+ */
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <new>
+#include <sstream>
+#include <sys/stat.h>
+
+#include "vdb_internal.h"
+
+namespace svdag_vdb {
+
+Failure::Failure(svdag_vdb_result c, std::string m) : code(c), message(std::move(m)), svdag() {
+    svdag.result = SVDAG_OK;
+    svdag.offset = UINT64_MAX;
+}
+
+void fail(svdag_vdb_result code, const std::string &message) { throw Failure(code, message); }
+
+void fail_svdag(svdag_result result, const svdag_error *error, const std::string &context) {
+    std::string text = context + ": " + svdag_result_string(result);
+    if (error && error->result == result && error->message[0] &&
+        std::strcmp(error->message, svdag_result_string(result)) != 0) {
+        text += ": ";
+        text += error->message;
+    }
+    Failure f(SVDAG_VDB_ERR_SVDAG, text);
+    if (error && error->result == result) {
+        f.svdag = *error;
+    } else {
+        f.svdag.result = result;
+        f.svdag.rule[0] = '\0';
+        f.svdag.message[0] = '\0';
+    }
+    throw f;
+}
+
+static void fill_error(svdag_vdb_error *out, svdag_vdb_result code, const std::string &message,
+                       const svdag_error *svdag) {
+    if (!out) return;
+    std::memset(out, 0, sizeof *out);
+    out->result = code;
+    out->svdag.result = SVDAG_OK;
+    out->svdag.offset = UINT64_MAX;
+    if (svdag) out->svdag = *svdag;
+    std::snprintf(out->message, sizeof out->message, "%s", message.c_str());
+}
+
+svdag_vdb_result guarded(svdag_vdb_error *out_error, const char *what,
+                         const std::function<void()> &body) {
+    try {
+        body();
+        return SVDAG_VDB_OK;
+    } catch (const Failure &f) {
+        fill_error(out_error, f.code, f.message, f.code == SVDAG_VDB_ERR_SVDAG ? &f.svdag : nullptr);
+        return f.code;
+    } catch (const std::bad_alloc &) {
+        fill_error(out_error, SVDAG_VDB_ERR_OUT_OF_MEMORY, std::string(what) + ": out of memory",
+                   nullptr);
+        return SVDAG_VDB_ERR_OUT_OF_MEMORY;
+    } catch (const std::exception &e) {
+        fill_error(out_error, SVDAG_VDB_ERR_INTERNAL, std::string(what) + ": " + e.what(), nullptr);
+        return SVDAG_VDB_ERR_INTERNAL;
+    } catch (...) {
+        fill_error(out_error, SVDAG_VDB_ERR_INTERNAL, std::string(what) + ": unknown exception",
+                   nullptr);
+        return SVDAG_VDB_ERR_INTERNAL;
+    }
+}
+
+FileKind sniff_file(const char *path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) fail(SVDAG_VDB_ERR_IO, std::string(path) + ": cannot open: " + std::strerror(errno));
+    unsigned char magic[8] = {0};
+    in.read(reinterpret_cast<char *>(magic), sizeof magic);
+    const std::streamsize got = in.gcount();
+    // OpenVDB: the int64 0x56444220 ("VDB " little-endian) at the start.
+    static const unsigned char vdb_magic[8] = {0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0};
+    if (got == 8 && std::memcmp(magic, vdb_magic, 8) == 0) return FileKind::OpenVDB;
+    if (got == 8 && std::memcmp(magic, "NanoVDB", 7) == 0) return FileKind::NanoVDB;
+    if (got == 8 && std::memcmp(magic, "BDVonaN", 7) == 0)
+        fail(SVDAG_VDB_ERR_UNSUPPORTED,
+             std::string(path) + ": a big-endian NanoVDB file; only little-endian files are read");
+    fail(SVDAG_VDB_ERR_NOT_VDB,
+         std::string(path) + ": not an OpenVDB or NanoVDB file (no VDB magic number at its start)");
+}
+
+uint64_t file_size_of(const char *path) {
+    struct stat st;
+    if (stat(path, &st) != 0)
+        fail(SVDAG_VDB_ERR_IO, std::string(path) + ": cannot stat: " + std::strerror(errno));
+    return static_cast<uint64_t>(st.st_size);
+}
+
+std::string base_name(const std::string &path) {
+    const size_t slash = path.find_last_of('/');
+    return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+double now_seconds() {
+    using clock = std::chrono::steady_clock;
+    return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
+}
+
+size_t select_grid(const std::vector<GridEntry> &grids, const char *name, uint32_t index,
+                   const char *role, const std::string &path) {
+    if (grids.empty()) fail(SVDAG_VDB_ERR_GRID_NOT_FOUND, path + ": the file holds no grids");
+    if (!name || !*name) {
+        if (index >= grids.size()) {
+            std::ostringstream s;
+            s << path << ": no " << role << " with index " << index << " (the file holds "
+              << grids.size() << " grid" << (grids.size() == 1 ? "" : "s") << ")";
+            fail(SVDAG_VDB_ERR_GRID_NOT_FOUND, s.str());
+        }
+        return index;
+    }
+    uint32_t seen = 0;
+    for (size_t g = 0; g < grids.size(); ++g) {
+        if (grids[g].name == name || (!grids[g].unique_name.empty() && grids[g].unique_name == name)) {
+            if (grids[g].unique_name == name && grids[g].name != name) return g; // "name[N]"
+            if (seen == index) return g;
+            ++seen;
+        }
+    }
+    std::ostringstream s;
+    if (seen > 0) {
+        s << path << ": there " << (seen == 1 ? "is " : "are ") << seen << " " << role
+          << (seen == 1 ? "" : "s") << " named '" << name << "', so index " << index
+          << " does not exist";
+    } else {
+        s << path << ": no " << role << " named '" << name << "'; the grids are:";
+        for (size_t g = 0; g < grids.size(); ++g) s << (g ? ", '" : " '") << grids[g].name << "'";
+    }
+    fail(SVDAG_VDB_ERR_GRID_NOT_FOUND, s.str());
+}
+
+size_t attribute_size(const svdag_attribute_format &format) {
+    static const size_t channel_bytes[] = {1, 2, 4};
+    if (format.channel_count == 0) return 0;
+    return format.channel_count * channel_bytes[format.channel_type];
+}
+
+uint8_t linear_to_srgb8(double linear) {
+    if (!(linear > 0.0)) return 0; // also NaN
+    if (linear >= 1.0) return 255;
+    const double s = linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(linear, 1.0 / 2.4) - 0.055;
+    return static_cast<uint8_t>(std::lround(s * 255.0));
+}
+
+float srgb8_to_linear(uint8_t code) {
+    const double s = code / 255.0;
+    return static_cast<float>(s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4));
+}
+
+void forward_progress(void *user, const char *stage, uint64_t done, uint64_t total) {
+    auto *options = static_cast<const svdag_vdb_to_svdag_options *>(user);
+    if (options->progress) options->progress(options->progress_user, stage, done, total);
+}
+
+} // namespace svdag_vdb
+
+using namespace svdag_vdb;
+
+extern "C" {
+
+SVDAG_VDB_API const char *svdag_vdb_result_string(svdag_vdb_result result) {
+    switch (result) {
+    case SVDAG_VDB_OK: return "ok";
+    case SVDAG_VDB_ERR_INVALID_ARGUMENT: return "invalid argument";
+    case SVDAG_VDB_ERR_IO: return "I/O error";
+    case SVDAG_VDB_ERR_NOT_VDB: return "not a VDB file";
+    case SVDAG_VDB_ERR_CORRUPT: return "corrupt or truncated VDB file";
+    case SVDAG_VDB_ERR_GRID_NOT_FOUND: return "grid not found";
+    case SVDAG_VDB_ERR_GRID_TYPE: return "wrong grid type";
+    case SVDAG_VDB_ERR_UNSUPPORTED_CODEC: return "unsupported codec";
+    case SVDAG_VDB_ERR_UNSUPPORTED: return "unsupported";
+    case SVDAG_VDB_ERR_TOO_LARGE: return "grid too large";
+    case SVDAG_VDB_ERR_EMPTY: return "no voxels";
+    case SVDAG_VDB_ERR_SVDAG: return "svdag library error";
+    case SVDAG_VDB_ERR_OUT_OF_MEMORY: return "out of memory";
+    case SVDAG_VDB_ERR_INTERNAL: return "internal error";
+    default: return "unknown result";
+    }
+}
+
+SVDAG_VDB_API int svdag_vdb_exit_code(svdag_vdb_result result, svdag_result svdag_code) {
+    switch (result) {
+    case SVDAG_VDB_OK: return 0;
+    case SVDAG_VDB_ERR_INVALID_ARGUMENT: return 1;
+    case SVDAG_VDB_ERR_IO: return 2;
+    case SVDAG_VDB_ERR_NOT_VDB:
+    case SVDAG_VDB_ERR_CORRUPT: return 3;
+    case SVDAG_VDB_ERR_UNSUPPORTED_CODEC:
+    case SVDAG_VDB_ERR_UNSUPPORTED: return 5;
+    case SVDAG_VDB_ERR_SVDAG:
+        switch (svdag_code) {
+        case SVDAG_OK: return 0;
+        case SVDAG_ERR_IO: return 2;
+        case SVDAG_ERR_NOT_SVDAG: case SVDAG_ERR_TRANSFER_DAMAGE: case SVDAG_ERR_TRUNCATED:
+        case SVDAG_ERR_CHECKSUM: case SVDAG_ERR_OUT_OF_BOUNDS: case SVDAG_ERR_LIMIT_EXCEEDED:
+        case SVDAG_ERR_MALFORMED: case SVDAG_ERR_BAD_POINTER: case SVDAG_ERR_EMPTY_NODE:
+        case SVDAG_ERR_COUNTER_MISMATCH: case SVDAG_ERR_CODEC: case SVDAG_ERR_METADATA: return 3;
+        case SVDAG_ERR_UNSUPPORTED_VERSION: case SVDAG_ERR_UNSUPPORTED_FEATURE:
+        case SVDAG_ERR_UNKNOWN_REQUIRED_SECTION: case SVDAG_ERR_UNSUPPORTED_CODEC: return 5;
+        default: return 4;
+        }
+    default: return 4;
+    }
+}
+
+SVDAG_VDB_API int svdag_vdb_nanovdb_codec_supported(const char *name) {
+    if (!name) return 0;
+    // nvdb_read.cpp decodes ZIP with zlib and BLOSC with c-blosc itself.
+    return std::strcmp(name, "none") == 0 || std::strcmp(name, "zip") == 0 ||
+           std::strcmp(name, "blosc") == 0;
+}
+
+SVDAG_VDB_API svdag_vdb_result svdag_vdb_list_grids(const char *path,
+                                                    svdag_vdb_grid_list **out_list,
+                                                    svdag_vdb_error *out_error) {
+    if (out_list) *out_list = nullptr;
+    return guarded(out_error, "listing grids", [&] {
+        if (!path || !out_list) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "path and out_list are required");
+        auto list = std::make_unique<svdag_vdb_grid_list>();
+        if (sniff_file(path) == FileKind::OpenVDB)
+            list_openvdb(path, list->entries);
+        else
+            list_nanovdb(path, list->entries);
+        std::vector<uint32_t> per_name(list->entries.size(), 0);
+        for (size_t g = 0; g < list->entries.size(); ++g) {
+            const GridEntry &e = list->entries[g];
+            svdag_vdb_grid_info info;
+            std::memset(&info, 0, sizeof info);
+            info.index = static_cast<uint32_t>(g);
+            for (size_t h = 0; h < g; ++h)
+                if (list->entries[h].name == e.name) ++info.index_in_name;
+            info.name = e.name.c_str();
+            info.type = e.type.c_str();
+            info.value_type = e.value_type.c_str();
+            info.grid_class = e.grid_class;
+            info.can_be_color = e.can_be_color;
+            info.can_be_scalar = e.can_be_scalar;
+            info.active_voxel_count = e.active_voxel_count;
+            std::memcpy(info.bbox_min, e.bbox_min, sizeof info.bbox_min);
+            std::memcpy(info.bbox_max, e.bbox_max, sizeof info.bbox_max);
+            info.transform_is_linear = e.transform_is_linear;
+            std::memcpy(info.voxel_size, e.voxel_size, sizeof info.voxel_size);
+            std::memcpy(info.transform, e.transform, sizeof info.transform);
+            info.codec = e.codec.c_str();
+            list->infos.push_back(info);
+        }
+        *out_list = list.release();
+    });
+}
+
+SVDAG_VDB_API size_t svdag_vdb_grid_list_count(const svdag_vdb_grid_list *list) {
+    return list ? list->infos.size() : 0;
+}
+
+SVDAG_VDB_API const svdag_vdb_grid_info *svdag_vdb_grid_list_get(const svdag_vdb_grid_list *list,
+                                                                 size_t index) {
+    if (!list || index >= list->infos.size()) return nullptr;
+    return &list->infos[index];
+}
+
+SVDAG_VDB_API void svdag_vdb_grid_list_free(svdag_vdb_grid_list *list) { delete list; }
+
+static const svdag_vdb_to_svdag_options &to_svdag_defaults(const svdag_vdb_to_svdag_options *o) {
+    static const svdag_vdb_to_svdag_options zero{};
+    return o ? *o : zero;
+}
+
+static void check_to_svdag(const char *in_path, const char *out_path,
+                           const svdag_vdb_to_svdag_options &o) {
+    if (!in_path || !out_path) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "input and output paths are required");
+    if (o.voxels < SVDAG_VDB_VOXELS_AUTO || o.voxels > SVDAG_VDB_VOXELS_THRESHOLD)
+        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "unknown voxel mode");
+    if (o.attribute < SVDAG_VDB_ATTRIBUTE_AUTO || o.attribute > SVDAG_VDB_ATTRIBUTE_SCALAR)
+        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "unknown attribute choice");
+    if (o.attribute == SVDAG_VDB_ATTRIBUTE_COLOR && !(o.color_grid_name && *o.color_grid_name))
+        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "a color attribute needs a color grid name");
+    if (o.color_grid_name && *o.color_grid_name && o.scalar_grid_name && *o.scalar_grid_name)
+        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT,
+             "a color grid and a scalar grid were both given; a file holds one attribute stream");
+    if (o.depth != 0 && (o.depth < 2 || o.depth > 21))
+        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "depth must be 0 (fit) or 2..21");
+    if (!std::isfinite(o.threshold)) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "threshold must be finite");
+}
+
+SVDAG_VDB_API svdag_vdb_result svdag_vdb_to_svdag(const char *in_path, const char *out_path,
+                                                  const svdag_vdb_to_svdag_options *options,
+                                                  svdag_vdb_convert_stats *out_stats,
+                                                  svdag_vdb_error *out_error) {
+    if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
+    return guarded(out_error, "converting to svdag", [&] {
+        const svdag_vdb_to_svdag_options &o = to_svdag_defaults(options);
+        check_to_svdag(in_path, out_path, o);
+        if (sniff_file(in_path) == FileKind::OpenVDB)
+            openvdb_to_svdag(in_path, out_path, o, out_stats);
+        else
+            nanovdb_to_svdag(in_path, out_path, o, out_stats);
+    });
+}
+
+SVDAG_VDB_API svdag_vdb_result svdag_nvdb_to_svdag(const char *in_path, const char *out_path,
+                                                   const svdag_vdb_to_svdag_options *options,
+                                                   svdag_vdb_convert_stats *out_stats,
+                                                   svdag_vdb_error *out_error) {
+    if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
+    return guarded(out_error, "converting to svdag", [&] {
+        const svdag_vdb_to_svdag_options &o = to_svdag_defaults(options);
+        check_to_svdag(in_path, out_path, o);
+        if (sniff_file(in_path) != FileKind::NanoVDB)
+            fail(SVDAG_VDB_ERR_NOT_VDB, std::string(in_path) + ": not a NanoVDB file");
+        nanovdb_to_svdag(in_path, out_path, o, out_stats);
+    });
+}
+
+static const svdag_svdag_to_vdb_options &to_vdb_defaults(const svdag_svdag_to_vdb_options *o) {
+    static const svdag_svdag_to_vdb_options zero{};
+    return o ? *o : zero;
+}
+
+static void check_to_vdb(const char *out_path, const svdag_svdag_to_vdb_options &o) {
+    if (!out_path) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "an output path is required");
+    if (o.topology < SVDAG_VDB_TOPOLOGY_BOOL || o.topology > SVDAG_VDB_TOPOLOGY_MASK)
+        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "unknown topology grid type");
+    if (o.compression < SVDAG_VDB_COMPRESSION_DEFAULT || o.compression > SVDAG_VDB_COMPRESSION_BLOSC)
+        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "unknown compression");
+}
+
+SVDAG_VDB_API svdag_vdb_result svdag_svdag_to_vdb(const char *in_path, const char *out_path,
+                                                  const svdag_svdag_to_vdb_options *options,
+                                                  svdag_vdb_convert_stats *out_stats,
+                                                  svdag_vdb_error *out_error) {
+    if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
+    return guarded(out_error, "converting to OpenVDB", [&] {
+        const svdag_svdag_to_vdb_options &o = to_vdb_defaults(options);
+        if (!in_path) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "an input path is required");
+        check_to_vdb(out_path, o);
+        const double start = now_seconds();
+        svdag_reader *reader = nullptr;
+        svdag_error error;
+        std::memset(&error, 0, sizeof error);
+        const svdag_result r = svdag_reader_open_mmap(in_path, nullptr, &reader, &error);
+        if (r != SVDAG_OK) fail_svdag(r, &error, in_path);
+        const double read = now_seconds() - start;
+        try {
+            reader_to_openvdb(reader, out_path, o, out_stats);
+        } catch (...) {
+            svdag_reader_close(reader);
+            throw;
+        }
+        svdag_reader_close(reader);
+        if (out_stats) {
+            out_stats->read_seconds += read;
+            out_stats->total_seconds = now_seconds() - start;
+        }
+    });
+}
+
+SVDAG_VDB_API svdag_vdb_result svdag_reader_to_vdb(const svdag_reader *reader,
+                                                   const char *out_path,
+                                                   const svdag_svdag_to_vdb_options *options,
+                                                   svdag_vdb_convert_stats *out_stats,
+                                                   svdag_vdb_error *out_error) {
+    if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
+    return guarded(out_error, "converting to OpenVDB", [&] {
+        const svdag_svdag_to_vdb_options &o = to_vdb_defaults(options);
+        if (!reader) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "a reader is required");
+        if (!svdag_reader_is_complete(reader))
+            fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "the reader has not received the whole file");
+        check_to_vdb(out_path, o);
+        const double start = now_seconds();
+        reader_to_openvdb(reader, out_path, o, out_stats);
+        if (out_stats) out_stats->total_seconds = now_seconds() - start;
+    });
+}
+
+} // extern "C"

@@ -1,0 +1,28 @@
+# Converter tests: .vdb/.nvdb -> .svdag -> .vdb through `svdag convert`,
+# checked by vdb_check, which reads every file with OpenVDB itself (NanoVDB
+# files with NanoVDB's reader). Cases that need ../shared/data skip (77)
+# when it is absent.
+if(NOT TARGET svdag_openvdb OR NOT TARGET svdag_tool)
+  return()
+endif()
+
+find_package(TBB CONFIG REQUIRED)
+find_package(Imath CONFIG REQUIRED)
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(VDB_CHECK_BLOSC REQUIRED IMPORTED_TARGET blosc)
+
+add_executable(vdb_check vdb_check.cpp)
+target_compile_options(vdb_check PRIVATE ${SVDAG_CXX_WARNINGS})
+target_link_libraries(vdb_check PRIVATE OpenVDB::openvdb ZLIB::ZLIB PkgConfig::VDB_CHECK_BLOSC)
+
+set(SVDAG_VDB_DATA ${PROJECT_SOURCE_DIR}/../shared/data/vdb)
+foreach(case grids smoke sphere rocks smoke_blosc vec_grid scene errors lod pyopenvdb)
+  add_test(NAME openvdb_${case}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/convert_test.sh ${case}
+            $<TARGET_FILE:svdag_tool> $<TARGET_FILE:vdb_check> ${SVDAG_VDB_DATA}
+            ${CMAKE_CURRENT_BINARY_DIR}/work_${case})
+  set_tests_properties(openvdb_${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endforeach()
