@@ -1,9 +1,10 @@
 # The two commands of the README:
 #   make demo   builds the svdag tool and writes, validates and summarises a
 #               generated 2048^3 colored scene (out/demo.svdag)
-#   make test   Release build with -Werror and its tests, the tests again
-#               under ASan+UBSan, the fuzz targets for a bounded time, and a
-#               staged install used by an outside consumer project
+#   make test   the Python package and its pytest suite, a Release build with
+#               -Werror and its tests (conformance suite included), the tests
+#               again under ASan+UBSan, the fuzz targets for a bounded time,
+#               and a staged install used by an outside consumer project
 # Both install missing Debian packages first (scripts/bootstrap.sh).
 
 SHELL := /bin/bash
@@ -20,7 +21,7 @@ SANITIZER_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
 	$(if $(SYMBOLIZER),ASAN_SYMBOLIZER_PATH=$(SYMBOLIZER))
 
-.PHONY: all build demo test bootstrap test-release test-asan test-fuzz test-package clean
+.PHONY: all build demo test bootstrap test-release test-python test-asan test-fuzz test-package clean
 # The stages share the machine's cores; run them one after another.
 .NOTPARALLEL:
 
@@ -39,7 +40,7 @@ demo: bootstrap
 	mkdir -p out
 	build/tools/svdag demo out/demo.svdag
 
-test: bootstrap test-release test-asan test-fuzz test-package
+test: bootstrap test-python test-release test-asan test-fuzz test-package
 	@echo "make test: all stages passed"
 
 test-release: bootstrap
@@ -48,13 +49,31 @@ test-release: bootstrap
 	cmake --build build -j$(JOBS)
 	cd build && $(CTEST)
 
+# The Python package (bindings/python) in a venv of Debian's Python, whose
+# pyopenvdb the tests use: the build tools come from the venv (installed once,
+# from PyPI), the package is built from this tree into build-python/ (reused
+# by the next run) and its pytest suite runs.
+VENV := .venv
+test-python: bootstrap
+	@echo "== Python package (build-python/, $(VENV)/)"
+	test -x $(VENV)/bin/python || /usr/bin/python3 -m venv --system-site-packages $(VENV)
+	$(VENV)/bin/python -c "import nanobind, scikit_build_core, pytest" 2>/dev/null || \
+		$(VENV)/bin/pip install nanobind scikit-build-core pytest
+	CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) $(VENV)/bin/pip install --no-build-isolation --no-deps \
+		--config-settings=build-dir=$(CURDIR)/build-python \
+		--config-settings=cmake.define.SVDAG_WERROR=ON ./bindings/python
+	$(VENV)/bin/python -m pytest -q bindings/python/tests
+
 # Benchmarks are not tests; sanitizer builds leave them out. Warnings are
 # gated by the Release build: gcc's sanitizer instrumentation adds false
-# positives of its own.
+# positives of its own. The OpenVDB converter stays out too: its few
+# translation units take over 10 minutes and 5 GB each to compile with
+# sanitizers on 2 cores, and the code it wraps is OpenVDB's own reader; its
+# tests run in the Release stage.
 test-asan: bootstrap
 	@echo "== ASan+UBSan build (build-asan/)"
 	$(call configure,build-asan,-DCMAKE_BUILD_TYPE=RelWithDebInfo -DSVDAG_SANITIZE=ON \
-		-DSVDAG_BUILD_BENCH=OFF)
+		-DSVDAG_BUILD_BENCH=OFF -DSVDAG_BUILD_OPENVDB=OFF)
 	cmake --build build-asan -j$(JOBS)
 	cd build-asan && $(SANITIZER_ENV) $(CTEST)
 
@@ -77,4 +96,4 @@ test-package: test-release
 	scripts/check_package.sh build-static
 
 clean:
-	rm -rf build build-asan build-fuzz build-static out
+	rm -rf build build-asan build-fuzz build-static build-python out

@@ -27,3 +27,78 @@ foreach(name bench_build bench_size bench_query scene_check)
   target_link_libraries(${name} PRIVATE svdag_bench_common svdag::svdag)
 endforeach()
 target_link_libraries(bench_size PRIVATE PkgConfig::BENCH_ZSTD)
+
+# OpenVDB's mesh-to-volume on the shared meshes, the baseline of
+# bench/run_mesh.sh (Assimp loads the mesh, as in svdag_mesh). The CONFIG
+# packages come first, then OpenVDB's Find module (ENVIRONMENT.md).
+if(SVDAG_BUILD_OPENVDB)
+  find_package(TBB CONFIG QUIET)
+  find_package(assimp CONFIG QUIET)
+  if(TBB_FOUND AND assimp_FOUND)
+    list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+    find_package(OpenVDB QUIET)
+  endif()
+  if(TARGET OpenVDB::openvdb AND TARGET assimp::assimp)
+    add_executable(bench_mesh_openvdb bench_mesh_openvdb.cpp)
+    target_compile_options(bench_mesh_openvdb PRIVATE ${SVDAG_CXX_WARNINGS})
+    target_link_libraries(bench_mesh_openvdb PRIVATE OpenVDB::openvdb TBB::tbb assimp::assimp)
+  else()
+    message(STATUS "bench_mesh_openvdb: OpenVDB, TBB or Assimp missing; not built")
+  endif()
+endif()
+
+# Colour codecs: rate, PSNR, encode/decode throughput, LOD cost
+# (bench/run_codecs.sh).
+add_executable(bench_codecs bench_codecs.c)
+target_compile_options(bench_codecs PRIVATE ${SVDAG_WARNINGS})
+target_compile_definitions(bench_codecs PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(bench_codecs PRIVATE svdag_bench_common svdag::svdag m)
+
+# Colour-codec rate-distortion benchmark (run_colors.sh): BC1 through
+# libsquish (C++, hence one C++ file), ASTC through the astcenc CLI at run
+# time, stb for the TGA images handed to it.
+find_library(BENCH_SQUISH_LIBRARY squish)
+find_path(BENCH_STB_INCLUDE stb/stb_image_write.h)
+if(BENCH_SQUISH_LIBRARY AND BENCH_STB_INCLUDE)
+  # stb is third-party code: bench_stb.c builds it without our warnings.
+  add_executable(bench_colors bench_colors.c bench_squish.cpp bench_stb.c)
+  set_source_files_properties(bench_colors.c PROPERTIES COMPILE_OPTIONS "${SVDAG_WARNINGS}")
+  set_source_files_properties(bench_squish.cpp PROPERTIES COMPILE_OPTIONS "${SVDAG_CXX_WARNINGS}")
+  target_compile_definitions(bench_colors PRIVATE _POSIX_C_SOURCE=200809L)
+  target_include_directories(bench_colors PRIVATE ${BENCH_STB_INCLUDE})
+  target_link_libraries(bench_colors PRIVATE svdag_bench_common svdag::svdag
+    PkgConfig::BENCH_ZSTD ${BENCH_SQUISH_LIBRARY} m)
+endif()
+
+# OpenVDB/NanoVDB comparison (bench/run_openvdb.sh). Same CMake recipe as
+# converters/openvdb: CONFIG packages first, then OpenVDB's Find module.
+if(TARGET svdag_openvdb)
+  find_package(TBB CONFIG REQUIRED)
+  find_package(Imath CONFIG REQUIRED)
+  list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+  find_package(OpenVDB REQUIRED)
+  find_package(ZLIB REQUIRED)
+  pkg_check_modules(BENCH_BLOSC REQUIRED IMPORTED_TARGET blosc)
+  add_executable(bench_openvdb bench_openvdb.cpp)
+  target_compile_options(bench_openvdb PRIVATE ${SVDAG_CXX_WARNINGS})
+  # The conversions run through the `svdag` tool (SVDAG_TOOL): linking
+  # svdag_openvdb (hidden-visibility OpenVDB templates) into an executable
+  # that compiles OpenVDB templates itself makes openvdb::initialize() crash.
+  target_link_libraries(bench_openvdb PRIVATE svdag::svdag OpenVDB::openvdb
+                        ZLIB::ZLIB PkgConfig::BENCH_BLOSC)
+endif()
+
+# What merging part DAGs saves against one DAG per part (run_mesh_parts.sh).
+if(TARGET svdag_mesh)
+  add_executable(bench_mesh_parts bench_mesh_parts.c)
+  target_compile_options(bench_mesh_parts PRIVATE ${SVDAG_WARNINGS})
+  target_link_libraries(bench_mesh_parts PRIVATE svdag_mesh svdag::svdag)
+endif()
+
+# The Vulkan decoders against the C reference (run_gpu.sh).
+if(TARGET svdag_gpu)
+  add_executable(bench_gpu bench_gpu.c)
+  target_compile_options(bench_gpu PRIVATE ${SVDAG_WARNINGS})
+  target_compile_definitions(bench_gpu PRIVATE _POSIX_C_SOURCE=200809L)
+  target_link_libraries(bench_gpu PRIVATE svdag_gpu svdag::svdag m)
+endif()

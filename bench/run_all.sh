@@ -286,3 +286,5 @@ tables() {
 } >"$results.tmp"
 mv "$results.tmp" "$results"
 echo "wrote $results" >&2
+# The other topics' figures (bench/run_<topic>.sh) follow the tables above.
+"$root/bench/merge_results.sh" "$results"
