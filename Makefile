@@ -77,11 +77,14 @@ test-asan: bootstrap
 	cmake --build build-asan -j$(JOBS)
 	cd build-asan && $(SANITIZER_ENV) $(CTEST)
 
+# The fuzz targets cover libsvdag and the .vox importer (C); the C++
+# converters and the GPU runner are left out of this clang build.
 test-fuzz: bootstrap
 	@echo "== libFuzzer targets, clang-14 (build-fuzz/)"
 	$(call configure,build-fuzz,-DCMAKE_C_COMPILER=clang-14 -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 		-DSVDAG_BUILD_FUZZ=ON -DSVDAG_SHARED=OFF -DSVDAG_BUILD_TESTS=OFF \
-		-DSVDAG_BUILD_TOOLS=OFF -DSVDAG_BUILD_BENCH=OFF)
+		-DSVDAG_BUILD_TOOLS=OFF -DSVDAG_BUILD_BENCH=OFF -DSVDAG_BUILD_MESH=OFF \
+		-DSVDAG_BUILD_OPENVDB=OFF -DSVDAG_BUILD_GPU=OFF)
 	cmake --build build-fuzz -j$(JOBS)
 	cd build-fuzz && $(SANITIZER_ENV) $(CTEST) -L fuzz
 
@@ -91,7 +94,8 @@ test-package: test-release
 	scripts/check_package.sh build
 	@echo "== installed package, static libsvdag (build-static/stage)"
 	$(call configure,build-static,-DCMAKE_BUILD_TYPE=Release -DSVDAG_SHARED=OFF \
-		-DSVDAG_BUILD_TESTS=OFF -DSVDAG_BUILD_TOOLS=OFF -DSVDAG_BUILD_BENCH=OFF)
+		-DSVDAG_BUILD_TESTS=OFF -DSVDAG_BUILD_TOOLS=OFF -DSVDAG_BUILD_BENCH=OFF \
+		-DSVDAG_BUILD_MESH=OFF -DSVDAG_BUILD_OPENVDB=OFF -DSVDAG_BUILD_GPU=OFF)
 	cmake --build build-static -j$(JOBS)
 	scripts/check_package.sh build-static
 
