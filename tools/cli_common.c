@@ -195,6 +195,30 @@ int cli_is_option(const char *arg)
     return arg[0] == '-' && arg[1] != '\0';
 }
 
+int cli_input_output_argument(const char *command, const char *arg, int *options_done,
+                              const char **input, const char **output,
+                              void (*print_usage)(FILE *out))
+{
+    if (*options_done || !cli_is_option(arg)) {
+        if (!*input)
+            *input = arg;
+        else if (!*output)
+            *output = arg;
+        else
+            return cli_usage_error(command, "unexpected argument '%s'", arg);
+        return CLI_ARGUMENT_TAKEN;
+    }
+    if (strcmp(arg, "--") == 0) {
+        *options_done = 1;
+        return CLI_ARGUMENT_TAKEN;
+    }
+    if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
+        print_usage(stdout);
+        return -1;
+    }
+    return CLI_ARGUMENT_OPTION;
+}
+
 int cli_option_value(const char *command, int argc, char **argv, int *index, const char *name,
                      const char **out_value)
 {

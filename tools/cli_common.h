@@ -67,6 +67,17 @@ int cli_zstd_option(const char *command, int argc, char **argv, int *index, int 
 /* Non-zero when arg looks like an option ("-x", "--x"), not "-" alone. */
 int cli_is_option(const char *arg);
 
+/* What the argument loops of the INPUT OUTPUT commands do alike: a
+ * positional fills *input, then *output; "--" ends the options; --help and
+ * -h print the usage. Returns CLI_ARGUMENT_TAKEN (go on with the next
+ * argument), CLI_ARGUMENT_OPTION (an option for the command to parse), -1
+ * after --help, or a usage exit code for a third positional. */
+#define CLI_ARGUMENT_TAKEN (-2)
+#define CLI_ARGUMENT_OPTION (-3)
+int cli_input_output_argument(const char *command, const char *arg, int *options_done,
+                              const char **input, const char **output,
+                              void (*print_usage)(FILE *out));
+
 /* If argv[*index] is `name` or `name=VALUE`, stores the value (taking the
  * next argument in the first case, advancing *index) and returns 1; returns
  * 0 when it is another argument; returns -1 (after printing a usage error)

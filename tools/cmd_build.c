@@ -144,23 +144,13 @@ static int parse_arguments(int argc, char **argv, build_options *options)
         const char *arg = argv[i];
         const char *value;
         int matched;
-        if (options_done || !cli_is_option(arg)) {
-            if (!options->input)
-                options->input = arg;
-            else if (!options->output)
-                options->output = arg;
-            else
-                return cli_usage_error("build", "unexpected argument '%s'", arg);
+        int status;
+        status = cli_input_output_argument("build", arg, &options_done, &options->input,
+                                           &options->output, print_usage);
+        if (status == CLI_ARGUMENT_TAKEN)
             continue;
-        }
-        if (strcmp(arg, "--") == 0) {
-            options_done = 1;
-            continue;
-        }
-        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
-            print_usage(stdout);
-            return -1;
-        }
+        if (status != CLI_ARGUMENT_OPTION)
+            return status;
         if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
             options->quiet = 1;
             continue;

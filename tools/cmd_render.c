@@ -227,23 +227,13 @@ static int parse_arguments(int argc, char **argv, render_options *o)
         const char *arg = argv[i];
         const char *value;
         int matched;
-        if (options_done || !cli_is_option(arg)) {
-            if (!o->input)
-                o->input = arg;
-            else if (!o->output)
-                o->output = arg;
-            else
-                return cli_usage_error("render", "unexpected argument '%s'", arg);
+        int status;
+        status = cli_input_output_argument("render", arg, &options_done, &o->input,
+                                           &o->output, print_usage);
+        if (status == CLI_ARGUMENT_TAKEN)
             continue;
-        }
-        if (strcmp(arg, "--") == 0) {
-            options_done = 1;
-            continue;
-        }
-        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
-            print_usage(stdout);
-            return -1;
-        }
+        if (status != CLI_ARGUMENT_OPTION)
+            return status;
         if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
             o->quiet = 1;
             continue;
