@@ -164,6 +164,29 @@ typedef enum svdag_color_metric {
                                        <= max_error (fewer, longer blocks) */
 } svdag_color_metric;
 
+/* What the colour encoder achieved for one attribute stream, measured on
+ * the decoded colours (the bytes every conforming decoder produces). An
+ * encoder never stores a stream much larger than its raw form: where its
+ * format cannot reach the bound within that size (legacy-ib and fixed-ia,
+ * whose colours are RGB565 lines or 10-12-10 singles), it keeps the size
+ * and misses the bound, and says so here (spec [CSTR-006]). */
+typedef struct svdag_color_report {
+    int encoded;                    /* 1 when this call colour-coded the stream */
+    svdag_color_codec codec;
+    uint64_t element_count;
+    uint64_t stored_bytes;          /* stream section and chunk index as encoded,
+                                       before any section zstd */
+    uint64_t raw_bytes;             /* the same elements as a raw section */
+    double bound;                   /* the bound worked against: max_error, or the
+                                       one a target rate found */
+    double max_error;               /* largest distance of one element (the unit of
+                                       svdag_color_metric) */
+    double rms_error;               /* root mean square distance over all elements */
+    /* Elements above the bound (max metric), or in blocks whose RMS is above
+     * it (rms metric); 0 when the bound was met. */
+    uint64_t over_bound;
+} svdag_color_report;
+
 /* How an attribute stream is colour-coded when written. Zeroed: raw, as
  * without this struct. */
 typedef struct svdag_color_encode_options {
@@ -184,6 +207,12 @@ typedef struct svdag_color_encode_options {
                                        at this level (kept raw when not smaller) */
     uint32_t thread_count;          /* 0 = the builder's (1 outside a builder); the
                                        output is the same for any count */
+    /* Optional output: report[s], for every stream s < report_count, is
+     * filled when stream s is colour-coded (svdag_builder_write_*: stream
+     * 0; svdag_reencode_*: each re-encoded stream) and zeroed otherwise.
+     * The array must live until that call returns. */
+    svdag_color_report *report;
+    uint32_t report_count;
 } svdag_color_encode_options;
 
 /* ------------------------------------------------------------------ */
