@@ -109,6 +109,11 @@ def decode_native(payload, n):
             length, pos = 30 + payload[pos + 1], pos + 2
         else:
             length, pos = 286 + payload[pos + 1] + 256 * payload[pos + 2], pos + 3
+        if bpw == 7:  # a literal block [NAT-012]: R, G, B of 8 bits a colour
+            for _ in range(length):
+                out.append((field(q, 8), field(q + 8, 8), field(q + 16, 8)))  # [NAT-023]
+                q += 24
+            continue
         e0, q = endpoint(q)
         if bpw == 0:
             out += [e0] * length  # [NAT-021]

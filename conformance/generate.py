@@ -882,13 +882,14 @@ class Generator:
         self.spec_codec_examples()
 
     def spec_codec_examples(self):
-        """The worked examples of spec 9.4 (legacy-ib) and 9.6 (native):
-        their stream bytes in a file of as many voxels, decoded to the
-        colours their tables list."""
+        """The worked examples of spec 9.4 (legacy-ib) and 9.6 (native, and
+        native with a literal block): their stream bytes in a file of as
+        many voxels, decoded to the colours their tables list."""
         spec = open(os.path.join(REPO, "spec", "svdag-format.md"), encoding="utf-8").read()
-        for codec, fence, section_type in (("legacy-ib", "svdag-payload", 0x30),
-                                           ("native", "svdag-native-payload", 0x32)):
-            name = "spec-%s-example" % codec
+        for name, codec, fence, section_type in (
+                ("spec-legacy-ib-example", "legacy-ib", "svdag-payload", 0x30),
+                ("spec-native-example", "native", "svdag-native-payload", 0x32),
+                ("spec-native-literal-example", "native", "svdag-native-literal-payload", 0x32)):
             block = re.search(r"```%s\n(.*?)```" % fence, spec, re.S)
             if not block:
                 self.skip(name, "no %s block in the spec" % fence)

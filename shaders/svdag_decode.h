@@ -861,11 +861,21 @@ SVDAG_FN svdag_value svdag_native_decode(svdag_buf buf, svdag_u64 p, svdag_u64 n
     svdag_native_block blk = svdag_native_descriptor(buf, d);
     while (l >= first + blk.count) {
         first += blk.count;
-        record += blk.bpw == 0u ? SVDAG_U64(total) : SVDAG_U64(2u * total) + blk.count * SVDAG_U64(blk.bpw);
+        /* [NAT-009] record sizes; bpw field 7 is a literal block [NAT-012]. */
+        if (blk.bpw == 7u) record += blk.count * SVDAG_U64(24u);
+        else if (blk.bpw == 0u) record += SVDAG_U64(total);
+        else record += SVDAG_U64(2u * total) + blk.count * SVDAG_U64(blk.bpw);
         d += SVDAG_U64(blk.size);
         blk = svdag_native_descriptor(buf, d);
     }
     svdag_u32 bpw = blk.bpw;
+    if (bpw == 7u) {
+        /* [NAT-023] a literal colour: R, G, B of 8 bits at 24 bits a colour. */
+        svdag_u64 c = record + (l - first) * SVDAG_U64(24u);
+        return svdag_rgb_value(svdag_bits_lsb(buf, stream, c, 8u) |
+                               svdag_bits_lsb(buf, stream, c + 8u, 8u) << 8 |
+                               svdag_bits_lsb(buf, stream, c + 16u, 8u) << 16);
+    }
     svdag_u32 e0[3];
     svdag_u32 e1[3];
     for (svdag_u32 ch = 0u; ch < 3u; ch++) {

@@ -26,9 +26,11 @@ typedef struct native_state {
     fine_entry *fine;
     uint64_t fine_count;
     uint8_t endpoint_bits[3];
-    uint32_t record_bits[NATIVE_MAX_BPW + 1];
-    uint64_t blocks_by_bpw[NATIVE_MAX_BPW + 1];
-    uint64_t weight_bits;
+    /* Per descriptor bpw field (0..7; 6 never passes open): bits of the
+     * endpoint record, and bits per colour after it. */
+    uint32_t record_bits[NATIVE_KINDS], colour_bits[NATIVE_KINDS];
+    uint64_t blocks_by_bpw[NATIVE_KINDS];
+    uint64_t weight_bits, literal_colours;
 } native_state;
 
 /* Reads n <= 8 bits at bit p (bit p is bit p % 8 of byte p / 8). The
@@ -66,7 +68,7 @@ typedef struct block_pos {
 
 static inline void next_block(const native_state *s, block_pos *b) {
     b->start += b->d.length;
-    b->bit += s->record_bits[b->d.bpw] + (uint64_t)b->d.length * b->d.bpw;
+    b->bit += s->record_bits[b->d.bpw] + (uint64_t)b->d.length * s->colour_bits[b->d.bpw];
     b->descriptor += b->d.size;
     b->d = read_descriptor(s->descriptors + b->descriptor);
 }
@@ -83,10 +85,19 @@ static inline void find_block(const native_state *s, uint64_t i, block_pos *b) {
     while (i >= b->start + b->d.length) next_block(s, b);
 }
 
+/* [NAT-023] colour i of a literal block: its stored R, G, B. */
+static inline void decode_literal(const native_state *s, uint64_t p, uint8_t *out) {
+    for (int k = 0; k < 3; k++) out[k] = (uint8_t)read_bits(s->bits, p + 8 * (uint64_t)k, 8);
+}
+
 static inline void decode_in_block(const native_state *s, const block_pos *b, uint64_t i,
                                    uint8_t *out) {
     const uint8_t *eb = s->endpoint_bits;
     uint64_t p = b->bit;
+    if (b->d.bpw == NATIVE_LITERAL) {
+        decode_literal(s, p + (i - b->start) * NATIVE_LITERAL_BITS, out);
+        return;
+    }
     uint8_t e0[3], e1[3];
     for (int k = 0; k < 3; k++) {
         e0[k] = native_expand(read_bits(s->bits, p, eb[k]), eb[k]);
@@ -165,12 +176,20 @@ static void native_decode_range(const void *state, uint64_t first, uint64_t coun
     uint64_t i = first, last = first + count;
     for (;;) {
         uint64_t p = b.bit;
+        uint64_t end = b.start + b.d.length < last ? b.start + b.d.length : last;
+        if (b.d.bpw == NATIVE_LITERAL) {
+            for (uint64_t q = p + (i - b.start) * NATIVE_LITERAL_BITS; i < end;
+                 i++, out += 3, q += NATIVE_LITERAL_BITS)
+                decode_literal(s, q, out);
+            if (i >= last) break;
+            next_block(s, &b);
+            continue;
+        }
         uint8_t e0[3], e1[3];
         for (int k = 0; k < 3; k++) {
             e0[k] = native_expand(read_bits(s->bits, p, eb[k]), eb[k]);
             p += eb[k];
         }
-        uint64_t end = b.start + b.d.length < last ? b.start + b.d.length : last;
         if (b.d.bpw == 0) {
             for (; i < end; i++, out += 3) memcpy(out, e0, 3);
         } else {
@@ -230,8 +249,10 @@ static svdag_result native_open(const codec_open_params *params, const uint8_t *
     st.descriptor_bytes = svdag_load64(payload + 16);
     st.bit_count = svdag_load64(payload + 24);
     st.page_count = st.count ? ((st.count - 1) >> st.page_shift) + 1 : 0;
-    for (uint32_t b = 0; b <= NATIVE_MAX_BPW; b++)
+    for (uint32_t b = 0; b < NATIVE_KINDS; b++) {
         st.record_bits[b] = native_endpoint_record_bits(st.endpoint_bits, b);
+        st.colour_bits[b] = native_colour_bits(b);
+    }
 
     /* [NAT-005] the payload is exactly header, pages, descriptors (padded
      * to 8), bits (padded to 8) and 8 bytes of slack. Each term is checked
@@ -304,13 +325,14 @@ static svdag_result walk_blocks(const codec_open_params *params, native_state *s
         if (need > st.descriptor_bytes - d)
             return fail_at(e, params, desc_at + d, "NAT-006", "descriptor past the descriptor bytes");
         descriptor ds = read_descriptor(st.descriptors + d);
-        /* [NAT-007] bpw 0..5. */
-        if (ds.bpw > NATIVE_MAX_BPW)
-            return fail_at(e, params, desc_at + d, "NAT-007", "bits per weight above 5");
+        /* [NAT-007] bpw 0..5, or 7 for a literal block [NAT-012]. */
+        if (ds.bpw > NATIVE_MAX_BPW && ds.bpw != NATIVE_LITERAL)
+            return fail_at(e, params, desc_at + d, "NAT-007",
+                           "bits per weight field 6 (0..5, or 7 for a literal block)");
         /* [NAT-009] the blocks cover exactly the chunk's colours. */
         if (ds.length > st.count - position)
             return fail_at(e, params, desc_at + d, "NAT-009", "blocks past the colour count");
-        uint64_t used = st.record_bits[ds.bpw] + (uint64_t)ds.length * ds.bpw;
+        uint64_t used = st.record_bits[ds.bpw] + (uint64_t)ds.length * st.colour_bits[ds.bpw];
         if (used > st.bit_count - bit)
             return fail_at(e, params, desc_at + d, "NAT-009", "block records past bit_count");
         while (next_page < st.page_count && (next_page << st.page_shift) < position + ds.length) {
@@ -330,7 +352,8 @@ static svdag_result walk_blocks(const codec_open_params *params, native_state *s
             next_fine++;
         }
         st.blocks_by_bpw[ds.bpw]++;
-        st.weight_bits += (uint64_t)ds.length * ds.bpw;
+        if (ds.bpw == NATIVE_LITERAL) st.literal_colours += ds.length;
+        else st.weight_bits += (uint64_t)ds.length * ds.bpw;
         position += ds.length;
         bit += used;
         d += ds.size;
@@ -355,9 +378,11 @@ static void native_stats(const void *state, codec_stats *out) {
     out->block_count = s->block_count;
     for (uint32_t b = 0; b <= NATIVE_MAX_BPW; b++) out->blocks_by_bpw[b] = s->blocks_by_bpw[b];
     out->weight_bits = s->weight_bits;
+    out->literal_blocks = s->blocks_by_bpw[NATIVE_LITERAL];
+    out->literal_bits = s->literal_colours * NATIVE_LITERAL_BITS;
     uint64_t total = 8 * (NATIVE_HEADER_SIZE + s->page_count * NATIVE_PAGE_ENTRY_SIZE +
                           s->descriptor_bytes) + s->bit_count;
-    out->header_bits = total - s->weight_bits;
+    out->header_bits = total - s->weight_bits - out->literal_bits;
 }
 
 const codec_vtable svdag_codec_native = {

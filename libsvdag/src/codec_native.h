@@ -13,6 +13,12 @@
 #define NATIVE_HEADER_SIZE 32u
 #define NATIVE_PAGE_ENTRY_SIZE 16u
 #define NATIVE_MAX_BPW 5u               /* bits per weight 0..5 */
+/* Descriptor bpw field 7: a literal block, its colours stored as they are
+ * (24 bits each, no endpoints) [NAT-012]: the exact fallback that keeps
+ * every chunk within a few bytes of raw. Field value 6 is invalid. */
+#define NATIVE_LITERAL 7u
+#define NATIVE_LITERAL_BITS 24u
+#define NATIVE_KINDS 8u                 /* descriptor bpw field values 0..7 */
 #define NATIVE_MIN_ENDPOINT_BITS 4u
 #define NATIVE_MAX_ENDPOINT_BITS 8u
 #define NATIVE_MIN_PAGE_SHIFT 6u
@@ -29,10 +35,20 @@
  * the segmentation's range tables deeper). */
 #define NATIVE_MAX_WEIGHTED_LENGTH 1024u
 
-/* Bits of a block's endpoint record: one colour for bpw 0, two otherwise. */
+/* Bits of a block's endpoint record: one colour for bpw 0, two for bpw
+ * 1..5, none for a literal block. */
 static inline uint32_t native_endpoint_record_bits(const uint8_t bits[3], uint32_t bpw) {
     uint32_t one = (uint32_t)bits[0] + bits[1] + bits[2];
-    return bpw ? 2 * one : one;
+    return bpw == NATIVE_LITERAL ? 0 : bpw ? 2 * one : one;
+}
+/* Bits per colour after the endpoint record: the weight, or a literal
+ * colour. */
+static inline uint32_t native_colour_bits(uint32_t bpw) {
+    return bpw == NATIVE_LITERAL ? NATIVE_LITERAL_BITS : bpw;
+}
+/* Bits of a block's whole record [NAT-009]. */
+static inline uint64_t native_record_bits(const uint8_t bits[3], uint32_t bpw, uint64_t length) {
+    return native_endpoint_record_bits(bits, bpw) + length * native_colour_bits(bpw);
 }
 
 /* [NAT-020] Expands a bits-wide endpoint channel code to 8 bits by bit

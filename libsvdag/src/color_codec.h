@@ -182,6 +182,8 @@ typedef struct codec_stats {
     uint64_t blocks_by_bpw[17];  /* blocks per bits per weight, 0..16 */
     uint64_t header_bits;        /* bits of headers, endpoints, tables */
     uint64_t weight_bits;        /* bits of the weight stream */
+    uint64_t literal_blocks;     /* native: blocks storing their colours as they are */
+    uint64_t literal_bits;       /* and their colours' bits */
 } codec_stats;
 
 typedef struct codec_vtable {

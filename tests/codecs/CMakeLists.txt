@@ -47,7 +47,7 @@ endif()
 # The native codec (spec 9.6): worked example, rules, round trips, threads.
 svdag_codec_test(test_native
   spec_worked_example_decodes_to_the_stated_colours spec_dump_matches_the_hand_built_bytes
-  corrupt_payloads_are_rejected_with_their_rule
+  spec_literal_example_decodes_and_matches_the_dump corrupt_payloads_are_rejected_with_their_rule
   every_truncation_of_a_payload_is_rejected round_trip_meets_the_bound_for_every_colour
   edge_sizes_round_trip encoding_is_the_same_for_any_thread_count single_and_sorted_decodes_match_the_whole_stream
   every_single_byte_corruption_of_a_native_file_is_detected_or_harmless)

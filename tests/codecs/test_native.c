@@ -6,6 +6,7 @@
 #include "codec_test_util.h"
 
 #include <math.h>
+#include <stdbool.h>
 
 #define COLOR_SRGB 1
 #define TYPE_NATIVE 0x0032u
@@ -83,21 +84,22 @@ static void spec_worked_example_decodes_to_the_stated_colours(void) {
     bytes_free(&p);
 }
 
-/* The dump in spec 9.6 is the same bytes (stream header + payload). */
-static void spec_dump_matches_the_hand_built_bytes(void) {
+/* The bytes of the dump in the spec's fenced block `fence` (offset: hex
+ * bytes ; comment lines, each continuing the one before). */
+static bool spec_dump(const char *fence_name, bytes *got) {
     FILE *f = fopen(SVDAG_SPEC, "rb");
     CHECK(f != NULL);
-    if (!f) return;
+    if (!f) return false;
     static char text[1 << 20];
     size_t n = fread(text, 1, sizeof text - 1, f);
     fclose(f);
     text[n] = 0;
-    const char *fence = "\n```svdag-native-payload\n";
+    char fence[64];
+    snprintf(fence, sizeof fence, "\n```%s\n", fence_name);
     const char *p = strstr(text, fence);
     CHECK(p != NULL);
-    if (!p) return;
+    if (!p) return false;
     p += strlen(fence);
-    bytes got = {0};
     uint64_t expected_offset = 0;
     while (*p && strncmp(p, "```", 3) != 0) {
         const char *colon = strchr(p, ':'), *end = strchr(p, '\n');
@@ -110,20 +112,132 @@ static void spec_dump_matches_the_hand_built_bytes(void) {
             if (q >= end || *q == ';') break;
             unsigned v;
             if (sscanf(q, "%2x", &v) != 1) break;
-            bytes_u8(&got, (uint8_t)v);
+            bytes_u8(got, (uint8_t)v);
             expected_offset++;
             q += 2;
         }
         p = end + 1;
     }
-    bytes payload = {0}, want = {0};
-    worked_example(&payload);
-    test_coded_stream(&want, 3, COLOR_SRGB, 0, 6, &payload);
-    CHECK_EQ_U64(got.size, want.size);
-    CHECK(got.size == want.size && memcmp(got.data, want.data, want.size) == 0);
+    return true;
+}
+
+/* The dump in spec 9.6 is the same bytes (stream header + payload). */
+static void spec_dump_matches_the_hand_built_bytes(void) {
+    bytes got = {0}, payload = {0}, want = {0};
+    if (spec_dump("svdag-native-payload", &got)) {
+        worked_example(&payload);
+        test_coded_stream(&want, 3, COLOR_SRGB, 0, 6, &payload);
+        CHECK_EQ_U64(got.size, want.size);
+        CHECK(got.size == want.size && memcmp(got.data, want.data, want.size) == 0);
+    }
     bytes_free(&got);
     bytes_free(&want);
     bytes_free(&payload);
+}
+
+/* ---- the worked example with a literal block [NAT-012] ---------------- */
+/* 5 colours, endpoint bits 4-5-4 (13 bits a colour code):
+ *   block 0: colours 0-1, bpw 0, codes (15, 0, 8) = (255, 0, 136)
+ *   block 1: colours 2-4, literal: (12, 34, 56), (255, 0, 128), (7, 7, 7)
+ * The literal record starts at bit 13, so its bytes straddle the stream's. */
+static void literal_example(bytes *p) {
+    bytes_u8(p, 4);
+    bytes_u8(p, 5);
+    bytes_u8(p, 4);
+    bytes_u8(p, 6);   /* page_shift */
+    bytes_u32(p, 0);
+    bytes_u64(p, 2);  /* block_count */
+    bytes_u64(p, 2);  /* descriptor_bytes */
+    bytes_u64(p, 85); /* bit_count: 13 + 3 * 24 */
+    bytes_u64(p, 0);  /* page 0 */
+    bytes_u32(p, 0);
+    bytes_u32(p, 0);
+    bytes_u8(p, 0x08);                    /* bpw 0, 2 colours */
+    bytes_u8(p, 7 | 2 << 3); /* bpw field 7: literal, 3 colours */
+    bytes_pad8(p);
+    /* LSB first: R 15 (4 bits), G 0 (5), B 8 (4), then 9 literal bytes. */
+    uint64_t acc = 15 | 0 << 4 | 8u << 9;
+    uint32_t fill = 13;
+    static const uint8_t lit[9] = {12, 34, 56, 255, 0, 128, 7, 7, 7};
+    bytes stream = {0};
+    for (int i = 0; i < 9; i++) {
+        acc |= (uint64_t)lit[i] << fill;
+        fill += 8;
+        while (fill >= 8) {
+            bytes_u8(&stream, (uint8_t)acc);
+            acc >>= 8;
+            fill -= 8;
+        }
+    }
+    if (fill) bytes_u8(&stream, (uint8_t)acc);
+    CHECK_EQ_U64(stream.size, 11);
+    bytes_raw(p, stream.data, stream.size);
+    bytes_free(&stream);
+    bytes_pad8(p);
+    for (int i = 0; i < 8; i++) bytes_u8(p, 0); /* slack */
+}
+
+static const uint8_t literal_colors[5][3] = {
+    {255, 0, 136}, {255, 0, 136}, {12, 34, 56}, {255, 0, 128}, {7, 7, 7}};
+
+static void spec_literal_example_decodes_and_matches_the_dump(void) {
+    bytes p = {0}, got = {0}, want = {0};
+    literal_example(&p);
+    CHECK_EQ_U64(p.size, 80);
+    if (spec_dump("svdag-native-literal-payload", &got)) {
+        test_coded_stream(&want, 3, COLOR_SRGB, 0, 5, &p);
+        CHECK_EQ_U64(got.size, want.size);
+        CHECK(got.size == want.size && memcmp(got.data, want.data, want.size) == 0);
+    }
+    size_t size;
+    uint8_t *file = file_with_payload(5, &p, &size);
+    svdag_error e;
+    svdag_reader *r = test_open(file, size, &e);
+    CHECK(r != NULL);
+    if (r) {
+        uint8_t out[15];
+        CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, 5, out, sizeof out), SVDAG_OK);
+        CHECK(memcmp(out, literal_colors, sizeof out) == 0);
+        uint64_t idx[5] = {4, 0, 2, 3, 1};
+        uint8_t batch[15];
+        CHECK_RESULT(svdag_reader_attribute_batch(r, 0, idx, 5, batch, sizeof batch), SVDAG_OK);
+        for (int i = 0; i < 5; i++) {
+            uint8_t one[3];
+            CHECK_RESULT(svdag_reader_attribute(r, 0, idx[i], one, 3), SVDAG_OK);
+            CHECK(memcmp(one, literal_colors[idx[i]], 3) == 0);
+            CHECK(memcmp(batch + 3 * i, literal_colors[idx[i]], 3) == 0);
+        }
+        svdag_reader_close(r);
+    } else {
+        fprintf(stderr, "  open failed: %s [%s]\n", e.message, e.rule);
+    }
+    free(file);
+    /* One literal colour bit short, or one too many: the records no longer
+     * fill bit_count [NAT-009]; field 6 is not a kind [NAT-007]. */
+    static const struct {
+        size_t offset;
+        uint8_t value;
+        const char *rule;
+    } cases[] = {{24, 84, "NAT-009"}, {24, 86, "NAT-009"}, {49, 6 | 2 << 3, "NAT-007"}};
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        bytes q = {0};
+        literal_example(&q);
+        q.data[cases[c].offset] = cases[c].value;
+        file = file_with_payload(5, &q, &size);
+        r = test_open(file, size, &e);
+        CHECK(r == NULL);
+        if (!r && strcmp(e.rule, cases[c].rule) != 0) {
+            fprintf(stderr, "  case %zu: rule %s, expected %s (%s)\n", c, e.rule, cases[c].rule,
+                    e.message);
+            test_failures++;
+        }
+        svdag_reader_close(r);
+        free(file);
+        bytes_free(&q);
+    }
+    bytes_free(&p);
+    bytes_free(&got);
+    bytes_free(&want);
 }
 
 /* Each corruption of the worked example and the rule it breaks. */
@@ -451,6 +565,8 @@ int main(int argc, char **argv) {
         {"spec_worked_example_decodes_to_the_stated_colours",
          spec_worked_example_decodes_to_the_stated_colours},
         {"spec_dump_matches_the_hand_built_bytes", spec_dump_matches_the_hand_built_bytes},
+        {"spec_literal_example_decodes_and_matches_the_dump",
+         spec_literal_example_decodes_and_matches_the_dump},
         {"corrupt_payloads_are_rejected_with_their_rule",
          corrupt_payloads_are_rejected_with_their_rule},
         {"every_truncation_of_a_payload_is_rejected", every_truncation_of_a_payload_is_rejected},
