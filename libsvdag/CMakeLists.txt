@@ -24,6 +24,7 @@ add_library(svdag
   src/color_codec.c
   src/coded_stream.c
   src/block_fit.c
+  src/block_cut.c
   src/codec_legacy_ib.c
   src/codec_fixed_ia.c
   src/reencode.c

@@ -8,6 +8,7 @@
 
 void codec_bound_init(codec_bound *b, svdag_color_metric metric, double max_error) {
     b->metric = metric;
+    b->floor2 = NULL;
     b->max2 = codec_threshold2(max_error);
     double x = max_error * 255.0;
     b->rms2 = x * x;
@@ -209,7 +210,7 @@ uint32_t codec_line_weight(const uint8_t *c, const uint8_t *e0, const uint8_t *e
 
 static bool fit_with_moments(const uint8_t *rgb, size_t n, const double mean[3],
                              const double cov[6], uint32_t bpw, const codec_bound *bound,
-                             codec_line_fit *fit);
+                             const uint32_t *floor2, codec_line_fit *fit);
 
 bool codec_fit_line(const uint8_t *rgb, size_t n, uint32_t bpw, const codec_bound *bound,
                     codec_line_fit *fit) {
@@ -217,7 +218,7 @@ bool codec_fit_line(const uint8_t *rgb, size_t n, uint32_t bpw, const codec_boun
     double mean[3], cov[6];
     sums_of(rgb, n, sum);
     moments(sum, n, mean, cov);
-    return fit_with_moments(rgb, n, mean, cov, bpw, bound, fit);
+    return fit_with_moments(rgb, n, mean, cov, bpw, bound, bound->floor2, fit);
 }
 
 bool codec_fit_line_run(const uint8_t *rgb, const codec_prefix *p, size_t begin, size_t n,
@@ -227,12 +228,13 @@ bool codec_fit_line_run(const uint8_t *rgb, const codec_prefix *p, size_t begin,
     for (int k = 0; k < 9; k++) sum[k] = b[k] - a[k];
     double mean[3], cov[6];
     moments(sum, n, mean, cov);
-    return fit_with_moments(rgb + 3 * begin, n, mean, cov, bpw, bound, fit);
+    return fit_with_moments(rgb + 3 * begin, n, mean, cov, bpw, bound,
+                            bound->floor2 ? bound->floor2 + begin : NULL, fit);
 }
 
 static bool fit_with_moments(const uint8_t *rgb, size_t n, const double mean[3],
                              const double cov[6], uint32_t bpw, const codec_bound *bound,
-                             codec_line_fit *fit) {
+                             const uint32_t *floor2, codec_line_fit *fit) {
     double p0[3], p1[3];
     if (n <= 2) {
         /* The line through one or two colours ends at them: no axis to
@@ -258,14 +260,19 @@ static bool fit_with_moments(const uint8_t *rgb, size_t n, const double mean[3],
     line_ctx_init(&l, e0, e1, (1u << bpw) - 1);
     uint32_t max2 = 0;
     uint64_t sum2 = 0;
+    double allowed = 0; /* RMS with floors: the block's allowance */
     bool max_metric = bound->metric == SVDAG_METRIC_MAX_RGB;
     for (size_t i = 0; i < n; i++) {
-        uint32_t e2;
+        uint32_t e2, limit = bound->max2;
+        if (floor2) {
+            if (floor2[i] > limit) limit = floor2[i];
+            allowed += floor2[i] > bound->rms2 ? (double)floor2[i] : bound->rms2;
+        }
         /* Against the MAX bound only an error above it matters. */
-        (void)line_weight_until(&l, rgb + 3 * i, max_metric ? bound->max2 : 0, &e2);
+        (void)line_weight_until(&l, rgb + 3 * i, max_metric ? limit : 0, &e2);
         if (e2 > max2) max2 = e2;
         sum2 += e2;
-        if (max_metric && e2 > bound->max2) {
+        if (max_metric && e2 > limit) {
             fit->max2 = max2;
             fit->sum2 = sum2;
             return false;
@@ -273,5 +280,6 @@ static bool fit_with_moments(const uint8_t *rgb, size_t n, const double mean[3],
     }
     fit->max2 = max2;
     fit->sum2 = sum2;
-    return max_metric ? true : codec_bound_ok_sum(bound, sum2, n);
+    if (max_metric) return true;
+    return floor2 ? (double)sum2 <= allowed : codec_bound_ok_sum(bound, sum2, n);
 }

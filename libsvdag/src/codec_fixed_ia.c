@@ -12,6 +12,8 @@
  * count. */
 #include "color_codec.h"
 
+#include <math.h>
+
 #define SEGMENT 16384u
 #define DEFAULT_BPW 2u
 
@@ -227,6 +229,7 @@ typedef struct fixed_job {
     merge_block *blocks;         /* SEGMENT per segment of the job */
     uint32_t *block_counts;      /* per segment (global array) */
     merge_block *scratch;
+    uint32_t *floor2;            /* SEGMENT: each colour's error in a block of its own */
     uint32_t bpw;
     codec_prefix prefix;
 } fixed_job;
@@ -241,8 +244,10 @@ static uint32_t merge_segment(const uint8_t *c, uint32_t n, uint32_t bpw, const 
                               merge_block *blocks, merge_block *scratch,
                               const codec_prefix *prefix) {
     codec_line_fit fit;
+    codec_bound single = *bound;
+    single.floor2 = NULL;
     for (uint32_t i = 0; i < n; i++) {
-        codec_fit_line(c + 3 * i, 1, bpw, bound, &fit);
+        codec_fit_line(c + 3 * i, 1, bpw, &single, &fit);
         blocks[i] = (merge_block){i, 1, fit.endpoints, 1};
     }
     uint32_t count = n, pass = 1;
@@ -308,6 +313,11 @@ static uint32_t merge_segment(const uint8_t *c, uint32_t n, uint32_t bpw, const 
     return count;
 }
 
+/* Bits of a segment of n colours in `blocks` blocks (8-byte header each). */
+static inline uint64_t segment_bits(uint32_t blocks, uint32_t n, uint32_t bpw) {
+    return 64ull * blocks + (uint64_t)bpw * n;
+}
+
 static void encode_segments(void *arg) {
     fixed_job *j = arg;
     codec_bound bound;
@@ -315,15 +325,48 @@ static void encode_segments(void *arg) {
     for (uint64_t g = j->seg_begin; g < j->seg_end; g++) {
         uint32_t n = (uint32_t)(j->count - g * SEGMENT < SEGMENT ? j->count - g * SEGMENT : SEGMENT);
         const uint8_t *c = j->colors + 3 * g * SEGMENT;
+        merge_block *blocks = j->blocks + (g - j->seg_begin) * SEGMENT;
         codec_prefix_build(&j->prefix, c, n);
-        j->block_counts[g] = merge_segment(c, n, j->bpw, &bound,
-                                           j->blocks + (g - j->seg_begin) * SEGMENT, j->scratch,
-                                           &j->prefix);
+        /* Each colour's floor: the error of a block of its own, the best
+         * RGB565 endpoints allow. A colour whose floor is above the bound
+         * (the bound is below the endpoints' precision) keeps that error
+         * and still merges with colours it fits as well. */
+        codec_line_fit fit;
+        for (uint32_t i = 0; i < n; i++) {
+            codec_fit_line(c + 3 * i, 1, j->bpw, &bound, &fit);
+            j->floor2[i] = (uint32_t)fit.sum2; /* one colour: at most 3 * 255^2 */
+        }
+        codec_bound b = bound;
+        b.floor2 = j->floor2;
+        uint32_t count = merge_segment(c, n, j->bpw, &b, blocks, j->scratch, &j->prefix);
+        /* [CSTR-006] the size obligation (color_codec.h): at most the raw colours'
+         * 24 bits each, or one block. Where the bound asks for more (colours
+         * too varied for it), the smallest bound that fits, by bisection
+         * (the sqrt(3) bound holds every colour: one block). */
+        uint64_t budget = 24ull * n;
+        if (budget < segment_bits(1, n, j->bpw)) budget = segment_bits(1, n, j->bpw);
+        if (segment_bits(count, n, j->bpw) > budget) {
+            /* Over the whole range, not from the bound asked: every bound
+             * below the threshold then gives the same cut. */
+            double lo = 0, hi = sqrt(3.0);
+            for (int it = 0; it < 16; it++) {
+                double mid = 0.5 * (lo + hi);
+                codec_bound_init(&b, j->p->metric, mid);
+                b.floor2 = j->floor2;
+                uint32_t k = merge_segment(c, n, j->bpw, &b, blocks, j->scratch, &j->prefix);
+                if (segment_bits(k, n, j->bpw) <= budget) hi = mid;
+                else lo = mid;
+            }
+            codec_bound_init(&b, j->p->metric, hi);
+            b.floor2 = j->floor2;
+            count = merge_segment(c, n, j->bpw, &b, blocks, j->scratch, &j->prefix);
+        }
+        j->block_counts[g] = count;
     }
 }
 
 static svdag_result fixed_encode(const codec_encode_params *p, const uint8_t *colors,
-                                 uint64_t count, codec_buffer *out) {
+                                 uint64_t count, codec_buffer *out, codec_encode_result *result) {
     uint32_t bpw = p->bits_per_weight ? p->bits_per_weight : DEFAULT_BPW;
     if (p->channel_count != 3 || bpw > SVDAG_FIXED_MAX_BPW || count > (uint64_t)UINT32_MAX + 1)
         return SVDAG_ERR_INVALID_ARGUMENT;
@@ -339,10 +382,12 @@ static svdag_result fixed_encode(const codec_encode_params *p, const uint8_t *co
     for (uint32_t t = 0; t < threads && !r; t++) {
         fixed_job *j = &jobs[t];
         *j = (fixed_job){p, colors, count, segs * t / threads, segs * (t + 1) / threads,
-                         NULL, block_counts, NULL, bpw, {NULL, 0}};
+                         NULL, block_counts, NULL, NULL, bpw, {NULL, 0}};
         j->blocks = blocks + j->seg_begin * SEGMENT;
         j->scratch = svdag_alloc(a, SEGMENT * sizeof *j->scratch);
-        if (!j->scratch || !codec_prefix_init(&j->prefix, a, SEGMENT)) r = SVDAG_ERR_OUT_OF_MEMORY;
+        j->floor2 = svdag_alloc(a, SEGMENT * sizeof *j->floor2);
+        if (!j->scratch || !j->floor2 || !codec_prefix_init(&j->prefix, a, SEGMENT))
+            r = SVDAG_ERR_OUT_OF_MEMORY;
     }
     if (!r && segs) svdag_parallel_run(threads, encode_segments, jobs, sizeof *jobs);
     if (!r) {
@@ -362,6 +407,8 @@ static svdag_result fixed_encode(const codec_encode_params *p, const uint8_t *co
             uint8_t *ends = starts + 4 * total, *weights = ends + 4 * total;
             uint32_t d = (1u << bpw) - 1;
             uint64_t k = 0;
+            codec_bound bound;
+            codec_bound_init(&bound, p->metric, p->max_error);
             for (uint64_t g = 0; g < segs; g++) {
                 const merge_block *b = blocks + g * SEGMENT;
                 for (uint32_t i = 0; i < block_counts[g]; i++, k++) {
@@ -370,17 +417,25 @@ static svdag_result fixed_encode(const codec_encode_params *p, const uint8_t *co
                     svdag_store32(ends + 4 * k, b[i].endpoints);
                     uint8_t e0[3], e1[3];
                     codec_line_endpoints(b[i].endpoints, e0, e1);
+                    uint64_t sum2 = 0;
                     for (uint32_t x = 0; x < b[i].length; x++) {
                         uint32_t e2;
                         uint32_t w = codec_line_weight(colors + 3 * (s0 + x), e0, e1, d, &e2);
                         codec_put_bits_msb(weights, (s0 + x) * bpw, w, bpw);
+                        sum2 += e2;
+                        if (p->metric == SVDAG_METRIC_MAX_RGB && e2 > bound.max2)
+                            result->over_bound++;
                     }
+                    if (p->metric == SVDAG_METRIC_RMS_RGB &&
+                        !codec_bound_ok_sum(&bound, sum2, b[i].length))
+                        result->over_bound += b[i].length;
                 }
             }
         }
     }
     for (uint32_t t = 0; t < threads; t++) {
         if (jobs[t].scratch) svdag_free(a, jobs[t].scratch, SEGMENT * sizeof *jobs[t].scratch);
+        if (jobs[t].floor2) svdag_free(a, jobs[t].floor2, SEGMENT * sizeof *jobs[t].floor2);
         codec_prefix_free(&jobs[t].prefix, a);
     }
     if (blocks) svdag_free(a, blocks, (segs ? segs : 1) * SEGMENT * sizeof *blocks);

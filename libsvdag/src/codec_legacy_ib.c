@@ -2,14 +2,22 @@
  * bits-per-weight layout of Dolonius et al. (paper IB), bit-exact with the
  * published arrays, with the integer-exact 8-bit reconstruction of the spec.
  *
- * Encoder (the published method): per macro block of 2^14 colours, blocks
- * at 0 bits per weight (runs of colours within the bound of one colour),
- * then blocks of each higher bpw built greedily from runs of the blocks one
- * bpw lower (so a parent describes the same colours as its children), and
- * the optimal cut of that tree bottom-up (cost = 64 header bits + bpw per
- * colour). Macro blocks are independent: they are encoded in parallel and
- * assembled in order, so the bytes do not depend on the thread count. */
+ * Encoder: per macro block of 2^14 colours, the cheapest cut into blocks
+ * that meet the bound (block_cut.h: a dynamic programme over the
+ * positions with O(1) error predictions, exact fits, re-optimization
+ * around misses; cost = 64 bits of header and colours + bpw per colour),
+ * under [CSTR-006]'s size obligation. The published encoder (bpw-0 runs,
+ * then blocks of each higher bpw greedily from runs of the lower ones, and
+ * the optimal cut of that tree) grew by up to 10.6% as the bound loosened
+ * (the Fox at 128^3, 0.15 to 0.2: its long bpw-0 runs fence the weighted
+ * blocks in); the programme does not, and spends fewer bits (rationale:
+ * "legacy-ib encoder"). Macro blocks are independent: they are encoded in
+ * parallel and assembled in order, so the bytes do not depend on the
+ * thread count. */
+#include "block_cut.h"
 #include "color_codec.h"
+
+#include <math.h>
 
 #define MACRO SVDAG_LEGACY_MACRO_SIZE
 #define SENTINEL SVDAG_LEGACY_BPW0_SENTINEL
@@ -375,17 +383,6 @@ static void legacy_stats(const void *state, codec_stats *out) {
 
 /* ---- encoder --------------------------------------------------------- */
 
-/* A node of the block tree of one macro block. Level 0 nodes are bpw-0
- * runs; a level-b node covers the children [child, child + child_count) of
- * level b - 1. */
-typedef struct tree_node {
-    uint32_t start, length;      /* local colour range */
-    uint32_t child, child_count;
-    uint32_t color;              /* bpw 0: RGB 10-12-10; else the RGB565 pair */
-    uint64_t best;               /* cost of the best cut below and at this node */
-    bool self;                   /* the best cut is this node itself */
-} tree_node;
-
 /* One chosen block of a macro block, ready to assemble. */
 typedef struct chosen_block {
     uint32_t start, length, bpw, color;
@@ -396,7 +393,13 @@ typedef struct macro_result {
     uint32_t block_count;
     uint8_t *weights;            /* one per colour of bpw > 0 blocks, in order */
     uint32_t weight_count;
+    uint64_t over_bound;         /* colours above the requested bound (codec_encode_result) */
 } macro_result;
+
+/* What the fits need (block_cut's ctx). */
+typedef struct legacy_fit_ctx {
+    codec_bound bound;
+} legacy_fit_ctx;
 
 typedef struct legacy_job {
     const codec_encode_params *p;
@@ -406,154 +409,184 @@ typedef struct legacy_job {
     macro_result *results;       /* per macro block */
     chosen_block *blocks;        /* MACRO per macro block of the job */
     uint8_t *weights;            /* MACRO per macro block of the job */
-    tree_node *levels[LEGACY_MAX_BPW + 1];
-    uint32_t level_counts[LEGACY_MAX_BPW + 1];
-    codec_prefix prefix;
+    cut_scratch cut;
+    cut_block *list, *alt;       /* a macro block's cut, and the other one tried */
+    uint32_t list_capacity, alt_capacity;
+    bool palette;                /* the macro block has few colours (cut_few_colours) */
+    bool failed;
 } legacy_job;
 
-static bool fits(const codec_bound *bound, uint32_t e2, uint64_t sum, uint64_t n) {
-    return bound->metric == SVDAG_METRIC_MAX_RGB ? e2 <= bound->max2
-                                                 : codec_bound_ok_sum(bound, sum, n);
-}
+static const uint8_t full_precision[3] = {8, 8, 8};
 
-/* bpw-0 runs: extend while one 10-12-10 colour (the first's, exact) stays
- * within the bound of every colour. */
-static uint32_t build_level0(const uint8_t *c, uint32_t n, const codec_bound *bound,
-                             tree_node *out) {
-    uint32_t count = 0, i = 0;
-    while (i < n) {
-        const uint8_t *rep = c + 3 * i;
-        uint32_t j = i + 1;
+/* block_cut's fit for the legacy layout: bpw 0 is one 10-12-10 colour,
+ * which holds any 8-bit colour exactly: the one the segmentation predicted
+ * with (native_bpw0_colour at 8 bits: the box centre, or the rounded mean
+ * under the rms metric); bpw 1-4 a line between RGB565 endpoints
+ * (codec_fit_line). */
+static bool legacy_fit(void *ctx, const uint8_t *rgb, uint32_t n, uint32_t kind, uint64_t *code) {
+    const legacy_fit_ctx *c = ctx;
+    if (kind == 0) {
+        uint8_t codes[3], colour[3];
+        native_bpw0_colour(rgb, n, c->bound.metric, full_precision, codes, colour);
+        *code = rgb8_to_rgb101210(colour);
         uint64_t sum = 0;
-        while (j < n) {
-            uint32_t e2 = codec_element_error2(c + 3 * j, rep, 3);
-            if (!fits(bound, e2, sum + e2, j + 1 - i)) break;
+        uint32_t worst = 0;
+        for (uint32_t i = 0; i < n; i++) {
+            uint32_t e2 = codec_element_error2(rgb + 3 * (size_t)i, colour, 3);
             sum += e2;
-            j++;
+            if (e2 > worst) worst = e2;
         }
-        tree_node *t = &out[count++];
-        memset(t, 0, sizeof *t);
-        t->start = i;
-        t->length = j - i;
-        t->color = rgb8_to_rgb101210(rep);
-        t->best = 64;
-        t->self = true;
-        i = j;
+        return c->bound.metric == SVDAG_METRIC_MAX_RGB ? worst <= c->bound.max2
+                                                       : codec_bound_ok_sum(&c->bound, sum, n);
     }
-    return count;
-}
-
-/* Level bpw from runs of the level below: grow each parent over as many
- * consecutive children as one line block of bpw can hold within the bound
- * (doubling, then bisection on the child count). */
-static uint32_t build_level(const uint8_t *c, const codec_prefix *prefix, const tree_node *below,
-                            uint32_t below_count, uint32_t bpw, const codec_bound *bound,
-                            tree_node *out) {
-    uint32_t count = 0, i = 0;
     codec_line_fit fit;
-    while (i < below_count) {
-        uint32_t good = 1, step = 1;
-        uint32_t good_color = 0;
-        bool have = false;
-        /* A single child is always a valid parent of itself, even when the
-         * line block cannot hold it: the cut then keeps the child. */
-        {
-            const tree_node *a = &below[i];
-            if (codec_fit_line_run(c, prefix, a->start, a->length, bpw, bound, &fit)) {
-                good_color = fit.endpoints;
-                have = true;
-            }
-        }
-        if (have) {
-            uint32_t bad = 0;
-            while (!bad) {
-                uint32_t tryn = good + step;
-                if (i + tryn > below_count) tryn = below_count - i;
-                if (tryn <= good) break;
-                uint32_t s0 = below[i].start;
-                uint32_t len = below[i + tryn - 1].start + below[i + tryn - 1].length - s0;
-                if (codec_fit_line_run(c, prefix, s0, len, bpw, bound, &fit)) {
-                    good = tryn;
-                    good_color = fit.endpoints;
-                    step *= 2;
-                } else {
-                    bad = tryn;
-                }
-            }
-            while (bad && bad - good > 1) {
-                uint32_t mid = good + (bad - good) / 2;
-                uint32_t s0 = below[i].start;
-                uint32_t len = below[i + mid - 1].start + below[i + mid - 1].length - s0;
-                if (codec_fit_line_run(c, prefix, s0, len, bpw, bound, &fit)) {
-                    good = mid;
-                    good_color = fit.endpoints;
-                } else {
-                    bad = mid;
-                }
-            }
-        }
-        tree_node *t = &out[count++];
-        t->start = below[i].start;
-        t->length = below[i + good - 1].start + below[i + good - 1].length - t->start;
-        t->child = i;
-        t->child_count = good;
-        t->color = good_color;
-        uint64_t children = 0;
-        for (uint32_t k = i; k < i + good; k++) children += below[k].best;
-        uint64_t own = have ? 64 + (uint64_t)bpw * t->length : UINT64_MAX;
-        /* [the optimal cut] keep this block when it is cheaper than the best
-         * cut of its children; a block of one colour never is. */
-        t->self = own < children;
-        t->best = t->self ? own : children;
-        i += good;
-    }
-    return count;
+    bool ok = codec_fit_line(rgb, n, kind, &c->bound, &fit);
+    *code = fit.endpoints;
+    return ok;
 }
 
-static void emit(legacy_job *j, const uint8_t *c, uint32_t level, uint32_t node,
-                 macro_result *mr) {
-    const tree_node *t = &j->levels[level][node];
-    if (!t->self) {
-        for (uint32_t k = t->child; k < t->child + t->child_count; k++) emit(j, c, level - 1, k, mr);
-        return;
+/* The segmentation's parameters for a bound: legacy-ib's costs (every
+ * block 64 bits of header and colours, plus bpw bits a colour) and
+ * RGB565's quantization for the weighted blocks' estimate. */
+static void legacy_segment_params(native_segment_params *sp, svdag_color_metric metric,
+                                  double max_error) {
+    memset(sp, 0, sizeof *sp);
+    sp->metric = metric;
+    sp->bound2 = codec_threshold2(max_error);
+    memcpy(sp->endpoint_bits, full_precision, 3);
+    sp->sse_per_color = metric == SVDAG_METRIC_MAX_RGB ? 0.3 * sp->bound2 : (double)sp->bound2;
+    sp->quant_factor = 0.6;
+    double sr = 255.0 / 31.0, sg = 255.0 / 63.0;
+    sp->endpoint_quant_error = 0.5 * (2 * sr * sr + sg * sg) / 12.0;
+    sp->max_bpw = LEGACY_MAX_BPW;
+    sp->literal = false;
+    sp->max_length = MACRO;
+    sp->max_weighted_length = NATIVE_MAX_WEIGHTED_LENGTH;
+    for (uint32_t b = 0; b <= LEGACY_MAX_BPW; b++) {
+        sp->overhead[b] = 64.0;
+        sp->inverse_levels[b] = b ? 1.0 / (double)((1u << b) - 1u) : 0.0;
     }
-    chosen_block *b = &mr->blocks[mr->block_count++];
-    b->start = t->start;
-    b->length = t->length;
-    b->bpw = level;
-    b->color = t->color;
-    if (level == 0) return;
-    uint8_t e0[3], e1[3];
-    codec_line_endpoints(t->color, e0, e1);
-    uint32_t d = (1u << level) - 1, e2;
-    for (uint32_t i = 0; i < t->length; i++)
-        mr->weights[mr->weight_count++] =
-            (uint8_t)codec_line_weight(c + 3 * (t->start + i), e0, e1, d, &e2);
+    sp->overhead[NATIVE_SEG_LITERAL] = 1e30;
+}
+
+static uint64_t cut_bits(const cut_block *list, uint32_t count) {
+    uint64_t bits = 0;
+    for (uint32_t i = 0; i < count; i++) bits += 64 + (uint64_t)list[i].kind * list[i].length;
+    return bits;
+}
+
+/* The cut of one macro block under a bound into j->list; its bits, or
+ * UINT64_MAX when out of memory. Palette colours (cut_few_colours) also
+ * get a cut that trusts the exact fits, kept when cheaper. */
+static uint64_t cut_macro(legacy_job *j, const uint8_t *c, uint32_t n, double max_error,
+                          uint32_t *out_count) {
+    const svdag_allocator *a = j->p->allocator;
+    native_segment_params sp;
+    legacy_segment_params(&sp, j->p->metric, max_error);
+    legacy_fit_ctx fc;
+    codec_bound_init(&fc.bound, j->p->metric, max_error);
+    cut_ops ops = {legacy_fit, &fc, 0};
+    uint32_t count = 0;
+    if (!cut_run(&ops, &sp, c, n, &j->cut, a, &j->list, &count, &j->list_capacity))
+        return UINT64_MAX;
+    uint64_t bits = cut_bits(j->list, count);
+    if (j->palette) {
+        sp.quant_factor = 0;
+        sp.endpoint_quant_error = 0;
+        uint32_t alt = 0;
+        if (!cut_run(&ops, &sp, c, n, &j->cut, a, &j->alt, &alt, &j->alt_capacity))
+            return UINT64_MAX;
+        uint64_t alt_bits = cut_bits(j->alt, alt);
+        if (alt_bits < bits) {
+            cut_block *t = j->list;
+            j->list = j->alt;
+            j->alt = t;
+            uint32_t tc = j->list_capacity;
+            j->list_capacity = j->alt_capacity;
+            j->alt_capacity = tc;
+            count = alt;
+            bits = alt_bits;
+        }
+    }
+    *out_count = count;
+    return bits;
 }
 
 static void encode_macro_blocks(void *arg) {
     legacy_job *j = arg;
-    codec_bound bound;
-    codec_bound_init(&bound, j->p->metric, j->p->max_error);
+    codec_bound asked;
+    codec_bound_init(&asked, j->p->metric, j->p->max_error);
     for (uint64_t m = j->macro_begin; m < j->macro_end; m++) {
         uint32_t n = (uint32_t)(j->count - m * MACRO < MACRO ? j->count - m * MACRO : MACRO);
         const uint8_t *c = j->colors + 3 * m * MACRO;
-        j->level_counts[0] = build_level0(c, n, &bound, j->levels[0]);
-        codec_prefix_build(&j->prefix, c, n);
-        for (uint32_t b = 1; b <= LEGACY_MAX_BPW; b++)
-            j->level_counts[b] = build_level(c, &j->prefix, j->levels[b - 1],
-                                             j->level_counts[b - 1], b, &bound, j->levels[b]);
+        uint32_t count = 0;
+        j->palette = cut_few_colours(c, n);
+        uint64_t cost = cut_macro(j, c, n, j->p->max_error, &count);
+        /* [CSTR-006] the size obligation (color_codec.h): a macro block's
+         * headers, colours and weights take at most the raw colours' 24
+         * bits each (or one block). Where the bound asks for more (varied
+         * colours at a tight bound: single-colour blocks cost 64 bits), the
+         * smallest bound that fits, by bisection (at sqrt(3) one bpw-0
+         * block holds the whole macro block). */
+        uint64_t budget = 24ull * n < 64 ? 64 : 24ull * n;
+        if (cost != UINT64_MAX && cost > budget) {
+            /* Over the whole range, not from the bound asked: every bound
+             * below the threshold then gives the same cut. */
+            double lo = 0, hi = sqrt(3.0);
+            for (int it = 0; it < 16 && cost != UINT64_MAX; it++) {
+                double mid = 0.5 * (lo + hi);
+                cost = cut_macro(j, c, n, mid, &count);
+                if (cost <= budget) hi = mid;
+                else lo = mid;
+            }
+            if (cost != UINT64_MAX) cost = cut_macro(j, c, n, hi, &count);
+        }
+        if (cost == UINT64_MAX) {
+            j->failed = true;
+            return;
+        }
         macro_result *mr = &j->results[m];
         mr->blocks = j->blocks + (m - j->macro_begin) * MACRO;
         mr->weights = j->weights + (m - j->macro_begin) * MACRO;
         mr->block_count = mr->weight_count = 0;
-        for (uint32_t k = 0; k < j->level_counts[LEGACY_MAX_BPW]; k++)
-            emit(j, c, LEGACY_MAX_BPW, k, mr);
+        mr->over_bound = 0;
+        for (uint32_t i = 0; i < count; i++) {
+            const cut_block *cb = &j->list[i];
+            chosen_block *b = &mr->blocks[mr->block_count++];
+            b->start = cb->start;
+            b->length = cb->length;
+            b->bpw = cb->kind;
+            b->color = (uint32_t)cb->code;
+            /* The error of every colour as decoded, against the bound asked
+             * for (the cut may have been made under a relaxed one). */
+            uint64_t sum2 = 0, over = 0;
+            if (b->bpw == 0) {
+                uint8_t rep[3];
+                rgb101210_to_rgb8(b->color, rep);
+                for (uint32_t x = 0; x < b->length; x++) {
+                    uint32_t e2 = codec_element_error2(c + 3 * (b->start + x), rep, 3);
+                    sum2 += e2;
+                    over += e2 > asked.max2;
+                }
+            } else {
+                uint8_t e0[3], e1[3];
+                codec_line_endpoints(b->color, e0, e1);
+                uint32_t d = (1u << b->bpw) - 1, e2;
+                for (uint32_t x = 0; x < b->length; x++) {
+                    mr->weights[mr->weight_count++] =
+                        (uint8_t)codec_line_weight(c + 3 * (b->start + x), e0, e1, d, &e2);
+                    sum2 += e2;
+                    over += e2 > asked.max2;
+                }
+            }
+            if (asked.metric == SVDAG_METRIC_MAX_RGB) mr->over_bound += over;
+            else if (!codec_bound_ok_sum(&asked, sum2, b->length)) mr->over_bound += b->length;
+        }
     }
 }
 
 static svdag_result legacy_encode(const codec_encode_params *p, const uint8_t *colors,
-                                  uint64_t count, codec_buffer *out) {
+                                  uint64_t count, codec_buffer *out, codec_encode_result *result) {
     if (p->channel_count != 3) return SVDAG_ERR_INVALID_ARGUMENT;
     const svdag_allocator *a = p->allocator;
     uint64_t macro_count = count ? (count - 1) / MACRO + 1 : 0;
@@ -574,19 +607,18 @@ static svdag_result legacy_encode(const codec_encode_params *p, const uint8_t *c
         size_t mb = (size_t)(j->macro_end - j->macro_begin);
         j->blocks = svdag_alloc(a, (mb ? mb : 1) * MACRO * sizeof *j->blocks);
         j->weights = svdag_alloc(a, (mb ? mb : 1) * MACRO);
-        if (!j->blocks || !j->weights || !codec_prefix_init(&j->prefix, a, MACRO))
+        if (!cut_scratch_init(&j->cut, a, MACRO) || !j->blocks || !j->weights)
             r = SVDAG_ERR_OUT_OF_MEMORY;
-        for (uint32_t b = 0; b <= LEGACY_MAX_BPW && !r; b++) {
-            j->levels[b] = svdag_alloc(a, MACRO * sizeof(tree_node));
-            if (!j->levels[b]) r = SVDAG_ERR_OUT_OF_MEMORY;
-        }
     }
     if (!r && macro_count) svdag_parallel_run(threads, encode_macro_blocks, jobs, sizeof *jobs);
+    for (uint32_t t = 0; t < threads && !r; t++)
+        if (jobs[t].failed) r = SVDAG_ERR_OUT_OF_MEMORY;
     if (!r) {
         /* Assembly, in macro-block order. */
         uint64_t block_count = 0, weight_bits = 0;
         for (uint64_t m = 0; m < macro_count; m++) {
             block_count += results[m].block_count;
+            result->over_bound += results[m].over_bound;
             for (uint32_t k = 0; k < results[m].block_count; k++)
                 weight_bits += (uint64_t)results[m].blocks[k].bpw * results[m].blocks[k].length;
         }
@@ -645,9 +677,9 @@ static svdag_result legacy_encode(const codec_encode_params *p, const uint8_t *c
         size_t mb = (size_t)(j->macro_end - j->macro_begin);
         if (j->blocks) svdag_free(a, j->blocks, (mb ? mb : 1) * MACRO * sizeof *j->blocks);
         if (j->weights) svdag_free(a, j->weights, (mb ? mb : 1) * MACRO);
-        for (uint32_t b = 0; b <= LEGACY_MAX_BPW; b++)
-            if (j->levels[b]) svdag_free(a, j->levels[b], MACRO * sizeof(tree_node));
-        codec_prefix_free(&j->prefix, a);
+        cut_scratch_free(&j->cut, a);
+        svdag_free(a, j->list, sizeof *j->list * j->list_capacity);
+        svdag_free(a, j->alt, sizeof *j->alt * j->alt_capacity);
     }
     if (results) svdag_free(a, results, (macro_count ? macro_count : 1) * sizeof *results);
     return r;

@@ -84,6 +84,11 @@ typedef struct native_block_fit {
 /* Cheap fit: principal axis, extremes, nearest levels. weights may be NULL. */
 void native_fit_block(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uint8_t endpoint_bits[3],
                       native_block_fit *out, uint8_t *weights);
+/* The weights of n colours between 8-bit endpoints e0 and e1 (the nearest
+ * level of each, as native_fit_block assigns them); returns their squared
+ * error sum and the largest in *out_max. */
+uint64_t native_block_weights(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uint8_t e0[3],
+                              const uint8_t e1[3], uint8_t *weights, uint32_t *out_max);
 /* Least-squares endpoints for the weights of fit; keeps the better result
  * among those whose largest error stays within max_error_cap. */
 void native_refine_block(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uint8_t endpoint_bits[3],
@@ -92,30 +97,59 @@ void native_refine_block(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uin
 
 /* ---- encoder (codec_native_encode.c) -------------------------------- */
 svdag_result native_encode_payload(const codec_encode_params *params, const uint8_t *elements,
-                                   uint64_t count, codec_buffer *out);
+                                   uint64_t count, codec_buffer *out,
+                                   codec_encode_result *result);
 
 /* ---- segmentation (codec_native_segment.c) ------------------------- */
+/* Kinds of block the segmentation chooses from: bpw 0..max_bpw and, at
+ * index NATIVE_SEG_LITERAL, a literal block. */
+#define NATIVE_SEG_LITERAL (NATIVE_MAX_BPW + 1u)
+#define NATIVE_SEG_KINDS (NATIVE_MAX_BPW + 2u)
+
 typedef struct native_segment_params {
-    double sse_per_color;        /* bound: estimated block SSE <= this * length */
-    double overhead[NATIVE_MAX_BPW + 1]; /* bits per block besides its weights */
+    svdag_color_metric metric;
+    uint32_t bound2;             /* the bound on codec_element_error2 */
+    uint8_t endpoint_bits[3];    /* the chunk's endpoint precision */
+    double sse_per_color;        /* weighted blocks: estimated SSE <= this * length */
+    double overhead[NATIVE_SEG_KINDS]; /* bits per block besides its colours' bits */
     double quant_factor;         /* scale of the along-axis quantization estimate */
     double endpoint_quant_error; /* per-colour SSE added by endpoint precision */
-    double b0_quant_error;       /* per-colour SSE added by the bpw-0 colour precision */
     double inverse_levels[NATIVE_MAX_BPW + 1]; /* 1 / (2^b - 1), 0 for b = 0 */
     uint32_t max_bpw;            /* <= NATIVE_MAX_BPW */
-    uint32_t max_length;         /* bpw 0 blocks, <= NATIVE_MAX_BLOCK_LENGTH */
+    bool literal;                /* literal blocks are candidates (native, not legacy-ib) */
+    uint32_t max_length;         /* bpw-0 and literal blocks, <= NATIVE_MAX_BLOCK_LENGTH */
     uint32_t max_weighted_length; /* bpw > 0 blocks, <= NATIVE_MAX_WEIGHTED_LENGTH */
 } native_segment_params;
 
 typedef struct native_segment_block {
-    uint32_t start, length, bpw;
+    uint32_t start, length, kind; /* kind: bpw, or NATIVE_SEG_LITERAL */
 } native_segment_block;
 
-/* Bytes of scratch native_segment needs for n colours. */
+/* The representative colour of a bpw-0 block [start, start + n) as the
+ * segmentation predicts its error: the centre of the colours' bounding box
+ * under a per-colour bound (the largest error is then at most the box
+ * corner's), their mean under an RMS bound (the squared error is then
+ * exact from sums), each channel at the nearest code of the precision. */
+void native_bpw0_colour(const uint8_t *rgb, uint32_t n, svdag_color_metric metric,
+                        const uint8_t endpoint_bits[3], uint8_t code[3], uint8_t colour[3]);
+
+/* Bytes of scratch a segmentation of n colours needs. */
 size_t native_segment_scratch_size(uint32_t n);
-/* Cuts n colours into blocks (at most n, written to out_blocks); returns the
- * block count. Deterministic. */
-uint32_t native_segment(const uint8_t *rgb, uint32_t n, const native_segment_params *p,
-                        void *scratch, native_segment_block *out_blocks);
+/* Prepares the segmentation of n colours (range tables, the longest
+ * candidate block per start and kind) in scratch, which the colours and
+ * params must outlive until the last native_segment_solve. */
+void native_segment_prepare(const uint8_t *rgb, uint32_t n, const native_segment_params *p,
+                            void *scratch);
+/* The cheapest cut (in bits) of colours [first, last) into candidate
+ * blocks that end at or before last: at most last - first blocks to
+ * out_blocks, in order; returns the count. Deterministic. */
+uint32_t native_segment_solve(void *scratch, uint32_t first, uint32_t last,
+                              native_segment_block *out_blocks);
+/* Records that a block of `kind` from `start` may end at most at `end`
+ * (> start): its exact fit missed the bound past it. Starts before it
+ * are capped there too (the candidate ends stay non-decreasing). */
+void native_segment_limit(void *scratch, uint32_t kind, uint32_t start, uint32_t end);
+/* The longest candidate end of `kind` from `start` (start: none). */
+uint32_t native_segment_end(const void *scratch, uint32_t kind, uint32_t start);
 
 #endif

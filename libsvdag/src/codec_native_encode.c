@@ -1,12 +1,14 @@
 /* Encoder of the native colour codec (spec 9.6): picks the endpoint
  * precision from the bound, cuts the colours into blocks (segmentation in
- * codec_native_segment.c), fits every block exactly, repairs the blocks
- * whose exact error misses the bound, and writes the payload.
+ * codec_native_segment.c), fits every block exactly, optimizes the cut
+ * again around the blocks whose exact error misses the bound, and writes
+ * the payload, or the colours as literal blocks when that is smaller.
  *
  * Runs of NATIVE_MACRO colours are segmented independently on worker
  * threads; a run's blocks depend only on its colours, and the runs are
  * serialized in order afterwards, so the bytes are the same for any thread
  * count. */
+#include "block_cut.h"
 #include "codec_native.h"
 #include "color_codec.h"
 
@@ -54,7 +56,7 @@ static void choose_precision(uint32_t bound2, uint8_t bits[3]) {
 
 typedef struct native_block {
     uint32_t length;
-    uint8_t bpw;
+    uint8_t kind;              /* bpw 0..5, or NATIVE_LITERAL */
     uint8_t code0[3], code1[3];
 } native_block;
 
@@ -74,169 +76,111 @@ typedef struct macro_job {
     bool failed;
 } macro_job;
 
+/* What the fits of one worker need (block_cut's ctx). */
+typedef struct fit_ctx {
+    const uint8_t *bits;
+    svdag_color_metric metric;
+    uint32_t bound2;
+    uint8_t *weights, *scratch;  /* NATIVE_MAX_BLOCK_LENGTH each */
+} fit_ctx;
+
 static bool meets_bound(const native_block_fit *f, uint32_t n, svdag_color_metric metric,
                         uint32_t bound2) {
     if (metric == SVDAG_METRIC_MAX_RGB) return f->max_error <= bound2;
     return f->sse <= (uint64_t)bound2 * n;
 }
 
-/* Exact fit (cheap fit, then least-squares refinement within the bound). */
-static void fit_exact(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uint8_t bits[3],
-                      svdag_color_metric metric, uint32_t bound2, native_block_fit *f,
-                      uint8_t *weights, uint8_t *scratch) {
-    native_fit_block(rgb, n, bpw, bits, f, weights);
-    uint32_t cap = metric == SVDAG_METRIC_MAX_RGB ? bound2 : UINT32_MAX;
-    native_refine_block(rgb, n, bpw, bits, cap, f, weights, scratch);
+/* Endpoint codes packed in a cut_block's code: code0 in bits 0-23, code1
+ * in bits 24-47, a channel a byte. */
+static uint64_t pack_codes(const uint8_t code0[3], const uint8_t code1[3]) {
+    uint64_t v = 0;
+    for (int k = 0; k < 3; k++) v |= (uint64_t)code0[k] << (8 * k) | (uint64_t)code1[k] << (24 + 8 * k);
+    return v;
 }
 
-static bool push_block(macro_job *j, native_block **list, uint32_t *count, uint32_t *capacity,
-                       uint32_t length, uint32_t bpw, const native_block_fit *f) {
-    if (*count == *capacity) {
-        size_t cap = *capacity;
-        if (!svdag_grow(j->allocator, (void **)list, &cap, (size_t)*count + 1, sizeof **list))
-            return false;
-        *capacity = (uint32_t)cap;
-    }
-    native_block *b = &(*list)[(*count)++];
-    b->length = length;
-    b->bpw = (uint8_t)bpw;
-    memcpy(b->code0, f->code0, 3);
-    memcpy(b->code1, f->code1, 3);
-    if (bpw == 0) memcpy(b->code1, f->code0, 3);
-    return true;
-}
-
-/* bpw 0 fits carry 8-bit colours; store them as codes of the precision. */
-static void fit_bpw0_codes(native_block_fit *f, const uint8_t bits[3], const uint8_t *rgb,
-                           uint32_t n) {
-    /* Nearest code of the mean per channel, then the exact error. */
-    for (int k = 0; k < 3; k++) {
-        uint32_t best = 0, best_d = 1u << 30;
-        uint32_t target = f->e0[k];
-        for (uint32_t q = 0; q < (1u << bits[k]); q++) {
-            uint32_t e = native_expand(q, bits[k]);
-            uint32_t d = e > target ? e - target : target - e;
-            if (d < best_d) {
-                best_d = d;
-                best = q;
-            }
+/* block_cut's fit: bpw 0 takes the colour the segmentation predicted with
+ * (native_bpw0_colour), weighted blocks the cheap fit then the
+ * least-squares refinement within the bound, a literal block is exact. */
+static bool native_fit(void *ctx, const uint8_t *rgb, uint32_t n, uint32_t kind, uint64_t *code) {
+    fit_ctx *c = ctx;
+    native_block_fit f;
+    memset(&f, 0, sizeof f);
+    *code = 0;
+    if (kind == NATIVE_SEG_LITERAL) return true;
+    if (kind == 0) {
+        native_bpw0_colour(rgb, n, c->metric, c->bits, f.code0, f.e0);
+        for (uint32_t i = 0; i < n; i++) {
+            uint32_t e = codec_element_error2(rgb + 3 * (size_t)i, f.e0, 3);
+            f.sse += e;
+            if (e > f.max_error) f.max_error = e;
         }
-        f->code0[k] = (uint8_t)best;
-        f->e0[k] = native_expand(best, bits[k]);
+        *code = pack_codes(f.code0, f.code0);
+        return meets_bound(&f, n, c->metric, c->bound2);
     }
-    uint64_t sse = 0;
-    uint32_t worst = 0;
-    for (uint32_t i = 0; i < n; i++) {
-        uint32_t e = codec_element_error2(rgb + 3 * (size_t)i, f->e0, 3);
-        sse += e;
-        if (e > worst) worst = e;
-    }
-    f->sse = sse;
-    f->max_error = worst;
-}
-
-static void fit_any(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uint8_t bits[3],
-                    svdag_color_metric metric, uint32_t bound2, native_block_fit *f,
-                    uint8_t *weights, uint8_t *scratch) {
-    if (bpw == 0) {
-        native_fit_block(rgb, n, 0, bits, f, NULL);
-        fit_bpw0_codes(f, bits, rgb, n);
-        memset(weights, 0, n);
-    } else {
-        fit_exact(rgb, n, bpw, bits, metric, bound2, f, weights, scratch);
-    }
+    native_fit_block(rgb, n, kind, c->bits, &f, c->weights);
+    uint32_t cap = c->metric == SVDAG_METRIC_MAX_RGB ? c->bound2 : UINT32_MAX;
+    native_refine_block(rgb, n, kind, c->bits, cap, &f, c->weights, c->scratch);
+    *code = pack_codes(f.code0, f.code1);
+    return meets_bound(&f, n, c->metric, c->bound2);
 }
 
 static uint32_t descriptor_size(uint32_t length) {
     return length <= NATIVE_SHORT_LENGTHS ? 1 : (length < NATIVE_LONG_BASE ? 2 : 3);
 }
 
-/* Block list of one run: segmentation, exact fits, repairs. Returns false
- * when out of memory (the list is then still the caller's to free). */
-static bool encode_run(macro_job *j, const uint8_t *rgb, uint32_t n, uint8_t *w,
-                       const native_segment_params *sp, uint8_t *scratch,
-                       native_segment_block *seg, uint8_t *tmp_w, native_block **list,
-                       uint32_t *count, uint32_t *capacity, uint64_t *out_bits) {
-    uint32_t k = native_segment(rgb, n, sp, scratch, seg);
+/* The cut of one run as native blocks (codes unpacked, weights assigned
+ * into w for the run); returns false when out of memory. */
+static bool run_blocks(macro_job *j, const uint8_t *rgb, uint8_t *w, const cut_block *cut,
+                       uint32_t k, native_block **list, uint32_t *count, uint32_t *capacity,
+                       uint64_t *out_bits) {
     uint64_t bits = 0;
     for (uint32_t i = 0; i < k; i++) {
-        uint32_t s = seg[i].start, left = seg[i].length;
-        while (left > 0) {
-            native_block_fit f;
-            uint32_t len = left, b = seg[i].bpw;
-            fit_any(rgb + 3 * (size_t)s, len, b, j->bits, j->metric, j->bound2, &f, w + s, tmp_w);
-            if (!meets_bound(&f, len, j->metric, j->bound2)) {
-                /* The estimate was optimistic: keep the longest prefix that
-                 * meets the bound at this bpw or the first higher one that
-                 * allows any, and leave the rest for the next block. */
-                uint32_t good = 0, gb = 0;
-                for (uint32_t tb = b; tb <= sp->max_bpw && good == 0; tb++) {
-                    uint32_t lo = 0, hi = len;
-                    if (tb > b) {
-                        fit_any(rgb + 3 * (size_t)s, len, tb, j->bits, j->metric, j->bound2, &f,
-                                w + s, tmp_w);
-                        if (meets_bound(&f, len, j->metric, j->bound2)) lo = len;
-                    }
-                    while (lo < len && hi - lo > 1) {
-                        uint32_t mid = lo + (hi - lo) / 2;
-                        fit_any(rgb + 3 * (size_t)s, mid, tb, j->bits, j->metric, j->bound2, &f,
-                                w + s, tmp_w);
-                        if (meets_bound(&f, mid, j->metric, j->bound2)) lo = mid;
-                        else hi = mid;
-                    }
-                    if (lo > 0) {
-                        good = lo;
-                        gb = tb;
-                    }
-                }
-                if (good == 0) {
-                    good = 1; /* one colour at bpw 0 always meets it (choose_precision) */
-                    gb = 0;
-                }
-                len = good;
-                b = gb;
-                fit_any(rgb + 3 * (size_t)s, len, b, j->bits, j->metric, j->bound2, &f, w + s, tmp_w);
-            }
-            if (!push_block(j, list, count, capacity, len, b, &f)) return false;
-            bits += 8u * descriptor_size(len) + native_endpoint_record_bits(j->bits, b) +
-                    (uint64_t)len * b;
-            s += len;
-            left -= len;
+        const cut_block *c = &cut[i];
+        uint32_t kind = c->kind == NATIVE_SEG_LITERAL ? NATIVE_LITERAL : c->kind;
+        if (*count == *capacity) {
+            size_t cap = *capacity;
+            if (!svdag_grow(j->allocator, (void **)list, &cap, (size_t)*count + 1, sizeof **list))
+                return false;
+            *capacity = (uint32_t)cap;
         }
+        native_block *b = &(*list)[(*count)++];
+        memset(b, 0, sizeof *b);
+        b->length = c->length;
+        b->kind = (uint8_t)kind;
+        for (int q = 0; q < 3; q++) {
+            b->code0[q] = (uint8_t)(c->code >> (8 * q));
+            b->code1[q] = (uint8_t)(c->code >> (24 + 8 * q));
+        }
+        if (kind != 0 && kind != NATIVE_LITERAL) {
+            uint8_t e0[3], e1[3];
+            for (int q = 0; q < 3; q++) {
+                e0[q] = native_expand(b->code0[q], j->bits[q]);
+                e1[q] = native_expand(b->code1[q], j->bits[q]);
+            }
+            uint32_t worst;
+            native_block_weights(rgb + 3 * (size_t)c->start, c->length, kind, e0, e1,
+                                 w + c->start, &worst);
+        }
+        bits += 8u * descriptor_size(c->length) + native_record_bits(j->bits, kind, c->length);
     }
     *out_bits = bits;
     return true;
 }
 
-/* True when the run has at most 256 distinct colours (a palette model, as
- * in .vox scenes): its colours then often sit exactly on a block's levels,
- * which the segmentation's spread estimate cannot see. */
-static bool few_colours(const uint8_t *rgb, uint32_t n) {
-    uint32_t table[1024];
-    memset(table, 0, sizeof table);
-    uint32_t distinct = 0;
-    for (uint32_t i = 0; i < n; i++) {
-        const uint8_t *c = rgb + 3 * (size_t)i;
-        uint32_t key = (uint32_t)c[0] | (uint32_t)c[1] << 8 | (uint32_t)c[2] << 16 | 1u << 24;
-        uint32_t h = (key * 2654435761u) >> 22;
-        while (table[h] && table[h] != key) h = (h + 1) & 1023u;
-        if (!table[h]) {
-            table[h] = key;
-            if (++distinct > 256) return false;
-        }
-    }
-    return true;
-}
-
 static void encode_macros(void *arg) {
     macro_job *j = arg;
-    uint8_t *scratch = svdag_alloc(j->allocator, native_segment_scratch_size(NATIVE_MACRO));
-    native_segment_block *seg = svdag_alloc(j->allocator, sizeof *seg * NATIVE_MACRO);
-    uint8_t *tmp_w = svdag_alloc(j->allocator, NATIVE_MAX_BLOCK_LENGTH);
-    uint8_t *alt_w = svdag_alloc(j->allocator, NATIVE_MACRO);
+    const svdag_allocator *a = j->allocator;
+    cut_scratch cs;
+    bool ok = cut_scratch_init(&cs, a, NATIVE_MACRO);
+    fit_ctx fc = {j->bits, j->metric, j->bound2, svdag_alloc(a, NATIVE_MAX_BLOCK_LENGTH),
+                  svdag_alloc(a, NATIVE_MAX_BLOCK_LENGTH)};
+    cut_ops ops = {native_fit, &fc, NATIVE_SEG_LITERAL};
+    uint8_t *alt_w = svdag_alloc(a, NATIVE_MACRO);
+    cut_block *cut = NULL, *alt_cut = NULL;
+    uint32_t cut_capacity = 0, alt_cut_capacity = 0;
     native_block *alt = NULL;
     uint32_t alt_capacity = 0;
-    if (!scratch || !seg || !tmp_w || !alt_w) {
+    if (!ok || !fc.weights || !fc.scratch || !alt_w) {
         j->failed = true;
         goto done;
     }
@@ -246,19 +190,20 @@ static void encode_macros(void *arg) {
         const uint8_t *rgb = j->rgb + 3 * base;
         uint8_t *w = j->weights + base;
         native_block *list = NULL;
-        uint32_t count = 0, capacity = 0;
+        uint32_t count = 0, capacity = 0, k = 0;
         uint64_t bits = 0;
-        bool ok = encode_run(j, rgb, n, w, j->seg, scratch, seg, tmp_w, &list, &count, &capacity,
-                             &bits);
-        if (ok && few_colours(rgb, n)) {
+        ok = cut_run(&ops, j->seg, rgb, n, &cs, a, &cut, &k, &cut_capacity) &&
+             run_blocks(j, rgb, w, cut, k, &list, &count, &capacity, &bits);
+        if (ok && cut_few_colours(rgb, n)) {
             /* Palette runs: also try trusting the bound to the exact fits
              * (no quantization estimate) and keep the cheaper cut. */
             native_segment_params flat = *j->seg;
             flat.quant_factor = 0;
-            uint32_t alt_count = 0;
+            uint32_t alt_count = 0, alt_k = 0;
             uint64_t alt_bits = 0;
-            ok = encode_run(j, rgb, n, alt_w, &flat, scratch, seg, tmp_w, &alt, &alt_count,
-                            &alt_capacity, &alt_bits);
+            ok = cut_run(&ops, &flat, rgb, n, &cs, a, &alt_cut, &alt_k, &alt_cut_capacity) &&
+                 run_blocks(j, rgb, alt_w, alt_cut, alt_k, &alt, &alt_count, &alt_capacity,
+                            &alt_bits);
             if (ok && alt_bits < bits) {
                 native_block *t = list;
                 list = alt;
@@ -279,11 +224,13 @@ static void encode_macros(void *arg) {
         }
     }
 done:
-    svdag_free(j->allocator, alt, sizeof *alt * alt_capacity);
-    svdag_free(j->allocator, scratch, native_segment_scratch_size(NATIVE_MACRO));
-    svdag_free(j->allocator, seg, sizeof *seg * NATIVE_MACRO);
-    svdag_free(j->allocator, tmp_w, NATIVE_MAX_BLOCK_LENGTH);
-    svdag_free(j->allocator, alt_w, NATIVE_MACRO);
+    svdag_free(a, alt, sizeof *alt * alt_capacity);
+    svdag_free(a, cut, sizeof *cut * cut_capacity);
+    svdag_free(a, alt_cut, sizeof *alt_cut * alt_cut_capacity);
+    cut_scratch_free(&cs, a);
+    svdag_free(a, fc.weights, NATIVE_MAX_BLOCK_LENGTH);
+    svdag_free(a, fc.scratch, NATIVE_MAX_BLOCK_LENGTH);
+    svdag_free(a, alt_w, NATIVE_MACRO);
 }
 
 /* LSB-first bit writer into a codec_buffer. */
@@ -327,8 +274,33 @@ static void put_descriptor(uint8_t *d, uint32_t length, uint32_t bpw) {
     }
 }
 
+/* Pages of about NATIVE_PAGE_BLOCKS blocks (the nearest power of two in
+ * colours): a random lookup walks half of them on average, and the page
+ * table costs 128 / NATIVE_PAGE_BLOCKS bits a block. */
+static uint32_t choose_page_shift(uint64_t count, uint64_t block_count) {
+    uint32_t page_shift = NATIVE_MIN_PAGE_SHIFT;
+    if (block_count) {
+        double colours = NATIVE_PAGE_BLOCKS * (double)count / (double)block_count;
+        while (page_shift < NATIVE_MAX_PAGE_SHIFT - 4 &&
+               (double)(1u << page_shift) * 1.41421356 < colours)
+            page_shift++;
+    }
+    return page_shift;
+}
+
+/* [NAT-005] the payload's size. */
+static uint64_t payload_bytes(uint64_t count, uint32_t page_shift, uint64_t descriptor_bytes,
+                              uint64_t bit_count) {
+    uint64_t pages = count ? ((count - 1) >> page_shift) + 1 : 0;
+    return NATIVE_HEADER_SIZE + pages * NATIVE_PAGE_ENTRY_SIZE + ((descriptor_bytes + 7) & ~7ull) +
+           (((bit_count + 7) / 8 + 7) & ~7ull) + 8;
+}
+
 svdag_result native_encode_payload(const codec_encode_params *params, const uint8_t *elements,
-                                   uint64_t count, codec_buffer *out) {
+                                   uint64_t count, codec_buffer *out,
+                                   codec_encode_result *result) {
+    /* Every block meets the bound: literal blocks are the exact fallback. */
+    result->over_bound = 0;
     if (params->channel_count != 3 ||
         (params->metric != SVDAG_METRIC_MAX_RGB && params->metric != SVDAG_METRIC_RMS_RGB))
         return SVDAG_ERR_INVALID_ARGUMENT;
@@ -339,24 +311,30 @@ svdag_result native_encode_payload(const codec_encode_params *params, const uint
 
     native_segment_params seg;
     memset(&seg, 0, sizeof seg);
-    /* The segmentation steers by mean error; under a per-colour bound it
-     * aims lower so that few blocks need repair. */
+    seg.metric = params->metric;
+    seg.bound2 = bound2;
+    memcpy(seg.endpoint_bits, bits, 3);
+    /* The segmentation steers weighted blocks by mean error; under a
+     * per-colour bound it aims lower so that few blocks miss. */
     seg.sse_per_color = params->metric == SVDAG_METRIC_MAX_RGB ? 0.3 * bound2 : (double)bound2;
     seg.quant_factor = 0.6;
     double sr = 255.0 / ((1u << bits[0]) - 1), sg = 255.0 / ((1u << bits[1]) - 1);
     double q2 = bits[0] >= 8 ? 0.0 : (2 * sr * sr + sg * sg) / 12.0;
     seg.endpoint_quant_error = 0.5 * q2;
-    seg.b0_quant_error = q2;
     seg.max_bpw = NATIVE_MAX_BPW;
+    seg.literal = true;
     seg.max_length = NATIVE_MAX_BLOCK_LENGTH;
     seg.max_weighted_length = NATIVE_MAX_WEIGHTED_LENGTH;
-    /* Bits of a block besides its weights: descriptor (1 byte for most;
-     * the two-pointer lengths are mostly medium, so count 1.5) and
-     * endpoints. */
+    /* Bits of a block besides its colours' bits: descriptor (1 byte for
+     * most; the two-pointer lengths are mostly medium, so count 1.5),
+     * endpoints, and its share of the page table (128 bits a page of
+     * NATIVE_PAGE_BLOCKS blocks). A literal block is usually long: a
+     * 3-byte descriptor. */
     for (uint32_t b = 0; b <= NATIVE_MAX_BPW; b++) {
-        seg.overhead[b] = 12.0 + native_endpoint_record_bits(bits, b);
+        seg.overhead[b] = 12.0 + 128.0 / NATIVE_PAGE_BLOCKS + native_endpoint_record_bits(bits, b);
         seg.inverse_levels[b] = b ? 1.0 / (double)((1u << b) - 1u) : 0.0;
     }
+    seg.overhead[NATIVE_SEG_LITERAL] = 24.0 + 128.0 / NATIVE_PAGE_BLOCKS;
 
     uint64_t macro_count64 = count ? (count - 1) / NATIVE_MACRO + 1 : 0;
     if (macro_count64 > UINT32_MAX) return SVDAG_ERR_LIMIT_EXCEEDED;
@@ -392,22 +370,38 @@ svdag_result native_encode_payload(const codec_encode_params *params, const uint
         for (uint32_t i = 0; i < block_counts[m]; i++) {
             const native_block *b = &blocks[m][i];
             descriptor_bytes += descriptor_size(b->length);
-            bit_count += native_endpoint_record_bits(bits, b->bpw) + (uint64_t)b->length * b->bpw;
+            bit_count += native_record_bits(bits, b->kind, b->length);
         }
+    }
+    uint32_t page_shift = choose_page_shift(count, block_count);
+    /* [CSTR-006] the exact fallback for the whole chunk: one literal block per run,
+     * when that is smaller (colours that no block shares, or a bound so
+     * tight that every colour is its own block). So a payload is never
+     * larger than the colours as they are plus its fixed costs. */
+    uint64_t literal_descriptors = 0;
+    for (uint32_t m = 0; m < macro_count; m++) {
+        uint64_t n = count - (uint64_t)m * NATIVE_MACRO < NATIVE_MACRO ? count - (uint64_t)m * NATIVE_MACRO
+                                                                       : NATIVE_MACRO;
+        literal_descriptors += descriptor_size((uint32_t)n);
+    }
+    uint32_t literal_shift = choose_page_shift(count, macro_count);
+    if (payload_bytes(count, literal_shift, literal_descriptors, count * NATIVE_LITERAL_BITS) <
+        payload_bytes(count, page_shift, descriptor_bytes, bit_count)) {
+        for (uint32_t m = 0; m < macro_count; m++) {
+            uint64_t n = count - (uint64_t)m * NATIVE_MACRO < NATIVE_MACRO
+                             ? count - (uint64_t)m * NATIVE_MACRO
+                             : NATIVE_MACRO;
+            blocks[m][0] = (native_block){(uint32_t)n, NATIVE_LITERAL, {0, 0, 0}, {0, 0, 0}};
+            block_counts[m] = 1;
+        }
+        block_count = macro_count;
+        descriptor_bytes = literal_descriptors;
+        bit_count = count * NATIVE_LITERAL_BITS;
+        page_shift = literal_shift;
     }
     if (descriptor_bytes > UINT32_MAX) {
         r = SVDAG_ERR_LIMIT_EXCEEDED; /* [NAT-008] page entries hold u32 descriptor offsets */
         goto done;
-    }
-    /* Pages of about NATIVE_PAGE_BLOCKS blocks (the nearest power of two
-     * in colours): a random lookup walks half of them on average, and the
-     * page table costs 128 / NATIVE_PAGE_BLOCKS bits a block. */
-    uint32_t page_shift = NATIVE_MIN_PAGE_SHIFT;
-    if (block_count) {
-        double colours = NATIVE_PAGE_BLOCKS * (double)count / (double)block_count;
-        while (page_shift < NATIVE_MAX_PAGE_SHIFT - 4 &&
-               (double)(1u << page_shift) * 1.41421356 < colours)
-            page_shift++;
     }
     uint64_t page_count = count ? ((count - 1) >> page_shift) + 1 : 0;
     uint8_t *h = codec_buffer_append(out, NULL, NATIVE_HEADER_SIZE);
@@ -444,15 +438,21 @@ svdag_result native_encode_payload(const codec_encode_params *params, const uint
                 }
                 next_page++;
             }
-            if (!out->failed) put_descriptor(out->data + desc_at + desc_offset, b->length, b->bpw);
+            if (!out->failed) put_descriptor(out->data + desc_at + desc_offset, b->length, b->kind);
             desc_offset += descriptor_size(b->length);
-            for (int k = 0; k < 3; k++) put_bits(&bw, b->code0[k], bits[k]);
-            if (b->bpw) {
-                for (int k = 0; k < 3; k++) put_bits(&bw, b->code1[k], bits[k]);
-                const uint8_t *w = weights + position;
-                for (uint32_t c = 0; c < b->length; c++) put_bits(&bw, w[c], b->bpw);
+            if (b->kind == NATIVE_LITERAL) {
+                /* [NAT-012] the colours as they are, R, G, B of 8 bits. */
+                const uint8_t *c = elements + 3 * position;
+                for (uint32_t x = 0; x < 3 * b->length; x++) put_bits(&bw, c[x], 8);
+            } else {
+                for (int k = 0; k < 3; k++) put_bits(&bw, b->code0[k], bits[k]);
+                if (b->kind) {
+                    for (int k = 0; k < 3; k++) put_bits(&bw, b->code1[k], bits[k]);
+                    const uint8_t *w = weights + position;
+                    for (uint32_t c = 0; c < b->length; c++) put_bits(&bw, w[c], b->kind);
+                }
             }
-            bit_offset += native_endpoint_record_bits(bits, b->bpw) + (uint64_t)b->length * b->bpw;
+            bit_offset += native_record_bits(bits, b->kind, b->length);
             position += b->length;
         }
     }

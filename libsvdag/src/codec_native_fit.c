@@ -121,6 +121,11 @@ static uint64_t assign_weights(const uint8_t *rgb, uint32_t n, uint32_t bpw, con
     return sse;
 }
 
+uint64_t native_block_weights(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uint8_t e0[3],
+                              const uint8_t e1[3], uint8_t *weights, uint32_t *out_max) {
+    return assign_weights(rgb, n, bpw, e0, e1, weights, out_max);
+}
+
 void native_fit_block(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uint8_t endpoint_bits[3],
                       native_block_fit *out, uint8_t *weights) {
     double mean[3], axis[3];

@@ -86,19 +86,60 @@ typedef struct encoded_chunk {
     size_t zstd_size, zstd_capacity;
 } encoded_chunk;
 
+/* The error of a stream as decoded, summed over its chunks. */
+typedef struct stream_error {
+    uint64_t over_bound;
+    uint32_t max2;               /* largest codec_element_error2 */
+    double sum2;                 /* sum of codec_element_error2 */
+} stream_error;
+
+/* Decodes a payload with the codec's own decoder and measures its error
+ * against the elements it was encoded from: what the caller is told comes
+ * from the bytes every decoder reproduces, not from the encoder's model. An
+ * encoder whose output its decoder refuses is a bug: SVDAG_ERR_CODEC. */
+static svdag_result measure_chunk(const codec_vtable *codec, const codec_encode_params *p,
+                                  const uint8_t *elements, const encoded_chunk *k,
+                                  stream_error *err) {
+    if (k->count == 0) return SVDAG_OK;
+    codec_open_params op = {p->allocator, p->channel_count, k->count, UINT64_MAX};
+    void *state = NULL;
+    svdag_error e;
+    svdag_result r = codec->open(&op, k->payload.data, k->payload.size, &state, &e);
+    if (r) return r == SVDAG_ERR_OUT_OF_MEMORY ? r : SVDAG_ERR_CODEC;
+    /* A slice at a time keeps the scratch small for any chunk size. */
+    enum { SLICE = 2048 };
+    uint8_t decoded[SLICE * 16];
+    uint32_t ch = p->channel_count;
+    for (uint64_t first = 0; first < k->count; first += SLICE) {
+        uint64_t n = k->count - first < SLICE ? k->count - first : SLICE;
+        codec->decode_range(state, first, n, decoded);
+        const uint8_t *o = elements + (k->first + first) * ch;
+        for (uint64_t i = 0; i < n; i++) {
+            uint32_t e2 = codec_element_error2(o + i * ch, decoded + i * ch, ch);
+            if (e2 > err->max2) err->max2 = e2;
+            err->sum2 += e2;
+        }
+    }
+    codec->close(p->allocator, state);
+    return SVDAG_OK;
+}
+
 static svdag_result encode_chunks(const codec_vtable *codec, const codec_encode_params *p,
                                   const svdag_color_encode_options *o, const uint8_t *elements,
                                   uint64_t count, encoded_chunk *chunks, uint64_t chunk_count,
-                                  uint64_t chunk_size) {
+                                  uint64_t chunk_size, stream_error *err) {
     for (uint64_t c = 0; c < chunk_count; c++) {
         encoded_chunk *k = &chunks[c];
         k->first = c * chunk_size;
         k->count = count - k->first < chunk_size ? count - k->first : chunk_size;
         k->payload.allocator = p->allocator;
+        codec_encode_result res = {0};
         svdag_result r = codec->encode(p, elements + k->first * p->channel_count, k->count,
-                                       &k->payload);
+                                       &k->payload, &res);
         if (r) return r;
         if (k->payload.failed) return SVDAG_ERR_OUT_OF_MEMORY;
+        err->over_bound += res.over_bound;
+        if ((r = measure_chunk(codec, p, elements, k, err))) return r;
         if (o->chunk_elements && o->chunk_zstd_level > 0 && k->payload.size) {
             size_t bound = ZSTD_compressBound(k->payload.size);
             k->zstd = svdag_alloc(p->allocator, bound);
@@ -121,7 +162,7 @@ static svdag_result encode_chunks(const codec_vtable *codec, const codec_encode_
 static svdag_result encode_once(const codec_vtable *codec, const codec_encode_params *p,
                                 const svdag_color_encode_options *o, uint32_t semantic,
                                 const uint8_t *elements, uint64_t count, codec_buffer *section,
-                                codec_buffer *chunk_index) {
+                                codec_buffer *chunk_index, stream_error *err) {
     /* An empty stream is one empty payload: chunks hold at least one
      * element [CHK-003]. */
     bool chunked = o->chunk_elements > 0 && count > 0;
@@ -137,7 +178,8 @@ static svdag_result encode_once(const codec_vtable *codec, const codec_encode_pa
     const svdag_allocator *a = p->allocator;
     encoded_chunk *chunks = svdag_calloc(a, chunk_count ? chunk_count : 1, sizeof *chunks);
     if (!chunks) return SVDAG_ERR_OUT_OF_MEMORY;
-    svdag_result r = encode_chunks(codec, p, o, elements, count, chunks, chunk_count, chunk_size);
+    svdag_result r =
+        encode_chunks(codec, p, o, elements, count, chunks, chunk_count, chunk_size, err);
     if (!r) {
         /* [CSTR-001] the stream header. */
         uint8_t *h = codec_buffer_append(section, NULL, SVDAG_CSTR_HEADER_SIZE);
@@ -186,12 +228,29 @@ static svdag_result encode_once(const codec_vtable *codec, const codec_encode_pa
     return r;
 }
 
+/* The report of a stream that was encoded. */
+static void fill_report(svdag_color_report *rep, const codec_vtable *codec,
+                        const codec_encode_params *p, uint64_t count, const codec_buffer *section,
+                        const codec_buffer *chunk_index, const stream_error *err) {
+    memset(rep, 0, sizeof *rep);
+    rep->encoded = 1;
+    rep->codec = codec->id;
+    rep->element_count = count;
+    rep->stored_bytes = section->size + chunk_index->size;
+    rep->raw_bytes = SVDAG_RAW_HEADER_SIZE + count * p->channel_count;
+    rep->bound = p->max_error;
+    rep->max_error = sqrt((double)err->max2) / 255.0;
+    rep->rms_error = count ? sqrt(err->sum2 / (double)count) / 255.0 : 0.0;
+    rep->over_bound = err->over_bound;
+}
+
 svdag_result svdag_color_encode_stream(const svdag_allocator *allocator,
                                        const svdag_color_encode_options *o,
                                        uint32_t default_threads, uint32_t channel_count,
                                        uint32_t semantic, const uint8_t *elements,
                                        uint64_t count, codec_buffer *section,
-                                       codec_buffer *chunk_index, uint32_t *out_type) {
+                                       codec_buffer *chunk_index, uint32_t *out_type,
+                                       svdag_color_report *out_report) {
     const codec_vtable *codec = codec_for_id(o->codec);
     if (!codec)
         return o->codec == SVDAG_COLOR_NATIVE ? SVDAG_ERR_UNSUPPORTED_CODEC
@@ -207,26 +266,32 @@ svdag_result svdag_color_encode_stream(const svdag_allocator *allocator,
                              o->thread_count ? o->thread_count : default_threads};
     if (p.thread_count < 1) p.thread_count = 1;
     if (p.thread_count > SVDAG_MAX_THREADS) p.thread_count = SVDAG_MAX_THREADS;
-    if (!(o->target_bits_per_element > 0) || count == 0)
-        return encode_once(codec, &p, o, semantic, elements, count, section, chunk_index);
-    /* Target rate: the smallest bound (the best quality) whose stream fits,
-     * by bisection on the bound (the rate falls as the bound grows, nearly
-     * monotonically). The rate counts the stream section and its chunk
-     * index. */
-    double lo = 0, hi = sqrt((double)channel_count);
-    double target_bits = o->target_bits_per_element * (double)count;
-    for (int it = 0; it < 14; it++) {
-        double mid = 0.5 * (lo + hi);
-        codec_buffer s = {allocator, NULL, 0, 0, false}, c = {allocator, NULL, 0, 0, false};
-        p.max_error = mid;
-        svdag_result r = encode_once(codec, &p, o, semantic, elements, count, &s, &c);
-        double bits = 8.0 * (double)(s.size + c.size);
-        codec_buffer_free(&s);
-        codec_buffer_free(&c);
-        if (r) return r;
-        if (bits <= target_bits) hi = mid;
-        else lo = mid;
+    stream_error err = {0, 0, 0.0};
+    svdag_result r;
+    if (!(o->target_bits_per_element > 0) || count == 0) {
+        r = encode_once(codec, &p, o, semantic, elements, count, section, chunk_index, &err);
+    } else {
+        /* Target rate: the smallest bound (the best quality) whose stream
+         * fits, by bisection on the bound (the rate falls as the bound
+         * grows). The rate counts the stream section and its chunk index. */
+        double lo = 0, hi = sqrt((double)channel_count);
+        double target_bits = o->target_bits_per_element * (double)count;
+        for (int it = 0; it < 14; it++) {
+            double mid = 0.5 * (lo + hi);
+            codec_buffer s = {allocator, NULL, 0, 0, false}, c = {allocator, NULL, 0, 0, false};
+            stream_error scratch = {0, 0, 0.0};
+            p.max_error = mid;
+            r = encode_once(codec, &p, o, semantic, elements, count, &s, &c, &scratch);
+            double bits = 8.0 * (double)(s.size + c.size);
+            codec_buffer_free(&s);
+            codec_buffer_free(&c);
+            if (r) return r;
+            if (bits <= target_bits) hi = mid;
+            else lo = mid;
+        }
+        p.max_error = hi;
+        r = encode_once(codec, &p, o, semantic, elements, count, section, chunk_index, &err);
     }
-    p.max_error = hi;
-    return encode_once(codec, &p, o, semantic, elements, count, section, chunk_index);
+    if (!r && out_report) fill_report(out_report, codec, &p, count, section, chunk_index, &err);
+    return r;
 }

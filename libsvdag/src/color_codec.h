@@ -31,15 +31,29 @@
  * encode   Pure function of (params, elements): the same bytes for any
  *          params->thread_count [determinism is tested with 1, 2, 3, 7
  *          threads]. Appends the payload to *out (codec_buffer_* helpers
- *          below; they track allocation failure). Must meet the error
- *          bound: for every element, codec_element_error(metric, original,
- *          DECODED) <= max_error, where DECODED is what this codec's own
- *          decode_one returns - i.e. evaluate the error on the exact
- *          integer reconstruction, not on unquantized endpoints. A codec
- *          whose representation cannot reach the bound for some element
- *          (fixed-ia's RGB565 single-colour blocks) must give that element
- *          the smallest error it can and document it; legacy-ib and native
- *          meet the bound for every element (they have exact fallbacks).
+ *          below; they track allocation failure). Two obligations, in this
+ *          order of precedence:
+ *          1. SIZE: the payload is never larger than the elements as they
+ *             are (count * channel_count bytes) plus the codec's fixed
+ *             costs (its header, one table entry per macro block or page,
+ *             one block, padding) - CODEC_SIZE_SLACK below, tested on
+ *             every shared model.
+ *          2. BOUND: for every element, codec_element_error(metric,
+ *             original, DECODED) <= max_error, where DECODED is what this
+ *             codec's own decode_one returns - i.e. evaluate the error on
+ *             the exact integer reconstruction, not on unquantized
+ *             endpoints. native meets it always (literal blocks). An
+ *             element the representation cannot bring within the bound
+ *             (fixed-ia's RGB565 lines) gets the smallest error a block of
+ *             its own gives it, and a block of such elements may merge at
+ *             those errors; where meeting the bound would break the size
+ *             obligation (legacy-ib, fixed-ia on noisy colours at tight
+ *             bounds), the codec relaxes the bound of that macro block or
+ *             segment just enough to fit.
+ *          Every element left above the bound is counted in
+ *          result->over_bound, which the framework reports to the caller.
+ *          The rate never grows as max_error grows by design of the
+ *          segmentations (tested over a ladder of bounds).
  *          Returns SVDAG_ERR_OUT_OF_MEMORY or SVDAG_ERR_INVALID_ARGUMENT
  *          (e.g. unsupported channel count or metric), never a partial
  *          success.
@@ -186,6 +200,15 @@ typedef struct codec_stats {
     uint64_t literal_bits;       /* and their colours' bits */
 } codec_stats;
 
+/* What an encoder tells the framework besides the payload. */
+typedef struct codec_encode_result {
+    /* Elements coded above the bound: under the max metric the elements
+     * whose error exceeds it, under the rms metric the elements of blocks
+     * whose RMS exceeds it. Nonzero only where the codec keeps its size
+     * bound (below) instead: legacy-ib and fixed-ia. */
+    uint64_t over_bound;
+} codec_encode_result;
+
 typedef struct codec_vtable {
     svdag_color_codec id;
     uint32_t section_type;       /* 0x0030, 0x0031, 0x0032 */
@@ -193,7 +216,7 @@ typedef struct codec_vtable {
     /* Channel counts the codec accepts: min..max (legacy-ib, fixed-ia: 3..3). */
     uint32_t min_channels, max_channels;
     svdag_result (*encode)(const codec_encode_params *params, const uint8_t *elements,
-                           uint64_t count, codec_buffer *out);
+                           uint64_t count, codec_buffer *out, codec_encode_result *result);
     svdag_result (*open)(const codec_open_params *params, const uint8_t *payload,
                          uint64_t payload_size, void **out_state, svdag_error *e);
     void (*decode_one)(const void *state, uint64_t index, uint8_t *out);
@@ -223,13 +246,15 @@ const codec_vtable *codec_for_section_type(uint32_t type);
  * initialised here; the caller frees them with codec_buffer_free.
  * SVDAG_ERR_UNSUPPORTED_CODEC for native without the native codec,
  * SVDAG_ERR_INVALID_ARGUMENT for options or a channel count the codec does
- * not take. */
+ * not take. *out_report (may be NULL) receives what the stream achieved,
+ * measured by decoding every chunk with the codec's own decoder. */
 svdag_result svdag_color_encode_stream(const svdag_allocator *allocator,
                                        const svdag_color_encode_options *o,
                                        uint32_t default_threads, uint32_t channel_count,
                                        uint32_t semantic, const uint8_t *elements,
                                        uint64_t count, codec_buffer *section,
-                                       codec_buffer *chunk_index, uint32_t *out_type);
+                                       codec_buffer *chunk_index, uint32_t *out_type,
+                                       svdag_color_report *out_report);
 
 /* ---- shared helpers for block codecs --------------------------------- */
 
@@ -299,6 +324,13 @@ typedef struct codec_bound {
     svdag_color_metric metric;
     uint32_t max2;               /* MAX_RGB: every element's error2 <= max2 */
     double rms2;                 /* RMS_RGB: sum of error2 <= rms2 * n */
+    /* Optional floors, one per element of the run codec_fit_line_run works
+     * on (NULL: none): element i may have error2 up to max(max2, floor2[i])
+     * (RMS: the block's sum up to the sum of max(rms2, floor2[i])). A
+     * codec sets an element's floor to the error a block of its own gives
+     * it, so that elements no block can bring within the bound still merge
+     * at the error they have anyway. */
+    const uint32_t *floor2;
 } codec_bound;
 void codec_bound_init(codec_bound *b, svdag_color_metric metric, double max_error);
 static inline bool codec_bound_ok_sum(const codec_bound *b, uint64_t sum2, uint64_t n) {
@@ -314,9 +346,9 @@ typedef struct codec_line_fit {
 /* Fits n >= 1 RGB colours with a line block of bpw (1..8) bits per
  * weight: least-squares axis, extremes of the projections, RGB565
  * endpoints, nearest weight per colour, errors measured on the exact
- * reconstruction (codec_lerp8). Returns whether the block meets the bound;
- * with the MAX metric it stops at the first colour that breaks it (fit is
- * then incomplete). */
+ * reconstruction (codec_lerp8). Returns whether the block meets the bound
+ * (bound->floor2, if any, indexed from rgb); with the MAX metric it stops
+ * at the first colour that breaks it (fit is then incomplete). */
 bool codec_fit_line(const uint8_t *rgb, size_t n, uint32_t bpw, const codec_bound *bound,
                     codec_line_fit *fit);
 /* Weight of one colour for endpoints (8-bit e0, e1) and d = 2^bpw - 1: the
@@ -336,7 +368,8 @@ bool codec_prefix_init(codec_prefix *p, const svdag_allocator *a, size_t capacit
 void codec_prefix_free(codec_prefix *p, const svdag_allocator *a);
 void codec_prefix_build(codec_prefix *p, const uint8_t *rgb, size_t n);
 /* codec_fit_line for colours [begin, begin + n) of the run the prefix
- * sums were built from (rgb = the run's first colour); the same result. */
+ * sums were built from (rgb = the run's first colour, bound->floor2
+ * indexed from it); the same result. */
 bool codec_fit_line_run(const uint8_t *rgb, const codec_prefix *p, size_t begin, size_t n,
                         uint32_t bpw, const codec_bound *bound, codec_line_fit *fit);
 

@@ -112,9 +112,11 @@ static svdag_result reencode_stream(const svdag_reader *r, const svdag_reencode_
         } else {
             codec_buffer section = {0}, index = {0};
             uint32_t type = 0;
+            svdag_color_report *rep =
+                o->color.report && stream < o->color.report_count ? &o->color.report[stream] : NULL;
             res = svdag_color_encode_stream(a, &o->color, 1, si->channel_count,
                                             (uint32_t)si->semantic, elements, si->element_count,
-                                            &section, &index, &type);
+                                            &section, &index, &type, rep);
             if (!res && index.size)
                 res = add_buffer(l, SVDAG_SECTION_CHUNK_INDEX, stream, &index, 0);
             if (!res)
@@ -197,6 +199,8 @@ static svdag_result reencode_checked(const svdag_reader *r, const svdag_reencode
     if (o->color.codec != SVDAG_COLOR_RAW && !codec_for_id(o->color.codec))
         return svdag_fail(e, SVDAG_ERR_UNSUPPORTED_CODEC, NULL, UINT64_MAX,
                           "this build has no %s codec", svdag_color_codec_name(o->color.codec));
+    if (o->color.report && o->color.report_count)
+        memset(o->color.report, 0, sizeof *o->color.report * o->color.report_count);
     part_list l = {NULL, 0, 0, a};
     svdag_result res = SVDAG_OK;
     for (uint32_t i = 0; i < r->section_count && !res; i++) {

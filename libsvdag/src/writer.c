@@ -150,7 +150,7 @@ static svdag_result add_coded_attributes(section_list *l, const svdag_builder *b
     svdag_result r = svdag_color_encode_stream(
         l->a, &b->color, b->thread_count, b->attribute.channel_count,
         (uint32_t)b->attribute.semantic, b->attributes, b->attribute_count, &section, &index,
-        &type);
+        &type, b->color.report && b->color.report_count ? &b->color.report[0] : NULL);
     if (!r && index.size) {
         uint8_t *d = add_section(l, SVDAG_SECTION_CHUNK_INDEX, 0, index.size, false);
         if (d) memcpy(d, index.data, index.size);
@@ -232,6 +232,8 @@ static svdag_result serialize(svdag_builder *b, const svdag_write_options *o, vo
                               size_t *out_size) {
     section_list l = {0};
     l.a = &b->allocator;
+    if (b->color.report && b->color.report_count)
+        memset(b->color.report, 0, sizeof *b->color.report * b->color.report_count);
     svdag_result r = add_metadata(&l, b);
     if (!r) r = add_geometry(&l, b);
     if (!r) r = add_levels(&l, b);

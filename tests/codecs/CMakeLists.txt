@@ -30,7 +30,7 @@ svdag_codec_test(test_codec_golden
 target_compile_definitions(test_codec_golden PRIVATE SVDAG_SPEC="${PROJECT_SOURCE_DIR}/spec/svdag-format.md")
 
 svdag_codec_test(test_codec_roundtrip
-  round_trips_meet_the_bound_for_every_color legacy_ib_at_bound_zero_is_lossless
+  round_trips_meet_the_bound_for_every_color legacy_ib_at_bound_zero_is_lossless_within_the_raw_size
   encoders_are_deterministic_across_thread_counts chunked_streams_decode_like_unchunked_ones
   lod_node_colors_decode_at_every_level reencode_round_trips_and_keeps_other_sections
   every_allocation_failure_is_reported_cleanly streamed_coded_files_decode_once_complete
@@ -42,6 +42,32 @@ if(TARGET svdag_vox)
     COMMAND test_codec_roundtrip every_shared_vox_file_round_trips_within_the_bound)
   set_tests_properties(codecs.test_codec_roundtrip.every_shared_vox_file_round_trips_within_the_bound
     PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+
+# Size, reported bound and rate of every encoder on every shared .vox model
+# and on the shared meshes voxelized at 128^3 by the fixture (issue 11).
+if(TARGET svdag_vox)
+  svdag_codec_test(test_codec_bounds)
+  target_link_libraries(test_codec_bounds PRIVATE svdag_vox)
+  set(svdag_bounds_meshes ${CMAKE_CURRENT_BINARY_DIR}/work/bounds-meshes)
+  foreach(case palette_scene_of_the_report_stays_within_raw_and_says_what_it_missed
+               every_shared_vox_model_within_raw_reported_and_monotone
+               voxelized_shared_meshes_within_raw_reported_and_monotone)
+    add_test(NAME codecs.test_codec_bounds.${case}
+             COMMAND test_codec_bounds ${case} ${svdag_bounds_meshes})
+    set_tests_properties(codecs.test_codec_bounds.${case} PROPERTIES SKIP_RETURN_CODE 77)
+  endforeach()
+  if(TARGET svdag_tool)
+    find_program(SVDAG_CODECS_BASH bash REQUIRED)
+    add_test(NAME codecs.voxelize_meshes
+             COMMAND ${SVDAG_CODECS_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/voxelize_meshes.sh
+                     $<TARGET_FILE:svdag_tool> ${PROJECT_SOURCE_DIR}/../shared/data
+                     ${svdag_bounds_meshes})
+    set_tests_properties(codecs.voxelize_meshes PROPERTIES FIXTURES_SETUP codec_bounds_meshes)
+    set_tests_properties(
+      codecs.test_codec_bounds.voxelized_shared_meshes_within_raw_reported_and_monotone
+      PROPERTIES FIXTURES_REQUIRED codec_bounds_meshes)
+  endif()
 endif()
 
 # The native codec (spec 9.6): worked example, rules, round trips, threads.

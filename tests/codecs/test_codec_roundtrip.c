@@ -65,31 +65,36 @@ static void *build(const uint32_t *xyz, const uint8_t *rgb, size_t n, uint32_t d
 }
 
 /* Checks a coded file against the raw colours: every element within the
- * bound (per the codec's promise), single, batch and range decodes equal. */
+ * bound, except those the encoder's report counts (rep: what the encoder
+ * said; NULL: nothing may miss), the report's errors equal to what the
+ * decoded colours show; single, batch and range decodes equal. */
 static void check_bound(const svdag_reader *r, const uint8_t *want, uint64_t n,
-                        svdag_color_codec codec, svdag_color_metric metric, double max_error) {
+                        svdag_color_codec codec, svdag_color_metric metric, double max_error,
+                        const svdag_color_report *rep) {
     uint8_t *all = malloc(3 * n + 3);
     CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, all, 3 * n), SVDAG_OK);
     double limit2 = max_error * 255.0 * max_error * 255.0 + 1e-6;
     uint64_t over = 0;
+    uint32_t worst = 0;
     double sum2 = 0;
     for (uint64_t i = 0; i < n; i++) {
         uint32_t e2 = test_error2(want + 3 * i, all + 3 * i);
         sum2 += e2;
-        double bound = limit2;
-        /* fixed-ia cannot beat a lone colour's RGB565 round trip */
-        if (codec == SVDAG_COLOR_FIXED_IA && test_rgb565_error2(want + 3 * i) > bound)
-            bound = test_rgb565_error2(want + 3 * i);
-        if (metric == SVDAG_METRIC_MAX_RGB && e2 > bound) {
-            if (!over)
-                fprintf(stderr, "element %llu: error2 %u above %.1f\n", (unsigned long long)i,
-                        e2, bound);
-            over++;
-        }
+        if (e2 > worst) worst = e2;
+        if (metric == SVDAG_METRIC_MAX_RGB && e2 > limit2) over++;
     }
-    CHECK_EQ_U64(over, 0);
-    if (metric == SVDAG_METRIC_RMS_RGB && n && codec != SVDAG_COLOR_FIXED_IA)
-        CHECK(sum2 / (double)n <= limit2);
+    uint64_t allowed = rep ? rep->over_bound : 0;
+    if (rep) {
+        CHECK(rep->encoded);
+        CHECK(rep->codec == codec);
+        CHECK_EQ_U64(rep->element_count, n);
+        CHECK(fabs(rep->max_error - sqrt((double)worst) / 255.0) < 1e-9);
+        CHECK(n == 0 || fabs(rep->rms_error - sqrt(sum2 / (double)n) / 255.0) < 1e-9);
+        /* native meets every bound (literal blocks) */
+        if (codec == SVDAG_COLOR_NATIVE) CHECK_EQ_U64(rep->over_bound, 0);
+    }
+    if (metric == SVDAG_METRIC_MAX_RGB) CHECK_EQ_U64(over, allowed);
+    if (metric == SVDAG_METRIC_RMS_RGB && n && allowed == 0) CHECK(sum2 / (double)n <= limit2);
     /* single and batch decodes agree with the range decode */
     uint64_t seed = n;
     for (int k = 0; k < 200 && n; k++) {
@@ -131,6 +136,9 @@ static void round_trips_meet_the_bound_for_every_color(void) {
                 co.codec = codecs[c].codec;
                 co.max_error = bounds[b];
                 co.metric = (svdag_color_metric)metric;
+                svdag_color_report rep;
+                co.report = &rep;
+                co.report_count = 1;
                 size_t size;
                 svdag_result res;
                 void *file = build(xyz, rgb, n, 7, SVDAG_ATTRIBUTES_LEAF, &co, 2, &size, &res);
@@ -147,7 +155,7 @@ static void round_trips_meet_the_bound_for_every_color(void) {
                     svdag_attribute_stream_info si;
                     CHECK_RESULT(svdag_reader_attribute_stream(r, 0, &si), SVDAG_OK);
                     CHECK(si.color_codec == codecs[c].codec);
-                    check_bound(r, rgb, n, codecs[c].codec, co.metric, bounds[b]);
+                    check_bound(r, rgb, n, codecs[c].codec, co.metric, bounds[b], &rep);
                     if (bounds[b] == 0.05 && metric == 0)
                         printf("  %s at 0.05: %.2f bits per colour\n", codecs[c].name,
                                8.0 * (double)si.stored_bytes / (double)n);
@@ -161,28 +169,46 @@ static void round_trips_meet_the_bound_for_every_color(void) {
     free(rgb);
 }
 
-/* legacy-ib at bound 0 is lossless (bpw-0 blocks round-trip 8 bits). */
-static void legacy_ib_at_bound_zero_is_lossless(void) {
+/* legacy-ib at bound 0 is lossless (bpw-0 blocks round-trip 8 bits) where
+ * that fits in the raw colours' size: colours in runs of 3 (64 bits a run,
+ * 21 a colour). Noise would need 64 bits a colour: the encoder keeps the
+ * raw size [CSTR-006] and reports every colour it could not keep. */
+static void legacy_ib_at_bound_zero_is_lossless_within_the_raw_size(void) {
     size_t n = 20000;
-    uint8_t *rgb = malloc(3 * n);
-    test_colors(rgb, n, 99);
+    uint8_t *rgb = malloc(3 * n), *noise = malloc(3 * n);
+    test_colors(noise, n, 99);
+    for (size_t i = 0; i < n; i++) memcpy(rgb + 3 * i, noise + 3 * (i / 3), 3);
     uint32_t *xyz = spread_voxels(n, 7);
-    svdag_color_encode_options co = {0};
-    co.codec = SVDAG_COLOR_LEGACY_IB;
-    size_t size;
-    void *file = build(xyz, rgb, n, 7, SVDAG_ATTRIBUTES_LEAF, &co, 1, &size, NULL);
-    svdag_reader *r = file ? test_open(file, size, NULL) : NULL;
-    CHECK(r != NULL);
-    uint8_t *all = malloc(3 * n);
-    if (r) {
-        CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, all, 3 * n), SVDAG_OK);
-        CHECK(memcmp(all, rgb, 3 * n) == 0);
+    for (int kind = 0; kind < 2; kind++) {
+        const uint8_t *colours = kind ? noise : rgb;
+        svdag_color_encode_options co = {0};
+        co.codec = SVDAG_COLOR_LEGACY_IB;
+        svdag_color_report rep;
+        co.report = &rep;
+        co.report_count = 1;
+        size_t size;
+        void *file = build(xyz, colours, n, 7, SVDAG_ATTRIBUTES_LEAF, &co, 1, &size, NULL);
+        svdag_reader *r = file ? test_open(file, size, NULL) : NULL;
+        CHECK(r != NULL);
+        uint8_t *all = malloc(3 * n);
+        if (r) {
+            CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, all, 3 * n), SVDAG_OK);
+            uint64_t differ = 0;
+            for (size_t i = 0; i < n; i++) differ += memcmp(all + 3 * i, colours + 3 * i, 3) != 0;
+            CHECK_EQ_U64(differ, rep.over_bound);
+            if (!kind) CHECK_EQ_U64(differ, 0);
+            else CHECK(differ > 0);
+            CHECK(rep.stored_bytes <= rep.raw_bytes + 64);
+            printf("  %s: %.2f bits per colour, %llu colours not kept\n", kind ? "noise" : "runs of 3",
+                   8.0 * (double)rep.stored_bytes / (double)n, (unsigned long long)differ);
+        }
+        svdag_reader_close(r);
+        free(all);
+        free(file);
     }
-    svdag_reader_close(r);
-    free(all);
-    free(file);
     free(xyz);
     free(rgb);
+    free(noise);
 }
 
 static void encoders_are_deterministic_across_thread_counts(void) {
@@ -252,7 +278,7 @@ static void chunked_streams_decode_like_unchunked_ones(void) {
             CHECK_RESULT(svdag_reader_decode_attributes(a, 0, 0, n, x, 3 * n), SVDAG_OK);
             CHECK_RESULT(svdag_reader_decode_attributes(b, 0, 0, n, y, 3 * n), SVDAG_OK);
             CHECK(memcmp(x, y, 3 * n) == 0);
-            check_bound(b, rgb, n, codecs[c].codec, SVDAG_METRIC_MAX_RGB, 0.05);
+            check_bound(b, rgb, n, codecs[c].codec, SVDAG_METRIC_MAX_RGB, 0.05, NULL);
             free(x);
             free(y);
         }
@@ -389,7 +415,7 @@ static void reencode_round_trips_and_keeps_other_sections(void) {
     CHECK_RESULT(svdag_reencode_memory(r, &o, &coded, &cs, &e), SVDAG_OK);
     svdag_reader *cr = coded ? test_open(coded, cs, &e) : NULL;
     CHECK(cr != NULL);
-    if (cr) check_bound(cr, rgb, n, SVDAG_COLOR_LEGACY_IB, SVDAG_METRIC_MAX_RGB, 0.05);
+    if (cr) check_bound(cr, rgb, n, SVDAG_COLOR_LEGACY_IB, SVDAG_METRIC_MAX_RGB, 0.05, NULL);
     test_file a, b;
     CHECK(test_file_parse(raw, rs, &a) && coded && test_file_parse(coded, cs, &b));
     CHECK_EQ_U64(a.n, b.n);
@@ -589,6 +615,9 @@ static void every_shared_vox_file_round_trips_within_the_bound(void) {
             o.color.codec = codecs[c].codec;
             o.color.max_error = 0.05;
             o.color.thread_count = 2;
+            svdag_color_report rep;
+            o.color.report = &rep;
+            o.color.report_count = 1;
             void *coded = NULL;
             size_t cs = 0;
             svdag_result res = svdag_reencode_memory(rr, &o, &coded, &cs, NULL);
@@ -602,7 +631,7 @@ static void every_shared_vox_file_round_trips_within_the_bound(void) {
                 printf("  %-28s %-9s %8llu colours %6.2f bits/colour\n", ent->d_name,
                        codecs[c].name, (unsigned long long)count,
                        8.0 * (double)si.stored_bytes / (double)count);
-                check_bound(cr, want, count, codecs[c].codec, SVDAG_METRIC_MAX_RGB, 0.05);
+                check_bound(cr, want, count, codecs[c].codec, SVDAG_METRIC_MAX_RGB, 0.05, &rep);
             }
             svdag_reader_close(cr);
             svdag_buffer_free(NULL, coded, cs);
@@ -709,7 +738,8 @@ static const test_case tests[] = {
     {"empty_streams_encode_and_open", empty_streams_encode_and_open},
     {"streamed_coded_files_decode_once_complete", streamed_coded_files_decode_once_complete},
     {"round_trips_meet_the_bound_for_every_color", round_trips_meet_the_bound_for_every_color},
-    {"legacy_ib_at_bound_zero_is_lossless", legacy_ib_at_bound_zero_is_lossless},
+    {"legacy_ib_at_bound_zero_is_lossless_within_the_raw_size",
+     legacy_ib_at_bound_zero_is_lossless_within_the_raw_size},
     {"encoders_are_deterministic_across_thread_counts",
      encoders_are_deterministic_across_thread_counts},
     {"chunked_streams_decode_like_unchunked_ones", chunked_streams_decode_like_unchunked_ones},

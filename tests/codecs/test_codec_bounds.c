@@ -1,0 +1,310 @@
+/* Size, error bound and rate of the colour encoders on real scenes (issue
+ * 11, defect 12): every shared .vox model and the shared textured meshes
+ * voxelized at a small resolution, through legacy-ib, fixed-ia and native
+ * over a ladder of bounds, with the public API (svdag_reencode_memory and
+ * its svdag_color_report).
+ *
+ *   - size [CSTR-006]: no stream is larger than its raw form plus a few
+ *     fixed bytes (64, and 16 per 8192 colours);
+ *   - report: the colours the report counts above the bound are exactly
+ *     the decoded colours above it, and its largest and RMS errors are the
+ *     decoded ones; native never misses;
+ *   - rate: the stream does not grow as the bound loosens (by at most
+ *     RATE_SLACK: see there).
+ *
+ *   test_codec_bounds CASE [DIR]   (DIR: voxelized meshes, *.svdag) */
+#include "codec_test_util.h"
+
+#include <dirent.h>
+#include <math.h>
+
+#include "svdag_vox.h"
+
+/* How much a stream may grow as the bound loosens. The cuts are optimal
+ * over the candidates they verified, and a looser bound changes which
+ * candidates get verified (native, legacy-ib), or shifts the greedy merges
+ * (fixed-ia): the largest rise measured over 15 bounds from 0 to 0.5 on
+ * these models is 0.17% (legacy-ib, test_multiple_model_scene, 0 to
+ * 0.005). The issue's native figures grew by 27%, the published legacy-ib
+ * encoder's by up to 10.6%. */
+#define RATE_SLACK 0.005
+
+static const double ladder[] = {0.0, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2};
+#define LADDER (sizeof ladder / sizeof ladder[0])
+static const double rms_ladder[] = {0.01, 0.05};
+#define RMS_LADDER (sizeof rms_ladder / sizeof rms_ladder[0])
+
+static const svdag_color_codec codecs[] = {SVDAG_COLOR_LEGACY_IB, SVDAG_COLOR_FIXED_IA,
+                                           SVDAG_COLOR_NATIVE};
+
+/* What the size obligation allows over the raw section. */
+static uint64_t size_slack(uint64_t n) { return 64 + 16 * ((n + 8191) / 8192); }
+
+/* A raw file of a .vox scene (NULL when it has no voxels). */
+static uint8_t *vox_file(const char *path, size_t *out_size) {
+    svdag_vox_scene *scene = NULL;
+    char err[256];
+    if (svdag_vox_load_file(path, NULL, &scene, err, sizeof err) != 0 || !scene->voxel_count) {
+        svdag_vox_scene_free(scene);
+        return NULL;
+    }
+    size_t n = scene->voxel_count;
+    uint32_t *xyz = malloc(12 * n);
+    uint8_t *rgba = malloc(4 * n), *rgb = malloc(3 * n);
+    svdag_vox_scene_pack(scene, xyz, rgba);
+    for (size_t i = 0; i < n; i++) memcpy(rgb + 3 * i, rgba + 4 * i, 3);
+    uint32_t extent = 0;
+    for (int a = 0; a < 3; a++) {
+        uint32_t e = (uint32_t)(scene->bbox_max[a] - scene->bbox_min[a] + 1);
+        if (e > extent) extent = e;
+    }
+    uint32_t depth = 2;
+    while ((1u << depth) < extent) depth++;
+    svdag_builder_options o;
+    memset(&o, 0, sizeof o);
+    o.depth = depth;
+    o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
+    svdag_builder *b = NULL;
+    void *data = NULL;
+    svdag_result r = svdag_builder_create(&o, &b);
+    if (!r) r = svdag_builder_add_voxels(b, 0, xyz, rgb, n);
+    if (!r) r = svdag_builder_write_memory(b, NULL, &data, out_size);
+    CHECK_RESULT(r, SVDAG_OK);
+    svdag_builder_destroy(b);
+    free(xyz);
+    free(rgba);
+    free(rgb);
+    svdag_vox_scene_free(scene);
+    return data;
+}
+
+/* One encode of stream 0 and the checks of the report against the decoded
+ * colours. Returns the stream's stored bytes (0 on failure). */
+static uint64_t encode_and_check(const char *model, svdag_reader *r, const uint8_t *want,
+                                 uint64_t n, svdag_color_codec codec, svdag_color_metric metric,
+                                 double bound, svdag_color_report *out_rep) {
+    svdag_reencode_options o;
+    memset(&o, 0, sizeof o);
+    o.color.codec = codec;
+    o.color.metric = metric;
+    o.color.max_error = bound;
+    o.color.thread_count = 2;
+    svdag_color_report rep[2];
+    o.color.report = rep;
+    o.color.report_count = 2;
+    void *coded = NULL;
+    size_t size = 0;
+    svdag_error e;
+    svdag_result res = svdag_reencode_memory(r, &o, &coded, &size, &e);
+    CHECK_RESULT(res, SVDAG_OK);
+    if (res) return 0;
+    CHECK(rep[0].encoded && rep[0].codec == codec && rep[0].element_count == n);
+    CHECK(!rep[1].encoded); /* no stream 1: zeroed */
+    svdag_reader *cr = test_open(coded, size, &e);
+    CHECK(cr != NULL);
+    uint64_t stored = 0;
+    if (cr) {
+        svdag_attribute_stream_info si;
+        CHECK_RESULT(svdag_reader_attribute_stream(cr, 0, &si), SVDAG_OK);
+        stored = si.stored_bytes;
+        CHECK_EQ_U64(rep[0].stored_bytes, stored);
+        CHECK_EQ_U64(rep[0].raw_bytes, 32 + 3 * n);
+        if (stored > rep[0].raw_bytes + size_slack(n)) {
+            fprintf(stderr, "  %s %s %s %.3f: %llu bytes for %llu raw\n", model,
+                    svdag_color_codec_name(codec), metric ? "rms" : "max", bound,
+                    (unsigned long long)stored, (unsigned long long)rep[0].raw_bytes);
+            test_failures++;
+        }
+        uint8_t *got = malloc(3 * n + 3);
+        CHECK_RESULT(svdag_reader_decode_attributes(cr, 0, 0, n, got, 3 * n), SVDAG_OK);
+        double limit2 = bound * 255.0 * bound * 255.0 + 1e-6, sum2 = 0;
+        uint64_t over = 0;
+        uint32_t worst = 0;
+        for (uint64_t i = 0; i < n; i++) {
+            uint32_t e2 = test_error2(want + 3 * i, got + 3 * i);
+            sum2 += e2;
+            if (e2 > worst) worst = e2;
+            over += e2 > limit2;
+        }
+        CHECK(fabs(rep[0].max_error - sqrt((double)worst) / 255.0) < 1e-9);
+        CHECK(fabs(rep[0].rms_error - sqrt(sum2 / (double)n) / 255.0) < 1e-9);
+        if (metric == SVDAG_METRIC_MAX_RGB) CHECK_EQ_U64(rep[0].over_bound, over);
+        else if (rep[0].over_bound == 0) CHECK(sum2 / (double)n <= limit2);
+        if (codec == SVDAG_COLOR_NATIVE) CHECK_EQ_U64(rep[0].over_bound, 0);
+        free(got);
+        svdag_reader_close(cr);
+    }
+    svdag_buffer_free(NULL, coded, size);
+    if (out_rep) *out_rep = rep[0];
+    return stored;
+}
+
+/* Every codec over the ladders on one model: size, report and rate. */
+static void check_model(const char *model, const uint8_t *file, size_t size) {
+    svdag_error e;
+    svdag_reader *r = test_open(file, size, &e);
+    CHECK(r != NULL);
+    if (!r) return;
+    svdag_info info;
+    svdag_reader_info(r, &info);
+    uint64_t n = info.attribute_count;
+    uint8_t *want = malloc(3 * n + 3);
+    CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, want, 3 * n), SVDAG_OK);
+    for (size_t c = 0; c < sizeof codecs / sizeof codecs[0]; c++) {
+        for (int metric = 0; metric < 2; metric++) {
+            /* The rms metric on native, whose blocks are bounded by it. */
+            if (metric && codecs[c] != SVDAG_COLOR_NATIVE) continue;
+            const double *bounds = metric ? rms_ladder : ladder;
+            size_t count = metric ? RMS_LADDER : LADDER;
+            uint64_t best = UINT64_MAX;
+            double worst_rise = 0;
+            printf("  %-26s %-9s %s:", model, svdag_color_codec_name(codecs[c]),
+                   metric ? "rms" : "max");
+            for (size_t b = 0; b < count; b++) {
+                uint64_t stored = encode_and_check(model, r, want, n, codecs[c],
+                                                   (svdag_color_metric)metric, bounds[b], NULL);
+                printf(" %.4f", 8.0 * (double)stored / (double)n);
+                if (best != UINT64_MAX && stored > best) {
+                    double rise = (double)(stored - best) / (double)best;
+                    if (rise > worst_rise) worst_rise = rise;
+                    if (rise > RATE_SLACK) {
+                        fprintf(stderr, "\n  %s %s: %llu bytes at %.3f, %llu at a tighter bound\n",
+                                model, svdag_color_codec_name(codecs[c]),
+                                (unsigned long long)stored, bounds[b], (unsigned long long)best);
+                        test_failures++;
+                    }
+                }
+                if (stored < best) best = stored;
+            }
+            printf(" bits/colour; largest rise %.2f%%\n", 100 * worst_rise);
+        }
+    }
+    free(want);
+    svdag_reader_close(r);
+}
+
+/* The palette scene of the report: the largest shared .vox scene
+ * (scene_store8, 441,118 colours in 49 palette colours). Before the fix,
+ * fixed-ia at 0.01 stored 64.7 bits a colour (2.7x raw) with its largest
+ * error 0.0235 above the bound and nothing said; native stored 54.8, 58.2
+ * and 69.6 KB at 0.01, 0.05 and 0.1 (growing as the bound loosened). */
+static int palette_status = 0;
+static void palette_scene_of_the_report_stays_within_raw_and_says_what_it_missed(void) {
+    size_t size;
+    uint8_t *file = vox_file(SVDAG_SHARED_DATA "/vox/scene_store8.vox", &size);
+    if (!file) {
+        palette_status = 77;
+        return;
+    }
+    svdag_reader *r = test_open(file, size, NULL);
+    CHECK(r != NULL);
+    if (r) {
+        svdag_info info;
+        svdag_reader_info(r, &info);
+        uint64_t n = info.attribute_count;
+        CHECK_EQ_U64(n, 441118);
+        uint8_t *want = malloc(3 * n);
+        CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, want, 3 * n), SVDAG_OK);
+        svdag_color_report rep;
+        uint64_t fixed = encode_and_check("scene_store8", r, want, n, SVDAG_COLOR_FIXED_IA,
+                                          SVDAG_METRIC_MAX_RGB, 0.01, &rep);
+        printf("  fixed-ia at 0.01: %.2f bits per colour (raw 24), largest error %.4f, %llu "
+               "colours above the bound\n",
+               8.0 * (double)fixed / (double)n, rep.max_error, (unsigned long long)rep.over_bound);
+        CHECK(fixed <= rep.raw_bytes + size_slack(n));
+        CHECK(rep.max_error > 0.01 && rep.over_bound > 0); /* said, not silent */
+        uint64_t native[3];
+        static const double bounds[3] = {0.01, 0.05, 0.1};
+        for (int b = 0; b < 3; b++) {
+            native[b] = encode_and_check("scene_store8", r, want, n, SVDAG_COLOR_NATIVE,
+                                         SVDAG_METRIC_MAX_RGB, bounds[b], &rep);
+            CHECK_EQ_U64(rep.over_bound, 0);
+            CHECK(rep.max_error <= bounds[b]);
+        }
+        printf("  native at 0.01, 0.05, 0.1: %.1f, %.1f, %.1f KB\n", (double)native[0] / 1000.0,
+               (double)native[1] / 1000.0, (double)native[2] / 1000.0);
+        CHECK(native[1] <= native[0] && native[2] <= native[1]);
+        free(want);
+    }
+    svdag_reader_close(r);
+    free(file);
+}
+
+static int vox_status = 0;
+static void every_shared_vox_model_within_raw_reported_and_monotone(void) {
+    const char *dir = SVDAG_SHARED_DATA "/vox";
+    DIR *d = opendir(dir);
+    if (!d) {
+        vox_status = 77;
+        return;
+    }
+    struct dirent *ent;
+    int files = 0;
+    while ((ent = readdir(d))) {
+        size_t len = strlen(ent->d_name);
+        if (len < 5 || strcmp(ent->d_name + len - 4, ".vox")) continue;
+        char path[4096];
+        snprintf(path, sizeof path, "%s/%s", dir, ent->d_name);
+        size_t size;
+        uint8_t *file = vox_file(path, &size);
+        if (!file) continue;
+        check_model(ent->d_name, file, size);
+        free(file);
+        files++;
+    }
+    closedir(d);
+    if (!files) vox_status = 77;
+}
+
+/* The voxelized meshes come from the fixture codecs.voxelize_meshes
+ * (svdag voxelize at 128^3) in the directory given on the command line. */
+static const char *mesh_dir = NULL;
+static int mesh_status = 0;
+static void voxelized_shared_meshes_within_raw_reported_and_monotone(void) {
+    DIR *d = mesh_dir ? opendir(mesh_dir) : NULL;
+    if (!d) {
+        mesh_status = 77;
+        return;
+    }
+    struct dirent *ent;
+    int files = 0;
+    while ((ent = readdir(d))) {
+        size_t len = strlen(ent->d_name);
+        if (len < 7 || strcmp(ent->d_name + len - 6, ".svdag")) continue;
+        char path[4096];
+        snprintf(path, sizeof path, "%s/%s", mesh_dir, ent->d_name);
+        FILE *f = fopen(path, "rb");
+        if (!f) continue;
+        fseek(f, 0, SEEK_END);
+        long size = ftell(f);
+        fseek(f, 0, SEEK_SET);
+        uint8_t *file = malloc((size_t)size + 1);
+        size_t got = fread(file, 1, (size_t)size, f);
+        fclose(f);
+        CHECK_EQ_U64(got, (uint64_t)size);
+        check_model(ent->d_name, file, got);
+        free(file);
+        files++;
+    }
+    closedir(d);
+    if (!files) mesh_status = 77;
+}
+
+int main(int argc, char **argv) {
+    static const test_case cases[] = {
+        {"palette_scene_of_the_report_stays_within_raw_and_says_what_it_missed",
+         palette_scene_of_the_report_stays_within_raw_and_says_what_it_missed},
+        {"every_shared_vox_model_within_raw_reported_and_monotone",
+         every_shared_vox_model_within_raw_reported_and_monotone},
+        {"voxelized_shared_meshes_within_raw_reported_and_monotone",
+         voxelized_shared_meshes_within_raw_reported_and_monotone},
+    };
+    if (argc > 2) mesh_dir = argv[2];
+    int rc = test_main(argc, argv, cases, sizeof cases / sizeof cases[0]);
+    if (rc == 0 && argc > 1) {
+        if (!strcmp(argv[1], cases[0].name) && palette_status) return palette_status;
+        if (!strcmp(argv[1], cases[1].name) && vox_status) return vox_status;
+        if (!strcmp(argv[1], cases[2].name) && mesh_status) return mesh_status;
+    }
+    return rc;
+}
