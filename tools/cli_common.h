@@ -24,6 +24,7 @@ enum {
     CLI_EXIT_INVALID = 3,
     CLI_EXIT_RUNTIME = 4,
     CLI_EXIT_UNSUPPORTED = 5,
+    CLI_EXIT_BOUND_MISSED = 6, /* written, but colours above the requested error bound */
     CLI_EXIT_DIFFERENCE = 7
 };
 

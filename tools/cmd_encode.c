@@ -17,7 +17,17 @@
  *   streams back to plain attribute-raw sections.
  *
  *   A summary goes to stderr unless --quiet: per stream the codec, bits
- *   per colour before and after, and the time.
+ *   per colour before and after, the largest error against the bound, and
+ *   the time.
+ *
+ *   No coded stream is stored much larger than its raw colours (spec
+ *   [CSTR-006]). legacy-ib and fixed-ia cannot store every colour within
+ *   every bound at that size (fixed-ia's RGB565 endpoints leave up to
+ *   0.0235; both pay 64 bits for a colour no block shares): where they
+ *   cannot, they keep the size and miss the bound. The file is then still
+ *   written, a warning says how many colours are above the bound and by
+ *   how much, and the exit status is 6. native (literal blocks) and raw
+ *   meet any bound.
  *
  * OPTIONS
  *   --codec C        legacy-ib (paper IB, bit-exact published layout),
@@ -44,7 +54,8 @@
  * EXIT STATUS
  *   0 written; 1 usage; 2 I/O error; 3 IN is invalid; 4 runtime error;
  *   5 the codec is not in this build (native before it exists) or IN
- *   needs a feature this build lacks.
+ *   needs a feature this build lacks; 6 written, but colours of a stream
+ *   are above --error (see above).
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -60,7 +71,9 @@ static void print_usage(FILE *out)
           "                    [--error E | --rate BITS] [--metric max|rms] [--bpw N]\n"
           "                    [--chunk N [--chunk-zstd LEVEL]] [--stream S]\n"
           "                    [--zstd [LEVEL]] [--threads N] [--quiet]\n"
-          "Re-encodes the colour streams of IN into OUT; everything else is copied.\n",
+          "Re-encodes the colour streams of IN into OUT; everything else is copied.\n"
+          "Exit 6: written, but colours are above --error (legacy-ib, fixed-ia keep\n"
+          "the raw size instead; native and raw meet any bound).\n",
           out);
 }
 
@@ -224,6 +237,9 @@ int cmd_encode(int argc, char **argv)
     double before[64];
     for (uint32_t s = 0; s < info.attribute_stream_count && s < 64; ++s)
         before[s] = stream_bits(reader, s);
+    svdag_color_report reports[64];
+    options.color.report = reports;
+    options.color.report_count = 64;
     double t0 = cli_now_seconds();
     r = svdag_reencode_file(reader, &options, positional[1], &error);
     double seconds = cli_now_seconds() - t0;
@@ -242,12 +258,33 @@ int cmd_encode(int argc, char **argv)
             svdag_attribute_stream_info si;
             if (svdag_reader_attribute_stream(out, s, &si) != SVDAG_OK)
                 continue;
-            fprintf(stderr, "svdag encode: stream %u: %s, %.3f -> %.3f bits per colour\n",
+            fprintf(stderr, "svdag encode: stream %u: %s, %.3f -> %.3f bits per colour",
                     (unsigned)s, svdag_color_codec_name(si.color_codec), before[s],
                     stream_bits(out, s));
+            if (reports[s].encoded)
+                fprintf(stderr, ", max error %.4f (bound %.4f), rms %.4f", reports[s].max_error,
+                        reports[s].bound, reports[s].rms_error);
+            fputc('\n', stderr);
         }
         fprintf(stderr, "svdag encode: %s written in %.2f s\n", positional[1], seconds);
         svdag_reader_close(out);
     }
-    return CLI_EXIT_OK;
+    /* A missed bound is a warning and a distinct exit status, never silent
+     * (also with --quiet: the file is not what was asked for). */
+    int missed = 0;
+    for (uint32_t s = 0; s < info.attribute_stream_count && s < 64; ++s) {
+        const svdag_color_report *rep = &reports[s];
+        if (!rep->encoded || rep->over_bound == 0)
+            continue;
+        missed = 1;
+        fprintf(stderr,
+                "svdag encode: warning: stream %u: %llu of %llu colours (%.1f%%) are above the "
+                "bound %.4f (largest error %.4f): %s cannot store them closer within the raw "
+                "colours' size; written anyway. --codec native or raw meets any bound.\n",
+                (unsigned)s, (unsigned long long)rep->over_bound,
+                (unsigned long long)rep->element_count,
+                100.0 * (double)rep->over_bound / (double)rep->element_count, rep->bound,
+                rep->max_error, svdag_color_codec_name(rep->codec));
+    }
+    return missed ? CLI_EXIT_BOUND_MISSED : CLI_EXIT_OK;
 }

@@ -70,6 +70,7 @@ static void print_help(FILE *out)
           "  3  invalid file (validation failed, malformed input)\n"
           "  4  runtime error (out of memory, data does not fit, ...)\n"
           "  5  unsupported (version, feature or codec this build lacks)\n"
+          "  6  bound missed (encode: written, but colours exceed --error)\n"
           "  7  difference (reserved for comparisons)\n",
           out);
 }

@@ -41,6 +41,18 @@ for codec in legacy-ib fixed-ia native; do
     expect_rc 0 "$svdag" extract "$codec.raw.svdag" "$codec.raw.xyzrgb" --format xyzrgb
     cmp -s "$codec.xyzrgb" "$codec.raw.xyzrgb" || fail "extract of $codec differs from its raw copy"
 done
+# a bound fixed-ia's RGB565 endpoints cannot reach: written within the raw
+# size, a warning and exit 6 (also with --quiet); native meets it [CSTR-006]
+expect_rc 6 "$svdag" encode demo.svdag tight.svdag --codec fixed-ia --error 0.001
+grep -q "warning: stream 0: .* above the bound 0.0010" err.txt || fail "no missed-bound warning"
+grep -q "max error 0.0[0-9]* (bound 0.0010)" err.txt || fail "summary lacks the max error"
+expect_rc 0 "$svdag" validate tight.svdag
+bits=$("$svdag" info tight.svdag --format json | sed -n 's/.*"bits_per_element": \([0-9.]*\).*/\1/p')
+awk -v b="$bits" 'BEGIN { exit !(b > 0 && b <= 24.5) }' || fail "fixed-ia at 0.001 took $bits bits"
+expect_rc 6 "$svdag" encode demo.svdag tight.svdag --codec fixed-ia --error 0.001 -q
+grep -q "warning: stream 0" err.txt || fail "--quiet hid the missed-bound warning"
+expect_rc 0 "$svdag" encode demo.svdag tight-native.svdag --codec native --error 0.001
+expect_rc 0 "$svdag" compare demo.svdag tight-native.svdag --tolerance 0.001
 # chunked with zstd chunks; a target rate
 expect_rc 0 "$svdag" encode demo.svdag chunked.svdag --codec legacy-ib --chunk 16384 --chunk-zstd 3 -q
 expect_rc 0 "$svdag" compare legacy-ib.svdag chunked.svdag
