@@ -607,7 +607,8 @@ static svdag_result legacy_encode(const codec_encode_params *p, const uint8_t *c
         size_t mb = (size_t)(j->macro_end - j->macro_begin);
         j->blocks = svdag_alloc(a, (mb ? mb : 1) * MACRO * sizeof *j->blocks);
         j->weights = svdag_alloc(a, (mb ? mb : 1) * MACRO);
-        if (!cut_scratch_init(&j->cut, a, MACRO) || !j->blocks || !j->weights)
+        uint32_t run = count < MACRO ? (uint32_t)count : MACRO;
+        if (!cut_scratch_init(&j->cut, a, run ? run : 1) || !j->blocks || !j->weights)
             r = SVDAG_ERR_OUT_OF_MEMORY;
     }
     if (!r && macro_count) svdag_parallel_run(threads, encode_macro_blocks, jobs, sizeof *jobs);

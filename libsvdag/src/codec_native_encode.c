@@ -171,11 +171,14 @@ static void encode_macros(void *arg) {
     macro_job *j = arg;
     const svdag_allocator *a = j->allocator;
     cut_scratch cs;
-    bool ok = cut_scratch_init(&cs, a, NATIVE_MACRO);
+    /* Scratch for the longest run this stream has (small streams are
+     * common: a part, a .vox model). */
+    uint32_t run = j->count < NATIVE_MACRO ? (uint32_t)j->count : NATIVE_MACRO;
+    bool ok = cut_scratch_init(&cs, a, run ? run : 1);
     fit_ctx fc = {j->bits, j->metric, j->bound2, svdag_alloc(a, NATIVE_MAX_BLOCK_LENGTH),
                   svdag_alloc(a, NATIVE_MAX_BLOCK_LENGTH)};
     cut_ops ops = {native_fit, &fc, NATIVE_SEG_LITERAL};
-    uint8_t *alt_w = svdag_alloc(a, NATIVE_MACRO);
+    uint8_t *alt_w = svdag_alloc(a, run ? run : 1);
     cut_block *cut = NULL, *alt_cut = NULL;
     uint32_t cut_capacity = 0, alt_cut_capacity = 0;
     native_block *alt = NULL;
@@ -230,7 +233,7 @@ done:
     cut_scratch_free(&cs, a);
     svdag_free(a, fc.weights, NATIVE_MAX_BLOCK_LENGTH);
     svdag_free(a, fc.scratch, NATIVE_MAX_BLOCK_LENGTH);
-    svdag_free(a, alt_w, NATIVE_MACRO);
+    svdag_free(a, alt_w, run ? run : 1);
 }
 
 /* LSB-first bit writer into a codec_buffer. */

@@ -65,23 +65,28 @@ static void range_extent(const segment_state *r, uint32_t s, uint32_t e, uint32_
     }
 }
 
-/* The nearest code's expansion of every 8-bit value, per channel. */
-static void nearest_codes(const uint8_t bits[3], uint8_t code[3][256], uint8_t value[3][256]) {
-    for (int k = 0; k < 3; k++) {
-        for (uint32_t v = 0; v < 256; v++) {
-            uint32_t best = 0, best_d = 1u << 30;
-            for (uint32_t q = 0; q < (1u << bits[k]); q++) {
-                uint32_t x = native_expand(q, bits[k]);
-                uint32_t d = x > v ? x - v : v - x;
-                if (d < best_d) {
-                    best_d = d;
-                    best = q;
-                }
-            }
-            code[k][v] = (uint8_t)best;
-            value[k][v] = native_expand(best, bits[k]);
+/* The code of `bits` bits whose expansion is nearest to v (the lower one
+ * on a tie): rounding gives it or a neighbour (bit replication is not
+ * linear). */
+static uint32_t nearest_code(uint32_t v, uint32_t bits) {
+    uint32_t max = (1u << bits) - 1, q = (v * max + 127) / 255, best = q, best_d = 1u << 30;
+    for (uint32_t t = q > 0 ? q - 1 : 0; t <= q + 1 && t <= max; t++) {
+        uint32_t x = native_expand(t, bits), d = x > v ? x - v : v - x;
+        if (d < best_d) {
+            best_d = d;
+            best = t;
         }
     }
+    return best;
+}
+
+/* The nearest code's expansion of every 8-bit value, per channel. */
+static void nearest_codes(const uint8_t bits[3], uint8_t code[3][256], uint8_t value[3][256]) {
+    for (int k = 0; k < 3; k++)
+        for (uint32_t v = 0; v < 256; v++) {
+            code[k][v] = (uint8_t)nearest_code(v, bits[k]);
+            value[k][v] = native_expand(code[k][v], bits[k]);
+        }
 }
 
 /* The 8-bit target of a bpw-0 block's colour: the box centre (per-colour
@@ -108,18 +113,8 @@ void native_bpw0_colour(const uint8_t *rgb, uint32_t n, svdag_color_metric metri
             for (uint32_t i = 0; i < n; i++) sum += rgb[3 * (size_t)i + k];
             target = bpw0_target_rms(sum, n);
         }
-        /* The same nearest code as nearest_codes(). */
-        uint32_t best = 0, best_d = 1u << 30;
-        for (uint32_t q = 0; q < (1u << endpoint_bits[k]); q++) {
-            uint32_t x = native_expand(q, endpoint_bits[k]);
-            uint32_t d = x > target ? x - target : target - x;
-            if (d < best_d) {
-                best_d = d;
-                best = q;
-            }
-        }
-        code[k] = (uint8_t)best;
-        colour[k] = native_expand(best, endpoint_bits[k]);
+        code[k] = (uint8_t)nearest_code(target, endpoint_bits[k]);
+        colour[k] = native_expand(code[k], endpoint_bits[k]);
     }
 }
 
