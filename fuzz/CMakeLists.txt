@@ -28,6 +28,10 @@ foreach(source IN LISTS svdag_fuzz_sources)
   if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
     list(APPEND args ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
   endif()
+  # The streaming target reads whole files: it shares the reader's seeds.
+  if(name STREQUAL "fuzz_stream")
+    list(APPEND args ${CMAKE_CURRENT_SOURCE_DIR}/corpus/fuzz_reader)
+  endif()
   # The .vox target seeds from the real files beside the repository (never
   # copied into it); libFuzzer only reads seed folders after the first.
   if(name STREQUAL "fuzz_vox" AND IS_DIRECTORY ${PROJECT_SOURCE_DIR}/../shared/data/vox)
