@@ -137,7 +137,8 @@ static void query_part(const svdag_reader *r, uint32_t part, const svdag_info *i
     w.en.has_counters = info->counters != SVDAG_COUNTERS_NONE;
     svdag_attribute_stream_info stream;
     w.en.has_stream = info->attribute_stream_count > 0 &&
-                      svdag_reader_attribute_stream(r, 0, &stream) == SVDAG_OK;
+                      svdag_reader_attribute_stream(r, 0, &stream) == SVDAG_OK &&
+                      stream.decodable;
     REQUIRE(svdag_reader_foreach_voxel(r, part, check_part_voxels, &w) == SVDAG_OK);
     /* Counters were verified on open, so a full enumeration finds exactly
      * the declared voxels [PART-004]. */
@@ -212,7 +213,14 @@ static void query_everything(const svdag_reader *r, const uint8_t *data, size_t 
         svdag_attribute_stream_info si;
         svdag_result res = svdag_reader_attribute_stream(r, s, &si);
         REQUIRE(res == SVDAG_OK || res == SVDAG_ERR_NOT_AVAILABLE);
-        if (res == SVDAG_OK) {
+        /* A stream whose section could not be read (a section codec this
+         * build lacks) is listed, not decodable. */
+        if (res == SVDAG_OK && !si.element_size) {
+            unsigned char element[64];
+            REQUIRE(!si.decodable && si.channel_count == 0);
+            REQUIRE(svdag_reader_attribute(r, s, 0, element, sizeof element) ==
+                    SVDAG_ERR_UNSUPPORTED_CODEC);
+        } else if (res == SVDAG_OK) {
             REQUIRE(si.element_count == info.attribute_count);
             unsigned char element[64];
             REQUIRE(svdag_reader_attribute(r, s, si.element_count, element, sizeof element) ==

@@ -453,7 +453,10 @@ typedef struct svdag_attribute_stream_info {
     uint64_t chunk_count;            /* coded streams: chunks (1 when not chunked); raw: 0 */
     /* Coded streams whose codec this build lacks (native without the native
      * codec): element_count is known but decoding returns
-     * SVDAG_ERR_UNSUPPORTED_CODEC. */
+     * SVDAG_ERR_UNSUPPORTED_CODEC. A stream whose optional section has a
+     * section codec this build does not know is listed too, with
+     * decodable 0 and channel_count, element_size 0 (its header is
+     * unread). */
     int decodable;
 } svdag_attribute_stream_info;
 

@@ -264,9 +264,11 @@ svdag_result svdag_stream_decode_one(const reader_stream *s, uint64_t index, uin
 static svdag_result stream_for(const svdag_reader *r, uint32_t stream, const reader_stream **out) {
     if (!r) return SVDAG_ERR_INVALID_ARGUMENT;
     if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
-    if (!r->streams) return SVDAG_ERR_NOT_AVAILABLE;
+    /* Its section has not arrived; or, in a complete file, it could not be
+     * read (a section codec this build lacks [DIR-004]). */
+    if (!r->streams || !r->streams[stream].info.element_size)
+        return r->complete ? SVDAG_ERR_UNSUPPORTED_CODEC : SVDAG_ERR_NOT_AVAILABLE;
     const reader_stream *s = &r->streams[stream];
-    if (!s->info.element_size) return SVDAG_ERR_NOT_AVAILABLE; /* its section has not arrived */
     if (s->info.color_codec != SVDAG_COLOR_RAW && !s->info.decodable)
         return SVDAG_ERR_UNSUPPORTED_CODEC;
     *out = s;

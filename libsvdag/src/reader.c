@@ -749,10 +749,34 @@ svdag_result svdag_reader_part(const svdag_reader *r, uint32_t part, svdag_part_
     return SVDAG_OK;
 }
 
+/* A stream of a complete file whose section could not even be read: an
+ * optional section with a section codec this build does not know, skipped
+ * as [DIR-004] says. What its directory entry tells is all there is. */
+static bool stream_unreadable(const svdag_reader *r, uint32_t stream,
+                              svdag_attribute_stream_info *out) {
+    if (!r->complete || (r->streams && r->streams[stream].info.element_size)) return false;
+    memset(out, 0, sizeof *out);
+    out->stream = stream;
+    out->element_count = r->attribute_count;
+    for (uint32_t i = 0; i < r->section_count; i++) {
+        const svdag_section_info *si = &r->sections[i].info;
+        if (si->param != stream) continue;
+        if (si->type == SVDAG_SECTION_CHUNK_INDEX) out->stored_bytes += si->stored_length;
+        if (!type_is_stream(si->type)) continue;
+        out->stored_bytes += si->stored_length;
+        out->color_codec = si->type == SVDAG_SECTION_COLOR_LEGACY_IB  ? SVDAG_COLOR_LEGACY_IB
+                           : si->type == SVDAG_SECTION_COLOR_FIXED_IA ? SVDAG_COLOR_FIXED_IA
+                           : si->type == SVDAG_SECTION_COLOR_NATIVE   ? SVDAG_COLOR_NATIVE
+                                                                      : SVDAG_COLOR_RAW;
+    }
+    return true;
+}
+
 svdag_result svdag_reader_attribute_stream(const svdag_reader *r, uint32_t stream,
                                            svdag_attribute_stream_info *out) {
     if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
     if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
+    if (stream_unreadable(r, stream, out)) return SVDAG_OK; /* decodable 0 */
     if (!r->streams || !r->streams[stream].info.element_size) return SVDAG_ERR_NOT_AVAILABLE;
     *out = r->streams[stream].info;
     return SVDAG_OK;
@@ -762,7 +786,8 @@ svdag_result svdag_reader_attribute(const svdag_reader *r, uint32_t stream, uint
                                     void *out, size_t size) {
     if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
     if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
-    if (!r->streams || !r->streams[stream].info.element_size) return SVDAG_ERR_NOT_AVAILABLE;
+    if (!r->streams || !r->streams[stream].info.element_size)
+        return r->complete ? SVDAG_ERR_UNSUPPORTED_CODEC : SVDAG_ERR_NOT_AVAILABLE;
     const svdag_attribute_stream_info *s = &r->streams[stream].info;
     if (size < s->element_size) return SVDAG_ERR_INVALID_ARGUMENT;
     /* [ATTR-001] indices are checked before they address data. */

@@ -650,6 +650,50 @@ static void every_shared_vox_file_round_trips_within_the_bound(void) {
 }
 #endif
 
+/* An optional stream section with a section codec this build does not know
+ * is skipped ([DIR-004]): the file opens, the stream is listed as not
+ * decodable, and asking for its elements says so (the Python fuzz target
+ * found the reader answering "not available yet" for such a complete
+ * file, which made svdag.Reader.attribute_streams and `svdag info` fail). */
+static void stream_with_an_unknown_section_codec_is_listed_not_decodable(void) {
+    size_t n = 100;
+    uint8_t *rgb = malloc(3 * n);
+    test_colors(rgb, n, 5);
+    test_file f;
+    CHECK(test_geometry_file(n, rgb, SVDAG_ATTRIBUTES_LEAF, &f));
+    for (size_t i = 0; i < f.n; i++)
+        if (f.s[i].type == 0x0020) {
+            f.s[i].codec = 7; /* a section codec of a later version */
+            f.s[i].decoded_length = f.s[i].data.size;
+            CHECK((f.s[i].flags & 1) == 0); /* optional */
+        }
+    size_t size;
+    uint8_t *file = test_file_assemble(&f, &size);
+    svdag_error e;
+    svdag_reader *r = test_open(file, size, &e);
+    CHECK(r != NULL);
+    if (r) {
+        svdag_info info;
+        svdag_reader_info(r, &info);
+        CHECK_EQ_U64(info.attribute_stream_count, 1);
+        svdag_attribute_stream_info si;
+        CHECK_RESULT(svdag_reader_attribute_stream(r, 0, &si), SVDAG_OK);
+        CHECK(!si.decodable && si.element_size == 0 && si.element_count == n);
+        CHECK(si.color_codec == SVDAG_COLOR_RAW && si.stored_bytes > 0);
+        uint8_t c[3];
+        uint64_t idx = 0;
+        CHECK_RESULT(svdag_reader_attribute(r, 0, 0, c, 3), SVDAG_ERR_UNSUPPORTED_CODEC);
+        CHECK_RESULT(svdag_reader_attribute_batch(r, 0, &idx, 1, c, 3), SVDAG_ERR_UNSUPPORTED_CODEC);
+        CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, 1, c, 3), SVDAG_ERR_UNSUPPORTED_CODEC);
+        svdag_reader_close(r);
+    } else {
+        fprintf(stderr, "  open failed: %s [%s]\n", e.message, e.rule);
+    }
+    free(file);
+    test_file_free(&f);
+    free(rgb);
+}
+
 /* A coded, chunked file fed to a streaming reader in pieces decodes like
  * the whole file, and not before its stream has arrived. */
 static void streamed_coded_files_decode_once_complete(void) {
@@ -736,6 +780,8 @@ static void empty_streams_encode_and_open(void) {
 
 static const test_case tests[] = {
     {"empty_streams_encode_and_open", empty_streams_encode_and_open},
+    {"stream_with_an_unknown_section_codec_is_listed_not_decodable",
+     stream_with_an_unknown_section_codec_is_listed_not_decodable},
     {"streamed_coded_files_decode_once_complete", streamed_coded_files_decode_once_complete},
     {"round_trips_meet_the_bound_for_every_color", round_trips_meet_the_bound_for_every_color},
     {"legacy_ib_at_bound_zero_is_lossless_within_the_raw_size",
