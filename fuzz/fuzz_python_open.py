@@ -11,7 +11,9 @@ exception, never a crash. The same bytes through ``bytes``, a read-only
 ``memoryview`` and a ``bytearray`` (copied) give the same verdict, and fed
 to ``svdag.open_prefix`` in pieces the same verdict and the same answers.
 
-``check(data)`` is the property; bindings/python/tests/test_fuzz_inputs.py
+Each input runs as given and with its checksums recomputed (random
+mutations almost never keep an xxh64 intact). ``check(data)`` is the
+property; bindings/python/tests/test_fuzz_inputs.py
 runs it on the seeds and regression inputs in CI without atheris.
 """
 
@@ -83,7 +85,81 @@ def answers(reader, data):
     return out
 
 
+P1, P2, P3, P4, P5 = (0x9E3779B185EBCA87, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9,
+                      0x85EBCA77C2B2AE63, 0x27D4EB2F165667C5)
+M64 = (1 << 64) - 1
+
+
+def _rotl(x, r):
+    return ((x << r) | (x >> (64 - r))) & M64
+
+
+def _round(acc, lane):
+    return (_rotl((acc + lane * P2) & M64, 31) * P1) & M64
+
+
+def xxh64(data, seed=0):
+    """XXH64, as the format's checksums use it (spec 1.1)."""
+    n, i = len(data), 0
+    if n >= 32:
+        v = [(seed + P1 + P2) & M64, (seed + P2) & M64, seed, (seed - P1) & M64]
+        while i + 32 <= n:
+            for k in range(4):
+                v[k] = _round(v[k], int.from_bytes(data[i + 8 * k:i + 8 * k + 8], "little"))
+            i += 32
+        h = (_rotl(v[0], 1) + _rotl(v[1], 7) + _rotl(v[2], 12) + _rotl(v[3], 18)) & M64
+        for k in range(4):
+            h = ((h ^ _round(0, v[k])) * P1 + P4) & M64
+    else:
+        h = (seed + P5) & M64
+    h = (h + n) & M64
+    while i + 8 <= n:
+        h ^= _round(0, int.from_bytes(data[i:i + 8], "little"))
+        h = (_rotl(h, 27) * P1 + P4) & M64
+        i += 8
+    if i + 4 <= n:
+        h ^= (int.from_bytes(data[i:i + 4], "little") * P1) & M64
+        h = (_rotl(h, 23) * P2 + P3) & M64
+        i += 4
+    while i < n:
+        h ^= (data[i] * P5) & M64
+        h = (_rotl(h, 11) * P1) & M64
+        i += 1
+    h ^= h >> 33
+    h = (h * P2) & M64
+    h ^= h >> 29
+    h = (h * P3) & M64
+    return h ^ (h >> 32)
+
+
+def fix_checksums(data):
+    """The header, directory and section checksums a mutation broke,
+    recomputed as far as the bytes allow (as fuzz_reader.c does), so that
+    inputs get past them to the structure behind."""
+    d = bytearray(data)
+    if len(d) < 64:
+        return bytes(d)
+    count = int.from_bytes(d[32:36], "little")
+    entries = min(count, (len(d) - 64) // 48)
+    for e in range(entries):
+        at = 64 + 48 * e
+        offset = int.from_bytes(d[at + 8:at + 16], "little")
+        length = int.from_bytes(d[at + 16:at + 24], "little")
+        if offset <= len(d) and length <= len(d) - offset:
+            d[at + 40:at + 48] = xxh64(bytes(d[offset:offset + length])).to_bytes(8, "little")
+    d[48:56] = xxh64(bytes(d[64:64 + 48 * entries])).to_bytes(8, "little")
+    d[56:64] = xxh64(bytes(d[:56])).to_bytes(8, "little")
+    return bytes(d)
+
+
 def check(data):
+    check_one(data)
+    fixed = fix_checksums(data)
+    if fixed != bytes(data):
+        check_one(fixed)
+
+
+def check_one(data):
     data = bytes(data)
     size = len(data)
     got = []
