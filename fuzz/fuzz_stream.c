@@ -1,7 +1,7 @@
 /* libFuzzer target for the streaming reader: the input is a file fed to
- * svdag_reader_open_prefix / append in several different splits (single
- * bytes, halves, cuts where the input's hash says, the header and the
- * directory alone first). Every split must give the same verdict (the same
+ * svdag_reader_open_prefix / append in halves and in one more split chosen
+ * by its hash (the header and the directory alone first; cuts where the
+ * hash says; single bytes first). Every split must give the same verdict (the same
  * result and rule when it fails), and one that completes must answer every
  * query as svdag_reader_open_memory's reader of the same bytes does:
  * summary, sections, levels, parts, metadata, the attributes of every
@@ -230,8 +230,12 @@ static void run(const uint8_t *data, size_t size) {
     if (bytewise)
         for (size_t i = 0; i < 64; i++) splits[3][split_count[3]++] = 1;
     verdict first = {SVDAG_OK, "", 0};
+    /* Halves, and one of the other three (by the hash): each input costs
+     * two streams instead of four, and the campaign still sees them all. */
+    int other = 1 + (int)(XXH64(data, size, 11) % 3);
+    if (other == 3 && !bytewise) other = 2;
     for (int s = 0; s < 4; s++) {
-        if (s == 3 && !bytewise) continue;
+        if (s != 0 && s != other) continue;
         /* one byte at a time: the 64 listed, then the rest in one piece
          * (a whole file byte by byte costs too much per input) */
         svdag_reader *r = NULL;
