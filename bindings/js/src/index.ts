@@ -15,3 +15,7 @@ export type { AttributeStream, StreamInfo, ChunkEntry, ChannelType, Semantic } f
 export type { StreamCodec } from "./format.js";
 export { SectionType, CounterMode, AttributeMode } from "./format.js";
 export { xxh64 } from "./xxh64.js";
+export { RangeReader } from "./range.js";
+export type { RangeProgress } from "./range.js";
+export { MemorySource, FetchRangeSource } from "./source.js";
+export type { ByteSource, RangeRequest, FetchSourceOptions } from "./source.js";

@@ -219,6 +219,9 @@ export class SvdagReader {
         if (e.param > 0) checkPointers(this.levels[e.param - 1], level, info.counterMode === CounterMode.perPointer);
         checkRoots(this.parts!, level, this.partEntry!.offset);
         this.levels.push(level);
+        // The counts need every level and nothing else: verify them as soon
+        // as the last level is in ([STRM-002] asks no later than the end).
+        if (this.levels.length === info.levelCount) this.verifyGeometry();
         break;
       }
       case SectionType.attributeRaw:
@@ -269,8 +272,60 @@ export class SvdagReader {
 
   private readonly streamBytes = new Map<number, Uint8Array>();
 
-  private finalChecks(): void {
+  private geometryVerified = false;
+
+  private verifyGeometry(): void {
     verifyCounts(this.info!, this.parts!, this.levels, this.partEntry!.offset, this.infoEntry!.offset);
+    this.geometryVerified = true;
+  }
+
+  private finalChecks(): void {
+    if (!this.geometryVerified) this.verifyGeometry();
+  }
+
+  /** True once every level has arrived and the counts are verified. */
+  get geometryComplete(): boolean {
+    return this.geometryVerified;
+  }
+
+  // ---- streams read by byte ranges (RangeReader) -----------------------------
+
+  /** A raw or unchunked coded stream from its whole stored section. */
+  attachWholeStream(e: DirectoryEntry, stored: Uint8Array): AttributeStream {
+    check(checksumMatches(stored, 0, stored.length, this.bytes, e.entryOffset + 40), "checksum", "DIR-005", "the section checksum does not match its stored bytes", e.entryOffset + 40);
+    let d = stored;
+    if (e.codec === Codec.zstd) {
+      this.holdMemory(e.decodedLength, e.entryOffset + 24);
+      d = decodeZstdFrame(stored, e.decodedLength, "DIR-003", e.offset);
+    }
+    if (e.type === SectionType.attributeRaw) {
+      check(this.info!.counterMode !== CounterMode.none, "malformed", "RAW-003", "an attribute stream in a file without counters", e.entryOffset);
+      this.streams.set(e.param, parseRawStream(d, e.offset, e.param, this.info!.attributeCount));
+    } else {
+      this.pendingChunkIndex = null;
+      this.codedStream(e, d);
+    }
+    return this.streams.get(e.param)!;
+  }
+
+  /** A chunked coded stream from its chunk-index section (stored bytes)
+   * and the first 32 bytes of its own section; no chunk is loaded. The
+   * stream header is covered only by the section checksum, which a range
+   * reader does not fetch: it is cross-checked against the chunk index
+   * ([CHK-002]) and geometry-info ([CSTR-002]) instead. */
+  attachChunkedStream(indexEntry: DirectoryEntry, indexStored: Uint8Array, e: DirectoryEntry, header: Uint8Array): CodedStream {
+    check(checksumMatches(indexStored, 0, indexStored.length, this.bytes, indexEntry.entryOffset + 40), "checksum", "DIR-005", "the chunk index's checksum does not match its stored bytes", indexEntry.entryOffset + 40);
+    let index = indexStored;
+    if (indexEntry.codec === Codec.zstd) index = decodeZstdFrame(indexStored, indexEntry.decodedLength, "DIR-003", indexEntry.offset);
+    check(this.info!.counterMode !== CounterMode.none, "malformed", "RAW-003", "an attribute stream in a file without counters", e.entryOffset);
+    const codec = streamCodecOf(e.type)!;
+    const h = parseCodedHeader(header, e.offset, e.decodedLength, codec, this.info!.attributeCount);
+    check(h.chunkCount > 0, "malformed", "CHK-001", "a stream with chunk_count 0 has a chunk index", indexEntry.entryOffset);
+    check(e.codec === Codec.none, "malformed", "CHK-005", "a chunked stream has a section codec", e.entryOffset + 32);
+    const chunks = parseChunkIndex(index, indexEntry.offset, h, e.decodedLength, this.limits.maxDecodedSection);
+    const stream = new CodedStream(e.param, codec, h, chunks, e.offset);
+    this.streams.set(e.param, stream);
+    return stream;
   }
 
   // ---- queries ------------------------------------------------------------
