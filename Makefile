@@ -4,7 +4,9 @@
 #   make test   the Python package and its pytest suite, a Release build with
 #               -Werror and its tests (conformance suite included), the tests
 #               again under ASan+UBSan, the fuzz targets for a bounded time,
-#               and a staged install used by an outside consumer project
+#               and a staged install used by an outside consumer project, and
+#               the JavaScript package with its conformance run and the
+#               viewer in headless Chromium
 # Both install missing Debian packages first (scripts/bootstrap.sh).
 
 SHELL := /bin/bash
@@ -21,7 +23,7 @@ SANITIZER_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
 	$(if $(SYMBOLIZER),ASAN_SYMBOLIZER_PATH=$(SYMBOLIZER))
 
-.PHONY: all build demo test bootstrap test-release test-python test-asan test-fuzz test-package clean
+.PHONY: all build demo test bootstrap test-release test-python test-js test-asan test-fuzz test-package clean
 # The stages share the machine's cores; run them one after another.
 .NOTPARALLEL:
 
@@ -40,7 +42,7 @@ demo: bootstrap
 	mkdir -p out
 	build/tools/svdag demo out/demo.svdag
 
-test: bootstrap test-python test-release test-asan test-fuzz test-package
+test: bootstrap test-python test-release test-js test-asan test-fuzz test-package
 	@echo "make test: all stages passed"
 
 test-release: bootstrap
@@ -63,6 +65,21 @@ test-python: bootstrap
 		--config-settings=build-dir=$(CURDIR)/build-python \
 		--config-settings=cmake.define.SVDAG_WERROR=ON ./bindings/python
 	$(VENV)/bin/python -m pytest -q bindings/python/tests
+
+# The JavaScript package (bindings/js): its npm dependencies (installed
+# from package-lock.json when it is newer than node_modules), the build
+# (tsc, esbuild), its node:test suite, all conformance vectors through its
+# adapter, and the viewer in headless Chromium against nginx. It uses the
+# svdag tool and the vectors of the Release build.
+JS := bindings/js
+test-js: bootstrap test-release
+	@echo "== JavaScript package and viewer ($(JS))"
+	cd $(JS) && { test $(JS_MODULES_STAMP) -nt package-lock.json || npm ci --no-audit --no-fund; }
+	cd $(JS) && npm test
+	/usr/bin/python3 conformance/harness.py --vectors build/conformance/vectors \
+		--adapter "node conformance/adapters/js_decoder.mjs" --json build/conformance/results/js.json
+	cd $(JS) && SVDAG=$(CURDIR)/build/tools/svdag npm run test:browser
+JS_MODULES_STAMP := node_modules/.package-lock.json
 
 # Benchmarks are not tests; sanitizer builds leave them out. Warnings are
 # gated by the Release build: gcc's sanitizer instrumentation adds false
@@ -100,4 +117,4 @@ test-package: test-release
 	scripts/check_package.sh build-static
 
 clean:
-	rm -rf build build-asan build-fuzz build-static build-python out
+	rm -rf build build-asan build-fuzz build-static build-python out $(JS)/node_modules $(JS)/dist $(JS)/viewer/dist

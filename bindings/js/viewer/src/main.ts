@@ -45,6 +45,9 @@ class Viewer {
   private generation = 0;
   private idleWaiters: (() => void)[] = [];
   frames = 0;
+  /** With ?keepFirstFrame=1: the first coarse frame as a PNG data URL. */
+  keepFirstFrame = false;
+  firstFrame: string | null = null;
 
   constructor(readonly canvas: HTMLCanvasElement) {
     this.gpu = new Gpu(canvas);
@@ -87,7 +90,10 @@ class Viewer {
         this.levelArrived();
         this.record({ kind: "level", level: r.reader.availableLevels });
         await this.render();
-        if (this.events.filter((e) => e.kind === "coarse").length === 0) this.record({ kind: "coarse", level: this.stopLevel() });
+        if (this.events.filter((e) => e.kind === "coarse").length === 0) {
+          this.record({ kind: "coarse", level: this.stopLevel() });
+          if (this.keepFirstFrame) this.firstFrame = this.canvas.toDataURL("image/png");
+        }
       }
       this.showInfo();
       await this.chooseStream(this.defaultStream());
@@ -102,6 +108,7 @@ class Viewer {
     this.reader = null;
     this.view = { ...this.initialView };
     this.events = [];
+    this.firstFrame = null;
     this.error = null;
     this.userMoved = false;
     this.colorsLoaded = false;
@@ -428,6 +435,7 @@ for (const key of ["azimuth", "elevation", "zoom"] as const) {
   const v = params.get(key);
   if (v !== null && Number.isFinite(Number(v))) viewer.initialView[key] = Number(v);
 }
+viewer.keepFirstFrame = params.get("keepFirstFrame") === "1";
 const url = params.get("url");
 if (url) {
   ($("url") as HTMLInputElement).value = url;
