@@ -10,8 +10,8 @@ import { Codec, CounterMode, Feature, HEADER_SIZE, SectionType, isCodedStreamTyp
 import { checkPointers, checkRoots, GeometryInfo, Level, parseGeometryInfo, parseLevel, parsePartTable, PartEntry } from "./geometry.js";
 import { ReadLimits, ResolvedLimits, resolveLimits } from "./limits.js";
 import { MetadataEntry, parseMetadata } from "./metadata.js";
-import { AttributeStream, CodedStream, parseChunkIndex, parseCodedHeader, parseRawStream, singlePayload, streamCodecOf } from "./streams.js";
-import { attributeIndex, contains, Geometry, nodeAt, NodeRef } from "./traversal.js";
+import { AttributeStream, CodedStream, RawStream, parseChunkIndex, parseCodedHeader, parseRawStream, singlePayload, streamCodecOf } from "./streams.js";
+import { attributeIndex, contains, forEachVoxel, Geometry, nodeAt, NodeRef } from "./traversal.js";
 import { allZero } from "./le.js";
 import { checksumMatches } from "./xxh64.js";
 import { decodeZstdFrame } from "./zstd.js";
@@ -359,6 +359,13 @@ export class SvdagReader {
     return nodeAt(this.geometry(), p, x, y, z, level);
   }
 
+  /** Calls visit(x, y, z, index) for every voxel of part p, in Morton
+   * order (index null without counters). */
+  forEachVoxel(p: number, visit: (x: number, y: number, z: number, index: number | null) => void): void {
+    this.checkPart(p);
+    forEachVoxel(this.geometry(), p, visit);
+  }
+
   /** Attribute stream `index`, or undefined when the file has none (or it
    * has not arrived, or its codec is not one of this version). */
   stream(index: number): AttributeStream | undefined {
@@ -379,6 +386,23 @@ export class SvdagReader {
       }
     }
     return s.element(i);
+  }
+
+  /** Writes element i of a stream of u8 channels (raw u8, or any colour
+   * codec) to out[at..], loading its chunk if needed; false when i is not
+   * below the element count. The allocation-free form of element(). */
+  decodeInto(stream: number, i: number, out: Uint8Array, at: number): boolean {
+    const s = this.streams.get(stream);
+    if (!s || !(i >= 0 && i < s.elementCount)) return false;
+    if (s instanceof CodedStream) {
+      const k = s.chunkOf(i);
+      if (!s.isLoaded(k)) this.element(stream, i);
+      return s.decodeInto(i, out, at);
+    }
+    const raw = s as RawStream;
+    if (raw.channelType !== "u8") throw new RangeError("decodeInto reads u8 streams; use element()");
+    out.set(raw.data.subarray(i * raw.channelCount, (i + 1) * raw.channelCount), at);
+    return true;
   }
 
   /** The metadata value of `key` as a string, or undefined. */

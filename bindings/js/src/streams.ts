@@ -226,6 +226,16 @@ export class CodedStream implements AttributeStream {
     return [this.scratch[0], this.scratch[1], this.scratch[2]];
   }
 
+  /** Writes element i (RGB) to out[at..at + 2]; its chunk must be loaded. */
+  decodeInto(i: number, out: Uint8Array, at: number): boolean {
+    if (!(i >= 0 && i < this.elementCount)) return false;
+    const k = this.chunkOf(i);
+    const decoder = this.decoders[k];
+    if (!decoder) throw new SvdagError("truncated", "CHK-006", `chunk ${k} of stream ${this.index} is not loaded`);
+    decoder.decode(i - this.chunks[k].firstElement, out, at);
+    return true;
+  }
+
   /** Decodes all elements of loaded chunk k, RGB packed. */
   decodeChunk(k: number, out?: Uint8Array): Uint8Array {
     const decoder = this.decoders[k];

@@ -4,7 +4,7 @@
 import { NotAvailableError } from "./errors.js";
 import { AttributeMode, CounterMode } from "./format.js";
 import { GeometryInfo, Level, PartEntry } from "./geometry.js";
-import { cellBits, leafCells, leafCount, leafVoxels, storedNodeCount, storedPrefix } from "./counts.js";
+import { cellBits, leafCells, leafCount, storedNodeCount, storedPrefix } from "./counts.js";
 import { popcount32 } from "./le.js";
 
 export interface NodeRef {
@@ -70,7 +70,7 @@ export function nodeAt(g: Geometry, p: number, x: number, y: number, z: number, 
     const mask = header & 0xff;
     if (l === level) return result(w, mask, index, count);
     const shift = pd - l - 1;
-    const c = (Math.floor(x / 2 ** shift) & 1) | ((Math.floor(y / 2 ** shift) & 1) << 1) | ((Math.floor(z / 2 ** shift) & 1) << 2);
+    const c = ((x >>> shift) & 1) | (((y >>> shift) & 1) << 1) | (((z >>> shift) & 1) << 2);
     if (!(mask & (1 << c))) return null;
     const n = popcount32(mask);
     const k = popcount32(mask & ((1 << c) - 1));
@@ -124,15 +124,141 @@ function requireAllLevels(g: Geometry): void {
 
 export function contains(g: Geometry, p: number, x: number, y: number, z: number): boolean {
   requireAllLevels(g);
-  return nodeAt(g, p, x, y, z, g.parts[p].depth) !== null;
+  return voxelIndex(g, p, x, y, z) !== -2;
 }
 
 /** The attribute index of voxel (x, y, z) of part p ([ATTR-002],
  * [ATTR-003]), or null when it is empty. */
 export function attributeIndex(g: Geometry, p: number, x: number, y: number, z: number): number | null {
   requireAllLevels(g);
-  const node = nodeAt(g, p, x, y, z, g.parts[p].depth);
-  return node ? node.index : null;
+  const i = voxelIndex(g, p, x, y, z);
+  return i < 0 ? null : i;
 }
 
-export { leafVoxels };
+/** The descent of nodeAt to the voxel, without allocations: the voxel's
+ * attribute index, -1 for a set voxel of a file without counters, -2 for
+ * an empty (or outside) voxel. The path of point queries. */
+function voxelIndex(g: Geometry, p: number, x: number, y: number, z: number): number {
+  const { info, parts, levels } = g;
+  const part = parts[p];
+  const pd = part.depth;
+  const size = 2 ** pd;
+  if (part.empty || !(x >= 0 && y >= 0 && z >= 0 && x < size && y < size && z < size)) return -2;
+  const mode = info.counterMode;
+  const lod = info.attributeMode === AttributeMode.lod;
+  let fileLevel = part.rootLevel;
+  let w = part.root;
+  let index = part.attributeBase;
+  let count = part.attributeCount;
+  let shift = pd - 1;
+  let L = levels[fileLevel];
+  if (mode === CounterMode.perPointer && !L.leaf) count = part.attributeCount;
+  while (!L.leaf) {
+    const words = L.words;
+    const mask = words[w] & 0xff;
+    const c = ((x >>> shift) & 1) | (((y >>> shift) & 1) << 1) | (((z >>> shift) & 1) << 2);
+    if (!(mask & (1 << c))) return -2;
+    const k = popcount32(mask & ((1 << c) - 1));
+    const target = words[w + 1 + k];
+    const child = levels[fileLevel + 1];
+    if (mode === CounterMode.perPointer) {
+      const n = popcount32(mask);
+      const before = storedPrefix(L, w + 1 + n + k);
+      count = k + 1 < n ? storedPrefix(L, w + 2 + n + k) - before : count - before - (lod ? 1 : 0);
+      index += lod ? 1 + before : before;
+    } else if (mode === CounterMode.perNode) {
+      let before = 0;
+      if (child.leaf) {
+        const leaves = child.leaves;
+        for (let j = 0; j < k; j++) {
+          const t = words[w + 1 + j];
+          before += leafCount(leaves[2 * t], leaves[2 * t + 1], lod);
+        }
+      } else {
+        const cw = child.words;
+        for (let j = 0; j < k; j++) {
+          const cc = cw[words[w + 1 + j]] >>> 8;
+          before += cc === 0xffffff ? child.overflow.get(words[w + 1 + j])! : cc;
+        }
+      }
+      index += lod ? 1 + before : before;
+    }
+    w = target;
+    L = child;
+    fileLevel++;
+    shift--;
+  }
+  const lo = L.leaves[2 * w];
+  const hi = L.leaves[2 * w + 1];
+  const c = ((x >>> 1) & 1) | (((y >>> 1) & 1) << 1) | (((z >>> 1) & 1) << 2);
+  const v = (x & 1) | ((y & 1) << 1) | ((z & 1) << 2);
+  const b = 8 * c + v;
+  const bit = b < 32 ? (lo >>> b) & 1 : (hi >>> (b - 32)) & 1;
+  if (!bit) return -2;
+  if (mode === CounterMode.none) return -1;
+  if (!lod) {
+    // popcount of the mask below bit b
+    return index + (b < 32 ? popcount32(lo & ((2 ** b - 1) >>> 0)) : popcount32(lo) + popcount32(hi & ((2 ** (b - 32) - 1) >>> 0)));
+  }
+  let i = index + 1;
+  for (let j = 0; j < c; j++) {
+    const bits = cellBits(lo, hi, j);
+    if (bits) i += 1 + popcount32(bits);
+  }
+  return i + 1 + popcount32(cellBits(lo, hi, c) & ((1 << v) - 1));
+}
+
+/** Calls visit(x, y, z, index) for every voxel of part p in Morton order
+ * (index null without counters). Walks the tree, not the DAG: a shared
+ * subtree is visited at every place it is used. */
+export function forEachVoxel(g: Geometry, p: number, visit: (x: number, y: number, z: number, index: number | null) => void): void {
+  requireAllLevels(g);
+  const { info, parts, levels } = g;
+  const part = parts[p];
+  if (part.empty) return;
+  const counters = info.counterMode !== CounterMode.none;
+  const perPointer = info.counterMode === CounterMode.perPointer;
+  const lod = info.attributeMode === AttributeMode.lod;
+  const walk = (fileLevel: number, w: number, x: number, y: number, z: number, index: number, count: number): void => {
+    const L = levels[fileLevel];
+    if (L.leaf) {
+      const lo = L.leaves[2 * w], hi = L.leaves[2 * w + 1];
+      let i = lod ? index + 1 : index;
+      for (let c = 0; c < 8; c++) {
+        const bits = cellBits(lo, hi, c);
+        if (!bits) continue;
+        if (lod) i++;
+        for (let v = 0; v < 8; v++) {
+          if (!(bits & (1 << v))) continue;
+          const b = 8 * c + v;
+          const lx = (b & 1) | ((b >> 2) & 2), ly = ((b >> 1) & 1) | ((b >> 3) & 2), lz = ((b >> 2) & 1) | ((b >> 4) & 2);
+          visit(4 * x + lx, 4 * y + ly, 4 * z + lz, counters ? i : null);
+          i++;
+        }
+      }
+      return;
+    }
+    const mask = L.words[w] & 0xff;
+    const n = popcount32(mask);
+    const child = levels[fileLevel + 1];
+    let k = 0;
+    let before = 0;
+    for (let c = 0; c < 8; c++) {
+      if (!(mask & (1 << c))) continue;
+      const target = L.words[w + 1 + k];
+      let childCount = 0;
+      if (perPointer) {
+        before = storedPrefix(L, w + 1 + n + k);
+        childCount = k + 1 < n ? storedPrefix(L, w + 2 + n + k) - before : count - before - (lod ? 1 : 0);
+      } else if (counters) {
+        childCount = countOfChild(child, target, lod);
+      }
+      walk(fileLevel + 1, target, 2 * x + (c & 1), 2 * y + ((c >> 1) & 1), 2 * z + ((c >> 2) & 1), lod ? index + 1 + before : index + before, childCount);
+      if (!perPointer) before += childCount;
+      k++;
+    }
+  };
+  const root = levels[part.rootLevel];
+  const rootCount = perPointer ? part.attributeCount : counters ? (root.leaf ? leafCount(root.leaves[2 * part.root], root.leaves[2 * part.root + 1], lod) : storedNodeCount(root, part.root)) : 0;
+  walk(part.rootLevel, part.root, 0, 0, 0, part.attributeBase, rootCount);
+}

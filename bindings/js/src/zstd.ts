@@ -91,10 +91,14 @@ export function decodeZstdFrame(frame: Uint8Array, decodedLength: number, rule: 
   if (layout.maxDecoded < decodedLength) {
     throw codecError(rule, `zstd frame cannot produce ${decodedLength} bytes`, fileOffset);
   }
-  const out = new Uint8Array(decodedLength);
   let result: Uint8Array;
   try {
-    result = decompress(frame, out);
+    // With the content size in the header fzstd allocates exactly that
+    // (checked above to be decoded_length) and takes its fast path; without
+    // it, it would allocate the frame's window, so it gets a buffer of
+    // decoded_length to decode into (about 10 times slower, and rare: the
+    // reference writes the content size).
+    result = layout.contentSize >= 0 ? decompress(frame) : decompress(frame, new Uint8Array(decodedLength));
   } catch (e) {
     throw codecError(rule, `zstd frame does not decode: ${(e as Error).message}`, fileOffset);
   }

@@ -108,3 +108,14 @@ test("limits are enforced before anything is allocated", () => {
   assert.throws(() => SvdagReader.open(example, { limits: { maxMetadataEntries: 0 } }), (e) => e.errorClass === "limit_exceeded");
   SvdagReader.open(example, { limits: { maxFileSize: 745, maxDepth: 3, maxSections: 6, maxMetadataEntries: 1, maxParts: 1 } });
 });
+
+test("forEachVoxel visits the voxels in Morton order with their attribute indices", () => {
+  const r = SvdagReader.open(example);
+  const seen = [];
+  r.forEachVoxel(0, (x, y, z, i) => seen.push([x, y, z, i]));
+  assert.deepEqual(seen, [[0, 0, 0, 0], [4, 0, 0, 1], [5, 6, 7, 2]]);
+  const out = new Uint8Array(3);
+  assert.ok(r.decodeInto(0, 2, out, 0));
+  assert.deepEqual([...out], [0, 0, 255]);
+  assert.equal(r.decodeInto(0, 3, out, 0), false);
+});

@@ -94,3 +94,22 @@ test("a chunked stream is read chunk by chunk, each chunk fetched once", { skip:
     await server.close();
   }
 });
+
+test("forEachVoxel agrees with attributeIndex on every voxel of real files, in every mode", { skip: !existsSync(VECTORS) && "no generated conformance vectors in build/" }, () => {
+  for (const name of ["vox-chr_mayor-per-node-leaf", "vox-chr_mayor-per-pointer-lod", "parts-lod-per-pointer", "blobs-per-node-lod"]) {
+    const path = join(VECTORS, name, "file.svdag");
+    if (!existsSync(path)) continue;
+    const r = SvdagReader.open(new Uint8Array(readFileSync(path)));
+    let count = 0;
+    r.parts.forEach((part, p) => {
+      let previous = -1;
+      r.forEachVoxel(p, (x, y, z, i) => {
+        assert.equal(i, r.attributeIndex(p, x, y, z), `${name} part ${p} (${x}, ${y}, ${z})`);
+        assert.ok(i > previous, "increasing");
+        previous = i;
+        count++;
+      });
+    });
+    assert.equal(count, r.info.voxelCount, name);
+  }
+});

@@ -41,9 +41,13 @@ class FixedIa implements ChunkDecoder {
 
   decodeAll(out: Uint8Array, at: number): void {
     const blocks = this.starts.length;
+    const palette = new Uint32Array(this.d + 1);
     for (let k = 0; k < blocks; k++) {
       const stop = k + 1 < blocks ? this.starts[k + 1] : this.count;
-      for (let i = this.starts[k]; i < stop; i++) put(out, at + 3 * i, this.color(k, i));
+      const e = this.endpoints[k];
+      const e0 = expand565(e & 0xffff), e1 = expand565(e >>> 16);
+      for (let w = 0; w <= this.d; w++) palette[w] = interpolate(e0, e1, w, this.d);
+      for (let i = this.starts[k]; i < stop; i++) put(out, at + 3 * i, palette[readMsbFirst(this.weights, i * this.bpw, this.bpw)]);
     }
   }
 }

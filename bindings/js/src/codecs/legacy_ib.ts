@@ -58,15 +58,30 @@ class LegacyIb implements ChunkDecoder {
   }
 
   decodeAll(out: Uint8Array, at: number): void {
+    const palette = new Uint32Array(16);
     const macros = this.firstHeader.length;
     for (let m = 0; m < macros; m++) {
       const colorsInMacro = Math.min(MACRO, this.count - m * MACRO);
       const first = this.firstHeader[m];
       const end = m + 1 < macros ? this.firstHeader[m + 1] : this.headers.length;
       for (let k = first; k < end; k++) {
-        const start = this.headers[k] & 0x3fff;
+        const h = this.headers[k];
+        const start = h & 0x3fff;
         const stop = k + 1 < end ? this.headers[k + 1] & 0x3fff : colorsInMacro;
-        for (let l = start; l < stop; l++) put(out, at + 3 * (m * MACRO + l), this.color(m, k, l));
+        const o = at + 3 * m * MACRO;
+        if (h >>> 16 === SENTINEL) {
+          const c = expand101210(this.colors[k]);
+          for (let l = start; l < stop; l++) put(out, o + 3 * l, c);
+          continue;
+        }
+        // The block's 2^bpw colours once, then one lookup per colour.
+        const bpw = ((h >>> 14) & 3) + 1;
+        const d = (1 << bpw) - 1;
+        const e = this.colors[k];
+        const e0 = expand565(e & 0xffff), e1 = expand565(e >>> 16);
+        for (let w = 0; w <= d; w++) palette[w] = interpolate(e0, e1, w, d);
+        let q = this.firstWeightBit[m] + (h >>> 16);
+        for (let l = start; l < stop; l++, q += bpw) put(out, o + 3 * l, palette[readMsbFirst(this.weights, q, bpw)]);
       }
     }
   }

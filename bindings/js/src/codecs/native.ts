@@ -73,10 +73,30 @@ class Native implements ChunkDecoder {
   }
 
   decodeAll(out: Uint8Array, at: number): void {
+    // Each block's 2^bpw colours once, then one palette lookup per colour.
     const blocks = this.blockFirst.length;
+    const palette = new Uint32Array(32);
+    const s = this.bits[0] + this.bits[1] + this.bits[2];
     for (let k = 0; k < blocks; k++) {
+      const first = this.blockFirst[k];
       const stop = k + 1 < blocks ? this.blockFirst[k + 1] : this.count;
-      for (let i = this.blockFirst[k]; i < stop; i++) put(out, at + 3 * i, this.color(k, i));
+      const bpw = this.blockBpw[k];
+      const q = this.blockBit[k];
+      const e0 = this.endpoint(q);
+      if (bpw === 0) {
+        for (let i = first; i < stop; i++) put(out, at + 3 * i, e0);
+        continue;
+      }
+      const e1 = this.endpoint(q + s);
+      const f = this.factors[bpw];
+      for (let w = 0; w < f.length; w++) {
+        const g = f[w];
+        palette[w] = (((64 - g) * (e0 & 255) + g * (e1 & 255) + 32) >>> 6) |
+          ((((64 - g) * ((e0 >>> 8) & 255) + g * ((e1 >>> 8) & 255) + 32) >>> 6) << 8) |
+          ((((64 - g) * ((e0 >>> 16) & 255) + g * ((e1 >>> 16) & 255) + 32) >>> 6) << 16);
+      }
+      let wq = q + 2 * s;
+      for (let i = first; i < stop; i++, wq += bpw) put(out, at + 3 * i, palette[this.read(wq, bpw)]);
     }
   }
 }
