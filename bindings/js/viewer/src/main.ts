@@ -19,7 +19,7 @@ class BlobSource implements ByteSource {
   }
 }
 
-interface ViewerEvent { kind: "open" | "level" | "coarse" | "colors" | "full" | "error"; level?: number; bytes: number; ms: number; message?: string }
+interface ViewerEvent { kind: "open" | "level" | "geometry" | "coarse" | "colors" | "chunk" | "full" | "error"; level?: number; bytes: number; ms: number; message?: string }
 
 /** What the page exposes for tests and scripts (window.svdagViewer). */
 class Viewer {
@@ -45,6 +45,8 @@ class Viewer {
   private generation = 0;
   private idleWaiters: (() => void)[] = [];
   frames = 0;
+  /** Milliseconds of each frame (the draw, the read-back of the indices). */
+  frameMs: number[] = [];
   /** With ?keepFirstFrame=1: the first coarse frame as a PNG data URL. */
   keepFirstFrame = false;
   firstFrame: string | null = null;
@@ -85,16 +87,15 @@ class Viewer {
       this.record({ kind: "open" });
       this.allocate();
       this.showInfo();
+      // Fetching does not wait for drawing: each level is drawn when the
+      // next animation frame comes, whatever has arrived by then.
       while (await r.nextLevel()) {
         if (generation !== this.generation) return;
         this.levelArrived();
         this.record({ kind: "level", level: r.reader.availableLevels });
-        await this.render();
-        if (this.events.filter((e) => e.kind === "coarse").length === 0) {
-          this.record({ kind: "coarse", level: this.stopLevel() });
-          if (this.keepFirstFrame) this.firstFrame = this.canvas.toDataURL("image/png");
-        }
+        void this.render();
       }
+      this.record({ kind: "geometry" });
       this.showInfo();
       await this.chooseStream(this.defaultStream());
       this.state = "ready";
@@ -108,6 +109,8 @@ class Viewer {
     this.reader = null;
     this.view = { ...this.initialView };
     this.events = [];
+    this.frames = 0;
+    this.frameMs = [];
     this.firstFrame = null;
     this.error = null;
     this.userMoved = false;
@@ -233,20 +236,33 @@ class Viewer {
     }));
   }
 
-  /** Draws the current state; then fetches colour chunks the frame needs. */
+  private scheduled: Promise<void> | null = null;
+
+  /** Draws the current state at the next animation frame (one draw however
+   * often it is asked for in between); then fetches the colour chunks the
+   * frame needs. */
   render(): Promise<void> {
-    return new Promise((resolve) => {
-      requestAnimationFrame(() => {
-        this.drawNow();
-        resolve();
+    if (!this.scheduled) {
+      this.scheduled = new Promise((resolve) => {
+        requestAnimationFrame(() => {
+          this.scheduled = null;
+          try {
+            this.drawNow();
+          } catch (e) {
+            this.fail(e);
+          }
+          resolve();
+        });
       });
-    });
+    }
+    return this.scheduled;
   }
 
   private drawNow(): void {
     if (!this.reader || !this.reader.reader.info || !this.reader.reader.parts || this.reader.reader.availableLevels === 0) return;
     if (this.rendering) return;
     this.rendering = true;
+    const t0 = performance.now();
     try {
       const r = this.reader.reader;
       const info = r.info!;
@@ -256,9 +272,15 @@ class Viewer {
         parts: this.partUniforms(stop), lod: info.attributeMode === 1, hasColors: this.mapping !== null,
         shading: this.shading, background: [48 / 255, 52 / 255, 60 / 255],
       });
+      this.gpu.gl.finish(); // so that frame times and "full detail" mean a finished image
       this.frames++;
+      if (this.frames === 1) {
+        this.record({ kind: "coarse", level: stop });
+        if (this.keepFirstFrame) this.firstFrame = this.canvas.toDataURL("image/png");
+      }
       this.updateStatus();
       this.requestVisibleChunks();
+      this.frameMs.push(performance.now() - t0);
     } finally {
       this.rendering = false;
     }
@@ -284,6 +306,7 @@ class Viewer {
         if (generation !== this.generation) return;
         this.pendingChunks.delete(k);
         this.gpu.uploadColors(stream.chunks[k].firstElement, chunkColors(stream, k, mapping));
+        this.record({ kind: "chunk", level: k });
         if (this.pendingChunks.size === 0) void this.render();
       }, (e) => this.fail(e));
     }

@@ -44,8 +44,9 @@ async function freePort() {
 }
 
 /** nginx serving `root` (the viewer's page and dist/ are linked in), every
- * request logged as `METHOD URI "RANGE" STATUS BYTES`. */
-export async function startNginx(root) {
+ * request logged as `METHOD URI "RANGE" STATUS BYTES`; `rate` (nginx
+ * limit_rate, e.g. "1m") slows each response down to a link's speed. */
+export async function startNginx(root, rate = "0") {
   for (const name of ["index.html", "dist"]) {
     if (!existsSync(join(root, name))) symlinkSync(join(VIEWER, name), join(root, name));
   }
@@ -67,7 +68,7 @@ http {
   fastcgi_temp_path ${join(root, "..")};
   uwsgi_temp_path ${join(root, "..")};
   scgi_temp_path ${join(root, "..")};
-  server { listen 127.0.0.1:${port}; root ${root}; }
+  server { listen 127.0.0.1:${port}; root ${root}; location ~ \.svdag$ { limit_rate ${rate}; } }
 }
 `);
   const child = spawn(NGINX, ["-c", conf, "-p", join(root, "..")], { stdio: ["ignore", "ignore", "pipe"] });
