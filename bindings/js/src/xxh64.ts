@@ -71,7 +71,7 @@ function lane(s: Uint32Array, i: number, b: Uint8Array, p: number): void {
   let a0 = il & 0xffff, a1 = il >>> 16;
   let mid = a1 * 0xeb4f + a0 * 0x27d4 + ((a0 * 0xeb4f) >>> 16);
   const ml = Math.imul(il, P2L) >>> 0;
-  const mh = (a1 * 0x27d4 + Math.floor(mid / 65536) + Math.imul(ih, P2L) + Math.imul(il, P2H)) >>> 0;
+  const mh = (a1 * 0x27d4 + ((mid / 65536) >>> 0) + Math.imul(ih, P2L) + Math.imul(il, P2H)) >>> 0;
   let al = s[i + 1] + ml;
   const ah = (s[i] + mh + (al > 0xffffffff ? 1 : 0)) >>> 0;
   al = al >>> 0;
@@ -81,7 +81,7 @@ function lane(s: Uint32Array, i: number, b: Uint8Array, p: number): void {
   a1 = rl >>> 16;
   mid = a1 * 0xca87 + a0 * 0x85eb + ((a0 * 0xca87) >>> 16);
   s[i + 1] = Math.imul(rl, P1L);
-  s[i] = a1 * 0x85eb + Math.floor(mid / 65536) + Math.imul(rh, P1L) + Math.imul(rl, P1H);
+  s[i] = a1 * 0x85eb + ((mid / 65536) >>> 0) + Math.imul(rh, P1L) + Math.imul(rl, P1H);
 }
 
 /** xxh64(bytes[start, end)) with seed 0, as a bigint. */
