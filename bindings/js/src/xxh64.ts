@@ -3,6 +3,8 @@
 // checksumming whole sections. Each 64-bit value is a (hi, lo) pair of
 // unsigned 32-bit numbers; the helpers leave their result in RH, RL.
 
+import { xxh64Wasm } from "./xxh64_wasm.js";
+
 let RH = 0;
 let RL = 0;
 
@@ -90,8 +92,22 @@ export function xxh64(bytes: Uint8Array, start = 0, end = bytes.length): bigint 
   return (BigInt(h) << 32n) | BigInt(l);
 }
 
-/** The same as [hi, lo] unsigned 32-bit halves (no BigInt). */
+/** Below this many bytes the JavaScript version is faster than copying
+ * into WebAssembly memory. */
+const WASM_FROM = 512;
+
+/** The same as [hi, lo] unsigned 32-bit halves (no BigInt): through
+ * WebAssembly where it is available and the input is not tiny. */
 export function xxh64Pair(b: Uint8Array, start = 0, end = b.length): [number, number] {
+  if (end - start >= WASM_FROM) {
+    const h = xxh64Wasm(b, start, end);
+    if (h) return h;
+  }
+  return xxh64Js(b, start, end);
+}
+
+/** The JavaScript version, on 32-bit halves. */
+export function xxh64Js(b: Uint8Array, start = 0, end = b.length): [number, number] {
   const len = end - start;
   let p = start;
   let hh: number, hl: number;

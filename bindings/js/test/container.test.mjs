@@ -14,6 +14,19 @@ test("xxh64 matches the test vectors of spec 1.1", () => {
   }
 });
 
+test("xxh64 in WebAssembly and in JavaScript agree at every length and alignment", async () => {
+  const { xxh64Js } = await import("../dist/xxh64.js");
+  const { xxh64Wasm, WINDOW } = await import("../dist/xxh64_wasm.js");
+  const data = new Uint8Array(WINDOW + 200).map((_, i) => (i * 2654435761) >>> 24);
+  const lengths = [...Array(300).keys(), 511, 512, 513, WINDOW - 1, WINDOW, WINDOW + 33, WINDOW + 199];
+  for (const n of lengths) {
+    for (const s of [0, 1]) {
+      if (s + n > data.length) continue;
+      assert.deepEqual(xxh64Wasm(data, s, s + n), xxh64Js(data, s, s + n), `length ${n} at ${s}`);
+    }
+  }
+});
+
 test("xxh64 of every length up to 100 agrees with the stripe and tail paths", () => {
   // Lengths around 4, 8 and 32 take different paths; a checksum computed
   // on a copy at another alignment must agree.
