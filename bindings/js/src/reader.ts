@@ -330,9 +330,14 @@ export class SvdagReader {
 
   // ---- queries ------------------------------------------------------------
 
+  private cachedGeometry: Geometry | null = null;
+
   private geometry(): Geometry {
+    if (this.cachedGeometry) return this.cachedGeometry;
     if (!this.info || !this.parts) throw new NotAvailableError("geometry-info and the part table have not arrived");
-    return { info: this.info, parts: this.parts, levels: this.levels };
+    // levels is the reader's own array, which grows in place as levels arrive.
+    this.cachedGeometry = { info: this.info, parts: this.parts, levels: this.levels };
+    return this.cachedGeometry;
   }
 
   private checkPart(p: number): void {

@@ -135,6 +135,11 @@ export function attributeIndex(g: Geometry, p: number, x: number, y: number, z: 
   return i < 0 ? null : i;
 }
 
+/** The bits below bit b (0..31) of a u32. */
+function below(b: number): number {
+  return b === 0 ? 0 : 0xffffffff >>> (32 - b);
+}
+
 /** The descent of nodeAt to the voxel, without allocations: the voxel's
  * attribute index, -1 for a set voxel of a file without counters, -2 for
  * an empty (or outside) voxel. The path of point queries. */
@@ -198,7 +203,7 @@ function voxelIndex(g: Geometry, p: number, x: number, y: number, z: number): nu
   if (mode === CounterMode.none) return -1;
   if (!lod) {
     // popcount of the mask below bit b
-    return index + (b < 32 ? popcount32(lo & ((2 ** b - 1) >>> 0)) : popcount32(lo) + popcount32(hi & ((2 ** (b - 32) - 1) >>> 0)));
+    return index + (b < 32 ? popcount32(lo & below(b)) : popcount32(lo) + popcount32(hi & below(b - 32)));
   }
   let i = index + 1;
   for (let j = 0; j < c; j++) {
