@@ -41,6 +41,7 @@ export class Gpu {
   private words: WebGLTexture | null = null;
   private prefix: WebGLTexture | null = null;
   private colors: WebGLTexture | null = null;
+  private normals: WebGLTexture | null = null;
   private wordRows = 0;
   private colorRows = 0;
   private fbo: WebGLFramebuffer | null = null;
@@ -97,15 +98,31 @@ export class Gpu {
     this.wordRows = rows;
   }
 
-  allocateColors(count: number): void {
+  /** Colour and normal textures for `count` attributes (kept when they
+   * already have that size). */
+  ensureAttributes(count: number): void {
     const gl = this.gl;
     const rows = Math.max(1, Math.ceil(count / TW));
     if (rows > this.maxTextureSize) throw new Error(`${count} attributes do not fit this GPU's textures`);
+    if (this.colors && rows === this.colorRows) return;
     if (this.colors) gl.deleteTexture(this.colors);
+    if (this.normals) gl.deleteTexture(this.normals);
     this.colors = this.texture(gl.RGBA8, TW, rows);
-    // Start with alpha 0 everywhere: "not loaded".
-    gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, TW, rows, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(TW * rows * 4));
+    this.normals = this.texture(gl.RGBA8, TW, rows);
     this.colorRows = rows;
+    this.clear(this.normals);
+    this.clear(this.colors);
+  }
+
+  /** Every colour "not loaded" (alpha 0), as before a stream is chosen. */
+  clearColors(): void {
+    if (this.colors) this.clear(this.colors);
+  }
+
+  private clear(t: WebGLTexture): void {
+    const gl = this.gl;
+    gl.bindTexture(gl.TEXTURE_2D, t);
+    gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, TW, this.colorRows, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(TW * this.colorRows * 4));
   }
 
   /** Writes u32 values at texel `start` onwards of a TW-wide texture. */
@@ -145,6 +162,11 @@ export class Gpu {
     this.upload(this.colors!, first, rgba, 4, this.gl.RGBA, this.gl.UNSIGNED_BYTE);
   }
 
+  /** RGBA8 normals ((n + 1) / 2) of attributes [first, first + rgba.length / 4). */
+  uploadNormals(first: number, rgba: Uint8Array): void {
+    this.upload(this.normals!, first, rgba, 4, this.gl.RGBA, this.gl.UNSIGNED_BYTE);
+  }
+
   private resize(): void {
     const gl = this.gl;
     const w = this.canvas.width, h = this.canvas.height;
@@ -174,8 +196,11 @@ export class Gpu {
     gl.activeTexture(gl.TEXTURE1);
     gl.bindTexture(gl.TEXTURE_2D, this.prefix);
     gl.activeTexture(gl.TEXTURE2);
-    if (!this.colors) this.allocateColors(1);
+    if (!this.colors) this.ensureAttributes(1);
     gl.bindTexture(gl.TEXTURE_2D, this.colors);
+    gl.activeTexture(gl.TEXTURE3);
+    gl.bindTexture(gl.TEXTURE_2D, this.normals);
+    gl.uniform1i(this.u("uNormals"), 3);
     gl.uniform1i(this.u("uWords"), 0);
     gl.uniform1i(this.u("uPrefix"), 1);
     gl.uniform1i(this.u("uColors"), 2);
@@ -233,6 +258,6 @@ export class Gpu {
 
   /** GPU memory of the textures, in bytes. */
   textureBytes(): number {
-    return 8 * TW * this.wordRows + 4 * TW * this.colorRows;
+    return 8 * TW * this.wordRows + 8 * TW * this.colorRows;
   }
 }

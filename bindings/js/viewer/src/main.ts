@@ -37,6 +37,7 @@ class Viewer {
   private lod = -1; // -1: the finest available
   private shading = 0;
   private streamIndex = -1;
+  private streamChannel = 0;
   private mapping: ColorMapping | null = null;
   private colorsLoaded = false;
   private levelBase: number[] = [];
@@ -97,7 +98,8 @@ class Viewer {
       }
       this.record({ kind: "geometry" });
       this.showInfo();
-      await this.chooseStream(this.defaultStream());
+      await this.loadNormals();
+      await this.chooseStream(this.defaultStream(), 0);
       this.state = "ready";
     } catch (e) {
       if (generation !== this.generation) return;
@@ -116,6 +118,10 @@ class Viewer {
     this.userMoved = false;
     this.colorsLoaded = false;
     this.streamIndex = -1;
+    this.streamChannel = 0;
+    this.shading = 0;
+    ($("shading") as HTMLSelectElement).value = "0";
+    (($("shading") as HTMLSelectElement).querySelector("option[value='2']") as HTMLOptionElement).disabled = true;
     this.mapping = null;
     this.pendingChunks.clear();
     this.lod = -1;
@@ -173,8 +179,31 @@ class Viewer {
     return first ? first.param : -1;
   }
 
-  private async chooseStream(index: number): Promise<void> {
+  /** The first normal attribute (a 3-channel normal stream, or channels
+   * 3..5 of a generic 6-channel one), for lambert with stored normals. */
+  private async loadNormals(): Promise<void> {
+    const r = this.reader!;
+    if (r.reader.info!.counterMode === 2) return;
+    const colorSpace = r.reader.metadataValue("svdag.color_space");
+    for (const e of r.streamEntries()) {
+      if (e.type !== 0x0020) continue;
+      const s = await r.openStream(e.param);
+      const m = s.semantic === "normal" && s.channelCount === 3 ? colorMapping(s, colorSpace) : colorMapping(s, colorSpace, 3);
+      if (!m || !(s instanceof RawStream)) continue;
+      this.gpu.ensureAttributes(r.reader.info!.attributeCount);
+      this.gpu.uploadNormals(0, rawColors(s, m, 0, s.elementCount));
+      this.shading = 2;
+      const option = $("shading").querySelector("option[value='2']") as HTMLOptionElement;
+      option.disabled = false;
+      ($("shading") as HTMLSelectElement).value = "2";
+      this.showInfo();
+      return;
+    }
+  }
+
+  private async chooseStream(index: number, channel = 0): Promise<void> {
     this.streamIndex = index;
+    this.streamChannel = channel;
     this.colorsLoaded = false;
     this.mapping = null;
     const r = this.reader!;
@@ -185,9 +214,10 @@ class Viewer {
       return;
     }
     const stream = await r.openStream(index);
-    const mapping = colorMapping(stream, r.reader.metadataValue("svdag.color_space"));
+    const mapping = colorMapping(stream, r.reader.metadataValue("svdag.color_space"), channel);
     this.mapping = mapping;
-    this.gpu.allocateColors(info.attributeCount);
+    this.gpu.ensureAttributes(info.attributeCount);
+    this.gpu.clearColors();
     this.showInfo();
     if (!mapping) {
       this.colorsLoaded = true;
@@ -380,8 +410,8 @@ class Viewer {
     $("lod").addEventListener("change", (e) => void this.setLod(Number((e.target as HTMLSelectElement).value)));
     $("shading").addEventListener("change", (e) => void this.setShading(Number((e.target as HTMLSelectElement).value)));
     $("stream").addEventListener("change", (e) => {
-      const v = Number((e.target as HTMLSelectElement).value);
-      this.chooseStream(v).catch((err) => this.fail(err));
+      const [index, channel] = (e.target as HTMLSelectElement).value.split(":").map(Number);
+      this.chooseStream(index, channel).catch((err) => this.fail(err));
     });
     $("open").addEventListener("click", () => {
       const url = ($("url") as HTMLInputElement).value.trim();
@@ -439,9 +469,11 @@ class Viewer {
     for (const e of r.streamEntries()) {
       const s = r.reader.stream(e.param);
       const label = s ? `${e.param}: ${s.codec}, ${s.semantic}, ${s.channelCount} x ${s.channelType}` : `${e.param}: 0x${e.type.toString(16)}`;
-      select.add(new Option(label, String(e.param)));
+      select.add(new Option(label, `${e.param}:0`));
+      if (s && s.semantic === "generic" && s.channelCount === 6) select.add(new Option(`${e.param}: its normal (channels 3-5)`, `${e.param}:3`));
     }
-    if (this.streamIndex >= 0) select.value = String(this.streamIndex);
+    if (this.streamIndex >= 0) select.value = `${this.streamIndex}:${this.streamChannel}`;
+    if ((r.reader.parts?.length ?? 0) > 16) $("info").textContent += "\n(the viewer draws the first 16 parts)";
   }
 }
 

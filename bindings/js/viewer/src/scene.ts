@@ -128,7 +128,11 @@ export interface ColorMapping {
   kind: "srgb8" | "linear" | "normal";
 }
 
-export function colorMapping(s: AttributeStream, colorSpace: string | undefined): ColorMapping | null {
+export function colorMapping(s: AttributeStream, colorSpace: string | undefined, channel = 0): ColorMapping | null {
+  if (channel === 3) {
+    // channels 3..5 of a generic 6-channel stream: the normal of `svdag voxelize --normals`
+    return s.semantic === "generic" && s.channelCount === 6 && colorSpace ? { channel: 3, kind: "normal" } : null;
+  }
   if ((s.semantic === "color-srgb" || s.semantic === "color-linear") && s.channelCount >= 3) {
     return { channel: 0, kind: s.semantic === "color-srgb" && s.channelType === "u8" ? "srgb8" : s.semantic === "color-srgb" ? "srgb8" : "linear" };
   }

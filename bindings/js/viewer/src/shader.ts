@@ -18,6 +18,7 @@ precision highp usampler2D;
 uniform usampler2D uWords;   // node words; leaves as (lo, hi) word pairs
 uniform usampler2D uPrefix;  // per pointer word: the attributes of the siblings before it
 uniform highp sampler2D uColors; // RGBA8 sRGB per attribute index; alpha 0: not loaded
+uniform highp sampler2D uNormals; // RGBA8 (n + 1) / 2 per attribute index; alpha 0: none
 uniform int uLevelBase[22];  // first word of each file level
 uniform int uLeafLevel;      // file level of the leaves (depth - 2)
 uniform int uPartCount;
@@ -28,7 +29,7 @@ uniform int uPartStop[${MAX_PARTS}];     // part level of the cubes drawn
 uniform int uDepth;
 uniform bool uLod;
 uniform bool uHasColors;
-uniform int uShading;        // 0 lambert (face normals), 1 flat
+uniform int uShading;        // 0 lambert (face normals), 1 flat, 2 lambert (stored normals)
 uniform vec3 uEye, uForward, uRight, uUp, uLight;
 uniform vec2 uHalf;          // half extents of the image plane at distance 1
 uniform vec2 uSize;          // pixels
@@ -185,6 +186,16 @@ void main() {
   if (best.axis == 0) nrm.x = dir.x > 0.0 ? -1.0 : 1.0;
   if (best.axis == 1) nrm.y = dir.y > 0.0 ? -1.0 : 1.0;
   if (best.axis == 2) nrm.z = dir.z > 0.0 ? -1.0 : 1.0;
+  if (uShading == 2) {
+    // The stored normal, turned towards the viewer (stored normals may
+    // face either way), as svdag render lights it.
+    vec4 t = texelFetch(uNormals, ivec2(int(best.index & 4095u), int(best.index >> 12)), 0);
+    vec3 n = t.rgb * 2.0 - 1.0;
+    if (t.a > 0.5 && dot(n, n) > 1e-6) {
+      n = normalize(n);
+      nrm = dot(n, dir) > 0.0 ? -n : n;
+    }
+  }
   float lambert = max(dot(nrm, uLight), 0.0);
   float k = 0.25 + 0.75 * lambert;
   vec3 lin = vec3(toLinear(srgb.r), toLinear(srgb.g), toLinear(srgb.b)) * k;

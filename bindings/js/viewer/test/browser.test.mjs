@@ -32,6 +32,7 @@ before(async () => {
   if (skip) return;
   svdag("voxelize", join(SPOT, "spot_triangulated.obj"), join(root, "spot.svdag"), "--resolution", "512", "--texture", join(SPOT, "spot_texture.png"), "--quiet");
   svdag("encode", join(root, "spot.svdag"), join(root, "spot-native.svdag"), "--codec", "native", "--chunk", "65536", "--quiet");
+  svdag("voxelize", join(SPOT, "spot_triangulated.obj"), join(root, "spot-normals.svdag"), "--resolution", "256", "--texture", join(SPOT, "spot_texture.png"), "--normals", "--quiet");
   // A malformed twin: one byte of a geometry level changed, so its
   // section checksum no longer matches [DIR-005].
   const bad = readFileSync(join(root, "spot.svdag"));
@@ -158,6 +159,23 @@ test("a chunked colour stream is fetched chunk by chunk, only the chunks in view
   // index with the stream header, and one request per chunk.
   assert.equal(ranges.length, 3 + 7 + 1 + loaded);
   publish("viewer-spot-native-zoom5.png", "viewer-spot-native-zoom5.png");
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("stored normals light the voxels as svdag render lights them", { skip }, async () => {
+  const { page, errors } = await openViewer("url=spot-normals.svdag");
+  await waitFor(page, "full");
+  assert.equal(await page.$eval("#shading", (e) => e.value), "2", "lambert with the stored normals is the default when the file has them");
+  const shot = await canvasShot(page, "viewer-spot-normals.png");
+  const p = psnr(shot, reference("spot-normals.svdag", "render-spot-normals.png"));
+  console.log(`stored normals: PSNR ${p.toFixed(2)} dB against svdag render`);
+  assert.ok(p >= PSNR_MIN, `PSNR ${p.toFixed(2)} dB < ${PSNR_MIN}`);
+  // The normal channels shown as colours differ from the colours.
+  await page.select("#stream", "0:3");
+  await page.evaluate(() => window.svdagViewer.whenIdle());
+  const normals = await canvasShot(page, "viewer-spot-normals-as-colour.png");
+  assert.ok(psnr(normals, shot) < 30);
   assert.deepEqual(errors, []);
   await page.close();
 });
