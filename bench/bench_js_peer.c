@@ -99,8 +99,8 @@ int main(int argc, char **argv) {
         svdag_reader_close(reader);
         if (r == repeat - 1) {
             printf("js_peer open_ms=%.3f query_mps=%.3f found=%llu decode_all_mps=%.3f decode_random_mps=%.3f sum=%llu\n",
-                   open_best * 1e3, point_count / query_best / 1e6, (unsigned long long)found,
-                   si.element_count / all_best / 1e6, index_count / random_best / 1e6,
+                   open_best * 1e3, (double)point_count / query_best / 1e6, (unsigned long long)found,
+                   (double)si.element_count / all_best / 1e6, (double)index_count / random_best / 1e6,
                    (unsigned long long)sum);
         }
     }
