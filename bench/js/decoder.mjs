@@ -149,7 +149,7 @@ for (const codec of codecs) {
   await zd.init();
   let fz = Infinity, wz = Infinity;
   for (let k = 0; k < 5; k++) {
-    fz = Math.min(fz, best(() => decompress(frame, new Uint8Array(entry.decodedLength)))[0]);
+    fz = Math.min(fz, best(() => decompress(frame))[0]); // the path the package takes for a frame with its content size
     wz = Math.min(wz, best(() => zd.decode(frame, entry.decodedLength))[0]);
   }
   const mb = entry.decodedLength / 1e6;
