@@ -400,13 +400,14 @@ export class SvdagReader {
     const s = this.streams.get(stream);
     if (!s || !(i >= 0 && i < s.elementCount)) return false;
     if (s instanceof CodedStream) {
-      const k = s.chunkOf(i);
-      if (!s.isLoaded(k)) this.element(stream, i);
+      if (!s.isLoaded(s.chunkOf(i))) this.element(stream, i);
       return s.decodeInto(i, out, at);
     }
     const raw = s as RawStream;
     if (raw.channelType !== "u8") throw new RangeError("decodeInto reads u8 streams; use element()");
-    out.set(raw.data.subarray(i * raw.channelCount, (i + 1) * raw.channelCount), at);
+    const n = raw.channelCount;
+    const data = raw.data;
+    for (let c = 0, from = i * n; c < n; c++) out[at + c] = data[from + c];
     return true;
   }
 

@@ -186,6 +186,7 @@ export class CodedStream implements AttributeStream {
 
   /** The chunk holding element i (i below elementCount). */
   chunkOf(i: number): number {
+    if (this.chunks.length === 1) return 0;
     let lo = 0;
     let hi = this.chunks.length - 1;
     while (lo < hi) {

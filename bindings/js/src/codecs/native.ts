@@ -12,6 +12,10 @@ function expand(v: number, k: number): number {
 
 class Native implements ChunkDecoder {
   private readonly factors: Uint8Array[];
+  private readonly br: number;
+  private readonly bg: number;
+  private readonly bb: number;
+  private readonly s: number;
   constructor(
     readonly count: number,
     private readonly bits: [number, number, number],
@@ -22,6 +26,10 @@ class Native implements ChunkDecoder {
     private readonly blockBit: Float64Array,
     private readonly blockBpw: Uint8Array,
   ) {
+    this.br = bits[0];
+    this.bg = bits[1];
+    this.bb = bits[2];
+    this.s = bits[0] + bits[1] + bits[2];
     // f = (128 w + D) / (2 D) for each bpw b (D = 2^b - 1), [NAT-022].
     this.factors = [new Uint8Array(1)];
     for (let b = 1; b <= 5; b++) {
@@ -39,7 +47,7 @@ class Native implements ChunkDecoder {
   }
 
   private endpoint(q: number): number {
-    const [br, bg, bb] = this.bits;
+    const br = this.br, bg = this.bg, bb = this.bb;
     const r = expand(this.read(q, br), br);
     const g = expand(this.read(q + br, bg), bg);
     const b = expand(this.read(q + br + bg, bb), bb);
@@ -58,7 +66,7 @@ class Native implements ChunkDecoder {
     const e0 = this.endpoint(q);
     const bpw = this.blockBpw[k];
     if (bpw === 0) return e0; // [NAT-021]
-    const s = this.bits[0] + this.bits[1] + this.bits[2];
+    const s = this.s;
     const e1 = this.endpoint(q + s);
     const w = this.read(q + 2 * s + (i - this.blockFirst[k]) * bpw, bpw);
     const f = this.factors[bpw][w];
