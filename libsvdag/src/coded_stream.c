@@ -129,16 +129,19 @@ static svdag_result open_chunks(svdag_reader *r, reader_stream *st, uint32_t ind
         const uint8_t *payload = bytes;
         uint64_t file_offset = s->offset + offset;
         if (codec == SVDAG_CODEC_ZSTD) {
-            /* [CHK-004] as [DIR-003]: one frame of exactly decoded bytes,
+            /* [CHK-008] as [DIR-003]: one frame of exactly decoded bytes,
              * bounded before anything is allocated [LIM-001]. */
+            if (decoded > r->limits.max_decoded_section)
+                return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", s->offset + offset,
+                                  "chunk %llu declares %llu decoded bytes, above the limit",
+                                  (unsigned long long)c, (unsigned long long)decoded);
             size_t frame = ZSTD_findFrameCompressedSize(bytes, (size_t)stored);
-            if (ZSTD_isError(frame) || frame != stored || decoded / 32768u > stored ||
-                decoded > r->limits.max_decoded_section)
-                return svdag_fail(e, SVDAG_ERR_CODEC, "CHK-004", s->offset + offset,
+            if (ZSTD_isError(frame) || frame != stored || decoded / 32768u > stored)
+                return svdag_fail(e, SVDAG_ERR_CODEC, "CHK-008", s->offset + offset,
                                   "chunk %llu is not one zstd frame of %llu bytes",
                                   (unsigned long long)c, (unsigned long long)decoded);
             if (!reader_reserve_memory(r, decoded))
-                return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", s->offset + offset,
+                return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", s->offset + offset,
                                   "decoding chunk %llu would exceed the memory limit",
                                   (unsigned long long)c);
             k->owned_size = (size_t)decoded;
@@ -146,7 +149,7 @@ static svdag_result open_chunks(svdag_reader *r, reader_stream *st, uint32_t ind
             if (!k->owned) return SVDAG_ERR_OUT_OF_MEMORY;
             size_t got = ZSTD_decompress(k->owned, k->owned_size, bytes, (size_t)stored);
             if (ZSTD_isError(got) || got != decoded)
-                return svdag_fail(e, SVDAG_ERR_CODEC, "CHK-004", s->offset + offset,
+                return svdag_fail(e, SVDAG_ERR_CODEC, "CHK-008", s->offset + offset,
                                   "chunk %llu fails to decode", (unsigned long long)c);
             payload = k->owned;
             file_offset = UINT64_MAX;

@@ -149,7 +149,7 @@ svdag_result svdag_check_counters(svdag_reader *r, svdag_error *e) {
     for (uint32_t p = 0; p < r->part_count; p++) {
         if (__builtin_add_overflow(voxels, r->parts[p].info.voxel_count, &voxels) ||
             __builtin_add_overflow(attributes, r->parts[p].info.attribute_count, &attributes))
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "GEOM-004", UINT64_MAX,
+            return svdag_fail(e, SVDAG_ERR_COUNTER_MISMATCH, "GEOM-004", UINT64_MAX,
                               "part totals overflow");
     }
     if (voxels != r->voxel_count || attributes != r->attribute_count)

@@ -41,7 +41,7 @@ static svdag_result reader_new(const svdag_read_options *o, svdag_reader **out) 
     return SVDAG_OK;
 }
 
-/* Reserves decoded memory against max_total_memory [LIM-002]. */
+/* Reserves decoded memory against max_total_memory [LIM-001]. */
 static bool reserve_memory(svdag_reader *r, uint64_t bytes) {
     if (bytes > r->limits.max_total_memory - r->memory_used) return false;
     r->memory_used += bytes;
@@ -93,7 +93,7 @@ static svdag_result check_identifier(const uint8_t *p, size_t n, svdag_error *e)
     /* [CONT-010] text-mode transfers rewrite CR/LF and strip the high bit,
      * but leave the letters alone. */
     if (n >= 6 && memcmp(p + 1, "SVDAG", 5) == 0)
-        return svdag_fail(e, SVDAG_ERR_TRANSFER_DAMAGE, "CONT-010", 0,
+        return svdag_fail(e, SVDAG_ERR_TRANSFER_DAMAGE, "CONT-014", 0,
                           "identifier damaged (CR/LF or 8-bit translation in transfer)");
     /* Too few bytes to tell transfer damage from a foreign file: a
      * streaming reader must wait, or its verdict would depend on how the
@@ -141,7 +141,7 @@ static svdag_result parse_header(svdag_reader *r, const uint8_t *h, svdag_error 
                           r->limits.max_sections);
     uint64_t dir_end = SVDAG_HEADER_SIZE + (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
     if (dir_end > r->file_size)
-        return svdag_fail(e, SVDAG_ERR_OUT_OF_BOUNDS, "CONT-004", SVDAG_HDR_SECTION_COUNT,
+        return svdag_fail(e, SVDAG_ERR_OUT_OF_BOUNDS, "CONT-016", SVDAG_HDR_SECTION_COUNT,
                           "directory of %u entries does not fit in the declared file size",
                           r->section_count);
     r->required_features = svdag_load64(h + SVDAG_HDR_REQUIRED_FEATURES);
@@ -165,6 +165,20 @@ static int order_rank(uint32_t type) {
     case SVDAG_SECTION_GEOMETRY_LEVEL: return 3;
     default: return 4;
     }
+}
+
+/* Whether a directory entry from `from` on is a geometry level with an
+ * index in [lo, hi): a level that comes out of order rather than missing. */
+static bool level_follows(const uint8_t *d, uint32_t from, uint32_t count, uint32_t lo,
+                          uint32_t hi) {
+    for (uint32_t j = from; j < count; j++) {
+        const uint8_t *p = d + (size_t)j * SVDAG_DIR_ENTRY_SIZE;
+        uint32_t param = svdag_load32(p + SVDAG_DIR_PARAM);
+        if (svdag_load32(p + SVDAG_DIR_TYPE) == SVDAG_SECTION_GEOMETRY_LEVEL && param >= lo &&
+            param < hi)
+            return true;
+    }
+    return false;
 }
 
 static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uint8_t *d,
@@ -211,7 +225,7 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
             return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-005", at + SVDAG_DIR_OFFSET,
                               "section %u overlaps the previous section or the directory", i);
         if (s->stored_length > r->file_size || s->offset > r->file_size - s->stored_length)
-            return svdag_fail(e, SVDAG_ERR_OUT_OF_BOUNDS, "CONT-004", at + SVDAG_DIR_OFFSET,
+            return svdag_fail(e, SVDAG_ERR_OUT_OF_BOUNDS, "CONT-016", at + SVDAG_DIR_OFFSET,
                               "section %u (offset %llu, %llu bytes) extends past the file end "
                               "%llu",
                               i, (unsigned long long)s->offset,
@@ -264,10 +278,22 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
             return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at,
                               "section %u (%s) comes before the part table", i, s->type_name);
         if (s->type == SVDAG_SECTION_GEOMETRY_LEVEL) {
-            if (s->param != next_level)
+            /* [DIR-010] orders the levels, [GEOM-001] wants each once;
+             * the level count itself is checked with geometry-info. */
+            if (s->param + 1 == next_level)
+                return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-008", at + SVDAG_DIR_PARAM,
+                                  "geometry level %u appears twice", s->param);
+            if (s->param < next_level)
                 return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at + SVDAG_DIR_PARAM,
-                                  "geometry level %u where level %u was expected", s->param,
-                                  next_level);
+                                  "geometry level %u after level %u", s->param, next_level - 1);
+            if (s->param > next_level) {
+                bool later = level_follows(d, i + 1, r->section_count, next_level, s->param);
+                return svdag_fail(e, SVDAG_ERR_MALFORMED, later ? "DIR-010" : "GEOM-001",
+                                  at + SVDAG_DIR_PARAM,
+                                  later ? "geometry level %u before level %u"
+                                        : "geometry level %u follows level %u: a level is missing",
+                                  s->param, later ? next_level : next_level - 1);
+            }
             next_level++;
         } else if (s->type == SVDAG_SECTION_CHUNK_INDEX) {
             /* [CHK-001] right before the coded stream it indexes. */
@@ -339,7 +365,7 @@ static svdag_result process_section(svdag_reader *r, uint32_t index, const uint8
                               "section %u (%s): not one zstd frame of %llu bytes", index,
                               s->type_name, (unsigned long long)s->decoded_length);
         if (!reserve_memory(r, s->decoded_length))
-            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", s->offset,
+            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", s->offset,
                               "decoding section %u would exceed the memory limit", index);
         rs->owned_size = (size_t)s->decoded_length;
         rs->owned = svdag_alloc(&r->allocator, rs->owned_size);
@@ -352,7 +378,7 @@ static svdag_result process_section(svdag_reader *r, uint32_t index, const uint8
         rs->data = rs->owned;
     } else if (copy) {
         if (!reserve_memory(r, s->stored_length))
-            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", s->offset,
+            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", s->offset,
                               "section %u would exceed the memory limit", index);
         rs->owned_size = (size_t)s->stored_length;
         rs->owned = svdag_alloc(&r->allocator, rs->owned_size);
@@ -415,7 +441,7 @@ static svdag_result open_complete_checked(svdag_reader *r, const uint8_t *data, 
                           "file has %zu bytes, the header declares %llu", size,
                           (unsigned long long)r->file_size);
     if (size > r->file_size)
-        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-007", r->file_size,
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-015", r->file_size,
                           "file has %zu bytes, %llu more than the header declares", size,
                           (unsigned long long)(size - r->file_size));
     r->base = data;
@@ -603,7 +629,7 @@ static svdag_result stream_progress(svdag_reader *r, svdag_error *e) {
         consume_pending(r, s->offset + s->stored_length);
     }
     if (r->received > r->file_size)
-        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-007", r->file_size,
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-015", r->file_size,
                           "data continues past the declared file size %llu",
                           (unsigned long long)r->file_size);
     if (r->next_section == r->section_count && r->received == r->file_size) {
@@ -624,10 +650,10 @@ svdag_result svdag_reader_append(svdag_reader *r, const void *bytes, size_t size
     }
     if (r->complete) {
         if (size == 0) return SVDAG_OK;
-        /* A longer file is malformed [CONT-007], however its bytes were
+        /* A longer file is malformed [CONT-015], however its bytes were
          * split: the reader no longer holds a valid complete file. */
         r->complete = 0;
-        r->failure = svdag_fail(&r->failure_error, SVDAG_ERR_MALFORMED, "CONT-007", r->file_size,
+        r->failure = svdag_fail(&r->failure_error, SVDAG_ERR_MALFORMED, "CONT-015", r->file_size,
                                 "data continues past the declared file size");
         if (out_error) *out_error = r->failure_error;
         return r->failure;

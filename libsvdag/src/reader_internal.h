@@ -127,7 +127,7 @@ void svdag_streams_free(svdag_reader *r);
 svdag_result svdag_streams_alloc(svdag_reader *r);
 svdag_result svdag_stream_decode_one(const reader_stream *s, uint64_t index, uint8_t *out);
 
-/* Reserves decoded memory against max_total_memory [LIM-002]. */
+/* Reserves decoded memory against max_total_memory [LIM-001]. */
 static inline bool reader_reserve_memory(svdag_reader *r, uint64_t bytes) {
     if (bytes > r->limits.max_total_memory - r->memory_used) return false;
     r->memory_used += bytes;

@@ -63,7 +63,7 @@ svdag_result svdag_check_geometry_info(svdag_reader *r, const reader_section *s,
         return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001",
                           section_at(s, SVDAG_GI_PART_COUNT), "%u parts exceed the limit %u",
                           parts, r->limits.max_parts);
-    /* [DIR-010] the level sections are counted in the directory already. */
+    /* [GEOM-001] one level section per level (the directory has ordered them). */
     uint32_t level_sections = 0;
     for (uint32_t i = 0; i < r->section_count; i++)
         level_sections += r->sections[i].info.type == SVDAG_SECTION_GEOMETRY_LEVEL;
@@ -111,12 +111,12 @@ svdag_result svdag_check_part_table(svdag_reader *r, const reader_section *s, sv
             return svdag_fail(e, SVDAG_ERR_MALFORMED, "PART-005", section_at(s, local + 32),
                               "part %u: flags or reserved not zero", p);
         if (pi->root_level > r->level_count - 1)
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "PART-002", section_at(s, local),
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "PART-006", section_at(s, local),
                               "part %u: root level %u beyond the leaf level", p, pi->root_level);
         pi->depth = r->depth - pi->root_level;
         multi |= pi->root_level != 0;
         if (pi->root == SVDAG_PART_EMPTY_ROOT && (pi->voxel_count || pi->attribute_count))
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "PART-002", section_at(s, local + 4),
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "PART-006", section_at(s, local + 4),
                               "part %u: empty root but non-zero counts", p);
         if (pi->attribute_base != next_base ||
             __builtin_add_overflow(next_base, pi->attribute_count, &next_base))

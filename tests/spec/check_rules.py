@@ -10,7 +10,11 @@ check fails when
     implementation: libsvdag/src for reader rules, the writer side
     (writer.c, builder.c, dag_build.c, builder_internal.h) for writer rules;
   * code, tools, tests, vectors or documents outside spec/ cite an id (in
-    their text or in a file name) that the spec does not define.
+    their text or in a file name) that the spec does not define;
+  * the rule-classes table of section 12.2 does not list every rule exactly
+    once with a class of section 12.1, or a check in libsvdag/src reports a
+    rule with another class than the table's (every `svdag_fail` call, and
+    wrappers of it, that names the class and the rule literally).
 
 It prints every uncovered and every undefined id. Exit status: 0 pass,
 1 fail, 2 usage or I/O error.
@@ -86,6 +90,151 @@ def parse_rules(spec_text):
         else:
             current = None
     return rules, duplicates
+
+
+TABLE_ANCHOR = re.compile(r"<!-- table: ([\w-]+) -->")
+
+
+def parse_table(spec_text, name):
+    """The rows (lists of cells, header and separator left out) of the
+    table anchored `<!-- table: NAME -->`, or None."""
+    lines = spec_text.splitlines()
+    for i, line in enumerate(lines):
+        m = TABLE_ANCHOR.match(line.strip())
+        if not m or m.group(1) != name:
+            continue
+        rows = []
+        for row in lines[i + 1:]:
+            if not row.startswith("|"):
+                if rows:
+                    break
+                continue
+            rows.append([c.strip() for c in row.strip().strip("|").split("|")])
+        return rows[2:]
+    return None
+
+
+def error_classes(spec_text):
+    """Section 12.1: class id -> class name."""
+    rows = parse_table(spec_text, "errors") or []
+    return {row[1].strip("`"): row[0] for row in rows if len(row) >= 2}
+
+
+CHECKED = ("open", "stream", "section", "-")
+
+
+def rule_classes(spec_text):
+    """Section 12.2: rule id -> (class id or '-', when it is checked)."""
+    rows = parse_table(spec_text, "rule-classes") or []
+    return {row[0]: (row[1], row[2]) for row in rows if len(row) >= 3}
+
+
+# svdag_result codes that are not a verdict on the file: never in the table.
+NOT_VERDICTS = {"ok", "invalid_argument", "out_of_memory", "io", "not_available", "not_found",
+                "no_attributes"}
+STRING = re.compile(r'"([A-Z]+-\d{3})"')
+
+
+def call_arguments(text, start):
+    """The top-level comma-separated arguments of the call whose '(' is at
+    text[start], and the index after its ')'."""
+    depth, args, current, i, quote = 0, [], "", start, None
+    while i < len(text):
+        c = text[i]
+        if quote:
+            current += c
+            if c == "\\":
+                current += text[i + 1]
+                i += 1
+            elif c == quote:
+                quote = None
+        elif c in "\"'":
+            quote = c
+            current += c
+        elif c == "(":
+            depth += 1
+            if depth > 1:
+                current += c
+        elif c == ")":
+            depth -= 1
+            if depth == 0:
+                args.append(current.strip())
+                return args, i + 1
+            current += c
+        elif c == "," and depth == 1:
+            args.append(current.strip())
+            current = ""
+        else:
+            current += c
+        i += 1
+    return args, i
+
+
+def failure_sites(sources):
+    """(file, line, class id, rule id) of every svdag_fail in `sources`
+    (name -> text) that names a class and a rule literally, following
+    wrappers that pass a fixed class and a rule parameter through."""
+    sites, wrappers = [], {}
+    function = re.compile(r"static\s+svdag_result\s+(\w+)\s*\(([^)]*)\)\s*\{")
+    for name, text in sources.items():
+        for m in function.finditer(text):
+            params = [p.strip().split()[-1].lstrip("*") for p in m.group(2).split(",") if p.strip()]
+            body_end = text.find("\n}", m.end())
+            body = text[m.end():body_end]
+            call = body.find("svdag_fail(")
+            if call < 0:
+                continue
+            args, _ = call_arguments(body, call + len("svdag_fail"))
+            if len(args) > 2 and args[1].startswith("SVDAG_ERR_") and args[2] in params:
+                wrappers[m.group(1)] = args[1]
+    callees = ["svdag_fail"] + sorted(wrappers)
+    pattern = re.compile(r"\b(%s)\(" % "|".join(callees))
+    for name, text in sources.items():
+        for m in pattern.finditer(text):
+            args, _ = call_arguments(text, m.end() - 1)
+            line = text.count("\n", 0, m.start()) + 1
+            if m.group(1) == "svdag_fail":
+                if len(args) < 3 or not args[1].startswith("SVDAG_ERR_"):
+                    continue
+                code, rule_args = args[1], [args[2]]
+            else:
+                code, rule_args = wrappers[m.group(1)], args
+            klass = code[len("SVDAG_ERR_"):].lower()
+            for rule_id in STRING.findall(" ".join(rule_args)):
+                sites.append((name, line, klass, rule_id))
+    return sites
+
+
+def check_classes(spec_text, rules, sources):
+    """Problems with table 12.2 and with the classes the reference reports."""
+    problems = []
+    classes = error_classes(spec_text)
+    table = rule_classes(spec_text)
+    if not classes:
+        problems.append("the spec has no 'errors' table (section 12.1)")
+    if not table:
+        problems.append("the spec has no 'rule-classes' table (section 12.2)")
+        return problems
+    for rule_id in sorted(rules):
+        if rule_id not in table:
+            problems.append(f"[{rule_id}] has no row in the rule-classes table")
+    for rule_id, (klass, checked) in sorted(table.items()):
+        if rule_id not in rules:
+            problems.append(f"the rule-classes table lists [{rule_id}], which the spec does not define")
+            continue
+        if klass != "-" and klass not in classes:
+            problems.append(f"[{rule_id}]: class '{klass}' is not a class id of section 12.1")
+        if checked not in CHECKED or (klass == "-") != (checked == "-"):
+            problems.append(f"[{rule_id}]: 'checked' is '{checked}' for class '{klass}'")
+        if rules[rule_id].writer and klass != "-":
+            problems.append(f"[{rule_id}] is a writer rule but has the class '{klass}'")
+    for name, line, klass, rule_id in failure_sites(sources):
+        if klass in NOT_VERDICTS or rule_id not in table:
+            continue
+        if table[rule_id][0] != klass:
+            problems.append(f"{IMPLEMENTATION}/{name}:{line}: reports [{rule_id}] as '{klass}', "
+                            f"the spec's class is '{table[rule_id][0]}'")
+    return problems
 
 
 def read(path):
@@ -169,6 +318,15 @@ def main():
         for rule in uncovered:
             side = "writer" if rule.writer else "reader"
             print(f"  [{rule.id}] ({side}, spec line {rule.line}) {rule.summary()}")
+
+    sources = {name: read(os.path.join(implementation, name)) for name in names
+               if name.endswith((".c", ".h"))}
+    class_problems = check_classes(spec_text, rules, sources)
+    if class_problems:
+        failed = True
+        print(f"{len(class_problems)} problem(s) with the error classes (spec section 12.2):")
+        for line in class_problems:
+            print("  " + line)
 
     undefined = []
     for tree in CITING_TREES + CITING_FILES:
