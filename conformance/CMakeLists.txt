@@ -10,10 +10,10 @@ target_link_libraries(ref_decoder PRIVATE svdag)
 target_compile_options(ref_decoder PRIVATE ${SVDAG_WARNINGS})
 
 # The C half of the generator: builds files through the public API and
-# writes the malicious files of tests/unit/test_malformed.c.
-add_executable(gen_vectors tools/gen_vectors.c ../tests/unit/file_patch.c)
-target_include_directories(gen_vectors PRIVATE tools ../tests/unit)
-target_link_libraries(gen_vectors PRIVATE svdag_test_util svdag m)
+# writes the malicious files of the catalogue (tests/unit, svdag_malformed).
+add_executable(gen_vectors tools/gen_vectors.c)
+target_include_directories(gen_vectors PRIVATE tools)
+target_link_libraries(gen_vectors PRIVATE svdag_malformed svdag_file_patch svdag m)
 target_compile_options(gen_vectors PRIVATE ${SVDAG_WARNINGS})
 target_compile_definitions(gen_vectors PRIVATE SVDAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET svdag_vox)

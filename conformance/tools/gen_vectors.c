@@ -35,19 +35,21 @@
  *       a valid file that a reader must accept although it is unusual;
  *       KIND is one of the names in tweaks[] below.
  *
- * The malicious files come from test_malformed.c itself, included below
- * with its main renamed, so that the suite and the unit test can never
- * disagree on what a file is or what a reader must answer.
+ * The malicious files come from the catalogue the unit test uses
+ * (tests/unit/malformed_catalogue.h), so that the suite and the unit test
+ * can never disagree on what a file is.
  */
-int svdag_test_malformed_main(int argc, char **argv);
-#define main svdag_test_malformed_main
-#include "test_malformed.c"
-#undef main
+#define _POSIX_C_SOURCE 200809L
 
 #include <errno.h>
 #include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 #include <sys/stat.h>
 
+#include "file_patch.h"
+#include "malformed_catalogue.h"
 #include "class_tokens.h"
 #ifdef SVDAG_CONFORMANCE_HAVE_VOX
 #include "svdag_vox.h"
@@ -117,12 +119,11 @@ static int cmd_malformed(const char *dir) {
         fprintf(stderr, "gen_vectors: cannot write %s: %s\n", path, strerror(errno));
         return 2;
     }
-    for (size_t i = 0; i < CASE_COUNT; i++) {
-        const malicious_case *c = &malicious_cases[i];
+    for (size_t i = 0; i < svdag_malformed_count(); i++) {
+        const svdag_malformed_case *c = svdag_malformed_at(i);
         svdag_read_limits limits;
-        memset(&limits, 0, sizeof limits);
         size_t size = 0;
-        uint8_t *d = c->make(&size, &limits);
+        uint8_t *d = svdag_malformed_make(c, &size, &limits);
         snprintf(path, sizeof path, "%s/%s.svdag", dir, c->name);
         if (!d || !write_bytes(path, d, size)) {
             free(d);
@@ -130,13 +131,8 @@ static int cmd_malformed(const char *dir) {
             return 2;
         }
         free(d);
-        svdag_result stream_result = c->result;
-        const char *stream_rule = c->rule;
-        for (size_t x = 0; x < sizeof stream_exceptions / sizeof stream_exceptions[0]; x++) {
-            if (strcmp(stream_exceptions[x].name, c->name) != 0) continue;
-            stream_result = stream_exceptions[x].result;
-            stream_rule = stream_exceptions[x].rule;
-        }
+        const char *stream_rule = c->stream_rule ? c->stream_rule : c->rule;
+        svdag_result stream_result = c->stream_rule ? c->stream_result : c->result;
         fprintf(tsv, "%s\t%s\t%s\t%s\t%s\t", c->name, conformance_class_token(c->result),
                 c->rule[0] ? c->rule : "-", conformance_class_token(stream_result),
                 stream_rule[0] ? stream_rule : "-");

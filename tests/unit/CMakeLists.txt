@@ -3,6 +3,17 @@ add_library(svdag_test_util STATIC test_util.c reference.c)
 target_link_libraries(svdag_test_util PUBLIC svdag)
 target_compile_options(svdag_test_util PRIVATE ${SVDAG_WARNINGS})
 
+# Taking valid files apart and putting them back together (file_patch.h),
+# and the catalogue of malicious files made with it (malformed_catalogue.h),
+# which the conformance generator links too.
+add_library(svdag_file_patch STATIC file_patch.c)
+target_include_directories(svdag_file_patch PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(svdag_file_patch PUBLIC svdag)
+target_compile_options(svdag_file_patch PRIVATE ${SVDAG_WARNINGS})
+add_library(svdag_malformed STATIC malformed_catalogue.c)
+target_link_libraries(svdag_malformed PUBLIC svdag_file_patch svdag)
+target_compile_options(svdag_malformed PRIVATE ${SVDAG_WARNINGS})
+
 # One executable per area; each test function is its own CTest test.
 function(svdag_unit_test name)
   add_executable(${name} ${name}.c)
@@ -40,21 +51,17 @@ svdag_unit_test(test_malformed
   every_single_byte_corruption_is_detected every_allocation_failure_is_reported_cleanly
   streaming_prefix_reader_rejects_the_same_files appending_after_an_error_keeps_failing
   fuzz_seed_corpus_files_open)
-target_sources(test_malformed PRIVATE file_patch.c)
-# Every malicious file is its own test; the names come from the
-# MALICIOUS_CASES list in the source, so a new case is registered by
-# writing it.
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS test_malformed.c)
-# (Matched in the whole text: the lines end in backslashes, which would
-# escape the separators of a per-line CMake list.)
-file(READ test_malformed.c svdag_malformed_source)
-string(REGEX MATCHALL "\n +X\\([a-z0-9_]+," svdag_malicious_cases "${svdag_malformed_source}")
+target_link_libraries(test_malformed PRIVATE svdag_malformed)
+# Every malicious file is its own test; the names come from the table of
+# the catalogue, so a new case is registered by writing it.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS malformed_catalogue.c)
+file(STRINGS malformed_catalogue.c svdag_malicious_cases REGEX "^    {\\.name = \"[a-z0-9_]+\",")
 foreach(match IN LISTS svdag_malicious_cases)
-  string(REGEX REPLACE "^\n +X\\(([a-z0-9_]+),$" "\\1" case "${match}")
+  string(REGEX REPLACE "^    {\\.name = \"([a-z0-9_]+)\",.*$" "\\1" case "${match}")
   add_test(NAME test_malformed.${case} COMMAND test_malformed ${case})
 endforeach()
 
 # Regenerates the fuzz seeds: make_fuzz_seeds fuzz/corpus/fuzz_reader
-add_executable(make_fuzz_seeds make_fuzz_seeds.c file_patch.c)
-target_link_libraries(make_fuzz_seeds PRIVATE svdag)
+add_executable(make_fuzz_seeds make_fuzz_seeds.c)
+target_link_libraries(make_fuzz_seeds PRIVATE svdag_file_patch svdag)
 target_compile_options(make_fuzz_seeds PRIVATE ${SVDAG_WARNINGS})
