@@ -43,6 +43,7 @@ import subprocess
 import sys
 import tempfile
 
+import rulecheck
 from codec_models import CODEC_MODELS, CODEC_TYPES, decode_coded_stream
 from model import (SECTION_ATTRIBUTE_RAW, SECTION_CHUNK_INDEX, SECTION_GEOMETRY_INFO,
                    SECTION_GEOMETRY_LEVEL, SECTION_PART_TABLE, FileModel, PartModel, directory,
@@ -53,6 +54,7 @@ REPO = os.path.dirname(HERE)
 
 QUERIES_HEADER = "svdag-conformance-queries 1"
 RESULTS_HEADER = "svdag-conformance-results 1"
+TAGS_HEADER = "svdag-conformance-tags 1"
 
 CHANNEL_FORMATS = {"u8": ("B", 1), "u16": ("H", 2), "f32": ("f", 4)}
 CODEC_PROFILES = ("legacy-ib", "fixed-ia", "native")
@@ -84,16 +86,53 @@ CODEC_RULES = {codec: CODED_STREAM_RULES + spec_rules_under("`%s`" % codec)
 CHUNK_RULES = spec_rules_under("Chunk index")
 
 
-def query_profile(query):
-    """As harness.query_profile: the query profile of a query, or None."""
+# Required-feature bits and the file profiles they need (spec 3.2,
+# PROTOCOL.md 6).
+FEATURE_PROFILES = {1: "counters-per-pointer", 2: "lod", 3: "zstd", 4: "parts"}
+COUNTER_TAGS = {0: ["counters-per-node"], 1: ["counters-per-pointer"]}
+BASE_QUERIES = ("open", "prefix", "finish", "limit", "info", "contains")
+
+
+def query_tags(query, facts):
+    """The profiles a query needs beyond the vector's (PROTOCOL.md 6), from
+    what reading the file needs (rulecheck.reading_profiles)."""
     words = query.split(" ")
-    if words[0] in ("node", "part"):
-        return "nodes"
-    if words[0] in ("meta", "meta_count"):
-        return "metadata"
-    if words[0] in ("attr", "voxel_attr", "node_attr") and len(words) > 1:
-        return words[1].split(":", 1)[0]
-    return None
+    command = words[0]
+    counters = COUNTER_TAGS.get(facts["counters"], [])
+    if command in BASE_QUERIES:
+        return []
+    if command == "index":
+        return counters
+    if command == "node":
+        return sorted(set(["nodes"] + counters))
+    if command == "part":
+        return ["nodes"]
+    if command in ("meta", "meta_count"):
+        return sorted(facts["metadata"] or ["metadata"])
+    if command in ("attr", "voxel_attr", "node_attr") and len(words) > 1:
+        stream = facts["streams"].get(words[1]) or [words[1].split(":", 1)[0]]
+        return sorted(set(stream + (counters if command != "attr" else [])))
+    return []
+
+
+def vector_profiles(kind, queries, facts):
+    """The profiles a decoder needs to run the vector at all: geometry, the
+    feature bits the file sets, streaming and limits when the queries use
+    them, validation for a file that breaks a rule."""
+    profiles = {"geometry"}
+    features = facts["features"] or 0
+    for bit, name in FEATURE_PROFILES.items():
+        if features >> bit & 1:
+            profiles.add(name)
+    commands = {q.split(" ", 1)[0] for q in queries}
+    if commands & {"prefix", "finish"}:
+        profiles.add("streaming")
+    if "limit" in commands:
+        profiles.add("limits")
+    if kind == "negative":
+        profiles.add("validation")
+    return sorted(profiles)
+
 
 # Malicious files whose reader must accept them: the rule each exercises.
 ACCEPTED_MALFORMED_RULES = {
@@ -128,6 +167,8 @@ class Vector:
         self.tolerance = {"max_abs": 0, "rms": 0}
         self.warn = None
         self.file_bytes = None
+        self.limits = {}
+        self.broken = []         # negative vectors: rulecheck.Violation of the file
 
     def ask(self, query, expect):
         self.queries.append(query)
@@ -249,7 +290,10 @@ class Generator:
                     vector.name, query, " | ".join(alternatives), actual))
                 expected.append(" | ".join(alternatives))
                 continue
-            if isinstance(model, list) and len(model) > 1:
+            if vector.kind == "negative":
+                # Every correct answer stays, as the checker found them.
+                expected.append(" | ".join(alternatives))
+            elif isinstance(model, list) and len(model) > 1:
                 # The spec allows each; any '*' in them is filled from the reference.
                 expected.append(" | ".join(actual if tokens_match(m, actual) else m
                                            for m in alternatives))
@@ -258,6 +302,13 @@ class Generator:
         self.write_vector(vector, expected)
 
     def write_vector(self, vector, expected):
+        facts = rulecheck.reading_profiles(vector.file_bytes)
+        if vector.kind == "positive":
+            found = rulecheck.check(vector.file_bytes, vector.limits)
+            if found:
+                raise GenerationError("%s: a positive vector, but the rule checker finds: %s" % (
+                    vector.name, "; ".join(repr(v) for v in found[:5])))
+        tags = [query_tags(q, facts) for q in vector.queries]
         d = os.path.join(self.out, vector.name)
         os.makedirs(d, exist_ok=True)
         with open(os.path.join(d, "file.svdag"), "wb") as f:
@@ -266,15 +317,20 @@ class Generator:
             f.write(QUERIES_HEADER + "\n" + "".join(q + "\n" for q in vector.queries))
         with open(os.path.join(d, "expected.txt"), "w") as f:
             f.write(RESULTS_HEADER + "\n" + "".join(e + "\n" for e in expected))
-        # File profiles gate the vector; query profiles follow from the
-        # queries (PROTOCOL.md 1.1, 6).
-        file_profiles = sorted(set(vector.profiles) - set(QUERY_PROFILES))
-        query_profiles = sorted({query_profile(q) for q in vector.queries} - {None})
-        meta = {"name": vector.name, "kind": vector.kind, "profiles": file_profiles,
-                "query_profiles": query_profiles,
-                "rules": vector.rules, "description": vector.description,
+        with open(os.path.join(d, "tags.txt"), "w") as f:
+            f.write(TAGS_HEADER + "\n" + "".join((" ".join(t) or "-") + "\n" for t in tags))
+        # Profiles come from the file and the queries (PROTOCOL.md 5, 6): the
+        # vector's gate it, the tags pick the queries a decoder is asked.
+        meta = {"name": vector.name, "kind": vector.kind,
+                "profiles": vector_profiles(vector.kind, vector.queries, facts),
+                "query_profiles": sorted({p for t in tags for p in t}),
+                "rules": sorted(set(vector.rules) | {v.rule for v in vector.broken}),
+                "description": vector.description,
                 "source": vector.source, "tolerance": vector.tolerance, "warn": vector.warn,
                 "file_size": len(vector.file_bytes), "query_count": len(vector.queries)}
+        if vector.kind == "negative":
+            meta["target"] = vector.rules[0] if vector.rules else None
+            meta["broken"] = [v.as_json() for v in vector.broken]
         with open(os.path.join(d, "vector.json"), "w") as f:
             json.dump(meta, f, indent=1)
             f.write("\n")
@@ -950,12 +1006,12 @@ class Generator:
 
     # -- negative vectors of the colour streams --
 
-    def broken_field(self, name, data, section_type, offset, width, value, rule, codec, result="malformed",
-                     alternatives=(), probe=0):
+    def broken_field(self, name, data, section_type, offset, width, value, rule, codec):
         """A negative vector: one field of a section of a valid file set to
-        value (gen_vectors set repairs the checksums). A reader may check a
-        coded stream at open or when it first decodes from it, so either
-        the open fails or the stream's first decode does."""
+        value (gen_vectors set repairs the checksums)."""
+        vector_name = "malformed-%s-%s" % (rule, name)
+        if self.args.only and self.args.only not in vector_name:
+            return
         src, dst = self.tmp(name + ".in.svdag"), self.tmp(name + ".svdag")
         with open(src, "wb") as f:
             f.write(data)
@@ -963,28 +1019,70 @@ class Generator:
                        str(value)], "gen_vectors set")
         with open(dst, "rb") as f:
             broken = f.read()
-        if self.args.only and self.args.only not in "malformed-%s-%s" % (rule, name):
-            return
-        vector = Vector("malformed-%s-%s" % (rule, name), "negative", ["validation"], [rule],
-                        "a %s stream with one field broken: a reader must report %s [%s]" % (
-                            codec, result, rule))
-        vector.file_bytes = broken
-        errors = ["error %s %s" % (result, r) for r in (rule,) + tuple(alternatives)]
-        vector.ask("open", errors + ["ok"])
-        # The element asked for lies where the damage is, for a reader
-        # that checks each block or chunk when it first decodes from it.
-        vector.ask("attr %s:0 %d" % (codec, probe), errors + ["no_reader"])
+        self.negative(vector_name, broken, rule, "a %s stream with one field broken" % codec)
+
+    # -- negative vectors --
+
+    def negative(self, name, data, target, description, source="synthetic", limits=None,
+                 streaming=False):
+        """A vector of a file that breaks a rule: the answers accept every
+        violation the rule checker finds (spec 12.3), at open or, for a
+        stream's rules, at the first decode from that stream (spec 12.4),
+        and a valid open from a decoder that is not held to any of them."""
+        limits = dict(limits or {})
+        found = rulecheck.check(data, limits)
+        if not found:
+            raise GenerationError("%s: the rule checker finds no violation" % name)
+        if target and target not in {v.rule for v in found}:
+            raise GenerationError("%s: made to break [%s], but the checker finds %s" % (
+                name, target, "; ".join(repr(v) for v in found)))
+        vector = Vector(name, "negative", [], [target] if target else [],
+                        description + "; a reader must reject it with one of: " + ", ".join(
+                            sorted({"%s [%s]" % (v.klass, v.rule) for v in found})), source=source)
+        vector.file_bytes = data
+        vector.limits = limits
+        vector.broken = found
+        facts = rulecheck.reading_profiles(data)
+        base = set(vector_profiles("negative", ["prefix" if streaming else "open"] +
+                                   ["limit"] * bool(limits), facts))
+
+        def held(v):
+            # Every decoder that runs the vector must find it at open.
+            return v.stream is None and v.profiles is not None and set(v.profiles) <= base
+
+        errors = sorted({v.answer() for v in found})
+        ok_allowed = not any(held(v) for v in found)
+        for key, value in sorted(limits.items()):
+            vector.ask("limit %s %d" % (key, value), "ok")
+        if streaming:
+            truncated = any(v.rule == "CONT-007" for v in found)
+            early = sorted({v.answer() for v in found if v.rule != "CONT-007"})
+            prefix = list(early)
+            if truncated and not any(held(v) for v in found if v.rule != "CONT-007"):
+                prefix.append("prefix levels * complete 0")
+            if ok_allowed:
+                prefix.append("prefix levels * complete 1")
+            vector.ask("prefix %d" % len(data), prefix)
+            finish = errors + (["error truncated STRM-003"] if truncated else []) + (["ok"] if ok_allowed else [])
+            vector.ask("finish", finish)
+        else:
+            vector.ask("open", errors + (["ok"] if ok_allowed else []))
+        info = info_line_of(data)
+        answers = ["no_reader"] + ([info] if ok_allowed and info else [])
+        if streaming and "prefix levels * complete 0" in prefix:
+            # A reader still waiting for the rest: what the prefix holds.
+            answers += ["not_available"] + ([info] if info and info not in answers else [])
+        vector.ask("info", answers)
+        # A reader that checks a stream when it first decodes from it reports
+        # the violation there (an element of the chunk concerned).
+        probes = {}
+        for v in found:
+            if v.stream:
+                probes.setdefault(v.stream, set()).add(v.element)
+        for stream in sorted(probes):
+            stream_errors = sorted({v.answer() for v in found if v.stream == stream})
+            vector.ask("attr %s %d" % (stream, min(probes[stream])), stream_errors + ["no_reader"])
         self.add(vector)
-        # Rejected at open, or the decode fails: not both answers "ok"-like.
-        expected_path = os.path.join(self.out, vector.name, "expected.txt")
-        lines = open(expected_path).read().split("\n")
-        if lines[1] == "ok" and not lines[2].startswith("error"):
-            raise GenerationError("%s: the reference accepts it" % vector.name)
-        # Pin the vector to what the spec requires: an error at one of the
-        # two points, with the class and rule.
-        with open(expected_path, "w") as f:
-            f.write("\n".join([lines[0], " | ".join(errors + ["ok"]) if lines[1] == "ok" else " | ".join(errors),
-                               " | ".join(errors) if lines[1] == "ok" else "no_reader"]) + "\n")
 
     def legacy_sentinel_bits(self, data):
         """[LEG-012]: bits 14-15 of a bpw-0 header are ignored by readers;
@@ -1096,87 +1194,56 @@ class Generator:
                                struct.unpack_from("<I", section, p + 32 + 16 + 12)[0] + 1, "NAT-010", (),
                                1 << page_shift))
         for item in broken:
-            name, offset, width, value, rule, alternatives = item[:6]
-            probe = item[6] if len(item) > 6 else 0
+            name, offset, width, value, rule = item[:5]
             self.broken_field("%s-%s" % (codec, name), data, section_type, offset, width, value & (
-                (1 << (8 * width)) - 1), rule, codec, alternatives=alternatives, probe=probe)
+                (1 << (8 * width)) - 1), rule, codec)
 
     def chunk_malformed(self, codec, data):
         index = next(e for e in directory(data) if e["type"] == SECTION_CHUNK_INDEX)
         table = data[index["offset"]:index["end"]]
         first1 = struct.unpack_from("<Q", table, 16 + 56)[0]
         checksum0 = struct.unpack_from("<Q", table, 16 + 48)[0]
-        for name, offset, width, value, rule, result in (
-                ("index-reserved", 4, 4, 1, "CHK-002", "malformed"),
-                ("chunk-1-first-element", 16 + 56, 8, first1 + 1, "CHK-003", "malformed"),
-                ("chunk-0-codec-2", 16 + 40, 4, 2, "CHK-004", "malformed"),
-                ("chunk-0-checksum", 16 + 48, 8, checksum0 ^ 1, "CHK-006", "checksum")):
+        for name, offset, width, value, rule in (
+                ("index-reserved", 4, 4, 1, "CHK-002"),
+                ("chunk-1-first-element", 16 + 56, 8, first1 + 1, "CHK-003"),
+                ("chunk-0-codec-2", 16 + 40, 4, 2, "CHK-004"),
+                ("chunk-0-checksum", 16 + 48, 8, checksum0 ^ 1, "CHK-006")):
             self.broken_field("%s-%s" % (codec, name), data, SECTION_CHUNK_INDEX, offset, width, value,
-                              rule, codec, result=result, probe=first1 if "chunk-1" in name else 0)
+                              rule, codec)
 
     # -- negative vectors --
 
     def malformed(self):
+        """The malicious files of the catalogue (tests/unit/malformed_catalogue.c),
+        for a complete and for a streaming reader."""
         d = self.tmp("malformed")
         self.run_tool([self.args.gen, "malformed", d], "gen_vectors malformed")
         with open(os.path.join(d, "malformed.tsv")) as f:
             rows = [line.rstrip("\n").split("\t") for line in f if line.strip()]
-        for name, result, rule, stream_result, stream_rule, limits in rows:
+        for name, result, rule, _, _, limits in rows:
             with open(os.path.join(d, name + ".svdag"), "rb") as f:
                 data = f.read()
-            limit_lines = [] if limits == "-" else [
-                "limit %s %s" % tuple(kv.split("=", 1)) for kv in limits.split(",")]
-            extra = ["limits"] if limit_lines else []
+            limit_values = {} if limits == "-" else {
+                k: int(v) for k, v in (kv.split("=", 1) for kv in limits.split(","))}
+            source = "tests/unit/malformed_catalogue.c"
             if result == "ok":
                 rules = ACCEPTED_MALFORMED_RULES.get(name, [])
-                profiles = ["geometry", "counters-per-node", "raw"] + extra
-                vector = Vector(name.replace("_", "-"), "positive", profiles, rules,
-                                "tests/unit/test_malformed.c: %s (a reader must accept it)" % name,
-                                source="tests/unit/test_malformed.c")
+                vector = Vector(name.replace("_", "-"), "positive", [], rules,
+                                "%s: %s (a reader must accept it)" % (source, name), source=source)
                 vector.file_bytes = data
-                for line in limit_lines:
-                    vector.ask(line, "ok")
+                vector.limits = limit_values
+                for key, value in sorted(limit_values.items()):
+                    vector.ask("limit %s %d" % (key, value), "ok")
                 vector.ask("open", "ok")
                 vector.ask("info", None)
                 self.add(vector)
                 continue
-            vector = Vector("malformed-%s-%s" % (rule, name.replace("_", "-")), "negative",
-                            ["validation"] + extra, [rule],
-                            "tests/unit/test_malformed.c: %s; a reader must report %s [%s]" % (
-                                name, result, rule), source="tests/unit/test_malformed.c")
-            vector.file_bytes = data
-            for line in limit_lines:
-                vector.ask(line, "ok")
-            vector.ask("open", "error %s %s" % (result, rule))
-            vector.ask("info", "no_reader")
-            self.add(vector)
-            # The same file through a streaming reader: the class is fixed,
-            # the rule may be any the file breaks that a prefix reader
-            # meets first (spec 12: the first violation found).
-            stream = Vector("malformed-stream-%s-%s" % (stream_rule, name.replace("_", "-")), "negative",
-                            ["validation", "streaming"] + extra, [stream_rule],
-                            "%s fed to a streaming reader: %s" % (name, stream_result),
-                            source="tests/unit/test_malformed.c")
-            stream.file_bytes = data
-            for line in limit_lines:
-                stream.ask(line, "ok")
-            expect = "error %s *" % stream_result
-            stream.ask("prefix %d" % len(data), [expect])
-            stream.ask("finish", [expect])
-            self.add_stream_negative(stream, stream_result, stream_rule)
-
-    def add_stream_negative(self, vector, result, rule):
-        answers = self.reference_answers(vector)
-        # Accept the rule the table names and the one the reference found.
-        for i, query in enumerate(vector.queries):
-            if query.startswith("limit"):
-                continue
-            actual = answers[i]
-            alternatives = ["error %s %s" % (result, rule)]
-            if actual.startswith("error %s " % result) and actual not in alternatives:
-                alternatives.append(actual)
-            vector.model[i] = alternatives
-        self.add(vector)
+            label = name.replace("_", "-")
+            self.negative("malformed-%s-%s" % (rule, label), data, rule, "%s: %s" % (source, name),
+                          source=source, limits=limit_values)
+            self.negative("malformed-stream-%s-%s" % (rule, label), data, rule,
+                          "%s: %s, fed to a streaming reader" % (source, name), source=source,
+                          limits=limit_values, streaming=True)
 
     # -- the report --
 
@@ -1197,7 +1264,46 @@ class Generator:
         with open(os.path.join(self.out, "index.json"), "w") as f:
             json.dump(index, f, indent=1)
             f.write("\n")
+        self.write_rules()
         return index
+
+    def write_rules(self):
+        """rules.json: the spec's rules with their classes (section 12.2), so
+        that a vector set copied elsewhere carries the table it is judged by."""
+        sys.path.insert(0, os.path.join(REPO, "tests", "spec"))
+        import check_rules
+        text = open(os.path.join(REPO, "spec", "svdag-format.md"), encoding="utf-8").read()
+        rules, _ = check_rules.parse_rules(text)
+        table = check_rules.rule_classes(text)
+        out = {"format": "svdag-conformance-rules 1", "spec": "spec/svdag-format.md",
+               "classes": check_rules.error_classes(text),
+               "rules": {r.id: {"class": table[r.id][0], "checked": table[r.id][1], "must": r.must,
+                                "writer": r.writer, "summary": r.summary(200)}
+                         for r in sorted(rules.values(), key=lambda r: r.line)}}
+        with open(os.path.join(self.out, "rules.json"), "w") as f:
+            json.dump(out, f, indent=1)
+            f.write("\n")
+
+
+def info_line_of(data):
+    """The `info` answer of a file whose geometry-info is intact (PROTOCOL.md
+    4.1), or None."""
+    try:
+        entries = directory(data)
+        e = next(x for x in entries if x["type"] == SECTION_GEOMETRY_INFO)
+        stored = data[e["offset"]:e["end"]]
+        b = stored if e["codec"] == 0 else rulecheck.zstd_frame(stored, 64)
+        depth, levels, counters, attributes, voxels, attribute_count = struct.unpack_from("<IIIIQQ", b, 0)
+        origin = struct.unpack_from("<3i", b, 32)
+        parts = struct.unpack_from("<I", b, 44)[0]
+    except (StopIteration, struct.error, TypeError):
+        return None
+    if counters > 2 or attributes > 1:
+        return None
+    return ("info depth %d level_count %d counters %s attribute_mode %s voxels %d attributes %d "
+            "parts %d origin %d %d %d" % (depth, levels, ("per-node", "per-pointer", "none")[counters],
+                                         "lod" if attributes else "leaf", voxels, attribute_count, parts,
+                                         origin[0], origin[1], origin[2]))
 
 
 def read_points(path, fmt, channels):

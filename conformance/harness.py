@@ -32,11 +32,14 @@ import tempfile
 import time
 
 RESULTS_HEADER = "svdag-conformance-results 1"
+TAGS_HEADER = "svdag-conformance-tags 1"
 VERDICTS = ("PASS", "QUALITY_WARNING", "FAIL", "NOT_SUPPORTED", "CRASH", "TIMEOUT")
 FILE_PROFILES = ("geometry", "counters-per-node", "counters-per-pointer", "lod", "parts", "zstd",
                  "streaming", "validation", "limits")
 QUERY_PROFILES = ("nodes", "metadata", "raw", "legacy-ib", "fixed-ia", "native")
 KNOWN_PROFILES = FILE_PROFILES + QUERY_PROFILES
+# Profiles of a kind of test rather than of a part of the format.
+ORTHOGONAL = {"validation", "streaming", "limits"}
 ATTRIBUTE_QUERIES = ("attr", "voxel_attr", "node_attr")
 EXIT_UNSUPPORTED = 5
 SKIP = 77
@@ -118,8 +121,8 @@ def load_decoder(args):
 # ---- comparing ----------------------------------------------------------------
 
 def query_profile(query):
-    """The query profile a query is filed under (PROTOCOL.md 3), or None
-    for the queries every decoder of the vector's file answers."""
+    """For vector sets without tags.txt (made before it existed): the
+    query profile a query was filed under, or None."""
     words = query.split(" ")
     command = words[0]
     if command in ("node", "part"):
@@ -129,6 +132,57 @@ def query_profile(query):
     if command in ATTRIBUTE_QUERIES and len(words) > 1:
         return words[1].split(":", 1)[0]
     return None
+
+
+def load_tags(vector_dir, queries):
+    """The profiles each query needs beyond the vector's (tags.txt,
+    PROTOCOL.md 5), one list per query."""
+    path = os.path.join(vector_dir, "tags.txt")
+    if not os.path.exists(path):
+        return [[query_profile(q)] if query_profile(q) else [] for q in queries]
+    lines = read_lines(path)
+    if not lines or lines[0] != TAGS_HEADER or len(lines) - 1 != len(queries):
+        raise ValueError("%s: not a tag file of %d lines" % (path, len(queries)))
+    return [[] if line.strip() in ("", "-") else line.split() for line in lines[1:]]
+
+
+def check_states(queries, actual):
+    """The answers must agree with the reader they come from (PROTOCOL.md
+    4.2): `no_reader` exactly while the last open/prefix failed (or before
+    the first), and a `finish` after a failed prefix repeats its error."""
+    problems = []
+    failed, error = True, None
+    for number, (query, got) in enumerate(zip(queries, actual), 1):
+        command = query.split(" ", 1)[0]
+        if command == "limit":
+            continue
+        if command in ("open", "prefix"):
+            failed = got.startswith("error ")
+            error = got if failed else None
+            continue
+        if command == "finish" and error is not None:
+            if got != error:
+                problems.append("query %d `finish`: the prefix failed with `%s`, finish must repeat it, got `%s`" % (
+                    number, error, got))
+            continue
+        if failed and got not in ("no_reader",) and command != "finish":
+            problems.append("query %d `%s`: there is no reader (the last open/prefix failed), so the answer is "
+                            "`no_reader`, got `%s`" % (number, query, got))
+        elif not failed and got == "no_reader":
+            problems.append("query %d `%s`: `no_reader` although the reader opened" % (number, query))
+    return problems
+
+
+def rejection_required(vector, profiles):
+    """For a vector of a broken file: the violations this decoder is held to
+    detect (those whose profiles it claims, PROTOCOL.md 7), and every answer
+    that is a correct rejection."""
+    broken = vector.get("broken") or []
+    held = [b for b in broken if b.get("profiles") is not None and set(b["profiles"]) <= profiles]
+    answers = {"error %s %s" % (b["class"], b["rule"]) for b in broken}
+    if any(b["rule"] == "CONT-007" for b in broken):
+        answers.add("error truncated STRM-003")
+    return held, answers
 
 
 def tokens_match(expected, actual):
@@ -252,22 +306,31 @@ def run_vector(decoder, vector_dir, vector, args, work):
     name = vector["name"]
     result = {"name": name, "kind": vector["kind"], "profiles": vector["profiles"],
               "query_profiles": vector.get("query_profiles", []),
-              "rules": vector["rules"], "verdict": None, "details": [], "seconds": 0.0}
+              "rules": vector["rules"], "verdict": None, "details": [], "seconds": 0.0,
+              "queries": 0, "exercised": []}
     missing = [p for p in vector["profiles"] if p not in decoder.profiles]
     if missing:
         result["verdict"] = "NOT_SUPPORTED"
         result["details"] = ["decoder lacks profile(s): " + ", ".join(missing)]
+        result["missing"] = missing
         return result
     out_dir = os.path.join(work, name)
     os.makedirs(out_dir, exist_ok=True)
-    # Queries of query profiles the decoder lacks are left out.
+    # Only the queries whose profiles the decoder claims are asked.
     all_queries = query_lines(os.path.join(vector_dir, "queries.txt"))
     all_expected = read_lines(os.path.join(vector_dir, "expected.txt"))[1:]
-    keep = [i for i, q in enumerate(all_queries)
-            if query_profile(q) is None or query_profile(q) in decoder.profiles]
+    try:
+        tags = load_tags(vector_dir, all_queries)
+    except ValueError as e:
+        result["verdict"] = "FAIL"
+        result["details"] = ["broken vector: %s" % e]
+        return result
+    keep = [i for i, t in enumerate(tags) if set(t) <= decoder.profiles]
     queries = [all_queries[i] for i in keep]
     expected = [all_expected[i] for i in keep]
     skipped = len(all_queries) - len(queries)
+    result["queries"] = len(queries)
+    result["exercised"] = sorted(set(vector["profiles"]) | {p for i in keep for p in tags[i]})
     queries_path = os.path.join(out_dir, "queries.txt")
     with open(queries_path, "w") as f:
         f.write("svdag-conformance-queries 1\n" + "".join(q + "\n" for q in queries))
@@ -296,15 +359,10 @@ def run_vector(decoder, vector_dir, vector, args, work):
         return result
     result["seconds"] = round(time.monotonic() - start, 3)
     stderr_tail = err.decode(errors="replace").strip().splitlines()[-5:]
-    claimed_all = not missing
     status = proc.returncode
     if status == EXIT_UNSUPPORTED:
-        if claimed_all:
-            result["verdict"] = "FAIL"
-            result["details"] = ["exit status 5 (unsupported) on a vector whose profiles it claims"] + stderr_tail
-        else:
-            result["verdict"] = "NOT_SUPPORTED"
-            result["details"] = stderr_tail
+        result["verdict"] = "FAIL"
+        result["details"] = ["exit status 5 (unsupported) on a vector whose profiles it claims"] + stderr_tail
         return result
     if status != 0:
         result["verdict"] = "CRASH"
@@ -329,19 +387,88 @@ def run_vector(decoder, vector_dir, vector, args, work):
         result["details"] += stderr_tail
         return result
     j = judge(vector, queries, expected, actual, args.rule_mismatch)
-    result["verdict"], result["details"] = verdict_of(vector, j, claimed_all)
-    result["queries"] = len(queries)
+    j.failures += check_states(queries, actual)
+    if vector["kind"] == "negative":
+        held, rejections = rejection_required(vector, decoder.profiles)
+        rejected = any(a in rejections for a in actual) or (
+            args.rule_mismatch == "warn" and any(a.startswith("error ") for a in actual))
+        if held and not rejected:
+            j.failures.append("the file breaks %s, which this decoder is held to detect (its profiles "
+                              "claim them), but no answer rejects it" % ", ".join(
+                                  sorted({"[%s]" % b["rule"] for b in held})))
+    explain_classes(j, actual, args.rule_classes)
+    result["verdict"], result["details"] = verdict_of(vector, j, True)
     if skipped:
-        lacking = sorted({query_profile(q) for q in all_queries} - decoder.profiles - {None})
+        lacking = sorted({p for t in tags for p in t} - decoder.profiles)
         result["queries_skipped"] = skipped
-        result["details"].append("%d of %d queries left out (query profiles not claimed: %s)" % (
+        result["details"].append("%d of %d queries left out (profiles not claimed: %s)" % (
             skipped, len(all_queries), ", ".join(lacking)))
     return result
 
 
+def explain_classes(j, actual, rule_classes):
+    """Adds, to a failure that names a rule with another class than the
+    spec's (section 12.2), the class the spec gives it."""
+    if not rule_classes or not j.failures:
+        return
+    for a in actual:
+        words = a.split(" ")
+        if len(words) == 3 and words[0] == "error" and words[2] in rule_classes:
+            want = rule_classes[words[2]]["class"]
+            if want not in ("-", words[1]):
+                j.failures.append("note: `%s` names [%s], whose class is `%s` (spec 12.2)" % (
+                    a, words[2], want))
+            elif want == "-":
+                j.failures.append("note: `%s` names [%s], which no file can break (spec 12.2)" % (a, words[2]))
+
+
 # ---- the report ---------------------------------------------------------------------
 
-def report_text(decoder, results, elapsed, verbose):
+def exercise_counts(decoder, results, vectors):
+    """Per claimed profile: the vectors and queries that ran and exercised
+    it, and how many vectors of this set exercise it at all (PROTOCOL.md 7)."""
+    counts = {}
+    for p in sorted(decoder.profiles):
+        counts[p] = {"vectors": 0, "queries": 0, "in_set": 0, "verdicts": dict.fromkeys(VERDICTS, 0),
+                     "missing": {}}
+    for (_, v), r in zip(vectors, results):
+        available = set(v["profiles"]) | set(v.get("query_profiles", []))
+        # A decoder that does not claim validation, streaming or limits
+        # chose not to run those vectors; they do not count against the
+        # profiles it claims.
+        chosen = r["verdict"] == "NOT_SUPPORTED" and set(r.get("missing", [])) <= ORTHOGONAL
+        for p in available & decoder.profiles:
+            c = counts[p]
+            if chosen:
+                continue
+            c["in_set"] += 1
+            c["verdicts"][r["verdict"]] += 1
+            if r["verdict"] == "NOT_SUPPORTED":
+                for m in r.get("missing", []):
+                    c["missing"][m] = c["missing"].get(m, 0) + 1
+                continue
+            if p in r.get("exercised", []):
+                c["vectors"] += 1
+                c["queries"] += r.get("queries", 0)
+    return counts
+
+
+def profile_warnings(counts):
+    """A claimed profile that only a few of its vectors exercised: the
+    decoder was barely tested on it."""
+    warnings = []
+    for p, c in sorted(counts.items()):
+        if c["in_set"] == 0:
+            warnings.append("profile %s is claimed but no vector of this set exercises it" % p)
+        elif c["vectors"] < 3 or 4 * c["vectors"] < c["in_set"]:
+            lacking = sorted(c["missing"].items(), key=lambda kv: -kv[1])[:3]
+            why = (" (the others need %s)" % ", ".join("%s: %d" % kv for kv in lacking)) if lacking else ""
+            warnings.append("profile %s was exercised by only %d of the %d vectors that test it, %d queries%s" % (
+                p, c["vectors"], c["in_set"], c["queries"], why))
+    return warnings
+
+
+def report_text(decoder, results, elapsed, verbose, counts, warnings):
     lines = ["svdag conformance: decoder %s" % decoder.name,
              "profiles claimed: %s" % " ".join(sorted(decoder.profiles)), ""]
     width = max([len(r["name"]) for r in results] + [10])
@@ -352,21 +479,19 @@ def report_text(decoder, results, elapsed, verbose):
         if r["verdict"] != "PASS" or verbose:
             for d in r["details"][:8]:
                 lines.append("    " + d)
-    counts = {v: sum(1 for r in results if r["verdict"] == v) for v in VERDICTS}
-    by_profile = {}
-    for r in results:
-        for p in r["profiles"] + [q for q in r["query_profiles"] if q in decoder.profiles]:
-            entry = by_profile.setdefault(p, dict.fromkeys(VERDICTS, 0))
-            entry[r["verdict"]] += 1
+    totals = {v: sum(1 for r in results if r["verdict"] == v) for v in VERDICTS}
     lines.append("")
-    lines.append("per profile:")
-    for p in sorted(by_profile):
-        e = by_profile[p]
-        lines.append("  %-22s " % p + "  ".join("%s %d" % (v, e[v]) for v in VERDICTS if e[v]))
+    lines.append("per claimed profile: vectors and queries that ran and exercised it, of the vectors "
+                 "of this set that exercise it")
+    for p, c in sorted(counts.items()):
+        lines.append("  %-22s %4d of %4d vectors, %6d queries   " % (p, c["vectors"], c["in_set"], c["queries"]) +
+                     "  ".join("%s %d" % (v, n) for v, n in c["verdicts"].items() if n))
+    for w in warnings:
+        lines.append("warning: " + w)
     lines.append("")
     lines.append("%d vectors in %.1f s: " % (len(results), elapsed) +
-                 ", ".join("%s %d" % (v, counts[v]) for v in VERDICTS))
-    return "\n".join(lines), counts, by_profile
+                 ", ".join("%s %d" % (v, totals[v]) for v in VERDICTS))
+    return "\n".join(lines), totals
 
 
 def load_vectors(root, only):
@@ -422,6 +547,11 @@ def main():
         print("harness: %s" % reason, file=sys.stderr)
         return SKIP if args.skip_unavailable else 2
     vectors = load_vectors(args.vectors, args.only)
+    args.rule_classes = {}
+    rules_path = os.path.join(args.vectors, "rules.json")
+    if os.path.exists(rules_path):
+        with open(rules_path) as f:
+            args.rule_classes = json.load(f).get("rules", {})
     if args.per_signature > 0:
         seen, subset = {}, []
         for d, v in vectors:
@@ -446,15 +576,17 @@ def main():
         if not args.work:
             shutil.rmtree(work, ignore_errors=True)
     elapsed = time.monotonic() - start
-    text, counts, by_profile = report_text(decoder, results, elapsed, args.verbose)
+    by_profile = exercise_counts(decoder, results, vectors)
+    warnings = profile_warnings(by_profile)
+    text, counts = report_text(decoder, results, elapsed, args.verbose, by_profile, warnings)
     print(text)
     if args.json:
         os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
         with open(args.json, "w") as f:
             json.dump({"format": "svdag-conformance-report 1", "decoder": decoder.name,
                        "command": decoder.template, "profiles": sorted(decoder.profiles),
-                       "counts": counts, "by_profile": by_profile, "seconds": round(elapsed, 2),
-                       "results": results}, f, indent=1)
+                       "counts": counts, "by_profile": by_profile, "warnings": warnings,
+                       "seconds": round(elapsed, 2), "results": results}, f, indent=1)
             f.write("\n")
     failed = counts["FAIL"] + counts["CRASH"] + counts["TIMEOUT"]
     return 1 if failed else 0
