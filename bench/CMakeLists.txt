@@ -96,9 +96,9 @@ if(TARGET svdag_mesh)
 endif()
 
 # The Vulkan decoders against the C reference (run_gpu.sh).
-if(TARGET svdag_gpu)
+if(TARGET svdag_gpu AND TARGET svdag_gpu_output)
   add_executable(bench_gpu bench_gpu.c)
   target_compile_options(bench_gpu PRIVATE ${SVDAG_WARNINGS})
   target_compile_definitions(bench_gpu PRIVATE _POSIX_C_SOURCE=200809L)
-  target_link_libraries(bench_gpu PRIVATE svdag_gpu svdag::svdag m)
+  target_link_libraries(bench_gpu PRIVATE svdag_gpu_output svdag_gpu svdag::svdag m)
 endif()

@@ -24,6 +24,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "gpu_output.h"
 #include "svdag.h"
 #include "svdag_decode.h"
 #include "svdag_gpu.h"
@@ -280,7 +281,7 @@ int main(int argc, char **argv) {
 
     /* ---- ray caster ---- */
     svdag_gpu_camera cam;
-    svdag_gpu_orbit_camera(pi.depth, yaw, pitch, distance, 40, up, size, size, &cam);
+    gpu_orbit_camera(pi.depth, yaw, pitch, distance, 40, up, size, size, &cam);
     double bg = 1e30;
     for (int fr = 0; fr < frames; fr++) {
         double t = 0;

@@ -3,17 +3,30 @@
 # this project's decoders. CTest generates the vectors into the build tree
 # and runs the harness on each decoder present.
 
+# What the C adapters share: the query file, the tokens, the answers.
+add_library(svdag_conformance_protocol STATIC adapters/protocol.c)
+target_include_directories(svdag_conformance_protocol PUBLIC adapters)
+target_link_libraries(svdag_conformance_protocol PUBLIC svdag)
+target_compile_options(svdag_conformance_protocol PRIVATE ${SVDAG_WARNINGS})
+
 # The reference decoder speaking the protocol.
 add_executable(ref_decoder adapters/ref_decoder.c)
-target_include_directories(ref_decoder PRIVATE tools)
-target_link_libraries(ref_decoder PRIVATE svdag)
+target_link_libraries(ref_decoder PRIVATE svdag_conformance_protocol svdag)
 target_compile_options(ref_decoder PRIVATE ${SVDAG_WARNINGS})
+
+# The GLSL decoders through Vulkan speaking the protocol (adapters/vulkan.sh
+# runs it on lavapipe under the validation layer).
+if(TARGET svdag_gpu)
+  add_executable(vulkan_decoder adapters/vulkan_decoder.c)
+  target_link_libraries(vulkan_decoder PRIVATE svdag_conformance_protocol svdag_gpu svdag)
+  target_compile_options(vulkan_decoder PRIVATE ${SVDAG_WARNINGS})
+endif()
 
 # The C half of the generator: builds files through the public API and
 # writes the malicious files of the catalogue (tests/unit, svdag_malformed).
 add_executable(gen_vectors tools/gen_vectors.c)
-target_include_directories(gen_vectors PRIVATE tools)
-target_link_libraries(gen_vectors PRIVATE svdag_malformed svdag_file_patch svdag m)
+target_link_libraries(gen_vectors PRIVATE svdag_conformance_protocol svdag_malformed svdag_file_patch
+  svdag m)
 target_compile_options(gen_vectors PRIVATE ${SVDAG_WARNINGS})
 target_compile_definitions(gen_vectors PRIVATE SVDAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET svdag_vox)

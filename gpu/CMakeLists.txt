@@ -4,8 +4,6 @@
 find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(GPU_ZSTD REQUIRED IMPORTED_TARGET libzstd)
-find_package(OpenEXR 3 CONFIG REQUIRED)
-find_package(Imath CONFIG REQUIRED)
 
 set(SVDAG_SHADER_DIR ${PROJECT_SOURCE_DIR}/shaders)
 set(spirv_dir ${CMAKE_CURRENT_BINARY_DIR}/spirv)
@@ -24,7 +22,7 @@ foreach(shader query decode render)
 endforeach()
 add_custom_target(svdag_spirv DEPENDS ${spirv_headers})
 
-add_library(svdag_gpu STATIC svdag_gpu.c svdag_gpu_image.c svdag_gpu_output.c svdag_gpu_protocol.c ${spirv_headers})
+add_library(svdag_gpu STATIC svdag_gpu.c svdag_gpu_image.c ${spirv_headers})
 add_dependencies(svdag_gpu svdag_spirv)
 target_include_directories(svdag_gpu PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${SVDAG_SHADER_DIR}
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
@@ -32,4 +30,4 @@ target_compile_options(svdag_gpu PRIVATE ${SVDAG_WARNINGS})
 # setenv, opendir, getpid, clock_gettime
 target_compile_definitions(svdag_gpu PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(svdag_gpu PUBLIC svdag::svdag
-  PRIVATE Vulkan::Vulkan PkgConfig::GPU_ZSTD OpenEXR::OpenEXRCore Imath::Imath m)
+  PRIVATE Vulkan::Vulkan PkgConfig::GPU_ZSTD m)

@@ -19,6 +19,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "svdag_decode.h"
+
 typedef enum svdag_gpu_status {
     SVDAG_GPU_OK = 0,
     SVDAG_GPU_NO_DEVICE = 1,         /* no Vulkan driver or no device of the kind asked for */
@@ -42,6 +44,12 @@ typedef struct svdag_gpu_options {
      * (svdag_gpu_validation_count). */
     int validation;
 } svdag_gpu_options;
+
+/* Whether the shaders decode streams of a kind of svdag_decode.h. */
+static inline int svdag_gpu_codec_supported(uint32_t kind) {
+    return kind == SVDAG_DEC_STREAM_RAW || kind == SVDAG_DEC_STREAM_LEGACY_IB ||
+           kind == SVDAG_DEC_STREAM_FIXED_IA || kind == SVDAG_DEC_STREAM_NATIVE;
+}
 
 typedef struct svdag_gpu svdag_gpu;
 typedef struct svdag_gpu_buffer svdag_gpu_buffer;
@@ -141,24 +149,5 @@ svdag_gpu_status svdag_gpu_render(svdag_gpu *gpu, const svdag_gpu_buffer *image,
                                   svdag_gpu_stream stream, const svdag_gpu_camera *camera,
                                   float *out_rgba32f, uint8_t *out_rgba8, uint64_t *out_index,
                                   double *out_seconds);
-
-/* An orbit camera around the centre of a grid of 2^depth voxels: yaw and
- * pitch in degrees, distance in grid extents from the centre, vertical field
- * of view in degrees; up_axis 1 (y) or 2 (z) is the world's up. */
-void svdag_gpu_orbit_camera(uint32_t depth, float yaw, float pitch, float distance, float fov,
-                            uint32_t up_axis, uint32_t width, uint32_t height,
-                            svdag_gpu_camera *out_camera);
-
-/* The same orbit around the box [lo, hi) (grid coordinates, e.g. the
- * occupied part of the grid), distance in extents of its longest side;
- * depth sizes the ray's step budget. */
-void svdag_gpu_frame_camera(const float lo[3], const float hi[3], uint32_t depth, float yaw, float pitch,
-                            float distance, float fov, uint32_t up_axis, uint32_t width, uint32_t height,
-                            svdag_gpu_camera *out_camera);
-
-/* Images, written atomically (temporary file, then rename); 0 on success. */
-int svdag_gpu_write_png(const char *path, const uint8_t *rgba8, uint32_t width, uint32_t height);
-int svdag_gpu_write_exr(const char *path, const float *rgba32f, uint32_t width, uint32_t height,
-                        char *message, size_t message_size);
 
 #endif

@@ -3,8 +3,6 @@
  *
  * SYNOPSIS
  *   svdag gpu info   [DEVICE OPTIONS]
- *   svdag gpu query  [DEVICE OPTIONS] FILE QUERIES OUT
- *   svdag gpu query  --profiles
  *   svdag gpu decode [DEVICE OPTIONS] FILE OUT [--stream S] [--first I] [--count N]
  *   svdag gpu render [DEVICE OPTIONS] FILE OUT.png [--exr OUT.exr] [--size WxH]
  *                    [--yaw DEG] [--pitch DEG] [--distance D] [--fov DEG] [--up y|z]
@@ -18,12 +16,8 @@
  *
  *   info prints the device that would be used.
  *
- *   query is a decoder of the conformance protocol (conformance/PROTOCOL.md):
- *   it reads the query file QUERIES and writes the result file OUT. The
- *   geometry and attribute queries (contains, index, node, attr, voxel_attr,
- *   node_attr) run on the device; open, prefix, finish, info, part, meta
- *   and limit are answered on the host by libsvdag. --profiles prints the
- *   profiles it implements.
+ *   (The same decoders answer the conformance protocol through
+ *   conformance/adapters/vulkan_decoder, built with the conformance suite.)
  *
  *   decode writes elements I .. I+N-1 of stream S (default raw:0, all
  *   elements) decoded on the device to OUT ("-": standard output), one line
@@ -66,13 +60,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "gpu_output.h"
 #include "cli_commands.h"
 #include "cli_common.h"
 #include "svdag.h"
 #include "svdag_decode.h"
 #include "svdag_gpu.h"
 #include "svdag_gpu_image.h"
-#include "svdag_gpu_protocol.h"
 
 #define CMD "gpu"
 
@@ -209,33 +203,6 @@ static int gpu_info(int argc, char **argv) {
     if (status) return status;
     printf("device: %s\n", svdag_gpu_device_name(gpu));
     return finish_gpu(gpu, 0);
-}
-
-/* ---- query -------------------------------------------------------------- */
-
-static int gpu_query(int argc, char **argv) {
-    svdag_gpu_options o;
-    memset(&o, 0, sizeof o);
-    const char *pos[3];
-    int npos = 0;
-    for (int i = 2; i < argc; i++) {
-        if (!strcmp(argv[i], "--profiles")) {
-            svdag_gpu_protocol_profiles(stdout);
-            return 0;
-        }
-        int r = device_option(argc, argv, &i, &o);
-        if (r < 0) return CLI_EXIT_USAGE;
-        if (r) continue;
-        if (cli_is_option(argv[i])) return cli_usage_error(CMD, "unknown option %s", argv[i]);
-        if (npos == 3) return cli_usage_error(CMD, "query takes FILE QUERIES OUT");
-        pos[npos++] = argv[i];
-    }
-    if (npos != 3) return cli_usage_error(CMD, "query takes FILE QUERIES OUT");
-    char message[600];
-    message[0] = 0;
-    int status = svdag_gpu_protocol_run(&o, pos[0], pos[1], pos[2], message, sizeof message);
-    if (status) cli_error(CMD, NULL, "%s", message);
-    return status;
 }
 
 /* ---- decode ------------------------------------------------------------- */
@@ -488,7 +455,7 @@ static int gpu_render(int argc, char **argv) {
     svdag_gpu_camera cam;
     float lo[3], hi[3];
     occupied_box(&l, &pinfo, lo, hi);
-    svdag_gpu_frame_camera(lo, hi, pinfo.depth, yaw, pitch, distance, fov, up, width, height, &cam);
+    gpu_frame_camera(lo, hi, pinfo.depth, yaw, pitch, distance, fov, up, width, height, &cam);
     size_t pixels = (size_t)width * height;
     float *rgba32f = malloc(pixels * 16);
     uint8_t *rgba8 = malloc(pixels * 4);
@@ -519,12 +486,12 @@ static int gpu_render(int argc, char **argv) {
         }
         svdag_gpu_buffer_destroy(buffer);
     }
-    if (!status && svdag_gpu_write_png(pos[1], rgba8, width, height)) {
+    if (!status && gpu_write_png(pos[1], rgba8, width, height)) {
         cli_error(CMD, pos[1], "cannot write the PNG");
         status = CLI_EXIT_IO;
     }
     char message[256] = "";
-    if (!status && exr && svdag_gpu_write_exr(exr, rgba32f, width, height, message, sizeof message)) {
+    if (!status && exr && gpu_write_exr(exr, rgba32f, width, height, message, sizeof message)) {
         cli_error(CMD, exr, "cannot write the EXR%s%s", message[0] ? ": " : "", message);
         status = CLI_EXIT_IO;
     }
@@ -540,7 +507,6 @@ static int gpu_render(int argc, char **argv) {
 int cmd_gpu(int argc, char **argv) {
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
         fputs("usage: svdag gpu info   [--device any|lavapipe] [--validation]\n"
-              "       svdag gpu query  [DEVICE OPTIONS] FILE QUERIES OUT | --profiles\n"
               "       svdag gpu decode [DEVICE OPTIONS] FILE OUT [--stream S] [--first I] [--count N]\n"
               "       svdag gpu render [DEVICE OPTIONS] FILE OUT.png [--exr OUT.exr] [--size WxH]\n"
               "                        [--yaw DEG] [--pitch DEG] [--distance D] [--fov DEG] [--up y|z]\n"
@@ -550,7 +516,6 @@ int cmd_gpu(int argc, char **argv) {
         return argc < 2 ? CLI_EXIT_USAGE : CLI_EXIT_OK;
     }
     if (!strcmp(argv[1], "info")) return gpu_info(argc, argv);
-    if (!strcmp(argv[1], "query")) return gpu_query(argc, argv);
     if (!strcmp(argv[1], "decode")) return gpu_decode(argc, argv);
     if (!strcmp(argv[1], "render")) return gpu_render(argc, argv);
     return cli_usage_error(CMD, "unknown gpu command %s", argv[1]);

@@ -50,7 +50,7 @@
 
 #include "file_patch.h"
 #include "malformed_catalogue.h"
-#include "class_tokens.h"
+#include "protocol.h"
 #ifdef SVDAG_CONFORMANCE_HAVE_VOX
 #include "svdag_vox.h"
 #endif

@@ -25,8 +25,8 @@ if(NOT TARGET svdag_vox)
   message(STATUS "tests/gpu: no svdag_vox, the decoder tests are not built")
   return()
 endif()
-svdag_gpu_test(test_decode_c ${PROJECT_SOURCE_DIR}/tests/unit/file_patch.c)
-target_link_libraries(test_decode_c PRIVATE svdag_vox)
+svdag_gpu_test(test_decode_c)
+target_link_libraries(test_decode_c PRIVATE svdag_file_patch svdag_vox)
 foreach(case header_matches_libsvdag_on_random_scenes header_handles_counter_overflow_tables
              header_decodes_every_codec_like_libsvdag header_reads_images_of_streamed_prefixes
              header_matches_libsvdag_on_every_shared_vox_file)
@@ -44,8 +44,12 @@ set(svdag_gpu_test_env
   "XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}/xdg-runtime"
   "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 
+if(NOT TARGET svdag_gpu_output)
+  message(STATUS "tests/gpu: no svdag_gpu_output (tools/ not built), the Vulkan tests are not built")
+  return()
+endif()
 svdag_gpu_test(test_vulkan)
-target_link_libraries(test_vulkan PRIVATE svdag_vox)
+target_link_libraries(test_vulkan PRIVATE svdag_gpu_output svdag_vox)
 foreach(case vulkan_queries_match_libsvdag_in_every_mode vulkan_decodes_every_codec_like_libsvdag
              vulkan_matches_libsvdag_on_shared_vox_files vulkan_render_matches_the_c_ray_caster
              vulkan_reads_a_section_beyond_128_mib)

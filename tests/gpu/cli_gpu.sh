@@ -1,7 +1,7 @@
 #!/bin/sh
 # `svdag gpu` from the command line: no-device handling (exit 5 and a clear
-# message), render to PNG and EXR, decode, and the conformance profiles,
-# all under the validation layer.
+# message), render to PNG and EXR, and decode, all under the validation
+# layer. (The conformance decoder is conformance/adapters/vulkan_decoder.)
 #   cli_gpu.sh SVDAG WORKDIR
 set -u
 svdag=$1
@@ -52,9 +52,6 @@ grep -q "llvmpipe" "$work/info" || fail "info does not name llvmpipe: $(cat "$wo
 lines=$(wc -l <"$work/colours.txt")
 [ "$lines" -eq 145 ] || fail "decode: $lines lines, expected 144 colours and a header"
 
-"$svdag" gpu query --profiles >"$work/profiles" || fail "profiles"
-for p in geometry raw legacy-ib fixed-ia native lod; do
-    grep -qx "$p" "$work/profiles" || fail "profile $p missing"
-done
+"$svdag" gpu query x y z >/dev/null 2>&1 && fail "gpu query is the conformance adapter's now"
 [ $failures -eq 0 ] && echo "ok: svdag gpu command line"
 exit $([ $failures -eq 0 ] && echo 0 || echo 1)

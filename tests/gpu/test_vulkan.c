@@ -2,6 +2,7 @@
  * libsvdag, on the device the environment pins (lavapipe under CTest) with
  * the validation layer on: every answer must be exactly libsvdag's, and the
  * layer must report nothing. Exits 77 when no Vulkan device exists. */
+#include "gpu_output.h"
 #include "svdag_decode.h"
 #include "svdag_gpu.h"
 #include "svdag_gpu_image.h"
@@ -383,7 +384,7 @@ static void vulkan_render_matches_the_c_ray_caster(void) {
     }
     uint32_t w = 96, h = 80;
     svdag_gpu_camera cam;
-    svdag_gpu_orbit_camera(o.depth, 30, 20, 1.5f, 45, 1, w, h, &cam);
+    gpu_orbit_camera(o.depth, 30, 20, 1.5f, 45, 1, w, h, &cam);
     uint8_t *rgba8 = malloc((size_t)w * h * 4);
     float *rgbaf = malloc((size_t)w * h * 16);
     uint64_t *index = malloc((size_t)w * h * 8);

@@ -1,5 +1,5 @@
-/* Cameras and image files for the ray caster (svdag_gpu.h). */
-#include "svdag_gpu.h"
+/* Cameras and image files for the GPU ray caster (gpu_output.h). */
+#include "gpu_output.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -28,14 +28,14 @@ static void cross3(const float *a, const float *b, float *out) {
     out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-void svdag_gpu_orbit_camera(uint32_t depth, float yaw, float pitch, float distance, float fov,
+void gpu_orbit_camera(uint32_t depth, float yaw, float pitch, float distance, float fov,
                             uint32_t up_axis, uint32_t width, uint32_t height, svdag_gpu_camera *cam) {
     float lo[3] = {0, 0, 0}, hi[3];
     hi[0] = hi[1] = hi[2] = (float)(1u << depth);
-    svdag_gpu_frame_camera(lo, hi, depth, yaw, pitch, distance, fov, up_axis, width, height, cam);
+    gpu_frame_camera(lo, hi, depth, yaw, pitch, distance, fov, up_axis, width, height, cam);
 }
 
-void svdag_gpu_frame_camera(const float lo[3], const float hi[3], uint32_t depth, float yaw, float pitch,
+void gpu_frame_camera(const float lo[3], const float hi[3], uint32_t depth, float yaw, float pitch,
                             float distance, float fov, uint32_t up_axis, uint32_t width, uint32_t height,
                             svdag_gpu_camera *cam) {
     memset(cam, 0, sizeof *cam);
@@ -90,7 +90,7 @@ static int finish_atomic(const char *tmp, const char *path, int ok) {
     return 0;
 }
 
-int svdag_gpu_write_png(const char *path, const uint8_t *rgba8, uint32_t width, uint32_t height) {
+int gpu_write_png(const char *path, const uint8_t *rgba8, uint32_t width, uint32_t height) {
     size_t n = strlen(path) + 16;
     char *tmp = malloc(n);
     if (!tmp) return -1;
@@ -101,7 +101,7 @@ int svdag_gpu_write_png(const char *path, const uint8_t *rgba8, uint32_t width, 
     return r;
 }
 
-int svdag_gpu_write_exr(const char *path, const float *rgba32f, uint32_t width, uint32_t height,
+int gpu_write_exr(const char *path, const float *rgba32f, uint32_t width, uint32_t height,
                         char *message, size_t message_size) {
     size_t n = strlen(path) + 16;
     char *tmp = malloc(n);

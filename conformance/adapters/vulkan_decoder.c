@@ -1,14 +1,29 @@
-/* The conformance protocol (conformance/PROTOCOL.md) answered by the GLSL
- * decoders: every geometry and attribute query (contains, index, node,
- * attr, voxel_attr, node_attr) runs in the query compute shader over the
- * uploaded image; the container queries (open, prefix, finish, info, part,
- * meta, limit) use libsvdag on the host, which validates every file before
+/*
+ * vulkan_decoder - the GLSL decoders (shaders/) through Vulkan as a decoder
+ * of the conformance protocol (conformance/PROTOCOL.md).
+ *
+ *   vulkan_decoder [--device any|lavapipe] [--validation] --profiles
+ *   vulkan_decoder [--device any|lavapipe] [--validation] FILE QUERIES OUT
+ *
+ * Every geometry and attribute query (contains, index, node, attr,
+ * voxel_attr, node_attr) runs in the query compute shader over the uploaded
+ * image; the container queries (open, prefix, finish, info, part, meta,
+ * limit) use libsvdag on the host, which validates every file before
  * anything reaches the GPU (a GPU decoder trusts validated input).
  *
  * Queries between two open/prefix lines form a segment over one reader:
  * its GPU queries run as one dispatch per attribute stream they name, and
- * the answers are written in query order. */
-#include "svdag_gpu_protocol.h"
+ * the answers are written in query order.
+ *
+ * --profiles checks that a device is usable and exits 77 when none is (the
+ * harness then reports the decoder unavailable). --device picks the device
+ * (default any: the best one present; lavapipe: Mesa's CPU device),
+ * --validation enables the Khronos validation layer, any message of which
+ * fails the run. Exit status: 0 answered; 1 usage or a query that cannot be
+ * parsed; 2 I/O error; 4 a Vulkan failure or a validation-layer message;
+ * 5 no usable device.
+ */
+#define _POSIX_C_SOURCE 200809L
 
 #include <errno.h>
 #include <inttypes.h>
@@ -17,50 +32,15 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "protocol.h"
 #include "svdag_decode.h"
 #include "svdag_gpu.h"
 #include "svdag_gpu_image.h"
 
-#define MAX_TOKENS 16
-
+/* The colour codecs are those the shaders decode (svdag_gpu_codec_supported). */
 static const char *const gpu_profiles[] = {
-    "geometry", "counters-per-node", "counters-per-pointer", "lod", "parts",
-    "zstd", "metadata", "raw", "streaming", "validation", "limits", SVDAG_GPU_CODEC_PROFILES};
-
-void svdag_gpu_protocol_profiles(FILE *out) {
-    for (size_t i = 0; i < sizeof gpu_profiles / sizeof *gpu_profiles; i++)
-        if (gpu_profiles[i][0]) fprintf(out, "%s\n", gpu_profiles[i]);
-}
-
-/* PROTOCOL.md 4.3: the svdag_result name without SVDAG_ERR_, lowercased. */
-static const char *class_token(svdag_result r) {
-    switch (r) {
-    case SVDAG_OK: return "ok";
-    case SVDAG_ERR_INVALID_ARGUMENT: return "invalid_argument";
-    case SVDAG_ERR_OUT_OF_MEMORY: return "out_of_memory";
-    case SVDAG_ERR_IO: return "io";
-    case SVDAG_ERR_NOT_SVDAG: return "not_svdag";
-    case SVDAG_ERR_TRANSFER_DAMAGE: return "transfer_damage";
-    case SVDAG_ERR_UNSUPPORTED_VERSION: return "unsupported_version";
-    case SVDAG_ERR_UNSUPPORTED_FEATURE: return "unsupported_feature";
-    case SVDAG_ERR_UNKNOWN_REQUIRED_SECTION: return "unknown_required_section";
-    case SVDAG_ERR_TRUNCATED: return "truncated";
-    case SVDAG_ERR_CHECKSUM: return "checksum";
-    case SVDAG_ERR_OUT_OF_BOUNDS: return "out_of_bounds";
-    case SVDAG_ERR_LIMIT_EXCEEDED: return "limit_exceeded";
-    case SVDAG_ERR_MALFORMED: return "malformed";
-    case SVDAG_ERR_BAD_POINTER: return "bad_pointer";
-    case SVDAG_ERR_EMPTY_NODE: return "empty_node";
-    case SVDAG_ERR_COUNTER_MISMATCH: return "counter_mismatch";
-    case SVDAG_ERR_CODEC: return "codec";
-    case SVDAG_ERR_UNSUPPORTED_CODEC: return "unsupported_codec";
-    case SVDAG_ERR_NOT_AVAILABLE: return "not_available";
-    case SVDAG_ERR_NOT_FOUND: return "not_found";
-    case SVDAG_ERR_METADATA: return "metadata";
-    case SVDAG_ERR_NO_ATTRIBUTES: return "no_attributes";
-    default: return "unknown";
-    }
-}
+    "geometry", "counters-per-node", "counters-per-pointer", "lod", "parts", "zstd", "metadata",
+    "raw", "streaming", "validation", "limits", "nodes", "legacy-ib", "fixed-ia", "native"};
 
 typedef enum query_kind { Q_CONTAINS, Q_INDEX, Q_NODE, Q_ATTR, Q_VOXEL_ATTR, Q_NODE_ATTR } query_kind;
 
@@ -127,71 +107,12 @@ static void set_answer(protocol *p, size_t line, const char *text) {
 }
 
 static int add_error(protocol *p, svdag_result r, const svdag_error *e) {
-    return add_answer(p, "error %s %s", class_token(r), e && e->rule[0] ? e->rule : "-");
-}
-
-/* Answers of results that are not errors of the file (PROTOCOL.md 4.2). */
-static const char *failure_answer(svdag_result r) {
-    switch (r) {
-    case SVDAG_ERR_NOT_FOUND: return "none";
-    case SVDAG_ERR_NOT_AVAILABLE: return "not_available";
-    case SVDAG_ERR_NO_ATTRIBUTES: return "no_attributes";
-    default: return NULL;
-    }
+    return add_answer(p, "error %s %s", conformance_class_token(r), e && e->rule[0] ? e->rule : "-");
 }
 
 static int add_failure(protocol *p, svdag_result r) {
-    const char *a = failure_answer(r);
+    const char *a = conformance_failure_answer(r);
     return a ? add_answer(p, "%s", a) : add_error(p, r, NULL);
-}
-
-/* ---- parsing ----------------------------------------------------------- */
-
-static int parse_u64(const char *s, uint64_t *out) {
-    if (!s || !*s || *s == '-' || *s == '+') return 0;
-    char *end = NULL;
-    errno = 0;
-    unsigned long long v = strtoull(s, &end, 10);
-    if (errno || *end) return 0;
-    *out = v;
-    return 1;
-}
-
-static int parse_u32(const char *s, uint32_t *out) {
-    uint64_t v = 0;
-    if (!parse_u64(s, &v) || v > UINT32_MAX) return 0;
-    *out = (uint32_t)v;
-    return 1;
-}
-
-static int parse_values(char **tok, int count, uint32_t *v) {
-    for (int i = 0; i < count; i++)
-        if (!parse_u32(tok[i], &v[i])) return 0;
-    return 1;
-}
-
-typedef struct stream_ref {
-    svdag_color_codec codec;
-    uint32_t param;
-} stream_ref;
-
-static int parse_stream(const char *s, stream_ref *out) {
-    static const struct {
-        const char *name;
-        svdag_color_codec codec;
-    } names[] = {{"raw", SVDAG_COLOR_RAW},
-                 {"legacy-ib", SVDAG_COLOR_LEGACY_IB},
-                 {"fixed-ia", SVDAG_COLOR_FIXED_IA},
-                 {"native", SVDAG_COLOR_NATIVE}};
-    const char *colon = strchr(s, ':');
-    if (!colon || !parse_u32(colon + 1, &out->param)) return 0;
-    for (size_t i = 0; i < sizeof names / sizeof *names; i++)
-        if (strlen(names[i].name) == (size_t)(colon - s) &&
-            !strncmp(s, names[i].name, (size_t)(colon - s))) {
-            out->codec = names[i].codec;
-            return 1;
-        }
-    return 0;
 }
 
 /* The decoder's stream kind of a codec (svdag_decode.h). */
@@ -241,13 +162,7 @@ static void query_prefix(protocol *p, uint64_t n) {
     }
     svdag_error e;
     memset(&e, 0, sizeof e);
-    size_t at = 0, piece = 1;
-    while (at < n && !r) {
-        size_t take = n - at < piece ? (size_t)(n - at) : piece;
-        r = svdag_reader_append(p->reader, p->file + at, take, &e);
-        at += take;
-        piece = piece * 3 + 1;
-    }
+    r = conformance_feed_prefix(p->reader, p->file, n, &e);
     if (r) {
         add_error(p, r, &e);
         p->reader_failed = 1;
@@ -258,10 +173,6 @@ static void query_prefix(protocol *p, uint64_t n) {
                svdag_reader_is_complete(p->reader) ? 1 : 0);
 }
 
-static const char *counter_name(svdag_counter_mode m) {
-    return m == SVDAG_COUNTERS_PER_NODE ? "per-node" : m == SVDAG_COUNTERS_PER_POINTER ? "per-pointer" : "none";
-}
-
 static void query_info(protocol *p) {
     svdag_info i;
     svdag_result r = svdag_reader_info(p->reader, &i);
@@ -269,12 +180,9 @@ static void query_info(protocol *p) {
         add_failure(p, r);
         return;
     }
-    add_answer(p,
-               "info depth %" PRIu32 " level_count %" PRIu32 " counters %s attribute_mode %s voxels %" PRIu64
-               " attributes %" PRIu64 " parts %" PRIu32 " origin %" PRId32 " %" PRId32 " %" PRId32,
-               i.depth, i.level_count, counter_name(i.counters),
-               i.attribute_mode == SVDAG_ATTRIBUTES_LOD ? "lod" : "leaf", i.voxel_count, i.attribute_count,
-               i.part_count, i.origin[0], i.origin[1], i.origin[2]);
+    char line[512];
+    conformance_info_answer(&i, line, sizeof line);
+    add_answer(p, "%s", line);
 }
 
 static void query_part(protocol *p, uint32_t part) {
@@ -284,12 +192,12 @@ static void query_part(protocol *p, uint32_t part) {
         add_failure(p, r);
         return;
     }
-    add_answer(p,
-               "part root_level %" PRIu32 " depth %" PRIu32 " root %" PRIu32 " voxels %" PRIu64
-               " attribute_base %" PRIu64 " attribute_count %" PRIu64,
-               pi.root_level, pi.depth, pi.root, pi.voxel_count, pi.attribute_base, pi.attribute_count);
+    char line[512];
+    conformance_part_answer(&pi, line, sizeof line);
+    add_answer(p, "%s", line);
 }
 
+/* Values can be long: the answer is added whole, not formatted. */
 static void query_meta(protocol *p, const char *key) {
     const char *value = NULL;
     size_t length = 0;
@@ -298,38 +206,13 @@ static void query_meta(protocol *p, const char *key) {
         add_failure(p, r);
         return;
     }
-    char *hex = malloc(2 * length + 2);
-    if (!hex) return;
-    if (!length) strcpy(hex, "-");
-    for (size_t i = 0; i < length; i++) snprintf(hex + 2 * i, 3, "%02x", (unsigned)(uint8_t)value[i]);
-    /* Values can be long: add it whole, not through the formatting buffer. */
-    char head[64];
-    snprintf(head, sizeof head, "value %zu ", length);
-    char *line = malloc(strlen(head) + strlen(hex) + 1);
-    if (line) {
-        strcpy(line, head);
-        strcat(line, hex);
-        add_answer(p, "%s", "");
-        free(p->answers[p->answer_count - 1]);
-        p->answers[p->answer_count - 1] = line;
+    char *line = conformance_meta_answer(value, length);
+    if (!line || add_answer(p, "%s", "") != 0) {
+        free(line);
+        return;
     }
-    free(hex);
-}
-
-static int set_limit(protocol *p, const char *name, const char *value) {
-    uint64_t v = 0;
-    if (!parse_u64(value, &v)) return 0;
-    svdag_read_limits *l = &p->read_options.limits;
-    uint32_t v32 = v > UINT32_MAX ? UINT32_MAX : (uint32_t)v;
-    if (!strcmp(name, "max_file_size")) l->max_file_size = v;
-    else if (!strcmp(name, "max_decoded_section")) l->max_decoded_section = v;
-    else if (!strcmp(name, "max_total_memory")) l->max_total_memory = v;
-    else if (!strcmp(name, "max_depth")) l->max_depth = v32;
-    else if (!strcmp(name, "max_sections")) l->max_sections = v32;
-    else if (!strcmp(name, "max_parts")) l->max_parts = v32;
-    else if (!strcmp(name, "max_metadata_entries")) l->max_metadata_entries = v32;
-    else return 0;
-    return 1;
+    free(p->answers[p->answer_count - 1]);
+    p->answers[p->answer_count - 1] = line;
 }
 
 /* ---- GPU queries ---------------------------------------------------------- */
@@ -354,10 +237,10 @@ static svdag_result precheck(protocol *p, uint32_t part, uint32_t levels_below_r
 
 /* The host's view of a stream: NULL when the GPU can decode it, else the
  * answer to give ("no_stream", "not_available", "unsupported"). */
-static const char *stream_status(protocol *p, const stream_ref *s, svdag_attribute_stream_info *out) {
+static const char *stream_status(protocol *p, const conformance_stream *s, svdag_attribute_stream_info *out) {
     svdag_info info;
     svdag_result r = svdag_reader_info(p->reader, &info);
-    if (r) return failure_answer(r) ? failure_answer(r) : "not_available";
+    if (r) return conformance_failure_answer(r) ? conformance_failure_answer(r) : "not_available";
     for (uint32_t i = 0; i < info.attribute_stream_count; i++) {
         r = svdag_reader_attribute_stream(p->reader, i, out);
         if (r == SVDAG_ERR_NOT_AVAILABLE) return "not_available";
@@ -384,7 +267,7 @@ static pending *add_pending(protocol *p, query_kind kind) {
     return q;
 }
 
-static void set_stream(protocol *p, pending *q, const stream_ref *s) {
+static void set_stream(protocol *p, pending *q, const conformance_stream *s) {
     svdag_attribute_stream_info si;
     memset(&si, 0, sizeof si);
     q->stream_answer = stream_status(p, s, &si);
@@ -397,7 +280,7 @@ static void set_stream(protocol *p, pending *q, const stream_ref *s) {
 }
 
 /* contains / index / node / voxel_attr / node_attr: v = P X Y Z [L]. */
-static void query_point(protocol *p, query_kind kind, const uint32_t *v, const stream_ref *s) {
+static void query_point(protocol *p, query_kind kind, const uint32_t *v, const conformance_stream *s) {
     int with_level = kind == Q_NODE || kind == Q_NODE_ATTR;
     int want_index = kind == Q_INDEX || kind == Q_VOXEL_ATTR;
     svdag_part_info pi;
@@ -422,7 +305,7 @@ static void query_point(protocol *p, query_kind kind, const uint32_t *v, const s
     if (s) set_stream(p, q, s);
 }
 
-static void query_attr(protocol *p, const stream_ref *s, uint64_t index) {
+static void query_attr(protocol *p, const conformance_stream *s, uint64_t index) {
     svdag_attribute_stream_info si;
     const char *a = stream_status(p, s, &si);
     if (a) {
@@ -555,7 +438,7 @@ static int flush(protocol *p) {
 static int run_query(protocol *p, char **tok, int n) {
     const char *cmd = tok[0];
     if (!strcmp(cmd, "limit")) {
-        if (n != 3 || !set_limit(p, tok[1], tok[2])) return 0;
+        if (n != 3 || !conformance_set_limit(&p->read_options.limits, tok[1], tok[2])) return 0;
         add_answer(p, "ok");
         return 1;
     }
@@ -568,7 +451,7 @@ static int run_query(protocol *p, char **tok, int n) {
             if (n != 1) return 0;
             query_open(p);
         } else {
-            if (n != 2 || !parse_u64(tok[1], &bytes)) return 0;
+            if (n != 2 || !conformance_parse_u64(tok[1], &bytes)) return 0;
             query_prefix(p, bytes);
         }
         return 1;
@@ -590,18 +473,18 @@ static int run_query(protocol *p, char **tok, int n) {
         return 1;
     }
     uint32_t v[5];
-    stream_ref s;
+    conformance_stream s;
     uint64_t index = 0;
     if (!strcmp(cmd, "info") && n == 1) query_info(p);
-    else if (!strcmp(cmd, "part") && n == 2 && parse_u32(tok[1], &v[0])) query_part(p, v[0]);
-    else if (!strcmp(cmd, "contains") && n == 5 && parse_values(tok + 1, 4, v)) query_point(p, Q_CONTAINS, v, NULL);
-    else if (!strcmp(cmd, "index") && n == 5 && parse_values(tok + 1, 4, v)) query_point(p, Q_INDEX, v, NULL);
-    else if (!strcmp(cmd, "node") && n == 6 && parse_values(tok + 1, 5, v)) query_point(p, Q_NODE, v, NULL);
-    else if (!strcmp(cmd, "attr") && n == 3 && parse_stream(tok[1], &s) && parse_u64(tok[2], &index))
+    else if (!strcmp(cmd, "part") && n == 2 && conformance_parse_u32(tok[1], &v[0])) query_part(p, v[0]);
+    else if (!strcmp(cmd, "contains") && n == 5 && conformance_parse_values(tok + 1, 4, v)) query_point(p, Q_CONTAINS, v, NULL);
+    else if (!strcmp(cmd, "index") && n == 5 && conformance_parse_values(tok + 1, 4, v)) query_point(p, Q_INDEX, v, NULL);
+    else if (!strcmp(cmd, "node") && n == 6 && conformance_parse_values(tok + 1, 5, v)) query_point(p, Q_NODE, v, NULL);
+    else if (!strcmp(cmd, "attr") && n == 3 && conformance_parse_stream(tok[1], &s) && conformance_parse_u64(tok[2], &index))
         query_attr(p, &s, index);
-    else if (!strcmp(cmd, "voxel_attr") && n == 6 && parse_stream(tok[1], &s) && parse_values(tok + 2, 4, v))
+    else if (!strcmp(cmd, "voxel_attr") && n == 6 && conformance_parse_stream(tok[1], &s) && conformance_parse_values(tok + 2, 4, v))
         query_point(p, Q_VOXEL_ATTR, v, &s);
-    else if (!strcmp(cmd, "node_attr") && n == 7 && parse_stream(tok[1], &s) && parse_values(tok + 2, 5, v))
+    else if (!strcmp(cmd, "node_attr") && n == 7 && conformance_parse_stream(tok[1], &s) && conformance_parse_values(tok + 2, 5, v))
         query_point(p, Q_NODE_ATTR, v, &s);
     else if (!strcmp(cmd, "meta") && n == 2) query_meta(p, tok[1]);
     else if (!strcmp(cmd, "meta_count") && n == 1) add_answer(p, "%" PRIu32, svdag_reader_metadata_count(p->reader));
@@ -609,84 +492,25 @@ static int run_query(protocol *p, char **tok, int n) {
     return 1;
 }
 
-static uint8_t *read_all(const char *path, size_t *out_size) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    size_t cap = 1 << 16, size = 0;
-    uint8_t *data = malloc(cap);
-    while (data) {
-        size_t got = fread(data + size, 1, cap - size, f);
-        size += got;
-        if (size < cap) break;
-        uint8_t *bigger = realloc(data, cap * 2);
-        if (!bigger) {
-            free(data);
-            data = NULL;
-            break;
-        }
-        data = bigger;
-        cap *= 2;
-    }
-    int failed = ferror(f);
-    fclose(f);
-    if (failed) {
-        free(data);
-        return NULL;
-    }
-    *out_size = size;
-    return data;
-}
+static int run_line(void *user, char **tok, int n) { return run_query(user, tok, n); }
 
-int svdag_gpu_protocol_run(const svdag_gpu_options *options, const char *file_path,
-                           const char *queries_path, const char *out_path, char *message,
-                           size_t message_size) {
+static int answer_queries(const svdag_gpu_options *options, const char *file_path,
+                          const char *queries_path, const char *out_path, char *message,
+                          size_t message_size) {
     protocol p;
     memset(&p, 0, sizeof p);
     p.options = options;
-    int status = 0;
-    uint8_t *file = read_all(file_path, &p.file_size);
+    uint8_t *file = conformance_read_file(file_path, &p.file_size);
     if (!file) {
         snprintf(message, message_size, "cannot read %s: %s", file_path, strerror(errno));
         return 2;
     }
     p.file = file;
-    FILE *queries = fopen(queries_path, "r");
-    if (!queries) {
-        snprintf(message, message_size, "cannot read %s: %s", queries_path, strerror(errno));
-        free(file);
-        return 2;
+    int status = conformance_read_queries(queries_path, run_line, &p, message, message_size);
+    if (status < 0) {
+        snprintf(message, message_size, "%s", p.message);
+        status = status == -5 ? 5 : 4;
     }
-    char line[4096];
-    int first = 1;
-    unsigned long number = 0;
-    while (!status && fgets(line, sizeof line, queries)) {
-        number++;
-        size_t len = strlen(line);
-        while (len && (line[len - 1] == '\n' || line[len - 1] == '\r')) line[--len] = 0;
-        if (first) {
-            first = 0;
-            if (strcmp(line, "svdag-conformance-queries 1") != 0) {
-                snprintf(message, message_size, "%s is not a version 1 query file", queries_path);
-                status = 1;
-            }
-            continue;
-        }
-        if (!len || line[0] == '#') continue;
-        char *tok[MAX_TOKENS];
-        int n = 0;
-        for (char *save = NULL, *t = strtok_r(line, " ", &save); t && n < MAX_TOKENS;
-             t = strtok_r(NULL, " ", &save))
-            tok[n++] = t;
-        int r = n ? run_query(&p, tok, n) : 0;
-        if (r == 0) {
-            snprintf(message, message_size, "%s:%lu: cannot parse the query", queries_path, number);
-            status = 1;
-        } else if (r < 0) {
-            snprintf(message, message_size, "%s", p.message);
-            status = r == -5 ? 5 : 4;
-        }
-    }
-    fclose(queries);
     if (!status) {
         int r = flush(&p);
         if (r) {
@@ -705,7 +529,7 @@ int svdag_gpu_protocol_run(const svdag_gpu_options *options, const char *file_pa
             snprintf(message, message_size, "cannot write %s: %s", out_path, strerror(errno));
             status = 2;
         } else {
-            fprintf(out, "svdag-conformance-results 1\n");
+            fprintf(out, CONFORMANCE_RESULTS_HEADER "\n");
             for (size_t i = 0; i < p.answer_count; i++) fprintf(out, "%s\n", p.answers[i]);
             if (fclose(out) != 0) status = 2;
         }
@@ -716,5 +540,52 @@ int svdag_gpu_protocol_run(const svdag_gpu_options *options, const char *file_pa
     free(p.pend);
     svdag_gpu_destroy(p.gpu);
     free(file);
+    return status;
+}
+
+/* --profiles: the profiles, when a device can be used at all. */
+static int print_profiles(const svdag_gpu_options *options) {
+    char message[512];
+    svdag_gpu *gpu = NULL;
+    svdag_gpu_status s = svdag_gpu_create(options, &gpu, message, sizeof message);
+    if (s) {
+        fprintf(stderr, "vulkan_decoder: no usable Vulkan device: %s: %s\n", svdag_gpu_status_string(s),
+                message);
+        return 77;
+    }
+    svdag_gpu_destroy(gpu);
+    for (size_t i = 0; i < sizeof gpu_profiles / sizeof *gpu_profiles; i++) printf("%s\n", gpu_profiles[i]);
+    return 0;
+}
+
+int main(int argc, char **argv) {
+    svdag_gpu_options o;
+    memset(&o, 0, sizeof o);
+    const char *pos[3];
+    int npos = 0, profiles = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--profiles")) {
+            profiles = 1;
+        } else if (!strcmp(argv[i], "--validation")) {
+            o.validation = 1;
+        } else if (!strcmp(argv[i], "--device") && i + 1 < argc &&
+                   (!strcmp(argv[i + 1], "any") || !strcmp(argv[i + 1], "lavapipe"))) {
+            o.device = !strcmp(argv[++i], "any") ? SVDAG_GPU_DEVICE_ANY : SVDAG_GPU_DEVICE_LAVAPIPE;
+        } else if (argv[i][0] != '-' && npos < 3) {
+            pos[npos++] = argv[i];
+        } else {
+            npos = -1;
+            break;
+        }
+    }
+    if (profiles && npos == 0) return print_profiles(&o);
+    if (npos != 3) {
+        fprintf(stderr, "usage: vulkan_decoder [--device any|lavapipe] [--validation] "
+                        "(--profiles | FILE QUERIES OUT)\n");
+        return 1;
+    }
+    char message[600] = "";
+    int status = answer_queries(&o, pos[0], pos[1], pos[2], message, sizeof message);
+    if (status) fprintf(stderr, "vulkan_decoder: %s\n", message);
     return status;
 }
