@@ -278,6 +278,9 @@ class Generator:
     def add(self, vector):
         if self.args.only and self.args.only not in vector.name:
             return
+        commands = {q.split(" ", 1)[0] for q in vector.queries}
+        if vector.kind == "positive" and "open" in commands and not commands & {"meta", "meta_count", "prefix"}:
+            self.metadata_queries(vector)
         answers = self.reference_answers(vector)
         expected = []
         for query, model, actual in zip(vector.queries, vector.model, answers):
@@ -388,6 +391,45 @@ class Generator:
                 # Every element, in order: the whole decode must be exact.
                 for i in range(0, total, max(1, total // 400)):
                     vector.ask("attr %s %d" % (model.stream_token, i), model.attr_line(i))
+        self.edge_queries(vector, model)
+
+    def edge_queries(self, vector, model):
+        """The answers PROTOCOL.md 4.2 defines for what is not there: a part
+        past the part count, a level past the voxels, a stream the file does
+        not have, attributes of a file without counters."""
+        missing = len(model.parts)
+        no_counters = model.counters == "none"
+        vector.ask("part %d" % missing, "none")
+        vector.ask("contains %d 0 0 0" % missing, "none")
+        vector.ask("index %d 0 0 0" % missing, "none")
+        vector.ask("node %d 0 0 0 0" % missing, "none")
+        part = next((p for p in model.parts if p.voxels), None)
+        if part is None:
+            return
+        p = model.parts.index(part)
+        x, y, z = min(part.voxels, key=lambda v: morton(*v))
+        vector.ask("node %d %d %d %d %d" % (p, x, y, z, part.depth + 1), "none")
+        if no_counters:
+            vector.ask("attr raw:0 0", "no_stream")
+            vector.ask("voxel_attr raw:0 %d %d %d %d" % (p, x, y, z), "no_attributes")
+            vector.ask("node_attr raw:0 %d %d %d %d 0" % (p, x, y, z), "no_attributes")
+        elif model.channels:
+            kind = model.stream_token.split(":")[0]
+            vector.ask("voxel_attr %s:7 %d %d %d %d" % (kind, p, x, y, z), "no_stream")
+            vector.ask("voxel_attr %s %d %d %d %d" % (model.stream_token, missing, x, y, z), "none")
+
+    def metadata_queries(self, vector):
+        """Every metadata entry of the file, read here from its metadata
+        section (spec 5), and the count and an absent key."""
+        entries = metadata_of(vector.file_bytes)
+        if entries is None:
+            return
+        for key, value in entries:
+            if b" " in key or not key:
+                continue
+            vector.ask("meta %s" % key.decode("utf-8"), "value %d %s" % (len(value), value.hex() or "-"))
+        vector.ask("meta_count", str(len(entries)))
+        vector.ask("meta conformance.absent-key", "none")
 
     def streaming_queries(self, vector, model, data):
         """Prefixes at and around every section end; what each makes
@@ -1283,6 +1325,27 @@ class Generator:
         with open(os.path.join(self.out, "rules.json"), "w") as f:
             json.dump(out, f, indent=1)
             f.write("\n")
+
+
+def metadata_of(data):
+    """The (key, value) entries of a valid file's metadata section, or None
+    when it has none."""
+    entry = next((e for e in directory(data) if e["type"] == 0x0001), None)
+    if entry is None:
+        return None
+    stored = data[entry["offset"]:entry["end"]]
+    if entry["codec"] > 1:
+        return []  # a codec readers do not know: the section is skipped
+    if entry["codec"] == 1:
+        size = struct.unpack_from("<Q", data, 64 + 48 * directory(data).index(entry) + 24)[0]
+        stored = rulecheck.zstd_frame(stored, size)
+    count = struct.unpack_from("<I", stored, 0)[0]
+    entries, p = [], 8
+    for _ in range(count):
+        kl, vl = struct.unpack_from("<II", stored, p)
+        entries.append((stored[p + 8:p + 8 + kl], stored[p + 8 + kl:p + 8 + kl + vl]))
+        p += 8 + kl + vl
+    return entries
 
 
 def info_line_of(data):

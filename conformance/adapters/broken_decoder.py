@@ -16,6 +16,11 @@ answers in one way, the way a subtly buggy implementation would:
     crash    dies by SIGSEGV before answering
     hang     never answers
     unsupported  exits 5 (unsupported) on every vector
+    never-rejects  every rejection becomes `ok`, and a query the failed
+                 reader left unanswered gets a plausible value: a decoder
+                 that checks nothing
+    state        after a failed open, `info` answers as if the file had
+                 opened
 
 Everything else passes through unchanged, so the harness has to notice the
 single wrong answer among hundreds of right ones.
@@ -27,7 +32,8 @@ import subprocess
 import sys
 import time
 
-MODES = ("index", "accept", "color", "reject", "rule", "short", "crash", "hang", "unsupported")
+MODES = ("index", "accept", "color", "reject", "rule", "short", "crash", "hang", "unsupported",
+         "never-rejects", "state")
 
 
 def damage(mode, queries, lines):
@@ -49,6 +55,13 @@ def damage(mode, queries, lines):
         elif mode == "rule" and a.startswith("error "):
             parts = a.split(" ")
             answers[i] = " ".join(parts[:2] + ["CONT-002" if parts[2:3] != ["CONT-002"] else "CONT-003"])
+        elif mode == "never-rejects" and a.startswith("error "):
+            answers[i] = "prefix levels 0 complete 1" if command == "prefix" else "ok"
+        elif mode == "never-rejects" and a == "no_reader":
+            answers[i] = "0 0 0" if command in ("attr", "voxel_attr", "node_attr") else "not_available"
+        elif mode == "state" and command == "info" and a == "no_reader":
+            answers[i] = "info depth 2 level_count 1 counters none attribute_mode leaf voxels 0 attributes 0 " \
+                         "parts 1 origin 0 0 0"
         elif mode == "color" and command in ("attr", "voxel_attr", "node_attr"):
             values = a.split(" ")
             if values and values[0].isdigit():

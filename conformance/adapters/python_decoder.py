@@ -248,6 +248,10 @@ class Session:
         return "none" if i is None else self.element(token, i)
 
     def node_attr(self, token, p, x, y, z, level):
+        # No counters, no attributes: that comes before the node's lookup
+        # (PROTOCOL.md 4.2).
+        if not self.has_counters():
+            return "no_attributes"
         n = self.node_ref(p, x, y, z, level)
         return "none" if n is None else self.element(token, int(n["attribute_index"]))
 

@@ -282,7 +282,7 @@ static void set_stream(protocol *p, pending *q, const conformance_stream *s) {
 /* contains / index / node / voxel_attr / node_attr: v = P X Y Z [L]. */
 static void query_point(protocol *p, query_kind kind, const uint32_t *v, const conformance_stream *s) {
     int with_level = kind == Q_NODE || kind == Q_NODE_ATTR;
-    int want_index = kind == Q_INDEX || kind == Q_VOXEL_ATTR;
+    int want_index = kind == Q_INDEX || kind == Q_VOXEL_ATTR || kind == Q_NODE_ATTR;
     svdag_part_info pi;
     svdag_result r = precheck(p, v[0], with_level ? v[4] : UINT32_MAX, want_index, &pi);
     if (r) {
