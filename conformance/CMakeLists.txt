@@ -24,9 +24,11 @@ endif()
 
 # The C half of the generator: builds files through the public API and
 # writes the malicious files of the catalogue (tests/unit, svdag_malformed).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CONFORMANCE_ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_executable(gen_vectors tools/gen_vectors.c)
 target_link_libraries(gen_vectors PRIVATE svdag_conformance_protocol svdag_malformed svdag_file_patch
-  svdag m)
+  svdag PkgConfig::CONFORMANCE_ZSTD m)
 target_compile_options(gen_vectors PRIVATE ${SVDAG_WARNINGS})
 target_compile_definitions(gen_vectors PRIVATE SVDAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET svdag_vox)
@@ -45,6 +47,7 @@ endif()
 
 set(vectors ${CMAKE_CURRENT_BINARY_DIR}/vectors)
 set(results ${CMAKE_CURRENT_BINARY_DIR}/results)
+file(MAKE_DIRECTORY ${results})
 set(harness ${SVDAG_CONFORMANCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/harness.py --vectors ${vectors})
 # The svdag tool makes the vectors of real data and of the colour codecs;
 # without it those are reported as not generated.
@@ -66,17 +69,26 @@ add_test(NAME conformance.reference
   COMMAND ${harness} --adapter $<TARGET_FILE:ref_decoder> --json ${results}/reference.json)
 set_tests_properties(conformance.reference PROPERTIES FIXTURES_REQUIRED conformance_vectors)
 
-# The harness itself: broken decoders it must fail.
-add_test(NAME conformance.harness_fails_broken_decoders
+# The harness itself: broken decoders it must fail, and decoders that differ
+# from the reference only where the spec allows (another rule, another
+# order, streams checked late, fewer profiles) that it must pass.
+add_test(NAME conformance.harness
   COMMAND ${SVDAG_CONFORMANCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_harness.py
-          --vectors ${vectors} --reference $<TARGET_FILE:ref_decoder> --work ${results}/broken)
-set_tests_properties(conformance.harness_fails_broken_decoders
-  PROPERTIES FIXTURES_REQUIRED conformance_vectors)
+          --vectors ${vectors} --reference $<TARGET_FILE:ref_decoder> --work ${results}/harness)
+set_tests_properties(conformance.harness PROPERTIES FIXTURES_REQUIRED conformance_vectors)
 
+# The per-rule coverage report (text on stdout, JSON and HTML beside the
+# results); fails on a MUST rule without its vectors.
 add_test(NAME conformance.coverage
   COMMAND ${SVDAG_CONFORMANCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_coverage.py
-          --root ${PROJECT_SOURCE_DIR} --vectors ${vectors})
+          --root ${PROJECT_SOURCE_DIR} --vectors ${vectors} --list
+          --json ${results}/coverage.json --html ${results}/coverage.html)
 set_tests_properties(conformance.coverage PROPERTIES FIXTURES_REQUIRED conformance_vectors)
+
+# The rule checker the negative vectors' answers come from, on what the
+# spec states itself.
+add_test(NAME conformance.rulecheck
+  COMMAND ${SVDAG_CONFORMANCE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_rulecheck.py)
 
 # The Python and Vulkan adapters start a process per vector (about 0.2-1 s
 # each), so every vector runs in the Release build and the sanitizer build,

@@ -977,6 +977,8 @@ class Generator:
                                         **{k: v for k, v in kwargs.items() if k != "streaming"})
                 if data is not None and suffix == "-chunked":
                     self.chunk_malformed(codec, data)
+                if data is not None and suffix == "-chunked-zstd":
+                    self.zstd_chunk_malformed(codec, data)
         self.spec_codec_examples()
 
     def spec_codec_examples(self):
@@ -1063,6 +1065,26 @@ class Generator:
             broken = f.read()
         self.negative(vector_name, broken, rule, "a %s stream with one field broken" % codec)
 
+    def zstd_chunk_malformed(self, codec, data):
+        """[CHK-008]: a zstd chunk that decodes to another size than its
+        entry says; [CHK-005]: a chunked stream whose section is itself
+        zstd-coded."""
+        index = next(e for e in directory(data) if e["type"] == SECTION_CHUNK_INDEX)
+        table = data[index["offset"]:index["end"]]
+        decoded0 = struct.unpack_from("<Q", table, 16 + 32)[0]
+        self.broken_field("%s-zstd-chunk-0-decoded-length" % codec, data, SECTION_CHUNK_INDEX, 16 + 32, 8,
+                          decoded0 + 1, "CHK-008", codec)
+        name = "malformed-CHK-005-%s-chunked-stream-in-a-zstd-section" % codec
+        if self.args.only and self.args.only not in name:
+            return
+        src, dst = self.tmp(name + ".in.svdag"), self.tmp(name + ".svdag")
+        with open(src, "wb") as f:
+            f.write(data)
+        self.run_tool([self.args.gen, "compress", src, dst, hex(CODEC_TYPES[codec]), "0", "3"],
+                      "gen_vectors compress")
+        with open(dst, "rb") as f:
+            self.negative(name, f.read(), "CHK-005", "a chunked %s stream stored in a zstd section" % codec)
+
     # -- negative vectors --
 
     def negative(self, name, data, target, description, source="synthetic", limits=None,
@@ -1092,20 +1114,24 @@ class Generator:
             # Every decoder that runs the vector must find it at open.
             return v.stream is None and v.profiles is not None and set(v.profiles) <= base
 
+        if streaming and any(v.rule == "CONT-007" for v in found):
+            # The input ends before file_size: at finish, [STRM-003] too.
+            found.append(rulecheck.Violation("STRM-003", profiles=[], detail="the input ends before file_size"))
         errors = sorted({v.answer() for v in found})
         ok_allowed = not any(held(v) for v in found)
         for key, value in sorted(limits.items()):
             vector.ask("limit %s %d" % (key, value), "ok")
         if streaming:
+            at_end = ("CONT-007", "STRM-003")
             truncated = any(v.rule == "CONT-007" for v in found)
-            early = sorted({v.answer() for v in found if v.rule != "CONT-007"})
+            early = sorted({v.answer() for v in found if v.rule not in at_end})
             prefix = list(early)
-            if truncated and not any(held(v) for v in found if v.rule != "CONT-007"):
+            if truncated and not any(held(v) for v in found if v.rule not in at_end):
                 prefix.append("prefix levels * complete 0")
             if ok_allowed:
                 prefix.append("prefix levels * complete 1")
             vector.ask("prefix %d" % len(data), prefix)
-            finish = errors + (["error truncated STRM-003"] if truncated else []) + (["ok"] if ok_allowed else [])
+            finish = errors + (["ok"] if ok_allowed else [])
             vector.ask("finish", finish)
         else:
             vector.ask("open", errors + (["ok"] if ok_allowed else []))

@@ -31,6 +31,9 @@
  *       IN with the WIDTH-byte little-endian field at OFFSET of the stored
  *       bytes of section (TYPE, PARAM) set to VALUE, every checksum
  *       repaired: one field of a valid file broken, for negative vectors.
+ *   gen_vectors compress IN OUT TYPE PARAM LEVEL
+ *       IN with section (TYPE, PARAM) stored as one zstd frame of that
+ *       level (section codec 1), every checksum repaired.
  *   gen_vectors tweak KIND IN OUT
  *       a valid file that a reader must accept although it is unusual;
  *       KIND is one of the names in tweaks[] below.
@@ -47,6 +50,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+
+#include <zstd.h>
 
 #include "file_patch.h"
 #include "malformed_catalogue.h"
@@ -566,6 +571,50 @@ static int cmd_set(int argc, char **argv) {
     return ok ? 0 : 2;
 }
 
+/* ---- compress --------------------------------------------------------------- */
+
+/* IN with section (TYPE, PARAM) stored as one zstd frame (section codec 1),
+ * every offset and checksum repaired: for files whose layout rules forbid
+ * a compressed section ([CHK-005]). */
+static int cmd_compress(int argc, char **argv) {
+    if (argc != 5) return 1;
+    uint32_t type = (uint32_t)strtoul(argv[2], NULL, 0), param = (uint32_t)strtoul(argv[3], NULL, 0);
+    int level = (int)strtol(argv[4], NULL, 10);
+    size_t size = 0;
+    uint8_t *d = read_bytes(argv[0], &size);
+    patch_file f;
+    if (!d || patch_parse(&f, d, size) != 0) {
+        free(d);
+        return 3;
+    }
+    free(d);
+    int at = patch_find(&f, type, param);
+    if (at < 0 || f.sections[at].codec != 0) {
+        fprintf(stderr, "gen_vectors compress: no uncompressed section 0x%x/%u\n", type, param);
+        patch_free(&f);
+        return 3;
+    }
+    patch_section *s = &f.sections[at];
+    size_t bound = ZSTD_compressBound(s->length);
+    uint8_t *frame = malloc(bound);
+    size_t n = frame ? ZSTD_compress(frame, bound, s->bytes, s->length, level) : 0;
+    if (!frame || ZSTD_isError(n)) {
+        free(frame);
+        patch_free(&f);
+        return 4;
+    }
+    s->decoded_length = s->length;
+    s->codec = 1;
+    patch_resize(s, n);
+    memcpy(s->bytes, frame, n);
+    free(frame);
+    uint8_t *out = patch_serialize(&f, &size);
+    patch_free(&f);
+    int ok = out && write_bytes(argv[1], out, size);
+    free(out);
+    return ok ? 0 : 2;
+}
+
 /* ---- vox ------------------------------------------------------------------ */
 
 static int cmd_vox(int argc, char **argv) {
@@ -607,6 +656,7 @@ int main(int argc, char **argv) {
     else if (argc >= 3 && !strcmp(argv[1], "cube")) status = cmd_cube(argc - 2, argv + 2);
     else if (argc >= 3 && !strcmp(argv[1], "replace-stream")) status = cmd_replace_stream(argc - 2, argv + 2);
     else if (argc >= 3 && !strcmp(argv[1], "set")) status = cmd_set(argc - 2, argv + 2);
+    else if (argc >= 3 && !strcmp(argv[1], "compress")) status = cmd_compress(argc - 2, argv + 2);
     else if (argc >= 3 && !strcmp(argv[1], "vox")) status = cmd_vox(argc - 2, argv + 2);
     else if (argc >= 3 && !strcmp(argv[1], "tweak")) status = cmd_tweak(argc - 2, argv + 2);
     if (status == 1)
