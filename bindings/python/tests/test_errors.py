@@ -55,7 +55,7 @@ def test_text_mode_transfer_damage(good_bytes):
     damaged = good_bytes[:1] + good_bytes[1:].replace(b"\r\n", b"\n", 1)
     with pytest.raises(svdag.TransferDamageError) as info:
         svdag.open(damaged)
-    assert info.value.rule == "CONT-010"
+    assert info.value.rule == "CONT-014"
 
 
 def test_header_checksum(good_bytes):
