@@ -515,6 +515,10 @@ class Checker:
         if count > self.limits["max_metadata_entries"]:
             self.broke("LIM-001", "%d entries above max_metadata_entries" % count, e,
                        profiles=e.profiles + ["limits"])
+            # The entries are not read; their least size is compared with
+            # the section's all the same.
+            if 8 + 8 * count > len(b):
+                self.broke("META-001", "%d entries cannot fit %d bytes" % (count, len(b)), e)
             return
         p, keys = 8, []
         for i in range(count):
@@ -550,7 +554,7 @@ class Checker:
         if not 2 <= depth <= 21 or level_count != depth - 1:
             self.broke("GEOM-001", "depth %d, level_count %d" % (depth, level_count))
             usable = False
-        elif depth > self.limits["max_depth"]:
+        if depth > self.limits["max_depth"]:
             self.broke("LIM-001", "depth %d above max_depth" % depth, profiles=["limits"])
             usable = False
         modes_ok = counters <= 2 and attributes <= 1 and not (counters == 2 and attributes != 0)
@@ -558,7 +562,7 @@ class Checker:
             self.broke("GEOM-002", "counter_mode %d, attribute_mode %d" % (counters, attributes))
         if any(b[48:64]):
             self.broke("GEOM-003")
-        if usable and any(o + (1 << depth) - 1 > 0x7FFFFFFF for o in origin):
+        if 2 <= depth <= 21 and any(o + (1 << depth) - 1 > 0x7FFFFFFF for o in origin):
             self.broke("GEOM-005")
         if counters <= 2 and (counters == 1) != bool(self.features & 2):
             self.broke("CONT-030", "bit 1 and counter_mode disagree")
@@ -570,13 +574,21 @@ class Checker:
             parts_ok = False
         elif part_count > self.limits["max_parts"]:
             self.broke("LIM-001", "%d parts above max_parts" % part_count, profiles=["limits"])
-            parts_ok = False
+            parts_ok = "size only"
         streams = [x for x in self.entries if x.type in STREAM_TYPES]
         if counters == 2:
             for x in streams:
                 self.broke("RAW-003", "stream section %d without counters" % x.index, profiles=[])
         if not usable:
             return
+        part_table = self.first(PART_TABLE)
+        if parts_ok == "size only" and part_table is not None and part_table.data is not None:
+            # Past the limit the entries are not read, but the table's size
+            # is compared with the count all the same.
+            b = part_table.data
+            if len(b) != 8 + 40 * part_count or (len(b) >= 8 and (u32(b, 0) != part_count or u32(b, 4))):
+                self.broke("PART-001", "part table of %d bytes for %d parts" % (len(b), part_count))
+            parts_ok = False
         self.geometry = {"depth": depth, "level_count": level_count, "counters": counters,
                          "lod": attributes == 1, "voxels": voxels, "attributes": attribute_count,
                          "part_count": part_count, "parts_ok": parts_ok, "modes_ok": modes_ok}
