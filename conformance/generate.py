@@ -12,19 +12,26 @@ and why (a codec or an importer this build lacks, data that is absent).
 
 Where the answers come from. The files are made by the reference writer
 (through gen_vectors, a small C program on the public API) or by hand
-(gen_vectors' malicious and tweaked files, the spec's worked example).
-Each expected answer is predicted here, independently of the reference
-reader, from the voxels the file was made of and the spec's rules (a
-"model", model.py): existence, attribute indices, node masks and counts,
-raw attribute values, info and part fields, which streaming prefix makes
-which level available, the colours of legacy-ib, fixed-ia and native
-streams (codec_models.py, decoders written from spec 9.4 to 9.6), and for
-malformed files the class and rule (tests/unit/test_malformed.c, and the
-codec corruptions below). The reference decoder is then run on every
-vector; where the model predicts a field, the two must agree or generation
-fails. Fields the spec leaves to the writer (word offsets of nodes, LOD
-values of internal nodes) and streams the standard library cannot read
-(zstd-compressed chunks) are taken from the reference.
+(the malicious files of tests/unit/malformed_catalogue.c, fields of valid
+files broken by gen_vectors set, the spec's worked examples). Each expected
+answer is predicted here, independently of the reference reader, from the
+voxels the file was made of and the spec's rules (a "model", model.py):
+existence, attribute indices, node masks and counts, raw attribute values,
+info and part fields, metadata, which streaming prefix makes which level
+available, the colours of legacy-ib, fixed-ia and native streams
+(codec_models.py, decoders written from spec 9.4 to 9.6). For a malformed
+file the rule checker (rulecheck.py) lists every violation a reader may
+report (spec 12.3); each is an accepted answer, at open or, for a stream's
+rules, at the first decode of the stream (12.4). The checker must find
+nothing in a positive vector, and in a negative one the rule the file was
+made to break. The reference decoder is then run on every vector; where
+the model predicts a field, the two must agree or generation fails. Fields
+the spec leaves to the writer (word offsets of nodes, LOD values of
+internal nodes) and streams the model does not decode (zstd-compressed
+chunks) are taken from the reference.
+
+Each vector's profiles come from its file and its queries, and each query
+is tagged with the profiles it needs (tags.txt, PROTOCOL.md 5 and 6).
 
 Exit status: 0 done (possibly with parts not generated, as index.json
 says), 1 the reference disagrees with the model (a bug in one of them),

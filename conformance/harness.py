@@ -6,9 +6,14 @@
                [--only SUBSTRING] [--timeout S] [--jobs N] [--json OUT]
                [--rule-mismatch fail|warn] [--skip-unavailable] [--verbose]
 
-The decoder protocol is conformance/PROTOCOL.md. Per vector the verdict is
-PASS, FAIL, QUALITY_WARNING, NOT_SUPPORTED, CRASH or TIMEOUT; the text
-report goes to stdout, --json writes the same as JSON.
+The decoder protocol is conformance/PROTOCOL.md. The decoder runs on every
+vector whose profiles it claims and is asked only the queries whose tags
+it claims; its answers are judged line by line, against the reader states
+they imply, and for a broken file against every correct rejection.
+Per vector the verdict is PASS, FAIL, QUALITY_WARNING, NOT_SUPPORTED,
+CRASH or TIMEOUT; then, per claimed profile, how many vectors and queries
+exercised it, with a warning for a barely exercised one. The text report
+goes to stdout, --json writes the same as JSON.
 
 Exit status: 0 when no vector is FAIL, CRASH or TIMEOUT; 1 otherwise; 2 on
 a usage error, or no vectors; 77 with --skip-unavailable when the decoder
@@ -149,7 +154,8 @@ def load_tags(vector_dir, queries):
 def check_states(queries, actual):
     """The answers must agree with the reader they come from (PROTOCOL.md
     4.2): `no_reader` exactly while the last open/prefix failed (or before
-    the first), and a `finish` after a failed prefix repeats its error."""
+    the first), except that a `finish` after a failed prefix repeats its
+    error."""
     problems = []
     failed, error = True, None
     for number, (query, got) in enumerate(zip(queries, actual), 1):
@@ -158,14 +164,15 @@ def check_states(queries, actual):
             continue
         if command in ("open", "prefix"):
             failed = got.startswith("error ")
-            error = got if failed else None
+            # A failed streaming reader still answers finish, with its error.
+            error = got if failed and command == "prefix" else None
             continue
         if command == "finish" and error is not None:
             if got != error:
                 problems.append("query %d `finish`: the prefix failed with `%s`, finish must repeat it, got `%s`" % (
                     number, error, got))
             continue
-        if failed and got not in ("no_reader",) and command != "finish":
+        if failed and got != "no_reader":
             problems.append("query %d `%s`: there is no reader (the last open/prefix failed), so the answer is "
                             "`no_reader`, got `%s`" % (number, query, got))
         elif not failed and got == "no_reader":

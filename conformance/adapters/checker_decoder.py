@@ -108,7 +108,7 @@ def main():
         return candidates[0]
 
     answers = []
-    failed_with = None
+    failed_with, failed_by_prefix = None, False
     stream_errors = {}
     for q in queries:
         words = q.split(" ")
@@ -118,6 +118,7 @@ def main():
         elif command in ("open", "prefix"):
             streaming = command == "prefix"
             now = [v for v in eager if not (streaming and v.rule == "CONT-007")]
+            failed_by_prefix = streaming
             if now:
                 failed_with = pick(now).answer()
                 answers.append(failed_with)
@@ -131,7 +132,7 @@ def main():
                 answers.append("ok" if not streaming else "prefix levels %d complete 1" % levels)
         elif command == "finish":
             if failed_with:
-                answers.append(failed_with)
+                answers.append(failed_with if failed_by_prefix else "no_reader")
             elif any(v.rule == "CONT-007" for v in eager):
                 answers.append("error truncated STRM-003")
             else:

@@ -4,10 +4,11 @@
  * queries and the expected answers.
  *
  *   gen_vectors malformed OUTDIR
- *       every malicious file of tests/unit/test_malformed.c as
+ *       every malicious file of the catalogue (malformed_catalogue.h) as
  *       OUTDIR/NAME.svdag, and OUTDIR/malformed.tsv with one line per file:
- *       NAME, expected class token, rule, the same two for a streaming
- *       reader, and the read limits the case needs ("-" or k=v,k=v).
+ *       NAME, the class token and rule the reference reports, the same two
+ *       for its streaming reader, and the read limits the case needs ("-"
+ *       or k=v,k=v).
  *   gen_vectors build OUT [--depth D] [--counters per-node|per-pointer|none]
  *       [--lod] [--zstd] [--channels N --type u8|u16|f32 --semantic S]
  *       [--meta KEY=VALUE]... [--origin X,Y,Z]
