@@ -139,20 +139,23 @@ class Session {
 
   contains(p, x, y, z) {
     if (!this.reader.parts) return "not_available";
-    if (!this.hasPart(p)) return "0";
+    if (!this.hasPart(p)) return "none";
     return this.reader.contains(p, x, y, z) ? "1" : "0";
   }
 
+  /** The answer-or-index of PROTOCOL 4.2's order: `none` for a part past
+   * the count, then `no_attributes` without counters, then `none` for an
+   * empty voxel; otherwise the index (a number). */
   voxelIndex(p, x, y, z) {
     if (!this.reader.info || !this.reader.parts) throw new svdag.NotAvailableError("no part table");
+    if (!this.hasPart(p)) return "none";
     if (this.reader.info.counterMode === 2) return "no_attributes";
-    if (!this.hasPart(p)) return null;
-    return this.reader.attributeIndex(p, x, y, z);
+    const i = this.reader.attributeIndex(p, x, y, z);
+    return i === null ? "none" : i;
   }
 
   index(p, x, y, z) {
-    const i = this.voxelIndex(p, x, y, z);
-    return i === null ? "none" : String(i);
+    return String(this.voxelIndex(p, x, y, z));
   }
 
   nodeRef(p, x, y, z, level) {
@@ -182,26 +185,23 @@ class Session {
   element(token, i) {
     const s = this.streamOf(token);
     if (!s) return "no_stream";
-    if (this.reader.info.counterMode === 2) return "no_attributes";
     const v = this.reader.element(s.index, i);
     if (!v) return "none";
     return s.channelType === "f32" ? v.map(formatFloat).join(" ") : v.join(" ");
   }
 
   voxelAttr(token, p, x, y, z) {
-    const s = this.streamOf(token);
-    if (!s) return "no_stream";
     const i = this.voxelIndex(p, x, y, z);
-    if (i === "no_attributes") return i;
-    return i === null ? "none" : this.element(token, i);
+    if (typeof i === "string") return i;
+    return this.element(token, i);
   }
 
   nodeAttr(token, p, x, y, z, level) {
-    const s = this.streamOf(token);
-    if (!s) return "no_stream";
+    if (!this.reader.info || !this.reader.parts) throw new svdag.NotAvailableError("no part table");
+    if (!this.hasPart(p)) return "none";
+    if (this.reader.info.counterMode === 2) return "no_attributes";
     const n = this.nodeRef(p, x, y, z, level);
     if (!n) return "none";
-    if (n.index === null) return "no_attributes";
     return this.element(token, n.index);
   }
 

@@ -45,7 +45,7 @@ export function checkIdentifier(b: Uint8Array, available: number): boolean {
     if (b[i] !== IDENTIFIER[i]) {
       // CR/LF translation or 7-bit transfer keep "SVDAG" at 1..5.
       const svdag = available >= 6 && b[1] === 0x53 && b[2] === 0x56 && b[3] === 0x44 && b[4] === 0x41 && b[5] === 0x47;
-      if (svdag) throw new SvdagError("transfer_damage", "CONT-010", "the identifier was damaged in transfer (CR/LF translation or 7-bit transfer)", i);
+      if (svdag) throw new SvdagError("transfer_damage", "CONT-014", "the identifier was damaged in transfer (CR/LF translation or 7-bit transfer)", i);
       throw new SvdagError("not_svdag", "CONT-010", "not an svdag file", i);
     }
   }
@@ -71,10 +71,10 @@ export function parseHeader(b: Uint8Array, limits: ResolvedLimits): Header {
 }
 
 /** Checks that need the header only and must come before the directory:
- * section_count against the limit and the file ([LIM-001], [CONT-004]). */
+ * section_count against the limit and the file ([LIM-001], [CONT-016]). */
 export function checkSectionCount(h: Header, limits: ResolvedLimits): void {
   check(h.sectionCount <= limits.maxSections, "limit_exceeded", "LIM-001", `section_count ${h.sectionCount} is above the limit ${limits.maxSections}`, 32);
-  check(DIRECTORY_OFFSET + DIRECTORY_ENTRY_SIZE * h.sectionCount <= h.fileSize, "out_of_bounds", "CONT-004", "the directory does not fit in file_size", 32);
+  check(DIRECTORY_OFFSET + DIRECTORY_ENTRY_SIZE * h.sectionCount <= h.fileSize, "out_of_bounds", "CONT-016", "the directory does not fit in file_size", 32);
 }
 
 /** [CONT-030], [CONT-031] on the header's feature bits alone. */
@@ -116,9 +116,9 @@ function checkEntries(entries: DirectoryEntry[], h: Header, directoryEnd: number
     const at = e.entryOffset;
     check((e.flags & ~FLAG_REQUIRED) === 0, "malformed", "DIR-001", "reserved section flag bits are set", at + 4);
     check(e.offset % SECTION_ALIGNMENT === 0, "malformed", "CONT-004", "a section does not start on a multiple of 64", at + 8);
-    check(e.offset + e.storedLength <= h.fileSize, "out_of_bounds", "CONT-004", "a section lies outside the file", at + 8);
-    check(e.offset >= directoryEnd, "out_of_bounds", "CONT-004", "a section starts inside the directory", at + 8);
-    check(e.offset >= previousEnd, "malformed", "CONT-005", "sections overlap or are out of directory order", at + 8);
+    check(e.offset + e.storedLength <= h.fileSize, "out_of_bounds", "CONT-016", "a section lies outside the file", at + 8);
+    // A first section inside the directory breaks this rule too.
+    check(e.offset >= previousEnd, "malformed", "CONT-005", "sections overlap, are out of directory order or start inside the directory", at + 8);
     previousEnd = e.offset + e.storedLength;
     if (e.codec === Codec.none) {
       check(e.decodedLength === e.storedLength, "malformed", "DIR-002", "decoded_length differs from stored_length in an uncompressed section", at + 24);

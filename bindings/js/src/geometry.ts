@@ -69,9 +69,9 @@ export function parsePartTable(d: Uint8Array, base: number, info: GeometryInfo, 
       depth: info.depth - rootLevel, empty: root === EMPTY_ROOT,
     };
     check(u32(d, at + 32) === 0 && u32(d, at + 36) === 0, "malformed", "PART-005", "part flags or reserved field not zero", base + at + 32);
-    check(rootLevel <= info.depth - 2, "malformed", "PART-002", `root_level ${rootLevel} is below the leaf level`, base + at);
+    check(rootLevel <= info.depth - 2, "malformed", "PART-006", `root_level ${rootLevel} is below the leaf level`, base + at);
     if (part.empty) {
-      check(part.voxelCount === 0 && part.attributeCount === 0, "malformed", "PART-002", "an empty part has voxels or attributes", base + at + 8);
+      check(part.voxelCount === 0 && part.attributeCount === 0, "malformed", "PART-006", "an empty part has voxels or attributes", base + at + 8);
     }
     check(part.attributeBase === nextBase, "malformed", "PART-003", "part attribute ranges are not contiguous from 0 in part order", base + at + 16);
     nextBase = part.attributeBase + part.attributeCount;

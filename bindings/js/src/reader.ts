@@ -20,7 +20,7 @@ import { verifyCounts } from "./counts.js";
 const SVDAG_ASCII = [0x53, 0x56, 0x44, 0x41, 0x47];
 
 /** Whether a streaming reader holding `n` bytes can tell a damaged
- * identifier from a foreign file ([CONT-010]): it tells transfer damage by
+ * identifier from a foreign file ([CONT-014]): it tells transfer damage by
  * bytes 1..5, so with fewer than 6 bytes it waits unless those it holds
  * already differ from "SVDAG". */
 function identifierDecidable(b: Uint8Array, n: number): boolean {
@@ -136,21 +136,23 @@ export class SvdagReader {
     const b = this.bytes;
     if (!this.header) {
       if (this.available < HEADER_SIZE) {
-        if (complete || identifierDecidable(b, this.available)) checkIdentifier(b, this.available);
+        // Spec 12.3: an input shorter than the header is truncated while it
+        // could still become the identifier or a transfer-damaged one.
+        if (identifierDecidable(b, this.available)) checkIdentifier(b, this.available);
         if (complete) this.fail("truncated", "CONT-007", `the file is ${this.available} bytes, shorter than its 64-byte header`, this.available);
         return;
       }
       const h = parseHeader(b, this.limits);
       if (complete) {
         check(this.available >= h.fileSize, "truncated", "CONT-007", `the file is ${this.available} bytes, file_size says ${h.fileSize}`, 16);
-        check(this.available <= h.fileSize, "malformed", "CONT-007", `the file is ${this.available} bytes, longer than file_size ${h.fileSize}`, 16);
+        check(this.available <= h.fileSize, "malformed", "CONT-015", `the file is ${this.available} bytes, longer than file_size ${h.fileSize}`, 16);
       }
       checkSectionCount(h, this.limits);
       checkFeatureBits(h);
       this.header = h;
     }
     const h = this.header;
-    if (this.available > h.fileSize) this.fail("malformed", "CONT-007", `more bytes than file_size ${h.fileSize}`, h.fileSize);
+    if (this.available > h.fileSize) this.fail("malformed", "CONT-015", `more bytes than file_size ${h.fileSize}`, h.fileSize);
     if (!this.directory) {
       if (this.available < directoryEnd(h)) return;
       this.directory = parseDirectory(b, h, this.limits);

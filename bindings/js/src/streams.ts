@@ -149,7 +149,7 @@ export function parseChunkIndex(d: Uint8Array, base: number, header: CodedHeader
     check(e.offset === nextOffset && e.offset + e.storedLength <= streamLength, "malformed", "CHK-003", "chunks are not stored contiguously", base + at + 16);
     check(e.codec <= 1 && u32(d, at + 44) === 0, "malformed", "CHK-004", "chunk codec is not 0 or 1, or the reserved field is not zero", base + at + 40);
     if (e.codec === Codec.none) check(e.decodedLength === e.storedLength, "malformed", "CHK-004", "decoded_length differs from stored_length in an uncompressed chunk", base + at + 32);
-    else check(e.decodedLength <= ZSTD_MAX_EXPANSION * e.storedLength, "codec", "CHK-004", "decoded_length is more than 32768 times stored_length", base + at + 32);
+    else check(e.decodedLength <= ZSTD_MAX_EXPANSION * e.storedLength, "codec", "CHK-008", "decoded_length is more than 32768 times stored_length", base + at + 32);
     check(e.decodedLength <= maxDecoded, "limit_exceeded", "LIM-001", `chunk decoded_length ${e.decodedLength} is above the limit ${maxDecoded}`, base + at + 32);
     nextElement = e.firstElement + e.elementCount;
     nextOffset = align8(e.offset + e.storedLength);
@@ -201,13 +201,13 @@ export class CodedStream implements AttributeStream {
     return this.decoders[k] !== undefined;
   }
 
-  /** Verifies ([CHK-006]), decodes ([CHK-004]) and validates chunk k from
+  /** Verifies ([CHK-006]), decodes ([CHK-008]) and validates chunk k from
    * its stored bytes; afterwards its elements can be read. */
   loadChunk(k: number, stored: Uint8Array): ChunkDecoder {
     const c = this.chunks[k];
     const at = this.sectionOffset + c.offset;
     if (c.checksum) check(checksumMatches(stored, 0, stored.length, c.checksum, 0), "checksum", "CHK-006", `chunk ${k}'s checksum does not match its stored bytes`, c.entryOffset + 48);
-    const payload = c.codec === Codec.zstd ? decodeZstdFrame(stored, c.decodedLength, "CHK-004", at) : stored;
+    const payload = c.codec === Codec.zstd ? decodeZstdFrame(stored, c.decodedLength, "CHK-008", at) : stored;
     const decoder = PARSERS[this.codec](payload, c.elementCount, at);
     this.decoders[k] = decoder;
     return decoder;

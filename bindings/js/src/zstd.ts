@@ -1,4 +1,4 @@
-// zstd frames of sections ([DIR-003]) and chunks ([CHK-004]). The frame is
+// zstd frames of sections ([DIR-003]) and chunks ([CHK-008]). The frame is
 // walked here (RFC 8878 section 3.1) before anything is decoded, so that a
 // frame that is not exactly one frame, that needs a dictionary, that
 // declares another content size or that cannot produce decoded_length
@@ -82,7 +82,7 @@ function walkFrame(frame: Uint8Array, rule: string, fileOffset: number): FrameLa
 }
 
 /** Decodes one zstd frame that must decode to exactly decodedLength bytes;
- * `rule` is the rule reported ([DIR-003] or [CHK-004]). */
+ * `rule` is the rule reported ([DIR-003] or [CHK-008]). */
 export function decodeZstdFrame(frame: Uint8Array, decodedLength: number, rule: string, fileOffset: number): Uint8Array {
   const layout = walkFrame(frame, rule, fileOffset);
   if (layout.contentSize >= 0 && layout.contentSize !== decodedLength) {

@@ -104,7 +104,7 @@ test("every truncation of the worked example is refused as truncated", () => {
 
 test("a transfer-damaged identifier is told apart from a foreign file", () => {
   const crlf = new Uint8Array([0x89, 0x53, 0x56, 0x44, 0x41, 0x47, 0x0d, 0x0d, 0x0a, 0x1a, 0x0a, ...example.subarray(10)]);
-  assert.throws(() => SvdagReader.open(crlf), (e) => e.errorClass === "transfer_damage" && e.rule === "CONT-010");
+  assert.throws(() => SvdagReader.open(crlf), (e) => e.errorClass === "transfer_damage" && e.rule === "CONT-014");
   const png = new Uint8Array([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, ...new Uint8Array(100)]);
   assert.throws(() => SvdagReader.open(png), (e) => e.errorClass === "not_svdag");
   // A streaming reader fed one byte at a time waits for bytes 1..5.
