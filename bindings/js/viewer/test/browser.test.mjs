@@ -38,9 +38,10 @@ before(async () => {
   const bad = readFileSync(join(root, "spot.svdag"));
   bad[20000] ^= 0x10;
   writeFileSync(join(root, "bad.svdag"), bad);
-  // A link of 1 MB/s: on loopback every level would be in before the first
-  // animation frame, and the first frame would already be the finest.
-  server = await startNginx(root, "1m");
+  // A link of 512 KB/s: on loopback every level would be in before the
+  // first animation frame, and the first frame would already be the finest
+  // (the geometry of the test file is 428 KB: 0.8 s at this rate).
+  server = await startNginx(root, "512k");
   browser = await launchChromium();
 });
 
