@@ -4,10 +4,11 @@
  * queries and the expected answers.
  *
  *   gen_vectors malformed OUTDIR
- *       every malicious file of tests/unit/test_malformed.c as
+ *       every malicious file of the catalogue (malformed_catalogue.h) as
  *       OUTDIR/NAME.svdag, and OUTDIR/malformed.tsv with one line per file:
- *       NAME, expected class token, rule, the same two for a streaming
- *       reader, and the read limits the case needs ("-" or k=v,k=v).
+ *       NAME, the class token and rule the reference reports, the same two
+ *       for its streaming reader, and the read limits the case needs ("-"
+ *       or k=v,k=v).
  *   gen_vectors build OUT [--depth D] [--counters per-node|per-pointer|none]
  *       [--lod] [--zstd] [--channels N --type u8|u16|f32 --semantic S]
  *       [--meta KEY=VALUE]... [--origin X,Y,Z]
@@ -31,24 +32,31 @@
  *       IN with the WIDTH-byte little-endian field at OFFSET of the stored
  *       bytes of section (TYPE, PARAM) set to VALUE, every checksum
  *       repaired: one field of a valid file broken, for negative vectors.
+ *   gen_vectors compress IN OUT TYPE PARAM LEVEL
+ *       IN with section (TYPE, PARAM) stored as one zstd frame of that
+ *       level (section codec 1), every checksum repaired.
  *   gen_vectors tweak KIND IN OUT
  *       a valid file that a reader must accept although it is unusual;
  *       KIND is one of the names in tweaks[] below.
  *
- * The malicious files come from test_malformed.c itself, included below
- * with its main renamed, so that the suite and the unit test can never
- * disagree on what a file is or what a reader must answer.
+ * The malicious files come from the catalogue the unit test uses
+ * (tests/unit/malformed_catalogue.h), so that the suite and the unit test
+ * can never disagree on what a file is.
  */
-int svdag_test_malformed_main(int argc, char **argv);
-#define main svdag_test_malformed_main
-#include "test_malformed.c"
-#undef main
+#define _POSIX_C_SOURCE 200809L
 
 #include <errno.h>
 #include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 #include <sys/stat.h>
 
-#include "class_tokens.h"
+#include <zstd.h>
+
+#include "file_patch.h"
+#include "malformed_catalogue.h"
+#include "protocol.h"
 #ifdef SVDAG_CONFORMANCE_HAVE_VOX
 #include "svdag_vox.h"
 #endif
@@ -117,12 +125,11 @@ static int cmd_malformed(const char *dir) {
         fprintf(stderr, "gen_vectors: cannot write %s: %s\n", path, strerror(errno));
         return 2;
     }
-    for (size_t i = 0; i < CASE_COUNT; i++) {
-        const malicious_case *c = &malicious_cases[i];
+    for (size_t i = 0; i < svdag_malformed_count(); i++) {
+        const svdag_malformed_case *c = svdag_malformed_at(i);
         svdag_read_limits limits;
-        memset(&limits, 0, sizeof limits);
         size_t size = 0;
-        uint8_t *d = c->make(&size, &limits);
+        uint8_t *d = svdag_malformed_make(c, &size, &limits);
         snprintf(path, sizeof path, "%s/%s.svdag", dir, c->name);
         if (!d || !write_bytes(path, d, size)) {
             free(d);
@@ -130,13 +137,8 @@ static int cmd_malformed(const char *dir) {
             return 2;
         }
         free(d);
-        svdag_result stream_result = c->result;
-        const char *stream_rule = c->rule;
-        for (size_t x = 0; x < sizeof stream_exceptions / sizeof stream_exceptions[0]; x++) {
-            if (strcmp(stream_exceptions[x].name, c->name) != 0) continue;
-            stream_result = stream_exceptions[x].result;
-            stream_rule = stream_exceptions[x].rule;
-        }
+        const char *stream_rule = c->stream_rule ? c->stream_rule : c->rule;
+        svdag_result stream_result = c->stream_rule ? c->stream_result : c->result;
         fprintf(tsv, "%s\t%s\t%s\t%s\t%s\t", c->name, conformance_class_token(c->result),
                 c->rule[0] ? c->rule : "-", conformance_class_token(stream_result),
                 stream_rule[0] ? stream_rule : "-");
@@ -570,6 +572,50 @@ static int cmd_set(int argc, char **argv) {
     return ok ? 0 : 2;
 }
 
+/* ---- compress --------------------------------------------------------------- */
+
+/* IN with section (TYPE, PARAM) stored as one zstd frame (section codec 1),
+ * every offset and checksum repaired: for files whose layout rules forbid
+ * a compressed section ([CHK-005]). */
+static int cmd_compress(int argc, char **argv) {
+    if (argc != 5) return 1;
+    uint32_t type = (uint32_t)strtoul(argv[2], NULL, 0), param = (uint32_t)strtoul(argv[3], NULL, 0);
+    int level = (int)strtol(argv[4], NULL, 10);
+    size_t size = 0;
+    uint8_t *d = read_bytes(argv[0], &size);
+    patch_file f;
+    if (!d || patch_parse(&f, d, size) != 0) {
+        free(d);
+        return 3;
+    }
+    free(d);
+    int at = patch_find(&f, type, param);
+    if (at < 0 || f.sections[at].codec != 0) {
+        fprintf(stderr, "gen_vectors compress: no uncompressed section 0x%x/%u\n", type, param);
+        patch_free(&f);
+        return 3;
+    }
+    patch_section *s = &f.sections[at];
+    size_t bound = ZSTD_compressBound(s->length);
+    uint8_t *frame = malloc(bound);
+    size_t n = frame ? ZSTD_compress(frame, bound, s->bytes, s->length, level) : 0;
+    if (!frame || ZSTD_isError(n)) {
+        free(frame);
+        patch_free(&f);
+        return 4;
+    }
+    s->decoded_length = s->length;
+    s->codec = 1;
+    patch_resize(s, n);
+    memcpy(s->bytes, frame, n);
+    free(frame);
+    uint8_t *out = patch_serialize(&f, &size);
+    patch_free(&f);
+    int ok = out && write_bytes(argv[1], out, size);
+    free(out);
+    return ok ? 0 : 2;
+}
+
 /* ---- vox ------------------------------------------------------------------ */
 
 static int cmd_vox(int argc, char **argv) {
@@ -611,6 +657,7 @@ int main(int argc, char **argv) {
     else if (argc >= 3 && !strcmp(argv[1], "cube")) status = cmd_cube(argc - 2, argv + 2);
     else if (argc >= 3 && !strcmp(argv[1], "replace-stream")) status = cmd_replace_stream(argc - 2, argv + 2);
     else if (argc >= 3 && !strcmp(argv[1], "set")) status = cmd_set(argc - 2, argv + 2);
+    else if (argc >= 3 && !strcmp(argv[1], "compress")) status = cmd_compress(argc - 2, argv + 2);
     else if (argc >= 3 && !strcmp(argv[1], "vox")) status = cmd_vox(argc - 2, argv + 2);
     else if (argc >= 3 && !strcmp(argv[1], "tweak")) status = cmd_tweak(argc - 2, argv + 2);
     if (status == 1)
