@@ -13,6 +13,7 @@
  * mutations get past them to the structure behind. */
 #include "svdag.h"
 
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -243,8 +244,17 @@ static void run(const uint8_t *data, size_t size) {
         if (s == 0) {
             first = v;
         } else {
-            REQUIRE(v.result == first.result && v.complete == first.complete);
-            REQUIRE(strcmp(v.rule, first.rule) == 0);
+            REQUIRE(v.complete == first.complete);
+            /* The same error too, except for bytes past file_size: a split
+             * that ends exactly at file_size has the reader judge the file
+             * it holds (a broken counter, say) before the extra bytes come,
+             * one that runs past it sees them first [CONT-015]; both
+             * rejections are right. */
+            bool longer = size >= 24 && get_le(data + 16, 8) < size;
+            if (!longer) {
+                REQUIRE(v.result == first.result);
+                REQUIRE(strcmp(v.rule, first.rule) == 0);
+            }
         }
         /* Both readers accept exactly the same files, and answer alike. */
         if ((opened == SVDAG_OK) != v.complete) {
