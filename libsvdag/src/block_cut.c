@@ -39,25 +39,31 @@ static inline bool fit(const cut_ops *ops, const uint8_t *rgb, uint32_t start, u
     return ops->fit(ops->ctx, rgb + 3 * (size_t)start, n, kind, code);
 }
 
+/* A fit whose result only decides where candidates end. */
+static inline bool probe(const cut_ops *ops, const uint8_t *rgb, uint32_t start, uint32_t n,
+                         uint32_t kind) {
+    uint64_t code;
+    return ops->fit(ops->ctx, rgb + 3 * (size_t)start, n, kind, &code);
+}
+
 /* From each position of [start, stop) on, the longest prefix of `kind`
  * that meets the bound (bisection: prefixes of a block that fits almost
  * always fit) becomes that start's longest candidate. */
 static void tighten(const cut_ops *ops, const uint8_t *rgb, uint32_t n, cut_scratch *s,
                     uint32_t kind, uint32_t start, uint32_t stop) {
-    uint64_t code;
     uint32_t pos = start;
     while (pos < stop) {
         uint32_t *ok = &s->verified[(size_t)kind * n + pos];
         uint32_t cand = native_segment_end(s->segment, kind, pos) - pos;
         if (cand == 0) return;
         if (*ok != cand) {
-            if (fit(ops, rgb, pos, cand, kind, &code)) {
+            if (probe(ops, rgb, pos, cand, kind)) {
                 *ok = cand;
             } else {
                 uint32_t lo = 0, hi = cand;
                 while (hi - lo > 1) {
                     uint32_t mid = lo + (hi - lo) / 2;
-                    if (fit(ops, rgb, pos, mid, kind, &code)) lo = mid;
+                    if (probe(ops, rgb, pos, mid, kind)) lo = mid;
                     else hi = mid;
                 }
                 if (lo) *ok = lo;
@@ -127,21 +133,23 @@ static bool cut_greedily(const cut_ops *ops, const native_segment_params *sp,
  * hereditary); nor is any block of the kind that ends there and starts no
  * later than the last start whose block to there misses too (bisection:
  * else the cut creeps one start a round); and since the estimates of the
- * weighted kinds differ only in their quantization term, a miss of one is
- * a warning for all: their candidates over the block are tightened. */
+ * weighted kinds differ only in their quantization term, a miss is a
+ * warning for the neighbouring kinds too: the candidates of the kind and
+ * the kinds one bpw below and above are tightened over the block (all
+ * five took 1.5 times as long on FlightHelmet at 1024^3, for no fewer
+ * bits). */
 static void after_miss(const cut_ops *ops, const native_segment_params *sp, const uint8_t *rgb,
                        uint32_t n, cut_scratch *s, uint32_t kind, uint32_t start, uint32_t len) {
-    uint64_t code;
     uint32_t end = start + len;
     native_segment_limit(s->segment, kind, start, end - 1);
     uint32_t lo = start, hi = end - 1;
     while (hi - lo > 1) {
         uint32_t mid = lo + (hi - lo) / 2;
-        if (fit(ops, rgb, mid, end - mid, kind, &code)) hi = mid;
+        if (probe(ops, rgb, mid, end - mid, kind)) hi = mid;
         else lo = mid;
     }
     native_segment_limit(s->segment, kind, lo, end - 1);
-    uint32_t first = kind ? 1 : 0, last = kind ? sp->max_bpw : 0;
+    uint32_t first = kind > 1 ? kind - 1 : kind, last = kind && kind < sp->max_bpw ? kind + 1 : kind;
     for (uint32_t k = first; k <= last; k++) tighten(ops, rgb, n, s, k, start, end);
 }
 
