@@ -12,7 +12,12 @@
 # cached in BUILD_DIR/bench-colors (not in the repository); delete them to
 # voxelize again. Environment: COLORS_RESOLUTIONS (default "2048 4096"),
 # COLORS_THREADS (default 2), SVDAG_DATA (default ../shared/data),
-# COLORS_SKIP (model names to leave out, e.g. "FlightHelmet_4096").
+# COLORS_SKIP (model names to leave out, e.g. "FlightHelmet_4096"),
+# COLORS_BEFORE (a build directory of an earlier commit: its bench_colors
+# runs on every model right after this one's, and a before/after table of
+# the codecs' points is added; label it with COLORS_BEFORE_LABEL),
+# COLORS_IMAGES=0 (leave out the ASTC and BC1 baselines, for a focused run),
+# COLORS_OUT (default bench/results/colors.md).
 set -euo pipefail
 
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -23,7 +28,11 @@ threads=${COLORS_THREADS:-2}
 resolutions=${COLORS_RESOLUTIONS:-"2048 4096"}
 svdag=$build/tools/svdag
 bench=$build/bench/bench_colors
-out=$root/bench/results/colors.md
+out=${COLORS_OUT:-$root/bench/results/colors.md}
+before=${COLORS_BEFORE:+$(cd "$COLORS_BEFORE" && pwd)}
+before_label=${COLORS_BEFORE_LABEL:-before}
+images=()
+[ "${COLORS_IMAGES:-1}" = 0 ] && images=(--no-images)
 mkdir -p "$cache" "$root/bench/results"
 
 [ -x "$bench" ] || { echo "run_colors.sh: $bench missing (build bench_colors)" >&2; exit 1; }
@@ -80,8 +89,13 @@ for m in "${models[@]}"; do
     names+=("$name")
     [ -s "$results/$name.md" ] && continue
     echo "measuring $name" >&2
-    "$bench" --threads "$threads" --tmp "$cache" "$m" > "$results/$name.tmp" 2> "$results/$name.txt"
+    "$bench" --threads "$threads" --tmp "$cache" "${images[@]}" "$m" > "$results/$name.tmp" 2> "$results/$name.txt"
     mv "$results/$name.tmp" "$results/$name.md"
+    if [ -n "$before" ]; then # the earlier commit, right after, on the same file
+        echo "measuring $name with $before_label" >&2
+        "$before/bench/bench_colors" --threads "$threads" --tmp "$cache" "${images[@]}" \
+            "$name@before=${m#*=}" > "$results/$name@before.md" 2> "$results/$name@before.txt"
+    fi
 done
 command="bench/bench_colors --threads $threads --tmp DIR NAME=FILE.svdag (once per model)"
 
@@ -157,6 +171,38 @@ PY
     grep -o 'model=[^ ]* throughput=native .*' "$cache/lines.txt" |
         sed 's/model=\([^ ]*\) throughput=native encode2t=\([^ ]*\) encode_cpu2=\([^ ]*\) all=\([^ ]*\) sorted=\([^ ]*\) random=\(.*\)/  \1: encode \3 (wall \2), sorted \5, random \6;/'
 
+    if [ -n "$before" ]; then
+        for n in "${names[@]}"; do cat "$results/$n@before.txt"; done > "$cache/before.txt"
+        echo
+        echo "## Before and after: $before_label against this build"
+        echo
+        echo "Each codec point measured by both builds' bench_colors on the same file, one"
+        echo "right after the other: bits per colour, and the largest error against the bound"
+        echo "(a codec that misses its bound shows a largest error above it)."
+        echo
+        python3 - "$cache/before.txt" "$cache/lines.txt" "$before_label" <<'PY'
+import re, sys
+def points(path, strip):
+    out = {}
+    for line in open(path):
+        m = re.search(r"model=(\S+) method=(legacy-ib|fixed-ia|native) setting=(\S+ \S+) "
+                      r"bits=(\S+) psnr=(\S+) max_error=(\S+)", line)
+        if m:
+            model = m.group(1)[:-len("@before")] if strip else m.group(1)
+            out[(model, m.group(2), m.group(3))] = tuple(float(m.group(i)) for i in (4, 5, 6))
+    return out
+old, new = points(sys.argv[1], True), points(sys.argv[2], False)
+print("| model | codec | setting | bits %s | bits now | ratio | max error %s | max error now |" % (sys.argv[3], sys.argv[3]))
+print("|---|---|---|---|---|---|---|---|")
+for key in sorted(k for k in new if k in old):
+    (b0, p0, e0), (b1, p1, e1) = old[key], new[key]
+    bound = float(key[2].split()[1])
+    miss0 = " (above)" if key[2].startswith("max") and e0 > bound + 1e-4 else ""
+    miss1 = " (above)" if key[2].startswith("max") and e1 > bound + 1e-4 else ""
+    print("| %s | %s | %s | %.4f | %.4f | %.3f | %.4f%s | %.4f%s |" % (
+        key[0], key[1], key[2], b0, b1, b1 / b0 if b0 else float("nan"), e0, miss0, e1, miss1))
+PY
+    fi
     echo
     echo "## Per model"
     for n in "${names[@]}"; do cat "$results/$n.md"; done

@@ -33,11 +33,11 @@
  *          threads]. Appends the payload to *out (codec_buffer_* helpers
  *          below; they track allocation failure). Two obligations, in this
  *          order of precedence:
- *          1. SIZE: the payload is never larger than the elements as they
- *             are (count * channel_count bytes) plus the codec's fixed
- *             costs (its header, one table entry per macro block or page,
- *             one block, padding) - CODEC_SIZE_SLACK below, tested on
- *             every shared model.
+ *          1. SIZE [CSTR-006]: the payload is never larger than the
+ *             elements as they are (count * channel_count bytes) plus the
+ *             codec's fixed costs (its header, one table entry per macro
+ *             block or page, one block, padding: spec 9.4-9.6, "Size
+ *             against raw"), tested on every shared model.
  *          2. BOUND: for every element, codec_element_error(metric,
  *             original, DECODED) <= max_error, where DECODED is what this
  *             codec's own decode_one returns - i.e. evaluate the error on
@@ -52,8 +52,10 @@
  *             segment just enough to fit.
  *          Every element left above the bound is counted in
  *          result->over_bound, which the framework reports to the caller.
- *          The rate never grows as max_error grows by design of the
- *          segmentations (tested over a ladder of bounds).
+ *          RATE: the payload does not grow as max_error grows (to within
+ *          0.5%: test_codec_bounds over a ladder of bounds on every shared
+ *          model; the cuts are optimal over the candidates they verified,
+ *          and a looser bound changes which ones get verified).
  *          Returns SVDAG_ERR_OUT_OF_MEMORY or SVDAG_ERR_INVALID_ARGUMENT
  *          (e.g. unsupported channel count or metric), never a partial
  *          success.
