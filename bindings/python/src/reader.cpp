@@ -649,6 +649,9 @@ public:
         o.stream_mask = stream_mask;
         o.zstd = zstd ? 1 : 0;
         o.zstd_level = zstd_level;
+        svdag_color_report reports[64];
+        o.color.report = reports;
+        o.color.report_count = 64;
         svdag_error e;
         svdag_result r;
         void *data = nullptr;
@@ -660,10 +663,27 @@ public:
                      : svdag_reencode_memory(h->reader, &o, &data, &size, &e);
         }
         check(r, &e);
-        if (path) return nb::none();
+        // What the encoder achieved per re-encoded stream (svdag_color_report).
+        nb::list report;
+        for (uint32_t k = 0; k < 64; k++) {
+            const svdag_color_report &c = reports[k];
+            if (!c.encoded) continue;
+            nb::dict d;
+            d["stream"] = k;
+            d["codec"] = svdag_color_codec_name(c.codec);
+            d["element_count"] = c.element_count;
+            d["stored_bytes"] = c.stored_bytes;
+            d["raw_bytes"] = c.raw_bytes;
+            d["bound"] = c.bound;
+            d["max_error"] = c.max_error;
+            d["rms_error"] = c.rms_error;
+            d["over_bound"] = c.over_bound;
+            report.append(d);
+        }
+        if (path) return nb::make_tuple(nb::none(), report);
         nb::bytes out(static_cast<const char *>(data), size);
         svdag_buffer_free(nullptr, data, size);
-        return out;
+        return nb::make_tuple(out, report);
     }
 
 private:

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import mmap as mmap_module
 import os
+import warnings
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from . import _svdag
 from ._points import query_points
-from .errors import InvalidArgumentError, NoAttributesError
+from .errors import BoundMissedWarning, InvalidArgumentError, NoAttributesError
 
 #: attribute_index of an empty voxel.
 NO_INDEX = np.uint64(0xFFFFFFFFFFFFFFFF)
@@ -288,7 +289,7 @@ class Reader:
                  target_bits_per_element: float = 0.0, bits_per_weight: int = 0,
                  chunk_elements: int = 0, chunk_zstd_level: int = 0, threads: int = 1,
                  streams: Optional[Sequence[int]] = None, zstd: bool = False,
-                 zstd_level: int = 0) -> Optional[bytes]:
+                 zstd_level: int = 0, report: Optional[list] = None) -> Optional[bytes]:
         """Writes this file with its colour streams re-encoded: to
         ``destination`` (atomically; returns None) or, without one, as bytes.
 
@@ -301,10 +302,19 @@ class Reader:
         ``streams`` picks streams (default: every one the codec accepts);
         ``zstd`` compresses the re-encoded sections when that is smaller.
         Geometry, metadata and other sections are copied unchanged. Runs
-        without the GIL."""
+        without the GIL.
+
+        No stream is stored much larger than its raw colours: legacy-ib and
+        fixed-ia, which cannot hold every colour within every bound at that
+        size, leave colours above the bound instead, and say so with a
+        :class:`svdag.BoundMissedWarning`. ``report``, a list, receives one
+        dict per re-encoded stream: ``stream``, ``codec``,
+        ``element_count``, ``stored_bytes``, ``raw_bytes``, ``bound``,
+        ``max_error``, ``rms_error`` and ``over_bound`` (the colours above
+        the bound), measured on the decoded colours."""
         return _reencode(self, destination, color_codec, max_error, color_metric,
                          target_bits_per_element, bits_per_weight, chunk_elements,
-                         chunk_zstd_level, threads, streams, zstd, zstd_level)
+                         chunk_zstd_level, threads, streams, zstd, zstd_level, report)
 
     def attributes(self, stream: int = 0) -> np.ndarray:
         """The whole attribute stream, element_count x channel_count, in
@@ -346,18 +356,30 @@ def _color_choice(table: Dict[str, int], value: str, what: str) -> int:
 def _reencode(reader: "Reader", destination: Optional[PathLike], color_codec: str,
               max_error: float, color_metric: str, target_bits_per_element: float,
               bits_per_weight: int, chunk_elements: int, chunk_zstd_level: int, threads: int,
-              streams: Optional[Sequence[int]], zstd: bool, zstd_level: int) -> Optional[bytes]:
+              streams: Optional[Sequence[int]], zstd: bool, zstd_level: int,
+              report: Optional[list] = None) -> Optional[bytes]:
     mask = 0
     for s in streams or ():
         if not 0 <= s < 64:
             raise InvalidArgumentError("stream indices are 0..63")
         mask |= 1 << s
-    return reader._core.reencode(
+    data, achieved = reader._core.reencode(
         None if destination is None else os.fspath(destination),
         _color_choice(_COLOR_CODECS, color_codec, "color_codec"),
         _color_choice(_COLOR_METRICS, color_metric, "color_metric"), float(max_error),
         float(target_bits_per_element), int(bits_per_weight), int(chunk_elements),
         int(chunk_zstd_level), int(threads), mask, bool(zstd), int(zstd_level))
+    for r in achieved:
+        if r["over_bound"]:
+            warnings.warn(BoundMissedWarning(
+                "stream %d: %d of %d colours are above the bound %.4f (largest error %.4f): %s "
+                "cannot store them closer within the raw colours' size; color_codec='native' "
+                "or 'raw' meets any bound" % (r["stream"], r["over_bound"], r["element_count"],
+                                              r["bound"], r["max_error"], r["codec"])),
+                stacklevel=3)
+    if report is not None:
+        report.extend(achieved)
+    return data
 
 
 def _limits(kwargs: Dict[str, Any]) -> Dict[str, int]:

@@ -327,6 +327,12 @@ def _from_vdb_result(code: int, message: str, svdag_code: Optional[int], rule: s
     return exc
 
 
-__all__ = ["Result", "Error", "VdbResult", "VdbError", "ERROR_CLASSES", "VDB_ERROR_CLASSES"] + [
+class BoundMissedWarning(UserWarning):
+    """A colour encoder left colours above the requested bound to stay within
+    the raw colours' size (legacy-ib and fixed-ia; spec [CSTR-006])."""
+
+
+__all__ = ["Result", "Error", "VdbResult", "VdbError", "ERROR_CLASSES", "VDB_ERROR_CLASSES",
+           "BoundMissedWarning"] + [
     cls.__name__ for cls in list(ERROR_CLASSES.values()) + list(VDB_ERROR_CLASSES.values())
 ]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -76,3 +78,26 @@ def test_codec_options_are_checked():
         svdag.build(coords, colors=[[1, 2, 3]], color_codec="jpeg")
     with pytest.raises(svdag.InvalidArgumentError):  # libsvdag: legacy-ib needs 3 x uint8
         svdag.build(coords, scalars=[0.5], color_codec="legacy-ib")
+
+
+def test_a_missed_bound_warns_and_is_reported(smooth_scene):
+    """fixed-ia's RGB565 endpoints cannot reach 0.001: the stream stays
+    within the raw size, a BoundMissedWarning says so, and the report counts
+    exactly the decoded colours above the bound; native meets it silently."""
+    coords, colors = smooth_scene
+    raw = svdag.build(coords, colors, depth=6).to_bytes()
+    report = []
+    with pytest.warns(svdag.BoundMissedWarning, match="above the bound 0.0010"):
+        coded = svdag.reencode(raw, color_codec="fixed-ia", max_error=0.001, report=report)
+    [r] = report
+    assert r["codec"] == "fixed-ia" and r["element_count"] == len(colors)
+    assert r["stored_bytes"] <= r["raw_bytes"] + 64 + 16 * ((len(colors) + 8191) // 8192)
+    with svdag.open(coded) as c:
+        distance = rgb_distance(c.attributes(), colors)
+    assert r["over_bound"] == int((distance * 255 > 0.001 * 255 + 1e-9).sum()) > 0
+    assert abs(r["max_error"] - distance.max()) < 1e-9
+    report = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", svdag.BoundMissedWarning)
+        svdag.reencode(raw, color_codec="native", max_error=0.001, report=report)
+    assert report[0]["over_bound"] == 0 and report[0]["max_error"] <= 0.001
