@@ -9,7 +9,7 @@
  * fixed seed (not timed; --input sorted keeps Morton order), then, for each
  * thread count, times only the builder: svdag_builder_reserve for the
  * whole count (unless --no-reserve), svdag_builder_add_voxels over
- * batches of 2^20 voxels, and svdag_builder_finish (sort, deduplicate, DAG,
+ * batches of 2^20 voxels, and svdag_builder_build (sort, deduplicate, DAG,
  * counters). Decoding the batches from the stored Morton codes is outside
  * the timer. Prints one "build" line per thread count; voxels_per_s is
  * voxels / (add + finish). builder_peak_mib is the growth of the process's
@@ -42,7 +42,7 @@
 
 #define BATCH ((size_t)1 << 20)
 
-/* Stage times inside svdag_builder_finish, from the builder's progress
+/* Stage times inside svdag_builder_build, from the builder's progress
  * reports: a stage runs from its first report to the next stage's first
  * report (the last one to the end of finish). */
 enum { MAX_STAGES = 8 };
@@ -98,6 +98,7 @@ static const char *counter_name(svdag_counter_mode mode)
     case SVDAG_COUNTERS_NONE: return "none";
     case SVDAG_COUNTERS_PER_NODE: return "per-node";
     case SVDAG_COUNTERS_PER_POINTER: return "per-pointer";
+    default: break;
     }
     return "unknown";
 }
@@ -105,13 +106,14 @@ static const char *counter_name(svdag_counter_mode mode)
 static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode counters,
                      int reserve, uint32_t *xyz_batch, build_timing *out)
 {
-    svdag_builder_options options;
+    svdag_builder_options options = {.struct_size = sizeof options};
     svdag_builder *builder = NULL;
     svdag_result r;
     uint64_t rss_before;
     stage_clock clock;
     double t;
     memset(&options, 0, sizeof options);
+    options.struct_size = sizeof options;
     memset(out, 0, sizeof *out);
     memset(&clock, 0, sizeof clock);
     options.progress = on_progress;
@@ -168,7 +170,7 @@ static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode
         double user0, sys0, user1, sys1;
         cpu_times(&user0, &sys0);
         t = bench_now();
-        r = svdag_builder_finish(builder);
+        r = svdag_builder_build(builder);
         out->finish_s = bench_now() - t;
         out->sort_s = stage_seconds(&clock, "sort", t + out->finish_s);
         out->levels_s = stage_seconds(&clock, "levels", t + out->finish_s);
@@ -177,6 +179,7 @@ static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode
         out->user_s += user1 - user0;
         out->sys_s += sys1 - sys0;
     }
+    out->stats.struct_size = sizeof out->stats;
     if (r == SVDAG_OK)
         r = svdag_builder_stats(builder, &out->stats);
     out->peak_bytes = bench_peak_rss_bytes() - rss_before;

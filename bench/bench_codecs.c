@@ -24,6 +24,7 @@
  *   bench_codecs_lod source=S codec=C error=E voxels=V leaf_bits_per_voxel=A
  *     lod_elements=L lod_bits_per_voxel=B lod_cost=B/A
  */
+#define SVDAG_EXPERIMENTAL /* re-encoding, traversal */
 #include <math.h>
 #include <stdio.h>
 #include <time.h>
@@ -86,8 +87,9 @@ static int parse_doubles(const char *text, double *out, int max) {
 /* A raw file of the voxels, in leaf or LOD mode. */
 static void *build_raw(const bench_voxels *v, svdag_attribute_mode mode, uint32_t threads,
                        size_t *out_size) {
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
     o.depth = v->depth;
     o.attribute_mode = mode;
     o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
@@ -98,14 +100,14 @@ static void *build_raw(const bench_voxels *v, svdag_attribute_mode mode, uint32_
     bench_decode_codes(v->codes, v->count, xyz);
     void *data = NULL;
     if (svdag_builder_add_voxels(b, 0, xyz, v->rgb, v->count) == SVDAG_OK)
-        svdag_builder_write_memory(b, NULL, &data, out_size);
+        svdag_builder_write_memory(b, NULL, &data, out_size, NULL);
     free(xyz);
     svdag_builder_destroy(b);
     return data;
 }
 
 static uint64_t stream_bytes(const svdag_reader *r) {
-    svdag_attribute_stream_info si;
+    svdag_attribute_stream_info si = {.struct_size = sizeof si};
     return svdag_reader_attribute_stream(r, 0, &si) == SVDAG_OK ? si.stored_bytes : 0;
 }
 
@@ -117,16 +119,17 @@ typedef struct run {
 
 static void measure(const run *ctx, const svdag_reader *raw, svdag_color_codec codec,
                     double error) {
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(raw, &info);
     uint64_t n = info.attribute_count;
     uint8_t *want = malloc(3 * n + 3), *got = malloc(3 * n + 3);
-    svdag_reader_decode_attributes(raw, 0, 0, n, want, 3 * n);
-    svdag_reencode_options o;
-    memset(&o, 0, sizeof o);
-    o.color.codec = codec;
-    o.color.max_error = error;
-    o.color.thread_count = ctx->threads;
+    svdag_reader_attribute_range(raw, 0, 0, n, want, 3 * n);
+    svdag_reencode_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
+    o_color.codec = codec;
+    o_color.max_error = error;
+    o_color.thread_count = ctx->threads;
     void *file = NULL;
     size_t size = 0;
     svdag_error e;
@@ -143,7 +146,7 @@ static void measure(const run *ctx, const svdag_reader *raw, svdag_color_codec c
     svdag_reader *r = NULL;
     svdag_reader_open_memory(file, size, NULL, &r, &e);
     t0 = thread_cpu();
-    svdag_reader_decode_attributes(r, 0, 0, n, got, 3 * n);
+    svdag_reader_attribute_range(r, 0, 0, n, got, 3 * n);
     double range_s = thread_cpu() - t0;
     double sum2 = 0;
     uint32_t max2 = 0;
@@ -201,11 +204,12 @@ static void measure(const run *ctx, const svdag_reader *raw, svdag_color_codec c
 static double coded_bits(const svdag_reader *raw, svdag_color_codec codec, double error,
                          uint32_t threads) {
     if (codec == SVDAG_COLOR_RAW) return 8.0 * (double)stream_bytes(raw);
-    svdag_reencode_options o;
-    memset(&o, 0, sizeof o);
-    o.color.codec = codec;
-    o.color.max_error = error;
-    o.color.thread_count = threads;
+    svdag_reencode_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
+    o_color.codec = codec;
+    o_color.max_error = error;
+    o_color.thread_count = threads;
     void *file = NULL;
     size_t size = 0;
     if (svdag_reencode_memory(raw, &o, &file, &size, NULL)) return -1;
@@ -261,8 +265,9 @@ int main(int argc, char **argv) {
             return 2;
         }
         /* re-encoded to raw, so every codec starts from the same colours */
-        svdag_reencode_options o;
-        memset(&o, 0, sizeof o);
+        svdag_reencode_options o = {.struct_size = sizeof o};
+        svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+        o.color = &o_color;
         if (svdag_reencode_memory(in, &o, &raw_file, &raw_size, &e)) {
             fprintf(stderr, "bench_codecs: %s: %s\n", svdag_path, e.message);
             return 2;
@@ -297,7 +302,7 @@ int main(int argc, char **argv) {
         void *lod_file = build_raw(&v, SVDAG_ATTRIBUTES_LOD, threads, &lod_size);
         svdag_reader *lr = NULL;
         if (lod_file && svdag_reader_open_memory(lod_file, lod_size, NULL, &lr, NULL) == SVDAG_OK) {
-            svdag_info li;
+            svdag_info li = {.struct_size = sizeof li};
             svdag_reader_info(lr, &li);
             svdag_color_codec all[4] = {SVDAG_COLOR_RAW, SVDAG_COLOR_LEGACY_IB,
                                         SVDAG_COLOR_FIXED_IA, SVDAG_COLOR_NATIVE};

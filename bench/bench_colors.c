@@ -22,6 +22,7 @@
  * only the texture blocks that hold at least one colour (an image codec
  * would not store the empty rest of the square).
  */
+#define SVDAG_EXPERIMENTAL /* re-encoding, traversal */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -112,7 +113,7 @@ static int load_model(const char *path, model *m) {
         fprintf(stderr, "bench_colors: %s: %s\n", path, e.message);
         return 1;
     }
-    svdag_attribute_stream_info s;
+    svdag_attribute_stream_info s = {.struct_size = sizeof s};
     if (svdag_reader_attribute_stream(r, 0, &s) || s.channel_count != 3 ||
         s.channel_type != SVDAG_CHANNEL_U8 || s.element_count == 0) {
         fprintf(stderr, "bench_colors: %s: no RGB8 stream 0\n", path);
@@ -121,7 +122,7 @@ static int load_model(const char *path, model *m) {
     }
     m->n = s.element_count;
     m->rgb = malloc(3 * m->n);
-    if (!m->rgb || svdag_reader_decode_attributes(r, 0, 0, m->n, m->rgb, 3 * m->n)) {
+    if (!m->rgb || svdag_reader_attribute_range(r, 0, 0, m->n, m->rgb, 3 * m->n)) {
         svdag_reader_close(r);
         return 1;
     }
@@ -135,8 +136,9 @@ static int load_model(const char *path, model *m) {
 static svdag_reader *raw_reader(const model *m, void **out_file, size_t *out_size) {
     uint32_t depth = 2;
     while (depth < 21 && (1ull << (3 * depth)) < m->n) depth++;
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
     o.depth = depth;
     o.attribute.channel_count = 3;
     o.attribute.channel_type = SVDAG_CHANNEL_U8;
@@ -154,7 +156,7 @@ static svdag_reader *raw_reader(const model *m, void **out_file, size_t *out_siz
     free(xyz);
     void *data;
     size_t size;
-    svdag_result res = svdag_builder_write_memory(b, NULL, &data, &size);
+    svdag_result res = svdag_builder_write_memory(b, NULL, &data, &size, NULL);
     svdag_builder_destroy(b);
     if (res) return NULL;
     svdag_reader *r;
@@ -177,12 +179,13 @@ typedef struct coded {
 
 static int encode_with(const svdag_reader *src, const model *m, svdag_color_codec codec,
                        svdag_color_metric metric, double max_error, uint32_t threads, coded *out) {
-    svdag_reencode_options o;
-    memset(&o, 0, sizeof o);
-    o.color.codec = codec;
-    o.color.metric = metric;
-    o.color.max_error = max_error;
-    o.color.thread_count = threads;
+    svdag_reencode_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
+    o_color.codec = codec;
+    o_color.metric = metric;
+    o_color.max_error = max_error;
+    o_color.thread_count = threads;
     svdag_error e;
     double t0 = bench_now(), c0 = process_cpu();
     if (svdag_reencode_memory(src, &o, &out->data, &out->size, &e)) {
@@ -196,7 +199,7 @@ static int encode_with(const svdag_reader *src, const model *m, svdag_color_code
         svdag_buffer_free(NULL, out->data, out->size);
         return 1;
     }
-    svdag_attribute_stream_info s;
+    svdag_attribute_stream_info s = {.struct_size = sizeof s};
     svdag_reader_attribute_stream(out->reader, 0, &s);
     out->bits = 8.0 * (double)s.stored_bytes / (double)m->n;
     return 0;
@@ -223,11 +226,11 @@ static size_t zstd19(void *dst, size_t capacity, const void *src, size_t size) {
  * (what the section codec of the container gives: the reader decompresses
  * at open and then decodes from memory as before). */
 static double zstd_stream_bits(const coded *c, uint64_t n) {
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     if (svdag_reader_info(c->reader, &info)) return INFINITY;
     size_t total = 0;
     for (uint32_t i = 0; i < info.section_count; i++) {
-        svdag_section_info si;
+        svdag_section_info si = {.struct_size = sizeof si};
         if (svdag_reader_section(c->reader, i, &si) || si.type < 0x0030 || si.type > 0x0038) continue;
         const uint8_t *bytes = (const uint8_t *)c->data + si.offset;
         size_t bound = ZSTD_compressBound(si.stored_length);
@@ -243,7 +246,7 @@ static void run_codec_point(const svdag_reader *src, model *m, uint8_t *scratch,
                             svdag_color_codec codec, svdag_color_metric metric, double max_error) {
     coded c;
     if (encode_with(src, m, codec, metric, max_error, g_threads, &c)) return;
-    svdag_reader_decode_attributes(c.reader, 0, 0, m->n, scratch, 3 * m->n);
+    svdag_reader_attribute_range(c.reader, 0, 0, m->n, scratch, 3 * m->n);
     double psnr, err;
     measure(m->rgb, scratch, m->n, &psnr, &err);
     char setting[48];
@@ -492,7 +495,7 @@ static void measure_throughput(const svdag_reader *src, const model *m, svdag_co
     t->encode_cpu2 = 2.0 * (double)m->n / c.encode_cpu / 1e6;
     t->bits = c.bits;
     double t0 = thread_cpu();
-    svdag_reader_decode_attributes(c.reader, 0, 0, m->n, scratch, 3 * m->n);
+    svdag_reader_attribute_range(c.reader, 0, 0, m->n, scratch, 3 * m->n);
     t->decode_all = (double)m->n / (thread_cpu() - t0) / 1e6;
     double err;
     measure(m->rgb, scratch, m->n, &t->psnr, &err);

@@ -12,7 +12,7 @@
  *     one thread) and the C build of shaders/svdag_decode.h (one query at a
  *     time, one thread);
  *   - colour decodes of every stream in FILE (all elements, in order): the
- *     device, libsvdag's svdag_reader_decode_attributes (on a freshly opened
+ *     device, libsvdag's svdag_reader_attribute_range (on a freshly opened
  *     reader each time) and svdag_reader_attribute_batch (every index, in
  *     order), and the C build of the header (one element at a time);
  *   - the ray caster at S x S (default 512): device and C build, ms/frame.
@@ -127,9 +127,9 @@ int main(int argc, char **argv) {
         fprintf(stderr, "image: %s\n", e.message);
         return 3;
     }
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(r, &info);
-    svdag_part_info pi;
+    svdag_part_info pi = {.struct_size = sizeof pi};
     svdag_reader_part(r, 0, &pi);
     svdag_gpu *gpu = NULL;
     char message[512];
@@ -168,8 +168,7 @@ int main(int argc, char **argv) {
         qs[i].z = xyz[3 * i + 2];
         qs[i].part_level = SVDAG_GPU_LEVEL_VOXEL << 24;
     }
-    svdag_attribute_stream_info s0;
-    memset(&s0, 0, sizeof s0);
+    svdag_attribute_stream_info s0 = {.struct_size = sizeof s0};
     int have_stream = info.attribute_stream_count > 0 &&
                       svdag_reader_attribute_stream(r, 0, &s0) == SVDAG_OK;
     svdag_gpu_stream stream0 = {have_stream ? kind_of(s0.color_codec) : 0, 0};
@@ -224,7 +223,7 @@ int main(int argc, char **argv) {
 
     /* ---- colour decodes, every stream ---- */
     for (uint32_t k = 0; k < info.attribute_stream_count; k++) {
-        svdag_attribute_stream_info si;
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
         if (svdag_reader_attribute_stream(r, k, &si)) continue;
         svdag_gpu_stream st = {kind_of(si.color_codec), si.stream};
         uint64_t n = si.element_count;
@@ -246,7 +245,7 @@ int main(int argc, char **argv) {
             svdag_reader *fresh = NULL;
             if (svdag_reader_open_memory(file, file_size, NULL, &fresh, &e)) return 3;
             double t0 = now();
-            svdag_reader_decode_attributes(fresh, si.stream, 0, n, ref, (size_t)n * si.element_size);
+            svdag_reader_attribute_range(fresh, si.stream, 0, n, ref, (size_t)n * si.element_size);
             double t1 = now() - t0;
             svdag_reader_close(fresh);
             t0 = now();

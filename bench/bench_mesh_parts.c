@@ -48,9 +48,8 @@ static int to_one(void *user, uint32_t part, const uint32_t *xyz, const uint8_t 
 
 static uint64_t dag_bytes(svdag_builder *b)
 {
-    svdag_build_stats st;
-    memset(&st, 0, sizeof st);
-    if (svdag_builder_finish(b) != SVDAG_OK || svdag_builder_stats(b, &st) != SVDAG_OK)
+    svdag_build_stats st = {.struct_size = sizeof st};
+    if (svdag_builder_build(b) != SVDAG_OK || svdag_builder_stats(b, &st) != SVDAG_OK)
         return 0;
     return st.dag_bytes;
 }
@@ -60,7 +59,7 @@ int main(int argc, char **argv)
     svdag_mesh_scene *scene = NULL;
     svdag_error error;
     svdag_mesh_voxelize_options o;
-    svdag_builder_options bo;
+    svdag_builder_options bo = {.struct_size = sizeof bo};
     svdag_mesh_stats stats;
     sinks s;
     uint32_t parts;
@@ -83,6 +82,7 @@ int main(int argc, char **argv)
     o.geometry_only = 1;
     parts = svdag_mesh_part_count(scene, o.parts);
     memset(&bo, 0, sizeof bo);
+    bo.struct_size = sizeof bo;
     bo.depth = o.depth;
     bo.thread_count = 2;
     s.separate = calloc(parts, sizeof *s.separate);

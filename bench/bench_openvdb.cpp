@@ -74,8 +74,8 @@ void *count_realloc(void *, void *p, size_t old_size, size_t new_size) {
 }
 
 uint64_t reader_memory(const std::string &path) {
-    svdag_read_options o;
-    std::memset(&o, 0, sizeof o);
+    svdag_read_options o{};
+    o.struct_size = sizeof o;
     o.allocator.alloc = count_alloc;
     o.allocator.free = count_free;
     o.allocator.realloc = count_realloc;
@@ -108,7 +108,8 @@ void convert(const std::string &args) {
 uint64_t voxel_count(const std::string &path) {
     svdag_reader *r = nullptr;
     svdag_error e;
-    svdag_info info;
+    svdag_info info{};
+    info.struct_size = sizeof info;
     if (svdag_reader_open_file(path.c_str(), nullptr, &r, &e) != SVDAG_OK || svdag_reader_info(r, &info) != SVDAG_OK)
         std::exit(1);
     svdag_reader_close(r);

@@ -95,13 +95,14 @@ typedef struct dag_file {
 
 static int make_file(const bench_voxels *v, svdag_counter_mode counters, dag_file *out)
 {
-    svdag_builder_options options;
+    svdag_builder_options options = {.struct_size = sizeof options};
     svdag_builder *builder = NULL;
     svdag_result r;
     svdag_error error;
     uint32_t *xyz = malloc(((size_t)1 << 20) * 3 * sizeof *xyz);
     memset(out, 0, sizeof *out);
     memset(&options, 0, sizeof options);
+    options.struct_size = sizeof options;
     if (!xyz)
         return 1;
     options.depth = v->depth;
@@ -117,7 +118,7 @@ static int make_file(const bench_voxels *v, svdag_counter_mode counters, dag_fil
     }
     free(xyz);
     if (r == SVDAG_OK)
-        r = svdag_builder_write_memory(builder, NULL, &out->data, &out->size);
+        r = svdag_builder_write_memory(builder, NULL, &out->data, &out->size, NULL);
     svdag_builder_destroy(builder);
     if (r == SVDAG_OK)
         r = svdag_reader_open_memory(out->data, out->size, NULL, &out->reader, &error);
@@ -205,7 +206,7 @@ static void run_reader_methods(context *c, const query_set *q, const dag_file *f
             double start = bench_now();
             found = 0;
             for (size_t i = 0; i < q->count; ++i) {
-                int hit = 0;
+                uint8_t hit = 0;
                 svdag_reader_contains(f->reader, 0, q->xyz[3 * i], q->xyz[3 * i + 1],
                                       q->xyz[3 * i + 2], &hit);
                 found += (size_t)hit;

@@ -78,13 +78,14 @@ static void count_cells(const bench_voxels *v, uint64_t *cells)
 static int build(const bench_voxels *v, svdag_counter_mode counters, int with_colors,
                  svdag_builder **out_builder, svdag_build_stats *out_stats)
 {
-    svdag_builder_options options;
+    svdag_builder_options options = {.struct_size = sizeof options};
     svdag_builder *builder = NULL;
     svdag_result r;
     uint32_t *xyz = malloc(BATCH * 3 * sizeof *xyz);
     if (!xyz)
         return 1;
     memset(&options, 0, sizeof options);
+    options.struct_size = sizeof options;
     options.depth = v->depth;
     options.counters = counters;
     options.thread_count = 2;
@@ -103,7 +104,8 @@ static int build(const bench_voxels *v, svdag_counter_mode counters, int with_co
     }
     free(xyz);
     if (r == SVDAG_OK)
-        r = svdag_builder_finish(builder);
+        r = svdag_builder_build(builder);
+    out_stats->struct_size = sizeof *out_stats;
     if (r == SVDAG_OK)
         r = svdag_builder_stats(builder, out_stats);
     if (r != SVDAG_OK) {
@@ -118,15 +120,16 @@ static int build(const bench_voxels *v, svdag_counter_mode counters, int with_co
 static int file_size(svdag_builder *builder, svdag_codec codec, int level, uint64_t *out_bytes,
                      double *out_seconds)
 {
-    svdag_write_options options;
+    svdag_write_options options = {.struct_size = sizeof options};
     void *data = NULL;
     size_t size = 0;
     double t = bench_now();
     svdag_result r;
     memset(&options, 0, sizeof options);
+    options.struct_size = sizeof options;
     options.codec = codec;
     options.zstd_level = level;
-    r = svdag_builder_write_memory(builder, &options, &data, &size);
+    r = svdag_builder_write_memory(builder, &options, &data, &size, NULL);
     *out_seconds = bench_now() - t;
     if (r != SVDAG_OK) {
         fprintf(stderr, "bench_size: write: %s\n", svdag_result_string(r));
@@ -248,7 +251,7 @@ int main(int argc, char **argv)
 
     for (int m = 0; m < 3 && !failed; ++m) {
         svdag_builder *builder = NULL;
-        svdag_build_stats stats;
+        svdag_build_stats stats = {.struct_size = sizeof stats};
         double t = bench_now();
         if (build(&v, modes[m], 0, &builder, &stats) != 0) {
             failed = 1;
@@ -277,7 +280,7 @@ int main(int argc, char **argv)
 
     if (!failed && colors) {
         svdag_builder *builder = NULL;
-        svdag_build_stats stats;
+        svdag_build_stats stats = {.struct_size = sizeof stats};
         if (build(&v, SVDAG_COUNTERS_PER_NODE, 1, &builder, &stats) != 0) {
             failed = 1;
         } else {

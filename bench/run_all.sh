@@ -174,7 +174,7 @@ tables() {
         print "## Build throughput (unsorted input unless noted)"
         print ""
         print "Time of `svdag_builder_reserve` (the whole count, unless \"no reserve\"), `svdag_builder_add_voxels`"
-        print "(batches of 2^20) and `svdag_builder_finish` only;"
+        print "(batches of 2^20) and `svdag_builder_build` only;"
         print "generating, shuffling and decoding the batches are outside the timer."
         print "Per-node counters. Builder peak = growth of the process RSS high-water mark during the build."
         print ""

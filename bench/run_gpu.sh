@@ -122,7 +122,7 @@ device_name=$(sed -n 's/^device //p' "$lines" | head -1)
     echo "## Colour decodes"
     echo
     echo "Every element of the stream, in index order (encoded with \`svdag encode --error 0.03\`)."
-    echo "libsvdag's range decode (\`svdag_reader_decode_attributes\`, on a freshly opened reader)"
+    echo "libsvdag's range decode (\`svdag_reader_attribute_range\`, on a freshly opened reader)"
     echo "walks the blocks once; its batch decode (\`svdag_reader_attribute_batch\` of every index in"
     echo "order) looks each element up with the sorted-query cursor; the header's C build and the shader"
     echo "decode each element independently by its index, as a query does (the ratio that compares like"

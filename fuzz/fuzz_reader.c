@@ -106,7 +106,7 @@ static int check_part_voxels(void *user, const uint32_t *xyz, const uint64_t *in
     size_t n = count < ENUMERATION_CAP - w->en.seen ? count : ENUMERATION_CAP - w->en.seen;
     for (size_t i = 0; i < n; i++) {
         uint32_t x = xyz[3 * i], y = xyz[3 * i + 1], z = xyz[3 * i + 2];
-        int found = 0;
+        uint8_t found = 0;
         REQUIRE(svdag_reader_contains(w->en.r, w->part, x, y, z, &found) == SVDAG_OK);
         REQUIRE(found);
         if (w->en.has_counters) {
@@ -126,7 +126,7 @@ static int check_part_voxels(void *user, const uint32_t *xyz, const uint64_t *in
 
 static void query_part(const svdag_reader *r, uint32_t part, const svdag_info *info,
                        const uint8_t *data, size_t size) {
-    svdag_part_info pi;
+    svdag_part_info pi = {.struct_size = sizeof pi};
     REQUIRE(svdag_reader_part(r, part, &pi) == SVDAG_OK);
     REQUIRE(pi.depth >= 2 && pi.depth <= info->depth);
     part_walk w;
@@ -135,7 +135,7 @@ static void query_part(const svdag_reader *r, uint32_t part, const svdag_info *i
     w.en.r = r;
     w.en.part = pi;
     w.en.has_counters = info->counters != SVDAG_COUNTERS_NONE;
-    svdag_attribute_stream_info stream;
+    svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
     w.en.has_stream = info->attribute_stream_count > 0 &&
                       svdag_reader_attribute_stream(r, 0, &stream) == SVDAG_OK;
     REQUIRE(svdag_reader_foreach_voxel(r, part, check_part_voxels, &w) == SVDAG_OK);
@@ -158,7 +158,7 @@ static void query_part(const svdag_reader *r, uint32_t part, const svdag_info *i
     svdag_result batch = svdag_reader_attribute_index_batch(r, part, xyz, 16, index);
     REQUIRE(batch == SVDAG_OK || (batch == SVDAG_ERR_NO_ATTRIBUTES && !w.en.has_counters));
     for (int i = 0; i < 16; i++) {
-        int one = 0;
+        uint8_t one = 0;
         REQUIRE(svdag_reader_contains(r, part, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], &one) ==
                 SVDAG_OK);
         REQUIRE(one == found[i]);
@@ -180,19 +180,20 @@ static void query_part(const svdag_reader *r, uint32_t part, const svdag_info *i
 }
 
 static void query_everything(const svdag_reader *r, const uint8_t *data, size_t size) {
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     REQUIRE(svdag_reader_info(r, &info) == SVDAG_OK);
     for (uint32_t i = 0; i <= info.section_count; i++) {
-        svdag_section_info s;
+        svdag_section_info s = {.struct_size = sizeof s};
         svdag_result res = svdag_reader_section(r, i, &s);
         REQUIRE(i < info.section_count ? res == SVDAG_OK : res == SVDAG_ERR_NOT_FOUND);
     }
     for (uint32_t l = 0; l <= info.level_count; l++) {
-        svdag_level_info li;
+        svdag_level_info li = {.struct_size = sizeof li};
         svdag_result res = svdag_reader_level(r, l, &li);
         REQUIRE(l < info.level_count ? res == SVDAG_OK : res == SVDAG_ERR_NOT_FOUND);
     }
-    uint32_t meta = svdag_reader_metadata_count(r);
+    uint32_t meta = 0;
+    REQUIRE(svdag_reader_metadata_count(r, &meta) == SVDAG_OK);
     for (uint32_t i = 0; i < meta; i++) {
         const char *key, *value;
         size_t kl, vl;
@@ -209,7 +210,7 @@ static void query_everything(const svdag_reader *r, const uint8_t *data, size_t 
         }
     }
     for (uint32_t s = 0; s < info.attribute_stream_count; s++) {
-        svdag_attribute_stream_info si;
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
         svdag_result res = svdag_reader_attribute_stream(r, s, &si);
         REQUIRE(res == SVDAG_OK || res == SVDAG_ERR_NOT_AVAILABLE);
         if (res == SVDAG_OK) {
@@ -227,7 +228,7 @@ static void query_everything(const svdag_reader *r, const uint8_t *data, size_t 
 /* What a partially streamed reader offers must be safe to ask for. */
 static void query_prefix(const svdag_reader *r, const uint8_t *data, size_t size) {
     uint32_t levels = svdag_reader_available_levels(r);
-    svdag_part_info pi;
+    svdag_part_info pi = {.struct_size = sizeof pi};
     if (svdag_reader_part(r, 0, &pi) != SVDAG_OK) return;
     uint32_t x = 0, y = 0, z = 0;
     if (size >= 12) {
@@ -243,7 +244,7 @@ static void query_prefix(const svdag_reader *r, const uint8_t *data, size_t size
         if (pi.root_level + level < levels && level < pi.depth - 2)
             REQUIRE(res != SVDAG_ERR_NOT_AVAILABLE);
     }
-    int found;
+    uint8_t found;
     svdag_result res = svdag_reader_contains(r, 0, x & mask, y & mask, z & mask, &found);
     REQUIRE(res == SVDAG_OK || res == SVDAG_ERR_NOT_AVAILABLE);
 }
@@ -251,12 +252,11 @@ static void query_prefix(const svdag_reader *r, const uint8_t *data, size_t size
 /* ---- one run ------------------------------------------------------------- */
 
 static svdag_read_options fuzz_options(size_t size) {
-    svdag_read_options o;
-    memset(&o, 0, sizeof o);
+    svdag_read_options o = {.struct_size = sizeof o};
     o.allocator.alloc = fuzz_alloc;
     o.allocator.free = fuzz_free;
-    o.limits.max_decoded_section = 16 * (uint64_t)size + MIB / 4;
-    o.limits.max_total_memory = 16 * (uint64_t)size + MIB / 4;
+    o.max_decoded_section = 16 * (uint64_t)size + MIB / 4;
+    o.max_total_memory = 16 * (uint64_t)size + MIB / 4;
     return o;
 }
 

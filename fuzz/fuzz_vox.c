@@ -27,8 +27,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     for (size_t i = 0; i < 3 * n; i++) extent = xyz[i] > extent ? xyz[i] : extent;
     uint32_t depth = 2;
     while (depth < 21 && (1u << depth) <= extent) depth++;
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.attribute.channel_count = 4;
     svdag_builder *b = NULL;
@@ -36,14 +35,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     size_t file_size = 0;
     if (svdag_builder_create(&o, &b) != SVDAG_OK) abort();
     if (svdag_builder_add_voxels(b, 0, xyz, rgba, n) != SVDAG_OK) abort();
-    if (svdag_builder_write_memory(b, NULL, &file, &file_size) != SVDAG_OK) abort();
+    if (svdag_builder_write_memory(b, NULL, &file, &file_size, NULL) != SVDAG_OK) abort();
     svdag_reader *r = NULL;
     if (svdag_reader_open_memory(file, file_size, NULL, &r, NULL) != SVDAG_OK) abort();
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(r, &info);
     if (info.voxel_count != n) abort(); /* the importer merges overlaps already */
     for (size_t i = 0; i < n; i += 1 + n / 64) {
-        int found = 0;
+        uint8_t found = 0;
         svdag_reader_contains(r, 0, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], &found);
         if (!found) abort();
     }

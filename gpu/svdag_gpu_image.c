@@ -128,7 +128,7 @@ static void free_parts(part_bytes *parts, uint32_t n) {
 svdag_result svdag_gpu_image_build(const svdag_reader *reader, const void *file, size_t size,
                                    svdag_gpu_image *out, svdag_error *e) {
     memset(out, 0, sizeof *out);
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_result r = svdag_reader_info(reader, &info);
     if (r) return fail(e, r, "the reader has no geometry-info yet");
     const uint8_t *bytes = file;
@@ -137,8 +137,22 @@ svdag_result svdag_gpu_image_build(const svdag_reader *reader, const void *file,
     part_bytes *parts = calloc(info.section_count ? info.section_count : 1, sizeof *parts);
     if (!parts) return fail(e, SVDAG_ERR_OUT_OF_MEMORY, "no memory");
     int rewrite = !svdag_reader_is_complete(reader);
+    /* The image hands stream bytes to decoders that trust them: each
+     * stream the reader holds is decoded and checked first (the reader
+     * does that on first use). A prefix reader lacks the later ones. */
+    for (uint32_t s = 0; s < info.attribute_stream_count && !r; s++) {
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
+        svdag_result sr = svdag_reader_attribute_stream(reader, s, &si);
+        if (sr != SVDAG_OK && sr != SVDAG_ERR_NOT_AVAILABLE) {
+            /* The rule and offset of the problem, where the reader has them. */
+            if (!e || svdag_reader_validate(reader, e) != sr)
+                fail(e, sr, "an attribute stream is broken");
+            r = sr;
+        }
+    }
     for (uint32_t i = 0; i < info.section_count && !r; i++) {
         part_bytes *pb = &parts[i];
+        pb->info.struct_size = sizeof pb->info;
         if ((r = svdag_reader_section(reader, i, &pb->info))) break;
         const svdag_section_info *s = &pb->info;
         if (s->offset + s->stored_length > size) continue; /* not arrived yet (a prefix) */

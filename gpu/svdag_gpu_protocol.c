@@ -201,8 +201,8 @@ static uint32_t stream_kind(svdag_color_codec c) {
     case SVDAG_COLOR_LEGACY_IB: return SVDAG_DEC_STREAM_LEGACY_IB;
     case SVDAG_COLOR_FIXED_IA: return SVDAG_DEC_STREAM_FIXED_IA;
     case SVDAG_COLOR_NATIVE: return SVDAG_DEC_STREAM_NATIVE;
+    default: return SVDAG_DEC_STREAM_NONE;
     }
-    return SVDAG_DEC_STREAM_NONE;
 }
 
 /* ---- the current reader -------------------------------------------------- */
@@ -263,7 +263,7 @@ static const char *counter_name(svdag_counter_mode m) {
 }
 
 static void query_info(protocol *p) {
-    svdag_info i;
+    svdag_info i = {.struct_size = sizeof i};
     svdag_result r = svdag_reader_info(p->reader, &i);
     if (r) {
         add_failure(p, r);
@@ -278,7 +278,7 @@ static void query_info(protocol *p) {
 }
 
 static void query_part(protocol *p, uint32_t part) {
-    svdag_part_info pi;
+    svdag_part_info pi = {.struct_size = sizeof pi};
     svdag_result r = svdag_reader_part(p->reader, part, &pi);
     if (r) {
         add_failure(p, r);
@@ -288,6 +288,13 @@ static void query_part(protocol *p, uint32_t part) {
                "part root_level %" PRIu32 " depth %" PRIu32 " root %" PRIu32 " voxels %" PRIu64
                " attribute_base %" PRIu64 " attribute_count %" PRIu64,
                pi.root_level, pi.depth, pi.root, pi.voxel_count, pi.attribute_base, pi.attribute_count);
+}
+
+static void query_meta_count(protocol *p) {
+    uint32_t count = 0;
+    svdag_result r = svdag_reader_metadata_count(p->reader, &count);
+    if (r) add_failure(p, r);
+    else add_answer(p, "%" PRIu32, count);
 }
 
 static void query_meta(protocol *p, const char *key) {
@@ -319,7 +326,7 @@ static void query_meta(protocol *p, const char *key) {
 static int set_limit(protocol *p, const char *name, const char *value) {
     uint64_t v = 0;
     if (!parse_u64(value, &v)) return 0;
-    svdag_read_limits *l = &p->read_options.limits;
+    svdag_read_options *l = &p->read_options;
     uint32_t v32 = v > UINT32_MAX ? UINT32_MAX : (uint32_t)v;
     if (!strcmp(name, "max_file_size")) l->max_file_size = v;
     else if (!strcmp(name, "max_decoded_section")) l->max_decoded_section = v;
@@ -340,9 +347,10 @@ static int set_limit(protocol *p, const char *name, const char *value) {
  * query goes (UINT32_MAX: to the voxel). */
 static svdag_result precheck(protocol *p, uint32_t part, uint32_t levels_below_root, int want_index,
                              svdag_part_info *out_part) {
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_result r = svdag_reader_info(p->reader, &info);
     if (r) return r;
+    out_part->struct_size = sizeof *out_part;
     r = svdag_reader_part(p->reader, part, out_part);
     if (r) return r;
     if (want_index && info.counters == SVDAG_COUNTERS_NONE) return SVDAG_ERR_NO_ATTRIBUTES;
@@ -355,10 +363,11 @@ static svdag_result precheck(protocol *p, uint32_t part, uint32_t levels_below_r
 /* The host's view of a stream: NULL when the GPU can decode it, else the
  * answer to give ("no_stream", "not_available", "unsupported"). */
 static const char *stream_status(protocol *p, const stream_ref *s, svdag_attribute_stream_info *out) {
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_result r = svdag_reader_info(p->reader, &info);
     if (r) return failure_answer(r) ? failure_answer(r) : "not_available";
     for (uint32_t i = 0; i < info.attribute_stream_count; i++) {
+        out->struct_size = sizeof *out;
         r = svdag_reader_attribute_stream(p->reader, i, out);
         if (r == SVDAG_ERR_NOT_AVAILABLE) return "not_available";
         if (r) continue;
@@ -385,8 +394,7 @@ static pending *add_pending(protocol *p, query_kind kind) {
 }
 
 static void set_stream(protocol *p, pending *q, const stream_ref *s) {
-    svdag_attribute_stream_info si;
-    memset(&si, 0, sizeof si);
+    svdag_attribute_stream_info si = {.struct_size = sizeof si};
     q->stream_answer = stream_status(p, s, &si);
     if (!q->stream_answer) {
         q->stream.kind = stream_kind(s->codec);
@@ -400,7 +408,7 @@ static void set_stream(protocol *p, pending *q, const stream_ref *s) {
 static void query_point(protocol *p, query_kind kind, const uint32_t *v, const stream_ref *s) {
     int with_level = kind == Q_NODE || kind == Q_NODE_ATTR;
     int want_index = kind == Q_INDEX || kind == Q_VOXEL_ATTR;
-    svdag_part_info pi;
+    svdag_part_info pi = {.struct_size = sizeof pi};
     svdag_result r = precheck(p, v[0], with_level ? v[4] : UINT32_MAX, want_index, &pi);
     if (r) {
         add_failure(p, r);
@@ -410,7 +418,7 @@ static void query_point(protocol *p, query_kind kind, const uint32_t *v, const s
         add_answer(p, "none");
         return;
     }
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(p->reader, &info);
     pending *q = add_pending(p, kind);
     if (!q) return;
@@ -423,7 +431,7 @@ static void query_point(protocol *p, query_kind kind, const uint32_t *v, const s
 }
 
 static void query_attr(protocol *p, const stream_ref *s, uint64_t index) {
-    svdag_attribute_stream_info si;
+    svdag_attribute_stream_info si = {.struct_size = sizeof si};
     const char *a = stream_status(p, s, &si);
     if (a) {
         add_answer(p, "%s", a);
@@ -580,7 +588,7 @@ static int run_query(protocol *p, char **tok, int n) {
         }
         svdag_error e;
         memset(&e, 0, sizeof e);
-        svdag_result r = svdag_reader_finish(p->reader, &e);
+        svdag_result r = svdag_reader_end_of_input(p->reader, &e);
         if (r) add_error(p, r, &e);
         else add_answer(p, "ok");
         return 1;
@@ -604,7 +612,7 @@ static int run_query(protocol *p, char **tok, int n) {
     else if (!strcmp(cmd, "node_attr") && n == 7 && parse_stream(tok[1], &s) && parse_values(tok + 2, 5, v))
         query_point(p, Q_NODE_ATTR, v, &s);
     else if (!strcmp(cmd, "meta") && n == 2) query_meta(p, tok[1]);
-    else if (!strcmp(cmd, "meta_count") && n == 1) add_answer(p, "%" PRIu32, svdag_reader_metadata_count(p->reader));
+    else if (!strcmp(cmd, "meta_count") && n == 1) query_meta_count(p);
     else return 0;
     return 1;
 }
@@ -642,6 +650,10 @@ int svdag_gpu_protocol_run(const svdag_gpu_options *options, const char *file_pa
                            size_t message_size) {
     protocol p;
     memset(&p, 0, sizeof p);
+    p.read_options.struct_size = sizeof p.read_options;
+    /* The protocol's open reports every problem of the file, optional
+     * sections included (they are otherwise decoded on first use). */
+    p.read_options.decode_optional_at_open = 1;
     p.options = options;
     int status = 0;
     uint8_t *file = read_all(file_path, &p.file_size);

@@ -14,6 +14,7 @@ add_library(svdag
   src/writer.c
   src/file_io.c
   src/reader.c
+  src/validate_report.c
   src/validate.c
   src/counters.c
   src/attributes.c
@@ -39,7 +40,8 @@ target_include_directories(svdag PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_options(svdag PRIVATE ${SVDAG_WARNINGS})
-target_compile_definitions(svdag PRIVATE SVDAG_BUILDING _POSIX_C_SOURCE=200809L)
+# The library implements the experimental tier too (svdag.h).
+target_compile_definitions(svdag PRIVATE SVDAG_BUILDING SVDAG_EXPERIMENTAL _POSIX_C_SOURCE=200809L)
 set_target_properties(svdag PROPERTIES C_VISIBILITY_PRESET hidden
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_link_libraries(svdag PRIVATE PkgConfig::ZSTD Threads::Threads m)

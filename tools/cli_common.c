@@ -428,3 +428,47 @@ int cli_zstd_option(const char *command, int argc, char **argv, int *index, int 
     *out_level = (int)level;
     return 1;
 }
+
+int cli_parse_size(const char *command, const char *option, const char *text,
+                   uint64_t *out_bytes)
+{
+    char *end = NULL;
+    errno = 0;
+    double value = strtod(text, &end);
+    double scale = 1;
+    if (end && *end) {
+        switch (*end == 'k' || *end == 'm' || *end == 'g' || *end == 't' ? *end - 32 : *end) {
+        case 'K': scale = 1024.0; break;
+        case 'M': scale = 1024.0 * 1024; break;
+        case 'G': scale = 1024.0 * 1024 * 1024; break;
+        case 'T': scale = 1024.0 * 1024 * 1024 * 1024; break;
+        default: scale = 0; break;
+        }
+        if (scale != 0 && end[1] != '\0' && !((end[1] == 'B' || end[1] == 'b') && end[2] == '\0') &&
+            !((end[1] == 'i') && (end[2] == 'B' || end[2] == 'b') && end[3] == '\0'))
+            scale = 0;
+    }
+    double bytes = value * scale;
+    if (end == text || errno || scale == 0 || !(bytes >= 1) || bytes > 18446744073709549568.0) {
+        cli_usage_error(command, "%s takes a size in bytes, e.g. 512M or 8G (got '%s')", option,
+                        text);
+        return -1;
+    }
+    *out_bytes = (uint64_t)bytes;
+    return 0;
+}
+
+int cli_max_memory_option(const char *command, int argc, char **argv, int *index,
+                          svdag_read_options *options)
+{
+    const char *value = NULL;
+    int matched = cli_option_value(command, argc, argv, index, "--max-memory", &value);
+    if (matched <= 0)
+        return matched;
+    uint64_t bytes = 0;
+    if (cli_parse_size(command, "--max-memory", value, &bytes) != 0)
+        return -1;
+    options->max_total_memory = bytes;
+    options->max_expansion = UINT32_MAX;
+    return 1;
+}

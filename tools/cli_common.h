@@ -90,6 +90,20 @@ int cli_option_value(const char *command, int argc, char **argv, int *index, con
 int cli_parse_u32(const char *command, const char *option, const char *text, uint32_t min,
                   uint32_t max, uint32_t *out_value);
 
+/* `--max-memory BYTES` / `--max-memory=BYTES` (suffixes K, M, G, T: powers
+ * of 1024): the most decoded bytes an opened file may make the reader hold.
+ * It replaces the default bound (max_expansion times the file size, at
+ * least 64 MiB, at most 64 GiB) with exactly this one. Returns 1 when
+ * argv[*index] was the option (setting options' max_total_memory and
+ * max_expansion), 0 for another argument, -1 after a usage error. */
+int cli_max_memory_option(const char *command, int argc, char **argv, int *index,
+                          svdag_read_options *options);
+
+/* Parses "1234", "64K", "1.5G": bytes in powers of 1024; 0 on success,
+ * otherwise prints a usage error naming the option and returns -1. */
+int cli_parse_size(const char *command, const char *option, const char *text,
+                   uint64_t *out_bytes);
+
 /* Non-zero when text is a non-empty string of decimal digits. */
 int cli_is_decimal(const char *text);
 

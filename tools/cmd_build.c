@@ -483,10 +483,11 @@ static int add_points(svdag_builder *builder, const build_options *options,
 static void print_summary(const build_options *options, svdag_builder *builder,
                           const placement *place, double seconds)
 {
-    svdag_build_stats stats;
+    svdag_build_stats stats = {.struct_size = sizeof stats};
     struct stat st;
     uint64_t file_size = 0;
     memset(&stats, 0, sizeof stats);
+    stats.struct_size = sizeof stats;
     if (svdag_builder_stats(builder, &stats) != SVDAG_OK)
         return;
     if (stat(options->output, &st) == 0)
@@ -506,8 +507,8 @@ int cmd_build(int argc, char **argv)
     build_options options;
     pointlist points;
     placement place;
-    svdag_builder_options builder_options;
-    svdag_write_options write_options;
+    svdag_builder_options builder_options = {.struct_size = sizeof builder_options};
+    svdag_write_options write_options = {.struct_size = sizeof write_options};
     svdag_builder *builder = NULL;
     svdag_error error;
     svdag_result r;
@@ -537,6 +538,8 @@ int cmd_build(int argc, char **argv)
                 options.input);
 
     memset(&builder_options, 0, sizeof builder_options);
+
+    builder_options.struct_size = sizeof builder_options;
     builder_options.depth = place.depth;
     builder_options.counters = options.counters;
     builder_options.attribute_mode = options.attribute_mode;
@@ -562,6 +565,8 @@ int cmd_build(int argc, char **argv)
     }
 
     memset(&write_options, 0, sizeof write_options);
+
+    write_options.struct_size = sizeof write_options;
     write_options.codec = options.zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE;
     write_options.zstd_level = options.zstd_level;
     memset(&error, 0, sizeof error);

@@ -66,7 +66,7 @@ static svdag_reader *open_or_report(const char *path, int *exit_code)
  * same attribute index. */
 static const char *geometry_difference(const svdag_reader *a, const svdag_reader *b)
 {
-    svdag_info ia, ib;
+    svdag_info ia = {.struct_size = sizeof ia}, ib = {.struct_size = sizeof ib};
     svdag_reader_info(a, &ia);
     svdag_reader_info(b, &ib);
     if (ia.depth != ib.depth || ia.counters != ib.counters ||
@@ -75,7 +75,7 @@ static const char *geometry_difference(const svdag_reader *a, const svdag_reader
         memcmp(ia.origin, ib.origin, sizeof ia.origin) != 0)
         return "the geometry differs (depth, modes, counts, parts or origin)";
     for (uint32_t l = 0; l < ia.level_count; ++l) {
-        svdag_level_info la, lb;
+        svdag_level_info la = {.struct_size = sizeof la}, lb = {.struct_size = sizeof lb};
         svdag_reader_level(a, l, &la);
         svdag_reader_level(b, l, &lb);
         if (la.node_count != lb.node_count || la.word_count != lb.word_count ||
@@ -83,7 +83,7 @@ static const char *geometry_difference(const svdag_reader *a, const svdag_reader
             return "the geometry levels differ";
     }
     for (uint32_t p = 0; p < ia.part_count; ++p) {
-        svdag_part_info pa, pb;
+        svdag_part_info pa = {.struct_size = sizeof pa}, pb = {.struct_size = sizeof pb};
         svdag_reader_part(a, p, &pa);
         svdag_reader_part(b, p, &pb);
         if (memcmp(&pa, &pb, sizeof pa) != 0)
@@ -181,7 +181,7 @@ int cmd_compare(int argc, char **argv)
         return exit_code;
     }
     const char *difference = geometry_difference(a, b);
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(a, &info);
     if (!difference && info.counters != SVDAG_COUNTERS_NONE) {
         for (uint32_t p = 0; p < info.part_count && !difference; ++p) {
@@ -191,7 +191,7 @@ int cmd_compare(int argc, char **argv)
                 difference = "the voxels differ";
         }
     }
-    svdag_attribute_stream_info sa, sb;
+    svdag_attribute_stream_info sa = {.struct_size = sizeof sa}, sb = {.struct_size = sizeof sb};
     svdag_result ra = svdag_reader_attribute_stream(a, stream, &sa);
     svdag_result rb = svdag_reader_attribute_stream(b, stream, &sb);
     if (!difference && (ra != SVDAG_OK || rb != SVDAG_OK)) {
@@ -229,9 +229,9 @@ int cmd_compare(int argc, char **argv)
     svdag_result r = SVDAG_OK;
     for (uint64_t at = 0; at < n && r == SVDAG_OK; at += BATCH) {
         uint64_t m = n - at < BATCH ? n - at : BATCH;
-        r = svdag_reader_decode_attributes(a, stream, at, m, xa, (size_t)BATCH * channels);
+        r = svdag_reader_attribute_range(a, stream, at, m, xa, (size_t)BATCH * channels);
         if (r == SVDAG_OK)
-            r = svdag_reader_decode_attributes(b, stream, at, m, xb, (size_t)BATCH * channels);
+            r = svdag_reader_attribute_range(b, stream, at, m, xb, (size_t)BATCH * channels);
         for (uint64_t i = 0; i < m && r == SVDAG_OK; ++i) {
             uint64_t d2 = 0;
             for (uint32_t c = 0; c < channels; ++c) {

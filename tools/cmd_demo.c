@@ -200,7 +200,7 @@ static size_t self_check(const svdag_reader *reader, uint32_t depth,
         const uint32_t *p = scene->xyz + 3 * pick;
         uint8_t rgb[3];
         uint64_t index;
-        int found = 0;
+        uint8_t found = 0;
         memcpy(hits + 3 * q, p, sizeof hits[0] * 3);
         if ((r = svdag_reader_contains(reader, 0, p[0], p[1], p[2], &found)) != SVDAG_OK)
             break;
@@ -225,7 +225,7 @@ static size_t self_check(const svdag_reader *reader, uint32_t depth,
         uint64_t bits = next_random(&state);
         uint32_t x = (uint32_t)bits & mask, y = (uint32_t)(bits >> 21) & mask,
                  z = (uint32_t)(bits >> 42) & mask;
-        int found = 0;
+        uint8_t found = 0;
         if (q % 2 == 1 && scene->count > 0) {
             const uint32_t *p = scene->xyz + 3 * (size_t)(next_random(&state) % scene->count);
             /* p +- 1 per axis, wrapped into the grid by the mask. */
@@ -242,7 +242,8 @@ static size_t self_check(const svdag_reader *reader, uint32_t depth,
 }
 
 static void print_summary(const demo_options *options, const svdag_build_stats *stats,
-                          uint64_t file_size, const demo_times *times)
+                          const uint64_t *level_nodes, uint64_t file_size,
+                          const demo_times *times)
 {
     uint32_t resolution = 1u << options->depth;
     double voxels = stats->voxel_count ? (double)stats->voxel_count : 1.0;
@@ -251,9 +252,9 @@ static void print_summary(const demo_options *options, const svdag_build_stats *
             options->depth);
     fprintf(stderr, "  voxels       %" PRIu64 "\n", stats->voxel_count);
     fprintf(stderr, "  nodes        level:unique nodes (the last level: 4^3 leaves)\n");
-    for (uint32_t level = 0; level < stats->level_count && level < 22; ++level)
+    for (uint32_t level = 0; level < stats->level_count; ++level)
         fprintf(stderr, "%s%" PRIu32 ":%" PRIu64 "%s", level % 6 == 0 ? "               " : "  ",
-                level, stats->nodes_per_level[level],
+                level, level_nodes[level],
                 level % 6 == 5 || level + 1 == stats->level_count ? "\n" : "");
     fprintf(stderr, "  file         %" PRIu64 " bytes, %.3f bits/voxel (%s)\n", file_size,
             8.0 * (double)file_size / voxels,
@@ -268,13 +269,15 @@ static void print_summary(const demo_options *options, const svdag_build_stats *
 static svdag_result build_scene(const demo_options *options,
                                 const procedural_scene_voxels *scene, svdag_builder **out_builder)
 {
-    svdag_builder_options builder_options;
+    svdag_builder_options builder_options = {.struct_size = sizeof builder_options};
     svdag_builder *builder = NULL;
     cli_progress progress;
     char generator[64];
     svdag_result r;
 
     memset(&builder_options, 0, sizeof builder_options);
+
+    builder_options.struct_size = sizeof builder_options;
     builder_options.depth = options->depth;
     builder_options.counters = SVDAG_COUNTERS_PER_NODE;
     builder_options.attribute_mode = SVDAG_ATTRIBUTES_LEAF;
@@ -304,7 +307,7 @@ static svdag_result build_scene(const demo_options *options,
     }
     cli_progress_end(&progress);
     if (r == SVDAG_OK)
-        r = svdag_builder_finish(builder);
+        r = svdag_builder_build(builder);
     if (r != SVDAG_OK) {
         svdag_builder_destroy(builder);
         return r;
@@ -321,9 +324,9 @@ int cmd_demo(int argc, char **argv)
     procedural_scene_result generated;
     svdag_builder *builder = NULL;
     svdag_reader *reader = NULL;
-    svdag_build_stats stats;
-    svdag_write_options write_options;
-    svdag_info info;
+    svdag_build_stats stats = {.struct_size = sizeof stats};
+    svdag_write_options write_options = {.struct_size = sizeof write_options};
+    svdag_info info = {.struct_size = sizeof info};
     svdag_error error;
     demo_times times;
     svdag_result r;
@@ -361,6 +364,13 @@ int cmd_demo(int argc, char **argv)
     times.build = cli_now_seconds() - t;
     if (r == SVDAG_OK)
         r = svdag_builder_stats(builder, &stats);
+    /* Kept for the summary: the builder is gone by then. */
+    uint64_t level_nodes[32] = {0};
+    for (uint32_t level = 0; r == SVDAG_OK && level < stats.level_count && level < 32; ++level) {
+        svdag_level_info li = {.struct_size = sizeof li};
+        r = svdag_builder_level(builder, level, &li);
+        level_nodes[level] = li.node_count;
+    }
     if (r != SVDAG_OK) {
         cli_error_result("demo", NULL, r, NULL);
         svdag_builder_destroy(builder);
@@ -369,6 +379,8 @@ int cmd_demo(int argc, char **argv)
     }
 
     memset(&write_options, 0, sizeof write_options);
+
+    write_options.struct_size = sizeof write_options;
     write_options.codec = options.zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE;
     write_options.zstd_level = options.zstd_level;
     t = cli_now_seconds();
@@ -419,6 +431,6 @@ int cmd_demo(int argc, char **argv)
         return CLI_EXIT_RUNTIME;
     }
     if (!options.quiet)
-        print_summary(&options, &stats, info.file_size, &times);
+        print_summary(&options, &stats, level_nodes, info.file_size, &times);
     return CLI_EXIT_OK;
 }

@@ -46,6 +46,7 @@
  *   5 the codec is not in this build (native before it exists) or IN
  *   needs a feature this build lacks.
  */
+#define SVDAG_EXPERIMENTAL /* svdag_reencode_file */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -90,7 +91,7 @@ static int parse_double(const char *option, const char *text, double min, double
 
 static double stream_bits(const svdag_reader *reader, uint32_t stream)
 {
-    svdag_attribute_stream_info s;
+    svdag_attribute_stream_info s = {.struct_size = sizeof s};
     if (svdag_reader_attribute_stream(reader, stream, &s) != SVDAG_OK || !s.element_count)
         return 0;
     return 8.0 * (double)s.stored_bytes / (double)s.element_count;
@@ -100,9 +101,10 @@ int cmd_encode(int argc, char **argv)
 {
     const char *positional[2] = {NULL, NULL};
     int positional_count = 0, quiet = 0, have_codec = 0, have_error = 0, zstd_level = -1;
-    svdag_reencode_options options;
-    memset(&options, 0, sizeof options);
-    options.color.max_error = 0.05;
+    svdag_reencode_options options = {.struct_size = sizeof options};
+    svdag_color_encode_options color = {.struct_size = sizeof color};
+    options.color = &color;
+    color.max_error = 0.05;
     uint32_t threads = 2;
     for (int i = 1; i < argc; ++i) {
         const char *arg = argv[i], *value = NULL;
@@ -123,21 +125,21 @@ int cmd_encode(int argc, char **argv)
         if ((got = cli_option_value("encode", argc, argv, &i, "--codec", &value)) != 0) {
             if (got < 0)
                 return CLI_EXIT_USAGE;
-            if (parse_codec(value, &options.color.codec) != 0)
+            if (parse_codec(value, &color.codec) != 0)
                 return cli_usage_error("encode", "unknown codec '%s' (native, legacy-ib, "
                                                  "fixed-ia or raw)", value);
             have_codec = 1;
             continue;
         }
         if ((got = cli_option_value("encode", argc, argv, &i, "--error", &value)) != 0) {
-            if (got < 0 || parse_double("--error", value, 0, 2, &options.color.max_error))
+            if (got < 0 || parse_double("--error", value, 0, 2, &color.max_error))
                 return CLI_EXIT_USAGE;
             have_error = 1;
             continue;
         }
         if ((got = cli_option_value("encode", argc, argv, &i, "--rate", &value)) != 0) {
             if (got < 0 ||
-                parse_double("--rate", value, 0.01, 64, &options.color.target_bits_per_element))
+                parse_double("--rate", value, 0.01, 64, &color.target_bits_per_element))
                 return CLI_EXIT_USAGE;
             continue;
         }
@@ -145,16 +147,16 @@ int cmd_encode(int argc, char **argv)
             if (got < 0)
                 return CLI_EXIT_USAGE;
             if (strcmp(value, "max") == 0)
-                options.color.metric = SVDAG_METRIC_MAX_RGB;
+                color.metric = SVDAG_METRIC_MAX_RGB;
             else if (strcmp(value, "rms") == 0)
-                options.color.metric = SVDAG_METRIC_RMS_RGB;
+                color.metric = SVDAG_METRIC_RMS_RGB;
             else
                 return cli_usage_error("encode", "unknown metric '%s' (max or rms)", value);
             continue;
         }
         if ((got = cli_option_value("encode", argc, argv, &i, "--bpw", &value)) != 0) {
             if (got < 0 || cli_parse_u32("encode", "--bpw", value, 1, 8,
-                                         &options.color.bits_per_weight))
+                                         &color.bits_per_weight))
                 return CLI_EXIT_USAGE;
             continue;
         }
@@ -162,14 +164,14 @@ int cmd_encode(int argc, char **argv)
             uint32_t n;
             if (got < 0 || cli_parse_u32("encode", "--chunk", value, 1, UINT32_MAX, &n))
                 return CLI_EXIT_USAGE;
-            options.color.chunk_elements = n;
+            color.chunk_elements = n;
             continue;
         }
         if ((got = cli_option_value("encode", argc, argv, &i, "--chunk-zstd", &value)) != 0) {
             uint32_t n;
             if (got < 0 || cli_parse_u32("encode", "--chunk-zstd", value, 1, 22, &n))
                 return CLI_EXIT_USAGE;
-            options.color.chunk_zstd_level = (int)n;
+            color.chunk_zstd_level = (int)n;
             continue;
         }
         if ((got = cli_option_value("encode", argc, argv, &i, "--stream", &value)) != 0) {
@@ -202,11 +204,11 @@ int cmd_encode(int argc, char **argv)
         return cli_usage_error("encode", "expected IN and OUT");
     if (!have_codec)
         return cli_usage_error("encode", "--codec is required");
-    if (have_error && options.color.target_bits_per_element > 0)
+    if (have_error && color.target_bits_per_element > 0)
         return cli_usage_error("encode", "--error and --rate exclude each other");
-    if (options.color.chunk_zstd_level && !options.color.chunk_elements)
+    if (color.chunk_zstd_level && !color.chunk_elements)
         return cli_usage_error("encode", "--chunk-zstd needs --chunk");
-    options.color.thread_count = threads;
+    color.thread_count = threads;
     if (zstd_level >= 0) {
         options.zstd = 1;
         options.zstd_level = zstd_level;
@@ -219,7 +221,7 @@ int cmd_encode(int argc, char **argv)
         cli_error_result("encode", positional[0], r, &error);
         return cli_exit_code_for_result(r);
     }
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(reader, &info);
     double before[64];
     for (uint32_t s = 0; s < info.attribute_stream_count && s < 64; ++s)
@@ -239,7 +241,7 @@ int cmd_encode(int argc, char **argv)
             return CLI_EXIT_INVALID;
         }
         for (uint32_t s = 0; s < info.attribute_stream_count && s < 64; ++s) {
-            svdag_attribute_stream_info si;
+            svdag_attribute_stream_info si = {.struct_size = sizeof si};
             if (svdag_reader_attribute_stream(out, s, &si) != SVDAG_OK)
                 continue;
             fprintf(stderr, "svdag encode: stream %u: %s, %.3f -> %.3f bits per colour\n",

@@ -147,7 +147,7 @@ static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *
     *owned = NULL;
     *result = SVDAG_OK;
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
-        svdag_attribute_stream_info stream;
+        svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         uint8_t *decoded;
         if (svdag_reader_attribute_stream(reader, s, &stream) != SVDAG_OK)
             continue;
@@ -168,7 +168,7 @@ static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *
             *result = SVDAG_ERR_OUT_OF_MEMORY;
             return NULL;
         }
-        *result = svdag_reader_decode_attributes(reader, s, 0, stream.element_count, decoded,
+        *result = svdag_reader_attribute_range(reader, s, 0, stream.element_count, decoded,
                                                  (size_t)stream.element_count * 3);
         if (*result != SVDAG_OK) {
             free(decoded);
@@ -286,7 +286,7 @@ int cmd_extract(int argc, char **argv)
     extract_options options;
     extract_context context;
     svdag_reader *reader = NULL;
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_error error;
     svdag_result r;
     uint32_t first_part, end_part;
@@ -321,7 +321,7 @@ int cmd_extract(int argc, char **argv)
     first_part = options.all_parts ? 0 : options.part;
     end_part = options.all_parts ? info.part_count : options.part + 1;
     for (uint32_t p = first_part; p < end_part; ++p) {
-        svdag_part_info part;
+        svdag_part_info part = {.struct_size = sizeof part};
         r = svdag_reader_part(reader, p, &part);
         if (r != SVDAG_OK) {
             cli_error_result("extract", options.input, r, NULL);

@@ -66,6 +66,7 @@ typedef struct info_report {
     const svdag_reader *reader;
     svdag_info info;
     uint64_t dag_bytes;  /* node and leaf words of all levels */
+    uint32_t metadata_count;
 } info_report;
 
 static void print_features_text(uint64_t features)
@@ -90,12 +91,12 @@ static int print_text(const info_report *report)
 {
     const svdag_info *info = &report->info;
     const svdag_reader *reader = report->reader;
-    uint32_t metadata_count = svdag_reader_metadata_count(reader);
+    uint32_t metadata_count = report->metadata_count;
 
     printf("file: ");
     cli_text_escaped(stdout, report->path, strlen(report->path));
-    printf("\nformat version: %u.%u\n", (unsigned)info->version_major,
-           (unsigned)info->version_minor);
+    printf("\nformat version: %u.%u\n", (unsigned)info->format_version_major,
+           (unsigned)info->format_version_minor);
     printf("file size: %" PRIu64 " bytes\n", info->file_size);
     print_features_text(info->required_features);
 
@@ -103,7 +104,7 @@ static int print_text(const info_report *report)
     printf("  %3s  %-16s %-8s %10s %12s %12s %-5s %5s  %s\n", "#", "type", "flags", "offset",
            "stored", "decoded", "codec", "param", "checksum");
     for (uint32_t i = 0; i < info->section_count; ++i) {
-        svdag_section_info section;
+        svdag_section_info section = {.struct_size = sizeof section};
         svdag_result r = svdag_reader_section(reader, i, &section);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -128,7 +129,7 @@ static int print_text(const info_report *report)
     printf("\nlevels: %u\n", (unsigned)info->level_count);
     printf("  %5s  %12s %12s %10s %14s\n", "level", "nodes", "words", "overflow", "bytes");
     for (uint32_t level = 0; level < info->level_count; ++level) {
-        svdag_level_info li;
+        svdag_level_info li = {.struct_size = sizeof li};
         svdag_result r = svdag_reader_level(reader, level, &li);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -141,7 +142,7 @@ static int print_text(const info_report *report)
     printf("  %5s  %10s %5s %10s %14s %14s %14s\n", "part", "root level", "depth", "root",
            "voxels", "attr base", "attr count");
     for (uint32_t p = 0; p < info->part_count; ++p) {
-        svdag_part_info part;
+        svdag_part_info part = {.struct_size = sizeof part};
         svdag_result r = svdag_reader_part(reader, p, &part);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -152,7 +153,7 @@ static int print_text(const info_report *report)
 
     printf("\nattribute streams: %u\n", (unsigned)info->attribute_stream_count);
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
-        svdag_attribute_stream_info stream;
+        svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         svdag_result r = svdag_reader_attribute_stream(reader, s, &stream);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -198,13 +199,13 @@ static int print_json(const info_report *report)
 {
     const svdag_info *info = &report->info;
     const svdag_reader *reader = report->reader;
-    uint32_t metadata_count = svdag_reader_metadata_count(reader);
+    uint32_t metadata_count = report->metadata_count;
     int first;
 
     fputs("{\n  \"file\": ", stdout);
     cli_json_cstring(stdout, report->path);
-    printf(",\n  \"version\": {\"major\": %u, \"minor\": %u},\n", (unsigned)info->version_major,
-           (unsigned)info->version_minor);
+    printf(",\n  \"version\": {\"major\": %u, \"minor\": %u},\n", (unsigned)info->format_version_major,
+           (unsigned)info->format_version_minor);
     printf("  \"file_size\": %" PRIu64 ",\n", info->file_size);
     printf("  \"required_features\": {\"bits\": %" PRIu64 ", \"names\": [", info->required_features);
     first = 1;
@@ -223,7 +224,7 @@ static int print_json(const info_report *report)
 
     fputs("  \"sections\": [", stdout);
     for (uint32_t i = 0; i < info->section_count; ++i) {
-        svdag_section_info section;
+        svdag_section_info section = {.struct_size = sizeof section};
         svdag_result r = svdag_reader_section(reader, i, &section);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -251,7 +252,7 @@ static int print_json(const info_report *report)
 
     fputs("  \"levels\": [", stdout);
     for (uint32_t level = 0; level < info->level_count; ++level) {
-        svdag_level_info li;
+        svdag_level_info li = {.struct_size = sizeof li};
         svdag_result r = svdag_reader_level(reader, level, &li);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -265,7 +266,7 @@ static int print_json(const info_report *report)
 
     fputs("  \"parts\": [", stdout);
     for (uint32_t p = 0; p < info->part_count; ++p) {
-        svdag_part_info part;
+        svdag_part_info part = {.struct_size = sizeof part};
         svdag_result r = svdag_reader_part(reader, p, &part);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -279,7 +280,7 @@ static int print_json(const info_report *report)
 
     fputs("  \"attribute_streams\": [", stdout);
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
-        svdag_attribute_stream_info stream;
+        svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         svdag_result r = svdag_reader_attribute_stream(reader, s, &stream);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -371,14 +372,19 @@ int cmd_info(int argc, char **argv)
     memset(&report, 0, sizeof report);
     report.path = path;
     report.reader = reader;
+    report.info.struct_size = sizeof report.info;
     r = svdag_reader_info(reader, &report.info);
+    /* The metadata section is decoded here, on first use: a broken one is
+     * reported with its rule by svdag_reader_validate. */
+    if (r == SVDAG_OK && (r = svdag_reader_metadata_count(reader, &report.metadata_count)) != SVDAG_OK)
+        svdag_reader_validate(reader, &error);
     if (r != SVDAG_OK) {
-        cli_error_result("info", path, r, NULL);
+        cli_error_result("info", path, r, error.result == r ? &error : NULL);
         svdag_reader_close(reader);
         return cli_exit_code_for_result(r);
     }
     for (uint32_t level = 0; level < report.info.level_count; ++level) {
-        svdag_level_info li;
+        svdag_level_info li = {.struct_size = sizeof li};
         /* Node and leaf words only, as svdag_build_stats.dag_bytes counts
          * them: section headers and overflow tables are not the DAG. */
         if (svdag_reader_level(reader, level, &li) == SVDAG_OK)

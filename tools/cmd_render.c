@@ -475,7 +475,7 @@ static int render_file(const render_options *o)
     render_scene scene;
     render_colors colors;
     uint8_t *rgb = NULL;
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     memset(&scene, 0, sizeof scene);
     res = svdag_reader_info(reader, &info);
     if (res)

@@ -351,11 +351,11 @@ int cmd_voxelize(int argc, char **argv)
     voxelize_options options;
     svdag_mesh_load_options load_options;
     svdag_mesh_voxelize_options vox_options;
-    svdag_builder_options builder_options;
-    svdag_write_options write_options;
+    svdag_builder_options builder_options = {.struct_size = sizeof builder_options};
+    svdag_write_options write_options = {.struct_size = sizeof write_options};
     svdag_mesh_scene_info info;
     svdag_mesh_stats stats;
-    svdag_build_stats build_stats;
+    svdag_build_stats build_stats = {.struct_size = sizeof build_stats};
     svdag_mesh_scene *scene = NULL;
     svdag_builder *builder = NULL;
     svdag_error error;
@@ -412,6 +412,8 @@ int cmd_voxelize(int argc, char **argv)
     vox_options.progress_user = &progress;
 
     memset(&builder_options, 0, sizeof builder_options);
+
+    builder_options.struct_size = sizeof builder_options;
     builder_options.counters = options.counters;
     builder_options.attribute_mode = options.attribute_mode;
     builder_options.thread_count = options.threads ? options.threads : online_processors();
@@ -436,9 +438,10 @@ int cmd_voxelize(int argc, char **argv)
     snprintf(generator, sizeof generator, "svdag %s voxelize", svdag_version_string());
     r = svdag_builder_set_metadata(builder, "svdag.generator", generator);
     if (r == SVDAG_OK)
-        r = svdag_builder_finish(builder);
+        r = svdag_builder_build(builder);
     built = cli_now_seconds();
     memset(&write_options, 0, sizeof write_options);
+    write_options.struct_size = sizeof write_options;
     if (options.zstd) {
         write_options.codec = SVDAG_CODEC_ZSTD;
         write_options.zstd_level = options.zstd_level;
@@ -453,6 +456,7 @@ int cmd_voxelize(int argc, char **argv)
     }
     if (!options.quiet) {
         memset(&build_stats, 0, sizeof build_stats);
+        build_stats.struct_size = sizeof build_stats;
         svdag_builder_stats(builder, &build_stats);
         if (stat(options.output, &st) == 0)
             file_size = (uint64_t)st.st_size;

@@ -28,11 +28,11 @@ uint8_t render_linear_to_srgb8(float linear) {
 svdag_result render_colors_init(render_colors *c, const svdag_reader *reader) {
     memset(c, 0, sizeof *c);
     c->reader = reader;
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_result res = svdag_reader_info(reader, &info);
     if (res) return res;
     for (uint32_t s = 0; s < info.attribute_stream_count; s++) {
-        svdag_attribute_stream_info si;
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
         res = svdag_reader_attribute_stream(reader, s, &si);
         if (res) return res;
         int color = (si.semantic == SVDAG_SEMANTIC_COLOR_SRGB ||
@@ -54,7 +54,7 @@ svdag_result render_colors_init(render_colors *c, const svdag_reader *reader) {
         svdag_reader_metadata_get(reader, "svdag.color_space", &space, &space_length) != SVDAG_OK)
         return SVDAG_OK;
     for (uint32_t s = 0; s < info.attribute_stream_count; s++) {
-        svdag_attribute_stream_info si;
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
         res = svdag_reader_attribute_stream(reader, s, &si);
         if (res) return res;
         if (si.semantic != SVDAG_SEMANTIC_GENERIC || (si.channel_count != 3 && si.channel_count != 6))

@@ -60,9 +60,14 @@ static uint64_t node_attribute(const tracer *tr, const trace_node *n, uint32_t v
     const render_part *p = tr->part;
     svdag_attribute_mode mode = tr->scene->attribute_mode;
     if (n->level <= p->brick_level) return n->ref.attribute_index;
+    /* The cell and bit come from the brick's own mask, so both calls
+     * succeed; 0 is never used otherwise. */
+    uint64_t index = 0;
     if (n->level == p->brick_level + 1)
-        return svdag_brick_cell_index(mode, n->ref.attribute_index, n->mask, n->cell);
-    return svdag_brick_voxel_index(mode, n->ref.attribute_index, n->mask, voxel_bit);
+        (void)svdag_brick_cell_index(mode, n->ref.attribute_index, n->mask, n->cell, &index);
+    else
+        (void)svdag_brick_voxel_index(mode, n->ref.attribute_index, n->mask, voxel_bit, &index);
+    return index;
 }
 
 /* Records a hit on the cube entered at max(t0) through the face of the
@@ -285,7 +290,7 @@ static void search_box(box_search *b, const svdag_node_ref *node, uint32_t x, ui
 svdag_result render_scene_init(render_scene *s, const svdag_reader *reader, uint32_t only_part,
                                uint32_t level) {
     memset(s, 0, sizeof *s);
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_result res = svdag_reader_info(reader, &info);
     if (res) return res;
     s->reader = reader;
@@ -298,7 +303,7 @@ svdag_result render_scene_init(render_scene *s, const svdag_reader *reader, uint
     box.reader = reader;
     for (uint32_t p = 0; p < info.part_count; p++) {
         render_part *rp = &s->parts[p];
-        svdag_part_info pi;
+        svdag_part_info pi = {.struct_size = sizeof pi};
         res = svdag_reader_part(reader, p, &pi);
         if (res) return res;
         rp->depth = pi.depth;

@@ -16,6 +16,7 @@
 
 #include <stdint.h>
 
+#define SVDAG_EXPERIMENTAL /* the direct traversal API */
 #include "svdag.h"
 
 typedef struct render_part {

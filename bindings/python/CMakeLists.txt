@@ -44,6 +44,8 @@ if(SVDAG_WERROR)
   list(APPEND svdag_py_warnings -Werror)
 endif()
 target_compile_options(_svdag PRIVATE ${svdag_py_warnings})
+# Reader.reencode wraps the experimental re-encoding API (svdag.h).
+target_compile_definitions(_svdag PRIVATE SVDAG_EXPERIMENTAL)
 
 if(SVDAG_PYTHON_OPENVDB AND TARGET svdag_openvdb
    AND EXISTS ${SVDAG_REPO_DIR}/converters/openvdb/include/svdag_openvdb.h)

@@ -34,7 +34,7 @@ PROFILES = ["geometry", "counters-per-node", "counters-per-pointer", "lod", "par
             "raw", "legacy-ib", "fixed-ia", "native"]
 COUNTER_NAMES = {"per_node": "per-node", "per_pointer": "per-pointer", "none": "none"}
 CODEC_NAMES = ("raw", "legacy-ib", "fixed-ia", "native")
-# The fields of svdag_read_limits; the last four are uint32_t, so larger
+# The limit fields of svdag_read_options; the last four are uint32_t, so larger
 # values are clamped as the C reference does.
 LIMITS_U64 = ("max_file_size", "max_decoded_section", "max_total_memory")
 LIMITS_U32 = ("max_depth", "max_sections", "max_parts", "max_metadata_entries")

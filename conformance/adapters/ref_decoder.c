@@ -121,10 +121,11 @@ static int parse_stream(const char *s, stream_ref *out) {
  * stored with that codec whose index is the param ([RAW-004] numbers
  * streams 0, 1, 2 in directory order). */
 static svdag_result find_stream(decoder *d, const stream_ref *s, svdag_attribute_stream_info *out) {
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_result r = svdag_reader_info(d->reader, &info);
     if (r) return r;
     for (uint32_t i = 0; i < info.attribute_stream_count; i++) {
+        out->struct_size = sizeof *out;
         r = svdag_reader_attribute_stream(d->reader, i, out);
         if (r == SVDAG_ERR_NOT_AVAILABLE) return r;
         if (r) continue;
@@ -141,7 +142,7 @@ static uint32_t get_le(const uint8_t *p, unsigned n) {
 
 /* Prints element `index` of the stream, or the reason there is none. */
 static void print_element(decoder *d, const stream_ref *s, uint64_t index) {
-    svdag_attribute_stream_info info;
+    svdag_attribute_stream_info info = {.struct_size = sizeof info};
     svdag_result r = find_stream(d, s, &info);
     if (r == SVDAG_ERR_NOT_FOUND) {
         fprintf(d->out, "no_stream\n");
@@ -232,7 +233,7 @@ static void query_finish(decoder *d) {
     }
     svdag_error e;
     memset(&e, 0, sizeof e);
-    svdag_result r = svdag_reader_finish(d->reader, &e);
+    svdag_result r = svdag_reader_end_of_input(d->reader, &e);
     if (r) print_error(d, r, &e);
     else fprintf(d->out, "ok\n");
 }
@@ -242,7 +243,7 @@ static const char *counter_name(svdag_counter_mode m) {
 }
 
 static void query_info(decoder *d) {
-    svdag_info i;
+    svdag_info i = {.struct_size = sizeof i};
     svdag_result r = svdag_reader_info(d->reader, &i);
     if (r) {
         print_query_failure(d, r);
@@ -257,7 +258,7 @@ static void query_info(decoder *d) {
 }
 
 static void query_part(decoder *d, uint32_t p) {
-    svdag_part_info pi;
+    svdag_part_info pi = {.struct_size = sizeof pi};
     svdag_result r = svdag_reader_part(d->reader, p, &pi);
     if (r) {
         print_query_failure(d, r);
@@ -270,12 +271,12 @@ static void query_part(decoder *d, uint32_t p) {
 }
 
 static int has_counters(decoder *d) {
-    svdag_info i;
+    svdag_info i = {.struct_size = sizeof i};
     return svdag_reader_info(d->reader, &i) == SVDAG_OK && i.counters != SVDAG_COUNTERS_NONE;
 }
 
 static void query_contains(decoder *d, const uint32_t *v) {
-    int found = 0;
+    uint8_t found = 0;
     svdag_result r = svdag_reader_contains(d->reader, v[0], v[1], v[2], v[3], &found);
     if (r) print_query_failure(d, r);
     else fprintf(d->out, "%d\n", found ? 1 : 0);
@@ -333,6 +334,16 @@ static void query_node_attr(decoder *d, const stream_ref *s, const uint32_t *v) 
     print_element(d, s, n.attribute_index);
 }
 
+static void query_meta_count(decoder *d) {
+    uint32_t count = 0;
+    svdag_result r = svdag_reader_metadata_count(d->reader, &count);
+    if (r) {
+        print_query_failure(d, r);
+        return;
+    }
+    fprintf(d->out, "%" PRIu32 "\n", count);
+}
+
 static void query_meta(decoder *d, const char *key) {
     const char *value = NULL;
     size_t length = 0;
@@ -350,7 +361,7 @@ static void query_meta(decoder *d, const char *key) {
 static int set_limit(decoder *d, const char *name, const char *value) {
     uint64_t v = 0;
     if (!parse_u64(value, &v)) return 0;
-    svdag_read_limits *l = &d->options.limits;
+    svdag_read_options *l = &d->options;
     uint32_t v32 = v > UINT32_MAX ? UINT32_MAX : (uint32_t)v;
     if (!strcmp(name, "max_file_size")) l->max_file_size = v;
     else if (!strcmp(name, "max_decoded_section")) l->max_decoded_section = v;
@@ -407,7 +418,7 @@ static int run_query(decoder *d, char **tok, int n) {
         query_node_attr(d, &s, v);
     else if (!strcmp(cmd, "meta") && n == 2) query_meta(d, tok[1]);
     else if (!strcmp(cmd, "meta_count") && n == 1)
-        fprintf(d->out, "%" PRIu32 "\n", svdag_reader_metadata_count(d->reader));
+        query_meta_count(d);
     else return 0;
     return 1;
 }
@@ -454,6 +465,11 @@ int main(int argc, char **argv) {
     }
     decoder d;
     memset(&d, 0, sizeof d);
+    d.options.struct_size = sizeof d.options;
+    /* The protocol's open reports every problem of the file, optional
+     * sections included, as a complete-file open did before sections were
+     * decoded on first use. */
+    d.options.decode_optional_at_open = 1;
     uint8_t *file = read_file(argv[1], &d.file_size);
     if (!file) {
         fprintf(stderr, "ref_decoder: cannot read %s: %s\n", argv[1], strerror(errno));

@@ -90,7 +90,7 @@ static uint8_t *read_bytes(const char *path, size_t *out_size) {
 
 /* ---- malformed ------------------------------------------------------------ */
 
-static void print_limits(FILE *f, const svdag_read_limits *l) {
+static void print_limits(FILE *f, const svdag_read_options *l) {
     int any = 0;
 #define LIMIT(field)                                                                            \
     if (l->field) {                                                                             \
@@ -119,8 +119,7 @@ static int cmd_malformed(const char *dir) {
     }
     for (size_t i = 0; i < CASE_COUNT; i++) {
         const malicious_case *c = &malicious_cases[i];
-        svdag_read_limits limits;
-        memset(&limits, 0, sizeof limits);
+        svdag_read_options limits = {.struct_size = sizeof limits};
         size_t size = 0;
         uint8_t *d = c->make(&size, &limits);
         snprintf(path, sizeof path, "%s/%s.svdag", dir, c->name);
@@ -195,11 +194,11 @@ static int add_part_points(svdag_builder *b, uint32_t part, const char *path, si
 static int cmd_build(int argc, char **argv) {
     if (argc < 1) return 1;
     const char *out = argv[0];
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
     o.depth = 0;
-    svdag_write_options w;
-    memset(&w, 0, sizeof w);
+    svdag_write_options w = {.struct_size = sizeof w};
     part_spec parts[64];
     size_t part_count = 0;
     const char *meta[64];
@@ -236,23 +235,23 @@ static int cmd_build(int argc, char **argv) {
                    sscanf(v, "%" SCNd32 ",%" SCNd32 ",%" SCNd32, &origin[0], &origin[1], &origin[2]) == 3) {
             i++;
         } else if (!strcmp(a, "--color-codec") && v) {
-            if (!strcmp(v, "raw")) o.color.codec = SVDAG_COLOR_RAW;
-            else if (!strcmp(v, "legacy-ib")) o.color.codec = SVDAG_COLOR_LEGACY_IB;
-            else if (!strcmp(v, "fixed-ia")) o.color.codec = SVDAG_COLOR_FIXED_IA;
-            else if (!strcmp(v, "native")) o.color.codec = SVDAG_COLOR_NATIVE;
+            if (!strcmp(v, "raw")) o_color.codec = SVDAG_COLOR_RAW;
+            else if (!strcmp(v, "legacy-ib")) o_color.codec = SVDAG_COLOR_LEGACY_IB;
+            else if (!strcmp(v, "fixed-ia")) o_color.codec = SVDAG_COLOR_FIXED_IA;
+            else if (!strcmp(v, "native")) o_color.codec = SVDAG_COLOR_NATIVE;
             else return 1;
             i++;
         } else if (!strcmp(a, "--max-error") && v) {
-            o.color.max_error = strtod(v, NULL);
+            o_color.max_error = strtod(v, NULL);
             i++;
         } else if (!strcmp(a, "--bpw") && v) {
-            o.color.bits_per_weight = (uint32_t)strtoul(v, NULL, 10);
+            o_color.bits_per_weight = (uint32_t)strtoul(v, NULL, 10);
             i++;
         } else if (!strcmp(a, "--chunk-elements") && v) {
-            o.color.chunk_elements = strtoull(v, NULL, 10);
+            o_color.chunk_elements = strtoull(v, NULL, 10);
             i++;
         } else if (!strcmp(a, "--chunk-zstd") && v) {
-            o.color.chunk_zstd_level = (int)strtol(v, NULL, 10);
+            o_color.chunk_zstd_level = (int)strtol(v, NULL, 10);
             i++;
         } else if (!strcmp(a, "--part") && v && part_count < 64 && strchr(v, ':')) {
             parts[part_count].depth = (uint32_t)strtoul(v, NULL, 10);
@@ -276,7 +275,7 @@ static int cmd_build(int argc, char **argv) {
         fprintf(stderr, "gen_vectors build: create: %s\n", svdag_result_string(res));
         /* A codec this library does not implement: "unsupported", so that
          * generate.py reports it as not generated. */
-        return o.color.codec != SVDAG_COLOR_RAW ? 5 : 3;
+        return o_color.codec != SVDAG_COLOR_RAW ? 5 : 3;
     }
     for (size_t p = 0; ok && p < part_count; p++) {
         uint32_t index = 0;
@@ -311,7 +310,7 @@ static int cmd_build(int argc, char **argv) {
         }
     }
     svdag_builder_destroy(b);
-    if (!ok && o.color.codec != SVDAG_COLOR_RAW &&
+    if (!ok && o_color.codec != SVDAG_COLOR_RAW &&
         (res == SVDAG_ERR_UNSUPPORTED_CODEC || res == SVDAG_ERR_INVALID_ARGUMENT))
         return 5;
     return ok ? 0 : 3;

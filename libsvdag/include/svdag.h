@@ -1,19 +1,84 @@
 /*
  * svdag.h - the public interface of libsvdag, the reference SDK for the
- * .svdag sparse voxel DAG container (spec/svdag-format.md, version 1.0-draft).
+ * .svdag sparse voxel DAG container (spec/svdag-format.md).
  *
  * This header is the manual. Conventions:
  *   - every function returns an svdag_result (SVDAG_OK == 0) unless it is a
  *     pure accessor; outputs come last and are named out_*;
- *   - options structs are valid when zero-initialised (zero means "default");
  *   - handles are opaque; every *_destroy / *_close accepts NULL;
  *   - in-memory counts are size_t, anything stored on disk is fixed width;
- *   - a reader is immutable after open: concurrent queries from many threads
- *     are safe. svdag_reader_append (streaming) needs exclusive access.
+ *   - a reader is immutable after open as far as its caller can tell:
+ *     concurrent queries from many threads are safe (sections decoded on
+ *     first use are decoded once, under a lock). svdag_reader_append
+ *     (streaming) needs exclusive access;
+ *   - truth values are int (0 / non-zero), except the per-point answers of
+ *     svdag_reader_contains and svdag_reader_contains_batch, which are
+ *     uint8_t 0/1 so that one point and a batch give the same type.
+ *
+ * ABI. Two tiers:
+ *   - the STABLE tier is everything declared without SVDAG_EXPERIMENTAL.
+ *     Within one major version (SOVERSION) its functions keep their
+ *     signatures and its structs only grow at the end; the test suite
+ *     compares the built library against a recorded baseline
+ *     (libsvdag/abi/, `ctest -R abi`);
+ *   - the EXPERIMENTAL tier (direct traversal, brick helpers, colour
+ *     re-encoding) is declared only when SVDAG_EXPERIMENTAL is defined before
+ *     this header is included. Its symbols are exported, but they may change
+ *     or go in any release; new API lands there first and moves to the
+ *     stable tier once it has settled.
+ *
+ * Growable structs. Every options struct (inputs) and every info struct
+ * (outputs) starts with `uint32_t struct_size`, which the caller sets to
+ * sizeof the struct as its own header declares it; the other fields
+ * zeroed mean the documented defaults:
+ *
+ *     svdag_read_options options = {.struct_size = sizeof options};   (C)
+ *     svdag_read_options options{}; options.struct_size = sizeof options; (C++)
+ *
+ * so that a program built against this header keeps working with a later
+ * library whose structs have grown: the library reads and writes only the
+ * first struct_size bytes. A struct_size of 0 (a struct zeroed but not
+ * sized) or below the 1.0 size fails with SVDAG_ERR_INVALID_ARGUMENT; a
+ * larger one than this library knows is accepted when the unknown trailing
+ * bytes of an options struct are zero (else SVDAG_ERR_UNSUPPORTED_FEATURE:
+ * an option this library cannot honour), and an info struct gets those
+ * bytes zeroed. Options pointers may be NULL wherever an options struct is
+ * taken: NULL means every default. The structs without struct_size
+ * (svdag_allocator, svdag_attribute_format, svdag_error, svdag_node_ref,
+ * svdag_issue's fixed part) are frozen value types: they never change.
+ *
+ * Versions. SVDAG_VERSION_* is the version of this library (SOVERSION =
+ * major). The file format has its own version, SVDAG_FORMAT_VERSION_*: the
+ * library writes format 1.0 and reads every minor version of format 1
+ * (svdag_info.format_version_* gives a file's). The two move independently.
  *
  * Coordinates are voxel coordinates inside a part's grid, 0 <= x,y,z < 2^d
  * where d is the part's depth (svdag_part_info.depth). Morton codes
  * interleave x into bit 3k, y into bit 3k+1, z into bit 3k+2.
+ *
+ * Migration from the pre-1.0 header (what changed for callers):
+ *
+ *   before                                  now
+ *   --------------------------------------  ---------------------------------------------
+ *   zeroed options / info structs           .struct_size = sizeof first (see above)
+ *   svdag_builder_finish(b)                 svdag_builder_build(b)
+ *   svdag_reader_finish(r, &e)              svdag_reader_end_of_input(r, &e)
+ *   svdag_reader_decode_attributes(...)     svdag_reader_attribute_range(...)
+ *   svdag_builder_write_memory(b, o, &d, &n)  ... (b, o, &d, &n, &error)
+ *   svdag_reader_contains(..., int *found)  ... (..., uint8_t *found)
+ *   n = svdag_reader_metadata_count(r)      svdag_reader_metadata_count(r, &n) (a result)
+ *   svdag_read_options.limits.max_X         svdag_read_options.max_X (svdag_read_limits gone)
+ *   builder_options.color (a struct)        builder_options.color (a pointer, NULL = raw)
+ *   reencode_options.color (a struct)       reencode_options.color (a pointer)
+ *   svdag_build_stats.nodes_per_level[l]    svdag_builder_level(b, l, &level).node_count
+ *   svdag_info.version_major/minor          svdag_info.format_version_major/minor
+ *   SVDAG_VERSION_MAJOR/MINOR (format)      SVDAG_FORMAT_VERSION_MAJOR/MINOR;
+ *                                           SVDAG_VERSION_* is now the library's
+ *   SVDAG_RESULT_COUNT_ (an enumerator)     SVDAG_RESULT_COUNT (a macro of this header)
+ *   traversal, brick helpers, re-encode     #define SVDAG_EXPERIMENTAL first
+ *   svdag_reader_validate: first problem    svdag_validate_memory/_file: every problem
+ *   optional sections decoded at open       decoded on first use (decode_optional_at_open)
+ *   no bound on decoded/file size ratio     max_expansion (default 1024, floor 64 MiB)
  */
 #ifndef SVDAG_H
 #define SVDAG_H
@@ -37,10 +102,32 @@ extern "C" {
 #  define SVDAG_API
 #endif
 
+/* Enumerations are 32 bits wide whatever the compiler's enum rules: each
+ * has a FORCE32 member (never a valid value) and a static assertion below. */
+#define SVDAG_ENUM_FORCE32 0x7FFFFFFF
+
+/* ------------------------------------------------------------------ */
+/* Versions.                                                            */
+/* ------------------------------------------------------------------ */
+/* The library. */
 #define SVDAG_VERSION_MAJOR 1
 #define SVDAG_VERSION_MINOR 0
-/* Library version string, e.g. "1.0.0". */
+#define SVDAG_VERSION_PATCH 0
+/* MAJOR * 10000 + MINOR * 100 + PATCH, e.g. 10000 for 1.0.0. */
+#define SVDAG_VERSION_NUMBER \
+    (SVDAG_VERSION_MAJOR * 10000 + SVDAG_VERSION_MINOR * 100 + SVDAG_VERSION_PATCH)
+/* The library this program runs with (compare with SVDAG_VERSION_NUMBER,
+ * the one it was compiled against). */
+SVDAG_API uint32_t svdag_version_number(void);
+/* The same as a string, e.g. "1.0.0". */
 SVDAG_API const char *svdag_version_string(void);
+
+/* The file format: files written carry FORMAT_VERSION_MAJOR.MINOR; files of
+ * major FORMAT_VERSION_MAJOR and any minor version are read. */
+#define SVDAG_FORMAT_VERSION_MAJOR 1
+#define SVDAG_FORMAT_VERSION_MINOR 0
+/* MAJOR * 100 + MINOR of the format this library writes, e.g. 100. */
+SVDAG_API uint32_t svdag_format_version_number(void);
 
 /* ------------------------------------------------------------------ */
 /* Results. The numeric values are stable and never reused.            */
@@ -49,11 +136,13 @@ typedef enum svdag_result {
     SVDAG_OK = 0,
     SVDAG_ERR_INVALID_ARGUMENT = 1,  /* caller passed something unusable      */
     SVDAG_ERR_OUT_OF_MEMORY = 2,     /* the allocator returned NULL           */
-    SVDAG_ERR_IO = 3,                /* open/read/write/rename failed         */
+    SVDAG_ERR_IO = 3,                /* open/read/write/rename failed, or the
+                                        path is not a regular file           */
     SVDAG_ERR_NOT_SVDAG = 4,         /* identifier does not match             */
     SVDAG_ERR_TRANSFER_DAMAGE = 5,   /* identifier mangled by text transfer   */
     SVDAG_ERR_UNSUPPORTED_VERSION = 6, /* unknown major version               */
-    SVDAG_ERR_UNSUPPORTED_FEATURE = 7, /* required feature bit not understood */
+    SVDAG_ERR_UNSUPPORTED_FEATURE = 7, /* required feature bit not understood,
+                                          or an option this library lacks    */
     SVDAG_ERR_UNKNOWN_REQUIRED_SECTION = 8,
     SVDAG_ERR_TRUNCATED = 9,         /* the data ends before the file does   */
     SVDAG_ERR_CHECKSUM = 10,         /* header, directory or section checksum */
@@ -69,17 +158,20 @@ typedef enum svdag_result {
     SVDAG_ERR_NOT_FOUND = 20,        /* no voxel / no such section or key     */
     SVDAG_ERR_METADATA = 21,         /* metadata section malformed           */
     SVDAG_ERR_NO_ATTRIBUTES = 22,    /* file has no counters / attribute data */
-    SVDAG_RESULT_COUNT_
+    SVDAG_RESULT_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_result;
+/* One more than the largest result this header names. A later library may
+ * return larger values; svdag_result_string names them "unknown result". */
+#define SVDAG_RESULT_COUNT 23
 
-/* Short stable English name of a result, e.g. "checksum mismatch". */
+/* Short stable English description of a result, e.g. "checksum mismatch". */
 SVDAG_API const char *svdag_result_string(svdag_result r);
 
 /* Filled on failure by every function that takes one (result equals the
  * returned value; on success the content is unspecified). rule is the spec rule id
  * ("GEOM-020") or "" when the failure is not a format violation; offset is
  * the absolute byte offset in the file of the offending item, or
- * UINT64_MAX when it has none. */
+ * UINT64_MAX when it has none. A frozen value type. */
 typedef struct svdag_error {
     svdag_result result;
     char rule[16];
@@ -94,7 +186,7 @@ typedef struct svdag_error {
  * malloc/realloc/free. free receives the size that was allocated. realloc
  * is optional (NULL: the library allocates, copies and frees); growing the
  * builder's input arrays uses it, and a realloc that can remap pages
- * (glibc's does for large blocks) avoids copying them. */
+ * (glibc's does for large blocks) avoids copying them. A frozen value type. */
 typedef struct svdag_allocator {
     void *(*alloc)(void *user, size_t size);
     void (*free)(void *user, void *ptr, size_t size);
@@ -102,43 +194,61 @@ typedef struct svdag_allocator {
     void *(*realloc)(void *user, void *ptr, size_t old_size, size_t new_size);
 } svdag_allocator;
 
-/* Frees a buffer returned by the library (svdag_builder_write_memory). */
+/* Frees a buffer returned by the library (svdag_builder_write_memory). A NULL
+ * allocator means the default one. */
 SVDAG_API void svdag_buffer_free(const svdag_allocator *allocator, void *data, size_t size);
 
 /* ------------------------------------------------------------------ */
-/* Enumerations stored in files.                                        */
+/* Enumerations stored in files. Each has a name function returning a  */
+/* short lower-case token ("per-node"), or "unknown" for other values.  */
 /* ------------------------------------------------------------------ */
 /* Values are the file's counter_mode field, so zero (the default of an
  * options struct) is per-node counters. */
 typedef enum svdag_counter_mode {
     SVDAG_COUNTERS_PER_NODE = 0,    /* 24-bit subtree count in node headers */
     SVDAG_COUNTERS_PER_POINTER = 1, /* a prefix count next to every pointer */
-    SVDAG_COUNTERS_NONE = 2         /* geometry only, no attribute indexing */
+    SVDAG_COUNTERS_NONE = 2,        /* geometry only, no attribute indexing */
+    SVDAG_COUNTERS_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_counter_mode;
+/* "per-node", "per-pointer", "none". */
+SVDAG_API const char *svdag_counter_mode_name(svdag_counter_mode mode);
 
 typedef enum svdag_attribute_mode {
     SVDAG_ATTRIBUTES_LEAF = 0,      /* one attribute per voxel, Morton order */
-    SVDAG_ATTRIBUTES_LOD = 1        /* one per octree node, depth-first pre-order */
+    SVDAG_ATTRIBUTES_LOD = 1,       /* one per octree node, depth-first pre-order */
+    SVDAG_ATTRIBUTES_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_attribute_mode;
+/* "leaf", "lod". */
+SVDAG_API const char *svdag_attribute_mode_name(svdag_attribute_mode mode);
 
 typedef enum svdag_channel_type {
     SVDAG_CHANNEL_U8 = 0,
     SVDAG_CHANNEL_U16 = 1,
-    SVDAG_CHANNEL_F32 = 2
+    SVDAG_CHANNEL_F32 = 2,
+    SVDAG_CHANNEL_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_channel_type;
+/* "u8", "u16", "f32". */
+SVDAG_API const char *svdag_channel_type_name(svdag_channel_type type);
 
 typedef enum svdag_semantic {
     SVDAG_SEMANTIC_GENERIC = 0,
     SVDAG_SEMANTIC_COLOR_SRGB = 1,  /* 3 or 4 channels, sRGB-encoded */
     SVDAG_SEMANTIC_COLOR_LINEAR = 2,
     SVDAG_SEMANTIC_NORMAL = 3,
-    SVDAG_SEMANTIC_SCALAR = 4
+    SVDAG_SEMANTIC_SCALAR = 4,
+    SVDAG_SEMANTIC_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_semantic;
+/* "generic", "color-srgb", "color-linear", "normal", "scalar". */
+SVDAG_API const char *svdag_semantic_name(svdag_semantic semantic);
 
+/* Section codec (the directory's codec field). */
 typedef enum svdag_codec {
     SVDAG_CODEC_NONE = 0,
-    SVDAG_CODEC_ZSTD = 1
+    SVDAG_CODEC_ZSTD = 1,
+    SVDAG_CODEC_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_codec;
+/* "none", "zstd". */
+SVDAG_API const char *svdag_codec_name(svdag_codec codec);
 
 /* Block colour codecs of attribute streams (spec 9.2-9.5). RAW is the plain
  * attribute-raw section; the others are lossy block codecs for u8 channels
@@ -148,10 +258,10 @@ typedef enum svdag_color_codec {
     SVDAG_COLOR_LEGACY_IB = 1,      /* section 0x0030: paper IB macro blocks,
                                        0-4 bits per weight, bit-exact published */
     SVDAG_COLOR_FIXED_IA = 2,       /* section 0x0031: paper IA, fixed bits per weight */
-    SVDAG_COLOR_NATIVE = 3          /* section 0x0032: this project's own profile */
+    SVDAG_COLOR_NATIVE = 3,         /* section 0x0032: this project's own profile */
+    SVDAG_COLOR_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_color_codec;
-
-/* "raw", "legacy-ib", "fixed-ia", "native"; "unknown" for other values. */
+/* "raw", "legacy-ib", "fixed-ia", "native". */
 SVDAG_API const char *svdag_color_codec_name(svdag_color_codec codec);
 
 /* What the encoder's error bound measures. Colours are normalized to
@@ -160,22 +270,26 @@ SVDAG_API const char *svdag_color_codec_name(svdag_color_codec codec);
 typedef enum svdag_color_metric {
     SVDAG_METRIC_MAX_RGB = 0,       /* every element's distance <= max_error (the
                                        published encoders' metric) */
-    SVDAG_METRIC_RMS_RGB = 1        /* per block, the root mean square distance
+    SVDAG_METRIC_RMS_RGB = 1,       /* per block, the root mean square distance
                                        <= max_error (fewer, longer blocks) */
+    SVDAG_METRIC_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_color_metric;
+/* "max", "rms". */
+SVDAG_API const char *svdag_color_metric_name(svdag_color_metric metric);
 
-/* How an attribute stream is colour-coded when written. Zeroed: raw, as
- * without this struct. */
+/* How an attribute stream is colour-coded when written. Zeroed but sized:
+ * raw. */
 typedef struct svdag_color_encode_options {
+    uint32_t struct_size;
     svdag_color_codec codec;        /* 0 = raw */
     svdag_color_metric metric;      /* 0 = max per-element distance */
+    uint32_t bits_per_weight;       /* fixed-ia: 1..8, 0 = 2; ignored by the others */
     double max_error;               /* bound in the metric's unit, e.g. 0.05; 0 = as
                                        exact as the codec can be */
     /* > 0: ignore max_error and pick the smallest bound whose stream stays
      * at or below this many bits per element (bisection on the bound: about
      * 15 encodes). */
     double target_bits_per_element;
-    uint32_t bits_per_weight;       /* fixed-ia: 1..8, 0 = 2; ignored by the others */
     /* > 0: store the stream as independent chunks of about this many
      * elements (rounded up to whole 2^14-element macro blocks) with a chunk
      * index section, for range requests and streaming. 0 = one chunk. */
@@ -191,7 +305,8 @@ typedef struct svdag_color_encode_options {
 /* ------------------------------------------------------------------ */
 typedef struct svdag_builder svdag_builder;
 
-/* Layout of the optional per-voxel attribute given to the builder. */
+/* Layout of the optional per-voxel attribute given to the builder. A frozen
+ * value type. */
 typedef struct svdag_attribute_format {
     uint32_t channel_count;          /* 0 = no attributes, else 1..16 */
     svdag_channel_type channel_type;
@@ -199,8 +314,9 @@ typedef struct svdag_attribute_format {
 } svdag_attribute_format;
 
 typedef struct svdag_builder_options {
-    svdag_allocator allocator;
+    uint32_t struct_size;
     uint32_t depth;                  /* grid is 2^depth per axis; 2..21; 0 = 10 */
+    svdag_allocator allocator;
     svdag_counter_mode counters;     /* 0 = per node */
     /* LOD mode stores an attribute for every octree node: the mean of the
      * voxel attributes below it, per channel, rounded to nearest. Colors
@@ -215,12 +331,17 @@ typedef struct svdag_builder_options {
      * units (parts, sections, bytes). Return nothing; keep it cheap. */
     void (*progress)(void *user, const char *stage, uint64_t done, uint64_t total);
     void *progress_user;
-    /* Colour coding of the attribute stream; zeroed: raw. A codec other than
-     * raw needs a format it supports (legacy-ib, fixed-ia: 3 x u8), else
-     * svdag_builder_create fails with SVDAG_ERR_INVALID_ARGUMENT. */
-    svdag_color_encode_options color;
+    /* Colour coding of the attribute stream; NULL: raw. Copied by
+     * svdag_builder_create. A codec other than raw needs a format it
+     * supports (legacy-ib, fixed-ia: 3 x u8), else svdag_builder_create
+     * fails with SVDAG_ERR_INVALID_ARGUMENT. */
+    const svdag_color_encode_options *color;
 } svdag_builder_options;
 
+/* options: NULL = every default (depth 10, geometry only). Fails with
+ * SVDAG_ERR_INVALID_ARGUMENT for values outside the documented ranges and
+ * for what the file format could not store (see svdag_builder_set_metadata
+ * and svdag_builder_add_part for the limits checked there). */
 SVDAG_API svdag_result svdag_builder_create(const svdag_builder_options *options,
                                             svdag_builder **out_builder);
 SVDAG_API void svdag_builder_destroy(svdag_builder *builder);
@@ -228,7 +349,9 @@ SVDAG_API void svdag_builder_destroy(svdag_builder *builder);
 /* Adds a part of depth part_depth (<= the builder depth); its root is stored
  * at level (depth - part_depth) so all parts share the leaf level. Part 0
  * exists implicitly with the full depth if no part was added before the
- * first svdag_builder_add_voxels. Returns the part index. */
+ * first svdag_builder_add_voxels. Returns the part index. A file holds at
+ * most 65536 parts (what every reader accepts by default): the part after
+ * that fails with SVDAG_ERR_LIMIT_EXCEEDED. */
 SVDAG_API svdag_result svdag_builder_add_part(svdag_builder *builder, uint32_t part_depth,
                                               uint32_t *out_part);
 
@@ -245,7 +368,12 @@ SVDAG_API svdag_result svdag_builder_add_voxels(svdag_builder *builder, uint32_t
  * batches does not grow (and copy) the input arrays repeatedly. Optional. */
 SVDAG_API svdag_result svdag_builder_reserve(svdag_builder *builder, uint32_t part, size_t count);
 
-/* Metadata entry (UTF-8 key and value). Setting a key again replaces it. */
+/* Metadata entry. Setting a key again replaces it. Key and value must be
+ * valid UTF-8 (strict: no overlong forms, no surrogates), the key 1..1024
+ * bytes, the value at most 2^24 bytes, and a key in the reserved `svdag.`
+ * namespace must be one the spec defines with a value of its syntax (spec
+ * 5): otherwise SVDAG_ERR_METADATA (LIMIT_EXCEEDED for the lengths), so the
+ * builder never writes metadata a reader rejects. */
 SVDAG_API svdag_result svdag_builder_set_metadata(svdag_builder *builder, const char *key,
                                                   const char *value);
 
@@ -255,94 +383,139 @@ SVDAG_API svdag_result svdag_builder_set_metadata(svdag_builder *builder, const 
 SVDAG_API svdag_result svdag_builder_set_origin(svdag_builder *builder, int32_t x, int32_t y,
                                                 int32_t z);
 
-/* Sorts, deduplicates and builds the DAG. Called by the write functions if
- * not called before; afterwards no voxels can be added. */
-SVDAG_API svdag_result svdag_builder_finish(svdag_builder *builder);
+/* Sorts, deduplicates and builds the DAG from the voxels added so far.
+ * The write functions call it if it was not called before; afterwards no
+ * voxels can be added. */
+SVDAG_API svdag_result svdag_builder_build(svdag_builder *builder);
 
+/* Totals of a built DAG (svdag_builder_build). */
 typedef struct svdag_build_stats {
+    uint32_t struct_size;
+    uint32_t depth;
     uint64_t voxel_count;            /* unique voxels, all parts */
     uint64_t input_count;            /* voxels given, duplicates included */
     uint64_t attribute_count;
-    uint32_t depth;
-    uint32_t level_count;            /* depth - 1 level sections */
-    uint64_t nodes_per_level[22];    /* unique nodes (last level: leaves) */
     uint64_t dag_bytes;              /* node and leaf words of all levels */
     uint64_t counter_overflow_count; /* overflow table entries, all levels */
     uint64_t tree_nodes;             /* nodes of the equivalent octree */
+    uint32_t level_count;            /* depth - 1 level sections (svdag_builder_level) */
+    uint32_t part_count;
 } svdag_build_stats;
 
 SVDAG_API svdag_result svdag_builder_stats(const svdag_builder *builder,
                                            svdag_build_stats *out_stats);
 
+typedef struct svdag_level_info svdag_level_info;
+/* One level of a built DAG (0 = the root level, level_count - 1 = the leaf
+ * level), as svdag_reader_level reports it for the written file. */
+SVDAG_API svdag_result svdag_builder_level(const svdag_builder *builder, uint32_t level,
+                                           svdag_level_info *out_level);
+
 typedef struct svdag_write_options {
-    svdag_codec codec;               /* codec for level and attribute sections */
+    uint32_t struct_size;
+    svdag_codec codec;               /* codec for level and attribute sections; 0 = none */
     int zstd_level;                  /* 0 = 19 */
 } svdag_write_options;
 
 /* Writes atomically: a temporary file in the same folder, then rename. On
- * failure the previous file at path, if any, is untouched. */
+ * failure the previous file at path, if any, is untouched. The file gets
+ * mode 0666 as modified by the process umask, read without changing it
+ * (safe while other threads create files). options: NULL = uncompressed. */
 SVDAG_API svdag_result svdag_builder_write_file(svdag_builder *builder,
                                                 const svdag_write_options *options,
                                                 const char *path, svdag_error *out_error);
 /* Writes to a buffer allocated with the builder's allocator; release it
- * with svdag_buffer_free. */
+ * with svdag_buffer_free. options: NULL = uncompressed. */
 SVDAG_API svdag_result svdag_builder_write_memory(svdag_builder *builder,
                                                   const svdag_write_options *options,
-                                                  void **out_data, size_t *out_size);
+                                                  void **out_data, size_t *out_size,
+                                                  svdag_error *out_error);
 
 /* ------------------------------------------------------------------ */
 /* Reader.                                                              */
 /* ------------------------------------------------------------------ */
 typedef struct svdag_reader svdag_reader;
 
-typedef struct svdag_read_limits {
+/* Read options and the limits that bound what a hostile file can make a
+ * reader do. Zeroed but sized: every default below, which is safe for
+ * files from anywhere: opening a file of S bytes holds at most
+ *     min(max_total_memory, max(64 MiB, max_expansion * S))
+ * decoded bytes (the whole budget, section copies and decompressions
+ * included), plus the file itself for svdag_reader_open_file and the small
+ * working memory spec section 10 states. */
+typedef struct svdag_read_options {
+    uint32_t struct_size;
+    /* Non-zero: skip section checksums (structure is still validated). */
+    int skip_checksums;
+    svdag_allocator allocator;
     uint64_t max_file_size;          /* 0 = 1 TiB */
-    uint64_t max_decoded_section;    /* 0 = 16 GiB; bound on any allocation */
-    uint64_t max_total_memory;       /* 0 = 64 GiB; all decoded sections + index */
+    uint64_t max_decoded_section;    /* 0 = 16 GiB; bound on any one section */
+    uint64_t max_total_memory;       /* 0 = 64 GiB; all decoded bytes held */
     uint32_t max_depth;              /* 0 = 21 */
     uint32_t max_sections;           /* 0 = 4096 */
     uint32_t max_parts;              /* 0 = 65536 */
     uint32_t max_metadata_entries;   /* 0 = 65536 */
-} svdag_read_limits;
-
-typedef struct svdag_read_options {
-    svdag_allocator allocator;
-    svdag_read_limits limits;
-    /* Non-zero: skip section checksums (structure is still validated). */
-    int skip_checksums;
+    /* Decoded bytes held per byte of file (received so far, for a prefix
+     * reader), with a floor of 64 MiB: a decompression bomb fails with
+     * SVDAG_ERR_LIMIT_EXCEEDED [LIM-002] before it is decoded. 0 = 1024;
+     * UINT32_MAX = no ratio bound (max_total_memory alone). Real files stay
+     * far below 1024 unless a large attribute stream is constant. */
+    uint32_t max_expansion;
+    /* Non-zero: decode and check the optional sections (metadata, attribute
+     * streams, chunk indexes) during open, so that open fails on any
+     * problem in them. Zero (default): their checksums are verified at
+     * open and they are decoded and checked on first use: the call that
+     * first needs one (svdag_reader_metadata_*, svdag_reader_attribute*)
+     * returns its error; svdag_reader_validate decodes them all. */
+    int decode_optional_at_open;
 } svdag_read_options;
 
 /* Opens and fully validates a complete file held in memory. The memory must
- * outlive the reader (it is not copied unless a section is compressed). */
+ * outlive the reader and must not change while it lives (it is not copied
+ * unless a section is compressed). options: NULL = defaults. */
 SVDAG_API svdag_result svdag_reader_open_memory(const void *data, size_t size,
                                                 const svdag_read_options *options,
                                                 svdag_reader **out_reader,
                                                 svdag_error *out_error);
-/* Reads the whole file into memory, then as svdag_reader_open_memory. */
+/* Reads the file section by section into memory the reader owns, so that
+ * nothing done to the file afterwards (truncation, rewriting in place,
+ * deletion) affects the reader. Compressed sections are decompressed as
+ * they are read and their stored bytes are not kept: the reader holds the
+ * decoded sections only (optional sections until first use: their stored
+ * bytes). Anything but a regular file (a FIFO, a device, a directory)
+ * fails at once with SVDAG_ERR_IO instead of blocking. options: NULL =
+ * defaults. This is the open to use for files the program does not own. */
 SVDAG_API svdag_result svdag_reader_open_file(const char *path, const svdag_read_options *options,
                                               svdag_reader **out_reader, svdag_error *out_error);
-/* Maps the file read-only; the mapping lives as long as the reader. */
+/* Maps the file read-only (zero-copy for uncompressed sections); the
+ * mapping lives as long as the reader. CONTRACT: the file must not be
+ * truncated or rewritten in place while the reader lives, by this process
+ * or another; replacing it by rename (as svdag_builder_write_file does) is
+ * safe. A change in place can make a later query read changed bytes or
+ * fault (SIGBUS), which no library check can prevent: use
+ * svdag_reader_open_file for files others may modify. */
 SVDAG_API svdag_result svdag_reader_open_mmap(const char *path, const svdag_read_options *options,
                                               svdag_reader **out_reader, svdag_error *out_error);
 
 /* Streaming: a reader that starts with no bytes and is fed the file from its
  * start in pieces with svdag_reader_append (the bytes are copied). Each
  * section is validated as soon as it is complete; queries work down to
- * svdag_reader_available_depth. Once every byte has arrived the reader is
+ * svdag_reader_available_levels. Once every byte has arrived the reader is
  * equivalent to one from svdag_reader_open_memory. A truncated file is never
- * accepted as complete. */
+ * accepted as complete. options: NULL = defaults. */
 SVDAG_API svdag_result svdag_reader_open_prefix(const svdag_read_options *options,
                                                 svdag_reader **out_reader);
-SVDAG_API svdag_result svdag_reader_append(svdag_reader *reader, const void *bytes, size_t size,
-                                           svdag_error *out_error);
 /* A failed append leaves the reader failed: every later append returns the
  * same error. Bytes past the declared file size fail it too (and it is no
  * longer complete). */
+SVDAG_API svdag_result svdag_reader_append(svdag_reader *reader, const void *bytes, size_t size,
+                                           svdag_error *out_error);
 
 /* Call when the input has ended: SVDAG_OK if the whole file arrived and
  * validated, SVDAG_ERR_TRUNCATED if it stopped short, or the error that
  * failed the reader earlier. */
-SVDAG_API svdag_result svdag_reader_finish(const svdag_reader *reader, svdag_error *out_error);
+SVDAG_API svdag_result svdag_reader_end_of_input(const svdag_reader *reader,
+                                                 svdag_error *out_error);
 
 /* Number of geometry levels (from the root) fully available, 0..level_count.
  * Queries at a level L need L < available levels; voxel queries need all. */
@@ -353,7 +526,9 @@ SVDAG_API int svdag_reader_is_complete(const svdag_reader *reader);
 SVDAG_API void svdag_reader_close(svdag_reader *reader);
 
 typedef struct svdag_info {
-    uint16_t version_major, version_minor;
+    uint32_t struct_size;
+    uint16_t format_version_major;   /* the file's format version */
+    uint16_t format_version_minor;
     uint64_t file_size;
     uint32_t depth;                  /* grid 2^depth per axis */
     uint32_t level_count;            /* geometry level sections: depth - 1 */
@@ -366,38 +541,44 @@ typedef struct svdag_info {
     uint32_t section_count;
     uint32_t attribute_stream_count;
     uint64_t required_features;
+    uint64_t memory_used;            /* decoded bytes the reader holds now */
 } svdag_info;
 
 SVDAG_API svdag_result svdag_reader_info(const svdag_reader *reader, svdag_info *out_info);
 
 typedef struct svdag_section_info {
+    uint32_t struct_size;
     uint32_t type;
     uint32_t flags;                  /* bit 0: required */
+    uint32_t codec;                  /* svdag_codec, or an unknown value */
     uint64_t offset;
     uint64_t stored_length;
     uint64_t decoded_length;
-    uint32_t codec;
-    uint32_t param;                  /* level index, stream index, ... */
     uint64_t checksum;
+    uint32_t param;                  /* level index, stream index, ... */
+    uint32_t decoded;                /* non-zero once its bytes are decoded and checked */
     const char *type_name;           /* "geometry-level", or "unknown" */
 } svdag_section_info;
 
 SVDAG_API svdag_result svdag_reader_section(const svdag_reader *reader, uint32_t index,
                                             svdag_section_info *out_section);
 
-typedef struct svdag_level_info {
+struct svdag_level_info {
+    uint32_t struct_size;
+    uint32_t reserved;
     uint64_t node_count;             /* nodes, or leaves on the leaf level */
     uint64_t word_count;             /* 32-bit words of nodes (leaf level: 2 per leaf);
                                         the DAG itself, without section framing */
     uint64_t overflow_count;         /* counter overflow entries (16 bytes each) */
     uint64_t bytes;                  /* decoded section size: 16-byte level header,
                                         words, padding and overflow table */
-} svdag_level_info;
+};
 
 SVDAG_API svdag_result svdag_reader_level(const svdag_reader *reader, uint32_t level,
                                           svdag_level_info *out_level);
 
 typedef struct svdag_part_info {
+    uint32_t struct_size;
     uint32_t root_level;             /* level of the root node */
     uint32_t depth;                  /* part grid 2^depth; = file depth - root_level */
     uint32_t root;                   /* word offset (leaf index at the leaf level) */
@@ -410,29 +591,32 @@ SVDAG_API svdag_result svdag_reader_part(const svdag_reader *reader, uint32_t pa
                                          svdag_part_info *out_part);
 
 typedef struct svdag_attribute_stream_info {
+    uint32_t struct_size;
     uint32_t stream;                 /* index to pass to svdag_reader_attribute */
     uint32_t channel_count;
     svdag_channel_type channel_type;
     svdag_semantic semantic;
-    uint64_t element_count;
     uint32_t element_size;           /* bytes per element (decoded) */
+    uint64_t element_count;
     /* element_count * element_size bytes for raw streams; NULL for coded
-     * ones (decode them with svdag_reader_attribute*, svdag_reader_decode_attributes). */
+     * ones (decode them with svdag_reader_attribute*). */
     const void *data;
     svdag_color_codec color_codec;   /* how the stream is stored */
+    /* Coded streams whose codec this build lacks: element_count is known
+     * but decoding returns SVDAG_ERR_UNSUPPORTED_CODEC. */
+    int decodable;
     uint64_t stored_bytes;           /* bytes in the file: its section(s), chunk index included */
     uint64_t chunk_count;            /* coded streams: chunks (1 when not chunked); raw: 0 */
-    /* Coded streams whose codec this build lacks (native without the native
-     * codec): element_count is known but decoding returns
-     * SVDAG_ERR_UNSUPPORTED_CODEC. */
-    int decodable;
 } svdag_attribute_stream_info;
 
+/* Decodes and checks the stream on first use (svdag_read_options). */
 SVDAG_API svdag_result svdag_reader_attribute_stream(const svdag_reader *reader, uint32_t stream,
                                                      svdag_attribute_stream_info *out_stream);
 
-/* Metadata: entries in key order. */
-SVDAG_API uint32_t svdag_reader_metadata_count(const svdag_reader *reader);
+/* Metadata: entries in key order. The section is decoded and checked on
+ * first use, so these return its error if it is broken. */
+SVDAG_API svdag_result svdag_reader_metadata_count(const svdag_reader *reader,
+                                                   uint32_t *out_count);
 SVDAG_API svdag_result svdag_reader_metadata_entry(const svdag_reader *reader, uint32_t index,
                                                    const char **out_key, size_t *out_key_length,
                                                    const char **out_value,
@@ -444,9 +628,10 @@ SVDAG_API svdag_result svdag_reader_metadata_get(const svdag_reader *reader, con
 
 /* ---- queries (thread-safe) ---------------------------------------- */
 
-/* *out_found = 1 when the voxel is set. Needs all levels. */
+/* *out_found = 1 when the voxel is set, else 0. Needs all levels. */
 SVDAG_API svdag_result svdag_reader_contains(const svdag_reader *reader, uint32_t part,
-                                             uint32_t x, uint32_t y, uint32_t z, int *out_found);
+                                             uint32_t x, uint32_t y, uint32_t z,
+                                             uint8_t *out_found);
 
 /* Attribute index of a voxel (leaf mode: its rank in Morton order within
  * the file's attribute array; LOD mode: its pre-order index). An empty
@@ -456,7 +641,8 @@ SVDAG_API svdag_result svdag_reader_attribute_index(const svdag_reader *reader, 
                                                     uint64_t *out_index);
 
 /* The node at level (0 = the part's root, part depth = voxel) that contains
- * the voxel (x,y,z). */
+ * the voxel (x,y,z). A frozen value type (also the node handle of the
+ * experimental traversal API). */
 typedef struct svdag_node_ref {
     uint32_t level;                  /* level relative to the part root */
     uint32_t file_level;             /* level section it lives in (leaf level for
@@ -488,12 +674,13 @@ SVDAG_API svdag_result svdag_reader_attribute_batch(const svdag_reader *reader, 
                                                     const uint64_t *indices, size_t count,
                                                     void *out, size_t out_size);
 
-/* Elements [first, first + count) into out (count * element_size bytes):
- * the whole stream with first = 0, count = element_count. */
-SVDAG_API svdag_result svdag_reader_decode_attributes(const svdag_reader *reader,
-                                                      uint32_t stream, uint64_t first,
-                                                      uint64_t count, void *out,
-                                                      size_t out_size);
+/* The consecutive elements [first, first + count) into out (count *
+ * element_size bytes): the whole stream with first = 0, count =
+ * element_count. */
+SVDAG_API svdag_result svdag_reader_attribute_range(const svdag_reader *reader,
+                                                    uint32_t stream, uint64_t first,
+                                                    uint64_t count, void *out,
+                                                    size_t out_size);
 
 /* Batched queries over count points (xyz as in the builder). They are much
  * faster on Morton-sorted input: each query restarts from the deepest node
@@ -514,31 +701,110 @@ typedef int (*svdag_voxel_callback)(void *user, const uint32_t *xyz, const uint6
 SVDAG_API svdag_result svdag_reader_foreach_voxel(const svdag_reader *reader, uint32_t part,
                                                   svdag_voxel_callback callback, void *user);
 
-/* Re-runs every check of open (checksums, pointers, counters) on an open
- * reader and reports the first failure; for tools that open with
- * skip_checksums and validate later. */
+/* Re-runs every check of open (checksums where the stored bytes are still
+ * held, pointers, counters) on an open reader, decodes and checks the
+ * optional sections not used yet, and reports the first failure; for tools
+ * that open with skip_checksums and validate later. */
 SVDAG_API svdag_result svdag_reader_validate(const svdag_reader *reader, svdag_error *out_error);
+
+/* ------------------------------------------------------------------ */
+/* Validation reports: every problem of a file, not only the first.     */
+/* ------------------------------------------------------------------ */
+typedef enum svdag_severity {
+    SVDAG_SEVERITY_ERROR = 0,        /* breaks a MUST rule: readers reject the file */
+    SVDAG_SEVERITY_WARNING = 1,      /* valid, but a SHOULD rule is not met or a value
+                                        is ignored (readers accept the file) */
+    SVDAG_SEVERITY_INFO = 2,         /* a remark: something skipped, or not checked
+                                        because what it depends on is broken */
+    SVDAG_SEVERITY_FORCE32 = SVDAG_ENUM_FORCE32
+} svdag_severity;
+/* "error", "warning", "info". */
+SVDAG_API const char *svdag_severity_name(svdag_severity severity);
+
+/* One finding, filled by the library and valid during the callback only.
+ * struct_size is set by the library: fields at or past it are absent (a
+ * later library may add fields at the end). */
+typedef struct svdag_issue {
+    uint32_t struct_size;
+    svdag_severity severity;
+    svdag_result result;             /* the error class (errors); for warnings and
+                                        remarks the class the problem resembles */
+    uint32_t section;                /* directory index, or UINT32_MAX */
+    uint64_t offset;                 /* absolute file offset, or UINT64_MAX */
+    char rule[16];                   /* spec rule id, or "" */
+    char message[256];
+} svdag_issue;
+
+/* Called for each finding in file order; return non-zero to stop. */
+typedef int (*svdag_issue_callback)(void *user, const svdag_issue *issue);
+
+typedef struct svdag_validation_summary {
+    uint32_t struct_size;
+    uint32_t error_count;
+    uint32_t warning_count;
+    uint32_t info_count;
+    svdag_result first_error;        /* SVDAG_OK when error_count is 0 */
+    uint32_t reserved;
+} svdag_validation_summary;
+
+/* Checks a whole file against the specification and reports every problem
+ * it can find through callback (may be NULL) and out_summary (may be NULL):
+ * the header and directory entry by entry, every section on its own (a
+ * section that fails is reported once, at its first problem, and what
+ * depends on it is reported as not checked), counters and part totals,
+ * plus warnings for what readers accept but should not be there
+ * (duplicate or unreachable nodes, metadata values readers ignore, unknown
+ * optional sections and codecs). options (limits, allocator; NULL =
+ * defaults) apply as in open; optional sections are always decoded.
+ * Returns SVDAG_OK when there is no error, else the class of the first
+ * error (SVDAG_ERR_IO when the file cannot be read; SVDAG_ERR_OUT_OF_MEMORY
+ * ends validation early). */
+SVDAG_API svdag_result svdag_validate_memory(const void *data, size_t size,
+                                             const svdag_read_options *options,
+                                             svdag_issue_callback callback, void *user,
+                                             svdag_validation_summary *out_summary);
+/* The same for a file, read as svdag_reader_open_file reads it. */
+SVDAG_API svdag_result svdag_validate_file(const char *path, const svdag_read_options *options,
+                                           svdag_issue_callback callback, void *user,
+                                           svdag_validation_summary *out_summary);
+
+/* Helpers. */
+SVDAG_API uint64_t svdag_morton_encode(uint32_t x, uint32_t y, uint32_t z);
+SVDAG_API void svdag_morton_decode(uint64_t code, uint32_t *out_x, uint32_t *out_y,
+                                   uint32_t *out_z);
+
+#ifdef SVDAG_EXPERIMENTAL
+/* ================================================================== */
+/* EXPERIMENTAL tier: may change in any release (see the top).         */
+/* ================================================================== */
 
 /* ---- re-encoding colour streams ------------------------------------ */
 typedef struct svdag_reencode_options {
-    svdag_allocator allocator;       /* for the output buffer and temporaries */
-    svdag_color_encode_options color;
-    /* Which streams to re-encode: bit s for stream s; 0 = every stream the
-     * codec accepts (legacy-ib, fixed-ia: 3 x u8 colour or generic). The
-     * others, the geometry, the metadata and unknown optional sections are
-     * copied unchanged (stored bytes, codec and checksum as they are). */
-    uint64_t stream_mask;
+    uint32_t struct_size;
     /* Non-zero: sections copied unchanged keep their codec; a re-encoded
      * stream section is additionally zstd-compressed (level zstd_level,
      * 0 = 19) when it is not chunked and that makes it smaller. */
     int zstd;
     int zstd_level;
+    uint32_t reserved;
+    svdag_allocator allocator;       /* for the output buffer and temporaries */
+    /* The new coding; NULL = raw. */
+    const svdag_color_encode_options *color;
+    /* Which streams to re-encode: bit s for stream s; 0 = every stream the
+     * codec accepts (legacy-ib, fixed-ia: 3 x u8 colour or generic). The
+     * others, the geometry, the metadata and unknown optional sections are
+     * copied unchanged (stored bytes, codec and checksum as they are, when
+     * the reader still holds them: a reader from svdag_reader_open_memory
+     * or _mmap; from _open_file or a prefix, a section that was
+     * zstd-compressed is compressed again at zstd_level). */
+    uint64_t stream_mask;
 } svdag_reencode_options;
 
 /* Writes a new file, in memory, with the reader's colour streams re-encoded
  * with options->color (decoding coded streams first: re-encoding a lossy
  * stream adds its error to the first one). The reader must be complete.
- * Release *out_data with svdag_buffer_free and the same allocator. */
+ * Release *out_data with svdag_buffer_free and the same allocator.
+ * options: NULL = raw streams, default allocator. */
 SVDAG_API svdag_result svdag_reencode_memory(const svdag_reader *reader,
                                              const svdag_reencode_options *options,
                                              void **out_data, size_t *out_size,
@@ -548,24 +814,17 @@ SVDAG_API svdag_result svdag_reencode_file(const svdag_reader *reader,
                                            const svdag_reencode_options *options,
                                            const char *path, svdag_error *out_error);
 
-/* Helpers. */
-SVDAG_API uint64_t svdag_morton_encode(uint32_t x, uint32_t y, uint32_t z);
-SVDAG_API void svdag_morton_decode(uint64_t code, uint32_t *out_x, uint32_t *out_y,
-                                   uint32_t *out_z);
-
-/* ------------------------------------------------------------------ */
-/* Direct traversal (traverse.c): read-only steps through a part's     */
-/* octree, one node at a time.                                          */
-/* ------------------------------------------------------------------ */
-/* For consumers that visit many nodes in an order of their own (a ray
- * caster, an exporter): each call reads one node, where
- * svdag_reader_node_at descends from the root every time. Nodes are
- * svdag_node_ref values with the meaning given there; level counts from
- * the part root (0) to the leaf bricks (part depth - 2), the 4x4x4 bricks
- * whose cells and voxels are bits of a 64-bit mask (spec 7.2). Attribute
- * fields are 0 when the file has no counters. References are checked
- * against the file (a forged one fails with SVDAG_ERR_INVALID_ARGUMENT,
- * never reads outside a level); thread-safe like every query. */
+/* ---- direct traversal (traverse.c) ---------------------------------- */
+/* Read-only steps through a part's octree, one node at a time, for
+ * consumers that visit many nodes in an order of their own (a ray caster,
+ * an exporter): each call reads one node, where svdag_reader_node_at
+ * descends from the root every time. Nodes are svdag_node_ref values with
+ * the meaning given there; level counts from the part root (0) to the leaf
+ * bricks (part depth - 2), the 4x4x4 bricks whose cells and voxels are bits
+ * of a 64-bit mask (spec 7.2). Attribute fields are 0 when the file has no
+ * counters. References are checked against the file (a forged one fails
+ * with SVDAG_ERR_INVALID_ARGUMENT, never reads outside a level);
+ * thread-safe like every query. */
 
 /* The part's root node. SVDAG_ERR_NOT_FOUND for an empty part. */
 SVDAG_API svdag_result svdag_reader_root_node(const svdag_reader *reader, uint32_t part,
@@ -586,11 +845,33 @@ SVDAG_API svdag_result svdag_reader_brick_mask(const svdag_reader *reader, uint3
 
 /* Attribute index of a brick's cell (0..7, a non-empty byte of mask) or
  * voxel (bit 0..63, a set bit of mask), from the brick's attribute_index
- * (spec 7.4; in leaf mode a cell's index is that of its first voxel). */
-SVDAG_API uint64_t svdag_brick_cell_index(svdag_attribute_mode mode, uint64_t brick_index,
-                                          uint64_t mask, uint32_t cell);
-SVDAG_API uint64_t svdag_brick_voxel_index(svdag_attribute_mode mode, uint64_t brick_index,
-                                           uint64_t mask, uint32_t bit);
+ * (spec 7.4; in leaf mode a cell's index is that of its first voxel).
+ * A cell above 7, a bit above 63, an empty cell or a clear bit fails with
+ * SVDAG_ERR_INVALID_ARGUMENT; out_index is written on success only. */
+SVDAG_API svdag_result svdag_brick_cell_index(svdag_attribute_mode mode, uint64_t brick_index,
+                                              uint64_t mask, uint32_t cell,
+                                              uint64_t *out_index);
+SVDAG_API svdag_result svdag_brick_voxel_index(svdag_attribute_mode mode, uint64_t brick_index,
+                                               uint64_t mask, uint32_t bit,
+                                               uint64_t *out_index);
+#endif /* SVDAG_EXPERIMENTAL */
+
+/* The 32-bit enum promise, checked wherever the header is compiled. */
+#if defined(__cplusplus)
+#  define SVDAG_STATIC_ASSERT_(c, m) static_assert(c, m)
+#else
+#  define SVDAG_STATIC_ASSERT_(c, m) _Static_assert(c, m)
+#endif
+SVDAG_STATIC_ASSERT_(sizeof(svdag_result) == 4, "svdag enums are 32 bits");
+SVDAG_STATIC_ASSERT_(sizeof(svdag_counter_mode) == 4, "svdag enums are 32 bits");
+SVDAG_STATIC_ASSERT_(sizeof(svdag_attribute_mode) == 4, "svdag enums are 32 bits");
+SVDAG_STATIC_ASSERT_(sizeof(svdag_channel_type) == 4, "svdag enums are 32 bits");
+SVDAG_STATIC_ASSERT_(sizeof(svdag_semantic) == 4, "svdag enums are 32 bits");
+SVDAG_STATIC_ASSERT_(sizeof(svdag_codec) == 4, "svdag enums are 32 bits");
+SVDAG_STATIC_ASSERT_(sizeof(svdag_color_codec) == 4, "svdag enums are 32 bits");
+SVDAG_STATIC_ASSERT_(sizeof(svdag_color_metric) == 4, "svdag enums are 32 bits");
+SVDAG_STATIC_ASSERT_(sizeof(svdag_severity) == 4, "svdag enums are 32 bits");
+#undef SVDAG_STATIC_ASSERT_
 
 #ifdef __cplusplus
 }

@@ -9,8 +9,28 @@ static uint32_t channel_size(svdag_channel_type t) {
     case SVDAG_CHANNEL_U8: return 1;
     case SVDAG_CHANNEL_U16: return 2;
     case SVDAG_CHANNEL_F32: return 4;
+    default: return 0;
     }
-    return 0;
+}
+
+/* The most parts a reader accepts by default (svdag_read_options
+ * max_parts): a builder that wrote more would make a file nobody opens. */
+#define BUILDER_MAX_PARTS 65536u
+/* Likewise max_metadata_entries. */
+#define BUILDER_MAX_METADATA 65536u
+
+/* Every value the builder writes into a file is one a reader accepts: the
+ * enums are checked against the values the format defines ([GEOM-002],
+ * [RAW-001], [CSTR-001]), so that no option can produce an unreadable
+ * file. */
+static bool color_options_valid(const svdag_color_encode_options *c,
+                                const svdag_attribute_format *f) {
+    if (c->codec == SVDAG_COLOR_RAW) return true;
+    return (unsigned)c->codec <= SVDAG_COLOR_NATIVE && f->channel_count &&
+           f->channel_type == SVDAG_CHANNEL_U8 &&
+           (c->codec == SVDAG_COLOR_NATIVE || f->channel_count == 3) &&
+           (unsigned)c->metric <= SVDAG_METRIC_RMS_RGB && c->max_error >= 0 &&
+           c->target_bits_per_element >= 0 && c->bits_per_weight <= SVDAG_FIXED_MAX_BPW;
 }
 
 svdag_result svdag_builder_create(const svdag_builder_options *options,
@@ -18,8 +38,11 @@ svdag_result svdag_builder_create(const svdag_builder_options *options,
     if (!out_builder) return SVDAG_ERR_INVALID_ARGUMENT;
     *out_builder = NULL;
     svdag_builder_options o;
-    memset(&o, 0, sizeof o);
-    if (options) o = *options;
+    svdag_result in = SVDAG_STRUCT_IN(options, svdag_builder_options, &o);
+    if (in) return in;
+    svdag_color_encode_options color;
+    in = SVDAG_STRUCT_IN(o.color, svdag_color_encode_options, &color);
+    if (in) return in;
     if (o.depth == 0) o.depth = 10;
     if (o.depth < SVDAG_MIN_DEPTH || o.depth > SVDAG_MAX_DEPTH) return SVDAG_ERR_INVALID_ARGUMENT;
     if ((unsigned)o.counters > SVDAG_COUNTERS_NONE) return SVDAG_ERR_INVALID_ARGUMENT;
@@ -27,20 +50,13 @@ svdag_result svdag_builder_create(const svdag_builder_options *options,
     if (o.attribute.channel_count > SVDAG_RAW_MAX_CHANNELS) return SVDAG_ERR_INVALID_ARGUMENT;
     uint32_t cs = channel_size(o.attribute.channel_type);
     if (o.attribute.channel_count && !cs) return SVDAG_ERR_INVALID_ARGUMENT;
+    if ((unsigned)o.attribute.semantic > SVDAG_SEMANTIC_SCALAR) return SVDAG_ERR_INVALID_ARGUMENT;
     /* Attributes and LOD indexing need counters to be addressable [RAW-003]. */
     if (o.counters == SVDAG_COUNTERS_NONE &&
         (o.attribute.channel_count || o.attribute_mode == SVDAG_ATTRIBUTES_LOD))
         return SVDAG_ERR_INVALID_ARGUMENT;
     /* The block codecs take u8 channels; legacy-ib and fixed-ia RGB only. */
-    if (o.color.codec != SVDAG_COLOR_RAW) {
-        if ((unsigned)o.color.codec > SVDAG_COLOR_NATIVE || !o.attribute.channel_count ||
-            o.attribute.channel_type != SVDAG_CHANNEL_U8 ||
-            (o.color.codec != SVDAG_COLOR_NATIVE && o.attribute.channel_count != 3) ||
-            (unsigned)o.color.metric > SVDAG_METRIC_RMS_RGB || !(o.color.max_error >= 0) ||
-            !(o.color.target_bits_per_element >= 0) ||
-            o.color.bits_per_weight > SVDAG_FIXED_MAX_BPW)
-            return SVDAG_ERR_INVALID_ARGUMENT;
-    }
+    if (!color_options_valid(&color, &o.attribute)) return SVDAG_ERR_INVALID_ARGUMENT;
     svdag_allocator a = svdag_allocator_or_default(&o.allocator);
     svdag_builder *b = svdag_calloc(&a, 1, sizeof *b);
     if (!b) return SVDAG_ERR_OUT_OF_MEMORY;
@@ -51,7 +67,7 @@ svdag_result svdag_builder_create(const svdag_builder_options *options,
     b->attribute = o.attribute;
     b->element_size = o.attribute.channel_count * cs;
     b->thread_count = o.thread_count ? o.thread_count : 1;
-    b->color = o.color;
+    b->color = color;
     b->progress = o.progress;
     b->progress_user = o.progress_user;
     *out_builder = b;
@@ -79,6 +95,7 @@ void svdag_builder_destroy(svdag_builder *b) {
 svdag_result svdag_builder_add_part(svdag_builder *b, uint32_t part_depth, uint32_t *out_part) {
     if (!b || b->finished) return SVDAG_ERR_INVALID_ARGUMENT;
     if (part_depth < SVDAG_MIN_DEPTH || part_depth > b->depth) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (b->part_count >= BUILDER_MAX_PARTS) return SVDAG_ERR_LIMIT_EXCEEDED; /* [LIM-003] */
     size_t cap = b->part_capacity;
     if (!svdag_grow(&b->allocator, (void **)&b->parts, &cap, (size_t)b->part_count + 1,
                     sizeof *b->parts))
@@ -157,9 +174,14 @@ static char *dup_string(const svdag_allocator *a, const char *s) {
 
 svdag_result svdag_builder_set_metadata(svdag_builder *b, const char *key, const char *value) {
     if (!b || !key || !value || !key[0]) return SVDAG_ERR_INVALID_ARGUMENT;
-    /* [META-002] limits are checked here so the writer cannot emit them. */
-    if (strlen(key) > SVDAG_META_MAX_KEY || strlen(value) > SVDAG_META_MAX_VALUE)
+    /* [META-002] lengths and UTF-8 are checked here so the writer cannot
+     * emit what readers reject. */
+    size_t key_length = strlen(key), value_length = strlen(value);
+    if (key_length > SVDAG_META_MAX_KEY || value_length > SVDAG_META_MAX_VALUE)
         return SVDAG_ERR_LIMIT_EXCEEDED;
+    if (!svdag_utf8_valid((const uint8_t *)key, key_length) ||
+        !svdag_utf8_valid((const uint8_t *)value, value_length))
+        return SVDAG_ERR_METADATA;
     svdag_result check = svdag_metadata_check(key, value); /* [META-004] */
     if (check) return check;
     for (size_t i = 0; i < b->metadata_count; i++) {
@@ -171,6 +193,7 @@ svdag_result svdag_builder_set_metadata(svdag_builder *b, const char *key, const
             return SVDAG_OK;
         }
     }
+    if (b->metadata_count >= BUILDER_MAX_METADATA) return SVDAG_ERR_LIMIT_EXCEEDED; /* [LIM-003] */
     if (!svdag_grow(&b->allocator, (void **)&b->metadata, &b->metadata_capacity,
                     b->metadata_count + 1, sizeof *b->metadata))
         return SVDAG_ERR_OUT_OF_MEMORY;
@@ -199,7 +222,7 @@ svdag_result svdag_builder_set_origin(svdag_builder *b, int32_t x, int32_t y, in
     return SVDAG_OK;
 }
 
-svdag_result svdag_builder_finish(svdag_builder *b) {
+svdag_result svdag_builder_build(svdag_builder *b) {
     if (!b) return SVDAG_ERR_INVALID_ARGUMENT;
     if (b->finished) return SVDAG_OK;
     if (b->part_count == 0) {
@@ -211,21 +234,43 @@ svdag_result svdag_builder_finish(svdag_builder *b) {
     return r;
 }
 
-svdag_result svdag_builder_stats(const svdag_builder *b, svdag_build_stats *out) {
-    if (!b || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+svdag_result svdag_builder_stats(const svdag_builder *b, svdag_build_stats *out_stats) {
+    if (!b || SVDAG_STRUCT_OUT_CHECK(out_stats, svdag_build_stats)) return SVDAG_ERR_INVALID_ARGUMENT;
     if (!b->finished) return SVDAG_ERR_INVALID_ARGUMENT;
-    memset(out, 0, sizeof *out);
-    out->input_count = b->input_count;
-    out->attribute_count = b->attribute_count;
-    out->depth = b->depth;
-    out->level_count = b->depth - 1;
-    for (uint32_t p = 0; p < b->part_count; p++) out->voxel_count += b->parts[p].voxel_count;
+    svdag_build_stats out;
+    memset(&out, 0, sizeof out);
+    out.input_count = b->input_count;
+    out.attribute_count = b->attribute_count;
+    out.depth = b->depth;
+    out.level_count = b->depth - 1;
+    out.part_count = b->part_count;
+    for (uint32_t p = 0; p < b->part_count; p++) out.voxel_count += b->parts[p].voxel_count;
     for (uint32_t l = 0; l + 1 < b->depth; l++) {
         const built_level *lv = &b->levels[l];
-        out->nodes_per_level[l] = lv->node_count;
-        out->dag_bytes += lv->word_count * 4 + lv->leaf_count * 8 + lv->overflow_count * 16;
-        out->counter_overflow_count += lv->overflow_count;
-        out->tree_nodes += lv->tree_nodes;
+        out.dag_bytes += lv->word_count * 4 + lv->leaf_count * 8 + lv->overflow_count * 16;
+        out.counter_overflow_count += lv->overflow_count;
+        out.tree_nodes += lv->tree_nodes;
     }
+    svdag_struct_out(out_stats, &out, sizeof out);
+    return SVDAG_OK;
+}
+
+svdag_result svdag_builder_level(const svdag_builder *b, uint32_t level,
+                                 svdag_level_info *out_level) {
+    if (!b || SVDAG_STRUCT_OUT_CHECK(out_level, svdag_level_info)) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (!b->finished) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (level + 1 >= b->depth) return SVDAG_ERR_NOT_FOUND;
+    const built_level *lv = &b->levels[level];
+    bool leaf = level + 2 == b->depth;
+    svdag_level_info out;
+    memset(&out, 0, sizeof out);
+    out.node_count = lv->node_count;
+    out.word_count = leaf ? 2 * (uint64_t)lv->leaf_count : lv->word_count;
+    out.overflow_count = lv->overflow_count;
+    /* As the writer lays the section out: header, words padded to 8
+     * bytes (leaves: 8 each), overflow table. */
+    uint64_t payload = leaf ? 8 * (uint64_t)lv->leaf_count : (4 * (uint64_t)lv->word_count + 7) & ~7ull;
+    out.bytes = SVDAG_LEVEL_HEADER_SIZE + payload + SVDAG_OVERFLOW_ENTRY_SIZE * lv->overflow_count;
+    svdag_struct_out(out_level, &out, sizeof out);
     return SVDAG_OK;
 }

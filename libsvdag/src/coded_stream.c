@@ -313,7 +313,7 @@ svdag_result svdag_reader_attribute_batch(const svdag_reader *r, uint32_t stream
     return SVDAG_OK;
 }
 
-svdag_result svdag_reader_decode_attributes(const svdag_reader *r, uint32_t stream,
+svdag_result svdag_reader_attribute_range(const svdag_reader *r, uint32_t stream,
                                             uint64_t first, uint64_t count, void *out,
                                             size_t out_size) {
     const reader_stream *s;

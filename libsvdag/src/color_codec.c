@@ -7,16 +7,6 @@
 #include <math.h>
 #include <zstd.h>
 
-const char *svdag_color_codec_name(svdag_color_codec codec) {
-    switch (codec) {
-    case SVDAG_COLOR_RAW: return "raw";
-    case SVDAG_COLOR_LEGACY_IB: return "legacy-ib";
-    case SVDAG_COLOR_FIXED_IA: return "fixed-ia";
-    case SVDAG_COLOR_NATIVE: return "native";
-    }
-    return "unknown";
-}
-
 const codec_vtable *codec_for_id(svdag_color_codec id) {
     switch (id) {
     case SVDAG_COLOR_LEGACY_IB: return &svdag_codec_legacy_ib;

@@ -279,8 +279,8 @@ static double attribute_value(const svdag_builder *b, const uint8_t *e, uint32_t
         memcpy(&v, e + 4 * ch, 4);
         return v;
     }
+    default: return 0; /* the builder accepts no other type */
     }
-    return 0;
 }
 
 static void store_average(const svdag_builder *b, uint8_t *e, const lod_accumulator *acc) {
@@ -303,6 +303,7 @@ static void store_average(const svdag_builder *b, uint8_t *e, const lod_accumula
             memcpy(e + 4 * ch, &f, 4);
             break;
         }
+        default: break; /* the builder accepts no other type */
         }
     }
 }

@@ -72,6 +72,28 @@ void svdag_error_reset(svdag_error *err);
 /* At the end of a public call: makes sure a failure left *err filled. */
 svdag_result svdag_error_finish(svdag_error *err, svdag_result r);
 
+/* ---- growable structs (result.c) -------------------------------------- */
+/* The 1.0 size of a public struct: the smallest struct_size accepted. When
+ * a struct grows in a later version, pin its 1.0 size here instead of
+ * sizeof. */
+#define SVDAG_V1_SIZE(type) sizeof(type)
+/* Copies an options struct the caller sized (NULL: all defaults) into
+ * *out, this library's layout, zeroing what the caller's version lacks.
+ * SVDAG_ERR_INVALID_ARGUMENT below min_size (a struct zeroed but never
+ * sized), SVDAG_ERR_UNSUPPORTED_FEATURE for non-zero bytes past known_size
+ * (options of a later version). */
+svdag_result svdag_struct_in(const void *user, size_t min_size, size_t known_size, void *out);
+#define SVDAG_STRUCT_IN(user, type, out) svdag_struct_in(user, SVDAG_V1_SIZE(type), sizeof(type), out)
+/* Output structs: checks the caller's struct_size, then copies what this
+ * library filled, zeroing the caller's fields it does not know. */
+svdag_result svdag_struct_out_check(const void *user, size_t min_size);
+void svdag_struct_out(void *user, const void *filled, size_t known_size);
+#define SVDAG_STRUCT_OUT_CHECK(user, type) svdag_struct_out_check(user, SVDAG_V1_SIZE(type))
+
+/* ---- metadata.c ------------------------------------------------------ */
+/* [META-002] strict UTF-8, as readers check it. */
+bool svdag_utf8_valid(const uint8_t *s, size_t n);
+
 /* ---- metadata_keys.c ---------------------------------------------- */
 /* [META-004] SVDAG_ERR_METADATA for an undefined `svdag.` key or a value
  * of a defined key that does not have the spec's syntax. */
@@ -113,6 +135,14 @@ void svdag_morton_encode_many(const uint32_t *xyz, const uint8_t *payload, uint3
 /* ---- file_io.c ------------------------------------------------------- */
 svdag_result svdag_write_file_atomic(const char *path, const void *data, size_t size,
                                      svdag_error *err);
+/* Opens a file for reading, refusing (at once, without blocking) anything
+ * that is not a regular file: a FIFO would block open and read. */
+svdag_result svdag_file_open_regular(const char *path, int *out_fd, uint64_t *out_size,
+                                     svdag_error *err);
+/* Reads exactly length bytes at offset; a file that ends early (it shrank
+ * since it was opened) fails with SVDAG_ERR_IO. */
+svdag_result svdag_file_read_at(int fd, uint64_t offset, void *buffer, size_t length,
+                                const char *path, svdag_error *err);
 
 /* ---- leaf helpers ---------------------------------------------------- */
 /* Number of non-empty 2x2x2 cells of a 4x4x4 leaf mask. */

@@ -1,8 +1,9 @@
 /* Metadata key/value section (spec 5). */
 #include "reader_internal.h"
 
-/* Strict UTF-8: no overlong forms, no surrogates, nothing above U+10FFFF. */
-static bool valid_utf8(const uint8_t *s, size_t n) {
+/* Strict UTF-8: no overlong forms, no surrogates, nothing above U+10FFFF.
+ * The builder checks its input with the same function. */
+bool svdag_utf8_valid(const uint8_t *s, size_t n) {
     size_t i = 0;
     while (i < n) {
         uint8_t c = s[i];
@@ -83,7 +84,7 @@ svdag_result svdag_parse_metadata(svdag_reader *r, const reader_section *s, svda
             return svdag_fail(e, SVDAG_ERR_METADATA, "META-001", base + pos,
                               "metadata entry %u runs past the section", i);
         const uint8_t *key = d + pos + 8, *value = key + kl;
-        if (memchr(key, 0, kl) || !valid_utf8(key, kl) || !valid_utf8(value, vl))
+        if (memchr(key, 0, kl) || !svdag_utf8_valid(key, kl) || !svdag_utf8_valid(value, vl))
             return svdag_fail(e, SVDAG_ERR_METADATA, "META-002", base + pos + 8,
                               "metadata entry %u is not valid UTF-8 (or its key holds NUL)", i);
         if (i > 0 && key_compare((const uint8_t *)m[i - 1].key, m[i - 1].key_length, key, kl) >= 0)
@@ -102,7 +103,11 @@ svdag_result svdag_parse_metadata(svdag_reader *r, const reader_section *s, svda
     return SVDAG_OK;
 }
 
-uint32_t svdag_reader_metadata_count(const svdag_reader *r) { return r ? r->meta_count : 0; }
+svdag_result svdag_reader_metadata_count(const svdag_reader *r, uint32_t *out_count) {
+    if (!r || !out_count) return SVDAG_ERR_INVALID_ARGUMENT;
+    *out_count = r->meta_count;
+    return SVDAG_OK;
+}
 
 svdag_result svdag_reader_metadata_entry(const svdag_reader *r, uint32_t index,
                                          const char **out_key, size_t *out_key_length,

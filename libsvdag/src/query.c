@@ -166,7 +166,7 @@ static bool in_part(const svdag_part_info *pi, uint32_t x, uint32_t y, uint32_t 
 }
 
 svdag_result svdag_reader_contains(const svdag_reader *r, uint32_t part, uint32_t x, uint32_t y,
-                                   uint32_t z, int *out_found) {
+                                   uint32_t z, uint8_t *out_found) {
     if (!out_found) return SVDAG_ERR_INVALID_ARGUMENT;
     walker w;
     svdag_result res = walker_init(&w, r, part, SVDAG_MAX_DEPTH, false);
@@ -175,7 +175,7 @@ svdag_result svdag_reader_contains(const svdag_reader *r, uint32_t part, uint32_
     if (!in_part(w.part, x, y, z)) return SVDAG_OK;
     walk_result o;
     walk(&w, x, y, z, w.part->depth, &o);
-    *out_found = o.found;
+    *out_found = o.found ? 1 : 0;
     return SVDAG_OK;
 }
 

@@ -17,7 +17,7 @@
 /* Largest output of a zstd frame per input byte (RLE blocks). */
 #define ZSTD_MAX_EXPANSION 32768u
 
-static void apply_default_limits(svdag_read_limits *l) {
+static void apply_default_limits(svdag_read_options *l) {
     if (!l->max_file_size) l->max_file_size = 1024 * GIB;
     if (!l->max_decoded_section) l->max_decoded_section = 16 * GIB;
     if (!l->max_total_memory) l->max_total_memory = 64 * GIB;
@@ -25,28 +25,29 @@ static void apply_default_limits(svdag_read_limits *l) {
     if (!l->max_sections) l->max_sections = 4096;
     if (!l->max_parts) l->max_parts = 65536;
     if (!l->max_metadata_entries) l->max_metadata_entries = 65536;
+    if (!l->max_expansion) l->max_expansion = 1024;
 }
 
-static svdag_result reader_new(const svdag_read_options *o, svdag_reader **out) {
-    svdag_allocator a = svdag_allocator_or_default(o ? &o->allocator : NULL);
+svdag_result svdag_reader_new(const svdag_read_options *options, svdag_reader **out,
+                              svdag_error *e) {
+    svdag_read_options o;
+    svdag_result res = SVDAG_STRUCT_IN(options, svdag_read_options, &o);
+    if (res)
+        return svdag_fail(e, res, NULL, UINT64_MAX, "read options: %s",
+                          res == SVDAG_ERR_INVALID_ARGUMENT ? "struct_size not set"
+                                                            : "options this library lacks");
+    svdag_allocator a = svdag_allocator_or_default(&o.allocator);
     svdag_reader *r = svdag_calloc(&a, 1, sizeof *r);
-    if (!r) return SVDAG_ERR_OUT_OF_MEMORY;
+    if (!r) return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
     r->allocator = a;
-    if (o) {
-        r->limits = o->limits;
-        r->skip_checksums = o->skip_checksums;
-    }
+    r->limits = o;
+    r->skip_checksums = o.skip_checksums;
     apply_default_limits(&r->limits);
     *out = r;
     return SVDAG_OK;
 }
 
-/* Reserves decoded memory against max_total_memory [LIM-002]. */
-static bool reserve_memory(svdag_reader *r, uint64_t bytes) {
-    if (bytes > r->limits.max_total_memory - r->memory_used) return false;
-    r->memory_used += bytes;
-    return true;
-}
+static bool reserve_memory(svdag_reader *r, uint64_t bytes) { return reader_reserve_memory(r, bytes); }
 
 static const char *section_type_name(uint32_t type) {
     switch (type) {
@@ -70,7 +71,7 @@ static bool type_is_stream(uint32_t t) {
            t == SVDAG_SECTION_COLOR_FIXED_IA || t == SVDAG_SECTION_COLOR_NATIVE;
 }
 
-static bool type_known(uint32_t t) {
+bool svdag_section_type_known(uint32_t t) {
     return t == SVDAG_SECTION_METADATA || t == SVDAG_SECTION_GEOMETRY_INFO ||
            t == SVDAG_SECTION_GEOMETRY_LEVEL || t == SVDAG_SECTION_PART_TABLE ||
            type_is_stream(t) || t == SVDAG_SECTION_CHUNK_INDEX;
@@ -82,7 +83,7 @@ static bool type_required(uint32_t t) {
 }
 
 /* Identifier check on however many bytes there are (>= 1). */
-static svdag_result check_identifier(const uint8_t *p, size_t n, svdag_error *e) {
+svdag_result svdag_check_identifier(const uint8_t *p, size_t n, svdag_error *e) {
     size_t m = n < SVDAG_IDENTIFIER_SIZE ? n : SVDAG_IDENTIFIER_SIZE;
     if (memcmp(p, SVDAG_IDENTIFIER, m) == 0) {
         if (m < SVDAG_IDENTIFIER_SIZE)
@@ -107,18 +108,20 @@ static svdag_result check_identifier(const uint8_t *p, size_t n, svdag_error *e)
 /* [CONT-002] the 64-byte header. [CONT-021] only the major version is
  * refused; any minor version of major 1 is read (it only adds optional
  * sections and feature bits, which are checked where they appear). */
-static svdag_result parse_header(svdag_reader *r, const uint8_t *h, svdag_error *e) {
-    svdag_result res = check_identifier(h, SVDAG_HEADER_SIZE, e);
+svdag_result svdag_parse_header(svdag_reader *r, const uint8_t *h, svdag_error *e) {
+    svdag_result res = svdag_check_identifier(h, SVDAG_HEADER_SIZE, e);
     if (res) return res;
     r->version_major = svdag_load16(h + SVDAG_HDR_VERSION_MAJOR);
     r->version_minor = svdag_load16(h + SVDAG_HDR_VERSION_MINOR);
-    if (r->version_major != SVDAG_VERSION_MAJOR)
+    if (r->version_major != SVDAG_FORMAT_VERSION_MAJOR)
         return svdag_fail(e, SVDAG_ERR_UNSUPPORTED_VERSION, "CONT-020", SVDAG_HDR_VERSION_MAJOR,
                           "major version %u (this reader implements %d)", r->version_major,
-                          SVDAG_VERSION_MAJOR);
+                          SVDAG_FORMAT_VERSION_MAJOR);
+    /* A validation goes on past a damaged checksum or feature bits: the
+     * fields are still range-checked below, one by one. */
     if (svdag_load64(h + SVDAG_HDR_HEADER_CHECKSUM) != svdag_xxh64(h, SVDAG_HDR_HEADER_CHECKSUM))
-        return svdag_fail(e, SVDAG_ERR_CHECKSUM, "CONT-011", SVDAG_HDR_HEADER_CHECKSUM,
-                          "header checksum mismatch");
+        SVDAG_GLOBAL_FAIL(r, e, svdag_fail(e, SVDAG_ERR_CHECKSUM, "CONT-011",
+                                           SVDAG_HDR_HEADER_CHECKSUM, "header checksum mismatch"));
     if (svdag_load16(h + SVDAG_HDR_HEADER_SIZE) != SVDAG_HEADER_SIZE ||
         svdag_load32(h + SVDAG_HDR_ENTRY_SIZE) != SVDAG_DIR_ENTRY_SIZE)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-012", SVDAG_HDR_HEADER_SIZE,
@@ -146,12 +149,12 @@ static svdag_result parse_header(svdag_reader *r, const uint8_t *h, svdag_error 
                           r->section_count);
     r->required_features = svdag_load64(h + SVDAG_HDR_REQUIRED_FEATURES);
     if (r->required_features & ~SVDAG_FEATURES_KNOWN)
-        return svdag_fail(e, SVDAG_ERR_UNSUPPORTED_FEATURE, "CONT-031",
+        SVDAG_GLOBAL_FAIL(r, e, svdag_fail(e, SVDAG_ERR_UNSUPPORTED_FEATURE, "CONT-031",
                           SVDAG_HDR_REQUIRED_FEATURES, "unknown required feature bits 0x%llx",
-                          (unsigned long long)(r->required_features & ~SVDAG_FEATURES_KNOWN));
+                          (unsigned long long)(r->required_features & ~SVDAG_FEATURES_KNOWN)));
     if (!(r->required_features & SVDAG_FEATURE_GEOMETRY))
-        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
-                          "the geometry feature bit is not set");
+        SVDAG_GLOBAL_FAIL(r, e, svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030",
+                          SVDAG_HDR_REQUIRED_FEATURES, "the geometry feature bit is not set"));
     r->have_header = 1;
     return SVDAG_OK;
 }
@@ -167,12 +170,23 @@ static int order_rank(uint32_t type) {
     }
 }
 
-static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uint8_t *d,
-                                    svdag_error *e) {
+/* In a validation an entry's first problem is reported and the entry
+ * skipped; in an open it ends the parse. */
+#define GLOBAL_FAIL(expr) SVDAG_GLOBAL_FAIL(r, e, expr)
+#define ENTRY_FAIL(expr)                                                                      \
+    do {                                                                                      \
+        svdag_result failed_ = (expr);                                                        \
+        if (!r->sink || !svdag_report(r, SVDAG_SEVERITY_ERROR, e, i)) return failed_;         \
+        r->sections[i].bad = 1;                                                               \
+        goto next_entry;                                                                      \
+    } while (0)
+
+svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint8_t *d,
+                                   svdag_error *e) {
     uint64_t dir_size = (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
     if (svdag_load64(h + SVDAG_HDR_DIRECTORY_CHECKSUM) != svdag_xxh64(d, (size_t)dir_size))
-        return svdag_fail(e, SVDAG_ERR_CHECKSUM, "CONT-013", SVDAG_HDR_DIRECTORY_CHECKSUM,
-                          "directory checksum mismatch");
+        GLOBAL_FAIL(svdag_fail(e, SVDAG_ERR_CHECKSUM, "CONT-013", SVDAG_HDR_DIRECTORY_CHECKSUM,
+                          "directory checksum mismatch"));
     r->sections = svdag_calloc(&r->allocator, r->section_count ? r->section_count : 1,
                                sizeof *r->sections);
     if (!r->sections) return SVDAG_ERR_OUT_OF_MEMORY;
@@ -194,80 +208,80 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
         s->checksum = svdag_load64(p + SVDAG_DIR_CHECKSUM);
         s->type_name = section_type_name(s->type);
         if (s->flags & ~SVDAG_SECTION_FLAG_REQUIRED)
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-001", at + SVDAG_DIR_FLAGS,
-                              "section %u: reserved flag bits set", i);
-        bool known = type_known(s->type);
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-001", at + SVDAG_DIR_FLAGS,
+                              "section %u: reserved flag bits set", i));
+        bool known = svdag_section_type_known(s->type);
         if (!known && (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
-            return svdag_fail(e, SVDAG_ERR_UNKNOWN_REQUIRED_SECTION, "DIR-006", at,
-                              "section %u: unknown required section type 0x%04x", i, s->type);
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_UNKNOWN_REQUIRED_SECTION, "DIR-006", at,
+                              "section %u: unknown required section type 0x%04x", i, s->type));
         if (known && type_required(s->type) && !(s->flags & SVDAG_SECTION_FLAG_REQUIRED))
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-007", at + SVDAG_DIR_FLAGS,
-                              "section %u (%s) must be flagged required", i, s->type_name);
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-007", at + SVDAG_DIR_FLAGS,
+                              "section %u (%s) must be flagged required", i, s->type_name));
         if (s->offset % SVDAG_SECTION_ALIGNMENT)
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-004", at + SVDAG_DIR_OFFSET,
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-004", at + SVDAG_DIR_OFFSET,
                               "section %u offset %llu is not a multiple of 64", i,
-                              (unsigned long long)s->offset);
+                              (unsigned long long)s->offset));
         if (s->offset < previous_end)
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-005", at + SVDAG_DIR_OFFSET,
-                              "section %u overlaps the previous section or the directory", i);
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-005", at + SVDAG_DIR_OFFSET,
+                              "section %u overlaps the previous section or the directory", i));
         if (s->stored_length > r->file_size || s->offset > r->file_size - s->stored_length)
-            return svdag_fail(e, SVDAG_ERR_OUT_OF_BOUNDS, "CONT-004", at + SVDAG_DIR_OFFSET,
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_OUT_OF_BOUNDS, "CONT-004", at + SVDAG_DIR_OFFSET,
                               "section %u (offset %llu, %llu bytes) extends past the file end "
                               "%llu",
                               i, (unsigned long long)s->offset,
                               (unsigned long long)s->stored_length,
-                              (unsigned long long)r->file_size);
+                              (unsigned long long)r->file_size));
         previous_end = s->offset + s->stored_length;
         if (s->codec == SVDAG_CODEC_NONE && s->decoded_length != s->stored_length)
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-002", at + SVDAG_DIR_DECODED_LENGTH,
-                              "section %u: uncompressed but decoded length differs", i);
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-002", at + SVDAG_DIR_DECODED_LENGTH,
+                              "section %u: uncompressed but decoded length differs", i));
         if (s->codec > SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
-            return svdag_fail(e, SVDAG_ERR_UNSUPPORTED_CODEC, "DIR-004", at + SVDAG_DIR_CODEC,
-                              "section %u: unknown codec %u", i, s->codec);
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_UNSUPPORTED_CODEC, "DIR-004", at + SVDAG_DIR_CODEC,
+                              "section %u: unknown codec %u", i, s->codec));
         if (s->codec == SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
             any_required_zstd = true;
         if (s->codec == SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED) &&
             !(r->required_features & SVDAG_FEATURE_ZSTD))
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
                               "section %u is zstd-compressed but the zstd feature bit is clear",
-                              i);
+                              i));
         if (known && s->decoded_length > r->limits.max_decoded_section)
-            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001",
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001",
                               at + SVDAG_DIR_DECODED_LENGTH,
                               "section %u declares %llu decoded bytes, above the limit %llu", i,
                               (unsigned long long)s->decoded_length,
-                              (unsigned long long)r->limits.max_decoded_section);
+                              (unsigned long long)r->limits.max_decoded_section));
         /* [DIR-003] no zstd frame expands more than 32768-fold (an RLE
          * block of 128 KiB takes 4 bytes), so a larger claim is refuted by
          * the stored length before anything is allocated for it, even when
          * the frame header carries no content size [LIM-001]. */
         if (known && s->codec == SVDAG_CODEC_ZSTD &&
             s->decoded_length / ZSTD_MAX_EXPANSION > s->stored_length)
-            return svdag_fail(e, SVDAG_ERR_CODEC, "DIR-003", at + SVDAG_DIR_DECODED_LENGTH,
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_CODEC, "DIR-003", at + SVDAG_DIR_DECODED_LENGTH,
                               "section %u: %llu zstd bytes cannot decode to %llu bytes", i,
                               (unsigned long long)s->stored_length,
-                              (unsigned long long)s->decoded_length);
+                              (unsigned long long)s->decoded_length));
         if (!known) continue; /* [DIR-006] skipped; may appear after the levels */
         int k = order_rank(s->type);
         if (k < rank || (k < 3 && k == rank && (k == 0 ? seen_meta : k == 1 ? seen_geometry
                                                                             : seen_parts)))
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, k == rank ? "DIR-008" : "DIR-010", at,
-                              "section %u (%s) is out of order or repeated", i, s->type_name);
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, k == rank ? "DIR-008" : "DIR-010", at,
+                              "section %u (%s) is out of order or repeated", i, s->type_name));
         rank = k;
         if (k == 0) seen_meta = 1;
         if (k == 1) seen_geometry = 1;
         if (k == 2) seen_parts = 1;
         if (k >= 1 && !seen_geometry)
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at,
-                              "section %u (%s) comes before geometry-info", i, s->type_name);
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at,
+                              "section %u (%s) comes before geometry-info", i, s->type_name));
         if (k >= 3 && !seen_parts)
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at,
-                              "section %u (%s) comes before the part table", i, s->type_name);
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at,
+                              "section %u (%s) comes before the part table", i, s->type_name));
         if (s->type == SVDAG_SECTION_GEOMETRY_LEVEL) {
             if (s->param != next_level)
-                return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at + SVDAG_DIR_PARAM,
+                ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at + SVDAG_DIR_PARAM,
                                   "geometry level %u where level %u was expected", s->param,
-                                  next_level);
+                                  next_level));
             next_level++;
         } else if (s->type == SVDAG_SECTION_CHUNK_INDEX) {
             /* [CHK-001] right before the coded stream it indexes. */
@@ -276,41 +290,50 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
             if (i + 1 >= r->section_count || !type_is_stream(next_type) ||
                 next_type == SVDAG_SECTION_ATTRIBUTE_RAW ||
                 svdag_load32(n + SVDAG_DIR_PARAM) != s->param)
-                return svdag_fail(e, SVDAG_ERR_MALFORMED, "CHK-001", at,
+                ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CHK-001", at,
                                   "chunk index %u is not followed by coded stream %u", i,
-                                  s->param);
+                                  s->param));
         } else if (type_is_stream(s->type)) {
             if (s->param != next_stream)
-                return svdag_fail(e, SVDAG_ERR_MALFORMED, "RAW-004", at + SVDAG_DIR_PARAM,
+                ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "RAW-004", at + SVDAG_DIR_PARAM,
                                   "attribute stream %u where %u was expected", s->param,
-                                  next_stream);
+                                  next_stream));
             next_stream++;
         } else if (s->param != 0) {
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-008", at + SVDAG_DIR_PARAM,
+            ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-008", at + SVDAG_DIR_PARAM,
                               "section %u (%s) has param %u, expected 0", i, s->type_name,
-                              s->param);
+                              s->param));
+        }
+    next_entry:
+        /* Validation: a broken level or stream entry keeps its place in the
+         * numbering, so one bad entry does not make every later one look
+         * out of order. */
+        if (r->sections[i].bad && s->param < r->section_count) {
+            if (s->type == SVDAG_SECTION_GEOMETRY_LEVEL && s->param >= next_level)
+                next_level = s->param + 1;
+            if (type_is_stream(s->type) && s->param >= next_stream) next_stream = s->param + 1;
         }
     }
     /* [CONT-008] nothing after the last section: no checksum would cover it. */
     if (previous_end != r->file_size)
-        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-008", previous_end,
+        GLOBAL_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-008", previous_end,
                           "%llu bytes after the last section",
-                          (unsigned long long)(r->file_size - previous_end));
+                          (unsigned long long)(r->file_size - previous_end)));
     if (!!(r->required_features & SVDAG_FEATURE_ZSTD) != any_required_zstd)
-        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
+        GLOBAL_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
                           "the zstd feature bit disagrees with the codecs of the required "
-                          "sections");
+                          "sections"));
     if (!seen_geometry || !seen_parts)
-        return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", SVDAG_HEADER_SIZE,
+        GLOBAL_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", SVDAG_HEADER_SIZE,
                           "the file has no %s section", seen_geometry ? "part-table"
-                                                                      : "geometry-info");
+                                                                      : "geometry-info"));
     r->stream_count = next_stream;
     return SVDAG_OK;
 }
 
 /* [CONT-006] alignment gaps are zero. They are outside every checksum, so
  * this is what catches a damaged byte there. */
-static svdag_result check_gap(const uint8_t *p, uint64_t from, uint64_t to, svdag_error *e) {
+svdag_result svdag_check_gap(const uint8_t *p, uint64_t from, uint64_t to, svdag_error *e) {
     for (uint64_t i = from; i < to; i++)
         if (p[i - from])
             return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-006", i,
@@ -320,15 +343,20 @@ static svdag_result check_gap(const uint8_t *p, uint64_t from, uint64_t to, svda
 
 /* Verifies, decodes and interprets one section. stored points at its
  * stored bytes; copy requests a private copy (streaming). */
-static svdag_result process_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
+svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
                                     int copy, svdag_error *e) {
     reader_section *rs = &r->sections[index];
     const svdag_section_info *s = &rs->info;
     rs->processed = 1;
-    if (!type_known(s->type) || s->codec > SVDAG_CODEC_ZSTD) return SVDAG_OK; /* [DIR-004/006] */
-    if (!r->skip_checksums && svdag_xxh64(stored, (size_t)s->stored_length) != s->checksum)
-        return svdag_fail(e, SVDAG_ERR_CHECKSUM, "DIR-005", s->offset,
-                          "section %u (%s) checksum mismatch", index, s->type_name);
+    if (!svdag_section_type_known(s->type) || s->codec > SVDAG_CODEC_ZSTD) return SVDAG_OK; /* [DIR-004/006] */
+    /* A validation reports a damaged section and still checks its
+     * structure, which may say what the damage is. */
+    if (!r->skip_checksums && svdag_xxh64(stored, (size_t)s->stored_length) != s->checksum) {
+        svdag_result failed = svdag_fail(e, SVDAG_ERR_CHECKSUM, "DIR-005", s->offset,
+                                         "section %u (%s) checksum mismatch", index, s->type_name);
+        if (!r->sink || !svdag_report(r, SVDAG_SEVERITY_ERROR, e, index)) return failed;
+        svdag_error_reset(e);
+    }
     if (s->codec == SVDAG_CODEC_ZSTD) {
         /* [DIR-003] exactly one frame of exactly decoded_length bytes. */
         size_t frame = ZSTD_findFrameCompressedSize(stored, (size_t)s->stored_length);
@@ -403,12 +431,12 @@ static svdag_result open_complete_checked(svdag_reader *r, const uint8_t *data, 
                                           svdag_error *e) {
     if (size == 0)
         return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", 0, "the file is empty");
-    svdag_result res = check_identifier(data, size, e);
+    svdag_result res = svdag_check_identifier(data, size, e);
     if (res) return res;
     if (size < SVDAG_HEADER_SIZE)
         return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", size,
                           "file ends after %zu bytes, inside the header", size);
-    res = parse_header(r, data, e);
+    res = svdag_parse_header(r, data, e);
     if (res) return res;
     if (size < r->file_size)
         return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", size,
@@ -420,12 +448,12 @@ static svdag_result open_complete_checked(svdag_reader *r, const uint8_t *data, 
                           (unsigned long long)(size - r->file_size));
     r->base = data;
     r->received = size;
-    res = parse_directory(r, data, data + SVDAG_HEADER_SIZE, e);
+    res = svdag_parse_directory(r, data, data + SVDAG_HEADER_SIZE, e);
     uint64_t gap = SVDAG_HEADER_SIZE + (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
     for (uint32_t i = 0; i < r->section_count && !res; i++) {
         const svdag_section_info *s = &r->sections[i].info;
-        res = check_gap(data + gap, gap, s->offset, e);
-        if (!res) res = process_section(r, i, data + s->offset, 0, e);
+        res = svdag_check_gap(data + gap, gap, s->offset, e);
+        if (!res) res = svdag_process_section(r, i, data + s->offset, 0, e);
         gap = s->offset + s->stored_length;
     }
     r->next_section = r->section_count;
@@ -440,9 +468,9 @@ svdag_result svdag_reader_open_memory(const void *data, size_t size,
         return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
                           "no data or output");
     *out_reader = NULL;
-    svdag_reader *r;
-    svdag_result res = reader_new(options, &r);
-    if (res) return svdag_fail(out_error, res, NULL, UINT64_MAX, "out of memory");
+    svdag_reader *r = NULL;
+    svdag_result res = svdag_reader_new(options, &r, out_error);
+    if (res) return res;
     res = open_complete(r, data, size, out_error);
     if (res) {
         svdag_reader_close(r);
@@ -457,9 +485,9 @@ svdag_result svdag_reader_open_file(const char *path, const svdag_read_options *
     if (!path || !out_reader)
         return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX, "no path");
     *out_reader = NULL;
-    svdag_reader *r;
-    svdag_result res = reader_new(options, &r);
-    if (res) return svdag_fail(out_error, res, NULL, UINT64_MAX, "out of memory");
+    svdag_reader *r = NULL;
+    svdag_result res = svdag_reader_new(options, &r, out_error);
+    if (res) return res;
     FILE *f = fopen(path, "rb");
     if (!f) {
         res = svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot open %s: %s", path,
@@ -504,9 +532,9 @@ svdag_result svdag_reader_open_mmap(const char *path, const svdag_read_options *
     if (!path || !out_reader)
         return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX, "no path");
     *out_reader = NULL;
-    svdag_reader *r;
-    svdag_result res = reader_new(options, &r);
-    if (res) return svdag_fail(out_error, res, NULL, UINT64_MAX, "out of memory");
+    svdag_reader *r = NULL;
+    svdag_result res = svdag_reader_new(options, &r, out_error);
+    if (res) return res;
     int fd = open(path, O_RDONLY);
     if (fd < 0) {
         res = svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot open %s: %s", path,
@@ -550,8 +578,8 @@ svdag_result svdag_reader_open_prefix(const svdag_read_options *options,
                                       svdag_reader **out_reader) {
     if (!out_reader) return SVDAG_ERR_INVALID_ARGUMENT;
     *out_reader = NULL;
-    svdag_reader *r;
-    svdag_result res = reader_new(options, &r);
+    svdag_reader *r = NULL;
+    svdag_result res = svdag_reader_new(options, &r, NULL);
     if (res) return res;
     r->streaming = 1;
     *out_reader = r;
@@ -574,16 +602,16 @@ static svdag_result stream_progress(svdag_reader *r, svdag_error *e) {
     if (!r->have_header) {
         if (r->pending_length == 0) return SVDAG_OK;
         size_t n = r->pending_length;
-        svdag_result res = check_identifier(r->pending, n, e);
+        svdag_result res = svdag_check_identifier(r->pending, n, e);
         if (res && res != SVDAG_ERR_TRUNCATED) return res;
         if (n < SVDAG_HEADER_SIZE) return SVDAG_OK;
-        res = parse_header(r, r->pending, e);
+        res = svdag_parse_header(r, r->pending, e);
         if (res) return res;
     }
     if (!r->sections) {
         uint64_t dir_end = SVDAG_HEADER_SIZE + (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
         if (r->received < dir_end) return SVDAG_OK;
-        svdag_result res = parse_directory(r, r->pending, r->pending + SVDAG_HEADER_SIZE, e);
+        svdag_result res = svdag_parse_directory(r, r->pending, r->pending + SVDAG_HEADER_SIZE, e);
         if (res) return res;
     }
     while (r->next_section < r->section_count) {
@@ -594,9 +622,9 @@ static svdag_result stream_progress(svdag_reader *r, svdag_error *e) {
                                        : SVDAG_HEADER_SIZE +
                                              (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
         svdag_result res =
-            check_gap(r->pending + (size_t)(gap - r->pending_offset), gap, s->offset, e);
+            svdag_check_gap(r->pending + (size_t)(gap - r->pending_offset), gap, s->offset, e);
         if (res) return res;
-        res = process_section(
+        res = svdag_process_section(
             r, r->next_section, r->pending + (size_t)(s->offset - r->pending_offset), 1, e);
         if (res) return res;
         r->next_section++;
@@ -658,7 +686,7 @@ uint32_t svdag_reader_available_levels(const svdag_reader *r) { return r ? r->le
 
 int svdag_reader_is_complete(const svdag_reader *r) { return r && r->complete; }
 
-svdag_result svdag_reader_finish(const svdag_reader *r, svdag_error *out_error) {
+svdag_result svdag_reader_end_of_input(const svdag_reader *r, svdag_error *out_error) {
     svdag_error_reset(out_error);
     if (!r || !r->streaming)
         return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
@@ -699,62 +727,79 @@ void svdag_reader_close(svdag_reader *r) {
 
 /* ---- accessors ------------------------------------------------------ */
 
-svdag_result svdag_reader_info(const svdag_reader *r, svdag_info *out) {
-    if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+svdag_result svdag_reader_info(const svdag_reader *r, svdag_info *out_info) {
+    if (!r || SVDAG_STRUCT_OUT_CHECK(out_info, svdag_info)) return SVDAG_ERR_INVALID_ARGUMENT;
     if (!r->have_geometry) return SVDAG_ERR_NOT_AVAILABLE;
-    memset(out, 0, sizeof *out);
-    out->version_major = r->version_major;
-    out->version_minor = r->version_minor;
-    out->file_size = r->file_size;
-    out->depth = r->depth;
-    out->level_count = r->level_count;
-    out->counters = r->counters;
-    out->attribute_mode = r->attribute_mode;
-    out->voxel_count = r->voxel_count;
-    out->attribute_count = r->attribute_count;
-    memcpy(out->origin, r->origin, sizeof out->origin);
-    out->part_count = r->parts ? r->part_count : 0;
-    out->section_count = r->section_count;
-    out->attribute_stream_count = r->stream_count;
-    out->required_features = r->required_features;
+    svdag_info out;
+    memset(&out, 0, sizeof out);
+    out.format_version_major = r->version_major;
+    out.format_version_minor = r->version_minor;
+    out.file_size = r->file_size;
+    out.depth = r->depth;
+    out.level_count = r->level_count;
+    out.counters = r->counters;
+    out.attribute_mode = r->attribute_mode;
+    out.voxel_count = r->voxel_count;
+    out.attribute_count = r->attribute_count;
+    memcpy(out.origin, r->origin, sizeof out.origin);
+    out.part_count = r->parts ? r->part_count : 0;
+    out.section_count = r->section_count;
+    out.attribute_stream_count = r->stream_count;
+    out.required_features = r->required_features;
+    out.memory_used = r->memory_used;
+    svdag_struct_out(out_info, &out, sizeof out);
     return SVDAG_OK;
 }
 
 svdag_result svdag_reader_section(const svdag_reader *r, uint32_t index,
-                                  svdag_section_info *out) {
-    if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+                                  svdag_section_info *out_section) {
+    if (!r || SVDAG_STRUCT_OUT_CHECK(out_section, svdag_section_info))
+        return SVDAG_ERR_INVALID_ARGUMENT;
     if (!r->sections) return SVDAG_ERR_NOT_AVAILABLE;
     if (index >= r->section_count) return SVDAG_ERR_NOT_FOUND;
-    *out = r->sections[index].info;
+    svdag_section_info out = r->sections[index].info;
+    out.struct_size = sizeof out;
+    out.decoded = r->sections[index].data != NULL;
+    svdag_struct_out(out_section, &out, sizeof out);
     return SVDAG_OK;
 }
 
-svdag_result svdag_reader_level(const svdag_reader *r, uint32_t level, svdag_level_info *out) {
-    if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+svdag_result svdag_reader_level(const svdag_reader *r, uint32_t level,
+                                svdag_level_info *out_level) {
+    if (!r || SVDAG_STRUCT_OUT_CHECK(out_level, svdag_level_info))
+        return SVDAG_ERR_INVALID_ARGUMENT;
     if (!r->levels || level >= r->level_count) return SVDAG_ERR_NOT_FOUND;
     if (level >= r->levels_ready) return SVDAG_ERR_NOT_AVAILABLE;
     const reader_level *lv = &r->levels[level];
-    out->node_count = lv->node_count;
-    out->word_count = level + 1 == r->level_count ? 2 * lv->item_count : lv->item_count;
-    out->overflow_count = lv->overflow_count;
-    out->bytes = lv->bytes;
+    svdag_level_info out;
+    memset(&out, 0, sizeof out);
+    out.node_count = lv->node_count;
+    out.word_count = level + 1 == r->level_count ? 2 * lv->item_count : lv->item_count;
+    out.overflow_count = lv->overflow_count;
+    out.bytes = lv->bytes;
+    svdag_struct_out(out_level, &out, sizeof out);
     return SVDAG_OK;
 }
 
-svdag_result svdag_reader_part(const svdag_reader *r, uint32_t part, svdag_part_info *out) {
-    if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+svdag_result svdag_reader_part(const svdag_reader *r, uint32_t part, svdag_part_info *out_part) {
+    if (!r || SVDAG_STRUCT_OUT_CHECK(out_part, svdag_part_info)) return SVDAG_ERR_INVALID_ARGUMENT;
     if (!r->parts) return SVDAG_ERR_NOT_AVAILABLE;
     if (part >= r->part_count) return SVDAG_ERR_NOT_FOUND;
-    *out = r->parts[part].info;
+    svdag_part_info out = r->parts[part].info;
+    out.struct_size = sizeof out;
+    svdag_struct_out(out_part, &out, sizeof out);
     return SVDAG_OK;
 }
 
 svdag_result svdag_reader_attribute_stream(const svdag_reader *r, uint32_t stream,
-                                           svdag_attribute_stream_info *out) {
-    if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
+                                           svdag_attribute_stream_info *out_stream) {
+    if (!r || SVDAG_STRUCT_OUT_CHECK(out_stream, svdag_attribute_stream_info))
+        return SVDAG_ERR_INVALID_ARGUMENT;
     if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
     if (!r->streams || !r->streams[stream].info.element_size) return SVDAG_ERR_NOT_AVAILABLE;
-    *out = r->streams[stream].info;
+    svdag_attribute_stream_info out = r->streams[stream].info;
+    out.struct_size = sizeof out;
+    svdag_struct_out(out_stream, &out, sizeof out);
     return SVDAG_OK;
 }
 

@@ -11,6 +11,9 @@ typedef struct reader_section {
     uint8_t *owned;            /* non-NULL when data was copied or decoded */
     size_t owned_size;
     int processed;
+    /* Validation (svdag_validate_*): its directory entry is broken, or
+     * its content failed a check; either way nothing may rely on it. */
+    int bad, failed;
 } reader_section;
 
 typedef struct reader_level {
@@ -60,7 +63,7 @@ typedef struct reader_meta {
 
 struct svdag_reader {
     svdag_allocator allocator;
-    svdag_read_limits limits;
+    svdag_read_options limits; /* the caller's options, defaults filled in */
     int skip_checksums;
 
     /* where the bytes are */
@@ -110,7 +113,39 @@ struct svdag_reader {
      * failed section leaves state half-built, so nothing may resume. */
     svdag_result failure;
     svdag_error failure_error;
+    /* Validation: findings go here and checking goes on where it can;
+     * NULL for every reader a caller gets (the first failure ends open). */
+    struct issue_sink *sink;
 };
+
+/* ---- container parsing (reader.c), shared with validate_report.c ---- */
+svdag_result svdag_reader_new(const svdag_read_options *options, svdag_reader **out,
+                              svdag_error *e);
+/* Identifier on however many bytes there are (>= 1). */
+svdag_result svdag_check_identifier(const uint8_t *p, size_t n, svdag_error *e);
+svdag_result svdag_parse_header(svdag_reader *r, const uint8_t *h, svdag_error *e);
+svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint8_t *d,
+                                   svdag_error *e);
+/* [CONT-006] the padding between from and to (file offsets) at p. */
+svdag_result svdag_check_gap(const uint8_t *p, uint64_t from, uint64_t to, svdag_error *e);
+/* Verifies, decodes and interprets section index from its stored bytes. */
+svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
+                                   int copy, svdag_error *e);
+bool svdag_section_type_known(uint32_t type);
+
+/* ---- validation reports (validate_report.c) ------------------------- */
+/* Hands *e to the validation's callback with a severity and the section
+ * it concerns (UINT32_MAX: none); false when the callback asked to stop. */
+bool svdag_report(svdag_reader *r, svdag_severity severity, const svdag_error *e,
+                  uint32_t section);
+/* Validation only: a problem that in an open ends it. Reported, and the
+ * check goes on when the caller's loop can skip what is broken. */
+#define SVDAG_GLOBAL_FAIL(r, e, expr)                                                         \
+    do {                                                                                      \
+        svdag_result failed_ = (expr);                                                        \
+        if (!(r)->sink || !svdag_report(r, SVDAG_SEVERITY_ERROR, e, UINT32_MAX))              \
+            return failed_;                                                                   \
+    } while (0)
 
 /* validate.c */
 svdag_result svdag_check_geometry_info(svdag_reader *r, const reader_section *s, svdag_error *e);
@@ -127,9 +162,28 @@ void svdag_streams_free(svdag_reader *r);
 svdag_result svdag_streams_alloc(svdag_reader *r);
 svdag_result svdag_stream_decode_one(const reader_stream *s, uint64_t index, uint8_t *out);
 
-/* Reserves decoded memory against max_total_memory [LIM-002]. */
+/* The floor of the expansion bound: any file may decode to this much. */
+#define SVDAG_EXPANSION_FLOOR (64ull << 20)
+
+/* Decoded bytes the reader may hold: max_total_memory, and max_expansion
+ * times the bytes of the file seen so far (at least the floor) [LIM-002]. */
+static inline uint64_t reader_memory_budget(const svdag_reader *r) {
+    uint64_t budget = r->limits.max_total_memory;
+    if (r->limits.max_expansion != UINT32_MAX) {
+        uint64_t seen = r->streaming ? r->received : r->file_size;
+        uint64_t ratio = seen > UINT64_MAX / r->limits.max_expansion
+                             ? UINT64_MAX
+                             : seen * r->limits.max_expansion;
+        if (ratio < SVDAG_EXPANSION_FLOOR) ratio = SVDAG_EXPANSION_FLOOR;
+        if (ratio < budget) budget = ratio;
+    }
+    return budget;
+}
+
+/* Reserves decoded memory against the budget [LIM-002]. */
 static inline bool reader_reserve_memory(svdag_reader *r, uint64_t bytes) {
-    if (bytes > r->limits.max_total_memory - r->memory_used) return false;
+    uint64_t budget = reader_memory_budget(r);
+    if (r->memory_used > budget || bytes > budget - r->memory_used) return false;
     r->memory_used += bytes;
     return true;
 }

@@ -71,8 +71,8 @@ static svdag_result add_buffer(part_list *l, uint32_t type, uint32_t param, code
 
 static bool selected(const svdag_reencode_options *o, const reader_stream *s, uint32_t index) {
     if (o->stream_mask) return index < 64 && (o->stream_mask >> index & 1);
-    if (o->color.codec == SVDAG_COLOR_RAW) return s->info.color_codec != SVDAG_COLOR_RAW;
-    const codec_vtable *c = codec_for_id(o->color.codec);
+    if (o->color->codec == SVDAG_COLOR_RAW) return s->info.color_codec != SVDAG_COLOR_RAW;
+    const codec_vtable *c = codec_for_id(o->color->codec);
     return c && s->info.channel_type == SVDAG_CHANNEL_U8 &&
            s->info.channel_count >= c->min_channels && s->info.channel_count <= c->max_channels;
 }
@@ -91,9 +91,9 @@ static svdag_result reencode_stream(const svdag_reader *r, const svdag_reencode_
     uint8_t *elements = svdag_alloc(a, bytes);
     if (!elements) return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
     svdag_result res =
-        svdag_reader_decode_attributes(r, stream, 0, si->element_count, elements, bytes);
+        svdag_reader_attribute_range(r, stream, 0, si->element_count, elements, bytes);
     int level = o->zstd ? (o->zstd_level ? o->zstd_level : 19) : 0;
-    if (!res && o->color.codec == SVDAG_COLOR_RAW) {
+    if (!res && o->color->codec == SVDAG_COLOR_RAW) {
         codec_buffer b = {a, NULL, 0, 0, false};
         uint8_t *h = codec_buffer_append(&b, NULL, SVDAG_RAW_HEADER_SIZE);
         if (h) {
@@ -112,7 +112,7 @@ static svdag_result reencode_stream(const svdag_reader *r, const svdag_reencode_
         } else {
             codec_buffer section = {0}, index = {0};
             uint32_t type = 0;
-            res = svdag_color_encode_stream(a, &o->color, 1, si->channel_count,
+            res = svdag_color_encode_stream(a, o->color, 1, si->channel_count,
                                             (uint32_t)si->semantic, elements, si->element_count,
                                             &section, &index, &type);
             if (!res && index.size)
@@ -169,7 +169,7 @@ static svdag_result assemble(const svdag_reader *r, part_list *l, void **out_dat
     uint64_t features = r->required_features & ~SVDAG_FEATURE_ZSTD;
     if (zstd_required) features |= SVDAG_FEATURE_ZSTD;
     memcpy(f, SVDAG_IDENTIFIER, SVDAG_IDENTIFIER_SIZE);
-    svdag_store16(f + SVDAG_HDR_VERSION_MAJOR, SVDAG_VERSION_MAJOR);
+    svdag_store16(f + SVDAG_HDR_VERSION_MAJOR, SVDAG_FORMAT_VERSION_MAJOR);
     svdag_store16(f + SVDAG_HDR_VERSION_MINOR, r->version_minor);
     svdag_store16(f + SVDAG_HDR_HEADER_SIZE, SVDAG_HEADER_SIZE);
     svdag_store64(f + SVDAG_HDR_FILE_SIZE, total);
@@ -191,12 +191,12 @@ static svdag_result reencode_checked(const svdag_reader *r, const svdag_reencode
     if (!r->complete)
         return svdag_fail(e, SVDAG_ERR_NOT_AVAILABLE, "STRM-003", UINT64_MAX,
                           "the file has not fully arrived");
-    if ((unsigned)o->color.codec > SVDAG_COLOR_NATIVE)
+    if ((unsigned)o->color->codec > SVDAG_COLOR_NATIVE)
         return svdag_fail(e, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX, "unknown codec %d",
-                          (int)o->color.codec);
-    if (o->color.codec != SVDAG_COLOR_RAW && !codec_for_id(o->color.codec))
+                          (int)o->color->codec);
+    if (o->color->codec != SVDAG_COLOR_RAW && !codec_for_id(o->color->codec))
         return svdag_fail(e, SVDAG_ERR_UNSUPPORTED_CODEC, NULL, UINT64_MAX,
-                          "this build has no %s codec", svdag_color_codec_name(o->color.codec));
+                          "this build has no %s codec", svdag_color_codec_name(o->color->codec));
     part_list l = {NULL, 0, 0, a};
     svdag_result res = SVDAG_OK;
     for (uint32_t i = 0; i < r->section_count && !res; i++) {
@@ -245,17 +245,27 @@ svdag_result svdag_reencode_memory(const svdag_reader *reader,
                                    const svdag_reencode_options *options, void **out_data,
                                    size_t *out_size, svdag_error *out_error) {
     svdag_error_reset(out_error);
-    if (!reader || !options || !out_data || !out_size)
+    if (!reader || !out_data || !out_size)
         return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
-                          "no reader, options or output");
+                          "no reader or output");
     *out_data = NULL;
     *out_size = 0;
-    svdag_allocator a = svdag_allocator_or_default(&options->allocator);
+    /* Normalized copies: the library's layout, and a colour struct that is
+     * always there (NULL = raw). */
+    svdag_reencode_options o;
+    svdag_color_encode_options color;
+    svdag_result in = SVDAG_STRUCT_IN(options, svdag_reencode_options, &o);
+    if (!in) in = SVDAG_STRUCT_IN(o.color, svdag_color_encode_options, &color);
+    if (in)
+        return svdag_fail(out_error, in, NULL, UINT64_MAX, "re-encode options: %s",
+                          in == SVDAG_ERR_INVALID_ARGUMENT ? "struct_size not set"
+                                                           : "options this library lacks");
+    o.color = &color;
+    svdag_allocator a = svdag_allocator_or_default(&o.allocator);
     svdag_error local;
     svdag_error *e = out_error ? out_error : &local;
     svdag_error_reset(e);
-    return svdag_error_finish(out_error,
-                              reencode_checked(reader, options, &a, out_data, out_size, e));
+    return svdag_error_finish(out_error, reencode_checked(reader, &o, &a, out_data, out_size, e));
 }
 
 svdag_result svdag_reencode_file(const svdag_reader *reader,
@@ -268,7 +278,8 @@ svdag_result svdag_reencode_file(const svdag_reader *reader,
     svdag_result r = svdag_reencode_memory(reader, options, &data, &size, out_error);
     if (r) return r;
     r = svdag_write_file_atomic(path, data, size, out_error);
-    svdag_allocator a = svdag_allocator_or_default(&options->allocator);
-    svdag_free(&a, data, size);
+    /* The buffer came from the options' allocator (svdag_buffer_free
+     * applies the same default for NULL). */
+    svdag_buffer_free(options && options->struct_size ? &options->allocator : NULL, data, size);
     return r;
 }

@@ -1,15 +1,27 @@
-/* Result names and error reporting. */
+/* Versions, result and enum names, and error reporting. */
 #include "internal.h"
 
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
-const char *svdag_version_string(void) { return "1.0.0"; }
+#define SVDAG_STRINGIFY_(x) #x
+#define SVDAG_STRINGIFY(x) SVDAG_STRINGIFY_(x)
+
+uint32_t svdag_version_number(void) { return SVDAG_VERSION_NUMBER; }
+
+const char *svdag_version_string(void) {
+    return SVDAG_STRINGIFY(SVDAG_VERSION_MAJOR) "." SVDAG_STRINGIFY(
+        SVDAG_VERSION_MINOR) "." SVDAG_STRINGIFY(SVDAG_VERSION_PATCH);
+}
+
+uint32_t svdag_format_version_number(void) {
+    return SVDAG_FORMAT_VERSION_MAJOR * 100 + SVDAG_FORMAT_VERSION_MINOR;
+}
 
 const char *svdag_result_string(svdag_result r) {
     /* Indexed by value: values are stable, so this table only ever grows. */
-    static const char *const names[SVDAG_RESULT_COUNT_] = {
+    static const char *const names[SVDAG_RESULT_COUNT] = {
         [SVDAG_OK] = "ok",
         [SVDAG_ERR_INVALID_ARGUMENT] = "invalid argument",
         [SVDAG_ERR_OUT_OF_MEMORY] = "out of memory",
@@ -34,8 +46,55 @@ const char *svdag_result_string(svdag_result r) {
         [SVDAG_ERR_METADATA] = "metadata error",
         [SVDAG_ERR_NO_ATTRIBUTES] = "no attributes",
     };
-    if ((unsigned)r >= SVDAG_RESULT_COUNT_ || !names[r]) return "unknown result";
+    if ((unsigned)r >= SVDAG_RESULT_COUNT || !names[r]) return "unknown result";
     return names[r];
+}
+
+/* The enum name functions: one token per value, "unknown" otherwise. */
+static const char *name_of(const char *const *names, size_t count, unsigned value) {
+    return value < count && names[value] ? names[value] : "unknown";
+}
+#define NAME_OF(table, value) name_of(table, sizeof table / sizeof *table, (unsigned)(value))
+
+const char *svdag_counter_mode_name(svdag_counter_mode mode) {
+    static const char *const names[] = {"per-node", "per-pointer", "none"};
+    return NAME_OF(names, mode);
+}
+
+const char *svdag_attribute_mode_name(svdag_attribute_mode mode) {
+    static const char *const names[] = {"leaf", "lod"};
+    return NAME_OF(names, mode);
+}
+
+const char *svdag_channel_type_name(svdag_channel_type type) {
+    static const char *const names[] = {"u8", "u16", "f32"};
+    return NAME_OF(names, type);
+}
+
+const char *svdag_semantic_name(svdag_semantic semantic) {
+    static const char *const names[] = {"generic", "color-srgb", "color-linear", "normal",
+                                        "scalar"};
+    return NAME_OF(names, semantic);
+}
+
+const char *svdag_codec_name(svdag_codec codec) {
+    static const char *const names[] = {"none", "zstd"};
+    return NAME_OF(names, codec);
+}
+
+const char *svdag_color_codec_name(svdag_color_codec codec) {
+    static const char *const names[] = {"raw", "legacy-ib", "fixed-ia", "native"};
+    return NAME_OF(names, codec);
+}
+
+const char *svdag_color_metric_name(svdag_color_metric metric) {
+    static const char *const names[] = {"max", "rms"};
+    return NAME_OF(names, metric);
+}
+
+const char *svdag_severity_name(svdag_severity severity) {
+    static const char *const names[] = {"error", "warning", "info"};
+    return NAME_OF(names, severity);
 }
 
 svdag_result svdag_fail(svdag_error *err, svdag_result r, const char *rule, uint64_t offset,
@@ -65,4 +124,42 @@ svdag_result svdag_error_finish(svdag_error *err, svdag_result r) {
     if (r != SVDAG_OK && err && err->result != r)
         svdag_fail(err, r, NULL, UINT64_MAX, "%s", svdag_result_string(r));
     return r;
+}
+
+/* ---- growable structs (svdag.h, "Growable structs") ------------------ */
+
+static uint32_t struct_size_of(const void *s) {
+    uint32_t n;
+    memcpy(&n, s, sizeof n);
+    return n;
+}
+
+svdag_result svdag_struct_in(const void *user, size_t min_size, size_t known_size, void *out) {
+    memset(out, 0, known_size);
+    if (!user) return SVDAG_OK;
+    uint32_t size = struct_size_of(user);
+    if (size < min_size) return SVDAG_ERR_INVALID_ARGUMENT;
+    size_t copy = size < known_size ? size : known_size;
+    memcpy(out, user, copy);
+    /* Options of a later library version this one cannot honour: refused
+     * unless they are left at their default (zero). */
+    const uint8_t *tail = (const uint8_t *)user;
+    for (size_t i = known_size; i < size; i++)
+        if (tail[i]) return SVDAG_ERR_UNSUPPORTED_FEATURE;
+    uint32_t known = (uint32_t)known_size;
+    memcpy(out, &known, sizeof known);
+    return SVDAG_OK;
+}
+
+svdag_result svdag_struct_out_check(const void *user, size_t min_size) {
+    if (!user) return SVDAG_ERR_INVALID_ARGUMENT;
+    return struct_size_of(user) < min_size ? SVDAG_ERR_INVALID_ARGUMENT : SVDAG_OK;
+}
+
+void svdag_struct_out(void *user, const void *filled, size_t known_size) {
+    uint32_t size = struct_size_of(user);
+    size_t copy = size < known_size ? size : known_size;
+    memcpy(user, filled, copy);
+    if (size > known_size) memset((uint8_t *)user + known_size, 0, size - known_size);
+    memcpy(user, &size, sizeof size);
 }

@@ -159,9 +159,9 @@ svdag_result svdag_reader_brick_mask(const svdag_reader *r, uint32_t part,
     return SVDAG_OK;
 }
 
-uint64_t svdag_brick_cell_index(svdag_attribute_mode mode, uint64_t brick_index, uint64_t mask,
-                                uint32_t cell) {
-    cell &= 7u;
+/* Attribute index of a non-empty cell; the caller has checked it. */
+static uint64_t cell_index(svdag_attribute_mode mode, uint64_t brick_index, uint64_t mask,
+                           uint32_t cell) {
     uint64_t below = cell ? mask & ((1ull << (8 * cell)) - 1) : 0;
     if (mode != SVDAG_ATTRIBUTES_LOD) return brick_index + svdag_popcount64(below);
     /* [ATTR-003]: the brick, then per earlier non-empty cell the cell and
@@ -169,13 +169,29 @@ uint64_t svdag_brick_cell_index(svdag_attribute_mode mode, uint64_t brick_index,
     return brick_index + 1 + svdag_leaf_cell_count(below) + svdag_popcount64(below);
 }
 
-uint64_t svdag_brick_voxel_index(svdag_attribute_mode mode, uint64_t brick_index, uint64_t mask,
-                                 uint32_t bit) {
-    bit &= 63u;
-    if (mode != SVDAG_ATTRIBUTES_LOD)
-        return brick_index + svdag_popcount64(bit ? mask & ((1ull << bit) - 1) : 0);
+/* The index arithmetic assumes a real brick: a cell or bit out of range,
+ * an empty cell or a clear bit has no index, and an unknown mode no
+ * numbering, so each is refused rather than answered with a number. */
+svdag_result svdag_brick_cell_index(svdag_attribute_mode mode, uint64_t brick_index,
+                                    uint64_t mask, uint32_t cell, uint64_t *out_index) {
+    if (!out_index || (unsigned)mode > SVDAG_ATTRIBUTES_LOD || cell > 7 ||
+        !((mask >> (8 * cell)) & 0xFFu))
+        return SVDAG_ERR_INVALID_ARGUMENT;
+    *out_index = cell_index(mode, brick_index, mask, cell);
+    return SVDAG_OK;
+}
+
+svdag_result svdag_brick_voxel_index(svdag_attribute_mode mode, uint64_t brick_index,
+                                     uint64_t mask, uint32_t bit, uint64_t *out_index) {
+    if (!out_index || (unsigned)mode > SVDAG_ATTRIBUTES_LOD || bit > 63 || !((mask >> bit) & 1u))
+        return SVDAG_ERR_INVALID_ARGUMENT;
+    if (mode != SVDAG_ATTRIBUTES_LOD) {
+        *out_index = brick_index + svdag_popcount64(bit ? mask & ((1ull << bit) - 1) : 0);
+        return SVDAG_OK;
+    }
     uint32_t cell = bit >> 3, v = bit & 7u;
     uint32_t cell_bits = (uint32_t)(mask >> (8 * cell)) & 0xFFu;
-    return svdag_brick_cell_index(mode, brick_index, mask, cell) + 1 +
-           svdag_popcount32(cell_bits & ((1u << v) - 1u));
+    *out_index = cell_index(mode, brick_index, mask, cell) + 1 +
+                 svdag_popcount32(cell_bits & ((1u << v) - 1u));
+    return SVDAG_OK;
 }

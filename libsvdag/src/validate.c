@@ -317,7 +317,9 @@ svdag_result svdag_check_level(svdag_reader *r, const reader_section *s, svdag_e
         lv->node_count = nodes;
     }
     svdag_result res = SVDAG_OK;
-    if (level > 0) res = check_pointers(r, level - 1, starts, e);
+    /* A validation goes on past a broken level; the pointers into this one
+     * are checked only when the level above passed. */
+    if (level > 0 && r->levels_ready == level) res = check_pointers(r, level - 1, starts, e);
     /* Part roots on this level [PART-002]. */
     for (uint32_t p = 0; p < r->part_count && !res; p++) {
         const svdag_part_info *pi = &r->parts[p].info;
@@ -331,6 +333,6 @@ svdag_result svdag_check_level(svdag_reader *r, const reader_section *s, svdag_e
         lv->starts = starts;
         lv->starts_words = starts_words ? starts_words : 1;
     }
-    if (!res) r->levels_ready = level + 1;
+    if (!res && r->levels_ready == level) r->levels_ready = level + 1;
     return res;
 }

@@ -188,7 +188,7 @@ static svdag_result add_attributes(section_list *l, const svdag_builder *b) {
 static svdag_result compress_sections(const svdag_builder *b, section_list *l,
                                       const svdag_write_options *o, bool *out_required_zstd) {
     *out_required_zstd = false;
-    if (!o || o->codec != SVDAG_CODEC_ZSTD) return SVDAG_OK;
+    if (o->codec != SVDAG_CODEC_ZSTD) return SVDAG_OK;
     int level = o->zstd_level ? o->zstd_level : 19;
     for (size_t i = 0; i < l->n; i++) {
         out_section *s = &l->s[i];
@@ -281,9 +281,9 @@ static svdag_result serialize(svdag_builder *b, const svdag_write_options *o, vo
         svdag_store64(e + SVDAG_DIR_CHECKSUM, svdag_xxh64(stored, stored_size));
     }
     memcpy(f, SVDAG_IDENTIFIER, SVDAG_IDENTIFIER_SIZE);
-    svdag_store16(f + SVDAG_HDR_VERSION_MAJOR, SVDAG_VERSION_MAJOR);
+    svdag_store16(f + SVDAG_HDR_VERSION_MAJOR, SVDAG_FORMAT_VERSION_MAJOR);
     /* [CONT-022] 1.0 has no optional features, so the minor version is 0. */
-    svdag_store16(f + SVDAG_HDR_VERSION_MINOR, SVDAG_VERSION_MINOR);
+    svdag_store16(f + SVDAG_HDR_VERSION_MINOR, SVDAG_FORMAT_VERSION_MINOR);
     svdag_store16(f + SVDAG_HDR_HEADER_SIZE, SVDAG_HEADER_SIZE);
     svdag_store64(f + SVDAG_HDR_FILE_SIZE, total);
     svdag_store64(f + SVDAG_HDR_DIRECTORY_OFFSET, SVDAG_HEADER_SIZE);
@@ -299,26 +299,51 @@ static svdag_result serialize(svdag_builder *b, const svdag_write_options *o, vo
     return SVDAG_OK;
 }
 
+static svdag_result write_memory_checked(svdag_builder *b, const svdag_write_options *options,
+                                         void **out_data, size_t *out_size, svdag_error *e) {
+    svdag_write_options o;
+    svdag_result r = SVDAG_STRUCT_IN(options, svdag_write_options, &o);
+    if (r)
+        return svdag_fail(e, r, NULL, UINT64_MAX, "write options: %s",
+                          r == SVDAG_ERR_INVALID_ARGUMENT ? "struct_size not set"
+                                                          : "options this library lacks");
+    /* [DIR-004] only codecs every reader knows are written. */
+    if ((unsigned)o.codec > SVDAG_CODEC_ZSTD)
+        return svdag_fail(e, SVDAG_ERR_INVALID_ARGUMENT, "DIR-004", UINT64_MAX,
+                          "unknown section codec %u", (unsigned)o.codec);
+    r = svdag_builder_build(b);
+    if (r) return svdag_fail(e, r, NULL, UINT64_MAX, "building the DAG: %s", svdag_result_string(r));
+    r = serialize(b, &o, out_data, out_size);
+    if (r == SVDAG_ERR_METADATA)
+        return svdag_fail(e, r, "META-005", UINT64_MAX,
+                          "svdag.transform does not scale by svdag.voxel_size");
+    if (r) return svdag_fail(e, r, NULL, UINT64_MAX, "writing: %s", svdag_result_string(r));
+    return SVDAG_OK;
+}
+
 svdag_result svdag_builder_write_memory(svdag_builder *b, const svdag_write_options *options,
-                                        void **out_data, size_t *out_size) {
-    if (!b || !out_data || !out_size) return SVDAG_ERR_INVALID_ARGUMENT;
+                                        void **out_data, size_t *out_size,
+                                        svdag_error *out_error) {
+    svdag_error_reset(out_error);
+    if (!b || !out_data || !out_size)
+        return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
+                          "no builder or output");
     *out_data = NULL;
     *out_size = 0;
-    svdag_result r = svdag_builder_finish(b);
-    if (r) return r;
-    return serialize(b, options, out_data, out_size);
+    return svdag_error_finish(out_error,
+                              write_memory_checked(b, options, out_data, out_size, out_error));
 }
 
 svdag_result svdag_builder_write_file(svdag_builder *b, const svdag_write_options *options,
                                       const char *path, svdag_error *out_error) {
+    svdag_error_reset(out_error);
     if (!b || !path)
         return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
                           "no builder or path");
     void *data = NULL;
     size_t size = 0;
-    svdag_result r = svdag_builder_write_memory(b, options, &data, &size);
-    if (r) return svdag_fail(out_error, r, NULL, UINT64_MAX, "%s", svdag_result_string(r));
-    svdag_error_reset(out_error);
+    svdag_result r = svdag_builder_write_memory(b, options, &data, &size, out_error);
+    if (r) return r;
     builder_progress(b, "write", 0, size);
     r = svdag_write_file_atomic(path, data, size, out_error);
     builder_progress(b, "write", size, size);

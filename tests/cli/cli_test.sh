@@ -242,7 +242,9 @@ case_info_validate() {
     "$PYTHON" -m json.tool validate_mixed.out >/dev/null || fail "validate json does not parse"
     json_check validate_mixed.out "len(d) == 2 and d[0]['valid'] and not d[1]['valid']"
     json_check validate_mixed.out "d[0]['file'] == 'a b.svdag' and d[0]['result_code'] == 0 and d[0]['rule'] is None"
-    json_check validate_mixed.out "set(d[1]) == {'file', 'valid', 'result', 'result_code', 'rule', 'offset', 'message'}"
+    json_check validate_mixed.out "set(d[1]) == {'file', 'valid', 'result', 'result_code', 'rule', 'offset', 'message', 'errors', 'warnings', 'infos', 'issues'}"
+    json_check validate_mixed.out "d[0]['issues'] == [] and d[1]['errors'] >= 1 and d[1]['issues'][0]['severity'] == 'error'"
+    json_check validate_mixed.out "set(d[1]['issues'][0]) == {'severity', 'result', 'result_code', 'rule', 'offset', 'section', 'message'}"
     json_check validate_mixed.out "d[1]['result_code'] != 0 and isinstance(d[1]['result'], str)"
 }
 
@@ -311,6 +313,19 @@ open("damaged.svdag", "wb").write(d)'
     run 3 validate_damaged_text "$SVDAG" validate damaged.svdag
     grep -qE '^damaged.svdag: invalid: .+ \[[A-Z]+-[0-9]+\]( at byte [0-9]+)?' validate_damaged_text.out ||
         fail "damaged file line lacks a rule id: $(cat validate_damaged_text.out)"
+    # then one line per finding, here the damaged section's checksum
+    grep -qE '^  error \[DIR-005\] at byte [0-9]+ \(section [0-9]+\): checksum mismatch: ' \
+        validate_damaged_text.out || fail "no finding line: $(cat validate_damaged_text.out)"
+    # every damaged section is listed, not only the first
+    "$PYTHON" -c '
+d = bytearray(open("good.svdag", "rb").read())
+d[-1] ^= 0x40
+n = int.from_bytes(d[32:36], "little")
+first = int.from_bytes(d[64 + 8:64 + 16], "little")
+d[first + 1] ^= 0x40
+open("damaged2.svdag", "wb").write(d)'
+    run 3 validate_damaged2 "$SVDAG" validate damaged2.svdag --format json
+    json_check validate_damaged2.out "len({i['section'] for i in d[0]['issues'] if i['rule'] == 'DIR-005'}) == 2"
     # CR LF translation of the identifier is reported as transfer damage
     "$PYTHON" -c '
 d = open("good.svdag", "rb").read()

@@ -197,8 +197,7 @@ int test_geometry_file(uint64_t n, const uint8_t *rgb, svdag_attribute_mode mode
     for (uint64_t i = 0; i < n; i++)
         svdag_morton_decode(i, &xyz[3 * i], &xyz[3 * i + 1], &xyz[3 * i + 2]);
     if (rgb) memcpy(colors, rgb, n * 3);
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.attribute_mode = mode;
     o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};

@@ -4,6 +4,7 @@
  * worked out from the reconstruction rules [LEG-020] .. [LEG-022]. The same
  * payloads, corrupted one field at a time, must be rejected with the rule
  * they break. */
+#define SVDAG_EXPERIMENTAL /* re-encoding, traversal */
 #include "codec_test_util.h"
 
 #define COLOR_SRGB 1
@@ -65,7 +66,7 @@ static const uint8_t golden_a_colors[12][3] = {
 
 static void check_all(const svdag_reader *r, uint64_t n, const uint8_t *expected) {
     uint8_t *all = malloc(3 * n);
-    CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, all, 3 * n), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, all, 3 * n), SVDAG_OK);
     CHECK(memcmp(all, expected, 3 * n) == 0);
     uint64_t *idx = malloc(8 * n);
     for (uint64_t i = 0; i < n; i++) idx[i] = i;
@@ -104,7 +105,7 @@ static void legacy_golden_bpw0_to_4_decode_exactly(void) {
     CHECK(r != NULL);
     if (!r) fprintf(stderr, "open: %s [%s]\n", e.message, e.rule);
     if (r) {
-        svdag_attribute_stream_info si;
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
         CHECK_RESULT(svdag_reader_attribute_stream(r, 0, &si), SVDAG_OK);
         CHECK(si.color_codec == SVDAG_COLOR_LEGACY_IB && si.data == NULL && si.decodable);
         CHECK_EQ_U64(si.element_count, 12);
@@ -238,10 +239,11 @@ static void legacy_encoder_exact_multiple_gives_no_empty_macro_block(void) {
         size_t size;
         uint8_t *raw = test_file_assemble(&f, &size);
         svdag_reader *r = test_open(raw, size, NULL);
-        svdag_reencode_options o;
-        memset(&o, 0, sizeof o);
-        o.color.codec = SVDAG_COLOR_LEGACY_IB;
-        o.color.max_error = 0.05;
+        svdag_reencode_options o = {.struct_size = sizeof o};
+        svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+        o.color = &o_color;
+        o_color.codec = SVDAG_COLOR_LEGACY_IB;
+        o_color.max_error = 0.05;
         void *out = NULL;
         size_t out_size = 0;
         CHECK_RESULT(svdag_reencode_memory(r, &o, &out, &out_size, NULL), SVDAG_OK);
@@ -505,12 +507,11 @@ static void damaged_payloads_never_read_out_of_bounds(void) {
                 q.data[at] ^= flips[k];
                 size_t size;
                 uint8_t *file = file_with_payload(n, cases[c].type, &q, &size);
-                svdag_read_options ro;
-                memset(&ro, 0, sizeof ro);
+                svdag_read_options ro = {.struct_size = sizeof ro};
                 ro.skip_checksums = 1;
                 svdag_reader *r = NULL;
                 if (svdag_reader_open_memory(file, size, &ro, &r, NULL) == SVDAG_OK) {
-                    CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, out, 3 * n), SVDAG_OK);
+                    CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, out, 3 * n), SVDAG_OK);
                     uint8_t one[3];
                     for (uint64_t i = 0; i < n; i += n > 100 ? 37 : 1)
                         CHECK_RESULT(svdag_reader_attribute(r, 0, i, one, 3), SVDAG_OK);

@@ -2,6 +2,7 @@
  * error bound checked for every colour, the three decode paths agreeing,
  * chunked streams, determinism across thread counts, LOD node colours,
  * re-encoding, the shared .vox files, and allocation failures. */
+#define SVDAG_EXPERIMENTAL /* re-encoding, traversal */
 #include "codec_test_util.h"
 
 #include <math.h>
@@ -47,18 +48,19 @@ static uint32_t *spread_voxels(size_t n, uint32_t depth) {
 static void *build(const uint32_t *xyz, const uint8_t *rgb, size_t n, uint32_t depth,
                    svdag_attribute_mode mode, const svdag_color_encode_options *color,
                    uint32_t threads, size_t *out_size, svdag_result *out_result) {
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
     o.depth = depth;
     o.attribute_mode = mode;
     o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
     o.thread_count = threads;
-    if (color) o.color = *color;
+    if (color) o.color = color;
     svdag_builder *b = NULL;
     svdag_result r = svdag_builder_create(&o, &b);
     void *data = NULL;
     if (!r) r = svdag_builder_add_voxels(b, 0, xyz, rgb, n);
-    if (!r) r = svdag_builder_write_memory(b, NULL, &data, out_size);
+    if (!r) r = svdag_builder_write_memory(b, NULL, &data, out_size, NULL);
     svdag_builder_destroy(b);
     if (out_result) *out_result = r;
     return r ? NULL : data;
@@ -69,7 +71,7 @@ static void *build(const uint32_t *xyz, const uint8_t *rgb, size_t n, uint32_t d
 static void check_bound(const svdag_reader *r, const uint8_t *want, uint64_t n,
                         svdag_color_codec codec, svdag_color_metric metric, double max_error) {
     uint8_t *all = malloc(3 * n + 3);
-    CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, all, 3 * n), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, all, 3 * n), SVDAG_OK);
     double limit2 = max_error * 255.0 * max_error * 255.0 + 1e-6;
     uint64_t over = 0;
     double sum2 = 0;
@@ -126,8 +128,7 @@ static void round_trips_meet_the_bound_for_every_color(void) {
         if (!codec_enabled(c)) continue;
         for (size_t b = 0; b < sizeof bounds / sizeof *bounds; b++) {
             for (int metric = 0; metric < 2; metric++) {
-                svdag_color_encode_options co;
-                memset(&co, 0, sizeof co);
+                svdag_color_encode_options co = {.struct_size = sizeof co};
                 co.codec = codecs[c].codec;
                 co.max_error = bounds[b];
                 co.metric = (svdag_color_metric)metric;
@@ -144,7 +145,7 @@ static void round_trips_meet_the_bound_for_every_color(void) {
                 CHECK(r != NULL);
                 if (!r) fprintf(stderr, "%s: %s [%s]\n", codecs[c].name, e.message, e.rule);
                 if (r) {
-                    svdag_attribute_stream_info si;
+                    svdag_attribute_stream_info si = {.struct_size = sizeof si};
                     CHECK_RESULT(svdag_reader_attribute_stream(r, 0, &si), SVDAG_OK);
                     CHECK(si.color_codec == codecs[c].codec);
                     check_bound(r, rgb, n, codecs[c].codec, co.metric, bounds[b]);
@@ -167,7 +168,7 @@ static void legacy_ib_at_bound_zero_is_lossless(void) {
     uint8_t *rgb = malloc(3 * n);
     test_colors(rgb, n, 99);
     uint32_t *xyz = spread_voxels(n, 7);
-    svdag_color_encode_options co = {0};
+    svdag_color_encode_options co = {.struct_size = sizeof co};
     co.codec = SVDAG_COLOR_LEGACY_IB;
     size_t size;
     void *file = build(xyz, rgb, n, 7, SVDAG_ATTRIBUTES_LEAF, &co, 1, &size, NULL);
@@ -175,7 +176,7 @@ static void legacy_ib_at_bound_zero_is_lossless(void) {
     CHECK(r != NULL);
     uint8_t *all = malloc(3 * n);
     if (r) {
-        CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, all, 3 * n), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, all, 3 * n), SVDAG_OK);
         CHECK(memcmp(all, rgb, 3 * n) == 0);
     }
     svdag_reader_close(r);
@@ -193,7 +194,7 @@ static void encoders_are_deterministic_across_thread_counts(void) {
     static const uint32_t threads[] = {1, 2, 3, 7};
     for (size_t c = 0; c < CODEC_COUNT; c++) {
         if (!codec_enabled(c)) continue;
-        svdag_color_encode_options co = {0};
+        svdag_color_encode_options co = {.struct_size = sizeof co};
         co.codec = codecs[c].codec;
         co.max_error = 0.04;
         void *first = NULL;
@@ -229,7 +230,7 @@ static void chunked_streams_decode_like_unchunked_ones(void) {
     uint32_t *xyz = spread_voxels(n, 7);
     for (size_t c = 0; c < CODEC_COUNT; c++) {
         if (!codec_enabled(c)) continue;
-        svdag_color_encode_options co = {0};
+        svdag_color_encode_options co = {.struct_size = sizeof co};
         co.codec = codecs[c].codec;
         co.max_error = 0.05;
         size_t s1, s2;
@@ -245,12 +246,12 @@ static void chunked_streams_decode_like_unchunked_ones(void) {
         CHECK(a && b);
         if (!b) fprintf(stderr, "%s chunked: %s [%s]\n", codecs[c].name, e.message, e.rule);
         if (a && b) {
-            svdag_attribute_stream_info si;
+            svdag_attribute_stream_info si = {.struct_size = sizeof si};
             CHECK_RESULT(svdag_reader_attribute_stream(b, 0, &si), SVDAG_OK);
             CHECK_EQ_U64(si.chunk_count, 2);
             uint8_t *x = malloc(3 * n), *y = malloc(3 * n);
-            CHECK_RESULT(svdag_reader_decode_attributes(a, 0, 0, n, x, 3 * n), SVDAG_OK);
-            CHECK_RESULT(svdag_reader_decode_attributes(b, 0, 0, n, y, 3 * n), SVDAG_OK);
+            CHECK_RESULT(svdag_reader_attribute_range(a, 0, 0, n, x, 3 * n), SVDAG_OK);
+            CHECK_RESULT(svdag_reader_attribute_range(b, 0, 0, n, y, 3 * n), SVDAG_OK);
             CHECK(memcmp(x, y, 3 * n) == 0);
             check_bound(b, rgb, n, codecs[c].codec, SVDAG_METRIC_MAX_RGB, 0.05);
             free(x);
@@ -331,7 +332,7 @@ static void lod_node_colors_decode_at_every_level(void) {
     CHECK(rr != NULL);
     for (size_t c = 0; c < CODEC_COUNT && rr; c++) {
         if (!codec_enabled(c)) continue;
-        svdag_color_encode_options co = {0};
+        svdag_color_encode_options co = {.struct_size = sizeof co};
         co.codec = codecs[c].codec;
         co.max_error = 0.05;
         size_t size;
@@ -379,10 +380,11 @@ static void reencode_round_trips_and_keeps_other_sections(void) {
     void *raw = build(xyz, rgb, n, 7, SVDAG_ATTRIBUTES_LEAF, NULL, 1, &rs, NULL);
     svdag_reader *r = raw ? test_open(raw, rs, NULL) : NULL;
     CHECK(r != NULL);
-    svdag_reencode_options o;
-    memset(&o, 0, sizeof o);
-    o.color.codec = SVDAG_COLOR_LEGACY_IB;
-    o.color.max_error = 0.05;
+    svdag_reencode_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
+    o_color.codec = SVDAG_COLOR_LEGACY_IB;
+    o_color.max_error = 0.05;
     void *coded = NULL;
     size_t cs = 0;
     svdag_error e;
@@ -404,8 +406,7 @@ static void reencode_round_trips_and_keeps_other_sections(void) {
     test_file_free(&a);
     test_file_free(&b);
     /* back to raw: exactly the decoded colours */
-    svdag_reencode_options back;
-    memset(&back, 0, sizeof back);
+    svdag_reencode_options back = {.struct_size = sizeof back};
     void *raw2 = NULL;
     size_t rs2 = 0;
     if (cr) CHECK_RESULT(svdag_reencode_memory(cr, &back, &raw2, &rs2, &e), SVDAG_OK);
@@ -413,31 +414,31 @@ static void reencode_round_trips_and_keeps_other_sections(void) {
     CHECK(r2 != NULL);
     if (r2 && cr) {
         uint8_t *x = malloc(3 * n), *y = malloc(3 * n);
-        svdag_attribute_stream_info si;
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
         CHECK_RESULT(svdag_reader_attribute_stream(r2, 0, &si), SVDAG_OK);
         CHECK(si.color_codec == SVDAG_COLOR_RAW && si.data != NULL);
-        CHECK_RESULT(svdag_reader_decode_attributes(cr, 0, 0, n, x, 3 * n), SVDAG_OK);
-        CHECK_RESULT(svdag_reader_decode_attributes(r2, 0, 0, n, y, 3 * n), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_attribute_range(cr, 0, 0, n, x, 3 * n), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_attribute_range(r2, 0, 0, n, y, 3 * n), SVDAG_OK);
         CHECK(memcmp(x, y, 3 * n) == 0);
         free(x);
         free(y);
     }
     /* a target rate: at or below it */
-    o.color.target_bits_per_element = 6.0;
+    o_color.target_bits_per_element = 6.0;
     void *rated = NULL;
     size_t rts = 0;
     CHECK_RESULT(svdag_reencode_memory(r, &o, &rated, &rts, &e), SVDAG_OK);
     svdag_reader *rr = rated ? test_open(rated, rts, NULL) : NULL;
     CHECK(rr != NULL);
     if (rr) {
-        svdag_attribute_stream_info si;
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
         CHECK_RESULT(svdag_reader_attribute_stream(rr, 0, &si), SVDAG_OK);
         CHECK(8.0 * (double)si.stored_bytes / (double)n <= 6.0);
         printf("  target 6 bits: %.2f bits per colour\n", 8.0 * (double)si.stored_bytes / (double)n);
     }
     /* native: unsupported until the codec exists, otherwise fine */
-    o.color.codec = SVDAG_COLOR_NATIVE;
-    o.color.target_bits_per_element = 0;
+    o_color.codec = SVDAG_COLOR_NATIVE;
+    o_color.target_bits_per_element = 0;
     void *nat = NULL;
     size_t ns = 0;
     svdag_result nr = codec_enabled(2) ? svdag_reencode_memory(r, &o, &nat, &ns, &e) : SVDAG_OK;
@@ -463,7 +464,7 @@ static void every_allocation_failure_is_reported_cleanly(void) {
     test_colors(rgb, n, 13);
     uint32_t *xyz = spread_voxels(n, 6);
     for (size_t c = 0; c < 2; c++) {
-        svdag_color_encode_options co = {0};
+        svdag_color_encode_options co = {.struct_size = sizeof co};
         co.codec = codecs[c].codec;
         co.max_error = 0.05;
         co.chunk_elements = 16384;
@@ -473,19 +474,18 @@ static void every_allocation_failure_is_reported_cleanly(void) {
         CHECK(good != NULL);
         for (size_t k = 0;; k++) {
             failing_allocator fa = {0, k, 0};
-            svdag_builder_options o;
-            memset(&o, 0, sizeof o);
+            svdag_builder_options o = {.struct_size = sizeof o};
             o.allocator = failing_allocator_make(&fa);
             o.depth = 6;
             o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
             o.thread_count = 2;
-            o.color = co;
+            o.color = &co;
             svdag_builder *b = NULL;
             svdag_result r = svdag_builder_create(&o, &b);
             void *data = NULL;
             size_t size = 0;
             if (!r) r = svdag_builder_add_voxels(b, 0, xyz, rgb, n);
-            if (!r) r = svdag_builder_write_memory(b, NULL, &data, &size);
+            if (!r) r = svdag_builder_write_memory(b, NULL, &data, &size, NULL);
             CHECK(r == SVDAG_OK || r == SVDAG_ERR_OUT_OF_MEMORY);
             if (!r) {
                 CHECK(size == good_size && memcmp(data, good, size) == 0);
@@ -497,8 +497,7 @@ static void every_allocation_failure_is_reported_cleanly(void) {
         }
         for (size_t k = 0;; k++) {
             failing_allocator fa = {0, k, 0};
-            svdag_read_options ro;
-            memset(&ro, 0, sizeof ro);
+            svdag_read_options ro = {.struct_size = sizeof ro};
             ro.allocator = failing_allocator_make(&fa);
             svdag_reader *r = NULL;
             svdag_result res = svdag_reader_open_memory(good, good_size, &ro, &r, NULL);
@@ -509,11 +508,12 @@ static void every_allocation_failure_is_reported_cleanly(void) {
                 /* re-encoding through the same failing allocator */
                 for (size_t j = 0;; j++) {
                     failing_allocator fb = {0, j, 0};
-                    svdag_reencode_options eo;
-                    memset(&eo, 0, sizeof eo);
+                    svdag_reencode_options eo = {.struct_size = sizeof eo};
+                    svdag_color_encode_options eo_color = {.struct_size = sizeof eo_color};
+                    eo.color = &eo_color;
                     eo.allocator = failing_allocator_make(&fb);
-                    eo.color.codec = codecs[1 - c].codec;
-                    eo.color.max_error = 0.05;
+                    eo_color.codec = codecs[1 - c].codec;
+                    eo_color.max_error = 0.05;
                     void *out = NULL;
                     size_t os = 0;
                     svdag_result er = svdag_reencode_memory(r, &eo, &out, &os, NULL);
@@ -576,19 +576,20 @@ static void every_shared_vox_file_round_trips_within_the_bound(void) {
         uint64_t count = 0;
         uint8_t *want = NULL;
         if (rr) {
-            svdag_info info;
+            svdag_info info = {.struct_size = sizeof info};
             svdag_reader_info(rr, &info);
             count = info.attribute_count;
             want = malloc(3 * count + 3);
-            CHECK_RESULT(svdag_reader_decode_attributes(rr, 0, 0, count, want, 3 * count), SVDAG_OK);
+            CHECK_RESULT(svdag_reader_attribute_range(rr, 0, 0, count, want, 3 * count), SVDAG_OK);
         }
         for (size_t c = 0; c < CODEC_COUNT && rr; c++) {
             if (!codec_enabled(c)) continue;
-            svdag_reencode_options o;
-            memset(&o, 0, sizeof o);
-            o.color.codec = codecs[c].codec;
-            o.color.max_error = 0.05;
-            o.color.thread_count = 2;
+            svdag_reencode_options o = {.struct_size = sizeof o};
+            svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+            o.color = &o_color;
+            o_color.codec = codecs[c].codec;
+            o_color.max_error = 0.05;
+            o_color.thread_count = 2;
             void *coded = NULL;
             size_t cs = 0;
             svdag_result res = svdag_reencode_memory(rr, &o, &coded, &cs, NULL);
@@ -597,7 +598,7 @@ static void every_shared_vox_file_round_trips_within_the_bound(void) {
             svdag_reader *cr = coded ? test_open(coded, cs, NULL) : NULL;
             CHECK(cr != NULL);
             if (cr) {
-                svdag_attribute_stream_info si;
+                svdag_attribute_stream_info si = {.struct_size = sizeof si};
                 svdag_reader_attribute_stream(cr, 0, &si);
                 printf("  %-28s %-9s %8llu colours %6.2f bits/colour\n", ent->d_name,
                        codecs[c].name, (unsigned long long)count,
@@ -628,7 +629,7 @@ static void streamed_coded_files_decode_once_complete(void) {
     uint8_t *rgb = malloc(3 * n);
     test_colors(rgb, n, 17);
     uint32_t *xyz = spread_voxels(n, 7);
-    svdag_color_encode_options co = {0};
+    svdag_color_encode_options co = {.struct_size = sizeof co};
     co.codec = SVDAG_COLOR_LEGACY_IB;
     co.max_error = 0.05;
     co.chunk_elements = 16384;
@@ -648,14 +649,15 @@ static void streamed_coded_files_decode_once_complete(void) {
     }
     CHECK(svdag_reader_is_complete(r));
     uint8_t *x = malloc(3 * n), *y = malloc(3 * n);
-    CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, x, 3 * n), SVDAG_OK);
-    if (whole) CHECK_RESULT(svdag_reader_decode_attributes(whole, 0, 0, n, y, 3 * n), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, x, 3 * n), SVDAG_OK);
+    if (whole) CHECK_RESULT(svdag_reader_attribute_range(whole, 0, 0, n, y, 3 * n), SVDAG_OK);
     CHECK(memcmp(x, y, 3 * n) == 0);
     /* a streaming reader's file re-encodes too (from decoded sections) */
-    svdag_reencode_options o;
-    memset(&o, 0, sizeof o);
-    o.color.codec = SVDAG_COLOR_FIXED_IA;
-    o.color.max_error = 0.05;
+    svdag_reencode_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
+    o_color.codec = SVDAG_COLOR_FIXED_IA;
+    o_color.max_error = 0.05;
     void *out = NULL;
     size_t os = 0;
     CHECK_RESULT(svdag_reencode_memory(r, &o, &out, &os, NULL), SVDAG_OK);
@@ -678,7 +680,7 @@ static void empty_streams_encode_and_open(void) {
     for (size_t c = 0; c < CODEC_COUNT; c++) {
         if (!codec_enabled(c)) continue;
         for (int chunked = 0; chunked < 2; chunked++) {
-            svdag_color_encode_options co = {0};
+            svdag_color_encode_options co = {.struct_size = sizeof co};
             co.codec = codecs[c].codec;
             co.max_error = 0.05;
             co.chunk_elements = chunked ? 100 : 0;
@@ -691,13 +693,13 @@ static void empty_streams_encode_and_open(void) {
             svdag_reader *r = file ? test_open(file, size, &e) : NULL;
             CHECK(r != NULL);
             if (file && !r) fprintf(stderr, "%s: %s [%s]\n", codecs[c].name, e.message, e.rule);
-            svdag_attribute_stream_info si;
+            svdag_attribute_stream_info si = {.struct_size = sizeof si};
             if (r) {
                 CHECK_RESULT(svdag_reader_attribute_stream(r, 0, &si), SVDAG_OK);
                 CHECK(si.element_count == 0 && si.color_codec == codecs[c].codec);
                 uint8_t out[3];
                 CHECK_RESULT(svdag_reader_attribute(r, 0, 0, out, 3), SVDAG_ERR_OUT_OF_BOUNDS);
-                CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, 0, out, 3), SVDAG_OK);
+                CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, 0, out, 3), SVDAG_OK);
             }
             svdag_reader_close(r);
             free(file);

@@ -3,6 +3,7 @@
  * checked for every colour, determinism across thread counts, the sorted
  * and single decoders against the whole-stream one, and corrupt or
  * truncated payloads rejected with the rule they break. */
+#define SVDAG_EXPERIMENTAL /* re-encoding, traversal */
 #include "codec_test_util.h"
 
 #include <math.h>
@@ -68,7 +69,7 @@ static void spec_worked_example_decodes_to_the_stated_colours(void) {
     CHECK(r != NULL);
     if (r) {
         uint8_t out[18];
-        CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, 6, out, sizeof out), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, 6, out, sizeof out), SVDAG_OK);
         CHECK(memcmp(out, worked_colors, sizeof out) == 0);
         for (uint64_t i = 0; i < 6; i++) {
             uint8_t one[3];
@@ -228,12 +229,13 @@ static svdag_reader *encode_native(const uint8_t *rgb, uint64_t n, svdag_color_m
         free(raw);
         return NULL;
     }
-    svdag_reencode_options o;
-    memset(&o, 0, sizeof o);
-    o.color.codec = SVDAG_COLOR_NATIVE;
-    o.color.metric = metric;
-    o.color.max_error = max_error;
-    o.color.thread_count = threads;
+    svdag_reencode_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
+    o_color.codec = SVDAG_COLOR_NATIVE;
+    o_color.metric = metric;
+    o_color.max_error = max_error;
+    o_color.thread_count = threads;
     void *data = NULL;
     size_t size = 0;
     svdag_result res = svdag_reencode_memory(src, &o, &data, &size, &e);
@@ -281,7 +283,7 @@ static void round_trip_meets_the_bound_for_every_colour(void) {
                                             &size);
             CHECK(r != NULL);
             if (!r) continue;
-            CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, out, 3 * n), SVDAG_OK);
+            CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, out, 3 * n), SVDAG_OK);
             double limit = bounds[b] * 255.0, sse = 0;
             uint64_t bad = 0;
             for (uint64_t i = 0; i < n; i++) {
@@ -314,7 +316,7 @@ static void edge_sizes_round_trip(void) {
             svdag_reader *r = encode_native(rgb, n, (svdag_color_metric)metric, 0.03, 3, &file, &size);
             CHECK(r != NULL);
             if (!r) continue;
-            CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, out, 3 * n), SVDAG_OK);
+            CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, out, 3 * n), SVDAG_OK);
             double limit2 = 0.03 * 255.0 * 0.03 * 255.0, sse = 0;
             for (uint64_t i = 0; i < n; i++) {
                 uint32_t e2 = test_error2(rgb + 3 * i, out + 3 * i);
@@ -365,7 +367,7 @@ static void single_and_sorted_decodes_match_the_whole_stream(void) {
     svdag_reader *r = encode_native(rgb, n, SVDAG_METRIC_MAX_RGB, 0.03, 1, &file, &size);
     CHECK(r != NULL);
     if (r) {
-        CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, all, 3 * n), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, all, 3 * n), SVDAG_OK);
         /* Sorted with gaps and repeats, then unsorted. */
         size_t m = 40000;
         uint64_t *idx = malloc(sizeof *idx * m);
@@ -388,7 +390,7 @@ static void single_and_sorted_decodes_match_the_whole_stream(void) {
         }
         /* Ranges that start and end inside blocks. */
         for (uint64_t first = 0; first + 1000 < n; first += 12345) {
-            CHECK_RESULT(svdag_reader_decode_attributes(r, 0, first, 777, got, 3 * 777), SVDAG_OK);
+            CHECK_RESULT(svdag_reader_attribute_range(r, 0, first, 777, got, 3 * 777), SVDAG_OK);
             wrong += memcmp(got, all + 3 * first, 3 * 777) != 0;
         }
         CHECK_EQ_U64(wrong, 0);
@@ -428,7 +430,7 @@ static void every_single_byte_corruption_of_a_native_file_is_detected_or_harmles
                     svdag_error e;
                     svdag_reader *c = test_open(cfile, csize, &e);
                     if (c) { /* structurally valid: must decode without leaving the payload */
-                        CHECK_RESULT(svdag_reader_decode_attributes(c, 0, 0, n, out, 3 * n),
+                        CHECK_RESULT(svdag_reader_attribute_range(c, 0, 0, n, out, 3 * n),
                                      SVDAG_OK);
                         svdag_reader_close(c);
                     } else {

@@ -60,7 +60,7 @@ static void compare_node(const svdag_reader *r, svdag_buf buf, const svdag_dag *
         test_failures++;
     }
     if (level == part->depth) {
-        int found = 0;
+        uint8_t found = 0;
         svdag_reader_contains(r, p, x, y, z, &found);
         CHECK(found == (int)got.found);
     }
@@ -78,7 +78,7 @@ static uint64_t check_file(const void *data, size_t size, uint64_t seed, size_t 
     svdag_buf buf = image.data;
     svdag_dag dag = svdag_dag_load(buf);
     CHECK_EQ_U64(dag.status, SVDAG_DEC_OK);
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(r, &info);
     CHECK_EQ_U64(dag.depth, info.depth);
     CHECK_EQ_U64(dag.levels_available, info.level_count);
@@ -88,7 +88,7 @@ static uint64_t check_file(const void *data, size_t size, uint64_t seed, size_t 
     int with_index = info.counters != SVDAG_COUNTERS_NONE;
     uint64_t queries = 0;
     for (uint32_t p = 0; p < info.part_count; p++) {
-        svdag_part_info pi;
+        svdag_part_info pi = {.struct_size = sizeof pi};
         svdag_reader_part(r, p, &pi);
         svdag_part part = svdag_part_load(buf, &dag, p);
         CHECK(part.valid == 1u);
@@ -124,7 +124,7 @@ static uint64_t check_file(const void *data, size_t size, uint64_t seed, size_t 
     }
     /* Every element of every raw stream, and one past the end [ATTR-001]. */
     for (uint32_t k = 0; k < info.attribute_stream_count; k++) {
-        svdag_attribute_stream_info si;
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
         svdag_reader_attribute_stream(r, k, &si);
         uint32_t kind = si.color_codec == SVDAG_COLOR_LEGACY_IB  ? SVDAG_DEC_STREAM_LEGACY_IB
                         : si.color_codec == SVDAG_COLOR_FIXED_IA ? SVDAG_DEC_STREAM_FIXED_IA
@@ -198,8 +198,9 @@ static void header_matches_libsvdag_on_random_scenes(void) {
     for (size_t m = 0; m < sizeof modes / sizeof *modes; m++) {
         for (uint32_t depth = 2; depth <= 9; depth += (depth < 4 ? 1 : 5)) {
             for (int zstd = 0; zstd < 2; zstd++) {
-                svdag_builder_options o;
-                memset(&o, 0, sizeof o);
+                svdag_builder_options o = {.struct_size = sizeof o};
+                svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+                o.color = &o_color;
                 o.depth = depth;
                 o.counters = (svdag_counter_mode)modes[m][0];
                 o.attribute_mode = (svdag_attribute_mode)modes[m][1];
@@ -226,10 +227,10 @@ static void header_matches_libsvdag_on_random_scenes(void) {
                     free(xyz);
                     free(rgb);
                 }
-                svdag_write_options w = {zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, 3};
+                svdag_write_options w = {.struct_size = sizeof w, .codec = zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, .zstd_level = 3};
                 void *data = NULL;
                 size_t size = 0;
-                CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, &size), SVDAG_OK);
+                CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, &size, NULL), SVDAG_OK);
                 svdag_builder_destroy(b);
                 queries += check_file(data, size, seed, 1u << 20);
                 free(data);
@@ -260,20 +261,21 @@ static void header_decodes_every_codec_like_libsvdag(void) {
     memset(codec_elements, 0, sizeof codec_elements);
     for (size_t c = 0; c < sizeof codecs / sizeof *codecs; c++) {
         for (int variant = 0; variant < 4; variant++) {
-            svdag_builder_options o;
-            memset(&o, 0, sizeof o);
+            svdag_builder_options o = {.struct_size = sizeof o};
+            svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+            o.color = &o_color;
             o.depth = 8;
             o.counters = variant & 1 ? SVDAG_COUNTERS_PER_POINTER : SVDAG_COUNTERS_PER_NODE;
             o.attribute_mode = variant & 1 ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
             o.attribute.channel_count = 3;
             o.attribute.channel_type = SVDAG_CHANNEL_U8;
             o.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
-            o.color.codec = codecs[c];
-            o.color.max_error = variant == 3 ? 0.0 : 0.05;
-            o.color.bits_per_weight = (uint32_t)(variant + 1);
+            o_color.codec = codecs[c];
+            o_color.max_error = variant == 3 ? 0.0 : 0.05;
+            o_color.bits_per_weight = (uint32_t)(variant + 1);
             if (variant >= 2) {
-                o.color.chunk_elements = 16384;
-                o.color.chunk_zstd_level = variant == 2 ? 3 : 0;
+                o_color.chunk_elements = 16384;
+                o_color.chunk_zstd_level = variant == 2 ? 3 : 0;
             }
             size_t n = 40000;
             uint32_t *xyz = malloc(n * 12);
@@ -310,8 +312,9 @@ static void header_decodes_every_codec_like_libsvdag(void) {
  * have not arrived are invisible (no stream, whatever the kind asked). */
 static void header_reads_images_of_streamed_prefixes(void) {
     uint64_t seed = 31;
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
     o.depth = 8;
     o.attribute_mode = SVDAG_ATTRIBUTES_LOD;
     o.attribute.channel_count = 3;
@@ -325,10 +328,10 @@ static void header_reads_images_of_streamed_prefixes(void) {
         svdag_builder *b = NULL;
         CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
         CHECK_RESULT(svdag_builder_add_voxels(b, 0, xyz, rgb, got), SVDAG_OK);
-        svdag_write_options w = {zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, 3};
+        svdag_write_options w = {.struct_size = sizeof w, .codec = zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, .zstd_level = 3};
         void *data = NULL;
         size_t size = 0;
-        CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, &size), SVDAG_OK);
+        CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, &size, NULL), SVDAG_OK);
         svdag_builder_destroy(b);
         int prefixes = 0;
         for (size_t cut = 64; data && cut <= size; cut += cut < size && cut + 97 > size ? size - cut : 97) {
@@ -336,8 +339,8 @@ static void header_reads_images_of_streamed_prefixes(void) {
             CHECK_RESULT(svdag_reader_open_prefix(NULL, &r), SVDAG_OK);
             svdag_error e;
             CHECK_RESULT(svdag_reader_append(r, data, cut, &e), SVDAG_OK);
-            svdag_info info;
-            svdag_part_info pi;
+            svdag_info info = {.struct_size = sizeof info};
+            svdag_part_info pi = {.struct_size = sizeof pi};
             if (svdag_reader_info(r, &info) != SVDAG_OK || svdag_reader_part(r, 0, &pi) != SVDAG_OK) {
                 svdag_reader_close(r);
                 if (cut == size) break;
@@ -415,8 +418,9 @@ static void header_matches_libsvdag_on_every_shared_vox_file(void) {
         static const int modes[][2] = {{SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF},
                                        {SVDAG_COUNTERS_PER_POINTER, SVDAG_ATTRIBUTES_LOD}};
         for (int m = 0; m < 2; m++) {
-            svdag_builder_options o;
-            memset(&o, 0, sizeof o);
+            svdag_builder_options o = {.struct_size = sizeof o};
+            svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+            o.color = &o_color;
             o.depth = depth;
             o.counters = (svdag_counter_mode)modes[m][0];
             o.attribute_mode = (svdag_attribute_mode)modes[m][1];

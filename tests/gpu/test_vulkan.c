@@ -39,6 +39,8 @@ static int gpu_file_open(gpu_file *f, const void *data, size_t size) {
     CHECK_RESULT(svdag_gpu_image_build(f->reader, data, size, &f->image, &e), SVDAG_OK);
     svdag_gpu_status s = svdag_gpu_upload(gpu, f->image.data, f->image.size, &f->buffer);
     CHECK(s == SVDAG_GPU_OK);
+    f->info.struct_size = sizeof f->info;
+    f->stream_info.struct_size = sizeof f->stream_info;
     svdag_reader_info(f->reader, &f->info);
     if (f->info.attribute_stream_count) {
         svdag_reader_attribute_stream(f->reader, 0, &f->stream_info);
@@ -71,7 +73,7 @@ static void run_and_compare(gpu_file *f, const svdag_gpu_query *qs, size_t n) {
     for (size_t i = 0; i < n; i++) {
         const svdag_gpu_query *q = &qs[i];
         uint32_t part = q->part_level & 0xFFFFFFu, level = q->part_level >> 24;
-        svdag_part_info pi;
+        svdag_part_info pi = {.struct_size = sizeof pi};
         svdag_reader_part(f->reader, part, &pi);
         if (level == SVDAG_GPU_LEVEL_VOXEL) level = pi.depth;
         svdag_node_ref ref;
@@ -130,7 +132,7 @@ static size_t check_queries(gpu_file *f, size_t level_stride, uint64_t seed) {
     size_t cap = 1 << 20, n = 0, total = 0;
     svdag_gpu_query *qs = malloc(cap * sizeof *qs);
     for (uint32_t p = 0; p < f->info.part_count; p++) {
-        svdag_part_info pi;
+        svdag_part_info pi = {.struct_size = sizeof pi};
         svdag_reader_part(f->reader, p, &pi);
         collected c = {0};
         svdag_reader_foreach_voxel(f->reader, p, collect, &c);
@@ -174,7 +176,7 @@ static size_t check_decode(gpu_file *f) {
     /* One past the end must come back as absent [ATTR-001]. */
     CHECK(svdag_gpu_run_decode(gpu, f->buffer, f->stream, 0, n + 1, ch, values, ok, NULL) == SVDAG_GPU_OK);
     uint8_t *all = malloc((size_t)(n ? n : 1) * f->stream_info.element_size);
-    CHECK_RESULT(svdag_reader_decode_attributes(f->reader, f->stream_info.stream, 0, n, all,
+    CHECK_RESULT(svdag_reader_attribute_range(f->reader, f->stream_info.stream, 0, n, all,
                                                 (size_t)n * f->stream_info.element_size),
                  SVDAG_OK);
     uint32_t size = f->stream_info.element_size / ch;
@@ -242,9 +244,9 @@ static void *build(svdag_builder_options *o, uint64_t *seed, int parts, int zstd
         free(xyz);
         free(rgb);
     }
-    svdag_write_options w = {zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, 3};
+    svdag_write_options w = {.struct_size = sizeof w, .codec = zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, .zstd_level = 3};
     void *data = NULL;
-    CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, out_size), SVDAG_OK);
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, out_size, NULL), SVDAG_OK);
     svdag_builder_destroy(b);
     return data;
 }
@@ -264,8 +266,9 @@ static void vulkan_queries_match_libsvdag_in_every_mode(void) {
     size_t queries = 0;
     for (size_t m = 0; m < sizeof modes / sizeof *modes; m++)
         for (int zstd = 0; zstd < 2; zstd++) {
-            svdag_builder_options o;
-            memset(&o, 0, sizeof o);
+            svdag_builder_options o = {.struct_size = sizeof o};
+            svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+            o.color = &o_color;
             o.depth = m == 0 && zstd ? 3 : 9;
             o.counters = (svdag_counter_mode)modes[m][0];
             o.attribute_mode = (svdag_attribute_mode)modes[m][1];
@@ -290,18 +293,19 @@ static void vulkan_decodes_every_codec_like_libsvdag(void) {
     size_t elements = 0;
     for (size_t c = 0; c < sizeof codecs / sizeof *codecs; c++)
         for (int variant = 0; variant < 3; variant++) {
-            svdag_builder_options o;
-            memset(&o, 0, sizeof o);
+            svdag_builder_options o = {.struct_size = sizeof o};
+            svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+            o.color = &o_color;
             o.depth = 8;
             o.counters = variant == 1 ? SVDAG_COUNTERS_PER_POINTER : SVDAG_COUNTERS_PER_NODE;
             o.attribute_mode = variant == 1 ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
             rgb_format(&o);
-            o.color.codec = codecs[c];
-            o.color.max_error = 0.04;
-            o.color.bits_per_weight = (uint32_t)(variant + 2);
+            o_color.codec = codecs[c];
+            o_color.max_error = 0.04;
+            o_color.bits_per_weight = (uint32_t)(variant + 2);
             if (variant == 2 && codecs[c] != SVDAG_COLOR_RAW) {
-                o.color.chunk_elements = 16384;
-                o.color.chunk_zstd_level = 3;
+                o_color.chunk_elements = 16384;
+                o_color.chunk_zstd_level = 3;
             }
             size_t size = 0;
             void *data = build(&o, &seed, 1, variant == 1, &size);
@@ -338,8 +342,9 @@ static void vulkan_matches_libsvdag_on_shared_vox_files(void) {
         for (size_t i = 0; i < 3 * n; i++) extent = xyz[i] > extent ? xyz[i] : extent;
         while ((1u << depth) <= extent) depth++;
         for (size_t i = 0; i < n; i++) memcpy(rgb + 3 * i, rgba + 4 * i, 3);
-        svdag_builder_options o;
-        memset(&o, 0, sizeof o);
+        svdag_builder_options o = {.struct_size = sizeof o};
+        svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+        o.color = &o_color;
         o.depth = depth;
         o.counters = files % 2 ? SVDAG_COUNTERS_PER_POINTER : SVDAG_COUNTERS_PER_NODE;
         o.attribute_mode = files % 2 ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
@@ -370,8 +375,9 @@ static void vulkan_matches_libsvdag_on_shared_vox_files(void) {
  * same voxel the colour is within 1 of 255. */
 static void vulkan_render_matches_the_c_ray_caster(void) {
     uint64_t seed = 45;
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
     o.depth = 7;
     rgb_format(&o);
     size_t size = 0;
@@ -432,8 +438,9 @@ static void vulkan_render_matches_the_c_ray_caster(void) {
  * decodes right if the shaders address it as a whole (device addresses). */
 static void vulkan_reads_a_section_beyond_128_mib(void) {
     const size_t n = 2200000;
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
     o.depth = 8;
     o.attribute.channel_count = 16;
     o.attribute.channel_type = SVDAG_CHANNEL_F32;
@@ -456,8 +463,8 @@ static void vulkan_reads_a_section_beyond_128_mib(void) {
     free(attr);
     void *data = NULL;
     size_t size = 0;
-    svdag_write_options wo = {SVDAG_CODEC_NONE, 0};
-    CHECK_RESULT(svdag_builder_write_memory(b, &wo, &data, &size), SVDAG_OK);
+    svdag_write_options wo = {.struct_size = sizeof wo, .codec = SVDAG_CODEC_NONE};
+    CHECK_RESULT(svdag_builder_write_memory(b, &wo, &data, &size, NULL), SVDAG_OK);
     svdag_builder_destroy(b);
     gpu_file f;
     if (!data || !gpu_file_open(&f, data, size)) {
@@ -465,7 +472,7 @@ static void vulkan_reads_a_section_beyond_128_mib(void) {
         free(data);
         return;
     }
-    svdag_section_info si;
+    svdag_section_info si = {.struct_size = sizeof si};
     uint64_t largest = 0;
     for (uint32_t i = 0; i < f.info.section_count; i++)
         if (svdag_reader_section(f.reader, i, &si) == SVDAG_OK && si.decoded_length > largest)

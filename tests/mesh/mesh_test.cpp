@@ -297,6 +297,7 @@ struct OpenFile {
 std::vector<uint8_t> build_to_memory(svdag_mesh_scene *scene, const svdag_mesh_voxelize_options &o,
                                      uint32_t builder_threads) {
     svdag_builder_options bo{};
+    bo.struct_size = sizeof bo;
     bo.thread_count = builder_threads;
     svdag_builder *b = nullptr;
     svdag_error e{};
@@ -307,7 +308,7 @@ std::vector<uint8_t> build_to_memory(svdag_mesh_scene *scene, const svdag_mesh_v
     }
     void *data = nullptr;
     size_t size = 0;
-    if (svdag_builder_write_memory(b, nullptr, &data, &size) == SVDAG_OK) {
+    if (svdag_builder_write_memory(b, nullptr, &data, &size, nullptr) == SVDAG_OK) {
         out.assign(static_cast<uint8_t *>(data), static_cast<uint8_t *>(data) + size);
         svdag_buffer_free(nullptr, data, size);
     }
@@ -466,11 +467,13 @@ int case_parts(const std::string &, const std::string &work) {
         OpenFile file;
         CHECK(file.open(build_to_memory(scene, o, 1)), "parts file opens");
         svdag_info info{};
+        info.struct_size = sizeof info;
         svdag_reader_info(file.reader, &info);
         CHECK(info.part_count == 2, "two parts (%u)", info.part_count);
         size_t shared = 0, checked = 0;
         for (uint32_t part = 0; part < 2; part++) {
             svdag_part_info pi{};
+            pi.struct_size = sizeof pi;
             svdag_reader_part(file.reader, part, &pi);
             for (uint64_t i = 0; i < pi.attribute_count; i++) {
                 uint8_t c[3];
@@ -512,6 +515,7 @@ int case_parts(const std::string &, const std::string &work) {
     OpenFile half;
     CHECK(half.open(build_to_memory(scene, o, 1)), "mixed-depth parts open");
     svdag_part_info p1{};
+    p1.struct_size = sizeof p1;
     svdag_reader_part(half.reader, 1, &p1);
     CHECK(p1.depth == 5 && p1.root_level == 1, "part 1 depth %u root level %u", p1.depth, p1.root_level);
     CHECK(svdag_reader_validate(half.reader, nullptr) == SVDAG_OK, "mixed-depth file validates");
@@ -729,6 +733,7 @@ int case_points(const std::string &data, const std::string &work) {
     OpenFile file;
     CHECK(file.open(build_to_memory(scene, o, 2)), "pond file opens");
     svdag_info fi{};
+    fi.struct_size = sizeof fi;
     svdag_reader_info(file.reader, &fi);
     std::printf("pond at 256^3: %llu voxels\n", (unsigned long long)fi.voxel_count);
     CHECK(fi.voxel_count > 10000 && fi.voxel_count < info.point_count, "voxels %llu",

@@ -8,7 +8,8 @@ target_link_libraries(test_traverse PRIVATE svdag_test_util svdag)
 target_include_directories(test_traverse PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit)
 target_compile_options(test_traverse PRIVATE ${SVDAG_WARNINGS})
 foreach(case traversal_matches_enumeration_in_every_mode traversal_matches_enumeration_for_parts
-             forged_references_are_refused brick_indices_follow_the_spec_example)
+             forged_references_are_refused brick_indices_follow_the_spec_example
+             brick_indices_refuse_cells_and_bits_outside_the_brick)
   add_test(NAME test_traverse.${case} COMMAND test_traverse ${case})
 endforeach()
 

@@ -4,6 +4,7 @@
  * exactly the voxels and attribute indices of svdag_reader_foreach_voxel,
  * every node it passes must agree with svdag_reader_node_at, and forged
  * references must be refused without reading outside the file. */
+#define SVDAG_EXPERIMENTAL /* re-encoding, traversal */
 #include "test_util.h"
 
 typedef struct voxel_list {
@@ -72,18 +73,20 @@ static void walk(walk_state *w, const svdag_node_ref *n, uint32_t x, uint32_t y,
             CHECK_RESULT(svdag_reader_node_at(w->r, w->part, 4 * x + v[0], 4 * y + v[1],
                                               4 * z + v[2], n->level + 1, &ref),
                          SVDAG_OK);
-            if (w->counters)
-                CHECK_EQ_U64(svdag_brick_cell_index(w->mode, n->attribute_index, mask, cell),
-                             ref.attribute_index);
+            uint64_t index = UINT64_MAX;
+            CHECK_RESULT(svdag_brick_cell_index(w->mode, n->attribute_index, mask, cell, &index),
+                         SVDAG_OK);
+            if (w->counters) CHECK_EQ_U64(index, ref.attribute_index);
         }
         for (uint32_t b = 0; b < 64; b++) {
             if (!((mask >> b) & 1u)) continue;
             uint32_t v[3];
             bit_to_local(b, v);
             uint32_t p[3] = {4 * x + v[0], 4 * y + v[1], 4 * z + v[2]};
-            uint64_t index = w->counters ? svdag_brick_voxel_index(w->mode, n->attribute_index,
-                                                                   mask, b)
-                                         : 0;
+            uint64_t index = UINT64_MAX;
+            CHECK_RESULT(svdag_brick_voxel_index(w->mode, n->attribute_index, mask, b, &index),
+                         SVDAG_OK);
+            if (!w->counters) index = 0;
             collect(&w->found, p, &index, 1);
         }
         return;
@@ -101,10 +104,10 @@ static void check_file(const void *data, size_t size) {
     svdag_reader *r = NULL;
     CHECK_RESULT(svdag_reader_open_memory(data, size, NULL, &r, NULL), SVDAG_OK);
     if (!r) return;
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     CHECK_RESULT(svdag_reader_info(r, &info), SVDAG_OK);
     for (uint32_t p = 0; p < info.part_count; p++) {
-        svdag_part_info pi;
+        svdag_part_info pi = {.struct_size = sizeof pi};
         CHECK_RESULT(svdag_reader_part(r, p, &pi), SVDAG_OK);
         walk_state w;
         memset(&w, 0, sizeof w);
@@ -173,8 +176,7 @@ static void traversal_matches_enumeration_in_every_mode(void) {
         for (size_t c = 0; c < 3; c++) {
             for (int lod = 0; lod < 2; lod++) {
                 if (lod && counters[c] == SVDAG_COUNTERS_NONE) continue;
-                svdag_builder_options o;
-                memset(&o, 0, sizeof o);
+                svdag_builder_options o = {.struct_size = sizeof o};
                 o.depth = depths[d];
                 o.counters = counters[c];
                 o.attribute_mode = lod ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
@@ -204,8 +206,7 @@ static void traversal_matches_enumeration_for_parts(void) {
     uint8_t *rgb = malloc(COUNT * 3);
     for (int lod = 0; lod < 2; lod++) {
         for (int per_pointer = 0; per_pointer < 2; per_pointer++) {
-            svdag_builder_options o;
-            memset(&o, 0, sizeof o);
+            svdag_builder_options o = {.struct_size = sizeof o};
             o.depth = 7;
             o.counters = per_pointer ? SVDAG_COUNTERS_PER_POINTER : SVDAG_COUNTERS_PER_NODE;
             o.attribute_mode = lod ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
@@ -224,7 +225,7 @@ static void traversal_matches_enumeration_for_parts(void) {
             }
             void *file = NULL;
             size_t size = 0;
-            CHECK_RESULT(svdag_builder_write_memory(b, NULL, &file, &size), SVDAG_OK);
+            CHECK_RESULT(svdag_builder_write_memory(b, NULL, &file, &size, NULL), SVDAG_OK);
             if (file) check_file(file, size);
             svdag_buffer_free(NULL, file, size);
             svdag_builder_destroy(b);
@@ -239,8 +240,7 @@ static void forged_references_are_refused(void) {
     uint32_t xyz[3 * COUNT];
     uint8_t rgb[3 * COUNT];
     size_t n = random_voxels(5, 6, COUNT, xyz, rgb);
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = 6;
     o.attribute.channel_count = 3;
     o.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
@@ -283,7 +283,7 @@ static void forged_references_are_refused(void) {
     CHECK_RESULT(svdag_reader_brick_mask(r, 0, &root, &mask), SVDAG_ERR_INVALID_ARGUMENT);
     /* A node that is not a node start is still read only inside its level:
      * whatever it returns, it must not crash (run under ASan in CI). */
-    svdag_level_info li;
+    svdag_level_info li = {.struct_size = sizeof li};
     CHECK_RESULT(svdag_reader_level(r, 0, &li), SVDAG_OK);
     for (uint64_t w = 0; w < li.word_count; w++) {
         forged = root;
@@ -298,19 +298,56 @@ static void forged_references_are_refused(void) {
     free(file);
 }
 
+static uint64_t voxel_index(svdag_attribute_mode mode, uint64_t brick, uint64_t mask,
+                            uint32_t bit) {
+    uint64_t index = UINT64_MAX;
+    CHECK_RESULT(svdag_brick_voxel_index(mode, brick, mask, bit, &index), SVDAG_OK);
+    return index;
+}
+
+static uint64_t cell_index(svdag_attribute_mode mode, uint64_t brick, uint64_t mask,
+                           uint32_t cell) {
+    uint64_t index = UINT64_MAX;
+    CHECK_RESULT(svdag_brick_cell_index(mode, brick, mask, cell, &index), SVDAG_OK);
+    return index;
+}
+
 static void brick_indices_follow_the_spec_example(void) {
     /* Spec 7.4: brick C = bits 0, 1, 10, 53 with its index 3 (leaf mode) or
      * 8 (LOD); voxel (6,5,4) is bit 10. */
     uint64_t c = 1ull | 1ull << 1 | 1ull << 10 | 1ull << 53;
-    CHECK_EQ_U64(svdag_brick_voxel_index(SVDAG_ATTRIBUTES_LEAF, 3, c, 10), 5);
-    CHECK_EQ_U64(svdag_brick_voxel_index(SVDAG_ATTRIBUTES_LEAF, 3, c, 53), 6);
-    CHECK_EQ_U64(svdag_brick_cell_index(SVDAG_ATTRIBUTES_LOD, 8, c, 0), 9);
-    CHECK_EQ_U64(svdag_brick_cell_index(SVDAG_ATTRIBUTES_LOD, 8, c, 1), 12);
-    CHECK_EQ_U64(svdag_brick_cell_index(SVDAG_ATTRIBUTES_LOD, 8, c, 6), 14);
-    CHECK_EQ_U64(svdag_brick_voxel_index(SVDAG_ATTRIBUTES_LOD, 8, c, 0), 10);
-    CHECK_EQ_U64(svdag_brick_voxel_index(SVDAG_ATTRIBUTES_LOD, 8, c, 1), 11);
-    CHECK_EQ_U64(svdag_brick_voxel_index(SVDAG_ATTRIBUTES_LOD, 8, c, 10), 13);
-    CHECK_EQ_U64(svdag_brick_voxel_index(SVDAG_ATTRIBUTES_LOD, 8, c, 53), 15);
+    CHECK_EQ_U64(voxel_index(SVDAG_ATTRIBUTES_LEAF, 3, c, 10), 5);
+    CHECK_EQ_U64(voxel_index(SVDAG_ATTRIBUTES_LEAF, 3, c, 53), 6);
+    CHECK_EQ_U64(cell_index(SVDAG_ATTRIBUTES_LOD, 8, c, 0), 9);
+    CHECK_EQ_U64(cell_index(SVDAG_ATTRIBUTES_LOD, 8, c, 1), 12);
+    CHECK_EQ_U64(cell_index(SVDAG_ATTRIBUTES_LOD, 8, c, 6), 14);
+    CHECK_EQ_U64(voxel_index(SVDAG_ATTRIBUTES_LOD, 8, c, 0), 10);
+    CHECK_EQ_U64(voxel_index(SVDAG_ATTRIBUTES_LOD, 8, c, 1), 11);
+    CHECK_EQ_U64(voxel_index(SVDAG_ATTRIBUTES_LOD, 8, c, 10), 13);
+    CHECK_EQ_U64(voxel_index(SVDAG_ATTRIBUTES_LOD, 8, c, 53), 15);
+}
+
+/* Issue 11 item 9: a cell above 7 (99 gave an index from a shifted mask),
+ * an empty cell, a bit above 63, a clear bit and an unknown mode have no
+ * attribute index: refused, and the output left alone. */
+static void brick_indices_refuse_cells_and_bits_outside_the_brick(void) {
+    uint64_t c = 1ull | 1ull << 1 | 1ull << 10 | 1ull << 53;
+    uint64_t index = 77;
+    CHECK_RESULT(svdag_brick_cell_index(SVDAG_ATTRIBUTES_LEAF, 3, c, 99, &index),
+                 SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK_RESULT(svdag_brick_cell_index(SVDAG_ATTRIBUTES_LOD, 3, c, 8, &index),
+                 SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK_RESULT(svdag_brick_cell_index(SVDAG_ATTRIBUTES_LEAF, 3, c, 2, &index),
+                 SVDAG_ERR_INVALID_ARGUMENT); /* cell 2 is empty */
+    CHECK_RESULT(svdag_brick_voxel_index(SVDAG_ATTRIBUTES_LEAF, 3, c, 64, &index),
+                 SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK_RESULT(svdag_brick_voxel_index(SVDAG_ATTRIBUTES_LOD, 3, c, 2, &index),
+                 SVDAG_ERR_INVALID_ARGUMENT); /* bit 2 is clear */
+    CHECK_RESULT(svdag_brick_voxel_index((svdag_attribute_mode)7, 3, c, 0, &index),
+                 SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK_RESULT(svdag_brick_cell_index(SVDAG_ATTRIBUTES_LEAF, 3, c, 0, NULL),
+                 SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK_EQ_U64(index, 77);
 }
 
 int main(int argc, char **argv) {
@@ -319,6 +356,8 @@ int main(int argc, char **argv) {
         {"traversal_matches_enumeration_for_parts", traversal_matches_enumeration_for_parts},
         {"forged_references_are_refused", forged_references_are_refused},
         {"brick_indices_follow_the_spec_example", brick_indices_follow_the_spec_example},
+        {"brick_indices_refuse_cells_and_bits_outside_the_brick",
+         brick_indices_refuse_cells_and_bits_outside_the_brick},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof tests[0]);
 }

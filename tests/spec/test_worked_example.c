@@ -155,7 +155,7 @@ static void worked_example_reads_back_as_annotated(void) {
         free(f);
         return;
     }
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     CHECK_RESULT(svdag_reader_info(r, &info), SVDAG_OK);
     CHECK_EQ_U64(info.file_size, 745);
     CHECK_EQ_U64(info.depth, WORKED_EXAMPLE_DEPTH);
@@ -174,7 +174,7 @@ static void worked_example_reads_back_as_annotated(void) {
     CHECK_RESULT(svdag_reader_metadata_get(r, "svdag.generator", &value, &length), SVDAG_OK);
     CHECK(value && length == 12 && memcmp(value, "spec example", 12) == 0);
 
-    svdag_level_info level;
+    svdag_level_info level = {.struct_size = sizeof level};
     CHECK_RESULT(svdag_reader_level(r, 0, &level), SVDAG_OK);
     CHECK_EQ_U64(level.node_count, 1);
     CHECK_EQ_U64(level.word_count, 4);
@@ -204,7 +204,7 @@ static void worked_example_reads_back_as_annotated(void) {
         CHECK_RESULT(svdag_reader_attribute(r, 0, index, rgb, sizeof rgb), SVDAG_OK);
         CHECK(memcmp(rgb, worked_example_rgb[i], 3) == 0);
     }
-    int found = 1;
+    uint8_t found = 1;
     CHECK_RESULT(svdag_reader_contains(r, 0, 1, 0, 0, &found), SVDAG_OK);
     CHECK(found == 0);
     uint8_t rgb[3];
@@ -273,10 +273,13 @@ static void worked_example_streams_as_annotated(void) {
             break;
         }
         size_t received = i + 1;
-        svdag_info info;
-        svdag_part_info part;
-        svdag_attribute_stream_info stream;
-        if (!metadata_at && svdag_reader_metadata_count(r) > 0) metadata_at = received;
+        svdag_info info = {.struct_size = sizeof info};
+        svdag_part_info part = {.struct_size = sizeof part};
+        svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
+        uint32_t metadata_count = 0;
+        if (!metadata_at && svdag_reader_metadata_count(r, &metadata_count) == SVDAG_OK &&
+            metadata_count > 0)
+            metadata_at = received;
         if (!info_at && svdag_reader_info(r, &info) == SVDAG_OK) info_at = received;
         if (!part_at && svdag_reader_part(r, 0, &part) == SVDAG_OK) part_at = received;
         if (!level1_at && svdag_reader_available_levels(r) >= 1) {
@@ -339,7 +342,7 @@ static int check_enumeration(void *user, const uint32_t *xyz, const uint64_t *in
 }
 
 static void check_example_mode(svdag_counter_mode counters, svdag_attribute_mode mode) {
-    svdag_builder_options o = {0};
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = 3;
     o.counters = counters;
     o.attribute_mode = mode;
@@ -373,7 +376,7 @@ static void check_example_mode(svdag_counter_mode counters, svdag_attribute_mode
     CHECK_EQ_U64(node.attribute_count, lod ? 2 : 1);
 
     /* The root's words as the example states them. */
-    svdag_section_info s;
+    svdag_section_info s = {.struct_size = sizeof s};
     int found_level = 0;
     for (uint32_t i = 0; svdag_reader_section(r, i, &s) == SVDAG_OK; i++) {
         if (s.type != 0x0011 || s.param != 0) continue;

@@ -13,7 +13,7 @@ const uint8_t worked_example_rgb[WORKED_EXAMPLE_VOXELS][3] = {
 };
 
 svdag_result worked_example_build(void **out_data, size_t *out_size) {
-    svdag_builder_options o = {0};
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = WORKED_EXAMPLE_DEPTH;
     o.counters = SVDAG_COUNTERS_PER_NODE;
     o.attribute_mode = SVDAG_ATTRIBUTES_LEAF;
@@ -35,7 +35,7 @@ svdag_result worked_example_build(void **out_data, size_t *out_size) {
     }
     r = svdag_builder_add_voxels(b, 0, xyz, rgb, WORKED_EXAMPLE_VOXELS);
     if (!r) r = svdag_builder_set_metadata(b, "svdag.generator", "spec example");
-    if (!r) r = svdag_builder_write_memory(b, NULL, out_data, out_size);
+    if (!r) r = svdag_builder_write_memory(b, NULL, out_data, out_size, NULL);
     svdag_builder_destroy(b);
     return r;
 }

@@ -55,8 +55,7 @@ static int write_file(const char *dir, const char *name, const void *data, size_
 }
 
 static int make_seed(const char *dir, const seed_spec *s) {
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = s->depth;
     o.counters = s->counters;
     o.attribute_mode = s->attribute_mode;
@@ -88,12 +87,11 @@ static int make_seed(const char *dir, const seed_spec *s) {
         res = svdag_builder_set_metadata(b, "svdag.generator", "make_fuzz_seeds");
         if (!res) res = svdag_builder_set_metadata(b, "svdag.grid_name", "d\xC3\xA9j\xC3\xA0 vu");
     }
-    svdag_write_options w;
-    memset(&w, 0, sizeof w);
+    svdag_write_options w = {.struct_size = sizeof w};
     w.codec = s->codec;
     void *data = NULL;
     size_t size = 0;
-    if (!res) res = svdag_builder_write_memory(b, &w, &data, &size);
+    if (!res) res = svdag_builder_write_memory(b, &w, &data, &size, NULL);
     int failed = res != SVDAG_OK;
     if (!failed) failed = write_file(dir, s->name, data, size);
     else fprintf(stderr, "%s: %s\n", s->name, svdag_result_string(res));

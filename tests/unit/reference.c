@@ -86,11 +86,11 @@ static int enum_callback(void *user, const uint32_t *xyz, const uint64_t *index,
 
 void reference_check_reader(const svdag_reader *r, const reference *ref, svdag_counter_mode cm,
                             svdag_attribute_mode am, int with_rgb, uint64_t *seed) {
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     CHECK_RESULT(svdag_reader_info(r, &info), SVDAG_OK);
     CHECK_EQ_U64(info.voxel_count, ref->n);
     CHECK_EQ_U64(info.depth, ref->depth);
-    svdag_attribute_stream_info si;
+    svdag_attribute_stream_info si = {.struct_size = sizeof si};
     int have_stream = svdag_reader_attribute_stream(r, 0, &si) == SVDAG_OK;
     CHECK(have_stream == with_rgb);
     uint32_t *qxyz = malloc((ref->n + 1) * 12);
@@ -100,7 +100,7 @@ void reference_check_reader(const svdag_reader *r, const reference *ref, svdag_c
         qxyz[3 * i] = x;
         qxyz[3 * i + 1] = y;
         qxyz[3 * i + 2] = z;
-        int found = 0;
+        uint8_t found = 0;
         CHECK_RESULT(svdag_reader_contains(r, 0, x, y, z, &found), SVDAG_OK);
         CHECK(found);
         if (cm == SVDAG_COUNTERS_NONE) continue;
@@ -142,7 +142,7 @@ void reference_check_reader(const svdag_reader *r, const reference *ref, svdag_c
     for (int k = 0; k < 2000; k++) {
         uint32_t x = (uint32_t)(test_rand(seed) % size), y = (uint32_t)(test_rand(seed) % size),
                  z = (uint32_t)(test_rand(seed) % size);
-        int found = -1;
+        uint8_t found = 2;
         CHECK_RESULT(svdag_reader_contains(r, 0, x, y, z, &found), SVDAG_OK);
         CHECK(found == (reference_find(ref, svdag_morton_encode(x, y, z)) >= 0));
     }
@@ -181,8 +181,7 @@ size_t reference_build_and_check(const uint32_t *xyz, const uint8_t *rgb, size_t
                                  uint64_t seed) {
     reference ref;
     reference_build(&ref, xyz, rgb, n, depth);
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.counters = cm;
     o.attribute_mode = am;

@@ -58,14 +58,13 @@ static void builder_matches_reference_in_every_mode(void) {
 static void single_voxel_and_full_brick(void) {
     uint32_t one[3] = {5, 6, 7};
     run_case(3, 0, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 0, 1); /* empty */
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = 3;
     size_t size;
     void *f = test_build_file(&o, one, NULL, 1, &size);
     svdag_reader *r = NULL;
     CHECK_RESULT(svdag_reader_open_memory(f, size, NULL, &r, NULL), SVDAG_OK);
-    int found = 0;
+    uint8_t found = 0;
     CHECK_RESULT(svdag_reader_contains(r, 0, 5, 6, 7, &found), SVDAG_OK);
     CHECK(found);
     uint64_t idx = 9;
@@ -83,7 +82,7 @@ static void single_voxel_and_full_brick(void) {
     o.depth = 2;
     f = test_build_file(&o, brick, NULL, 64, &size);
     CHECK_RESULT(svdag_reader_open_memory(f, size, NULL, &r, NULL), SVDAG_OK);
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(r, &info);
     CHECK_EQ_U64(info.voxel_count, 64);
     CHECK_EQ_U64(info.level_count, 1);
@@ -94,8 +93,7 @@ static void single_voxel_and_full_brick(void) {
 }
 
 static void coordinates_outside_the_grid_are_rejected(void) {
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = 4;
     svdag_builder *b;
     CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
@@ -119,17 +117,18 @@ static void identical_subtrees_are_stored_once(void) {
             xyz[3 * n + 2] = z + copy * 128;
             n++;
         }
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = 8;
     svdag_builder *b;
     CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
     CHECK_RESULT(svdag_builder_add_voxels(b, 0, xyz, NULL, n), SVDAG_OK);
-    CHECK_RESULT(svdag_builder_finish(b), SVDAG_OK);
-    svdag_build_stats st;
+    CHECK_RESULT(svdag_builder_build(b), SVDAG_OK);
+    svdag_build_stats st = {.struct_size = sizeof st};
     CHECK_RESULT(svdag_builder_stats(b, &st), SVDAG_OK);
     /* One 8^3 blob = 8 bricks; the copy adds none. */
-    CHECK(st.nodes_per_level[st.level_count - 1] <= 8);
+    svdag_level_info leaves = {.struct_size = sizeof leaves};
+    CHECK_RESULT(svdag_builder_level(b, st.level_count - 1, &leaves), SVDAG_OK);
+    CHECK(leaves.node_count <= 8);
     CHECK_EQ_U64(st.voxel_count, n);
     svdag_builder_destroy(b);
 }
@@ -145,8 +144,7 @@ static void large_input_is_deterministic_across_thread_counts(void) {
     size_t sizes[3] = {0, 0, 0};
     const uint32_t threads[3] = {1, 2, 5};
     for (int t = 0; t < 3; t++) {
-        svdag_builder_options o;
-        memset(&o, 0, sizeof o);
+        svdag_builder_options o = {.struct_size = sizeof o};
         o.depth = 14;
         o.thread_count = threads[t];
         o.attribute.channel_count = 3;
@@ -196,8 +194,7 @@ static void morton_ordered_input_gives_the_same_file(void) {
             rgb_shuffled[3 * j + c] = q;
         }
     }
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = 12;
     o.thread_count = 2;
     o.attribute.channel_count = 3;
@@ -252,8 +249,7 @@ static void concurrent_queries_on_one_reader_agree(void) {
     uint32_t *xyz = random_voxels(&seed, 11, 50000, &rgb);
     reference ref;
     reference_build(&ref, xyz, rgb, 50000, 11);
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = 11;
     size_t size;
     void *f = test_build_file(&o, xyz, NULL, 50000, &size);

@@ -63,13 +63,14 @@ static void counting_init(counting *c) {
     c->fail_at = SIZE_MAX;
 }
 
-static svdag_read_options counted_options(counting *c, const svdag_read_limits *limits) {
-    svdag_read_options o;
-    memset(&o, 0, sizeof o);
+static svdag_read_options counted_options(counting *c, const svdag_read_options *limits) {
+    svdag_read_options o = {.struct_size = sizeof o};
+    if (limits) o = *limits;
+    o.struct_size = sizeof o;
     o.allocator.alloc = counting_alloc;
     o.allocator.free = counting_free;
+    o.allocator.realloc = NULL;
     o.allocator.user = c;
-    if (limits) o.limits = *limits;
     return o;
 }
 
@@ -155,10 +156,9 @@ static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t 
     }
     void *data = NULL;
     size_t size = 0;
-    svdag_write_options w;
-    memset(&w, 0, sizeof w);
+    svdag_write_options w = {.struct_size = sizeof w};
     w.codec = codec;
-    if (!res) res = svdag_builder_write_memory(b, &w, &data, &size);
+    if (!res) res = svdag_builder_write_memory(b, &w, &data, &size, NULL);
     free(xyz);
     free(rgb);
     uint8_t *copy = NULL;
@@ -173,8 +173,7 @@ static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t 
 }
 
 static uint8_t *make_base(base_kind kind, size_t *out_size) {
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = 8;
     o.attribute.channel_count = 3;
     o.attribute.channel_type = SVDAG_CHANNEL_U8;
@@ -404,12 +403,12 @@ static uint8_t *raw_patched(base_kind kind, raw_edit edit, fix_level fix, size_t
     X(attribute_stream_params_out_of_sequence_are_malformed, SVDAG_ERR_MALFORMED, "RAW-004")
 
 #define DECLARE_BYTES(name, result, rule) \
-    static uint8_t *name##_bytes(size_t *size, svdag_read_limits *limits);
+    static uint8_t *name##_bytes(size_t *size, svdag_read_options *limits);
 MALICIOUS_CASES(DECLARE_BYTES)
 
 /* -- container and header -- */
 
-static uint8_t *png_file_is_not_svdag_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *png_file_is_not_svdag_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     static const uint8_t png[] = {0x89, 'P',  'N',  'G',  0x0D, 0x0A, 0x1A, 0x0A, 0,    0,
                                   0,    0x0D, 'I',  'H',  'D',  'R',  0,    0,    0,    1,
@@ -425,7 +424,7 @@ static uint8_t *png_file_is_not_svdag_bytes(size_t *size, svdag_read_limits *lim
 }
 
 static uint8_t *crlf_translated_identifier_is_transfer_damage_bytes(size_t *size,
-                                                                    svdag_read_limits *limits) {
+                                                                    svdag_read_options *limits) {
     (void)limits;
     uint8_t *d = make_base(BASE_RGB, size);
     /* A text-mode transfer turns "\r\n" at bytes 6-7 into "\n". */
@@ -438,7 +437,7 @@ static void strip_high_bit(uint8_t *d, size_t n) {
     for (size_t i = 0; i < n; i++) d[i] &= 0x7F;
 }
 static uint8_t *seven_bit_identifier_is_transfer_damage_bytes(size_t *size,
-                                                              svdag_read_limits *limits) {
+                                                              svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, strip_high_bit, FIX_NONE, size);
 }
@@ -448,14 +447,14 @@ static void major_version_2(uint8_t *d, size_t n) {
     patch_put16(d + PATCH_HDR_VERSION_MAJOR, 2);
 }
 static uint8_t *unknown_major_version_is_unsupported_bytes(size_t *size,
-                                                           svdag_read_limits *limits) {
+                                                           svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, major_version_2, FIX_HEADER, size);
 }
 /* A later major version may lay out the rest of the header differently, so
  * the version is judged before the checksum that covers it [CONT-020]. */
 static uint8_t *unknown_major_version_is_refused_before_the_checksum_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, major_version_2, FIX_NONE, size);
 }
@@ -464,7 +463,7 @@ static void minor_version_7(uint8_t *d, size_t n) {
     (void)n;
     patch_put16(d + PATCH_HDR_VERSION_MINOR, 7);
 }
-static uint8_t *higher_minor_version_opens_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *higher_minor_version_opens_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, minor_version_7, FIX_HEADER, size);
 }
@@ -474,7 +473,7 @@ static void flip_file_size_byte(uint8_t *d, size_t n) {
     d[PATCH_HDR_FILE_SIZE + 1] ^= 0x10;
 }
 static uint8_t *header_checksum_mismatch_is_detected_bytes(size_t *size,
-                                                           svdag_read_limits *limits) {
+                                                           svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, flip_file_size_byte, FIX_NONE, size);
 }
@@ -484,7 +483,7 @@ static void header_size_32(uint8_t *d, size_t n) {
     patch_put16(d + PATCH_HDR_HEADER_SIZE, 32);
 }
 static uint8_t *header_size_other_than_64_is_malformed_bytes(size_t *size,
-                                                             svdag_read_limits *limits) {
+                                                             svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, header_size_32, FIX_HEADER, size);
 }
@@ -494,7 +493,7 @@ static void directory_offset_128(uint8_t *d, size_t n) {
     patch_put64(d + PATCH_HDR_DIRECTORY_OFFSET, 128);
 }
 static uint8_t *directory_offset_other_than_64_is_malformed_bytes(size_t *size,
-                                                                  svdag_read_limits *limits) {
+                                                                  svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, directory_offset_128, FIX_HEADER, size);
 }
@@ -504,7 +503,7 @@ static void feature_bit_5(uint8_t *d, size_t n) {
     d[PATCH_HDR_REQUIRED_FEATURES] |= 1u << 5;
 }
 static uint8_t *unknown_required_feature_bit_is_unsupported_bytes(size_t *size,
-                                                                  svdag_read_limits *limits) {
+                                                                  svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, feature_bit_5, FIX_HEADER, size);
 }
@@ -514,7 +513,7 @@ static void clear_geometry_bit(uint8_t *d, size_t n) {
     d[PATCH_HDR_REQUIRED_FEATURES] &= (uint8_t)~1u;
 }
 static uint8_t *missing_geometry_feature_bit_is_malformed_bytes(size_t *size,
-                                                                svdag_read_limits *limits) {
+                                                                svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, clear_geometry_bit, FIX_HEADER, size);
 }
@@ -524,12 +523,12 @@ static void file_size_terabyte(uint8_t *d, size_t n) {
     patch_put64(d + PATCH_HDR_FILE_SIZE, 1ull << 40);
 }
 static uint8_t *file_size_of_a_terabyte_is_truncated_bytes(size_t *size,
-                                                           svdag_read_limits *limits) {
+                                                           svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, file_size_terabyte, FIX_HEADER, size);
 }
 static uint8_t *file_size_above_the_limit_is_refused_bytes(size_t *size,
-                                                           svdag_read_limits *limits) {
+                                                           svdag_read_options *limits) {
     limits->max_file_size = MIB;
     return raw_patched(BASE_RGB, file_size_terabyte, FIX_HEADER, size);
 }
@@ -538,13 +537,13 @@ static void file_size_minus_one(uint8_t *d, size_t n) {
     patch_put64(d + PATCH_HDR_FILE_SIZE, n - 1);
 }
 static uint8_t *file_size_smaller_than_the_data_is_malformed_bytes(size_t *size,
-                                                                   svdag_read_limits *limits) {
+                                                                   svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, file_size_minus_one, FIX_HEADER, size);
 }
 
 static uint8_t *trailing_bytes_after_file_size_are_malformed_bytes(size_t *size,
-                                                                   svdag_read_limits *limits) {
+                                                                   svdag_read_options *limits) {
     (void)limits;
     uint8_t *d = make_base(BASE_RGB, size);
     d = realloc(d, *size + 1);
@@ -555,7 +554,7 @@ static uint8_t *trailing_bytes_after_file_size_are_malformed_bytes(size_t *size,
 /* Zero bytes after the last section, counted in file_size: covered by no
  * checksum, so they must not exist at all. */
 static uint8_t *bytes_after_the_last_section_are_malformed_bytes(size_t *size,
-                                                                 svdag_read_limits *limits) {
+                                                                 svdag_read_options *limits) {
     (void)limits;
     uint8_t *d = make_base(BASE_RGB, size);
     d = realloc(d, *size + 64);
@@ -571,7 +570,7 @@ static void section_count_million(uint8_t *d, size_t n) {
     patch_put32(d + PATCH_HDR_SECTION_COUNT, 1000000);
 }
 static uint8_t *section_count_above_the_limit_is_refused_bytes(size_t *size,
-                                                               svdag_read_limits *limits) {
+                                                               svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, section_count_million, FIX_HEADER, size);
 }
@@ -581,7 +580,7 @@ static void section_count_4000(uint8_t *d, size_t n) {
     patch_put32(d + PATCH_HDR_SECTION_COUNT, 4000);
 }
 static uint8_t *directory_larger_than_the_file_is_out_of_bounds_bytes(size_t *size,
-                                                                      svdag_read_limits *limits) {
+                                                                      svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, section_count_4000, FIX_HEADER, size);
 }
@@ -591,7 +590,7 @@ static void flip_directory_byte(uint8_t *d, size_t n) {
     patch_entry(d, 1)[PATCH_DIR_PARAM] ^= 0x01;
 }
 static uint8_t *directory_checksum_mismatch_is_detected_bytes(size_t *size,
-                                                              svdag_read_limits *limits) {
+                                                              svdag_read_options *limits) {
     (void)limits;
     uint8_t *d = make_base(BASE_RGB, size);
     flip_directory_byte(d, *size);
@@ -602,7 +601,7 @@ static uint8_t *directory_checksum_mismatch_is_detected_bytes(size_t *size,
 /* -- directory -- */
 
 static uint8_t *reserved_section_flag_bits_are_malformed_bytes(size_t *size,
-                                                               svdag_read_limits *limits) {
+                                                               svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     section(&b, PATCH_GEOMETRY_INFO, 0)->flags |= 2;
@@ -610,7 +609,7 @@ static uint8_t *reserved_section_flag_bits_are_malformed_bytes(size_t *size,
 }
 
 static uint8_t *required_section_flagged_optional_is_malformed_bytes(size_t *size,
-                                                                     svdag_read_limits *limits) {
+                                                                     svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     level(&b, 0)->flags = 0;
@@ -628,7 +627,7 @@ static void misalign_level_0(uint8_t *d, size_t n) {
         }
     }
 }
-static uint8_t *misaligned_section_is_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *misaligned_section_is_malformed_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, misalign_level_0, FIX_DIRECTORY, size);
 }
@@ -646,7 +645,7 @@ static void overlap_part_table(uint8_t *d, size_t n) {
     }
 }
 static uint8_t *overlapping_sections_are_malformed_bytes(size_t *size,
-                                                         svdag_read_limits *limits) {
+                                                         svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, overlap_part_table, FIX_DIRECTORY, size);
 }
@@ -658,13 +657,13 @@ static void last_section_terabyte(uint8_t *d, size_t n) {
     patch_put64(e + PATCH_DIR_DECODED_LENGTH, 1ull << 40);
 }
 static uint8_t *section_length_of_a_terabyte_is_out_of_bounds_bytes(size_t *size,
-                                                                    svdag_read_limits *limits) {
+                                                                    svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, last_section_terabyte, FIX_DIRECTORY, size);
 }
 
 static uint8_t *uncompressed_section_with_other_decoded_length_is_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = level(&b, 2);
@@ -682,7 +681,7 @@ static uint8_t *uncompressed_section_with_other_decoded_length_is_malformed_byte
 }
 
 static uint8_t *unknown_codec_in_a_required_section_is_unsupported_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = level(&b, 1);
@@ -692,7 +691,7 @@ static uint8_t *unknown_codec_in_a_required_section_is_unsupported_bytes(
 }
 
 static uint8_t *unknown_codec_in_an_optional_section_is_skipped_bytes(size_t *size,
-                                                                      svdag_read_limits *limits) {
+                                                                      svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = section(&b, PATCH_METADATA, 0);
@@ -706,7 +705,7 @@ static void clear_zstd_bit(uint8_t *d, size_t n) {
     d[PATCH_HDR_REQUIRED_FEATURES] &= (uint8_t)~(1u << 3);
 }
 static uint8_t *zstd_section_without_the_zstd_feature_bit_is_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_ZSTD, clear_zstd_bit, FIX_HEADER, size);
 }
@@ -716,7 +715,7 @@ static void set_zstd_bit(uint8_t *d, size_t n) {
     d[PATCH_HDR_REQUIRED_FEATURES] |= 1u << 3;
 }
 static uint8_t *zstd_feature_bit_without_zstd_sections_is_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_RGB, set_zstd_bit, FIX_HEADER, size);
 }
@@ -730,7 +729,7 @@ static patch_section *zstd_section(base *b) {
 }
 
 static uint8_t *zstd_decoded_length_of_a_terabyte_is_refused_bytes(size_t *size,
-                                                                   svdag_read_limits *limits) {
+                                                                   svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_ZSTD);
     zstd_section(&b)->decoded_length = 1ull << 40;
@@ -738,7 +737,7 @@ static uint8_t *zstd_decoded_length_of_a_terabyte_is_refused_bytes(size_t *size,
 }
 
 static uint8_t *zstd_decoded_length_other_than_the_frame_is_a_codec_error_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_ZSTD);
     zstd_section(&b)->decoded_length += 1;
@@ -752,7 +751,7 @@ static uint8_t *zstd_decoded_length_other_than_the_frame_is_a_codec_error_bytes(
  * block of 128 KiB takes 4 bytes), so the claim is refutable from the
  * stored length alone, before any allocation. */
 static uint8_t *zstd_frame_without_content_size_cannot_claim_gigabytes_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_ZSTD);
     patch_section *s = zstd_section(&b);
@@ -769,7 +768,7 @@ static uint8_t *zstd_frame_without_content_size_cannot_claim_gigabytes_bytes(
     return close_base(&b, size);
 }
 
-static uint8_t *zstd_garbage_is_a_codec_error_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *zstd_garbage_is_a_codec_error_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_ZSTD);
     patch_section *s = zstd_section(&b);
@@ -779,7 +778,7 @@ static uint8_t *zstd_garbage_is_a_codec_error_bytes(size_t *size, svdag_read_lim
 }
 
 static uint8_t *section_checksum_mismatch_is_detected_bytes(size_t *size,
-                                                            svdag_read_limits *limits) {
+                                                            svdag_read_options *limits) {
     (void)limits;
     uint8_t *d = make_base(BASE_RGB, size);
     uint8_t *e = patch_entry(d, 3);
@@ -788,7 +787,7 @@ static uint8_t *section_checksum_mismatch_is_detected_bytes(size_t *size,
 }
 
 static uint8_t *unknown_required_section_is_refused_bytes(size_t *size,
-                                                          svdag_read_limits *limits) {
+                                                          svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     static const uint8_t payload[40] = {1, 2, 3};
@@ -797,7 +796,7 @@ static uint8_t *unknown_required_section_is_refused_bytes(size_t *size,
 }
 
 static uint8_t *unknown_optional_section_is_skipped_bytes(size_t *size,
-                                                          svdag_read_limits *limits) {
+                                                          svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     static const uint8_t payload[40] = {1, 2, 3};
@@ -805,7 +804,7 @@ static uint8_t *unknown_optional_section_is_skipped_bytes(size_t *size,
     return close_base(&b, size);
 }
 
-static uint8_t *second_geometry_info_is_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *second_geometry_info_is_malformed_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     int gi = patch_find(&b.f, PATCH_GEOMETRY_INFO, 0);
@@ -816,7 +815,7 @@ static uint8_t *second_geometry_info_is_malformed_bytes(size_t *size, svdag_read
 }
 
 static uint8_t *part_table_before_geometry_info_is_out_of_order_bytes(size_t *size,
-                                                                      svdag_read_limits *limits) {
+                                                                      svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_swap(&b.f, (uint32_t)patch_find(&b.f, PATCH_GEOMETRY_INFO, 0),
@@ -824,7 +823,7 @@ static uint8_t *part_table_before_geometry_info_is_out_of_order_bytes(size_t *si
     return close_base(&b, size);
 }
 
-static uint8_t *levels_out_of_order_are_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *levels_out_of_order_are_malformed_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_swap(&b.f, (uint32_t)patch_find(&b.f, PATCH_GEOMETRY_LEVEL, 1),
@@ -832,7 +831,7 @@ static uint8_t *levels_out_of_order_are_malformed_bytes(size_t *size, svdag_read
     return close_base(&b, size);
 }
 
-static uint8_t *missing_part_table_is_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *missing_part_table_is_malformed_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_remove(&b.f, (uint32_t)patch_find(&b.f, PATCH_PART_TABLE, 0));
@@ -855,14 +854,14 @@ static int poke_gap(uint8_t *d, size_t n, int between_sections) {
     return 0;
 }
 static uint8_t *non_zero_padding_before_the_first_section_is_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     uint8_t *d = make_base(BASE_RGB, size);
     if (!poke_gap(d, *size, 0)) fprintf(stderr, "base file has no gap after its directory\n");
     return d;
 }
 static uint8_t *non_zero_padding_between_sections_is_malformed_bytes(size_t *size,
-                                                                    svdag_read_limits *limits) {
+                                                                    svdag_read_options *limits) {
     (void)limits;
     uint8_t *d = make_base(BASE_RGB, size);
     if (!poke_gap(d, *size, 1)) fprintf(stderr, "base file has no gap between sections\n");
@@ -881,7 +880,7 @@ static size_t metadata_key(const patch_section *s, uint32_t i) {
 }
 
 static uint8_t *metadata_entry_count_of_2_31_is_refused_bytes(size_t *size,
-                                                              svdag_read_limits *limits) {
+                                                              svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put32(metadata(&b)->bytes, 1u << 31);
@@ -889,7 +888,7 @@ static uint8_t *metadata_entry_count_of_2_31_is_refused_bytes(size_t *size,
 }
 
 static uint8_t *metadata_entry_count_of_2_31_does_not_fit_the_section_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     limits->max_metadata_entries = UINT32_MAX;
     base b = open_base(BASE_RGB);
     patch_put32(metadata(&b)->bytes, 1u << 31);
@@ -897,7 +896,7 @@ static uint8_t *metadata_entry_count_of_2_31_does_not_fit_the_section_bytes(
 }
 
 static uint8_t *metadata_reserved_field_not_zero_is_refused_bytes(size_t *size,
-                                                                  svdag_read_limits *limits) {
+                                                                  svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put32(metadata(&b)->bytes + 4, 1);
@@ -905,7 +904,7 @@ static uint8_t *metadata_reserved_field_not_zero_is_refused_bytes(size_t *size,
 }
 
 static uint8_t *metadata_value_past_the_section_is_refused_bytes(size_t *size,
-                                                                 svdag_read_limits *limits) {
+                                                                 svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = metadata(&b);
@@ -914,7 +913,7 @@ static uint8_t *metadata_value_past_the_section_is_refused_bytes(size_t *size,
 }
 
 static uint8_t *metadata_trailing_bytes_are_refused_bytes(size_t *size,
-                                                          svdag_read_limits *limits) {
+                                                          svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = metadata(&b);
@@ -922,7 +921,7 @@ static uint8_t *metadata_trailing_bytes_are_refused_bytes(size_t *size,
     return close_base(&b, size);
 }
 
-static uint8_t *metadata_invalid_utf8_is_refused_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *metadata_invalid_utf8_is_refused_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = metadata(&b);
@@ -933,7 +932,7 @@ static uint8_t *metadata_invalid_utf8_is_refused_bytes(size_t *size, svdag_read_
 
 /* "svdag.generator" -> "svdag\xC0\xAEgenerator": an overlong '.', the
  * classic way to smuggle a character past a filter. */
-static uint8_t *metadata_overlong_utf8_is_refused_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *metadata_overlong_utf8_is_refused_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = metadata(&b);
@@ -947,7 +946,7 @@ static uint8_t *metadata_overlong_utf8_is_refused_bytes(size_t *size, svdag_read
     return close_base(&b, size);
 }
 
-static uint8_t *metadata_key_with_nul_is_refused_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *metadata_key_with_nul_is_refused_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = metadata(&b);
@@ -956,7 +955,7 @@ static uint8_t *metadata_key_with_nul_is_refused_bytes(size_t *size, svdag_read_
 }
 
 static uint8_t *metadata_keys_out_of_order_are_refused_bytes(size_t *size,
-                                                             svdag_read_limits *limits) {
+                                                             svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = metadata(&b);
@@ -966,7 +965,7 @@ static uint8_t *metadata_keys_out_of_order_are_refused_bytes(size_t *size,
 }
 
 static uint8_t *metadata_duplicate_keys_are_refused_bytes(size_t *size,
-                                                          svdag_read_limits *limits) {
+                                                          svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = metadata(&b);
@@ -988,7 +987,7 @@ static uint8_t *geometry_field(base_kind kind, size_t at, uint32_t value, size_t
     return close_base(&b, size);
 }
 
-static uint8_t *depth_22_is_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *depth_22_is_malformed_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put32(section(&b, PATCH_GEOMETRY_INFO, 0)->bytes, 22);
@@ -996,42 +995,42 @@ static uint8_t *depth_22_is_malformed_bytes(size_t *size, svdag_read_limits *lim
     return close_base(&b, size);
 }
 
-static uint8_t *depth_above_the_limit_is_refused_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *depth_above_the_limit_is_refused_bytes(size_t *size, svdag_read_options *limits) {
     limits->max_depth = 6;
     return make_base(BASE_RGB, size);
 }
 
 static uint8_t *level_count_other_than_depth_minus_one_is_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     return geometry_field(BASE_RGB, 4, 6, size);
 }
 
-static uint8_t *counter_mode_3_is_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *counter_mode_3_is_malformed_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     return geometry_field(BASE_RGB, 8, 3, size);
 }
 
 static uint8_t *geometry_info_reserved_bytes_are_malformed_bytes(size_t *size,
-                                                                 svdag_read_limits *limits) {
+                                                                 svdag_read_options *limits) {
     (void)limits;
     return geometry_field(BASE_RGB, 60, 1, size);
 }
 
 static uint8_t *origin_overflowing_i32_is_malformed_bytes(size_t *size,
-                                                          svdag_read_limits *limits) {
+                                                          svdag_read_options *limits) {
     (void)limits;
     return geometry_field(BASE_RGB, 36, INT32_MAX - 100, size);
 }
 
 static uint8_t *per_pointer_geometry_without_its_feature_bit_is_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     return geometry_field(BASE_RGB, 8, 1, size);
 }
 
 static uint8_t *voxel_total_other_than_the_parts_is_a_mismatch_bytes(size_t *size,
-                                                                     svdag_read_limits *limits) {
+                                                                     svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     uint8_t *g = section(&b, PATCH_GEOMETRY_INFO, 0)->bytes;
@@ -1039,18 +1038,18 @@ static uint8_t *voxel_total_other_than_the_parts_is_a_mismatch_bytes(size_t *siz
     return close_base(&b, size);
 }
 
-static uint8_t *part_count_of_2_30_is_refused_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *part_count_of_2_30_is_refused_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     return geometry_field(BASE_RGB, 44, 1u << 30, size);
 }
 
 static uint8_t *part_count_of_2_30_does_not_match_the_part_table_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     limits->max_parts = UINT32_MAX;
     return geometry_field(BASE_RGB, 44, 1u << 30, size);
 }
 
-static uint8_t *part_count_zero_is_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *part_count_zero_is_malformed_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     return geometry_field(BASE_RGB, 44, 0, size);
 }
@@ -1062,7 +1061,7 @@ static uint8_t *part_field(base *b, uint32_t part) {
 }
 
 static uint8_t *part_root_not_a_node_start_is_a_bad_pointer_bytes(size_t *size,
-                                                                  svdag_read_limits *limits) {
+                                                                  svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put32(part_field(&b, 0) + 4, 1);
@@ -1070,7 +1069,7 @@ static uint8_t *part_root_not_a_node_start_is_a_bad_pointer_bytes(size_t *size,
 }
 
 static uint8_t *part_root_past_its_level_is_a_bad_pointer_bytes(size_t *size,
-                                                                svdag_read_limits *limits) {
+                                                                svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put32(part_field(&b, 0) + 4, 0x7FFFFFFF);
@@ -1078,7 +1077,7 @@ static uint8_t *part_root_past_its_level_is_a_bad_pointer_bytes(size_t *size,
 }
 
 static uint8_t *part_root_level_below_the_leaf_level_is_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put32(part_field(&b, 0), b.level_count);
@@ -1086,7 +1085,7 @@ static uint8_t *part_root_level_below_the_leaf_level_is_malformed_bytes(
 }
 
 static uint8_t *empty_part_with_voxels_is_malformed_bytes(size_t *size,
-                                                          svdag_read_limits *limits) {
+                                                          svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put32(part_field(&b, 0) + 4, 0xFFFFFFFFu);
@@ -1094,7 +1093,7 @@ static uint8_t *empty_part_with_voxels_is_malformed_bytes(size_t *size,
 }
 
 static uint8_t *part_attribute_range_not_starting_at_0_is_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put64(part_field(&b, 0) + 16, 1);
@@ -1102,7 +1101,7 @@ static uint8_t *part_attribute_range_not_starting_at_0_is_malformed_bytes(
 }
 
 static uint8_t *part_attribute_ranges_not_contiguous_are_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_PARTS);
     uint8_t *p1 = part_field(&b, 1);
@@ -1111,7 +1110,7 @@ static uint8_t *part_attribute_ranges_not_contiguous_are_malformed_bytes(
 }
 
 static uint8_t *part_attribute_count_other_than_its_root_is_a_mismatch_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_PARTS);
     /* Move one attribute from part 0 to part 1: totals, ranges and the
@@ -1123,7 +1122,7 @@ static uint8_t *part_attribute_count_other_than_its_root_is_a_mismatch_bytes(
     return close_base(&b, size);
 }
 
-static uint8_t *part_flags_are_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *part_flags_are_malformed_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put32(part_field(&b, 0) + 32, 1);
@@ -1135,7 +1134,7 @@ static void clear_parts_bit(uint8_t *d, size_t n) {
     d[PATCH_HDR_REQUIRED_FEATURES] &= (uint8_t)~(1u << 4);
 }
 static uint8_t *parts_feature_bit_missing_is_malformed_bytes(size_t *size,
-                                                             svdag_read_limits *limits) {
+                                                             svdag_read_options *limits) {
     (void)limits;
     return raw_patched(BASE_PARTS, clear_parts_bit, FIX_HEADER, size);
 }
@@ -1143,7 +1142,7 @@ static uint8_t *parts_feature_bit_missing_is_malformed_bytes(size_t *size,
 /* -- geometry levels -- */
 
 static uint8_t *level_item_count_of_2_40_is_malformed_bytes(size_t *size,
-                                                            svdag_read_limits *limits) {
+                                                            svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put64(level(&b, 1)->bytes, 1ull << 40);
@@ -1151,7 +1150,7 @@ static uint8_t *level_item_count_of_2_40_is_malformed_bytes(size_t *size,
 }
 
 static uint8_t *level_overflow_count_of_2_60_is_malformed_bytes(size_t *size,
-                                                                svdag_read_limits *limits) {
+                                                                svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put64(level(&b, 1)->bytes + 8, 1ull << 60);
@@ -1159,7 +1158,7 @@ static uint8_t *level_overflow_count_of_2_60_is_malformed_bytes(size_t *size,
 }
 
 static uint8_t *level_padding_not_zero_is_malformed_bytes(size_t *size,
-                                                          svdag_read_limits *limits) {
+                                                          svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     for (uint32_t l = 0; l + 1 < b.level_count; l++) {
@@ -1174,7 +1173,7 @@ static uint8_t *level_padding_not_zero_is_malformed_bytes(size_t *size,
 }
 
 static uint8_t *leaf_level_with_overflow_entries_is_malformed_bytes(size_t *size,
-                                                                    svdag_read_limits *limits) {
+                                                                    svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = level(&b, b.level_count - 1);
@@ -1184,7 +1183,7 @@ static uint8_t *leaf_level_with_overflow_entries_is_malformed_bytes(size_t *size
     return close_base(&b, size);
 }
 
-static uint8_t *zero_child_mask_is_an_empty_node_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *zero_child_mask_is_an_empty_node_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = level(&b, 2);
@@ -1196,7 +1195,7 @@ static uint8_t *zero_child_mask_is_an_empty_node_bytes(size_t *size, svdag_read_
 /* The last node of a level gains a child: its pointer would be the word
  * after the level. */
 static uint8_t *node_running_past_its_level_is_malformed_bytes(size_t *size,
-                                                               svdag_read_limits *limits) {
+                                                               svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     for (uint32_t l = 1; l + 1 < b.level_count; l++) {
@@ -1214,7 +1213,7 @@ static uint8_t *node_running_past_its_level_is_malformed_bytes(size_t *size,
 }
 
 static uint8_t *pointer_past_the_child_level_is_a_bad_pointer_bytes(size_t *size,
-                                                                    svdag_read_limits *limits) {
+                                                                    svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     set_word(level(&b, 1), 1, 0xFFFFFFF0u);
@@ -1222,7 +1221,7 @@ static uint8_t *pointer_past_the_child_level_is_a_bad_pointer_bytes(size_t *size
 }
 
 static uint8_t *pointer_into_the_middle_of_a_node_is_a_bad_pointer_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     /* Word 1 of any node level is the first pointer of its first node. */
@@ -1231,7 +1230,7 @@ static uint8_t *pointer_into_the_middle_of_a_node_is_a_bad_pointer_bytes(
 }
 
 static uint8_t *pointer_to_a_node_start_of_a_deeper_level_is_a_bad_pointer_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     for (uint32_t l = 0; l + 3 < b.level_count; l++) {
@@ -1247,7 +1246,7 @@ static uint8_t *pointer_to_a_node_start_of_a_deeper_level_is_a_bad_pointer_bytes
 }
 
 static uint8_t *pointer_past_the_leaf_level_is_a_bad_pointer_bytes(size_t *size,
-                                                                   svdag_read_limits *limits) {
+                                                                   svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *leaves = level(&b, b.level_count - 1);
@@ -1256,7 +1255,7 @@ static uint8_t *pointer_past_the_leaf_level_is_a_bad_pointer_bytes(size_t *size,
 }
 
 static uint8_t *header_counter_bits_without_per_node_counters_are_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_LOD);
     patch_section *s = level(&b, 1);
@@ -1264,7 +1263,7 @@ static uint8_t *header_counter_bits_without_per_node_counters_are_malformed_byte
     return close_base(&b, size);
 }
 
-static uint8_t *zero_leaf_mask_is_an_empty_node_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *zero_leaf_mask_is_an_empty_node_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = level(&b, b.level_count - 1);
@@ -1272,7 +1271,7 @@ static uint8_t *zero_leaf_mask_is_an_empty_node_bytes(size_t *size, svdag_read_l
     return close_base(&b, size);
 }
 
-static uint8_t *wrong_node_counter_is_a_mismatch_bytes(size_t *size, svdag_read_limits *limits) {
+static uint8_t *wrong_node_counter_is_a_mismatch_bytes(size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = level(&b, 3);
@@ -1284,7 +1283,7 @@ static uint8_t *wrong_node_counter_is_a_mismatch_bytes(size_t *size, svdag_read_
 /* Redirects a pointer to another node start with a different subtree: the
  * structure stays valid, only the counters can tell. */
 static uint8_t *pointer_to_another_valid_node_is_caught_by_the_counters_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *parent = level(&b, 2), *child = level(&b, 3);
@@ -1301,7 +1300,7 @@ static uint8_t *pointer_to_another_valid_node_is_caught_by_the_counters_bytes(
 }
 
 static uint8_t *wrong_prefix_counter_is_a_mismatch_bytes(size_t *size,
-                                                         svdag_read_limits *limits) {
+                                                         svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_LOD);
     patch_section *s = level(&b, 2);
@@ -1312,7 +1311,7 @@ static uint8_t *wrong_prefix_counter_is_a_mismatch_bytes(size_t *size,
 }
 
 static uint8_t *per_pointer_prefix_not_starting_at_0_is_refused_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_LOD);
     patch_section *s = level(&b, 1);
@@ -1322,7 +1321,7 @@ static uint8_t *per_pointer_prefix_not_starting_at_0_is_refused_bytes(
 }
 
 static uint8_t *decreasing_per_pointer_prefixes_are_refused_bytes(size_t *size,
-                                                                  svdag_read_limits *limits) {
+                                                                  svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_LOD);
     for (uint32_t l = 0; l + 1 < b.level_count; l++) {
@@ -1339,7 +1338,7 @@ static uint8_t *decreasing_per_pointer_prefixes_are_refused_bytes(size_t *size,
 }
 
 static uint8_t *escape_without_overflow_entry_is_malformed_bytes(size_t *size,
-                                                                 svdag_read_limits *limits) {
+                                                                 svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = level(&b, 1);
@@ -1357,7 +1356,7 @@ static void add_overflow_entry(patch_section *s, uint64_t key, uint64_t value) {
 }
 
 static uint8_t *overflow_entry_without_escape_is_malformed_bytes(size_t *size,
-                                                                 svdag_read_limits *limits) {
+                                                                 svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     add_overflow_entry(level(&b, 1), 0, 0x1000000);
@@ -1371,7 +1370,7 @@ static uint8_t *overflow_entry(patch_section *s, uint64_t i) {
 }
 
 static uint8_t *overflow_table_unsorted_is_malformed_bytes(size_t *size,
-                                                           svdag_read_limits *limits) {
+                                                           svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_CUBE_POINTER);
     patch_section *s = level(&b, 0);
@@ -1383,7 +1382,7 @@ static uint8_t *overflow_table_unsorted_is_malformed_bytes(size_t *size,
 }
 
 static uint8_t *overflow_entry_past_its_level_is_malformed_bytes(size_t *size,
-                                                                 svdag_read_limits *limits) {
+                                                                 svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_CUBE_NODE);
     patch_section *s = level(&b, 0);
@@ -1392,7 +1391,7 @@ static uint8_t *overflow_entry_past_its_level_is_malformed_bytes(size_t *size,
 }
 
 static uint8_t *missing_prefix_overflow_entry_is_malformed_bytes(size_t *size,
-                                                                 svdag_read_limits *limits) {
+                                                                 svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_CUBE_POINTER);
     patch_section *s = level(&b, 0);
@@ -1402,7 +1401,7 @@ static uint8_t *missing_prefix_overflow_entry_is_malformed_bytes(size_t *size,
 }
 
 static uint8_t *overflow_value_small_enough_to_be_inline_is_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_CUBE_NODE);
     patch_put64(overflow_entry(level(&b, 0), 0) + 8, 5);
@@ -1410,7 +1409,7 @@ static uint8_t *overflow_value_small_enough_to_be_inline_is_malformed_bytes(
 }
 
 static uint8_t *wrong_overflow_value_is_a_mismatch_bytes(size_t *size,
-                                                         svdag_read_limits *limits) {
+                                                         svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_CUBE_NODE);
     uint8_t *e = overflow_entry(level(&b, 1), 0);
@@ -1421,7 +1420,7 @@ static uint8_t *wrong_overflow_value_is_a_mismatch_bytes(size_t *size,
 /* -- attribute streams -- */
 
 static uint8_t *raw_stream_element_count_other_than_the_attributes_is_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = section(&b, PATCH_ATTRIBUTE_RAW, 0);
@@ -1433,7 +1432,7 @@ static uint8_t *raw_stream_element_count_other_than_the_attributes_is_malformed_
 }
 
 static uint8_t *raw_stream_with_zero_channels_is_malformed_bytes(size_t *size,
-                                                                 svdag_read_limits *limits) {
+                                                                 svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_put32(section(&b, PATCH_ATTRIBUTE_RAW, 0)->bytes, 0);
@@ -1441,7 +1440,7 @@ static uint8_t *raw_stream_with_zero_channels_is_malformed_bytes(size_t *size,
 }
 
 static uint8_t *raw_stream_longer_than_its_elements_is_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     patch_section *s = section(&b, PATCH_ATTRIBUTE_RAW, 0);
@@ -1450,7 +1449,7 @@ static uint8_t *raw_stream_longer_than_its_elements_is_malformed_bytes(
 }
 
 static uint8_t *attribute_stream_without_counters_is_malformed_bytes(size_t *size,
-                                                                     svdag_read_limits *limits) {
+                                                                     svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_PLAIN);
     uint8_t stream[32] = {0};
@@ -1460,7 +1459,7 @@ static uint8_t *attribute_stream_without_counters_is_malformed_bytes(size_t *siz
 }
 
 static uint8_t *attribute_stream_params_out_of_sequence_are_malformed_bytes(
-    size_t *size, svdag_read_limits *limits) {
+    size_t *size, svdag_read_options *limits) {
     (void)limits;
     base b = open_base(BASE_RGB);
     section(&b, PATCH_ATTRIBUTE_RAW, 0)->param = 1;
@@ -1471,7 +1470,7 @@ static uint8_t *attribute_stream_params_out_of_sequence_are_malformed_bytes(
 
 typedef struct malicious_case {
     const char *name;
-    uint8_t *(*make)(size_t *size, svdag_read_limits *limits);
+    uint8_t *(*make)(size_t *size, svdag_read_options *limits);
     svdag_result result;
     const char *rule;
 } malicious_case;
@@ -1481,8 +1480,7 @@ static const malicious_case malicious_cases[] = {MALICIOUS_CASES(CASE_ENTRY)};
 #define CASE_COUNT (sizeof malicious_cases / sizeof malicious_cases[0])
 
 static void run_malicious(const malicious_case *c) {
-    svdag_read_limits limits;
-    memset(&limits, 0, sizeof limits);
+    svdag_read_options limits = {.struct_size = sizeof limits};
     size_t size = 0;
     uint8_t *d = c->make(&size, &limits);
     counting count;
@@ -1570,8 +1568,7 @@ static void streaming_prefix_reader_rejects_the_same_files(void) {
             expected.result = stream_exceptions[x].result;
             expected.rule = stream_exceptions[x].rule;
         }
-        svdag_read_limits limits;
-        memset(&limits, 0, sizeof limits);
+        svdag_read_options limits = {.struct_size = sizeof limits};
         size_t size = 0;
         uint8_t *d = c->make(&size, &limits);
         for (uint64_t seed = 1; seed <= 4; seed++) {
@@ -1608,8 +1605,7 @@ static void appending_after_an_error_keeps_failing(void) {
     for (size_t i = 0; i < CASE_COUNT; i++) {
         const malicious_case *c = &malicious_cases[i];
         if (c->result == SVDAG_OK) continue;
-        svdag_read_limits limits;
-        memset(&limits, 0, sizeof limits);
+        svdag_read_options limits = {.struct_size = sizeof limits};
         size_t size = 0;
         uint8_t *d = c->make(&size, &limits);
         counting count;
@@ -1698,7 +1694,7 @@ static void solid_cube_with_overflow_counters_answers_queries(void) {
             CHECK_RESULT(svdag_reader_attribute_index(r, 0, x, y, z, &index), SVDAG_OK);
             CHECK_EQ_U64(index, svdag_morton_encode(x, y, z));
         }
-        svdag_level_info li;
+        svdag_level_info li = {.struct_size = sizeof li};
         if (r && svdag_reader_level(r, 0, &li) == SVDAG_OK)
             CHECK_EQ_U64(li.overflow_count, pointer ? 7 : 1);
         svdag_reader_close(r);
@@ -1761,8 +1757,7 @@ static void streamed_prefixes_are_incomplete_until_the_last_byte(void) {
         svdag_reader *whole = NULL;
         CHECK_RESULT(svdag_reader_open_memory(d, size, NULL, &whole, NULL), SVDAG_OK);
         first_voxel v = {{0, 0, 0}, 0};
-        svdag_part_info part;
-        memset(&part, 0, sizeof part);
+        svdag_part_info part = {.struct_size = sizeof part};
         if (whole) {
             CHECK_RESULT(svdag_reader_foreach_voxel(whole, 0, take_first_voxel, &v), SVDAG_OK);
             CHECK_RESULT(svdag_reader_part(whole, 0, &part), SVDAG_OK);
@@ -1818,7 +1813,7 @@ static void streamed_prefixes_are_incomplete_until_the_last_byte(void) {
 static void corruption_pass(base_kind kind, const uint8_t *masks, size_t mask_count) {
     size_t size = 0;
     uint8_t *d = make_base(kind, &size);
-    size_t histogram[SVDAG_RESULT_COUNT_] = {0};
+    size_t histogram[SVDAG_RESULT_COUNT] = {0};
     size_t undetected = 0, memory = 0;
     for (size_t i = 0; i < size; i++) {
         for (size_t m = 0; m < mask_count; m++) {
@@ -1829,7 +1824,7 @@ static void corruption_pass(base_kind kind, const uint8_t *masks, size_t mask_co
             svdag_reader *r = NULL;
             svdag_error e;
             svdag_result res = svdag_reader_open_memory(d, size, &o, &r, &e);
-            if ((unsigned)res < SVDAG_RESULT_COUNT_) histogram[res]++;
+            if ((unsigned)res < SVDAG_RESULT_COUNT) histogram[res]++;
             if (res == SVDAG_OK && undetected++ < 5)
                 fprintf(stderr, "%s: byte %zu ^ 0x%02x opens\n", base_names[kind], i, masks[m]);
             svdag_reader_close(r);
@@ -1838,7 +1833,7 @@ static void corruption_pass(base_kind kind, const uint8_t *masks, size_t mask_co
         }
     }
     printf("%s (%zu bytes, %zu masks):", base_names[kind], size, mask_count);
-    for (int res = 0; res < SVDAG_RESULT_COUNT_; res++)
+    for (int res = 0; res < SVDAG_RESULT_COUNT; res++)
         if (histogram[res]) printf(" %s=%zu", svdag_result_string((svdag_result)res), histogram[res]);
     printf("\n");
     CHECK_EQ_U64(undetected, 0);

@@ -20,8 +20,7 @@ static void *build(uint32_t depth, size_t n, uint64_t seed, svdag_codec codec, s
         rgb[3 * i + 1] = (uint8_t)(i >> 3);
         rgb[3 * i + 2] = 7;
     }
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.attribute.channel_count = 3;
     o.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
@@ -30,8 +29,8 @@ static void *build(uint32_t depth, size_t n, uint64_t seed, svdag_codec codec, s
     svdag_builder_create(&o, &b);
     svdag_builder_add_voxels(b, 0, xyz, rgb, n);
     svdag_builder_set_metadata(b, "svdag.generator", "test_streaming");
-    svdag_write_options w = {codec, 3};
-    svdag_builder_write_memory(b, &w, &data, out_size);
+    svdag_write_options w = {.struct_size = sizeof w, .codec = codec, .zstd_level = 3};
+    svdag_builder_write_memory(b, &w, &data, out_size, NULL);
     svdag_builder_destroy(b);
     free(rgb);
     *out_xyz = xyz;
@@ -46,7 +45,7 @@ static void feed_in_pieces(svdag_codec codec) {
     CHECK(file != NULL);
     svdag_reader *whole = NULL;
     CHECK_RESULT(svdag_reader_open_memory(file, size, NULL, &whole, NULL), SVDAG_OK);
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(whole, &info);
 
     uint64_t seed = 7;
@@ -83,7 +82,7 @@ static void feed_in_pieces(svdag_codec codec) {
                 CHECK_EQ_U64(a.offset, b.offset);
                 CHECK_EQ_U64(a.child_mask, b.child_mask);
                 CHECK_EQ_U64(a.attribute_index, b.attribute_index);
-                int found;
+                uint8_t found;
                 CHECK_RESULT(svdag_reader_contains(r, 0, xyz[3 * i], xyz[3 * i + 1],
                                                    xyz[3 * i + 2], &found),
                              SVDAG_ERR_NOT_AVAILABLE);
@@ -92,7 +91,7 @@ static void feed_in_pieces(svdag_codec codec) {
     }
     CHECK(saw_partial);
     CHECK(svdag_reader_is_complete(r));
-    CHECK_RESULT(svdag_reader_finish(r, NULL), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_end_of_input(r, NULL), SVDAG_OK);
     CHECK_EQ_U64(svdag_reader_available_levels(r), info.level_count);
     for (size_t i = 0; i < n; i += 13) {
         uint64_t a = 1, b = 2;
@@ -130,10 +129,10 @@ static void prefix_of_first_levels_reports_their_depth(void) {
     uint8_t *file = build(8, 3000, 9, SVDAG_CODEC_NONE, &size, &xyz);
     svdag_reader *whole = NULL;
     CHECK_RESULT(svdag_reader_open_memory(file, size, NULL, &whole, NULL), SVDAG_OK);
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(whole, &info);
     for (uint32_t i = 0; i < info.section_count; i++) {
-        svdag_section_info s;
+        svdag_section_info s = {.struct_size = sizeof s};
         svdag_reader_section(whole, i, &s);
         if (s.type != 0x0011) continue;
         svdag_reader *r = NULL;
@@ -143,7 +142,7 @@ static void prefix_of_first_levels_reports_their_depth(void) {
         CHECK_EQ_U64(svdag_reader_available_levels(r), s.param + 1);
         /* The input ending here is a truncated file [STRM-003]. */
         svdag_error err;
-        CHECK_RESULT(svdag_reader_finish(r, &err), SVDAG_ERR_TRUNCATED);
+        CHECK_RESULT(svdag_reader_end_of_input(r, &err), SVDAG_ERR_TRUNCATED);
         CHECK(strcmp(err.rule, "STRM-003") == 0);
         /* The complete-file open of the same prefix must say truncated. */
         svdag_reader *t = NULL;

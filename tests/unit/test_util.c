@@ -30,7 +30,7 @@ void *test_build_file(const svdag_builder_options *o, const uint32_t *xyz, const
     if (svdag_builder_create(o, &b) != SVDAG_OK) return NULL;
     void *data = NULL;
     if (svdag_builder_add_voxels(b, 0, xyz, rgb, count) == SVDAG_OK)
-        svdag_builder_write_memory(b, NULL, &data, out_size);
+        svdag_builder_write_memory(b, NULL, &data, out_size, NULL);
     svdag_builder_destroy(b);
     return data;
 }

@@ -31,8 +31,8 @@ public:
             uint32_t color_metric, double color_max_error, double color_target_bits,
             uint32_t color_bits_per_weight, uint64_t color_chunk_elements,
             int color_chunk_zstd_level) {
-        svdag_builder_options o;
-        std::memset(&o, 0, sizeof o);
+        svdag_builder_options o{};
+        o.struct_size = sizeof o;
         o.depth = depth;
         o.counters = (svdag_counter_mode)counters;
         o.attribute_mode = lod ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
@@ -40,13 +40,16 @@ public:
         o.attribute.channel_type = (svdag_channel_type)channel_type;
         o.attribute.semantic = (svdag_semantic)semantic;
         o.thread_count = threads;
-        o.color.codec = (svdag_color_codec)color_codec;
-        o.color.metric = (svdag_color_metric)color_metric;
-        o.color.max_error = color_max_error;
-        o.color.target_bits_per_element = color_target_bits;
-        o.color.bits_per_weight = color_bits_per_weight;
-        o.color.chunk_elements = color_chunk_elements;
-        o.color.chunk_zstd_level = color_chunk_zstd_level;
+        svdag_color_encode_options color{};
+        color.struct_size = sizeof color;
+        color.codec = (svdag_color_codec)color_codec;
+        color.metric = (svdag_color_metric)color_metric;
+        color.max_error = color_max_error;
+        color.target_bits_per_element = color_target_bits;
+        color.bits_per_weight = color_bits_per_weight;
+        color.chunk_elements = color_chunk_elements;
+        color.chunk_zstd_level = color_chunk_zstd_level;
+        o.color = &color;
         element_size_ = channel_count * (channel_type == SVDAG_CHANNEL_U8    ? 1u
                                          : channel_type == SVDAG_CHANNEL_U16 ? 2u
                                                                              : 4u);
@@ -108,13 +111,14 @@ public:
         {
             nb::gil_scoped_release release;
             std::lock_guard<std::mutex> lock(mutex_);
-            r = svdag_builder_finish(builder_);
+            r = svdag_builder_build(builder_);
         }
         check(r);
     }
 
     nb::dict stats() {
-        svdag_build_stats s;
+        svdag_build_stats s{};
+        s.struct_size = sizeof s;
         {
             std::lock_guard<std::mutex> lock(mutex_);
             check(svdag_builder_stats(builder_, &s));
@@ -126,7 +130,15 @@ public:
         d["depth"] = s.depth;
         d["level_count"] = s.level_count;
         nb::list nodes;
-        for (uint32_t l = 0; l < s.level_count && l < 22; l++) nodes.append(s.nodes_per_level[l]);
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            for (uint32_t l = 0; l < s.level_count; l++) {
+                svdag_level_info level{};
+                level.struct_size = sizeof level;
+                check(svdag_builder_level(builder_, l, &level));
+                nodes.append(level.node_count);
+            }
+        }
         d["nodes_per_level"] = nodes;
         d["dag_bytes"] = s.dag_bytes;
         d["counter_overflow_count"] = s.counter_overflow_count;
@@ -135,7 +147,10 @@ public:
     }
 
     void write_file(const std::string &path, uint32_t codec, int zstd_level) {
-        svdag_write_options w{(svdag_codec)codec, zstd_level};
+        svdag_write_options w{};
+        w.struct_size = sizeof w;
+        w.codec = (svdag_codec)codec;
+        w.zstd_level = zstd_level;
         svdag_error e;
         svdag_result r;
         {
@@ -147,16 +162,20 @@ public:
     }
 
     nb::bytes write_bytes(uint32_t codec, int zstd_level) {
-        svdag_write_options w{(svdag_codec)codec, zstd_level};
+        svdag_write_options w{};
+        w.struct_size = sizeof w;
+        w.codec = (svdag_codec)codec;
+        w.zstd_level = zstd_level;
         void *data = nullptr;
         size_t size = 0;
+        svdag_error e;
         svdag_result r;
         {
             nb::gil_scoped_release release;
             std::lock_guard<std::mutex> lock(mutex_);
-            r = svdag_builder_write_memory(builder_, &w, &data, &size);
+            r = svdag_builder_write_memory(builder_, &w, &data, &size, &e);
         }
-        check(r);
+        check(r, &e);
         // One copy into the bytes object; the library's buffer is freed at
         // once (its allocator is the default one).
         nb::bytes out(static_cast<const char *>(data), size);

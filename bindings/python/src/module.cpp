@@ -14,7 +14,7 @@ NB_MODULE(_svdag, m) {
     m.doc() = "Compiled core of the svdag package (libsvdag bindings).";
     svdag_py::register_error_translator();
     m.def("version", &svdag_version_string, "libsvdag's version string, e.g. '1.0.0'.");
-    m.def("result_count", [] { return static_cast<int>(SVDAG_RESULT_COUNT_); },
+    m.def("result_count", [] { return static_cast<int>(SVDAG_RESULT_COUNT); },
           "Number of svdag_result codes (SVDAG_OK included).");
     m.def("result_string",
           [](int code) { return svdag_result_string(static_cast<svdag_result>(code)); },

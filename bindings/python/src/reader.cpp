@@ -61,16 +61,16 @@ struct read_limits {
 };
 
 svdag_read_options make_read_options(bool skip_checksums, const read_limits &l) {
-    svdag_read_options o;
-    std::memset(&o, 0, sizeof o);
+    svdag_read_options o{};
+    o.struct_size = sizeof o;
     o.skip_checksums = skip_checksums ? 1 : 0;
-    o.limits.max_file_size = l.max_file_size;
-    o.limits.max_decoded_section = l.max_decoded_section;
-    o.limits.max_total_memory = l.max_total_memory;
-    o.limits.max_depth = l.max_depth;
-    o.limits.max_sections = l.max_sections;
-    o.limits.max_parts = l.max_parts;
-    o.limits.max_metadata_entries = l.max_metadata_entries;
+    o.max_file_size = l.max_file_size;
+    o.max_decoded_section = l.max_decoded_section;
+    o.max_total_memory = l.max_total_memory;
+    o.max_depth = l.max_depth;
+    o.max_sections = l.max_sections;
+    o.max_parts = l.max_parts;
+    o.max_metadata_entries = l.max_metadata_entries;
     return o;
 }
 
@@ -79,8 +79,8 @@ nb::dlpack::dtype channel_dtype(svdag_channel_type t) {
     case SVDAG_CHANNEL_U8: return nb::dtype<uint8_t>();
     case SVDAG_CHANNEL_U16: return nb::dtype<uint16_t>();
     case SVDAG_CHANNEL_F32: return nb::dtype<float>();
+    default: return nb::dtype<uint8_t>();
     }
-    return nb::dtype<uint8_t>();
 }
 
 const char *channel_type_name(svdag_channel_type t) {
@@ -88,8 +88,8 @@ const char *channel_type_name(svdag_channel_type t) {
     case SVDAG_CHANNEL_U8: return "uint8";
     case SVDAG_CHANNEL_U16: return "uint16";
     case SVDAG_CHANNEL_F32: return "float32";
+    default: return "unknown";
     }
-    return "unknown";
 }
 
 const char *semantic_name(svdag_semantic s) {
@@ -99,8 +99,8 @@ const char *semantic_name(svdag_semantic s) {
     case SVDAG_SEMANTIC_COLOR_LINEAR: return "color_linear";
     case SVDAG_SEMANTIC_NORMAL: return "normal";
     case SVDAG_SEMANTIC_SCALAR: return "scalar";
+    default: return "generic";
     }
-    return "generic";
 }
 
 // The averaging space of the builder's LOD attributes (svdag.h: sRGB 8-bit
@@ -134,8 +134,8 @@ struct Averager {
             std::memcpy(&v, e + 4 * ch, 4);
             return v;
         }
+        default: return 0;
         }
-        return 0;
     }
     static uint8_t linear_to_srgb8(double l) {
         if (l <= 0) return 0;
@@ -161,6 +161,7 @@ struct Averager {
                 std::memcpy(e + 4 * ch, &f, 4);
                 break;
             }
+            default: break;
             }
         }
     }
@@ -254,7 +255,7 @@ public:
 
     void finish() const {
         svdag_error e;
-        check(svdag_reader_finish(get(), &e), &e);
+        check(svdag_reader_end_of_input(get(), &e), &e);
     }
 
     uint32_t available_levels() const { return svdag_reader_available_levels(get()); }
@@ -299,10 +300,11 @@ public:
     bool closed() const { return !h_; }
 
     nb::dict info() const {
-        svdag_info i;
+        svdag_info i{};
+        i.struct_size = sizeof i;
         check(svdag_reader_info(get(), &i));
         nb::dict d;
-        d["version"] = nb::make_tuple(i.version_major, i.version_minor);
+        d["version"] = nb::make_tuple(i.format_version_major, i.format_version_minor);
         d["file_size"] = i.file_size;
         d["depth"] = i.depth;
         d["level_count"] = i.level_count;
@@ -323,7 +325,8 @@ public:
 
     nb::dict metadata() const {
         nb::dict d;
-        uint32_t n = svdag_reader_metadata_count(get());
+        uint32_t n = 0;
+        check_section(svdag_reader_metadata_count(get(), &n));
         for (uint32_t k = 0; k < n; k++) {
             const char *key, *value;
             size_t key_length, value_length;
@@ -335,11 +338,13 @@ public:
     }
 
     nb::list sections() const {
-        svdag_info i;
+        svdag_info i{};
+        i.struct_size = sizeof i;
         check(svdag_reader_info(get(), &i));
         nb::list out;
         for (uint32_t k = 0; k < i.section_count; k++) {
-            svdag_section_info s;
+            svdag_section_info s{};
+            s.struct_size = sizeof s;
             check(svdag_reader_section(get(), k, &s));
             nb::dict d;
             d["type"] = s.type;
@@ -357,11 +362,13 @@ public:
     }
 
     nb::list levels() const {
-        svdag_info i;
+        svdag_info i{};
+        i.struct_size = sizeof i;
         check(svdag_reader_info(get(), &i));
         nb::list out;
         for (uint32_t k = 0; k < i.level_count; k++) {
-            svdag_level_info l;
+            svdag_level_info l{};
+            l.struct_size = sizeof l;
             check(svdag_reader_level(get(), k, &l));
             nb::dict d;
             d["node_count"] = l.node_count;
@@ -374,11 +381,13 @@ public:
     }
 
     nb::list parts() const {
-        svdag_info i;
+        svdag_info i{};
+        i.struct_size = sizeof i;
         check(svdag_reader_info(get(), &i));
         nb::list out;
         for (uint32_t k = 0; k < i.part_count; k++) {
-            svdag_part_info p;
+            svdag_part_info p{};
+            p.struct_size = sizeof p;
             check(svdag_reader_part(get(), k, &p));
             nb::dict d;
             d["root_level"] = p.root_level;
@@ -393,12 +402,14 @@ public:
     }
 
     nb::list attribute_streams() const {
-        svdag_info i;
+        svdag_info i{};
+        i.struct_size = sizeof i;
         check(svdag_reader_info(get(), &i));
         nb::list out;
         for (uint32_t k = 0; k < i.attribute_stream_count; k++) {
-            svdag_attribute_stream_info s;
-            check(svdag_reader_attribute_stream(get(), k, &s));
+            svdag_attribute_stream_info s{};
+            s.struct_size = sizeof s;
+            check_section(svdag_reader_attribute_stream(get(), k, &s));
             nb::dict d;
             d["stream"] = s.stream;
             d["channel_count"] = s.channel_count;
@@ -466,11 +477,14 @@ public:
     void attributes_at_into(uint32_t part, uint32_t stream, uint32_t level,
                             points_array points, bytes_out out, found_out found) const {
         handle_ptr h = pinned();
-        svdag_attribute_stream_info s;
-        check(svdag_reader_attribute_stream(h->reader, stream, &s));
-        svdag_info info;
+        svdag_attribute_stream_info s{};
+        s.struct_size = sizeof s;
+        check_section(svdag_reader_attribute_stream(h->reader, stream, &s));
+        svdag_info info{};
+        info.struct_size = sizeof info;
         check(svdag_reader_info(h->reader, &info));
-        svdag_part_info p;
+        svdag_part_info p{};
+        p.struct_size = sizeof p;
         check(svdag_reader_part(h->reader, part, &p));
         size_t n = points.shape(0);
         if (found.shape(0) != n || out.size() != n * s.element_size)
@@ -539,7 +553,7 @@ public:
                 }
                 previous = k;
                 range.resize((size_t)count[k] * es);
-                r = svdag_reader_decode_attributes(reader, stream, first[k], count[k],
+                r = svdag_reader_attribute_range(reader, stream, first[k], count[k],
                                                    range.data(), range.size());
                 std::fill(sum.begin(), sum.end(), 0.0);
                 for (uint64_t a = 0; a < count[k] && r == SVDAG_OK; a++)
@@ -555,7 +569,8 @@ public:
     // attribute indices wanted, or the file has no counters).
     void voxels_into(uint32_t part, coords_out coords, index_out index) const {
         handle_ptr h = pinned();
-        svdag_part_info p;
+        svdag_part_info p{};
+        p.struct_size = sizeof p;
         check(svdag_reader_part(h->reader, part, &p));
         if (coords.shape(0) != p.voxel_count ||
             (index.shape(0) != 0 && index.shape(0) != p.voxel_count))
@@ -600,8 +615,9 @@ public:
     // uncompressed (it keeps the reader alive), else a decoded copy.
     nb::ndarray<nb::numpy, nb::ro> attributes(uint32_t stream) const {
         handle_ptr h = pinned();
-        svdag_attribute_stream_info s;
-        check(svdag_reader_attribute_stream(h->reader, stream, &s));
+        svdag_attribute_stream_info s{};
+        s.struct_size = sizeof s;
+        check_section(svdag_reader_attribute_stream(h->reader, stream, &s));
         size_t shape[2] = {(size_t)s.element_count, s.channel_count};
         // A prefix reader's buffer grows (and may move) with each append
         // until the file is complete: views only from then on.
@@ -621,7 +637,7 @@ public:
         {
             nb::gil_scoped_release release;
             std::shared_lock<std::shared_mutex> reading(h->mutex);
-            r = svdag_reader_decode_attributes(h->reader, stream, 0, s.element_count,
+            r = svdag_reader_attribute_range(h->reader, stream, 0, s.element_count,
                                                copy->data(), bytes);
         }
         check(r);
@@ -636,16 +652,19 @@ public:
                         uint64_t chunk_elements, int chunk_zstd_level, uint32_t threads,
                         uint64_t stream_mask, bool zstd, int zstd_level) const {
         handle_ptr h = pinned();
-        svdag_reencode_options o;
-        std::memset(&o, 0, sizeof o);
-        o.color.codec = (svdag_color_codec)codec;
-        o.color.metric = (svdag_color_metric)metric;
-        o.color.max_error = max_error;
-        o.color.target_bits_per_element = target_bits;
-        o.color.bits_per_weight = bits_per_weight;
-        o.color.chunk_elements = chunk_elements;
-        o.color.chunk_zstd_level = chunk_zstd_level;
-        o.color.thread_count = threads;
+        svdag_reencode_options o{};
+        o.struct_size = sizeof o;
+        svdag_color_encode_options color{};
+        color.struct_size = sizeof color;
+        color.codec = (svdag_color_codec)codec;
+        color.metric = (svdag_color_metric)metric;
+        color.max_error = max_error;
+        color.target_bits_per_element = target_bits;
+        color.bits_per_weight = bits_per_weight;
+        color.chunk_elements = chunk_elements;
+        color.chunk_zstd_level = chunk_zstd_level;
+        color.thread_count = threads;
+        o.color = &color;
         o.stream_mask = stream_mask;
         o.zstd = zstd ? 1 : 0;
         o.zstd_level = zstd_level;
@@ -670,6 +689,15 @@ private:
     const svdag_reader *get() const {
         if (!h_) fail(SVDAG_ERR_INVALID_ARGUMENT, "the reader is closed");
         return h_->reader;
+    }
+    // Optional sections are decoded on first use: a failure there is
+    // reported with the detail (rule, offset) that svdag_reader_validate
+    // gives for it.
+    void check_section(svdag_result r) const {
+        if (r == SVDAG_OK) return;
+        svdag_error e;
+        svdag_result v = svdag_reader_validate(get(), &e);
+        check(r, v == r ? &e : nullptr);
     }
     handle_ptr pinned() const {
         if (!h_) fail(SVDAG_ERR_INVALID_ARGUMENT, "the reader is closed");

@@ -382,7 +382,7 @@ def open(source: Union[PathLike, BytesLike], *, mmap: bool = True, skip_checksum
     still checked; :meth:`Reader.validate` checks them later). Limits
     (``max_file_size``, ``max_decoded_section``, ``max_total_memory``,
     ``max_depth``, ``max_sections``, ``max_parts``, ``max_metadata_entries``:
-    the fields of ``svdag_read_limits``) bound what a hostile file can make
+    the limit fields of ``svdag_read_options``) bound what a hostile file can make
     the reader allocate; 0 or absent takes libsvdag's defaults.
 
     Raises the :class:`svdag.Error` subclass of the C result on failure

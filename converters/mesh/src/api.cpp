@@ -200,8 +200,11 @@ extern "C" svdag_result svdag_mesh_build(const svdag_mesh_scene *scene,
     svdag_mesh_voxelize_options o{};
     if (options) o = *options;
     if (!o.depth) o.depth = 10;
+    // The caller's options as this header lays them out (a zeroed base
+    // without struct_size means the defaults, as this API documents).
     svdag_builder_options bo{};
     if (base) bo = *base;
+    bo.struct_size = sizeof bo;
     bo.depth = o.depth;
     uint32_t attribute_size = svdag_mesh_attribute_size(&o);
     if (attribute_size == 0) {

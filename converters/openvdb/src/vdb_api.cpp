@@ -350,7 +350,10 @@ SVDAG_VDB_API svdag_vdb_result svdag_svdag_to_vdb(const char *in_path, const cha
         svdag_reader *reader = nullptr;
         svdag_error error;
         std::memset(&error, 0, sizeof error);
-        const svdag_result r = svdag_reader_open_mmap(in_path, nullptr, &reader, &error);
+        // Read, not mapped: a file changed by another program while it is
+        // converted must not be able to crash the conversion (svdag.h,
+        // svdag_reader_open_mmap).
+        const svdag_result r = svdag_reader_open_file(in_path, nullptr, &reader, &error);
         if (r != SVDAG_OK) fail_svdag(r, &error, in_path);
         const double read = now_seconds() - start;
         try {

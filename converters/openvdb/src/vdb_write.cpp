@@ -129,7 +129,8 @@ template <typename GridPtr> void write_atomically(const std::string &path, const
 template <typename TopologyGrid>
 void convert(const svdag_reader *reader, const char *out_path, const svdag_svdag_to_vdb_options &o,
              svdag_vdb_convert_stats *stats) {
-    svdag_info info;
+    svdag_info info{};
+    info.struct_size = sizeof info;
     svdag_result r = svdag_reader_info(reader, &info);
     if (r != SVDAG_OK) fail_svdag(r, nullptr, "reading the file information");
     const openvdb::Mat4d m = world_matrix(reader);
@@ -175,6 +176,7 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_svdag
         for (uint32_t s = 0; s < info.attribute_stream_count; ++s) {
             auto a = std::make_unique<AttributeGrid>();
             a->stream = s;
+            a->info.struct_size = sizeof a->info;
             r = svdag_reader_attribute_stream(reader, s, &a->info);
             if (r != SVDAG_OK) fail_svdag(r, nullptr, "reading an attribute stream");
             std::string grid_name = attribute_name;

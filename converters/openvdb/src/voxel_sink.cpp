@@ -66,8 +66,8 @@ VoxelSink::VoxelSink(const svdag_vdb_to_svdag_options &options, const Placement 
         if (!std::isfinite(placement.transform[a]))
             fail(SVDAG_VDB_ERR_UNSUPPORTED, "the grid transform has a non-finite entry");
 
-    svdag_builder_options b;
-    std::memset(&b, 0, sizeof b);
+    svdag_builder_options b{};
+    b.struct_size = sizeof b;
     b.depth = depth_;
     b.counters = options.counters;
     b.attribute_mode = options.attribute_mode;
@@ -129,10 +129,15 @@ void VoxelSink::write(const char *out_path, const SourceDescription &source,
 
     svdag_error error;
     std::memset(&error, 0, sizeof error);
-    r = svdag_builder_write_file(builder_, &options_.write, out_path, &error);
+    // The converter's options are valid when zeroed: its write options get
+    // their struct_size here.
+    svdag_write_options write = options_.write;
+    write.struct_size = sizeof write;
+    r = svdag_builder_write_file(builder_, &write, out_path, &error);
     if (r != SVDAG_OK) fail_svdag(r, &error, out_path);
     if (stats) {
-        svdag_build_stats b;
+        svdag_build_stats b{};
+        b.struct_size = sizeof b;
         if (svdag_builder_stats(builder_, &b) == SVDAG_OK) stats->voxel_count = b.voxel_count;
         stats->depth = depth_;
         std::memcpy(stats->origin, origin_, sizeof origin_);
