@@ -15,6 +15,8 @@ add_library(svdag
   src/file_io.c
   src/reader.c
   src/validate_report.c
+  src/reader_lazy.c
+  src/reader_file.c
   src/validate.c
   src/counters.c
   src/attributes.c

@@ -264,6 +264,8 @@ svdag_result svdag_stream_decode_one(const reader_stream *s, uint64_t index, uin
 static svdag_result stream_for(const svdag_reader *r, uint32_t stream, const reader_stream **out) {
     if (!r) return SVDAG_ERR_INVALID_ARGUMENT;
     if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
+    svdag_result decoded = svdag_stream_ensure(r, stream, NULL); /* on first use */
+    if (decoded) return decoded;
     if (!r->streams) return SVDAG_ERR_NOT_AVAILABLE;
     const reader_stream *s = &r->streams[stream];
     if (!s->info.element_size) return SVDAG_ERR_NOT_AVAILABLE; /* its section has not arrived */

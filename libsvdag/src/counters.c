@@ -45,7 +45,65 @@ static svdag_result check_part(const svdag_reader *r, uint32_t p, uint64_t voxel
     return SVDAG_OK;
 }
 
+/* Per-node counters with one attribute per voxel (the default layout): a
+ * child's subtree count is its own header counter, verified when its level
+ * was (bottom-up), or a brick's popcount, and a subtree's voxels are its
+ * attributes. So the pass needs no per-node arrays: opening holds nothing
+ * beyond the decoded levels. */
+static svdag_result check_per_node_leaf_counters(svdag_reader *r, svdag_error *e) {
+    uint32_t leaf_level = r->level_count - 1;
+    const reader_level *leaves = &r->levels[leaf_level];
+    for (uint32_t p = 0; p < r->part_count; p++) {
+        const svdag_part_info *pi = &r->parts[p].info;
+        uint64_t count = pi->root == SVDAG_PART_EMPTY_ROOT ? 0
+                         : pi->root_level == leaf_level
+                             ? svdag_popcount64(level_leaf(leaves, pi->root))
+                             : UINT64_MAX;
+        if (count == UINT64_MAX) continue; /* checked with its level below */
+        svdag_result res = check_part(r, p, count, count, e);
+        if (res) return res;
+    }
+    for (uint32_t l = leaf_level; l-- > 0;) {
+        const reader_level *lv = &r->levels[l];
+        bool child_leaf = l + 1 == leaf_level;
+        const reader_level *child = &r->levels[l + 1];
+        for (uint64_t w = 0; w < lv->item_count;) {
+            uint32_t h = level_word(lv, w);
+            uint32_t n = svdag_popcount32(h & 0xFFu);
+            uint64_t sum = 0;
+            for (uint32_t k = 0; k < n; k++) {
+                uint32_t ptr = level_word(lv, w + 1 + k);
+                uint64_t c = child_leaf ? svdag_popcount64(level_leaf(child, ptr))
+                                        : svdag_subtree_count(r, l + 1, ptr);
+                /* A hostile file could claim more than fits: checked. */
+                if (__builtin_add_overflow(sum, c, &sum)) return mismatch(e, l, w, 0, UINT64_MAX);
+            }
+            uint32_t counter = h >> 8;
+            uint64_t stored =
+                counter == SVDAG_NODE_COUNTER_ESCAPE ? svdag_overflow_lookup(lv, w) : counter;
+            bool must_escape = sum >= SVDAG_NODE_COUNTER_ESCAPE;
+            if (stored != sum || must_escape != (counter == SVDAG_NODE_COUNTER_ESCAPE))
+                return mismatch(e, l, w, stored, sum);
+            w += 1 + (uint64_t)n;
+        }
+        for (uint32_t p = 0; p < r->part_count; p++) {
+            const svdag_part_info *pi = &r->parts[p].info;
+            if (pi->root_level != l || pi->root == SVDAG_PART_EMPTY_ROOT) continue;
+            uint64_t count = svdag_subtree_count(r, l, pi->root);
+            svdag_result res = check_part(r, p, count, count, e);
+            if (res) return res;
+        }
+    }
+    return SVDAG_OK;
+}
+
+static svdag_result check_totals(const svdag_reader *r, svdag_error *e);
+
 svdag_result svdag_check_counters(svdag_reader *r, svdag_error *e) {
+    if (r->counters == SVDAG_COUNTERS_PER_NODE && r->attribute_mode == SVDAG_ATTRIBUTES_LEAF) {
+        svdag_result res = check_per_node_leaf_counters(r, e);
+        return res ? res : check_totals(r, e);
+    }
     const svdag_allocator *a = &r->allocator;
     uint32_t leaf_level = r->level_count - 1;
     const reader_level *leaves = &r->levels[leaf_level];
@@ -145,6 +203,11 @@ svdag_result svdag_check_counters(svdag_reader *r, svdag_error *e) {
     }
     free_counts(a, &below, below_blocks ? below_blocks : 1);
     if (res) return res;
+    return check_totals(r, e);
+}
+
+/* [GEOM-004] the parts' totals against geometry-info. */
+static svdag_result check_totals(const svdag_reader *r, svdag_error *e) {
     uint64_t voxels = 0, attributes = 0;
     for (uint32_t p = 0; p < r->part_count; p++) {
         if (__builtin_add_overflow(voxels, r->parts[p].info.voxel_count, &voxels) ||

@@ -105,6 +105,8 @@ svdag_result svdag_parse_metadata(svdag_reader *r, const reader_section *s, svda
 
 svdag_result svdag_reader_metadata_count(const svdag_reader *r, uint32_t *out_count) {
     if (!r || !out_count) return SVDAG_ERR_INVALID_ARGUMENT;
+    svdag_result res = svdag_metadata_ensure(r, NULL);
+    if (res) return res;
     *out_count = r->meta_count;
     return SVDAG_OK;
 }
@@ -113,6 +115,8 @@ svdag_result svdag_reader_metadata_entry(const svdag_reader *r, uint32_t index,
                                          const char **out_key, size_t *out_key_length,
                                          const char **out_value, size_t *out_value_length) {
     if (!r) return SVDAG_ERR_INVALID_ARGUMENT;
+    svdag_result res = svdag_metadata_ensure(r, NULL);
+    if (res) return res;
     if (index >= r->meta_count) return SVDAG_ERR_NOT_FOUND;
     if (out_key) *out_key = r->meta[index].key;
     if (out_key_length) *out_key_length = r->meta[index].key_length;
@@ -124,6 +128,8 @@ svdag_result svdag_reader_metadata_entry(const svdag_reader *r, uint32_t index,
 svdag_result svdag_reader_metadata_get(const svdag_reader *r, const char *key,
                                        const char **out_value, size_t *out_length) {
     if (!r || !key) return SVDAG_ERR_INVALID_ARGUMENT;
+    svdag_result res = svdag_metadata_ensure(r, NULL);
+    if (res) return res;
     size_t kl = strlen(key);
     uint32_t lo = 0, hi = r->meta_count;
     while (lo < hi) {

@@ -350,14 +350,22 @@ static svdag_result validate_checked(const svdag_reader *r, svdag_error *out_err
     if (!r->complete)
         return svdag_fail(out_error, SVDAG_ERR_NOT_AVAILABLE, "STRM-003", r->received,
                           "the file has not fully arrived");
-    if (r->base) {
-        for (uint32_t i = 0; i < r->section_count; i++) {
-            const svdag_section_info *s = &r->sections[i].info;
-            if (svdag_xxh64(r->base + s->offset, (size_t)s->stored_length) != s->checksum)
-                return svdag_fail(out_error, SVDAG_ERR_CHECKSUM, "DIR-005", s->offset,
-                                  "section %u (%s) checksum mismatch", i, s->type_name);
-        }
+    /* Stored bytes the reader still sees: the caller's (a memory or mapped
+     * reader), or its own copy of an uncompressed or not yet decoded
+     * section; the decoded-only ones were verified before decoding. */
+    for (uint32_t i = 0; i < r->section_count; i++) {
+        const reader_section *rs = &r->sections[i];
+        const svdag_section_info *s = &rs->info;
+        const uint8_t *stored = r->base ? r->base + s->offset
+                                : rs->stored ? rs->stored
+                                : s->codec == SVDAG_CODEC_NONE && rs->data ? rs->data
+                                                                           : NULL;
+        if (stored && svdag_xxh64(stored, (size_t)s->stored_length) != s->checksum)
+            return svdag_fail(out_error, SVDAG_ERR_CHECKSUM, "DIR-005", s->offset,
+                              "section %u (%s) checksum mismatch", i, s->type_name);
     }
+    svdag_result decoded = svdag_sections_ensure_all(r, out_error);
+    if (decoded) return decoded;
     /* The counter pass only reads; the cast drops const for its signature. */
     return svdag_check_counters((svdag_reader *)r, out_error);
 }

@@ -42,7 +42,12 @@ svdag_result svdag_reader_new(const svdag_read_options *options, svdag_reader **
     r->allocator = a;
     r->limits = o;
     r->skip_checksums = o.skip_checksums;
+    r->metadata_section = UINT32_MAX;
     apply_default_limits(&r->limits);
+    if (pthread_mutex_init(&r->lazy_lock, NULL) != 0) {
+        svdag_free(&a, r, sizeof *r);
+        return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "no lock for the reader");
+    }
     *out = r;
     return SVDAG_OK;
 }
@@ -328,6 +333,17 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
                           "the file has no %s section", seen_geometry ? "part-table"
                                                                       : "geometry-info"));
     r->stream_count = next_stream;
+    /* The streams and the metadata by index, for decoding on first use. */
+    svdag_result allocated = svdag_streams_alloc(r);
+    if (allocated) return allocated;
+    for (uint32_t i = 0; i < r->stream_count; i++) r->streams[i].section = UINT32_MAX;
+    for (uint32_t i = 0; i < r->section_count; i++) {
+        const reader_section *rs = &r->sections[i];
+        if (rs->bad) continue;
+        if (rs->info.type == SVDAG_SECTION_METADATA) r->metadata_section = i;
+        else if (type_is_stream(rs->info.type) && rs->info.param < r->stream_count)
+            r->streams[rs->info.param].section = i;
+    }
     return SVDAG_OK;
 }
 
@@ -341,8 +357,23 @@ svdag_result svdag_check_gap(const uint8_t *p, uint64_t from, uint64_t to, svdag
     return SVDAG_OK;
 }
 
-/* Verifies, decodes and interprets one section. stored points at its
- * stored bytes; copy requests a private copy (streaming). */
+/* [LIM-002] a decode the memory budget cannot hold: refused before
+ * anything is allocated, with what to raise. */
+static svdag_result memory_refused(const svdag_reader *r, uint32_t index, uint64_t bytes,
+                                   svdag_error *e) {
+    const svdag_section_info *s = &r->sections[index].info;
+    return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", s->offset,
+                      "section %u (%s) would decode to %llu bytes, beyond the %llu the reader "
+                      "may hold for a %llu-byte file (max_total_memory, max_expansion; "
+                      "--max-memory in the svdag tool)",
+                      index, s->type_name, (unsigned long long)bytes,
+                      (unsigned long long)(reader_memory_budget(r) - r->memory_used),
+                      (unsigned long long)(r->streaming ? r->received : r->file_size));
+}
+
+/* Checks a section's stored bytes, then decodes it now or, when it is
+ * optional, on first use. stored points at its stored bytes; copy says
+ * that the source does not keep them (streaming). */
 svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
                                     int copy, svdag_error *e) {
     reader_section *rs = &r->sections[index];
@@ -357,6 +388,14 @@ svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_
         if (!r->sink || !svdag_report(r, SVDAG_SEVERITY_ERROR, e, index)) return failed;
         svdag_error_reset(e);
     }
+    if (svdag_section_deferrable(r, rs)) return svdag_section_defer(r, index, stored, copy, e);
+    return svdag_decode_section(r, index, stored, copy, e);
+}
+
+svdag_result svdag_decode_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
+                                  int copy, svdag_error *e) {
+    reader_section *rs = &r->sections[index];
+    const svdag_section_info *s = &rs->info;
     if (s->codec == SVDAG_CODEC_ZSTD) {
         /* [DIR-003] exactly one frame of exactly decoded_length bytes. */
         size_t frame = ZSTD_findFrameCompressedSize(stored, (size_t)s->stored_length);
@@ -366,9 +405,7 @@ svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_
             return svdag_fail(e, SVDAG_ERR_CODEC, "DIR-003", s->offset,
                               "section %u (%s): not one zstd frame of %llu bytes", index,
                               s->type_name, (unsigned long long)s->decoded_length);
-        if (!reserve_memory(r, s->decoded_length))
-            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", s->offset,
-                              "decoding section %u would exceed the memory limit", index);
+        if (!reserve_memory(r, s->decoded_length)) return memory_refused(r, index, s->decoded_length, e);
         rs->owned_size = (size_t)s->decoded_length;
         rs->owned = svdag_alloc(&r->allocator, rs->owned_size);
         if (!rs->owned) return SVDAG_ERR_OUT_OF_MEMORY;
@@ -379,9 +416,7 @@ svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_
                               ZSTD_isError(n) ? ZSTD_getErrorName(n) : "wrong size");
         rs->data = rs->owned;
     } else if (copy) {
-        if (!reserve_memory(r, s->stored_length))
-            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", s->offset,
-                              "section %u would exceed the memory limit", index);
+        if (!reserve_memory(r, s->stored_length)) return memory_refused(r, index, s->stored_length, e);
         rs->owned_size = (size_t)s->stored_length;
         rs->owned = svdag_alloc(&r->allocator, rs->owned_size);
         if (!rs->owned) return SVDAG_ERR_OUT_OF_MEMORY;
@@ -390,7 +425,12 @@ svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_
     } else {
         rs->data = stored;
     }
-    switch (s->type) {
+    return svdag_interpret_section(r, index, e);
+}
+
+svdag_result svdag_interpret_section(svdag_reader *r, uint32_t index, svdag_error *e) {
+    reader_section *rs = &r->sections[index];
+    switch (rs->info.type) {
     case SVDAG_SECTION_METADATA: return svdag_parse_metadata(r, rs, e);
     case SVDAG_SECTION_GEOMETRY_INFO: return svdag_check_geometry_info(r, rs, e);
     case SVDAG_SECTION_PART_TABLE: return svdag_check_part_table(r, rs, e);
@@ -405,7 +445,7 @@ svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_
 }
 
 /* Checks that need the whole file [STRM-002]: counters and part totals. */
-static svdag_result finish_file(svdag_reader *r, svdag_error *e) {
+svdag_result svdag_finish_file(svdag_reader *r, svdag_error *e) {
     /* The directory checks make this hold; the counter pass below walks
      * every level unchecked, so it stays as a guard. */
     if (r->levels_ready != r->level_count)
@@ -414,6 +454,18 @@ static svdag_result finish_file(svdag_reader *r, svdag_error *e) {
                           r->level_count);
     svdag_result res = svdag_check_counters(r, e);
     if (res) return res;
+    /* The node-start bitmaps served the pointer checks and, in the other
+     * counter layouts, rank nodes for the counter pass (which
+     * svdag_reader_validate repeats); the default layout needs them no
+     * more. */
+    if (r->counters == SVDAG_COUNTERS_PER_NODE && r->attribute_mode == SVDAG_ATTRIBUTES_LEAF &&
+        !r->sink) {
+        for (uint32_t l = 0; l < r->level_count; l++) {
+            svdag_free(&r->allocator, r->levels[l].starts, r->levels[l].starts_words * 8);
+            r->levels[l].starts = NULL;
+            r->levels[l].starts_words = 0;
+        }
+    }
     r->complete = 1;
     return SVDAG_OK;
 }
@@ -457,7 +509,7 @@ static svdag_result open_complete_checked(svdag_reader *r, const uint8_t *data, 
         gap = s->offset + s->stored_length;
     }
     r->next_section = r->section_count;
-    if (!res) res = finish_file(r, e);
+    if (!res) res = svdag_finish_file(r, e);
     return res;
 }
 
@@ -480,53 +532,6 @@ svdag_result svdag_reader_open_memory(const void *data, size_t size,
     return SVDAG_OK;
 }
 
-svdag_result svdag_reader_open_file(const char *path, const svdag_read_options *options,
-                                    svdag_reader **out_reader, svdag_error *out_error) {
-    if (!path || !out_reader)
-        return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX, "no path");
-    *out_reader = NULL;
-    svdag_reader *r = NULL;
-    svdag_result res = svdag_reader_new(options, &r, out_error);
-    if (res) return res;
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        res = svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot open %s: %s", path,
-                         strerror(errno));
-        svdag_reader_close(r);
-        return res;
-    }
-    struct stat st;
-    if (fstat(fileno(f), &st) != 0 || st.st_size < 0) {
-        res = svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot stat %s", path);
-        goto done;
-    }
-    /* The file size bounds the allocation [LIM-001]. */
-    if ((uint64_t)st.st_size > r->limits.max_file_size || (uint64_t)st.st_size > SIZE_MAX) {
-        res = svdag_fail(out_error, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", UINT64_MAX,
-                         "%s is larger than the file size limit", path);
-        goto done;
-    }
-    r->file_copy_size = (size_t)st.st_size;
-    r->file_copy = svdag_alloc(&r->allocator, r->file_copy_size);
-    if (!r->file_copy) {
-        res = svdag_fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
-        goto done;
-    }
-    if (r->file_copy_size && fread(r->file_copy, 1, r->file_copy_size, f) != r->file_copy_size) {
-        res = svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot read %s", path);
-        goto done;
-    }
-    res = open_complete(r, r->file_copy, r->file_copy_size, out_error);
-done:
-    fclose(f);
-    if (res) {
-        svdag_reader_close(r);
-        return res;
-    }
-    *out_reader = r;
-    return SVDAG_OK;
-}
-
 svdag_result svdag_reader_open_mmap(const char *path, const svdag_read_options *options,
                                     svdag_reader **out_reader, svdag_error *out_error) {
     if (!path || !out_reader)
@@ -535,20 +540,19 @@ svdag_result svdag_reader_open_mmap(const char *path, const svdag_read_options *
     svdag_reader *r = NULL;
     svdag_result res = svdag_reader_new(options, &r, out_error);
     if (res) return res;
-    int fd = open(path, O_RDONLY);
-    if (fd < 0) {
-        res = svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot open %s: %s", path,
-                         strerror(errno));
+    /* A FIFO or device would block open or fail to map: refused first. */
+    int fd = -1;
+    uint64_t file_size = 0;
+    res = svdag_file_open_regular(path, &fd, &file_size, out_error);
+    if (!res && (file_size > r->limits.max_file_size || file_size > SIZE_MAX))
+        res = svdag_fail(out_error, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", UINT64_MAX,
+                         "%s is larger than the file size limit", path);
+    if (res) {
+        if (fd >= 0) close(fd);
         svdag_reader_close(r);
         return res;
     }
-    struct stat st;
-    if (fstat(fd, &st) != 0 || st.st_size < 0) {
-        close(fd);
-        svdag_reader_close(r);
-        return svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot stat %s", path);
-    }
-    size_t size = (size_t)st.st_size;
+    size_t size = (size_t)file_size;
     const uint8_t *data = (const uint8_t *)"";
     if (size > 0) {
         void *m = mmap(NULL, size, PROT_READ, MAP_PRIVATE, fd, 0);
@@ -636,7 +640,7 @@ static svdag_result stream_progress(svdag_reader *r, svdag_error *e) {
                           (unsigned long long)r->file_size);
     if (r->next_section == r->section_count && r->received == r->file_size) {
         consume_pending(r, r->file_size);
-        return finish_file(r, e);
+        return svdag_finish_file(r, e);
     }
     return SVDAG_OK;
 }
@@ -706,8 +710,10 @@ svdag_result svdag_reader_end_of_input(const svdag_reader *r, svdag_error *out_e
 void svdag_reader_close(svdag_reader *r) {
     if (!r) return;
     svdag_allocator a = r->allocator;
-    for (uint32_t i = 0; r->sections && i < r->section_count; i++)
+    for (uint32_t i = 0; r->sections && i < r->section_count; i++) {
         svdag_free(&a, r->sections[i].owned, r->sections[i].owned_size);
+        svdag_free(&a, r->sections[i].stored_owned, r->sections[i].stored_owned_size);
+    }
     svdag_free(&a, r->sections, (r->section_count ? r->section_count : 1) * sizeof *r->sections);
     if (r->levels) {
         for (uint32_t l = 0; l < r->level_count; l++)
@@ -722,6 +728,7 @@ void svdag_reader_close(svdag_reader *r) {
     svdag_free(&a, r->pending, r->pending_capacity);
     svdag_free(&a, r->file_copy, r->file_copy_size);
     if (r->map) munmap(r->map, r->map_size);
+    pthread_mutex_destroy(&r->lazy_lock);
     svdag_free(&a, r, sizeof *r);
 }
 
@@ -796,6 +803,8 @@ svdag_result svdag_reader_attribute_stream(const svdag_reader *r, uint32_t strea
     if (!r || SVDAG_STRUCT_OUT_CHECK(out_stream, svdag_attribute_stream_info))
         return SVDAG_ERR_INVALID_ARGUMENT;
     if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
+    svdag_result res = svdag_stream_ensure(r, stream, NULL);
+    if (res) return res;
     if (!r->streams || !r->streams[stream].info.element_size) return SVDAG_ERR_NOT_AVAILABLE;
     svdag_attribute_stream_info out = r->streams[stream].info;
     out.struct_size = sizeof out;
@@ -807,6 +816,8 @@ svdag_result svdag_reader_attribute(const svdag_reader *r, uint32_t stream, uint
                                     void *out, size_t size) {
     if (!r || !out) return SVDAG_ERR_INVALID_ARGUMENT;
     if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
+    svdag_result res = svdag_stream_ensure(r, stream, NULL);
+    if (res) return res;
     if (!r->streams || !r->streams[stream].info.element_size) return SVDAG_ERR_NOT_AVAILABLE;
     const svdag_attribute_stream_info *s = &r->streams[stream].info;
     if (size < s->element_size) return SVDAG_ERR_INVALID_ARGUMENT;

@@ -5,6 +5,9 @@
 
 #include "internal.h"
 
+#include <pthread.h>
+#include <stdatomic.h>
+
 typedef struct reader_section {
     svdag_section_info info;
     const uint8_t *data;       /* decoded bytes once processed, else NULL */
@@ -14,7 +17,24 @@ typedef struct reader_section {
     /* Validation (svdag_validate_*): its directory entry is broken, or
      * its content failed a check; either way nothing may rely on it. */
     int bad, failed;
+    /* Optional sections decoded on first use (reader_lazy.c): the stored
+     * bytes, checksum verified, until then; in memory the reader owns when
+     * the source does not keep them (a file read, a stream). */
+    const uint8_t *stored;
+    uint8_t *stored_owned;
+    size_t stored_owned_size;
+    uint64_t stored_reserved; /* bytes of stored_owned counted in memory_used */
+    atomic_int state;         /* SECTION_* */
+    svdag_error error;        /* SECTION_FAILED: what decoding it found */
 } reader_section;
+
+/* reader_section.state */
+enum {
+    SECTION_AS_OPENED = 0, /* processed at open (or not arrived yet): nothing deferred */
+    SECTION_DEFERRED = 1,  /* checksum verified, decoded on first use */
+    SECTION_DECODED = 2,   /* deferred, then decoded and checked */
+    SECTION_FAILED = 3     /* deferred, then failed its checks: error says why */
+};
 
 typedef struct reader_level {
     const uint8_t *payload;    /* u32 words (node level) or u64 masks (leaf level) */
@@ -54,6 +74,7 @@ typedef struct reader_stream {
     /* Equal-size chunks (all but the last): index / chunk_size finds the
      * chunk without a search; 0 when sizes vary. */
     uint64_t chunk_size;
+    uint32_t section;          /* its section in the directory, UINT32_MAX: none */
 } reader_stream;
 
 typedef struct reader_meta {
@@ -116,6 +137,10 @@ struct svdag_reader {
     /* Validation: findings go here and checking goes on where it can;
      * NULL for every reader a caller gets (the first failure ends open). */
     struct issue_sink *sink;
+    /* Sections decoded on first use are decoded under this lock, so that
+     * concurrent queries can trigger them (reader_lazy.c). */
+    pthread_mutex_t lazy_lock;
+    uint32_t metadata_section; /* its index, UINT32_MAX: none */
 };
 
 /* ---- container parsing (reader.c), shared with validate_report.c ---- */
@@ -132,6 +157,32 @@ svdag_result svdag_check_gap(const uint8_t *p, uint64_t from, uint64_t to, svdag
 svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
                                    int copy, svdag_error *e);
 bool svdag_section_type_known(uint32_t type);
+/* The checks that need the whole file [STRM-002]; marks it complete. */
+svdag_result svdag_finish_file(svdag_reader *r, svdag_error *e);
+
+/* ---- optional sections decoded on first use (reader_lazy.c) --------- */
+/* Whether an open defers this section: an optional section of a known
+ * type, unless the options ask for everything at open. */
+bool svdag_section_deferrable(const svdag_reader *r, const reader_section *rs);
+/* Keeps the verified stored bytes of a section for later (a copy when
+ * copy is set: the source does not keep them). */
+svdag_result svdag_section_defer(svdag_reader *r, uint32_t index, const uint8_t *stored,
+                                 int copy, svdag_error *e);
+/* Decodes a deferred section once; SVDAG_OK for sections that were not
+ * deferred (decoded at open, or not arrived: the accessor says so). The
+ * error of a failed section is kept and returned by every later call. */
+svdag_result svdag_section_ensure(const svdag_reader *r, uint32_t index, svdag_error *e);
+svdag_result svdag_stream_ensure(const svdag_reader *r, uint32_t stream, svdag_error *e);
+svdag_result svdag_metadata_ensure(const svdag_reader *r, svdag_error *e);
+/* Every deferred section, in directory order; the first failure. */
+svdag_result svdag_sections_ensure_all(const svdag_reader *r, svdag_error *e);
+/* Verifies, decodes and interprets a section whose stored bytes are at
+ * stored (reader.c; copy: the source does not keep them). */
+svdag_result svdag_decode_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
+                                  int copy, svdag_error *e);
+/* The type-specific checks of a section whose decoded bytes are in
+ * rs->data (reader.c). */
+svdag_result svdag_interpret_section(svdag_reader *r, uint32_t index, svdag_error *e);
 
 /* ---- validation reports (validate_report.c) ------------------------- */
 /* Hands *e to the validation's callback with a severity and the section

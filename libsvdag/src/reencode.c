@@ -191,6 +191,8 @@ static svdag_result reencode_checked(const svdag_reader *r, const svdag_reencode
     if (!r->complete)
         return svdag_fail(e, SVDAG_ERR_NOT_AVAILABLE, "STRM-003", UINT64_MAX,
                           "the file has not fully arrived");
+    svdag_result decoded = svdag_sections_ensure_all(r, e);
+    if (decoded) return decoded;
     if ((unsigned)o->color->codec > SVDAG_COLOR_NATIVE)
         return svdag_fail(e, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX, "unknown codec %d",
                           (int)o->color->codec);

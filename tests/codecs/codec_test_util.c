@@ -224,6 +224,12 @@ void test_coded_stream(bytes *out, uint32_t channels, uint32_t semantic, uint32_
 svdag_reader *test_open(const uint8_t *file, size_t size, svdag_error *out_error) {
     svdag_reader *r = NULL;
     if (svdag_reader_open_memory(file, size, NULL, &r, out_error) != SVDAG_OK) return NULL;
+    /* The streams are decoded and checked on first use: validate uses them
+     * all, so a broken one fails here as it would in a query. */
+    if (svdag_reader_validate(r, out_error) != SVDAG_OK) {
+        svdag_reader_close(r);
+        return NULL;
+    }
     return r;
 }
 

@@ -51,7 +51,8 @@ int test_geometry_file(uint64_t n, const uint8_t *rgb, svdag_attribute_mode mode
 void test_coded_stream(bytes *out, uint32_t channels, uint32_t semantic, uint32_t chunk_count,
                        uint64_t element_count, const bytes *payload);
 
-/* Opens a file; returns the reader or NULL, with *out_error filled. */
+/* Opens a file in memory and checks all of it, its streams (decoded on
+ * first use) included; NULL with *out_error filled when anything fails. */
 svdag_reader *test_open(const uint8_t *file, size_t size, svdag_error *out_error);
 
 static inline uint64_t rd_u64_at(const uint8_t *p) {

@@ -510,7 +510,12 @@ static void damaged_payloads_never_read_out_of_bounds(void) {
                 svdag_read_options ro = {.struct_size = sizeof ro};
                 ro.skip_checksums = 1;
                 svdag_reader *r = NULL;
-                if (svdag_reader_open_memory(file, size, &ro, &r, NULL) == SVDAG_OK) {
+                /* Rejected at open or at the first use of the stream (which
+                 * decodes and checks it), or else every decode works. */
+                svdag_attribute_stream_info si = {.struct_size = sizeof si};
+                svdag_result res = svdag_reader_open_memory(file, size, &ro, &r, NULL);
+                if (res == SVDAG_OK) res = svdag_reader_attribute_stream(r, 0, &si);
+                if (res == SVDAG_OK) {
                     CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, out, 3 * n), SVDAG_OK);
                     uint8_t one[3];
                     for (uint64_t i = 0; i < n; i += n > 100 ? 37 : 1)

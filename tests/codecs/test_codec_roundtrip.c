@@ -502,9 +502,15 @@ static void every_allocation_failure_is_reported_cleanly(void) {
             svdag_reader *r = NULL;
             svdag_result res = svdag_reader_open_memory(good, good_size, &ro, &r, NULL);
             CHECK(res == SVDAG_OK || res == SVDAG_ERR_OUT_OF_MEMORY);
+            /* The stream is decoded on its first use, with the same
+             * allocator: that may fail too, and then works when tried
+             * again (the failed decode left nothing behind). */
+            svdag_result first_use = SVDAG_ERR_OUT_OF_MEMORY;
             if (!res) {
                 uint8_t cbuf[3];
-                CHECK_RESULT(svdag_reader_attribute(r, 0, n - 1, cbuf, 3), SVDAG_OK);
+                first_use = svdag_reader_attribute(r, 0, n - 1, cbuf, 3);
+                CHECK(first_use == SVDAG_OK || first_use == SVDAG_ERR_OUT_OF_MEMORY);
+                if (first_use) CHECK_RESULT(svdag_reader_attribute(r, 0, n - 1, cbuf, 3), SVDAG_OK);
                 /* re-encoding through the same failing allocator */
                 for (size_t j = 0;; j++) {
                     failing_allocator fb = {0, j, 0};
@@ -525,7 +531,7 @@ static void every_allocation_failure_is_reported_cleanly(void) {
             }
             svdag_reader_close(r);
             CHECK_EQ_U64(fa.live, 0);
-            if (!res) break;
+            if (!res && !first_use) break;
         }
         free(good);
     }

@@ -34,6 +34,16 @@ svdag_unit_test(test_validate_report
   the_callback_can_stop_the_report a_broken_frame_gives_one_error)
 target_sources(test_validate_report PRIVATE file_patch.c)
 
+# What small hostile files can make a reader hold, and what opening costs.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SVDAG_TEST_ZSTD REQUIRED IMPORTED_TARGET libzstd)
+svdag_unit_test(test_memory_bounds
+  four_gib_of_streams_in_133_kb_cost_nothing_until_refused
+  a_metadata_bomb_is_refused_before_decoding the_expansion_bound_can_be_raised
+  concurrent_first_use_decodes_once opening_a_compressed_file_peaks_near_its_decoded_size)
+target_sources(test_memory_bounds PRIVATE file_patch.c)
+target_link_libraries(test_memory_bounds PRIVATE PkgConfig::SVDAG_TEST_ZSTD)
+
 svdag_unit_test(test_streaming
   prefix_reader_grows_level_by_level prefix_reader_handles_zstd_sections
   prefix_of_first_levels_reports_their_depth)

@@ -1479,27 +1479,36 @@ typedef struct malicious_case {
 static const malicious_case malicious_cases[] = {MALICIOUS_CASES(CASE_ENTRY)};
 #define CASE_COUNT (sizeof malicious_cases / sizeof malicious_cases[0])
 
+/* An open with every section decoded at once reports the case's error;
+ * the default open, which decodes optional sections on first use, reports
+ * it either at open (required sections) or at the first use of the broken
+ * section (here svdag_reader_validate, which uses them all). */
 static void run_malicious(const malicious_case *c) {
     svdag_read_options limits = {.struct_size = sizeof limits};
     size_t size = 0;
     uint8_t *d = c->make(&size, &limits);
-    counting count;
-    counting_init(&count);
-    svdag_read_options o = counted_options(&count, &limits);
-    svdag_reader *r = NULL;
-    svdag_error e;
-    memset(&e, 0, sizeof e);
-    svdag_result res = svdag_reader_open_memory(d, size, &o, &r, &e);
-    if (res != c->result || (c->result != SVDAG_OK && strcmp(e.rule, c->rule) != 0)) {
-        fprintf(stderr, "%s: got %s [%s] \"%s\", expected %s [%s]\n", c->name,
-                svdag_result_string(res), res ? e.rule : "", res ? e.message : "",
-                svdag_result_string(c->result), c->rule);
-        test_failures++;
+    for (int lazy = 0; lazy < 2; lazy++) {
+        counting count;
+        counting_init(&count);
+        svdag_read_options o = counted_options(&count, &limits);
+        o.decode_optional_at_open = !lazy;
+        svdag_reader *r = NULL;
+        svdag_error e;
+        memset(&e, 0, sizeof e);
+        svdag_result res = svdag_reader_open_memory(d, size, &o, &r, &e);
+        if (lazy && res == SVDAG_OK && c->result != SVDAG_OK) res = svdag_reader_validate(r, &e);
+        if (res != c->result || (c->result != SVDAG_OK && strcmp(e.rule, c->rule) != 0)) {
+            fprintf(stderr, "%s (%s): got %s [%s] \"%s\", expected %s [%s]\n", c->name,
+                    lazy ? "decoded on first use" : "decoded at open", svdag_result_string(res),
+                    res ? e.rule : "", res ? e.message : "", svdag_result_string(c->result),
+                    c->rule);
+            test_failures++;
+        }
+        if (!lazy) CHECK((res == SVDAG_OK) == (r != NULL));
+        if (r && c->result == SVDAG_OK) CHECK_RESULT(svdag_reader_validate(r, NULL), SVDAG_OK);
+        svdag_reader_close(r);
+        CHECK(check_memory(&count, size, c->name));
     }
-    CHECK((res == SVDAG_OK) == (r != NULL));
-    if (r) CHECK_RESULT(svdag_reader_validate(r, NULL), SVDAG_OK);
-    svdag_reader_close(r);
-    CHECK(check_memory(&count, size, c->name));
     free(d);
 }
 
@@ -1579,6 +1588,8 @@ static void streaming_prefix_reader_rejects_the_same_files(void) {
             memset(&e, 0, sizeof e);
             svdag_reader *r = NULL;
             svdag_result res = stream_in_pieces(d, size, &o, seed * 7919 + i, &e, &r);
+            /* Optional sections are decoded on first use, as in an open. */
+            if (res == SVDAG_OK && r && c->result != SVDAG_OK) res = svdag_reader_validate(r, &e);
             if (res != c->result) {
                 fprintf(stderr, "%s (stream, seed %llu): got %s [%s] \"%s\", expected %s [%s]\n",
                         c->name, (unsigned long long)seed, svdag_result_string(res), e.rule,
@@ -1589,7 +1600,7 @@ static void streaming_prefix_reader_rejects_the_same_files(void) {
                 printf("note: %s (stream) reports [%s] where open_memory reports [%s]\n",
                        c->name, e.rule, c->rule);
             }
-            if (r) CHECK_RESULT(svdag_reader_validate(r, NULL), SVDAG_OK);
+            if (r && c->result == SVDAG_OK) CHECK_RESULT(svdag_reader_validate(r, NULL), SVDAG_OK);
             svdag_reader_close(r);
             char what[160];
             snprintf(what, sizeof what, "%s (stream)", c->name);
