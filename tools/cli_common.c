@@ -4,9 +4,11 @@
 #include "cli_common.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -471,4 +473,73 @@ int cli_max_memory_option(const char *command, int argc, char **argv, int *index
     options->max_total_memory = bytes;
     options->max_expansion = UINT32_MAX;
     return 1;
+}
+
+static const char *file_kind(mode_t mode)
+{
+    if (S_ISDIR(mode))
+        return "a directory";
+    if (S_ISFIFO(mode))
+        return "a FIFO (named pipe)";
+    if (S_ISSOCK(mode))
+        return "a socket";
+    if (S_ISCHR(mode) || S_ISBLK(mode))
+        return "a device";
+    return "not a regular file";
+}
+
+int cli_check_regular_input(const char *command, const char *path)
+{
+    struct stat st;
+    /* stat does not open, so a FIFO cannot block it. */
+    if (stat(path, &st) != 0 || S_ISREG(st.st_mode))
+        return CLI_EXIT_OK;
+    cli_error(command, path, "is %s; only regular files are read", file_kind(st.st_mode));
+    return CLI_EXIT_IO;
+}
+
+int cli_read_regular_file(const char *command, const char *path, uint8_t **out_data,
+                          size_t *out_size)
+{
+    *out_data = NULL;
+    *out_size = 0;
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+        cli_error(command, path, "cannot open: %s", strerror(errno));
+        return CLI_EXIT_IO;
+    }
+    struct stat st;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        if (fstat(fd, &st) == 0)
+            cli_error(command, path, "is %s; only regular files are read", file_kind(st.st_mode));
+        else
+            cli_error(command, path, "cannot stat: %s", strerror(errno));
+        close(fd);
+        return CLI_EXIT_IO;
+    }
+    size_t size = (size_t)st.st_size;
+    uint8_t *data = malloc(size ? size : 1);
+    if (!data) {
+        close(fd);
+        cli_error(command, path, "out of memory for %zu bytes", size);
+        return CLI_EXIT_RUNTIME;
+    }
+    size_t done = 0;
+    while (done < size) {
+        ssize_t n = pread(fd, data + done, size - done, (off_t)done);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n <= 0) {
+            cli_error(command, path, n < 0 ? "cannot read: %s" : "became shorter while read%s",
+                      n < 0 ? strerror(errno) : "");
+            free(data);
+            close(fd);
+            return CLI_EXIT_IO;
+        }
+        done += (size_t)n;
+    }
+    close(fd);
+    *out_data = data;
+    *out_size = size;
+    return CLI_EXIT_OK;
 }

@@ -99,6 +99,18 @@ int cli_parse_u32(const char *command, const char *option, const char *text, uin
 int cli_max_memory_option(const char *command, int argc, char **argv, int *index,
                           svdag_read_options *options);
 
+/* Reads a whole regular file into a malloc'd buffer (*out_data, free with
+ * free()). Anything else (a FIFO, a directory, a device) is refused at
+ * once instead of blocking or reading without end. Returns CLI_EXIT_OK or
+ * the exit code after printing the error. */
+int cli_read_regular_file(const char *command, const char *path, uint8_t **out_data,
+                          size_t *out_size);
+
+/* The same check for inputs handed to a library by path: CLI_EXIT_OK for a
+ * regular file (or a path that does not exist yet, which the library
+ * reports), else the exit code after printing why. */
+int cli_check_regular_input(const char *command, const char *path);
+
 /* Parses "1234", "64K", "1.5G": bytes in powers of 1024; 0 on success,
  * otherwise prints a usage error naming the option and returns -1. */
 int cli_parse_size(const char *command, const char *option, const char *text,

@@ -520,6 +520,9 @@ int cmd_build(int argc, char **argv)
         return CLI_EXIT_OK; /* --help */
     if (status != 0)
         return status;
+    /* A FIFO as input would block the readers; refused first. */
+    if ((status = cli_check_regular_input("build", options.input)) != CLI_EXIT_OK)
+        return status;
 
     pointlist_init(&points);
     status = options.format == INPUT_VOX ? load_vox(&options, &points)

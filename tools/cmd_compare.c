@@ -43,16 +43,17 @@
 static void print_usage(FILE *out)
 {
     fputs("usage: svdag compare A B [--stream S] [--tolerance E] [--min-psnr DB]\n"
-          "                     [--format text|json]\n"
+          "                     [--format text|json] [--max-memory BYTES]\n"
           "PSNR and maximum error between the colours of two files with the same geometry.\n",
           out);
 }
 
-static svdag_reader *open_or_report(const char *path, int *exit_code)
+static svdag_reader *open_or_report(const char *path, const svdag_read_options *options,
+                                    int *exit_code)
 {
     svdag_reader *reader = NULL;
     svdag_error error;
-    svdag_result r = svdag_reader_open_file(path, NULL, &reader, &error);
+    svdag_result r = svdag_reader_open_file(path, options, &reader, &error);
     if (r != SVDAG_OK) {
         cli_error_result("compare", path, r, &error);
         *exit_code = cli_exit_code_for_result(r);
@@ -133,12 +134,18 @@ int cmd_compare(int argc, char **argv)
     int count = 0, json = 0;
     uint32_t stream = 0;
     double tolerance = 0, min_psnr = -1;
+    svdag_read_options read_options = {.struct_size = sizeof read_options};
     for (int i = 1; i < argc; ++i) {
         const char *arg = argv[i], *value = NULL;
         int got;
         if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
             print_usage(stdout);
             return CLI_EXIT_OK;
+        }
+        if ((got = cli_max_memory_option("compare", argc, argv, &i, &read_options)) != 0) {
+            if (got < 0)
+                return CLI_EXIT_USAGE;
+            continue;
         }
         if ((got = cli_option_value("compare", argc, argv, &i, "--stream", &value)) != 0) {
             if (got < 0 || cli_parse_u32("compare", "--stream", value, 0, UINT32_MAX, &stream))
@@ -174,8 +181,8 @@ int cmd_compare(int argc, char **argv)
         return cli_usage_error("compare", "expected two files");
 
     int exit_code = CLI_EXIT_OK;
-    svdag_reader *a = open_or_report(paths[0], &exit_code);
-    svdag_reader *b = a ? open_or_report(paths[1], &exit_code) : NULL;
+    svdag_reader *a = open_or_report(paths[0], &read_options, &exit_code);
+    svdag_reader *b = a ? open_or_report(paths[1], &read_options, &exit_code) : NULL;
     if (!a || !b) {
         svdag_reader_close(a);
         return exit_code;

@@ -60,6 +60,9 @@
  *   --grid NAME (to .vdb)          the grid's name (default: svdag.grid_name
  *                                  or "voxels")
  *   --mask, --lod-grids N|all, --compression C   (to .vdb)
+ *   --max-memory BYTES             decoded bytes IN.svdag may use (K, M, G, T
+ *                                  suffixes; default 1024 x its size, 64 MiB
+ *                                  to 64 GiB)
  *   --quiet, -q                    no summary, no progress
  *
  * EXIT STATUS
@@ -90,6 +93,7 @@ typedef struct convert_arguments {
     svdag_svdag_to_vdb_options to_vdb;
     const char *grid_name;
     int have_grid_index;
+    svdag_read_options read_options; /* an .svdag input: --max-memory */
 } convert_arguments;
 
 static void print_usage(FILE *out)
@@ -100,6 +104,7 @@ static void print_usage(FILE *out)
           "           [--lod] [--zstd [LEVEL]] [--threads N] [--quiet]\n"
           "       svdag convert IN.svdag OUT.vdb [--grid NAME] [--mask] [--no-attributes]\n"
           "           [--lod-grids N|all] [--compression default|none|zip|blosc] [--quiet]\n"
+          "           [--max-memory BYTES]\n"
           "       svdag convert --list IN.vdb|IN.nvdb\n",
           out);
 }
@@ -166,6 +171,10 @@ static int parse_arguments(int argc, char **argv, convert_arguments *a)
             a->to_svdag.attribute_mode = SVDAG_ATTRIBUTES_LOD;
         } else if (strcmp(arg, "--mask") == 0) {
             a->to_vdb.topology = SVDAG_VDB_TOPOLOGY_MASK;
+        } else if ((matched = cli_max_memory_option("convert", argc, argv, &i,
+                                                    &a->read_options)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
         } else if ((matched = cli_zstd_option("convert", argc, argv, &i,
                                               &a->to_svdag.write.zstd_level)) != 0) {
             if (matched < 0)
@@ -319,6 +328,7 @@ int cmd_convert(int argc, char **argv)
     int code;
 
     memset(&a, 0, sizeof a);
+    a.read_options.struct_size = sizeof a.read_options;
     code = parse_arguments(argc, argv, &a);
     if (code < 0)
         return CLI_EXIT_OK;
@@ -331,6 +341,9 @@ int cmd_convert(int argc, char **argv)
     }
     if (!a.input || !a.output)
         return cli_usage_error("convert", "an input and an output file are required");
+    /* A FIFO given as input would block the readers; refused first. */
+    if ((code = cli_check_regular_input("convert", a.input)) != CLI_EXIT_OK)
+        return code;
 
     memset(&progress, 0, sizeof progress);
     progress.quiet = a.quiet;
@@ -349,7 +362,17 @@ int cmd_convert(int argc, char **argv)
         a.to_vdb.grid_name = a.grid_name;
         a.to_vdb.progress = on_progress;
         a.to_vdb.progress_user = &progress;
-        r = svdag_svdag_to_vdb(a.input, a.output, &a.to_vdb, &stats, &error);
+        /* The reader is opened here, with the command's read options. */
+        svdag_reader *reader = NULL;
+        svdag_error read_error;
+        svdag_result opened = svdag_reader_open_file(a.input, &a.read_options, &reader, &read_error);
+        if (opened != SVDAG_OK) {
+            cli_error_result("convert", a.input, opened, &read_error);
+            return cli_exit_code_for_result(opened);
+        }
+        stats.read_seconds = cli_now_seconds() - start;
+        r = svdag_reader_to_vdb(reader, a.output, &a.to_vdb, &stats, &error);
+        svdag_reader_close(reader);
     } else {
         return cli_usage_error("convert",
                                "cannot tell the direction from '%s' -> '%s': use .vdb or .nvdb "

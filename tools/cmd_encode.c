@@ -40,6 +40,8 @@
  *   --threads N      encoder threads, 1..64 (default 2); the output does not
  *                    depend on it
  *   --quiet, -q      no summary
+ *   --max-memory BYTES  decoded bytes IN may use (K, M, G, T suffixes);
+ *                    default 1024 x its size, at least 64 MiB, at most 64 GiB
  *
  * EXIT STATUS
  *   0 written; 1 usage; 2 I/O error; 3 IN is invalid; 4 runtime error;
@@ -61,6 +63,7 @@ static void print_usage(FILE *out)
           "                    [--error E | --rate BITS] [--metric max|rms] [--bpw N]\n"
           "                    [--chunk N [--chunk-zstd LEVEL]] [--stream S]\n"
           "                    [--zstd [LEVEL]] [--threads N] [--quiet]\n"
+          "                    [--max-memory BYTES]\n"
           "Re-encodes the colour streams of IN into OUT; everything else is copied.\n",
           out);
 }
@@ -106,6 +109,7 @@ int cmd_encode(int argc, char **argv)
     options.color = &color;
     color.max_error = 0.05;
     uint32_t threads = 2;
+    svdag_read_options read_options = {.struct_size = sizeof read_options};
     for (int i = 1; i < argc; ++i) {
         const char *arg = argv[i], *value = NULL;
         int got;
@@ -115,6 +119,11 @@ int cmd_encode(int argc, char **argv)
         }
         if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
             quiet = 1;
+            continue;
+        }
+        if ((got = cli_max_memory_option("encode", argc, argv, &i, &read_options)) != 0) {
+            if (got < 0)
+                return CLI_EXIT_USAGE;
             continue;
         }
         if ((got = cli_zstd_option("encode", argc, argv, &i, &zstd_level)) != 0) {
@@ -214,11 +223,19 @@ int cmd_encode(int argc, char **argv)
         options.zstd_level = zstd_level;
     }
 
+    /* The file is read whole, so that the sections copied unchanged keep
+     * their stored bytes (a file reader keeps decoded bytes only). */
+    uint8_t *bytes = NULL;
+    size_t size = 0;
+    int status = cli_read_regular_file("encode", positional[0], &bytes, &size);
+    if (status != CLI_EXIT_OK)
+        return status;
     svdag_reader *reader = NULL;
     svdag_error error;
-    svdag_result r = svdag_reader_open_file(positional[0], NULL, &reader, &error);
+    svdag_result r = svdag_reader_open_memory(bytes, size, &read_options, &reader, &error);
     if (r != SVDAG_OK) {
         cli_error_result("encode", positional[0], r, &error);
+        free(bytes);
         return cli_exit_code_for_result(r);
     }
     svdag_info info = {.struct_size = sizeof info};
@@ -230,13 +247,14 @@ int cmd_encode(int argc, char **argv)
     r = svdag_reencode_file(reader, &options, positional[1], &error);
     double seconds = cli_now_seconds() - t0;
     svdag_reader_close(reader);
+    free(bytes);
     if (r != SVDAG_OK) {
         cli_error_result("encode", r == SVDAG_ERR_IO ? positional[1] : positional[0], r, &error);
         return cli_exit_code_for_result(r);
     }
     if (!quiet) {
         svdag_reader *out = NULL;
-        if (svdag_reader_open_file(positional[1], NULL, &out, &error) != SVDAG_OK) {
+        if (svdag_reader_open_file(positional[1], &read_options, &out, &error) != SVDAG_OK) {
             cli_error_result("encode", positional[1], error.result, &error);
             return CLI_EXIT_INVALID;
         }

@@ -53,6 +53,7 @@ typedef struct extract_options {
     int all_parts;
     uint32_t part;
     int grid;
+    svdag_read_options read_options; /* --max-memory */
 } extract_options;
 
 /* State shared with the enumeration callback. */
@@ -70,8 +71,11 @@ typedef struct extract_context {
 static void print_usage(FILE *out)
 {
     fputs("usage: svdag extract FILE OUTPUT [--part P] [--format xyz|xyzrgb|bin] [--grid]\n"
+          "                     [--max-memory BYTES]\n"
           "Writes FILE's voxels in Morton order, with colors when FILE has RGB8 ones.\n"
-          "OUTPUT '-' is standard output.\n",
+          "OUTPUT '-' is standard output.\n"
+          "  --max-memory BYTES   decoded bytes FILE may use (K, M, G, T suffixes);\n"
+          "                       default 1024 x the file size, 64 MiB to 64 GiB\n",
           out);
 }
 
@@ -79,6 +83,7 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
 {
     int options_done = 0;
     memset(options, 0, sizeof *options);
+    options->read_options.struct_size = sizeof options->read_options;
     options->all_parts = 1;
     for (int i = 1; i < argc; ++i) {
         const char *arg = argv[i];
@@ -94,6 +99,11 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
             return status;
         if (strcmp(arg, "--grid") == 0) {
             options->grid = 1;
+            continue;
+        }
+        if ((matched = cli_max_memory_option("extract", argc, argv, &i, &options->read_options)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("extract", argc, argv, &i, "--part", &value)) != 0) {
@@ -304,7 +314,7 @@ int cmd_extract(int argc, char **argv)
 
     memset(&error, 0, sizeof error);
     error.offset = UINT64_MAX;
-    r = svdag_reader_open_file(options.input, NULL, &reader, &error);
+    r = svdag_reader_open_file(options.input, &options.read_options, &reader, &error);
     if (r == SVDAG_OK)
         r = svdag_reader_info(reader, &info);
     if (r != SVDAG_OK) {

@@ -48,6 +48,8 @@
  *                           VK_DRIVER_FILES is set. Default any.
  *   --validation            enable VK_LAYER_KHRONOS_validation; any message
  *                           it reports fails the command (exit 4).
+ *   --max-memory BYTES      decoded bytes FILE may use (K, M, G, T suffixes);
+ *                           default 1024 x its size, 64 MiB to 64 GiB.
  *
  * STREAMS
  *   raw:K, legacy-ib:K, fixed-ia:K, native:K: the attribute section of that
@@ -81,9 +83,15 @@ static int gpu_exit(svdag_gpu_status s) {
     return CLI_EXIT_RUNTIME;
 }
 
-/* Parses --device / --validation at argv[*i]; 1 taken, 0 not, -1 error. */
+/* The read options of the files this command opens (--max-memory). */
+static svdag_read_options read_options = {.struct_size = sizeof read_options};
+
+/* Parses --device / --validation / --max-memory at argv[*i]; 1 taken, 0
+ * not, -1 error. */
 static int device_option(int argc, char **argv, int *i, svdag_gpu_options *o) {
     const char *v = NULL;
+    int m = cli_max_memory_option(CMD, argc, argv, i, &read_options);
+    if (m) return m;
     if (!strcmp(argv[*i], "--validation")) {
         o->validation = 1;
         return 1;
@@ -119,6 +127,16 @@ static int finish_gpu(svdag_gpu *gpu, int status) {
     return status;
 }
 
+/* A decimal unsigned 64-bit number; 0 for anything else, overflow included. */
+static int parse_u64(const char *text, uint64_t *out) {
+    if (!cli_is_decimal(text)) return 0;
+    errno = 0;
+    unsigned long long v = strtoull(text, NULL, 10);
+    if (errno == ERANGE) return 0;
+    *out = (uint64_t)v;
+    return 1;
+}
+
 static int parse_stream(const char *text, svdag_gpu_stream *out) {
     static const struct {
         const char *name;
@@ -149,32 +167,14 @@ typedef struct loaded {
 
 static int load(const char *path, loaded *l) {
     memset(l, 0, sizeof *l);
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        cli_error(CMD, path, "%s", strerror(errno));
-        return CLI_EXIT_IO;
-    }
-    size_t size = 0, cap = 1 << 20;
-    l->bytes = malloc(cap);
-    while (l->bytes) {
-        size += fread(l->bytes + size, 1, cap - size, f);
-        if (size < cap) break;
-        uint8_t *bigger = realloc(l->bytes, cap * 2);
-        if (!bigger) {
-            free(l->bytes);
-            l->bytes = NULL;
-        }
-        l->bytes = bigger;
-        cap *= 2;
-    }
-    int failed = ferror(f) || !l->bytes;
-    fclose(f);
-    if (failed) {
-        cli_error(CMD, path, "cannot read the file");
-        return CLI_EXIT_IO;
-    }
+    /* The image is built from the file's bytes, so it is read whole (a
+     * regular file only: a FIFO would block or never end). */
+    size_t size = 0;
+    int status = cli_read_regular_file(CMD, path, &l->bytes, &size);
+    if (status != CLI_EXIT_OK)
+        return status;
     svdag_error e;
-    svdag_result r = svdag_reader_open_memory(l->bytes, size, NULL, &l->reader, &e);
+    svdag_result r = svdag_reader_open_memory(l->bytes, size, &read_options, &l->reader, &e);
     if (!r) r = svdag_gpu_image_build(l->reader, l->bytes, size, &l->image, &e);
     if (r) {
         cli_error_result(CMD, path, r, &e);
@@ -248,6 +248,7 @@ static int gpu_decode(int argc, char **argv) {
     svdag_gpu_stream stream = {SVDAG_DEC_STREAM_RAW, 0};
     const char *stream_name = "raw:0";
     uint64_t first = 0, count = UINT64_MAX;
+    int have_first = 0, have_count = 0;
     for (int i = 2; i < argc; i++) {
         const char *v = NULL;
         int r = device_option(argc, argv, &i, &o);
@@ -257,11 +258,11 @@ static int gpu_decode(int argc, char **argv) {
             if (r < 0 || !parse_stream(v, &stream)) return cli_usage_error(CMD, "--stream takes e.g. raw:0");
             stream_name = v;
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--first", &v)) != 0) {
-            if (r < 0 || !cli_is_decimal(v)) return cli_usage_error(CMD, "--first takes an index");
-            first = strtoull(v, NULL, 10);
+            if (r < 0 || !parse_u64(v, &first)) return cli_usage_error(CMD, "--first takes an index");
+            have_first = 1;
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--count", &v)) != 0) {
-            if (r < 0 || !cli_is_decimal(v)) return cli_usage_error(CMD, "--count takes a number");
-            count = strtoull(v, NULL, 10);
+            if (r < 0 || !parse_u64(v, &count)) return cli_usage_error(CMD, "--count takes a number");
+            have_count = 1;
         } else if (cli_is_option(argv[i])) {
             return cli_usage_error(CMD, "unknown option %s", argv[i]);
         } else {
@@ -287,7 +288,21 @@ static int gpu_decode(int argc, char **argv) {
         unload(&l);
         return CLI_EXIT_UNSUPPORTED;
     }
-    if (first > s.element_count) first = s.element_count;
+    /* A range outside the stream is a mistake to report, not an empty
+     * success: --first past the end decoded nothing and exited 0. */
+    if (have_first && first >= s.element_count) {
+        cli_error(CMD, pos[0], "--first %" PRIu64 " is past the end: %s has %" PRIu64
+                  " elements (0..%" PRIu64 ")", first, stream_name, s.element_count,
+                  s.element_count ? s.element_count - 1 : 0);
+        unload(&l);
+        return CLI_EXIT_USAGE;
+    }
+    if (have_count && (count == 0 || count > s.element_count - first)) {
+        cli_error(CMD, pos[0], "--count %" PRIu64 " from element %" PRIu64 " is not inside "
+                  "the %" PRIu64 " elements of %s", count, first, s.element_count, stream_name);
+        unload(&l);
+        return CLI_EXIT_USAGE;
+    }
     if (count > s.element_count - first) count = s.element_count - first;
     uint32_t channels = s.channel_count < 1 ? 1 : s.channel_count > 16 ? 16 : s.channel_count;
     svdag_gpu *gpu = NULL;

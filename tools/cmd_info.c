@@ -38,9 +38,11 @@ static const char *const feature_names[] = {
 
 static void print_usage(FILE *out)
 {
-    fputs("usage: svdag info FILE [--format text|json]\n"
+    fputs("usage: svdag info FILE [--format text|json] [--max-memory BYTES]\n"
           "Describes FILE: header, section directory, geometry, levels, parts,\n"
-          "attribute streams, metadata and bits per voxel.\n",
+          "attribute streams, metadata and bits per voxel.\n"
+          "  --max-memory BYTES   decoded bytes FILE may use (K, M, G, T suffixes);\n"
+          "                       default 1024 x the file size, 64 MiB to 64 GiB\n",
           out);
 }
 
@@ -331,6 +333,7 @@ int cmd_info(int argc, char **argv)
     svdag_error error;
     svdag_result r;
     int status;
+    svdag_read_options read_options = {.struct_size = sizeof read_options};
 
     for (int i = 1; i < argc; ++i) {
         const char *value;
@@ -344,6 +347,11 @@ int cmd_info(int argc, char **argv)
                 print_usage(stdout);
                 return CLI_EXIT_OK;
             }
+            matched = cli_max_memory_option("info", argc, argv, &i, &read_options);
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            if (matched)
+                continue;
             matched = cli_option_value("info", argc, argv, &i, "--format", &value);
             if (matched < 0)
                 return CLI_EXIT_USAGE;
@@ -364,7 +372,7 @@ int cmd_info(int argc, char **argv)
         return cli_usage_error("info", "missing FILE");
 
     memset(&error, 0, sizeof error);
-    r = svdag_reader_open_file(path, NULL, &reader, &error);
+    r = svdag_reader_open_file(path, &read_options, &reader, &error);
     if (r != SVDAG_OK) {
         cli_error_result("info", path, r, &error);
         return cli_exit_code_for_result(r);
@@ -374,9 +382,17 @@ int cmd_info(int argc, char **argv)
     report.reader = reader;
     report.info.struct_size = sizeof report.info;
     r = svdag_reader_info(reader, &report.info);
-    /* The metadata section is decoded here, on first use: a broken one is
-     * reported with its rule by svdag_reader_validate. */
-    if (r == SVDAG_OK && (r = svdag_reader_metadata_count(reader, &report.metadata_count)) != SVDAG_OK)
+    /* The metadata and the streams are decoded here, on first use, before
+     * anything is printed: a broken one, or one above the memory bound
+     * (--max-memory), is reported with its rule (svdag_reader_validate
+     * gives the detail) instead of a partial report. */
+    if (r == SVDAG_OK)
+        r = svdag_reader_metadata_count(reader, &report.metadata_count);
+    for (uint32_t s = 0; r == SVDAG_OK && s < report.info.attribute_stream_count; ++s) {
+        svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
+        r = svdag_reader_attribute_stream(reader, s, &stream);
+    }
+    if (r != SVDAG_OK)
         svdag_reader_validate(reader, &error);
     if (r != SVDAG_OK) {
         cli_error_result("info", path, r, error.result == r ? &error : NULL);

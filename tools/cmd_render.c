@@ -116,6 +116,7 @@ typedef struct render_options {
     uint8_t background[3];
     uint32_t threads;
     int quiet;
+    svdag_read_options read_options; /* --max-memory */
 } render_options;
 
 static void print_usage(FILE *out)
@@ -126,6 +127,7 @@ static void print_usage(FILE *out)
           "                    [--fov DEG] [--distance D] [--zoom Z]\n"
           "                    [--level L] [--part P] [--shade lambert|face|flat]\n"
           "                    [--background RRGGBB] [--threads N] [--quiet]\n"
+          "                    [--max-memory BYTES]\n"
           "Ray casts the colored voxels of INPUT to a PNG (default: 1024x1024, iso view,\n"
           "y up, 30 degree field of view, lambert shading).\n",
           out);
@@ -222,6 +224,7 @@ static int parse_arguments(int argc, char **argv, render_options *o)
     o->background[1] = (uint8_t)(RENDER_DEFAULT_BACKGROUND >> 8);
     o->background[2] = (uint8_t)RENDER_DEFAULT_BACKGROUND;
     o->threads = default_threads();
+    o->read_options.struct_size = sizeof o->read_options;
 
     for (int i = 1; i < argc; ++i) {
         const char *arg = argv[i];
@@ -236,6 +239,11 @@ static int parse_arguments(int argc, char **argv, render_options *o)
             return status;
         if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
             o->quiet = 1;
+            continue;
+        }
+        if ((matched = cli_max_memory_option("render", argc, argv, &i, &o->read_options)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("render", argc, argv, &i, "--size", &value)) != 0) {
@@ -466,7 +474,10 @@ static int render_file(const render_options *o)
 {
     svdag_reader *reader = NULL;
     svdag_error error;
-    svdag_result res = svdag_reader_open_mmap(o->input, NULL, &reader, &error);
+    /* Read, not mapped: the file may be changed by another program while
+     * the image renders, which must not crash the renderer (svdag.h,
+     * svdag_reader_open_mmap). */
+    svdag_result res = svdag_reader_open_file(o->input, &o->read_options, &reader, &error);
     if (res) {
         cli_error_result("render", o->input, res, &error);
         return cli_exit_code_for_result(res);

@@ -32,8 +32,9 @@
  *
  * OPTIONS
  *   --resolution N     grid of N voxels per axis, rounded up to a power of
- *                      2 (2..2097152). Default 1024.
- *   --depth D          grid of 2^D voxels per axis, 1..21.
+ *                      2 (2..2097152; the smallest grid is 4, one brick).
+ *                      Default 1024.
+ *   --depth D          grid of 2^D voxels per axis, 2..21.
  *   --parts MODE       none (default), per-mesh or per-material.
  *   --part-depths LIST comma-separated depth per part (0 = the file's),
  *                      for parts at lower resolution.
@@ -107,9 +108,10 @@ static void print_usage(FILE *out)
           out);
 }
 
+/* The format's smallest grid is one 4^3 brick (depth 2). */
 static uint32_t depth_for_resolution(uint32_t resolution)
 {
-    uint32_t depth = 1;
+    uint32_t depth = 2;
     while (depth < 21 && ((uint32_t)1 << depth) < resolution)
         ++depth;
     return depth;
@@ -124,9 +126,10 @@ static int parse_part_depths(const char *text, voxelize_options *options)
     while (*p) {
         char *end = NULL;
         unsigned long v = strtoul(p, &end, 10);
-        if (end == p || v > 21 || options->part_depth_count >= MAX_PART_DEPTHS)
-            return cli_usage_error("voxelize", "--part-depths wants depths 0..21 separated by "
-                                               "commas, got '%s'", text);
+        /* 0 is the file's depth; a part's own grid is at least one brick. */
+        if (end == p || v == 1 || v > 21 || options->part_depth_count >= MAX_PART_DEPTHS)
+            return cli_usage_error("voxelize", "--part-depths wants depths 2..21 (0: the file's) "
+                                               "separated by commas, got '%s'", text);
         options->part_depths[options->part_depth_count++] = (uint32_t)v;
         p = end;
         if (*p == ',')
@@ -190,7 +193,7 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
             continue;
         }
         if ((matched = cli_option_value("voxelize", argc, argv, &i, "--depth", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("voxelize", "--depth", value, 1, 21, &options->depth) != 0)
+            if (matched < 0 || cli_parse_u32("voxelize", "--depth", value, 2, 21, &options->depth) != 0)
                 return CLI_EXIT_USAGE;
             have_depth = 1;
             continue;
@@ -370,6 +373,11 @@ int cmd_voxelize(int argc, char **argv)
     if (status != 0) {
         free(options.part_depths);
         return status < 0 ? CLI_EXIT_OK : status;
+    }
+    /* A FIFO as input would block the importers; refused first. */
+    if ((status = cli_check_regular_input("voxelize", options.input)) != CLI_EXIT_OK) {
+        free(options.part_depths);
+        return status;
     }
 
     memset(&error, 0, sizeof error);

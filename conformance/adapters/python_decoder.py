@@ -109,7 +109,10 @@ class Session:
     def open(self):
         self.replace_reader(None, False)
         try:
-            self.replace_reader(svdag.open(self.data, **self.limits), False)
+            # The protocol's open reports every problem of the file, optional
+            # sections included (they are otherwise decoded on first use).
+            self.replace_reader(svdag.open(self.data, decode_optional_at_open=True,
+                                           **self.limits), False)
             return "ok"
         except svdag.Error as e:
             self.failed = True
@@ -118,7 +121,7 @@ class Session:
     def prefix(self, n):
         self.replace_reader(None, False)
         try:
-            reader = svdag.open_prefix(**self.limits)
+            reader = svdag.open_prefix(decode_optional_at_open=True, **self.limits)
         except svdag.Error as e:
             self.failed = True
             return error_line(e)

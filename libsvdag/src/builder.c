@@ -87,6 +87,7 @@ void svdag_builder_destroy(svdag_builder *b) {
         svdag_free(&a, b->metadata[i].value, strlen(b->metadata[i].value) + 1);
     }
     svdag_free(&a, b->metadata, b->metadata_capacity * sizeof *b->metadata);
+    svdag_free(&a, b->metadata_index, b->metadata_index_capacity * sizeof *b->metadata_index);
     svdag_built_levels_free(b);
     svdag_free(&a, b->attributes, (size_t)b->attribute_count * b->element_size);
     svdag_free(&a, b, sizeof *b);
@@ -172,6 +173,36 @@ static char *dup_string(const svdag_allocator *a, const char *s) {
     return d;
 }
 
+/* The key index: slot of key, or of the empty slot where it would go. */
+static size_t metadata_slot(const svdag_builder *b, const char *key) {
+    size_t mask = b->metadata_index_capacity - 1;
+    size_t i = (size_t)svdag_xxh64(key, strlen(key)) & mask;
+    while (b->metadata_index[i] &&
+           strcmp(b->metadata[b->metadata_index[i] - 1].key, key) != 0)
+        i = (i + 1) & mask;
+    return i;
+}
+
+/* Makes room for one more key in the index (rebuilding it when it is full
+ * or stale). */
+static bool metadata_index_ready(svdag_builder *b) {
+    size_t need = 2 * (b->metadata_count + 1);
+    if (!b->metadata_index_stale && b->metadata_index && need <= b->metadata_index_capacity)
+        return true;
+    size_t capacity = 64;
+    while (capacity < need) capacity *= 2;
+    uint32_t *index = svdag_calloc(&b->allocator, capacity, sizeof *index);
+    if (!index) return false;
+    svdag_free(&b->allocator, b->metadata_index,
+               b->metadata_index_capacity * sizeof *b->metadata_index);
+    b->metadata_index = index;
+    b->metadata_index_capacity = capacity;
+    b->metadata_index_stale = 0;
+    for (size_t e = 0; e < b->metadata_count; e++)
+        b->metadata_index[metadata_slot(b, b->metadata[e].key)] = (uint32_t)(e + 1);
+    return true;
+}
+
 svdag_result svdag_builder_set_metadata(svdag_builder *b, const char *key, const char *value) {
     if (!b || !key || !value || !key[0]) return SVDAG_ERR_INVALID_ARGUMENT;
     /* [META-002] lengths and UTF-8 are checked here so the writer cannot
@@ -184,14 +215,15 @@ svdag_result svdag_builder_set_metadata(svdag_builder *b, const char *key, const
         return SVDAG_ERR_METADATA;
     svdag_result check = svdag_metadata_check(key, value); /* [META-004] */
     if (check) return check;
-    for (size_t i = 0; i < b->metadata_count; i++) {
-        if (strcmp(b->metadata[i].key, key) == 0) {
-            char *v = dup_string(&b->allocator, value);
-            if (!v) return SVDAG_ERR_OUT_OF_MEMORY;
-            svdag_free(&b->allocator, b->metadata[i].value, strlen(b->metadata[i].value) + 1);
-            b->metadata[i].value = v;
-            return SVDAG_OK;
-        }
+    if (!metadata_index_ready(b)) return SVDAG_ERR_OUT_OF_MEMORY;
+    size_t slot = metadata_slot(b, key);
+    if (b->metadata_index[slot]) { /* an existing key: its value is replaced */
+        size_t i = b->metadata_index[slot] - 1;
+        char *v = dup_string(&b->allocator, value);
+        if (!v) return SVDAG_ERR_OUT_OF_MEMORY;
+        svdag_free(&b->allocator, b->metadata[i].value, strlen(b->metadata[i].value) + 1);
+        b->metadata[i].value = v;
+        return SVDAG_OK;
     }
     if (b->metadata_count >= BUILDER_MAX_METADATA) return SVDAG_ERR_LIMIT_EXCEEDED; /* [LIM-003] */
     if (!svdag_grow(&b->allocator, (void **)&b->metadata, &b->metadata_capacity,
@@ -205,6 +237,7 @@ svdag_result svdag_builder_set_metadata(svdag_builder *b, const char *key, const
         if (e->value) svdag_free(&b->allocator, e->value, strlen(e->value) + 1);
         return SVDAG_ERR_OUT_OF_MEMORY;
     }
+    b->metadata_index[slot] = (uint32_t)(b->metadata_count + 1);
     b->metadata_count++;
     return SVDAG_OK;
 }

@@ -60,6 +60,12 @@ struct svdag_builder {
     uint32_t part_count, part_capacity;
     metadata_entry *metadata;
     size_t metadata_count, metadata_capacity;
+    /* Open-addressing index of the keys (entry + 1, 0 = empty), so that
+     * setting many keys is not quadratic; rebuilt when stale (the writer
+     * sorts the entries). */
+    uint32_t *metadata_index;
+    size_t metadata_index_capacity;
+    int metadata_index_stale;
     int finished;
     built_level *levels;         /* depth - 1 */
     uint8_t *attributes;         /* final attribute array in index order */

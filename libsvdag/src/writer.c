@@ -65,6 +65,7 @@ static svdag_result add_metadata(section_list *l, svdag_builder *b) {
     if (voxel_size && transform && svdag_metadata_check_transform(voxel_size, transform)) /* [META-005] */
         return SVDAG_ERR_METADATA;
     qsort(b->metadata, b->metadata_count, sizeof *b->metadata, compare_metadata);
+    b->metadata_index_stale = 1; /* the entries moved */
     size_t size = SVDAG_META_HEADER_SIZE;
     for (size_t i = 0; i < b->metadata_count; i++)
         size += 8 + strlen(b->metadata[i].key) + strlen(b->metadata[i].value);

@@ -29,6 +29,17 @@ foreach(case IN LISTS SVDAG_CLI_CASES)
     ENVIRONMENT "PYTHON=${SVDAG_CLI_PYTHON}")
 endforeach()
 
+# Small hostile files (tests/unit/hostile_files.c), FIFOs, files rewritten
+# while in use.
+if(TARGET make_hostile_files)
+  add_test(NAME cli_hostile_input
+    COMMAND ${SVDAG_BASH} ${SVDAG_CLI_TEST} hostile_input $<TARGET_FILE:svdag_tool>
+            ${CMAKE_CURRENT_BINARY_DIR}/work/hostile_input $<TARGET_FILE:make_hostile_files>)
+  set_tests_properties(cli_hostile_input PROPERTIES
+    SKIP_RETURN_CODE 77
+    ENVIRONMENT "PYTHON=${SVDAG_CLI_PYTHON}")
+endif()
+
 # Every shared .vox model: build, validate, and extract exactly the voxels
 # and colors the importer gives (vox_dump prints those).
 if(TARGET svdag_vox)

@@ -413,7 +413,97 @@ case_vox() {
     done
 }
 
+# Peak resident set of a command, in KiB, into NAME.rss; exit status kept.
+run_measured() { # EXPECTED_EXIT NAME COMMAND...
+    local expected=$1 name=$2
+    shift 2
+    "$PYTHON" -c '
+import resource, subprocess, sys
+with open(sys.argv[1] + ".out", "wb") as out, open(sys.argv[1] + ".err", "wb") as err:
+    code = subprocess.run(sys.argv[2:], stdout=out, stderr=err).returncode
+open(sys.argv[1] + ".rss", "w").write("%d\n" % resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+sys.exit(code)' "$name" "$@"
+    local code=$?
+    if [ "$code" -ne "$expected" ]; then
+        fail "$name: '$*' exited $code, expected $expected; stderr:"
+        sed 's/^/    /' "$name.err" >&2
+        return 1
+    fi
+    return 0
+}
+
+expect_rss_below() { # NAME KIB
+    local rss
+    rss=$(cat "$1.rss")
+    [ "$rss" -lt "$2" ] || fail "$1: peak resident set $rss KiB, expected below $2 KiB"
+}
+
+# Issue 11 items 2, 4 and 9: small files that decode to gigabytes, FIFOs,
+# a file rewritten while it renders, ranges and depths outside what exists.
+case_hostile_input() {
+    need_python
+    local make_hostile=$1
+    run 0 make_hostile "$make_hostile" . || return
+    # 133 KB, four 1 GiB streams: refused by the memory bound on their first
+    # use, with what to raise; the metadata bomb likewise; a few MB of
+    # memory either way.
+    run_measured 3 info_four_gib "$SVDAG" info four_gib_streams.svdag
+    expect_grep info_four_gib.err "[LIM-002]"
+    expect_grep info_four_gib.err "--max-memory"
+    expect_rss_below info_four_gib 200000
+    run_measured 3 validate_bomb "$SVDAG" validate metadata_bomb.svdag
+    expect_grep validate_bomb.out "  error [LIM-002]"
+    expect_rss_below validate_bomb 200000
+    run_measured 3 info_bomb "$SVDAG" info metadata_bomb.svdag --format json
+    expect_rss_below info_bomb 200000
+    # A 128 MiB stream in 20 KB: refused by default, decoded when allowed.
+    run 3 info_stream "$SVDAG" info stream_128_mib.svdag
+    run 0 info_stream_allowed "$SVDAG" info stream_128_mib.svdag --max-memory 512M
+    expect_grep info_stream_allowed.out "134217728 elements"
+    run 1 info_bad_max_memory "$SVDAG" info stream_128_mib.svdag --max-memory lots
+    expect_grep info_bad_max_memory.err "--max-memory"
+    run 0 validate_stream_allowed "$SVDAG" validate stream_128_mib.svdag --max-memory=1G
+
+    # FIFOs are refused at once, never waited on (timeout 124 would fail).
+    mkfifo pipe.svdag pipe.xyz || { fail "mkfifo failed"; return; }
+    run 2 info_fifo timeout 20 "$SVDAG" info pipe.svdag
+    expect_grep info_fifo.err "FIFO"
+    run 2 validate_fifo timeout 20 "$SVDAG" validate pipe.svdag
+    run 2 extract_fifo timeout 20 "$SVDAG" extract pipe.svdag out.xyz
+    run 2 render_fifo timeout 20 "$SVDAG" render pipe.svdag out.png
+    run 2 encode_fifo timeout 20 "$SVDAG" encode pipe.svdag out.svdag --codec raw
+    run 2 build_fifo timeout 20 "$SVDAG" build pipe.xyz out.svdag
+    expect_grep build_fifo.err "FIFO"
+    run 2 directory_input "$SVDAG" info .
+    if "$SVDAG" voxelize --help >/dev/null 2>&1; then
+        run 2 voxelize_fifo timeout 20 "$SVDAG" voxelize pipe.xyz out.svdag
+        # The smallest grid is one 4^3 brick: --depth 1 is a usage error
+        # (it was advertised, then failed with "invalid argument").
+        run 1 voxelize_depth_1 "$SVDAG" voxelize model.obj out.svdag --depth 1
+        expect_grep voxelize_depth_1.err "2..21"
+        run 0 voxelize_help "$SVDAG" voxelize --help
+        grep -q "1\.\.21" voxelize_help.out && fail "voxelize --help still offers depth 1"
+    fi
+
+    # A file truncated and rewritten in place while it renders: the
+    # renderer works from its own copy (mapped, it crashed or failed).
+    run 0 demo "$SVDAG" demo scene.svdag --resolution 256 --quiet || return
+    "$SVDAG" render scene.svdag scene.png --size 1024x1024 --threads 1 --quiet \
+        >render_rewritten.out 2>render_rewritten.err &
+    local pid=$! size
+    sleep 0.3
+    size=$(stat -c %s scene.svdag)
+    : >scene.svdag
+    head -c "$size" /dev/urandom >scene.svdag
+    wait "$pid"
+    local code=$?
+    [ "$code" -eq 0 ] || fail "render of a file rewritten meanwhile exited $code: $(cat render_rewritten.err)"
+    [ -s scene.png ] || fail "render of a file rewritten meanwhile wrote no image"
+    run 3 info_rewritten "$SVDAG" info scene.svdag
+}
+
 case "$CASE" in
+hostile_input) case_hostile_input "$@" ;;
 text_roundtrip) case_text_roundtrip ;;
 binary_roundtrip) case_binary_roundtrip ;;
 info_validate) case_info_validate ;;

@@ -52,6 +52,22 @@ grep -q "llvmpipe" "$work/info" || fail "info does not name llvmpipe: $(cat "$wo
 lines=$(wc -l <"$work/colours.txt")
 [ "$lines" -eq 145 ] || fail "decode: $lines lines, expected 144 colours and a header"
 
+# A range outside the stream is an error (it decoded nothing and exited 0),
+# and so is a --first that does not fit 64 bits.
+for first in 144 18446744073709551615 18446744073709551616; do
+    "$svdag" gpu decode --device lavapipe "$work/scene.svdag" "$work/none.txt" --first "$first" \
+        2>"$work/err"
+    rc=$?
+    [ $rc -eq 1 ] || fail "decode --first $first: exit $rc, expected 1"
+done
+"$svdag" gpu decode --device lavapipe "$work/scene.svdag" "$work/none.txt" --first 144 2>"$work/err"
+grep -q "past the end" "$work/err" || fail "decode --first past the end: $(cat "$work/err")"
+"$svdag" gpu decode --device lavapipe "$work/scene.svdag" "$work/none.txt" --first 140 --count 5 \
+    2>"$work/err" && fail "decode of 5 elements from 140 of 144 succeeded"
+"$svdag" gpu decode --device lavapipe "$work/scene.svdag" "$work/four.txt" --first 140 --count 4 \
+    2>"$work/err" || fail "decode of the last 4 elements: $(cat "$work/err")"
+[ "$(wc -l <"$work/four.txt")" -eq 5 ] || fail "decode of the last 4: $(wc -l <"$work/four.txt") lines"
+
 "$svdag" gpu query --profiles >"$work/profiles" || fail "profiles"
 for p in geometry raw legacy-ib fixed-ia native lod; do
     grep -qx "$p" "$work/profiles" || fail "profile $p missing"

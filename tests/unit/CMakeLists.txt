@@ -37,12 +37,28 @@ target_sources(test_validate_report PRIVATE file_patch.c)
 # What small hostile files can make a reader hold, and what opening costs.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SVDAG_TEST_ZSTD REQUIRED IMPORTED_TARGET libzstd)
+add_library(svdag_hostile_files STATIC hostile_files.c file_patch.c)
+target_link_libraries(svdag_hostile_files PUBLIC PkgConfig::SVDAG_TEST_ZSTD)
+target_compile_options(svdag_hostile_files PRIVATE ${SVDAG_WARNINGS})
 svdag_unit_test(test_memory_bounds
   four_gib_of_streams_in_133_kb_cost_nothing_until_refused
   a_metadata_bomb_is_refused_before_decoding the_expansion_bound_can_be_raised
   concurrent_first_use_decodes_once opening_a_compressed_file_peaks_near_its_decoded_size)
-target_sources(test_memory_bounds PRIVATE file_patch.c)
-target_link_libraries(test_memory_bounds PRIVATE PkgConfig::SVDAG_TEST_ZSTD)
+target_link_libraries(test_memory_bounds PRIVATE svdag_hostile_files)
+# Writes them out for the command-line tests: make_hostile_files DIR
+add_executable(make_hostile_files make_hostile_files.c)
+target_link_libraries(make_hostile_files PRIVATE svdag_hostile_files)
+target_compile_options(make_hostile_files PRIVATE ${SVDAG_WARNINGS})
+
+svdag_unit_test(test_file_io
+  non_regular_files_are_refused_at_once a_file_rewritten_after_open_changes_no_answer
+  a_mapped_file_replaced_by_rename_keeps_its_answers writes_leave_the_umask_alone)
+
+svdag_unit_test(test_builder_rules
+  invalid_utf8_metadata_is_refused the_part_after_65536_is_refused
+  the_metadata_entry_after_65536_is_refused undefined_enum_values_are_refused
+  undefined_section_codecs_are_refused)
+target_sources(test_builder_rules PRIVATE file_patch.c)
 
 svdag_unit_test(test_streaming
   prefix_reader_grows_level_by_level prefix_reader_handles_zstd_sections

@@ -5,11 +5,11 @@
  * metadata section that decodes to 4 GiB of nothing valid. */
 #define _POSIX_C_SOURCE 200809L /* mkstemp */
 #include "file_patch.h"
+#include "hostile_files.h"
 #include "test_util.h"
 
 #include <pthread.h>
 #include <unistd.h>
-#include <zstd.h>
 
 #define KIB ((uint64_t)1 << 10)
 #define MIB ((uint64_t)1 << 20)
@@ -49,112 +49,12 @@ static svdag_read_options counted(counting *c) {
     return o;
 }
 
-/* One zstd frame of `size` zero bytes, compressed a MiB at a time. */
-static uint8_t *zstd_zeros(uint64_t size, size_t *out_size) {
-    ZSTD_CCtx *z = ZSTD_createCCtx();
-    ZSTD_CCtx_setParameter(z, ZSTD_c_compressionLevel, 1);
-    ZSTD_CCtx_setPledgedSrcSize(z, size);
-    size_t capacity = (size_t)(size / 1000 + 4096), used = 0;
-    uint8_t *out = malloc(capacity);
-    uint8_t *zeros = calloc(1, MIB);
-    for (uint64_t done = 0;;) {
-        size_t n = size - done < MIB ? (size_t)(size - done) : (size_t)MIB;
-        ZSTD_inBuffer in = {zeros, n, 0};
-        ZSTD_EndDirective end = done + n == size ? ZSTD_e_end : ZSTD_e_continue;
-        size_t left;
-        do {
-            ZSTD_outBuffer o = {out + used, capacity - used, 0};
-            left = ZSTD_compressStream2(z, &o, &in, end);
-            CHECK(!ZSTD_isError(left));
-            used += o.pos;
-        } while (!ZSTD_isError(left) && (in.pos < in.size || (end == ZSTD_e_end && left)));
-        done += n;
-        if (end == ZSTD_e_end) break;
-    }
-    free(zeros);
-    ZSTD_freeCCtx(z);
-    *out_size = used;
-    return out;
-}
-
-/* A solid cube of 2^depth voxels per axis (hand-made by file_patch) with
- * `streams` one-channel u8 attribute streams of zeros, zstd-compressed:
- * valid, and each stream decodes to 2^(3 depth) bytes. */
-static uint8_t *cube_with_streams(uint32_t depth, int streams, size_t *out_size) {
-    size_t cube_size = 0;
-    uint8_t *cube = patch_solid_cube(depth, 0, &cube_size);
-    patch_file f;
-    CHECK(patch_parse(&f, cube, cube_size) == 0);
-    free(cube);
-    uint64_t elements = 1ull << (3 * depth);
-    /* The stream header (one u8 channel, the element count), then the
-     * zeros, as one frame compressed a MiB at a time. */
-    size_t frame_size = 0;
-    uint8_t *frame = NULL;
-    ZSTD_CCtx *z = ZSTD_createCCtx();
-    ZSTD_CCtx_setParameter(z, ZSTD_c_compressionLevel, 1);
-    ZSTD_CCtx_setPledgedSrcSize(z, 32 + elements);
-    size_t capacity = (size_t)(elements / 1000 + 4096), used = 0;
-    frame = malloc(capacity);
-    uint8_t header[32] = {0};
-    patch_put32(header, 1);
-    patch_put64(header + 16, elements);
-    uint8_t *zeros = calloc(1, MIB);
-    for (uint64_t done = 0; done < 32 + elements;) {
-        const uint8_t *src = done == 0 ? header : zeros;
-        size_t n = done == 0 ? 32
-                   : 32 + elements - done < MIB ? (size_t)(32 + elements - done)
-                                                 : (size_t)MIB;
-        ZSTD_inBuffer in = {src, n, 0};
-        ZSTD_EndDirective end = done + n == 32 + elements ? ZSTD_e_end : ZSTD_e_continue;
-        size_t left;
-        do {
-            ZSTD_outBuffer o = {frame + used, capacity - used, 0};
-            left = ZSTD_compressStream2(z, &o, &in, end);
-            used += o.pos;
-        } while (!ZSTD_isError(left) && (in.pos < in.size || (end == ZSTD_e_end && left)));
-        done += n;
-    }
-    free(zeros);
-    ZSTD_freeCCtx(z);
-    frame_size = used;
-    for (int s = 0; s < streams; s++) {
-        patch_insert(&f, f.count, PATCH_ATTRIBUTE_RAW, 0, (uint32_t)s, frame, frame_size);
-        f.sections[f.count - 1].codec = 1;
-        f.sections[f.count - 1].decoded_length = 32 + elements;
-    }
-    free(frame);
-    uint8_t *file = patch_serialize(&f, out_size);
-    patch_free(&f);
-    return file;
-}
-
-/* A file with one metadata section of `decoded` zero bytes, zstd: its
- * count is 0, so all but the first 8 bytes are trailing garbage
- * [META-001]. */
-static uint8_t *metadata_bomb(uint64_t decoded, size_t *out_size) {
-    size_t cube_size = 0;
-    uint8_t *cube = patch_solid_cube(4, 0, &cube_size);
-    patch_file f;
-    CHECK(patch_parse(&f, cube, cube_size) == 0);
-    free(cube);
-    size_t frame_size = 0;
-    uint8_t *frame = zstd_zeros(decoded, &frame_size);
-    patch_insert(&f, 0, PATCH_METADATA, 0, 0, frame, frame_size);
-    f.sections[0].codec = 1;
-    f.sections[0].decoded_length = decoded;
-    free(frame);
-    uint8_t *file = patch_serialize(&f, out_size);
-    patch_free(&f);
-    return file;
-}
-
 /* Issue 11 item 4: 133 KB, four streams of 1 GiB. The open decodes none of
  * them (they are optional), holds a few KB, and the first use of a stream
  * is refused by the expansion bound before anything is allocated for it. */
 static void four_gib_of_streams_in_133_kb_cost_nothing_until_refused(void) {
     size_t size = 0;
-    uint8_t *file = cube_with_streams(10, 4, &size);
+    uint8_t *file = hostile_cube_with_streams(10, 4, &size);
     printf("  file: %zu bytes, 4 streams of %llu bytes each\n", size,
            (unsigned long long)(32 + GIB));
     CHECK(size < 140 * KIB);
@@ -204,7 +104,7 @@ static void four_gib_of_streams_in_133_kb_cost_nothing_until_refused(void) {
  * without decoding (before, the reader spent 4 GB and seconds on it). */
 static void a_metadata_bomb_is_refused_before_decoding(void) {
     size_t size = 0;
-    uint8_t *file = metadata_bomb(4 * GIB, &size);
+    uint8_t *file = hostile_metadata_bomb(4 * GIB, &size);
     printf("  file: %zu bytes, metadata declared as %llu bytes\n", size,
            (unsigned long long)(4 * GIB));
     CHECK(size < 160 * KIB);
@@ -243,7 +143,7 @@ static void a_metadata_bomb_is_refused_before_decoding(void) {
  * file of about 20 KB, above the 64 MiB floor. */
 static void the_expansion_bound_can_be_raised(void) {
     size_t size = 0;
-    uint8_t *file = cube_with_streams(9, 1, &size);
+    uint8_t *file = hostile_cube_with_streams(9, 1, &size);
     counting c;
     svdag_read_options o = counted(&c);
     svdag_reader *r = NULL;

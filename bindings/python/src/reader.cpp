@@ -57,13 +57,16 @@ using handle_ptr = std::shared_ptr<ReaderHandle>;
 
 struct read_limits {
     uint64_t max_file_size, max_decoded_section, max_total_memory;
-    uint32_t max_depth, max_sections, max_parts, max_metadata_entries;
+    uint32_t max_depth, max_sections, max_parts, max_metadata_entries, max_expansion;
 };
 
-svdag_read_options make_read_options(bool skip_checksums, const read_limits &l) {
+svdag_read_options make_read_options(bool skip_checksums, bool decode_optional_at_open,
+                                     const read_limits &l) {
     svdag_read_options o{};
     o.struct_size = sizeof o;
     o.skip_checksums = skip_checksums ? 1 : 0;
+    o.decode_optional_at_open = decode_optional_at_open ? 1 : 0;
+    o.max_expansion = l.max_expansion;
     o.max_file_size = l.max_file_size;
     o.max_decoded_section = l.max_decoded_section;
     o.max_total_memory = l.max_total_memory;
@@ -178,12 +181,14 @@ public:
     explicit Reader(handle_ptr h) : h_(std::move(h)) {}
 
     static Reader open_file(const std::string &path, bool use_mmap, bool skip_checksums,
-                            uint64_t max_file_size, uint64_t max_decoded_section,
-                            uint64_t max_total_memory, uint32_t max_depth, uint32_t max_sections,
-                            uint32_t max_parts, uint32_t max_metadata_entries) {
+                            bool decode_optional_at_open, uint64_t max_file_size,
+                            uint64_t max_decoded_section, uint64_t max_total_memory,
+                            uint32_t max_depth, uint32_t max_sections, uint32_t max_parts,
+                            uint32_t max_metadata_entries, uint32_t max_expansion) {
         svdag_read_options o = make_read_options(
-            skip_checksums, {max_file_size, max_decoded_section, max_total_memory, max_depth,
-                             max_sections, max_parts, max_metadata_entries});
+            skip_checksums, decode_optional_at_open,
+            {max_file_size, max_decoded_section, max_total_memory, max_depth, max_sections,
+             max_parts, max_metadata_entries, max_expansion});
         auto h = std::make_shared<ReaderHandle>();
         svdag_error e;
         svdag_result r;
@@ -196,21 +201,27 @@ public:
         return Reader(std::move(h));
     }
 
-    static Reader open_buffer(nb::handle data, bool skip_checksums, uint64_t max_file_size,
+    static Reader open_buffer(nb::handle data, bool zero_copy, bool skip_checksums,
+                              bool decode_optional_at_open, uint64_t max_file_size,
                               uint64_t max_decoded_section, uint64_t max_total_memory,
                               uint32_t max_depth, uint32_t max_sections, uint32_t max_parts,
-                              uint32_t max_metadata_entries) {
+                              uint32_t max_metadata_entries, uint32_t max_expansion) {
         svdag_read_options o = make_read_options(
-            skip_checksums, {max_file_size, max_decoded_section, max_total_memory, max_depth,
-                             max_sections, max_parts, max_metadata_entries});
+            skip_checksums, decode_optional_at_open,
+            {max_file_size, max_decoded_section, max_total_memory, max_depth, max_sections,
+             max_parts, max_metadata_entries, max_expansion});
         auto h = std::make_shared<ReaderHandle>();
         if (PyObject_GetBuffer(data.ptr(), &h->buffer, PyBUF_SIMPLE) != 0)
             throw nb::python_error();
         h->have_buffer = true;
-        if (!h->buffer.readonly) {
-            // The reader trusts the bytes it validated; a buffer Python code
-            // can still write to (bytearray, numpy array) is read from a
-            // private immutable copy instead.
+        if (!zero_copy || !h->buffer.readonly) {
+            // The reader trusts the bytes it validated and reads optional
+            // sections later: only memory nobody can change (bytes, a
+            // read-only mapping the caller owns, zero_copy) is referenced.
+            // A read-only view says nothing about its base (a bytearray
+            // behind memoryview.toreadonly(), a numpy array behind a
+            // read-only view): those, like anything writable, are read from
+            // a private immutable copy.
             nb::bytes copy(static_cast<const char *>(h->buffer.buf), (size_t)h->buffer.len);
             PyBuffer_Release(&h->buffer);
             h->have_buffer = false;
@@ -230,13 +241,15 @@ public:
     }
 
     // Streaming: a reader fed the file in pieces (svdag_reader_open_prefix).
-    static Reader open_prefix(bool skip_checksums, uint64_t max_file_size,
-                              uint64_t max_decoded_section, uint64_t max_total_memory,
-                              uint32_t max_depth, uint32_t max_sections, uint32_t max_parts,
-                              uint32_t max_metadata_entries) {
+    static Reader open_prefix(bool skip_checksums, bool decode_optional_at_open,
+                              uint64_t max_file_size, uint64_t max_decoded_section,
+                              uint64_t max_total_memory, uint32_t max_depth,
+                              uint32_t max_sections, uint32_t max_parts,
+                              uint32_t max_metadata_entries, uint32_t max_expansion) {
         svdag_read_options o = make_read_options(
-            skip_checksums, {max_file_size, max_decoded_section, max_total_memory, max_depth,
-                             max_sections, max_parts, max_metadata_entries});
+            skip_checksums, decode_optional_at_open,
+            {max_file_size, max_decoded_section, max_total_memory, max_depth, max_sections,
+             max_parts, max_metadata_entries, max_expansion});
         auto h = std::make_shared<ReaderHandle>();
         h->streaming = true;
         check(svdag_reader_open_prefix(&o, &h->reader));
@@ -712,23 +725,27 @@ private:
 void bind_reader(nb::module_ &m) {
     nb::class_<Reader>(m, "Reader",
                        "An open, validated .svdag file (low level; use svdag.open()).")
-        .def_static("open_file", &Reader::open_file, "path"_a, "use_mmap"_a = true,
-                    "skip_checksums"_a = false, "max_file_size"_a = 0,
+        .def_static("open_file", &Reader::open_file, "path"_a, "use_mmap"_a = false,
+                    "skip_checksums"_a = false, "decode_optional_at_open"_a = false,
+                    "max_file_size"_a = 0, "max_decoded_section"_a = 0,
+                    "max_total_memory"_a = 0, "max_depth"_a = 0, "max_sections"_a = 0,
+                    "max_parts"_a = 0, "max_metadata_entries"_a = 0, "max_expansion"_a = 0,
+                    "Opens and validates a file, read into memory (or mapped: use_mmap, for "
+                    "files nobody changes while they are open). Limits of 0 take libsvdag's "
+                    "defaults.")
+        .def_static("open_buffer", &Reader::open_buffer, "data"_a, "zero_copy"_a = false,
+                    "skip_checksums"_a = false, "decode_optional_at_open"_a = false,
+                    "max_file_size"_a = 0, "max_decoded_section"_a = 0,
+                    "max_total_memory"_a = 0, "max_depth"_a = 0, "max_sections"_a = 0,
+                    "max_parts"_a = 0, "max_metadata_entries"_a = 0, "max_expansion"_a = 0,
+                    "Opens and validates a file held in a bytes-like object: referenced while "
+                    "the reader or a view lives when zero_copy says its memory cannot change "
+                    "and it is read-only, copied first otherwise.")
+        .def_static("open_prefix", &Reader::open_prefix, "skip_checksums"_a = false,
+                    "decode_optional_at_open"_a = false, "max_file_size"_a = 0,
                     "max_decoded_section"_a = 0, "max_total_memory"_a = 0, "max_depth"_a = 0,
                     "max_sections"_a = 0, "max_parts"_a = 0, "max_metadata_entries"_a = 0,
-                    "Opens and validates a file, mapped (use_mmap) or read into memory. "
-                    "Limits of 0 take libsvdag's defaults.")
-        .def_static("open_buffer", &Reader::open_buffer, "data"_a, "skip_checksums"_a = false,
-                    "max_file_size"_a = 0, "max_decoded_section"_a = 0,
-                    "max_total_memory"_a = 0, "max_depth"_a = 0, "max_sections"_a = 0,
-                    "max_parts"_a = 0, "max_metadata_entries"_a = 0,
-                    "Opens and validates a file held in a bytes-like object: a read-only one "
-                    "(bytes, a read-only mapping) is referenced while the reader or a view "
-                    "lives, a writable one is copied first.")
-        .def_static("open_prefix", &Reader::open_prefix, "skip_checksums"_a = false,
-                    "max_file_size"_a = 0, "max_decoded_section"_a = 0,
-                    "max_total_memory"_a = 0, "max_depth"_a = 0, "max_sections"_a = 0,
-                    "max_parts"_a = 0, "max_metadata_entries"_a = 0,
+                    "max_expansion"_a = 0,
                     "A streaming reader with no bytes yet; feed it with append().")
         .def("append", &Reader::append, "data"_a,
              "Feeds the next bytes of the file (prefix readers); validates completed sections.")

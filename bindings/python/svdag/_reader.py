@@ -360,56 +360,109 @@ def _reencode(reader: "Reader", destination: Optional[PathLike], color_codec: st
         int(chunk_zstd_level), int(threads), mask, bool(zstd), int(zstd_level))
 
 
+_LIMITS = ("max_file_size", "max_decoded_section", "max_total_memory", "max_depth",
+           "max_sections", "max_parts", "max_metadata_entries", "max_expansion")
+_U32_LIMITS = ("max_depth", "max_sections", "max_parts", "max_metadata_entries",
+               "max_expansion")
+
+
 def _limits(kwargs: Dict[str, Any]) -> Dict[str, int]:
-    known = ("max_file_size", "max_decoded_section", "max_total_memory", "max_depth",
-             "max_sections", "max_parts", "max_metadata_entries")
-    unknown = set(kwargs) - set(known)
+    unknown = set(kwargs) - set(_LIMITS)
     if unknown:
-        raise TypeError(f"unknown option(s): {', '.join(sorted(unknown))}")
-    return {k: int(kwargs.get(k, 0)) for k in known}
+        raise TypeError(f"unknown option(s): {', '.join(sorted(unknown))}; the limits are "
+                        f"{', '.join(_LIMITS)}")
+    out = {}
+    for k in _LIMITS:
+        v = kwargs.get(k, 0)
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"{k} must be an int (bytes or a count), not {type(v).__name__}")
+        v = int(v)
+        top = 0xFFFFFFFF if k in _U32_LIMITS else 0xFFFFFFFFFFFFFFFF
+        if v < 0 or v > top:
+            raise ValueError(f"{k} must be in 0..{top}, got {v}")
+        out[k] = v
+    return out
 
 
-def open(source: Union[PathLike, BytesLike], *, mmap: bool = True, skip_checksums: bool = False,
-         **limits: int) -> Reader:
-    """Opens and fully validates a .svdag file.
+def _never_changes(source: Any) -> bool:
+    """Whether the memory of a bytes-like source cannot change while the
+    reader lives, so that it may be read in place: ``bytes`` (immutable), a
+    memoryview of bytes, or a read-only ``mmap`` (its owner vouches for the
+    file, as with ``mmap=True``). A read-only view of something writable (a
+    memoryview made ``toreadonly()``, a numpy view with ``writeable`` off) is
+    not: its base can still change."""
+    if isinstance(source, bytes):
+        return True
+    if isinstance(source, memoryview):
+        return isinstance(source.obj, bytes)
+    return isinstance(source, mmap_module.mmap)
 
-    ``source`` is a path (mapped read-only with ``mmap=True``, else read into
-    memory) or a bytes-like object. Read-only buffers (``bytes``, a
-    read-only ``mmap`` or memoryview) are referenced, not copied, while the
-    reader or a view of it lives; writable ones (``bytearray``, numpy
-    arrays) are copied first, since the reader must not see its validated
-    bytes change. ``skip_checksums`` skips section checksums (the structure is
-    still checked; :meth:`Reader.validate` checks them later). Limits
-    (``max_file_size``, ``max_decoded_section``, ``max_total_memory``,
-    ``max_depth``, ``max_sections``, ``max_parts``, ``max_metadata_entries``:
-    the limit fields of ``svdag_read_options``) bound what a hostile file can make
-    the reader allocate; 0 or absent takes libsvdag's defaults.
+
+def open(source: Union[PathLike, BytesLike], *, mmap: bool = False, skip_checksums: bool = False,
+         decode_optional_at_open: bool = False, **limits: int) -> Reader:
+    """Opens and validates a .svdag file.
+
+    ``source`` is a path or a bytes-like object. A path is read into memory
+    the reader owns, so that nothing done to the file afterwards
+    (truncation, rewriting, deletion) affects the reader; ``mmap=True`` maps
+    it instead (zero-copy, for files nobody truncates or rewrites in place
+    while they are open: a change in place can crash the process, replacing
+    the file by rename is safe). A ``bytes`` object (or a memoryview of one,
+    or a read-only ``mmap.mmap``) is read in place while the reader or a view
+    of it lives; every other buffer (``bytearray``, numpy arrays, read-only
+    views of writable memory) is copied first, since the reader must not see
+    its validated bytes change. ``skip_checksums`` skips section checksums
+    (the structure is still checked; :meth:`Reader.validate` checks them
+    later).
+
+    The metadata and the attribute streams are decoded on first use (their
+    checksums are verified at open): a problem in one is raised by the first
+    call that needs it (:attr:`Reader.metadata`, :meth:`Reader.colors_at`,
+    ...) or by :meth:`Reader.validate`; ``decode_optional_at_open=True``
+    decodes and checks everything here instead.
+
+    Limits bound what a hostile file can make the reader allocate, 0 or
+    absent taking libsvdag's defaults: ``max_file_size``,
+    ``max_decoded_section``, ``max_total_memory`` (bytes; default 64 GiB),
+    ``max_expansion`` (decoded bytes per byte of file; default 1024, with a
+    floor of 64 MiB; 0xFFFFFFFF leaves ``max_total_memory`` alone as the
+    bound), ``max_depth``, ``max_sections``, ``max_parts``,
+    ``max_metadata_entries`` (the limit fields of ``svdag_read_options``).
 
     Raises the :class:`svdag.Error` subclass of the C result on failure
-    (e.g. :class:`svdag.ChecksumError` with ``rule`` and ``offset``)."""
+    (e.g. :class:`svdag.ChecksumError` with ``rule`` and ``offset``,
+    :class:`svdag.LimitExceededError` for a file that would decode to more
+    than the limits allow)."""
     lim = _limits(limits)
     if isinstance(source, (bytes, bytearray, memoryview, np.ndarray, mmap_module.mmap)):
-        core = _svdag.Reader.open_buffer(source, skip_checksums, **lim)
+        core = _svdag.Reader.open_buffer(source, _never_changes(source), bool(skip_checksums),
+                                         bool(decode_optional_at_open), **lim)
         return Reader(core, None, source)
+    if not isinstance(source, (str, os.PathLike)):
+        raise TypeError("svdag.open takes a path (str or os.PathLike) or a bytes-like "
+                        f"object, not {type(source).__name__}")
     path = os.fspath(source)
-    core = _svdag.Reader.open_file(path, mmap, skip_checksums, **lim)
+    core = _svdag.Reader.open_file(path, bool(mmap), bool(skip_checksums),
+                                   bool(decode_optional_at_open), **lim)
     return Reader(core, path)
 
 
-def open_prefix(*, skip_checksums: bool = False, **limits: int) -> Reader:
+def open_prefix(*, skip_checksums: bool = False, decode_optional_at_open: bool = False,
+                **limits: int) -> Reader:
     """A streaming reader that starts with no bytes: feed it the file from
     its start with :meth:`Reader.append` as the bytes arrive, query it down
     to :attr:`Reader.available_levels` meanwhile, and call
     :meth:`Reader.finish` at the end of the input. Once every byte has
-    arrived it equals a reader from :func:`open`. Limits as in :func:`open`."""
-    return Reader(_svdag.Reader.open_prefix(skip_checksums, **_limits(limits)))
+    arrived it equals a reader from :func:`open`. Options as in :func:`open`."""
+    return Reader(_svdag.Reader.open_prefix(bool(skip_checksums), bool(decode_optional_at_open),
+                                            **_limits(limits)))
 
 
 def validate(source: Union[PathLike, BytesLike], **limits: int) -> None:
-    """Fully validates a file; returns None or raises the svdag.Error
-    subclass of the first broken rule (its ``rule`` and ``offset`` say which
-    and where)."""
-    with open(source, **limits):
+    """Fully validates a file, every section decoded; returns None or
+    raises the svdag.Error subclass of the first broken rule (its ``rule``
+    and ``offset`` say which and where)."""
+    with open(source, decode_optional_at_open=True, **limits):
         pass
 
 

@@ -1,0 +1,37 @@
+/* Writes the small hostile files of hostile_files.h into a folder, for the
+ * command-line tests and the fuzz corpus:
+ *   make_hostile_files DIR
+ * four_gib_streams.svdag   133 KB, four attribute streams of 1 GiB
+ * stream_128_mib.svdag     ~20 KB, one attribute stream of 128 MiB
+ * metadata_bomb.svdag      128 KB, metadata of 4 GiB that is not valid */
+#include "hostile_files.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+
+static int write_file(const char *dir, const char *name, uint8_t *data, size_t size) {
+    char path[1024];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    FILE *f = fopen(path, "wb");
+    int ok = f && fwrite(data, 1, size, f) == size;
+    if (f && fclose(f) != 0) ok = 0;
+    free(data);
+    if (!ok) fprintf(stderr, "make_hostile_files: cannot write %s\n", path);
+    return ok ? 0 : 1;
+}
+
+int main(int argc, char **argv) {
+    if (argc != 2) {
+        fprintf(stderr, "usage: make_hostile_files DIR\n");
+        return 1;
+    }
+    size_t size = 0;
+    int failed = 0;
+    uint8_t *d = hostile_cube_with_streams(10, 4, &size);
+    failed |= write_file(argv[1], "four_gib_streams.svdag", d, size);
+    d = hostile_cube_with_streams(9, 1, &size);
+    failed |= write_file(argv[1], "stream_128_mib.svdag", d, size);
+    d = hostile_metadata_bomb((uint64_t)4 << 30, &size);
+    failed |= write_file(argv[1], "metadata_bomb.svdag", d, size);
+    return failed;
+}
