@@ -1,7 +1,12 @@
 /* libFuzzer target for the reader: any bytes must be rejected with an
- * error or opened into a reader whose every query behaves, and the
- * streaming reader fed the same bytes in pieces must agree on whether the
- * file is valid.
+ * error or opened into a reader whose every query behaves, and every other
+ * way of reading the same bytes must reach the same verdict, with the same
+ * error class and rule: an open that decodes everything at once, one that
+ * decodes the optional sections on first use (its first use is
+ * svdag_reader_validate), the streaming reader fed the bytes in pieces,
+ * svdag_reader_open_file (which decompresses while it reads), and the
+ * validation report (svdag_validate_memory), whose first error is the one
+ * an open reports.
  *
  * Each input runs twice: as given, and with its header, directory and
  * section checksums recomputed. Random mutations almost never keep an
@@ -13,8 +18,11 @@
  * read limits are set below that bound: with the default limits a legal
  * file may decode 32768-fold (zstd RLE blocks), which would say nothing
  * about the reader. */
+#define _GNU_SOURCE /* memfd_create */
 #include "svdag.h"
 
+#include <sys/mman.h>
+#include <unistd.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -260,20 +268,116 @@ static svdag_read_options fuzz_options(size_t size) {
     return o;
 }
 
+/* The verdict of an open whose optional sections wait for first use:
+ * the open's, or else that of the first use of everything. */
+static svdag_result lazy_verdict(svdag_reader *r, svdag_result opened, svdag_error *e) {
+    if (opened || !r) return opened;
+    return svdag_reader_validate(r, e);
+}
+
+/* same_rule: the same checks in the same order, so the same first error;
+ * otherwise only the verdict must agree (an open that defers the optional
+ * sections meets a later problem of a required one first, and which of
+ * several problems a reader reports is not specified, spec 12). */
+static void require_same(const char *what, svdag_result expected, const char *expected_rule,
+                         svdag_result got, const svdag_error *e, int same_rule) {
+    if (!same_rule && (got == SVDAG_OK) == (expected == SVDAG_OK)) return;
+    if (got == expected && (got == SVDAG_OK || strcmp(e->rule, expected_rule) == 0)) return;
+    fprintf(stderr, "fuzz_reader: %s says %s [%s] where the eager open says %s [%s]\n", what,
+            svdag_result_string(got), got ? e->rule : "", svdag_result_string(expected),
+            expected_rule);
+    abort();
+}
+
+typedef struct first_issue {
+    svdag_issue issue;
+    size_t count;
+} first_issue;
+
+static int keep_first_error(void *user, const svdag_issue *issue) {
+    first_issue *f = user;
+    REQUIRE(issue->struct_size >= sizeof(svdag_issue) && issue->message[0]);
+    REQUIRE((unsigned)issue->severity <= SVDAG_SEVERITY_INFO);
+    if (issue->severity == SVDAG_SEVERITY_ERROR && f->count++ == 0) f->issue = *issue;
+    return 0;
+}
+
+/* The file as a regular file, for svdag_reader_open_file: a memfd, read
+ * through /proc/self/fd (no file system involved). */
+static void through_a_file(const uint8_t *data, size_t size, svdag_result expected,
+                           const char *rule) {
+    int fd = memfd_create("fuzz_reader", 0);
+    if (fd < 0) return;
+    size_t done = 0;
+    while (done < size) {
+        ssize_t n = write(fd, data + done, size - done);
+        if (n <= 0) break;
+        done += (size_t)n;
+    }
+    char path[64];
+    snprintf(path, sizeof path, "/proc/self/fd/%d", fd);
+    for (int lazy = 0; done == size && lazy < 2; lazy++) {
+        svdag_read_options o = fuzz_options(size);
+        o.decode_optional_at_open = !lazy;
+        svdag_reader *r = NULL;
+        svdag_error e;
+        memset(&e, 0, sizeof e);
+        svdag_result opened = svdag_reader_open_file(path, &o, &r, &e);
+        REQUIRE((opened == SVDAG_OK) == (r != NULL));
+        svdag_result verdict = lazy ? lazy_verdict(r, opened, &e) : opened;
+        require_same(lazy ? "open_file, decoding on first use" : "open_file", expected, rule,
+                     verdict, &e, !lazy);
+        if (r && !verdict) query_everything(r, data, size);
+        svdag_reader_close(r);
+        REQUIRE(live_bytes == 0);
+    }
+    close(fd);
+}
+
 static void run(const uint8_t *data, size_t size) {
-    svdag_read_options o = fuzz_options(size);
+    svdag_read_options eager = fuzz_options(size);
+    eager.decode_optional_at_open = 1;
     svdag_reader *whole = NULL;
     svdag_error e;
-    svdag_result opened = svdag_reader_open_memory(data, size, &o, &whole, &e);
+    svdag_result opened = svdag_reader_open_memory(data, size, &eager, &whole, &e);
     REQUIRE((opened == SVDAG_OK) == (whole != NULL));
     if (opened) REQUIRE(e.result == opened && e.message[0]);
+    char rule[16];
+    snprintf(rule, sizeof rule, "%s", opened ? e.rule : "");
     if (whole) query_everything(whole, data, size);
     svdag_reader_close(whole);
     REQUIRE(live_bytes == 0);
 
+    /* The default open: optional sections decoded on first use. */
+    svdag_read_options o = fuzz_options(size);
+    svdag_reader *lazy = NULL;
+    svdag_result lazy_opened = svdag_reader_open_memory(data, size, &o, &lazy, &e);
+    REQUIRE((lazy_opened == SVDAG_OK) == (lazy != NULL));
+    svdag_result verdict = lazy_verdict(lazy, lazy_opened, &e);
+    require_same("open decoding on first use", opened, rule, verdict, &e, 0);
+    if (lazy && !verdict) query_everything(lazy, data, size);
+    svdag_reader_close(lazy);
+    REQUIRE(live_bytes == 0);
+
+    /* The validation report: no error for a valid file, else first the
+     * error an open reports. */
+    first_issue f;
+    memset(&f, 0, sizeof f);
+    svdag_validation_summary summary = {.struct_size = sizeof summary};
+    svdag_result validated = svdag_validate_memory(data, size, &o, keep_first_error, &f, &summary);
+    REQUIRE(validated == summary.first_error && f.count == summary.error_count);
+    if (validated == SVDAG_ERR_OUT_OF_MEMORY) return;
+    svdag_error first;
+    memset(&first, 0, sizeof first);
+    if (f.count) memcpy(first.rule, f.issue.rule, sizeof first.rule);
+    require_same("the validation report", opened, rule, validated, &first, 1);
+    REQUIRE(live_bytes == 0);
+
+    through_a_file(data, size, opened, rule);
+
     /* The same bytes in up to five pieces, cut where the input's hash says. */
     svdag_reader *r = NULL;
-    REQUIRE(svdag_reader_open_prefix(&o, &r) == SVDAG_OK);
+    REQUIRE(svdag_reader_open_prefix(&eager, &r) == SVDAG_OK);
     uint64_t h = XXH64(data, size, 1);
     size_t at = 0;
     svdag_result streamed = SVDAG_OK;

@@ -3,11 +3,16 @@
  *   make_hostile_files DIR
  * four_gib_streams.svdag   133 KB, four attribute streams of 1 GiB
  * stream_128_mib.svdag     ~20 KB, one attribute stream of 128 MiB
- * metadata_bomb.svdag      128 KB, metadata of 4 GiB that is not valid */
+ * metadata_bomb.svdag      128 KB, metadata of 4 GiB that is not valid
+ * With --fuzz-seeds, small ones for fuzz/corpus/fuzz_reader instead (the
+ * fuzz target's limits refuse them on first use too):
+ * hostile_streams.svdag    two 16 MiB streams in about 1 KB
+ * hostile_metadata.svdag   64 MiB of metadata in about 2 KB */
 #include "hostile_files.h"
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 static int write_file(const char *dir, const char *name, uint8_t *data, size_t size) {
     char path[1024];
@@ -21,12 +26,19 @@ static int write_file(const char *dir, const char *name, uint8_t *data, size_t s
 }
 
 int main(int argc, char **argv) {
-    if (argc != 2) {
-        fprintf(stderr, "usage: make_hostile_files DIR\n");
+    if (argc != 2 && !(argc == 3 && strcmp(argv[2], "--fuzz-seeds") == 0)) {
+        fprintf(stderr, "usage: make_hostile_files DIR [--fuzz-seeds]\n");
         return 1;
     }
     size_t size = 0;
     int failed = 0;
+    if (argc == 3) {
+        uint8_t *s = hostile_cube_with_streams(8, 2, &size);
+        failed |= write_file(argv[1], "hostile_streams.svdag", s, size);
+        s = hostile_metadata_bomb((uint64_t)64 << 20, &size);
+        failed |= write_file(argv[1], "hostile_metadata.svdag", s, size);
+        return failed;
+    }
     uint8_t *d = hostile_cube_with_streams(10, 4, &size);
     failed |= write_file(argv[1], "four_gib_streams.svdag", d, size);
     d = hostile_cube_with_streams(9, 1, &size);
