@@ -481,8 +481,10 @@ SVDAG_API svdag_result svdag_reader_open_memory(const void *data, size_t size,
  * nothing done to the file afterwards (truncation, rewriting in place,
  * deletion) affects the reader. Compressed sections are decompressed as
  * they are read and their stored bytes are not kept: the reader holds the
- * decoded sections only (optional sections until first use: their stored
- * bytes). Anything but a regular file (a FIFO, a device, a directory)
+ * decoded sections only, and opening peaks within a few percent of that
+ * (optional sections are held as stored until first use, which holds the
+ * stored and the decoded bytes of that section for the time it takes to
+ * decode it). Anything but a regular file (a FIFO, a device, a directory)
  * fails at once with SVDAG_ERR_IO instead of blocking. options: NULL =
  * defaults. This is the open to use for files the program does not own. */
 SVDAG_API svdag_result svdag_reader_open_file(const char *path, const svdag_read_options *options,
