@@ -77,7 +77,7 @@
  *   SVDAG_RESULT_COUNT_ (an enumerator)     SVDAG_RESULT_COUNT (a macro of this header)
  *   traversal, brick helpers, re-encode     #define SVDAG_EXPERIMENTAL first
  *   svdag_reader_validate: first problem    svdag_validate_memory/_file: every problem
- *   optional sections decoded at open       decoded on first use (decode_optional_at_open)
+ *   attribute streams decoded at open       decoded on first use (decode_optional_at_open)
  *   no bound on decoded/file size ratio     max_expansion (default 1024, floor 64 MiB)
  */
 #ifndef SVDAG_H
@@ -457,16 +457,17 @@ typedef struct svdag_read_options {
     uint32_t max_metadata_entries;   /* 0 = 65536 */
     /* Decoded bytes held per byte of file (received so far, for a prefix
      * reader), with a floor of 64 MiB: a decompression bomb fails with
-     * SVDAG_ERR_LIMIT_EXCEEDED [LIM-002] before it is decoded. 0 = 1024;
+     * SVDAG_ERR_LIMIT_EXCEEDED [LIM-001] before it is decoded. 0 = 1024;
      * UINT32_MAX = no ratio bound (max_total_memory alone). Real files stay
      * far below 1024 unless a large attribute stream is constant. */
     uint32_t max_expansion;
-    /* Non-zero: decode and check the optional sections (metadata, attribute
-     * streams, chunk indexes) during open, so that open fails on any
-     * problem in them. Zero (default): their checksums are verified at
-     * open and they are decoded and checked on first use: the call that
-     * first needs one (svdag_reader_metadata_*, svdag_reader_attribute*)
-     * returns its error; svdag_reader_validate decodes them all. */
+    /* Non-zero: decode and check the attribute streams (and their chunk
+     * indexes) during open, so that open fails on any problem in them.
+     * Zero (default): their checksums are verified at open and each stream
+     * is decoded and checked on first use (spec 12.4): the call that first
+     * needs it (svdag_reader_attribute*) returns its error, and so does
+     * every later one; svdag_reader_validate decodes them all. The
+     * metadata is always checked at open. */
     int decode_optional_at_open;
 } svdag_read_options;
 
@@ -482,7 +483,7 @@ SVDAG_API svdag_result svdag_reader_open_memory(const void *data, size_t size,
  * deletion) affects the reader. Compressed sections are decompressed as
  * they are read and their stored bytes are not kept: the reader holds the
  * decoded sections only, and opening peaks within a few percent of that
- * (optional sections are held as stored until first use, which holds the
+ * (attribute streams are held as stored until first use, which holds the
  * stored and the decoded bytes of that section for the time it takes to
  * decode it). Anything but a regular file (a FIFO, a device, a directory)
  * fails at once with SVDAG_ERR_IO instead of blocking. options: NULL =
@@ -615,8 +616,15 @@ typedef struct svdag_attribute_stream_info {
 SVDAG_API svdag_result svdag_reader_attribute_stream(const svdag_reader *reader, uint32_t stream,
                                                      svdag_attribute_stream_info *out_stream);
 
-/* Metadata: entries in key order. The section is decoded and checked on
- * first use, so these return its error if it is broken. */
+/* Decodes and checks a stream if that has not happened yet, and says how
+ * it went, with the detail the other attribute calls cannot return: the
+ * rule and offset of the problem that makes the stream unusable (the same
+ * on every call), SVDAG_OK for a usable stream, SVDAG_ERR_NOT_AVAILABLE
+ * for one a streaming reader has not received yet. */
+SVDAG_API svdag_result svdag_reader_check_stream(const svdag_reader *reader, uint32_t stream,
+                                                 svdag_error *out_error);
+
+/* Metadata: entries in key order, checked at open. */
 SVDAG_API svdag_result svdag_reader_metadata_count(const svdag_reader *reader,
                                                    uint32_t *out_count);
 SVDAG_API svdag_result svdag_reader_metadata_entry(const svdag_reader *reader, uint32_t index,
@@ -705,7 +713,7 @@ SVDAG_API svdag_result svdag_reader_foreach_voxel(const svdag_reader *reader, ui
 
 /* Re-runs every check of open (checksums where the stored bytes are still
  * held, pointers, counters) on an open reader, decodes and checks the
- * optional sections not used yet, and reports the first failure; for tools
+ * attribute streams not used yet, and reports the first failure; for tools
  * that open with skip_checksums and validate later. */
 SVDAG_API svdag_result svdag_reader_validate(const svdag_reader *reader, svdag_error *out_error);
 
@@ -757,7 +765,7 @@ typedef struct svdag_validation_summary {
  * plus warnings for what readers accept but should not be there
  * (duplicate or unreachable nodes, metadata values readers ignore, unknown
  * optional sections and codecs). options (limits, allocator; NULL =
- * defaults) apply as in open; optional sections are always decoded.
+ * defaults) apply as in open; attribute streams are always decoded.
  * Returns SVDAG_OK when there is no error, else the class of the first
  * error (SVDAG_ERR_IO when the file cannot be read; SVDAG_ERR_OUT_OF_MEMORY
  * ends validation early). */

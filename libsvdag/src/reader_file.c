@@ -66,7 +66,7 @@ static svdag_result stream_zstd_section(svdag_reader *r, file_source *f, uint32_
                      (content == ZSTD_CONTENTSIZE_UNKNOWN || content == s->decoded_length);
     if (header_ok) {
         if (!reader_reserve_memory(r, s->decoded_length))
-            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", s->offset,
+            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", s->offset,
                               "section %u (%s) would decode to %llu bytes, beyond the %llu the "
                               "reader may hold for a %llu-byte file (max_total_memory, "
                               "max_expansion; --max-memory in the svdag tool)",
@@ -176,7 +176,7 @@ static svdag_result open_file_checked(svdag_reader *r, file_source *f, uint64_t 
                           "file has %llu bytes, the header declares %llu",
                           (unsigned long long)size, (unsigned long long)r->file_size);
     if (size > r->file_size)
-        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-007", r->file_size,
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-015", r->file_size,
                           "file has %llu bytes, %llu more than the header declares",
                           (unsigned long long)size, (unsigned long long)(size - r->file_size));
     r->received = size;

@@ -217,7 +217,7 @@ svdag_result svdag_stream_decode_one(const reader_stream *s, uint64_t index, uin
 #define SVDAG_EXPANSION_FLOOR (64ull << 20)
 
 /* Decoded bytes the reader may hold: max_total_memory, and max_expansion
- * times the bytes of the file seen so far (at least the floor) [LIM-002]. */
+ * times the bytes of the file seen so far (at least the floor) [LIM-001]. */
 static inline uint64_t reader_memory_budget(const svdag_reader *r) {
     uint64_t budget = r->limits.max_total_memory;
     if (r->limits.max_expansion != UINT32_MAX) {
@@ -231,7 +231,7 @@ static inline uint64_t reader_memory_budget(const svdag_reader *r) {
     return budget;
 }
 
-/* Reserves decoded memory against the budget [LIM-002]. */
+/* Reserves decoded memory against the budget [LIM-001]. */
 static inline bool reader_reserve_memory(svdag_reader *r, uint64_t bytes) {
     uint64_t budget = reader_memory_budget(r);
     if (r->memory_used > budget || bytes > budget - r->memory_used) return false;

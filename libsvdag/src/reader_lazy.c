@@ -1,11 +1,11 @@
 /* Optional sections decoded on first use (svdag_read_options
- * decode_optional_at_open): the metadata, the attribute streams and their
- * chunk indexes. An open verifies their checksums and the directory rules
+ * decode_optional_at_open): the attribute streams and their chunk indexes
+ * (spec 12.4). An open verifies their checksums and the directory rules
  * they are under, keeps their stored bytes, and decodes nothing; the first
  * call that needs one decodes and checks it, so a tool that only looks at
- * the geometry (svdag info, a ray caster) never pays for the attributes,
- * and a decompression bomb in an optional section costs nothing until it
- * is asked for (then the memory budget refuses it, [LIM-002]).
+ * the geometry never pays for the attributes, and a decompression bomb in
+ * a stream costs nothing until it is asked for (then the memory budget
+ * refuses it, [LIM-001]).
  *
  * Readers are shared by concurrent queries, so the decode happens once,
  * under the reader's lock; the section's state is published with release
@@ -14,10 +14,13 @@
 #include "color_codec.h"
 #include "reader_internal.h"
 
+/* The attribute streams and their chunk indexes, which spec 12.4 lets a
+ * reader check when a stream is first decoded. The metadata is not among
+ * them: it is small, and checked at open (a decompression bomb in it is
+ * refused there by the memory budget, before anything is allocated). */
 bool svdag_section_deferrable(const svdag_reader *r, const reader_section *rs) {
     if (r->limits.decode_optional_at_open || r->sink) return false;
     switch (rs->info.type) {
-    case SVDAG_SECTION_METADATA:
     case SVDAG_SECTION_ATTRIBUTE_RAW:
     case SVDAG_SECTION_COLOR_LEGACY_IB:
     case SVDAG_SECTION_COLOR_FIXED_IA:
@@ -36,7 +39,7 @@ svdag_result svdag_section_defer(svdag_reader *r, uint32_t index, const uint8_t 
          * processed: the stored bytes are kept, and counted, until the
          * section is decoded. */
         if (!reader_reserve_memory(r, n))
-            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", rs->info.offset,
+            return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", rs->info.offset,
                               "keeping section %u (%llu bytes) would exceed the memory limit",
                               index, (unsigned long long)rs->info.stored_length);
         rs->stored_owned = svdag_alloc(&r->allocator, n);
@@ -169,6 +172,22 @@ svdag_result svdag_stream_ensure(const svdag_reader *r, uint32_t stream, svdag_e
     if (!r->streams || stream >= r->stream_count) return SVDAG_OK;
     uint32_t section = r->streams[stream].section;
     return section == UINT32_MAX ? SVDAG_OK : svdag_section_ensure(r, section, e);
+}
+
+svdag_result svdag_reader_check_stream(const svdag_reader *r, uint32_t stream,
+                                       svdag_error *out_error) {
+    svdag_error_reset(out_error);
+    if (!r)
+        return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX, "no reader");
+    if (stream >= r->stream_count)
+        return svdag_fail(out_error, SVDAG_ERR_NOT_FOUND, NULL, UINT64_MAX,
+                          "the file has %u attribute streams", r->stream_count);
+    svdag_result res = svdag_stream_ensure(r, stream, out_error);
+    if (res) return svdag_error_finish(out_error, res);
+    if (!r->streams || !r->streams[stream].info.element_size)
+        return svdag_fail(out_error, SVDAG_ERR_NOT_AVAILABLE, NULL, UINT64_MAX,
+                          "stream %u has not arrived", stream);
+    return SVDAG_OK;
 }
 
 svdag_result svdag_metadata_ensure(const svdag_reader *r, svdag_error *e) {

@@ -361,7 +361,7 @@ static svdag_result validate_checked(svdag_reader *r, const uint8_t *data, size_
         return SVDAG_OK;
     }
     if (size > r->file_size &&
-        !note(r, SVDAG_SEVERITY_ERROR, SVDAG_ERR_MALFORMED, "CONT-007", UINT32_MAX,
+        !note(r, SVDAG_SEVERITY_ERROR, SVDAG_ERR_MALFORMED, "CONT-015", UINT32_MAX,
               r->file_size, "file has %zu bytes, %llu more than the header declares", size,
               (unsigned long long)(size - r->file_size)))
         return SVDAG_OK;

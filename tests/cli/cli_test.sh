@@ -448,11 +448,11 @@ case_hostile_input() {
     # use, with what to raise; the metadata bomb likewise; a few MB of
     # memory either way.
     run_measured 3 info_four_gib "$SVDAG" info four_gib_streams.svdag
-    expect_grep info_four_gib.err "[LIM-002]"
+    expect_grep info_four_gib.err "[LIM-001]"
     expect_grep info_four_gib.err "--max-memory"
     expect_rss_below info_four_gib 200000
     run_measured 3 validate_bomb "$SVDAG" validate metadata_bomb.svdag
-    expect_grep validate_bomb.out "  error [LIM-002]"
+    expect_grep validate_bomb.out "  error [LIM-001]"
     expect_rss_below validate_bomb 200000
     run_measured 3 info_bomb "$SVDAG" info metadata_bomb.svdag --format json
     expect_rss_below info_bomb 200000

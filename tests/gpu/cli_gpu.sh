@@ -1,7 +1,7 @@
 #!/bin/sh
 # `svdag gpu` from the command line: no-device handling (exit 5 and a clear
-# message), render to PNG and EXR, decode, and the conformance profiles,
-# all under the validation layer.
+# message), render to PNG and EXR, and decode, all under the validation
+# layer. (The conformance decoder is conformance/adapters/vulkan_decoder.)
 #   cli_gpu.sh SVDAG WORKDIR
 set -u
 svdag=$1
@@ -68,9 +68,6 @@ grep -q "past the end" "$work/err" || fail "decode --first past the end: $(cat "
     2>"$work/err" || fail "decode of the last 4 elements: $(cat "$work/err")"
 [ "$(wc -l <"$work/four.txt")" -eq 5 ] || fail "decode of the last 4: $(wc -l <"$work/four.txt") lines"
 
-"$svdag" gpu query --profiles >"$work/profiles" || fail "profiles"
-for p in geometry raw legacy-ib fixed-ia native lod; do
-    grep -qx "$p" "$work/profiles" || fail "profile $p missing"
-done
+"$svdag" gpu query x y z >/dev/null 2>&1 && fail "gpu query is the conformance adapter's now"
 [ $failures -eq 0 ] && echo "ok: svdag gpu command line"
 exit $([ $failures -eq 0 ] && echo 0 || echo 1)

@@ -4,10 +4,9 @@
  * four_gib_streams.svdag   133 KB, four attribute streams of 1 GiB
  * stream_128_mib.svdag     ~20 KB, one attribute stream of 128 MiB
  * metadata_bomb.svdag      128 KB, metadata of 4 GiB that is not valid
- * With --fuzz-seeds, small ones for fuzz/corpus/fuzz_reader instead (the
- * fuzz target's limits refuse them on first use too):
- * hostile_streams.svdag    two 16 MiB streams in about 1 KB
- * hostile_metadata.svdag   64 MiB of metadata in about 2 KB */
+ * With --fuzz-seeds, a small valid one for fuzz/corpus/fuzz_reader instead
+ * (the fuzz target's limits refuse its streams on first use):
+ * hostile_streams.svdag    two 16 MiB streams in about 2 KB */
 #include "hostile_files.h"
 
 #include <stdio.h>
@@ -34,10 +33,7 @@ int main(int argc, char **argv) {
     int failed = 0;
     if (argc == 3) {
         uint8_t *s = hostile_cube_with_streams(8, 2, &size);
-        failed |= write_file(argv[1], "hostile_streams.svdag", s, size);
-        s = hostile_metadata_bomb((uint64_t)64 << 20, &size);
-        failed |= write_file(argv[1], "hostile_metadata.svdag", s, size);
-        return failed;
+        return write_file(argv[1], "hostile_streams.svdag", s, size);
     }
     uint8_t *d = hostile_cube_with_streams(10, 4, &size);
     failed |= write_file(argv[1], "four_gib_streams.svdag", d, size);

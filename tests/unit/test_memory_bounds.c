@@ -78,7 +78,7 @@ static void four_gib_of_streams_in_133_kb_cost_nothing_until_refused(void) {
     CHECK(c.peak < 64 * KIB);
     /* The detail of the refusal: the rule, and what to raise. */
     CHECK_RESULT(svdag_reader_validate(r, &e), SVDAG_ERR_LIMIT_EXCEEDED);
-    CHECK(strcmp(e.rule, "LIM-002") == 0 && strstr(e.message, "max_expansion"));
+    CHECK(strcmp(e.rule, "LIM-001") == 0 && strstr(e.message, "max_expansion"));
     svdag_reader_close(r);
     CHECK_EQ_U64(c.live, 0);
 
@@ -86,7 +86,7 @@ static void four_gib_of_streams_in_133_kb_cost_nothing_until_refused(void) {
     o = counted(&c);
     o.decode_optional_at_open = 1;
     CHECK_RESULT(svdag_reader_open_memory(file, size, &o, &r, &e), SVDAG_ERR_LIMIT_EXCEEDED);
-    CHECK(strcmp(e.rule, "LIM-002") == 0);
+    CHECK(strcmp(e.rule, "LIM-001") == 0);
     CHECK(c.peak < 64 * KIB && c.live == 0);
     /* The streaming reader keeps the compressed bytes, and no more. */
     o = counted(&c);
@@ -100,8 +100,9 @@ static void four_gib_of_streams_in_133_kb_cost_nothing_until_refused(void) {
     free(file);
 }
 
-/* The metadata bomb: 4 GiB of zeros in 128 KB, refused on first use
- * without decoding (before, the reader spent 4 GB and seconds on it). */
+/* The metadata bomb: 4 GiB of zeros in 128 KB, refused at open without
+ * decoding (before, the reader spent 4 GB and seconds on it). The metadata
+ * is checked at open; only the streams wait for their first use. */
 static void a_metadata_bomb_is_refused_before_decoding(void) {
     size_t size = 0;
     uint8_t *file = hostile_metadata_bomb(4 * GIB, &size);
@@ -112,24 +113,16 @@ static void a_metadata_bomb_is_refused_before_decoding(void) {
     svdag_read_options o = counted(&c);
     svdag_reader *r = NULL;
     svdag_error e;
-    CHECK_RESULT(svdag_reader_open_memory(file, size, &o, &r, &e), SVDAG_OK);
-    uint32_t count = 0;
-    CHECK_RESULT(svdag_reader_metadata_count(r, &count), SVDAG_ERR_LIMIT_EXCEEDED);
-    const char *value;
-    size_t length;
-    CHECK_RESULT(svdag_reader_metadata_get(r, "svdag.units", &value, &length),
-                 SVDAG_ERR_LIMIT_EXCEEDED);
-    CHECK(c.peak < 64 * KIB);
-    svdag_reader_close(r);
+    CHECK_RESULT(svdag_reader_open_memory(file, size, &o, &r, &e), SVDAG_ERR_LIMIT_EXCEEDED);
+    CHECK(strcmp(e.rule, "LIM-001") == 0 && strstr(e.message, "metadata"));
+    CHECK(c.peak < 64 * KIB && c.live == 0);
     /* With the bound lifted for it (max_expansion = UINT32_MAX) but a total
      * below its size, it is still refused before the 4 GiB allocation. */
     o = counted(&c);
     o.max_expansion = UINT32_MAX;
     o.max_total_memory = 1 * GIB;
-    CHECK_RESULT(svdag_reader_open_memory(file, size, &o, &r, &e), SVDAG_OK);
-    CHECK_RESULT(svdag_reader_metadata_count(r, &count), SVDAG_ERR_LIMIT_EXCEEDED);
+    CHECK_RESULT(svdag_reader_open_memory(file, size, &o, &r, &e), SVDAG_ERR_LIMIT_EXCEEDED);
     CHECK(c.peak < 64 * KIB);
-    svdag_reader_close(r);
     /* A validation reports it with its rule and goes on. */
     svdag_validation_summary s = {.struct_size = sizeof s};
     CHECK_RESULT(svdag_validate_memory(file, size, NULL, NULL, NULL, &s),

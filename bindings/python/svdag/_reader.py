@@ -415,11 +415,11 @@ def open(source: Union[PathLike, BytesLike], *, mmap: bool = False, skip_checksu
     (the structure is still checked; :meth:`Reader.validate` checks them
     later).
 
-    The metadata and the attribute streams are decoded on first use (their
-    checksums are verified at open): a problem in one is raised by the first
-    call that needs it (:attr:`Reader.metadata`, :meth:`Reader.colors_at`,
-    ...) or by :meth:`Reader.validate`; ``decode_optional_at_open=True``
-    decodes and checks everything here instead.
+    The attribute streams are decoded on first use (their checksums are
+    verified at open): a problem in one is raised by the first call that
+    needs it (:meth:`Reader.colors_at`, :meth:`Reader.attributes`, ...) and
+    every later one, or by :meth:`Reader.validate`;
+    ``decode_optional_at_open=True`` decodes and checks them here instead.
 
     Limits bound what a hostile file can make the reader allocate, 0 or
     absent taking libsvdag's defaults: ``max_file_size``,

@@ -118,7 +118,7 @@ def test_four_gib_of_streams_in_133_kb_are_refused_on_first_use():
         start = time.monotonic()
         with pytest.raises(svdag.LimitExceededError) as e:
             r.attribute_streams
-        assert e.value.rule == "LIM-002"
+        assert e.value.rule == "LIM-001"
         assert "max_expansion" in str(e.value)
         assert time.monotonic() - start < 1.0
     with pytest.raises(svdag.LimitExceededError):
@@ -136,17 +136,21 @@ def test_a_metadata_bomb_is_refused_without_decoding():
     data = hostile_files.metadata_bomb(4 << 30)
     assert len(data) < 160 * 1024
     start = time.monotonic()
-    with svdag.open(data) as r:
-        with pytest.raises(svdag.LimitExceededError):
-            r.metadata
+    # The metadata is checked at open: refused there, before decoding.
+    with pytest.raises(svdag.LimitExceededError) as e:
+        svdag.open(data)
+    assert e.value.rule == "LIM-001"
     with pytest.raises(svdag.LimitExceededError):
         svdag.info(data)
     # Trusting it (no ratio bound) still cannot reach 4 GiB under a 1 GiB
     # total: refused before allocating.
-    with svdag.open(data, max_expansion=0xFFFFFFFF, max_total_memory=1 << 30) as r:
-        with pytest.raises(svdag.LimitExceededError):
-            r.metadata
+    with pytest.raises(svdag.LimitExceededError):
+        svdag.open(data, max_expansion=0xFFFFFFFF, max_total_memory=1 << 30)
     assert time.monotonic() - start < 2.0
+    grown = peak_rss_growth(
+        "d = hostile_files.metadata_bomb(4 << 30)\n"
+        "try:\n    svdag.open(d)\nexcept svdag.LimitExceededError:\n    pass")
+    assert grown < 64 << 20
 
 
 def test_the_bound_is_a_keyword_away():
