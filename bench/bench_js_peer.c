@@ -50,8 +50,10 @@ int main(int argc, char **argv) {
         return 2;
     }
     size_t point_count = points_size / 12, index_count = indices_size / 8;
-    svdag_read_options options;
-    memset(&options, 0, sizeof options);
+    /* The streams are decoded by the open, as the figures recorded in
+     * bench/results/js.md were (the reader's default defers them to their
+     * first use). */
+    svdag_read_options options = {.struct_size = sizeof options, .decode_optional_at_open = 1};
     double open_best = 1e30, query_best = 1e30, all_best = 1e30, random_best = 1e30;
     uint64_t found = 0, sum = 0;
     for (int r = 0; r < repeat; r++) {
@@ -75,11 +77,11 @@ int main(int argc, char **argv) {
         t1 = bench_now();
         if (t1 - t0 < query_best) query_best = t1 - t0;
 
-        svdag_attribute_stream_info si;
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
         if (svdag_reader_attribute_stream(reader, 0, &si) != SVDAG_OK) return 4;
         uint8_t *all = malloc((size_t)si.element_count * si.element_size);
         t0 = bench_now();
-        if (svdag_reader_decode_attributes(reader, 0, 0, si.element_count, all, (size_t)si.element_count * si.element_size) != SVDAG_OK) return 4;
+        if (svdag_reader_attribute_range(reader, 0, 0, si.element_count, all, (size_t)si.element_count * si.element_size) != SVDAG_OK) return 4;
         t1 = bench_now();
         if (t1 - t0 < all_best) all_best = t1 - t0;
         sum = 0;

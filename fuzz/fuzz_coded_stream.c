@@ -17,6 +17,7 @@
  * the new stream must open, decode within its report (the colours above
  * the bound counted exactly, native never above it) and be no larger than
  * raw plus the fixed costs ([CSTR-006]). */
+#define SVDAG_EXPERIMENTAL /* svdag_reencode_memory */
 #include "svdag.h"
 
 #include <stdio.h>
@@ -76,8 +77,7 @@ static void build_base(uint32_t n, base_file *out) {
     uint32_t *xyz = malloc(12 * (size_t)n);
     uint8_t *rgb = calloc(3, n);
     for (uint32_t i = 0; i < n; i++) svdag_morton_decode(i, &xyz[3 * i], &xyz[3 * i + 1], &xyz[3 * i + 2]);
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
     svdag_builder *b = NULL;
@@ -85,7 +85,7 @@ static void build_base(uint32_t n, base_file *out) {
     size_t size = 0;
     REQUIRE(svdag_builder_create(&o, &b) == SVDAG_OK);
     REQUIRE(svdag_builder_add_voxels(b, 0, xyz, rgb, n) == SVDAG_OK);
-    REQUIRE(svdag_builder_write_memory(b, NULL, &data, &size) == SVDAG_OK);
+    REQUIRE(svdag_builder_write_memory(b, NULL, &data, &size, NULL) == SVDAG_OK);
     svdag_builder_destroy(b);
     free(xyz);
     free(rgb);
@@ -145,7 +145,7 @@ static void decode_paths(const svdag_reader *r, uint32_t n, const uint8_t *all, 
     for (int k = 0; k < 8; k++) {
         uint64_t first = next(&seed) % n, count = 1 + next(&seed) % 64;
         if (count > n - first) count = n - first;
-        REQUIRE(svdag_reader_decode_attributes(r, 0, first, count, got, sizeof got) == SVDAG_OK);
+        REQUIRE(svdag_reader_attribute_range(r, 0, first, count, got, sizeof got) == SVDAG_OK);
         REQUIRE(memcmp(got, all + 3 * first, 3 * count) == 0);
     }
     uint64_t probe[] = {0, n - 1, n / 2, next(&seed) % n, next(&seed) % n};
@@ -174,14 +174,15 @@ static void decode_paths(const svdag_reader *r, uint32_t n, const uint8_t *all, 
  * its decoded colours show. */
 static void encode_again(const svdag_reader *r, svdag_color_codec codec, double bound,
                          uint32_t n, const uint8_t *all) {
-    svdag_reencode_options o;
-    memset(&o, 0, sizeof o);
-    o.color.codec = codec;
-    o.color.max_error = bound;
-    o.color.thread_count = 1;
-    svdag_color_report rep;
-    o.color.report = &rep;
-    o.color.report_count = 1;
+    svdag_reencode_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options color = {.struct_size = sizeof color};
+    o.color = &color;
+    color.codec = codec;
+    color.max_error = bound;
+    color.thread_count = 1;
+    svdag_color_report rep = {.struct_size = sizeof rep};
+    color.report = &rep;
+    color.report_count = 1;
     void *data = NULL;
     size_t size = 0;
     REQUIRE(svdag_reencode_memory(r, &o, &data, &size, NULL) == SVDAG_OK);
@@ -190,7 +191,7 @@ static void encode_again(const svdag_reader *r, svdag_color_codec codec, double 
     REQUIRE(rep.encoded && rep.element_count == n);
     REQUIRE(rep.stored_bytes <= rep.raw_bytes + 64 + 16 * ((n + 8191) / 8192));
     uint8_t *got = malloc(3 * (size_t)n);
-    REQUIRE(svdag_reader_decode_attributes(cr, 0, 0, n, got, 3 * (size_t)n) == SVDAG_OK);
+    REQUIRE(svdag_reader_attribute_range(cr, 0, 0, n, got, 3 * (size_t)n) == SVDAG_OK);
     uint32_t bound2 = (uint32_t)(bound * 255.0 * bound * 255.0);
     uint64_t over = 0;
     for (uint32_t i = 0; i < n; i++) {
@@ -227,7 +228,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         /* A stream may be checked at its first decode: an error then is a
          * rejection too, and every decode of it must fail the same way. */
         uint8_t *all = malloc(3 * (size_t)n);
-        svdag_result d = svdag_reader_decode_attributes(r, 0, 0, n, all, 3 * (size_t)n);
+        svdag_result d = svdag_reader_attribute_range(r, 0, 0, n, all, 3 * (size_t)n);
         if (d == SVDAG_OK) {
             decode_paths(r, n, all, XXH64(data, size, data[3]));
             /* Encoding costs a hundred times more than decoding: one input

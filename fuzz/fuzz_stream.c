@@ -33,10 +33,13 @@
     } while (0)
 
 static svdag_read_options options(size_t size) {
-    svdag_read_options o;
-    memset(&o, 0, sizeof o);
-    o.limits.max_decoded_section = 16 * (uint64_t)size + MIB / 4;
-    o.limits.max_total_memory = 16 * (uint64_t)size + MIB / 4;
+    svdag_read_options o = {.struct_size = sizeof o};
+    o.max_decoded_section = 16 * (uint64_t)size + MIB / 4;
+    o.max_total_memory = 16 * (uint64_t)size + MIB / 4;
+    /* Everything decoded at open, as the streaming reader decodes each
+     * section when it arrives: the same sections decoded, the same
+     * rejections at the end (fuzz_reader covers decoding on first use). */
+    o.decode_optional_at_open = 1;
     return o;
 }
 
@@ -59,25 +62,33 @@ static points points_of(const uint8_t *data, size_t size, uint32_t depth) {
 /* The answers of a complete reader, compared field by field. */
 static void same_answers(const svdag_reader *a, const svdag_reader *b, const uint8_t *data,
                          size_t size) {
-    svdag_info ia, ib;
+    svdag_info ia = {.struct_size = sizeof ia}, ib = {.struct_size = sizeof ib};
     REQUIRE(svdag_reader_info(a, &ia) == SVDAG_OK && svdag_reader_info(b, &ib) == SVDAG_OK);
+    /* Not memory_used: open_memory keeps the caller's bytes in place, the
+     * streaming reader copies what it keeps. */
+    ia.memory_used = ib.memory_used = 0;
     REQUIRE(memcmp(&ia, &ib, sizeof ia) == 0);
     for (uint32_t i = 0; i < ia.section_count; i++) {
         svdag_section_info sa, sb;
-        memset(&sa, 0, sizeof sa);
+        memset(&sa, 0, sizeof sa); /* padding, for memcmp */
         memset(&sb, 0, sizeof sb);
+        sa.struct_size = sb.struct_size = sizeof sa;
         REQUIRE(svdag_reader_section(a, i, &sa) == SVDAG_OK);
         REQUIRE(svdag_reader_section(b, i, &sb) == SVDAG_OK);
         REQUIRE(memcmp(&sa, &sb, sizeof sa) == 0);
     }
     for (uint32_t l = 0; l < ia.level_count; l++) {
         svdag_level_info la, lb;
+        memset(&la, 0, sizeof la);
+        memset(&lb, 0, sizeof lb);
+        la.struct_size = lb.struct_size = sizeof la;
         REQUIRE(svdag_reader_level(a, l, &la) == SVDAG_OK);
         REQUIRE(svdag_reader_level(b, l, &lb) == SVDAG_OK);
         REQUIRE(memcmp(&la, &lb, sizeof la) == 0);
     }
-    uint32_t meta = svdag_reader_metadata_count(a);
-    REQUIRE(meta == svdag_reader_metadata_count(b));
+    uint32_t meta = 0, meta_b = 0;
+    svdag_result ma = svdag_reader_metadata_count(a, &meta);
+    REQUIRE(ma == svdag_reader_metadata_count(b, &meta_b) && meta == meta_b);
     for (uint32_t i = 0; i < meta; i++) {
         const char *ka, *va, *kb, *vb;
         size_t kla, vla, klb, vlb;
@@ -86,7 +97,7 @@ static void same_answers(const svdag_reader *a, const svdag_reader *b, const uin
         REQUIRE(kla == klb && vla == vlb && !memcmp(ka, kb, kla) && !memcmp(va, vb, vla));
     }
     for (uint32_t s = 0; s < ia.attribute_stream_count; s++) {
-        svdag_attribute_stream_info sa, sb;
+        svdag_attribute_stream_info sa = {.struct_size = sizeof sa}, sb = {.struct_size = sizeof sb};
         svdag_result ra = svdag_reader_attribute_stream(a, s, &sa);
         REQUIRE(ra == svdag_reader_attribute_stream(b, s, &sb));
         if (ra) continue;
@@ -96,8 +107,8 @@ static void same_answers(const svdag_reader *a, const svdag_reader *b, const uin
         uint64_t n = sa.element_count < 4096 ? sa.element_count : 4096;
         size_t bytes = (size_t)n * sa.element_size;
         uint8_t *xa = malloc(bytes + 1), *xb = malloc(bytes + 1);
-        svdag_result da = svdag_reader_decode_attributes(a, s, 0, n, xa, bytes);
-        REQUIRE(da == svdag_reader_decode_attributes(b, s, 0, n, xb, bytes));
+        svdag_result da = svdag_reader_attribute_range(a, s, 0, n, xa, bytes);
+        REQUIRE(da == svdag_reader_attribute_range(b, s, 0, n, xb, bytes));
         if (da == SVDAG_OK) REQUIRE(memcmp(xa, xb, bytes) == 0);
         free(xa);
         free(xb);
@@ -107,6 +118,7 @@ static void same_answers(const svdag_reader *a, const svdag_reader *b, const uin
         svdag_part_info pa, pb;
         memset(&pa, 0, sizeof pa); /* padding, for memcmp */
         memset(&pb, 0, sizeof pb);
+        pa.struct_size = pb.struct_size = sizeof pa;
         REQUIRE(svdag_reader_part(a, p, &pa) == SVDAG_OK && svdag_reader_part(b, p, &pb) == SVDAG_OK);
         REQUIRE(memcmp(&pa, &pb, sizeof pa) == 0);
         points q = points_of(data, size, pa.depth);
@@ -135,7 +147,7 @@ static void same_answers(const svdag_reader *a, const svdag_reader *b, const uin
  * the whole file has. */
 static void prefix_agrees(const svdag_reader *prefix, const svdag_reader *whole,
                           const uint8_t *data, size_t size) {
-    svdag_part_info pp, pw;
+    svdag_part_info pp = {.struct_size = sizeof pp}, pw = {.struct_size = sizeof pw};
     if (svdag_reader_part(prefix, 0, &pp) != SVDAG_OK) return;
     REQUIRE(svdag_reader_part(whole, 0, &pw) == SVDAG_OK);
     REQUIRE(pp.depth == pw.depth && pp.root_level == pw.root_level);

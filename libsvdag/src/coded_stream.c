@@ -267,6 +267,8 @@ svdag_result svdag_stream_decode_one(const reader_stream *s, uint64_t index, uin
 static svdag_result stream_for(const svdag_reader *r, uint32_t stream, const reader_stream **out) {
     if (!r) return SVDAG_ERR_INVALID_ARGUMENT;
     if (stream >= r->stream_count) return SVDAG_ERR_NOT_FOUND;
+    svdag_result decoded = svdag_stream_ensure(r, stream, NULL); /* on first use */
+    if (decoded) return decoded;
     /* Its section has not arrived; or, in a complete file, it could not be
      * read (a section codec this build lacks [DIR-004]). */
     if (!r->streams || !r->streams[stream].info.element_size)
@@ -318,7 +320,7 @@ svdag_result svdag_reader_attribute_batch(const svdag_reader *r, uint32_t stream
     return SVDAG_OK;
 }
 
-svdag_result svdag_reader_decode_attributes(const svdag_reader *r, uint32_t stream,
+svdag_result svdag_reader_attribute_range(const svdag_reader *r, uint32_t stream,
                                             uint64_t first, uint64_t count, void *out,
                                             size_t out_size) {
     const reader_stream *s;

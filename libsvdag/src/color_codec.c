@@ -7,16 +7,6 @@
 #include <math.h>
 #include <zstd.h>
 
-const char *svdag_color_codec_name(svdag_color_codec codec) {
-    switch (codec) {
-    case SVDAG_COLOR_RAW: return "raw";
-    case SVDAG_COLOR_LEGACY_IB: return "legacy-ib";
-    case SVDAG_COLOR_FIXED_IA: return "fixed-ia";
-    case SVDAG_COLOR_NATIVE: return "native";
-    }
-    return "unknown";
-}
-
 const codec_vtable *codec_for_id(svdag_color_codec id) {
     switch (id) {
     case SVDAG_COLOR_LEGACY_IB: return &svdag_codec_legacy_ib;
@@ -228,20 +218,58 @@ static svdag_result encode_once(const codec_vtable *codec, const codec_encode_pa
     return r;
 }
 
-/* The report of a stream that was encoded. */
-static void fill_report(svdag_color_report *rep, const codec_vtable *codec,
+/* ---- reports (svdag_color_encode_options.report) ---------------------- */
+
+static uint32_t report_stride(const svdag_color_encode_options *o) {
+    uint32_t size;
+    memcpy(&size, o->report, sizeof size);
+    return size;
+}
+
+bool svdag_color_reports_valid(const svdag_color_encode_options *o) {
+    if (!o->report || !o->report_count) return true;
+    uint32_t stride = report_stride(o);
+    if (stride < SVDAG_V1_SIZE(svdag_color_report)) return false;
+    const uint8_t *base = (const uint8_t *)o->report;
+    for (uint32_t s = 1; s < o->report_count; s++) {
+        uint32_t size;
+        memcpy(&size, base + (size_t)s * stride, sizeof size);
+        if (size != stride) return false;
+    }
+    return true;
+}
+
+svdag_color_report *svdag_color_report_slot(const svdag_color_encode_options *o,
+                                            uint32_t stream) {
+    if (!o->report || stream >= o->report_count) return NULL;
+    return (svdag_color_report *)(void *)((uint8_t *)o->report +
+                                          (size_t)stream * report_stride(o));
+}
+
+void svdag_color_reports_clear(const svdag_color_encode_options *o) {
+    for (uint32_t s = 0; o->report && s < o->report_count; s++) {
+        svdag_color_report empty = {0};
+        empty.struct_size = sizeof empty;
+        svdag_struct_out(svdag_color_report_slot(o, s), &empty, sizeof empty);
+    }
+}
+
+/* The report of a stream that was encoded, into the caller's slot. */
+static void fill_report(svdag_color_report *slot, const codec_vtable *codec,
                         const codec_encode_params *p, uint64_t count, const codec_buffer *section,
                         const codec_buffer *chunk_index, const stream_error *err) {
-    memset(rep, 0, sizeof *rep);
-    rep->encoded = 1;
-    rep->codec = codec->id;
-    rep->element_count = count;
-    rep->stored_bytes = section->size + chunk_index->size;
-    rep->raw_bytes = SVDAG_RAW_HEADER_SIZE + count * p->channel_count;
-    rep->bound = p->max_error;
-    rep->max_error = sqrt((double)err->max2) / 255.0;
-    rep->rms_error = count ? sqrt(err->sum2 / (double)count) / 255.0 : 0.0;
-    rep->over_bound = err->over_bound;
+    svdag_color_report rep = {0};
+    rep.struct_size = sizeof rep;
+    rep.encoded = 1;
+    rep.codec = codec->id;
+    rep.element_count = count;
+    rep.stored_bytes = section->size + chunk_index->size;
+    rep.raw_bytes = SVDAG_RAW_HEADER_SIZE + count * p->channel_count;
+    rep.bound = p->max_error;
+    rep.max_error = sqrt((double)err->max2) / 255.0;
+    rep.rms_error = count ? sqrt(err->sum2 / (double)count) / 255.0 : 0.0;
+    rep.over_bound = err->over_bound;
+    svdag_struct_out(slot, &rep, sizeof rep);
 }
 
 svdag_result svdag_color_encode_stream(const svdag_allocator *allocator,

@@ -258,6 +258,17 @@ svdag_result svdag_color_encode_stream(const svdag_allocator *allocator,
                                        codec_buffer *chunk_index, uint32_t *out_type,
                                        svdag_color_report *out_report);
 
+/* The caller's array of reports (svdag_color_encode_options.report): its
+ * elements are report[0].struct_size bytes apart, the size the caller's
+ * header gives them. Valid when absent, or when every element carries the
+ * same struct_size of at least the 1.0 size. */
+bool svdag_color_reports_valid(const svdag_color_encode_options *o);
+/* The report of stream s, or NULL when the caller asked for none. */
+svdag_color_report *svdag_color_report_slot(const svdag_color_encode_options *o,
+                                            uint32_t stream);
+/* Every report emptied, struct_size kept (streams not coded by the call). */
+void svdag_color_reports_clear(const svdag_color_encode_options *o);
+
 /* ---- shared helpers for block codecs --------------------------------- */
 
 /* Weight bit streams of u32 words, MSB first (legacy-ib, fixed-ia):

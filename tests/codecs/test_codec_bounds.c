@@ -13,6 +13,7 @@
  *     RATE_SLACK: see there).
  *
  *   test_codec_bounds CASE [DIR]   (DIR: voxelized meshes, *.svdag) */
+#define SVDAG_EXPERIMENTAL /* re-encoding */
 #include "codec_test_util.h"
 
 #include <dirent.h>
@@ -60,15 +61,14 @@ static uint8_t *vox_file(const char *path, size_t *out_size) {
     }
     uint32_t depth = 2;
     while ((1u << depth) < extent) depth++;
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
     svdag_builder *b = NULL;
     void *data = NULL;
     svdag_result r = svdag_builder_create(&o, &b);
     if (!r) r = svdag_builder_add_voxels(b, 0, xyz, rgb, n);
-    if (!r) r = svdag_builder_write_memory(b, NULL, &data, out_size);
+    if (!r) r = svdag_builder_write_memory(b, NULL, &data, out_size, NULL);
     CHECK_RESULT(r, SVDAG_OK);
     svdag_builder_destroy(b);
     free(xyz);
@@ -83,15 +83,16 @@ static uint8_t *vox_file(const char *path, size_t *out_size) {
 static uint64_t encode_and_check(const char *model, svdag_reader *r, const uint8_t *want,
                                  uint64_t n, svdag_color_codec codec, svdag_color_metric metric,
                                  double bound, svdag_color_report *out_rep) {
-    svdag_reencode_options o;
-    memset(&o, 0, sizeof o);
-    o.color.codec = codec;
-    o.color.metric = metric;
-    o.color.max_error = bound;
-    o.color.thread_count = 2;
-    svdag_color_report rep[2];
-    o.color.report = rep;
-    o.color.report_count = 2;
+    svdag_reencode_options o = {.struct_size = sizeof o};
+    svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+    o.color = &o_color;
+    o_color.codec = codec;
+    o_color.metric = metric;
+    o_color.max_error = bound;
+    o_color.thread_count = 2;
+    svdag_color_report rep[2] = {{.struct_size = sizeof rep[0]}, {.struct_size = sizeof rep[1]}};
+    o_color.report = rep;
+    o_color.report_count = 2;
     void *coded = NULL;
     size_t size = 0;
     svdag_error e;
@@ -100,11 +101,12 @@ static uint64_t encode_and_check(const char *model, svdag_reader *r, const uint8
     if (res) return 0;
     CHECK(rep[0].encoded && rep[0].codec == codec && rep[0].element_count == n);
     CHECK(!rep[1].encoded); /* no stream 1: zeroed */
+    CHECK_EQ_U64(rep[1].struct_size, sizeof rep[1]); /* kept when zeroed */
     svdag_reader *cr = test_open(coded, size, &e);
     CHECK(cr != NULL);
     uint64_t stored = 0;
     if (cr) {
-        svdag_attribute_stream_info si;
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
         CHECK_RESULT(svdag_reader_attribute_stream(cr, 0, &si), SVDAG_OK);
         stored = si.stored_bytes;
         CHECK_EQ_U64(rep[0].stored_bytes, stored);
@@ -116,7 +118,7 @@ static uint64_t encode_and_check(const char *model, svdag_reader *r, const uint8
             test_failures++;
         }
         uint8_t *got = malloc(3 * n + 3);
-        CHECK_RESULT(svdag_reader_decode_attributes(cr, 0, 0, n, got, 3 * n), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_attribute_range(cr, 0, 0, n, got, 3 * n), SVDAG_OK);
         double limit2 = bound * 255.0 * bound * 255.0 + 1e-6, sum2 = 0;
         uint64_t over = 0;
         uint32_t worst = 0;
@@ -145,11 +147,11 @@ static void check_model(const char *model, const uint8_t *file, size_t size) {
     svdag_reader *r = test_open(file, size, &e);
     CHECK(r != NULL);
     if (!r) return;
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(r, &info);
     uint64_t n = info.attribute_count;
     uint8_t *want = malloc(3 * n + 3);
-    CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, want, 3 * n), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, want, 3 * n), SVDAG_OK);
     for (size_t c = 0; c < sizeof codecs / sizeof codecs[0]; c++) {
         for (int metric = 0; metric < 2; metric++) {
             /* The rms metric on native, whose blocks are bounded by it. */
@@ -199,13 +201,13 @@ static void palette_scene_of_the_report_stays_within_raw_and_says_what_it_missed
     svdag_reader *r = test_open(file, size, NULL);
     CHECK(r != NULL);
     if (r) {
-        svdag_info info;
+        svdag_info info = {.struct_size = sizeof info};
         svdag_reader_info(r, &info);
         uint64_t n = info.attribute_count;
         CHECK_EQ_U64(n, 441118);
         uint8_t *want = malloc(3 * n);
-        CHECK_RESULT(svdag_reader_decode_attributes(r, 0, 0, n, want, 3 * n), SVDAG_OK);
-        svdag_color_report rep;
+        CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, want, 3 * n), SVDAG_OK);
+        svdag_color_report rep = {.struct_size = sizeof rep};
         uint64_t fixed = encode_and_check("scene_store8", r, want, n, SVDAG_COLOR_FIXED_IA,
                                           SVDAG_METRIC_MAX_RGB, 0.01, &rep);
         printf("  fixed-ia at 0.01: %.2f bits per colour (raw 24), largest error %.4f, %llu "

@@ -78,10 +78,9 @@ static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t 
     }
     void *data = NULL;
     size_t size = 0;
-    svdag_write_options w;
-    memset(&w, 0, sizeof w);
+    svdag_write_options w = {.struct_size = sizeof w};
     w.codec = codec;
-    if (!res) res = svdag_builder_write_memory(b, &w, &data, &size);
+    if (!res) res = svdag_builder_write_memory(b, &w, &data, &size, NULL);
     free(xyz);
     free(rgb);
     uint8_t *copy = NULL;
@@ -96,8 +95,7 @@ static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t 
 }
 
 uint8_t *svdag_malformed_base_file(svdag_malformed_base kind, size_t *out_size) {
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = 8;
     o.attribute.channel_count = 3;
     o.attribute.channel_type = SVDAG_CHANNEL_U8;
@@ -1326,8 +1324,9 @@ static uint8_t *make_from_data(const svdag_malformed_case *c, size_t *out_size) 
 }
 
 uint8_t *svdag_malformed_make(const svdag_malformed_case *c, size_t *out_size,
-                              svdag_read_limits *limits) {
+                              svdag_read_options *limits) {
     memset(limits, 0, sizeof *limits);
+    limits->struct_size = sizeof *limits;
     limits->max_file_size = c->max_file_size;
     limits->max_decoded_section = c->max_decoded_section;
     limits->max_depth = c->max_depth;
