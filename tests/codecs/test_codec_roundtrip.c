@@ -657,6 +657,43 @@ static void every_shared_vox_file_round_trips_within_the_bound(void) {
 }
 #endif
 
+/* A report array is read by the caller's struct_size (svdag.h, growable
+ * structs): one without it, or with elements of different sizes, is
+ * refused, not written past; a sized one is filled and, for a build
+ * without colour coding, zeroed with its struct_size kept. */
+static void color_reports_need_their_struct_size(void) {
+    size_t n = 1000;
+    uint8_t *rgb = malloc(3 * n);
+    test_colors(rgb, n, 11);
+    uint32_t *xyz = spread_voxels(n, 5);
+    svdag_color_encode_options co = {.struct_size = sizeof co};
+    co.codec = SVDAG_COLOR_LEGACY_IB;
+    co.max_error = 0.05;
+    svdag_color_report rep[2] = {{0}, {0}};
+    co.report = rep;
+    co.report_count = 2;
+    size_t size;
+    svdag_result res = SVDAG_OK;
+    void *file = build(xyz, rgb, n, 5, SVDAG_ATTRIBUTES_LEAF, &co, 1, &size, &res);
+    CHECK(file == NULL);
+    CHECK_RESULT(res, SVDAG_ERR_INVALID_ARGUMENT);
+    rep[0].struct_size = sizeof rep[0];
+    file = build(xyz, rgb, n, 5, SVDAG_ATTRIBUTES_LEAF, &co, 1, &size, &res);
+    CHECK(file == NULL); /* rep[1] still unsized */
+    CHECK_RESULT(res, SVDAG_ERR_INVALID_ARGUMENT);
+    rep[1].struct_size = sizeof rep[1];
+    file = build(xyz, rgb, n, 5, SVDAG_ATTRIBUTES_LEAF, &co, 1, &size, &res);
+    CHECK(file != NULL);
+    CHECK(rep[0].encoded && rep[0].codec == SVDAG_COLOR_LEGACY_IB);
+    CHECK_EQ_U64(rep[0].element_count, n);
+    CHECK_EQ_U64(rep[0].struct_size, sizeof rep[0]);
+    CHECK(!rep[1].encoded);
+    CHECK_EQ_U64(rep[1].struct_size, sizeof rep[1]);
+    free(file);
+    free(xyz);
+    free(rgb);
+}
+
 /* An optional stream section with a section codec this build does not know
  * is skipped ([DIR-004]): the file opens, the stream is listed as not
  * decodable, and asking for its elements says so (the Python fuzz target
@@ -792,6 +829,7 @@ static const test_case tests[] = {
     {"empty_streams_encode_and_open", empty_streams_encode_and_open},
     {"stream_with_an_unknown_section_codec_is_listed_not_decodable",
      stream_with_an_unknown_section_codec_is_listed_not_decodable},
+    {"color_reports_need_their_struct_size", color_reports_need_their_struct_size},
     {"streamed_coded_files_decode_once_complete", streamed_coded_files_decode_once_complete},
     {"round_trips_meet_the_bound_for_every_color", round_trips_meet_the_bound_for_every_color},
     {"legacy_ib_at_bound_zero_is_lossless_within_the_raw_size",
