@@ -18,6 +18,7 @@ add_library(svdag_mesh
   src/texture.cpp
   src/color_transfer.cpp
   src/voxelize.cpp
+  src/surface.cpp
   src/stb_image_impl.c
 )
 add_library(svdag::mesh ALIAS svdag_mesh)

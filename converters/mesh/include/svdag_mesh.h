@@ -160,6 +160,58 @@ svdag_result svdag_mesh_build(const svdag_mesh_scene *scene,
                               svdag_builder **out_builder, svdag_mesh_stats *out_stats,
                               svdag_error *out_error);
 
+/* ---- Surfaces: the loaded triangles and their materials ------------------
+ * For consumers that shade the mesh itself, such as the light-field baker
+ * of converters/sg: the world-space triangles of each mesh instance
+ * (svdag_mesh_scene_info.mesh_count of them; none for a point cloud) and
+ * the material at a point of a triangle. Pointers stay valid until
+ * svdag_mesh_scene_destroy; the functions are thread-safe. */
+typedef struct svdag_mesh_geometry {
+    const float *positions;          /* 3 floats per vertex, world space */
+    const float *normals;            /* 3 per vertex (unit, world space), or NULL */
+    const uint32_t *indices;         /* 3 per triangle; usable triangles only */
+    uint32_t vertex_count;
+    uint32_t triangle_count;
+    uint32_t material;               /* for svdag_mesh_get_material */
+} svdag_mesh_geometry;
+
+/* SVDAG_ERR_OUT_OF_BOUNDS for a mesh index >= mesh_count. */
+svdag_result svdag_mesh_get_geometry(const svdag_mesh_scene *scene, uint32_t mesh,
+                                     svdag_mesh_geometry *out_geometry);
+
+typedef struct svdag_mesh_material_info {
+    const char *name;                /* "" when the source has none */
+    float base_color[4];             /* the factor, linear RGBA */
+    float roughness, metallic;       /* factors, 0..1 */
+    int has_base_color_texture;      /* decoded and used */
+    int has_metal_rough_texture;
+    int pbr;                         /* roughness and metallic come from the
+                                        source (glTF); else 1 and 0 */
+    int from_source;                 /* 0: the placeholder of a file without
+                                        any material (an OBJ without MTL) */
+} svdag_mesh_material_info;
+
+/* SVDAG_ERR_OUT_OF_BOUNDS for a material index >= material_count. */
+svdag_result svdag_mesh_get_material(const svdag_mesh_scene *scene, uint32_t material,
+                                     svdag_mesh_material_info *out_material);
+
+typedef struct svdag_mesh_surface {
+    float base_color[4];             /* linear RGBA: factor x texture x vertex color */
+    float roughness, metallic;       /* factor x metallic-roughness texture (G, B) */
+    float normal[3];                 /* unit shading normal: interpolated vertex
+                                        normals, else the face normal */
+    float face_normal[3];            /* unit, from the winding (counter-clockwise) */
+} svdag_mesh_surface;
+
+/* The surface of triangle `triangle` of mesh instance `mesh` at barycentric
+ * coordinates (b1, b2), the weights of its second and third vertex.
+ * Textures are filtered to `footprint`, the world-space width of the area
+ * the value stands for (0: the finest level). SVDAG_ERR_OUT_OF_BOUNDS for
+ * an index out of range. */
+svdag_result svdag_mesh_surface_at(const svdag_mesh_scene *scene, uint32_t mesh,
+                                   uint32_t triangle, float b1, float b2, float footprint,
+                                   svdag_mesh_surface *out_surface);
+
 #ifdef __cplusplus
 }
 #endif

@@ -101,10 +101,12 @@ struct Loader {
         return index;
     }
 
-    // Index of the decoded texture for a reference, or -1 (warned).
-    int texture_for(const std::string &ref) {
+    // Index of the decoded texture for a reference, or -1 (warned). Color
+    // textures are sRGB; data textures (metallic-roughness) linear.
+    int texture_for(const std::string &ref, bool srgb = true) {
         const aiTexture *embedded = ai->GetEmbeddedTexture(ref.c_str());
         std::string key = embedded ? "embedded:" + ref : resolve_file(ref);
+        if (!key.empty() && !srgb) key = "linear:" + key;
         if (key.empty()) {
             warn("texture not found: " + ref + " (using the material color)");
             scene.missing_texture_count++;
@@ -115,6 +117,7 @@ struct Loader {
         if (found != texture_by_key.end()) return found->second;
         Texture t;
         t.name = ref;
+        t.srgb = srgb;
         std::string reason;
         bool ok;
         if (embedded && embedded->mHeight == 0) {
@@ -134,7 +137,7 @@ struct Loader {
             ok = t.set_rgba(embedded->mWidth, embedded->mHeight, rgba.data(), &reason);
         } else {
             std::vector<uint8_t> bytes;
-            ok = read_file(key, bytes);
+            ok = read_file(srgb ? key : key.substr(7), bytes);
             if (!ok) reason = "cannot read the file";
             else ok = t.decode(bytes.data(), bytes.size(), &reason);
         }
@@ -145,6 +148,29 @@ struct Loader {
             return -1;
         }
         return decode_into_new(std::move(t), key);
+    }
+
+    // Roughness and metallic (glTF pbrMetallicRoughness): Assimp 5.2 lists
+    // the metallic-roughness texture as both the roughness and the metalness
+    // texture.
+    void load_pbr(const aiMaterial *m, Material &mat) {
+        aiString name;
+        if (m->Get(AI_MATKEY_NAME, name) == AI_SUCCESS && std::strcmp(name.C_Str(), AI_DEFAULT_MATERIAL_NAME) == 0)
+            mat.from_source = false;
+        float factor = 1.0f;
+        if (m->Get(AI_MATKEY_ROUGHNESS_FACTOR, factor) == AI_SUCCESS) {
+            mat.roughness = std::min(std::max(factor, 0.0f), 1.0f);
+            mat.pbr = true;
+        }
+        if (m->Get(AI_MATKEY_METALLIC_FACTOR, factor) == AI_SUCCESS) {
+            mat.metallic = std::min(std::max(factor, 0.0f), 1.0f);
+            mat.pbr = true;
+        }
+        aiTextureType type = aiTextureType_DIFFUSE_ROUGHNESS;
+        if (m->GetTextureCount(type) == 0) type = aiTextureType_METALNESS;
+        aiString texture_path;
+        if (is_gltf && m->GetTextureCount(type) > 0 && m->Get(AI_MATKEY_TEXTURE(type, 0), texture_path) == AI_SUCCESS)
+            mat.metal_rough_texture = texture_for(texture_path.C_Str(), false);
     }
 
     void load_materials() {
@@ -192,6 +218,7 @@ struct Loader {
                 mat.texture = override_texture;
                 mat.base_color[0] = mat.base_color[1] = mat.base_color[2] = 1.0f;
             }
+            load_pbr(m, mat);
             scene.materials.push_back(mat);
         }
         if (scene.materials.empty()) {
@@ -222,7 +249,8 @@ struct Loader {
             mesh.positions[v * 3 + 2] = p.z;
         }
         uint32_t uv_set = mat.uv_set;
-        if (mat.texture >= 0 && !src->HasTextureCoords(uv_set)) {
+        bool textured = mat.texture >= 0 || mat.metal_rough_texture >= 0;
+        if (textured && !src->HasTextureCoords(uv_set)) {
             if (src->HasTextureCoords(0)) {
                 uv_set = 0;
             } else {
@@ -231,7 +259,7 @@ struct Loader {
                 uv_set = UINT32_MAX;
             }
         }
-        if (mat.texture >= 0 && uv_set != UINT32_MAX) {
+        if (textured && uv_set != UINT32_MAX) {
             mesh.uvs.resize(size_t(nv) * 2);
             for (uint32_t v = 0; v < nv; v++) {
                 // Assimp's convention is v up (glTF is flipped on import);

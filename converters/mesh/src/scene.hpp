@@ -19,6 +19,16 @@ struct Material {
     int texture = -1;                    // index into Scene::textures, -1: none
     uint32_t uv_set = 0;
     WrapMode wrap_u = WrapMode::Repeat, wrap_v = WrapMode::Repeat;
+    // Physically based parameters (svdag_mesh_surface_at): glTF's
+    // roughnessFactor and metallicFactor, multiplied by the G and B channels
+    // of the metallic-roughness texture (linear, same UV set as the base
+    // color). Sources without them: roughness 1, metallic 0, pbr false.
+    float roughness = 1.0f, metallic = 0.0f;
+    int metal_rough_texture = -1;
+    bool pbr = false;
+    // False for the placeholder of a file that has no material at all (an
+    // OBJ without MTL: Assimp's "DefaultMaterial").
+    bool from_source = true;
 };
 
 // One mesh instance (a mesh under one scene-graph node), in world space.
