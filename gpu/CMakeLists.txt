@@ -9,20 +9,20 @@ set(SVDAG_SHADER_DIR ${PROJECT_SOURCE_DIR}/shaders)
 set(spirv_dir ${CMAKE_CURRENT_BINARY_DIR}/spirv)
 file(MAKE_DIRECTORY ${spirv_dir})
 set(spirv_headers)
-foreach(shader query decode render)
+foreach(shader query decode render sg_eval)
   set(src ${SVDAG_SHADER_DIR}/svdag_${shader}.comp)
   set(out ${spirv_dir}/svdag_${shader}_comp.h)
   add_custom_command(OUTPUT ${out}
     COMMAND Vulkan::glslangValidator -V --target-env vulkan1.2 -I${SVDAG_SHADER_DIR}
             --vn svdag_${shader}_comp -o ${out} ${src}
-    DEPENDS ${src} ${SVDAG_SHADER_DIR}/svdag_decode.h
+    DEPENDS ${src} ${SVDAG_SHADER_DIR}/svdag_decode.h ${SVDAG_SHADER_DIR}/svdag_sg.h
     COMMENT "glslang: svdag_${shader}.comp to SPIR-V"
     VERBATIM)
   list(APPEND spirv_headers ${out})
 endforeach()
 add_custom_target(svdag_spirv DEPENDS ${spirv_headers})
 
-add_library(svdag_gpu STATIC svdag_gpu.c svdag_gpu_image.c ${spirv_headers})
+add_library(svdag_gpu STATIC svdag_gpu.c svdag_gpu_image.c svdag_gpu_sg.c ${spirv_headers})
 add_dependencies(svdag_gpu svdag_spirv)
 target_include_directories(svdag_gpu PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${SVDAG_SHADER_DIR}
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR})

@@ -459,18 +459,17 @@ svdag_gpu_status svdag_gpu_upload(svdag_gpu *gpu, const void *data, uint64_t siz
 
 /* ---- dispatch --------------------------------------------------------- */
 
-/* Records and runs one dispatch (x groups by y) and waits for it; the
- * barrier makes the shader's writes visible to the mapped memory. */
-static svdag_gpu_status dispatch(svdag_gpu *gpu, int which, const void *push, uint32_t push_size,
-                                 uint32_t groups_x, uint32_t groups_y, double *seconds) {
-    svdag_gpu_status ps = pipeline(gpu, which);
-    if (ps) return ps;
+/* Records and runs one dispatch (x groups by y) of a pipeline and waits
+ * for it; the barrier makes the shader's writes visible to the mapped
+ * memory. */
+static svdag_gpu_status dispatch_pipeline(svdag_gpu *gpu, VkPipeline pipe, const void *push, uint32_t push_size,
+                                          uint32_t groups_x, uint32_t groups_y, double *seconds) {
     VkCommandBufferBeginInfo bi = {.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     vkResetCommandBuffer(gpu->cmd, 0);
     VkResult vr = vkBeginCommandBuffer(gpu->cmd, &bi);
     if (vr != VK_SUCCESS) return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkBeginCommandBuffer: %d", (int)vr);
-    vkCmdBindPipeline(gpu->cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu->pipelines[which]);
+    vkCmdBindPipeline(gpu->cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipe);
     vkCmdPushConstants(gpu->cmd, gpu->layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, push_size, push);
     vkCmdDispatch(gpu->cmd, groups_x, groups_y, 1);
     VkMemoryBarrier mb = {.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER};
@@ -492,6 +491,56 @@ static svdag_gpu_status dispatch(svdag_gpu *gpu, int which, const void *push, ui
     if (seconds) *seconds += now_seconds() - t0;
     return SVDAG_GPU_OK;
 }
+
+static svdag_gpu_status dispatch(svdag_gpu *gpu, int which, const void *push, uint32_t push_size,
+                                 uint32_t groups_x, uint32_t groups_y, double *seconds) {
+    svdag_gpu_status ps = pipeline(gpu, which);
+    if (ps) return ps;
+    return dispatch_pipeline(gpu, gpu->pipelines[which], push, push_size, groups_x, groups_y, seconds);
+}
+
+/* ---- programs of other headers ----------------------------------------- */
+
+struct svdag_gpu_program {
+    svdag_gpu *gpu;
+    VkPipeline pipeline;
+};
+
+svdag_gpu_status svdag_gpu_program_create(svdag_gpu *gpu, const uint32_t *spirv, size_t bytes,
+                                          svdag_gpu_program **out) {
+    *out = NULL;
+    if (!spirv || bytes == 0 || bytes % 4 != 0)
+        return fail(gpu, SVDAG_GPU_INVALID, "SPIR-V code must be a non-empty multiple of 4 bytes");
+    svdag_gpu_program *p = calloc(1, sizeof *p);
+    if (!p) return fail(gpu, SVDAG_GPU_OUT_OF_MEMORY, "no memory");
+    p->gpu = gpu;
+    svdag_gpu_status s = make_pipeline(gpu, spirv, bytes, &p->pipeline);
+    if (s) {
+        free(p);
+        return s;
+    }
+    *out = p;
+    return SVDAG_GPU_OK;
+}
+
+svdag_gpu_status svdag_gpu_program_dispatch(svdag_gpu_program *p, const void *push, uint32_t push_size,
+                                            uint32_t groups_x, uint32_t groups_y, double *out_seconds) {
+    if (push_size > PUSH_CONSTANT_BYTES || push_size % 4 != 0)
+        return fail(p->gpu, SVDAG_GPU_INVALID, "push constants: at most %d bytes, a multiple of 4",
+                    PUSH_CONSTANT_BYTES);
+    if (groups_x == 0 || groups_y == 0 || groups_x > p->gpu->max_groups_x || groups_y > p->gpu->max_groups_x)
+        return fail(p->gpu, SVDAG_GPU_INVALID, "group count outside 1..%u", p->gpu->max_groups_x);
+    return dispatch_pipeline(p->gpu, p->pipeline, push, push_size, groups_x, groups_y, out_seconds);
+}
+
+void svdag_gpu_program_destroy(svdag_gpu_program *p) {
+    if (!p) return;
+    vkDeviceWaitIdle(p->gpu->device);
+    vkDestroyPipeline(p->gpu->device, p->pipeline, NULL);
+    free(p);
+}
+
+uint32_t svdag_gpu_max_groups_x(const svdag_gpu *gpu) { return gpu->max_groups_x; }
 
 /* What the shaders read at their push constant `context` (SVDAG_DAG_ADDRESS
  * of svdag_decode.h): the directory summary, the stream and the part,

@@ -150,4 +150,24 @@ svdag_gpu_status svdag_gpu_render(svdag_gpu *gpu, const svdag_gpu_buffer *image,
                                   float *out_rgba32f, uint8_t *out_rgba8, uint64_t *out_index,
                                   double *out_seconds);
 
+/* ---- compute programs of other headers ---------------------------------
+ * A compute shader of the caller's, for decoders of headers beside
+ * svdag_decode.h (shaders/svdag_sg.h) built outside this library: SPIR-V
+ * with entry point "main", no descriptor sets, at most 128 bytes of push
+ * constants (the only interface: buffers are passed by device address, as
+ * in the shaders here). A dispatch waits for the shader to finish and
+ * makes its writes visible in the mapped buffers. Destroy programs before
+ * their svdag_gpu. */
+typedef struct svdag_gpu_program svdag_gpu_program;
+
+svdag_gpu_status svdag_gpu_program_create(svdag_gpu *gpu, const uint32_t *spirv, size_t bytes,
+                                          svdag_gpu_program **out_program);
+/* groups_x x groups_y work groups, each at most svdag_gpu_max_groups_x.
+ * *out_seconds (may be NULL) is increased by the time of the dispatch. */
+svdag_gpu_status svdag_gpu_program_dispatch(svdag_gpu_program *program, const void *push,
+                                            uint32_t push_size, uint32_t groups_x, uint32_t groups_y,
+                                            double *out_seconds);
+void svdag_gpu_program_destroy(svdag_gpu_program *program);
+uint32_t svdag_gpu_max_groups_x(const svdag_gpu *gpu);
+
 #endif
