@@ -1,5 +1,5 @@
 add_subdirectory(unit)
-foreach(dir vox cli spec codecs mesh openvdb gpu python render)
+foreach(dir vox cli spec codecs mesh openvdb gpu python render sg)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -56,6 +56,13 @@ if(TARGET svdag_mesh AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_voxelize.c)
   target_link_libraries(svdag_tool PRIVATE svdag_mesh)
   target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_VOXELIZE)
 endif()
+# Spherical-Gaussian light fields (converters/sg): bake-sg, fit-sg and
+# render-sg, which shares the ray caster of `svdag render`.
+if(TARGET svdag_sg AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_render.c)
+  target_sources(svdag_tool PRIVATE sg_cli.c cmd_bake_sg.c cmd_fit_sg.c cmd_render_sg.c)
+  target_link_libraries(svdag_tool PRIVATE svdag_sg)
+  target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_SG)
+endif()
 if(TARGET svdag_openvdb AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_convert.c)
   target_sources(svdag_tool PRIVATE cmd_convert.c)
   target_link_libraries(svdag_tool PRIVATE svdag_openvdb)

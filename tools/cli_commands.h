@@ -17,5 +17,8 @@ int cmd_voxelize(int argc, char **argv);
 int cmd_render(int argc, char **argv);
 int cmd_convert(int argc, char **argv);
 int cmd_gpu(int argc, char **argv);
+int cmd_bake_sg(int argc, char **argv);
+int cmd_fit_sg(int argc, char **argv);
+int cmd_render_sg(int argc, char **argv);
 
 #endif /* SVDAG_CLI_COMMANDS_H */

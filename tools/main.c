@@ -42,6 +42,11 @@ static const command commands[] = {
 #ifdef SVDAG_TOOL_HAVE_RENDER
     {"render", cmd_render, "ray cast a view of the colored voxels to a PNG"},
 #endif
+#ifdef SVDAG_TOOL_HAVE_SG
+    {"bake-sg", cmd_bake_sg, "bake a mesh's light field under an environment and fit SG lobes"},
+    {"fit-sg", cmd_fit_sg, "fit SG lobes (or a baseline basis) to a baked light field"},
+    {"render-sg", cmd_render_sg, "ray cast voxels shaded with their SG lobes, or a reference"},
+#endif
 #ifdef SVDAG_TOOL_HAVE_CONVERT
     {"convert", cmd_convert, "convert between .svdag and OpenVDB/NanoVDB files"},
 #endif

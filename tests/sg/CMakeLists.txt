@@ -1,0 +1,36 @@
+# Tests of the spherical-Gaussian light fields (converters/sg, shaders/svdag_sg.h):
+# the lobe codec, the pipeline on the shared data at tiny sizes (a few
+# seconds each), the GLSL evaluation on lavapipe against C, an independent
+# Python model of the evaluation, and the bake-sg / fit-sg / render-sg CLI.
+if(NOT TARGET svdag_sg)
+  return()
+endif()
+find_package(Threads REQUIRED)
+
+function(svdag_sg_test name)
+  add_executable(${name} ${name}.c)
+  target_link_libraries(${name} PRIVATE svdag_test_util svdag_sg svdag m Threads::Threads)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit)
+  target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS})
+  target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L
+    SVDAG_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+    SVDAG_TEST_WORK="${CMAKE_CURRENT_BINARY_DIR}/work")
+endfunction()
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work)
+
+svdag_sg_test(test_sg_codec)
+foreach(case half_round_trips_every_finite_half rgb8_lobes_round_trip_within_tolerance
+             rgb12_lobes_round_trip_within_tolerance out_of_range_values_are_clamped
+             evaluation_is_the_sum_of_the_decoded_lobes)
+  add_test(NAME sg.codec.${case} COMMAND test_sg_codec ${case})
+endforeach()
+
+svdag_sg_test(test_sg_pipeline)
+foreach(case environment_maps_of_the_shared_set_load bad_environment_maps_are_refused
+             a_mesh_without_materials_is_refused bake_is_deterministic_for_a_seed_and_any_thread_count
+             light_field_files_round_trip_and_reject_damage consistent_fit_orders_lobes_between_neighbours
+             side_files_round_trip_every_codec_and_reject_damage lod_elements_are_the_svdag_lod_attribute_indices
+             lobes_follow_the_view_on_a_glossy_surface mesh_surfaces_read_metallic_roughness_textures)
+  add_test(NAME sg.pipeline.${case} COMMAND test_sg_pipeline ${case})
+  set_tests_properties(sg.pipeline.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endforeach()
