@@ -34,3 +34,28 @@ foreach(case environment_maps_of_the_shared_set_load bad_environment_maps_are_re
   add_test(NAME sg.pipeline.${case} COMMAND test_sg_pipeline ${case})
   set_tests_properties(sg.pipeline.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
+
+# GLSL against C on lavapipe, pinned and under the validation layer as the
+# GPU decoder tests are.
+if(TARGET svdag_gpu)
+  svdag_sg_test(test_sg_vulkan)
+  target_link_libraries(test_sg_vulkan PRIVATE svdag_gpu)
+  set(sg_lavapipe_icd /usr/share/vulkan/icd.d/lvp_icd.x86_64.json)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/xdg-runtime)
+  foreach(case glsl_evaluation_matches_c_for_every_encoding glsl_environment_term_matches_c)
+    add_test(NAME sg.vulkan.${case} COMMAND test_sg_vulkan ${case})
+    set_tests_properties(sg.vulkan.${case} PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT
+      "VK_DRIVER_FILES=${sg_lavapipe_icd};VK_ICD_FILENAMES=${sg_lavapipe_icd};XDG_RUNTIME_DIR=${CMAKE_CURRENT_BINARY_DIR}/xdg-runtime;ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+  endforeach()
+endif()
+
+# The independent Python model of the evaluation (Debian's python3 with numpy).
+find_program(SVDAG_SG_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(SVDAG_SG_TEST_PYTHON)
+  add_executable(sg_vectors sg_vectors.c)
+  target_link_libraries(sg_vectors PRIVATE svdag_sg svdag m)
+  target_include_directories(sg_vectors PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit)
+  target_compile_options(sg_vectors PRIVATE ${SVDAG_WARNINGS})
+  add_test(NAME sg.python_model_matches_c
+    COMMAND sh -c "$<TARGET_FILE:sg_vectors> ${CMAKE_CURRENT_BINARY_DIR}/work/sg_vectors.json && ${SVDAG_SG_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_sg_model.py ${CMAKE_CURRENT_BINARY_DIR}/work/sg_vectors.json")
+endif()
