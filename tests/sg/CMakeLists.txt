@@ -59,3 +59,9 @@ if(SVDAG_SG_TEST_PYTHON)
   add_test(NAME sg.python_model_matches_c
     COMMAND sh -c "$<TARGET_FILE:sg_vectors> ${CMAKE_CURRENT_BINARY_DIR}/work/sg_vectors.json && ${SVDAG_SG_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_sg_model.py ${CMAKE_CURRENT_BINARY_DIR}/work/sg_vectors.json")
 endif()
+
+if(TARGET svdag_tool)
+  add_test(NAME sg.cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_sg.sh $<TARGET_FILE:svdag_tool>
+           ${PROJECT_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/work/cli)
+  set_tests_properties(sg.cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
