@@ -22,10 +22,11 @@ const char sg_cli_fit_usage[] =
     "                      SH degree 1..3 (default 2)\n"
     "  --basis B           free (default), fixed (baseline) or sh (baseline)\n"
     "  --order O           consistent (default) or independent (per-voxel, baseline)\n"
-    "  --smoothness B      neighbour-smoothness weight (default 0.005; 0 for none)\n"
+    "  --smoothness B      neighbour-smoothness weight (default 0.002; 0 for none)\n"
     "  --iterations N      Levenberg-Marquardt steps per node and sweep (default 4)\n"
     "  --sweeps N          smoothing sweeps per octree level (default 3)\n"
     "  --encoding E        rgb8 (8 bytes a lobe, default) or rgb12 (12 bytes)\n"
+    "  --below-weight W    weight 0..1 of directions below the surface (default 0.1)\n"
     "  --visibility-lobes K  also fit K 1..16 visibility lobes (default 4; 0: none)\n"
     "  --lod               lobes for every octree node (LOD layout, depth-first pre-order)\n";
 const char sg_cli_write_usage[] =
@@ -182,6 +183,12 @@ int sg_cli_fit_option(const char *command, int argc, char **argv, int *index,
         if (matched < 0 || sg_cli_parse_float(command, "--smoothness", value, 0, 100, &v))
             return -1;
         fit->smoothness = v > 0 ? (float)v : -1.0f;
+        return 1;
+    }
+    if ((matched = cli_option_value(command, argc, argv, index, "--below-weight", &value)) != 0) {
+        if (matched < 0 || sg_cli_parse_float(command, "--below-weight", value, 1e-6, 1, &v))
+            return -1;
+        fit->below_surface_weight = (float)v;
         return 1;
     }
     if ((matched = cli_option_value(command, argc, argv, index, "--iterations", &value)) != 0) {

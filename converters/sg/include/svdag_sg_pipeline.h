@@ -256,11 +256,15 @@ typedef struct svdag_sg_fit_options {
     uint32_t lobe_count;
     svdag_sg_ordering ordering;
     /* Neighbour-smoothness weight of the consistent fit (dimensionless, per
-     * unit of relative squared error); 0 = 0.005; negative = none. */
+     * unit of relative squared error); 0 = 0.002; negative = none. */
     float smoothness;
     uint32_t iterations;             /* Levenberg-Marquardt steps per node and sweep; 0 = 4 */
     uint32_t sweeps;                 /* Jacobi sweeps per level; 0 = 3 */
     svdag_sg_layout layout;          /* LOD: lobes for the inner nodes too */
+    /* Weight of the directions below a voxel's surface, relative to those
+     * above (the light field holds mirrored values there, which views see
+     * only at grazing angles): 0 = 0.1; at most 1. */
+    float below_surface_weight;
     uint32_t encoding;               /* FREE: SVDAG_SG_ENCODING_*; 0 = RGB8 */
     /* Visibility lobes (mono) from the baked visibility, 0 = none, else 1..16. */
     uint32_t visibility_lobe_count;
@@ -272,9 +276,10 @@ typedef struct svdag_sg_fit_options {
 typedef struct svdag_sg_fit_stats {
     uint64_t element_count;
     double seconds;
-    /* Light-field error over every voxel and texel (solid-angle weighted),
-     * before and after quantization: RMSE / RMS of the data, in percent,
-     * and the PSNR with the peak at the 99.9th percentile of the data. */
+    /* Light-field error over every voxel and the texels above its surface
+     * (solid-angle weighted), before and after quantization: RMSE / RMS of
+     * the data, in percent, and the PSNR with the peak at the 99.9th
+     * percentile of the data. */
     double relative_rmse, relative_rmse_quantized;
     double psnr, psnr_quantized;
 } svdag_sg_fit_stats;
@@ -338,7 +343,8 @@ uint64_t svdag_sg_stream_element_of(const svdag_sg_stream *stream, uint64_t voxe
 /* Measurements                                                         */
 /* ------------------------------------------------------------------ */
 typedef struct svdag_sg_error_stats {
-    double relative_rmse;            /* percent, solid-angle weighted over texels */
+    double relative_rmse;            /* percent, solid-angle weighted over the texels
+                                        above each voxel's surface */
     double psnr;                     /* dB, peak = 99.9th percentile of the data */
     uint64_t samples;
 } svdag_sg_error_stats;

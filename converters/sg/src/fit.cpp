@@ -35,6 +35,7 @@ struct Level {
     std::vector<uint32_t> voxels;       // voxels below each node
     std::vector<uint64_t> parent;       // index of the parent node (level - 1)
     std::vector<float> data;            // node light fields (empty at the leaf level)
+    std::vector<Vec3> normals;          // mean surface normal of the voxels below
     const float *leaf_data = nullptr;   // the leaf level's: the light field itself
     const float *node(uint64_t i, uint32_t values) const {
         return leaf_data ? leaf_data + size_t(i) * values : &data[size_t(i) * values];
@@ -52,6 +53,8 @@ std::vector<Level> build_levels(const svdag_sg_light_field &lf, const float *lea
         leaf.codes[size_t(v)] = svdag_morton_encode(lf.xyz[v * 3], lf.xyz[v * 3 + 1], lf.xyz[v * 3 + 2]);
     leaf.voxels.assign(size_t(lf.voxel_count), 1);
     leaf.leaf_data = leaf_data;
+    leaf.normals.resize(size_t(lf.voxel_count));
+    for (uint64_t v = 0; v < lf.voxel_count; v++) leaf.normals[size_t(v)] = normalize(Vec3(lf.surfaces[v].normal));
     for (uint32_t l = depth; l-- > 0;) {
         Level &child = levels[l + 1], &node = levels[l];
         child.parent.resize(child.codes.size());
@@ -65,13 +68,16 @@ std::vector<Level> build_levels(const svdag_sg_light_field &lf, const float *lea
             node.voxels.back() += child.voxels[i];
         }
         node.data.assign(node.codes.size() * values, 0.0f);
+        node.normals.assign(node.codes.size(), Vec3());
         for (size_t i = 0; i < child.codes.size(); i++) {
             float w = float(child.voxels[i]);
+            node.normals[size_t(child.parent[i])] += child.normals[i] * w;
             const float *src = child.node(i, values);
             float *dst = &node.data[size_t(child.parent[i]) * values];
             for (uint32_t k = 0; k < values; k++) dst[k] += w * src[k];
         }
         for (size_t i = 0; i < node.codes.size(); i++) {
+            node.normals[i] = normalize(node.normals[i]);
             float inv = 1.0f / float(node.voxels[i]);
             float *dst = &node.data[i * values];
             for (uint32_t k = 0; k < values; k++) dst[k] *= inv;
@@ -93,6 +99,18 @@ struct FitContext {
     const svdag_sg_light_field &lf;
     uint32_t channels;
     const char *stage;
+    float below_weight() const {
+        float w = o.below_surface_weight;
+        return w > 0 ? std::min(w, 1.0f) : 0.1f;
+    }
+    // Texel weights of a node with mean normal n: solid angles, scaled
+    // down below the surface.
+    void weights(Vec3 n, std::vector<float> &out) const {
+        out.resize(lf.texel_count());
+        float below = below_weight();
+        for (uint32_t t = 0; t < lf.texel_count(); t++)
+            out[t] = lf.oct.solid_angle(t) * (dot(lf.oct.direction(t), n) >= 0 ? 1.0f : below);
+    }
     void progress(uint64_t done, uint64_t total) const {
         if (o.progress) o.progress(o.progress_user, stage, done, total);
     }
@@ -125,13 +143,16 @@ svdag_result fit_free_consistent(const FitContext &ctx, const std::vector<Level>
     const svdag_sg_fit_options &o = ctx.o;
     const uint32_t k_count = fitter.settings().lobes, values = ctx.lf.texel_count() * ctx.channels;
     const uint32_t depth = uint32_t(levels.size() - 1);
-    const float beta = o.smoothness < 0 ? 0.0f : (o.smoothness > 0 ? o.smoothness : 0.005f);
+    const float beta = o.smoothness < 0 ? 0.0f : (o.smoothness > 0 ? o.smoothness : 0.002f);
     const uint32_t iterations = o.iterations ? o.iterations : 4, sweeps = o.sweeps ? o.sweeps : 3;
     lobes.assign(depth + 1, {});
     uint64_t total_nodes = 0, done_nodes = 0;
     for (const Level &l : levels) total_nodes += l.codes.size();
     {
         FitWorkspace ws;
+        std::vector<float> w;
+        ctx.weights(levels[0].normals[0], w);
+        ws.weights = w.data();
         lobes[0].resize(k_count);
         const float *y = levels[0].node(0, values);
         fitter.greedy_init(y, lobes[0].data(), ws);
@@ -172,6 +193,9 @@ svdag_result fit_free_consistent(const FitContext &ctx, const std::vector<Level>
                 count, o.thread_count, 16,
                 [&](uint64_t i) {
                     thread_local FitWorkspace ws;
+                    thread_local std::vector<float> w;
+                    ctx.weights(level.normals[i], w);
+                    ws.weights = w.data();
                     std::vector<const Lobe *> sets;
                     sets.push_back(&lobes[l - 1][size_t(level.parent[i]) * k_count]);
                     for (uint32_t j = first[i]; j < first[i + 1]; j++) sets.push_back(&current[size_t(neighbours[j]) * k_count]);
@@ -209,6 +233,9 @@ void fit_free_independent(const FitContext &ctx, const std::vector<Level> &level
             level.codes.size(), ctx.o.thread_count, 16,
             [&](uint64_t i) {
                 thread_local FitWorkspace ws;
+                thread_local std::vector<float> w;
+                ctx.weights(level.normals[i], w);
+                ws.weights = w.data();
                 Lobe *mine = &lobes[l][size_t(i) * k_count];
                 const float *y = level.node(i, values);
                 fitter.greedy_init(y, mine, ws);
@@ -275,7 +302,10 @@ void store_free(const std::vector<std::vector<Lobe>> &lobes, uint32_t k_count, s
 
 // The sharpness of fixed lobes: the best of a few multiples of K on a
 // voxel subsample (about as wide as the axes are apart, give or take).
-float choose_fixed_sharpness(const svdag_sg_light_field &lf, const float *data, uint32_t channels, uint32_t k_count) {
+float choose_fixed_sharpness(const FitContext &ctx, const Level &leaf, const float *data, uint32_t channels,
+                             uint32_t k_count) {
+    const svdag_sg_light_field &lf = ctx.lf;
+    std::vector<float> w;
     const uint32_t texels = lf.texel_count();
     uint64_t step = std::max<uint64_t>(1, lf.voxel_count / 500);
     float best_s = float(k_count) * 0.25f;
@@ -287,7 +317,8 @@ float choose_fixed_sharpness(const svdag_sg_light_field &lf, const float *data, 
         double err = 0;
         for (uint64_t v = 0; v < lf.voxel_count; v += step) {
             const float *y = data + size_t(v) * texels * channels;
-            fitter.fit(y, amp.data());
+            ctx.weights(leaf.normals[size_t(v)], w);
+            fitter.fit(y, amp.data(), w.data());
             for (uint32_t t = 0; t < texels; t++) {
                 Vec3 d = lf.oct.direction(t);
                 for (uint32_t c = 0; c < channels; c++) {
@@ -295,7 +326,7 @@ float choose_fixed_sharpness(const svdag_sg_light_field &lf, const float *data, 
                     for (uint32_t k = 0; k < k_count; k++)
                         m += amp[k * channels + c] * std::exp(sharp * (dot(fitter.axes()[k], d) - 1.0f));
                     double r = m - y[t * channels + c];
-                    err += lf.oct.solid_angle(t) * r * r;
+                    err += w[t] * r * r;
                 }
             }
         }
@@ -348,7 +379,7 @@ svdag_result fit_stream(const FitContext &ctx, svdag_sg_semantic semantic, svdag
         std::unique_ptr<FixedFitter> ff;
         std::unique_ptr<ShFitter> sf;
         if (fixed) {
-            s->fixed_sharpness = choose_fixed_sharpness(lf, data, channels, count);
+            s->fixed_sharpness = choose_fixed_sharpness(ctx, levels[depth], data, channels, count);
             ff.reset(new FixedFitter(lf.oct, count, s->fixed_sharpness, channels));
             for (const Vec3 &a : ff->axes()) s->fixed_axes.insert(s->fixed_axes.end(), {a.x, a.y, a.z});
         } else {
@@ -364,8 +395,10 @@ svdag_result fit_stream(const FitContext &ctx, svdag_sg_semantic semantic, svdag
                 level.codes.size(), o.thread_count, 64,
                 [&](uint64_t i) {
                     float v[64 * 3];
-                    if (fixed) ff->fit(level.node(i, values), v);
-                    else sf->fit(level.node(i, values), v);
+                    thread_local std::vector<float> w;
+                    ctx.weights(level.normals[i], w);
+                    if (fixed) ff->fit(level.node(i, values), v, w.data());
+                    else sf->fit(level.node(i, values), v, w.data());
                     float *p = &s->params[size_t(s->level_elements[l][i]) * 3 * n];
                     for (uint32_t k = 0; k < n; k++)
                         for (uint32_t c = 0; c < 3; c++) p[k * 3 + c] = v[k * channels + (channels == 1 ? 0 : c)];
@@ -412,6 +445,8 @@ extern "C" svdag_result svdag_sg_fit(const svdag_sg_light_field *lf, const svdag
         return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "unknown ordering %d", int(o.ordering));
     if (o.visibility_lobe_count > 16)
         return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%u visibility lobes: at most 16", o.visibility_lobe_count);
+    if (!(o.below_surface_weight >= 0) || o.below_surface_weight > 1)
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "below_surface_weight outside 0..1");
     if (o.visibility_lobe_count && lf->visibility.empty())
         return fail(error, SVDAG_ERR_NOT_FOUND, "the light field was baked without visibility");
     double t0 = now();

@@ -35,12 +35,26 @@ FixedFitter::FixedFitter(const OctMap &oct, uint32_t lobes, float sharpness, uin
     for (uint32_t k = 0; k < lobes; k++) gram_[k * lobes + k] *= 1.0 + 1e-9;
 }
 
-void FixedFitter::fit(const float *y, float *amplitudes) const {
+void FixedFitter::fit(const float *y, float *amplitudes, const float *weights) const {
     uint32_t texels = oct_.texel_count();
+    std::vector<double> own_gram;
+    const std::vector<double> *gram = &gram_;
+    if (weights) {
+        own_gram.assign(size_t(lobes_) * lobes_, 0.0);
+        for (uint32_t k = 0; k < lobes_; k++)
+            for (uint32_t l = k; l < lobes_; l++) {
+                double s = 0;
+                for (uint32_t d = 0; d < texels; d++)
+                    s += double(weights[d]) * g_[size_t(k) * texels + d] * g_[size_t(l) * texels + d];
+                own_gram[k * lobes_ + l] = own_gram[l * lobes_ + k] = s;
+            }
+        for (uint32_t k = 0; k < lobes_; k++) own_gram[k * lobes_ + k] = own_gram[k * lobes_ + k] * (1.0 + 1e-9) + 1e-30;
+        gram = &own_gram;
+    }
     std::vector<double> rhs(size_t(lobes_) * channels_, 0.0);
     for (uint32_t k = 0; k < lobes_; k++)
         for (uint32_t d = 0; d < texels; d++) {
-            double gw = double(oct_.solid_angle(d)) * g_[size_t(k) * texels + d];
+            double gw = double(weights ? weights[d] : oct_.solid_angle(d)) * g_[size_t(k) * texels + d];
             for (uint32_t c = 0; c < channels_; c++) rhs[k * channels_ + c] += gw * y[d * channels_ + c];
         }
     // Non-negative least squares by projected Gauss-Seidel from zero.
@@ -51,8 +65,8 @@ void FixedFitter::fit(const float *y, float *amplitudes) const {
             for (uint32_t k = 0; k < lobes_; k++) {
                 double s = rhs[k * channels_ + c];
                 for (uint32_t l = 0; l < lobes_; l++)
-                    if (l != k) s -= gram_[k * lobes_ + l] * mu[l];
-                double v = std::max(0.0, s / gram_[k * lobes_ + k]);
+                    if (l != k) s -= (*gram)[k * lobes_ + l] * mu[l];
+                double v = std::max(0.0, s / (*gram)[k * lobes_ + k]);
                 change += std::fabs(v - mu[k]);
                 scale += v;
                 mu[k] = v;
@@ -88,6 +102,36 @@ void sh_basis(uint32_t degree, Vec3 d, float *o) {
     o[15] = 0.590043589926644f * x * (x * x - 3 * y * y);
 }
 
+namespace {
+
+// The Cholesky factor (lower, in place) of the weighted Gram matrix of n
+// basis functions sampled at the texels.
+void weighted_gram_cholesky(const std::vector<float> &basis, uint32_t n, uint32_t texels, const float *weights,
+                            const OctMap &oct, std::vector<double> &chol) {
+    chol.assign(size_t(n) * n, 0.0);
+    for (uint32_t i = 0; i < n; i++)
+        for (uint32_t j = 0; j <= i; j++) {
+            double s = 0;
+            for (uint32_t d = 0; d < texels; d++)
+                s += double(weights ? weights[d] : oct.solid_angle(d)) * basis[size_t(i) * texels + d] *
+                     basis[size_t(j) * texels + d];
+            chol[i * n + j] = chol[j * n + i] = s + (i == j ? 1e-9 : 0.0);
+        }
+    for (uint32_t j = 0; j < n; j++) {
+        double dsum = chol[j * n + j];
+        for (uint32_t k = 0; k < j; k++) dsum -= chol[j * n + k] * chol[j * n + k];
+        dsum = std::sqrt(std::max(dsum, 1e-18));
+        chol[j * n + j] = dsum;
+        for (uint32_t i = j + 1; i < n; i++) {
+            double s = chol[i * n + j];
+            for (uint32_t k = 0; k < j; k++) s -= chol[i * n + k] * chol[j * n + k];
+            chol[i * n + j] = s / dsum;
+        }
+    }
+}
+
+}  // namespace
+
 ShFitter::ShFitter(const OctMap &oct, uint32_t degree, uint32_t channels)
     : oct_(oct), degree_(degree), n_(sh_count(degree)), channels_(channels) {
     uint32_t texels = oct.texel_count();
@@ -98,43 +142,33 @@ ShFitter::ShFitter(const OctMap &oct, uint32_t degree, uint32_t channels)
         for (uint32_t i = 0; i < n_; i++) basis_[size_t(i) * texels + d] = b[i];
     }
     // Gram matrix of the discrete basis (close to the identity), factored.
-    chol_.assign(size_t(n_) * n_, 0.0);
-    for (uint32_t i = 0; i < n_; i++)
-        for (uint32_t j = 0; j < n_; j++) {
-            double s = 0;
-            for (uint32_t d = 0; d < texels; d++)
-                s += double(oct.solid_angle(d)) * basis_[size_t(i) * texels + d] * basis_[size_t(j) * texels + d];
-            chol_[i * n_ + j] = s + (i == j ? 1e-9 : 0.0);
-        }
-    for (uint32_t j = 0; j < n_; j++) {
-        double dsum = chol_[j * n_ + j];
-        for (uint32_t k = 0; k < j; k++) dsum -= chol_[j * n_ + k] * chol_[j * n_ + k];
-        dsum = std::sqrt(std::max(dsum, 1e-18));
-        chol_[j * n_ + j] = dsum;
-        for (uint32_t i = j + 1; i < n_; i++) {
-            double s = chol_[i * n_ + j];
-            for (uint32_t k = 0; k < j; k++) s -= chol_[i * n_ + k] * chol_[j * n_ + k];
-            chol_[i * n_ + j] = s / dsum;
-        }
-    }
+    weighted_gram_cholesky(basis_, n_, texels, nullptr, oct, chol_);
 }
 
-void ShFitter::fit(const float *y, float *coefficients) const {
+void ShFitter::fit(const float *y, float *coefficients, const float *weights) const {
     uint32_t texels = oct_.texel_count();
+    std::vector<double> own;
+    const std::vector<double> *chol = &chol_;
+    if (weights) {
+        weighted_gram_cholesky(basis_, n_, texels, weights, oct_, own);
+        chol = &own;
+    }
     for (uint32_t c = 0; c < channels_; c++) {
         std::vector<double> b(n_, 0.0);
         for (uint32_t i = 0; i < n_; i++)
             for (uint32_t d = 0; d < texels; d++)
-                b[i] += double(oct_.solid_angle(d)) * basis_[size_t(i) * texels + d] * y[d * channels_ + c];
+                b[i] += double(weights ? weights[d] : oct_.solid_angle(d)) * basis_[size_t(i) * texels + d] *
+                        y[d * channels_ + c];
+        const std::vector<double> &L = *chol;
         for (uint32_t i = 0; i < n_; i++) {
             double s = b[i];
-            for (uint32_t k = 0; k < i; k++) s -= chol_[i * n_ + k] * b[k];
-            b[i] = s / chol_[i * n_ + i];
+            for (uint32_t k = 0; k < i; k++) s -= L[i * n_ + k] * b[k];
+            b[i] = s / L[i * n_ + i];
         }
         for (uint32_t i = n_; i-- > 0;) {
             double s = b[i];
-            for (uint32_t k = i + 1; k < n_; k++) s -= chol_[k * n_ + i] * b[k];
-            b[i] = s / chol_[i * n_ + i];
+            for (uint32_t k = i + 1; k < n_; k++) s -= L[k * n_ + i] * b[k];
+            b[i] = s / L[i * n_ + i];
         }
         for (uint32_t i = 0; i < n_; i++) coefficients[i * channels_ + c] = float(b[i]);
     }

@@ -14,8 +14,9 @@ namespace svdag_sg_impl {
 class FixedFitter {
 public:
     FixedFitter(const OctMap &oct, uint32_t lobes, float sharpness, uint32_t channels);
-    // Non-negative amplitudes (lobes x channels) for data y.
-    void fit(const float *y, float *amplitudes) const;
+    // Non-negative amplitudes (lobes x channels) for data y, with texel
+    // weights (NULL: the solid angles).
+    void fit(const float *y, float *amplitudes, const float *weights = nullptr) const;
     const std::vector<Vec3> &axes() const { return axes_; }
     float sharpness() const { return sharpness_; }
     static std::vector<Vec3> fibonacci_axes(uint32_t count);
@@ -37,7 +38,9 @@ void sh_basis(uint32_t degree, Vec3 d, float *out);
 class ShFitter {
 public:
     ShFitter(const OctMap &oct, uint32_t degree, uint32_t channels);
-    void fit(const float *y, float *coefficients) const;  // coefficients x channels
+    // coefficients x channels, least squares with texel weights (NULL: the
+    // solid angles).
+    void fit(const float *y, float *coefficients, const float *weights = nullptr) const;
 
 private:
     const OctMap &oct_;

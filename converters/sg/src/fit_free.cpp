@@ -45,10 +45,10 @@ inline double target_amplitude(const Lobe *target, uint32_t k, uint32_t c) {
 FreeFitter::FreeFitter(const OctMap &oct, const FreeFitSettings &settings)
     : oct_(oct), s_(settings), texels_(oct.texel_count()) {}
 
-double FreeFitter::energy(const float *y) const {
+double FreeFitter::energy(const float *y, const FitWorkspace &ws) const {
     double e = 0;
     for (uint32_t d = 0; d < texels_; d++)
-        for (uint32_t c = 0; c < s_.channels; c++) e += double(oct_.solid_angle(d)) * y[d * s_.channels + c] * y[d * s_.channels + c];
+        for (uint32_t c = 0; c < s_.channels; c++) e += double(weight(ws, d)) * y[d * s_.channels + c] * y[d * s_.channels + c];
     return e;
 }
 
@@ -74,7 +74,7 @@ double FreeFitter::error_from_values(const float *y, const Lobe *lobes, const Fi
             float m = 0;
             for (uint32_t k = 0; k < s_.lobes; k++) m += lobes[k].amplitude[c] * ws.g[size_t(k) * texels_ + d];
             float r = m - y[d * ch + c];
-            e += double(oct_.solid_angle(d)) * r * r;
+            e += double(weight(ws, d)) * r * r;
         }
     }
     return e;
@@ -90,7 +90,7 @@ void FreeFitter::solve_amplitudes(const float *y, Lobe *lobes, const Lobe *targe
     ws.gram.assign(size_t(k_count) * k_count, 0.0);
     ws.rhs.assign(size_t(k_count) * ch, 0.0);
     for (uint32_t d = 0; d < texels_; d++) {
-        double w = oct_.solid_angle(d);
+        double w = weight(ws, d);
         for (uint32_t k = 0; k < k_count; k++) {
             double gk = w * ws.g[size_t(k) * texels_ + d];
             if (gk < 1e-9 * w) continue;  // the lobe does not reach this texel
@@ -144,7 +144,7 @@ double FreeFitter::objective(const float *y, const Lobe *lobes, const Lobe *targ
 double FreeFitter::refine(const float *y, Lobe *lobes, const Lobe *target, float beta, uint32_t iterations,
                           FitWorkspace &ws) const {
     const uint32_t k_count = s_.lobes, ch = s_.channels, np = 3 * k_count;
-    double e0 = std::max(energy(y), 1e-30);
+    double e0 = std::max(energy(y, ws), 1e-30);
     lobe_values(lobes, ws);
     solve_amplitudes(y, lobes, target, beta, ws);
     double current = objective(y, lobes, target, beta, e0, ws);
@@ -176,7 +176,7 @@ double FreeFitter::refine(const float *y, Lobe *lobes, const Lobe *target, float
                 if (ws.g[size_t(k) * texels_ + d] > 1e-7f) active[n_active++] = k;
             if (n_active == 0) continue;
             Vec3 v = oct_.direction(d);
-            double w = oct_.solid_angle(d) / e0;
+            double w = weight(ws, d) / e0;
             for (uint32_t c = 0; c < ch; c++) {
                 float m = 0;
                 for (uint32_t a = 0; a < n_active; a++)
@@ -281,7 +281,8 @@ void FreeFitter::greedy_init(const float *y, Lobe *lobes, FitWorkspace &ws) cons
         uint32_t best_d = 0;
         float best = -1;
         for (uint32_t d = 0; d < texels_; d++) {
-            float l = ch == 1 ? residual[d] : luminance(Vec3(&residual[d * 3]));
+            // Brightest where it matters: scaled by the texel's importance.
+            float l = (ch == 1 ? residual[d] : luminance(Vec3(&residual[d * 3]))) * weight(ws, d) / oct_.solid_angle(d);
             if (l > best) {
                 best = l;
                 best_d = d;
@@ -296,7 +297,7 @@ void FreeFitter::greedy_init(const float *y, Lobe *lobes, FitWorkspace &ws) cons
             double gg = 0, gy[3] = {0, 0, 0};
             for (uint32_t d = 0; d < texels_; d++) {
                 double g = std::exp(sharp * (dot(lobe.axis, oct_.direction(d)) - 1.0f));
-                double w = oct_.solid_angle(d);
+                double w = weight(ws, d);
                 gg += w * g * g;
                 for (uint32_t c = 0; c < ch; c++) gy[c] += w * g * residual[d * ch + c];
             }
@@ -322,7 +323,7 @@ void FreeFitter::greedy_init(const float *y, Lobe *lobes, FitWorkspace &ws) cons
 
 bool FreeFitter::reseed_dead_lobes(const float *y, Lobe *lobes, FitWorkspace &ws) const {
     const uint32_t k_count = s_.lobes, ch = s_.channels;
-    double e0 = energy(y);
+    double e0 = energy(y, ws);
     if (!(e0 > 0)) return false;
     double err = error(y, lobes, ws);
     if (err < 1e-3 * e0) return false;  // a good fit has no lobe to spare
@@ -349,7 +350,7 @@ bool FreeFitter::reseed_dead_lobes(const float *y, Lobe *lobes, FitWorkspace &ws
             for (uint32_t k = 0; k < k_count; k++) m += lobes[k].amplitude[c] * ws.g[size_t(k) * texels_ + d];
             r[c] = y[d * ch + c] - m;
         }
-        float l = ch == 1 ? r[0] : luminance(Vec3(r));
+        float l = (ch == 1 ? r[0] : luminance(Vec3(r))) * weight(ws, d) / oct_.solid_angle(d);
         if (l > best) {
             best = l;
             best_d = d;

@@ -68,6 +68,9 @@ struct FreeFitSettings {
 
 // Per-thread scratch space of FreeFitter::fit.
 struct FitWorkspace {
+    // Texel weights of the node being fitted (solid angle times the
+    // importance of the direction); NULL: the solid angles.
+    const float *weights = nullptr;
     std::vector<float> g;      // K x texels lobe values
     std::vector<double> gram;  // K x K
     std::vector<double> rhs;   // K x channels
@@ -82,7 +85,7 @@ public:
     FreeFitter(const OctMap &oct, const FreeFitSettings &settings);
 
     // Data energy sum_d w_d sum_c y^2 (the normalization of every error).
-    double energy(const float *y) const;
+    double energy(const float *y, const FitWorkspace &ws) const;
     // Squared error sum_d w_d sum_c (model - y)^2 of lobes against y.
     double error(const float *y, const Lobe *lobes, FitWorkspace &ws) const;
     // The same with ws.g already holding the lobes' values.
@@ -107,6 +110,7 @@ public:
     const FreeFitSettings &settings() const { return s_; }
 
 private:
+    float weight(const FitWorkspace &ws, uint32_t d) const { return ws.weights ? ws.weights[d] : oct_.solid_angle(d); }
     void lobe_values(const Lobe *lobes, FitWorkspace &ws) const;
     double objective(const float *y, const Lobe *lobes, const Lobe *target, float beta, double e0,
                      FitWorkspace &ws) const;

@@ -238,8 +238,10 @@ extern "C" svdag_result svdag_sg_stream_error(const svdag_sg_stream *s, const sv
         uint64_t e = leaf_element(*s, v);
         const float *y = voxel_data(*s, *lf, v);
         double se = 0, sy = 0;
+        Vec3 normal = normalize(Vec3(lf->surfaces[v].normal));
         for (uint32_t t = 0; t < texels; t++) {
             Vec3 d = lf->oct.direction(t);
+            if (dot(d, normal) < 0) continue;  // mirrored values: not measured
             float dir[3] = {d.x, d.y, d.z}, m[3];
             if (quantized) s->eval_quantized(e, dir, m);
             else s->eval_params(e, dir, m);
@@ -260,7 +262,7 @@ extern "C" svdag_result svdag_sg_stream_error(const svdag_sg_stream *s, const sv
     }
     out->samples = n * texels;
     out->relative_rmse = sy > 0 ? 100.0 * std::sqrt(se / sy) : 0.0;
-    double mse = se / (4.0 * kPi * double(n) * ch);
+    double mse = se / (2.0 * kPi * double(n) * ch);  // a hemisphere per voxel
     double peak = robust_peak(*s, *lf);
     out->psnr = mse > 0 ? 10.0 * std::log10(peak * peak / mse) : 200.0;
     return SVDAG_OK;
@@ -315,8 +317,10 @@ extern "C" svdag_result svdag_sg_stream_filterability(const svdag_sg_stream *s, 
                     a.angle_weight += wgt;
                 }
             }
+            Vec3 nab = normalize(Vec3(lf->surfaces[v].normal) + Vec3(lf->surfaces[w].normal));
             for (uint32_t t = 0; t < texels; t++) {
                 Vec3 d = lf->oct.direction(t);
+                if (dot(d, nab) < 0) continue;  // measured above the surface
                 float dir[3] = {d.x, d.y, d.z}, ma[3], mb[3], mi[3] = {0, 0, 0};
                 s->eval_params(ea, dir, ma);
                 s->eval_params(eb, dir, mb);
@@ -355,7 +359,7 @@ extern "C" svdag_result svdag_sg_stream_filterability(const svdag_sg_stream *s, 
     out->interpolated_rmse = total.energy > 0 ? 100.0 * std::sqrt(total.interp / total.energy) : 0;
     out->blended_rmse = total.energy > 0 ? 100.0 * std::sqrt(total.blend / total.energy) : 0;
     double peak = robust_peak(*s, *lf);
-    double denom = 4.0 * kPi * double(total.pairs) * ch;
+    double denom = 2.0 * kPi * double(total.pairs) * ch;
     out->interpolated_psnr = total.interp > 0 ? 10.0 * std::log10(peak * peak / (total.interp / denom)) : 200.0;
     out->blended_psnr = total.blend > 0 ? 10.0 * std::log10(peak * peak / (total.blend / denom)) : 200.0;
     out->mean_axis_angle = total.angle_weight > 0 ? total.angle / total.angle_weight : 0;
