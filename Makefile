@@ -15,8 +15,11 @@ TEST_JOBS ?= 2
 CTEST := ctest --output-on-failure -j$(TEST_JOBS) --no-tests=error --timeout 900
 
 # Pick Ninja only for a fresh build folder: CMake refuses to switch the
-# generator of an existing one.
-configure = cmake -S . -B $(1) $(if $(wildcard $(1)/CMakeCache.txt),,-G Ninja) $(2)
+# generator of an existing one. The code-model query of the CMake file API
+# is placed first so that the first configure answers it (the layering
+# check, tests/CMakeLists.txt, reads the answer).
+configure = mkdir -p $(1)/.cmake/api/v1/query && touch $(1)/.cmake/api/v1/query/codemodel-v2 && \
+	cmake -S . -B $(1) $(if $(wildcard $(1)/CMakeCache.txt),,-G Ninja) $(2)
 
 SYMBOLIZER := $(firstword $(wildcard /usr/lib/llvm-14/bin/llvm-symbolizer))
 SANITIZER_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \

@@ -5,16 +5,13 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BENCH_ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
-# The procedural scene generator lives with the tool (svdag demo); the
-# benchmarks link the same source.
-add_library(svdag_bench_common STATIC
-  bench_common.c
-  ${PROJECT_SOURCE_DIR}/tools/scene_procedural.c)
-target_include_directories(svdag_bench_common PUBLIC
-  ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tools)
+# The procedural scenes of `svdag demo` come from the tool layer's library
+# (svdag_scene).
+add_library(svdag_bench_common STATIC bench_common.c)
+target_include_directories(svdag_bench_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(svdag_bench_common PRIVATE ${SVDAG_WARNINGS})
 target_compile_definitions(svdag_bench_common PRIVATE _POSIX_C_SOURCE=200809L)
-target_link_libraries(svdag_bench_common PUBLIC Threads::Threads m)
+target_link_libraries(svdag_bench_common PUBLIC svdag_scene Threads::Threads m)
 if(TARGET svdag_vox)
   target_link_libraries(svdag_bench_common PRIVATE svdag_vox)
   target_compile_definitions(svdag_bench_common PRIVATE BENCH_HAVE_VOX)

@@ -23,7 +23,7 @@ if(TARGET svdag_gpu)
 endif()
 
 # The C half of the generator: builds files through the public API and
-# writes the malicious files of the catalogue (tests/unit, svdag_malformed).
+# writes the malicious files of the catalogue (catalogue/, svdag_malformed).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CONFORMANCE_ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_executable(gen_vectors tools/gen_vectors.c)

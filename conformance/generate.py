@@ -12,7 +12,7 @@ and why (a codec or an importer this build lacks, data that is absent).
 
 Where the answers come from. The files are made by the reference writer
 (through gen_vectors, a small C program on the public API) or by hand
-(the malicious files of tests/unit/malformed_catalogue.c, fields of valid
+(the malicious files of conformance/catalogue/malformed_catalogue.c, fields of valid
 files broken by gen_vectors set, the spec's worked examples). Each expected
 answer is predicted here, independently of the reference reader, from the
 voxels the file was made of and the spec's rules (a "model", model.py):
@@ -1289,7 +1289,7 @@ class Generator:
     # -- negative vectors --
 
     def malformed(self):
-        """The malicious files of the catalogue (tests/unit/malformed_catalogue.c),
+        """The malicious files of the catalogue (conformance/catalogue/malformed_catalogue.c),
         for a complete and for a streaming reader."""
         d = self.tmp("malformed")
         self.run_tool([self.args.gen, "malformed", d], "gen_vectors malformed")
@@ -1300,7 +1300,7 @@ class Generator:
                 data = f.read()
             limit_values = {} if limits == "-" else {
                 k: int(v) for k, v in (kv.split("=", 1) for kv in limits.split(","))}
-            source = "tests/unit/malformed_catalogue.c"
+            source = "conformance/catalogue/malformed_catalogue.c"
             if result == "ok":
                 rules = ACCEPTED_MALFORMED_RULES.get(name, [])
                 vector = Vector(name.replace("_", "-"), "positive", [], rules,

@@ -94,3 +94,8 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/svdag.pc.in
   ${CMAKE_CURRENT_BINARY_DIR}/svdag.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/svdag.pc
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+# The debug-info copy the ABI check reads (tests/abi).
+if(SVDAG_BUILD_TESTS)
+  add_subdirectory(abi)
+endif()

@@ -1,6 +1,17 @@
 add_subdirectory(unit)
-foreach(dir vox cli spec codecs mesh openvdb gpu python render abi)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+# Each folder returns early when the part it tests is not built.
+foreach(dir vox cli spec codecs mesh openvdb gpu render abi)
+  add_subdirectory(${dir})
 endforeach()
+
+# The folders depend only downward (scripts/check_layers.py): read from the
+# CMake code model of this build folder (the query is registered by the
+# top-level CMakeLists.txt) and from the sources' quoted includes.
+find_program(SVDAG_LAYERS_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(SVDAG_LAYERS_PYTHON)
+  add_test(NAME layers.depend_only_downward
+    COMMAND ${SVDAG_LAYERS_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_layers.py
+            --build ${CMAKE_BINARY_DIR} --root ${PROJECT_SOURCE_DIR})
+  add_test(NAME layers.the_check_finds_what_points_up
+    COMMAND ${SVDAG_LAYERS_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_check_layers.py)
+endif()

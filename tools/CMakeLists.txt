@@ -7,24 +7,32 @@ set(SVDAG_TOOL_SOURCES
   cmd_validate.c
   cmd_build.c
   cmd_extract.c
+  cmd_demo.c
+  cmd_encode.c
+  cmd_compare.c
+  cmd_render.c
+  # `svdag render`: the ray caster, camera, shading and PNG output.
+  render_trace.c
+  render_camera.c
+  render_shade.c
+  render_png.c
 )
-# `svdag demo` (cmd_demo.c with the procedural scene) is written separately;
-# the tool builds without it until it lands.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_demo.c)
-  list(APPEND SVDAG_TOOL_SOURCES cmd_demo.c scene_procedural.c)
-  set(SVDAG_TOOL_HAVE_DEMO ON)
-endif()
+find_package(Threads REQUIRED)
+
+# The procedural scene of `svdag demo`, a library of its own because the
+# benchmarks generate the same scenes (bench/ links it; it compiles no
+# source of this folder).
+add_library(svdag_scene STATIC scene_procedural.c)
+target_include_directories(svdag_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(svdag_scene PRIVATE ${SVDAG_WARNINGS})
+target_compile_definitions(svdag_scene PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(svdag_scene PUBLIC svdag::svdag Threads::Threads m)
 
 add_executable(svdag_tool ${SVDAG_TOOL_SOURCES})
 set_target_properties(svdag_tool PROPERTIES OUTPUT_NAME svdag)
 target_compile_options(svdag_tool PRIVATE ${SVDAG_WARNINGS})
 target_compile_definitions(svdag_tool PRIVATE _POSIX_C_SOURCE=200809L)
-target_link_libraries(svdag_tool PRIVATE svdag::svdag)
-if(SVDAG_TOOL_HAVE_DEMO)
-  find_package(Threads REQUIRED)
-  target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_DEMO)
-  target_link_libraries(svdag_tool PRIVATE Threads::Threads m)
-endif()
+target_link_libraries(svdag_tool PRIVATE svdag_scene svdag::svdag Threads::Threads m)
 # .vox input needs the importer; without it `svdag build x.vox` says so.
 if(TARGET svdag_vox)
   target_link_libraries(svdag_tool PRIVATE svdag_vox)
@@ -33,30 +41,14 @@ endif()
 
 install(TARGETS svdag_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-# Optional subcommands. Each cmd_<name>.c is added when it exists; the ones
-# that need a converter or the GPU runner also need its library target.
-# Helpers a command needs beyond its own file go into tools/<name>_*.c and
-# are listed in SVDAG_TOOL_EXTRA_<NAME> below by the command's owner.
-foreach(name encode compare render)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${name}.c)
-    string(TOUPPER ${name} upper)
-    target_sources(svdag_tool PRIVATE cmd_${name}.c)
-    target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_${upper})
-  endif()
-endforeach()
-# `svdag render`: the ray caster, camera, shading and PNG output beside
-# cmd_render.c; threads for the pixel loop.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_render.c)
-  target_sources(svdag_tool PRIVATE render_trace.c render_camera.c render_shade.c render_png.c)
-  find_package(Threads REQUIRED)
-  target_link_libraries(svdag_tool PRIVATE Threads::Threads m)
-endif()
-if(TARGET svdag_mesh AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_voxelize.c)
+# Subcommands that need a converter or the GPU runner are built with its
+# library; without it the tool says the command is not available.
+if(TARGET svdag_mesh)
   target_sources(svdag_tool PRIVATE cmd_voxelize.c)
   target_link_libraries(svdag_tool PRIVATE svdag_mesh)
   target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_VOXELIZE)
 endif()
-if(TARGET svdag_openvdb AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_convert.c)
+if(TARGET svdag_openvdb)
   target_sources(svdag_tool PRIVATE cmd_convert.c)
   target_link_libraries(svdag_tool PRIVATE svdag_openvdb)
   target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_CONVERT)
@@ -71,7 +63,7 @@ if(TARGET svdag_gpu)
   target_compile_definitions(svdag_gpu_output PRIVATE _POSIX_C_SOURCE=200809L)
   target_link_libraries(svdag_gpu_output PUBLIC svdag_gpu PRIVATE OpenEXR::OpenEXRCore m)
 endif()
-if(TARGET svdag_gpu AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_gpu.c)
+if(TARGET svdag_gpu)
   target_sources(svdag_tool PRIVATE cmd_gpu.c)
   target_link_libraries(svdag_tool PRIVATE svdag_gpu svdag_gpu_output)
   target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_GPU)

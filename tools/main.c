@@ -27,21 +27,13 @@ static const command commands[] = {
     {"validate", cmd_validate, "check files against the format specification"},
     {"build", cmd_build, "build a file from a .vox model or a point list"},
     {"extract", cmd_extract, "write a file's voxels (and colors) as a point list"},
-#ifdef SVDAG_TOOL_HAVE_DEMO
     {"demo", cmd_demo, "write a procedural demonstration scene"},
-#endif
-#ifdef SVDAG_TOOL_HAVE_ENCODE
     {"encode", cmd_encode, "re-encode a file's color streams with another codec"},
-#endif
-#ifdef SVDAG_TOOL_HAVE_COMPARE
     {"compare", cmd_compare, "PSNR and maximum error between the colors of two files"},
-#endif
 #ifdef SVDAG_TOOL_HAVE_VOXELIZE
     {"voxelize", cmd_voxelize, "voxelize a textured mesh or a colored point cloud"},
 #endif
-#ifdef SVDAG_TOOL_HAVE_RENDER
     {"render", cmd_render, "ray cast a view of the colored voxels to a PNG"},
-#endif
 #ifdef SVDAG_TOOL_HAVE_CONVERT
     {"convert", cmd_convert, "convert between .svdag and OpenVDB/NanoVDB files"},
 #endif

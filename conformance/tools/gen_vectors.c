@@ -40,7 +40,7 @@
  *       KIND is one of the names in tweaks[] below.
  *
  * The malicious files come from the catalogue the unit test uses
- * (tests/unit/malformed_catalogue.h), so that the suite and the unit test
+ * (conformance/catalogue/malformed_catalogue.h), so that the suite and the unit test
  * can never disagree on what a file is.
  */
 #define _POSIX_C_SOURCE 200809L

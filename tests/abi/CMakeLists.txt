@@ -1,36 +1,9 @@
-# The ABI check of libsvdag (svdag.h, "ABI"): libabigail's abidw/abidiff
-# compare the public types and functions of a debug-info build of the
-# library with the baseline recorded in libsvdag/abi/. The shipped library
-# has no debug info, so the check builds its own copy of the same sources
-# (types and layouts do not depend on the optimisation level). Sanitizer
-# builds leave it out: the Release stage runs it.
-find_program(SVDAG_ABIDW abidw)
-find_program(SVDAG_ABIDIFF abidiff)
-if(NOT SVDAG_ABIDW OR NOT SVDAG_ABIDIFF)
-  message(STATUS "abidw/abidiff not found (Debian: abigail-tools): the ABI check is skipped")
+# The ABI check of libsvdag (svdag.h, "ABI"): the public types and functions
+# of the debug-info build of the library (svdag_abi_probe, libsvdag/abi)
+# against the baseline recorded in libsvdag/abi/.
+if(NOT TARGET svdag_abi_probe)
   return()
 endif()
-if(SVDAG_SANITIZE OR SVDAG_BUILD_FUZZ)
-  return()
-endif()
-
-get_target_property(svdag_abi_sources svdag SOURCES)
-get_target_property(svdag_abi_source_dir svdag SOURCE_DIR)
-list(TRANSFORM svdag_abi_sources PREPEND "${svdag_abi_source_dir}/"
-     REGEX "^[^/]")
-add_library(svdag_abi_probe SHARED ${svdag_abi_sources})
-get_target_property(svdag_abi_defines svdag COMPILE_DEFINITIONS)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(SVDAG_ABI_ZSTD REQUIRED IMPORTED_TARGET libzstd)
-find_package(Threads REQUIRED)
-target_compile_definitions(svdag_abi_probe PRIVATE ${svdag_abi_defines} SVDAG_SHARED)
-target_include_directories(svdag_abi_probe PRIVATE ${svdag_abi_source_dir}/include)
-target_compile_options(svdag_abi_probe PRIVATE -g -O1)
-target_link_libraries(svdag_abi_probe PRIVATE PkgConfig::SVDAG_ABI_ZSTD Threads::Threads m)
-set_target_properties(svdag_abi_probe PROPERTIES C_VISIBILITY_PRESET hidden
-  OUTPUT_NAME svdag LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/probe
-  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
-
 add_test(NAME abi.matches_the_recorded_baseline
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_abi.sh $<TARGET_FILE:svdag_abi_probe>
           ${PROJECT_SOURCE_DIR}/libsvdag/include ${PROJECT_SOURCE_DIR}/libsvdag/abi/svdag.abi

@@ -13,7 +13,7 @@ foreach(case traversal_matches_enumeration_in_every_mode traversal_matches_enume
   add_test(NAME test_traverse.${case} COMMAND test_traverse ${case})
 endforeach()
 
-if(NOT TARGET svdag_tool OR NOT EXISTS ${PROJECT_SOURCE_DIR}/tools/cmd_render.c)
+if(NOT TARGET svdag_tool)
   return()
 endif()
 find_program(SVDAG_BASH bash REQUIRED)

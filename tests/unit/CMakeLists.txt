@@ -3,16 +3,9 @@ add_library(svdag_test_util STATIC test_util.c reference.c)
 target_link_libraries(svdag_test_util PUBLIC svdag)
 target_compile_options(svdag_test_util PRIVATE ${SVDAG_WARNINGS})
 
-# Taking valid files apart and putting them back together (file_patch.h),
-# and the catalogue of malicious files made with it (malformed_catalogue.h),
-# which the conformance generator links too.
-add_library(svdag_file_patch STATIC file_patch.c)
-target_include_directories(svdag_file_patch PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(svdag_file_patch PUBLIC svdag)
-target_compile_options(svdag_file_patch PRIVATE ${SVDAG_WARNINGS})
-add_library(svdag_malformed STATIC malformed_catalogue.c)
-target_link_libraries(svdag_malformed PUBLIC svdag_file_patch svdag)
-target_compile_options(svdag_malformed PRIVATE ${SVDAG_WARNINGS})
+# svdag_file_patch (taking valid files apart and putting them back together)
+# and svdag_malformed (the catalogue of malicious files made with it) come
+# from conformance/catalogue, which the vector generator links too.
 
 # One executable per area; each test function is its own CTest test.
 function(svdag_unit_test name)
@@ -43,13 +36,14 @@ svdag_unit_test(test_validate_report
   a_valid_file_has_no_findings every_independent_problem_is_reported
   a_broken_level_reports_what_it_blocks what_readers_accept_gives_warnings
   the_callback_can_stop_the_report a_broken_frame_gives_one_error)
-target_sources(test_validate_report PRIVATE file_patch.c)
+target_link_libraries(test_validate_report PRIVATE svdag_file_patch)
 
 # What small hostile files can make a reader hold, and what opening costs.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SVDAG_TEST_ZSTD REQUIRED IMPORTED_TARGET libzstd)
-add_library(svdag_hostile_files STATIC hostile_files.c file_patch.c)
-target_link_libraries(svdag_hostile_files PUBLIC PkgConfig::SVDAG_TEST_ZSTD)
+add_library(svdag_hostile_files STATIC hostile_files.c)
+target_include_directories(svdag_hostile_files PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(svdag_hostile_files PUBLIC svdag_file_patch PkgConfig::SVDAG_TEST_ZSTD)
 target_compile_options(svdag_hostile_files PRIVATE ${SVDAG_WARNINGS})
 svdag_unit_test(test_memory_bounds
   four_gib_of_streams_in_133_kb_cost_nothing_until_refused
@@ -69,7 +63,7 @@ svdag_unit_test(test_builder_rules
   invalid_utf8_metadata_is_refused the_part_after_65536_is_refused
   the_metadata_entry_after_65536_is_refused undefined_enum_values_are_refused
   undefined_section_codecs_are_refused)
-target_sources(test_builder_rules PRIVATE file_patch.c)
+target_link_libraries(test_builder_rules PRIVATE svdag_file_patch)
 
 svdag_unit_test(test_streaming
   prefix_reader_grows_level_by_level prefix_reader_handles_zstd_sections
@@ -92,8 +86,9 @@ svdag_unit_test(test_malformed
 target_link_libraries(test_malformed PRIVATE svdag_malformed)
 # Every malicious file is its own test; the names come from the table of
 # the catalogue, so a new case is registered by writing it.
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS malformed_catalogue.c)
-file(STRINGS malformed_catalogue.c svdag_malicious_cases REGEX "^    {\\.name = \"[a-z0-9_]+\",")
+set(svdag_catalogue ${PROJECT_SOURCE_DIR}/conformance/catalogue/malformed_catalogue.c)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${svdag_catalogue})
+file(STRINGS ${svdag_catalogue} svdag_malicious_cases REGEX "^    {\\.name = \"[a-z0-9_]+\",")
 foreach(match IN LISTS svdag_malicious_cases)
   string(REGEX REPLACE "^    {\\.name = \"([a-z0-9_]+)\",.*$" "\\1" case "${match}")
   add_test(NAME test_malformed.${case} COMMAND test_malformed ${case})
