@@ -89,7 +89,7 @@ int conformance_parse_stream(const char *s, conformance_stream *out) {
     return 0;
 }
 
-int conformance_set_limit(svdag_read_limits *l, const char *name, const char *value) {
+int conformance_set_limit(svdag_read_options *l, const char *name, const char *value) {
     uint64_t v = 0;
     if (!conformance_parse_u64(value, &v)) return 0;
     uint32_t v32 = v > UINT32_MAX ? UINT32_MAX : (uint32_t)v;

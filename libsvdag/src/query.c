@@ -166,7 +166,7 @@ static bool in_part(const svdag_part_info *pi, uint32_t x, uint32_t y, uint32_t 
 }
 
 svdag_result svdag_reader_contains(const svdag_reader *r, uint32_t part, uint32_t x, uint32_t y,
-                                   uint32_t z, int *out_found) {
+                                   uint32_t z, uint8_t *out_found) {
     if (!out_found) return SVDAG_ERR_INVALID_ARGUMENT;
     walker w;
     svdag_result res = walker_init(&w, r, part, SVDAG_MAX_DEPTH, false);
@@ -175,7 +175,7 @@ svdag_result svdag_reader_contains(const svdag_reader *r, uint32_t part, uint32_
     if (!in_part(w.part, x, y, z)) return SVDAG_OK;
     walk_result o;
     walk(&w, x, y, z, w.part->depth, &o);
-    *out_found = o.found;
+    *out_found = o.found ? 1 : 0;
     return SVDAG_OK;
 }
 
@@ -350,14 +350,22 @@ static svdag_result validate_checked(const svdag_reader *r, svdag_error *out_err
     if (!r->complete)
         return svdag_fail(out_error, SVDAG_ERR_NOT_AVAILABLE, "STRM-003", r->received,
                           "the file has not fully arrived");
-    if (r->base) {
-        for (uint32_t i = 0; i < r->section_count; i++) {
-            const svdag_section_info *s = &r->sections[i].info;
-            if (svdag_xxh64(r->base + s->offset, (size_t)s->stored_length) != s->checksum)
-                return svdag_fail(out_error, SVDAG_ERR_CHECKSUM, "DIR-005", s->offset,
-                                  "section %u (%s) checksum mismatch", i, s->type_name);
-        }
+    /* Stored bytes the reader still sees: the caller's (a memory or mapped
+     * reader), or its own copy of an uncompressed or not yet decoded
+     * section; the decoded-only ones were verified before decoding. */
+    for (uint32_t i = 0; i < r->section_count; i++) {
+        const reader_section *rs = &r->sections[i];
+        const svdag_section_info *s = &rs->info;
+        const uint8_t *stored = r->base ? r->base + s->offset
+                                : rs->stored ? rs->stored
+                                : s->codec == SVDAG_CODEC_NONE && rs->data ? rs->data
+                                                                           : NULL;
+        if (stored && svdag_xxh64(stored, (size_t)s->stored_length) != s->checksum)
+            return svdag_fail(out_error, SVDAG_ERR_CHECKSUM, "DIR-005", s->offset,
+                              "section %u (%s) checksum mismatch", i, s->type_name);
     }
+    svdag_result decoded = svdag_sections_ensure_all(r, out_error);
+    if (decoded) return decoded;
     /* The counter pass only reads; the cast drops const for its signature. */
     return svdag_check_counters((svdag_reader *)r, out_error);
 }
