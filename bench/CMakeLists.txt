@@ -99,3 +99,19 @@ if(TARGET svdag_gpu AND TARGET svdag_gpu_output)
   target_compile_definitions(bench_gpu PRIVATE _POSIX_C_SOURCE=200809L)
   target_link_libraries(bench_gpu PRIVATE svdag_gpu_output svdag_gpu svdag::svdag m)
 endif()
+
+# Spherical-Gaussian light fields (bench/run_sg.sh): bake, fit against the
+# fixed-SG and SH baselines at equal bytes, filterability, quantization,
+# side-file codecs; and the evaluation throughput, C against Vulkan.
+if(TARGET svdag_sg)
+  add_executable(bench_sg bench_sg.c)
+  target_compile_options(bench_sg PRIVATE ${SVDAG_WARNINGS})
+  target_compile_definitions(bench_sg PRIVATE _POSIX_C_SOURCE=200809L)
+  target_link_libraries(bench_sg PRIVATE svdag_sg svdag::svdag m)
+  if(TARGET svdag_gpu)
+    add_executable(bench_sg_gpu bench_sg_gpu.c)
+    target_compile_options(bench_sg_gpu PRIVATE ${SVDAG_WARNINGS})
+    target_compile_definitions(bench_sg_gpu PRIVATE _POSIX_C_SOURCE=200809L)
+    target_link_libraries(bench_sg_gpu PRIVATE svdag_gpu svdag_sg svdag::svdag m)
+  endif()
+endif()

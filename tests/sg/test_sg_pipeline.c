@@ -323,7 +323,10 @@ static void consistent_fit_orders_lobes_between_neighbours(void) {
          * fitted one by one; interpolating them costs little over blending
          * when consistent and much when not. */
         CHECK(f[0].mean_axis_angle < 0.5 * f[1].mean_axis_angle);
-        CHECK(f[0].interpolated_rmse < 1.6 * f[0].blended_rmse);
+        /* (1.78x and 4.35x here at the default smoothness 0.002, which trades
+         * a little interpolation error for a lower per-voxel fit error than
+         * the 0.005 this bound of 1.6x was set at.) */
+        CHECK(f[0].interpolated_rmse < 2.0 * f[0].blended_rmse);
         CHECK(f[1].interpolated_rmse > 2.5 * f[1].blended_rmse);
         CHECK(f[0].interpolated_rmse < 0.6 * f[1].interpolated_rmse);
         /* And the per-voxel fit is not much worse for it. */
@@ -454,20 +457,19 @@ static void lod_elements_are_the_svdag_lod_attribute_indices(void) {
     svdag_mesh_voxelize_options vo;
     memset(&vo, 0, sizeof vo);
     vo.depth = 4;
-    svdag_builder_options bo;
-    memset(&bo, 0, sizeof bo);
+    svdag_builder_options bo = {.struct_size = sizeof bo};
     bo.attribute_mode = SVDAG_ATTRIBUTES_LOD;
     svdag_builder *builder = NULL;
     CHECK_RESULT(svdag_mesh_build(scene, &vo, &bo, NULL, &builder, NULL, &e), SVDAG_OK);
     void *data = NULL;
     size_t size = 0;
-    if (builder) CHECK_RESULT(svdag_builder_write_memory(builder, NULL, &data, &size), SVDAG_OK);
+    if (builder) CHECK_RESULT(svdag_builder_write_memory(builder, NULL, &data, &size, NULL), SVDAG_OK);
     svdag_reader *reader = NULL;
     if (data) CHECK_RESULT(svdag_reader_open_memory(data, size, NULL, &reader, &e), SVDAG_OK);
     if (reader && s && lf) {
         svdag_sg_stream_info si;
         svdag_sg_stream_get_info(s, &si);
-        svdag_part_info part;
+        svdag_part_info part = {.struct_size = sizeof part};
         svdag_reader_part(reader, 0, &part);
         CHECK_EQ_U64(si.element_count, part.attribute_count);
         svdag_sg_light_field_info info;
