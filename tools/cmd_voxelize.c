@@ -6,7 +6,7 @@
  *                  [--parts none|per-mesh|per-material] [--part-depths D,D,...]
  *                  [--samples K] [--color-query overlap|embree] [--normals]
  *                  [--no-colors] [--linear] [--texture FILE] [--counters per-node|per-pointer|none]
- *                  [--lod] [--zstd [LEVEL]] [--threads N] [--quiet]
+ *                  [--lod] [--zstd [LEVEL]] [--threads N] [--max-memory SIZE] [--quiet]
  *
  * DESCRIPTION
  *   Reads a mesh (glTF 2.0 .gltf/.glb, OBJ+MTL, PLY with faces, or another
@@ -27,8 +27,12 @@
  *   Metadata: svdag.generator, svdag.source, svdag.voxel_size,
  *   svdag.transform (index to world), svdag.color_space, mesh.parts,
  *   mesh.samples, mesh.part.N.name.
- *   Warnings (missing or undecodable textures: the material color is used)
- *   and a summary go to stderr; a progress bar too when it is a terminal.
+ *   Warnings (missing material libraries or textures, textures too large to
+ *   decode: the material color is used) and a summary go to stderr; a
+ *   progress bar too when it is a terminal.
+ *   Before voxelizing, the work is estimated from the triangles' areas: a
+ *   job estimated above 1 GiB prints its estimate (voxels, memory), and one
+ *   above --max-memory is refused at once (exit 4) rather than run.
  *
  * OPTIONS
  *   --resolution N     grid of N voxels per axis, rounded up to a power of
@@ -53,12 +57,17 @@
  *   --lod              one attribute per octree node.
  *   --zstd [LEVEL]     compress level and attribute sections with zstd.
  *   --threads N        threads (default: all processors).
+ *   --max-memory SIZE  bound on the memory of voxelizing and building, e.g.
+ *                      8G or 512M (K, M, G, T: powers of 1024), or none.
+ *                      Default: half of the physical memory. Decoded
+ *                      textures are bounded separately (4 GiB together).
  *   --quiet, -q        no warnings summary, no progress.
  *
  * EXIT STATUS
  *   0 written; 1 usage; 2 I/O error (input missing or unreadable, output
- *   not writable); 3 invalid input (does not parse, empty scene); 4
- *   runtime error (out of memory); 5 unsupported.
+ *   not writable); 3 invalid input (does not parse, declares more data
+ *   than it holds, empty scene); 4 runtime error (above --max-memory, out
+ *   of memory); 5 unsupported.
  */
 #include <inttypes.h>
 #include <stdio.h>
@@ -69,6 +78,8 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_limits.h"
+#include "cli_output.h"
 #include "svdag.h"
 #include "svdag_mesh.h"
 
@@ -91,6 +102,7 @@ typedef struct voxelize_options {
     int zstd_level;
     uint32_t threads;
     int quiet;
+    uint64_t max_memory;
     uint32_t *part_depths;
     size_t part_depth_count;
 } voxelize_options;
@@ -102,7 +114,8 @@ static void print_usage(FILE *out)
           "                      [--samples K] [--color-query overlap|embree]\n"
           "                      [--normals] [--no-colors] [--linear]\n"
           "                      [--texture FILE] [--counters per-node|per-pointer|none]\n"
-          "                      [--lod] [--zstd [LEVEL]] [--threads N] [--quiet]\n"
+          "                      [--lod] [--zstd [LEVEL]] [--threads N]\n"
+          "                      [--max-memory SIZE] [--quiet]\n"
           "INPUT: a mesh (.gltf, .glb, .obj, .ply, ...) or a PLY point cloud.\n",
           out);
 }
@@ -143,6 +156,7 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
     memset(options, 0, sizeof *options);
     options->depth = 10;
     options->samples = 4;
+    options->max_memory = cli_default_max_memory();
     for (int i = 1; i < argc; ++i) {
         const char *arg = argv[i];
         const char *value;
@@ -202,6 +216,11 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
         }
         if ((matched = cli_option_value("voxelize", argc, argv, &i, "--threads", &value)) != 0) {
             if (matched < 0 || cli_parse_u32("voxelize", "--threads", value, 1, 256, &options->threads) != 0)
+                return CLI_EXIT_USAGE;
+            continue;
+        }
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--max-memory", &value)) != 0) {
+            if (matched < 0 || cli_parse_size("voxelize", "--max-memory", value, &options->max_memory) != 0)
                 return CLI_EXIT_USAGE;
             continue;
         }
@@ -322,6 +341,22 @@ static void on_progress(void *user, uint32_t part, uint64_t done, uint64_t total
     cli_progress_update(&p->bar, done);
 }
 
+/* Large jobs say what they will take before they start (and svdag_mesh_build
+ * refuses one above --max-memory with the same figures). */
+static void announce_estimate(const svdag_mesh_scene *scene, const svdag_mesh_voxelize_options *vox_options,
+                              const voxelize_options *options)
+{
+    svdag_mesh_estimate estimate;
+    char memory[32];
+    if (options->quiet || svdag_mesh_estimate_build(scene, vox_options, &estimate) != SVDAG_OK)
+        return;
+    if (estimate.memory_bytes < ((uint64_t)1 << 30))
+        return;
+    cli_format_bytes((double)estimate.memory_bytes, memory, sizeof memory);
+    fprintf(stderr, "svdag voxelize: %s: at %u^3 about %.3g voxels, about %s of memory\n", options->input,
+            1u << options->depth, (double)estimate.voxel_count, memory);
+}
+
 static uint32_t online_processors(void)
 {
     long n = sysconf(_SC_NPROCESSORS_ONLN);
@@ -341,6 +376,9 @@ static int exit_code_for(svdag_result r)
         return CLI_EXIT_INVALID;
     case SVDAG_ERR_INVALID_ARGUMENT:
         return CLI_EXIT_USAGE;
+    /* The data does not fit the memory the user allows: not a bad file. */
+    case SVDAG_ERR_LIMIT_EXCEEDED:
+        return CLI_EXIT_RUNTIME;
     default:
         return cli_exit_code_for_result(r);
     }
@@ -361,6 +399,7 @@ int cmd_voxelize(int argc, char **argv)
     svdag_error error;
     svdag_result r;
     progress_state progress;
+    cli_output output;
     char generator[64];
     char *source;
     struct stat st;
@@ -404,6 +443,8 @@ int cmd_voxelize(int argc, char **argv)
     vox_options.normals = options.normals;
     vox_options.linear_colors = options.linear;
     vox_options.thread_count = options.threads;
+    vox_options.max_memory = options.max_memory;
+    announce_estimate(scene, &vox_options, &options);
     memset(&progress, 0, sizeof progress);
     progress.part_count = svdag_mesh_part_count(scene, options.parts);
     snprintf(progress.label, sizeof progress.label, "voxelizing");
@@ -443,13 +484,28 @@ int cmd_voxelize(int argc, char **argv)
         write_options.codec = SVDAG_CODEC_ZSTD;
         write_options.zstd_level = options.zstd_level;
     }
-    if (r == SVDAG_OK)
-        r = svdag_builder_write_file(builder, &write_options, options.output, &error);
+    if (r == SVDAG_OK) {
+        status = cli_output_begin("voxelize", options.output, &output);
+        if (status != 0) {
+            svdag_builder_destroy(builder);
+            svdag_mesh_scene_destroy(scene);
+            return status;
+        }
+        r = svdag_builder_write_file(builder, &write_options, output.path, &error);
+        if (r != SVDAG_OK)
+            cli_output_abort(&output);
+    }
     if (r != SVDAG_OK) {
         cli_error_result("voxelize", options.output, r, &error);
         svdag_builder_destroy(builder);
         svdag_mesh_scene_destroy(scene);
         return cli_exit_code_for_result(r);
+    }
+    status = cli_output_commit("voxelize", &output);
+    if (status != 0) {
+        svdag_builder_destroy(builder);
+        svdag_mesh_scene_destroy(scene);
+        return status;
     }
     if (!options.quiet) {
         memset(&build_stats, 0, sizeof build_stats);

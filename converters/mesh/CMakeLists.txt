@@ -15,6 +15,9 @@ add_library(svdag_mesh
   src/api.cpp
   src/load_assimp.cpp
   src/load_ply_points.cpp
+  src/obj_libraries.cpp
+  src/estimate.cpp
+  src/ply_format.cpp
   src/texture.cpp
   src/color_transfer.cpp
   src/voxelize.cpp

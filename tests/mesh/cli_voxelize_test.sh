@@ -35,6 +35,18 @@ expect 0 "16384^3" "$svdag" voxelize "$work/cli_far.obj" "$work/far.svdag" --res
 grep -q "voxels at 16384^3" "$work/cli.err" || { echo "FAIL: 16384^3 summary"; fail=1; }
 expect 0 "16384^3 validates" "$svdag" validate "$work/far.svdag"
 
+# One triangle at 2^21 per axis needs terabytes: refused from the estimate
+# at once (it was an uncaught std::bad_alloc, exit 134), and the estimate is
+# printed; a limit the user sets is honored.
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' >"$work/cli_tri.obj"
+expect 4 "one triangle at 2097152^3" "$svdag" voxelize "$work/cli_tri.obj" "$work/tri.svdag" --resolution 2097152
+grep -q "about 2.2e+12 voxels" "$work/cli.err" || { echo "FAIL: no estimate"; fail=1; }
+grep -q "above the limit" "$work/cli.err" || { echo "FAIL: no limit message"; fail=1; }
+expect 4 "--max-memory honored" "$svdag" voxelize "$work/cli_tri.obj" "$work/tri.svdag" --resolution 4096 --max-memory 64M
+expect 1 "bad --max-memory" "$svdag" voxelize "$work/cli_tri.obj" "$work/tri.svdag" --max-memory lots
+[ ! -e "$work/tri.svdag" ] || { echo "FAIL: a refused job wrote its output"; fail=1; }
+ls -A "$work" | grep -q '\.tmp-' && { echo "FAIL: temporary files left"; fail=1; }
+
 fox="$data/mesh_textured/Fox/Fox.glb"
 if [ -f "$fox" ]; then
     expect 0 "Fox" "$svdag" voxelize "$fox" "$work/fox1.svdag" --resolution 128 --parts per-mesh

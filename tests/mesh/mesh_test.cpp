@@ -22,6 +22,8 @@
 #include <string>
 #include <vector>
 
+#include <sys/resource.h>
+
 #include "svdag.h"
 #include "svdag_mesh.h"
 
@@ -781,6 +783,167 @@ int case_normals(const std::string &, const std::string &work) {
 
 }  // namespace
 
+// Hostile inputs of issue 11 (defects 1, 5, 13): files of a few hundred
+// bytes that declare gigabytes, resolutions that would need terabytes, and
+// errors that must reach the user in plain words.
+bool has_warning(const svdag_mesh_scene *scene, const char *text) {
+    for (uint32_t i = 0; i < svdag_mesh_warning_count(scene); i++) {
+        std::printf("warning: %s\n", svdag_mesh_warning(scene, i));
+        if (std::strstr(svdag_mesh_warning(scene, i), text)) return true;
+    }
+    return false;
+}
+
+std::string png_header_only(uint32_t width, uint32_t height) {
+    // Signature and an IHDR declaring the size; the image data never comes.
+    std::string s("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR", 16);
+    for (uint32_t v : {width, height})
+        for (int shift = 24; shift >= 0; shift -= 8) s += char((v >> shift) & 0xFF);
+    s += std::string("\x08\x02\0\0\0\0\0\0\0", 9);
+    return s;
+}
+
+int case_hostile_inputs(const std::string &, const std::string &work) {
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__has_feature)
+    // Without the fixes these inputs allocate tens of gigabytes; a cap on
+    // the address space turns that into a clean failure of this test
+    // instead of the machine's OOM killer. (Not under AddressSanitizer,
+    // which reserves terabytes of address space.)
+    struct rlimit cap = {rlim_t(6) << 30, rlim_t(6) << 30};
+    setrlimit(RLIMIT_AS, &cap);
+#endif
+    svdag_mesh_scene *scene = nullptr;
+    std::string msg;
+    // 1. A 334-byte binary point cloud declaring 2e9 points with 10 present.
+    std::string points = "ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\n"
+                         "property float y\nproperty float z\nproperty uchar red\nproperty uchar green\n"
+                         "property uchar blue\nend_header\n";
+    for (int i = 0; i < 10; i++) {
+        float v[3] = {float(i), float(i), float(i)};
+        points.append(reinterpret_cast<const char *>(v), sizeof v);
+        points += "\x01\x02\x03";
+    }
+    write_file(work + "/bomb_points.ply", points);
+    svdag_result r = try_load(work + "/bomb_points.ply", &scene, &msg);
+    CHECK(r == SVDAG_OK && scene, "point bomb loads what is present (%d: %s)", int(r), msg.c_str());
+    if (scene) {
+        svdag_mesh_scene_info info;
+        svdag_mesh_scene_get_info(scene, &info);
+        CHECK(info.point_count == 10, "10 points, not 2e9 (%llu)", (unsigned long long)info.point_count);
+        CHECK(has_warning(scene, "10 of 2000000000 points"), "the truncation is reported");
+        svdag_mesh_scene_destroy(scene);
+        scene = nullptr;
+    }
+    // The same in ASCII: refused before any allocation.
+    write_file(work + "/bomb_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 2000000000\nproperty float x\n"
+                                         "property float y\nproperty float z\nend_header\n1 2 3\n4 5 6\n");
+    r = try_load(work + "/bomb_ascii.ply", &scene, &msg);
+    CHECK(r == SVDAG_ERR_TRUNCATED && !scene && msg.find("2000000000") != std::string::npos,
+          "ASCII point bomb refused (%d: %s)", int(r), msg.c_str());
+    // A mesh PLY declaring 4e9 vertices: refused before Assimp allocates
+    // for them ("cannot import: std::bad_alloc" before).
+    std::string mesh = "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
+                       "property float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                       "end_header\n";
+    for (int i = 0; i < 9; i++) mesh.append("\0\0\x80\x3f", 4);
+    mesh.append("\x03\0\0\0\0\x01\0\0\0\x02\0\0\0", 13);
+    write_file(work + "/bomb_mesh.ply", mesh);
+    r = try_load(work + "/bomb_mesh.ply", &scene, &msg);
+    CHECK(r == SVDAG_ERR_TRUNCATED && !scene, "mesh bomb refused (%d: %s)", int(r), msg.c_str());
+    CHECK(msg.find("bomb_mesh.ply") != std::string::npos && msg.find("'vertex'") != std::string::npos &&
+              msg.find("4000000000") != std::string::npos && msg.find("bad_alloc") == std::string::npos,
+          "the message names the file, the element and the count: %s", msg.c_str());
+
+    // 13. Importer errors in plain words: no Assimp prefix, no C++ text.
+    write_file(work + "/badidx.obj", "v 0 0 0\nv 1 0 0\nf 1 2 9\n");
+    r = try_load(work + "/badidx.obj", &scene, &msg);
+    CHECK(r == SVDAG_ERR_MALFORMED && msg.find("badidx.obj: the OBJ file") != std::string::npos &&
+              msg.find("OBJ:") == std::string::npos, "OBJ error in plain words: %s", msg.c_str());
+    write_file(work + "/junk.gltf", "{\"asset\":{\"version\":\"2.0\"},");
+    r = try_load(work + "/junk.gltf", &scene, &msg);
+    CHECK(r == SVDAG_ERR_MALFORMED && msg.find("not a valid glTF file") != std::string::npos &&
+              msg.find("No suitable reader") == std::string::npos, "glTF error in plain words: %s", msg.c_str());
+    // A missing material library and an undefined material warn.
+    write_file(work + "/nomtl.obj", "mtllib nosuch.mtl\nusemtl foo\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    r = try_load(work + "/nomtl.obj", &scene, &msg);
+    CHECK(r == SVDAG_OK && scene, "OBJ without its library loads (%s)", msg.c_str());
+    if (scene) {
+        CHECK(has_warning(scene, "material library 'nosuch.mtl' (mtllib, line 1) not found"), "mtllib warned");
+        svdag_mesh_scene_destroy(scene);
+        scene = nullptr;
+    }
+    write_file(work + "/onemtl.mtl", "newmtl foo\nKd 1 0 0\n");
+    write_file(work + "/undef.obj", "mtllib onemtl.mtl\nusemtl bar\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    r = try_load(work + "/undef.obj", &scene, &msg);
+    if (scene) {
+        CHECK(has_warning(scene, "material 'bar' (usemtl, line 2) is not defined"), "undefined material warned");
+        svdag_mesh_scene_destroy(scene);
+        scene = nullptr;
+    }
+    // A PNG decompression bomb: 100000 x 100000 pixels declared in a few
+    // bytes. Reported as what it is, not "not of any known type".
+    write_file(work + "/bomb.png", png_header_only(100000, 100000));
+    write_file(work + "/bomb.mtl", "newmtl m\nKd 0 1 0\nmap_Kd bomb.png\n");
+    write_file(work + "/bomb.obj", "mtllib bomb.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                   "f 1/1 2/2 3/3\n");
+    r = try_load(work + "/bomb.obj", &scene, &msg);
+    CHECK(r == SVDAG_OK && scene, "a model with a bomb texture loads (%s)", msg.c_str());
+    if (scene) {
+        CHECK(has_warning(scene, "a 100000 x 100000 PNG image"), "the bomb is named plainly");
+        svdag_mesh_scene_destroy(scene);
+        scene = nullptr;
+    }
+    // One under the pixel limit but above the caller's texture budget.
+    write_file(work + "/big.png", png_header_only(8192, 8192));
+    write_file(work + "/big.mtl", "newmtl m\nmap_Kd big.png\n");
+    write_file(work + "/big.obj", "mtllib big.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                  "f 1/1 2/2 3/3\n");
+    {
+        svdag_mesh_load_options o{};
+        o.max_texture_memory = 64u << 20;
+        svdag_error e{};
+        r = svdag_mesh_load((work + "/big.obj").c_str(), &o, &scene, &e);
+        CHECK(r == SVDAG_OK && scene, "loads (%s)", e.message);
+        if (scene) {
+            CHECK(has_warning(scene, "more than the 64.0 MiB of texture memory left"), "texture budget applied");
+            svdag_mesh_scene_destroy(scene);
+            scene = nullptr;
+        }
+    }
+
+    // 5. One triangle at 2^21 per axis: refused from the estimate, at once,
+    // no exception (it was an uncaught std::bad_alloc in a thread).
+    write_file(work + "/tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    scene = load(work + "/tri.obj");
+    CHECK(scene, "triangle loads");
+    if (scene) {
+        svdag_mesh_voxelize_options o{};
+        o.depth = 21;
+        svdag_mesh_estimate estimate{};
+        CHECK(svdag_mesh_estimate_build(scene, &o, &estimate) == SVDAG_OK, "estimate");
+        // Half of 2^42 voxels in the triangle's plane.
+        CHECK(estimate.voxel_count > (uint64_t(1) << 40) && estimate.voxel_count < (uint64_t(3) << 40),
+              "about 2^41 voxels (%llu)", (unsigned long long)estimate.voxel_count);
+        o.max_memory = uint64_t(1) << 30;
+        svdag_builder *builder = nullptr;
+        svdag_error e{};
+        r = svdag_mesh_build(scene, &o, nullptr, nullptr, &builder, nullptr, &e);
+        CHECK(r == SVDAG_ERR_LIMIT_EXCEEDED && !builder, "refused (%d: %s)", int(r), e.message);
+        CHECK(std::strstr(e.message, "above the limit") != nullptr, "the message gives the estimate: %s", e.message);
+        // At 2^10 the estimate holds: within 30% of the voxels produced.
+        o.depth = 10;
+        o.max_memory = 0;
+        CHECK(svdag_mesh_estimate_build(scene, &o, &estimate) == SVDAG_OK, "estimate at 1024");
+        Collected c;
+        CHECK(svdag_mesh_voxelize(scene, &o, collect, &c, nullptr, nullptr) == SVDAG_OK, "voxelizes at 1024");
+        double made = double(c.codes.empty() ? 0 : c.codes[0].size());
+        CHECK(made > 0 && double(estimate.voxel_count) >= 0.7 * made && double(estimate.voxel_count) <= 1.3 * made,
+              "estimate %llu for %.0f voxels", (unsigned long long)estimate.voxel_count, made);
+        svdag_mesh_scene_destroy(scene);
+    }
+    return failures ? 1 : 0;
+}
+
 int main(int argc, char **argv) {
     if (argc < 4) {
         std::fprintf(stderr, "usage: mesh_test CASE DATA_DIR WORK_DIR\n");
@@ -793,6 +956,7 @@ int main(int argc, char **argv) {
     if (which == "determinism") return case_determinism(data, work);
     if (which == "bad_inputs") return case_bad_inputs(data, work);
     if (which == "points") return case_points(data, work);
+    if (which == "hostile_inputs") return case_hostile_inputs(data, work);
     if (which == "normals") return case_normals(data, work);
     std::fprintf(stderr, "unknown case %s\n", which.c_str());
     return 2;

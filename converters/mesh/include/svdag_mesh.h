@@ -43,13 +43,24 @@ typedef struct svdag_mesh_load_options {
     /* Refuse point clouds above this many points and meshes above this many
      * triangles; 0 = 2^31. */
     uint64_t max_elements;
+    /* Bytes all decoded textures may take together, mip chains included
+     * (4/3 of width x height x 4 each); a texture that would pass it is not
+     * decoded (a warning; the material color is used). 0 = 4 GiB. A single
+     * texture above 2^28 pixels is never decoded. */
+    uint64_t max_texture_memory;
 } svdag_mesh_load_options;
 
 /* Loads path. Missing or unreadable files fail with SVDAG_ERR_IO, files
- * that do not parse with SVDAG_ERR_MALFORMED, scenes without a usable
- * triangle or point with SVDAG_ERR_NOT_FOUND; error->message says more.
- * Missing or undecodable textures are not errors: the material color is
- * used and a warning recorded (svdag_mesh_warning). */
+ * that do not parse with SVDAG_ERR_MALFORMED, files that declare more data
+ * than they hold (a PLY header's counts) with SVDAG_ERR_TRUNCATED, scenes
+ * without a usable triangle or point with SVDAG_ERR_NOT_FOUND. The message
+ * names the file, the element and the problem in plain words. Input is
+ * untrusted: no declared count is believed before its bytes are found, so
+ * memory stays proportional to the file (plus the decoded textures, see
+ * max_texture_memory). Missing material libraries, undefined materials and
+ * missing or undecodable textures are not errors: the material or default
+ * color is used and a warning recorded (svdag_mesh_warning). No C++
+ * exception leaves any function of this header. */
 svdag_result svdag_mesh_load(const char *path, const svdag_mesh_load_options *options,
                              svdag_mesh_scene **out_scene, svdag_error *out_error);
 void svdag_mesh_scene_destroy(svdag_mesh_scene *scene);
@@ -107,7 +118,29 @@ typedef struct svdag_mesh_voxelize_options {
      * of the current part, part index in part). */
     void (*progress)(void *user, uint32_t part, uint64_t done, uint64_t total);
     void *progress_user;
+    /* Bound on the memory of voxelizing and of the builder's input, in
+     * bytes; 0 = none. Checked against svdag_mesh_estimate_build before any
+     * work (SVDAG_ERR_LIMIT_EXCEEDED, the message gives the estimate) and
+     * again while the work runs, so a wrong estimate cannot pass it either.
+     * The scene itself (svdag_mesh_load) is not counted. */
+    uint64_t max_memory;
 } svdag_mesh_voxelize_options;
+
+/* What a voxelization will take, computed from the triangles' areas and
+ * edge lengths (conservative voxelization sets about area x (|nx| + |ny| +
+ * |nz|) voxels of a triangle, plus its edges) in a pass over the scene, no
+ * voxel is made. voxel_count is typically within 30% of the result and not
+ * below it on closed meshes; memory_bytes is the expected peak of
+ * svdag_mesh_build (brick pairs, voxelizer output, builder input), without
+ * the scene. */
+typedef struct svdag_mesh_estimate {
+    uint64_t voxel_count;
+    uint64_t memory_bytes;
+} svdag_mesh_estimate;
+
+svdag_result svdag_mesh_estimate_build(const svdag_mesh_scene *scene,
+                                       const svdag_mesh_voxelize_options *options,
+                                       svdag_mesh_estimate *out_estimate);
 
 /* Bytes per voxel attribute for these options: 0, 3 or 6. */
 uint32_t svdag_mesh_attribute_size(const svdag_mesh_voxelize_options *options);

@@ -52,6 +52,33 @@ void compute_bounds(svdag_mesh_scene &scene) {
 
 using namespace svdag_mesh_impl;
 
+// A double count as a uint64_t, UINT64_MAX when it does not fit.
+static uint64_t saturate(double v) {
+    if (!(v > 0)) return 0;
+    return v >= 1.8e19 ? UINT64_MAX : uint64_t(v);
+}
+
+static std::string bytes_text(double bytes) {
+    char text[48];
+    if (bytes >= 1099511627776.0) std::snprintf(text, sizeof text, "%.3g TiB", bytes / 1099511627776.0);
+    else if (bytes >= 1073741824.0) std::snprintf(text, sizeof text, "%.3g GiB", bytes / 1073741824.0);
+    else std::snprintf(text, sizeof text, "%.3g MiB", bytes / 1048576.0);
+    return text;
+}
+
+// Refuses work whose estimate is above max_memory before any of it starts.
+static svdag_result check_estimate(const svdag_mesh_scene &scene, const svdag_mesh_voxelize_options &o,
+                                   svdag_error *error) {
+    if (!o.max_memory) return SVDAG_OK;
+    WorkEstimate w = estimate_work(scene, o);
+    if (w.bytes <= double(o.max_memory)) return SVDAG_OK;
+    return fail(error, SVDAG_ERR_LIMIT_EXCEEDED,
+                "voxelizing at %u^3 needs about %.3g voxels and %s of memory, above the limit of %s "
+                "(max_memory); use a lower resolution or raise the limit",
+                1u << (o.depth ? o.depth : 10), w.voxels, bytes_text(w.bytes).c_str(),
+                bytes_text(double(o.max_memory)).c_str());
+}
+
 static std::string lower_extension(const char *path) {
     const char *dot = std::strrchr(path, '.');
     const char *slash = std::strrchr(path, '/');
@@ -85,8 +112,10 @@ extern "C" svdag_result svdag_mesh_load(const char *path, const svdag_mesh_load_
         if (r == SVDAG_OK) compute_bounds(*scene);
     } catch (const std::bad_alloc &) {
         r = fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, "%s: out of memory while loading", path);
-    } catch (const std::exception &e) {
-        r = fail(out_error, SVDAG_ERR_MALFORMED, "%s: %s", path, e.what());
+    } catch (...) {
+        // Not a text for the user: the file made a reader fail unexpectedly.
+        r = fail(out_error, SVDAG_ERR_MALFORMED, "%s: the file could not be read (a reader failed on its content)",
+                 path);
     }
     if (r) {
         delete scene;
@@ -131,13 +160,22 @@ extern "C" uint32_t svdag_mesh_attribute_size(const svdag_mesh_voxelize_options 
 
 extern "C" uint32_t svdag_mesh_part_count(const svdag_mesh_scene *scene, svdag_mesh_parts mode) {
     if (!scene) return 0;
-    return uint32_t(part_specs(*scene, mode).size());
+    try {
+        return uint32_t(part_specs(*scene, mode).size());
+    } catch (...) {
+        return 0;
+    }
 }
 
 extern "C" const char *svdag_mesh_part_name(const svdag_mesh_scene *scene, svdag_mesh_parts mode,
                                             uint32_t part) {
     if (!scene) return "";
-    std::vector<PartSpec> specs = part_specs(*scene, mode);
+    std::vector<PartSpec> specs;
+    try {
+        specs = part_specs(*scene, mode);
+    } catch (...) {
+        return "";
+    }
     if (part >= specs.size()) return "";
     // The names live in the scene (mesh and material names).
     if (mode == SVDAG_MESH_PARTS_PER_MESH && !scene->is_point_cloud)
@@ -155,9 +193,29 @@ extern "C" svdag_result svdag_mesh_voxelize(const svdag_mesh_scene *scene,
     svdag_mesh_voxelize_options defaults{};
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     try {
-        return voxelize_scene(*scene, options ? *options : defaults, sink, sink_user, out_stats, out_error);
+        const svdag_mesh_voxelize_options &o = options ? *options : defaults;
+        svdag_result r = check_estimate(*scene, o, out_error);
+        if (r) return r;
+        return voxelize_scene(*scene, o, sink, sink_user, out_stats, out_error);
     } catch (const std::bad_alloc &) {
         return fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory while voxelizing");
+    } catch (...) {
+        return fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, "voxelizing failed unexpectedly");
+    }
+}
+
+extern "C" svdag_result svdag_mesh_estimate_build(const svdag_mesh_scene *scene,
+                                                  const svdag_mesh_voxelize_options *options,
+                                                  svdag_mesh_estimate *out_estimate) {
+    if (!scene || !out_estimate) return SVDAG_ERR_INVALID_ARGUMENT;
+    svdag_mesh_voxelize_options defaults{};
+    try {
+        WorkEstimate w = estimate_work(*scene, options ? *options : defaults);
+        out_estimate->voxel_count = saturate(w.voxels);
+        out_estimate->memory_bytes = saturate(w.bytes);
+        return SVDAG_OK;
+    } catch (...) {
+        return SVDAG_ERR_OUT_OF_MEMORY;
     }
 }
 
@@ -190,16 +248,15 @@ const char *parts_name(svdag_mesh_parts mode) {
 
 }  // namespace
 
-extern "C" svdag_result svdag_mesh_build(const svdag_mesh_scene *scene,
-                                         const svdag_mesh_voxelize_options *options,
-                                         const svdag_builder_options *base, const char *source_name,
-                                         svdag_builder **out_builder, svdag_mesh_stats *out_stats,
-                                         svdag_error *out_error) {
-    if (!scene || !out_builder) return fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
-    *out_builder = nullptr;
+static svdag_result build_into_builder(const svdag_mesh_scene *scene, const svdag_mesh_voxelize_options *options,
+                                       const svdag_builder_options *base, const char *source_name,
+                                       svdag_builder **out_builder, svdag_mesh_stats *out_stats,
+                                       svdag_error *out_error) {
     svdag_mesh_voxelize_options o{};
     if (options) o = *options;
     if (!o.depth) o.depth = 10;
+    svdag_result estimate = check_estimate(*scene, o, out_error);
+    if (estimate) return estimate;
     svdag_builder_options bo{};
     if (base) bo = *base;
     bo.depth = o.depth;
@@ -274,4 +331,20 @@ extern "C" svdag_result svdag_mesh_build(const svdag_mesh_scene *scene,
     }
     *out_builder = builder;
     return SVDAG_OK;
+}
+
+extern "C" svdag_result svdag_mesh_build(const svdag_mesh_scene *scene,
+                                         const svdag_mesh_voxelize_options *options,
+                                         const svdag_builder_options *base, const char *source_name,
+                                         svdag_builder **out_builder, svdag_mesh_stats *out_stats,
+                                         svdag_error *out_error) {
+    if (!scene || !out_builder) return fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
+    *out_builder = nullptr;
+    try {
+        return build_into_builder(scene, options, base, source_name, out_builder, out_stats, out_error);
+    } catch (const std::bad_alloc &) {
+        return fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory while voxelizing");
+    } catch (...) {
+        return fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, "voxelizing failed unexpectedly");
+    }
 }

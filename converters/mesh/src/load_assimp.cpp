@@ -4,6 +4,7 @@
 // material's base color (factor, texture with its wrap modes and UV set,
 // vertex colors) and decodes the textures.
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -30,20 +31,6 @@ std::string directory_of(const std::string &path) {
     return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
 }
 
-bool read_file(const std::string &path, std::vector<uint8_t> &out) {
-    FILE *f = std::fopen(path.c_str(), "rb");
-    if (!f) return false;
-    bool ok = std::fseek(f, 0, SEEK_END) == 0;
-    long size = ok ? std::ftell(f) : -1;
-    ok = ok && size >= 0 && std::fseek(f, 0, SEEK_SET) == 0;
-    if (ok) {
-        out.resize(size_t(size));
-        ok = size == 0 || std::fread(out.data(), 1, size_t(size), f) == size_t(size);
-    }
-    std::fclose(f);
-    return ok;
-}
-
 WrapMode wrap_of(int mode) {
     switch (mode) {
     case aiTextureMapMode_Clamp:
@@ -64,6 +51,8 @@ struct Loader {
     const svdag_mesh_load_options &options;
     std::map<std::string, int> texture_by_key;  // resolved file or "*N"
     uint64_t triangle_count = 0;
+    uint64_t texture_budget = 0;      // bytes all decoded textures may take
+    uint64_t texture_bytes_used = 0;
 
     Loader(svdag_mesh_scene &s, const svdag_mesh_load_options &o) : scene(s), options(o) {}
 
@@ -117,9 +106,12 @@ struct Loader {
         t.name = ref;
         std::string reason;
         bool ok;
+        const uint64_t budget = texture_budget > texture_bytes_used ? texture_budget - texture_bytes_used : 0;
         if (embedded && embedded->mHeight == 0) {
-            ok = t.decode(reinterpret_cast<const uint8_t *>(embedded->pcData), embedded->mWidth,
+            ok = t.decode(reinterpret_cast<const uint8_t *>(embedded->pcData), embedded->mWidth, budget,
                           &reason);
+        } else if (embedded && texture_bytes(embedded->mWidth, embedded->mHeight) > budget) {
+            ok = t.set_rgba(embedded->mWidth, embedded->mHeight, nullptr, budget, &reason);
         } else if (embedded) {
             // Raw BGRA texels (aiTexel); reorder to RGBA.
             uint64_t n = uint64_t(embedded->mWidth) * embedded->mHeight;
@@ -131,19 +123,20 @@ struct Loader {
                 rgba[i * 4 + 2] = p.b;
                 rgba[i * 4 + 3] = p.a;
             }
-            ok = t.set_rgba(embedded->mWidth, embedded->mHeight, rgba.data(), &reason);
+            ok = t.set_rgba(embedded->mWidth, embedded->mHeight, rgba.data(), budget, &reason);
         } else {
             std::vector<uint8_t> bytes;
-            ok = read_file(key, bytes);
-            if (!ok) reason = "cannot read the file";
-            else ok = t.decode(bytes.data(), bytes.size(), &reason);
+            ok = read_whole_file(key, bytes);
+            if (!ok) reason = std::string("the file cannot be read: ") + std::strerror(errno);
+            else ok = t.decode(bytes.data(), bytes.size(), budget, &reason);
         }
         if (!ok) {
-            warn("texture " + ref + " cannot be decoded (" + reason + "; using the material color)");
+            warn("texture " + ref + " is not used: " + reason + " (using the material color)");
             scene.missing_texture_count++;
             texture_by_key[key] = -1;
             return -1;
         }
+        texture_bytes_used += t.memory_bytes();
         return decode_into_new(std::move(t), key);
     }
 
@@ -270,7 +263,7 @@ struct Loader {
             if (face.mNumIndices != 3) continue;  // points and lines are not surfaces
             uint32_t a = face.mIndices[0], b = face.mIndices[1], c = face.mIndices[2];
             if (a >= nv || b >= nv || c >= nv) {
-                return fail(error, SVDAG_ERR_MALFORMED, "%s: face index out of range", path.c_str());
+                return fail(error, SVDAG_ERR_MALFORMED, "%s: mesh '%s', face %u: vertex index out of range", path.c_str(), mesh.name.c_str(), f);
             }
             const float *pa = &mesh.positions[a * 3], *pb = &mesh.positions[b * 3],
                         *pc = &mesh.positions[c * 3];
@@ -307,7 +300,7 @@ struct Loader {
         aiMatrix4x4 transform = parent * node->mTransformation;
         for (unsigned i = 0; i < node->mNumMeshes; i++) {
             unsigned m = node->mMeshes[i];
-            if (m >= ai->mNumMeshes) return fail(error, SVDAG_ERR_MALFORMED, "%s: bad mesh index", path.c_str());
+            if (m >= ai->mNumMeshes) return fail(error, SVDAG_ERR_MALFORMED, "%s: node '%s' refers to mesh %u, which does not exist", path.c_str(), node->mName.C_Str(), m);
             svdag_result r = add_instance(ai->mMeshes[m], transform, node->mName.C_Str(), error);
             if (r) return r;
         }
@@ -321,22 +314,72 @@ struct Loader {
 
 }  // namespace
 
+namespace {
+
+// The format a file is read as, from its extension, for messages.
+const char *format_name(const std::string &ext) {
+    if (ext == ".gltf" || ext == ".glb") return "glTF";
+    if (ext == ".obj") return "OBJ";
+    if (ext == ".ply") return "PLY";
+    if (ext == ".fbx") return "FBX";
+    if (ext == ".dae") return "COLLADA";
+    if (ext == ".stl") return "STL";
+    return nullptr;
+}
+
+// Assimp's error text turned into a sentence for the user: the file, the
+// format and the problem, never a bare "std::bad_alloc" or a reader's
+// internal prefix.
+std::string plain_import_error(const std::string &path, const std::string &ext, std::string text) {
+    const char *format = format_name(ext);
+    const std::string what = format ? std::string(format) + " file" : "file";
+    while (!text.empty() && (text.back() == '.' || text.back() == '\n' || text.back() == ' ')) text.pop_back();
+    if (text.empty()) return path + ": the " + what + " could not be read (no reason given)";
+    if (text.find("No suitable reader found") != std::string::npos) {
+        if (!format)
+            return path + ": not a mesh format this build reads (glTF .gltf/.glb, OBJ, PLY, FBX, COLLADA, STL, "
+                          "and the other formats Assimp knows)";
+        return path + ": not a valid " + what + ": it is damaged, truncated or not " + format;
+    }
+    // C++ runtime texts from inside a reader: the file declared sizes it
+    // does not hold.
+    if (text.find("bad_alloc") != std::string::npos || text.find("::_M_") != std::string::npos ||
+        text.find("basic_string") != std::string::npos || text.find("std::") != std::string::npos ||
+        text.find("length_error") != std::string::npos)
+        return path + ": the " + what + " declares more data than it holds (damaged or hostile file); "
+                      "it was not read";
+    // "OBJ: vertex index out of range" -> "OBJ file: vertex index out of range".
+    size_t colon = text.find(": ");
+    if (colon != std::string::npos && colon <= 12) {
+        std::string prefix = text.substr(0, colon);
+        bool tag = !prefix.empty();
+        for (char c : prefix) tag = tag && (std::isupper(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)));
+        if (tag) text = text.substr(colon + 2);
+    }
+    if (!text.empty()) text[0] = char(std::tolower(static_cast<unsigned char>(text[0])));
+    return path + ": the " + what + " cannot be read: " + text;
+}
+
+}  // namespace
+
 svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_options &options,
                               svdag_mesh_scene &scene, svdag_error *error) {
+    std::string ext = lower(path.substr(path.find_last_of('.') == std::string::npos ? path.size()
+                                                                                    : path.find_last_of('.')));
     Assimp::Importer importer;
     // Points and lines are dropped (they have no surface to voxelize).
     importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
     const aiScene *ai = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_SortByPType);
     if (!ai || !ai->mRootNode)
-        return fail(error, SVDAG_ERR_MALFORMED, "%s: cannot import: %s", path.c_str(),
-                    importer.GetErrorString());
+        return fail(error, SVDAG_ERR_MALFORMED, "%s",
+                    plain_import_error(path, ext, importer.GetErrorString()).c_str());
     Loader loader(scene, options);
     loader.ai = ai;
     loader.path = path;
     loader.dir = directory_of(path);
-    std::string ext = lower(path.substr(path.find_last_of('.') == std::string::npos ? path.size()
-                                                                                    : path.find_last_of('.')));
     loader.is_gltf = ext == ".gltf" || ext == ".glb";
+    loader.texture_budget = options.max_texture_memory ? options.max_texture_memory : (uint64_t(4) << 30);
+    if (ext == ".obj") check_obj_libraries(path, loader.dir, scene.warnings);
     loader.load_materials();
     svdag_result r = loader.walk(ai->mRootNode, aiMatrix4x4(), 0, error);
     if (r) return r;

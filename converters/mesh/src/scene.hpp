@@ -69,4 +69,12 @@ svdag_result load_ply_points(const std::string &path, const svdag_mesh_load_opti
 
 void compute_bounds(svdag_mesh_scene &scene);
 
+// OBJ: warns about each `mtllib` library that is missing and each `usemtl`
+// material no library defines (Assimp reads on with a default material and
+// says nothing).
+void check_obj_libraries(const std::string &path, const std::string &dir, std::vector<std::string> &warnings);
+
+// Reads a whole file; false when it cannot be opened or read.
+bool read_whole_file(const std::string &path, std::vector<uint8_t> &out);
+
 }  // namespace svdag_mesh_impl

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include <stb/stb_image.h>
@@ -10,8 +11,19 @@
 namespace svdag_mesh_impl {
 
 // Textures larger than this many texels are refused rather than allocated
-// (a 16K x 16K RGBA texture is 1 GiB).
+// (a 16K x 16K RGBA texture is 1 GiB, 1.33 GiB with its mip chain).
 static const uint64_t kMaxTexels = uint64_t(1) << 28;
+
+uint64_t texture_bytes(uint64_t width, uint64_t height) {
+    // The chain adds a third; rounded up level by level.
+    uint64_t total = 0;
+    for (;;) {
+        total += width * height * 4;
+        if (width <= 1 && height <= 1) return total;
+        width = width > 1 ? width / 2 : 1;
+        height = height > 1 ? height / 2 : 1;
+    }
+}
 
 float srgb_to_linear(float c) {
     return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
@@ -71,35 +83,123 @@ uint8_t encode_linear8(float linear) {
     return uint8_t(std::lround(c * 255.0f));
 }
 
-bool Texture::decode(const uint8_t *bytes, size_t size, std::string *reason) {
+static uint32_t be32(const uint8_t *p) {
+    return uint32_t(p[0]) << 24 | uint32_t(p[1]) << 16 | uint32_t(p[2]) << 8 | p[3];
+}
+
+bool probe_image(const uint8_t *b, size_t n, ImageHeader *out) {
+    static const uint8_t png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (n >= 24 && std::memcmp(b, png, 8) == 0 && std::memcmp(b + 12, "IHDR", 4) == 0) {
+        out->format = "PNG";
+        out->width = be32(b + 16);
+        out->height = be32(b + 20);
+        return true;
+    }
+    if (n >= 4 && b[0] == 0xFF && b[1] == 0xD8) {
+        // JPEG: walk the marker segments to the first start-of-frame.
+        size_t at = 2;
+        while (at + 9 <= n) {
+            if (b[at] != 0xFF) return false;
+            uint8_t marker = b[at + 1];
+            if (marker == 0xFF) {
+                at++;
+                continue;
+            }
+            size_t length = size_t(b[at + 2]) << 8 | b[at + 3];
+            bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+            if (sof) {
+                out->format = "JPEG";
+                out->height = uint64_t(b[at + 5]) << 8 | b[at + 6];
+                out->width = uint64_t(b[at + 7]) << 8 | b[at + 8];
+                return true;
+            }
+            if (length < 2) return false;
+            at += 2 + length;
+        }
+        return false;
+    }
+    if (n >= 26 && b[0] == 'B' && b[1] == 'M') {
+        int32_t w, h;
+        std::memcpy(&w, b + 18, 4);
+        std::memcpy(&h, b + 22, 4);
+        out->format = "BMP";
+        out->width = uint64_t(w < 0 ? -int64_t(w) : w);
+        out->height = uint64_t(h < 0 ? -int64_t(h) : h);
+        return true;
+    }
+    return false;
+}
+
+static std::string mib(uint64_t bytes) {
+    char text[32];
+    if (bytes >= (uint64_t(1) << 30)) std::snprintf(text, sizeof text, "%.1f GiB", double(bytes) / double(1u << 30));
+    else std::snprintf(text, sizeof text, "%.1f MiB", double(bytes) / double(1u << 20));
+    return text;
+}
+
+// The reason an image of this size is not decoded, or "" when it may be.
+// max_bytes is what the scene's texture budget has left.
+static std::string refusal(const char *format, uint64_t w, uint64_t h, size_t file_bytes, uint64_t max_bytes) {
+    char text[256];
+    char from[64] = "";
+    if (file_bytes) std::snprintf(from, sizeof from, " in a %zu-byte file", file_bytes);
+    if (w == 0 || h == 0) {
+        std::snprintf(text, sizeof text, "a %s image%s declaring %llu x %llu pixels", format, from,
+                      (unsigned long long)w, (unsigned long long)h);
+        return text;
+    }
+    if (w > kMaxTexels || h > kMaxTexels || w * h > kMaxTexels) {
+        std::snprintf(text, sizeof text, "a %llu x %llu %s image%s: above the limit of %llu pixels per texture",
+                      (unsigned long long)w, (unsigned long long)h, format, from, (unsigned long long)kMaxTexels);
+        return text;
+    }
+    if (texture_bytes(w, h) > max_bytes) {
+        std::snprintf(text, sizeof text,
+                      "a %llu x %llu %s image%s would take %s decoded, more than the %s of texture memory left",
+                      (unsigned long long)w, (unsigned long long)h, format, from, mib(texture_bytes(w, h)).c_str(),
+                      mib(max_bytes).c_str());
+        return text;
+    }
+    return std::string();
+}
+
+bool Texture::decode(const uint8_t *bytes, size_t size, uint64_t max_bytes, std::string *reason) {
+    ImageHeader header;
+    const bool known = probe_image(bytes, size, &header);
+    if (known) {
+        *reason = refusal(header.format, header.width, header.height, size, max_bytes);
+        if (!reason->empty()) return false;
+    }
     if (size > size_t(INT32_MAX)) {
-        *reason = "image file too large";
+        *reason = "the image file is larger than 2 GiB";
         return false;
     }
     int w = 0, h = 0, n = 0;
     if (!stbi_info_from_memory(bytes, int(size), &w, &h, &n)) {
-        *reason = stbi_failure_reason() ? stbi_failure_reason() : "unknown image format";
+        // stb_image names only its last attempt ("not of any known type");
+        // say what the bytes are when we know.
+        *reason = known ? std::string("a damaged or unsupported ") + header.format + " image"
+                        : "not a PNG, JPEG, BMP or TGA image";
         return false;
     }
-    if (w <= 0 || h <= 0 || uint64_t(w) * uint64_t(h) > kMaxTexels) {
-        *reason = "image dimensions out of range";
-        return false;
-    }
+    *reason = refusal(known ? header.format : "TGA", uint64_t(w), uint64_t(h), size, max_bytes);
+    if (!reason->empty()) return false;
     unsigned char *pixels = stbi_load_from_memory(bytes, int(size), &w, &h, &n, 4);
     if (!pixels) {
-        *reason = stbi_failure_reason() ? stbi_failure_reason() : "decode failed";
+        const char *why = stbi_failure_reason();
+        *reason = std::string("a damaged ") + (known ? header.format : "TGA") + " image" +
+                  (why ? std::string(" (") + why + ")" : std::string());
         return false;
     }
-    bool ok = set_rgba(uint32_t(w), uint32_t(h), pixels, reason);
+    bool ok = set_rgba(uint32_t(w), uint32_t(h), pixels, max_bytes, reason);
     stbi_image_free(pixels);
     return ok;
 }
 
-bool Texture::set_rgba(uint32_t width, uint32_t height, const uint8_t *rgba, std::string *reason) {
-    if (width == 0 || height == 0 || uint64_t(width) * height > kMaxTexels) {
-        *reason = "image dimensions out of range";
-        return false;
-    }
+bool Texture::set_rgba(uint32_t width, uint32_t height, const uint8_t *rgba, uint64_t max_bytes,
+                       std::string *reason) {
+    *reason = refusal("raw", width, height, 0, max_bytes);
+    if (!reason->empty()) return false;
     levels.clear();
     levels.emplace_back();
     levels[0].width = width;
@@ -107,6 +207,12 @@ bool Texture::set_rgba(uint32_t width, uint32_t height, const uint8_t *rgba, std
     levels[0].rgba.assign(rgba, rgba + size_t(width) * height * 4);
     build_mips();
     return true;
+}
+
+uint64_t Texture::memory_bytes() const {
+    uint64_t total = 0;
+    for (const Level &l : levels) total += l.rgba.size();
+    return total;
 }
 
 void Texture::build_mips() {

@@ -20,10 +20,17 @@ struct Texture {
     };
     std::vector<Level> levels;
 
-    // Decodes PNG/JPEG/... bytes (stb_image). Returns false with a reason.
-    bool decode(const uint8_t *bytes, size_t size, std::string *reason);
-    // Takes raw RGBA8 texels.
-    bool set_rgba(uint32_t width, uint32_t height, const uint8_t *rgba, std::string *reason);
+    // Decodes PNG/JPEG/... bytes (stb_image). The image's own header is
+    // read first: an image whose texels and mip chain would take more than
+    // max_bytes is refused unread (a decompression bomb: a few KB of PNG
+    // that inflate to gigabytes). Returns false with a reason in plain
+    // words ("a 100000 x 100000 PNG image ...").
+    bool decode(const uint8_t *bytes, size_t size, uint64_t max_bytes, std::string *reason);
+    // Takes raw RGBA8 texels, under the same bound.
+    bool set_rgba(uint32_t width, uint32_t height, const uint8_t *rgba, uint64_t max_bytes,
+                  std::string *reason);
+    // Bytes of the texels and the mip chain.
+    uint64_t memory_bytes() const;
     // Builds the mip chain (box filter in linear light for sRGB data).
     void build_mips();
 
@@ -35,6 +42,17 @@ struct Texture {
     void sample_level(uint32_t level, float u, float v, WrapMode wrap_u, WrapMode wrap_v,
                       float out[4]) const;
 };
+
+// Bytes an image of that size takes decoded, mip chain included.
+uint64_t texture_bytes(uint64_t width, uint64_t height);
+
+// The format and size an image file declares in its header (PNG, JPEG, BMP,
+// TGA), without decoding it; false when the bytes are none of those.
+struct ImageHeader {
+    const char *format = "";
+    uint64_t width = 0, height = 0;
+};
+bool probe_image(const uint8_t *bytes, size_t size, ImageHeader *out);
 
 // sRGB <-> linear.
 float srgb_to_linear(float c);

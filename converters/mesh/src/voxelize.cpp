@@ -130,6 +130,23 @@ void build_part_geometry(const svdag_mesh_scene &scene, const PartSpec &spec, co
     }
 }
 
+// max_memory enforced while the work runs (the estimate is checked before
+// it starts; these catch an estimate that was too low).
+struct Budget {
+    uint64_t max_memory = 0;      // 0: none
+    uint64_t bytes_per_voxel = kBytesPerVoxel;
+    uint64_t voxels = 0;          // handed to the sink so far, all parts
+    bool voxels_fit(uint64_t more) const {
+        return max_memory == 0 || (voxels + more) <= max_memory / bytes_per_voxel;
+    }
+};
+
+svdag_result over_budget(svdag_error *error, const Budget &budget, const char *what) {
+    return fail(error, SVDAG_ERR_LIMIT_EXCEEDED,
+                "%s: more memory than the limit of %llu bytes (max_memory); use a lower resolution or "
+                "raise the limit", what, (unsigned long long)budget.max_memory);
+}
+
 struct ChunkOut {
     std::vector<uint32_t> xyz;
     std::vector<uint8_t> attributes;
@@ -275,7 +292,7 @@ void process_chunk(const PartJob &job, size_t chunk, BrickScratch &scratch, Chun
 svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &part, uint32_t part_index,
                            const ColorTransfer *color, uint32_t attribute_size, uint32_t threads,
                            const svdag_mesh_voxelize_options &options, svdag_mesh_voxel_sink sink,
-                           void *sink_user, svdag_mesh_stats *stats, svdag_error *error) {
+                           void *sink_user, svdag_mesh_stats *stats, Budget &budget, svdag_error *error) {
     double t0 = now_seconds();
     PartJob job{scene, part, color, attribute_size, std::min<uint32_t>(5, part.depth),
                 options.samples ? options.samples : 4, {}, {}, {}};
@@ -285,11 +302,16 @@ svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &pa
     // (1) binning, in contiguous triangle ranges per thread.
     size_t n = part.triangle_count();
     std::vector<std::vector<BrickPair>> local(threads);
+    // Each thread's share of the pairs the budget allows.
+    const uint64_t pair_cap = budget.max_memory ? budget.max_memory / kBytesPerPair / threads : UINT64_MAX;
+    std::atomic<int> bin_failure{0};  // 1: out of memory, 2: over the budget
     auto bin = [&](uint32_t th) {
+        // An exception must not leave a std::thread (std::terminate).
+        try {
         size_t begin = n * th / threads, end = n * (th + 1) / threads;
         std::vector<BrickPair> &out = local[th];
-        out.reserve((end - begin) * 2);
-        for (size_t t = begin; t < end; t++) {
+        out.reserve(std::min<size_t>((end - begin) * 2, size_t(std::min<uint64_t>(pair_cap, SIZE_MAX / 2))));
+        for (size_t t = begin; t < end && !bin_failure.load(std::memory_order_relaxed); t++) {
             const float *v = part.triangle(t);
             TriangleSetup s;
             s.init(v, v + 3, v + 6, double(edge));
@@ -310,8 +332,15 @@ svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &pa
                             double p[3] = {double(bx) * edge, double(by) * edge, double(bz) * edge};
                             if (!s.box_overlaps(p, double(edge))) continue;
                         }
+                        if (out.size() >= pair_cap) {
+                            bin_failure.store(2);
+                            return;
+                        }
                         out.push_back({svdag_morton_encode(uint32_t(bx), uint32_t(by), uint32_t(bz)), uint32_t(t)});
                     }
+        }
+        } catch (...) {
+            bin_failure.store(1);
         }
     };
     try {
@@ -319,6 +348,8 @@ svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &pa
         for (uint32_t th = 1; th < threads; th++) pool.emplace_back(bin, th);
         bin(0);
         for (auto &p : pool) p.join();
+        if (bin_failure.load() == 2) return over_budget(error, budget, "binning the triangles into bricks");
+        if (bin_failure.load() == 1) return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory binning triangles");
         size_t total = 0;
         for (auto &l : local) total += l.size();
         job.pairs.reserve(total);
@@ -399,6 +430,11 @@ svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &pa
         }
         ChunkOut &o = outs[c];
         size_t count = o.xyz.size() / 3;
+        if (!budget.voxels_fit(count)) {
+            result = over_budget(error, budget, "the voxels");
+            break;
+        }
+        budget.voxels += count;
         if (count && sink(sink_user, part_index, o.xyz.data(), color ? o.attributes.data() : nullptr, count)) {
             result = fail(error, SVDAG_ERR_INVALID_ARGUMENT, "stopped by the sink");
         }
@@ -425,7 +461,7 @@ svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &pa
 
 svdag_result voxelize_points(const svdag_mesh_scene &scene, const svdag_mesh_voxelize_options &options,
                              uint32_t depth, svdag_mesh_voxel_sink sink, void *sink_user,
-                             svdag_mesh_stats *stats, svdag_error *error) {
+                             svdag_mesh_stats *stats, Budget &budget, svdag_error *error) {
     double world_min[3], vs;
     fit_grid(scene, depth, world_min, &vs);
     size_t n = scene.points.positions.size() / 3;
@@ -470,6 +506,8 @@ svdag_result voxelize_points(const svdag_mesh_scene &scene, const svdag_mesh_vox
         i = j;
         if (xyz.size() / 3 == batch || i == n) {
             size_t count = xyz.size() / 3;
+            if (!budget.voxels_fit(count)) return over_budget(error, budget, "the voxels");
+            budget.voxels += count;
             if (sink(sink_user, 0, xyz.data(), colors ? attr.data() : nullptr, count))
                 return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "stopped by the sink");
             if (stats) stats->voxel_count += count;
@@ -494,6 +532,9 @@ svdag_result voxelize_scene(const svdag_mesh_scene &scene, const svdag_mesh_voxe
     uint32_t samples = options.samples ? options.samples : 4;
     if (samples > 64) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "samples %u outside 1..64", samples);
     uint32_t threads = thread_count_of(options.thread_count);
+    Budget budget;
+    budget.max_memory = options.max_memory;
+    budget.bytes_per_voxel = kBytesPerVoxel + svdag_mesh_attribute_size(&options);
     double world_min[3], vs;
     fit_grid(scene, depth, world_min, &vs);
     if (stats) {
@@ -502,7 +543,7 @@ svdag_result voxelize_scene(const svdag_mesh_scene &scene, const svdag_mesh_voxe
     }
     if (scene.is_point_cloud) {
         if (stats) stats->part_count = 1;
-        svdag_result r = voxelize_points(scene, options, depth, sink, sink_user, stats, error);
+        svdag_result r = voxelize_points(scene, options, depth, sink, sink_user, stats, budget, error);
         if (stats) stats->seconds_total = now_seconds() - t0;
         return r;
     }
@@ -545,7 +586,7 @@ svdag_result voxelize_scene(const svdag_mesh_scene &scene, const svdag_mesh_voxe
                 }
             }
             result = voxelize_part(scene, part, p, color.get(), attribute_size, threads, options, sink, sink_user,
-                                   stats, error);
+                                   stats, budget, error);
         } catch (const std::bad_alloc &) {
             result = fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory in part %u", p);
         }

@@ -1,0 +1,77 @@
+/*
+ * cli_limits.c - resource limits of the svdag tool (see cli_limits.h).
+ */
+#include "cli_limits.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli_common.h"
+
+uint64_t cli_default_max_memory(void)
+{
+    long pages = sysconf(_SC_PHYS_PAGES);
+    long page_size = sysconf(_SC_PAGE_SIZE);
+    uint64_t half;
+    if (pages <= 0 || page_size <= 0)
+        return (uint64_t)4 << 30;
+    half = (uint64_t)pages * (uint64_t)page_size / 2;
+    return half < ((uint64_t)256 << 20) ? (uint64_t)256 << 20 : half;
+}
+
+int cli_parse_size(const char *command, const char *option, const char *text, uint64_t *out_bytes)
+{
+    char *end = NULL;
+    unsigned long long value;
+    unsigned shift = 0;
+    if (strcmp(text, "none") == 0) {
+        *out_bytes = 0;
+        return 0;
+    }
+    if (!cli_is_decimal(text) && !(text[0] >= '0' && text[0] <= '9'))
+        goto bad;
+    errno = 0;
+    value = strtoull(text, &end, 10);
+    if (errno == ERANGE || end == text)
+        goto bad;
+    switch (*end) {
+    case '\0': break;
+    case 'k': case 'K': shift = 10; break;
+    case 'm': case 'M': shift = 20; break;
+    case 'g': case 'G': shift = 30; break;
+    case 't': case 'T': shift = 40; break;
+    default: goto bad;
+    }
+    if (*end) {
+        ++end;
+        if (strcmp(end, "iB") == 0 || strcmp(end, "B") == 0)
+            end += strlen(end);
+        if (*end)
+            goto bad;
+    }
+    if (shift && value > (UINT64_MAX >> shift))
+        goto bad;
+    *out_bytes = (uint64_t)value << shift;
+    return 0;
+bad:
+    cli_usage_error(command, "%s needs a size such as 512M, 8G or 2T (or 'none'), not '%s'", option, text);
+    return -1;
+}
+
+void cli_format_bytes(double bytes, char *out, size_t out_size)
+{
+    static const char *const units[] = {"KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
+    int unit = -1;
+    if (bytes < 1024) {
+        snprintf(out, out_size, "%.0f bytes", bytes);
+        return;
+    }
+    while (bytes >= 1024 && unit < 5) {
+        bytes /= 1024;
+        ++unit;
+    }
+    snprintf(out, out_size, "%.1f %s", bytes, units[unit]);
+}
