@@ -2,6 +2,8 @@
 set(SVDAG_TOOL_SOURCES
   main.c
   cli_common.c
+  cli_limits.c
+  cli_output.c
   pointlist.c
   cmd_info.c
   cmd_validate.c

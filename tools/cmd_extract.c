@@ -3,6 +3,7 @@
  *
  * SYNOPSIS
  *   svdag extract FILE OUTPUT [--part P] [--format xyz|xyzrgb|bin] [--grid]
+ *                 [--max-voxels N]
  *
  * DESCRIPTION
  *   Opens FILE with full validation and writes its voxels to OUTPUT in
@@ -11,7 +12,12 @@
  *   Coordinates are index space: grid coordinate plus the file's origin,
  *   so building from a point list and extracting gives the same points
  *   back. OUTPUT "-" writes to standard output; a file is written
- *   atomically (temporary file, then rename).
+ *   atomically (in a temporary folder beside it, then renamed; the folder
+ *   is removed when the command fails or is interrupted by a signal).
+ *   A DAG can hold far more voxels than any list: a 3.5 KB file can hold
+ *   2^63. The voxel count is known before anything is written; above
+ *   --max-voxels, or when the list cannot fit in the free space of the
+ *   output's file system, nothing is written.
  *
  * OPTIONS
  *   --part P        only part P (default: all parts, in part order).
@@ -20,10 +26,13 @@
  *                   when FILE has them). Default from OUTPUT's extension:
  *                   .svpts bin; .xyz, .txt and "-" text, colors when present.
  *   --grid          grid coordinates, without the origin.
+ *   --max-voxels N  refuse files with more voxels than N (default 2^32,
+ *                   a text list of 50 GB and more).
  *
  * EXIT STATUS
- *   0 written; 1 usage; 2 I/O error; 3 FILE invalid; 4 runtime error
- *   (e.g. xyzrgb from a file without colors); 5 unsupported FILE.
+ *   0 written; 1 usage; 2 I/O error (also: the list does not fit on the
+ *   disk); 3 FILE invalid; 4 runtime error (xyzrgb from a file without
+ *   colors, more voxels than --max-voxels); 5 unsupported FILE.
  */
 #include <errno.h>
 #include <inttypes.h>
@@ -33,8 +42,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <sys/statvfs.h>
+
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_limits.h"
+#include "cli_output.h"
 #include "pointlist.h"
 #include "svdag.h"
 
@@ -53,6 +66,7 @@ typedef struct extract_options {
     int all_parts;
     uint32_t part;
     int grid;
+    uint64_t max_voxels;
 } extract_options;
 
 /* State shared with the enumeration callback. */
@@ -70,6 +84,7 @@ typedef struct extract_context {
 static void print_usage(FILE *out)
 {
     fputs("usage: svdag extract FILE OUTPUT [--part P] [--format xyz|xyzrgb|bin] [--grid]\n"
+          "                     [--max-voxels N]\n"
           "Writes FILE's voxels in Morton order, with colors when FILE has RGB8 ones.\n"
           "OUTPUT '-' is standard output.\n",
           out);
@@ -80,6 +95,7 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
     int options_done = 0;
     memset(options, 0, sizeof *options);
     options->all_parts = 1;
+    options->max_voxels = (uint64_t)1 << 32;
     for (int i = 1; i < argc; ++i) {
         const char *arg = argv[i];
         const char *value;
@@ -101,6 +117,16 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
                 cli_parse_u32("extract", "--part", value, 0, UINT32_MAX, &options->part) != 0)
                 return CLI_EXIT_USAGE;
             options->all_parts = 0;
+            continue;
+        }
+        if ((matched = cli_option_value("extract", argc, argv, &i, "--max-voxels", &value)) != 0) {
+            char *end = NULL;
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            errno = 0;
+            options->max_voxels = strtoull(value, &end, 10);
+            if (!cli_is_decimal(value) || errno == ERANGE || *end)
+                return cli_usage_error("extract", "--max-voxels needs a count, not '%s'", value);
             continue;
         }
         if ((matched = cli_option_value("extract", argc, argv, &i, "--format", &value)) != 0) {
@@ -223,62 +249,36 @@ static int write_voxels(void *user, const uint32_t *xyz, const uint64_t *index, 
     return 0;
 }
 
-/* Opens the destination: stdout for "-", otherwise a temporary file next to
- * OUTPUT so that a failed extract never leaves a partial OUTPUT. */
-static FILE *open_output(const char *output, char **out_temporary)
+/* Refuses a list larger than the limit or than the free space of the
+ * output's file system, before anything is written: the smallest possible
+ * point line (text "0 0 0\n", binary 12 bytes; more with colors). */
+static int check_room(const extract_options *options, const cli_output *output, uint64_t voxels, int binary,
+                      int colors)
 {
-    size_t length;
-    char *temporary;
-    int fd;
-    mode_t mask;
-    FILE *out;
-    *out_temporary = NULL;
-    if (strcmp(output, "-") == 0)
-        return stdout;
-    length = strlen(output);
-    temporary = malloc(length + 8);
-    if (!temporary)
-        return NULL;
-    memcpy(temporary, output, length);
-    memcpy(temporary + length, ".XXXXXX", 8);
-    fd = mkstemp(temporary);
-    if (fd < 0) {
-        free(temporary);
-        return NULL;
+    struct statvfs fs;
+    const double per_point = binary ? (colors ? 15.0 : 12.0) : (colors ? 12.0 : 6.0);
+    const double least = (double)voxels * per_point;
+    char need[32], room[32];
+    if (voxels > options->max_voxels) {
+        cli_format_bytes(least, need, sizeof need);
+        cli_error("extract", options->input,
+                  "holds %" PRIu64 " voxels, more than --max-voxels %" PRIu64 " (the list would take at least %s); "
+                  "nothing written",
+                  voxels, options->max_voxels, need);
+        return CLI_EXIT_RUNTIME;
     }
-    /* mkstemp creates 0600; give the result the permissions of any new file. */
-    mask = umask(0);
-    umask(mask);
-    fchmod(fd, 0666 & ~mask);
-    out = fdopen(fd, "wb");
-    if (!out) {
-        close(fd);
-        unlink(temporary);
-        free(temporary);
-        return NULL;
+    if (output && statvfs(output->directory, &fs) == 0) {
+        const double free_bytes = (double)fs.f_bavail * (double)fs.f_frsize;
+        if (least > free_bytes) {
+            cli_format_bytes(least, need, sizeof need);
+            cli_format_bytes(free_bytes, room, sizeof room);
+            cli_error("extract", options->output,
+                      "%" PRIu64 " voxels need at least %s, but the file system has %s free; nothing written",
+                      voxels, need, room);
+            return CLI_EXIT_IO;
+        }
     }
-    *out_temporary = temporary;
-    return out;
-}
-
-static int close_output(FILE *out, char *temporary, const char *output, int ok)
-{
-    int status = CLI_EXIT_OK;
-    if (out == stdout) {
-        if (fflush(stdout) != 0 || ferror(stdout))
-            status = CLI_EXIT_IO;
-    } else {
-        if (fclose(out) != 0)
-            status = CLI_EXIT_IO;
-        if (ok && status == CLI_EXIT_OK && rename(temporary, output) != 0)
-            status = CLI_EXIT_IO;
-        if (!ok || status != CLI_EXIT_OK)
-            unlink(temporary);
-    }
-    if (ok && status != CLI_EXIT_OK)
-        cli_error("extract", output, "cannot write: %s", strerror(errno));
-    free(temporary);
-    return status;
+    return 0;
 }
 
 int cmd_extract(int argc, char **argv)
@@ -294,7 +294,8 @@ int cmd_extract(int argc, char **argv)
     uint64_t color_count = 0;
     const uint8_t *colors;
     uint8_t *owned_colors = NULL;
-    char *temporary = NULL;
+    cli_output output;
+    int to_stdout;
     int status = parse_arguments(argc, argv, &options);
 
     if (status < 0)
@@ -354,12 +355,27 @@ int cmd_extract(int argc, char **argv)
         for (int axis = 0; axis < 3; ++axis)
             context.origin[axis] = info.origin[axis];
 
-    context.out = open_output(options.output, &temporary);
+    to_stdout = strcmp(options.output, "-") == 0;
+    if (!to_stdout) {
+        status = cli_output_begin("extract", options.output, &output);
+        if (status != 0) {
+            free(owned_colors);
+            svdag_reader_close(reader);
+            return status;
+        }
+    }
+    status = check_room(&options, to_stdout ? NULL : &output, expected, context.binary, context.colors != NULL);
+    context.out = status ? NULL : to_stdout ? stdout : fopen(output.path, "wb");
     if (!context.out) {
-        cli_error("extract", options.output, "cannot create: %s", strerror(errno));
+        if (!status) {
+            cli_error("extract", options.output, "cannot create: %s", strerror(errno));
+            status = CLI_EXIT_IO;
+        }
+        if (!to_stdout)
+            cli_output_abort(&output);
         free(owned_colors);
         svdag_reader_close(reader);
-        return CLI_EXIT_IO;
+        return status;
     }
     if (context.binary &&
         pointlist_write_binary_header(context.out, context.colors != NULL, expected) !=
@@ -384,6 +400,21 @@ int cmd_extract(int argc, char **argv)
     svdag_reader_close(reader);
     if (context.failed == CLI_EXIT_IO)
         cli_error("extract", options.output, "cannot write: %s", strerror(errno));
-    status = close_output(context.out, temporary, options.output, !context.failed);
-    return context.failed ? context.failed : status;
+    if (to_stdout) {
+        if (fflush(stdout) != 0 || ferror(stdout)) {
+            if (!context.failed)
+                cli_error("extract", "-", "cannot write: %s", strerror(errno));
+            return context.failed ? context.failed : CLI_EXIT_IO;
+        }
+        return context.failed;
+    }
+    if (fclose(context.out) != 0 && !context.failed) {
+        cli_error("extract", options.output, "cannot write: %s", strerror(errno));
+        context.failed = CLI_EXIT_IO;
+    }
+    if (context.failed) {
+        cli_output_abort(&output);
+        return context.failed;
+    }
+    return cli_output_commit("extract", &output);
 }

@@ -41,3 +41,12 @@ if(TARGET svdag_vox)
             ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data/vox)
   set_tests_properties(cli_vox_build_matches_importer PROPERTIES SKIP_RETURN_CODE 77)
 endif()
+
+# Files that expand to more than any limit allows (make_solid_cube writes a
+# valid 3.4 KB file of 2^63 voxels), and interrupted writes.
+if(TARGET make_solid_cube)
+  add_test(NAME cli_expansion_limits
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_expansion_test.sh $<TARGET_FILE:svdag_tool>
+            $<TARGET_FILE:make_solid_cube> ${CMAKE_CURRENT_BINARY_DIR}/work/expansion)
+  set_tests_properties(cli_expansion_limits PROPERTIES TIMEOUT 120)
+endif()
