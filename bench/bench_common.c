@@ -145,14 +145,15 @@ int bench_voxels_vox(const char *path, int with_colors, bench_voxels *out)
 {
 #ifdef BENCH_HAVE_VOX
     svdag_vox_scene *scene = NULL;
-    char message[256];
+    svdag_error message_error;
+    char *message = message_error.message;
     uint32_t *xyz;
     uint8_t *rgba = NULL;
     uint32_t extent = 1;
-    svdag_vox_result r = svdag_vox_load_file(path, NULL, &scene, message, sizeof message);
+    svdag_result r = svdag_vox_load_file(path, NULL, &scene, &message_error);
     memset(out, 0, sizeof *out);
-    if (r != SVDAG_VOX_OK) {
-        fprintf(stderr, "bench: %s: %s: %s\n", path, svdag_vox_result_string(r), message);
+    if (r != SVDAG_OK) {
+        fprintf(stderr, "bench: %s: %s: %s\n", path, svdag_result_string(r), message);
         return 1;
     }
     xyz = malloc(scene->voxel_count * 3 * sizeof *xyz + 1);
@@ -160,11 +161,11 @@ int bench_voxels_vox(const char *path, int with_colors, bench_voxels *out)
         rgba = malloc(scene->voxel_count * 4 + 1);
     if (!xyz || (with_colors && !rgba) ||
         voxels_reserve(out, scene->voxel_count, with_colors) != 0 ||
-        svdag_vox_scene_pack(scene, xyz, rgba) != SVDAG_VOX_OK) {
+        svdag_vox_scene_pack(scene, xyz, rgba) != SVDAG_OK) {
         fprintf(stderr, "bench: %s: cannot unpack the voxels\n", path);
         free(xyz);
         free(rgba);
-        svdag_vox_scene_free(scene);
+        svdag_vox_scene_destroy(scene);
         bench_voxels_free(out);
         return 1;
     }
@@ -184,7 +185,7 @@ int bench_voxels_vox(const char *path, int with_colors, bench_voxels *out)
     out->count = scene->voxel_count;
     free(xyz);
     free(rgba);
-    svdag_vox_scene_free(scene);
+    svdag_vox_scene_destroy(scene);
     bench_voxels_sort(out);
     return 0;
 #else

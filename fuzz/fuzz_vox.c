@@ -17,12 +17,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     vo.max_voxels = 1u << 18;
     vo.max_instances = 1u << 12;
     svdag_vox_scene *scene = NULL;
-    char err[128];
-    if (svdag_vox_load_memory(data, size, &vo, &scene, err, sizeof err) != SVDAG_VOX_OK) return 0;
+    svdag_error err_error;
+    if (svdag_vox_load_memory(data, size, &vo, &scene, &err_error) != SVDAG_OK) return 0;
     size_t n = scene->voxel_count;
     uint32_t *xyz = malloc((n ? n : 1) * 12);
     uint8_t *rgba = malloc((n ? n : 1) * 4);
-    if (!xyz || !rgba || svdag_vox_scene_pack(scene, xyz, rgba) != SVDAG_VOX_OK) abort();
+    if (!xyz || !rgba || svdag_vox_scene_pack(scene, xyz, rgba) != SVDAG_OK) abort();
     uint32_t extent = 0;
     for (size_t i = 0; i < 3 * n; i++) extent = xyz[i] > extent ? xyz[i] : extent;
     uint32_t depth = 2;
@@ -50,7 +50,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     svdag_reader_close(r);
     free(file);
     svdag_builder_destroy(b);
-    svdag_vox_scene_free(scene);
+    svdag_vox_scene_destroy(scene);
     free(xyz);
     free(rgba);
     return 0;

@@ -246,7 +246,8 @@ static int exit_code_for_pointlist(pointlist_status status)
 
 static int load_point_list(const build_options *options, pointlist *points)
 {
-    char message[256] = "";
+    svdag_error message_error;
+    char *message = message_error.message;
     pointlist_status status;
     FILE *in = fopen(options->input, "rb");
     if (!in) {
@@ -270,18 +271,17 @@ static int load_point_list(const build_options *options, pointlist *points)
 }
 
 #ifdef SVDAG_TOOL_HAVE_VOX
-static int exit_code_for_vox(svdag_vox_result result)
+static int exit_code_for_vox(svdag_result result)
 {
     switch (result) {
-    case SVDAG_VOX_OK:
+    case SVDAG_OK:
         return CLI_EXIT_OK;
-    case SVDAG_VOX_ERR_IO:
+    case SVDAG_ERR_IO:
         return CLI_EXIT_IO;
-    case SVDAG_VOX_ERR_NOT_VOX:
-    case SVDAG_VOX_ERR_TRUNCATED:
-    case SVDAG_VOX_ERR_MALFORMED:
+    case SVDAG_ERR_MALFORMED:
+    case SVDAG_ERR_TRUNCATED:
         return CLI_EXIT_INVALID;
-    case SVDAG_VOX_ERR_UNSUPPORTED_VERSION:
+    case SVDAG_ERR_UNSUPPORTED_VERSION:
         return CLI_EXIT_UNSUPPORTED;
     default:
         return CLI_EXIT_RUNTIME;
@@ -290,12 +290,12 @@ static int exit_code_for_vox(svdag_vox_result result)
 
 static int load_vox(const build_options *options, pointlist *points)
 {
-    char message[256] = "";
+    svdag_error message_error;
+    char *message = message_error.message;
     svdag_vox_scene *scene = NULL;
-    svdag_vox_result result = svdag_vox_load_file(options->input, NULL, &scene, message,
-                                                  sizeof message);
-    if (result != SVDAG_VOX_OK) {
-        cli_error("build", options->input, "%s%s%s", svdag_vox_result_string(result),
+    svdag_result result = svdag_vox_load_file(options->input, NULL, &scene, &message_error);
+    if (result != SVDAG_OK) {
+        cli_error("build", options->input, "%s%s%s", svdag_result_string(result),
                   message[0] ? ": " : "", message);
         return exit_code_for_vox(result);
     }
@@ -304,12 +304,12 @@ static int load_vox(const build_options *options, pointlist *points)
         const int32_t xyz[3] = {scene->x[i], scene->y[i], scene->z[i]};
         const uint8_t rgb[3] = {scene->r[i], scene->g[i], scene->b[i]};
         if (pointlist_push(points, xyz, rgb) != POINTLIST_OK) {
-            svdag_vox_scene_free(scene);
+            svdag_vox_scene_destroy(scene);
             cli_error("build", options->input, "out of memory");
             return CLI_EXIT_RUNTIME;
         }
     }
-    svdag_vox_scene_free(scene);
+    svdag_vox_scene_destroy(scene);
     return CLI_EXIT_OK;
 }
 #else

@@ -576,17 +576,18 @@ static int cmd_vox(int argc, char **argv) {
     if (argc != 2) return 1;
 #ifdef SVDAG_CONFORMANCE_HAVE_VOX
     svdag_vox_scene *scene = NULL;
-    char err[256] = "";
-    svdag_vox_result res = svdag_vox_load_file(argv[0], NULL, &scene, err, sizeof err);
-    if (res != SVDAG_VOX_OK) {
-        fprintf(stderr, "gen_vectors vox: %s: %s %s\n", argv[0], svdag_vox_result_string(res), err);
+    svdag_error err_error;
+    char *err = err_error.message;
+    svdag_result res = svdag_vox_load_file(argv[0], NULL, &scene, &err_error);
+    if (res != SVDAG_OK) {
+        fprintf(stderr, "gen_vectors vox: %s: %s %s\n", argv[0], svdag_result_string(res), err);
         return 3;
     }
     size_t n = scene->voxel_count;
     uint32_t *xyz = malloc(12 * n + 1);
     uint8_t *rgba = malloc(4 * n + 1);
     uint8_t *records = malloc(15 * n + 1);
-    int ok = xyz && rgba && records && svdag_vox_scene_pack(scene, xyz, rgba) == SVDAG_VOX_OK;
+    int ok = xyz && rgba && records && svdag_vox_scene_pack(scene, xyz, rgba) == SVDAG_OK;
     for (size_t i = 0; ok && i < n; i++) {
         for (int a = 0; a < 3; a++) patch_put32(records + 15 * i + 4 * a, xyz[3 * i + a]);
         memcpy(records + 15 * i + 12, rgba + 4 * i, 3);
@@ -595,7 +596,7 @@ static int cmd_vox(int argc, char **argv) {
     free(xyz);
     free(rgba);
     free(records);
-    svdag_vox_scene_free(scene);
+    svdag_vox_scene_destroy(scene);
     return ok ? 0 : 2;
 #else
     (void)argv;

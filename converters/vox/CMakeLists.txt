@@ -1,4 +1,5 @@
-# svdag_vox: MagicaVoxel .vox importer (C11, no dependencies).
+# svdag_vox: MagicaVoxel .vox importer (C11; libsvdag's header for its result,
+# error and allocator types).
 add_library(svdag_vox
   src/vox_context.c
   src/byte_cursor.c
@@ -16,3 +17,5 @@ target_include_directories(svdag_vox PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_options(svdag_vox PRIVATE ${SVDAG_WARNINGS})
+# svdag.h for svdag_result, svdag_error and svdag_allocator only.
+target_link_libraries(svdag_vox PUBLIC svdag::svdag)

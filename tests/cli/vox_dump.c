@@ -36,9 +36,10 @@ static int compare_voxels(const void *a, const void *b)
 
 int main(int argc, char **argv)
 {
-    char message[256] = "";
+    svdag_error message_error;
+    char *message = message_error.message;
     svdag_vox_scene *scene = NULL;
-    svdag_vox_result result;
+    svdag_result result;
     size_t *order;
     int world = argc > 2 && strcmp(argv[2], "--world") == 0;
     int32_t shift[3] = {0, 0, 0};
@@ -47,15 +48,15 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: vox_dump FILE.vox [--world]\n");
         return 1;
     }
-    result = svdag_vox_load_file(argv[1], NULL, &scene, message, sizeof message);
-    if (result != SVDAG_VOX_OK) {
-        fprintf(stderr, "vox_dump: %s: %s: %s\n", argv[1], svdag_vox_result_string(result),
+    result = svdag_vox_load_file(argv[1], NULL, &scene, &message_error);
+    if (result != SVDAG_OK) {
+        fprintf(stderr, "vox_dump: %s: %s: %s\n", argv[1], svdag_result_string(result),
                 message);
         return 3;
     }
     order = malloc((scene->voxel_count ? scene->voxel_count : 1) * sizeof *order);
     if (!order) {
-        svdag_vox_scene_free(scene);
+        svdag_vox_scene_destroy(scene);
         fprintf(stderr, "vox_dump: out of memory\n");
         return 4;
     }
@@ -79,6 +80,6 @@ int main(int argc, char **argv)
                (unsigned)scene->g[i], (unsigned)scene->b[i]);
     }
     free(order);
-    svdag_vox_scene_free(scene);
+    svdag_vox_scene_destroy(scene);
     return fflush(stdout) == 0 ? 0 : 2;
 }

@@ -552,9 +552,9 @@ static void every_shared_vox_file_round_trips_within_the_bound(void) {
         char path[4096];
         snprintf(path, sizeof path, "%s/%s", dir, ent->d_name);
         svdag_vox_scene *scene = NULL;
-        char err[256];
-        if (svdag_vox_load_file(path, NULL, &scene, err, sizeof err) != 0 || !scene->voxel_count) {
-            svdag_vox_scene_free(scene);
+        svdag_error err_error;
+        if (svdag_vox_load_file(path, NULL, &scene, &err_error) != 0 || !scene->voxel_count) {
+            svdag_vox_scene_destroy(scene);
             continue;
         }
         size_t n = scene->voxel_count;
@@ -614,7 +614,7 @@ static void every_shared_vox_file_round_trips_within_the_bound(void) {
         free(xyz);
         free(rgba);
         free(rgb);
-        svdag_vox_scene_free(scene);
+        svdag_vox_scene_destroy(scene);
     }
     closedir(d);
     if (!files) vox_files_status = 77;

@@ -395,9 +395,10 @@ static void header_matches_libsvdag_on_every_shared_vox_file(void) {
         if (len < 5 || strcmp(ent->d_name + len - 4, ".vox") != 0) continue;
         char path[1024];
         snprintf(path, sizeof path, "%s/%s", dir_path, ent->d_name);
-        char err[256];
+        svdag_error err_error;
+        char *err = err_error.message;
         svdag_vox_scene *scene = NULL;
-        if (svdag_vox_load_file(path, NULL, &scene, err, sizeof err) != SVDAG_VOX_OK) {
+        if (svdag_vox_load_file(path, NULL, &scene, &err_error) != SVDAG_OK) {
             fprintf(stderr, "%s: %s\n", path, err);
             test_failures++;
             continue;
@@ -430,7 +431,7 @@ static void header_matches_libsvdag_on_every_shared_vox_file(void) {
             free(data);
         }
         vox_files++;
-        svdag_vox_scene_free(scene);
+        svdag_vox_scene_destroy(scene);
         free(xyz);
         free(rgba);
         free(rgb);

@@ -326,10 +326,11 @@ static void vulkan_matches_libsvdag_on_shared_vox_files(void) {
     while ((ent = readdir(dir))) {
         size_t len = strlen(ent->d_name);
         if (len < 5 || strcmp(ent->d_name + len - 4, ".vox") != 0) continue;
-        char path[1024], err[256];
+        char path[1024];
+        svdag_error err_error;
         snprintf(path, sizeof path, "%s/vox/%s", SVDAG_SHARED_DATA, ent->d_name);
         svdag_vox_scene *scene = NULL;
-        if (svdag_vox_load_file(path, NULL, &scene, err, sizeof err) != SVDAG_VOX_OK) continue;
+        if (svdag_vox_load_file(path, NULL, &scene, &err_error) != SVDAG_OK) continue;
         size_t n = scene->voxel_count;
         uint32_t *xyz = malloc((n ? n : 1) * 12);
         uint8_t *rgba = malloc((n ? n : 1) * 4), *rgb = malloc((n ? n : 1) * 3);
@@ -356,7 +357,7 @@ static void vulkan_matches_libsvdag_on_shared_vox_files(void) {
         free(xyz);
         free(rgba);
         free(rgb);
-        svdag_vox_scene_free(scene);
+        svdag_vox_scene_destroy(scene);
     }
     closedir(dir);
     printf("     %d files, %zu queries agree\n", files, queries);

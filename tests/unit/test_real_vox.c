@@ -7,9 +7,10 @@
 #include <dirent.h>
 
 static int build_and_check(const char *path, svdag_counter_mode cm, svdag_attribute_mode am) {
-    char err[256];
+    svdag_error err_error;
+    char *err = err_error.message;
     svdag_vox_scene *scene = NULL;
-    if (svdag_vox_load_file(path, NULL, &scene, err, sizeof err) != SVDAG_VOX_OK) {
+    if (svdag_vox_load_file(path, NULL, &scene, &err_error) != SVDAG_OK) {
         fprintf(stderr, "%s: %s\n", path, err);
         test_failures++;
         return 0;
@@ -28,7 +29,7 @@ static int build_and_check(const char *path, svdag_counter_mode cm, svdag_attrib
     size_t size = reference_build_and_check(xyz, rgb, n, depth, cm, am, with_rgb, 3);
     printf("     %s: %zu voxels, depth %u, counters %d, attributes %d, %zu bytes\n", path, n,
            depth, (int)cm, (int)am, size);
-    svdag_vox_scene_free(scene);
+    svdag_vox_scene_destroy(scene);
     free(xyz);
     free(rgba);
     free(rgb);

@@ -36,14 +36,17 @@ static void check_one(const uint8_t *data, size_t size)
     opts.max_voxels = 1u << 20;
     opts.max_instances = 1u << 14;
     opts.include_hidden = (int)(next_random() & 1);
-    char err[256];
+    svdag_error err_error;
+    char *err = err_error.message;
     svdag_vox_scene *s = NULL;
-    svdag_vox_result r = svdag_vox_load_memory(data, size, &opts, &s, err, sizeof(err));
+    svdag_result r = svdag_vox_load_memory(data, size, &opts, &s, &err_error);
     inputs_tried++;
-    if (r != SVDAG_VOX_OK) {
+    if (r != SVDAG_OK) {
         VT_CHECK(s == NULL);
         VT_CHECK(err[0] != '\0');
-        VT_CHECK(r >= SVDAG_VOX_ERR_INVALID_ARGUMENT && r <= SVDAG_VOX_ERR_LIMIT_EXCEEDED);
+        VT_CHECK(r == SVDAG_ERR_OUT_OF_MEMORY || r == SVDAG_ERR_MALFORMED || r == SVDAG_ERR_TRUNCATED ||
+                 r == SVDAG_ERR_UNSUPPORTED_VERSION || r == SVDAG_ERR_LIMIT_EXCEEDED);
+        VT_CHECK(err_error.result == r);
         return;
     }
     inputs_loaded++;
@@ -62,7 +65,7 @@ static void check_one(const uint8_t *data, size_t size)
         if (vt_failures > 20)
             break;
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
 }
 
 /* Offsets of the size fields of the top-level chunks: mutating them
@@ -119,9 +122,8 @@ static void fuzz_input(const char *name, const uint8_t *data, size_t size, unsig
 
     /* The untouched input must load. */
     svdag_vox_scene *s = NULL;
-    char err[256];
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(data, size, NULL, &s, err, sizeof(err)), SVDAG_VOX_OK);
-    svdag_vox_scene_free(s);
+    VT_CHECK_EQ_INT(svdag_vox_load_memory(data, size, NULL, &s, NULL), SVDAG_OK);
+    svdag_vox_scene_destroy(s);
 
     /* Truncations: every length for small inputs, else evenly spread ones
      * plus every length of the first kilobyte. Copies, so ASan sees reads

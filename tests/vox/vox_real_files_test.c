@@ -294,11 +294,13 @@ static void check_file(const char *dir, const char *name)
     uint64_t placed = ref->voxel_count;
     size_t unique = resolve_overlaps(ref);
 
-    char err[512];
+    svdag_error err_error;
+
+    char *err = err_error.message;
     svdag_vox_scene *s = NULL;
-    svdag_vox_result r = svdag_vox_load_file(path, NULL, &s, err, sizeof(err));
-    if (r != SVDAG_VOX_OK) {
-        fprintf(stderr, "%s: %s: %s\n", name, svdag_vox_result_string(r), err);
+    svdag_result r = svdag_vox_load_file(path, NULL, &s, &err_error);
+    if (r != SVDAG_OK) {
+        fprintf(stderr, "%s: %s: %s\n", name, svdag_result_string(r), err);
         vt_failures++;
         goto done;
     }
@@ -386,7 +388,7 @@ static void check_file(const char *dir, const char *name)
            s->voxel_count, (int)s->bbox_min[0], (int)s->bbox_min[1], (int)s->bbox_min[2],
            (int)s->bbox_max[0], (int)s->bbox_max[1], (int)s->bbox_max[2],
            s->has_palette_chunk ? "" : " (default palette)");
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
 
 done:
     if (ref->nodes)

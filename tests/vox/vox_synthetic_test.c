@@ -6,20 +6,20 @@
 #include <stdlib.h>
 #include <string.h>
 
-static char err[512];
+static svdag_error err_error;
+static char *const err = err_error.message;
 
 static svdag_vox_scene *load(const vt_buf *buf, const svdag_vox_options *opts,
-                             svdag_vox_result expected)
+                             svdag_result expected)
 {
     svdag_vox_scene *scene = NULL;
-    svdag_vox_result r = svdag_vox_load_memory(buf->data, buf->size, opts, &scene, err,
-                                               sizeof(err));
+    svdag_result r = svdag_vox_load_memory(buf->data, buf->size, opts, &scene, &err_error);
     if (r != expected) {
         fprintf(stderr, "  load returned %d (%s: %s), expected %d\n", (int)r,
-                svdag_vox_result_string(r), err, (int)expected);
+                svdag_result_string(r), err, (int)expected);
         vt_failures++;
     }
-    if (r != SVDAG_VOX_OK)
+    if (r != SVDAG_OK)
         VT_CHECK(scene == NULL && err[0] != '\0');
     return scene;
 }
@@ -105,7 +105,7 @@ static void model_without_rgba_uses_default_palette(void)
     vt_put_model(&buf, 3, 2, 1, voxels, 5);
     vt_end_main(&buf);
 
-    svdag_vox_scene *s = load(&buf, NULL, SVDAG_VOX_OK);
+    svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
         VT_CHECK_EQ_INT(s->voxel_count, 4);
         VT_CHECK_EQ_INT(s->model_count, 1);
@@ -126,7 +126,7 @@ static void model_without_rgba_uses_default_palette(void)
             VT_CHECK(s->r[k] == 0xee && s->g[k] == 0 && s->b[k] == 0);
         check_bbox(s, 0, 0, 0, 2, 1, 0);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
@@ -146,7 +146,7 @@ static void rgba_entry_before_the_index_gives_the_colour(void)
     vt_put_rgba(&buf, (const uint8_t(*)[4])entries);
     vt_end_main(&buf);
 
-    svdag_vox_scene *s = load(&buf, NULL, SVDAG_VOX_OK);
+    svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
         VT_CHECK_EQ_INT(s->has_palette_chunk, 1);
         long k = find_voxel(s, 0, 0, 0); /* index 1 -> entry 0 */
@@ -160,7 +160,7 @@ static void rgba_entry_before_the_index_gives_the_colour(void)
         for (int i = 1; i < 256; i++)
             VT_CHECK(memcmp(s->palette[i], entries[i - 1], 4) == 0);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
@@ -192,7 +192,7 @@ static void two_model_scene_applies_rotation_and_translation(void)
     vt_put_layer(&buf, 0, 0);
     vt_end_main(&buf);
 
-    svdag_vox_scene *s = load(&buf, NULL, SVDAG_VOX_OK);
+    svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
         VT_CHECK_EQ_INT(s->model_count, 2);
         VT_CHECK_EQ_INT(s->instance_count, 2);
@@ -208,7 +208,7 @@ static void two_model_scene_applies_rotation_and_translation(void)
         CHECK_VOXEL(s, -5, -1, 7, 22); /* (1,0,1) */
         check_bbox(s, -6, -2, 6, 11, 21, 30);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
@@ -234,13 +234,13 @@ static void nested_group_transforms_compose(void)
     vt_put_shape(&buf, 5, 0);
     vt_end_main(&buf);
 
-    svdag_vox_scene *s = load(&buf, NULL, SVDAG_VOX_OK);
+    svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
         VT_CHECK_EQ_INT(s->voxel_count, 2);
         CHECK_VOXEL(s, 99, -3, 3, 1);
         CHECK_VOXEL(s, 98, -3, 3, 2);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
@@ -260,14 +260,14 @@ static void mirror_rotation_flips_one_axis(void)
     vt_put_shape(&buf, 3, 0);
     vt_end_main(&buf);
 
-    svdag_vox_scene *s = load(&buf, NULL, SVDAG_VOX_OK);
+    svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
         VT_CHECK_EQ_INT(s->version, 200);
         CHECK_VOXEL(s, 0, 0, 0, 1);
         CHECK_VOXEL(s, 0, 0, -1, 2);
         CHECK_VOXEL(s, 0, 0, -2, 3);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
@@ -294,25 +294,25 @@ static void hidden_nodes_and_layers_are_skipped_by_default(void)
 {
     vt_buf buf = {0};
     put_hidden_scene(&buf);
-    svdag_vox_scene *s = load(&buf, NULL, SVDAG_VOX_OK);
+    svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
         VT_CHECK_EQ_INT(s->instance_count, 1);
         VT_CHECK_EQ_INT(s->voxel_count, 1);
         CHECK_VOXEL(s, 20, 0, 0, 7);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
 
     svdag_vox_options opts;
     memset(&opts, 0, sizeof(opts));
     opts.include_hidden = 1;
-    s = load(&buf, &opts, SVDAG_VOX_OK);
+    s = load(&buf, &opts, SVDAG_OK);
     if (s) {
         VT_CHECK_EQ_INT(s->instance_count, 3);
         CHECK_VOXEL(s, 0, 0, 0, 7);
         CHECK_VOXEL(s, 10, 0, 0, 7);
         CHECK_VOXEL(s, 20, 0, 0, 7);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
@@ -339,14 +339,14 @@ static void later_instance_wins_an_overlap(void)
     vt_put_shape(&buf, 7, 2);
     vt_end_main(&buf);
 
-    svdag_vox_scene *s = load(&buf, NULL, SVDAG_VOX_OK);
+    svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
         VT_CHECK_EQ_INT(s->voxel_count, 2);
         VT_CHECK_EQ_INT(s->placed_voxel_count, 4);
         CHECK_VOXEL(s, 1, 1, 1, 9);
         CHECK_VOXEL(s, 50, 0, 0, 4);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
@@ -363,7 +363,7 @@ static void models_without_scene_graph_sit_at_the_origin(void)
     vt_put_model(&buf, 2, 2, 1, m1, 2);
     vt_end_main(&buf);
 
-    svdag_vox_scene *s = load(&buf, NULL, SVDAG_VOX_OK);
+    svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
         VT_CHECK_EQ_INT(s->model_count, 2);
         VT_CHECK_EQ_INT(s->instance_count, 2);
@@ -372,7 +372,7 @@ static void models_without_scene_graph_sit_at_the_origin(void)
         CHECK_VOXEL(s, 1, 0, 0, 7); /* model 1 comes later in the file */
         CHECK_VOXEL(s, 0, 1, 0, 8);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
@@ -421,14 +421,14 @@ static void unknown_and_metadata_chunks_are_skipped(void)
     memcpy(buf.data + c + 8, le, 4);
     vt_end_main(&buf);
 
-    svdag_vox_scene *s = load(&buf, NULL, SVDAG_VOX_OK);
+    svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
         VT_CHECK_EQ_INT(s->voxel_count, 1);
         CHECK_VOXEL(s, 0, 0, 0, 1); /* IMAP does not change colour index 1 */
         long k = find_voxel(s, 0, 0, 0);
         VT_CHECK(k >= 0 && s->r[k] == 255 && s->g[k] == 255 && s->b[k] == 255);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
@@ -439,15 +439,15 @@ static void empty_scene_has_an_empty_bbox(void)
     static const uint8_t m0[] = {0, 0, 0, 0};
     vt_put_model(&buf, 1, 1, 1, m0, 1);
     vt_end_main(&buf);
-    svdag_vox_scene *s = load(&buf, NULL, SVDAG_VOX_OK);
+    svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
         VT_CHECK_EQ_INT(s->voxel_count, 0);
         VT_CHECK(s->x == NULL && s->r == NULL && s->palette_index == NULL);
         check_bbox(s, 0, 0, 0, -1, -1, -1);
         uint32_t xyz[3];
-        VT_CHECK_EQ_INT(svdag_vox_scene_pack(s, xyz, NULL), SVDAG_VOX_OK);
+        VT_CHECK_EQ_INT(svdag_vox_scene_pack(s, xyz, NULL), SVDAG_OK);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
@@ -464,11 +464,11 @@ static void pack_shifts_by_the_bbox_minimum(void)
     vt_put_transform(&buf, 4, 5, 0, "17", "-5 0 7", 0);
     vt_put_shape(&buf, 5, 1);
     vt_end_main(&buf);
-    svdag_vox_scene *s = load(&buf, NULL, SVDAG_VOX_OK);
+    svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
         uint32_t *xyz = malloc(s->voxel_count * 3 * sizeof(uint32_t));
         uint8_t *rgba = malloc(s->voxel_count * 4);
-        VT_CHECK_EQ_INT(svdag_vox_scene_pack(s, xyz, rgba), SVDAG_VOX_OK);
+        VT_CHECK_EQ_INT(svdag_vox_scene_pack(s, xyz, rgba), SVDAG_OK);
         for (size_t k = 0; k < s->voxel_count; k++) {
             /* bbox min is (-6,-2,6) (see the rotation test) */
             VT_CHECK_EQ_INT(xyz[3 * k + 0], s->x[k] + 6);
@@ -477,22 +477,22 @@ static void pack_shifts_by_the_bbox_minimum(void)
             VT_CHECK(rgba[4 * k] == s->r[k] && rgba[4 * k + 1] == s->g[k] &&
                      rgba[4 * k + 2] == s->b[k] && rgba[4 * k + 3] == s->a[k]);
         }
-        VT_CHECK_EQ_INT(svdag_vox_scene_pack(s, NULL, rgba), SVDAG_VOX_ERR_INVALID_ARGUMENT);
+        VT_CHECK_EQ_INT(svdag_vox_scene_pack(s, NULL, rgba), SVDAG_ERR_INVALID_ARGUMENT);
         free(xyz);
         free(rgba);
     }
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
 /* ---- rejected input ---- */
 
 static void expect_error(const vt_buf *buf, const svdag_vox_options *opts,
-                         svdag_vox_result expected, const char *message_part, int line)
+                         svdag_result expected, const char *message_part, int line)
 {
     int before = vt_failures;
     svdag_vox_scene *s = load(buf, opts, expected);
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     if (message_part && !contains(err, message_part))
         vt_failures++;
     if (vt_failures != before)
@@ -505,29 +505,29 @@ static void header_errors_are_reported(void)
     vt_buf buf = {0};
     vt_put_bytes(&buf, "VOXX", 4);
     vt_put_u32(&buf, 150);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_NOT_VOX, "magic");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "magic");
     vt_buf_free(&buf);
 
     vt_begin_main(&buf, 151);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_UNSUPPORTED_VERSION, "151");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_UNSUPPORTED_VERSION, "151");
     vt_buf_free(&buf);
 
     vt_put_bytes(&buf, "VOX ", 4);
     vt_put_u32(&buf, 150);
     size_t c = vt_begin_chunk(&buf, "SIZE");
     vt_end_chunk(&buf, c);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_NOT_VOX, "MAIN");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "MAIN");
     vt_buf_free(&buf);
 
     svdag_vox_scene *s = (svdag_vox_scene *)&buf; /* must be overwritten */
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(NULL, 10, NULL, &s, err, sizeof(err)),
-                    SVDAG_VOX_ERR_INVALID_ARGUMENT);
+    VT_CHECK_EQ_INT(svdag_vox_load_memory(NULL, 10, NULL, &s, &err_error),
+                    SVDAG_ERR_INVALID_ARGUMENT);
     VT_CHECK(s == NULL);
-    VT_CHECK_EQ_INT(svdag_vox_load_memory("VOX ", 4, NULL, NULL, NULL, 0),
-                    SVDAG_VOX_ERR_INVALID_ARGUMENT);
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(NULL, 0, NULL, &s, NULL, 0),
-                    SVDAG_VOX_ERR_TRUNCATED);
+    VT_CHECK_EQ_INT(svdag_vox_load_memory("VOX ", 4, NULL, NULL, NULL),
+                    SVDAG_ERR_INVALID_ARGUMENT);
+    VT_CHECK_EQ_INT(svdag_vox_load_memory(NULL, 0, NULL, &s, NULL),
+                    SVDAG_ERR_TRUNCATED);
 }
 
 static void every_truncation_is_rejected(void)
@@ -545,12 +545,12 @@ static void every_truncation_is_rejected(void)
     vt_end_main(&buf);
     for (size_t n = 0; n < buf.size; n++) {
         svdag_vox_scene *s = NULL;
-        svdag_vox_result r = svdag_vox_load_memory(buf.data, n, NULL, &s, err, sizeof(err));
-        if (r != SVDAG_VOX_ERR_TRUNCATED) {
+        svdag_result r = svdag_vox_load_memory(buf.data, n, NULL, &s, &err_error);
+        if (r != SVDAG_ERR_TRUNCATED) {
             fprintf(stderr, "  prefix of %zu bytes: %d (%s)\n", n, (int)r, err);
             vt_failures++;
         }
-        svdag_vox_scene_free(s);
+        svdag_vox_scene_destroy(s);
     }
     vt_buf_free(&buf);
 }
@@ -571,7 +571,7 @@ static void chunk_errors_name_the_chunk_and_offset(void)
     vt_put_bytes(&buf, "\0\0\0\1", 4);
     vt_end_chunk(&buf, c);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "XYZI chunk at offset 44");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "XYZI chunk at offset 44");
     vt_buf_free(&buf);
 
     /* A voxel outside its model size. */
@@ -579,7 +579,7 @@ static void chunk_errors_name_the_chunk_and_offset(void)
     static const uint8_t outside[] = {0, 0, 0, 1, 0, 3, 0, 1};
     vt_put_model(&buf, 2, 3, 1, outside, 2);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "outside the model size");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "outside the model size");
     vt_buf_free(&buf);
 
     /* XYZI without SIZE. */
@@ -588,7 +588,7 @@ static void chunk_errors_name_the_chunk_and_offset(void)
     vt_put_u32(&buf, 0);
     vt_end_chunk(&buf, c);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "no SIZE chunk");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "no SIZE chunk");
     vt_buf_free(&buf);
 
     /* SIZE without XYZI, and a zero size. */
@@ -599,12 +599,12 @@ static void chunk_errors_name_the_chunk_and_offset(void)
     vt_put_i32(&buf, 2);
     vt_end_chunk(&buf, c);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "SIZE chunk at offset 20");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "SIZE chunk at offset 20");
     vt_buf_free(&buf);
     vt_begin_main(&buf, 150);
     vt_put_model(&buf, 2, 0, 2, NULL, 0);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "not positive");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "not positive");
     vt_buf_free(&buf);
 
     /* RGBA too short. */
@@ -613,7 +613,7 @@ static void chunk_errors_name_the_chunk_and_offset(void)
     vt_put_bytes(&buf, "\1\2\3\4", 4);
     vt_end_chunk(&buf, c);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "RGBA chunk at offset 20");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "RGBA chunk at offset 20");
     vt_buf_free(&buf);
 
     /* A child chunk larger than what MAIN declares, though the bytes exist:
@@ -624,7 +624,7 @@ static void chunk_errors_name_the_chunk_and_offset(void)
     vt_end_main(&buf);
     vt_put_bytes(&buf, "trailing bytes after MAIN", 25);
     buf.data[24] = 40; /* SIZE content 12 -> 40: runs into XYZI, past MAIN */
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "SIZE chunk at offset 20");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "SIZE chunk at offset 20");
     vt_buf_free(&buf);
 
     /* A dictionary with an absurd entry count. */
@@ -633,7 +633,7 @@ static void chunk_errors_name_the_chunk_and_offset(void)
     vt_put_i32(&buf, 0x7fffffff);
     vt_end_chunk(&buf, c);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "rOBJ chunk at offset 20");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "rOBJ chunk at offset 20");
     vt_buf_free(&buf);
 
     /* A string longer than its chunk. */
@@ -644,7 +644,7 @@ static void chunk_errors_name_the_chunk_and_offset(void)
     vt_put_bytes(&buf, "abc", 3);
     vt_end_chunk(&buf, c);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "NOTE chunk at offset 20");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "NOTE chunk at offset 20");
     vt_buf_free(&buf);
 }
 
@@ -666,14 +666,14 @@ static void scene_graph_errors_are_reported(void)
     vt_put_transform(&buf, 0, 1, -1, NULL, NULL, 0);
     vt_put_shape(&buf, 1, 3);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "uses model 3");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "uses model 3");
     vt_buf_free(&buf);
 
     /* A child node that does not exist. */
     begin_graph(&buf);
     vt_put_transform(&buf, 0, 9, -1, NULL, NULL, 0);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "node 9");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "node 9");
     vt_buf_free(&buf);
 
     /* A cycle: T0 -> G1 -> T2 -> G1. */
@@ -682,7 +682,7 @@ static void scene_graph_errors_are_reported(void)
     vt_put_group(&buf, 1, to2, 1);
     vt_put_transform(&buf, 2, 1, -1, NULL, NULL, 0);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "cycle");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "cycle");
     vt_buf_free(&buf);
 
     /* No node 0. */
@@ -690,7 +690,7 @@ static void scene_graph_errors_are_reported(void)
     vt_put_transform(&buf, 1, 2, -1, NULL, NULL, 0);
     vt_put_shape(&buf, 2, 0);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "root");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "root");
     vt_buf_free(&buf);
 
     /* Two nodes with id 1. */
@@ -699,7 +699,7 @@ static void scene_graph_errors_are_reported(void)
     vt_put_shape(&buf, 1, 0);
     vt_put_shape(&buf, 1, 0);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "already used");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "already used");
     vt_buf_free(&buf);
 
     /* Invalid rotations: row 0 column 3, and rows 0 and 1 sharing column 1. */
@@ -709,7 +709,7 @@ static void scene_graph_errors_are_reported(void)
         vt_put_transform(&buf, 0, 1, -1, bad_rotations[i], NULL, 0);
         vt_put_shape(&buf, 1, 0);
         vt_end_main(&buf);
-        EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "nTRN chunk at offset 64");
+        EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "nTRN chunk at offset 64");
         vt_buf_free(&buf);
     }
     static const char *const bad_translations[] = {"1 2", "1 2 3 4", "1 2 x", "3000000000 0 0",
@@ -719,7 +719,7 @@ static void scene_graph_errors_are_reported(void)
         vt_put_transform(&buf, 0, 1, -1, NULL, bad_translations[i], 0);
         vt_put_shape(&buf, 1, 0);
         vt_end_main(&buf);
-        EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "translation");
+        EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "translation");
         vt_buf_free(&buf);
     }
 
@@ -730,7 +730,7 @@ static void scene_graph_errors_are_reported(void)
     vt_put_transform(&buf, 2, 3, -1, NULL, "2000000000 0 0", 0);
     vt_put_shape(&buf, 3, 0);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_MALFORMED, "32-bit");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_MALFORMED, "32-bit");
     vt_buf_free(&buf);
 }
 
@@ -744,9 +744,9 @@ static void limits_are_enforced(void)
     svdag_vox_options opts;
     memset(&opts, 0, sizeof(opts));
     opts.max_voxels = 3;
-    EXPECT_ERROR(&buf, &opts, SVDAG_VOX_ERR_LIMIT_EXCEEDED, "max_voxels");
+    EXPECT_ERROR(&buf, &opts, SVDAG_ERR_LIMIT_EXCEEDED, "max_voxels");
     opts.max_voxels = 4;
-    EXPECT_ERROR(&buf, &opts, SVDAG_VOX_OK, NULL);
+    EXPECT_ERROR(&buf, &opts, SVDAG_OK, NULL);
     vt_buf_free(&buf);
 
     /* Groups shared by both children of the level above: 2^levels paths. */
@@ -764,9 +764,9 @@ static void limits_are_enforced(void)
     vt_end_main(&buf);
     memset(&opts, 0, sizeof(opts));
     opts.max_instances = 1000;
-    EXPECT_ERROR(&buf, &opts, SVDAG_VOX_ERR_LIMIT_EXCEEDED, "max_instances");
+    EXPECT_ERROR(&buf, &opts, SVDAG_ERR_LIMIT_EXCEEDED, "max_instances");
     /* With the default limits it still ends, by the instance or visit bound. */
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_LIMIT_EXCEEDED, NULL);
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_LIMIT_EXCEEDED, NULL);
     vt_buf_free(&buf);
 
     /* Nesting deeper than the traversal allows. */
@@ -775,11 +775,11 @@ static void limits_are_enforced(void)
         vt_put_transform(&buf, id, id + 1, -1, NULL, NULL, 0);
     vt_put_shape(&buf, 600, 0);
     vt_end_main(&buf);
-    EXPECT_ERROR(&buf, NULL, SVDAG_VOX_ERR_LIMIT_EXCEEDED, "deeper");
+    EXPECT_ERROR(&buf, NULL, SVDAG_ERR_LIMIT_EXCEEDED, "deeper");
     vt_buf_free(&buf);
 }
 
-static void small_error_buffers_stay_terminated(void)
+static void errors_fill_the_svdag_error(void)
 {
     vt_buf buf = {0};
     vt_begin_main(&buf, 150);
@@ -787,15 +787,16 @@ static void small_error_buffers_stay_terminated(void)
     vt_put_u32(&buf, 0);
     vt_end_chunk(&buf, c);
     vt_end_main(&buf);
-    char tiny[8];
-    memset(tiny, 'x', sizeof(tiny));
+    svdag_error error;
+    memset(&error, 'x', sizeof(error));
     svdag_vox_scene *s = NULL;
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, NULL, &s, tiny, sizeof(tiny)),
-                    SVDAG_VOX_ERR_MALFORMED);
-    VT_CHECK(memchr(tiny, '\0', sizeof(tiny)) != NULL);
-    VT_CHECK(strncmp(tiny, "XYZI ch", 7) == 0);
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, NULL, &s, tiny, 0),
-                    SVDAG_VOX_ERR_MALFORMED);
+    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, NULL, &s, &error), SVDAG_ERR_MALFORMED);
+    VT_CHECK_EQ_INT(error.result, SVDAG_ERR_MALFORMED);
+    VT_CHECK(memchr(error.message, '\0', sizeof(error.message)) != NULL);
+    VT_CHECK(strncmp(error.message, "XYZI chunk at offset", 20) == 0);
+    VT_CHECK(error.rule[0] == '\0' && error.offset == UINT64_MAX);
+    /* The error is optional. */
+    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, NULL, &s, NULL), SVDAG_ERR_MALFORMED);
     vt_buf_free(&buf);
 }
 
@@ -815,20 +816,20 @@ static void load_file_reads_and_reports_io_errors(void)
         VT_CHECK(fwrite(buf.data, 1, buf.size, f) == buf.size);
         fclose(f);
         svdag_vox_scene *s = NULL;
-        VT_CHECK_EQ_INT(svdag_vox_load_file(path, NULL, &s, err, sizeof(err)), SVDAG_VOX_OK);
+        VT_CHECK_EQ_INT(svdag_vox_load_file(path, NULL, &s, &err_error), SVDAG_OK);
         if (s)
             CHECK_VOXEL(s, 1, 2, 3, 4);
-        svdag_vox_scene_free(s);
+        svdag_vox_scene_destroy(s);
         svdag_vox_options opts;
         memset(&opts, 0, sizeof(opts));
         opts.max_file_size = 10;
-        VT_CHECK_EQ_INT(svdag_vox_load_file(path, &opts, &s, err, sizeof(err)),
-                        SVDAG_VOX_ERR_LIMIT_EXCEEDED);
+        VT_CHECK_EQ_INT(svdag_vox_load_file(path, &opts, &s, &err_error),
+                        SVDAG_ERR_LIMIT_EXCEEDED);
         remove(path);
     }
     svdag_vox_scene *s = NULL;
-    VT_CHECK_EQ_INT(svdag_vox_load_file("no/such/file.vox", NULL, &s, err, sizeof(err)),
-                    SVDAG_VOX_ERR_IO);
+    VT_CHECK_EQ_INT(svdag_vox_load_file("no/such/file.vox", NULL, &s, &err_error),
+                    SVDAG_ERR_IO);
     VT_CHECK(s == NULL && contains(err, "no/such/file.vox"));
     vt_buf_free(&buf);
 }
@@ -872,10 +873,10 @@ static void allocator_is_used_and_failures_are_clean(void)
     opts.allocator.free = counting_free;
     opts.allocator.user = &a;
     svdag_vox_scene *s = NULL;
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, &opts, &s, err, sizeof(err)),
-                    SVDAG_VOX_OK);
+    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, &opts, &s, &err_error),
+                    SVDAG_OK);
     VT_CHECK(a.live_blocks > 0);
-    svdag_vox_scene_free(s);
+    svdag_vox_scene_destroy(s);
     VT_CHECK_EQ_INT(a.live_blocks, 0);
     VT_CHECK_EQ_INT(a.live_bytes, 0);
     long total_calls = a.calls;
@@ -884,24 +885,13 @@ static void allocator_is_used_and_failures_are_clean(void)
         counting_allocator failing = {0, 0, 0, n};
         opts.allocator.user = &failing;
         s = NULL;
-        svdag_vox_result r =
-            svdag_vox_load_memory(buf.data, buf.size, &opts, &s, err, sizeof(err));
-        VT_CHECK_EQ_INT(r, SVDAG_VOX_ERR_OUT_OF_MEMORY);
+        svdag_result r =
+            svdag_vox_load_memory(buf.data, buf.size, &opts, &s, &err_error);
+        VT_CHECK_EQ_INT(r, SVDAG_ERR_OUT_OF_MEMORY);
         VT_CHECK(s == NULL);
         VT_CHECK_EQ_INT(failing.live_blocks, 0);
     }
     vt_buf_free(&buf);
-}
-
-static void result_strings_are_distinct(void)
-{
-    for (int a = 0; a <= SVDAG_VOX_ERR_LIMIT_EXCEEDED; a++) {
-        const char *sa = svdag_vox_result_string((svdag_vox_result)a);
-        VT_CHECK(sa && sa[0] && strcmp(sa, "unknown result") != 0);
-        for (int b = 0; b < a; b++)
-            VT_CHECK(strcmp(sa, svdag_vox_result_string((svdag_vox_result)b)) != 0);
-    }
-    VT_CHECK(strcmp(svdag_vox_result_string((svdag_vox_result)99), "unknown result") == 0);
 }
 
 int main(void)
@@ -928,10 +918,9 @@ int main(void)
         {"chunk_errors_name_the_chunk_and_offset", chunk_errors_name_the_chunk_and_offset},
         {"scene_graph_errors_are_reported", scene_graph_errors_are_reported},
         {"limits_are_enforced", limits_are_enforced},
-        {"small_error_buffers_stay_terminated", small_error_buffers_stay_terminated},
+        {"errors_fill_the_svdag_error", errors_fill_the_svdag_error},
         {"load_file_reads_and_reports_io_errors", load_file_reads_and_reports_io_errors},
         {"allocator_is_used_and_failures_are_clean", allocator_is_used_and_failures_are_clean},
-        {"result_strings_are_distinct", result_strings_are_distinct},
     };
     return vt_run_tests(tests, sizeof(tests) / sizeof(tests[0]));
 }

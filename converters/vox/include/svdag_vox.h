@@ -40,38 +40,31 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "svdag.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-/* Result codes. Values are stable and never reused. */
-typedef enum svdag_vox_result {
-    SVDAG_VOX_OK = 0,
-    SVDAG_VOX_ERR_INVALID_ARGUMENT = 1, /* NULL where a pointer is required      */
-    SVDAG_VOX_ERR_OUT_OF_MEMORY = 2,    /* the allocator returned NULL           */
-    SVDAG_VOX_ERR_IO = 3,               /* the file could not be opened or read  */
-    SVDAG_VOX_ERR_NOT_VOX = 4,          /* no "VOX " magic / no MAIN chunk       */
-    SVDAG_VOX_ERR_UNSUPPORTED_VERSION = 5, /* version other than 150 or 200      */
-    SVDAG_VOX_ERR_TRUNCATED = 6,        /* a chunk extends past the data         */
-    SVDAG_VOX_ERR_MALFORMED = 7,        /* inconsistent content inside a chunk   */
-    SVDAG_VOX_ERR_LIMIT_EXCEEDED = 8    /* above a limit in svdag_vox_options    */
-} svdag_vox_result;
-
-/* Short stable English name of a result, e.g. "truncated input". */
-const char *svdag_vox_result_string(svdag_vox_result result);
-
-/* All allocations of the importer go through this. A zeroed allocator means
- * malloc/free. free receives the size that was allocated. Same shape as
- * svdag_allocator in svdag.h, so one implementation serves both. */
-typedef struct svdag_vox_allocator {
-    void *(*alloc)(void *user, size_t size);
-    void (*free)(void *user, void *ptr, size_t size);
-    void *user;
-} svdag_vox_allocator;
+/* Conventions as in svdag.h and the other converters: functions return an
+ * svdag_result and fill *out_error (when not NULL) on failure. The codes:
+ * SVDAG_ERR_INVALID_ARGUMENT (NULL where a pointer is required),
+ * SVDAG_ERR_OUT_OF_MEMORY (the allocator returned NULL), SVDAG_ERR_IO (the
+ * file could not be opened or read), SVDAG_ERR_MALFORMED (no "VOX " magic,
+ * no MAIN chunk, inconsistent content inside a chunk),
+ * SVDAG_ERR_UNSUPPORTED_VERSION (a version other than 150 or 200),
+ * SVDAG_ERR_TRUNCATED (a chunk extends past the data) and
+ * SVDAG_ERR_LIMIT_EXCEEDED (above a limit in svdag_vox_options). The
+ * message names the chunk and its absolute byte offset, e.g.
+ * "XYZI chunk at offset 44: 1000 voxels need 4004 bytes, the chunk holds 8".
+ *
+ * All allocations of the importer go through options->allocator
+ * (svdag.h's svdag_allocator; realloc is not used). A zeroed allocator
+ * means malloc/free; free receives the size that was allocated. */
 
 /* Valid when zero-initialised; zero means the default shown. */
 typedef struct svdag_vox_options {
-    svdag_vox_allocator allocator;
+    svdag_allocator allocator;
     /* Bound on voxels placed by all instances together, counted before
      * overlaps are merged; checked before the output is allocated.
      * Each placed voxel costs at most 33 bytes while loading (output arrays
@@ -88,7 +81,7 @@ typedef struct svdag_vox_options {
 } svdag_vox_options;
 
 /* The flattened scene. Every field is read-only for the caller; release the
- * whole scene with svdag_vox_scene_free. Arrays hold voxel_count entries
+ * whole scene with svdag_vox_scene_destroy. Arrays hold voxel_count entries
  * (NULL when voxel_count is 0); entry k of each array describes voxel k.
  * Voxel order: first placement of each world position, in emission order. */
 typedef struct svdag_vox_scene {
@@ -109,31 +102,25 @@ typedef struct svdag_vox_scene {
 } svdag_vox_scene;
 
 /* Parses size bytes at data. On success *out_scene is a new scene and the
- * data may be released. On failure *out_scene is NULL and, when err is not
- * NULL, err receives a NUL-terminated message (truncated to err_size) that
- * names the chunk and its absolute byte offset, e.g.
- * "XYZI chunk at offset 44: 1000 voxels need 4004 bytes, the chunk holds 8".
- * opts may be NULL for defaults. */
-svdag_vox_result svdag_vox_load_memory(const void *data, size_t size,
-                                       const svdag_vox_options *opts,
-                                       svdag_vox_scene **out_scene,
-                                       char *err, size_t err_size);
+ * data may be released. On failure *out_scene is NULL and *out_error (when
+ * not NULL) says why. opts may be NULL for defaults. */
+svdag_result svdag_vox_load_memory(const void *data, size_t size, const svdag_vox_options *opts,
+                                   svdag_vox_scene **out_scene, svdag_error *out_error);
 
 /* Reads the whole file at path, then as svdag_vox_load_memory. */
-svdag_vox_result svdag_vox_load_file(const char *path, const svdag_vox_options *opts,
-                                     svdag_vox_scene **out_scene,
-                                     char *err, size_t err_size);
+svdag_result svdag_vox_load_file(const char *path, const svdag_vox_options *opts,
+                                 svdag_vox_scene **out_scene, svdag_error *out_error);
 
 /* Releases a scene. NULL is accepted. */
-void svdag_vox_scene_free(svdag_vox_scene *scene);
+void svdag_vox_scene_destroy(svdag_vox_scene *scene);
 
 /* Convenience for feeding svdag_builder_add_voxels: writes 3 * voxel_count
  * coordinates (x - bbox_min[0], y - bbox_min[1], z - bbox_min[2], ...)
  * interleaved to out_xyz and, when out_rgba is not NULL, 4 * voxel_count
  * bytes r,g,b,a interleaved to out_rgba. Both buffers are the caller's.
  * Every written coordinate is in 0 .. bbox_max - bbox_min. */
-svdag_vox_result svdag_vox_scene_pack(const svdag_vox_scene *scene, uint32_t *out_xyz,
-                                      uint8_t *out_rgba);
+svdag_result svdag_vox_scene_pack(const svdag_vox_scene *scene, uint32_t *out_xyz,
+                                  uint8_t *out_rgba);
 
 /* MagicaVoxel's default palette, used when a file has no RGBA chunk:
  * entry i is the RGBA colour of colour index i; entry 0 is 0,0,0,0. */

@@ -36,43 +36,43 @@ void vox_file_release(vox_context *ctx, vox_file *file)
     vox_vec_release(ctx, &file->layers);
 }
 
-static svdag_vox_result parse_size(vox_context *ctx, vox_file *file, vox_cursor *cur)
+static svdag_result parse_size(vox_context *ctx, vox_file *file, vox_cursor *cur)
 {
     if (file->size_pending)
-        return vox_fail_chunk(ctx, cur, SVDAG_VOX_ERR_MALFORMED,
+        return vox_fail_chunk(ctx, cur, SVDAG_ERR_MALFORMED,
                               "follows the SIZE chunk at offset %zu, which has no XYZI chunk",
                               file->pending_size_offset);
     static const char *const names[3] = {"size x", "size y", "size z"};
     for (int i = 0; i < 3; i++) {
-        svdag_vox_result r = vox_read_i32(ctx, cur, names[i], &file->pending_size[i]);
-        if (r != SVDAG_VOX_OK)
+        svdag_result r = vox_read_i32(ctx, cur, names[i], &file->pending_size[i]);
+        if (r != SVDAG_OK)
             return r;
     }
     if (file->pending_size[0] <= 0 || file->pending_size[1] <= 0 || file->pending_size[2] <= 0)
-        return vox_fail_chunk(ctx, cur, SVDAG_VOX_ERR_MALFORMED,
+        return vox_fail_chunk(ctx, cur, SVDAG_ERR_MALFORMED,
                               "model size %d %d %d is not positive", (int)file->pending_size[0],
                               (int)file->pending_size[1], (int)file->pending_size[2]);
     file->size_pending = 1;
     file->pending_size_offset = cur->chunk_offset;
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
-static svdag_vox_result parse_xyzi(vox_context *ctx, vox_file *file, vox_cursor *cur)
+static svdag_result parse_xyzi(vox_context *ctx, vox_file *file, vox_cursor *cur)
 {
     if (!file->size_pending)
-        return vox_fail_chunk(ctx, cur, SVDAG_VOX_ERR_MALFORMED,
+        return vox_fail_chunk(ctx, cur, SVDAG_ERR_MALFORMED,
                               "has no SIZE chunk before it");
     uint32_t count;
-    svdag_vox_result r = vox_read_u32(ctx, cur, "voxel count", &count);
-    if (r != SVDAG_VOX_OK)
+    svdag_result r = vox_read_u32(ctx, cur, "voxel count", &count);
+    if (r != SVDAG_OK)
         return r;
     if (count > vox_cursor_remaining(cur) / 4)
-        return vox_fail_chunk(ctx, cur, SVDAG_VOX_ERR_MALFORMED,
+        return vox_fail_chunk(ctx, cur, SVDAG_ERR_MALFORMED,
                               "%u voxels need %llu bytes, the chunk holds %zu", (unsigned)count,
                               4ull + 4ull * count, vox_cursor_remaining(cur) + 4u);
     const uint8_t *entries;
     r = vox_read_bytes(ctx, cur, "voxels", (size_t)count * 4u, &entries);
-    if (r != SVDAG_VOX_OK)
+    if (r != SVDAG_OK)
         return r;
 
     uint32_t solid = 0;
@@ -81,7 +81,7 @@ static svdag_vox_result parse_xyzi(vox_context *ctx, vox_file *file, vox_cursor 
         /* Coordinates are bytes, so only sizes below 256 can be exceeded. */
         if ((int32_t)e[0] >= file->pending_size[0] || (int32_t)e[1] >= file->pending_size[1] ||
             (int32_t)e[2] >= file->pending_size[2])
-            return vox_fail_chunk(ctx, cur, SVDAG_VOX_ERR_MALFORMED,
+            return vox_fail_chunk(ctx, cur, SVDAG_ERR_MALFORMED,
                                   "voxel %u at %u %u %u lies outside the model size %d %d %d",
                                   (unsigned)i, e[0], e[1], e[2], (int)file->pending_size[0],
                                   (int)file->pending_size[1], (int)file->pending_size[2]);
@@ -91,21 +91,21 @@ static svdag_vox_result parse_xyzi(vox_context *ctx, vox_file *file, vox_cursor 
 
     vox_model *model;
     r = vox_vec_push(ctx, &file->models, (void **)&model);
-    if (r != SVDAG_VOX_OK)
+    if (r != SVDAG_OK)
         return r;
     memcpy(model->size, file->pending_size, sizeof(model->size));
     model->entries = entries;
     model->entry_count = count;
     model->solid_count = solid;
     file->size_pending = 0;
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
-static svdag_vox_result parse_rgba(vox_context *ctx, vox_file *file, vox_cursor *cur)
+static svdag_result parse_rgba(vox_context *ctx, vox_file *file, vox_cursor *cur)
 {
     const uint8_t *colors;
-    svdag_vox_result r = vox_read_bytes(ctx, cur, "palette", 256u * 4u, &colors);
-    if (r != SVDAG_VOX_OK)
+    svdag_result r = vox_read_bytes(ctx, cur, "palette", 256u * 4u, &colors);
+    if (r != SVDAG_OK)
         return r;
     /* Entry k of the chunk is colour index k + 1; the last entry has no
      * index and index 0 means empty. A later RGBA chunk replaces an earlier. */
@@ -113,10 +113,10 @@ static svdag_vox_result parse_rgba(vox_context *ctx, vox_file *file, vox_cursor 
     for (int index = 1; index < 256; index++)
         memcpy(file->palette[index], colors + (size_t)(index - 1) * 4u, 4);
     file->has_palette = 1;
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
-static svdag_vox_result parse_pack(vox_context *ctx, vox_cursor *cur)
+static svdag_result parse_pack(vox_context *ctx, vox_cursor *cur)
 {
     /* PACK (model count) predates the scene graph; models are counted from
      * their XYZI chunks instead, so only its presence is checked. */
@@ -124,7 +124,7 @@ static svdag_vox_result parse_pack(vox_context *ctx, vox_cursor *cur)
     return vox_read_u32(ctx, cur, "model count", &model_count);
 }
 
-static svdag_vox_result parse_child_chunk(vox_context *ctx, vox_file *file, vox_cursor *cur)
+static svdag_result parse_child_chunk(vox_context *ctx, vox_file *file, vox_cursor *cur)
 {
     const char *id = cur->chunk_id;
     if (memcmp(id, "SIZE", 4) == 0)
@@ -146,23 +146,23 @@ static svdag_vox_result parse_child_chunk(vox_context *ctx, vox_file *file, vox_
     if (vox_is_metadata_chunk(id))
         return vox_check_metadata_chunk(ctx, cur);
     if (memcmp(id, "MAIN", 4) == 0)
-        return vox_fail_chunk(ctx, cur, SVDAG_VOX_ERR_MALFORMED,
+        return vox_fail_chunk(ctx, cur, SVDAG_ERR_MALFORMED,
                               "a MAIN chunk cannot be nested");
     /* Unknown chunks (newer MagicaVoxel versions add some) are skipped by
      * their sizes, which the caller already checked. */
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
 /* Reads the chunk header at pos inside [pos, parent_end) and checks that its
  * content and children fit there. */
-static svdag_vox_result read_chunk_header(vox_context *ctx, size_t pos, size_t parent_end,
+static svdag_result read_chunk_header(vox_context *ctx, size_t pos, size_t parent_end,
                                           const char *parent, vox_cursor *out,
                                           size_t *out_total)
 {
     const uint8_t *data = ctx->data;
     if (parent_end - pos < VOX_CHUNK_HEADER_BYTES) {
-        svdag_vox_result kind = parent_end == ctx->size ? SVDAG_VOX_ERR_TRUNCATED
-                                                        : SVDAG_VOX_ERR_MALFORMED;
+        svdag_result kind = parent_end == ctx->size ? SVDAG_ERR_TRUNCATED
+                                                        : SVDAG_ERR_MALFORMED;
         return vox_fail(ctx, kind,
                         "chunk header at offset %zu needs 12 bytes, %zu remain in %s", pos,
                         parent_end - pos, parent);
@@ -177,8 +177,8 @@ static svdag_vox_result read_chunk_header(vox_context *ctx, size_t pos, size_t p
         /* Past the end of the input it is a truncation; inside the input
          * but past the parent it is an inconsistent size. */
         uint64_t file_room = ctx->size - pos - VOX_CHUNK_HEADER_BYTES;
-        svdag_vox_result kind = content + children > file_room ? SVDAG_VOX_ERR_TRUNCATED
-                                                               : SVDAG_VOX_ERR_MALFORMED;
+        svdag_result kind = content + children > file_room ? SVDAG_ERR_TRUNCATED
+                                                               : SVDAG_ERR_MALFORMED;
         return vox_fail_chunk(ctx, out, kind,
                               "declares %llu content and %llu children bytes, %llu remain in %s",
                               (unsigned long long)content, (unsigned long long)children,
@@ -187,32 +187,32 @@ static svdag_vox_result read_chunk_header(vox_context *ctx, size_t pos, size_t p
     out->pos = pos + VOX_CHUNK_HEADER_BYTES;
     out->end = out->pos + (size_t)content;
     *out_total = VOX_CHUNK_HEADER_BYTES + (size_t)content + (size_t)children;
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
-svdag_vox_result vox_parse_chunks(vox_context *ctx, vox_file *file)
+svdag_result vox_parse_chunks(vox_context *ctx, vox_file *file)
 {
     const uint8_t *data = ctx->data;
     size_t size = ctx->size;
     if (size >= 4 && memcmp(data, "VOX ", 4) != 0)
-        return vox_fail(ctx, SVDAG_VOX_ERR_NOT_VOX, "header: no \"VOX \" magic at offset 0");
+        return vox_fail(ctx, SVDAG_ERR_MALFORMED, "header: no \"VOX \" magic at offset 0");
     if (size < VOX_HEADER_BYTES)
-        return vox_fail(ctx, SVDAG_VOX_ERR_TRUNCATED,
+        return vox_fail(ctx, SVDAG_ERR_TRUNCATED,
                         "header: needs 8 bytes, the input has %zu", size);
     file->version = vox_load_u32le(data + 4);
     if (file->version != 150 && file->version != 200)
-        return vox_fail(ctx, SVDAG_VOX_ERR_UNSUPPORTED_VERSION,
+        return vox_fail(ctx, SVDAG_ERR_UNSUPPORTED_VERSION,
                         "header: version %u at offset 4 is not 150 or 200",
                         (unsigned)file->version);
 
     vox_cursor main_chunk;
     size_t main_total;
-    svdag_vox_result r = read_chunk_header(ctx, VOX_HEADER_BYTES, size, "the input",
+    svdag_result r = read_chunk_header(ctx, VOX_HEADER_BYTES, size, "the input",
                                            &main_chunk, &main_total);
-    if (r != SVDAG_VOX_OK)
+    if (r != SVDAG_OK)
         return r;
     if (memcmp(data + VOX_HEADER_BYTES, "MAIN", 4) != 0)
-        return vox_fail_chunk(ctx, &main_chunk, SVDAG_VOX_ERR_NOT_VOX,
+        return vox_fail_chunk(ctx, &main_chunk, SVDAG_ERR_MALFORMED,
                               "expected the MAIN chunk here");
 
     /* MAIN's own content is normally empty and has no defined meaning.
@@ -223,17 +223,17 @@ svdag_vox_result vox_parse_chunks(vox_context *ctx, vox_file *file)
         vox_cursor child;
         size_t child_total;
         r = read_chunk_header(ctx, pos, children_end, "the MAIN chunk", &child, &child_total);
-        if (r != SVDAG_VOX_OK)
+        if (r != SVDAG_OK)
             return r;
         /* Children of child chunks are not defined by the format and skipped. */
         r = parse_child_chunk(ctx, file, &child);
-        if (r != SVDAG_VOX_OK)
+        if (r != SVDAG_OK)
             return r;
         pos += child_total;
     }
     if (file->size_pending)
-        return vox_fail(ctx, SVDAG_VOX_ERR_MALFORMED,
+        return vox_fail(ctx, SVDAG_ERR_MALFORMED,
                         "SIZE chunk at offset %zu has no XYZI chunk after it",
                         file->pending_size_offset);
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }

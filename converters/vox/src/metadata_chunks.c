@@ -18,36 +18,36 @@ int vox_is_metadata_chunk(const char id[4])
            memcmp(id, "IMAP", 4) == 0;
 }
 
-static svdag_vox_result check_id_and_dict(vox_context *ctx, vox_cursor *cur, const char *id_name)
+static svdag_result check_id_and_dict(vox_context *ctx, vox_cursor *cur, const char *id_name)
 {
     int32_t id;
     vox_dict dict;
-    svdag_vox_result r = vox_read_i32(ctx, cur, id_name, &id);
-    if (r != SVDAG_VOX_OK)
+    svdag_result r = vox_read_i32(ctx, cur, id_name, &id);
+    if (r != SVDAG_OK)
         return r;
     return vox_read_dict(ctx, cur, "attributes", &dict);
 }
 
-static svdag_vox_result check_note(vox_context *ctx, vox_cursor *cur)
+static svdag_result check_note(vox_context *ctx, vox_cursor *cur)
 {
     int32_t count;
-    svdag_vox_result r = vox_read_i32(ctx, cur, "name count", &count);
-    if (r != SVDAG_VOX_OK)
+    svdag_result r = vox_read_i32(ctx, cur, "name count", &count);
+    if (r != SVDAG_OK)
         return r;
     if (count < 0 || (size_t)count > vox_cursor_remaining(cur) / 4)
-        return vox_fail_chunk(ctx, cur, SVDAG_VOX_ERR_MALFORMED,
+        return vox_fail_chunk(ctx, cur, SVDAG_ERR_MALFORMED,
                               "name count %d does not fit the %zu bytes left", (int)count,
                               vox_cursor_remaining(cur));
     for (int32_t i = 0; i < count; i++) {
         vox_string name;
         r = vox_read_string(ctx, cur, "name", &name);
-        if (r != SVDAG_VOX_OK)
+        if (r != SVDAG_OK)
             return r;
     }
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
-svdag_vox_result vox_check_metadata_chunk(vox_context *ctx, vox_cursor *cur)
+svdag_result vox_check_metadata_chunk(vox_context *ctx, vox_cursor *cur)
 {
     const char *id = cur->chunk_id;
     if (memcmp(id, "MATL", 4) == 0)

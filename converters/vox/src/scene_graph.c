@@ -67,65 +67,65 @@ static int layer_is_hidden(const graph_walk *walk, int32_t layer_id)
     return layer && layer->hidden;
 }
 
-static svdag_vox_result emit_instance(graph_walk *walk, const vox_node *shape,
+static svdag_result emit_instance(graph_walk *walk, const vox_node *shape,
                                       const vox_transform *transform)
 {
     vox_context *ctx = walk->ctx;
     if (shape->model_id < 0 || (size_t)shape->model_id >= walk->file->models.count)
-        return vox_fail(ctx, SVDAG_VOX_ERR_MALFORMED,
+        return vox_fail(ctx, SVDAG_ERR_MALFORMED,
                         "nSHP chunk at offset %zu: node %d uses model %d, the file has %zu models",
                         shape->chunk_offset, (int)shape->id, (int)shape->model_id,
                         walk->file->models.count);
     if (walk->instances->count >= walk->limits->max_instances)
-        return vox_fail(ctx, SVDAG_VOX_ERR_LIMIT_EXCEEDED,
+        return vox_fail(ctx, SVDAG_ERR_LIMIT_EXCEEDED,
                         "the scene graph places more than %llu instances (max_instances)",
                         (unsigned long long)walk->limits->max_instances);
     vox_instance *inst;
-    svdag_vox_result r = vox_vec_push(ctx, walk->instances, (void **)&inst);
-    if (r != SVDAG_VOX_OK)
+    svdag_result r = vox_vec_push(ctx, walk->instances, (void **)&inst);
+    if (r != SVDAG_OK)
         return r;
     inst->model_index = (uint32_t)shape->model_id;
     inst->centered = 1;
     inst->transform = *transform;
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
-static svdag_vox_result visit(graph_walk *walk, const vox_node *node,
+static svdag_result visit(graph_walk *walk, const vox_node *node,
                               const vox_transform *parent, unsigned depth);
 
-static svdag_vox_result visit_child(graph_walk *walk, const vox_node *parent_node,
+static svdag_result visit_child(graph_walk *walk, const vox_node *parent_node,
                                     int32_t child_id, const vox_transform *transform,
                                     unsigned depth)
 {
     const vox_node *child = find_node(walk, child_id);
     if (!child)
-        return vox_fail(walk->ctx, SVDAG_VOX_ERR_MALFORMED,
+        return vox_fail(walk->ctx, SVDAG_ERR_MALFORMED,
                         "%s chunk at offset %zu: node %d refers to node %d, which does not exist",
                         node_chunk_name(parent_node), parent_node->chunk_offset,
                         (int)parent_node->id, (int)child_id);
     return visit(walk, child, transform, depth + 1);
 }
 
-static svdag_vox_result visit(graph_walk *walk, const vox_node *node,
+static svdag_result visit(graph_walk *walk, const vox_node *node,
                               const vox_transform *parent, unsigned depth)
 {
     vox_context *ctx = walk->ctx;
     size_t index = (size_t)(node - walk->nodes);
     if (depth >= VOX_MAX_GRAPH_DEPTH)
-        return vox_fail(ctx, SVDAG_VOX_ERR_LIMIT_EXCEEDED,
+        return vox_fail(ctx, SVDAG_ERR_LIMIT_EXCEEDED,
                         "%s chunk at offset %zu: the scene graph nests deeper than %u nodes",
                         node_chunk_name(node), node->chunk_offset, VOX_MAX_GRAPH_DEPTH);
     if (walk->on_path[index])
-        return vox_fail(ctx, SVDAG_VOX_ERR_MALFORMED,
+        return vox_fail(ctx, SVDAG_ERR_MALFORMED,
                         "%s chunk at offset %zu: node %d is its own ancestor (a cycle)",
                         node_chunk_name(node), node->chunk_offset, (int)node->id);
     if (++walk->visits > walk->visit_limit)
-        return vox_fail(ctx, SVDAG_VOX_ERR_LIMIT_EXCEEDED,
+        return vox_fail(ctx, SVDAG_ERR_LIMIT_EXCEEDED,
                         "the scene graph needs more than %llu node visits (shared groups "
                         "multiply; raise max_instances)",
                         (unsigned long long)walk->visit_limit);
 
-    svdag_vox_result r = SVDAG_VOX_OK;
+    svdag_result r = SVDAG_OK;
     walk->on_path[index] = 1;
     switch (node->type) {
     case VOX_NODE_TRANSFORM: {
@@ -139,7 +139,7 @@ static svdag_vox_result visit(graph_walk *walk, const vox_node *node,
     }
     case VOX_NODE_GROUP: {
         const int32_t *children = (const int32_t *)walk->file->child_ids.data;
-        for (uint32_t i = 0; i < node->child_count && r == SVDAG_VOX_OK; i++)
+        for (uint32_t i = 0; i < node->child_count && r == SVDAG_OK; i++)
             r = visit_child(walk, node, children[node->first_child + i], parent, depth);
         break;
     }
@@ -151,7 +151,7 @@ static svdag_vox_result visit(graph_walk *walk, const vox_node *node,
     return r;
 }
 
-static svdag_vox_result sort_and_check_ids(vox_context *ctx, vox_file *file)
+static svdag_result sort_and_check_ids(vox_context *ctx, vox_file *file)
 {
     /* qsort must not see a NULL base, which an empty vector has. */
     vox_node *nodes = file->nodes.data;
@@ -165,7 +165,7 @@ static svdag_vox_result sort_and_check_ids(vox_context *ctx, vox_file *file)
                 a = b;
                 b = t;
             }
-            return vox_fail(ctx, SVDAG_VOX_ERR_MALFORMED,
+            return vox_fail(ctx, SVDAG_ERR_MALFORMED,
                             "%s chunk at offset %zu: node id %d is already used by the %s chunk "
                             "at offset %zu",
                             node_chunk_name(b), b->chunk_offset, (int)b->id, node_chunk_name(a),
@@ -177,42 +177,42 @@ static svdag_vox_result sort_and_check_ids(vox_context *ctx, vox_file *file)
     for (size_t i = 1; i < file->layers.count; i++)
         if (layers[i].id == layers[i - 1].id) {
             size_t first = layers[i - 1].chunk_offset, second = layers[i].chunk_offset;
-            return vox_fail(ctx, SVDAG_VOX_ERR_MALFORMED,
+            return vox_fail(ctx, SVDAG_ERR_MALFORMED,
                             "LAYR chunk at offset %zu: layer id %d is already used by the LAYR "
                             "chunk at offset %zu",
                             first > second ? first : second, (int)layers[i].id,
                             first > second ? second : first);
         }
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
-static svdag_vox_result place_models_at_origin(vox_context *ctx, const vox_file *file,
+static svdag_result place_models_at_origin(vox_context *ctx, const vox_file *file,
                                                const vox_limits *limits, vox_vec *instances)
 {
     if (file->models.count > limits->max_instances)
-        return vox_fail(ctx, SVDAG_VOX_ERR_LIMIT_EXCEEDED,
+        return vox_fail(ctx, SVDAG_ERR_LIMIT_EXCEEDED,
                         "the file has %zu models, more than %llu instances (max_instances)",
                         file->models.count, (unsigned long long)limits->max_instances);
     for (size_t m = 0; m < file->models.count; m++) {
         vox_instance *inst;
-        svdag_vox_result r = vox_vec_push(ctx, instances, (void **)&inst);
-        if (r != SVDAG_VOX_OK)
+        svdag_result r = vox_vec_push(ctx, instances, (void **)&inst);
+        if (r != SVDAG_OK)
             return r;
         inst->model_index = (uint32_t)m;
         inst->centered = 0;
         vox_transform_identity(&inst->transform);
     }
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
-svdag_vox_result vox_collect_instances(vox_context *ctx, vox_file *file,
+svdag_result vox_collect_instances(vox_context *ctx, vox_file *file,
                                        const vox_limits *limits, vox_vec *instances)
 {
     if (file->nodes.count == 0)
         return place_models_at_origin(ctx, file, limits, instances);
 
-    svdag_vox_result r = sort_and_check_ids(ctx, file);
-    if (r != SVDAG_VOX_OK)
+    svdag_result r = sort_and_check_ids(ctx, file);
+    if (r != SVDAG_OK)
         return r;
 
     graph_walk walk;
@@ -232,12 +232,12 @@ svdag_vox_result vox_collect_instances(vox_context *ctx, vox_file *file,
 
     const vox_node *root = find_node(&walk, 0);
     if (!root)
-        return vox_fail(ctx, SVDAG_VOX_ERR_MALFORMED,
+        return vox_fail(ctx, SVDAG_ERR_MALFORMED,
                         "scene graph: %zu nodes but no root node (node id 0)", walk.node_count);
 
     walk.on_path = vox_alloc(ctx, walk.node_count);
     if (!walk.on_path)
-        return vox_fail(ctx, SVDAG_VOX_ERR_OUT_OF_MEMORY,
+        return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY,
                         "out of memory for %zu scene graph nodes", walk.node_count);
     memset(walk.on_path, 0, walk.node_count);
 

@@ -19,8 +19,7 @@ static void default_free(void *user, void *ptr, size_t size)
     free(ptr);
 }
 
-void vox_context_init(vox_context *ctx, const svdag_vox_options *opts, char *err,
-                      size_t err_size)
+void vox_context_init(vox_context *ctx, const svdag_vox_options *opts, svdag_error *error)
 {
     memset(ctx, 0, sizeof(*ctx));
     /* A half-set allocator (alloc without free) cannot be used safely, so
@@ -32,11 +31,15 @@ void vox_context_init(vox_context *ctx, const svdag_vox_options *opts, char *err
         ctx->allocator.free = default_free;
         ctx->allocator.user = NULL;
     }
-    ctx->err = err;
-    ctx->err_size = err_size;
+    if (error) {
+        memset(error, 0, sizeof *error);
+        error->offset = UINT64_MAX;
+        ctx->err = error->message;
+        ctx->err_size = sizeof error->message;
+    }
 }
 
-svdag_vox_result vox_fail(vox_context *ctx, svdag_vox_result result, const char *fmt, ...)
+svdag_result vox_fail(vox_context *ctx, svdag_result result, const char *fmt, ...)
 {
     if (ctx->err && ctx->err_size > 0) {
         va_list args;
@@ -75,16 +78,16 @@ void vox_vec_init(vox_vec *vec, size_t elem_size)
     vec->elem_size = elem_size;
 }
 
-svdag_vox_result vox_vec_push(vox_context *ctx, vox_vec *vec, void **out_elem)
+svdag_result vox_vec_push(vox_context *ctx, vox_vec *vec, void **out_elem)
 {
     if (vec->count == vec->capacity) {
         size_t new_capacity = vec->capacity ? vec->capacity * 2 : 16;
         if (new_capacity < vec->capacity || new_capacity > SIZE_MAX / vec->elem_size)
-            return vox_fail(ctx, SVDAG_VOX_ERR_OUT_OF_MEMORY, "array of %zu elements too large",
+            return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY, "array of %zu elements too large",
                             vec->capacity);
         uint8_t *grown = vox_alloc_array(ctx, new_capacity, vec->elem_size);
         if (!grown)
-            return vox_fail(ctx, SVDAG_VOX_ERR_OUT_OF_MEMORY,
+            return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY,
                             "out of memory growing an array to %zu elements", new_capacity);
         if (vec->count)
             memcpy(grown, vec->data, vec->count * vec->elem_size);
@@ -96,7 +99,7 @@ svdag_vox_result vox_vec_push(vox_context *ctx, vox_vec *vec, void **out_elem)
     memset(elem, 0, vec->elem_size);
     vec->count++;
     *out_elem = elem;
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
 void vox_vec_release(vox_context *ctx, vox_vec *vec)

@@ -26,18 +26,17 @@
 /* ---- context: allocator and error message (vox_context.c) ---- */
 
 typedef struct vox_context {
-    svdag_vox_allocator allocator;
+    svdag_allocator allocator;
     char *err;
     size_t err_size;
     const uint8_t *data; /* the whole input; offsets in messages are into it */
     size_t size;
 } vox_context;
 
-void vox_context_init(vox_context *ctx, const svdag_vox_options *opts, char *err,
-                      size_t err_size);
+void vox_context_init(vox_context *ctx, const svdag_vox_options *opts, svdag_error *error);
 
 /* Writes the message (if the caller gave a buffer) and returns result. */
-svdag_vox_result vox_fail(vox_context *ctx, svdag_vox_result result, const char *fmt, ...)
+svdag_result vox_fail(vox_context *ctx, svdag_result result, const char *fmt, ...)
     VOX_PRINTF(3, 4);
 
 /* NULL on failure or on a size that overflows; size 0 yields NULL too. */
@@ -55,7 +54,7 @@ typedef struct vox_vec {
 
 void vox_vec_init(vox_vec *vec, size_t elem_size);
 /* Appends one zeroed element; *out_elem points at it. */
-svdag_vox_result vox_vec_push(vox_context *ctx, vox_vec *vec, void **out_elem);
+svdag_result vox_vec_push(vox_context *ctx, vox_vec *vec, void **out_elem);
 void vox_vec_release(vox_context *ctx, vox_vec *vec);
 
 /* ---- bounded reads inside one chunk (byte_cursor.c) ---- */
@@ -83,17 +82,17 @@ typedef struct vox_dict {
 uint32_t vox_load_u32le(const uint8_t *p);
 size_t vox_cursor_remaining(const vox_cursor *cur);
 
-/* Each returns SVDAG_VOX_OK, or fails with SVDAG_VOX_ERR_MALFORMED and a
+/* Each returns SVDAG_OK, or fails with SVDAG_ERR_MALFORMED and a
  * message naming the chunk, its offset and what (a field name) was read. */
-svdag_vox_result vox_read_u32(vox_context *ctx, vox_cursor *cur, const char *what,
+svdag_result vox_read_u32(vox_context *ctx, vox_cursor *cur, const char *what,
                               uint32_t *out);
-svdag_vox_result vox_read_i32(vox_context *ctx, vox_cursor *cur, const char *what,
+svdag_result vox_read_i32(vox_context *ctx, vox_cursor *cur, const char *what,
                               int32_t *out);
-svdag_vox_result vox_read_bytes(vox_context *ctx, vox_cursor *cur, const char *what,
+svdag_result vox_read_bytes(vox_context *ctx, vox_cursor *cur, const char *what,
                                 size_t count, const uint8_t **out);
-svdag_vox_result vox_read_string(vox_context *ctx, vox_cursor *cur, const char *what,
+svdag_result vox_read_string(vox_context *ctx, vox_cursor *cur, const char *what,
                                  vox_string *out);
-svdag_vox_result vox_read_dict(vox_context *ctx, vox_cursor *cur, const char *what,
+svdag_result vox_read_dict(vox_context *ctx, vox_cursor *cur, const char *what,
                                vox_dict *out);
 
 /* Finds key (exact, case-sensitive); returns 1 and the value, or 0. When a
@@ -105,8 +104,8 @@ int vox_dict_find(const vox_dict *dict, const char *key, vox_string *out_value);
 void vox_string_preview(const vox_string *value, char *out, size_t out_size);
 
 /* Fails with a message prefixed by "<chunk> chunk at offset <n>: ". */
-svdag_vox_result vox_fail_chunk(vox_context *ctx, const vox_cursor *cur,
-                                svdag_vox_result result, const char *fmt, ...)
+svdag_result vox_fail_chunk(vox_context *ctx, const vox_cursor *cur,
+                                svdag_result result, const char *fmt, ...)
     VOX_PRINTF(4, 5);
 
 /* ---- parsed file (chunk_parse.c, scene_nodes.c, metadata_chunks.c) ---- */
@@ -168,16 +167,16 @@ void vox_file_init(vox_file *file);
 void vox_file_release(vox_context *ctx, vox_file *file);
 
 /* Walks the header and all chunks of ctx->data into file. */
-svdag_vox_result vox_parse_chunks(vox_context *ctx, vox_file *file);
+svdag_result vox_parse_chunks(vox_context *ctx, vox_file *file);
 
 /* nTRN, nGRP, nSHP, LAYR; cur spans the chunk content. */
-svdag_vox_result vox_parse_transform_node(vox_context *ctx, vox_file *file, vox_cursor *cur);
-svdag_vox_result vox_parse_group_node(vox_context *ctx, vox_file *file, vox_cursor *cur);
-svdag_vox_result vox_parse_shape_node(vox_context *ctx, vox_file *file, vox_cursor *cur);
-svdag_vox_result vox_parse_layer(vox_context *ctx, vox_file *file, vox_cursor *cur);
+svdag_result vox_parse_transform_node(vox_context *ctx, vox_file *file, vox_cursor *cur);
+svdag_result vox_parse_group_node(vox_context *ctx, vox_file *file, vox_cursor *cur);
+svdag_result vox_parse_shape_node(vox_context *ctx, vox_file *file, vox_cursor *cur);
+svdag_result vox_parse_layer(vox_context *ctx, vox_file *file, vox_cursor *cur);
 
 /* MATL, rOBJ, rCAM, NOTE, IMAP: checked for structure, content unused. */
-svdag_vox_result vox_check_metadata_chunk(vox_context *ctx, vox_cursor *cur);
+svdag_result vox_check_metadata_chunk(vox_context *ctx, vox_cursor *cur);
 int vox_is_metadata_chunk(const char id[4]);
 
 /* ---- transforms (transform.c) ---- */
@@ -207,7 +206,7 @@ typedef struct vox_limits {
 
 /* Fills instances (vox_instance) in emission order. Sorts file->nodes and
  * file->layers by id. */
-svdag_vox_result vox_collect_instances(vox_context *ctx, vox_file *file,
+svdag_result vox_collect_instances(vox_context *ctx, vox_file *file,
                                        const vox_limits *limits, vox_vec *instances);
 
 /* ---- voxel placement (voxel_placement.c) ---- */
@@ -216,7 +215,7 @@ svdag_vox_result vox_collect_instances(vox_context *ctx, vox_file *file,
 void vox_place_voxel(const vox_instance *inst, const vox_model *model, const uint8_t v[3],
                      int64_t out_world[3]);
 
-svdag_vox_result vox_build_scene(vox_context *ctx, const vox_file *file,
+svdag_result vox_build_scene(vox_context *ctx, const vox_file *file,
                                  const vox_vec *instances, const vox_limits *limits,
                                  svdag_vox_scene **out_scene);
 

@@ -11,20 +11,15 @@
 #define DEFAULT_MAX_INSTANCES ((uint64_t)1 << 20)
 #define DEFAULT_MAX_FILE_SIZE ((uint64_t)1 << 30)
 
-const char *svdag_vox_result_string(svdag_vox_result result)
+static svdag_result load_file(const char *path, const svdag_vox_options *opts,
+                              svdag_vox_scene **out_scene, svdag_error *out_error);
+
+/* The result in *error too (the message is already there). */
+static svdag_result finish(svdag_error *error, svdag_result r)
 {
-    switch (result) {
-    case SVDAG_VOX_OK: return "ok";
-    case SVDAG_VOX_ERR_INVALID_ARGUMENT: return "invalid argument";
-    case SVDAG_VOX_ERR_OUT_OF_MEMORY: return "out of memory";
-    case SVDAG_VOX_ERR_IO: return "i/o error";
-    case SVDAG_VOX_ERR_NOT_VOX: return "not a .vox file";
-    case SVDAG_VOX_ERR_UNSUPPORTED_VERSION: return "unsupported .vox version";
-    case SVDAG_VOX_ERR_TRUNCATED: return "truncated input";
-    case SVDAG_VOX_ERR_MALFORMED: return "malformed .vox content";
-    case SVDAG_VOX_ERR_LIMIT_EXCEEDED: return "limit exceeded";
-    }
-    return "unknown result";
+    if (error)
+        error->result = r;
+    return r;
 }
 
 static void resolve_limits(const svdag_vox_options *opts, vox_limits *out)
@@ -40,20 +35,16 @@ static void resolve_limits(const svdag_vox_options *opts, vox_limits *out)
     out->include_hidden = opts ? opts->include_hidden : 0;
 }
 
-svdag_vox_result svdag_vox_load_memory(const void *data, size_t size,
-                                       const svdag_vox_options *opts,
-                                       svdag_vox_scene **out_scene,
-                                       char *err, size_t err_size)
+svdag_result svdag_vox_load_memory(const void *data, size_t size, const svdag_vox_options *opts,
+                                   svdag_vox_scene **out_scene, svdag_error *out_error)
 {
     vox_context ctx;
-    vox_context_init(&ctx, opts, err, err_size);
-    if (err && err_size)
-        err[0] = '\0';
+    vox_context_init(&ctx, opts, out_error);
     if (out_scene)
         *out_scene = NULL;
     if (!out_scene || (!data && size > 0))
-        return vox_fail(&ctx, SVDAG_VOX_ERR_INVALID_ARGUMENT,
-                        "svdag_vox_load_memory: out_scene and data must not be NULL");
+        return finish(out_error, vox_fail(&ctx, SVDAG_ERR_INVALID_ARGUMENT,
+                                          "svdag_vox_load_memory: out_scene and data must not be NULL"));
     ctx.data = data ? data : (const uint8_t *)"";
     ctx.size = size;
 
@@ -66,48 +57,51 @@ svdag_vox_result svdag_vox_load_memory(const void *data, size_t size,
     vox_vec instances;
     vox_vec_init(&instances, sizeof(vox_instance));
 
-    svdag_vox_result r = vox_parse_chunks(&ctx, &file);
-    if (r == SVDAG_VOX_OK)
+    svdag_result r = vox_parse_chunks(&ctx, &file);
+    if (r == SVDAG_OK)
         r = vox_collect_instances(&ctx, &file, &limits, &instances);
-    if (r == SVDAG_VOX_OK)
+    if (r == SVDAG_OK)
         r = vox_build_scene(&ctx, &file, &instances, &limits, out_scene);
 
     vox_vec_release(&ctx, &instances);
     vox_file_release(&ctx, &file);
-    return r;
+    return finish(out_error, r);
 }
 
-svdag_vox_result svdag_vox_load_file(const char *path, const svdag_vox_options *opts,
-                                     svdag_vox_scene **out_scene,
-                                     char *err, size_t err_size)
+svdag_result svdag_vox_load_file(const char *path, const svdag_vox_options *opts,
+                                 svdag_vox_scene **out_scene, svdag_error *out_error)
+{
+    return finish(out_error, load_file(path, opts, out_scene, out_error));
+}
+
+static svdag_result load_file(const char *path, const svdag_vox_options *opts,
+                              svdag_vox_scene **out_scene, svdag_error *out_error)
 {
     vox_context ctx;
-    vox_context_init(&ctx, opts, err, err_size);
-    if (err && err_size)
-        err[0] = '\0';
+    vox_context_init(&ctx, opts, out_error);
     if (out_scene)
         *out_scene = NULL;
     if (!path || !out_scene)
-        return vox_fail(&ctx, SVDAG_VOX_ERR_INVALID_ARGUMENT,
+        return vox_fail(&ctx, SVDAG_ERR_INVALID_ARGUMENT,
                         "svdag_vox_load_file: path and out_scene must not be NULL");
     uint64_t max_file_size =
         opts && opts->max_file_size ? opts->max_file_size : DEFAULT_MAX_FILE_SIZE;
 
     FILE *f = fopen(path, "rb");
     if (!f)
-        return vox_fail(&ctx, SVDAG_VOX_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+        return vox_fail(&ctx, SVDAG_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     long length = -1;
     if (fseek(f, 0, SEEK_END) == 0)
         length = ftell(f);
     if (length < 0 || fseek(f, 0, SEEK_SET) != 0) {
         int e = errno;
         fclose(f);
-        return vox_fail(&ctx, SVDAG_VOX_ERR_IO, "%s: cannot determine the size: %s", path,
+        return vox_fail(&ctx, SVDAG_ERR_IO, "%s: cannot determine the size: %s", path,
                         strerror(e));
     }
     if ((uint64_t)length > max_file_size || (uint64_t)length > SIZE_MAX) {
         fclose(f);
-        return vox_fail(&ctx, SVDAG_VOX_ERR_LIMIT_EXCEEDED,
+        return vox_fail(&ctx, SVDAG_ERR_LIMIT_EXCEEDED,
                         "%s: %ld bytes is above the limit of %llu (max_file_size)", path, length,
                         (unsigned long long)max_file_size);
     }
@@ -117,20 +111,20 @@ svdag_vox_result svdag_vox_load_file(const char *path, const svdag_vox_options *
         buffer = vox_alloc(&ctx, size);
         if (!buffer) {
             fclose(f);
-            return vox_fail(&ctx, SVDAG_VOX_ERR_OUT_OF_MEMORY,
+            return vox_fail(&ctx, SVDAG_ERR_OUT_OF_MEMORY,
                             "%s: out of memory for %zu bytes", path, size);
         }
         if (fread(buffer, 1, size, f) != size) {
             int e = ferror(f) ? errno : 0;
             fclose(f);
             vox_free(&ctx, buffer, size);
-            return vox_fail(&ctx, SVDAG_VOX_ERR_IO, "%s: read failed: %s", path,
+            return vox_fail(&ctx, SVDAG_ERR_IO, "%s: read failed: %s", path,
                             e ? strerror(e) : "the file shrank while reading");
         }
     }
     fclose(f);
 
-    svdag_vox_result r = svdag_vox_load_memory(buffer, size, opts, out_scene, err, err_size);
+    svdag_result r = svdag_vox_load_memory(buffer, size, opts, out_scene, out_error);
     vox_free(&ctx, buffer, size);
     return r;
 }

@@ -16,10 +16,10 @@
 #include <string.h>
 
 /* The scene handed to the caller sits at the start of this block, so that
- * svdag_vox_scene_free can find the allocator and the array sizes. */
+ * svdag_vox_scene_destroy can find the allocator and the array sizes. */
 typedef struct scene_storage {
     svdag_vox_scene scene;
-    svdag_vox_allocator allocator;
+    svdag_allocator allocator;
     void *arrays;
     size_t arrays_size;
 } scene_storage;
@@ -40,7 +40,7 @@ void vox_place_voxel(const vox_instance *inst, const vox_model *model, const uin
 
 /* Checks that the whole model box of an instance has 32-bit coordinates,
  * so that no single voxel needs checking. */
-static svdag_vox_result check_instance_range(vox_context *ctx, const vox_instance *inst,
+static svdag_result check_instance_range(vox_context *ctx, const vox_instance *inst,
                                              const vox_model *model)
 {
     for (int i = 0; i < 3; i++) {
@@ -56,12 +56,12 @@ static svdag_vox_result check_instance_range(vox_context *ctx, const vox_instanc
             hi = t + pivot - 1;
         }
         if (lo < INT32_MIN || hi > INT32_MAX)
-            return vox_fail(ctx, SVDAG_VOX_ERR_MALFORMED,
+            return vox_fail(ctx, SVDAG_ERR_MALFORMED,
                             "an instance of model %u spans %lld..%lld on axis %d, outside the "
                             "32-bit coordinate range",
                             (unsigned)inst->model_index, (long long)lo, (long long)hi, i);
     }
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
 static uint64_t hash_position(int32_t x, int32_t y, int32_t z)
@@ -161,7 +161,7 @@ static void place_instance(svdag_vox_scene *s, const vox_file *file, const vox_i
     }
 }
 
-svdag_vox_result vox_build_scene(vox_context *ctx, const vox_file *file,
+svdag_result vox_build_scene(vox_context *ctx, const vox_file *file,
                                  const vox_vec *instances, const vox_limits *limits,
                                  svdag_vox_scene **out_scene)
 {
@@ -170,19 +170,19 @@ svdag_vox_result vox_build_scene(vox_context *ctx, const vox_file *file,
     uint64_t placed = 0;
     for (size_t i = 0; i < instances->count; i++) {
         const vox_model *model = &models[inst[i].model_index];
-        svdag_vox_result r = check_instance_range(ctx, &inst[i], model);
-        if (r != SVDAG_VOX_OK)
+        svdag_result r = check_instance_range(ctx, &inst[i], model);
+        if (r != SVDAG_OK)
             return r;
         placed += model->solid_count;
         if (placed > limits->max_voxels)
-            return vox_fail(ctx, SVDAG_VOX_ERR_LIMIT_EXCEEDED,
+            return vox_fail(ctx, SVDAG_ERR_LIMIT_EXCEEDED,
                             "the scene places more than %llu voxels (max_voxels)",
                             (unsigned long long)limits->max_voxels);
     }
 
     scene_storage *storage = vox_alloc(ctx, sizeof(*storage));
     if (!storage)
-        return vox_fail(ctx, SVDAG_VOX_ERR_OUT_OF_MEMORY, "out of memory for the scene");
+        return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY, "out of memory for the scene");
     memset(storage, 0, sizeof(*storage));
     storage->allocator = ctx->allocator;
     svdag_vox_scene *s = &storage->scene;
@@ -191,8 +191,8 @@ svdag_vox_result vox_build_scene(vox_context *ctx, const vox_file *file,
     size_t capacity = (size_t)placed;
     if (capacity > 0) {
         if (capacity > SIZE_MAX / (3u * sizeof(int32_t) + 5u) / 2u) {
-            svdag_vox_scene_free(s);
-            return vox_fail(ctx, SVDAG_VOX_ERR_OUT_OF_MEMORY,
+            svdag_vox_scene_destroy(s);
+            return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY,
                             "%llu voxels do not fit this address space",
                             (unsigned long long)placed);
         }
@@ -202,8 +202,8 @@ svdag_vox_result vox_build_scene(vox_context *ctx, const vox_file *file,
         uint32_t *table = vox_alloc_array(ctx, table_capacity, sizeof(uint32_t));
         if (!storage->arrays || !table) {
             vox_free(ctx, table, table_capacity * sizeof(uint32_t));
-            svdag_vox_scene_free(s);
-            return vox_fail(ctx, SVDAG_VOX_ERR_OUT_OF_MEMORY,
+            svdag_vox_scene_destroy(s);
+            return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY,
                             "out of memory for %llu voxels", (unsigned long long)placed);
         }
         memset(table, 0xff, table_capacity * sizeof(uint32_t));
@@ -225,25 +225,25 @@ svdag_vox_result vox_build_scene(vox_context *ctx, const vox_file *file,
         s->r = s->g = s->b = s->a = s->palette_index = NULL;
     }
     *out_scene = s;
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
 
-void svdag_vox_scene_free(svdag_vox_scene *scene)
+void svdag_vox_scene_destroy(svdag_vox_scene *scene)
 {
     if (!scene)
         return;
     scene_storage *storage = (scene_storage *)(void *)scene;
-    svdag_vox_allocator allocator = storage->allocator;
+    svdag_allocator allocator = storage->allocator;
     if (storage->arrays)
         allocator.free(allocator.user, storage->arrays, storage->arrays_size);
     allocator.free(allocator.user, storage, sizeof(*storage));
 }
 
-svdag_vox_result svdag_vox_scene_pack(const svdag_vox_scene *scene, uint32_t *out_xyz,
+svdag_result svdag_vox_scene_pack(const svdag_vox_scene *scene, uint32_t *out_xyz,
                                       uint8_t *out_rgba)
 {
     if (!scene || (!out_xyz && scene->voxel_count > 0))
-        return SVDAG_VOX_ERR_INVALID_ARGUMENT;
+        return SVDAG_ERR_INVALID_ARGUMENT;
     for (size_t k = 0; k < scene->voxel_count; k++) {
         /* Differences of int32 values within the bbox fit in uint32. */
         out_xyz[3 * k + 0] = (uint32_t)((int64_t)scene->x[k] - scene->bbox_min[0]);
@@ -256,5 +256,5 @@ svdag_vox_result svdag_vox_scene_pack(const svdag_vox_scene *scene, uint32_t *ou
             out_rgba[4 * k + 3] = scene->a[k];
         }
     }
-    return SVDAG_VOX_OK;
+    return SVDAG_OK;
 }
