@@ -20,6 +20,7 @@ add_library(svdag_openvdb STATIC
   src/vdb_layout.cpp
   src/vdb_read.cpp
   src/vdb_write.cpp
+  src/nvdb_file.cpp
   src/nvdb_read.cpp
 )
 add_library(svdag::openvdb ALIAS svdag_openvdb)

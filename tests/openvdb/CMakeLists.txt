@@ -18,11 +18,19 @@ add_executable(vdb_check vdb_check.cpp)
 target_compile_options(vdb_check PRIVATE ${SVDAG_CXX_WARNINGS})
 target_link_libraries(vdb_check PRIVATE OpenVDB::openvdb ZLIB::ZLIB PkgConfig::VDB_CHECK_BLOSC)
 
+# NanoVDB files in the layouts of NanoVDB 32.5+ and fVDB (batches, index
+# grids, raw buffers, unnamed grids), written with NanoVDB's own headers.
+add_executable(nvdb_make nvdb_make.cpp)
+target_compile_options(nvdb_make PRIVATE ${SVDAG_CXX_WARNINGS})
+target_link_libraries(nvdb_make PRIVATE ZLIB::ZLIB PkgConfig::VDB_CHECK_BLOSC)
+
 set(SVDAG_VDB_DATA ${PROJECT_SOURCE_DIR}/../shared/data/vdb)
-foreach(case grids smoke sphere rocks smoke_blosc vec_grid scene errors lod pyopenvdb)
+foreach(case grids smoke sphere rocks smoke_blosc vec_grid scene errors lod pyopenvdb
+        tiles roundtrip points multigrid nvdb_batch nvdb_index nvdb_unnamed huge_tile)
   add_test(NAME openvdb_${case}
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/convert_test.sh ${case}
             $<TARGET_FILE:svdag_tool> $<TARGET_FILE:vdb_check> ${SVDAG_VDB_DATA}
-            ${CMAKE_CURRENT_BINARY_DIR}/work_${case})
+            ${CMAKE_CURRENT_BINARY_DIR}/work_${case} $<TARGET_FILE:nvdb_make>
+            $<TARGET_FILE:make_solid_cube>)
   set_tests_properties(openvdb_${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()

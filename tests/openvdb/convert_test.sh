@@ -1,5 +1,5 @@
 #!/bin/sh
-# convert_test.sh CASE SVDAG VDB_CHECK DATA_DIR WORK_DIR
+# convert_test.sh CASE SVDAG VDB_CHECK DATA_DIR WORK_DIR [NVDB_MAKE MAKE_SOLID_CUBE]
 #
 # One converter test case: converts with `svdag convert`, validates with
 # `svdag validate`, converts back and lets vdb_check (OpenVDB itself)
@@ -11,6 +11,8 @@ svdag=$2
 check=$3
 data=$4
 work=$5
+nvdb_make=${6:-}
+solid_cube=${7:-}
 rm -rf "$work"
 mkdir -p "$work"
 cd "$work" || exit 1
@@ -94,6 +96,8 @@ rocks)
 smoke_blosc)
     need_data smoke-blosc.nvdb # NanoVDB 32.4, BLOSC, float grid without class
     roundtrip "$data/smoke-blosc.nvdb" active voxels
+    # Its values become the scalar stream, as smoke.vdb's do (none before).
+    run "$check" values "$data/smoke-blosc.nvdb" rt.vdb:voxels_value
     roundtrip "$data/smoke-blosc.nvdb" threshold=0.25 voxels --threshold 0.25
     ;;
 vec_grid)
@@ -178,6 +182,137 @@ for item in voxels.citerOnValues():
         break
 print("pyopenvdb ok:", voxels.activeVoxelCount(), "voxels, values match")
 EOF
+    ;;
+tiles)
+    # A valid 3.4 KB file of 2^42 voxels: written as OpenVDB tiles, not
+    # voxels (it grew without bound before), and read back only within
+    # the memory limit.
+    run "$solid_cube" 14 cube14.svdag
+    run "$svdag" convert cube14.svdag cube14.vdb --format json >out.json
+    grep -q '"tiles": [1-9]' out.json || fail "no tiles reported: $(cat out.json)"
+    run "$check" count cube14.vdb:voxels 4398046511104
+    [ "$(wc -c <cube14.vdb)" -lt 100000 ] || fail "cube14.vdb is not made of tiles"
+    expect_error 4 "above the limit" "$svdag" convert cube14.vdb back.svdag
+    # 2^63 voxels: 2^27 root tiles, refused from the estimate at once.
+    run "$solid_cube" 21 cube21.svdag
+    expect_error 4 "134217728 root tiles" "$svdag" convert cube21.svdag cube21.vdb --max-memory 1G
+    [ ! -e cube21.vdb ] || fail "a refused conversion wrote its output"
+    [ -z "$(ls -A | grep 'tmp')" ] || fail "temporary files left: $(ls -A)"
+    ;;
+roundtrip)
+    # svdag -> vdb -> svdag keeps voxels, colors and placement by default
+    # (the colors were taken as geometry before).
+    {
+        echo "# x y z r g b"
+        i=0
+        while [ $i -lt 40 ]; do
+            echo "$((i * 3 - 50)) $((i % 7 - 20)) $((i * i % 97)) $((i * 6)) $((255 - i * 5)) $((i * 37 % 256))"
+            i=$((i + 1))
+        done
+    } >points.xyz
+    run "$svdag" build points.xyz a.svdag --depth 8 --zstd
+    run "$svdag" convert a.svdag a.vdb
+    run "$svdag" convert a.vdb b.svdag
+    run "$svdag" compare a.svdag b.svdag
+    run "$svdag" extract a.svdag a.txt
+    run "$svdag" extract b.svdag b.txt
+    cmp a.txt b.txt || fail "the voxels or colors changed on the way"
+    run "$svdag" extract a.svdag a.grid.txt --grid
+    run "$svdag" extract b.svdag b.grid.txt --grid
+    cmp a.grid.txt b.grid.txt || fail "the grid placement (origin, depth) changed on the way"
+    ;;
+points)
+    # A point data grid: its voxels and the mean Cd are kept, the rest is
+    # reported, never dropped silently (exit 0 and silence before).
+    run "$check" make-points points.vdb points_ref.vdb
+    "$svdag" convert points.vdb p.svdag --format json >out.json 2>err.txt || fail "exit $?"
+    cat err.txt
+    grep -q "3000 points: the voxels that contain points are converted; the positions inside the voxels are dropped" err.txt ||
+        fail "the dropped positions are not reported"
+    grep -q "the point attributes id cannot be stored" err.txt || fail "the dropped attribute is not reported"
+    grep -q '"kind": "points"' out.json || fail "no points entry in JSON"
+    grep -q '"kind": "attribute", "name": "points"' out.json || fail "no attribute entry in JSON"
+    grep -q '"attribute": "color"' out.json || fail "Cd not kept as the color"
+    run "$svdag" convert p.svdag p.vdb -q
+    run "$check" voxels points.vdb:points active p.vdb:points
+    run "$check" values points_ref.vdb:Cd p.vdb:points.Cd 0.006
+    ;;
+multigrid)
+    # A file of several grids: the one converted and every other one named.
+    run "$check" make scene.vdb
+    "$svdag" convert scene.vdb s.svdag --format json >out.json 2>err.txt || fail "exit $?"
+    cat err.txt
+    # OpenVDB lists grids by name: 'Cd' comes first, and its colors are
+    # kept as the attribute.
+    grep -q '"attribute": "color"' out.json || fail "the first grid (Cd) did not keep its colors"
+    for grid in "'density' \\[0\\] (float)" "'density' \\[1\\] (float)" "'flags' (bool)" "'surface' (float)"; do
+        grep -q "grid $grid is not converted" err.txt || fail "grid $grid not reported"
+    done
+    [ "$(grep -o '"kind": "grid"' out.json | wc -l)" -eq 4 ] || fail "4 dropped grids expected in JSON"
+    grep -q "keep it as the scalar attribute with --scalar-grid density --scalar-grid-index 1" err.txt ||
+        fail "no hint how to keep the second density grid"
+    ;;
+nvdb_batch)
+    # An fVDB grid batch: one record holding several grids (rejected as
+    # "disagrees with its file record" and listed as 1 grid before).
+    run "$nvdb_make" batch batch.nvdb ref
+    "$svdag" convert --list batch.nvdb >list.txt || fail "list"
+    cat list.txt
+    [ "$(wc -l <list.txt)" -eq 3 ] || fail "3 grids expected"
+    for i in 0 1 2; do
+        run "$svdag" convert batch.nvdb b$i.svdag -q --grid z --grid-index $i
+        run "$svdag" convert b$i.svdag b$i.vdb -q
+        run "$check" voxels "ref$i.nvdb" surface "b$i.vdb:z"
+    done
+    # The real file, when it is there (fvdb/tests/data/batch.nvdb of the
+    # OpenVDB repository: 4 grids in one record; not part of this project).
+    if [ -n "${SVDAG_FVDB_BATCH:-}" ] && [ -f "$SVDAG_FVDB_BATCH" ]; then
+        "$svdag" convert --list "$SVDAG_FVDB_BATCH" >real.txt || fail "list of the fVDB batch"
+        [ "$(wc -l <real.txt)" -eq 4 ] || fail "4 grids expected in $SVDAG_FVDB_BATCH"
+        run "$svdag" convert "$SVDAG_FVDB_BATCH" real.svdag -q --grid-index 3
+    else
+        echo "note: SVDAG_FVDB_BATCH not set; the generated batch stands for fvdb/tests/data/batch.nvdb"
+    fi
+    ;;
+nvdb_index)
+    # NanoVDB 32.6 index grids (OnIndex was reported as type "End", the
+    # 32.3 table): converted as topology, in a ZIP segment and as a raw
+    # grid buffer, with leaves of 96 and 160 bytes.
+    run "$nvdb_make" index onindex.nvdb ref.nvdb onindex
+    run "$nvdb_make" index mask.nvdb ref.nvdb onindexmask raw
+    "$svdag" convert --list onindex.nvdb >list.txt || fail "list"
+    cat list.txt
+    grep -q "OnIndex index voxels=6709" list.txt || fail "the type or class is not named"
+    for f in onindex mask; do
+        run "$svdag" convert $f.nvdb $f.svdag
+        run "$svdag" convert $f.svdag $f.vdb -q
+        run "$check" voxels ref.nvdb active "$f.vdb:index"
+    done
+    ;;
+nvdb_unnamed)
+    # Unnamed grids are chosen by index, as any role.
+    run "$nvdb_make" unnamed unnamed.nvdb
+    "$svdag" convert unnamed.nvdb a.svdag 2>err.txt || fail "default conversion"
+    cat err.txt
+    grep -q "grid #1 (unnamed) (Vec3f) is not converted; keep it as the colors with --color-grid-index 1" err.txt ||
+        fail "no hint for the unnamed grid"
+    run "$svdag" info a.svdag >info.txt
+    grep -q "1 x f32, scalar" info.txt || fail "the float grid of unknown class did not keep its values"
+    run "$svdag" convert unnamed.nvdb c.svdag --color-grid-index 1 --format json
+    run "$svdag" info c.svdag >info.txt
+    grep -q "3 x u8, color-srgb" info.txt || fail "no color stream from grid 1"
+    run "$svdag" convert unnamed.nvdb s.svdag --scalar-grid-index 0
+    run "$svdag" info s.svdag >info.txt
+    grep -q "1 x f32, scalar" info.txt || fail "no scalar stream from grid 0"
+    run "$svdag" convert unnamed.nvdb v.svdag --grid-index 1
+    ;;
+huge_tile)
+    # 33 bytes of tree, 6.9e10 voxels: refused at once (the traversal
+    # expanded it, hanging, before).
+    run "$check" make-tile huge.vdb
+    start=$(date +%s)
+    expect_error 4 "68719476737 active voxels" "$svdag" convert huge.vdb h.svdag
+    [ $(($(date +%s) - start)) -lt 20 ] || fail "the refusal took too long"
     ;;
 *)
     fail "unknown case $case_name"

@@ -18,6 +18,14 @@
  *       color grid, a BoolGrid "flags" with an active tile, a second grid
  *       named "density", and a level set "surface"
  *   vdb_check grids FILE.vdb          prints name, type, active voxels
+ *   vdb_check make-points FILE.vdb REF.vdb
+ *       a PointDataGrid "points" (positions, a Cd and an id attribute, a
+ *       few points per voxel) and, in REF.vdb, the mean Cd of each voxel's
+ *       points as a Vec3SGrid "Cd"
+ *   vdb_check make-tile FILE.vdb
+ *       a BoolGrid "huge" with one active root tile (4096^3 voxels) and a
+ *       voxel: 33 bytes of tree that expand to 6.9e10 voxels
+ *   vdb_check count FILE.vdb:GRID N   the grid has N active voxels
  *
  * GRID is an OpenVDB grid name ("density", "density[1]"); default: the
  * first grid. Exit 0 on success, 1 on a difference, 2 on bad usage/I/O.
@@ -26,10 +34,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <string>
 
 #include <openvdb/openvdb.h>
 #include <openvdb/io/File.h>
+#include <openvdb/points/PointConversion.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
 #define NANOVDB_USE_ZIP
@@ -292,6 +302,68 @@ int cmd_grids(const std::string &path) {
     return 0;
 }
 
+int cmd_make_points(const std::string &path, const std::string &ref_path) {
+    auto xf = openvdb::math::Transform::createLinearTransform(0.5);
+    std::vector<openvdb::Vec3R> positions;
+    std::vector<openvdb::Vec3f> colors;
+    std::vector<int32_t> ids;
+    for (int i = 0; i < 3000; ++i) {
+        // Points on a spiral, about three per voxel of 0.5.
+        const double t = i * 0.01;
+        positions.emplace_back(std::cos(t * 3) * (2 + t), std::sin(t * 3) * (2 + t), t - 10.0);
+        colors.emplace_back(float(i % 7) / 6.0f, float(i % 11) / 10.0f, float(i % 3) / 2.0f);
+        ids.push_back(i);
+    }
+    openvdb::points::PointAttributeVector<openvdb::Vec3R> wrapper(positions);
+    auto index = openvdb::tools::createPointIndexGrid<openvdb::tools::PointIndexGrid>(wrapper, *xf);
+    auto points = openvdb::points::createPointDataGrid<openvdb::points::NullCodec, openvdb::points::PointDataGrid>(
+        *index, wrapper, *xf);
+    points->setName("points");
+    openvdb::points::appendAttribute<openvdb::Vec3f>(points->tree(), "Cd");
+    openvdb::points::populateAttribute(points->tree(), index->tree(), "Cd",
+                                       openvdb::points::PointAttributeVector<openvdb::Vec3f>(colors));
+    openvdb::points::appendAttribute<int32_t>(points->tree(), "id");
+    openvdb::points::populateAttribute(points->tree(), index->tree(), "id",
+                                       openvdb::points::PointAttributeVector<int32_t>(ids));
+    // The reference: the mean color of the points in each voxel.
+    auto mean = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+    mean->setName("Cd");
+    mean->setTransform(xf);
+    std::map<Coord, std::pair<openvdb::Vec3d, int>> sums;
+    for (size_t i = 0; i < positions.size(); ++i) {
+        auto &e = sums[xf->worldToIndexCellCentered(positions[i])];
+        e.first += openvdb::Vec3d(colors[i]);
+        e.second += 1;
+    }
+    auto acc = mean->getAccessor();
+    for (const auto &e : sums) acc.setValueOn(e.first, openvdb::Vec3s(e.second.first / double(e.second.second)));
+    openvdb::io::File(path).write({points});
+    openvdb::io::File(ref_path).write({mean});
+    std::printf("wrote %s: %zu points in %zu voxels\n", path.c_str(), positions.size(), sums.size());
+    return 0;
+}
+
+int cmd_make_tile(const std::string &path) {
+    auto grid = openvdb::BoolGrid::create(false);
+    grid->setName("huge");
+    grid->tree().addTile(3, Coord(0, 0, 0), true, true); // a root tile: 4096^3 voxels
+    grid->tree().setValueOn(Coord(-5, 1, 2), true);
+    openvdb::io::File(path).write({grid});
+    std::printf("wrote %s: %llu active voxels\n", path.c_str(), (unsigned long long)grid->activeVoxelCount());
+    return 0;
+}
+
+int cmd_count(const Spec &spec, const char *expected) {
+    auto g = load(spec);
+    const unsigned long long n = (unsigned long long)g->activeVoxelCount();
+    if (std::to_string(n) != expected) {
+        std::printf("DIFFERENT: %llu active voxels, expected %s\n", n, expected);
+        return 1;
+    }
+    std::printf("ok: %llu active voxels\n", n);
+    return 0;
+}
+
 } // namespace
 
 int main(int argc, char **argv) {
@@ -304,6 +376,9 @@ int main(int argc, char **argv) {
         if (cmd == "lod" && argc == 4) return cmd_lod(parse_spec(argv[2]), parse_spec(argv[3]));
         if (cmd == "make" && argc == 3) return cmd_make(argv[2]);
         if (cmd == "grids" && argc == 3) return cmd_grids(argv[2]);
+        if (cmd == "make-points" && argc == 4) return cmd_make_points(argv[2], argv[3]);
+        if (cmd == "make-tile" && argc == 3) return cmd_make_tile(argv[2]);
+        if (cmd == "count" && argc == 4) return cmd_count(parse_spec(argv[2]), argv[3]);
     } catch (const std::exception &e) {
         std::printf("error: %s\n", e.what());
         return 2;

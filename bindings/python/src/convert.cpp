@@ -24,31 +24,19 @@ namespace {
 
 #ifdef SVDAG_PYTHON_HAVE_OPENVDB
 
-// A converter failure: the converter's result and message, and the libsvdag
-// error behind it when the converter says SVDAG_VDB_ERR_SVDAG.
-struct vdb_failure {
-    int result;
-    std::string message;
-    svdag_error svdag;
-};
-
-void vdb_check(svdag_vdb_result r, const svdag_vdb_error &e) {
-    if (r == SVDAG_VDB_OK) return;
-    vdb_failure f{static_cast<int>(r), e.result == r && e.message[0] ? e.message
-                                                                     : svdag_vdb_result_string(r),
-                  e.svdag};
-    if (e.result != r) f.svdag.result = SVDAG_OK;
-    throw f;
-}
-
 nb::dict stats_dict(const svdag_vdb_convert_stats &s) {
     nb::dict d;
     d["voxel_count"] = s.voxel_count;
     d["active_voxel_count"] = s.active_voxel_count;
     d["depth"] = s.depth;
     d["origin"] = nb::make_tuple(s.origin[0], s.origin[1], s.origin[2]);
-    d["attribute"] = s.has_attribute == 1 ? "color" : s.has_attribute == 2 ? "scalar" : "none";
+    d["attribute"] = s.has_attribute == 1   ? "color"
+                     : s.has_attribute == 2 ? "scalar"
+                     : s.has_attribute == 3 ? "vectors"
+                                            : "none";
     d["grid_count"] = s.grid_count;
+    d["dropped_count"] = s.dropped_count;
+    d["tile_count"] = s.tile_count;
     d["read_seconds"] = s.read_seconds;
     d["total_seconds"] = s.total_seconds;
     return d;
@@ -60,21 +48,23 @@ const char *class_name(svdag_vdb_grid_class c) {
     case SVDAG_VDB_CLASS_FOG_VOLUME: return "fog volume";
     case SVDAG_VDB_CLASS_STAGGERED: return "staggered";
     case SVDAG_VDB_CLASS_OTHER: return "other";
-    case SVDAG_VDB_CLASS_UNKNOWN: break;
+    case SVDAG_VDB_CLASS_POINTS: return "points";
+    case SVDAG_VDB_CLASS_INDEX: return "index";
+    default: break;
     }
     return "unknown";
 }
 
 nb::list list_grids(const std::string &path) {
     svdag_vdb_grid_list *list = nullptr;
-    svdag_vdb_error e;
+    svdag_error e;
     std::memset(&e, 0, sizeof e);
-    svdag_vdb_result r;
+    svdag_result r;
     {
         nb::gil_scoped_release release;
         r = svdag_vdb_list_grids(path.c_str(), &list, &e);
     }
-    vdb_check(r, e);
+    check(r, &e);
     nb::list out;
     size_t n = svdag_vdb_grid_list_count(list);
     try {
@@ -102,13 +92,14 @@ nb::list list_grids(const std::string &path) {
                                         g->transform[4 * i + 2], g->transform[4 * i + 3]));
             d["transform"] = m;
             d["codec"] = g->codec ? g->codec : "";
+            d["point_count"] = g->point_count;
             out.append(d);
         }
     } catch (...) {
-        svdag_vdb_grid_list_free(list);
+        svdag_vdb_grid_list_destroy(list);
         throw;
     }
-    svdag_vdb_grid_list_free(list);
+    svdag_vdb_grid_list_destroy(list);
     return out;
 }
 
@@ -143,21 +134,21 @@ nb::dict vdb_to_svdag(const std::string &in_path, const std::string &out_path,
     o.thread_count = threads;
     svdag_vdb_convert_stats s;
     std::memset(&s, 0, sizeof s);
-    svdag_vdb_error e;
+    svdag_error e;
     std::memset(&e, 0, sizeof e);
-    svdag_vdb_result r;
+    svdag_result r;
     {
         nb::gil_scoped_release release;
         r = svdag_vdb_to_svdag(in_path.c_str(), out_path.c_str(), &o, &s, &e);
     }
-    vdb_check(r, e);
+    check(r, &e);
     return stats_dict(s);
 }
 
 nb::dict svdag_to_vdb(const std::string &in_path, const std::string &out_path,
                       std::optional<std::string> grid_name, int topology, bool no_attributes,
                       uint32_t lod_levels, int compression) {
-    svdag_svdag_to_vdb_options o;
+    svdag_vdb_from_svdag_options o;
     std::memset(&o, 0, sizeof o);
     o.grid_name = c_str_or_null(grid_name);
     o.topology = (svdag_vdb_topology_grid)topology;
@@ -166,14 +157,14 @@ nb::dict svdag_to_vdb(const std::string &in_path, const std::string &out_path,
     o.compression = (svdag_vdb_compression)compression;
     svdag_vdb_convert_stats s;
     std::memset(&s, 0, sizeof s);
-    svdag_vdb_error e;
+    svdag_error e;
     std::memset(&e, 0, sizeof e);
-    svdag_vdb_result r;
+    svdag_result r;
     {
         nb::gil_scoped_release release;
-        r = svdag_svdag_to_vdb(in_path.c_str(), out_path.c_str(), &o, &s, &e);
+        r = svdag_vdb_from_svdag_file(in_path.c_str(), out_path.c_str(), &o, &s, &e);
     }
-    vdb_check(r, e);
+    check(r, &e);
     return stats_dict(s);
 }
 
@@ -190,20 +181,6 @@ nb::dict svdag_to_vdb(const std::string &in_path, const std::string &out_path,
 
 void bind_convert(nb::module_ &m) {
 #ifdef SVDAG_PYTHON_HAVE_OPENVDB
-    nb::register_exception_translator([](const std::exception_ptr &p, void *) {
-        try {
-            std::rethrow_exception(p);
-        } catch (const vdb_failure &f) {
-            nb::object make = nb::module_::import_("svdag.errors").attr("_from_vdb_result");
-            bool svdag_cause = f.svdag.result != SVDAG_OK;
-            nb::object code = nb::none(), offset = nb::none();
-            if (svdag_cause) code = nb::int_((int)f.svdag.result);
-            if (svdag_cause && f.svdag.offset != UINT64_MAX) offset = nb::int_(f.svdag.offset);
-            nb::object exc = make(f.result, f.message, code,
-                                  nb::str(svdag_cause ? f.svdag.rule : ""), offset);
-            PyErr_SetObject(reinterpret_cast<PyObject *>(Py_TYPE(exc.ptr())), exc.ptr());
-        }
-    });
     m.def("openvdb_available", [] { return true; });
     m.def("openvdb_version", [] { return std::string(svdag_vdb_openvdb_version()); });
     m.def("nanovdb_codec_supported",

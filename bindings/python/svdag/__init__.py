@@ -24,7 +24,7 @@ from ._openvdb import (convert, from_openvdb, from_pyopenvdb, list_grids, openvd
                        to_openvdb, to_pyopenvdb)
 from ._reader import NO_INDEX, Reader, info, open, open_prefix, reencode, validate
 from .errors import *  # noqa: F401,F403  (the exception classes)
-from .errors import Error, Result, VdbError, VdbResult
+from .errors import Error, Result
 
 __version__ = "1.0.0"
 #: Version of the libsvdag compiled into this package.
@@ -35,6 +35,6 @@ __all__ = [
     "reencode",
     "NO_INDEX",
     "convert", "from_openvdb", "to_openvdb", "list_grids", "openvdb_available",
-    "from_pyopenvdb", "to_pyopenvdb", "Error", "Result", "VdbError", "VdbResult",
+    "from_pyopenvdb", "to_pyopenvdb", "Error", "Result",
     "LIBRARY_VERSION",
-] + [name for name in dir() if name.endswith("Error") and name not in ("Error", "VdbError")]
+] + [name for name in dir() if name.endswith("Error") and name != "Error"]

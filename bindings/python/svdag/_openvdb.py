@@ -75,8 +75,8 @@ def from_openvdb(vdb_path: PathLike, svdag_path: PathLike, *, grid: Optional[str
     linear float per ``color_format``) or "scalar" (``scalar_grid``, or the
     grid's own values). ``depth`` 0 fits the grid. The grid's transform and
     voxel size go into the metadata. Returns the converter's statistics.
-    Runs without the GIL; failures raise :class:`svdag.VdbError` subclasses
-    (e.g. :class:`svdag.GridNotFoundError`)."""
+    Runs without the GIL; failures raise :class:`svdag.Error` subclasses
+    (e.g. :class:`svdag.NotFoundError` for a missing grid)."""
     _need_converter()
     return _svdag.vdb_to_svdag(
         os.fspath(vdb_path), os.fspath(svdag_path), grid, int(grid_index),

@@ -15,10 +15,12 @@ Some classes also derive from the matching built-in exception
 (``ValueError``, ``MemoryError``, ``OSError``, ``LookupError``), so generic
 handlers keep working.
 
-The OpenVDB converter has result codes of its own (``svdag_vdb_result`` in
-``svdag_openvdb.h``); they map one to one onto the subclasses of
-:class:`VdbError`, except ``SVDAG_VDB_ERR_SVDAG``, which raises the class of
-the libsvdag result behind it.
+The converters (``svdag_openvdb.h`` and the others) return the same
+``svdag_result`` codes, so their failures raise the same classes: a file
+that is not a VDB raises :class:`MalformedError`, a missing grid
+:class:`NotFoundError`, a grid of the wrong type for its role
+:class:`InvalidArgumentError`, a conversion above its memory limit
+:class:`LimitExceededError`.
 """
 
 from __future__ import annotations
@@ -194,102 +196,6 @@ for _result, _cls in ERROR_CLASSES.items():
     _cls.result = _result
 
 
-# ---- the OpenVDB converter's results (svdag_openvdb.h) ----------------
-
-
-class VdbResult(enum.IntEnum):
-    """The ``svdag_vdb_result`` codes of ``svdag_openvdb.h``."""
-
-    OK = 0
-    INVALID_ARGUMENT = 1
-    IO = 2
-    NOT_VDB = 3
-    CORRUPT = 4
-    GRID_NOT_FOUND = 5
-    GRID_TYPE = 6
-    UNSUPPORTED_CODEC = 7
-    UNSUPPORTED = 8
-    TOO_LARGE = 9
-    EMPTY = 10
-    SVDAG = 11
-    OUT_OF_MEMORY = 12
-    INTERNAL = 13
-
-
-class VdbError(Error):
-    """Base of the OpenVDB converter's failures; ``vdb_result`` is the code."""
-
-    vdb_result: VdbResult = VdbResult.OK
-
-
-class VdbInvalidArgumentError(VdbError, ValueError):
-    """Contradictory or unusable conversion options (SVDAG_VDB_ERR_INVALID_ARGUMENT)."""
-
-
-class VdbIOError(VdbError, OSError):
-    """A file cannot be opened, read or written (SVDAG_VDB_ERR_IO)."""
-
-
-class NotVdbError(VdbError):
-    """The input is not an OpenVDB or NanoVDB file (SVDAG_VDB_ERR_NOT_VDB)."""
-
-
-class VdbCorruptError(VdbError):
-    """A truncated or damaged .vdb/.nvdb file (SVDAG_VDB_ERR_CORRUPT)."""
-
-
-class GridNotFoundError(VdbError, LookupError):
-    """No grid of that name, or the index is too large (SVDAG_VDB_ERR_GRID_NOT_FOUND)."""
-
-
-class GridTypeError(VdbError, TypeError):
-    """The grid's type cannot play the role asked (SVDAG_VDB_ERR_GRID_TYPE)."""
-
-
-class VdbUnsupportedCodecError(VdbError):
-    """A NanoVDB codec not built in; the message names it (SVDAG_VDB_ERR_UNSUPPORTED_CODEC)."""
-
-
-class VdbUnsupportedError(VdbError):
-    """E.g. a frustum transform or unknown NanoVDB version (SVDAG_VDB_ERR_UNSUPPORTED)."""
-
-
-class VdbTooLargeError(VdbError):
-    """The extent is above 2^21 voxels per axis (SVDAG_VDB_ERR_TOO_LARGE)."""
-
-
-class VdbEmptyError(VdbError):
-    """The selection holds no voxels (SVDAG_VDB_ERR_EMPTY)."""
-
-
-class VdbOutOfMemoryError(VdbError, MemoryError):
-    """Out of memory while converting (SVDAG_VDB_ERR_OUT_OF_MEMORY)."""
-
-
-class VdbInternalError(VdbError):
-    """An unexpected OpenVDB exception (SVDAG_VDB_ERR_INTERNAL)."""
-
-
-#: The class raised for each converter code (SVDAG_VDB_ERR_SVDAG raises the
-#: libsvdag class of the cause instead).
-VDB_ERROR_CLASSES: Dict[VdbResult, Type[VdbError]] = {
-    VdbResult.INVALID_ARGUMENT: VdbInvalidArgumentError,
-    VdbResult.IO: VdbIOError,
-    VdbResult.NOT_VDB: NotVdbError,
-    VdbResult.CORRUPT: VdbCorruptError,
-    VdbResult.GRID_NOT_FOUND: GridNotFoundError,
-    VdbResult.GRID_TYPE: GridTypeError,
-    VdbResult.UNSUPPORTED_CODEC: VdbUnsupportedCodecError,
-    VdbResult.UNSUPPORTED: VdbUnsupportedError,
-    VdbResult.TOO_LARGE: VdbTooLargeError,
-    VdbResult.EMPTY: VdbEmptyError,
-    VdbResult.OUT_OF_MEMORY: VdbOutOfMemoryError,
-    VdbResult.INTERNAL: VdbInternalError,
-}
-for _vresult, _vcls in VDB_ERROR_CLASSES.items():
-    _vcls.vdb_result = _vresult
-
-
 def _make(cls: Type[Error], message: str, rule: str, offset: Optional[int]) -> Error:
     # One positional argument only: OSError subclasses would read more as
     # (errno, strerror, filename).
@@ -313,20 +219,4 @@ def _from_result(code: int, rule: str, offset: Optional[int], message: str) -> E
     return exc
 
 
-def _from_vdb_result(code: int, message: str, svdag_code: Optional[int], rule: str,
-                     offset: Optional[int]) -> Error:
-    """The exception for a converter result (called by the extension)."""
-    if code == VdbResult.SVDAG and svdag_code is not None:
-        return _from_result(svdag_code, rule, offset, message)
-    try:
-        vresult = VdbResult(code)
-    except ValueError:
-        return _make(VdbError, message, rule, offset)
-    exc = _make(VDB_ERROR_CLASSES.get(vresult, VdbError), message, rule, offset)
-    exc.vdb_result = vresult  # type: ignore[attr-defined]
-    return exc
-
-
-__all__ = ["Result", "Error", "VdbResult", "VdbError", "ERROR_CLASSES", "VDB_ERROR_CLASSES"] + [
-    cls.__name__ for cls in list(ERROR_CLASSES.values()) + list(VDB_ERROR_CLASSES.values())
-]
+__all__ = ["Result", "Error", "ERROR_CLASSES"] + [cls.__name__ for cls in ERROR_CLASSES.values()]

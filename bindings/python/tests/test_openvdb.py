@@ -117,24 +117,24 @@ def test_level_set_surface_and_active_modes(tmp_path):
 def test_converter_errors(tmp_path):
     not_vdb = tmp_path / "x.vdb"
     not_vdb.write_bytes(b"hello, not a grid" * 10)
-    with pytest.raises(svdag.NotVdbError):
+    with pytest.raises(svdag.MalformedError):
         svdag.from_openvdb(not_vdb, tmp_path / "x.svdag")
-    with pytest.raises(svdag.VdbIOError):
+    with pytest.raises(svdag.InputOutputError):
         svdag.from_openvdb(tmp_path / "absent.vdb", tmp_path / "x.svdag")
     sample = SHARED_DATA / "vdb" / "grids.vdb"
     if not sample.exists():
         pytest.skip(f"sample data absent: {sample}")
     truncated = tmp_path / "t.vdb"
     truncated.write_bytes(sample.read_bytes()[:5000])
-    with pytest.raises(svdag.VdbError) as info:
+    with pytest.raises(svdag.Error) as info:
         svdag.from_openvdb(truncated, tmp_path / "t.svdag")
-    assert type(info.value) in (svdag.VdbCorruptError, svdag.VdbIOError)
-    with pytest.raises(svdag.GridNotFoundError) as info:
+    assert type(info.value) in (svdag.TruncatedError, svdag.MalformedError, svdag.InputOutputError)
+    with pytest.raises(svdag.NotFoundError) as info:
         svdag.from_openvdb(sample, tmp_path / "g.svdag", grid="no such grid")
     assert "no such grid" in str(info.value)
-    with pytest.raises(svdag.GridNotFoundError):
+    with pytest.raises(svdag.NotFoundError):
         svdag.from_openvdb(sample, tmp_path / "g.svdag", grid="density", grid_index=99)
-    with pytest.raises(svdag.GridTypeError):  # a float grid cannot carry colours
+    with pytest.raises(svdag.InvalidArgumentError):  # a float grid cannot carry colours
         svdag.from_openvdb(sample, tmp_path / "g.svdag", color_grid="density")
     with pytest.raises(svdag.InvalidArgumentError):
         svdag.convert(sample, tmp_path / "wrong.txt")

@@ -119,7 +119,7 @@ typedef struct svdag_mesh_voxelize_options {
     void (*progress)(void *user, uint32_t part, uint64_t done, uint64_t total);
     void *progress_user;
     /* Bound on the memory of voxelizing and of the builder's input, in
-     * bytes; 0 = none. Checked against svdag_mesh_estimate_build before any
+     * bytes; 0 = half of the machine's physical memory, UINT64_MAX = none. Checked against svdag_mesh_estimate_build before any
      * work (SVDAG_ERR_LIMIT_EXCEEDED, the message gives the estimate) and
      * again while the work runs, so a wrong estimate cannot pass it either.
      * The scene itself (svdag_mesh_load) is not counted. */

@@ -69,14 +69,15 @@ static std::string bytes_text(double bytes) {
 // Refuses work whose estimate is above max_memory before any of it starts.
 static svdag_result check_estimate(const svdag_mesh_scene &scene, const svdag_mesh_voxelize_options &o,
                                    svdag_error *error) {
-    if (!o.max_memory) return SVDAG_OK;
+    const uint64_t limit = memory_limit(o.max_memory);
+    if (limit == UINT64_MAX) return SVDAG_OK;
     WorkEstimate w = estimate_work(scene, o);
-    if (w.bytes <= double(o.max_memory)) return SVDAG_OK;
+    if (w.bytes <= double(limit)) return SVDAG_OK;
     return fail(error, SVDAG_ERR_LIMIT_EXCEEDED,
                 "voxelizing at %u^3 needs about %.3g voxels and %s of memory, above the limit of %s "
                 "(max_memory); use a lower resolution or raise the limit",
                 1u << (o.depth ? o.depth : 10), w.voxels, bytes_text(w.bytes).c_str(),
-                bytes_text(double(o.max_memory)).c_str());
+                bytes_text(double(limit)).c_str());
 }
 
 static std::string lower_extension(const char *path) {

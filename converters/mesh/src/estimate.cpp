@@ -12,6 +12,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <unistd.h>
+
 #include "voxelize.hpp"
 
 namespace svdag_mesh_impl {
@@ -50,6 +52,13 @@ PartSums part_sums(const svdag_mesh_scene &scene, const PartSpec &spec) {
 }
 
 }  // namespace
+
+uint64_t memory_limit(uint64_t max_memory) {
+    if (max_memory) return max_memory;
+    const long pages = sysconf(_SC_PHYS_PAGES), page_size = sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || page_size <= 0) return uint64_t(4) << 30;
+    return std::max<uint64_t>(uint64_t(pages) * uint64_t(page_size) / 2, uint64_t(256) << 20);
+}
 
 WorkEstimate estimate_work(const svdag_mesh_scene &scene, const svdag_mesh_voxelize_options &options) {
     WorkEstimate w;

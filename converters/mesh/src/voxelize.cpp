@@ -133,7 +133,7 @@ void build_part_geometry(const svdag_mesh_scene &scene, const PartSpec &spec, co
 // max_memory enforced while the work runs (the estimate is checked before
 // it starts; these catch an estimate that was too low).
 struct Budget {
-    uint64_t max_memory = 0;      // 0: none
+    uint64_t max_memory = 0;      // 0: none (UINT64_MAX given by the caller)
     uint64_t bytes_per_voxel = kBytesPerVoxel;
     uint64_t voxels = 0;          // handed to the sink so far, all parts
     bool voxels_fit(uint64_t more) const {
@@ -533,7 +533,7 @@ svdag_result voxelize_scene(const svdag_mesh_scene &scene, const svdag_mesh_voxe
     if (samples > 64) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "samples %u outside 1..64", samples);
     uint32_t threads = thread_count_of(options.thread_count);
     Budget budget;
-    budget.max_memory = options.max_memory;
+    budget.max_memory = memory_limit(options.max_memory) == UINT64_MAX ? 0 : memory_limit(options.max_memory);
     budget.bytes_per_voxel = kBytesPerVoxel + svdag_mesh_attribute_size(&options);
     double world_min[3], vs;
     fit_grid(scene, depth, world_min, &vs);

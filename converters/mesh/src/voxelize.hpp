@@ -28,6 +28,9 @@ void fit_grid(const svdag_mesh_scene &scene, uint32_t depth, double world_min[3]
 constexpr uint64_t kBytesPerVoxel = 24;
 constexpr uint64_t kBytesPerPair = 32;
 
+// The memory bound of max_memory: 0 means half of the physical memory.
+uint64_t memory_limit(uint64_t max_memory);
+
 struct WorkEstimate {
     double voxels = 0;   // expected voxels, all parts
     double pairs = 0;    // expected (brick, triangle) pairs of the largest part

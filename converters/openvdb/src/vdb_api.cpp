@@ -3,6 +3,7 @@
  * exception-to-result mapping, file sniffing and grid selection. No
  * OpenVDB headers here (they live in vdb_read.cpp / vdb_write.cpp).
  */
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -13,17 +14,20 @@
 #include <new>
 #include <sstream>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "vdb_internal.h"
 
 namespace svdag_vdb {
 
-Failure::Failure(svdag_vdb_result c, std::string m) : code(c), message(std::move(m)), svdag() {
-    svdag.result = SVDAG_OK;
-    svdag.offset = UINT64_MAX;
+Failure::Failure(svdag_result code, const std::string &message) : error() {
+    error.result = code;
+    error.rule[0] = '\0';
+    error.offset = UINT64_MAX;
+    std::snprintf(error.message, sizeof error.message, "%s", message.c_str());
 }
 
-void fail(svdag_vdb_result code, const std::string &message) { throw Failure(code, message); }
+void fail(svdag_result code, const std::string &message) { throw Failure(code, message); }
 
 void fail_svdag(svdag_result result, const svdag_error *error, const std::string &context) {
     std::string text = context + ": " + svdag_result_string(result);
@@ -32,53 +36,140 @@ void fail_svdag(svdag_result result, const svdag_error *error, const std::string
         text += ": ";
         text += error->message;
     }
-    Failure f(SVDAG_VDB_ERR_SVDAG, text);
+    Failure f(result, text);
     if (error && error->result == result) {
-        f.svdag = *error;
-    } else {
-        f.svdag.result = result;
-        f.svdag.rule[0] = '\0';
-        f.svdag.message[0] = '\0';
+        std::memcpy(f.error.rule, error->rule, sizeof f.error.rule);
+        f.error.offset = error->offset;
     }
     throw f;
 }
 
-static void fill_error(svdag_vdb_error *out, svdag_vdb_result code, const std::string &message,
-                       const svdag_error *svdag) {
-    if (!out) return;
-    std::memset(out, 0, sizeof *out);
-    out->result = code;
-    out->svdag.result = SVDAG_OK;
-    out->svdag.offset = UINT64_MAX;
-    if (svdag) out->svdag = *svdag;
-    std::snprintf(out->message, sizeof out->message, "%s", message.c_str());
+static void fill_error(svdag_error *out, const svdag_error &error) {
+    if (out) *out = error;
 }
 
-svdag_vdb_result guarded(svdag_vdb_error *out_error, const char *what,
-                         const std::function<void()> &body) {
+svdag_result guarded(svdag_error *out_error, const char *what, const std::function<void()> &body) {
     try {
         body();
-        return SVDAG_VDB_OK;
+        return SVDAG_OK;
     } catch (const Failure &f) {
-        fill_error(out_error, f.code, f.message, f.code == SVDAG_VDB_ERR_SVDAG ? &f.svdag : nullptr);
-        return f.code;
+        fill_error(out_error, f.error);
+        return f.error.result;
     } catch (const std::bad_alloc &) {
-        fill_error(out_error, SVDAG_VDB_ERR_OUT_OF_MEMORY, std::string(what) + ": out of memory",
-                   nullptr);
-        return SVDAG_VDB_ERR_OUT_OF_MEMORY;
+        fill_error(out_error, Failure(SVDAG_ERR_OUT_OF_MEMORY, std::string(what) + ": out of memory").error);
+        return SVDAG_ERR_OUT_OF_MEMORY;
     } catch (const std::exception &e) {
-        fill_error(out_error, SVDAG_VDB_ERR_INTERNAL, std::string(what) + ": " + e.what(), nullptr);
-        return SVDAG_VDB_ERR_INTERNAL;
+        // OpenVDB reports damaged files with exceptions of its own.
+        fill_error(out_error, Failure(SVDAG_ERR_MALFORMED, std::string(what) + ": " + e.what()).error);
+        return SVDAG_ERR_MALFORMED;
     } catch (...) {
-        fill_error(out_error, SVDAG_VDB_ERR_INTERNAL, std::string(what) + ": unknown exception",
-                   nullptr);
-        return SVDAG_VDB_ERR_INTERNAL;
+        fill_error(out_error, Failure(SVDAG_ERR_MALFORMED, std::string(what) + ": unexpected failure").error);
+        return SVDAG_ERR_MALFORMED;
+    }
+}
+
+void Reporter::dropped(svdag_vdb_dropped_kind kind, const std::string &name, const std::string &message) {
+    ++count_;
+    if (stats_) stats_->dropped_count = count_;
+    if (!fn_) return;
+    svdag_vdb_dropped d;
+    d.kind = kind;
+    d.name = name.c_str();
+    d.message = message.c_str();
+    fn_(user_, &d);
+}
+
+std::string bytes_text(double bytes) {
+    static const char *const units[] = {"KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
+    char text[48];
+    if (bytes < 1024) {
+        std::snprintf(text, sizeof text, "%.0f bytes", bytes);
+        return text;
+    }
+    int unit = -1;
+    while (bytes >= 1024 && unit < 5) {
+        bytes /= 1024;
+        ++unit;
+    }
+    std::snprintf(text, sizeof text, "%.1f %s", bytes, units[unit]);
+    return text;
+}
+
+uint64_t default_max_memory() {
+    const long pages = sysconf(_SC_PHYS_PAGES), page_size = sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || page_size <= 0) return uint64_t(4) << 30;
+    return std::max<uint64_t>(uint64_t(pages) * uint64_t(page_size) / 2, uint64_t(256) << 20);
+}
+
+void check_voxel_budget(uint64_t voxels, size_t attribute_bytes, uint64_t max_memory, const std::string &what) {
+    if (max_memory == UINT64_MAX) return;
+    const double need = double(voxels) * double(kBuilderBytesPerVoxel + attribute_bytes);
+    if (need <= double(max_memory)) return;
+    std::ostringstream s;
+    s << what << " has " << voxels << " active voxels (tiles expanded); converting them needs about "
+      << bytes_text(need) << ", above the limit of " << bytes_text(double(max_memory)) << " (max_memory)";
+    fail(SVDAG_ERR_LIMIT_EXCEEDED, s.str());
+}
+
+bool is_color_name(const std::string &name) {
+    std::string n;
+    for (char c : name) n += char(std::tolower(static_cast<unsigned char>(c)));
+    return n == "cd" || n.find("color") != std::string::npos || n.find("colour") != std::string::npos ||
+           n == "rgb" || n == "rgba" || n.find("albedo") != std::string::npos || n.find("diffuse") != std::string::npos;
+}
+
+size_t default_geometry_grid(const std::vector<GridEntry> &grids) {
+    for (size_t g = 0; g < grids.size(); ++g)
+        if (grids[g].role == "geometry") return g;
+    return 0;
+}
+
+std::string pick_option(const std::vector<GridEntry> &grids, size_t g, const char *option) {
+    const GridEntry &e = grids[g];
+    if (e.name.empty()) return std::string(option) + "-index " + std::to_string(g);
+    uint32_t same = 0, position = 0;
+    for (size_t h = 0; h < grids.size(); ++h)
+        if (grids[h].name == e.name) {
+            if (h < g) ++position;
+            ++same;
+        }
+    std::string text = std::string(option) + " " + e.name;
+    if (same > 1) text += " " + std::string(option) + "-index " + std::to_string(position);
+    return text;
+}
+
+void report_unused_grids(Reporter &reporter, const std::vector<GridEntry> &grids, const std::vector<size_t> &used,
+                         const std::string &path) {
+    for (size_t g = 0; g < grids.size(); ++g) {
+        if (std::find(used.begin(), used.end(), g) != used.end()) continue;
+        const GridEntry &e = grids[g];
+        uint32_t same = 0, position = 0;
+        for (size_t h = 0; h < grids.size(); ++h)
+            if (grids[h].name == e.name) {
+                if (h < g) ++position;
+                ++same;
+            }
+        std::ostringstream s;
+        s << path << ": grid " << (e.name.empty() ? "#" + std::to_string(g) + " (unnamed)" : "'" + e.name + "'");
+        if (same > 1 && !e.name.empty()) s << " [" << position << "]";
+        s << " (" << e.value_type << ") is not converted";
+        if (e.role == "lod")
+            s << ": a coarser level of detail, which the DAG holds by itself";
+        else if (e.can_be_color)
+            s << "; keep it as the colors with " << pick_option(grids, g, "--color-grid") << ", or convert it with "
+              << pick_option(grids, g, "--grid");
+        else if (e.can_be_scalar)
+            s << "; keep it as the scalar attribute with " << pick_option(grids, g, "--scalar-grid")
+              << ", or convert it with " << pick_option(grids, g, "--grid");
+        else
+            s << "; convert it with " << pick_option(grids, g, "--grid");
+        reporter.dropped(SVDAG_VDB_DROPPED_GRID, e.name, s.str());
     }
 }
 
 FileKind sniff_file(const char *path) {
     std::ifstream in(path, std::ios::binary);
-    if (!in) fail(SVDAG_VDB_ERR_IO, std::string(path) + ": cannot open: " + std::strerror(errno));
+    if (!in) fail(SVDAG_ERR_IO, std::string(path) + ": cannot open: " + std::strerror(errno));
     unsigned char magic[8] = {0};
     in.read(reinterpret_cast<char *>(magic), sizeof magic);
     const std::streamsize got = in.gcount();
@@ -86,17 +177,17 @@ FileKind sniff_file(const char *path) {
     static const unsigned char vdb_magic[8] = {0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0};
     if (got == 8 && std::memcmp(magic, vdb_magic, 8) == 0) return FileKind::OpenVDB;
     if (got == 8 && std::memcmp(magic, "NanoVDB", 7) == 0) return FileKind::NanoVDB;
-    if (got == 8 && std::memcmp(magic, "BDVonaN", 7) == 0)
-        fail(SVDAG_VDB_ERR_UNSUPPORTED,
+    if (got == 8 && (std::memcmp(magic + 1, "BDVonaN", 7) == 0 || std::memcmp(magic, "BDVonaN", 7) == 0))
+        fail(SVDAG_ERR_UNSUPPORTED_FEATURE,
              std::string(path) + ": a big-endian NanoVDB file; only little-endian files are read");
-    fail(SVDAG_VDB_ERR_NOT_VDB,
+    fail(SVDAG_ERR_MALFORMED,
          std::string(path) + ": not an OpenVDB or NanoVDB file (no VDB magic number at its start)");
 }
 
 uint64_t file_size_of(const char *path) {
     struct stat st;
     if (stat(path, &st) != 0)
-        fail(SVDAG_VDB_ERR_IO, std::string(path) + ": cannot stat: " + std::strerror(errno));
+        fail(SVDAG_ERR_IO, std::string(path) + ": cannot stat: " + std::strerror(errno));
     return static_cast<uint64_t>(st.st_size);
 }
 
@@ -110,15 +201,15 @@ double now_seconds() {
     return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
 }
 
-size_t select_grid(const std::vector<GridEntry> &grids, const char *name, uint32_t index,
+size_t select_grid(const std::vector<GridEntry> &grids, const char *name, uint32_t index, bool by_index,
                    const char *role, const std::string &path) {
-    if (grids.empty()) fail(SVDAG_VDB_ERR_GRID_NOT_FOUND, path + ": the file holds no grids");
-    if (!name || !*name) {
+    if (grids.empty()) fail(SVDAG_ERR_NOT_FOUND, path + ": the file holds no grids");
+    if (by_index || !name || !*name) {
         if (index >= grids.size()) {
             std::ostringstream s;
             s << path << ": no " << role << " with index " << index << " (the file holds "
               << grids.size() << " grid" << (grids.size() == 1 ? "" : "s") << ")";
-            fail(SVDAG_VDB_ERR_GRID_NOT_FOUND, s.str());
+            fail(SVDAG_ERR_NOT_FOUND, s.str());
         }
         return index;
     }
@@ -138,8 +229,9 @@ size_t select_grid(const std::vector<GridEntry> &grids, const char *name, uint32
     } else {
         s << path << ": no " << role << " named '" << name << "'; the grids are:";
         for (size_t g = 0; g < grids.size(); ++g) s << (g ? ", '" : " '") << grids[g].name << "'";
+        s << " (unnamed grids are chosen by index)";
     }
-    fail(SVDAG_VDB_ERR_GRID_NOT_FOUND, s.str());
+    fail(SVDAG_ERR_NOT_FOUND, s.str());
 }
 
 size_t attribute_size(const svdag_attribute_format &format) {
@@ -171,51 +263,6 @@ using namespace svdag_vdb;
 
 extern "C" {
 
-SVDAG_VDB_API const char *svdag_vdb_result_string(svdag_vdb_result result) {
-    switch (result) {
-    case SVDAG_VDB_OK: return "ok";
-    case SVDAG_VDB_ERR_INVALID_ARGUMENT: return "invalid argument";
-    case SVDAG_VDB_ERR_IO: return "I/O error";
-    case SVDAG_VDB_ERR_NOT_VDB: return "not a VDB file";
-    case SVDAG_VDB_ERR_CORRUPT: return "corrupt or truncated VDB file";
-    case SVDAG_VDB_ERR_GRID_NOT_FOUND: return "grid not found";
-    case SVDAG_VDB_ERR_GRID_TYPE: return "wrong grid type";
-    case SVDAG_VDB_ERR_UNSUPPORTED_CODEC: return "unsupported codec";
-    case SVDAG_VDB_ERR_UNSUPPORTED: return "unsupported";
-    case SVDAG_VDB_ERR_TOO_LARGE: return "grid too large";
-    case SVDAG_VDB_ERR_EMPTY: return "no voxels";
-    case SVDAG_VDB_ERR_SVDAG: return "svdag library error";
-    case SVDAG_VDB_ERR_OUT_OF_MEMORY: return "out of memory";
-    case SVDAG_VDB_ERR_INTERNAL: return "internal error";
-    default: return "unknown result";
-    }
-}
-
-SVDAG_VDB_API int svdag_vdb_exit_code(svdag_vdb_result result, svdag_result svdag_code) {
-    switch (result) {
-    case SVDAG_VDB_OK: return 0;
-    case SVDAG_VDB_ERR_INVALID_ARGUMENT: return 1;
-    case SVDAG_VDB_ERR_IO: return 2;
-    case SVDAG_VDB_ERR_NOT_VDB:
-    case SVDAG_VDB_ERR_CORRUPT: return 3;
-    case SVDAG_VDB_ERR_UNSUPPORTED_CODEC:
-    case SVDAG_VDB_ERR_UNSUPPORTED: return 5;
-    case SVDAG_VDB_ERR_SVDAG:
-        switch (svdag_code) {
-        case SVDAG_OK: return 0;
-        case SVDAG_ERR_IO: return 2;
-        case SVDAG_ERR_NOT_SVDAG: case SVDAG_ERR_TRANSFER_DAMAGE: case SVDAG_ERR_TRUNCATED:
-        case SVDAG_ERR_CHECKSUM: case SVDAG_ERR_OUT_OF_BOUNDS: case SVDAG_ERR_LIMIT_EXCEEDED:
-        case SVDAG_ERR_MALFORMED: case SVDAG_ERR_BAD_POINTER: case SVDAG_ERR_EMPTY_NODE:
-        case SVDAG_ERR_COUNTER_MISMATCH: case SVDAG_ERR_CODEC: case SVDAG_ERR_METADATA: return 3;
-        case SVDAG_ERR_UNSUPPORTED_VERSION: case SVDAG_ERR_UNSUPPORTED_FEATURE:
-        case SVDAG_ERR_UNKNOWN_REQUIRED_SECTION: case SVDAG_ERR_UNSUPPORTED_CODEC: return 5;
-        default: return 4;
-        }
-    default: return 4;
-    }
-}
-
 SVDAG_VDB_API int svdag_vdb_nanovdb_codec_supported(const char *name) {
     if (!name) return 0;
     // nvdb_read.cpp decodes ZIP with zlib and BLOSC with c-blosc itself.
@@ -223,18 +270,16 @@ SVDAG_VDB_API int svdag_vdb_nanovdb_codec_supported(const char *name) {
            std::strcmp(name, "blosc") == 0;
 }
 
-SVDAG_VDB_API svdag_vdb_result svdag_vdb_list_grids(const char *path,
-                                                    svdag_vdb_grid_list **out_list,
-                                                    svdag_vdb_error *out_error) {
+SVDAG_VDB_API svdag_result svdag_vdb_list_grids(const char *path, svdag_vdb_grid_list **out_list,
+                                                svdag_error *out_error) {
     if (out_list) *out_list = nullptr;
     return guarded(out_error, "listing grids", [&] {
-        if (!path || !out_list) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "path and out_list are required");
+        if (!path || !out_list) fail(SVDAG_ERR_INVALID_ARGUMENT, "path and out_list are required");
         auto list = std::make_unique<svdag_vdb_grid_list>();
         if (sniff_file(path) == FileKind::OpenVDB)
             list_openvdb(path, list->entries);
         else
             list_nanovdb(path, list->entries);
-        std::vector<uint32_t> per_name(list->entries.size(), 0);
         for (size_t g = 0; g < list->entries.size(); ++g) {
             const GridEntry &e = list->entries[g];
             svdag_vdb_grid_info info;
@@ -255,6 +300,7 @@ SVDAG_VDB_API svdag_vdb_result svdag_vdb_list_grids(const char *path,
             std::memcpy(info.voxel_size, e.voxel_size, sizeof info.voxel_size);
             std::memcpy(info.transform, e.transform, sizeof info.transform);
             info.codec = e.codec.c_str();
+            info.point_count = e.point_count;
             list->infos.push_back(info);
         }
         *out_list = list.release();
@@ -271,7 +317,7 @@ SVDAG_VDB_API const svdag_vdb_grid_info *svdag_vdb_grid_list_get(const svdag_vdb
     return &list->infos[index];
 }
 
-SVDAG_VDB_API void svdag_vdb_grid_list_free(svdag_vdb_grid_list *list) { delete list; }
+SVDAG_VDB_API void svdag_vdb_grid_list_destroy(svdag_vdb_grid_list *list) { delete list; }
 
 static const svdag_vdb_to_svdag_options &to_svdag_defaults(const svdag_vdb_to_svdag_options *o) {
     static const svdag_vdb_to_svdag_options zero{};
@@ -280,25 +326,28 @@ static const svdag_vdb_to_svdag_options &to_svdag_defaults(const svdag_vdb_to_sv
 
 static void check_to_svdag(const char *in_path, const char *out_path,
                            const svdag_vdb_to_svdag_options &o) {
-    if (!in_path || !out_path) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "input and output paths are required");
+    if (!in_path || !out_path) fail(SVDAG_ERR_INVALID_ARGUMENT, "input and output paths are required");
     if (o.voxels < SVDAG_VDB_VOXELS_AUTO || o.voxels > SVDAG_VDB_VOXELS_THRESHOLD)
-        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "unknown voxel mode");
+        fail(SVDAG_ERR_INVALID_ARGUMENT, "unknown voxel mode");
     if (o.attribute < SVDAG_VDB_ATTRIBUTE_AUTO || o.attribute > SVDAG_VDB_ATTRIBUTE_SCALAR)
-        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "unknown attribute choice");
-    if (o.attribute == SVDAG_VDB_ATTRIBUTE_COLOR && !(o.color_grid_name && *o.color_grid_name))
-        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "a color attribute needs a color grid name");
-    if (o.color_grid_name && *o.color_grid_name && o.scalar_grid_name && *o.scalar_grid_name)
-        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT,
+        fail(SVDAG_ERR_INVALID_ARGUMENT, "unknown attribute choice");
+    if (o.color_format < SVDAG_VDB_COLOR_SRGB8 || o.color_format > SVDAG_VDB_COLOR_LINEAR_F32)
+        fail(SVDAG_ERR_INVALID_ARGUMENT, "unknown color format");
+    const bool color = chosen(o.color_grid_name, o.color_grid_by_index != 0);
+    const bool scalar = chosen(o.scalar_grid_name, o.scalar_grid_by_index != 0);
+    if (o.attribute == SVDAG_VDB_ATTRIBUTE_COLOR && !color)
+        fail(SVDAG_ERR_INVALID_ARGUMENT, "a color attribute needs a color grid (a name, or an index over all grids)");
+    if (color && scalar)
+        fail(SVDAG_ERR_INVALID_ARGUMENT,
              "a color grid and a scalar grid were both given; a file holds one attribute stream");
     if (o.depth != 0 && (o.depth < 2 || o.depth > 21))
-        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "depth must be 0 (fit) or 2..21");
-    if (!std::isfinite(o.threshold)) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "threshold must be finite");
+        fail(SVDAG_ERR_INVALID_ARGUMENT, "depth must be 0 (fit) or 2..21");
+    if (!std::isfinite(o.threshold)) fail(SVDAG_ERR_INVALID_ARGUMENT, "threshold must be finite");
 }
 
-SVDAG_VDB_API svdag_vdb_result svdag_vdb_to_svdag(const char *in_path, const char *out_path,
-                                                  const svdag_vdb_to_svdag_options *options,
-                                                  svdag_vdb_convert_stats *out_stats,
-                                                  svdag_vdb_error *out_error) {
+SVDAG_VDB_API svdag_result svdag_vdb_to_svdag(const char *in_path, const char *out_path,
+                                              const svdag_vdb_to_svdag_options *options,
+                                              svdag_vdb_convert_stats *out_stats, svdag_error *out_error) {
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     return guarded(out_error, "converting to svdag", [&] {
         const svdag_vdb_to_svdag_options &o = to_svdag_defaults(options);
@@ -310,47 +359,46 @@ SVDAG_VDB_API svdag_vdb_result svdag_vdb_to_svdag(const char *in_path, const cha
     });
 }
 
-SVDAG_VDB_API svdag_vdb_result svdag_nvdb_to_svdag(const char *in_path, const char *out_path,
-                                                   const svdag_vdb_to_svdag_options *options,
-                                                   svdag_vdb_convert_stats *out_stats,
-                                                   svdag_vdb_error *out_error) {
+SVDAG_VDB_API svdag_result svdag_vdb_nanovdb_to_svdag(const char *in_path, const char *out_path,
+                                                      const svdag_vdb_to_svdag_options *options,
+                                                      svdag_vdb_convert_stats *out_stats,
+                                                      svdag_error *out_error) {
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     return guarded(out_error, "converting to svdag", [&] {
         const svdag_vdb_to_svdag_options &o = to_svdag_defaults(options);
         check_to_svdag(in_path, out_path, o);
         if (sniff_file(in_path) != FileKind::NanoVDB)
-            fail(SVDAG_VDB_ERR_NOT_VDB, std::string(in_path) + ": not a NanoVDB file");
+            fail(SVDAG_ERR_MALFORMED, std::string(in_path) + ": not a NanoVDB file");
         nanovdb_to_svdag(in_path, out_path, o, out_stats);
     });
 }
 
-static const svdag_svdag_to_vdb_options &to_vdb_defaults(const svdag_svdag_to_vdb_options *o) {
-    static const svdag_svdag_to_vdb_options zero{};
+static const svdag_vdb_from_svdag_options &to_vdb_defaults(const svdag_vdb_from_svdag_options *o) {
+    static const svdag_vdb_from_svdag_options zero{};
     return o ? *o : zero;
 }
 
-static void check_to_vdb(const char *out_path, const svdag_svdag_to_vdb_options &o) {
-    if (!out_path) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "an output path is required");
+static void check_to_vdb(const char *out_path, const svdag_vdb_from_svdag_options &o) {
+    if (!out_path) fail(SVDAG_ERR_INVALID_ARGUMENT, "an output path is required");
     if (o.topology < SVDAG_VDB_TOPOLOGY_BOOL || o.topology > SVDAG_VDB_TOPOLOGY_MASK)
-        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "unknown topology grid type");
+        fail(SVDAG_ERR_INVALID_ARGUMENT, "unknown topology grid type");
     if (o.compression < SVDAG_VDB_COMPRESSION_DEFAULT || o.compression > SVDAG_VDB_COMPRESSION_BLOSC)
-        fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "unknown compression");
+        fail(SVDAG_ERR_INVALID_ARGUMENT, "unknown compression");
 }
 
-SVDAG_VDB_API svdag_vdb_result svdag_svdag_to_vdb(const char *in_path, const char *out_path,
-                                                  const svdag_svdag_to_vdb_options *options,
-                                                  svdag_vdb_convert_stats *out_stats,
-                                                  svdag_vdb_error *out_error) {
+SVDAG_VDB_API svdag_result svdag_vdb_from_svdag_file(const char *in_path, const char *out_path,
+                                                     const svdag_vdb_from_svdag_options *options,
+                                                     svdag_vdb_convert_stats *out_stats, svdag_error *out_error) {
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     return guarded(out_error, "converting to OpenVDB", [&] {
-        const svdag_svdag_to_vdb_options &o = to_vdb_defaults(options);
-        if (!in_path) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "an input path is required");
+        const svdag_vdb_from_svdag_options &o = to_vdb_defaults(options);
+        if (!in_path) fail(SVDAG_ERR_INVALID_ARGUMENT, "an input path is required");
         check_to_vdb(out_path, o);
         const double start = now_seconds();
         svdag_reader *reader = nullptr;
         svdag_error error;
         std::memset(&error, 0, sizeof error);
-        const svdag_result r = svdag_reader_open_mmap(in_path, nullptr, &reader, &error);
+        const svdag_result r = svdag_reader_open_file(in_path, nullptr, &reader, &error);
         if (r != SVDAG_OK) fail_svdag(r, &error, in_path);
         const double read = now_seconds() - start;
         try {
@@ -367,17 +415,15 @@ SVDAG_VDB_API svdag_vdb_result svdag_svdag_to_vdb(const char *in_path, const cha
     });
 }
 
-SVDAG_VDB_API svdag_vdb_result svdag_reader_to_vdb(const svdag_reader *reader,
-                                                   const char *out_path,
-                                                   const svdag_svdag_to_vdb_options *options,
-                                                   svdag_vdb_convert_stats *out_stats,
-                                                   svdag_vdb_error *out_error) {
+SVDAG_VDB_API svdag_result svdag_vdb_from_reader(const svdag_reader *reader, const char *out_path,
+                                                 const svdag_vdb_from_svdag_options *options,
+                                                 svdag_vdb_convert_stats *out_stats, svdag_error *out_error) {
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     return guarded(out_error, "converting to OpenVDB", [&] {
-        const svdag_svdag_to_vdb_options &o = to_vdb_defaults(options);
-        if (!reader) fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "a reader is required");
+        const svdag_vdb_from_svdag_options &o = to_vdb_defaults(options);
+        if (!reader) fail(SVDAG_ERR_INVALID_ARGUMENT, "a reader is required");
         if (!svdag_reader_is_complete(reader))
-            fail(SVDAG_VDB_ERR_INVALID_ARGUMENT, "the reader has not received the whole file");
+            fail(SVDAG_ERR_INVALID_ARGUMENT, "the reader has not received the whole file");
         check_to_vdb(out_path, o);
         const double start = now_seconds();
         reader_to_openvdb(reader, out_path, o, out_stats);

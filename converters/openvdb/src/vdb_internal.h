@@ -19,28 +19,58 @@
 namespace svdag_vdb {
 
 /* Every failure inside the converter is thrown as this and turned into an
- * svdag_vdb_error at the C boundary (guarded()). */
+ * svdag_error at the C boundary (guarded()). error is libsvdag's own when
+ * the failure came from it (rule and offset set), else only result and
+ * message are meaningful. */
 struct Failure : std::exception {
-    svdag_vdb_result code;
-    std::string message;
-    svdag_error svdag;
-    Failure(svdag_vdb_result c, std::string m);
-    const char *what() const noexcept override { return message.c_str(); }
+    svdag_error error;
+    Failure(svdag_result code, const std::string &message);
+    const char *what() const noexcept override { return error.message; }
 };
 
-[[noreturn]] void fail(svdag_vdb_result code, const std::string &message);
+[[noreturn]] void fail(svdag_result code, const std::string &message);
 /* A libsvdag failure, with the library's error when it filled one. */
 [[noreturn]] void fail_svdag(svdag_result result, const svdag_error *error,
                              const std::string &context);
 
 /* Runs body, mapping exceptions to results; fills out_error on failure.
  * what names the operation for unexpected exceptions. */
-svdag_vdb_result guarded(svdag_vdb_error *out_error, const char *what,
-                         const std::function<void()> &body);
+svdag_result guarded(svdag_error *out_error, const char *what, const std::function<void()> &body);
+
+/* Hands what a conversion drops to the caller's report callback and
+ * counts it. */
+class Reporter {
+public:
+    Reporter(svdag_vdb_report_fn fn, void *user, svdag_vdb_convert_stats *stats)
+        : fn_(fn), user_(user), stats_(stats) {}
+    void dropped(svdag_vdb_dropped_kind kind, const std::string &name, const std::string &message);
+    uint32_t count() const { return count_; }
+
+private:
+    svdag_vdb_report_fn fn_;
+    void *user_;
+    svdag_vdb_convert_stats *stats_;
+    uint32_t count_ = 0;
+};
+
+/* max_memory 0: half of the machine's physical memory. */
+uint64_t default_max_memory();
+inline uint64_t memory_limit(uint64_t max_memory) { return max_memory ? max_memory : default_max_memory(); }
+
+/* "1.5 GiB" for messages. */
+std::string bytes_text(double bytes);
+
+/* Builder bytes per voxel (coordinates, sort key, scratch) on top of the
+ * attribute, as measured for svdag_builder_add_voxels. */
+constexpr uint64_t kBuilderBytesPerVoxel = 24;
+/* Fails with SVDAG_ERR_LIMIT_EXCEEDED when expanding `voxels` voxels for the
+ * builder needs more than max_memory (UINT64_MAX: no limit). */
+void check_voxel_budget(uint64_t voxels, size_t attribute_bytes, uint64_t max_memory,
+                        const std::string &what);
 
 enum class FileKind { OpenVDB, NanoVDB };
-/* Reads the first bytes of path: SVDAG_VDB_ERR_IO when it cannot be read,
- * SVDAG_VDB_ERR_NOT_VDB when neither magic matches. */
+/* Reads the first bytes of path: SVDAG_ERR_IO when it cannot be read,
+ * SVDAG_ERR_MALFORMED when neither magic matches. */
 FileKind sniff_file(const char *path);
 
 uint64_t file_size_of(const char *path);
@@ -64,16 +94,39 @@ struct GridEntry {
     double voxel_size[3] = {1, 1, 1};
     double transform[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     uint64_t file_index = 0;  /* NanoVDB: grid number in the file          */
+    uint64_t point_count = 0;
+    std::string role;         /* svdag_role metadata of files svdag wrote   */
 };
 
-/* Selects a grid as svdag_openvdb.h's "Grid selection" says. role is
- * "grid", "color grid" or "scalar grid" for the message. */
-size_t select_grid(const std::vector<GridEntry> &grids, const char *name, uint32_t index,
+/* Selects a grid as svdag_openvdb.h's "Grid selection" says; by_index
+ * ignores the name. role is "grid", "color grid" or "scalar grid" for the
+ * message. */
+size_t select_grid(const std::vector<GridEntry> &grids, const char *name, uint32_t index, bool by_index,
                    const char *role, const std::string &path);
+/* Whether a name or an index was given for a role. */
+inline bool chosen(const char *name, bool by_index) { return by_index || (name && *name); }
+
+/* The geometry grid when the caller chose none: the one a file written by
+ * svdag_vdb_from_svdag_file marks as geometry, else the first. */
+size_t default_geometry_grid(const std::vector<GridEntry> &grids);
+
+/* The command-line options that choose grid g for a role, e.g.
+ * "--scalar-grid z --scalar-grid-index 2" or "--color-grid-index 5" (for
+ * messages; option is "--grid", "--color-grid" or "--scalar-grid"). */
+std::string pick_option(const std::vector<GridEntry> &grids, size_t g, const char *option);
+
+/* Reports every grid of the file other than those used. */
+void report_unused_grids(Reporter &reporter, const std::vector<GridEntry> &grids,
+                         const std::vector<size_t> &used, const std::string &path);
+
+/* Names that say a Vec3 grid holds colors (Cd, color, colour, rgb, albedo,
+ * diffuse, in any case). */
+bool is_color_name(const std::string &name);
 
 /* Walks a .vdb file's header and grid-descriptor table and fails with
- * SVDAG_VDB_ERR_CORRUPT when a grid's bytes run past the end of the file
- * (vdb_layout.cpp; OpenVDB itself does not notice truncation). */
+ * SVDAG_ERR_TRUNCATED / SVDAG_ERR_MALFORMED when a grid's bytes run past
+ * the end of the file (vdb_layout.cpp; OpenVDB itself does not notice
+ * truncation). */
 void check_vdb_layout(const std::string &path);
 
 void list_openvdb(const std::string &path, std::vector<GridEntry> &out);
@@ -86,6 +139,12 @@ struct Placement {
     int32_t max[3];
     double transform[16];
     double voxel_size[3];
+    /* A file written by svdag_vdb_from_svdag_file records the svdag file's
+     * origin and depth: used when the voxels fit in them (an exact round
+     * trip of the grid coordinates). */
+    bool have_svdag_placement = false;
+    int32_t svdag_origin[3] = {0, 0, 0};
+    uint32_t svdag_depth = 0;
 };
 
 struct SourceDescription {
@@ -164,7 +223,7 @@ void openvdb_to_svdag(const char *in_path, const char *out_path,
 void nanovdb_to_svdag(const char *in_path, const char *out_path,
                       const svdag_vdb_to_svdag_options &options, svdag_vdb_convert_stats *stats);
 void reader_to_openvdb(const svdag_reader *reader, const char *out_path,
-                       const svdag_svdag_to_vdb_options &options, svdag_vdb_convert_stats *stats);
+                       const svdag_vdb_from_svdag_options &options, svdag_vdb_convert_stats *stats);
 
 } // namespace svdag_vdb
 

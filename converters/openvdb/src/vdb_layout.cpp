@@ -34,17 +34,17 @@ struct LayoutReader {
     uint64_t at = 0;
 
     LayoutReader(const std::string &p, uint64_t s) : in(p, std::ios::binary), path(p), size(s) {
-        if (!in) fail(SVDAG_VDB_ERR_IO, path + ": cannot open: " + std::strerror(errno));
+        if (!in) fail(SVDAG_ERR_IO, path + ": cannot open: " + std::strerror(errno));
     }
     [[noreturn]] void truncated(const std::string &what) {
-        fail(SVDAG_VDB_ERR_CORRUPT, path + ": truncated or damaged OpenVDB file: " + what + " at byte " +
+        fail(SVDAG_ERR_TRUNCATED, path + ": truncated or damaged OpenVDB file: " + what + " at byte " +
                                         std::to_string(at) + " runs past its end (" + std::to_string(size) +
                                         " bytes)");
     }
     void bytes(void *out, uint64_t n, const char *what) {
         if (n > size - at) truncated(what);
         in.read(static_cast<char *>(out), std::streamsize(n));
-        if (!in) fail(SVDAG_VDB_ERR_IO, path + ": read error");
+        if (!in) fail(SVDAG_ERR_IO, path + ": read error");
         at += n;
     }
     void skip(uint64_t n, const char *what) {
@@ -92,7 +92,7 @@ void check_vdb_layout(const std::string &path) {
     }
     if (!has_offsets) return; // written as a stream: OpenVDB reads it sequentially
     const uint32_t grids = r.u32("the grid count");
-    if (int32_t(grids) < 0) fail(SVDAG_VDB_ERR_CORRUPT, path + ": negative grid count");
+    if (int32_t(grids) < 0) fail(SVDAG_ERR_MALFORMED, path + ": negative grid count");
     for (uint32_t g = 0; g < grids; ++g) {
         const uint64_t descriptor = r.at;
         std::string name = r.string("a grid descriptor");
@@ -104,12 +104,12 @@ void check_vdb_layout(const std::string &path) {
         const int64_t block_pos = r.i64("a grid position");
         const int64_t end_pos = r.i64("a grid position");
         if (grid_pos < int64_t(descriptor) || block_pos < grid_pos || end_pos < block_pos)
-            fail(SVDAG_VDB_ERR_CORRUPT, path + ": grid '" + name + "' has inconsistent byte positions");
+            fail(SVDAG_ERR_MALFORMED, path + ": grid '" + name + "' has inconsistent byte positions");
         if (uint64_t(end_pos) > r.size) {
             std::ostringstream s;
             s << path << ": truncated OpenVDB file: grid '" << name << "' ends at byte " << end_pos
               << " but the file has " << r.size << " bytes";
-            fail(SVDAG_VDB_ERR_CORRUPT, s.str());
+            fail(SVDAG_ERR_TRUNCATED, s.str());
         }
         r.at = uint64_t(end_pos);
         r.in.clear();

@@ -36,7 +36,7 @@ VoxelSink::VoxelSink(const svdag_vdb_to_svdag_options &options, const Placement 
     int64_t extent = 1;
     for (int a = 0; a < 3; ++a) {
         if (placement.min[a] > placement.max[a])
-            fail(SVDAG_VDB_ERR_EMPTY, "the selected grid has no voxels");
+            fail(SVDAG_ERR_NOT_FOUND, "the selected grid has no voxels");
         origin_[a] = placement.min[a];
         min_[a] = placement.min[a];
         max_[a] = placement.max[a];
@@ -49,22 +49,36 @@ VoxelSink::VoxelSink(const svdag_vdb_to_svdag_options &options, const Placement 
         std::ostringstream s;
         s << "the voxels span " << extent << " voxels along an axis; an svdag grid holds at most "
           << (1u << 21) << " (depth 21)";
-        fail(SVDAG_VDB_ERR_TOO_LARGE, s.str());
+        fail(SVDAG_ERR_LIMIT_EXCEEDED, s.str());
     }
     depth_ = needed;
+    // A file svdag wrote records its own origin and depth: keep them when
+    // the voxels fit, so the grid coordinates come back as they were.
+    if (options.depth == 0 && placement.have_svdag_placement && placement.svdag_depth >= needed) {
+        bool fits = true;
+        for (int a = 0; a < 3; ++a) {
+            const int64_t lo = placement.svdag_origin[a];
+            fits = fits && placement.min[a] >= lo &&
+                   int64_t(placement.max[a]) < lo + (int64_t(1) << placement.svdag_depth);
+        }
+        if (fits) {
+            depth_ = placement.svdag_depth;
+            for (int a = 0; a < 3; ++a) origin_[a] = placement.svdag_origin[a];
+        }
+    }
     if (options.depth != 0) {
         if (options.depth < needed) {
             std::ostringstream s;
             s << "the voxels span " << extent << " voxels along an axis, more than depth "
               << options.depth << " holds (" << (1u << options.depth) << "); depth " << needed
               << " or more is needed";
-            fail(SVDAG_VDB_ERR_TOO_LARGE, s.str());
+            fail(SVDAG_ERR_LIMIT_EXCEEDED, s.str());
         }
         depth_ = options.depth;
     }
     for (int a = 0; a < 16; ++a)
         if (!std::isfinite(placement.transform[a]))
-            fail(SVDAG_VDB_ERR_UNSUPPORTED, "the grid transform has a non-finite entry");
+            fail(SVDAG_ERR_UNSUPPORTED_FEATURE, "the grid transform has a non-finite entry");
 
     svdag_builder_options b;
     std::memset(&b, 0, sizeof b);
@@ -89,7 +103,7 @@ VoxelSink::~VoxelSink() { svdag_builder_destroy(builder_); }
 void VoxelSink::out_of_placement(int32_t i, int32_t j, int32_t k) {
     std::ostringstream s;
     s << "voxel (" << i << ", " << j << ", " << k << ") lies outside the grid's bounding box";
-    fail(SVDAG_VDB_ERR_INTERNAL, s.str());
+    fail(SVDAG_ERR_MALFORMED, s.str());
 }
 
 void VoxelSink::flush() {
@@ -109,7 +123,7 @@ void VoxelSink::write(const char *out_path, const SourceDescription &source,
         std::string text = "grid '" + source.grid_name + "': the selection holds no voxels";
         if (source.voxels == "threshold") text += " (every active value is at or below the threshold)";
         if (source.voxels == "surface") text += " (no sign change between neighbouring voxels)";
-        fail(SVDAG_VDB_ERR_EMPTY, text);
+        fail(SVDAG_ERR_NOT_FOUND, text);
     }
     svdag_result r = svdag_builder_set_origin(builder_, origin_[0], origin_[1], origin_[2]);
     if (r != SVDAG_OK) fail_svdag(r, nullptr, "setting the origin");
