@@ -28,7 +28,7 @@ int cli_parse_size(const char *command, const char *option, const char *text, ui
     unsigned long long value;
     unsigned shift = 0;
     if (strcmp(text, "none") == 0) {
-        *out_bytes = 0;
+        *out_bytes = UINT64_MAX;
         return 0;
     }
     if (!cli_is_decimal(text) && !(text[0] >= '0' && text[0] <= '9'))
@@ -53,6 +53,8 @@ int cli_parse_size(const char *command, const char *option, const char *text, ui
             goto bad;
     }
     if (shift && value > (UINT64_MAX >> shift))
+        goto bad;
+    if (value == 0)
         goto bad;
     *out_bytes = (uint64_t)value << shift;
     return 0;

@@ -14,10 +14,11 @@
  * before it can push the machine into swapping or the OOM killer. */
 uint64_t cli_default_max_memory(void);
 
-/* Parses a size: a decimal number of bytes, optionally followed by K, M, G
- * or T (powers of 1024, "KiB"... and "KB"... mean the same), or "none" for
- * no limit (0). Prints a usage error naming the option and returns -1 on
- * bad input. */
+/* Parses a size: a decimal number of bytes (not 0), optionally followed by
+ * K, M, G or T (powers of 1024, "KiB"... and "KB"... mean the same), or
+ * "none" for no limit (UINT64_MAX, what the converters' max_memory takes
+ * for none). Prints a usage error naming the option and returns -1 on bad
+ * input. */
 int cli_parse_size(const char *command, const char *option, const char *text, uint64_t *out_bytes);
 
 /* "12.5 GiB", "3.0 MiB", "512 bytes". */
