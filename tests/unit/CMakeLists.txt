@@ -68,6 +68,6 @@ target_compile_options(make_fuzz_seeds PRIVATE ${SVDAG_WARNINGS})
 
 # A valid file of a few KB holding up to 2^63 voxels, for the tests of the
 # tools that expand a DAG (tests/cli, tests/openvdb).
-add_executable(make_solid_cube make_solid_cube.c file_patch.c)
-target_link_libraries(make_solid_cube PRIVATE svdag)
+add_executable(make_solid_cube make_solid_cube.c)
+target_link_libraries(make_solid_cube PRIVATE svdag_file_patch svdag)
 target_compile_options(make_solid_cube PRIVATE ${SVDAG_WARNINGS})
