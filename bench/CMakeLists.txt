@@ -86,6 +86,12 @@ if(TARGET svdag_openvdb)
   # that compiles OpenVDB templates itself makes openvdb::initialize() crash.
   target_link_libraries(bench_openvdb PRIVATE svdag::svdag OpenVDB::openvdb
                         ZLIB::ZLIB PkgConfig::BENCH_BLOSC)
+  # The library call timed in its own process (bench_openvdb runs it).
+  add_executable(bench_vdb_convert bench_vdb_convert.c)
+  target_compile_options(bench_vdb_convert PRIVATE ${SVDAG_WARNINGS})
+  target_compile_definitions(bench_vdb_convert PRIVATE _POSIX_C_SOURCE=200809L)
+  target_link_libraries(bench_vdb_convert PRIVATE svdag_openvdb svdag::svdag)
+  set_target_properties(bench_vdb_convert PROPERTIES LINKER_LANGUAGE CXX)
 endif()
 
 # What merging part DAGs saves against one DAG per part (run_mesh_parts.sh).

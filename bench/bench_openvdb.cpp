@@ -13,9 +13,16 @@
  *   in memory: svdag plain, svdag zstd, NanoVDB mask | convert s | read s
  * The OpenVDB and NanoVDB files are written by OpenVDB/NanoVDB themselves
  * in the same run from the same voxel set. "read" is OpenVDB's own time to
- * read the source file (NanoVDB's for .nvdb); "convert" is
- * `svdag convert` on that file (read, select, build, write), best of 2; the
- * conversions run the tool named by $SVDAG_TOOL (default "svdag").
+ * read the source file (NanoVDB's for .nvdb); "convert" is the library
+ * call svdag_vdb_to_svdag on that file (read, select, build, write), timed
+ * in-process by bench_vdb_convert ($SVDAG_VDB_CONVERT) like the read, the
+ * two interleaved, best of 3 each; "svdag convert" is the command (process
+ * start, OpenVDB's initialisation and the child process it reads in
+ * included), best of 2. The commands run the tool named by $SVDAG_TOOL
+ * (default "svdag").
+ *
+ *   bench_openvdb WORK_DIR levelset MESH.obj N OUT.vdb
+ *       only writes the level set (for profiling a conversion by hand)
  */
 #include <algorithm>
 #include <atomic>
@@ -168,9 +175,9 @@ std::string make_level_set(const std::string &work, const std::string &mesh, uin
     return path;
 }
 
-double openvdb_read_seconds(const std::string &path, const std::string &grid) {
+double openvdb_read_seconds(const std::string &path, const std::string &grid, int repeats = 2) {
     double best = 1e30;
-    for (int rep = 0; rep < 2; ++rep) {
+    for (int rep = 0; rep < repeats; ++rep) {
         const double t0 = now();
         if (ends_with(path, ".nvdb")) {
             auto h = nanovdb::io::readGrid(path, 0);
@@ -201,13 +208,28 @@ void run_case(const std::string &work, const std::string &label, const std::stri
     const std::string packed = work + "/" + label + ".zstd.svdag";
     // Topology only, as the mask grids; 2 builder threads (2 cores).
     const std::string select = "--no-attributes --threads 2" + (grid.empty() ? std::string() : " --grid '" + grid + "'");
-    double convert_seconds = 1e30;
+    double command_seconds = 1e30;
     for (int rep = 0; rep < 2; ++rep) {
         const double t0 = now();
         convert("'" + source + "' '" + plain + "' " + select);
-        convert_seconds = std::min(convert_seconds, now() - t0);
+        command_seconds = std::min(command_seconds, now() - t0);
     }
-    const double read = openvdb_read_seconds(source, grid);
+    // The library call and OpenVDB's read, in-process both, interleaved.
+    double read = 1e30, convert_seconds = 1e30;
+    const char *helper = std::getenv("SVDAG_VDB_CONVERT");
+    for (int rep = 0; rep < 3; ++rep) {
+        read = std::min(read, openvdb_read_seconds(source, grid, 1));
+        if (!helper) continue;
+        const std::string command = std::string(helper) + " '" + source + "' '" + plain + "' '" + grid + "' 2 1";
+        FILE *p = popen(command.c_str(), "r");
+        double seconds = 0;
+        if (!p || std::fscanf(p, "%lf", &seconds) != 1 || pclose(p) != 0) {
+            std::fprintf(stderr, "bench_openvdb: failed: %s\n", command.c_str());
+            std::exit(1);
+        }
+        convert_seconds = std::min(convert_seconds, seconds);
+    }
+    if (!helper) convert_seconds = command_seconds;
     const double z0 = now();
     convert("'" + source + "' '" + packed + "' " + select + " --zstd 19");
     const double zstd_seconds = now() - z0;
@@ -242,14 +264,15 @@ void run_case(const std::string &work, const std::string &label, const std::stri
     const uint64_t best_vdb = std::min({bool_size[1], bool_size[2], mask_size[1], mask_size[2]});
 
     std::printf("| %s | %llu | %s | %s | %s / %s / %s | %s / %s / %s | %s / %s / %s | %s | %s | %s | %.1fx | "
-                "%.1fx | %.2fx | %.3f | %.3f | %.2f | %.2f |\n",
+                "%.1fx | %.2fx | %.3f | %.3f | %.2f | %.2f | %.2f |\n",
                 label.c_str(), (unsigned long long)voxel_count(plain), mib(s_plain).c_str(), mib(s_zstd).c_str(),
                 mib(bool_size[0]).c_str(), mib(bool_size[1]).c_str(), mib(bool_size[2]).c_str(),
                 mib(mask_size[0]).c_str(), mib(mask_size[1]).c_str(), mib(mask_size[2]).c_str(),
                 mib(nano_size[0]).c_str(), mib(nano_size[1]).c_str(), mib(nano_size[2]).c_str(),
                 mib(mem_plain).c_str(), mib(mem_zstd).c_str(), mib(nano_memory).c_str(),
                 double(nano_memory) / double(mem_plain), double(best_vdb) / double(s_zstd),
-                double(s_zstd) / double(nano_size[1]), convert_seconds, read, convert_seconds / read, zstd_seconds);
+                double(s_zstd) / double(nano_size[1]), convert_seconds, read, convert_seconds / read, command_seconds,
+                zstd_seconds);
     std::fflush(stdout);
 }
 
@@ -266,8 +289,8 @@ int main(int argc, char **argv) {
         std::printf("| case | voxels | svdag | svdag zstd-19 | OpenVDB bool none / zip / blosc | OpenVDB mask none / "
                     "zip / blosc | NanoVDB mask none / zip / blosc | mem svdag | mem svdag zstd | mem NanoVDB | "
                     "NanoVDB mem / svdag mem | best OpenVDB compressed / svdag zstd | svdag zstd / NanoVDB zip | "
-                    "convert s | OpenVDB read s | convert / read | zstd convert s |\n");
-        std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+                    "convert s | OpenVDB read s | convert / read | svdag convert s | zstd convert s |\n");
+        std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         return 0;
     }
     if (kind == "file") {
@@ -275,6 +298,13 @@ int main(int argc, char **argv) {
         const std::string grid = argc > 4 ? argv[4] : "";
         std::string label = path.substr(path.find_last_of('/') + 1);
         run_case(work, label, path, grid);
+        return 0;
+    }
+    if (kind == "levelset" && argc == 6) {
+        double seconds = 0;
+        const std::string path = make_level_set(work, argv[3], uint32_t(std::atoi(argv[4])), 3.0f, seconds);
+        if (std::rename(path.c_str(), argv[5]) != 0) return 1;
+        std::fprintf(stderr, "meshToLevelSet %s: %.1f s -> %s\n", argv[3], seconds, argv[5]);
         return 0;
     }
     if (kind == "mesh" && argc >= 5) {

@@ -30,8 +30,9 @@ while [ $# -gt 0 ]; do
 done
 
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-ninja -C "$build" -j2 bench_openvdb svdag_tool >/dev/null
+ninja -C "$build" -j2 bench_openvdb bench_vdb_convert svdag_tool >/dev/null
 export SVDAG_TOOL="$build/tools/svdag"
+export SVDAG_VDB_CONVERT="$build/bench/bench_vdb_convert"
 bench="$build/bench/bench_openvdb"
 data="$root/../shared/data"
 work=$(mktemp -d "${TMPDIR:-/tmp}/svdag-bench-openvdb.XXXXXX")
@@ -57,10 +58,12 @@ log="$work/log.txt"
     echo "these voxels and are written by OpenVDB/NanoVDB themselves (OpenVDB: tree pruned to tiles,"
     echo "\"zip\"/\"blosc\" = that codec + active-mask compression). \"mem svdag\" is what"
     echo "svdag_reader_open_file allocates (the whole file, plus the decoded sections for zstd);"
-    echo "\"mem NanoVDB\" the size of the NanoVDB mask grid buffer. \"convert\" is"
+    echo "\"mem NanoVDB\" the size of the NanoVDB mask grid buffer. \"convert\" is the library call"
     echo "svdag_vdb_to_svdag on the source file (OpenVDB read + surface extraction + DAG build with"
-    echo "2 threads + write), best of 2; \"OpenVDB read\" is io::File open + readGrid of the same"
-    echo "file (NanoVDB's readGrid for .nvdb), best of 2. Level sets: meshToLevelSet, half width 3,"
+    echo "2 threads + write) timed in-process; \"OpenVDB read\" is io::File open + readGrid of the same"
+    echo "file (NanoVDB's readGrid for .nvdb) in-process; the two interleaved, best of 3 each, OpenVDB"
+    echo "initialised and the file cached for both. \"svdag convert\" is the command, best of 2"
+    echo "(process start, OpenVDB's initialisation, its reading child process included). Level sets: meshToLevelSet, half width 3,"
     echo "N voxels along the mesh's longest side, written by OpenVDB with its default compression."
     echo
     "$bench" "$work" header table
