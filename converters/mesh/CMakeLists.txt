@@ -18,6 +18,8 @@ add_library(svdag_mesh
   src/obj_libraries.cpp
   src/estimate.cpp
   src/ply_format.cpp
+  src/load_ply_mesh.cpp
+  src/texture_files.cpp
   src/texture.cpp
   src/color_transfer.cpp
   src/voxelize.cpp

@@ -854,6 +854,53 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
               msg.find("4000000000") != std::string::npos && msg.find("bad_alloc") == std::string::npos,
           "the message names the file, the element and the count: %s", msg.c_str());
 
+    // PLY meshes are read here, not by Assimp, which read the last face
+    // list past its data and crashed (fuzz/regressions/fuzz_mesh_ply).
+    {
+        std::string cut = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                          "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+        const float v[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+        cut.append(reinterpret_cast<const char *>(v), sizeof v);
+        cut += '\x09'; // nine indices announced, three present
+        for (int32_t i : {0, 1, 2}) cut.append(reinterpret_cast<const char *>(&i), 4);
+        write_file(work + "/cut_face.ply", cut);
+        r = try_load(work + "/cut_face.ply", &scene, &msg);
+        CHECK(r == SVDAG_ERR_MALFORMED && !scene && msg.find("element 'face' 0, list 'vertex_indices'") != std::string::npos,
+              "a face list cut short is refused (%d: %s)", int(r), msg.c_str());
+        std::string bad_index = cut.substr(0, cut.size() - 13);
+        bad_index += '\x03';
+        for (int32_t i : {0, 1, 7}) bad_index.append(reinterpret_cast<const char *>(&i), 4);
+        write_file(work + "/bad_index.ply", bad_index);
+        r = try_load(work + "/bad_index.ply", &scene, &msg);
+        CHECK(r == SVDAG_ERR_MALFORMED && msg.find("vertex index 7, but the file has 3 vertices") != std::string::npos,
+              "an index past the vertices is refused (%d: %s)", int(r), msg.c_str());
+        // A valid ASCII mesh: a colored quad (two triangles) and a triangle.
+        write_file(work + "/quad.ply", "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+                                       "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+                                       "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
+                                       "0 0 0 255 0 0\n1 0 0 255 0 0\n1 1 0 255 0 0\n0 1 0 255 0 0\n0 0 1 255 0 0\n"
+                                       "4 0 1 2 3\n3 0 1 4\n");
+        r = try_load(work + "/quad.ply", &scene, &msg);
+        CHECK(r == SVDAG_OK && scene, "an ASCII PLY mesh loads (%s)", msg.c_str());
+        if (scene) {
+            svdag_mesh_scene_info info;
+            svdag_mesh_scene_get_info(scene, &info);
+            CHECK(info.triangle_count == 3 && !info.is_point_cloud, "3 triangles (%llu)",
+                  (unsigned long long)info.triangle_count);
+            svdag_mesh_voxelize_options o{};
+            o.depth = 4;
+            Collected c;
+            c.attribute_size = 3;
+            CHECK(svdag_mesh_voxelize(scene, &o, collect, &c, nullptr, nullptr) == SVDAG_OK, "voxelizes");
+            bool red = !c.attributes.empty() && !c.attributes[0].empty();
+            for (size_t i = 0; red && i < c.attributes[0].size(); i += 3)
+                red = c.attributes[0][i] == 255 && c.attributes[0][i + 1] == 0 && c.attributes[0][i + 2] == 0;
+            CHECK(red, "the vertex colors (red) are used");
+            svdag_mesh_scene_destroy(scene);
+            scene = nullptr;
+        }
+    }
+
     // 13. Importer errors in plain words: no Assimp prefix, no C++ text.
     write_file(work + "/badidx.obj", "v 0 0 0\nv 1 0 0\nf 1 2 9\n");
     r = try_load(work + "/badidx.obj", &scene, &msg);

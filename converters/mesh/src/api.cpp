@@ -103,13 +103,12 @@ extern "C" svdag_result svdag_mesh_load(const char *path, const svdag_mesh_load_
     if (!scene) return fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory");
     svdag_result r = SVDAG_OK;
     try {
-        bool mesh = true;
-        if (lower_extension(path) == "ply") {
-            bool has_faces = false;
-            r = load_ply_points(path, o, *scene, &has_faces, out_error);
-            mesh = r == SVDAG_OK && has_faces;
-        }
-        if (r == SVDAG_OK && mesh) r = load_with_assimp(path, o, *scene, out_error);
+        // PLY is read here, points and meshes (Assimp's PLY reader trusts
+        // the file); the other formats through Assimp.
+        if (lower_extension(path) == "ply")
+            r = load_ply(path, o, *scene, out_error);
+        else
+            r = load_with_assimp(path, o, *scene, out_error);
         if (r == SVDAG_OK) compute_bounds(*scene);
     } catch (const std::bad_alloc &) {
         r = fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, "%s: out of memory while loading", path);

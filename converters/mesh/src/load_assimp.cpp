@@ -16,6 +16,7 @@
 #include <assimp/scene.h>
 
 #include "scene.hpp"
+#include "texture_files.hpp"
 
 namespace svdag_mesh_impl {
 
@@ -49,70 +50,31 @@ struct Loader {
     bool is_gltf = false;
     svdag_mesh_scene &scene;
     const svdag_mesh_load_options &options;
-    std::map<std::string, int> texture_by_key;  // resolved file or "*N"
+    TextureFiles *files = nullptr;
     uint64_t triangle_count = 0;
-    uint64_t texture_budget = 0;      // bytes all decoded textures may take
-    uint64_t texture_bytes_used = 0;
 
     Loader(svdag_mesh_scene &s, const svdag_mesh_load_options &o) : scene(s), options(o) {}
 
-    void warn(const std::string &text) {
-        // Many materials can share one missing texture: say it once.
-        if (std::find(scene.warnings.begin(), scene.warnings.end(), text) == scene.warnings.end())
-            scene.warnings.push_back(text);
-    }
+    void warn(const std::string &text) { files->warn(text); }
 
-    // Texture file for a reference as written in the source: Windows-style
-    // separators are turned around, relative paths are taken from the model's
-    // folder, and when that fails the bare file name is tried there (exports
-    // often carry the author's absolute paths).
-    std::string resolve_file(std::string ref) {
-        std::replace(ref.begin(), ref.end(), '\\', '/');
-        std::vector<std::string> candidates;
-        if (!ref.empty() && ref[0] == '/') candidates.push_back(ref);
-        else candidates.push_back(dir + ref);
-        size_t slash = ref.find_last_of('/');
-        if (slash != std::string::npos) candidates.push_back(dir + ref.substr(slash + 1));
-        for (const std::string &c : candidates) {
-            FILE *f = std::fopen(c.c_str(), "rb");
-            if (f) {
-                std::fclose(f);
-                return c;
-            }
-        }
-        return std::string();
-    }
-
-    int decode_into_new(Texture &&t, const std::string &key) {
-        scene.textures.push_back(std::move(t));
-        int index = int(scene.textures.size() - 1);
-        texture_by_key[key] = index;
-        return index;
-    }
-
-    // Index of the decoded texture for a reference, or -1 (warned).
+    // Index of the decoded texture for a reference (a file, or an image
+    // embedded in the model), or -1 (warned).
     int texture_for(const std::string &ref) {
         const aiTexture *embedded = ai->GetEmbeddedTexture(ref.c_str());
-        std::string key = embedded ? "embedded:" + ref : resolve_file(ref);
-        if (key.empty()) {
-            warn("texture not found: " + ref + " (using the material color)");
-            scene.missing_texture_count++;
-            texture_by_key["missing:" + ref] = -1;
-            return -1;
-        }
-        auto found = texture_by_key.find(key);
-        if (found != texture_by_key.end()) return found->second;
+        if (!embedded) return files->load(ref);
+        const std::string key = "embedded:" + ref;
+        int index;
+        if (files->known(key, &index)) return index;
         Texture t;
         t.name = ref;
         std::string reason;
         bool ok;
-        const uint64_t budget = texture_budget > texture_bytes_used ? texture_budget - texture_bytes_used : 0;
-        if (embedded && embedded->mHeight == 0) {
-            ok = t.decode(reinterpret_cast<const uint8_t *>(embedded->pcData), embedded->mWidth, budget,
-                          &reason);
-        } else if (embedded && texture_bytes(embedded->mWidth, embedded->mHeight) > budget) {
+        const uint64_t budget = files->remaining();
+        if (embedded->mHeight == 0) {
+            ok = t.decode(reinterpret_cast<const uint8_t *>(embedded->pcData), embedded->mWidth, budget, &reason);
+        } else if (texture_bytes(embedded->mWidth, embedded->mHeight) > budget) {
             ok = t.set_rgba(embedded->mWidth, embedded->mHeight, nullptr, budget, &reason);
-        } else if (embedded) {
+        } else {
             // Raw BGRA texels (aiTexel); reorder to RGBA.
             uint64_t n = uint64_t(embedded->mWidth) * embedded->mHeight;
             std::vector<uint8_t> rgba(size_t(n) * 4);
@@ -124,20 +86,12 @@ struct Loader {
                 rgba[i * 4 + 3] = p.a;
             }
             ok = t.set_rgba(embedded->mWidth, embedded->mHeight, rgba.data(), budget, &reason);
-        } else {
-            std::vector<uint8_t> bytes;
-            ok = read_whole_file(key, bytes);
-            if (!ok) reason = std::string("the file cannot be read: ") + std::strerror(errno);
-            else ok = t.decode(bytes.data(), bytes.size(), budget, &reason);
         }
         if (!ok) {
-            warn("texture " + ref + " is not used: " + reason + " (using the material color)");
-            scene.missing_texture_count++;
-            texture_by_key[key] = -1;
+            files->refuse(key, ref, reason);
             return -1;
         }
-        texture_bytes_used += t.memory_bytes();
-        return decode_into_new(std::move(t), key);
+        return files->add(std::move(t), key);
     }
 
     void load_materials() {
@@ -378,7 +332,9 @@ svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_opt
     loader.path = path;
     loader.dir = directory_of(path);
     loader.is_gltf = ext == ".gltf" || ext == ".glb";
-    loader.texture_budget = options.max_texture_memory ? options.max_texture_memory : (uint64_t(4) << 30);
+    TextureFiles files(scene, loader.dir,
+                       options.max_texture_memory ? options.max_texture_memory : (uint64_t(4) << 30));
+    loader.files = &files;
     if (ext == ".obj") check_obj_libraries(path, loader.dir, scene.warnings);
     loader.load_materials();
     svdag_result r = loader.walk(ai->mRootNode, aiMatrix4x4(), 0, error);

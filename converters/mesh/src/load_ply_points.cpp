@@ -254,9 +254,8 @@ bool read_whole_file(const std::string &path, std::vector<uint8_t> &out) {
     return ok;
 }
 
-svdag_result load_ply_points(const std::string &path, const svdag_mesh_load_options &options,
-                             svdag_mesh_scene &scene, bool *out_has_faces, svdag_error *error) {
-    *out_has_faces = false;
+svdag_result load_ply(const std::string &path, const svdag_mesh_load_options &options, svdag_mesh_scene &scene,
+                      svdag_error *error) {
     std::vector<uint8_t> data;
     if (!read_whole_file(path, data))
         return fail(error, SVDAG_ERR_IO, "%s: cannot read: %s", path.c_str(), std::strerror(errno));
@@ -266,12 +265,14 @@ svdag_result load_ply_points(const std::string &path, const svdag_mesh_load_opti
     if (r) return r;
     for (const PlyElement &e : header.elements)
         if ((e.name == "face" || e.name == "tristrips") && e.count > 0) {
-            // A mesh, read by Assimp; but only once its declared elements
-            // are known to fit in the file (Assimp allocates by the header).
+            // A mesh: its declared elements must fit in the file before any
+            // is read (load_ply_mesh.cpp).
             r = check_ply_body(header, data.size(), path, error);
             if (r) return r;
-            *out_has_faces = true;
-            return SVDAG_OK;
+            if (e.name == "tristrips")
+                return fail(error, SVDAG_ERR_UNSUPPORTED_FEATURE, "%s: PLY triangle strips (element 'tristrips') are "
+                            "not read; faces are", path.c_str());
+            return load_ply_mesh(data, header, path, options, scene, error);
         }
     // The vertex element has to come first for a point cloud we can read
     // without parsing other elements' lists; it does in every writer we know.

@@ -63,9 +63,12 @@ svdag_result fail(svdag_error *error, svdag_result result, const char *format, .
 // Loaders. Both fill scene completely or return an error.
 svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_options &options,
                               svdag_mesh_scene &scene, svdag_error *error);
-// PLY: *out_has_faces tells whether the file is a mesh (then nothing is loaded).
-svdag_result load_ply_points(const std::string &path, const svdag_mesh_load_options &options,
-                             svdag_mesh_scene &scene, bool *out_has_faces, svdag_error *error);
+// PLY, a point cloud or a mesh (load_ply_points.cpp, load_ply_mesh.cpp).
+svdag_result load_ply(const std::string &path, const svdag_mesh_load_options &options, svdag_mesh_scene &scene,
+                      svdag_error *error);
+struct PlyHeader;
+svdag_result load_ply_mesh(const std::vector<uint8_t> &data, const PlyHeader &header, const std::string &path,
+                           const svdag_mesh_load_options &options, svdag_mesh_scene &scene, svdag_error *error);
 
 void compute_bounds(svdag_mesh_scene &scene);
 
