@@ -306,6 +306,25 @@ nvdb_unnamed)
     grep -q "1 x f32, scalar" info.txt || fail "no scalar stream from grid 0"
     run "$svdag" convert unnamed.nvdb v.svdag --grid-index 1
     ;;
+openvdb_crash)
+    # Three bytes of grids.vdb changed (found by mutating it): OpenVDB 10
+    # corrupts its heap reading the file and aborts. The command reads
+    # .vdb files in a child process, so it reports a damaged file instead
+    # of crashing (exit 134 before), and writes nothing.
+    need_data grids.vdb
+    cp "$data/grids.vdb" damaged.vdb
+    chmod u+w damaged.vdb
+    patch_byte() { printf "$(printf '\\%03o' "$2")" | dd of=damaged.vdb bs=1 seek="$1" conv=notrunc 2>/dev/null; }
+    patch_byte 66927 62
+    patch_byte 103858 62
+    patch_byte 197846 176
+    "$svdag" convert damaged.vdb d.svdag 2>err.txt
+    code=$?
+    cat err.txt
+    [ "$code" -eq 3 ] || fail "exit $code instead of 3 (3: a damaged file)"
+    [ ! -e d.svdag ] || fail "a damaged input left an output"
+    [ -z "$(ls -A | grep 'tmp')" ] || fail "temporary files left: $(ls -A)"
+    ;;
 huge_tile)
     # 33 bytes of tree, 6.9e10 voxels: refused at once (the traversal
     # expanded it, hanging, before).
