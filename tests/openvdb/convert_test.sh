@@ -325,6 +325,19 @@ openvdb_crash)
     [ ! -e d.svdag ] || fail "a damaged input left an output"
     [ -z "$(ls -A | grep 'tmp')" ] || fail "temporary files left: $(ls -A)"
     ;;
+openvdb_metadata)
+    # One byte of grids.vdb changed (found by mutating it): a string length
+    # inside the first grid's metadata, after which OpenVDB read a length of
+    # gigabytes and filled a string that large for minutes. The layout check
+    # walks each grid's metadata within its bytes first.
+    need_data grids.vdb
+    cp "$data/grids.vdb" damaged.vdb
+    chmod u+w damaged.vdb
+    printf '\061' | dd of=damaged.vdb bs=1 seek=685 conv=notrunc 2>/dev/null
+    start=$(date +%s)
+    expect_error 3 "metadata name at byte 742" "$svdag" convert damaged.vdb d.svdag
+    [ $(($(date +%s) - start)) -lt 20 ] || fail "the refusal took too long"
+    ;;
 huge_tile)
     # 33 bytes of tree, 6.9e10 voxels: refused at once (the traversal
     # expanded it, hanging, before).

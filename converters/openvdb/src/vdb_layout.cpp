@@ -16,6 +16,12 @@
  *   end positions; the next descriptor starts at the end position.
  * A MetaMap is a u32 count and per entry string name, string type, u32
  * size and the value bytes; a string is a u32 length and its bytes.
+ * Each grid's stream, at its grid position, begins with a u32 compression
+ * (>= 222), the grid's own MetaMap and the transform (a string naming the
+ * map type, then the map); its topology and leaf blocks follow. The
+ * grid's MetaMap and the map name are walked too, bounded by the grid's
+ * block position: OpenVDB allocates what their lengths say (a mutated
+ * length of 3.5 GB took minutes to fill before anything failed).
  */
 #include <cstring>
 #include <fstream>
@@ -51,6 +57,18 @@ struct LayoutReader {
         if (n > size - at) truncated(what);
         at += n;
         in.seekg(std::streamoff(at));
+    }
+    /* Walks a MetaMap whose bytes end before limit. */
+    void metadata(uint64_t limit, const std::string &owner) {
+        const uint64_t saved = size;
+        size = limit; // every read below is bounded by the owner's bytes
+        const uint32_t entries = u32(("the metadata of " + owner).c_str());
+        for (uint32_t e = 0; e < entries; ++e) {
+            string("a metadata name");
+            string("a metadata type");
+            skip(u32("a metadata value"), "a metadata value");
+        }
+        size = saved;
     }
     uint32_t u32(const char *what) {
         uint32_t v;
@@ -110,6 +128,27 @@ void check_vdb_layout(const std::string &path) {
             s << path << ": truncated OpenVDB file: grid '" << name << "' ends at byte " << end_pos
               << " but the file has " << r.size << " bytes";
             fail(SVDAG_ERR_TRUNCATED, s.str());
+        }
+        // The grid's own metadata and its map's name, before the blocks.
+        r.at = uint64_t(grid_pos);
+        r.in.clear();
+        r.in.seekg(std::streamoff(r.at));
+        const uint64_t file_size = r.size;
+        r.size = uint64_t(block_pos);
+        if (version >= 222) r.skip(4, "a grid's compression flags");
+        r.size = file_size;
+        r.metadata(uint64_t(block_pos), "grid '" + name + "'");
+        if (version >= 219) { // transforms named by their map type
+            const uint64_t map_at = r.at;
+            r.size = uint64_t(block_pos);
+            const std::string map = r.string("a grid's transform");
+            r.size = file_size;
+            if (map.size() > 64 || map.find("Map") == std::string::npos) {
+                std::ostringstream s;
+                s << path << ": grid '" << name << "' has no valid transform at byte " << map_at
+                  << " (damaged OpenVDB file)";
+                fail(SVDAG_ERR_MALFORMED, s.str());
+            }
         }
         r.at = uint64_t(end_pos);
         r.in.clear();
