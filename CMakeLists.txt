@@ -42,6 +42,8 @@ if(SVDAG_BUILD_FUZZ)
   endif()
   # Coverage feedback has to come from the library too, not just the targets.
   add_compile_options(-fsanitize=fuzzer-no-link)
+  # Reports inside dependencies' headers that are theirs (fuzz/sanitizer_ignorelist.txt).
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fsanitize-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/sanitizer_ignorelist.txt>)
 endif()
 
 include(GNUInstallDirs)

@@ -77,14 +77,17 @@ test-asan: bootstrap
 	cmake --build build-asan -j$(JOBS)
 	cd build-asan && $(SANITIZER_ENV) $(CTEST)
 
-# The fuzz targets cover libsvdag and the .vox importer (C); the C++
-# converters and the GPU runner are left out of this clang build.
+# The fuzz targets cover libsvdag, the .vox importer, the mesh importer
+# (PLY, and glTF/OBJ through Assimp) and the OpenVDB converter (the NanoVDB
+# parser, the traversal), built with clang-14 and clang++-14; the GPU runner
+# is left out. fuzz/README.md has the targets and the long campaigns.
 test-fuzz: bootstrap
 	@echo "== libFuzzer targets, clang-14 (build-fuzz/)"
-	$(call configure,build-fuzz,-DCMAKE_C_COMPILER=clang-14 -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	$(call configure,build-fuzz,-DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+		-DCMAKE_BUILD_TYPE=RelWithDebInfo \
 		-DSVDAG_BUILD_FUZZ=ON -DSVDAG_SHARED=OFF -DSVDAG_BUILD_TESTS=OFF \
-		-DSVDAG_BUILD_TOOLS=OFF -DSVDAG_BUILD_BENCH=OFF -DSVDAG_BUILD_MESH=OFF \
-		-DSVDAG_BUILD_OPENVDB=OFF -DSVDAG_BUILD_GPU=OFF)
+		-DSVDAG_BUILD_TOOLS=OFF -DSVDAG_BUILD_BENCH=OFF -DSVDAG_BUILD_MESH=ON \
+		-DSVDAG_BUILD_OPENVDB=ON -DSVDAG_BUILD_GPU=OFF)
 	cmake --build build-fuzz -j$(JOBS)
 	cd build-fuzz && $(SANITIZER_ENV) $(CTEST) -L fuzz
 

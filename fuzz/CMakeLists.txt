@@ -1,19 +1,69 @@
-# Every fuzz/fuzz_<name>.c is a libFuzzer target linked against libsvdag and
-# registered as a ctest test that fuzzes for SVDAG_FUZZ_SECONDS.
+# Every fuzz/fuzz_<name>.c or .cpp is a libFuzzer target linked against
+# libsvdag (and, for the importers, their library) and registered as a ctest
+# test that fuzzes for SVDAG_FUZZ_SECONDS. fuzz/README.md describes them
+# and records the long campaigns.
 #
 # Seeds: fuzz/corpus/fuzz_<name>/ (if present) is replayed first and never
 # written to; what the fuzzer discovers goes into the build folder. Inputs in
 # fuzz/regressions/fuzz_<name>/ (if present) are replayed by a separate test
 # that must always pass.
-file(GLOB svdag_fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.c)
+file(GLOB svdag_fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.c
+     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+
+# The C++ targets need clang++ (libFuzzer) and their converter's library.
+set(svdag_fuzz_cxx OFF)
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  set(svdag_fuzz_cxx ON)
+else()
+  message(STATUS "fuzz: the C++ compiler is not clang; the C++ targets are left out (use -DCMAKE_CXX_COMPILER=clang++-14)")
+endif()
+if(svdag_fuzz_cxx AND TARGET svdag_openvdb)
+  # OpenVDB's imported target lives in converters/openvdb; find it here too,
+  # CONFIG packages first (ENVIRONMENT.md).
+  find_package(TBB CONFIG REQUIRED)
+  find_package(Imath CONFIG REQUIRED)
+  list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+  find_package(OpenVDB REQUIRED)
+endif()
 
 set(svdag_fuzz_flags -fsanitize=fuzzer,address,undefined)
 foreach(source IN LISTS svdag_fuzz_sources)
   get_filename_component(name ${source} NAME_WE)
+  get_filename_component(extension ${source} EXT)
+  # Which library a target exercises, from its name.
+  set(libraries svdag::svdag)
+  set(options)
+  if(name MATCHES "^fuzz_mesh")
+    if(NOT TARGET svdag_mesh)
+      message(STATUS "fuzz: ${name} needs svdag_mesh (SVDAG_BUILD_MESH); left out")
+      continue()
+    endif()
+    list(APPEND libraries svdag_mesh)
+    # Assimp keeps importer singletons for the process: not leaks of ours.
+    list(APPEND options -detect_leaks=0)
+  elseif(name MATCHES "^fuzz_(nanovdb|openvdb)")
+    if(NOT TARGET svdag_openvdb)
+      message(STATUS "fuzz: ${name} needs svdag_openvdb (SVDAG_BUILD_OPENVDB); left out")
+      continue()
+    endif()
+    list(APPEND libraries svdag_openvdb)
+    if(name STREQUAL "fuzz_openvdb")
+      list(APPEND libraries OpenVDB::openvdb)
+    endif()
+    # TBB and OpenVDB's registries live for the process.
+    list(APPEND options -detect_leaks=0)
+  endif()
+  if(extension STREQUAL ".cpp" AND NOT svdag_fuzz_cxx)
+    continue()
+  endif()
   add_executable(${name} ${source})
-  target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS} ${svdag_fuzz_flags})
+  if(extension STREQUAL ".cpp")
+    target_compile_options(${name} PRIVATE ${SVDAG_CXX_WARNINGS} ${svdag_fuzz_flags})
+  else()
+    target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS} ${svdag_fuzz_flags})
+  endif()
   target_link_options(${name} PRIVATE ${svdag_fuzz_flags})
-  target_link_libraries(${name} PRIVATE svdag::svdag)
+  target_link_libraries(${name} PRIVATE ${libraries})
   foreach(helper IN ITEMS svdag_vox)
     if(TARGET ${helper})
       target_link_libraries(${name} PRIVATE ${helper})
@@ -23,8 +73,12 @@ foreach(source IN LISTS svdag_fuzz_sources)
   set(work_corpus ${CMAKE_CURRENT_BINARY_DIR}/corpus/${name})
   set(artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
   file(MAKE_DIRECTORY ${work_corpus} ${artifacts})
-  set(args -max_total_time=${SVDAG_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
-      -artifact_prefix=${artifacts}/${name}- ${work_corpus})
+  set(args -max_total_time=${SVDAG_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048 ${options}
+      -artifact_prefix=${artifacts}/${name}-)
+  if(name MATCHES "^fuzz_(mesh|nanovdb|openvdb)")
+    list(APPEND args -max_len=65536)
+  endif()
+  list(APPEND args ${work_corpus})
   if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
     list(APPEND args ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
   endif()
@@ -33,6 +87,9 @@ foreach(source IN LISTS svdag_fuzz_sources)
   if(name STREQUAL "fuzz_vox" AND IS_DIRECTORY ${PROJECT_SOURCE_DIR}/../shared/data/vox)
     list(APPEND args -max_len=65536 ${PROJECT_SOURCE_DIR}/../shared/data/vox)
   endif()
+  if(name STREQUAL "fuzz_nanovdb" AND IS_DIRECTORY ${PROJECT_SOURCE_DIR}/../shared/data/vdb)
+    list(APPEND args ${PROJECT_SOURCE_DIR}/../shared/data/vdb) # its .nvdb files
+  endif()
   add_test(NAME ${name} COMMAND ${name} ${args})
   math(EXPR test_timeout "${SVDAG_FUZZ_SECONDS} + 120")
   set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT ${test_timeout})
@@ -40,7 +97,7 @@ foreach(source IN LISTS svdag_fuzz_sources)
   set(regressions ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
   if(IS_DIRECTORY ${regressions})
     # -runs=0 executes the given inputs once and stops.
-    add_test(NAME ${name}_regressions COMMAND ${name} -runs=0 -timeout=10 ${regressions})
+    add_test(NAME ${name}_regressions COMMAND ${name} -runs=0 -timeout=10 ${options} ${regressions})
     set_tests_properties(${name}_regressions PROPERTIES LABELS fuzz TIMEOUT 300)
   endif()
 endforeach()
