@@ -96,6 +96,19 @@
  *                                  object on stdout
  *   --quiet, -q                    no summary, no progress
  *
+ * JSON
+ *   A conversion prints one object on stdout: {"input", "output",
+ *   "direction": "to-svdag" | "to-vdb", "voxels", "depth", "origin": [x, y,
+ *   z], "attribute": "none" | "color" | "scalar" | "vectors", "grids" (to
+ *   .vdb: grids written), "tiles" (to .vdb: full subtrees written as
+ *   tiles), "seconds", "read_seconds", "dropped": [{"kind": "grid" |
+ *   "values" | "attribute" | "points" | "parts", "name", "message"}]}; a
+ *   failure {"input", "output", "error": {"result", "message"}, "dropped"}.
+ *   --list prints an array of {"index", "index_in_name", "name", "type",
+ *   "value_type", "class", "active_voxels" (null when the file does not
+ *   say), "bbox": [[x, y, z], [x, y, z]] (when known), "voxel_size",
+ *   "linear", "codec"}.
+ *
  * EXIT STATUS
  *   0 converted; 1 usage (also: unknown extension); 2 I/O error; 3 the
  *   input is not a VDB/svdag file or is truncated/damaged (also: OpenVDB
