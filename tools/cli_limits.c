@@ -25,41 +25,43 @@ uint64_t cli_default_max_memory(void)
 int cli_parse_size(const char *command, const char *option, const char *text, uint64_t *out_bytes)
 {
     char *end = NULL;
-    unsigned long long value;
-    unsigned shift = 0;
+    double value, scale = 1, bytes;
     if (strcmp(text, "none") == 0) {
         *out_bytes = UINT64_MAX;
         return 0;
     }
-    if (!cli_is_decimal(text) && !(text[0] >= '0' && text[0] <= '9'))
+    /* strtod alone would also take "inf", "nan", hex and leading blanks. */
+    if (!(text[0] >= '0' && text[0] <= '9') && text[0] != '.')
         goto bad;
     errno = 0;
-    value = strtoull(text, &end, 10);
+    value = strtod(text, &end);
     if (errno == ERANGE || end == text)
         goto bad;
     switch (*end) {
     case '\0': break;
-    case 'k': case 'K': shift = 10; break;
-    case 'm': case 'M': shift = 20; break;
-    case 'g': case 'G': shift = 30; break;
-    case 't': case 'T': shift = 40; break;
+    case 'k': case 'K': scale = 1024.0; break;
+    case 'm': case 'M': scale = 1024.0 * 1024; break;
+    case 'g': case 'G': scale = 1024.0 * 1024 * 1024; break;
+    case 't': case 'T': scale = 1024.0 * 1024 * 1024 * 1024; break;
     default: goto bad;
     }
     if (*end) {
         ++end;
-        if (strcmp(end, "iB") == 0 || strcmp(end, "B") == 0)
+        if (strcmp(end, "iB") == 0 || strcmp(end, "ib") == 0 || strcmp(end, "B") == 0 ||
+            strcmp(end, "b") == 0)
             end += strlen(end);
         if (*end)
             goto bad;
     }
-    if (shift && value > (UINT64_MAX >> shift))
+    bytes = value * scale;
+    /* At least one byte; the largest double below 2^64, so the cast is exact. */
+    if (!(bytes >= 1) || bytes > 18446744073709549568.0)
         goto bad;
-    if (value == 0)
-        goto bad;
-    *out_bytes = (uint64_t)value << shift;
+    *out_bytes = (uint64_t)bytes;
     return 0;
 bad:
-    cli_usage_error(command, "%s needs a size such as 512M, 8G or 2T (or 'none'), not '%s'", option, text);
+    cli_usage_error(command, "%s needs a size such as 512M, 1.5G or 2T (or 'none'), not '%s'", option,
+                    text);
     return -1;
 }
 

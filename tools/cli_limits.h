@@ -14,8 +14,9 @@
  * before it can push the machine into swapping or the OOM killer. */
 uint64_t cli_default_max_memory(void);
 
-/* Parses a size: a decimal number of bytes (not 0), optionally followed by
- * K, M, G or T (powers of 1024, "KiB"... and "KB"... mean the same), or
+/* Parses a size: a decimal number of bytes ("1234", "1.5G"; at least 1),
+ * optionally followed by K, M, G or T (powers of 1024, "KiB"... and "KB"...
+ * mean the same), or
  * "none" for no limit (UINT64_MAX, what the converters' max_memory takes
  * for none). Prints a usage error naming the option and returns -1 on bad
  * input. */

@@ -90,7 +90,10 @@
  *                                  e.g. 8G or 512M, or none. Default: half
  *                                  of the physical memory. Checked from the
  *                                  grid's active voxel count or the DAG's
- *                                  tiles before any voxel is made.
+ *                                  tiles before any voxel is made. For an
+ *                                  .svdag input it is also the most decoded
+ *                                  bytes the reader may hold (default 1024 x
+ *                                  the file's size, 64 MiB to 64 GiB)
  *   --format text|json             the summary (or --list) as text on
  *                                  stderr (stdout for --list), or one JSON
  *                                  object on stdout
@@ -147,6 +150,7 @@ typedef struct convert_arguments {
     svdag_vdb_from_svdag_options to_vdb;
     const char *grid_name;
     int have_grid_index, have_color_index, have_scalar_index;
+    svdag_read_options read_options; /* an .svdag input: --max-memory */
 } convert_arguments;
 
 static void print_usage(FILE *out)
@@ -373,6 +377,10 @@ static int parse_arguments(int argc, char **argv, convert_arguments *a)
         } else if ((matched = cli_option_value("convert", argc, argv, &i, "--max-memory", &value)) != 0) {
             if (matched < 0 || cli_parse_size("convert", "--max-memory", value, &a->max_memory) != 0)
                 return CLI_EXIT_USAGE;
+            /* The same bound for the reader of an .svdag input, in place of
+             * its expansion bound (cli_max_memory_option). */
+            a->read_options.max_total_memory = a->max_memory;
+            a->read_options.max_expansion = UINT32_MAX;
         } else if ((matched = cli_option_value("convert", argc, argv, &i, "--counters", &value)) != 0) {
             if (matched < 0 || parse_choice("--counters mode", value, counters, 3, &choice) != 0)
                 return CLI_EXIT_USAGE;
@@ -419,7 +427,16 @@ static int report_failure(const convert_arguments *a, svdag_result r, const svda
             fputs("\"dropped\": []", stdout);
         fputs("}\n", stdout);
     }
-    cli_error("convert", NULL, "%s", message);
+    {
+        /* The rule and offset of a format violation, as the other commands
+         * print them (cli_print_rule_and_offset). */
+        char where[64] = "";
+        if (error->result == r && error->rule[0] != '\0')
+            snprintf(where, sizeof where, " [%.*s]", (int)sizeof error->rule, error->rule);
+        if (error->result == r && error->offset != UINT64_MAX)
+            snprintf(where + strlen(where), sizeof where - strlen(where), " at byte %" PRIu64, error->offset);
+        cli_error("convert", NULL, "%s%s", message, where);
+    }
     return exit_code_for(r);
 }
 
@@ -649,7 +666,32 @@ static int convert_work(convert_arguments *a)
         a->to_vdb.progress_user = &progress;
         a->to_vdb.report = on_dropped;
         a->to_vdb.report_user = &dropped;
-        r = svdag_vdb_from_svdag_file(a->input, output->path, &a->to_vdb, &stats, &error);
+        /* The reader is opened here, with the command's read options
+         * (--max-memory bounds what it decodes). */
+        svdag_reader *reader = NULL;
+        r = svdag_reader_open_file(a->input, &a->read_options, &reader, &error);
+        if (r == SVDAG_OK) {
+            double read_seconds = cli_now_seconds() - start;
+            r = svdag_vdb_from_reader(reader, output->path, &a->to_vdb, &stats, &error);
+            stats.read_seconds += read_seconds;
+            svdag_reader_close(reader);
+        } else {
+            /* Worded as the converter words its own failures: the file first. */
+            char text[2 * sizeof error.message];
+            const char *detail = error.result == r ? error.message : "";
+            size_t length;
+            if (detail[0] && strcmp(detail, svdag_result_string(r)) != 0)
+                snprintf(text, sizeof text, "%s: %s: %.255s", a->input, svdag_result_string(r), detail);
+            else
+                snprintf(text, sizeof text, "%s: %s", a->input, svdag_result_string(r));
+            /* A long path truncates the message; that is fine. */
+            length = strlen(text);
+            if (length >= sizeof error.message)
+                length = sizeof error.message - 1;
+            memcpy(error.message, text, length);
+            error.message[length] = '\0';
+            error.result = r;
+        }
     }
     if (progress.stage)
         cli_progress_end(&progress.bar);
@@ -674,6 +716,7 @@ int cmd_convert(int argc, char **argv)
 
     memset(&a, 0, sizeof a);
     a.max_memory = cli_default_max_memory();
+    a.read_options.struct_size = sizeof a.read_options;
     code = parse_arguments(argc, argv, &a);
     if (code < 0)
         return CLI_EXIT_OK;
@@ -686,6 +729,9 @@ int cmd_convert(int argc, char **argv)
     }
     if (!a.input || !a.output)
         return cli_usage_error("convert", "an input and an output file are required");
+    /* A FIFO given as input would block the readers; refused first. */
+    if ((code = cli_check_regular_input("convert", a.input)) != CLI_EXIT_OK)
+        return code;
     cli_extension(a.input, in_ext, sizeof in_ext);
     cli_extension(a.output, out_ext, sizeof out_ext);
     if ((strcmp(in_ext, "vdb") == 0 || strcmp(in_ext, "nvdb") == 0) && strcmp(out_ext, "svdag") == 0) {

@@ -3,7 +3,7 @@
  *
  * SYNOPSIS
  *   svdag extract FILE OUTPUT [--part P] [--format xyz|xyzrgb|bin] [--grid]
- *                 [--max-voxels N]
+ *                 [--max-voxels N] [--max-memory SIZE]
  *
  * DESCRIPTION
  *   Opens FILE with full validation and writes its voxels to OUTPUT in
@@ -28,6 +28,9 @@
  *   --grid          grid coordinates, without the origin.
  *   --max-voxels N  refuse files with more voxels than N (default 2^32,
  *                   a text list of 50 GB and more).
+ *   --max-memory SIZE  decoded bytes FILE may make the reader hold (K, M,
+ *                   G, T suffixes, or none; default 1024 x the file size,
+ *                   64 MiB to 64 GiB).
  *
  * EXIT STATUS
  *   0 written; 1 usage; 2 I/O error (also: the list does not fit on the
@@ -67,6 +70,7 @@ typedef struct extract_options {
     uint32_t part;
     int grid;
     uint64_t max_voxels;
+    svdag_read_options read_options; /* --max-memory */
 } extract_options;
 
 /* State shared with the enumeration callback. */
@@ -84,9 +88,12 @@ typedef struct extract_context {
 static void print_usage(FILE *out)
 {
     fputs("usage: svdag extract FILE OUTPUT [--part P] [--format xyz|xyzrgb|bin] [--grid]\n"
-          "                     [--max-voxels N]\n"
+          "                     [--max-voxels N] [--max-memory SIZE]\n"
           "Writes FILE's voxels in Morton order, with colors when FILE has RGB8 ones.\n"
-          "OUTPUT '-' is standard output.\n",
+          "OUTPUT '-' is standard output.\n"
+          "  --max-voxels N       refuse files with more voxels than N (default 2^32)\n"
+          "  --max-memory SIZE    decoded bytes FILE may use (K, M, G, T suffixes, or none);\n"
+          "                       default 1024 x the file size, 64 MiB to 64 GiB\n",
           out);
 }
 
@@ -94,6 +101,7 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
 {
     int options_done = 0;
     memset(options, 0, sizeof *options);
+    options->read_options.struct_size = sizeof options->read_options;
     options->all_parts = 1;
     options->max_voxels = (uint64_t)1 << 32;
     for (int i = 1; i < argc; ++i) {
@@ -110,6 +118,11 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
             return status;
         if (strcmp(arg, "--grid") == 0) {
             options->grid = 1;
+            continue;
+        }
+        if ((matched = cli_max_memory_option("extract", argc, argv, &i, &options->read_options)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("extract", argc, argv, &i, "--part", &value)) != 0) {
@@ -173,7 +186,7 @@ static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *
     *owned = NULL;
     *result = SVDAG_OK;
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
-        svdag_attribute_stream_info stream;
+        svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         uint8_t *decoded;
         if (svdag_reader_attribute_stream(reader, s, &stream) != SVDAG_OK)
             continue;
@@ -194,7 +207,7 @@ static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *
             *result = SVDAG_ERR_OUT_OF_MEMORY;
             return NULL;
         }
-        *result = svdag_reader_decode_attributes(reader, s, 0, stream.element_count, decoded,
+        *result = svdag_reader_attribute_range(reader, s, 0, stream.element_count, decoded,
                                                  (size_t)stream.element_count * 3);
         if (*result != SVDAG_OK) {
             free(decoded);
@@ -286,7 +299,7 @@ int cmd_extract(int argc, char **argv)
     extract_options options;
     extract_context context;
     svdag_reader *reader = NULL;
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_error error;
     svdag_result r;
     uint32_t first_part, end_part;
@@ -305,7 +318,7 @@ int cmd_extract(int argc, char **argv)
 
     memset(&error, 0, sizeof error);
     error.offset = UINT64_MAX;
-    r = svdag_reader_open_file(options.input, NULL, &reader, &error);
+    r = svdag_reader_open_file(options.input, &options.read_options, &reader, &error);
     if (r == SVDAG_OK)
         r = svdag_reader_info(reader, &info);
     if (r != SVDAG_OK) {
@@ -322,7 +335,7 @@ int cmd_extract(int argc, char **argv)
     first_part = options.all_parts ? 0 : options.part;
     end_part = options.all_parts ? info.part_count : options.part + 1;
     for (uint32_t p = first_part; p < end_part; ++p) {
-        svdag_part_info part;
+        svdag_part_info part = {.struct_size = sizeof part};
         r = svdag_reader_part(reader, p, &part);
         if (r != SVDAG_OK) {
             cli_error_result("extract", options.input, r, NULL);

@@ -38,9 +38,11 @@ static const char *const feature_names[] = {
 
 static void print_usage(FILE *out)
 {
-    fputs("usage: svdag info FILE [--format text|json]\n"
+    fputs("usage: svdag info FILE [--format text|json] [--max-memory BYTES]\n"
           "Describes FILE: header, section directory, geometry, levels, parts,\n"
-          "attribute streams, metadata and bits per voxel.\n",
+          "attribute streams, metadata and bits per voxel.\n"
+          "  --max-memory BYTES   decoded bytes FILE may use (K, M, G, T suffixes);\n"
+          "                       default 1024 x the file size, 64 MiB to 64 GiB\n",
           out);
 }
 
@@ -66,6 +68,7 @@ typedef struct info_report {
     const svdag_reader *reader;
     svdag_info info;
     uint64_t dag_bytes;  /* node and leaf words of all levels */
+    uint32_t metadata_count;
 } info_report;
 
 static void print_features_text(uint64_t features)
@@ -90,12 +93,12 @@ static int print_text(const info_report *report)
 {
     const svdag_info *info = &report->info;
     const svdag_reader *reader = report->reader;
-    uint32_t metadata_count = svdag_reader_metadata_count(reader);
+    uint32_t metadata_count = report->metadata_count;
 
     printf("file: ");
     cli_text_escaped(stdout, report->path, strlen(report->path));
-    printf("\nformat version: %u.%u\n", (unsigned)info->version_major,
-           (unsigned)info->version_minor);
+    printf("\nformat version: %u.%u\n", (unsigned)info->format_version_major,
+           (unsigned)info->format_version_minor);
     printf("file size: %" PRIu64 " bytes\n", info->file_size);
     print_features_text(info->required_features);
 
@@ -103,7 +106,7 @@ static int print_text(const info_report *report)
     printf("  %3s  %-16s %-8s %10s %12s %12s %-5s %5s  %s\n", "#", "type", "flags", "offset",
            "stored", "decoded", "codec", "param", "checksum");
     for (uint32_t i = 0; i < info->section_count; ++i) {
-        svdag_section_info section;
+        svdag_section_info section = {.struct_size = sizeof section};
         svdag_result r = svdag_reader_section(reader, i, &section);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -128,7 +131,7 @@ static int print_text(const info_report *report)
     printf("\nlevels: %u\n", (unsigned)info->level_count);
     printf("  %5s  %12s %12s %10s %14s\n", "level", "nodes", "words", "overflow", "bytes");
     for (uint32_t level = 0; level < info->level_count; ++level) {
-        svdag_level_info li;
+        svdag_level_info li = {.struct_size = sizeof li};
         svdag_result r = svdag_reader_level(reader, level, &li);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -141,7 +144,7 @@ static int print_text(const info_report *report)
     printf("  %5s  %10s %5s %10s %14s %14s %14s\n", "part", "root level", "depth", "root",
            "voxels", "attr base", "attr count");
     for (uint32_t p = 0; p < info->part_count; ++p) {
-        svdag_part_info part;
+        svdag_part_info part = {.struct_size = sizeof part};
         svdag_result r = svdag_reader_part(reader, p, &part);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -152,7 +155,7 @@ static int print_text(const info_report *report)
 
     printf("\nattribute streams: %u\n", (unsigned)info->attribute_stream_count);
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
-        svdag_attribute_stream_info stream;
+        svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         svdag_result r = svdag_reader_attribute_stream(reader, s, &stream);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -198,13 +201,13 @@ static int print_json(const info_report *report)
 {
     const svdag_info *info = &report->info;
     const svdag_reader *reader = report->reader;
-    uint32_t metadata_count = svdag_reader_metadata_count(reader);
+    uint32_t metadata_count = report->metadata_count;
     int first;
 
     fputs("{\n  \"file\": ", stdout);
     cli_json_cstring(stdout, report->path);
-    printf(",\n  \"version\": {\"major\": %u, \"minor\": %u},\n", (unsigned)info->version_major,
-           (unsigned)info->version_minor);
+    printf(",\n  \"version\": {\"major\": %u, \"minor\": %u},\n", (unsigned)info->format_version_major,
+           (unsigned)info->format_version_minor);
     printf("  \"file_size\": %" PRIu64 ",\n", info->file_size);
     printf("  \"required_features\": {\"bits\": %" PRIu64 ", \"names\": [", info->required_features);
     first = 1;
@@ -223,7 +226,7 @@ static int print_json(const info_report *report)
 
     fputs("  \"sections\": [", stdout);
     for (uint32_t i = 0; i < info->section_count; ++i) {
-        svdag_section_info section;
+        svdag_section_info section = {.struct_size = sizeof section};
         svdag_result r = svdag_reader_section(reader, i, &section);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -251,7 +254,7 @@ static int print_json(const info_report *report)
 
     fputs("  \"levels\": [", stdout);
     for (uint32_t level = 0; level < info->level_count; ++level) {
-        svdag_level_info li;
+        svdag_level_info li = {.struct_size = sizeof li};
         svdag_result r = svdag_reader_level(reader, level, &li);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -265,7 +268,7 @@ static int print_json(const info_report *report)
 
     fputs("  \"parts\": [", stdout);
     for (uint32_t p = 0; p < info->part_count; ++p) {
-        svdag_part_info part;
+        svdag_part_info part = {.struct_size = sizeof part};
         svdag_result r = svdag_reader_part(reader, p, &part);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -279,7 +282,7 @@ static int print_json(const info_report *report)
 
     fputs("  \"attribute_streams\": [", stdout);
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
-        svdag_attribute_stream_info stream;
+        svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         svdag_result r = svdag_reader_attribute_stream(reader, s, &stream);
         if (r != SVDAG_OK)
             return query_failed(report->path, r);
@@ -330,6 +333,7 @@ int cmd_info(int argc, char **argv)
     svdag_error error;
     svdag_result r;
     int status;
+    svdag_read_options read_options = {.struct_size = sizeof read_options};
 
     for (int i = 1; i < argc; ++i) {
         const char *value;
@@ -343,6 +347,11 @@ int cmd_info(int argc, char **argv)
                 print_usage(stdout);
                 return CLI_EXIT_OK;
             }
+            matched = cli_max_memory_option("info", argc, argv, &i, &read_options);
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            if (matched)
+                continue;
             matched = cli_option_value("info", argc, argv, &i, "--format", &value);
             if (matched < 0)
                 return CLI_EXIT_USAGE;
@@ -363,7 +372,7 @@ int cmd_info(int argc, char **argv)
         return cli_usage_error("info", "missing FILE");
 
     memset(&error, 0, sizeof error);
-    r = svdag_reader_open_file(path, NULL, &reader, &error);
+    r = svdag_reader_open_file(path, &read_options, &reader, &error);
     if (r != SVDAG_OK) {
         cli_error_result("info", path, r, &error);
         return cli_exit_code_for_result(r);
@@ -371,14 +380,27 @@ int cmd_info(int argc, char **argv)
     memset(&report, 0, sizeof report);
     report.path = path;
     report.reader = reader;
+    report.info.struct_size = sizeof report.info;
     r = svdag_reader_info(reader, &report.info);
+    /* The metadata and the streams are decoded here, on first use, before
+     * anything is printed: a broken one, or one above the memory bound
+     * (--max-memory), is reported with its rule (svdag_reader_validate
+     * gives the detail) instead of a partial report. */
+    if (r == SVDAG_OK)
+        r = svdag_reader_metadata_count(reader, &report.metadata_count);
+    for (uint32_t s = 0; r == SVDAG_OK && s < report.info.attribute_stream_count; ++s) {
+        svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
+        r = svdag_reader_attribute_stream(reader, s, &stream);
+    }
+    if (r != SVDAG_OK)
+        svdag_reader_validate(reader, &error);
     if (r != SVDAG_OK) {
-        cli_error_result("info", path, r, NULL);
+        cli_error_result("info", path, r, error.result == r ? &error : NULL);
         svdag_reader_close(reader);
         return cli_exit_code_for_result(r);
     }
     for (uint32_t level = 0; level < report.info.level_count; ++level) {
-        svdag_level_info li;
+        svdag_level_info li = {.struct_size = sizeof li};
         /* Node and leaf words only, as svdag_build_stats.dag_bytes counts
          * them: section headers and overflow tables are not the DAG. */
         if (svdag_reader_level(reader, level, &li) == SVDAG_OK)

@@ -45,7 +45,7 @@ int conformance_parse_stream(const char *s, conformance_stream *out);
 
 /* `limit NAME VALUE`: sets the limit NAME of l; 0 for an unknown name or a
  * value that is not a number. */
-int conformance_set_limit(svdag_read_limits *l, const char *name, const char *value);
+int conformance_set_limit(svdag_read_options *l, const char *name, const char *value);
 
 /* The text of an answer, without the line end, into buf (size bytes). */
 void conformance_info_answer(const svdag_info *i, char *buf, size_t size);

@@ -5,13 +5,36 @@
 
 #include "internal.h"
 
+#include <pthread.h>
+#include <stdatomic.h>
+
 typedef struct reader_section {
     svdag_section_info info;
     const uint8_t *data;       /* decoded bytes once processed, else NULL */
     uint8_t *owned;            /* non-NULL when data was copied or decoded */
     size_t owned_size;
     int processed;
+    /* Validation (svdag_validate_*): its directory entry is broken, or
+     * its content failed a check; either way nothing may rely on it. */
+    int bad, failed;
+    /* Optional sections decoded on first use (reader_lazy.c): the stored
+     * bytes, checksum verified, until then; in memory the reader owns when
+     * the source does not keep them (a file read, a stream). */
+    const uint8_t *stored;
+    uint8_t *stored_owned;
+    size_t stored_owned_size;
+    uint64_t stored_reserved; /* bytes of stored_owned counted in memory_used */
+    atomic_int state;         /* SECTION_* */
+    svdag_error error;        /* SECTION_FAILED: what decoding it found */
 } reader_section;
+
+/* reader_section.state */
+enum {
+    SECTION_AS_OPENED = 0, /* processed at open (or not arrived yet): nothing deferred */
+    SECTION_DEFERRED = 1,  /* checksum verified, decoded on first use */
+    SECTION_DECODED = 2,   /* deferred, then decoded and checked */
+    SECTION_FAILED = 3     /* deferred, then failed its checks: error says why */
+};
 
 typedef struct reader_level {
     const uint8_t *payload;    /* u32 words (node level) or u64 masks (leaf level) */
@@ -51,6 +74,7 @@ typedef struct reader_stream {
     /* Equal-size chunks (all but the last): index / chunk_size finds the
      * chunk without a search; 0 when sizes vary. */
     uint64_t chunk_size;
+    uint32_t section;          /* its section in the directory, UINT32_MAX: none */
 } reader_stream;
 
 typedef struct reader_meta {
@@ -60,7 +84,7 @@ typedef struct reader_meta {
 
 struct svdag_reader {
     svdag_allocator allocator;
-    svdag_read_limits limits;
+    svdag_read_options limits; /* the caller's options, defaults filled in */
     int skip_checksums;
 
     /* where the bytes are */
@@ -110,7 +134,69 @@ struct svdag_reader {
      * failed section leaves state half-built, so nothing may resume. */
     svdag_result failure;
     svdag_error failure_error;
+    /* Validation: findings go here and checking goes on where it can;
+     * NULL for every reader a caller gets (the first failure ends open). */
+    struct issue_sink *sink;
+    /* Sections decoded on first use are decoded under this lock, so that
+     * concurrent queries can trigger them (reader_lazy.c). */
+    pthread_mutex_t lazy_lock;
+    uint32_t metadata_section; /* its index, UINT32_MAX: none */
 };
+
+/* ---- container parsing (reader.c), shared with validate_report.c ---- */
+svdag_result svdag_reader_new(const svdag_read_options *options, svdag_reader **out,
+                              svdag_error *e);
+/* Identifier on however many bytes there are (>= 1). */
+svdag_result svdag_check_identifier(const uint8_t *p, size_t n, svdag_error *e);
+svdag_result svdag_parse_header(svdag_reader *r, const uint8_t *h, svdag_error *e);
+svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint8_t *d,
+                                   svdag_error *e);
+/* [CONT-006] the padding between from and to (file offsets) at p. */
+svdag_result svdag_check_gap(const uint8_t *p, uint64_t from, uint64_t to, svdag_error *e);
+/* Verifies, decodes and interprets section index from its stored bytes. */
+svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
+                                   int copy, svdag_error *e);
+bool svdag_section_type_known(uint32_t type);
+/* The checks that need the whole file [STRM-002]; marks it complete. */
+svdag_result svdag_finish_file(svdag_reader *r, svdag_error *e);
+
+/* ---- optional sections decoded on first use (reader_lazy.c) --------- */
+/* Whether an open defers this section: an optional section of a known
+ * type, unless the options ask for everything at open. */
+bool svdag_section_deferrable(const svdag_reader *r, const reader_section *rs);
+/* Keeps the verified stored bytes of a section for later (a copy when
+ * copy is set: the source does not keep them). */
+svdag_result svdag_section_defer(svdag_reader *r, uint32_t index, const uint8_t *stored,
+                                 int copy, svdag_error *e);
+/* Decodes a deferred section once; SVDAG_OK for sections that were not
+ * deferred (decoded at open, or not arrived: the accessor says so). The
+ * error of a failed section is kept and returned by every later call. */
+svdag_result svdag_section_ensure(const svdag_reader *r, uint32_t index, svdag_error *e);
+svdag_result svdag_stream_ensure(const svdag_reader *r, uint32_t stream, svdag_error *e);
+svdag_result svdag_metadata_ensure(const svdag_reader *r, svdag_error *e);
+/* Every deferred section, in directory order; the first failure. */
+svdag_result svdag_sections_ensure_all(const svdag_reader *r, svdag_error *e);
+/* Verifies, decodes and interprets a section whose stored bytes are at
+ * stored (reader.c; copy: the source does not keep them). */
+svdag_result svdag_decode_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
+                                  int copy, svdag_error *e);
+/* The type-specific checks of a section whose decoded bytes are in
+ * rs->data (reader.c). */
+svdag_result svdag_interpret_section(svdag_reader *r, uint32_t index, svdag_error *e);
+
+/* ---- validation reports (validate_report.c) ------------------------- */
+/* Hands *e to the validation's callback with a severity and the section
+ * it concerns (UINT32_MAX: none); false when the callback asked to stop. */
+bool svdag_report(svdag_reader *r, svdag_severity severity, const svdag_error *e,
+                  uint32_t section);
+/* Validation only: a problem that in an open ends it. Reported, and the
+ * check goes on when the caller's loop can skip what is broken. */
+#define SVDAG_GLOBAL_FAIL(r, e, expr)                                                         \
+    do {                                                                                      \
+        svdag_result failed_ = (expr);                                                        \
+        if (!(r)->sink || !svdag_report(r, SVDAG_SEVERITY_ERROR, e, UINT32_MAX))              \
+            return failed_;                                                                   \
+    } while (0)
 
 /* validate.c */
 svdag_result svdag_check_geometry_info(svdag_reader *r, const reader_section *s, svdag_error *e);
@@ -127,9 +213,28 @@ void svdag_streams_free(svdag_reader *r);
 svdag_result svdag_streams_alloc(svdag_reader *r);
 svdag_result svdag_stream_decode_one(const reader_stream *s, uint64_t index, uint8_t *out);
 
-/* Reserves decoded memory against max_total_memory [LIM-001]. */
+/* The floor of the expansion bound: any file may decode to this much. */
+#define SVDAG_EXPANSION_FLOOR (64ull << 20)
+
+/* Decoded bytes the reader may hold: max_total_memory, and max_expansion
+ * times the bytes of the file seen so far (at least the floor) [LIM-001]. */
+static inline uint64_t reader_memory_budget(const svdag_reader *r) {
+    uint64_t budget = r->limits.max_total_memory;
+    if (r->limits.max_expansion != UINT32_MAX) {
+        uint64_t seen = r->streaming ? r->received : r->file_size;
+        uint64_t ratio = seen > UINT64_MAX / r->limits.max_expansion
+                             ? UINT64_MAX
+                             : seen * r->limits.max_expansion;
+        if (ratio < SVDAG_EXPANSION_FLOOR) ratio = SVDAG_EXPANSION_FLOOR;
+        if (ratio < budget) budget = ratio;
+    }
+    return budget;
+}
+
+/* Reserves decoded memory against the budget [LIM-001]. */
 static inline bool reader_reserve_memory(svdag_reader *r, uint64_t bytes) {
-    if (bytes > r->limits.max_total_memory - r->memory_used) return false;
+    uint64_t budget = reader_memory_budget(r);
+    if (r->memory_used > budget || bytes > budget - r->memory_used) return false;
     r->memory_used += bytes;
     return true;
 }

@@ -33,6 +33,44 @@ svdag_unit_test(test_builder_queries
   large_input_is_deterministic_across_thread_counts concurrent_queries_on_one_reader_agree
   morton_ordered_input_gives_the_same_file)
 
+svdag_unit_test(test_api_conventions
+  options_without_struct_size_are_refused null_options_mean_the_defaults
+  structs_from_a_later_header_are_handled every_enum_value_has_a_name
+  library_and_format_versions_are_kept_apart write_memory_reports_an_error
+  contains_and_contains_batch_give_the_same_answers builder_levels_match_the_written_file)
+
+svdag_unit_test(test_validate_report
+  a_valid_file_has_no_findings every_independent_problem_is_reported
+  a_broken_level_reports_what_it_blocks what_readers_accept_gives_warnings
+  the_callback_can_stop_the_report a_broken_frame_gives_one_error)
+target_sources(test_validate_report PRIVATE file_patch.c)
+
+# What small hostile files can make a reader hold, and what opening costs.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SVDAG_TEST_ZSTD REQUIRED IMPORTED_TARGET libzstd)
+add_library(svdag_hostile_files STATIC hostile_files.c file_patch.c)
+target_link_libraries(svdag_hostile_files PUBLIC PkgConfig::SVDAG_TEST_ZSTD)
+target_compile_options(svdag_hostile_files PRIVATE ${SVDAG_WARNINGS})
+svdag_unit_test(test_memory_bounds
+  four_gib_of_streams_in_133_kb_cost_nothing_until_refused
+  a_metadata_bomb_is_refused_before_decoding the_expansion_bound_can_be_raised
+  concurrent_first_use_decodes_once opening_a_compressed_file_peaks_near_its_decoded_size)
+target_link_libraries(test_memory_bounds PRIVATE svdag_hostile_files)
+# Writes them out for the command-line tests: make_hostile_files DIR
+add_executable(make_hostile_files make_hostile_files.c)
+target_link_libraries(make_hostile_files PRIVATE svdag_hostile_files)
+target_compile_options(make_hostile_files PRIVATE ${SVDAG_WARNINGS})
+
+svdag_unit_test(test_file_io
+  non_regular_files_are_refused_at_once a_file_rewritten_after_open_changes_no_answer
+  a_mapped_file_replaced_by_rename_keeps_its_answers writes_leave_the_umask_alone)
+
+svdag_unit_test(test_builder_rules
+  invalid_utf8_metadata_is_refused the_part_after_65536_is_refused
+  the_metadata_entry_after_65536_is_refused undefined_enum_values_are_refused
+  undefined_section_codecs_are_refused)
+target_sources(test_builder_rules PRIVATE file_patch.c)
+
 svdag_unit_test(test_streaming
   prefix_reader_grows_level_by_level prefix_reader_handles_zstd_sections
   prefix_of_first_levels_reports_their_depth)

@@ -93,6 +93,6 @@ const svdag_malformed_case *svdag_malformed_find(const char *name);
 /* Makes the case's file (malloc'd, or NULL) and fills `limits` (zeroed
  * first) with the limits it needs. */
 uint8_t *svdag_malformed_make(const svdag_malformed_case *c, size_t *out_size,
-                              svdag_read_limits *limits);
+                              svdag_read_options *limits);
 
 #endif

@@ -257,8 +257,11 @@ static svdag_result build_into_builder(const svdag_mesh_scene *scene, const svda
     if (!o.depth) o.depth = 10;
     svdag_result estimate = check_estimate(*scene, o, out_error);
     if (estimate) return estimate;
+    // The caller's options as this header lays them out (a zeroed base
+    // without struct_size means the defaults, as this API documents).
     svdag_builder_options bo{};
     if (base) bo = *base;
+    bo.struct_size = sizeof bo;
     bo.depth = o.depth;
     uint32_t attribute_size = svdag_mesh_attribute_size(&o);
     if (attribute_size == 0) {

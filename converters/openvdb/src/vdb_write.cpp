@@ -13,6 +13,7 @@
  * the caller's limit. Attributes need a value per voxel, so attribute
  * grids are filled per voxel, within the same estimate.
  */
+#define SVDAG_EXPERIMENTAL /* the direct traversal API (svdag.h): the DAG walk above */
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -235,7 +236,8 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
     using TopologyTree = typename TopologyGrid::TreeType;
     constexpr bool kBool = std::is_same<TopologyGrid, openvdb::BoolGrid>::value;
     Reporter reporter(o.report, o.report_user, stats);
-    svdag_info info;
+    svdag_info info{};
+    info.struct_size = sizeof info;
     svdag_result r = svdag_reader_info(reader, &info);
     if (r != SVDAG_OK) fail_svdag(r, nullptr, "reading the file information");
     const openvdb::Mat4d m = world_matrix(reader);
@@ -253,8 +255,14 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
     metadata_string(reader, "openvdb.attribute_grid", attribute_name);
     for (uint32_t s = 0; s < info.attribute_stream_count && info.counters != SVDAG_COUNTERS_NONE; ++s) {
         svdag_attribute_stream_info stream{};
+        stream.struct_size = sizeof stream;
         r = svdag_reader_attribute_stream(reader, s, &stream);
-        if (r != SVDAG_OK) fail_svdag(r, nullptr, "reading an attribute stream");
+        if (r != SVDAG_OK) {
+            // Decoded on first use: the rule and the bound that stopped it.
+            svdag_error detail{};
+            if (svdag_reader_check_stream(reader, s, &detail) != r) detail = svdag_error{};
+            fail_svdag(r, &detail, "reading attribute stream " + std::to_string(s));
+        }
         const std::string stream_label = "attribute stream " + std::to_string(s);
         if (o.no_attributes) {
             reporter.dropped(SVDAG_VDB_DROPPED_ATTRIBUTE, stream_label,
@@ -332,6 +340,7 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
     std::vector<DagWalk> walks;
     for (uint32_t part = 0; part < info.part_count; ++part) {
         svdag_part_info p{};
+        p.struct_size = sizeof p;
         r = svdag_reader_part(reader, part, &p);
         if (r != SVDAG_OK) fail_svdag(r, nullptr, "reading the part table");
         walks.push_back(DagWalk{reader, part, p.depth, {}});
