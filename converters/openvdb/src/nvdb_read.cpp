@@ -153,33 +153,34 @@ void validate_tree(const nanovdb::GridData *grid, uint64_t size, uint64_t leaf_s
     const uint32_t table = root.data()->mTableSize;
     if ((room - root_off - sizeof(Root)) / sizeof(typename Root::DataType::Tile) < table)
         bad("the root table runs past the grid");
-    const uint8_t *leaves = tree_at + tree.mNodeOffset[0];
-    const uint8_t *lowers = tree_at + tree.mNodeOffset[1];
-    const uint8_t *uppers = tree_at + tree.mNodeOffset[2];
-    auto lands = [](const uint8_t *p, const uint8_t *base, uint64_t stride, uint64_t count) {
-        if (p < base) return false;
-        const uint64_t d = uint64_t(p - base);
+    // An empty array's offset is not checked above: it is not used either.
+    const uint8_t *leaves = tree.mNodeCount[0] ? tree_at + tree.mNodeOffset[0] : tree_at;
+    const uint8_t *lowers = tree.mNodeCount[1] ? tree_at + tree.mNodeOffset[1] : tree_at;
+    const uint8_t *uppers = tree.mNodeCount[2] ? tree_at + tree.mNodeOffset[2] : tree_at;
+    // Where a child offset from a node lands, in addresses (unsigned,
+    // wrapping): a pointer moved by an unchecked offset would be undefined
+    // behaviour before any comparison could reject it (found by fuzz_nanovdb).
+    auto lands = [](const void *node, int64_t child, const uint8_t *base, uint64_t stride, uint64_t count) {
+        const uint64_t d = uint64_t(reinterpret_cast<uintptr_t>(node)) + uint64_t(child) -
+                           uint64_t(reinterpret_cast<uintptr_t>(base));
         return d % stride == 0 && d / stride < count;
     };
     (void)begin;
     for (uint32_t t = 0; t < table; ++t) {
         const auto *tile = root.data()->tile(t);
-        if (tile->child && !lands(reinterpret_cast<const uint8_t *>(root.data()) + tile->child, uppers,
-                                  sizeof(Upper), tree.mNodeCount[2]))
+        if (tile->child && !lands(root.data(), tile->child, uppers, sizeof(Upper), tree.mNodeCount[2]))
             bad("a root child offset does not point at an upper node");
     }
     for (uint32_t u = 0; u < tree.mNodeCount[2]; ++u) {
         const auto *node = reinterpret_cast<const Upper *>(uppers) + u;
         for (auto it = node->data()->mChildMask.beginOn(); it; ++it)
-            if (!lands(reinterpret_cast<const uint8_t *>(node->data()) + node->data()->mTable[*it].child, lowers,
-                       sizeof(Lower), tree.mNodeCount[1]))
+            if (!lands(node->data(), node->data()->mTable[*it].child, lowers, sizeof(Lower), tree.mNodeCount[1]))
                 bad("an upper-node child offset does not point at a lower node");
     }
     for (uint32_t w = 0; w < tree.mNodeCount[1]; ++w) {
         const auto *node = reinterpret_cast<const Lower *>(lowers) + w;
         for (auto it = node->data()->mChildMask.beginOn(); it; ++it)
-            if (!lands(reinterpret_cast<const uint8_t *>(node->data()) + node->data()->mTable[*it].child, leaves,
-                       leaf_size, tree.mNodeCount[0]))
+            if (!lands(node->data(), node->data()->mTable[*it].child, leaves, leaf_size, tree.mNodeCount[0]))
                 bad("a lower-node child offset does not point at a leaf");
     }
 }
@@ -197,7 +198,8 @@ void for_each_active(const nanovdb::GridData *grid, uint64_t leaf_size, F &&visi
     using ValueT = typename Leaf::ValueType;
     const auto &tree = tree_of(grid);
     const uint8_t *tree_at = reinterpret_cast<const uint8_t *>(&tree);
-    const uint8_t *leaves = tree_at + tree.mNodeOffset[0];
+    // Offsets of empty arrays are unchecked (validate_tree): not applied.
+    const uint8_t *leaves = tree.mNodeCount[0] ? tree_at + tree.mNodeOffset[0] : tree_at;
     for (uint32_t l = 0; l < tree.mNodeCount[0]; ++l) {
         const uint8_t *at = leaves + uint64_t(l) * (kValues ? sizeof(Leaf) : leaf_size);
         nanovdb::Coord origin;
@@ -216,14 +218,14 @@ void for_each_active(const nanovdb::GridData *grid, uint64_t leaf_size, F &&visi
             for (uint32_t y = 0; y < dim; ++y)
                 for (uint32_t z = 0; z < dim; ++z) visit(o.offsetBy(int32_t(x), int32_t(y), int32_t(z)), value);
     };
-    const auto *lowers = reinterpret_cast<const Lower *>(tree_at + tree.mNodeOffset[1]);
+    const auto *lowers = reinterpret_cast<const Lower *>(tree.mNodeCount[1] ? tree_at + tree.mNodeOffset[1] : tree_at);
     for (uint32_t n = 0; n < tree.mNodeCount[1]; ++n) {
         const auto *d = lowers[n].data();
         for (auto it = d->mValueMask.beginOn(); it; ++it)
             if (!d->mChildMask.isOn(*it))
                 expand(lowers[n].offsetToGlobalCoord(*it), Leaf::DIM, kValues ? ValueT(d->mTable[*it].value) : ValueT{});
     }
-    const auto *uppers = reinterpret_cast<const Upper *>(tree_at + tree.mNodeOffset[2]);
+    const auto *uppers = reinterpret_cast<const Upper *>(tree.mNodeCount[2] ? tree_at + tree.mNodeOffset[2] : tree_at);
     for (uint32_t n = 0; n < tree.mNodeCount[2]; ++n) {
         const auto *d = uppers[n].data();
         for (auto it = d->mValueMask.beginOn(); it; ++it)
