@@ -1,6 +1,6 @@
 add_subdirectory(unit)
 # Each folder returns early when the part it tests is not built.
-foreach(dir vox cli spec codecs mesh openvdb gpu render abi)
+foreach(dir vox cli spec codecs mesh openvdb gpu render abi sg)
   add_subdirectory(${dir})
 endforeach()
 

@@ -58,15 +58,17 @@ struct Loader {
     void warn(const std::string &text) { files->warn(text); }
 
     // Index of the decoded texture for a reference (a file, or an image
-    // embedded in the model), or -1 (warned).
-    int texture_for(const std::string &ref) {
+    // embedded in the model), or -1 (warned). Color textures are sRGB; data
+    // textures (metallic-roughness) linear.
+    int texture_for(const std::string &ref, bool srgb = true) {
         const aiTexture *embedded = ai->GetEmbeddedTexture(ref.c_str());
-        if (!embedded) return files->load(ref);
-        const std::string key = "embedded:" + ref;
+        if (!embedded) return files->load(ref, srgb);
+        const std::string key = (srgb ? "embedded:" : "linear:embedded:") + ref;
         int index;
         if (files->known(key, &index)) return index;
         Texture t;
         t.name = ref;
+        t.srgb = srgb;
         std::string reason;
         bool ok;
         const uint64_t budget = files->remaining();
@@ -92,6 +94,29 @@ struct Loader {
             return -1;
         }
         return files->add(std::move(t), key);
+    }
+
+    // Roughness and metallic (glTF pbrMetallicRoughness): Assimp 5.2 lists
+    // the metallic-roughness texture as both the roughness and the metalness
+    // texture.
+    void load_pbr(const aiMaterial *m, Material &mat) {
+        aiString name;
+        if (m->Get(AI_MATKEY_NAME, name) == AI_SUCCESS && std::strcmp(name.C_Str(), AI_DEFAULT_MATERIAL_NAME) == 0)
+            mat.from_source = false;
+        float factor = 1.0f;
+        if (m->Get(AI_MATKEY_ROUGHNESS_FACTOR, factor) == AI_SUCCESS) {
+            mat.roughness = std::min(std::max(factor, 0.0f), 1.0f);
+            mat.pbr = true;
+        }
+        if (m->Get(AI_MATKEY_METALLIC_FACTOR, factor) == AI_SUCCESS) {
+            mat.metallic = std::min(std::max(factor, 0.0f), 1.0f);
+            mat.pbr = true;
+        }
+        aiTextureType type = aiTextureType_DIFFUSE_ROUGHNESS;
+        if (m->GetTextureCount(type) == 0) type = aiTextureType_METALNESS;
+        aiString texture_path;
+        if (is_gltf && m->GetTextureCount(type) > 0 && m->Get(AI_MATKEY_TEXTURE(type, 0), texture_path) == AI_SUCCESS)
+            mat.metal_rough_texture = texture_for(texture_path.C_Str(), false);
     }
 
     void load_materials() {
@@ -139,6 +164,7 @@ struct Loader {
                 mat.texture = override_texture;
                 mat.base_color[0] = mat.base_color[1] = mat.base_color[2] = 1.0f;
             }
+            load_pbr(m, mat);
             scene.materials.push_back(mat);
         }
         if (scene.materials.empty()) {
@@ -169,7 +195,8 @@ struct Loader {
             mesh.positions[v * 3 + 2] = p.z;
         }
         uint32_t uv_set = mat.uv_set;
-        if (mat.texture >= 0 && !src->HasTextureCoords(uv_set)) {
+        bool textured = mat.texture >= 0 || mat.metal_rough_texture >= 0;
+        if (textured && !src->HasTextureCoords(uv_set)) {
             if (src->HasTextureCoords(0)) {
                 uv_set = 0;
             } else {
@@ -178,7 +205,7 @@ struct Loader {
                 uv_set = UINT32_MAX;
             }
         }
-        if (mat.texture >= 0 && uv_set != UINT32_MAX) {
+        if (textured && uv_set != UINT32_MAX) {
             mesh.uvs.resize(size_t(nv) * 2);
             for (uint32_t v = 0; v < nv; v++) {
                 // Assimp's convention is v up (glTF is flipped on import);

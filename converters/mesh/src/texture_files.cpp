@@ -52,9 +52,9 @@ void TextureFiles::refuse(const std::string &key, const std::string &ref, const 
     by_key_[key] = -1;
 }
 
-int TextureFiles::load(const std::string &ref) {
-    const std::string key = resolve(ref);
-    if (key.empty()) {
+int TextureFiles::load(const std::string &ref, bool srgb) {
+    const std::string path = resolve(ref);
+    if (path.empty()) {
         int index;
         if (known("missing:" + ref, &index)) return -1;
         warn("texture not found: " + ref + " (using the material color)");
@@ -62,13 +62,15 @@ int TextureFiles::load(const std::string &ref) {
         by_key_["missing:" + ref] = -1;
         return -1;
     }
+    const std::string key = srgb ? path : "linear:" + path;
     int index;
     if (known(key, &index)) return index;
     std::vector<uint8_t> bytes;
     std::string reason;
     Texture t;
     t.name = ref;
-    bool ok = read_whole_file(key, bytes);
+    t.srgb = srgb;
+    bool ok = read_whole_file(path, bytes);
     if (!ok) reason = std::string("the file cannot be read: ") + std::strerror(errno);
     else ok = t.decode(bytes.data(), bytes.size(), remaining(), &reason);
     if (!ok) {

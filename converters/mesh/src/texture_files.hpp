@@ -25,8 +25,9 @@ public:
 
     // Index of the decoded texture for a file reference, or -1 (warned,
     // counted as missing): not found, unreadable, not decodable, or above
-    // the budget.
-    int load(const std::string &ref);
+    // the budget. srgb false: a data texture (metallic-roughness), decoded
+    // linear and kept apart from an sRGB use of the same file.
+    int load(const std::string &ref, bool srgb = true);
 
     // Bytes of the budget left, and the bookkeeping of a texture decoded
     // elsewhere (embedded images) under key.
