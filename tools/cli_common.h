@@ -91,10 +91,11 @@ int cli_option_value(const char *command, int argc, char **argv, int *index, con
 int cli_parse_u32(const char *command, const char *option, const char *text, uint32_t min,
                   uint32_t max, uint32_t *out_value);
 
-/* `--max-memory BYTES` / `--max-memory=BYTES` (suffixes K, M, G, T: powers
- * of 1024): the most decoded bytes an opened file may make the reader hold.
- * It replaces the default bound (max_expansion times the file size, at
- * least 64 MiB, at most 64 GiB) with exactly this one. Returns 1 when
+/* `--max-memory SIZE` / `--max-memory=SIZE` (cli_parse_size: suffixes K, M,
+ * G, T in powers of 1024, or none): the most decoded bytes an opened file
+ * may make the reader hold. It replaces the default bound (max_expansion
+ * times the file size, at least 64 MiB, at most 64 GiB) with exactly this
+ * one; none removes both. Returns 1 when
  * argv[*index] was the option (setting options' max_total_memory and
  * max_expansion), 0 for another argument, -1 after a usage error. */
 int cli_max_memory_option(const char *command, int argc, char **argv, int *index,
@@ -111,11 +112,6 @@ int cli_read_regular_file(const char *command, const char *path, uint8_t **out_d
  * regular file (or a path that does not exist yet, which the library
  * reports), else the exit code after printing why. */
 int cli_check_regular_input(const char *command, const char *path);
-
-/* Parses "1234", "64K", "1.5G": bytes in powers of 1024; 0 on success,
- * otherwise prints a usage error naming the option and returns -1. */
-int cli_parse_size(const char *command, const char *option, const char *text,
-                   uint64_t *out_bytes);
 
 /* Non-zero when text is a non-empty string of decimal digits. */
 int cli_is_decimal(const char *text);

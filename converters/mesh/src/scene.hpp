@@ -73,10 +73,21 @@ svdag_result fail(svdag_error *error, svdag_result result, const char *format, .
 // Loaders. Both fill scene completely or return an error.
 svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_options &options,
                               svdag_mesh_scene &scene, svdag_error *error);
-// PLY: *out_has_faces tells whether the file is a mesh (then nothing is loaded).
-svdag_result load_ply_points(const std::string &path, const svdag_mesh_load_options &options,
-                             svdag_mesh_scene &scene, bool *out_has_faces, svdag_error *error);
+// PLY, a point cloud or a mesh (load_ply_points.cpp, load_ply_mesh.cpp).
+svdag_result load_ply(const std::string &path, const svdag_mesh_load_options &options, svdag_mesh_scene &scene,
+                      svdag_error *error);
+struct PlyHeader;
+svdag_result load_ply_mesh(const std::vector<uint8_t> &data, const PlyHeader &header, const std::string &path,
+                           const svdag_mesh_load_options &options, svdag_mesh_scene &scene, svdag_error *error);
 
 void compute_bounds(svdag_mesh_scene &scene);
+
+// OBJ: warns about each `mtllib` library that is missing and each `usemtl`
+// material no library defines (Assimp reads on with a default material and
+// says nothing).
+void check_obj_libraries(const std::string &path, const std::string &dir, std::vector<std::string> &warnings);
+
+// Reads a whole file; false when it cannot be opened or read.
+bool read_whole_file(const std::string &path, std::vector<uint8_t> &out);
 
 }  // namespace svdag_mesh_impl
