@@ -44,9 +44,9 @@ static uint64_t size_slack(uint64_t n) { return 64 + 16 * ((n + 8191) / 8192); }
 /* A raw file of a .vox scene (NULL when it has no voxels). */
 static uint8_t *vox_file(const char *path, size_t *out_size) {
     svdag_vox_scene *scene = NULL;
-    char err[256];
-    if (svdag_vox_load_file(path, NULL, &scene, err, sizeof err) != 0 || !scene->voxel_count) {
-        svdag_vox_scene_free(scene);
+    svdag_error err;
+    if (svdag_vox_load_file(path, NULL, &scene, &err) != 0 || !scene->voxel_count) {
+        svdag_vox_scene_destroy(scene);
         return NULL;
     }
     size_t n = scene->voxel_count;
@@ -74,7 +74,7 @@ static uint8_t *vox_file(const char *path, size_t *out_size) {
     free(xyz);
     free(rgba);
     free(rgb);
-    svdag_vox_scene_free(scene);
+    svdag_vox_scene_destroy(scene);
     return data;
 }
 
