@@ -52,6 +52,9 @@ endif()
 file(WRITE ${CMAKE_BINARY_DIR}/.cmake/api/v1/query/codemodel-v2 "")
 
 include(GNUInstallDirs)
+option(SVDAG_PKGCONFIG_RPATH
+  "svdag.pc's Libs carry -Wl,-rpath to the installed shared libsvdag (OFF for a system package)" ON)
+include(cmake/SvdagInstall.cmake)
 # Installed programs find an installed shared libsvdag next to them.
 file(RELATIVE_PATH SVDAG_BIN_TO_LIB
   "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBDIR}")

@@ -111,16 +111,18 @@ test-fuzz: bootstrap
 	cmake --build build-fuzz -j$(JOBS)
 	cd build-fuzz && $(SANITIZER_ENV) $(CTEST) -L fuzz
 
-# The shared library from build/, then a static libsvdag on its own.
+# The shared library and every component from build/ (installed from the
+# Release build, nothing rebuilt), then a static libsvdag with the .vox
+# importer only, where the other components must be reported as absent.
 test-package: test-release
-	@echo "== installed package, shared libsvdag (build/stage)"
-	scripts/check_package.sh build
+	@echo "== installed package, shared libsvdag and its components (build/stage)"
+	scripts/check_package.sh build vox mesh openvdb gpu sg
 	@echo "== installed package, static libsvdag (build-static/stage)"
 	$(call configure,build-static,-DCMAKE_BUILD_TYPE=Release -DSVDAG_SHARED=OFF \
 		-DSVDAG_BUILD_TESTS=OFF -DSVDAG_BUILD_TOOLS=OFF -DSVDAG_BUILD_BENCH=OFF \
 		-DSVDAG_BUILD_MESH=OFF -DSVDAG_BUILD_OPENVDB=OFF -DSVDAG_BUILD_GPU=OFF)
 	cmake --build build-static -j$(JOBS)
-	scripts/check_package.sh build-static
+	scripts/check_package.sh build-static vox
 
 clean:
 	rm -rf build build-asan build-fuzz build-static build-python out $(JS)/node_modules $(JS)/dist $(JS)/viewer/dist

@@ -24,10 +24,23 @@ add_custom_target(svdag_spirv DEPENDS ${spirv_headers})
 
 add_library(svdag_gpu STATIC svdag_gpu.c svdag_gpu_image.c svdag_gpu_sg.c ${spirv_headers})
 add_dependencies(svdag_gpu svdag_spirv)
-target_include_directories(svdag_gpu PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${SVDAG_SHADER_DIR}
+target_include_directories(svdag_gpu PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<BUILD_INTERFACE:${SVDAG_SHADER_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_options(svdag_gpu PRIVATE ${SVDAG_WARNINGS})
 # setenv, opendir, getpid, clock_gettime
 target_compile_definitions(svdag_gpu PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(svdag_gpu PUBLIC svdag::svdag
   PRIVATE Vulkan::Vulkan PkgConfig::GPU_ZSTD m)
+
+# svdag_gpu.h includes the shared C/GLSL decode header; svdag_gpu_sg.h's
+# users include the lobe header beside it.
+svdag_install_component(gpu TARGET svdag_gpu
+  DESCRIPTION "Vulkan runner of the svdag GLSL decoders"
+  HEADERS svdag_gpu.h svdag_gpu_image.h svdag_gpu_sg.h
+    ${SVDAG_SHADER_DIR}/svdag_decode.h ${SVDAG_SHADER_DIR}/svdag_sg.h
+  DEPENDENCIES "Vulkan"
+  PKG_TARGETS "GPU_ZSTD=libzstd"
+  PC_REQUIRES_PRIVATE vulkan libzstd
+  PC_LIBS_PRIVATE -lm)

@@ -69,7 +69,7 @@ install(TARGETS svdag EXPORT svdagTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES include/svdag.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
-set(svdag_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/svdag)
+set(svdag_cmake_dir ${SVDAG_INSTALL_CMAKEDIR})
 install(EXPORT svdagTargets NAMESPACE svdag:: DESTINATION ${svdag_cmake_dir})
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/svdagConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/svdagConfig.cmake
@@ -80,17 +80,14 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/svdagConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/svdagConfigVersion.cmake
   DESTINATION ${svdag_cmake_dir})
 
-# The .pc file locates the prefix from its own place (${pcfiledir}), so an
-# install staged with `cmake --install --prefix` works where it lands.
-file(RELATIVE_PATH SVDAG_PC_TO_PREFIX "/p/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/p")
-string(REGEX REPLACE "/$" "" SVDAG_PC_TO_PREFIX "${SVDAG_PC_TO_PREFIX}")
-foreach(kind LIBDIR INCLUDEDIR)
-  if(IS_ABSOLUTE "${CMAKE_INSTALL_${kind}}")
-    set(SVDAG_PC_${kind} "${CMAKE_INSTALL_${kind}}")
-  else()
-    set(SVDAG_PC_${kind} "\${prefix}/${CMAKE_INSTALL_${kind}}")
-  endif()
-endforeach()
+# A program built with the .pc's flags finds a shared libsvdag installed
+# outside the loader's paths (a staged or /opt prefix) without
+# LD_LIBRARY_PATH; a static one needs no rpath.
+if(NOT SVDAG_PACKAGE_STATIC AND SVDAG_PKGCONFIG_RPATH)
+  set(SVDAG_PC_RPATH " -Wl,-rpath,\${libdir}")
+else()
+  set(SVDAG_PC_RPATH "")
+endif()
 configure_file(${PROJECT_SOURCE_DIR}/cmake/svdag.pc.in
   ${CMAKE_CURRENT_BINARY_DIR}/svdag.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/svdag.pc

@@ -37,3 +37,10 @@ target_link_libraries(svdag_mesh PUBLIC svdag::svdag PRIVATE assimp::assimp embr
 # The C tool links this static C++ library: it needs the C++ runtime.
 set_target_properties(svdag_mesh PROPERTIES LINKER_LANGUAGE CXX)
 target_link_libraries(svdag_mesh PRIVATE stdc++)
+
+svdag_install_component(mesh TARGET svdag_mesh CXX
+  DESCRIPTION "Mesh and colored point-cloud voxelizer of the svdag SDK (Assimp, Embree 3)"
+  HEADERS include/svdag_mesh.h
+  DEPENDENCIES "Threads" "assimp CONFIG" "embree 3 CONFIG"
+  PC_REQUIRES_PRIVATE assimp
+  PC_LIBS_PRIVATE -lembree3 -lstdc++ -pthread -lm)

@@ -6,7 +6,8 @@
 # FindOpenEXR would otherwise shadow the CONFIG packages (ENVIRONMENT.md).
 find_package(TBB CONFIG REQUIRED)
 find_package(Imath CONFIG REQUIRED)
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+set(SVDAG_OPENVDB_MODULE_DIR /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+list(APPEND CMAKE_MODULE_PATH ${SVDAG_OPENVDB_MODULE_DIR})
 find_package(OpenVDB REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
@@ -48,3 +49,14 @@ target_link_libraries(svdag_openvdb
 # openvdb::initialize() (ENVIRONMENT.md). --exclude-libs keeps every symbol of
 # this archive out of the dynamic symbol table of the final binary.
 target_link_options(svdag_openvdb INTERFACE "LINKER:--exclude-libs,libsvdag_openvdb.a")
+
+# The installed config finds OpenVDB the way this file does: CONFIG
+# packages first, then OpenVDB's Find module.
+svdag_install_component(openvdb TARGET svdag_openvdb CXX
+  DESCRIPTION "OpenVDB and NanoVDB converters of the svdag SDK (OpenVDB 10)"
+  HEADERS include/svdag_openvdb.h
+  MODULE_PATH ${SVDAG_OPENVDB_MODULE_DIR}
+  DEPENDENCIES "TBB CONFIG" "Imath CONFIG" "OpenVDB" "ZLIB"
+  PKG_TARGETS "SVDAG_VDB_BLOSC=blosc"
+  PC_REQUIRES_PRIVATE tbb Imath blosc zlib
+  PC_LIBS_PRIVATE -lopenvdb -lstdc++ -pthread -lm "-Wl,--exclude-libs,libsvdag_openvdb.a")

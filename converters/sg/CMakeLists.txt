@@ -39,6 +39,7 @@ add_library(svdag_sg
 add_library(svdag::sg ALIAS svdag_sg)
 target_include_directories(svdag_sg PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE src ${PROJECT_SOURCE_DIR}/shaders ${SVDAG_SG_STB_INCLUDE_DIR})
 target_compile_options(svdag_sg PRIVATE
   $<$<COMPILE_LANGUAGE:CXX>:${SVDAG_CXX_WARNINGS}>
@@ -49,3 +50,12 @@ target_link_libraries(svdag_sg PUBLIC svdag::svdag svdag_mesh
 # The C tool links this static C++ library: it needs the C++ runtime.
 set_target_properties(svdag_sg PROPERTIES LINKER_LANGUAGE CXX)
 target_link_libraries(svdag_sg PRIVATE stdc++)
+
+svdag_install_component(sg TARGET svdag_sg CXX
+  DESCRIPTION "Spherical-Gaussian light fields of voxelized meshes, svdag SDK (Embree 3, OpenEXR)"
+  HEADERS include/svdag_sg_pipeline.h
+  COMPONENTS mesh
+  DEPENDENCIES "Threads" "embree 3 CONFIG" "OpenEXR 3 CONFIG"
+  PKG_TARGETS "SG_ZSTD=libzstd"
+  PC_REQUIRES_PRIVATE OpenEXR libzstd
+  PC_LIBS_PRIVATE -lembree3 -lstdc++ -pthread -lm)

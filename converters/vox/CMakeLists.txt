@@ -19,3 +19,7 @@ target_include_directories(svdag_vox PUBLIC
 target_compile_options(svdag_vox PRIVATE ${SVDAG_WARNINGS})
 # svdag.h for svdag_result, svdag_error and svdag_allocator only.
 target_link_libraries(svdag_vox PUBLIC svdag::svdag)
+
+svdag_install_component(vox TARGET svdag_vox
+  DESCRIPTION "MagicaVoxel .vox importer of the svdag SDK"
+  HEADERS include/svdag_vox.h)
