@@ -1,7 +1,7 @@
 # The two commands of the README:
 #   make demo   builds the svdag tool and writes, validates and summarises a
 #               generated 2048^3 colored scene (out/demo.svdag)
-#   make test   the Python package and its pytest suite, a Release build with
+#   make test   the Python package (sdist, wheel) and its pytest suite, a Release build with
 #               -Werror and its tests (conformance suite included), the tests
 #               again under ASan+UBSan, the fuzz targets for a bounded time,
 #               and a staged install used by an outside consumer project, and
@@ -54,20 +54,21 @@ test-release: bootstrap
 	cmake --build build -j$(JOBS)
 	cd build && $(CTEST)
 
-# The Python package (bindings/python) in a venv of Debian's Python, whose
-# pyopenvdb the tests use: the build tools come from the venv (installed once,
-# from PyPI), the package is built from this tree into build-python/ (reused
-# by the next run) and its pytest suite runs.
+# The Python package (bindings/python), built and installed as users get it:
+# the build tools come from a venv of Debian's Python (installed once, from
+# PyPI); `python -m build` makes the sdist, the wheel is built from the
+# unpacked sdist (one compile, its CMake folder in build-python/ reused by
+# the next run), installed into a fresh venv in a temporary folder beside
+# Debian's numpy and pyopenvdb, and the pytest suite runs against it.
+# Nothing is written under bindings/python (scripts/check_python_package.sh).
 VENV := .venv
 test-python: bootstrap
-	@echo "== Python package (build-python/, $(VENV)/)"
+	@echo "== Python package: sdist, wheel, fresh venv (build-python/, $(VENV)/)"
 	test -x $(VENV)/bin/python || /usr/bin/python3 -m venv --system-site-packages $(VENV)
-	$(VENV)/bin/python -c "import nanobind, scikit_build_core, pytest" 2>/dev/null || \
-		$(VENV)/bin/pip install nanobind scikit-build-core pytest
-	CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) $(VENV)/bin/pip install --no-build-isolation --no-deps \
-		--config-settings=build-dir=$(CURDIR)/build-python \
-		--config-settings=cmake.define.SVDAG_WERROR=ON ./bindings/python
-	$(VENV)/bin/python -m pytest -q bindings/python/tests
+	$(VENV)/bin/python -c "import build, nanobind, scikit_build_core, pytest" 2>/dev/null || \
+		$(VENV)/bin/pip install build nanobind "scikit-build-core>=1.0" pytest
+	CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) scripts/check_python_package.sh $(VENV)/bin/python \
+		build-python SVDAG_WERROR=ON
 
 # The JavaScript package (bindings/js): its npm dependencies (installed
 # from package-lock.json when it is newer than node_modules), the build

@@ -11,11 +11,28 @@ Quick start::
         r.colors_at(coords)            # the colours back, exactly
         r.colors_at(coords, level=0)   # the mean colour of the whole grid
 
-Every libsvdag failure raises the :class:`svdag.Error` subclass of its C
-result code (``svdag.errors``); the batched queries and all long work run
-without the GIL. OpenVDB files convert through :func:`convert`,
-:func:`from_openvdb` and :func:`to_openvdb`; pyopenvdb grids through
-:func:`from_pyopenvdb` and :func:`to_pyopenvdb`.
+Contents:
+
+* writing: :func:`build` (numpy arrays to a finished :class:`Builder`),
+  :class:`Builder` (parts, metadata, transform, LOD), :func:`smallest_depth`;
+* reading: :func:`open` (a validated :class:`Reader`: ``contains``,
+  ``colors_at``, ``attribute_index``, ``node_at``, ``voxels``,
+  ``attributes``), :func:`open_prefix` (a streaming reader fed with
+  ``append``), :func:`info`, :func:`validate`, :func:`reencode`;
+* OpenVDB: :func:`convert`, :func:`from_openvdb`, :func:`to_openvdb`,
+  :func:`list_grids` for files; :func:`from_pyopenvdb`,
+  :func:`to_pyopenvdb` for pyopenvdb grids;
+* records: summaries and statistics are typed records of
+  :mod:`svdag.records` (``r.info.depth``), readable as mappings too
+  (``r.info["depth"]``);
+* errors: every libsvdag failure raises the :class:`Error` subclass of its
+  C result code, carrying ``result``, ``rule`` (the spec rule, e.g.
+  ``"CONT-011"``), ``offset`` (the byte in the file) and ``message``; the
+  classes (``svdag.ChecksumError``, ``svdag.TruncatedError``, ...) are
+  listed in :mod:`svdag.errors`. Arguments of the wrong type raise
+  ``TypeError`` naming the expected type.
+
+The batched queries and all long work run without the GIL.
 """
 
 from . import _svdag
@@ -24,17 +41,19 @@ from ._openvdb import (convert, from_openvdb, from_pyopenvdb, list_grids, openvd
                        to_openvdb, to_pyopenvdb)
 from ._reader import NO_INDEX, Reader, info, open, open_prefix, reencode, validate
 from .errors import *  # noqa: F401,F403  (the exception classes)
+from . import records
 from .errors import Error, Result, VdbError, VdbResult
 
 __version__ = "1.0.0"
 #: Version of the libsvdag compiled into this package.
 LIBRARY_VERSION: str = _svdag.version()
 
+# What `from svdag import *` and help(svdag) show; the exception classes
+# stay reachable as svdag.<Name>Error (help(svdag.errors) lists them), so that
+# help(svdag) is not dozens of copies of BaseException's documentation.
 __all__ = [
     "Builder", "build", "smallest_depth", "Reader", "open", "open_prefix", "info", "validate",
-    "reencode",
-    "NO_INDEX",
+    "reencode", "NO_INDEX",
     "convert", "from_openvdb", "to_openvdb", "list_grids", "openvdb_available",
-    "from_pyopenvdb", "to_pyopenvdb", "Error", "Result", "VdbError", "VdbResult",
-    "LIBRARY_VERSION",
-] + [name for name in dir() if name.endswith("Error") and name not in ("Error", "VdbError")]
+    "from_pyopenvdb", "to_pyopenvdb", "Error", "VdbError", "LIBRARY_VERSION",
+]

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import os
-from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from . import _svdag
+from . import _args
 from ._points import voxel_coords
 from ._reader import Reader, open as _open
 from .errors import InvalidArgumentError
+from .records import BuildStats
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -62,6 +64,8 @@ class Builder:
                  max_error: float = 0.0, target_bits_per_element: float = 0.0,
                  bits_per_weight: int = 0, chunk_elements: int = 0,
                  chunk_zstd_level: int = 0) -> None:
+        depth, channels = _args.integer(depth, "depth"), _args.integer(channels, "channels")
+        threads = _args.integer(threads, "threads")
         dt = np.dtype(dtype)
         if channels and dt not in _CHANNEL_TYPES:
             raise InvalidArgumentError(f"attribute dtype must be uint8, uint16 or float32, not {dt}")
@@ -86,13 +90,14 @@ class Builder:
     def add_part(self, depth: int) -> int:
         """Adds a part of grid 2**depth (<= the builder's) and returns its
         index. Part 0 exists implicitly if voxels are added first."""
-        return self._core.add_part(int(depth))
+        return self._core.add_part(_args.integer(depth, "depth"))
 
     def add_voxels(self, coords: object, attributes: object = None, part: int = 0) -> None:
         """Adds voxels: ``coords`` N x 3 non-negative integers (uint32 C-order
         arrays are used without a copy), ``attributes`` N x channels (or N
         for one channel) of the builder's dtype. Any order; a voxel added
         twice keeps the last attribute. Runs without the GIL."""
+        part = _args.integer(part, "part")
         c = voxel_coords(coords)
         a = None
         if self._channels:
@@ -120,12 +125,12 @@ class Builder:
     def set_metadata(self, key: str, value: str) -> None:
         """Sets a metadata entry (UTF-8). Reserved ``svdag.`` keys are checked
         by libsvdag (spec section 5)."""
-        self._core.set_metadata(str(key), str(value))
+        self._core.set_metadata(_args.text(key, "key"), _args.text(value, "value"))
 
     def set_origin(self, x: int, y: int, z: int) -> None:
         """Index-space coordinate of grid voxel (0, 0, 0), e.g. negative for
         sources with negative coordinates."""
-        self._core.set_origin(int(x), int(y), int(z))
+        self._core.set_origin(_args.integer(x, "x"), _args.integer(y, "y"), _args.integer(z, "z"))
 
     def set_transform(self, matrix: object) -> None:
         """Stores a 4 x 4 index-to-world matrix (row-vector convention,
@@ -144,11 +149,11 @@ class Builder:
         return self
 
     @property
-    def stats(self) -> Dict[str, Any]:
-        """Build statistics: voxel_count, input_count, attribute_count, depth,
+    def stats(self) -> BuildStats:
+        """Build statistics (:class:`svdag.records.BuildStats`): voxel_count, input_count, attribute_count, depth,
         level_count, nodes_per_level, dag_bytes, counter_overflow_count,
         tree_nodes."""
-        return self._core.stats()
+        return BuildStats._from(self._core.stats())
 
     def save(self, path: PathLike, *, codec: str = "none", zstd_level: int = 0) -> None:
         """Writes the file atomically (a temporary file, then rename).

@@ -15,10 +15,12 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from . import _svdag
+from . import _args, _svdag
 from ._builder import Builder, smallest_depth
 from ._reader import Reader
-from .errors import InvalidArgumentError, NoAttributesError, UnsupportedFeatureError
+from .errors import (ArgumentTypeError, InvalidArgumentError, NoAttributesError,
+                     UnsupportedFeatureError)
+from .records import ConvertStats, GridInfo
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -49,13 +51,14 @@ def _need_converter() -> None:
         raise UnsupportedFeatureError("this svdag package was built without the OpenVDB converter")
 
 
-def list_grids(path: PathLike) -> List[Dict[str, Any]]:
-    """The grids of a .vdb or .nvdb file (descriptors, not voxels): index,
+def list_grids(path: PathLike) -> List[GridInfo]:
+    """The grids of a .vdb or .nvdb file (:class:`svdag.records.GridInfo`,
+    descriptors, not voxels): index,
     index_in_name, name, type, value_type, grid_class, can_be_color,
     can_be_scalar, active_voxel_count (None when unknown), bbox_min,
     bbox_max, transform_is_linear, voxel_size, transform (4 x 4 rows), codec."""
     _need_converter()
-    return _svdag.list_grids(os.fspath(path))
+    return [GridInfo._from(d) for d in _svdag.list_grids(os.fspath(path))]
 
 
 def from_openvdb(vdb_path: PathLike, svdag_path: PathLike, *, grid: Optional[str] = None,
@@ -64,7 +67,7 @@ def from_openvdb(vdb_path: PathLike, svdag_path: PathLike, *, grid: Optional[str
                  color_grid_index: int = 0, color_format: str = "srgb8",
                  scalar_grid: Optional[str] = None, scalar_grid_index: int = 0,
                  depth: int = 0, counters: str = "per_node", lod: bool = False,
-                 codec: str = "none", zstd_level: int = 0, threads: int = 1) -> Dict[str, Any]:
+                 codec: str = "none", zstd_level: int = 0, threads: int = 1) -> ConvertStats:
     """Converts one grid of a .vdb or .nvdb file to a .svdag file.
 
     Grid selection: ``grid`` (a name; None: any) and ``grid_index`` (among the
@@ -74,38 +77,43 @@ def from_openvdb(vdb_path: PathLike, svdag_path: PathLike, *, grid: Optional[str
     "none", "color" (from ``color_grid``, a Vec3 grid, stored as sRGB8 or
     linear float per ``color_format``) or "scalar" (``scalar_grid``, or the
     grid's own values). ``depth`` 0 fits the grid. The grid's transform and
-    voxel size go into the metadata. Returns the converter's statistics.
+    voxel size go into the metadata. Returns the converter's statistics
+    (:class:`svdag.records.ConvertStats`).
     Runs without the GIL; failures raise :class:`svdag.VdbError` subclasses
     (e.g. :class:`svdag.GridNotFoundError`)."""
     _need_converter()
-    return _svdag.vdb_to_svdag(
+    return ConvertStats._from(_svdag.vdb_to_svdag(
         os.fspath(vdb_path), os.fspath(svdag_path), grid, int(grid_index),
         _choice(_VOXELS, voxels, "voxels"), float(threshold),
         _choice(_ATTRIBUTE, attribute, "attribute"), color_grid, int(color_grid_index),
         _choice(_COLOR_FORMAT, color_format, "color_format"), scalar_grid,
         int(scalar_grid_index), int(depth), _choice(_COUNTERS, counters, "counters"), bool(lod),
-        _choice(_CODECS, codec, "codec"), int(zstd_level), int(threads))
+        _choice(_CODECS, codec, "codec"), int(zstd_level), int(threads)))
 
 
 def to_openvdb(source: Union[PathLike, Reader], vdb_path: PathLike, *,
                grid_name: Optional[str] = None, topology: str = "bool",
                attributes: bool = True, lod_levels: int = 0,
-               compression: str = "default") -> Dict[str, Any]:
+               compression: str = "default") -> ConvertStats:
     """Converts a .svdag file (a path or a :class:`Reader`) to a
     .vdb file: the voxels as a BoolGrid ("bool", readable by pyopenvdb) or a
     MaskGrid ("mask") with the file's transform; colours as a Vec3SGrid
     (linear floats) and one-channel attributes as a FloatGrid unless
     ``attributes`` is False; ``lod_levels`` coarser topology grids
     (``-1``: all). ``compression``: "default" (OpenVDB's), "none", "zip",
-    "blosc". Returns the converter's statistics."""
+    "blosc". Returns the converter's statistics
+    (:class:`svdag.records.ConvertStats`)."""
     _need_converter()
     levels = 0xFFFFFFFF if lod_levels < 0 else int(lod_levels)
 
-    def run(path: str) -> Dict[str, Any]:
-        return _svdag.svdag_to_vdb(path, os.fspath(vdb_path), grid_name,
-                                   _choice(_TOPOLOGY, topology, "topology"), not attributes,
-                                   levels, _choice(_COMPRESSION, compression, "compression"))
+    def run(path: str) -> ConvertStats:
+        return ConvertStats._from(_svdag.svdag_to_vdb(
+            path, os.fspath(vdb_path), grid_name, _choice(_TOPOLOGY, topology, "topology"),
+            not attributes, levels, _choice(_COMPRESSION, compression, "compression")))
 
+    if not isinstance(source, (str, os.PathLike, Reader)):
+        raise ArgumentTypeError("source must be a path (str or os.PathLike) or an svdag.Reader, "
+                                f"not {type(source).__name__}")
     if isinstance(source, Reader):
         if source.path is not None:
             return run(source.path)
@@ -120,7 +128,7 @@ def to_openvdb(source: Union[PathLike, Reader], vdb_path: PathLike, *,
     return run(os.fspath(source))
 
 
-def convert(source: PathLike, destination: PathLike, **options: Any) -> Dict[str, Any]:
+def convert(source: PathLike, destination: PathLike, **options: Any) -> ConvertStats:
     """Converts between OpenVDB and svdag, choosing the direction by the
     extensions: .vdb/.nvdb to .svdag (options of :func:`from_openvdb`) or
     .svdag to .vdb (options of :func:`to_openvdb`)."""
@@ -146,6 +154,12 @@ def _pyopenvdb() -> Any:
             "only in /usr/bin/python3 (or a venv made from it with --system-site-packages) "
             "with numpy < 2") from e
     return pyopenvdb
+
+
+def _check_grid(vdb: Any, grid: Any, what: str) -> None:
+    if not isinstance(grid, tuple(vdb.GridTypes)):
+        raise ArgumentTypeError(f"{what} must be a pyopenvdb grid (e.g. pyopenvdb.FloatGrid), "
+                                f"not {type(grid).__name__}")
 
 
 def _grid_matrix(grid: Any) -> np.ndarray:
@@ -254,7 +268,10 @@ def from_pyopenvdb(grid: Any, color_grid: Any = None, *, voxels: str = "auto",
     metadata, as the file converter does. The grid is read voxel by voxel
     from Python (about a microsecond each): for large grids convert the
     .vdb file with :func:`from_openvdb`."""
-    _pyopenvdb()
+    vdb = _pyopenvdb()
+    _check_grid(vdb, grid, "grid")
+    if color_grid is not None:
+        _check_grid(vdb, color_grid, "color_grid")
     if voxels not in ("auto", "active", "threshold", "surface"):
         raise InvalidArgumentError(
             "voxels must be 'auto', 'active', 'threshold' or 'surface', not " + repr(voxels))
@@ -312,10 +329,13 @@ def to_pyopenvdb(reader: Reader, *, part: Optional[int] = None, name: Optional[s
     one-channel attribute. ``part`` None takes every part into the one
     grid. Grid names: ``name``, else ``svdag.grid_name``, else "voxels";
     the attribute grid is "Cd" for colours, "<name>_value" otherwise."""
+    _args.instance(reader, Reader, "reader", "an svdag.Reader")
     vdb = _pyopenvdb()
     meta = reader.metadata
     grid_name = name or meta.get("svdag.grid_name") or "voxels"
-    parts = range(reader.part_count) if part is None else [part]
+    if part is None and _converter_writes_the_same(reader, attributes, stream):
+        return _to_pyopenvdb_in_bulk(vdb, reader, grid_name, attributes)
+    parts = range(reader.part_count) if part is None else [int(part)]
     matrix = reader.transform
     origin = np.asarray(reader.origin, dtype=np.int64)
     streams = reader.attribute_streams
@@ -358,6 +378,37 @@ def to_pyopenvdb(reader: Reader, *, part: Optional[int] = None, name: Optional[s
                 for c, v in zip(coords.tolist(), values[:, 0].astype(np.float64).tolist()):
                     attr_acc.setValueOn(tuple(c), v)
     return [topology] if attr_grid is None else [topology, attr_grid]
+
+
+def _converter_writes_the_same(reader: Reader, attributes: bool, stream: int) -> bool:
+    """Whether the converter's .vdb holds exactly the grids to_pyopenvdb
+    returns: every part into one grid, and at most one attribute stream,
+    stream 0, of colours or one channel (other streams and generic vectors
+    get other names there)."""
+    if not openvdb_available():
+        return False
+    streams = reader.attribute_streams
+    if not attributes or not streams:
+        return True
+    if stream != 0 or len(streams) != 1:
+        return False
+    s = streams[0]
+    return s.channel_count == 1 or (s.channel_count == 3 and
+                                    s.semantic in ("color_srgb", "color_linear"))
+
+
+def _to_pyopenvdb_in_bulk(vdb: Any, reader: Reader, grid_name: str,
+                          attributes: bool) -> List[Any]:
+    """to_pyopenvdb through the converter library: the grids are written to
+    a temporary .vdb file in C++ and read back by pyopenvdb, instead of one
+    Python call per voxel."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "grids.vdb")
+        to_openvdb(reader, path, grid_name=grid_name, attributes=attributes,
+                   compression="none")
+        grids, _ = vdb.readAll(path)
+    # The topology grid first, as the per-voxel path returns them.
+    return sorted(grids, key=lambda g: not isinstance(g, vdb.BoolGrid))
 
 
 __all__ = ["openvdb_available", "list_grids", "from_openvdb", "to_openvdb", "convert",

@@ -7,7 +7,7 @@ from typing import Tuple
 
 import numpy as np
 
-from .errors import InvalidArgumentError
+from .errors import ArgumentTypeError, InvalidArgumentError
 
 # A coordinate no part can hold (parts are at most 2^21 voxels per axis):
 # query points outside the uint32 range map to it, so they read as empty
@@ -20,7 +20,8 @@ def _as_integer_array(values: object, what: str) -> np.ndarray:
     if a.dtype == object or a.dtype.kind not in "uib":
         if a.size == 0:
             return a.astype(np.int64).reshape(a.shape)
-        raise InvalidArgumentError(f"{what} must be integers, not {a.dtype}")
+        raise ArgumentTypeError(f"{what} must be integers (a numpy integer array or a "
+                                f"sequence of ints), not {a.dtype}")
     return a
 
 

@@ -9,8 +9,10 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _svdag
+from . import _args
 from ._points import query_points
-from .errors import InvalidArgumentError, NoAttributesError
+from .errors import Error, InvalidArgumentError, NoAttributesError, NotAvailableError, _make
+from .records import AttributeStream, FileInfo, FileSummary, Level, NodeQuery, Part, Section
 
 #: attribute_index of an empty voxel.
 NO_INDEX = np.uint64(0xFFFFFFFFFFFFFFFF)
@@ -19,6 +21,17 @@ PathLike = Union[str, "os.PathLike[str]"]
 BytesLike = Union[bytes, bytearray, memoryview]
 
 _DTYPES = {"uint8": np.uint8, "uint16": np.uint16, "float32": np.float32}
+
+
+def _in_context(exc: Error, call: str, reader: "Reader") -> Error:
+    """exc again, its message prefixed with the call that failed and, on a
+    streaming reader, how much of the file has arrived."""
+    message = f"{call}: {exc.message or exc}"
+    if isinstance(exc, NotAvailableError) and reader.streaming and not reader.complete:
+        message += f" ({reader.available_levels} geometry levels have arrived so far)"
+    out = _make(type(exc), message, exc.rule, exc.offset)
+    out.result = exc.result
+    return out
 
 
 class Reader:
@@ -78,12 +91,13 @@ class Reader:
         return self._path
 
     @property
-    def info(self) -> Dict[str, Any]:
-        """Header and geometry summary: version, file_size, depth, level_count,
-        counters ("per_node", "per_pointer", "none"), attribute_mode ("leaf",
-        "lod"), voxel_count, attribute_count, origin, part_count,
-        section_count, attribute_stream_count, required_features, complete."""
-        return self._core.info()
+    def info(self) -> FileInfo:
+        """Header and geometry summary (:class:`svdag.records.FileInfo`):
+        version, file_size, depth, level_count, counters ("per_node",
+        "per_pointer", "none"), attribute_mode ("leaf", "lod"), voxel_count,
+        attribute_count, origin, part_count, section_count,
+        attribute_stream_count, required_features, complete."""
+        return FileInfo._from(self._core.info())
 
     @property
     def depth(self) -> int:
@@ -109,28 +123,32 @@ class Reader:
         return self._core.metadata()
 
     @property
-    def sections(self) -> List[Dict[str, Any]]:
-        """The section directory: type, type_name, required, offset,
-        stored_length, decoded_length, codec, param, checksum."""
-        return self._core.sections()
+    def sections(self) -> List[Section]:
+        """The section directory (:class:`svdag.records.Section`): type,
+        type_name, required, offset, stored_length, decoded_length, codec,
+        param, checksum."""
+        return [Section._from(d) for d in self._core.sections()]
 
     @property
-    def levels(self) -> List[Dict[str, Any]]:
-        """Per geometry level: node_count, word_count, overflow_count, bytes."""
-        return self._core.levels()
+    def levels(self) -> List[Level]:
+        """Per geometry level (:class:`svdag.records.Level`): node_count,
+        word_count, overflow_count, bytes."""
+        return [Level._from(d) for d in self._core.levels()]
 
     @property
-    def parts(self) -> List[Dict[str, Any]]:
-        """Per part: root_level, root (node word offset, leaf index, or 0xFFFFFFFF when empty), depth, voxel_count, attribute_base, attribute_count."""
-        return self._core.parts()
+    def parts(self) -> List[Part]:
+        """Per part (:class:`svdag.records.Part`): root_level, root (node
+        word offset, leaf index, or 0xFFFFFFFF when empty), depth,
+        voxel_count, attribute_base, attribute_count."""
+        return [Part._from(d) for d in self._core.parts()]
 
     @property
-    def attribute_streams(self) -> List[Dict[str, Any]]:
-        """Per attribute stream: stream, channel_count, dtype, semantic,
+    def attribute_streams(self) -> List[AttributeStream]:
+        """Per attribute stream (:class:`svdag.records.AttributeStream`): stream, channel_count, dtype, semantic,
         element_count, element_size, zero_copy (stored raw, so
         :meth:`attributes` is a view), color_codec ("raw", "legacy-ib",
         "fixed-ia", "native"), stored_bytes, chunk_count, decodable."""
-        return self._core.attribute_streams()
+        return [AttributeStream._from(d) for d in self._core.attribute_streams()]
 
     @property
     def transform(self) -> np.ndarray:
@@ -186,15 +204,17 @@ class Reader:
         self._core.finish()
 
     # ---- queries -----------------------------------------------------
-    def node_at(self, points: object, level: int, part: int = 0) -> Dict[str, Any]:
+    def node_at(self, points: object, level: int, part: int = 0) -> NodeQuery:
         """The octree nodes at ``level`` (0 = the part's root, part depth =
-        the voxel) containing each point, as a dict of arrays of N:
+        the voxel) containing each point, as a :class:`svdag.records.NodeQuery`
+        of arrays of N (scalars for one point):
         ``found`` (bool), ``file_level`` (the level section holding the node),
         ``offset`` (word offset, or leaf index on the leaf level),
         ``child_mask`` (8 bits; 1 for a voxel), ``attribute_index`` (LOD: the
         node's own; leaf files: its first voxel's; NO_INDEX when not found)
         and ``attribute_count`` (attributes in the subtree). Works on a
         streaming reader for levels that have arrived. Runs without the GIL."""
+        level, part = _args.integer(level, "level"), _args.integer(part, "part")
         p, single = query_points(points)
         n = len(p)
         found = np.empty(n, dtype=np.uint8)
@@ -202,22 +222,29 @@ class Reader:
         index = np.empty(n, dtype=np.uint64)
         count = np.empty(n, dtype=np.uint64)
         offset = np.empty(n, dtype=np.uint64)
-        self._core.node_at_into(part, int(level), p, found, where, index, count, offset)
+        try:
+            self._core.node_at_into(part, level, p, found, where, index, count, offset)
+        except Error as e:
+            raise _in_context(e, f"node_at(level={level}, part={part})", self) from None
         out = {"found": found.view(np.bool_), "file_level": where[:, 1],
                "offset": offset, "child_mask": where[:, 2].astype(np.uint8),
                "attribute_index": index, "attribute_count": count}
         if single:
-            return {k: v[0].item() for k, v in out.items()}
-        return out
+            return NodeQuery(**{k: v[0].item() for k, v in out.items()})
+        return NodeQuery(**out)
 
 
     def contains(self, points: object, part: int = 0) -> Union[bool, np.ndarray]:
         """Whether each voxel is set: a bool array of N for an N x 3 array of
         points, a bool for a single (x, y, z). Points outside the part's grid
         are False. Runs without the GIL; Morton-sorted points are faster."""
+        part = _args.integer(part, "part")
         p, single = query_points(points)
         out = np.empty(len(p), dtype=np.uint8)
-        self._core.contains_into(part, p, out)
+        try:
+            self._core.contains_into(part, p, out)
+        except Error as e:
+            raise _in_context(e, f"contains(part={part})", self) from None
         found = out.view(np.bool_)
         return bool(found[0]) if single else found
 
@@ -226,9 +253,13 @@ class Reader:
         (2**64 - 1) where the voxel is empty. Leaf files: rank in Morton
         order; LOD files: pre-order index. Raises NoAttributesError for a
         file without counters. Runs without the GIL."""
+        part = _args.integer(part, "part")
         p, single = query_points(points)
         out = np.empty(len(p), dtype=np.uint64)
-        self._core.attribute_index_into(part, p, out)
+        try:
+            self._core.attribute_index_into(part, p, out)
+        except Error as e:
+            raise _in_context(e, f"attribute_index(part={part})", self) from None
         return int(out[0]) if single else out
 
     def colors_at(self, points: object, level: Optional[int] = None, part: int = 0,
@@ -244,13 +275,21 @@ class Reader:
         below. Points in empty space get zeros; with ``return_found`` the
         result is ``(colors, found)`` with a bool array telling them apart.
         Runs without the GIL."""
+        part, stream = _args.integer(part, "part"), _args.integer(stream, "stream")
+        if level is not None:
+            level = _args.integer(level, "level")
+        call = f"colors_at(level={level}, part={part}, stream={stream})"
+        if self.streaming and not self.complete:
+            self._need_arrived(call, stream)
         streams = self.attribute_streams
         if stream >= len(streams):
-            raise NoAttributesError(f"the file has no attribute stream {stream}")
+            raise NoAttributesError(f"{call}: the file has no attribute stream {stream} "
+                                    f"(it has {len(streams)})")
         s = streams[stream]
         parts = self.parts
         if part >= len(parts):
-            raise InvalidArgumentError(f"the file has no part {part}")
+            raise InvalidArgumentError(f"{call}: the file has no part {part} "
+                                       f"(it has {len(parts)})")
         if level is None:
             level = int(parts[part]["depth"])
         if level < 0:
@@ -259,17 +298,41 @@ class Reader:
         dtype = np.dtype(_DTYPES[s["dtype"]])
         out = np.empty((len(p), int(s["channel_count"])), dtype=dtype)
         found = np.empty(len(p), dtype=np.uint8)
-        self._core.attributes_at_into(part, stream, level, p, out.view(np.uint8).reshape(-1), found)
+        try:
+            self._core.attributes_at_into(part, stream, level, p, out.view(np.uint8).reshape(-1),
+                                          found)
+        except Error as e:
+            raise _in_context(e, call, self) from None
         f = found.view(np.bool_)
         if single:
             return (out[0], bool(f[0])) if return_found else out[0]
         return (out, f) if return_found else out
 
+    def _need_arrived(self, call: str, stream: int) -> None:
+        """On a prefix: raises NotAvailableError naming what has not arrived
+        (the geometry info, the parts, or the attribute section)."""
+        arrived = self.available_levels
+        try:
+            info = self.info
+        except Error:
+            raise _make(NotAvailableError, f"{call}: the header and geometry info have not "
+                        "arrived yet", "", None) from None
+        if info.attribute_stream_count and stream < info.attribute_stream_count:
+            try:
+                present = stream < len(self.attribute_streams)
+            except NotAvailableError:
+                present = False
+            if not present:
+                raise _make(NotAvailableError,
+                            f"{call}: the attribute section (stream {stream}) has not arrived "
+                            f"yet ({arrived} of {info.level_count} geometry levels have)",
+                            "", None)
+
     # ---- enumeration ---------------------------------------------------
     def voxels(self, part: int = 0) -> np.ndarray:
         """All voxels of a part, N x 3 uint32 grid coordinates in Morton order
         (a new array). Runs without the GIL."""
-        n = int(self.parts[part]["voxel_count"])
+        n = int(self.parts[_args.integer(part, "part")]["voxel_count"])
         coords = np.empty((n, 3), dtype=np.uint32)
         self._core.voxels_into(part, coords, np.empty(0, dtype=np.uint64))
         return coords
@@ -466,15 +529,12 @@ def validate(source: Union[PathLike, BytesLike], **limits: int) -> None:
         pass
 
 
-def info(source: Union[PathLike, BytesLike]) -> Dict[str, Any]:
+def info(source: Union[PathLike, BytesLike]) -> FileSummary:
     """The summary of :attr:`Reader.info` plus metadata, parts and
-    attribute streams, as one dict."""
+    attribute streams (:class:`svdag.records.FileSummary`)."""
     with open(source) as r:
-        d = dict(r.info)
-        d["metadata"] = r.metadata
-        d["parts"] = r.parts
-        d["attribute_streams"] = r.attribute_streams
-        return d
+        return FileSummary(**r.info, metadata=r.metadata, parts=r.parts,
+                           attribute_streams=r.attribute_streams)
 
 
 def reencode(source: Union[PathLike, BytesLike], destination: Optional[PathLike] = None,

@@ -81,6 +81,10 @@ class InvalidArgumentError(Error, ValueError):
     """The caller passed something unusable (SVDAG_ERR_INVALID_ARGUMENT)."""
 
 
+class ArgumentTypeError(InvalidArgumentError, TypeError):
+    """An argument of the wrong type; the message names the type expected."""
+
+
 class OutOfMemoryError(Error, MemoryError):
     """An allocation failed (SVDAG_ERR_OUT_OF_MEMORY)."""
 
@@ -327,6 +331,7 @@ def _from_vdb_result(code: int, message: str, svdag_code: Optional[int], rule: s
     return exc
 
 
-__all__ = ["Result", "Error", "VdbResult", "VdbError", "ERROR_CLASSES", "VDB_ERROR_CLASSES"] + [
+__all__ = ["Result", "Error", "VdbResult", "VdbError", "ERROR_CLASSES", "VDB_ERROR_CLASSES",
+           "ArgumentTypeError"] + [
     cls.__name__ for cls in list(ERROR_CLASSES.values()) + list(VDB_ERROR_CLASSES.values())
 ]

@@ -95,3 +95,41 @@ def test_surface_agrees_with_the_file_converter(tmp_path):
         np.testing.assert_array_equal(sorted_rows(by_file.voxels().astype(np.int64) + by_file.origin),
                                       sorted_rows(by_grid.voxels().astype(np.int64) + by_grid.origin))
         np.testing.assert_allclose(by_file.transform, by_grid.transform)
+
+
+@pytest.mark.parametrize("kind", ["srgb", "scalar", "none"])
+def test_bulk_to_pyopenvdb_equals_the_per_voxel_loop(rng, monkeypatch, kind):
+    # With the converter built, to_pyopenvdb writes the grids in C++ and
+    # pyopenvdb reads them back; the grids must be those of the Python loop.
+    if not svdag.openvdb_available():
+        pytest.skip("the package was built without the OpenVDB converter")
+    from svdag import _openvdb
+    coords = rng.integers(0, 300, size=(20000, 3))
+    values = {"srgb": rng.integers(0, 256, size=(20000, 3), dtype=np.uint8),
+              "scalar": rng.random(20000).astype(np.float32), "none": None}[kind]
+    if values is None:
+        reader = svdag.build(np.unique(coords, axis=0), origin=(-7, 0, 5)).open()
+    else:
+        coords, values = unique_last(coords, values)
+        kw = {"colors": values} if kind == "srgb" else {"scalars": values}
+        reader = svdag.build(coords, origin=(-7, 0, 5), **kw).open()
+    assert _openvdb._converter_writes_the_same(reader, True, 0)
+    bulk = svdag.to_pyopenvdb(reader)
+    monkeypatch.setattr(_openvdb, "_converter_writes_the_same", lambda *a: False)
+    loop = svdag.to_pyopenvdb(reader)
+    assert [type(g) for g in bulk] == [type(g) for g in loop]
+    assert [g.name for g in bulk] == [g.name for g in loop]
+    for b, lp in zip(bulk, loop):
+        assert b.activeVoxelCount() == lp.activeVoxelCount()
+        vb, vl = _active_voxels_sorted(b), _active_voxels_sorted(lp)
+        np.testing.assert_array_equal(vb[0], vl[0])
+        np.testing.assert_allclose(vb[1], vl[1], rtol=0, atol=1e-6)
+        assert b.transform.indexToWorld((1, 2, 3)) == pytest.approx(
+            lp.transform.indexToWorld((1, 2, 3)))
+
+
+def _active_voxels_sorted(grid):
+    from svdag._openvdb import _active_voxels
+    c, v = _active_voxels(grid, None)
+    order = np.lexsort(c.T[::-1])
+    return c[order], np.asarray(v, dtype=np.float64)[order]
