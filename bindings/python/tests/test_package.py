@@ -32,7 +32,7 @@ def test_help_is_an_overview_not_the_exception_classes():
     lines = text.splitlines()
     # The classes and functions of __all__ with their docs; no copies of
     # BaseException's methods for each of the ~35 exception classes.
-    assert len(lines) < 1500, len(lines)
+    assert len(lines) < 800, len(lines)  # 692 today, 4,668 before
     assert text.count("Methods inherited from BaseException") <= 2
     assert "svdag.records" in text and "svdag.errors" in text
     # Every exception class is still reachable from the package.
