@@ -1069,11 +1069,12 @@ class Checker:
                 length = 30 + p[desc_at + d + 1]
             else:
                 length = 286 + p[desc_at + d + 1] + 256 * p[desc_at + d + 2]
-            if bpw > 5:
+            if bpw == 6:  # 0..5, or 7 for a literal block [NAT-012]
                 self.broke("NAT-007", "descriptor %d: bpw %d" % (k, bpw), e)
                 walk_ok = False
                 break
-            record = s_bits if bpw == 0 else 2 * s_bits + length * bpw
+            record = (24 * length if bpw == 7 else s_bits if bpw == 0
+                      else 2 * s_bits + length * bpw)
             blocks.append((d, first, bit, length, bpw))
             d += 1 + extra
             first += length

@@ -334,6 +334,7 @@ int cmd_bake_sg(int argc, char **argv)
     vo.thread_count = a.threads;
     svdag_builder_options bo;
     memset(&bo, 0, sizeof bo);
+    bo.struct_size = sizeof bo;
     bo.attribute_mode = a.fit.layout == SVDAG_SG_LAYOUT_LOD ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
     bo.thread_count = a.threads ? a.threads : 2;
     svdag_mesh_stats mesh_stats;
@@ -349,6 +350,7 @@ int cmd_bake_sg(int argc, char **argv)
     }
     svdag_write_options wo;
     memset(&wo, 0, sizeof wo);
+    wo.struct_size = sizeof wo;
     if (a.zstd) {
         wo.codec = SVDAG_CODEC_ZSTD;
         wo.zstd_level = a.zstd_level;

@@ -185,8 +185,12 @@ svdag_result svdag_reader_check_stream(const svdag_reader *r, uint32_t stream,
     svdag_result res = svdag_stream_ensure(r, stream, out_error);
     if (res) return svdag_error_finish(out_error, res);
     if (!r->streams || !r->streams[stream].info.element_size)
-        return svdag_fail(out_error, SVDAG_ERR_NOT_AVAILABLE, NULL, UINT64_MAX,
-                          "stream %u has not arrived", stream);
+        return r->complete
+                   ? svdag_fail(out_error, SVDAG_ERR_UNSUPPORTED_CODEC, "DIR-004", UINT64_MAX,
+                                "stream %u has a section codec this build does not know",
+                                stream)
+                   : svdag_fail(out_error, SVDAG_ERR_NOT_AVAILABLE, NULL, UINT64_MAX,
+                                "stream %u has not arrived", stream);
     return SVDAG_OK;
 }
 

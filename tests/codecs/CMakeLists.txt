@@ -30,11 +30,12 @@ svdag_codec_test(test_codec_golden
 target_compile_definitions(test_codec_golden PRIVATE SVDAG_SPEC="${PROJECT_SOURCE_DIR}/spec/svdag-format.md")
 
 svdag_codec_test(test_codec_roundtrip
-  round_trips_meet_the_bound_for_every_color legacy_ib_at_bound_zero_is_lossless
+  round_trips_meet_the_bound_for_every_color legacy_ib_at_bound_zero_is_lossless_within_the_raw_size
   encoders_are_deterministic_across_thread_counts chunked_streams_decode_like_unchunked_ones
   lod_node_colors_decode_at_every_level reencode_round_trips_and_keeps_other_sections
   every_allocation_failure_is_reported_cleanly streamed_coded_files_decode_once_complete
-  empty_streams_encode_and_open)
+  empty_streams_encode_and_open stream_with_an_unknown_section_codec_is_listed_not_decodable
+  color_reports_need_their_struct_size)
 if(TARGET svdag_vox)
   target_link_libraries(test_codec_roundtrip PRIVATE svdag_vox)
   target_compile_definitions(test_codec_roundtrip PRIVATE CODEC_TEST_HAVE_VOX)
@@ -44,10 +45,36 @@ if(TARGET svdag_vox)
     PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
+# Size, reported bound and rate of every encoder on every shared .vox model
+# and on the shared meshes voxelized at 128^3 by the fixture (issue 11).
+if(TARGET svdag_vox)
+  svdag_codec_test(test_codec_bounds)
+  target_link_libraries(test_codec_bounds PRIVATE svdag_vox)
+  set(svdag_bounds_meshes ${CMAKE_CURRENT_BINARY_DIR}/work/bounds-meshes)
+  foreach(case palette_scene_of_the_report_stays_within_raw_and_says_what_it_missed
+               every_shared_vox_model_within_raw_reported_and_monotone
+               voxelized_shared_meshes_within_raw_reported_and_monotone)
+    add_test(NAME codecs.test_codec_bounds.${case}
+             COMMAND test_codec_bounds ${case} ${svdag_bounds_meshes})
+    set_tests_properties(codecs.test_codec_bounds.${case} PROPERTIES SKIP_RETURN_CODE 77)
+  endforeach()
+  if(TARGET svdag_tool)
+    find_program(SVDAG_CODECS_BASH bash REQUIRED)
+    add_test(NAME codecs.voxelize_meshes
+             COMMAND ${SVDAG_CODECS_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/voxelize_meshes.sh
+                     $<TARGET_FILE:svdag_tool> ${PROJECT_SOURCE_DIR}/../shared/data
+                     ${svdag_bounds_meshes})
+    set_tests_properties(codecs.voxelize_meshes PROPERTIES FIXTURES_SETUP codec_bounds_meshes)
+    set_tests_properties(
+      codecs.test_codec_bounds.voxelized_shared_meshes_within_raw_reported_and_monotone
+      PROPERTIES FIXTURES_REQUIRED codec_bounds_meshes)
+  endif()
+endif()
+
 # The native codec (spec 9.6): worked example, rules, round trips, threads.
 svdag_codec_test(test_native
   spec_worked_example_decodes_to_the_stated_colours spec_dump_matches_the_hand_built_bytes
-  corrupt_payloads_are_rejected_with_their_rule
+  spec_literal_example_decodes_and_matches_the_dump corrupt_payloads_are_rejected_with_their_rule
   every_truncation_of_a_payload_is_rejected round_trip_meets_the_bound_for_every_colour
   edge_sizes_round_trip encoding_is_the_same_for_any_thread_count single_and_sorted_decodes_match_the_whole_stream
   every_single_byte_corruption_of_a_native_file_is_detected_or_harmless)

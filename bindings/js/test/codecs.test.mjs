@@ -38,6 +38,16 @@ test("the native example of spec 9.6 decodes to its table", () => {
   assert.deepEqual(colours, [[255, 0, 0], [255, 0, 0], [0, 0, 0], [84, 84, 84], [171, 171, 171], [255, 255, 255]]);
 });
 
+test("the native example with a literal block decodes to its table", () => {
+  const section = specDump("svdag-native-literal-payload");
+  const colours = decodeAll(parseNative(section.subarray(32), 5, 32));
+  assert.deepEqual(colours, [[255, 0, 136], [255, 0, 136], [12, 34, 56], [255, 0, 128], [7, 7, 7]]);
+  // bpw field 6 stays invalid [NAT-007]
+  const broken = section.subarray(32).slice();
+  broken[49] = 6 | (2 << 3);
+  assert.throws(() => parseNative(broken, 5, 32), (e) => e instanceof SvdagError && e.rule === "NAT-007");
+});
+
 test("fixed-ia reconstructs with the integer rule of [LEG-021]", () => {
   // 5 colours, bpw 2, blocks at 0 (black..white) and 3 (red..blue).
   const p = new Uint8Array(40);

@@ -42,7 +42,7 @@ from ._openvdb import (convert, from_openvdb, from_pyopenvdb, list_grids, openvd
 from ._reader import NO_INDEX, Reader, info, open, open_prefix, reencode, validate
 from .errors import *  # noqa: F401,F403  (the exception classes)
 from . import records
-from .errors import Error, Result, VdbError, VdbResult
+from .errors import BoundMissedWarning, Error, Result
 
 __version__ = "1.0.0"
 #: Version of the libsvdag compiled into this package.
@@ -55,5 +55,6 @@ __all__ = [
     "Builder", "build", "smallest_depth", "Reader", "open", "open_prefix", "info", "validate",
     "reencode", "NO_INDEX",
     "convert", "from_openvdb", "to_openvdb", "list_grids", "openvdb_available",
-    "from_pyopenvdb", "to_pyopenvdb", "Error", "VdbError", "LIBRARY_VERSION",
+    "from_pyopenvdb", "to_pyopenvdb", "Error", "Result", "BoundMissedWarning",
+    "LIBRARY_VERSION",
 ]

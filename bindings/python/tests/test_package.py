@@ -36,8 +36,7 @@ def test_help_is_an_overview_not_the_exception_classes():
     assert text.count("Methods inherited from BaseException") <= 2
     assert "svdag.records" in text and "svdag.errors" in text
     # Every exception class is still reachable from the package.
-    for cls in list(svdag.errors.ERROR_CLASSES.values()) + list(
-            svdag.errors.VDB_ERROR_CLASSES.values()):
+    for cls in svdag.errors.ERROR_CLASSES.values():
         assert getattr(svdag, cls.__name__) is cls
         assert cls.__doc__ and len(cls.__doc__.splitlines()) == 1
 

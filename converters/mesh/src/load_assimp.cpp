@@ -4,6 +4,7 @@
 // material's base color (factor, texture with its wrap modes and UV set,
 // vertex colors) and decodes the textures.
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -15,6 +16,7 @@
 #include <assimp/scene.h>
 
 #include "scene.hpp"
+#include "texture_files.hpp"
 
 namespace svdag_mesh_impl {
 
@@ -28,20 +30,6 @@ std::string lower(std::string s) {
 std::string directory_of(const std::string &path) {
     size_t slash = path.find_last_of('/');
     return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
-}
-
-bool read_file(const std::string &path, std::vector<uint8_t> &out) {
-    FILE *f = std::fopen(path.c_str(), "rb");
-    if (!f) return false;
-    bool ok = std::fseek(f, 0, SEEK_END) == 0;
-    long size = ok ? std::ftell(f) : -1;
-    ok = ok && size >= 0 && std::fseek(f, 0, SEEK_SET) == 0;
-    if (ok) {
-        out.resize(size_t(size));
-        ok = size == 0 || std::fread(out.data(), 1, size_t(size), f) == size_t(size);
-    }
-    std::fclose(f);
-    return ok;
 }
 
 WrapMode wrap_of(int mode) {
@@ -62,68 +50,33 @@ struct Loader {
     bool is_gltf = false;
     svdag_mesh_scene &scene;
     const svdag_mesh_load_options &options;
-    std::map<std::string, int> texture_by_key;  // resolved file or "*N"
+    TextureFiles *files = nullptr;
     uint64_t triangle_count = 0;
 
     Loader(svdag_mesh_scene &s, const svdag_mesh_load_options &o) : scene(s), options(o) {}
 
-    void warn(const std::string &text) {
-        // Many materials can share one missing texture: say it once.
-        if (std::find(scene.warnings.begin(), scene.warnings.end(), text) == scene.warnings.end())
-            scene.warnings.push_back(text);
-    }
+    void warn(const std::string &text) { files->warn(text); }
 
-    // Texture file for a reference as written in the source: Windows-style
-    // separators are turned around, relative paths are taken from the model's
-    // folder, and when that fails the bare file name is tried there (exports
-    // often carry the author's absolute paths).
-    std::string resolve_file(std::string ref) {
-        std::replace(ref.begin(), ref.end(), '\\', '/');
-        std::vector<std::string> candidates;
-        if (!ref.empty() && ref[0] == '/') candidates.push_back(ref);
-        else candidates.push_back(dir + ref);
-        size_t slash = ref.find_last_of('/');
-        if (slash != std::string::npos) candidates.push_back(dir + ref.substr(slash + 1));
-        for (const std::string &c : candidates) {
-            FILE *f = std::fopen(c.c_str(), "rb");
-            if (f) {
-                std::fclose(f);
-                return c;
-            }
-        }
-        return std::string();
-    }
-
-    int decode_into_new(Texture &&t, const std::string &key) {
-        scene.textures.push_back(std::move(t));
-        int index = int(scene.textures.size() - 1);
-        texture_by_key[key] = index;
-        return index;
-    }
-
-    // Index of the decoded texture for a reference, or -1 (warned). Color
-    // textures are sRGB; data textures (metallic-roughness) linear.
+    // Index of the decoded texture for a reference (a file, or an image
+    // embedded in the model), or -1 (warned). Color textures are sRGB; data
+    // textures (metallic-roughness) linear.
     int texture_for(const std::string &ref, bool srgb = true) {
         const aiTexture *embedded = ai->GetEmbeddedTexture(ref.c_str());
-        std::string key = embedded ? "embedded:" + ref : resolve_file(ref);
-        if (!key.empty() && !srgb) key = "linear:" + key;
-        if (key.empty()) {
-            warn("texture not found: " + ref + " (using the material color)");
-            scene.missing_texture_count++;
-            texture_by_key["missing:" + ref] = -1;
-            return -1;
-        }
-        auto found = texture_by_key.find(key);
-        if (found != texture_by_key.end()) return found->second;
+        if (!embedded) return files->load(ref, srgb);
+        const std::string key = (srgb ? "embedded:" : "linear:embedded:") + ref;
+        int index;
+        if (files->known(key, &index)) return index;
         Texture t;
         t.name = ref;
         t.srgb = srgb;
         std::string reason;
         bool ok;
-        if (embedded && embedded->mHeight == 0) {
-            ok = t.decode(reinterpret_cast<const uint8_t *>(embedded->pcData), embedded->mWidth,
-                          &reason);
-        } else if (embedded) {
+        const uint64_t budget = files->remaining();
+        if (embedded->mHeight == 0) {
+            ok = t.decode(reinterpret_cast<const uint8_t *>(embedded->pcData), embedded->mWidth, budget, &reason);
+        } else if (texture_bytes(embedded->mWidth, embedded->mHeight) > budget) {
+            ok = t.set_rgba(embedded->mWidth, embedded->mHeight, nullptr, budget, &reason);
+        } else {
             // Raw BGRA texels (aiTexel); reorder to RGBA.
             uint64_t n = uint64_t(embedded->mWidth) * embedded->mHeight;
             std::vector<uint8_t> rgba(size_t(n) * 4);
@@ -134,20 +87,13 @@ struct Loader {
                 rgba[i * 4 + 2] = p.b;
                 rgba[i * 4 + 3] = p.a;
             }
-            ok = t.set_rgba(embedded->mWidth, embedded->mHeight, rgba.data(), &reason);
-        } else {
-            std::vector<uint8_t> bytes;
-            ok = read_file(srgb ? key : key.substr(7), bytes);
-            if (!ok) reason = "cannot read the file";
-            else ok = t.decode(bytes.data(), bytes.size(), &reason);
+            ok = t.set_rgba(embedded->mWidth, embedded->mHeight, rgba.data(), budget, &reason);
         }
         if (!ok) {
-            warn("texture " + ref + " cannot be decoded (" + reason + "; using the material color)");
-            scene.missing_texture_count++;
-            texture_by_key[key] = -1;
+            files->refuse(key, ref, reason);
             return -1;
         }
-        return decode_into_new(std::move(t), key);
+        return files->add(std::move(t), key);
     }
 
     // Roughness and metallic (glTF pbrMetallicRoughness): Assimp 5.2 lists
@@ -298,7 +244,7 @@ struct Loader {
             if (face.mNumIndices != 3) continue;  // points and lines are not surfaces
             uint32_t a = face.mIndices[0], b = face.mIndices[1], c = face.mIndices[2];
             if (a >= nv || b >= nv || c >= nv) {
-                return fail(error, SVDAG_ERR_MALFORMED, "%s: face index out of range", path.c_str());
+                return fail(error, SVDAG_ERR_MALFORMED, "%s: mesh '%s', face %u: vertex index out of range", path.c_str(), mesh.name.c_str(), f);
             }
             const float *pa = &mesh.positions[a * 3], *pb = &mesh.positions[b * 3],
                         *pc = &mesh.positions[c * 3];
@@ -335,7 +281,7 @@ struct Loader {
         aiMatrix4x4 transform = parent * node->mTransformation;
         for (unsigned i = 0; i < node->mNumMeshes; i++) {
             unsigned m = node->mMeshes[i];
-            if (m >= ai->mNumMeshes) return fail(error, SVDAG_ERR_MALFORMED, "%s: bad mesh index", path.c_str());
+            if (m >= ai->mNumMeshes) return fail(error, SVDAG_ERR_MALFORMED, "%s: node '%s' refers to mesh %u, which does not exist", path.c_str(), node->mName.C_Str(), m);
             svdag_result r = add_instance(ai->mMeshes[m], transform, node->mName.C_Str(), error);
             if (r) return r;
         }
@@ -349,22 +295,74 @@ struct Loader {
 
 }  // namespace
 
+namespace {
+
+// The format a file is read as, from its extension, for messages.
+const char *format_name(const std::string &ext) {
+    if (ext == ".gltf" || ext == ".glb") return "glTF";
+    if (ext == ".obj") return "OBJ";
+    if (ext == ".ply") return "PLY";
+    if (ext == ".fbx") return "FBX";
+    if (ext == ".dae") return "COLLADA";
+    if (ext == ".stl") return "STL";
+    return nullptr;
+}
+
+// Assimp's error text turned into a sentence for the user: the file, the
+// format and the problem, never a bare "std::bad_alloc" or a reader's
+// internal prefix.
+std::string plain_import_error(const std::string &path, const std::string &ext, std::string text) {
+    const char *format = format_name(ext);
+    const std::string what = format ? std::string(format) + " file" : "file";
+    while (!text.empty() && (text.back() == '.' || text.back() == '\n' || text.back() == ' ')) text.pop_back();
+    if (text.empty()) return path + ": the " + what + " could not be read (no reason given)";
+    if (text.find("No suitable reader found") != std::string::npos) {
+        if (!format)
+            return path + ": not a mesh format this build reads (glTF .gltf/.glb, OBJ, PLY, FBX, COLLADA, STL, "
+                          "and the other formats Assimp knows)";
+        return path + ": not a valid " + what + ": it is damaged, truncated or not " + format;
+    }
+    // C++ runtime texts from inside a reader: the file declared sizes it
+    // does not hold.
+    if (text.find("bad_alloc") != std::string::npos || text.find("::_M_") != std::string::npos ||
+        text.find("basic_string") != std::string::npos || text.find("std::") != std::string::npos ||
+        text.find("length_error") != std::string::npos)
+        return path + ": the " + what + " declares more data than it holds (damaged or hostile file); "
+                      "it was not read";
+    // "OBJ: vertex index out of range" -> "OBJ file: vertex index out of range".
+    size_t colon = text.find(": ");
+    if (colon != std::string::npos && colon <= 12) {
+        std::string prefix = text.substr(0, colon);
+        bool tag = !prefix.empty();
+        for (char c : prefix) tag = tag && (std::isupper(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)));
+        if (tag) text = text.substr(colon + 2);
+    }
+    if (!text.empty()) text[0] = char(std::tolower(static_cast<unsigned char>(text[0])));
+    return path + ": the " + what + " cannot be read: " + text;
+}
+
+}  // namespace
+
 svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_options &options,
                               svdag_mesh_scene &scene, svdag_error *error) {
+    std::string ext = lower(path.substr(path.find_last_of('.') == std::string::npos ? path.size()
+                                                                                    : path.find_last_of('.')));
     Assimp::Importer importer;
     // Points and lines are dropped (they have no surface to voxelize).
     importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
     const aiScene *ai = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_SortByPType);
     if (!ai || !ai->mRootNode)
-        return fail(error, SVDAG_ERR_MALFORMED, "%s: cannot import: %s", path.c_str(),
-                    importer.GetErrorString());
+        return fail(error, SVDAG_ERR_MALFORMED, "%s",
+                    plain_import_error(path, ext, importer.GetErrorString()).c_str());
     Loader loader(scene, options);
     loader.ai = ai;
     loader.path = path;
     loader.dir = directory_of(path);
-    std::string ext = lower(path.substr(path.find_last_of('.') == std::string::npos ? path.size()
-                                                                                    : path.find_last_of('.')));
     loader.is_gltf = ext == ".gltf" || ext == ".glb";
+    TextureFiles files(scene, loader.dir,
+                       options.max_texture_memory ? options.max_texture_memory : (uint64_t(4) << 30));
+    loader.files = &files;
+    if (ext == ".obj") check_obj_libraries(path, loader.dir, scene.warnings);
     loader.load_materials();
     svdag_result r = loader.walk(ai->mRootNode, aiMatrix4x4(), 0, error);
     if (r) return r;

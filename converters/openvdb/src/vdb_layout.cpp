@@ -16,6 +16,12 @@
  *   end positions; the next descriptor starts at the end position.
  * A MetaMap is a u32 count and per entry string name, string type, u32
  * size and the value bytes; a string is a u32 length and its bytes.
+ * Each grid's stream, at its grid position, begins with a u32 compression
+ * (>= 222), the grid's own MetaMap and the transform (a string naming the
+ * map type, then the map); its topology and leaf blocks follow. The
+ * grid's MetaMap and the map name are walked too, bounded by the grid's
+ * block position: OpenVDB allocates what their lengths say (a mutated
+ * length of 3.5 GB took minutes to fill before anything failed).
  */
 #include <cstring>
 #include <fstream>
@@ -34,23 +40,35 @@ struct LayoutReader {
     uint64_t at = 0;
 
     LayoutReader(const std::string &p, uint64_t s) : in(p, std::ios::binary), path(p), size(s) {
-        if (!in) fail(SVDAG_VDB_ERR_IO, path + ": cannot open: " + std::strerror(errno));
+        if (!in) fail(SVDAG_ERR_IO, path + ": cannot open: " + std::strerror(errno));
     }
     [[noreturn]] void truncated(const std::string &what) {
-        fail(SVDAG_VDB_ERR_CORRUPT, path + ": truncated or damaged OpenVDB file: " + what + " at byte " +
+        fail(SVDAG_ERR_TRUNCATED, path + ": truncated or damaged OpenVDB file: " + what + " at byte " +
                                         std::to_string(at) + " runs past its end (" + std::to_string(size) +
                                         " bytes)");
     }
     void bytes(void *out, uint64_t n, const char *what) {
         if (n > size - at) truncated(what);
         in.read(static_cast<char *>(out), std::streamsize(n));
-        if (!in) fail(SVDAG_VDB_ERR_IO, path + ": read error");
+        if (!in) fail(SVDAG_ERR_IO, path + ": read error");
         at += n;
     }
     void skip(uint64_t n, const char *what) {
         if (n > size - at) truncated(what);
         at += n;
         in.seekg(std::streamoff(at));
+    }
+    /* Walks a MetaMap whose bytes end before limit. */
+    void metadata(uint64_t limit, const std::string &owner) {
+        const uint64_t saved = size;
+        size = limit; // every read below is bounded by the owner's bytes
+        const uint32_t entries = u32(("the metadata of " + owner).c_str());
+        for (uint32_t e = 0; e < entries; ++e) {
+            string("a metadata name");
+            string("a metadata type");
+            skip(u32("a metadata value"), "a metadata value");
+        }
+        size = saved;
     }
     uint32_t u32(const char *what) {
         uint32_t v;
@@ -92,7 +110,7 @@ void check_vdb_layout(const std::string &path) {
     }
     if (!has_offsets) return; // written as a stream: OpenVDB reads it sequentially
     const uint32_t grids = r.u32("the grid count");
-    if (int32_t(grids) < 0) fail(SVDAG_VDB_ERR_CORRUPT, path + ": negative grid count");
+    if (int32_t(grids) < 0) fail(SVDAG_ERR_MALFORMED, path + ": negative grid count");
     for (uint32_t g = 0; g < grids; ++g) {
         const uint64_t descriptor = r.at;
         std::string name = r.string("a grid descriptor");
@@ -104,12 +122,33 @@ void check_vdb_layout(const std::string &path) {
         const int64_t block_pos = r.i64("a grid position");
         const int64_t end_pos = r.i64("a grid position");
         if (grid_pos < int64_t(descriptor) || block_pos < grid_pos || end_pos < block_pos)
-            fail(SVDAG_VDB_ERR_CORRUPT, path + ": grid '" + name + "' has inconsistent byte positions");
+            fail(SVDAG_ERR_MALFORMED, path + ": grid '" + name + "' has inconsistent byte positions");
         if (uint64_t(end_pos) > r.size) {
             std::ostringstream s;
             s << path << ": truncated OpenVDB file: grid '" << name << "' ends at byte " << end_pos
               << " but the file has " << r.size << " bytes";
-            fail(SVDAG_VDB_ERR_CORRUPT, s.str());
+            fail(SVDAG_ERR_TRUNCATED, s.str());
+        }
+        // The grid's own metadata and its map's name, before the blocks.
+        r.at = uint64_t(grid_pos);
+        r.in.clear();
+        r.in.seekg(std::streamoff(r.at));
+        const uint64_t file_size = r.size;
+        r.size = uint64_t(block_pos);
+        if (version >= 222) r.skip(4, "a grid's compression flags");
+        r.size = file_size;
+        r.metadata(uint64_t(block_pos), "grid '" + name + "'");
+        if (version >= 219) { // transforms named by their map type
+            const uint64_t map_at = r.at;
+            r.size = uint64_t(block_pos);
+            const std::string map = r.string("a grid's transform");
+            r.size = file_size;
+            if (map.size() > 64 || map.find("Map") == std::string::npos) {
+                std::ostringstream s;
+                s << path << ": grid '" << name << "' has no valid transform at byte " << map_at
+                  << " (damaged OpenVDB file)";
+                fail(SVDAG_ERR_MALFORMED, s.str());
+            }
         }
         r.at = uint64_t(end_pos);
         r.in.clear();
