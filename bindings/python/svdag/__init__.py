@@ -55,6 +55,6 @@ __all__ = [
     "Builder", "build", "smallest_depth", "Reader", "open", "open_prefix", "info", "validate",
     "reencode", "NO_INDEX",
     "convert", "from_openvdb", "to_openvdb", "list_grids", "openvdb_available",
-    "from_pyopenvdb", "to_pyopenvdb", "Error", "Result", "BoundMissedWarning",
+    "from_pyopenvdb", "to_pyopenvdb", "Error",
     "LIBRARY_VERSION",
 ]

@@ -173,7 +173,10 @@ class BuildStats(Record):
 @_record
 class ConvertStats(Record):
     """What :func:`svdag.from_openvdb` and :func:`svdag.to_openvdb` converted.
-    ``attribute``: "color", "scalar" or "none"."""
+    ``attribute``: "color", "scalar", "vectors" or "none";
+    ``dropped_count``: grids, value kinds and point attributes not converted
+    (each also reported as a warning); ``tile_count``: OpenVDB tiles
+    written for full subtrees."""
 
     voxel_count: int
     active_voxel_count: int
@@ -181,6 +184,8 @@ class ConvertStats(Record):
     origin: Tuple[int, int, int]
     attribute: str
     grid_count: int
+    dropped_count: int
+    tile_count: int
     read_seconds: float
     total_seconds: float
 
@@ -206,6 +211,7 @@ class GridInfo(Record):
     voxel_size: Tuple[float, float, float]
     transform: Any
     codec: str
+    point_count: Optional[int]
 
 
 __all__ = ["Record", "FileInfo", "FileSummary", "Section", "Level", "Part", "AttributeStream",
