@@ -18,6 +18,8 @@ add_library(svdag
   src/counters.c
   src/attributes.c
   src/query.c
+  src/query_index.c
+  src/accessor.c
   src/traverse.c
   src/metadata.c
   src/metadata_keys.c

@@ -592,6 +592,84 @@ SVDAG_API uint64_t svdag_brick_cell_index(svdag_attribute_mode mode, uint64_t br
 SVDAG_API uint64_t svdag_brick_voxel_index(svdag_attribute_mode mode, uint64_t brick_index,
                                            uint64_t mask, uint32_t bit);
 
+
+/* ------------------------------------------------------------------ */
+/* Experimental tier: fast point queries (query_index.c, accessor.c).   */
+/* Declared only when SVDAG_EXPERIMENTAL is defined before this header; */
+/* names, structs and behaviour may change in a minor release.          */
+/* ------------------------------------------------------------------ */
+#ifdef SVDAG_EXPERIMENTAL
+
+/* A query index over one part of a reader: the plain queries above walk
+ * from the root every time (one dependent load per level, 11 at 4096^3);
+ * the index resolves the top levels through a direct table and walks
+ * batches with several queries in flight. Build it once per part after
+ * open; it reads the reader's sections, so the reader must outlive it and
+ * hold every level (SVDAG_ERR_NOT_AVAILABLE for a stream prefix). Read-only
+ * after creation: any number of threads may query one index. Answers equal
+ * the plain queries' in every counter and attribute mode. */
+typedef struct svdag_query_index svdag_query_index;
+
+typedef struct svdag_query_index_options {
+    uint32_t struct_size;            /* sizeof(svdag_query_index_options), or 0 */
+    uint32_t part;                   /* the part to index */
+    /* Memory for the direct table, in bytes; 0 = 8 MiB. The table covers
+     * the first T part levels, T the largest with 8^T entries of 4 bytes
+     * (20 with counters, for the attribute index and count) within the
+     * budget, and stops at the bricks. A budget under 32 bytes: no table.
+     * Building it visits each of the table's non-empty cells once. */
+    uint64_t table_budget;
+    svdag_allocator allocator;       /* for the index and its accessors */
+} svdag_query_index_options;
+
+SVDAG_API svdag_result svdag_query_index_create(const svdag_reader *reader,
+                                                const svdag_query_index_options *options,
+                                                svdag_query_index **out_index);
+SVDAG_API void svdag_query_index_destroy(svdag_query_index *index);
+/* The levels the table resolves (0: no table) and its size in bytes. */
+SVDAG_API svdag_result svdag_query_index_info(const svdag_query_index *index,
+                                              uint32_t *out_table_levels,
+                                              uint64_t *out_table_bytes);
+
+/* Single queries through the table; outside the part grid is "not found". */
+SVDAG_API svdag_result svdag_query_contains(const svdag_query_index *index, uint32_t x,
+                                            uint32_t y, uint32_t z, int *out_found);
+SVDAG_API svdag_result svdag_query_attribute_index(const svdag_query_index *index, uint32_t x,
+                                                   uint32_t y, uint32_t z, uint64_t *out_index);
+/* Batches for random query sets: 16 traversals advance together, level by
+ * level, each prefetching its next node, so cache misses overlap. For
+ * coherent or sorted sets an accessor is faster. Outputs as in
+ * svdag_reader_contains_batch / svdag_reader_attribute_index_batch
+ * (UINT64_MAX where there is no voxel). */
+SVDAG_API svdag_result svdag_query_contains_batch(const svdag_query_index *index,
+                                                  const uint32_t *xyz, size_t count,
+                                                  uint8_t *out_found);
+SVDAG_API svdag_result svdag_query_attribute_index_batch(const svdag_query_index *index,
+                                                         const uint32_t *xyz, size_t count,
+                                                         uint64_t *out_index);
+
+/* An accessor caches the last path it walked (as NanoVDB's ReadAccessor
+ * caches its last nodes): a query in the same 4x4x4 brick as the previous
+ * one is a mask test, one nearby restarts from the deepest node both
+ * share. One accessor per thread (it is mutable); many per index. */
+typedef struct svdag_accessor svdag_accessor;
+
+SVDAG_API svdag_result svdag_accessor_create(const svdag_query_index *index,
+                                             svdag_accessor **out_accessor);
+SVDAG_API void svdag_accessor_destroy(svdag_accessor *accessor);
+/* 1 when the voxel is set, 0 otherwise (also outside the part grid). */
+SVDAG_API int svdag_accessor_contains(svdag_accessor *accessor, uint32_t x, uint32_t y,
+                                      uint32_t z);
+SVDAG_API svdag_result svdag_accessor_attribute_index(svdag_accessor *accessor, uint32_t x,
+                                                      uint32_t y, uint32_t z,
+                                                      uint64_t *out_index);
+/* svdag_accessor_contains over a list, in order. */
+SVDAG_API svdag_result svdag_accessor_contains_batch(svdag_accessor *accessor,
+                                                     const uint32_t *xyz, size_t count,
+                                                     uint8_t *out_found);
+
+#endif /* SVDAG_EXPERIMENTAL */
+
 #ifdef __cplusplus
 }
 #endif

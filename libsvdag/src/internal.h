@@ -55,8 +55,24 @@ static inline void svdag_store64(uint8_t *p, uint64_t v) {
     memcpy(p, &v, 8);
 }
 
+/* Without -mpopcnt (the x86-64 baseline) __builtin_popcount is a call into
+ * libgcc; the queries count child masks at every level, so the inline
+ * bit-parallel count is used instead there. */
+#if defined(__POPCNT__) || !defined(__x86_64__)
 static inline uint32_t svdag_popcount64(uint64_t v) { return (uint32_t)__builtin_popcountll(v); }
 static inline uint32_t svdag_popcount32(uint32_t v) { return (uint32_t)__builtin_popcount(v); }
+#else
+static inline uint32_t svdag_popcount64(uint64_t v) {
+    v = v - ((v >> 1) & 0x5555555555555555ull);
+    v = (v & 0x3333333333333333ull) + ((v >> 2) & 0x3333333333333333ull);
+    return (uint32_t)((((v + (v >> 4)) & 0x0F0F0F0F0F0F0F0Full) * 0x0101010101010101ull) >> 56);
+}
+static inline uint32_t svdag_popcount32(uint32_t v) {
+    v = v - ((v >> 1) & 0x55555555u);
+    v = (v & 0x33333333u) + ((v >> 2) & 0x33333333u);
+    return (((v + (v >> 4)) & 0x0F0F0F0Fu) * 0x01010101u) >> 24;
+}
+#endif
 
 /* ---- errors (result.c) --------------------------------------------- */
 /* Fills *err (if non-NULL) and returns r. rule may be NULL. */

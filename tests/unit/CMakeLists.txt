@@ -58,3 +58,8 @@ endforeach()
 add_executable(make_fuzz_seeds make_fuzz_seeds.c file_patch.c)
 target_link_libraries(make_fuzz_seeds PRIVATE svdag)
 target_compile_options(make_fuzz_seeds PRIVATE ${SVDAG_WARNINGS})
+
+# The experimental query index and accessor against the plain queries.
+svdag_unit_test(test_query_index
+  index_matches_plain_queries_in_every_mode table_size_follows_the_budget
+  index_needs_every_level_and_a_valid_part)

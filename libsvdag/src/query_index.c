@@ -1,0 +1,298 @@
+/* Query index: a direct table for the top levels of one part, and batched
+ * point queries that keep several traversals in flight.
+ *
+ * A random query through a deep DAG is a chain of dependent loads, one per
+ * level (11 at 4096^3), and the levels below the first few miss the cache.
+ * Two things shorten the chain's cost: the table replaces the first
+ * table_levels loads by one (its entry is found from the coordinates
+ * alone), and the batch calls walk QI_LANES queries level by level
+ * together, prefetching each lane's next node, so that their cache misses
+ * overlap instead of queueing. */
+#include "query_index.h"
+
+#define QI_DEFAULT_BUDGET ((uint64_t)8 << 20)
+#define QI_LANES 16
+
+/* Fills the table entries under node (part level pl, file level l) whose
+ * Morton prefix is `slot`; recursion depth is at most table_levels. */
+static void fill_table(svdag_query_index *q, uint32_t pl, uint64_t node, uint64_t slot,
+                       uint64_t index, uint64_t count) {
+    if (pl == q->table_levels) {
+        q->table_node[slot] = (uint32_t)node;
+        if (q->with_index) {
+            q->table_index[slot] = index;
+            q->table_count[slot] = count;
+        }
+        return;
+    }
+    uint32_t l = q->part.root_level + pl;
+    uint32_t mask = qi_word(q, l, node) & 0xFFu;
+    for (uint32_t c = 0; c < 8; c++) {
+        if (!((mask >> c) & 1u)) continue;
+        uint64_t i = index, n = count;
+        uint64_t child = qi_step(q, l, node, mask, c, &i, &n);
+        fill_table(q, pl + 1, child, slot << 3 | c, i, n);
+    }
+}
+
+svdag_result svdag_query_index_create(const svdag_reader *r,
+                                      const svdag_query_index_options *options,
+                                      svdag_query_index **out_index) {
+    if (!r || !out_index) return SVDAG_ERR_INVALID_ARGUMENT;
+    *out_index = NULL;
+    svdag_query_index_options o = {0};
+    if (options) {
+        /* Older callers pass a smaller struct: take what they know. */
+        size_t n = options->struct_size ? options->struct_size : sizeof o;
+        if (n < sizeof(uint32_t) || n > sizeof o) return SVDAG_ERR_INVALID_ARGUMENT;
+        memcpy(&o, options, n);
+    }
+    if (!r->parts) return SVDAG_ERR_NOT_AVAILABLE;
+    if (o.part >= r->part_count) return SVDAG_ERR_NOT_FOUND;
+    /* The index covers the whole part: every level must be there. */
+    if (r->levels_ready < r->level_count) return SVDAG_ERR_NOT_AVAILABLE;
+    svdag_allocator a = svdag_allocator_or_default(&o.allocator);
+    svdag_query_index *q = svdag_calloc(&a, 1, sizeof *q);
+    if (!q) return SVDAG_ERR_OUT_OF_MEMORY;
+    q->allocator = a;
+    q->r = r;
+    q->part = r->parts[o.part].info;
+    q->part_index = o.part;
+    q->depth = r->depth;
+    q->leaf_level = r->level_count - 1;
+    q->lod = r->attribute_mode == SVDAG_ATTRIBUTES_LOD;
+    q->counters = r->counters;
+    q->with_index = r->counters != SVDAG_COUNTERS_NONE;
+    for (uint32_t l = 0; l < r->level_count; l++) q->payload[l] = r->levels[l].payload;
+
+    uint64_t budget = o.table_budget ? o.table_budget : QI_DEFAULT_BUDGET;
+    uint64_t entry = 4 + (q->with_index ? 16 : 0);
+    /* The table stops at the bricks: below them a voxel is one mask test. */
+    uint32_t brick_part_level = q->part.depth - 2;
+    uint32_t t = 0;
+    while (t < brick_part_level && t < 20 && ((uint64_t)8 << (3 * t)) * entry <= budget) t++;
+    if (q->part.root == SVDAG_PART_EMPTY_ROOT) t = 0;
+    if (t) {
+        uint64_t n = (uint64_t)1 << (3 * t);
+        q->table_node = svdag_alloc(&a, (size_t)n * 4);
+        if (q->with_index) {
+            q->table_index = svdag_alloc(&a, (size_t)n * 8);
+            q->table_count = svdag_alloc(&a, (size_t)n * 8);
+        }
+        if (!q->table_node || (q->with_index && (!q->table_index || !q->table_count))) {
+            svdag_query_index_destroy(q);
+            return SVDAG_ERR_OUT_OF_MEMORY;
+        }
+        memset(q->table_node, 0xFF, (size_t)n * 4);
+        q->table_levels = t;
+        q->table_shift = q->part.depth - t;
+        q->table_entries = n;
+        q->table_bytes = n * entry;
+        fill_table(q, 0, q->part.root, 0, q->part.attribute_base, q->part.attribute_count);
+    }
+    *out_index = q;
+    return SVDAG_OK;
+}
+
+void svdag_query_index_destroy(svdag_query_index *q) {
+    if (!q) return;
+    svdag_allocator a = q->allocator;
+    svdag_free(&a, q->table_node, (size_t)q->table_entries * 4);
+    svdag_free(&a, q->table_index, q->table_index ? (size_t)q->table_entries * 8 : 0);
+    svdag_free(&a, q->table_count, q->table_count ? (size_t)q->table_entries * 8 : 0);
+    svdag_free(&a, q, sizeof *q);
+}
+
+svdag_result svdag_query_index_info(const svdag_query_index *q, uint32_t *out_table_levels,
+                                    uint64_t *out_table_bytes) {
+    if (!q) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (out_table_levels) *out_table_levels = q->table_levels;
+    if (out_table_bytes) *out_table_bytes = q->table_bytes;
+    return SVDAG_OK;
+}
+
+static inline bool qi_in_part(const svdag_query_index *q, uint32_t x, uint32_t y, uint32_t z) {
+    return ((x | y | z) >> q->part.depth) == 0;
+}
+
+/* Where a walk starts: after the table when there is one, else the root.
+ * Returns false when the table says the cell is empty. */
+static inline bool qi_start(const svdag_query_index *q, uint32_t x, uint32_t y, uint32_t z,
+                            uint32_t *level, uint64_t *node, uint64_t *index, uint64_t *count) {
+    if (q->table_levels) {
+        uint64_t s = qi_table_slot(q, x, y, z);
+        uint32_t n = q->table_node[s];
+        if (n == SVDAG_PART_EMPTY_ROOT) return false;
+        *node = n;
+        *level = q->part.root_level + q->table_levels;
+        if (q->with_index) {
+            *index = q->table_index[s];
+            *count = q->table_count[s];
+        }
+        return true;
+    }
+    *node = q->part.root;
+    *level = q->part.root_level;
+    *index = q->part.attribute_base;
+    *count = q->part.attribute_count;
+    return q->part.root != SVDAG_PART_EMPTY_ROOT;
+}
+
+/* One query, found or not; *out_index gets the attribute index when the
+ * index has counters. */
+static bool qi_query(const svdag_query_index *q, uint32_t x, uint32_t y, uint32_t z,
+                     uint64_t *out_index) {
+    uint32_t l;
+    uint64_t node, index = 0, count = 0;
+    if (!qi_start(q, x, y, z, &l, &node, &index, &count)) return false;
+    for (; l < q->leaf_level; l++) {
+        uint32_t mask = qi_word(q, l, node) & 0xFFu;
+        uint32_t c = qi_child_digit(x, y, z, q->depth - 1 - l);
+        if (!((mask >> c) & 1u)) return false;
+        node = qi_step(q, l, node, mask, c, &index, &count);
+    }
+    uint64_t m = qi_leaf(q, node);
+    uint32_t b = qi_brick_bit(x, y, z);
+    if (!((m >> b) & 1u)) return false;
+    if (out_index && q->with_index) *out_index = qi_brick_index(q, m, index, b);
+    return true;
+}
+
+svdag_result svdag_query_contains(const svdag_query_index *q, uint32_t x, uint32_t y, uint32_t z,
+                                  int *out_found) {
+    if (!q || !out_found) return SVDAG_ERR_INVALID_ARGUMENT;
+    *out_found = qi_in_part(q, x, y, z) && qi_query(q, x, y, z, NULL);
+    return SVDAG_OK;
+}
+
+svdag_result svdag_query_attribute_index(const svdag_query_index *q, uint32_t x, uint32_t y,
+                                         uint32_t z, uint64_t *out_index) {
+    if (!q || !out_index) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (!q->with_index) return SVDAG_ERR_NO_ATTRIBUTES;
+    if (!qi_in_part(q, x, y, z) || !qi_query(q, x, y, z, out_index)) return SVDAG_ERR_NOT_FOUND;
+    return SVDAG_OK;
+}
+
+/* ---- interleaved batches ------------------------------------------- */
+
+typedef struct qi_lane {
+    uint64_t node, index, count;
+    uint32_t x, y, z;
+    uint32_t slot;               /* position in the batch */
+} qi_lane;
+
+static inline void qi_prefetch_node(const svdag_query_index *q, uint32_t level, uint64_t node) {
+    const uint8_t *p = q->payload[level] + (level == q->leaf_level ? 8 : 4) * node;
+    __builtin_prefetch(p);
+    /* A node's pointers may run into the next cache line. */
+    if (level != q->leaf_level) __builtin_prefetch(p + 32);
+}
+
+/* Walks up to QI_LANES queries of the batch together, level by level.
+ * Every lane is at the same level at every step (they all start below the
+ * table or at the root), so a lane that misses simply drops out. */
+static void qi_group(const svdag_query_index *q, const uint32_t *xyz, size_t first, size_t n,
+                     uint8_t *out_found, uint64_t *out_index) {
+    qi_lane lane[QI_LANES];
+    uint32_t live = 0, start_level = q->part.root_level + q->table_levels;
+    if (q->table_levels) {
+        uint64_t slots[QI_LANES];
+        for (size_t i = 0; i < n; i++) {
+            const uint32_t *p = xyz + 3 * (first + i);
+            slots[i] = qi_in_part(q, p[0], p[1], p[2]) ? qi_table_slot(q, p[0], p[1], p[2])
+                                                       : UINT64_MAX;
+            if (slots[i] != UINT64_MAX) __builtin_prefetch(q->table_node + slots[i]);
+        }
+        for (size_t i = 0; i < n; i++) {
+            const uint32_t *p = xyz + 3 * (first + i);
+            uint32_t node = slots[i] == UINT64_MAX ? SVDAG_PART_EMPTY_ROOT : q->table_node[slots[i]];
+            if (node == SVDAG_PART_EMPTY_ROOT) continue;
+            qi_lane *ln = &lane[live++];
+            ln->node = node;
+            ln->x = p[0];
+            ln->y = p[1];
+            ln->z = p[2];
+            ln->slot = (uint32_t)i;
+            if (q->with_index && out_index) {
+                ln->index = q->table_index[slots[i]];
+                ln->count = q->table_count[slots[i]];
+            }
+            qi_prefetch_node(q, start_level, node);
+        }
+    } else if (q->part.root != SVDAG_PART_EMPTY_ROOT) {
+        for (size_t i = 0; i < n; i++) {
+            const uint32_t *p = xyz + 3 * (first + i);
+            if (!qi_in_part(q, p[0], p[1], p[2])) continue;
+            qi_lane *ln = &lane[live++];
+            ln->node = q->part.root;
+            ln->index = q->part.attribute_base;
+            ln->count = q->part.attribute_count;
+            ln->x = p[0];
+            ln->y = p[1];
+            ln->z = p[2];
+            ln->slot = (uint32_t)i;
+        }
+    }
+    bool want_index = q->with_index && out_index;
+    bool sibling_counts = want_index && q->counters == SVDAG_COUNTERS_PER_NODE;
+    for (uint32_t l = start_level; l < q->leaf_level && live; l++) {
+        uint32_t kept = 0, shift = q->depth - 1 - l;
+        for (uint32_t k = 0; k < live; k++) {
+            qi_lane ln = lane[k];
+            uint32_t mask = qi_word(q, l, ln.node) & 0xFFu;
+            uint32_t c = qi_child_digit(ln.x, ln.y, ln.z, shift);
+            if (!((mask >> c) & 1u)) continue;
+            if (sibling_counts) {
+                /* The counts of the earlier siblings are read in the second
+                 * pass below; fetch their headers now with the child's. */
+                uint32_t rank = svdag_popcount32(mask & ((1u << c) - 1u));
+                for (uint32_t j = 0; j <= rank; j++)
+                    qi_prefetch_node(q, l + 1, qi_word(q, l, ln.node + 1 + j));
+                lane[kept++] = ln;
+                continue;
+            }
+            if (want_index)
+                ln.node = qi_step(q, l, ln.node, mask, c, &ln.index, &ln.count);
+            else
+                ln.node = qi_word(q, l, ln.node + 1 + svdag_popcount32(mask & ((1u << c) - 1u)));
+            qi_prefetch_node(q, l + 1, ln.node);
+            lane[kept++] = ln;
+        }
+        if (sibling_counts) {
+            for (uint32_t k = 0; k < kept; k++) {
+                qi_lane *ln = &lane[k];
+                uint32_t mask = qi_word(q, l, ln->node) & 0xFFu;
+                uint32_t c = qi_child_digit(ln->x, ln->y, ln->z, shift);
+                ln->node = qi_step(q, l, ln->node, mask, c, &ln->index, &ln->count);
+            }
+        }
+        live = kept;
+    }
+    for (uint32_t k = 0; k < live; k++) {
+        qi_lane *ln = &lane[k];
+        uint64_t m = qi_leaf(q, ln->node);
+        uint32_t b = qi_brick_bit(ln->x, ln->y, ln->z);
+        if (!((m >> b) & 1u)) continue;
+        if (out_found) out_found[first + ln->slot] = 1;
+        if (want_index) out_index[first + ln->slot] = qi_brick_index(q, m, ln->index, b);
+    }
+}
+
+svdag_result svdag_query_contains_batch(const svdag_query_index *q, const uint32_t *xyz,
+                                        size_t count, uint8_t *out_found) {
+    if (!q || (count && (!xyz || !out_found))) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (count) memset(out_found, 0, count);
+    for (size_t i = 0; i < count; i += QI_LANES)
+        qi_group(q, xyz, i, count - i < QI_LANES ? count - i : QI_LANES, out_found, NULL);
+    return SVDAG_OK;
+}
+
+svdag_result svdag_query_attribute_index_batch(const svdag_query_index *q, const uint32_t *xyz,
+                                               size_t count, uint64_t *out_index) {
+    if (!q || (count && (!xyz || !out_index))) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (!q->with_index) return SVDAG_ERR_NO_ATTRIBUTES;
+    for (size_t i = 0; i < count; i++) out_index[i] = UINT64_MAX;
+    for (size_t i = 0; i < count; i += QI_LANES)
+        qi_group(q, xyz, i, count - i < QI_LANES ? count - i : QI_LANES, NULL, out_index);
+    return SVDAG_OK;
+}
