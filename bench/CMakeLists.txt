@@ -47,6 +47,26 @@ if(SVDAG_BUILD_OPENVDB)
   endif()
 endif()
 
+# svdag against OpenVDB and NanoVDB on the same voxel sets: queries,
+# builds, sizes (bench/run_peers.sh). OpenVDB's Find module after the
+# CONFIG packages, as everywhere; xz for the generic-coder size baseline.
+if(SVDAG_BUILD_OPENVDB)
+  find_package(TBB CONFIG QUIET)
+  if(TBB_FOUND)
+    list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+    find_package(OpenVDB QUIET)
+  endif()
+  pkg_check_modules(BENCH_LZMA IMPORTED_TARGET liblzma)
+  if(TARGET OpenVDB::openvdb AND BENCH_LZMA_FOUND)
+    add_executable(bench_peers bench_peers.cpp)
+    target_compile_options(bench_peers PRIVATE ${SVDAG_CXX_WARNINGS})
+    target_link_libraries(bench_peers PRIVATE svdag::svdag OpenVDB::openvdb TBB::tbb
+                          PkgConfig::BENCH_ZSTD PkgConfig::BENCH_LZMA)
+  else()
+    message(STATUS "bench_peers: OpenVDB, TBB or liblzma missing; not built")
+  endif()
+endif()
+
 # Colour codecs: rate, PSNR, encode/decode throughput, LOD cost
 # (bench/run_codecs.sh).
 add_executable(bench_codecs bench_codecs.c)

@@ -616,7 +616,8 @@ typedef struct svdag_query_index_options {
     /* Memory for the direct table, in bytes; 0 = 8 MiB. The table covers
      * the first T part levels, T the largest with 8^T entries of 4 bytes
      * (20 with counters, for the attribute index and count) within the
-     * budget, and stops at the bricks. A budget under 32 bytes: no table.
+     * budget, and stops at the nodes above the bricks (part level depth - 3).
+ * A budget under 32 bytes: no table.
      * Building it visits each of the table's non-empty cells once. */
     uint64_t table_budget;
     svdag_allocator allocator;       /* for the index and its accessors */
@@ -649,9 +650,10 @@ SVDAG_API svdag_result svdag_query_attribute_index_batch(const svdag_query_index
                                                          uint64_t *out_index);
 
 /* An accessor caches the last path it walked (as NanoVDB's ReadAccessor
- * caches its last nodes): a query in the same 4x4x4 brick as the previous
- * one is a mask test, one nearby restarts from the deepest node both
- * share. One accessor per thread (it is mutable); many per index. */
+ * caches its last nodes) and the up to eight brick masks of the last 8^3
+ * region entered: a query in that region is a mask test, one nearby
+ * restarts from the deepest node both share. One accessor per thread (it
+ * is mutable); many per index. */
 typedef struct svdag_accessor svdag_accessor;
 
 SVDAG_API svdag_result svdag_accessor_create(const svdag_query_index *index,

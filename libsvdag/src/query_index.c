@@ -30,7 +30,7 @@ static void fill_table(svdag_query_index *q, uint32_t pl, uint64_t node, uint64_
     for (uint32_t c = 0; c < 8; c++) {
         if (!((mask >> c) & 1u)) continue;
         uint64_t i = index, n = count;
-        uint64_t child = qi_step(q, l, node, mask, c, &i, &n);
+        uint64_t child = qi_step(q, l, node, mask, c, q->with_index, &i, &n);
         fill_table(q, pl + 1, child, slot << 3 | c, i, n);
     }
 }
@@ -67,10 +67,11 @@ svdag_result svdag_query_index_create(const svdag_reader *r,
 
     uint64_t budget = o.table_budget ? o.table_budget : QI_DEFAULT_BUDGET;
     uint64_t entry = 4 + (q->with_index ? 16 : 0);
-    /* The table stops at the bricks: below them a voxel is one mask test. */
-    uint32_t brick_part_level = q->part.depth - 2;
+    /* The table stops at the nodes above the bricks (the accessor's
+     * regions): below them a voxel is one or two loads anyway. */
+    uint32_t region_part_level = q->part.depth >= 3 ? q->part.depth - 3 : 0;
     uint32_t t = 0;
-    while (t < brick_part_level && t < 20 && ((uint64_t)8 << (3 * t)) * entry <= budget) t++;
+    while (t < region_part_level && ((uint64_t)8 << (3 * t)) * entry <= budget) t++;
     if (q->part.root == SVDAG_PART_EMPTY_ROOT) t = 0;
     if (t) {
         uint64_t n = (uint64_t)1 << (3 * t);
@@ -142,6 +143,7 @@ static inline bool qi_start(const svdag_query_index *q, uint32_t x, uint32_t y, 
  * index has counters. */
 static bool qi_query(const svdag_query_index *q, uint32_t x, uint32_t y, uint32_t z,
                      uint64_t *out_index) {
+    if (!q->with_index) out_index = NULL;
     uint32_t l;
     uint64_t node, index = 0, count = 0;
     if (!qi_start(q, x, y, z, &l, &node, &index, &count)) return false;
@@ -149,12 +151,12 @@ static bool qi_query(const svdag_query_index *q, uint32_t x, uint32_t y, uint32_
         uint32_t mask = qi_word(q, l, node) & 0xFFu;
         uint32_t c = qi_child_digit(x, y, z, q->depth - 1 - l);
         if (!((mask >> c) & 1u)) return false;
-        node = qi_step(q, l, node, mask, c, &index, &count);
+        node = qi_step(q, l, node, mask, c, out_index != NULL, &index, &count);
     }
     uint64_t m = qi_leaf(q, node);
     uint32_t b = qi_brick_bit(x, y, z);
     if (!((m >> b) & 1u)) return false;
-    if (out_index && q->with_index) *out_index = qi_brick_index(q, m, index, b);
+    if (out_index) *out_index = qi_brick_index(q, m, index, b);
     return true;
 }
 
@@ -252,7 +254,7 @@ static void qi_group(const svdag_query_index *q, const uint32_t *xyz, size_t fir
                 continue;
             }
             if (want_index)
-                ln.node = qi_step(q, l, ln.node, mask, c, &ln.index, &ln.count);
+                ln.node = qi_step(q, l, ln.node, mask, c, true, &ln.index, &ln.count);
             else
                 ln.node = qi_word(q, l, ln.node + 1 + svdag_popcount32(mask & ((1u << c) - 1u)));
             qi_prefetch_node(q, l + 1, ln.node);
@@ -263,7 +265,7 @@ static void qi_group(const svdag_query_index *q, const uint32_t *xyz, size_t fir
                 qi_lane *ln = &lane[k];
                 uint32_t mask = qi_word(q, l, ln->node) & 0xFFu;
                 uint32_t c = qi_child_digit(ln->x, ln->y, ln->z, shift);
-                ln->node = qi_step(q, l, ln->node, mask, c, &ln->index, &ln->count);
+                ln->node = qi_step(q, l, ln->node, mask, c, true, &ln->index, &ln->count);
             }
         }
         live = kept;
@@ -278,12 +280,108 @@ static void qi_group(const svdag_query_index *q, const uint32_t *xyz, size_t fir
     }
 }
 
+/* Coherent sets: a run is a stretch of consecutive queries inside one 8^3
+ * region (the node above the bricks). Up to QI_LANES run heads walk down
+ * to their regions together; then each region's brick masks are fetched
+ * at once and answer the whole run. */
+typedef struct qi_run {
+    size_t first, count;
+} qi_run;
+
+static void qi_region_group(const svdag_query_index *q, const uint32_t *xyz, const qi_run *runs,
+                            size_t n, uint8_t *out_found) {
+    uint64_t node[QI_LANES];
+    uint32_t run_of[QI_LANES];
+    uint32_t live = 0, l0 = q->part.root_level + q->table_levels;
+    uint32_t region_level = q->leaf_level - 1;
+    for (size_t k = 0; k < n; k++) {
+        const uint32_t *p = xyz + 3 * runs[k].first;
+        uint64_t start;
+        if (q->table_levels) {
+            start = q->table_node[qi_table_slot(q, p[0], p[1], p[2])];
+            if (start == SVDAG_PART_EMPTY_ROOT) continue;
+        } else {
+            start = q->part.root;
+        }
+        qi_prefetch_node(q, l0, start);
+        node[live] = start;
+        run_of[live++] = (uint32_t)k;
+    }
+    for (uint32_t l = l0; l < region_level && live; l++) {
+        uint32_t kept = 0, shift = q->depth - 1 - l;
+        for (uint32_t k = 0; k < live; k++) {
+            const uint32_t *p = xyz + 3 * runs[run_of[k]].first;
+            uint32_t mask = qi_word(q, l, node[k]) & 0xFFu;
+            uint32_t c = qi_child_digit(p[0], p[1], p[2], shift);
+            if (!((mask >> c) & 1u)) continue;
+            uint64_t child = qi_word(q, l, node[k] + 1 + svdag_popcount32(mask & ((1u << c) - 1u)));
+            qi_prefetch_node(q, l + 1, child);
+            node[kept] = child;
+            run_of[kept++] = run_of[k];
+        }
+        live = kept;
+    }
+    /* Fetch every region's bricks before reading any of them. */
+    for (uint32_t k = 0; k < live; k++) {
+        uint32_t mask = qi_word(q, region_level, node[k]) & 0xFFu, j = 0;
+        for (uint32_t c = 0; c < 8; c++)
+            if ((mask >> c) & 1u)
+                __builtin_prefetch(q->payload[q->leaf_level] +
+                                   8 * (uint64_t)qi_word(q, region_level, node[k] + 1 + j++));
+    }
+    for (uint32_t k = 0; k < live; k++) {
+        uint64_t bricks[8];
+        uint32_t mask = qi_word(q, region_level, node[k]) & 0xFFu, j = 0;
+        for (uint32_t c = 0; c < 8; c++)
+            bricks[c] = (mask >> c) & 1u ? qi_leaf(q, qi_word(q, region_level, node[k] + 1 + j++)) : 0;
+        const qi_run *run = &runs[run_of[k]];
+        for (size_t i = run->first; i < run->first + run->count; i++) {
+            const uint32_t *p = xyz + 3 * i;
+            uint64_t m = bricks[qi_child_digit(p[0], p[1], p[2], 2)];
+            out_found[i] = (uint8_t)((m >> qi_brick_bit(p[0], p[1], p[2])) & 1u);
+        }
+    }
+}
+
+#define QI_BLOCK 512
+
 svdag_result svdag_query_contains_batch(const svdag_query_index *q, const uint32_t *xyz,
                                         size_t count, uint8_t *out_found) {
     if (!q || (count && (!xyz || !out_found))) return SVDAG_ERR_INVALID_ARGUMENT;
     if (count) memset(out_found, 0, count);
-    for (size_t i = 0; i < count; i += QI_LANES)
-        qi_group(q, xyz, i, count - i < QI_LANES ? count - i : QI_LANES, out_found, NULL);
+    /* Parts of depth 2 have no region level: plain lanes. */
+    bool regions = q->leaf_level > q->part.root_level && q->part.root != SVDAG_PART_EMPTY_ROOT;
+    qi_run runs[QI_BLOCK];
+    for (size_t b = 0; b < count; b += QI_BLOCK) {
+        size_t n = count - b < QI_BLOCK ? count - b : QI_BLOCK, nr = 0;
+        if (regions) {
+            uint32_t rx = UINT32_MAX, ry = 0, rz = 0;
+            for (size_t i = b; i < b + n; i++) {
+                const uint32_t *p = xyz + 3 * i;
+                if (!qi_in_part(q, p[0], p[1], p[2])) {
+                    rx = UINT32_MAX;
+                    continue;
+                }
+                if (rx == p[0] >> 3 && ry == p[1] >> 3 && rz == p[2] >> 3) {
+                    runs[nr - 1].count++;
+                    continue;
+                }
+                rx = p[0] >> 3;
+                ry = p[1] >> 3;
+                rz = p[2] >> 3;
+                runs[nr++] = (qi_run){i, 1};
+            }
+        }
+        /* Mostly one query per region (random sets): a region costs up to
+         * eight brick loads where one brick is enough. */
+        if (regions && 4 * nr <= 3 * n) {
+            for (size_t k = 0; k < nr; k += QI_LANES)
+                qi_region_group(q, xyz, runs + k, nr - k < QI_LANES ? nr - k : QI_LANES, out_found);
+        } else {
+            for (size_t i = b; i < b + n; i += QI_LANES)
+                qi_group(q, xyz, i, b + n - i < QI_LANES ? b + n - i : QI_LANES, out_found, NULL);
+        }
+    }
     return SVDAG_OK;
 }
 

@@ -80,12 +80,14 @@ static inline uint64_t qi_prefix(const svdag_query_index *q, uint32_t level, uin
 
 /* One step down from node (at file level `level`, attribute index *index
  * and count *count) into child digit c, which the caller found in mask.
- * Returns the child; updates *index and *count when the index wants them. */
+ * Returns the child; updates *index and *count when want_index (which
+ * needs counters). */
 static inline uint64_t qi_step(const svdag_query_index *q, uint32_t level, uint64_t node,
-                               uint32_t mask, uint32_t c, uint64_t *index, uint64_t *count) {
+                               uint32_t mask, uint32_t c, bool want_index, uint64_t *index,
+                               uint64_t *count) {
     uint32_t rank = svdag_popcount32(mask & ((1u << c) - 1u));
     uint64_t child = qi_word(q, level, node + 1 + rank);
-    if (!q->with_index) return child;
+    if (!want_index) return child;
     uint64_t before = 0, child_count;
     if (q->counters == SVDAG_COUNTERS_PER_POINTER) {
         uint32_t n = svdag_popcount32(mask);

@@ -178,7 +178,7 @@ static void check_index(const fixture *f, uint32_t p, uint64_t budget, uint64_t 
 
 static void index_matches_plain_queries_in_every_mode(void) {
     const uint32_t depths[] = {2, 3, 5, 9, 12};
-    /* No table, one level, a few levels, and everything down to the bricks. */
+    /* No table, one level, a few levels, and everything down to the regions. */
     const uint64_t budgets[] = {1, 40, 4096, (uint64_t)1 << 34};
     for (size_t d = 0; d < sizeof depths / sizeof *depths; d++)
         for (int cm = 0; cm <= 2; cm++)
@@ -203,7 +203,7 @@ static void table_size_follows_the_budget(void) {
     const struct {
         uint64_t budget;
         uint32_t levels;
-    } cases[] = {{1, 0}, {8 * 20, 1}, {64 * 20 - 1, 1}, {64 * 20, 2}, {(uint64_t)1 << 40, 7}};
+    } cases[] = {{1, 0}, {8 * 20, 1}, {64 * 20 - 1, 1}, {64 * 20, 2}, {(uint64_t)1 << 40, 6}};
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
         svdag_query_index_options o = {0};
         o.table_budget = cases[i].budget;
