@@ -3,7 +3,7 @@
  * one process, interleaved.
  *
  *   bench_peers FILE.svpts [--label NAME] [--queries N] [--rounds R]
- *               [--skip-build] [--skip-size]
+ *               [--skip-build] [--skip-size] [--skip-queries]
  *
  * FILE is a point list as `svdag extract --format bin` writes it (Morton
  * order, which is what ordered input means below). Every round runs every
@@ -288,7 +288,7 @@ int main(int argc, char **argv) {
     std::string label;
     size_t nq = (size_t)1 << 21;
     int rounds = 5;
-    bool skip_build = false, skip_size = false;
+    bool skip_build = false, skip_size = false, skip_queries = false;
     for (int i = 1; i < argc; i++) {
         std::string a = argv[i];
         if (a == "--label" && i + 1 < argc) label = argv[++i];
@@ -296,9 +296,10 @@ int main(int argc, char **argv) {
         else if (a == "--rounds" && i + 1 < argc) rounds = atoi(argv[++i]);
         else if (a == "--skip-build") skip_build = true;
         else if (a == "--skip-size") skip_size = true;
+        else if (a == "--skip-queries") skip_queries = true;
         else if (!path && a[0] != '-') path = argv[i];
         else die("usage: bench_peers FILE.svpts [--label NAME] [--queries N] [--rounds R] "
-                 "[--skip-build] [--skip-size]");
+                 "[--skip-build] [--skip-size] [--skip-queries]");
     }
     if (!path || rounds < 1 || nq < 2) die("usage: bench_peers FILE.svpts [options]");
     openvdb::initialize();
@@ -429,6 +430,7 @@ int main(int argc, char **argv) {
             }
         }
         for (const QuerySet &q : sets) {
+            if (skip_queries) break;
             size_t n = q.size();
             const uint32_t *p = q.xyz.data();
             std::map<std::string, size_t> hits;

@@ -11,6 +11,7 @@ add_library(svdag
   src/radix_sort.c
   src/builder.c
   src/dag_build.c
+  src/dag_stream.c
   src/writer.c
   src/file_io.c
   src/reader.c

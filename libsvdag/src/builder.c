@@ -54,6 +54,7 @@ svdag_result svdag_builder_create(const svdag_builder_options *options,
     b->color = o.color;
     b->progress = o.progress;
     b->progress_user = o.progress_user;
+    b->streaming = svdag_stream_possible(b);
     *out_builder = b;
     return SVDAG_OK;
 }
@@ -113,6 +114,17 @@ svdag_result svdag_builder_add_voxels(svdag_builder *b, uint32_t part, const uin
     uint32_t any = 0;
     for (size_t i = 0; i < 3 * count; i++) any |= xyz[i];
     if (any >> p->depth) return SVDAG_ERR_INVALID_ARGUMENT;
+    b->input_count += count;
+    if (b->streaming) {
+        size_t taken = 0;
+        svdag_result r = svdag_stream_add(b, part, xyz, attributes, count, &taken);
+        if (r) return r;
+        if (taken == count) return SVDAG_OK;
+        /* Out of order: the rest goes the sorting way. */
+        xyz += 3 * taken;
+        if (attributes) attributes = (const uint8_t *)attributes + taken * b->element_size;
+        count -= taken;
+    }
     if (!svdag_grow(&b->allocator, (void **)&p->keys, &p->capacity, p->count + count,
                     sizeof(uint64_t)))
         return SVDAG_ERR_OUT_OF_MEMORY;
@@ -125,7 +137,6 @@ svdag_result svdag_builder_add_voxels(svdag_builder *b, uint32_t part, const uin
     svdag_morton_encode_many(xyz, p->payload_bits ? attributes : NULL, p->payload_bits / 8,
                              p->keys + p->count, count, b->thread_count);
     p->count += count;
-    b->input_count += count;
     return SVDAG_OK;
 }
 
@@ -138,6 +149,8 @@ svdag_result svdag_builder_reserve(svdag_builder *b, uint32_t part, size_t count
     if (part >= b->part_count) return SVDAG_ERR_INVALID_ARGUMENT;
     builder_part *p = &b->parts[part];
     if (count > SIZE_MAX / 8 - p->count) return SVDAG_ERR_LIMIT_EXCEEDED;
+    /* Streaming keeps no keys; if it ends, the arrays grow then. */
+    if (b->streaming) return SVDAG_OK;
     if (!svdag_grow(&b->allocator, (void **)&p->keys, &p->capacity, p->count + count,
                     sizeof(uint64_t)))
         return SVDAG_ERR_OUT_OF_MEMORY;

@@ -16,6 +16,10 @@ typedef struct builder_part {
     uint32_t payload_bits;
     uint8_t *attributes;         /* count elements, in addition order */
     size_t attribute_capacity;   /* in elements */
+    /* Streaming construction (dag_stream.c): while the voxels arrive in
+     * increasing Morton order they go straight into the levels and keys
+     * stays empty; `streamed` counts the unique voxels so far. */
+    uint64_t streamed;
     /* results of the build */
     uint32_t root;
     uint64_t voxel_count;
@@ -38,6 +42,16 @@ typedef struct built_level {
     uint64_t node_count;
     uint64_t tree_nodes;         /* octree nodes at this level, all parts */
 } built_level;
+
+/* A node being assembled during streaming: its key (Morton prefix at its
+ * level) and the children completed so far. */
+typedef struct stream_pending {
+    uint64_t key;
+    uint32_t mask, k;
+    uint32_t ref[8];
+    uint64_t count[8];
+    bool active;
+} stream_pending;
 
 typedef struct metadata_entry {
     char *key;
@@ -62,6 +76,14 @@ struct svdag_builder {
     size_t metadata_count, metadata_capacity;
     int finished;
     built_level *levels;         /* depth - 1 */
+    /* Streaming (dag_stream.c): on until the first voxel out of order (or a
+     * part out of order); parts before stream_part are complete. */
+    bool streaming;
+    uint32_t stream_part;
+    bool have_brick;
+    uint64_t brick_key, brick_mask;  /* the current brick: Morton code, voxels */
+    uint32_t brick_x, brick_y, brick_z, brick_last_bit; /* its coordinates / 4, last bit set */
+    stream_pending pending[SVDAG_MAX_DEPTH];
     uint8_t *attributes;         /* final attribute array in index order */
     uint64_t attribute_count;
     uint64_t input_count;
@@ -75,5 +97,24 @@ static inline void builder_progress(const svdag_builder *b, const char *stage, u
 /* dag_build.c */
 svdag_result svdag_build_dag(svdag_builder *b);
 void svdag_built_levels_free(svdag_builder *b);
+svdag_result svdag_dag_make_node(svdag_builder *b, built_level *lv, uint32_t mask,
+                                 const uint32_t *child_ref, const uint64_t *child_count,
+                                 uint32_t k, uint32_t *out_ref, uint64_t *out_total);
+uint32_t svdag_dag_intern_leaf(svdag_builder *b, built_level *lv, uint64_t mask,
+                               svdag_result *failure);
+
+/* dag_stream.c */
+/* Whether the builder's configuration allows streaming at all. */
+bool svdag_stream_possible(const svdag_builder *b);
+/* Adds voxels while streaming. *out_taken is how many were consumed; when
+ * fewer than count, streaming has ended (the builder converted what it had
+ * into keys) and the caller adds the rest the sorting way. */
+svdag_result svdag_stream_add(svdag_builder *b, uint32_t part, const uint32_t *xyz,
+                              const uint8_t *attributes, size_t count, size_t *out_taken);
+/* Ends streaming before the sorting path takes over (e.g. voxels for an
+ * earlier part): the streamed voxels become keys again. */
+svdag_result svdag_stream_fallback(svdag_builder *b);
+/* Completes every part and the attributes (svdag_build_dag while streaming). */
+svdag_result svdag_stream_finish(svdag_builder *b);
 
 #endif

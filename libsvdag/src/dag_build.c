@@ -169,13 +169,62 @@ static svdag_result build_leaves(svdag_builder *b, built_level *lv, const uint64
     return SVDAG_OK;
 }
 
-/* One node level: group the cells of the level below by parent, in place. */
-static svdag_result build_node_level(svdag_builder *b, built_level *lv, cell_list *cells) {
+/* Interns the node with child mask `mask` over the k children child_ref /
+ * child_count (in child order): its words, counters and overflow entries.
+ * Returns the node's offset in *out_ref and its count in *out_total. */
+svdag_result svdag_dag_make_node(svdag_builder *b, built_level *lv, uint32_t mask,
+                                 const uint32_t *child_ref, const uint64_t *child_count,
+                                 uint32_t k, uint32_t *out_ref, uint64_t *out_total) {
     svdag_counter_mode mode = b->counters;
     bool lod = b->attribute_mode == SVDAG_ATTRIBUTES_LOD;
     uint32_t w[17];
     uint64_t ov_values[8];
     size_t ov_words[8];
+    uint64_t total = lod ? 1 : 0;
+    for (uint32_t j = 0; j < k; j++) total += child_count[j];
+    size_t ov_n = 0;
+    uint32_t header = mask;
+    if (mode == SVDAG_COUNTERS_PER_NODE) {
+        if (total >= SVDAG_NODE_COUNTER_ESCAPE) {
+            header |= SVDAG_NODE_COUNTER_ESCAPE << 8;
+            ov_words[ov_n] = 0;
+            ov_values[ov_n++] = total;
+        } else {
+            header |= (uint32_t)total << 8;
+        }
+    }
+    w[0] = header;
+    for (uint32_t j = 0; j < k; j++) w[1 + j] = child_ref[j];
+    size_t nw = 1 + k;
+    if (mode == SVDAG_COUNTERS_PER_POINTER) {
+        uint64_t prefix = 0;
+        for (uint32_t j = 0; j < k; j++) {
+            if (prefix >= SVDAG_POINTER_COUNTER_ESCAPE) {
+                w[1 + k + j] = SVDAG_POINTER_COUNTER_ESCAPE;
+                ov_words[ov_n] = 1 + k + j;
+                ov_values[ov_n++] = prefix;
+            } else {
+                w[1 + k + j] = (uint32_t)prefix;
+            }
+            prefix += child_count[j];
+        }
+        nw = 1 + 2 * (size_t)k;
+    }
+    svdag_result failure;
+    uint32_t ref = intern_node(&b->allocator, lv, w, nw, mode, ov_values, ov_words, ov_n, &failure);
+    if (ref == UINT32_MAX) return failure;
+    *out_ref = ref;
+    *out_total = total;
+    return SVDAG_OK;
+}
+
+uint32_t svdag_dag_intern_leaf(svdag_builder *b, built_level *lv, uint64_t mask,
+                               svdag_result *failure) {
+    return intern_leaf(&b->allocator, lv, mask, failure);
+}
+
+/* One node level: group the cells of the level below by parent, in place. */
+static svdag_result build_node_level(svdag_builder *b, built_level *lv, cell_list *cells) {
     size_t out = 0;
     for (size_t i = 0; i < cells->n;) {
         uint64_t parent = cells->key[i] >> 3;
@@ -189,40 +238,10 @@ static svdag_result build_node_level(svdag_builder *b, built_level *lv, cell_lis
             k++;
             i++;
         }
-        uint64_t total = lod ? 1 : 0;
-        for (uint32_t j = 0; j < k; j++) total += child_count[j];
-        size_t ov_n = 0;
-        uint32_t header = mask;
-        if (mode == SVDAG_COUNTERS_PER_NODE) {
-            if (total >= SVDAG_NODE_COUNTER_ESCAPE) {
-                header |= SVDAG_NODE_COUNTER_ESCAPE << 8;
-                ov_words[ov_n] = 0;
-                ov_values[ov_n++] = total;
-            } else {
-                header |= (uint32_t)total << 8;
-            }
-        }
-        w[0] = header;
-        for (uint32_t j = 0; j < k; j++) w[1 + j] = child_ref[j];
-        size_t nw = 1 + k;
-        if (mode == SVDAG_COUNTERS_PER_POINTER) {
-            uint64_t prefix = 0;
-            for (uint32_t j = 0; j < k; j++) {
-                if (prefix >= SVDAG_POINTER_COUNTER_ESCAPE) {
-                    w[1 + k + j] = SVDAG_POINTER_COUNTER_ESCAPE;
-                    ov_words[ov_n] = 1 + k + j;
-                    ov_values[ov_n++] = prefix;
-                } else {
-                    w[1 + k + j] = (uint32_t)prefix;
-                }
-                prefix += child_count[j];
-            }
-            nw = 1 + 2 * (size_t)k;
-        }
-        svdag_result failure;
-        uint32_t ref =
-            intern_node(&b->allocator, lv, w, nw, mode, ov_values, ov_words, ov_n, &failure);
-        if (ref == UINT32_MAX) return failure;
+        uint32_t ref;
+        uint64_t total;
+        svdag_result r = svdag_dag_make_node(b, lv, mask, child_ref, child_count, k, &ref, &total);
+        if (r) return r;
         cells->key[out] = parent;
         cells->ref[out] = ref;
         cells->count[out] = total;
@@ -496,6 +515,7 @@ static svdag_result sort_part(svdag_builder *b, builder_part *p, size_t *out_n,
 }
 
 svdag_result svdag_build_dag(svdag_builder *b) {
+    if (b->streaming) return svdag_stream_finish(b);
     const svdag_allocator *a = &b->allocator;
     uint32_t level_count = b->depth - 1;
     uint32_t leaf_level = level_count - 1;

@@ -63,3 +63,7 @@ target_compile_options(make_fuzz_seeds PRIVATE ${SVDAG_WARNINGS})
 svdag_unit_test(test_query_index
   index_matches_plain_queries_in_every_mode table_size_follows_the_budget
   index_needs_every_level_and_a_valid_part)
+
+# The streaming build of Morton-ordered input against the sorting build.
+svdag_unit_test(test_stream_build
+  ordered_input_builds_the_same_file_in_every_mode broken_order_falls_back_to_the_sorting_build)
