@@ -140,7 +140,8 @@ void record(const std::string &key, double value) {
 
 svdag_reader *build_svdag(const VoxelSet &s, const uint32_t *xyz, uint32_t threads,
                           svdag_counter_mode counters, std::vector<uint8_t> *file,
-                          svdag_codec codec, double *seconds) {
+                          svdag_codec codec, double *seconds,
+                          svdag_geometry_form form = SVDAG_GEOMETRY_DAG) {
     svdag_builder_options o{};
     o.depth = s.depth;
     o.counters = counters;
@@ -156,6 +157,7 @@ svdag_reader *build_svdag(const VoxelSet &s, const uint32_t *xyz, uint32_t threa
     if (file) {
         svdag_write_options w{};
         w.codec = codec;
+        w.geometry = form;
         void *data = nullptr;
         size_t size = 0;
         check(svdag_builder_write_memory(b, &w, &data, &size), "write_memory");
@@ -367,6 +369,33 @@ int main(int argc, char **argv) {
         check(svdag_reader_open_memory(file_zstd.data(), file_zstd.size(), &ro, &rc, nullptr), "open");
         size_t held = counting.now;
         svdag_reader_close(rc);
+        // The transport form: size, and open (decode + DAG rebuild) time.
+        std::vector<uint8_t> file_transport, file_transport_none;
+        svdag_reader_close(build_svdag(s, s.xyz.data(), 2, SVDAG_COUNTERS_PER_NODE, &file_transport,
+                                       SVDAG_CODEC_NONE, nullptr, SVDAG_GEOMETRY_TRANSPORT));
+        svdag_reader_close(build_svdag(s, s.xyz.data(), 2, SVDAG_COUNTERS_NONE, &file_transport_none,
+                                       SVDAG_CODEC_NONE, nullptr, SVDAG_GEOMETRY_TRANSPORT));
+        std::vector<double> open_mvs, open_zstd_mvs;
+        Counting tcount;
+        for (int k = 0; k < 3; k++) {
+            svdag_reader *rt = nullptr;
+            svdag_read_options tro{};
+            tro.allocator.alloc = count_alloc;
+            tro.allocator.free = count_free;
+            tro.allocator.user = &tcount;
+            double t0 = thread_seconds();
+            check(svdag_reader_open_memory(file_transport.data(), file_transport.size(), &tro, &rt, nullptr),
+                  "open transport");
+            double t1 = thread_seconds();
+            svdag_reader_close(rt);
+            open_mvs.push_back((double)nv / 1e6 / (t1 - t0));
+            t0 = thread_seconds();
+            check(svdag_reader_open_memory(file_zstd.data(), file_zstd.size(), nullptr, &rt, nullptr),
+                  "open zstd");
+            t1 = thread_seconds();
+            svdag_reader_close(rt);
+            open_zstd_mvs.push_back((double)nv / 1e6 / (t1 - t0));
+        }
         std::string varints = delta_varints(s);
         size_t zv = zstd_size(varints, 19), xv = xz_size(varints);
         size_t vdb_zip = vdb_file_size(vdb, openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK);
@@ -382,6 +411,13 @@ int main(int argc, char **argv) {
                label.c_str(), (double)file_zstd.size() / (double)xv,
                (double)file_zstd.size() / (double)zv,
                100.0 * ((double)file_zstd.size() / (double)file_none.size() - 1.0));
+        printf("peers model=%s transport bits_per_voxel=%.3f nocounters=%.3f ratio_to_varint_xz9=%.3f "
+               "ratio_to_varint_zstd19=%.3f ratio_to_svdag_zstd=%.3f open_mvoxels_per_s=%.1f "
+               "(zstd file: %.1f) open_peak_mib=%.1f\n",
+               label.c_str(), bpv(file_transport.size()), bpv(file_transport_none.size()),
+               (double)file_transport.size() / (double)xv, (double)file_transport.size() / (double)zv,
+               (double)file_transport.size() / (double)file_zstd.size(), median(open_mvs),
+               median(open_zstd_mvs), (double)tcount.peak / (1 << 20));
         printf("peers model=%s memory open_peak_mib=%.1f held_after_open_mib=%.1f decoded_mib=%.1f "
                "file_mib=%.1f peak/decoded=%.2f\n",
                label.c_str(), (double)counting.peak / (1 << 20), (double)held / (1 << 20),

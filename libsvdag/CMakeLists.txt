@@ -12,6 +12,9 @@ add_library(svdag
   src/builder.c
   src/dag_build.c
   src/dag_stream.c
+  src/occupancy.c
+  src/geometry_coded_write.c
+  src/geometry_coded_read.c
   src/writer.c
   src/file_io.c
   src/reader.c

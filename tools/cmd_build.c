@@ -4,8 +4,8 @@
  * SYNOPSIS
  *   svdag build INPUT OUTPUT [--depth D | --resolution N]
  *               [--counters per-node|per-pointer|none] [--lod]
- *               [--zstd [LEVEL]] [--threads N] [--format vox|xyz|xyzrgb|bin]
- *               [--quiet]
+ *               [--zstd [LEVEL]] [--transport] [--threads N]
+ *               [--format vox|xyz|xyzrgb|bin] [--quiet]
  *
  * DESCRIPTION
  *   Reads the voxels of INPUT, builds the sparse voxel DAG and writes OUTPUT
@@ -31,6 +31,11 @@
  *                      indexing) instead of one per voxel.
  *   --zstd [LEVEL]     compress level and attribute sections with zstd,
  *                      LEVEL 1..22 (default 19).
+ *   --transport        store the geometry in its transport form (spec 7.5):
+ *                      the octree coded level by level with context-adaptive
+ *                      arithmetic coding, smaller than any general-purpose
+ *                      coder; readers rebuild the DAG on open. Needs a
+ *                      reader of coded geometry (required-feature bit 5).
  *   --threads N        builder threads (default 1).
  *   --format F         vox, xyz (text, colors ignored), xyzrgb (text, colors
  *                      required) or bin (.svpts); overrides the extension.
@@ -82,6 +87,7 @@ typedef struct build_options {
     svdag_attribute_mode attribute_mode;
     int zstd;
     int zstd_level;
+    int transport;
     uint32_t threads;
     int quiet;
 } build_options;
@@ -90,7 +96,7 @@ static void print_usage(FILE *out)
 {
     fputs("usage: svdag build INPUT OUTPUT [--depth D | --resolution N]\n"
           "                   [--counters per-node|per-pointer|none] [--lod]\n"
-          "                   [--zstd [LEVEL]] [--threads N]\n"
+          "                   [--zstd [LEVEL]] [--transport] [--threads N]\n"
           "                   [--format vox|xyz|xyzrgb|bin] [--quiet]\n"
           "INPUT: .vox (MagicaVoxel), .xyz/.txt (text point list), .svpts (binary).\n"
           "Depth defaults to the smallest that fits the input's bounding box.\n",
@@ -157,6 +163,10 @@ static int parse_arguments(int argc, char **argv, build_options *options)
         }
         if (strcmp(arg, "--lod") == 0) {
             options->attribute_mode = SVDAG_ATTRIBUTES_LOD;
+            continue;
+        }
+        if (strcmp(arg, "--transport") == 0) {
+            options->transport = 1;
             continue;
         }
         if ((matched = cli_zstd_option("build", argc, argv, &i, &options->zstd_level)) != 0) {
@@ -564,6 +574,7 @@ int cmd_build(int argc, char **argv)
     memset(&write_options, 0, sizeof write_options);
     write_options.codec = options.zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE;
     write_options.zstd_level = options.zstd_level;
+    write_options.geometry = options.transport ? SVDAG_GEOMETRY_TRANSPORT : SVDAG_GEOMETRY_DAG;
     memset(&error, 0, sizeof error);
     error.offset = UINT64_MAX;
     r = svdag_builder_write_file(builder, &write_options, options.output, &error);

@@ -274,9 +274,25 @@ typedef struct svdag_build_stats {
 SVDAG_API svdag_result svdag_builder_stats(const svdag_builder *builder,
                                            svdag_build_stats *out_stats);
 
+/* How a file stores the geometry. */
+typedef enum svdag_geometry_form {
+    /* The DAG's level sections (spec 7): random access straight from the
+     * file or a mapping of it, uploadable to a GPU as they are. */
+    SVDAG_GEOMETRY_DAG = 0,
+    /* The transport form (spec 7.5): the octree coded level by level with
+     * context-adaptive binary arithmetic coding, no counters; about 0.6-0.7x
+     * the size of xz -9 over delta-coded Morton codes on voxelized surfaces.
+     * Readers rebuild the DAG (and its counters) on open, which takes time
+     * and memory for the tree's last levels; a stream prefix gives no
+     * levels until the last coded level has arrived. Needs a reader that
+     * implements required-feature bit 5. */
+    SVDAG_GEOMETRY_TRANSPORT = 1
+} svdag_geometry_form;
+
 typedef struct svdag_write_options {
     svdag_codec codec;               /* codec for level and attribute sections */
     int zstd_level;                  /* 0 = 19 */
+    svdag_geometry_form geometry;    /* 0 = DAG levels */
 } svdag_write_options;
 
 /* Writes atomically: a temporary file in the same folder, then rename. On

@@ -28,7 +28,8 @@
 #define SVDAG_FEATURE_LOD_ATTRIBUTES (1ull << 2)
 #define SVDAG_FEATURE_ZSTD (1ull << 3)
 #define SVDAG_FEATURE_PARTS (1ull << 4)
-#define SVDAG_FEATURES_KNOWN 0x1Full
+#define SVDAG_FEATURE_CODED_GEOMETRY (1ull << 5)
+#define SVDAG_FEATURES_KNOWN 0x3Full
 
 /* Directory entry, 48 bytes (spec section 4). */
 #define SVDAG_DIR_ENTRY_SIZE 48
@@ -53,6 +54,7 @@
 #define SVDAG_SECTION_COLOR_FIXED_IA 0x0031u
 #define SVDAG_SECTION_COLOR_NATIVE 0x0032u
 #define SVDAG_SECTION_CHUNK_INDEX 0x0038u
+#define SVDAG_SECTION_GEOMETRY_CODED 0x0050u
 
 /* Geometry-info section, 64 bytes (spec 6). */
 #define SVDAG_GEOMETRY_INFO_SIZE 64

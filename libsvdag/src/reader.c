@@ -3,6 +3,7 @@
  * paths run every section through process_section, so a file fed in pieces
  * gets exactly the checks of a file opened whole. */
 #include "reader_internal.h"
+#include "geometry_coded.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -59,6 +60,7 @@ static const char *section_type_name(uint32_t type) {
     case SVDAG_SECTION_COLOR_FIXED_IA: return "color-fixed-ia";
     case SVDAG_SECTION_COLOR_NATIVE: return "color-native";
     case SVDAG_SECTION_CHUNK_INDEX: return "chunk-index";
+    case SVDAG_SECTION_GEOMETRY_CODED: return "geometry-coded";
     default: return "unknown";
     }
 }
@@ -73,12 +75,13 @@ static bool type_is_stream(uint32_t t) {
 static bool type_known(uint32_t t) {
     return t == SVDAG_SECTION_METADATA || t == SVDAG_SECTION_GEOMETRY_INFO ||
            t == SVDAG_SECTION_GEOMETRY_LEVEL || t == SVDAG_SECTION_PART_TABLE ||
-           type_is_stream(t) || t == SVDAG_SECTION_CHUNK_INDEX;
+           type_is_stream(t) || t == SVDAG_SECTION_CHUNK_INDEX ||
+           t == SVDAG_SECTION_GEOMETRY_CODED;
 }
 
 static bool type_required(uint32_t t) {
     return t == SVDAG_SECTION_GEOMETRY_INFO || t == SVDAG_SECTION_GEOMETRY_LEVEL ||
-           t == SVDAG_SECTION_PART_TABLE;
+           t == SVDAG_SECTION_PART_TABLE || t == SVDAG_SECTION_GEOMETRY_CODED;
 }
 
 /* Identifier check on however many bytes there are (>= 1). */
@@ -163,6 +166,7 @@ static int order_rank(uint32_t type) {
     case SVDAG_SECTION_GEOMETRY_INFO: return 1;
     case SVDAG_SECTION_PART_TABLE: return 2;
     case SVDAG_SECTION_GEOMETRY_LEVEL: return 3;
+    case SVDAG_SECTION_GEOMETRY_CODED: return 3;
     default: return 4;
     }
 }
@@ -178,7 +182,7 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
     if (!r->sections) return SVDAG_ERR_OUT_OF_MEMORY;
     uint64_t previous_end = SVDAG_HEADER_SIZE + dir_size;
     int rank = 0, seen_geometry = 0, seen_parts = 0, seen_meta = 0;
-    uint32_t next_level = 0, next_stream = 0;
+    uint32_t next_level = 0, next_stream = 0, next_coded = 0;
     bool any_required_zstd = false;
     for (uint32_t i = 0; i < r->section_count; i++) {
         const uint8_t *p = d + (size_t)i * SVDAG_DIR_ENTRY_SIZE;
@@ -221,6 +225,10 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
         if (s->codec == SVDAG_CODEC_NONE && s->decoded_length != s->stored_length)
             return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-002", at + SVDAG_DIR_DECODED_LENGTH,
                               "section %u: uncompressed but decoded length differs", i);
+        /* [OCC-002] coded geometry is entropy-coded already. */
+        if (s->type == SVDAG_SECTION_GEOMETRY_CODED && s->codec != SVDAG_CODEC_NONE)
+            return svdag_fail(e, SVDAG_ERR_MALFORMED, "OCC-002", at + SVDAG_DIR_CODEC,
+                              "section %u (coded geometry) has section codec %u", i, s->codec);
         if (s->codec > SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
             return svdag_fail(e, SVDAG_ERR_UNSUPPORTED_CODEC, "DIR-004", at + SVDAG_DIR_CODEC,
                               "section %u: unknown codec %u", i, s->codec);
@@ -264,11 +272,22 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
             return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at,
                               "section %u (%s) comes before the part table", i, s->type_name);
         if (s->type == SVDAG_SECTION_GEOMETRY_LEVEL) {
+            if (next_coded) /* [OCC-001] */
+                return svdag_fail(e, SVDAG_ERR_MALFORMED, "OCC-001", at,
+                                  "geometry level %u in a file with coded geometry", s->param);
             if (s->param != next_level)
                 return svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at + SVDAG_DIR_PARAM,
                                   "geometry level %u where level %u was expected", s->param,
                                   next_level);
             next_level++;
+        } else if (s->type == SVDAG_SECTION_GEOMETRY_CODED) {
+            /* [OCC-001] tree levels 0, 1, ... in order, never mixed with
+             * geometry-level sections; [OCC-002] no section codec. */
+            if (s->param != next_coded || next_level)
+                return svdag_fail(e, SVDAG_ERR_MALFORMED, "OCC-001", at + SVDAG_DIR_PARAM,
+                                  "coded geometry level %u where %s was expected", s->param,
+                                  next_level ? "no coded level" : "the next level");
+            next_coded++;
         } else if (s->type == SVDAG_SECTION_CHUNK_INDEX) {
             /* [CHK-001] right before the coded stream it indexes. */
             const uint8_t *n = p + SVDAG_DIR_ENTRY_SIZE;
@@ -296,6 +315,9 @@ static svdag_result parse_directory(svdag_reader *r, const uint8_t *h, const uin
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-008", previous_end,
                           "%llu bytes after the last section",
                           (unsigned long long)(r->file_size - previous_end));
+    if (!!(r->required_features & SVDAG_FEATURE_CODED_GEOMETRY) != (next_coded != 0))
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
+                          "the coded-geometry feature bit disagrees with the sections");
     if (!!(r->required_features & SVDAG_FEATURE_ZSTD) != any_required_zstd)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
                           "the zstd feature bit disagrees with the codecs of the required "
@@ -367,6 +389,7 @@ static svdag_result process_section(svdag_reader *r, uint32_t index, const uint8
     case SVDAG_SECTION_GEOMETRY_INFO: return svdag_check_geometry_info(r, rs, e);
     case SVDAG_SECTION_PART_TABLE: return svdag_check_part_table(r, rs, e);
     case SVDAG_SECTION_GEOMETRY_LEVEL: return svdag_check_level(r, rs, e);
+    case SVDAG_SECTION_GEOMETRY_CODED: return svdag_check_coded_level(r, rs, e);
     case SVDAG_SECTION_ATTRIBUTE_RAW: return svdag_check_raw_stream(r, rs, e);
     case SVDAG_SECTION_CHUNK_INDEX: return svdag_check_chunk_index(r, index, e);
     case SVDAG_SECTION_COLOR_LEGACY_IB:
@@ -686,6 +709,7 @@ void svdag_reader_close(svdag_reader *r) {
             svdag_free(&a, r->levels[l].starts, r->levels[l].starts_words * 8);
         svdag_free(&a, r->levels, r->level_count * sizeof *r->levels);
     }
+    svdag_coded_geometry_free(r);
     svdag_free(&a, r->parts, r->part_count * sizeof *r->parts);
     /* metadata.c allocates one entry for an empty table. */
     svdag_free(&a, r->meta, (r->meta_count ? r->meta_count : 1) * sizeof *r->meta);

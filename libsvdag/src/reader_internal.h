@@ -97,6 +97,9 @@ struct svdag_reader {
     reader_part *parts;
     reader_level *levels;
     uint32_t levels_ready;     /* levels 0..levels_ready-1 usable */
+    /* Occupancy-coded geometry (geometry_coded_read.c): the tree while it
+     * arrives, then the rebuilt level sections the levels point into. */
+    struct coded_geometry *coded;
 
     reader_meta *meta;
     uint32_t meta_count;

@@ -64,10 +64,16 @@ svdag_result svdag_check_geometry_info(svdag_reader *r, const reader_section *s,
                           section_at(s, SVDAG_GI_PART_COUNT), "%u parts exceed the limit %u",
                           parts, r->limits.max_parts);
     /* [DIR-010] the level sections are counted in the directory already. */
-    uint32_t level_sections = 0;
-    for (uint32_t i = 0; i < r->section_count; i++)
+    uint32_t level_sections = 0, coded_sections = 0;
+    for (uint32_t i = 0; i < r->section_count; i++) {
         level_sections += r->sections[i].info.type == SVDAG_SECTION_GEOMETRY_LEVEL;
-    if (level_sections != levels)
+        coded_sections += r->sections[i].info.type == SVDAG_SECTION_GEOMETRY_CODED;
+    }
+    /* [OCC-001] coded geometry has one section per tree level instead. */
+    if (coded_sections && coded_sections != depth)
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "OCC-001", s->info.offset,
+                          "%u coded geometry sections for depth %u", coded_sections, depth);
+    if (!coded_sections && level_sections != levels)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "GEOM-001", s->info.offset,
                           "%u geometry-level sections for %u levels", level_sections, levels);
     if (counters == SVDAG_COUNTERS_NONE && r->stream_count)

@@ -3,6 +3,7 @@
  * [CONT-004] and the gaps are zero [CONT-006]. */
 #include "builder_internal.h"
 #include "color_codec.h"
+#include "geometry_coded.h"
 
 #include <stdlib.h>
 #include <zstd.h>
@@ -83,7 +84,7 @@ static svdag_result add_metadata(section_list *l, svdag_builder *b) {
     return SVDAG_OK;
 }
 
-static svdag_result add_geometry(section_list *l, const svdag_builder *b) {
+static svdag_result add_geometry(section_list *l, const svdag_builder *b, bool transport) {
     uint8_t *g = add_section(l, SVDAG_SECTION_GEOMETRY_INFO, 0, SVDAG_GEOMETRY_INFO_SIZE, true);
     if (!g) return SVDAG_ERR_OUT_OF_MEMORY;
     uint64_t voxels = 0;
@@ -107,7 +108,9 @@ static svdag_result add_geometry(section_list *l, const svdag_builder *b) {
         uint8_t *e = t + SVDAG_PART_TABLE_HEADER_SIZE + (size_t)p * SVDAG_PART_ENTRY_SIZE;
         const builder_part *bp = &b->parts[p];
         svdag_store32(e + SVDAG_PART_ROOT_LEVEL, b->depth - bp->depth);
-        svdag_store32(e + SVDAG_PART_ROOT, bp->root);
+        /* [OCC-004] with coded geometry the roots come from the tree. */
+        svdag_store32(e + SVDAG_PART_ROOT,
+                      transport && bp->root != SVDAG_PART_EMPTY_ROOT ? 0 : bp->root);
         svdag_store64(e + SVDAG_PART_VOXEL_COUNT, bp->voxel_count);
         svdag_store64(e + SVDAG_PART_ATTRIBUTE_BASE, bp->attribute_base);
         svdag_store64(e + SVDAG_PART_ATTRIBUTE_COUNT, bp->attribute_count);
@@ -140,6 +143,20 @@ static svdag_result add_levels(section_list *l, const svdag_builder *b) {
         }
     }
     return SVDAG_OK;
+}
+
+/* The transport form (spec 7.5): one occupancy-coded section per tree
+ * level instead of the DAG levels; never zstd-compressed [OCC-002]. */
+static svdag_result add_coded_levels(section_list *l, const svdag_builder *b) {
+    coded_levels c;
+    svdag_result r = svdag_coded_levels_encode(b, &c);
+    for (uint32_t li = 0; li < c.count && !r; li++) {
+        uint8_t *d = add_section(l, SVDAG_SECTION_GEOMETRY_CODED, li, c.size[li], true);
+        if (!d) r = SVDAG_ERR_OUT_OF_MEMORY;
+        else memcpy(d, c.data[li], c.size[li]);
+    }
+    svdag_coded_levels_free(l->a, &c);
+    return r;
 }
 
 /* A coded stream: its chunk index (when chunked) right before it
@@ -232,9 +249,11 @@ static svdag_result serialize(svdag_builder *b, const svdag_write_options *o, vo
                               size_t *out_size) {
     section_list l = {0};
     l.a = &b->allocator;
+    bool transport = o && o->geometry == SVDAG_GEOMETRY_TRANSPORT;
+    if (o && (unsigned)o->geometry > SVDAG_GEOMETRY_TRANSPORT) return SVDAG_ERR_INVALID_ARGUMENT;
     svdag_result r = add_metadata(&l, b);
-    if (!r) r = add_geometry(&l, b);
-    if (!r) r = add_levels(&l, b);
+    if (!r) r = add_geometry(&l, b, transport);
+    if (!r) r = transport ? add_coded_levels(&l, b) : add_levels(&l, b);
     if (!r) r = add_attributes(&l, b);
     bool zstd_required = false;
     if (!r) r = compress_sections(b, &l, o, &zstd_required);
@@ -264,6 +283,7 @@ static svdag_result serialize(svdag_builder *b, const svdag_write_options *o, vo
     bool parts = b->part_count > 1;
     for (uint32_t p = 0; p < b->part_count; p++) parts |= b->parts[p].depth != b->depth;
     if (parts) features |= SVDAG_FEATURE_PARTS;
+    if (transport) features |= SVDAG_FEATURE_CODED_GEOMETRY;
 
     for (size_t i = 0; i < l.n; i++) {
         const out_section *s = &l.s[i];

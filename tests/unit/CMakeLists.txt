@@ -67,3 +67,9 @@ svdag_unit_test(test_query_index
 # The streaming build of Morton-ordered input against the sorting build.
 svdag_unit_test(test_stream_build
   ordered_input_builds_the_same_file_in_every_mode broken_order_falls_back_to_the_sorting_build)
+
+# The occupancy-coded transport form of the geometry.
+svdag_unit_test(test_transport
+  transport_opens_to_the_same_dag_in_every_mode transport_streams_and_completes_with_the_last_level
+  malformed_transport_files_fail_with_their_rule damaged_transport_bytes_fail_cleanly)
+target_sources(test_transport PRIVATE file_patch.c)

@@ -1,0 +1,325 @@
+/* The transport form of the geometry (occupancy-coded levels, spec 7.5):
+ * a file written with it opens to the same DAG, voxels, indices and
+ * attributes as the DAG form in every mode, streams, and every malformed
+ * variant fails with its rule. */
+#include "test_util.h"
+#include "file_patch.h"
+
+#define CODED_TYPE 0x0050u
+#define FEATURE_CODED (1ull << 5)
+
+typedef struct built {
+    void *dag, *transport;
+    size_t dag_size, transport_size;
+} built;
+
+static uint32_t *blobs(uint64_t *seed, uint32_t d, size_t n) {
+    uint32_t *xyz = calloc(n ? 3 * n : 3, 4);
+    uint32_t size = 1u << d, cx = 0, cy = 0, cz = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (i % 71 == 0) {
+            cx = (uint32_t)(test_rand(seed) % size);
+            cy = (uint32_t)(test_rand(seed) % size);
+            cz = (uint32_t)(test_rand(seed) % size);
+        }
+        uint32_t spread = size < 8 ? size : 8;
+        xyz[3 * i] = (cx + (uint32_t)(test_rand(seed) % spread)) % size;
+        xyz[3 * i + 1] = (cy + (uint32_t)(test_rand(seed) % spread)) % size;
+        xyz[3 * i + 2] = (cz + (uint32_t)(test_rand(seed) % spread)) % size;
+    }
+    return xyz;
+}
+
+/* Three parts (full grid, a coarser one, an empty one), RGB when rgb. */
+static built build_both(uint32_t depth, int cm, int am, int rgb, uint64_t seed, size_t n) {
+    svdag_builder_options o = {0};
+    o.depth = depth;
+    o.counters = (svdag_counter_mode)cm;
+    o.attribute_mode = (svdag_attribute_mode)am;
+    if (rgb) {
+        o.attribute.channel_count = 3;
+        o.attribute.channel_type = SVDAG_CHANNEL_U8;
+        o.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
+    }
+    svdag_builder *b = NULL;
+    CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
+    uint32_t depths[3] = {depth, depth > 3 ? depth - 2 : depth, depth};
+    size_t counts[3] = {n, n / 5, 0};
+    for (uint32_t p = 0; p < 3; p++) {
+        CHECK_RESULT(svdag_builder_add_part(b, depths[p], NULL), SVDAG_OK);
+        if (!counts[p]) continue;
+        uint32_t *xyz = blobs(&seed, depths[p], counts[p]);
+        uint8_t *colors = malloc(3 * counts[p]);
+        for (size_t i = 0; i < 3 * counts[p]; i++) colors[i] = (uint8_t)test_rand(&seed);
+        CHECK_RESULT(svdag_builder_add_voxels(b, p, xyz, rgb ? colors : NULL, counts[p]), SVDAG_OK);
+        free(xyz);
+        free(colors);
+    }
+    built out = {0};
+    svdag_write_options w = {0};
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &out.dag, &out.dag_size), SVDAG_OK);
+    w.geometry = SVDAG_GEOMETRY_TRANSPORT;
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &out.transport, &out.transport_size), SVDAG_OK);
+    svdag_builder_destroy(b);
+    return out;
+}
+
+static void built_free(built *b) {
+    svdag_buffer_free(NULL, b->dag, b->dag_size);
+    svdag_buffer_free(NULL, b->transport, b->transport_size);
+}
+
+typedef struct voxel_list {
+    uint32_t *xyz;
+    uint64_t *index;
+    size_t n, cap;
+} voxel_list;
+
+static int collect(void *user, const uint32_t *xyz, const uint64_t *index, size_t count) {
+    voxel_list *l = user;
+    if (l->n + count > l->cap) {
+        l->cap = 2 * (l->n + count);
+        l->xyz = realloc(l->xyz, 12 * l->cap);
+        l->index = realloc(l->index, 8 * l->cap);
+    }
+    memcpy(l->xyz + 3 * l->n, xyz, 12 * count);
+    for (size_t i = 0; i < count; i++) l->index[l->n + i] = index ? index[i] : 0;
+    l->n += count;
+    return 0;
+}
+
+/* Everything a reader shows agrees between the two forms. */
+static void check_same_reader(const svdag_reader *a, const svdag_reader *b) {
+    svdag_info ia, ib;
+    CHECK_RESULT(svdag_reader_info(a, &ia), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_info(b, &ib), SVDAG_OK);
+    CHECK_EQ_U64(ia.voxel_count, ib.voxel_count);
+    CHECK_EQ_U64(ia.attribute_count, ib.attribute_count);
+    CHECK_EQ_U64(ia.level_count, ib.level_count);
+    CHECK_EQ_U64(ib.required_features & FEATURE_CODED, FEATURE_CODED);
+    CHECK_EQ_U64(svdag_reader_available_levels(b), ib.level_count);
+    /* The rebuilt DAG is the builder's: the same levels, node for node. */
+    for (uint32_t l = 0; l < ia.level_count; l++) {
+        svdag_level_info la, lb;
+        CHECK_RESULT(svdag_reader_level(a, l, &la), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_level(b, l, &lb), SVDAG_OK);
+        CHECK_EQ_U64(la.node_count, lb.node_count);
+        CHECK_EQ_U64(la.word_count, lb.word_count);
+        CHECK_EQ_U64(la.overflow_count, lb.overflow_count);
+    }
+    for (uint32_t p = 0; p < ia.part_count; p++) {
+        svdag_part_info pa, pb;
+        CHECK_RESULT(svdag_reader_part(a, p, &pa), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_part(b, p, &pb), SVDAG_OK);
+        CHECK_EQ_U64(pa.root, pb.root);
+        CHECK_EQ_U64(pa.voxel_count, pb.voxel_count);
+        CHECK_EQ_U64(pa.attribute_count, pb.attribute_count);
+        voxel_list va = {0}, vb = {0};
+        CHECK_RESULT(svdag_reader_foreach_voxel(a, p, collect, &va), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_foreach_voxel(b, p, collect, &vb), SVDAG_OK);
+        CHECK_EQ_U64(va.n, vb.n);
+        CHECK(va.n == vb.n && (!va.n || (memcmp(va.xyz, vb.xyz, 12 * va.n) == 0 &&
+                                          memcmp(va.index, vb.index, 8 * va.n) == 0)));
+        for (size_t i = 0; i < va.n && i < 64 && ia.attribute_stream_count; i++) {
+            uint8_t ca[3], cb[3];
+            CHECK_RESULT(svdag_reader_attribute(a, 0, va.index[i], ca, 3), SVDAG_OK);
+            CHECK_RESULT(svdag_reader_attribute(b, 0, va.index[i], cb, 3), SVDAG_OK);
+            CHECK(memcmp(ca, cb, 3) == 0);
+        }
+        free(va.xyz);
+        free(va.index);
+        free(vb.xyz);
+        free(vb.index);
+    }
+    CHECK_RESULT(svdag_reader_validate(b, NULL), SVDAG_OK);
+}
+
+static void transport_opens_to_the_same_dag_in_every_mode(void) {
+    const uint32_t depths[] = {2, 3, 6, 12};
+    for (size_t d = 0; d < sizeof depths / sizeof *depths; d++)
+        for (int cm = 0; cm <= 2; cm++)
+            for (int am = 0; am <= 1; am++) {
+                if (cm == SVDAG_COUNTERS_NONE && am) continue;
+                int rgb = cm != SVDAG_COUNTERS_NONE;
+                built f = build_both(depths[d], cm, am, rgb, 40 + d * 7 + (uint64_t)cm * 2 + (uint64_t)am,
+                                     depths[d] > 4 ? 6000 : 40);
+                svdag_reader *a = NULL, *b = NULL;
+                svdag_error e;
+                CHECK_RESULT(svdag_reader_open_memory(f.dag, f.dag_size, NULL, &a, NULL), SVDAG_OK);
+                CHECK_RESULT(svdag_reader_open_memory(f.transport, f.transport_size, NULL, &b, &e),
+                             SVDAG_OK);
+                if (!b) fprintf(stderr, "depth %u counters %d lod %d: [%s] %s\n", depths[d], cm, am, e.rule, e.message);
+                if (a && b) check_same_reader(a, b);
+                svdag_reader_close(a);
+                svdag_reader_close(b);
+                built_free(&f);
+            }
+}
+
+static void transport_streams_and_completes_with_the_last_level(void) {
+    built f = build_both(10, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 1, 3, 5000);
+    svdag_reader *full = NULL, *s = NULL;
+    CHECK_RESULT(svdag_reader_open_memory(f.transport, f.transport_size, NULL, &full, NULL), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_open_prefix(NULL, &s), SVDAG_OK);
+    const uint8_t *p = f.transport;
+    size_t step = 97, done = 0;
+    while (done < f.transport_size) {
+        size_t n = f.transport_size - done < step ? f.transport_size - done : step;
+        CHECK_RESULT(svdag_reader_append(s, p + done, n, NULL), SVDAG_OK);
+        done += n;
+        if (done < f.transport_size) CHECK(!svdag_reader_is_complete(s));
+    }
+    CHECK_RESULT(svdag_reader_finish(s, NULL), SVDAG_OK);
+    if (full && s) check_same_reader(full, s);
+    svdag_reader_close(full);
+    svdag_reader_close(s);
+    built_free(&f);
+}
+
+/* Opens bytes with checksums skipped (to reach the decoder) and expects
+ * a clean failure; returns the rule reported. */
+static void expect_failure(const uint8_t *data, size_t size, svdag_result want, const char *rule) {
+    svdag_read_options o = {0};
+    o.skip_checksums = 1;
+    svdag_reader *r = NULL;
+    svdag_error e;
+    svdag_result got = svdag_reader_open_memory(data, size, &o, &r, &e);
+    if (got != want || (rule && strcmp(e.rule, rule) != 0))
+        fprintf(stderr, "expected %s [%s], got %s [%s]: %s\n", svdag_result_string(want),
+                rule ? rule : "", svdag_result_string(got), e.rule, e.message);
+    CHECK(got == want);
+    if (rule) CHECK(strcmp(e.rule, rule) == 0);
+    svdag_reader_close(r);
+}
+
+static uint8_t *edit(const built *f, void (*change)(patch_file *), size_t *out_size) {
+    patch_file pf;
+    CHECK(patch_parse(&pf, f->transport, f->transport_size) == 0);
+    change(&pf);
+    uint8_t *d = patch_serialize(&pf, out_size);
+    patch_free(&pf);
+    return d;
+}
+
+static int last_coded(const patch_file *pf) {
+    int last = -1;
+    for (uint32_t i = 0; i < pf->count; i++)
+        if (pf->sections[i].type == CODED_TYPE) last = (int)i;
+    return last;
+}
+
+static void more_nodes(patch_file *pf) {
+    patch_section *s = &pf->sections[last_coded(pf)];
+    patch_put64(s->bytes, patch_get64(s->bytes) + 1);
+}
+static void wrong_length(patch_file *pf) {
+    patch_section *s = &pf->sections[last_coded(pf)];
+    patch_put64(s->bytes + 8, patch_get64(s->bytes + 8) + 1);
+}
+static void no_feature(patch_file *pf) {
+    patch_put64(pf->header + PATCH_HDR_REQUIRED_FEATURES,
+                patch_get64(pf->header + PATCH_HDR_REQUIRED_FEATURES) & ~FEATURE_CODED);
+}
+static void root_not_zero(patch_file *pf) {
+    int t = patch_find(pf, PATCH_PART_TABLE, 0);
+    patch_put32(pf->sections[t].bytes + 8 + 4, 5);
+}
+static void fewer_voxels(patch_file *pf) {
+    int t = patch_find(pf, PATCH_PART_TABLE, 0);
+    uint8_t *e = pf->sections[t].bytes + 8;
+    patch_put64(e + 8, patch_get64(e + 8) - 1);
+    int g = patch_find(pf, PATCH_GEOMETRY_INFO, 0);
+    patch_put64(pf->sections[g].bytes + 16, patch_get64(pf->sections[g].bytes + 16) - 1);
+}
+static void nonzero_first_byte(patch_file *pf) { pf->sections[last_coded(pf)].bytes[16] = 1; }
+static void truncated_stream(patch_file *pf) {
+    patch_section *s = &pf->sections[last_coded(pf)];
+    patch_resize(s, 16 + 5);
+    patch_put64(s->bytes + 8, 5);
+}
+static void zstd_codec(patch_file *pf) { pf->sections[last_coded(pf)].codec = 1; }
+static void level_out_of_order(patch_file *pf) {
+    int last = last_coded(pf);
+    patch_swap(pf, (uint32_t)last, (uint32_t)last - 1);
+}
+static void mixed_with_dag_level(patch_file *pf) {
+    int last = last_coded(pf);
+    uint8_t level[24] = {0};
+    patch_put64(level, 1);
+    patch_insert(pf, (uint32_t)last + 1, PATCH_GEOMETRY_LEVEL, 1, 0, level, sizeof level);
+}
+
+static void malformed_transport_files_fail_with_their_rule(void) {
+    built f = build_both(9, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 0, 11, 3000);
+    const struct {
+        void (*change)(patch_file *);
+        svdag_result result;
+        const char *rule;
+    } cases[] = {
+        {more_nodes, SVDAG_ERR_MALFORMED, "OCC-005"},
+        {wrong_length, SVDAG_ERR_MALFORMED, "OCC-003"},
+        {no_feature, SVDAG_ERR_MALFORMED, "CONT-030"},
+        {root_not_zero, SVDAG_ERR_MALFORMED, "OCC-004"},
+        {fewer_voxels, SVDAG_ERR_COUNTER_MISMATCH, "OCC-006"},
+        {nonzero_first_byte, SVDAG_ERR_CODEC, "OCC-012"},
+        {truncated_stream, SVDAG_ERR_CODEC, "OCC-012"},
+        {zstd_codec, SVDAG_ERR_MALFORMED, "OCC-002"},
+        {level_out_of_order, SVDAG_ERR_MALFORMED, "OCC-001"},
+        {mixed_with_dag_level, SVDAG_ERR_MALFORMED, "OCC-001"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+        size_t n = 0;
+        uint8_t *d = edit(&f, cases[i].change, &n);
+        expect_failure(d, n, cases[i].result, cases[i].rule);
+        free(d);
+    }
+    built_free(&f);
+}
+
+/* Every truncation fails, and random damage to the coded bytes (checksums
+ * skipped, so the decoder sees it) fails cleanly or decodes to some tree
+ * that the DAG checks accept: never a crash, never an unbounded allocation
+ * (the sanitizer build runs this too). */
+static void damaged_transport_bytes_fail_cleanly(void) {
+    built f = build_both(8, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 0, 12, 1500);
+    const uint8_t *t = f.transport;
+    for (size_t n = 0; n < f.transport_size; n += 1 + n / 16) {
+        svdag_reader *r = NULL;
+        CHECK(svdag_reader_open_memory(t, n, NULL, &r, NULL) != SVDAG_OK);
+        svdag_reader_close(r);
+    }
+    patch_file pf;
+    CHECK(patch_parse(&pf, t, f.transport_size) == 0);
+    uint64_t seed = 5;
+    svdag_read_options o = {0};
+    o.skip_checksums = 1;
+    for (int k = 0; k < 300; k++) {
+        uint8_t *copy = malloc(f.transport_size);
+        memcpy(copy, t, f.transport_size);
+        /* A coded section's bytes, after its header. */
+        uint32_t i = (uint32_t)(test_rand(&seed) % pf.count);
+        while (pf.sections[i].type != CODED_TYPE) i = (i + 1) % pf.count;
+        uint64_t off = patch_get64(patch_entry(copy, i) + PATCH_DIR_OFFSET);
+        size_t len = pf.sections[i].length;
+        if (len > 16) copy[off + 16 + test_rand(&seed) % (len - 16)] ^= (uint8_t)(1 + test_rand(&seed) % 255);
+        svdag_reader *r = NULL;
+        svdag_result res = svdag_reader_open_memory(copy, f.transport_size, &o, &r, NULL);
+        CHECK(res == SVDAG_OK || res == SVDAG_ERR_CODEC || res == SVDAG_ERR_MALFORMED ||
+              res == SVDAG_ERR_COUNTER_MISMATCH || res == SVDAG_ERR_LIMIT_EXCEEDED);
+        svdag_reader_close(r);
+        free(copy);
+    }
+    patch_free(&pf);
+    built_free(&f);
+}
+
+int main(int argc, char **argv) {
+    static const test_case tests[] = {
+        {"transport_opens_to_the_same_dag_in_every_mode", transport_opens_to_the_same_dag_in_every_mode},
+        {"transport_streams_and_completes_with_the_last_level",
+         transport_streams_and_completes_with_the_last_level},
+        {"malformed_transport_files_fail_with_their_rule", malformed_transport_files_fail_with_their_rule},
+        {"damaged_transport_bytes_fail_cleanly", damaged_transport_bytes_fail_cleanly},
+    };
+    return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
+}
