@@ -259,6 +259,7 @@ static inline uint32_t rc_decode(rc_decoder *d, uint16_t *p) {
 
 /* ---- levels ----------------------------------------------------------- */
 
+/* [OCC-020] LZMA's range encoder with the decoder's probability updates. */
 svdag_result occ_encode_level(occ_tree *t, uint32_t L, uint8_t **out, size_t *out_size) {
     if (L + 1 != t->laid_out) return SVDAG_ERR_INVALID_ARGUMENT;
     uint16_t *prob = svdag_alloc(t->a, OCC_CONTEXTS * sizeof *prob);

@@ -146,7 +146,8 @@ static svdag_result add_levels(section_list *l, const svdag_builder *b) {
 }
 
 /* The transport form (spec 7.5): one occupancy-coded section per tree
- * level instead of the DAG levels; never zstd-compressed [OCC-002]. */
+ * level instead of the DAG levels; never zstd-compressed [OCC-002]. The
+ * coder (occupancy.c) is the decoder's mirror [OCC-020]. */
 static svdag_result add_coded_levels(section_list *l, const svdag_builder *b) {
     coded_levels c;
     svdag_result r = svdag_coded_levels_encode(b, &c);

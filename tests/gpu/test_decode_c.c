@@ -226,7 +226,7 @@ static void header_matches_libsvdag_on_random_scenes(void) {
                     free(xyz);
                     free(rgb);
                 }
-                svdag_write_options w = {zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, 3};
+                svdag_write_options w = {zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, 3, SVDAG_GEOMETRY_DAG};
                 void *data = NULL;
                 size_t size = 0;
                 CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, &size), SVDAG_OK);
@@ -325,7 +325,7 @@ static void header_reads_images_of_streamed_prefixes(void) {
         svdag_builder *b = NULL;
         CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
         CHECK_RESULT(svdag_builder_add_voxels(b, 0, xyz, rgb, got), SVDAG_OK);
-        svdag_write_options w = {zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, 3};
+        svdag_write_options w = {zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, 3, SVDAG_GEOMETRY_DAG};
         void *data = NULL;
         size_t size = 0;
         CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, &size), SVDAG_OK);

@@ -242,7 +242,7 @@ static void *build(svdag_builder_options *o, uint64_t *seed, int parts, int zstd
         free(xyz);
         free(rgb);
     }
-    svdag_write_options w = {zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, 3};
+    svdag_write_options w = {zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, 3, SVDAG_GEOMETRY_DAG};
     void *data = NULL;
     CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, out_size), SVDAG_OK);
     svdag_builder_destroy(b);
@@ -456,7 +456,7 @@ static void vulkan_reads_a_section_beyond_128_mib(void) {
     free(attr);
     void *data = NULL;
     size_t size = 0;
-    svdag_write_options wo = {SVDAG_CODEC_NONE, 0};
+    svdag_write_options wo = {SVDAG_CODEC_NONE, 0, SVDAG_GEOMETRY_DAG};
     CHECK_RESULT(svdag_builder_write_memory(b, &wo, &data, &size), SVDAG_OK);
     svdag_builder_destroy(b);
     gpu_file f;

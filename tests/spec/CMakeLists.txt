@@ -29,7 +29,7 @@ foreach(case
     worked_example_matches_spec_bytes worked_example_satisfies_container_rules
     checksum_test_vectors_hold worked_example_reads_back_as_annotated
     worked_example_streams_as_annotated every_single_byte_corruption_is_detected
-    attribute_index_example_in_every_mode)
+    attribute_index_example_in_every_mode coded_geometry_example_matches_spec_bytes)
   add_test(NAME spec.${case} COMMAND test_worked_example ${case})
 endforeach()
 

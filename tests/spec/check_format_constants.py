@@ -141,6 +141,7 @@ FEATURES = {
     "LOD attribute indexing": "SVDAG_FEATURE_LOD_ATTRIBUTES",
     "zstd section codec": "SVDAG_FEATURE_ZSTD",
     "multiple parts": "SVDAG_FEATURE_PARTS",
+    "coded geometry": "SVDAG_FEATURE_CODED_GEOMETRY",
 }
 
 CONSTANTS = {

@@ -407,6 +407,74 @@ static void attribute_index_example_in_every_mode(void) {
     check_example_mode(SVDAG_COUNTERS_PER_POINTER, SVDAG_ATTRIBUTES_LOD);
 }
 
+/* ---- the coded-geometry example of section 7.5 ------------------------ */
+
+/* The bytes of row L of the worked-bytes table of section 7.5 (the last
+ * backquoted field of the row that starts with "| L |"). */
+static size_t coded_row(int level, uint8_t *out, size_t max) {
+    const char *at = strstr(spec(), "**Worked bytes.** The seven voxels");
+    char start[16];
+    snprintf(start, sizeof start, "\n| %d |", level);
+    const char *row = at ? strstr(at, start) : NULL;
+    const char *end = row ? strchr(row + 1, '\n') : NULL;
+    if (!row || !end) return 0;
+    const char *field = NULL;
+    for (const char *q = row; q < end; q++)
+        if (*q == '`' && q + 1 < end && strchr(q + 1, '`') < end) {
+            field = q + 1;
+            q = strchr(q + 1, '`');
+        }
+    size_t n = 0;
+    for (const char *q = field; q && *q != '`' && n < max;) {
+        if (*q == ' ') {
+            q++;
+            continue;
+        }
+        unsigned v;
+        if (sscanf(q, "%2x", &v) != 1) return 0;
+        out[n++] = (uint8_t)v;
+        q += 2;
+    }
+    return n;
+}
+
+static void coded_geometry_example_matches_spec_bytes(void) {
+    svdag_builder_options o = {0};
+    o.depth = 3;
+    svdag_builder *b = NULL;
+    CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
+    CHECK_RESULT(svdag_builder_add_voxels(b, 0, &example_xyz[0][0], NULL, EXAMPLE_VOXELS), SVDAG_OK);
+    svdag_write_options w = {0};
+    w.geometry = SVDAG_GEOMETRY_TRANSPORT;
+    void *data = NULL;
+    size_t size = 0;
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, &size), SVDAG_OK);
+    svdag_builder_destroy(b);
+    if (!data) return;
+    const uint8_t *f = data;
+    CHECK_EQ_U64(le64(f + 40), 0x21);
+    uint32_t sections = le32(f + 32), found = 0;
+    for (uint32_t i = 0; i < sections; i++) {
+        const uint8_t *e = f + 64 + 48 * i;
+        if (le32(e) == 0x0012) CHECK_EQ_U64(le32(f + le64(e + 8) + 8 + 4), 0); /* root 0 */
+        if (le32(e) != 0x0050) continue;
+        uint8_t want[64];
+        size_t n = coded_row((int)le32(e + 36), want, sizeof want);
+        CHECK(n > 0);
+        CHECK_EQ_U64(le64(e + 16), n);
+        CHECK(n == le64(e + 16) && memcmp(f + le64(e + 8), want, n) == 0);
+        found++;
+    }
+    CHECK_EQ_U64(found, 3);
+    svdag_reader *r = NULL;
+    CHECK_RESULT(svdag_reader_open_memory(data, size, NULL, &r, NULL), SVDAG_OK);
+    uint64_t index = 0;
+    CHECK_RESULT(svdag_reader_attribute_index(r, 0, 6, 5, 4, &index), SVDAG_OK);
+    CHECK_EQ_U64(index, 5);
+    svdag_reader_close(r);
+    svdag_buffer_free(NULL, data, size);
+}
+
 int main(int argc, char **argv) {
     static const test_case tests[] = {
         {"worked_example_matches_spec_bytes", worked_example_matches_spec_bytes},
@@ -416,6 +484,7 @@ int main(int argc, char **argv) {
         {"worked_example_streams_as_annotated", worked_example_streams_as_annotated},
         {"every_single_byte_corruption_is_detected", every_single_byte_corruption_is_detected},
         {"attribute_index_example_in_every_mode", attribute_index_example_in_every_mode},
+        {"coded_geometry_example_matches_spec_bytes", coded_geometry_example_matches_spec_bytes},
     };
     int status = test_main(argc, argv, tests, sizeof tests / sizeof tests[0]);
     free(spec_text);

@@ -499,14 +499,14 @@ static uint8_t *directory_offset_other_than_64_is_malformed_bytes(size_t *size,
     return raw_patched(BASE_RGB, directory_offset_128, FIX_HEADER, size);
 }
 
-static void feature_bit_5(uint8_t *d, size_t n) {
+static void feature_bit_6(uint8_t *d, size_t n) {
     (void)n;
-    d[PATCH_HDR_REQUIRED_FEATURES] |= 1u << 5;
+    d[PATCH_HDR_REQUIRED_FEATURES] |= 1u << 6; /* bit 5 is coded geometry */
 }
 static uint8_t *unknown_required_feature_bit_is_unsupported_bytes(size_t *size,
                                                                   svdag_read_limits *limits) {
     (void)limits;
-    return raw_patched(BASE_RGB, feature_bit_5, FIX_HEADER, size);
+    return raw_patched(BASE_RGB, feature_bit_6, FIX_HEADER, size);
 }
 
 static void clear_geometry_bit(uint8_t *d, size_t n) {

@@ -30,7 +30,7 @@ static void *build(uint32_t depth, size_t n, uint64_t seed, svdag_codec codec, s
     svdag_builder_create(&o, &b);
     svdag_builder_add_voxels(b, 0, xyz, rgb, n);
     svdag_builder_set_metadata(b, "svdag.generator", "test_streaming");
-    svdag_write_options w = {codec, 3};
+    svdag_write_options w = {codec, 3, SVDAG_GEOMETRY_DAG};
     svdag_builder_write_memory(b, &w, &data, out_size);
     svdag_builder_destroy(b);
     free(rgb);
