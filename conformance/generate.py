@@ -45,7 +45,8 @@ import tempfile
 
 from codec_models import CODEC_MODELS, CODEC_TYPES, decode_coded_stream
 from model import (SECTION_ATTRIBUTE_RAW, SECTION_CHUNK_INDEX, SECTION_GEOMETRY_INFO,
-                   SECTION_GEOMETRY_LEVEL, SECTION_PART_TABLE, FileModel, PartModel, directory,
+                   SECTION_GEOMETRY_CODED, SECTION_GEOMETRY_LEVEL, SECTION_PART_TABLE, FileModel,
+                   PartModel, directory,
                    morton)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -128,6 +129,7 @@ class Vector:
         self.tolerance = {"max_abs": 0, "rms": 0}
         self.warn = None
         self.file_bytes = None
+        self.keep_wildcards = "coded-geometry" in profiles
 
     def ask(self, query, expect):
         self.queries.append(query)
@@ -176,7 +178,8 @@ class Generator:
                 if fmt:
                     f.write(struct.pack("<%d%s" % (len(element), code), *element))
 
-    def build(self, name, model, parts_voxels, zstd=False, semantic=1, meta=(), codec_args=()):
+    def build(self, name, model, parts_voxels, zstd=False, semantic=1, meta=(), codec_args=(),
+              transport=False):
         """Builds a file through gen_vectors; returns its bytes, or None when
         the library lacks the colour codec asked for."""
         path = self.tmp(name + ".svdag")
@@ -186,6 +189,8 @@ class Generator:
             argv.append("--lod")
         if zstd:
             argv.append("--zstd")
+        if transport:
+            argv.append("--transport")
         if model.channels:
             argv += ["--channels", str(model.channels), "--type", model.channel_type,
                      "--semantic", str(semantic)]
@@ -253,6 +258,10 @@ class Generator:
                 # The spec allows each; any '*' in them is filled from the reference.
                 expected.append(" | ".join(actual if tokens_match(m, actual) else m
                                            for m in alternatives))
+            elif vector.keep_wildcards and "*" in alternatives[0]:
+                # Node locations of a DAG the decoder rebuilt (coded geometry,
+                # spec 7.5) are the decoder's own: any value is right.
+                expected.append(alternatives[0])
             else:
                 expected.append(actual)
         self.write_vector(vector, expected)
@@ -344,12 +353,26 @@ class Generator:
         geometry_end = next(e["end"] for e in entries if e["type"] == SECTION_GEOMETRY_INFO)
         parts_end = next(e["end"] for e in entries if e["type"] == SECTION_PART_TABLE)
         level_ends = sorted(e["end"] for e in entries if e["type"] == SECTION_GEOMETRY_LEVEL)
+        coded_ends = sorted(e["end"] for e in entries if e["type"] == SECTION_GEOMETRY_CODED)
         part = model.parts[0]
         probe = min(part.voxels, key=lambda v: morton(*v)) if part.voxels else (0, 0, 0)
         for n in sorted(x for x in ends if 0 <= x <= size):
             levels = sum(1 for end in level_ends if end <= n)
             complete = 1 if n == size else 0
-            vector.ask("prefix %d" % n, "prefix levels %d complete %d" % (levels, complete))
+            if coded_ends:
+                # Coded geometry (spec 7.5): the DAG exists once the last
+                # coded level has arrived; a decoder MAY show coarser levels
+                # as their sections arrive, so any count up to what arrived.
+                arrived = sum(1 for end in coded_ends if end <= n)
+                levels = model.level_count if arrived == len(coded_ends) else 0
+                answers = ["prefix levels %d complete %d" % (k, complete)
+                           for k in ([levels] if levels else range(0, min(arrived, model.level_count) + 1))]
+                vector.ask("prefix %d" % n, answers if len(answers) > 1 else answers[0])
+                if not levels and arrived:
+                    vector.ask("finish", TRUNCATED)
+                    continue
+            else:
+                vector.ask("prefix %d" % n, "prefix levels %d complete %d" % (levels, complete))
             if n < geometry_end:
                 vector.ask("info", "not_available")
             elif n < parts_end:
@@ -386,7 +409,7 @@ class Generator:
                            channel_type="u8", channels=3, zstd=False, origin=(0, 0, 0),
                            rules=(), extra_profiles=(), description="", meta=(), semantic=1,
                            streaming=False, seed=1, samples=120, file_depth=None, codec=None,
-                           codec_args=(), source="synthetic"):
+                           codec_args=(), source="synthetic", transport=False):
         parts = [PartModel(d, v, lod, counters) for d, v in zip(part_depths, parts_voxels)]
         if counters == "none":
             channels = 0
@@ -395,7 +418,7 @@ class Generator:
         if codec:
             codec_args = ["--color-codec", codec] + list(codec_args)
         data = self.build(name, model, parts_voxels, zstd=zstd, semantic=semantic, meta=meta,
-                          codec_args=codec_args)
+                          codec_args=codec_args, transport=transport)
         if data is None:
             self.skip(name, "this libsvdag does not encode %s" % codec)
             return model, None
@@ -421,6 +444,12 @@ class Generator:
         if zstd:
             profiles.append("zstd")
             rules += ["DIR-003"]
+        if transport:
+            # Coded geometry (spec 7.5, feature bit 5): the same answers as
+            # the DAG form, the DAG rebuilt by the decoder.
+            profiles.append("coded-geometry")
+            rules += ["OCC-001", "OCC-002", "OCC-003", "OCC-004", "OCC-005", "OCC-006", "OCC-012",
+                      "CONT-030"]
         if channels and not codec:
             profiles.append("raw")
             rules += ["RAW-001", "RAW-002", "ATTR-001"]
@@ -568,6 +597,18 @@ class Generator:
                                       ("x.\u00fcnicode", "\u00e9t\u00e9 \u20ac \U0001f600")],
                                 description="metadata entries, UTF-8 included",
                                 rules=["META-001", "META-002", "META-003", "META-006"])
+        # Coded geometry (spec 7.5): the voxel sets above in the transport form.
+        self.synthetic_positive("coded-geometry-rgb", [blobs(8, 3000, 61)], [8], transport=True,
+                                streaming=True,
+                                description="RGB8 voxels with occupancy-coded geometry levels")
+        self.synthetic_positive("coded-geometry-parts-lod-per-pointer", [mid, small], [7, 4], lod=True,
+                                counters="per-pointer", transport=True, zstd=True,
+                                rules=["PART-001"],
+                                description="two parts, LOD, per-pointer counters, coded geometry, "
+                                            "zstd attribute sections")
+        self.synthetic_positive("coded-geometry-no-counters", [blobs(10, 4000, 62)], [10],
+                                counters="none", transport=True,
+                                description="geometry only, coded")
         # The overflow tables: a solid 4096^3 cube.
         for mode in ("per-node", "per-pointer"):
             self.solid_cube(mode)
@@ -1127,6 +1168,8 @@ class Generator:
             limit_lines = [] if limits == "-" else [
                 "limit %s %s" % tuple(kv.split("=", 1)) for kv in limits.split(",")]
             extra = ["limits"] if limit_lines else []
+            if name.startswith("coded_"):
+                extra.append("coded-geometry")  # files with coded geometry (spec 7.5)
             if result == "ok":
                 rules = ACCEPTED_MALFORMED_RULES.get(name, [])
                 profiles = ["geometry", "counters-per-node", "raw"] + extra

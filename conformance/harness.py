@@ -34,7 +34,7 @@ import time
 RESULTS_HEADER = "svdag-conformance-results 1"
 VERDICTS = ("PASS", "QUALITY_WARNING", "FAIL", "NOT_SUPPORTED", "CRASH", "TIMEOUT")
 FILE_PROFILES = ("geometry", "counters-per-node", "counters-per-pointer", "lod", "parts", "zstd",
-                 "streaming", "validation", "limits")
+                 "streaming", "validation", "limits", "coded-geometry")
 QUERY_PROFILES = ("nodes", "metadata", "raw", "legacy-ib", "fixed-ia", "native")
 KNOWN_PROFILES = FILE_PROFILES + QUERY_PROFILES
 ATTRIBUTE_QUERIES = ("attr", "voxel_attr", "node_attr")

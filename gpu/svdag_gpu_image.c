@@ -2,6 +2,8 @@
  * sections decoded from zstd, and chunked coded streams whose chunks are
  * zstd frames (spec 9.3) rebuilt with plain chunks and a chunk index that
  * says so. */
+/* svdag_expand_geometry_memory is in the experimental tier. */
+#define SVDAG_EXPERIMENTAL
 #include "svdag_gpu_image.h"
 
 #include <stdio.h>
@@ -125,8 +127,46 @@ static void free_parts(part_bytes *parts, uint32_t n) {
     free(parts);
 }
 
+#define FEATURE_CODED_GEOMETRY (1ull << 5) /* spec 3.2 */
+
+static svdag_result image_build(const svdag_reader *reader, const void *file, size_t size,
+                                svdag_gpu_image *out, svdag_error *e);
+
+/* Coded geometry (spec 7.5) reaches the shaders as the DAG the host
+ * rebuilt: the file is expanded into DAG level sections first. */
 svdag_result svdag_gpu_image_build(const svdag_reader *reader, const void *file, size_t size,
                                    svdag_gpu_image *out, svdag_error *e) {
+    svdag_info info;
+    memset(out, 0, sizeof *out);
+    svdag_result r = svdag_reader_info(reader, &info);
+    if (r || !(info.required_features & FEATURE_CODED_GEOMETRY) ||
+        svdag_reader_available_levels(reader) < info.level_count)
+        return image_build(reader, file, size, out, e);
+    void *expanded = NULL;
+    size_t expanded_size = 0;
+    r = svdag_expand_geometry_memory(reader, NULL, &expanded, &expanded_size, e);
+    if (r) return r;
+    svdag_read_options o;
+    memset(&o, 0, sizeof o);
+    o.skip_checksums = 1; /* made here, from a verified reader */
+    svdag_reader *dag = NULL;
+    r = svdag_reader_open_memory(expanded, expanded_size, &o, &dag, e);
+    if (!r) r = image_build(dag, expanded, expanded_size, out, e);
+    if (!r && !out->owned) {
+        /* The image borrows the expanded bytes: it takes a copy it owns. */
+        out->owned = malloc(expanded_size ? expanded_size : 1);
+        if (!out->owned) r = fail(e, SVDAG_ERR_OUT_OF_MEMORY, "no memory for the image");
+        else memcpy(out->owned, expanded, expanded_size);
+        out->data = out->owned;
+    }
+    svdag_reader_close(dag);
+    svdag_buffer_free(NULL, expanded, expanded_size);
+    if (r) svdag_gpu_image_free(out);
+    return r;
+}
+
+static svdag_result image_build(const svdag_reader *reader, const void *file, size_t size,
+                                svdag_gpu_image *out, svdag_error *e) {
     memset(out, 0, sizeof *out);
     svdag_info info;
     svdag_result r = svdag_reader_info(reader, &info);

@@ -25,7 +25,9 @@
 
 static const char *const gpu_profiles[] = {
     "geometry", "counters-per-node", "counters-per-pointer", "lod", "parts",
-    "zstd", "metadata", "raw", "streaming", "validation", "limits", SVDAG_GPU_CODEC_PROFILES};
+    "zstd", "metadata", "raw", "streaming", "validation", "limits",
+    /* The host decodes coded geometry into the DAG the shaders read. */
+    "coded-geometry", SVDAG_GPU_CODEC_PROFILES};
 
 void svdag_gpu_protocol_profiles(FILE *out) {
     for (size_t i = 0; i < sizeof gpu_profiles / sizeof *gpu_profiles; i++)

@@ -45,7 +45,8 @@ target_include_directories(svdag PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_options(svdag PRIVATE ${SVDAG_WARNINGS})
-target_compile_definitions(svdag PRIVATE SVDAG_BUILDING _POSIX_C_SOURCE=200809L)
+# The library defines the experimental tier too (svdag.h, SVDAG_EXPERIMENTAL).
+target_compile_definitions(svdag PRIVATE SVDAG_BUILDING SVDAG_EXPERIMENTAL _POSIX_C_SOURCE=200809L)
 set_target_properties(svdag PROPERTIES C_VISIBILITY_PRESET hidden
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_link_libraries(svdag PRIVATE PkgConfig::ZSTD Threads::Threads m)

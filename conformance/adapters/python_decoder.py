@@ -31,7 +31,7 @@ except Exception as e:  # ImportError, or a broken extension module
 
 PROFILES = ["geometry", "counters-per-node", "counters-per-pointer", "lod", "parts", "zstd",
             "streaming", "validation", "limits", "nodes", "metadata",
-            "raw", "legacy-ib", "fixed-ia", "native"]
+            "raw", "legacy-ib", "fixed-ia", "native", "coded-geometry"]
 COUNTER_NAMES = {"per_node": "per-node", "per_pointer": "per-pointer", "none": "none"}
 CODEC_NAMES = ("raw", "legacy-ib", "fixed-ia", "native")
 # The fields of svdag_read_limits; the last four are uint32_t, so larger

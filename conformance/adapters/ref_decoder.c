@@ -29,6 +29,7 @@ static const char *const profiles[] = {
     "geometry", "counters-per-node", "counters-per-pointer", "lod",       "parts",
     "zstd",     "streaming",         "validation",           "limits",    "nodes",
     "metadata", "raw",               "legacy-ib",            "fixed-ia",  "native",
+    "coded-geometry",
 };
 
 typedef struct decoder {

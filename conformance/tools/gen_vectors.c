@@ -9,7 +9,7 @@
  *       NAME, expected class token, rule, the same two for a streaming
  *       reader, and the read limits the case needs ("-" or k=v,k=v).
  *   gen_vectors build OUT [--depth D] [--counters per-node|per-pointer|none]
- *       [--lod] [--zstd] [--channels N --type u8|u16|f32 --semantic S]
+ *       [--lod] [--zstd] [--transport] [--channels N --type u8|u16|f32 --semantic S]
  *       [--meta KEY=VALUE]... [--origin X,Y,Z]
  *       [--color-codec raw|legacy-ib|fixed-ia|native [--max-error E]
  *        [--bpw N] [--chunk-elements N] [--chunk-zstd LEVEL]]
@@ -217,6 +217,8 @@ static int cmd_build(int argc, char **argv) {
             o.attribute_mode = SVDAG_ATTRIBUTES_LOD;
         } else if (!strcmp(a, "--zstd")) {
             w.codec = SVDAG_CODEC_ZSTD;
+        } else if (!strcmp(a, "--transport")) {
+            w.geometry = SVDAG_GEOMETRY_TRANSPORT;
         } else if (!strcmp(a, "--channels") && v) {
             o.attribute.channel_count = (uint32_t)strtoul(v, NULL, 10);
             i++;

@@ -686,6 +686,18 @@ SVDAG_API svdag_result svdag_accessor_contains_batch(svdag_accessor *accessor,
                                                      const uint32_t *xyz, size_t count,
                                                      uint8_t *out_found);
 
+/* A copy of an open file in which coded geometry (spec 7.5, the transport
+ * form) is replaced by the DAG level sections the reader rebuilt, with the
+ * part roots filled in and feature bit 5 cleared; every other section is
+ * copied as stored. For consumers that need the random-access form as
+ * bytes (a GPU upload, a file to map). A file without coded geometry comes
+ * back as a canonical copy. The reader must be complete. Release *out_data
+ * with svdag_buffer_free and the same allocator. */
+SVDAG_API svdag_result svdag_expand_geometry_memory(const svdag_reader *reader,
+                                                    const svdag_allocator *allocator,
+                                                    void **out_data, size_t *out_size,
+                                                    svdag_error *out_error);
+
 #endif /* SVDAG_EXPERIMENTAL */
 
 #ifdef __cplusplus

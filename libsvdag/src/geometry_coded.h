@@ -25,6 +25,10 @@ void svdag_coded_levels_free(const svdag_allocator *a, coded_levels *c);
  * level sections, and the part roots set. */
 svdag_result svdag_check_coded_level(struct svdag_reader *r, const struct reader_section *s,
                                      svdag_error *e);
+/* The rebuilt geometry-level section of a level (after the last coded
+ * level arrived); false for a file without coded geometry. */
+bool svdag_coded_level_bytes(const struct svdag_reader *r, uint32_t level, const uint8_t **out_data,
+                             size_t *out_size);
 /* Frees the decoding state and the rebuilt levels (reader close). */
 void svdag_coded_geometry_free(struct svdag_reader *r);
 

@@ -17,6 +17,15 @@ typedef struct coded_geometry {
     size_t level_size[SVDAG_MAX_DEPTH];
 } coded_geometry;
 
+bool svdag_coded_level_bytes(const svdag_reader *r, uint32_t level, const uint8_t **out_data,
+                             size_t *out_size) {
+    const coded_geometry *c = r->coded;
+    if (!c || level + 1 >= r->depth || !c->level[level]) return false;
+    *out_data = c->level[level];
+    *out_size = c->level_size[level];
+    return true;
+}
+
 void svdag_coded_geometry_free(svdag_reader *r) {
     coded_geometry *c = r->coded;
     if (!c) return;

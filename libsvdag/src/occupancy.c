@@ -32,7 +32,8 @@ void occ_tree_free(occ_tree *t) {
         svdag_free(t->a, t->mask[l], (size_t)t->count[l]);
         if (t->part_first[l]) svdag_free(t->a, t->part_first[l], (size_t)t->part_count * 8);
         if (t->part_nodes[l]) svdag_free(t->a, t->part_nodes[l], (size_t)t->part_count * 8);
-        if (t->first_child[l]) svdag_free(t->a, t->first_child[l], (size_t)t->count[l] * 4);
+        if (t->first_child[l])
+            svdag_free(t->a, t->first_child[l], (size_t)(t->count[l] ? t->count[l] : 1) * 4);
     }
     svdag_free(t->a, t->nb, (size_t)t->nb_count * 24);
     memset(t, 0, sizeof *t);
@@ -50,7 +51,7 @@ svdag_result occ_layout(occ_tree *t, uint32_t L, uint64_t max_nodes) {
     const uint8_t *up = L ? t->mask[L - 1] : NULL;
     uint32_t *fc = NULL;
     if (L > 0) {
-        fc = t->first_child[L - 1] = svdag_alloc(a, (size_t)t->count[L - 1] * 4 + 4);
+        fc = t->first_child[L - 1] = svdag_alloc(a, (size_t)(t->count[L - 1] ? t->count[L - 1] : 1) * 4);
         if (!fc) return SVDAG_ERR_OUT_OF_MEMORY;
         t->memory += t->count[L - 1] * 4;
     }

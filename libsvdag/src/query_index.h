@@ -3,7 +3,6 @@
 #ifndef SVDAG_QUERY_INDEX_H
 #define SVDAG_QUERY_INDEX_H
 
-#define SVDAG_EXPERIMENTAL
 #include "reader_internal.h"
 
 struct svdag_query_index {

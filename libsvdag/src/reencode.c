@@ -4,6 +4,7 @@
  * byte for byte [DIR-006]; the file is reassembled in directory order with
  * the canonical layout of [CONT-009]. */
 #include "color_codec.h"
+#include "geometry_coded.h"
 #include "reader_internal.h"
 
 #include <zstd.h>
@@ -135,8 +136,8 @@ static bool is_stream_type(uint32_t t) {
            t == SVDAG_SECTION_COLOR_FIXED_IA || t == SVDAG_SECTION_COLOR_NATIVE;
 }
 
-static svdag_result assemble(const svdag_reader *r, part_list *l, void **out_data,
-                             size_t *out_size) {
+static svdag_result assemble(const svdag_reader *r, part_list *l, bool expanded,
+                             void **out_data, size_t *out_size) {
     uint64_t dir_end = SVDAG_HEADER_SIZE + (uint64_t)l->n * SVDAG_DIR_ENTRY_SIZE;
     uint64_t pos = (dir_end + 63) & ~(uint64_t)63, total = dir_end;
     for (size_t i = 0; i < l->n; i++) {
@@ -168,6 +169,7 @@ static svdag_result assemble(const svdag_reader *r, part_list *l, void **out_dat
      * other feature bits describe the geometry, which is unchanged. */
     uint64_t features = r->required_features & ~SVDAG_FEATURE_ZSTD;
     if (zstd_required) features |= SVDAG_FEATURE_ZSTD;
+    if (expanded) features &= ~SVDAG_FEATURE_CODED_GEOMETRY;
     memcpy(f, SVDAG_IDENTIFIER, SVDAG_IDENTIFIER_SIZE);
     svdag_store16(f + SVDAG_HDR_VERSION_MAJOR, SVDAG_VERSION_MAJOR);
     svdag_store16(f + SVDAG_HDR_VERSION_MINOR, r->version_minor);
@@ -185,10 +187,52 @@ static svdag_result assemble(const svdag_reader *r, part_list *l, void **out_dat
     return SVDAG_OK;
 }
 
+/* Expanding coded geometry: the DAG levels the reader rebuilt, and a part
+ * table with their roots ([OCC-004] gives 0 in the coded file). */
+static svdag_result add_expanded_levels(const svdag_reader *r, part_list *l) {
+    for (uint32_t level = 0; level < r->level_count; level++) {
+        const uint8_t *d = NULL;
+        size_t n = 0;
+        if (!svdag_coded_level_bytes(r, level, &d, &n)) return SVDAG_ERR_NOT_AVAILABLE;
+        out_part *p = add_part(l);
+        if (!p) return SVDAG_ERR_OUT_OF_MEMORY;
+        p->type = SVDAG_SECTION_GEOMETRY_LEVEL;
+        p->flags = SVDAG_SECTION_FLAG_REQUIRED;
+        p->param = level;
+        p->stored = d;
+        p->stored_length = p->decoded_length = n;
+        p->checksum = svdag_xxh64(d, n);
+    }
+    return SVDAG_OK;
+}
+
+static svdag_result add_rooted_part_table(const svdag_reader *r, part_list *l,
+                                          const reader_section *rs) {
+    size_t n = (size_t)rs->info.decoded_length;
+    out_part *p = add_part(l);
+    if (!p) return SVDAG_ERR_OUT_OF_MEMORY;
+    p->owned = svdag_alloc(l->a, n);
+    if (!p->owned) return SVDAG_ERR_OUT_OF_MEMORY;
+    p->owned_size = n;
+    memcpy(p->owned, rs->data, n);
+    for (uint32_t i = 0; i < r->part_count; i++)
+        svdag_store32(p->owned + SVDAG_PART_TABLE_HEADER_SIZE + (size_t)i * SVDAG_PART_ENTRY_SIZE +
+                          SVDAG_PART_ROOT,
+                      r->parts[i].info.root);
+    p->type = rs->info.type;
+    p->flags = rs->info.flags;
+    p->stored = p->owned;
+    p->stored_length = p->decoded_length = n;
+    p->checksum = svdag_xxh64(p->owned, n);
+    return SVDAG_OK;
+}
+
 static svdag_result reencode_checked(const svdag_reader *r, const svdag_reencode_options *o,
-                                     const svdag_allocator *a, void **out_data,
+                                     const svdag_allocator *a, bool expand, void **out_data,
                                      size_t *out_size, svdag_error *e) {
-    if (!r->complete)
+    /* Expanding needs the geometry only: sections of a stream prefix that
+     * have not arrived stay in the directory as empty entries of type 0. */
+    if (!r->complete && !(expand && r->levels_ready == r->level_count && r->level_count))
         return svdag_fail(e, SVDAG_ERR_NOT_AVAILABLE, "STRM-003", UINT64_MAX,
                           "the file has not fully arrived");
     if ((unsigned)o->color.codec > SVDAG_COLOR_NATIVE)
@@ -202,10 +246,18 @@ static svdag_result reencode_checked(const svdag_reader *r, const svdag_reencode
     for (uint32_t i = 0; i < r->section_count && !res; i++) {
         const reader_section *rs = &r->sections[i];
         const svdag_section_info *s = &rs->info;
+        if (expand && s->type == SVDAG_SECTION_GEOMETRY_CODED) {
+            if (s->param == 0) res = add_expanded_levels(r, &l);
+            continue;
+        }
+        if (expand && s->type == SVDAG_SECTION_PART_TABLE) {
+            res = add_rooted_part_table(r, &l, rs);
+            continue;
+        }
         bool stream = is_stream_type(s->type) && s->param < r->stream_count && r->streams;
-        bool redo = stream && selected(o, &r->streams[s->param], s->param);
-        if (s->type == SVDAG_SECTION_CHUNK_INDEX && s->param < r->stream_count && r->streams &&
-            selected(o, &r->streams[s->param], s->param))
+        bool redo = !expand && stream && selected(o, &r->streams[s->param], s->param);
+        if (!expand && s->type == SVDAG_SECTION_CHUNK_INDEX && s->param < r->stream_count &&
+            r->streams && selected(o, &r->streams[s->param], s->param))
             continue; /* replaced with its stream */
         if (redo) {
             res = reencode_stream(r, o, s->param, &l, e);
@@ -230,11 +282,17 @@ static svdag_result reencode_checked(const svdag_reader *r, const svdag_reencode
             p->stored = rs->data;
             p->stored_length = p->decoded_length = s->decoded_length;
             p->checksum = svdag_xxh64(rs->data, (size_t)s->decoded_length);
+        } else if (expand && !rs->processed) {
+            /* Not arrived yet: an empty placeholder readers skip [DIR-006]. */
+            p->type = 0;
+            p->flags = 0;
+            p->param = 0;
+            p->checksum = svdag_xxh64(NULL, 0);
         } else {
             l.n--; /* an unknown section a streaming reader did not keep */
         }
     }
-    if (!res) res = assemble(r, &l, out_data, out_size);
+    if (!res) res = assemble(r, &l, expand, out_data, out_size);
     free_parts(&l);
     if (res && e && !e->message[0])
         svdag_fail(e, res, NULL, UINT64_MAX, "%s", svdag_result_string(res));
@@ -255,7 +313,27 @@ svdag_result svdag_reencode_memory(const svdag_reader *reader,
     svdag_error *e = out_error ? out_error : &local;
     svdag_error_reset(e);
     return svdag_error_finish(out_error,
-                              reencode_checked(reader, options, &a, out_data, out_size, e));
+                              reencode_checked(reader, options, &a, false, out_data, out_size, e));
+}
+
+svdag_result svdag_expand_geometry_memory(const svdag_reader *reader,
+                                          const svdag_allocator *allocator, void **out_data,
+                                          size_t *out_size, svdag_error *out_error) {
+    svdag_error_reset(out_error);
+    if (!reader || !out_data || !out_size)
+        return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
+                          "no reader or output");
+    *out_data = NULL;
+    *out_size = 0;
+    svdag_reencode_options o;
+    memset(&o, 0, sizeof o);
+    svdag_allocator a = svdag_allocator_or_default(allocator);
+    svdag_error local;
+    svdag_error *e = out_error ? out_error : &local;
+    svdag_error_reset(e);
+    bool coded = reader->coded != NULL;
+    return svdag_error_finish(out_error,
+                              reencode_checked(reader, &o, &a, coded, out_data, out_size, e));
 }
 
 svdag_result svdag_reencode_file(const svdag_reader *reader,

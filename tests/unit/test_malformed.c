@@ -105,7 +105,8 @@ typedef enum base_kind {
     BASE_PLAIN,       /* no counters, geometry only */
     BASE_SMALL,       /* a ~2 KB file for the every-bit test */
     BASE_CUBE_NODE,   /* hand-made solid cube, per-node, with overflow entries */
-    BASE_CUBE_POINTER /* the same with per-pointer counters */
+    BASE_CUBE_POINTER, /* the same with per-pointer counters */
+    BASE_CODED        /* BASE_RGB's voxels with coded geometry (spec 7.5) */
 } base_kind;
 
 /* Blobs of nearby voxels make shared subtrees and nodes of every fill. */
@@ -125,8 +126,9 @@ static void make_voxels(uint64_t seed, uint32_t depth, size_t n, uint32_t *xyz, 
     }
 }
 
-static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t n, int parts,
-                      int metadata, size_t *out_size) {
+static uint8_t *build_as(const svdag_builder_options *o, svdag_codec codec,
+                         svdag_geometry_form geometry, size_t n, int parts, int metadata,
+                         size_t *out_size) {
     svdag_builder *b = NULL;
     if (svdag_builder_create(o, &b) != SVDAG_OK) return NULL;
     uint32_t *xyz = malloc(n * 12);
@@ -158,6 +160,7 @@ static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t 
     svdag_write_options w;
     memset(&w, 0, sizeof w);
     w.codec = codec;
+    w.geometry = geometry;
     if (!res) res = svdag_builder_write_memory(b, &w, &data, &size);
     free(xyz);
     free(rgb);
@@ -170,6 +173,11 @@ static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t 
     svdag_buffer_free(NULL, data, size);
     svdag_builder_destroy(b);
     return copy;
+}
+
+static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t n, int parts,
+                      int metadata, size_t *out_size) {
+    return build_as(o, codec, SVDAG_GEOMETRY_DAG, n, parts, metadata, out_size);
 }
 
 static uint8_t *make_base(base_kind kind, size_t *out_size) {
@@ -196,6 +204,7 @@ static uint8_t *make_base(base_kind kind, size_t *out_size) {
         return build(&o, SVDAG_CODEC_NONE, 200, 0, 1, out_size);
     case BASE_CUBE_NODE: return patch_solid_cube(12, 0, out_size);
     case BASE_CUBE_POINTER: return patch_solid_cube(12, 1, out_size);
+    case BASE_CODED: return build_as(&o, SVDAG_CODEC_NONE, SVDAG_GEOMETRY_TRANSPORT, 2000, 0, 1, out_size);
     }
     return NULL;
 }
@@ -401,13 +410,115 @@ static uint8_t *raw_patched(base_kind kind, raw_edit edit, fix_level fix, size_t
     X(raw_stream_with_zero_channels_is_malformed, SVDAG_ERR_MALFORMED, "RAW-001")              \
     X(raw_stream_longer_than_its_elements_is_malformed, SVDAG_ERR_MALFORMED, "RAW-001")        \
     X(attribute_stream_without_counters_is_malformed, SVDAG_ERR_MALFORMED, "RAW-003")          \
-    X(attribute_stream_params_out_of_sequence_are_malformed, SVDAG_ERR_MALFORMED, "RAW-004")
+    X(attribute_stream_params_out_of_sequence_are_malformed, SVDAG_ERR_MALFORMED, "RAW-004")  \
+    X(coded_levels_out_of_order_are_malformed, SVDAG_ERR_MALFORMED, "OCC-001")                 \
+    X(coded_and_dag_levels_mixed_are_malformed, SVDAG_ERR_MALFORMED, "OCC-001")                \
+    X(coded_level_with_a_section_codec_is_malformed, SVDAG_ERR_MALFORMED, "OCC-002")           \
+    X(coded_level_length_mismatch_is_malformed, SVDAG_ERR_MALFORMED, "OCC-003")                \
+    X(coded_part_root_not_zero_is_malformed, SVDAG_ERR_MALFORMED, "OCC-004")                   \
+    X(coded_node_count_off_by_one_is_malformed, SVDAG_ERR_MALFORMED, "OCC-005")                \
+    X(coded_node_count_above_the_voxels_is_refused, SVDAG_ERR_MALFORMED, "OCC-005")            \
+    X(coded_voxel_count_mismatch_is_a_counter_mismatch, SVDAG_ERR_COUNTER_MISMATCH, "OCC-006") \
+    X(coded_stream_with_a_nonzero_first_byte_is_a_codec_error, SVDAG_ERR_CODEC, "OCC-012")     \
+    X(coded_stream_ending_early_is_a_codec_error, SVDAG_ERR_CODEC, "OCC-012")                  \
+    X(coded_geometry_without_its_feature_bit_is_malformed, SVDAG_ERR_MALFORMED, "CONT-030")
 
 #define DECLARE_BYTES(name, result, rule) \
     static uint8_t *name##_bytes(size_t *size, svdag_read_limits *limits);
 MALICIOUS_CASES(DECLARE_BYTES)
 
 /* -- container and header -- */
+
+/* ---- coded geometry (spec 7.5) ------------------------------------------ */
+
+#define PATCH_GEOMETRY_CODED 0x0050u
+
+static patch_section *coded(base *b, uint32_t l) { return section(b, PATCH_GEOMETRY_CODED, l); }
+
+static uint8_t *coded_levels_out_of_order_are_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_CODED);
+    int last = patch_find(&b.f, PATCH_GEOMETRY_CODED, b.depth - 1);
+    patch_swap(&b.f, (uint32_t)last, (uint32_t)last - 1);
+    return close_base(&b, size);
+}
+static uint8_t *coded_and_dag_levels_mixed_are_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_CODED);
+    int last = patch_find(&b.f, PATCH_GEOMETRY_CODED, b.depth - 1);
+    uint8_t level[24] = {0};
+    patch_put64(level, 1);
+    patch_put64(level + 16, 1);
+    patch_insert(&b.f, (uint32_t)last + 1, PATCH_GEOMETRY_LEVEL, 1, 0, level, sizeof level);
+    return close_base(&b, size);
+}
+static uint8_t *coded_level_with_a_section_codec_is_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_CODED);
+    patch_section *s = coded(&b, b.depth - 1);
+    s->codec = 1;
+    s->decoded_length = s->length;
+    return close_base(&b, size);
+}
+static uint8_t *coded_level_length_mismatch_is_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_CODED);
+    patch_section *s = coded(&b, 3);
+    patch_put64(s->bytes + 8, patch_get64(s->bytes + 8) + 1);
+    return close_base(&b, size);
+}
+static uint8_t *coded_part_root_not_zero_is_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_CODED);
+    patch_put32(section(&b, PATCH_PART_TABLE, 0)->bytes + 8 + 4, 7);
+    return close_base(&b, size);
+}
+static uint8_t *coded_node_count_off_by_one_is_malformed_bytes(size_t *size, svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_CODED);
+    patch_section *s = coded(&b, b.depth - 2);
+    patch_put64(s->bytes, patch_get64(s->bytes) + 1);
+    return close_base(&b, size);
+}
+/* A count no level can hold: refused before the level is allocated. */
+static uint8_t *coded_node_count_above_the_voxels_is_refused_bytes(size_t *size, svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_CODED);
+    patch_put64(coded(&b, b.depth - 1)->bytes, (uint64_t)1 << 60);
+    return close_base(&b, size);
+}
+static uint8_t *coded_voxel_count_mismatch_is_a_counter_mismatch_bytes(size_t *size,
+                                                                       svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_CODED);
+    uint8_t *part = section(&b, PATCH_PART_TABLE, 0)->bytes + 8;
+    patch_put64(part + 8, patch_get64(part + 8) - 1);
+    uint8_t *g = section(&b, PATCH_GEOMETRY_INFO, 0)->bytes;
+    patch_put64(g + 16, patch_get64(g + 16) - 1);
+    return close_base(&b, size);
+}
+static uint8_t *coded_stream_with_a_nonzero_first_byte_is_a_codec_error_bytes(size_t *size,
+                                                                             svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_CODED);
+    coded(&b, 2)->bytes[16] = 0x01;
+    return close_base(&b, size);
+}
+static uint8_t *coded_stream_ending_early_is_a_codec_error_bytes(size_t *size, svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_CODED);
+    patch_section *s = coded(&b, b.depth - 1);
+    patch_resize(s, 16 + 5);
+    patch_put64(s->bytes + 8, 5);
+    return close_base(&b, size);
+}
+static uint8_t *coded_geometry_without_its_feature_bit_is_malformed_bytes(size_t *size,
+                                                                         svdag_read_limits *limits) {
+    (void)limits;
+    base b = open_base(BASE_CODED);
+    b.f.header[PATCH_HDR_REQUIRED_FEATURES] &= (uint8_t)~(1u << 5);
+    return close_base(&b, size);
+}
 
 static uint8_t *png_file_is_not_svdag_bytes(size_t *size, svdag_read_limits *limits) {
     (void)limits;
@@ -1647,10 +1758,11 @@ static void appending_after_an_error_keeps_failing(void) {
 static const base_kind truncation_bases[] = {BASE_RGB, BASE_ZSTD, BASE_LOD, BASE_PARTS,
                                              BASE_PLAIN};
 static const char *const base_names[] = {"rgb",   "zstd",  "lod",       "parts",
-                                         "plain", "small", "cube-node", "cube-pointer"};
+                                         "plain", "small", "cube-node", "cube-pointer",
+                                         "coded"};
 
 static void base_files_open_and_validate(void) {
-    for (int k = BASE_RGB; k <= BASE_CUBE_POINTER; k++) {
+    for (int k = BASE_RGB; k <= BASE_CODED; k++) {
         size_t size = 0;
         uint8_t *d = make_base((base_kind)k, &size);
         CHECK(d != NULL);
@@ -1857,7 +1969,7 @@ static void every_single_byte_corruption_is_detected(void) {
 
 /* ufbx-style: the N-th allocation fails, for every N the open makes. */
 static void every_allocation_failure_is_reported_cleanly(void) {
-    static const base_kind kinds[] = {BASE_RGB, BASE_ZSTD, BASE_CUBE_POINTER};
+    static const base_kind kinds[] = {BASE_RGB, BASE_ZSTD, BASE_CUBE_POINTER, BASE_CODED};
     for (size_t k = 0; k < sizeof kinds / sizeof kinds[0]; k++) {
         size_t size = 0;
         uint8_t *d = make_base(kinds[k], &size);
