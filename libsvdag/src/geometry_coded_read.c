@@ -199,9 +199,13 @@ svdag_result svdag_check_coded_level(svdag_reader *r, const reader_section *s, s
         return svdag_fail(e, SVDAG_ERR_CODEC, "OCC-013", s->info.offset,
                           "coded level %u: %llu bytes cannot code %llu nodes", L,
                           (unsigned long long)coded, (unsigned long long)nodes);
-    if (!reader_reserve_memory(r, nodes * (1 + 4 + 24)))
-        return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", s->info.offset,
-                          "decoding coded level %u would exceed the memory limit", L);
+    /* [OCC-014] a coded level counts as 64 bytes a node against the limits
+     * (its masks, neighbours and child indices, and the DAG built from it). */
+    uint64_t cost = nodes * OCC_BYTES_PER_NODE;
+    if (cost > r->limits.max_decoded_section || !reader_reserve_memory(r, cost))
+        return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "OCC-014", s->info.offset,
+                          "decoding coded level %u (%llu nodes) would exceed the memory limits", L,
+                          (unsigned long long)nodes);
     svdag_result res = occ_layout(&c->tree, L, nodes);
     if (res == SVDAG_ERR_LIMIT_EXCEEDED || (!res && c->tree.count[L] != nodes))
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "OCC-005", s->info.offset,

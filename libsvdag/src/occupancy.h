@@ -15,6 +15,10 @@
 #define OCC_ADAPT_SHIFT 4
 #define OCC_CONTEXTS 8192u      /* 4 level classes x 8 children x 8 A x 8 B x 4 counts */
 #define OCC_NONE UINT32_MAX     /* no neighbour */
+/* What a node of a coded level costs a reader at most, for its limits
+ * [OCC-014]: mask 1, neighbours 24, child index 4, and the DAG it becomes
+ * (node words, leaf masks, hash slots) under 35. */
+#define OCC_BYTES_PER_NODE 64u
 
 typedef struct occ_part {
     uint32_t root_level;

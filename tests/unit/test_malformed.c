@@ -421,7 +421,8 @@ static uint8_t *raw_patched(base_kind kind, raw_edit edit, fix_level fix, size_t
     X(coded_voxel_count_mismatch_is_a_counter_mismatch, SVDAG_ERR_COUNTER_MISMATCH, "OCC-006") \
     X(coded_stream_with_a_nonzero_first_byte_is_a_codec_error, SVDAG_ERR_CODEC, "OCC-012")     \
     X(coded_stream_ending_early_is_a_codec_error, SVDAG_ERR_CODEC, "OCC-012")                  \
-    X(coded_geometry_without_its_feature_bit_is_malformed, SVDAG_ERR_MALFORMED, "CONT-030")
+    X(coded_geometry_without_its_feature_bit_is_malformed, SVDAG_ERR_MALFORMED, "CONT-030")   \
+    X(coded_level_above_the_memory_limit_is_refused, SVDAG_ERR_LIMIT_EXCEEDED, "OCC-014")
 
 #define DECLARE_BYTES(name, result, rule) \
     static uint8_t *name##_bytes(size_t *size, svdag_read_limits *limits);
@@ -511,6 +512,12 @@ static uint8_t *coded_stream_ending_early_is_a_codec_error_bytes(size_t *size, s
     patch_resize(s, 16 + 5);
     patch_put64(s->bytes + 8, 5);
     return close_base(&b, size);
+}
+/* A valid file whose tree needs more memory than the caller allows. */
+static uint8_t *coded_level_above_the_memory_limit_is_refused_bytes(size_t *size,
+                                                                   svdag_read_limits *limits) {
+    limits->max_total_memory = 32 << 10;
+    return make_base(BASE_CODED, size);
 }
 static uint8_t *coded_geometry_without_its_feature_bit_is_malformed_bytes(size_t *size,
                                                                          svdag_read_limits *limits) {
