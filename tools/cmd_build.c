@@ -339,22 +339,28 @@ typedef struct placement {
     uint32_t depth;
 } placement;
 
-static int place_points(const build_options *options, const pointlist *points,
+/* Grows the bounding box low..high (empty while *seen is 0) by points. */
+static void bound_points(const int32_t *xyz, size_t count, int *seen, int64_t low[3],
+                         int64_t high[3])
+{
+    for (size_t i = 0; i < count; ++i) {
+        for (int axis = 0; axis < 3; ++axis) {
+            int64_t v = xyz[3 * i + axis];
+            if (!*seen || v < low[axis])
+                low[axis] = v;
+            if (!*seen || v > high[axis])
+                high[axis] = v;
+        }
+        *seen = 1;
+    }
+}
+
+static int place_bounds(const build_options *options, const int64_t low[3], const int64_t high[3],
                         placement *out_placement)
 {
-    int64_t low[3] = {0, 0, 0}, high[3] = {0, 0, 0};
     int64_t extent = 0;
     uint32_t needed = SVDAG_MIN_BUILD_DEPTH;
     int64_t side;
-    for (size_t i = 0; i < points->count; ++i) {
-        for (int axis = 0; axis < 3; ++axis) {
-            int64_t v = points->xyz[3 * i + axis];
-            if (i == 0 || v < low[axis])
-                low[axis] = v;
-            if (i == 0 || v > high[axis])
-                high[axis] = v;
-        }
-    }
     for (int axis = 0; axis < 3; ++axis)
         if (high[axis] - low[axis] > extent)
             extent = high[axis] - low[axis];
@@ -385,6 +391,138 @@ static int place_points(const build_options *options, const pointlist *points,
     }
     return CLI_EXIT_OK;
 }
+
+static int place_points(const build_options *options, const pointlist *points,
+                        placement *out_placement)
+{
+    int64_t low[3] = {0, 0, 0}, high[3] = {0, 0, 0};
+    int seen = 0;
+    bound_points(points->xyz, points->count, &seen, low, high);
+    return place_bounds(options, low, high, out_placement);
+}
+
+/* A regular .svpts file is read in batches, twice (its bounding box, then
+ * the voxels, rebased as they are read), instead of held whole: the
+ * builder then needs no copy of the input, and Morton-ordered input (what
+ * `svdag extract` writes) streams into the DAG with memory bounded by it. */
+typedef struct svpts_stream {
+    FILE *in;
+    uint64_t count;
+    int has_rgb;
+} svpts_stream;
+
+static int svpts_open(const build_options *options, svpts_stream *s)
+{
+    char message[256] = "";
+    int sized = 0;
+    pointlist_status status;
+    memset(s, 0, sizeof *s);
+    s->in = fopen(options->input, "rb");
+    if (!s->in) {
+        cli_error("build", options->input, "cannot open: %s", strerror(errno));
+        return CLI_EXIT_IO;
+    }
+    status = pointlist_read_binary_header(s->in, &s->has_rgb, &s->count, &sized, message,
+                                          sizeof message);
+    if (status == POINTLIST_OK && !sized) {
+        status = POINTLIST_FORMAT;
+        snprintf(message, sizeof message, "not a regular file");
+    }
+    if (status != POINTLIST_OK) {
+        cli_error("build", options->input, "%s", message);
+        fclose(s->in);
+        s->in = NULL;
+        return exit_code_for_pointlist(status);
+    }
+    return CLI_EXIT_OK;
+}
+
+/* Reads count records from the current position; rgb may be NULL. */
+static int svpts_batch(const build_options *options, svpts_stream *s, uint64_t first, size_t count,
+                       int32_t *xyz, uint8_t *rgb)
+{
+    char message[256] = "";
+    pointlist_status status = pointlist_read_binary_records(s->in, s->has_rgb, count, xyz, rgb,
+                                                            first, message, sizeof message);
+    if (status != POINTLIST_OK) {
+        cli_error("build", options->input, "%s", message);
+        return exit_code_for_pointlist(status);
+    }
+    return CLI_EXIT_OK;
+}
+
+static int svpts_place(const build_options *options, svpts_stream *s, placement *place)
+{
+    int64_t low[3] = {0, 0, 0}, high[3] = {0, 0, 0};
+    int seen = 0;
+    int32_t *xyz = malloc(ADD_BATCH * 3 * sizeof *xyz);
+    int status = xyz ? CLI_EXIT_OK : CLI_EXIT_RUNTIME;
+    if (!xyz)
+        cli_error("build", options->input, "out of memory");
+    for (uint64_t start = 0; start < s->count && status == CLI_EXIT_OK; start += ADD_BATCH) {
+        size_t count = s->count - start < ADD_BATCH ? (size_t)(s->count - start) : ADD_BATCH;
+        status = svpts_batch(options, s, start, count, xyz, NULL);
+        if (status == CLI_EXIT_OK)
+            bound_points(xyz, count, &seen, low, high);
+    }
+    free(xyz);
+    if (status == CLI_EXIT_OK)
+        status = place_bounds(options, low, high, place);
+    return status;
+}
+
+static int svpts_add(svdag_builder *builder, const build_options *options, svpts_stream *s,
+                     const placement *place, int colors_stored)
+{
+    int32_t *raw = malloc(ADD_BATCH * 3 * sizeof *raw);
+    uint32_t *xyz = malloc(ADD_BATCH * 3 * sizeof *xyz);
+    uint8_t *rgb = s->has_rgb ? malloc(ADD_BATCH * 3) : NULL;
+    cli_progress progress;
+    int status = CLI_EXIT_OK;
+    if (!raw || !xyz || (s->has_rgb && !rgb)) {
+        free(raw);
+        free(xyz);
+        free(rgb);
+        cli_error("build", options->input, "out of memory");
+        return CLI_EXIT_RUNTIME;
+    }
+    if (fseek(s->in, (long)POINTLIST_SVPTS_HEADER_SIZE, SEEK_SET) != 0) {
+        cli_error("build", options->input, "cannot seek: %s", strerror(errno));
+        status = CLI_EXIT_IO;
+    }
+    cli_progress_begin(&progress, "adding voxels", s->count, options->quiet);
+    /* An empty input still makes a file (part 0 with an empty root). */
+    if (status == CLI_EXIT_OK && s->count == 0) {
+        svdag_result r = svdag_builder_add_voxels(builder, 0, NULL, NULL, 0);
+        if (r != SVDAG_OK) {
+            cli_error_result("build", options->input, r, NULL);
+            status = cli_exit_code_for_result(r);
+        }
+    }
+    for (uint64_t start = 0; start < s->count && status == CLI_EXIT_OK; start += ADD_BATCH) {
+        size_t count = s->count - start < ADD_BATCH ? (size_t)(s->count - start) : ADD_BATCH;
+        svdag_result r;
+        status = svpts_batch(options, s, start, count, raw, rgb);
+        if (status != CLI_EXIT_OK)
+            break;
+        for (size_t i = 0; i < count; ++i)
+            for (int axis = 0; axis < 3; ++axis)
+                xyz[3 * i + axis] = (uint32_t)((int64_t)raw[3 * i + axis] - place->origin[axis]);
+        r = svdag_builder_add_voxels(builder, 0, xyz, colors_stored ? rgb : NULL, count);
+        if (r != SVDAG_OK) {
+            cli_error_result("build", options->input, r, NULL);
+            status = cli_exit_code_for_result(r);
+            break;
+        }
+        cli_progress_update(&progress, start + count);
+    }
+    cli_progress_end(&progress);
+    free(raw);
+    free(xyz);
+    free(rgb);
+    return status;
+}
+
 
 /* Metadata values must be UTF-8 ([META-002]); a file name need not be. */
 static void sanitize_utf8(char *text)
@@ -519,6 +657,8 @@ int cmd_build(int argc, char **argv)
     svdag_builder_options builder_options;
     svdag_write_options write_options;
     svdag_builder *builder = NULL;
+    svpts_stream stream;
+    struct stat input_stat;
     svdag_error error;
     svdag_result r;
     int colors_stored;
@@ -531,12 +671,23 @@ int cmd_build(int argc, char **argv)
         return status;
 
     pointlist_init(&points);
-    status = options.format == INPUT_VOX ? load_vox(&options, &points)
-                                         : load_point_list(&options, &points);
-    if (status == CLI_EXIT_OK)
-        status = place_points(&options, &points, &place);
+    memset(&stream, 0, sizeof stream);
+    if (options.format == INPUT_BINARY && stat(options.input, &input_stat) == 0 &&
+        S_ISREG(input_stat.st_mode)) {
+        status = svpts_open(&options, &stream);
+        if (status == CLI_EXIT_OK)
+            status = svpts_place(&options, &stream, &place);
+        points.has_rgb = stream.has_rgb;
+    } else {
+        status = options.format == INPUT_VOX ? load_vox(&options, &points)
+                                             : load_point_list(&options, &points);
+        if (status == CLI_EXIT_OK)
+            status = place_points(&options, &points, &place);
+    }
     if (status != CLI_EXIT_OK) {
         pointlist_free(&points);
+        if (stream.in)
+            fclose(stream.in);
         return status;
     }
 
@@ -559,10 +710,17 @@ int cmd_build(int argc, char **argv)
     r = svdag_builder_create(&builder_options, &builder);
     if (r != SVDAG_OK) {
         pointlist_free(&points);
+        if (stream.in)
+            fclose(stream.in);
         cli_error_result("build", options.output, r, NULL);
         return cli_exit_code_for_result(r);
     }
-    status = add_points(builder, &options, &points, &place, colors_stored);
+    if (stream.in) {
+        status = svpts_add(builder, &options, &stream, &place, colors_stored);
+        fclose(stream.in);
+    } else {
+        status = add_points(builder, &options, &points, &place, colors_stored);
+    }
     pointlist_free(&points);
     if (status == CLI_EXIT_OK)
         status = record_provenance(builder, &options, &place, colors_stored);

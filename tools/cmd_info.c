@@ -32,7 +32,7 @@
 #include "svdag.h"
 
 static const char *const feature_names[] = {
-    "geometry", "per-pointer-counters", "lod-attributes", "zstd", "multi-part",
+    "geometry", "per-pointer-counters", "lod-attributes", "zstd", "multi-part", "coded-geometry",
 };
 #define FEATURE_NAME_COUNT (sizeof feature_names / sizeof feature_names[0])
 

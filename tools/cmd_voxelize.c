@@ -6,7 +6,7 @@
  *                  [--parts none|per-mesh|per-material] [--part-depths D,D,...]
  *                  [--samples K] [--color-query overlap|embree] [--normals]
  *                  [--no-colors] [--linear] [--texture FILE] [--counters per-node|per-pointer|none]
- *                  [--lod] [--zstd [LEVEL]] [--threads N] [--quiet]
+ *                  [--lod] [--zstd [LEVEL]] [--transport] [--threads N] [--quiet]
  *
  * DESCRIPTION
  *   Reads a mesh (glTF 2.0 .gltf/.glb, OBJ+MTL, PLY with faces, or another
@@ -52,6 +52,9 @@
  *                      --no-colors).
  *   --lod              one attribute per octree node.
  *   --zstd [LEVEL]     compress level and attribute sections with zstd.
+ *   --transport        store the geometry in its transport form (spec 7.5,
+ *                      occupancy-coded levels): the smallest file; readers
+ *                      rebuild the DAG on open.
  *   --threads N        threads (default: all processors).
  *   --quiet, -q        no warnings summary, no progress.
  *
@@ -89,6 +92,7 @@ typedef struct voxelize_options {
     svdag_attribute_mode attribute_mode;
     int zstd;
     int zstd_level;
+    int transport;
     uint32_t threads;
     int quiet;
     uint32_t *part_depths;
@@ -102,7 +106,7 @@ static void print_usage(FILE *out)
           "                      [--samples K] [--color-query overlap|embree]\n"
           "                      [--normals] [--no-colors] [--linear]\n"
           "                      [--texture FILE] [--counters per-node|per-pointer|none]\n"
-          "                      [--lod] [--zstd [LEVEL]] [--threads N] [--quiet]\n"
+          "                      [--lod] [--zstd [LEVEL]] [--transport] [--threads N] [--quiet]\n"
           "INPUT: a mesh (.gltf, .glb, .obj, .ply, ...) or a PLY point cloud.\n",
           out);
 }
@@ -172,6 +176,10 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
         }
         if (strcmp(arg, "--lod") == 0) {
             options->attribute_mode = SVDAG_ATTRIBUTES_LOD;
+            continue;
+        }
+        if (strcmp(arg, "--transport") == 0) {
+            options->transport = 1;
             continue;
         }
         if ((matched = cli_zstd_option("voxelize", argc, argv, &i, &options->zstd_level)) != 0) {
@@ -439,6 +447,7 @@ int cmd_voxelize(int argc, char **argv)
         r = svdag_builder_finish(builder);
     built = cli_now_seconds();
     memset(&write_options, 0, sizeof write_options);
+    write_options.geometry = options.transport ? SVDAG_GEOMETRY_TRANSPORT : SVDAG_GEOMETRY_DAG;
     if (options.zstd) {
         write_options.codec = SVDAG_CODEC_ZSTD;
         write_options.zstd_level = options.zstd_level;

@@ -263,11 +263,10 @@ static void store_u64(unsigned char *p, uint64_t v)
     store_u32(p + 4, (uint32_t)(v >> 32));
 }
 
-pointlist_status pointlist_read_binary(FILE *in, pointlist *out_list, char *message,
-                                       size_t message_size)
+pointlist_status pointlist_read_binary_header(FILE *in, int *out_has_rgb, uint64_t *out_count,
+                                              int *out_sized, char *message, size_t message_size)
 {
     unsigned char header[POINTLIST_SVPTS_HEADER_SIZE];
-    unsigned char record[15];
     uint32_t flags, reserved;
     uint64_t count;
     size_t record_size;
@@ -298,11 +297,12 @@ pointlist_status pointlist_read_binary(FILE *in, pointlist *out_list, char *mess
         set_message(message, message_size, "reserved field at byte 12 is not zero");
         return POINTLIST_FORMAT;
     }
-    out_list->has_rgb = (flags & POINTLIST_SVPTS_FLAG_RGB) != 0;
-    record_size = out_list->has_rgb ? 15 : 12;
-
-    /* A regular file tells its size: the count must match it exactly, and
-     * only then is the whole list allocated at once. Pipes grow as they go. */
+    *out_has_rgb = (flags & POINTLIST_SVPTS_FLAG_RGB) != 0;
+    *out_count = count;
+    *out_sized = 0;
+    record_size = *out_has_rgb ? 15 : 12;
+    /* A regular file tells its size: the count must match it exactly.
+     * Pipes are checked as they are read. */
     if (fstat(fileno(in), &st) == 0 && S_ISREG(st.st_mode)) {
         uint64_t payload = (uint64_t)st.st_size >= POINTLIST_SVPTS_HEADER_SIZE
                                ? (uint64_t)st.st_size - POINTLIST_SVPTS_HEADER_SIZE
@@ -314,15 +314,62 @@ pointlist_status pointlist_read_binary(FILE *in, pointlist *out_list, char *mess
                         (unsigned long long)count, (unsigned long long)payload, record_size);
             return POINTLIST_FORMAT;
         }
-        if (count > SIZE_MAX || reserve(out_list, (size_t)count) != POINTLIST_OK) {
-            set_message(message, message_size, "out of memory for %llu points",
-                        (unsigned long long)count);
-            return POINTLIST_NO_MEMORY;
+        *out_sized = 1;
+    }
+    return POINTLIST_OK;
+}
+
+pointlist_status pointlist_read_binary_records(FILE *in, int has_rgb, size_t count, int32_t *xyz,
+                                               uint8_t *rgb, uint64_t first, char *message,
+                                               size_t message_size)
+{
+    size_t record_size = has_rgb ? 15 : 12;
+    unsigned char buffer[15 * 1024];
+    size_t per_read = sizeof buffer / record_size;
+    for (size_t done = 0; done < count;) {
+        size_t n = count - done < per_read ? count - done : per_read;
+        size_t got = fread(buffer, record_size, n, in);
+        for (size_t i = 0; i < got; ++i) {
+            const unsigned char *record = buffer + i * record_size;
+            for (int axis = 0; axis < 3; ++axis)
+                xyz[3 * (done + i) + (size_t)axis] = (int32_t)load_u32(record + 4 * axis);
+            if (has_rgb && rgb) memcpy(rgb + 3 * (done + i), record + 12, 3);
         }
+        if (got != n) {
+            if (ferror(in)) {
+                set_message(message, message_size, "read failed: %s", strerror(errno));
+                return POINTLIST_IO;
+            }
+            set_message(message, message_size, "ends after %llu points",
+                        (unsigned long long)(first + done + got));
+            return POINTLIST_FORMAT;
+        }
+        done += n;
+    }
+    return POINTLIST_OK;
+}
+
+pointlist_status pointlist_read_binary(FILE *in, pointlist *out_list, char *message,
+                                       size_t message_size)
+{
+    unsigned char record[15];
+    uint64_t count;
+    int has_rgb, sized;
+    size_t record_size;
+    pointlist_status status =
+        pointlist_read_binary_header(in, &has_rgb, &count, &sized, message, message_size);
+    if (status != POINTLIST_OK)
+        return status;
+    out_list->has_rgb = has_rgb;
+    record_size = has_rgb ? 15 : 12;
+    /* Only a size-checked count is allocated at once. Pipes grow as they go. */
+    if (sized && (count > SIZE_MAX || reserve(out_list, (size_t)count) != POINTLIST_OK)) {
+        set_message(message, message_size, "out of memory for %llu points",
+                    (unsigned long long)count);
+        return POINTLIST_NO_MEMORY;
     }
     for (uint64_t i = 0; i < count; ++i) {
         int32_t xyz[3];
-        pointlist_status status;
         if (fread(record, 1, record_size, in) != record_size) {
             if (ferror(in)) {
                 set_message(message, message_size, "read failed: %s", strerror(errno));

@@ -48,6 +48,16 @@ pointlist_status pointlist_read_text(FILE *in, pointlist_text_colors colors, poi
                                      char *message, size_t message_size);
 pointlist_status pointlist_read_binary(FILE *in, pointlist *out_list, char *message,
                                        size_t message_size);
+/* The pieces of pointlist_read_binary, for readers that stream a regular
+ * file in batches instead of holding it (svdag build): the header, checked
+ * (*out_sized: the count was checked against the size of a regular file),
+ * then count records from the current position into xyz (and rgb when the
+ * file has colours); first is the index of the first, for messages. */
+pointlist_status pointlist_read_binary_header(FILE *in, int *out_has_rgb, uint64_t *out_count,
+                                              int *out_sized, char *message, size_t message_size);
+pointlist_status pointlist_read_binary_records(FILE *in, int has_rgb, size_t count, int32_t *xyz,
+                                               uint8_t *rgb, uint64_t first, char *message,
+                                               size_t message_size);
 
 /* Streaming writers, so large extracts need no second copy in memory. */
 pointlist_status pointlist_write_binary_header(FILE *out, int has_rgb, uint64_t count);

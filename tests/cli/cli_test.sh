@@ -93,7 +93,8 @@ case_text_roundtrip() {
     expected_voxels plain.txt >plain.expected
     [ -s colored.expected ] || fail "no expected voxels"
     for options in "" "--counters per-pointer" "--lod" "--zstd" "--zstd 3 --threads 2" \
-                   "--counters per-node --depth 12" "--resolution 1000"; do
+                   "--counters per-node --depth 12" "--resolution 1000" "--transport" \
+                   "--transport --lod --counters per-pointer --zstd"; do
         tag=$(printf 'x%s' "$options" | tr -c 'a-z0-9' '_')
         # shellcheck disable=SC2086
         run 0 "build$tag" "$SVDAG" build colored.xyz "c$tag.svdag" $options || continue
@@ -232,6 +233,9 @@ case_info_validate() {
     run 0 info_zstd_build "$SVDAG" build colored.xyz z.svdag --zstd -q
     run 0 info_zstd "$SVDAG" info z.svdag --format=json
     json_check info_zstd.out "'zstd' in d['required_features']['names'] and any(s['codec'] == 'zstd' for s in d['sections'])"
+    run 0 info_transport_build "$SVDAG" build colored.xyz t.svdag --transport -q
+    run 0 info_transport "$SVDAG" info t.svdag --format=json
+    json_check info_transport.out "'coded-geometry' in d['required_features']['names'] and [s['type_name'] for s in d['sections']].count('geometry-coded') == d['geometry']['depth'] and 'geometry-level' not in [s['type_name'] for s in d['sections']]"
 
     run 0 validate_text "$SVDAG" validate "a b.svdag" z.svdag
     expect_grep validate_text.out "a b.svdag: valid"
