@@ -26,7 +26,8 @@
  *   miss       uniform points of the whole 2^depth grid (almost all empty)
  *   methods: svdag_contains (plain, one call each), svdag_batch (plain
  *   batch), svdag_index (query index, one call each), svdag_index_batch
- *   (interleaved batch), svdag_accessor (cached path); nano_acc (NanoVDB
+ *   (interleaved batch), svdag_accessor (cached path, the header's inline
+ *   svdag_accessor_contains_inline); nano_acc (NanoVDB
  *   ReadAccessor isActive), nano_tree (NanoVDB tree isActive, no cache),
  *   vdb_acc (OpenVDB ValueAccessor isValueOn). Every method's hit count is
  *   checked against the others; a disagreement fails the run.
@@ -34,12 +35,24 @@
  *   blosc), NanoVDB grid, and zstd -19 / xz -9 over delta-varint Morton codes.
  * memory: peak heap of svdag_reader_open_memory on the zstd file (counting
  *   allocator) against the decoded sections.
+ * end to end (with --svdag-tool PATH, CPU time of both processes or threads):
+ *   svdag_build_cli  `svdag build FILE out.svdag --quiet` (child process, user +
+ *                    system time, both threads of the build counted)
+ *   vdb_read_build_write  reading FILE, setValueOn into a MaskGrid in file
+ *                    order, writing a .vdb (blosc, active-mask compression)
+ * transport: bits per voxel of the coded geometry (spec 7.5), its ratio to
+ *   xz -9 / zstd -19 over the varints, and the open (decode + DAG rebuild)
+ *   throughput on one thread.
  */
 #define SVDAG_EXPERIMENTAL
 #include "svdag.h"
 
 #include <lzma.h>
 #include <zstd.h>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <openvdb/openvdb.h>
 #include <openvdb/io/Stream.h>
@@ -291,6 +304,7 @@ int main(int argc, char **argv) {
     size_t nq = (size_t)1 << 21;
     int rounds = 5;
     bool skip_build = false, skip_size = false, skip_queries = false;
+    const char *svdag_tool = nullptr;
     for (int i = 1; i < argc; i++) {
         std::string a = argv[i];
         if (a == "--label" && i + 1 < argc) label = argv[++i];
@@ -299,6 +313,7 @@ int main(int argc, char **argv) {
         else if (a == "--skip-build") skip_build = true;
         else if (a == "--skip-size") skip_size = true;
         else if (a == "--skip-queries") skip_queries = true;
+        else if (a == "--svdag-tool" && i + 1 < argc) svdag_tool = argv[++i];
         else if (!path && a[0] != '-') path = argv[i];
         else die("usage: bench_peers FILE.svpts [--label NAME] [--queries N] [--rounds R] "
                  "[--skip-build] [--skip-size] [--skip-queries]");
@@ -465,6 +480,53 @@ int main(int argc, char **argv) {
                 record("build nanovdb_convert_t2", mv / (t3 - t2));
             }
         }
+        if (svdag_tool && !skip_build) {
+            // The end-to-end figures: svdag build as a child process (CPU
+            // time of both its threads), OpenVDB's read + build + write here.
+            std::string out = std::string("/tmp/bench_peers_") + std::to_string(getpid()) + ".svdag";
+            rusage before{}, after{};
+            getrusage(RUSAGE_CHILDREN, &before);
+            pid_t pid = fork();
+            if (pid == 0) {
+                execl(svdag_tool, svdag_tool, "build", path, out.c_str(), "--quiet", "--threads", "2",
+                      (char *)nullptr);
+                _exit(127);
+            }
+            int wstatus = 0;
+            waitpid(pid, &wstatus, 0);
+            getrusage(RUSAGE_CHILDREN, &after);
+            if (!WIFEXITED(wstatus) || WEXITSTATUS(wstatus) != 0) die("svdag build failed");
+            auto cpu = [](const rusage &r) {
+                return (double)r.ru_utime.tv_sec + 1e-6 * (double)r.ru_utime.tv_usec +
+                       (double)r.ru_stime.tv_sec + 1e-6 * (double)r.ru_stime.tv_usec;
+            };
+            record("end_to_end svdag_build_cli_cpu_s", cpu(after) - cpu(before));
+            unlink(out.c_str());
+            double t0 = thread_seconds();
+            {
+                std::ifstream in(path, std::ios::binary);
+                std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+                uint64_t count;
+                memcpy(&count, bytes.data() + 16, 8);
+                uint32_t flags;
+                memcpy(&flags, bytes.data() + 8, 4);
+                size_t rec = flags & 1 ? 15 : 12;
+                openvdb::MaskGrid::Ptr g = openvdb::MaskGrid::create(false);
+                auto acc = g->getAccessor();
+                for (uint64_t i = 0; i < count; i++) {
+                    int32_t c[3];
+                    memcpy(c, bytes.data() + 24 + rec * i, 12);
+                    acc.setValueOn(openvdb::Coord(c[0], c[1], c[2]));
+                }
+                std::string vdb_path = std::string("/tmp/bench_peers_") + std::to_string(getpid()) + ".vdb";
+                openvdb::io::File file(vdb_path);
+                file.setCompression(openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
+                file.write({g});
+                file.close();
+                unlink(vdb_path.c_str());
+            }
+            record("end_to_end vdb_read_build_write_cpu_s", thread_seconds() - t0);
+        }
         for (const QuerySet &q : sets) {
             if (skip_queries) break;
             size_t n = q.size();
@@ -518,7 +580,7 @@ int main(int argc, char **argv) {
                 check(svdag_accessor_create(qindex, &accessor), "accessor_create");
                 size_t h = 0;
                 for (size_t i = 0; i < n; i++)
-                    h += (size_t)svdag_accessor_contains(accessor, p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+                    h += (size_t)svdag_accessor_contains_inline(accessor, p[3 * i], p[3 * i + 1], p[3 * i + 2]);
                 return h;
             });
             timed("nano_acc", [&] {
@@ -574,6 +636,7 @@ int main(int argc, char **argv) {
     ratio("build svdag_ordered_t2", "build vdb_setvalueon_ordered");
     ratio("build svdag_shuffled_t2", "build vdb_setvalueon_shuffled");
     ratio("build svdag_shuffled_t2", "build vdb_createpointmask_t2");
+    ratio("end_to_end svdag_build_cli_cpu_s", "end_to_end vdb_read_build_write_cpu_s");
     svdag_accessor_destroy(accessor);
     svdag_query_index_destroy(qindex);
     svdag_reader_close(reader);

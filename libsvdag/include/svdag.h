@@ -681,6 +681,29 @@ SVDAG_API int svdag_accessor_contains(svdag_accessor *accessor, uint32_t x, uint
 SVDAG_API svdag_result svdag_accessor_attribute_index(svdag_accessor *accessor, uint32_t x,
                                                       uint32_t y, uint32_t z,
                                                       uint64_t *out_index);
+/* The inline fast path. An accessor starts with this struct (its layout
+ * is part of this experimental tier): the cached 8^3 region, as brick
+ * masks by child digit. svdag_accessor_contains_inline answers a query
+ * inside it without a call, as NanoVDB's header-only accessor does, and
+ * calls svdag_accessor_contains for any other. */
+typedef struct svdag_accessor_region {
+    uint32_t rx, ry, rz;             /* the region: voxel coordinates >> 3 */
+    uint32_t valid;                  /* non-zero once a region is cached */
+    uint64_t masks[8];               /* brick masks by child digit (0: no brick) */
+} svdag_accessor_region;
+
+static inline int svdag_accessor_contains_inline(svdag_accessor *accessor, uint32_t x, uint32_t y,
+                                                 uint32_t z) {
+    const svdag_accessor_region *r = (const svdag_accessor_region *)(const void *)accessor;
+    if (r->valid && (x >> 3) == r->rx && (y >> 3) == r->ry && (z >> 3) == r->rz) {
+        uint32_t c = ((x >> 2) & 1u) | ((y >> 2) & 1u) << 1 | ((z >> 2) & 1u) << 2;
+        uint32_t b = (x & 1u) | (y & 1u) << 1 | (z & 1u) << 2 | (x & 2u) << 2 | (y & 2u) << 3 |
+                     (z & 2u) << 4;
+        return (int)((r->masks[c] >> b) & 1u);
+    }
+    return svdag_accessor_contains(accessor, x, y, z);
+}
+
 /* svdag_accessor_contains over a list, in order. */
 SVDAG_API svdag_result svdag_accessor_contains_batch(svdag_accessor *accessor,
                                                      const uint32_t *xyz, size_t count,

@@ -11,12 +11,14 @@
 #include "query_index.h"
 
 struct svdag_accessor {
+    /* First, for svdag_accessor_contains_inline (svdag.h): the region,
+     * voxel coordinates >> 3, and its brick masks by child digit (0 where
+     * absent); region.valid says one is cached. */
+    svdag_accessor_region region;
     const svdag_query_index *q;
-    /* The region: voxel coordinates >> 3, its brick masks by child digit
-     * (0 where absent), and with indices the attribute index of each brick. */
-    bool have_region, region_has_index;
-    uint32_t rx, ry, rz;
-    uint64_t rmask[8], rindex[8];
+    /* With indices, the attribute index of each brick of the region. */
+    bool region_has_index;
+    uint64_t rindex[8];
     /* The last descent: its coordinates and the nodes it passed, for file
      * levels first..first+valid-1 (first = the level below the table). */
     uint32_t px, py, pz;
@@ -25,6 +27,9 @@ struct svdag_accessor {
     uint64_t node[SVDAG_MAX_DEPTH], index[SVDAG_MAX_DEPTH], count[SVDAG_MAX_DEPTH];
 };
 
+/* svdag_accessor_contains_inline reads the region through the handle. */
+_Static_assert(offsetof(struct svdag_accessor, region) == 0, "the region comes first");
+
 svdag_result svdag_accessor_create(const svdag_query_index *q, svdag_accessor **out) {
     if (!q || !out) return SVDAG_ERR_INVALID_ARGUMENT;
     svdag_accessor *a = svdag_calloc(&q->allocator, 1, sizeof *a);
@@ -32,9 +37,10 @@ svdag_result svdag_accessor_create(const svdag_query_index *q, svdag_accessor **
     a->q = q;
     /* A part of depth 2 is one brick: it is the whole region, for good. */
     if (q->part.root_level == q->leaf_level && q->part.root != SVDAG_PART_EMPTY_ROOT) {
-        a->rmask[0] = qi_leaf(q, q->part.root);
+        a->region.masks[0] = qi_leaf(q, q->part.root);
         a->rindex[0] = q->part.attribute_base;
-        a->have_region = a->region_has_index = true;
+        a->region.valid = 1;
+        a->region_has_index = true;
     }
     *out = a;
     return SVDAG_OK;
@@ -54,19 +60,19 @@ static void load_region(svdag_accessor *a, uint64_t node, uint64_t index, bool w
     uint32_t mask = qi_word(q, l, node) & 0xFFu;
     uint32_t k = 0;
     for (uint32_t c = 0; c < 8; c++)
-        a->rmask[c] = (mask >> c) & 1u ? qi_leaf(q, qi_word(q, l, node + 1 + k++)) : 0;
+        a->region.masks[c] = (mask >> c) & 1u ? qi_leaf(q, qi_word(q, l, node + 1 + k++)) : 0;
     if (want_index) {
         uint64_t next = index + (q->lod ? 1 : 0);
         svdag_attribute_mode mode = q->lod ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
         for (uint32_t c = 0; c < 8; c++) {
             a->rindex[c] = next;
-            if (a->rmask[c]) next += svdag_leaf_attribute_count(a->rmask[c], mode);
+            if (a->region.masks[c]) next += svdag_leaf_attribute_count(a->region.masks[c], mode);
         }
     }
-    a->rx = x >> 3;
-    a->ry = y >> 3;
-    a->rz = z >> 3;
-    a->have_region = true;
+    a->region.rx = x >> 3;
+    a->region.ry = y >> 3;
+    a->region.rz = z >> 3;
+    a->region.valid = 1;
     a->region_has_index = want_index;
 }
 
@@ -135,7 +141,8 @@ static bool descend(svdag_accessor *a, uint32_t x, uint32_t y, uint32_t z, bool 
  * 0 when the voxel is not set. */
 static inline int accessor_test(svdag_accessor *a, uint32_t x, uint32_t y, uint32_t z,
                                 bool want_index, uint32_t *out_brick) {
-    if (!(a->have_region && (x >> 3) == a->rx && (y >> 3) == a->ry && (z >> 3) == a->rz &&
+    if (!(a->region.valid && (x >> 3) == a->region.rx && (y >> 3) == a->region.ry &&
+          (z >> 3) == a->region.rz &&
           (a->region_has_index || !want_index))) {
         /* Outside the part the top digit differs from any cached one. */
         if (((x | y | z) >> a->q->part.depth) != 0) return 0;
@@ -144,7 +151,7 @@ static inline int accessor_test(svdag_accessor *a, uint32_t x, uint32_t y, uint3
     }
     uint32_t c = qi_child_digit(x, y, z, 2);
     *out_brick = c;
-    return (int)((a->rmask[c] >> qi_brick_bit(x, y, z)) & 1u);
+    return (int)((a->region.masks[c] >> qi_brick_bit(x, y, z)) & 1u);
 }
 
 int svdag_accessor_contains(svdag_accessor *a, uint32_t x, uint32_t y, uint32_t z) {
@@ -159,7 +166,7 @@ svdag_result svdag_accessor_attribute_index(svdag_accessor *a, uint32_t x, uint3
     if (!a->q->with_index) return SVDAG_ERR_NO_ATTRIBUTES;
     uint32_t c;
     if (!accessor_test(a, x, y, z, true, &c)) return SVDAG_ERR_NOT_FOUND;
-    *out_index = qi_brick_index(a->q, a->rmask[c], a->rindex[c], qi_brick_bit(x, y, z));
+    *out_index = qi_brick_index(a->q, a->region.masks[c], a->rindex[c], qi_brick_bit(x, y, z));
     return SVDAG_OK;
 }
 

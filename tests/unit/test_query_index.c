@@ -144,9 +144,10 @@ static void check_index(const fixture *f, uint32_t p, uint64_t budget, uint64_t 
         CHECK_RESULT(svdag_reader_contains(f->reader, p, x, y, z, &single), SVDAG_OK);
         CHECK_RESULT(svdag_query_contains(qi, x, y, z, &direct), SVDAG_OK);
         int a = svdag_accessor_contains(acc, x, y, z);
+        int inl = svdag_accessor_contains_inline(acc, x, y, z);
         hits += single == 1;
         if (single != plain[i] || direct != single || batch[i] != single || accb[i] != single ||
-            a != single)
+            a != single || inl != single)
             bad++;
         if (with_index) {
             uint64_t want = UINT64_MAX, got = UINT64_MAX, got_acc = UINT64_MAX;

@@ -134,8 +134,9 @@ public:
         return d;
     }
 
-    void write_file(const std::string &path, uint32_t codec, int zstd_level) {
-        svdag_write_options w{(svdag_codec)codec, zstd_level};
+    void write_file(const std::string &path, uint32_t codec, int zstd_level, bool transport) {
+        svdag_write_options w{(svdag_codec)codec, zstd_level,
+                              transport ? SVDAG_GEOMETRY_TRANSPORT : SVDAG_GEOMETRY_DAG};
         svdag_error e;
         svdag_result r;
         {
@@ -146,8 +147,9 @@ public:
         check(r, &e);
     }
 
-    nb::bytes write_bytes(uint32_t codec, int zstd_level) {
-        svdag_write_options w{(svdag_codec)codec, zstd_level};
+    nb::bytes write_bytes(uint32_t codec, int zstd_level, bool transport) {
+        svdag_write_options w{(svdag_codec)codec, zstd_level,
+                              transport ? SVDAG_GEOMETRY_TRANSPORT : SVDAG_GEOMETRY_DAG};
         void *data = nullptr;
         size_t size = 0;
         svdag_result r;
@@ -191,8 +193,9 @@ void bind_builder(nb::module_ &m) {
         .def("finish", &Builder::finish, "Sorts and builds the DAG (GIL released).")
         .def("stats", &Builder::stats, "Build statistics (after finish).")
         .def("write_file", &Builder::write_file, "path"_a, "codec"_a = 0, "zstd_level"_a = 0,
-             "Writes the file atomically (GIL released).")
+             "transport"_a = false, "Writes the file atomically (GIL released).")
         .def("write_bytes", &Builder::write_bytes, "codec"_a = 0, "zstd_level"_a = 0,
+             "transport"_a = false,
              "The file as bytes (GIL released while encoding).");
 }
 

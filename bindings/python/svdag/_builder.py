@@ -150,19 +150,25 @@ class Builder:
         tree_nodes."""
         return self._core.stats()
 
-    def save(self, path: PathLike, *, codec: str = "none", zstd_level: int = 0) -> None:
+    def save(self, path: PathLike, *, codec: str = "none", zstd_level: int = 0,
+             transport: bool = False) -> None:
         """Writes the file atomically (a temporary file, then rename).
         ``codec``: "none" or "zstd" for the level and attribute sections;
-        ``zstd_level`` 0 means 19."""
-        self._core.write_file(os.fspath(path), _choice(_CODECS, codec, "codec"), int(zstd_level))
+        ``zstd_level`` 0 means 19. ``transport``: store the geometry in its
+        transport form (spec 7.5, occupancy-coded levels, the smallest
+        file; readers rebuild the DAG on open)."""
+        self._core.write_file(os.fspath(path), _choice(_CODECS, codec, "codec"), int(zstd_level),
+                              bool(transport))
 
-    def to_bytes(self, *, codec: str = "none", zstd_level: int = 0) -> bytes:
+    def to_bytes(self, *, codec: str = "none", zstd_level: int = 0,
+                 transport: bool = False) -> bytes:
         """The file as bytes (see :meth:`save`)."""
-        return self._core.write_bytes(_choice(_CODECS, codec, "codec"), int(zstd_level))
+        return self._core.write_bytes(_choice(_CODECS, codec, "codec"), int(zstd_level),
+                                      bool(transport))
 
-    def open(self, *, codec: str = "none", zstd_level: int = 0) -> Reader:
+    def open(self, *, codec: str = "none", zstd_level: int = 0, transport: bool = False) -> Reader:
         """A reader over the file written to memory."""
-        return _open(self.to_bytes(codec=codec, zstd_level=zstd_level))
+        return _open(self.to_bytes(codec=codec, zstd_level=zstd_level, transport=transport))
 
 
 def _number(v: float) -> str:

@@ -192,3 +192,23 @@ def test_bad_arguments_raise_invalid_argument():
         svdag.build([[16, 0, 0]], depth=4)
     with pytest.raises(ValueError):  # InvalidArgumentError is a ValueError
         svdag.Builder(4, counters="sometimes")
+
+
+def test_transport_form_reads_back_the_same(tmp_path, colored):
+    """The transport form (spec 7.5): smaller than the DAG form, the same
+    voxels, indices and colours once open."""
+    coords, colors = colored
+    builder = svdag.build(coords, colors, depth=6)
+    dag = builder.to_bytes()
+    coded = builder.to_bytes(transport=True)
+    assert len(coded) < len(dag)
+    path = tmp_path / "coded.svdag"
+    builder.save(path, transport=True)
+    assert path.read_bytes() == coded
+    with svdag.open(dag) as a, svdag.open(path) as b:
+        assert b.voxel_count == a.voxel_count
+        va, ia = a.voxels_with_index()
+        vb, ib = b.voxels_with_index()
+        np.testing.assert_array_equal(va, vb)
+        np.testing.assert_array_equal(ia, ib)
+        np.testing.assert_array_equal(b.colors_at(vb), a.colors_at(va))
