@@ -135,7 +135,7 @@ static svdag_result rebuild_dag(svdag_reader *r, const reader_section *s, svdag_
         c->level[l] = level_bytes(&r->allocator, &b->levels[l], l == leaf_level, &c->level_size[l]);
         if (!c->level[l]) res = SVDAG_ERR_OUT_OF_MEMORY;
         else if (!reader_reserve_memory(r, c->level_size[l]))
-            res = svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-002", s->info.offset,
+            res = svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "OCC-014", s->info.offset,
                              "the rebuilt DAG would exceed the memory limit");
     }
     svdag_builder_destroy(b);

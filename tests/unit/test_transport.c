@@ -1,7 +1,9 @@
 /* The transport form of the geometry (occupancy-coded levels, spec 7.5):
  * a file written with it opens to the same DAG, voxels, indices and
- * attributes as the DAG form in every mode, streams, and every malformed
- * variant fails with its rule. */
+ * attributes as the DAG form in every mode and streams, and damaged coded
+ * bytes fail cleanly. The malformed files of each coded-geometry rule are
+ * in the catalogue (malformed_catalogue.c), run by test_malformed and
+ * written out as conformance vectors. */
 #include "test_util.h"
 #include "file_patch.h"
 
@@ -176,106 +178,6 @@ static void transport_streams_and_completes_with_the_last_level(void) {
     built_free(&f);
 }
 
-/* Opens bytes with checksums skipped (to reach the decoder) and expects
- * a clean failure; returns the rule reported. */
-static void expect_failure(const uint8_t *data, size_t size, svdag_result want, const char *rule) {
-    svdag_read_options o = {0};
-    o.skip_checksums = 1;
-    svdag_reader *r = NULL;
-    svdag_error e;
-    svdag_result got = svdag_reader_open_memory(data, size, &o, &r, &e);
-    if (got != want || (rule && strcmp(e.rule, rule) != 0))
-        fprintf(stderr, "expected %s [%s], got %s [%s]: %s\n", svdag_result_string(want),
-                rule ? rule : "", svdag_result_string(got), e.rule, e.message);
-    CHECK(got == want);
-    if (rule) CHECK(strcmp(e.rule, rule) == 0);
-    svdag_reader_close(r);
-}
-
-static uint8_t *edit(const built *f, void (*change)(patch_file *), size_t *out_size) {
-    patch_file pf;
-    CHECK(patch_parse(&pf, f->transport, f->transport_size) == 0);
-    change(&pf);
-    uint8_t *d = patch_serialize(&pf, out_size);
-    patch_free(&pf);
-    return d;
-}
-
-static int last_coded(const patch_file *pf) {
-    int last = -1;
-    for (uint32_t i = 0; i < pf->count; i++)
-        if (pf->sections[i].type == CODED_TYPE) last = (int)i;
-    return last;
-}
-
-static void more_nodes(patch_file *pf) {
-    patch_section *s = &pf->sections[last_coded(pf)];
-    patch_put64(s->bytes, patch_get64(s->bytes) + 1);
-}
-static void wrong_length(patch_file *pf) {
-    patch_section *s = &pf->sections[last_coded(pf)];
-    patch_put64(s->bytes + 8, patch_get64(s->bytes + 8) + 1);
-}
-static void no_feature(patch_file *pf) {
-    patch_put64(pf->header + PATCH_HDR_REQUIRED_FEATURES,
-                patch_get64(pf->header + PATCH_HDR_REQUIRED_FEATURES) & ~FEATURE_CODED);
-}
-static void root_not_zero(patch_file *pf) {
-    int t = patch_find(pf, PATCH_PART_TABLE, 0);
-    patch_put32(pf->sections[t].bytes + 8 + 4, 5);
-}
-static void fewer_voxels(patch_file *pf) {
-    int t = patch_find(pf, PATCH_PART_TABLE, 0);
-    uint8_t *e = pf->sections[t].bytes + 8;
-    patch_put64(e + 8, patch_get64(e + 8) - 1);
-    int g = patch_find(pf, PATCH_GEOMETRY_INFO, 0);
-    patch_put64(pf->sections[g].bytes + 16, patch_get64(pf->sections[g].bytes + 16) - 1);
-}
-static void nonzero_first_byte(patch_file *pf) { pf->sections[last_coded(pf)].bytes[16] = 1; }
-static void truncated_stream(patch_file *pf) {
-    patch_section *s = &pf->sections[last_coded(pf)];
-    patch_resize(s, 16 + 5);
-    patch_put64(s->bytes + 8, 5);
-}
-static void zstd_codec(patch_file *pf) { pf->sections[last_coded(pf)].codec = 1; }
-static void level_out_of_order(patch_file *pf) {
-    int last = last_coded(pf);
-    patch_swap(pf, (uint32_t)last, (uint32_t)last - 1);
-}
-static void mixed_with_dag_level(patch_file *pf) {
-    int last = last_coded(pf);
-    uint8_t level[24] = {0};
-    patch_put64(level, 1);
-    patch_insert(pf, (uint32_t)last + 1, PATCH_GEOMETRY_LEVEL, 1, 0, level, sizeof level);
-}
-
-static void malformed_transport_files_fail_with_their_rule(void) {
-    built f = build_both(9, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 0, 11, 3000);
-    const struct {
-        void (*change)(patch_file *);
-        svdag_result result;
-        const char *rule;
-    } cases[] = {
-        {more_nodes, SVDAG_ERR_MALFORMED, "OCC-005"},
-        {wrong_length, SVDAG_ERR_MALFORMED, "OCC-003"},
-        {no_feature, SVDAG_ERR_MALFORMED, "CONT-030"},
-        {root_not_zero, SVDAG_ERR_MALFORMED, "OCC-004"},
-        {fewer_voxels, SVDAG_ERR_COUNTER_MISMATCH, "OCC-006"},
-        {nonzero_first_byte, SVDAG_ERR_CODEC, "OCC-012"},
-        {truncated_stream, SVDAG_ERR_CODEC, "OCC-012"},
-        {zstd_codec, SVDAG_ERR_MALFORMED, "OCC-002"},
-        {level_out_of_order, SVDAG_ERR_MALFORMED, "OCC-001"},
-        {mixed_with_dag_level, SVDAG_ERR_MALFORMED, "OCC-001"},
-    };
-    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
-        size_t n = 0;
-        uint8_t *d = edit(&f, cases[i].change, &n);
-        expect_failure(d, n, cases[i].result, cases[i].rule);
-        free(d);
-    }
-    built_free(&f);
-}
-
 /* Every truncation fails, and random damage to the coded bytes (checksums
  * skipped, so the decoder sees it) fails cleanly or decodes to some tree
  * that the DAG checks accept: never a crash, never an unbounded allocation
@@ -318,7 +220,6 @@ int main(int argc, char **argv) {
         {"transport_opens_to_the_same_dag_in_every_mode", transport_opens_to_the_same_dag_in_every_mode},
         {"transport_streams_and_completes_with_the_last_level",
          transport_streams_and_completes_with_the_last_level},
-        {"malformed_transport_files_fail_with_their_rule", malformed_transport_files_fail_with_their_rule},
         {"damaged_transport_bytes_fail_cleanly", damaged_transport_bytes_fail_cleanly},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
