@@ -15,7 +15,8 @@ import { fileURLToPath, pathToFileURL } from "node:url";
 
 const SKIP = 77;
 const PROFILES = ["geometry", "counters-per-node", "counters-per-pointer", "lod", "parts", "zstd",
-  "streaming", "validation", "limits", "nodes", "metadata", "raw", "legacy-ib", "fixed-ia", "native"];
+  "streaming", "validation", "limits", "nodes", "metadata", "raw", "legacy-ib", "fixed-ia", "native",
+  "coded-geometry"];
 const LIMIT_NAMES = {
   max_file_size: "maxFileSize", max_decoded_section: "maxDecodedSection", max_total_memory: "maxTotalMemory",
   max_depth: "maxDepth", max_sections: "maxSections", max_parts: "maxParts", max_metadata_entries: "maxMetadataEntries",

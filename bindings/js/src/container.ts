@@ -120,6 +120,8 @@ function checkEntries(entries: DirectoryEntry[], h: Header, directoryEnd: number
     // A first section inside the directory breaks this rule too.
     check(e.offset >= previousEnd, "malformed", "CONT-005", "sections overlap, are out of directory order or start inside the directory", at + 8);
     previousEnd = e.offset + e.storedLength;
+    // [OCC-002]: coded geometry is entropy-coded already.
+    if (e.type === SectionType.geometryCoded) check(e.codec === Codec.none, "malformed", "OCC-002", "a geometry-coded section has a section codec", at + 32);
     if (e.codec === Codec.none) {
       check(e.decodedLength === e.storedLength, "malformed", "DIR-002", "decoded_length differs from stored_length in an uncompressed section", at + 24);
     } else if (e.codec !== Codec.zstd) {
@@ -143,10 +145,12 @@ function checkEntries(entries: DirectoryEntry[], h: Header, directoryEnd: number
   let zstdRequired = false;
   for (const e of entries) if (e.required && e.codec === Codec.zstd) zstdRequired = true;
   check(zstdRequired === ((h.requiredFeatures & Feature.zstd) !== 0), "malformed", "CONT-030", "required_features bit 3 disagrees with the codecs of the required sections", 40);
+  const coded = entries.some((e) => e.type === SectionType.geometryCoded);
+  check(coded === ((h.requiredFeatures & Feature.codedGeometry) !== 0), "malformed", "CONT-030", "required_features bit 5 disagrees with the presence of geometry-coded sections", 40);
 }
 
-/** [DIR-008], [DIR-010], [RAW-004], [CHK-001]: counts, params and order of
- * the section types of this version. */
+/** [DIR-008], [DIR-010], [RAW-004], [CHK-001], [OCC-001]: counts, params
+ * and order of the section types of this version. */
 function checkOrder(entries: DirectoryEntry[]): void {
   // The rank of each known type in the order of [DIR-010].
   const rank = (t: number): number => {
@@ -155,11 +159,13 @@ function checkOrder(entries: DirectoryEntry[]): void {
       case SectionType.geometryInfo: return 1;
       case SectionType.partTable: return 2;
       case SectionType.geometryLevel: return 3;
+      case SectionType.geometryCoded: return 3; // in the place of the levels
       default: return 4; // attribute sections and chunk indexes
     }
   };
   let lastRank = -1;
   let lastLevel = -1;
+  let lastCoded = -1;
   let nextStream = 0;
   const seen = new Set<string>();
   let pendingChunkIndex: DirectoryEntry | null = null;
@@ -175,8 +181,14 @@ function checkOrder(entries: DirectoryEntry[]): void {
     check(r >= lastRank, "malformed", "DIR-010", "sections are not in the order of [DIR-010]", at);
     lastRank = r;
     if (e.type === SectionType.geometryLevel) {
+      check(lastCoded < 0, "malformed", "OCC-001", "a geometry-level section in a file with coded geometry", at);
       check(e.param === lastLevel + 1, "malformed", "DIR-010", "geometry levels are not in order 0, 1, 2, ...", at + 36);
       lastLevel = e.param;
+    }
+    if (e.type === SectionType.geometryCoded) {
+      check(lastLevel < 0, "malformed", "OCC-001", "a geometry-coded section in a file with geometry-level sections", at);
+      check(e.param === lastCoded + 1, "malformed", "OCC-001", "geometry-coded sections are not in order 0, 1, 2, ...", at + 36);
+      lastCoded = e.param;
     }
     if (pendingChunkIndex) {
       check(isCodedStreamType(e.type) && e.param === pendingChunkIndex.param, "malformed", "CHK-001", "a chunk index is not followed by the coded stream it indexes", pendingChunkIndex.entryOffset);

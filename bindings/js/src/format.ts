@@ -18,6 +18,7 @@ export const SectionType = {
   colorFixedIa: 0x0031,
   colorNative: 0x0032,
   chunkIndex: 0x0038,
+  geometryCoded: 0x0050,
 } as const;
 
 export const FLAG_REQUIRED = 1;
@@ -30,9 +31,10 @@ export const Feature = {
   lod: 4,
   zstd: 8,
   parts: 16,
+  codedGeometry: 32,
 } as const;
 /** Feature bits this reader implements (all of version 1.0). */
-export const KNOWN_FEATURES = 0x1f;
+export const KNOWN_FEATURES = 0x3f;
 
 export const CounterMode = { perNode: 0, perPointer: 1, none: 2 } as const;
 export const AttributeMode = { leaf: 0, lod: 1 } as const;
@@ -76,4 +78,5 @@ export const KNOWN_TYPES: Record<number, boolean> = {
   [SectionType.colorFixedIa]: false,
   [SectionType.colorNative]: false,
   [SectionType.chunkIndex]: false,
+  [SectionType.geometryCoded]: true,
 };

@@ -70,8 +70,16 @@ export class RangeReader {
 
   /** Fetches the next geometry level (the first call also fetches what
    * comes before level 0: metadata, geometry-info, part table). Returns
-   * false when every level is in. */
+   * false when every level is in. With coded geometry (spec 7.5) it
+   * fetches the next coded level; the levels come with the last one. */
   async nextLevel(): Promise<boolean> {
+    const coded = this.directory.filter((e) => e.type === SectionType.geometryCoded);
+    if (coded.length) {
+      const k = this.reader.codedLevels;
+      if (k >= coded.length) return false;
+      await this.feedTo(coded[k].offset + coded[k].storedLength);
+      return true;
+    }
     const levels = this.levelEntries();
     const k = this.reader.availableLevels;
     if (k >= levels.length) return false;

@@ -16,6 +16,7 @@ import { allZero } from "./le.js";
 import { checksumMatches } from "./xxh64.js";
 import { decodeZstdFrame } from "./zstd.js";
 import { verifyCounts } from "./counts.js";
+import { CODED_BYTES_PER_NODE, CodedTree, codedLevelFields } from "./coded_geometry.js";
 
 const SVDAG_ASCII = [0x53, 0x56, 0x44, 0x41, 0x47];
 
@@ -200,8 +201,13 @@ export class SvdagReader {
         const f = this.header!.requiredFeatures;
         check(((f & Feature.perPointer) !== 0) === (info.counterMode === CounterMode.perPointer), "malformed", "CONT-030", "required_features bit 1 disagrees with counter_mode", 40);
         check(((f & Feature.lod) !== 0) === (info.attributeMode === 1), "malformed", "CONT-030", "required_features bit 2 disagrees with attribute_mode", 40);
-        const levelSections = entries.filter((x) => x.type === SectionType.geometryLevel).length;
-        check(levelSections === info.levelCount, "malformed", "GEOM-001", `the file holds ${levelSections} level sections, level_count is ${info.levelCount}`, e.entryOffset);
+        if (this.codedGeometry) {
+          const codedSections = entries.filter((x) => x.type === SectionType.geometryCoded).length;
+          check(codedSections === info.depth, "malformed", "OCC-001", `the file holds ${codedSections} geometry-coded sections, depth is ${info.depth}`, e.entryOffset);
+        } else {
+          const levelSections = entries.filter((x) => x.type === SectionType.geometryLevel).length;
+          check(levelSections === info.levelCount, "malformed", "GEOM-001", `the file holds ${levelSections} level sections, level_count is ${info.levelCount}`, e.entryOffset);
+        }
         this.info = info;
         this.infoEntry = e;
         break;
@@ -211,6 +217,11 @@ export class SvdagReader {
         const parts = parsePartTable(d, base, info, this.limits.maxParts);
         const needsBit = parts.length > 1 || parts.some((p) => p.rootLevel !== 0);
         check(needsBit === ((this.header!.requiredFeatures & Feature.parts) !== 0), "malformed", "CONT-030", "required_features bit 4 disagrees with the part table", 40);
+        if (this.codedGeometry) {
+          // [OCC-004]: the roots come from the tree; the table says only
+          // which parts are empty.
+          parts.forEach((part, p) => check(part.root === 0 || part.empty, "malformed", "OCC-004", `part ${p}: root ${part.root} in a file with coded geometry (must be 0 or 0xFFFFFFFF)`, base + 8 + 40 * p + 4));
+        }
         this.parts = parts;
         this.partEntry = e;
         break;
@@ -226,6 +237,9 @@ export class SvdagReader {
         if (this.levels.length === info.levelCount) this.verifyGeometry();
         break;
       }
+      case SectionType.geometryCoded:
+        this.codedLevel(e, d);
+        break;
       case SectionType.attributeRaw:
         check(this.info!.counterMode !== CounterMode.none, "malformed", "RAW-003", "an attribute stream in a file without counters", e.entryOffset);
         this.streams.set(e.param, parseRawStream(d, base, e.param, this.info!.attributeCount));
@@ -240,6 +254,51 @@ export class SvdagReader {
   }
 
   private chunkIndexBytes: Uint8Array | null = null;
+
+  /** Whether the file stores its geometry coded (spec 7.5, feature bit 5). */
+  get codedGeometry(): boolean {
+    return ((this.header?.requiredFeatures ?? 0) & Feature.codedGeometry) !== 0;
+  }
+
+  private codedTree: CodedTree | null = null;
+  private codedDecoded = 0;
+
+  /** Coded geometry levels decoded so far (the DAG levels come when the
+   * last one is in). */
+  get codedLevels(): number {
+    return this.codedDecoded;
+  }
+
+  /** One tree level of coded geometry ([OCC-003] to [OCC-014]); the last
+   * one rebuilds the DAG, which then passes the checks of stored levels. */
+  private codedLevel(e: DirectoryEntry, d: Uint8Array): void {
+    const info = this.info!;
+    const parts = this.parts!;
+    if (!this.codedTree) this.codedTree = new CodedTree(info.depth, parts.map((p) => ({ rootLevel: p.rootLevel, nonEmpty: !p.empty })));
+    const tree = this.codedTree;
+    const L = e.param;
+    const { nodeCount, coded } = codedLevelFields(d, e.offset, L);
+    const expected = tree.nextCount();
+    check(nodeCount === expected, "malformed", "OCC-005", `coded level ${L}: node_count ${nodeCount}, the level above gives ${expected}`, e.offset);
+    check(nodeCount <= 256 * (coded.length + 8), "codec", "OCC-013", `coded level ${L}: ${coded.length} bytes cannot code ${nodeCount} nodes`, e.offset);
+    // Before anything is allocated for the level.
+    const cost = CODED_BYTES_PER_NODE * nodeCount;
+    check(cost <= this.limits.maxDecodedSection && this.memory + cost <= this.limits.maxTotalMemory, "limit_exceeded", "OCC-014", `coded level ${L}: ${nodeCount} nodes count as ${cost} bytes, above the limits`, e.offset);
+    this.memory += cost;
+    check(tree.decodeNext(coded), "codec", "OCC-012", `coded level ${L}: the range-coded stream is invalid or ends early`, e.offset + 16);
+    this.codedDecoded = tree.decoded;
+    if (tree.decoded < info.depth) return;
+    const partBase = this.partEntry!.offset;
+    parts.forEach((part, p) => {
+      const voxels = tree.partVoxels(p);
+      check(voxels === part.voxelCount, "counter_mismatch", "OCC-006", `part ${p}: the coded tree holds ${voxels} voxels, the part table ${part.voxelCount}`, partBase + 8 + 40 * p + 8);
+    });
+    const { levels, roots } = tree.buildDag(info, parts, e.offset);
+    parts.forEach((part, p) => { part.root = roots[p]; });
+    this.codedTree = null;
+    this.levels.push(...levels);
+    this.verifyGeometry();
+  }
 
   private codedStream(e: DirectoryEntry, d: Uint8Array): void {
     check(this.info!.counterMode !== CounterMode.none, "malformed", "RAW-003", "an attribute stream in a file without counters", e.entryOffset);
