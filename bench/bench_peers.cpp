@@ -156,6 +156,7 @@ svdag_reader *build_svdag(const VoxelSet &s, const uint32_t *xyz, uint32_t threa
                           svdag_codec codec, double *seconds,
                           svdag_geometry_form form = SVDAG_GEOMETRY_DAG) {
     svdag_builder_options o{};
+    o.struct_size = sizeof o;
     o.depth = s.depth;
     o.counters = counters;
     o.thread_count = threads;
@@ -163,17 +164,18 @@ svdag_reader *build_svdag(const VoxelSet &s, const uint32_t *xyz, uint32_t threa
     check(svdag_builder_create(&o, &b), "builder_create");
     double t0 = threads == 1 ? thread_seconds() : wall_seconds();
     check(svdag_builder_add_voxels(b, 0, xyz, nullptr, s.size()), "add_voxels");
-    check(svdag_builder_finish(b), "finish");
+    check(svdag_builder_build(b), "build");
     double t1 = threads == 1 ? thread_seconds() : wall_seconds();
     if (seconds) *seconds = t1 - t0;
     svdag_reader *r = nullptr;
     if (file) {
         svdag_write_options w{};
+        w.struct_size = sizeof w;
         w.codec = codec;
         w.geometry = form;
         void *data = nullptr;
         size_t size = 0;
-        check(svdag_builder_write_memory(b, &w, &data, &size), "write_memory");
+        check(svdag_builder_write_memory(b, &w, &data, &size, nullptr), "write_memory");
         file->assign((uint8_t *)data, (uint8_t *)data + size);
         svdag_buffer_free(nullptr, data, size);
         check(svdag_reader_open_memory(file->data(), file->size(), nullptr, &r, nullptr), "open");
@@ -361,11 +363,13 @@ int main(int argc, char **argv) {
     if (!skip_size) {
         svdag_reader *rz = build_svdag(s, s.xyz.data(), 2, SVDAG_COUNTERS_PER_NODE, &file_zstd,
                                        SVDAG_CODEC_ZSTD, nullptr);
-        svdag_info info;
+        svdag_info info{};
+        info.struct_size = sizeof info;
         check(svdag_reader_info(rz, &info), "info");
         uint64_t decoded = 0;
         for (uint32_t i = 0; i < info.section_count; i++) {
-            svdag_section_info si;
+            svdag_section_info si{};
+            si.struct_size = sizeof si;
             check(svdag_reader_section(rz, i, &si), "section");
             decoded += si.decoded_length;
         }
@@ -377,6 +381,7 @@ int main(int argc, char **argv) {
         // Peak heap while opening the zstd file.
         Counting counting;
         svdag_read_options ro{};
+        ro.struct_size = sizeof ro;
         ro.allocator.alloc = count_alloc;
         ro.allocator.free = count_free;
         ro.allocator.user = &counting;
@@ -395,6 +400,7 @@ int main(int argc, char **argv) {
         for (int k = 0; k < 3; k++) {
             svdag_reader *rt = nullptr;
             svdag_read_options tro{};
+            tro.struct_size = sizeof tro;
             tro.allocator.alloc = count_alloc;
             tro.allocator.free = count_free;
             tro.allocator.user = &tcount;
@@ -542,7 +548,7 @@ int main(int argc, char **argv) {
             timed("svdag_contains", [&] {
                 size_t h = 0;
                 for (size_t i = 0; i < n; i++) {
-                    int f = 0;
+                    uint8_t f = 0;
                     svdag_reader_contains(reader, 0, p[3 * i], p[3 * i + 1], p[3 * i + 2], &f);
                     h += (size_t)f;
                 }
@@ -560,7 +566,7 @@ int main(int argc, char **argv) {
             timed("svdag_index", [&] {
                 size_t h = 0;
                 for (size_t i = 0; i < n; i++) {
-                    int f = 0;
+                    uint8_t f = 0;
                     svdag_query_contains(qindex, p[3 * i], p[3 * i + 1], p[3 * i + 2], &f);
                     h += (size_t)f;
                 }

@@ -57,7 +57,7 @@ static uint32_t get32(const uint8_t *p) {
 /* A geometry-only file (no counters, so only voxel counts must agree)
  * whose last section is the last coded level. */
 static void make_base(void) {
-    svdag_builder_options o = {0};
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = DEPTH;
     o.counters = SVDAG_COUNTERS_NONE;
     svdag_builder *b = NULL;
@@ -70,10 +70,10 @@ static void make_base(void) {
             xyz[3 * i + a] = (uint32_t)(40 + (s >> 33) % 24) & ((1u << DEPTH) - 1);
         }
     if (svdag_builder_add_voxels(b, 0, xyz, NULL, 600)) abort();
-    svdag_write_options w = {0};
+    svdag_write_options w = {.struct_size = sizeof w};
     w.geometry = SVDAG_GEOMETRY_TRANSPORT;
     void *d = NULL;
-    if (svdag_builder_write_memory(b, &w, &d, &base_size)) abort();
+    if (svdag_builder_write_memory(b, &w, &d, &base_size, NULL)) abort();
     svdag_builder_destroy(b);
     base = malloc(base_size);
     memcpy(base, d, base_size);
@@ -110,7 +110,7 @@ static int contained(void *user, const uint32_t *xyz, const uint64_t *index, siz
     (void)index;
     check *c = user;
     for (size_t i = 0; i < count; i++) {
-        int found = 0;
+        uint8_t found = 0;
         if (svdag_reader_contains(c->r, 0, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], &found) ||
             !found)
             c->bad = 1;
@@ -132,7 +132,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     fix_checksums(f, file_size);
     uint64_t nodes = get64(f + last_offset);
     allocation_bound = (size_t)(64 * nodes + 4 * file_size) + MIB;
-    svdag_read_options o = {0};
+    svdag_read_options o = {.struct_size = sizeof o};
     o.allocator.alloc = fuzz_alloc;
     o.allocator.free = fuzz_free;
     o.limits.max_decoded_section = allocation_bound;

@@ -136,7 +136,7 @@ static svdag_result image_build(const svdag_reader *reader, const void *file, si
  * rebuilt: the file is expanded into DAG level sections first. */
 svdag_result svdag_gpu_image_build(const svdag_reader *reader, const void *file, size_t size,
                                    svdag_gpu_image *out, svdag_error *e) {
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     memset(out, 0, sizeof *out);
     svdag_result r = svdag_reader_info(reader, &info);
     if (r || !(info.required_features & FEATURE_CODED_GEOMETRY) ||
@@ -146,8 +146,7 @@ svdag_result svdag_gpu_image_build(const svdag_reader *reader, const void *file,
     size_t expanded_size = 0;
     r = svdag_expand_geometry_memory(reader, NULL, &expanded, &expanded_size, e);
     if (r) return r;
-    svdag_read_options o;
-    memset(&o, 0, sizeof o);
+    svdag_read_options o = {.struct_size = sizeof o};
     o.skip_checksums = 1; /* made here, from a verified reader */
     svdag_reader *dag = NULL;
     r = svdag_reader_open_memory(expanded, expanded_size, &o, &dag, e);
@@ -168,7 +167,7 @@ svdag_result svdag_gpu_image_build(const svdag_reader *reader, const void *file,
 static svdag_result image_build(const svdag_reader *reader, const void *file, size_t size,
                                 svdag_gpu_image *out, svdag_error *e) {
     memset(out, 0, sizeof *out);
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_result r = svdag_reader_info(reader, &info);
     if (r) return fail(e, r, "the reader has no geometry-info yet");
     const uint8_t *bytes = file;
@@ -177,8 +176,22 @@ static svdag_result image_build(const svdag_reader *reader, const void *file, si
     part_bytes *parts = calloc(info.section_count ? info.section_count : 1, sizeof *parts);
     if (!parts) return fail(e, SVDAG_ERR_OUT_OF_MEMORY, "no memory");
     int rewrite = !svdag_reader_is_complete(reader);
+    /* The image hands stream bytes to decoders that trust them: each
+     * stream the reader holds is decoded and checked first (the reader
+     * does that on first use). A prefix reader lacks the later ones. */
+    for (uint32_t s = 0; s < info.attribute_stream_count && !r; s++) {
+        svdag_attribute_stream_info si = {.struct_size = sizeof si};
+        svdag_result sr = svdag_reader_attribute_stream(reader, s, &si);
+        if (sr != SVDAG_OK && sr != SVDAG_ERR_NOT_AVAILABLE) {
+            /* The rule and offset of the problem, where the reader has them. */
+            if (!e || svdag_reader_validate(reader, e) != sr)
+                fail(e, sr, "an attribute stream is broken");
+            r = sr;
+        }
+    }
     for (uint32_t i = 0; i < info.section_count && !r; i++) {
         part_bytes *pb = &parts[i];
+        pb->info.struct_size = sizeof pb->info;
         if ((r = svdag_reader_section(reader, i, &pb->info))) break;
         const svdag_section_info *s = &pb->info;
         if (s->offset + s->stored_length > size) continue; /* not arrived yet (a prefix) */

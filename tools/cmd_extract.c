@@ -53,6 +53,7 @@ typedef struct extract_options {
     int all_parts;
     uint32_t part;
     int grid;
+    svdag_read_options read_options; /* --max-memory */
 } extract_options;
 
 /* State shared with the enumeration callback. */
@@ -70,8 +71,11 @@ typedef struct extract_context {
 static void print_usage(FILE *out)
 {
     fputs("usage: svdag extract FILE OUTPUT [--part P] [--format xyz|xyzrgb|bin] [--grid]\n"
+          "                     [--max-memory BYTES]\n"
           "Writes FILE's voxels in Morton order, with colors when FILE has RGB8 ones.\n"
-          "OUTPUT '-' is standard output.\n",
+          "OUTPUT '-' is standard output.\n"
+          "  --max-memory BYTES   decoded bytes FILE may use (K, M, G, T suffixes);\n"
+          "                       default 1024 x the file size, 64 MiB to 64 GiB\n",
           out);
 }
 
@@ -79,6 +83,7 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
 {
     int options_done = 0;
     memset(options, 0, sizeof *options);
+    options->read_options.struct_size = sizeof options->read_options;
     options->all_parts = 1;
     for (int i = 1; i < argc; ++i) {
         const char *arg = argv[i];
@@ -94,6 +99,11 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
             return status;
         if (strcmp(arg, "--grid") == 0) {
             options->grid = 1;
+            continue;
+        }
+        if ((matched = cli_max_memory_option("extract", argc, argv, &i, &options->read_options)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("extract", argc, argv, &i, "--part", &value)) != 0) {
@@ -147,7 +157,7 @@ static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *
     *owned = NULL;
     *result = SVDAG_OK;
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
-        svdag_attribute_stream_info stream;
+        svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         uint8_t *decoded;
         if (svdag_reader_attribute_stream(reader, s, &stream) != SVDAG_OK)
             continue;
@@ -168,7 +178,7 @@ static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *
             *result = SVDAG_ERR_OUT_OF_MEMORY;
             return NULL;
         }
-        *result = svdag_reader_decode_attributes(reader, s, 0, stream.element_count, decoded,
+        *result = svdag_reader_attribute_range(reader, s, 0, stream.element_count, decoded,
                                                  (size_t)stream.element_count * 3);
         if (*result != SVDAG_OK) {
             free(decoded);
@@ -286,7 +296,7 @@ int cmd_extract(int argc, char **argv)
     extract_options options;
     extract_context context;
     svdag_reader *reader = NULL;
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_error error;
     svdag_result r;
     uint32_t first_part, end_part;
@@ -304,7 +314,7 @@ int cmd_extract(int argc, char **argv)
 
     memset(&error, 0, sizeof error);
     error.offset = UINT64_MAX;
-    r = svdag_reader_open_file(options.input, NULL, &reader, &error);
+    r = svdag_reader_open_file(options.input, &options.read_options, &reader, &error);
     if (r == SVDAG_OK)
         r = svdag_reader_info(reader, &info);
     if (r != SVDAG_OK) {
@@ -321,7 +331,7 @@ int cmd_extract(int argc, char **argv)
     first_part = options.all_parts ? 0 : options.part;
     end_part = options.all_parts ? info.part_count : options.part + 1;
     for (uint32_t p = first_part; p < end_part; ++p) {
-        svdag_part_info part;
+        svdag_part_info part = {.struct_size = sizeof part};
         r = svdag_reader_part(reader, p, &part);
         if (r != SVDAG_OK) {
             cli_error_result("extract", options.input, r, NULL);

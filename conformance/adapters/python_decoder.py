@@ -34,7 +34,7 @@ PROFILES = ["geometry", "counters-per-node", "counters-per-pointer", "lod", "par
             "raw", "legacy-ib", "fixed-ia", "native", "coded-geometry"]
 COUNTER_NAMES = {"per_node": "per-node", "per_pointer": "per-pointer", "none": "none"}
 CODEC_NAMES = ("raw", "legacy-ib", "fixed-ia", "native")
-# The fields of svdag_read_limits; the last four are uint32_t, so larger
+# The limit fields of svdag_read_options; the last four are uint32_t, so larger
 # values are clamped as the C reference does.
 LIMITS_U64 = ("max_file_size", "max_decoded_section", "max_total_memory")
 LIMITS_U32 = ("max_depth", "max_sections", "max_parts", "max_metadata_entries")
@@ -109,7 +109,10 @@ class Session:
     def open(self):
         self.replace_reader(None, False)
         try:
-            self.replace_reader(svdag.open(self.data, **self.limits), False)
+            # The protocol's open reports every problem of the file, optional
+            # sections included (they are otherwise decoded on first use).
+            self.replace_reader(svdag.open(self.data, decode_optional_at_open=True,
+                                           **self.limits), False)
             return "ok"
         except svdag.Error as e:
             self.failed = True
@@ -118,7 +121,7 @@ class Session:
     def prefix(self, n):
         self.replace_reader(None, False)
         try:
-            reader = svdag.open_prefix(**self.limits)
+            reader = svdag.open_prefix(decode_optional_at_open=True, **self.limits)
         except svdag.Error as e:
             self.failed = True
             return error_line(e)

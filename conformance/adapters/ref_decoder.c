@@ -60,7 +60,7 @@ static void close_reader(decoder *d) {
 }
 
 static int has_counters(decoder *d) {
-    svdag_info i;
+    svdag_info i = {.struct_size = sizeof i};
     return svdag_reader_info(d->reader, &i) == SVDAG_OK && i.counters != SVDAG_COUNTERS_NONE;
 }
 
@@ -71,14 +71,30 @@ static int has_counters(decoder *d) {
  * streams 0, 1, 2 in directory order). */
 static svdag_result find_stream(decoder *d, const conformance_stream *s,
                                 svdag_attribute_stream_info *out) {
-    svdag_info info;
+    /* Found by its section, whose directory entry the reader keeps: the
+     * stream itself is decoded (and checked, spec 12.4) by
+     * svdag_reader_attribute_stream, whose failure is the answer. */
+    svdag_info info = {.struct_size = sizeof info};
     svdag_result r = svdag_reader_info(d->reader, &info);
     if (r) return r;
-    for (uint32_t i = 0; i < info.attribute_stream_count; i++) {
-        r = svdag_reader_attribute_stream(d->reader, i, out);
-        if (r == SVDAG_ERR_NOT_AVAILABLE) return r;
-        if (r) continue;
-        if (out->stream == s->param && out->color_codec == s->codec) return SVDAG_OK;
+    static const struct {
+        uint32_t type;
+        svdag_color_codec codec;
+    } types[] = {{0x0020, SVDAG_COLOR_RAW},
+                 {0x0030, SVDAG_COLOR_LEGACY_IB},
+                 {0x0031, SVDAG_COLOR_FIXED_IA},
+                 {0x0032, SVDAG_COLOR_NATIVE}};
+    for (uint32_t i = 0; i < info.section_count; i++) {
+        svdag_section_info section = {.struct_size = sizeof section};
+        if (svdag_reader_section(d->reader, i, &section) != SVDAG_OK) continue;
+        for (size_t t = 0; t < sizeof types / sizeof *types; t++) {
+            if (section.type != types[t].type || types[t].codec != s->codec ||
+                section.param != s->param)
+                continue;
+            /* [RAW-004] a stream's index is its section's param. */
+            out->struct_size = sizeof *out;
+            return svdag_reader_attribute_stream(d->reader, section.param, out);
+        }
     }
     return SVDAG_ERR_NOT_FOUND;
 }
@@ -91,10 +107,18 @@ static uint32_t get_le(const uint8_t *p, unsigned n) {
 
 /* Prints element `index` of the stream, or the reason there is none. */
 static void print_element(decoder *d, const conformance_stream *s, uint64_t index) {
-    svdag_attribute_stream_info info;
+    svdag_attribute_stream_info info = {.struct_size = sizeof info};
     svdag_result r = find_stream(d, s, &info);
     if (r == SVDAG_ERR_NOT_FOUND) {
         fprintf(d->out, "no_stream\n");
+        return;
+    }
+    if (r && !conformance_failure_answer(r)) {
+        /* The stream failed its checks at its first decode (spec 12.4):
+         * the rule is in the reader's account of it. */
+        svdag_error e;
+        svdag_reader_check_stream(d->reader, s->param, &e);
+        print_error(d, r, e.result == r ? &e : NULL);
         return;
     }
     if (r) {
@@ -174,13 +198,13 @@ static void query_finish(decoder *d) {
     }
     svdag_error e;
     memset(&e, 0, sizeof e);
-    svdag_result r = svdag_reader_finish(d->reader, &e);
+    svdag_result r = svdag_reader_end_of_input(d->reader, &e);
     if (r) print_error(d, r, &e);
     else fprintf(d->out, "ok\n");
 }
 
 static void query_info(decoder *d) {
-    svdag_info i;
+    svdag_info i = {.struct_size = sizeof i};
     svdag_result r = svdag_reader_info(d->reader, &i);
     if (r) {
         print_query_failure(d, r);
@@ -192,7 +216,7 @@ static void query_info(decoder *d) {
 }
 
 static void query_part(decoder *d, uint32_t p) {
-    svdag_part_info pi;
+    svdag_part_info pi = {.struct_size = sizeof pi};
     svdag_result r = svdag_reader_part(d->reader, p, &pi);
     if (r) {
         print_query_failure(d, r);
@@ -204,7 +228,7 @@ static void query_part(decoder *d, uint32_t p) {
 }
 
 static void query_contains(decoder *d, const uint32_t *v) {
-    int found = 0;
+    uint8_t found = 0;
     svdag_result r = svdag_reader_contains(d->reader, v[0], v[1], v[2], v[3], &found);
     if (r) print_query_failure(d, r);
     else fprintf(d->out, "%d\n", found ? 1 : 0);
@@ -269,6 +293,16 @@ static void query_node_attr(decoder *d, const conformance_stream *s, const uint3
     print_element(d, s, n.attribute_index);
 }
 
+static void query_meta_count(decoder *d) {
+    uint32_t count = 0;
+    svdag_result r = svdag_reader_metadata_count(d->reader, &count);
+    if (r) {
+        print_query_failure(d, r);
+        return;
+    }
+    fprintf(d->out, "%" PRIu32 "\n", count);
+}
+
 static void query_meta(decoder *d, const char *key) {
     const char *value = NULL;
     size_t length = 0;
@@ -287,7 +321,7 @@ static int run_query(void *user, char **tok, int n) {
     decoder *d = user;
     const char *cmd = tok[0];
     if (!strcmp(cmd, "limit")) {
-        if (n != 3 || !conformance_set_limit(&d->options.limits, tok[1], tok[2])) return 0;
+        if (n != 3 || !conformance_set_limit(&d->options, tok[1], tok[2])) return 0;
         fprintf(d->out, "ok\n");
         return 1;
     }
@@ -329,7 +363,7 @@ static int run_query(void *user, char **tok, int n) {
         query_node_attr(d, &s, v);
     else if (!strcmp(cmd, "meta") && n == 2) query_meta(d, tok[1]);
     else if (!strcmp(cmd, "meta_count") && n == 1)
-        fprintf(d->out, "%" PRIu32 "\n", svdag_reader_metadata_count(d->reader));
+        query_meta_count(d);
     else return 0;
     return 1;
 }
@@ -345,6 +379,7 @@ int main(int argc, char **argv) {
     }
     decoder d;
     memset(&d, 0, sizeof d);
+    d.options.struct_size = sizeof d.options;
     uint8_t *file = conformance_read_file(argv[1], &d.file_size);
     if (!file) {
         fprintf(stderr, "ref_decoder: cannot read %s: %s\n", argv[1], strerror(errno));

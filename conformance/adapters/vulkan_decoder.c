@@ -54,7 +54,7 @@ typedef struct pending {
     svdag_gpu_stream stream;         /* kind 0: none */
     /* Attribute queries: the host's answer when the stream cannot be read
      * (no_stream, not_available, unsupported), NULL when it can. */
-    const char *stream_answer;
+    char stream_answer[80];
     uint64_t element_count;
     uint32_t channel_type;
     int counters;
@@ -124,8 +124,8 @@ static uint32_t stream_kind(svdag_color_codec c) {
     case SVDAG_COLOR_LEGACY_IB: return SVDAG_DEC_STREAM_LEGACY_IB;
     case SVDAG_COLOR_FIXED_IA: return SVDAG_DEC_STREAM_FIXED_IA;
     case SVDAG_COLOR_NATIVE: return SVDAG_DEC_STREAM_NATIVE;
+    default: return SVDAG_DEC_STREAM_NONE;
     }
-    return SVDAG_DEC_STREAM_NONE;
 }
 
 /* ---- the current reader -------------------------------------------------- */
@@ -176,7 +176,7 @@ static void query_prefix(protocol *p, uint64_t n) {
 }
 
 static void query_info(protocol *p) {
-    svdag_info i;
+    svdag_info i = {.struct_size = sizeof i};
     svdag_result r = svdag_reader_info(p->reader, &i);
     if (r) {
         add_failure(p, r);
@@ -188,7 +188,7 @@ static void query_info(protocol *p) {
 }
 
 static void query_part(protocol *p, uint32_t part) {
-    svdag_part_info pi;
+    svdag_part_info pi = {.struct_size = sizeof pi};
     svdag_result r = svdag_reader_part(p->reader, part, &pi);
     if (r) {
         add_failure(p, r);
@@ -200,6 +200,13 @@ static void query_part(protocol *p, uint32_t part) {
 }
 
 /* Values can be long: the answer is added whole, not formatted. */
+static void query_meta_count(protocol *p) {
+    uint32_t count = 0;
+    svdag_result r = svdag_reader_metadata_count(p->reader, &count);
+    if (r) add_failure(p, r);
+    else add_answer(p, "%" PRIu32, count);
+}
+
 static void query_meta(protocol *p, const char *key) {
     const char *value = NULL;
     size_t length = 0;
@@ -225,9 +232,10 @@ static void query_meta(protocol *p, const char *key) {
  * query goes (UINT32_MAX: to the voxel). */
 static svdag_result precheck(protocol *p, uint32_t part, uint32_t levels_below_root, int want_index,
                              svdag_part_info *out_part) {
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_result r = svdag_reader_info(p->reader, &info);
     if (r) return r;
+    out_part->struct_size = sizeof *out_part;
     r = svdag_reader_part(p->reader, part, out_part);
     if (r) return r;
     if (want_index && info.counters == SVDAG_COUNTERS_NONE) return SVDAG_ERR_NO_ATTRIBUTES;
@@ -239,18 +247,55 @@ static svdag_result precheck(protocol *p, uint32_t part, uint32_t levels_below_r
 
 /* The host's view of a stream: NULL when the GPU can decode it, else the
  * answer to give ("no_stream", "not_available", "unsupported"). */
-static const char *stream_status(protocol *p, const conformance_stream *s, svdag_attribute_stream_info *out) {
-    svdag_info info;
+/* The host's answer when stream s cannot be read, written into answer
+ * (empty when it can). The stream is found by its section, whose directory
+ * entry the reader keeps; the stream itself is decoded and checked at its
+ * first use (spec 12.4), and a failure there is the answer. */
+static void stream_status(protocol *p, const conformance_stream *s, svdag_attribute_stream_info *out,
+                          char *answer, size_t answer_size) {
+    answer[0] = 0;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_result r = svdag_reader_info(p->reader, &info);
-    if (r) return conformance_failure_answer(r) ? conformance_failure_answer(r) : "not_available";
-    for (uint32_t i = 0; i < info.attribute_stream_count; i++) {
-        r = svdag_reader_attribute_stream(p->reader, i, out);
-        if (r == SVDAG_ERR_NOT_AVAILABLE) return "not_available";
-        if (r) continue;
-        if (out->stream == s->param && out->color_codec == s->codec)
-            return svdag_gpu_codec_supported(stream_kind(s->codec)) ? NULL : "unsupported";
+    if (r) {
+        const char *a = conformance_failure_answer(r);
+        snprintf(answer, answer_size, "%s", a ? a : "not_available");
+        return;
     }
-    return "no_stream";
+    static const struct {
+        uint32_t type;
+        svdag_color_codec codec;
+    } types[] = {{0x0020, SVDAG_COLOR_RAW},
+                 {0x0030, SVDAG_COLOR_LEGACY_IB},
+                 {0x0031, SVDAG_COLOR_FIXED_IA},
+                 {0x0032, SVDAG_COLOR_NATIVE}};
+    for (uint32_t i = 0; i < info.section_count; i++) {
+        svdag_section_info section = {.struct_size = sizeof section};
+        if (svdag_reader_section(p->reader, i, &section) != SVDAG_OK) continue;
+        for (size_t t = 0; t < sizeof types / sizeof *types; t++) {
+            if (section.type != types[t].type || types[t].codec != s->codec || section.param != s->param)
+                continue;
+            /* [RAW-004] a stream's index is its section's param. */
+            out->struct_size = sizeof *out;
+            r = svdag_reader_attribute_stream(p->reader, section.param, out);
+            if (r == SVDAG_OK) {
+                if (!svdag_gpu_codec_supported(stream_kind(s->codec)))
+                    snprintf(answer, answer_size, "unsupported");
+                return;
+            }
+            const char *a = conformance_failure_answer(r);
+            if (a) {
+                snprintf(answer, answer_size, "%s", a);
+                return;
+            }
+            svdag_error e;
+            memset(&e, 0, sizeof e);
+            svdag_reader_check_stream(p->reader, s->param, &e);
+            snprintf(answer, answer_size, "error %s %s", conformance_class_token(r),
+                     e.result == r && e.rule[0] ? e.rule : "-");
+            return;
+        }
+    }
+    snprintf(answer, answer_size, "no_stream");
 }
 
 static pending *add_pending(protocol *p, query_kind kind) {
@@ -270,10 +315,9 @@ static pending *add_pending(protocol *p, query_kind kind) {
 }
 
 static void set_stream(protocol *p, pending *q, const conformance_stream *s) {
-    svdag_attribute_stream_info si;
-    memset(&si, 0, sizeof si);
-    q->stream_answer = stream_status(p, s, &si);
-    if (!q->stream_answer) {
+    svdag_attribute_stream_info si = {.struct_size = sizeof si};
+    stream_status(p, s, &si, q->stream_answer, sizeof q->stream_answer);
+    if (!q->stream_answer[0]) {
         q->stream.kind = stream_kind(s->codec);
         q->stream.param = s->param;
         q->element_count = si.element_count;
@@ -285,7 +329,7 @@ static void set_stream(protocol *p, pending *q, const conformance_stream *s) {
 static void query_point(protocol *p, query_kind kind, const uint32_t *v, const conformance_stream *s) {
     int with_level = kind == Q_NODE || kind == Q_NODE_ATTR;
     int want_index = kind == Q_INDEX || kind == Q_VOXEL_ATTR || kind == Q_NODE_ATTR;
-    svdag_part_info pi;
+    svdag_part_info pi = {.struct_size = sizeof pi};
     svdag_result r = precheck(p, v[0], with_level ? v[4] : UINT32_MAX, want_index, &pi);
     if (r) {
         add_failure(p, r);
@@ -295,7 +339,7 @@ static void query_point(protocol *p, query_kind kind, const uint32_t *v, const c
         add_answer(p, "none");
         return;
     }
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     svdag_reader_info(p->reader, &info);
     pending *q = add_pending(p, kind);
     if (!q) return;
@@ -308,9 +352,10 @@ static void query_point(protocol *p, query_kind kind, const uint32_t *v, const c
 }
 
 static void query_attr(protocol *p, const conformance_stream *s, uint64_t index) {
-    svdag_attribute_stream_info si;
-    const char *a = stream_status(p, s, &si);
-    if (a) {
+    svdag_attribute_stream_info si = {.struct_size = sizeof si};
+    char a[80];
+    stream_status(p, s, &si, a, sizeof a);
+    if (a[0]) {
         add_answer(p, "%s", a);
         return;
     }
@@ -370,7 +415,7 @@ static void answer(protocol *p, const pending *q, const svdag_gpu_query_result *
     case Q_VOXEL_ATTR:
     case Q_NODE_ATTR:
         if (!found) set_answer(p, q->line, "none");
-        else if (q->stream_answer) set_answer(p, q->line, q->stream_answer);
+        else if (q->stream_answer[0]) set_answer(p, q->line, q->stream_answer);
         else if (!(res->flags & SVDAG_GPU_VALUE)) set_answer(p, q->line, "none");
         else {
             format_values(res, q->channel_type, text, sizeof text);
@@ -440,7 +485,7 @@ static int flush(protocol *p) {
 static int run_query(protocol *p, char **tok, int n) {
     const char *cmd = tok[0];
     if (!strcmp(cmd, "limit")) {
-        if (n != 3 || !conformance_set_limit(&p->read_options.limits, tok[1], tok[2])) return 0;
+        if (n != 3 || !conformance_set_limit(&p->read_options, tok[1], tok[2])) return 0;
         add_answer(p, "ok");
         return 1;
     }
@@ -465,7 +510,7 @@ static int run_query(protocol *p, char **tok, int n) {
         }
         svdag_error e;
         memset(&e, 0, sizeof e);
-        svdag_result r = svdag_reader_finish(p->reader, &e);
+        svdag_result r = svdag_reader_end_of_input(p->reader, &e);
         if (r) add_error(p, r, &e);
         else add_answer(p, "ok");
         return 1;
@@ -489,7 +534,7 @@ static int run_query(protocol *p, char **tok, int n) {
     else if (!strcmp(cmd, "node_attr") && n == 7 && conformance_parse_stream(tok[1], &s) && conformance_parse_values(tok + 2, 5, v))
         query_point(p, Q_NODE_ATTR, v, &s);
     else if (!strcmp(cmd, "meta") && n == 2) query_meta(p, tok[1]);
-    else if (!strcmp(cmd, "meta_count") && n == 1) add_answer(p, "%" PRIu32, svdag_reader_metadata_count(p->reader));
+    else if (!strcmp(cmd, "meta_count") && n == 1) query_meta_count(p);
     else return 0;
     return 1;
 }
@@ -501,6 +546,7 @@ static int answer_queries(const svdag_gpu_options *options, const char *file_pat
                           size_t message_size) {
     protocol p;
     memset(&p, 0, sizeof p);
+    p.read_options.struct_size = sizeof p.read_options;
     p.options = options;
     uint8_t *file = conformance_read_file(file_path, &p.file_size);
     if (!file) {

@@ -65,7 +65,7 @@ static svdag_result rebuild_dag(svdag_reader *r, const reader_section *s, svdag_
     coded_geometry *c = r->coded;
     occ_tree *t = &c->tree;
     uint32_t d = r->depth, leaf_level = d - 2;
-    svdag_builder_options o = {0};
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.allocator = r->allocator;
     o.depth = d;
     o.counters = r->counters;

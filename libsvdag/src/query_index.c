@@ -40,13 +40,9 @@ svdag_result svdag_query_index_create(const svdag_reader *r,
                                       svdag_query_index **out_index) {
     if (!r || !out_index) return SVDAG_ERR_INVALID_ARGUMENT;
     *out_index = NULL;
-    svdag_query_index_options o = {0};
-    if (options) {
-        /* Older callers pass a smaller struct: take what they know. */
-        size_t n = options->struct_size ? options->struct_size : sizeof o;
-        if (n < sizeof(uint32_t) || n > sizeof o) return SVDAG_ERR_INVALID_ARGUMENT;
-        memcpy(&o, options, n);
-    }
+    svdag_query_index_options o;
+    svdag_result sr = SVDAG_STRUCT_IN(options, svdag_query_index_options, &o);
+    if (sr) return sr;
     if (!r->parts) return SVDAG_ERR_NOT_AVAILABLE;
     if (o.part >= r->part_count) return SVDAG_ERR_NOT_FOUND;
     /* The index covers the whole part: every level must be there. */
@@ -161,9 +157,9 @@ static bool qi_query(const svdag_query_index *q, uint32_t x, uint32_t y, uint32_
 }
 
 svdag_result svdag_query_contains(const svdag_query_index *q, uint32_t x, uint32_t y, uint32_t z,
-                                  int *out_found) {
+                                  uint8_t *out_found) {
     if (!q || !out_found) return SVDAG_ERR_INVALID_ARGUMENT;
-    *out_found = qi_in_part(q, x, y, z) && qi_query(q, x, y, z, NULL);
+    *out_found = (uint8_t)(qi_in_part(q, x, y, z) && qi_query(q, x, y, z, NULL));
     return SVDAG_OK;
 }
 

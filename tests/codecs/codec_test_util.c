@@ -197,8 +197,7 @@ int test_geometry_file(uint64_t n, const uint8_t *rgb, svdag_attribute_mode mode
     for (uint64_t i = 0; i < n; i++)
         svdag_morton_decode(i, &xyz[3 * i], &xyz[3 * i + 1], &xyz[3 * i + 2]);
     if (rgb) memcpy(colors, rgb, n * 3);
-    svdag_builder_options o;
-    memset(&o, 0, sizeof o);
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.attribute_mode = mode;
     o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
@@ -225,6 +224,12 @@ void test_coded_stream(bytes *out, uint32_t channels, uint32_t semantic, uint32_
 svdag_reader *test_open(const uint8_t *file, size_t size, svdag_error *out_error) {
     svdag_reader *r = NULL;
     if (svdag_reader_open_memory(file, size, NULL, &r, out_error) != SVDAG_OK) return NULL;
+    /* The streams are decoded and checked on first use: validate uses them
+     * all, so a broken one fails here as it would in a query. */
+    if (svdag_reader_validate(r, out_error) != SVDAG_OK) {
+        svdag_reader_close(r);
+        return NULL;
+    }
     return r;
 }
 

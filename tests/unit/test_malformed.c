@@ -64,13 +64,14 @@ static void counting_init(counting *c) {
     c->fail_at = SIZE_MAX;
 }
 
-static svdag_read_options counted_options(counting *c, const svdag_read_limits *limits) {
-    svdag_read_options o;
-    memset(&o, 0, sizeof o);
+static svdag_read_options counted_options(counting *c, const svdag_read_options *limits) {
+    svdag_read_options o = {.struct_size = sizeof o};
+    if (limits) o = *limits;
+    o.struct_size = sizeof o;
     o.allocator.alloc = counting_alloc;
     o.allocator.free = counting_free;
+    o.allocator.realloc = NULL;
     o.allocator.user = c;
-    if (limits) o.limits = *limits;
     return o;
 }
 
@@ -96,8 +97,12 @@ static int check_memory(const counting *c, size_t file_size, const char *what) {
     return ok;
 }
 
+/* An open with the attribute streams decoded at once reports the case's
+ * error; the default open, which decodes them on first use (spec 12.4),
+ * reports it either at open or at the first use of the broken stream (here
+ * svdag_reader_validate, which uses them all). */
 static void run_malicious(const svdag_malformed_case *c) {
-    svdag_read_limits limits;
+    svdag_read_options limits = {.struct_size = sizeof limits};
     size_t size = 0;
     uint8_t *d = svdag_malformed_make(c, &size, &limits);
     if (!d) {
@@ -105,23 +110,28 @@ static void run_malicious(const svdag_malformed_case *c) {
         test_failures++;
         return;
     }
-    counting count;
-    counting_init(&count);
-    svdag_read_options o = counted_options(&count, &limits);
-    svdag_reader *r = NULL;
-    svdag_error e;
-    memset(&e, 0, sizeof e);
-    svdag_result res = svdag_reader_open_memory(d, size, &o, &r, &e);
-    if (res != c->result || (c->result != SVDAG_OK && strcmp(e.rule, c->rule) != 0)) {
-        fprintf(stderr, "%s: got %s [%s] \"%s\", expected %s [%s]\n", c->name,
-                svdag_result_string(res), res ? e.rule : "", res ? e.message : "",
-                svdag_result_string(c->result), c->rule);
-        test_failures++;
+    for (int lazy = 0; lazy < 2; lazy++) {
+        counting count;
+        counting_init(&count);
+        svdag_read_options o = counted_options(&count, &limits);
+        o.decode_optional_at_open = !lazy;
+        svdag_reader *r = NULL;
+        svdag_error e;
+        memset(&e, 0, sizeof e);
+        svdag_result res = svdag_reader_open_memory(d, size, &o, &r, &e);
+        if (lazy && res == SVDAG_OK && c->result != SVDAG_OK) res = svdag_reader_validate(r, &e);
+        if (res != c->result || (c->result != SVDAG_OK && strcmp(e.rule, c->rule) != 0)) {
+            fprintf(stderr, "%s (%s): got %s [%s] \"%s\", expected %s [%s]\n", c->name,
+                    lazy ? "streams decoded on first use" : "decoded at open",
+                    svdag_result_string(res), res ? e.rule : "", res ? e.message : "",
+                    svdag_result_string(c->result), c->rule);
+            test_failures++;
+        }
+        if (!lazy) CHECK((res == SVDAG_OK) == (r != NULL));
+        if (r && c->result == SVDAG_OK) CHECK_RESULT(svdag_reader_validate(r, NULL), SVDAG_OK);
+        svdag_reader_close(r);
+        CHECK(check_memory(&count, size, c->name));
     }
-    CHECK((res == SVDAG_OK) == (r != NULL));
-    if (r) CHECK_RESULT(svdag_reader_validate(r, NULL), SVDAG_OK);
-    svdag_reader_close(r);
-    CHECK(check_memory(&count, size, c->name));
     free(d);
 }
 
@@ -168,7 +178,7 @@ static void streaming_prefix_reader_rejects_the_same_files(void) {
             expected.rule = expected.stream_rule;
             expected.result = expected.stream_result;
         }
-        svdag_read_limits limits;
+        svdag_read_options limits = {.struct_size = sizeof limits};
         size_t size = 0;
         uint8_t *d = svdag_malformed_make(c, &size, &limits);
         if (!d) {
@@ -183,6 +193,8 @@ static void streaming_prefix_reader_rejects_the_same_files(void) {
             memset(&e, 0, sizeof e);
             svdag_reader *r = NULL;
             svdag_result res = stream_in_pieces(d, size, &o, seed * 7919 + i, &e, &r);
+            /* Streams are decoded on first use, as in an open. */
+            if (res == SVDAG_OK && r && c->result != SVDAG_OK) res = svdag_reader_validate(r, &e);
             if (res != c->result) {
                 fprintf(stderr, "%s (stream, seed %llu): got %s [%s] \"%s\", expected %s [%s]\n",
                         c->name, (unsigned long long)seed, svdag_result_string(res), e.rule,
@@ -193,7 +205,7 @@ static void streaming_prefix_reader_rejects_the_same_files(void) {
                 printf("note: %s (stream) reports [%s] where open_memory reports [%s]\n",
                        c->name, e.rule, c->rule);
             }
-            if (r) CHECK_RESULT(svdag_reader_validate(r, NULL), SVDAG_OK);
+            if (r && c->result == SVDAG_OK) CHECK_RESULT(svdag_reader_validate(r, NULL), SVDAG_OK);
             svdag_reader_close(r);
             char what[160];
             snprintf(what, sizeof what, "%s (stream)", c->name);
@@ -209,7 +221,7 @@ static void appending_after_an_error_keeps_failing(void) {
     for (size_t i = 0; i < svdag_malformed_count(); i++) {
         const svdag_malformed_case *c = svdag_malformed_at(i);
         if (c->result == SVDAG_OK) continue;
-        svdag_read_limits limits;
+        svdag_read_options limits = {.struct_size = sizeof limits};
         size_t size = 0;
         uint8_t *d = svdag_malformed_make(c, &size, &limits);
         if (!d) {
@@ -299,7 +311,7 @@ static void solid_cube_with_overflow_counters_answers_queries(void) {
             CHECK_RESULT(svdag_reader_attribute_index(r, 0, x, y, z, &index), SVDAG_OK);
             CHECK_EQ_U64(index, svdag_morton_encode(x, y, z));
         }
-        svdag_level_info li;
+        svdag_level_info li = {.struct_size = sizeof li};
         if (r && svdag_reader_level(r, 0, &li) == SVDAG_OK)
             CHECK_EQ_U64(li.overflow_count, pointer ? 7 : 1);
         svdag_reader_close(r);
@@ -362,8 +374,7 @@ static void streamed_prefixes_are_incomplete_until_the_last_byte(void) {
         svdag_reader *whole = NULL;
         CHECK_RESULT(svdag_reader_open_memory(d, size, NULL, &whole, NULL), SVDAG_OK);
         first_voxel v = {{0, 0, 0}, 0};
-        svdag_part_info part;
-        memset(&part, 0, sizeof part);
+        svdag_part_info part = {.struct_size = sizeof part};
         if (whole) {
             CHECK_RESULT(svdag_reader_foreach_voxel(whole, 0, take_first_voxel, &v), SVDAG_OK);
             CHECK_RESULT(svdag_reader_part(whole, 0, &part), SVDAG_OK);
@@ -419,7 +430,7 @@ static void streamed_prefixes_are_incomplete_until_the_last_byte(void) {
 static void corruption_pass(svdag_malformed_base kind, const uint8_t *masks, size_t mask_count) {
     size_t size = 0;
     uint8_t *d = svdag_malformed_base_file(kind, &size);
-    size_t histogram[SVDAG_RESULT_COUNT_] = {0};
+    size_t histogram[SVDAG_RESULT_COUNT] = {0};
     size_t undetected = 0, memory = 0;
     for (size_t i = 0; i < size; i++) {
         for (size_t m = 0; m < mask_count; m++) {
@@ -430,7 +441,7 @@ static void corruption_pass(svdag_malformed_base kind, const uint8_t *masks, siz
             svdag_reader *r = NULL;
             svdag_error e;
             svdag_result res = svdag_reader_open_memory(d, size, &o, &r, &e);
-            if ((unsigned)res < SVDAG_RESULT_COUNT_) histogram[res]++;
+            if ((unsigned)res < SVDAG_RESULT_COUNT) histogram[res]++;
             if (res == SVDAG_OK && undetected++ < 5)
                 fprintf(stderr, "%s: byte %zu ^ 0x%02x opens\n", svdag_malformed_base_name(kind), i, masks[m]);
             svdag_reader_close(r);
@@ -439,7 +450,7 @@ static void corruption_pass(svdag_malformed_base kind, const uint8_t *masks, siz
         }
     }
     printf("%s (%zu bytes, %zu masks):", svdag_malformed_base_name(kind), size, mask_count);
-    for (int res = 0; res < SVDAG_RESULT_COUNT_; res++)
+    for (int res = 0; res < SVDAG_RESULT_COUNT; res++)
         if (histogram[res]) printf(" %s=%zu", svdag_result_string((svdag_result)res), histogram[res]);
     printf("\n");
     CHECK_EQ_U64(undetected, 0);

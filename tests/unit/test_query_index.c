@@ -37,7 +37,7 @@ static uint32_t *blobs(uint64_t *seed, uint32_t d, size_t n) {
 static void fixture_build(fixture *f, uint32_t depth, svdag_counter_mode cm,
                           svdag_attribute_mode am, uint64_t seed) {
     memset(f, 0, sizeof *f);
-    svdag_builder_options o = {0};
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.counters = cm;
     o.attribute_mode = am;
@@ -57,9 +57,9 @@ static void fixture_build(fixture *f, uint32_t depth, svdag_counter_mode cm,
         if (counts[p])
             CHECK_RESULT(svdag_builder_add_voxels(b, p, f->voxels[p], NULL, counts[p]), SVDAG_OK);
     }
-    CHECK_RESULT(svdag_builder_finish(b), SVDAG_OK);
-    svdag_write_options w = {0};
-    CHECK_RESULT(svdag_builder_write_memory(b, &w, &f->file, &f->size), SVDAG_OK);
+    CHECK_RESULT(svdag_builder_build(b), SVDAG_OK);
+    svdag_write_options w = {.struct_size = sizeof w};
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &f->file, &f->size, NULL), SVDAG_OK);
     svdag_builder_destroy(b);
     CHECK_RESULT(svdag_reader_open_memory(f->file, f->size, NULL, &f->reader, NULL), SVDAG_OK);
 }
@@ -112,14 +112,13 @@ static uint32_t *query_set(const fixture *f, uint32_t p, uint64_t *seed, size_t 
 }
 
 static void check_index(const fixture *f, uint32_t p, uint64_t budget, uint64_t seed) {
-    svdag_query_index_options o = {0};
-    o.struct_size = sizeof o;
+    svdag_query_index_options o = {.struct_size = sizeof o};
     o.part = p;
     o.table_budget = budget;
     svdag_query_index *qi = NULL;
     CHECK_RESULT(svdag_query_index_create(f->reader, &o, &qi), SVDAG_OK);
     if (!qi) return;
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     CHECK_RESULT(svdag_reader_info(f->reader, &info), SVDAG_OK);
     int with_index = info.counters != SVDAG_COUNTERS_NONE;
     svdag_accessor *acc = NULL;
@@ -140,7 +139,7 @@ static void check_index(const fixture *f, uint32_t p, uint64_t budget, uint64_t 
     size_t bad = 0, hits = 0;
     for (size_t i = 0; i < n; i++) {
         uint32_t x = q[3 * i], y = q[3 * i + 1], z = q[3 * i + 2];
-        int single = -1, direct = -1;
+        uint8_t single = 2, direct = 2;
         CHECK_RESULT(svdag_reader_contains(f->reader, p, x, y, z, &single), SVDAG_OK);
         CHECK_RESULT(svdag_query_contains(qi, x, y, z, &direct), SVDAG_OK);
         int a = svdag_accessor_contains(acc, x, y, z);
@@ -206,7 +205,7 @@ static void table_size_follows_the_budget(void) {
         uint32_t levels;
     } cases[] = {{1, 0}, {8 * 20, 1}, {64 * 20 - 1, 1}, {64 * 20, 2}, {(uint64_t)1 << 40, 6}};
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
-        svdag_query_index_options o = {0};
+        svdag_query_index_options o = {.struct_size = sizeof o};
         o.table_budget = cases[i].budget;
         svdag_query_index *qi = NULL;
         CHECK_RESULT(svdag_query_index_create(f.reader, &o, &qi), SVDAG_OK);
@@ -224,19 +223,31 @@ static void index_needs_every_level_and_a_valid_part(void) {
     fixture f;
     fixture_build(&f, 8, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 9);
     svdag_query_index *qi = NULL;
-    svdag_query_index_options o = {0};
+    svdag_query_index_options o = {.struct_size = sizeof o};
     o.part = PARTS;
     CHECK_RESULT(svdag_query_index_create(f.reader, &o, &qi), SVDAG_ERR_NOT_FOUND);
     o.part = 0;
-    o.struct_size = sizeof o + 8;
+    /* The growable-struct rules of svdag.h: zeroed but not sized is an
+     * error; a later, larger struct is taken while its unknown tail is 0. */
+    o.struct_size = 0;
     CHECK_RESULT(svdag_query_index_create(f.reader, &o, &qi), SVDAG_ERR_INVALID_ARGUMENT);
+    struct {
+        svdag_query_index_options known;
+        uint64_t later;
+    } larger = {.known = {.struct_size = sizeof larger}};
+    CHECK_RESULT(svdag_query_index_create(f.reader, &larger.known, &qi), SVDAG_OK);
+    svdag_query_index_destroy(qi);
+    qi = NULL;
+    larger.later = 1;
+    CHECK_RESULT(svdag_query_index_create(f.reader, &larger.known, &qi),
+                 SVDAG_ERR_UNSUPPORTED_FEATURE);
     CHECK_RESULT(svdag_query_index_create(NULL, NULL, &qi), SVDAG_ERR_INVALID_ARGUMENT);
     /* A stream prefix without the leaf level. */
     svdag_reader *prefix = NULL;
     CHECK_RESULT(svdag_reader_open_prefix(NULL, &prefix), SVDAG_OK);
-    svdag_section_info last;
+    svdag_section_info last = {.struct_size = sizeof last};
     uint32_t sections = 0;
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     CHECK_RESULT(svdag_reader_info(f.reader, &info), SVDAG_OK);
     sections = info.section_count;
     CHECK_RESULT(svdag_reader_section(f.reader, sections - 1, &last), SVDAG_OK);

@@ -96,10 +96,10 @@ static void *build(const svdag_builder_options *o, const uint32_t *part_depths, 
                                               steps[s].count),
                      SVDAG_OK);
     }
-    CHECK_RESULT(svdag_builder_finish(b), SVDAG_OK);
+    CHECK_RESULT(svdag_builder_build(b), SVDAG_OK);
     void *data = NULL;
-    svdag_write_options w = {0};
-    CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, out_size), SVDAG_OK);
+    svdag_write_options w = {.struct_size = sizeof w};
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, out_size, NULL), SVDAG_OK);
     svdag_builder_destroy(b);
     return data;
 }
@@ -131,7 +131,7 @@ static void check_same(const svdag_builder_options *o, const uint32_t *depths, u
 }
 
 static svdag_builder_options mode(uint32_t depth, int cm, int am, int rgb) {
-    svdag_builder_options o = {0};
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.counters = (svdag_counter_mode)cm;
     o.attribute_mode = (svdag_attribute_mode)am;

@@ -34,7 +34,7 @@ static uint32_t *blobs(uint64_t *seed, uint32_t d, size_t n) {
 
 /* Three parts (full grid, a coarser one, an empty one), RGB when rgb. */
 static built build_both(uint32_t depth, int cm, int am, int rgb, uint64_t seed, size_t n) {
-    svdag_builder_options o = {0};
+    svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.counters = (svdag_counter_mode)cm;
     o.attribute_mode = (svdag_attribute_mode)am;
@@ -58,10 +58,10 @@ static built build_both(uint32_t depth, int cm, int am, int rgb, uint64_t seed, 
         free(colors);
     }
     built out = {0};
-    svdag_write_options w = {0};
-    CHECK_RESULT(svdag_builder_write_memory(b, &w, &out.dag, &out.dag_size), SVDAG_OK);
+    svdag_write_options w = {.struct_size = sizeof w};
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &out.dag, &out.dag_size, NULL), SVDAG_OK);
     w.geometry = SVDAG_GEOMETRY_TRANSPORT;
-    CHECK_RESULT(svdag_builder_write_memory(b, &w, &out.transport, &out.transport_size), SVDAG_OK);
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &out.transport, &out.transport_size, NULL), SVDAG_OK);
     svdag_builder_destroy(b);
     return out;
 }
@@ -92,7 +92,7 @@ static int collect(void *user, const uint32_t *xyz, const uint64_t *index, size_
 
 /* Everything a reader shows agrees between the two forms. */
 static void check_same_reader(const svdag_reader *a, const svdag_reader *b) {
-    svdag_info ia, ib;
+    svdag_info ia = {.struct_size = sizeof ia}, ib = {.struct_size = sizeof ib};
     CHECK_RESULT(svdag_reader_info(a, &ia), SVDAG_OK);
     CHECK_RESULT(svdag_reader_info(b, &ib), SVDAG_OK);
     CHECK_EQ_U64(ia.voxel_count, ib.voxel_count);
@@ -102,7 +102,7 @@ static void check_same_reader(const svdag_reader *a, const svdag_reader *b) {
     CHECK_EQ_U64(svdag_reader_available_levels(b), ib.level_count);
     /* The rebuilt DAG is the builder's: the same levels, node for node. */
     for (uint32_t l = 0; l < ia.level_count; l++) {
-        svdag_level_info la, lb;
+        svdag_level_info la = {.struct_size = sizeof la}, lb = {.struct_size = sizeof lb};
         CHECK_RESULT(svdag_reader_level(a, l, &la), SVDAG_OK);
         CHECK_RESULT(svdag_reader_level(b, l, &lb), SVDAG_OK);
         CHECK_EQ_U64(la.node_count, lb.node_count);
@@ -110,7 +110,7 @@ static void check_same_reader(const svdag_reader *a, const svdag_reader *b) {
         CHECK_EQ_U64(la.overflow_count, lb.overflow_count);
     }
     for (uint32_t p = 0; p < ia.part_count; p++) {
-        svdag_part_info pa, pb;
+        svdag_part_info pa = {.struct_size = sizeof pa}, pb = {.struct_size = sizeof pb};
         CHECK_RESULT(svdag_reader_part(a, p, &pa), SVDAG_OK);
         CHECK_RESULT(svdag_reader_part(b, p, &pb), SVDAG_OK);
         CHECK_EQ_U64(pa.root, pb.root);
@@ -171,7 +171,7 @@ static void transport_streams_and_completes_with_the_last_level(void) {
         done += n;
         if (done < f.transport_size) CHECK(!svdag_reader_is_complete(s));
     }
-    CHECK_RESULT(svdag_reader_finish(s, NULL), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_end_of_input(s, NULL), SVDAG_OK);
     if (full && s) check_same_reader(full, s);
     svdag_reader_close(full);
     svdag_reader_close(s);
@@ -193,7 +193,7 @@ static void damaged_transport_bytes_fail_cleanly(void) {
     patch_file pf;
     CHECK(patch_parse(&pf, t, f.transport_size) == 0);
     uint64_t seed = 5;
-    svdag_read_options o = {0};
+    svdag_read_options o = {.struct_size = sizeof o};
     o.skip_checksums = 1;
     for (int k = 0; k < 300; k++) {
         uint8_t *copy = malloc(f.transport_size);
