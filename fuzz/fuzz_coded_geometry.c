@@ -135,8 +135,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     svdag_read_options o = {.struct_size = sizeof o};
     o.allocator.alloc = fuzz_alloc;
     o.allocator.free = fuzz_free;
-    o.limits.max_decoded_section = allocation_bound;
-    o.limits.max_total_memory = allocation_bound;
+    o.max_decoded_section = allocation_bound;
+    o.max_total_memory = allocation_bound;
     svdag_reader *r = NULL;
     svdag_error e;
     svdag_result res = svdag_reader_open_memory(f, file_size, &o, &r, &e);
