@@ -349,6 +349,7 @@ int cmd_bake_sg(int argc, char **argv)
     }
     svdag_write_options wo;
     memset(&wo, 0, sizeof wo);
+    wo.struct_size = sizeof wo;
     if (a.zstd) {
         wo.codec = SVDAG_CODEC_ZSTD;
         wo.zstd_level = a.zstd_level;

@@ -645,7 +645,7 @@ int cmd_render_sg(int argc, char **argv)
         cli_error_result("render-sg", o.input, r, &error);
         return cli_exit_code_for_result(r);
     }
-    svdag_info info;
+    svdag_info info = {.struct_size = sizeof info};
     r = svdag_reader_info(reader, &info);
     if (!r && o.level != UINT32_MAX && o.level > info.depth) {
         cli_error("render-sg", o.input, "--level %u: the file's depth is %u", o.level, info.depth);
@@ -661,7 +661,7 @@ int cmd_render_sg(int argc, char **argv)
         code = cli_exit_code_for_result(r);
         goto done;
     }
-    svdag_part_info part;
+    svdag_part_info part = {.struct_size = sizeof part};
     uint64_t attribute_count = 0;
     for (uint32_t p = 0; p < info.part_count; p++)
         if (svdag_reader_part(reader, p, &part) == SVDAG_OK)
