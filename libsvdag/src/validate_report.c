@@ -321,6 +321,15 @@ static const char *blocked_by(const svdag_reader *r, uint32_t i) {
         if (!r->parts) return "the part table";
         if (rs->info.param >= r->level_count) return "geometry-info (level count)";
     }
+    /* [OCC-004] a coded tree level needs the part table's roots, and tree
+     * level L+1 is read under level L (spec 12.3). */
+    if (t == SVDAG_SECTION_GEOMETRY_CODED) {
+        if (!r->have_geometry) return "geometry-info";
+        if (!r->parts) return "the part table";
+        if (i > 0 && r->sections[i - 1].info.type == SVDAG_SECTION_GEOMETRY_CODED &&
+            (r->sections[i - 1].bad || r->sections[i - 1].failed))
+            return "the coded level above it";
+    }
     if (is_stream(t) && !r->have_geometry) return "geometry-info";
     if (is_stream(t) && t != SVDAG_SECTION_ATTRIBUTE_RAW && i > 0 &&
         r->sections[i - 1].info.type == SVDAG_SECTION_CHUNK_INDEX &&

@@ -111,5 +111,5 @@ svdag_unit_test(test_stream_build
 # The occupancy-coded transport form of the geometry.
 svdag_unit_test(test_transport
   transport_opens_to_the_same_dag_in_every_mode transport_streams_and_completes_with_the_last_level
-  damaged_transport_bytes_fail_cleanly)
+  damaged_transport_bytes_fail_cleanly validation_skips_coded_levels_without_a_part_table)
 target_link_libraries(test_transport PRIVATE svdag_file_patch)

@@ -215,12 +215,37 @@ static void damaged_transport_bytes_fail_cleanly(void) {
     built_free(&f);
 }
 
+/* A validation goes on past a broken part table: the coded levels, which
+ * need its roots, are reported as not checked instead of being decoded
+ * against a table that is not there (a null dereference fuzz_reader found). */
+static void validation_skips_coded_levels_without_a_part_table(void) {
+    built f = build_both(6, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 0, 3, 400);
+    uint8_t *copy = malloc(f.transport_size);
+    memcpy(copy, f.transport, f.transport_size);
+    patch_file pf;
+    CHECK(patch_parse(&pf, copy, f.transport_size) == 0);
+    int table = patch_find(&pf, 0x0012u, 0);
+    CHECK(table >= 0);
+    uint64_t off = patch_get64(patch_entry(copy, (uint32_t)table) + PATCH_DIR_OFFSET);
+    copy[off] ^= 0x40; /* the section checksum no longer matches [DIR-005] */
+    svdag_validation_summary summary = {.struct_size = sizeof summary};
+    CHECK_RESULT(svdag_validate_memory(copy, f.transport_size, NULL, NULL, NULL, &summary),
+                 SVDAG_ERR_CHECKSUM);
+    CHECK(summary.error_count >= 1);
+    CHECK(summary.info_count >= 1);
+    patch_free(&pf);
+    free(copy);
+    built_free(&f);
+}
+
 int main(int argc, char **argv) {
     static const test_case tests[] = {
         {"transport_opens_to_the_same_dag_in_every_mode", transport_opens_to_the_same_dag_in_every_mode},
         {"transport_streams_and_completes_with_the_last_level",
          transport_streams_and_completes_with_the_last_level},
         {"damaged_transport_bytes_fail_cleanly", damaged_transport_bytes_fail_cleanly},
+        {"validation_skips_coded_levels_without_a_part_table",
+         validation_skips_coded_levels_without_a_part_table},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
 }
