@@ -991,11 +991,16 @@ class Generator:
         """Every codec on the odd sizes (1 element, macro-block multiples),
         LOD, real colours, chunked streams, fixed-ia's weight widths. Codecs
         the library does not encode are reported as not generated."""
+        # The first variant is every source's: a lossy bound, so that the
+        # streams have blocks of every kind for the negative vectors (at
+        # bound 0 legacy-ib keeps the raw size with single-colour blocks
+        # and native stores varied colours as literal blocks, [CSTR-006]).
+        lossy = ["--max-error", "0.05"]
         variants = {
-            "legacy-ib": [("", []), ("-exact", ["--max-error", "0"])],
-            "fixed-ia": [("", []), ("-bpw1", ["--bpw", "1"]), ("-bpw3", ["--bpw", "3"]),
-                         ("-bpw8", ["--bpw", "8"])],
-            "native": [("", [])],
+            "legacy-ib": [("", lossy), ("-exact", ["--max-error", "0"])],
+            "fixed-ia": [("", lossy), ("-bpw1", lossy + ["--bpw", "1"]),
+                         ("-bpw3", lossy + ["--bpw", "3"]), ("-bpw8", lossy + ["--bpw", "8"])],
+            "native": [("", lossy), ("-exact", ["--max-error", "0"])],
         }
         for codec in CODEC_PROFILES:
             if codec not in self.args.codecs.split(","):
@@ -1005,7 +1010,7 @@ class Generator:
             for name, parts_voxels, part_depths, kwargs in self.codec_sources:
                 kw = dict(kwargs)
                 kw.pop("streaming", None)
-                for suffix, args in variants[codec] if name == "colors-16385" else [("", [])]:
+                for suffix, args in variants[codec] if name == "colors-16385" else variants[codec][:1]:
                     _, data = self.synthetic_positive(
                         "%s-%s%s" % (codec, name, suffix), parts_voxels, part_depths, codec=codec,
                         codec_args=args, streaming=(name == "blobs-per-node-leaf"), **kw)
@@ -1024,8 +1029,8 @@ class Generator:
             # chunks of 5000 elements stored as zstd frames.
             name, parts_voxels, part_depths, kwargs = next(
                 src for src in self.codec_sources if src[0] == "colors-32768")
-            for suffix, args in (("-chunked", ["--chunk-elements", "16384"]),
-                                 ("-chunked-zstd", ["--chunk-elements", "5000", "--chunk-zstd", "3"])):
+            for suffix, args in (("-chunked", lossy + ["--chunk-elements", "16384"]),
+                                 ("-chunked-zstd", lossy + ["--chunk-elements", "5000", "--chunk-zstd", "3"])):
                 _, data = self.synthetic_positive("%s-%s%s" % (codec, name, suffix), parts_voxels, part_depths,
                                         codec=codec, codec_args=args, streaming=suffix == "-chunked",
                                         **{k: v for k, v in kwargs.items() if k != "streaming"})
@@ -1036,13 +1041,14 @@ class Generator:
         self.spec_codec_examples()
 
     def spec_codec_examples(self):
-        """The worked examples of spec 9.4 (legacy-ib) and 9.6 (native):
-        their stream bytes in a file of as many voxels, decoded to the
-        colours their tables list."""
+        """The worked examples of spec 9.4 (legacy-ib) and 9.6 (native, and
+        native with a literal block): their stream bytes in a file of as
+        many voxels, decoded to the colours their tables list."""
         spec = open(os.path.join(REPO, "spec", "svdag-format.md"), encoding="utf-8").read()
-        for codec, fence, section_type in (("legacy-ib", "svdag-payload", 0x30),
-                                           ("native", "svdag-native-payload", 0x32)):
-            name = "spec-%s-example" % codec
+        for name, codec, fence, section_type in (
+                ("spec-legacy-ib-example", "legacy-ib", "svdag-payload", 0x30),
+                ("spec-native-example", "native", "svdag-native-payload", 0x32),
+                ("spec-native-literal-example", "native", "svdag-native-literal-payload", 0x32)):
             block = re.search(r"```%s\n(.*?)```" % fence, spec, re.S)
             if not block:
                 self.skip(name, "no %s block in the spec" % fence)

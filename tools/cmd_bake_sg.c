@@ -334,6 +334,7 @@ int cmd_bake_sg(int argc, char **argv)
     vo.thread_count = a.threads;
     svdag_builder_options bo;
     memset(&bo, 0, sizeof bo);
+    bo.struct_size = sizeof bo;
     bo.attribute_mode = a.fit.layout == SVDAG_SG_LAYOUT_LOD ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
     bo.thread_count = a.threads ? a.threads : 2;
     svdag_mesh_stats mesh_stats;

@@ -1,6 +1,7 @@
 /* Builder API: collects voxels per part and metadata; dag_build.c turns
  * them into levels, writer.c into bytes. */
 #include "builder_internal.h"
+#include "color_codec.h"
 
 #include <stdlib.h>
 
@@ -25,6 +26,7 @@ static uint32_t channel_size(svdag_channel_type t) {
  * file. */
 static bool color_options_valid(const svdag_color_encode_options *c,
                                 const svdag_attribute_format *f) {
+    if (!svdag_color_reports_valid(c)) return false;
     if (c->codec == SVDAG_COLOR_RAW) return true;
     return (unsigned)c->codec <= SVDAG_COLOR_NATIVE && f->channel_count &&
            f->channel_type == SVDAG_CHANNEL_U8 &&

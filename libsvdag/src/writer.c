@@ -169,7 +169,7 @@ static svdag_result add_coded_attributes(section_list *l, const svdag_builder *b
     svdag_result r = svdag_color_encode_stream(
         l->a, &b->color, b->thread_count, b->attribute.channel_count,
         (uint32_t)b->attribute.semantic, b->attributes, b->attribute_count, &section, &index,
-        &type);
+        &type, svdag_color_report_slot(&b->color, 0));
     if (!r && index.size) {
         uint8_t *d = add_section(l, SVDAG_SECTION_CHUNK_INDEX, 0, index.size, false);
         if (d) memcpy(d, index.data, index.size);
@@ -251,6 +251,7 @@ static svdag_result serialize(svdag_builder *b, const svdag_write_options *o, vo
                               size_t *out_size) {
     section_list l = {0};
     l.a = &b->allocator;
+    svdag_color_reports_clear(&b->color);
     bool transport = o->geometry == SVDAG_GEOMETRY_TRANSPORT;
     svdag_result r = add_metadata(&l, b);
     if (!r) r = add_geometry(&l, b, transport);

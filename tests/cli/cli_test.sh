@@ -467,6 +467,18 @@ case_hostile_input() {
     run 1 info_bad_max_memory "$SVDAG" info stream_128_mib.svdag --max-memory lots
     expect_grep info_bad_max_memory.err "--max-memory"
     run 0 validate_stream_allowed "$SVDAG" validate stream_128_mib.svdag --max-memory=1G
+    run 0 info_stream_unbounded "$SVDAG" info stream_128_mib.svdag --max-memory none
+    if "$SVDAG" convert --help >/dev/null 2>&1; then
+        # svdag -> vdb reads the .svdag with the same bound: refused with
+        # the rule, within a few MB, nothing written; decoded when allowed.
+        run_measured 4 convert_four_gib "$SVDAG" convert four_gib_streams.svdag out.vdb
+        expect_grep convert_four_gib.err "[LIM-001]"
+        expect_rss_below convert_four_gib 200000
+        [ ! -e out.vdb ] || fail "a refused conversion wrote out.vdb"
+        run 4 convert_stream "$SVDAG" convert stream_128_mib.svdag out.vdb
+        run 0 convert_stream_allowed "$SVDAG" convert stream_128_mib.svdag out.vdb --max-memory 2G
+        rm -f out.vdb
+    fi
 
     # FIFOs are refused at once, never waited on (timeout 124 would fail).
     mkfifo pipe.svdag pipe.xyz || { fail "mkfifo failed"; return; }
@@ -477,6 +489,10 @@ case_hostile_input() {
     run 2 render_fifo timeout 20 "$SVDAG" render pipe.svdag out.png
     run 2 encode_fifo timeout 20 "$SVDAG" encode pipe.svdag out.svdag --codec raw
     run 2 build_fifo timeout 20 "$SVDAG" build pipe.xyz out.svdag
+    if "$SVDAG" convert --help >/dev/null 2>&1; then
+        run 2 convert_fifo timeout 20 "$SVDAG" convert pipe.svdag out.vdb
+        expect_grep convert_fifo.err "FIFO"
+    fi
     expect_grep build_fifo.err "FIFO"
     run 2 directory_input "$SVDAG" info .
     if "$SVDAG" voxelize --help >/dev/null 2>&1; then

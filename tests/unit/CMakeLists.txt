@@ -113,3 +113,9 @@ svdag_unit_test(test_transport
   transport_opens_to_the_same_dag_in_every_mode transport_streams_and_completes_with_the_last_level
   damaged_transport_bytes_fail_cleanly validation_skips_coded_levels_without_a_part_table)
 target_link_libraries(test_transport PRIVATE svdag_file_patch)
+
+# A valid file of a few KB holding up to 2^63 voxels, for the tests of the
+# tools that expand a DAG (tests/cli, tests/openvdb).
+add_executable(make_solid_cube make_solid_cube.c)
+target_link_libraries(make_solid_cube PRIVATE svdag_file_patch svdag)
+target_compile_options(make_solid_cube PRIVATE ${SVDAG_WARNINGS})

@@ -1,6 +1,11 @@
 // Colour stream `native` (spec 9.6): blocks described by 1- to 3-byte
 // descriptors, located through a page table, endpoints and weights in one
-// LSB-first bit stream, BC7-like interpolation factors ([NAT-020..022]).
+// LSB-first bit stream, BC7-like interpolation factors ([NAT-020..022]),
+// and literal blocks whose colours are stored as they are ([NAT-012]).
+
+// The descriptor's bpw field of a literal block, and its bits a colour.
+const LITERAL = 7;
+const LITERAL_BITS = 24;
 
 import { check, SvdagError } from "../errors.js";
 import { align8, allZero, u32, u64 } from "../le.js";
@@ -61,10 +66,16 @@ class Native implements ChunkDecoder {
     return k;
   }
 
+  // [NAT-023] colour i of a literal block: R, G, B of 8 bits.
+  private literal(q: number): number {
+    return this.read(q, 8) | (this.read(q + 8, 8) << 8) | (this.read(q + 16, 8) << 16);
+  }
+
   private color(k: number, i: number): number {
     const q = this.blockBit[k];
-    const e0 = this.endpoint(q);
     const bpw = this.blockBpw[k];
+    if (bpw === LITERAL) return this.literal(q + (i - this.blockFirst[k]) * LITERAL_BITS);
+    const e0 = this.endpoint(q);
     if (bpw === 0) return e0; // [NAT-021]
     const s = this.s;
     const e1 = this.endpoint(q + s);
@@ -90,6 +101,10 @@ class Native implements ChunkDecoder {
       const stop = k + 1 < blocks ? this.blockFirst[k + 1] : this.count;
       const bpw = this.blockBpw[k];
       const q = this.blockBit[k];
+      if (bpw === LITERAL) {
+        for (let i = first; i < stop; i++) put(out, at + 3 * i, this.literal(q + (i - first) * LITERAL_BITS));
+        continue;
+      }
       const e0 = this.endpoint(q);
       if (bpw === 0) {
         for (let i = first; i < stop; i++) put(out, at + 3 * i, e0);
@@ -151,14 +166,14 @@ export function parseNative(p: Uint8Array, n: number, base: number): ChunkDecode
     else if (code === 30) { size = 2; length = 30 + (d + 1 < descriptorBytes ? p[descriptorsAt + d + 1] : 0); }
     else { size = 3; length = 286 + (d + 2 < descriptorBytes ? p[descriptorsAt + d + 1] + 256 * p[descriptorsAt + d + 2] : 0); }
     check(d + size <= descriptorBytes, "malformed", "NAT-006", "a descriptor runs past descriptor_bytes", at);
-    check(bpw <= 5, "malformed", "NAT-007", `bpw ${bpw} is above 5`, at);
+    check(bpw <= 5 || bpw === LITERAL, "malformed", "NAT-007", `bpw field ${bpw} (0..5, or 7 for a literal block)`, at);
     check(k < blockCount, "malformed", "NAT-009", "the descriptors hold more than block_count blocks", at);
     blockFirst[k] = first;
     blockBit[k] = bit;
     blockBpw[k] = bpw;
     blockDescriptor[k] = d;
     first += length;
-    bit += bpw === 0 ? s : 2 * s + length * bpw;
+    bit += bpw === LITERAL ? length * LITERAL_BITS : bpw === 0 ? s : 2 * s + length * bpw; // [NAT-009]
     d += size;
     k++;
   }
