@@ -26,15 +26,20 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
 
 IDENTIFIER = b"\x89SVDAG\r\n\x1a\n"
-FEATURES_KNOWN = 0x1F
+FEATURES_KNOWN = 0x3F
+FEATURE_CODED_GEOMETRY = 1 << 5
 
 METADATA, GEOMETRY_INFO, GEOMETRY_LEVEL, PART_TABLE = 0x0001, 0x0010, 0x0011, 0x0012
 ATTRIBUTE_RAW, CHUNK_INDEX = 0x0020, 0x0038
+GEOMETRY_CODED = 0x0050
 CODED = {0x0030: "legacy-ib", 0x0031: "fixed-ia", 0x0032: "native"}
 STREAM_TYPES = (ATTRIBUTE_RAW,) + tuple(CODED)
-KNOWN_TYPES = (METADATA, GEOMETRY_INFO, GEOMETRY_LEVEL, PART_TABLE, CHUNK_INDEX) + STREAM_TYPES
-REQUIRED_TYPES = (GEOMETRY_INFO, GEOMETRY_LEVEL, PART_TABLE)
-RANK = {METADATA: 0, GEOMETRY_INFO: 1, PART_TABLE: 2, GEOMETRY_LEVEL: 3}
+KNOWN_TYPES = (METADATA, GEOMETRY_INFO, GEOMETRY_LEVEL, PART_TABLE, CHUNK_INDEX,
+               GEOMETRY_CODED) + STREAM_TYPES
+REQUIRED_TYPES = (GEOMETRY_INFO, GEOMETRY_LEVEL, PART_TABLE, GEOMETRY_CODED)
+# [DIR-010]: the coded levels take the place of the geometry levels.
+RANK = {METADATA: 0, GEOMETRY_INFO: 1, PART_TABLE: 2, GEOMETRY_LEVEL: 3, GEOMETRY_CODED: 3}
+CODED_GEOMETRY = ["coded-geometry"]   # the profile the rules of spec 7.5 need
 
 NODE_ESCAPE, POINTER_ESCAPE = 0xFFFFFF, 0xFFFFFFFF
 EMPTY_ROOT = 0xFFFFFFFF
@@ -404,6 +409,8 @@ class Checker:
                     contents_ok = False
             if e.codec == 1 and e.required:
                 any_required_zstd = True
+            if e.type == GEOMETRY_CODED and e.codec != 0:
+                self.broke("OCC-002", where + ": section codec %d" % e.codec, profiles=CODED_GEOMETRY)
             if e.known and e.decoded > self.limits["max_decoded_section"]:
                 self.broke("LIM-001", where + ": decoded_length above max_decoded_section", e,
                            profiles=None if e.profiles is None else e.profiles + ["limits"])
@@ -414,7 +421,7 @@ class Checker:
             if not e.known:
                 continue
             # [DIR-010] order (levels by param), [DIR-008] repeats and params.
-            rank = (RANK.get(e.type, 4), e.param if e.type == GEOMETRY_LEVEL else 0)
+            rank = (RANK.get(e.type, 4), e.param if e.type in (GEOMETRY_LEVEL, GEOMETRY_CODED) else 0)
             if any(r > rank for r in ranked):
                 self.broke("DIR-010", where + " out of order", profiles=base)
             ranked.append(rank)
@@ -441,6 +448,9 @@ class Checker:
                        profiles=base)
         if bool(self.features & 8) != any_required_zstd:
             self.broke("CONT-030", "bit 3 and the codecs of the required sections disagree", profiles=base)
+        self.coded_present = any(e.type == GEOMETRY_CODED for e in self.entries)
+        if bool(self.features & FEATURE_CODED_GEOMETRY) != self.coded_present:
+            self.broke("CONT-030", "bit 5 and the geometry-coded sections disagree", profiles=base)
         return contents_ok
 
     # -- sections ----------------------------------------------------------------------
@@ -487,7 +497,12 @@ class Checker:
         if parts is not None and parts.usable:
             self.check_part_table(parts, g)
         self.levels = {}
-        if g["modes_ok"]:
+        if self.coded_present:
+            # Spec 7.5: the DAG comes from the coded tree; its level,
+            # pointer, root and counter rules hold by construction.
+            if g["modes_ok"] and self.coded_layout_ok:
+                self.check_coded_geometry(g)
+        elif g["modes_ok"]:
             for e in self.entries:
                 if e.type == GEOMETRY_LEVEL and e.usable and e.param < g["level_count"] and \
                         e.param not in self.levels:
@@ -594,8 +609,23 @@ class Checker:
                          "part_count": part_count, "parts_ok": parts_ok, "modes_ok": modes_ok}
 
     def check_level_sections(self, g):
-        """[GEOM-001]: one level section per level index, no other."""
+        """[GEOM-001]: one level section per level index, no other; with
+        feature bit 5 [OCC-001]: one geometry-coded section per tree level,
+        in order, and no geometry-level section."""
         params = [x.param for x in self.entries if x.type == GEOMETRY_LEVEL]
+        coded = [x.param for x in self.entries if x.type == GEOMETRY_CODED]
+        self.coded_layout_ok = True
+        if self.coded_present or self.features & FEATURE_CODED_GEOMETRY:
+            if coded != list(range(g["depth"])):
+                self.broke("OCC-001", "geometry-coded sections %s for depth %d" % (coded, g["depth"]),
+                           profiles=CODED_GEOMETRY)
+                self.coded_layout_ok = False
+            if params:
+                self.broke("OCC-001", "geometry-level sections %s with coded geometry" % params,
+                           profiles=CODED_GEOMETRY)
+                self.coded_layout_ok = False
+        if self.features & FEATURE_CODED_GEOMETRY:
+            return
         for level in range(g["level_count"]):
             if params.count(level) != 1:
                 self.broke("GEOM-001", "%d sections for level %d" % (params.count(level), level))
@@ -819,6 +849,65 @@ class Checker:
             if part["attr_count"] != want:
                 self.broke("PART-004", "part %d: attribute_count %d, root count %d" % (
                     p, part["attr_count"], want), profiles=cp)
+
+    # -- coded geometry (spec 7.5) --------------------------------------------------
+
+    def check_coded_geometry(self, g):
+        """Decodes the tree level by level ([OCC-003] to [OCC-014]), then
+        compares the parts with it ([OCC-006], [PART-004]). A broken level
+        guards the levels after it (spec 12.3)."""
+        if self.parts is None or not all(p["ok"] for p in self.parts):
+            return
+        depth = g["depth"]
+        bad_roots = [i for i, p in enumerate(self.parts) if p["root"] not in (0, EMPTY_ROOT)]
+        for i in bad_roots:
+            self.broke("OCC-004", "part %d: root %d" % (i, self.parts[i]["root"]), profiles=CODED_GEOMETRY)
+        if bad_roots:
+            return
+        sections = {e.param: e for e in self.entries if e.type == GEOMETRY_CODED}
+        tree = CodedTree(depth, [(p["root_level"], p["root"] != EMPTY_ROOT) for p in self.parts])
+        for level in range(depth):
+            e = sections[level]
+            if not e.usable or e.data is None:
+                return
+            b = e.data
+            where = "coded level %d" % level
+            if len(b) < 16 or u64(b, 8) != len(b) - 16:
+                self.broke("OCC-003", where + ": %d bytes" % len(b), profiles=CODED_GEOMETRY)
+                return
+            node_count, coded_length = u64(b, 0), len(b) - 16
+            expected = tree.layout(level)
+            level_ok = True
+            if node_count != expected:
+                self.broke("OCC-005", where + ": node_count %d, the tree has %d" % (node_count, expected),
+                           profiles=CODED_GEOMETRY)
+                level_ok = False
+            if node_count > 256 * (coded_length + 8):
+                self.broke("OCC-013", where + ": %d nodes in %d bytes" % (node_count, coded_length),
+                           profiles=CODED_GEOMETRY)
+            if 64 * node_count > self.limits["max_decoded_section"]:
+                self.broke("OCC-014", where + ": %d nodes count as %d bytes" % (node_count, 64 * node_count),
+                           profiles=CODED_GEOMETRY + ["limits"])
+                level_ok = False
+            if not level_ok:
+                return
+            if not tree.decode(level, b[16:]):
+                self.broke("OCC-012", where + ": the stream is invalid or ends early",
+                           profiles=CODED_GEOMETRY)
+                return
+        cp = self.counter_profiles(g)
+        for i, part in enumerate(self.parts):
+            voxels, nodes = tree.part_totals(i)
+            if part["voxels"] != voxels:
+                self.broke("OCC-006", "part %d: voxel_count %d, the tree has %d" % (i, part["voxels"], voxels),
+                           profiles=CODED_GEOMETRY)
+                self.broke("PART-004", "part %d: voxel_count %d, %d under its root" % (i, part["voxels"], voxels),
+                           profiles=CODED_GEOMETRY)
+            count = nodes + voxels if g["lod"] else voxels
+            want = 0 if g["counters"] == 2 else count
+            if part["attr_count"] != want:
+                self.broke("PART-004", "part %d: attribute_count %d, root count %d" % (
+                    i, part["attr_count"], want), profiles=CODED_GEOMETRY + cp)
 
     def check_totals(self, g):
         voxels = sum(p["voxels"] for p in self.parts)
@@ -1104,6 +1193,121 @@ class Checker:
         tail_ok = not any(p[stream_at + stream_bytes:])
         if not (pad_ok and last_byte_ok and tail_ok):
             self.broke("NAT-011", "non-zero padding or slack", e)
+
+
+class CodedStreamError(Exception):
+    """[OCC-012]: the stream does not start with 0 or ends early."""
+
+
+class RangeDecoder:
+    """Spec 7.5: LZMA's binary range decoder with 12-bit probabilities."""
+
+    def __init__(self, stream):
+        if len(stream) < 5 or stream[0] != 0:
+            raise CodedStreamError()
+        self.stream, self.at = stream, 5
+        self.code, self.range = int.from_bytes(stream[1:5], "big"), 0xFFFFFFFF
+
+    def decode(self, probs, k):
+        prob = probs[k]
+        bound = (self.range >> 12) * prob
+        if self.code < bound:
+            self.range = bound
+            probs[k] = prob + ((4096 - prob) >> 4)
+            bit = 0
+        else:
+            self.code -= bound
+            self.range -= bound
+            probs[k] = prob - (prob >> 4)
+            bit = 1
+        while self.range < 1 << 24:
+            if self.at >= len(self.stream):
+                raise CodedStreamError()
+            self.range = (self.range << 8) & 0xFFFFFFFF
+            self.code = ((self.code << 8) | self.stream[self.at]) & 0xFFFFFFFF
+            self.at += 1
+        return bit
+
+
+_AXES = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
+
+
+class CodedTree:
+    """The octree of coded geometry (spec 7.5), level by level: per part,
+    the positions of its nodes on a tree level (in its own grid, in Morton
+    order) and their child masks."""
+
+    def __init__(self, depth, parts):
+        self.depth = depth
+        self.parts = parts                 # (root_level, not empty) per part
+        self.nodes = []                    # per level: per part a list of positions
+        self.masks = []                    # per level: per part a list of masks
+        self.where = []                    # per level: per part {position: index}
+
+    def layout(self, level):
+        """The nodes of `level` from the masks of the level above; returns
+        their number ([OCC-005])."""
+        nodes = []
+        for p, (root_level, nonempty) in enumerate(self.parts):
+            here = []
+            if nonempty and root_level == level:
+                here = [(0, 0, 0)]
+            elif nonempty and root_level < level:
+                for (x, y, z), m in zip(self.nodes[level - 1][p], self.masks[level - 1][p]):
+                    for c in range(8):
+                        if m >> c & 1:
+                            here.append((2 * x + (c & 1), 2 * y + (c >> 1 & 1), 2 * z + (c >> 2 & 1)))
+            nodes.append(here)
+        self.nodes.append(nodes)
+        self.where.append([{pos: i for i, pos in enumerate(here)} for here in nodes])
+        self.masks.append([[] for _ in nodes])
+        return sum(len(here) for here in nodes)
+
+    def decode(self, level, stream):
+        """Decodes the masks of `level` (laid out); False on [OCC-012]."""
+        try:
+            rc = RangeDecoder(stream)
+        except CodedStreamError:
+            return False
+        probs = [2048] * 8192
+        lc = min(3, self.depth - 1 - level)
+        try:
+            for p, here in enumerate(self.nodes[level]):
+                where, masks = self.where[level][p], self.masks[level][p]
+                for x, y, z in here:
+                    minus, plus = [], []
+                    for ax, ay, az in _AXES:
+                        k = where.get((x - ax, y - ay, z - az))
+                        minus.append(masks[k] if k is not None else 0)
+                        plus.append(1 if (x + ax, y + ay, z + az) in where else 0)
+                    m = 0
+                    for c in range(8):
+                        if c == 7 and m == 0:
+                            m = 0x80   # a mask is never 0: bit 7 is not coded
+                            break
+                        a_bits = b_bits = 0
+                        for a in range(3):
+                            bit = 1 << a
+                            if c & bit:
+                                a_bits |= (m >> (c ^ bit) & 1) << a
+                                b_bits |= plus[a] << a
+                            else:
+                                a_bits |= (minus[a] >> (c | bit) & 1) << a
+                                b_bits |= bit
+                        n = min(3, popcount(m))
+                        if rc.decode(probs, lc << 11 | c << 8 | a_bits << 5 | b_bits << 2 | n):
+                            m |= 1 << c
+                    masks.append(m)
+        except CodedStreamError:
+            return False
+        return True
+
+    def part_totals(self, p):
+        """(voxels, tree nodes) of part p: the set bits on the last level,
+        and the nodes on every level (each an attribute in LOD mode)."""
+        voxels = sum(popcount(m) for m in self.masks[self.depth - 1][p])
+        nodes = sum(len(self.nodes[level][p]) for level in range(self.depth))
+        return voxels, nodes
 
 
 def reading_profiles(data):

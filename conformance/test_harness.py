@@ -142,7 +142,7 @@ def main():
     expect("the vectors include files that break several rules (%d) and damaged streams (%d)" % (
         len(several), len(deferrable)), len(several) >= 10 and len(deferrable) >= 10)
     claim = "geometry,counters-per-node,counters-per-pointer,lod,parts,zstd,streaming,validation,limits," \
-            "nodes,metadata,raw,legacy-ib,fixed-ia,native"
+            "nodes,metadata,raw,legacy-ib,fixed-ia,native,coded-geometry"
     for what, options, names in (
             ("reports the last of the rules a file breaks", "--order last", several),
             ("checks in another order and checks streams when it first decodes them", "--order random --lazy",

@@ -11,6 +11,10 @@ add_library(svdag
   src/radix_sort.c
   src/builder.c
   src/dag_build.c
+  src/dag_stream.c
+  src/occupancy.c
+  src/geometry_coded_write.c
+  src/geometry_coded_read.c
   src/writer.c
   src/file_io.c
   src/reader.c
@@ -21,6 +25,8 @@ add_library(svdag
   src/counters.c
   src/attributes.c
   src/query.c
+  src/query_index.c
+  src/accessor.c
   src/traverse.c
   src/metadata.c
   src/metadata_keys.c

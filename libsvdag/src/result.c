@@ -82,6 +82,11 @@ const char *svdag_codec_name(svdag_codec codec) {
     return NAME_OF(names, codec);
 }
 
+const char *svdag_geometry_form_name(svdag_geometry_form form) {
+    static const char *const names[] = {"dag", "transport"};
+    return NAME_OF(names, form);
+}
+
 const char *svdag_color_codec_name(svdag_color_codec codec) {
     static const char *const names[] = {"raw", "legacy-ib", "fixed-ia", "native"};
     return NAME_OF(names, codec);

@@ -1,0 +1,251 @@
+/* The transport form of the geometry (occupancy-coded levels, spec 7.5):
+ * a file written with it opens to the same DAG, voxels, indices and
+ * attributes as the DAG form in every mode and streams, and damaged coded
+ * bytes fail cleanly. The malformed files of each coded-geometry rule are
+ * in the catalogue (malformed_catalogue.c), run by test_malformed and
+ * written out as conformance vectors. */
+#include "test_util.h"
+#include "file_patch.h"
+
+#define CODED_TYPE 0x0050u
+#define FEATURE_CODED (1ull << 5)
+
+typedef struct built {
+    void *dag, *transport;
+    size_t dag_size, transport_size;
+} built;
+
+static uint32_t *blobs(uint64_t *seed, uint32_t d, size_t n) {
+    uint32_t *xyz = calloc(n ? 3 * n : 3, 4);
+    uint32_t size = 1u << d, cx = 0, cy = 0, cz = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (i % 71 == 0) {
+            cx = (uint32_t)(test_rand(seed) % size);
+            cy = (uint32_t)(test_rand(seed) % size);
+            cz = (uint32_t)(test_rand(seed) % size);
+        }
+        uint32_t spread = size < 8 ? size : 8;
+        xyz[3 * i] = (cx + (uint32_t)(test_rand(seed) % spread)) % size;
+        xyz[3 * i + 1] = (cy + (uint32_t)(test_rand(seed) % spread)) % size;
+        xyz[3 * i + 2] = (cz + (uint32_t)(test_rand(seed) % spread)) % size;
+    }
+    return xyz;
+}
+
+/* Three parts (full grid, a coarser one, an empty one), RGB when rgb. */
+static built build_both(uint32_t depth, int cm, int am, int rgb, uint64_t seed, size_t n) {
+    svdag_builder_options o = {.struct_size = sizeof o};
+    o.depth = depth;
+    o.counters = (svdag_counter_mode)cm;
+    o.attribute_mode = (svdag_attribute_mode)am;
+    if (rgb) {
+        o.attribute.channel_count = 3;
+        o.attribute.channel_type = SVDAG_CHANNEL_U8;
+        o.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
+    }
+    svdag_builder *b = NULL;
+    CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
+    uint32_t depths[3] = {depth, depth > 3 ? depth - 2 : depth, depth};
+    size_t counts[3] = {n, n / 5, 0};
+    for (uint32_t p = 0; p < 3; p++) {
+        CHECK_RESULT(svdag_builder_add_part(b, depths[p], NULL), SVDAG_OK);
+        if (!counts[p]) continue;
+        uint32_t *xyz = blobs(&seed, depths[p], counts[p]);
+        uint8_t *colors = malloc(3 * counts[p]);
+        for (size_t i = 0; i < 3 * counts[p]; i++) colors[i] = (uint8_t)test_rand(&seed);
+        CHECK_RESULT(svdag_builder_add_voxels(b, p, xyz, rgb ? colors : NULL, counts[p]), SVDAG_OK);
+        free(xyz);
+        free(colors);
+    }
+    built out = {0};
+    svdag_write_options w = {.struct_size = sizeof w};
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &out.dag, &out.dag_size, NULL), SVDAG_OK);
+    w.geometry = SVDAG_GEOMETRY_TRANSPORT;
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &out.transport, &out.transport_size, NULL), SVDAG_OK);
+    svdag_builder_destroy(b);
+    return out;
+}
+
+static void built_free(built *b) {
+    svdag_buffer_free(NULL, b->dag, b->dag_size);
+    svdag_buffer_free(NULL, b->transport, b->transport_size);
+}
+
+typedef struct voxel_list {
+    uint32_t *xyz;
+    uint64_t *index;
+    size_t n, cap;
+} voxel_list;
+
+static int collect(void *user, const uint32_t *xyz, const uint64_t *index, size_t count) {
+    voxel_list *l = user;
+    if (l->n + count > l->cap) {
+        l->cap = 2 * (l->n + count);
+        l->xyz = realloc(l->xyz, 12 * l->cap);
+        l->index = realloc(l->index, 8 * l->cap);
+    }
+    memcpy(l->xyz + 3 * l->n, xyz, 12 * count);
+    for (size_t i = 0; i < count; i++) l->index[l->n + i] = index ? index[i] : 0;
+    l->n += count;
+    return 0;
+}
+
+/* Everything a reader shows agrees between the two forms. */
+static void check_same_reader(const svdag_reader *a, const svdag_reader *b) {
+    svdag_info ia = {.struct_size = sizeof ia}, ib = {.struct_size = sizeof ib};
+    CHECK_RESULT(svdag_reader_info(a, &ia), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_info(b, &ib), SVDAG_OK);
+    CHECK_EQ_U64(ia.voxel_count, ib.voxel_count);
+    CHECK_EQ_U64(ia.attribute_count, ib.attribute_count);
+    CHECK_EQ_U64(ia.level_count, ib.level_count);
+    CHECK_EQ_U64(ib.required_features & FEATURE_CODED, FEATURE_CODED);
+    CHECK_EQ_U64(svdag_reader_available_levels(b), ib.level_count);
+    /* The rebuilt DAG is the builder's: the same levels, node for node. */
+    for (uint32_t l = 0; l < ia.level_count; l++) {
+        svdag_level_info la = {.struct_size = sizeof la}, lb = {.struct_size = sizeof lb};
+        CHECK_RESULT(svdag_reader_level(a, l, &la), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_level(b, l, &lb), SVDAG_OK);
+        CHECK_EQ_U64(la.node_count, lb.node_count);
+        CHECK_EQ_U64(la.word_count, lb.word_count);
+        CHECK_EQ_U64(la.overflow_count, lb.overflow_count);
+    }
+    for (uint32_t p = 0; p < ia.part_count; p++) {
+        svdag_part_info pa = {.struct_size = sizeof pa}, pb = {.struct_size = sizeof pb};
+        CHECK_RESULT(svdag_reader_part(a, p, &pa), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_part(b, p, &pb), SVDAG_OK);
+        CHECK_EQ_U64(pa.root, pb.root);
+        CHECK_EQ_U64(pa.voxel_count, pb.voxel_count);
+        CHECK_EQ_U64(pa.attribute_count, pb.attribute_count);
+        voxel_list va = {0}, vb = {0};
+        CHECK_RESULT(svdag_reader_foreach_voxel(a, p, collect, &va), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_foreach_voxel(b, p, collect, &vb), SVDAG_OK);
+        CHECK_EQ_U64(va.n, vb.n);
+        CHECK(va.n == vb.n && (!va.n || (memcmp(va.xyz, vb.xyz, 12 * va.n) == 0 &&
+                                          memcmp(va.index, vb.index, 8 * va.n) == 0)));
+        for (size_t i = 0; i < va.n && i < 64 && ia.attribute_stream_count; i++) {
+            uint8_t ca[3], cb[3];
+            CHECK_RESULT(svdag_reader_attribute(a, 0, va.index[i], ca, 3), SVDAG_OK);
+            CHECK_RESULT(svdag_reader_attribute(b, 0, va.index[i], cb, 3), SVDAG_OK);
+            CHECK(memcmp(ca, cb, 3) == 0);
+        }
+        free(va.xyz);
+        free(va.index);
+        free(vb.xyz);
+        free(vb.index);
+    }
+    CHECK_RESULT(svdag_reader_validate(b, NULL), SVDAG_OK);
+}
+
+static void transport_opens_to_the_same_dag_in_every_mode(void) {
+    const uint32_t depths[] = {2, 3, 6, 12};
+    for (size_t d = 0; d < sizeof depths / sizeof *depths; d++)
+        for (int cm = 0; cm <= 2; cm++)
+            for (int am = 0; am <= 1; am++) {
+                if (cm == SVDAG_COUNTERS_NONE && am) continue;
+                int rgb = cm != SVDAG_COUNTERS_NONE;
+                built f = build_both(depths[d], cm, am, rgb, 40 + d * 7 + (uint64_t)cm * 2 + (uint64_t)am,
+                                     depths[d] > 4 ? 6000 : 40);
+                svdag_reader *a = NULL, *b = NULL;
+                svdag_error e;
+                CHECK_RESULT(svdag_reader_open_memory(f.dag, f.dag_size, NULL, &a, NULL), SVDAG_OK);
+                CHECK_RESULT(svdag_reader_open_memory(f.transport, f.transport_size, NULL, &b, &e),
+                             SVDAG_OK);
+                if (!b) fprintf(stderr, "depth %u counters %d lod %d: [%s] %s\n", depths[d], cm, am, e.rule, e.message);
+                if (a && b) check_same_reader(a, b);
+                svdag_reader_close(a);
+                svdag_reader_close(b);
+                built_free(&f);
+            }
+}
+
+static void transport_streams_and_completes_with_the_last_level(void) {
+    built f = build_both(10, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 1, 3, 5000);
+    svdag_reader *full = NULL, *s = NULL;
+    CHECK_RESULT(svdag_reader_open_memory(f.transport, f.transport_size, NULL, &full, NULL), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_open_prefix(NULL, &s), SVDAG_OK);
+    const uint8_t *p = f.transport;
+    size_t step = 97, done = 0;
+    while (done < f.transport_size) {
+        size_t n = f.transport_size - done < step ? f.transport_size - done : step;
+        CHECK_RESULT(svdag_reader_append(s, p + done, n, NULL), SVDAG_OK);
+        done += n;
+        if (done < f.transport_size) CHECK(!svdag_reader_is_complete(s));
+    }
+    CHECK_RESULT(svdag_reader_end_of_input(s, NULL), SVDAG_OK);
+    if (full && s) check_same_reader(full, s);
+    svdag_reader_close(full);
+    svdag_reader_close(s);
+    built_free(&f);
+}
+
+/* Every truncation fails, and random damage to the coded bytes (checksums
+ * skipped, so the decoder sees it) fails cleanly or decodes to some tree
+ * that the DAG checks accept: never a crash, never an unbounded allocation
+ * (the sanitizer build runs this too). */
+static void damaged_transport_bytes_fail_cleanly(void) {
+    built f = build_both(8, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 0, 12, 1500);
+    const uint8_t *t = f.transport;
+    for (size_t n = 0; n < f.transport_size; n += 1 + n / 16) {
+        svdag_reader *r = NULL;
+        CHECK(svdag_reader_open_memory(t, n, NULL, &r, NULL) != SVDAG_OK);
+        svdag_reader_close(r);
+    }
+    patch_file pf;
+    CHECK(patch_parse(&pf, t, f.transport_size) == 0);
+    uint64_t seed = 5;
+    svdag_read_options o = {.struct_size = sizeof o};
+    o.skip_checksums = 1;
+    for (int k = 0; k < 300; k++) {
+        uint8_t *copy = malloc(f.transport_size);
+        memcpy(copy, t, f.transport_size);
+        /* A coded section's bytes, after its header. */
+        uint32_t i = (uint32_t)(test_rand(&seed) % pf.count);
+        while (pf.sections[i].type != CODED_TYPE) i = (i + 1) % pf.count;
+        uint64_t off = patch_get64(patch_entry(copy, i) + PATCH_DIR_OFFSET);
+        size_t len = pf.sections[i].length;
+        if (len > 16) copy[off + 16 + test_rand(&seed) % (len - 16)] ^= (uint8_t)(1 + test_rand(&seed) % 255);
+        svdag_reader *r = NULL;
+        svdag_result res = svdag_reader_open_memory(copy, f.transport_size, &o, &r, NULL);
+        CHECK(res == SVDAG_OK || res == SVDAG_ERR_CODEC || res == SVDAG_ERR_MALFORMED ||
+              res == SVDAG_ERR_COUNTER_MISMATCH || res == SVDAG_ERR_LIMIT_EXCEEDED);
+        svdag_reader_close(r);
+        free(copy);
+    }
+    patch_free(&pf);
+    built_free(&f);
+}
+
+/* A validation goes on past a broken part table: the coded levels, which
+ * need its roots, are reported as not checked instead of being decoded
+ * against a table that is not there (a null dereference fuzz_reader found). */
+static void validation_skips_coded_levels_without_a_part_table(void) {
+    built f = build_both(6, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 0, 3, 400);
+    uint8_t *copy = malloc(f.transport_size);
+    memcpy(copy, f.transport, f.transport_size);
+    patch_file pf;
+    CHECK(patch_parse(&pf, copy, f.transport_size) == 0);
+    int table = patch_find(&pf, 0x0012u, 0);
+    CHECK(table >= 0);
+    uint64_t off = patch_get64(patch_entry(copy, (uint32_t)table) + PATCH_DIR_OFFSET);
+    copy[off] ^= 0x40; /* the section checksum no longer matches [DIR-005] */
+    svdag_validation_summary summary = {.struct_size = sizeof summary};
+    CHECK_RESULT(svdag_validate_memory(copy, f.transport_size, NULL, NULL, NULL, &summary),
+                 SVDAG_ERR_CHECKSUM);
+    CHECK(summary.error_count >= 1);
+    CHECK(summary.info_count >= 1);
+    patch_free(&pf);
+    free(copy);
+    built_free(&f);
+}
+
+int main(int argc, char **argv) {
+    static const test_case tests[] = {
+        {"transport_opens_to_the_same_dag_in_every_mode", transport_opens_to_the_same_dag_in_every_mode},
+        {"transport_streams_and_completes_with_the_last_level",
+         transport_streams_and_completes_with_the_last_level},
+        {"damaged_transport_bytes_fail_cleanly", damaged_transport_bytes_fail_cleanly},
+        {"validation_skips_coded_levels_without_a_part_table",
+         validation_skips_coded_levels_without_a_part_table},
+    };
+    return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
+}
