@@ -36,14 +36,12 @@ add_library(svdag
   src/block_cut.c
   src/codec_legacy_ib.c
   src/codec_fixed_ia.c
+  src/codec_native.c
+  src/codec_native_encode.c
+  src/codec_native_fit.c
+  src/codec_native_segment.c
   src/reencode.c
 )
-# The native colour codec joins the library when its source exists.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/codec_native.c)
-  file(GLOB svdag_native_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/codec_native*.c)
-  target_sources(svdag PRIVATE ${svdag_native_sources})
-  target_compile_definitions(svdag PRIVATE SVDAG_HAVE_NATIVE_CODEC)
-endif()
 add_library(svdag::svdag ALIAS svdag)
 target_include_directories(svdag PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -11,9 +11,7 @@ const codec_vtable *codec_for_id(svdag_color_codec id) {
     switch (id) {
     case SVDAG_COLOR_LEGACY_IB: return &svdag_codec_legacy_ib;
     case SVDAG_COLOR_FIXED_IA: return &svdag_codec_fixed_ia;
-#ifdef SVDAG_HAVE_NATIVE_CODEC
     case SVDAG_COLOR_NATIVE: return &svdag_codec_native;
-#endif
     default: return NULL;
     }
 }
@@ -22,9 +20,7 @@ const codec_vtable *codec_for_section_type(uint32_t type) {
     switch (type) {
     case SVDAG_SECTION_COLOR_LEGACY_IB: return &svdag_codec_legacy_ib;
     case SVDAG_SECTION_COLOR_FIXED_IA: return &svdag_codec_fixed_ia;
-#ifdef SVDAG_HAVE_NATIVE_CODEC
     case SVDAG_SECTION_COLOR_NATIVE: return &svdag_codec_native;
-#endif
     default: return NULL;
     }
 }

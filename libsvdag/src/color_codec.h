@@ -103,16 +103,15 @@
  *                `svdag info` and the benchmarks.
  *
  * ------------------------------------------------------------------------
- * ADDING A CODEC (native)
+ * ADDING A CODEC
  * ------------------------------------------------------------------------
  * 1. Implement the functions below in libsvdag/src/codec_<name>.c and
  *    define `const codec_vtable svdag_codec_<name>` there (see
- *    codec_legacy_ib.c for a complete example).
- * 2. codec_native.c is added to the library automatically when it exists
- *    (libsvdag/CMakeLists.txt defines SVDAG_HAVE_NATIVE_CODEC); without it
- *    the framework reports SVDAG_ERR_UNSUPPORTED_CODEC for `native`.
- * 3. Spec: fill the `native` placeholder section of svdag-format.md (rule
- *    ids NAT-xxx, each MUST cited at its check in codec_native.c).
+ *    codec_legacy_ib.c for a complete example); list the file in
+ *    libsvdag/CMakeLists.txt.
+ * 2. Return it from codec_for_id and codec_for_section_type.
+ * 3. Spec: a section of svdag-format.md with its rule ids, each MUST cited
+ *    at its check in the codec's source.
  */
 #ifndef SVDAG_COLOR_CODEC_H
 #define SVDAG_COLOR_CODEC_H
@@ -231,12 +230,10 @@ typedef struct codec_vtable {
 
 extern const codec_vtable svdag_codec_legacy_ib;
 extern const codec_vtable svdag_codec_fixed_ia;
-#ifdef SVDAG_HAVE_NATIVE_CODEC
 extern const codec_vtable svdag_codec_native;
-#endif
 
-/* The codec for an API id or a section type; NULL when this build lacks it
- * (native without codec_native.c) or for raw. */
+/* The codec for an API id or a section type; NULL for raw and for values
+ * that name no codec. */
 const codec_vtable *codec_for_id(svdag_color_codec id);
 const codec_vtable *codec_for_section_type(uint32_t type);
 
