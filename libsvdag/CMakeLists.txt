@@ -11,6 +11,10 @@ add_library(svdag
   src/radix_sort.c
   src/builder.c
   src/dag_build.c
+  src/dag_stream.c
+  src/occupancy.c
+  src/geometry_coded_write.c
+  src/geometry_coded_read.c
   src/writer.c
   src/file_io.c
   src/reader.c
@@ -21,6 +25,8 @@ add_library(svdag
   src/counters.c
   src/attributes.c
   src/query.c
+  src/query_index.c
+  src/accessor.c
   src/traverse.c
   src/metadata.c
   src/metadata_keys.c
@@ -30,14 +36,12 @@ add_library(svdag
   src/block_cut.c
   src/codec_legacy_ib.c
   src/codec_fixed_ia.c
+  src/codec_native.c
+  src/codec_native_encode.c
+  src/codec_native_fit.c
+  src/codec_native_segment.c
   src/reencode.c
 )
-# The native colour codec joins the library when its source exists.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/codec_native.c)
-  file(GLOB svdag_native_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/codec_native*.c)
-  target_sources(svdag PRIVATE ${svdag_native_sources})
-  target_compile_definitions(svdag PRIVATE SVDAG_HAVE_NATIVE_CODEC)
-endif()
 add_library(svdag::svdag ALIAS svdag)
 target_include_directories(svdag PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

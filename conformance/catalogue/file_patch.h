@@ -47,6 +47,7 @@ enum {
     PATCH_GEOMETRY_INFO = 0x0010,
     PATCH_GEOMETRY_LEVEL = 0x0011,
     PATCH_PART_TABLE = 0x0012,
+    PATCH_GEOMETRY_CODED = 0x0050, /* coded geometry, spec 7.5 */
     PATCH_ATTRIBUTE_RAW = 0x0020
 };
 

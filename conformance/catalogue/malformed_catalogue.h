@@ -26,9 +26,10 @@ typedef enum svdag_malformed_base {
     MALFORMED_BASE_PLAIN,       /* no counters, geometry only */
     MALFORMED_BASE_SMALL,       /* a ~2 KB file for the every-bit test */
     MALFORMED_BASE_CUBE_NODE,   /* hand-made solid cube, per-node, with overflow entries */
-    MALFORMED_BASE_CUBE_POINTER /* the same with per-pointer counters */
+    MALFORMED_BASE_CUBE_POINTER, /* the same with per-pointer counters */
+    MALFORMED_BASE_CODED        /* the voxels of MALFORMED_BASE_RGB with coded geometry (spec 7.5) */
 } svdag_malformed_base;
-#define MALFORMED_BASE_COUNT 8
+#define MALFORMED_BASE_COUNT 9
 
 /* Builds a base file; returns a malloc'd buffer, or NULL. */
 uint8_t *svdag_malformed_base_file(svdag_malformed_base base, size_t *out_size);

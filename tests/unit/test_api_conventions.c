@@ -49,6 +49,11 @@ static void options_without_struct_size_are_refused(void) {
     size_t n = 0;
     CHECK_RESULT(svdag_builder_write_memory(b, &wo, &data, &n, &e), SVDAG_ERR_INVALID_ARGUMENT);
     CHECK(e.result == SVDAG_ERR_INVALID_ARGUMENT && e.message[0]);
+    /* A geometry form this library does not know is refused, not ignored. */
+    wo.struct_size = sizeof wo;
+    wo.geometry = (svdag_geometry_form)2;
+    CHECK_RESULT(svdag_builder_write_memory(b, &wo, &data, &n, &e), SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK(strstr(e.message, "geometry form") != NULL);
 
     /* Info structs: the library writes nothing into an unsized one. */
     CHECK_RESULT(svdag_reader_open_memory(file, size, NULL, &r, &e), SVDAG_OK);
@@ -135,9 +140,9 @@ static void structs_from_a_later_header_are_handled(void) {
 /* Every value of every enum has its own name; other values are "unknown". */
 static void every_enum_value_has_a_name(void) {
     /* counter mode, attribute mode, channel type, semantic, codec, colour
-     * codec, metric, severity */
-    const char *names[8][8];
-    uint32_t counts[8] = {3, 2, 3, 5, 2, 4, 2, 3};
+     * codec, metric, severity, geometry form */
+    const char *names[9][8];
+    uint32_t counts[9] = {3, 2, 3, 5, 2, 4, 2, 3, 2};
     for (uint32_t v = 0; v < 8; v++) {
         names[0][v] = svdag_counter_mode_name((svdag_counter_mode)v);
         names[1][v] = svdag_attribute_mode_name((svdag_attribute_mode)v);
@@ -147,8 +152,9 @@ static void every_enum_value_has_a_name(void) {
         names[5][v] = svdag_color_codec_name((svdag_color_codec)v);
         names[6][v] = svdag_color_metric_name((svdag_color_metric)v);
         names[7][v] = svdag_severity_name((svdag_severity)v);
+        names[8][v] = svdag_geometry_form_name((svdag_geometry_form)v);
     }
-    for (int e = 0; e < 8; e++) {
+    for (int e = 0; e < 9; e++) {
         for (uint32_t v = 0; v < 8; v++) {
             if (v < counts[e]) {
                 CHECK(strcmp(names[e][v], "unknown") != 0);
@@ -161,6 +167,7 @@ static void every_enum_value_has_a_name(void) {
     CHECK(strcmp(svdag_counter_mode_name(SVDAG_COUNTERS_FORCE32), "unknown") == 0);
     CHECK(strcmp(svdag_color_codec_name(SVDAG_COLOR_NATIVE), "native") == 0);
     CHECK(strcmp(svdag_severity_name(SVDAG_SEVERITY_WARNING), "warning") == 0);
+    CHECK(strcmp(svdag_geometry_form_name(SVDAG_GEOMETRY_TRANSPORT), "transport") == 0);
     for (int r = 0; r < SVDAG_RESULT_COUNT; r++)
         CHECK(strcmp(svdag_result_string((svdag_result)r), "unknown result") != 0);
     CHECK(strcmp(svdag_result_string((svdag_result)SVDAG_RESULT_COUNT), "unknown result") == 0);

@@ -264,7 +264,7 @@ static const svdag_malformed_base truncation_bases[] = {MALFORMED_BASE_RGB, MALF
                                              MALFORMED_BASE_PLAIN};
 
 static void base_files_open_and_validate(void) {
-    for (int k = MALFORMED_BASE_RGB; k <= MALFORMED_BASE_CUBE_POINTER; k++) {
+    for (int k = MALFORMED_BASE_RGB; k < MALFORMED_BASE_COUNT; k++) {
         size_t size = 0;
         uint8_t *d = svdag_malformed_base_file((svdag_malformed_base)k, &size);
         CHECK(d != NULL);
@@ -469,7 +469,8 @@ static void every_single_byte_corruption_is_detected(void) {
 
 /* ufbx-style: the N-th allocation fails, for every N the open makes. */
 static void every_allocation_failure_is_reported_cleanly(void) {
-    static const svdag_malformed_base kinds[] = {MALFORMED_BASE_RGB, MALFORMED_BASE_ZSTD, MALFORMED_BASE_CUBE_POINTER};
+    static const svdag_malformed_base kinds[] = {MALFORMED_BASE_RGB, MALFORMED_BASE_ZSTD,
+                                                 MALFORMED_BASE_CUBE_POINTER, MALFORMED_BASE_CODED};
     for (size_t k = 0; k < sizeof kinds / sizeof kinds[0]; k++) {
         size_t size = 0;
         uint8_t *d = svdag_malformed_base_file(kinds[k], &size);

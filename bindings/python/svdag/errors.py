@@ -83,6 +83,10 @@ class InvalidArgumentError(Error, ValueError):
     """The caller passed something unusable (SVDAG_ERR_INVALID_ARGUMENT)."""
 
 
+class ArgumentTypeError(InvalidArgumentError, TypeError):
+    """An argument of the wrong type; the message names the type expected."""
+
+
 class OutOfMemoryError(Error, MemoryError):
     """An allocation failed (SVDAG_ERR_OUT_OF_MEMORY)."""
 
@@ -224,6 +228,6 @@ class BoundMissedWarning(UserWarning):
     the raw colours' size (legacy-ib and fixed-ia; spec [CSTR-006])."""
 
 
-__all__ = ["Result", "Error", "ERROR_CLASSES", "BoundMissedWarning"] + [
+__all__ = ["Result", "Error", "ERROR_CLASSES", "BoundMissedWarning", "ArgumentTypeError"] + [
     cls.__name__ for cls in ERROR_CLASSES.values()
 ]
