@@ -65,7 +65,8 @@ VENV := .venv
 test-python: bootstrap
 	@echo "== Python package: sdist, wheel, fresh venv (build-python/, $(VENV)/)"
 	test -x $(VENV)/bin/python || /usr/bin/python3 -m venv --system-site-packages $(VENV)
-	$(VENV)/bin/python -c "import build, nanobind, scikit_build_core, pytest" 2>/dev/null || \
+	$(VENV)/bin/python -I -c "import build.__main__, nanobind, pytest, scikit_build_core as s; \
+		assert int(s.__version__.split('.')[0]) >= 1" 2>/dev/null || \
 		$(VENV)/bin/pip install build nanobind "scikit-build-core>=1.0" pytest
 	CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) scripts/check_python_package.sh $(VENV)/bin/python \
 		build-python SVDAG_WERROR=ON

@@ -18,7 +18,9 @@ package="$root/bindings/python"
 
 rm -rf "$work/dist" "$work/sdist"
 mkdir -p "$work/dist" "$work/sdist"
-"$python" -m build --no-isolation --sdist --outdir "$work/dist" "$package"
+# -I (with -P in it): the current folder is not on sys.path, so a build/
+# folder of the repository does not hide the PyPI `build` package.
+"$python" -I -m build --no-isolation --sdist --outdir "$work/dist" "$package"
 sdist="$(ls "$work"/dist/svdag-*.tar.gz)"
 
 # A self-contained sdist: libsvdag's sources as files, not links back into
@@ -42,7 +44,7 @@ if command -v ccache >/dev/null; then
     defines+=("-Ccmake.define.CMAKE_C_COMPILER_LAUNCHER=ccache"
               "-Ccmake.define.CMAKE_CXX_COMPILER_LAUNCHER=ccache")
 fi
-"$python" -m build --no-isolation --wheel --outdir "$work/dist" \
+"$python" -I -m build --no-isolation --wheel --outdir "$work/dist" \
     "-Cbuild-dir=$work/wheel-build" "${defines[@]}" "$source_dir"
 wheel="$(ls "$work"/dist/svdag-*.whl)"
 
