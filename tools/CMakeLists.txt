@@ -4,6 +4,7 @@ set(SVDAG_TOOL_SOURCES
   cli_common.c
   cli_limits.c
   cli_output.c
+  cli_ticker.c
   pointlist.c
   cmd_info.c
   cmd_validate.c

@@ -6,6 +6,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -314,9 +315,19 @@ double cli_now_seconds(void)
     return (double)now.tv_sec + (double)now.tv_nsec * 1e-9;
 }
 
+static int progress_forced;
+
+int cli_progress_option(const char *arg)
+{
+    if (strcmp(arg, "--progress") != 0)
+        return 0;
+    progress_forced = 1;
+    return 1;
+}
+
 void cli_progress_begin(cli_progress *progress, const char *label, uint64_t total, int quiet)
 {
-    progress->enabled = !quiet && isatty(STDERR_FILENO);
+    progress->enabled = !quiet && (progress_forced || isatty(STDERR_FILENO));
     progress->label = label;
     progress->total = total;
     progress->last_draw = 0.0;
@@ -428,8 +439,33 @@ int cli_zstd_option(const char *command, int argc, char **argv, int *index, int 
     else if (*index + 1 < argc && cli_is_decimal(argv[*index + 1]))
         level_text = argv[++*index];
     if (level_text && cli_parse_u32(command, "--zstd", level_text, 1, 22, &level) != 0) return -1;
-    *out_level = (int)level;
+    *out_level = level_text ? (int)level : CLI_ZSTD_DEFAULT_LEVEL;
     return 1;
+}
+
+int cli_format_option(const char *command, int argc, char **argv, int *index, int *out_json)
+{
+    const char *value = NULL;
+    int matched = cli_option_value(command, argc, argv, index, "--format", &value);
+    if (matched <= 0)
+        return matched;
+    if (strcmp(value, "json") == 0)
+        *out_json = 1;
+    else if (strcmp(value, "text") == 0)
+        *out_json = 0;
+    else {
+        cli_usage_error(command, "--format must be text or json, got '%s'", value);
+        return -1;
+    }
+    return 1;
+}
+
+void cli_json_number(FILE *out, double value, int decimals)
+{
+    if (isfinite(value))
+        fprintf(out, "%.*f", decimals, value);
+    else
+        fputs("null", out);
 }
 
 int cli_max_memory_option(const char *command, int argc, char **argv, int *index,

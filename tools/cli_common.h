@@ -65,6 +65,21 @@ void cli_text_escaped(FILE *out, const char *bytes, size_t length);
  * a level), 0 for another argument, -1 after a usage error. */
 int cli_zstd_option(const char *command, int argc, char **argv, int *index, int *out_level);
 
+/* The zstd level `--zstd` without a LEVEL means in every command: a fast
+ * one. `svdag demo` (2048^3, RGB8, 2 cores shared) took 6.7 s, 7.1 s,
+ * 7.3 s and 79 s in all at levels 1, 2, 3 and 19, for files of 58.2, 57.2,
+ * 52.8 and 41.8 MB (78.8 MB without zstd): 3 is the smallest of the fast
+ * ones; archives ask for --zstd 19. */
+#define CLI_ZSTD_DEFAULT_LEVEL 3
+
+/* `--format text|json` (or `--format=...`): how a command prints its
+ * result. Returns 1 when argv[*index] was the option (setting *out_json),
+ * 0 for another argument, -1 after a usage error. */
+int cli_format_option(const char *command, int argc, char **argv, int *index, int *out_json);
+
+/* Writes a double as a JSON number, or null when it is not finite. */
+void cli_json_number(FILE *out, double value, int decimals);
+
 /* Non-zero when arg looks like an option ("-x", "--x"), not "-" alone. */
 int cli_is_option(const char *arg);
 
@@ -139,6 +154,11 @@ typedef struct cli_progress {
 } cli_progress;
 
 void cli_progress_begin(cli_progress *progress, const char *label, uint64_t total, int quiet);
+
+/* `--progress` forces progress also when stderr is not a terminal (a log
+ * that wants it); `--quiet` still wins. Commands call this from their
+ * argument loop: returns 1 when arg was the option. */
+int cli_progress_option(const char *arg);
 void cli_progress_update(cli_progress *progress, uint64_t done);
 void cli_progress_end(cli_progress *progress);
 

@@ -112,6 +112,7 @@ static uint32_t depth_for_resolution(uint32_t resolution)
 static int parse_arguments(int argc, char **argv, bake_arguments *a)
 {
     memset(a, 0, sizeof *a);
+    a->write.zstd_level = CLI_ZSTD_DEFAULT_LEVEL;
     a->depth = 7;
     a->bake.seed = 1;
     a->fit.visibility_lobe_count = 4;

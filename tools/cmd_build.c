@@ -4,12 +4,12 @@
  * SYNOPSIS
  *   svdag build INPUT OUTPUT [--depth D | --resolution N]
  *               [--counters per-node|per-pointer|none] [--lod]
- *               [--zstd [LEVEL]] [--threads N] [--format vox|xyz|xyzrgb|bin]
- *               [--quiet]
+ *               [--zstd [LEVEL]] [--threads N] [--input-format vox|xyz|xyzrgb|bin]
+ *               [--format text|json] [--progress] [--quiet]
  *
  * DESCRIPTION
  *   Reads the voxels of INPUT, builds the sparse voxel DAG and writes OUTPUT
- *   atomically. The input format comes from --format or the extension:
+ *   atomically. The input format comes from --input-format or the extension:
  *     .vox         MagicaVoxel model or scene (all visible models, colors)
  *     .xyz, .txt   text point list, "x y z" or "x y z r g b" per line
  *     .svpts       binary point list
@@ -30,10 +30,13 @@
  *   --lod              one attribute per octree node (level-of-detail
  *                      indexing) instead of one per voxel.
  *   --zstd [LEVEL]     compress level and attribute sections with zstd,
- *                      LEVEL 1..22 (default 19).
+ *                      LEVEL 1..22 (default 3, fast; 19 for archives).
  *   --threads N        builder threads (default 1).
- *   --format F         vox, xyz (text, colors ignored), xyzrgb (text, colors
+ *   --input-format F   vox, xyz (text, colors ignored), xyzrgb (text, colors
  *                      required) or bin (.svpts); overrides the extension.
+ *                      (--format with these values: deprecated alias.)
+ *   --format text|json the summary as text on stderr or JSON on stdout.
+ *   --progress         progress also when stderr is not a terminal.
  *   --quiet, -q        no summary, no progress.
  *
  * EXIT STATUS
@@ -43,6 +46,7 @@
  */
 #include <errno.h>
 #include <inttypes.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -84,6 +88,7 @@ typedef struct build_options {
     int zstd_level;
     uint32_t threads;
     int quiet;
+    int json;
 } build_options;
 
 static void print_usage(FILE *out)
@@ -91,9 +96,30 @@ static void print_usage(FILE *out)
     fputs("usage: svdag build INPUT OUTPUT [--depth D | --resolution N]\n"
           "                   [--counters per-node|per-pointer|none] [--lod]\n"
           "                   [--zstd [LEVEL]] [--threads N]\n"
-          "                   [--format vox|xyz|xyzrgb|bin] [--quiet]\n"
-          "INPUT: .vox (MagicaVoxel), .xyz/.txt (text point list), .svpts (binary).\n"
-          "Depth defaults to the smallest that fits the input's bounding box.\n",
+          "                   [--input-format vox|xyz|xyzrgb|bin] [--format text|json]\n"
+          "                   [--progress] [--quiet]\n"
+          "Builds OUTPUT (.svdag) from INPUT: .vox (MagicaVoxel), .xyz/.txt (text point\n"
+          "list, \"x y z [r g b]\" per line) or .svpts (binary point list).\n"
+          "\n"
+          "options:\n"
+          "  --depth D          grid of 2^D voxels per axis, D in 2..21 (default: the\n"
+          "                     smallest depth that fits the input's bounding box)\n"
+          "  --resolution N     grid of N voxels per axis, 1..2097152, rounded up to a\n"
+          "                     power of 2 (said on stderr when it rounds)\n"
+          "  --counters MODE    per-node (default), per-pointer, or none (geometry only;\n"
+          "                     colours are then dropped with a warning)\n"
+          "  --lod              one attribute per octree node (level of detail) instead\n"
+          "                     of one per voxel\n"
+          "  --zstd [LEVEL]     compress the sections with zstd, LEVEL 1..22 (default 3,\n"
+          "                     fast; 19 for archives: smaller, about ten times slower)\n"
+          "  --threads N        builder threads, 1..1024 (default 1)\n"
+          "  --input-format F   vox, xyz (text, colours ignored), xyzrgb (text, colours\n"
+          "                     required) or bin (.svpts); default: from the extension.\n"
+          "                     (--format F with these values is a deprecated alias.)\n"
+          "  --format text|json the summary as one line on stderr (text, default) or as\n"
+          "                     one JSON object on stdout (tools/JSON.md)\n"
+          "  --progress         progress on stderr also when it is not a terminal\n"
+          "  --quiet, -q        no summary, no warnings, no progress\n",
           out);
 }
 
@@ -179,6 +205,9 @@ static int parse_arguments(int argc, char **argv, build_options *options)
                 return CLI_EXIT_USAGE;
             have_resolution = 1;
             options->depth = depth_for_resolution(resolution);
+            if (resolution != (uint32_t)1 << options->depth)
+                fprintf(stderr, "svdag build: note: --resolution %u rounded up to %u (a power "
+                                "of 2)\n", (unsigned)resolution, 1u << options->depth);
             continue;
         }
         if ((matched = cli_option_value("build", argc, argv, &i, "--counters", &value)) != 0) {
@@ -202,13 +231,33 @@ static int parse_arguments(int argc, char **argv, build_options *options)
                 return CLI_EXIT_USAGE;
             continue;
         }
-        if ((matched = cli_option_value("build", argc, argv, &i, "--format", &value)) != 0) {
+        if (cli_progress_option(arg))
+            continue;
+        if ((matched = cli_option_value("build", argc, argv, &i, "--input-format", &value)) != 0) {
             if (matched < 0)
                 return CLI_EXIT_USAGE;
             options->format = format_from_name(value);
             if (options->format == INPUT_UNKNOWN)
-                return cli_usage_error("build", "--format must be vox, xyz, xyzrgb or bin, got '%s'",
+                return cli_usage_error("build",
+                                       "--input-format must be vox, xyz, xyzrgb or bin, got '%s'",
                                        value);
+            continue;
+        }
+        /* --format is the output format as in every command; the input
+         * formats it used to take are disjoint from text|json, so they stay
+         * accepted as a deprecated alias of --input-format. */
+        if ((matched = cli_option_value("build", argc, argv, &i, "--format", &value)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            if (strcmp(value, "json") == 0 || strcmp(value, "text") == 0) {
+                options->json = value[0] == 'j';
+                continue;
+            }
+            options->format = format_from_name(value);
+            if (options->format == INPUT_UNKNOWN)
+                return cli_usage_error("build", "--format must be text or json, got '%s'", value);
+            fprintf(stderr, "svdag build: warning: '--format %s' is deprecated; use "
+                            "'--input-format %s'\n", value, value);
             continue;
         }
         return cli_usage_error("build", "unknown option '%s'", arg);
@@ -224,7 +273,7 @@ static int parse_arguments(int argc, char **argv, build_options *options)
         options->format = format_from_extension(options->input);
         if (options->format == INPUT_UNKNOWN)
             return cli_usage_error("build",
-                                   "cannot tell the format of '%s' from its extension; use --format",
+                                   "cannot tell the format of '%s' from its extension; use --input-format",
                                    options->input);
     }
     return 0;
@@ -492,13 +541,33 @@ static void print_summary(const build_options *options, svdag_builder *builder,
         return;
     if (stat(options->output, &st) == 0)
         file_size = (uint64_t)st.st_size;
+    double voxels = (double)stats.voxel_count;
+    double file_bpv = voxels > 0 ? 8.0 * (double)file_size / voxels : NAN;
+    double dag_bpv = voxels > 0 ? 8.0 * (double)stats.dag_bytes / voxels : NAN;
+    if (options->json) {
+        fputs("{\"input\": ", stdout);
+        cli_json_cstring(stdout, options->input);
+        fputs(", \"output\": ", stdout);
+        cli_json_cstring(stdout, options->output);
+        printf(", \"voxels\": %" PRIu64 ", \"input_points\": %" PRIu64
+               ", \"depth\": %u, \"resolution\": %u, \"file_bytes\": %" PRIu64
+               ", \"geometry_decoded_bytes\": %" PRIu64 ", \"bits_per_voxel\": ",
+               stats.voxel_count, stats.input_count, place->depth, 1u << place->depth, file_size,
+               stats.dag_bytes);
+        cli_json_number(stdout, file_bpv, 6);
+        fputs(", \"geometry_decoded_bits_per_voxel\": ", stdout);
+        cli_json_number(stdout, dag_bpv, 6);
+        printf(", \"codec\": \"%s\", \"zstd_level\": %d, \"seconds\": %.3f}\n",
+               options->zstd ? "zstd" : "none", options->zstd ? options->zstd_level : 0, seconds);
+        return;
+    }
     fprintf(stderr, "svdag build: %s: %" PRIu64 " voxels (%" PRIu64 " given), depth %u, %" PRIu64
                     " bytes",
             options->output, stats.voxel_count, stats.input_count, place->depth, file_size);
+    /* The geometry's size decoded, not as stored: with zstd it can exceed
+     * the file's, so the label says which it is. */
     if (stats.voxel_count > 0)
-        fprintf(stderr, ", %.3f bits/voxel (DAG %.3f)",
-                8.0 * (double)file_size / (double)stats.voxel_count,
-                8.0 * (double)stats.dag_bytes / (double)stats.voxel_count);
+        fprintf(stderr, ", %.3f bits/voxel (file; geometry decoded %.3f)", file_bpv, dag_bpv);
     fprintf(stderr, ", %.2f s\n", seconds);
 }
 
@@ -580,7 +649,7 @@ int cmd_build(int argc, char **argv)
         svdag_builder_destroy(builder);
         return cli_exit_code_for_result(r);
     }
-    if (!options.quiet)
+    if (!options.quiet || options.json)
         print_summary(&options, builder, &place, cli_now_seconds() - start_time);
     svdag_builder_destroy(builder);
     return CLI_EXIT_OK;

@@ -23,10 +23,11 @@
  *   --stream S       the stream to compare (default 0)
  *   --tolerance E    the largest max_error accepted (default 0: identical)
  *   --min-psnr DB    also require psnr >= DB
- *   --format F       text (default) or json (one object)
+ *   --format F       text (default) or json (one object; tools/JSON.md)
  *
  * EXIT STATUS
- *   0 within the tolerance; 7 the colours differ beyond it, or the
+ *   0 within the tolerance; 7 the colours differ beyond it (stderr names
+ *   the limit exceeded: --tolerance or --min-psnr), or the
  *   geometry or the stream layouts (element count, channels) differ;
  *   1 usage; 2 I/O error; 3 a file is invalid; 5 a codec this build lacks.
  */
@@ -43,8 +44,22 @@
 static void print_usage(FILE *out)
 {
     fputs("usage: svdag compare A B [--stream S] [--tolerance E] [--min-psnr DB]\n"
-          "                     [--format text|json] [--max-memory BYTES]\n"
-          "PSNR and maximum error between the colours of two files with the same geometry.\n",
+          "                     [--format text|json] [--max-memory SIZE]\n"
+          "PSNR and maximum error between the colours of two files with the same geometry.\n"
+          "\n"
+          "options:\n"
+          "  --stream S         the attribute stream to compare, 0..2^32-1 (default 0)\n"
+          "  --tolerance E      the largest max_error accepted: a normalized RGB distance\n"
+          "                     in [0, 2] (channels scaled to [0, 1], Euclidean; the\n"
+          "                     metric of `svdag encode --error`); default 0 (identical)\n"
+          "  --min-psnr DB      also require psnr >= DB decibels, 0..999 (default: none)\n"
+          "  --format text|json the report as text (default) or one JSON object, both\n"
+          "                     on stdout (tools/JSON.md)\n"
+          "  --max-memory SIZE  decoded bytes each file may use, K, M, G, T (powers of\n"
+          "                     1024) or none\n"
+          "\n"
+          "Exit 0: within the tolerances; 7: the colours differ beyond them (stderr says\n"
+          "which was exceeded), or the geometry or the stream layouts differ.\n",
           out);
 }
 
@@ -128,6 +143,24 @@ static int parse_number(const char *text, double *out)
     return 0;
 }
 
+static void print_json_names(const char *const paths[2])
+{
+    fputs("{\"a\": ", stdout);
+    cli_json_cstring(stdout, paths[0]);
+    fputs(", \"b\": ", stdout);
+    cli_json_cstring(stdout, paths[1]);
+}
+
+/* The JSON answer when there is nothing to measure: scripts get one object
+ * on every exit 7, not an empty stdout. */
+static void print_json_difference(const char *const paths[2], const char *difference)
+{
+    print_json_names(paths);
+    fputs(", \"comparable\": false, \"difference\": ", stdout);
+    cli_json_cstring(stdout, difference);
+    fputs(", \"within_tolerance\": false}\n", stdout);
+}
+
 int cmd_compare(int argc, char **argv)
 {
     const char *paths[2] = {NULL, NULL};
@@ -162,13 +195,9 @@ int cmd_compare(int argc, char **argv)
                 return CLI_EXIT_USAGE;
             continue;
         }
-        if ((got = cli_option_value("compare", argc, argv, &i, "--format", &value)) != 0) {
+        if ((got = cli_format_option("compare", argc, argv, &i, &json)) != 0) {
             if (got < 0)
                 return CLI_EXIT_USAGE;
-            if (strcmp(value, "json") == 0)
-                json = 1;
-            else if (strcmp(value, "text") != 0)
-                return cli_usage_error("compare", "unknown format '%s'", value);
             continue;
         }
         if (cli_is_option(arg))
@@ -204,6 +233,8 @@ int cmd_compare(int argc, char **argv)
     if (!difference && (ra != SVDAG_OK || rb != SVDAG_OK)) {
         cli_error("compare", ra != SVDAG_OK ? paths[0] : paths[1], "has no stream %u",
                   (unsigned)stream);
+        if (json)
+            print_json_difference(paths, "a file lacks the stream");
         svdag_reader_close(a);
         svdag_reader_close(b);
         return CLI_EXIT_DIFFERENCE;
@@ -215,6 +246,8 @@ int cmd_compare(int argc, char **argv)
         difference = "the streams differ in element count or channels (or are not u8)";
     if (difference) {
         cli_error("compare", NULL, "%s and %s: %s", paths[0], paths[1], difference);
+        if (json)
+            print_json_difference(paths, difference);
         svdag_reader_close(a);
         svdag_reader_close(b);
         return CLI_EXIT_DIFFERENCE;
@@ -266,16 +299,22 @@ int cmd_compare(int argc, char **argv)
     double psnr = mse > 0 ? 10.0 * log10(255.0 * 255.0 / mse) : INFINITY;
     double max_error = sqrt((double)max2) / 255.0;
     double rms_error = n ? sqrt(sum_dist2 / (double)n) / 255.0 : 0;
-    int fails = max_error > tolerance + 1e-12 || (min_psnr >= 0 && psnr < min_psnr);
+    int over_tolerance = max_error > tolerance + 1e-12;
+    int under_psnr = min_psnr >= 0 && psnr < min_psnr;
+    int fails = over_tolerance || under_psnr;
     if (json) {
-        printf("{\"elements\": %" PRIu64 ", \"psnr\": ", n);
-        if (isinf(psnr))
-            fputs("null", stdout);
-        else
-            printf("%.4f", psnr);
+        print_json_names(paths);
+        printf(", \"comparable\": true, \"stream\": %u, \"elements\": %" PRIu64 ", \"psnr\": ",
+               (unsigned)stream, n);
+        cli_json_number(stdout, psnr, 4);
         printf(", \"max_error\": %.6f, \"max_error_element\": %" PRIu64
-               ", \"rms_error\": %.6f, \"differing\": %" PRIu64 ", \"within_tolerance\": %s}\n",
-               max_error, max_at, rms_error, differing, fails ? "false" : "true");
+               ", \"rms_error\": %.6f, \"differing\": %" PRIu64 ", \"tolerance\": %.6f"
+               ", \"min_psnr\": ",
+               max_error, max_at, rms_error, differing, tolerance);
+        cli_json_number(stdout, min_psnr >= 0 ? min_psnr : NAN, 4);
+        printf(", \"exceeded\": [%s%s%s], \"within_tolerance\": %s}\n",
+               over_tolerance ? "\"tolerance\"" : "", over_tolerance && under_psnr ? ", " : "",
+               under_psnr ? "\"min_psnr\"" : "", fails ? "false" : "true");
     } else {
         printf("elements: %" PRIu64 "\n", n);
         if (isinf(psnr))
@@ -286,5 +325,13 @@ int cmd_compare(int argc, char **argv)
         printf("rms_error: %.6f\n", rms_error);
         printf("differing: %" PRIu64 "\n", differing);
     }
+    /* Exit 7 says which limit failed, on stderr in either format. */
+    if (over_tolerance)
+        cli_error("compare", NULL,
+                  "%s and %s: max_error %.6f exceeds --tolerance %.6f (element %" PRIu64 ")",
+                  paths[0], paths[1], max_error, tolerance, max_at);
+    if (under_psnr)
+        cli_error("compare", NULL, "%s and %s: psnr %.2f dB is below --min-psnr %.2f dB",
+                  paths[0], paths[1], psnr, min_psnr);
     return fails ? CLI_EXIT_DIFFERENCE : CLI_EXIT_OK;
 }

@@ -33,7 +33,8 @@
  *   --threads N       threads for the generator and the builder, 1..64
  *                     (default 2)
  *   --zstd [LEVEL]    compress level and attribute sections with zstd,
- *                     LEVEL 1..22 (default 19; slow on large scenes)
+ *                     LEVEL 1..22 (default 3, fast; 19 for archives,
+ *                     about ten times slower on the 2048^3 scene)
  *   --quiet, -q       no summary
  *
  * EXIT STATUS
@@ -78,7 +79,14 @@ static void print_usage(FILE *out)
           "                  [--quiet]\n"
           "Writes a procedural scene of N^3 voxels (default 2048, a power of 2 in\n"
           "16..131072) with RGB8 colors to OUTPUT (default " DEMO_DEFAULT_OUTPUT "),\n"
-          "validates it and checks point queries against the generator.\n",
+          "validates it and checks point queries against the generator.\n"
+          "\n"
+          "options:\n"
+          "  --resolution N     voxels per axis, a power of 2 in 16..131072 (default 2048)\n"
+          "  --threads N        generator and builder threads, 1..64 (default 2)\n"
+          "  --zstd [LEVEL]     compress the sections with zstd, LEVEL 1..22 (default 3,\n"
+          "                     fast; 19 for archives, about ten times slower)\n"
+          "  --quiet, -q        no summary, no progress\n",
           out);
 }
 

@@ -5,7 +5,8 @@
  *   svdag encode IN OUT --codec native|legacy-ib|fixed-ia|raw
  *                [--error E | --rate BITS] [--metric max|rms]
  *                [--bpw N] [--chunk N [--chunk-zstd LEVEL]]
- *                [--stream S] [--zstd [LEVEL]] [--threads N] [--quiet]
+ *                [--stream S] [--zstd [LEVEL]] [--threads N]
+ *                [--format text|json] [--progress] [--quiet]
  *
  * DESCRIPTION
  *   Reads IN with full validation, decodes each colour stream the codec
@@ -33,8 +34,9 @@
  *   --codec C        legacy-ib (paper IB, bit-exact published layout),
  *                    fixed-ia (paper IA), native (this project's profile),
  *                    or raw
- *   --error E        the bound, in the metric's unit (default 0.05): colours
- *                    normalized to [0, 1], Euclidean distance over R, G, B
+ *   --error E        the bound, a normalized distance in [0, 2] (default
+ *                    0.05): colours normalized to [0, 1], Euclidean distance
+ *                    over R, G, B
  *   --metric M       max: every colour within E (default; the published
  *                    encoders' metric); rms: each block's root mean square
  *   --rate BITS      instead of --error: the best quality at or below BITS
@@ -46,7 +48,10 @@
  *   --chunk-zstd L   compress each chunk with zstd at level L (1..22)
  *   --stream S       re-encode only stream S (repeatable; default: all that
  *                    the codec accepts)
- *   --zstd [LEVEL]   zstd the re-encoded unchunked stream sections
+ *   --zstd [LEVEL]   zstd the re-encoded unchunked stream sections, LEVEL
+ *                    1..22 (default 3; 19 for archives)
+ *   --format text|json  the summary as text on stderr or JSON on stdout
+ *   --progress       elapsed time also when stderr is not a terminal
  *   --threads N      encoder threads, 1..64 (default 2); the output does not
  *                    depend on it
  *   --quiet, -q      no summary
@@ -66,6 +71,7 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_ticker.h"
 #include "svdag.h"
 
 static void print_usage(FILE *out)
@@ -73,9 +79,36 @@ static void print_usage(FILE *out)
     fputs("usage: svdag encode IN OUT --codec native|legacy-ib|fixed-ia|raw\n"
           "                    [--error E | --rate BITS] [--metric max|rms] [--bpw N]\n"
           "                    [--chunk N [--chunk-zstd LEVEL]] [--stream S]\n"
-          "                    [--zstd [LEVEL]] [--threads N] [--quiet]\n"
-          "                    [--max-memory BYTES]\n"
+          "                    [--zstd [LEVEL]] [--threads N] [--max-memory SIZE]\n"
+          "                    [--format text|json] [--progress] [--quiet]\n"
           "Re-encodes the colour streams of IN into OUT; everything else is copied.\n"
+          "\n"
+          "options:\n"
+          "  --codec C          legacy-ib (the paper's IB layout), fixed-ia (the paper's\n"
+          "                     IA), native (this project's profile) or raw (decoded)\n"
+          "  --error E          the error bound: a normalized RGB distance in [0, 2]\n"
+          "                     (channels scaled to [0, 1], Euclidean over R, G, B; the\n"
+          "                     largest possible is sqrt(3) = 1.73); default 0.05\n"
+          "  --metric M         max (default): every colour within E; rms: each block's\n"
+          "                     root mean square error within E\n"
+          "  --rate BITS        instead of --error: the best quality at or below BITS\n"
+          "                     bits per colour, 0.01..64\n"
+          "  --bpw N            fixed-ia bits per weight, 1..8 (default 2)\n"
+          "  --chunk N          independent chunks of about N colours, 1..2^32-1 (whole\n"
+          "                     2^14-colour blocks), with a chunk index for range reads\n"
+          "  --chunk-zstd L     zstd each chunk at level L, 1..22 (needs --chunk)\n"
+          "  --stream S         re-encode only stream S, 0..63 (repeatable; default: all\n"
+          "                     the codec accepts)\n"
+          "  --zstd [LEVEL]     zstd the re-encoded unchunked stream sections, LEVEL\n"
+          "                     1..22 (default 3, fast; 19 for archives)\n"
+          "  --threads N        encoder threads, 1..64 (default 2; same output for any N)\n"
+          "  --max-memory SIZE  decoded bytes IN may use, K, M, G, T (powers of 1024) or\n"
+          "                     none; default 1024 x its size, 64 MiB..64 GiB\n"
+          "  --format text|json the summary as text on stderr (default) or one JSON\n"
+          "                     object on stdout (tools/JSON.md)\n"
+          "  --progress         elapsed time on stderr also when it is not a terminal\n"
+          "  --quiet, -q        no summary, no progress (a missed bound still warns)\n"
+          "\n"
           "Exit 6: written, but colours are above --error (legacy-ib, fixed-ia keep\n"
           "the raw size instead; native and raw meet any bound).\n",
           out);
@@ -116,7 +149,8 @@ static double stream_bits(const svdag_reader *reader, uint32_t stream)
 int cmd_encode(int argc, char **argv)
 {
     const char *positional[2] = {NULL, NULL};
-    int positional_count = 0, quiet = 0, have_codec = 0, have_error = 0, zstd_level = -1;
+    int positional_count = 0, quiet = 0, json = 0, have_codec = 0, have_error = 0,
+        zstd_level = -1;
     svdag_reencode_options options = {.struct_size = sizeof options};
     svdag_color_encode_options color = {.struct_size = sizeof color};
     options.color = &color;
@@ -132,6 +166,13 @@ int cmd_encode(int argc, char **argv)
         }
         if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
             quiet = 1;
+            continue;
+        }
+        if (cli_progress_option(arg))
+            continue;
+        if ((got = cli_format_option("encode", argc, argv, &i, &json)) != 0) {
+            if (got < 0)
+                return CLI_EXIT_USAGE;
             continue;
         }
         if ((got = cli_max_memory_option("encode", argc, argv, &i, &read_options)) != 0) {
@@ -262,7 +303,10 @@ int cmd_encode(int argc, char **argv)
     color.report = reports;
     color.report_count = 64;
     double t0 = cli_now_seconds();
+    /* The re-encoder reports no progress; a ticker says it is working. */
+    cli_ticker *ticker = cli_ticker_start("svdag encode: encoding", quiet);
     r = svdag_reencode_file(reader, &options, positional[1], &error);
+    cli_ticker_stop(ticker);
     double seconds = cli_now_seconds() - t0;
     svdag_reader_close(reader);
     free(bytes);
@@ -270,16 +314,46 @@ int cmd_encode(int argc, char **argv)
         cli_error_result("encode", r == SVDAG_ERR_IO ? positional[1] : positional[0], r, &error);
         return cli_exit_code_for_result(r);
     }
-    if (!quiet) {
+    if (!quiet || json) {
         svdag_reader *out = NULL;
         if (svdag_reader_open_file(positional[1], &read_options, &out, &error) != SVDAG_OK) {
             cli_error_result("encode", positional[1], error.result, &error);
             return CLI_EXIT_INVALID;
         }
+        if (json) {
+            fputs("{\"input\": ", stdout);
+            cli_json_cstring(stdout, positional[0]);
+            fputs(", \"output\": ", stdout);
+            cli_json_cstring(stdout, positional[1]);
+            printf(", \"seconds\": %.3f, \"streams\": [", seconds);
+        }
+        int first = 1;
         for (uint32_t s = 0; s < info.attribute_stream_count && s < 64; ++s) {
             svdag_attribute_stream_info si = {.struct_size = sizeof si};
             if (svdag_reader_attribute_stream(out, s, &si) != SVDAG_OK)
                 continue;
+            if (json) {
+                const svdag_color_report *rep = &reports[s];
+                printf("%s{\"stream\": %u, \"codec\": \"%s\", \"reencoded\": %s"
+                       ", \"bits_per_element_before\": ",
+                       first ? "" : ", ", (unsigned)s, svdag_color_codec_name(si.color_codec),
+                       rep->encoded ? "true" : "false");
+                cli_json_number(stdout, before[s], 6);
+                fputs(", \"bits_per_element_after\": ", stdout);
+                cli_json_number(stdout, stream_bits(out, s), 6);
+                if (rep->encoded) {
+                    fputs(", \"max_error\": ", stdout);
+                    cli_json_number(stdout, rep->max_error, 6);
+                    fputs(", \"rms_error\": ", stdout);
+                    cli_json_number(stdout, rep->rms_error, 6);
+                    fputs(", \"bound\": ", stdout);
+                    cli_json_number(stdout, rep->bound, 6);
+                    printf(", \"over_bound\": %llu", (unsigned long long)rep->over_bound);
+                }
+                fputc('}', stdout);
+                first = 0;
+                continue;
+            }
             fprintf(stderr, "svdag encode: stream %u: %s, %.3f -> %.3f bits per colour",
                     (unsigned)s, svdag_color_codec_name(si.color_codec), before[s],
                     stream_bits(out, s));
@@ -288,7 +362,13 @@ int cmd_encode(int argc, char **argv)
                         reports[s].bound, reports[s].rms_error);
             fputc('\n', stderr);
         }
-        fprintf(stderr, "svdag encode: %s written in %.2f s\n", positional[1], seconds);
+        if (json) {
+            int missed_any = 0;
+            for (uint32_t s = 0; s < info.attribute_stream_count && s < 64; ++s)
+                missed_any |= reports[s].encoded && reports[s].over_bound != 0;
+            printf("], \"bound_missed\": %s}\n", missed_any ? "true" : "false");
+        } else
+            fprintf(stderr, "svdag encode: %s written in %.2f s\n", positional[1], seconds);
         svdag_reader_close(out);
     }
     /* A missed bound is a warning and a distinct exit status, never silent

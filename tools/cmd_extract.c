@@ -91,7 +91,14 @@ static void print_usage(FILE *out)
           "                     [--max-voxels N] [--max-memory SIZE]\n"
           "Writes FILE's voxels in Morton order, with colors when FILE has RGB8 ones.\n"
           "OUTPUT '-' is standard output.\n"
-          "  --max-voxels N       refuse files with more voxels than N (default 2^32)\n"
+          "  --part P             only part P, 0..parts-1 (default: all, in part order)\n"
+          "  --format F           the point list written: xyz (text, no colours), xyzrgb\n"
+          "                       (text with colours) or bin (.svpts); default: from\n"
+          "                       OUTPUT's extension (.svpts bin; .xyz, .txt, '-' text,\n"
+          "                       with colours when FILE has them)\n"
+          "  --grid               grid coordinates, without the file's origin added\n"
+          "  --max-voxels N       refuse files with more voxels than N, 1..2^64-1\n"
+          "                       (default 2^32)\n"
           "  --max-memory SIZE    decoded bytes FILE may use (K, M, G, T suffixes, or none);\n"
           "                       default 1024 x the file size, 64 MiB to 64 GiB\n",
           out);

@@ -58,6 +58,7 @@ int cmd_fit_sg(int argc, char **argv)
     uint32_t threads = 0;
     memset(&fit, 0, sizeof fit);
     memset(&write, 0, sizeof write);
+    write.zstd_level = CLI_ZSTD_DEFAULT_LEVEL;
     fit.visibility_lobe_count = 4;
     for (int i = 1; i < argc; i++) {
         const char *arg = argv[i];

@@ -2,10 +2,10 @@
  * svdag gpu - run the GLSL decoders (shaders/) through Vulkan
  *
  * SYNOPSIS
- *   svdag gpu info   [DEVICE OPTIONS]
+ *   svdag gpu info   [DEVICE OPTIONS] [--format text|json]
  *   svdag gpu decode [DEVICE OPTIONS] FILE OUT [--stream S] [--first I] [--count N]
  *   svdag gpu render [DEVICE OPTIONS] FILE OUT.png [--exr OUT.exr] [--size WxH]
- *                    [--yaw DEG] [--pitch DEG] [--distance D] [--fov DEG] [--up y|z]
+ *                    [--azimuth DEG] [--elevation DEG] [--distance D] [--fov DEG] [--up y|z]
  *                    [--part P] [--stream S] [--frames N] [--cpu]
  *
  * DESCRIPTION
@@ -26,8 +26,8 @@
  *
  *   render ray casts part P (default 0) to a PNG (sRGB) and, with --exr, an
  *   OpenEXR file (linear RGBA float): an orbit camera around the centre of
- *   the part's occupied box (in cubes of 1/32 of its grid), yaw and pitch
- *   in degrees (default 35 and 25), distance in extents of the box's
+ *   the part's occupied box (in cubes of 1/32 of its grid), azimuth and
+ *   elevation in degrees (--yaw and --pitch: deprecated aliases) (default 35 and 25), distance in extents of the box's
  *   longest side from its centre (default 1.6), vertical field of view
  *   (default 40), up axis y (default) or z; voxel colours from stream S (default the
  *   first of raw:0, native:0, fixed-ia:0, legacy-ib:0 present), white
@@ -193,15 +193,28 @@ static void unload(loaded *l) {
 static int gpu_info(int argc, char **argv) {
     svdag_gpu_options o;
     memset(&o, 0, sizeof o);
+    int json = 0;
     for (int i = 2; i < argc; i++) {
         int r = device_option(argc, argv, &i, &o);
         if (r < 0) return CLI_EXIT_USAGE;
-        if (r == 0) return cli_usage_error(CMD, "unexpected argument %s", argv[i]);
+        if (r) continue;
+        if ((r = cli_format_option(CMD, argc, argv, &i, &json)) != 0) {
+            if (r < 0) return CLI_EXIT_USAGE;
+            continue;
+        }
+        return cli_usage_error(CMD, "unexpected argument %s", argv[i]);
     }
     svdag_gpu *gpu = NULL;
     int status = open_gpu(&o, &gpu);
     if (status) return status;
-    printf("device: %s\n", svdag_gpu_device_name(gpu));
+    if (json) {
+        fputs("{\"device\": ", stdout);
+        cli_json_cstring(stdout, svdag_gpu_device_name(gpu));
+        printf(", \"requested\": \"%s\", \"validation\": %s}\n",
+               o.device == SVDAG_GPU_DEVICE_LAVAPIPE ? "lavapipe" : "any",
+               o.validation ? "true" : "false");
+    } else
+        printf("device: %s\n", svdag_gpu_device_name(gpu));
     return finish_gpu(gpu, 0);
 }
 
@@ -431,10 +444,19 @@ static int gpu_render(int argc, char **argv) {
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--up", &v)) != 0) {
             if (r < 0 || (strcmp(v, "y") && strcmp(v, "z"))) return cli_usage_error(CMD, "--up takes y or z");
             up = v[0] == 'z' ? 2 : 1;
+        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--azimuth", &v)) != 0) {
+            if (r < 0 || !parse_float(v, &yaw)) return cli_usage_error(CMD, "--azimuth takes degrees");
+        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--elevation", &v)) != 0) {
+            if (r < 0 || !parse_float(v, &pitch) || pitch < -90 || pitch > 90)
+                return cli_usage_error(CMD, "--elevation takes degrees in -90..90");
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--yaw", &v)) != 0) {
+            /* The names of `svdag render` are the ones kept; these stay as
+             * deprecated aliases. */
             if (r < 0 || !parse_float(v, &yaw)) return cli_usage_error(CMD, "--yaw takes degrees");
+            fputs("svdag gpu: warning: --yaw is deprecated; use --azimuth\n", stderr);
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--pitch", &v)) != 0) {
             if (r < 0 || !parse_float(v, &pitch)) return cli_usage_error(CMD, "--pitch takes degrees");
+            fputs("svdag gpu: warning: --pitch is deprecated; use --elevation\n", stderr);
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--distance", &v)) != 0) {
             if (r < 0 || !parse_float(v, &distance) || distance <= 0)
                 return cli_usage_error(CMD, "--distance takes a positive number");
@@ -519,16 +541,68 @@ static int gpu_render(int argc, char **argv) {
     return finish_gpu(gpu, status);
 }
 
+static void print_usage(FILE *out) {
+    fputs("usage: svdag gpu info   [DEVICE OPTIONS] [--format text|json]\n"
+          "       svdag gpu decode [DEVICE OPTIONS] FILE OUT [--stream S] [--first I] [--count N]\n"
+          "       svdag gpu render [DEVICE OPTIONS] FILE OUT.png [--exr OUT.exr] [--size WxH]\n"
+          "                        [--azimuth DEG] [--elevation DEG] [--distance D] [--fov DEG]\n"
+          "                        [--up y|z] [--part P] [--stream S] [--frames N] [--cpu]\n"
+          "Runs the GLSL decoders of shaders/ through Vulkan: info names the device,\n"
+          "decode writes decoded elements as text, render ray casts a part to a PNG.\n"
+          "\n"
+          "device options:\n"
+          "  --device any|lavapipe  any (default): the best device present, discrete\n"
+          "                         first; lavapipe: Mesa's CPU device\n"
+          "  --validation           enable the Vulkan validation layer; any message fails\n"
+          "                         the command (exit 4)\n"
+          "  --max-memory SIZE      decoded bytes FILE may use, K, M, G, T (powers of\n"
+          "                         1024) or none; default 1024 x its size, 64 MiB..64 GiB\n"
+          "info:\n"
+          "  --format text|json     \"device: NAME\" (default) or one JSON object on stdout\n"
+          "decode:\n"
+          "  --stream S             raw:K, legacy-ib:K, fixed-ia:K or native:K: the\n"
+          "                         attribute section of that type with param K (default\n"
+          "                         raw:0)\n"
+          "  --first I              first element, 0..2^64-1 (default 0)\n"
+          "  --count N              elements, 1..2^64-1 (default: to the end)\n"
+          "  OUT                    one line per element (\"-\": stdout) after the line\n"
+          "                         `svdag-gpu-decode 1 S first I count N`\n"
+          "render:\n"
+          "  --exr OUT.exr          also write linear RGBA float OpenEXR\n"
+          "  --size WxH             image size in pixels, each 1..16384 (default 512x512)\n"
+          "  --azimuth DEG          orbit angle around the up axis in degrees (default 35)\n"
+          "  --elevation DEG        angle above the horizon in degrees, -90..90 (default 25)\n"
+          "                         (--yaw and --pitch: deprecated aliases of the two)\n"
+          "  --distance D           camera distance from the box centre, in lengths of the\n"
+          "                         occupied box's longest side, > 0 (default 1.6)\n"
+          "  --fov DEG              vertical field of view in degrees, (0, 180) (default 40)\n"
+          "  --up y|z               the up axis (default y)\n"
+          "  --part P               the part to render, 0..2^32-1 (default 0)\n"
+          "  --stream S             the colours, as for decode (default: the first of\n"
+          "                         raw:0, native:0, fixed-ia:0, legacy-ib:0; white if none)\n"
+          "  --frames N             render N times, 1..100000, and print the mean time per\n"
+          "                         frame on stderr (default 1)\n"
+          "  --cpu                  render with the C build of the decoder (no device)\n",
+          out);
+}
+
+static int wants_help(int argc, char **argv) {
+    for (int i = 2; i < argc; i++) {
+        if (!strcmp(argv[i], "--")) return 0;
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) return 1;
+    }
+    return 0;
+}
+
 int cmd_gpu(int argc, char **argv) {
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
-        fputs("usage: svdag gpu info   [--device any|lavapipe] [--validation]\n"
-              "       svdag gpu decode [DEVICE OPTIONS] FILE OUT [--stream S] [--first I] [--count N]\n"
-              "       svdag gpu render [DEVICE OPTIONS] FILE OUT.png [--exr OUT.exr] [--size WxH]\n"
-              "                        [--yaw DEG] [--pitch DEG] [--distance D] [--fov DEG] [--up y|z]\n"
-              "                        [--part P] [--stream S] [--frames N] [--cpu]\n"
-              "Runs the GLSL decoders of shaders/ through Vulkan (see the manual in tools/cmd_gpu.c).\n",
-              argc < 2 ? stderr : stdout);
+        print_usage(argc < 2 ? stderr : stdout);
         return argc < 2 ? CLI_EXIT_USAGE : CLI_EXIT_OK;
+    }
+    /* `svdag gpu render --help` (any subcommand) prints the same help. */
+    if (wants_help(argc, argv)) {
+        print_usage(stdout);
+        return CLI_EXIT_OK;
     }
     if (!strcmp(argv[1], "info")) return gpu_info(argc, argv);
     if (!strcmp(argv[1], "decode")) return gpu_decode(argc, argv);

@@ -12,8 +12,10 @@
  *   counts, origin); per level the node, word and overflow-entry counts and
  *   bytes; the parts; the attribute streams (layout, codec, bytes stored
  *   and bits per element, chunks); the metadata entries; and the
- *   bits per voxel of the whole file (8 * file size / voxels) and of the DAG
- *   alone (level sections only).
+ *   bits per voxel of the whole file (8 * file size / voxels), of the
+ *   geometry-level sections as stored (never more than the file's) and of
+ *   the geometry levels decoded (node and leaf words; more than the file's
+ *   when zstd compresses them well).
  *
  * OPTIONS
  *   --format text|json   text (default) for people; json for scripts: one
@@ -41,7 +43,9 @@ static void print_usage(FILE *out)
     fputs("usage: svdag info FILE [--format text|json] [--max-memory BYTES]\n"
           "Describes FILE: header, section directory, geometry, levels, parts,\n"
           "attribute streams, metadata and bits per voxel.\n"
-          "  --max-memory BYTES   decoded bytes FILE may use (K, M, G, T suffixes);\n"
+          "  --format text|json   text (default) for people, or one JSON object for\n"
+          "                       scripts (tools/JSON.md)\n"
+          "  --max-memory BYTES   decoded bytes FILE may use (K, M, G, T suffixes, or none);\n"
           "                       default 1024 x the file size, 64 MiB to 64 GiB\n",
           out);
 }
@@ -67,7 +71,8 @@ typedef struct info_report {
     const char *path;
     const svdag_reader *reader;
     svdag_info info;
-    uint64_t dag_bytes;  /* node and leaf words of all levels */
+    uint64_t dag_bytes;  /* node and leaf words of all levels, decoded */
+    uint64_t geometry_stored_bytes; /* the geometry-level sections as stored */
     uint32_t metadata_count;
 } info_report;
 
@@ -191,8 +196,12 @@ static int print_text(const info_report *report)
     if (info->voxel_count == 0)
         printf("n/a (no voxels)\n");
     else
-        printf("%.4f (file), %.4f (DAG only)\n",
+        /* The stored figure is a part of the file, so never above it; the
+         * decoded one (what a reader holds) can be, when zstd is on. */
+        printf("%.4f (whole file), %.4f (geometry levels as stored), "
+               "%.4f (geometry levels decoded)\n",
                8.0 * (double)info->file_size / (double)info->voxel_count,
+               8.0 * (double)report->geometry_stored_bytes / (double)info->voxel_count,
                8.0 * (double)report->dag_bytes / (double)info->voxel_count);
     return CLI_EXIT_OK;
 }
@@ -315,10 +324,13 @@ static int print_json(const info_report *report)
     fputs(metadata_count ? "\n  },\n" : "},\n", stdout);
 
     if (info->voxel_count == 0)
-        fputs("  \"bits_per_voxel\": null,\n  \"dag_bits_per_voxel\": null\n}\n", stdout);
+        fputs("  \"bits_per_voxel\": null,\n  \"geometry_stored_bits_per_voxel\": null,\n"
+              "  \"dag_bits_per_voxel\": null\n}\n", stdout);
     else
-        printf("  \"bits_per_voxel\": %.6f,\n  \"dag_bits_per_voxel\": %.6f\n}\n",
+        printf("  \"bits_per_voxel\": %.6f,\n  \"geometry_stored_bits_per_voxel\": %.6f,\n"
+               "  \"dag_bits_per_voxel\": %.6f\n}\n",
                8.0 * (double)info->file_size / (double)info->voxel_count,
+               8.0 * (double)report->geometry_stored_bytes / (double)info->voxel_count,
                8.0 * (double)report->dag_bytes / (double)info->voxel_count);
     return CLI_EXIT_OK;
 }
@@ -405,6 +417,12 @@ int cmd_info(int argc, char **argv)
          * them: section headers and overflow tables are not the DAG. */
         if (svdag_reader_level(reader, level, &li) == SVDAG_OK)
             report.dag_bytes += 4 * li.word_count;
+    }
+    for (uint32_t i = 0; i < report.info.section_count; ++i) {
+        svdag_section_info section = {.struct_size = sizeof section};
+        if (svdag_reader_section(reader, i, &section) == SVDAG_OK && section.type_name &&
+            strcmp(section.type_name, "geometry-level") == 0)
+            report.geometry_stored_bytes += section.stored_length;
     }
     status = strcmp(format, "json") == 0 ? print_json(&report) : print_text(&report);
     svdag_reader_close(reader);

@@ -1,5 +1,5 @@
 /*
- * svdag render - ray cast a view of a file's colored voxels to a PNG
+ * svdag render - ray cast a view of a file's colored voxels to a PNG or JPEG
  *
  * SYNOPSIS
  *   svdag render INPUT.svdag OUTPUT.png [--size WxH]
@@ -11,7 +11,8 @@
  *
  * DESCRIPTION
  *   Casts one ray per pixel into the voxels of every part of INPUT (or of
- *   part P) and writes the image as an 8-bit RGB PNG, atomically. Each ray
+ *   part P) and writes the image as an 8-bit RGB PNG (or JPEG, when OUTPUT
+ *   ends in .jpg or .jpeg), atomically. Each ray
  *   walks the DAG front to back and skips empty space at every level, so a
  *   2048^3 model renders at 1024x1024 in about a second per core.
  *
@@ -127,9 +128,37 @@ static void print_usage(FILE *out)
           "                    [--fov DEG] [--distance D] [--zoom Z]\n"
           "                    [--level L] [--part P] [--shade lambert|face|flat]\n"
           "                    [--background RRGGBB] [--threads N] [--quiet]\n"
-          "                    [--max-memory BYTES]\n"
-          "Ray casts the colored voxels of INPUT to a PNG (default: 1024x1024, iso view,\n"
-          "y up, 30 degree field of view, lambert shading).\n",
+          "                    [--max-memory SIZE]\n"
+          "Ray casts the coloured voxels of INPUT to OUTPUT, a PNG (.png) or a JPEG\n"
+          "(.jpg, .jpeg; quality 95), as the extension says; other names are refused.\n"
+          "\n"
+          "options:\n"
+          "  --size WxH         image size in pixels, 1..16384 each; N alone: NxN\n"
+          "                     (default 1024x1024)\n"
+          "  --view NAME        front, back, left, right, top, bottom or iso (default iso:\n"
+          "                     from front-right-above); front looks at the +z side (y up)\n"
+          "                     or the -y side (z up)\n"
+          "  --azimuth DEG      degrees from the front towards the right, replacing the\n"
+          "                     view's\n"
+          "  --elevation DEG    degrees above the horizon, -90..90, replacing the view's\n"
+          "  --up y|z           the grid axis that points up (default y; z for MagicaVoxel\n"
+          "                     models and point clouds)\n"
+          "  --fov DEG          vertical field of view in degrees, 0 <= DEG < 170; 0 is an\n"
+          "                     orthographic projection (default 30)\n"
+          "  --distance D       eye distance from the box centre in voxels, > 0 (default:\n"
+          "                     the box just fits the image)\n"
+          "  --zoom Z           magnification after fitting, > 0 (default 1)\n"
+          "  --level L          draw the cubes of octree level L, 0..depth (default: the\n"
+          "                     depth, single voxels)\n"
+          "  --part P           draw only part P, 0..parts-1 (default: all parts)\n"
+          "  --shade MODE       lambert (default: lit near the eye, with the stored normals\n"
+          "                     when the file has them), face (face normals) or flat\n"
+          "                     (the stored colour unchanged)\n"
+          "  --background RGB   six hex digits, sRGB (default 30343c)\n"
+          "  --threads N        render threads, 1..256 (default: the online processors)\n"
+          "  --max-memory SIZE  decoded bytes INPUT may use, K, M, G, T (powers of 1024)\n"
+          "                     or none; default 1024 x its size, 64 MiB..64 GiB\n"
+          "  --quiet, -q        no summary, no warnings, no progress\n",
           out);
 }
 
@@ -346,6 +375,10 @@ static int parse_arguments(int argc, char **argv, render_options *o)
     }
     if (!o->input || !o->output)
         return cli_usage_error("render", "needs INPUT.svdag and OUTPUT.png");
+    /* Refused before any work: an image named .jpg must not hold a PNG. */
+    if (render_image_kind_for_path(o->output) == RENDER_IMAGE_UNKNOWN)
+        return cli_usage_error("render", "OUTPUT must end in .png, .jpg or .jpeg (the image "
+                                         "format), got '%s'", o->output);
     render_view_named(view_name, &o->view.azimuth_deg, &o->view.elevation_deg);
     if (have_azimuth)
         o->view.azimuth_deg = azimuth;
@@ -568,7 +601,8 @@ static int render_file(const render_options *o)
         goto library_failure;
     }
     char message[256];
-    if (render_png_write(o->output, rgb, o->width, o->height, message, sizeof message) != 0) {
+    if (render_image_write(o->output, render_image_kind_for_path(o->output), rgb, o->width,
+                           o->height, message, sizeof message) != 0) {
         cli_error("render", o->output, "%s", message);
         code = CLI_EXIT_IO;
         goto done;

@@ -53,7 +53,8 @@ static void print_usage(FILE *out)
           "Fully validates each FILE and lists every problem: the verdict\n"
           "'FILE: valid' or 'FILE: invalid: <result> [RULE-ID] at byte N: <message>',\n"
           "then one line per error, warning or remark.\n"
-          "  --format text|json   json: an array with one object per file\n"
+          "  --format text|json   text (default), or json: an array with one object per\n"
+          "                       file (tools/JSON.md)\n"
           "  --max-memory BYTES   decoded bytes a file may use (K, M, G, T suffixes);\n"
           "                       default 1024 x the file size, 64 MiB to 64 GiB\n",
           out);

@@ -6,7 +6,8 @@
  *                  [--parts none|per-mesh|per-material] [--part-depths D,D,...]
  *                  [--samples K] [--color-query overlap|embree] [--normals]
  *                  [--no-colors] [--linear] [--texture FILE] [--counters per-node|per-pointer|none]
- *                  [--lod] [--zstd [LEVEL]] [--threads N] [--max-memory SIZE] [--quiet]
+ *                  [--lod] [--zstd [LEVEL]] [--threads N] [--max-memory SIZE]
+ *                  [--format text|json] [--progress] [--quiet]
  *
  * DESCRIPTION
  *   Reads a mesh (glTF 2.0 .gltf/.glb, OBJ+MTL, PLY with faces, or another
@@ -56,7 +57,10 @@
  *   --counters MODE    per-node (default), per-pointer, or none (implies
  *                      --no-colors).
  *   --lod              one attribute per octree node.
- *   --zstd [LEVEL]     compress level and attribute sections with zstd.
+ *   --zstd [LEVEL]     compress level and attribute sections with zstd,
+ *                      LEVEL 1..22 (default 3, fast; 19 for archives).
+ *   --format text|json the summary as text on stderr or JSON on stdout.
+ *   --progress         progress also when stderr is not a terminal.
  *   --threads N        threads (default: all processors).
  *   --max-memory SIZE  bound on the memory of voxelizing and building, e.g.
  *                      8G or 512M (K, M, G, T: powers of 1024), or none.
@@ -71,6 +75,7 @@
  *   of memory); 5 unsupported.
  */
 #include <inttypes.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -103,6 +108,7 @@ typedef struct voxelize_options {
     int zstd_level;
     uint32_t threads;
     int quiet;
+    int json;
     uint64_t max_memory;
     uint32_t *part_depths;
     size_t part_depth_count;
@@ -116,8 +122,41 @@ static void print_usage(FILE *out)
           "                      [--normals] [--no-colors] [--linear]\n"
           "                      [--texture FILE] [--counters per-node|per-pointer|none]\n"
           "                      [--lod] [--zstd [LEVEL]] [--threads N]\n"
-          "                      [--max-memory SIZE] [--quiet]\n"
-          "INPUT: a mesh (.gltf, .glb, .obj, .ply, ...) or a PLY point cloud.\n",
+          "                      [--max-memory SIZE] [--format text|json] [--progress]\n"
+          "                      [--quiet]\n"
+          "Voxelizes INPUT, a mesh (.gltf, .glb, .obj, .ply, ...) or a PLY point cloud\n"
+          "(vertices with red, green, blue and no faces), into OUTPUT (.svdag).\n"
+          "\n"
+          "options:\n"
+          "  --resolution N     voxels per axis over the scene's longest side, 2..2097152,\n"
+          "                     rounded up to a power of 2, at least 4 (said on stderr\n"
+          "                     when it rounds); default 1024\n"
+          "  --depth D          grid of 2^D voxels per axis, D in 2..21 (default 10)\n"
+          "  --parts MODE       none (default), per-mesh or per-material: voxelize each\n"
+          "                     mesh instance or material on its own, merged in one DAG\n"
+          "  --part-depths LIST comma-separated depth per part, each 0 (the file's depth)\n"
+          "                     or 2..21, for parts at a lower resolution\n"
+          "  --samples K        colour samples averaged per voxel, 1..64 (default 4)\n"
+          "  --color-query Q    how a colour sample finds its closest surface point:\n"
+          "                     overlap (default; among the triangles overlapping the\n"
+          "                     voxel) or embree (Embree point query, same colours, slower)\n"
+          "  --normals          also store the surface normal: 6 u8 channels\n"
+          "                     r g b nx ny nz in one stream\n"
+          "  --no-colors        geometry only (fastest)\n"
+          "  --linear           store linear-light RGB8 instead of sRGB\n"
+          "  --texture FILE     base-colour image for materials without one\n"
+          "  --counters MODE    per-node (default), per-pointer, or none (implies\n"
+          "                     --no-colors)\n"
+          "  --lod              one attribute per octree node (level of detail)\n"
+          "  --zstd [LEVEL]     compress the sections with zstd, LEVEL 1..22 (default 3,\n"
+          "                     fast; 19 for archives)\n"
+          "  --threads N        threads, 1..256 (default: all processors)\n"
+          "  --max-memory SIZE  bound on voxelizing and building, bytes with K, M, G, T\n"
+          "                     (powers of 1024) or none; default half the physical memory\n"
+          "  --format text|json the summary as text on stderr (default) or one JSON\n"
+          "                     object on stdout (tools/JSON.md)\n"
+          "  --progress         progress on stderr also when it is not a terminal\n"
+          "  --quiet, -q        no warnings, summary or progress\n",
           out);
 }
 
@@ -187,6 +226,13 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
             options->linear = 1;
             continue;
         }
+        if (cli_progress_option(arg))
+            continue;
+        if ((matched = cli_format_option("voxelize", argc, argv, &i, &options->json)) != 0) {
+            if (matched < 0)
+                return CLI_EXIT_USAGE;
+            continue;
+        }
         if (strcmp(arg, "--lod") == 0) {
             options->attribute_mode = SVDAG_ATTRIBUTES_LOD;
             continue;
@@ -204,6 +250,10 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
                 return CLI_EXIT_USAGE;
             options->depth = depth_for_resolution(resolution);
             have_resolution = 1;
+            if (resolution != 1u << options->depth)
+                fprintf(stderr, "svdag voxelize: note: --resolution %u rounded up to %u (the "
+                                "grid is a power of 2, at least 4)\n",
+                        (unsigned)resolution, 1u << options->depth);
             continue;
         }
         if ((matched = cli_option_value("voxelize", argc, argv, &i, "--depth", &value)) != 0) {
@@ -518,7 +568,34 @@ int cmd_voxelize(int argc, char **argv)
         svdag_mesh_scene_destroy(scene);
         return status;
     }
-    if (!options.quiet) {
+    if (options.json) {
+        memset(&build_stats, 0, sizeof build_stats);
+        build_stats.struct_size = sizeof build_stats;
+        svdag_builder_stats(builder, &build_stats);
+        if (stat(options.output, &st) == 0)
+            file_size = (uint64_t)st.st_size;
+        double now = cli_now_seconds();
+        fputs("{\"input\": ", stdout);
+        cli_json_cstring(stdout, options.input);
+        fputs(", \"output\": ", stdout);
+        cli_json_cstring(stdout, options.output);
+        printf(", \"input_kind\": \"%s\", \"triangles\": %" PRIu64 ", \"points\": %" PRIu64
+               ", \"textures\": %u, \"voxels\": %" PRIu64 ", \"depth\": %u, \"resolution\": %u"
+               ", \"parts\": %u, \"file_bytes\": %" PRIu64 ", \"geometry_decoded_bytes\": %" PRIu64
+               ", \"bits_per_voxel\": ",
+               info.is_point_cloud ? "point-cloud" : "mesh",
+               info.is_point_cloud ? (uint64_t)0 : (uint64_t)info.triangle_count,
+               info.is_point_cloud ? (uint64_t)info.point_count : (uint64_t)0,
+               (unsigned)info.texture_count, build_stats.voxel_count, (unsigned)options.depth,
+               1u << options.depth, (unsigned)stats.part_count, file_size, build_stats.dag_bytes);
+        cli_json_number(stdout, build_stats.voxel_count
+                                    ? 8.0 * (double)file_size / (double)build_stats.voxel_count
+                                    : NAN, 6);
+        printf(", \"color_queries\": %" PRIu64 ", \"color_fallbacks\": %" PRIu64
+               ", \"seconds\": {\"load\": %.3f, \"voxelize\": %.3f, \"total\": %.3f}}\n",
+               stats.color_queries, stats.color_fallbacks, loaded - start, stats.seconds_total,
+               now - start);
+    } else if (!options.quiet) {
         memset(&build_stats, 0, sizeof build_stats);
         build_stats.struct_size = sizeof build_stats;
         svdag_builder_stats(builder, &build_stats);
@@ -526,7 +603,7 @@ int cmd_voxelize(int argc, char **argv)
             file_size = (uint64_t)st.st_size;
         fprintf(stderr,
                 "svdag voxelize: %s: %" PRIu64 " %s, %u texture%s -> %" PRIu64 " voxels at %u^3 in %u part%s, "
-                "%" PRIu64 " bytes (DAG %.3f bits/voxel); load %.2f s, voxelize %.2f s",
+                "%" PRIu64 " bytes (geometry decoded %.3f bits/voxel); load %.2f s, voxelize %.2f s",
                 options.output, info.is_point_cloud ? info.point_count : info.triangle_count,
                 info.is_point_cloud ? "points" : "triangles", info.texture_count,
                 info.texture_count == 1 ? "" : "s", build_stats.voxel_count,

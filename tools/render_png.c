@@ -1,5 +1,5 @@
 /*
- * render_png.c - PNG output through stb_image_write (the one translation
+ * render_png.c - PNG and JPEG output through stb_image_write (the one translation
  * unit with its implementation), encoded in memory and then written to a
  * temporary file that is renamed over the target, so a reader never sees
  * a half-written image and a failed render leaves an old one untouched.
@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -44,15 +45,32 @@ static void append(void *context, void *bytes, int size) {
     b->size = need;
 }
 
-int render_png_write(const char *path, const uint8_t *rgb, uint32_t width, uint32_t height,
-                     char *message, size_t size) {
+int render_image_kind_for_path(const char *path) {
+    const char *dot = strrchr(path, '.');
+    const char *slash = strrchr(path, '/');
+    if (!dot || (slash && dot < slash)) return RENDER_IMAGE_UNKNOWN;
+    if (!strcasecmp(dot, ".png")) return RENDER_IMAGE_PNG;
+    if (!strcasecmp(dot, ".jpg") || !strcasecmp(dot, ".jpeg")) return RENDER_IMAGE_JPEG;
+    return RENDER_IMAGE_UNKNOWN;
+}
+
+int render_image_write(const char *path, int kind, const uint8_t *rgb, uint32_t width,
+                       uint32_t height, char *message, size_t size) {
     png_buffer b = {0};
-    /* 9: the smallest stb produces; the render itself costs far more. */
-    stbi_write_png_compression_level = 9;
-    if (!stbi_write_png_to_func(append, &b, (int)width, (int)height, 3, rgb, (int)width * 3) ||
-        b.failed) {
+    int encoded;
+    if (kind == RENDER_IMAGE_JPEG) {
+        /* 95: no visible blocking on flat voxel faces. */
+        encoded = stbi_write_jpg_to_func(append, &b, (int)width, (int)height, 3, rgb, 95);
+    } else {
+        /* 9: the smallest stb produces; the render itself costs far more. */
+        stbi_write_png_compression_level = 9;
+        encoded = stbi_write_png_to_func(append, &b, (int)width, (int)height, 3, rgb,
+                                         (int)width * 3);
+    }
+    if (!encoded || b.failed) {
         free(b.data);
-        snprintf(message, size, "out of memory encoding the PNG");
+        snprintf(message, size, "out of memory encoding the %s",
+                 kind == RENDER_IMAGE_JPEG ? "JPEG" : "PNG");
         return -1;
     }
     size_t length = strlen(path);
@@ -101,4 +119,9 @@ int render_png_write(const char *path, const uint8_t *rgb, uint32_t width, uint3
     free(temp);
     free(b.data);
     return ok ? 0 : -1;
+}
+
+int render_png_write(const char *path, const uint8_t *rgb, uint32_t width, uint32_t height,
+                     char *message, size_t size) {
+    return render_image_write(path, RENDER_IMAGE_PNG, rgb, width, height, message, size);
 }

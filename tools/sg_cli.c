@@ -30,7 +30,7 @@ const char sg_cli_fit_usage[] =
     "  --visibility-lobes K  also fit K 1..16 visibility lobes (default 4; 0: none)\n"
     "  --lod               lobes for every octree node (LOD layout, depth-first pre-order)\n";
 const char sg_cli_write_usage[] =
-    "  --zstd-level L      zstd level of the chunks (default 19)\n"
+    "  --zstd-level L      zstd level of the chunks, 1..22 (default 3; 19 for archives)\n"
     "  --chunk N           elements per chunk (default 4096)\n"
     "  --no-shuffle        zstd over the bytes as stored (no byte planes)\n"
     "  --raw-chunks        chunks stored uncompressed\n";

@@ -19,6 +19,7 @@ set(SVDAG_CLI_CASES
   binary_roundtrip   # .svpts in and out
   info_validate      # info and validate, text and json
   bad_inputs         # exit codes and messages for broken command lines and files
+  scripting          # --format json everywhere, notes, exit 7 reasons, help, zstd default
 )
 foreach(case IN LISTS SVDAG_CLI_CASES)
   add_test(NAME cli_${case}

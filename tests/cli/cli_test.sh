@@ -116,11 +116,11 @@ case_text_roundtrip() {
     cut -d' ' -f1-3 colored.expected | sort >colored.geometry
     cmp -s none.sorted colored.geometry || fail "--counters none geometry differs"
     # --format xyz drops colors from a colored list; --format xyzrgb needs them
-    run 0 build_forced "$SVDAG" build colored.xyz forced.svdag --format xyz -q
+    run 0 build_forced "$SVDAG" build colored.xyz forced.svdag --input-format xyz -q
     run 4 extract_forced_rgb "$SVDAG" extract forced.svdag - --format xyzrgb
     expect_empty extract_forced_rgb.out
     run 0 extract_forced "$SVDAG" extract forced.svdag - && sort extract_forced.out >forced.sorted
-    cmp -s forced.sorted colored.geometry || fail "--format xyz build kept colors or lost voxels"
+    cmp -s forced.sorted colored.geometry || fail "--input-format xyz build kept colors or lost voxels"
     # a box at the top of the i32 range: its grid must start lower ([GEOM-005])
     printf '2147483647 5 5\n2147483646 -3 7\n' >top.xyz
     run 0 build_top "$SVDAG" build top.xyz top.svdag -q &&
@@ -353,7 +353,7 @@ open("crlf.svdag", "wb").write(d[:6] + b"\r\r\n" + d[8:])'
     run 3 seven "$SVDAG" build seven.xyz x.svdag
     expect_grep seven.err "line 3"
     printf '1 2 3\n4 5 6\n' >rgb_required.xyz
-    run 3 rgb_required "$SVDAG" build rgb_required.xyz x.svdag --format xyzrgb
+    run 3 rgb_required "$SVDAG" build rgb_required.xyz x.svdag --input-format xyzrgb
     expect_grep rgb_required.err "line 1"
     [ -e x.svdag ] && fail "a failed build created x.svdag"
     # coordinates that do not fit: runtime error
@@ -518,12 +518,132 @@ case_hostile_input() {
     run 3 info_rewritten "$SVDAG" info scene.svdag
 }
 
+# What scripts rely on (issue 12, item 4): --format json on every command
+# that prints a result, one JSON document on stdout and nothing else there;
+# notes on stderr when an option is rounded; exit 7 naming the limit; the
+# zstd default; image formats of render; help that matches itself.
+case_scripting() {
+    need_python
+    make_points colored.xyz 1
+    unique=$(expected_voxels colored.xyz | wc -l)
+
+    # build: the summary as JSON on stdout, the note of the rounding on stderr.
+    run 0 build_json "$SVDAG" build colored.xyz c.svdag --format json --resolution 100 || return
+    json_check build_json.out "d['voxels'] == $unique and d['input_points'] == 3000"
+    json_check build_json.out "d['depth'] == 7 and d['resolution'] == 128 and d['output'] == 'c.svdag'"
+    json_check build_json.out "d['file_bytes'] == $(stat -c %s c.svdag) and d['codec'] == 'none'"
+    json_check build_json.out "abs(d['bits_per_voxel'] - 8.0 * d['file_bytes'] / d['voxels']) < 1e-3"
+    expect_grep build_json.err "--resolution 100 rounded up to 128"
+    run 0 build_exact "$SVDAG" build colored.xyz c2.svdag --resolution 128 -q
+    expect_empty build_exact.err
+    # --format with an input format: the deprecated alias still works, says so.
+    run 0 build_alias "$SVDAG" build colored.xyz alias.svdag --format xyz -q
+    expect_grep build_alias.err "deprecated"
+    run 0 build_input_format "$SVDAG" build colored.xyz input.svdag --input-format xyz --format json
+    json_check build_input_format.out "d['voxels'] == $unique"
+    run 0 alias_info "$SVDAG" info alias.svdag --format json
+    json_check alias_info.out "d['attribute_streams'] == []"
+    run 1 build_bad_format "$SVDAG" build colored.xyz x.svdag --format yaml
+    expect_grep build_bad_format.err "text or json"
+
+    # The default zstd level is the fast one; 19 stays for archives.
+    run 0 zstd_default "$SVDAG" build colored.xyz z3.svdag --zstd --format json
+    json_check zstd_default.out "d['codec'] == 'zstd' and d['zstd_level'] == 3"
+    run 0 zstd_19 "$SVDAG" build colored.xyz z19.svdag --zstd 19 --format json
+    json_check zstd_19.out "d['zstd_level'] == 19"
+    [ "$(stat -c %s z19.svdag)" -le "$(stat -c %s z3.svdag)" ] || fail "--zstd 19 larger than the default level"
+    cmp -s z19.svdag z3.svdag && fail "--zstd and --zstd 19 wrote the same bytes: the default is still 19"
+
+    # info: the geometry as stored is part of the file, never larger.
+    run 0 geometry_only "$SVDAG" build colored.xyz g.svdag --counters none --zstd -q
+    run 0 info_g "$SVDAG" info g.svdag --format json
+    json_check info_g.out "0 < d['geometry_stored_bits_per_voxel'] <= d['bits_per_voxel']"
+    run 0 info_g_text "$SVDAG" info g.svdag
+    expect_grep info_g_text.out "(geometry levels as stored)"
+    expect_grep info_g_text.out "(geometry levels decoded)"
+    grep -q "DAG only" info_g_text.out && fail "info still labels a figure 'DAG only'"
+
+    # encode and compare.
+    run 0 encode_json "$SVDAG" encode c.svdag native.svdag --codec native --error 0.1 --format json
+    json_check encode_json.out "d['input'] == 'c.svdag' and d['output'] == 'native.svdag' and not d['bound_missed']"
+    json_check encode_json.out "d['streams'][0]['codec'] == 'native' and d['streams'][0]['reencoded']"
+    json_check encode_json.out "d['streams'][0]['max_error'] <= d['streams'][0]['bound'] == 0.1"
+    json_check encode_json.out "d['streams'][0]['over_bound'] == 0"
+    json_check encode_json.out "d['streams'][0]['bits_per_element_after'] < d['streams'][0]['bits_per_element_before']"
+    expect_empty encode_json.err
+    # Random colours: fixed-ia misses the bound; the JSON says so with exit 6.
+    run 6 encode_missed "$SVDAG" encode c.svdag ia.svdag --codec fixed-ia --error 0.1 --format json
+    json_check encode_missed.out "d['bound_missed'] and d['streams'][0]['over_bound'] > 0"
+    json_check encode_missed.out "d['streams'][0]['max_error'] > d['streams'][0]['bound']"
+    run 0 compare_same "$SVDAG" compare c.svdag c2.svdag --format json
+    json_check compare_same.out "d['a'] == 'c.svdag' and d['b'] == 'c2.svdag' and d['comparable']"
+    json_check compare_same.out "d['psnr'] is None and d['max_error'] == 0 and d['exceeded'] == [] and d['within_tolerance']"
+    run 7 compare_tolerance "$SVDAG" compare c.svdag ia.svdag --tolerance 0.001 --format json
+    json_check compare_tolerance.out "d['exceeded'] == ['tolerance'] and not d['within_tolerance'] and d['elements'] == $unique"
+    expect_grep compare_tolerance.err "exceeds --tolerance 0.001"
+    run 7 compare_psnr "$SVDAG" compare c.svdag ia.svdag --tolerance 1 --min-psnr 90
+    expect_grep compare_psnr.err "below --min-psnr 90"
+    grep -q "exceeds --tolerance" compare_psnr.err && fail "compare blames --tolerance when only --min-psnr failed"
+    expect_grep compare_psnr.out "psnr:"
+    run 7 compare_geometry "$SVDAG" compare c.svdag g.svdag --format json
+    json_check compare_geometry.out "d['comparable'] is False and d['b'] == 'g.svdag' and len(d['difference']) > 0"
+
+    # Progress: never in a pipe unless asked for.
+    run 0 progress_off "$SVDAG" build colored.xyz p1.svdag
+    grep -q "adding voxels" progress_off.err && fail "progress drawn into a pipe"
+    run 0 progress_on "$SVDAG" build colored.xyz p2.svdag --progress
+    expect_grep progress_on.err "adding voxels"
+    run 0 progress_quiet "$SVDAG" build colored.xyz p3.svdag --progress -q
+    expect_empty progress_quiet.err
+
+    # render: a .jpg is a JPEG; an unknown extension is refused, nothing written.
+    run 0 render_jpg "$SVDAG" render c.svdag view.jpg --size 32x24 -q
+    [ "$(head -c 3 view.jpg | od -An -tx1 | tr -d ' ')" = ffd8ff ] || fail "view.jpg is not a JPEG"
+    run 0 render_png "$SVDAG" render c.svdag view.PNG --size 32x24 -q
+    [ "$(head -c 4 view.PNG | od -An -tx1 | tr -d ' ')" = 89504e47 ] || fail "view.PNG is not a PNG"
+    run 1 render_gif "$SVDAG" render c.svdag view.gif
+    expect_grep render_gif.err ".png, .jpg or .jpeg"
+    [ -e view.gif ] && fail "render wrote view.gif"
+
+    # voxelize (builds with the mesh converter): a coloured PLY point cloud.
+    if "$SVDAG" --help | grep -q '^  voxelize'; then
+        { printf 'ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n'
+          printf 'property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n'
+          printf 'end_header\n0 0 0 255 0 0\n1 0 0 0 255 0\n0 1 0 0 0 255\n0 0 1 9 9 9\n'; } >cloud.ply
+        run 0 voxelize_json "$SVDAG" voxelize cloud.ply cloud.svdag --resolution 1000 --format json
+        json_check voxelize_json.out "d['input_kind'] == 'point-cloud' and d['points'] == 4 and d['voxels'] == 4"
+        json_check voxelize_json.out "d['resolution'] == 1024 and d['depth'] == 10 and d['file_bytes'] == $(stat -c %s cloud.svdag)"
+        expect_grep voxelize_json.err "--resolution 1000 rounded up to 1024"
+    fi
+
+    # Help: `svdag help C` is `svdag C --help`; it names no source file and
+    # explains every option of its synopsis.
+    for command in $("$SVDAG" --help | awk '/^commands:/ { on = 1; next } on && /^  [a-z]/ { print $1 } /^$/ { on = 0 }'); do
+        run 0 "help_$command" "$SVDAG" help "$command" || continue
+        run 0 "dashhelp_$command" "$SVDAG" "$command" --help
+        cmp -s "help_$command.out" "dashhelp_$command.out" || fail "svdag help $command differs from --help"
+        grep -qE 'cmd_[a-z_]+\.c|tools/[a-z_]+\.c' "help_$command.out" && fail "$command --help points to a source file"
+    done
+    for command in build voxelize encode compare demo; do
+        [ -s "help_$command.out" ] || continue
+        for option in $(sed -n '/^usage:/,/^[^ u]/p' "help_$command.out" | grep -oE -- '--[a-z][a-z0-9-]*' | sort -u); do
+            grep -qE "^  *$option([ ,=]|$)" "help_$command.out" || fail "$command --help does not explain $option"
+        done
+    done
+    if "$SVDAG" --help | grep -q '^  gpu'; then
+        run 0 gpu_render_help "$SVDAG" gpu render --help
+        expect_grep gpu_render_help.out "--azimuth DEG"
+        expect_grep gpu_render_help.out "--elevation DEG"
+    fi
+}
+
 case "$CASE" in
 hostile_input) case_hostile_input "$@" ;;
 text_roundtrip) case_text_roundtrip ;;
 binary_roundtrip) case_binary_roundtrip ;;
 info_validate) case_info_validate ;;
 bad_inputs) case_bad_inputs ;;
+scripting) case_scripting ;;
 vox) case_vox "$@" ;;
 *)
     echo "unknown case $CASE" >&2

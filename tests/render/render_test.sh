@@ -132,7 +132,7 @@ shading)
     run 0 three "$SVDAG" render block.svdag three.png --threads 3 --size 80x80 --quiet
     cmp -s one.png three.png || fail "1 and 3 threads give different images"
     # No color stream: grey.
-    run 0 build_grey "$SVDAG" build block.xyz grey.svdag --format xyz --quiet
+    run 0 build_grey "$SVDAG" build block.xyz grey.svdag --input-format xyz --quiet
     run 0 grey "$SVDAG" render grey.svdag grey.png --view front --size 64 --fov 0 --shade flat
     expect_grep grey.err "no color attribute"
     pixel grey.png 32,32 "200 200 200"
