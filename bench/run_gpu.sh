@@ -86,7 +86,7 @@ done
 if [ "$quick" = 0 ]; then
     # svdag gpu render frames the model's occupied box (the bench the grid).
     "$svdag" gpu render --device "$device" --validation "$work/native.svdag" \
-        "$root/docs/images/gpu-spot-${resolution}.png" --size 512x512 --yaw 215 --pitch 25 --distance 1.9 \
+        "$root/docs/images/gpu-spot-${resolution}.png" --size 512x512 --azimuth 215 --elevation 25 --distance 1.9 \
         2>&1 | tee -a "$lines" >&2
 fi
 

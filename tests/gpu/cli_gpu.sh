@@ -41,6 +41,26 @@ if [ $rc -eq 5 ]; then
 fi
 [ $rc -eq 0 ] || fail "info: exit $rc: $(cat "$work/err")"
 grep -q "llvmpipe" "$work/info" || fail "info does not name llvmpipe: $(cat "$work/info")"
+"$svdag" gpu info --device lavapipe --format json >"$work/info.json" 2>"$work/err" ||
+    fail "info --format json: $(cat "$work/err")"
+python3 -c '
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert "llvmpipe" in d["device"] and d["requested"] == "lavapipe" and d["validation"] is False, d
+' "$work/info.json" || fail "info --format json: $(cat "$work/info.json")"
+"$svdag" gpu render --help >"$work/help" 2>&1 || fail "gpu render --help failed"
+grep -q -- "--azimuth DEG" "$work/help" || fail "gpu render --help lacks --azimuth"
+
+# --azimuth/--elevation (the names of svdag render) and the deprecated
+# --yaw/--pitch give the same image; the old names warn.
+"$svdag" gpu render --cpu "$work/scene.svdag" "$work/new.png" --size 32x32 --azimuth 120 \
+    --elevation 10 2>"$work/err" || fail "render --azimuth: $(cat "$work/err")"
+"$svdag" gpu render --cpu "$work/scene.svdag" "$work/old.png" --size 32x32 --yaw 120 \
+    --pitch 10 2>"$work/err" || fail "render --yaw: $(cat "$work/err")"
+grep -q "deprecated" "$work/err" || fail "--yaw does not say it is deprecated"
+cmp -s "$work/new.png" "$work/old.png" || fail "--azimuth/--elevation differ from --yaw/--pitch"
+"$svdag" gpu render --cpu "$work/scene.svdag" "$work/default.png" --size 32x32 2>/dev/null
+cmp -s "$work/new.png" "$work/default.png" && fail "--azimuth 120 --elevation 10 changed nothing"
 
 "$svdag" gpu render --device lavapipe --validation "$work/scene.svdag" "$work/view.png" \
     --exr "$work/view.exr" --size 64x48 2>"$work/err" || fail "render: $(cat "$work/err")"
