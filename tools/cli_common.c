@@ -315,6 +315,16 @@ double cli_now_seconds(void)
     return (double)now.tv_sec + (double)now.tv_nsec * 1e-9;
 }
 
+int cli_file_up_axis(const svdag_reader *reader)
+{
+    const char *value = NULL;
+    size_t length = 0;
+    if (svdag_reader_metadata_get(reader, "svdag.up_axis", &value, &length) != SVDAG_OK ||
+        length != 1)
+        return 0;
+    return value[0] == 'y' ? 1 : value[0] == 'z' ? 2 : 0;
+}
+
 static int progress_forced;
 
 int cli_progress_option(const char *arg)

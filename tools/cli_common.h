@@ -162,6 +162,11 @@ int cli_progress_option(const char *arg);
 void cli_progress_update(cli_progress *progress, uint64_t done);
 void cli_progress_end(cli_progress *progress);
 
+/* The up axis the file's svdag.up_axis metadata names: 1 (y), 2 (z), or 0
+ * when the key is absent or its value is not one of them (spec 5: readers
+ * ignore a value they cannot parse). Viewers default to it. */
+int cli_file_up_axis(const svdag_reader *reader);
+
 /* Monotonic seconds, for summaries. */
 double cli_now_seconds(void);
 

@@ -18,7 +18,8 @@
  *   0, and the shift is recorded as the file's origin, which `svdag
  *   extract` adds back.
  *   Colors, when the input has them, are stored as an RGB8 sRGB attribute
- *   stream. Metadata svdag.generator and svdag.source are set.
+ *   stream. Metadata svdag.generator and svdag.source are set, and
+ *   svdag.up_axis z for a .vox model (MagicaVoxel's +z is up).
  *   A one-line summary goes to stderr unless --quiet.
  *
  * OPTIONS
@@ -480,6 +481,10 @@ static int record_provenance(svdag_builder *builder, const build_options *option
                                      (int32_t)place->origin[2]);
     if (r == SVDAG_OK && colors_stored)
         r = svdag_builder_set_metadata(builder, "svdag.color_space", "srgb");
+    /* MagicaVoxel's +z is up; viewers (svdag render) read it from here.
+     * Point lists carry no convention, so they get no key. */
+    if (r == SVDAG_OK && options->format == INPUT_VOX)
+        r = svdag_builder_set_metadata(builder, "svdag.up_axis", "z");
     if (r != SVDAG_OK) {
         cli_error_result("build", options->output, r, NULL);
         return cli_exit_code_for_result(r);

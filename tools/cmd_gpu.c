@@ -29,7 +29,7 @@
  *   the part's occupied box (in cubes of 1/32 of its grid), azimuth and
  *   elevation in degrees (--yaw and --pitch: deprecated aliases) (default 35 and 25), distance in extents of the box's
  *   longest side from its centre (default 1.6), vertical field of view
- *   (default 40), up axis y (default) or z; voxel colours from stream S (default the
+ *   (default 40), up axis y or z (default: the file's svdag.up_axis, else y); voxel colours from stream S (default the
  *   first of raw:0, native:0, fixed-ia:0, legacy-ib:0 present), white
  *   without one. --frames N renders N times and reports the mean time per
  *   frame on stderr. --cpu renders with the C build of the decoder instead
@@ -412,7 +412,7 @@ static int gpu_render(int argc, char **argv) {
     svdag_gpu_options o;
     memset(&o, 0, sizeof o);
     const char *pos[2];
-    int npos = 0, cpu = 0, have_stream = 0;
+    int npos = 0, cpu = 0, have_stream = 0, have_up = 0;
     const char *exr = NULL;
     uint32_t width = 512, height = 512, part = 0, frames = 1, up = 1;
     float yaw = 35, pitch = 25, distance = 1.6f, fov = 40;
@@ -444,6 +444,7 @@ static int gpu_render(int argc, char **argv) {
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--up", &v)) != 0) {
             if (r < 0 || (strcmp(v, "y") && strcmp(v, "z"))) return cli_usage_error(CMD, "--up takes y or z");
             up = v[0] == 'z' ? 2 : 1;
+            have_up = 1;
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--azimuth", &v)) != 0) {
             if (r < 0 || !parse_float(v, &yaw)) return cli_usage_error(CMD, "--azimuth takes degrees");
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--elevation", &v)) != 0) {
@@ -477,6 +478,8 @@ static int gpu_render(int argc, char **argv) {
         unload(&l);
         return status;
     }
+    /* Without --up, the axis the file's svdag.up_axis names. */
+    if (!have_up && cli_file_up_axis(l.reader) == 2) up = 2;
     svdag_part pinfo = svdag_part_load(l.image.data, &l.dag, part);
     if (!pinfo.valid) {
         cli_error(CMD, pos[0], "no part %u", part);
@@ -576,7 +579,7 @@ static void print_usage(FILE *out) {
           "  --distance D           camera distance from the box centre, in lengths of the\n"
           "                         occupied box's longest side, > 0 (default 1.6)\n"
           "  --fov DEG              vertical field of view in degrees, (0, 180) (default 40)\n"
-          "  --up y|z               the up axis (default y)\n"
+          "  --up y|z               the up axis (default: the file's svdag.up_axis, else y)\n"
           "  --part P               the part to render, 0..2^32-1 (default 0)\n"
           "  --stream S             the colours, as for decode (default: the first of\n"
           "                         raw:0, native:0, fixed-ia:0, legacy-ib:0; white if none)\n"

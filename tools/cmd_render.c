@@ -47,7 +47,8 @@
  *                      the view's.
  *   --elevation DEG    degrees above the horizon (-90..90), replacing the
  *                      view's.
- *   --up y|z           the grid axis that points up. Default y.
+ *   --up y|z           the grid axis that points up. Default: the file's
+ *                      svdag.up_axis (z for MagicaVoxel builds), else y.
  *   --fov DEG          vertical field of view, 0 < DEG < 170; 0 gives an
  *                      orthographic projection. Default 30.
  *   --distance D       eye distance from the box center, in voxels
@@ -117,6 +118,7 @@ typedef struct render_options {
     uint8_t background[3];
     uint32_t threads;
     int quiet;
+    int have_up;             /* --up given: it wins over the file's svdag.up_axis */
     svdag_read_options read_options; /* --max-memory */
 } render_options;
 
@@ -141,8 +143,8 @@ static void print_usage(FILE *out)
           "  --azimuth DEG      degrees from the front towards the right, replacing the\n"
           "                     view's\n"
           "  --elevation DEG    degrees above the horizon, -90..90, replacing the view's\n"
-          "  --up y|z           the grid axis that points up (default y; z for MagicaVoxel\n"
-          "                     models and point clouds)\n"
+          "  --up y|z           the grid axis that points up (default: the file's\n"
+          "                     svdag.up_axis metadata, z for MagicaVoxel builds; else y)\n"
           "  --fov DEG          vertical field of view in degrees, 0 <= DEG < 170; 0 is an\n"
           "                     orthographic projection (default 30)\n"
           "  --distance D       eye distance from the box centre in voxels, > 0 (default:\n"
@@ -312,6 +314,7 @@ static int parse_arguments(int argc, char **argv, render_options *o)
                 o->view.up = RENDER_UP_Z;
             else
                 return cli_usage_error("render", "--up must be y or z, got '%s'", value);
+            o->have_up = 1;
             continue;
         }
         if ((matched = cli_option_value("render", argc, argv, &i, "--fov", &value)) != 0) {
@@ -524,6 +527,10 @@ static int render_file(const render_options *o)
     res = svdag_reader_info(reader, &info);
     if (res)
         goto library_failure;
+    /* Without --up, the axis the file says its source had up. */
+    render_view view = o->view;
+    if (!o->have_up)
+        view.up = cli_file_up_axis(reader) == 2 ? RENDER_UP_Z : RENDER_UP_Y;
     if (o->part != UINT32_MAX && o->part >= info.part_count) {
         cli_error("render", o->input, "--part %u: the file has %u part%s", o->part,
                   info.part_count, info.part_count == 1 ? "" : "s");
@@ -572,7 +579,7 @@ static int render_file(const render_options *o)
     job->colors = &colors;
     job->shading = shading;
     job->rgb = rgb;
-    render_camera_setup(&job->camera, &o->view, scene.box_min, scene.box_max, o->width,
+    render_camera_setup(&job->camera, &view, scene.box_min, scene.box_max, o->width,
                         o->height);
     double length = 0;
     for (int a = 0; a < 3; a++) {

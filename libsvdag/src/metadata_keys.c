@@ -7,7 +7,7 @@
 #include <math.h>
 #include <stdlib.h>
 
-typedef enum value_syntax { FREE_TEXT, NUMBERS3, NUMBERS16, COLOR_SPACE } value_syntax;
+typedef enum value_syntax { FREE_TEXT, NUMBERS3, NUMBERS16, COLOR_SPACE, UP_AXIS } value_syntax;
 
 static const struct {
     const char *key;
@@ -16,7 +16,7 @@ static const struct {
     {"svdag.color_space", COLOR_SPACE}, {"svdag.generator", FREE_TEXT},
     {"svdag.grid_name", FREE_TEXT},     {"svdag.source", FREE_TEXT},
     {"svdag.transform", NUMBERS16},     {"svdag.units", FREE_TEXT},
-    {"svdag.voxel_size", NUMBERS3},
+    {"svdag.up_axis", UP_AXIS},         {"svdag.voxel_size", NUMBERS3},
 };
 
 /* One JSON number (RFC 8259 section 6) at *p; advances past it. */
@@ -65,6 +65,9 @@ svdag_result svdag_metadata_check(const char *key, const char *value) {
             return strcmp(value, "srgb") == 0 || strcmp(value, "linear") == 0
                        ? SVDAG_OK
                        : SVDAG_ERR_METADATA;
+        case UP_AXIS:
+            return strcmp(value, "y") == 0 || strcmp(value, "z") == 0 ? SVDAG_OK
+                                                                       : SVDAG_ERR_METADATA;
         case NUMBERS3:
             if (!parse_numbers(value, v, 3) || v[0] <= 0 || v[1] <= 0 || v[2] <= 0)
                 return SVDAG_ERR_METADATA;

@@ -411,6 +411,24 @@ case_vox() {
             fail "$name: index-space coordinates differ from the importer's"
         echo "ok: $name ($(wc -l <"$name.expected") voxels)"
     done
+    # A MagicaVoxel model is z-up: the file says so and render follows it
+    # unless --up says otherwise.
+    model="$DATA/chr_mayor.vox"
+    if [ -f "$model" ]; then
+        run 0 up_build "$SVDAG" build "$model" up.svdag -q
+        run 0 up_info "$SVDAG" info up.svdag
+        expect_grep up_info.out "svdag.up_axis: z"
+        run 0 up_default "$SVDAG" render up.svdag default.png --size 48x48 --view front -q
+        run 0 up_z "$SVDAG" render up.svdag z.png --size 48x48 --view front --up z -q
+        run 0 up_y "$SVDAG" render up.svdag y.png --size 48x48 --view front --up y -q
+        cmp -s default.png z.png || fail "render of a .vox build does not default to its z up axis"
+        cmp -s default.png y.png && fail "render --up y of a .vox build looks like z up"
+        # A point list has no convention: no key, y up.
+        printf '0 0 0\n1 2 3\n' >pts.xyz
+        run 0 up_points "$SVDAG" build pts.xyz pts.svdag -q
+        run 0 up_points_info "$SVDAG" info pts.svdag
+        grep -q "svdag.up_axis" up_points_info.out && fail "a point list build claims an up axis"
+    fi
 }
 
 # Peak resident set of a command, in KiB, into NAME.rss; exit status kept.
