@@ -50,7 +50,10 @@
  *                      whole part; same colors, slower).
  *   --normals          store the surface normal too: 6 u8 channels
  *                      r g b nx ny nz, generic semantic (one stream).
- *   --no-colors        geometry only (fastest).
+ *   --no-colors        geometry only (fastest). A mesh with nothing to colour
+ *                      it (no material, texture or vertex colour, no
+ *                      --texture) is stored so too, with a note: one
+ *                      uniform colour per voxel would say nothing.
  *   --linear           store linear-light RGB8 instead of sRGB.
  *   --texture FILE     base-color texture for materials without one (an OBJ
  *                      without MTL, e.g. spot).
@@ -142,7 +145,8 @@ static void print_usage(FILE *out)
           "                     voxel) or embree (Embree point query, same colours, slower)\n"
           "  --normals          also store the surface normal: 6 u8 channels\n"
           "                     r g b nx ny nz in one stream\n"
-          "  --no-colors        geometry only (fastest)\n"
+          "  --no-colors        geometry only (fastest); a mesh with no material, texture\n"
+          "                     or vertex colour is written so anyway (a note says so)\n"
           "  --linear           store linear-light RGB8 instead of sRGB\n"
           "  --texture FILE     base-colour image for materials without one\n"
           "  --counters MODE    per-node (default), per-pointer, or none (implies\n"
@@ -437,6 +441,38 @@ static int exit_code_for(svdag_result r)
     }
 }
 
+/* Non-zero when nothing in the scene gives it colour: no texture, only the
+ * placeholder material of a file without materials, and no vertex colour
+ * (the surface at each triangle's first vertex is the material's colour). */
+static int mesh_is_colorless(const svdag_mesh_scene *scene, const svdag_mesh_scene_info *info)
+{
+    if (info->is_point_cloud || info->texture_count || info->missing_texture_count)
+        return 0;
+    for (uint32_t m = 0; m < info->material_count; ++m) {
+        svdag_mesh_material_info material;
+        memset(&material, 0, sizeof material);
+        if (svdag_mesh_get_material(scene, m, &material) != SVDAG_OK || material.from_source)
+            return 0;
+    }
+    for (uint32_t mesh = 0; mesh < info->mesh_count; ++mesh) {
+        svdag_mesh_geometry geometry;
+        svdag_mesh_material_info material;
+        memset(&material, 0, sizeof material);
+        if (svdag_mesh_get_geometry(scene, mesh, &geometry) != SVDAG_OK ||
+            svdag_mesh_get_material(scene, geometry.material, &material) != SVDAG_OK)
+            return 0;
+        for (uint32_t t = 0; t < geometry.triangle_count; ++t) {
+            svdag_mesh_surface surface;
+            if (svdag_mesh_surface_at(scene, mesh, t, 0.0f, 0.0f, 0.0f, &surface) != SVDAG_OK)
+                return 0;
+            for (int c = 0; c < 4; ++c)
+                if (surface.base_color[c] != material.base_color[c])
+                    return 0;
+        }
+    }
+    return 1;
+}
+
 int cmd_voxelize(int argc, char **argv)
 {
     voxelize_options options;
@@ -488,6 +524,17 @@ int cmd_voxelize(int argc, char **argv)
             fprintf(stderr, "svdag voxelize: %s: warning: skipped %" PRIu64
                             " degenerate %s (zero area or non-finite)\n",
                     options.input, info.degenerate_count, info.is_point_cloud ? "points" : "triangles");
+    }
+
+    /* A mesh with nothing to colour it would get one uniform colour for
+     * every voxel: bytes that say nothing. It is stored as geometry only. */
+    if (!options.no_colors && !options.normals && !options.texture && mesh_is_colorless(scene, &info)) {
+        options.no_colors = 1;
+        if (!options.quiet)
+            fprintf(stderr, "svdag voxelize: %s: note: the mesh has no colours (no material, "
+                            "texture or vertex colour): written without a colour stream "
+                            "(--texture FILE gives it one)\n",
+                    options.input);
     }
 
     memset(&vox_options, 0, sizeof vox_options);

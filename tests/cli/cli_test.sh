@@ -632,6 +632,19 @@ case_scripting() {
         json_check voxelize_json.out "d['input_kind'] == 'point-cloud' and d['points'] == 4 and d['voxels'] == 4"
         json_check voxelize_json.out "d['resolution'] == 1024 and d['depth'] == 10 and d['file_bytes'] == $(stat -c %s cloud.svdag)"
         expect_grep voxelize_json.err "--resolution 1000 rounded up to 1024"
+        # A mesh with nothing to colour it gets no (uniform) colour stream;
+        # the same mesh with a coloured material gets one.
+        printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n' >bare.obj
+        { echo 'mtllib tinted.mtl'; echo 'usemtl red'; grep -v '^f' bare.obj; grep '^f' bare.obj; } >tinted.obj
+        printf 'newmtl red\nKd 0.8 0.1 0.1\n' >tinted.mtl
+        run 0 voxelize_bare "$SVDAG" voxelize bare.obj bare.svdag --resolution 16
+        expect_grep voxelize_bare.err "without a colour stream"
+        run 0 bare_info "$SVDAG" info bare.svdag --format json
+        json_check bare_info.out "d['attribute_streams'] == [] and d['geometry']['voxel_count'] > 0"
+        run 0 voxelize_tinted "$SVDAG" voxelize tinted.obj tinted.svdag --resolution 16
+        grep -q "without a colour stream" voxelize_tinted.err && fail "a mesh with a coloured material lost its colours"
+        run 0 tinted_info "$SVDAG" info tinted.svdag --format json
+        json_check tinted_info.out "len(d['attribute_streams']) == 1"
     fi
 
     # Help: `svdag help C` is `svdag C --help`; it names no source file and
