@@ -43,6 +43,9 @@ if(TARGET svdag_vox)
 endif()
 
 install(TARGETS svdag_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Bash completion; it reads the commands and options from the tool's --help.
+install(FILES completion/svdag.bash DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
+        RENAME svdag)
 
 # Subcommands that need a converter or the GPU runner are built with its
 # library; without it the tool says the command is not available.

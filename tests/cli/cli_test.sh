@@ -661,7 +661,25 @@ case_scripting() {
             grep -qE "^  *$option([ ,=]|$)" "help_$command.out" || fail "$command --help does not explain $option"
         done
     done
+    # Bash completion offers what --help documents, for every command.
+    completion="$(dirname "$0")/../../tools/completion/svdag.bash"
+    bash -c '
+        source "$1" || exit 1
+        complete() { COMP_WORDS=("$2" "${@:3}"); COMP_CWORD=$(($# - 2)); _svdag; echo "${COMPREPLY[*]}"; }
+        echo "commands: $(complete x "$2" bu)"
+        echo "build: $(complete x "$2" build in.xyz --)"
+        echo "format: $(complete x "$2" build in.xyz --format "")"
+        echo "gpu: $(complete x "$2" gpu render --az)"
+        echo "help: $(complete x "$2" help enc)"
+    ' completion "$completion" "$SVDAG" >completion.out 2>completion.err || fail "completion script: $(cat completion.err)"
+    expect_grep completion.out "commands: build"
+    expect_grep completion.out "format: text json"
+    expect_grep completion.out "help: encode"
+    for option in --input-format --format --progress --zstd --resolution; do
+        grep -q "^build:.* $option\( \|$\)" completion.out || fail "completion of build lacks $option: $(cat completion.out)"
+    done
     if "$SVDAG" --help | grep -q '^  gpu'; then
+        expect_grep completion.out "gpu: --azimuth"
         run 0 gpu_render_help "$SVDAG" gpu render --help
         expect_grep gpu_render_help.out "--azimuth DEG"
         expect_grep gpu_render_help.out "--elevation DEG"
