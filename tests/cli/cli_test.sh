@@ -676,7 +676,7 @@ case_scripting() {
     expect_grep completion.out "format: text json"
     expect_grep completion.out "help: encode"
     for option in --input-format --format --progress --zstd --resolution; do
-        grep -q "^build:.* $option\( \|$\)" completion.out || fail "completion of build lacks $option: $(cat completion.out)"
+        grep -qE "^build: (.* )?$option( |\$)" completion.out || fail "completion of build lacks $option: $(cat completion.out)"
     done
     if "$SVDAG" --help | grep -q '^  gpu'; then
         expect_grep completion.out "gpu: --azimuth"
