@@ -39,12 +39,13 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_ticker.h"
 #include "svdag.h"
 
 static void print_usage(FILE *out)
 {
     fputs("usage: svdag compare A B [--stream S] [--tolerance E] [--min-psnr DB]\n"
-          "                     [--format text|json] [--max-memory SIZE]\n"
+          "                     [--format text|json] [--max-memory SIZE] [--progress]\n"
           "PSNR and maximum error between the colours of two files with the same geometry.\n"
           "\n"
           "options:\n"
@@ -57,10 +58,22 @@ static void print_usage(FILE *out)
           "                     on stdout (tools/JSON.md)\n"
           "  --max-memory SIZE  decoded bytes each file may use, K, M, G, T (powers of\n"
           "                     1024) or none\n"
+          "  --progress         elapsed time on stderr also when it is not a terminal\n"
           "\n"
           "Exit 0: within the tolerances; 7: the colours differ beyond them (stderr says\n"
           "which was exceeded), or the geometry or the stream layouts differ.\n",
           out);
+}
+
+/* Validating both files and decoding their streams takes seconds for large
+ * ones: a ticker runs meanwhile (terminal or --progress) and is stopped
+ * before anything is printed. */
+static cli_ticker *busy;
+
+static void stop_busy(void)
+{
+    cli_ticker_stop(busy);
+    busy = NULL;
 }
 
 static svdag_reader *open_or_report(const char *path, const svdag_read_options *options,
@@ -70,6 +83,7 @@ static svdag_reader *open_or_report(const char *path, const svdag_read_options *
     svdag_error error;
     svdag_result r = svdag_reader_open_file(path, options, &reader, &error);
     if (r != SVDAG_OK) {
+        stop_busy();
         cli_error_result("compare", path, r, &error);
         *exit_code = cli_exit_code_for_result(r);
         return NULL;
@@ -175,6 +189,8 @@ int cmd_compare(int argc, char **argv)
             print_usage(stdout);
             return CLI_EXIT_OK;
         }
+        if (cli_progress_option(arg))
+            continue;
         if ((got = cli_max_memory_option("compare", argc, argv, &i, &read_options)) != 0) {
             if (got < 0)
                 return CLI_EXIT_USAGE;
@@ -210,6 +226,7 @@ int cmd_compare(int argc, char **argv)
         return cli_usage_error("compare", "expected two files");
 
     int exit_code = CLI_EXIT_OK;
+    busy = cli_ticker_start("svdag compare: comparing", 0);
     svdag_reader *a = open_or_report(paths[0], &read_options, &exit_code);
     svdag_reader *b = a ? open_or_report(paths[1], &read_options, &exit_code) : NULL;
     if (!a || !b) {
@@ -231,6 +248,7 @@ int cmd_compare(int argc, char **argv)
     svdag_result ra = svdag_reader_attribute_stream(a, stream, &sa);
     svdag_result rb = svdag_reader_attribute_stream(b, stream, &sb);
     if (!difference && (ra != SVDAG_OK || rb != SVDAG_OK)) {
+        stop_busy();
         cli_error("compare", ra != SVDAG_OK ? paths[0] : paths[1], "has no stream %u",
                   (unsigned)stream);
         if (json)
@@ -245,6 +263,7 @@ int cmd_compare(int argc, char **argv)
                         sb.channel_type != SVDAG_CHANNEL_U8))
         difference = "the streams differ in element count or channels (or are not u8)";
     if (difference) {
+        stop_busy();
         cli_error("compare", NULL, "%s and %s: %s", paths[0], paths[1], difference);
         if (json)
             print_json_difference(paths, difference);
@@ -261,6 +280,7 @@ int cmd_compare(int argc, char **argv)
         free(xb);
         svdag_reader_close(a);
         svdag_reader_close(b);
+        stop_busy();
         cli_error("compare", NULL, "out of memory");
         return CLI_EXIT_RUNTIME;
     }
@@ -291,6 +311,7 @@ int cmd_compare(int argc, char **argv)
     free(xb);
     svdag_reader_close(a);
     svdag_reader_close(b);
+    stop_busy();
     if (r != SVDAG_OK) {
         cli_error_result("compare", NULL, r, NULL);
         return cli_exit_code_for_result(r);

@@ -45,18 +45,20 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_ticker.h"
 #include "svdag.h"
 
 static void print_usage(FILE *out)
 {
-    fputs("usage: svdag validate FILE... [--format text|json] [--max-memory BYTES]\n"
+    fputs("usage: svdag validate FILE... [--format text|json] [--max-memory BYTES] [--progress]\n"
           "Fully validates each FILE and lists every problem: the verdict\n"
           "'FILE: valid' or 'FILE: invalid: <result> [RULE-ID] at byte N: <message>',\n"
           "then one line per error, warning or remark.\n"
           "  --format text|json   text (default), or json: an array with one object per\n"
           "                       file (tools/JSON.md)\n"
           "  --max-memory BYTES   decoded bytes a file may use (K, M, G, T suffixes);\n"
-          "                       default 1024 x the file size, 64 MiB to 64 GiB\n",
+          "                       default 1024 x the file size, 64 MiB to 64 GiB\n"
+          "  --progress           elapsed time on stderr also when it is not a terminal\n",
           out);
 }
 
@@ -234,6 +236,8 @@ int cmd_validate(int argc, char **argv)
                 free(paths);
                 return CLI_EXIT_OK;
             }
+            if (cli_progress_option(argv[i]))
+                continue;
             matched = cli_max_memory_option("validate", argc, argv, &i, &read_options);
             if (matched) {
                 if (matched < 0) {
@@ -268,7 +272,11 @@ int cmd_validate(int argc, char **argv)
         fputc('[', stdout);
     for (size_t i = 0; i < path_count; ++i) {
         validation v;
+        /* Full validation of a large file takes seconds: say it is busy
+         * (terminal or --progress only), erased before the verdict. */
+        cli_ticker *ticker = cli_ticker_start("svdag validate: validating", 0);
         validate_file(paths[i], &read_options, &v);
+        cli_ticker_stop(ticker);
         if (json)
             print_json_entry(paths[i], &v, i == 0);
         else
