@@ -44,7 +44,8 @@
  *   --sg FILE            the side file (default: OUTPUT with .svsg).
  *   --light-field FILE   also keep the baked light field (.svlf) for
  *                        `svdag fit-sg` and `svdag render-sg --mode light-field`.
- *   --zstd [LEVEL]       compress OUTPUT.svdag's sections with zstd.
+ *   --zstd [LEVEL]       compress OUTPUT.svdag's sections with zstd, LEVEL
+ *                        1..22 (default 3; 19 for archives).
  *   --threads N          threads (default: all processors).
  *   --quiet, -q          no summary, warnings or progress.
  *   Material, environment, fit and side-file options: see `svdag bake-sg --help`.
@@ -90,7 +91,33 @@ static void print_usage(FILE *out)
           "                     [--threads N] [--quiet] [options below]\n"
           "Voxelizes MESH into OUTPUT.svdag, path traces each voxel's light field under the\n"
           "environment map ENV (.hdr, .exr) and writes its spherical-Gaussian lobes to\n"
-          "OUTPUT.svsg. Material:\n",
+          "OUTPUT.svsg.\n"
+          "  --resolution N       voxels per axis, 4..4096, rounded up to a power of 2\n"
+          "                       (default 128)\n"
+          "  --depth D            grid of 2^D voxels per axis, D in 2..12\n"
+          "  --directions R       an R x R octahedral map of directions per voxel, 2..64\n"
+          "                       (default 16)\n"
+          "  --samples S          specular paths per direction and pass, 1..65536\n"
+          "                       (default 4)\n"
+          "  --diffuse-samples S  diffuse paths per voxel and pass, 1..1048576 (default 64)\n"
+          "  --passes P           passes, 1..1000000 (default 1; with --time-limit, at most P)\n"
+          "  --time-limit SEC     stop after the pass during which SEC seconds went by,\n"
+          "                       0.001..1e7\n"
+          "  --bounces B          indirect bounces, 1..16 (default 1)\n"
+          "  --direct-only        no indirect light\n"
+          "  --visibility-samples M  sphere directions of the visibility bake, 16..65536\n"
+          "                       (default 512)\n"
+          "  --no-visibility      no visibility bake (and no visibility lobes)\n"
+          "  --seed N             random seed, 0..2^32-1 (default 1): same seed, same files\n"
+          "                       for any thread count\n"
+          "  --sg FILE.svsg       the side file (default: OUTPUT with .svsg)\n"
+          "  --light-field FILE.svlf  also keep the baked light field, for fit-sg and\n"
+          "                       render-sg --mode light-field\n"
+          "  --zstd [LEVEL]       compress OUTPUT.svdag's sections with zstd, LEVEL 1..22\n"
+          "                       (default 3, fast; 19 for archives)\n"
+          "  --threads N          threads, 1..1024 (default: all processors)\n"
+          "  --quiet, -q          no summary, warnings or progress\n"
+          "Material:\n",
           out);
     fputs(sg_cli_material_usage, out);
     fputs("Environment:\n", out);

@@ -42,6 +42,8 @@ static void print_usage(FILE *out)
 {
     fputs("usage: svdag fit-sg LIGHT_FIELD.svlf OUTPUT.svsg [options] [--threads N] [--quiet]\n"
           "Fits a baked light field (svdag bake-sg --light-field) and writes the side file.\n"
+          "  --threads N         fitting threads, 1..1024 (default: all processors)\n"
+          "  --quiet, -q         no summary, no progress\n"
           "Fit:\n",
           out);
     fputs(sg_cli_fit_usage, out);

@@ -655,10 +655,14 @@ case_scripting() {
         cmp -s "help_$command.out" "dashhelp_$command.out" || fail "svdag help $command differs from --help"
         grep -qE 'cmd_[a-z_]+\.c|tools/[a-z_]+\.c' "help_$command.out" && fail "$command --help points to a source file"
     done
-    for command in build voxelize encode compare demo; do
-        [ -s "help_$command.out" ] || continue
-        for option in $(sed -n '/^usage:/,/^[^ u]/p' "help_$command.out" | grep -oE -- '--[a-z][a-z0-9-]*' | sort -u); do
-            grep -qE "^  *$option([ ,=]|$)" "help_$command.out" || fail "$command --help does not explain $option"
+    for out in help_*.out; do
+        command=${out#help_}
+        command=${command%.out}
+        # The options of the synopsis: the "usage:" line and its indented
+        # continuations.
+        for option in $(awk '/^usage:/ { on = 1 } on && !/^usage:/ && !/^ / { exit } on' "$out" |
+                        grep -oE -- '--[a-z][a-z0-9-]*' | sort -u); do
+            grep -qE "^  *$option([ ,=]|$)" "$out" || fail "$command --help does not explain $option"
         done
     done
     # Bash completion offers what --help documents, for every command.
