@@ -24,7 +24,7 @@ trap 'rm -rf "$work"' EXIT
 files=()
 for n in $resolutions; do
     "$build/tools/svdag" demo "$work/demo$n.svdag" --resolution "$n" --quiet
-    "$build/tools/svdag" demo "$work/demo$n-zstd.svdag" --resolution "$n" --zstd --quiet
+    "$build/tools/svdag" demo "$work/demo$n-zstd.svdag" --resolution "$n" --zstd 19 --quiet
     files+=("$work/demo$n.svdag" "$work/demo$n-zstd.svdag")
 done
 out="$root/bench/results/open_memory.md"

@@ -41,7 +41,7 @@ function best(f) {
 
 // Files: the textured mesh voxelized, its colours re-encoded with each codec.
 execFileSync(svdag, ["voxelize", join(spot, "spot_triangulated.obj"), join(work, "raw.svdag"), "--resolution", String(resolution), "--texture", join(spot, "spot_texture.png"), "--threads", "2", "--quiet"]);
-execFileSync(svdag, ["voxelize", join(spot, "spot_triangulated.obj"), join(work, "zstd.svdag"), "--resolution", String(resolution), "--texture", join(spot, "spot_texture.png"), "--threads", "2", "--zstd", "--quiet"]);
+execFileSync(svdag, ["voxelize", join(spot, "spot_triangulated.obj"), join(work, "zstd.svdag"), "--resolution", String(resolution), "--texture", join(spot, "spot_texture.png"), "--threads", "2", "--zstd", "19", "--quiet"]);
 const codecs = ["raw", "legacy-ib", "fixed-ia", "native"];
 for (const codec of codecs.slice(1)) {
   execFileSync(svdag, ["encode", join(work, "raw.svdag"), join(work, `${codec}.svdag`), "--codec", codec, "--error", "0.03", "--quiet"]);
