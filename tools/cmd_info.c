@@ -13,7 +13,8 @@
  *   bytes; the parts; the attribute streams (layout, codec, bytes stored
  *   and bits per element, chunks); the metadata entries; and the
  *   bits per voxel of the whole file (8 * file size / voxels), of the
- *   geometry-level sections as stored (never more than the file's) and of
+ *   geometry sections as stored (geometry-level or, in the transport form,
+ *   geometry-coded; never more than the file's) and of
  *   the geometry levels decoded (node and leaf words; more than the file's
  *   when zstd compresses them well).
  *
@@ -34,7 +35,7 @@
 #include "svdag.h"
 
 static const char *const feature_names[] = {
-    "geometry", "per-pointer-counters", "lod-attributes", "zstd", "multi-part",
+    "geometry", "per-pointer-counters", "lod-attributes", "zstd", "multi-part", "coded-geometry",
 };
 #define FEATURE_NAME_COUNT (sizeof feature_names / sizeof feature_names[0])
 
@@ -198,7 +199,7 @@ static int print_text(const info_report *report)
     else
         /* The stored figure is a part of the file, so never above it; the
          * decoded one (what a reader holds) can be, when zstd is on. */
-        printf("%.4f (whole file), %.4f (geometry levels as stored), "
+        printf("%.4f (whole file), %.4f (geometry as stored), "
                "%.4f (geometry levels decoded)\n",
                8.0 * (double)info->file_size / (double)info->voxel_count,
                8.0 * (double)report->geometry_stored_bytes / (double)info->voxel_count,
@@ -420,8 +421,11 @@ int cmd_info(int argc, char **argv)
     }
     for (uint32_t i = 0; i < report.info.section_count; ++i) {
         svdag_section_info section = {.struct_size = sizeof section};
+        /* Either form of the geometry: DAG levels or the coded transport
+         * form (spec 7.5). */
         if (svdag_reader_section(reader, i, &section) == SVDAG_OK && section.type_name &&
-            strcmp(section.type_name, "geometry-level") == 0)
+            (strcmp(section.type_name, "geometry-level") == 0 ||
+             strcmp(section.type_name, "geometry-coded") == 0))
             report.geometry_stored_bytes += section.stored_length;
     }
     status = strcmp(format, "json") == 0 ? print_json(&report) : print_text(&report);

@@ -6,7 +6,7 @@
  *                  [--parts none|per-mesh|per-material] [--part-depths D,D,...]
  *                  [--samples K] [--color-query overlap|embree] [--normals]
  *                  [--no-colors] [--linear] [--texture FILE] [--counters per-node|per-pointer|none]
- *                  [--lod] [--zstd [LEVEL]] [--threads N] [--max-memory SIZE]
+ *                  [--lod] [--zstd [LEVEL]] [--transport] [--threads N] [--max-memory SIZE]
  *                  [--format text|json] [--progress] [--quiet]
  *
  * DESCRIPTION
@@ -62,6 +62,9 @@
  *   --lod              one attribute per octree node.
  *   --zstd [LEVEL]     compress level and attribute sections with zstd,
  *                      LEVEL 1..22 (default 3, fast; 19 for archives).
+ *   --transport        store the geometry in its transport form (spec 7.5,
+ *                      occupancy-coded levels): the smallest file; readers
+ *                      rebuild the DAG on open.
  *   --format text|json the summary as text on stderr or JSON on stdout.
  *   --progress         progress also when stderr is not a terminal.
  *   --threads N        threads (default: all processors).
@@ -109,6 +112,7 @@ typedef struct voxelize_options {
     svdag_attribute_mode attribute_mode;
     int zstd;
     int zstd_level;
+    int transport;
     uint32_t threads;
     int quiet;
     int json;
@@ -124,7 +128,7 @@ static void print_usage(FILE *out)
           "                      [--samples K] [--color-query overlap|embree]\n"
           "                      [--normals] [--no-colors] [--linear]\n"
           "                      [--texture FILE] [--counters per-node|per-pointer|none]\n"
-          "                      [--lod] [--zstd [LEVEL]] [--threads N]\n"
+          "                      [--lod] [--zstd [LEVEL]] [--transport] [--threads N]\n"
           "                      [--max-memory SIZE] [--format text|json] [--progress]\n"
           "                      [--quiet]\n"
           "Voxelizes INPUT, a mesh (.gltf, .glb, .obj, .ply, ...) or a PLY point cloud\n"
@@ -154,6 +158,9 @@ static void print_usage(FILE *out)
           "  --lod              one attribute per octree node (level of detail)\n"
           "  --zstd [LEVEL]     compress the sections with zstd, LEVEL 1..22 (default 3,\n"
           "                     fast; 19 for archives)\n"
+          "  --transport        store the geometry in its transport form (spec 7.5):\n"
+          "                     coded level by level, the smallest file; readers rebuild\n"
+          "                     the DAG on open (needs required-feature bit 5)\n"
           "  --threads N        threads, 1..256 (default: all processors)\n"
           "  --max-memory SIZE  bound on voxelizing and building, bytes with K, M, G, T\n"
           "                     (powers of 1024) or none; default half the physical memory\n"
@@ -239,6 +246,10 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
         }
         if (strcmp(arg, "--lod") == 0) {
             options->attribute_mode = SVDAG_ATTRIBUTES_LOD;
+            continue;
+        }
+        if (strcmp(arg, "--transport") == 0) {
+            options->transport = 1;
             continue;
         }
         if ((matched = cli_zstd_option("voxelize", argc, argv, &i, &options->zstd_level)) != 0) {
@@ -588,6 +599,7 @@ int cmd_voxelize(int argc, char **argv)
     built = cli_now_seconds();
     memset(&write_options, 0, sizeof write_options);
     write_options.struct_size = sizeof write_options;
+    write_options.geometry = options.transport ? SVDAG_GEOMETRY_TRANSPORT : SVDAG_GEOMETRY_DAG;
     if (options.zstd) {
         write_options.codec = SVDAG_CODEC_ZSTD;
         write_options.zstd_level = options.zstd_level;
@@ -638,6 +650,7 @@ int cmd_voxelize(int argc, char **argv)
         cli_json_number(stdout, build_stats.voxel_count
                                     ? 8.0 * (double)file_size / (double)build_stats.voxel_count
                                     : NAN, 6);
+        printf(", \"geometry\": \"%s\"", options.transport ? "transport" : "dag");
         printf(", \"color_queries\": %" PRIu64 ", \"color_fallbacks\": %" PRIu64
                ", \"seconds\": {\"load\": %.3f, \"voxelize\": %.3f, \"total\": %.3f}}\n",
                stats.color_queries, stats.color_fallbacks, loaded - start, stats.seconds_total,

@@ -40,7 +40,9 @@
 /* The colour codecs are those the shaders decode (svdag_gpu_codec_supported). */
 static const char *const gpu_profiles[] = {
     "geometry", "counters-per-node", "counters-per-pointer", "lod", "parts", "zstd", "metadata",
-    "raw", "streaming", "validation", "limits", "nodes", "legacy-ib", "fixed-ia", "native"};
+    "raw", "streaming", "validation", "limits", "nodes", "legacy-ib", "fixed-ia", "native",
+    /* The host decodes coded geometry into the DAG the shaders read. */
+    "coded-geometry"};
 
 typedef enum query_kind { Q_CONTAINS, Q_INDEX, Q_NODE, Q_ATTR, Q_VOXEL_ATTR, Q_NODE_ATTR } query_kind;
 

@@ -23,7 +23,7 @@ static uint64_t malformed_rand(uint64_t *state) {
 /* ---- valid base files -------------------------------------------------- */
 
 static const char *const base_names[MALFORMED_BASE_COUNT] = {
-    "rgb", "zstd", "lod", "parts", "plain", "small", "cube-node", "cube-pointer"};
+    "rgb", "zstd", "lod", "parts", "plain", "small", "cube-node", "cube-pointer", "coded"};
 
 const char *svdag_malformed_base_name(svdag_malformed_base base) {
     return (unsigned)base < MALFORMED_BASE_COUNT ? base_names[base] : "unknown";
@@ -48,8 +48,9 @@ static void make_voxels(uint64_t seed, uint32_t depth, size_t n, uint32_t *xyz, 
     }
 }
 
-static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t n, int parts,
-                      int metadata, size_t *out_size) {
+static uint8_t *build_as(const svdag_builder_options *o, svdag_codec codec,
+                         svdag_geometry_form geometry, size_t n, int parts, int metadata,
+                         size_t *out_size) {
     svdag_builder *b = NULL;
     if (svdag_builder_create(o, &b) != SVDAG_OK) return NULL;
     uint32_t *xyz = malloc(n * 12);
@@ -80,6 +81,7 @@ static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t 
     size_t size = 0;
     svdag_write_options w = {.struct_size = sizeof w};
     w.codec = codec;
+    w.geometry = geometry;
     if (!res) res = svdag_builder_write_memory(b, &w, &data, &size, NULL);
     free(xyz);
     free(rgb);
@@ -92,6 +94,11 @@ static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t 
     svdag_buffer_free(NULL, data, size);
     svdag_builder_destroy(b);
     return copy;
+}
+
+static uint8_t *build(const svdag_builder_options *o, svdag_codec codec, size_t n, int parts,
+                      int metadata, size_t *out_size) {
+    return build_as(o, codec, SVDAG_GEOMETRY_DAG, n, parts, metadata, out_size);
 }
 
 uint8_t *svdag_malformed_base_file(svdag_malformed_base kind, size_t *out_size) {
@@ -117,6 +124,8 @@ uint8_t *svdag_malformed_base_file(svdag_malformed_base kind, size_t *out_size) 
         return build(&o, SVDAG_CODEC_NONE, 200, 0, 1, out_size);
     case MALFORMED_BASE_CUBE_NODE: return patch_solid_cube(12, 0, out_size);
     case MALFORMED_BASE_CUBE_POINTER: return patch_solid_cube(12, 1, out_size);
+    case MALFORMED_BASE_CODED:
+        return build_as(&o, SVDAG_CODEC_NONE, SVDAG_GEOMETRY_TRANSPORT, 2000, 0, 1, out_size);
     }
     return NULL;
 }
@@ -803,6 +812,45 @@ static uint8_t *attribute_stream_params_out_of_sequence_are_malformed_bytes(size
     return close_base(&b, size);
 }
 
+/* -- coded geometry (spec 7.5); the base has depth 8, so tree levels 0..7 -- */
+
+static patch_section *coded(base *b, uint32_t l) { return section(b, PATCH_GEOMETRY_CODED, l); }
+
+static uint8_t *coded_levels_out_of_order_are_malformed_bytes(size_t *size) {
+    base b = open_base(MALFORMED_BASE_CODED);
+    int last = patch_find(&b.f, PATCH_GEOMETRY_CODED, b.depth - 1);
+    patch_swap(&b.f, (uint32_t)last, (uint32_t)last - 1);
+    return close_base(&b, size);
+}
+
+/* A (well-formed) geometry-level section after the coded levels. */
+static uint8_t *coded_and_dag_levels_mixed_are_malformed_bytes(size_t *size) {
+    base b = open_base(MALFORMED_BASE_CODED);
+    int last = patch_find(&b.f, PATCH_GEOMETRY_CODED, b.depth - 1);
+    uint8_t level[24] = {0};
+    patch_put64(level, 1);
+    patch_put64(level + 16, 1);
+    patch_insert(&b.f, (uint32_t)last + 1, PATCH_GEOMETRY_LEVEL, 1, 0, level, sizeof level);
+    return close_base(&b, size);
+}
+
+static uint8_t *coded_level_with_a_section_codec_is_malformed_bytes(size_t *size) {
+    base b = open_base(MALFORMED_BASE_CODED);
+    patch_section *s = coded(&b, b.depth - 1);
+    s->codec = 1;
+    s->decoded_length = s->length;
+    return close_base(&b, size);
+}
+
+/* The stream cut to its first five bytes (the decoder's initial read). */
+static uint8_t *coded_stream_ending_early_is_a_codec_error_bytes(size_t *size) {
+    base b = open_base(MALFORMED_BASE_CODED);
+    patch_section *s = coded(&b, b.depth - 1);
+    patch_resize(s, 16 + 5);
+    patch_put64(s->bytes + 8, 5);
+    return close_base(&b, size);
+}
+
 uint8_t *svdag_malformed_base_reserialized(svdag_malformed_base kind, size_t *out_size) {
     base b = open_base(kind);
     return close_base(&b, out_size);
@@ -846,6 +894,9 @@ static uint8_t *short_foreign_input_bytes(size_t *size) {
 #define PART(p, offset, width, op, value) \
     FIELD(PATCH_PART_TABLE, 0, 8 + 40 * (p) + (offset), (width), op, (value))
 #define WORD(l, w, op, value) FIELD(PATCH_GEOMETRY_LEVEL, (l), 16 + 4 * (w), 4, op, (value))
+/* A field of the geometry-coded section of tree level l. */
+#define CODED(l, offset, width, op, value) \
+    FIELD(PATCH_GEOMETRY_CODED, (l), (offset), (width), op, (value))
 
 static const svdag_malformed_case cases[] = {
     {.name = "empty_input",
@@ -906,7 +957,7 @@ static const svdag_malformed_case cases[] = {
     {.name = "unknown_required_feature_bit_is_unsupported",
      .rule = "CONT-031", .result = SVDAG_ERR_UNSUPPORTED_FEATURE,
      .base = MALFORMED_BASE_RGB,
-     .edits = {HEADER(PATCH_HDR_REQUIRED_FEATURES, 1, OR, 1u << 5)},
+     .edits = {HEADER(PATCH_HDR_REQUIRED_FEATURES, 1, OR, 1u << 6)}, /* bit 5: coded geometry */
      .fix = MALFORMED_FIX_HEADER},
     {.name = "missing_geometry_feature_bit_is_malformed",
      .rule = "CONT-030", .result = SVDAG_ERR_MALFORMED,
@@ -1248,6 +1299,56 @@ static const svdag_malformed_case cases[] = {
     {.name = "attribute_stream_params_out_of_sequence_are_malformed",
      .rule = "RAW-004", .result = SVDAG_ERR_MALFORMED,
      .make = attribute_stream_params_out_of_sequence_are_malformed_bytes},
+    {.name = "coded_levels_out_of_order_are_malformed",
+     .rule = "OCC-001", .result = SVDAG_ERR_MALFORMED,
+     .make = coded_levels_out_of_order_are_malformed_bytes},
+    {.name = "coded_and_dag_levels_mixed_are_malformed",
+     .rule = "OCC-001", .result = SVDAG_ERR_MALFORMED,
+     .make = coded_and_dag_levels_mixed_are_malformed_bytes},
+    {.name = "coded_level_with_a_section_codec_is_malformed",
+     .rule = "OCC-002", .result = SVDAG_ERR_MALFORMED,
+     .make = coded_level_with_a_section_codec_is_malformed_bytes},
+    {.name = "coded_level_length_mismatch_is_malformed",
+     .rule = "OCC-003", .result = SVDAG_ERR_MALFORMED,
+     .base = MALFORMED_BASE_CODED,
+     .edits = {CODED(3, 8, 8, ADD, 1)}},
+    {.name = "coded_part_root_not_zero_is_malformed",
+     .rule = "OCC-004", .result = SVDAG_ERR_MALFORMED,
+     .base = MALFORMED_BASE_CODED,
+     .edits = {PART(0, 4, 4, SET, 7)}},
+    {.name = "coded_node_count_off_by_one_is_malformed",
+     .rule = "OCC-005", .result = SVDAG_ERR_MALFORMED,
+     .base = MALFORMED_BASE_CODED,
+     .edits = {CODED(6, 0, 8, ADD, 1)}},
+    /* A count no level can hold: refused before the level is allocated. */
+    {.name = "coded_node_count_above_the_voxels_is_refused",
+     .rule = "OCC-005", .result = SVDAG_ERR_MALFORMED,
+     .base = MALFORMED_BASE_CODED,
+     .edits = {CODED(7, 0, 8, SET, 1ull << 60)}},
+    /* The part table and geometry-info agree, the tree has one voxel more. */
+    {.name = "coded_voxel_count_mismatch_is_a_counter_mismatch",
+     .rule = "OCC-006", .result = SVDAG_ERR_COUNTER_MISMATCH,
+     .base = MALFORMED_BASE_CODED,
+     .edits = {PART(0, 8, 8, ADD, UINT64_MAX), FIELD(PATCH_GEOMETRY_INFO, 0, 16, 8, ADD, UINT64_MAX)}},
+    {.name = "coded_stream_with_a_nonzero_first_byte_is_a_codec_error",
+     .rule = "OCC-012", .result = SVDAG_ERR_CODEC,
+     .base = MALFORMED_BASE_CODED,
+     .edits = {CODED(2, 16, 1, SET, 1)}},
+    {.name = "coded_stream_ending_early_is_a_codec_error",
+     .rule = "OCC-012", .result = SVDAG_ERR_CODEC,
+     .make = coded_stream_ending_early_is_a_codec_error_bytes},
+    {.name = "coded_geometry_without_its_feature_bit_is_malformed",
+     .rule = "CONT-030", .result = SVDAG_ERR_MALFORMED,
+     .base = MALFORMED_BASE_CODED,
+     .edits = {HEADER(PATCH_HDR_REQUIRED_FEATURES, 1, CLEAR, 1u << 5)},
+     .fix = MALFORMED_FIX_HEADER},
+    /* A valid file whose last levels cost more than a section may decode
+     * to: a coded level counts as 64 bytes a node [OCC-014], while every
+     * stored section stays within the limit. */
+    {.name = "coded_level_above_the_decoded_section_limit_is_refused",
+     .rule = "OCC-014", .result = SVDAG_ERR_LIMIT_EXCEEDED,
+     .max_decoded_section = 8192,
+     .base = MALFORMED_BASE_CODED},
 };
 
 #define CASE_COUNT (sizeof cases / sizeof cases[0])

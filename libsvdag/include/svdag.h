@@ -22,7 +22,8 @@
  *     compares the built library against a recorded baseline
  *     (libsvdag/abi/, `ctest -R abi`);
  *   - the EXPERIMENTAL tier (direct traversal, brick helpers, colour
- *     re-encoding) is declared only when SVDAG_EXPERIMENTAL is defined before
+ *     re-encoding, the query index and accessors, coded geometry expanded
+ *     into DAG levels) is declared only when SVDAG_EXPERIMENTAL is defined before
  *     this header is included. Its symbols are exported, but they may change
  *     or go in any release; new API lands there first and moves to the
  *     stable tier once it has settled.
@@ -446,10 +447,29 @@ typedef struct svdag_level_info svdag_level_info;
 SVDAG_API svdag_result svdag_builder_level(const svdag_builder *builder, uint32_t level,
                                            svdag_level_info *out_level);
 
+/* How a file stores the geometry. */
+typedef enum svdag_geometry_form {
+    /* The DAG's level sections (spec 7): random access straight from the
+     * file or a mapping of it, uploadable to a GPU as they are. */
+    SVDAG_GEOMETRY_DAG = 0,
+    /* The transport form (spec 7.5): the octree coded level by level with
+     * context-adaptive binary arithmetic coding, no counters; about 0.6-0.7x
+     * the size of xz -9 over delta-coded Morton codes on voxelized surfaces.
+     * Readers rebuild the DAG (and its counters) on open, which takes time
+     * and memory for the tree's last levels; a stream prefix gives no
+     * levels until the last coded level has arrived. Needs a reader that
+     * implements required-feature bit 5. */
+    SVDAG_GEOMETRY_TRANSPORT = 1,
+    SVDAG_GEOMETRY_FORCE32 = SVDAG_ENUM_FORCE32
+} svdag_geometry_form;
+/* "dag", "transport". */
+SVDAG_API const char *svdag_geometry_form_name(svdag_geometry_form form);
+
 typedef struct svdag_write_options {
     uint32_t struct_size;
     svdag_codec codec;               /* codec for level and attribute sections; 0 = none */
     int zstd_level;                  /* 0 = 19 */
+    svdag_geometry_form geometry;    /* 0 = DAG levels (SVDAG_GEOMETRY_DAG) */
 } svdag_write_options;
 
 /* Writes atomically: a temporary file in the same folder, then rename. On
@@ -920,7 +940,123 @@ SVDAG_STATIC_ASSERT_(sizeof(svdag_codec) == 4, "svdag enums are 32 bits");
 SVDAG_STATIC_ASSERT_(sizeof(svdag_color_codec) == 4, "svdag enums are 32 bits");
 SVDAG_STATIC_ASSERT_(sizeof(svdag_color_metric) == 4, "svdag enums are 32 bits");
 SVDAG_STATIC_ASSERT_(sizeof(svdag_severity) == 4, "svdag enums are 32 bits");
+SVDAG_STATIC_ASSERT_(sizeof(svdag_geometry_form) == 4, "svdag enums are 32 bits");
 #undef SVDAG_STATIC_ASSERT_
+
+
+/* ------------------------------------------------------------------ */
+/* Experimental tier: fast point queries (query_index.c, accessor.c).   */
+/* Declared only when SVDAG_EXPERIMENTAL is defined before this header; */
+/* names, structs and behaviour may change in a minor release.          */
+/* ------------------------------------------------------------------ */
+#ifdef SVDAG_EXPERIMENTAL
+
+/* A query index over one part of a reader: the plain queries above walk
+ * from the root every time (one dependent load per level, 11 at 4096^3);
+ * the index resolves the top levels through a direct table and walks
+ * batches with several queries in flight. Build it once per part after
+ * open; it reads the reader's sections, so the reader must outlive it and
+ * hold every level (SVDAG_ERR_NOT_AVAILABLE for a stream prefix). Read-only
+ * after creation: any number of threads may query one index. Answers equal
+ * the plain queries' in every counter and attribute mode. */
+typedef struct svdag_query_index svdag_query_index;
+
+typedef struct svdag_query_index_options {
+    uint32_t struct_size;            /* sizeof(svdag_query_index_options) ("Growable structs") */
+    uint32_t part;                   /* the part to index */
+    /* Memory for the direct table, in bytes; 0 = 8 MiB. The table covers
+     * the first T part levels, T the largest with 8^T entries of 4 bytes
+     * (20 with counters, for the attribute index and count) within the
+     * budget, and stops at the nodes above the bricks (part level depth - 3).
+ * A budget under 32 bytes: no table.
+     * Building it visits each of the table's non-empty cells once. */
+    uint64_t table_budget;
+    svdag_allocator allocator;       /* for the index and its accessors */
+} svdag_query_index_options;
+
+SVDAG_API svdag_result svdag_query_index_create(const svdag_reader *reader,
+                                                const svdag_query_index_options *options,
+                                                svdag_query_index **out_index);
+SVDAG_API void svdag_query_index_destroy(svdag_query_index *index);
+/* The levels the table resolves (0: no table) and its size in bytes. */
+SVDAG_API svdag_result svdag_query_index_info(const svdag_query_index *index,
+                                              uint32_t *out_table_levels,
+                                              uint64_t *out_table_bytes);
+
+/* Single queries through the table; outside the part grid is "not found". */
+SVDAG_API svdag_result svdag_query_contains(const svdag_query_index *index, uint32_t x,
+                                            uint32_t y, uint32_t z, uint8_t *out_found);
+SVDAG_API svdag_result svdag_query_attribute_index(const svdag_query_index *index, uint32_t x,
+                                                   uint32_t y, uint32_t z, uint64_t *out_index);
+/* Batches for random query sets: 16 traversals advance together, level by
+ * level, each prefetching its next node, so cache misses overlap. For
+ * coherent or sorted sets an accessor is faster. Outputs as in
+ * svdag_reader_contains_batch / svdag_reader_attribute_index_batch
+ * (UINT64_MAX where there is no voxel). */
+SVDAG_API svdag_result svdag_query_contains_batch(const svdag_query_index *index,
+                                                  const uint32_t *xyz, size_t count,
+                                                  uint8_t *out_found);
+SVDAG_API svdag_result svdag_query_attribute_index_batch(const svdag_query_index *index,
+                                                         const uint32_t *xyz, size_t count,
+                                                         uint64_t *out_index);
+
+/* An accessor caches the last path it walked (as NanoVDB's ReadAccessor
+ * caches its last nodes) and the up to eight brick masks of the last 8^3
+ * region entered: a query in that region is a mask test, one nearby
+ * restarts from the deepest node both share. One accessor per thread (it
+ * is mutable); many per index. */
+typedef struct svdag_accessor svdag_accessor;
+
+SVDAG_API svdag_result svdag_accessor_create(const svdag_query_index *index,
+                                             svdag_accessor **out_accessor);
+SVDAG_API void svdag_accessor_destroy(svdag_accessor *accessor);
+/* 1 when the voxel is set, 0 otherwise (also outside the part grid). */
+SVDAG_API int svdag_accessor_contains(svdag_accessor *accessor, uint32_t x, uint32_t y,
+                                      uint32_t z);
+SVDAG_API svdag_result svdag_accessor_attribute_index(svdag_accessor *accessor, uint32_t x,
+                                                      uint32_t y, uint32_t z,
+                                                      uint64_t *out_index);
+/* The inline fast path. An accessor starts with this struct (its layout
+ * is part of this experimental tier): the cached 8^3 region, as brick
+ * masks by child digit. svdag_accessor_contains_inline answers a query
+ * inside it without a call, as NanoVDB's header-only accessor does, and
+ * calls svdag_accessor_contains for any other. */
+typedef struct svdag_accessor_region {
+    uint32_t rx, ry, rz;             /* the region: voxel coordinates >> 3 */
+    uint32_t valid;                  /* non-zero once a region is cached */
+    uint64_t masks[8];               /* brick masks by child digit (0: no brick) */
+} svdag_accessor_region;
+
+static inline int svdag_accessor_contains_inline(svdag_accessor *accessor, uint32_t x, uint32_t y,
+                                                 uint32_t z) {
+    const svdag_accessor_region *r = (const svdag_accessor_region *)(const void *)accessor;
+    if (r->valid && (x >> 3) == r->rx && (y >> 3) == r->ry && (z >> 3) == r->rz) {
+        uint32_t c = ((x >> 2) & 1u) | ((y >> 2) & 1u) << 1 | ((z >> 2) & 1u) << 2;
+        uint32_t b = (x & 1u) | (y & 1u) << 1 | (z & 1u) << 2 | (x & 2u) << 2 | (y & 2u) << 3 |
+                     (z & 2u) << 4;
+        return (int)((r->masks[c] >> b) & 1u);
+    }
+    return svdag_accessor_contains(accessor, x, y, z);
+}
+
+/* svdag_accessor_contains over a list, in order. */
+SVDAG_API svdag_result svdag_accessor_contains_batch(svdag_accessor *accessor,
+                                                     const uint32_t *xyz, size_t count,
+                                                     uint8_t *out_found);
+
+/* A copy of an open file in which coded geometry (spec 7.5, the transport
+ * form) is replaced by the DAG level sections the reader rebuilt, with the
+ * part roots filled in and feature bit 5 cleared; every other section is
+ * copied as stored. For consumers that need the random-access form as
+ * bytes (a GPU upload, a file to map). A file without coded geometry comes
+ * back as a canonical copy. The reader must be complete. Release *out_data
+ * with svdag_buffer_free and the same allocator. */
+SVDAG_API svdag_result svdag_expand_geometry_memory(const svdag_reader *reader,
+                                                    const svdag_allocator *allocator,
+                                                    void **out_data, size_t *out_size,
+                                                    svdag_error *out_error);
+
+#endif /* SVDAG_EXPERIMENTAL */
 
 #ifdef __cplusplus
 }

@@ -93,7 +93,8 @@ case_text_roundtrip() {
     expected_voxels plain.txt >plain.expected
     [ -s colored.expected ] || fail "no expected voxels"
     for options in "" "--counters per-pointer" "--lod" "--zstd" "--zstd 3 --threads 2" \
-                   "--counters per-node --depth 12" "--resolution 1000"; do
+                   "--counters per-node --depth 12" "--resolution 1000" "--transport" \
+                   "--transport --lod --counters per-pointer --zstd"; do
         tag=$(printf 'x%s' "$options" | tr -c 'a-z0-9' '_')
         # shellcheck disable=SC2086
         run 0 "build$tag" "$SVDAG" build colored.xyz "c$tag.svdag" $options || continue
@@ -232,6 +233,9 @@ case_info_validate() {
     run 0 info_zstd_build "$SVDAG" build colored.xyz z.svdag --zstd -q
     run 0 info_zstd "$SVDAG" info z.svdag --format=json
     json_check info_zstd.out "'zstd' in d['required_features']['names'] and any(s['codec'] == 'zstd' for s in d['sections'])"
+    run 0 info_transport_build "$SVDAG" build colored.xyz t.svdag --transport -q
+    run 0 info_transport "$SVDAG" info t.svdag --format=json
+    json_check info_transport.out "'coded-geometry' in d['required_features']['names'] and [s['type_name'] for s in d['sections']].count('geometry-coded') == d['geometry']['depth'] and 'geometry-level' not in [s['type_name'] for s in d['sections']]"
 
     run 0 validate_text "$SVDAG" validate "a b.svdag" z.svdag
     expect_grep validate_text.out "a b.svdag: valid"
@@ -577,9 +581,15 @@ case_scripting() {
     run 0 info_g "$SVDAG" info g.svdag --format json
     json_check info_g.out "0 < d['geometry_stored_bits_per_voxel'] <= d['bits_per_voxel']"
     run 0 info_g_text "$SVDAG" info g.svdag
-    expect_grep info_g_text.out "(geometry levels as stored)"
+    expect_grep info_g_text.out "(geometry as stored)"
     expect_grep info_g_text.out "(geometry levels decoded)"
     grep -q "DAG only" info_g_text.out && fail "info still labels a figure 'DAG only'"
+    # The transport form's coded sections are its stored geometry.
+    run 0 transport "$SVDAG" build colored.xyz t.svdag --transport --format json
+    json_check transport.out "d['geometry'] == 'transport'"
+    json_check build_json.out "d['geometry'] == 'dag'"
+    run 0 info_t "$SVDAG" info t.svdag --format json
+    json_check info_t.out "0 < d['geometry_stored_bits_per_voxel'] <= d['bits_per_voxel']"
 
     # encode and compare.
     run 0 encode_json "$SVDAG" encode c.svdag native.svdag --codec native --error 0.1 --format json

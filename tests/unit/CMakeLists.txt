@@ -99,6 +99,21 @@ add_executable(make_fuzz_seeds make_fuzz_seeds.c)
 target_link_libraries(make_fuzz_seeds PRIVATE svdag_file_patch svdag)
 target_compile_options(make_fuzz_seeds PRIVATE ${SVDAG_WARNINGS})
 
+# The experimental query index and accessor against the plain queries.
+svdag_unit_test(test_query_index
+  index_matches_plain_queries_in_every_mode table_size_follows_the_budget
+  index_needs_every_level_and_a_valid_part)
+
+# The streaming build of Morton-ordered input against the sorting build.
+svdag_unit_test(test_stream_build
+  ordered_input_builds_the_same_file_in_every_mode broken_order_falls_back_to_the_sorting_build)
+
+# The occupancy-coded transport form of the geometry.
+svdag_unit_test(test_transport
+  transport_opens_to_the_same_dag_in_every_mode transport_streams_and_completes_with_the_last_level
+  damaged_transport_bytes_fail_cleanly validation_skips_coded_levels_without_a_part_table)
+target_link_libraries(test_transport PRIVATE svdag_file_patch)
+
 # A valid file of a few KB holding up to 2^63 voxels, for the tests of the
 # tools that expand a DAG (tests/cli, tests/openvdb).
 add_executable(make_solid_cube make_solid_cube.c)
