@@ -23,10 +23,11 @@
  *   --stream S       the stream to compare (default 0)
  *   --tolerance E    the largest max_error accepted (default 0: identical)
  *   --min-psnr DB    also require psnr >= DB
- *   --format F       text (default) or json (one object)
+ *   --format F       text (default) or json (one object; tools/JSON.md)
  *
  * EXIT STATUS
- *   0 within the tolerance; 7 the colours differ beyond it, or the
+ *   0 within the tolerance; 7 the colours differ beyond it (stderr names
+ *   the limit exceeded: --tolerance or --min-psnr), or the
  *   geometry or the stream layouts (element count, channels) differ;
  *   1 usage; 2 I/O error; 3 a file is invalid; 5 a codec this build lacks.
  */
@@ -38,14 +39,41 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_ticker.h"
 #include "svdag.h"
 
 static void print_usage(FILE *out)
 {
     fputs("usage: svdag compare A B [--stream S] [--tolerance E] [--min-psnr DB]\n"
-          "                     [--format text|json] [--max-memory BYTES]\n"
-          "PSNR and maximum error between the colours of two files with the same geometry.\n",
+          "                     [--format text|json] [--max-memory SIZE] [--progress]\n"
+          "PSNR and maximum error between the colours of two files with the same geometry.\n"
+          "\n"
+          "options:\n"
+          "  --stream S         the attribute stream to compare, 0..2^32-1 (default 0)\n"
+          "  --tolerance E      the largest max_error accepted: a normalized RGB distance\n"
+          "                     in [0, 2] (channels scaled to [0, 1], Euclidean; the\n"
+          "                     metric of `svdag encode --error`); default 0 (identical)\n"
+          "  --min-psnr DB      also require psnr >= DB decibels, 0..999 (default: none)\n"
+          "  --format text|json the report as text (default) or one JSON object, both\n"
+          "                     on stdout (tools/JSON.md)\n"
+          "  --max-memory SIZE  decoded bytes each file may use, K, M, G, T (powers of\n"
+          "                     1024) or none\n"
+          "  --progress         elapsed time on stderr also when it is not a terminal\n"
+          "\n"
+          "Exit 0: within the tolerances; 7: the colours differ beyond them (stderr says\n"
+          "which was exceeded), or the geometry or the stream layouts differ.\n",
           out);
+}
+
+/* Validating both files and decoding their streams takes seconds for large
+ * ones: a ticker runs meanwhile (terminal or --progress) and is stopped
+ * before anything is printed. */
+static cli_ticker *busy;
+
+static void stop_busy(void)
+{
+    cli_ticker_stop(busy);
+    busy = NULL;
 }
 
 static svdag_reader *open_or_report(const char *path, const svdag_read_options *options,
@@ -55,6 +83,7 @@ static svdag_reader *open_or_report(const char *path, const svdag_read_options *
     svdag_error error;
     svdag_result r = svdag_reader_open_file(path, options, &reader, &error);
     if (r != SVDAG_OK) {
+        stop_busy();
         cli_error_result("compare", path, r, &error);
         *exit_code = cli_exit_code_for_result(r);
         return NULL;
@@ -128,6 +157,24 @@ static int parse_number(const char *text, double *out)
     return 0;
 }
 
+static void print_json_names(const char *const paths[2])
+{
+    fputs("{\"a\": ", stdout);
+    cli_json_cstring(stdout, paths[0]);
+    fputs(", \"b\": ", stdout);
+    cli_json_cstring(stdout, paths[1]);
+}
+
+/* The JSON answer when there is nothing to measure: scripts get one object
+ * on every exit 7, not an empty stdout. */
+static void print_json_difference(const char *const paths[2], const char *difference)
+{
+    print_json_names(paths);
+    fputs(", \"comparable\": false, \"difference\": ", stdout);
+    cli_json_cstring(stdout, difference);
+    fputs(", \"within_tolerance\": false}\n", stdout);
+}
+
 int cmd_compare(int argc, char **argv)
 {
     const char *paths[2] = {NULL, NULL};
@@ -142,6 +189,8 @@ int cmd_compare(int argc, char **argv)
             print_usage(stdout);
             return CLI_EXIT_OK;
         }
+        if (cli_progress_option(arg))
+            continue;
         if ((got = cli_max_memory_option("compare", argc, argv, &i, &read_options)) != 0) {
             if (got < 0)
                 return CLI_EXIT_USAGE;
@@ -162,13 +211,9 @@ int cmd_compare(int argc, char **argv)
                 return CLI_EXIT_USAGE;
             continue;
         }
-        if ((got = cli_option_value("compare", argc, argv, &i, "--format", &value)) != 0) {
+        if ((got = cli_format_option("compare", argc, argv, &i, &json)) != 0) {
             if (got < 0)
                 return CLI_EXIT_USAGE;
-            if (strcmp(value, "json") == 0)
-                json = 1;
-            else if (strcmp(value, "text") != 0)
-                return cli_usage_error("compare", "unknown format '%s'", value);
             continue;
         }
         if (cli_is_option(arg))
@@ -181,6 +226,7 @@ int cmd_compare(int argc, char **argv)
         return cli_usage_error("compare", "expected two files");
 
     int exit_code = CLI_EXIT_OK;
+    busy = cli_ticker_start("svdag compare: comparing", 0);
     svdag_reader *a = open_or_report(paths[0], &read_options, &exit_code);
     svdag_reader *b = a ? open_or_report(paths[1], &read_options, &exit_code) : NULL;
     if (!a || !b) {
@@ -202,8 +248,11 @@ int cmd_compare(int argc, char **argv)
     svdag_result ra = svdag_reader_attribute_stream(a, stream, &sa);
     svdag_result rb = svdag_reader_attribute_stream(b, stream, &sb);
     if (!difference && (ra != SVDAG_OK || rb != SVDAG_OK)) {
+        stop_busy();
         cli_error("compare", ra != SVDAG_OK ? paths[0] : paths[1], "has no stream %u",
                   (unsigned)stream);
+        if (json)
+            print_json_difference(paths, "a file lacks the stream");
         svdag_reader_close(a);
         svdag_reader_close(b);
         return CLI_EXIT_DIFFERENCE;
@@ -214,7 +263,10 @@ int cmd_compare(int argc, char **argv)
                         sb.channel_type != SVDAG_CHANNEL_U8))
         difference = "the streams differ in element count or channels (or are not u8)";
     if (difference) {
+        stop_busy();
         cli_error("compare", NULL, "%s and %s: %s", paths[0], paths[1], difference);
+        if (json)
+            print_json_difference(paths, difference);
         svdag_reader_close(a);
         svdag_reader_close(b);
         return CLI_EXIT_DIFFERENCE;
@@ -228,6 +280,7 @@ int cmd_compare(int argc, char **argv)
         free(xb);
         svdag_reader_close(a);
         svdag_reader_close(b);
+        stop_busy();
         cli_error("compare", NULL, "out of memory");
         return CLI_EXIT_RUNTIME;
     }
@@ -258,6 +311,7 @@ int cmd_compare(int argc, char **argv)
     free(xb);
     svdag_reader_close(a);
     svdag_reader_close(b);
+    stop_busy();
     if (r != SVDAG_OK) {
         cli_error_result("compare", NULL, r, NULL);
         return cli_exit_code_for_result(r);
@@ -266,16 +320,22 @@ int cmd_compare(int argc, char **argv)
     double psnr = mse > 0 ? 10.0 * log10(255.0 * 255.0 / mse) : INFINITY;
     double max_error = sqrt((double)max2) / 255.0;
     double rms_error = n ? sqrt(sum_dist2 / (double)n) / 255.0 : 0;
-    int fails = max_error > tolerance + 1e-12 || (min_psnr >= 0 && psnr < min_psnr);
+    int over_tolerance = max_error > tolerance + 1e-12;
+    int under_psnr = min_psnr >= 0 && psnr < min_psnr;
+    int fails = over_tolerance || under_psnr;
     if (json) {
-        printf("{\"elements\": %" PRIu64 ", \"psnr\": ", n);
-        if (isinf(psnr))
-            fputs("null", stdout);
-        else
-            printf("%.4f", psnr);
+        print_json_names(paths);
+        printf(", \"comparable\": true, \"stream\": %u, \"elements\": %" PRIu64 ", \"psnr\": ",
+               (unsigned)stream, n);
+        cli_json_number(stdout, psnr, 4);
         printf(", \"max_error\": %.6f, \"max_error_element\": %" PRIu64
-               ", \"rms_error\": %.6f, \"differing\": %" PRIu64 ", \"within_tolerance\": %s}\n",
-               max_error, max_at, rms_error, differing, fails ? "false" : "true");
+               ", \"rms_error\": %.6f, \"differing\": %" PRIu64 ", \"tolerance\": %.6f"
+               ", \"min_psnr\": ",
+               max_error, max_at, rms_error, differing, tolerance);
+        cli_json_number(stdout, min_psnr >= 0 ? min_psnr : NAN, 4);
+        printf(", \"exceeded\": [%s%s%s], \"within_tolerance\": %s}\n",
+               over_tolerance ? "\"tolerance\"" : "", over_tolerance && under_psnr ? ", " : "",
+               under_psnr ? "\"min_psnr\"" : "", fails ? "false" : "true");
     } else {
         printf("elements: %" PRIu64 "\n", n);
         if (isinf(psnr))
@@ -286,5 +346,13 @@ int cmd_compare(int argc, char **argv)
         printf("rms_error: %.6f\n", rms_error);
         printf("differing: %" PRIu64 "\n", differing);
     }
+    /* Exit 7 says which limit failed, on stderr in either format. */
+    if (over_tolerance)
+        cli_error("compare", NULL,
+                  "%s and %s: max_error %.6f exceeds --tolerance %.6f (element %" PRIu64 ")",
+                  paths[0], paths[1], max_error, tolerance, max_at);
+    if (under_psnr)
+        cli_error("compare", NULL, "%s and %s: psnr %.2f dB is below --min-psnr %.2f dB",
+                  paths[0], paths[1], psnr, min_psnr);
     return fails ? CLI_EXIT_DIFFERENCE : CLI_EXIT_OK;
 }

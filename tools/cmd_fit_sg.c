@@ -42,6 +42,8 @@ static void print_usage(FILE *out)
 {
     fputs("usage: svdag fit-sg LIGHT_FIELD.svlf OUTPUT.svsg [options] [--threads N] [--quiet]\n"
           "Fits a baked light field (svdag bake-sg --light-field) and writes the side file.\n"
+          "  --threads N         fitting threads, 1..1024 (default: all processors)\n"
+          "  --quiet, -q         no summary, no progress\n"
           "Fit:\n",
           out);
     fputs(sg_cli_fit_usage, out);
@@ -58,6 +60,7 @@ int cmd_fit_sg(int argc, char **argv)
     uint32_t threads = 0;
     memset(&fit, 0, sizeof fit);
     memset(&write, 0, sizeof write);
+    write.zstd_level = CLI_ZSTD_DEFAULT_LEVEL;
     fit.visibility_lobe_count = 4;
     for (int i = 1; i < argc; i++) {
         const char *arg = argv[i];
