@@ -3,7 +3,7 @@
 // with the software GL path, the svdag tool, PNG comparison.
 
 import { execFileSync, spawn } from "node:child_process";
-import { existsSync, mkdirSync, readFileSync, symlinkSync, writeFileSync } from "node:fs";
+import { cpSync, existsSync, mkdirSync, readFileSync, writeFileSync } from "node:fs";
 import { createServer } from "node:net";
 import { dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
@@ -43,12 +43,15 @@ async function freePort() {
   });
 }
 
-/** nginx serving `root` (the viewer's page and dist/ are linked in), every
+/** nginx serving `root` (the viewer's page and dist/ are copied in), every
  * request logged as `METHOD URI "RANGE" STATUS BYTES`; `rate` (nginx
  * limit_rate, e.g. "1m") slows each response down to a link's speed. */
 export async function startNginx(root, rate = "0") {
+  // Copied, not linked: nginx's workers run as another user when the test
+  // runs as root, and may not enter the checkout's folders (a clone in a
+  // private temporary folder, as fresh-check makes).
   for (const name of ["index.html", "dist"]) {
-    if (!existsSync(join(root, name))) symlinkSync(join(VIEWER, name), join(root, name));
+    if (!existsSync(join(root, name))) cpSync(join(VIEWER, name), join(root, name), { recursive: true });
   }
   const port = await freePort();
   const conf = join(root, "..", "nginx.conf");
