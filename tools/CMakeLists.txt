@@ -31,6 +31,14 @@ target_compile_options(svdag_scene PRIVATE ${SVDAG_WARNINGS})
 target_compile_definitions(svdag_scene PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(svdag_scene PUBLIC svdag::svdag Threads::Threads m)
 
+# render_png.c and gpu_output.c compile Debian's stb_image_write, whose JPEG
+# encoder shifts signed ints past their range (stbiw__jpg_writeBits): UB in
+# the dependency that UBSan reports on every JPEG. Those two files are built
+# without the shift check; the rest of the tree keeps it.
+if(SVDAG_SANITIZE OR SVDAG_BUILD_FUZZ)
+  set_source_files_properties(render_png.c gpu_output.c PROPERTIES COMPILE_OPTIONS -fno-sanitize=shift)
+endif()
+
 add_executable(svdag_tool ${SVDAG_TOOL_SOURCES})
 set_target_properties(svdag_tool PROPERTIES OUTPUT_NAME svdag)
 target_compile_options(svdag_tool PRIVATE ${SVDAG_WARNINGS})
