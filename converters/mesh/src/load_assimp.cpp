@@ -9,7 +9,9 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <set>
 
+#include <assimp/BaseImporter.h>
 #include <assimp/Importer.hpp>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
@@ -350,6 +352,23 @@ svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_opt
     Assimp::Importer importer;
     // Points and lines are dropped (they have no surface to voxelize).
     importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+    // When the extension's reader declines a file, Assimp guesses the format
+    // from the content and hands it to a reader the extension never named (a
+    // PLY header in a .glb reached Assimp's PLY reader, which trusts the file
+    // and crashed: found by fuzz_mesh_assimp). Only a reader of the file's
+    // extension that recognises its content may read it.
+    bool readable = false;
+    const std::string bare = ext.empty() ? ext : ext.substr(1);
+    for (size_t i = 0; i < importer.GetImporterCount() && !readable; i++) {
+        Assimp::BaseImporter *reader = importer.GetImporter(i);
+        std::set<std::string> extensions;
+        reader->GetExtensionList(extensions);
+        if (extensions.count(bare))
+            readable = reader->CanRead(path, importer.GetIOHandler(), true);
+    }
+    if (!readable)
+        return fail(error, SVDAG_ERR_MALFORMED, "%s",
+                    plain_import_error(path, ext, "No suitable reader found").c_str());
     const aiScene *ai = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_SortByPType);
     if (!ai || !ai->mRootNode)
         return fail(error, SVDAG_ERR_MALFORMED, "%s",
