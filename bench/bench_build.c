@@ -45,7 +45,9 @@
 /* Stage times inside svdag_builder_build, from the builder's progress
  * reports: a stage runs from its first report to the next stage's first
  * report (the last one to the end of finish). */
-enum { MAX_STAGES = 8 };
+enum {
+    MAX_STAGES = 8
+};
 
 typedef struct stage_clock {
     const char *names[MAX_STAGES];
@@ -53,22 +55,18 @@ typedef struct stage_clock {
     int count;
 } stage_clock;
 
-static void on_progress(void *user, const char *stage, uint64_t done, uint64_t total)
-{
+static void on_progress(void *user, const char *stage, uint64_t done, uint64_t total) {
     stage_clock *clock = user;
     (void)done;
     (void)total;
-    if (clock->count > 0 && strcmp(clock->names[clock->count - 1], stage) == 0)
-        return;
-    if (clock->count == MAX_STAGES)
-        return;
+    if (clock->count > 0 && strcmp(clock->names[clock->count - 1], stage) == 0) return;
+    if (clock->count == MAX_STAGES) return;
     clock->names[clock->count] = stage;
     clock->starts[clock->count] = bench_now();
     clock->count++;
 }
 
-static double stage_seconds(const stage_clock *clock, const char *stage, double end)
-{
+static double stage_seconds(const stage_clock *clock, const char *stage, double end) {
     double seconds = 0.0;
     for (int i = 0; i < clock->count; ++i)
         if (strcmp(clock->names[i], stage) == 0)
@@ -79,21 +77,19 @@ static double stage_seconds(const stage_clock *clock, const char *stage, double 
 typedef struct build_timing {
     double add_s, finish_s;
     double sort_s, levels_s, attributes_s; /* parts of finish_s */
-    double user_s, sys_s;    /* CPU time of the process over the timed calls */
+    double user_s, sys_s;                  /* CPU time of the process over the timed calls */
     svdag_build_stats stats;
     uint64_t peak_bytes;
 } build_timing;
 
-static void cpu_times(double *user, double *sys)
-{
+static void cpu_times(double *user, double *sys) {
     struct rusage usage;
     getrusage(RUSAGE_SELF, &usage);
     *user = (double)usage.ru_utime.tv_sec + (double)usage.ru_utime.tv_usec * 1e-6;
     *sys = (double)usage.ru_stime.tv_sec + (double)usage.ru_stime.tv_usec * 1e-6;
 }
 
-static const char *counter_name(svdag_counter_mode mode)
-{
+static const char *counter_name(svdag_counter_mode mode) {
     switch (mode) {
     case SVDAG_COUNTERS_NONE: return "none";
     case SVDAG_COUNTERS_PER_NODE: return "per-node";
@@ -104,8 +100,7 @@ static const char *counter_name(svdag_counter_mode mode)
 }
 
 static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode counters,
-                     int reserve, uint32_t *xyz_batch, build_timing *out)
-{
+                     int reserve, uint32_t *xyz_batch, build_timing *out) {
     svdag_builder_options options = {.struct_size = sizeof options};
     svdag_builder *builder = NULL;
     svdag_result r;
@@ -154,8 +149,7 @@ static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode
         cpu_times(&user0, &sys0);
         t = bench_now();
         r = svdag_builder_add_voxels(builder, 0, xyz_batch,
-                                     options.attribute.channel_count ? v->rgb + 3 * done : NULL,
-                                     n);
+                                     options.attribute.channel_count ? v->rgb + 3 * done : NULL, n);
         out->add_s += bench_now() - t;
         cpu_times(&user1, &sys1);
         out->user_s += user1 - user0;
@@ -180,8 +174,7 @@ static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode
         out->sys_s += sys1 - sys0;
     }
     out->stats.struct_size = sizeof out->stats;
-    if (r == SVDAG_OK)
-        r = svdag_builder_stats(builder, &out->stats);
+    if (r == SVDAG_OK) r = svdag_builder_stats(builder, &out->stats);
     out->peak_bytes = bench_peak_rss_bytes() - rss_before;
     svdag_builder_destroy(builder);
 #ifdef __GLIBC__
@@ -204,8 +197,7 @@ static int run_build(const bench_voxels *v, uint32_t threads, svdag_counter_mode
 /* Reference for the builder's sort: one thread, LSD radix sort with 8-bit
  * digits over the 3*depth significant bits of the same shuffled codes, no
  * attributes. Returns seconds, or a negative value without memory. */
-static double radix_sort_baseline(const bench_voxels *v, uint32_t *out_passes)
-{
+static double radix_sort_baseline(const bench_voxels *v, uint32_t *out_passes) {
     uint64_t *keys = malloc(v->count * sizeof *keys + 1);
     uint64_t *scratch = malloc(v->count * sizeof *scratch + 1);
     uint32_t passes = (3 * v->depth + 7) / 8;
@@ -221,8 +213,7 @@ static double radix_sort_baseline(const bench_voxels *v, uint32_t *out_passes)
         size_t offsets[256] = {0}, sum = 0;
         uint32_t shift = 8 * pass;
         uint64_t *swap;
-        for (size_t i = 0; i < v->count; ++i)
-            offsets[(keys[i] >> shift) & 0xffu]++;
+        for (size_t i = 0; i < v->count; ++i) offsets[(keys[i] >> shift) & 0xffu]++;
         for (int d = 0; d < 256; ++d) {
             size_t n = offsets[d];
             offsets[d] = sum;
@@ -247,15 +238,13 @@ static double radix_sort_baseline(const bench_voxels *v, uint32_t *out_passes)
     return t;
 }
 
-static void usage(void)
-{
+static void usage(void) {
     fprintf(stderr, "usage: bench_build --depth D [--threads 1,2] [--geometry-only] [--repeat R]\n"
                     "                   [--input unsorted|sorted] [--no-reserve]\n"
                     "                   [--counters none|per-node|per-pointer]\n");
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     uint32_t depth = 0, thread_counts[8] = {1, 2};
     size_t thread_count_count = 2;
     int with_colors = 1, shuffled = 1, repeat = 1, reserve = 1;
@@ -300,8 +289,7 @@ int main(int argc, char **argv)
     }
 
     t = bench_now();
-    if (bench_voxels_procedural(depth, 2, with_colors, &v) != 0)
-        return 1;
+    if (bench_voxels_procedural(depth, 2, with_colors, &v) != 0) return 1;
     generate_s = bench_now() - t;
     if (shuffled) {
         t = bench_now();
@@ -330,15 +318,13 @@ int main(int argc, char **argv)
                 failed = 1;
                 break;
             }
-            if (attempt.peak_bytes > peak)
-                peak = attempt.peak_bytes;
+            if (attempt.peak_bytes > peak) peak = attempt.peak_bytes;
             if (run == 0 || attempt.add_s + attempt.finish_s < total) {
                 timing = attempt;
                 total = attempt.add_s + attempt.finish_s;
             }
         }
-        if (failed)
-            break;
+        if (failed) break;
         timing.peak_bytes = peak;
         printf("build scene=procedural depth=%u input=%s attributes=%s counters=%s threads=%u "
                "repeat=%d reserve=%d voxels=%zu add_s=%.3f finish_s=%.3f sort_s=%.3f levels_s=%.3f "
@@ -346,8 +332,8 @@ int main(int argc, char **argv)
                "cpu_user_s=%.2f cpu_sys_s=%.2f dag_bytes=%" PRIu64 " builder_peak_mib=%.0f\n",
                depth, shuffled ? "unsorted" : "sorted", with_colors ? "rgb8" : "none",
                counter_name(counters), thread_counts[k], repeat, reserve, v.count, timing.add_s,
-               timing.finish_s, timing.sort_s, timing.levels_s, timing.attributes_s, total, (double)v.count / total / 1e6, timing.user_s,
-               timing.sys_s, timing.stats.dag_bytes,
+               timing.finish_s, timing.sort_s, timing.levels_s, timing.attributes_s, total,
+               (double)v.count / total / 1e6, timing.user_s, timing.sys_s, timing.stats.dag_bytes,
                (double)timing.peak_bytes / 1048576.0);
         fflush(stdout);
     }

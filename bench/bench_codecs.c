@@ -186,13 +186,14 @@ static void measure(const run *ctx, const svdag_reader *raw, svdag_color_codec c
     }
     double random_s = thread_cpu() - t0;
     printf("bench_codecs source=%s codec=%s metric=max error=%g colors=%llu bits_per_color=%.3f "
-           "psnr=%.2f max_error=%.4f encode_mcps=%.2f encode_mcps_per_cpu=%.2f threads=%u decode_range_mcps=%.1f "
+           "psnr=%.2f max_error=%.4f encode_mcps=%.2f encode_mcps_per_cpu=%.2f threads=%u "
+           "decode_range_mcps=%.1f "
            "decode_sorted_mcps=%.1f decode_sorted_sparse_mcps=%.1f decode_random_mcps=%.1f%s\n",
            ctx->source, svdag_color_codec_name(codec), error, (unsigned long long)n,
            8.0 * (double)stream_bytes(r) / (double)n, psnr, sqrt((double)max2) / 255.0,
-           (double)n / encode_s / 1e6, (double)n / encode_cpu / 1e6, ctx->threads, (double)n / range_s / 1e6,
-           (double)n / sorted_s / 1e6, (double)m / sparse_s / 1e6, (double)q / random_s / 1e6,
-           sink == 1 ? " " : "");
+           (double)n / encode_s / 1e6, (double)n / encode_cpu / 1e6, ctx->threads,
+           (double)n / range_s / 1e6, (double)n / sorted_s / 1e6, (double)m / sparse_s / 1e6,
+           (double)q / random_s / 1e6, sink == 1 ? " " : "");
     fflush(stdout);
     svdag_reader_close(r);
     svdag_buffer_free(NULL, file, size);
@@ -232,17 +233,26 @@ int main(int argc, char **argv) {
     size_t queries = 2000000;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--procedural") && v) depth = (uint32_t)atoi(argv[++i]);
-        else if (!strcmp(a, "--vox") && v) vox = argv[++i];
-        else if (!strcmp(a, "--svdag") && v) svdag_path = argv[++i];
-        else if (!strcmp(a, "--threads") && v) threads = (uint32_t)atoi(argv[++i]);
-        else if (!strcmp(a, "--queries") && v) queries = (size_t)atol(argv[++i]);
-        else if (!strcmp(a, "--codecs") && v) codec_count = parse_codecs(argv[++i], codecs, 8);
-        else if (!strcmp(a, "--errors") && v) error_count = parse_doubles(argv[++i], errors, 16);
-        else if (!strcmp(a, "--lod")) lod = 1;
+        if (!strcmp(a, "--procedural") && v)
+            depth = (uint32_t)atoi(argv[++i]);
+        else if (!strcmp(a, "--vox") && v)
+            vox = argv[++i];
+        else if (!strcmp(a, "--svdag") && v)
+            svdag_path = argv[++i];
+        else if (!strcmp(a, "--threads") && v)
+            threads = (uint32_t)atoi(argv[++i]);
+        else if (!strcmp(a, "--queries") && v)
+            queries = (size_t)atol(argv[++i]);
+        else if (!strcmp(a, "--codecs") && v)
+            codec_count = parse_codecs(argv[++i], codecs, 8);
+        else if (!strcmp(a, "--errors") && v)
+            error_count = parse_doubles(argv[++i], errors, 16);
+        else if (!strcmp(a, "--lod"))
+            lod = 1;
         else {
-            fprintf(stderr, "usage: bench_codecs [--procedural DEPTH | --vox FILE | --svdag FILE] "
-                            "[--codecs LIST] [--errors LIST] [--threads N] [--lod] [--queries N]\n");
+            fprintf(stderr,
+                    "usage: bench_codecs [--procedural DEPTH | --vox FILE | --svdag FILE] "
+                    "[--codecs LIST] [--errors LIST] [--threads N] [--lod] [--queries N]\n");
             return 1;
         }
     }

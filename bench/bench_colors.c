@@ -76,7 +76,8 @@ static const char *g_astcenc = "astcenc";
 static const char *g_tmp = "/tmp";
 static int g_images = 1;
 
-static void measure(const uint8_t *a, const uint8_t *b, uint64_t n, double *psnr, double *max_error) {
+static void measure(const uint8_t *a, const uint8_t *b, uint64_t n, double *psnr,
+                    double *max_error) {
     double sse = 0;
     uint32_t worst = 0;
     for (uint64_t i = 0; i < n; i++) {
@@ -101,7 +102,8 @@ static void add_point(model *m, const char *method, const char *setting, double 
     p->bits = bits;
     p->psnr = psnr;
     p->max_error = max_error;
-    fprintf(stderr, "bench_colors model=%s method=%s setting=%s bits=%.4f psnr=%.3f max_error=%.4f\n",
+    fprintf(stderr,
+            "bench_colors model=%s method=%s setting=%s bits=%.4f psnr=%.3f max_error=%.4f\n",
             m->name, method, setting, bits, psnr, max_error);
 }
 
@@ -150,7 +152,8 @@ static svdag_reader *raw_reader(const model *m, void **out_file, size_t *out_siz
     uint32_t *xyz = malloc(sizeof *xyz * 3 * batch);
     for (uint64_t i = 0; i < m->n; i += batch) {
         size_t k = m->n - i < batch ? (size_t)(m->n - i) : batch;
-        for (size_t j = 0; j < k; j++) svdag_morton_decode(i + j, &xyz[3 * j], &xyz[3 * j + 1], &xyz[3 * j + 2]);
+        for (size_t j = 0; j < k; j++)
+            svdag_morton_decode(i + j, &xyz[3 * j], &xyz[3 * j + 1], &xyz[3 * j + 2]);
         svdag_builder_add_voxels(b, 0, xyz, m->rgb + 3 * i, k);
     }
     free(xyz);
@@ -231,7 +234,8 @@ static double zstd_stream_bits(const coded *c, uint64_t n) {
     size_t total = 0;
     for (uint32_t i = 0; i < info.section_count; i++) {
         svdag_section_info si = {.struct_size = sizeof si};
-        if (svdag_reader_section(c->reader, i, &si) || si.type < 0x0030 || si.type > 0x0038) continue;
+        if (svdag_reader_section(c->reader, i, &si) || si.type < 0x0030 || si.type > 0x0038)
+            continue;
         const uint8_t *bytes = (const uint8_t *)c->data + si.offset;
         size_t bound = ZSTD_compressBound(si.stored_length);
         void *z = malloc(bound);
@@ -266,7 +270,8 @@ static void run_zstd(model *m) {
     size_t bound = ZSTD_compressBound(3 * m->n);
     void *z = malloc(bound);
     size_t k = zstd19(z, bound, m->rgb, 3 * m->n);
-    if (!ZSTD_isError(k)) add_point(m, "zstd-19", "lossless", 8.0 * (double)k / (double)m->n, INFINITY, 0);
+    if (!ZSTD_isError(k))
+        add_point(m, "zstd-19", "lossless", 8.0 * (double)k / (double)m->n, INFINITY, 0);
     free(z);
 }
 
@@ -330,7 +335,8 @@ static void run_palette(model *m, uint8_t *out, double max_error) {
     measure(m->rgb, out, m->n, &psnr, &err);
     char setting[48];
     snprintf(setting, sizeof setting, "max %.3f", max_error);
-    if (!ZSTD_isError(k)) add_point(m, "palette+zstd", setting, 8.0 * (double)k / (double)m->n, psnr, err);
+    if (!ZSTD_isError(k))
+        add_point(m, "palette+zstd", setting, 8.0 * (double)k / (double)m->n, psnr, err);
     free(z);
     free(stream);
 }
@@ -608,18 +614,22 @@ static double native_bits_interpolated(const model *m, double psnr) {
 static void report(model *m, const throughput *tn, const throughput *tl) {
     qsort(m->points, m->point_count, sizeof m->points[0], by_psnr);
     printf("\n### %s (%llu colours)\n\n", m->name, (unsigned long long)m->n);
-    printf("| method | setting | bits/colour | %% of 24-bit | PSNR dB | max error |\n|---|---|---|---|---|---|\n");
+    printf("| method | setting | bits/colour | %% of 24-bit | PSNR dB | max error "
+           "|\n|---|---|---|---|---|---|\n");
     for (size_t i = 0; i < m->point_count; i++) {
         const rd_point *p = &m->points[i];
         char psnr[32];
-        if (isinf(p->psnr)) snprintf(psnr, sizeof psnr, "lossless");
-        else snprintf(psnr, sizeof psnr, "%.2f", p->psnr);
+        if (isinf(p->psnr))
+            snprintf(psnr, sizeof psnr, "lossless");
+        else
+            snprintf(psnr, sizeof psnr, "%.2f", p->psnr);
         printf("| %s | %s | %.4f | %.2f | %s | %.4f |\n", p->method, p->setting, p->bits,
                100.0 * p->bits / 24.0, psnr, p->max_error);
     }
     printf("\nnative against legacy-ib at equal or better PSNR (native: its cheapest point whose "
            "PSNR is at least legacy-ib's):\n\n");
-    printf("| legacy-ib setting | legacy PSNR | legacy bits | native bits | native setting | ratio | <= 0.8 | ratio, native curve interpolated |\n|---|---|---|---|---|---|---|---|\n");
+    printf("| legacy-ib setting | legacy PSNR | legacy bits | native bits | native setting | ratio "
+           "| <= 0.8 | ratio, native curve interpolated |\n|---|---|---|---|---|---|---|---|\n");
     int all = 1, any = 0;
     for (size_t i = 0; i < m->point_count; i++) {
         const rd_point *p = &m->points[i];
@@ -630,11 +640,13 @@ static void report(model *m, const throughput *tn, const throughput *tl) {
         int ok = ratio <= 0.8;
         double ni = native_bits_interpolated(m, p->psnr);
         char interp[32];
-        if (isnan(ni)) snprintf(interp, sizeof interp, "-");
-        else snprintf(interp, sizeof interp, "%.3f", ni / p->bits);
+        if (isnan(ni))
+            snprintf(interp, sizeof interp, "-");
+        else
+            snprintf(interp, sizeof interp, "%.3f", ni / p->bits);
         if (isinf(nb)) {
-            printf("| %s | %.2f | %.4f | - | none reaches it | - | no | %s |\n", p->setting, p->psnr,
-                   p->bits, interp);
+            printf("| %s | %.2f | %.4f | - | none reaches it | - | no | %s |\n", p->setting,
+                   p->psnr, p->bits, interp);
             all = 0;
             continue;
         }
@@ -642,34 +654,46 @@ static void report(model *m, const throughput *tn, const throughput *tl) {
         all &= ok;
         printf("| %s | %.2f | %.4f | %.4f | %s | %.3f | %s | %s |\n", p->setting, p->psnr, p->bits,
                nb, setting, ratio, ok ? "yes" : "no", interp);
-        fprintf(stderr, "bench_colors model=%s compare=%s legacy_bits=%.4f native_bits=%.4f ratio=%.3f\n",
+        fprintf(stderr,
+                "bench_colors model=%s compare=%s legacy_bits=%.4f native_bits=%.4f ratio=%.3f\n",
                 m->name, p->setting, p->bits, nb, ratio);
     }
     printf("\nTarget native <= 0.8x legacy-ib at every legacy-ib point: **%s**.\n",
            any && all ? "met" : "not met");
     fprintf(stderr, "bench_colors model=%s target=%s\n", m->name, any && all ? "met" : "not-met");
     double ceiling = rgb565_ceiling(m), at35 = legacy_bits_at(m, 35.0);
-    printf("\nRGB565 ceiling (every colour rounded to its nearest RGB565 code): %.2f dB. ", ceiling);
+    printf("\nRGB565 ceiling (every colour rounded to its nearest RGB565 code): %.2f dB. ",
+           ceiling);
     if (isnan(at35))
         printf("legacy-ib at 35 dB: outside its measured range.\n");
     else
-        printf("legacy-ib at 35 dB (interpolated): %.4f bits/colour = %.2f%% of 24-bit: target < 25%% "
-               "**%s**.\n", at35, 100.0 * at35 / 24.0, at35 < 6.0 ? "met" : "not met");
+        printf(
+            "legacy-ib at 35 dB (interpolated): %.4f bits/colour = %.2f%% of 24-bit: target < 25%% "
+            "**%s**.\n",
+            at35, 100.0 * at35 / 24.0, at35 < 6.0 ? "met" : "not met");
     fprintf(stderr, "bench_colors model=%s rgb565_ceiling=%.2f legacy_bits_at_35db=%.4f\n", m->name,
             ceiling, at35);
     printf("\nThroughput (M colours/s; encode with 2 threads, decoders on one thread, "
            "through the public API):\n\n");
-    printf("| codec | setting | bits/colour | PSNR | encode 2 threads, wall | encode 2 x per CPU-s | whole stream | sorted batch | random single |\n|---|---|---|---|---|---|---|---|---|\n");
+    printf(
+        "| codec | setting | bits/colour | PSNR | encode 2 threads, wall | encode 2 x per CPU-s | "
+        "whole stream | sorted batch | random single |\n|---|---|---|---|---|---|---|---|---|\n");
     printf("| native | rms 0.020 | %.4f | %.2f | %.2f | %.2f | %.1f | %.1f | %.1f |\n", tn->bits,
            tn->psnr, tn->encode_2t, tn->encode_cpu2, tn->decode_all, tn->decode_sorted,
            tn->decode_random);
     printf("| legacy-ib | max 0.035 | %.4f | %.2f | %.2f | %.2f | %.1f | %.1f | %.1f |\n", tl->bits,
            tl->psnr, tl->encode_2t, tl->encode_cpu2, tl->decode_all, tl->decode_sorted,
            tl->decode_random);
-    fprintf(stderr, "bench_colors model=%s throughput=native encode2t=%.2f encode_cpu2=%.2f all=%.1f sorted=%.1f random=%.1f\n",
-            m->name, tn->encode_2t, tn->encode_cpu2, tn->decode_all, tn->decode_sorted, tn->decode_random);
-    fprintf(stderr, "bench_colors model=%s throughput=legacy-ib encode2t=%.2f encode_cpu2=%.2f all=%.1f sorted=%.1f random=%.1f\n",
-            m->name, tl->encode_2t, tl->encode_cpu2, tl->decode_all, tl->decode_sorted, tl->decode_random);
+    fprintf(stderr,
+            "bench_colors model=%s throughput=native encode2t=%.2f encode_cpu2=%.2f all=%.1f "
+            "sorted=%.1f random=%.1f\n",
+            m->name, tn->encode_2t, tn->encode_cpu2, tn->decode_all, tn->decode_sorted,
+            tn->decode_random);
+    fprintf(stderr,
+            "bench_colors model=%s throughput=legacy-ib encode2t=%.2f encode_cpu2=%.2f all=%.1f "
+            "sorted=%.1f random=%.1f\n",
+            m->name, tl->encode_2t, tl->encode_cpu2, tl->decode_all, tl->decode_sorted,
+            tl->decode_random);
     fflush(stdout);
 }
 
@@ -693,13 +717,16 @@ static void run_model(model *m) {
     static const double rms_bounds[] = {0.005, 0.01, 0.02, 0.03};
     static const double palette_bounds[] = {0.02, 0.05, 0.12};
     for (size_t i = 0; i < sizeof max_bounds / sizeof *max_bounds; i++) {
-        run_codec_point(src, m, scratch, SVDAG_COLOR_LEGACY_IB, SVDAG_METRIC_MAX_RGB, max_bounds[i]);
+        run_codec_point(src, m, scratch, SVDAG_COLOR_LEGACY_IB, SVDAG_METRIC_MAX_RGB,
+                        max_bounds[i]);
         if (i > 0) /* fixed-ia at 0.01 degenerates to single-colour blocks */
-            run_codec_point(src, m, scratch, SVDAG_COLOR_FIXED_IA, SVDAG_METRIC_MAX_RGB, max_bounds[i]);
+            run_codec_point(src, m, scratch, SVDAG_COLOR_FIXED_IA, SVDAG_METRIC_MAX_RGB,
+                            max_bounds[i]);
         run_codec_point(src, m, scratch, SVDAG_COLOR_NATIVE, SVDAG_METRIC_MAX_RGB, max_bounds[i]);
     }
     for (size_t i = 0; i < sizeof native_max_bounds / sizeof *native_max_bounds; i++)
-        run_codec_point(src, m, scratch, SVDAG_COLOR_NATIVE, SVDAG_METRIC_MAX_RGB, native_max_bounds[i]);
+        run_codec_point(src, m, scratch, SVDAG_COLOR_NATIVE, SVDAG_METRIC_MAX_RGB,
+                        native_max_bounds[i]);
     for (size_t i = 0; i < sizeof rms_bounds / sizeof *rms_bounds; i++)
         run_codec_point(src, m, scratch, SVDAG_COLOR_NATIVE, SVDAG_METRIC_RMS_RGB, rms_bounds[i]);
     for (size_t i = 0; i < sizeof palette_bounds / sizeof *palette_bounds; i++)
@@ -726,11 +753,16 @@ static void run_model(model *m) {
 int main(int argc, char **argv) {
     int first = 1;
     for (; first < argc; first++) {
-        if (strcmp(argv[first], "--threads") == 0 && first + 1 < argc) g_threads = (uint32_t)atoi(argv[++first]);
-        else if (strcmp(argv[first], "--astcenc") == 0 && first + 1 < argc) g_astcenc = argv[++first];
-        else if (strcmp(argv[first], "--tmp") == 0 && first + 1 < argc) g_tmp = argv[++first];
-        else if (strcmp(argv[first], "--no-images") == 0) g_images = 0;
-        else break;
+        if (strcmp(argv[first], "--threads") == 0 && first + 1 < argc)
+            g_threads = (uint32_t)atoi(argv[++first]);
+        else if (strcmp(argv[first], "--astcenc") == 0 && first + 1 < argc)
+            g_astcenc = argv[++first];
+        else if (strcmp(argv[first], "--tmp") == 0 && first + 1 < argc)
+            g_tmp = argv[++first];
+        else if (strcmp(argv[first], "--no-images") == 0)
+            g_images = 0;
+        else
+            break;
     }
     if (first >= argc) {
         fprintf(stderr, "usage: bench_colors [--threads N] [--astcenc PATH] [--tmp DIR] "

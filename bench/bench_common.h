@@ -23,8 +23,7 @@ uint64_t bench_random(uint64_t *state);
 
 /* Morton code as in svdag.h: x in bit 3k, y in 3k+1, z in 3k+2. Inline so
  * that the hash set baseline pays no call per query. */
-static inline uint64_t bench_spread_bits(uint32_t v)
-{
+static inline uint64_t bench_spread_bits(uint32_t v) {
     uint64_t x = v & 0x1fffffu;
     x = (x | x << 32) & 0x1f00000000ffffu;
     x = (x | x << 16) & 0x1f0000ff0000ffu;
@@ -34,13 +33,11 @@ static inline uint64_t bench_spread_bits(uint32_t v)
     return x;
 }
 
-static inline uint64_t bench_morton(uint32_t x, uint32_t y, uint32_t z)
-{
+static inline uint64_t bench_morton(uint32_t x, uint32_t y, uint32_t z) {
     return bench_spread_bits(x) | bench_spread_bits(y) << 1 | bench_spread_bits(z) << 2;
 }
 
-static inline uint32_t bench_compact_bits(uint64_t x)
-{
+static inline uint32_t bench_compact_bits(uint64_t x) {
     x &= 0x1249249249249249u;
     x = (x | x >> 2) & 0x10c30c30c30c30c3u;
     x = (x | x >> 4) & 0x100f00f00f00f00fu;
@@ -58,7 +55,7 @@ void bench_decode_codes(const uint64_t *codes, size_t count, uint32_t *out_xyz);
 typedef struct bench_voxels {
     uint32_t depth;
     uint64_t *codes;
-    uint8_t *rgb;            /* NULL when geometry only */
+    uint8_t *rgb; /* NULL when geometry only */
     size_t count;
     size_t capacity;
 } bench_voxels;

@@ -92,14 +92,22 @@ int main(int argc, char **argv) {
     uint32_t size = 512, up = 1;
     float yaw = 215, pitch = 25, distance = 2.0f;
     for (int i = 2; i + 1 < argc; i += 2) {
-        if (!strcmp(argv[i], "--queries")) nq = strtoull(argv[i + 1], NULL, 10);
-        else if (!strcmp(argv[i], "--repeat")) repeat = atoi(argv[i + 1]);
-        else if (!strcmp(argv[i], "--frames")) frames = atoi(argv[i + 1]);
-        else if (!strcmp(argv[i], "--size")) size = (uint32_t)atoi(argv[i + 1]);
-        else if (!strcmp(argv[i], "--yaw")) yaw = strtof(argv[i + 1], NULL);
-        else if (!strcmp(argv[i], "--pitch")) pitch = strtof(argv[i + 1], NULL);
-        else if (!strcmp(argv[i], "--distance")) distance = strtof(argv[i + 1], NULL);
-        else if (!strcmp(argv[i], "--up")) up = argv[i + 1][0] == 'z' ? 2 : 1;
+        if (!strcmp(argv[i], "--queries"))
+            nq = strtoull(argv[i + 1], NULL, 10);
+        else if (!strcmp(argv[i], "--repeat"))
+            repeat = atoi(argv[i + 1]);
+        else if (!strcmp(argv[i], "--frames"))
+            frames = atoi(argv[i + 1]);
+        else if (!strcmp(argv[i], "--size"))
+            size = (uint32_t)atoi(argv[i + 1]);
+        else if (!strcmp(argv[i], "--yaw"))
+            yaw = strtof(argv[i + 1], NULL);
+        else if (!strcmp(argv[i], "--pitch"))
+            pitch = strtof(argv[i + 1], NULL);
+        else if (!strcmp(argv[i], "--distance"))
+            distance = strtof(argv[i + 1], NULL);
+        else if (!strcmp(argv[i], "--up"))
+            up = argv[i + 1][0] == 'z' ? 2 : 1;
     }
     if (repeat < 1) repeat = 1;
     if (frames < 1) frames = 1;
@@ -162,7 +170,8 @@ int main(int argc, char **argv) {
             size_t k = (size_t)(rng(&seed) % vs.n);
             memcpy(xyz + 3 * i, vs.xyz + 3 * k, 12);
         } else {
-            for (int a = 0; a < 3; a++) xyz[3 * i + a] = (uint32_t)(rng(&seed) % (1ull << pi.depth));
+            for (int a = 0; a < 3; a++)
+                xyz[3 * i + a] = (uint32_t)(rng(&seed) % (1ull << pi.depth));
         }
         qs[i].x = xyz[3 * i];
         qs[i].y = xyz[3 * i + 1];
@@ -170,8 +179,8 @@ int main(int argc, char **argv) {
         qs[i].part_level = SVDAG_GPU_LEVEL_VOXEL << 24;
     }
     svdag_attribute_stream_info s0 = {.struct_size = sizeof s0};
-    int have_stream = info.attribute_stream_count > 0 &&
-                      svdag_reader_attribute_stream(r, 0, &s0) == SVDAG_OK;
+    int have_stream =
+        info.attribute_stream_count > 0 && svdag_reader_attribute_stream(r, 0, &s0) == SVDAG_OK;
     svdag_gpu_stream stream0 = {have_stream ? kind_of(s0.color_codec) : 0, 0};
     svdag_gpu_query_result *rs = malloc(nq * sizeof *rs);
     uint64_t *index = malloc(nq * 8), *found_index = malloc(nq * 8);
@@ -190,15 +199,16 @@ int main(int argc, char **argv) {
         for (size_t i = 0; i < nq; i++)
             if (index[i] != UINT64_MAX) found_index[nf++] = index[i];
         if (have_stream)
-            svdag_reader_attribute_batch(r, s0.stream, found_index, nf, colours, nf * s0.element_size);
+            svdag_reader_attribute_batch(r, s0.stream, found_index, nf, colours,
+                                         nf * s0.element_size);
         double t1 = now() - t0;
         if (t1 < best_lib) best_lib = t1;
         svdag_stream hs = svdag_stream_find(image.data, &dag, stream0.kind, 0);
         t0 = now();
         uint64_t acc = 0;
         for (size_t i = 0; i < nq; i++) {
-            svdag_node nd = svdag_node_at(image.data, &dag, &part, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2],
-                                          part.depth, 1);
+            svdag_node nd = svdag_node_at(image.data, &dag, &part, xyz[3 * i], xyz[3 * i + 1],
+                                          xyz[3 * i + 2], part.depth, 1);
             if (nd.found) {
                 svdag_value v = svdag_stream_decode(image.data, &hs, nd.index);
                 acc += v.c[0] + nd.index;
@@ -250,7 +260,8 @@ int main(int argc, char **argv) {
             double t1 = now() - t0;
             svdag_reader_close(fresh);
             t0 = now();
-            svdag_reader_attribute_batch(r, si.stream, all, (size_t)n, ref, (size_t)n * si.element_size);
+            svdag_reader_attribute_batch(r, si.stream, all, (size_t)n, ref,
+                                         (size_t)n * si.element_size);
             double tb = now() - t0;
             if (tb < bb) bb = tb;
             if (t1 < bl) bl = t1;

@@ -71,7 +71,8 @@ int main(int argc, char **argv) {
         t0 = bench_now();
         for (size_t i = 0; i < point_count; i++) {
             uint64_t index;
-            if (svdag_reader_attribute_index(reader, 0, points[3 * i], points[3 * i + 1], points[3 * i + 2], &index) == SVDAG_OK)
+            if (svdag_reader_attribute_index(reader, 0, points[3 * i], points[3 * i + 1],
+                                             points[3 * i + 2], &index) == SVDAG_OK)
                 found += 1 + (index & 1);
         }
         t1 = bench_now();
@@ -81,7 +82,9 @@ int main(int argc, char **argv) {
         if (svdag_reader_attribute_stream(reader, 0, &si) != SVDAG_OK) return 4;
         uint8_t *all = malloc((size_t)si.element_count * si.element_size);
         t0 = bench_now();
-        if (svdag_reader_attribute_range(reader, 0, 0, si.element_count, all, (size_t)si.element_count * si.element_size) != SVDAG_OK) return 4;
+        if (svdag_reader_attribute_range(reader, 0, 0, si.element_count, all,
+                                         (size_t)si.element_count * si.element_size) != SVDAG_OK)
+            return 4;
         t1 = bench_now();
         if (t1 - t0 < all_best) all_best = t1 - t0;
         sum = 0;
@@ -100,10 +103,11 @@ int main(int argc, char **argv) {
         sum += random_sum;
         svdag_reader_close(reader);
         if (r == repeat - 1) {
-            printf("js_peer open_ms=%.3f query_mps=%.3f found=%llu decode_all_mps=%.3f decode_random_mps=%.3f sum=%llu\n",
-                   open_best * 1e3, (double)point_count / query_best / 1e6, (unsigned long long)found,
-                   (double)si.element_count / all_best / 1e6, (double)index_count / random_best / 1e6,
-                   (unsigned long long)sum);
+            printf("js_peer open_ms=%.3f query_mps=%.3f found=%llu decode_all_mps=%.3f "
+                   "decode_random_mps=%.3f sum=%llu\n",
+                   open_best * 1e3, (double)point_count / query_best / 1e6,
+                   (unsigned long long)found, (double)si.element_count / all_best / 1e6,
+                   (double)index_count / random_best / 1e6, (unsigned long long)sum);
         }
     }
     free(file);

@@ -61,9 +61,9 @@ double now_seconds() {
 
 bool load_mesh(const char *path, Mesh &mesh) {
     Assimp::Importer importer;
-    const aiScene *scene = importer.ReadFile(
-        path, aiProcess_Triangulate | aiProcess_PreTransformVertices |
-                  aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
+    const aiScene *scene =
+        importer.ReadFile(path, aiProcess_Triangulate | aiProcess_PreTransformVertices |
+                                    aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
     if (!scene) {
         std::fprintf(stderr, "bench_mesh_openvdb: %s: %s\n", path, importer.GetErrorString());
         return false;
@@ -117,9 +117,8 @@ const char *base_name(const char *path) {
 }
 
 int usage() {
-    std::fprintf(stderr,
-                 "usage: bench_mesh_openvdb MESH --resolution N [--resolution N ...] "
-                 "[--threads T] [--repeat R]\n");
+    std::fprintf(stderr, "usage: bench_mesh_openvdb MESH --resolution N [--resolution N ...] "
+                         "[--threads T] [--repeat R]\n");
     return 1;
 }
 
@@ -170,15 +169,17 @@ int main(int argc, char **argv) {
         double voxel = extent / n;
         /* Voxel centers at min + (i + 0.5) * voxel: OpenVDB puts a voxel's
          * center at its index coordinate, like svdag (spec 5.1). */
-        openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(voxel);
+        openvdb::math::Transform::Ptr xform =
+            openvdb::math::Transform::createLinearTransform(voxel);
         xform->postTranslate(openvdb::Vec3d(mesh.min[0] + 0.5 * voxel, mesh.min[1] + 0.5 * voxel,
                                             mesh.min[2] + 0.5 * voxel));
         double best = std::numeric_limits<double>::infinity(), best_cpu = 0;
         uint64_t band = 0, surface = 0;
         for (unsigned r = 0; r < repeat; r++) {
             double start = now_seconds(), cpu_start = cpu_seconds();
-            openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToUnsignedDistanceField<
-                openvdb::FloatGrid>(*xform, mesh.points, mesh.triangles, no_quads, 1.0f);
+            openvdb::FloatGrid::Ptr grid =
+                openvdb::tools::meshToUnsignedDistanceField<openvdb::FloatGrid>(
+                    *xform, mesh.points, mesh.triangles, no_quads, 1.0f);
             double seconds = now_seconds() - start, cpu = cpu_seconds() - cpu_start;
             if (seconds < best) {
                 best = seconds;
@@ -195,8 +196,8 @@ int main(int argc, char **argv) {
         }
         std::printf("openvdb_mesh mesh=%s resolution=%u triangles=%zu threads=%u load_s=%.3f "
                     "seconds=%.3f cpu_s=%.3f band_voxels=%llu surface_voxels=%llu\n",
-                    base_name(path), n, mesh.triangles.size(), threads, load_seconds, best, best_cpu,
-                    static_cast<unsigned long long>(band),
+                    base_name(path), n, mesh.triangles.size(), threads, load_seconds, best,
+                    best_cpu, static_cast<unsigned long long>(band),
                     static_cast<unsigned long long>(surface));
         std::fflush(stdout);
     }

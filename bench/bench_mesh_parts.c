@@ -28,8 +28,7 @@ typedef struct sinks {
 } sinks;
 
 static int to_both(void *user, uint32_t part, const uint32_t *xyz, const uint8_t *attributes,
-                   size_t count)
-{
+                   size_t count) {
     sinks *s = user;
     (void)attributes;
     s->result = svdag_builder_add_voxels(s->merged, part, xyz, NULL, count);
@@ -39,23 +38,19 @@ static int to_both(void *user, uint32_t part, const uint32_t *xyz, const uint8_t
 }
 
 static int to_one(void *user, uint32_t part, const uint32_t *xyz, const uint8_t *attributes,
-                  size_t count)
-{
+                  size_t count) {
     (void)part;
     (void)attributes;
     return svdag_builder_add_voxels(user, 0, xyz, NULL, count) != SVDAG_OK;
 }
 
-static uint64_t dag_bytes(svdag_builder *b)
-{
+static uint64_t dag_bytes(svdag_builder *b) {
     svdag_build_stats st = {.struct_size = sizeof st};
-    if (svdag_builder_build(b) != SVDAG_OK || svdag_builder_stats(b, &st) != SVDAG_OK)
-        return 0;
+    if (svdag_builder_build(b) != SVDAG_OK || svdag_builder_stats(b, &st) != SVDAG_OK) return 0;
     return st.dag_bytes;
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     svdag_mesh_scene *scene = NULL;
     svdag_error error;
     svdag_mesh_voxelize_options o;
@@ -78,7 +73,7 @@ int main(int argc, char **argv)
     memset(&o, 0, sizeof o);
     o.depth = (uint32_t)atoi(argv[2]);
     o.parts = argc > 3 && strcmp(argv[3], "per-material") == 0 ? SVDAG_MESH_PARTS_PER_MATERIAL
-                                                              : SVDAG_MESH_PARTS_PER_MESH;
+                                                               : SVDAG_MESH_PARTS_PER_MESH;
     o.geometry_only = 1;
     parts = svdag_mesh_part_count(scene, o.parts);
     memset(&bo, 0, sizeof bo);
@@ -86,8 +81,7 @@ int main(int argc, char **argv)
     bo.depth = o.depth;
     bo.thread_count = 2;
     s.separate = calloc(parts, sizeof *s.separate);
-    if (!s.separate || svdag_builder_create(&bo, &s.merged) != SVDAG_OK)
-        return 4;
+    if (!s.separate || svdag_builder_create(&bo, &s.merged) != SVDAG_OK) return 4;
     for (uint32_t p = 0; p < parts; p++) {
         uint32_t index;
         if (svdag_builder_add_part(s.merged, o.depth, &index) != SVDAG_OK ||

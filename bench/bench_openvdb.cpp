@@ -51,7 +51,8 @@
 namespace {
 
 double now() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
 }
 
 uint64_t file_size(const std::string &path) {
@@ -117,14 +118,16 @@ uint64_t voxel_count(const std::string &path) {
     svdag_error e;
     svdag_info info{};
     info.struct_size = sizeof info;
-    if (svdag_reader_open_file(path.c_str(), nullptr, &r, &e) != SVDAG_OK || svdag_reader_info(r, &info) != SVDAG_OK)
+    if (svdag_reader_open_file(path.c_str(), nullptr, &r, &e) != SVDAG_OK ||
+        svdag_reader_info(r, &info) != SVDAG_OK)
         std::exit(1);
     svdag_reader_close(r);
     return info.voxel_count;
 }
 
 /* A tiny OBJ reader: v lines and f lines (polygons fanned to triangles). */
-void load_obj(const std::string &path, std::vector<openvdb::Vec3s> &points, std::vector<openvdb::Vec3I> &triangles) {
+void load_obj(const std::string &path, std::vector<openvdb::Vec3s> &points,
+              std::vector<openvdb::Vec3I> &triangles) {
     std::ifstream in(path);
     if (!in) {
         std::fprintf(stderr, "cannot open %s\n", path.c_str());
@@ -152,8 +155,8 @@ void load_obj(const std::string &path, std::vector<openvdb::Vec3s> &points, std:
     }
 }
 
-std::string make_level_set(const std::string &work, const std::string &mesh, uint32_t n, float half_width,
-                           double &seconds) {
+std::string make_level_set(const std::string &work, const std::string &mesh, uint32_t n,
+                           float half_width, double &seconds) {
     std::vector<openvdb::Vec3s> points;
     std::vector<openvdb::Vec3I> triangles;
     load_obj(mesh, points, triangles);
@@ -166,7 +169,8 @@ std::string make_level_set(const std::string &work, const std::string &mesh, uin
     auto xform = openvdb::math::Transform::createLinearTransform(extent / n);
     const double t0 = now();
     std::vector<openvdb::Vec4I> quads;
-    auto grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xform, points, triangles, quads, half_width);
+    auto grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xform, points, triangles, quads,
+                                                                   half_width);
     seconds = now() - t0;
     std::string base = mesh.substr(mesh.find_last_of('/') + 1);
     base = base.substr(0, base.find('.'));
@@ -204,11 +208,13 @@ std::string mib(uint64_t bytes) {
     return b;
 }
 
-void run_case(const std::string &work, const std::string &label, const std::string &source, const std::string &grid) {
+void run_case(const std::string &work, const std::string &label, const std::string &source,
+              const std::string &grid) {
     const std::string plain = work + "/" + label + ".svdag";
     const std::string packed = work + "/" + label + ".zstd.svdag";
     // Topology only, as the mask grids; 2 builder threads (2 cores).
-    const std::string select = "--no-attributes --threads 2" + (grid.empty() ? std::string() : " --grid '" + grid + "'");
+    const std::string select =
+        "--no-attributes --threads 2" + (grid.empty() ? std::string() : " --grid '" + grid + "'");
     double command_seconds = 1e30;
     for (int rep = 0; rep < 2; ++rep) {
         const double t0 = now();
@@ -221,7 +227,8 @@ void run_case(const std::string &work, const std::string &label, const std::stri
     for (int rep = 0; rep < 3; ++rep) {
         read = std::min(read, openvdb_read_seconds(source, grid, 1));
         if (!helper) continue;
-        const std::string command = std::string(helper) + " '" + source + "' '" + plain + "' '" + grid + "' 2 1";
+        const std::string command =
+            std::string(helper) + " '" + source + "' '" + plain + "' '" + grid + "' 2 1";
         FILE *p = popen(command.c_str(), "r");
         double seconds = 0;
         if (!p || std::fscanf(p, "%lf", &seconds) != 1 || pclose(p) != 0) {
@@ -241,8 +248,10 @@ void run_case(const std::string &work, const std::string &label, const std::stri
     std::string mask_path;
     for (int t = 0; t < 2; ++t)
         for (int c = 0; c < 3; ++c) {
-            const std::string out = work + "/" + label + (t ? ".mask" : ".bool") + std::to_string(c) + ".vdb";
-            convert("'" + plain + "' '" + out + "' --compression " + modes[c] + (t ? " --mask" : ""));
+            const std::string out =
+                work + "/" + label + (t ? ".mask" : ".bool") + std::to_string(c) + ".vdb";
+            convert("'" + plain + "' '" + out + "' --compression " + modes[c] +
+                    (t ? " --mask" : ""));
             (t ? mask_size : bool_size)[c] = file_size(out);
             if (t && c == 0) mask_path = out;
         }
@@ -254,7 +263,8 @@ void run_case(const std::string &work, const std::string &label, const std::stri
     auto handle = nanovdb::openToNanoVDB(*mask);
     const uint64_t nano_memory = handle.size();
     uint64_t nano_size[3];
-    const nanovdb::io::Codec codecs[3] = {nanovdb::io::Codec::NONE, nanovdb::io::Codec::ZIP, nanovdb::io::Codec::BLOSC};
+    const nanovdb::io::Codec codecs[3] = {nanovdb::io::Codec::NONE, nanovdb::io::Codec::ZIP,
+                                          nanovdb::io::Codec::BLOSC};
     for (int c = 0; c < 3; ++c) {
         const std::string out = work + "/" + label + ".nano" + std::to_string(c) + ".nvdb";
         nanovdb::io::writeGrid(out, handle, codecs[c]);
@@ -264,16 +274,17 @@ void run_case(const std::string &work, const std::string &label, const std::stri
     const uint64_t s_plain = file_size(plain), s_zstd = file_size(packed);
     const uint64_t best_vdb = std::min({bool_size[1], bool_size[2], mask_size[1], mask_size[2]});
 
-    std::printf("| %s | %llu | %s | %s | %s / %s / %s | %s / %s / %s | %s / %s / %s | %s | %s | %s | %.1fx | "
+    std::printf("| %s | %llu | %s | %s | %s / %s / %s | %s / %s / %s | %s / %s / %s | %s | %s | %s "
+                "| %.1fx | "
                 "%.1fx | %.2fx | %.3f | %.3f | %.2f | %.2f | %.2f |\n",
-                label.c_str(), (unsigned long long)voxel_count(plain), mib(s_plain).c_str(), mib(s_zstd).c_str(),
-                mib(bool_size[0]).c_str(), mib(bool_size[1]).c_str(), mib(bool_size[2]).c_str(),
-                mib(mask_size[0]).c_str(), mib(mask_size[1]).c_str(), mib(mask_size[2]).c_str(),
-                mib(nano_size[0]).c_str(), mib(nano_size[1]).c_str(), mib(nano_size[2]).c_str(),
-                mib(mem_plain).c_str(), mib(mem_zstd).c_str(), mib(nano_memory).c_str(),
-                double(nano_memory) / double(mem_plain), double(best_vdb) / double(s_zstd),
-                double(s_zstd) / double(nano_size[1]), convert_seconds, read, convert_seconds / read, command_seconds,
-                zstd_seconds);
+                label.c_str(), (unsigned long long)voxel_count(plain), mib(s_plain).c_str(),
+                mib(s_zstd).c_str(), mib(bool_size[0]).c_str(), mib(bool_size[1]).c_str(),
+                mib(bool_size[2]).c_str(), mib(mask_size[0]).c_str(), mib(mask_size[1]).c_str(),
+                mib(mask_size[2]).c_str(), mib(nano_size[0]).c_str(), mib(nano_size[1]).c_str(),
+                mib(nano_size[2]).c_str(), mib(mem_plain).c_str(), mib(mem_zstd).c_str(),
+                mib(nano_memory).c_str(), double(nano_memory) / double(mem_plain),
+                double(best_vdb) / double(s_zstd), double(s_zstd) / double(nano_size[1]),
+                convert_seconds, read, convert_seconds / read, command_seconds, zstd_seconds);
     std::fflush(stdout);
 }
 
@@ -281,16 +292,22 @@ void run_case(const std::string &work, const std::string &label, const std::stri
 
 int main(int argc, char **argv) {
     if (argc < 4) { // "WORK header table" prints the table header
-        std::fprintf(stderr, "usage: bench_openvdb WORK file PATH [GRID] | WORK mesh MESH.obj N [HALF_WIDTH]\n");
+        std::fprintf(
+            stderr,
+            "usage: bench_openvdb WORK file PATH [GRID] | WORK mesh MESH.obj N [HALF_WIDTH]\n");
         return 2;
     }
     openvdb::initialize();
     const std::string work = argv[1], kind = argv[2];
     if (kind == "header") {
-        std::printf("| case | voxels | svdag | svdag zstd-19 | OpenVDB bool none / zip / blosc | OpenVDB mask none / "
-                    "zip / blosc | NanoVDB mask none / zip / blosc | mem svdag | mem svdag zstd | mem NanoVDB | "
-                    "NanoVDB mem / svdag mem | best OpenVDB compressed / svdag zstd | svdag zstd / NanoVDB zip | "
-                    "convert s | OpenVDB read s | convert / read | svdag convert s | zstd convert s |\n");
+        std::printf(
+            "| case | voxels | svdag | svdag zstd-19 | OpenVDB bool none / zip / blosc | OpenVDB "
+            "mask none / "
+            "zip / blosc | NanoVDB mask none / zip / blosc | mem svdag | mem svdag zstd | mem "
+            "NanoVDB | "
+            "NanoVDB mem / svdag mem | best OpenVDB compressed / svdag zstd | svdag zstd / NanoVDB "
+            "zip | "
+            "convert s | OpenVDB read s | convert / read | svdag convert s | zstd convert s |\n");
         std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         return 0;
     }
@@ -303,7 +320,8 @@ int main(int argc, char **argv) {
     }
     if (kind == "levelset" && argc == 6) {
         double seconds = 0;
-        const std::string path = make_level_set(work, argv[3], uint32_t(std::atoi(argv[4])), 3.0f, seconds);
+        const std::string path =
+            make_level_set(work, argv[3], uint32_t(std::atoi(argv[4])), 3.0f, seconds);
         if (std::rename(path.c_str(), argv[5]) != 0) return 1;
         std::fprintf(stderr, "meshToLevelSet %s: %.1f s -> %s\n", argv[3], seconds, argv[5]);
         return 0;
@@ -313,7 +331,8 @@ int main(int argc, char **argv) {
         const float half_width = argc > 5 ? float(std::atof(argv[5])) : 3.0f;
         double seconds = 0;
         const std::string path = make_level_set(work, argv[3], n, half_width, seconds);
-        std::fprintf(stderr, "meshToLevelSet %s at %u: %.1f s, file %s\n", argv[3], n, seconds, mib(file_size(path)).c_str());
+        std::fprintf(stderr, "meshToLevelSet %s at %u: %.1f s, file %s\n", argv[3], n, seconds,
+                     mib(file_size(path)).c_str());
         std::string label = path.substr(path.find_last_of('/') + 1);
         run_case(work, label, path, "surface");
         std::remove(path.c_str());

@@ -97,7 +97,7 @@ void check(svdag_result r, const char *what) {
 }
 
 struct VoxelSet {
-    std::vector<uint32_t> xyz;   // grid coordinates, Morton order
+    std::vector<uint32_t> xyz; // grid coordinates, Morton order
     uint32_t depth = 0;
     uint32_t extent[3] = {0, 0, 0};
     size_t size() const { return xyz.size() / 3; }
@@ -283,7 +283,8 @@ std::vector<QuerySet> make_queries(const VoxelSet &s, size_t n, uint64_t seed) {
     for (size_t v = 0; v < nv && sets[1].size() < n; v += stride)
         for (int a = 0; a < 3; a++) sets[1].xyz.push_back(s.xyz[3 * v + a]);
     size_t stride2 = std::max<size_t>(1, nv / (n / 2));
-    static const int face[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    static const int face[6][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                   {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
     for (size_t v = 0; v < nv && sets[2].size() + 1 < n; v += stride2) {
         const int *f = face[rng() % 6];
         for (int a = 0; a < 3; a++) sets[2].xyz.push_back(s.xyz[3 * v + a]);
@@ -298,7 +299,7 @@ std::vector<QuerySet> make_queries(const VoxelSet &s, size_t n, uint64_t seed) {
     return sets;
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char **argv) {
     const char *path = nullptr;
@@ -309,24 +310,33 @@ int main(int argc, char **argv) {
     const char *svdag_tool = nullptr;
     for (int i = 1; i < argc; i++) {
         std::string a = argv[i];
-        if (a == "--label" && i + 1 < argc) label = argv[++i];
-        else if (a == "--queries" && i + 1 < argc) nq = strtoull(argv[++i], nullptr, 10);
-        else if (a == "--rounds" && i + 1 < argc) rounds = atoi(argv[++i]);
-        else if (a == "--skip-build") skip_build = true;
-        else if (a == "--skip-size") skip_size = true;
-        else if (a == "--skip-queries") skip_queries = true;
-        else if (a == "--svdag-tool" && i + 1 < argc) svdag_tool = argv[++i];
-        else if (!path && a[0] != '-') path = argv[i];
-        else die("usage: bench_peers FILE.svpts [--label NAME] [--queries N] [--rounds R] "
-                 "[--skip-build] [--skip-size] [--skip-queries]");
+        if (a == "--label" && i + 1 < argc)
+            label = argv[++i];
+        else if (a == "--queries" && i + 1 < argc)
+            nq = strtoull(argv[++i], nullptr, 10);
+        else if (a == "--rounds" && i + 1 < argc)
+            rounds = atoi(argv[++i]);
+        else if (a == "--skip-build")
+            skip_build = true;
+        else if (a == "--skip-size")
+            skip_size = true;
+        else if (a == "--skip-queries")
+            skip_queries = true;
+        else if (a == "--svdag-tool" && i + 1 < argc)
+            svdag_tool = argv[++i];
+        else if (!path && a[0] != '-')
+            path = argv[i];
+        else
+            die("usage: bench_peers FILE.svpts [--label NAME] [--queries N] [--rounds R] "
+                "[--skip-build] [--skip-size] [--skip-queries]");
     }
     if (!path || rounds < 1 || nq < 2) die("usage: bench_peers FILE.svpts [options]");
     openvdb::initialize();
     VoxelSet s = read_svpts(path);
     if (label.empty()) label = path;
     size_t nv = s.size();
-    printf("peers model=%s voxels=%zu depth=%u rounds=%d queries=%zu\n", label.c_str(), nv,
-           s.depth, rounds, nq);
+    printf("peers model=%s voxels=%zu depth=%u rounds=%d queries=%zu\n", label.c_str(), nv, s.depth,
+           rounds, nq);
     fflush(stdout);
 
     std::vector<uint32_t> shuffled(s.xyz);
@@ -352,7 +362,8 @@ int main(int argc, char **argv) {
     {
         auto acc = vdb->getAccessor();
         for (size_t i = 0; i < nv; i++)
-            acc.setValueOn(openvdb::Coord((int)s.xyz[3 * i], (int)s.xyz[3 * i + 1], (int)s.xyz[3 * i + 2]));
+            acc.setValueOn(
+                openvdb::Coord((int)s.xyz[3 * i], (int)s.xyz[3 * i + 1], (int)s.xyz[3 * i + 2]));
     }
     auto nano_handle = nanovdb::openToNanoVDB(*vdb);
     const nanovdb::NanoGrid<nanovdb::ValueMask> *nano = nano_handle.grid<nanovdb::ValueMask>();
@@ -386,15 +397,17 @@ int main(int argc, char **argv) {
         ro.allocator.free = count_free;
         ro.allocator.user = &counting;
         svdag_reader *rc = nullptr;
-        check(svdag_reader_open_memory(file_zstd.data(), file_zstd.size(), &ro, &rc, nullptr), "open");
+        check(svdag_reader_open_memory(file_zstd.data(), file_zstd.size(), &ro, &rc, nullptr),
+              "open");
         size_t held = counting.now;
         svdag_reader_close(rc);
         // The transport form: size, and open (decode + DAG rebuild) time.
         std::vector<uint8_t> file_transport, file_transport_none;
         svdag_reader_close(build_svdag(s, s.xyz.data(), 2, SVDAG_COUNTERS_PER_NODE, &file_transport,
                                        SVDAG_CODEC_NONE, nullptr, SVDAG_GEOMETRY_TRANSPORT));
-        svdag_reader_close(build_svdag(s, s.xyz.data(), 2, SVDAG_COUNTERS_NONE, &file_transport_none,
-                                       SVDAG_CODEC_NONE, nullptr, SVDAG_GEOMETRY_TRANSPORT));
+        svdag_reader_close(build_svdag(s, s.xyz.data(), 2, SVDAG_COUNTERS_NONE,
+                                       &file_transport_none, SVDAG_CODEC_NONE, nullptr,
+                                       SVDAG_GEOMETRY_TRANSPORT));
         std::vector<double> open_mvs, open_zstd_mvs;
         Counting tcount;
         for (int k = 0; k < 3; k++) {
@@ -405,22 +418,26 @@ int main(int argc, char **argv) {
             tro.allocator.free = count_free;
             tro.allocator.user = &tcount;
             double t0 = thread_seconds();
-            check(svdag_reader_open_memory(file_transport.data(), file_transport.size(), &tro, &rt, nullptr),
+            check(svdag_reader_open_memory(file_transport.data(), file_transport.size(), &tro, &rt,
+                                           nullptr),
                   "open transport");
             double t1 = thread_seconds();
             svdag_reader_close(rt);
             open_mvs.push_back((double)nv / 1e6 / (t1 - t0));
             t0 = thread_seconds();
-            check(svdag_reader_open_memory(file_zstd.data(), file_zstd.size(), nullptr, &rt, nullptr),
-                  "open zstd");
+            check(
+                svdag_reader_open_memory(file_zstd.data(), file_zstd.size(), nullptr, &rt, nullptr),
+                "open zstd");
             t1 = thread_seconds();
             svdag_reader_close(rt);
             open_zstd_mvs.push_back((double)nv / 1e6 / (t1 - t0));
         }
         std::string varints = delta_varints(s);
         size_t zv = zstd_size(varints, 19), xv = xz_size(varints);
-        size_t vdb_zip = vdb_file_size(vdb, openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK);
-        size_t vdb_blosc = vdb_file_size(vdb, openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
+        size_t vdb_zip =
+            vdb_file_size(vdb, openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK);
+        size_t vdb_blosc =
+            vdb_file_size(vdb, openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
         auto bpv = [&](size_t bytes) { return 8.0 * (double)bytes / (double)nv; };
         printf("peers model=%s size svdag_raw=%.3f svdag_zstd=%.3f svdag_zstd_nocounters=%.3f "
                "vdb_zip=%.3f vdb_blosc=%.3f nanovdb=%.3f varint_zstd19=%.3f varint_xz9=%.3f "
@@ -432,13 +449,14 @@ int main(int argc, char **argv) {
                label.c_str(), (double)file_zstd.size() / (double)xv,
                (double)file_zstd.size() / (double)zv,
                100.0 * ((double)file_zstd.size() / (double)file_none.size() - 1.0));
-        printf("peers model=%s transport bits_per_voxel=%.3f nocounters=%.3f ratio_to_varint_xz9=%.3f "
-               "ratio_to_varint_zstd19=%.3f ratio_to_svdag_zstd=%.3f open_mvoxels_per_s=%.1f "
-               "(zstd file: %.1f) open_peak_mib=%.1f\n",
-               label.c_str(), bpv(file_transport.size()), bpv(file_transport_none.size()),
-               (double)file_transport.size() / (double)xv, (double)file_transport.size() / (double)zv,
-               (double)file_transport.size() / (double)file_zstd.size(), median(open_mvs),
-               median(open_zstd_mvs), (double)tcount.peak / (1 << 20));
+        printf(
+            "peers model=%s transport bits_per_voxel=%.3f nocounters=%.3f ratio_to_varint_xz9=%.3f "
+            "ratio_to_varint_zstd19=%.3f ratio_to_svdag_zstd=%.3f open_mvoxels_per_s=%.1f "
+            "(zstd file: %.1f) open_peak_mib=%.1f\n",
+            label.c_str(), bpv(file_transport.size()), bpv(file_transport_none.size()),
+            (double)file_transport.size() / (double)xv, (double)file_transport.size() / (double)zv,
+            (double)file_transport.size() / (double)file_zstd.size(), median(open_mvs),
+            median(open_zstd_mvs), (double)tcount.peak / (1 << 20));
         printf("peers model=%s memory open_peak_mib=%.1f held_after_open_mib=%.1f decoded_mib=%.1f "
                "file_mib=%.1f peak/decoded=%.2f\n",
                label.c_str(), (double)counting.peak / (1 << 20), (double)held / (1 << 20),
@@ -455,9 +473,11 @@ int main(int argc, char **argv) {
         if (!skip_build) {
             double t;
             for (uint32_t th = 1; th <= 2; th++) {
-                build_svdag(s, s.xyz.data(), th, SVDAG_COUNTERS_PER_NODE, nullptr, SVDAG_CODEC_NONE, &t);
+                build_svdag(s, s.xyz.data(), th, SVDAG_COUNTERS_PER_NODE, nullptr, SVDAG_CODEC_NONE,
+                            &t);
                 record("build svdag_ordered_t" + std::to_string(th), mv / t);
-                build_svdag(s, shuffled.data(), th, SVDAG_COUNTERS_PER_NODE, nullptr, SVDAG_CODEC_NONE, &t);
+                build_svdag(s, shuffled.data(), th, SVDAG_COUNTERS_PER_NODE, nullptr,
+                            SVDAG_CODEC_NONE, &t);
                 record("build svdag_shuffled_t" + std::to_string(th), mv / t);
             }
             for (int sh = 0; sh < 2; sh++) {
@@ -466,13 +486,16 @@ int main(int argc, char **argv) {
                 openvdb::MaskGrid::Ptr g = openvdb::MaskGrid::create(false);
                 auto acc = g->getAccessor();
                 for (size_t i = 0; i < nv; i++)
-                    acc.setValueOn(openvdb::Coord((int)in[3 * i], (int)in[3 * i + 1], (int)in[3 * i + 2]));
+                    acc.setValueOn(
+                        openvdb::Coord((int)in[3 * i], (int)in[3 * i + 1], (int)in[3 * i + 2]));
                 double t1 = thread_seconds();
                 if (g->activeVoxelCount() != nv) die("OpenVDB voxel count differs");
-                record(std::string("build vdb_setvalueon_") + (sh ? "shuffled" : "ordered"), mv / (t1 - t0));
+                record(std::string("build vdb_setvalueon_") + (sh ? "shuffled" : "ordered"),
+                       mv / (t1 - t0));
             }
             {
-                openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(1.0);
+                openvdb::math::Transform::Ptr xf =
+                    openvdb::math::Transform::createLinearTransform(1.0);
                 PointList pl{&s, shuffled.data()};
                 double t0 = wall_seconds();
                 openvdb::MaskGrid::Ptr g = openvdb::tools::createPointMask(pl, *xf);
@@ -489,13 +512,14 @@ int main(int argc, char **argv) {
         if (svdag_tool && !skip_build) {
             // The end-to-end figures: svdag build as a child process (CPU
             // time of both its threads), OpenVDB's read + build + write here.
-            std::string out = std::string("/tmp/bench_peers_") + std::to_string(getpid()) + ".svdag";
+            std::string out =
+                std::string("/tmp/bench_peers_") + std::to_string(getpid()) + ".svdag";
             rusage before{}, after{};
             getrusage(RUSAGE_CHILDREN, &before);
             pid_t pid = fork();
             if (pid == 0) {
-                execl(svdag_tool, svdag_tool, "build", path, out.c_str(), "--quiet", "--threads", "2",
-                      (char *)nullptr);
+                execl(svdag_tool, svdag_tool, "build", path, out.c_str(), "--quiet", "--threads",
+                      "2", (char *)nullptr);
                 _exit(127);
             }
             int wstatus = 0;
@@ -511,7 +535,8 @@ int main(int argc, char **argv) {
             double t0 = thread_seconds();
             {
                 std::ifstream in(path, std::ios::binary);
-                std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+                std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
+                                        std::istreambuf_iterator<char>());
                 uint64_t count;
                 memcpy(&count, bytes.data() + 16, 8);
                 uint32_t flags;
@@ -524,9 +549,11 @@ int main(int argc, char **argv) {
                     memcpy(c, bytes.data() + 24 + rec * i, 12);
                     acc.setValueOn(openvdb::Coord(c[0], c[1], c[2]));
                 }
-                std::string vdb_path = std::string("/tmp/bench_peers_") + std::to_string(getpid()) + ".vdb";
+                std::string vdb_path =
+                    std::string("/tmp/bench_peers_") + std::to_string(getpid()) + ".vdb";
                 openvdb::io::File file(vdb_path);
-                file.setCompression(openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
+                file.setCompression(openvdb::io::COMPRESS_BLOSC |
+                                    openvdb::io::COMPRESS_ACTIVE_MASK);
                 file.write({g});
                 file.close();
                 unlink(vdb_path.c_str());
@@ -586,28 +613,32 @@ int main(int argc, char **argv) {
                 check(svdag_accessor_create(qindex, &accessor), "accessor_create");
                 size_t h = 0;
                 for (size_t i = 0; i < n; i++)
-                    h += (size_t)svdag_accessor_contains_inline(accessor, p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+                    h += (size_t)svdag_accessor_contains_inline(accessor, p[3 * i], p[3 * i + 1],
+                                                                p[3 * i + 2]);
                 return h;
             });
             timed("nano_acc", [&] {
                 auto acc = nano->getAccessor();
                 size_t h = 0;
                 for (size_t i = 0; i < n; i++)
-                    h += acc.isActive(nanovdb::Coord((int)p[3 * i], (int)p[3 * i + 1], (int)p[3 * i + 2]));
+                    h += acc.isActive(
+                        nanovdb::Coord((int)p[3 * i], (int)p[3 * i + 1], (int)p[3 * i + 2]));
                 return h;
             });
             timed("nano_tree", [&] {
                 const auto &tree = nano->tree();
                 size_t h = 0;
                 for (size_t i = 0; i < n; i++)
-                    h += tree.isActive(nanovdb::Coord((int)p[3 * i], (int)p[3 * i + 1], (int)p[3 * i + 2]));
+                    h += tree.isActive(
+                        nanovdb::Coord((int)p[3 * i], (int)p[3 * i + 1], (int)p[3 * i + 2]));
                 return h;
             });
             timed("vdb_acc", [&] {
                 auto acc = vdb->getConstAccessor();
                 size_t h = 0;
                 for (size_t i = 0; i < n; i++)
-                    h += acc.isValueOn(openvdb::Coord((int)p[3 * i], (int)p[3 * i + 1], (int)p[3 * i + 2]));
+                    h += acc.isValueOn(
+                        openvdb::Coord((int)p[3 * i], (int)p[3 * i + 1], (int)p[3 * i + 2]));
                 return h;
             });
             for (auto &kv : hits)
@@ -615,8 +646,8 @@ int main(int argc, char **argv) {
                     die("set " + q.name + ": " + kv.first + " found " + std::to_string(kv.second) +
                         ", NanoVDB " + std::to_string(hits["nano_acc"]));
             if (round == 0)
-                printf("peers model=%s set=%s queries=%zu hits=%zu\n", label.c_str(), q.name.c_str(), n,
-                       hits["nano_acc"]);
+                printf("peers model=%s set=%s queries=%zu hits=%zu\n", label.c_str(),
+                       q.name.c_str(), n, hits["nano_acc"]);
         }
         fflush(stdout);
     }
@@ -629,13 +660,14 @@ int main(int argc, char **argv) {
         if (!figures.count(a) || !figures.count(b)) return;
         std::vector<double> r;
         for (size_t i = 0; i < figures[a].size(); i++) r.push_back(figures[a][i] / figures[b][i]);
-        printf("peers model=%s ratio %s / %s = %.2f (min %.2f max %.2f)\n", label.c_str(), a.c_str(),
-               b.c_str(), median(r), *std::min_element(r.begin(), r.end()),
+        printf("peers model=%s ratio %s / %s = %.2f (min %.2f max %.2f)\n", label.c_str(),
+               a.c_str(), b.c_str(), median(r), *std::min_element(r.begin(), r.end()),
                *std::max_element(r.begin(), r.end()));
     };
     for (const char *set : {"random", "sorted", "coherent", "miss"}) {
         std::string q = std::string("query ") + set + " ";
-        for (const char *m : {"svdag_contains", "svdag_index", "svdag_index_batch", "svdag_accessor"})
+        for (const char *m :
+             {"svdag_contains", "svdag_index", "svdag_index_batch", "svdag_accessor"})
             ratio(q + m, q + "nano_acc");
     }
     ratio("build svdag_ordered_t1", "build vdb_setvalueon_ordered");

@@ -43,44 +43,36 @@
 /* ---- the baseline hash set ------------------------------------------ */
 
 typedef struct hash_set {
-    uint64_t *slots;         /* code + 1; 0 = empty */
+    uint64_t *slots; /* code + 1; 0 = empty */
     uint64_t mask;
     uint32_t shift;
 } hash_set;
 
-static inline uint64_t hash_slot(const hash_set *h, uint64_t key)
-{
+static inline uint64_t hash_slot(const hash_set *h, uint64_t key) {
     return (key * 0x9e3779b97f4a7c15u) >> h->shift;
 }
 
-static int hash_set_init(hash_set *h, const uint64_t *codes, size_t count)
-{
+static int hash_set_init(hash_set *h, const uint64_t *codes, size_t count) {
     uint32_t bits = 4;
-    while (((uint64_t)1 << bits) < 2 * (uint64_t)count)
-        ++bits;
+    while (((uint64_t)1 << bits) < 2 * (uint64_t)count) ++bits;
     h->slots = calloc((size_t)1 << bits, sizeof *h->slots);
-    if (!h->slots)
-        return 1;
+    if (!h->slots) return 1;
     h->mask = ((uint64_t)1 << bits) - 1;
     h->shift = 64 - bits;
     for (size_t i = 0; i < count; ++i) {
         uint64_t key = codes[i] + 1, slot = hash_slot(h, key);
-        while (h->slots[slot] != 0 && h->slots[slot] != key)
-            slot = (slot + 1) & h->mask;
+        while (h->slots[slot] != 0 && h->slots[slot] != key) slot = (slot + 1) & h->mask;
         h->slots[slot] = key;
     }
     return 0;
 }
 
-static inline int hash_set_contains(const hash_set *h, uint64_t code)
-{
+static inline int hash_set_contains(const hash_set *h, uint64_t code) {
     uint64_t key = code + 1, slot = hash_slot(h, key);
     for (;;) {
         uint64_t s = h->slots[slot];
-        if (s == key)
-            return 1;
-        if (s == 0)
-            return 0;
+        if (s == key) return 1;
+        if (s == 0) return 0;
         slot = (slot + 1) & h->mask;
     }
 }
@@ -93,8 +85,7 @@ typedef struct dag_file {
     svdag_reader *reader;
 } dag_file;
 
-static int make_file(const bench_voxels *v, svdag_counter_mode counters, dag_file *out)
-{
+static int make_file(const bench_voxels *v, svdag_counter_mode counters, dag_file *out) {
     svdag_builder_options options = {.struct_size = sizeof options};
     svdag_builder *builder = NULL;
     svdag_result r;
@@ -103,22 +94,19 @@ static int make_file(const bench_voxels *v, svdag_counter_mode counters, dag_fil
     memset(out, 0, sizeof *out);
     memset(&options, 0, sizeof options);
     options.struct_size = sizeof options;
-    if (!xyz)
-        return 1;
+    if (!xyz) return 1;
     options.depth = v->depth;
     options.counters = counters;
     options.thread_count = 2;
     r = svdag_builder_create(&options, &builder);
-    if (r == SVDAG_OK)
-        r = svdag_builder_reserve(builder, 0, v->count);
+    if (r == SVDAG_OK) r = svdag_builder_reserve(builder, 0, v->count);
     for (size_t done = 0; r == SVDAG_OK && done < v->count; done += (size_t)1 << 20) {
         size_t n = v->count - done < ((size_t)1 << 20) ? v->count - done : (size_t)1 << 20;
         bench_decode_codes(v->codes + done, n, xyz);
         r = svdag_builder_add_voxels(builder, 0, xyz, NULL, n);
     }
     free(xyz);
-    if (r == SVDAG_OK)
-        r = svdag_builder_write_memory(builder, NULL, &out->data, &out->size, NULL);
+    if (r == SVDAG_OK) r = svdag_builder_write_memory(builder, NULL, &out->data, &out->size, NULL);
     svdag_builder_destroy(builder);
     if (r == SVDAG_OK)
         r = svdag_reader_open_memory(out->data, out->size, NULL, &out->reader, &error);
@@ -129,8 +117,7 @@ static int make_file(const bench_voxels *v, svdag_counter_mode counters, dag_fil
     return 0;
 }
 
-static void free_file(dag_file *f)
-{
+static void free_file(dag_file *f) {
     svdag_reader_close(f->reader);
     svdag_buffer_free(NULL, f->data, f->size);
     memset(f, 0, sizeof *f);
@@ -143,43 +130,38 @@ typedef struct query_set {
     uint32_t *xyz;
     size_t count;
     size_t expected_found;
-    int sorted;              /* query i is the voxel of Morton rank i */
+    int sorted; /* query i is the voxel of Morton rank i */
 } query_set;
 
 typedef struct context {
     const bench_voxels *voxels;
-    int repeat;              /* each timing is the fastest of this many runs */
+    int repeat; /* each timing is the fastest of this many runs */
     uint8_t *found;
     uint64_t *index;
     int failed;
 } context;
 
-static void report(const context *c, const query_set *q, const char *method,
-                   const char *counters, double seconds)
-{
+static void report(const context *c, const query_set *q, const char *method, const char *counters,
+                   double seconds) {
     printf("query scene=procedural depth=%u voxels=%zu set=%s queries=%zu method=%s "
            "counters=%s repeat=%d seconds=%.3f mqueries_per_s=%.2f ns_per_query=%.1f\n",
            c->voxels->depth, c->voxels->count, q->name, q->count, method, counters, c->repeat,
-           seconds,
-           (double)q->count / seconds / 1e6, seconds * 1e9 / (double)q->count);
+           seconds, (double)q->count / seconds / 1e6, seconds * 1e9 / (double)q->count);
     fflush(stdout);
 }
 
-static void check_found(context *c, const query_set *q, const char *method, size_t found)
-{
+static void check_found(context *c, const query_set *q, const char *method, size_t found) {
     if (found != q->expected_found) {
-        fprintf(stderr, "bench_query: %s on %s: %zu found, expected %zu\n", method, q->name,
-                found, q->expected_found);
+        fprintf(stderr, "bench_query: %s on %s: %zu found, expected %zu\n", method, q->name, found,
+                q->expected_found);
         c->failed = 1;
     }
 }
 
-static void check_indices(context *c, const query_set *q, const char *method)
-{
+static void check_indices(context *c, const query_set *q, const char *method) {
     size_t found = 0;
     for (size_t i = 0; i < q->count; ++i) {
-        if (c->index[i] == UINT64_MAX)
-            continue;
+        if (c->index[i] == UINT64_MAX) continue;
         ++found;
         if (c->index[i] >= c->voxels->count || (q->sorted && c->index[i] != i)) {
             fprintf(stderr, "bench_query: %s on %s: query %zu got index %" PRIu64 "\n", method,
@@ -191,14 +173,12 @@ static void check_indices(context *c, const query_set *q, const char *method)
     check_found(c, q, method, found);
 }
 
-static double fastest(int run, double best, double seconds)
-{
+static double fastest(int run, double best, double seconds) {
     return run == 0 || seconds < best ? seconds : best;
 }
 
 static void run_reader_methods(context *c, const query_set *q, const dag_file *f,
-                               const char *counters, int with_single_calls)
-{
+                               const char *counters, int with_single_calls) {
     double t = 0.0;
     size_t found = 0;
     if (with_single_calls) {
@@ -226,8 +206,7 @@ static void run_reader_methods(context *c, const query_set *q, const dag_file *f
         t = fastest(run, t, bench_now() - start);
     }
     found = 0;
-    for (size_t i = 0; i < q->count; ++i)
-        found += c->found[i];
+    for (size_t i = 0; i < q->count; ++i) found += c->found[i];
     check_found(c, q, "contains_batch", found);
     report(c, q, "contains_batch", counters, t);
 
@@ -249,8 +228,7 @@ static void run_reader_methods(context *c, const query_set *q, const dag_file *f
         double start = bench_now();
         for (size_t done = 0; done < q->count; done += BATCH) {
             size_t n = q->count - done < BATCH ? q->count - done : BATCH;
-            svdag_reader_attribute_index_batch(f->reader, 0, q->xyz + 3 * done, n,
-                                               c->index + done);
+            svdag_reader_attribute_index_batch(f->reader, 0, q->xyz + 3 * done, n, c->index + done);
         }
         t = fastest(run, t, bench_now() - start);
     }
@@ -258,8 +236,7 @@ static void run_reader_methods(context *c, const query_set *q, const dag_file *f
     report(c, q, "attribute_index_batch", counters, t);
 }
 
-static void run_hash(context *c, const query_set *q, const hash_set *h)
-{
+static void run_hash(context *c, const query_set *q, const hash_set *h) {
     size_t found = 0;
     double t = 0.0;
     for (int run = 0; run < c->repeat; ++run) {
@@ -274,8 +251,7 @@ static void run_hash(context *c, const query_set *q, const hash_set *h)
     report(c, q, "hash_set", "none", t);
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     uint32_t depth = 0;
     size_t random_count = (size_t)1 << 21, sorted_limit = 0;
     bench_voxels v;
@@ -307,8 +283,7 @@ int main(int argc, char **argv)
     random_count &= ~(size_t)1;
 
     t = bench_now();
-    if (bench_voxels_procedural(depth, 2, 0, &v) != 0)
-        return 1;
+    if (bench_voxels_procedural(depth, 2, 0, &v) != 0) return 1;
     printf("scene name=procedural depth=%u voxels=%zu generate_s=%.2f\n", depth, v.count,
            bench_now() - t);
     if (make_file(&v, SVDAG_COUNTERS_PER_NODE, &per_node) != 0 ||
@@ -345,16 +320,14 @@ int main(int argc, char **argv)
         uint32_t mask = (1u << depth) - 1u;
         uint64_t *codes = malloc(random_count * sizeof *codes);
         bench_voxels shuffled;
-        if (!codes)
-            return 1;
+        if (!codes) return 1;
         for (size_t i = 0; i < random_count / 2; ++i)
             codes[i] = v.codes[bench_random(&state) % v.count];
         for (size_t i = random_count / 2; i < random_count;) {
             uint64_t bits = bench_random(&state);
             uint64_t code = bench_morton((uint32_t)bits & mask, (uint32_t)(bits >> 21) & mask,
                                          (uint32_t)(bits >> 42) & mask);
-            if (!hash_set_contains(&h, code))
-                codes[i++] = code;
+            if (!hash_set_contains(&h, code)) codes[i++] = code;
         }
         memset(&shuffled, 0, sizeof shuffled);
         shuffled.codes = codes;

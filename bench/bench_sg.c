@@ -61,24 +61,36 @@ static int parse(int argc, char **argv, args *a) {
             continue;
         }
         if (!v) return -1;
-        if (!strcmp(o, "--light-field")) a->light_field = v;
-        else if (!strcmp(o, "--mesh")) a->mesh = v;
-        else if (!strcmp(o, "--env")) a->env = v;
-        else if (!strcmp(o, "--save-light-field")) a->save = v;
-        else if (!strcmp(o, "--texture")) a->texture = v;
-        else if (!strcmp(o, "--name")) a->name = v;
-        else if (!strcmp(o, "--depth")) a->depth = (uint32_t)atoi(v);
-        else if (!strcmp(o, "--directions")) a->directions = (uint32_t)atoi(v);
-        else if (!strcmp(o, "--samples")) a->samples = (uint32_t)atoi(v);
-        else if (!strcmp(o, "--diffuse-samples")) a->diffuse_samples = (uint32_t)atoi(v);
-        else if (!strcmp(o, "--threads")) a->threads = (uint32_t)atoi(v);
+        if (!strcmp(o, "--light-field"))
+            a->light_field = v;
+        else if (!strcmp(o, "--mesh"))
+            a->mesh = v;
+        else if (!strcmp(o, "--env"))
+            a->env = v;
+        else if (!strcmp(o, "--save-light-field"))
+            a->save = v;
+        else if (!strcmp(o, "--texture"))
+            a->texture = v;
+        else if (!strcmp(o, "--name"))
+            a->name = v;
+        else if (!strcmp(o, "--depth"))
+            a->depth = (uint32_t)atoi(v);
+        else if (!strcmp(o, "--directions"))
+            a->directions = (uint32_t)atoi(v);
+        else if (!strcmp(o, "--samples"))
+            a->samples = (uint32_t)atoi(v);
+        else if (!strcmp(o, "--diffuse-samples"))
+            a->diffuse_samples = (uint32_t)atoi(v);
+        else if (!strcmp(o, "--threads"))
+            a->threads = (uint32_t)atoi(v);
         else if (!strcmp(o, "--roughness")) {
             a->roughness = (float)atof(v);
             a->roughness_set = 1;
         } else if (!strcmp(o, "--metallic")) {
             a->metallic = (float)atof(v);
             a->metallic_set = 1;
-        } else return -1;
+        } else
+            return -1;
         i++;
     }
     return a->light_field || (a->mesh && a->env && a->save) ? 0 : -1;
@@ -119,12 +131,14 @@ static int bake(const args *a) {
         return 1;
     }
     double cpu = cpu_now() - c0;
-    printf("bench_sg bake name=%s voxels=%llu grid=%u directions=%ux%u samples=%u diffuse_samples=%u "
-           "seconds=%.2f light_field_seconds=%.2f visibility_seconds=%.2f cpu_seconds=%.2f "
-           "cpu_seconds_per_mvoxel=%.0f rays=%llu\n",
-           a->name, (unsigned long long)st.voxel_count, 1u << a->depth, a->directions, a->directions, a->samples,
-           a->diffuse_samples, st.seconds_total, st.seconds_light_field, st.seconds_visibility, cpu,
-           cpu / ((double)st.voxel_count * 1e-6), (unsigned long long)st.rays);
+    printf(
+        "bench_sg bake name=%s voxels=%llu grid=%u directions=%ux%u samples=%u diffuse_samples=%u "
+        "seconds=%.2f light_field_seconds=%.2f visibility_seconds=%.2f cpu_seconds=%.2f "
+        "cpu_seconds_per_mvoxel=%.0f rays=%llu\n",
+        a->name, (unsigned long long)st.voxel_count, 1u << a->depth, a->directions, a->directions,
+        a->samples, a->diffuse_samples, st.seconds_total, st.seconds_light_field,
+        st.seconds_visibility, cpu, cpu / ((double)st.voxel_count * 1e-6),
+        (unsigned long long)st.rays);
     int r = svdag_sg_light_field_write(lf, a->save, &e) ? 1 : 0;
     if (r) fprintf(stderr, "bench_sg: %s\n", e.message);
     svdag_sg_light_field_destroy(lf);
@@ -138,8 +152,9 @@ static const char *basis_name(svdag_sg_basis b) {
 }
 
 /* Fits one configuration and prints its fit line; returns the stream. */
-static svdag_sg_stream *fit_one(const args *a, const svdag_sg_light_field *lf, svdag_sg_basis basis, uint32_t count,
-                                svdag_sg_ordering order, float smoothness, uint32_t encoding, int print) {
+static svdag_sg_stream *fit_one(const args *a, const svdag_sg_light_field *lf, svdag_sg_basis basis,
+                                uint32_t count, svdag_sg_ordering order, float smoothness,
+                                uint32_t encoding, int print) {
     svdag_sg_fit_options fo;
     memset(&fo, 0, sizeof fo);
     fo.basis = basis;
@@ -162,11 +177,14 @@ static svdag_sg_stream *fit_one(const args *a, const svdag_sg_light_field *lf, s
     svdag_sg_light_field_info li;
     svdag_sg_light_field_get_info(lf, &li);
     if (print)
-        printf("bench_sg fit name=%s basis=%s lobes=%u order=%s encoding=%u bytes=%u rmse=%.3f psnr=%.3f "
-               "rmse_quantized=%.3f psnr_quantized=%.3f seconds=%.2f cpu_seconds=%.2f cpu_seconds_per_mvoxel=%.0f\n",
-               a->name, basis_name(basis), count, order == SVDAG_SG_ORDER_CONSISTENT ? "consistent" : "independent",
-               si.encoding, si.element_bytes, st.relative_rmse, st.psnr, st.relative_rmse_quantized, st.psnr_quantized,
-               st.seconds, cpu, cpu / ((double)li.voxel_count * 1e-6));
+        printf("bench_sg fit name=%s basis=%s lobes=%u order=%s encoding=%u bytes=%u rmse=%.3f "
+               "psnr=%.3f "
+               "rmse_quantized=%.3f psnr_quantized=%.3f seconds=%.2f cpu_seconds=%.2f "
+               "cpu_seconds_per_mvoxel=%.0f\n",
+               a->name, basis_name(basis), count,
+               order == SVDAG_SG_ORDER_CONSISTENT ? "consistent" : "independent", si.encoding,
+               si.element_bytes, st.relative_rmse, st.psnr, st.relative_rmse_quantized,
+               st.psnr_quantized, st.seconds, cpu, cpu / ((double)li.voxel_count * 1e-6));
     return s;
 }
 
@@ -176,7 +194,8 @@ static void quantize7(svdag_sg_lobe_value *l) {
     float s = fabsf(l->axis[0]) + fabsf(l->axis[1]) + fabsf(l->axis[2]);
     float x = l->axis[0] / s, y = l->axis[1] / s;
     if (l->axis[2] < 0) {
-        float ox = (1 - fabsf(y)) * (x >= 0 ? 1.0f : -1.0f), oy = (1 - fabsf(x)) * (y >= 0 ? 1.0f : -1.0f);
+        float ox = (1 - fabsf(y)) * (x >= 0 ? 1.0f : -1.0f),
+              oy = (1 - fabsf(x)) * (y >= 0 ? 1.0f : -1.0f);
         x = ox;
         y = oy;
     }
@@ -184,7 +203,8 @@ static void quantize7(svdag_sg_lobe_value *l) {
     y = roundf(y * 127) / 127;
     float z = 1 - fabsf(x) - fabsf(y);
     if (z < 0) {
-        float ox = (1 - fabsf(y)) * (x >= 0 ? 1.0f : -1.0f), oy = (1 - fabsf(x)) * (y >= 0 ? 1.0f : -1.0f);
+        float ox = (1 - fabsf(y)) * (x >= 0 ? 1.0f : -1.0f),
+              oy = (1 - fabsf(x)) * (y >= 0 ? 1.0f : -1.0f);
         x = ox;
         y = oy;
     }
@@ -200,7 +220,8 @@ static void quantize7(svdag_sg_lobe_value *l) {
         int e;
         frexpf(m, &e);
         float step = ldexpf(1.0f, e - 8);
-        for (int c = 0; c < 3; c++) l->amplitude[c] = fminf(roundf(l->amplitude[c] / step), 255) * step;
+        for (int c = 0; c < 3; c++)
+            l->amplitude[c] = fminf(roundf(l->amplitude[c] / step), 255) * step;
     }
 }
 
@@ -213,9 +234,10 @@ static double psnr_requantized(const svdag_sg_light_field *lf, const svdag_sg_st
     svdag_sg_stream_info si;
     svdag_sg_stream_get_info(s, &si);
     uint32_t texels = li.directions * li.directions;
-    float (*dirs)[3] = malloc(texels * sizeof *dirs);
+    float(*dirs)[3] = malloc(texels * sizeof *dirs);
     float *area = malloc(texels * sizeof *area);
-    for (uint32_t t = 0; t < texels; t++) svdag_sg_texel_direction(li.directions, t, dirs[t], &area[t]);
+    for (uint32_t t = 0; t < texels; t++)
+        svdag_sg_texel_direction(li.directions, t, dirs[t], &area[t]);
     const float *rad = svdag_sg_light_field_radiance(lf);
     double se = 0, wsum = 0;
     svdag_sg_lobe_value lobes[16];
@@ -230,7 +252,8 @@ static double psnr_requantized(const svdag_sg_light_field *lf, const svdag_sg_st
             if (d[0] * surf.normal[0] + d[1] * surf.normal[1] + d[2] * surf.normal[2] < 0) continue;
             double m[3] = {0, 0, 0};
             for (uint32_t k = 0; k < si.lobe_count; k++) {
-                double c = lobes[k].axis[0] * d[0] + lobes[k].axis[1] * d[1] + lobes[k].axis[2] * d[2];
+                double c =
+                    lobes[k].axis[0] * d[0] + lobes[k].axis[1] * d[1] + lobes[k].axis[2] * d[2];
                 double g = exp(lobes[k].sharpness * (fmin(c, 1.0) - 1));
                 for (int ch = 0; ch < 3; ch++) m[ch] += g * lobes[k].amplitude[ch];
             }
@@ -256,9 +279,10 @@ static int measure(const args *a) {
     }
     svdag_sg_light_field_info li;
     svdag_sg_light_field_get_info(lf, &li);
-    printf("bench_sg input name=%s voxels=%llu grid=%u directions=%ux%u samples=%u diffuse_samples=%u\n", a->name,
-           (unsigned long long)li.voxel_count, 1u << li.depth, li.directions, li.directions, li.samples,
-           li.diffuse_samples);
+    printf("bench_sg input name=%s voxels=%llu grid=%u directions=%ux%u samples=%u "
+           "diffuse_samples=%u\n",
+           a->name, (unsigned long long)li.voxel_count, 1u << li.depth, li.directions,
+           li.directions, li.samples, li.diffuse_samples);
 
     /* Equal bytes per voxel: free RGB8 lobes of 8 bytes, fixed lobes of 6
      * (half RGB), SH coefficients of 6. */
@@ -267,16 +291,22 @@ static int measure(const args *a) {
         uint32_t count;
         svdag_sg_ordering order;
     } configs[] = {
-        {SVDAG_SG_BASIS_FREE, 3, SVDAG_SG_ORDER_CONSISTENT},   {SVDAG_SG_BASIS_FIXED, 4, 0},
-        {SVDAG_SG_BASIS_FREE, 6, SVDAG_SG_ORDER_CONSISTENT},   {SVDAG_SG_BASIS_FIXED, 8, 0},
-        {SVDAG_SG_BASIS_SH, 2, 0},                             {SVDAG_SG_BASIS_FREE, 7, SVDAG_SG_ORDER_CONSISTENT},
-        {SVDAG_SG_BASIS_FREE, 12, SVDAG_SG_ORDER_CONSISTENT},  {SVDAG_SG_BASIS_FIXED, 16, 0},
-        {SVDAG_SG_BASIS_SH, 3, 0},                             {SVDAG_SG_BASIS_FREE, 6, SVDAG_SG_ORDER_INDEPENDENT},
+        {SVDAG_SG_BASIS_FREE, 3, SVDAG_SG_ORDER_CONSISTENT},
+        {SVDAG_SG_BASIS_FIXED, 4, 0},
+        {SVDAG_SG_BASIS_FREE, 6, SVDAG_SG_ORDER_CONSISTENT},
+        {SVDAG_SG_BASIS_FIXED, 8, 0},
+        {SVDAG_SG_BASIS_SH, 2, 0},
+        {SVDAG_SG_BASIS_FREE, 7, SVDAG_SG_ORDER_CONSISTENT},
+        {SVDAG_SG_BASIS_FREE, 12, SVDAG_SG_ORDER_CONSISTENT},
+        {SVDAG_SG_BASIS_FIXED, 16, 0},
+        {SVDAG_SG_BASIS_SH, 3, 0},
+        {SVDAG_SG_BASIS_FREE, 6, SVDAG_SG_ORDER_INDEPENDENT},
     };
     size_t n_configs = sizeof configs / sizeof configs[0];
     for (size_t i = 0; i < n_configs; i++) {
         if (a->quick && configs[i].count > 8) continue;
-        svdag_sg_stream *s = fit_one(a, lf, configs[i].basis, configs[i].count, configs[i].order, 0, 0, 1);
+        svdag_sg_stream *s =
+            fit_one(a, lf, configs[i].basis, configs[i].count, configs[i].order, 0, 0, 1);
         svdag_sg_stream_destroy(s);
     }
 
@@ -286,19 +316,23 @@ static int measure(const args *a) {
     for (int k = 0; k < (a->quick ? 1 : 2); k++) {
         uint32_t lobes = k ? 8 : 4;
         for (int i = -1; i < 4; i++) {
-            svdag_sg_ordering order = i < 0 ? SVDAG_SG_ORDER_INDEPENDENT : SVDAG_SG_ORDER_CONSISTENT;
+            svdag_sg_ordering order =
+                i < 0 ? SVDAG_SG_ORDER_INDEPENDENT : SVDAG_SG_ORDER_CONSISTENT;
             float beta = i < 0 ? 0 : smoothness[i];
             svdag_sg_stream *s = fit_one(a, lf, SVDAG_SG_BASIS_FREE, lobes, order, beta, 0, 0);
             svdag_sg_filter_stats f;
             svdag_sg_error_stats es;
             svdag_sg_stream_filterability(s, lf, &f);
             svdag_sg_stream_error(s, lf, 0, &es);
-            printf("bench_sg filter name=%s lobes=%u order=%s smoothness=%g fit_rmse=%.3f interpolated_rmse=%.3f "
-                   "blended_rmse=%.3f interpolated_over_blended=%.3f interpolated_psnr=%.3f blended_psnr=%.3f "
+            printf("bench_sg filter name=%s lobes=%u order=%s smoothness=%g fit_rmse=%.3f "
+                   "interpolated_rmse=%.3f "
+                   "blended_rmse=%.3f interpolated_over_blended=%.3f interpolated_psnr=%.3f "
+                   "blended_psnr=%.3f "
                    "axis_angle=%.2f pairs=%llu\n",
-                   a->name, lobes, i < 0 ? "independent" : "consistent", i < 0 ? 0.0 : (beta < 0 ? 0.0 : beta),
-                   es.relative_rmse, f.interpolated_rmse, f.blended_rmse, f.interpolated_rmse / f.blended_rmse,
-                   f.interpolated_psnr, f.blended_psnr, f.mean_axis_angle, (unsigned long long)f.pairs);
+                   a->name, lobes, i < 0 ? "independent" : "consistent",
+                   i < 0 ? 0.0 : (beta < 0 ? 0.0 : beta), es.relative_rmse, f.interpolated_rmse,
+                   f.blended_rmse, f.interpolated_rmse / f.blended_rmse, f.interpolated_psnr,
+                   f.blended_psnr, f.mean_axis_angle, (unsigned long long)f.pairs);
             svdag_sg_stream_destroy(s);
         }
     }
@@ -317,8 +351,10 @@ static int measure(const args *a) {
                                       SVDAG_SG_ENCODING_RGB8, 0);
         svdag_sg_error_stats q8;
         svdag_sg_stream_error(s8, lf, 1, &q8);
-        printf("bench_sg quant name=%s lobes=8 float_psnr=%.3f rgb12_bytes=12 rgb12_psnr=%.3f rgb12_loss_db=%.3f "
-               "rgb8_bytes=8 rgb8_psnr=%.3f rgb8_loss_db=%.3f candidate7_bytes=7 candidate7_loss_db=%.3f\n",
+        printf("bench_sg quant name=%s lobes=8 float_psnr=%.3f rgb12_bytes=12 rgb12_psnr=%.3f "
+               "rgb12_loss_db=%.3f "
+               "rgb8_bytes=8 rgb8_psnr=%.3f rgb8_loss_db=%.3f candidate7_bytes=7 "
+               "candidate7_loss_db=%.3f\n",
                a->name, f.psnr, q12.psnr, f.psnr - q12.psnr, q8.psnr, f.psnr - q8.psnr, base - p7);
 
         /* Side-file codecs of the RGB8 stream. */
@@ -348,13 +384,17 @@ static int measure(const args *a) {
             remove(path);
         }
         double raw = (double)si.element_count * si.element_bytes;
-        printf("bench_sg codec name=%s lobes=8 elements=%llu element_bytes=%u raw_bytes_per_element=%.2f "
-               "zstd_bytes_per_element=%.2f planes_bytes_per_element=%.2f zstd_ratio=%.3f planes_ratio=%.3f "
+        printf("bench_sg codec name=%s lobes=8 elements=%llu element_bytes=%u "
+               "raw_bytes_per_element=%.2f "
+               "zstd_bytes_per_element=%.2f planes_bytes_per_element=%.2f zstd_ratio=%.3f "
+               "planes_ratio=%.3f "
                "read_mb_per_s_raw=%.0f read_mb_per_s_zstd=%.0f read_mb_per_s_planes=%.0f\n",
                a->name, (unsigned long long)si.element_count, si.element_bytes,
-               (double)bytes[0] / (double)si.element_count, (double)bytes[1] / (double)si.element_count,
-               (double)bytes[2] / (double)si.element_count, raw / (double)bytes[1], raw / (double)bytes[2],
-               raw / read_seconds[0] * 1e-6, raw / read_seconds[1] * 1e-6, raw / read_seconds[2] * 1e-6);
+               (double)bytes[0] / (double)si.element_count,
+               (double)bytes[1] / (double)si.element_count,
+               (double)bytes[2] / (double)si.element_count, raw / (double)bytes[1],
+               raw / (double)bytes[2], raw / read_seconds[0] * 1e-6, raw / read_seconds[1] * 1e-6,
+               raw / read_seconds[2] * 1e-6);
         svdag_sg_stream_destroy(s12);
         svdag_sg_stream_destroy(s8);
     }
@@ -372,8 +412,8 @@ static int measure(const args *a) {
             if (svdag_sg_fit(lf, &fo, &s, &v, NULL, &e) == SVDAG_OK) {
                 svdag_sg_error_stats es;
                 svdag_sg_stream_error(v, lf, 1, &es);
-                printf("bench_sg vis name=%s lobes=%u bytes=%u rmse=%.3f psnr=%.3f seconds=%.2f\n", a->name, k, 8 * k,
-                       es.relative_rmse, es.psnr, wall_now() - t0);
+                printf("bench_sg vis name=%s lobes=%u bytes=%u rmse=%.3f psnr=%.3f seconds=%.2f\n",
+                       a->name, k, 8 * k, es.relative_rmse, es.psnr, wall_now() - t0);
             }
             svdag_sg_stream_destroy(s);
             svdag_sg_stream_destroy(v);
@@ -393,10 +433,13 @@ static int measure(const args *a) {
         if (svdag_sg_fit(lf, &fo, &s, NULL, &st, &e) == SVDAG_OK) {
             svdag_sg_stream_info si;
             svdag_sg_stream_get_info(s, &si);
-            printf("bench_sg lod name=%s lobes=6 elements=%llu voxels=%llu element_overhead=%.3f psnr_quantized=%.3f "
+            printf("bench_sg lod name=%s lobes=6 elements=%llu voxels=%llu element_overhead=%.3f "
+                   "psnr_quantized=%.3f "
                    "cpu_seconds=%.2f\n",
-                   a->name, (unsigned long long)si.element_count, (unsigned long long)li.voxel_count,
-                   (double)si.element_count / (double)li.voxel_count - 1, st.psnr_quantized, cpu_now() - c0);
+                   a->name, (unsigned long long)si.element_count,
+                   (unsigned long long)li.voxel_count,
+                   (double)si.element_count / (double)li.voxel_count - 1, st.psnr_quantized,
+                   cpu_now() - c0);
         }
         svdag_sg_stream_destroy(s);
     }
@@ -407,10 +450,12 @@ static int measure(const args *a) {
 int main(int argc, char **argv) {
     args a;
     if (parse(argc, argv, &a) != 0) {
-        fprintf(stderr, "usage: bench_sg --light-field FILE.svlf [--name NAME] [--threads N] [--quick]\n"
-                        "       bench_sg --mesh MESH --env ENV --save-light-field FILE.svlf [--depth D]\n"
-                        "                [--directions R] [--samples S] [--diffuse-samples S] [--texture FILE]\n"
-                        "                [--roughness R] [--metallic M] [--name NAME] [--threads N]\n");
+        fprintf(stderr,
+                "usage: bench_sg --light-field FILE.svlf [--name NAME] [--threads N] [--quick]\n"
+                "       bench_sg --mesh MESH --env ENV --save-light-field FILE.svlf [--depth D]\n"
+                "                [--directions R] [--samples S] [--diffuse-samples S] [--texture "
+                "FILE]\n"
+                "                [--roughness R] [--metallic M] [--name NAME] [--threads N]\n");
         return 2;
     }
     return a.light_field ? measure(&a) : bake(&a);

@@ -43,13 +43,12 @@
 #define BATCH ((size_t)1 << 20)
 
 typedef struct size_context {
-    const char *scene;       /* "procedural" or the .vox base name */
+    const char *scene; /* "procedural" or the .vox base name */
     const bench_voxels *voxels;
     int zstd_level;
 } size_context;
 
-static void print_size(const size_context *c, const char *form, uint64_t bytes, double seconds)
-{
+static void print_size(const size_context *c, const char *form, uint64_t bytes, double seconds) {
     printf("size scene=%s depth=%u voxels=%zu form=%s bytes=%" PRIu64
            " bits_per_voxel=%.4f seconds=%.2f\n",
            c->scene, c->voxels->depth, c->voxels->count, form, bytes,
@@ -59,12 +58,10 @@ static void print_size(const size_context *c, const char *form, uint64_t bytes, 
 
 /* Non-empty cells per level, from the sorted codes: consecutive codes whose
  * highest differing Morton digit is k start new cells on levels depth-k..depth. */
-static void count_cells(const bench_voxels *v, uint64_t *cells)
-{
+static void count_cells(const bench_voxels *v, uint64_t *cells) {
     uint64_t starts[23] = {0};
     memset(cells, 0, 23 * sizeof *cells);
-    if (v->count == 0)
-        return;
+    if (v->count == 0) return;
     starts[0] = 1;
     for (size_t i = 1; i < v->count; ++i) {
         uint64_t diff = v->codes[i] ^ v->codes[i - 1];
@@ -76,14 +73,12 @@ static void count_cells(const bench_voxels *v, uint64_t *cells)
 }
 
 static int build(const bench_voxels *v, svdag_counter_mode counters, int with_colors,
-                 svdag_builder **out_builder, svdag_build_stats *out_stats)
-{
+                 svdag_builder **out_builder, svdag_build_stats *out_stats) {
     svdag_builder_options options = {.struct_size = sizeof options};
     svdag_builder *builder = NULL;
     svdag_result r;
     uint32_t *xyz = malloc(BATCH * 3 * sizeof *xyz);
-    if (!xyz)
-        return 1;
+    if (!xyz) return 1;
     memset(&options, 0, sizeof options);
     options.struct_size = sizeof options;
     options.depth = v->depth;
@@ -95,19 +90,16 @@ static int build(const bench_voxels *v, svdag_counter_mode counters, int with_co
         options.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
     }
     r = svdag_builder_create(&options, &builder);
-    if (r == SVDAG_OK)
-        r = svdag_builder_reserve(builder, 0, v->count);
+    if (r == SVDAG_OK) r = svdag_builder_reserve(builder, 0, v->count);
     for (size_t done = 0; r == SVDAG_OK && done < v->count; done += BATCH) {
         size_t n = v->count - done < BATCH ? v->count - done : BATCH;
         bench_decode_codes(v->codes + done, n, xyz);
         r = svdag_builder_add_voxels(builder, 0, xyz, with_colors ? v->rgb + 3 * done : NULL, n);
     }
     free(xyz);
-    if (r == SVDAG_OK)
-        r = svdag_builder_build(builder);
+    if (r == SVDAG_OK) r = svdag_builder_build(builder);
     out_stats->struct_size = sizeof *out_stats;
-    if (r == SVDAG_OK)
-        r = svdag_builder_stats(builder, out_stats);
+    if (r == SVDAG_OK) r = svdag_builder_stats(builder, out_stats);
     if (r != SVDAG_OK) {
         fprintf(stderr, "bench_size: build: %s\n", svdag_result_string(r));
         svdag_builder_destroy(builder);
@@ -118,8 +110,7 @@ static int build(const bench_voxels *v, svdag_counter_mode counters, int with_co
 }
 
 static int file_size(svdag_builder *builder, svdag_codec codec, int level, uint64_t *out_bytes,
-                     double *out_seconds)
-{
+                     double *out_seconds) {
     svdag_write_options options = {.struct_size = sizeof options};
     void *data = NULL;
     size_t size = 0;
@@ -141,8 +132,7 @@ static int file_size(svdag_builder *builder, svdag_codec codec, int level, uint6
 }
 
 static int zstd_size(const void *data, size_t size, int level, uint64_t *out_bytes,
-                     double *out_seconds)
-{
+                     double *out_seconds) {
     ZSTD_CCtx *cctx = ZSTD_createCCtx();
     size_t bound = ZSTD_compressBound(size), written;
     void *out = malloc(bound ? bound : 1);
@@ -167,8 +157,7 @@ static int zstd_size(const void *data, size_t size, int level, uint64_t *out_byt
     return 0;
 }
 
-static size_t put_leb128(uint8_t *out, uint64_t value)
-{
+static size_t put_leb128(uint8_t *out, uint64_t value) {
     size_t n = 0;
     while (value >= 0x80) {
         out[n++] = (uint8_t)(value | 0x80);
@@ -178,14 +167,12 @@ static size_t put_leb128(uint8_t *out, uint64_t value)
     return n;
 }
 
-static void usage(void)
-{
+static void usage(void) {
     fprintf(stderr, "usage: bench_size (--depth D | --vox FILE) [--zstd-level L] [--colors]\n"
                     "                  [--skip-raw-zstd]\n");
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     uint32_t depth = 0;
     const char *vox = NULL;
     int colors = 0, skip_raw_zstd = 0, bad = 0, failed = 0;
@@ -228,22 +215,18 @@ int main(int argc, char **argv)
             printf("size scene=%s skipped=no-vox-importer\n", c.scene);
             return 0;
         }
-        if (r != 0)
-            return 1;
+        if (r != 0) return 1;
     } else {
         c.scene = "procedural";
-        if (bench_voxels_procedural(depth, 2, colors, &v) != 0)
-            return 1;
+        if (bench_voxels_procedural(depth, 2, colors, &v) != 0) return 1;
     }
     c.voxels = &v;
 
     count_cells(&v, cells);
     {
         uint64_t node_bytes = 0, brick_bytes = 0;
-        for (uint32_t level = 0; level < v.depth; ++level)
-            node_bytes += cells[level];
-        for (uint32_t level = 0; level + 2 < v.depth; ++level)
-            brick_bytes += cells[level];
+        for (uint32_t level = 0; level < v.depth; ++level) node_bytes += cells[level];
+        for (uint32_t level = 0; level + 2 < v.depth; ++level) brick_bytes += cells[level];
         brick_bytes += 8 * cells[v.depth - 2];
         print_size(&c, "svo-node-bytes", node_bytes, 0.0);
         print_size(&c, "svo-brick-bytes", brick_bytes, 0.0);
@@ -320,8 +303,8 @@ int main(int argc, char **argv)
             failed = 1;
         } else {
             for (size_t i = 0; i < v.count; ++i)
-                length += put_leb128(deltas + length,
-                                     i ? v.codes[i] - v.codes[i - 1] - 1 : v.codes[0]);
+                length +=
+                    put_leb128(deltas + length, i ? v.codes[i] - v.codes[i - 1] - 1 : v.codes[0]);
             if (zstd_size(deltas, length, c.zstd_level, &bytes, &seconds) == 0)
                 print_size(&c, "zstd-morton-delta", bytes, seconds);
             else

@@ -6,8 +6,7 @@
 
 extern "C" void bench_bc1_roundtrip(const uint8_t *rgba_in, uint8_t *rgba_out);
 
-extern "C" void bench_bc1_roundtrip(const uint8_t *rgba_in, uint8_t *rgba_out)
-{
+extern "C" void bench_bc1_roundtrip(const uint8_t *rgba_in, uint8_t *rgba_out) {
     unsigned char block[8];
     squish::Compress(rgba_in, block, squish::kDxt1 | squish::kColourClusterFit);
     squish::Decompress(rgba_out, block, squish::kDxt1);

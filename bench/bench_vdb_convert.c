@@ -17,15 +17,13 @@
 
 #include "svdag_openvdb.h"
 
-static double now(void)
-{
+static double now(void) {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     svdag_vdb_to_svdag_options o;
     svdag_vdb_grid_list *list = NULL;
     svdag_error error;
@@ -52,8 +50,7 @@ int main(int argc, char **argv)
             fprintf(stderr, "bench_vdb_convert: %s\n", error.message);
             return 1;
         }
-        if (now() - t0 < best)
-            best = now() - t0;
+        if (now() - t0 < best) best = now() - t0;
     }
     printf("%.4f\n", best);
     return 0;

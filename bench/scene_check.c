@@ -21,14 +21,12 @@
 
 static int failures;
 
-static void fail(uint32_t depth, const char *what)
-{
+static void fail(uint32_t depth, const char *what) {
     fprintf(stderr, "scene_check: depth %u: %s\n", depth, what);
     ++failures;
 }
 
-static uint64_t morton(uint32_t x, uint32_t y, uint32_t z)
-{
+static uint64_t morton(uint32_t x, uint32_t y, uint32_t z) {
     uint64_t code = 0;
     for (uint32_t bit = 0; bit < 21; ++bit) {
         code |= (uint64_t)((x >> bit) & 1u) << (3 * bit);
@@ -38,13 +36,11 @@ static uint64_t morton(uint32_t x, uint32_t y, uint32_t z)
     return code;
 }
 
-static size_t linear(uint32_t depth, uint32_t x, uint32_t y, uint32_t z)
-{
+static size_t linear(uint32_t depth, uint32_t x, uint32_t y, uint32_t z) {
     return ((size_t)z << (2 * depth)) | ((size_t)y << depth) | x;
 }
 
-static void check_against_oracle(uint32_t depth, const procedural_scene_voxels *v)
-{
+static void check_against_oracle(uint32_t depth, const procedural_scene_voxels *v) {
     size_t side = (size_t)1 << depth;
     uint8_t *set = calloc(side * side * side, 1);
     size_t oracle_count = 0;
@@ -79,13 +75,11 @@ static void check_against_oracle(uint32_t depth, const procedural_scene_voxels *
                     x = y = z = (uint32_t)side;
                 }
             }
-    if (oracle_count != v->count)
-        fail(depth, "voxel count differs from the oracle");
+    if (oracle_count != v->count) fail(depth, "voxel count differs from the oracle");
     free(set);
 }
 
-static void check_threads(uint32_t depth, const procedural_scene_voxels *reference)
-{
+static void check_threads(uint32_t depth, const procedural_scene_voxels *reference) {
     procedural_scene_options options = {depth, 3, 0};
     procedural_scene_voxels v = {0};
     if (procedural_scene_generate(&options, &v) != PROCEDURAL_SCENE_OK)
@@ -97,8 +91,7 @@ static void check_threads(uint32_t depth, const procedural_scene_voxels *referen
     procedural_scene_voxels_free(&v);
 }
 
-static void check_watertight(uint32_t depth, const procedural_scene_voxels *v)
-{
+static void check_watertight(uint32_t depth, const procedural_scene_voxels *v) {
     size_t side = (size_t)1 << depth, total = side * side * side, head = 0, tail = 0;
     uint8_t *state = calloc(total, 1); /* 0 empty, 1 set, 2 reached */
     uint32_t *queue = malloc(total * sizeof *queue);
@@ -117,8 +110,8 @@ static void check_watertight(uint32_t depth, const procedural_scene_voxels *v)
         for (uint32_t y = 0; y < side; ++y)
             for (uint32_t x = 0; x < side; ++x) {
                 size_t n = linear(depth, x, y, z);
-                int on_face = x == 0 || y == 0 || z == 0 || x == side - 1 || y == side - 1 ||
-                              z == side - 1;
+                int on_face =
+                    x == 0 || y == 0 || z == 0 || x == side - 1 || y == side - 1 || z == side - 1;
                 if (on_face && state[n] == 0) {
                     state[n] = 2;
                     queue[tail++] = (uint32_t)n;
@@ -145,32 +138,23 @@ static void check_watertight(uint32_t depth, const procedural_scene_voxels *v)
     }
     for (size_t i = 0; i < point_count; ++i) {
         uint32_t c[3];
-        for (int a = 0; a < 3; ++a)
-            c[a] = (uint32_t)(points[3 * i + a] * (double)side);
+        for (int a = 0; a < 3; ++a) c[a] = (uint32_t)(points[3 * i + a] * (double)side);
         switch (state[linear(depth, c[0], c[1], c[2])]) {
-        case 2:
-            fail(depth, "an interior point is reachable from outside: the shell leaks");
-            break;
-        case 0:
-            ++checked;
-            break;
-        default:
-            break; /* the interior point's voxel is on the shell itself */
+        case 2: fail(depth, "an interior point is reachable from outside: the shell leaks"); break;
+        case 0: ++checked; break;
+        default: break; /* the interior point's voxel is on the shell itself */
         }
     }
-    if (depth >= 7 && checked == 0)
-        fail(depth, "no interior point had an empty voxel to check");
+    if (depth >= 7 && checked == 0) fail(depth, "no interior point had an empty voxel to check");
     printf("scene_check depth=%u voxels=%zu interior_points_checked=%zu of %zu\n", depth, v->count,
            checked, point_count);
     free(state);
     free(queue);
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     uint32_t max_depth = 8;
-    if (argc > 1)
-        max_depth = (uint32_t)strtoul(argv[1], NULL, 10);
+    if (argc > 1) max_depth = (uint32_t)strtoul(argv[1], NULL, 10);
     if (max_depth < PROCEDURAL_SCENE_MIN_DEPTH || max_depth > 9) {
         fprintf(stderr, "usage: scene_check [MAX_DEPTH 4..9]\n");
         return 2;

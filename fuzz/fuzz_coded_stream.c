@@ -27,20 +27,20 @@
 #define XXH_INLINE_ALL
 #include <xxhash.h>
 
-#define REQUIRE(cond)                                                                       \
-    do {                                                                                    \
-        if (!(cond)) {                                                                      \
-            fprintf(stderr, "fuzz_coded_stream: %s:%d: %s does not hold\n", __FILE__, __LINE__, \
-                    #cond);                                                                 \
-            abort();                                                                        \
-        }                                                                                   \
+#define REQUIRE(cond)                                                                              \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            fprintf(stderr, "fuzz_coded_stream: %s:%d: %s does not hold\n", __FILE__, __LINE__,    \
+                    #cond);                                                                        \
+            abort();                                                                               \
+        }                                                                                          \
     } while (0)
 
 /* Element counts around the codecs' boundaries: macro blocks of 2^14
  * colours (legacy-ib), segments of 2^14 (fixed-ia's encoder), runs of
  * 2^16 (native's encoder), pages. */
-static const uint32_t counts[] = {1, 2, 3, 5, 12, 31, 64, 65, 100, 257, 1000, 4096,
-                                  16383, 16384, 16385, 40000};
+static const uint32_t counts[] = {1,   2,   3,    5,    12,    31,    64,    65,
+                                  100, 257, 1000, 4096, 16383, 16384, 16385, 40000};
 #define COUNTS (sizeof counts / sizeof counts[0])
 static const uint32_t section_types[3] = {0x0030, 0x0031, 0x0032};
 static const svdag_color_codec codecs[3] = {SVDAG_COLOR_LEGACY_IB, SVDAG_COLOR_FIXED_IA,
@@ -51,7 +51,7 @@ static const svdag_color_codec codecs[3] = {SVDAG_COLOR_LEGACY_IB, SVDAG_COLOR_F
 typedef struct base_file {
     uint8_t *data;
     size_t size;
-    size_t entry;                /* offset of the stream's directory entry */
+    size_t entry; /* offset of the stream's directory entry */
     uint64_t stream_offset;
 } base_file;
 static base_file bases[COUNTS];
@@ -76,7 +76,8 @@ static void build_base(uint32_t n, base_file *out) {
     while (((uint64_t)1 << (3 * depth)) < n) depth++;
     uint32_t *xyz = malloc(12 * (size_t)n);
     uint8_t *rgb = calloc(3, n);
-    for (uint32_t i = 0; i < n; i++) svdag_morton_decode(i, &xyz[3 * i], &xyz[3 * i + 1], &xyz[3 * i + 2]);
+    for (uint32_t i = 0; i < n; i++)
+        svdag_morton_decode(i, &xyz[3 * i], &xyz[3 * i + 1], &xyz[3 * i + 2]);
     svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
@@ -172,8 +173,8 @@ static void decode_paths(const svdag_reader *r, uint32_t n, const uint8_t *all, 
 
 /* The decoded colours encoded again: a valid file whose report is what
  * its decoded colours show. */
-static void encode_again(const svdag_reader *r, svdag_color_codec codec, double bound,
-                         uint32_t n, const uint8_t *all) {
+static void encode_again(const svdag_reader *r, svdag_color_codec codec, double bound, uint32_t n,
+                         const uint8_t *all) {
     svdag_reencode_options o = {.struct_size = sizeof o};
     svdag_color_encode_options color = {.struct_size = sizeof color};
     o.color = &color;
@@ -235,7 +236,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
              * in 64, streams of up to 1000 colours, keeps the target fast. */
             if (n <= 1000 && (data[3] & 63) == 0) {
                 encode_again(r, codecs[c], bound, n, all);
-                if (codecs[c] != SVDAG_COLOR_NATIVE) encode_again(r, SVDAG_COLOR_NATIVE, bound, n, all);
+                if (codecs[c] != SVDAG_COLOR_NATIVE)
+                    encode_again(r, SVDAG_COLOR_NATIVE, bound, n, all);
             }
         } else {
             uint8_t one[3];

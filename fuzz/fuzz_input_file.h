@@ -13,22 +13,20 @@
 
 /* Writes data to "<dir>/svdag-fuzz-<pid>-<tag><extension>" and returns the
  * path (static storage), or NULL when it cannot be written. */
-static inline const char *fuzz_input_file(const char *tag, const char *extension, const uint8_t *data,
-                                          size_t size)
-{
+static inline const char *fuzz_input_file(const char *tag, const char *extension,
+                                          const uint8_t *data, size_t size) {
     static char path[512];
-    const char *dir = access("/dev/shm", W_OK) == 0 ? "/dev/shm" : (getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
+    const char *dir =
+        access("/dev/shm", W_OK) == 0 ? "/dev/shm" : (getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
     FILE *f;
     snprintf(path, sizeof path, "%s/svdag-fuzz-%ld-%s%s", dir, (long)getpid(), tag, extension);
     f = fopen(path, "wb");
-    if (!f)
-        return NULL;
+    if (!f) return NULL;
     if (size && fwrite(data, 1, size, f) != size) {
         fclose(f);
         return NULL;
     }
-    if (fclose(f) != 0)
-        return NULL;
+    if (fclose(f) != 0) return NULL;
     return path;
 }
 

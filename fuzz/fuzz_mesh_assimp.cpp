@@ -24,7 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         if (scene || !error.message[0]) abort();
         // Every error names the file first (and a reader's raw text, which
         // could quote the input, is never the whole message).
-        if (std::strncmp(error.message, path, std::strlen(path)) != 0 || std::strcmp(error.message, "std::bad_alloc") == 0)
+        if (std::strncmp(error.message, path, std::strlen(path)) != 0 ||
+            std::strcmp(error.message, "std::bad_alloc") == 0)
             abort();
         return 0;
     }

@@ -32,7 +32,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     o.grid_index = size ? data[size - 1] % 3 : 0;
     o.grid_by_index = 1;
     o.voxels = svdag_vdb_voxel_mode(size > 1 ? data[size - 2] % 4 : 0);
-    if (svdag_vdb_nanovdb_to_svdag(path, out.c_str(), &o, nullptr, &error) != SVDAG_OK && !error.message[0])
+    if (svdag_vdb_nanovdb_to_svdag(path, out.c_str(), &o, nullptr, &error) != SVDAG_OK &&
+        !error.message[0])
         abort();
     std::remove(out.c_str());
     return 0;

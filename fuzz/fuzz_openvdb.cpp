@@ -44,12 +44,17 @@ typename GridT::Ptr build(Reader &r, const openvdb::math::Transform::Ptr &xf, Va
         const openvdb::Coord c(r.i16() / 16, r.i16() / 16, r.i16() / 16);
         const uint8_t v = r.u8();
         switch (op % 8) {
-        case 0: case 1: case 2: case 3: acc.setValueOn(c, value(v)); break;
+        case 0:
+        case 1:
+        case 2:
+        case 3: acc.setValueOn(c, value(v)); break;
         case 4: acc.setValueOff(c, value(v)); break;
         // Tiles replace nodes the accessor may hold: it is cleared after.
         case 5: grid->tree().addTile(1, c, value(v), (v & 1) != 0), acc.clear(); break; // 8^3
         case 6: grid->tree().addTile(2, c, value(v), (v & 1) != 0), acc.clear(); break; // 128^3
-        default: grid->tree().addTile(3, c, value(v), (v & 3) == 3), acc.clear(); break; // 4096^3, rarely active
+        default:
+            grid->tree().addTile(3, c, value(v), (v & 3) == 3), acc.clear();
+            break; // 4096^3, rarely active
         }
     }
     return grid;
@@ -73,12 +78,24 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     openvdb::GridPtrVec grids;
     openvdb::GridBase::Ptr geometry;
     switch (type % 6) {
-    case 0: geometry = build<openvdb::FloatGrid>(r, xf, [](uint8_t v) { return float(int(v) - 128) / 16.0f; }); break;
-    case 1: geometry = build<openvdb::DoubleGrid>(r, xf, [](uint8_t v) { return double(v) / 255.0; }); break;
-    case 2: geometry = build<openvdb::Vec3SGrid>(r, xf, [](uint8_t v) { return openvdb::Vec3s(v / 255.0f, 0.5f, 1.0f); }); break;
-    case 3: geometry = build<openvdb::BoolGrid>(r, xf, [](uint8_t v) { return (v & 1) != 0; }); break;
+    case 0:
+        geometry =
+            build<openvdb::FloatGrid>(r, xf, [](uint8_t v) { return float(int(v) - 128) / 16.0f; });
+        break;
+    case 1:
+        geometry = build<openvdb::DoubleGrid>(r, xf, [](uint8_t v) { return double(v) / 255.0; });
+        break;
+    case 2:
+        geometry = build<openvdb::Vec3SGrid>(
+            r, xf, [](uint8_t v) { return openvdb::Vec3s(v / 255.0f, 0.5f, 1.0f); });
+        break;
+    case 3:
+        geometry = build<openvdb::BoolGrid>(r, xf, [](uint8_t v) { return (v & 1) != 0; });
+        break;
     case 4: geometry = build<openvdb::MaskGrid>(r, xf, [](uint8_t) { return true; }); break;
-    default: geometry = build<openvdb::Int32Grid>(r, xf, [](uint8_t v) { return int32_t(v) - 7; }); break;
+    default:
+        geometry = build<openvdb::Int32Grid>(r, xf, [](uint8_t v) { return int32_t(v) - 7; });
+        break;
     }
     geometry->setName(type & 8 ? "Cd" : "g");
     geometry->setGridClass(openvdb::GridClass(klass % 4));
@@ -90,8 +107,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         color->setName("Cd");
         color->setTransform(flags & 64 ? openvdb::math::Transform::createLinearTransform(0.3) : xf);
         Reader again{data, size, 4};
-        auto c = build<openvdb::Vec3SGrid>(again, color->transformPtr(),
-                                           [](uint8_t v) { return openvdb::Vec3s(v / 255.0f, 1.0f - v / 255.0f, 0.5f); });
+        auto c = build<openvdb::Vec3SGrid>(again, color->transformPtr(), [](uint8_t v) {
+            return openvdb::Vec3s(v / 255.0f, 1.0f - v / 255.0f, 0.5f);
+        });
         c->setName("Cd");
         grids.push_back(c);
     }
@@ -101,9 +119,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         openvdb::io::File file(path);
         file.write(grids);
         file.close();
-    } catch (const std::exception &) {
-        return 0;
-    }
+    } catch (const std::exception &) { return 0; }
     std::string out = std::string(path) + ".svdag";
     svdag_vdb_to_svdag_options o{};
     o.max_memory = 256u << 20;

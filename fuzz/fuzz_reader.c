@@ -62,13 +62,12 @@ static void fuzz_free(void *user, void *ptr, size_t size) {
     free(p);
 }
 
-#define REQUIRE(cond)                                                                 \
-    do {                                                                              \
-        if (!(cond)) {                                                                \
-            fprintf(stderr, "fuzz_reader: %s:%d: %s does not hold\n", __FILE__, __LINE__, \
-                    #cond);                                                           \
-            abort();                                                                  \
-        }                                                                             \
+#define REQUIRE(cond)                                                                              \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            fprintf(stderr, "fuzz_reader: %s:%d: %s does not hold\n", __FILE__, __LINE__, #cond);  \
+            abort();                                                                               \
+        }                                                                                          \
     } while (0)
 
 /* ---- queries on an opened reader --------------------------------------- */
@@ -108,8 +107,7 @@ typedef struct part_walk {
     uint32_t part;
 } part_walk;
 
-static int check_part_voxels(void *user, const uint32_t *xyz, const uint64_t *index,
-                             size_t count) {
+static int check_part_voxels(void *user, const uint32_t *xyz, const uint64_t *index, size_t count) {
     part_walk *w = user;
     size_t n = count < ENUMERATION_CAP - w->en.seen ? count : ENUMERATION_CAP - w->en.seen;
     for (size_t i = 0; i < n; i++) {
@@ -145,8 +143,7 @@ static void query_part(const svdag_reader *r, uint32_t part, const svdag_info *i
     w.en.has_counters = info->counters != SVDAG_COUNTERS_NONE;
     svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
     w.en.has_stream = info->attribute_stream_count > 0 &&
-                      svdag_reader_attribute_stream(r, 0, &stream) == SVDAG_OK &&
-                      stream.decodable;
+                      svdag_reader_attribute_stream(r, 0, &stream) == SVDAG_OK && stream.decodable;
     REQUIRE(svdag_reader_foreach_voxel(r, part, check_part_voxels, &w) == SVDAG_OK);
     /* Counters were verified on open, so a full enumeration finds exactly
      * the declared voxels [PART-004]. */
@@ -179,9 +176,8 @@ static void query_part(const svdag_reader *r, uint32_t part, const svdag_info *i
         }
         for (uint32_t level = 0; level <= pi.depth; level++) {
             svdag_node_ref node;
-            svdag_result res =
-                svdag_reader_node_at(r, part, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], level,
-                                     &node);
+            svdag_result res = svdag_reader_node_at(r, part, xyz[3 * i], xyz[3 * i + 1],
+                                                    xyz[3 * i + 2], level, &node);
             REQUIRE(res == SVDAG_OK || res == SVDAG_ERR_NOT_FOUND);
             if (res == SVDAG_OK) REQUIRE(node.child_mask != 0 && node.child_mask <= 0xFF);
         }

@@ -23,13 +23,12 @@
 
 #define MIB ((size_t)1 << 20)
 
-#define REQUIRE(cond)                                                                  \
-    do {                                                                               \
-        if (!(cond)) {                                                                 \
-            fprintf(stderr, "fuzz_stream: %s:%d: %s does not hold\n", __FILE__, __LINE__, \
-                    #cond);                                                            \
-            abort();                                                                   \
-        }                                                                              \
+#define REQUIRE(cond)                                                                              \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            fprintf(stderr, "fuzz_stream: %s:%d: %s does not hold\n", __FILE__, __LINE__, #cond);  \
+            abort();                                                                               \
+        }                                                                                          \
     } while (0)
 
 static svdag_read_options options(size_t size) {
@@ -97,7 +96,8 @@ static void same_answers(const svdag_reader *a, const svdag_reader *b, const uin
         REQUIRE(kla == klb && vla == vlb && !memcmp(ka, kb, kla) && !memcmp(va, vb, vla));
     }
     for (uint32_t s = 0; s < ia.attribute_stream_count; s++) {
-        svdag_attribute_stream_info sa = {.struct_size = sizeof sa}, sb = {.struct_size = sizeof sb};
+        svdag_attribute_stream_info sa = {.struct_size = sizeof sa},
+                                    sb = {.struct_size = sizeof sb};
         svdag_result ra = svdag_reader_attribute_stream(a, s, &sa);
         REQUIRE(ra == svdag_reader_attribute_stream(b, s, &sb));
         if (ra) continue;
@@ -119,7 +119,8 @@ static void same_answers(const svdag_reader *a, const svdag_reader *b, const uin
         memset(&pa, 0, sizeof pa); /* padding, for memcmp */
         memset(&pb, 0, sizeof pb);
         pa.struct_size = pb.struct_size = sizeof pa;
-        REQUIRE(svdag_reader_part(a, p, &pa) == SVDAG_OK && svdag_reader_part(b, p, &pb) == SVDAG_OK);
+        REQUIRE(svdag_reader_part(a, p, &pa) == SVDAG_OK &&
+                svdag_reader_part(b, p, &pb) == SVDAG_OK);
         REQUIRE(memcmp(&pa, &pb, sizeof pa) == 0);
         points q = points_of(data, size, pa.depth);
         uint8_t fa[12], fb[12];

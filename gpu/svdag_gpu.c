@@ -15,8 +15,17 @@
 #include "spirv/svdag_query_comp.h"
 #include "spirv/svdag_render_comp.h"
 
-enum { PIPELINE_QUERY, PIPELINE_DECODE, PIPELINE_RENDER, PIPELINE_COUNT };
-enum { LOCAL_SIZE = 64, RENDER_TILE = 8, PUSH_CONSTANT_BYTES = 128 };
+enum {
+    PIPELINE_QUERY,
+    PIPELINE_DECODE,
+    PIPELINE_RENDER,
+    PIPELINE_COUNT
+};
+enum {
+    LOCAL_SIZE = 64,
+    RENDER_TILE = 8,
+    PUSH_CONSTANT_BYTES = 128
+};
 
 struct svdag_gpu {
     VkInstance instance;
@@ -74,10 +83,9 @@ static svdag_gpu_status fail(svdag_gpu *gpu, svdag_gpu_status s, const char *for
     return s;
 }
 
-static VKAPI_ATTR VkBool32 VKAPI_CALL on_validation(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
-                                                    VkDebugUtilsMessageTypeFlagsEXT type,
-                                                    const VkDebugUtilsMessengerCallbackDataEXT *data,
-                                                    void *user) {
+static VKAPI_ATTR VkBool32 VKAPI_CALL
+on_validation(VkDebugUtilsMessageSeverityFlagBitsEXT severity, VkDebugUtilsMessageTypeFlagsEXT type,
+              const VkDebugUtilsMessengerCallbackDataEXT *data, void *user) {
     (void)type;
     svdag_gpu *gpu = user;
     if (severity >= VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) {
@@ -129,7 +137,8 @@ static int layer_present(const char *name) {
 }
 
 static int is_lavapipe(const VkPhysicalDeviceProperties *p) {
-    return p->deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU && strstr(p->deviceName, "llvmpipe") != NULL;
+    return p->deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU &&
+           strstr(p->deviceName, "llvmpipe") != NULL;
 }
 
 static int device_rank(const VkPhysicalDeviceProperties *p) {
@@ -149,7 +158,8 @@ static svdag_gpu_status make_pipeline(svdag_gpu *gpu, const uint32_t *code, size
     mi.pCode = code;
     VkShaderModule module;
     VkResult vr = vkCreateShaderModule(gpu->device, &mi, NULL, &module);
-    if (vr != VK_SUCCESS) return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkCreateShaderModule: %d", (int)vr);
+    if (vr != VK_SUCCESS)
+        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkCreateShaderModule: %d", (int)vr);
     VkComputePipelineCreateInfo ci = {.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
     ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
     ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
@@ -185,7 +195,8 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     VkInstanceCreateInfo ii = {.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
     ii.pApplicationInfo = &app;
     const char *extensions[] = {VK_EXT_DEBUG_UTILS_EXTENSION_NAME};
-    VkDebugUtilsMessengerCreateInfoEXT mi = {.sType = VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+    VkDebugUtilsMessengerCreateInfoEXT mi = {
+        .sType = VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
     mi.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT |
                          VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
     mi.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
@@ -202,12 +213,14 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     VkResult vr = vkCreateInstance(&ii, NULL, &gpu->instance);
     const char *drivers = getenv("VK_DRIVER_FILES");
     if (vr == VK_ERROR_INCOMPATIBLE_DRIVER || vr == VK_ERROR_INITIALIZATION_FAILED)
-        return fail(gpu, SVDAG_GPU_NO_DEVICE, "no Vulkan driver could be loaded (VK_DRIVER_FILES=%s)",
+        return fail(gpu, SVDAG_GPU_NO_DEVICE,
+                    "no Vulkan driver could be loaded (VK_DRIVER_FILES=%s)",
                     drivers ? drivers : "(unset)");
     if (vr != VK_SUCCESS) return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkCreateInstance: %d", (int)vr);
     if (o->validation) {
-        PFN_vkCreateDebugUtilsMessengerEXT create = (PFN_vkCreateDebugUtilsMessengerEXT)vkGetInstanceProcAddr(
-            gpu->instance, "vkCreateDebugUtilsMessengerEXT");
+        PFN_vkCreateDebugUtilsMessengerEXT create =
+            (PFN_vkCreateDebugUtilsMessengerEXT)vkGetInstanceProcAddr(
+                gpu->instance, "vkCreateDebugUtilsMessengerEXT");
         if (create) create(gpu->instance, &mi, NULL, &gpu->messenger);
     }
     uint32_t n = 0;
@@ -222,7 +235,8 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     for (uint32_t i = 0; i < n; i++) {
         VkPhysicalDeviceProperties p;
         vkGetPhysicalDeviceProperties(devices[i], &p);
-        int rank = o->device == SVDAG_GPU_DEVICE_LAVAPIPE ? (is_lavapipe(&p) ? 1 : -1) : device_rank(&p);
+        int rank =
+            o->device == SVDAG_GPU_DEVICE_LAVAPIPE ? (is_lavapipe(&p) ? 1 : -1) : device_rank(&p);
         if (rank > best_rank) {
             best = (int)i;
             best_rank = rank;
@@ -230,7 +244,8 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     }
     if (best < 0) {
         free(devices);
-        return fail(gpu, SVDAG_GPU_NO_DEVICE, "no lavapipe (llvmpipe) device among the %u found", n);
+        return fail(gpu, SVDAG_GPU_NO_DEVICE, "no lavapipe (llvmpipe) device among the %u found",
+                    n);
     }
     gpu->physical = devices[best];
     free(devices);
@@ -238,15 +253,18 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     vkGetPhysicalDeviceProperties(gpu->physical, &props);
     snprintf(gpu->device_name, sizeof gpu->device_name, "%s", props.deviceName);
     gpu->max_groups_x = props.limits.maxComputeWorkGroupCount[0];
-    VkPhysicalDeviceMaintenance3Properties m3 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
+    VkPhysicalDeviceMaintenance3Properties m3 = {
+        .sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES};
     VkPhysicalDeviceProperties2 p2 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
     p2.pNext = &m3;
     vkGetPhysicalDeviceProperties2(gpu->physical, &p2);
     gpu->max_allocation = m3.maxMemoryAllocationSize;
     if (props.apiVersion < VK_API_VERSION_1_2)
-        return fail(gpu, SVDAG_GPU_NO_FEATURE, "%s supports Vulkan %u.%u; 1.2 is needed", gpu->device_name,
-                    VK_API_VERSION_MAJOR(props.apiVersion), VK_API_VERSION_MINOR(props.apiVersion));
-    VkPhysicalDeviceVulkan12Features f12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+        return fail(gpu, SVDAG_GPU_NO_FEATURE, "%s supports Vulkan %u.%u; 1.2 is needed",
+                    gpu->device_name, VK_API_VERSION_MAJOR(props.apiVersion),
+                    VK_API_VERSION_MINOR(props.apiVersion));
+    VkPhysicalDeviceVulkan12Features f12 = {
+        .sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
     VkPhysicalDeviceFeatures2 f2 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
     f2.pNext = &f12;
     vkGetPhysicalDeviceFeatures2(gpu->physical, &f2);
@@ -270,7 +288,8 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     qi.queueCount = 1;
     qi.pQueuePriorities = &priority;
     /* Enable exactly what the shaders use. */
-    VkPhysicalDeviceVulkan12Features e12 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    VkPhysicalDeviceVulkan12Features e12 = {
+        .sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
     e12.bufferDeviceAddress = VK_TRUE;
     VkPhysicalDeviceFeatures2 e2 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
     e2.pNext = &e12;
@@ -312,11 +331,14 @@ static svdag_gpu_status pipeline(svdag_gpu *gpu, int which) {
     if (gpu->pipelines[which]) return SVDAG_GPU_OK;
     switch (which) {
     case PIPELINE_QUERY:
-        return make_pipeline(gpu, svdag_query_comp, sizeof svdag_query_comp, &gpu->pipelines[which]);
+        return make_pipeline(gpu, svdag_query_comp, sizeof svdag_query_comp,
+                             &gpu->pipelines[which]);
     case PIPELINE_DECODE:
-        return make_pipeline(gpu, svdag_decode_comp, sizeof svdag_decode_comp, &gpu->pipelines[which]);
+        return make_pipeline(gpu, svdag_decode_comp, sizeof svdag_decode_comp,
+                             &gpu->pipelines[which]);
     default:
-        return make_pipeline(gpu, svdag_render_comp, sizeof svdag_render_comp, &gpu->pipelines[which]);
+        return make_pipeline(gpu, svdag_render_comp, sizeof svdag_render_comp,
+                             &gpu->pipelines[which]);
     }
 }
 
@@ -354,8 +376,8 @@ void svdag_gpu_destroy(svdag_gpu *gpu) {
     if (gpu->instance) {
         if (gpu->messenger) {
             PFN_vkDestroyDebugUtilsMessengerEXT destroy =
-                (PFN_vkDestroyDebugUtilsMessengerEXT)vkGetInstanceProcAddr(gpu->instance,
-                                                                           "vkDestroyDebugUtilsMessengerEXT");
+                (PFN_vkDestroyDebugUtilsMessengerEXT)vkGetInstanceProcAddr(
+                    gpu->instance, "vkDestroyDebugUtilsMessengerEXT");
             if (destroy) destroy(gpu->instance, gpu->messenger, NULL);
         }
         vkDestroyInstance(gpu->instance, NULL);
@@ -371,7 +393,8 @@ uint32_t svdag_gpu_validation_count(const svdag_gpu *gpu) { return gpu->validati
 
 static int memory_type(const svdag_gpu *gpu, uint32_t bits, VkMemoryPropertyFlags want) {
     for (uint32_t i = 0; i < gpu->memory.memoryTypeCount; i++)
-        if ((bits >> i & 1u) && (gpu->memory.memoryTypes[i].propertyFlags & want) == want) return (int)i;
+        if ((bits >> i & 1u) && (gpu->memory.memoryTypes[i].propertyFlags & want) == want)
+            return (int)i;
     return -1;
 }
 
@@ -380,7 +403,8 @@ svdag_gpu_status svdag_gpu_buffer_create(svdag_gpu *gpu, uint64_t size, svdag_gp
     if (size == 0) size = 4;
     size = (size + 3u) & ~(uint64_t)3u;
     if (gpu->max_allocation && size > gpu->max_allocation)
-        return fail(gpu, SVDAG_GPU_TOO_LARGE, "a buffer of %llu bytes exceeds the device's %llu-byte allocation limit",
+        return fail(gpu, SVDAG_GPU_TOO_LARGE,
+                    "a buffer of %llu bytes exceeds the device's %llu-byte allocation limit",
                     (unsigned long long)size, (unsigned long long)gpu->max_allocation);
     svdag_gpu_buffer *b = calloc(1, sizeof *b);
     if (!b) return fail(gpu, SVDAG_GPU_OUT_OF_MEMORY, "no memory");
@@ -394,8 +418,10 @@ svdag_gpu_status svdag_gpu_buffer_create(svdag_gpu *gpu, uint64_t size, svdag_gp
     VkResult vr = vkCreateBuffer(gpu->device, &bi, NULL, &b->buffer);
     if (vr != VK_SUCCESS) {
         free(b);
-        return fail(gpu, vr == VK_ERROR_OUT_OF_HOST_MEMORY || vr == VK_ERROR_OUT_OF_DEVICE_MEMORY
-                             ? SVDAG_GPU_OUT_OF_MEMORY : SVDAG_GPU_VULKAN_ERROR,
+        return fail(gpu,
+                    vr == VK_ERROR_OUT_OF_HOST_MEMORY || vr == VK_ERROR_OUT_OF_DEVICE_MEMORY
+                        ? SVDAG_GPU_OUT_OF_MEMORY
+                        : SVDAG_GPU_VULKAN_ERROR,
                     "vkCreateBuffer(%llu bytes): %d", (unsigned long long)size, (int)vr);
     }
     VkMemoryRequirements req;
@@ -403,12 +429,14 @@ svdag_gpu_status svdag_gpu_buffer_create(svdag_gpu *gpu, uint64_t size, svdag_gp
     /* Host-visible memory that the device reads directly: on lavapipe and
      * integrated GPUs that is all memory; on a discrete GPU it is read over
      * the bus, which is correct if slower than a staged copy. */
-    int type = memory_type(gpu, req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT |
-                                                        VK_MEMORY_PROPERTY_HOST_COHERENT_BIT |
-                                                        VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    int type =
+        memory_type(gpu, req.memoryTypeBits,
+                    VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT |
+                        VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
     if (type < 0)
-        type = memory_type(gpu, req.memoryTypeBits,
-                           VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+        type =
+            memory_type(gpu, req.memoryTypeBits,
+                        VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
     if (type < 0) {
         svdag_gpu_buffer_destroy(b);
         return fail(gpu, SVDAG_GPU_NO_FEATURE, "no host-visible coherent memory type");
@@ -462,21 +490,23 @@ svdag_gpu_status svdag_gpu_upload(svdag_gpu *gpu, const void *data, uint64_t siz
 /* Records and runs one dispatch (x groups by y) of a pipeline and waits
  * for it; the barrier makes the shader's writes visible to the mapped
  * memory. */
-static svdag_gpu_status dispatch_pipeline(svdag_gpu *gpu, VkPipeline pipe, const void *push, uint32_t push_size,
-                                          uint32_t groups_x, uint32_t groups_y, double *seconds) {
+static svdag_gpu_status dispatch_pipeline(svdag_gpu *gpu, VkPipeline pipe, const void *push,
+                                          uint32_t push_size, uint32_t groups_x, uint32_t groups_y,
+                                          double *seconds) {
     VkCommandBufferBeginInfo bi = {.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     vkResetCommandBuffer(gpu->cmd, 0);
     VkResult vr = vkBeginCommandBuffer(gpu->cmd, &bi);
-    if (vr != VK_SUCCESS) return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkBeginCommandBuffer: %d", (int)vr);
+    if (vr != VK_SUCCESS)
+        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkBeginCommandBuffer: %d", (int)vr);
     vkCmdBindPipeline(gpu->cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipe);
     vkCmdPushConstants(gpu->cmd, gpu->layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, push_size, push);
     vkCmdDispatch(gpu->cmd, groups_x, groups_y, 1);
     VkMemoryBarrier mb = {.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-    vkCmdPipelineBarrier(gpu->cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1,
-                         &mb, 0, NULL, 0, NULL);
+    vkCmdPipelineBarrier(gpu->cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT,
+                         0, 1, &mb, 0, NULL, 0, NULL);
     if ((vr = vkEndCommandBuffer(gpu->cmd)) != VK_SUCCESS)
         return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkEndCommandBuffer: %d", (int)vr);
     VkSubmitInfo si = {.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO};
@@ -496,7 +526,8 @@ static svdag_gpu_status dispatch(svdag_gpu *gpu, int which, const void *push, ui
                                  uint32_t groups_x, uint32_t groups_y, double *seconds) {
     svdag_gpu_status ps = pipeline(gpu, which);
     if (ps) return ps;
-    return dispatch_pipeline(gpu, gpu->pipelines[which], push, push_size, groups_x, groups_y, seconds);
+    return dispatch_pipeline(gpu, gpu->pipelines[which], push, push_size, groups_x, groups_y,
+                             seconds);
 }
 
 /* ---- programs of other headers ----------------------------------------- */
@@ -523,12 +554,14 @@ svdag_gpu_status svdag_gpu_program_create(svdag_gpu *gpu, const uint32_t *spirv,
     return SVDAG_GPU_OK;
 }
 
-svdag_gpu_status svdag_gpu_program_dispatch(svdag_gpu_program *p, const void *push, uint32_t push_size,
-                                            uint32_t groups_x, uint32_t groups_y, double *out_seconds) {
+svdag_gpu_status svdag_gpu_program_dispatch(svdag_gpu_program *p, const void *push,
+                                            uint32_t push_size, uint32_t groups_x,
+                                            uint32_t groups_y, double *out_seconds) {
     if (push_size > PUSH_CONSTANT_BYTES || push_size % 4 != 0)
         return fail(p->gpu, SVDAG_GPU_INVALID, "push constants: at most %d bytes, a multiple of 4",
                     PUSH_CONSTANT_BYTES);
-    if (groups_x == 0 || groups_y == 0 || groups_x > p->gpu->max_groups_x || groups_y > p->gpu->max_groups_x)
+    if (groups_x == 0 || groups_y == 0 || groups_x > p->gpu->max_groups_x ||
+        groups_y > p->gpu->max_groups_x)
         return fail(p->gpu, SVDAG_GPU_INVALID, "group count outside 1..%u", p->gpu->max_groups_x);
     return dispatch_pipeline(p->gpu, p->pipeline, push, push_size, groups_x, groups_y, out_seconds);
 }
@@ -557,14 +590,16 @@ _Static_assert(sizeof(svdag_dag) == 688 && sizeof(svdag_stream) == 56 && sizeof(
 _Static_assert(offsetof(gpu_context, stream) == 688 && offsetof(gpu_context, part) == 744,
                "std430 offsets of the shaders' Context block");
 
-static svdag_gpu_status make_context(svdag_gpu *gpu, const svdag_gpu_buffer *image, svdag_gpu_stream stream,
-                                     uint32_t part, svdag_gpu_buffer **out) {
+static svdag_gpu_status make_context(svdag_gpu *gpu, const svdag_gpu_buffer *image,
+                                     svdag_gpu_stream stream, uint32_t part,
+                                     svdag_gpu_buffer **out) {
     gpu_context c;
     memset(&c, 0, sizeof c);
     const unsigned char *bytes = image->mapped;
     c.dag = svdag_dag_load(bytes);
     if (c.dag.status != SVDAG_DEC_OK)
-        return fail(gpu, SVDAG_GPU_INVALID, "the decoder cannot read this image (status %u)", c.dag.status);
+        return fail(gpu, SVDAG_GPU_INVALID, "the decoder cannot read this image (status %u)",
+                    c.dag.status);
     c.stream = svdag_stream_find(bytes, &c.dag, stream.kind, stream.param);
     c.part = svdag_part_load(bytes, &c.dag, part);
     return svdag_gpu_upload(gpu, &c, sizeof c, out);
@@ -573,16 +608,16 @@ static svdag_gpu_status make_context(svdag_gpu *gpu, const svdag_gpu_buffer *ima
 /* Push constants of the query and decode shaders (shaders/svdag_query.comp
  * and svdag_decode.comp declare the same block). */
 typedef struct batch_push {
-    uint64_t context;                /* gpu_context */
+    uint64_t context; /* gpu_context */
     uint64_t image;
-    uint64_t input;                  /* queries (query shader) */
+    uint64_t input; /* queries (query shader) */
     uint64_t output;
-    uint64_t first;                  /* first element (decode) or query index */
-    uint64_t count;                  /* items of this dispatch */
-    uint64_t total;                  /* items of the whole call (decode) */
+    uint64_t first; /* first element (decode) or query index */
+    uint64_t count; /* items of this dispatch */
+    uint64_t total; /* items of the whole call (decode) */
     uint32_t stream_kind;
     uint32_t stream_param;
-    uint32_t out_channels;           /* decode: words per element */
+    uint32_t out_channels; /* decode: words per element */
     uint32_t pad;
 } batch_push;
 
@@ -615,8 +650,17 @@ svdag_gpu_status svdag_gpu_run_queries(svdag_gpu *gpu, const svdag_gpu_buffer *i
     if (!s) s = svdag_gpu_upload(gpu, queries, (uint64_t)count * sizeof *queries, &in);
     if (!s) s = svdag_gpu_buffer_create(gpu, (uint64_t)count * sizeof *out, &res);
     if (!s) {
-        batch_push push = {ctx->address, image->address, in->address, res->address, 0, 0, count,
-                           stream.kind, stream.param, 0, 0};
+        batch_push push = {ctx->address,
+                           image->address,
+                           in->address,
+                           res->address,
+                           0,
+                           0,
+                           count,
+                           stream.kind,
+                           stream.param,
+                           0,
+                           0};
         s = run_batches(gpu, PIPELINE_QUERY, &push, count, seconds);
     }
     if (!s) memcpy(out, res->mapped, count * sizeof *out);
@@ -632,14 +676,16 @@ svdag_gpu_status svdag_gpu_run_decode(svdag_gpu *gpu, const svdag_gpu_buffer *im
                                       double *seconds) {
     if (seconds) *seconds = 0;
     if (count == 0) return SVDAG_GPU_OK;
-    if (channels < 1 || channels > 16) return fail(gpu, SVDAG_GPU_INVALID, "1 to 16 channels per element");
+    if (channels < 1 || channels > 16)
+        return fail(gpu, SVDAG_GPU_INVALID, "1 to 16 channels per element");
     svdag_gpu_buffer *res = NULL, *ctx = NULL;
     svdag_gpu_status s = make_context(gpu, image, stream, 0, &ctx);
     /* channels words an element, then the ok flags after all of them. */
     if (!s) s = svdag_gpu_buffer_create(gpu, count * 4u * (channels + 1u), &res);
     if (!s) {
-        batch_push push = {ctx->address, image->address, 0, res->address, first, 0, count, stream.kind,
-                           stream.param, channels, 0};
+        batch_push push = {
+            ctx->address, image->address, 0, res->address, first, 0, count, stream.kind,
+            stream.param, channels,       0};
         /* The shader indexes the output from the first element of the whole
          * call: pass that base through input. */
         push.input = first;
@@ -657,7 +703,7 @@ svdag_gpu_status svdag_gpu_run_decode(svdag_gpu *gpu, const svdag_gpu_buffer *im
 
 /* Push constants of shaders/svdag_render.comp. */
 typedef struct render_push {
-    uint64_t context;                /* gpu_context */
+    uint64_t context; /* gpu_context */
     uint64_t image;
     uint64_t out_rgba32f;
     uint64_t out_rgba8;
@@ -700,7 +746,8 @@ svdag_gpu_status svdag_gpu_render(svdag_gpu *gpu, const svdag_gpu_buffer *image,
     push.part = part;
     push.stream_kind = stream.kind;
     push.stream_param = stream.param;
-    s = dispatch(gpu, PIPELINE_RENDER, &push, sizeof push, (cam->width + RENDER_TILE - 1) / RENDER_TILE,
+    s = dispatch(gpu, PIPELINE_RENDER, &push, sizeof push,
+                 (cam->width + RENDER_TILE - 1) / RENDER_TILE,
                  (cam->height + RENDER_TILE - 1) / RENDER_TILE, seconds);
     if (!s) {
         const uint8_t *base = res->mapped;

@@ -23,18 +23,18 @@
 
 typedef enum svdag_gpu_status {
     SVDAG_GPU_OK = 0,
-    SVDAG_GPU_NO_DEVICE = 1,         /* no Vulkan driver or no device of the kind asked for */
-    SVDAG_GPU_NO_FEATURE = 2,        /* the device lacks shaderInt64 or bufferDeviceAddress */
-    SVDAG_GPU_NO_LAYER = 3,          /* --validation asked, the layer is not installed */
-    SVDAG_GPU_VULKAN_ERROR = 4,      /* a Vulkan call failed */
+    SVDAG_GPU_NO_DEVICE = 1,    /* no Vulkan driver or no device of the kind asked for */
+    SVDAG_GPU_NO_FEATURE = 2,   /* the device lacks shaderInt64 or bufferDeviceAddress */
+    SVDAG_GPU_NO_LAYER = 3,     /* --validation asked, the layer is not installed */
+    SVDAG_GPU_VULKAN_ERROR = 4, /* a Vulkan call failed */
     SVDAG_GPU_OUT_OF_MEMORY = 5,
-    SVDAG_GPU_TOO_LARGE = 6,         /* a buffer above the device's allocation limit */
-    SVDAG_GPU_INVALID = 7            /* the image is not one the decoders can read */
+    SVDAG_GPU_TOO_LARGE = 6, /* a buffer above the device's allocation limit */
+    SVDAG_GPU_INVALID = 7    /* the image is not one the decoders can read */
 } svdag_gpu_status;
 
 typedef enum svdag_gpu_device_kind {
-    SVDAG_GPU_DEVICE_ANY = 0,        /* discrete, then integrated, virtual, CPU */
-    SVDAG_GPU_DEVICE_LAVAPIPE = 1    /* Mesa's llvmpipe (CPU) device */
+    SVDAG_GPU_DEVICE_ANY = 0,     /* discrete, then integrated, virtual, CPU */
+    SVDAG_GPU_DEVICE_LAVAPIPE = 1 /* Mesa's llvmpipe (CPU) device */
 } svdag_gpu_device_kind;
 
 typedef struct svdag_gpu_options {
@@ -81,8 +81,8 @@ svdag_gpu_status svdag_gpu_upload(svdag_gpu *gpu, const void *data, uint64_t siz
 
 /* Stream kinds of svdag_decode.h: 1 raw, 2 legacy-ib, 3 fixed-ia, 4 native. */
 typedef struct svdag_gpu_stream {
-    uint32_t kind;                   /* 0: no stream */
-    uint32_t param;                  /* the section param (stream index) */
+    uint32_t kind;  /* 0: no stream */
+    uint32_t param; /* the section param (stream index) */
 } svdag_gpu_stream;
 
 /* One point query: the node at part level `level` containing voxel
@@ -93,13 +93,13 @@ typedef struct svdag_gpu_stream {
 #define SVDAG_GPU_LEVEL_ELEMENT 0xFEu
 typedef struct svdag_gpu_query {
     uint32_t x, y, z;
-    uint32_t part_level;             /* part in bits 0-23, level in bits 24-31 */
+    uint32_t part_level; /* part in bits 0-23, level in bits 24-31 */
 } svdag_gpu_query;
 
-#define SVDAG_GPU_FOUND 1u           /* the node exists */
-#define SVDAG_GPU_NOT_AVAILABLE 2u   /* needed a level the image lacks (prefix) */
-#define SVDAG_GPU_VALUE 4u           /* c holds the stream element at index */
-#define SVDAG_GPU_BAD_PART 8u        /* no such part */
+#define SVDAG_GPU_FOUND 1u         /* the node exists */
+#define SVDAG_GPU_NOT_AVAILABLE 2u /* needed a level the image lacks (prefix) */
+#define SVDAG_GPU_VALUE 4u         /* c holds the stream element at index */
+#define SVDAG_GPU_BAD_PART 8u      /* no such part */
 
 /* Layout shared with the query shader (std430: 104 bytes). c holds
  * channel_count channels (at most 16) of the element at index when flags
@@ -135,9 +135,9 @@ svdag_gpu_status svdag_gpu_run_decode(svdag_gpu *gpu, const svdag_gpu_buffer *im
 typedef struct svdag_gpu_camera {
     float eye[3];
     float forward[3];
-    float right[3];                  /* scaled by tan(fov/2) * aspect */
-    float up[3];                     /* scaled by tan(fov/2) */
-    float light[3];                  /* unit vector towards the light */
+    float right[3]; /* scaled by tan(fov/2) * aspect */
+    float up[3];    /* scaled by tan(fov/2) */
+    float light[3]; /* unit vector towards the light */
     uint32_t width, height;
     uint32_t max_steps;
 } svdag_gpu_camera;
@@ -165,8 +165,8 @@ svdag_gpu_status svdag_gpu_program_create(svdag_gpu *gpu, const uint32_t *spirv,
 /* groups_x x groups_y work groups, each at most svdag_gpu_max_groups_x.
  * *out_seconds (may be NULL) is increased by the time of the dispatch. */
 svdag_gpu_status svdag_gpu_program_dispatch(svdag_gpu_program *program, const void *push,
-                                            uint32_t push_size, uint32_t groups_x, uint32_t groups_y,
-                                            double *out_seconds);
+                                            uint32_t push_size, uint32_t groups_x,
+                                            uint32_t groups_y, double *out_seconds);
 void svdag_gpu_program_destroy(svdag_gpu_program *program);
 uint32_t svdag_gpu_max_groups_x(const svdag_gpu *gpu);
 

@@ -35,7 +35,9 @@ enum {
 static uint32_t load32(const uint8_t *p) {
     return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
 }
-static uint64_t load64(const uint8_t *p) { return (uint64_t)load32(p) | (uint64_t)load32(p + 4) << 32; }
+static uint64_t load64(const uint8_t *p) {
+    return (uint64_t)load32(p) | (uint64_t)load32(p + 4) << 32;
+}
 static void store32(uint8_t *p, uint32_t v) {
     for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
 }
@@ -59,10 +61,10 @@ static uint64_t align8(uint64_t n) { return (n + 7u) & ~(uint64_t)7u; }
 /* One section's bytes as the image will hold them. */
 typedef struct part_bytes {
     svdag_section_info info;
-    const uint8_t *data;             /* NULL: not arrived (hidden in the image) */
+    const uint8_t *data; /* NULL: not arrived (hidden in the image) */
     uint64_t size;
     uint8_t *owned;
-    int rewritten;                   /* codec or chunk layout changed */
+    int rewritten; /* codec or chunk layout changed */
 } part_bytes;
 
 /* Rebuilds coded stream `stream` whose chunk index is `index` when any chunk
@@ -96,7 +98,8 @@ static svdag_result unpack_chunks(part_bytes *index, part_bytes *stream, svdag_e
         uint64_t decoded = load64(en + CHUNK_DECODED_LENGTH);
         at = align8(at);
         if (load32(en + CHUNK_CODEC)) {
-            size_t got = ZSTD_decompress(new_stream + at, (size_t)decoded, stream->data + offset, (size_t)stored);
+            size_t got = ZSTD_decompress(new_stream + at, (size_t)decoded, stream->data + offset,
+                                         (size_t)stored);
             if (ZSTD_isError(got) || got != decoded) {
                 free(new_index);
                 free(new_stream);
@@ -154,8 +157,10 @@ svdag_result svdag_gpu_image_build(const svdag_reader *reader, const void *file,
     if (!r && !out->owned) {
         /* The image borrows the expanded bytes: it takes a copy it owns. */
         out->owned = malloc(expanded_size ? expanded_size : 1);
-        if (!out->owned) r = fail(e, SVDAG_ERR_OUT_OF_MEMORY, "no memory for the image");
-        else memcpy(out->owned, expanded, expanded_size);
+        if (!out->owned)
+            r = fail(e, SVDAG_ERR_OUT_OF_MEMORY, "no memory for the image");
+        else
+            memcpy(out->owned, expanded, expanded_size);
         out->data = out->owned;
     }
     svdag_reader_close(dag);

@@ -22,7 +22,7 @@
 typedef struct svdag_gpu_image {
     const uint8_t *data;
     size_t size;
-    uint8_t *owned;                 /* non-NULL when data was built, not borrowed */
+    uint8_t *owned; /* non-NULL when data was built, not borrowed */
 } svdag_gpu_image;
 
 /* Builds the image of `file` (size bytes), which `reader` opened from the

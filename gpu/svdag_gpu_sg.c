@@ -6,7 +6,9 @@
 
 #include "spirv/svdag_sg_eval_comp.h"
 
-enum { SG_LOCAL_SIZE = 64 };
+enum {
+    SG_LOCAL_SIZE = 64
+};
 
 struct svdag_gpu_sg {
     svdag_gpu *gpu;
@@ -33,7 +35,8 @@ svdag_gpu_status svdag_gpu_sg_create(svdag_gpu *gpu, svdag_gpu_sg **out) {
     svdag_gpu_sg *sg = calloc(1, sizeof *sg);
     if (!sg) return SVDAG_GPU_OUT_OF_MEMORY;
     sg->gpu = gpu;
-    svdag_gpu_status s = svdag_gpu_program_create(gpu, svdag_sg_eval_comp, sizeof svdag_sg_eval_comp, &sg->program);
+    svdag_gpu_status s =
+        svdag_gpu_program_create(gpu, svdag_sg_eval_comp, sizeof svdag_sg_eval_comp, &sg->program);
     if (s) {
         free(sg);
         return s;
@@ -48,10 +51,10 @@ void svdag_gpu_sg_destroy(svdag_gpu_sg *sg) {
     free(sg);
 }
 
-svdag_gpu_status svdag_gpu_sg_run(svdag_gpu_sg *sg, const svdag_gpu_buffer *elements, uint32_t stride,
-                                  uint32_t lobe_count, uint32_t encoding, uint32_t mode,
-                                  const svdag_gpu_sg_query *queries, size_t count, float *out,
-                                  double *out_seconds) {
+svdag_gpu_status svdag_gpu_sg_run(svdag_gpu_sg *sg, const svdag_gpu_buffer *elements,
+                                  uint32_t stride, uint32_t lobe_count, uint32_t encoding,
+                                  uint32_t mode, const svdag_gpu_sg_query *queries, size_t count,
+                                  float *out, double *out_seconds) {
     if (count == 0) return SVDAG_GPU_OK;
     svdag_gpu_buffer *q = NULL, *r = NULL;
     svdag_gpu_status s = svdag_gpu_upload(sg->gpu, queries, (uint64_t)count * sizeof *queries, &q);
@@ -70,7 +73,8 @@ svdag_gpu_status svdag_gpu_sg_run(svdag_gpu_sg *sg, const svdag_gpu_buffer *elem
         push.stride = stride;
         push.mode = mode;
         s = svdag_gpu_program_dispatch(sg->program, &push, (uint32_t)sizeof push,
-                                       (uint32_t)((n + SG_LOCAL_SIZE - 1) / SG_LOCAL_SIZE), 1, out_seconds);
+                                       (uint32_t)((n + SG_LOCAL_SIZE - 1) / SG_LOCAL_SIZE), 1,
+                                       out_seconds);
         done += n;
     }
     if (!s) memcpy(out, svdag_gpu_buffer_map(r), count * 16);

@@ -46,90 +46,92 @@
 #define SVDAG_DECODE_H
 
 #if defined(GL_core_profile) || defined(GL_ES) || defined(VULKAN) || defined(GL_SPIRV)
-#  define SVDAG_GLSL 1
+#define SVDAG_GLSL 1
 #endif
 
 /* ------------------------------------------------------------------ */
 /* Language layer                                                       */
 /* ------------------------------------------------------------------ */
 #ifdef SVDAG_GLSL
-#  define svdag_u32 uint
-#  define svdag_i32 int
-#  define svdag_u64 uint64_t
-#  define svdag_f32 float
-#  define SVDAG_U32(x) uint(x)
-#  define SVDAG_I32(x) int(x)
-#  define SVDAG_U64(x) uint64_t(x)
-#  define SVDAG_F32(x) float(x)
-#  define SVDAG_FN
-#  define SVDAG_STRUCT(name) struct name
-#  define SVDAG_IN(type) in type
-#  define SVDAG_INOUT(type) inout type
-#  define SVDAG_INOUT_ARRAY(type, name, n) inout type name[n]
-#  define SVDAG_DEREF(x) (x)
-#  define SVDAG_REF(x) (x)
+#define svdag_u32 uint
+#define svdag_i32 int
+#define svdag_u64 uint64_t
+#define svdag_f32 float
+#define SVDAG_U32(x) uint(x)
+#define SVDAG_I32(x) int(x)
+#define SVDAG_U64(x) uint64_t(x)
+#define SVDAG_F32(x) float(x)
+#define SVDAG_FN
+#define SVDAG_STRUCT(name) struct name
+#define SVDAG_IN(type) in type
+#define SVDAG_INOUT(type) inout type
+#define SVDAG_INOUT_ARRAY(type, name, n) inout type name[n]
+#define SVDAG_DEREF(x) (x)
+#define SVDAG_REF(x) (x)
 SVDAG_FN svdag_u32 svdag_dec_popcount32(svdag_u32 v) { return SVDAG_U32(bitCount(v)); }
 SVDAG_FN svdag_u32 svdag_dec_msb32(svdag_u32 v) { return SVDAG_U32(findMSB(v)); }
-#  define svdag_floorf floor
-#  define svdag_minf min
-#  define svdag_maxf max
-#  define svdag_absf abs
-#  define svdag_sqrtf sqrt
-#  define svdag_powf pow
+#define svdag_floorf floor
+#define svdag_minf min
+#define svdag_maxf max
+#define svdag_absf abs
+#define svdag_sqrtf sqrt
+#define svdag_powf pow
 #else
-#  include <math.h>
-#  include <stdint.h>
+#include <math.h>
+#include <stdint.h>
 typedef uint32_t svdag_u32;
 typedef int32_t svdag_i32;
 typedef uint64_t svdag_u64;
 typedef float svdag_f32;
-#  define SVDAG_U32(x) ((svdag_u32)(x))
-#  define SVDAG_I32(x) ((svdag_i32)(x))
-#  define SVDAG_U64(x) ((svdag_u64)(x))
-#  define SVDAG_F32(x) ((svdag_f32)(x))
-#  define SVDAG_FN static inline
-#  define SVDAG_STRUCT(name) typedef struct name name; struct name
-#  define SVDAG_IN(type) const type *
-#  define SVDAG_INOUT(type) type *
-#  define SVDAG_INOUT_ARRAY(type, name, n) type *name
-#  define SVDAG_DEREF(x) (*(x))
-#  define SVDAG_REF(x) (&(x))
+#define SVDAG_U32(x) ((svdag_u32)(x))
+#define SVDAG_I32(x) ((svdag_i32)(x))
+#define SVDAG_U64(x) ((svdag_u64)(x))
+#define SVDAG_F32(x) ((svdag_f32)(x))
+#define SVDAG_FN static inline
+#define SVDAG_STRUCT(name)                                                                         \
+    typedef struct name name;                                                                      \
+    struct name
+#define SVDAG_IN(type) const type *
+#define SVDAG_INOUT(type) type *
+#define SVDAG_INOUT_ARRAY(type, name, n) type *name
+#define SVDAG_DEREF(x) (*(x))
+#define SVDAG_REF(x) (&(x))
 SVDAG_FN svdag_u32 svdag_dec_popcount32(svdag_u32 v) { return SVDAG_U32(__builtin_popcount(v)); }
 /* v != 0 */
 SVDAG_FN svdag_u32 svdag_dec_msb32(svdag_u32 v) { return 31u - SVDAG_U32(__builtin_clz(v)); }
-#  define svdag_floorf floorf
-#  define svdag_minf fminf
-#  define svdag_maxf fmaxf
-#  define svdag_absf fabsf
-#  define svdag_sqrtf sqrtf
-#  define svdag_powf powf
+#define svdag_floorf floorf
+#define svdag_minf fminf
+#define svdag_maxf fmaxf
+#define svdag_absf fabsf
+#define svdag_sqrtf sqrtf
+#define svdag_powf powf
 #endif
 
 /* ------------------------------------------------------------------ */
 /* The accessor                                                         */
 /* ------------------------------------------------------------------ */
 #ifndef SVDAG_CUSTOM_ACCESSOR
-#  ifdef SVDAG_GLSL
+#ifdef SVDAG_GLSL
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer svdag_word_ref {
     uint value;
 };
-#    define svdag_buf uint64_t
+#define svdag_buf uint64_t
 SVDAG_FN svdag_u32 svdag_read_u32(svdag_buf buf, svdag_u64 offset) {
     return svdag_word_ref(buf + offset).value;
 }
-#  else
+#else
 typedef const unsigned char *svdag_buf;
 SVDAG_FN svdag_u32 svdag_read_u32(svdag_buf buf, svdag_u64 offset) {
     const unsigned char *p = buf + offset;
     return SVDAG_U32(p[0]) | SVDAG_U32(p[1]) << 8 | SVDAG_U32(p[2]) << 16 | SVDAG_U32(p[3]) << 24;
 }
-#  endif
+#endif
 #endif
 
 /* u64 at a multiple of 8 (every u64 of the format is 8-aligned in its section). */
 SVDAG_FN svdag_u64 svdag_read_u64(svdag_buf buf, svdag_u64 offset) {
-    return SVDAG_U64(svdag_read_u32(buf, offset)) |
-           SVDAG_U64(svdag_read_u32(buf, offset + 4u)) << 32u;
+    return SVDAG_U64(svdag_read_u32(buf, offset)) | SVDAG_U64(svdag_read_u32(buf, offset + 4u))
+                                                        << 32u;
 }
 /* A byte anywhere. */
 SVDAG_FN svdag_u32 svdag_read_u8(svdag_buf buf, svdag_u64 offset) {
@@ -214,10 +216,10 @@ SVDAG_FN svdag_u32 svdag_read_u16(svdag_buf buf, svdag_u64 offset) {
 
 /* svdag_dag.status */
 #define SVDAG_DEC_OK 0u
-#define SVDAG_DEC_NOT_SVDAG 1u       /* identifier or major version differs */
-#define SVDAG_DEC_COMPRESSED 2u      /* a needed section is not codec 0: decode it first */
-#define SVDAG_DEC_MISSING 3u         /* geometry-info or part-table absent */
-#define SVDAG_DEC_UNSUPPORTED 4u     /* depth outside 2..21 */
+#define SVDAG_DEC_NOT_SVDAG 1u   /* identifier or major version differs */
+#define SVDAG_DEC_COMPRESSED 2u  /* a needed section is not codec 0: decode it first */
+#define SVDAG_DEC_MISSING 3u     /* geometry-info or part-table absent */
+#define SVDAG_DEC_UNSUPPORTED 4u /* depth outside 2..21 */
 
 /* ------------------------------------------------------------------ */
 /* The directory, resolved once                                          */
@@ -236,9 +238,9 @@ SVDAG_STRUCT(svdag_dag) {
     svdag_u32 attribute_mode;
     svdag_u32 part_count;
     svdag_u32 section_count;
-    svdag_u64 directory;             /* offset of the directory */
-    svdag_u64 parts;                 /* offset of part entry 0 */
-    svdag_u64 level_payload[SVDAG_DEC_MAX_LEVELS];  /* offset of word / leaf 0 */
+    svdag_u64 directory;                           /* offset of the directory */
+    svdag_u64 parts;                               /* offset of part entry 0 */
+    svdag_u64 level_payload[SVDAG_DEC_MAX_LEVELS]; /* offset of word / leaf 0 */
     svdag_u64 level_items[SVDAG_DEC_MAX_LEVELS];
     svdag_u64 level_overflow[SVDAG_DEC_MAX_LEVELS]; /* offset of overflow entry 0 */
     svdag_u64 level_overflow_count[SVDAG_DEC_MAX_LEVELS];
@@ -259,12 +261,12 @@ SVDAG_STRUCT(svdag_dag) {
 layout(buffer_reference, std430, buffer_reference_align = 8) readonly buffer svdag_dag_ref {
     svdag_dag value;
 };
-#  define SVDAG_DAG(dag) (svdag_dag_ref(SVDAG_DAG_ADDRESS).value)
+#define SVDAG_DAG(dag) (svdag_dag_ref(SVDAG_DAG_ADDRESS).value)
 /* The dag parameter then carries nothing: pass 0u. */
-#  define SVDAG_DAG_IN uint
+#define SVDAG_DAG_IN uint
 #else
-#  define SVDAG_DAG(dag) SVDAG_DEREF(dag)
-#  define SVDAG_DAG_IN SVDAG_IN(svdag_dag)
+#define SVDAG_DAG(dag) SVDAG_DEREF(dag)
+#define SVDAG_DAG_IN SVDAG_IN(svdag_dag)
 #endif
 
 SVDAG_FN svdag_u64 svdag_dir_entry(SVDAG_DAG_IN dag, svdag_u32 i) {
@@ -341,8 +343,8 @@ SVDAG_FN svdag_dag svdag_dag_load(svdag_buf buf) {
      * to 8 bytes, leaf-level payloads are 8 bytes per leaf (spec 7). */
     for (svdag_u32 l = 0u; l < dag.level_count; l++) {
         svdag_u64 items = dag.level_items[l];
-        svdag_u64 payload = l + 1u == dag.level_count ? items * 8u
-                                                      : (items * 4u + 7u) & ~SVDAG_U64(7u);
+        svdag_u64 payload =
+            l + 1u == dag.level_count ? items * 8u : (items * 4u + 7u) & ~SVDAG_U64(7u);
         dag.level_overflow[l] = dag.level_payload[l] + payload;
     }
     while (dag.levels_available < dag.level_count &&
@@ -356,9 +358,9 @@ SVDAG_FN svdag_dag svdag_dag_load(svdag_buf buf) {
 /* ------------------------------------------------------------------ */
 SVDAG_STRUCT(svdag_part) {
     svdag_u32 root_level;
-    svdag_u32 root;                  /* SVDAG_DEC_PART_EMPTY_ROOT: empty part */
-    svdag_u32 depth;                 /* the part's grid is 2^depth per axis */
-    svdag_u32 valid;                 /* 0: no such part */
+    svdag_u32 root;  /* SVDAG_DEC_PART_EMPTY_ROOT: empty part */
+    svdag_u32 depth; /* the part's grid is 2^depth per axis */
+    svdag_u32 valid; /* 0: no such part */
     svdag_u64 voxel_count;
     svdag_u64 attribute_base;
     svdag_u64 attribute_count;
@@ -382,8 +384,7 @@ SVDAG_FN svdag_part svdag_part_load(svdag_buf buf, SVDAG_DAG_IN dag, svdag_u32 p
 /* ------------------------------------------------------------------ */
 /* Level reads and counters (spec 7.3)                                   */
 /* ------------------------------------------------------------------ */
-SVDAG_FN svdag_u32 svdag_level_word(svdag_buf buf, SVDAG_DAG_IN dag, svdag_u32 l,
-                                    svdag_u64 w) {
+SVDAG_FN svdag_u32 svdag_level_word(svdag_buf buf, SVDAG_DAG_IN dag, svdag_u32 l, svdag_u64 w) {
     return svdag_read_u32(buf, SVDAG_DAG(dag).level_payload[l] + w * 4u);
 }
 
@@ -419,7 +420,8 @@ SVDAG_FN svdag_u32 svdag_leaf_cells(svdag_leaf m) {
 SVDAG_FN svdag_u32 svdag_leaf_rank(svdag_leaf m, svdag_u32 b) {
     if (b < 32u) return b == 0u ? 0u : svdag_dec_popcount32(m.lo & ((1u << b) - 1u));
     svdag_u32 hb = b - 32u;
-    return svdag_dec_popcount32(m.lo) + (hb == 0u ? 0u : svdag_dec_popcount32(m.hi & ((1u << hb) - 1u)));
+    return svdag_dec_popcount32(m.lo) +
+           (hb == 0u ? 0u : svdag_dec_popcount32(m.hi & ((1u << hb) - 1u)));
 }
 
 /* Attributes of a brick's subtree: its voxels, plus (LOD) itself and its
@@ -433,8 +435,7 @@ SVDAG_FN svdag_u64 svdag_leaf_count(SVDAG_DAG_IN dag, svdag_leaf m) {
 
 /* The value an escaped counter word at word offset w of level l stands for
  * (binary search of the sorted overflow table, [CNT-001]). */
-SVDAG_FN svdag_u64 svdag_overflow_value(svdag_buf buf, SVDAG_DAG_IN dag, svdag_u32 l,
-                                        svdag_u64 w) {
+SVDAG_FN svdag_u64 svdag_overflow_value(svdag_buf buf, SVDAG_DAG_IN dag, svdag_u32 l, svdag_u64 w) {
     svdag_u64 lo = 0u, hi = SVDAG_DAG(dag).level_overflow_count[l];
     svdag_u64 table = SVDAG_DAG(dag).level_overflow[l];
     while (lo < hi) {
@@ -442,8 +443,10 @@ SVDAG_FN svdag_u64 svdag_overflow_value(svdag_buf buf, SVDAG_DAG_IN dag, svdag_u
         svdag_u64 e = table + mid * SVDAG_U64(SVDAG_DEC_OVERFLOW_ENTRY_SIZE);
         svdag_u64 key = svdag_read_u64(buf, e);
         if (key == w) return svdag_read_u64(buf, e + 8u);
-        if (key < w) lo = mid + 1u;
-        else hi = mid;
+        if (key < w)
+            lo = mid + 1u;
+        else
+            hi = mid;
     }
     return 0u;
 }
@@ -451,16 +454,16 @@ SVDAG_FN svdag_u64 svdag_overflow_value(svdag_buf buf, SVDAG_DAG_IN dag, svdag_u
 /* Per-node mode: the count of the node at word w of node level l, or of
  * leaf w when l is the leaf level. */
 SVDAG_FN svdag_u64 svdag_dec_subtree_count(svdag_buf buf, SVDAG_DAG_IN dag, svdag_u32 l,
-                                       svdag_u64 w) {
-    if (l + 1u == SVDAG_DAG(dag).level_count) return svdag_leaf_count(dag, svdag_leaf_load(buf, dag, w));
+                                           svdag_u64 w) {
+    if (l + 1u == SVDAG_DAG(dag).level_count)
+        return svdag_leaf_count(dag, svdag_leaf_load(buf, dag, w));
     svdag_u32 c = svdag_level_word(buf, dag, l, w) >> 8;
     if (c == SVDAG_DEC_NODE_COUNTER_ESCAPE) return svdag_overflow_value(buf, dag, l, w);
     return SVDAG_U64(c);
 }
 
 /* Per-pointer mode: the prefix word at word w of node level l. */
-SVDAG_FN svdag_u64 svdag_prefix_word(svdag_buf buf, SVDAG_DAG_IN dag, svdag_u32 l,
-                                     svdag_u64 w) {
+SVDAG_FN svdag_u64 svdag_prefix_word(svdag_buf buf, SVDAG_DAG_IN dag, svdag_u32 l, svdag_u64 w) {
     svdag_u32 v = svdag_level_word(buf, dag, l, w);
     if (v == SVDAG_DEC_POINTER_COUNTER_ESCAPE) return svdag_overflow_value(buf, dag, l, w);
     return SVDAG_U64(v);
@@ -553,8 +556,9 @@ SVDAG_FN svdag_node svdag_node_at(svdag_buf buf, SVDAG_DAG_IN dag, SVDAG_IN(svda
             if (per_pointer != 0u) {
                 svdag_u32 n = svdag_dec_popcount32(mask);
                 before = svdag_prefix_word(buf, dag, l, node + 1u + n + rank);
-                svdag_u64 after = rank + 1u < n ? svdag_prefix_word(buf, dag, l, node + 2u + n + rank)
-                                                : count - SVDAG_U64(lod);
+                svdag_u64 after = rank + 1u < n
+                                      ? svdag_prefix_word(buf, dag, l, node + 2u + n + rank)
+                                      : count - SVDAG_U64(lod);
                 child_count = after - before;
             } else {
                 if (l + 1u >= SVDAG_DAG(dag).levels_available) {
@@ -562,8 +566,8 @@ SVDAG_FN svdag_node svdag_node_at(svdag_buf buf, SVDAG_DAG_IN dag, SVDAG_IN(svda
                     return r;
                 }
                 for (svdag_u32 j = 0u; j < rank; j++)
-                    before += svdag_dec_subtree_count(buf, dag, l + 1u,
-                                                  SVDAG_U64(svdag_level_word(buf, dag, l, node + 1u + j)));
+                    before += svdag_dec_subtree_count(
+                        buf, dag, l + 1u, SVDAG_U64(svdag_level_word(buf, dag, l, node + 1u + j)));
                 child_count = svdag_dec_subtree_count(buf, dag, l + 1u, child);
             }
             index += before + SVDAG_U64(lod);
@@ -600,8 +604,7 @@ SVDAG_FN svdag_node svdag_node_at(svdag_buf buf, SVDAG_DAG_IN dag, SVDAG_IN(svda
     }
     svdag_u64 below_cell = SVDAG_U64(svdag_leaf_rank(m, 8u * cell));
     svdag_u64 cell_index = index + below_cell;
-    if (lod != 0u)
-        cell_index += 1u + SVDAG_U64(svdag_dec_popcount32(cells & ((1u << cell) - 1u)));
+    if (lod != 0u) cell_index += 1u + SVDAG_U64(svdag_dec_popcount32(cells & ((1u << cell) - 1u)));
     if (target == brick_level + 1u) {
         r.found = 1u;
         r.level = target;
@@ -618,7 +621,8 @@ SVDAG_FN svdag_node svdag_node_at(svdag_buf buf, SVDAG_DAG_IN dag, SVDAG_IN(svda
     r.found = 1u;
     r.level = target;
     r.child_mask = 1u;
-    r.index = cell_index + SVDAG_U64(lod) + SVDAG_U64(svdag_dec_popcount32(cell_bits & ((1u << v) - 1u)));
+    r.index =
+        cell_index + SVDAG_U64(lod) + SVDAG_U64(svdag_dec_popcount32(cell_bits & ((1u << v) - 1u)));
     r.count = 1u;
     return r;
 }
@@ -631,15 +635,15 @@ SVDAG_FN svdag_node svdag_node_at(svdag_buf buf, SVDAG_DAG_IN dag, SVDAG_IN(svda
 #define SVDAG_DEC_STREAM_LEGACY_IB 2u
 #define SVDAG_DEC_STREAM_FIXED_IA 3u
 #define SVDAG_DEC_STREAM_NATIVE 4u
-#define SVDAG_DEC_STREAM_COMPRESSED 5u   /* present but codec != 0 in the image */
+#define SVDAG_DEC_STREAM_COMPRESSED 5u /* present but codec != 0 in the image */
 
 SVDAG_STRUCT(svdag_stream) {
-    svdag_u32 kind;                  /* SVDAG_DEC_STREAM_* */
+    svdag_u32 kind; /* SVDAG_DEC_STREAM_* */
     svdag_u32 channel_count;
-    svdag_u32 channel_type;          /* raw: 0 u8, 1 u16, 2 f32; coded: 0 */
-    svdag_u32 element_size;          /* raw: bytes per element */
-    svdag_u64 offset;                /* the section's first byte */
-    svdag_u64 size;                  /* its decoded length */
+    svdag_u32 channel_type; /* raw: 0 u8, 1 u16, 2 f32; coded: 0 */
+    svdag_u32 element_size; /* raw: bytes per element */
+    svdag_u64 offset;       /* the section's first byte */
+    svdag_u64 size;         /* its decoded length */
     svdag_u64 element_count;
     /* Coded streams (spec 9.2, 9.3): chunk_count 0 is one payload at
      * offset + 32; otherwise the entries of the chunk index section start
@@ -661,7 +665,7 @@ SVDAG_FN svdag_u32 svdag_stream_section_type(svdag_u32 kind) {
  * and 8-bit colours as their values, f32 channels as their bit patterns. */
 #define SVDAG_DEC_MAX_CHANNELS 16
 SVDAG_STRUCT(svdag_value) {
-    svdag_u32 ok;                    /* 0: index not below the element count */
+    svdag_u32 ok; /* 0: index not below the element count */
     svdag_u32 channel_count;
     svdag_u32 c[SVDAG_DEC_MAX_CHANNELS];
 };
@@ -765,13 +769,16 @@ SVDAG_FN svdag_value svdag_legacy_ib_decode(svdag_buf buf, svdag_u64 p, svdag_u6
     svdag_u32 local = SVDAG_U32(l % SVDAG_U64(SVDAG_DEC_LEGACY_MACRO_SIZE));
     svdag_u64 me = macros + m * SVDAG_U64(SVDAG_DEC_LEGACY_MACRO_ENTRY_SIZE);
     svdag_u64 lo = svdag_read_u64(buf, me);
-    svdag_u64 hi = m + 1u < macro_count ? svdag_read_u64(buf, me + SVDAG_U64(SVDAG_DEC_LEGACY_MACRO_ENTRY_SIZE))
-                                        : block_count;
+    svdag_u64 hi = m + 1u < macro_count
+                       ? svdag_read_u64(buf, me + SVDAG_U64(SVDAG_DEC_LEGACY_MACRO_ENTRY_SIZE))
+                       : block_count;
     /* The last header of the macro block whose start is <= local. */
     while (hi - lo > 1u) {
         svdag_u64 mid = lo + (hi - lo) / 2u;
-        if ((svdag_read_u32(buf, headers + mid * 4u) & 0x3FFFu) <= local) lo = mid;
-        else hi = mid;
+        if ((svdag_read_u32(buf, headers + mid * 4u) & 0x3FFFu) <= local)
+            lo = mid;
+        else
+            hi = mid;
     }
     svdag_u32 h = svdag_read_u32(buf, headers + lo * 4u);
     svdag_u32 color = svdag_read_u32(buf, colors + lo * 4u);
@@ -784,7 +791,8 @@ SVDAG_FN svdag_value svdag_legacy_ib_decode(svdag_buf buf, svdag_u64 p, svdag_u6
     }
     svdag_u32 bpw = ((h >> 14) & 3u) + 1u;
     svdag_u32 start = h & 0x3FFFu;
-    svdag_u64 q = svdag_read_u64(buf, me + 8u) + SVDAG_U64(offset) + SVDAG_U64((local - start) * bpw);
+    svdag_u64 q =
+        svdag_read_u64(buf, me + 8u) + SVDAG_U64(offset) + SVDAG_U64((local - start) * bpw);
     return svdag_lerp565(color, bpw, svdag_bits_msb(buf, weights, q, bpw));
 }
 
@@ -798,8 +806,10 @@ SVDAG_FN svdag_value svdag_fixed_ia_decode(svdag_buf buf, svdag_u64 p, svdag_u64
     svdag_u64 lo = 0u, hi = block_count;
     while (hi - lo > 1u) {
         svdag_u64 mid = lo + (hi - lo) / 2u;
-        if (SVDAG_U64(svdag_read_u32(buf, starts + mid * 4u)) <= l) lo = mid;
-        else hi = mid;
+        if (SVDAG_U64(svdag_read_u32(buf, starts + mid * 4u)) <= l)
+            lo = mid;
+        else
+            hi = mid;
     }
     svdag_u32 w = svdag_bits_msb(buf, weights, l * SVDAG_U64(bpw), bpw);
     return svdag_lerp565(svdag_read_u32(buf, endpoints + lo * 4u), bpw, w);
@@ -813,8 +823,8 @@ SVDAG_FN svdag_u32 svdag_native_expand(svdag_u32 v, svdag_u32 k) {
 /* A native block descriptor: bpw, colours, bytes. */
 SVDAG_STRUCT(svdag_native_block) {
     svdag_u32 bpw;
-    svdag_u32 size;                  /* bytes of the descriptor */
-    svdag_u64 count;                 /* colours of the block */
+    svdag_u32 size;  /* bytes of the descriptor */
+    svdag_u64 count; /* colours of the block */
 };
 
 SVDAG_FN svdag_native_block svdag_native_descriptor(svdag_buf buf, svdag_u64 d) {
@@ -862,9 +872,12 @@ SVDAG_FN svdag_value svdag_native_decode(svdag_buf buf, svdag_u64 p, svdag_u64 n
     while (l >= first + blk.count) {
         first += blk.count;
         /* [NAT-009] record sizes; bpw field 7 is a literal block [NAT-012]. */
-        if (blk.bpw == 7u) record += blk.count * SVDAG_U64(24u);
-        else if (blk.bpw == 0u) record += SVDAG_U64(total);
-        else record += SVDAG_U64(2u * total) + blk.count * SVDAG_U64(blk.bpw);
+        if (blk.bpw == 7u)
+            record += blk.count * SVDAG_U64(24u);
+        else if (blk.bpw == 0u)
+            record += SVDAG_U64(total);
+        else
+            record += SVDAG_U64(2u * total) + blk.count * SVDAG_U64(blk.bpw);
         d += SVDAG_U64(blk.size);
         blk = svdag_native_descriptor(buf, d);
     }
@@ -914,8 +927,10 @@ SVDAG_FN svdag_value svdag_codec_decode(svdag_buf buf, SVDAG_IN(svdag_stream) s,
         svdag_u64 base = SVDAG_DEREF(s).chunks;
         while (hi - lo > 1u) {
             svdag_u64 mid = lo + (hi - lo) / 2u;
-            if (svdag_read_u64(buf, base + mid * SVDAG_U64(SVDAG_DEC_CHUNK_ENTRY_SIZE)) <= i) lo = mid;
-            else hi = mid;
+            if (svdag_read_u64(buf, base + mid * SVDAG_U64(SVDAG_DEC_CHUNK_ENTRY_SIZE)) <= i)
+                lo = mid;
+            else
+                hi = mid;
         }
         svdag_u64 e = base + lo * SVDAG_U64(SVDAG_DEC_CHUNK_ENTRY_SIZE);
         local = i - svdag_read_u64(buf, e + SVDAG_DEC_CHUNK_FIRST_ELEMENT);
@@ -923,9 +938,12 @@ SVDAG_FN svdag_value svdag_codec_decode(svdag_buf buf, SVDAG_IN(svdag_stream) s,
         payload = SVDAG_DEREF(s).offset + svdag_read_u64(buf, e + SVDAG_DEC_CHUNK_OFFSET);
         if (svdag_read_u32(buf, e + SVDAG_DEC_CHUNK_CODEC) != 0u) return svdag_value_none();
     }
-    if (SVDAG_DEREF(s).kind == SVDAG_DEC_STREAM_LEGACY_IB) return svdag_legacy_ib_decode(buf, payload, local);
-    if (SVDAG_DEREF(s).kind == SVDAG_DEC_STREAM_FIXED_IA) return svdag_fixed_ia_decode(buf, payload, local);
-    if (SVDAG_DEREF(s).kind == SVDAG_DEC_STREAM_NATIVE) return svdag_native_decode(buf, payload, n, local);
+    if (SVDAG_DEREF(s).kind == SVDAG_DEC_STREAM_LEGACY_IB)
+        return svdag_legacy_ib_decode(buf, payload, local);
+    if (SVDAG_DEREF(s).kind == SVDAG_DEC_STREAM_FIXED_IA)
+        return svdag_fixed_ia_decode(buf, payload, local);
+    if (SVDAG_DEREF(s).kind == SVDAG_DEC_STREAM_NATIVE)
+        return svdag_native_decode(buf, payload, n, local);
     return svdag_value_none();
 }
 
@@ -964,7 +982,9 @@ SVDAG_FN svdag_stream svdag_stream_find(svdag_buf buf, SVDAG_DAG_IN dag, svdag_u
             s.channel_count = svdag_read_u32(buf, s.offset + SVDAG_DEC_RAW_CHANNEL_COUNT);
             s.channel_type = svdag_read_u32(buf, s.offset + SVDAG_DEC_RAW_CHANNEL_TYPE);
             s.element_count = svdag_read_u64(buf, s.offset + SVDAG_DEC_RAW_ELEMENT_COUNT);
-            s.element_size = s.channel_count * (s.channel_type == 0u ? 1u : s.channel_type == 1u ? 2u : 4u);
+            s.element_size = s.channel_count * (s.channel_type == 0u   ? 1u
+                                                : s.channel_type == 1u ? 2u
+                                                                       : 4u);
         } else {
             svdag_codec_stream_open(buf, dag, param, SVDAG_REF(s));
         }
@@ -1013,10 +1033,10 @@ SVDAG_FN svdag_value svdag_stream_decode(svdag_buf buf, SVDAG_IN(svdag_stream) s
  * never make a ray stall or re-enter a cube it left. */
 SVDAG_STRUCT(svdag_ray_hit) {
     svdag_u32 hit;
-    svdag_u32 axis;                  /* axis of the face it entered by; 3: started inside */
-    svdag_u32 x, y, z;               /* the voxel hit */
-    svdag_u32 steps;                 /* cubes visited */
-    svdag_f32 t;                     /* origin + t * direction is the entry point */
+    svdag_u32 axis;    /* axis of the face it entered by; 3: started inside */
+    svdag_u32 x, y, z; /* the voxel hit */
+    svdag_u32 steps;   /* cubes visited */
+    svdag_f32 t;       /* origin + t * direction is the entry point */
 };
 
 /* The geometry-only descent of the ray caster: from part level `from`,
@@ -1038,7 +1058,8 @@ SVDAG_FN svdag_u32 svdag_ray_descend(svdag_buf buf, SVDAG_DAG_IN dag, SVDAG_IN(s
         svdag_u32 shift = pd - 1u - l;
         svdag_u32 c = ((x >> shift) & 1u) | ((y >> shift) & 1u) << 1 | ((z >> shift) & 1u) << 2;
         if (((mask >> c) & 1u) == 0u) return l + 1u;
-        node = SVDAG_U64(svdag_level_word(buf, dag, R + l, node + 1u + svdag_dec_popcount32(mask & ((1u << c) - 1u))));
+        node = SVDAG_U64(svdag_level_word(
+            buf, dag, R + l, node + 1u + svdag_dec_popcount32(mask & ((1u << c) - 1u))));
         stack[l + 1u] = node;
     }
     svdag_leaf m = svdag_leaf_load(buf, dag, node);
@@ -1051,10 +1072,9 @@ SVDAG_FN svdag_u32 svdag_ray_descend(svdag_buf buf, SVDAG_DAG_IN dag, SVDAG_IN(s
     return pd + 1u;
 }
 
-SVDAG_FN svdag_ray_hit svdag_ray_cast(svdag_buf buf, SVDAG_DAG_IN dag,
-                                      SVDAG_IN(svdag_part) part, svdag_f32 ox, svdag_f32 oy,
-                                      svdag_f32 oz, svdag_f32 dx, svdag_f32 dy, svdag_f32 dz,
-                                      svdag_u32 max_steps) {
+SVDAG_FN svdag_ray_hit svdag_ray_cast(svdag_buf buf, SVDAG_DAG_IN dag, SVDAG_IN(svdag_part) part,
+                                      svdag_f32 ox, svdag_f32 oy, svdag_f32 oz, svdag_f32 dx,
+                                      svdag_f32 dy, svdag_f32 dz, svdag_u32 max_steps) {
     svdag_ray_hit h;
     h.hit = 0u;
     h.axis = 3u;
@@ -1072,7 +1092,7 @@ SVDAG_FN svdag_ray_hit svdag_ray_cast(svdag_buf buf, SVDAG_DAG_IN dag,
     svdag_u64 stack[SVDAG_DEC_MAX_DEPTH];
     for (svdag_u32 l = 0u; l < SVDAG_DEC_MAX_DEPTH; l++) stack[l] = 0u;
     stack[0] = SVDAG_U64(SVDAG_DEREF(part).root);
-    svdag_u32 valid = 1u;            /* stack[0 .. valid-1] lie on the previous voxel's path */
+    svdag_u32 valid = 1u; /* stack[0 .. valid-1] lie on the previous voxel's path */
     svdag_u32 px = 0u, py = 0u, pz = 0u;
     svdag_f32 o[3];
     svdag_f32 d[3];
@@ -1189,28 +1209,28 @@ SVDAG_STRUCT(svdag_camera) {
 };
 
 SVDAG_STRUCT(svdag_pixel) {
-    svdag_f32 r, g, b;               /* linear light */
-    svdag_u32 rgba8;                 /* sRGB-encoded, R in the low byte, alpha 255 */
+    svdag_f32 r, g, b; /* linear light */
+    svdag_u32 rgba8;   /* sRGB-encoded, R in the low byte, alpha 255 */
     svdag_u32 hit;
     svdag_u32 steps;
-    svdag_u64 index;                 /* attribute index of the voxel hit, if any */
+    svdag_u64 index; /* attribute index of the voxel hit, if any */
 };
 
 /* Shades pixel (px, py): the colour of the voxel hit (stream element at its
  * attribute index, taken as sRGB; white without one) times a Lambert term
  * of the face it was entered by, or the background. */
-SVDAG_FN svdag_pixel svdag_render_pixel(svdag_buf buf, SVDAG_DAG_IN dag,
-                                        SVDAG_IN(svdag_part) part, SVDAG_IN(svdag_stream) stream,
-                                        SVDAG_IN(svdag_camera) cam, svdag_u32 px, svdag_u32 py) {
+SVDAG_FN svdag_pixel svdag_render_pixel(svdag_buf buf, SVDAG_DAG_IN dag, SVDAG_IN(svdag_part) part,
+                                        SVDAG_IN(svdag_stream) stream, SVDAG_IN(svdag_camera) cam,
+                                        svdag_u32 px, svdag_u32 py) {
     svdag_f32 u = (2.0f * (SVDAG_F32(px) + 0.5f)) / SVDAG_F32(SVDAG_DEREF(cam).width) - 1.0f;
     svdag_f32 v = 1.0f - (2.0f * (SVDAG_F32(py) + 0.5f)) / SVDAG_F32(SVDAG_DEREF(cam).height);
     svdag_f32 dir[3];
     for (svdag_u32 a = 0u; a < 3u; a++)
         dir[a] = SVDAG_DEREF(cam).forward[a] + u * SVDAG_DEREF(cam).right[a] +
                  v * SVDAG_DEREF(cam).up[a];
-    svdag_ray_hit h = svdag_ray_cast(buf, dag, part, SVDAG_DEREF(cam).eye[0],
-                                     SVDAG_DEREF(cam).eye[1], SVDAG_DEREF(cam).eye[2], dir[0],
-                                     dir[1], dir[2], SVDAG_DEREF(cam).max_steps);
+    svdag_ray_hit h =
+        svdag_ray_cast(buf, dag, part, SVDAG_DEREF(cam).eye[0], SVDAG_DEREF(cam).eye[1],
+                       SVDAG_DEREF(cam).eye[2], dir[0], dir[1], dir[2], SVDAG_DEREF(cam).max_steps);
     svdag_pixel res;
     res.hit = h.hit;
     res.steps = h.steps;
@@ -1225,17 +1245,20 @@ SVDAG_FN svdag_pixel svdag_render_pixel(svdag_buf buf, SVDAG_DAG_IN dag,
         base[1] = 1.0f;
         base[2] = 1.0f;
         if (SVDAG_DAG(dag).counter_mode != SVDAG_DEC_COUNTERS_NONE) {
-            svdag_node nd = svdag_node_at(buf, dag, part, h.x, h.y, h.z, SVDAG_DEREF(part).depth, 1u);
+            svdag_node nd =
+                svdag_node_at(buf, dag, part, h.x, h.y, h.z, SVDAG_DEREF(part).depth, 1u);
             res.index = nd.index;
             svdag_value val = svdag_stream_decode(buf, stream, nd.index);
             if (val.ok != 0u && val.channel_count >= 3u &&
-                (SVDAG_DEREF(stream).kind != SVDAG_DEC_STREAM_RAW || SVDAG_DEREF(stream).channel_type == 0u))
+                (SVDAG_DEREF(stream).kind != SVDAG_DEC_STREAM_RAW ||
+                 SVDAG_DEREF(stream).channel_type == 0u))
                 for (svdag_u32 ch = 0u; ch < 3u; ch++) base[ch] = svdag_srgb8_to_linear(val.c[ch]);
         }
         svdag_f32 shade = 1.0f;
         if (h.axis < 3u) {
             /* The face normal points against the ray along the entry axis. */
-            svdag_f32 nl = dir[h.axis] > 0.0f ? -SVDAG_DEREF(cam).light[h.axis] : SVDAG_DEREF(cam).light[h.axis];
+            svdag_f32 nl = dir[h.axis] > 0.0f ? -SVDAG_DEREF(cam).light[h.axis]
+                                              : SVDAG_DEREF(cam).light[h.axis];
             shade = 0.25f + 0.75f * svdag_maxf(nl, 0.0f);
         }
         res.r = base[0] * shade;

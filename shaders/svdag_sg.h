@@ -29,13 +29,13 @@
 #include "svdag_decode.h"
 
 #ifdef SVDAG_GLSL
-#  define svdag_sg_exp2f exp2
-#  define svdag_sg_expf exp
-#  define svdag_sg_ldexpf(x, e) ldexp((x), (e))
+#define svdag_sg_exp2f exp2
+#define svdag_sg_expf exp
+#define svdag_sg_ldexpf(x, e) ldexp((x), (e))
 #else
-#  define svdag_sg_exp2f exp2f
-#  define svdag_sg_expf expf
-#  define svdag_sg_ldexpf(x, e) ldexpf((x), (e))
+#define svdag_sg_exp2f exp2f
+#define svdag_sg_expf expf
+#define svdag_sg_ldexpf(x, e) ldexpf((x), (e))
 #endif
 
 #define SVDAG_SG_ENC_RGB8 1u
@@ -90,9 +90,12 @@ SVDAG_FN svdag_f32 svdag_sg_half(svdag_u32 h) {
     svdag_u32 e = (h >> 10) & 31u;
     svdag_u32 m = h & 1023u;
     svdag_f32 v;
-    if (e == 0u) v = svdag_sg_ldexpf(SVDAG_F32(m), -24);
-    else if (e == 31u) v = m == 0u ? INFINITY : NAN;
-    else v = svdag_sg_ldexpf(SVDAG_F32(m + 1024u), SVDAG_I32(e) - 25);
+    if (e == 0u)
+        v = svdag_sg_ldexpf(SVDAG_F32(m), -24);
+    else if (e == 31u)
+        v = m == 0u ? INFINITY : NAN;
+    else
+        v = svdag_sg_ldexpf(SVDAG_F32(m + 1024u), SVDAG_I32(e) - 25);
     return (h & 0x8000u) != 0u ? -v : v;
 #endif
 }
@@ -146,10 +149,10 @@ SVDAG_FN svdag_sg_lobe svdag_sg_lobe_load(svdag_buf buf, svdag_u64 offset, svdag
     if (encoding == SVDAG_SG_ENC_RGB8 || encoding == SVDAG_SG_ENC_MONO8) {
         axis = svdag_sg_oct_direction(svdag_sg_oct_coordinate(w0 & 2047u, 11u),
                                       svdag_sg_oct_coordinate((w0 >> 11u) & 2047u, 11u));
-        lobe.sharpness = svdag_sg_exp2f(SVDAG_F32(w0 >> 22u) *
-                                            SVDAG_F32(SVDAG_SG_LOG2_SHARPNESS_RANGE /
-                                                      SVDAG_F32(SVDAG_SG_SHARPNESS_CODES)) +
-                                        SVDAG_F32(SVDAG_SG_LOG2_SHARPNESS_MIN));
+        lobe.sharpness =
+            svdag_sg_exp2f(SVDAG_F32(w0 >> 22u) * SVDAG_F32(SVDAG_SG_LOG2_SHARPNESS_RANGE /
+                                                            SVDAG_F32(SVDAG_SG_SHARPNESS_CODES)) +
+                           SVDAG_F32(SVDAG_SG_LOG2_SHARPNESS_MIN));
         if (encoding == SVDAG_SG_ENC_RGB8) {
             svdag_sg_rgb mu = svdag_sg_rgb9e5(w1);
             lobe.r = mu.r;

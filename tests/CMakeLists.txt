@@ -15,3 +15,14 @@ if(SVDAG_LAYERS_PYTHON)
   add_test(NAME layers.the_check_finds_what_points_up
     COMMAND ${SVDAG_LAYERS_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_check_layers.py)
 endif()
+
+# One style for the tree (.clang-format): a file that drifts fails here, and
+# `scripts/check_format.sh --fix` rewrites it.
+find_program(SVDAG_CLANG_FORMAT NAMES clang-format-14 clang-format)
+if(SVDAG_CLANG_FORMAT)
+  add_test(NAME format.clang_format_clean
+    COMMAND ${CMAKE_COMMAND} -E env CLANG_FORMAT=${SVDAG_CLANG_FORMAT}
+            ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
+else()
+  message(STATUS "clang-format not found: the test format.clang_format_clean is not added")
+endif()

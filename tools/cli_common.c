@@ -14,13 +14,10 @@
 #include <time.h>
 #include <unistd.h>
 
-int cli_exit_code_for_result(svdag_result result)
-{
+int cli_exit_code_for_result(svdag_result result) {
     switch (result) {
-    case SVDAG_OK:
-        return CLI_EXIT_OK;
-    case SVDAG_ERR_IO:
-        return CLI_EXIT_IO;
+    case SVDAG_OK: return CLI_EXIT_OK;
+    case SVDAG_ERR_IO: return CLI_EXIT_IO;
     case SVDAG_ERR_NOT_SVDAG:
     case SVDAG_ERR_TRANSFER_DAMAGE:
     case SVDAG_ERR_TRUNCATED:
@@ -32,29 +29,23 @@ int cli_exit_code_for_result(svdag_result result)
     case SVDAG_ERR_EMPTY_NODE:
     case SVDAG_ERR_COUNTER_MISMATCH:
     case SVDAG_ERR_CODEC:
-    case SVDAG_ERR_METADATA:
-        return CLI_EXIT_INVALID;
+    case SVDAG_ERR_METADATA: return CLI_EXIT_INVALID;
     /* An unknown required section is a feature this reader lacks, not
      * proof that the file is broken: a newer reader may accept it. */
     case SVDAG_ERR_UNSUPPORTED_VERSION:
     case SVDAG_ERR_UNSUPPORTED_FEATURE:
     case SVDAG_ERR_UNKNOWN_REQUIRED_SECTION:
-    case SVDAG_ERR_UNSUPPORTED_CODEC:
-        return CLI_EXIT_UNSUPPORTED;
-    default:
-        return CLI_EXIT_RUNTIME;
+    case SVDAG_ERR_UNSUPPORTED_CODEC: return CLI_EXIT_UNSUPPORTED;
+    default: return CLI_EXIT_RUNTIME;
     }
 }
 
-static void print_prefix(const char *command, const char *file)
-{
+static void print_prefix(const char *command, const char *file) {
     fprintf(stderr, "svdag %s: ", command);
-    if (file)
-        fprintf(stderr, "%s: ", file);
+    if (file) fprintf(stderr, "%s: ", file);
 }
 
-void cli_error(const char *command, const char *file, const char *format, ...)
-{
+void cli_error(const char *command, const char *file, const char *format, ...) {
     va_list args;
     print_prefix(command, file);
     va_start(args, format);
@@ -63,19 +54,15 @@ void cli_error(const char *command, const char *file, const char *format, ...)
     fputc('\n', stderr);
 }
 
-void cli_print_rule_and_offset(FILE *out, const svdag_error *error)
-{
-    if (!error)
-        return;
-    if (error->rule[0] != '\0')
-        fprintf(out, " [%.*s]", (int)sizeof error->rule, error->rule);
+void cli_print_rule_and_offset(FILE *out, const svdag_error *error) {
+    if (!error) return;
+    if (error->rule[0] != '\0') fprintf(out, " [%.*s]", (int)sizeof error->rule, error->rule);
     if (error->offset != UINT64_MAX)
         fprintf(out, " at byte %llu", (unsigned long long)error->offset);
 }
 
 void cli_error_result(const char *command, const char *file, svdag_result result,
-                      const svdag_error *error)
-{
+                      const svdag_error *error) {
     print_prefix(command, file);
     fputs(svdag_result_string(result), stderr);
     /* The library leaves the error untouched on some paths; only trust it
@@ -91,13 +78,11 @@ void cli_error_result(const char *command, const char *file, svdag_result result
 }
 
 /* Length of the valid UTF-8 sequence at s (1..4), or 0 when invalid. */
-static size_t utf8_sequence_length(const unsigned char *s, size_t available)
-{
+static size_t utf8_sequence_length(const unsigned char *s, size_t available) {
     unsigned char c = s[0];
     size_t length;
     uint32_t code;
-    if (c < 0x80)
-        return 1;
+    if (c < 0x80) return 1;
     if (c >= 0xC2 && c <= 0xDF) {
         length = 2;
         code = c & 0x1Fu;
@@ -110,11 +95,9 @@ static size_t utf8_sequence_length(const unsigned char *s, size_t available)
     } else {
         return 0;
     }
-    if (available < length)
-        return 0;
+    if (available < length) return 0;
     for (size_t i = 1; i < length; ++i) {
-        if ((s[i] & 0xC0u) != 0x80u)
-            return 0;
+        if ((s[i] & 0xC0u) != 0x80u) return 0;
         code = (code << 6) | (s[i] & 0x3Fu);
     }
     /* Overlong forms, surrogates and values above U+10FFFF are not UTF-8. */
@@ -124,8 +107,7 @@ static size_t utf8_sequence_length(const unsigned char *s, size_t available)
     return length;
 }
 
-void cli_json_string(FILE *out, const char *bytes, size_t length)
-{
+void cli_json_string(FILE *out, const char *bytes, size_t length) {
     const unsigned char *s = (const unsigned char *)bytes;
     size_t i = 0;
     fputc('"', out);
@@ -153,8 +135,7 @@ void cli_json_string(FILE *out, const char *bytes, size_t length)
             fputs("\\t", out);
             ++i;
             continue;
-        default:
-            break;
+        default: break;
         }
         if (c < 0x20 || c == 0x7F) {
             fprintf(out, "\\u%04x", (unsigned)c);
@@ -173,13 +154,11 @@ void cli_json_string(FILE *out, const char *bytes, size_t length)
     fputc('"', out);
 }
 
-void cli_json_cstring(FILE *out, const char *text)
-{
+void cli_json_cstring(FILE *out, const char *text) {
     cli_json_string(out, text ? text : "", text ? strlen(text) : 0);
 }
 
-void cli_text_escaped(FILE *out, const char *bytes, size_t length)
-{
+void cli_text_escaped(FILE *out, const char *bytes, size_t length) {
     const unsigned char *s = (const unsigned char *)bytes;
     size_t i = 0;
     while (i < length) {
@@ -194,15 +173,11 @@ void cli_text_escaped(FILE *out, const char *bytes, size_t length)
     }
 }
 
-int cli_is_option(const char *arg)
-{
-    return arg[0] == '-' && arg[1] != '\0';
-}
+int cli_is_option(const char *arg) { return arg[0] == '-' && arg[1] != '\0'; }
 
 int cli_input_output_argument(const char *command, const char *arg, int *options_done,
                               const char **input, const char **output,
-                              void (*print_usage)(FILE *out))
-{
+                              void (*print_usage)(FILE *out)) {
     if (*options_done || !cli_is_option(arg)) {
         if (!*input)
             *input = arg;
@@ -224,18 +199,15 @@ int cli_input_output_argument(const char *command, const char *arg, int *options
 }
 
 int cli_option_value(const char *command, int argc, char **argv, int *index, const char *name,
-                     const char **out_value)
-{
+                     const char **out_value) {
     const char *arg = argv[*index];
     size_t name_length = strlen(name);
-    if (strncmp(arg, name, name_length) != 0)
-        return 0;
+    if (strncmp(arg, name, name_length) != 0) return 0;
     if (arg[name_length] == '=') {
         *out_value = arg + name_length + 1;
         return 1;
     }
-    if (arg[name_length] != '\0')
-        return 0;
+    if (arg[name_length] != '\0') return 0;
     if (*index + 1 >= argc) {
         cli_usage_error(command, "%s needs a value", name);
         return -1;
@@ -245,19 +217,15 @@ int cli_option_value(const char *command, int argc, char **argv, int *index, con
     return 1;
 }
 
-int cli_is_decimal(const char *text)
-{
-    if (*text == '\0')
-        return 0;
+int cli_is_decimal(const char *text) {
+    if (*text == '\0') return 0;
     for (; *text; ++text)
-        if (*text < '0' || *text > '9')
-            return 0;
+        if (*text < '0' || *text > '9') return 0;
     return 1;
 }
 
 int cli_parse_u32(const char *command, const char *option, const char *text, uint32_t min,
-                  uint32_t max, uint32_t *out_value)
-{
+                  uint32_t max, uint32_t *out_value) {
     unsigned long long value;
     char *end;
     if (!cli_is_decimal(text)) {
@@ -275,8 +243,7 @@ int cli_parse_u32(const char *command, const char *option, const char *text, uin
     return 0;
 }
 
-int cli_usage_error(const char *command, const char *format, ...)
-{
+int cli_usage_error(const char *command, const char *format, ...) {
     va_list args;
     fprintf(stderr, "svdag %s: ", command);
     va_start(args, format);
@@ -286,19 +253,16 @@ int cli_usage_error(const char *command, const char *format, ...)
     return CLI_EXIT_USAGE;
 }
 
-const char *cli_basename(const char *path)
-{
+const char *cli_basename(const char *path) {
     const char *slash = strrchr(path, '/');
     return slash ? slash + 1 : path;
 }
 
-void cli_extension(const char *path, char *out, size_t out_size)
-{
+void cli_extension(const char *path, char *out, size_t out_size) {
     const char *base = cli_basename(path);
     const char *dot = strrchr(base, '.');
     size_t i = 0;
-    if (out_size == 0)
-        return;
+    if (out_size == 0) return;
     if (dot && dot != base) {
         for (const char *p = dot + 1; *p && i + 1 < out_size; ++p, ++i) {
             char c = *p;
@@ -308,15 +272,13 @@ void cli_extension(const char *path, char *out, size_t out_size)
     out[i] = '\0';
 }
 
-double cli_now_seconds(void)
-{
+double cli_now_seconds(void) {
     struct timespec now;
     clock_gettime(CLOCK_MONOTONIC, &now);
     return (double)now.tv_sec + (double)now.tv_nsec * 1e-9;
 }
 
-int cli_file_up_axis(const svdag_reader *reader)
-{
+int cli_file_up_axis(const svdag_reader *reader) {
     const char *value = NULL;
     size_t length = 0;
     if (svdag_reader_metadata_get(reader, "svdag.up_axis", &value, &length) != SVDAG_OK ||
@@ -327,30 +289,24 @@ int cli_file_up_axis(const svdag_reader *reader)
 
 static int progress_forced;
 
-int cli_progress_option(const char *arg)
-{
-    if (strcmp(arg, "--progress") != 0)
-        return 0;
+int cli_progress_option(const char *arg) {
+    if (strcmp(arg, "--progress") != 0) return 0;
     progress_forced = 1;
     return 1;
 }
 
-void cli_progress_begin(cli_progress *progress, const char *label, uint64_t total, int quiet)
-{
+void cli_progress_begin(cli_progress *progress, const char *label, uint64_t total, int quiet) {
     progress->enabled = !quiet && (progress_forced || isatty(STDERR_FILENO));
     progress->label = label;
     progress->total = total;
     progress->last_draw = 0.0;
 }
 
-void cli_progress_update(cli_progress *progress, uint64_t done)
-{
+void cli_progress_update(cli_progress *progress, uint64_t done) {
     double now;
-    if (!progress->enabled)
-        return;
+    if (!progress->enabled) return;
     now = cli_now_seconds();
-    if (now - progress->last_draw < 0.2)
-        return;
+    if (now - progress->last_draw < 0.2) return;
     progress->last_draw = now;
     if (progress->total > 0)
         fprintf(stderr, "\r%s %3.0f%%", progress->label,
@@ -360,82 +316,55 @@ void cli_progress_update(cli_progress *progress, uint64_t done)
     fflush(stderr);
 }
 
-void cli_progress_end(cli_progress *progress)
-{
-    if (!progress->enabled || progress->last_draw == 0.0)
-        return;
+void cli_progress_end(cli_progress *progress) {
+    if (!progress->enabled || progress->last_draw == 0.0) return;
     /* Erase the line so the summary that follows starts clean. */
     fprintf(stderr, "\r\033[K");
     fflush(stderr);
 }
 
-const char *cli_counter_mode_name(uint32_t mode)
-{
+const char *cli_counter_mode_name(uint32_t mode) {
     switch (mode) {
-    case SVDAG_COUNTERS_NONE:
-        return "none";
-    case SVDAG_COUNTERS_PER_NODE:
-        return "per-node";
-    case SVDAG_COUNTERS_PER_POINTER:
-        return "per-pointer";
-    default:
-        return "unknown";
+    case SVDAG_COUNTERS_NONE: return "none";
+    case SVDAG_COUNTERS_PER_NODE: return "per-node";
+    case SVDAG_COUNTERS_PER_POINTER: return "per-pointer";
+    default: return "unknown";
     }
 }
 
-const char *cli_attribute_mode_name(uint32_t mode)
-{
+const char *cli_attribute_mode_name(uint32_t mode) {
     switch (mode) {
-    case SVDAG_ATTRIBUTES_LEAF:
-        return "leaf";
-    case SVDAG_ATTRIBUTES_LOD:
-        return "lod";
-    default:
-        return "unknown";
+    case SVDAG_ATTRIBUTES_LEAF: return "leaf";
+    case SVDAG_ATTRIBUTES_LOD: return "lod";
+    default: return "unknown";
     }
 }
 
-const char *cli_channel_type_name(uint32_t type)
-{
+const char *cli_channel_type_name(uint32_t type) {
     switch (type) {
-    case SVDAG_CHANNEL_U8:
-        return "u8";
-    case SVDAG_CHANNEL_U16:
-        return "u16";
-    case SVDAG_CHANNEL_F32:
-        return "f32";
-    default:
-        return "unknown";
+    case SVDAG_CHANNEL_U8: return "u8";
+    case SVDAG_CHANNEL_U16: return "u16";
+    case SVDAG_CHANNEL_F32: return "f32";
+    default: return "unknown";
     }
 }
 
-const char *cli_semantic_name(uint32_t semantic)
-{
+const char *cli_semantic_name(uint32_t semantic) {
     switch (semantic) {
-    case SVDAG_SEMANTIC_GENERIC:
-        return "generic";
-    case SVDAG_SEMANTIC_COLOR_SRGB:
-        return "color-srgb";
-    case SVDAG_SEMANTIC_COLOR_LINEAR:
-        return "color-linear";
-    case SVDAG_SEMANTIC_NORMAL:
-        return "normal";
-    case SVDAG_SEMANTIC_SCALAR:
-        return "scalar";
-    default:
-        return "unknown";
+    case SVDAG_SEMANTIC_GENERIC: return "generic";
+    case SVDAG_SEMANTIC_COLOR_SRGB: return "color-srgb";
+    case SVDAG_SEMANTIC_COLOR_LINEAR: return "color-linear";
+    case SVDAG_SEMANTIC_NORMAL: return "normal";
+    case SVDAG_SEMANTIC_SCALAR: return "scalar";
+    default: return "unknown";
     }
 }
 
-const char *cli_codec_name(uint32_t codec)
-{
+const char *cli_codec_name(uint32_t codec) {
     switch (codec) {
-    case SVDAG_CODEC_NONE:
-        return "none";
-    case SVDAG_CODEC_ZSTD:
-        return "zstd";
-    default:
-        return "unknown";
+    case SVDAG_CODEC_NONE: return "none";
+    case SVDAG_CODEC_ZSTD: return "zstd";
+    default: return "unknown";
     }
 }
 
@@ -453,12 +382,10 @@ int cli_zstd_option(const char *command, int argc, char **argv, int *index, int 
     return 1;
 }
 
-int cli_format_option(const char *command, int argc, char **argv, int *index, int *out_json)
-{
+int cli_format_option(const char *command, int argc, char **argv, int *index, int *out_json) {
     const char *value = NULL;
     int matched = cli_option_value(command, argc, argv, index, "--format", &value);
-    if (matched <= 0)
-        return matched;
+    if (matched <= 0) return matched;
     if (strcmp(value, "json") == 0)
         *out_json = 1;
     else if (strcmp(value, "text") == 0)
@@ -470,8 +397,7 @@ int cli_format_option(const char *command, int argc, char **argv, int *index, in
     return 1;
 }
 
-void cli_json_number(FILE *out, double value, int decimals)
-{
+void cli_json_number(FILE *out, double value, int decimals) {
     if (isfinite(value))
         fprintf(out, "%.*f", decimals, value);
     else
@@ -479,46 +405,35 @@ void cli_json_number(FILE *out, double value, int decimals)
 }
 
 int cli_max_memory_option(const char *command, int argc, char **argv, int *index,
-                          svdag_read_options *options)
-{
+                          svdag_read_options *options) {
     const char *value = NULL;
     int matched = cli_option_value(command, argc, argv, index, "--max-memory", &value);
-    if (matched <= 0)
-        return matched;
+    if (matched <= 0) return matched;
     uint64_t bytes = 0;
-    if (cli_parse_size(command, "--max-memory", value, &bytes) != 0)
-        return -1;
+    if (cli_parse_size(command, "--max-memory", value, &bytes) != 0) return -1;
     options->max_total_memory = bytes;
     options->max_expansion = UINT32_MAX;
     return 1;
 }
 
-static const char *file_kind(mode_t mode)
-{
-    if (S_ISDIR(mode))
-        return "a directory";
-    if (S_ISFIFO(mode))
-        return "a FIFO (named pipe)";
-    if (S_ISSOCK(mode))
-        return "a socket";
-    if (S_ISCHR(mode) || S_ISBLK(mode))
-        return "a device";
+static const char *file_kind(mode_t mode) {
+    if (S_ISDIR(mode)) return "a directory";
+    if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
+    if (S_ISSOCK(mode)) return "a socket";
+    if (S_ISCHR(mode) || S_ISBLK(mode)) return "a device";
     return "not a regular file";
 }
 
-int cli_check_regular_input(const char *command, const char *path)
-{
+int cli_check_regular_input(const char *command, const char *path) {
     struct stat st;
     /* stat does not open, so a FIFO cannot block it. */
-    if (stat(path, &st) != 0 || S_ISREG(st.st_mode))
-        return CLI_EXIT_OK;
+    if (stat(path, &st) != 0 || S_ISREG(st.st_mode)) return CLI_EXIT_OK;
     cli_error(command, path, "is %s; only regular files are read", file_kind(st.st_mode));
     return CLI_EXIT_IO;
 }
 
 int cli_read_regular_file(const char *command, const char *path, uint8_t **out_data,
-                          size_t *out_size)
-{
+                          size_t *out_size) {
     *out_data = NULL;
     *out_size = 0;
     int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
@@ -545,8 +460,7 @@ int cli_read_regular_file(const char *command, const char *path, uint8_t **out_d
     size_t done = 0;
     while (done < size) {
         ssize_t n = pread(fd, data + done, size - done, (off_t)done);
-        if (n < 0 && errno == EINTR)
-            continue;
+        if (n < 0 && errno == EINTR) continue;
         if (n <= 0) {
             cli_error(command, path, n < 0 ? "cannot read: %s" : "became shorter while read%s",
                       n < 0 ? strerror(errno) : "");

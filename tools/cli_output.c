@@ -29,8 +29,7 @@ static const int handled_signals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGXCPU,
 static int handlers_installed;
 
 /* Unlinks every entry of the folder, then the folder. System calls only. */
-static void remove_folder(int directory_fd, const char *directory)
-{
+static void remove_folder(int directory_fd, const char *directory) {
     /* struct linux_dirent64 laid out by hand: d_ino u64, d_off s64,
      * d_reclen u16, d_type u8, then the name. */
     char buffer[4096];
@@ -39,40 +38,32 @@ static void remove_folder(int directory_fd, const char *directory)
         int removed = 0;
         lseek(directory_fd, 0, SEEK_SET);
         n = syscall(SYS_getdents64, directory_fd, buffer, sizeof buffer);
-        if (n <= 0)
-            break;
+        if (n <= 0) break;
         for (long at = 0; at < n;) {
             unsigned short length;
             const char *name = buffer + at + 19;
             memcpy(&length, buffer + at + 16, sizeof length);
-            if (length == 0)
-                break;
+            if (length == 0) break;
             if (!(name[0] == '.' && (name[1] == '\0' || (name[1] == '.' && name[2] == '\0'))))
-                if (unlinkat(directory_fd, name, 0) == 0)
-                    removed = 1;
+                if (unlinkat(directory_fd, name, 0) == 0) removed = 1;
             at += length;
         }
-        if (!removed)
-            break;
+        if (!removed) break;
     }
     rmdir(directory);
 }
 
-static void on_signal(int signal_number)
-{
+static void on_signal(int signal_number) {
     for (int s = 0; s < MAX_OUTPUTS; ++s)
-        if (registered[s].used)
-            remove_folder(registered[s].directory_fd, registered[s].directory);
+        if (registered[s].used) remove_folder(registered[s].directory_fd, registered[s].directory);
     /* End as the signal would have. */
     signal(signal_number, SIG_DFL);
     raise(signal_number);
 }
 
-static void install_handlers(void)
-{
+static void install_handlers(void) {
     struct sigaction action;
-    if (handlers_installed)
-        return;
+    if (handlers_installed) return;
     handlers_installed = 1;
     memset(&action, 0, sizeof action);
     action.sa_handler = on_signal;
@@ -90,8 +81,7 @@ static void install_handlers(void)
 
 /* Signals held off while the registry changes, so the handler never sees
  * half an entry. */
-static void block_signals(sigset_t *saved)
-{
+static void block_signals(sigset_t *saved) {
     sigset_t set;
     sigemptyset(&set);
     for (size_t i = 0; i < sizeof handled_signals / sizeof handled_signals[0]; ++i)
@@ -99,8 +89,7 @@ static void block_signals(sigset_t *saved)
     sigprocmask(SIG_BLOCK, &set, saved);
 }
 
-int cli_output_begin(const char *command, const char *final_path, cli_output *output)
-{
+int cli_output_begin(const char *command, const char *final_path, cli_output *output) {
     const char *slash = strrchr(final_path, '/');
     const char *name = slash ? slash + 1 : final_path;
     size_t folder_length = slash ? (size_t)(slash - final_path) + 1 : 0;
@@ -129,7 +118,8 @@ int cli_output_begin(const char *command, const char *final_path, cli_output *ou
     if (!mkdtemp(output->directory)) {
         int error = errno;
         sigprocmask(SIG_SETMASK, &saved, NULL);
-        cli_error(command, final_path, "cannot create a temporary folder beside it: %s", strerror(error));
+        cli_error(command, final_path, "cannot create a temporary folder beside it: %s",
+                  strerror(error));
         free(output->directory);
         free(output->path);
         output->directory = output->path = NULL;
@@ -150,29 +140,25 @@ int cli_output_begin(const char *command, const char *final_path, cli_output *ou
     return 0;
 }
 
-static void release(cli_output *output)
-{
+static void release(cli_output *output) {
     sigset_t saved;
     block_signals(&saved);
-    if (output->slot >= 0)
-        registered[output->slot].used = 0;
+    if (output->slot >= 0) registered[output->slot].used = 0;
     output->slot = -1;
     sigprocmask(SIG_SETMASK, &saved, NULL);
-    if (output->directory_fd >= 0)
-        close(output->directory_fd);
+    if (output->directory_fd >= 0) close(output->directory_fd);
     output->directory_fd = -1;
     free(output->directory);
     free(output->path);
     output->directory = output->path = NULL;
 }
 
-int cli_output_commit(const char *command, cli_output *output)
-{
+int cli_output_commit(const char *command, cli_output *output) {
     int status = 0;
-    if (!output->directory)
-        return CLI_EXIT_IO;
+    if (!output->directory) return CLI_EXIT_IO;
     if (rename(output->path, output->final_path) != 0) {
-        cli_error(command, output->final_path, "cannot move the finished file into place: %s", strerror(errno));
+        cli_error(command, output->final_path, "cannot move the finished file into place: %s",
+                  strerror(errno));
         status = CLI_EXIT_IO;
     }
     if (output->directory_fd >= 0)
@@ -183,10 +169,8 @@ int cli_output_commit(const char *command, cli_output *output)
     return status;
 }
 
-void cli_output_abort(cli_output *output)
-{
-    if (!output->directory)
-        return;
+void cli_output_abort(cli_output *output) {
+    if (!output->directory) return;
     if (output->directory_fd >= 0)
         remove_folder(output->directory_fd, output->directory);
     else {
@@ -196,9 +180,7 @@ void cli_output_abort(cli_output *output)
     release(output);
 }
 
-void cli_output_abort_all(void)
-{
+void cli_output_abort_all(void) {
     for (int s = 0; s < MAX_OUTPUTS; ++s)
-        if (registered[s].used)
-            remove_folder(registered[s].directory_fd, registered[s].directory);
+        if (registered[s].used) remove_folder(registered[s].directory_fd, registered[s].directory);
 }

@@ -16,11 +16,11 @@
 #define SVDAG_CLI_OUTPUT_H
 
 typedef struct cli_output {
-    const char *final_path;  /* OUTPUT */
-    char *directory;         /* the private folder */
-    char *path;              /* where to write: directory + "/" + OUTPUT's name */
+    const char *final_path; /* OUTPUT */
+    char *directory;        /* the private folder */
+    char *path;             /* where to write: directory + "/" + OUTPUT's name */
     int directory_fd;
-    int slot;                /* registration for the signal handler, -1 none */
+    int slot; /* registration for the signal handler, -1 none */
 } cli_output;
 
 /* Creates the private folder. Returns 0, or CLI_EXIT_IO after printing why. */

@@ -17,8 +17,7 @@ struct cli_ticker {
     double start;
 };
 
-static void *tick(void *user)
-{
+static void *tick(void *user) {
     cli_ticker *t = user;
     pthread_mutex_lock(&t->lock);
     while (!t->stop) {
@@ -30,8 +29,7 @@ static void *tick(void *user)
             until.tv_nsec -= 1000000000L;
         }
         pthread_cond_timedwait(&t->wake, &t->lock, &until);
-        if (t->stop)
-            break;
+        if (t->stop) break;
         double elapsed = cli_now_seconds() - t->start;
         /* Nothing for the first second: quick calls stay silent. */
         if (elapsed >= 1.0) {
@@ -44,15 +42,12 @@ static void *tick(void *user)
     return NULL;
 }
 
-cli_ticker *cli_ticker_start(const char *label, int quiet)
-{
+cli_ticker *cli_ticker_start(const char *label, int quiet) {
     cli_progress probe;
     cli_progress_begin(&probe, label, 0, quiet);
-    if (!probe.enabled)
-        return NULL;
+    if (!probe.enabled) return NULL;
     cli_ticker *t = calloc(1, sizeof *t);
-    if (!t)
-        return NULL;
+    if (!t) return NULL;
     t->label = label;
     t->start = cli_now_seconds();
     pthread_mutex_init(&t->lock, NULL);
@@ -66,10 +61,8 @@ cli_ticker *cli_ticker_start(const char *label, int quiet)
     return t;
 }
 
-void cli_ticker_stop(cli_ticker *t)
-{
-    if (!t)
-        return;
+void cli_ticker_stop(cli_ticker *t) {
+    if (!t) return;
     pthread_mutex_lock(&t->lock);
     t->stop = 1;
     pthread_cond_signal(&t->wake);

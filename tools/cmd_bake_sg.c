@@ -81,8 +81,7 @@ typedef struct bake_arguments {
     int quiet;
 } bake_arguments;
 
-static void print_usage(FILE *out)
-{
+static void print_usage(FILE *out) {
     fputs("usage: svdag bake-sg MESH ENV OUTPUT.svdag [--resolution N | --depth D]\n"
           "                     [--directions R] [--samples S] [--diffuse-samples S]\n"
           "                     [--passes P] [--time-limit SEC] [--bounces B] [--direct-only]\n"
@@ -128,16 +127,13 @@ static void print_usage(FILE *out)
     fputs(sg_cli_write_usage, out);
 }
 
-static uint32_t depth_for_resolution(uint32_t resolution)
-{
+static uint32_t depth_for_resolution(uint32_t resolution) {
     uint32_t depth = 2;
-    while (depth < 12 && ((uint32_t)1 << depth) < resolution)
-        ++depth;
+    while (depth < 12 && ((uint32_t)1 << depth) < resolution) ++depth;
     return depth;
 }
 
-static int parse_arguments(int argc, char **argv, bake_arguments *a)
-{
+static int parse_arguments(int argc, char **argv, bake_arguments *a) {
     memset(a, 0, sizeof *a);
     a->write.zstd_level = CLI_ZSTD_DEFAULT_LEVEL;
     a->depth = 7;
@@ -182,20 +178,16 @@ static int parse_arguments(int argc, char **argv, bake_arguments *a)
         if ((status = sg_cli_material_option("bake-sg", argc, argv, &i, &a->bake, &a->texture)) ||
             (status = sg_cli_env_option("bake-sg", argc, argv, &i, &a->env_options)) ||
             (status = sg_cli_write_option("bake-sg", argc, argv, &i, &a->write))) {
-            if (status < 0)
-                return CLI_EXIT_USAGE;
+            if (status < 0) return CLI_EXIT_USAGE;
             continue;
         }
-        if (strncmp(arg, "--visibility-lobes", 18) == 0)
-            a->visibility_lobes_set = 1;
+        if (strncmp(arg, "--visibility-lobes", 18) == 0) a->visibility_lobes_set = 1;
         if ((status = sg_cli_fit_option("bake-sg", argc, argv, &i, &a->fit))) {
-            if (status < 0)
-                return CLI_EXIT_USAGE;
+            if (status < 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_zstd_option("bake-sg", argc, argv, &i, &a->zstd_level)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             a->zstd = 1;
             continue;
         }
@@ -225,15 +217,15 @@ static int parse_arguments(int argc, char **argv, bake_arguments *a)
         };
         int taken = 0;
         for (size_t k = 0; k < sizeof numbers / sizeof numbers[0] && !taken; k++) {
-            if ((matched = cli_option_value("bake-sg", argc, argv, &i, numbers[k].name, &value)) != 0) {
+            if ((matched = cli_option_value("bake-sg", argc, argv, &i, numbers[k].name, &value)) !=
+                0) {
                 if (matched < 0 || cli_parse_u32("bake-sg", numbers[k].name, value, numbers[k].min,
                                                  numbers[k].max, numbers[k].target))
                     return CLI_EXIT_USAGE;
                 taken = 1;
             }
         }
-        if (taken)
-            continue;
+        if (taken) continue;
         if ((matched = cli_option_value("bake-sg", argc, argv, &i, "--time-limit", &value)) != 0) {
             double v;
             if (matched < 0 || sg_cli_parse_float("bake-sg", "--time-limit", value, 0.001, 1e7, &v))
@@ -248,14 +240,12 @@ static int parse_arguments(int argc, char **argv, bake_arguments *a)
             continue;
         }
         if ((matched = cli_option_value("bake-sg", argc, argv, &i, "--sg", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             a->sg = value;
             continue;
         }
         if ((matched = cli_option_value("bake-sg", argc, argv, &i, "--light-field", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             a->light_field = value;
             continue;
         }
@@ -279,12 +269,10 @@ static int parse_arguments(int argc, char **argv, bake_arguments *a)
 }
 
 /* OUTPUT with its .svdag extension (if any) replaced by .svsg. */
-static char *side_file_name(const char *output)
-{
+static char *side_file_name(const char *output) {
     size_t n = strlen(output);
     const char *dot = strrchr(output, '.'), *slash = strrchr(output, '/');
-    if (dot && (!slash || dot > slash))
-        n = (size_t)(dot - output);
+    if (dot && (!slash || dot > slash)) n = (size_t)(dot - output);
     char *name = malloc(n + 6);
     if (name) {
         memcpy(name, output, n);
@@ -293,12 +281,10 @@ static char *side_file_name(const char *output)
     return name;
 }
 
-int cmd_bake_sg(int argc, char **argv)
-{
+int cmd_bake_sg(int argc, char **argv) {
     bake_arguments a;
     int status = parse_arguments(argc, argv, &a);
-    if (status)
-        return status < 0 ? CLI_EXIT_OK : status;
+    if (status) return status < 0 ? CLI_EXIT_OK : status;
     double start = cli_now_seconds();
     svdag_mesh_scene *scene = NULL;
     svdag_sg_env *env = NULL;
@@ -308,9 +294,9 @@ int cmd_bake_sg(int argc, char **argv)
     char *sg_path = NULL;
     svdag_error error;
     memset(&error, 0, sizeof error);
-    int code = sg_cli_load_inputs("bake-sg", a.mesh, a.texture, a.env, &a.env_options, a.quiet, &scene, &env);
-    if (code)
-        return code;
+    int code = sg_cli_load_inputs("bake-sg", a.mesh, a.texture, a.env, &a.env_options, a.quiet,
+                                  &scene, &env);
+    if (code) return code;
     sg_path = a.sg ? NULL : side_file_name(a.output);
     const char *side = a.sg ? a.sg : sg_path;
     if (!side) {
@@ -327,10 +313,13 @@ int cmd_bake_sg(int argc, char **argv)
     svdag_result r = svdag_sg_bake(scene, env, &a.bake, &lf, &bake_stats, &error);
     sg_cli_progress_end(&progress);
     if (r) {
-        cli_error("bake-sg", a.mesh, "%s", error.message[0] ? error.message : svdag_result_string(r));
-        if (r == SVDAG_ERR_INVALID_ARGUMENT && !a.bake.override_roughness && strstr(error.message, "no materials"))
-            fprintf(stderr, "svdag bake-sg: hint: --roughness R (with --texture FILE or --albedo R,G,B, "
-                            "--metallic M) gives every surface a material\n");
+        cli_error("bake-sg", a.mesh, "%s",
+                  error.message[0] ? error.message : svdag_result_string(r));
+        if (r == SVDAG_ERR_INVALID_ARGUMENT && !a.bake.override_roughness &&
+            strstr(error.message, "no materials"))
+            fprintf(stderr,
+                    "svdag bake-sg: hint: --roughness R (with --texture FILE or --albedo R,G,B, "
+                    "--metallic M) gives every surface a material\n");
         code = sg_cli_exit_code(r);
         goto done;
     }
@@ -363,16 +352,17 @@ int cmd_bake_sg(int argc, char **argv)
     svdag_builder_options bo;
     memset(&bo, 0, sizeof bo);
     bo.struct_size = sizeof bo;
-    bo.attribute_mode = a.fit.layout == SVDAG_SG_LAYOUT_LOD ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
+    bo.attribute_mode =
+        a.fit.layout == SVDAG_SG_LAYOUT_LOD ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
     bo.thread_count = a.threads ? a.threads : 2;
     svdag_mesh_stats mesh_stats;
     r = svdag_mesh_build(scene, &vo, &bo, cli_basename(a.mesh), &builder, &mesh_stats, &error);
     if (r == SVDAG_OK && mesh_stats.voxel_count != bake_stats.voxel_count)
         r = SVDAG_ERR_INVALID_ARGUMENT; /* cannot happen: same voxelization */
-    if (r == SVDAG_OK)
-        r = svdag_builder_set_metadata(builder, "sg.side_file", cli_basename(side));
+    if (r == SVDAG_OK) r = svdag_builder_set_metadata(builder, "sg.side_file", cli_basename(side));
     if (r) {
-        cli_error("bake-sg", a.mesh, "%s", error.message[0] ? error.message : svdag_result_string(r));
+        cli_error("bake-sg", a.mesh, "%s",
+                  error.message[0] ? error.message : svdag_result_string(r));
         code = sg_cli_exit_code(r);
         goto done;
     }
@@ -394,12 +384,14 @@ int cmd_bake_sg(int argc, char **argv)
     svdag_sg_light_field_get_info(lf, &placement);
     char source[1024];
     snprintf(source, sizeof source,
-             "mesh=%s env=%s directions=%u passes=%u samples=%u diffuse_samples=%u bounces=%u seed=%" PRIu64,
+             "mesh=%s env=%s directions=%u passes=%u samples=%u diffuse_samples=%u bounces=%u "
+             "seed=%" PRIu64,
              cli_basename(a.mesh), cli_basename(a.env), placement.directions, placement.passes,
              placement.samples, placement.diffuse_samples, placement.bounces, placement.seed);
     uint64_t side_bytes = 0;
     const svdag_sg_stream *to_write[2] = {streams[0], streams[1]};
-    r = svdag_sg_file_write(side, to_write, streams[1] ? 2 : 1, &placement, source, &a.write, &side_bytes, &error);
+    r = svdag_sg_file_write(side, to_write, streams[1] ? 2 : 1, &placement, source, &a.write,
+                            &side_bytes, &error);
     if (r) {
         cli_error_result("bake-sg", side, r, &error);
         code = cli_exit_code_for_result(r);
@@ -411,18 +403,24 @@ int cmd_bake_sg(int argc, char **argv)
         fprintf(stderr,
                 "svdag bake-sg: %s: %" PRIu64 " voxels at %u^3, %ux%u directions, %u pass%s, "
                 "bake %.2f s (light field %.2f s, visibility %.2f s, %" PRIu64 " rays)\n",
-                a.output, bake_stats.voxel_count, 1u << a.depth, placement.directions, placement.directions,
-                bake_stats.passes, bake_stats.passes == 1 ? "" : "es", bake_stats.seconds_total,
-                bake_stats.seconds_light_field, bake_stats.seconds_visibility, bake_stats.rays);
+                a.output, bake_stats.voxel_count, 1u << a.depth, placement.directions,
+                placement.directions, bake_stats.passes, bake_stats.passes == 1 ? "" : "es",
+                bake_stats.seconds_total, bake_stats.seconds_light_field,
+                bake_stats.seconds_visibility, bake_stats.rays);
         fprintf(stderr,
                 "svdag bake-sg: %s: %" PRIu64 " elements x %u bytes (%s), %" PRIu64
-                " bytes on disk; fit %.2f s, light-field error %.2f%% (quantized %.2f%%), PSNR %.2f dB\n",
+                " bytes on disk; fit %.2f s, light-field error %.2f%% (quantized %.2f%%), PSNR "
+                "%.2f dB\n",
                 side, si.element_count, si.element_bytes,
-                si.basis == SVDAG_SG_BASIS_FREE ? "free lobes" : si.basis == SVDAG_SG_BASIS_FIXED ? "fixed lobes" : "SH",
-                side_bytes, fit_stats.seconds, fit_stats.relative_rmse, fit_stats.relative_rmse_quantized,
-                fit_stats.psnr_quantized);
+                si.basis == SVDAG_SG_BASIS_FREE    ? "free lobes"
+                : si.basis == SVDAG_SG_BASIS_FIXED ? "fixed lobes"
+                                                   : "SH",
+                side_bytes, fit_stats.seconds, fit_stats.relative_rmse,
+                fit_stats.relative_rmse_quantized, fit_stats.psnr_quantized);
         if (bake_stats.fallback_voxels)
-            fprintf(stderr, "svdag bake-sg: note: %" PRIu64 " voxels took the nearest surface outside them\n",
+            fprintf(stderr,
+                    "svdag bake-sg: note: %" PRIu64
+                    " voxels took the nearest surface outside them\n",
                     bake_stats.fallback_voxels);
         fprintf(stderr, "svdag bake-sg: total %.2f s\n", cli_now_seconds() - start);
     }

@@ -78,9 +78,9 @@
 typedef enum input_format {
     INPUT_UNKNOWN = 0,
     INPUT_VOX,
-    INPUT_TEXT,      /* colors when the lines have them */
-    INPUT_TEXT_XYZ,  /* colors ignored */
-    INPUT_TEXT_RGB,  /* colors required */
+    INPUT_TEXT,     /* colors when the lines have them */
+    INPUT_TEXT_XYZ, /* colors ignored */
+    INPUT_TEXT_RGB, /* colors required */
     INPUT_BINARY
 } input_format;
 
@@ -88,7 +88,7 @@ typedef struct build_options {
     const char *input;
     const char *output;
     input_format format;
-    uint32_t depth;  /* 0: fit the input */
+    uint32_t depth; /* 0: fit the input */
     svdag_counter_mode counters;
     svdag_attribute_mode attribute_mode;
     int zstd;
@@ -99,8 +99,7 @@ typedef struct build_options {
     int json;
 } build_options;
 
-static void print_usage(FILE *out)
-{
+static void print_usage(FILE *out) {
     fputs("usage: svdag build INPUT OUTPUT [--depth D | --resolution N]\n"
           "                   [--counters per-node|per-pointer|none] [--lod]\n"
           "                   [--zstd [LEVEL]] [--transport] [--threads N]\n"
@@ -134,42 +133,30 @@ static void print_usage(FILE *out)
           out);
 }
 
-static input_format format_from_name(const char *name)
-{
-    if (strcmp(name, "vox") == 0)
-        return INPUT_VOX;
-    if (strcmp(name, "xyz") == 0)
-        return INPUT_TEXT_XYZ;
-    if (strcmp(name, "xyzrgb") == 0)
-        return INPUT_TEXT_RGB;
-    if (strcmp(name, "bin") == 0)
-        return INPUT_BINARY;
+static input_format format_from_name(const char *name) {
+    if (strcmp(name, "vox") == 0) return INPUT_VOX;
+    if (strcmp(name, "xyz") == 0) return INPUT_TEXT_XYZ;
+    if (strcmp(name, "xyzrgb") == 0) return INPUT_TEXT_RGB;
+    if (strcmp(name, "bin") == 0) return INPUT_BINARY;
     return INPUT_UNKNOWN;
 }
 
-static input_format format_from_extension(const char *path)
-{
+static input_format format_from_extension(const char *path) {
     char extension[16];
     cli_extension(path, extension, sizeof extension);
-    if (strcmp(extension, "vox") == 0)
-        return INPUT_VOX;
-    if (strcmp(extension, "xyz") == 0 || strcmp(extension, "txt") == 0)
-        return INPUT_TEXT;
-    if (strcmp(extension, "svpts") == 0)
-        return INPUT_BINARY;
+    if (strcmp(extension, "vox") == 0) return INPUT_VOX;
+    if (strcmp(extension, "xyz") == 0 || strcmp(extension, "txt") == 0) return INPUT_TEXT;
+    if (strcmp(extension, "svpts") == 0) return INPUT_BINARY;
     return INPUT_UNKNOWN;
 }
 
-static uint32_t depth_for_resolution(uint32_t resolution)
-{
+static uint32_t depth_for_resolution(uint32_t resolution) {
     uint32_t depth = SVDAG_MIN_BUILD_DEPTH;
-    while (depth < SVDAG_MAX_BUILD_DEPTH && ((uint32_t)1 << depth) < resolution)
-        ++depth;
+    while (depth < SVDAG_MAX_BUILD_DEPTH && ((uint32_t)1 << depth) < resolution) ++depth;
     return depth;
 }
 
-static int parse_arguments(int argc, char **argv, build_options *options)
-{
+static int parse_arguments(int argc, char **argv, build_options *options) {
     int options_done = 0;
     int have_depth = 0, have_resolution = 0;
     memset(options, 0, sizeof *options);
@@ -184,10 +171,8 @@ static int parse_arguments(int argc, char **argv, build_options *options)
         int status;
         status = cli_input_output_argument("build", arg, &options_done, &options->input,
                                            &options->output, print_usage);
-        if (status == CLI_ARGUMENT_TAKEN)
-            continue;
-        if (status != CLI_ARGUMENT_OPTION)
-            return status;
+        if (status == CLI_ARGUMENT_TAKEN) continue;
+        if (status != CLI_ARGUMENT_OPTION) return status;
         if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
             options->quiet = 1;
             continue;
@@ -214,20 +199,21 @@ static int parse_arguments(int argc, char **argv, build_options *options)
         }
         if ((matched = cli_option_value("build", argc, argv, &i, "--resolution", &value)) != 0) {
             uint32_t resolution;
-            if (matched < 0 || cli_parse_u32("build", "--resolution", value, 1,
-                                             (uint32_t)1 << SVDAG_MAX_BUILD_DEPTH,
-                                             &resolution) != 0)
+            if (matched < 0 ||
+                cli_parse_u32("build", "--resolution", value, 1,
+                              (uint32_t)1 << SVDAG_MAX_BUILD_DEPTH, &resolution) != 0)
                 return CLI_EXIT_USAGE;
             have_resolution = 1;
             options->depth = depth_for_resolution(resolution);
             if (resolution != (uint32_t)1 << options->depth)
-                fprintf(stderr, "svdag build: note: --resolution %u rounded up to %u (a power "
-                                "of 2)\n", (unsigned)resolution, 1u << options->depth);
+                fprintf(stderr,
+                        "svdag build: note: --resolution %u rounded up to %u (a power "
+                        "of 2)\n",
+                        (unsigned)resolution, 1u << options->depth);
             continue;
         }
         if ((matched = cli_option_value("build", argc, argv, &i, "--counters", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "per-node") == 0)
                 options->counters = SVDAG_COUNTERS_PER_NODE;
             else if (strcmp(value, "per-pointer") == 0)
@@ -235,9 +221,8 @@ static int parse_arguments(int argc, char **argv, build_options *options)
             else if (strcmp(value, "none") == 0)
                 options->counters = SVDAG_COUNTERS_NONE;
             else
-                return cli_usage_error("build",
-                                       "--counters must be per-node, per-pointer or none, got '%s'",
-                                       value);
+                return cli_usage_error(
+                    "build", "--counters must be per-node, per-pointer or none, got '%s'", value);
             continue;
         }
         if ((matched = cli_option_value("build", argc, argv, &i, "--threads", &value)) != 0) {
@@ -246,24 +231,20 @@ static int parse_arguments(int argc, char **argv, build_options *options)
                 return CLI_EXIT_USAGE;
             continue;
         }
-        if (cli_progress_option(arg))
-            continue;
+        if (cli_progress_option(arg)) continue;
         if ((matched = cli_option_value("build", argc, argv, &i, "--input-format", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             options->format = format_from_name(value);
             if (options->format == INPUT_UNKNOWN)
-                return cli_usage_error("build",
-                                       "--input-format must be vox, xyz, xyzrgb or bin, got '%s'",
-                                       value);
+                return cli_usage_error(
+                    "build", "--input-format must be vox, xyz, xyzrgb or bin, got '%s'", value);
             continue;
         }
         /* --format is the output format as in every command; the input
          * formats it used to take are disjoint from text|json, so they stay
          * accepted as a deprecated alias of --input-format. */
         if ((matched = cli_option_value("build", argc, argv, &i, "--format", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "json") == 0 || strcmp(value, "text") == 0) {
                 options->json = value[0] == 'j';
                 continue;
@@ -271,8 +252,10 @@ static int parse_arguments(int argc, char **argv, build_options *options)
             options->format = format_from_name(value);
             if (options->format == INPUT_UNKNOWN)
                 return cli_usage_error("build", "--format must be text or json, got '%s'", value);
-            fprintf(stderr, "svdag build: warning: '--format %s' is deprecated; use "
-                            "'--input-format %s'\n", value, value);
+            fprintf(stderr,
+                    "svdag build: warning: '--format %s' is deprecated; use "
+                    "'--input-format %s'\n",
+                    value, value);
             continue;
         }
         return cli_usage_error("build", "unknown option '%s'", arg);
@@ -281,35 +264,28 @@ static int parse_arguments(int argc, char **argv, build_options *options)
         return cli_usage_error("build", "give --depth or --resolution, not both");
     if (!options->input || !options->output)
         return cli_usage_error("build", "needs INPUT and OUTPUT");
-    if (options->counters == SVDAG_COUNTERS_NONE &&
-        options->attribute_mode == SVDAG_ATTRIBUTES_LOD)
+    if (options->counters == SVDAG_COUNTERS_NONE && options->attribute_mode == SVDAG_ATTRIBUTES_LOD)
         return cli_usage_error("build", "--lod needs counters (not --counters none)");
     if (options->format == INPUT_UNKNOWN) {
         options->format = format_from_extension(options->input);
         if (options->format == INPUT_UNKNOWN)
-            return cli_usage_error("build",
-                                   "cannot tell the format of '%s' from its extension; use --input-format",
-                                   options->input);
+            return cli_usage_error(
+                "build", "cannot tell the format of '%s' from its extension; use --input-format",
+                options->input);
     }
     return 0;
 }
 
-static int exit_code_for_pointlist(pointlist_status status)
-{
+static int exit_code_for_pointlist(pointlist_status status) {
     switch (status) {
-    case POINTLIST_OK:
-        return CLI_EXIT_OK;
-    case POINTLIST_IO:
-        return CLI_EXIT_IO;
-    case POINTLIST_FORMAT:
-        return CLI_EXIT_INVALID;
-    default:
-        return CLI_EXIT_RUNTIME;
+    case POINTLIST_OK: return CLI_EXIT_OK;
+    case POINTLIST_IO: return CLI_EXIT_IO;
+    case POINTLIST_FORMAT: return CLI_EXIT_INVALID;
+    default: return CLI_EXIT_RUNTIME;
     }
 }
 
-static int load_point_list(const build_options *options, pointlist *points)
-{
+static int load_point_list(const build_options *options, pointlist *points) {
     svdag_error message_error;
     char *message = message_error.message;
     pointlist_status status;
@@ -321,9 +297,10 @@ static int load_point_list(const build_options *options, pointlist *points)
     if (options->format == INPUT_BINARY) {
         status = pointlist_read_binary(in, points, message, sizeof message);
     } else {
-        pointlist_text_colors colors = options->format == INPUT_TEXT_XYZ   ? POINTLIST_COLORS_IGNORE
-                                       : options->format == INPUT_TEXT_RGB ? POINTLIST_COLORS_REQUIRE
-                                                                           : POINTLIST_COLORS_AUTO;
+        pointlist_text_colors colors = options->format == INPUT_TEXT_XYZ ? POINTLIST_COLORS_IGNORE
+                                       : options->format == INPUT_TEXT_RGB
+                                           ? POINTLIST_COLORS_REQUIRE
+                                           : POINTLIST_COLORS_AUTO;
         status = pointlist_read_text(in, colors, points, message, sizeof message);
     }
     fclose(in);
@@ -335,25 +312,18 @@ static int load_point_list(const build_options *options, pointlist *points)
 }
 
 #ifdef SVDAG_TOOL_HAVE_VOX
-static int exit_code_for_vox(svdag_result result)
-{
+static int exit_code_for_vox(svdag_result result) {
     switch (result) {
-    case SVDAG_OK:
-        return CLI_EXIT_OK;
-    case SVDAG_ERR_IO:
-        return CLI_EXIT_IO;
+    case SVDAG_OK: return CLI_EXIT_OK;
+    case SVDAG_ERR_IO: return CLI_EXIT_IO;
     case SVDAG_ERR_MALFORMED:
-    case SVDAG_ERR_TRUNCATED:
-        return CLI_EXIT_INVALID;
-    case SVDAG_ERR_UNSUPPORTED_VERSION:
-        return CLI_EXIT_UNSUPPORTED;
-    default:
-        return CLI_EXIT_RUNTIME;
+    case SVDAG_ERR_TRUNCATED: return CLI_EXIT_INVALID;
+    case SVDAG_ERR_UNSUPPORTED_VERSION: return CLI_EXIT_UNSUPPORTED;
+    default: return CLI_EXIT_RUNTIME;
     }
 }
 
-static int load_vox(const build_options *options, pointlist *points)
-{
+static int load_vox(const build_options *options, pointlist *points) {
     svdag_error message_error;
     char *message = message_error.message;
     svdag_vox_scene *scene = NULL;
@@ -377,11 +347,11 @@ static int load_vox(const build_options *options, pointlist *points)
     return CLI_EXIT_OK;
 }
 #else
-static int load_vox(const build_options *options, pointlist *points)
-{
+static int load_vox(const build_options *options, pointlist *points) {
     (void)points;
-    cli_error("build", options->input, ".vox input is not available in this build "
-                                       "(the svdag_vox importer was not found)");
+    cli_error("build", options->input,
+              ".vox input is not available in this build "
+              "(the svdag_vox importer was not found)");
     return CLI_EXIT_UNSUPPORTED;
 }
 #endif
@@ -395,35 +365,29 @@ typedef struct placement {
 
 /* Grows the bounding box low..high (empty while *seen is 0) by points. */
 static void bound_points(const int32_t *xyz, size_t count, int *seen, int64_t low[3],
-                         int64_t high[3])
-{
+                         int64_t high[3]) {
     for (size_t i = 0; i < count; ++i) {
         for (int axis = 0; axis < 3; ++axis) {
             int64_t v = xyz[3 * i + axis];
-            if (!*seen || v < low[axis])
-                low[axis] = v;
-            if (!*seen || v > high[axis])
-                high[axis] = v;
+            if (!*seen || v < low[axis]) low[axis] = v;
+            if (!*seen || v > high[axis]) high[axis] = v;
         }
         *seen = 1;
     }
 }
 
 static int place_bounds(const build_options *options, const int64_t low[3], const int64_t high[3],
-                        placement *out_placement)
-{
+                        placement *out_placement) {
     int64_t extent = 0;
     uint32_t needed = SVDAG_MIN_BUILD_DEPTH;
     int64_t side;
     for (int axis = 0; axis < 3; ++axis)
-        if (high[axis] - low[axis] > extent)
-            extent = high[axis] - low[axis];
-    while (needed <= SVDAG_MAX_BUILD_DEPTH && ((int64_t)1 << needed) <= extent)
-        ++needed;
+        if (high[axis] - low[axis] > extent) extent = high[axis] - low[axis];
+    while (needed <= SVDAG_MAX_BUILD_DEPTH && ((int64_t)1 << needed) <= extent) ++needed;
     if (needed > SVDAG_MAX_BUILD_DEPTH) {
         cli_error("build", options->input,
-                  "the voxels span %" PRId64 " positions on one axis; at most 2^%u fit",
-                  extent + 1, SVDAG_MAX_BUILD_DEPTH);
+                  "the voxels span %" PRId64 " positions on one axis; at most 2^%u fit", extent + 1,
+                  SVDAG_MAX_BUILD_DEPTH);
         return CLI_EXIT_RUNTIME;
     }
     if (options->depth != 0 && options->depth < needed) {
@@ -439,16 +403,14 @@ static int place_bounds(const build_options *options, const int64_t low[3], cons
      * of the range starts its grid lower instead, which still contains it. */
     for (int axis = 0; axis < 3; ++axis) {
         int64_t origin = low[axis];
-        if (origin + side - 1 > INT32_MAX)
-            origin = (int64_t)INT32_MAX - (side - 1);
+        if (origin + side - 1 > INT32_MAX) origin = (int64_t)INT32_MAX - (side - 1);
         out_placement->origin[axis] = origin;
     }
     return CLI_EXIT_OK;
 }
 
 static int place_points(const build_options *options, const pointlist *points,
-                        placement *out_placement)
-{
+                        placement *out_placement) {
     int64_t low[3] = {0, 0, 0}, high[3] = {0, 0, 0};
     int seen = 0;
     bound_points(points->xyz, points->count, &seen, low, high);
@@ -465,8 +427,7 @@ typedef struct svpts_stream {
     int has_rgb;
 } svpts_stream;
 
-static int svpts_open(const build_options *options, svpts_stream *s)
-{
+static int svpts_open(const build_options *options, svpts_stream *s) {
     char message[256] = "";
     int sized = 0;
     pointlist_status status;
@@ -493,8 +454,7 @@ static int svpts_open(const build_options *options, svpts_stream *s)
 
 /* Reads count records from the current position; rgb may be NULL. */
 static int svpts_batch(const build_options *options, svpts_stream *s, uint64_t first, size_t count,
-                       int32_t *xyz, uint8_t *rgb)
-{
+                       int32_t *xyz, uint8_t *rgb) {
     char message[256] = "";
     pointlist_status status = pointlist_read_binary_records(s->in, s->has_rgb, count, xyz, rgb,
                                                             first, message, sizeof message);
@@ -505,29 +465,24 @@ static int svpts_batch(const build_options *options, svpts_stream *s, uint64_t f
     return CLI_EXIT_OK;
 }
 
-static int svpts_place(const build_options *options, svpts_stream *s, placement *place)
-{
+static int svpts_place(const build_options *options, svpts_stream *s, placement *place) {
     int64_t low[3] = {0, 0, 0}, high[3] = {0, 0, 0};
     int seen = 0;
     int32_t *xyz = malloc(ADD_BATCH * 3 * sizeof *xyz);
     int status = xyz ? CLI_EXIT_OK : CLI_EXIT_RUNTIME;
-    if (!xyz)
-        cli_error("build", options->input, "out of memory");
+    if (!xyz) cli_error("build", options->input, "out of memory");
     for (uint64_t start = 0; start < s->count && status == CLI_EXIT_OK; start += ADD_BATCH) {
         size_t count = s->count - start < ADD_BATCH ? (size_t)(s->count - start) : ADD_BATCH;
         status = svpts_batch(options, s, start, count, xyz, NULL);
-        if (status == CLI_EXIT_OK)
-            bound_points(xyz, count, &seen, low, high);
+        if (status == CLI_EXIT_OK) bound_points(xyz, count, &seen, low, high);
     }
     free(xyz);
-    if (status == CLI_EXIT_OK)
-        status = place_bounds(options, low, high, place);
+    if (status == CLI_EXIT_OK) status = place_bounds(options, low, high, place);
     return status;
 }
 
 static int svpts_add(svdag_builder *builder, const build_options *options, svpts_stream *s,
-                     const placement *place, int colors_stored)
-{
+                     const placement *place, int colors_stored) {
     int32_t *raw = malloc(ADD_BATCH * 3 * sizeof *raw);
     uint32_t *xyz = malloc(ADD_BATCH * 3 * sizeof *xyz);
     uint8_t *rgb = s->has_rgb ? malloc(ADD_BATCH * 3) : NULL;
@@ -557,8 +512,7 @@ static int svpts_add(svdag_builder *builder, const build_options *options, svpts
         size_t count = s->count - start < ADD_BATCH ? (size_t)(s->count - start) : ADD_BATCH;
         svdag_result r;
         status = svpts_batch(options, s, start, count, raw, rgb);
-        if (status != CLI_EXIT_OK)
-            break;
+        if (status != CLI_EXIT_OK) break;
         for (size_t i = 0; i < count; ++i)
             for (int axis = 0; axis < 3; ++axis)
                 xyz[3 * i + axis] = (uint32_t)((int64_t)raw[3 * i + axis] - place->origin[axis]);
@@ -579,8 +533,7 @@ static int svpts_add(svdag_builder *builder, const build_options *options, svpts
 
 
 /* Metadata values must be UTF-8 ([META-002]); a file name need not be. */
-static void sanitize_utf8(char *text)
-{
+static void sanitize_utf8(char *text) {
     unsigned char *s = (unsigned char *)text;
     while (*s) {
         size_t length = 0;
@@ -593,8 +546,7 @@ static void sanitize_utf8(char *text)
         else if (*s >= 0xF0 && *s <= 0xF4)
             length = 4;
         for (size_t k = 1; k < length; ++k)
-            if ((s[k] & 0xC0u) != 0x80u)
-                length = 0;
+            if ((s[k] & 0xC0u) != 0x80u) length = 0;
         /* Overlong and surrogate forms are rare enough in file names that
          * replacing only structurally broken bytes is enough here. */
         if (length == 0) {
@@ -607,8 +559,7 @@ static void sanitize_utf8(char *text)
 
 /* Metadata and the origin: what the file records about where it came from. */
 static int record_provenance(svdag_builder *builder, const build_options *options,
-                        const placement *place, int colors_stored)
-{
+                             const placement *place, int colors_stored) {
     char generator[64];
     char *source;
     svdag_result r;
@@ -620,8 +571,7 @@ static int record_provenance(svdag_builder *builder, const build_options *option
      * build ran. */
     length = strlen(cli_basename(options->input));
     source = malloc(length + 1);
-    if (r == SVDAG_OK && !source)
-        r = SVDAG_ERR_OUT_OF_MEMORY;
+    if (r == SVDAG_OK && !source) r = SVDAG_ERR_OUT_OF_MEMORY;
     if (r == SVDAG_OK) {
         memcpy(source, cli_basename(options->input), length + 1);
         sanitize_utf8(source);
@@ -644,9 +594,8 @@ static int record_provenance(svdag_builder *builder, const build_options *option
     return CLI_EXIT_OK;
 }
 
-static int add_points(svdag_builder *builder, const build_options *options,
-                      const pointlist *points, const placement *place, int colors_stored)
-{
+static int add_points(svdag_builder *builder, const build_options *options, const pointlist *points,
+                      const placement *place, int colors_stored) {
     uint32_t *xyz = malloc(ADD_BATCH * 3 * sizeof *xyz);
     cli_progress progress;
     if (!xyz) {
@@ -687,17 +636,14 @@ static int add_points(svdag_builder *builder, const build_options *options,
 }
 
 static void print_summary(const build_options *options, svdag_builder *builder,
-                          const placement *place, double seconds)
-{
+                          const placement *place, double seconds) {
     svdag_build_stats stats = {.struct_size = sizeof stats};
     struct stat st;
     uint64_t file_size = 0;
     memset(&stats, 0, sizeof stats);
     stats.struct_size = sizeof stats;
-    if (svdag_builder_stats(builder, &stats) != SVDAG_OK)
-        return;
-    if (stat(options->output, &st) == 0)
-        file_size = (uint64_t)st.st_size;
+    if (svdag_builder_stats(builder, &stats) != SVDAG_OK) return;
+    if (stat(options->output, &st) == 0) file_size = (uint64_t)st.st_size;
     double voxels = (double)stats.voxel_count;
     double file_bpv = voxels > 0 ? 8.0 * (double)file_size / voxels : NAN;
     double dag_bpv = voxels > 0 ? 8.0 * (double)stats.dag_bytes / voxels : NAN;
@@ -714,13 +660,14 @@ static void print_summary(const build_options *options, svdag_builder *builder,
         cli_json_number(stdout, file_bpv, 6);
         fputs(", \"geometry_decoded_bits_per_voxel\": ", stdout);
         cli_json_number(stdout, dag_bpv, 6);
-        printf(", \"geometry\": \"%s\", \"codec\": \"%s\", \"zstd_level\": %d, \"seconds\": %.3f}\n",
-               options->transport ? "transport" : "dag", options->zstd ? "zstd" : "none",
-               options->zstd ? options->zstd_level : 0, seconds);
+        printf(
+            ", \"geometry\": \"%s\", \"codec\": \"%s\", \"zstd_level\": %d, \"seconds\": %.3f}\n",
+            options->transport ? "transport" : "dag", options->zstd ? "zstd" : "none",
+            options->zstd ? options->zstd_level : 0, seconds);
         return;
     }
-    fprintf(stderr, "svdag build: %s: %" PRIu64 " voxels (%" PRIu64 " given), depth %u, %" PRIu64
-                    " bytes",
+    fprintf(stderr,
+            "svdag build: %s: %" PRIu64 " voxels (%" PRIu64 " given), depth %u, %" PRIu64 " bytes",
             options->output, stats.voxel_count, stats.input_count, place->depth, file_size);
     /* The geometry's size decoded, not as stored: with zstd it can exceed
      * the file's, so the label says which it is. */
@@ -729,8 +676,7 @@ static void print_summary(const build_options *options, svdag_builder *builder,
     fprintf(stderr, ", %.2f s\n", seconds);
 }
 
-int cmd_build(int argc, char **argv)
-{
+int cmd_build(int argc, char **argv) {
     build_options options;
     pointlist points;
     placement place;
@@ -745,39 +691,34 @@ int cmd_build(int argc, char **argv)
     int status = parse_arguments(argc, argv, &options);
     double start_time = cli_now_seconds();
 
-    if (status < 0)
-        return CLI_EXIT_OK; /* --help */
-    if (status != 0)
-        return status;
+    if (status < 0) return CLI_EXIT_OK; /* --help */
+    if (status != 0) return status;
     /* A FIFO as input would block the readers; refused first. */
-    if ((status = cli_check_regular_input("build", options.input)) != CLI_EXIT_OK)
-        return status;
+    if ((status = cli_check_regular_input("build", options.input)) != CLI_EXIT_OK) return status;
 
     pointlist_init(&points);
     memset(&stream, 0, sizeof stream);
     if (options.format == INPUT_BINARY && stat(options.input, &input_stat) == 0 &&
         S_ISREG(input_stat.st_mode)) {
         status = svpts_open(&options, &stream);
-        if (status == CLI_EXIT_OK)
-            status = svpts_place(&options, &stream, &place);
+        if (status == CLI_EXIT_OK) status = svpts_place(&options, &stream, &place);
         points.has_rgb = stream.has_rgb;
     } else {
         status = options.format == INPUT_VOX ? load_vox(&options, &points)
                                              : load_point_list(&options, &points);
-        if (status == CLI_EXIT_OK)
-            status = place_points(&options, &points, &place);
+        if (status == CLI_EXIT_OK) status = place_points(&options, &points, &place);
     }
     if (status != CLI_EXIT_OK) {
         pointlist_free(&points);
-        if (stream.in)
-            fclose(stream.in);
+        if (stream.in) fclose(stream.in);
         return status;
     }
 
     colors_stored = points.has_rgb && options.counters != SVDAG_COUNTERS_NONE;
     if (points.has_rgb && !colors_stored && !options.quiet)
-        fprintf(stderr, "svdag build: %s: warning: --counters none stores no attributes; "
-                        "colors dropped\n",
+        fprintf(stderr,
+                "svdag build: %s: warning: --counters none stores no attributes; "
+                "colors dropped\n",
                 options.input);
 
     memset(&builder_options, 0, sizeof builder_options);
@@ -795,8 +736,7 @@ int cmd_build(int argc, char **argv)
     r = svdag_builder_create(&builder_options, &builder);
     if (r != SVDAG_OK) {
         pointlist_free(&points);
-        if (stream.in)
-            fclose(stream.in);
+        if (stream.in) fclose(stream.in);
         cli_error_result("build", options.output, r, NULL);
         return cli_exit_code_for_result(r);
     }
@@ -807,8 +747,7 @@ int cmd_build(int argc, char **argv)
         status = add_points(builder, &options, &points, &place, colors_stored);
     }
     pointlist_free(&points);
-    if (status == CLI_EXIT_OK)
-        status = record_provenance(builder, &options, &place, colors_stored);
+    if (status == CLI_EXIT_OK) status = record_provenance(builder, &options, &place, colors_stored);
     if (status != CLI_EXIT_OK) {
         svdag_builder_destroy(builder);
         return status;

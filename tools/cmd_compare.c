@@ -42,8 +42,7 @@
 #include "cli_ticker.h"
 #include "svdag.h"
 
-static void print_usage(FILE *out)
-{
+static void print_usage(FILE *out) {
     fputs("usage: svdag compare A B [--stream S] [--tolerance E] [--min-psnr DB]\n"
           "                     [--format text|json] [--max-memory SIZE] [--progress]\n"
           "PSNR and maximum error between the colours of two files with the same geometry.\n"
@@ -70,15 +69,13 @@ static void print_usage(FILE *out)
  * before anything is printed. */
 static cli_ticker *busy;
 
-static void stop_busy(void)
-{
+static void stop_busy(void) {
     cli_ticker_stop(busy);
     busy = NULL;
 }
 
 static svdag_reader *open_or_report(const char *path, const svdag_read_options *options,
-                                    int *exit_code)
-{
+                                    int *exit_code) {
     svdag_reader *reader = NULL;
     svdag_error error;
     svdag_result r = svdag_reader_open_file(path, options, &reader, &error);
@@ -94,8 +91,7 @@ static svdag_reader *open_or_report(const char *path, const svdag_read_options *
 /* Same geometry, first by the cheap summaries: info fields, level sizes
  * and parts; then (in cmd_compare) every voxel of A must be in B with the
  * same attribute index. */
-static const char *geometry_difference(const svdag_reader *a, const svdag_reader *b)
-{
+static const char *geometry_difference(const svdag_reader *a, const svdag_reader *b) {
     svdag_info ia = {.struct_size = sizeof ia}, ib = {.struct_size = sizeof ib};
     svdag_reader_info(a, &ia);
     svdag_reader_info(b, &ib);
@@ -116,8 +112,7 @@ static const char *geometry_difference(const svdag_reader *a, const svdag_reader
         svdag_part_info pa = {.struct_size = sizeof pa}, pb = {.struct_size = sizeof pb};
         svdag_reader_part(a, p, &pa);
         svdag_reader_part(b, p, &pb);
-        if (memcmp(&pa, &pb, sizeof pa) != 0)
-            return "the parts differ";
+        if (memcmp(&pa, &pb, sizeof pa) != 0) return "the parts differ";
     }
     return NULL;
 }
@@ -128,8 +123,7 @@ typedef struct walk {
     int differs;
 } walk;
 
-static int check_voxels(void *user, const uint32_t *xyz, const uint64_t *index, size_t count)
-{
+static int check_voxels(void *user, const uint32_t *xyz, const uint64_t *index, size_t count) {
     walk *w = user;
     uint64_t *other = malloc(count * sizeof *other);
     if (!other) {
@@ -139,14 +133,12 @@ static int check_voxels(void *user, const uint32_t *xyz, const uint64_t *index, 
     if (svdag_reader_attribute_index_batch(w->other, w->part, xyz, count, other) != SVDAG_OK)
         w->differs = 1;
     for (size_t i = 0; i < count && !w->differs; ++i)
-        if (index ? other[i] != index[i] : other[i] == UINT64_MAX)
-            w->differs = 1;
+        if (index ? other[i] != index[i] : other[i] == UINT64_MAX) w->differs = 1;
     free(other);
     return w->differs;
 }
 
-static int parse_number(const char *text, double *out)
-{
+static int parse_number(const char *text, double *out) {
     char *end;
     double v = strtod(text, &end);
     if (end == text || *end || !(v >= 0 && v < 1000)) {
@@ -157,8 +149,7 @@ static int parse_number(const char *text, double *out)
     return 0;
 }
 
-static void print_json_names(const char *const paths[2])
-{
+static void print_json_names(const char *const paths[2]) {
     fputs("{\"a\": ", stdout);
     cli_json_cstring(stdout, paths[0]);
     fputs(", \"b\": ", stdout);
@@ -167,16 +158,14 @@ static void print_json_names(const char *const paths[2])
 
 /* The JSON answer when there is nothing to measure: scripts get one object
  * on every exit 7, not an empty stdout. */
-static void print_json_difference(const char *const paths[2], const char *difference)
-{
+static void print_json_difference(const char *const paths[2], const char *difference) {
     print_json_names(paths);
     fputs(", \"comparable\": false, \"difference\": ", stdout);
     cli_json_cstring(stdout, difference);
     fputs(", \"within_tolerance\": false}\n", stdout);
 }
 
-int cmd_compare(int argc, char **argv)
-{
+int cmd_compare(int argc, char **argv) {
     const char *paths[2] = {NULL, NULL};
     int count = 0, json = 0;
     uint32_t stream = 0;
@@ -189,11 +178,9 @@ int cmd_compare(int argc, char **argv)
             print_usage(stdout);
             return CLI_EXIT_OK;
         }
-        if (cli_progress_option(arg))
-            continue;
+        if (cli_progress_option(arg)) continue;
         if ((got = cli_max_memory_option("compare", argc, argv, &i, &read_options)) != 0) {
-            if (got < 0)
-                return CLI_EXIT_USAGE;
+            if (got < 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((got = cli_option_value("compare", argc, argv, &i, "--stream", &value)) != 0) {
@@ -202,28 +189,22 @@ int cmd_compare(int argc, char **argv)
             continue;
         }
         if ((got = cli_option_value("compare", argc, argv, &i, "--tolerance", &value)) != 0) {
-            if (got < 0 || parse_number(value, &tolerance))
-                return CLI_EXIT_USAGE;
+            if (got < 0 || parse_number(value, &tolerance)) return CLI_EXIT_USAGE;
             continue;
         }
         if ((got = cli_option_value("compare", argc, argv, &i, "--min-psnr", &value)) != 0) {
-            if (got < 0 || parse_number(value, &min_psnr))
-                return CLI_EXIT_USAGE;
+            if (got < 0 || parse_number(value, &min_psnr)) return CLI_EXIT_USAGE;
             continue;
         }
         if ((got = cli_format_option("compare", argc, argv, &i, &json)) != 0) {
-            if (got < 0)
-                return CLI_EXIT_USAGE;
+            if (got < 0) return CLI_EXIT_USAGE;
             continue;
         }
-        if (cli_is_option(arg))
-            return cli_usage_error("compare", "unknown option '%s'", arg);
-        if (count == 2)
-            return cli_usage_error("compare", "unexpected argument '%s'", arg);
+        if (cli_is_option(arg)) return cli_usage_error("compare", "unknown option '%s'", arg);
+        if (count == 2) return cli_usage_error("compare", "unexpected argument '%s'", arg);
         paths[count++] = arg;
     }
-    if (count != 2)
-        return cli_usage_error("compare", "expected two files");
+    if (count != 2) return cli_usage_error("compare", "expected two files");
 
     int exit_code = CLI_EXIT_OK;
     busy = cli_ticker_start("svdag compare: comparing", 0);
@@ -240,8 +221,7 @@ int cmd_compare(int argc, char **argv)
         for (uint32_t p = 0; p < info.part_count && !difference; ++p) {
             walk w = {b, p, 0};
             svdag_reader_foreach_voxel(a, p, check_voxels, &w);
-            if (w.differs)
-                difference = "the voxels differ";
+            if (w.differs) difference = "the voxels differ";
         }
     }
     svdag_attribute_stream_info sa = {.struct_size = sizeof sa}, sb = {.struct_size = sizeof sb};
@@ -251,29 +231,28 @@ int cmd_compare(int argc, char **argv)
         stop_busy();
         cli_error("compare", ra != SVDAG_OK ? paths[0] : paths[1], "has no stream %u",
                   (unsigned)stream);
-        if (json)
-            print_json_difference(paths, "a file lacks the stream");
+        if (json) print_json_difference(paths, "a file lacks the stream");
         svdag_reader_close(a);
         svdag_reader_close(b);
         return CLI_EXIT_DIFFERENCE;
     }
-    if (!difference && (sa.element_count != sb.element_count ||
-                        sa.channel_count != sb.channel_count ||
-                        sa.channel_type != SVDAG_CHANNEL_U8 ||
-                        sb.channel_type != SVDAG_CHANNEL_U8))
+    if (!difference &&
+        (sa.element_count != sb.element_count || sa.channel_count != sb.channel_count ||
+         sa.channel_type != SVDAG_CHANNEL_U8 || sb.channel_type != SVDAG_CHANNEL_U8))
         difference = "the streams differ in element count or channels (or are not u8)";
     if (difference) {
         stop_busy();
         cli_error("compare", NULL, "%s and %s: %s", paths[0], paths[1], difference);
-        if (json)
-            print_json_difference(paths, difference);
+        if (json) print_json_difference(paths, difference);
         svdag_reader_close(a);
         svdag_reader_close(b);
         return CLI_EXIT_DIFFERENCE;
     }
     uint64_t n = sa.element_count;
     uint32_t channels = sa.channel_count;
-    enum { BATCH = 1 << 16 };
+    enum {
+        BATCH = 1 << 16
+    };
     uint8_t *xa = malloc((size_t)BATCH * channels), *xb = malloc((size_t)BATCH * channels);
     if (!xa || !xb) {
         free(xa);
@@ -352,7 +331,7 @@ int cmd_compare(int argc, char **argv)
                   "%s and %s: max_error %.6f exceeds --tolerance %.6f (element %" PRIu64 ")",
                   paths[0], paths[1], max_error, tolerance, max_at);
     if (under_psnr)
-        cli_error("compare", NULL, "%s and %s: psnr %.2f dB is below --min-psnr %.2f dB",
-                  paths[0], paths[1], psnr, min_psnr);
+        cli_error("compare", NULL, "%s and %s: psnr %.2f dB is below --min-psnr %.2f dB", paths[0],
+                  paths[1], psnr, min_psnr);
     return fails ? CLI_EXIT_DIFFERENCE : CLI_EXIT_OK;
 }

@@ -139,7 +139,7 @@
 #include "svdag_openvdb.h"
 
 typedef struct convert_arguments {
-    cli_output destination;  /* made before a child process is started */
+    cli_output destination; /* made before a child process is started */
     const char *input;
     const char *output;
     int list;
@@ -153,60 +153,61 @@ typedef struct convert_arguments {
     svdag_read_options read_options; /* an .svdag input: --max-memory */
 } convert_arguments;
 
-static void print_usage(FILE *out)
-{
-    fputs("usage: svdag convert IN.vdb|IN.nvdb OUT.svdag [--grid NAME] [--grid-index I]\n"
-          "           [--surface|--active|--threshold T] [--color-grid NAME] [--color-grid-index I]\n"
-          "           [--linear-color] [--scalar-grid NAME] [--scalar-grid-index I] [--no-attributes]\n"
-          "           [--depth D] [--counters MODE] [--lod] [--zstd [LEVEL]] [--threads N]\n"
-          "           [--max-memory SIZE] [--format text|json] [--quiet]\n"
-          "       svdag convert IN.svdag OUT.vdb [--grid NAME] [--mask] [--no-attributes]\n"
-          "           [--lod-grids N|all] [--compression default|none|zip|blosc]\n"
-          "           [--max-memory SIZE] [--format text|json] [--quiet]\n"
-          "       svdag convert --list IN.vdb|IN.nvdb [--format text|json]\n"
-          "Converts one grid of an OpenVDB (.vdb) or NanoVDB (.nvdb) file to .svdag, or an\n"
-          ".svdag file to OpenVDB; --list lists the grids of a VDB file.\n"
-          "\n"
-          "to .svdag:\n"
-          "  --grid NAME         the grid to convert, by name (default: the grids this\n"
-          "                      command wrote from a .svdag, else the first grid)\n"
-          "  --grid-index I      the grid by position, 0..2^32-1 (among those named NAME\n"
-          "                      with --grid, else among all, in --list order)\n"
-          "  --surface           level sets: the surface voxels, <= 0 with a face\n"
-          "                      neighbour > 0 (the default)\n"
-          "  --active            level sets: every active voxel\n"
-          "  --threshold T       fog volumes: voxels with a value above T, a number in the\n"
-          "                      grid's unit (default 0)\n"
-          "  --color-grid NAME   a Vec3 grid added as RGB8 sRGB colour\n"
-          "  --color-grid-index I  the colour grid by position, 0..2^32-1\n"
-          "  --linear-color      the colour as linear RGB float instead of sRGB8\n"
-          "  --scalar-grid NAME  a float grid added as a scalar attribute\n"
-          "  --scalar-grid-index I  the scalar grid by position, 0..2^32-1\n"
-          "  --no-attributes     geometry only (also to .vdb: no value grids)\n"
-          "  --depth D           grid of 2^D voxels per axis, D in 2..21 (default: the\n"
-          "                      smallest that fits, at least 2)\n"
-          "  --counters MODE     per-node (default), per-pointer or none\n"
-          "  --lod               one attribute per octree node (level of detail)\n"
-          "  --zstd [LEVEL]      compress the sections with zstd, LEVEL 1..22 (default 3,\n"
-          "                      fast; 19 for archives)\n"
-          "  --threads N         builder threads, 1..1024\n"
-          "to .vdb:\n"
-          "  --grid NAME         the written grid's name (default: svdag.grid_name, else\n"
-          "                      \"voxels\")\n"
-          "  --mask              a MaskGrid instead of a BoolGrid (smaller; pyopenvdb 10\n"
-          "                      cannot read it)\n"
-          "  --lod-grids N|all   also N coarser topology grids NAME_lod1.., N in 0..21,\n"
-          "                      each halving the resolution; all: down to the root\n"
-          "  --compression C     default, none, zip or blosc (OpenVDB's stream codecs)\n"
-          "both:\n"
-          "  --max-memory SIZE   bound on the conversion's memory, bytes with K, M, G, T\n"
-          "                      (powers of 1024) or none; default half the physical\n"
-          "                      memory (an .svdag input: also the reader's bound)\n"
-          "  --format text|json  the summary (or --list) as text, or one JSON document on\n"
-          "                      stdout (tools/JSON.md)\n"
-          "  --quiet, -q         no summary, no progress (dropped data still warns)\n"
-          "  --list              list IN's grids on stdout instead of converting\n",
-          out);
+static void print_usage(FILE *out) {
+    fputs(
+        "usage: svdag convert IN.vdb|IN.nvdb OUT.svdag [--grid NAME] [--grid-index I]\n"
+        "           [--surface|--active|--threshold T] [--color-grid NAME] [--color-grid-index I]\n"
+        "           [--linear-color] [--scalar-grid NAME] [--scalar-grid-index I] "
+        "[--no-attributes]\n"
+        "           [--depth D] [--counters MODE] [--lod] [--zstd [LEVEL]] [--threads N]\n"
+        "           [--max-memory SIZE] [--format text|json] [--quiet]\n"
+        "       svdag convert IN.svdag OUT.vdb [--grid NAME] [--mask] [--no-attributes]\n"
+        "           [--lod-grids N|all] [--compression default|none|zip|blosc]\n"
+        "           [--max-memory SIZE] [--format text|json] [--quiet]\n"
+        "       svdag convert --list IN.vdb|IN.nvdb [--format text|json]\n"
+        "Converts one grid of an OpenVDB (.vdb) or NanoVDB (.nvdb) file to .svdag, or an\n"
+        ".svdag file to OpenVDB; --list lists the grids of a VDB file.\n"
+        "\n"
+        "to .svdag:\n"
+        "  --grid NAME         the grid to convert, by name (default: the grids this\n"
+        "                      command wrote from a .svdag, else the first grid)\n"
+        "  --grid-index I      the grid by position, 0..2^32-1 (among those named NAME\n"
+        "                      with --grid, else among all, in --list order)\n"
+        "  --surface           level sets: the surface voxels, <= 0 with a face\n"
+        "                      neighbour > 0 (the default)\n"
+        "  --active            level sets: every active voxel\n"
+        "  --threshold T       fog volumes: voxels with a value above T, a number in the\n"
+        "                      grid's unit (default 0)\n"
+        "  --color-grid NAME   a Vec3 grid added as RGB8 sRGB colour\n"
+        "  --color-grid-index I  the colour grid by position, 0..2^32-1\n"
+        "  --linear-color      the colour as linear RGB float instead of sRGB8\n"
+        "  --scalar-grid NAME  a float grid added as a scalar attribute\n"
+        "  --scalar-grid-index I  the scalar grid by position, 0..2^32-1\n"
+        "  --no-attributes     geometry only (also to .vdb: no value grids)\n"
+        "  --depth D           grid of 2^D voxels per axis, D in 2..21 (default: the\n"
+        "                      smallest that fits, at least 2)\n"
+        "  --counters MODE     per-node (default), per-pointer or none\n"
+        "  --lod               one attribute per octree node (level of detail)\n"
+        "  --zstd [LEVEL]      compress the sections with zstd, LEVEL 1..22 (default 3,\n"
+        "                      fast; 19 for archives)\n"
+        "  --threads N         builder threads, 1..1024\n"
+        "to .vdb:\n"
+        "  --grid NAME         the written grid's name (default: svdag.grid_name, else\n"
+        "                      \"voxels\")\n"
+        "  --mask              a MaskGrid instead of a BoolGrid (smaller; pyopenvdb 10\n"
+        "                      cannot read it)\n"
+        "  --lod-grids N|all   also N coarser topology grids NAME_lod1.., N in 0..21,\n"
+        "                      each halving the resolution; all: down to the root\n"
+        "  --compression C     default, none, zip or blosc (OpenVDB's stream codecs)\n"
+        "both:\n"
+        "  --max-memory SIZE   bound on the conversion's memory, bytes with K, M, G, T\n"
+        "                      (powers of 1024) or none; default half the physical\n"
+        "                      memory (an .svdag input: also the reader's bound)\n"
+        "  --format text|json  the summary (or --list) as text, or one JSON document on\n"
+        "                      stdout (tools/JSON.md)\n"
+        "  --quiet, -q         no summary, no progress (dropped data still warns)\n"
+        "  --list              list IN's grids on stdout instead of converting\n",
+        out);
 }
 
 /* Progress for both directions: one line per stage, terminal only. */
@@ -216,12 +217,10 @@ typedef struct progress_state {
     int quiet;
 } progress_state;
 
-static void on_progress(void *user, const char *stage, uint64_t done, uint64_t total)
-{
+static void on_progress(void *user, const char *stage, uint64_t done, uint64_t total) {
     progress_state *p = user;
     if (p->stage != stage && (p->stage == NULL || strcmp(p->stage, stage) != 0)) {
-        if (p->stage)
-            cli_progress_end(&p->bar);
+        if (p->stage) cli_progress_end(&p->bar);
         cli_progress_begin(&p->bar, stage, total, p->quiet);
         p->stage = stage;
     }
@@ -237,8 +236,7 @@ typedef struct dropped_list {
     char *message[MAX_DROPPED];
 } dropped_list;
 
-static const char *dropped_kind_name(svdag_vdb_dropped_kind kind)
-{
+static const char *dropped_kind_name(svdag_vdb_dropped_kind kind) {
     switch (kind) {
     case SVDAG_VDB_DROPPED_GRID: return "grid";
     case SVDAG_VDB_DROPPED_VALUES: return "values";
@@ -249,17 +247,14 @@ static const char *dropped_kind_name(svdag_vdb_dropped_kind kind)
     }
 }
 
-static char *copy_text(const char *text)
-{
+static char *copy_text(const char *text) {
     size_t n = strlen(text) + 1;
     char *copy = malloc(n);
-    if (copy)
-        memcpy(copy, text, n);
+    if (copy) memcpy(copy, text, n);
     return copy;
 }
 
-static void on_dropped(void *user, const svdag_vdb_dropped *dropped)
-{
+static void on_dropped(void *user, const svdag_vdb_dropped *dropped) {
     dropped_list *list = user;
     fputs("svdag convert: warning: ", stderr);
     cli_text_escaped(stderr, dropped->message, strlen(dropped->message));
@@ -273,8 +268,7 @@ static void on_dropped(void *user, const svdag_vdb_dropped *dropped)
     }
 }
 
-static void free_dropped(dropped_list *list)
-{
+static void free_dropped(dropped_list *list) {
     for (size_t i = 0; i < list->shown; ++i) {
         free(list->kind[i]);
         free(list->name[i]);
@@ -283,8 +277,7 @@ static void free_dropped(dropped_list *list)
     list->shown = list->count = 0;
 }
 
-static void json_dropped(const dropped_list *list)
-{
+static void json_dropped(const dropped_list *list) {
     fputs("\"dropped\": [", stdout);
     for (size_t i = 0; i < list->shown; ++i) {
         fputs(i ? ", {\"kind\": " : "{\"kind\": ", stdout);
@@ -302,28 +295,23 @@ static void json_dropped(const dropped_list *list)
  * checked its own arguments, so an invalid argument here is a grid that
  * cannot play the role asked: a runtime failure, like a missing grid, an
  * empty selection or a limit. */
-static int exit_code_for(svdag_result r)
-{
+static int exit_code_for(svdag_result r) {
     switch (r) {
-    case SVDAG_OK:
-        return CLI_EXIT_OK;
+    case SVDAG_OK: return CLI_EXIT_OK;
     case SVDAG_ERR_INVALID_ARGUMENT:
     case SVDAG_ERR_NOT_FOUND:
     case SVDAG_ERR_LIMIT_EXCEEDED:
-    case SVDAG_ERR_OUT_OF_MEMORY:
-        return CLI_EXIT_RUNTIME;
-    default:
-        return cli_exit_code_for_result(r);
+    case SVDAG_ERR_OUT_OF_MEMORY: return CLI_EXIT_RUNTIME;
+    default: return cli_exit_code_for_result(r);
     }
 }
 
-static int parse_index(const char *option, const char *value, uint32_t *out)
-{
+static int parse_index(const char *option, const char *value, uint32_t *out) {
     return cli_parse_u32("convert", option, value, 0, UINT32_MAX, out);
 }
 
-static int parse_choice(const char *option, const char *value, const char *const *names, int count, int *out)
-{
+static int parse_choice(const char *option, const char *value, const char *const *names, int count,
+                        int *out) {
     for (int i = 0; i < count; ++i)
         if (strcmp(value, names[i]) == 0) {
             *out = i;
@@ -332,8 +320,7 @@ static int parse_choice(const char *option, const char *value, const char *const
     return cli_usage_error("convert", "unknown %s '%s'", option, value);
 }
 
-static int parse_arguments(int argc, char **argv, convert_arguments *a)
-{
+static int parse_arguments(int argc, char **argv, convert_arguments *a) {
     static const char *const counters[] = {"per-node", "per-pointer", "none"};
     static const char *const compressions[] = {"default", "none", "zip", "blosc"};
     static const char *const formats[] = {"text", "json"};
@@ -373,72 +360,86 @@ static int parse_arguments(int argc, char **argv, convert_arguments *a)
             a->to_svdag.attribute_mode = SVDAG_ATTRIBUTES_LOD;
         } else if (strcmp(arg, "--mask") == 0) {
             a->to_vdb.topology = SVDAG_VDB_TOPOLOGY_MASK;
-        } else if ((matched = cli_zstd_option("convert", argc, argv, &i, &a->to_svdag.write.zstd_level)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+        } else if ((matched = cli_zstd_option("convert", argc, argv, &i,
+                                              &a->to_svdag.write.zstd_level)) != 0) {
+            if (matched < 0) return CLI_EXIT_USAGE;
             a->to_svdag.write.codec = SVDAG_CODEC_ZSTD;
         } else if ((matched = cli_option_value("convert", argc, argv, &i, "--grid", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             a->grid_name = value;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--grid-index", &value)) != 0) {
+        } else if ((matched =
+                        cli_option_value("convert", argc, argv, &i, "--grid-index", &value)) != 0) {
             if (matched < 0 || parse_index("--grid-index", value, &a->to_svdag.grid_index) != 0)
                 return CLI_EXIT_USAGE;
             a->have_grid_index = 1;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--color-grid", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+        } else if ((matched =
+                        cli_option_value("convert", argc, argv, &i, "--color-grid", &value)) != 0) {
+            if (matched < 0) return CLI_EXIT_USAGE;
             a->to_svdag.color_grid_name = value;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--color-grid-index", &value)) != 0) {
-            if (matched < 0 || parse_index("--color-grid-index", value, &a->to_svdag.color_grid_index) != 0)
+        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--color-grid-index",
+                                               &value)) != 0) {
+            if (matched < 0 ||
+                parse_index("--color-grid-index", value, &a->to_svdag.color_grid_index) != 0)
                 return CLI_EXIT_USAGE;
             a->have_color_index = 1;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--scalar-grid", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--scalar-grid",
+                                               &value)) != 0) {
+            if (matched < 0) return CLI_EXIT_USAGE;
             a->to_svdag.scalar_grid_name = value;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--scalar-grid-index", &value)) != 0) {
-            if (matched < 0 || parse_index("--scalar-grid-index", value, &a->to_svdag.scalar_grid_index) != 0)
+        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--scalar-grid-index",
+                                               &value)) != 0) {
+            if (matched < 0 ||
+                parse_index("--scalar-grid-index", value, &a->to_svdag.scalar_grid_index) != 0)
                 return CLI_EXIT_USAGE;
             a->have_scalar_index = 1;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--threshold", &value)) != 0) {
+        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--threshold", &value)) !=
+                   0) {
             char *end = NULL;
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             errno = 0;
             a->to_svdag.threshold = strtod(value, &end);
             if (end == value || *end != '\0' || errno == ERANGE)
                 return cli_usage_error("convert", "--threshold needs a number, not '%s'", value);
             a->to_svdag.voxels = SVDAG_VDB_VOXELS_THRESHOLD;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--depth", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("convert", "--depth", value, 2, 21, &a->to_svdag.depth) != 0)
+        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--depth", &value)) !=
+                   0) {
+            if (matched < 0 ||
+                cli_parse_u32("convert", "--depth", value, 2, 21, &a->to_svdag.depth) != 0)
                 return CLI_EXIT_USAGE;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--threads", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("convert", "--threads", value, 1, 1024, &a->to_svdag.thread_count) != 0)
+        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--threads", &value)) !=
+                   0) {
+            if (matched < 0 || cli_parse_u32("convert", "--threads", value, 1, 1024,
+                                             &a->to_svdag.thread_count) != 0)
                 return CLI_EXIT_USAGE;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--max-memory", &value)) != 0) {
-            if (matched < 0 || cli_parse_size("convert", "--max-memory", value, &a->max_memory) != 0)
+        } else if ((matched =
+                        cli_option_value("convert", argc, argv, &i, "--max-memory", &value)) != 0) {
+            if (matched < 0 ||
+                cli_parse_size("convert", "--max-memory", value, &a->max_memory) != 0)
                 return CLI_EXIT_USAGE;
             /* The same bound for the reader of an .svdag input, in place of
              * its expansion bound (cli_max_memory_option). */
             a->read_options.max_total_memory = a->max_memory;
             a->read_options.max_expansion = UINT32_MAX;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--counters", &value)) != 0) {
+        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--counters", &value)) !=
+                   0) {
             if (matched < 0 || parse_choice("--counters mode", value, counters, 3, &choice) != 0)
                 return CLI_EXIT_USAGE;
             a->to_svdag.counters = (svdag_counter_mode)choice;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--lod-grids", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--lod-grids", &value)) !=
+                   0) {
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "all") == 0)
                 a->to_vdb.lod_levels = UINT32_MAX;
-            else if (cli_parse_u32("convert", "--lod-grids", value, 0, 21, &a->to_vdb.lod_levels) != 0)
+            else if (cli_parse_u32("convert", "--lod-grids", value, 0, 21, &a->to_vdb.lod_levels) !=
+                     0)
                 return CLI_EXIT_USAGE;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--compression", &value)) != 0) {
+        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--compression",
+                                               &value)) != 0) {
             if (matched < 0 || parse_choice("--compression", value, compressions, 4, &choice) != 0)
                 return CLI_EXIT_USAGE;
             a->to_vdb.compression = (svdag_vdb_compression)choice;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--format", &value)) != 0) {
+        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--format", &value)) !=
+                   0) {
             if (matched < 0 || parse_choice("--format", value, formats, 2, &choice) != 0)
                 return CLI_EXIT_USAGE;
             a->json = choice == 1;
@@ -450,9 +451,9 @@ static int parse_arguments(int argc, char **argv, convert_arguments *a)
 }
 
 static int report_failure(const convert_arguments *a, svdag_result r, const svdag_error *error,
-                          const dropped_list *dropped)
-{
-    const char *message = error->result == r && error->message[0] ? error->message : svdag_result_string(r);
+                          const dropped_list *dropped) {
+    const char *message =
+        error->result == r && error->message[0] ? error->message : svdag_result_string(r);
     if (a->json) {
         fputs("{\"input\": ", stdout);
         cli_json_cstring(stdout, a->input ? a->input : "");
@@ -476,14 +477,14 @@ static int report_failure(const convert_arguments *a, svdag_result r, const svda
         if (error->result == r && error->rule[0] != '\0')
             snprintf(where, sizeof where, " [%.*s]", (int)sizeof error->rule, error->rule);
         if (error->result == r && error->offset != UINT64_MAX)
-            snprintf(where + strlen(where), sizeof where - strlen(where), " at byte %" PRIu64, error->offset);
+            snprintf(where + strlen(where), sizeof where - strlen(where), " at byte %" PRIu64,
+                     error->offset);
         cli_error("convert", NULL, "%s%s", message, where);
     }
     return exit_code_for(r);
 }
 
-static const char *class_name(svdag_vdb_grid_class c)
-{
+static const char *class_name(svdag_vdb_grid_class c) {
     switch (c) {
     case SVDAG_VDB_CLASS_LEVEL_SET: return "level-set";
     case SVDAG_VDB_CLASS_FOG_VOLUME: return "fog-volume";
@@ -495,20 +496,17 @@ static const char *class_name(svdag_vdb_grid_class c)
     }
 }
 
-static int list_grids(const convert_arguments *a)
-{
+static int list_grids(const convert_arguments *a) {
     svdag_vdb_grid_list *list = NULL;
     svdag_error error;
     const svdag_result r = svdag_vdb_list_grids(a->input, &list, &error);
-    if (r != SVDAG_OK)
-        return report_failure(a, r, &error, NULL);
-    if (a->json)
-        fputc('[', stdout);
+    if (r != SVDAG_OK) return report_failure(a, r, &error, NULL);
+    if (a->json) fputc('[', stdout);
     for (size_t g = 0; g < svdag_vdb_grid_list_count(list); ++g) {
         const svdag_vdb_grid_info *info = svdag_vdb_grid_list_get(list, g);
         if (a->json) {
-            printf("%s{\"index\": %" PRIu32 ", \"index_in_name\": %" PRIu32 ", \"name\": ", g ? ", " : "",
-                   info->index, info->index_in_name);
+            printf("%s{\"index\": %" PRIu32 ", \"index_in_name\": %" PRIu32 ", \"name\": ",
+                   g ? ", " : "", info->index, info->index_in_name);
             cli_json_cstring(stdout, info->name);
             fputs(", \"type\": ", stdout);
             cli_json_cstring(stdout, info->type);
@@ -520,10 +518,12 @@ static int list_grids(const convert_arguments *a)
             else
                 fputs("null", stdout);
             if (info->bbox_min[0] <= info->bbox_max[0])
-                printf(", \"bbox\": [[%d, %d, %d], [%d, %d, %d]]", info->bbox_min[0], info->bbox_min[1],
-                       info->bbox_min[2], info->bbox_max[0], info->bbox_max[1], info->bbox_max[2]);
-            printf(", \"voxel_size\": [%.17g, %.17g, %.17g], \"linear\": %s, \"codec\": ", info->voxel_size[0],
-                   info->voxel_size[1], info->voxel_size[2], info->transform_is_linear ? "true" : "false");
+                printf(", \"bbox\": [[%d, %d, %d], [%d, %d, %d]]", info->bbox_min[0],
+                       info->bbox_min[1], info->bbox_min[2], info->bbox_max[0], info->bbox_max[1],
+                       info->bbox_max[2]);
+            printf(", \"voxel_size\": [%.17g, %.17g, %.17g], \"linear\": %s, \"codec\": ",
+                   info->voxel_size[0], info->voxel_size[1], info->voxel_size[2],
+                   info->transform_is_linear ? "true" : "false");
             cli_json_cstring(stdout, info->codec);
             fputc('}', stdout);
             continue;
@@ -533,36 +533,33 @@ static int list_grids(const convert_arguments *a)
             cli_text_escaped(stdout, info->name, strlen(info->name));
         else
             fputs("(unnamed)", stdout);
-        printf(" [%" PRIu32 "] %s %s", info->index_in_name, info->value_type, class_name(info->grid_class));
+        printf(" [%" PRIu32 "] %s %s", info->index_in_name, info->value_type,
+               class_name(info->grid_class));
         if (info->active_voxel_count != UINT64_MAX)
             printf(" voxels=%" PRIu64, info->active_voxel_count);
         else
             printf(" voxels=?");
         if (info->bbox_min[0] <= info->bbox_max[0])
-            printf(" bbox=%d,%d,%d..%d,%d,%d", info->bbox_min[0], info->bbox_min[1], info->bbox_min[2],
-                   info->bbox_max[0], info->bbox_max[1], info->bbox_max[2]);
-        printf(" voxel_size=%.9g,%.9g,%.9g%s", info->voxel_size[0], info->voxel_size[1], info->voxel_size[2],
-               info->transform_is_linear ? "" : " frustum");
-        if (info->codec[0])
-            printf(" codec=%s", info->codec);
+            printf(" bbox=%d,%d,%d..%d,%d,%d", info->bbox_min[0], info->bbox_min[1],
+                   info->bbox_min[2], info->bbox_max[0], info->bbox_max[1], info->bbox_max[2]);
+        printf(" voxel_size=%.9g,%.9g,%.9g%s", info->voxel_size[0], info->voxel_size[1],
+               info->voxel_size[2], info->transform_is_linear ? "" : " frustum");
+        if (info->codec[0]) printf(" codec=%s", info->codec);
         putchar('\n');
     }
-    if (a->json)
-        fputs("]\n", stdout);
+    if (a->json) fputs("]\n", stdout);
     svdag_vdb_grid_list_destroy(list);
     return CLI_EXIT_OK;
 }
 
 /* Non-zero when the file starts with OpenVDB's magic number (OpenVDB reads
  * it; NanoVDB files are parsed by the converter). */
-static int is_openvdb_file(const char *path)
-{
+static int is_openvdb_file(const char *path) {
     static const unsigned char magic[8] = {0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0};
     unsigned char head[8];
     FILE *f = fopen(path, "rb");
     size_t n = f ? fread(head, 1, sizeof head, f) : 0;
-    if (f)
-        fclose(f);
+    if (f) fclose(f);
     return n == 8 && memcmp(head, magic, 8) == 0;
 }
 
@@ -580,8 +577,8 @@ static int is_openvdb_file(const char *path)
  * not this command. The child writes the output and the messages itself;
  * if it dies by a signal, the output folder is removed here and the crash
  * reported. */
-static int run_isolated(const convert_arguments *a, int (*work)(convert_arguments *), convert_arguments *args)
-{
+static int run_isolated(const convert_arguments *a, int (*work)(convert_arguments *),
+                        convert_arguments *args) {
     pid_t child;
     int status = 0;
     fflush(stdout);
@@ -607,71 +604,70 @@ static int run_isolated(const convert_arguments *a, int (*work)(convert_argument
     }
     while (waitpid(child, &status, 0) < 0) {
         if (errno != EINTR) {
-            cli_error("convert", a->input, "cannot wait for the reading process: %s", strerror(errno));
+            cli_error("convert", a->input, "cannot wait for the reading process: %s",
+                      strerror(errno));
             return CLI_EXIT_RUNTIME;
         }
     }
-    if (WIFEXITED(status))
-        return WEXITSTATUS(status);
+    if (WIFEXITED(status)) return WEXITSTATUS(status);
     cli_output_abort_all();
     if (a->json) {
         fputs("{\"input\": ", stdout);
         cli_json_cstring(stdout, a->input);
-        printf(", \"error\": {\"result\": \"malformed\", \"message\": \"OpenVDB stopped on signal %d while "
+        printf(", \"error\": {\"result\": \"malformed\", \"message\": \"OpenVDB stopped on signal "
+               "%d while "
                "reading the file\"}, \"dropped\": []}\n",
                WTERMSIG(status));
     }
     cli_error("convert", a->input,
-              "OpenVDB stopped on signal %d (%s) while reading this file: it is damaged or hostile. Reading "
+              "OpenVDB stopped on signal %d (%s) while reading this file: it is damaged or "
+              "hostile. Reading "
               ".vdb files is only as safe as OpenVDB; nothing was written",
               WTERMSIG(status), strsignal(WTERMSIG(status)));
     return CLI_EXIT_INVALID;
 }
 
-static int list_work(convert_arguments *a)
-{
-    return list_grids(a);
-}
+static int list_work(convert_arguments *a) { return list_grids(a); }
 
-static void print_summary(const convert_arguments *a, const svdag_vdb_convert_stats *stats, double seconds,
-                          int to_vdb, const dropped_list *dropped)
-{
+static void print_summary(const convert_arguments *a, const svdag_vdb_convert_stats *stats,
+                          double seconds, int to_vdb, const dropped_list *dropped) {
     static const char *const attribute_names[] = {"none", "color", "scalar", "vectors"};
-    const char *attribute =
-        attribute_names[stats->has_attribute >= 0 && stats->has_attribute <= 3 ? stats->has_attribute : 0];
+    const char *attribute = attribute_names[stats->has_attribute >= 0 && stats->has_attribute <= 3
+                                                ? stats->has_attribute
+                                                : 0];
     if (a->json) {
         fputs("{\"input\": ", stdout);
         cli_json_cstring(stdout, a->input);
         fputs(", \"output\": ", stdout);
         cli_json_cstring(stdout, a->output);
         printf(", \"direction\": \"%s\", \"voxels\": %" PRIu64 ", \"depth\": %" PRIu32
-               ", \"origin\": [%d, %d, %d], \"attribute\": \"%s\", \"grids\": %" PRIu32 ", \"tiles\": %" PRIu64
-               ", \"seconds\": %.3f, \"read_seconds\": %.3f, ",
+               ", \"origin\": [%d, %d, %d], \"attribute\": \"%s\", \"grids\": %" PRIu32
+               ", \"tiles\": %" PRIu64 ", \"seconds\": %.3f, \"read_seconds\": %.3f, ",
                to_vdb ? "to-vdb" : "to-svdag", stats->voxel_count, stats->depth, stats->origin[0],
-               stats->origin[1], stats->origin[2], attribute, stats->grid_count, stats->tile_count, seconds,
-               stats->read_seconds);
+               stats->origin[1], stats->origin[2], attribute, stats->grid_count, stats->tile_count,
+               seconds, stats->read_seconds);
         json_dropped(dropped);
         fputs("}\n", stdout);
         return;
     }
-    if (a->quiet)
-        return;
+    if (a->quiet) return;
     fprintf(stderr,
-            "svdag convert: %s -> %s: %" PRIu64 " voxels, depth %" PRIu32 ", origin %d %d %d, attribute %s",
-            cli_basename(a->input), cli_basename(a->output), stats->voxel_count, stats->depth, stats->origin[0],
-            stats->origin[1], stats->origin[2], attribute);
+            "svdag convert: %s -> %s: %" PRIu64 " voxels, depth %" PRIu32
+            ", origin %d %d %d, attribute %s",
+            cli_basename(a->input), cli_basename(a->output), stats->voxel_count, stats->depth,
+            stats->origin[0], stats->origin[1], stats->origin[2], attribute);
     if (stats->grid_count)
-        fprintf(stderr, ", %" PRIu32 " grid%s", stats->grid_count, stats->grid_count == 1 ? "" : "s");
-    if (stats->tile_count)
-        fprintf(stderr, ", %" PRIu64 " tiles", stats->tile_count);
+        fprintf(stderr, ", %" PRIu32 " grid%s", stats->grid_count,
+                stats->grid_count == 1 ? "" : "s");
+    if (stats->tile_count) fprintf(stderr, ", %" PRIu64 " tiles", stats->tile_count);
     if (dropped->count)
-        fprintf(stderr, ", %zu item%s dropped (warnings above)", dropped->count, dropped->count == 1 ? "" : "s");
+        fprintf(stderr, ", %zu item%s dropped (warnings above)", dropped->count,
+                dropped->count == 1 ? "" : "s");
     fprintf(stderr, ", %.2f s (reading %.2f s)\n", seconds, stats->read_seconds);
 }
 
 /* One conversion, output through a private folder (cli_output.h). */
-static int convert_work(convert_arguments *a)
-{
+static int convert_work(convert_arguments *a) {
     char in_ext[16], out_ext[16];
     progress_state progress;
     svdag_vdb_convert_stats stats;
@@ -723,20 +719,19 @@ static int convert_work(convert_arguments *a)
             const char *detail = error.result == r ? error.message : "";
             size_t length;
             if (detail[0] && strcmp(detail, svdag_result_string(r)) != 0)
-                snprintf(text, sizeof text, "%s: %s: %.255s", a->input, svdag_result_string(r), detail);
+                snprintf(text, sizeof text, "%s: %s: %.255s", a->input, svdag_result_string(r),
+                         detail);
             else
                 snprintf(text, sizeof text, "%s: %s", a->input, svdag_result_string(r));
             /* A long path truncates the message; that is fine. */
             length = strlen(text);
-            if (length >= sizeof error.message)
-                length = sizeof error.message - 1;
+            if (length >= sizeof error.message) length = sizeof error.message - 1;
             memcpy(error.message, text, length);
             error.message[length] = '\0';
             error.result = r;
         }
     }
-    if (progress.stage)
-        cli_progress_end(&progress.bar);
+    if (progress.stage) cli_progress_end(&progress.bar);
     if (r != SVDAG_OK) {
         cli_output_abort(output);
         code = report_failure(a, r, &error, &dropped);
@@ -744,14 +739,12 @@ static int convert_work(convert_arguments *a)
         return code;
     }
     code = cli_output_commit("convert", output);
-    if (code == 0)
-        print_summary(a, &stats, cli_now_seconds() - start, to_vdb, &dropped);
+    if (code == 0) print_summary(a, &stats, cli_now_seconds() - start, to_vdb, &dropped);
     free_dropped(&dropped);
     return code;
 }
 
-int cmd_convert(int argc, char **argv)
-{
+int cmd_convert(int argc, char **argv) {
     convert_arguments a;
     char in_ext[16], out_ext[16];
     int code;
@@ -760,28 +753,23 @@ int cmd_convert(int argc, char **argv)
     a.max_memory = cli_default_max_memory();
     a.read_options.struct_size = sizeof a.read_options;
     code = parse_arguments(argc, argv, &a);
-    if (code < 0)
-        return CLI_EXIT_OK;
-    if (code != 0)
-        return code;
+    if (code < 0) return CLI_EXIT_OK;
+    if (code != 0) return code;
     if (a.list) {
-        if (!a.input || a.output)
-            return cli_usage_error("convert", "--list takes one VDB file");
+        if (!a.input || a.output) return cli_usage_error("convert", "--list takes one VDB file");
         return is_openvdb_file(a.input) ? run_isolated(&a, list_work, &a) : list_grids(&a);
     }
     if (!a.input || !a.output)
         return cli_usage_error("convert", "an input and an output file are required");
     /* A FIFO given as input would block the readers; refused first. */
-    if ((code = cli_check_regular_input("convert", a.input)) != CLI_EXIT_OK)
-        return code;
+    if ((code = cli_check_regular_input("convert", a.input)) != CLI_EXIT_OK) return code;
     cli_extension(a.input, in_ext, sizeof in_ext);
     cli_extension(a.output, out_ext, sizeof out_ext);
-    if ((strcmp(in_ext, "vdb") == 0 || strcmp(in_ext, "nvdb") == 0) && strcmp(out_ext, "svdag") == 0) {
+    if ((strcmp(in_ext, "vdb") == 0 || strcmp(in_ext, "nvdb") == 0) &&
+        strcmp(out_ext, "svdag") == 0) {
         code = cli_output_begin("convert", a.output, &a.destination);
-        if (code != 0)
-            return code;
-        if (!is_openvdb_file(a.input))
-            return convert_work(&a);
+        if (code != 0) return code;
+        if (!is_openvdb_file(a.input)) return convert_work(&a);
         code = run_isolated(&a, convert_work, &a);
         /* Whatever the child left (it commits or removes the folder
          * itself unless it was killed) goes. */
@@ -789,8 +777,8 @@ int cmd_convert(int argc, char **argv)
         return code;
     }
     if (strcmp(in_ext, "svdag") == 0 && strcmp(out_ext, "vdb") == 0) {
-        if (a.have_grid_index || a.to_svdag.color_grid_name || a.to_svdag.scalar_grid_name || a.have_color_index ||
-            a.have_scalar_index)
+        if (a.have_grid_index || a.to_svdag.color_grid_name || a.to_svdag.scalar_grid_name ||
+            a.have_color_index || a.have_scalar_index)
             return cli_usage_error("convert", "grid selection options apply to VDB input only");
         code = cli_output_begin("convert", a.output, &a.destination);
         return code ? code : convert_work(&a);

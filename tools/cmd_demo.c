@@ -73,8 +73,7 @@ typedef struct demo_times {
     double generate, build, write, validate, self_check;
 } demo_times;
 
-static void print_usage(FILE *out)
-{
+static void print_usage(FILE *out) {
     fputs("usage: svdag demo [OUTPUT] [--resolution N] [--threads N] [--zstd [LEVEL]]\n"
           "                  [--quiet]\n"
           "Writes a procedural scene of N^3 voxels (default 2048, a power of 2 in\n"
@@ -90,8 +89,7 @@ static void print_usage(FILE *out)
           out);
 }
 
-static int parse_resolution(const char *text, uint32_t *out_depth)
-{
+static int parse_resolution(const char *text, uint32_t *out_depth) {
     uint32_t resolution, depth = 0;
     if (cli_parse_u32("demo", "--resolution", text, 1u << PROCEDURAL_SCENE_MIN_DEPTH,
                       1u << PROCEDURAL_SCENE_MAX_DEPTH, &resolution) != 0)
@@ -100,15 +98,13 @@ static int parse_resolution(const char *text, uint32_t *out_depth)
         cli_usage_error("demo", "--resolution must be a power of 2, got '%s'", text);
         return -1;
     }
-    while ((1u << depth) < resolution)
-        ++depth;
+    while ((1u << depth) < resolution) ++depth;
     *out_depth = depth;
     return 0;
 }
 
 /* Returns 0 to go on, -1 after --help, or a usage exit code. */
-static int parse_arguments(int argc, char **argv, demo_options *options)
-{
+static int parse_arguments(int argc, char **argv, demo_options *options) {
     int options_done = 0;
     memset(options, 0, sizeof *options);
     options->depth = DEMO_DEFAULT_DEPTH;
@@ -119,8 +115,7 @@ static int parse_arguments(int argc, char **argv, demo_options *options)
         const char *value;
         int matched;
         if (options_done || !cli_is_option(arg)) {
-            if (options->output)
-                return cli_usage_error("demo", "unexpected argument '%s'", arg);
+            if (options->output) return cli_usage_error("demo", "unexpected argument '%s'", arg);
             options->output = arg;
             continue;
         }
@@ -142,47 +137,39 @@ static int parse_arguments(int argc, char **argv, demo_options *options)
             continue;
         }
         if ((matched = cli_option_value("demo", argc, argv, &i, "--resolution", &value)) != 0) {
-            if (matched < 0 || parse_resolution(value, &options->depth) != 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0 || parse_resolution(value, &options->depth) != 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("demo", argc, argv, &i, "--threads", &value)) != 0) {
             if (matched < 0 || cli_parse_u32("demo", "--threads", value, 1,
-                                             PROCEDURAL_SCENE_MAX_THREADS,
-                                             &options->threads) != 0)
+                                             PROCEDURAL_SCENE_MAX_THREADS, &options->threads) != 0)
                 return CLI_EXIT_USAGE;
             continue;
         }
         return cli_usage_error("demo", "unknown option '%s'", arg);
     }
-    if (!options->output)
-        options->output = DEMO_DEFAULT_OUTPUT;
+    if (!options->output) options->output = DEMO_DEFAULT_OUTPUT;
     return 0;
 }
 
 /* mkdir -p of the folder part of path. */
-static int create_parent_folders(const char *path)
-{
+static int create_parent_folders(const char *path) {
     size_t length = strlen(path);
     char *folder = malloc(length + 1);
     int status = 0;
-    if (!folder)
-        return -1;
+    if (!folder) return -1;
     memcpy(folder, path, length + 1);
     for (size_t i = 1; i < length && status == 0; ++i) {
-        if (folder[i] != '/')
-            continue;
+        if (folder[i] != '/') continue;
         folder[i] = '\0';
-        if (mkdir(folder, 0777) != 0 && errno != EEXIST)
-            status = -1;
+        if (mkdir(folder, 0777) != 0 && errno != EEXIST) status = -1;
         folder[i] = '/';
     }
     free(folder);
     return status;
 }
 
-static uint64_t next_random(uint64_t *state)
-{
+static uint64_t next_random(uint64_t *state) {
     uint64_t z = (*state += 0x9e3779b97f4a7c15u);
     z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
@@ -194,8 +181,7 @@ static uint64_t next_random(uint64_t *state)
  * Returns the number of disagreements; *out_result is set on a library
  * failure. */
 static size_t self_check(const svdag_reader *reader, uint32_t depth,
-                         const procedural_scene_voxels *scene, svdag_result *out_result)
-{
+                         const procedural_scene_voxels *scene, svdag_result *out_result) {
     uint32_t hits[3 * DEMO_SELF_CHECK_QUERIES];
     uint8_t found_batch[DEMO_SELF_CHECK_QUERIES];
     uint64_t state = 0x5eed5eedu;
@@ -210,8 +196,7 @@ static size_t self_check(const svdag_reader *reader, uint32_t depth,
         uint64_t index;
         uint8_t found = 0;
         memcpy(hits + 3 * q, p, sizeof hits[0] * 3);
-        if ((r = svdag_reader_contains(reader, 0, p[0], p[1], p[2], &found)) != SVDAG_OK)
-            break;
+        if ((r = svdag_reader_contains(reader, 0, p[0], p[1], p[2], &found)) != SVDAG_OK) break;
         if (!found) {
             ++disagreements;
             continue;
@@ -219,8 +204,7 @@ static size_t self_check(const svdag_reader *reader, uint32_t depth,
         if ((r = svdag_reader_attribute_index(reader, 0, p[0], p[1], p[2], &index)) != SVDAG_OK ||
             (r = svdag_reader_attribute(reader, 0, index, rgb, sizeof rgb)) != SVDAG_OK)
             break;
-        if (memcmp(rgb, scene->rgb + 3 * pick, 3) != 0)
-            ++disagreements;
+        if (memcmp(rgb, scene->rgb + 3 * pick, 3) != 0) ++disagreements;
     }
     if (r == SVDAG_OK && scene->count > 0) {
         r = svdag_reader_contains_batch(reader, 0, hits, DEMO_SELF_CHECK_QUERIES, found_batch);
@@ -241,8 +225,7 @@ static size_t self_check(const svdag_reader *reader, uint32_t depth,
             y = (p[1] + (uint32_t)((bits >> 8) % 3) - 1u) & mask;
             z = (p[2] + (uint32_t)((bits >> 16) % 3) - 1u) & mask;
         }
-        if ((r = svdag_reader_contains(reader, 0, x, y, z, &found)) != SVDAG_OK)
-            break;
+        if ((r = svdag_reader_contains(reader, 0, x, y, z, &found)) != SVDAG_OK) break;
         disagreements += (found != 0) != (procedural_scene_voxel(depth, x, y, z, NULL) != 0);
     }
     *out_result = r;
@@ -251,8 +234,7 @@ static size_t self_check(const svdag_reader *reader, uint32_t depth,
 
 static void print_summary(const demo_options *options, const svdag_build_stats *stats,
                           const uint64_t *level_nodes, uint64_t file_size,
-                          const demo_times *times)
-{
+                          const demo_times *times) {
     uint32_t resolution = 1u << options->depth;
     double voxels = stats->voxel_count ? (double)stats->voxel_count : 1.0;
     fprintf(stderr, "svdag demo: wrote %s\n", options->output);
@@ -269,14 +251,14 @@ static void print_summary(const demo_options *options, const svdag_build_stats *
             options->zstd ? "zstd, RGB8 colors included" : "uncompressed, RGB8 colors included");
     fprintf(stderr, "  DAG          %" PRIu64 " bytes, %.3f bits/voxel (geometry levels)\n",
             stats->dag_bytes, 8.0 * (double)stats->dag_bytes / voxels);
-    fprintf(stderr, "  time         generate %.2f s, build %.2f s, write %.2f s, "
-                    "validate %.2f s, self-check %.3f s\n",
+    fprintf(stderr,
+            "  time         generate %.2f s, build %.2f s, write %.2f s, "
+            "validate %.2f s, self-check %.3f s\n",
             times->generate, times->build, times->write, times->validate, times->self_check);
 }
 
-static svdag_result build_scene(const demo_options *options,
-                                const procedural_scene_voxels *scene, svdag_builder **out_builder)
-{
+static svdag_result build_scene(const demo_options *options, const procedural_scene_voxels *scene,
+                                svdag_builder **out_builder) {
     svdag_builder_options builder_options = {.struct_size = sizeof builder_options};
     svdag_builder *builder = NULL;
     cli_progress progress;
@@ -293,12 +275,10 @@ static svdag_result build_scene(const demo_options *options,
     builder_options.attribute.channel_type = SVDAG_CHANNEL_U8;
     builder_options.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
     builder_options.thread_count = options->threads;
-    if ((r = svdag_builder_create(&builder_options, &builder)) != SVDAG_OK)
-        return r;
+    if ((r = svdag_builder_create(&builder_options, &builder)) != SVDAG_OK) return r;
     snprintf(generator, sizeof generator, "svdag demo %s", svdag_version_string());
     if ((r = svdag_builder_set_metadata(builder, "svdag.generator", generator)) != SVDAG_OK ||
-        (r = svdag_builder_set_metadata(builder, "svdag.source", "procedural scene")) !=
-            SVDAG_OK ||
+        (r = svdag_builder_set_metadata(builder, "svdag.source", "procedural scene")) != SVDAG_OK ||
         (r = svdag_builder_set_metadata(builder, "svdag.color_space", "srgb")) != SVDAG_OK) {
         svdag_builder_destroy(builder);
         return r;
@@ -314,8 +294,7 @@ static svdag_result build_scene(const demo_options *options,
         cli_progress_update(&progress, done + n);
     }
     cli_progress_end(&progress);
-    if (r == SVDAG_OK)
-        r = svdag_builder_build(builder);
+    if (r == SVDAG_OK) r = svdag_builder_build(builder);
     if (r != SVDAG_OK) {
         svdag_builder_destroy(builder);
         return r;
@@ -324,8 +303,7 @@ static svdag_result build_scene(const demo_options *options,
     return SVDAG_OK;
 }
 
-int cmd_demo(int argc, char **argv)
-{
+int cmd_demo(int argc, char **argv) {
     demo_options options;
     procedural_scene_options scene_options;
     procedural_scene_voxels scene = {0};
@@ -342,10 +320,8 @@ int cmd_demo(int argc, char **argv)
     double t;
     int status = parse_arguments(argc, argv, &options);
 
-    if (status < 0)
-        return CLI_EXIT_OK; /* --help */
-    if (status != 0)
-        return status;
+    if (status < 0) return CLI_EXIT_OK; /* --help */
+    if (status != 0) return status;
     memset(&times, 0, sizeof times);
     memset(&error, 0, sizeof error);
     /* Before the long work, so that a bad path fails at once. */
@@ -370,8 +346,7 @@ int cmd_demo(int argc, char **argv)
     t = cli_now_seconds();
     r = build_scene(&options, &scene, &builder);
     times.build = cli_now_seconds() - t;
-    if (r == SVDAG_OK)
-        r = svdag_builder_stats(builder, &stats);
+    if (r == SVDAG_OK) r = svdag_builder_stats(builder, &stats);
     /* Kept for the summary: the builder is gone by then. */
     uint64_t level_nodes[32] = {0};
     for (uint32_t level = 0; r == SVDAG_OK && level < stats.level_count && level < 32; ++level) {
@@ -403,8 +378,7 @@ int cmd_demo(int argc, char **argv)
 
     t = cli_now_seconds();
     r = svdag_reader_open_file(options.output, NULL, &reader, &error);
-    if (r == SVDAG_OK)
-        r = svdag_reader_info(reader, &info);
+    if (r == SVDAG_OK) r = svdag_reader_info(reader, &info);
     times.validate = cli_now_seconds() - t;
     if (r != SVDAG_OK) {
         cli_error_result("demo", options.output, r, &error);
@@ -438,7 +412,6 @@ int cmd_demo(int argc, char **argv)
                   3 * DEMO_SELF_CHECK_QUERIES);
         return CLI_EXIT_RUNTIME;
     }
-    if (!options.quiet)
-        print_summary(&options, &stats, level_nodes, info.file_size, &times);
+    if (!options.quiet) print_summary(&options, &stats, level_nodes, info.file_size, &times);
     return CLI_EXIT_OK;
 }

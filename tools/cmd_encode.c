@@ -74,8 +74,7 @@
 #include "cli_ticker.h"
 #include "svdag.h"
 
-static void print_usage(FILE *out)
-{
+static void print_usage(FILE *out) {
     fputs("usage: svdag encode IN OUT --codec native|legacy-ib|fixed-ia|raw\n"
           "                    [--error E | --rate BITS] [--metric max|rms] [--bpw N]\n"
           "                    [--chunk N [--chunk-zstd LEVEL]] [--stream S]\n"
@@ -114,8 +113,7 @@ static void print_usage(FILE *out)
           out);
 }
 
-static int parse_codec(const char *text, svdag_color_codec *out)
-{
+static int parse_codec(const char *text, svdag_color_codec *out) {
     static const svdag_color_codec all[] = {SVDAG_COLOR_RAW, SVDAG_COLOR_LEGACY_IB,
                                             SVDAG_COLOR_FIXED_IA, SVDAG_COLOR_NATIVE};
     for (size_t i = 0; i < sizeof all / sizeof *all; ++i)
@@ -126,31 +124,25 @@ static int parse_codec(const char *text, svdag_color_codec *out)
     return -1;
 }
 
-static int parse_double(const char *option, const char *text, double min, double max,
-                        double *out)
-{
+static int parse_double(const char *option, const char *text, double min, double max, double *out) {
     char *end;
     double v = strtod(text, &end);
     if (end == text || *end || !(v >= min && v <= max))
-        return cli_usage_error("encode", "%s expects a number in [%g, %g], not '%s'", option,
-                               min, max, text);
+        return cli_usage_error("encode", "%s expects a number in [%g, %g], not '%s'", option, min,
+                               max, text);
     *out = v;
     return 0;
 }
 
-static double stream_bits(const svdag_reader *reader, uint32_t stream)
-{
+static double stream_bits(const svdag_reader *reader, uint32_t stream) {
     svdag_attribute_stream_info s = {.struct_size = sizeof s};
-    if (svdag_reader_attribute_stream(reader, stream, &s) != SVDAG_OK || !s.element_count)
-        return 0;
+    if (svdag_reader_attribute_stream(reader, stream, &s) != SVDAG_OK || !s.element_count) return 0;
     return 8.0 * (double)s.stored_bytes / (double)s.element_count;
 }
 
-int cmd_encode(int argc, char **argv)
-{
+int cmd_encode(int argc, char **argv) {
     const char *positional[2] = {NULL, NULL};
-    int positional_count = 0, quiet = 0, json = 0, have_codec = 0, have_error = 0,
-        zstd_level = -1;
+    int positional_count = 0, quiet = 0, json = 0, have_codec = 0, have_error = 0, zstd_level = -1;
     svdag_reencode_options options = {.struct_size = sizeof options};
     svdag_color_encode_options color = {.struct_size = sizeof color};
     options.color = &color;
@@ -168,29 +160,26 @@ int cmd_encode(int argc, char **argv)
             quiet = 1;
             continue;
         }
-        if (cli_progress_option(arg))
-            continue;
+        if (cli_progress_option(arg)) continue;
         if ((got = cli_format_option("encode", argc, argv, &i, &json)) != 0) {
-            if (got < 0)
-                return CLI_EXIT_USAGE;
+            if (got < 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((got = cli_max_memory_option("encode", argc, argv, &i, &read_options)) != 0) {
-            if (got < 0)
-                return CLI_EXIT_USAGE;
+            if (got < 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((got = cli_zstd_option("encode", argc, argv, &i, &zstd_level)) != 0) {
-            if (got < 0)
-                return CLI_EXIT_USAGE;
+            if (got < 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((got = cli_option_value("encode", argc, argv, &i, "--codec", &value)) != 0) {
-            if (got < 0)
-                return CLI_EXIT_USAGE;
+            if (got < 0) return CLI_EXIT_USAGE;
             if (parse_codec(value, &color.codec) != 0)
-                return cli_usage_error("encode", "unknown codec '%s' (native, legacy-ib, "
-                                                 "fixed-ia or raw)", value);
+                return cli_usage_error("encode",
+                                       "unknown codec '%s' (native, legacy-ib, "
+                                       "fixed-ia or raw)",
+                                       value);
             have_codec = 1;
             continue;
         }
@@ -201,14 +190,12 @@ int cmd_encode(int argc, char **argv)
             continue;
         }
         if ((got = cli_option_value("encode", argc, argv, &i, "--rate", &value)) != 0) {
-            if (got < 0 ||
-                parse_double("--rate", value, 0.01, 64, &color.target_bits_per_element))
+            if (got < 0 || parse_double("--rate", value, 0.01, 64, &color.target_bits_per_element))
                 return CLI_EXIT_USAGE;
             continue;
         }
         if ((got = cli_option_value("encode", argc, argv, &i, "--metric", &value)) != 0) {
-            if (got < 0)
-                return CLI_EXIT_USAGE;
+            if (got < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "max") == 0)
                 color.metric = SVDAG_METRIC_MAX_RGB;
             else if (strcmp(value, "rms") == 0)
@@ -218,8 +205,7 @@ int cmd_encode(int argc, char **argv)
             continue;
         }
         if ((got = cli_option_value("encode", argc, argv, &i, "--bpw", &value)) != 0) {
-            if (got < 0 || cli_parse_u32("encode", "--bpw", value, 1, 8,
-                                         &color.bits_per_weight))
+            if (got < 0 || cli_parse_u32("encode", "--bpw", value, 1, 8, &color.bits_per_weight))
                 return CLI_EXIT_USAGE;
             continue;
         }
@@ -257,16 +243,13 @@ int cmd_encode(int argc, char **argv)
             }
             break;
         }
-        if (cli_is_option(arg))
-            return cli_usage_error("encode", "unknown option '%s'", arg);
+        if (cli_is_option(arg)) return cli_usage_error("encode", "unknown option '%s'", arg);
         if (positional_count == 2)
             return cli_usage_error("encode", "unexpected argument '%s'", arg);
         positional[positional_count++] = arg;
     }
-    if (positional_count != 2)
-        return cli_usage_error("encode", "expected IN and OUT");
-    if (!have_codec)
-        return cli_usage_error("encode", "--codec is required");
+    if (positional_count != 2) return cli_usage_error("encode", "expected IN and OUT");
+    if (!have_codec) return cli_usage_error("encode", "--codec is required");
     if (have_error && color.target_bits_per_element > 0)
         return cli_usage_error("encode", "--error and --rate exclude each other");
     if (color.chunk_zstd_level && !color.chunk_elements)
@@ -282,8 +265,7 @@ int cmd_encode(int argc, char **argv)
     uint8_t *bytes = NULL;
     size_t size = 0;
     int status = cli_read_regular_file("encode", positional[0], &bytes, &size);
-    if (status != CLI_EXIT_OK)
-        return status;
+    if (status != CLI_EXIT_OK) return status;
     svdag_reader *reader = NULL;
     svdag_error error;
     svdag_result r = svdag_reader_open_memory(bytes, size, &read_options, &reader, &error);
@@ -330,8 +312,7 @@ int cmd_encode(int argc, char **argv)
         int first = 1;
         for (uint32_t s = 0; s < info.attribute_stream_count && s < 64; ++s) {
             svdag_attribute_stream_info si = {.struct_size = sizeof si};
-            if (svdag_reader_attribute_stream(out, s, &si) != SVDAG_OK)
-                continue;
+            if (svdag_reader_attribute_stream(out, s, &si) != SVDAG_OK) continue;
             if (json) {
                 const svdag_color_report *rep = &reports[s];
                 printf("%s{\"stream\": %u, \"codec\": \"%s\", \"reencoded\": %s"
@@ -376,8 +357,7 @@ int cmd_encode(int argc, char **argv)
     int missed = 0;
     for (uint32_t s = 0; s < info.attribute_stream_count && s < 64; ++s) {
         const svdag_color_report *rep = &reports[s];
-        if (!rep->encoded || rep->over_bound == 0)
-            continue;
+        if (!rep->encoded || rep->over_bound == 0) continue;
         missed = 1;
         fprintf(stderr,
                 "svdag encode: warning: stream %u: %llu of %llu colours (%.1f%%) are above the "

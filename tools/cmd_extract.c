@@ -56,7 +56,7 @@
 
 typedef enum output_format {
     OUTPUT_UNKNOWN = 0,
-    OUTPUT_TEXT,      /* colors when the file has them */
+    OUTPUT_TEXT, /* colors when the file has them */
     OUTPUT_TEXT_XYZ,
     OUTPUT_TEXT_RGB,
     OUTPUT_BINARY
@@ -77,16 +77,15 @@ typedef struct extract_options {
 typedef struct extract_context {
     FILE *out;
     int binary;
-    const uint8_t *colors;   /* RGB8 elements, or NULL when none are written */
+    const uint8_t *colors; /* RGB8 elements, or NULL when none are written */
     uint64_t color_count;
     int64_t origin[3];
     uint64_t written;
-    int failed;              /* a CLI_EXIT_* code once something went wrong */
+    int failed; /* a CLI_EXIT_* code once something went wrong */
     const char *input;
 } extract_context;
 
-static void print_usage(FILE *out)
-{
+static void print_usage(FILE *out) {
     fputs("usage: svdag extract FILE OUTPUT [--part P] [--format xyz|xyzrgb|bin] [--grid]\n"
           "                     [--max-voxels N] [--max-memory SIZE]\n"
           "Writes FILE's voxels in Morton order, with colors when FILE has RGB8 ones.\n"
@@ -104,8 +103,7 @@ static void print_usage(FILE *out)
           out);
 }
 
-static int parse_arguments(int argc, char **argv, extract_options *options)
-{
+static int parse_arguments(int argc, char **argv, extract_options *options) {
     int options_done = 0;
     memset(options, 0, sizeof *options);
     options->read_options.struct_size = sizeof options->read_options;
@@ -119,17 +117,15 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
         /* "-" is a positional (standard output), not an option. */
         status = cli_input_output_argument("extract", arg, &options_done, &options->input,
                                            &options->output, print_usage);
-        if (status == CLI_ARGUMENT_TAKEN)
-            continue;
-        if (status != CLI_ARGUMENT_OPTION)
-            return status;
+        if (status == CLI_ARGUMENT_TAKEN) continue;
+        if (status != CLI_ARGUMENT_OPTION) return status;
         if (strcmp(arg, "--grid") == 0) {
             options->grid = 1;
             continue;
         }
-        if ((matched = cli_max_memory_option("extract", argc, argv, &i, &options->read_options)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+        if ((matched = cli_max_memory_option("extract", argc, argv, &i, &options->read_options)) !=
+            0) {
+            if (matched < 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("extract", argc, argv, &i, "--part", &value)) != 0) {
@@ -141,8 +137,7 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
         }
         if ((matched = cli_option_value("extract", argc, argv, &i, "--max-voxels", &value)) != 0) {
             char *end = NULL;
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             errno = 0;
             options->max_voxels = strtoull(value, &end, 10);
             if (!cli_is_decimal(value) || errno == ERANGE || *end)
@@ -150,8 +145,7 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
             continue;
         }
         if ((matched = cli_option_value("extract", argc, argv, &i, "--format", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "xyz") == 0)
                 options->format = OUTPUT_TEXT_XYZ;
             else if (strcmp(value, "xyzrgb") == 0)
@@ -176,9 +170,9 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
         else if (strcmp(extension, "svpts") == 0)
             options->format = OUTPUT_BINARY;
         else
-            return cli_usage_error("extract",
-                                   "cannot tell the format of '%s' from its extension; use --format",
-                                   options->output);
+            return cli_usage_error(
+                "extract", "cannot tell the format of '%s' from its extension; use --format",
+                options->output);
     }
     return 0;
 }
@@ -188,23 +182,20 @@ static int parse_arguments(int argc, char **argv, extract_options *options)
  * (legacy-ib, fixed-ia, native) are decoded once into *owned, which the
  * caller frees. Returns NULL with *result set when decoding fails. */
 static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *info,
-                                  uint64_t *out_count, uint8_t **owned, svdag_result *result)
-{
+                                  uint64_t *out_count, uint8_t **owned, svdag_result *result) {
     *owned = NULL;
     *result = SVDAG_OK;
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
         svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         uint8_t *decoded;
-        if (svdag_reader_attribute_stream(reader, s, &stream) != SVDAG_OK)
-            continue;
+        if (svdag_reader_attribute_stream(reader, s, &stream) != SVDAG_OK) continue;
         if (!(stream.channel_count == 3 && stream.channel_type == SVDAG_CHANNEL_U8 &&
               stream.element_size == 3 &&
               (stream.semantic == SVDAG_SEMANTIC_COLOR_SRGB ||
                stream.semantic == SVDAG_SEMANTIC_COLOR_LINEAR)))
             continue;
         *out_count = stream.element_count;
-        if (stream.data || stream.element_count == 0)
-            return stream.data;
+        if (stream.data || stream.element_count == 0) return stream.data;
         if (stream.element_count > SIZE_MAX / 3) {
             *result = SVDAG_ERR_OUT_OF_MEMORY;
             return NULL;
@@ -215,7 +206,7 @@ static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *
             return NULL;
         }
         *result = svdag_reader_attribute_range(reader, s, 0, stream.element_count, decoded,
-                                                 (size_t)stream.element_count * 3);
+                                               (size_t)stream.element_count * 3);
         if (*result != SVDAG_OK) {
             free(decoded);
             return NULL;
@@ -226,8 +217,7 @@ static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *
     return NULL;
 }
 
-static int write_voxels(void *user, const uint32_t *xyz, const uint64_t *index, size_t count)
-{
+static int write_voxels(void *user, const uint32_t *xyz, const uint64_t *index, size_t count) {
     extract_context *context = user;
     for (size_t i = 0; i < count; ++i) {
         int32_t point[3];
@@ -272,9 +262,8 @@ static int write_voxels(void *user, const uint32_t *xyz, const uint64_t *index, 
 /* Refuses a list larger than the limit or than the free space of the
  * output's file system, before anything is written: the smallest possible
  * point line (text "0 0 0\n", binary 12 bytes; more with colors). */
-static int check_room(const extract_options *options, const cli_output *output, uint64_t voxels, int binary,
-                      int colors)
-{
+static int check_room(const extract_options *options, const cli_output *output, uint64_t voxels,
+                      int binary, int colors) {
     struct statvfs fs;
     const double per_point = binary ? (colors ? 15.0 : 12.0) : (colors ? 12.0 : 6.0);
     const double least = (double)voxels * per_point;
@@ -282,7 +271,8 @@ static int check_room(const extract_options *options, const cli_output *output, 
     if (voxels > options->max_voxels) {
         cli_format_bytes(least, need, sizeof need);
         cli_error("extract", options->input,
-                  "holds %" PRIu64 " voxels, more than --max-voxels %" PRIu64 " (the list would take at least %s); "
+                  "holds %" PRIu64 " voxels, more than --max-voxels %" PRIu64
+                  " (the list would take at least %s); "
                   "nothing written",
                   voxels, options->max_voxels, need);
         return CLI_EXIT_RUNTIME;
@@ -293,7 +283,8 @@ static int check_room(const extract_options *options, const cli_output *output, 
             cli_format_bytes(least, need, sizeof need);
             cli_format_bytes(free_bytes, room, sizeof room);
             cli_error("extract", options->output,
-                      "%" PRIu64 " voxels need at least %s, but the file system has %s free; nothing written",
+                      "%" PRIu64
+                      " voxels need at least %s, but the file system has %s free; nothing written",
                       voxels, need, room);
             return CLI_EXIT_IO;
         }
@@ -301,8 +292,7 @@ static int check_room(const extract_options *options, const cli_output *output, 
     return 0;
 }
 
-int cmd_extract(int argc, char **argv)
-{
+int cmd_extract(int argc, char **argv) {
     extract_options options;
     extract_context context;
     svdag_reader *reader = NULL;
@@ -318,16 +308,13 @@ int cmd_extract(int argc, char **argv)
     int to_stdout;
     int status = parse_arguments(argc, argv, &options);
 
-    if (status < 0)
-        return CLI_EXIT_OK; /* --help */
-    if (status != 0)
-        return status;
+    if (status < 0) return CLI_EXIT_OK; /* --help */
+    if (status != 0) return status;
 
     memset(&error, 0, sizeof error);
     error.offset = UINT64_MAX;
     r = svdag_reader_open_file(options.input, &options.read_options, &reader, &error);
-    if (r == SVDAG_OK)
-        r = svdag_reader_info(reader, &info);
+    if (r == SVDAG_OK) r = svdag_reader_info(reader, &info);
     if (r != SVDAG_OK) {
         cli_error_result("extract", options.input, r, &error);
         svdag_reader_close(reader);
@@ -372,8 +359,7 @@ int cmd_extract(int argc, char **argv)
     context.colors = options.format == OUTPUT_TEXT_XYZ ? NULL : colors;
     context.color_count = color_count;
     if (!options.grid)
-        for (int axis = 0; axis < 3; ++axis)
-            context.origin[axis] = info.origin[axis];
+        for (int axis = 0; axis < 3; ++axis) context.origin[axis] = info.origin[axis];
 
     to_stdout = strcmp(options.output, "-") == 0;
     if (!to_stdout) {
@@ -384,22 +370,21 @@ int cmd_extract(int argc, char **argv)
             return status;
         }
     }
-    status = check_room(&options, to_stdout ? NULL : &output, expected, context.binary, context.colors != NULL);
+    status = check_room(&options, to_stdout ? NULL : &output, expected, context.binary,
+                        context.colors != NULL);
     context.out = status ? NULL : to_stdout ? stdout : fopen(output.path, "wb");
     if (!context.out) {
         if (!status) {
             cli_error("extract", options.output, "cannot create: %s", strerror(errno));
             status = CLI_EXIT_IO;
         }
-        if (!to_stdout)
-            cli_output_abort(&output);
+        if (!to_stdout) cli_output_abort(&output);
         free(owned_colors);
         svdag_reader_close(reader);
         return status;
     }
-    if (context.binary &&
-        pointlist_write_binary_header(context.out, context.colors != NULL, expected) !=
-            POINTLIST_OK)
+    if (context.binary && pointlist_write_binary_header(context.out, context.colors != NULL,
+                                                        expected) != POINTLIST_OK)
         context.failed = CLI_EXIT_IO;
     for (uint32_t p = first_part; p < end_part && !context.failed; ++p) {
         r = svdag_reader_foreach_voxel(reader, p, write_voxels, &context);
@@ -422,8 +407,7 @@ int cmd_extract(int argc, char **argv)
         cli_error("extract", options.output, "cannot write: %s", strerror(errno));
     if (to_stdout) {
         if (fflush(stdout) != 0 || ferror(stdout)) {
-            if (!context.failed)
-                cli_error("extract", "-", "cannot write: %s", strerror(errno));
+            if (!context.failed) cli_error("extract", "-", "cannot write: %s", strerror(errno));
             return context.failed ? context.failed : CLI_EXIT_IO;
         }
         return context.failed;

@@ -38,8 +38,7 @@
 #include "sg_cli.h"
 #include "svdag_sg_pipeline.h"
 
-static void print_usage(FILE *out)
-{
+static void print_usage(FILE *out) {
     fputs("usage: svdag fit-sg LIGHT_FIELD.svlf OUTPUT.svsg [options] [--threads N] [--quiet]\n"
           "Fits a baked light field (svdag bake-sg --light-field) and writes the side file.\n"
           "  --threads N         fitting threads, 1..1024 (default: all processors)\n"
@@ -51,8 +50,7 @@ static void print_usage(FILE *out)
     fputs(sg_cli_write_usage, out);
 }
 
-int cmd_fit_sg(int argc, char **argv)
-{
+int cmd_fit_sg(int argc, char **argv) {
     const char *input = NULL, *output = NULL, *value;
     svdag_sg_fit_options fit;
     svdag_sg_write_options write;
@@ -64,21 +62,18 @@ int cmd_fit_sg(int argc, char **argv)
     fit.visibility_lobe_count = 4;
     for (int i = 1; i < argc; i++) {
         const char *arg = argv[i];
-        status = cli_input_output_argument("fit-sg", arg, &options_done, &input, &output, print_usage);
-        if (status == CLI_ARGUMENT_TAKEN)
-            continue;
-        if (status != CLI_ARGUMENT_OPTION)
-            return status < 0 ? CLI_EXIT_OK : status;
+        status =
+            cli_input_output_argument("fit-sg", arg, &options_done, &input, &output, print_usage);
+        if (status == CLI_ARGUMENT_TAKEN) continue;
+        if (status != CLI_ARGUMENT_OPTION) return status < 0 ? CLI_EXIT_OK : status;
         if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
             quiet = 1;
             continue;
         }
-        if (strncmp(arg, "--visibility-lobes", 18) == 0)
-            visibility_set = 1;
+        if (strncmp(arg, "--visibility-lobes", 18) == 0) visibility_set = 1;
         if ((status = sg_cli_fit_option("fit-sg", argc, argv, &i, &fit)) ||
             (status = sg_cli_write_option("fit-sg", argc, argv, &i, &write))) {
-            if (status < 0)
-                return CLI_EXIT_USAGE;
+            if (status < 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("fit-sg", argc, argv, &i, "--threads", &value)) != 0) {
@@ -109,7 +104,8 @@ int cmd_fit_sg(int argc, char **argv)
     if (!placement.has_visibility) {
         if (visibility_set && fit.visibility_lobe_count) {
             svdag_sg_light_field_destroy(lf);
-            return cli_usage_error("fit-sg", "--visibility-lobes: %s was baked without visibility", input);
+            return cli_usage_error("fit-sg", "--visibility-lobes: %s was baked without visibility",
+                                   input);
         }
         fit.visibility_lobe_count = 0;
     }
@@ -131,7 +127,8 @@ int cmd_fit_sg(int argc, char **argv)
     snprintf(source, sizeof source, "fit of %s", cli_basename(input));
     uint64_t bytes = 0;
     const svdag_sg_stream *to_write[2] = {streams[0], streams[1]};
-    r = svdag_sg_file_write(output, to_write, streams[1] ? 2 : 1, &placement, source, &write, &bytes, &error);
+    r = svdag_sg_file_write(output, to_write, streams[1] ? 2 : 1, &placement, source, &write,
+                            &bytes, &error);
     if (r) {
         cli_error_result("fit-sg", output, r, &error);
         code = cli_exit_code_for_result(r);
@@ -141,15 +138,18 @@ int cmd_fit_sg(int argc, char **argv)
         svdag_sg_stream_info si;
         svdag_sg_stream_get_info(streams[0], &si);
         fprintf(stderr,
-                "svdag fit-sg: %s: %" PRIu64 " elements x %u bytes, %" PRIu64 " bytes on disk; fit %.2f s; "
+                "svdag fit-sg: %s: %" PRIu64 " elements x %u bytes, %" PRIu64
+                " bytes on disk; fit %.2f s; "
                 "light-field error %.2f%% (quantized %.2f%%), PSNR %.2f dB (quantized %.2f dB)\n",
-                output, si.element_count, si.element_bytes, bytes, stats.seconds, stats.relative_rmse,
-                stats.relative_rmse_quantized, stats.psnr, stats.psnr_quantized);
+                output, si.element_count, si.element_bytes, bytes, stats.seconds,
+                stats.relative_rmse, stats.relative_rmse_quantized, stats.psnr,
+                stats.psnr_quantized);
         if (si.basis == SVDAG_SG_BASIS_FREE) {
             svdag_sg_filter_stats f;
             if (svdag_sg_stream_filterability(streams[0], lf, &f) == SVDAG_OK && f.pairs)
                 fprintf(stderr,
-                        "svdag fit-sg: filterability over %" PRIu64 " neighbour pairs: interpolated lobes "
+                        "svdag fit-sg: filterability over %" PRIu64
+                        " neighbour pairs: interpolated lobes "
                         "%.2f%%, blended radiance %.2f%%, lobe axes %.1f degrees apart\n",
                         f.pairs, f.interpolated_rmse, f.blended_rmse, f.mean_axis_angle);
         }

@@ -73,7 +73,8 @@
 #define CMD "gpu"
 
 static int gpu_exit(svdag_gpu_status s) {
-    if (s == SVDAG_GPU_NO_DEVICE || s == SVDAG_GPU_NO_FEATURE || s == SVDAG_GPU_NO_LAYER) return CLI_EXIT_UNSUPPORTED;
+    if (s == SVDAG_GPU_NO_DEVICE || s == SVDAG_GPU_NO_FEATURE || s == SVDAG_GPU_NO_LAYER)
+        return CLI_EXIT_UNSUPPORTED;
     return CLI_EXIT_RUNTIME;
 }
 
@@ -92,8 +93,10 @@ static int device_option(int argc, char **argv, int *i, svdag_gpu_options *o) {
     }
     int r = cli_option_value(CMD, argc, argv, i, "--device", &v);
     if (r <= 0) return r;
-    if (!strcmp(v, "any")) o->device = SVDAG_GPU_DEVICE_ANY;
-    else if (!strcmp(v, "lavapipe")) o->device = SVDAG_GPU_DEVICE_LAVAPIPE;
+    if (!strcmp(v, "any"))
+        o->device = SVDAG_GPU_DEVICE_ANY;
+    else if (!strcmp(v, "lavapipe"))
+        o->device = SVDAG_GPU_DEVICE_LAVAPIPE;
     else {
         cli_usage_error(CMD, "--device takes any or lavapipe, not %s", v);
         return -1;
@@ -114,7 +117,8 @@ static int open_gpu(const svdag_gpu_options *o, svdag_gpu **out) {
 /* The validation layer's verdict at the end of a command. */
 static int finish_gpu(svdag_gpu *gpu, int status) {
     if (gpu && svdag_gpu_validation_count(gpu) && status == 0) {
-        cli_error(CMD, NULL, "the validation layer reported %u messages", svdag_gpu_validation_count(gpu));
+        cli_error(CMD, NULL, "the validation layer reported %u messages",
+                  svdag_gpu_validation_count(gpu));
         status = CLI_EXIT_RUNTIME;
     }
     svdag_gpu_destroy(gpu);
@@ -165,8 +169,7 @@ static int load(const char *path, loaded *l) {
      * regular file only: a FIFO would block or never end). */
     size_t size = 0;
     int status = cli_read_regular_file(CMD, path, &l->bytes, &size);
-    if (status != CLI_EXIT_OK)
-        return status;
+    if (status != CLI_EXIT_OK) return status;
     svdag_error e;
     svdag_result r = svdag_reader_open_memory(l->bytes, size, &read_options, &l->reader, &e);
     if (!r) r = svdag_gpu_image_build(l->reader, l->bytes, size, &l->image, &e);
@@ -235,13 +238,16 @@ static int gpu_decode(int argc, char **argv) {
         if (r < 0) return CLI_EXIT_USAGE;
         if (r) continue;
         if ((r = cli_option_value(CMD, argc, argv, &i, "--stream", &v)) != 0) {
-            if (r < 0 || !parse_stream(v, &stream)) return cli_usage_error(CMD, "--stream takes e.g. raw:0");
+            if (r < 0 || !parse_stream(v, &stream))
+                return cli_usage_error(CMD, "--stream takes e.g. raw:0");
             stream_name = v;
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--first", &v)) != 0) {
-            if (r < 0 || !parse_u64(v, &first)) return cli_usage_error(CMD, "--first takes an index");
+            if (r < 0 || !parse_u64(v, &first))
+                return cli_usage_error(CMD, "--first takes an index");
             have_first = 1;
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--count", &v)) != 0) {
-            if (r < 0 || !parse_u64(v, &count)) return cli_usage_error(CMD, "--count takes a number");
+            if (r < 0 || !parse_u64(v, &count))
+                return cli_usage_error(CMD, "--count takes a number");
             have_count = 1;
         } else if (cli_is_option(argv[i])) {
             return cli_usage_error(CMD, "unknown option %s", argv[i]);
@@ -271,15 +277,18 @@ static int gpu_decode(int argc, char **argv) {
     /* A range outside the stream is a mistake to report, not an empty
      * success: --first past the end decoded nothing and exited 0. */
     if (have_first && first >= s.element_count) {
-        cli_error(CMD, pos[0], "--first %" PRIu64 " is past the end: %s has %" PRIu64
-                  " elements (0..%" PRIu64 ")", first, stream_name, s.element_count,
-                  s.element_count ? s.element_count - 1 : 0);
+        cli_error(CMD, pos[0],
+                  "--first %" PRIu64 " is past the end: %s has %" PRIu64 " elements (0..%" PRIu64
+                  ")",
+                  first, stream_name, s.element_count, s.element_count ? s.element_count - 1 : 0);
         unload(&l);
         return CLI_EXIT_USAGE;
     }
     if (have_count && (count == 0 || count > s.element_count - first)) {
-        cli_error(CMD, pos[0], "--count %" PRIu64 " from element %" PRIu64 " is not inside "
-                  "the %" PRIu64 " elements of %s", count, first, s.element_count, stream_name);
+        cli_error(CMD, pos[0],
+                  "--count %" PRIu64 " from element %" PRIu64 " is not inside "
+                  "the %" PRIu64 " elements of %s",
+                  count, first, s.element_count, stream_name);
         unload(&l);
         return CLI_EXIT_USAGE;
     }
@@ -293,8 +302,11 @@ static int gpu_decode(int argc, char **argv) {
     svdag_gpu_buffer *buffer = NULL;
     uint32_t *values = malloc((size_t)(count ? count : 1) * channels * 4);
     double seconds = 0;
-    svdag_gpu_status gs = values ? svdag_gpu_upload(gpu, l.image.data, l.image.size, &buffer) : SVDAG_GPU_OUT_OF_MEMORY;
-    if (!gs) gs = svdag_gpu_run_decode(gpu, buffer, stream, first, count, channels, values, NULL, &seconds);
+    svdag_gpu_status gs = values ? svdag_gpu_upload(gpu, l.image.data, l.image.size, &buffer)
+                                 : SVDAG_GPU_OUT_OF_MEMORY;
+    if (!gs)
+        gs = svdag_gpu_run_decode(gpu, buffer, stream, first, count, channels, values, NULL,
+                                  &seconds);
     if (gs) {
         cli_error(CMD, pos[0], "%s: %s", svdag_gpu_status_string(gs), svdag_gpu_message(gpu));
         status = gpu_exit(gs);
@@ -308,7 +320,8 @@ static int gpu_decode(int argc, char **argv) {
         }
     }
     if (!status) {
-        fprintf(out, "svdag-gpu-decode 1 %s first %" PRIu64 " count %" PRIu64 "\n", stream_name, first, count);
+        fprintf(out, "svdag-gpu-decode 1 %s first %" PRIu64 " count %" PRIu64 "\n", stream_name,
+                first, count);
         for (uint64_t i = 0; i < count; i++) {
             for (uint32_t c = 0; c < channels; c++) {
                 uint32_t w = values[i * channels + c];
@@ -349,7 +362,8 @@ static svdag_gpu_stream default_stream(const loaded *l) {
                                      SVDAG_DEC_STREAM_FIXED_IA, SVDAG_DEC_STREAM_LEGACY_IB};
     for (size_t i = 0; i < sizeof kinds / sizeof *kinds; i++) {
         svdag_stream s = svdag_stream_find(l->image.data, &l->dag, kinds[i], 0);
-        if (s.kind == kinds[i] && svdag_gpu_codec_supported(kinds[i])) return (svdag_gpu_stream){kinds[i], 0};
+        if (s.kind == kinds[i] && svdag_gpu_codec_supported(kinds[i]))
+            return (svdag_gpu_stream){kinds[i], 0};
     }
     return (svdag_gpu_stream){0, 0};
 }
@@ -357,7 +371,8 @@ static svdag_gpu_stream default_stream(const loaded *l) {
 /* The occupied box of a part, in cubes of 1/32 of its grid: where the
  * camera looks (a model rarely fills its power-of-two grid). */
 static void occupied_box(const loaded *l, const svdag_part *part, float lo[3], float hi[3]) {
-    uint32_t level = part->depth < 5 ? part->depth : 5, n = 1u << level, cell = 1u << (part->depth - level);
+    uint32_t level = part->depth < 5 ? part->depth : 5, n = 1u << level,
+             cell = 1u << (part->depth - level);
     int any = 0;
     for (int a = 0; a < 3; a++) {
         lo[a] = (float)(1u << part->depth);
@@ -366,7 +381,8 @@ static void occupied_box(const loaded *l, const svdag_part *part, float lo[3], f
     for (uint32_t z = 0; z < n; z++)
         for (uint32_t y = 0; y < n; y++)
             for (uint32_t x = 0; x < n; x++) {
-                svdag_node nd = svdag_node_at(l->image.data, &l->dag, part, x * cell, y * cell, z * cell, level, 0);
+                svdag_node nd = svdag_node_at(l->image.data, &l->dag, part, x * cell, y * cell,
+                                              z * cell, level, 0);
                 if (!nd.found) continue;
                 any = 1;
                 uint32_t c[3] = {x, y, z};
@@ -430,23 +446,29 @@ static int gpu_render(int argc, char **argv) {
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--size", &v)) != 0) {
             unsigned w = 0, h = 0;
             char tail = 0;
-            if (r < 0 || sscanf(v, "%ux%u%c", &w, &h, &tail) != 2 || !w || !h || w > 16384 || h > 16384)
+            if (r < 0 || sscanf(v, "%ux%u%c", &w, &h, &tail) != 2 || !w || !h || w > 16384 ||
+                h > 16384)
                 return cli_usage_error(CMD, "--size takes WxH, e.g. 512x512");
             width = w;
             height = h;
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--stream", &v)) != 0) {
-            if (r < 0 || !parse_stream(v, &stream)) return cli_usage_error(CMD, "--stream takes e.g. raw:0");
+            if (r < 0 || !parse_stream(v, &stream))
+                return cli_usage_error(CMD, "--stream takes e.g. raw:0");
             have_stream = 1;
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--part", &v)) != 0) {
-            if (r < 0 || cli_parse_u32(CMD, "--part", v, 0, UINT32_MAX, &part)) return CLI_EXIT_USAGE;
+            if (r < 0 || cli_parse_u32(CMD, "--part", v, 0, UINT32_MAX, &part))
+                return CLI_EXIT_USAGE;
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--frames", &v)) != 0) {
-            if (r < 0 || cli_parse_u32(CMD, "--frames", v, 1, 100000, &frames)) return CLI_EXIT_USAGE;
+            if (r < 0 || cli_parse_u32(CMD, "--frames", v, 1, 100000, &frames))
+                return CLI_EXIT_USAGE;
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--up", &v)) != 0) {
-            if (r < 0 || (strcmp(v, "y") && strcmp(v, "z"))) return cli_usage_error(CMD, "--up takes y or z");
+            if (r < 0 || (strcmp(v, "y") && strcmp(v, "z")))
+                return cli_usage_error(CMD, "--up takes y or z");
             up = v[0] == 'z' ? 2 : 1;
             have_up = 1;
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--azimuth", &v)) != 0) {
-            if (r < 0 || !parse_float(v, &yaw)) return cli_usage_error(CMD, "--azimuth takes degrees");
+            if (r < 0 || !parse_float(v, &yaw))
+                return cli_usage_error(CMD, "--azimuth takes degrees");
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--elevation", &v)) != 0) {
             if (r < 0 || !parse_float(v, &pitch) || pitch < -90 || pitch > 90)
                 return cli_usage_error(CMD, "--elevation takes degrees in -90..90");
@@ -456,7 +478,8 @@ static int gpu_render(int argc, char **argv) {
             if (r < 0 || !parse_float(v, &yaw)) return cli_usage_error(CMD, "--yaw takes degrees");
             fputs("svdag gpu: warning: --yaw is deprecated; use --azimuth\n", stderr);
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--pitch", &v)) != 0) {
-            if (r < 0 || !parse_float(v, &pitch)) return cli_usage_error(CMD, "--pitch takes degrees");
+            if (r < 0 || !parse_float(v, &pitch))
+                return cli_usage_error(CMD, "--pitch takes degrees");
             fputs("svdag gpu: warning: --pitch is deprecated; use --elevation\n", stderr);
         } else if ((r = cli_option_value(CMD, argc, argv, &i, "--distance", &v)) != 0) {
             if (r < 0 || !parse_float(v, &distance) || distance <= 0)
@@ -486,7 +509,8 @@ static int gpu_render(int argc, char **argv) {
         unload(&l);
         return CLI_EXIT_USAGE;
     }
-    if (!have_stream) stream = default_stream(&l);
+    if (!have_stream)
+        stream = default_stream(&l);
     else if (!svdag_gpu_codec_supported(stream.kind)) {
         cli_error(CMD, pos[0], "the shaders do not decode this stream's codec");
         unload(&l);
@@ -536,8 +560,8 @@ static int gpu_render(int argc, char **argv) {
         status = CLI_EXIT_IO;
     }
     if (!status)
-        fprintf(stderr, "svdag gpu: %ux%u on %s: %.2f ms per frame (%u frames)\n", width, height, device,
-                total * 1e3 / frames, frames);
+        fprintf(stderr, "svdag gpu: %ux%u on %s: %.2f ms per frame (%u frames)\n", width, height,
+                device, total * 1e3 / frames, frames);
     free(rgba32f);
     free(rgba8);
     unload(&l);

@@ -39,8 +39,7 @@ static const char *const feature_names[] = {
 };
 #define FEATURE_NAME_COUNT (sizeof feature_names / sizeof feature_names[0])
 
-static void print_usage(FILE *out)
-{
+static void print_usage(FILE *out) {
     fputs("usage: svdag info FILE [--format text|json] [--max-memory BYTES]\n"
           "Describes FILE: header, section directory, geometry, levels, parts,\n"
           "attribute streams, metadata and bits per voxel.\n"
@@ -53,16 +52,14 @@ static void print_usage(FILE *out)
 
 /* A query on an open, validated reader should not fail; if it does, say
  * so rather than print a partial report as if it were whole. */
-static int query_failed(const char *path, svdag_result result)
-{
+static int query_failed(const char *path, svdag_result result) {
     cli_error_result("info", path, result, NULL);
     return cli_exit_code_for_result(result);
 }
 
 /* Bits in the file per element of a stream: its section(s), chunk index
  * and headers included, so raw RGB8 reads a little above 24. */
-static double stream_bits_per_element(const svdag_attribute_stream_info *stream)
-{
+static double stream_bits_per_element(const svdag_attribute_stream_info *stream) {
     return stream->element_count
                ? 8.0 * (double)stream->stored_bytes / (double)stream->element_count
                : 0.0;
@@ -72,20 +69,17 @@ typedef struct info_report {
     const char *path;
     const svdag_reader *reader;
     svdag_info info;
-    uint64_t dag_bytes;  /* node and leaf words of all levels, decoded */
+    uint64_t dag_bytes;             /* node and leaf words of all levels, decoded */
     uint64_t geometry_stored_bytes; /* the geometry-level sections as stored */
     uint32_t metadata_count;
 } info_report;
 
-static void print_features_text(uint64_t features)
-{
+static void print_features_text(uint64_t features) {
     int first = 1;
     printf("required features: 0x%" PRIx64 " (", features);
     for (unsigned bit = 0; bit < 64; ++bit) {
-        if (!(features >> bit & 1u))
-            continue;
-        if (!first)
-            fputs(", ", stdout);
+        if (!(features >> bit & 1u)) continue;
+        if (!first) fputs(", ", stdout);
         first = 0;
         if (bit < FEATURE_NAME_COUNT)
             fputs(feature_names[bit], stdout);
@@ -95,8 +89,7 @@ static void print_features_text(uint64_t features)
     fputs(first ? "none)\n" : ")\n", stdout);
 }
 
-static int print_text(const info_report *report)
-{
+static int print_text(const info_report *report) {
     const svdag_info *info = &report->info;
     const svdag_reader *reader = report->reader;
     uint32_t metadata_count = report->metadata_count;
@@ -114,8 +107,7 @@ static int print_text(const info_report *report)
     for (uint32_t i = 0; i < info->section_count; ++i) {
         svdag_section_info section = {.struct_size = sizeof section};
         svdag_result r = svdag_reader_section(reader, i, &section);
-        if (r != SVDAG_OK)
-            return query_failed(report->path, r);
+        if (r != SVDAG_OK) return query_failed(report->path, r);
         printf("  %3u  %-16s %-8s %10" PRIu64 " %12" PRIu64 " %12" PRIu64 " %-5s %5u  %016" PRIx64
                "\n",
                (unsigned)i, section.type_name ? section.type_name : "unknown",
@@ -139,21 +131,19 @@ static int print_text(const info_report *report)
     for (uint32_t level = 0; level < info->level_count; ++level) {
         svdag_level_info li = {.struct_size = sizeof li};
         svdag_result r = svdag_reader_level(reader, level, &li);
-        if (r != SVDAG_OK)
-            return query_failed(report->path, r);
+        if (r != SVDAG_OK) return query_failed(report->path, r);
         printf("  %5u  %12" PRIu64 " %12" PRIu64 " %10" PRIu64 " %14" PRIu64 "%s\n",
                (unsigned)level, li.node_count, li.word_count, li.overflow_count, li.bytes,
                level + 1 == info->level_count ? "  (leaf level)" : "");
     }
 
     printf("\nparts: %u\n", (unsigned)info->part_count);
-    printf("  %5s  %10s %5s %10s %14s %14s %14s\n", "part", "root level", "depth", "root",
-           "voxels", "attr base", "attr count");
+    printf("  %5s  %10s %5s %10s %14s %14s %14s\n", "part", "root level", "depth", "root", "voxels",
+           "attr base", "attr count");
     for (uint32_t p = 0; p < info->part_count; ++p) {
         svdag_part_info part = {.struct_size = sizeof part};
         svdag_result r = svdag_reader_part(reader, p, &part);
-        if (r != SVDAG_OK)
-            return query_failed(report->path, r);
+        if (r != SVDAG_OK) return query_failed(report->path, r);
         printf("  %5u  %10u %5u %10" PRIu32 " %14" PRIu64 " %14" PRIu64 " %14" PRIu64 "\n",
                (unsigned)p, (unsigned)part.root_level, (unsigned)part.depth, part.root,
                part.voxel_count, part.attribute_base, part.attribute_count);
@@ -163,8 +153,7 @@ static int print_text(const info_report *report)
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
         svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         svdag_result r = svdag_reader_attribute_stream(reader, s, &stream);
-        if (r != SVDAG_OK)
-            return query_failed(report->path, r);
+        if (r != SVDAG_OK) return query_failed(report->path, r);
         printf("  stream %u: %u x %s, %s, %" PRIu64 " elements of %u bytes\n",
                (unsigned)stream.stream, (unsigned)stream.channel_count,
                cli_channel_type_name(stream.channel_type), cli_semantic_name(stream.semantic),
@@ -173,8 +162,7 @@ static int print_text(const info_report *report)
                svdag_color_codec_name(stream.color_codec),
                stream.decodable ? "" : " (not decodable by this build)", stream.stored_bytes,
                stream_bits_per_element(&stream));
-        if (stream.chunk_count > 1)
-            printf(", %" PRIu64 " chunks", stream.chunk_count);
+        if (stream.chunk_count > 1) printf(", %" PRIu64 " chunks", stream.chunk_count);
         putchar('\n');
     }
 
@@ -184,8 +172,7 @@ static int print_text(const info_report *report)
         size_t key_length, value_length;
         svdag_result r =
             svdag_reader_metadata_entry(reader, m, &key, &key_length, &value, &value_length);
-        if (r != SVDAG_OK)
-            return query_failed(report->path, r);
+        if (r != SVDAG_OK) return query_failed(report->path, r);
         fputs("  ", stdout);
         cli_text_escaped(stdout, key, key_length);
         fputs(": ", stdout);
@@ -207,8 +194,7 @@ static int print_text(const info_report *report)
     return CLI_EXIT_OK;
 }
 
-static int print_json(const info_report *report)
-{
+static int print_json(const info_report *report) {
     const svdag_info *info = &report->info;
     const svdag_reader *reader = report->reader;
     uint32_t metadata_count = report->metadata_count;
@@ -216,16 +202,15 @@ static int print_json(const info_report *report)
 
     fputs("{\n  \"file\": ", stdout);
     cli_json_cstring(stdout, report->path);
-    printf(",\n  \"version\": {\"major\": %u, \"minor\": %u},\n", (unsigned)info->format_version_major,
-           (unsigned)info->format_version_minor);
+    printf(",\n  \"version\": {\"major\": %u, \"minor\": %u},\n",
+           (unsigned)info->format_version_major, (unsigned)info->format_version_minor);
     printf("  \"file_size\": %" PRIu64 ",\n", info->file_size);
-    printf("  \"required_features\": {\"bits\": %" PRIu64 ", \"names\": [", info->required_features);
+    printf("  \"required_features\": {\"bits\": %" PRIu64 ", \"names\": [",
+           info->required_features);
     first = 1;
     for (unsigned bit = 0; bit < 64; ++bit) {
-        if (!(info->required_features >> bit & 1u))
-            continue;
-        if (!first)
-            fputs(", ", stdout);
+        if (!(info->required_features >> bit & 1u)) continue;
+        if (!first) fputs(", ", stdout);
         first = 0;
         if (bit < FEATURE_NAME_COUNT)
             printf("\"%s\"", feature_names[bit]);
@@ -238,8 +223,7 @@ static int print_json(const info_report *report)
     for (uint32_t i = 0; i < info->section_count; ++i) {
         svdag_section_info section = {.struct_size = sizeof section};
         svdag_result r = svdag_reader_section(reader, i, &section);
-        if (r != SVDAG_OK)
-            return query_failed(report->path, r);
+        if (r != SVDAG_OK) return query_failed(report->path, r);
         printf("%s\n    {\"index\": %u, \"type\": %u, \"type_name\": ", i ? "," : "", (unsigned)i,
                (unsigned)section.type);
         cli_json_cstring(stdout, section.type_name ? section.type_name : "unknown");
@@ -258,21 +242,18 @@ static int print_json(const info_report *report)
            ", \"origin\": [%ld, %ld, %ld]},\n",
            (unsigned)info->depth, info->depth < 64 ? (uint64_t)1 << info->depth : 0,
            (unsigned)info->level_count, cli_counter_mode_name(info->counters),
-           cli_attribute_mode_name(info->attribute_mode), info->voxel_count,
-           info->attribute_count, (long)info->origin[0], (long)info->origin[1],
-           (long)info->origin[2]);
+           cli_attribute_mode_name(info->attribute_mode), info->voxel_count, info->attribute_count,
+           (long)info->origin[0], (long)info->origin[1], (long)info->origin[2]);
 
     fputs("  \"levels\": [", stdout);
     for (uint32_t level = 0; level < info->level_count; ++level) {
         svdag_level_info li = {.struct_size = sizeof li};
         svdag_result r = svdag_reader_level(reader, level, &li);
-        if (r != SVDAG_OK)
-            return query_failed(report->path, r);
+        if (r != SVDAG_OK) return query_failed(report->path, r);
         printf("%s\n    {\"level\": %u, \"leaf\": %s, \"nodes\": %" PRIu64 ", \"words\": %" PRIu64
                ", \"overflow_entries\": %" PRIu64 ", \"bytes\": %" PRIu64 "}",
-               level ? "," : "", (unsigned)level,
-               level + 1 == info->level_count ? "true" : "false", li.node_count, li.word_count,
-               li.overflow_count, li.bytes);
+               level ? "," : "", (unsigned)level, level + 1 == info->level_count ? "true" : "false",
+               li.node_count, li.word_count, li.overflow_count, li.bytes);
     }
     fputs(info->level_count ? "\n  ],\n" : "],\n", stdout);
 
@@ -280,8 +261,7 @@ static int print_json(const info_report *report)
     for (uint32_t p = 0; p < info->part_count; ++p) {
         svdag_part_info part = {.struct_size = sizeof part};
         svdag_result r = svdag_reader_part(reader, p, &part);
-        if (r != SVDAG_OK)
-            return query_failed(report->path, r);
+        if (r != SVDAG_OK) return query_failed(report->path, r);
         printf("%s\n    {\"part\": %u, \"root_level\": %u, \"depth\": %u, \"root\": %" PRIu32
                ", \"voxel_count\": %" PRIu64 ", \"attribute_base\": %" PRIu64
                ", \"attribute_count\": %" PRIu64 "}",
@@ -294,8 +274,7 @@ static int print_json(const info_report *report)
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
         svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         svdag_result r = svdag_reader_attribute_stream(reader, s, &stream);
-        if (r != SVDAG_OK)
-            return query_failed(report->path, r);
+        if (r != SVDAG_OK) return query_failed(report->path, r);
         printf("%s\n    {\"stream\": %u, \"channel_count\": %u, \"channel_type\": \"%s\", "
                "\"semantic\": \"%s\", \"element_count\": %" PRIu64 ", \"element_size\": %u, "
                "\"codec\": \"%s\", \"decodable\": %s, \"stored_bytes\": %" PRIu64
@@ -315,8 +294,7 @@ static int print_json(const info_report *report)
         size_t key_length, value_length;
         svdag_result r =
             svdag_reader_metadata_entry(reader, m, &key, &key_length, &value, &value_length);
-        if (r != SVDAG_OK)
-            return query_failed(report->path, r);
+        if (r != SVDAG_OK) return query_failed(report->path, r);
         fputs(m ? ",\n    " : "\n    ", stdout);
         cli_json_string(stdout, key, key_length);
         fputs(": ", stdout);
@@ -326,7 +304,8 @@ static int print_json(const info_report *report)
 
     if (info->voxel_count == 0)
         fputs("  \"bits_per_voxel\": null,\n  \"geometry_stored_bits_per_voxel\": null,\n"
-              "  \"dag_bits_per_voxel\": null\n}\n", stdout);
+              "  \"dag_bits_per_voxel\": null\n}\n",
+              stdout);
     else
         printf("  \"bits_per_voxel\": %.6f,\n  \"geometry_stored_bits_per_voxel\": %.6f,\n"
                "  \"dag_bits_per_voxel\": %.6f\n}\n",
@@ -336,8 +315,7 @@ static int print_json(const info_report *report)
     return CLI_EXIT_OK;
 }
 
-int cmd_info(int argc, char **argv)
-{
+int cmd_info(int argc, char **argv) {
     const char *path = NULL;
     const char *format = "text";
     int options_done = 0;
@@ -361,13 +339,10 @@ int cmd_info(int argc, char **argv)
                 return CLI_EXIT_OK;
             }
             matched = cli_max_memory_option("info", argc, argv, &i, &read_options);
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
-            if (matched)
-                continue;
+            if (matched < 0) return CLI_EXIT_USAGE;
+            if (matched) continue;
             matched = cli_option_value("info", argc, argv, &i, "--format", &value);
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (matched) {
                 if (strcmp(value, "text") != 0 && strcmp(value, "json") != 0)
                     return cli_usage_error("info", "--format must be text or json, got '%s'",
@@ -381,8 +356,7 @@ int cmd_info(int argc, char **argv)
             return cli_usage_error("info", "takes one FILE (got '%s' and '%s')", path, argv[i]);
         path = argv[i];
     }
-    if (!path)
-        return cli_usage_error("info", "missing FILE");
+    if (!path) return cli_usage_error("info", "missing FILE");
 
     memset(&error, 0, sizeof error);
     r = svdag_reader_open_file(path, &read_options, &reader, &error);
@@ -399,14 +373,12 @@ int cmd_info(int argc, char **argv)
      * anything is printed: a broken one, or one above the memory bound
      * (--max-memory), is reported with its rule (svdag_reader_validate
      * gives the detail) instead of a partial report. */
-    if (r == SVDAG_OK)
-        r = svdag_reader_metadata_count(reader, &report.metadata_count);
+    if (r == SVDAG_OK) r = svdag_reader_metadata_count(reader, &report.metadata_count);
     for (uint32_t s = 0; r == SVDAG_OK && s < report.info.attribute_stream_count; ++s) {
         svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         r = svdag_reader_attribute_stream(reader, s, &stream);
     }
-    if (r != SVDAG_OK)
-        svdag_reader_validate(reader, &error);
+    if (r != SVDAG_OK) svdag_reader_validate(reader, &error);
     if (r != SVDAG_OK) {
         cli_error_result("info", path, r, error.result == r ? &error : NULL);
         svdag_reader_close(reader);

@@ -112,18 +112,17 @@ typedef struct render_options {
     const char *output;
     uint32_t width, height;
     render_view view;
-    uint32_t level;          /* UINT32_MAX: voxels */
-    uint32_t part;           /* UINT32_MAX: all */
+    uint32_t level; /* UINT32_MAX: voxels */
+    uint32_t part;  /* UINT32_MAX: all */
     render_shading shading;
     uint8_t background[3];
     uint32_t threads;
     int quiet;
-    int have_up;             /* --up given: it wins over the file's svdag.up_axis */
+    int have_up;                     /* --up given: it wins over the file's svdag.up_axis */
     svdag_read_options read_options; /* --max-memory */
 } render_options;
 
-static void print_usage(FILE *out)
-{
+static void print_usage(FILE *out) {
     fputs("usage: svdag render INPUT.svdag OUTPUT.png [--size WxH]\n"
           "                    [--view front|back|left|right|top|bottom|iso]\n"
           "                    [--azimuth DEG] [--elevation DEG] [--up y|z]\n"
@@ -165,9 +164,7 @@ static void print_usage(FILE *out)
 }
 
 /* A finite decimal number in [min, max]; prints a usage error otherwise. */
-static int parse_double(const char *option, const char *text, double min, double max,
-                        double *out)
-{
+static int parse_double(const char *option, const char *text, double min, double max, double *out) {
     char *end;
     errno = 0;
     double v = strtod(text, &end);
@@ -180,26 +177,21 @@ static int parse_double(const char *option, const char *text, double min, double
     return 0;
 }
 
-static int parse_size(const char *text, uint32_t *width, uint32_t *height)
-{
+static int parse_size(const char *text, uint32_t *width, uint32_t *height) {
     char buffer[64];
     size_t n = strlen(text);
-    if (n == 0 || n >= sizeof buffer)
-        goto bad;
+    if (n == 0 || n >= sizeof buffer) goto bad;
     memcpy(buffer, text, n + 1);
     char *x = strchr(buffer, 'x');
-    if (!x)
-        x = strchr(buffer, 'X');
+    if (!x) x = strchr(buffer, 'X');
     const char *w = buffer, *h = buffer;
     if (x) {
         *x = '\0';
         h = x + 1;
     }
-    if (!cli_is_decimal(w) || !cli_is_decimal(h) || strlen(w) > 6 || strlen(h) > 6)
-        goto bad;
+    if (!cli_is_decimal(w) || !cli_is_decimal(h) || strlen(w) > 6 || strlen(h) > 6) goto bad;
     unsigned long wv = strtoul(w, NULL, 10), hv = strtoul(h, NULL, 10);
-    if (wv < 1 || hv < 1 || wv > RENDER_MAX_SIZE || hv > RENDER_MAX_SIZE)
-        goto bad;
+    if (wv < 1 || hv < 1 || wv > RENDER_MAX_SIZE || hv > RENDER_MAX_SIZE) goto bad;
     *width = (uint32_t)wv;
     *height = (uint32_t)hv;
     return 0;
@@ -209,15 +201,12 @@ bad:
     return -1;
 }
 
-static int parse_color(const char *text, uint8_t rgb[3])
-{
+static int parse_color(const char *text, uint8_t rgb[3]) {
     const char *t = text[0] == '#' ? text + 1 : text;
-    if (strlen(t) != 6)
-        goto bad;
+    if (strlen(t) != 6) goto bad;
     for (int i = 0; i < 6; i++) {
         char c = t[i];
-        if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F')))
-            goto bad;
+        if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F'))) goto bad;
     }
     unsigned long v = strtoul(t, NULL, 16);
     rgb[0] = (uint8_t)(v >> 16);
@@ -229,17 +218,14 @@ bad:
     return -1;
 }
 
-static uint32_t default_threads(void)
-{
+static uint32_t default_threads(void) {
     long n = sysconf(_SC_NPROCESSORS_ONLN);
-    if (n < 1)
-        return 1;
+    if (n < 1) return 1;
     return n > (long)RENDER_MAX_THREADS ? RENDER_MAX_THREADS : (uint32_t)n;
 }
 
 /* Returns 0 to render, -1 after --help, or an exit code. */
-static int parse_arguments(int argc, char **argv, render_options *o)
-{
+static int parse_arguments(int argc, char **argv, render_options *o) {
     int options_done = 0;
     const char *view_name = "iso";
     int have_azimuth = 0, have_elevation = 0;
@@ -262,34 +248,29 @@ static int parse_arguments(int argc, char **argv, render_options *o)
         const char *value;
         int matched;
         int status;
-        status = cli_input_output_argument("render", arg, &options_done, &o->input,
-                                           &o->output, print_usage);
-        if (status == CLI_ARGUMENT_TAKEN)
-            continue;
-        if (status != CLI_ARGUMENT_OPTION)
-            return status;
+        status = cli_input_output_argument("render", arg, &options_done, &o->input, &o->output,
+                                           print_usage);
+        if (status == CLI_ARGUMENT_TAKEN) continue;
+        if (status != CLI_ARGUMENT_OPTION) return status;
         if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
             o->quiet = 1;
             continue;
         }
         if ((matched = cli_max_memory_option("render", argc, argv, &i, &o->read_options)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("render", argc, argv, &i, "--size", &value)) != 0) {
-            if (matched < 0 || parse_size(value, &o->width, &o->height) != 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0 || parse_size(value, &o->width, &o->height) != 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("render", argc, argv, &i, "--view", &value)) != 0) {
             double a, e;
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (render_view_named(value, &a, &e) != 0)
                 return cli_usage_error(
-                    "render", "--view must be front, back, left, right, top, bottom or iso, got '%s'",
-                    value);
+                    "render",
+                    "--view must be front, back, left, right, top, bottom or iso, got '%s'", value);
             view_name = value;
             continue;
         }
@@ -306,8 +287,7 @@ static int parse_arguments(int argc, char **argv, render_options *o)
             continue;
         }
         if ((matched = cli_option_value("render", argc, argv, &i, "--up", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "y") == 0)
                 o->view.up = RENDER_UP_Y;
             else if (strcmp(value, "z") == 0)
@@ -334,8 +314,7 @@ static int parse_arguments(int argc, char **argv, render_options *o)
         if ((matched = cli_option_value("render", argc, argv, &i, "--zoom", &value)) != 0) {
             if (matched < 0 || parse_double("--zoom", value, 0, 1e6, &o->view.zoom) != 0)
                 return CLI_EXIT_USAGE;
-            if (!(o->view.zoom > 0))
-                return cli_usage_error("render", "--zoom must be above 0");
+            if (!(o->view.zoom > 0)) return cli_usage_error("render", "--zoom must be above 0");
             continue;
         }
         if ((matched = cli_option_value("render", argc, argv, &i, "--level", &value)) != 0) {
@@ -350,8 +329,7 @@ static int parse_arguments(int argc, char **argv, render_options *o)
             continue;
         }
         if ((matched = cli_option_value("render", argc, argv, &i, "--shade", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "lambert") == 0)
                 o->shading = RENDER_SHADE_LAMBERT;
             else if (strcmp(value, "face") == 0)
@@ -364,8 +342,7 @@ static int parse_arguments(int argc, char **argv, render_options *o)
             continue;
         }
         if ((matched = cli_option_value("render", argc, argv, &i, "--background", &value)) != 0) {
-            if (matched < 0 || parse_color(value, o->background) != 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0 || parse_color(value, o->background) != 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("render", argc, argv, &i, "--threads", &value)) != 0) {
@@ -380,13 +357,13 @@ static int parse_arguments(int argc, char **argv, render_options *o)
         return cli_usage_error("render", "needs INPUT.svdag and OUTPUT.png");
     /* Refused before any work: an image named .jpg must not hold a PNG. */
     if (render_image_kind_for_path(o->output) == RENDER_IMAGE_UNKNOWN)
-        return cli_usage_error("render", "OUTPUT must end in .png, .jpg or .jpeg (the image "
-                                         "format), got '%s'", o->output);
+        return cli_usage_error("render",
+                               "OUTPUT must end in .png, .jpg or .jpeg (the image "
+                               "format), got '%s'",
+                               o->output);
     render_view_named(view_name, &o->view.azimuth_deg, &o->view.elevation_deg);
-    if (have_azimuth)
-        o->view.azimuth_deg = azimuth;
-    if (have_elevation)
-        o->view.elevation_deg = elevation;
+    if (have_azimuth) o->view.azimuth_deg = azimuth;
+    if (have_elevation) o->view.elevation_deg = elevation;
     return 0;
 }
 
@@ -398,18 +375,17 @@ typedef struct render_job {
     const render_colors *colors;
     render_camera camera;
     render_shading shading;
-    double light[3];         /* unit vector towards the light */
+    double light[3]; /* unit vector towards the light */
     uint8_t *rgb;
     atomic_uint next_row;
     atomic_uint rows_done;
     atomic_ullong hits;
-    atomic_int failed;       /* a library result, 0 while all is well */
-    cli_progress *progress;  /* updated by the calling thread only */
+    atomic_int failed;      /* a library result, 0 while all is well */
+    cli_progress *progress; /* updated by the calling thread only */
 } render_job;
 
 static void shade_pixel(render_job *job, const render_hit *hit, const double direction[3],
-                        uint8_t out[3])
-{
+                        uint8_t out[3]) {
     uint8_t srgb[3];
     float linear[3];
     svdag_result res = render_color_fetch(job->colors, hit->attribute_index, srgb, linear);
@@ -428,8 +404,7 @@ static void shade_pixel(render_job *job, const render_hit *hit, const double dir
         /* Stored normals may face either way; light the side we see. */
         double facing = n[0] * direction[0] + n[1] * direction[1] + n[2] * direction[2];
         if (facing > 0)
-            for (int a = 0; a < 3; a++)
-                n[a] = -n[a];
+            for (int a = 0; a < 3; a++) n[a] = -n[a];
         have_normal = 1;
     }
     if (!have_normal) {
@@ -438,26 +413,21 @@ static void shade_pixel(render_job *job, const render_hit *hit, const double dir
         } else {
             double length = sqrt(direction[0] * direction[0] + direction[1] * direction[1] +
                                  direction[2] * direction[2]);
-            for (int a = 0; a < 3; a++)
-                n[a] = -direction[a] / length;
+            for (int a = 0; a < 3; a++) n[a] = -direction[a] / length;
         }
     }
     double lambert = n[0] * job->light[0] + n[1] * job->light[1] + n[2] * job->light[2];
     float f = LIGHT_AMBIENT + (1 - LIGHT_AMBIENT) * (float)(lambert > 0 ? lambert : 0);
-    for (int k = 0; k < 3; k++)
-        out[k] = render_linear_to_srgb8(linear[k] * f);
+    for (int k = 0; k < 3; k++) out[k] = render_linear_to_srgb8(linear[k] * f);
 }
 
-static void render_rows(render_job *job, int reports_progress)
-{
+static void render_rows(render_job *job, int reports_progress) {
     const render_camera *c = &job->camera;
     uint64_t hits = 0;
     for (;;) {
-        if (atomic_load(&job->failed))
-            break;
+        if (atomic_load(&job->failed)) break;
         unsigned row = atomic_fetch_add(&job->next_row, 1u);
-        if (row >= c->height)
-            break;
+        if (row >= c->height) break;
         uint8_t *line = job->rgb + (size_t)row * c->width * 3;
         for (uint32_t col = 0; col < c->width; col++) {
             double origin[3], direction[3];
@@ -477,37 +447,31 @@ static void render_rows(render_job *job, int reports_progress)
             shade_pixel(job, &hit, direction, px);
         }
         unsigned done = atomic_fetch_add(&job->rows_done, 1u) + 1;
-        if (reports_progress)
-            cli_progress_update(job->progress, done);
+        if (reports_progress) cli_progress_update(job->progress, done);
     }
     atomic_fetch_add(&job->hits, hits);
 }
 
-static void *render_thread(void *arg)
-{
+static void *render_thread(void *arg) {
     render_rows(arg, 0);
     return NULL;
 }
 
 /* Renders on `threads` threads (the caller's included). */
-static void run_render(render_job *job, uint32_t threads)
-{
+static void run_render(render_job *job, uint32_t threads) {
     pthread_t *ids = NULL;
     uint32_t started = 0;
     if (threads > 1) {
         ids = malloc((threads - 1) * sizeof *ids);
         for (; ids && started < threads - 1; started++)
-            if (pthread_create(&ids[started], NULL, render_thread, job) != 0)
-                break;
+            if (pthread_create(&ids[started], NULL, render_thread, job) != 0) break;
     }
     render_rows(job, 1);
-    for (uint32_t i = 0; i < started; i++)
-        pthread_join(ids[i], NULL);
+    for (uint32_t i = 0; i < started; i++) pthread_join(ids[i], NULL);
     free(ids);
 }
 
-static int render_file(const render_options *o)
-{
+static int render_file(const render_options *o) {
     svdag_reader *reader = NULL;
     svdag_error error;
     /* Read, not mapped: the file may be changed by another program while
@@ -525,15 +489,13 @@ static int render_file(const render_options *o)
     svdag_info info = {.struct_size = sizeof info};
     memset(&scene, 0, sizeof scene);
     res = svdag_reader_info(reader, &info);
-    if (res)
-        goto library_failure;
+    if (res) goto library_failure;
     /* Without --up, the axis the file says its source had up. */
     render_view view = o->view;
-    if (!o->have_up)
-        view.up = cli_file_up_axis(reader) == 2 ? RENDER_UP_Z : RENDER_UP_Y;
+    if (!o->have_up) view.up = cli_file_up_axis(reader) == 2 ? RENDER_UP_Z : RENDER_UP_Y;
     if (o->part != UINT32_MAX && o->part >= info.part_count) {
-        cli_error("render", o->input, "--part %u: the file has %u part%s", o->part,
-                  info.part_count, info.part_count == 1 ? "" : "s");
+        cli_error("render", o->input, "--part %u: the file has %u part%s", o->part, info.part_count,
+                  info.part_count == 1 ? "" : "s");
         code = CLI_EXIT_USAGE;
         goto done;
     }
@@ -542,12 +504,11 @@ static int render_file(const render_options *o)
         code = CLI_EXIT_USAGE;
         goto done;
     }
-    res = render_scene_init(&scene, reader, o->part, o->level == UINT32_MAX ? info.depth : o->level);
-    if (res)
-        goto library_failure;
+    res =
+        render_scene_init(&scene, reader, o->part, o->level == UINT32_MAX ? info.depth : o->level);
+    if (res) goto library_failure;
     res = render_colors_init(&colors, reader);
-    if (res)
-        goto library_failure;
+    if (res) goto library_failure;
     render_shading shading = o->shading;
     if (!o->quiet) {
         if (!scene.has_voxels)
@@ -579,16 +540,14 @@ static int render_file(const render_options *o)
     job->colors = &colors;
     job->shading = shading;
     job->rgb = rgb;
-    render_camera_setup(&job->camera, &view, scene.box_min, scene.box_max, o->width,
-                        o->height);
+    render_camera_setup(&job->camera, &view, scene.box_min, scene.box_max, o->width, o->height);
     double length = 0;
     for (int a = 0; a < 3; a++) {
         job->light[a] = -job->camera.forward[a] * LIGHT_BACK + job->camera.up[a] * LIGHT_UP +
                         job->camera.right[a] * LIGHT_RIGHT;
         length += job->light[a] * job->light[a];
     }
-    for (int a = 0; a < 3; a++)
-        job->light[a] /= sqrt(length);
+    for (int a = 0; a < 3; a++) job->light[a] /= sqrt(length);
     atomic_init(&job->next_row, 0u);
     atomic_init(&job->rows_done, 0u);
     atomic_init(&job->hits, 0ull);
@@ -633,13 +592,10 @@ done:
     return code;
 }
 
-int cmd_render(int argc, char **argv)
-{
+int cmd_render(int argc, char **argv) {
     render_options options;
     int status = parse_arguments(argc, argv, &options);
-    if (status < 0)
-        return CLI_EXIT_OK;
-    if (status > 0)
-        return status;
+    if (status < 0) return CLI_EXIT_OK;
+    if (status > 0) return status;
     return render_file(&options);
 }

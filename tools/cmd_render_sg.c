@@ -87,60 +87,58 @@ typedef struct sg_render_options {
     int quiet;
 } sg_render_options;
 
-static void print_usage(FILE *out)
-{
-    fputs("usage: svdag render-sg MODEL.svdag OUTPUT.png|OUTPUT.exr --env ENV\n"
-          "                       [--mode sg|light-field|reference|mesh|visibility|environment]\n"
-          "                       [--sg FILE.svsg] [--light-field FILE.svlf] [--mesh MESH]\n"
-          "                       [--samples N] [--seed N] [--exposure E] [--background env|black]\n"
-          "                       [--compare REFERENCE.exr] [--level L] [--size WxH]\n"
-          "                       [--view NAME] [--azimuth DEG] [--elevation DEG] [--up y|z]\n"
-          "                       [--fov DEG] [--distance D] [--zoom Z] [--threads N] [--quiet]\n"
-          "Shades MODEL's voxels with their spherical-Gaussian lobes under ENV (or with a\n"
-          "path-traced reference). OUTPUT.exr holds linear radiance, OUTPUT.png the\n"
-          "display value (sRGB of min(1, radiance x exposure)).\n"
-          "  --env ENV           the environment map (.hdr, .exr; equirectangular, +y up)\n"
-          "  --mode M            sg (the voxel's lobes; the default), light-field\n"
-          "                      (the baked map, FILE.svlf), reference (path traced from\n"
-          "                      the voxel's surface point, needs --mesh), mesh (the mesh\n"
-          "                      itself path traced), visibility (grey) or environment\n"
-          "                      (visibility x the pre-convolved environment)\n"
-          "  --sg FILE.svsg      the lobes, for --mode sg, visibility and environment\n"
-          "  --light-field FILE.svlf  the baked light field, for --mode light-field\n"
-          "  --mesh MESH         the mesh, for --mode reference and mesh\n"
-          "  --samples N         paths per pixel, 1..1048576 (default 64; reference: N\n"
-          "                      specular per pixel, 16 N diffuse per voxel)\n"
-          "  --seed N            random seed, a decimal number (default 1)\n"
-          "  --exposure E        display scale of the PNG, 1e-6..1e6 (default 1)\n"
-          "  --background B      env (default: the environment) or black, for pixels that\n"
-          "                      hit no voxel (alpha 0 either way)\n"
-          "  --compare REF.exr   print \"psnr DB rmse R pixels N\" of this render against\n"
-          "                      REF.exr on stdout (display values, pixels both cover)\n"
-          "  --level L           shade the cubes of octree level L, 0..21 (LOD files)\n"
-          "  --size WxH          image size in pixels (N alone: NxN; default 512x512)\n"
-          "  --view NAME         front, back, left, right, top, bottom or iso (default iso)\n"
-          "  --azimuth DEG       degrees from the front towards the right, -3600..3600\n"
-          "  --elevation DEG     degrees above the horizon, -90..90\n"
-          "  --up y|z            the grid axis that points up\n"
-          "  --fov DEG           vertical field of view, 0..169 degrees (0: orthographic;\n"
-          "                      default 30)\n"
-          "  --distance D        eye distance from the box centre in voxels, > 0\n"
-          "                      (default: the box just fits)\n"
-          "  --zoom Z            magnification after fitting, 1e-6..1e6 (default 1)\n"
-          "  --threads N         render threads, 1..256 (default: the online processors)\n"
-          "  --quiet, -q         no summary, warnings or progress\n"
-          "Material (reference, mesh):\n",
-          out);
+static void print_usage(FILE *out) {
+    fputs(
+        "usage: svdag render-sg MODEL.svdag OUTPUT.png|OUTPUT.exr --env ENV\n"
+        "                       [--mode sg|light-field|reference|mesh|visibility|environment]\n"
+        "                       [--sg FILE.svsg] [--light-field FILE.svlf] [--mesh MESH]\n"
+        "                       [--samples N] [--seed N] [--exposure E] [--background env|black]\n"
+        "                       [--compare REFERENCE.exr] [--level L] [--size WxH]\n"
+        "                       [--view NAME] [--azimuth DEG] [--elevation DEG] [--up y|z]\n"
+        "                       [--fov DEG] [--distance D] [--zoom Z] [--threads N] [--quiet]\n"
+        "Shades MODEL's voxels with their spherical-Gaussian lobes under ENV (or with a\n"
+        "path-traced reference). OUTPUT.exr holds linear radiance, OUTPUT.png the\n"
+        "display value (sRGB of min(1, radiance x exposure)).\n"
+        "  --env ENV           the environment map (.hdr, .exr; equirectangular, +y up)\n"
+        "  --mode M            sg (the voxel's lobes; the default), light-field\n"
+        "                      (the baked map, FILE.svlf), reference (path traced from\n"
+        "                      the voxel's surface point, needs --mesh), mesh (the mesh\n"
+        "                      itself path traced), visibility (grey) or environment\n"
+        "                      (visibility x the pre-convolved environment)\n"
+        "  --sg FILE.svsg      the lobes, for --mode sg, visibility and environment\n"
+        "  --light-field FILE.svlf  the baked light field, for --mode light-field\n"
+        "  --mesh MESH         the mesh, for --mode reference and mesh\n"
+        "  --samples N         paths per pixel, 1..1048576 (default 64; reference: N\n"
+        "                      specular per pixel, 16 N diffuse per voxel)\n"
+        "  --seed N            random seed, a decimal number (default 1)\n"
+        "  --exposure E        display scale of the PNG, 1e-6..1e6 (default 1)\n"
+        "  --background B      env (default: the environment) or black, for pixels that\n"
+        "                      hit no voxel (alpha 0 either way)\n"
+        "  --compare REF.exr   print \"psnr DB rmse R pixels N\" of this render against\n"
+        "                      REF.exr on stdout (display values, pixels both cover)\n"
+        "  --level L           shade the cubes of octree level L, 0..21 (LOD files)\n"
+        "  --size WxH          image size in pixels (N alone: NxN; default 512x512)\n"
+        "  --view NAME         front, back, left, right, top, bottom or iso (default iso)\n"
+        "  --azimuth DEG       degrees from the front towards the right, -3600..3600\n"
+        "  --elevation DEG     degrees above the horizon, -90..90\n"
+        "  --up y|z            the grid axis that points up\n"
+        "  --fov DEG           vertical field of view, 0..169 degrees (0: orthographic;\n"
+        "                      default 30)\n"
+        "  --distance D        eye distance from the box centre in voxels, > 0\n"
+        "                      (default: the box just fits)\n"
+        "  --zoom Z            magnification after fitting, 1e-6..1e6 (default 1)\n"
+        "  --threads N         render threads, 1..256 (default: the online processors)\n"
+        "  --quiet, -q         no summary, warnings or progress\n"
+        "Material (reference, mesh):\n",
+        out);
     fputs(sg_cli_material_usage, out);
     fputs("Environment:\n", out);
     fputs(sg_cli_env_usage, out);
 }
 
-static int parse_size(const char *text, uint32_t *w, uint32_t *h)
-{
+static int parse_size(const char *text, uint32_t *w, uint32_t *h) {
     char buffer[32];
-    if (strlen(text) >= sizeof buffer)
-        goto bad;
+    if (strlen(text) >= sizeof buffer) goto bad;
     strcpy(buffer, text);
     char *x = strchr(buffer, 'x');
     const char *ws = buffer, *hs = buffer;
@@ -148,20 +146,17 @@ static int parse_size(const char *text, uint32_t *w, uint32_t *h)
         *x = '\0';
         hs = x + 1;
     }
-    if (!cli_is_decimal(ws) || !cli_is_decimal(hs) || strlen(ws) > 5 || strlen(hs) > 5)
-        goto bad;
+    if (!cli_is_decimal(ws) || !cli_is_decimal(hs) || strlen(ws) > 5 || strlen(hs) > 5) goto bad;
     *w = (uint32_t)strtoul(ws, NULL, 10);
     *h = (uint32_t)strtoul(hs, NULL, 10);
-    if (*w < 1 || *h < 1 || *w > 8192 || *h > 8192)
-        goto bad;
+    if (*w < 1 || *h < 1 || *w > 8192 || *h > 8192) goto bad;
     return 0;
 bad:
     cli_usage_error("render-sg", "--size must be WxH (or N), 1..8192 each, got '%s'", text);
     return -1;
 }
 
-static int parse_arguments(int argc, char **argv, sg_render_options *o)
-{
+static int parse_arguments(int argc, char **argv, sg_render_options *o) {
     memset(o, 0, sizeof *o);
     o->width = o->height = 512;
     o->samples = 64;
@@ -178,57 +173,55 @@ static int parse_arguments(int argc, char **argv, sg_render_options *o)
     for (int i = 1; i < argc; i++) {
         const char *arg = argv[i], *value;
         int matched, status;
-        status = cli_input_output_argument("render-sg", arg, &options_done, &o->input, &o->output, print_usage);
-        if (status == CLI_ARGUMENT_TAKEN)
-            continue;
-        if (status != CLI_ARGUMENT_OPTION)
-            return status;
+        status = cli_input_output_argument("render-sg", arg, &options_done, &o->input, &o->output,
+                                           print_usage);
+        if (status == CLI_ARGUMENT_TAKEN) continue;
+        if (status != CLI_ARGUMENT_OPTION) return status;
         if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
             o->quiet = 1;
             continue;
         }
-        if ((status = sg_cli_material_option("render-sg", argc, argv, &i, &o->material, &o->texture)) ||
+        if ((status =
+                 sg_cli_material_option("render-sg", argc, argv, &i, &o->material, &o->texture)) ||
             (status = sg_cli_env_option("render-sg", argc, argv, &i, &o->env_options))) {
-            if (status < 0)
-                return CLI_EXIT_USAGE;
+            if (status < 0) return CLI_EXIT_USAGE;
             continue;
         }
         const char **paths[] = {&o->env, &o->sg, &o->light_field, &o->mesh, &o->compare};
         const char *path_names[] = {"--env", "--sg", "--light-field", "--mesh", "--compare"};
         int taken = 0;
         for (int k = 0; k < 5 && !taken; k++)
-            if ((matched = cli_option_value("render-sg", argc, argv, &i, path_names[k], &value)) != 0) {
-                if (matched < 0)
-                    return CLI_EXIT_USAGE;
+            if ((matched = cli_option_value("render-sg", argc, argv, &i, path_names[k], &value)) !=
+                0) {
+                if (matched < 0) return CLI_EXIT_USAGE;
                 *paths[k] = value;
                 taken = 1;
             }
-        if (taken)
-            continue;
+        if (taken) continue;
         if ((matched = cli_option_value("render-sg", argc, argv, &i, "--mode", &value)) != 0) {
-            static const char *names[] = {"sg", "light-field", "reference", "mesh", "visibility", "environment"};
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            static const char *names[] = {"sg",   "light-field", "reference",
+                                          "mesh", "visibility",  "environment"};
+            if (matched < 0) return CLI_EXIT_USAGE;
             int found = -1;
             for (int k = 0; k < 6; k++)
-                if (strcmp(value, names[k]) == 0)
-                    found = k;
+                if (strcmp(value, names[k]) == 0) found = k;
             if (found < 0)
-                return cli_usage_error("render-sg",
-                                       "--mode must be sg, light-field, reference, mesh, visibility or "
-                                       "environment, got '%s'",
-                                       value);
+                return cli_usage_error(
+                    "render-sg",
+                    "--mode must be sg, light-field, reference, mesh, visibility or "
+                    "environment, got '%s'",
+                    value);
             o->mode = (sg_mode)found;
             o->mode_set = 1;
             continue;
         }
         if ((matched = cli_option_value("render-sg", argc, argv, &i, "--size", &value)) != 0) {
-            if (matched < 0 || parse_size(value, &o->width, &o->height))
-                return CLI_EXIT_USAGE;
+            if (matched < 0 || parse_size(value, &o->width, &o->height)) return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("render-sg", argc, argv, &i, "--samples", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("render-sg", "--samples", value, 1, 1u << 20, &o->samples))
+            if (matched < 0 ||
+                cli_parse_u32("render-sg", "--samples", value, 1, 1u << 20, &o->samples))
                 return CLI_EXIT_USAGE;
             continue;
         }
@@ -239,19 +232,21 @@ static int parse_arguments(int argc, char **argv, sg_render_options *o)
             continue;
         }
         if ((matched = cli_option_value("render-sg", argc, argv, &i, "--exposure", &value)) != 0) {
-            if (matched < 0 || sg_cli_parse_float("render-sg", "--exposure", value, 1e-6, 1e6, &o->exposure))
+            if (matched < 0 ||
+                sg_cli_parse_float("render-sg", "--exposure", value, 1e-6, 1e6, &o->exposure))
                 return CLI_EXIT_USAGE;
             continue;
         }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--background", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--background", &value)) !=
+            0) {
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "env") == 0)
                 o->black_background = 0;
             else if (strcmp(value, "black") == 0)
                 o->black_background = 1;
             else
-                return cli_usage_error("render-sg", "--background must be env or black, got '%s'", value);
+                return cli_usage_error("render-sg", "--background must be env or black, got '%s'",
+                                       value);
             continue;
         }
         if ((matched = cli_option_value("render-sg", argc, argv, &i, "--level", &value)) != 0) {
@@ -261,28 +256,29 @@ static int parse_arguments(int argc, char **argv, sg_render_options *o)
         }
         if ((matched = cli_option_value("render-sg", argc, argv, &i, "--view", &value)) != 0) {
             double a, e;
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (render_view_named(value, &a, &e) != 0)
-                return cli_usage_error("render-sg", "--view must be front, back, left, right, top, bottom or iso");
+                return cli_usage_error(
+                    "render-sg", "--view must be front, back, left, right, top, bottom or iso");
             view_name = value;
             continue;
         }
         if ((matched = cli_option_value("render-sg", argc, argv, &i, "--azimuth", &value)) != 0) {
-            if (matched < 0 || sg_cli_parse_float("render-sg", "--azimuth", value, -3600, 3600, &azimuth))
+            if (matched < 0 ||
+                sg_cli_parse_float("render-sg", "--azimuth", value, -3600, 3600, &azimuth))
                 return CLI_EXIT_USAGE;
             have_azimuth = 1;
             continue;
         }
         if ((matched = cli_option_value("render-sg", argc, argv, &i, "--elevation", &value)) != 0) {
-            if (matched < 0 || sg_cli_parse_float("render-sg", "--elevation", value, -90, 90, &elevation))
+            if (matched < 0 ||
+                sg_cli_parse_float("render-sg", "--elevation", value, -90, 90, &elevation))
                 return CLI_EXIT_USAGE;
             have_elevation = 1;
             continue;
         }
         if ((matched = cli_option_value("render-sg", argc, argv, &i, "--up", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "y") == 0)
                 o->view.up = RENDER_UP_Y;
             else if (strcmp(value, "z") == 0)
@@ -292,7 +288,8 @@ static int parse_arguments(int argc, char **argv, sg_render_options *o)
             continue;
         }
         if ((matched = cli_option_value("render-sg", argc, argv, &i, "--fov", &value)) != 0) {
-            if (matched < 0 || sg_cli_parse_float("render-sg", "--fov", value, 0, 169, &o->view.fov_deg))
+            if (matched < 0 ||
+                sg_cli_parse_float("render-sg", "--fov", value, 0, 169, &o->view.fov_deg))
                 return CLI_EXIT_USAGE;
             continue;
         }
@@ -303,7 +300,8 @@ static int parse_arguments(int argc, char **argv, sg_render_options *o)
             continue;
         }
         if ((matched = cli_option_value("render-sg", argc, argv, &i, "--zoom", &value)) != 0) {
-            if (matched < 0 || sg_cli_parse_float("render-sg", "--zoom", value, 1e-6, 1e6, &o->view.zoom))
+            if (matched < 0 ||
+                sg_cli_parse_float("render-sg", "--zoom", value, 1e-6, 1e6, &o->view.zoom))
                 return CLI_EXIT_USAGE;
             continue;
         }
@@ -316,16 +314,17 @@ static int parse_arguments(int argc, char **argv, sg_render_options *o)
     }
     if (!o->input || !o->output)
         return cli_usage_error("render-sg", "needs MODEL.svdag and OUTPUT.png or OUTPUT.exr");
-    if (!o->env)
-        return cli_usage_error("render-sg", "needs --env ENV (.hdr or .exr)");
+    if (!o->env) return cli_usage_error("render-sg", "needs --env ENV (.hdr or .exr)");
     if (!o->mode_set)
-        o->mode = o->sg ? MODE_SG : o->light_field ? MODE_LIGHT_FIELD : o->mesh ? MODE_REFERENCE : MODE_SG;
+        o->mode = o->sg            ? MODE_SG
+                  : o->light_field ? MODE_LIGHT_FIELD
+                  : o->mesh        ? MODE_REFERENCE
+                                   : MODE_SG;
     switch (o->mode) {
     case MODE_SG:
     case MODE_VISIBILITY:
     case MODE_ENVIRONMENT:
-        if (!o->sg)
-            return cli_usage_error("render-sg", "this --mode needs --sg FILE.svsg");
+        if (!o->sg) return cli_usage_error("render-sg", "this --mode needs --sg FILE.svsg");
         break;
     case MODE_LIGHT_FIELD:
         if (!o->light_field)
@@ -342,19 +341,17 @@ static int parse_arguments(int argc, char **argv, sg_render_options *o)
     if (strcmp(ext, "png") != 0 && strcmp(ext, "exr") != 0)
         return cli_usage_error("render-sg", "OUTPUT must end in .png or .exr");
     render_view_named(view_name, &o->view.azimuth_deg, &o->view.elevation_deg);
-    if (have_azimuth)
-        o->view.azimuth_deg = azimuth;
-    if (have_elevation)
-        o->view.elevation_deg = elevation;
+    if (have_azimuth) o->view.azimuth_deg = azimuth;
+    if (have_elevation) o->view.elevation_deg = elevation;
     return 0;
 }
 
 /* ---- the job: inputs and the two passes ------------------------------- */
 
 typedef struct pixel_hit {
-    uint64_t attribute;      /* UINT64_MAX: no voxel */
-    uint32_t voxel[3];       /* file-depth grid coordinates */
-    uint32_t unique;         /* index into the job's voxel list (reference) */
+    uint64_t attribute; /* UINT64_MAX: no voxel */
+    uint32_t voxel[3];  /* file-depth grid coordinates */
+    uint32_t unique;    /* index into the job's voxel list (reference) */
 } pixel_hit;
 
 typedef struct sg_job {
@@ -365,7 +362,7 @@ typedef struct sg_job {
     const svdag_sg_env *env;
     const svdag_sg_stream *radiance, *visibility;
     const svdag_sg_light_field *lf;
-    const uint64_t *lf_codes;          /* voxel Morton codes of lf, sorted */
+    const uint64_t *lf_codes; /* voxel Morton codes of lf, sorted */
     const svdag_sg_tracer *tracer;
     double world_min[3], voxel_size;
     pixel_hit *hits;
@@ -383,15 +380,12 @@ typedef struct sg_job {
     int pass;
 } sg_job;
 
-static void world_direction(const double d[3], float out[3])
-{
+static void world_direction(const double d[3], float out[3]) {
     double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    for (int k = 0; k < 3; k++)
-        out[k] = (float)(d[k] / l);
+    for (int k = 0; k < 3; k++) out[k] = (float)(d[k] / l);
 }
 
-static void background(const sg_job *job, const double direction[3], float *px)
-{
+static void background(const sg_job *job, const double direction[3], float *px) {
     float d[3];
     world_direction(direction, d);
     if (job->o->black_background)
@@ -401,8 +395,7 @@ static void background(const sg_job *job, const double direction[3], float *px)
     px[3] = 0;
 }
 
-static uint64_t find_code(const uint64_t *codes, size_t n, uint64_t code)
-{
+static uint64_t find_code(const uint64_t *codes, size_t n, uint64_t code) {
     size_t lo = 0, hi = n;
     while (lo < hi) {
         size_t mid = (lo + hi) / 2;
@@ -416,8 +409,7 @@ static uint64_t find_code(const uint64_t *codes, size_t n, uint64_t code)
 
 /* Pass 0: what each pixel sees. Pass 1 (reference): surfaces and diffuse
  * light of the distinct voxels. Pass 2: the shading. */
-static void work_item(sg_job *job, uint32_t item)
-{
+static void work_item(sg_job *job, uint32_t item) {
     const sg_render_options *o = job->o;
     const render_camera *c = &job->camera;
     if (job->pass == 1) {
@@ -446,12 +438,11 @@ static void work_item(sg_job *job, uint32_t item)
             h->attribute = UINT64_MAX;
             if (o->mode == MODE_MESH) {
                 double wo[3];
-                for (int k = 0; k < 3; k++)
-                    wo[k] = job->world_min[k] + origin[k] * job->voxel_size;
-                int hit = svdag_sg_tracer_trace(job->tracer, wo, direction, o->samples, o->seed * 1000003u + p, px);
+                for (int k = 0; k < 3; k++) wo[k] = job->world_min[k] + origin[k] * job->voxel_size;
+                int hit = svdag_sg_tracer_trace(job->tracer, wo, direction, o->samples,
+                                                o->seed * 1000003u + p, px);
                 px[3] = hit ? 1.0f : 0.0f;
-                if (!hit && o->black_background)
-                    px[0] = px[1] = px[2] = 0;
+                if (!hit && o->black_background) px[0] = px[1] = px[2] = 0;
                 continue;
             }
             render_hit hit;
@@ -465,7 +456,8 @@ static void work_item(sg_job *job, uint32_t item)
                 continue;
             }
             h->attribute = hit.attribute_index;
-            double len = sqrt(direction[0] * direction[0] + direction[1] * direction[1] + direction[2] * direction[2]);
+            double len = sqrt(direction[0] * direction[0] + direction[1] * direction[1] +
+                              direction[2] * direction[2]);
             for (int k = 0; k < 3; k++) {
                 /* Just past the entry point: inside the voxel hit. */
                 double q = origin[k] + direction[k] * hit.t + direction[k] / len * 1e-4;
@@ -475,17 +467,13 @@ static void work_item(sg_job *job, uint32_t item)
             continue;
         }
         /* pass 2 */
-        if (o->mode == MODE_MESH || h->attribute == UINT64_MAX)
-            continue;
+        if (o->mode == MODE_MESH || h->attribute == UINT64_MAX) continue;
         float v[3];
         world_direction(direction, v);
-        for (int k = 0; k < 3; k++)
-            v[k] = -v[k]; /* toward the eye */
+        for (int k = 0; k < 3; k++) v[k] = -v[k]; /* toward the eye */
         px[3] = 1;
         switch (o->mode) {
-        case MODE_SG:
-            svdag_sg_stream_eval(job->radiance, h->attribute, v, px);
-            break;
+        case MODE_SG: svdag_sg_stream_eval(job->radiance, h->attribute, v, px); break;
         case MODE_LIGHT_FIELD: {
             uint64_t code = svdag_morton_encode(h->voxel[0], h->voxel[1], h->voxel[2]);
             svdag_sg_light_field_info info;
@@ -504,9 +492,9 @@ static void work_item(sg_job *job, uint32_t item)
                 break;
             }
             float spec[3];
-            svdag_sg_tracer_specular(job->tracer, &job->surfaces[u], v, o->samples, o->seed * 1000003u + p, spec);
-            for (int k = 0; k < 3; k++)
-                px[k] = job->diffuse[(size_t)u * 3 + k] + spec[k];
+            svdag_sg_tracer_specular(job->tracer, &job->surfaces[u], v, o->samples,
+                                     o->seed * 1000003u + p, spec);
+            for (int k = 0; k < 3; k++) px[k] = job->diffuse[(size_t)u * 3 + k] + spec[k];
             break;
         }
         case MODE_VISIBILITY:
@@ -518,13 +506,11 @@ static void work_item(sg_job *job, uint32_t item)
             }
             double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
             if (vn < 0) { /* the stored normal may face away from the eye */
-                for (int k = 0; k < 3; k++)
-                    n[k] = -n[k];
+                for (int k = 0; k < 3; k++) n[k] = -n[k];
                 vn = -vn;
             }
             float r[3], vis[3];
-            for (int k = 0; k < 3; k++)
-                r[k] = (float)(2 * vn * n[k] - v[k]);
+            for (int k = 0; k < 3; k++) r[k] = (float)(2 * vn * n[k] - v[k]);
             svdag_sg_stream_eval(job->visibility, h->attribute, r, vis);
             float w = vis[0] < 0 ? 0 : vis[0] > 1 ? 1 : vis[0];
             if (o->mode == MODE_VISIBILITY) {
@@ -534,77 +520,65 @@ static void work_item(sg_job *job, uint32_t item)
                 svdag_sg_stream_get_info(job->visibility, &si);
                 float e[3];
                 svdag_sg_env_preconvolved(job->env, r, si.kernel_sharpness, e);
-                for (int k = 0; k < 3; k++)
-                    px[k] = w * e[k];
+                for (int k = 0; k < 3; k++) px[k] = w * e[k];
             }
             break;
         }
-        case MODE_MESH:
-            break;
+        case MODE_MESH: break;
         }
     }
 }
 
-static void run_items(sg_job *job, int reports)
-{
+static void run_items(sg_job *job, int reports) {
     uint32_t count = job->pass == 1 ? (uint32_t)job->voxel_count : job->camera.height;
     for (;;) {
-        if (atomic_load(&job->failed))
-            return;
+        if (atomic_load(&job->failed)) return;
         unsigned item = atomic_fetch_add(&job->next, 1u);
-        if (item >= count)
-            return;
+        if (item >= count) return;
         work_item(job, item);
         unsigned done = atomic_fetch_add(&job->done, 1u) + 1;
-        if (reports)
-            cli_progress_update(job->progress, done);
+        if (reports) cli_progress_update(job->progress, done);
     }
 }
 
-static void *worker(void *arg)
-{
+static void *worker(void *arg) {
     run_items(arg, 0);
     return NULL;
 }
 
-static void run_pass(sg_job *job, int pass, const char *label)
-{
+static void run_pass(sg_job *job, int pass, const char *label) {
     job->pass = pass;
     atomic_store(&job->next, 0u);
     atomic_store(&job->done, 0u);
     cli_progress progress;
-    cli_progress_begin(&progress, label, pass == 1 ? job->voxel_count : job->camera.height, job->o->quiet);
+    cli_progress_begin(&progress, label, pass == 1 ? job->voxel_count : job->camera.height,
+                       job->o->quiet);
     job->progress = &progress;
     uint32_t threads = job->o->threads;
     pthread_t *ids = threads > 1 ? malloc((threads - 1) * sizeof *ids) : NULL;
     uint32_t started = 0;
     for (; ids && started < threads - 1; started++)
-        if (pthread_create(&ids[started], NULL, worker, job) != 0)
-            break;
+        if (pthread_create(&ids[started], NULL, worker, job) != 0) break;
     run_items(job, 1);
-    for (uint32_t i = 0; i < started; i++)
-        pthread_join(ids[i], NULL);
+    for (uint32_t i = 0; i < started; i++) pthread_join(ids[i], NULL);
     free(ids);
     cli_progress_end(&progress);
 }
 
-static int compare_u64(const void *a, const void *b)
-{
+static int compare_u64(const void *a, const void *b) {
     uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
     return x < y ? -1 : x > y;
 }
 
 /* The distinct voxels the pixels hit, and each pixel's index among them. */
-static int collect_voxels(sg_job *job)
-{
+static int collect_voxels(sg_job *job) {
     size_t pixels = (size_t)job->camera.width * job->camera.height, n = 0;
     job->voxel_codes = malloc((pixels + 1) * sizeof *job->voxel_codes);
-    if (!job->voxel_codes)
-        return -1;
+    if (!job->voxel_codes) return -1;
     for (size_t p = 0; p < pixels; p++)
         if (job->hits[p].attribute != UINT64_MAX)
-            job->voxel_codes[n++] =
-                svdag_morton_encode(job->hits[p].voxel[0], job->hits[p].voxel[1], job->hits[p].voxel[2]);
+            job->voxel_codes[n++] = svdag_morton_encode(
+                job->hits[p].voxel[0], job->hits[p].voxel[1], job->hits[p].voxel[2]);
     qsort(job->voxel_codes, n, sizeof *job->voxel_codes, compare_u64);
     size_t unique = 0;
     for (size_t i = 0; i < n; i++)
@@ -613,9 +587,10 @@ static int collect_voxels(sg_job *job)
     job->voxel_count = unique;
     for (size_t p = 0; p < pixels; p++)
         if (job->hits[p].attribute != UINT64_MAX)
-            job->hits[p].unique = (uint32_t)find_code(
-                job->voxel_codes, unique,
-                svdag_morton_encode(job->hits[p].voxel[0], job->hits[p].voxel[1], job->hits[p].voxel[2]));
+            job->hits[p].unique = (uint32_t)find_code(job->voxel_codes, unique,
+                                                      svdag_morton_encode(job->hits[p].voxel[0],
+                                                                          job->hits[p].voxel[1],
+                                                                          job->hits[p].voxel[2]));
     job->surfaces = calloc(unique + 1, sizeof *job->surfaces);
     job->diffuse = calloc((unique + 1) * 3, sizeof *job->diffuse);
     job->surface_ok = calloc(unique + 1, 1);
@@ -624,11 +599,12 @@ static int collect_voxels(sg_job *job)
 
 /* Placement of the grid in the world from MODEL's metadata (svdag.transform:
  * index to world, the voxel centre at its index). */
-static int placement_from_metadata(const svdag_reader *reader, double world_min[3], double *voxel_size)
-{
+static int placement_from_metadata(const svdag_reader *reader, double world_min[3],
+                                   double *voxel_size) {
     const char *value;
     size_t length;
-    if (svdag_reader_metadata_get(reader, "svdag.transform", &value, &length) != SVDAG_OK || length > 1000)
+    if (svdag_reader_metadata_get(reader, "svdag.transform", &value, &length) != SVDAG_OK ||
+        length > 1000)
         return -1;
     char text[1024];
     memcpy(text, value, length);
@@ -638,24 +614,19 @@ static int placement_from_metadata(const svdag_reader *reader, double world_min[
     for (int k = 0; k < 16; k++) {
         char *end;
         m[k] = strtod(p, &end);
-        if (end == p)
-            return -1;
+        if (end == p) return -1;
         p = end;
     }
-    if (!(m[0] > 0))
-        return -1;
+    if (!(m[0] > 0)) return -1;
     *voxel_size = m[0];
-    for (int k = 0; k < 3; k++)
-        world_min[k] = m[12 + k] - 0.5 * m[0];
+    for (int k = 0; k < 3; k++) world_min[k] = m[12 + k] - 0.5 * m[0];
     return 0;
 }
 
-int cmd_render_sg(int argc, char **argv)
-{
+int cmd_render_sg(int argc, char **argv) {
     sg_render_options o;
     int status = parse_arguments(argc, argv, &o);
-    if (status)
-        return status < 0 ? CLI_EXIT_OK : status;
+    if (status) return status < 0 ? CLI_EXIT_OK : status;
     sg_job job;
     memset(&job, 0, sizeof job);
     job.o = &o;
@@ -687,9 +658,9 @@ int cmd_render_sg(int argc, char **argv)
         goto done;
     }
     if (!r)
-        r = render_scene_init(&job.scene, reader, UINT32_MAX, o.level == UINT32_MAX ? info.depth : o.level);
-    if (!r)
-        r = render_colors_init(&job.colors, reader);
+        r = render_scene_init(&job.scene, reader, UINT32_MAX,
+                              o.level == UINT32_MAX ? info.depth : o.level);
+    if (!r) r = render_colors_init(&job.colors, reader);
     if (r) {
         cli_error_result("render-sg", o.input, r, NULL);
         code = cli_exit_code_for_result(r);
@@ -703,10 +674,10 @@ int cmd_render_sg(int argc, char **argv)
         if (svdag_reader_part(reader, p, &part) == SVDAG_OK)
             attribute_count += part.attribute_count;
 
-    code = sg_cli_load_inputs("render-sg", o.mode == MODE_REFERENCE || o.mode == MODE_MESH ? o.mesh : NULL,
+    code = sg_cli_load_inputs("render-sg",
+                              o.mode == MODE_REFERENCE || o.mode == MODE_MESH ? o.mesh : NULL,
                               o.texture, o.env, &o.env_options, o.quiet, &scene, &env);
-    if (code)
-        goto done;
+    if (code) goto done;
     job.env = env;
     int placed = 0;
     if (o.sg) {
@@ -722,10 +693,11 @@ int cmd_render_sg(int argc, char **argv)
         const svdag_sg_stream *any = job.radiance ? job.radiance : job.visibility;
         svdag_sg_stream_get_info(any, &si);
         int lod = si.layout == SVDAG_SG_LAYOUT_LOD;
-        if ((lod != (info.attribute_mode == SVDAG_ATTRIBUTES_LOD)) || si.element_count != attribute_count ||
-            si.depth != info.depth) {
+        if ((lod != (info.attribute_mode == SVDAG_ATTRIBUTES_LOD)) ||
+            si.element_count != attribute_count || si.depth != info.depth) {
             cli_error("render-sg", o.sg,
-                      "its %" PRIu64 " %s elements at depth %u do not match %s (%" PRIu64 " %s attributes, depth %u)",
+                      "its %" PRIu64 " %s elements at depth %u do not match %s (%" PRIu64
+                      " %s attributes, depth %u)",
                       si.element_count, lod ? "LOD" : "voxel", si.depth, o.input, attribute_count,
                       info.attribute_mode == SVDAG_ATTRIBUTES_LOD ? "LOD" : "voxel", info.depth);
             code = CLI_EXIT_INVALID;
@@ -733,12 +705,14 @@ int cmd_render_sg(int argc, char **argv)
         }
         if ((o.mode == MODE_SG && !job.radiance) ||
             ((o.mode == MODE_VISIBILITY || o.mode == MODE_ENVIRONMENT) && !job.visibility)) {
-            cli_error("render-sg", o.sg, "has no %s stream", o.mode == MODE_SG ? "radiance" : "visibility");
+            cli_error("render-sg", o.sg, "has no %s stream",
+                      o.mode == MODE_SG ? "radiance" : "visibility");
             code = CLI_EXIT_INVALID;
             goto done;
         }
         if ((o.mode == MODE_VISIBILITY || o.mode == MODE_ENVIRONMENT) && !job.colors.has_normal) {
-            cli_error("render-sg", o.input, "has no normals (bake-sg writes them) for the mirror direction");
+            cli_error("render-sg", o.input,
+                      "has no normals (bake-sg writes them) for the mirror direction");
             code = CLI_EXIT_INVALID;
             goto done;
         }
@@ -758,7 +732,8 @@ int cmd_render_sg(int argc, char **argv)
         svdag_sg_light_field_info li;
         svdag_sg_light_field_get_info(lf, &li);
         if (li.depth != info.depth) {
-            cli_error("render-sg", o.light_field, "depth %u, but %s has depth %u", li.depth, o.input, info.depth);
+            cli_error("render-sg", o.light_field, "depth %u, but %s has depth %u", li.depth,
+                      o.input, info.depth);
             code = CLI_EXIT_INVALID;
             goto done;
         }
@@ -779,7 +754,8 @@ int cmd_render_sg(int argc, char **argv)
         }
     }
     if (!placed && placement_from_metadata(reader, job.world_min, &job.voxel_size) != 0) {
-        cli_error("render-sg", o.input, "no placement (svdag.transform) to put the voxels in the world");
+        cli_error("render-sg", o.input,
+                  "no placement (svdag.transform) to put the voxels in the world");
         code = CLI_EXIT_INVALID;
         goto done;
     }
@@ -787,8 +763,8 @@ int cmd_render_sg(int argc, char **argv)
         svdag_sg_bake_options bo = o.material;
         /* The reference shades the voxel's surface as the bake did (textures
          * filtered to the voxel); the mesh render at full detail. */
-        r = svdag_sg_tracer_create(scene, env, &bo, o.mode == MODE_REFERENCE ? job.voxel_size : 0.0, &tracer,
-                                   &error);
+        r = svdag_sg_tracer_create(scene, env, &bo, o.mode == MODE_REFERENCE ? job.voxel_size : 0.0,
+                                   &tracer, &error);
         if (r) {
             cli_error("render-sg", o.mesh, "%s", error.message);
             code = sg_cli_exit_code(r);
@@ -797,7 +773,8 @@ int cmd_render_sg(int argc, char **argv)
         job.tracer = tracer;
     }
 
-    render_camera_setup(&job.camera, &o.view, job.scene.box_min, job.scene.box_max, o.width, o.height);
+    render_camera_setup(&job.camera, &o.view, job.scene.box_min, job.scene.box_max, o.width,
+                        o.height);
     size_t pixels = (size_t)o.width * o.height;
     job.hits = calloc(pixels, sizeof *job.hits);
     job.rgba = calloc(pixels * 4, sizeof *job.rgba);
@@ -842,8 +819,8 @@ int cmd_render_sg(int argc, char **argv)
         }
         for (size_t p = 0; p < pixels; p++)
             for (int k = 0; k < 3; k++)
-                rgb8[p * 3 + k] =
-                    (uint8_t)lrintf(svdag_sg_tonemap(job.rgba[p * 4 + k], (float)o.exposure) * 255.0f);
+                rgb8[p * 3 + k] = (uint8_t)lrintf(
+                    svdag_sg_tonemap(job.rgba[p * 4 + k], (float)o.exposure) * 255.0f);
         char message[256];
         if (render_png_write(o.output, rgb8, o.width, o.height, message, sizeof message) != 0) {
             cli_error("render-sg", o.output, "%s", message);
@@ -861,7 +838,8 @@ int cmd_render_sg(int argc, char **argv)
             goto done;
         }
         if (rw != o.width || rh != o.height) {
-            cli_error("render-sg", o.compare, "is %ux%u, the render %ux%u", rw, rh, o.width, o.height);
+            cli_error("render-sg", o.compare, "is %ux%u, the render %ux%u", rw, rh, o.width,
+                      o.height);
             svdag_sg_image_free(ref);
             code = CLI_EXIT_USAGE;
             goto done;
@@ -873,11 +851,11 @@ int cmd_render_sg(int argc, char **argv)
     }
     if (!o.quiet) {
         uint64_t covered = 0;
-        for (size_t p = 0; p < pixels; p++)
-            covered += job.rgba[p * 4 + 3] > 0;
-        fprintf(stderr, "svdag render-sg: %s: %ux%u, azimuth %g elevation %g, %.1f%% covered, %.2f s\n", o.output,
-                o.width, o.height, o.view.azimuth_deg, o.view.elevation_deg, 100.0 * (double)covered / (double)pixels,
-                seconds);
+        for (size_t p = 0; p < pixels; p++) covered += job.rgba[p * 4 + 3] > 0;
+        fprintf(stderr,
+                "svdag render-sg: %s: %ux%u, azimuth %g elevation %g, %.1f%% covered, %.2f s\n",
+                o.output, o.width, o.height, o.view.azimuth_deg, o.view.elevation_deg,
+                100.0 * (double)covered / (double)pixels, seconds);
     }
 done:
     free(rgb8);

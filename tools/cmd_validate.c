@@ -48,8 +48,7 @@
 #include "cli_ticker.h"
 #include "svdag.h"
 
-static void print_usage(FILE *out)
-{
+static void print_usage(FILE *out) {
     fputs("usage: svdag validate FILE... [--format text|json] [--max-memory BYTES] [--progress]\n"
           "Fully validates each FILE and lists every problem: the verdict\n"
           "'FILE: valid' or 'FILE: invalid: <result> [RULE-ID] at byte N: <message>',\n"
@@ -71,8 +70,7 @@ typedef struct validation {
     int out_of_memory;
 } validation;
 
-static int collect_issue(void *user, const svdag_issue *issue)
-{
+static int collect_issue(void *user, const svdag_issue *issue) {
     validation *v = user;
     if (v->count == v->capacity) {
         size_t capacity = v->capacity ? 2 * v->capacity : 16;
@@ -88,16 +86,13 @@ static int collect_issue(void *user, const svdag_issue *issue)
     return 0;
 }
 
-static const svdag_issue *first_error(const validation *v)
-{
+static const svdag_issue *first_error(const validation *v) {
     for (size_t i = 0; i < v->count; ++i)
-        if (v->issues[i].severity == SVDAG_SEVERITY_ERROR)
-            return &v->issues[i];
+        if (v->issues[i].severity == SVDAG_SEVERITY_ERROR) return &v->issues[i];
     return NULL;
 }
 
-static void validate_file(const char *path, const svdag_read_options *options, validation *v)
-{
+static void validate_file(const char *path, const svdag_read_options *options, validation *v) {
     memset(v, 0, sizeof *v);
     v->summary.struct_size = sizeof v->summary;
     v->result = svdag_validate_file(path, options, collect_issue, v, &v->summary);
@@ -105,26 +100,20 @@ static void validate_file(const char *path, const svdag_read_options *options, v
 
 /* " [RULE] at byte N" of an issue, as cli_print_rule_and_offset does for
  * an error. */
-static void print_issue_location(const svdag_issue *issue)
-{
-    if (issue->rule[0] != '\0')
-        printf(" [%s]", issue->rule);
-    if (issue->offset != UINT64_MAX)
-        printf(" at byte %llu", (unsigned long long)issue->offset);
-    if (issue->section != UINT32_MAX)
-        printf(" (section %u)", (unsigned)issue->section);
+static void print_issue_location(const svdag_issue *issue) {
+    if (issue->rule[0] != '\0') printf(" [%s]", issue->rule);
+    if (issue->offset != UINT64_MAX) printf(" at byte %llu", (unsigned long long)issue->offset);
+    if (issue->section != UINT32_MAX) printf(" (section %u)", (unsigned)issue->section);
 }
 
-static void print_text(const char *path, const validation *v)
-{
+static void print_text(const char *path, const validation *v) {
     const svdag_issue *first = first_error(v);
     if (v->result == SVDAG_ERR_IO && v->count <= 1) {
         svdag_error error;
         memset(&error, 0, sizeof error);
         error.result = v->result;
         error.offset = UINT64_MAX;
-        if (first)
-            memcpy(error.message, first->message, sizeof error.message);
+        if (first) memcpy(error.message, first->message, sizeof error.message);
         cli_error_result("validate", path, v->result, &error);
         return;
     }
@@ -156,20 +145,17 @@ static void print_text(const char *path, const validation *v)
         cli_text_escaped(stdout, issue->message, strlen(issue->message));
         fputc('\n', stdout);
     }
-    if (v->out_of_memory)
-        fputs("  (out of memory: the list stops here)\n", stdout);
+    if (v->out_of_memory) fputs("  (out of memory: the list stops here)\n", stdout);
 }
 
-static void print_json_string_or_null(const char *text)
-{
+static void print_json_string_or_null(const char *text) {
     if (text && text[0] != '\0')
         cli_json_cstring(stdout, text);
     else
         fputs("null", stdout);
 }
 
-static void print_json_entry(const char *path, const validation *v, int first_file)
-{
+static void print_json_entry(const char *path, const validation *v, int first_file) {
     const svdag_issue *first = first_error(v);
     fputs(first_file ? "\n  {\"file\": " : ",\n  {\"file\": ", stdout);
     cli_json_cstring(stdout, path);
@@ -209,8 +195,7 @@ static void print_json_entry(const char *path, const validation *v, int first_fi
     fputs("]}", stdout);
 }
 
-int cmd_validate(int argc, char **argv)
-{
+int cmd_validate(int argc, char **argv) {
     const char **paths;
     size_t path_count = 0;
     int json = 0;
@@ -236,8 +221,7 @@ int cmd_validate(int argc, char **argv)
                 free(paths);
                 return CLI_EXIT_OK;
             }
-            if (cli_progress_option(argv[i]))
-                continue;
+            if (cli_progress_option(argv[i])) continue;
             matched = cli_max_memory_option("validate", argc, argv, &i, &read_options);
             if (matched) {
                 if (matched < 0) {
@@ -268,8 +252,7 @@ int cmd_validate(int argc, char **argv)
         return cli_usage_error("validate", "missing FILE");
     }
 
-    if (json)
-        fputc('[', stdout);
+    if (json) fputc('[', stdout);
     for (size_t i = 0; i < path_count; ++i) {
         validation v;
         /* Full validation of a large file takes seconds: say it is busy
@@ -285,8 +268,7 @@ int cmd_validate(int argc, char **argv)
             status = cli_exit_code_for_result(v.result);
         free(v.issues);
     }
-    if (json)
-        fputs("\n]\n", stdout);
+    if (json) fputs("\n]\n", stdout);
     free(paths);
     if (fflush(stdout) != 0 || ferror(stdout)) {
         cli_error("validate", NULL, "cannot write to standard output");

@@ -121,8 +121,7 @@ typedef struct voxelize_options {
     size_t part_depth_count;
 } voxelize_options;
 
-static void print_usage(FILE *out)
-{
+static void print_usage(FILE *out) {
     fputs("usage: svdag voxelize INPUT OUTPUT [--resolution N | --depth D]\n"
           "                      [--parts none|per-mesh|per-material] [--part-depths D,D,..]\n"
           "                      [--samples K] [--color-query overlap|embree]\n"
@@ -172,27 +171,25 @@ static void print_usage(FILE *out)
 }
 
 /* The format's smallest grid is one 4^3 brick (depth 2). */
-static uint32_t depth_for_resolution(uint32_t resolution)
-{
+static uint32_t depth_for_resolution(uint32_t resolution) {
     uint32_t depth = 2;
-    while (depth < 21 && ((uint32_t)1 << depth) < resolution)
-        ++depth;
+    while (depth < 21 && ((uint32_t)1 << depth) < resolution) ++depth;
     return depth;
 }
 
-static int parse_part_depths(const char *text, voxelize_options *options)
-{
+static int parse_part_depths(const char *text, voxelize_options *options) {
     const char *p = text;
     options->part_depths = calloc(MAX_PART_DEPTHS, sizeof *options->part_depths);
-    if (!options->part_depths)
-        return cli_usage_error("voxelize", "out of memory");
+    if (!options->part_depths) return cli_usage_error("voxelize", "out of memory");
     while (*p) {
         char *end = NULL;
         unsigned long v = strtoul(p, &end, 10);
         /* 0 is the file's depth; a part's own grid is at least one brick. */
         if (end == p || v == 1 || v > 21 || options->part_depth_count >= MAX_PART_DEPTHS)
-            return cli_usage_error("voxelize", "--part-depths wants depths 2..21 (0: the file's) "
-                                               "separated by commas, got '%s'", text);
+            return cli_usage_error("voxelize",
+                                   "--part-depths wants depths 2..21 (0: the file's) "
+                                   "separated by commas, got '%s'",
+                                   text);
         options->part_depths[options->part_depth_count++] = (uint32_t)v;
         p = end;
         if (*p == ',')
@@ -203,8 +200,7 @@ static int parse_part_depths(const char *text, voxelize_options *options)
     return 0;
 }
 
-static int parse_arguments(int argc, char **argv, voxelize_options *options)
-{
+static int parse_arguments(int argc, char **argv, voxelize_options *options) {
     int options_done = 0, have_depth = 0, have_resolution = 0;
     memset(options, 0, sizeof *options);
     options->depth = 10;
@@ -217,10 +213,8 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
         int status;
         status = cli_input_output_argument("voxelize", arg, &options_done, &options->input,
                                            &options->output, print_usage);
-        if (status == CLI_ARGUMENT_TAKEN)
-            continue;
-        if (status != CLI_ARGUMENT_OPTION)
-            return status;
+        if (status == CLI_ARGUMENT_TAKEN) continue;
+        if (status != CLI_ARGUMENT_OPTION) return status;
         if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
             options->quiet = 1;
             continue;
@@ -237,11 +231,9 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
             options->linear = 1;
             continue;
         }
-        if (cli_progress_option(arg))
-            continue;
+        if (cli_progress_option(arg)) continue;
         if ((matched = cli_format_option("voxelize", argc, argv, &i, &options->json)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             continue;
         }
         if (strcmp(arg, "--lod") == 0) {
@@ -253,8 +245,7 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
             continue;
         }
         if ((matched = cli_zstd_option("voxelize", argc, argv, &i, &options->zstd_level)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             options->zstd = 1;
             continue;
         }
@@ -266,51 +257,53 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
             options->depth = depth_for_resolution(resolution);
             have_resolution = 1;
             if (resolution != 1u << options->depth)
-                fprintf(stderr, "svdag voxelize: note: --resolution %u rounded up to %u (the "
-                                "grid is a power of 2, at least 4)\n",
+                fprintf(stderr,
+                        "svdag voxelize: note: --resolution %u rounded up to %u (the "
+                        "grid is a power of 2, at least 4)\n",
                         (unsigned)resolution, 1u << options->depth);
             continue;
         }
         if ((matched = cli_option_value("voxelize", argc, argv, &i, "--depth", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("voxelize", "--depth", value, 2, 21, &options->depth) != 0)
+            if (matched < 0 ||
+                cli_parse_u32("voxelize", "--depth", value, 2, 21, &options->depth) != 0)
                 return CLI_EXIT_USAGE;
             have_depth = 1;
             continue;
         }
         if ((matched = cli_option_value("voxelize", argc, argv, &i, "--samples", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("voxelize", "--samples", value, 1, 64, &options->samples) != 0)
+            if (matched < 0 ||
+                cli_parse_u32("voxelize", "--samples", value, 1, 64, &options->samples) != 0)
                 return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("voxelize", argc, argv, &i, "--threads", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("voxelize", "--threads", value, 1, 256, &options->threads) != 0)
+            if (matched < 0 ||
+                cli_parse_u32("voxelize", "--threads", value, 1, 256, &options->threads) != 0)
                 return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("voxelize", argc, argv, &i, "--max-memory", &value)) != 0) {
-            if (matched < 0 || cli_parse_size("voxelize", "--max-memory", value, &options->max_memory) != 0)
+            if (matched < 0 ||
+                cli_parse_size("voxelize", "--max-memory", value, &options->max_memory) != 0)
                 return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("voxelize", argc, argv, &i, "--texture", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             options->texture = value;
             continue;
         }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--part-depths", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--part-depths", &value)) !=
+            0) {
+            if (matched < 0) return CLI_EXIT_USAGE;
             free(options->part_depths);
             options->part_depths = NULL;
             options->part_depth_count = 0;
-            if (parse_part_depths(value, options) != 0)
-                return CLI_EXIT_USAGE;
+            if (parse_part_depths(value, options) != 0) return CLI_EXIT_USAGE;
             continue;
         }
         if ((matched = cli_option_value("voxelize", argc, argv, &i, "--parts", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "none") == 0)
                 options->parts = SVDAG_MESH_PARTS_NONE;
             else if (strcmp(value, "per-mesh") == 0)
@@ -318,26 +311,24 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
             else if (strcmp(value, "per-material") == 0)
                 options->parts = SVDAG_MESH_PARTS_PER_MATERIAL;
             else
-                return cli_usage_error("voxelize",
-                                       "--parts must be none, per-mesh or per-material, got '%s'",
-                                       value);
+                return cli_usage_error(
+                    "voxelize", "--parts must be none, per-mesh or per-material, got '%s'", value);
             continue;
         }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--color-query", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--color-query", &value)) !=
+            0) {
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "overlap") == 0)
                 options->color_query = SVDAG_MESH_COLOR_QUERY_OVERLAP;
             else if (strcmp(value, "embree") == 0)
                 options->color_query = SVDAG_MESH_COLOR_QUERY_EMBREE;
             else
-                return cli_usage_error("voxelize", "--color-query must be overlap or embree, got '%s'",
-                                       value);
+                return cli_usage_error("voxelize",
+                                       "--color-query must be overlap or embree, got '%s'", value);
             continue;
         }
         if ((matched = cli_option_value("voxelize", argc, argv, &i, "--counters", &value)) != 0) {
-            if (matched < 0)
-                return CLI_EXIT_USAGE;
+            if (matched < 0) return CLI_EXIT_USAGE;
             if (strcmp(value, "per-node") == 0)
                 options->counters = SVDAG_COUNTERS_PER_NODE;
             else if (strcmp(value, "per-pointer") == 0)
@@ -367,8 +358,7 @@ static int parse_arguments(int argc, char **argv, voxelize_options *options)
 }
 
 /* Metadata values must be UTF-8 ([META-002]); a file name need not be. */
-static void sanitize_utf8(char *text)
-{
+static void sanitize_utf8(char *text) {
     unsigned char *s = (unsigned char *)text;
     while (*s) {
         size_t length = 0;
@@ -381,8 +371,7 @@ static void sanitize_utf8(char *text)
         else if (*s >= 0xF0 && *s <= 0xF4)
             length = 4;
         for (size_t k = 1; k < length; ++k)
-            if ((s[k] & 0xC0u) != 0x80u)
-                length = 0;
+            if ((s[k] & 0xC0u) != 0x80u) length = 0;
         if (length == 0) {
             *s++ = '?';
             continue;
@@ -398,8 +387,7 @@ typedef struct progress_state {
     char label[64];
 } progress_state;
 
-static void on_progress(void *user, uint32_t part, uint64_t done, uint64_t total)
-{
+static void on_progress(void *user, uint32_t part, uint64_t done, uint64_t total) {
     progress_state *p = user;
     p->current_part = part;
     if (p->part_count > 1)
@@ -411,54 +399,43 @@ static void on_progress(void *user, uint32_t part, uint64_t done, uint64_t total
 
 /* Large jobs say what they will take before they start (and svdag_mesh_build
  * refuses one above --max-memory with the same figures). */
-static void announce_estimate(const svdag_mesh_scene *scene, const svdag_mesh_voxelize_options *vox_options,
-                              const voxelize_options *options)
-{
+static void announce_estimate(const svdag_mesh_scene *scene,
+                              const svdag_mesh_voxelize_options *vox_options,
+                              const voxelize_options *options) {
     svdag_mesh_estimate estimate;
     char memory[32];
     if (options->quiet || svdag_mesh_estimate_build(scene, vox_options, &estimate) != SVDAG_OK)
         return;
-    if (estimate.memory_bytes < ((uint64_t)1 << 30))
-        return;
+    if (estimate.memory_bytes < ((uint64_t)1 << 30)) return;
     cli_format_bytes((double)estimate.memory_bytes, memory, sizeof memory);
-    fprintf(stderr, "svdag voxelize: %s: at %u^3 about %.3g voxels, about %s of memory\n", options->input,
-            1u << options->depth, (double)estimate.voxel_count, memory);
+    fprintf(stderr, "svdag voxelize: %s: at %u^3 about %.3g voxels, about %s of memory\n",
+            options->input, 1u << options->depth, (double)estimate.voxel_count, memory);
 }
 
-static uint32_t online_processors(void)
-{
+static uint32_t online_processors(void) {
     long n = sysconf(_SC_NPROCESSORS_ONLN);
     return n < 1 ? 1u : n > 256 ? 256u : (uint32_t)n;
 }
 
-static int exit_code_for(svdag_result r)
-{
+static int exit_code_for(svdag_result r) {
     switch (r) {
-    case SVDAG_OK:
-        return CLI_EXIT_OK;
-    case SVDAG_ERR_IO:
-        return CLI_EXIT_IO;
+    case SVDAG_OK: return CLI_EXIT_OK;
+    case SVDAG_ERR_IO: return CLI_EXIT_IO;
     case SVDAG_ERR_MALFORMED:
     case SVDAG_ERR_TRUNCATED:
-    case SVDAG_ERR_NOT_FOUND:
-        return CLI_EXIT_INVALID;
-    case SVDAG_ERR_INVALID_ARGUMENT:
-        return CLI_EXIT_USAGE;
+    case SVDAG_ERR_NOT_FOUND: return CLI_EXIT_INVALID;
+    case SVDAG_ERR_INVALID_ARGUMENT: return CLI_EXIT_USAGE;
     /* The data does not fit the memory the user allows: not a bad file. */
-    case SVDAG_ERR_LIMIT_EXCEEDED:
-        return CLI_EXIT_RUNTIME;
-    default:
-        return cli_exit_code_for_result(r);
+    case SVDAG_ERR_LIMIT_EXCEEDED: return CLI_EXIT_RUNTIME;
+    default: return cli_exit_code_for_result(r);
     }
 }
 
 /* Non-zero when nothing in the scene gives it colour: no texture, only the
  * placeholder material of a file without materials, and no vertex colour
  * (the surface at each triangle's first vertex is the material's colour). */
-static int mesh_is_colorless(const svdag_mesh_scene *scene, const svdag_mesh_scene_info *info)
-{
-    if (info->is_point_cloud || info->texture_count || info->missing_texture_count)
-        return 0;
+static int mesh_is_colorless(const svdag_mesh_scene *scene, const svdag_mesh_scene_info *info) {
+    if (info->is_point_cloud || info->texture_count || info->missing_texture_count) return 0;
     for (uint32_t m = 0; m < info->material_count; ++m) {
         svdag_mesh_material_info material;
         memset(&material, 0, sizeof material);
@@ -477,15 +454,13 @@ static int mesh_is_colorless(const svdag_mesh_scene *scene, const svdag_mesh_sce
             if (svdag_mesh_surface_at(scene, mesh, t, 0.0f, 0.0f, 0.0f, &surface) != SVDAG_OK)
                 return 0;
             for (int c = 0; c < 4; ++c)
-                if (surface.base_color[c] != material.base_color[c])
-                    return 0;
+                if (surface.base_color[c] != material.base_color[c]) return 0;
         }
     }
     return 1;
 }
 
-int cmd_voxelize(int argc, char **argv)
-{
+int cmd_voxelize(int argc, char **argv) {
     voxelize_options options;
     svdag_mesh_load_options load_options;
     svdag_mesh_voxelize_options vox_options;
@@ -521,7 +496,8 @@ int cmd_voxelize(int argc, char **argv)
     load_options.texture_override = options.texture;
     r = svdag_mesh_load(options.input, &load_options, &scene, &error);
     if (r != SVDAG_OK) {
-        cli_error("voxelize", NULL, "%s", error.message[0] ? error.message : svdag_result_string(r));
+        cli_error("voxelize", NULL, "%s",
+                  error.message[0] ? error.message : svdag_result_string(r));
         free(options.part_depths);
         return exit_code_for(r);
     }
@@ -532,19 +508,23 @@ int cmd_voxelize(int argc, char **argv)
             fprintf(stderr, "svdag voxelize: %s: warning: %s\n", options.input,
                     svdag_mesh_warning(scene, i));
         if (info.degenerate_count)
-            fprintf(stderr, "svdag voxelize: %s: warning: skipped %" PRIu64
-                            " degenerate %s (zero area or non-finite)\n",
-                    options.input, info.degenerate_count, info.is_point_cloud ? "points" : "triangles");
+            fprintf(stderr,
+                    "svdag voxelize: %s: warning: skipped %" PRIu64
+                    " degenerate %s (zero area or non-finite)\n",
+                    options.input, info.degenerate_count,
+                    info.is_point_cloud ? "points" : "triangles");
     }
 
     /* A mesh with nothing to colour it would get one uniform colour for
      * every voxel: bytes that say nothing. It is stored as geometry only. */
-    if (!options.no_colors && !options.normals && !options.texture && mesh_is_colorless(scene, &info)) {
+    if (!options.no_colors && !options.normals && !options.texture &&
+        mesh_is_colorless(scene, &info)) {
         options.no_colors = 1;
         if (!options.quiet)
-            fprintf(stderr, "svdag voxelize: %s: note: the mesh has no colours (no material, "
-                            "texture or vertex colour): written without a colour stream "
-                            "(--texture FILE gives it one)\n",
+            fprintf(stderr,
+                    "svdag voxelize: %s: note: the mesh has no colours (no material, "
+                    "texture or vertex colour): written without a colour stream "
+                    "(--texture FILE gives it one)\n",
                     options.input);
     }
 
@@ -588,14 +568,14 @@ int cmd_voxelize(int argc, char **argv)
     cli_progress_end(&progress.bar);
     free(options.part_depths);
     if (r != SVDAG_OK) {
-        cli_error("voxelize", options.input, "%s", error.message[0] ? error.message : svdag_result_string(r));
+        cli_error("voxelize", options.input, "%s",
+                  error.message[0] ? error.message : svdag_result_string(r));
         svdag_mesh_scene_destroy(scene);
         return exit_code_for(r);
     }
     snprintf(generator, sizeof generator, "svdag %s voxelize", svdag_version_string());
     r = svdag_builder_set_metadata(builder, "svdag.generator", generator);
-    if (r == SVDAG_OK)
-        r = svdag_builder_build(builder);
+    if (r == SVDAG_OK) r = svdag_builder_build(builder);
     built = cli_now_seconds();
     memset(&write_options, 0, sizeof write_options);
     write_options.struct_size = sizeof write_options;
@@ -612,8 +592,7 @@ int cmd_voxelize(int argc, char **argv)
             return status;
         }
         r = svdag_builder_write_file(builder, &write_options, output.path, &error);
-        if (r != SVDAG_OK)
-            cli_output_abort(&output);
+        if (r != SVDAG_OK) cli_output_abort(&output);
     }
     if (r != SVDAG_OK) {
         cli_error_result("voxelize", options.output, r, &error);
@@ -631,8 +610,7 @@ int cmd_voxelize(int argc, char **argv)
         memset(&build_stats, 0, sizeof build_stats);
         build_stats.struct_size = sizeof build_stats;
         svdag_builder_stats(builder, &build_stats);
-        if (stat(options.output, &st) == 0)
-            file_size = (uint64_t)st.st_size;
+        if (stat(options.output, &st) == 0) file_size = (uint64_t)st.st_size;
         double now = cli_now_seconds();
         fputs("{\"input\": ", stdout);
         cli_json_cstring(stdout, options.input);
@@ -647,9 +625,11 @@ int cmd_voxelize(int argc, char **argv)
                info.is_point_cloud ? (uint64_t)info.point_count : (uint64_t)0,
                (unsigned)info.texture_count, build_stats.voxel_count, (unsigned)options.depth,
                1u << options.depth, (unsigned)stats.part_count, file_size, build_stats.dag_bytes);
-        cli_json_number(stdout, build_stats.voxel_count
-                                    ? 8.0 * (double)file_size / (double)build_stats.voxel_count
-                                    : NAN, 6);
+        cli_json_number(stdout,
+                        build_stats.voxel_count
+                            ? 8.0 * (double)file_size / (double)build_stats.voxel_count
+                            : NAN,
+                        6);
         printf(", \"geometry\": \"%s\"", options.transport ? "transport" : "dag");
         printf(", \"color_queries\": %" PRIu64 ", \"color_fallbacks\": %" PRIu64
                ", \"seconds\": {\"load\": %.3f, \"voxelize\": %.3f, \"total\": %.3f}}\n",
@@ -659,16 +639,19 @@ int cmd_voxelize(int argc, char **argv)
         memset(&build_stats, 0, sizeof build_stats);
         build_stats.struct_size = sizeof build_stats;
         svdag_builder_stats(builder, &build_stats);
-        if (stat(options.output, &st) == 0)
-            file_size = (uint64_t)st.st_size;
+        if (stat(options.output, &st) == 0) file_size = (uint64_t)st.st_size;
         fprintf(stderr,
-                "svdag voxelize: %s: %" PRIu64 " %s, %u texture%s -> %" PRIu64 " voxels at %u^3 in %u part%s, "
-                "%" PRIu64 " bytes (geometry decoded %.3f bits/voxel); load %.2f s, voxelize %.2f s",
+                "svdag voxelize: %s: %" PRIu64 " %s, %u texture%s -> %" PRIu64
+                " voxels at %u^3 in %u part%s, "
+                "%" PRIu64
+                " bytes (geometry decoded %.3f bits/voxel); load %.2f s, voxelize %.2f s",
                 options.output, info.is_point_cloud ? info.point_count : info.triangle_count,
                 info.is_point_cloud ? "points" : "triangles", info.texture_count,
-                info.texture_count == 1 ? "" : "s", build_stats.voxel_count,
-                1u << options.depth, stats.part_count, stats.part_count == 1 ? "" : "s", file_size,
-                build_stats.voxel_count ? 8.0 * (double)build_stats.dag_bytes / (double)build_stats.voxel_count : 0.0,
+                info.texture_count == 1 ? "" : "s", build_stats.voxel_count, 1u << options.depth,
+                stats.part_count, stats.part_count == 1 ? "" : "s", file_size,
+                build_stats.voxel_count
+                    ? 8.0 * (double)build_stats.dag_bytes / (double)build_stats.voxel_count
+                    : 0.0,
                 loaded - start, stats.seconds_total);
         if (!options.no_colors && !info.is_point_cloud)
             fprintf(stderr, " (%" PRIu64 " color queries, %" PRIu64 " fallbacks)",

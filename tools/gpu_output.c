@@ -29,15 +29,15 @@ static void cross3(const float *a, const float *b, float *out) {
 }
 
 void gpu_orbit_camera(uint32_t depth, float yaw, float pitch, float distance, float fov,
-                            uint32_t up_axis, uint32_t width, uint32_t height, svdag_gpu_camera *cam) {
+                      uint32_t up_axis, uint32_t width, uint32_t height, svdag_gpu_camera *cam) {
     float lo[3] = {0, 0, 0}, hi[3];
     hi[0] = hi[1] = hi[2] = (float)(1u << depth);
     gpu_frame_camera(lo, hi, depth, yaw, pitch, distance, fov, up_axis, width, height, cam);
 }
 
 void gpu_frame_camera(const float lo[3], const float hi[3], uint32_t depth, float yaw, float pitch,
-                            float distance, float fov, uint32_t up_axis, uint32_t width, uint32_t height,
-                            svdag_gpu_camera *cam) {
+                      float distance, float fov, uint32_t up_axis, uint32_t width, uint32_t height,
+                      svdag_gpu_camera *cam) {
     memset(cam, 0, sizeof *cam);
     float extent = 0;
     float centre3[3];
@@ -61,8 +61,7 @@ void gpu_frame_camera(const float lo[3], const float hi[3], uint32_t depth, floa
     float world_up[3] = {0, 0, 0};
     world_up[up] = 1;
     cross3(cam->forward, world_up, cam->right);
-    if (up == 2) {
-        /* z up with x, y the ground: keep a right-handed view. */
+    if (up == 2) { /* z up with x, y the ground: keep a right-handed view. */
     }
     normalize3(cam->right);
     cross3(cam->right, cam->forward, cam->up);
@@ -75,7 +74,8 @@ void gpu_frame_camera(const float lo[3], const float hi[3], uint32_t depth, floa
     }
     /* Light from the upper front left of the view. */
     for (int i = 0; i < 3; i++)
-        cam->light[i] = -0.45f * cam->forward[i] + 0.7f * world_up[i] - 0.35f * cam->right[i] / (t * aspect);
+        cam->light[i] =
+            -0.45f * cam->forward[i] + 0.7f * world_up[i] - 0.35f * cam->right[i] / (t * aspect);
     normalize3(cam->light);
     cam->width = width;
     cam->height = height;
@@ -102,7 +102,7 @@ int gpu_write_png(const char *path, const uint8_t *rgba8, uint32_t width, uint32
 }
 
 int gpu_write_exr(const char *path, const float *rgba32f, uint32_t width, uint32_t height,
-                        char *message, size_t message_size) {
+                  char *message, size_t message_size) {
     size_t n = strlen(path) + 16;
     char *tmp = malloc(n);
     if (!tmp) return -1;
@@ -117,7 +117,8 @@ int gpu_write_exr(const char *path, const float *rgba32f, uint32_t width, uint32
                                                  EXR_COMPRESSION_ZIP);
     static const char *const names[] = {"R", "G", "B", "A"};
     for (int c = 0; c < 4 && rv == EXR_ERR_SUCCESS; c++)
-        rv = exr_add_channel(f, part, names[c], EXR_PIXEL_FLOAT, EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
+        rv =
+            exr_add_channel(f, part, names[c], EXR_PIXEL_FLOAT, EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
     if (rv == EXR_ERR_SUCCESS) rv = exr_write_header(f);
     int32_t lines = 1;
     if (rv == EXR_ERR_SUCCESS) rv = exr_get_scanlines_per_chunk(f, part, &lines);
@@ -136,7 +137,8 @@ int gpu_write_exr(const char *path, const float *rgba32f, uint32_t width, uint32
             int index = 0;
             for (int k = 0; k < 4; k++)
                 if (strcmp(ch->channel_name, names[k]) == 0) index = k;
-            ch->encode_from_ptr = (const uint8_t *)(rgba32f + (size_t)y * width * 4 + (size_t)index);
+            ch->encode_from_ptr =
+                (const uint8_t *)(rgba32f + (size_t)y * width * 4 + (size_t)index);
             ch->user_pixel_stride = 16;
             ch->user_line_stride = (int32_t)(width * 16);
             ch->user_bytes_per_element = 4;

@@ -15,7 +15,8 @@
  * pitch in degrees, distance in grid extents from the centre, vertical field
  * of view in degrees; up_axis 1 (y) or 2 (z) is the world's up. */
 void gpu_orbit_camera(uint32_t depth, float yaw, float pitch, float distance, float fov,
-                      uint32_t up_axis, uint32_t width, uint32_t height, svdag_gpu_camera *out_camera);
+                      uint32_t up_axis, uint32_t width, uint32_t height,
+                      svdag_gpu_camera *out_camera);
 
 /* The same orbit around the box [lo, hi) (grid coordinates, e.g. the
  * occupied part of the grid), distance in extents of its longest side;

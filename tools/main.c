@@ -47,8 +47,7 @@ static const command commands[] = {
 #endif
 };
 
-static void print_help(FILE *out)
-{
+static void print_help(FILE *out) {
     fputs("usage: svdag <command> [arguments]\n"
           "       svdag --help | --version\n"
           "       svdag help <command>\n"
@@ -72,16 +71,13 @@ static void print_help(FILE *out)
           out);
 }
 
-static const command *find_command(const char *name)
-{
+static const command *find_command(const char *name) {
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; ++i)
-        if (strcmp(commands[i].name, name) == 0)
-            return &commands[i];
+        if (strcmp(commands[i].name, name) == 0) return &commands[i];
     return NULL;
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     const command *found;
     if (argc < 2) {
         print_help(stderr);

@@ -13,23 +13,23 @@
 typedef struct pointlist {
     size_t count;
     size_t capacity;
-    int32_t *xyz;  /* 3 * count coordinates */
-    uint8_t *rgb;  /* 3 * count channels, NULL when has_rgb is 0 */
+    int32_t *xyz; /* 3 * count coordinates */
+    uint8_t *rgb; /* 3 * count channels, NULL when has_rgb is 0 */
     int has_rgb;
 } pointlist;
 
 typedef enum pointlist_status {
     POINTLIST_OK = 0,
-    POINTLIST_IO,        /* read or write failed */
-    POINTLIST_FORMAT,    /* the content is not a valid point list */
+    POINTLIST_IO,     /* read or write failed */
+    POINTLIST_FORMAT, /* the content is not a valid point list */
     POINTLIST_NO_MEMORY
 } pointlist_status;
 
 /* How text lines with and without colors are taken. */
 typedef enum pointlist_text_colors {
-    POINTLIST_COLORS_AUTO = 0,  /* the first point decides; all must agree */
-    POINTLIST_COLORS_IGNORE,    /* "x y z" or "x y z r g b"; colors dropped */
-    POINTLIST_COLORS_REQUIRE    /* every line "x y z r g b" */
+    POINTLIST_COLORS_AUTO = 0, /* the first point decides; all must agree */
+    POINTLIST_COLORS_IGNORE,   /* "x y z" or "x y z r g b"; colors dropped */
+    POINTLIST_COLORS_REQUIRE   /* every line "x y z r g b" */
 } pointlist_text_colors;
 
 #define POINTLIST_SVPTS_MAGIC "SVPTS\0\0\1"
@@ -61,8 +61,7 @@ pointlist_status pointlist_read_binary_records(FILE *in, int has_rgb, size_t cou
 
 /* Streaming writers, so large extracts need no second copy in memory. */
 pointlist_status pointlist_write_binary_header(FILE *out, int has_rgb, uint64_t count);
-pointlist_status pointlist_write_binary_point(FILE *out, const int32_t xyz[3],
-                                              const uint8_t *rgb);
+pointlist_status pointlist_write_binary_point(FILE *out, const int32_t xyz[3], const uint8_t *rgb);
 pointlist_status pointlist_write_text_point(FILE *out, const int32_t xyz[3], const uint8_t *rgb);
 
 #endif /* SVDAG_CLI_POINTLIST_H */

@@ -17,8 +17,13 @@ typedef struct named_view {
 
 /* iso: the classic isometric direction, equal angles to all three axes. */
 static const named_view NAMED_VIEWS[] = {
-    {"front", 0, 0},   {"back", 180, 0},  {"right", 90, 0},           {"left", -90, 0},
-    {"top", 0, 90},    {"bottom", 0, -90}, {"iso", 45, 35.26438968275466},
+    {"front", 0, 0},
+    {"back", 180, 0},
+    {"right", 90, 0},
+    {"left", -90, 0},
+    {"top", 0, 90},
+    {"bottom", 0, -90},
+    {"iso", 45, 35.26438968275466},
 };
 
 int render_view_named(const char *name, double *az, double *el) {
@@ -83,8 +88,7 @@ void render_camera_setup(render_camera *c, const render_view *v, const double bo
     double corner_r[8], corner_u[8], corner_f[8];
     for (int k = 0; k < 8; k++) {
         double p[3];
-        for (int a = 0; a < 3; a++)
-            p[a] = (((k >> a) & 1) ? box_max[a] : box_min[a]) - center[a];
+        for (int a = 0; a < 3; a++) p[a] = (((k >> a) & 1) ? box_max[a] : box_min[a]) - center[a];
         corner_r[k] = dot3(p, right) * FIT_MARGIN;
         corner_u[k] = dot3(p, up) * FIT_MARGIN;
         corner_f[k] = dot3(p, c->forward) * FIT_MARGIN;

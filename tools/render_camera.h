@@ -15,20 +15,23 @@
 
 #include <stdint.h>
 
-typedef enum render_up_axis { RENDER_UP_Y = 0, RENDER_UP_Z = 1 } render_up_axis;
+typedef enum render_up_axis {
+    RENDER_UP_Y = 0,
+    RENDER_UP_Z = 1
+} render_up_axis;
 
 typedef struct render_view {
     double azimuth_deg, elevation_deg;
-    double fov_deg;          /* vertical field of view; 0 = orthographic */
-    double distance;         /* eye to box center in voxels; 0 = fit the box */
-    double zoom;             /* > 0; 1 = the box just fills the view */
+    double fov_deg;  /* vertical field of view; 0 = orthographic */
+    double distance; /* eye to box center in voxels; 0 = fit the box */
+    double zoom;     /* > 0; 1 = the box just fills the view */
     render_up_axis up;
 } render_view;
 
 typedef struct render_camera {
     double eye[3];
-    double forward[3], right[3], up[3];  /* unit vectors */
-    double half_width, half_height;      /* tangents (perspective) or extents (ortho) */
+    double forward[3], right[3], up[3]; /* unit vectors */
+    double half_width, half_height;     /* tangents (perspective) or extents (ortho) */
     int orthographic;
     uint32_t width, height;
 } render_camera;

@@ -64,8 +64,8 @@ int render_image_write(const char *path, int kind, const uint8_t *rgb, uint32_t 
     } else {
         /* 9: the smallest stb produces; the render itself costs far more. */
         stbi_write_png_compression_level = 9;
-        encoded = stbi_write_png_to_func(append, &b, (int)width, (int)height, 3, rgb,
-                                         (int)width * 3);
+        encoded =
+            stbi_write_png_to_func(append, &b, (int)width, (int)height, 3, rgb, (int)width * 3);
     }
     if (!encoded || b.failed) {
         free(b.data);

@@ -8,7 +8,11 @@
 #include <stddef.h>
 #include <stdint.h>
 
-enum { RENDER_IMAGE_UNKNOWN = 0, RENDER_IMAGE_PNG = 1, RENDER_IMAGE_JPEG = 2 };
+enum {
+    RENDER_IMAGE_UNKNOWN = 0,
+    RENDER_IMAGE_PNG = 1,
+    RENDER_IMAGE_JPEG = 2
+};
 
 /* The image kind OUTPUT's extension names (case-insensitive): .png, .jpg or
  * .jpeg; RENDER_IMAGE_UNKNOWN for anything else, which `render` refuses. */

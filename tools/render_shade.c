@@ -57,7 +57,8 @@ svdag_result render_colors_init(render_colors *c, const svdag_reader *reader) {
         svdag_attribute_stream_info si = {.struct_size = sizeof si};
         res = svdag_reader_attribute_stream(reader, s, &si);
         if (res) return res;
-        if (si.semantic != SVDAG_SEMANTIC_GENERIC || (si.channel_count != 3 && si.channel_count != 6))
+        if (si.semantic != SVDAG_SEMANTIC_GENERIC ||
+            (si.channel_count != 3 && si.channel_count != 6))
             continue;
         c->has_color = 1;
         c->color = si;
@@ -75,10 +76,8 @@ svdag_result render_colors_init(render_colors *c, const svdag_reader *reader) {
 /* Channel k of an element as a float: u8 and u16 normalized to 0..1. */
 static float channel(const svdag_attribute_stream_info *si, const uint8_t *e, uint32_t k) {
     switch (si->channel_type) {
-    case SVDAG_CHANNEL_U8:
-        return (float)e[k] / 255.0f;
-    case SVDAG_CHANNEL_U16:
-        return (float)(e[2 * k] | e[2 * k + 1] << 8) / 65535.0f;
+    case SVDAG_CHANNEL_U8: return (float)e[k] / 255.0f;
+    case SVDAG_CHANNEL_U16: return (float)(e[2 * k] | e[2 * k + 1] << 8) / 65535.0f;
     default: {
         uint32_t bits = (uint32_t)e[4 * k] | (uint32_t)e[4 * k + 1] << 8 |
                         (uint32_t)e[4 * k + 2] << 16 | (uint32_t)e[4 * k + 3] << 24;

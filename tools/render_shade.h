@@ -21,8 +21,8 @@ typedef struct render_colors {
     const svdag_reader *reader;
     int has_color;
     svdag_attribute_stream_info color;
-    uint32_t color_channel;  /* first of the three color channels */
-    int color_srgb;          /* sRGB-encoded, else linear */
+    uint32_t color_channel; /* first of the three color channels */
+    int color_srgb;         /* sRGB-encoded, else linear */
     int has_normal;
     svdag_attribute_stream_info normal;
     uint32_t normal_channel;

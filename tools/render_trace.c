@@ -31,17 +31,17 @@ typedef struct tracer {
     const render_scene *scene;
     const render_part *part;
     uint32_t part_index;
-    uint32_t mirror;         /* bit a set: axis a runs backwards */
-    double best_t;           /* nearest hit so far (over all parts) */
+    uint32_t mirror; /* bit a set: axis a runs backwards */
+    double best_t;   /* nearest hit so far (over all parts) */
     render_hit *hit;
     int failed;
 } tracer;
 
 /* What a cube of the traversal is, by part-relative level. */
 typedef struct trace_node {
-    svdag_node_ref ref;      /* the node, or the brick of a cell or voxel */
-    uint64_t mask;           /* brick mask (brick, cell and voxel levels) */
-    uint32_t cell;           /* cell within the brick (cell, voxel levels) */
+    svdag_node_ref ref; /* the node, or the brick of a cell or voxel */
+    uint64_t mask;      /* brick mask (brick, cell and voxel levels) */
+    uint32_t cell;      /* cell within the brick (cell, voxel levels) */
     uint32_t level;
 } trace_node;
 
@@ -203,8 +203,7 @@ int render_trace(const render_scene *s, const double origin[3], const double dir
         root.mask = 0;
         root.cell = 0;
         root.level = 0;
-        if (part->brick_level == 0 &&
-            svdag_reader_brick_mask(s->reader, p, &root.ref, &root.mask))
+        if (part->brick_level == 0 && svdag_reader_brick_mask(s->reader, p, &root.ref, &root.mask))
             return -1;
         visit(&tr, &root, 0, t0, t1);
         if (tr.failed) return -1;
@@ -235,8 +234,8 @@ typedef struct box_search {
     const svdag_reader *reader;
     uint32_t part;
     const render_part *p;
-    uint32_t stop;           /* part-relative level of the search */
-    double scale;            /* part voxel edge in file-depth voxels */
+    uint32_t stop; /* part-relative level of the search */
+    double scale;  /* part voxel edge in file-depth voxels */
     double lo[3], hi[3];
     int any;
     svdag_result result;

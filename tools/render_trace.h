@@ -22,10 +22,10 @@
 typedef struct render_part {
     int empty;
     svdag_node_ref root;
-    uint32_t depth;          /* part grid 2^depth */
-    uint32_t brick_level;    /* part-relative level of the 4x4x4 bricks */
-    uint32_t stop_level;     /* part-relative level whose cubes count as hits */
-    double scale;            /* edge of a part voxel in file-depth voxels */
+    uint32_t depth;       /* part grid 2^depth */
+    uint32_t brick_level; /* part-relative level of the 4x4x4 bricks */
+    uint32_t stop_level;  /* part-relative level whose cubes count as hits */
+    double scale;         /* edge of a part voxel in file-depth voxels */
 } render_part;
 
 typedef struct render_scene {
@@ -44,13 +44,13 @@ typedef struct render_scene {
  * finds the voxels'
  * bounding box. On failure returns the library's result; call
  * render_scene_free in either case. */
-svdag_result render_scene_init(render_scene *scene, const svdag_reader *reader,
-                               uint32_t only_part, uint32_t level);
+svdag_result render_scene_init(render_scene *scene, const svdag_reader *reader, uint32_t only_part,
+                               uint32_t level);
 void render_scene_free(render_scene *scene);
 
 typedef struct render_hit {
-    double t;                /* ray parameter of the entry point (0: inside) */
-    int axis;                /* axis of the entered face, -1 when inside */
+    double t; /* ray parameter of the entry point (0: inside) */
+    int axis; /* axis of the entered face, -1 when inside */
     uint32_t part;
     uint64_t attribute_index;
 } render_hit;

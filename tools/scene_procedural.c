@@ -30,16 +30,18 @@
  * test would keep. */
 #define PRUNE_SLACK (1.0 + 1e-9)
 
-enum { MAX_SHAPES = 64 };
+enum {
+    MAX_SHAPES = 64
+};
 
 typedef enum shape_kind {
     SHAPE_TERRAIN,
     SHAPE_SPHERE,
-    SHAPE_TORUS_Y,       /* ring in the xz plane */
-    SHAPE_TORUS_X,       /* ring in the yz plane */
-    SHAPE_HOLED_BOX,     /* box minus a vertical cylinder through its center */
+    SHAPE_TORUS_Y,   /* ring in the xz plane */
+    SHAPE_TORUS_X,   /* ring in the yz plane */
+    SHAPE_HOLED_BOX, /* box minus a vertical cylinder through its center */
     SHAPE_CAPSULE,
-    SHAPE_DISC           /* flat cylinder, axis y */
+    SHAPE_DISC /* flat cylinder, axis y */
 } shape_kind;
 
 typedef enum material {
@@ -55,11 +57,11 @@ typedef enum material {
 typedef struct shape {
     shape_kind kind;
     material material;
-    double a[3];          /* center, or capsule start */
-    double b[3];          /* box half extents, or capsule end */
-    double radius;        /* sphere/capsule radius, torus major, disc radius, hole */
-    double radius2;       /* torus minor radius, disc half thickness */
-    uint8_t color[3];     /* base color */
+    double a[3];      /* center, or capsule start */
+    double b[3];      /* box half extents, or capsule end */
+    double radius;    /* sphere/capsule radius, torus major, disc radius, hole */
+    double radius2;   /* torus minor radius, disc half thickness */
+    uint8_t color[3]; /* base color */
 } shape;
 
 /* Terrain: the box [1/16,15/16] x [1/32,0.40] x [1/16,15/16] cut by the
@@ -73,7 +75,7 @@ static const double terrain_max[3] = {15.0 / 16, 0.40, 15.0 / 16};
 
 typedef struct wave {
     double amplitude, fx, phase_x, fz, phase_z;
-    int cos_z;           /* cos instead of sin along z */
+    int cos_z; /* cos instead of sin along z */
 } wave;
 
 static const double terrain_base_height = 0.14;
@@ -94,9 +96,8 @@ static scene the_scene;
 static pthread_once_t the_scene_once = PTHREAD_ONCE_INIT;
 
 static void add_shape(scene *s, shape_kind kind, material mat, double ax, double ay, double az,
-                      double bx, double by, double bz, double radius, double radius2,
-                      uint8_t r, uint8_t g, uint8_t b)
-{
+                      double bx, double by, double bz, double radius, double radius2, uint8_t r,
+                      uint8_t g, uint8_t b) {
     shape *sh = &s->shapes[s->shape_count++];
     sh->kind = kind;
     sh->material = mat;
@@ -113,8 +114,7 @@ static void add_shape(scene *s, shape_kind kind, material mat, double ax, double
     sh->color[2] = b;
 }
 
-static void build_scene(void)
-{
+static void build_scene(void) {
     scene *s = &the_scene;
     double gx = 0.0, gz = 0.0;
     memset(s, 0, sizeof *s);
@@ -125,58 +125,48 @@ static void build_scene(void)
     s->terrain_scale = 1.0 / sqrt(1.0 + gx * gx + gz * gz);
 
     add_shape(s, SHAPE_TERRAIN, MATERIAL_TERRAIN, 0, 0, 0, 0, 0, 0, 0, 0, 90, 150, 60);
-    add_shape(s, SHAPE_SPHERE, MATERIAL_LATITUDE_STRIPES, 0.5, 0.30, 0.5, 0, 0, 0, 0.16, 0,
-              200, 40, 40);
-    add_shape(s, SHAPE_TORUS_X, MATERIAL_HUE_RING, 0.22, 0.30, 0.74, 0, 0, 0, 0.09, 0.028, 0,
-              0, 0);
-    add_shape(s, SHAPE_TORUS_Y, MATERIAL_HUE_RING, 0.76, 0.26, 0.28, 0, 0, 0, 0.11, 0.022, 0, 0,
-              0);
+    add_shape(s, SHAPE_SPHERE, MATERIAL_LATITUDE_STRIPES, 0.5, 0.30, 0.5, 0, 0, 0, 0.16, 0, 200, 40,
+              40);
+    add_shape(s, SHAPE_TORUS_X, MATERIAL_HUE_RING, 0.22, 0.30, 0.74, 0, 0, 0, 0.09, 0.028, 0, 0, 0);
+    add_shape(s, SHAPE_TORUS_Y, MATERIAL_HUE_RING, 0.76, 0.26, 0.28, 0, 0, 0, 0.11, 0.022, 0, 0, 0);
     /* Faces on multiples of 1/32, like the terrain's. */
     add_shape(s, SHAPE_HOLED_BOX, MATERIAL_CHECKER_3D, 25.0 / 32, 8.0 / 32, 24.0 / 32, 2.0 / 32,
               3.0 / 32, 2.0 / 32, 0.045, 0, 40, 70, 200);
     /* The colonnade: thin columns rooted in the terrain, a wire on top. */
     for (int k = 0; k < 12; ++k) {
         double x = 0.125 + 0.0625 * k;
-        add_shape(s, SHAPE_CAPSULE, MATERIAL_BANDED, x, 0.10, 0.1, x, 0.42, 0.1, 0.008, 0, 225,
-                  220, 210);
+        add_shape(s, SHAPE_CAPSULE, MATERIAL_BANDED, x, 0.10, 0.1, x, 0.42, 0.1, 0.008, 0, 225, 220,
+                  210);
     }
-    add_shape(s, SHAPE_CAPSULE, MATERIAL_PLAIN, 0.125, 0.42, 0.1, 0.8125, 0.42, 0.1, 0.0012, 0,
-              40, 40, 40);
+    add_shape(s, SHAPE_CAPSULE, MATERIAL_PLAIN, 0.125, 0.42, 0.1, 0.8125, 0.42, 0.1, 0.0012, 0, 40,
+              40, 40);
     /* Thin features: a wire thinner than a voxel up to 1024^3, a disc of
      * about two voxels' thickness at 1024^3. */
-    add_shape(s, SHAPE_CAPSULE, MATERIAL_PLAIN, 0.1, 0.60, 0.9, 0.9, 0.35, 0.5, 0.0006, 0, 230,
-              190, 30);
-    add_shape(s, SHAPE_DISC, MATERIAL_CONCENTRIC_RINGS, 0.5, 0.56, 0.5, 0, 0, 0, 0.12, 0.0008,
-              150, 60, 160);
+    add_shape(s, SHAPE_CAPSULE, MATERIAL_PLAIN, 0.1, 0.60, 0.9, 0.9, 0.35, 0.5, 0.0006, 0, 230, 190,
+              30);
+    add_shape(s, SHAPE_DISC, MATERIAL_CONCENTRIC_RINGS, 0.5, 0.56, 0.5, 0, 0, 0, 0.12, 0.0008, 150,
+              60, 160);
     /* Small spheres centered on multiples of 1/8: identical geometry. */
     for (int i = 0; i < 5; ++i)
         for (int j = 0; j < 5; ++j)
-            add_shape(s, SHAPE_SPHERE, MATERIAL_PLAIN, 0.25 + 0.125 * i, 0.75, 0.25 + 0.125 * j,
-                      0, 0, 0, 0.03, 0, (uint8_t)(60 + 40 * i), (uint8_t)(220 - 35 * j),
+            add_shape(s, SHAPE_SPHERE, MATERIAL_PLAIN, 0.25 + 0.125 * i, 0.75, 0.25 + 0.125 * j, 0,
+                      0, 0, 0.03, 0, (uint8_t)(60 + 40 * i), (uint8_t)(220 - 35 * j),
                       (uint8_t)(80 + 20 * (i + j)));
 }
 
-static const scene *get_scene(void)
-{
+static const scene *get_scene(void) {
     pthread_once(&the_scene_once, build_scene);
     return &the_scene;
 }
 
 /* ---- distance functions (all with Lipschitz constant <= 1) ---------- */
 
-static double length3(double x, double y, double z)
-{
-    return sqrt(x * x + y * y + z * z);
-}
+static double length3(double x, double y, double z) { return sqrt(x * x + y * y + z * z); }
 
-static double length2(double x, double y)
-{
-    return sqrt(x * x + y * y);
-}
+static double length2(double x, double y) { return sqrt(x * x + y * y); }
 
 static double box_distance(double px, double py, double pz, const double center[3],
-                           const double half[3])
-{
+                           const double half[3]) {
     double qx = fabs(px - center[0]) - half[0];
     double qy = fabs(py - center[1]) - half[1];
     double qz = fabs(pz - center[2]) - half[2];
@@ -188,24 +178,20 @@ static double box_distance(double px, double py, double pz, const double center[
 /* The heightfield is a sum of products f(x) g(z), so its factors can be
  * tabulated per grid column (see terrain_table); both paths combine them in
  * the same order and so give bit-identical heights. */
-static double wave_x(const wave *w, double x)
-{
-    return sin(TWO_PI * w->fx * x + w->phase_x);
-}
+static double wave_x(const wave *w, double x) { return sin(TWO_PI * w->fx * x + w->phase_x); }
 
-static double wave_z(const wave *w, double z)
-{
+static double wave_z(const wave *w, double z) {
     double along_z = TWO_PI * w->fz * z + w->phase_z;
     return w->cos_z ? cos(along_z) : sin(along_z);
 }
 
-enum { WAVE_COUNT = sizeof terrain_waves / sizeof terrain_waves[0] };
+enum {
+    WAVE_COUNT = sizeof terrain_waves / sizeof terrain_waves[0]
+};
 
-static double height_from_factors(const double fx[WAVE_COUNT], const double fz[WAVE_COUNT])
-{
+static double height_from_factors(const double fx[WAVE_COUNT], const double fz[WAVE_COUNT]) {
     double h = terrain_base_height;
-    for (size_t i = 0; i < WAVE_COUNT; ++i)
-        h += terrain_waves[i].amplitude * fx[i] * fz[i];
+    for (size_t i = 0; i < WAVE_COUNT; ++i) h += terrain_waves[i].amplitude * fx[i] * fz[i];
     return h;
 }
 
@@ -213,19 +199,17 @@ static double height_from_factors(const double fx[WAVE_COUNT], const double fz[W
  * centers and all cell centers the traversal evaluates: without it the
  * trigonometry of the terrain dominates the generation time. */
 typedef struct terrain_table {
-    double *factors;         /* [position][axis][wave] */
+    double *factors;           /* [position][axis][wave] */
     double positions_per_unit; /* 2^(depth+1) */
-    size_t position_count;   /* 2^(depth+1) + 1 */
+    size_t position_count;     /* 2^(depth+1) + 1 */
 } terrain_table;
 
-static int terrain_table_init(terrain_table *table, uint32_t depth)
-{
+static int terrain_table_init(terrain_table *table, uint32_t depth) {
     size_t count = ((size_t)2 << depth) + 1;
     table->positions_per_unit = ldexp(1.0, (int)depth + 1);
     table->position_count = count;
     table->factors = malloc(count * 2 * WAVE_COUNT * sizeof *table->factors);
-    if (!table->factors)
-        return 0;
+    if (!table->factors) return 0;
     for (size_t i = 0; i < count; ++i) {
         double p = (double)i / table->positions_per_unit;
         for (size_t w = 0; w < WAVE_COUNT; ++w) {
@@ -236,14 +220,12 @@ static int terrain_table_init(terrain_table *table, uint32_t depth)
     return 1;
 }
 
-static void terrain_table_free(terrain_table *table)
-{
+static void terrain_table_free(terrain_table *table) {
     free(table->factors);
     table->factors = NULL;
 }
 
-static double terrain_height(const terrain_table *table, double x, double z)
-{
+static double terrain_height(const terrain_table *table, double x, double z) {
     double fx[WAVE_COUNT], fz[WAVE_COUNT];
     double ix = x * (table ? table->positions_per_unit : 0.0);
     double iz = z * (table ? table->positions_per_unit : 0.0);
@@ -266,8 +248,7 @@ static double terrain_height(const terrain_table *table, double x, double z)
 }
 
 static double terrain_distance(const scene *s, const terrain_table *table, double px, double py,
-                               double pz)
-{
+                               double pz) {
     static const double center[3] = {0.5, (1.0 / 32 + 0.40) / 2, 0.5};
     static const double half[3] = {7.0 / 16, (0.40 - 1.0 / 32) / 2, 7.0 / 16};
     /* No shortcut outside the box: skipping the heightfield there would
@@ -278,8 +259,7 @@ static double terrain_distance(const scene *s, const terrain_table *table, doubl
 }
 
 static double segment_distance(double px, double py, double pz, const double a[3],
-                               const double b[3])
-{
+                               const double b[3]) {
     double abx = b[0] - a[0], aby = b[1] - a[1], abz = b[2] - a[2];
     double apx = px - a[0], apy = py - a[1], apz = pz - a[2];
     double t = (apx * abx + apy * aby + apz * abz) / (abx * abx + aby * aby + abz * abz);
@@ -287,23 +267,17 @@ static double segment_distance(double px, double py, double pz, const double a[3
     return length3(apx - t * abx, apy - t * aby, apz - t * abz);
 }
 
-static double shape_distance(const scene *s, const terrain_table *table, const shape *sh,
-                             double px, double py, double pz)
-{
+static double shape_distance(const scene *s, const terrain_table *table, const shape *sh, double px,
+                             double py, double pz) {
     double dx = px - sh->a[0], dy = py - sh->a[1], dz = pz - sh->a[2];
     switch (sh->kind) {
-    case SHAPE_TERRAIN:
-        return terrain_distance(s, table, px, py, pz);
-    case SHAPE_SPHERE:
-        return length3(dx, dy, dz) - sh->radius;
-    case SHAPE_TORUS_Y:
-        return length2(length2(dx, dz) - sh->radius, dy) - sh->radius2;
-    case SHAPE_TORUS_X:
-        return length2(length2(dy, dz) - sh->radius, dx) - sh->radius2;
+    case SHAPE_TERRAIN: return terrain_distance(s, table, px, py, pz);
+    case SHAPE_SPHERE: return length3(dx, dy, dz) - sh->radius;
+    case SHAPE_TORUS_Y: return length2(length2(dx, dz) - sh->radius, dy) - sh->radius2;
+    case SHAPE_TORUS_X: return length2(length2(dy, dz) - sh->radius, dx) - sh->radius2;
     case SHAPE_HOLED_BOX:
         return fmax(box_distance(px, py, pz, sh->a, sh->b), sh->radius - length2(dx, dz));
-    case SHAPE_CAPSULE:
-        return segment_distance(px, py, pz, sh->a, sh->b) - sh->radius;
+    case SHAPE_CAPSULE: return segment_distance(px, py, pz, sh->a, sh->b) - sh->radius;
     case SHAPE_DISC: {
         double qx = length2(dx, dz) - sh->radius;
         double qy = fabs(dy) - sh->radius2;
@@ -315,8 +289,7 @@ static double shape_distance(const scene *s, const terrain_table *table, const s
 
 /* ---- colors ---------------------------------------------------------- */
 
-static uint32_t hash3(uint32_t x, uint32_t y, uint32_t z)
-{
+static uint32_t hash3(uint32_t x, uint32_t y, uint32_t z) {
     uint32_t h = x * 0x8da6b343u ^ y * 0xd8163841u ^ z * 0xcb1ab31fu;
     h ^= h >> 16;
     h *= 0x7feb352du;
@@ -326,54 +299,71 @@ static uint32_t hash3(uint32_t x, uint32_t y, uint32_t z)
     return h;
 }
 
-static void hue_to_rgb(double hue, double value, double out[3])
-{
+static void hue_to_rgb(double hue, double value, double out[3]) {
     double h6 = (hue - floor(hue)) * 6.0;
     int sector = (int)h6;
     double f = h6 - sector;
     double lo = value * 0.25, mid_up = lo + (value - lo) * f, mid_down = value - (value - lo) * f;
     switch (sector % 6) {
-    case 0: out[0] = value; out[1] = mid_up; out[2] = lo; break;
-    case 1: out[0] = mid_down; out[1] = value; out[2] = lo; break;
-    case 2: out[0] = lo; out[1] = value; out[2] = mid_up; break;
-    case 3: out[0] = lo; out[1] = mid_down; out[2] = value; break;
-    case 4: out[0] = mid_up; out[1] = lo; out[2] = value; break;
-    default: out[0] = value; out[1] = lo; out[2] = mid_down; break;
+    case 0:
+        out[0] = value;
+        out[1] = mid_up;
+        out[2] = lo;
+        break;
+    case 1:
+        out[0] = mid_down;
+        out[1] = value;
+        out[2] = lo;
+        break;
+    case 2:
+        out[0] = lo;
+        out[1] = value;
+        out[2] = mid_up;
+        break;
+    case 3:
+        out[0] = lo;
+        out[1] = mid_down;
+        out[2] = value;
+        break;
+    case 4:
+        out[0] = mid_up;
+        out[1] = lo;
+        out[2] = value;
+        break;
+    default:
+        out[0] = value;
+        out[1] = lo;
+        out[2] = mid_down;
+        break;
     }
 }
 
-static int parity(double v)
-{
-    return (int)((int64_t)floor(v) & 1);
-}
+static int parity(double v) { return (int)((int64_t)floor(v) & 1); }
 
-static uint8_t to_byte(double v)
-{
-    if (v <= 0.0)
-        return 0;
-    if (v >= 255.0)
-        return 255;
+static uint8_t to_byte(double v) {
+    if (v <= 0.0) return 0;
+    if (v >= 255.0) return 255;
     return (uint8_t)(v + 0.5);
 }
 
 static void shape_color(const shape *sh, double px, double py, double pz, uint32_t x, uint32_t y,
-                        uint32_t z, uint8_t out[3])
-{
+                        uint32_t z, uint8_t out[3]) {
     double c[3] = {sh->color[0], sh->color[1], sh->color[2]};
     double dx = px - sh->a[0], dy = py - sh->a[1], dz = pz - sh->a[2];
     uint32_t noise = hash3(x, y, z);
     switch (sh->material) {
     case MATERIAL_TERRAIN:
-        if (py > terrain_min[1] + 0.02 &&
-            px > terrain_min[0] + 0.004 && px < terrain_max[0] - 0.004 &&
-            pz > terrain_min[2] + 0.004 && pz < terrain_max[2] - 0.004) {
+        if (py > terrain_min[1] + 0.02 && px > terrain_min[0] + 0.004 &&
+            px < terrain_max[0] - 0.004 && pz > terrain_min[2] + 0.004 &&
+            pz < terrain_max[2] - 0.004) {
             /* The top: a checker of 1/64, lighter with height. */
             double light = 0.75 + 2.5 * (py - terrain_base_height);
             if (parity(px * 64.0) ^ parity(pz * 64.0)) {
-                c[0] = 70; c[1] = 125; c[2] = 45;
+                c[0] = 70;
+                c[1] = 125;
+                c[2] = 45;
             }
-            for (int i = 0; i < 3; ++i)
-                c[i] *= light;
+            for (int i = 0; i < 3; ++i) c[i] *= light;
         } else {
             /* Sides and bottom: soil strata. */
             double band = 0.5 + 0.5 * sin(py * 400.0);
@@ -386,42 +376,44 @@ static void shape_color(const shape *sh, double px, double py, double pz, uint32
         double latitude = asin(fmax(-1.0, fmin(1.0, dy / sh->radius)));
         double longitude = atan2(dz, dx);
         if (parity((latitude / PI + 0.5) * 24.0) == 0) {
-            c[0] = 240; c[1] = 230; c[2] = 210;
+            c[0] = 240;
+            c[1] = 230;
+            c[2] = 210;
         }
         if (parity(longitude / PI * 18.0))
-            for (int i = 0; i < 3; ++i)
-                c[i] *= 0.85;
+            for (int i = 0; i < 3; ++i) c[i] *= 0.85;
         break;
     }
     case MATERIAL_HUE_RING: {
         double around = sh->kind == SHAPE_TORUS_Y ? atan2(dz, dx) : atan2(dz, dy);
         double ring = sh->kind == SHAPE_TORUS_Y ? length2(dx, dz) : length2(dy, dz);
-        double tube = sh->kind == SHAPE_TORUS_Y ? atan2(dy, ring - sh->radius)
-                                                : atan2(dx, ring - sh->radius);
+        double tube =
+            sh->kind == SHAPE_TORUS_Y ? atan2(dy, ring - sh->radius) : atan2(dx, ring - sh->radius);
         hue_to_rgb(around / TWO_PI, 235.0, c);
         if (parity(tube / TWO_PI * 8.0))
-            for (int i = 0; i < 3; ++i)
-                c[i] *= 0.6;
+            for (int i = 0; i < 3; ++i) c[i] *= 0.6;
         break;
     }
     case MATERIAL_CHECKER_3D:
         if (parity(px * 128.0) ^ parity(py * 128.0) ^ parity(pz * 128.0)) {
-            c[0] = 240; c[1] = 200; c[2] = 40;
+            c[0] = 240;
+            c[1] = 200;
+            c[2] = 40;
         }
         break;
     case MATERIAL_BANDED: {
         double band = 0.5 + 0.5 * sin(py * 1200.0);
-        for (int i = 0; i < 3; ++i)
-            c[i] *= 0.8 + 0.2 * band;
+        for (int i = 0; i < 3; ++i) c[i] *= 0.8 + 0.2 * band;
         break;
     }
     case MATERIAL_CONCENTRIC_RINGS:
         if (parity(length2(dx, dz) * 100.0)) {
-            c[0] = 250; c[1] = 250; c[2] = 250;
+            c[0] = 250;
+            c[1] = 250;
+            c[2] = 250;
         }
         break;
-    case MATERIAL_PLAIN:
-        break;
+    case MATERIAL_PLAIN: break;
     }
     /* A few levels of per-voxel noise, different per channel. */
     for (int i = 0; i < 3; ++i)
@@ -432,12 +424,11 @@ static void shape_color(const shape *sh, double px, double py, double pz, uint32
 
 typedef struct grid {
     uint32_t depth;
-    double voxel;            /* h = 2^-depth */
-    double shell;            /* (sqrt(3)/2) h: the voxel test threshold */
+    double voxel; /* h = 2^-depth */
+    double shell; /* (sqrt(3)/2) h: the voxel test threshold */
 } grid;
 
-static grid make_grid(uint32_t depth)
-{
+static grid make_grid(uint32_t depth) {
     grid g;
     g.depth = depth;
     g.voxel = ldexp(1.0, -(int)depth);
@@ -448,8 +439,7 @@ static grid make_grid(uint32_t depth)
 /* Nearest shape among a list at p; *out_shape = index into the scene, or
  * -1 for an empty list. */
 static double nearest_shape(const scene *s, const terrain_table *table, const uint8_t *list,
-                            size_t count, double px, double py, double pz, int *out_shape)
-{
+                            size_t count, double px, double py, double pz, int *out_shape) {
     double best = INFINITY;
     int best_shape = -1;
     for (size_t i = 0; i < count; ++i) {
@@ -463,33 +453,26 @@ static double nearest_shape(const scene *s, const terrain_table *table, const ui
     return best;
 }
 
-int procedural_scene_voxel(uint32_t depth, uint32_t x, uint32_t y, uint32_t z, uint8_t out_rgb[3])
-{
+int procedural_scene_voxel(uint32_t depth, uint32_t x, uint32_t y, uint32_t z, uint8_t out_rgb[3]) {
     const scene *s = get_scene();
     uint8_t all[MAX_SHAPES];
     grid g;
     double px, py, pz, d;
     int nearest;
-    if (depth < PROCEDURAL_SCENE_MIN_DEPTH || depth > PROCEDURAL_SCENE_MAX_DEPTH)
-        return 0;
-    if ((x | y | z) >> depth)
-        return 0;
+    if (depth < PROCEDURAL_SCENE_MIN_DEPTH || depth > PROCEDURAL_SCENE_MAX_DEPTH) return 0;
+    if ((x | y | z) >> depth) return 0;
     g = make_grid(depth);
-    for (size_t i = 0; i < s->shape_count; ++i)
-        all[i] = (uint8_t)i;
+    for (size_t i = 0; i < s->shape_count; ++i) all[i] = (uint8_t)i;
     px = (x + 0.5) * g.voxel;
     py = (y + 0.5) * g.voxel;
     pz = (z + 0.5) * g.voxel;
     d = nearest_shape(s, NULL, all, s->shape_count, px, py, pz, &nearest);
-    if (!(fabs(d) <= g.shell))
-        return 0;
-    if (out_rgb)
-        shape_color(&s->shapes[nearest], px, py, pz, x, y, z, out_rgb);
+    if (!(fabs(d) <= g.shell)) return 0;
+    if (out_rgb) shape_color(&s->shapes[nearest], px, py, pz, x, y, z, out_rgb);
     return 1;
 }
 
-double procedural_scene_distance(double x, double y, double z)
-{
+double procedural_scene_distance(double x, double y, double z) {
     const scene *s = get_scene();
     double best = INFINITY;
     for (size_t i = 0; i < s->shape_count; ++i)
@@ -497,8 +480,7 @@ double procedural_scene_distance(double x, double y, double z)
     return best;
 }
 
-size_t procedural_scene_interior_points(double *out_points, size_t max_points)
-{
+size_t procedural_scene_interior_points(double *out_points, size_t max_points) {
     const scene *s = get_scene();
     size_t n = 0;
     for (size_t i = 0; i < s->shape_count && n < max_points; ++i) {
@@ -506,27 +488,20 @@ size_t procedural_scene_interior_points(double *out_points, size_t max_points)
         double p[3] = {sh->a[0], sh->a[1], sh->a[2]};
         switch (sh->kind) {
         case SHAPE_TERRAIN:
-            p[0] = 0.3; p[1] = 0.06; p[2] = 0.5;
+            p[0] = 0.3;
+            p[1] = 0.06;
+            p[2] = 0.5;
             break;
-        case SHAPE_SPHERE:
-            break;
-        case SHAPE_TORUS_Y:
-            p[0] += sh->radius;
-            break;
-        case SHAPE_TORUS_X:
-            p[1] += sh->radius;
-            break;
-        case SHAPE_HOLED_BOX:
-            p[0] += 0.5 * (sh->radius + sh->b[0]);
-            break;
+        case SHAPE_SPHERE: break;
+        case SHAPE_TORUS_Y: p[0] += sh->radius; break;
+        case SHAPE_TORUS_X: p[1] += sh->radius; break;
+        case SHAPE_HOLED_BOX: p[0] += 0.5 * (sh->radius + sh->b[0]); break;
         case SHAPE_CAPSULE:
             /* Only the columns are thick enough to have empty interiors. */
-            if (sh->radius < 0.005)
-                continue;
+            if (sh->radius < 0.005) continue;
             p[1] = 0.5 * (sh->a[1] + sh->b[1]);
             break;
-        case SHAPE_DISC:
-            continue;
+        case SHAPE_DISC: continue;
         }
         out_points[3 * n] = p[0];
         out_points[3 * n + 1] = p[1];
@@ -543,27 +518,22 @@ typedef struct voxel_buffer {
     uint8_t *rgb;
     size_t count;
     size_t capacity;
-    int failed;              /* an allocation failed: stop adding */
+    int failed; /* an allocation failed: stop adding */
 } voxel_buffer;
 
-static int buffer_reserve(voxel_buffer *buf, size_t extra, int with_colors)
-{
+static int buffer_reserve(voxel_buffer *buf, size_t extra, int with_colors) {
     size_t need = buf->count + extra, capacity;
-    if (need <= buf->capacity)
-        return 1;
+    if (need <= buf->capacity) return 1;
     capacity = buf->capacity ? buf->capacity * 2 : 4096;
-    if (capacity < need)
-        capacity = need;
+    if (capacity < need) capacity = need;
     {
         uint32_t *xyz = realloc(buf->xyz, capacity * 3 * sizeof *xyz);
-        if (!xyz)
-            return 0;
+        if (!xyz) return 0;
         buf->xyz = xyz;
     }
     if (with_colors) {
         uint8_t *rgb = realloc(buf->rgb, capacity * 3);
-        if (!rgb)
-            return 0;
+        if (!rgb) return 0;
         buf->rgb = rgb;
     }
     buf->capacity = capacity;
@@ -581,10 +551,8 @@ typedef struct traversal {
 /* Keeps the shapes of parent that can matter inside the cell of side
  * `size` voxels at (x0,y0,z0). Returns their count, or 0 when no voxel of
  * the cell can be set. */
-static size_t cull_shapes(const traversal *t, uint32_t x0, uint32_t y0, uint32_t z0,
-                          uint32_t size, const uint8_t *parent, size_t parent_count,
-                          uint8_t *out_list)
-{
+static size_t cull_shapes(const traversal *t, uint32_t x0, uint32_t y0, uint32_t z0, uint32_t size,
+                          const uint8_t *parent, size_t parent_count, uint8_t *out_list) {
     double half = 0.5 * size * t->grid.voxel;
     double cx = x0 * t->grid.voxel + half;
     double cy = y0 * t->grid.voxel + half;
@@ -595,17 +563,14 @@ static size_t cull_shapes(const traversal *t, uint32_t x0, uint32_t y0, uint32_t
     size_t count = 0;
     for (size_t i = 0; i < parent_count; ++i) {
         double d = shape_distance(t->scene, t->table, &t->scene->shapes[parent[i]], cx, cy, cz);
-        if (d < -reach)
-            return 0; /* every voxel center is deep inside this shape */
-        if (d <= reach)
-            out_list[count++] = parent[i];
+        if (d < -reach) return 0; /* every voxel center is deep inside this shape */
+        if (d <= reach) out_list[count++] = parent[i];
     }
     return count;
 }
 
 static void emit_cell_voxels(traversal *t, uint32_t x0, uint32_t y0, uint32_t z0,
-                             const uint8_t *list, size_t count)
-{
+                             const uint8_t *list, size_t count) {
     const double h = t->grid.voxel;
     if (t->out->failed || !buffer_reserve(t->out, 8, t->with_colors)) {
         t->out->failed = 1;
@@ -617,8 +582,7 @@ static void emit_cell_voxels(traversal *t, uint32_t x0, uint32_t y0, uint32_t z0
         int nearest;
         double d = nearest_shape(t->scene, t->table, list, count, px, py, pz, &nearest);
         size_t n;
-        if (!(fabs(d) <= t->grid.shell))
-            continue;
+        if (!(fabs(d) <= t->grid.shell)) continue;
         n = t->out->count++;
         t->out->xyz[3 * n] = x;
         t->out->xyz[3 * n + 1] = y;
@@ -629,13 +593,11 @@ static void emit_cell_voxels(traversal *t, uint32_t x0, uint32_t y0, uint32_t z0
 }
 
 static void visit_cell(traversal *t, uint32_t x0, uint32_t y0, uint32_t z0, uint32_t size_log2,
-                       const uint8_t *parent, size_t parent_count)
-{
+                       const uint8_t *parent, size_t parent_count) {
     uint8_t list[MAX_SHAPES];
     uint32_t size = 1u << size_log2;
     size_t count = cull_shapes(t, x0, y0, z0, size, parent, parent_count, list);
-    if (count == 0)
-        return;
+    if (count == 0) return;
     if (size_log2 == 1) {
         emit_cell_voxels(t, x0, y0, z0, list, count);
         return;
@@ -667,13 +629,11 @@ typedef struct task_list {
 /* Collects the non-empty cells of side 2^task_log2 in Morton order. */
 static void collect_tasks(const traversal *t, task_list *list, uint32_t x0, uint32_t y0,
                           uint32_t z0, uint32_t size_log2, uint32_t task_log2,
-                          const uint8_t *parent, size_t parent_count)
-{
+                          const uint8_t *parent, size_t parent_count) {
     uint8_t shapes[MAX_SHAPES];
     uint32_t size = 1u << size_log2;
     size_t count = cull_shapes(t, x0, y0, z0, size, parent, parent_count, shapes);
-    if (count == 0 || list->failed)
-        return;
+    if (count == 0 || list->failed) return;
     if (size_log2 == task_log2) {
         task *tk;
         if (list->count == list->capacity) {
@@ -721,8 +681,7 @@ typedef struct generation {
     procedural_scene_result result;
 } generation;
 
-static void free_buffer(voxel_buffer *buf)
-{
+static void free_buffer(voxel_buffer *buf) {
     free(buf->xyz);
     free(buf->rgb);
     memset(buf, 0, sizeof *buf);
@@ -731,8 +690,7 @@ static void free_buffer(voxel_buffer *buf)
 /* Called with the lock held; returns with it held. Hands finished tasks to
  * the callback in order, one thread at a time, without holding the lock
  * during the callback. */
-static void deliver_ready(generation *gen)
-{
+static void deliver_ready(generation *gen) {
     while (!gen->delivering && gen->next_delivery < gen->tasks.count &&
            gen->tasks.tasks[gen->next_delivery].done) {
         task *tk = &gen->tasks.tasks[gen->next_delivery];
@@ -758,8 +716,7 @@ static void deliver_ready(generation *gen)
     }
 }
 
-static void *worker_main(void *arg)
-{
+static void *worker_main(void *arg) {
     generation *gen = arg;
     pthread_mutex_lock(&gen->lock);
     for (;;) {
@@ -769,8 +726,7 @@ static void *worker_main(void *arg)
         while (gen->result == PROCEDURAL_SCENE_OK && gen->next_task < gen->tasks.count &&
                gen->next_task >= gen->next_delivery + gen->window)
             pthread_cond_wait(&gen->progress, &gen->lock);
-        if (gen->result != PROCEDURAL_SCENE_OK || gen->next_task >= gen->tasks.count)
-            break;
+        if (gen->result != PROCEDURAL_SCENE_OK || gen->next_task >= gen->tasks.count) break;
         index = gen->next_task++;
         tk = &gen->tasks.tasks[index];
         pthread_mutex_unlock(&gen->lock);
@@ -794,16 +750,14 @@ static void *worker_main(void *arg)
  * the threads, few enough that the per-task overhead stays small. Capped
  * at 2^9 so that no task buffer gets large at the deepest grids (a 512^3
  * cell of this scene holds about a million voxels at most). */
-static uint32_t task_log2_for_depth(uint32_t depth)
-{
+static uint32_t task_log2_for_depth(uint32_t depth) {
     uint32_t log2 = depth > 5 ? depth - 4 : 1;
     return log2 > 9 ? 9 : log2;
 }
 
 procedural_scene_result procedural_scene_generate_batches(const procedural_scene_options *options,
                                                           procedural_scene_batch_callback callback,
-                                                          void *user)
-{
+                                                          void *user) {
     generation gen;
     uint8_t all[MAX_SHAPES];
     traversal top;
@@ -812,8 +766,7 @@ procedural_scene_result procedural_scene_generate_batches(const procedural_scene
     uint32_t started = 0;
     procedural_scene_result result;
 
-    if (!options || !callback)
-        return PROCEDURAL_SCENE_INVALID_ARGUMENT;
+    if (!options || !callback) return PROCEDURAL_SCENE_INVALID_ARGUMENT;
     depth = options->depth ? options->depth : 11;
     thread_count = options->thread_count ? options->thread_count : 1;
     if (depth < PROCEDURAL_SCENE_MIN_DEPTH || depth > PROCEDURAL_SCENE_MAX_DEPTH ||
@@ -830,10 +783,8 @@ procedural_scene_result procedural_scene_generate_batches(const procedural_scene
     gen.user = user;
     gen.result = PROCEDURAL_SCENE_OK;
 
-    if (!terrain_table_init(&gen.table, depth))
-        return PROCEDURAL_SCENE_OUT_OF_MEMORY;
-    for (size_t i = 0; i < gen.scene->shape_count; ++i)
-        all[i] = (uint8_t)i;
+    if (!terrain_table_init(&gen.table, depth)) return PROCEDURAL_SCENE_OUT_OF_MEMORY;
+    for (size_t i = 0; i < gen.scene->shape_count; ++i) all[i] = (uint8_t)i;
     top.scene = gen.scene;
     top.table = &gen.table;
     top.grid = gen.grid;
@@ -859,19 +810,16 @@ procedural_scene_result procedural_scene_generate_batches(const procedural_scene
     }
     /* The calling thread is one of the workers. */
     for (uint32_t i = 1; i < thread_count; ++i) {
-        if (pthread_create(&threads[started], NULL, worker_main, &gen) != 0)
-            break;
+        if (pthread_create(&threads[started], NULL, worker_main, &gen) != 0) break;
         ++started;
     }
     worker_main(&gen);
-    for (uint32_t i = 0; i < started; ++i)
-        pthread_join(threads[i], NULL);
+    for (uint32_t i = 0; i < started; ++i) pthread_join(threads[i], NULL);
 
     result = gen.result;
     if (result == PROCEDURAL_SCENE_OK && gen.next_delivery != gen.tasks.count)
         result = PROCEDURAL_SCENE_THREAD_ERROR;
-    for (size_t i = 0; i < gen.tasks.count; ++i)
-        free_buffer(&gen.tasks.tasks[i].voxels);
+    for (size_t i = 0; i < gen.tasks.count; ++i) free_buffer(&gen.tasks.tasks[i].voxels);
     free(gen.tasks.tasks);
     terrain_table_free(&gen.table);
     pthread_cond_destroy(&gen.progress);
@@ -887,15 +835,13 @@ typedef struct append_state {
     int failed;
 } append_state;
 
-static int append_batch(void *user, const uint32_t *xyz, const uint8_t *rgb, size_t count)
-{
+static int append_batch(void *user, const uint32_t *xyz, const uint8_t *rgb, size_t count) {
     append_state *st = user;
     procedural_scene_voxels *v = st->voxels;
     if (v->count + count > v->capacity) {
         size_t capacity = v->capacity ? v->capacity * 2 : (size_t)1 << 16;
         uint32_t *grown_xyz;
-        if (capacity < v->count + count)
-            capacity = v->count + count;
+        if (capacity < v->count + count) capacity = v->count + count;
         grown_xyz = realloc(v->xyz, capacity * 3 * sizeof *grown_xyz);
         if (!grown_xyz) {
             st->failed = 1;
@@ -913,19 +859,16 @@ static int append_batch(void *user, const uint32_t *xyz, const uint8_t *rgb, siz
         v->capacity = capacity;
     }
     memcpy(v->xyz + 3 * v->count, xyz, count * 3 * sizeof *xyz);
-    if (st->with_colors)
-        memcpy(v->rgb + 3 * v->count, rgb, count * 3);
+    if (st->with_colors) memcpy(v->rgb + 3 * v->count, rgb, count * 3);
     v->count += count;
     return 0;
 }
 
 procedural_scene_result procedural_scene_generate(const procedural_scene_options *options,
-                                                  procedural_scene_voxels *voxels)
-{
+                                                  procedural_scene_voxels *voxels) {
     append_state st;
     procedural_scene_result result;
-    if (!options || !voxels)
-        return PROCEDURAL_SCENE_INVALID_ARGUMENT;
+    if (!options || !voxels) return PROCEDURAL_SCENE_INVALID_ARGUMENT;
     /* One array holds colors for all of its voxels or for none. */
     if (voxels->count > 0 && (options->geometry_only == 0) != (voxels->rgb != NULL))
         return PROCEDURAL_SCENE_INVALID_ARGUMENT;
@@ -933,22 +876,18 @@ procedural_scene_result procedural_scene_generate(const procedural_scene_options
     st.with_colors = !options->geometry_only;
     st.failed = 0;
     result = procedural_scene_generate_batches(options, append_batch, &st);
-    if (st.failed)
-        return PROCEDURAL_SCENE_OUT_OF_MEMORY;
+    if (st.failed) return PROCEDURAL_SCENE_OUT_OF_MEMORY;
     return result;
 }
 
-void procedural_scene_voxels_free(procedural_scene_voxels *voxels)
-{
-    if (!voxels)
-        return;
+void procedural_scene_voxels_free(procedural_scene_voxels *voxels) {
+    if (!voxels) return;
     free(voxels->xyz);
     free(voxels->rgb);
     memset(voxels, 0, sizeof *voxels);
 }
 
-const char *procedural_scene_result_string(procedural_scene_result result)
-{
+const char *procedural_scene_result_string(procedural_scene_result result) {
     switch (result) {
     case PROCEDURAL_SCENE_OK: return "ok";
     case PROCEDURAL_SCENE_INVALID_ARGUMENT: return "invalid argument";

@@ -59,16 +59,16 @@ typedef enum procedural_scene_result {
     PROCEDURAL_SCENE_OK = 0,
     PROCEDURAL_SCENE_INVALID_ARGUMENT = 1,
     PROCEDURAL_SCENE_OUT_OF_MEMORY = 2,
-    PROCEDURAL_SCENE_STOPPED = 3,    /* the batch callback returned non-zero */
+    PROCEDURAL_SCENE_STOPPED = 3, /* the batch callback returned non-zero */
     PROCEDURAL_SCENE_THREAD_ERROR = 4
 } procedural_scene_result;
 
 const char *procedural_scene_result_string(procedural_scene_result result);
 
 typedef struct procedural_scene_options {
-    uint32_t depth;          /* grid 2^depth per axis, 4..17; 0 = 11 (2048^3) */
-    uint32_t thread_count;   /* 0 = 1; at most PROCEDURAL_SCENE_MAX_THREADS */
-    int geometry_only;       /* non-zero: no colors are computed (rgb NULL) */
+    uint32_t depth;        /* grid 2^depth per axis, 4..17; 0 = 11 (2048^3) */
+    uint32_t thread_count; /* 0 = 1; at most PROCEDURAL_SCENE_MAX_THREADS */
+    int geometry_only;     /* non-zero: no colors are computed (rgb NULL) */
 } procedural_scene_options;
 
 /* Receives consecutive batches in Morton order: xyz holds 3*count
@@ -76,8 +76,8 @@ typedef struct procedural_scene_options {
  * overlap but may come from a worker thread. Returning non-zero stops the
  * generation, which then returns PROCEDURAL_SCENE_STOPPED. The pointers are
  * valid only during the call. */
-typedef int (*procedural_scene_batch_callback)(void *user, const uint32_t *xyz,
-                                               const uint8_t *rgb, size_t count);
+typedef int (*procedural_scene_batch_callback)(void *user, const uint32_t *xyz, const uint8_t *rgb,
+                                               size_t count);
 
 /* Streams the scene through callback. Memory stays proportional to a few
  * top-level cells per thread, not to the whole scene, so any depth works. */
@@ -88,10 +88,10 @@ procedural_scene_result procedural_scene_generate_batches(const procedural_scene
 /* A growable voxel array owned by the caller; zero-initialise it before the
  * first use and release it with procedural_scene_voxels_free. */
 typedef struct procedural_scene_voxels {
-    uint32_t *xyz;           /* 3 * count coordinates */
-    uint8_t *rgb;            /* 3 * count bytes; NULL when geometry only */
+    uint32_t *xyz; /* 3 * count coordinates */
+    uint8_t *rgb;  /* 3 * count bytes; NULL when geometry only */
     size_t count;
-    size_t capacity;         /* in voxels */
+    size_t capacity; /* in voxels */
 } procedural_scene_voxels;
 
 /* Appends the scene to voxels (growing it with realloc). On failure the

@@ -36,8 +36,7 @@ const char sg_cli_write_usage[] =
     "  --raw-chunks        chunks stored uncompressed\n";
 
 int sg_cli_parse_float(const char *command, const char *option, const char *text, double min,
-                       double max, double *out)
-{
+                       double max, double *out) {
     char *end;
     errno = 0;
     double v = strtod(text, &end);
@@ -50,34 +49,29 @@ int sg_cli_parse_float(const char *command, const char *option, const char *text
 }
 
 int sg_cli_material_option(const char *command, int argc, char **argv, int *index,
-                           svdag_sg_bake_options *bake, const char **texture)
-{
+                           svdag_sg_bake_options *bake, const char **texture) {
     const char *value;
     int matched;
     double v;
     if ((matched = cli_option_value(command, argc, argv, index, "--texture", &value)) != 0) {
-        if (matched < 0)
-            return -1;
+        if (matched < 0) return -1;
         *texture = value;
         return 1;
     }
     if ((matched = cli_option_value(command, argc, argv, index, "--roughness", &value)) != 0) {
-        if (matched < 0 || sg_cli_parse_float(command, "--roughness", value, 0, 1, &v))
-            return -1;
+        if (matched < 0 || sg_cli_parse_float(command, "--roughness", value, 0, 1, &v)) return -1;
         bake->override_roughness = 1;
         bake->roughness = (float)v;
         return 1;
     }
     if ((matched = cli_option_value(command, argc, argv, index, "--metallic", &value)) != 0) {
-        if (matched < 0 || sg_cli_parse_float(command, "--metallic", value, 0, 1, &v))
-            return -1;
+        if (matched < 0 || sg_cli_parse_float(command, "--metallic", value, 0, 1, &v)) return -1;
         bake->override_metallic = 1;
         bake->metallic = (float)v;
         return 1;
     }
     if ((matched = cli_option_value(command, argc, argv, index, "--albedo", &value)) != 0) {
-        if (matched < 0)
-            return -1;
+        if (matched < 0) return -1;
         char buffer[128];
         if (strlen(value) >= sizeof buffer) {
             cli_usage_error(command, "--albedo must be R,G,B");
@@ -99,8 +93,7 @@ int sg_cli_material_option(const char *command, int argc, char **argv, int *inde
             return -1;
         }
         for (int k = 0; k < 3; k++) {
-            if (sg_cli_parse_float(command, "--albedo", parts[k], 0, 1, &v))
-                return -1;
+            if (sg_cli_parse_float(command, "--albedo", parts[k], 0, 1, &v)) return -1;
             bake->base_color[k] = (float)v;
         }
         bake->override_base_color = 1;
@@ -110,8 +103,7 @@ int sg_cli_material_option(const char *command, int argc, char **argv, int *inde
 }
 
 int sg_cli_env_option(const char *command, int argc, char **argv, int *index,
-                      svdag_sg_env_options *env)
-{
+                      svdag_sg_env_options *env) {
     const char *value;
     int matched;
     double v;
@@ -131,8 +123,7 @@ int sg_cli_env_option(const char *command, int argc, char **argv, int *index,
 }
 
 int sg_cli_fit_option(const char *command, int argc, char **argv, int *index,
-                      svdag_sg_fit_options *fit)
-{
+                      svdag_sg_fit_options *fit) {
     const char *value;
     int matched;
     double v;
@@ -145,15 +136,15 @@ int sg_cli_fit_option(const char *command, int argc, char **argv, int *index,
             return -1;
         return 1;
     }
-    if ((matched = cli_option_value(command, argc, argv, index, "--visibility-lobes", &value)) != 0) {
+    if ((matched = cli_option_value(command, argc, argv, index, "--visibility-lobes", &value)) !=
+        0) {
         if (matched < 0 ||
             cli_parse_u32(command, "--visibility-lobes", value, 0, 16, &fit->visibility_lobe_count))
             return -1;
         return 1;
     }
     if ((matched = cli_option_value(command, argc, argv, index, "--basis", &value)) != 0) {
-        if (matched < 0)
-            return -1;
+        if (matched < 0) return -1;
         if (strcmp(value, "free") == 0)
             fit->basis = SVDAG_SG_BASIS_FREE;
         else if (strcmp(value, "fixed") == 0)
@@ -167,8 +158,7 @@ int sg_cli_fit_option(const char *command, int argc, char **argv, int *index,
         return 1;
     }
     if ((matched = cli_option_value(command, argc, argv, index, "--order", &value)) != 0) {
-        if (matched < 0)
-            return -1;
+        if (matched < 0) return -1;
         if (strcmp(value, "consistent") == 0)
             fit->ordering = SVDAG_SG_ORDER_CONSISTENT;
         else if (strcmp(value, "independent") == 0)
@@ -202,8 +192,7 @@ int sg_cli_fit_option(const char *command, int argc, char **argv, int *index,
         return 1;
     }
     if ((matched = cli_option_value(command, argc, argv, index, "--encoding", &value)) != 0) {
-        if (matched < 0)
-            return -1;
+        if (matched < 0) return -1;
         if (strcmp(value, "rgb8") == 0)
             fit->encoding = SVDAG_SG_ENCODING_RGB8;
         else if (strcmp(value, "rgb12") == 0)
@@ -218,8 +207,7 @@ int sg_cli_fit_option(const char *command, int argc, char **argv, int *index,
 }
 
 int sg_cli_write_option(const char *command, int argc, char **argv, int *index,
-                        svdag_sg_write_options *write)
-{
+                        svdag_sg_write_options *write) {
     const char *value;
     int matched;
     if (strcmp(argv[*index], "--no-shuffle") == 0) {
@@ -232,8 +220,7 @@ int sg_cli_write_option(const char *command, int argc, char **argv, int *index,
     }
     if ((matched = cli_option_value(command, argc, argv, index, "--zstd-level", &value)) != 0) {
         uint32_t level;
-        if (matched < 0 || cli_parse_u32(command, "--zstd-level", value, 1, 22, &level))
-            return -1;
+        if (matched < 0 || cli_parse_u32(command, "--zstd-level", value, 1, 22, &level)) return -1;
         write->zstd_level = (int)level;
         return 1;
     }
@@ -246,55 +233,46 @@ int sg_cli_write_option(const char *command, int argc, char **argv, int *index,
     return 0;
 }
 
-void sg_cli_progress_begin(sg_cli_progress *p, int quiet)
-{
+void sg_cli_progress_begin(sg_cli_progress *p, int quiet) {
     memset(p, 0, sizeof *p);
     p->quiet = quiet;
 }
 
-void sg_cli_progress_stage(void *user, const char *stage, uint64_t done, uint64_t total)
-{
+void sg_cli_progress_stage(void *user, const char *stage, uint64_t done, uint64_t total) {
     sg_cli_progress *p = user;
     if (strcmp(p->label, stage) != 0) {
-        if (p->label[0])
-            cli_progress_end(&p->bar);
+        if (p->label[0]) cli_progress_end(&p->bar);
         snprintf(p->label, sizeof p->label, "%s", stage);
         cli_progress_begin(&p->bar, p->label, total, p->quiet);
     }
     cli_progress_update(&p->bar, done);
 }
 
-void sg_cli_progress_end(sg_cli_progress *p)
-{
-    if (p->label[0])
-        cli_progress_end(&p->bar);
+void sg_cli_progress_end(sg_cli_progress *p) {
+    if (p->label[0]) cli_progress_end(&p->bar);
     p->label[0] = '\0';
 }
 
-int sg_cli_exit_code(svdag_result result)
-{
+int sg_cli_exit_code(svdag_result result) {
     switch (result) {
     case SVDAG_ERR_INVALID_ARGUMENT:
-    case SVDAG_ERR_NOT_FOUND:
-        return CLI_EXIT_INVALID;
-    default:
-        return cli_exit_code_for_result(result);
+    case SVDAG_ERR_NOT_FOUND: return CLI_EXIT_INVALID;
+    default: return cli_exit_code_for_result(result);
     }
 }
 
 int sg_cli_load_inputs(const char *command, const char *mesh_path, const char *texture,
                        const char *env_path, const svdag_sg_env_options *env_options, int quiet,
-                       svdag_mesh_scene **out_scene, svdag_sg_env **out_env)
-{
+                       svdag_mesh_scene **out_scene, svdag_sg_env **out_env) {
     svdag_error error;
     memset(&error, 0, sizeof error);
     *out_scene = NULL;
-    if (out_env)
-        *out_env = NULL;
+    if (out_env) *out_env = NULL;
     if (env_path && out_env) {
         svdag_result r = svdag_sg_env_load(env_path, env_options, out_env, &error);
         if (r) {
-            cli_error(command, NULL, "%s", error.message[0] ? error.message : svdag_result_string(r));
+            cli_error(command, NULL, "%s",
+                      error.message[0] ? error.message : svdag_result_string(r));
             return sg_cli_exit_code(r);
         }
         svdag_sg_env_info info;
@@ -303,8 +281,7 @@ int sg_cli_load_inputs(const char *command, const char *mesh_path, const char *t
             fprintf(stderr, "svdag %s: %s: warning: %u negative channel values set to 0\n", command,
                     env_path, info.clamped_count);
     }
-    if (!mesh_path)
-        return 0;
+    if (!mesh_path) return 0;
     svdag_mesh_load_options load;
     memset(&load, 0, sizeof load);
     load.texture_override = texture;

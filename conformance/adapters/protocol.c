@@ -93,14 +93,22 @@ int conformance_set_limit(svdag_read_options *l, const char *name, const char *v
     uint64_t v = 0;
     if (!conformance_parse_u64(value, &v)) return 0;
     uint32_t v32 = v > UINT32_MAX ? UINT32_MAX : (uint32_t)v;
-    if (!strcmp(name, "max_file_size")) l->max_file_size = v;
-    else if (!strcmp(name, "max_decoded_section")) l->max_decoded_section = v;
-    else if (!strcmp(name, "max_total_memory")) l->max_total_memory = v;
-    else if (!strcmp(name, "max_depth")) l->max_depth = v32;
-    else if (!strcmp(name, "max_sections")) l->max_sections = v32;
-    else if (!strcmp(name, "max_parts")) l->max_parts = v32;
-    else if (!strcmp(name, "max_metadata_entries")) l->max_metadata_entries = v32;
-    else return 0;
+    if (!strcmp(name, "max_file_size"))
+        l->max_file_size = v;
+    else if (!strcmp(name, "max_decoded_section"))
+        l->max_decoded_section = v;
+    else if (!strcmp(name, "max_total_memory"))
+        l->max_total_memory = v;
+    else if (!strcmp(name, "max_depth"))
+        l->max_depth = v32;
+    else if (!strcmp(name, "max_sections"))
+        l->max_sections = v32;
+    else if (!strcmp(name, "max_parts"))
+        l->max_parts = v32;
+    else if (!strcmp(name, "max_metadata_entries"))
+        l->max_metadata_entries = v32;
+    else
+        return 0;
     return 1;
 }
 
@@ -112,8 +120,9 @@ static const char *counter_name(svdag_counter_mode m) {
 
 void conformance_info_answer(const svdag_info *i, char *buf, size_t size) {
     snprintf(buf, size,
-             "info depth %" PRIu32 " level_count %" PRIu32 " counters %s attribute_mode %s voxels %" PRIu64
-             " attributes %" PRIu64 " parts %" PRIu32 " origin %" PRId32 " %" PRId32 " %" PRId32,
+             "info depth %" PRIu32 " level_count %" PRIu32
+             " counters %s attribute_mode %s voxels %" PRIu64 " attributes %" PRIu64
+             " parts %" PRIu32 " origin %" PRId32 " %" PRId32 " %" PRId32,
              i->depth, i->level_count, counter_name(i->counters),
              i->attribute_mode == SVDAG_ATTRIBUTES_LOD ? "lod" : "leaf", i->voxel_count,
              i->attribute_count, i->part_count, i->origin[0], i->origin[1], i->origin[2]);
@@ -123,7 +132,8 @@ void conformance_part_answer(const svdag_part_info *p, char *buf, size_t size) {
     snprintf(buf, size,
              "part root_level %" PRIu32 " depth %" PRIu32 " root %" PRIu32 " voxels %" PRIu64
              " attribute_base %" PRIu64 " attribute_count %" PRIu64,
-             p->root_level, p->depth, p->root, p->voxel_count, p->attribute_base, p->attribute_count);
+             p->root_level, p->depth, p->root, p->voxel_count, p->attribute_base,
+             p->attribute_count);
 }
 
 char *conformance_meta_answer(const char *value, size_t length) {
@@ -156,8 +166,8 @@ svdag_result conformance_feed_prefix(svdag_reader *r, const uint8_t *file, uint6
     return res;
 }
 
-int conformance_read_queries(const char *path, int (*run)(void *user, char **tok, int n), void *user,
-                             char *message, size_t message_size) {
+int conformance_read_queries(const char *path, int (*run)(void *user, char **tok, int n),
+                             void *user, char *message, size_t message_size) {
     FILE *f = fopen(path, "r");
     if (!f) {
         snprintf(message, message_size, "cannot read %s: %s", path, strerror(errno));

@@ -65,8 +65,8 @@ svdag_result conformance_feed_prefix(svdag_reader *r, const uint8_t *file, uint6
  * and a negative value to stop. Returns 0 when every line was run, 1 when
  * the file or a line cannot be parsed (message says which), 2 on an I/O
  * error, or run's negative value. */
-int conformance_read_queries(const char *path, int (*run)(void *user, char **tok, int n), void *user,
-                             char *message, size_t message_size);
+int conformance_read_queries(const char *path, int (*run)(void *user, char **tok, int n),
+                             void *user, char *message, size_t message_size);
 
 /* Reads a whole file into a malloc'd buffer; NULL on failure (errno set). */
 uint8_t *conformance_read_file(const char *path, size_t *out_size);

@@ -26,9 +26,21 @@
  * libsvdag's stream decoder (svdag_reader_attribute decodes every codec);
  * a build without one answers `unsupported` for its streams. */
 static const char *const profiles[] = {
-    "geometry", "counters-per-node", "counters-per-pointer", "lod",       "parts",
-    "zstd",     "streaming",         "validation",           "limits",    "nodes",
-    "metadata", "raw",               "legacy-ib",            "fixed-ia",  "native",
+    "geometry",
+    "counters-per-node",
+    "counters-per-pointer",
+    "lod",
+    "parts",
+    "zstd",
+    "streaming",
+    "validation",
+    "limits",
+    "nodes",
+    "metadata",
+    "raw",
+    "legacy-ib",
+    "fixed-ia",
+    "native",
     "coded-geometry",
 };
 
@@ -36,7 +48,7 @@ typedef struct decoder {
     const uint8_t *file;
     size_t file_size;
     svdag_read_options options;
-    svdag_reader *reader;        /* the current reader, or NULL */
+    svdag_reader *reader; /* the current reader, or NULL */
     int reader_failed;
     FILE *out;
 } decoder;
@@ -49,8 +61,10 @@ static void print_error(decoder *d, svdag_result r, const svdag_error *e) {
 /* Answers for results that are not errors of the file (PROTOCOL.md 4.2). */
 static void print_query_failure(decoder *d, svdag_result r) {
     const char *a = conformance_failure_answer(r);
-    if (a) fprintf(d->out, "%s\n", a);
-    else print_error(d, r, NULL);
+    if (a)
+        fprintf(d->out, "%s\n", a);
+    else
+        print_error(d, r, NULL);
 }
 
 static void close_reader(decoder *d) {
@@ -139,7 +153,9 @@ static void print_element(decoder *d, const conformance_stream *s, uint64_t inde
         print_query_failure(d, r);
         return;
     }
-    unsigned size = info.channel_type == SVDAG_CHANNEL_U8 ? 1u : info.channel_type == SVDAG_CHANNEL_U16 ? 2u : 4u;
+    unsigned size = info.channel_type == SVDAG_CHANNEL_U8    ? 1u
+                    : info.channel_type == SVDAG_CHANNEL_U16 ? 2u
+                                                             : 4u;
     for (uint32_t c = 0; c < info.channel_count; c++) {
         uint32_t v = get_le(element + c * size, size);
         if (c) fputc(' ', d->out);
@@ -187,8 +203,8 @@ static void query_prefix(decoder *d, uint64_t n) {
         d->reader_failed = 1;
         return;
     }
-    fprintf(d->out, "prefix levels %" PRIu32 " complete %d\n", svdag_reader_available_levels(d->reader),
-            svdag_reader_is_complete(d->reader) ? 1 : 0);
+    fprintf(d->out, "prefix levels %" PRIu32 " complete %d\n",
+            svdag_reader_available_levels(d->reader), svdag_reader_is_complete(d->reader) ? 1 : 0);
 }
 
 static void query_finish(decoder *d) {
@@ -199,8 +215,10 @@ static void query_finish(decoder *d) {
     svdag_error e;
     memset(&e, 0, sizeof e);
     svdag_result r = svdag_reader_end_of_input(d->reader, &e);
-    if (r) print_error(d, r, &e);
-    else fprintf(d->out, "ok\n");
+    if (r)
+        print_error(d, r, &e);
+    else
+        fprintf(d->out, "ok\n");
 }
 
 static void query_info(decoder *d) {
@@ -230,8 +248,10 @@ static void query_part(decoder *d, uint32_t p) {
 static void query_contains(decoder *d, const uint32_t *v) {
     uint8_t found = 0;
     svdag_result r = svdag_reader_contains(d->reader, v[0], v[1], v[2], v[3], &found);
-    if (r) print_query_failure(d, r);
-    else fprintf(d->out, "%d\n", found ? 1 : 0);
+    if (r)
+        print_query_failure(d, r);
+    else
+        fprintf(d->out, "%d\n", found ? 1 : 0);
 }
 
 static svdag_result voxel_index(decoder *d, const uint32_t *v, uint64_t *out) {
@@ -241,8 +261,10 @@ static svdag_result voxel_index(decoder *d, const uint32_t *v, uint64_t *out) {
 static void query_index(decoder *d, const uint32_t *v) {
     uint64_t index = 0;
     svdag_result r = voxel_index(d, v, &index);
-    if (r) print_query_failure(d, r);
-    else fprintf(d->out, "%" PRIu64 "\n", index);
+    if (r)
+        print_query_failure(d, r);
+    else
+        fprintf(d->out, "%" PRIu64 "\n", index);
 }
 
 /* The node at level v[4] around voxel v[1..3] of part v[0]; a level past
@@ -259,10 +281,11 @@ static void query_node(decoder *d, const uint32_t *v) {
         print_query_failure(d, r);
         return;
     }
-    fprintf(d->out, "node file_level %" PRIu32 " offset %" PRIu64 " mask %" PRIu32, n.file_level, n.offset,
-            n.child_mask);
+    fprintf(d->out, "node file_level %" PRIu32 " offset %" PRIu64 " mask %" PRIu32, n.file_level,
+            n.offset, n.child_mask);
     if (has_counters(d))
-        fprintf(d->out, " index %" PRIu64 " count %" PRIu64 "\n", n.attribute_index, n.attribute_count);
+        fprintf(d->out, " index %" PRIu64 " count %" PRIu64 "\n", n.attribute_index,
+                n.attribute_count);
     else
         fprintf(d->out, " index - count -\n");
 }
@@ -347,11 +370,16 @@ static int run_query(void *user, char **tok, int n) {
     uint32_t v[5];
     conformance_stream s;
     uint64_t index = 0;
-    if (!strcmp(cmd, "info") && n == 1) query_info(d);
-    else if (!strcmp(cmd, "part") && n == 2 && conformance_parse_u32(tok[1], &v[0])) query_part(d, v[0]);
-    else if (!strcmp(cmd, "contains") && n == 5 && conformance_parse_values(tok + 1, 4, v)) query_contains(d, v);
-    else if (!strcmp(cmd, "index") && n == 5 && conformance_parse_values(tok + 1, 4, v)) query_index(d, v);
-    else if (!strcmp(cmd, "node") && n == 6 && conformance_parse_values(tok + 1, 5, v)) query_node(d, v);
+    if (!strcmp(cmd, "info") && n == 1)
+        query_info(d);
+    else if (!strcmp(cmd, "part") && n == 2 && conformance_parse_u32(tok[1], &v[0]))
+        query_part(d, v[0]);
+    else if (!strcmp(cmd, "contains") && n == 5 && conformance_parse_values(tok + 1, 4, v))
+        query_contains(d, v);
+    else if (!strcmp(cmd, "index") && n == 5 && conformance_parse_values(tok + 1, 4, v))
+        query_index(d, v);
+    else if (!strcmp(cmd, "node") && n == 6 && conformance_parse_values(tok + 1, 5, v))
+        query_node(d, v);
     else if (!strcmp(cmd, "attr") && n == 3 && conformance_parse_stream(tok[1], &s) &&
              conformance_parse_u64(tok[2], &index))
         print_element(d, &s, index);
@@ -361,16 +389,19 @@ static int run_query(void *user, char **tok, int n) {
     else if (!strcmp(cmd, "node_attr") && n == 7 && conformance_parse_stream(tok[1], &s) &&
              conformance_parse_values(tok + 2, 5, v))
         query_node_attr(d, &s, v);
-    else if (!strcmp(cmd, "meta") && n == 2) query_meta(d, tok[1]);
+    else if (!strcmp(cmd, "meta") && n == 2)
+        query_meta(d, tok[1]);
     else if (!strcmp(cmd, "meta_count") && n == 1)
         query_meta_count(d);
-    else return 0;
+    else
+        return 0;
     return 1;
 }
 
 int main(int argc, char **argv) {
     if (argc == 2 && !strcmp(argv[1], "--profiles")) {
-        for (size_t i = 0; i < sizeof profiles / sizeof profiles[0]; i++) printf("%s\n", profiles[i]);
+        for (size_t i = 0; i < sizeof profiles / sizeof profiles[0]; i++)
+            printf("%s\n", profiles[i]);
         return 0;
     }
     if (argc != 4) {

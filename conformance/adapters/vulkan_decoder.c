@@ -44,14 +44,21 @@ static const char *const gpu_profiles[] = {
     /* The host decodes coded geometry into the DAG the shaders read. */
     "coded-geometry"};
 
-typedef enum query_kind { Q_CONTAINS, Q_INDEX, Q_NODE, Q_ATTR, Q_VOXEL_ATTR, Q_NODE_ATTR } query_kind;
+typedef enum query_kind {
+    Q_CONTAINS,
+    Q_INDEX,
+    Q_NODE,
+    Q_ATTR,
+    Q_VOXEL_ATTR,
+    Q_NODE_ATTR
+} query_kind;
 
 /* A query waiting for the GPU. */
 typedef struct pending {
-    size_t line;                     /* answer slot */
+    size_t line; /* answer slot */
     query_kind kind;
     svdag_gpu_query q;
-    svdag_gpu_stream stream;         /* kind 0: none */
+    svdag_gpu_stream stream; /* kind 0: none */
     /* Attribute queries: the host's answer when the stream cannot be read
      * (no_stream, not_available, unsupported), NULL when it can. */
     char stream_answer[80];
@@ -68,7 +75,7 @@ typedef struct protocol {
     svdag_read_options read_options;
     svdag_reader *reader;
     int reader_failed;
-    size_t reader_bytes;             /* bytes the reader holds */
+    size_t reader_bytes; /* bytes the reader holds */
     char **answers;
     size_t answer_count, answer_cap;
     pending *pend;
@@ -109,7 +116,8 @@ static void set_answer(protocol *p, size_t line, const char *text) {
 }
 
 static int add_error(protocol *p, svdag_result r, const svdag_error *e) {
-    return add_answer(p, "error %s %s", conformance_class_token(r), e && e->rule[0] ? e->rule : "-");
+    return add_answer(p, "error %s %s", conformance_class_token(r),
+                      e && e->rule[0] ? e->rule : "-");
 }
 
 static int add_failure(protocol *p, svdag_result r) {
@@ -140,7 +148,8 @@ static void query_open(protocol *p) {
     close_reader(p);
     svdag_error e;
     memset(&e, 0, sizeof e);
-    svdag_result r = svdag_reader_open_memory(p->file, p->file_size, &p->read_options, &p->reader, &e);
+    svdag_result r =
+        svdag_reader_open_memory(p->file, p->file_size, &p->read_options, &p->reader, &e);
     if (r) {
         add_error(p, r, &e);
         p->reader = NULL;
@@ -203,8 +212,10 @@ static void query_part(protocol *p, uint32_t part) {
 static void query_meta_count(protocol *p) {
     uint32_t count = 0;
     svdag_result r = svdag_reader_metadata_count(p->reader, &count);
-    if (r) add_failure(p, r);
-    else add_answer(p, "%" PRIu32, count);
+    if (r)
+        add_failure(p, r);
+    else
+        add_answer(p, "%" PRIu32, count);
 }
 
 static void query_meta(protocol *p, const char *key) {
@@ -251,8 +262,8 @@ static svdag_result precheck(protocol *p, uint32_t part, uint32_t levels_below_r
  * (empty when it can). The stream is found by its section, whose directory
  * entry the reader keeps; the stream itself is decoded and checked at its
  * first use (spec 12.4), and a failure there is the answer. */
-static void stream_status(protocol *p, const conformance_stream *s, svdag_attribute_stream_info *out,
-                          char *answer, size_t answer_size) {
+static void stream_status(protocol *p, const conformance_stream *s,
+                          svdag_attribute_stream_info *out, char *answer, size_t answer_size) {
     answer[0] = 0;
     svdag_info info = {.struct_size = sizeof info};
     svdag_result r = svdag_reader_info(p->reader, &info);
@@ -272,7 +283,8 @@ static void stream_status(protocol *p, const conformance_stream *s, svdag_attrib
         svdag_section_info section = {.struct_size = sizeof section};
         if (svdag_reader_section(p->reader, i, &section) != SVDAG_OK) continue;
         for (size_t t = 0; t < sizeof types / sizeof *types; t++) {
-            if (section.type != types[t].type || types[t].codec != s->codec || section.param != s->param)
+            if (section.type != types[t].type || types[t].codec != s->codec ||
+                section.param != s->param)
                 continue;
             /* [RAW-004] a stream's index is its section's param. */
             out->struct_size = sizeof *out;
@@ -326,7 +338,8 @@ static void set_stream(protocol *p, pending *q, const conformance_stream *s) {
 }
 
 /* contains / index / node / voxel_attr / node_attr: v = P X Y Z [L]. */
-static void query_point(protocol *p, query_kind kind, const uint32_t *v, const conformance_stream *s) {
+static void query_point(protocol *p, query_kind kind, const uint32_t *v,
+                        const conformance_stream *s) {
     int with_level = kind == Q_NODE || kind == Q_NODE_ATTR;
     int want_index = kind == Q_INDEX || kind == Q_VOXEL_ATTR || kind == Q_NODE_ATTR;
     svdag_part_info pi = {.struct_size = sizeof pi};
@@ -371,7 +384,8 @@ static void query_attr(protocol *p, const conformance_stream *s, uint64_t index)
     set_stream(p, q, s);
 }
 
-static void format_values(const svdag_gpu_query_result *res, uint32_t channel_type, char *out, size_t size) {
+static void format_values(const svdag_gpu_query_result *res, uint32_t channel_type, char *out,
+                          size_t size) {
     size_t at = 0;
     out[0] = 0;
     for (uint32_t c = 0; c < res->channel_count && c < 16 && at < size; c++) {
@@ -391,7 +405,8 @@ static void answer(protocol *p, const pending *q, const svdag_gpu_query_result *
     switch (q->kind) {
     case Q_CONTAINS: set_answer(p, q->line, found ? "1" : "0"); return;
     case Q_INDEX:
-        if (!found) set_answer(p, q->line, "none");
+        if (!found)
+            set_answer(p, q->line, "none");
         else {
             snprintf(text, sizeof text, "%" PRIu64, res->index);
             set_answer(p, q->line, text);
@@ -401,22 +416,28 @@ static void answer(protocol *p, const pending *q, const svdag_gpu_query_result *
         if (!found) {
             set_answer(p, q->line, "none");
         } else if (q->counters) {
-            snprintf(text, sizeof text, "node file_level %" PRIu32 " offset %" PRIu64 " mask %" PRIu32
-                     " index %" PRIu64 " count %" PRIu64, res->file_level, res->offset, res->child_mask,
-                     res->index, res->count);
+            snprintf(text, sizeof text,
+                     "node file_level %" PRIu32 " offset %" PRIu64 " mask %" PRIu32
+                     " index %" PRIu64 " count %" PRIu64,
+                     res->file_level, res->offset, res->child_mask, res->index, res->count);
             set_answer(p, q->line, text);
         } else {
-            snprintf(text, sizeof text, "node file_level %" PRIu32 " offset %" PRIu64 " mask %" PRIu32
-                     " index - count -", res->file_level, res->offset, res->child_mask);
+            snprintf(text, sizeof text,
+                     "node file_level %" PRIu32 " offset %" PRIu64 " mask %" PRIu32
+                     " index - count -",
+                     res->file_level, res->offset, res->child_mask);
             set_answer(p, q->line, text);
         }
         return;
     case Q_ATTR:
     case Q_VOXEL_ATTR:
     case Q_NODE_ATTR:
-        if (!found) set_answer(p, q->line, "none");
-        else if (q->stream_answer[0]) set_answer(p, q->line, q->stream_answer);
-        else if (!(res->flags & SVDAG_GPU_VALUE)) set_answer(p, q->line, "none");
+        if (!found)
+            set_answer(p, q->line, "none");
+        else if (q->stream_answer[0])
+            set_answer(p, q->line, q->stream_answer);
+        else if (!(res->flags & SVDAG_GPU_VALUE))
+            set_answer(p, q->line, "none");
         else {
             format_values(res, q->channel_type, text, sizeof text);
             set_answer(p, q->line, text);
@@ -443,7 +464,11 @@ static int flush(protocol *p) {
     }
     if (!status && !p->gpu) {
         svdag_gpu_status gs = svdag_gpu_create(p->options, &p->gpu, p->message, sizeof p->message);
-        if (gs) status = gs == SVDAG_GPU_NO_DEVICE || gs == SVDAG_GPU_NO_FEATURE || gs == SVDAG_GPU_NO_LAYER ? -5 : -1;
+        if (gs)
+            status =
+                gs == SVDAG_GPU_NO_DEVICE || gs == SVDAG_GPU_NO_FEATURE || gs == SVDAG_GPU_NO_LAYER
+                    ? -5
+                    : -1;
     }
     if (!status && svdag_gpu_image_build(p->reader, p->file, p->reader_bytes, &image, &e)) {
         snprintf(p->message, sizeof p->message, "building the decoder image: %s", e.message);
@@ -459,7 +484,8 @@ static int flush(protocol *p) {
         svdag_gpu_stream s = p->pend[first].stream;
         size_t n = 0;
         for (size_t i = first; i < p->pend_count; i++)
-            if (!done[i] && p->pend[i].stream.kind == s.kind && p->pend[i].stream.param == s.param) {
+            if (!done[i] && p->pend[i].stream.kind == s.kind &&
+                p->pend[i].stream.param == s.param) {
                 qs[n] = p->pend[i].q;
                 which[n++] = i;
                 done[i] = 1;
@@ -511,8 +537,10 @@ static int run_query(protocol *p, char **tok, int n) {
         svdag_error e;
         memset(&e, 0, sizeof e);
         svdag_result r = svdag_reader_end_of_input(p->reader, &e);
-        if (r) add_error(p, r, &e);
-        else add_answer(p, "ok");
+        if (r)
+            add_error(p, r, &e);
+        else
+            add_answer(p, "ok");
         return 1;
     }
     if (!p->reader || p->reader_failed) {
@@ -522,20 +550,31 @@ static int run_query(protocol *p, char **tok, int n) {
     uint32_t v[5];
     conformance_stream s;
     uint64_t index = 0;
-    if (!strcmp(cmd, "info") && n == 1) query_info(p);
-    else if (!strcmp(cmd, "part") && n == 2 && conformance_parse_u32(tok[1], &v[0])) query_part(p, v[0]);
-    else if (!strcmp(cmd, "contains") && n == 5 && conformance_parse_values(tok + 1, 4, v)) query_point(p, Q_CONTAINS, v, NULL);
-    else if (!strcmp(cmd, "index") && n == 5 && conformance_parse_values(tok + 1, 4, v)) query_point(p, Q_INDEX, v, NULL);
-    else if (!strcmp(cmd, "node") && n == 6 && conformance_parse_values(tok + 1, 5, v)) query_point(p, Q_NODE, v, NULL);
-    else if (!strcmp(cmd, "attr") && n == 3 && conformance_parse_stream(tok[1], &s) && conformance_parse_u64(tok[2], &index))
+    if (!strcmp(cmd, "info") && n == 1)
+        query_info(p);
+    else if (!strcmp(cmd, "part") && n == 2 && conformance_parse_u32(tok[1], &v[0]))
+        query_part(p, v[0]);
+    else if (!strcmp(cmd, "contains") && n == 5 && conformance_parse_values(tok + 1, 4, v))
+        query_point(p, Q_CONTAINS, v, NULL);
+    else if (!strcmp(cmd, "index") && n == 5 && conformance_parse_values(tok + 1, 4, v))
+        query_point(p, Q_INDEX, v, NULL);
+    else if (!strcmp(cmd, "node") && n == 6 && conformance_parse_values(tok + 1, 5, v))
+        query_point(p, Q_NODE, v, NULL);
+    else if (!strcmp(cmd, "attr") && n == 3 && conformance_parse_stream(tok[1], &s) &&
+             conformance_parse_u64(tok[2], &index))
         query_attr(p, &s, index);
-    else if (!strcmp(cmd, "voxel_attr") && n == 6 && conformance_parse_stream(tok[1], &s) && conformance_parse_values(tok + 2, 4, v))
+    else if (!strcmp(cmd, "voxel_attr") && n == 6 && conformance_parse_stream(tok[1], &s) &&
+             conformance_parse_values(tok + 2, 4, v))
         query_point(p, Q_VOXEL_ATTR, v, &s);
-    else if (!strcmp(cmd, "node_attr") && n == 7 && conformance_parse_stream(tok[1], &s) && conformance_parse_values(tok + 2, 5, v))
+    else if (!strcmp(cmd, "node_attr") && n == 7 && conformance_parse_stream(tok[1], &s) &&
+             conformance_parse_values(tok + 2, 5, v))
         query_point(p, Q_NODE_ATTR, v, &s);
-    else if (!strcmp(cmd, "meta") && n == 2) query_meta(p, tok[1]);
-    else if (!strcmp(cmd, "meta_count") && n == 1) query_meta_count(p);
-    else return 0;
+    else if (!strcmp(cmd, "meta") && n == 2)
+        query_meta(p, tok[1]);
+    else if (!strcmp(cmd, "meta_count") && n == 1)
+        query_meta_count(p);
+    else
+        return 0;
     return 1;
 }
 
@@ -597,12 +636,13 @@ static int print_profiles(const svdag_gpu_options *options) {
     svdag_gpu *gpu = NULL;
     svdag_gpu_status s = svdag_gpu_create(options, &gpu, message, sizeof message);
     if (s) {
-        fprintf(stderr, "vulkan_decoder: no usable Vulkan device: %s: %s\n", svdag_gpu_status_string(s),
-                message);
+        fprintf(stderr, "vulkan_decoder: no usable Vulkan device: %s: %s\n",
+                svdag_gpu_status_string(s), message);
         return 77;
     }
     svdag_gpu_destroy(gpu);
-    for (size_t i = 0; i < sizeof gpu_profiles / sizeof *gpu_profiles; i++) printf("%s\n", gpu_profiles[i]);
+    for (size_t i = 0; i < sizeof gpu_profiles / sizeof *gpu_profiles; i++)
+        printf("%s\n", gpu_profiles[i]);
     return 0;
 }
 

@@ -19,15 +19,15 @@
 
 /* The valid files the cases start from. */
 typedef enum svdag_malformed_base {
-    MALFORMED_BASE_RGB,         /* per-node counters, RGB8, metadata: the general case */
-    MALFORMED_BASE_ZSTD,        /* the same voxels with zstd sections */
-    MALFORMED_BASE_LOD,         /* per-pointer counters, LOD attribute indexing */
-    MALFORMED_BASE_PARTS,       /* two parts of different depths */
-    MALFORMED_BASE_PLAIN,       /* no counters, geometry only */
-    MALFORMED_BASE_SMALL,       /* a ~2 KB file for the every-bit test */
-    MALFORMED_BASE_CUBE_NODE,   /* hand-made solid cube, per-node, with overflow entries */
+    MALFORMED_BASE_RGB,          /* per-node counters, RGB8, metadata: the general case */
+    MALFORMED_BASE_ZSTD,         /* the same voxels with zstd sections */
+    MALFORMED_BASE_LOD,          /* per-pointer counters, LOD attribute indexing */
+    MALFORMED_BASE_PARTS,        /* two parts of different depths */
+    MALFORMED_BASE_PLAIN,        /* no counters, geometry only */
+    MALFORMED_BASE_SMALL,        /* a ~2 KB file for the every-bit test */
+    MALFORMED_BASE_CUBE_NODE,    /* hand-made solid cube, per-node, with overflow entries */
     MALFORMED_BASE_CUBE_POINTER, /* the same with per-pointer counters */
-    MALFORMED_BASE_CODED        /* the voxels of MALFORMED_BASE_RGB with coded geometry (spec 7.5) */
+    MALFORMED_BASE_CODED /* the voxels of MALFORMED_BASE_RGB with coded geometry (spec 7.5) */
 } svdag_malformed_base;
 #define MALFORMED_BASE_COUNT 9
 

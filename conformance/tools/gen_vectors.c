@@ -100,10 +100,10 @@ static uint8_t *read_bytes(const char *path, size_t *out_size) {
 
 static void print_limits(FILE *f, const svdag_read_options *l) {
     int any = 0;
-#define LIMIT(field)                                                                            \
-    if (l->field) {                                                                             \
-        fprintf(f, "%s%s=%llu", any ? "," : "", #field, (unsigned long long)l->field);        \
-        any = 1;                                                                                \
+#define LIMIT(field)                                                                               \
+    if (l->field) {                                                                                \
+        fprintf(f, "%s%s=%llu", any ? "," : "", #field, (unsigned long long)l->field);             \
+        any = 1;                                                                                   \
     }
     LIMIT(max_file_size)
     LIMIT(max_decoded_section)
@@ -156,10 +156,14 @@ typedef struct part_spec {
 } part_spec;
 
 static int parse_counters(const char *s, svdag_counter_mode *out) {
-    if (!strcmp(s, "per-node")) *out = SVDAG_COUNTERS_PER_NODE;
-    else if (!strcmp(s, "per-pointer")) *out = SVDAG_COUNTERS_PER_POINTER;
-    else if (!strcmp(s, "none")) *out = SVDAG_COUNTERS_NONE;
-    else return 0;
+    if (!strcmp(s, "per-node"))
+        *out = SVDAG_COUNTERS_PER_NODE;
+    else if (!strcmp(s, "per-pointer"))
+        *out = SVDAG_COUNTERS_PER_POINTER;
+    else if (!strcmp(s, "none"))
+        *out = SVDAG_COUNTERS_NONE;
+    else
+        return 0;
     return 1;
 }
 
@@ -173,8 +177,8 @@ static int add_part_points(svdag_builder *b, uint32_t part, const char *path, si
     if (!d) return 0;
     size_t record = 12 + element_size;
     if (size % record) {
-        fprintf(stderr, "gen_vectors: %s: %zu bytes is not a whole number of %zu-byte records\n", path,
-                size, record);
+        fprintf(stderr, "gen_vectors: %s: %zu bytes is not a whole number of %zu-byte records\n",
+                path, size, record);
         free(d);
         return 0;
     }
@@ -187,7 +191,8 @@ static int add_part_points(svdag_builder *b, uint32_t part, const char *path, si
         memcpy(attributes + i * element_size, r + 12, element_size);
     }
     svdag_result res = svdag_builder_add_voxels(b, part, xyz, element_size ? attributes : NULL, n);
-    if (res) fprintf(stderr, "gen_vectors: %s: adding voxels: %s\n", path, svdag_result_string(res));
+    if (res)
+        fprintf(stderr, "gen_vectors: %s: adding voxels: %s\n", path, svdag_result_string(res));
     free(xyz);
     free(attributes);
     free(d);
@@ -225,10 +230,14 @@ static int cmd_build(int argc, char **argv) {
             o.attribute.channel_count = (uint32_t)strtoul(v, NULL, 10);
             i++;
         } else if (!strcmp(a, "--type") && v) {
-            if (!strcmp(v, "u8")) o.attribute.channel_type = SVDAG_CHANNEL_U8;
-            else if (!strcmp(v, "u16")) o.attribute.channel_type = SVDAG_CHANNEL_U16;
-            else if (!strcmp(v, "f32")) o.attribute.channel_type = SVDAG_CHANNEL_F32;
-            else return 1;
+            if (!strcmp(v, "u8"))
+                o.attribute.channel_type = SVDAG_CHANNEL_U8;
+            else if (!strcmp(v, "u16"))
+                o.attribute.channel_type = SVDAG_CHANNEL_U16;
+            else if (!strcmp(v, "f32"))
+                o.attribute.channel_type = SVDAG_CHANNEL_F32;
+            else
+                return 1;
             i++;
         } else if (!strcmp(a, "--semantic") && v) {
             o.attribute.semantic = (svdag_semantic)strtoul(v, NULL, 10);
@@ -237,14 +246,20 @@ static int cmd_build(int argc, char **argv) {
             meta[meta_count++] = v;
             i++;
         } else if (!strcmp(a, "--origin") && v &&
-                   sscanf(v, "%" SCNd32 ",%" SCNd32 ",%" SCNd32, &origin[0], &origin[1], &origin[2]) == 3) {
+                   sscanf(v, "%" SCNd32 ",%" SCNd32 ",%" SCNd32, &origin[0], &origin[1],
+                          &origin[2]) == 3) {
             i++;
         } else if (!strcmp(a, "--color-codec") && v) {
-            if (!strcmp(v, "raw")) o_color.codec = SVDAG_COLOR_RAW;
-            else if (!strcmp(v, "legacy-ib")) o_color.codec = SVDAG_COLOR_LEGACY_IB;
-            else if (!strcmp(v, "fixed-ia")) o_color.codec = SVDAG_COLOR_FIXED_IA;
-            else if (!strcmp(v, "native")) o_color.codec = SVDAG_COLOR_NATIVE;
-            else return 1;
+            if (!strcmp(v, "raw"))
+                o_color.codec = SVDAG_COLOR_RAW;
+            else if (!strcmp(v, "legacy-ib"))
+                o_color.codec = SVDAG_COLOR_LEGACY_IB;
+            else if (!strcmp(v, "fixed-ia"))
+                o_color.codec = SVDAG_COLOR_FIXED_IA;
+            else if (!strcmp(v, "native"))
+                o_color.codec = SVDAG_COLOR_NATIVE;
+            else
+                return 1;
             i++;
         } else if (!strcmp(a, "--max-error") && v) {
             o_color.max_error = strtod(v, NULL);
@@ -310,7 +325,8 @@ static int cmd_build(int argc, char **argv) {
         memset(&e, 0, sizeof e);
         res = svdag_builder_write_file(b, &w, out, &e);
         if (res) {
-            fprintf(stderr, "gen_vectors build: write %s: %s %s\n", out, svdag_result_string(res), e.message);
+            fprintf(stderr, "gen_vectors build: write %s: %s %s\n", out, svdag_result_string(res),
+                    e.message);
             ok = 0;
         }
     }
@@ -548,7 +564,8 @@ static int cmd_tweak(int argc, char **argv) {
 
 static int cmd_set(int argc, char **argv) {
     if (argc != 7) return 1;
-    uint32_t type = (uint32_t)strtoul(argv[2], NULL, 0), param = (uint32_t)strtoul(argv[3], NULL, 0);
+    uint32_t type = (uint32_t)strtoul(argv[2], NULL, 0),
+             param = (uint32_t)strtoul(argv[3], NULL, 0);
     uint64_t offset = strtoull(argv[4], NULL, 0), width = strtoull(argv[5], NULL, 0);
     uint64_t value = strtoull(argv[6], NULL, 0);
     size_t size = 0;
@@ -561,12 +578,14 @@ static int cmd_set(int argc, char **argv) {
     free(d);
     int at = patch_find(&f, type, param);
     if (at < 0 || width < 1 || width > 8 || offset + width > f.sections[at].length) {
-        fprintf(stderr, "gen_vectors set: no %" PRIu64 "-byte field at %" PRIu64 " of section 0x%x/%u\n",
+        fprintf(stderr,
+                "gen_vectors set: no %" PRIu64 "-byte field at %" PRIu64 " of section 0x%x/%u\n",
                 width, offset, type, param);
         patch_free(&f);
         return 3;
     }
-    for (uint64_t i = 0; i < width; i++) f.sections[at].bytes[offset + i] = (uint8_t)(value >> (8 * i));
+    for (uint64_t i = 0; i < width; i++)
+        f.sections[at].bytes[offset + i] = (uint8_t)(value >> (8 * i));
     uint8_t *out = patch_serialize(&f, &size);
     patch_free(&f);
     int ok = out && write_bytes(argv[1], out, size);
@@ -581,7 +600,8 @@ static int cmd_set(int argc, char **argv) {
  * a compressed section ([CHK-005]). */
 static int cmd_compress(int argc, char **argv) {
     if (argc != 5) return 1;
-    uint32_t type = (uint32_t)strtoul(argv[2], NULL, 0), param = (uint32_t)strtoul(argv[3], NULL, 0);
+    uint32_t type = (uint32_t)strtoul(argv[2], NULL, 0),
+             param = (uint32_t)strtoul(argv[3], NULL, 0);
     int level = (int)strtol(argv[4], NULL, 10);
     size_t size = 0;
     uint8_t *d = read_bytes(argv[0], &size);
@@ -655,16 +675,25 @@ static int cmd_vox(int argc, char **argv) {
 
 int main(int argc, char **argv) {
     int status = 1;
-    if (argc >= 3 && !strcmp(argv[1], "malformed")) status = cmd_malformed(argv[2]);
-    else if (argc >= 3 && !strcmp(argv[1], "build")) status = cmd_build(argc - 2, argv + 2);
-    else if (argc >= 3 && !strcmp(argv[1], "cube")) status = cmd_cube(argc - 2, argv + 2);
-    else if (argc >= 3 && !strcmp(argv[1], "replace-stream")) status = cmd_replace_stream(argc - 2, argv + 2);
-    else if (argc >= 3 && !strcmp(argv[1], "set")) status = cmd_set(argc - 2, argv + 2);
-    else if (argc >= 3 && !strcmp(argv[1], "compress")) status = cmd_compress(argc - 2, argv + 2);
-    else if (argc >= 3 && !strcmp(argv[1], "vox")) status = cmd_vox(argc - 2, argv + 2);
-    else if (argc >= 3 && !strcmp(argv[1], "tweak")) status = cmd_tweak(argc - 2, argv + 2);
+    if (argc >= 3 && !strcmp(argv[1], "malformed"))
+        status = cmd_malformed(argv[2]);
+    else if (argc >= 3 && !strcmp(argv[1], "build"))
+        status = cmd_build(argc - 2, argv + 2);
+    else if (argc >= 3 && !strcmp(argv[1], "cube"))
+        status = cmd_cube(argc - 2, argv + 2);
+    else if (argc >= 3 && !strcmp(argv[1], "replace-stream"))
+        status = cmd_replace_stream(argc - 2, argv + 2);
+    else if (argc >= 3 && !strcmp(argv[1], "set"))
+        status = cmd_set(argc - 2, argv + 2);
+    else if (argc >= 3 && !strcmp(argv[1], "compress"))
+        status = cmd_compress(argc - 2, argv + 2);
+    else if (argc >= 3 && !strcmp(argv[1], "vox"))
+        status = cmd_vox(argc - 2, argv + 2);
+    else if (argc >= 3 && !strcmp(argv[1], "tweak"))
+        status = cmd_tweak(argc - 2, argv + 2);
     if (status == 1)
-        fprintf(stderr, "usage: gen_vectors malformed DIR | build OUT OPTIONS | cube OUT DEPTH MODE | "
-                        "tweak KIND IN OUT\n");
+        fprintf(stderr,
+                "usage: gen_vectors malformed DIR | build OUT OPTIONS | cube OUT DEPTH MODE | "
+                "tweak KIND IN OUT\n");
     return status;
 }

@@ -92,15 +92,15 @@ extern "C" {
 #endif
 
 #if defined(_WIN32) && defined(SVDAG_SHARED)
-#  ifdef SVDAG_BUILDING
-#    define SVDAG_API __declspec(dllexport)
-#  else
-#    define SVDAG_API __declspec(dllimport)
-#  endif
-#elif defined(__GNUC__)
-#  define SVDAG_API __attribute__((visibility("default")))
+#ifdef SVDAG_BUILDING
+#define SVDAG_API __declspec(dllexport)
 #else
-#  define SVDAG_API
+#define SVDAG_API __declspec(dllimport)
+#endif
+#elif defined(__GNUC__)
+#define SVDAG_API __attribute__((visibility("default")))
+#else
+#define SVDAG_API
 #endif
 
 /* Enumerations are 32 bits wide whatever the compiler's enum rules: each
@@ -115,7 +115,7 @@ extern "C" {
 #define SVDAG_VERSION_MINOR 0
 #define SVDAG_VERSION_PATCH 0
 /* MAJOR * 10000 + MINOR * 100 + PATCH, e.g. 10000 for 1.0.0. */
-#define SVDAG_VERSION_NUMBER \
+#define SVDAG_VERSION_NUMBER                                                                       \
     (SVDAG_VERSION_MAJOR * 10000 + SVDAG_VERSION_MINOR * 100 + SVDAG_VERSION_PATCH)
 /* The library this program runs with (compare with SVDAG_VERSION_NUMBER,
  * the one it was compiled against). */
@@ -135,12 +135,12 @@ SVDAG_API uint32_t svdag_format_version_number(void);
 /* ------------------------------------------------------------------ */
 typedef enum svdag_result {
     SVDAG_OK = 0,
-    SVDAG_ERR_INVALID_ARGUMENT = 1,  /* caller passed something unusable      */
-    SVDAG_ERR_OUT_OF_MEMORY = 2,     /* the allocator returned NULL           */
-    SVDAG_ERR_IO = 3,                /* open/read/write/rename failed, or the
+    SVDAG_ERR_INVALID_ARGUMENT = 1,    /* caller passed something unusable      */
+    SVDAG_ERR_OUT_OF_MEMORY = 2,       /* the allocator returned NULL           */
+    SVDAG_ERR_IO = 3,                  /* open/read/write/rename failed, or the
                                         path is not a regular file           */
-    SVDAG_ERR_NOT_SVDAG = 4,         /* identifier does not match             */
-    SVDAG_ERR_TRANSFER_DAMAGE = 5,   /* identifier mangled by text transfer   */
+    SVDAG_ERR_NOT_SVDAG = 4,           /* identifier does not match             */
+    SVDAG_ERR_TRANSFER_DAMAGE = 5,     /* identifier mangled by text transfer   */
     SVDAG_ERR_UNSUPPORTED_VERSION = 6, /* unknown major version               */
     SVDAG_ERR_UNSUPPORTED_FEATURE = 7, /* required feature bit not understood,
                                           or an option this library lacks    */
@@ -155,10 +155,10 @@ typedef enum svdag_result {
     SVDAG_ERR_COUNTER_MISMATCH = 16, /* counters disagree with the subtrees  */
     SVDAG_ERR_CODEC = 17,            /* a compressed section failed to decode */
     SVDAG_ERR_UNSUPPORTED_CODEC = 18,
-    SVDAG_ERR_NOT_AVAILABLE = 19,    /* streaming: that depth has not arrived */
-    SVDAG_ERR_NOT_FOUND = 20,        /* no voxel / no such section or key     */
-    SVDAG_ERR_METADATA = 21,         /* metadata section malformed           */
-    SVDAG_ERR_NO_ATTRIBUTES = 22,    /* file has no counters / attribute data */
+    SVDAG_ERR_NOT_AVAILABLE = 19, /* streaming: that depth has not arrived */
+    SVDAG_ERR_NOT_FOUND = 20,     /* no voxel / no such section or key     */
+    SVDAG_ERR_METADATA = 21,      /* metadata section malformed           */
+    SVDAG_ERR_NO_ATTRIBUTES = 22, /* file has no counters / attribute data */
     SVDAG_RESULT_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_result;
 /* One more than the largest result this header names. A later library may
@@ -215,8 +215,8 @@ typedef enum svdag_counter_mode {
 SVDAG_API const char *svdag_counter_mode_name(svdag_counter_mode mode);
 
 typedef enum svdag_attribute_mode {
-    SVDAG_ATTRIBUTES_LEAF = 0,      /* one attribute per voxel, Morton order */
-    SVDAG_ATTRIBUTES_LOD = 1,       /* one per octree node, depth-first pre-order */
+    SVDAG_ATTRIBUTES_LEAF = 0, /* one attribute per voxel, Morton order */
+    SVDAG_ATTRIBUTES_LOD = 1,  /* one per octree node, depth-first pre-order */
     SVDAG_ATTRIBUTES_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_attribute_mode;
 /* "leaf", "lod". */
@@ -233,7 +233,7 @@ SVDAG_API const char *svdag_channel_type_name(svdag_channel_type type);
 
 typedef enum svdag_semantic {
     SVDAG_SEMANTIC_GENERIC = 0,
-    SVDAG_SEMANTIC_COLOR_SRGB = 1,  /* 3 or 4 channels, sRGB-encoded */
+    SVDAG_SEMANTIC_COLOR_SRGB = 1, /* 3 or 4 channels, sRGB-encoded */
     SVDAG_SEMANTIC_COLOR_LINEAR = 2,
     SVDAG_SEMANTIC_NORMAL = 3,
     SVDAG_SEMANTIC_SCALAR = 4,
@@ -255,11 +255,11 @@ SVDAG_API const char *svdag_codec_name(svdag_codec codec);
  * attribute-raw section; the others are lossy block codecs for u8 channels
  * (legacy-ib and fixed-ia: exactly 3, RGB). */
 typedef enum svdag_color_codec {
-    SVDAG_COLOR_RAW = 0,            /* section 0x0020: elements as they are      */
-    SVDAG_COLOR_LEGACY_IB = 1,      /* section 0x0030: paper IB macro blocks,
+    SVDAG_COLOR_RAW = 0,       /* section 0x0020: elements as they are      */
+    SVDAG_COLOR_LEGACY_IB = 1, /* section 0x0030: paper IB macro blocks,
                                        0-4 bits per weight, bit-exact published */
-    SVDAG_COLOR_FIXED_IA = 2,       /* section 0x0031: paper IA, fixed bits per weight */
-    SVDAG_COLOR_NATIVE = 3,         /* section 0x0032: this project's own profile */
+    SVDAG_COLOR_FIXED_IA = 2,  /* section 0x0031: paper IA, fixed bits per weight */
+    SVDAG_COLOR_NATIVE = 3,    /* section 0x0032: this project's own profile */
     SVDAG_COLOR_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_color_codec;
 /* "raw", "legacy-ib", "fixed-ia", "native". */
@@ -269,9 +269,9 @@ SVDAG_API const char *svdag_color_codec_name(svdag_color_codec codec);
  * [0, 1] per channel (value / 255) and compared by Euclidean distance over
  * all channels (so the largest possible error of RGB is sqrt(3)). */
 typedef enum svdag_color_metric {
-    SVDAG_METRIC_MAX_RGB = 0,       /* every element's distance <= max_error (the
+    SVDAG_METRIC_MAX_RGB = 0, /* every element's distance <= max_error (the
                                        published encoders' metric) */
-    SVDAG_METRIC_RMS_RGB = 1,       /* per block, the root mean square distance
+    SVDAG_METRIC_RMS_RGB = 1, /* per block, the root mean square distance
                                        <= max_error (fewer, longer blocks) */
     SVDAG_METRIC_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_color_metric;
@@ -285,20 +285,20 @@ SVDAG_API const char *svdag_color_metric_name(svdag_color_metric metric);
  * whose colours are RGB565 lines or 10-12-10 singles), it keeps the size
  * and misses the bound, and says so here (spec [CSTR-006]). */
 typedef struct svdag_color_report {
-    uint32_t struct_size;           /* set by the caller, in every element of the
+    uint32_t struct_size; /* set by the caller, in every element of the
                                        array (svdag_color_encode_options.report) */
-    int encoded;                    /* 1 when this call colour-coded the stream */
+    int encoded;          /* 1 when this call colour-coded the stream */
     svdag_color_codec codec;
     uint32_t reserved;
     uint64_t element_count;
-    uint64_t stored_bytes;          /* stream section and chunk index as encoded,
+    uint64_t stored_bytes; /* stream section and chunk index as encoded,
                                        before any section zstd */
-    uint64_t raw_bytes;             /* the same elements as a raw section */
-    double bound;                   /* the bound worked against: max_error, or the
+    uint64_t raw_bytes;    /* the same elements as a raw section */
+    double bound;          /* the bound worked against: max_error, or the
                                        one a target rate found */
-    double max_error;               /* largest distance of one element (the unit of
+    double max_error;      /* largest distance of one element (the unit of
                                        svdag_color_metric) */
-    double rms_error;               /* root mean square distance over all elements */
+    double rms_error;      /* root mean square distance over all elements */
     /* Elements above the bound (max metric), or in blocks whose RMS is above
      * it (rms metric); 0 when the bound was met. */
     uint64_t over_bound;
@@ -308,10 +308,10 @@ typedef struct svdag_color_report {
  * raw. */
 typedef struct svdag_color_encode_options {
     uint32_t struct_size;
-    svdag_color_codec codec;        /* 0 = raw */
-    svdag_color_metric metric;      /* 0 = max per-element distance */
-    uint32_t bits_per_weight;       /* fixed-ia: 1..8, 0 = 2; ignored by the others */
-    double max_error;               /* bound in the metric's unit, e.g. 0.05; 0 = as
+    svdag_color_codec codec;   /* 0 = raw */
+    svdag_color_metric metric; /* 0 = max per-element distance */
+    uint32_t bits_per_weight;  /* fixed-ia: 1..8, 0 = 2; ignored by the others */
+    double max_error;          /* bound in the metric's unit, e.g. 0.05; 0 = as
                                        exact as the codec can be */
     /* > 0: ignore max_error and pick the smallest bound whose stream stays
      * at or below this many bits per element (bisection on the bound: about
@@ -321,9 +321,9 @@ typedef struct svdag_color_encode_options {
      * elements (rounded up to whole 2^14-element macro blocks) with a chunk
      * index section, for range requests and streaming. 0 = one chunk. */
     uint64_t chunk_elements;
-    int chunk_zstd_level;           /* chunked: > 0 compresses each chunk with zstd
+    int chunk_zstd_level;  /* chunked: > 0 compresses each chunk with zstd
                                        at this level (kept raw when not smaller) */
-    uint32_t thread_count;          /* 0 = the builder's (1 outside a builder); the
+    uint32_t thread_count; /* 0 = the builder's (1 outside a builder); the
                                        output is the same for any count */
     /* Optional output: report[s], for every stream s < report_count, is
      * filled when stream s is colour-coded (svdag_builder_write_*: stream
@@ -344,22 +344,22 @@ typedef struct svdag_builder svdag_builder;
 /* Layout of the optional per-voxel attribute given to the builder. A frozen
  * value type. */
 typedef struct svdag_attribute_format {
-    uint32_t channel_count;          /* 0 = no attributes, else 1..16 */
+    uint32_t channel_count; /* 0 = no attributes, else 1..16 */
     svdag_channel_type channel_type;
     svdag_semantic semantic;
 } svdag_attribute_format;
 
 typedef struct svdag_builder_options {
     uint32_t struct_size;
-    uint32_t depth;                  /* grid is 2^depth per axis; 2..21; 0 = 10 */
+    uint32_t depth; /* grid is 2^depth per axis; 2..21; 0 = 10 */
     svdag_allocator allocator;
-    svdag_counter_mode counters;     /* 0 = per node */
+    svdag_counter_mode counters; /* 0 = per node */
     /* LOD mode stores an attribute for every octree node: the mean of the
      * voxel attributes below it, per channel, rounded to nearest. Colors
      * with semantic COLOR_SRGB (8-bit) are averaged in linear light. */
     svdag_attribute_mode attribute_mode;
     svdag_attribute_format attribute; /* zeroed: geometry only */
-    uint32_t thread_count;           /* 0 = 1; more than 16 counts as 16. The output
+    uint32_t thread_count;            /* 0 = 1; more than 16 counts as 16. The output
                                         is the same for any thread count. */
     /* Optional progress report for long builds and writes, called from the
      * building thread between steps: stage is "sort", "levels",
@@ -428,8 +428,8 @@ SVDAG_API svdag_result svdag_builder_build(svdag_builder *builder);
 typedef struct svdag_build_stats {
     uint32_t struct_size;
     uint32_t depth;
-    uint64_t voxel_count;            /* unique voxels, all parts */
-    uint64_t input_count;            /* voxels given, duplicates included */
+    uint64_t voxel_count; /* unique voxels, all parts */
+    uint64_t input_count; /* voxels given, duplicates included */
     uint64_t attribute_count;
     uint64_t dag_bytes;              /* node and leaf words of all levels */
     uint64_t counter_overflow_count; /* overflow table entries, all levels */
@@ -467,9 +467,9 @@ SVDAG_API const char *svdag_geometry_form_name(svdag_geometry_form form);
 
 typedef struct svdag_write_options {
     uint32_t struct_size;
-    svdag_codec codec;               /* codec for level and attribute sections; 0 = none */
-    int zstd_level;                  /* 0 = 19 */
-    svdag_geometry_form geometry;    /* 0 = DAG levels (SVDAG_GEOMETRY_DAG) */
+    svdag_codec codec;            /* codec for level and attribute sections; 0 = none */
+    int zstd_level;               /* 0 = 19 */
+    svdag_geometry_form geometry; /* 0 = DAG levels (SVDAG_GEOMETRY_DAG) */
 } svdag_write_options;
 
 /* Writes atomically: a temporary file in the same folder, then rename. On
@@ -503,13 +503,13 @@ typedef struct svdag_read_options {
     /* Non-zero: skip section checksums (structure is still validated). */
     int skip_checksums;
     svdag_allocator allocator;
-    uint64_t max_file_size;          /* 0 = 1 TiB */
-    uint64_t max_decoded_section;    /* 0 = 16 GiB; bound on any one section */
-    uint64_t max_total_memory;       /* 0 = 64 GiB; all decoded bytes held */
-    uint32_t max_depth;              /* 0 = 21 */
-    uint32_t max_sections;           /* 0 = 4096 */
-    uint32_t max_parts;              /* 0 = 65536 */
-    uint32_t max_metadata_entries;   /* 0 = 65536 */
+    uint64_t max_file_size;        /* 0 = 1 TiB */
+    uint64_t max_decoded_section;  /* 0 = 16 GiB; bound on any one section */
+    uint64_t max_total_memory;     /* 0 = 64 GiB; all decoded bytes held */
+    uint32_t max_depth;            /* 0 = 21 */
+    uint32_t max_sections;         /* 0 = 4096 */
+    uint32_t max_parts;            /* 0 = 65536 */
+    uint32_t max_metadata_entries; /* 0 = 65536 */
     /* Decoded bytes held per byte of file (received so far, for a prefix
      * reader), with a floor of 64 MiB: a decompression bomb fails with
      * SVDAG_ERR_LIMIT_EXCEEDED [LIM-001] before it is decoded. 0 = 1024;
@@ -531,8 +531,7 @@ typedef struct svdag_read_options {
  * unless a section is compressed). options: NULL = defaults. */
 SVDAG_API svdag_result svdag_reader_open_memory(const void *data, size_t size,
                                                 const svdag_read_options *options,
-                                                svdag_reader **out_reader,
-                                                svdag_error *out_error);
+                                                svdag_reader **out_reader, svdag_error *out_error);
 /* Reads the file section by section into memory the reader owns, so that
  * nothing done to the file afterwards (truncation, rewriting in place,
  * deletion) affects the reader. Compressed sections are decompressed as
@@ -585,21 +584,21 @@ SVDAG_API void svdag_reader_close(svdag_reader *reader);
 
 typedef struct svdag_info {
     uint32_t struct_size;
-    uint16_t format_version_major;   /* the file's format version */
+    uint16_t format_version_major; /* the file's format version */
     uint16_t format_version_minor;
     uint64_t file_size;
-    uint32_t depth;                  /* grid 2^depth per axis */
-    uint32_t level_count;            /* geometry level sections: depth - 1 */
+    uint32_t depth;       /* grid 2^depth per axis */
+    uint32_t level_count; /* geometry level sections: depth - 1 */
     svdag_counter_mode counters;
     svdag_attribute_mode attribute_mode;
-    uint64_t voxel_count;            /* all parts */
+    uint64_t voxel_count; /* all parts */
     uint64_t attribute_count;
-    int32_t origin[3];               /* index-space coordinate of grid voxel (0,0,0) */
+    int32_t origin[3]; /* index-space coordinate of grid voxel (0,0,0) */
     uint32_t part_count;
     uint32_t section_count;
     uint32_t attribute_stream_count;
     uint64_t required_features;
-    uint64_t memory_used;            /* decoded bytes the reader holds now */
+    uint64_t memory_used; /* decoded bytes the reader holds now */
 } svdag_info;
 
 SVDAG_API svdag_result svdag_reader_info(const svdag_reader *reader, svdag_info *out_info);
@@ -607,15 +606,15 @@ SVDAG_API svdag_result svdag_reader_info(const svdag_reader *reader, svdag_info 
 typedef struct svdag_section_info {
     uint32_t struct_size;
     uint32_t type;
-    uint32_t flags;                  /* bit 0: required */
-    uint32_t codec;                  /* svdag_codec, or an unknown value */
+    uint32_t flags; /* bit 0: required */
+    uint32_t codec; /* svdag_codec, or an unknown value */
     uint64_t offset;
     uint64_t stored_length;
     uint64_t decoded_length;
     uint64_t checksum;
-    uint32_t param;                  /* level index, stream index, ... */
-    uint32_t decoded;                /* non-zero once its bytes are decoded and checked */
-    const char *type_name;           /* "geometry-level", or "unknown" */
+    uint32_t param;        /* level index, stream index, ... */
+    uint32_t decoded;      /* non-zero once its bytes are decoded and checked */
+    const char *type_name; /* "geometry-level", or "unknown" */
 } svdag_section_info;
 
 SVDAG_API svdag_result svdag_reader_section(const svdag_reader *reader, uint32_t index,
@@ -624,11 +623,11 @@ SVDAG_API svdag_result svdag_reader_section(const svdag_reader *reader, uint32_t
 struct svdag_level_info {
     uint32_t struct_size;
     uint32_t reserved;
-    uint64_t node_count;             /* nodes, or leaves on the leaf level */
-    uint64_t word_count;             /* 32-bit words of nodes (leaf level: 2 per leaf);
+    uint64_t node_count;     /* nodes, or leaves on the leaf level */
+    uint64_t word_count;     /* 32-bit words of nodes (leaf level: 2 per leaf);
                                         the DAG itself, without section framing */
-    uint64_t overflow_count;         /* counter overflow entries (16 bytes each) */
-    uint64_t bytes;                  /* decoded section size: 16-byte level header,
+    uint64_t overflow_count; /* counter overflow entries (16 bytes each) */
+    uint64_t bytes;          /* decoded section size: 16-byte level header,
                                         words, padding and overflow table */
 };
 
@@ -637,11 +636,11 @@ SVDAG_API svdag_result svdag_reader_level(const svdag_reader *reader, uint32_t l
 
 typedef struct svdag_part_info {
     uint32_t struct_size;
-    uint32_t root_level;             /* level of the root node */
-    uint32_t depth;                  /* part grid 2^depth; = file depth - root_level */
-    uint32_t root;                   /* word offset (leaf index at the leaf level) */
+    uint32_t root_level; /* level of the root node */
+    uint32_t depth;      /* part grid 2^depth; = file depth - root_level */
+    uint32_t root;       /* word offset (leaf index at the leaf level) */
     uint64_t voxel_count;
-    uint64_t attribute_base;         /* first attribute index of the part */
+    uint64_t attribute_base; /* first attribute index of the part */
     uint64_t attribute_count;
 } svdag_part_info;
 
@@ -650,16 +649,16 @@ SVDAG_API svdag_result svdag_reader_part(const svdag_reader *reader, uint32_t pa
 
 typedef struct svdag_attribute_stream_info {
     uint32_t struct_size;
-    uint32_t stream;                 /* index to pass to svdag_reader_attribute */
+    uint32_t stream; /* index to pass to svdag_reader_attribute */
     uint32_t channel_count;
     svdag_channel_type channel_type;
     svdag_semantic semantic;
-    uint32_t element_size;           /* bytes per element (decoded) */
+    uint32_t element_size; /* bytes per element (decoded) */
     uint64_t element_count;
     /* element_count * element_size bytes for raw streams; NULL for coded
      * ones (decode them with svdag_reader_attribute*). */
     const void *data;
-    svdag_color_codec color_codec;   /* how the stream is stored */
+    svdag_color_codec color_codec; /* how the stream is stored */
     /* Coded streams whose codec this build lacks (native without the native
      * codec): element_count is known but decoding returns
      * SVDAG_ERR_UNSUPPORTED_CODEC. A stream whose optional section has a
@@ -667,8 +666,8 @@ typedef struct svdag_attribute_stream_info {
      * decodable 0 and channel_count, element_size 0 (its header is
      * unread). */
     int decodable;
-    uint64_t stored_bytes;           /* bytes in the file: its section(s), chunk index included */
-    uint64_t chunk_count;            /* coded streams: chunks (1 when not chunked); raw: 0 */
+    uint64_t stored_bytes; /* bytes in the file: its section(s), chunk index included */
+    uint64_t chunk_count;  /* coded streams: chunks (1 when not chunked); raw: 0 */
 } svdag_attribute_stream_info;
 
 /* Decodes and checks the stream on first use (svdag_read_options). */
@@ -684,8 +683,7 @@ SVDAG_API svdag_result svdag_reader_check_stream(const svdag_reader *reader, uin
                                                  svdag_error *out_error);
 
 /* Metadata: entries in key order, checked at open. */
-SVDAG_API svdag_result svdag_reader_metadata_count(const svdag_reader *reader,
-                                                   uint32_t *out_count);
+SVDAG_API svdag_result svdag_reader_metadata_count(const svdag_reader *reader, uint32_t *out_count);
 SVDAG_API svdag_result svdag_reader_metadata_entry(const svdag_reader *reader, uint32_t index,
                                                    const char **out_key, size_t *out_key_length,
                                                    const char **out_value,
@@ -698,9 +696,8 @@ SVDAG_API svdag_result svdag_reader_metadata_get(const svdag_reader *reader, con
 /* ---- queries (thread-safe) ---------------------------------------- */
 
 /* *out_found = 1 when the voxel is set, else 0. Needs all levels. */
-SVDAG_API svdag_result svdag_reader_contains(const svdag_reader *reader, uint32_t part,
-                                             uint32_t x, uint32_t y, uint32_t z,
-                                             uint8_t *out_found);
+SVDAG_API svdag_result svdag_reader_contains(const svdag_reader *reader, uint32_t part, uint32_t x,
+                                             uint32_t y, uint32_t z, uint8_t *out_found);
 
 /* Attribute index of a voxel (leaf mode: its rank in Morton order within
  * the file's attribute array; LOD mode: its pre-order index). An empty
@@ -713,18 +710,18 @@ SVDAG_API svdag_result svdag_reader_attribute_index(const svdag_reader *reader, 
  * the voxel (x,y,z). A frozen value type (also the node handle of the
  * experimental traversal API). */
 typedef struct svdag_node_ref {
-    uint32_t level;                  /* level relative to the part root */
-    uint32_t file_level;             /* level section it lives in (leaf level for
+    uint32_t level;           /* level relative to the part root */
+    uint32_t file_level;      /* level section it lives in (leaf level for
                                         the last two levels) */
-    uint64_t offset;                 /* word offset / leaf index in file_level */
-    uint32_t child_mask;             /* 8 bits; for a voxel 1 */
-    uint64_t attribute_index;        /* LOD: the node's own index; leaf mode: the
+    uint64_t offset;          /* word offset / leaf index in file_level */
+    uint32_t child_mask;      /* 8 bits; for a voxel 1 */
+    uint64_t attribute_index; /* LOD: the node's own index; leaf mode: the
                                         first voxel of the subtree */
-    uint64_t attribute_count;        /* attributes in the subtree (incl. itself) */
+    uint64_t attribute_count; /* attributes in the subtree (incl. itself) */
 } svdag_node_ref;
 
-SVDAG_API svdag_result svdag_reader_node_at(const svdag_reader *reader, uint32_t part,
-                                            uint32_t x, uint32_t y, uint32_t z, uint32_t level,
+SVDAG_API svdag_result svdag_reader_node_at(const svdag_reader *reader, uint32_t part, uint32_t x,
+                                            uint32_t y, uint32_t z, uint32_t level,
                                             svdag_node_ref *out_node);
 
 /* Attribute element `index` of a stream copied into out (size bytes, at
@@ -746,9 +743,8 @@ SVDAG_API svdag_result svdag_reader_attribute_batch(const svdag_reader *reader, 
 /* The consecutive elements [first, first + count) into out (count *
  * element_size bytes): the whole stream with first = 0, count =
  * element_count. */
-SVDAG_API svdag_result svdag_reader_attribute_range(const svdag_reader *reader,
-                                                    uint32_t stream, uint64_t first,
-                                                    uint64_t count, void *out,
+SVDAG_API svdag_result svdag_reader_attribute_range(const svdag_reader *reader, uint32_t stream,
+                                                    uint64_t first, uint64_t count, void *out,
                                                     size_t out_size);
 
 /* Batched queries over count points (xyz as in the builder). They are much
@@ -758,9 +754,9 @@ SVDAG_API svdag_result svdag_reader_attribute_range(const svdag_reader *reader,
 SVDAG_API svdag_result svdag_reader_contains_batch(const svdag_reader *reader, uint32_t part,
                                                    const uint32_t *xyz, size_t count,
                                                    uint8_t *out_found);
-SVDAG_API svdag_result svdag_reader_attribute_index_batch(const svdag_reader *reader,
-                                                          uint32_t part, const uint32_t *xyz,
-                                                          size_t count, uint64_t *out_index);
+SVDAG_API svdag_result svdag_reader_attribute_index_batch(const svdag_reader *reader, uint32_t part,
+                                                          const uint32_t *xyz, size_t count,
+                                                          uint64_t *out_index);
 
 /* Enumerates the voxels of a part in Morton order. The callback gets
  * batches (xyz: 3*count coordinates, index: attribute indices or NULL when
@@ -780,10 +776,10 @@ SVDAG_API svdag_result svdag_reader_validate(const svdag_reader *reader, svdag_e
 /* Validation reports: every problem of a file, not only the first.     */
 /* ------------------------------------------------------------------ */
 typedef enum svdag_severity {
-    SVDAG_SEVERITY_ERROR = 0,        /* breaks a MUST rule: readers reject the file */
-    SVDAG_SEVERITY_WARNING = 1,      /* valid, but a SHOULD rule is not met or a value
+    SVDAG_SEVERITY_ERROR = 0,   /* breaks a MUST rule: readers reject the file */
+    SVDAG_SEVERITY_WARNING = 1, /* valid, but a SHOULD rule is not met or a value
                                         is ignored (readers accept the file) */
-    SVDAG_SEVERITY_INFO = 2,         /* a remark: something skipped, or not checked
+    SVDAG_SEVERITY_INFO = 2,    /* a remark: something skipped, or not checked
                                         because what it depends on is broken */
     SVDAG_SEVERITY_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_severity;
@@ -796,11 +792,11 @@ SVDAG_API const char *svdag_severity_name(svdag_severity severity);
 typedef struct svdag_issue {
     uint32_t struct_size;
     svdag_severity severity;
-    svdag_result result;             /* the error class (errors); for warnings and
+    svdag_result result; /* the error class (errors); for warnings and
                                         remarks the class the problem resembles */
-    uint32_t section;                /* directory index, or UINT32_MAX */
-    uint64_t offset;                 /* absolute file offset, or UINT64_MAX */
-    char rule[16];                   /* spec rule id, or "" */
+    uint32_t section;    /* directory index, or UINT32_MAX */
+    uint64_t offset;     /* absolute file offset, or UINT64_MAX */
+    char rule[16];       /* spec rule id, or "" */
     char message[256];
 } svdag_issue;
 
@@ -812,7 +808,7 @@ typedef struct svdag_validation_summary {
     uint32_t error_count;
     uint32_t warning_count;
     uint32_t info_count;
-    svdag_result first_error;        /* SVDAG_OK when error_count is 0 */
+    svdag_result first_error; /* SVDAG_OK when error_count is 0 */
     uint32_t reserved;
 } svdag_validation_summary;
 
@@ -856,7 +852,7 @@ typedef struct svdag_reencode_options {
     int zstd;
     int zstd_level;
     uint32_t reserved;
-    svdag_allocator allocator;       /* for the output buffer and temporaries */
+    svdag_allocator allocator; /* for the output buffer and temporaries */
     /* The new coding; NULL = raw. */
     const svdag_color_encode_options *color;
     /* Which streams to re-encode: bit s for stream s; 0 = every stream the
@@ -875,13 +871,12 @@ typedef struct svdag_reencode_options {
  * Release *out_data with svdag_buffer_free and the same allocator.
  * options: NULL = raw streams, default allocator. */
 SVDAG_API svdag_result svdag_reencode_memory(const svdag_reader *reader,
-                                             const svdag_reencode_options *options,
-                                             void **out_data, size_t *out_size,
-                                             svdag_error *out_error);
+                                             const svdag_reencode_options *options, void **out_data,
+                                             size_t *out_size, svdag_error *out_error);
 /* The same, written atomically to path. */
 SVDAG_API svdag_result svdag_reencode_file(const svdag_reader *reader,
-                                           const svdag_reencode_options *options,
-                                           const char *path, svdag_error *out_error);
+                                           const svdag_reencode_options *options, const char *path,
+                                           svdag_error *out_error);
 
 /* ---- direct traversal (traverse.c) ---------------------------------- */
 /* Read-only steps through a part's octree, one node at a time, for
@@ -918,18 +913,16 @@ SVDAG_API svdag_result svdag_reader_brick_mask(const svdag_reader *reader, uint3
  * A cell above 7, a bit above 63, an empty cell or a clear bit fails with
  * SVDAG_ERR_INVALID_ARGUMENT; out_index is written on success only. */
 SVDAG_API svdag_result svdag_brick_cell_index(svdag_attribute_mode mode, uint64_t brick_index,
-                                              uint64_t mask, uint32_t cell,
-                                              uint64_t *out_index);
+                                              uint64_t mask, uint32_t cell, uint64_t *out_index);
 SVDAG_API svdag_result svdag_brick_voxel_index(svdag_attribute_mode mode, uint64_t brick_index,
-                                               uint64_t mask, uint32_t bit,
-                                               uint64_t *out_index);
+                                               uint64_t mask, uint32_t bit, uint64_t *out_index);
 #endif /* SVDAG_EXPERIMENTAL */
 
 /* The 32-bit enum promise, checked wherever the header is compiled. */
 #if defined(__cplusplus)
-#  define SVDAG_STATIC_ASSERT_(c, m) static_assert(c, m)
+#define SVDAG_STATIC_ASSERT_(c, m) static_assert(c, m)
 #else
-#  define SVDAG_STATIC_ASSERT_(c, m) _Static_assert(c, m)
+#define SVDAG_STATIC_ASSERT_(c, m) _Static_assert(c, m)
 #endif
 SVDAG_STATIC_ASSERT_(sizeof(svdag_result) == 4, "svdag enums are 32 bits");
 SVDAG_STATIC_ASSERT_(sizeof(svdag_counter_mode) == 4, "svdag enums are 32 bits");
@@ -962,8 +955,8 @@ SVDAG_STATIC_ASSERT_(sizeof(svdag_geometry_form) == 4, "svdag enums are 32 bits"
 typedef struct svdag_query_index svdag_query_index;
 
 typedef struct svdag_query_index_options {
-    uint32_t struct_size;            /* sizeof(svdag_query_index_options) ("Growable structs") */
-    uint32_t part;                   /* the part to index */
+    uint32_t struct_size; /* sizeof(svdag_query_index_options) ("Growable structs") */
+    uint32_t part;        /* the part to index */
     /* Memory for the direct table, in bytes; 0 = 8 MiB. The table covers
      * the first T part levels, T the largest with 8^T entries of 4 bytes
      * (20 with counters, for the attribute index and count) within the
@@ -971,7 +964,7 @@ typedef struct svdag_query_index_options {
  * A budget under 32 bytes: no table.
      * Building it visits each of the table's non-empty cells once. */
     uint64_t table_budget;
-    svdag_allocator allocator;       /* for the index and its accessors */
+    svdag_allocator allocator; /* for the index and its accessors */
 } svdag_query_index_options;
 
 SVDAG_API svdag_result svdag_query_index_create(const svdag_reader *reader,
@@ -984,8 +977,8 @@ SVDAG_API svdag_result svdag_query_index_info(const svdag_query_index *index,
                                               uint64_t *out_table_bytes);
 
 /* Single queries through the table; outside the part grid is "not found". */
-SVDAG_API svdag_result svdag_query_contains(const svdag_query_index *index, uint32_t x,
-                                            uint32_t y, uint32_t z, uint8_t *out_found);
+SVDAG_API svdag_result svdag_query_contains(const svdag_query_index *index, uint32_t x, uint32_t y,
+                                            uint32_t z, uint8_t *out_found);
 SVDAG_API svdag_result svdag_query_attribute_index(const svdag_query_index *index, uint32_t x,
                                                    uint32_t y, uint32_t z, uint64_t *out_index);
 /* Batches for random query sets: 16 traversals advance together, level by
@@ -1011,20 +1004,18 @@ SVDAG_API svdag_result svdag_accessor_create(const svdag_query_index *index,
                                              svdag_accessor **out_accessor);
 SVDAG_API void svdag_accessor_destroy(svdag_accessor *accessor);
 /* 1 when the voxel is set, 0 otherwise (also outside the part grid). */
-SVDAG_API int svdag_accessor_contains(svdag_accessor *accessor, uint32_t x, uint32_t y,
-                                      uint32_t z);
+SVDAG_API int svdag_accessor_contains(svdag_accessor *accessor, uint32_t x, uint32_t y, uint32_t z);
 SVDAG_API svdag_result svdag_accessor_attribute_index(svdag_accessor *accessor, uint32_t x,
-                                                      uint32_t y, uint32_t z,
-                                                      uint64_t *out_index);
+                                                      uint32_t y, uint32_t z, uint64_t *out_index);
 /* The inline fast path. An accessor starts with this struct (its layout
  * is part of this experimental tier): the cached 8^3 region, as brick
  * masks by child digit. svdag_accessor_contains_inline answers a query
  * inside it without a call, as NanoVDB's header-only accessor does, and
  * calls svdag_accessor_contains for any other. */
 typedef struct svdag_accessor_region {
-    uint32_t rx, ry, rz;             /* the region: voxel coordinates >> 3 */
-    uint32_t valid;                  /* non-zero once a region is cached */
-    uint64_t masks[8];               /* brick masks by child digit (0: no brick) */
+    uint32_t rx, ry, rz; /* the region: voxel coordinates >> 3 */
+    uint32_t valid;      /* non-zero once a region is cached */
+    uint64_t masks[8];   /* brick masks by child digit (0: no brick) */
 } svdag_accessor_region;
 
 static inline int svdag_accessor_contains_inline(svdag_accessor *accessor, uint32_t x, uint32_t y,
@@ -1040,9 +1031,8 @@ static inline int svdag_accessor_contains_inline(svdag_accessor *accessor, uint3
 }
 
 /* svdag_accessor_contains over a list, in order. */
-SVDAG_API svdag_result svdag_accessor_contains_batch(svdag_accessor *accessor,
-                                                     const uint32_t *xyz, size_t count,
-                                                     uint8_t *out_found);
+SVDAG_API svdag_result svdag_accessor_contains_batch(svdag_accessor *accessor, const uint32_t *xyz,
+                                                     size_t count, uint8_t *out_found);
 
 /* A copy of an open file in which coded geometry (spec 7.5, the transport
  * form) is replaced by the DAG level sections the reader rebuilt, with the

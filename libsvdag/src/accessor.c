@@ -142,8 +142,7 @@ static bool descend(svdag_accessor *a, uint32_t x, uint32_t y, uint32_t z, bool 
 static inline int accessor_test(svdag_accessor *a, uint32_t x, uint32_t y, uint32_t z,
                                 bool want_index, uint32_t *out_brick) {
     if (!(a->region.valid && (x >> 3) == a->region.rx && (y >> 3) == a->region.ry &&
-          (z >> 3) == a->region.rz &&
-          (a->region_has_index || !want_index))) {
+          (z >> 3) == a->region.rz && (a->region_has_index || !want_index))) {
         /* Outside the part the top digit differs from any cached one. */
         if (((x | y | z) >> a->q->part.depth) != 0) return 0;
         if (a->q->part.root_level == a->q->leaf_level) return 0; /* one-brick part: cached */
@@ -175,6 +174,7 @@ svdag_result svdag_accessor_contains_batch(svdag_accessor *a, const uint32_t *xy
     if (!a || (count && (!xyz || !out_found))) return SVDAG_ERR_INVALID_ARGUMENT;
     uint32_t c;
     for (size_t i = 0; i < count; i++)
-        out_found[i] = (uint8_t)accessor_test(a, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], false, &c);
+        out_found[i] =
+            (uint8_t)accessor_test(a, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], false, &c);
     return SVDAG_OK;
 }

@@ -2,7 +2,10 @@
 #include "reader_internal.h"
 
 static uint32_t channel_bytes(uint32_t type) {
-    return type == SVDAG_CHANNEL_U8 ? 1 : type == SVDAG_CHANNEL_U16 ? 2 : type == SVDAG_CHANNEL_F32 ? 4 : 0;
+    return type == SVDAG_CHANNEL_U8    ? 1
+           : type == SVDAG_CHANNEL_U16 ? 2
+           : type == SVDAG_CHANNEL_F32 ? 4
+                                       : 0;
 }
 
 svdag_result svdag_check_raw_stream(svdag_reader *r, const reader_section *s, svdag_error *e) {
@@ -37,8 +40,8 @@ svdag_result svdag_check_raw_stream(svdag_reader *r, const reader_section *s, sv
     si->channel_count = channels;
     si->channel_type = (svdag_channel_type)type;
     /* [RAW-005] unknown semantics from later minor versions read as generic. */
-    si->semantic = semantic <= SVDAG_SEMANTIC_SCALAR ? (svdag_semantic)semantic
-                                                      : SVDAG_SEMANTIC_GENERIC;
+    si->semantic =
+        semantic <= SVDAG_SEMANTIC_SCALAR ? (svdag_semantic)semantic : SVDAG_SEMANTIC_GENERIC;
     si->element_count = count;
     si->element_size = (uint32_t)element;
     si->data = d + SVDAG_RAW_HEADER_SIZE;

@@ -63,8 +63,10 @@ static void tighten(const cut_ops *ops, const uint8_t *rgb, uint32_t n, cut_scra
                 uint32_t lo = 0, hi = cand;
                 while (hi - lo > 1) {
                     uint32_t mid = lo + (hi - lo) / 2;
-                    if (probe(ops, rgb, pos, mid, kind)) lo = mid;
-                    else hi = mid;
+                    if (probe(ops, rgb, pos, mid, kind))
+                        lo = mid;
+                    else
+                        hi = mid;
                 }
                 if (lo) *ok = lo;
                 native_segment_limit(s->segment, kind, pos, pos + lo);
@@ -95,22 +97,22 @@ static inline double colour_bits(uint32_t kind) {
  * [s, s + len) greedily, each time into the prefix with the fewest bits
  * per colour among the longest prefixes of each kind that meet the bound
  * (the exact kind always does). */
-static bool cut_greedily(const cut_ops *ops, const native_segment_params *sp,
-                         const uint8_t *rgb, uint32_t s, uint32_t len,
-                         const svdag_allocator *a, cut_block **list, uint32_t *count,
-                         uint32_t *capacity) {
+static bool cut_greedily(const cut_ops *ops, const native_segment_params *sp, const uint8_t *rgb,
+                         uint32_t s, uint32_t len, const svdag_allocator *a, cut_block **list,
+                         uint32_t *count, uint32_t *capacity) {
     uint64_t code = 0;
     while (len > 0) {
         uint32_t best_kind = ops->exact_kind;
         uint32_t best_len = best_kind == NATIVE_SEG_LITERAL ? len : 1;
-        double best_rate =
-            (sp->overhead[best_kind] + colour_bits(best_kind) * best_len) / best_len;
+        double best_rate = (sp->overhead[best_kind] + colour_bits(best_kind) * best_len) / best_len;
         for (uint32_t kk = 0; kk <= sp->max_bpw; kk++) {
             uint32_t lo = 0, hi = len + 1;
             while (hi - lo > 1) {
                 uint32_t mid = lo + (hi - lo) / 2;
-                if (fit(ops, rgb, s, mid, kk, &code)) lo = mid;
-                else hi = mid;
+                if (fit(ops, rgb, s, mid, kk, &code))
+                    lo = mid;
+                else
+                    hi = mid;
             }
             if (!lo) continue;
             double rate = (sp->overhead[kk] + colour_bits(kk) * lo) / lo;
@@ -145,11 +147,14 @@ static void after_miss(const cut_ops *ops, const native_segment_params *sp, cons
     uint32_t lo = start, hi = end - 1;
     while (hi - lo > 1) {
         uint32_t mid = lo + (hi - lo) / 2;
-        if (probe(ops, rgb, mid, end - mid, kind)) hi = mid;
-        else lo = mid;
+        if (probe(ops, rgb, mid, end - mid, kind))
+            hi = mid;
+        else
+            lo = mid;
     }
     native_segment_limit(s->segment, kind, lo, end - 1);
-    uint32_t first = kind > 1 ? kind - 1 : kind, last = kind && kind < sp->max_bpw ? kind + 1 : kind;
+    uint32_t first = kind > 1 ? kind - 1 : kind,
+             last = kind && kind < sp->max_bpw ? kind + 1 : kind;
     for (uint32_t k = first; k <= last; k++) tighten(ops, rgb, n, s, k, start, end);
 }
 

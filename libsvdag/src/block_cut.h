@@ -28,7 +28,7 @@ typedef struct cut_ops {
      * codec's description of the block; returns whether it meets the bound
      * (every colour under the max metric, the block's mean under rms). */
     bool (*fit)(void *ctx, const uint8_t *rgb, uint32_t n, uint32_t kind, uint64_t *code);
-    void *ctx;                   /* the codec's, per worker (it may hold scratch) */
+    void *ctx; /* the codec's, per worker (it may hold scratch) */
     /* A kind that holds one colour within any bound: the literal kind
      * (native, any length), or bpw 0 (legacy-ib's 10-12-10 colours are
      * exact) at length 1. */
@@ -38,15 +38,15 @@ typedef struct cut_ops {
 /* Scratch of one worker for runs of up to max_n colours. */
 typedef struct cut_scratch {
     uint32_t max_n;
-    uint8_t *segment;            /* native_segment_scratch_size(max_n) */
+    uint8_t *segment;                 /* native_segment_scratch_size(max_n) */
     native_segment_block *seg, *next; /* max_n each: a cut, the next one */
-    uint8_t *miss;               /* max_n: the blocks of a cut that miss the bound */
-    uint32_t *verified;          /* NATIVE_SEG_KINDS * max_n: by kind and start, the length
+    uint8_t *miss;                    /* max_n: the blocks of a cut that miss the bound */
+    uint32_t *verified;               /* NATIVE_SEG_KINDS * max_n: by kind and start, the length
                                     whose fit met the bound */
-    struct cut_cached {          /* max_n, by start: the last verified block there */
+    struct cut_cached {               /* max_n, by start: the last verified block there */
         uint32_t length, kind;
         uint64_t code;
-    } *fit_at;
+    } * fit_at;
 } cut_scratch;
 
 bool cut_scratch_init(cut_scratch *s, const svdag_allocator *a, uint32_t max_n);

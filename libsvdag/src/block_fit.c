@@ -76,8 +76,8 @@ void codec_prefix_build(codec_prefix *p, const uint8_t *rgb, size_t n) {
 static void axis_of(const uint8_t *rgb, size_t n, const double mean[3], const double cov[6],
                     double axis[3], double *lo, double *hi);
 
-void codec_principal_axis(const uint8_t *rgb, size_t n, double mean[3], double axis[3],
-                          double *lo, double *hi) {
+void codec_principal_axis(const uint8_t *rgb, size_t n, double mean[3], double axis[3], double *lo,
+                          double *hi) {
     uint64_t sum[9];
     double cov[6];
     sums_of(rgb, n, sum);
@@ -149,7 +149,7 @@ static inline uint32_t line_error2(const uint8_t *c, const uint8_t *e0, const ui
 typedef struct line_ctx {
     uint8_t e0[3], e1[3];
     int32_t dx, dy, dz;
-    double scale;                /* d / |e1 - e0|^2, 0 when the endpoints coincide */
+    double scale; /* d / |e1 - e0|^2, 0 when the endpoints coincide */
     uint32_t d;
     uint64_t recip;
 } line_ctx;
@@ -173,8 +173,8 @@ static inline uint32_t line_weight_until(const line_ctx *l, const uint8_t *c, ui
                                          uint32_t *out_error2) {
     uint32_t d = l->d, w = 0;
     if (l->scale > 0) {
-        int32_t dot = (c[0] - l->e0[0]) * l->dx + (c[1] - l->e0[1]) * l->dy +
-                      (c[2] - l->e0[2]) * l->dz;
+        int32_t dot =
+            (c[0] - l->e0[0]) * l->dx + (c[1] - l->e0[1]) * l->dy + (c[2] - l->e0[2]) * l->dz;
         double t = (double)dot * l->scale + 0.5;
         w = t <= 0 ? 0 : t >= (double)d ? d : (uint32_t)t;
     }

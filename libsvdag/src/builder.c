@@ -192,8 +192,7 @@ static char *dup_string(const svdag_allocator *a, const char *s) {
 static size_t metadata_slot(const svdag_builder *b, const char *key) {
     size_t mask = b->metadata_index_capacity - 1;
     size_t i = (size_t)svdag_xxh64(key, strlen(key)) & mask;
-    while (b->metadata_index[i] &&
-           strcmp(b->metadata[b->metadata_index[i] - 1].key, key) != 0)
+    while (b->metadata_index[i] && strcmp(b->metadata[b->metadata_index[i] - 1].key, key) != 0)
         i = (i + 1) & mask;
     return i;
 }
@@ -283,7 +282,8 @@ svdag_result svdag_builder_build(svdag_builder *b) {
 }
 
 svdag_result svdag_builder_stats(const svdag_builder *b, svdag_build_stats *out_stats) {
-    if (!b || SVDAG_STRUCT_OUT_CHECK(out_stats, svdag_build_stats)) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (!b || SVDAG_STRUCT_OUT_CHECK(out_stats, svdag_build_stats))
+        return SVDAG_ERR_INVALID_ARGUMENT;
     if (!b->finished) return SVDAG_ERR_INVALID_ARGUMENT;
     svdag_build_stats out;
     memset(&out, 0, sizeof out);
@@ -305,7 +305,8 @@ svdag_result svdag_builder_stats(const svdag_builder *b, svdag_build_stats *out_
 
 svdag_result svdag_builder_level(const svdag_builder *b, uint32_t level,
                                  svdag_level_info *out_level) {
-    if (!b || SVDAG_STRUCT_OUT_CHECK(out_level, svdag_level_info)) return SVDAG_ERR_INVALID_ARGUMENT;
+    if (!b || SVDAG_STRUCT_OUT_CHECK(out_level, svdag_level_info))
+        return SVDAG_ERR_INVALID_ARGUMENT;
     if (!b->finished) return SVDAG_ERR_INVALID_ARGUMENT;
     if (level + 1 >= b->depth) return SVDAG_ERR_NOT_FOUND;
     const built_level *lv = &b->levels[level];
@@ -317,7 +318,8 @@ svdag_result svdag_builder_level(const svdag_builder *b, uint32_t level,
     out.overflow_count = lv->overflow_count;
     /* As the writer lays the section out: header, words padded to 8
      * bytes (leaves: 8 each), overflow table. */
-    uint64_t payload = leaf ? 8 * (uint64_t)lv->leaf_count : (4 * (uint64_t)lv->word_count + 7) & ~7ull;
+    uint64_t payload =
+        leaf ? 8 * (uint64_t)lv->leaf_count : (4 * (uint64_t)lv->word_count + 7) & ~7ull;
     out.bytes = SVDAG_LEVEL_HEADER_SIZE + payload + SVDAG_OVERFLOW_ENTRY_SIZE * lv->overflow_count;
     svdag_struct_out(out_level, &out, sizeof out);
     return SVDAG_OK;

@@ -6,16 +6,16 @@
 #include "internal.h"
 
 typedef struct builder_part {
-    uint32_t depth;              /* the part's grid is 2^depth */
-    uint64_t *keys;              /* Morton codes as added, shifted up by
+    uint32_t depth; /* the part's grid is 2^depth */
+    uint64_t *keys; /* Morton codes as added, shifted up by
                                     payload_bits when attributes ride along */
     size_t count, capacity;
     /* Attributes small enough to share the 64-bit key with the code travel
      * inside it through the sort (payload_bits = 8 * element size); larger
      * ones stay here, in addition order, and are gathered after sorting. */
     uint32_t payload_bits;
-    uint8_t *attributes;         /* count elements, in addition order */
-    size_t attribute_capacity;   /* in elements */
+    uint8_t *attributes;       /* count elements, in addition order */
+    size_t attribute_capacity; /* in elements */
     /* Streaming construction (dag_stream.c): while the voxels arrive in
      * increasing Morton order they go straight into the levels and keys
      * stays empty; `streamed` counts the unique voxels so far. */
@@ -35,12 +35,12 @@ typedef struct built_level {
     size_t word_count, word_capacity;
     uint64_t *leaves;
     size_t leaf_count, leaf_capacity;
-    uint64_t *overflow;          /* pairs {word_offset, value} */
+    uint64_t *overflow;                       /* pairs {word_offset, value} */
     size_t overflow_count, overflow_capacity; /* in pairs */
-    uint32_t *table;             /* offsets, SVDAG_PART_EMPTY_ROOT = empty slot */
+    uint32_t *table;                          /* offsets, SVDAG_PART_EMPTY_ROOT = empty slot */
     size_t table_capacity, table_used;
     uint64_t node_count;
-    uint64_t tree_nodes;         /* octree nodes at this level, all parts */
+    uint64_t tree_nodes; /* octree nodes at this level, all parts */
 } built_level;
 
 /* A node being assembled during streaming: its key (Morton prefix at its
@@ -64,7 +64,7 @@ struct svdag_builder {
     svdag_counter_mode counters;
     svdag_attribute_mode attribute_mode;
     svdag_attribute_format attribute;
-    uint32_t element_size;       /* bytes per attribute element, 0 = none */
+    uint32_t element_size; /* bytes per attribute element, 0 = none */
     uint32_t thread_count;
     svdag_color_encode_options color; /* colour coding of the attribute stream */
     int32_t origin[3];
@@ -81,16 +81,16 @@ struct svdag_builder {
     size_t metadata_index_capacity;
     int metadata_index_stale;
     int finished;
-    built_level *levels;         /* depth - 1 */
+    built_level *levels; /* depth - 1 */
     /* Streaming (dag_stream.c): on until the first voxel out of order (or a
      * part out of order); parts before stream_part are complete. */
     bool streaming;
     uint32_t stream_part;
     bool have_brick;
-    uint64_t brick_key, brick_mask;  /* the current brick: Morton code, voxels */
+    uint64_t brick_key, brick_mask;                     /* the current brick: Morton code, voxels */
     uint32_t brick_x, brick_y, brick_z, brick_last_bit; /* its coordinates / 4, last bit set */
     stream_pending pending[SVDAG_MAX_DEPTH];
-    uint8_t *attributes;         /* final attribute array in index order */
+    uint8_t *attributes; /* final attribute array in index order */
     uint64_t attribute_count;
     uint64_t input_count;
 };
@@ -104,8 +104,8 @@ static inline void builder_progress(const svdag_builder *b, const char *stage, u
 svdag_result svdag_build_dag(svdag_builder *b);
 void svdag_built_levels_free(svdag_builder *b);
 svdag_result svdag_dag_make_node(svdag_builder *b, built_level *lv, uint32_t mask,
-                                 const uint32_t *child_ref, const uint64_t *child_count,
-                                 uint32_t k, uint32_t *out_ref, uint64_t *out_total);
+                                 const uint32_t *child_ref, const uint64_t *child_count, uint32_t k,
+                                 uint32_t *out_ref, uint64_t *out_total);
 uint32_t svdag_dag_intern_leaf(svdag_builder *b, built_level *lv, uint64_t mask,
                                svdag_result *failure);
 

@@ -26,7 +26,7 @@ typedef struct fixed_state {
     uint64_t block_count, element_count;
     uint32_t bpw, d;
     uint64_t recip;
-    uint32_t *coarse;            /* coarse_count entries */
+    uint32_t *coarse; /* coarse_count entries */
     uint64_t coarse_count;
 } fixed_state;
 
@@ -46,8 +46,10 @@ static inline void decode_at(const fixed_state *s, uint64_t k, uint64_t index, u
 static inline uint64_t search(const fixed_state *s, uint64_t lo, uint64_t hi, uint64_t index) {
     while (hi - lo > 1) {
         uint64_t mid = lo + (hi - lo) / 2;
-        if (start_at(s, mid) <= index) lo = mid;
-        else hi = mid;
+        if (start_at(s, mid) <= index)
+            lo = mid;
+        else
+            hi = mid;
     }
     return lo;
 }
@@ -129,8 +131,7 @@ static svdag_result fixed_open(const codec_open_params *p, const uint8_t *d, uin
                           svdag_load32(d + 4));
     if (n > (uint64_t)UINT32_MAX + 1)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "FIA-001", at(p, 0),
-                          "fixed-ia chunk of %llu elements (at most 2^32)",
-                          (unsigned long long)n);
+                          "fixed-ia chunk of %llu elements (at most 2^32)", (unsigned long long)n);
     uint64_t room = size - SVDAG_FIXED_PAYLOAD_HEADER_SIZE;
     uint64_t words = (n * bpw + 31) / 32;
     /* [FIA-002] exact size, each count bounded before use [LIM-001]. */
@@ -166,8 +167,7 @@ static svdag_result fixed_open(const codec_open_params *p, const uint8_t *d, uin
                               at(p, SVDAG_FIXED_PAYLOAD_HEADER_SIZE + 4 * k),
                               "block %llu starts at %llu: not after the block before it or "
                               "past the %llu colours",
-                              (unsigned long long)k, (unsigned long long)v,
-                              (unsigned long long)n);
+                              (unsigned long long)k, (unsigned long long)v, (unsigned long long)n);
     }
     fixed_state *st = svdag_alloc(p->allocator, sizeof *st);
     if (!st) return SVDAG_ERR_OUT_OF_MEMORY;
@@ -209,9 +209,9 @@ static void fixed_stats(const void *state, codec_stats *out) {
 /* ---- encoder --------------------------------------------------------- */
 
 typedef struct merge_block {
-    uint32_t start, length;      /* within the segment */
+    uint32_t start, length; /* within the segment */
     uint32_t endpoints;
-    uint32_t pass;               /* the pass that last changed it */
+    uint32_t pass; /* the pass that last changed it */
 } merge_block;
 
 /* Two neighbours that neither of the last two passes changed were already
@@ -226,10 +226,10 @@ typedef struct fixed_job {
     const uint8_t *colors;
     uint64_t count;
     uint64_t seg_begin, seg_end;
-    merge_block *blocks;         /* SEGMENT per segment of the job */
-    uint32_t *block_counts;      /* per segment (global array) */
+    merge_block *blocks;    /* SEGMENT per segment of the job */
+    uint32_t *block_counts; /* per segment (global array) */
     merge_block *scratch;
-    uint32_t *floor2;            /* SEGMENT: each colour's error in a block of its own */
+    uint32_t *floor2; /* SEGMENT: each colour's error in a block of its own */
     uint32_t bpw;
     codec_prefix prefix;
 } fixed_job;
@@ -272,14 +272,14 @@ static uint32_t merge_segment(const uint8_t *c, uint32_t n, uint32_t bpw, const 
                     left = carried_ok;
                     fl = carried;
                 } else if (worth_trying(&scratch[out - 1], &cur, pass)) {
-                    left = codec_fit_line_run(c, prefix, scratch[out - 1].start,
-                                              scratch[out - 1].length + cur.length, bpw, bound,
-                                              &fl);
+                    left =
+                        codec_fit_line_run(c, prefix, scratch[out - 1].start,
+                                           scratch[out - 1].length + cur.length, bpw, bound, &fl);
                 }
             }
             bool right = i + 1 < count && worth_trying(&cur, &blocks[i + 1], pass) &&
-                         codec_fit_line_run(c, prefix, cur.start,
-                                            cur.length + blocks[i + 1].length, bpw, bound, &fr);
+                         codec_fit_line_run(c, prefix, cur.start, cur.length + blocks[i + 1].length,
+                                            bpw, bound, &fr);
             carried_valid = false;
             if (left && right) {
                 if (fit_error(bound, &fl, scratch[out - 1].length + cur.length) <=
@@ -294,8 +294,8 @@ static uint32_t merge_segment(const uint8_t *c, uint32_t n, uint32_t bpw, const 
                 scratch[out - 1].pass = pass;
                 merged = true;
             } else if (right) {
-                scratch[out++] = (merge_block){cur.start, cur.length + blocks[i + 1].length,
-                                               fr.endpoints, pass};
+                scratch[out++] =
+                    (merge_block){cur.start, cur.length + blocks[i + 1].length, fr.endpoints, pass};
                 i++;
                 merged = true;
             } else {
@@ -323,7 +323,8 @@ static void encode_segments(void *arg) {
     codec_bound bound;
     codec_bound_init(&bound, j->p->metric, j->p->max_error);
     for (uint64_t g = j->seg_begin; g < j->seg_end; g++) {
-        uint32_t n = (uint32_t)(j->count - g * SEGMENT < SEGMENT ? j->count - g * SEGMENT : SEGMENT);
+        uint32_t n =
+            (uint32_t)(j->count - g * SEGMENT < SEGMENT ? j->count - g * SEGMENT : SEGMENT);
         const uint8_t *c = j->colors + 3 * g * SEGMENT;
         merge_block *blocks = j->blocks + (g - j->seg_begin) * SEGMENT;
         codec_prefix_build(&j->prefix, c, n);
@@ -354,8 +355,10 @@ static void encode_segments(void *arg) {
                 codec_bound_init(&b, j->p->metric, mid);
                 b.floor2 = j->floor2;
                 uint32_t k = merge_segment(c, n, j->bpw, &b, blocks, j->scratch, &j->prefix);
-                if (segment_bits(k, n, j->bpw) <= budget) hi = mid;
-                else lo = mid;
+                if (segment_bits(k, n, j->bpw) <= budget)
+                    hi = mid;
+                else
+                    lo = mid;
             }
             codec_bound_init(&b, j->p->metric, hi);
             b.floor2 = j->floor2;
@@ -381,8 +384,9 @@ static svdag_result fixed_encode(const codec_encode_params *p, const uint8_t *co
     svdag_result r = block_counts && blocks ? SVDAG_OK : SVDAG_ERR_OUT_OF_MEMORY;
     for (uint32_t t = 0; t < threads && !r; t++) {
         fixed_job *j = &jobs[t];
-        *j = (fixed_job){p, colors, count, segs * t / threads, segs * (t + 1) / threads,
-                         NULL, block_counts, NULL, NULL, bpw, {NULL, 0}};
+        *j = (fixed_job){
+            p,    colors, count, segs * t / threads, segs * (t + 1) / threads, NULL, block_counts,
+            NULL, NULL,   bpw,   {NULL, 0}};
         j->blocks = blocks + j->seg_begin * SEGMENT;
         j->scratch = svdag_alloc(a, SEGMENT * sizeof *j->scratch);
         j->floor2 = svdag_alloc(a, SEGMENT * sizeof *j->floor2);
@@ -444,7 +448,16 @@ static svdag_result fixed_encode(const codec_encode_params *p, const uint8_t *co
 }
 
 const codec_vtable svdag_codec_fixed_ia = {
-    SVDAG_COLOR_FIXED_IA, SVDAG_SECTION_COLOR_FIXED_IA, "fixed-ia", 3, 3,
-    fixed_encode, fixed_open, fixed_decode_one, fixed_decode_sorted, fixed_decode_range,
-    fixed_close, fixed_stats,
+    SVDAG_COLOR_FIXED_IA,
+    SVDAG_SECTION_COLOR_FIXED_IA,
+    "fixed-ia",
+    3,
+    3,
+    fixed_encode,
+    fixed_open,
+    fixed_decode_one,
+    fixed_decode_sorted,
+    fixed_decode_range,
+    fixed_close,
+    fixed_stats,
 };

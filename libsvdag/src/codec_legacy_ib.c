@@ -42,7 +42,7 @@ static inline uint32_t rgb8_to_rgb101210(const uint8_t *c) {
 
 /* ceil(2^32 / (2^bpw - 1)) for codec_lerp8_fast. */
 static const uint64_t recip_table[LEGACY_MAX_BPW + 1] = {0, 0x100000000ull, 0x55555556ull,
-                                                          0x24924925ull, 0x11111112ull};
+                                                         0x24924925ull, 0x11111112ull};
 
 /* ---- decoder state -------------------------------------------------- */
 
@@ -54,12 +54,12 @@ static const uint64_t recip_table[LEGACY_MAX_BPW + 1] = {0, 0x100000000ull, 0x55
 #define COARSE_PER_MACRO (MACRO >> COARSE_SHIFT)
 
 typedef struct legacy_state {
-    const uint8_t *macro;        /* macro_count x {u64 first header, u64 first weight bit} */
-    const uint8_t *headers;      /* block_count u32 */
-    const uint8_t *colors;       /* block_count u32 */
-    const uint8_t *weights;      /* weight_words u32 */
+    const uint8_t *macro;   /* macro_count x {u64 first header, u64 first weight bit} */
+    const uint8_t *headers; /* block_count u32 */
+    const uint8_t *colors;  /* block_count u32 */
+    const uint8_t *weights; /* weight_words u32 */
     uint64_t macro_count, block_count, weight_words, element_count;
-    uint16_t *coarse;            /* COARSE_PER_MACRO per macro block, relative to its
+    uint16_t *coarse; /* COARSE_PER_MACRO per macro block, relative to its
                                     first header */
 } legacy_state;
 
@@ -104,15 +104,17 @@ static inline uint64_t search_block(const legacy_state *s, uint64_t lo, uint64_t
                                     uint32_t local) {
     while (hi - lo > 1) {
         uint64_t mid = lo + (hi - lo) / 2;
-        if ((header_at(s, mid) & 0x3FFF) <= local) lo = mid;
-        else hi = mid;
+        if ((header_at(s, mid) & 0x3FFF) <= local)
+            lo = mid;
+        else
+            hi = mid;
     }
     return lo;
 }
 
 /* The block of macro block m (headers [first, end)) that holds local. */
-static inline uint64_t find_block(const legacy_state *s, uint64_t m, uint64_t first,
-                                  uint64_t end, uint32_t local) {
+static inline uint64_t find_block(const legacy_state *s, uint64_t m, uint64_t first, uint64_t end,
+                                  uint32_t local) {
     const uint16_t *c = s->coarse + m * COARSE_PER_MACRO;
     uint32_t j = local >> COARSE_SHIFT;
     uint64_t lo = first + c[j];
@@ -168,8 +170,7 @@ static void legacy_decode_sorted(const void *state, const uint64_t *indices, siz
     cursor->aux = cm;
 }
 
-static void legacy_decode_range(const void *state, uint64_t first, uint64_t count,
-                                uint8_t *out) {
+static void legacy_decode_range(const void *state, uint64_t first, uint64_t count, uint8_t *out) {
     const legacy_state *s = state;
     uint64_t index = first, stop = first + count;
     while (index < stop) {
@@ -180,8 +181,8 @@ static void legacy_decode_range(const void *state, uint64_t first, uint64_t coun
         uint64_t k = find_block(s, m, macro_first_header(s, m), kend, local);
         uint64_t wbase = macro_weight_bit(s, m);
         while (index < stop && index < mb_end) {
-            uint32_t block_end = k + 1 < kend ? (header_at(s, k + 1) & 0x3FFF)
-                                              : (uint32_t)(mb_end - m * MACRO);
+            uint32_t block_end =
+                k + 1 < kend ? (header_at(s, k + 1) & 0x3FFF) : (uint32_t)(mb_end - m * MACRO);
             uint32_t h = header_at(s, k), color = svdag_load32(s->colors + 4 * k);
             uint32_t n = block_end - local;
             if (n > stop - index) n = (uint32_t)(stop - index);
@@ -288,11 +289,10 @@ static svdag_result legacy_open(const codec_open_params *p, const uint8_t *d, ui
                               at(p, entry + SVDAG_LEGACY_MACRO_ENTRY_SIZE),
                               "macro block %llu has no block headers", (unsigned long long)m);
         if (m + 1 < macro_count && end > block_count)
-            return svdag_fail(e, SVDAG_ERR_MALFORMED, "LEG-003",
-                              at(p, entry + SVDAG_LEGACY_MACRO_ENTRY_SIZE),
-                              "macro block %llu points at header %llu of %llu",
-                              (unsigned long long)(m + 1), (unsigned long long)end,
-                              (unsigned long long)block_count);
+            return svdag_fail(
+                e, SVDAG_ERR_MALFORMED, "LEG-003", at(p, entry + SVDAG_LEGACY_MACRO_ENTRY_SIZE),
+                "macro block %llu points at header %llu of %llu", (unsigned long long)(m + 1),
+                (unsigned long long)end, (unsigned long long)block_count);
         uint64_t wbase = macro_weight_bit(&s, m);
         if (wbase > total_bits)
             return svdag_fail(e, SVDAG_ERR_MALFORMED, "LEG-004", at(p, entry + 8),
@@ -360,8 +360,9 @@ static svdag_result legacy_open(const codec_open_params *p, const uint8_t *d, ui
 static void legacy_close(const svdag_allocator *a, void *state) {
     legacy_state *s = state;
     if (!s) return;
-    svdag_free(a, s->coarse, (size_t)(s->macro_count ? s->macro_count : 1) * COARSE_PER_MACRO *
-                                 sizeof *s->coarse);
+    svdag_free(a, s->coarse,
+               (size_t)(s->macro_count ? s->macro_count : 1) * COARSE_PER_MACRO *
+                   sizeof *s->coarse);
     svdag_free(a, s, sizeof *s);
 }
 
@@ -389,11 +390,11 @@ typedef struct chosen_block {
 } chosen_block;
 
 typedef struct macro_result {
-    chosen_block *blocks;        /* into the job's shared array */
+    chosen_block *blocks; /* into the job's shared array */
     uint32_t block_count;
-    uint8_t *weights;            /* one per colour of bpw > 0 blocks, in order */
+    uint8_t *weights; /* one per colour of bpw > 0 blocks, in order */
     uint32_t weight_count;
-    uint64_t over_bound;         /* colours above the requested bound (codec_encode_result) */
+    uint64_t over_bound; /* colours above the requested bound (codec_encode_result) */
 } macro_result;
 
 /* What the fits need (block_cut's ctx). */
@@ -406,13 +407,13 @@ typedef struct legacy_job {
     const uint8_t *colors;
     uint64_t count;
     uint64_t macro_begin, macro_end;
-    macro_result *results;       /* per macro block */
-    chosen_block *blocks;        /* MACRO per macro block of the job */
-    uint8_t *weights;            /* MACRO per macro block of the job */
+    macro_result *results; /* per macro block */
+    chosen_block *blocks;  /* MACRO per macro block of the job */
+    uint8_t *weights;      /* MACRO per macro block of the job */
     cut_scratch cut;
-    cut_block *list, *alt;       /* a macro block's cut, and the other one tried */
+    cut_block *list, *alt; /* a macro block's cut, and the other one tried */
     uint32_t list_capacity, alt_capacity;
-    bool palette;                /* the macro block has few colours (cut_few_colours) */
+    bool palette; /* the macro block has few colours (cut_few_colours) */
     bool failed;
 } legacy_job;
 
@@ -536,8 +537,10 @@ static void encode_macro_blocks(void *arg) {
             for (int it = 0; it < 16 && cost != UINT64_MAX; it++) {
                 double mid = 0.5 * (lo + hi);
                 cost = cut_macro(j, c, n, mid, &count);
-                if (cost <= budget) hi = mid;
-                else lo = mid;
+                if (cost <= budget)
+                    hi = mid;
+                else
+                    lo = mid;
             }
             if (cost != UINT64_MAX) cost = cut_macro(j, c, n, hi, &count);
         }
@@ -579,8 +582,10 @@ static void encode_macro_blocks(void *arg) {
                     over += e2 > asked.max2;
                 }
             }
-            if (asked.metric == SVDAG_METRIC_MAX_RGB) mr->over_bound += over;
-            else if (!codec_bound_ok_sum(&asked, sum2, b->length)) mr->over_bound += b->length;
+            if (asked.metric == SVDAG_METRIC_MAX_RGB)
+                mr->over_bound += over;
+            else if (!codec_bound_ok_sum(&asked, sum2, b->length))
+                mr->over_bound += b->length;
         }
     }
 }
@@ -663,7 +668,7 @@ static svdag_result legacy_encode(const codec_encode_params *p, const uint8_t *c
                         h |= (cb->bpw - 1) << 14 | local_bit << 16;
                         for (uint32_t i = 0; i < cb->length; i++)
                             codec_put_bits_msb(weights, wbit + local_bit + (uint64_t)i * cb->bpw,
-                                     mr->weights[wi++], cb->bpw);
+                                               mr->weights[wi++], cb->bpw);
                         local_bit += cb->bpw * cb->length;
                     }
                     svdag_store32(headers + 4 * k, h);
@@ -687,7 +692,16 @@ static svdag_result legacy_encode(const codec_encode_params *p, const uint8_t *c
 }
 
 const codec_vtable svdag_codec_legacy_ib = {
-    SVDAG_COLOR_LEGACY_IB, SVDAG_SECTION_COLOR_LEGACY_IB, "legacy-ib", 3, 3,
-    legacy_encode, legacy_open, legacy_decode_one, legacy_decode_sorted, legacy_decode_range,
-    legacy_close, legacy_stats,
+    SVDAG_COLOR_LEGACY_IB,
+    SVDAG_SECTION_COLOR_LEGACY_IB,
+    "legacy-ib",
+    3,
+    3,
+    legacy_encode,
+    legacy_open,
+    legacy_decode_one,
+    legacy_decode_sorted,
+    legacy_decode_range,
+    legacy_close,
+    legacy_stats,
 };

@@ -16,7 +16,7 @@
 typedef struct fine_entry {
     uint64_t bit;
     uint32_t descriptor;
-    uint32_t back;        /* colours from the block's start to the entry's */
+    uint32_t back; /* colours from the block's start to the entry's */
 } fine_entry;
 
 typedef struct native_state {
@@ -60,9 +60,9 @@ static inline descriptor read_descriptor(const uint8_t *d) {
 
 /* A position in the block sequence. */
 typedef struct block_pos {
-    uint64_t start;       /* first colour of the block */
-    uint64_t bit;         /* its record in the bit stream */
-    uint64_t descriptor;  /* its descriptor's byte offset */
+    uint64_t start;      /* first colour of the block */
+    uint64_t bit;        /* its record in the bit stream */
+    uint64_t descriptor; /* its descriptor's byte offset */
     descriptor d;
 } block_pos;
 
@@ -199,9 +199,11 @@ static void native_decode_range(const void *state, uint64_t first, uint64_t coun
             }
             uint8_t palette[1u << NATIVE_MAX_BPW][3];
             uint32_t bpw = b.d.bpw;
-            for (uint32_t w = 0; w < (1u << bpw); w++) native_interpolate(e0, e1, bpw, w, palette[w]);
+            for (uint32_t w = 0; w < (1u << bpw); w++)
+                native_interpolate(e0, e1, bpw, w, palette[w]);
             uint64_t wp = p + (i - b.start) * bpw;
-            for (; i < end; i++, out += 3, wp += bpw) memcpy(out, palette[read_bits(s->bits, wp, bpw)], 3);
+            for (; i < end; i++, out += 3, wp += bpw)
+                memcpy(out, palette[read_bits(s->bits, wp, bpw)], 3);
         }
         if (i >= last) break;
         next_block(s, &b);
@@ -244,7 +246,8 @@ static svdag_result native_open(const codec_open_params *params, const uint8_t *
     if (st.page_shift < NATIVE_MIN_PAGE_SHIFT || st.page_shift > NATIVE_MAX_PAGE_SHIFT)
         return fail_at(e, params, 3, "NAT-003", "page_shift outside 6..24");
     /* [NAT-004] reserved bytes are zero. */
-    if (!all_zero(payload + 4, 4)) return fail_at(e, params, 4, "NAT-004", "reserved bytes not zero");
+    if (!all_zero(payload + 4, 4))
+        return fail_at(e, params, 4, "NAT-004", "reserved bytes not zero");
     st.block_count = svdag_load64(payload + 8);
     st.descriptor_bytes = svdag_load64(payload + 16);
     st.bit_count = svdag_load64(payload + 24);
@@ -267,7 +270,8 @@ static svdag_result native_open(const codec_open_params *params, const uint8_t *
     if (st.descriptor_bytes > room)
         return fail_at(e, params, 16, "NAT-005", "descriptors past the payload");
     uint64_t desc_padded = (st.descriptor_bytes + 7) & ~(uint64_t)7;
-    if (desc_padded > room) return fail_at(e, params, 16, "NAT-005", "descriptors past the payload");
+    if (desc_padded > room)
+        return fail_at(e, params, 16, "NAT-005", "descriptors past the payload");
     room -= desc_padded;
     uint64_t bit_bytes = st.bit_count / 8 + (st.bit_count % 8 != 0);
     uint64_t bits_padded = (bit_bytes + 7) & ~(uint64_t)7;
@@ -293,16 +297,19 @@ static svdag_result native_open(const codec_open_params *params, const uint8_t *
      * the page table's size: [LIM-002] a constant times the payload). */
     st.fine_shift = st.page_shift - 3;
     st.fine_count = st.count ? ((st.count - 1) >> st.fine_shift) + 1 : 0;
-    st.fine = svdag_alloc(params->allocator, (size_t)(st.fine_count ? st.fine_count : 1) * sizeof *st.fine);
+    st.fine = svdag_alloc(params->allocator,
+                          (size_t)(st.fine_count ? st.fine_count : 1) * sizeof *st.fine);
     if (!st.fine) return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
     svdag_result res = walk_blocks(params, &st, pages_at, desc_at, e);
     if (res) {
-        svdag_free(params->allocator, st.fine, (size_t)(st.fine_count ? st.fine_count : 1) * sizeof *st.fine);
+        svdag_free(params->allocator, st.fine,
+                   (size_t)(st.fine_count ? st.fine_count : 1) * sizeof *st.fine);
         return res;
     }
     native_state *s = svdag_alloc(params->allocator, sizeof *s);
     if (!s) {
-        svdag_free(params->allocator, st.fine, (size_t)(st.fine_count ? st.fine_count : 1) * sizeof *st.fine);
+        svdag_free(params->allocator, st.fine,
+                   (size_t)(st.fine_count ? st.fine_count : 1) * sizeof *st.fine);
         return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
     }
     *s = st;
@@ -323,7 +330,8 @@ static svdag_result walk_blocks(const codec_open_params *params, native_state *s
         uint32_t need = code == 31 ? 3 : (code == 30 ? 2 : 1);
         /* [NAT-006] a descriptor lies inside the descriptor bytes. */
         if (need > st.descriptor_bytes - d)
-            return fail_at(e, params, desc_at + d, "NAT-006", "descriptor past the descriptor bytes");
+            return fail_at(e, params, desc_at + d, "NAT-006",
+                           "descriptor past the descriptor bytes");
         descriptor ds = read_descriptor(st.descriptors + d);
         /* [NAT-007] bpw 0..5, or 7 for a literal block [NAT-012]. */
         if (ds.bpw > NATIVE_MAX_BPW && ds.bpw != NATIVE_LITERAL)
@@ -352,8 +360,10 @@ static svdag_result walk_blocks(const codec_open_params *params, native_state *s
             next_fine++;
         }
         st.blocks_by_bpw[ds.bpw]++;
-        if (ds.bpw == NATIVE_LITERAL) st.literal_colours += ds.length;
-        else st.weight_bits += (uint64_t)ds.length * ds.bpw;
+        if (ds.bpw == NATIVE_LITERAL)
+            st.literal_colours += ds.length;
+        else
+            st.weight_bits += (uint64_t)ds.length * ds.bpw;
         position += ds.length;
         bit += used;
         d += ds.size;
@@ -380,8 +390,9 @@ static void native_stats(const void *state, codec_stats *out) {
     out->weight_bits = s->weight_bits;
     out->literal_blocks = s->blocks_by_bpw[NATIVE_LITERAL];
     out->literal_bits = s->literal_colours * NATIVE_LITERAL_BITS;
-    uint64_t total = 8 * (NATIVE_HEADER_SIZE + s->page_count * NATIVE_PAGE_ENTRY_SIZE +
-                          s->descriptor_bytes) + s->bit_count;
+    uint64_t total =
+        8 * (NATIVE_HEADER_SIZE + s->page_count * NATIVE_PAGE_ENTRY_SIZE + s->descriptor_bytes) +
+        s->bit_count;
     out->header_bits = total - s->weight_bits - out->literal_bits;
 }
 

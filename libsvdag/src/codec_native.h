@@ -12,18 +12,18 @@
 /* Layout constants (spec section 9.6). */
 #define NATIVE_HEADER_SIZE 32u
 #define NATIVE_PAGE_ENTRY_SIZE 16u
-#define NATIVE_MAX_BPW 5u               /* bits per weight 0..5 */
+#define NATIVE_MAX_BPW 5u /* bits per weight 0..5 */
 /* Descriptor bpw field 7: a literal block, its colours stored as they are
  * (24 bits each, no endpoints) [NAT-012]: the exact fallback that keeps
  * every chunk within a few bytes of raw. Field value 6 is invalid. */
 #define NATIVE_LITERAL 7u
 #define NATIVE_LITERAL_BITS 24u
-#define NATIVE_KINDS 8u                 /* descriptor bpw field values 0..7 */
+#define NATIVE_KINDS 8u /* descriptor bpw field values 0..7 */
 #define NATIVE_MIN_ENDPOINT_BITS 4u
 #define NATIVE_MAX_ENDPOINT_BITS 8u
 #define NATIVE_MIN_PAGE_SHIFT 6u
 #define NATIVE_MAX_PAGE_SHIFT 24u
-#define NATIVE_PAGE_BLOCKS 32.0         /* the encoder's target of blocks per page */
+#define NATIVE_PAGE_BLOCKS 32.0 /* the encoder's target of blocks per page */
 /* Block lengths: a descriptor byte holds bpw (bits 0-2) and a length code
  * (bits 3-7): codes 0..29 are lengths 1..30, code 30 is followed by one
  * byte (length 30 + byte), code 31 by a u16 (length 286 + value). */
@@ -69,16 +69,15 @@ static inline uint32_t native_weight_table(uint32_t bpw, uint32_t w) {
 static inline void native_interpolate(const uint8_t e0[3], const uint8_t e1[3], uint32_t bpw,
                                       uint32_t w, uint8_t out[3]) {
     uint32_t f = native_weight_table(bpw, w);
-    for (int k = 0; k < 3; k++)
-        out[k] = (uint8_t)(((64u - f) * e0[k] + f * e1[k] + 32u) >> 6);
+    for (int k = 0; k < 3; k++) out[k] = (uint8_t)(((64u - f) * e0[k] + f * e1[k] + 32u) >> 6);
 }
 
 /* ---- block fitting (codec_native_fit.c) ---------------------------- */
 typedef struct native_block_fit {
-    uint8_t code0[3], code1[3];  /* endpoint codes at the stream precision */
-    uint8_t e0[3], e1[3];        /* expanded to 8 bits (bpw 0: the colour) */
-    uint64_t sse;                /* sum over the block of squared RGB error */
-    uint32_t max_error;          /* largest squared RGB error of one colour */
+    uint8_t code0[3], code1[3]; /* endpoint codes at the stream precision */
+    uint8_t e0[3], e1[3];       /* expanded to 8 bits (bpw 0: the colour) */
+    uint64_t sse;               /* sum over the block of squared RGB error */
+    uint32_t max_error;         /* largest squared RGB error of one colour */
 } native_block_fit;
 
 /* Cheap fit: principal axis, extremes, nearest levels. weights may be NULL. */
@@ -91,14 +90,13 @@ uint64_t native_block_weights(const uint8_t *rgb, uint32_t n, uint32_t bpw, cons
                               const uint8_t e1[3], uint8_t *weights, uint32_t *out_max);
 /* Least-squares endpoints for the weights of fit; keeps the better result
  * among those whose largest error stays within max_error_cap. */
-void native_refine_block(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uint8_t endpoint_bits[3],
-                         uint32_t max_error_cap, native_block_fit *fit, uint8_t *weights,
-                         uint8_t *scratch_weights);
+void native_refine_block(const uint8_t *rgb, uint32_t n, uint32_t bpw,
+                         const uint8_t endpoint_bits[3], uint32_t max_error_cap,
+                         native_block_fit *fit, uint8_t *weights, uint8_t *scratch_weights);
 
 /* ---- encoder (codec_native_encode.c) -------------------------------- */
 svdag_result native_encode_payload(const codec_encode_params *params, const uint8_t *elements,
-                                   uint64_t count, codec_buffer *out,
-                                   codec_encode_result *result);
+                                   uint64_t count, codec_buffer *out, codec_encode_result *result);
 
 /* ---- segmentation (codec_native_segment.c) ------------------------- */
 /* Kinds of block the segmentation chooses from: bpw 0..max_bpw and, at
@@ -108,16 +106,16 @@ svdag_result native_encode_payload(const codec_encode_params *params, const uint
 
 typedef struct native_segment_params {
     svdag_color_metric metric;
-    uint32_t bound2;             /* the bound on codec_element_error2 */
-    uint8_t endpoint_bits[3];    /* the chunk's endpoint precision */
-    double sse_per_color;        /* weighted blocks: estimated SSE <= this * length */
-    double overhead[NATIVE_SEG_KINDS]; /* bits per block besides its colours' bits */
-    double quant_factor;         /* scale of the along-axis quantization estimate */
-    double endpoint_quant_error; /* per-colour SSE added by endpoint precision */
+    uint32_t bound2;                           /* the bound on codec_element_error2 */
+    uint8_t endpoint_bits[3];                  /* the chunk's endpoint precision */
+    double sse_per_color;                      /* weighted blocks: estimated SSE <= this * length */
+    double overhead[NATIVE_SEG_KINDS];         /* bits per block besides its colours' bits */
+    double quant_factor;                       /* scale of the along-axis quantization estimate */
+    double endpoint_quant_error;               /* per-colour SSE added by endpoint precision */
     double inverse_levels[NATIVE_MAX_BPW + 1]; /* 1 / (2^b - 1), 0 for b = 0 */
-    uint32_t max_bpw;            /* <= NATIVE_MAX_BPW */
-    bool literal;                /* literal blocks are candidates (native, not legacy-ib) */
-    uint32_t max_length;         /* bpw-0 and literal blocks, <= NATIVE_MAX_BLOCK_LENGTH */
+    uint32_t max_bpw;                          /* <= NATIVE_MAX_BPW */
+    bool literal;                 /* literal blocks are candidates (native, not legacy-ib) */
+    uint32_t max_length;          /* bpw-0 and literal blocks, <= NATIVE_MAX_BLOCK_LENGTH */
     uint32_t max_weighted_length; /* bpw > 0 blocks, <= NATIVE_MAX_WEIGHTED_LENGTH */
 } native_segment_params;
 

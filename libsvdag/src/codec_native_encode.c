@@ -56,12 +56,12 @@ static void choose_precision(uint32_t bound2, uint8_t bits[3]) {
 
 typedef struct native_block {
     uint32_t length;
-    uint8_t kind;              /* bpw 0..5, or NATIVE_LITERAL */
+    uint8_t kind; /* bpw 0..5, or NATIVE_LITERAL */
     uint8_t code0[3], code1[3];
 } native_block;
 
 typedef struct macro_job {
-    const uint8_t *rgb;        /* all colours */
+    const uint8_t *rgb; /* all colours */
     uint32_t first_macro, macro_step, macro_count;
     uint64_t count;
     const native_segment_params *seg;
@@ -72,7 +72,7 @@ typedef struct macro_job {
     /* outputs, indexed by macro */
     native_block **blocks;
     uint32_t *block_counts, *block_capacities;
-    uint8_t *weights;          /* count bytes: the weight of every colour */
+    uint8_t *weights; /* count bytes: the weight of every colour */
     bool failed;
 } macro_job;
 
@@ -81,7 +81,7 @@ typedef struct fit_ctx {
     const uint8_t *bits;
     svdag_color_metric metric;
     uint32_t bound2;
-    uint8_t *weights, *scratch;  /* NATIVE_MAX_BLOCK_LENGTH each */
+    uint8_t *weights, *scratch; /* NATIVE_MAX_BLOCK_LENGTH each */
 } fit_ctx;
 
 static bool meets_bound(const native_block_fit *f, uint32_t n, svdag_color_metric metric,
@@ -94,7 +94,8 @@ static bool meets_bound(const native_block_fit *f, uint32_t n, svdag_color_metri
  * in bits 24-47, a channel a byte. */
 static uint64_t pack_codes(const uint8_t code0[3], const uint8_t code1[3]) {
     uint64_t v = 0;
-    for (int k = 0; k < 3; k++) v |= (uint64_t)code0[k] << (8 * k) | (uint64_t)code1[k] << (24 + 8 * k);
+    for (int k = 0; k < 3; k++)
+        v |= (uint64_t)code0[k] << (8 * k) | (uint64_t)code1[k] << (24 + 8 * k);
     return v;
 }
 
@@ -158,8 +159,8 @@ static bool run_blocks(macro_job *j, const uint8_t *rgb, uint8_t *w, const cut_b
                 e1[q] = native_expand(b->code1[q], j->bits[q]);
             }
             uint32_t worst;
-            native_block_weights(rgb + 3 * (size_t)c->start, c->length, kind, e0, e1,
-                                 w + c->start, &worst);
+            native_block_weights(rgb + 3 * (size_t)c->start, c->length, kind, e0, e1, w + c->start,
+                                 &worst);
         }
         bits += 8u * descriptor_size(c->length) + native_record_bits(j->bits, kind, c->length);
     }
@@ -300,8 +301,7 @@ static uint64_t payload_bytes(uint64_t count, uint32_t page_shift, uint64_t desc
 }
 
 svdag_result native_encode_payload(const codec_encode_params *params, const uint8_t *elements,
-                                   uint64_t count, codec_buffer *out,
-                                   codec_encode_result *result) {
+                                   uint64_t count, codec_buffer *out, codec_encode_result *result) {
     /* Every block meets the bound: literal blocks are the exact fallback. */
     result->over_bound = 0;
     if (params->channel_count != 3 ||
@@ -358,8 +358,21 @@ svdag_result native_encode_payload(const codec_encode_params *params, const uint
     if (threads > SVDAG_MAX_THREADS) threads = SVDAG_MAX_THREADS;
     macro_job jobs[SVDAG_MAX_THREADS];
     for (uint32_t t = 0; t < threads; t++) {
-        jobs[t] = (macro_job){elements, t, threads, macro_count, count, &seg, bits, params->metric,
-                              bound2, a, blocks, block_counts, block_capacities, weights, false};
+        jobs[t] = (macro_job){elements,
+                              t,
+                              threads,
+                              macro_count,
+                              count,
+                              &seg,
+                              bits,
+                              params->metric,
+                              bound2,
+                              a,
+                              blocks,
+                              block_counts,
+                              block_capacities,
+                              weights,
+                              false};
     }
     if (macro_count) svdag_parallel_run(threads, encode_macros, jobs, sizeof *jobs);
     for (uint32_t t = 0; t < threads; t++)
@@ -383,8 +396,9 @@ svdag_result native_encode_payload(const codec_encode_params *params, const uint
      * larger than the colours as they are plus its fixed costs. */
     uint64_t literal_descriptors = 0;
     for (uint32_t m = 0; m < macro_count; m++) {
-        uint64_t n = count - (uint64_t)m * NATIVE_MACRO < NATIVE_MACRO ? count - (uint64_t)m * NATIVE_MACRO
-                                                                       : NATIVE_MACRO;
+        uint64_t n = count - (uint64_t)m * NATIVE_MACRO < NATIVE_MACRO
+                         ? count - (uint64_t)m * NATIVE_MACRO
+                         : NATIVE_MACRO;
         literal_descriptors += descriptor_size((uint32_t)n);
     }
     uint32_t literal_shift = choose_page_shift(count, macro_count);

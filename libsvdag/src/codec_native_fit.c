@@ -19,7 +19,8 @@ static bool principal_axis(const uint8_t *rgb, uint32_t n, double mean[3], doubl
     for (int k = 0; k < 3; k++) mean[k] = s[k] / n;
     double c[6] = {0, 0, 0, 0, 0, 0}; /* xx yy zz xy xz yz */
     for (uint32_t i = 0; i < n; i++) {
-        double d0 = rgb[3 * i] - mean[0], d1 = rgb[3 * i + 1] - mean[1], d2 = rgb[3 * i + 2] - mean[2];
+        double d0 = rgb[3 * i] - mean[0], d1 = rgb[3 * i + 1] - mean[1],
+               d2 = rgb[3 * i + 2] - mean[2];
         c[0] += d0 * d0;
         c[1] += d1 * d1;
         c[2] += d2 * d2;
@@ -150,9 +151,7 @@ void native_fit_block(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uint8_
         out->max_error = worst;
         return;
     }
-    if (!principal_axis(rgb, n, mean, axis)) {
-        axis[0] = axis[1] = axis[2] = 0;
-    }
+    if (!principal_axis(rgb, n, mean, axis)) { axis[0] = axis[1] = axis[2] = 0; }
     double tmin = 0, tmax = 0;
     for (uint32_t i = 0; i < n; i++) {
         double t = (rgb[3 * i] - mean[0]) * axis[0] + (rgb[3 * i + 1] - mean[1]) * axis[1] +
@@ -177,9 +176,9 @@ void native_fit_block(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uint8_
     out->sse = assign_weights(rgb, n, bpw, out->e0, out->e1, weights, &out->max_error);
 }
 
-void native_refine_block(const uint8_t *rgb, uint32_t n, uint32_t bpw, const uint8_t endpoint_bits[3],
-                         uint32_t max_error_cap, native_block_fit *fit, uint8_t *weights,
-                         uint8_t *trial_w) {
+void native_refine_block(const uint8_t *rgb, uint32_t n, uint32_t bpw,
+                         const uint8_t endpoint_bits[3], uint32_t max_error_cap,
+                         native_block_fit *fit, uint8_t *weights, uint8_t *trial_w) {
     if (bpw == 0 || n < 2) return;
     for (int round = 0; round < 2; round++) {
         /* Least squares for c_i ~ (1 - a_i) e0 + a_i e1 with the weights fixed. */

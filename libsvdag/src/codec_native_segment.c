@@ -34,17 +34,17 @@ typedef struct segment_state {
     const uint8_t *rgb;
     const native_segment_params *p;
     uint32_t n, levels;
-    uint32_t kinds;              /* bpw 0..max_bpw, then the literal kind */
-    int64_t *s1;                 /* 3 per position: prefix sums of r, g, b */
-    int64_t *s2;                 /* 6 per position: rr gg bb rg rb gb */
-    uint8_t *table;              /* sparse tables: [level][position][min r, max r, min g, max g, min b, max b] */
+    uint32_t kinds; /* bpw 0..max_bpw, then the literal kind */
+    int64_t *s1;    /* 3 per position: prefix sums of r, g, b */
+    int64_t *s2;    /* 6 per position: rr gg bb rg rb gb */
+    uint8_t *table; /* sparse tables: [level][position][min r, max r, min g, max g, min b, max b] */
     double *best;
-    uint32_t *ends;              /* (n + 1) per kind */
-    uint32_t *deque;             /* (n + 1) per kind */
+    uint32_t *ends;  /* (n + 1) per kind */
+    uint32_t *deque; /* (n + 1) per kind */
     uint32_t *choice;
-    uint32_t *window;            /* 6 * (n + 1): the bpw-0 sweep's min/max deques */
-    uint8_t near_code[3][256];   /* nearest code of the precision per 8-bit value */
-    uint8_t near_value[3][256];  /* its expansion */
+    uint32_t *window;           /* 6 * (n + 1): the bpw-0 sweep's min/max deques */
+    uint8_t near_code[3][256];  /* nearest code of the precision per 8-bit value */
+    uint8_t near_value[3][256]; /* its expansion */
 } segment_state;
 
 static inline uint32_t floor_log2(uint32_t v) { return 31u - (uint32_t)__builtin_clz(v); }
@@ -135,7 +135,8 @@ static uint64_t bpw0_sse(const segment_state *r, uint32_t s, uint32_t e) {
 
 /* Upper bound of the largest error2 of the bpw-0 block with the box
  * [lo, hi] per channel (its colour is the box centre's nearest code). */
-static uint32_t bpw0_box_error2(const segment_state *r, const uint32_t lo[3], const uint32_t hi[3]) {
+static uint32_t bpw0_box_error2(const segment_state *r, const uint32_t lo[3],
+                                const uint32_t hi[3]) {
     uint32_t sum = 0;
     for (int k = 0; k < 3; k++) {
         uint32_t c = r->near_value[k][bpw0_target_max(lo[k], hi[k])];
@@ -209,8 +210,8 @@ static double estimate_sse(const segment_state *r, uint32_t s, uint32_t e, uint3
         if (shape < 0.0) shape = 0.0;
     }
     double il = p->inverse_levels[b];
-    return (trace - lambda) +
-           n * (p->quant_factor * shape * range2 * il * il * (1.0 / 12.0) + p->endpoint_quant_error);
+    return (trace - lambda) + n * (p->quant_factor * shape * range2 * il * il * (1.0 / 12.0) +
+                                   p->endpoint_quant_error);
 }
 
 static size_t align64(size_t v) { return (v + 63) & ~(size_t)63; }
@@ -222,14 +223,14 @@ static uint32_t table_levels(uint32_t n) {
 
 size_t native_segment_scratch_size(uint32_t n) {
     size_t sz = align64(sizeof(segment_state));
-    sz += align64(sizeof(int64_t) * 3 * ((size_t)n + 1));              /* s1 */
-    sz += align64(sizeof(int64_t) * 6 * ((size_t)n + 1));              /* s2 */
-    sz += align64(sizeof(double) * ((size_t)n + 1));                   /* best */
+    sz += align64(sizeof(int64_t) * 3 * ((size_t)n + 1));                 /* s1 */
+    sz += align64(sizeof(int64_t) * 6 * ((size_t)n + 1));                 /* s2 */
+    sz += align64(sizeof(double) * ((size_t)n + 1));                      /* best */
     sz += align64(sizeof(uint32_t) * ((size_t)n + 1) * NATIVE_SEG_KINDS); /* ends */
     sz += align64(sizeof(uint32_t) * ((size_t)n + 1) * NATIVE_SEG_KINDS); /* deques */
-    sz += align64(sizeof(uint32_t) * ((size_t)n + 1));                 /* choice */
-    sz += align64(sizeof(uint32_t) * 6 * ((size_t)n + 1));             /* sweep windows */
-    sz += (size_t)table_levels(n) * 6 * n;                             /* sparse tables */
+    sz += align64(sizeof(uint32_t) * ((size_t)n + 1));                    /* choice */
+    sz += align64(sizeof(uint32_t) * 6 * ((size_t)n + 1));                /* sweep windows */
+    sz += (size_t)table_levels(n) * 6 * n;                                /* sparse tables */
     return sz;
 }
 

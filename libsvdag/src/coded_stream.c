@@ -10,8 +10,8 @@
 
 svdag_result svdag_streams_alloc(svdag_reader *r) {
     if (r->streams) return SVDAG_OK;
-    r->streams = svdag_calloc(&r->allocator, r->stream_count ? r->stream_count : 1,
-                              sizeof *r->streams);
+    r->streams =
+        svdag_calloc(&r->allocator, r->stream_count ? r->stream_count : 1, sizeof *r->streams);
     return r->streams ? SVDAG_OK : SVDAG_ERR_OUT_OF_MEMORY;
 }
 
@@ -23,8 +23,8 @@ void svdag_streams_free(svdag_reader *r) {
             if (s->chunks[c].state && s->codec) s->codec->close(&r->allocator, s->chunks[c].state);
             svdag_free(&r->allocator, s->chunks[c].owned, s->chunks[c].owned_size);
         }
-        svdag_free(&r->allocator, s->chunks, (size_t)(s->chunk_count ? s->chunk_count : 1) *
-                                                 sizeof *s->chunks);
+        svdag_free(&r->allocator, s->chunks,
+                   (size_t)(s->chunk_count ? s->chunk_count : 1) * sizeof *s->chunks);
     }
 }
 
@@ -84,9 +84,10 @@ static svdag_result open_chunks(svdag_reader *r, reader_stream *st, uint32_t ind
     bool uniform = true;
     for (uint64_t c = 0; c < chunk_count; c++) {
         const uint8_t *en = ci->data + SVDAG_CHUNK_INDEX_HEADER_SIZE + c * SVDAG_CHUNK_ENTRY_SIZE;
-        uint64_t at = ci->info.codec == SVDAG_CODEC_NONE
-                          ? ci->info.offset + SVDAG_CHUNK_INDEX_HEADER_SIZE + c * SVDAG_CHUNK_ENTRY_SIZE
-                          : ci->info.offset;
+        uint64_t at =
+            ci->info.codec == SVDAG_CODEC_NONE
+                ? ci->info.offset + SVDAG_CHUNK_INDEX_HEADER_SIZE + c * SVDAG_CHUNK_ENTRY_SIZE
+                : ci->info.offset;
         uint64_t first = svdag_load64(en + SVDAG_CHUNK_FIRST_ELEMENT);
         uint64_t count = svdag_load64(en + SVDAG_CHUNK_ELEMENT_COUNT);
         uint64_t offset = svdag_load64(en + SVDAG_CHUNK_OFFSET);
@@ -116,15 +117,16 @@ static svdag_result open_chunks(svdag_reader *r, reader_stream *st, uint32_t ind
                               (unsigned long long)c, codec, (unsigned long long)stored,
                               (unsigned long long)decoded);
         const uint8_t *bytes = d + offset;
-        if (!r->skip_checksums && svdag_xxh64(bytes, (size_t)stored) != svdag_load64(en + SVDAG_CHUNK_CHECKSUM))
+        if (!r->skip_checksums &&
+            svdag_xxh64(bytes, (size_t)stored) != svdag_load64(en + SVDAG_CHUNK_CHECKSUM))
             return svdag_fail(e, SVDAG_ERR_CHECKSUM, "CHK-006", s->offset + offset,
                               "chunk %llu checksum mismatch", (unsigned long long)c);
         reader_chunk *k = &st->chunks[c];
         k->first = first;
         k->count = count;
         /* Equal chunks but a shorter last one let find_chunk divide. */
-        if (c > 0 && (c + 1 < chunk_count ? count != st->chunks[0].count
-                                          : count > st->chunks[0].count))
+        if (c > 0 &&
+            (c + 1 < chunk_count ? count != st->chunks[0].count : count > st->chunks[0].count))
             uniform = false;
         const uint8_t *payload = bytes;
         uint64_t file_offset = s->offset + offset;
@@ -154,8 +156,8 @@ static svdag_result open_chunks(svdag_reader *r, reader_stream *st, uint32_t ind
             payload = k->owned;
             file_offset = UINT64_MAX;
         }
-        svdag_result res = open_chunk(r, st, k, payload, decoded, file_offset,
-                                      s->offset + offset, e);
+        svdag_result res =
+            open_chunk(r, st, k, payload, decoded, file_offset, s->offset + offset, e);
         if (res) return res;
         next_element = first + count;
         end = offset + stored;
@@ -186,8 +188,7 @@ svdag_result svdag_check_coded_stream(svdag_reader *r, uint32_t index, svdag_err
     if (channels < 1 || channels > SVDAG_RAW_MAX_CHANNELS || type != SVDAG_CHANNEL_U8 ||
         svdag_load64(d + SVDAG_CSTR_RESERVED))
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CSTR-001", s->offset,
-                          "coded stream header invalid (%u channels of type %u)", channels,
-                          type);
+                          "coded stream header invalid (%u channels of type %u)", channels, type);
     if (count != r->attribute_count)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CSTR-002", s->offset + SVDAG_CSTR_ELEMENT_COUNT,
                           "coded stream has %llu elements for %llu attributes",
@@ -200,7 +201,7 @@ svdag_result svdag_check_coded_stream(svdag_reader *r, uint32_t index, svdag_err
     si->channel_count = channels;
     si->channel_type = SVDAG_CHANNEL_U8;
     si->semantic = semantic <= SVDAG_SEMANTIC_SCALAR ? (svdag_semantic)semantic
-                                                      : SVDAG_SEMANTIC_GENERIC; /* [RAW-005] */
+                                                     : SVDAG_SEMANTIC_GENERIC; /* [RAW-005] */
     si->element_count = count;
     si->element_size = channels;
     si->data = NULL;
@@ -217,11 +218,9 @@ svdag_result svdag_check_coded_stream(svdag_reader *r, uint32_t index, svdag_err
     if (channels < st->codec->min_channels || channels > st->codec->max_channels)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CSTR-003", s->offset,
                           "%s streams cannot have %u channels", st->codec->name, channels);
-    if (!chunk_count && index > 0 &&
-        r->sections[index - 1].info.type == SVDAG_SECTION_CHUNK_INDEX)
+    if (!chunk_count && index > 0 && r->sections[index - 1].info.type == SVDAG_SECTION_CHUNK_INDEX)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CHK-001", s->offset,
-                          "stream %u has a chunk index but its header says unchunked",
-                          s->param);
+                          "stream %u has a chunk index but its header says unchunked", s->param);
     if (chunk_count) {
         res = open_chunks(r, st, index, chunk_count, e);
     } else {
@@ -250,8 +249,10 @@ static uint64_t find_chunk(const reader_stream *s, uint64_t index) {
     uint64_t lo = 0, hi = s->chunk_count;
     while (hi - lo > 1) {
         uint64_t mid = lo + (hi - lo) / 2;
-        if (s->chunks[mid].first <= index) lo = mid;
-        else hi = mid;
+        if (s->chunks[mid].first <= index)
+            lo = mid;
+        else
+            hi = mid;
     }
     return lo;
 }
@@ -300,7 +301,9 @@ svdag_result svdag_reader_attribute_batch(const svdag_reader *r, uint32_t stream
     }
     /* Runs of indices inside one chunk go to the codec together with one
      * cursor, which carries the block of the previous lookup. */
-    enum { RUN = 256 };
+    enum {
+        RUN = 256
+    };
     uint64_t local[RUN];
     size_t i = 0;
     while (i < count) {
@@ -320,9 +323,8 @@ svdag_result svdag_reader_attribute_batch(const svdag_reader *r, uint32_t stream
     return SVDAG_OK;
 }
 
-svdag_result svdag_reader_attribute_range(const svdag_reader *r, uint32_t stream,
-                                            uint64_t first, uint64_t count, void *out,
-                                            size_t out_size) {
+svdag_result svdag_reader_attribute_range(const svdag_reader *r, uint32_t stream, uint64_t first,
+                                          uint64_t count, void *out, size_t out_size) {
     const reader_stream *s;
     svdag_result res = stream_for(r, stream, &s);
     if (res) return res;

@@ -45,8 +45,10 @@ uint8_t *codec_buffer_append(codec_buffer *b, const void *bytes, size_t n) {
         b->capacity = cap;
     }
     uint8_t *p = b->data + b->size;
-    if (bytes) memcpy(p, bytes, n);
-    else memset(p, 0, n);
+    if (bytes)
+        memcpy(p, bytes, n);
+    else
+        memset(p, 0, n);
     b->size += n;
     return p;
 }
@@ -75,8 +77,8 @@ typedef struct encoded_chunk {
 /* The error of a stream as decoded, summed over its chunks. */
 typedef struct stream_error {
     uint64_t over_bound;
-    uint32_t max2;               /* largest codec_element_error2 */
-    double sum2;                 /* sum of codec_element_error2 */
+    uint32_t max2; /* largest codec_element_error2 */
+    double sum2;   /* sum of codec_element_error2 */
 } stream_error;
 
 /* Decodes a payload with the codec's own decoder and measures its error
@@ -93,7 +95,9 @@ static svdag_result measure_chunk(const codec_vtable *codec, const codec_encode_
     svdag_result r = codec->open(&op, k->payload.data, k->payload.size, &state, &e);
     if (r) return r == SVDAG_ERR_OUT_OF_MEMORY ? r : SVDAG_ERR_CODEC;
     /* A slice at a time keeps the scratch small for any chunk size. */
-    enum { SLICE = 2048 };
+    enum {
+        SLICE = 2048
+    };
     uint8_t decoded[SLICE * 16];
     uint32_t ch = p->channel_count;
     for (uint64_t first = 0; first < k->count; first += SLICE) {
@@ -120,8 +124,8 @@ static svdag_result encode_chunks(const codec_vtable *codec, const codec_encode_
         k->count = count - k->first < chunk_size ? count - k->first : chunk_size;
         k->payload.allocator = p->allocator;
         codec_encode_result res = {0};
-        svdag_result r = codec->encode(p, elements + k->first * p->channel_count, k->count,
-                                       &k->payload, &res);
+        svdag_result r =
+            codec->encode(p, elements + k->first * p->channel_count, k->count, &k->payload, &res);
         if (r) return r;
         if (k->payload.failed) return SVDAG_ERR_OUT_OF_MEMORY;
         err->over_bound += res.over_bound;
@@ -235,11 +239,9 @@ bool svdag_color_reports_valid(const svdag_color_encode_options *o) {
     return true;
 }
 
-svdag_color_report *svdag_color_report_slot(const svdag_color_encode_options *o,
-                                            uint32_t stream) {
+svdag_color_report *svdag_color_report_slot(const svdag_color_encode_options *o, uint32_t stream) {
     if (!o->report || stream >= o->report_count) return NULL;
-    return (svdag_color_report *)(void *)((uint8_t *)o->report +
-                                          (size_t)stream * report_stride(o));
+    return (svdag_color_report *)(void *)((uint8_t *)o->report + (size_t)stream * report_stride(o));
 }
 
 void svdag_color_reports_clear(const svdag_color_encode_options *o) {
@@ -271,10 +273,9 @@ static void fill_report(svdag_color_report *slot, const codec_vtable *codec,
 svdag_result svdag_color_encode_stream(const svdag_allocator *allocator,
                                        const svdag_color_encode_options *o,
                                        uint32_t default_threads, uint32_t channel_count,
-                                       uint32_t semantic, const uint8_t *elements,
-                                       uint64_t count, codec_buffer *section,
-                                       codec_buffer *chunk_index, uint32_t *out_type,
-                                       svdag_color_report *out_report) {
+                                       uint32_t semantic, const uint8_t *elements, uint64_t count,
+                                       codec_buffer *section, codec_buffer *chunk_index,
+                                       uint32_t *out_type, svdag_color_report *out_report) {
     const codec_vtable *codec = codec_for_id(o->codec);
     if (!codec)
         return o->codec == SVDAG_COLOR_NATIVE ? SVDAG_ERR_UNSUPPORTED_CODEC
@@ -285,9 +286,9 @@ svdag_result svdag_color_encode_stream(const svdag_allocator *allocator,
         return SVDAG_ERR_INVALID_ARGUMENT;
     *out_type = codec->section_type;
     section->allocator = chunk_index->allocator = allocator;
-    codec_encode_params p = {allocator, channel_count, o->metric, o->max_error,
-                             o->bits_per_weight,
-                             o->thread_count ? o->thread_count : default_threads};
+    codec_encode_params p = {
+        allocator,    channel_count,      o->metric,
+        o->max_error, o->bits_per_weight, o->thread_count ? o->thread_count : default_threads};
     if (p.thread_count < 1) p.thread_count = 1;
     if (p.thread_count > SVDAG_MAX_THREADS) p.thread_count = SVDAG_MAX_THREADS;
     stream_error err = {0, 0, 0.0};
@@ -310,8 +311,10 @@ svdag_result svdag_color_encode_stream(const svdag_allocator *allocator,
             codec_buffer_free(&s);
             codec_buffer_free(&c);
             if (r) return r;
-            if (bits <= target_bits) hi = mid;
-            else lo = mid;
+            if (bits <= target_bits)
+                hi = mid;
+            else
+                lo = mid;
         }
         p.max_error = hi;
         r = encode_once(codec, &p, o, semantic, elements, count, section, chunk_index, &err);

@@ -123,7 +123,7 @@ typedef struct codec_buffer {
     const svdag_allocator *allocator;
     uint8_t *data;
     size_t size, capacity;
-    bool failed;                 /* an allocation failed; data is incomplete */
+    bool failed; /* an allocation failed; data is incomplete */
 } codec_buffer;
 
 /* Appends n bytes (copies bytes when non-NULL, else zero-fills) and
@@ -169,20 +169,20 @@ uint32_t codec_threshold2(double max_error);
 /* ---- parameters ------------------------------------------------------ */
 typedef struct codec_encode_params {
     const svdag_allocator *allocator;
-    uint32_t channel_count;      /* channels per element (u8 each) */
+    uint32_t channel_count; /* channels per element (u8 each) */
     svdag_color_metric metric;
-    double max_error;            /* in the metric's unit; 0: as exact as the codec can */
-    uint32_t bits_per_weight;    /* codec-specific; 0 = the codec's default */
-    uint32_t thread_count;       /* >= 1; output must not depend on it */
+    double max_error;         /* in the metric's unit; 0: as exact as the codec can */
+    uint32_t bits_per_weight; /* codec-specific; 0 = the codec's default */
+    uint32_t thread_count;    /* >= 1; output must not depend on it */
 } codec_encode_params;
 
 typedef struct codec_open_params {
     const svdag_allocator *allocator;
-    uint32_t channel_count;      /* from the stream header, already checked for the codec */
-    uint64_t element_count;      /* elements of this chunk (from the stream header or
+    uint32_t channel_count; /* from the stream header, already checked for the codec */
+    uint64_t element_count; /* elements of this chunk (from the stream header or
                                     the chunk index); the payload must describe exactly
                                     these */
-    uint64_t file_offset;        /* absolute offset of payload byte 0, or UINT64_MAX */
+    uint64_t file_offset;   /* absolute offset of payload byte 0, or UINT64_MAX */
 } codec_open_params;
 
 /* Persistent position of decode_sorted: codec-defined meaning (e.g. block
@@ -193,12 +193,12 @@ typedef struct codec_cursor {
 } codec_cursor;
 
 typedef struct codec_stats {
-    uint64_t block_count;        /* blocks (all macro blocks) */
-    uint64_t blocks_by_bpw[17];  /* blocks per bits per weight, 0..16 */
-    uint64_t header_bits;        /* bits of headers, endpoints, tables */
-    uint64_t weight_bits;        /* bits of the weight stream */
-    uint64_t literal_blocks;     /* native: blocks storing their colours as they are */
-    uint64_t literal_bits;       /* and their colours' bits */
+    uint64_t block_count;       /* blocks (all macro blocks) */
+    uint64_t blocks_by_bpw[17]; /* blocks per bits per weight, 0..16 */
+    uint64_t header_bits;       /* bits of headers, endpoints, tables */
+    uint64_t weight_bits;       /* bits of the weight stream */
+    uint64_t literal_blocks;    /* native: blocks storing their colours as they are */
+    uint64_t literal_bits;      /* and their colours' bits */
 } codec_stats;
 
 /* What an encoder tells the framework besides the payload. */
@@ -212,8 +212,8 @@ typedef struct codec_encode_result {
 
 typedef struct codec_vtable {
     svdag_color_codec id;
-    uint32_t section_type;       /* 0x0030, 0x0031, 0x0032 */
-    const char *name;            /* "legacy-ib", "fixed-ia", "native" */
+    uint32_t section_type; /* 0x0030, 0x0031, 0x0032 */
+    const char *name;      /* "legacy-ib", "fixed-ia", "native" */
     /* Channel counts the codec accepts: min..max (legacy-ib, fixed-ia: 3..3). */
     uint32_t min_channels, max_channels;
     svdag_result (*encode)(const codec_encode_params *params, const uint8_t *elements,
@@ -221,8 +221,8 @@ typedef struct codec_vtable {
     svdag_result (*open)(const codec_open_params *params, const uint8_t *payload,
                          uint64_t payload_size, void **out_state, svdag_error *e);
     void (*decode_one)(const void *state, uint64_t index, uint8_t *out);
-    void (*decode_sorted)(const void *state, const uint64_t *indices, size_t count,
-                          uint8_t *out, codec_cursor *cursor);
+    void (*decode_sorted)(const void *state, const uint64_t *indices, size_t count, uint8_t *out,
+                          codec_cursor *cursor);
     void (*decode_range)(const void *state, uint64_t first, uint64_t count, uint8_t *out);
     void (*close)(const svdag_allocator *allocator, void *state);
     void (*stats)(const void *state, codec_stats *out); /* optional */
@@ -250,10 +250,9 @@ const codec_vtable *codec_for_section_type(uint32_t type);
 svdag_result svdag_color_encode_stream(const svdag_allocator *allocator,
                                        const svdag_color_encode_options *o,
                                        uint32_t default_threads, uint32_t channel_count,
-                                       uint32_t semantic, const uint8_t *elements,
-                                       uint64_t count, codec_buffer *section,
-                                       codec_buffer *chunk_index, uint32_t *out_type,
-                                       svdag_color_report *out_report);
+                                       uint32_t semantic, const uint8_t *elements, uint64_t count,
+                                       codec_buffer *section, codec_buffer *chunk_index,
+                                       uint32_t *out_type, svdag_color_report *out_report);
 
 /* The caller's array of reports (svdag_color_encode_options.report): its
  * elements are report[0].struct_size bytes apart, the size the caller's
@@ -261,8 +260,7 @@ svdag_result svdag_color_encode_stream(const svdag_allocator *allocator,
  * same struct_size of at least the 1.0 size. */
 bool svdag_color_reports_valid(const svdag_color_encode_options *o);
 /* The report of stream s, or NULL when the caller asked for none. */
-svdag_color_report *svdag_color_report_slot(const svdag_color_encode_options *o,
-                                            uint32_t stream);
+svdag_color_report *svdag_color_report_slot(const svdag_color_encode_options *o, uint32_t stream);
 /* Every report emptied, struct_size kept (streams not coded by the call). */
 void svdag_color_reports_clear(const svdag_color_encode_options *o);
 
@@ -311,9 +309,7 @@ static inline uint8_t codec_lerp8(uint32_t e0, uint32_t e1, uint32_t w, uint32_t
  * recip = ceil(2^32 / d): exact for d <= 255 and every numerator below
  * 2^24 (the error term x * (recip * d - 2^32) / (d * 2^32) stays below
  * 1 / d), so decoders avoid three divisions per element. */
-static inline uint64_t codec_recip(uint32_t d) {
-    return ((((uint64_t)1 << 32) + d - 1) / d);
-}
+static inline uint64_t codec_recip(uint32_t d) { return ((((uint64_t)1 << 32) + d - 1) / d); }
 static inline uint8_t codec_lerp8_fast(uint32_t e0, uint32_t e1, uint32_t w, uint32_t d,
                                        uint64_t recip) {
     uint64_t x = e0 * (d - w) + e1 * w + (d >> 1);
@@ -324,16 +320,16 @@ static inline uint8_t codec_lerp8_fast(uint32_t e0, uint32_t e1, uint32_t w, uin
  * them): mean, and a unit direction of largest variance (power iteration
  * with a fixed number of steps, so it is deterministic). Extremes of the
  * projections give the line segment [lo, hi] along the axis. */
-void codec_principal_axis(const uint8_t *rgb, size_t n, double mean[3], double axis[3],
-                          double *lo, double *hi);
+void codec_principal_axis(const uint8_t *rgb, size_t n, double mean[3], double axis[3], double *lo,
+                          double *hi);
 
 /* ---- line blocks: two RGB565 endpoints and one weight per colour ------ */
 /* The error bound an encoder works against, in squared 8-bit units
  * (codec_element_error2). */
 typedef struct codec_bound {
     svdag_color_metric metric;
-    uint32_t max2;               /* MAX_RGB: every element's error2 <= max2 */
-    double rms2;                 /* RMS_RGB: sum of error2 <= rms2 * n */
+    uint32_t max2; /* MAX_RGB: every element's error2 <= max2 */
+    double rms2;   /* RMS_RGB: sum of error2 <= rms2 * n */
     /* Optional floors, one per element of the run codec_fit_line_run works
      * on (NULL: none): element i may have error2 up to max(max2, floor2[i])
      * (RMS: the block's sum up to the sum of max(rms2, floor2[i])). A
@@ -348,9 +344,9 @@ static inline bool codec_bound_ok_sum(const codec_bound *b, uint64_t sum2, uint6
 }
 
 typedef struct codec_line_fit {
-    uint32_t endpoints;          /* e0 in bits 0-15, e1 in bits 16-31, RGB565 */
-    uint32_t max2;               /* largest element error2 */
-    uint64_t sum2;               /* sum of element error2 */
+    uint32_t endpoints; /* e0 in bits 0-15, e1 in bits 16-31, RGB565 */
+    uint32_t max2;      /* largest element error2 */
+    uint64_t sum2;      /* sum of element error2 */
 } codec_line_fit;
 
 /* Fits n >= 1 RGB colours with a line block of bpw (1..8) bits per
@@ -371,7 +367,7 @@ uint32_t codec_line_weight(const uint8_t *c, const uint8_t *e0, const uint8_t *e
  * holds the sums over colours 0..i-1 of r, g, b, rr, rg, rb, gg, gb, bb,
  * so the mean and covariance of any sub-run cost O(1). */
 typedef struct codec_prefix {
-    uint64_t *rows;              /* (capacity + 1) * 9 */
+    uint64_t *rows; /* (capacity + 1) * 9 */
     size_t capacity;
 } codec_prefix;
 bool codec_prefix_init(codec_prefix *p, const svdag_allocator *a, size_t capacity);

@@ -5,8 +5,8 @@
 #include "reader_internal.h"
 
 typedef struct level_counts {
-    uint64_t *rank;      /* start bits before each 64-word block */
-    uint64_t *voxels;    /* per node */
+    uint64_t *rank;   /* start bits before each 64-word block */
+    uint64_t *voxels; /* per node */
     uint64_t *attributes;
     uint64_t nodes;
 } level_counts;
@@ -110,7 +110,8 @@ svdag_result svdag_check_counters(svdag_reader *r, svdag_error *e) {
     svdag_result res = SVDAG_OK;
     for (uint32_t p = 0; p < r->part_count && !res; p++) {
         const svdag_part_info *pi = &r->parts[p].info;
-        if (pi->root == SVDAG_PART_EMPTY_ROOT) res = check_part(r, p, 0, 0, e);
+        if (pi->root == SVDAG_PART_EMPTY_ROOT)
+            res = check_part(r, p, 0, 0, e);
         else if (pi->root_level == leaf_level) {
             uint64_t m = level_leaf(leaves, pi->root);
             res = check_part(r, p, svdag_popcount64(m),

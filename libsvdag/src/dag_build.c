@@ -107,8 +107,8 @@ static uint32_t intern_leaf(const svdag_allocator *a, built_level *lv, uint64_t 
 /* Returns the word offset of the node w[0..n), appending it (with its
  * counter overflow entries) if new; UINT32_MAX on failure, with the reason
  * in *failure. */
-static uint32_t intern_node(const svdag_allocator *a, built_level *lv, const uint32_t *w,
-                            size_t n, svdag_counter_mode mode, const uint64_t *overflow_values,
+static uint32_t intern_node(const svdag_allocator *a, built_level *lv, const uint32_t *w, size_t n,
+                            svdag_counter_mode mode, const uint64_t *overflow_values,
                             const size_t *overflow_words, size_t overflow_n,
                             svdag_result *failure) {
     *failure = SVDAG_ERR_OUT_OF_MEMORY;
@@ -149,8 +149,8 @@ static uint32_t intern_node(const svdag_allocator *a, built_level *lv, const uin
 }
 
 /* Leaf level: group sorted unique codes by brick. */
-static svdag_result build_leaves(svdag_builder *b, built_level *lv, const uint64_t *codes,
-                                 size_t n, cell_list *cells) {
+static svdag_result build_leaves(svdag_builder *b, built_level *lv, const uint64_t *codes, size_t n,
+                                 cell_list *cells) {
     size_t c = 0;
     for (size_t i = 0; i < n;) {
         uint64_t brick = codes[i] >> 6;
@@ -173,8 +173,8 @@ static svdag_result build_leaves(svdag_builder *b, built_level *lv, const uint64
  * child_count (in child order): its words, counters and overflow entries.
  * Returns the node's offset in *out_ref and its count in *out_total. */
 svdag_result svdag_dag_make_node(svdag_builder *b, built_level *lv, uint32_t mask,
-                                 const uint32_t *child_ref, const uint64_t *child_count,
-                                 uint32_t k, uint32_t *out_ref, uint64_t *out_total) {
+                                 const uint32_t *child_ref, const uint64_t *child_count, uint32_t k,
+                                 uint32_t *out_ref, uint64_t *out_total) {
     svdag_counter_mode mode = b->counters;
     bool lod = b->attribute_mode == SVDAG_ATTRIBUTES_LOD;
     uint32_t w[17];
@@ -260,8 +260,7 @@ static pthread_once_t srgb_table_once = PTHREAD_ONCE_INIT;
 static void srgb_fill(void) {
     for (int i = 0; i < 256; i++) {
         double c = i / 255.0;
-        srgb_to_linear_table[i] =
-            (float)(c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4));
+        srgb_to_linear_table[i] = (float)(c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4));
     }
 }
 
@@ -410,8 +409,8 @@ static uint32_t key_bits_of(const uint64_t *k, size_t n, uint32_t low_bit) {
  * input by its index). Pass 1 only counts; pass 2 writes from out_begin. */
 typedef struct compact_job {
     const uint64_t *keys;
-    const uint32_t *order;       /* input index per key (gather path) */
-    const uint8_t *input;        /* input attributes (gather path) */
+    const uint32_t *order; /* input index per key (gather path) */
+    const uint8_t *input;  /* input attributes (gather path) */
     size_t n, begin, end;
     uint32_t low, element_size;
     uint64_t *out_codes;
@@ -439,7 +438,8 @@ static void compact_write(void *arg) {
         uint64_t k = j->keys[i];
         j->out_codes[o] = k >> j->low;
         if (es && j->low) {
-            for (uint32_t c = 0; c < es; c++) j->out_attributes[o * es + c] = (uint8_t)(k >> (8 * c));
+            for (uint32_t c = 0; c < es; c++)
+                j->out_attributes[o * es + c] = (uint8_t)(k >> (8 * c));
         } else if (es) {
             memcpy(j->out_attributes + o * es, j->input + (size_t)j->order[i] * es, es);
         }
@@ -485,8 +485,18 @@ static svdag_result sort_part(svdag_builder *b, builder_part *p, size_t *out_n,
     uint8_t *attributes = NULL;
     if (!r) {
         for (uint32_t t = 0; t < t_count; t++)
-            jobs[t] = (compact_job){p->keys, values, p->attributes, n, n * t / t_count,
-                                    n * (t + 1) / t_count, low, es, scratch, NULL, 0, 0};
+            jobs[t] = (compact_job){p->keys,
+                                    values,
+                                    p->attributes,
+                                    n,
+                                    n * t / t_count,
+                                    n * (t + 1) / t_count,
+                                    low,
+                                    es,
+                                    scratch,
+                                    NULL,
+                                    0,
+                                    0};
         svdag_parallel_run(t_count, compact_count, jobs, sizeof *jobs);
         for (uint32_t t = 0; t < t_count; t++) {
             jobs[t].out_begin = u;
@@ -561,7 +571,8 @@ svdag_result svdag_build_dag(svdag_builder *b) {
             size_t add = (size_t)count * b->element_size;
             /* Leaf attributes of the first part are already in their final
              * order and size: adopt the buffer instead of copying it. */
-            bool adopt = old == 0 && b->attribute_mode == SVDAG_ATTRIBUTES_LEAF && sorted_attributes;
+            bool adopt =
+                old == 0 && b->attribute_mode == SVDAG_ATTRIBUTES_LEAF && sorted_attributes;
             uint8_t *grown = adopt ? sorted_attributes : svdag_alloc(a, old + add);
             if (adopt) sorted_attributes = NULL;
             if (!grown) {

@@ -32,8 +32,8 @@ static svdag_result ensure_levels(svdag_builder *b) {
  * count) to the node at file level l; l below the part root makes it the
  * root. A child beyond the pending node completes that node first, which
  * then goes one level up the same way. */
-static svdag_result push_child(svdag_builder *b, builder_part *p, int l, uint64_t key,
-                               uint32_t ref, uint64_t count) {
+static svdag_result push_child(svdag_builder *b, builder_part *p, int l, uint64_t key, uint32_t ref,
+                               uint64_t count) {
     int root_level = (int)root_level_of(b, p);
     for (;;) {
         if (l < root_level) {
@@ -59,8 +59,8 @@ static svdag_result push_child(svdag_builder *b, builder_part *p, int l, uint64_
         if (!done.active) return SVDAG_OK;
         built_level *lv = &b->levels[l];
         uint64_t total;
-        svdag_result r = svdag_dag_make_node(b, lv, done.mask, done.ref, done.count, done.k, &ref,
-                                             &total);
+        svdag_result r =
+            svdag_dag_make_node(b, lv, done.mask, done.ref, done.count, done.k, &ref, &total);
         if (r) return r;
         lv->tree_nodes++;
         key = done.key;
@@ -95,7 +95,8 @@ static svdag_result close_part(svdag_builder *b, builder_part *p) {
         pn->active = false;
         uint32_t ref;
         uint64_t total;
-        r = svdag_dag_make_node(b, &b->levels[l], pn->mask, pn->ref, pn->count, pn->k, &ref, &total);
+        r = svdag_dag_make_node(b, &b->levels[l], pn->mask, pn->ref, pn->count, pn->k, &ref,
+                                &total);
         if (r) break;
         b->levels[l].tree_nodes++;
         /* The pending nodes above are this one's ancestors: it only appends. */
@@ -108,10 +109,9 @@ static svdag_result close_part(svdag_builder *b, builder_part *p) {
 /* Bit of local coordinates (x & 3, y & 3, z & 3) in a brick mask, indexed
  * by (x & 3) | (y & 3) << 2 | (z & 3) << 4 (spec 7.2). */
 static const uint8_t brick_bit[64] = {
-    0,  1,  8,  9,  2,  3,  10, 11, 16, 17, 24, 25, 18, 19, 26, 27,
-    4,  5,  12, 13, 6,  7,  14, 15, 20, 21, 28, 29, 22, 23, 30, 31,
-    32, 33, 40, 41, 34, 35, 42, 43, 48, 49, 56, 57, 50, 51, 58, 59,
-    36, 37, 44, 45, 38, 39, 46, 47, 52, 53, 60, 61, 54, 55, 62, 63};
+    0,  1,  8,  9,  2,  3,  10, 11, 16, 17, 24, 25, 18, 19, 26, 27, 4,  5,  12, 13, 6,  7,
+    14, 15, 20, 21, 28, 29, 22, 23, 30, 31, 32, 33, 40, 41, 34, 35, 42, 43, 48, 49, 56, 57,
+    50, 51, 58, 59, 36, 37, 44, 45, 38, 39, 46, 47, 52, 53, 60, 61, 54, 55, 62, 63};
 
 svdag_result svdag_stream_add(svdag_builder *b, uint32_t part, const uint32_t *xyz,
                               const uint8_t *attributes, size_t count, size_t *out_taken) {
@@ -246,7 +246,8 @@ svdag_result svdag_stream_fallback(svdag_builder *b) {
                 const stream_pending *pn = &b->pending[l];
                 if (!pn->active) continue;
                 for (uint32_t j = 0, c = 0; c < 8; c++)
-                    if ((pn->mask >> c) & 1u) emit_subtree(b, &w, l + 1, pn->ref[j++], pn->key << 3 | c);
+                    if ((pn->mask >> c) & 1u)
+                        emit_subtree(b, &w, l + 1, pn->ref[j++], pn->key << 3 | c);
             }
             if (b->have_brick) emit_brick(&w, b->brick_key, b->brick_mask);
         }
@@ -276,7 +277,8 @@ svdag_result svdag_stream_finish(svdag_builder *b) {
     if (r) return r;
     uint32_t es = b->element_size;
     uint64_t total_attributes = 0, base = 0;
-    for (uint32_t pi = 0; pi < b->part_count; pi++) total_attributes += b->parts[pi].attribute_count;
+    for (uint32_t pi = 0; pi < b->part_count; pi++)
+        total_attributes += b->parts[pi].attribute_count;
     if (es && total_attributes) {
         b->attributes = svdag_alloc(a, (size_t)total_attributes * es);
         if (!b->attributes) return SVDAG_ERR_OUT_OF_MEMORY;

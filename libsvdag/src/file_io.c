@@ -43,9 +43,9 @@ svdag_result svdag_write_file_atomic(const char *path, const void *data, size_t 
     if (!tmp) return svdag_fail(err, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
     int fd = create_temporary(path, tmp, tmp_size);
     if (fd < 0) {
-        svdag_result r = svdag_fail(err, SVDAG_ERR_IO, NULL, UINT64_MAX,
-                                    "cannot create temporary file for %s: %s", path,
-                                    strerror(errno));
+        svdag_result r =
+            svdag_fail(err, SVDAG_ERR_IO, NULL, UINT64_MAX,
+                       "cannot create temporary file for %s: %s", path, strerror(errno));
         free(tmp);
         return r;
     }
@@ -69,7 +69,7 @@ svdag_result svdag_write_file_atomic(const char *path, const void *data, size_t 
     if (rename(tmp, path) != 0) goto fail;
     free(tmp);
     return SVDAG_OK;
-fail: {
+fail : {
     int e = errno;
     if (fd >= 0) close(fd);
     unlink(tmp);

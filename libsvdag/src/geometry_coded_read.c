@@ -12,8 +12,8 @@ typedef struct coded_geometry {
     occ_part *parts;
     occ_tree tree;
     bool tree_live;
-    uint32_t next;                       /* tree level expected next */
-    uint8_t *level[SVDAG_MAX_DEPTH];     /* rebuilt geometry-level sections */
+    uint32_t next;                   /* tree level expected next */
+    uint8_t *level[SVDAG_MAX_DEPTH]; /* rebuilt geometry-level sections */
     size_t level_size[SVDAG_MAX_DEPTH];
 } coded_geometry;
 
@@ -30,7 +30,8 @@ void svdag_coded_geometry_free(svdag_reader *r) {
     coded_geometry *c = r->coded;
     if (!c) return;
     if (c->tree_live) occ_tree_free(&c->tree);
-    for (uint32_t l = 0; l < SVDAG_MAX_DEPTH; l++) svdag_free(&r->allocator, c->level[l], c->level_size[l]);
+    for (uint32_t l = 0; l < SVDAG_MAX_DEPTH; l++)
+        svdag_free(&r->allocator, c->level[l], c->level_size[l]);
     svdag_free(&r->allocator, c->parts, (size_t)r->part_count * sizeof *c->parts);
     svdag_free(&r->allocator, c, sizeof *c);
     r->coded = NULL;
@@ -41,7 +42,8 @@ static uint8_t *level_bytes(const svdag_allocator *a, const built_level *lv, boo
                             size_t *out_size) {
     size_t items = leaf ? lv->leaf_count : lv->word_count;
     size_t payload = leaf ? 8 * items : ((4 * items + 7) & ~(size_t)7);
-    size_t size = SVDAG_LEVEL_HEADER_SIZE + payload + SVDAG_OVERFLOW_ENTRY_SIZE * lv->overflow_count;
+    size_t size =
+        SVDAG_LEVEL_HEADER_SIZE + payload + SVDAG_OVERFLOW_ENTRY_SIZE * lv->overflow_count;
     uint8_t *d = svdag_calloc(a, 1, size);
     if (!d) return NULL;
     svdag_store64(d, items);
@@ -101,14 +103,16 @@ static svdag_result rebuild_dag(svdag_reader *r, const reader_section *s, svdag_
                 if ((uint32_t)L == leaf_level) {
                     uint64_t brick = 0;
                     for (uint32_t cell = 0; cell < 8; cell++)
-                        if ((m >> cell) & 1u) brick |= (uint64_t)t->mask[L + 1][q + k++] << (8 * cell);
+                        if ((m >> cell) & 1u)
+                            brick |= (uint64_t)t->mask[L + 1][q + k++] << (8 * cell);
                     ref = svdag_dag_intern_leaf(b, lv, brick, &res);
                     if (ref == UINT32_MAX) break;
                     res = SVDAG_OK;
                     count = svdag_leaf_attribute_count(brick, r->attribute_mode);
                 } else {
                     uint32_t k_n = svdag_popcount32(m);
-                    res = svdag_dag_make_node(b, lv, m, below + q, below_count + q, k_n, &ref, &count);
+                    res = svdag_dag_make_node(b, lv, m, below + q, below_count + q, k_n, &ref,
+                                              &count);
                     if (res) break;
                 }
                 here[i] = ref;
@@ -133,7 +137,8 @@ static svdag_result rebuild_dag(svdag_reader *r, const reader_section *s, svdag_
     c->tree_live = false;
     for (uint32_t l = 0; l + 1 < d && !res; l++) {
         c->level[l] = level_bytes(&r->allocator, &b->levels[l], l == leaf_level, &c->level_size[l]);
-        if (!c->level[l]) res = SVDAG_ERR_OUT_OF_MEMORY;
+        if (!c->level[l])
+            res = SVDAG_ERR_OUT_OF_MEMORY;
         else if (!reader_reserve_memory(r, c->level_size[l]))
             res = svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "OCC-014", s->info.offset,
                              "the rebuilt DAG would exceed the memory limit");

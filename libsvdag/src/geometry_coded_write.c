@@ -60,9 +60,11 @@ svdag_result svdag_coded_levels_encode(const svdag_builder *b, coded_levels *out
             } else if (L == leaf_level) {
                 uint64_t brick = b->levels[L].leaves[here[i]];
                 m = 0;
-                for (uint32_t c = 0; c < 8; c++) m |= (uint32_t)(((brick >> (8 * c)) & 0xFFu) != 0) << c;
+                for (uint32_t c = 0; c < 8; c++)
+                    m |= (uint32_t)(((brick >> (8 * c)) & 0xFFu) != 0) << c;
             } else {
-                m = (uint32_t)(b->levels[leaf_level].leaves[here[i] >> 3] >> (8 * (here[i] & 7))) & 0xFFu;
+                m = (uint32_t)(b->levels[leaf_level].leaves[here[i] >> 3] >> (8 * (here[i] & 7))) &
+                    0xFFu;
             }
             t.mask[L][i] = (uint8_t)m;
         }

@@ -19,9 +19,7 @@ bool svdag_grow(const svdag_allocator *a, void **ptr, size_t *capacity, size_t n
 
 /* ---- little-endian loads and stores -------------------------------- */
 /* [CONT-001] every field is read with these, never by casting file bytes. */
-static inline uint16_t svdag_load16(const uint8_t *p) {
-    return (uint16_t)(p[0] | (p[1] << 8));
-}
+static inline uint16_t svdag_load16(const uint8_t *p) { return (uint16_t)(p[0] | (p[1] << 8)); }
 static inline uint32_t svdag_load32(const uint8_t *p) {
     uint32_t v;
     memcpy(&v, p, 4);
@@ -99,7 +97,8 @@ svdag_result svdag_error_finish(svdag_error *err, svdag_result r);
  * sized), SVDAG_ERR_UNSUPPORTED_FEATURE for non-zero bytes past known_size
  * (options of a later version). */
 svdag_result svdag_struct_in(const void *user, size_t min_size, size_t known_size, void *out);
-#define SVDAG_STRUCT_IN(user, type, out) svdag_struct_in(user, SVDAG_V1_SIZE(type), sizeof(type), out)
+#define SVDAG_STRUCT_IN(user, type, out)                                                           \
+    svdag_struct_in(user, SVDAG_V1_SIZE(type), sizeof(type), out)
 /* Output structs: checks the caller's struct_size, then copies what this
  * library filled, zeroing the caller's fields it does not know. */
 svdag_result svdag_struct_out_check(const void *user, size_t min_size);

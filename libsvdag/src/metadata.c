@@ -78,8 +78,8 @@ svdag_result svdag_parse_metadata(svdag_reader *r, const reader_section *s, svda
         uint32_t kl = svdag_load32(d + pos), vl = svdag_load32(d + pos + 4);
         if (kl == 0 || kl > SVDAG_META_MAX_KEY || vl > SVDAG_META_MAX_VALUE)
             return svdag_fail(e, SVDAG_ERR_METADATA, "META-002", base + pos,
-                              "metadata entry %u: key length %u / value length %u invalid", i,
-                              kl, vl);
+                              "metadata entry %u: key length %u / value length %u invalid", i, kl,
+                              vl);
         if ((uint64_t)kl + vl > len - pos - 8)
             return svdag_fail(e, SVDAG_ERR_METADATA, "META-001", base + pos,
                               "metadata entry %u runs past the section", i);
@@ -141,8 +141,10 @@ svdag_result svdag_reader_metadata_get(const svdag_reader *r, const char *key,
             if (out_length) *out_length = r->meta[mid].value_length;
             return SVDAG_OK;
         }
-        if (c < 0) lo = mid + 1;
-        else hi = mid;
+        if (c < 0)
+            lo = mid + 1;
+        else
+            hi = mid;
     }
     return SVDAG_ERR_NOT_FOUND;
 }

@@ -7,7 +7,13 @@
 #include <math.h>
 #include <stdlib.h>
 
-typedef enum value_syntax { FREE_TEXT, NUMBERS3, NUMBERS16, COLOR_SPACE, UP_AXIS } value_syntax;
+typedef enum value_syntax {
+    FREE_TEXT,
+    NUMBERS3,
+    NUMBERS16,
+    COLOR_SPACE,
+    UP_AXIS
+} value_syntax;
 
 static const struct {
     const char *key;
@@ -23,9 +29,12 @@ static const struct {
 static bool json_number(const char **p) {
     const char *s = *p;
     if (*s == '-') s++;
-    if (*s == '0') s++;
-    else if (*s >= '1' && *s <= '9') while (*s >= '0' && *s <= '9') s++;
-    else return false;
+    if (*s == '0')
+        s++;
+    else if (*s >= '1' && *s <= '9')
+        while (*s >= '0' && *s <= '9') s++;
+    else
+        return false;
     if (*s == '.') {
         s++;
         if (!(*s >= '0' && *s <= '9')) return false;
@@ -62,20 +71,18 @@ svdag_result svdag_metadata_check(const char *key, const char *value) {
         switch (known_keys[i].syntax) {
         case FREE_TEXT: return SVDAG_OK;
         case COLOR_SPACE:
-            return strcmp(value, "srgb") == 0 || strcmp(value, "linear") == 0
-                       ? SVDAG_OK
-                       : SVDAG_ERR_METADATA;
+            return strcmp(value, "srgb") == 0 || strcmp(value, "linear") == 0 ? SVDAG_OK
+                                                                              : SVDAG_ERR_METADATA;
         case UP_AXIS:
             return strcmp(value, "y") == 0 || strcmp(value, "z") == 0 ? SVDAG_OK
-                                                                       : SVDAG_ERR_METADATA;
+                                                                      : SVDAG_ERR_METADATA;
         case NUMBERS3:
             if (!parse_numbers(value, v, 3) || v[0] <= 0 || v[1] <= 0 || v[2] <= 0)
                 return SVDAG_ERR_METADATA;
             return SVDAG_OK;
         case NUMBERS16:
             /* The last column of an affine index-to-world map is 0 0 0 1. */
-            if (!parse_numbers(value, v, 16) || v[3] != 0 || v[7] != 0 || v[11] != 0 ||
-                v[15] != 1)
+            if (!parse_numbers(value, v, 16) || v[3] != 0 || v[7] != 0 || v[11] != 0 || v[15] != 1)
                 return SVDAG_ERR_METADATA;
             return SVDAG_OK;
         }
@@ -88,8 +95,8 @@ svdag_result svdag_metadata_check_transform(const char *voxel_size, const char *
     if (!parse_numbers(voxel_size, s, 3) || !parse_numbers(transform, m, 16))
         return SVDAG_ERR_METADATA;
     for (int r = 0; r < 3; r++) {
-        double len = sqrt(m[4 * r] * m[4 * r] + m[4 * r + 1] * m[4 * r + 1] +
-                          m[4 * r + 2] * m[4 * r + 2]);
+        double len =
+            sqrt(m[4 * r] * m[4 * r] + m[4 * r + 1] * m[4 * r + 1] + m[4 * r + 2] * m[4 * r + 2]);
         if (fabs(len - s[r]) > 1e-6 * fabs(s[r])) return SVDAG_ERR_METADATA;
     }
     return SVDAG_OK;

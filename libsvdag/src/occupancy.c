@@ -39,7 +39,9 @@ void occ_tree_free(occ_tree *t) {
     memset(t, 0, sizeof *t);
 }
 
-static inline uint32_t rank8(uint32_t m, uint32_t c) { return svdag_popcount32(m & ((1u << c) - 1u)); }
+static inline uint32_t rank8(uint32_t m, uint32_t c) {
+    return svdag_popcount32(m & ((1u << c) - 1u));
+}
 
 svdag_result occ_layout(occ_tree *t, uint32_t L, uint64_t max_nodes) {
     const svdag_allocator *a = t->a;
@@ -51,7 +53,8 @@ svdag_result occ_layout(occ_tree *t, uint32_t L, uint64_t max_nodes) {
     const uint8_t *up = L ? t->mask[L - 1] : NULL;
     uint32_t *fc = NULL;
     if (L > 0) {
-        fc = t->first_child[L - 1] = svdag_alloc(a, (size_t)(t->count[L - 1] ? t->count[L - 1] : 1) * 4);
+        fc = t->first_child[L - 1] =
+            svdag_alloc(a, (size_t)(t->count[L - 1] ? t->count[L - 1] : 1) * 4);
         if (!fc) return SVDAG_ERR_OUT_OF_MEMORY;
         t->memory += t->count[L - 1] * 4;
     }
@@ -107,7 +110,8 @@ svdag_result occ_layout(occ_tree *t, uint32_t L, uint64_t max_nodes) {
                     uint32_t inside = c ^ bit;
                     uint32_t sib = (m >> inside) & 1u ? q0 + rank8(m, inside) : OCC_NONE;
                     uint32_t M = on[2 * axis + ((c & bit) ? 1 : 0)], across = OCC_NONE;
-                    if (M != OCC_NONE && (up[M] >> inside) & 1u) across = fc[M] + rank8(up[M], inside);
+                    if (M != OCC_NONE && (up[M] >> inside) & 1u)
+                        across = fc[M] + rank8(up[M], inside);
                     qn[2 * axis] = (c & bit) ? sib : across;
                     qn[2 * axis + 1] = (c & bit) ? across : sib;
                 }
@@ -316,8 +320,10 @@ svdag_result occ_decode_level(occ_tree *t, uint32_t L, const uint8_t *coded, siz
         node_contexts(t, mk, i, lc, ctx);
         for (uint32_t c = 0; c < 7; c++)
             partial |= rc_decode(&d, &prob[ctx[c] | partial_ctx[c][partial]]) << c;
-        if (!partial) partial = 0x80;
-        else partial |= rc_decode(&d, &prob[ctx[7] | partial_ctx[7][partial]]) << 7;
+        if (!partial)
+            partial = 0x80;
+        else
+            partial |= rc_decode(&d, &prob[ctx[7] | partial_ctx[7][partial]]) << 7;
         mk[i] = (uint8_t)partial;
     }
     svdag_free(t->a, prob, OCC_CONTEXTS * sizeof *prob);

@@ -9,12 +9,12 @@
 
 #include "internal.h"
 
-#define OCC_HEADER_SIZE 16      /* u64 node_count, u64 coded_length */
+#define OCC_HEADER_SIZE 16 /* u64 node_count, u64 coded_length */
 #define OCC_PROB_BITS 12
 #define OCC_PROB_INIT 2048u
 #define OCC_ADAPT_SHIFT 4
-#define OCC_CONTEXTS 8192u      /* 4 level classes x 8 children x 8 A x 8 B x 4 counts */
-#define OCC_NONE UINT32_MAX     /* no neighbour */
+#define OCC_CONTEXTS 8192u  /* 4 level classes x 8 children x 8 A x 8 B x 4 counts */
+#define OCC_NONE UINT32_MAX /* no neighbour */
 /* What a node of a coded level costs a reader at most, for its limits
  * [OCC-014]: mask 1, neighbours 24, child index 4, and the DAG it becomes
  * (node words, leaf masks, hash slots) under 35. */
@@ -34,16 +34,16 @@ typedef struct occ_tree {
     const occ_part *parts;
     uint8_t *mask[SVDAG_MAX_DEPTH];
     uint64_t count[SVDAG_MAX_DEPTH];
-    uint64_t *part_first[SVDAG_MAX_DEPTH]; /* per part: its first node on the level */
-    uint64_t *part_nodes[SVDAG_MAX_DEPTH]; /* per part: its node count on the level */
+    uint64_t *part_first[SVDAG_MAX_DEPTH];  /* per part: its first node on the level */
+    uint64_t *part_nodes[SVDAG_MAX_DEPTH];  /* per part: its node count on the level */
     uint32_t *first_child[SVDAG_MAX_DEPTH]; /* per node: index of its first child below */
     /* Face neighbours (-x, +x, -y, +y, -z, +z) of the nodes of the level
      * being coded, as indices on that level or OCC_NONE. */
     uint32_t *nb;
     uint32_t nb_level;
     uint64_t nb_count;
-    uint32_t laid_out;           /* levels 0..laid_out-1 have their layout */
-    uint64_t memory;             /* bytes held, for the caller's limits */
+    uint32_t laid_out; /* levels 0..laid_out-1 have their layout */
+    uint64_t memory;   /* bytes held, for the caller's limits */
 } occ_tree;
 
 void occ_tree_init(occ_tree *t, const svdag_allocator *a, uint32_t depth, uint32_t part_count,

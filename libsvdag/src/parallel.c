@@ -49,7 +49,9 @@ void svdag_parallel_run(uint32_t count, void (*fn)(void *job), void *jobs, size_
     }
     if (count > 0) fn(jobs);
     for (uint32_t t = 1; t < count; t++) {
-        if (started[t]) pthread_join(threads[t], NULL);
-        else fn((char *)jobs + t * job_size);
+        if (started[t])
+            pthread_join(threads[t], NULL);
+        else
+            fn((char *)jobs + t * job_size);
     }
 }

@@ -10,8 +10,8 @@ typedef struct walker {
     const svdag_reader *r;
     const svdag_part_info *part;
     bool want_index;
-    uint32_t valid;              /* levels root_level..root_level+valid-1 hold state */
-    uint32_t px, py, pz;         /* previous query */
+    uint32_t valid;      /* levels root_level..root_level+valid-1 hold state */
+    uint32_t px, py, pz; /* previous query */
     uint64_t node[SVDAG_MAX_DEPTH];
     uint64_t index[SVDAG_MAX_DEPTH];
     uint64_t count[SVDAG_MAX_DEPTH];
@@ -37,7 +37,7 @@ static svdag_result walker_init(walker *w, const svdag_reader *r, uint32_t part,
 typedef struct walk_result {
     int found;
     uint32_t file_level;
-    uint64_t node;               /* node word offset, or leaf index */
+    uint64_t node; /* node word offset, or leaf index */
     uint32_t child_mask;
     uint64_t index, count;
 } walk_result;
@@ -105,8 +105,8 @@ static void walk(walker *w, uint32_t x, uint32_t y, uint32_t z, uint32_t target,
             if (r->counters == SVDAG_COUNTERS_PER_POINTER) {
                 uint32_t n = svdag_popcount32(mask);
                 before = prefix_word(lv, node + 1 + n + rank);
-                uint64_t after = rank + 1 < n ? prefix_word(lv, node + 2 + n + rank)
-                                              : count - (lod ? 1 : 0);
+                uint64_t after =
+                    rank + 1 < n ? prefix_word(lv, node + 2 + n + rank) : count - (lod ? 1 : 0);
                 child_count = after - before;
             } else {
                 for (uint32_t j = 0; j < rank; j++)
@@ -214,8 +214,8 @@ svdag_result svdag_reader_node_at(const svdag_reader *r, uint32_t part, uint32_t
     return SVDAG_OK;
 }
 
-svdag_result svdag_reader_contains_batch(const svdag_reader *r, uint32_t part,
-                                         const uint32_t *xyz, size_t count, uint8_t *out_found) {
+svdag_result svdag_reader_contains_batch(const svdag_reader *r, uint32_t part, const uint32_t *xyz,
+                                         size_t count, uint8_t *out_found) {
     if ((count && (!xyz || !out_found))) return SVDAG_ERR_INVALID_ARGUMENT;
     walker w;
     svdag_result res = walker_init(&w, r, part, SVDAG_MAX_DEPTH, false);
@@ -262,13 +262,14 @@ typedef struct enumerator {
     uint32_t xyz[3 * ENUM_BATCH];
     uint64_t index[ENUM_BATCH];
     size_t n;
-    uint64_t next_index;         /* running attribute index (both modes) */
+    uint64_t next_index; /* running attribute index (both modes) */
     bool with_index, stopped;
 } enumerator;
 
 static void flush(enumerator *en) {
     if (en->n && !en->stopped)
-        en->stopped = en->callback(en->user, en->xyz, en->with_index ? en->index : NULL, en->n) != 0;
+        en->stopped =
+            en->callback(en->user, en->xyz, en->with_index ? en->index : NULL, en->n) != 0;
     en->n = 0;
 }
 
@@ -330,7 +331,8 @@ svdag_result svdag_reader_foreach_voxel(const svdag_reader *r, uint32_t part,
     en->next_index = w.part->attribute_base;
     en->with_index = r->counters != SVDAG_COUNTERS_NONE;
     en->stopped = false;
-    if (w.part->root != SVDAG_PART_EMPTY_ROOT) enumerate(en, w.part->root_level, w.part->root, 0, 0, 0);
+    if (w.part->root != SVDAG_PART_EMPTY_ROOT)
+        enumerate(en, w.part->root_level, w.part->root, 0, 0, 0);
     flush(en);
     svdag_free(&r->allocator, en, sizeof *en);
     return SVDAG_OK;
@@ -356,8 +358,8 @@ static svdag_result validate_checked(const svdag_reader *r, svdag_error *out_err
     for (uint32_t i = 0; i < r->section_count; i++) {
         const reader_section *rs = &r->sections[i];
         const svdag_section_info *s = &rs->info;
-        const uint8_t *stored = r->base ? r->base + s->offset
-                                : rs->stored ? rs->stored
+        const uint8_t *stored = r->base                                    ? r->base + s->offset
+                                : rs->stored                               ? rs->stored
                                 : s->codec == SVDAG_CODEC_NONE && rs->data ? rs->data
                                                                            : NULL;
         if (stored && svdag_xxh64(stored, (size_t)s->stored_length) != s->checksum)

@@ -176,7 +176,7 @@ svdag_result svdag_query_attribute_index(const svdag_query_index *q, uint32_t x,
 typedef struct qi_lane {
     uint64_t node, index, count;
     uint32_t x, y, z;
-    uint32_t slot;               /* position in the batch */
+    uint32_t slot; /* position in the batch */
 } qi_lane;
 
 static inline void qi_prefetch_node(const svdag_query_index *q, uint32_t level, uint64_t node) {
@@ -197,13 +197,14 @@ static void qi_group(const svdag_query_index *q, const uint32_t *xyz, size_t fir
         uint64_t slots[QI_LANES];
         for (size_t i = 0; i < n; i++) {
             const uint32_t *p = xyz + 3 * (first + i);
-            slots[i] = qi_in_part(q, p[0], p[1], p[2]) ? qi_table_slot(q, p[0], p[1], p[2])
-                                                       : UINT64_MAX;
+            slots[i] =
+                qi_in_part(q, p[0], p[1], p[2]) ? qi_table_slot(q, p[0], p[1], p[2]) : UINT64_MAX;
             if (slots[i] != UINT64_MAX) __builtin_prefetch(q->table_node + slots[i]);
         }
         for (size_t i = 0; i < n; i++) {
             const uint32_t *p = xyz + 3 * (first + i);
-            uint32_t node = slots[i] == UINT64_MAX ? SVDAG_PART_EMPTY_ROOT : q->table_node[slots[i]];
+            uint32_t node =
+                slots[i] == UINT64_MAX ? SVDAG_PART_EMPTY_ROOT : q->table_node[slots[i]];
             if (node == SVDAG_PART_EMPTY_ROOT) continue;
             qi_lane *ln = &lane[live++];
             ln->node = node;
@@ -329,7 +330,8 @@ static void qi_region_group(const svdag_query_index *q, const uint32_t *xyz, con
         uint64_t bricks[8];
         uint32_t mask = qi_word(q, region_level, node[k]) & 0xFFu, j = 0;
         for (uint32_t c = 0; c < 8; c++)
-            bricks[c] = (mask >> c) & 1u ? qi_leaf(q, qi_word(q, region_level, node[k] + 1 + j++)) : 0;
+            bricks[c] =
+                (mask >> c) & 1u ? qi_leaf(q, qi_word(q, region_level, node[k] + 1 + j++)) : 0;
         const qi_run *run = &runs[run_of[k]];
         for (size_t i = run->first; i < run->first + run->count; i++) {
             const uint32_t *p = xyz + 3 * i;

@@ -10,8 +10,8 @@ struct svdag_query_index {
     const svdag_reader *r;
     svdag_part_info part;
     uint32_t part_index;
-    uint32_t depth;              /* file depth: child digit at level l is bit depth-1-l */
-    uint32_t leaf_level;         /* file level of the bricks */
+    uint32_t depth;      /* file depth: child digit at level l is bit depth-1-l */
+    uint32_t leaf_level; /* file level of the bricks */
     bool lod, with_index;
     svdag_counter_mode counters;
     /* Payload pointers per file level, copied so a walk reads one array. */
@@ -53,7 +53,8 @@ static inline uint64_t spread3(uint32_t v) {
     return x;
 }
 
-static inline uint64_t qi_table_slot(const svdag_query_index *q, uint32_t x, uint32_t y, uint32_t z) {
+static inline uint64_t qi_table_slot(const svdag_query_index *q, uint32_t x, uint32_t y,
+                                     uint32_t z) {
     uint32_t s = q->table_shift;
     return spread3(x >> s) | spread3(y >> s) << 1 | spread3(z >> s) << 2;
 }
@@ -66,8 +67,8 @@ static inline uint32_t qi_brick_bit(uint32_t x, uint32_t y, uint32_t z) {
 /* Attribute count of the subtree at (level, node) for per-node counters. */
 static inline uint64_t qi_subtree_count(const svdag_query_index *q, uint32_t level, uint64_t node) {
     if (level == q->leaf_level)
-        return svdag_leaf_attribute_count(qi_leaf(q, node), q->lod ? SVDAG_ATTRIBUTES_LOD
-                                                                   : SVDAG_ATTRIBUTES_LEAF);
+        return svdag_leaf_attribute_count(qi_leaf(q, node),
+                                          q->lod ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF);
     uint32_t c = qi_word(q, level, node) >> 8;
     return c == SVDAG_NODE_COUNTER_ESCAPE ? svdag_overflow_lookup(&q->r->levels[level], node) : c;
 }
@@ -91,8 +92,8 @@ static inline uint64_t qi_step(const svdag_query_index *q, uint32_t level, uint6
     if (q->counters == SVDAG_COUNTERS_PER_POINTER) {
         uint32_t n = svdag_popcount32(mask);
         before = qi_prefix(q, level, node + 1 + n + rank);
-        uint64_t after = rank + 1 < n ? qi_prefix(q, level, node + 2 + n + rank)
-                                      : *count - (q->lod ? 1 : 0);
+        uint64_t after =
+            rank + 1 < n ? qi_prefix(q, level, node + 2 + n + rank) : *count - (q->lod ? 1 : 0);
         child_count = after - before;
     } else {
         for (uint32_t j = 0; j < rank; j++)

@@ -24,8 +24,7 @@ typedef struct sort_arrays {
 } sort_arrays;
 
 /* LSD-sorts [begin, end) on bits [low, low + bits); the result ends in keys. */
-static void lsd_range(const sort_arrays *a, size_t begin, size_t end, uint32_t low,
-                      uint32_t bits) {
+static void lsd_range(const sort_arrays *a, size_t begin, size_t end, uint32_t low, uint32_t bits) {
     uint64_t *src_k = a->keys + begin, *dst_k = a->scratch_keys + begin;
     uint32_t *src_v = a->values ? a->values + begin : NULL;
     uint32_t *dst_v = a->values ? a->scratch_values + begin : NULL;
@@ -35,8 +34,8 @@ static void lsd_range(const sort_arrays *a, size_t begin, size_t end, uint32_t l
     for (uint32_t shift = low; shift < low + bits; shift += LSD_BITS) {
         /* The last digit may be narrower; masking keeps higher bits (zero
          * by construction) out of it. */
-        uint64_t digit_mask = low + bits - shift < LSD_BITS ? (1u << (low + bits - shift)) - 1
-                                                             : LSD_BUCKETS - 1;
+        uint64_t digit_mask =
+            low + bits - shift < LSD_BITS ? (1u << (low + bits - shift)) - 1 : LSD_BUCKETS - 1;
         size_t count[LSD_BUCKETS] = {0};
         for (size_t i = 0; i < n; i++) count[(src_k[i] >> shift) & digit_mask]++;
         size_t sum = 0;
@@ -55,7 +54,8 @@ static void lsd_range(const sort_arrays *a, size_t begin, size_t end, uint32_t l
                 dst_v[d] = src_v[i];
             }
         } else {
-            for (size_t i = 0; i < n; i++) dst_k[count[(src_k[i] >> shift) & digit_mask]++] = src_k[i];
+            for (size_t i = 0; i < n; i++)
+                dst_k[count[(src_k[i] >> shift) & digit_mask]++] = src_k[i];
         }
         uint64_t *tk = src_k;
         src_k = dst_k;
@@ -73,11 +73,11 @@ static void lsd_range(const sort_arrays *a, size_t begin, size_t end, uint32_t l
 
 typedef struct msd_worker {
     const sort_arrays *a;
-    size_t begin, end;           /* MSD phase: chunk of the input */
-    uint32_t shift;              /* MSD digit position */
-    uint32_t low, low_bits;      /* bits left for the LSD phase */
-    size_t *count;               /* this worker's MSD histogram / offsets */
-    const size_t *bucket_start;  /* LSD phase: bucket boundaries */
+    size_t begin, end;          /* MSD phase: chunk of the input */
+    uint32_t shift;             /* MSD digit position */
+    uint32_t low, low_bits;     /* bits left for the LSD phase */
+    size_t *count;              /* this worker's MSD histogram / offsets */
+    const size_t *bucket_start; /* LSD phase: bucket boundaries */
     uint32_t first_bucket, last_bucket;
 } msd_worker;
 
@@ -98,7 +98,8 @@ static void msd_scatter(void *arg) {
             a->scratch_values[d] = a->values[i];
         }
     } else {
-        for (size_t i = w->begin; i < w->end; i++) a->scratch_keys[off[a->keys[i] >> w->shift]++] = a->keys[i];
+        for (size_t i = w->begin; i < w->end; i++)
+            a->scratch_keys[off[a->keys[i] >> w->shift]++] = a->keys[i];
     }
 }
 
@@ -120,8 +121,7 @@ static void sort_range(const sort_arrays *a, bool in_scratch, size_t begin, size
         lsd_range(&swapped, begin, end, low, bits);
         /* lsd_range left the range in the scratch arrays; move it home. */
         memcpy(a->keys + begin, a->scratch_keys + begin, n * sizeof(uint64_t));
-        if (a->values)
-            memcpy(a->values + begin, a->scratch_values + begin, n * sizeof(uint32_t));
+        if (a->values) memcpy(a->values + begin, a->scratch_values + begin, n * sizeof(uint32_t));
         return;
     }
     /* Just enough digit bits to bring the pieces down to the target size. */
@@ -186,8 +186,16 @@ bool svdag_radix_sort(const svdag_allocator *allocator, uint64_t *keys, uint32_t
     msd_worker workers[SVDAG_MAX_THREADS];
     uint32_t shift = low_bit + key_bits - msd_bits;
     for (uint32_t t = 0; t < n; t++)
-        workers[t] = (msd_worker){&a, count * t / n, count * (t + 1) / n, shift, low_bit,
-                                  key_bits - msd_bits, tables + (size_t)t * buckets, NULL, 0, 0};
+        workers[t] = (msd_worker){&a,
+                                  count * t / n,
+                                  count * (t + 1) / n,
+                                  shift,
+                                  low_bit,
+                                  key_bits - msd_bits,
+                                  tables + (size_t)t * buckets,
+                                  NULL,
+                                  0,
+                                  0};
     svdag_parallel_run(n, msd_count, workers, sizeof *workers);
     size_t base = 0;
     for (uint32_t b = 0; b < buckets; b++) {

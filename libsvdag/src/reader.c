@@ -53,7 +53,9 @@ svdag_result svdag_reader_new(const svdag_read_options *options, svdag_reader **
     return SVDAG_OK;
 }
 
-static bool reserve_memory(svdag_reader *r, uint64_t bytes) { return reader_reserve_memory(r, bytes); }
+static bool reserve_memory(svdag_reader *r, uint64_t bytes) {
+    return reader_reserve_memory(r, bytes);
+}
 
 static const char *section_type_name(uint32_t type) {
     switch (type) {
@@ -81,8 +83,7 @@ static bool type_is_stream(uint32_t t) {
 bool svdag_section_type_known(uint32_t t) {
     return t == SVDAG_SECTION_METADATA || t == SVDAG_SECTION_GEOMETRY_INFO ||
            t == SVDAG_SECTION_GEOMETRY_LEVEL || t == SVDAG_SECTION_PART_TABLE ||
-           type_is_stream(t) || t == SVDAG_SECTION_CHUNK_INDEX ||
-           t == SVDAG_SECTION_GEOMETRY_CODED;
+           type_is_stream(t) || t == SVDAG_SECTION_CHUNK_INDEX || t == SVDAG_SECTION_GEOMETRY_CODED;
 }
 
 static bool type_required(uint32_t t) {
@@ -128,8 +129,9 @@ svdag_result svdag_parse_header(svdag_reader *r, const uint8_t *h, svdag_error *
     /* A validation goes on past a damaged checksum or feature bits: the
      * fields are still range-checked below, one by one. */
     if (svdag_load64(h + SVDAG_HDR_HEADER_CHECKSUM) != svdag_xxh64(h, SVDAG_HDR_HEADER_CHECKSUM))
-        SVDAG_GLOBAL_FAIL(r, e, svdag_fail(e, SVDAG_ERR_CHECKSUM, "CONT-011",
-                                           SVDAG_HDR_HEADER_CHECKSUM, "header checksum mismatch"));
+        SVDAG_GLOBAL_FAIL(r, e,
+                          svdag_fail(e, SVDAG_ERR_CHECKSUM, "CONT-011", SVDAG_HDR_HEADER_CHECKSUM,
+                                     "header checksum mismatch"));
     if (svdag_load16(h + SVDAG_HDR_HEADER_SIZE) != SVDAG_HEADER_SIZE ||
         svdag_load32(h + SVDAG_HDR_ENTRY_SIZE) != SVDAG_DIR_ENTRY_SIZE)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-012", SVDAG_HDR_HEADER_SIZE,
@@ -157,12 +159,16 @@ svdag_result svdag_parse_header(svdag_reader *r, const uint8_t *h, svdag_error *
                           r->section_count);
     r->required_features = svdag_load64(h + SVDAG_HDR_REQUIRED_FEATURES);
     if (r->required_features & ~SVDAG_FEATURES_KNOWN)
-        SVDAG_GLOBAL_FAIL(r, e, svdag_fail(e, SVDAG_ERR_UNSUPPORTED_FEATURE, "CONT-031",
-                          SVDAG_HDR_REQUIRED_FEATURES, "unknown required feature bits 0x%llx",
-                          (unsigned long long)(r->required_features & ~SVDAG_FEATURES_KNOWN)));
+        SVDAG_GLOBAL_FAIL(
+            r, e,
+            svdag_fail(e, SVDAG_ERR_UNSUPPORTED_FEATURE, "CONT-031", SVDAG_HDR_REQUIRED_FEATURES,
+                       "unknown required feature bits 0x%llx",
+                       (unsigned long long)(r->required_features & ~SVDAG_FEATURES_KNOWN)));
     if (!(r->required_features & SVDAG_FEATURE_GEOMETRY))
-        SVDAG_GLOBAL_FAIL(r, e, svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030",
-                          SVDAG_HDR_REQUIRED_FEATURES, "the geometry feature bit is not set"));
+        SVDAG_GLOBAL_FAIL(r, e,
+                          svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030",
+                                     SVDAG_HDR_REQUIRED_FEATURES,
+                                     "the geometry feature bit is not set"));
     r->have_header = 1;
     return SVDAG_OK;
 }
@@ -196,12 +202,12 @@ static bool level_follows(const uint8_t *d, uint32_t from, uint32_t count, uint3
 /* In a validation an entry's first problem is reported and the entry
  * skipped; in an open it ends the parse. */
 #define GLOBAL_FAIL(expr) SVDAG_GLOBAL_FAIL(r, e, expr)
-#define ENTRY_FAIL(expr)                                                                      \
-    do {                                                                                      \
-        svdag_result failed_ = (expr);                                                        \
-        if (!r->sink || !svdag_report(r, SVDAG_SEVERITY_ERROR, e, i)) return failed_;         \
-        r->sections[i].bad = 1;                                                               \
-        goto next_entry;                                                                      \
+#define ENTRY_FAIL(expr)                                                                           \
+    do {                                                                                           \
+        svdag_result failed_ = (expr);                                                             \
+        if (!r->sink || !svdag_report(r, SVDAG_SEVERITY_ERROR, e, i)) return failed_;              \
+        r->sections[i].bad = 1;                                                                    \
+        goto next_entry;                                                                           \
     } while (0)
 
 svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint8_t *d,
@@ -209,9 +215,9 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
     uint64_t dir_size = (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
     if (svdag_load64(h + SVDAG_HDR_DIRECTORY_CHECKSUM) != svdag_xxh64(d, (size_t)dir_size))
         GLOBAL_FAIL(svdag_fail(e, SVDAG_ERR_CHECKSUM, "CONT-013", SVDAG_HDR_DIRECTORY_CHECKSUM,
-                          "directory checksum mismatch"));
-    r->sections = svdag_calloc(&r->allocator, r->section_count ? r->section_count : 1,
-                               sizeof *r->sections);
+                               "directory checksum mismatch"));
+    r->sections =
+        svdag_calloc(&r->allocator, r->section_count ? r->section_count : 1, sizeof *r->sections);
     if (!r->sections) return SVDAG_ERR_OUT_OF_MEMORY;
     uint64_t previous_end = SVDAG_HEADER_SIZE + dir_size;
     int rank = 0, seen_geometry = 0, seen_parts = 0, seen_meta = 0;
@@ -232,52 +238,52 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
         s->type_name = section_type_name(s->type);
         if (s->flags & ~SVDAG_SECTION_FLAG_REQUIRED)
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-001", at + SVDAG_DIR_FLAGS,
-                              "section %u: reserved flag bits set", i));
+                                  "section %u: reserved flag bits set", i));
         bool known = svdag_section_type_known(s->type);
         if (!known && (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_UNKNOWN_REQUIRED_SECTION, "DIR-006", at,
-                              "section %u: unknown required section type 0x%04x", i, s->type));
+                                  "section %u: unknown required section type 0x%04x", i, s->type));
         if (known && type_required(s->type) && !(s->flags & SVDAG_SECTION_FLAG_REQUIRED))
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-007", at + SVDAG_DIR_FLAGS,
-                              "section %u (%s) must be flagged required", i, s->type_name));
+                                  "section %u (%s) must be flagged required", i, s->type_name));
         if (s->offset % SVDAG_SECTION_ALIGNMENT)
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-004", at + SVDAG_DIR_OFFSET,
-                              "section %u offset %llu is not a multiple of 64", i,
-                              (unsigned long long)s->offset));
+                                  "section %u offset %llu is not a multiple of 64", i,
+                                  (unsigned long long)s->offset));
         if (s->offset < previous_end)
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-005", at + SVDAG_DIR_OFFSET,
-                              "section %u overlaps the previous section or the directory", i));
+                                  "section %u overlaps the previous section or the directory", i));
         if (s->stored_length > r->file_size || s->offset > r->file_size - s->stored_length)
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_OUT_OF_BOUNDS, "CONT-016", at + SVDAG_DIR_OFFSET,
-                              "section %u (offset %llu, %llu bytes) extends past the file end "
-                              "%llu",
-                              i, (unsigned long long)s->offset,
-                              (unsigned long long)s->stored_length,
-                              (unsigned long long)r->file_size));
+                                  "section %u (offset %llu, %llu bytes) extends past the file end "
+                                  "%llu",
+                                  i, (unsigned long long)s->offset,
+                                  (unsigned long long)s->stored_length,
+                                  (unsigned long long)r->file_size));
         previous_end = s->offset + s->stored_length;
         if (s->codec == SVDAG_CODEC_NONE && s->decoded_length != s->stored_length)
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-002", at + SVDAG_DIR_DECODED_LENGTH,
-                              "section %u: uncompressed but decoded length differs", i));
+                                  "section %u: uncompressed but decoded length differs", i));
         /* [OCC-002] coded geometry is entropy-coded already. */
         if (s->type == SVDAG_SECTION_GEOMETRY_CODED && s->codec != SVDAG_CODEC_NONE)
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "OCC-002", at + SVDAG_DIR_CODEC,
-                              "section %u (coded geometry) has section codec %u", i, s->codec));
+                                  "section %u (coded geometry) has section codec %u", i, s->codec));
         if (s->codec > SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_UNSUPPORTED_CODEC, "DIR-004", at + SVDAG_DIR_CODEC,
-                              "section %u: unknown codec %u", i, s->codec));
+                                  "section %u: unknown codec %u", i, s->codec));
         if (s->codec == SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
             any_required_zstd = true;
         if (s->codec == SVDAG_CODEC_ZSTD && (s->flags & SVDAG_SECTION_FLAG_REQUIRED) &&
             !(r->required_features & SVDAG_FEATURE_ZSTD))
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
-                              "section %u is zstd-compressed but the zstd feature bit is clear",
-                              i));
+                                  "section %u is zstd-compressed but the zstd feature bit is clear",
+                                  i));
         if (known && s->decoded_length > r->limits.max_decoded_section)
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001",
-                              at + SVDAG_DIR_DECODED_LENGTH,
-                              "section %u declares %llu decoded bytes, above the limit %llu", i,
-                              (unsigned long long)s->decoded_length,
-                              (unsigned long long)r->limits.max_decoded_section));
+                                  at + SVDAG_DIR_DECODED_LENGTH,
+                                  "section %u declares %llu decoded bytes, above the limit %llu", i,
+                                  (unsigned long long)s->decoded_length,
+                                  (unsigned long long)r->limits.max_decoded_section));
         /* [DIR-003] no zstd frame expands more than 32768-fold (an RLE
          * block of 128 KiB takes 4 bytes), so a larger claim is refuted by
          * the stored length before anything is allocated for it, even when
@@ -285,44 +291,47 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
         if (known && s->codec == SVDAG_CODEC_ZSTD &&
             s->decoded_length / ZSTD_MAX_EXPANSION > s->stored_length)
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_CODEC, "DIR-003", at + SVDAG_DIR_DECODED_LENGTH,
-                              "section %u: %llu zstd bytes cannot decode to %llu bytes", i,
-                              (unsigned long long)s->stored_length,
-                              (unsigned long long)s->decoded_length));
+                                  "section %u: %llu zstd bytes cannot decode to %llu bytes", i,
+                                  (unsigned long long)s->stored_length,
+                                  (unsigned long long)s->decoded_length));
         if (!known) continue; /* [DIR-006] skipped; may appear after the levels */
         int k = order_rank(s->type);
-        if (k < rank || (k < 3 && k == rank && (k == 0 ? seen_meta : k == 1 ? seen_geometry
-                                                                            : seen_parts)))
+        if (k < rank || (k < 3 && k == rank &&
+                         (k == 0   ? seen_meta
+                          : k == 1 ? seen_geometry
+                                   : seen_parts)))
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, k == rank ? "DIR-008" : "DIR-010", at,
-                              "section %u (%s) is out of order or repeated", i, s->type_name));
+                                  "section %u (%s) is out of order or repeated", i, s->type_name));
         rank = k;
         if (k == 0) seen_meta = 1;
         if (k == 1) seen_geometry = 1;
         if (k == 2) seen_parts = 1;
         if (k >= 1 && !seen_geometry)
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at,
-                              "section %u (%s) comes before geometry-info", i, s->type_name));
+                                  "section %u (%s) comes before geometry-info", i, s->type_name));
         if (k >= 3 && !seen_parts)
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at,
-                              "section %u (%s) comes before the part table", i, s->type_name));
+                                  "section %u (%s) comes before the part table", i, s->type_name));
         if (s->type == SVDAG_SECTION_GEOMETRY_LEVEL) {
             if (next_coded) /* [OCC-001] */
                 ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "OCC-001", at,
-                                  "geometry level %u in a file with coded geometry", s->param));
+                                      "geometry level %u in a file with coded geometry", s->param));
             /* [DIR-010] orders the levels, [GEOM-001] wants each once;
              * the level count itself is checked with geometry-info. */
             if (s->param + 1 == next_level)
                 ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-008", at + SVDAG_DIR_PARAM,
-                                  "geometry level %u appears twice", s->param));
+                                      "geometry level %u appears twice", s->param));
             if (s->param < next_level)
                 ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", at + SVDAG_DIR_PARAM,
-                                  "geometry level %u after level %u", s->param, next_level - 1));
+                                      "geometry level %u after level %u", s->param,
+                                      next_level - 1));
             if (s->param > next_level) {
                 bool later = level_follows(d, i + 1, r->section_count, next_level, s->param);
-                ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, later ? "DIR-010" : "GEOM-001",
-                                  at + SVDAG_DIR_PARAM,
-                                  later ? "geometry level %u before level %u"
-                                        : "geometry level %u follows level %u: a level is missing",
-                                  s->param, later ? next_level : next_level - 1));
+                ENTRY_FAIL(svdag_fail(
+                    e, SVDAG_ERR_MALFORMED, later ? "DIR-010" : "GEOM-001", at + SVDAG_DIR_PARAM,
+                    later ? "geometry level %u before level %u"
+                          : "geometry level %u follows level %u: a level is missing",
+                    s->param, later ? next_level : next_level - 1));
             }
             next_level++;
         } else if (s->type == SVDAG_SECTION_GEOMETRY_CODED) {
@@ -330,8 +339,8 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
              * geometry-level sections; [OCC-002] no section codec. */
             if (s->param != next_coded || next_level)
                 ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "OCC-001", at + SVDAG_DIR_PARAM,
-                                  "coded geometry level %u where %s was expected", s->param,
-                                  next_level ? "no coded level" : "the next level"));
+                                      "coded geometry level %u where %s was expected", s->param,
+                                      next_level ? "no coded level" : "the next level"));
             next_coded++;
         } else if (s->type == SVDAG_SECTION_CHUNK_INDEX) {
             /* [CHK-001] right before the coded stream it indexes. */
@@ -341,18 +350,18 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
                 next_type == SVDAG_SECTION_ATTRIBUTE_RAW ||
                 svdag_load32(n + SVDAG_DIR_PARAM) != s->param)
                 ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CHK-001", at,
-                                  "chunk index %u is not followed by coded stream %u", i,
-                                  s->param));
+                                      "chunk index %u is not followed by coded stream %u", i,
+                                      s->param));
         } else if (type_is_stream(s->type)) {
             if (s->param != next_stream)
                 ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "RAW-004", at + SVDAG_DIR_PARAM,
-                                  "attribute stream %u where %u was expected", s->param,
-                                  next_stream));
+                                      "attribute stream %u where %u was expected", s->param,
+                                      next_stream));
             next_stream++;
         } else if (s->param != 0) {
             ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-008", at + SVDAG_DIR_PARAM,
-                              "section %u (%s) has param %u, expected 0", i, s->type_name,
-                              s->param));
+                                  "section %u (%s) has param %u, expected 0", i, s->type_name,
+                                  s->param));
         }
     next_entry:
         /* Validation: a broken level or stream entry keeps its place in the
@@ -369,19 +378,19 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
     /* [CONT-008] nothing after the last section: no checksum would cover it. */
     if (previous_end != r->file_size)
         GLOBAL_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-008", previous_end,
-                          "%llu bytes after the last section",
-                          (unsigned long long)(r->file_size - previous_end)));
+                               "%llu bytes after the last section",
+                               (unsigned long long)(r->file_size - previous_end)));
     if (!!(r->required_features & SVDAG_FEATURE_CODED_GEOMETRY) != (next_coded != 0))
         GLOBAL_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
-                          "the coded-geometry feature bit disagrees with the sections"));
+                               "the coded-geometry feature bit disagrees with the sections"));
     if (!!(r->required_features & SVDAG_FEATURE_ZSTD) != any_required_zstd)
         GLOBAL_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
-                          "the zstd feature bit disagrees with the codecs of the required "
-                          "sections"));
+                               "the zstd feature bit disagrees with the codecs of the required "
+                               "sections"));
     if (!seen_geometry || !seen_parts)
         GLOBAL_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "DIR-010", SVDAG_HEADER_SIZE,
-                          "the file has no %s section", seen_geometry ? "part-table"
-                                                                      : "geometry-info"));
+                               "the file has no %s section",
+                               seen_geometry ? "part-table" : "geometry-info"));
     r->stream_count = next_stream;
     /* The streams and the metadata by index, for decoding on first use. */
     svdag_result allocated = svdag_streams_alloc(r);
@@ -390,7 +399,8 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
     for (uint32_t i = 0; i < r->section_count; i++) {
         const reader_section *rs = &r->sections[i];
         if (rs->bad) continue;
-        if (rs->info.type == SVDAG_SECTION_METADATA) r->metadata_section = i;
+        if (rs->info.type == SVDAG_SECTION_METADATA)
+            r->metadata_section = i;
         else if (type_is_stream(rs->info.type) && rs->info.param < r->stream_count)
             r->streams[rs->info.param].section = i;
     }
@@ -424,12 +434,13 @@ static svdag_result memory_refused(const svdag_reader *r, uint32_t index, uint64
 /* Checks a section's stored bytes, then decodes it now or, when it is
  * optional, on first use. stored points at its stored bytes; copy says
  * that the source does not keep them (streaming). */
-svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
-                                    int copy, svdag_error *e) {
+svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_t *stored, int copy,
+                                   svdag_error *e) {
     reader_section *rs = &r->sections[index];
     const svdag_section_info *s = &rs->info;
     rs->processed = 1;
-    if (!svdag_section_type_known(s->type) || s->codec > SVDAG_CODEC_ZSTD) return SVDAG_OK; /* [DIR-004/006] */
+    if (!svdag_section_type_known(s->type) || s->codec > SVDAG_CODEC_ZSTD)
+        return SVDAG_OK; /* [DIR-004/006] */
     /* A validation reports a damaged section and still checks its
      * structure, which may say what the damage is. */
     if (!r->skip_checksums && svdag_xxh64(stored, (size_t)s->stored_length) != s->checksum) {
@@ -442,8 +453,8 @@ svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_
     return svdag_decode_section(r, index, stored, copy, e);
 }
 
-svdag_result svdag_decode_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
-                                  int copy, svdag_error *e) {
+svdag_result svdag_decode_section(svdag_reader *r, uint32_t index, const uint8_t *stored, int copy,
+                                  svdag_error *e) {
     reader_section *rs = &r->sections[index];
     const svdag_section_info *s = &rs->info;
     if (s->codec == SVDAG_CODEC_ZSTD) {
@@ -455,7 +466,8 @@ svdag_result svdag_decode_section(svdag_reader *r, uint32_t index, const uint8_t
             return svdag_fail(e, SVDAG_ERR_CODEC, "DIR-003", s->offset,
                               "section %u (%s): not one zstd frame of %llu bytes", index,
                               s->type_name, (unsigned long long)s->decoded_length);
-        if (!reserve_memory(r, s->decoded_length)) return memory_refused(r, index, s->decoded_length, e);
+        if (!reserve_memory(r, s->decoded_length))
+            return memory_refused(r, index, s->decoded_length, e);
         rs->owned_size = (size_t)s->decoded_length;
         rs->owned = svdag_alloc(&r->allocator, rs->owned_size);
         if (!rs->owned) return SVDAG_ERR_OUT_OF_MEMORY;
@@ -466,7 +478,8 @@ svdag_result svdag_decode_section(svdag_reader *r, uint32_t index, const uint8_t
                               ZSTD_isError(n) ? ZSTD_getErrorName(n) : "wrong size");
         rs->data = rs->owned;
     } else if (copy) {
-        if (!reserve_memory(r, s->stored_length)) return memory_refused(r, index, s->stored_length, e);
+        if (!reserve_memory(r, s->stored_length))
+            return memory_refused(r, index, s->stored_length, e);
         rs->owned_size = (size_t)s->stored_length;
         rs->owned = svdag_alloc(&r->allocator, rs->owned_size);
         if (!rs->owned) return SVDAG_ERR_OUT_OF_MEMORY;
@@ -532,8 +545,7 @@ static svdag_result open_complete(svdag_reader *r, const uint8_t *data, size_t s
 
 static svdag_result open_complete_checked(svdag_reader *r, const uint8_t *data, size_t size,
                                           svdag_error *e) {
-    if (size == 0)
-        return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", 0, "the file is empty");
+    if (size == 0) return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", 0, "the file is empty");
     svdag_result res = svdag_check_identifier(data, size, e);
     if (res) return res;
     if (size < SVDAG_HEADER_SIZE)
@@ -565,8 +577,8 @@ static svdag_result open_complete_checked(svdag_reader *r, const uint8_t *data, 
 }
 
 svdag_result svdag_reader_open_memory(const void *data, size_t size,
-                                      const svdag_read_options *options,
-                                      svdag_reader **out_reader, svdag_error *out_error) {
+                                      const svdag_read_options *options, svdag_reader **out_reader,
+                                      svdag_error *out_error) {
     if (!out_reader || (!data && size))
         return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
                           "no data or output");
@@ -610,8 +622,8 @@ svdag_result svdag_reader_open_mmap(const char *path, const svdag_read_options *
         if (m == MAP_FAILED) {
             close(fd);
             svdag_reader_close(r);
-            return svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot map %s: %s",
-                              path, strerror(errno));
+            return svdag_fail(out_error, SVDAG_ERR_IO, NULL, UINT64_MAX, "cannot map %s: %s", path,
+                              strerror(errno));
         }
         r->map = m;
         r->map_size = size;
@@ -672,15 +684,15 @@ static svdag_result stream_progress(svdag_reader *r, svdag_error *e) {
     while (r->next_section < r->section_count) {
         const svdag_section_info *s = &r->sections[r->next_section].info;
         if (r->received < s->offset + s->stored_length) break;
-        uint64_t gap = r->next_section ? r->sections[r->next_section - 1].info.offset +
-                                             r->sections[r->next_section - 1].info.stored_length
-                                       : SVDAG_HEADER_SIZE +
-                                             (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
+        uint64_t gap = r->next_section
+                           ? r->sections[r->next_section - 1].info.offset +
+                                 r->sections[r->next_section - 1].info.stored_length
+                           : SVDAG_HEADER_SIZE + (uint64_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
         svdag_result res =
             svdag_check_gap(r->pending + (size_t)(gap - r->pending_offset), gap, s->offset, e);
         if (res) return res;
-        res = svdag_process_section(
-            r, r->next_section, r->pending + (size_t)(s->offset - r->pending_offset), 1, e);
+        res = svdag_process_section(r, r->next_section,
+                                    r->pending + (size_t)(s->offset - r->pending_offset), 1, e);
         if (res) return res;
         r->next_section++;
         consume_pending(r, s->offset + s->stored_length);
@@ -753,8 +765,7 @@ svdag_result svdag_reader_end_of_input(const svdag_reader *r, svdag_error *out_e
     if (r->complete) return SVDAG_OK;
     /* [STRM-003] the input ended before the file did. */
     return svdag_fail(out_error, SVDAG_ERR_TRUNCATED, "STRM-003", r->received,
-                      "the input ended after %llu bytes%s",
-                      (unsigned long long)r->received,
+                      "the input ended after %llu bytes%s", (unsigned long long)r->received,
                       r->have_header ? ", before the declared file size" : "");
 }
 

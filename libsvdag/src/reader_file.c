@@ -75,11 +75,13 @@ static svdag_result stream_zstd_section(svdag_reader *r, file_source *f, uint32_
                               (unsigned long long)r->file_size);
         rs->owned_size = (size_t)s->decoded_length;
         rs->owned = svdag_alloc(&r->allocator, rs->owned_size);
-        if (!rs->owned) return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
+        if (!rs->owned)
+            return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
     }
     if (!f->zstd) {
         f->zstd = ZSTD_createDCtx();
-        if (!f->zstd) return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
+        if (!f->zstd)
+            return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
         /* Decode into rs->owned directly, without a window buffer of zstd's
          * own (an optional parameter: without it zstd keeps a window). */
         (void)ZSTD_DCtx_setParameter(f->zstd, ZSTD_d_experimentalParam2, 1);
@@ -91,8 +93,8 @@ static svdag_result stream_zstd_section(svdag_reader *r, file_source *f, uint32_
     const char *decode_error = header_ok ? NULL : "its frame header does not declare that size";
     size_t last = 1; /* ZSTD_decompressStream's return: 0 once the frame is whole */
     for (uint64_t at = 0; at < s->stored_length;) {
-        size_t n = s->stored_length - at < READ_WINDOW ? (size_t)(s->stored_length - at)
-                                                       : READ_WINDOW;
+        size_t n =
+            s->stored_length - at < READ_WINDOW ? (size_t)(s->stored_length - at) : READ_WINDOW;
         res = read_at(f, s->offset + at, f->window, n, e);
         if (res) return res;
         if (!r->skip_checksums) XXH64_update(&hash, f->window, n);
@@ -124,8 +126,7 @@ static svdag_result stream_zstd_section(svdag_reader *r, file_source *f, uint32_
     return svdag_interpret_section(r, index, e);
 }
 
-static svdag_result load_section(svdag_reader *r, file_source *f, uint32_t index,
-                                 svdag_error *e) {
+static svdag_result load_section(svdag_reader *r, file_source *f, uint32_t index, svdag_error *e) {
     reader_section *rs = &r->sections[index];
     const svdag_section_info *s = &rs->info;
     if (!svdag_section_type_known(s->type) || s->codec > SVDAG_CODEC_ZSTD) {
@@ -173,8 +174,8 @@ static svdag_result open_file_checked(svdag_reader *r, file_source *f, uint64_t 
     if (res) return res;
     if (size < r->file_size)
         return svdag_fail(e, SVDAG_ERR_TRUNCATED, "CONT-007", size,
-                          "file has %llu bytes, the header declares %llu",
-                          (unsigned long long)size, (unsigned long long)r->file_size);
+                          "file has %llu bytes, the header declares %llu", (unsigned long long)size,
+                          (unsigned long long)r->file_size);
     if (size > r->file_size)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-015", r->file_size,
                           "file has %llu bytes, %llu more than the header declares",
@@ -183,7 +184,8 @@ static svdag_result open_file_checked(svdag_reader *r, file_source *f, uint64_t 
     /* parse_header bounded the directory by the file size [CONT-004]. */
     size_t dir_size = (size_t)r->section_count * SVDAG_DIR_ENTRY_SIZE;
     uint8_t *directory = svdag_alloc(&r->allocator, dir_size);
-    if (!directory) return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
+    if (!directory)
+        return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
     res = read_at(f, SVDAG_HEADER_SIZE, directory, dir_size, e);
     if (!res) res = svdag_parse_directory(r, header, directory, e);
     svdag_free(&r->allocator, directory, dir_size);
@@ -217,11 +219,11 @@ svdag_result svdag_reader_open_file(const char *path, const svdag_read_options *
     if (!res && (size > r->limits.max_file_size || size > SIZE_MAX))
         res = svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001", UINT64_MAX,
                          "%s (%llu bytes) is larger than the file size limit %llu", path,
-                         (unsigned long long)size,
-                         (unsigned long long)r->limits.max_file_size);
+                         (unsigned long long)size, (unsigned long long)r->limits.max_file_size);
     if (!res) {
         f.window = svdag_alloc(&r->allocator, READ_WINDOW);
-        if (!f.window) res = svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
+        if (!f.window)
+            res = svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
     }
     if (!res) res = svdag_error_finish(e, open_file_checked(r, &f, size, e));
     if (f.fd >= 0) close(f.fd);

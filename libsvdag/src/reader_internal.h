@@ -10,8 +10,8 @@
 
 typedef struct reader_section {
     svdag_section_info info;
-    const uint8_t *data;       /* decoded bytes once processed, else NULL */
-    uint8_t *owned;            /* non-NULL when data was copied or decoded */
+    const uint8_t *data; /* decoded bytes once processed, else NULL */
+    uint8_t *owned;      /* non-NULL when data was copied or decoded */
     size_t owned_size;
     int processed;
     /* Validation (svdag_validate_*): its directory entry is broken, or
@@ -37,9 +37,9 @@ enum {
 };
 
 typedef struct reader_level {
-    const uint8_t *payload;    /* u32 words (node level) or u64 masks (leaf level) */
+    const uint8_t *payload; /* u32 words (node level) or u64 masks (leaf level) */
     uint64_t item_count;
-    const uint8_t *overflow;   /* overflow_count * 16 bytes */
+    const uint8_t *overflow; /* overflow_count * 16 bytes */
     uint64_t overflow_count;
     uint64_t node_count;
     uint64_t bytes;
@@ -58,9 +58,9 @@ struct codec_vtable;
 /* One independently decodable chunk of a coded stream (spec 9.3); an
  * unchunked stream has one. */
 typedef struct reader_chunk {
-    uint64_t first, count;     /* global element range */
-    void *state;               /* the codec's decoder state */
-    uint8_t *owned;            /* decompressed payload (zstd chunks) */
+    uint64_t first, count; /* global element range */
+    void *state;           /* the codec's decoder state */
+    uint8_t *owned;        /* decompressed payload (zstd chunks) */
     size_t owned_size;
 } reader_chunk;
 
@@ -74,7 +74,7 @@ typedef struct reader_stream {
     /* Equal-size chunks (all but the last): index / chunk_size finds the
      * chunk without a search; 0 when sizes vary. */
     uint64_t chunk_size;
-    uint32_t section;          /* its section in the directory, UINT32_MAX: none */
+    uint32_t section; /* its section in the directory, UINT32_MAX: none */
 } reader_stream;
 
 typedef struct reader_meta {
@@ -88,17 +88,17 @@ struct svdag_reader {
     int skip_checksums;
 
     /* where the bytes are */
-    const uint8_t *base;       /* complete mode: the whole file */
-    uint8_t *file_copy;        /* open_file: owned copy */
+    const uint8_t *base; /* complete mode: the whole file */
+    uint8_t *file_copy;  /* open_file: owned copy */
     size_t file_copy_size;
-    void *map;                 /* open_mmap */
+    void *map; /* open_mmap */
     size_t map_size;
 
     /* streaming */
     int streaming;
-    uint8_t *pending;          /* bytes from pending_offset on, not yet consumed */
+    uint8_t *pending; /* bytes from pending_offset on, not yet consumed */
     size_t pending_length, pending_capacity;
-    uint64_t pending_offset;   /* file offset of pending[0] */
+    uint64_t pending_offset; /* file offset of pending[0] */
     uint64_t received;
 
     /* header */
@@ -108,7 +108,7 @@ struct svdag_reader {
     uint64_t required_features;
     uint32_t section_count;
     reader_section *sections;
-    uint32_t next_section;     /* streaming: first section not yet processed */
+    uint32_t next_section; /* streaming: first section not yet processed */
 
     /* geometry */
     int have_geometry;
@@ -120,7 +120,7 @@ struct svdag_reader {
     uint32_t part_count;
     reader_part *parts;
     reader_level *levels;
-    uint32_t levels_ready;     /* levels 0..levels_ready-1 usable */
+    uint32_t levels_ready; /* levels 0..levels_ready-1 usable */
     /* Occupancy-coded geometry (geometry_coded_read.c): the tree while it
      * arrives, then the rebuilt level sections the levels point into. */
     struct coded_geometry *coded;
@@ -131,7 +131,7 @@ struct svdag_reader {
     reader_stream *streams;
     uint32_t stream_count;
 
-    uint64_t memory_used;      /* decoded bytes held, against max_total_memory */
+    uint64_t memory_used; /* decoded bytes held, against max_total_memory */
     int complete;
     /* Streaming: the first failure, repeated by every later append. A
      * failed section leaves state half-built, so nothing may resume. */
@@ -157,8 +157,8 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
 /* [CONT-006] the padding between from and to (file offsets) at p. */
 svdag_result svdag_check_gap(const uint8_t *p, uint64_t from, uint64_t to, svdag_error *e);
 /* Verifies, decodes and interprets section index from its stored bytes. */
-svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
-                                   int copy, svdag_error *e);
+svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_t *stored, int copy,
+                                   svdag_error *e);
 bool svdag_section_type_known(uint32_t type);
 /* The checks that need the whole file [STRM-002]; marks it complete. */
 svdag_result svdag_finish_file(svdag_reader *r, svdag_error *e);
@@ -169,8 +169,8 @@ svdag_result svdag_finish_file(svdag_reader *r, svdag_error *e);
 bool svdag_section_deferrable(const svdag_reader *r, const reader_section *rs);
 /* Keeps the verified stored bytes of a section for later (a copy when
  * copy is set: the source does not keep them). */
-svdag_result svdag_section_defer(svdag_reader *r, uint32_t index, const uint8_t *stored,
-                                 int copy, svdag_error *e);
+svdag_result svdag_section_defer(svdag_reader *r, uint32_t index, const uint8_t *stored, int copy,
+                                 svdag_error *e);
 /* Decodes a deferred section once; SVDAG_OK for sections that were not
  * deferred (decoded at open, or not arrived: the accessor says so). The
  * error of a failed section is kept and returned by every later call. */
@@ -181,8 +181,8 @@ svdag_result svdag_metadata_ensure(const svdag_reader *r, svdag_error *e);
 svdag_result svdag_sections_ensure_all(const svdag_reader *r, svdag_error *e);
 /* Verifies, decodes and interprets a section whose stored bytes are at
  * stored (reader.c; copy: the source does not keep them). */
-svdag_result svdag_decode_section(svdag_reader *r, uint32_t index, const uint8_t *stored,
-                                  int copy, svdag_error *e);
+svdag_result svdag_decode_section(svdag_reader *r, uint32_t index, const uint8_t *stored, int copy,
+                                  svdag_error *e);
 /* The type-specific checks of a section whose decoded bytes are in
  * rs->data (reader.c). */
 svdag_result svdag_interpret_section(svdag_reader *r, uint32_t index, svdag_error *e);
@@ -190,15 +190,13 @@ svdag_result svdag_interpret_section(svdag_reader *r, uint32_t index, svdag_erro
 /* ---- validation reports (validate_report.c) ------------------------- */
 /* Hands *e to the validation's callback with a severity and the section
  * it concerns (UINT32_MAX: none); false when the callback asked to stop. */
-bool svdag_report(svdag_reader *r, svdag_severity severity, const svdag_error *e,
-                  uint32_t section);
+bool svdag_report(svdag_reader *r, svdag_severity severity, const svdag_error *e, uint32_t section);
 /* Validation only: a problem that in an open ends it. Reported, and the
  * check goes on when the caller's loop can skip what is broken. */
-#define SVDAG_GLOBAL_FAIL(r, e, expr)                                                         \
-    do {                                                                                      \
-        svdag_result failed_ = (expr);                                                        \
-        if (!(r)->sink || !svdag_report(r, SVDAG_SEVERITY_ERROR, e, UINT32_MAX))              \
-            return failed_;                                                                   \
+#define SVDAG_GLOBAL_FAIL(r, e, expr)                                                              \
+    do {                                                                                           \
+        svdag_result failed_ = (expr);                                                             \
+        if (!(r)->sink || !svdag_report(r, SVDAG_SEVERITY_ERROR, e, UINT32_MAX)) return failed_;   \
     } while (0)
 
 /* validate.c */

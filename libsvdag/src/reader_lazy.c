@@ -30,8 +30,8 @@ bool svdag_section_deferrable(const svdag_reader *r, const reader_section *rs) {
     }
 }
 
-svdag_result svdag_section_defer(svdag_reader *r, uint32_t index, const uint8_t *stored,
-                                 int copy, svdag_error *e) {
+svdag_result svdag_section_defer(svdag_reader *r, uint32_t index, const uint8_t *stored, int copy,
+                                 svdag_error *e) {
     reader_section *rs = &r->sections[index];
     size_t n = (size_t)rs->info.stored_length;
     if (copy) {
@@ -78,7 +78,8 @@ static void undo_decode(svdag_reader *r, uint32_t index, uint64_t memory_before)
     if (stream && r->streams && rs->info.param < r->stream_count) {
         reader_stream *st = &r->streams[rs->info.param];
         for (uint64_t c = 0; st->chunks && c < st->chunk_count; c++) {
-            if (st->chunks[c].state && st->codec) st->codec->close(&r->allocator, st->chunks[c].state);
+            if (st->chunks[c].state && st->codec)
+                st->codec->close(&r->allocator, st->chunks[c].state);
             svdag_free(&r->allocator, st->chunks[c].owned, st->chunks[c].owned_size);
         }
         svdag_free(&r->allocator, st->chunks,
@@ -177,8 +178,7 @@ svdag_result svdag_stream_ensure(const svdag_reader *r, uint32_t stream, svdag_e
 svdag_result svdag_reader_check_stream(const svdag_reader *r, uint32_t stream,
                                        svdag_error *out_error) {
     svdag_error_reset(out_error);
-    if (!r)
-        return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX, "no reader");
+    if (!r) return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX, "no reader");
     if (stream >= r->stream_count)
         return svdag_fail(out_error, SVDAG_ERR_NOT_FOUND, NULL, UINT64_MAX,
                           "the file has %u attribute streams", r->stream_count);
@@ -187,8 +187,7 @@ svdag_result svdag_reader_check_stream(const svdag_reader *r, uint32_t stream,
     if (!r->streams || !r->streams[stream].info.element_size)
         return r->complete
                    ? svdag_fail(out_error, SVDAG_ERR_UNSUPPORTED_CODEC, "DIR-004", UINT64_MAX,
-                                "stream %u has a section codec this build does not know",
-                                stream)
+                                "stream %u has a section codec this build does not know", stream)
                    : svdag_fail(out_error, SVDAG_ERR_NOT_AVAILABLE, NULL, UINT64_MAX,
                                 "stream %u has not arrived", stream);
     return SVDAG_OK;

@@ -11,9 +11,9 @@
 
 typedef struct out_part {
     uint32_t type, flags, param, codec;
-    const uint8_t *stored;       /* bytes to write */
+    const uint8_t *stored; /* bytes to write */
     uint64_t stored_length, decoded_length, checksum;
-    uint8_t *owned;              /* non-NULL when stored points into it */
+    uint8_t *owned; /* non-NULL when stored points into it */
     size_t owned_size;
 } out_part;
 
@@ -119,8 +119,7 @@ static svdag_result reencode_stream(const svdag_reader *r, const svdag_reencode_
                                             &section, &index, &type, rep);
             if (!res && index.size)
                 res = add_buffer(l, SVDAG_SECTION_CHUNK_INDEX, stream, &index, 0);
-            if (!res)
-                res = add_buffer(l, type, stream, &section, index.size ? 0 : level);
+            if (!res) res = add_buffer(l, type, stream, &section, index.size ? 0 : level);
             codec_buffer_free(&section);
             codec_buffer_free(&index);
         }
@@ -137,8 +136,8 @@ static bool is_stream_type(uint32_t t) {
            t == SVDAG_SECTION_COLOR_FIXED_IA || t == SVDAG_SECTION_COLOR_NATIVE;
 }
 
-static svdag_result assemble(const svdag_reader *r, part_list *l, bool expanded,
-                             void **out_data, size_t *out_size) {
+static svdag_result assemble(const svdag_reader *r, part_list *l, bool expanded, void **out_data,
+                             size_t *out_size) {
     uint64_t dir_end = SVDAG_HEADER_SIZE + (uint64_t)l->n * SVDAG_DIR_ENTRY_SIZE;
     uint64_t pos = (dir_end + 63) & ~(uint64_t)63, total = dir_end;
     for (size_t i = 0; i < l->n; i++) {
@@ -358,9 +357,8 @@ svdag_result svdag_expand_geometry_memory(const svdag_reader *reader,
                               reencode_checked(reader, &o, &a, coded, out_data, out_size, e));
 }
 
-svdag_result svdag_reencode_file(const svdag_reader *reader,
-                                 const svdag_reencode_options *options, const char *path,
-                                 svdag_error *out_error) {
+svdag_result svdag_reencode_file(const svdag_reader *reader, const svdag_reencode_options *options,
+                                 const char *path, svdag_error *out_error) {
     if (!path)
         return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX, "no path");
     void *data = NULL;

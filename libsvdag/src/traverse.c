@@ -118,8 +118,8 @@ svdag_result svdag_reader_node_children(const svdag_reader *r, uint32_t part,
                  * what remains of the node's own count. */
                 uint64_t at = node->offset + 1 + n + k;
                 uint32_t word = level_word(lv, at);
-                uint64_t before = word == SVDAG_POINTER_COUNTER_ESCAPE ? svdag_overflow_lookup(lv, at)
-                                                                       : word;
+                uint64_t before =
+                    word == SVDAG_POINTER_COUNTER_ESCAPE ? svdag_overflow_lookup(lv, at) : word;
                 uint64_t after;
                 if (k + 1 < n) {
                     uint32_t next_word = level_word(lv, at + 1);
@@ -172,8 +172,8 @@ static uint64_t cell_index(svdag_attribute_mode mode, uint64_t brick_index, uint
 /* The index arithmetic assumes a real brick: a cell or bit out of range,
  * an empty cell or a clear bit has no index, and an unknown mode no
  * numbering, so each is refused rather than answered with a number. */
-svdag_result svdag_brick_cell_index(svdag_attribute_mode mode, uint64_t brick_index,
-                                    uint64_t mask, uint32_t cell, uint64_t *out_index) {
+svdag_result svdag_brick_cell_index(svdag_attribute_mode mode, uint64_t brick_index, uint64_t mask,
+                                    uint32_t cell, uint64_t *out_index) {
     if (!out_index || (unsigned)mode > SVDAG_ATTRIBUTES_LOD || cell > 7 ||
         !((mask >> (8 * cell)) & 0xFFu))
         return SVDAG_ERR_INVALID_ARGUMENT;
@@ -181,8 +181,8 @@ svdag_result svdag_brick_cell_index(svdag_attribute_mode mode, uint64_t brick_in
     return SVDAG_OK;
 }
 
-svdag_result svdag_brick_voxel_index(svdag_attribute_mode mode, uint64_t brick_index,
-                                     uint64_t mask, uint32_t bit, uint64_t *out_index) {
+svdag_result svdag_brick_voxel_index(svdag_attribute_mode mode, uint64_t brick_index, uint64_t mask,
+                                     uint32_t bit, uint64_t *out_index) {
     if (!out_index || (unsigned)mode > SVDAG_ATTRIBUTES_LOD || bit > 63 || !((mask >> bit) & 1u))
         return SVDAG_ERR_INVALID_ARGUMENT;
     if (mode != SVDAG_ATTRIBUTES_LOD) {

@@ -34,8 +34,7 @@ svdag_result svdag_check_geometry_info(svdag_reader *r, const reader_section *s,
     uint32_t attributes = svdag_load32(g + SVDAG_GI_ATTRIBUTE_MODE);
     if (counters > SVDAG_COUNTERS_NONE || attributes > SVDAG_ATTRIBUTES_LOD ||
         (counters == SVDAG_COUNTERS_NONE && attributes != SVDAG_ATTRIBUTES_LEAF))
-        return svdag_fail(e, SVDAG_ERR_MALFORMED, "GEOM-002",
-                          section_at(s, SVDAG_GI_COUNTER_MODE),
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "GEOM-002", section_at(s, SVDAG_GI_COUNTER_MODE),
                           "counter mode %u / attribute mode %u invalid", counters, attributes);
     /* The feature bits must announce what the geometry uses [CONT-030]. */
     bool pp = counters == SVDAG_COUNTERS_PER_POINTER, lod = attributes == SVDAG_ATTRIBUTES_LOD;
@@ -61,8 +60,8 @@ svdag_result svdag_check_geometry_info(svdag_reader *r, const reader_section *s,
                           "part count is zero");
     if (parts > r->limits.max_parts)
         return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "LIM-001",
-                          section_at(s, SVDAG_GI_PART_COUNT), "%u parts exceed the limit %u",
-                          parts, r->limits.max_parts);
+                          section_at(s, SVDAG_GI_PART_COUNT), "%u parts exceed the limit %u", parts,
+                          r->limits.max_parts);
     /* [GEOM-001] one level section per level (the directory has ordered
      * them); [OCC-001] coded geometry has one section per tree level
      * instead. */
@@ -95,12 +94,12 @@ svdag_result svdag_check_geometry_info(svdag_reader *r, const reader_section *s,
 
 svdag_result svdag_check_part_table(svdag_reader *r, const reader_section *s, svdag_error *e) {
     const uint8_t *t = s->data;
-    uint64_t expect = SVDAG_PART_TABLE_HEADER_SIZE + (uint64_t)r->part_count * SVDAG_PART_ENTRY_SIZE;
+    uint64_t expect =
+        SVDAG_PART_TABLE_HEADER_SIZE + (uint64_t)r->part_count * SVDAG_PART_ENTRY_SIZE;
     if (s->info.decoded_length != expect || svdag_load32(t) != r->part_count ||
         svdag_load32(t + 4) != 0)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "PART-001", s->info.offset,
-                          "part table does not match the %u parts of geometry-info",
-                          r->part_count);
+                          "part table does not match the %u parts of geometry-info", r->part_count);
     r->parts = svdag_calloc(&r->allocator, r->part_count, sizeof *r->parts);
     if (!r->parts) return SVDAG_ERR_OUT_OF_MEMORY;
     uint64_t next_base = 0;
@@ -142,8 +141,10 @@ uint64_t svdag_overflow_lookup(const reader_level *lv, uint64_t word_offset) {
         uint64_t mid = lo + (hi - lo) / 2;
         uint64_t key = svdag_load64(lv->overflow + 16 * mid);
         if (key == word_offset) return svdag_load64(lv->overflow + 16 * mid + 8);
-        if (key < word_offset) lo = mid + 1;
-        else hi = mid;
+        if (key < word_offset)
+            lo = mid + 1;
+        else
+            hi = mid;
     }
     return 0; /* unreachable on a validated level: [CNT-001] */
 }
@@ -178,8 +179,8 @@ static svdag_result check_pointers(svdag_reader *r, uint32_t level, const uint64
             if (ptr >= child->item_count || (!child_is_leaf && !bit_set(child_starts, ptr)))
                 return svdag_fail(e, SVDAG_ERR_BAD_POINTER, "GEOM-022",
                                   section_at(s, SVDAG_LEVEL_HEADER_SIZE + 4 * (w + 1 + k)),
-                                  "level %u word %llu: pointer %u is not a %s of level %u",
-                                  level, (unsigned long long)(w + 1 + k), ptr,
+                                  "level %u word %llu: pointer %u is not a %s of level %u", level,
+                                  (unsigned long long)(w + 1 + k), ptr,
                                   child_is_leaf ? "leaf" : "node start", level + 1);
         }
         w += node_word_count(h, r->counters);
@@ -239,7 +240,7 @@ svdag_result svdag_check_level(svdag_reader *r, const reader_section *s, svdag_e
         if (!starts) return SVDAG_ERR_OUT_OF_MEMORY;
         uint64_t ov = 0, nodes = 0;
         uint64_t escape = r->counters == SVDAG_COUNTERS_PER_POINTER ? SVDAG_POINTER_COUNTER_ESCAPE
-                                                                     : SVDAG_NODE_COUNTER_ESCAPE;
+                                                                    : SVDAG_NODE_COUNTER_ESCAPE;
         svdag_result res = SVDAG_OK;
         uint64_t prev_key = 0;
         for (uint64_t i = 0; i < overflow && !res; i++) {
@@ -273,8 +274,8 @@ svdag_result svdag_check_level(svdag_reader *r, const reader_section *s, svdag_e
             size_t nw = node_word_count(h, r->counters);
             if (nw > items - w) {
                 res = svdag_fail(e, SVDAG_ERR_MALFORMED, "GEOM-021", at,
-                                 "level %u word %llu: node runs past the end of the level",
-                                 level, (unsigned long long)w);
+                                 "level %u word %llu: node runs past the end of the level", level,
+                                 (unsigned long long)w);
                 break;
             }
             starts[w >> 6] |= 1ull << (w & 63);

@@ -40,7 +40,8 @@ bool svdag_report(svdag_reader *r, svdag_severity severity, const svdag_error *e
     is.rule[sizeof is.rule - 1] = '\0';
     memcpy(is.message, e->message, sizeof is.message);
     is.message[sizeof is.message - 1] = '\0';
-    if (!is.message[0]) snprintf(is.message, sizeof is.message, "%s", svdag_result_string(e->result));
+    if (!is.message[0])
+        snprintf(is.message, sizeof is.message, "%s", svdag_result_string(e->result));
     switch (severity) {
     case SVDAG_SEVERITY_ERROR:
         if (!k->summary.error_count++) k->summary.first_error = e->result;
@@ -94,8 +95,8 @@ static uint64_t node_words(const svdag_reader *r, uint32_t header) {
 }
 
 /* Byte range of an item (node or leaf) of a level. */
-static void item_bytes(const svdag_reader *r, uint32_t level, uint64_t offset,
-                       const uint8_t **out, size_t *out_size) {
+static void item_bytes(const svdag_reader *r, uint32_t level, uint64_t offset, const uint8_t **out,
+                       size_t *out_size) {
     const reader_level *lv = &r->levels[level];
     if (level + 1 == r->level_count) {
         *out = lv->payload + 8 * offset;
@@ -203,8 +204,7 @@ static svdag_result check_reachable(svdag_reader *r) {
             w += words;
         }
         if (unreachable)
-            note(r, SVDAG_SEVERITY_WARNING, SVDAG_ERR_MALFORMED, "GEOM-026", UINT32_MAX,
-                 UINT64_MAX,
+            note(r, SVDAG_SEVERITY_WARNING, SVDAG_ERR_MALFORMED, "GEOM-026", UINT32_MAX, UINT64_MAX,
                  "level %u holds %llu %s that no part root reaches (the first at %s %llu): "
                  "valid, but dead weight",
                  l, (unsigned long long)unreachable, leaf ? "leaves" : "nodes",
@@ -241,14 +241,13 @@ static svdag_result check_metadata_values(svdag_reader *r, uint32_t section) {
         value[m->value_length] = '\0';
         bool bad_value = memchr(m->value, 0, m->value_length) != NULL;
         if (bad_value || svdag_metadata_check(key, value) != SVDAG_OK)
-            note(r, SVDAG_SEVERITY_WARNING, SVDAG_ERR_METADATA, "META-004", section,
-                 UINT64_MAX,
+            note(r, SVDAG_SEVERITY_WARNING, SVDAG_ERR_METADATA, "META-004", section, UINT64_MAX,
                  "metadata key '%.64s' is reserved and its value does not have the spec's "
                  "syntax (or the key is undefined); readers ignore the entry [META-007]",
                  key);
-        int slot = strcmp(key, "svdag.voxel_size") == 0 ? 0
+        int slot = strcmp(key, "svdag.voxel_size") == 0  ? 0
                    : strcmp(key, "svdag.transform") == 0 ? 1
-                                                          : -1;
+                                                         : -1;
         if (slot >= 0 && !bad_value && !copies[slot]) {
             copies[slot] = value;
             copy_sizes[slot] = (size_t)m->value_length + 1;
@@ -273,10 +272,9 @@ static void check_streams(svdag_reader *r) {
     for (uint32_t i = 0; i < r->section_count && !stopped(r); i++) {
         const reader_section *rs = &r->sections[i];
         const svdag_section_info *s = &rs->info;
-        bool stream = s->type == SVDAG_SECTION_ATTRIBUTE_RAW ||
-                      s->type == SVDAG_SECTION_COLOR_LEGACY_IB ||
-                      s->type == SVDAG_SECTION_COLOR_FIXED_IA ||
-                      s->type == SVDAG_SECTION_COLOR_NATIVE;
+        bool stream =
+            s->type == SVDAG_SECTION_ATTRIBUTE_RAW || s->type == SVDAG_SECTION_COLOR_LEGACY_IB ||
+            s->type == SVDAG_SECTION_COLOR_FIXED_IA || s->type == SVDAG_SECTION_COLOR_NATIVE;
         if ((s->type == SVDAG_SECTION_METADATA || s->type == SVDAG_SECTION_ATTRIBUTE_RAW) &&
             (s->flags & SVDAG_SECTION_FLAG_REQUIRED))
             note(r, SVDAG_SEVERITY_WARNING, SVDAG_ERR_MALFORMED, "DIR-009", i,
@@ -370,8 +368,8 @@ static svdag_result validate_checked(svdag_reader *r, const uint8_t *data, size_
         return SVDAG_OK;
     }
     if (size > r->file_size &&
-        !note(r, SVDAG_SEVERITY_ERROR, SVDAG_ERR_MALFORMED, "CONT-015", UINT32_MAX,
-              r->file_size, "file has %zu bytes, %llu more than the header declares", size,
+        !note(r, SVDAG_SEVERITY_ERROR, SVDAG_ERR_MALFORMED, "CONT-015", UINT32_MAX, r->file_size,
+              "file has %zu bytes, %llu more than the header declares", size,
               (unsigned long long)(size - r->file_size)))
         return SVDAG_OK;
     r->base = data;
@@ -501,8 +499,7 @@ static svdag_result validate_memory_checked(const void *data, size_t size,
     return sink.summary.first_error;
 }
 
-svdag_result svdag_validate_memory(const void *data, size_t size,
-                                   const svdag_read_options *options,
+svdag_result svdag_validate_memory(const void *data, size_t size, const svdag_read_options *options,
                                    svdag_issue_callback callback, void *user,
                                    svdag_validation_summary *out_summary) {
     return validate_memory_checked(data, size, options, callback, user, out_summary);
@@ -559,8 +556,7 @@ svdag_result svdag_validate_file(const char *path, const svdag_read_options *opt
     uint8_t *data = svdag_alloc(&a, (size_t)size);
     if (!data) {
         close(fd);
-        svdag_fail(&e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory reading %s",
-                   path);
+        svdag_fail(&e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory reading %s", path);
         return report_alone(&e, callback, user, out_summary);
     }
     res = svdag_file_read_at(fd, 0, data, (size_t)size, path, &e);

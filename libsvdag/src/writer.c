@@ -10,9 +10,9 @@
 
 typedef struct out_section {
     uint32_t type, flags, param, codec;
-    uint8_t *data;      /* decoded bytes, owned */
+    uint8_t *data; /* decoded bytes, owned */
     size_t size;
-    uint8_t *stored;    /* compressed bytes when codec != none, owned */
+    uint8_t *stored; /* compressed bytes when codec != none, owned */
     size_t stored_size;
     uint64_t offset;
 } out_section;
@@ -63,7 +63,8 @@ static svdag_result add_metadata(section_list *l, svdag_builder *b) {
     if (b->metadata_count == 0) return SVDAG_OK;
     const char *voxel_size = metadata_value(b, "svdag.voxel_size");
     const char *transform = metadata_value(b, "svdag.transform");
-    if (voxel_size && transform && svdag_metadata_check_transform(voxel_size, transform)) /* [META-005] */
+    if (voxel_size && transform &&
+        svdag_metadata_check_transform(voxel_size, transform)) /* [META-005] */
         return SVDAG_ERR_METADATA;
     qsort(b->metadata, b->metadata_count, sizeof *b->metadata, compare_metadata);
     b->metadata_index_stale = 1; /* the entries moved */
@@ -99,10 +100,9 @@ static svdag_result add_geometry(section_list *l, const svdag_builder *b, bool t
     for (int i = 0; i < 3; i++) svdag_store32(g + SVDAG_GI_ORIGIN + 4 * i, (uint32_t)b->origin[i]);
     svdag_store32(g + SVDAG_GI_PART_COUNT, b->part_count);
 
-    uint8_t *t = add_section(l, SVDAG_SECTION_PART_TABLE, 0,
-                             SVDAG_PART_TABLE_HEADER_SIZE +
-                                 (size_t)b->part_count * SVDAG_PART_ENTRY_SIZE,
-                             true);
+    uint8_t *t = add_section(
+        l, SVDAG_SECTION_PART_TABLE, 0,
+        SVDAG_PART_TABLE_HEADER_SIZE + (size_t)b->part_count * SVDAG_PART_ENTRY_SIZE, true);
     if (!t) return SVDAG_ERR_OUT_OF_MEMORY;
     svdag_store32(t, b->part_count);
     for (uint32_t p = 0; p < b->part_count; p++) {
@@ -126,7 +126,8 @@ static svdag_result add_levels(section_list *l, const svdag_builder *b) {
         bool leaf = li + 1 == level_count;
         size_t items = leaf ? lv->leaf_count : lv->word_count;
         size_t payload = leaf ? 8 * items : ((4 * items + 7) & ~(size_t)7);
-        size_t size = SVDAG_LEVEL_HEADER_SIZE + payload + SVDAG_OVERFLOW_ENTRY_SIZE * lv->overflow_count;
+        size_t size =
+            SVDAG_LEVEL_HEADER_SIZE + payload + SVDAG_OVERFLOW_ENTRY_SIZE * lv->overflow_count;
         uint8_t *d = add_section(l, SVDAG_SECTION_GEOMETRY_LEVEL, li, size, true);
         if (!d) return SVDAG_ERR_OUT_OF_MEMORY;
         svdag_store64(d, items);
@@ -154,8 +155,10 @@ static svdag_result add_coded_levels(section_list *l, const svdag_builder *b) {
     svdag_result r = svdag_coded_levels_encode(b, &c);
     for (uint32_t li = 0; li < c.count && !r; li++) {
         uint8_t *d = add_section(l, SVDAG_SECTION_GEOMETRY_CODED, li, c.size[li], true);
-        if (!d) r = SVDAG_ERR_OUT_OF_MEMORY;
-        else memcpy(d, c.data[li], c.size[li]);
+        if (!d)
+            r = SVDAG_ERR_OUT_OF_MEMORY;
+        else
+            memcpy(d, c.data[li], c.size[li]);
     }
     svdag_coded_levels_free(l->a, &c);
     return r;
@@ -168,17 +171,21 @@ static svdag_result add_coded_attributes(section_list *l, const svdag_builder *b
     uint32_t type = 0;
     svdag_result r = svdag_color_encode_stream(
         l->a, &b->color, b->thread_count, b->attribute.channel_count,
-        (uint32_t)b->attribute.semantic, b->attributes, b->attribute_count, &section, &index,
-        &type, svdag_color_report_slot(&b->color, 0));
+        (uint32_t)b->attribute.semantic, b->attributes, b->attribute_count, &section, &index, &type,
+        svdag_color_report_slot(&b->color, 0));
     if (!r && index.size) {
         uint8_t *d = add_section(l, SVDAG_SECTION_CHUNK_INDEX, 0, index.size, false);
-        if (d) memcpy(d, index.data, index.size);
-        else r = SVDAG_ERR_OUT_OF_MEMORY;
+        if (d)
+            memcpy(d, index.data, index.size);
+        else
+            r = SVDAG_ERR_OUT_OF_MEMORY;
     }
     if (!r) {
         uint8_t *d = add_section(l, type, 0, section.size, false);
-        if (d) memcpy(d, section.data, section.size);
-        else r = SVDAG_ERR_OUT_OF_MEMORY;
+        if (d)
+            memcpy(d, section.data, section.size);
+        else
+            r = SVDAG_ERR_OUT_OF_MEMORY;
     }
     codec_buffer_free(&section);
     codec_buffer_free(&index);
@@ -189,8 +196,8 @@ static svdag_result add_attributes(section_list *l, const svdag_builder *b) {
     if (!b->element_size) return SVDAG_OK;
     if (b->color.codec != SVDAG_COLOR_RAW) return add_coded_attributes(l, b);
     size_t bytes = (size_t)b->attribute_count * b->element_size;
-    uint8_t *d = add_section(l, SVDAG_SECTION_ATTRIBUTE_RAW, 0, SVDAG_RAW_HEADER_SIZE + bytes,
-                             false);
+    uint8_t *d =
+        add_section(l, SVDAG_SECTION_ATTRIBUTE_RAW, 0, SVDAG_RAW_HEADER_SIZE + bytes, false);
     if (!d) return SVDAG_ERR_OUT_OF_MEMORY;
     svdag_store32(d, b->attribute.channel_count);
     svdag_store32(d + 4, (uint32_t)b->attribute.channel_type);
@@ -337,7 +344,8 @@ static svdag_result write_memory_checked(svdag_builder *b, const svdag_write_opt
         return svdag_fail(e, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,
                           "unknown geometry form %u", (unsigned)o.geometry);
     r = svdag_builder_build(b);
-    if (r) return svdag_fail(e, r, NULL, UINT64_MAX, "building the DAG: %s", svdag_result_string(r));
+    if (r)
+        return svdag_fail(e, r, NULL, UINT64_MAX, "building the DAG: %s", svdag_result_string(r));
     r = serialize(b, &o, out_data, out_size);
     if (r == SVDAG_ERR_METADATA)
         return svdag_fail(e, r, "META-005", UINT64_MAX,
@@ -347,8 +355,7 @@ static svdag_result write_memory_checked(svdag_builder *b, const svdag_write_opt
 }
 
 svdag_result svdag_builder_write_memory(svdag_builder *b, const svdag_write_options *options,
-                                        void **out_data, size_t *out_size,
-                                        svdag_error *out_error) {
+                                        void **out_data, size_t *out_size, svdag_error *out_error) {
     svdag_error_reset(out_error);
     if (!b || !out_data || !out_size)
         return svdag_fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, NULL, UINT64_MAX,

@@ -21,21 +21,16 @@
 static const svdag_vox_scene *sort_scene;
 
 /* Position first, then emission order, so the last duplicate sorts last. */
-static int compare_voxels(const void *a, const void *b)
-{
+static int compare_voxels(const void *a, const void *b) {
     size_t i = *(const size_t *)a, j = *(const size_t *)b;
     const svdag_vox_scene *s = sort_scene;
-    if (s->x[i] != s->x[j])
-        return s->x[i] < s->x[j] ? -1 : 1;
-    if (s->y[i] != s->y[j])
-        return s->y[i] < s->y[j] ? -1 : 1;
-    if (s->z[i] != s->z[j])
-        return s->z[i] < s->z[j] ? -1 : 1;
+    if (s->x[i] != s->x[j]) return s->x[i] < s->x[j] ? -1 : 1;
+    if (s->y[i] != s->y[j]) return s->y[i] < s->y[j] ? -1 : 1;
+    if (s->z[i] != s->z[j]) return s->z[i] < s->z[j] ? -1 : 1;
     return i < j ? -1 : (i > j ? 1 : 0);
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     svdag_error message_error;
     char *message = message_error.message;
     svdag_vox_scene *scene = NULL;
@@ -50,8 +45,7 @@ int main(int argc, char **argv)
     }
     result = svdag_vox_load_file(argv[1], NULL, &scene, &message_error);
     if (result != SVDAG_OK) {
-        fprintf(stderr, "vox_dump: %s: %s: %s\n", argv[1], svdag_result_string(result),
-                message);
+        fprintf(stderr, "vox_dump: %s: %s: %s\n", argv[1], svdag_result_string(result), message);
         return 3;
     }
     order = malloc((scene->voxel_count ? scene->voxel_count : 1) * sizeof *order);
@@ -60,12 +54,10 @@ int main(int argc, char **argv)
         fprintf(stderr, "vox_dump: out of memory\n");
         return 4;
     }
-    for (size_t i = 0; i < scene->voxel_count; ++i)
-        order[i] = i;
+    for (size_t i = 0; i < scene->voxel_count; ++i) order[i] = i;
     sort_scene = scene;
     qsort(order, scene->voxel_count, sizeof *order, compare_voxels);
-    if (!world)
-        memcpy(shift, scene->bbox_min, sizeof shift);
+    if (!world) memcpy(shift, scene->bbox_min, sizeof shift);
     for (size_t k = 0; k < scene->voxel_count; ++k) {
         size_t i = order[k];
         /* Only the last of a run of equal positions is printed. */
@@ -75,9 +67,9 @@ int main(int argc, char **argv)
                 scene->z[next] == scene->z[i])
                 continue;
         }
-        printf("%ld %ld %ld %u %u %u\n", (long)scene->x[i] - shift[0],
-               (long)scene->y[i] - shift[1], (long)scene->z[i] - shift[2], (unsigned)scene->r[i],
-               (unsigned)scene->g[i], (unsigned)scene->b[i]);
+        printf("%ld %ld %ld %u %u %u\n", (long)scene->x[i] - shift[0], (long)scene->y[i] - shift[1],
+               (long)scene->z[i] - shift[2], (unsigned)scene->r[i], (unsigned)scene->g[i],
+               (unsigned)scene->b[i]);
     }
     free(order);
     svdag_vox_scene_destroy(scene);

@@ -188,8 +188,7 @@ void test_file_add(test_file *f, uint32_t type, uint32_t param, bytes *data) {
     memset(data, 0, sizeof *data);
 }
 
-int test_geometry_file(uint64_t n, const uint8_t *rgb, svdag_attribute_mode mode,
-                       test_file *out) {
+int test_geometry_file(uint64_t n, const uint8_t *rgb, svdag_attribute_mode mode, test_file *out) {
     uint32_t depth = 2;
     while (depth < 21 && (1ull << (3 * depth)) < n) depth++;
     uint32_t *xyz = malloc((n ? n : 1) * 12);
@@ -255,10 +254,14 @@ void test_colors(uint8_t *rgb, size_t n, uint64_t seed) {
         for (size_t k = 0; k < len && i < n; k++, i++) {
             for (int c = 0; c < 3; c++) {
                 int v;
-                if (kind == 0) v = base[c]; /* constant run */
-                else if (kind == 1) v = base[c] + (int)(k * step[c]) % 64; /* ramp */
-                else if (kind == 2) v = base[c] + (int)(test_rand(&seed) % 9) - 4; /* noisy */
-                else v = (int)(test_rand(&seed) & 255); /* noise */
+                if (kind == 0)
+                    v = base[c]; /* constant run */
+                else if (kind == 1)
+                    v = base[c] + (int)(k * step[c]) % 64; /* ramp */
+                else if (kind == 2)
+                    v = base[c] + (int)(test_rand(&seed) % 9) - 4; /* noisy */
+                else
+                    v = (int)(test_rand(&seed) & 255); /* noise */
                 rgb[3 * i + c] = (uint8_t)(v < 0 ? 0 : v > 255 ? 255 : v);
             }
         }

@@ -23,7 +23,7 @@ void bytes_free(bytes *b);
 typedef struct test_section {
     uint32_t type, flags, param, codec;
     bytes data;
-    uint64_t decoded_length;     /* 0: = data.size (codec none) */
+    uint64_t decoded_length; /* 0: = data.size (codec none) */
 } test_section;
 
 typedef struct test_file {

@@ -100,7 +100,7 @@ static uint64_t encode_and_check(const char *model, svdag_reader *r, const uint8
     CHECK_RESULT(res, SVDAG_OK);
     if (res) return 0;
     CHECK(rep[0].encoded && rep[0].codec == codec && rep[0].element_count == n);
-    CHECK(!rep[1].encoded); /* no stream 1: zeroed */
+    CHECK(!rep[1].encoded);                          /* no stream 1: zeroed */
     CHECK_EQ_U64(rep[1].struct_size, sizeof rep[1]); /* kept when zeroed */
     svdag_reader *cr = test_open(coded, size, &e);
     CHECK(cr != NULL);
@@ -130,8 +130,10 @@ static uint64_t encode_and_check(const char *model, svdag_reader *r, const uint8
         }
         CHECK(fabs(rep[0].max_error - sqrt((double)worst) / 255.0) < 1e-9);
         CHECK(fabs(rep[0].rms_error - sqrt(sum2 / (double)n) / 255.0) < 1e-9);
-        if (metric == SVDAG_METRIC_MAX_RGB) CHECK_EQ_U64(rep[0].over_bound, over);
-        else if (rep[0].over_bound == 0) CHECK(sum2 / (double)n <= limit2);
+        if (metric == SVDAG_METRIC_MAX_RGB)
+            CHECK_EQ_U64(rep[0].over_bound, over);
+        else if (rep[0].over_bound == 0)
+            CHECK(sum2 / (double)n <= limit2);
         if (codec == SVDAG_COLOR_NATIVE) CHECK_EQ_U64(rep[0].over_bound, 0);
         free(got);
         svdag_reader_close(cr);

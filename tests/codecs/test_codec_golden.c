@@ -57,11 +57,11 @@ static void golden_a(bytes *p) {
  * interpolation (e0*(D-w) + e1*w + D/2) / D with D = 2^bpw - 1;
  * bpw 0: R (r*255+511)/1023, G (g*255+2047)/4095, B as R. */
 static const uint8_t golden_a_colors[12][3] = {
-    {255, 128, 0}, {255, 128, 0},            /* (2048*255+2047)/4095 = 128 */
-    {0, 255, 0}, {255, 0, 0}, {0, 255, 0},   /* w = 1, 0, 1 */
-    {85, 85, 85}, {170, 170, 170},           /* (255*1 + 1)/3 = 85, (510 + 1)/3 = 170 */
-    {118, 116, 159}, {153, 150, 70},         /* e0 (82,81,247) e1 (165,162,41), D 7 */
-    {8, 8, 24}, {123, 121, 124}, {255, 251, 239}, /* e0 (8,8,24) e1 (255,251,239), D 15 */
+    {255, 128, 0},   {255, 128, 0},                    /* (2048*255+2047)/4095 = 128 */
+    {0, 255, 0},     {255, 0, 0},     {0, 255, 0},     /* w = 1, 0, 1 */
+    {85, 85, 85},    {170, 170, 170},                  /* (255*1 + 1)/3 = 85, (510 + 1)/3 = 170 */
+    {118, 116, 159}, {153, 150, 70},                   /* e0 (82,81,247) e1 (165,162,41), D 7 */
+    {8, 8, 24},      {123, 121, 124}, {255, 251, 239}, /* e0 (8,8,24) e1 (255,251,239), D 15 */
 };
 
 static void check_all(const svdag_reader *r, uint64_t n, const uint8_t *expected) {
@@ -75,7 +75,8 @@ static void check_all(const svdag_reader *r, uint64_t n, const uint8_t *expected
     CHECK(memcmp(batch, expected, 3 * n) == 0);
     for (uint64_t i = 0; i < n; i++) idx[i] = n - 1 - i; /* descending: still correct */
     CHECK_RESULT(svdag_reader_attribute_batch(r, 0, idx, n, batch, 3 * n), SVDAG_OK);
-    for (uint64_t i = 0; i < n; i++) CHECK(memcmp(batch + 3 * i, expected + 3 * (n - 1 - i), 3) == 0);
+    for (uint64_t i = 0; i < n; i++)
+        CHECK(memcmp(batch + 3 * i, expected + 3 * (n - 1 - i), 3) == 0);
     uint64_t step = n > 5000 ? 97 : 1;
     for (uint64_t i = 0; i < n; i += step) {
         uint8_t c[3];
@@ -186,17 +187,17 @@ static void golden_c(bytes *p, int published_defect) {
     bytes_u64(p, 0);                        /* no weights */
     bytes_u64(p, 0);                        /* macro 0: header 0 */
     bytes_u64(p, 0);
-    bytes_u64(p, 1);                        /* macro 1: header 1 */
+    bytes_u64(p, 1); /* macro 1: header 1 */
     bytes_u64(p, 0);
     if (published_defect) {
-        bytes_u64(p, 2);                    /* macro 2: header 2, for no colours */
+        bytes_u64(p, 2); /* macro 2: header 2, for no colours */
         bytes_u64(p, 0);
     }
-    bytes_u32(p, 0xFFFF0000u);              /* header 0: bpw 0 */
-    bytes_u32(p, 0xFFFF0000u);              /* header 1: bpw 0 */
+    bytes_u32(p, 0xFFFF0000u); /* header 0: bpw 0 */
+    bytes_u32(p, 0xFFFF0000u); /* header 1: bpw 0 */
     if (published_defect) bytes_u32(p, 0xFFFF0000u);
-    bytes_u32(p, 0x00000000u);              /* colour 0: black */
-    bytes_u32(p, 0xFFFFFFFFu);              /* colour 1: white (1023, 4095, 1023) */
+    bytes_u32(p, 0x00000000u); /* colour 0: black */
+    bytes_u32(p, 0xFFFFFFFFu); /* colour 1: white (1023, 4095, 1023) */
     if (published_defect) bytes_u32(p, 0);
     bytes_pad8(p);
 }
@@ -276,8 +277,8 @@ static void expect_rule(const bytes *p, uint64_t n, uint32_t type, const char *r
     svdag_reader *r = test_open(file, size, &e);
     CHECK(r == NULL);
     if (r || strcmp(e.rule, rule) != 0) {
-        fprintf(stderr, "expected [%s], got %s [%s]: %s\n", rule, r ? "success" : "failure",
-                e.rule, e.message);
+        fprintf(stderr, "expected [%s], got %s [%s]: %s\n", rule, r ? "success" : "failure", e.rule,
+                e.message);
         CHECK(0);
     }
     svdag_reader_close(r);
@@ -367,7 +368,7 @@ static void fixed_ia_golden_decodes_and_corruptions_are_rejected(void) {
     bytes p = {0};
     golden_fixed(&p);
     static const uint8_t expected[8][3] = {
-        {0, 0, 0}, {85, 85, 85}, {170, 170, 170}, {255, 255, 255}, {0, 0, 0},
+        {0, 0, 0},   {85, 85, 85}, {170, 170, 170}, {255, 255, 255}, {0, 0, 0},
         {0, 0, 255}, {85, 0, 170}, {170, 0, 85}, /* (255*(3-w) + 1)/3 red, (255*w+1)/3 blue */
     };
     size_t size;
@@ -518,7 +519,7 @@ static void damaged_payloads_never_read_out_of_bounds(void) {
                 if (res == SVDAG_OK) {
                     CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, out, 3 * n), SVDAG_OK);
                     uint8_t one[3];
-                    for (uint64_t i = 0; i < n; i += n > 100 ? 37 : 1)
+                    for (uint64_t i = 0; i<n; i += n> 100 ? 37 : 1)
                         CHECK_RESULT(svdag_reader_attribute(r, 0, i, one, 3), SVDAG_OK);
                     decoded++;
                 } else {
@@ -550,4 +551,6 @@ static const test_case tests[] = {
     {"coded_stream_header_rules", coded_stream_header_rules},
 };
 
-int main(int argc, char **argv) { return test_main(argc, argv, tests, sizeof tests / sizeof *tests); }
+int main(int argc, char **argv) {
+    return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
+}

@@ -197,11 +197,14 @@ static void legacy_ib_at_bound_zero_is_lossless_within_the_raw_size(void) {
             uint64_t differ = 0;
             for (size_t i = 0; i < n; i++) differ += memcmp(all + 3 * i, colours + 3 * i, 3) != 0;
             CHECK_EQ_U64(differ, rep.over_bound);
-            if (!kind) CHECK_EQ_U64(differ, 0);
-            else CHECK(differ > 0);
+            if (!kind)
+                CHECK_EQ_U64(differ, 0);
+            else
+                CHECK(differ > 0);
             CHECK(rep.stored_bytes <= rep.raw_bytes + 64);
-            printf("  %s: %.2f bits per colour, %llu colours not kept\n", kind ? "noise" : "runs of 3",
-                   8.0 * (double)rep.stored_bytes / (double)n, (unsigned long long)differ);
+            printf("  %s: %.2f bits per colour, %llu colours not kept\n",
+                   kind ? "noise" : "runs of 3", 8.0 * (double)rep.stored_bytes / (double)n,
+                   (unsigned long long)differ);
         }
         svdag_reader_close(r);
         free(all);
@@ -299,12 +302,12 @@ static void chunked_streams_decode_like_unchunked_ones(void) {
                 const char *rule;
                 int in_stream;
             } patches[] = {
-                {16 + 16, 40, "CHK-003", 0},        /* chunk 0 offset 40, not 32 */
-                {16 + 56 + 0, 1, "CHK-003", 0},     /* chunk 1 first element off by one */
-                {16 + 40, 7, "CHK-004", 0},         /* chunk 0 codec 7 */
-                {16 + 48, 0x5A, "CHK-006", 0},      /* chunk 0 checksum */
-                {0, 3, "CHK-002", 0},               /* chunk_count 3 */
-                {40, 0x77, "", 1},                  /* a payload byte: checksum or codec rule */
+                {16 + 16, 40, "CHK-003", 0},    /* chunk 0 offset 40, not 32 */
+                {16 + 56 + 0, 1, "CHK-003", 0}, /* chunk 1 first element off by one */
+                {16 + 40, 7, "CHK-004", 0},     /* chunk 0 codec 7 */
+                {16 + 48, 0x5A, "CHK-006", 0},  /* chunk 0 checksum */
+                {0, 3, "CHK-002", 0},           /* chunk_count 3 */
+                {40, 0x77, "", 1},              /* a payload byte: checksum or codec rule */
             };
             for (size_t k = 0; k < sizeof patches / sizeof *patches; k++) {
                 test_section *sec = &f.s[patches[k].in_stream ? ci + 1 : ci];
@@ -374,7 +377,8 @@ static void lod_node_colors_decode_at_every_level(void) {
                                                   level, &node),
                              SVDAG_OK);
                 uint8_t want[3], got[3];
-                CHECK_RESULT(svdag_reader_attribute(rr, 0, node.attribute_index, want, 3), SVDAG_OK);
+                CHECK_RESULT(svdag_reader_attribute(rr, 0, node.attribute_index, want, 3),
+                             SVDAG_OK);
                 CHECK_RESULT(svdag_reader_attribute(r, 0, node.attribute_index, got, 3), SVDAG_OK);
                 uint32_t e2 = test_error2(want, got);
                 double bound = 0.05 * 255 * 0.05 * 255 + 1e-6;
@@ -460,7 +464,8 @@ static void reencode_round_trips_and_keeps_other_sections(void) {
         svdag_attribute_stream_info si = {.struct_size = sizeof si};
         CHECK_RESULT(svdag_reader_attribute_stream(rr, 0, &si), SVDAG_OK);
         CHECK(8.0 * (double)si.stored_bytes / (double)n <= 6.0);
-        printf("  target 6 bits: %.2f bits per colour\n", 8.0 * (double)si.stored_bytes / (double)n);
+        printf("  target 6 bits: %.2f bits per colour\n",
+               8.0 * (double)si.stored_bytes / (double)n);
     }
     /* native: unsupported until the codec exists, otherwise fine */
     o_color.codec = SVDAG_COLOR_NATIVE;
@@ -628,7 +633,8 @@ static void every_shared_vox_file_round_trips_within_the_bound(void) {
             void *coded = NULL;
             size_t cs = 0;
             svdag_result res = svdag_reencode_memory(rr, &o, &coded, &cs, NULL);
-            if (res == SVDAG_ERR_UNSUPPORTED_CODEC && codecs[c].codec == SVDAG_COLOR_NATIVE) continue;
+            if (res == SVDAG_ERR_UNSUPPORTED_CODEC && codecs[c].codec == SVDAG_COLOR_NATIVE)
+                continue;
             CHECK_RESULT(res, SVDAG_OK);
             svdag_reader *cr = coded ? test_open(coded, cs, NULL) : NULL;
             CHECK(cr != NULL);
@@ -727,7 +733,8 @@ static void stream_with_an_unknown_section_codec_is_listed_not_decodable(void) {
         uint8_t c[3];
         uint64_t idx = 0;
         CHECK_RESULT(svdag_reader_attribute(r, 0, 0, c, 3), SVDAG_ERR_UNSUPPORTED_CODEC);
-        CHECK_RESULT(svdag_reader_attribute_batch(r, 0, &idx, 1, c, 3), SVDAG_ERR_UNSUPPORTED_CODEC);
+        CHECK_RESULT(svdag_reader_attribute_batch(r, 0, &idx, 1, c, 3),
+                     SVDAG_ERR_UNSUPPORTED_CODEC);
         CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, 1, c, 3), SVDAG_ERR_UNSUPPORTED_CODEC);
         svdag_error why;
         CHECK_RESULT(svdag_reader_check_stream(r, 0, &why), SVDAG_ERR_UNSUPPORTED_CODEC);

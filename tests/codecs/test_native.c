@@ -34,17 +34,17 @@ static uint8_t *file_with_payload(uint64_t n, const bytes *payload, size_t *out_
  * zero bits), e1 (16 one bits), weights at bits 48..55: 00 10 01 11 read
  * LSB first = byte 0xE4. 56 bits. */
 static void worked_example(bytes *p) {
-    bytes_u8(p, 5);   /* endpoint bits R */
-    bytes_u8(p, 6);   /* endpoint bits G */
-    bytes_u8(p, 5);   /* endpoint bits B */
-    bytes_u8(p, 6);   /* page_shift: 64 colours a page */
-    bytes_u32(p, 0);  /* reserved */
-    bytes_u64(p, 2);  /* block_count */
-    bytes_u64(p, 2);  /* descriptor_bytes */
-    bytes_u64(p, 56); /* bit_count */
-    bytes_u64(p, 0);  /* page 0: bit offset of block 0 */
-    bytes_u32(p, 0);  /* page 0: descriptor offset of block 0 */
-    bytes_u32(p, 0);  /* page 0: colours from block 0's start to the page's */
+    bytes_u8(p, 5);    /* endpoint bits R */
+    bytes_u8(p, 6);    /* endpoint bits G */
+    bytes_u8(p, 5);    /* endpoint bits B */
+    bytes_u8(p, 6);    /* page_shift: 64 colours a page */
+    bytes_u32(p, 0);   /* reserved */
+    bytes_u64(p, 2);   /* block_count */
+    bytes_u64(p, 2);   /* descriptor_bytes */
+    bytes_u64(p, 56);  /* bit_count */
+    bytes_u64(p, 0);   /* page 0: bit offset of block 0 */
+    bytes_u32(p, 0);   /* page 0: descriptor offset of block 0 */
+    bytes_u32(p, 0);   /* page 0: colours from block 0's start to the page's */
     bytes_u8(p, 0x08); /* descriptor 0: bpw 0 | (length 2 - 1) << 3 */
     bytes_u8(p, 0x1A); /* descriptor 1: bpw 2 | (length 4 - 1) << 3 */
     bytes_pad8(p);
@@ -56,7 +56,7 @@ static void worked_example(bytes *p) {
 
 /* R 31 -> 255 by bit replication; factors 0 21 43 64 for bpw 2;
  * ((64 - f) * 0 + f * 255 + 32) >> 6 = 0, 84, 171, 255. */
-static const uint8_t worked_colors[6][3] = {{255, 0, 0}, {255, 0, 0},     {0, 0, 0},
+static const uint8_t worked_colors[6][3] = {{255, 0, 0},  {255, 0, 0},     {0, 0, 0},
                                             {84, 84, 84}, {171, 171, 171}, {255, 255, 255}};
 
 static void spec_worked_example_decodes_to_the_stated_colours(void) {
@@ -145,7 +145,7 @@ static void literal_example(bytes *p) {
     bytes_u8(p, 4);
     bytes_u8(p, 5);
     bytes_u8(p, 4);
-    bytes_u8(p, 6);   /* page_shift */
+    bytes_u8(p, 6); /* page_shift */
     bytes_u32(p, 0);
     bytes_u64(p, 2);  /* block_count */
     bytes_u64(p, 2);  /* descriptor_bytes */
@@ -153,7 +153,7 @@ static void literal_example(bytes *p) {
     bytes_u64(p, 0);  /* page 0 */
     bytes_u32(p, 0);
     bytes_u32(p, 0);
-    bytes_u8(p, 0x08);                    /* bpw 0, 2 colours */
+    bytes_u8(p, 0x08);       /* bpw 0, 2 colours */
     bytes_u8(p, 7 | 2 << 3); /* bpw field 7: literal, 3 colours */
     bytes_pad8(p);
     /* LSB first: R 15 (4 bits), G 0 (5), B 8 (4), then 9 literal bytes. */
@@ -393,8 +393,8 @@ static void round_trip_meets_the_bound_for_every_colour(void) {
         for (int metric = 0; metric < 2; metric++) {
             uint8_t *file;
             size_t size;
-            svdag_reader *r = encode_native(rgb, n, (svdag_color_metric)metric, bounds[b], 2, &file,
-                                            &size);
+            svdag_reader *r =
+                encode_native(rgb, n, (svdag_color_metric)metric, bounds[b], 2, &file, &size);
             CHECK(r != NULL);
             if (!r) continue;
             CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, out, 3 * n), SVDAG_OK);
@@ -427,7 +427,8 @@ static void edge_sizes_round_trip(void) {
         for (int metric = 0; metric < 2; metric++) {
             uint8_t *file;
             size_t size;
-            svdag_reader *r = encode_native(rgb, n, (svdag_color_metric)metric, 0.03, 3, &file, &size);
+            svdag_reader *r =
+                encode_native(rgb, n, (svdag_color_metric)metric, 0.03, 3, &file, &size);
             CHECK(r != NULL);
             if (!r) continue;
             CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, out, 3 * n), SVDAG_OK);
@@ -456,7 +457,8 @@ static void encoding_is_the_same_for_any_thread_count(void) {
     for (size_t t = 0; t < 4; t++) {
         uint8_t *file;
         size_t size;
-        svdag_reader *r = encode_native(rgb, n, SVDAG_METRIC_RMS_RGB, 0.02, threads[t], &file, &size);
+        svdag_reader *r =
+            encode_native(rgb, n, SVDAG_METRIC_RMS_RGB, 0.02, threads[t], &file, &size);
         CHECK(r != NULL);
         svdag_reader_close(r);
         if (!r) continue;
@@ -572,7 +574,8 @@ int main(int argc, char **argv) {
         {"corrupt_payloads_are_rejected_with_their_rule",
          corrupt_payloads_are_rejected_with_their_rule},
         {"every_truncation_of_a_payload_is_rejected", every_truncation_of_a_payload_is_rejected},
-        {"round_trip_meets_the_bound_for_every_colour", round_trip_meets_the_bound_for_every_colour},
+        {"round_trip_meets_the_bound_for_every_colour",
+         round_trip_meets_the_bound_for_every_colour},
         {"edge_sizes_round_trip", edge_sizes_round_trip},
         {"encoding_is_the_same_for_any_thread_count", encoding_is_the_same_for_any_thread_count},
         {"single_and_sorted_decodes_match_the_whole_stream",

@@ -18,9 +18,7 @@ static const uint8_t consumer_rgb[] = {255, 0, 0, 0, 255, 0, 0, 0, 255, 10, 20, 
 
 static inline int consumer_report(const char *what, svdag_result result, const svdag_error *error) {
     fprintf(stderr, "%s: %s", what, svdag_result_string(result));
-    if (error && error->message[0]) {
-        fprintf(stderr, " [%s] %s", error->rule, error->message);
-    }
+    if (error && error->message[0]) { fprintf(stderr, " [%s] %s", error->rule, error->message); }
     fputc('\n', stderr);
     return 1;
 }
@@ -34,8 +32,8 @@ static inline svdag_result consumer_builder(svdag_builder **out_builder) {
     options.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
     svdag_result result = svdag_builder_create(&options, out_builder);
     if (result == SVDAG_OK) {
-        result = svdag_builder_add_voxels(*out_builder, 0, consumer_xyz, consumer_rgb,
-                                          CONSUMER_VOXELS);
+        result =
+            svdag_builder_add_voxels(*out_builder, 0, consumer_xyz, consumer_rgb, CONSUMER_VOXELS);
     }
     return result;
 }
@@ -58,7 +56,8 @@ static inline long long consumer_file_voxels(const char *path) {
         return -1;
     }
     svdag_info info = {.struct_size = sizeof info};
-    long long count = svdag_reader_info(reader, &info) == SVDAG_OK ? (long long)info.voxel_count : -1;
+    long long count =
+        svdag_reader_info(reader, &info) == SVDAG_OK ? (long long)info.voxel_count : -1;
     svdag_reader_close(reader);
     return count;
 }

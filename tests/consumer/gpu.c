@@ -11,15 +11,11 @@ static int query(svdag_gpu *gpu, const void *data, size_t size) {
     svdag_reader *reader = NULL;
     svdag_error error = {0};
     svdag_result result = svdag_reader_open_memory(data, size, NULL, &reader, &error);
-    if (result != SVDAG_OK) {
-        return consumer_report("svdag_reader_open_memory", result, &error);
-    }
+    if (result != SVDAG_OK) { return consumer_report("svdag_reader_open_memory", result, &error); }
     svdag_gpu_image image = {0};
     result = svdag_gpu_image_build(reader, data, size, &image, &error);
     svdag_reader_close(reader);
-    if (result != SVDAG_OK) {
-        return consumer_report("svdag_gpu_image_build", result, &error);
-    }
+    if (result != SVDAG_OK) { return consumer_report("svdag_gpu_image_build", result, &error); }
     svdag_gpu_buffer *buffer = NULL;
     svdag_gpu_status status = svdag_gpu_upload(gpu, image.data, image.size, &buffer);
     int failed = 0;
@@ -69,8 +65,7 @@ int main(void) {
     svdag_builder_destroy(builder);
     int failed = result != SVDAG_OK ? consumer_report("writing the DAG", result, &error)
                                     : query(gpu, data, size);
-    printf("svdag gpu consumer on %s: %s\n", svdag_gpu_device_name(gpu),
-           failed ? "FAILED" : "ok");
+    printf("svdag gpu consumer on %s: %s\n", svdag_gpu_device_name(gpu), failed ? "FAILED" : "ok");
     svdag_buffer_free(NULL, data, size);
     svdag_gpu_destroy(gpu);
     return failed;

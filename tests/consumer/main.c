@@ -6,24 +6,24 @@
 
 #include <svdag.h>
 
-#define CHECK(call)                                                              \
-    do {                                                                         \
-        svdag_result check_result_ = (call);                                     \
-        if (check_result_ != SVDAG_OK) {                                         \
-            fprintf(stderr, "%s:%d: %s: %s\n", __FILE__, __LINE__, #call,        \
-                    svdag_result_string(check_result_));                         \
-            return 1;                                                            \
-        }                                                                        \
+#define CHECK(call)                                                                                \
+    do {                                                                                           \
+        svdag_result check_result_ = (call);                                                       \
+        if (check_result_ != SVDAG_OK) {                                                           \
+            fprintf(stderr, "%s:%d: %s: %s\n", __FILE__, __LINE__, #call,                          \
+                    svdag_result_string(check_result_));                                           \
+            return 1;                                                                              \
+        }                                                                                          \
     } while (0)
 
-static int check_roundtrip(const void *data, size_t size, const uint32_t *xyz,
-                           const uint8_t *rgb, size_t count) {
+static int check_roundtrip(const void *data, size_t size, const uint32_t *xyz, const uint8_t *rgb,
+                           size_t count) {
     svdag_reader *reader = NULL;
     svdag_error error;
     svdag_read_options read_options = {.struct_size = sizeof read_options};
     if (svdag_reader_open_memory(data, size, &read_options, &reader, &error) != SVDAG_OK) {
-        fprintf(stderr, "open failed: %s [%s] %s\n", svdag_result_string(error.result),
-                error.rule, error.message);
+        fprintf(stderr, "open failed: %s [%s] %s\n", svdag_result_string(error.result), error.rule,
+                error.message);
         return 1;
     }
 
@@ -74,8 +74,7 @@ int main(void) {
     size_t size = 0;
     svdag_error error;
     if (svdag_builder_write_memory(builder, &write_options, &data, &size, &error) != SVDAG_OK) {
-        fprintf(stderr, "write failed: %s: %s\n", svdag_result_string(error.result),
-                error.message);
+        fprintf(stderr, "write failed: %s: %s\n", svdag_result_string(error.result), error.message);
         return 1;
     }
     svdag_builder_destroy(builder);

@@ -18,9 +18,7 @@ int main(void) {
     svdag_builder *builder = NULL;
     svdag_error error = {0};
     svdag_result result = consumer_builder(&builder);
-    if (result == SVDAG_OK) {
-        result = svdag_builder_write_file(builder, NULL, dag, &error);
-    }
+    if (result == SVDAG_OK) { result = svdag_builder_write_file(builder, NULL, dag, &error); }
     svdag_builder_destroy(builder);
     int failed = result != SVDAG_OK && consumer_report("writing the DAG", result, &error);
     if (!failed) {

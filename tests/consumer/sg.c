@@ -5,7 +5,10 @@
 #include <svdag_sg_pipeline.h>
 
 int main(void) {
-    enum { width = 8, height = 4 };
+    enum {
+        width = 8,
+        height = 4
+    };
     float rgb[width * height * 3];
     for (int i = 0; i < width * height * 3; ++i) {
         rgb[i] = i / 3 / width < height / 2 ? 2.0f : 0.1f;
@@ -13,9 +16,7 @@ int main(void) {
     svdag_sg_env *env = NULL;
     svdag_error error = {0};
     svdag_result result = svdag_sg_env_create(width, height, rgb, NULL, &env, &error);
-    if (result != SVDAG_OK) {
-        return consumer_report("svdag_sg_env_create", result, &error);
-    }
+    if (result != SVDAG_OK) { return consumer_report("svdag_sg_env_create", result, &error); }
     svdag_sg_env_info info;
     svdag_sg_env_get_info(env, &info);
     float up[3], down[3];

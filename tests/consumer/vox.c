@@ -6,9 +6,7 @@
 #include <svdag_vox.h>
 
 static void put_u32(uint8_t **p, uint32_t v) {
-    for (int i = 0; i < 4; ++i) {
-        *(*p)++ = (uint8_t)(v >> (8 * i));
-    }
+    for (int i = 0; i < 4; ++i) { *(*p)++ = (uint8_t)(v >> (8 * i)); }
 }
 
 static void put_id(uint8_t **p, const char *id) {
@@ -46,9 +44,7 @@ static int check_made_file(void) {
     svdag_vox_scene *scene = NULL;
     svdag_error error = {0};
     svdag_result result = svdag_vox_load_memory(data, size, NULL, &scene, &error);
-    if (result != SVDAG_OK) {
-        return consumer_report("svdag_vox_load_memory", result, &error);
-    }
+    if (result != SVDAG_OK) { return consumer_report("svdag_vox_load_memory", result, &error); }
     int failed = scene->voxel_count != 3 || scene->has_palette_chunk;
     for (size_t i = 0; i < scene->voxel_count && !failed; ++i) {
         const uint8_t *rgba = svdag_vox_default_palette[scene->palette_index[i]];
@@ -66,9 +62,7 @@ static int check_file(const char *path) {
     svdag_vox_scene *scene = NULL;
     svdag_error error = {0};
     svdag_result result = svdag_vox_load_file(path, NULL, &scene, &error);
-    if (result != SVDAG_OK) {
-        return consumer_report(path, result, &error);
-    }
+    if (result != SVDAG_OK) { return consumer_report(path, result, &error); }
     size_t count = scene->voxel_count;
     uint32_t *xyz = malloc(count * 3 * sizeof *xyz + 1);
     uint8_t *rgba = malloc(count * 4 + 1);
@@ -80,12 +74,8 @@ static int check_file(const char *path) {
         }
     }
     int failed = !xyz || !rgba || !rgb || count == 0;
-    if (!failed && svdag_vox_scene_pack(scene, xyz, rgba) != SVDAG_OK) {
-        failed = 1;
-    }
-    for (size_t i = 0; i < count && !failed; ++i) {
-        memcpy(&rgb[3 * i], &rgba[4 * i], 3);
-    }
+    if (!failed && svdag_vox_scene_pack(scene, xyz, rgba) != SVDAG_OK) { failed = 1; }
+    for (size_t i = 0; i < count && !failed; ++i) { memcpy(&rgb[3 * i], &rgba[4 * i], 3); }
     svdag_builder_options options = {.struct_size = sizeof options};
     options.depth = depth;
     options.attribute.channel_count = 3;
@@ -96,9 +86,7 @@ static int check_file(const char *path) {
     size_t size = 0;
     if (!failed) {
         result = svdag_builder_create(&options, &builder);
-        if (result == SVDAG_OK) {
-            result = svdag_builder_add_voxels(builder, 0, xyz, rgb, count);
-        }
+        if (result == SVDAG_OK) { result = svdag_builder_add_voxels(builder, 0, xyz, rgb, count); }
         if (result == SVDAG_OK) {
             result = svdag_builder_write_memory(builder, NULL, &data, &size, &error);
         }
@@ -119,9 +107,7 @@ static int check_file(const char *path) {
 
 int main(int argc, char **argv) {
     int failed = check_made_file();
-    for (int i = 1; i < argc && !failed; ++i) {
-        failed = check_file(argv[i]);
-    }
+    for (int i = 1; i < argc && !failed; ++i) { failed = check_file(argv[i]); }
     printf("svdag vox consumer: %s\n", failed ? "FAILED" : "ok");
     return failed;
 }

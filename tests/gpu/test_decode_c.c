@@ -14,7 +14,7 @@
 
 typedef struct collected {
     uint32_t *xyz;
-    size_t n, cap, limit;            /* enumeration stops at limit voxels */
+    size_t n, cap, limit; /* enumeration stops at limit voxels */
 } collected;
 
 static int collect(void *user, const uint32_t *xyz, const uint64_t *index, size_t count) {
@@ -30,7 +30,7 @@ static int collect(void *user, const uint32_t *xyz, const uint64_t *index, size_
 }
 
 static long long node_mismatches;
-static uint64_t codec_elements[8];   /* elements compared, per stream kind */
+static uint64_t codec_elements[8]; /* elements compared, per stream kind */
 static int chunked_streams;
 
 /* One node query both ways. */
@@ -44,7 +44,8 @@ static void compare_node(const svdag_reader *r, svdag_buf buf, const svdag_dag *
     if (ok && res == SVDAG_OK) {
         ok = ref.file_level == got.file_level && ref.offset == got.offset &&
              ref.child_mask == got.child_mask;
-        if (with_index) ok = ok && ref.attribute_index == got.index && ref.attribute_count == got.count;
+        if (with_index)
+            ok = ok && ref.attribute_index == got.index && ref.attribute_count == got.count;
     }
     if (!ok) {
         if (node_mismatches++ < 10)
@@ -54,9 +55,10 @@ static void compare_node(const svdag_reader *r, svdag_buf buf, const svdag_dag *
                     "index %llu count %llu\n",
                     p, x, y, z, level, svdag_result_string(res), ref.file_level,
                     (unsigned long long)ref.offset, ref.child_mask,
-                    (unsigned long long)ref.attribute_index, (unsigned long long)ref.attribute_count,
-                    got.found, got.file_level, (unsigned long long)got.offset, got.child_mask,
-                    (unsigned long long)got.index, (unsigned long long)got.count);
+                    (unsigned long long)ref.attribute_index,
+                    (unsigned long long)ref.attribute_count, got.found, got.file_level,
+                    (unsigned long long)got.offset, got.child_mask, (unsigned long long)got.index,
+                    (unsigned long long)got.count);
         test_failures++;
     }
     if (level == part->depth) {
@@ -165,7 +167,8 @@ static size_t random_scene(uint64_t *seed, uint32_t depth, size_t n, uint32_t *x
     uint32_t extent = 1u << depth;
     size_t k = 0;
     while (k < n) {
-        uint32_t cx = (uint32_t)(test_rand(seed) % extent), cy = (uint32_t)(test_rand(seed) % extent),
+        uint32_t cx = (uint32_t)(test_rand(seed) % extent),
+                 cy = (uint32_t)(test_rand(seed) % extent),
                  cz = (uint32_t)(test_rand(seed) % extent);
         uint32_t radius = (uint32_t)(test_rand(seed) % 6);
         for (uint32_t dz = 0; dz <= radius && k < n; dz++)
@@ -222,12 +225,15 @@ static void header_matches_libsvdag_on_random_scenes(void) {
                     uint32_t *xyz = malloc(n * 12);
                     uint8_t *rgb = malloc(n * 3);
                     size_t got = random_scene(&seed, part_depths[p], n, xyz, rgb);
-                    CHECK_RESULT(svdag_builder_add_voxels(b, id, xyz, o.attribute.channel_count ? rgb : NULL, got),
+                    CHECK_RESULT(svdag_builder_add_voxels(
+                                     b, id, xyz, o.attribute.channel_count ? rgb : NULL, got),
                                  SVDAG_OK);
                     free(xyz);
                     free(rgb);
                 }
-                svdag_write_options w = {.struct_size = sizeof w, .codec = zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, .zstd_level = 3};
+                svdag_write_options w = {.struct_size = sizeof w,
+                                         .codec = zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE,
+                                         .zstd_level = 3};
                 void *data = NULL;
                 size_t size = 0;
                 CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, &size, NULL), SVDAG_OK);
@@ -256,7 +262,8 @@ static void header_handles_counter_overflow_tables(void) {
 /* Every colour codec (and chunked streams, with and without zstd chunks):
  * every element decoded by the header equals libsvdag's. */
 static void header_decodes_every_codec_like_libsvdag(void) {
-    static const svdag_color_codec codecs[] = {SVDAG_COLOR_LEGACY_IB, SVDAG_COLOR_FIXED_IA, SVDAG_COLOR_NATIVE};
+    static const svdag_color_codec codecs[] = {SVDAG_COLOR_LEGACY_IB, SVDAG_COLOR_FIXED_IA,
+                                               SVDAG_COLOR_NATIVE};
     uint64_t seed = 21;
     memset(codec_elements, 0, sizeof codec_elements);
     for (size_t c = 0; c < sizeof codecs / sizeof *codecs; c++) {
@@ -295,11 +302,11 @@ static void header_decodes_every_codec_like_libsvdag(void) {
             free(rgb);
         }
     }
-    printf("     %d chunked streams; legacy-ib %llu, fixed-ia %llu, native %llu elements compared\n",
-           chunked_streams,
-           (unsigned long long)codec_elements[SVDAG_DEC_STREAM_LEGACY_IB],
-           (unsigned long long)codec_elements[SVDAG_DEC_STREAM_FIXED_IA],
-           (unsigned long long)codec_elements[SVDAG_DEC_STREAM_NATIVE]);
+    printf(
+        "     %d chunked streams; legacy-ib %llu, fixed-ia %llu, native %llu elements compared\n",
+        chunked_streams, (unsigned long long)codec_elements[SVDAG_DEC_STREAM_LEGACY_IB],
+        (unsigned long long)codec_elements[SVDAG_DEC_STREAM_FIXED_IA],
+        (unsigned long long)codec_elements[SVDAG_DEC_STREAM_NATIVE]);
     CHECK(codec_elements[SVDAG_DEC_STREAM_LEGACY_IB] > 0);
     CHECK(codec_elements[SVDAG_DEC_STREAM_FIXED_IA] > 0);
     CHECK(codec_elements[SVDAG_DEC_STREAM_NATIVE] > 0);
@@ -328,20 +335,24 @@ static void header_reads_images_of_streamed_prefixes(void) {
         svdag_builder *b = NULL;
         CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
         CHECK_RESULT(svdag_builder_add_voxels(b, 0, xyz, rgb, got), SVDAG_OK);
-        svdag_write_options w = {.struct_size = sizeof w, .codec = zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, .zstd_level = 3};
+        svdag_write_options w = {.struct_size = sizeof w,
+                                 .codec = zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE,
+                                 .zstd_level = 3};
         void *data = NULL;
         size_t size = 0;
         CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, &size, NULL), SVDAG_OK);
         svdag_builder_destroy(b);
         int prefixes = 0;
-        for (size_t cut = 64; data && cut <= size; cut += cut < size && cut + 97 > size ? size - cut : 97) {
+        for (size_t cut = 64; data && cut <= size;
+             cut += cut < size && cut + 97 > size ? size - cut : 97) {
             svdag_reader *r = NULL;
             CHECK_RESULT(svdag_reader_open_prefix(NULL, &r), SVDAG_OK);
             svdag_error e;
             CHECK_RESULT(svdag_reader_append(r, data, cut, &e), SVDAG_OK);
             svdag_info info = {.struct_size = sizeof info};
             svdag_part_info pi = {.struct_size = sizeof pi};
-            if (svdag_reader_info(r, &info) != SVDAG_OK || svdag_reader_part(r, 0, &pi) != SVDAG_OK) {
+            if (svdag_reader_info(r, &info) != SVDAG_OK ||
+                svdag_reader_part(r, 0, &pi) != SVDAG_OK) {
                 svdag_reader_close(r);
                 if (cut == size) break;
                 continue;

@@ -6,14 +6,14 @@
 #include "svdag_decode.h"
 #include "test_util.h"
 
-#define SAME(dec, c)                                                                      \
-    do {                                                                                  \
-        if ((unsigned long long)(dec) != (unsigned long long)(c)) {                       \
-            fprintf(stderr, "%s = %llu but format.h %s = %llu\n", #dec,                   \
-                    (unsigned long long)(dec), #c, (unsigned long long)(c));              \
-            test_failures++;                                                              \
-        }                                                                                 \
-        checked++;                                                                        \
+#define SAME(dec, c)                                                                               \
+    do {                                                                                           \
+        if ((unsigned long long)(dec) != (unsigned long long)(c)) {                                \
+            fprintf(stderr, "%s = %llu but format.h %s = %llu\n", #dec, (unsigned long long)(dec), \
+                    #c, (unsigned long long)(c));                                                  \
+            test_failures++;                                                                       \
+        }                                                                                          \
+        checked++;                                                                                 \
     } while (0)
 
 static int checked;

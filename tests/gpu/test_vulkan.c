@@ -60,8 +60,8 @@ static long long mismatches;
 
 static void report(const char *what, const svdag_gpu_query *q, const char *detail) {
     if (mismatches++ < 10)
-        fprintf(stderr, "%s: part %u (%u,%u,%u) level %u: %s\n", what, q->part_level & 0xFFFFFFu, q->x, q->y,
-                q->z, q->part_level >> 24, detail);
+        fprintf(stderr, "%s: part %u (%u,%u,%u) level %u: %s\n", what, q->part_level & 0xFFFFFFu,
+                q->x, q->y, q->z, q->part_level >> 24, detail);
     test_failures++;
 }
 
@@ -82,11 +82,14 @@ static void run_and_compare(gpu_file *f, const svdag_gpu_query *qs, size_t n) {
         const svdag_gpu_query_result *g = &rs[i];
         int found = (g->flags & SVDAG_GPU_FOUND) != 0;
         if ((r == SVDAG_OK) != found) {
-            report("found", q, r == SVDAG_OK ? "libsvdag found it, the GPU did not" : "the GPU found a node libsvdag did not");
+            report("found", q,
+                   r == SVDAG_OK ? "libsvdag found it, the GPU did not"
+                                 : "the GPU found a node libsvdag did not");
             continue;
         }
         if (!found) continue;
-        if (ref.file_level != g->file_level || ref.offset != g->offset || ref.child_mask != g->child_mask ||
+        if (ref.file_level != g->file_level || ref.offset != g->offset ||
+            ref.child_mask != g->child_mask ||
             (counters && (ref.attribute_index != g->index || ref.attribute_count != g->count))) {
             report("node", q, "location, mask, index or count differ");
             continue;
@@ -96,7 +99,8 @@ static void run_and_compare(gpu_file *f, const svdag_gpu_query *qs, size_t n) {
             if (g->flags & SVDAG_GPU_VALUE) report("value", q, "a value past the element count");
             continue;
         }
-        svdag_reader_attribute(f->reader, f->stream_info.stream, ref.attribute_index, element, sizeof element);
+        svdag_reader_attribute(f->reader, f->stream_info.stream, ref.attribute_index, element,
+                               sizeof element);
         int ok = (g->flags & SVDAG_GPU_VALUE) && g->channel_count == f->stream_info.channel_count;
         uint32_t size = f->stream_info.element_size / f->stream_info.channel_count;
         for (uint32_t c = 0; ok && c < f->stream_info.channel_count; c++) {
@@ -175,10 +179,11 @@ static size_t check_decode(gpu_file *f) {
     uint32_t *values = malloc((size_t)(n + 1) * ch * 4);
     uint32_t *ok = malloc((size_t)(n + 1) * 4);
     /* One past the end must come back as absent [ATTR-001]. */
-    CHECK(svdag_gpu_run_decode(gpu, f->buffer, f->stream, 0, n + 1, ch, values, ok, NULL) == SVDAG_GPU_OK);
+    CHECK(svdag_gpu_run_decode(gpu, f->buffer, f->stream, 0, n + 1, ch, values, ok, NULL) ==
+          SVDAG_GPU_OK);
     uint8_t *all = malloc((size_t)(n ? n : 1) * f->stream_info.element_size);
     CHECK_RESULT(svdag_reader_attribute_range(f->reader, f->stream_info.stream, 0, n, all,
-                                                (size_t)n * f->stream_info.element_size),
+                                              (size_t)n * f->stream_info.element_size),
                  SVDAG_OK);
     uint32_t size = f->stream_info.element_size / ch;
     long long bad = 0;
@@ -193,9 +198,11 @@ static size_t check_decode(gpu_file *f) {
             uint32_t want[3] = {0, 0, 0};
             for (uint32_t c = 0; c < ch && c < 3; c++)
                 memcpy(&want[c], all + i * f->stream_info.element_size + c * size, size);
-            fprintf(stderr, "stream kind %u element %llu: device %u %u %u (ok %u), libsvdag %u %u %u\n",
-                    f->stream.kind, (unsigned long long)i, values[i * ch], ch > 1 ? values[i * ch + 1] : 0,
-                    ch > 2 ? values[i * ch + 2] : 0, ok[i], want[0], want[1], want[2]);
+            fprintf(stderr,
+                    "stream kind %u element %llu: device %u %u %u (ok %u), libsvdag %u %u %u\n",
+                    f->stream.kind, (unsigned long long)i, values[i * ch],
+                    ch > 1 ? values[i * ch + 1] : 0, ch > 2 ? values[i * ch + 2] : 0, ok[i],
+                    want[0], want[1], want[2]);
         }
     }
     CHECK(bad == 0);
@@ -210,7 +217,8 @@ static size_t random_scene(uint64_t *seed, uint32_t depth, size_t n, uint32_t *x
     uint32_t extent = 1u << depth;
     size_t k = 0;
     while (k < n) {
-        uint32_t cx = (uint32_t)(test_rand(seed) % extent), cy = (uint32_t)(test_rand(seed) % extent),
+        uint32_t cx = (uint32_t)(test_rand(seed) % extent),
+                 cy = (uint32_t)(test_rand(seed) % extent),
                  cz = (uint32_t)(test_rand(seed) % extent);
         uint32_t radius = (uint32_t)(test_rand(seed) % 6);
         for (uint32_t dz = 0; dz <= radius && k < n; dz++)
@@ -229,7 +237,8 @@ static size_t random_scene(uint64_t *seed, uint32_t depth, size_t n, uint32_t *x
     return k;
 }
 
-static void *build(svdag_builder_options *o, uint64_t *seed, int parts, int zstd, size_t *out_size) {
+static void *build(svdag_builder_options *o, uint64_t *seed, int parts, int zstd,
+                   size_t *out_size) {
     svdag_builder *b = NULL;
     CHECK_RESULT(svdag_builder_create(o, &b), SVDAG_OK);
     if (!b) return NULL;
@@ -241,11 +250,15 @@ static void *build(svdag_builder_options *o, uint64_t *seed, int parts, int zstd
         uint32_t *xyz = malloc(n * 12);
         uint8_t *rgb = malloc(n * 3);
         size_t got = random_scene(seed, depth, n, xyz, rgb);
-        CHECK_RESULT(svdag_builder_add_voxels(b, id, xyz, o->attribute.channel_count ? rgb : NULL, got), SVDAG_OK);
+        CHECK_RESULT(
+            svdag_builder_add_voxels(b, id, xyz, o->attribute.channel_count ? rgb : NULL, got),
+            SVDAG_OK);
         free(xyz);
         free(rgb);
     }
-    svdag_write_options w = {.struct_size = sizeof w, .codec = zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE, .zstd_level = 3};
+    svdag_write_options w = {.struct_size = sizeof w,
+                             .codec = zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE,
+                             .zstd_level = 3};
     void *data = NULL;
     CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, out_size, NULL), SVDAG_OK);
     svdag_builder_destroy(b);
@@ -259,10 +272,11 @@ static void rgb_format(svdag_builder_options *o) {
 }
 
 static void vulkan_queries_match_libsvdag_in_every_mode(void) {
-    static const int modes[][2] = {
-        {SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF}, {SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LOD},
-        {SVDAG_COUNTERS_PER_POINTER, SVDAG_ATTRIBUTES_LEAF}, {SVDAG_COUNTERS_PER_POINTER, SVDAG_ATTRIBUTES_LOD},
-        {SVDAG_COUNTERS_NONE, SVDAG_ATTRIBUTES_LEAF}};
+    static const int modes[][2] = {{SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF},
+                                   {SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LOD},
+                                   {SVDAG_COUNTERS_PER_POINTER, SVDAG_ATTRIBUTES_LEAF},
+                                   {SVDAG_COUNTERS_PER_POINTER, SVDAG_ATTRIBUTES_LOD},
+                                   {SVDAG_COUNTERS_NONE, SVDAG_ATTRIBUTES_LEAF}};
     uint64_t seed = 41;
     size_t queries = 0;
     for (size_t m = 0; m < sizeof modes / sizeof *modes; m++)
@@ -288,8 +302,8 @@ static void vulkan_queries_match_libsvdag_in_every_mode(void) {
 }
 
 static void vulkan_decodes_every_codec_like_libsvdag(void) {
-    static const svdag_color_codec codecs[] = {SVDAG_COLOR_RAW, SVDAG_COLOR_LEGACY_IB, SVDAG_COLOR_FIXED_IA,
-                                               SVDAG_COLOR_NATIVE};
+    static const svdag_color_codec codecs[] = {SVDAG_COLOR_RAW, SVDAG_COLOR_LEGACY_IB,
+                                               SVDAG_COLOR_FIXED_IA, SVDAG_COLOR_NATIVE};
     uint64_t seed = 43;
     size_t elements = 0;
     for (size_t c = 0; c < sizeof codecs / sizeof *codecs; c++)
@@ -395,7 +409,8 @@ static void vulkan_render_matches_the_c_ray_caster(void) {
     uint8_t *rgba8 = malloc((size_t)w * h * 4);
     float *rgbaf = malloc((size_t)w * h * 16);
     uint64_t *index = malloc((size_t)w * h * 8);
-    CHECK(svdag_gpu_render(gpu, f.buffer, 0, f.stream, &cam, rgbaf, rgba8, index, NULL) == SVDAG_GPU_OK);
+    CHECK(svdag_gpu_render(gpu, f.buffer, 0, f.stream, &cam, rgbaf, rgba8, index, NULL) ==
+          SVDAG_GPU_OK);
     svdag_dag dag = svdag_dag_load(f.image.data);
     svdag_part part = svdag_part_load(f.image.data, &dag, 0);
     svdag_stream s = svdag_stream_find(f.image.data, &dag, f.stream.kind, f.stream.param);
@@ -423,8 +438,8 @@ static void vulkan_render_matches_the_c_ray_caster(void) {
                 }
             }
         }
-    printf("     %ux%u: %zu pixels hit, %zu of %u agree, %zu channels off by more than 1\n", w, h, hits, same,
-           w * h, colour_off);
+    printf("     %ux%u: %zu pixels hit, %zu of %u agree, %zu channels off by more than 1\n", w, h,
+           hits, same, w * h, colour_off);
     CHECK(hits > w * h / 20);
     CHECK(same >= (size_t)w * h * 99 / 100);
     CHECK(colour_off <= (size_t)w * h / 100);
@@ -485,7 +500,8 @@ static void vulkan_reads_a_section_beyond_128_mib(void) {
      * voxels' values through the geometry. */
     uint64_t first = n - 100000, count = 100000;
     uint32_t *values = malloc(count * 16 * 4);
-    CHECK(svdag_gpu_run_decode(gpu, f.buffer, f.stream, first, count, 16, values, NULL, NULL) == SVDAG_GPU_OK);
+    CHECK(svdag_gpu_run_decode(gpu, f.buffer, f.stream, first, count, 16, values, NULL, NULL) ==
+          SVDAG_GPU_OK);
     long long bad = 0;
     for (uint64_t i = 0; i < count; i++)
         for (int c = 0; c < 16; c++) {
@@ -512,9 +528,11 @@ static void vulkan_reads_a_section_beyond_128_mib(void) {
 
 int main(int argc, char **argv) {
     static const test_case tests[] = {
-        {"vulkan_queries_match_libsvdag_in_every_mode", vulkan_queries_match_libsvdag_in_every_mode},
+        {"vulkan_queries_match_libsvdag_in_every_mode",
+         vulkan_queries_match_libsvdag_in_every_mode},
         {"vulkan_decodes_every_codec_like_libsvdag", vulkan_decodes_every_codec_like_libsvdag},
-        {"vulkan_matches_libsvdag_on_shared_vox_files", vulkan_matches_libsvdag_on_shared_vox_files},
+        {"vulkan_matches_libsvdag_on_shared_vox_files",
+         vulkan_matches_libsvdag_on_shared_vox_files},
         {"vulkan_render_matches_the_c_ray_caster", vulkan_render_matches_the_c_ray_caster},
         {"vulkan_reads_a_section_beyond_128_mib", vulkan_reads_a_section_beyond_128_mib},
     };

@@ -31,14 +31,14 @@ namespace {
 
 int failures = 0;
 
-#define CHECK(cond, ...)                                                   \
-    do {                                                                   \
-        if (!(cond)) {                                                     \
-            std::fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond); \
-            std::fprintf(stderr, __VA_ARGS__);                             \
-            std::fprintf(stderr, "\n");                                    \
-            failures++;                                                    \
-        }                                                                  \
+#define CHECK(cond, ...)                                                                           \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            std::fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond);                   \
+            std::fprintf(stderr, __VA_ARGS__);                                                     \
+            std::fprintf(stderr, "\n");                                                            \
+            failures++;                                                                            \
+        }                                                                                          \
     } while (0)
 
 const int kSkip = 77;
@@ -70,13 +70,14 @@ svdag_mesh_scene *load(const std::string &path, const char *texture = nullptr) {
 }
 
 struct Collected {
-    std::vector<std::vector<uint64_t>> codes;  // per part
+    std::vector<std::vector<uint64_t>> codes; // per part
     std::vector<std::vector<uint8_t>> attributes;
     uint32_t attribute_size = 0;
     bool ordered = true;
 };
 
-int collect(void *user, uint32_t part, const uint32_t *xyz, const uint8_t *attributes, size_t count) {
+int collect(void *user, uint32_t part, const uint32_t *xyz, const uint8_t *attributes,
+            size_t count) {
     Collected *c = static_cast<Collected *>(user);
     if (c->codes.size() <= part) {
         c->codes.resize(part + 1);
@@ -88,7 +89,8 @@ int collect(void *user, uint32_t part, const uint32_t *xyz, const uint8_t *attri
         c->codes[part].push_back(code);
     }
     if (attributes)
-        c->attributes[part].insert(c->attributes[part].end(), attributes, attributes + count * c->attribute_size);
+        c->attributes[part].insert(c->attributes[part].end(), attributes,
+                                   attributes + count * c->attribute_size);
     return 0;
 }
 
@@ -97,7 +99,8 @@ int collect(void *user, uint32_t part, const uint32_t *xyz, const uint8_t *attri
 // Signed volume of a closed triangle mesh (divergence theorem), world units.
 double mesh_volume(const std::string &path) {
     Assimp::Importer importer;
-    const aiScene *s = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_PreTransformVertices);
+    const aiScene *s =
+        importer.ReadFile(path, aiProcess_Triangulate | aiProcess_PreTransformVertices);
     double v = 0;
     for (unsigned m = 0; s && m < s->mNumMeshes; m++) {
         const aiMesh *mesh = s->mMeshes[m];
@@ -129,7 +132,7 @@ void check_watertight(const std::string &path, uint32_t depth) {
     CHECK(svdag_mesh_voxelize(scene, &o, collect, &c, &stats, &e) == SVDAG_OK, "%s", e.message);
     CHECK(c.ordered, "voxels of %s arrive in strictly increasing Morton order", path.c_str());
     int n = 1 << depth, p = n + 2;
-    std::vector<uint8_t> grid(size_t(p) * p * p, 0);  // 1 shell, 2 outside
+    std::vector<uint8_t> grid(size_t(p) * p * p, 0); // 1 shell, 2 outside
     auto at = [&](int x, int y, int z) -> uint8_t & { return grid[(size_t(z) * p + y) * p + x]; };
     size_t shell = 0;
     for (uint64_t code : c.codes[0]) {
@@ -157,11 +160,14 @@ void check_watertight(const std::string &path, uint32_t depth) {
     }
     size_t inside = size_t(p) * p * p - outside - shell;
     double volume = mesh_volume(path) / (stats.voxel_size * stats.voxel_size * stats.voxel_size);
-    std::printf("%s at %d^3: %zu shell voxels, %zu inside, mesh volume %.0f voxels\n", path.c_str(), n,
-                shell, inside, volume);
-    CHECK(double(inside) <= volume, "interior %zu within the mesh volume %.0f (no outside leaks in)", inside, volume);
-    CHECK(double(inside) + double(shell) >= volume, "interior + shell %zu cover the volume %.0f", inside + shell, volume);
-    CHECK(double(inside) > 0.5 * volume, "interior %zu is most of the volume %.0f (shell closed)", inside, volume);
+    std::printf("%s at %d^3: %zu shell voxels, %zu inside, mesh volume %.0f voxels\n", path.c_str(),
+                n, shell, inside, volume);
+    CHECK(double(inside) <= volume,
+          "interior %zu within the mesh volume %.0f (no outside leaks in)", inside, volume);
+    CHECK(double(inside) + double(shell) >= volume, "interior + shell %zu cover the volume %.0f",
+          inside + shell, volume);
+    CHECK(double(inside) > 0.5 * volume, "interior %zu is most of the volume %.0f (shell closed)",
+          inside, volume);
     svdag_mesh_scene_destroy(scene);
 }
 
@@ -172,8 +178,10 @@ std::string write_sphere(const std::string &dir) {
     const double tilt = 0.4312, turn = 1.1237;
     std::string obj = "# test sphere\n";
     auto vertex = [&](double x, double y, double z) {
-        double y1 = y * std::cos(tilt) - z * std::sin(tilt), z1 = y * std::sin(tilt) + z * std::cos(tilt);
-        double x2 = x * std::cos(turn) + z1 * std::sin(turn), z2 = -x * std::sin(turn) + z1 * std::cos(turn);
+        double y1 = y * std::cos(tilt) - z * std::sin(tilt),
+               z1 = y * std::sin(tilt) + z * std::cos(tilt);
+        double x2 = x * std::cos(turn) + z1 * std::sin(turn),
+               z2 = -x * std::sin(turn) + z1 * std::cos(turn);
         char line[128];
         std::snprintf(line, sizeof line, "v %.9f %.9f %.9f\n", x2 + 0.1234, y1 - 0.05, z2 + 0.3);
         obj += line;
@@ -193,13 +201,15 @@ std::string write_sphere(const std::string &dir) {
     for (int s = 0; s < segments; s++) {
         std::snprintf(line, sizeof line, "f 1 %d %d\n", ring_vertex(1, s + 1), ring_vertex(1, s));
         obj += line;
-        std::snprintf(line, sizeof line, "f %d %d %d\n", bottom, ring_vertex(rings - 1, s), ring_vertex(rings - 1, s + 1));
+        std::snprintf(line, sizeof line, "f %d %d %d\n", bottom, ring_vertex(rings - 1, s),
+                      ring_vertex(rings - 1, s + 1));
         obj += line;
     }
     for (int r = 1; r + 1 < rings; r++)
         for (int s = 0; s < segments; s++) {
-            std::snprintf(line, sizeof line, "f %d %d %d\nf %d %d %d\n", ring_vertex(r, s), ring_vertex(r, s + 1),
-                          ring_vertex(r + 1, s + 1), ring_vertex(r, s), ring_vertex(r + 1, s + 1), ring_vertex(r + 1, s));
+            std::snprintf(line, sizeof line, "f %d %d %d\nf %d %d %d\n", ring_vertex(r, s),
+                          ring_vertex(r, s + 1), ring_vertex(r + 1, s + 1), ring_vertex(r, s),
+                          ring_vertex(r + 1, s + 1), ring_vertex(r + 1, s));
             obj += line;
         }
     std::string path = dir + "/sphere.obj";
@@ -236,7 +246,8 @@ struct RefTexture {
     }
     bool load_memory(const void *data, int size) {
         int n;
-        unsigned char *p = stbi_load_from_memory(static_cast<const unsigned char *>(data), size, &w, &h, &n, 4);
+        unsigned char *p =
+            stbi_load_from_memory(static_cast<const unsigned char *>(data), size, &w, &h, &n, 4);
         if (!p) return false;
         rgba.assign(p, p + size_t(w) * h * 4);
         stbi_image_free(p);
@@ -274,9 +285,10 @@ struct OpenFile {
         if (svdag_reader_metadata_get(reader, "svdag.transform", &value, &length)) return false;
         std::string m(value, length);
         double n[16];
-        if (std::sscanf(m.c_str(), "%lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf", &n[0], &n[1],
-                        &n[2], &n[3], &n[4], &n[5], &n[6], &n[7], &n[8], &n[9], &n[10], &n[11], &n[12], &n[13],
-                        &n[14], &n[15]) != 16)
+        if (std::sscanf(m.c_str(),
+                        "%lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf", &n[0],
+                        &n[1], &n[2], &n[3], &n[4], &n[5], &n[6], &n[7], &n[8], &n[9], &n[10],
+                        &n[11], &n[12], &n[13], &n[14], &n[15]) != 16)
             return false;
         vs = n[0];
         t[0] = n[12], t[1] = n[13], t[2] = n[14];
@@ -321,8 +333,8 @@ std::vector<uint8_t> build_to_memory(svdag_mesh_scene *scene, const svdag_mesh_v
 // PSNR of voxel colors against texture lookups at random surface points of
 // textured triangles (area-weighted). flip_v: the reference deliberately
 // wrong (to show the test can fail).
-double color_psnr(const std::string &path, const char *texture_override, uint32_t depth, bool flip_v,
-                  svdag_mesh_color_query query, size_t *out_samples) {
+double color_psnr(const std::string &path, const char *texture_override, uint32_t depth,
+                  bool flip_v, svdag_mesh_color_query query, size_t *out_samples) {
     svdag_mesh_scene *scene = load(path, texture_override);
     if (!scene) return 0;
     svdag_mesh_voxelize_options o{};
@@ -334,7 +346,8 @@ double color_psnr(const std::string &path, const char *texture_override, uint32_
     if (!opened) return 0;
 
     Assimp::Importer importer;
-    const aiScene *s = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_PreTransformVertices);
+    const aiScene *s =
+        importer.ReadFile(path, aiProcess_Triangulate | aiProcess_PreTransformVertices);
     if (!s) return 0;
     std::string dir = path.substr(0, path.find_last_of('/') + 1);
     std::vector<RefTexture> textures(s->mNumMaterials);
@@ -347,14 +360,20 @@ double color_psnr(const std::string &path, const char *texture_override, uint32_
         if (gltf) mat->Get(AI_MATKEY_BASE_COLOR, factor[m]);
         if (mat->GetTexture(aiTextureType_DIFFUSE, 0, &tex) == AI_SUCCESS) {
             const aiTexture *emb = s->GetEmbeddedTexture(tex.C_Str());
-            if (emb && emb->mHeight == 0) has[m] = textures[m].load_memory(emb->pcData, int(emb->mWidth));
-            else has[m] = textures[m].load(dir + tex.C_Str());
+            if (emb && emb->mHeight == 0)
+                has[m] = textures[m].load_memory(emb->pcData, int(emb->mWidth));
+            else
+                has[m] = textures[m].load(dir + tex.C_Str());
         } else if (texture_override) {
             has[m] = textures[m].load(texture_override);
         }
     }
     // Triangles with their areas.
-    struct Tri { const aiMesh *mesh; unsigned face; double area; };
+    struct Tri {
+        const aiMesh *mesh;
+        unsigned face;
+        double area;
+    };
     std::vector<Tri> tris;
     double total = 0;
     for (unsigned m = 0; m < s->mNumMeshes; m++) {
@@ -379,7 +398,8 @@ double color_psnr(const std::string &path, const char *texture_override, uint32_
     double sq = 0;
     size_t n = 0;
     for (int i = 0; i < 20000 && total > 0; i++) {
-        size_t k = size_t(std::lower_bound(cumulative.begin(), cumulative.end(), uni(rng) * total) - cumulative.begin());
+        size_t k = size_t(std::lower_bound(cumulative.begin(), cumulative.end(), uni(rng) * total) -
+                          cumulative.begin());
         if (k >= tris.size()) continue;
         const Tri &t = tris[k];
         const unsigned *ix = t.mesh->mFaces[t.face].mIndices;
@@ -388,9 +408,11 @@ double color_psnr(const std::string &path, const char *texture_override, uint32_
         double b0 = 1 - r1 - r2;
         double p[3], uv[2];
         for (int c = 0; c < 3; c++)
-            p[c] = b0 * t.mesh->mVertices[ix[0]][c] + r1 * t.mesh->mVertices[ix[1]][c] + r2 * t.mesh->mVertices[ix[2]][c];
+            p[c] = b0 * t.mesh->mVertices[ix[0]][c] + r1 * t.mesh->mVertices[ix[1]][c] +
+                   r2 * t.mesh->mVertices[ix[2]][c];
         for (int c = 0; c < 2; c++)
-            uv[c] = b0 * t.mesh->mTextureCoords[0][ix[0]][c] + r1 * t.mesh->mTextureCoords[0][ix[1]][c] +
+            uv[c] = b0 * t.mesh->mTextureCoords[0][ix[0]][c] +
+                    r1 * t.mesh->mTextureCoords[0][ix[1]][c] +
                     r2 * t.mesh->mTextureCoords[0][ix[2]][c];
         double ref[3];
         textures[t.mesh->mMaterialIndex].sample(uv[0], flip_v ? uv[1] : 1 - uv[1], ref);
@@ -402,7 +424,7 @@ double color_psnr(const std::string &path, const char *texture_override, uint32_
             ref[c] = 255.0 * std::pow(lin, 1 / 2.2);
         }
         uint8_t got[3];
-        if (!file.color_at(0, p, got)) continue;  // a point on the very edge of a voxel
+        if (!file.color_at(0, p, got)) continue; // a point on the very edge of a voxel
         for (int c = 0; c < 3; c++) sq += (got[c] - ref[c]) * (got[c] - ref[c]);
         n++;
     }
@@ -413,7 +435,11 @@ double color_psnr(const std::string &path, const char *texture_override, uint32_
 }
 
 int case_colors(const std::string &data, const std::string &) {
-    struct Model { std::string path; const char *texture; double threshold; };
+    struct Model {
+        std::string path;
+        const char *texture;
+        double threshold;
+    };
     std::string spot_tex = data + "/mesh_textured/spot/spot_texture.png";
     std::vector<Model> models = {
         {data + "/mesh_textured/spot/spot_triangulated.obj", nullptr, 32},
@@ -432,11 +458,13 @@ int case_colors(const std::string &data, const std::string &) {
     }
     // The check can fail: a reference with the texture upside down.
     size_t n = 0;
-    double wrong = color_psnr(models[0].path, models[0].texture, 9, true, SVDAG_MESH_COLOR_QUERY_OVERLAP, &n);
+    double wrong =
+        color_psnr(models[0].path, models[0].texture, 9, true, SVDAG_MESH_COLOR_QUERY_OVERLAP, &n);
     std::printf("spot with a flipped reference: PSNR %.2f dB\n", wrong);
     CHECK(wrong < models[0].threshold - 5, "a wrong reference scores low (%.2f)", wrong);
     // Embree's point query gives the same colors.
-    double embree = color_psnr(models[1].path, nullptr, 8, false, SVDAG_MESH_COLOR_QUERY_EMBREE, &n);
+    double embree =
+        color_psnr(models[1].path, nullptr, 8, false, SVDAG_MESH_COLOR_QUERY_EMBREE, &n);
     std::printf("Fox at 256^3 through Embree point queries: PSNR %.2f dB\n", embree);
     CHECK(embree >= models[1].threshold - 1, "Embree colors PSNR %.2f", embree);
     return failures ? 1 : 0;
@@ -448,12 +476,11 @@ int case_colors(const std::string &data, const std::string &) {
 // right), as two objects with their own materials.
 std::string write_two_squares(const std::string &dir) {
     write_file(dir + "/two.mtl", "newmtl red\nKd 1 0 0\nnewmtl green\nKd 0 1 0\n");
-    write_file(dir + "/two.obj",
-               "mtllib two.mtl\n"
-               "v 0.0 0.0 0.0\nv 0.51 0.0 0.0\nv 0.51 1.0 0.0\nv 0.0 1.0 0.0\n"
-               "v 1.0 0.0 0.0\nv 1.0 1.0 0.0\nv 0.0 0.0 0.013\n"
-               "o left\nusemtl red\nf 1 2 3\nf 1 3 4\n"
-               "o right\nusemtl green\nf 2 5 6\nf 2 6 3\n");
+    write_file(dir + "/two.obj", "mtllib two.mtl\n"
+                                 "v 0.0 0.0 0.0\nv 0.51 0.0 0.0\nv 0.51 1.0 0.0\nv 0.0 1.0 0.0\n"
+                                 "v 1.0 0.0 0.0\nv 1.0 1.0 0.0\nv 0.0 0.0 0.013\n"
+                                 "o left\nusemtl red\nf 1 2 3\nf 1 3 4\n"
+                                 "o right\nusemtl green\nf 2 5 6\nf 2 6 3\n");
     return dir + "/two.obj";
 }
 
@@ -480,9 +507,10 @@ int case_parts(const std::string &, const std::string &work) {
             for (uint64_t i = 0; i < pi.attribute_count; i++) {
                 uint8_t c[3];
                 svdag_reader_attribute(file.reader, 0, pi.attribute_base + i, c, 3);
-                bool red = c[0] == 255 && c[1] == 0 && c[2] == 0, green = c[0] == 0 && c[1] == 255 && c[2] == 0;
-                CHECK(part == 0 ? red : green, "part %u voxel %llu has its own color, got %u %u %u", part,
-                      (unsigned long long)i, c[0], c[1], c[2]);
+                bool red = c[0] == 255 && c[1] == 0 && c[2] == 0,
+                     green = c[0] == 0 && c[1] == 255 && c[2] == 0;
+                CHECK(part == 0 ? red : green, "part %u voxel %llu has its own color, got %u %u %u",
+                      part, (unsigned long long)i, c[0], c[1], c[2]);
                 checked++;
             }
         }
@@ -492,7 +520,8 @@ int case_parts(const std::string &, const std::string &work) {
             uint8_t a[3], b[3];
             if (file.color_at(0, p, a) && file.color_at(1, p, b)) shared++;
         }
-        std::printf("mode %d: %zu voxel colors checked, %zu edge voxels in both parts\n", int(mode), checked, shared);
+        std::printf("mode %d: %zu voxel colors checked, %zu edge voxels in both parts\n", int(mode),
+                    checked, shared);
         CHECK(shared >= 60, "the shared edge is in both parts (%zu)", shared);
     }
     // Without parts the same voxels mix the two colors: the check above
@@ -519,7 +548,8 @@ int case_parts(const std::string &, const std::string &work) {
     svdag_part_info p1{};
     p1.struct_size = sizeof p1;
     svdag_reader_part(half.reader, 1, &p1);
-    CHECK(p1.depth == 5 && p1.root_level == 1, "part 1 depth %u root level %u", p1.depth, p1.root_level);
+    CHECK(p1.depth == 5 && p1.root_level == 1, "part 1 depth %u root level %u", p1.depth,
+          p1.root_level);
     CHECK(svdag_reader_validate(half.reader, nullptr) == SVDAG_OK, "mixed-depth file validates");
     svdag_mesh_scene_destroy(scene);
     return failures ? 1 : 0;
@@ -542,8 +572,11 @@ int case_determinism(const std::string &data, const std::string &work) {
         o.normals = 1;
         std::vector<uint8_t> bytes = build_to_memory(scene, o, threads);
         CHECK(!bytes.empty(), "builds with %u threads", threads);
-        if (first.empty()) first = bytes;
-        else CHECK(bytes == first, "same bytes with %u threads (%zu vs %zu bytes)", threads, bytes.size(), first.size());
+        if (first.empty())
+            first = bytes;
+        else
+            CHECK(bytes == first, "same bytes with %u threads (%zu vs %zu bytes)", threads,
+                  bytes.size(), first.size());
     }
     std::printf("%s: %zu bytes, identical for 1, 2, 2 and 3 threads\n", path.c_str(), first.size());
     svdag_mesh_scene_destroy(scene);
@@ -565,33 +598,40 @@ int case_bad_inputs(const std::string &, const std::string &work) {
     svdag_result r = try_load(work + "/does-not-exist.gltf", &scene, &msg);
     CHECK(r == SVDAG_ERR_IO && !scene, "missing file: I/O error (%d: %s)", int(r), msg.c_str());
 
-    write_file(work + "/corrupt.gltf", "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": [ {\"primitives\": [");
+    write_file(work + "/corrupt.gltf",
+               "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": [ {\"primitives\": [");
     r = try_load(work + "/corrupt.gltf", &scene, &msg);
-    CHECK(r == SVDAG_ERR_MALFORMED && !scene, "corrupt glTF: malformed (%d: %s)", int(r), msg.c_str());
+    CHECK(r == SVDAG_ERR_MALFORMED && !scene, "corrupt glTF: malformed (%d: %s)", int(r),
+          msg.c_str());
 
-    write_file(work + "/nobin.gltf",
-               "{\"asset\":{\"version\":\"2.0\"},\"buffers\":[{\"uri\":\"missing.bin\",\"byteLength\":36}],"
-               "\"bufferViews\":[{\"buffer\":0,\"byteLength\":36}],\"accessors\":[{\"bufferView\":0,"
-               "\"componentType\":5126,\"count\":3,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[1,1,0]}],"
-               "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0}}]}],\"nodes\":[{\"mesh\":0}],"
-               "\"scenes\":[{\"nodes\":[0]}],\"scene\":0}");
+    write_file(
+        work + "/nobin.gltf",
+        "{\"asset\":{\"version\":\"2.0\"},\"buffers\":[{\"uri\":\"missing.bin\",\"byteLength\":36}]"
+        ","
+        "\"bufferViews\":[{\"buffer\":0,\"byteLength\":36}],\"accessors\":[{\"bufferView\":0,"
+        "\"componentType\":5126,\"count\":3,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[1,1,0]}],"
+        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0}}]}],\"nodes\":[{\"mesh\":0}]"
+        ","
+        "\"scenes\":[{\"nodes\":[0]}],\"scene\":0}");
     r = try_load(work + "/nobin.gltf", &scene, &msg);
-    CHECK(r != SVDAG_OK && !scene, "glTF with a missing buffer fails (%d: %s)", int(r), msg.c_str());
+    CHECK(r != SVDAG_OK && !scene, "glTF with a missing buffer fails (%d: %s)", int(r),
+          msg.c_str());
 
     // A texture that does not decode: a warning, the material color used.
     write_file(work + "/badtex.png", "\x89PNG\r\n\x1a\n this is not a PNG at all");
     write_file(work + "/badtex.mtl", "newmtl m\nKd 0 0 1\nmap_Kd sub\\..\\badtex.png\n");
-    write_file(work + "/badtex.obj", "mtllib badtex.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
-                                     "f 1/1 2/2 3/3\nf 1/1 1/1 2/2\n");
+    write_file(work + "/badtex.obj",
+               "mtllib badtex.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+               "f 1/1 2/2 3/3\nf 1/1 1/1 2/2\n");
     r = try_load(work + "/badtex.obj", &scene, &msg);
     CHECK(r == SVDAG_OK && scene, "bad texture still loads (%s)", msg.c_str());
     if (scene) {
         svdag_mesh_scene_info info;
         svdag_mesh_scene_get_info(scene, &info);
-        CHECK(info.missing_texture_count == 1 && info.texture_count == 0, "one texture failed (%u, %u)",
-              info.missing_texture_count, info.texture_count);
-        CHECK(info.degenerate_count == 1 && info.triangle_count == 1, "one degenerate triangle skipped (%llu)",
-              (unsigned long long)info.degenerate_count);
+        CHECK(info.missing_texture_count == 1 && info.texture_count == 0,
+              "one texture failed (%u, %u)", info.missing_texture_count, info.texture_count);
+        CHECK(info.degenerate_count == 1 && info.triangle_count == 1,
+              "one degenerate triangle skipped (%llu)", (unsigned long long)info.degenerate_count);
         bool warned = false;
         for (uint32_t i = 0; i < svdag_mesh_warning_count(scene); i++) {
             std::printf("warning: %s\n", svdag_mesh_warning(scene, i));
@@ -602,34 +642,38 @@ int case_bad_inputs(const std::string &, const std::string &work) {
         o.depth = 4;
         Collected c;
         c.attribute_size = 3;
-        CHECK(svdag_mesh_voxelize(scene, &o, collect, &c, nullptr, nullptr) == SVDAG_OK, "voxelizes");
+        CHECK(svdag_mesh_voxelize(scene, &o, collect, &c, nullptr, nullptr) == SVDAG_OK,
+              "voxelizes");
         bool blue = !c.attributes.empty() && !c.attributes[0].empty();
         for (size_t i = 0; blue && i < c.attributes[0].size(); i += 3)
-            blue = c.attributes[0][i] == 0 && c.attributes[0][i + 1] == 0 && c.attributes[0][i + 2] == 255;
+            blue = c.attributes[0][i] == 0 && c.attributes[0][i + 1] == 0 &&
+                   c.attributes[0][i + 2] == 255;
         CHECK(blue, "the material color (blue) is used");
         svdag_mesh_scene_destroy(scene);
         scene = nullptr;
     }
     // A Windows-style relative texture path that does resolve.
-    unsigned char png[] = {0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48, 0x44, 0x52,
-                           0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01, 0x08, 0x02, 0x00, 0x00, 0x00, 0x90, 0x77, 0x53,
-                           0xde, 0x00, 0x00, 0x00, 0x0c, 0x49, 0x44, 0x41, 0x54, 0x08, 0xd7, 0x63, 0xf8, 0xcf, 0xc0, 0x00,
-                           0x00, 0x03, 0x01, 0x01, 0x00, 0x18, 0xdd, 0x8d, 0xb0, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4e,
-                           0x44, 0xae, 0x42, 0x60, 0x82};
+    unsigned char png[] = {0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d,
+                           0x49, 0x48, 0x44, 0x52, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01,
+                           0x08, 0x02, 0x00, 0x00, 0x00, 0x90, 0x77, 0x53, 0xde, 0x00, 0x00, 0x00,
+                           0x0c, 0x49, 0x44, 0x41, 0x54, 0x08, 0xd7, 0x63, 0xf8, 0xcf, 0xc0, 0x00,
+                           0x00, 0x03, 0x01, 0x01, 0x00, 0x18, 0xdd, 0x8d, 0xb0, 0x00, 0x00, 0x00,
+                           0x00, 0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82};
     std::string sub = work + "/tex";
     std::string cmd = "mkdir -p '" + sub + "'";
     CHECK(std::system(cmd.c_str()) == 0, "mkdir");
     write_file(sub + "/red.png", std::string(reinterpret_cast<const char *>(png), sizeof png));
     write_file(work + "/wintex.mtl", "newmtl m\nKd 0 0 1\nmap_Kd tex\\red.png\n");
-    write_file(work + "/wintex.obj", "mtllib wintex.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
-                                     "f 1/1 2/2 3/3\n");
+    write_file(work + "/wintex.obj",
+               "mtllib wintex.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+               "f 1/1 2/2 3/3\n");
     r = try_load(work + "/wintex.obj", &scene, &msg);
     CHECK(r == SVDAG_OK && scene, "Windows texture path loads (%s)", msg.c_str());
     if (scene) {
         svdag_mesh_scene_info info;
         svdag_mesh_scene_get_info(scene, &info);
-        CHECK(info.texture_count == 1 && info.missing_texture_count == 0, "tex\\red.png resolved (%u textures)",
-              info.texture_count);
+        CHECK(info.texture_count == 1 && info.missing_texture_count == 0,
+              "tex\\red.png resolved (%u textures)", info.texture_count);
         svdag_mesh_scene_destroy(scene);
         scene = nullptr;
     }
@@ -638,21 +682,26 @@ int case_bad_inputs(const std::string &, const std::string &work) {
     r = try_load(work + "/empty.obj", &scene, &msg);
     CHECK(r != SVDAG_OK && !scene, "empty scene fails (%d: %s)", int(r), msg.c_str());
 
-    write_file(work + "/bad.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1000\nproperty float x\n"
-                                  "property float y\nproperty float z\nend_header\n\x01\x02");
+    write_file(work + "/bad.ply",
+               "ply\nformat binary_little_endian 1.0\nelement vertex 1000\nproperty float x\n"
+               "property float y\nproperty float z\nend_header\n\x01\x02");
     r = try_load(work + "/bad.ply", &scene, &msg);
-    CHECK(r == SVDAG_ERR_TRUNCATED && !scene, "truncated PLY: truncated (%d: %s)", int(r), msg.c_str());
-    write_file(work + "/badhdr.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 18446744073709551615\n"
-                                     "property float x\nproperty float y\nproperty float z\nend_header\n");
+    CHECK(r == SVDAG_ERR_TRUNCATED && !scene, "truncated PLY: truncated (%d: %s)", int(r),
+          msg.c_str());
+    write_file(work + "/badhdr.ply",
+               "ply\nformat binary_little_endian 1.0\nelement vertex 18446744073709551615\n"
+               "property float x\nproperty float y\nproperty float z\nend_header\n");
     r = try_load(work + "/badhdr.ply", &scene, &msg);
-    CHECK(r == SVDAG_ERR_LIMIT_EXCEEDED && !scene, "huge PLY count: limit (%d: %s)", int(r), msg.c_str());
+    CHECK(r == SVDAG_ERR_LIMIT_EXCEEDED && !scene, "huge PLY count: limit (%d: %s)", int(r),
+          msg.c_str());
     // Mutated binary point clouds (with normals, so the resynchronizing
     // path runs too) must load or fail cleanly, never crash (ASan run).
     {
-        std::string header = "ply\nformat binary_little_endian 1.0\nelement vertex 40\nproperty float x\n"
-                             "property float y\nproperty float z\nproperty float nx\nproperty float ny\n"
-                             "property float nz\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
-                             "end_header\n";
+        std::string header =
+            "ply\nformat binary_little_endian 1.0\nelement vertex 40\nproperty float x\n"
+            "property float y\nproperty float z\nproperty float nx\nproperty float ny\n"
+            "property float nz\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+            "end_header\n";
         std::string body;
         for (int i = 0; i < 40; i++) {
             float v[6] = {float(i), float(i % 7), 0.5f, 0.0f, 0.6f, 0.8f};
@@ -682,16 +731,19 @@ int case_bad_inputs(const std::string &, const std::string &work) {
                 o.depth = 5;
                 Collected c;
                 c.attribute_size = 3;
-                CHECK(svdag_mesh_voxelize(scene, &o, collect, &c, nullptr, nullptr) == SVDAG_OK, "mutated cloud voxelizes");
+                CHECK(svdag_mesh_voxelize(scene, &o, collect, &c, nullptr, nullptr) == SVDAG_OK,
+                      "mutated cloud voxelizes");
                 svdag_mesh_scene_destroy(scene);
                 scene = nullptr;
             }
         }
         std::printf("mutated PLY: %zu of 300 loaded, the rest refused cleanly\n", loaded);
     }
-    write_file(work + "/noxyz.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float a\nend_header\n1\n");
+    write_file(work + "/noxyz.ply",
+               "ply\nformat ascii 1.0\nelement vertex 1\nproperty float a\nend_header\n1\n");
     r = try_load(work + "/noxyz.ply", &scene, &msg);
-    CHECK(r == SVDAG_ERR_MALFORMED && !scene, "PLY without x y z: malformed (%d: %s)", int(r), msg.c_str());
+    CHECK(r == SVDAG_ERR_MALFORMED && !scene, "PLY without x y z: malformed (%d: %s)", int(r),
+          msg.c_str());
     return failures ? 1 : 0;
 }
 
@@ -700,9 +752,10 @@ int case_bad_inputs(const std::string &, const std::string &work) {
 int case_points(const std::string &data, const std::string &work) {
     // Two points in one voxel (red and blue) average in linear light; a
     // third point alone keeps its color.
-    write_file(work + "/three.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                                    "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
-                                    "end_header\n0 0 0 255 0 0\n0.001 0 0 0 0 255\n1 1 1 10 20 30\n");
+    write_file(work + "/three.ply",
+               "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+               "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+               "end_header\n0 0 0 255 0 0\n0.001 0 0 0 0 255\n1 1 1 10 20 30\n");
     svdag_mesh_scene *scene = load(work + "/three.ply");
     CHECK(scene, "ascii PLY loads");
     if (scene) {
@@ -714,8 +767,10 @@ int case_points(const std::string &data, const std::string &work) {
         CHECK(c.codes.size() == 1 && c.codes[0].size() == 2, "two voxels");
         if (c.codes.size() == 1 && c.codes[0].size() == 2) {
             const uint8_t *a = &c.attributes[0][0], *b = &c.attributes[0][3];
-            CHECK(a[0] == 188 && a[1] == 0 && a[2] == 188, "red+blue average in linear light: %u %u %u", a[0], a[1], a[2]);
-            CHECK(b[0] == 10 && b[1] == 20 && b[2] == 30, "lone point keeps its color: %u %u %u", b[0], b[1], b[2]);
+            CHECK(a[0] == 188 && a[1] == 0 && a[2] == 188,
+                  "red+blue average in linear light: %u %u %u", a[0], a[1], a[2]);
+            CHECK(b[0] == 10 && b[1] == 20 && b[2] == 30, "lone point keeps its color: %u %u %u",
+                  b[0], b[1], b[2]);
             CHECK(c.codes[0][1] == svdag_morton_encode(15, 15, 15), "far corner in the last voxel");
         }
         svdag_mesh_scene_destroy(scene);
@@ -728,8 +783,8 @@ int case_points(const std::string &data, const std::string &work) {
     svdag_mesh_scene_info info;
     svdag_mesh_scene_get_info(scene, &info);
     std::printf("pond: %llu points\n", (unsigned long long)info.point_count);
-    CHECK(info.is_point_cloud && info.point_count > 70000, "pond's points recovered (%llu of 70051)",
-          (unsigned long long)info.point_count);
+    CHECK(info.is_point_cloud && info.point_count > 70000,
+          "pond's points recovered (%llu of 70051)", (unsigned long long)info.point_count);
     svdag_mesh_voxelize_options o{};
     o.depth = 8;
     OpenFile file;
@@ -765,7 +820,8 @@ int case_normals(const std::string &, const std::string &work) {
     for (size_t i = 0; i < n; i++) {
         uint32_t x, y, z;
         svdag_morton_decode(c.codes[0][i], &x, &y, &z);
-        double p[3] = {stats.world_min[0] + (x + 0.5) * stats.voxel_size, stats.world_min[1] + (y + 0.5) * stats.voxel_size,
+        double p[3] = {stats.world_min[0] + (x + 0.5) * stats.voxel_size,
+                       stats.world_min[1] + (y + 0.5) * stats.voxel_size,
                        stats.world_min[2] + (z + 0.5) * stats.voxel_size};
         double r[3], len = 0, dot = 0;
         for (int k = 0; k < 3; k++) {
@@ -778,15 +834,16 @@ int case_normals(const std::string &, const std::string &work) {
         if (std::fabs(dot) > 0.9) aligned++;
         if (dot > 0) outward++;
     }
-    std::printf("sphere at 64^3: %zu voxels, %zu normals within 26 degrees of the radius, %zu outward\n", n, aligned,
-                outward);
+    std::printf(
+        "sphere at 64^3: %zu voxels, %zu normals within 26 degrees of the radius, %zu outward\n", n,
+        aligned, outward);
     CHECK(n > 1000 && aligned > n * 95 / 100, "normals follow the radius (%zu of %zu)", aligned, n);
     CHECK(outward == 0 || outward == n, "one orientation (%zu of %zu outward)", outward, n);
     svdag_mesh_scene_destroy(scene);
     return failures ? 1 : 0;
 }
 
-}  // namespace
+} // namespace
 
 // Hostile inputs of issue 11 (defects 1, 5, 13): files of a few hundred
 // bytes that declare gigabytes, resolutions that would need terabytes, and
@@ -820,9 +877,10 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
     svdag_mesh_scene *scene = nullptr;
     std::string msg;
     // 1. A 334-byte binary point cloud declaring 2e9 points with 10 present.
-    std::string points = "ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\n"
-                         "property float y\nproperty float z\nproperty uchar red\nproperty uchar green\n"
-                         "property uchar blue\nend_header\n";
+    std::string points =
+        "ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\n"
+        "property float y\nproperty float z\nproperty uchar red\nproperty uchar green\n"
+        "property uchar blue\nend_header\n";
     for (int i = 0; i < 10; i++) {
         float v[3] = {float(i), float(i), float(i)};
         points.append(reinterpret_cast<const char *>(v), sizeof v);
@@ -834,57 +892,69 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
     if (scene) {
         svdag_mesh_scene_info info;
         svdag_mesh_scene_get_info(scene, &info);
-        CHECK(info.point_count == 10, "10 points, not 2e9 (%llu)", (unsigned long long)info.point_count);
+        CHECK(info.point_count == 10, "10 points, not 2e9 (%llu)",
+              (unsigned long long)info.point_count);
         CHECK(has_warning(scene, "10 of 2000000000 points"), "the truncation is reported");
         svdag_mesh_scene_destroy(scene);
         scene = nullptr;
     }
     // The same in ASCII: refused before any allocation.
-    write_file(work + "/bomb_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 2000000000\nproperty float x\n"
-                                         "property float y\nproperty float z\nend_header\n1 2 3\n4 5 6\n");
+    write_file(work + "/bomb_ascii.ply",
+               "ply\nformat ascii 1.0\nelement vertex 2000000000\nproperty float x\n"
+               "property float y\nproperty float z\nend_header\n1 2 3\n4 5 6\n");
     r = try_load(work + "/bomb_ascii.ply", &scene, &msg);
     CHECK(r == SVDAG_ERR_TRUNCATED && !scene && msg.find("2000000000") != std::string::npos,
           "ASCII point bomb refused (%d: %s)", int(r), msg.c_str());
     // A mesh PLY declaring 4e9 vertices: refused before Assimp allocates
     // for them ("cannot import: std::bad_alloc" before).
-    std::string mesh = "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
-                       "property float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\n"
-                       "end_header\n";
+    std::string mesh =
+        "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
+        "property float y\nproperty float z\nelement face 1\nproperty list uchar int "
+        "vertex_indices\n"
+        "end_header\n";
     for (int i = 0; i < 9; i++) mesh.append("\0\0\x80\x3f", 4);
     mesh.append("\x03\0\0\0\0\x01\0\0\0\x02\0\0\0", 13);
     write_file(work + "/bomb_mesh.ply", mesh);
     r = try_load(work + "/bomb_mesh.ply", &scene, &msg);
     CHECK(r == SVDAG_ERR_TRUNCATED && !scene, "mesh bomb refused (%d: %s)", int(r), msg.c_str());
-    CHECK(msg.find("bomb_mesh.ply") != std::string::npos && msg.find("'vertex'") != std::string::npos &&
-              msg.find("4000000000") != std::string::npos && msg.find("bad_alloc") == std::string::npos,
+    CHECK(msg.find("bomb_mesh.ply") != std::string::npos &&
+              msg.find("'vertex'") != std::string::npos &&
+              msg.find("4000000000") != std::string::npos &&
+              msg.find("bad_alloc") == std::string::npos,
           "the message names the file, the element and the count: %s", msg.c_str());
 
     // PLY meshes are read here, not by Assimp, which read the last face
     // list past its data and crashed (fuzz/regressions/fuzz_mesh_ply).
     {
-        std::string cut = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                          "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+        std::string cut = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float "
+                          "x\nproperty float y\n"
+                          "property float z\nelement face 1\nproperty list uchar int "
+                          "vertex_indices\nend_header\n";
         const float v[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
         cut.append(reinterpret_cast<const char *>(v), sizeof v);
         cut += '\x09'; // nine indices announced, three present
         for (int32_t i : {0, 1, 2}) cut.append(reinterpret_cast<const char *>(&i), 4);
         write_file(work + "/cut_face.ply", cut);
         r = try_load(work + "/cut_face.ply", &scene, &msg);
-        CHECK(r == SVDAG_ERR_MALFORMED && !scene && msg.find("element 'face' 0, list 'vertex_indices'") != std::string::npos,
+        CHECK(r == SVDAG_ERR_MALFORMED && !scene &&
+                  msg.find("element 'face' 0, list 'vertex_indices'") != std::string::npos,
               "a face list cut short is refused (%d: %s)", int(r), msg.c_str());
         std::string bad_index = cut.substr(0, cut.size() - 13);
         bad_index += '\x03';
         for (int32_t i : {0, 1, 7}) bad_index.append(reinterpret_cast<const char *>(&i), 4);
         write_file(work + "/bad_index.ply", bad_index);
         r = try_load(work + "/bad_index.ply", &scene, &msg);
-        CHECK(r == SVDAG_ERR_MALFORMED && msg.find("vertex index 7, but the file has 3 vertices") != std::string::npos,
+        CHECK(r == SVDAG_ERR_MALFORMED &&
+                  msg.find("vertex index 7, but the file has 3 vertices") != std::string::npos,
               "an index past the vertices is refused (%d: %s)", int(r), msg.c_str());
         // A valid ASCII mesh: a colored quad (two triangles) and a triangle.
-        write_file(work + "/quad.ply", "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
-                                       "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
-                                       "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
-                                       "0 0 0 255 0 0\n1 0 0 255 0 0\n1 1 0 255 0 0\n0 1 0 255 0 0\n0 0 1 255 0 0\n"
-                                       "4 0 1 2 3\n3 0 1 4\n");
+        write_file(
+            work + "/quad.ply",
+            "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+            "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+            "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
+            "0 0 0 255 0 0\n1 0 0 255 0 0\n1 1 0 255 0 0\n0 1 0 255 0 0\n0 0 1 255 0 0\n"
+            "4 0 1 2 3\n3 0 1 4\n");
         r = try_load(work + "/quad.ply", &scene, &msg);
         CHECK(r == SVDAG_OK && scene, "an ASCII PLY mesh loads (%s)", msg.c_str());
         if (scene) {
@@ -896,10 +966,12 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
             o.depth = 4;
             Collected c;
             c.attribute_size = 3;
-            CHECK(svdag_mesh_voxelize(scene, &o, collect, &c, nullptr, nullptr) == SVDAG_OK, "voxelizes");
+            CHECK(svdag_mesh_voxelize(scene, &o, collect, &c, nullptr, nullptr) == SVDAG_OK,
+                  "voxelizes");
             bool red = !c.attributes.empty() && !c.attributes[0].empty();
             for (size_t i = 0; red && i < c.attributes[0].size(); i += 3)
-                red = c.attributes[0][i] == 255 && c.attributes[0][i + 1] == 0 && c.attributes[0][i + 2] == 0;
+                red = c.attributes[0][i] == 255 && c.attributes[0][i + 1] == 0 &&
+                      c.attributes[0][i + 2] == 0;
             CHECK(red, "the vertex colors (red) are used");
             svdag_mesh_scene_destroy(scene);
             scene = nullptr;
@@ -910,25 +982,31 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
     write_file(work + "/badidx.obj", "v 0 0 0\nv 1 0 0\nf 1 2 9\n");
     r = try_load(work + "/badidx.obj", &scene, &msg);
     CHECK(r == SVDAG_ERR_MALFORMED && msg.find("badidx.obj: the OBJ file") != std::string::npos &&
-              msg.find("OBJ:") == std::string::npos, "OBJ error in plain words: %s", msg.c_str());
+              msg.find("OBJ:") == std::string::npos,
+          "OBJ error in plain words: %s", msg.c_str());
     write_file(work + "/junk.gltf", "{\"asset\":{\"version\":\"2.0\"},");
     r = try_load(work + "/junk.gltf", &scene, &msg);
     CHECK(r == SVDAG_ERR_MALFORMED && msg.find("not a valid glTF file") != std::string::npos &&
-              msg.find("No suitable reader") == std::string::npos, "glTF error in plain words: %s", msg.c_str());
+              msg.find("No suitable reader") == std::string::npos,
+          "glTF error in plain words: %s", msg.c_str());
     // A missing material library and an undefined material warn.
-    write_file(work + "/nomtl.obj", "mtllib nosuch.mtl\nusemtl foo\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    write_file(work + "/nomtl.obj",
+               "mtllib nosuch.mtl\nusemtl foo\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     r = try_load(work + "/nomtl.obj", &scene, &msg);
     CHECK(r == SVDAG_OK && scene, "OBJ without its library loads (%s)", msg.c_str());
     if (scene) {
-        CHECK(has_warning(scene, "material library 'nosuch.mtl' (mtllib, line 1) not found"), "mtllib warned");
+        CHECK(has_warning(scene, "material library 'nosuch.mtl' (mtllib, line 1) not found"),
+              "mtllib warned");
         svdag_mesh_scene_destroy(scene);
         scene = nullptr;
     }
     write_file(work + "/onemtl.mtl", "newmtl foo\nKd 1 0 0\n");
-    write_file(work + "/undef.obj", "mtllib onemtl.mtl\nusemtl bar\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    write_file(work + "/undef.obj",
+               "mtllib onemtl.mtl\nusemtl bar\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     r = try_load(work + "/undef.obj", &scene, &msg);
     if (scene) {
-        CHECK(has_warning(scene, "material 'bar' (usemtl, line 2) is not defined"), "undefined material warned");
+        CHECK(has_warning(scene, "material 'bar' (usemtl, line 2) is not defined"),
+              "undefined material warned");
         svdag_mesh_scene_destroy(scene);
         scene = nullptr;
     }
@@ -936,8 +1014,9 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
     // bytes. Reported as what it is, not "not of any known type".
     write_file(work + "/bomb.png", png_header_only(100000, 100000));
     write_file(work + "/bomb.mtl", "newmtl m\nKd 0 1 0\nmap_Kd bomb.png\n");
-    write_file(work + "/bomb.obj", "mtllib bomb.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
-                                   "f 1/1 2/2 3/3\n");
+    write_file(work + "/bomb.obj",
+               "mtllib bomb.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+               "f 1/1 2/2 3/3\n");
     r = try_load(work + "/bomb.obj", &scene, &msg);
     CHECK(r == SVDAG_OK && scene, "a model with a bomb texture loads (%s)", msg.c_str());
     if (scene) {
@@ -948,8 +1027,9 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
     // One under the pixel limit but above the caller's texture budget.
     write_file(work + "/big.png", png_header_only(8192, 8192));
     write_file(work + "/big.mtl", "newmtl m\nmap_Kd big.png\n");
-    write_file(work + "/big.obj", "mtllib big.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
-                                  "f 1/1 2/2 3/3\n");
+    write_file(work + "/big.obj",
+               "mtllib big.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+               "f 1/1 2/2 3/3\n");
     {
         svdag_mesh_load_options o{};
         o.max_texture_memory = 64u << 20;
@@ -957,7 +1037,8 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
         r = svdag_mesh_load((work + "/big.obj").c_str(), &o, &scene, &e);
         CHECK(r == SVDAG_OK && scene, "loads (%s)", e.message);
         if (scene) {
-            CHECK(has_warning(scene, "more than the 64.0 MiB of texture memory left"), "texture budget applied");
+            CHECK(has_warning(scene, "more than the 64.0 MiB of texture memory left"),
+                  "texture budget applied");
             svdag_mesh_scene_destroy(scene);
             scene = nullptr;
         }
@@ -974,22 +1055,26 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
         svdag_mesh_estimate estimate{};
         CHECK(svdag_mesh_estimate_build(scene, &o, &estimate) == SVDAG_OK, "estimate");
         // Half of 2^42 voxels in the triangle's plane.
-        CHECK(estimate.voxel_count > (uint64_t(1) << 40) && estimate.voxel_count < (uint64_t(3) << 40),
+        CHECK(estimate.voxel_count > (uint64_t(1) << 40) &&
+                  estimate.voxel_count < (uint64_t(3) << 40),
               "about 2^41 voxels (%llu)", (unsigned long long)estimate.voxel_count);
         o.max_memory = uint64_t(1) << 30;
         svdag_builder *builder = nullptr;
         svdag_error e{};
         r = svdag_mesh_build(scene, &o, nullptr, nullptr, &builder, nullptr, &e);
         CHECK(r == SVDAG_ERR_LIMIT_EXCEEDED && !builder, "refused (%d: %s)", int(r), e.message);
-        CHECK(std::strstr(e.message, "above the limit") != nullptr, "the message gives the estimate: %s", e.message);
+        CHECK(std::strstr(e.message, "above the limit") != nullptr,
+              "the message gives the estimate: %s", e.message);
         // At 2^10 the estimate holds: within 30% of the voxels produced.
         o.depth = 10;
         o.max_memory = 0;
         CHECK(svdag_mesh_estimate_build(scene, &o, &estimate) == SVDAG_OK, "estimate at 1024");
         Collected c;
-        CHECK(svdag_mesh_voxelize(scene, &o, collect, &c, nullptr, nullptr) == SVDAG_OK, "voxelizes at 1024");
+        CHECK(svdag_mesh_voxelize(scene, &o, collect, &c, nullptr, nullptr) == SVDAG_OK,
+              "voxelizes at 1024");
         double made = double(c.codes.empty() ? 0 : c.codes[0].size());
-        CHECK(made > 0 && double(estimate.voxel_count) >= 0.7 * made && double(estimate.voxel_count) <= 1.3 * made,
+        CHECK(made > 0 && double(estimate.voxel_count) >= 0.7 * made &&
+                  double(estimate.voxel_count) <= 1.3 * made,
               "estimate %llu for %.0f voxels", (unsigned long long)estimate.voxel_count, made);
         svdag_mesh_scene_destroy(scene);
     }

@@ -79,7 +79,9 @@ static_assert(sizeof(FileHeader) == 16 && sizeof(FileMeta) == 176, "NanoVDB file
 struct Record {
     std::vector<uint8_t> grid; // decoded bytes: one or more grids
     std::string name;
-    const nanovdb::GridData *first() const { return reinterpret_cast<const nanovdb::GridData *>(grid.data()); }
+    const nanovdb::GridData *first() const {
+        return reinterpret_cast<const nanovdb::GridData *>(grid.data());
+    }
 };
 
 std::vector<uint8_t> compress(const std::vector<uint8_t> &data, uint16_t codec) {
@@ -91,12 +93,14 @@ std::vector<uint8_t> compress(const std::vector<uint8_t> &data, uint16_t codec) 
     if (codec == 1) {
         uLongf size = compressBound(uLong(data.size()));
         std::vector<uint8_t> tmp(size);
-        if (compress2(tmp.data(), &size, data.data(), uLong(data.size()), 6) != Z_OK) die("zlib failed");
+        if (compress2(tmp.data(), &size, data.data(), uLong(data.size()), 6) != Z_OK)
+            die("zlib failed");
         put64(size);
         out.insert(out.end(), tmp.begin(), tmp.begin() + long(size));
     } else {
         std::vector<uint8_t> tmp(data.size() + BLOSC_MAX_OVERHEAD);
-        const int n = blosc_compress_ctx(9, 1, 4, data.size(), data.data(), tmp.data(), tmp.size(), "lz4", 1 << 18, 1);
+        const int n = blosc_compress_ctx(9, 1, 4, data.size(), data.data(), tmp.data(), tmp.size(),
+                                         "lz4", 1 << 18, 1);
         if (n <= 0) die("blosc failed");
         put64(uint64_t(n));
         out.insert(out.end(), tmp.begin(), tmp.begin() + n);
@@ -116,7 +120,8 @@ void write_segment(const std::string &path, const std::vector<Record> &records, 
     for (const Record &r : records) {
         stored.push_back(codec ? compress(r.grid, codec) : r.grid);
         const nanovdb::GridData *g = r.first();
-        const auto *tree = reinterpret_cast<const nanovdb::TreeData<3> *>(r.grid.data() + sizeof(nanovdb::GridData));
+        const auto *tree = reinterpret_cast<const nanovdb::TreeData<3> *>(
+            r.grid.data() + sizeof(nanovdb::GridData));
         FileMeta m;
         std::memset(&m, 0, sizeof m);
         m.grid_size = r.grid.size();
@@ -179,7 +184,8 @@ int make_batch(const std::string &out, const std::string &ref_prefix) {
         batch.grid.insert(batch.grid.end(), g.begin(), g.end());
     }
     write_segment(out, {batch}, 2);
-    std::printf("wrote %s: one BLOSC record of %zu bytes holding 3 grids\n", out.c_str(), batch.grid.size());
+    std::printf("wrote %s: one BLOSC record of %zu bytes holding 3 grids\n", out.c_str(),
+                batch.grid.size());
     return 0;
 }
 
@@ -251,7 +257,8 @@ std::vector<uint8_t> index_grid(const std::vector<Coord> &voxels, uint32_t type,
         lower_index[w.first] = n++;
         node->mBBox = nanovdb::CoordBBox(w.first, w.first.offsetBy(127));
         for (const Coord &child : w.second) {
-            const uint32_t i = uint32_t(((child[0] & 127) >> 3) << 8 | ((child[1] & 127) >> 3) << 4 | ((child[2] & 127) >> 3));
+            const uint32_t i = uint32_t(((child[0] & 127) >> 3) << 8 |
+                                        ((child[1] & 127) >> 3) << 4 | ((child[2] & 127) >> 3));
             node->mChildMask.setOn(i);
             node->mTable[i].child = int64_t(leaf_at + leaf_index[child] * leaf_size) -
                                     int64_t(reinterpret_cast<uint8_t *>(node) - base);
@@ -264,8 +271,8 @@ std::vector<uint8_t> index_grid(const std::vector<Coord> &voxels, uint32_t type,
         upper_index[u.first] = n++;
         node->mBBox = nanovdb::CoordBBox(u.first, u.first.offsetBy(4095));
         for (const Coord &child : u.second) {
-            const uint32_t i =
-                uint32_t(((child[0] & 4095) >> 7) << 10 | ((child[1] & 4095) >> 7) << 5 | ((child[2] & 4095) >> 7));
+            const uint32_t i = uint32_t(((child[0] & 4095) >> 7) << 10 |
+                                        ((child[1] & 4095) >> 7) << 5 | ((child[2] & 4095) >> 7));
             node->mChildMask.setOn(i);
             node->mTable[i].child = int64_t(lower_at + lower_index[child] * sizeof(Lower)) -
                                     int64_t(reinterpret_cast<uint8_t *>(node) - base);
@@ -282,7 +289,8 @@ std::vector<uint8_t> index_grid(const std::vector<Coord> &voxels, uint32_t type,
     for (uint32_t t = 0; t < keyed.size(); ++t) {
         auto *tile = root->tile(t);
         tile->key = keyed[t].first;
-        tile->child = int64_t(upper_at + upper_index[keyed[t].second] * sizeof(Upper)) - int64_t(root_at);
+        tile->child =
+            int64_t(upper_at + upper_index[keyed[t].second] * sizeof(Upper)) - int64_t(root_at);
         tile->state = 0;
     }
     auto *tree = reinterpret_cast<nanovdb::TreeData<3> *>(base + tree_at);
@@ -340,7 +348,8 @@ int make_index(const std::string &out, const std::string &ref, const std::string
     std::memcpy(reinterpret_cast<nanovdb::GridData *>(r.grid.data())->mGridName, "index", 6);
     if (raw) {
         FILE *f = std::fopen(out.c_str(), "wb");
-        if (!f || std::fwrite(r.grid.data(), 1, r.grid.size(), f) != r.grid.size() || std::fclose(f) != 0)
+        if (!f || std::fwrite(r.grid.data(), 1, r.grid.size(), f) != r.grid.size() ||
+            std::fclose(f) != 0)
             die("cannot write " + out);
     } else {
         write_segment(out, {r}, 1);
@@ -367,7 +376,8 @@ int make_unnamed(const std::string &out) {
             for (int z = -6; z <= 6; ++z) {
                 if (x * x + y * y + z * z > 36) continue;
                 d.setValue(Coord(x, y, z), 0.5f + 0.01f * float(x));
-                c.setValue(Coord(x, y, z), nanovdb::Vec3f(float(x + 6) / 12.0f, float(y + 6) / 12.0f, 0.25f));
+                c.setValue(Coord(x, y, z),
+                           nanovdb::Vec3f(float(x + 6) / 12.0f, float(y + 6) / 12.0f, 0.25f));
             }
     Record a, b;
     a.grid = bytes_of(density.getHandle<>(1.0, nanovdb::Vec3d(0), ""));

@@ -56,7 +56,8 @@ struct Spec {
 };
 
 std::string text_of(const Coord &c) {
-    return "(" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ", " + std::to_string(c.z()) + ")";
+    return "(" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ", " +
+           std::to_string(c.z()) + ")";
 }
 
 Spec parse_spec(const std::string &text) {
@@ -103,7 +104,8 @@ openvdb::MaskGrid::Ptr expected_voxels(const openvdb::GridBase &grid, const std:
     auto scalar = [&](const auto &g) {
         auto in = g.getConstAccessor();
         const bool surface = mode == "surface";
-        const double threshold = surface ? 0.0 : std::atof(mode.c_str() + std::strlen("threshold="));
+        const double threshold =
+            surface ? 0.0 : std::atof(mode.c_str() + std::strlen("threshold="));
         for (auto it = g.cbeginValueOn(); it; ++it) {
             openvdb::CoordBBox box;
             it.getBoundingBox(box);
@@ -115,8 +117,9 @@ openvdb::MaskGrid::Ptr expected_voxels(const openvdb::GridBase &grid, const std:
                     if (take) {
                         take = false;
                         const Coord p = *c;
-                        const Coord n[6] = {p.offsetBy(1, 0, 0), p.offsetBy(-1, 0, 0), p.offsetBy(0, 1, 0),
-                                            p.offsetBy(0, -1, 0), p.offsetBy(0, 0, 1), p.offsetBy(0, 0, -1)};
+                        const Coord n[6] = {p.offsetBy(1, 0, 0), p.offsetBy(-1, 0, 0),
+                                            p.offsetBy(0, 1, 0), p.offsetBy(0, -1, 0),
+                                            p.offsetBy(0, 0, 1), p.offsetBy(0, 0, -1)};
                         for (const Coord &q : n)
                             if (double(in.getValue(q)) > 0.0) take = true;
                     }
@@ -136,7 +139,9 @@ openvdb::MaskGrid::Ptr expected_voxels(const openvdb::GridBase &grid, const std:
     return mask;
 }
 
-openvdb::MaskGrid::Ptr active_of(const openvdb::GridBase &grid) { return expected_voxels(grid, "active"); }
+openvdb::MaskGrid::Ptr active_of(const openvdb::GridBase &grid) {
+    return expected_voxels(grid, "active");
+}
 
 int compare_sets(const openvdb::MaskGrid &want, const openvdb::MaskGrid &got) {
     auto missing = want.deepCopy();
@@ -146,10 +151,14 @@ int compare_sets(const openvdb::MaskGrid &want, const openvdb::MaskGrid &got) {
     const auto m = missing->activeVoxelCount(), e = extra->activeVoxelCount();
     if (m || e) {
         std::printf("DIFFERENT: expected %llu voxels, got %llu: %llu missing, %llu extra\n",
-                    (unsigned long long)want.activeVoxelCount(), (unsigned long long)got.activeVoxelCount(),
-                    (unsigned long long)m, (unsigned long long)e);
-        if (m) std::printf("  first missing: %s\n", text_of(missing->cbeginValueOn().getCoord()).c_str());
-        if (e) std::printf("  first extra: %s\n", text_of(extra->cbeginValueOn().getCoord()).c_str());
+                    (unsigned long long)want.activeVoxelCount(),
+                    (unsigned long long)got.activeVoxelCount(), (unsigned long long)m,
+                    (unsigned long long)e);
+        if (m)
+            std::printf("  first missing: %s\n",
+                        text_of(missing->cbeginValueOn().getCoord()).c_str());
+        if (e)
+            std::printf("  first extra: %s\n", text_of(extra->cbeginValueOn().getCoord()).c_str());
         return 1;
     }
     return 0;
@@ -161,7 +170,8 @@ int compare_transforms(const openvdb::GridBase &a, const openvdb::GridBase &b) {
     for (int r = 0; r < 4; ++r)
         for (int c = 0; c < 4; ++c)
             if (ma[r][c] != mb[r][c]) {
-                std::printf("DIFFERENT transforms: [%d][%d] %.17g vs %.17g\n", r, c, ma[r][c], mb[r][c]);
+                std::printf("DIFFERENT transforms: [%d][%d] %.17g vs %.17g\n", r, c, ma[r][c],
+                            mb[r][c]);
                 return 1;
             }
     // The same world position for a voxel center, through each grid's own map.
@@ -181,7 +191,9 @@ int cmd_voxels(const Spec &src, const std::string &mode, const Spec &out) {
     auto got = active_of(*b);
     int rc = compare_sets(*want, *got);
     rc |= compare_transforms(*a, *b);
-    if (rc == 0) std::printf("ok: %llu voxels (%s), transforms identical\n", (unsigned long long)want->activeVoxelCount(), mode.c_str());
+    if (rc == 0)
+        std::printf("ok: %llu voxels (%s), transforms identical\n",
+                    (unsigned long long)want->activeVoxelCount(), mode.c_str());
     return rc;
 }
 
@@ -213,8 +225,8 @@ int cmd_values(const Spec &src, const Spec &out, double tolerance) {
         return 2;
     }
     if (bad) {
-        std::printf("DIFFERENT: %llu of %llu values differ by more than %g\n", (unsigned long long)bad,
-                    (unsigned long long)checked, tolerance);
+        std::printf("DIFFERENT: %llu of %llu values differ by more than %g\n",
+                    (unsigned long long)bad, (unsigned long long)checked, tolerance);
         return 1;
     }
     std::printf("ok: %llu values within %g\n", (unsigned long long)checked, tolerance);
@@ -234,15 +246,19 @@ int cmd_lod(const Spec &fine_spec, const Spec &coarse_spec) {
         openvdb::CoordBBox box;
         it.getBoundingBox(box);
         for (auto c = box.begin(); c; ++c) {
-            const Coord q = coarse->transform().worldToIndexCellCentered(fine->transform().indexToWorld(*c));
+            const Coord q =
+                coarse->transform().worldToIndexCellCentered(fine->transform().indexToWorld(*c));
             if (!in.isValueOn(q)) ++outside;
             hits.setValueOn(q);
         }
     }
     const int rc = compare_sets(*coarse_set, *hit);
-    if (outside) std::printf("DIFFERENT: %llu fine voxels outside the coarse grid\n", (unsigned long long)outside);
+    if (outside)
+        std::printf("DIFFERENT: %llu fine voxels outside the coarse grid\n",
+                    (unsigned long long)outside);
     if (rc || outside) return 1;
-    std::printf("ok: %llu fine voxels in %llu coarse voxels\n", (unsigned long long)fine_set->activeVoxelCount(),
+    std::printf("ok: %llu fine voxels in %llu coarse voxels\n",
+                (unsigned long long)fine_set->activeVoxelCount(),
                 (unsigned long long)coarse_set->activeVoxelCount());
     return 0;
 }
@@ -271,7 +287,8 @@ int cmd_make(const std::string &path) {
                 if (r > 12) continue;
                 const Coord p = center.offsetBy(x, y, z);
                 d.setValue(p, float(1.0 - r / 12.0)); // 0 at the rim: threshold drops it
-                c.setValue(p, openvdb::Vec3s(float(x + 12) / 24.0f, float(y + 12) / 24.0f, float(z + 12) / 24.0f));
+                c.setValue(p, openvdb::Vec3s(float(x + 12) / 24.0f, float(y + 12) / 24.0f,
+                                             float(z + 12) / 24.0f));
             }
     auto flags = openvdb::BoolGrid::create(false);
     flags->setName("flags");
@@ -283,7 +300,8 @@ int cmd_make(const std::string &path) {
     density2->setGridClass(openvdb::GRID_FOG_VOLUME);
     density2->tree().setValueOn(Coord(1, 2, 3), 0.5f);
     density2->tree().setValueOn(Coord(-4, 2, 3), 0.25f);
-    auto surface = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(6.0f, openvdb::Vec3f(-1.0f, 2.0f, 0.5f), 0.5f);
+    auto surface = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
+        6.0f, openvdb::Vec3f(-1.0f, 2.0f, 0.5f), 0.5f);
     surface->setName("surface");
     openvdb::GridPtrVec grids{density, color, flags, density2, surface};
     openvdb::io::File(path).write(grids);
@@ -316,12 +334,14 @@ int cmd_make_points(const std::string &path, const std::string &ref_path) {
     }
     openvdb::points::PointAttributeVector<openvdb::Vec3R> wrapper(positions);
     auto index = openvdb::tools::createPointIndexGrid<openvdb::tools::PointIndexGrid>(wrapper, *xf);
-    auto points = openvdb::points::createPointDataGrid<openvdb::points::NullCodec, openvdb::points::PointDataGrid>(
-        *index, wrapper, *xf);
+    auto points =
+        openvdb::points::createPointDataGrid<openvdb::points::NullCodec,
+                                             openvdb::points::PointDataGrid>(*index, wrapper, *xf);
     points->setName("points");
     openvdb::points::appendAttribute<openvdb::Vec3f>(points->tree(), "Cd");
-    openvdb::points::populateAttribute(points->tree(), index->tree(), "Cd",
-                                       openvdb::points::PointAttributeVector<openvdb::Vec3f>(colors));
+    openvdb::points::populateAttribute(
+        points->tree(), index->tree(), "Cd",
+        openvdb::points::PointAttributeVector<openvdb::Vec3f>(colors));
     openvdb::points::appendAttribute<int32_t>(points->tree(), "id");
     openvdb::points::populateAttribute(points->tree(), index->tree(), "id",
                                        openvdb::points::PointAttributeVector<int32_t>(ids));
@@ -336,10 +356,12 @@ int cmd_make_points(const std::string &path, const std::string &ref_path) {
         e.second += 1;
     }
     auto acc = mean->getAccessor();
-    for (const auto &e : sums) acc.setValueOn(e.first, openvdb::Vec3s(e.second.first / double(e.second.second)));
+    for (const auto &e : sums)
+        acc.setValueOn(e.first, openvdb::Vec3s(e.second.first / double(e.second.second)));
     openvdb::io::File(path).write({points});
     openvdb::io::File(ref_path).write({mean});
-    std::printf("wrote %s: %zu points in %zu voxels\n", path.c_str(), positions.size(), sums.size());
+    std::printf("wrote %s: %zu points in %zu voxels\n", path.c_str(), positions.size(),
+                sums.size());
     return 0;
 }
 
@@ -349,7 +371,8 @@ int cmd_make_tile(const std::string &path) {
     grid->tree().addTile(3, Coord(0, 0, 0), true, true); // a root tile: 4096^3 voxels
     grid->tree().setValueOn(Coord(-5, 1, 2), true);
     openvdb::io::File(path).write({grid});
-    std::printf("wrote %s: %llu active voxels\n", path.c_str(), (unsigned long long)grid->activeVoxelCount());
+    std::printf("wrote %s: %llu active voxels\n", path.c_str(),
+                (unsigned long long)grid->activeVoxelCount());
     return 0;
 }
 
@@ -370,9 +393,11 @@ int main(int argc, char **argv) {
     openvdb::initialize();
     try {
         const std::string cmd = argc > 1 ? argv[1] : "";
-        if (cmd == "voxels" && argc == 5) return cmd_voxels(parse_spec(argv[2]), argv[3], parse_spec(argv[4]));
+        if (cmd == "voxels" && argc == 5)
+            return cmd_voxels(parse_spec(argv[2]), argv[3], parse_spec(argv[4]));
         if (cmd == "values" && (argc == 4 || argc == 5))
-            return cmd_values(parse_spec(argv[2]), parse_spec(argv[3]), argc == 5 ? std::atof(argv[4]) : 0.0);
+            return cmd_values(parse_spec(argv[2]), parse_spec(argv[3]),
+                              argc == 5 ? std::atof(argv[4]) : 0.0);
         if (cmd == "lod" && argc == 4) return cmd_lod(parse_spec(argv[2]), parse_spec(argv[3]));
         if (cmd == "make" && argc == 3) return cmd_make(argv[2]);
         if (cmd == "grids" && argc == 3) return cmd_grids(argv[2]);

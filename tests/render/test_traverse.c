@@ -165,7 +165,9 @@ static size_t random_voxels(uint64_t seed, uint32_t depth, size_t count, uint32_
 }
 
 static void traversal_matches_enumeration_in_every_mode(void) {
-    enum { COUNT = 6000 };
+    enum {
+        COUNT = 6000
+    };
     uint32_t *xyz = malloc(COUNT * 3 * sizeof *xyz);
     uint8_t *rgb = malloc(COUNT * 3);
     const svdag_counter_mode counters[] = {SVDAG_COUNTERS_PER_NODE, SVDAG_COUNTERS_PER_POINTER,
@@ -186,8 +188,8 @@ static void traversal_matches_enumeration_in_every_mode(void) {
                     o.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
                 }
                 size_t size = 0;
-                void *file = test_build_file(&o, xyz, o.attribute.channel_count ? rgb : NULL, n,
-                                             &size);
+                void *file =
+                    test_build_file(&o, xyz, o.attribute.channel_count ? rgb : NULL, n, &size);
                 CHECK(file != NULL);
                 if (file) check_file(file, size);
                 free(file);
@@ -201,7 +203,9 @@ static void traversal_matches_enumeration_in_every_mode(void) {
 /* Parts of different depths share the leaf level; the walk of each must
  * still match its own enumeration, with its own attribute range. */
 static void traversal_matches_enumeration_for_parts(void) {
-    enum { COUNT = 3000 };
+    enum {
+        COUNT = 3000
+    };
     uint32_t *xyz = malloc(COUNT * 3 * sizeof *xyz);
     uint8_t *rgb = malloc(COUNT * 3);
     for (int lod = 0; lod < 2; lod++) {
@@ -236,7 +240,9 @@ static void traversal_matches_enumeration_for_parts(void) {
 }
 
 static void forged_references_are_refused(void) {
-    enum { COUNT = 500 };
+    enum {
+        COUNT = 500
+    };
     uint32_t xyz[3 * COUNT];
     uint8_t rgb[3 * COUNT];
     size_t n = random_voxels(5, 6, COUNT, xyz, rgb);
@@ -352,7 +358,8 @@ static void brick_indices_refuse_cells_and_bits_outside_the_brick(void) {
 
 int main(int argc, char **argv) {
     static const test_case tests[] = {
-        {"traversal_matches_enumeration_in_every_mode", traversal_matches_enumeration_in_every_mode},
+        {"traversal_matches_enumeration_in_every_mode",
+         traversal_matches_enumeration_in_every_mode},
         {"traversal_matches_enumeration_for_parts", traversal_matches_enumeration_for_parts},
         {"forged_references_are_refused", forged_references_are_refused},
         {"brick_indices_follow_the_spec_example", brick_indices_follow_the_spec_example},

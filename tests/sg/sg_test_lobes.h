@@ -34,7 +34,8 @@ static inline void sg_test_direction(uint64_t *state, float d[3]) {
 }
 
 /* Fills element with k lobes of encoding; returns its byte count. */
-static inline uint32_t sg_test_element(uint64_t *state, uint32_t encoding, uint32_t k, uint8_t *element) {
+static inline uint32_t sg_test_element(uint64_t *state, uint32_t encoding, uint32_t k,
+                                       uint8_t *element) {
     uint32_t lb = svdag_sg_encoding_lobe_bytes(encoding);
     for (uint32_t j = 0; j < k; j++) {
         svdag_sg_lobe_value l;

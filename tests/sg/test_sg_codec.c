@@ -9,13 +9,15 @@
 #include "test_util.h"
 
 /* Tolerances of spec/sg-draft.md, "Lobe encodings". */
-#define AXIS8_MAX_DEGREES 0.085     /* oct 2 x 11 bits */
-#define AXIS12_MAX_DEGREES 0.008    /* oct 2 x 16 bits */
+#define AXIS8_MAX_DEGREES 0.085  /* oct 2 x 11 bits */
+#define AXIS12_MAX_DEGREES 0.008 /* oct 2 x 16 bits */
 #define SHARPNESS8_MAX_RELATIVE 0.0048
 #define RGB9E5_MAX_RELATIVE 0.00196 /* of the largest channel (half a 9-bit step) */
 #define HALF_MAX_RELATIVE 0.00049   /* 2^-11 */
 
-static double uniform(uint64_t *state) { return (double)(test_rand(state) >> 11) * (1.0 / 9007199254740992.0); }
+static double uniform(uint64_t *state) {
+    return (double)(test_rand(state) >> 11) * (1.0 / 9007199254740992.0);
+}
 
 static void random_axis(uint64_t *state, float a[3]) {
     double z = 2 * uniform(state) - 1, phi = 2 * 3.14159265358979 * uniform(state);
@@ -58,7 +60,8 @@ static void half_round_trips_every_finite_half(void) {
         }
     }
     CHECK(worst <= HALF_MAX_RELATIVE);
-    CHECK(svdag_sg_half_to_float(svdag_sg_float_to_half(1e9f)) == 65504.0f); /* clamped, no infinity */
+    CHECK(svdag_sg_half_to_float(svdag_sg_float_to_half(1e9f)) ==
+          65504.0f); /* clamped, no infinity */
 }
 
 static void rgb8_lobes_round_trip_within_tolerance(void) {
@@ -79,7 +82,8 @@ static void rgb8_lobes_round_trip_within_tolerance(void) {
         if (s > worst_sharpness) worst_sharpness = s;
         /* Relative to the largest channel, down to the format's smallest
          * step (2^-24 below 2^-16). */
-        double m = fmax(fmax(in.amplitude[0], fmax(in.amplitude[1], in.amplitude[2])), ldexp(1.0, -15));
+        double m =
+            fmax(fmax(in.amplitude[0], fmax(in.amplitude[1], in.amplitude[2])), ldexp(1.0, -15));
         for (int c = 0; c < 3; c++) {
             double e = fabs((double)out.amplitude[c] - in.amplitude[c]) / m;
             if (e > worst_amplitude) worst_amplitude = e;
@@ -91,13 +95,14 @@ static void rgb8_lobes_round_trip_within_tolerance(void) {
         svdag_sg_lobe_value twice;
         svdag_sg_encode_lobe(SVDAG_SG_ENCODING_RGB8, &out, again);
         svdag_sg_decode_lobe(SVDAG_SG_ENCODING_RGB8, again, &twice);
-        uint32_t sharp_a = (uint32_t)(bytes[2] >> 6 | bytes[3] << 2), sharp_b = (uint32_t)(again[2] >> 6 | again[3] << 2);
+        uint32_t sharp_a = (uint32_t)(bytes[2] >> 6 | bytes[3] << 2),
+                 sharp_b = (uint32_t)(again[2] >> 6 | again[3] << 2);
         if (memcmp(bytes + 4, again + 4, 4) != 0 || sharp_a != sharp_b ||
             angle_degrees(out.axis, twice.axis) > AXIS8_MAX_DEGREES)
             test_failures++;
     }
-    printf("  rgb8: axis %.4f deg, sharpness %.4f%%, amplitude %.4f%% of the largest channel\n", worst_axis,
-           100 * worst_sharpness, 100 * worst_amplitude);
+    printf("  rgb8: axis %.4f deg, sharpness %.4f%%, amplitude %.4f%% of the largest channel\n",
+           worst_axis, 100 * worst_sharpness, 100 * worst_amplitude);
     CHECK(worst_axis <= AXIS8_MAX_DEGREES);
     CHECK(worst_sharpness <= SHARPNESS8_MAX_RELATIVE);
     CHECK(worst_amplitude <= RGB9E5_MAX_RELATIVE);
@@ -123,8 +128,8 @@ static void rgb12_lobes_round_trip_within_tolerance(void) {
             if (e > worst_amplitude) worst_amplitude = e;
         }
     }
-    printf("  rgb12: axis %.5f deg, sharpness %.4f%%, amplitude %.4f%%\n", worst_axis, 100 * worst_sharpness,
-           100 * worst_amplitude);
+    printf("  rgb12: axis %.5f deg, sharpness %.4f%%, amplitude %.4f%%\n", worst_axis,
+           100 * worst_sharpness, 100 * worst_amplitude);
     CHECK(worst_axis <= AXIS12_MAX_DEGREES);
     CHECK(worst_sharpness <= HALF_MAX_RELATIVE);
     CHECK(worst_amplitude <= HALF_MAX_RELATIVE);
@@ -149,13 +154,15 @@ static void out_of_range_values_are_clamped(void) {
         memcpy(in.axis, exact[k], sizeof in.axis);
         svdag_sg_encode_lobe(SVDAG_SG_ENCODING_RGB8, &in, bytes);
         svdag_sg_decode_lobe(SVDAG_SG_ENCODING_RGB8, bytes, &out);
-        CHECK(out.axis[0] == exact[k][0] && out.axis[1] == exact[k][1] && out.axis[2] == exact[k][2]);
+        CHECK(out.axis[0] == exact[k][0] && out.axis[1] == exact[k][1] &&
+              out.axis[2] == exact[k][2]);
     }
 }
 
 static void evaluation_is_the_sum_of_the_decoded_lobes(void) {
     uint64_t state = 17;
-    const uint32_t encodings[3] = {SVDAG_SG_ENCODING_RGB8, SVDAG_SG_ENCODING_RGB12, SVDAG_SG_ENCODING_MONO8};
+    const uint32_t encodings[3] = {SVDAG_SG_ENCODING_RGB8, SVDAG_SG_ENCODING_RGB12,
+                                   SVDAG_SG_ENCODING_MONO8};
     for (int e = 0; e < 3; e++) {
         uint32_t enc = encodings[e], lb = svdag_sg_encoding_lobe_bytes(enc);
         for (int i = 0; i < 2000; i++) {
@@ -178,7 +185,8 @@ static void evaluation_is_the_sum_of_the_decoded_lobes(void) {
                     double d = (double)lobes[j].axis[0] * v[0] + (double)lobes[j].axis[1] * v[1] +
                                (double)lobes[j].axis[2] * v[2];
                     double g = exp(lobes[j].sharpness * (fmin(d, 1.0) - 1));
-                    double a = enc == SVDAG_SG_ENCODING_MONO8 ? lobes[j].amplitude[0] : lobes[j].amplitude[c];
+                    double a = enc == SVDAG_SG_ENCODING_MONO8 ? lobes[j].amplitude[0]
+                                                              : lobes[j].amplitude[c];
                     expect += a * g;
                     scale += fabs(a);
                 }

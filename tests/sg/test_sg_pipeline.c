@@ -85,7 +85,8 @@ static void environment_maps_of_the_shared_set_load(void) {
         svdag_sg_env_info info;
         svdag_sg_env_get_info(env, &info);
         CHECK(info.width == 2 * info.height && info.height >= 256);
-        CHECK(info.mean[0] > 0 && info.mean[1] > 0 && info.mean[2] > 0 && info.max_luminance > info.mean[1]);
+        CHECK(info.mean[0] > 0 && info.mean[1] > 0 && info.mean[2] > 0 &&
+              info.max_luminance > info.mean[1]);
         /* Up is brighter than down outdoors; radiance is finite everywhere. */
         float up[3] = {0, 1, 0}, down[3] = {0, -1, 0}, a[3], b[3];
         svdag_sg_env_radiance(env, up, a);
@@ -108,11 +109,13 @@ static void bad_environment_maps_are_refused(void) {
     if (hdr) {
         /* Cut in the middle of the pixels: stb_image would pad with zeros. */
         write_all(SVDAG_TEST_WORK "/cut.hdr", hdr, size / 2);
-        CHECK_RESULT(svdag_sg_env_load(SVDAG_TEST_WORK "/cut.hdr", NULL, &env, &e), SVDAG_ERR_TRUNCATED);
+        CHECK_RESULT(svdag_sg_env_load(SVDAG_TEST_WORK "/cut.hdr", NULL, &env, &e),
+                     SVDAG_ERR_TRUNCATED);
         CHECK(strstr(e.message, "ends before") != NULL);
         /* Cut in the header. */
         write_all(SVDAG_TEST_WORK "/header.hdr", hdr, 20);
-        CHECK_RESULT(svdag_sg_env_load(SVDAG_TEST_WORK "/header.hdr", NULL, &env, &e), SVDAG_ERR_TRUNCATED);
+        CHECK_RESULT(svdag_sg_env_load(SVDAG_TEST_WORK "/header.hdr", NULL, &env, &e),
+                     SVDAG_ERR_TRUNCATED);
         /* A run of length zero in the first scanline: stb_image's decoder
          * would loop forever on it (regression). */
         const uint8_t *blank = (const uint8_t *)strstr((const char *)hdr, "\n\n");
@@ -123,7 +126,8 @@ static void bad_environment_maps_are_refused(void) {
             CHECK(hdr[first] == 2 && hdr[first + 1] == 2);
             hdr[first + 4] = 0;
             write_all(SVDAG_TEST_WORK "/zero_run.hdr", hdr, size);
-            CHECK_RESULT(svdag_sg_env_load(SVDAG_TEST_WORK "/zero_run.hdr", NULL, &env, &e), SVDAG_ERR_MALFORMED);
+            CHECK_RESULT(svdag_sg_env_load(SVDAG_TEST_WORK "/zero_run.hdr", NULL, &env, &e),
+                         SVDAG_ERR_MALFORMED);
             CHECK(strstr(e.message, "length zero") != NULL);
         }
         free(hdr);
@@ -132,13 +136,15 @@ static void bad_environment_maps_are_refused(void) {
     uint8_t *png = read_all(SPOT_TEXTURE, &size);
     if (png) {
         write_all(SVDAG_TEST_WORK "/png.hdr", png, size);
-        CHECK_RESULT(svdag_sg_env_load(SVDAG_TEST_WORK "/png.hdr", NULL, &env, &e), SVDAG_ERR_MALFORMED);
+        CHECK_RESULT(svdag_sg_env_load(SVDAG_TEST_WORK "/png.hdr", NULL, &env, &e),
+                     SVDAG_ERR_MALFORMED);
         free(png);
     }
     uint8_t *exr = read_all(FOREST, &size);
     if (exr) {
         write_all(SVDAG_TEST_WORK "/cut.exr", exr, size / 3);
-        CHECK_RESULT(svdag_sg_env_load(SVDAG_TEST_WORK "/cut.exr", NULL, &env, &e), SVDAG_ERR_MALFORMED);
+        CHECK_RESULT(svdag_sg_env_load(SVDAG_TEST_WORK "/cut.exr", NULL, &env, &e),
+                     SVDAG_ERR_MALFORMED);
         CHECK(strstr(e.message, "cut.exr") != NULL);
         free(exr);
     }
@@ -178,13 +184,15 @@ static int same_light_fields(const svdag_sg_light_field *a, const svdag_sg_light
     svdag_sg_light_field_get_info(b, &ib);
     if (ia.voxel_count != ib.voxel_count || ia.directions != ib.directions) return 0;
     size_t n = (size_t)ia.voxel_count * ia.directions * ia.directions;
-    if (memcmp(svdag_sg_light_field_radiance(a), svdag_sg_light_field_radiance(b), n * 3 * sizeof(float)) != 0)
+    if (memcmp(svdag_sg_light_field_radiance(a), svdag_sg_light_field_radiance(b),
+               n * 3 * sizeof(float)) != 0)
         return 0;
     if (ia.has_visibility != ib.has_visibility) return 0;
-    if (ia.has_visibility &&
-        memcmp(svdag_sg_light_field_visibility(a), svdag_sg_light_field_visibility(b), n * sizeof(float)) != 0)
+    if (ia.has_visibility && memcmp(svdag_sg_light_field_visibility(a),
+                                    svdag_sg_light_field_visibility(b), n * sizeof(float)) != 0)
         return 0;
-    return memcmp(svdag_sg_light_field_voxels(a), svdag_sg_light_field_voxels(b), (size_t)ia.voxel_count * 12) == 0;
+    return memcmp(svdag_sg_light_field_voxels(a), svdag_sg_light_field_voxels(b),
+                  (size_t)ia.voxel_count * 12) == 0;
 }
 
 static void bake_is_deterministic_for_a_seed_and_any_thread_count(void) {
@@ -313,8 +321,9 @@ static void consistent_fit_orders_lobes_between_neighbours(void) {
         CHECK_RESULT(svdag_sg_stream_filterability(s, lf, &f[ordering]), SVDAG_OK);
         rmse[ordering] = fs.relative_rmse;
         printf("  %s: fit %.2f%%, interpolated %.2f%%, blended %.2f%%, axes %.1f degrees apart\n",
-               ordering ? "independent" : "consistent", fs.relative_rmse, f[ordering].interpolated_rmse,
-               f[ordering].blended_rmse, f[ordering].mean_axis_angle);
+               ordering ? "independent" : "consistent", fs.relative_rmse,
+               f[ordering].interpolated_rmse, f[ordering].blended_rmse,
+               f[ordering].mean_axis_angle);
         svdag_sg_stream_destroy(s);
     }
     if (lf) {
@@ -342,7 +351,8 @@ static int same_streams(const svdag_sg_stream *a, const svdag_sg_stream *b) {
     svdag_sg_stream_get_info(a, &ia);
     svdag_sg_stream_get_info(b, &ib);
     if (memcmp(&ia, &ib, sizeof ia) != 0) return 0;
-    return memcmp(svdag_sg_stream_data(a), svdag_sg_stream_data(b), (size_t)(ia.element_count * ia.element_bytes)) == 0;
+    return memcmp(svdag_sg_stream_data(a), svdag_sg_stream_data(b),
+                  (size_t)(ia.element_count * ia.element_bytes)) == 0;
 }
 
 static void side_files_round_trip_every_codec_and_reject_damage(void) {
@@ -377,13 +387,15 @@ static void side_files_round_trip_every_codec_and_reject_damage(void) {
         wo.no_shuffle = codec == 1;
         wo.chunk_elements = 100; /* several chunks, the last one partial */
         wo.zstd_level = 3;
-        CHECK_RESULT(svdag_sg_file_write(path, all, 3, &placement, "tiny", &wo, NULL, &e), SVDAG_OK);
+        CHECK_RESULT(svdag_sg_file_write(path, all, 3, &placement, "tiny", &wo, NULL, &e),
+                     SVDAG_OK);
         svdag_sg_file *file = NULL;
         CHECK_RESULT(svdag_sg_file_read(path, &file, &e), SVDAG_OK);
         if (!file) continue;
         CHECK_EQ_U64(svdag_sg_file_stream_count(file), 3);
         for (uint32_t i = 0; i < 3; i++) CHECK(same_streams(all[i], svdag_sg_file_stream(file, i)));
-        CHECK(svdag_sg_file_find(file, SVDAG_SG_SEMANTIC_VISIBILITY) == svdag_sg_file_stream(file, 1));
+        CHECK(svdag_sg_file_find(file, SVDAG_SG_SEMANTIC_VISIBILITY) ==
+              svdag_sg_file_stream(file, 1));
         CHECK(strcmp(svdag_sg_file_source(file), "tiny") == 0);
         /* Evaluation from the file equals evaluation of the fitted stream. */
         float v[3] = {0.3f, 0.8f, -0.52f}, a[3], b[3];
@@ -406,11 +418,11 @@ static void side_files_round_trip_every_codec_and_reject_damage(void) {
         uint32_t value;
         const char *rule;
     } edits[] = {
-        {8, 0, "SG-101"},        {8, 9, "SG-101"},          {12, 1, "SG-101"},
-        {64 + 0, 7, "SG-001"},   {64 + 4, 3, "SG-002"},      {64 + 8, 17, "SG-006"},
-        {64 + 12, 1, "SG-006"},  {64 + 16, 9, "SG-006"},     {64 + 20, 2, "SG-005"},
-        {64 + 24, 5, "SG-007"},  {64 + 32, 25, "SG-006"},    {64 + 36, 0, "SG-020"},
-        {64 + 40, 1, "SG-020"},  {64 + 44, 3, "SG-022"},     {128 + 52, 0, "SG-006"},
+        {8, 0, "SG-101"},        {8, 9, "SG-101"},        {12, 1, "SG-101"},
+        {64 + 0, 7, "SG-001"},   {64 + 4, 3, "SG-002"},   {64 + 8, 17, "SG-006"},
+        {64 + 12, 1, "SG-006"},  {64 + 16, 9, "SG-006"},  {64 + 20, 2, "SG-005"},
+        {64 + 24, 5, "SG-007"},  {64 + 32, 25, "SG-006"}, {64 + 36, 0, "SG-020"},
+        {64 + 40, 1, "SG-020"},  {64 + 44, 3, "SG-022"},  {128 + 52, 0, "SG-006"},
         {192 + 8, 65, "SG-003"},
     };
     for (size_t i = 0; bytes && i < sizeof edits / sizeof edits[0]; i++) {
@@ -421,8 +433,8 @@ static void side_files_round_trip_every_codec_and_reject_damage(void) {
         memset(&e, 0, sizeof e);
         svdag_result r = svdag_sg_file_read_memory(copy, size, &file, &e);
         if (r == SVDAG_OK || strcmp(e.rule, edits[i].rule) != 0) {
-            fprintf(stderr, "edit at %zu to %u: result %d rule '%s' (%s), expected %s\n", edits[i].at,
-                    edits[i].value, (int)r, e.rule, e.message, edits[i].rule);
+            fprintf(stderr, "edit at %zu to %u: result %d rule '%s' (%s), expected %s\n",
+                    edits[i].at, edits[i].value, (int)r, e.rule, e.message, edits[i].rule);
             test_failures++;
             svdag_sg_file_destroy(file);
         }
@@ -463,7 +475,8 @@ static void lod_elements_are_the_svdag_lod_attribute_indices(void) {
     CHECK_RESULT(svdag_mesh_build(scene, &vo, &bo, NULL, &builder, NULL, &e), SVDAG_OK);
     void *data = NULL;
     size_t size = 0;
-    if (builder) CHECK_RESULT(svdag_builder_write_memory(builder, NULL, &data, &size, NULL), SVDAG_OK);
+    if (builder)
+        CHECK_RESULT(svdag_builder_write_memory(builder, NULL, &data, &size, NULL), SVDAG_OK);
     svdag_reader *reader = NULL;
     if (data) CHECK_RESULT(svdag_reader_open_memory(data, size, NULL, &reader, &e), SVDAG_OK);
     if (reader && s && lf) {
@@ -479,7 +492,8 @@ static void lod_elements_are_the_svdag_lod_attribute_indices(void) {
         for (uint64_t v = 0; v < info.voxel_count; v += 7)
             for (uint32_t level = 0; level <= 4; level++) {
                 svdag_node_ref ref;
-                if (svdag_reader_node_at(reader, 0, xyz[v * 3], xyz[v * 3 + 1], xyz[v * 3 + 2], level, &ref) != SVDAG_OK ||
+                if (svdag_reader_node_at(reader, 0, xyz[v * 3], xyz[v * 3 + 1], xyz[v * 3 + 2],
+                                         level, &ref) != SVDAG_OK ||
                     ref.attribute_index != svdag_sg_stream_element_of(s, v, level))
                     bad++;
             }
@@ -551,8 +565,8 @@ static void lobes_follow_the_view_on_a_glossy_surface(void) {
             if (ds > 0.3 * dl && (sa[1] - sb[1]) * (la[1] - lb[1]) > 0) agree++;
         }
     }
-    printf("  %llu voxels, %llu with view-dependent light, lobes agree on %llu\n", (unsigned long long)checked,
-           (unsigned long long)varied, (unsigned long long)agree);
+    printf("  %llu voxels, %llu with view-dependent light, lobes agree on %llu\n",
+           (unsigned long long)checked, (unsigned long long)varied, (unsigned long long)agree);
     CHECK(varied > checked / 4);
     CHECK(agree > varied * 3 / 4);
     svdag_sg_stream_destroy(s);
@@ -585,12 +599,14 @@ static void mesh_surfaces_read_metallic_roughness_textures(void) {
             svdag_mesh_surface s;
             CHECK_RESULT(svdag_mesh_surface_at(scene, m, t, 0.25f, 0.25f, 0, &s), SVDAG_OK);
             CHECK(s.roughness >= 0 && s.roughness <= 1 && s.metallic >= 0 && s.metallic <= 1);
-            CHECK(fabsf(s.normal[0] * s.normal[0] + s.normal[1] * s.normal[1] + s.normal[2] * s.normal[2] - 1) < 1e-4f);
+            CHECK(fabsf(s.normal[0] * s.normal[0] + s.normal[1] * s.normal[1] +
+                        s.normal[2] * s.normal[2] - 1) < 1e-4f);
             if (s.roughness < lo) lo = s.roughness;
             if (s.roughness > hi) hi = s.roughness;
         }
         svdag_mesh_surface s;
-        CHECK_RESULT(svdag_mesh_surface_at(scene, m, g.triangle_count, 0, 0, 0, &s), SVDAG_ERR_OUT_OF_BOUNDS);
+        CHECK_RESULT(svdag_mesh_surface_at(scene, m, g.triangle_count, 0, 0, 0, &s),
+                     SVDAG_ERR_OUT_OF_BOUNDS);
     }
     CHECK(textured > 0);
     /* The factor is 1: the variation comes from the texture. */
@@ -613,13 +629,19 @@ int main(int argc, char **argv) {
         {"environment_maps_of_the_shared_set_load", environment_maps_of_the_shared_set_load},
         {"bad_environment_maps_are_refused", bad_environment_maps_are_refused},
         {"a_mesh_without_materials_is_refused", a_mesh_without_materials_is_refused},
-        {"bake_is_deterministic_for_a_seed_and_any_thread_count", bake_is_deterministic_for_a_seed_and_any_thread_count},
-        {"light_field_files_round_trip_and_reject_damage", light_field_files_round_trip_and_reject_damage},
-        {"consistent_fit_orders_lobes_between_neighbours", consistent_fit_orders_lobes_between_neighbours},
-        {"side_files_round_trip_every_codec_and_reject_damage", side_files_round_trip_every_codec_and_reject_damage},
-        {"lod_elements_are_the_svdag_lod_attribute_indices", lod_elements_are_the_svdag_lod_attribute_indices},
+        {"bake_is_deterministic_for_a_seed_and_any_thread_count",
+         bake_is_deterministic_for_a_seed_and_any_thread_count},
+        {"light_field_files_round_trip_and_reject_damage",
+         light_field_files_round_trip_and_reject_damage},
+        {"consistent_fit_orders_lobes_between_neighbours",
+         consistent_fit_orders_lobes_between_neighbours},
+        {"side_files_round_trip_every_codec_and_reject_damage",
+         side_files_round_trip_every_codec_and_reject_damage},
+        {"lod_elements_are_the_svdag_lod_attribute_indices",
+         lod_elements_are_the_svdag_lod_attribute_indices},
         {"lobes_follow_the_view_on_a_glossy_surface", lobes_follow_the_view_on_a_glossy_surface},
-        {"mesh_surfaces_read_metallic_roughness_textures", mesh_surfaces_read_metallic_roughness_textures},
+        {"mesh_surfaces_read_metallic_roughness_textures",
+         mesh_surfaces_read_metallic_roughness_textures},
     };
     if (!have_data()) {
         printf("SKIP: %s is absent\n", DATA);

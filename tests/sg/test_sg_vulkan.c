@@ -26,14 +26,19 @@ static double element_scale(uint32_t encoding, const uint8_t *element, uint32_t 
 }
 
 static void run_encoding(svdag_gpu_sg *sg, uint32_t encoding, uint32_t mode) {
-    enum { ELEMENTS = 512, QUERIES = 20000 };
+    enum {
+        ELEMENTS = 512,
+        QUERIES = 20000
+    };
     uint64_t state = 1000 + encoding * 10 + mode;
     for (uint32_t k = 1; k <= 16; k += (k < 4 ? 1 : 4)) {
         uint32_t stride = k * svdag_sg_encoding_lobe_bytes(encoding);
         uint8_t *elements = calloc(ELEMENTS, stride);
-        for (uint32_t e = 0; e < ELEMENTS; e++) sg_test_element(&state, encoding, k, elements + (size_t)e * stride);
+        for (uint32_t e = 0; e < ELEMENTS; e++)
+            sg_test_element(&state, encoding, k, elements + (size_t)e * stride);
         svdag_gpu_buffer *buffer = NULL;
-        CHECK(svdag_gpu_upload(gpu, elements, (uint64_t)ELEMENTS * stride, &buffer) == SVDAG_GPU_OK);
+        CHECK(svdag_gpu_upload(gpu, elements, (uint64_t)ELEMENTS * stride, &buffer) ==
+              SVDAG_GPU_OK);
         svdag_gpu_sg_query *q = calloc(QUERIES, sizeof *q);
         float *out = calloc(QUERIES, 4 * sizeof *out);
         for (uint32_t i = 0; i < QUERIES; i++) {
@@ -41,7 +46,8 @@ static void run_encoding(svdag_gpu_sg *sg, uint32_t encoding, uint32_t mode) {
             sg_test_direction(&state, q[i].direction);
             for (int c = 0; c < 3; c++) q[i].environment[c] = (float)(4 * sg_test_uniform(&state));
         }
-        CHECK(svdag_gpu_sg_run(sg, buffer, stride, k, encoding, mode, q, QUERIES, out, NULL) == SVDAG_GPU_OK);
+        CHECK(svdag_gpu_sg_run(sg, buffer, stride, k, encoding, mode, q, QUERIES, out, NULL) ==
+              SVDAG_GPU_OK);
         double worst = 0;
         for (uint32_t i = 0; i < QUERIES; i++) {
             const uint8_t *element = elements + (size_t)q[i].element * stride;
@@ -59,13 +65,15 @@ static void run_encoding(svdag_gpu_sg *sg, uint32_t encoding, uint32_t mode) {
                 if (err / allowed > worst) worst = err / allowed;
                 if (err > allowed) {
                     if (test_failures < 8)
-                        fprintf(stderr, "encoding %u, %u lobes, mode %u, query %u: GPU %.9g, C %.9g\n", encoding, k,
-                                mode, i, (double)out[i * 4 + c], (double)c_rgb[c]);
+                        fprintf(stderr,
+                                "encoding %u, %u lobes, mode %u, query %u: GPU %.9g, C %.9g\n",
+                                encoding, k, mode, i, (double)out[i * 4 + c], (double)c_rgb[c]);
                     test_failures++;
                 }
             }
         }
-        printf("  encoding %u, %2u lobes, mode %u: worst error %.3f of the tolerance\n", encoding, k, mode, worst);
+        printf("  encoding %u, %2u lobes, mode %u: worst error %.3f of the tolerance\n", encoding,
+               k, mode, worst);
         free(q);
         free(out);
         free(elements);
@@ -93,7 +101,8 @@ static void glsl_environment_term_matches_c(void) {
 
 int main(int argc, char **argv) {
     static const test_case tests[] = {
-        {"glsl_evaluation_matches_c_for_every_encoding", glsl_evaluation_matches_c_for_every_encoding},
+        {"glsl_evaluation_matches_c_for_every_encoding",
+         glsl_evaluation_matches_c_for_every_encoding},
         {"glsl_environment_term_matches_c", glsl_environment_term_matches_c},
     };
     svdag_gpu_options o = {SVDAG_GPU_DEVICE_ANY, 1};

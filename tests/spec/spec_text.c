@@ -86,8 +86,7 @@ static int parse_hex_line(const char *line, size_t length, uint8_t **bytes, size
     return 0;
 }
 
-uint8_t *spec_parse_hex_block(const char *text, size_t *out_size, char *error,
-                              size_t error_size) {
+uint8_t *spec_parse_hex_block(const char *text, size_t *out_size, char *error, size_t error_size) {
     const char *start = strstr(text, "\n```svdag-hex\n");
     if (!start) {
         snprintf(error, error_size, "no ```svdag-hex block");

@@ -13,8 +13,7 @@ char *spec_read_text(const char *path, size_t *out_size);
 /* Parses the ```svdag-hex block of the spec (format in spec section 13).
  * Returns the bytes (free()), or NULL with a message in error, e.g. when
  * a line's offset does not follow on from the line before. */
-uint8_t *spec_parse_hex_block(const char *text, size_t *out_size, char *error,
-                              size_t error_size);
+uint8_t *spec_parse_hex_block(const char *text, size_t *out_size, char *error, size_t error_size);
 
 #define SPEC_TABLE_MAX_COLUMNS 16
 

@@ -262,8 +262,8 @@ static void worked_example_streams_as_annotated(void) {
         free(f);
         return;
     }
-    size_t metadata_at = 0, info_at = 0, part_at = 0, level1_at = 0, level2_at = 0,
-           stream_at = 0, complete_at = 0;
+    size_t metadata_at = 0, info_at = 0, part_at = 0, level1_at = 0, level2_at = 0, stream_at = 0,
+           complete_at = 0;
     for (size_t i = 0; i < size; i++) {
         svdag_error e;
         svdag_result res = svdag_reader_append(r, f + i, 1, &e);
@@ -329,8 +329,7 @@ typedef struct enumeration {
     svdag_attribute_mode mode;
 } enumeration;
 
-static int check_enumeration(void *user, const uint32_t *xyz, const uint64_t *index,
-                             size_t count) {
+static int check_enumeration(void *user, const uint32_t *xyz, const uint64_t *index, size_t count) {
     enumeration *en = user;
     for (size_t i = 0; i < count; i++, en->n++) {
         if (en->n >= EXAMPLE_VOXELS || !index ||
@@ -446,7 +445,8 @@ static void coded_geometry_example_matches_spec_bytes(void) {
     o.depth = 3;
     svdag_builder *b = NULL;
     CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
-    CHECK_RESULT(svdag_builder_add_voxels(b, 0, &example_xyz[0][0], NULL, EXAMPLE_VOXELS), SVDAG_OK);
+    CHECK_RESULT(svdag_builder_add_voxels(b, 0, &example_xyz[0][0], NULL, EXAMPLE_VOXELS),
+                 SVDAG_OK);
     svdag_write_options w = {.struct_size = sizeof w};
     w.geometry = SVDAG_GEOMETRY_TRANSPORT;
     void *data = NULL;

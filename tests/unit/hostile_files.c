@@ -62,9 +62,9 @@ uint8_t *hostile_cube_with_streams(uint32_t depth, int streams, size_t *out_size
     uint8_t *zeros = calloc(1, MIB);
     for (uint64_t done = 0; done < 32 + elements;) {
         const uint8_t *src = done == 0 ? header : zeros;
-        size_t n = done == 0 ? 32
+        size_t n = done == 0                    ? 32
                    : 32 + elements - done < MIB ? (size_t)(32 + elements - done)
-                                                 : (size_t)MIB;
+                                                : (size_t)MIB;
         ZSTD_inBuffer in = {src, n, 0};
         ZSTD_EndDirective end = done + n == 32 + elements ? ZSTD_e_end : ZSTD_e_continue;
         size_t left;
@@ -108,4 +108,3 @@ uint8_t *hostile_metadata_bomb(uint64_t decoded, size_t *out_size) {
     patch_free(&f);
     return file;
 }
-

@@ -27,25 +27,96 @@ typedef struct seed_spec {
 } seed_spec;
 
 static const seed_spec seeds[] = {
-    {"rgb_per_node_metadata.svdag", 5, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF,
-     {3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB}, SVDAG_CODEC_NONE, 60, 0, 1, SVDAG_GEOMETRY_DAG},
-    {"rgb_per_node_zstd.svdag", 5, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF,
-     {3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB}, SVDAG_CODEC_ZSTD, 120, 0, 0, SVDAG_GEOMETRY_DAG},
-    {"per_pointer_lod.svdag", 5, SVDAG_COUNTERS_PER_POINTER, SVDAG_ATTRIBUTES_LOD,
-     {3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_LINEAR}, SVDAG_CODEC_NONE, 60, 0, 0, SVDAG_GEOMETRY_DAG},
-    {"two_parts.svdag", 5, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF,
-     {1, SVDAG_CHANNEL_U16, SVDAG_SEMANTIC_SCALAR}, SVDAG_CODEC_NONE, 60, 1, 0, SVDAG_GEOMETRY_DAG},
-    {"no_counters.svdag", 4, SVDAG_COUNTERS_NONE, SVDAG_ATTRIBUTES_LEAF, {0, 0, 0},
-     SVDAG_CODEC_NONE, 40, 0, 0, SVDAG_GEOMETRY_DAG},
-    {"normals_f32_lod_zstd.svdag", 4, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LOD,
-     {3, SVDAG_CHANNEL_F32, SVDAG_SEMANTIC_NORMAL}, SVDAG_CODEC_ZSTD, 40, 0, 1, SVDAG_GEOMETRY_DAG},
-    {"single_voxel_depth_2.svdag", 2, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF,
-     {4, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB}, SVDAG_CODEC_NONE, 1, 0, 0, SVDAG_GEOMETRY_DAG},
-    {"coded_geometry_rgb.svdag", 5, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF,
-     {3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB}, SVDAG_CODEC_NONE, 120, 0, 0,
+    {"rgb_per_node_metadata.svdag",
+     5,
+     SVDAG_COUNTERS_PER_NODE,
+     SVDAG_ATTRIBUTES_LEAF,
+     {3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB},
+     SVDAG_CODEC_NONE,
+     60,
+     0,
+     1,
+     SVDAG_GEOMETRY_DAG},
+    {"rgb_per_node_zstd.svdag",
+     5,
+     SVDAG_COUNTERS_PER_NODE,
+     SVDAG_ATTRIBUTES_LEAF,
+     {3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB},
+     SVDAG_CODEC_ZSTD,
+     120,
+     0,
+     0,
+     SVDAG_GEOMETRY_DAG},
+    {"per_pointer_lod.svdag",
+     5,
+     SVDAG_COUNTERS_PER_POINTER,
+     SVDAG_ATTRIBUTES_LOD,
+     {3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_LINEAR},
+     SVDAG_CODEC_NONE,
+     60,
+     0,
+     0,
+     SVDAG_GEOMETRY_DAG},
+    {"two_parts.svdag",
+     5,
+     SVDAG_COUNTERS_PER_NODE,
+     SVDAG_ATTRIBUTES_LEAF,
+     {1, SVDAG_CHANNEL_U16, SVDAG_SEMANTIC_SCALAR},
+     SVDAG_CODEC_NONE,
+     60,
+     1,
+     0,
+     SVDAG_GEOMETRY_DAG},
+    {"no_counters.svdag",
+     4,
+     SVDAG_COUNTERS_NONE,
+     SVDAG_ATTRIBUTES_LEAF,
+     {0, 0, 0},
+     SVDAG_CODEC_NONE,
+     40,
+     0,
+     0,
+     SVDAG_GEOMETRY_DAG},
+    {"normals_f32_lod_zstd.svdag",
+     4,
+     SVDAG_COUNTERS_PER_NODE,
+     SVDAG_ATTRIBUTES_LOD,
+     {3, SVDAG_CHANNEL_F32, SVDAG_SEMANTIC_NORMAL},
+     SVDAG_CODEC_ZSTD,
+     40,
+     0,
+     1,
+     SVDAG_GEOMETRY_DAG},
+    {"single_voxel_depth_2.svdag",
+     2,
+     SVDAG_COUNTERS_PER_NODE,
+     SVDAG_ATTRIBUTES_LEAF,
+     {4, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB},
+     SVDAG_CODEC_NONE,
+     1,
+     0,
+     0,
+     SVDAG_GEOMETRY_DAG},
+    {"coded_geometry_rgb.svdag",
+     5,
+     SVDAG_COUNTERS_PER_NODE,
+     SVDAG_ATTRIBUTES_LEAF,
+     {3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB},
+     SVDAG_CODEC_NONE,
+     120,
+     0,
+     0,
      SVDAG_GEOMETRY_TRANSPORT},
-    {"coded_geometry_two_parts_lod.svdag", 6, SVDAG_COUNTERS_PER_POINTER, SVDAG_ATTRIBUTES_LOD,
-     {0, 0, 0}, SVDAG_CODEC_NONE, 150, 1, 0, SVDAG_GEOMETRY_TRANSPORT},
+    {"coded_geometry_two_parts_lod.svdag",
+     6,
+     SVDAG_COUNTERS_PER_POINTER,
+     SVDAG_ATTRIBUTES_LOD,
+     {0, 0, 0},
+     SVDAG_CODEC_NONE,
+     150,
+     1,
+     0,
+     SVDAG_GEOMETRY_TRANSPORT},
 };
 
 static int write_file(const char *dir, const char *name, const void *data, size_t size) {
@@ -100,8 +171,10 @@ static int make_seed(const char *dir, const seed_spec *s) {
     size_t size = 0;
     if (!res) res = svdag_builder_write_memory(b, &w, &data, &size, NULL);
     int failed = res != SVDAG_OK;
-    if (!failed) failed = write_file(dir, s->name, data, size);
-    else fprintf(stderr, "%s: %s\n", s->name, svdag_result_string(res));
+    if (!failed)
+        failed = write_file(dir, s->name, data, size);
+    else
+        fprintf(stderr, "%s: %s\n", s->name, svdag_result_string(res));
     svdag_buffer_free(NULL, data, size);
     svdag_builder_destroy(b);
     return failed;
@@ -113,13 +186,15 @@ int main(int argc, char **argv) {
         return 1;
     }
     int failed = 0;
-    for (size_t i = 0; i < sizeof seeds / sizeof seeds[0]; i++) failed |= make_seed(argv[1], &seeds[i]);
+    for (size_t i = 0; i < sizeof seeds / sizeof seeds[0]; i++)
+        failed |= make_seed(argv[1], &seeds[i]);
     /* Real counter overflow tables, which only a hand-made file has. */
     for (int pointer = 0; pointer < 2; pointer++) {
         size_t size = 0;
         uint8_t *cube = patch_solid_cube(12, pointer, &size);
-        failed |= write_file(argv[1], pointer ? "solid_cube_overflow_per_pointer.svdag"
-                                              : "solid_cube_overflow_per_node.svdag",
+        failed |= write_file(argv[1],
+                             pointer ? "solid_cube_overflow_per_pointer.svdag"
+                                     : "solid_cube_overflow_per_node.svdag",
                              cube, size);
         free(cube);
     }

@@ -8,8 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     size_t size = 0;
     uint8_t *data;
     FILE *out;

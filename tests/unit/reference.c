@@ -60,8 +60,10 @@ long reference_find(const reference *ref, uint64_t code) {
     while (lo < hi) {
         size_t mid = (lo + hi) / 2;
         if (ref->codes[mid] == code) return (long)mid;
-        if (ref->codes[mid] < code) lo = mid + 1;
-        else hi = mid;
+        if (ref->codes[mid] < code)
+            lo = mid + 1;
+        else
+            hi = mid;
     }
     return -1;
 }
@@ -77,8 +79,10 @@ static int enum_callback(void *user, const uint32_t *xyz, const uint64_t *index,
     enum_check *c = user;
     for (size_t i = 0; i < count; i++) {
         uint64_t code = svdag_morton_encode(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
-        if (c->next >= c->ref->n || c->ref->codes[c->next] != code) c->bad++;
-        else if (index && index[i] != (c->lod ? c->ref->lod[c->next] : c->next)) c->bad++;
+        if (c->next >= c->ref->n || c->ref->codes[c->next] != code)
+            c->bad++;
+        else if (index && index[i] != (c->lod ? c->ref->lod[c->next] : c->next))
+            c->bad++;
         c->next++;
     }
     return 0;

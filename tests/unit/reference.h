@@ -5,9 +5,9 @@
 #include "test_util.h"
 
 typedef struct reference {
-    uint64_t *codes;   /* sorted unique */
-    uint8_t *rgb;      /* color per unique code (last added wins) */
-    uint64_t *lod;     /* pre-order index per voxel */
+    uint64_t *codes; /* sorted unique */
+    uint8_t *rgb;    /* color per unique code (last added wins) */
+    uint64_t *lod;   /* pre-order index per voxel */
     size_t n;
     uint32_t depth;
 } reference;

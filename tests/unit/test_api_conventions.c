@@ -217,9 +217,9 @@ static void write_memory_reports_an_error(void) {
      * write names the rule, in memory as on disk. */
     CHECK_RESULT(svdag_builder_create(NULL, &b), SVDAG_OK);
     CHECK_RESULT(svdag_builder_set_metadata(b, "svdag.voxel_size", "2 2 2"), SVDAG_OK);
-    CHECK_RESULT(svdag_builder_set_metadata(b, "svdag.transform",
-                                            "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1"),
-                 SVDAG_OK);
+    CHECK_RESULT(
+        svdag_builder_set_metadata(b, "svdag.transform", "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1"),
+        SVDAG_OK);
     memset(&e, 0, sizeof e);
     CHECK_RESULT(svdag_builder_write_memory(b, NULL, &data, &size, &e), SVDAG_ERR_METADATA);
     CHECK(strcmp(e.rule, "META-005") == 0);
@@ -296,8 +296,7 @@ int main(int argc, char **argv) {
         {"null_options_mean_the_defaults", null_options_mean_the_defaults},
         {"structs_from_a_later_header_are_handled", structs_from_a_later_header_are_handled},
         {"every_enum_value_has_a_name", every_enum_value_has_a_name},
-        {"library_and_format_versions_are_kept_apart",
-         library_and_format_versions_are_kept_apart},
+        {"library_and_format_versions_are_kept_apart", library_and_format_versions_are_kept_apart},
         {"write_memory_reports_an_error", write_memory_reports_an_error},
         {"contains_and_contains_batch_give_the_same_answers",
          contains_and_contains_batch_give_the_same_answers},

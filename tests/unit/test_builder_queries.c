@@ -48,7 +48,8 @@ static void builder_matches_reference_in_every_mode(void) {
             for (int am = 0; am <= 1; am++) {
                 if (cm == SVDAG_COUNTERS_NONE && am == SVDAG_ATTRIBUTES_LOD) continue;
                 size_t n = depths[d] <= 3 ? 40 : 6000;
-                run_case(depths[d], n, (svdag_counter_mode)cm, (svdag_attribute_mode)am, cm != SVDAG_COUNTERS_NONE,
+                run_case(depths[d], n, (svdag_counter_mode)cm, (svdag_attribute_mode)am,
+                         cm != SVDAG_COUNTERS_NONE,
                          1000 + d * 10 + (uint64_t)cm * 3 + (uint64_t)am);
             }
         }

@@ -71,7 +71,8 @@ static void edit_metadata_text(patch_file *f, const void *arg) {
 }
 
 static void invalid_utf8_metadata_is_refused(void) {
-    static const char *const bad[] = {"\xC3\x28zz", "\xED\xA0\x80z", "\xC0\xAFzz", "\xF8\x88\x80\x80"};
+    static const char *const bad[] = {"\xC3\x28zz", "\xED\xA0\x80z", "\xC0\xAFzz",
+                                      "\xF8\x88\x80\x80"};
     for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
         for (int value = 0; value < 2; value++) {
             svdag_builder *b = NULL;
@@ -208,14 +209,26 @@ static void undefined_enum_values_are_refused(void) {
         svdag_result reader;
         const char *rule;
     } cases[] = {
-        {"channel type 7", {.attribute = {3, (svdag_channel_type)7, SVDAG_SEMANTIC_COLOR_SRGB}},
-         {PATCH_ATTRIBUTE_RAW, 0, 4, 7}, SVDAG_ERR_MALFORMED, "RAW-001"},
-        {"counter mode 3", {.counters = (svdag_counter_mode)3}, {PATCH_GEOMETRY_INFO, 0, 8, 3},
-         SVDAG_ERR_MALFORMED, "GEOM-002"},
-        {"attribute mode 2", {.attribute_mode = (svdag_attribute_mode)2},
-         {PATCH_GEOMETRY_INFO, 0, 12, 2}, SVDAG_ERR_MALFORMED, "GEOM-002"},
-        {"semantic 9", {.attribute = {3, SVDAG_CHANNEL_U8, (svdag_semantic)9}},
-         {PATCH_ATTRIBUTE_RAW, 0, 8, 9}, SVDAG_OK, "RAW-005"},
+        {"channel type 7",
+         {.attribute = {3, (svdag_channel_type)7, SVDAG_SEMANTIC_COLOR_SRGB}},
+         {PATCH_ATTRIBUTE_RAW, 0, 4, 7},
+         SVDAG_ERR_MALFORMED,
+         "RAW-001"},
+        {"counter mode 3",
+         {.counters = (svdag_counter_mode)3},
+         {PATCH_GEOMETRY_INFO, 0, 8, 3},
+         SVDAG_ERR_MALFORMED,
+         "GEOM-002"},
+        {"attribute mode 2",
+         {.attribute_mode = (svdag_attribute_mode)2},
+         {PATCH_GEOMETRY_INFO, 0, 12, 2},
+         SVDAG_ERR_MALFORMED,
+         "GEOM-002"},
+        {"semantic 9",
+         {.attribute = {3, SVDAG_CHANNEL_U8, (svdag_semantic)9}},
+         {PATCH_ATTRIBUTE_RAW, 0, 8, 9},
+         SVDAG_OK,
+         "RAW-005"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
         svdag_builder_options o = cases[i].o;
@@ -224,7 +237,8 @@ static void undefined_enum_values_are_refused(void) {
         svdag_builder *b = NULL;
         svdag_result created = svdag_builder_create(&o, &b);
         if (created != SVDAG_ERR_INVALID_ARGUMENT)
-            fprintf(stderr, "%s: the builder said %s\n", cases[i].what, svdag_result_string(created));
+            fprintf(stderr, "%s: the builder said %s\n", cases[i].what,
+                    svdag_result_string(created));
         CHECK_RESULT(created, SVDAG_ERR_INVALID_ARGUMENT);
         svdag_builder_destroy(b);
         size_t size = 0;

@@ -202,8 +202,8 @@ static void streaming_prefix_reader_rejects_the_same_files(void) {
                 test_failures++;
             } else if (res && strcmp(e.rule, c->rule) != 0) {
                 /* Same class, other rule: the order of checks differs. */
-                printf("note: %s (stream) reports [%s] where open_memory reports [%s]\n",
-                       c->name, e.rule, c->rule);
+                printf("note: %s (stream) reports [%s] where open_memory reports [%s]\n", c->name,
+                       e.rule, c->rule);
             }
             if (r && c->result == SVDAG_OK) CHECK_RESULT(svdag_reader_validate(r, NULL), SVDAG_OK);
             svdag_reader_close(r);
@@ -260,8 +260,9 @@ static void appending_after_an_error_keeps_failing(void) {
 
 /* ---- whole-file properties ---------------------------------------------- */
 
-static const svdag_malformed_base truncation_bases[] = {MALFORMED_BASE_RGB, MALFORMED_BASE_ZSTD, MALFORMED_BASE_LOD, MALFORMED_BASE_PARTS,
-                                             MALFORMED_BASE_PLAIN};
+static const svdag_malformed_base truncation_bases[] = {MALFORMED_BASE_RGB, MALFORMED_BASE_ZSTD,
+                                                        MALFORMED_BASE_LOD, MALFORMED_BASE_PARTS,
+                                                        MALFORMED_BASE_PLAIN};
 
 static void base_files_open_and_validate(void) {
     for (int k = MALFORMED_BASE_RGB; k < MALFORMED_BASE_COUNT; k++) {
@@ -276,8 +277,8 @@ static void base_files_open_and_validate(void) {
         svdag_error e;
         svdag_result res = svdag_reader_open_memory(d, size, &o, &r, &e);
         if (res)
-            fprintf(stderr, "base %s: %s [%s] %s\n", svdag_malformed_base_name(k), svdag_result_string(res),
-                    e.rule, e.message);
+            fprintf(stderr, "base %s: %s [%s] %s\n", svdag_malformed_base_name(k),
+                    svdag_result_string(res), e.rule, e.message);
         CHECK_RESULT(res, SVDAG_OK);
         if (r) CHECK_RESULT(svdag_reader_validate(r, NULL), SVDAG_OK);
         svdag_reader_close(r);
@@ -305,7 +306,8 @@ static void solid_cube_with_overflow_counters_answers_queries(void) {
         CHECK_RESULT(res, SVDAG_OK);
         uint64_t seed = 3;
         for (int i = 0; r && i < 200; i++) {
-            uint32_t x = (uint32_t)(test_rand(&seed) % 4096), y = (uint32_t)(test_rand(&seed) % 4096),
+            uint32_t x = (uint32_t)(test_rand(&seed) % 4096),
+                     y = (uint32_t)(test_rand(&seed) % 4096),
                      z = (uint32_t)(test_rand(&seed) % 4096);
             uint64_t index = 0;
             CHECK_RESULT(svdag_reader_attribute_index(r, 0, x, y, z, &index), SVDAG_OK);
@@ -338,7 +340,8 @@ static void every_truncation_is_rejected(void) {
             if (res != SVDAG_ERR_TRUNCATED || r) {
                 if (wrong++ < 5)
                     fprintf(stderr, "%s: prefix of %zu bytes gave %s [%s]\n",
-                            svdag_malformed_base_name(truncation_bases[k]), n, svdag_result_string(res), e.rule);
+                            svdag_malformed_base_name(truncation_bases[k]), n,
+                            svdag_result_string(res), e.rule);
             }
             svdag_reader_close(r);
             if (!check_memory(&count, n, "truncation")) wrong++;
@@ -401,7 +404,8 @@ static void streamed_prefixes_are_incomplete_until_the_last_byte(void) {
                 svdag_node_ref got, want;
                 memset(&got, 0, sizeof got);
                 memset(&want, 0, sizeof want);
-                svdag_result gr = svdag_reader_node_at(r, 0, v.xyz[0], v.xyz[1], v.xyz[2], at, &got);
+                svdag_result gr =
+                    svdag_reader_node_at(r, 0, v.xyz[0], v.xyz[1], v.xyz[2], at, &got);
                 svdag_result wr =
                     svdag_reader_node_at(whole, 0, v.xyz[0], v.xyz[1], v.xyz[2], at, &want);
                 if (gr != SVDAG_OK || wr != SVDAG_OK || got.offset != want.offset ||
@@ -443,7 +447,8 @@ static void corruption_pass(svdag_malformed_base kind, const uint8_t *masks, siz
             svdag_result res = svdag_reader_open_memory(d, size, &o, &r, &e);
             if ((unsigned)res < SVDAG_RESULT_COUNT) histogram[res]++;
             if (res == SVDAG_OK && undetected++ < 5)
-                fprintf(stderr, "%s: byte %zu ^ 0x%02x opens\n", svdag_malformed_base_name(kind), i, masks[m]);
+                fprintf(stderr, "%s: byte %zu ^ 0x%02x opens\n", svdag_malformed_base_name(kind), i,
+                        masks[m]);
             svdag_reader_close(r);
             if (!check_memory(&count, size, "corruption")) memory++;
             d[i] ^= masks[m];
@@ -451,7 +456,8 @@ static void corruption_pass(svdag_malformed_base kind, const uint8_t *masks, siz
     }
     printf("%s (%zu bytes, %zu masks):", svdag_malformed_base_name(kind), size, mask_count);
     for (int res = 0; res < SVDAG_RESULT_COUNT; res++)
-        if (histogram[res]) printf(" %s=%zu", svdag_result_string((svdag_result)res), histogram[res]);
+        if (histogram[res])
+            printf(" %s=%zu", svdag_result_string((svdag_result)res), histogram[res]);
     printf("\n");
     CHECK_EQ_U64(undetected, 0);
     CHECK_EQ_U64(memory, 0);
@@ -491,8 +497,8 @@ static void every_allocation_failure_is_reported_cleanly(void) {
                 if (failed_alloc && res != SVDAG_ERR_OUT_OF_MEMORY) {
                     if (bad++ < 3)
                         fprintf(stderr, "%s%s: allocation %zu failed, open gave %s\n",
-                                svdag_malformed_base_name(kinds[k]), streaming ? " (stream)" : "", n,
-                                svdag_result_string(res));
+                                svdag_malformed_base_name(kinds[k]), streaming ? " (stream)" : "",
+                                n, svdag_result_string(res));
                 }
                 if (!check_memory(&count, size, "allocation failure")) bad++;
                 if (!failed_alloc) {
@@ -524,7 +530,8 @@ static void fuzz_seed_corpus_files_open(void) {
         svdag_reader *r = NULL;
         svdag_error e;
         svdag_result res = svdag_reader_open_file(path, NULL, &r, &e);
-        if (res) fprintf(stderr, "%s: %s [%s] %s\n", path, svdag_result_string(res), e.rule, e.message);
+        if (res)
+            fprintf(stderr, "%s: %s [%s] %s\n", path, svdag_result_string(res), e.rule, e.message);
         CHECK_RESULT(res, SVDAG_OK);
         svdag_reader_close(r);
         seen++;

@@ -125,8 +125,7 @@ static void a_metadata_bomb_is_refused_before_decoding(void) {
     CHECK(c.peak < 64 * KIB);
     /* A validation reports it with its rule and goes on. */
     svdag_validation_summary s = {.struct_size = sizeof s};
-    CHECK_RESULT(svdag_validate_memory(file, size, NULL, NULL, NULL, &s),
-                 SVDAG_ERR_LIMIT_EXCEEDED);
+    CHECK_RESULT(svdag_validate_memory(file, size, NULL, NULL, NULL, &s), SVDAG_ERR_LIMIT_EXCEEDED);
     CHECK_EQ_U64(s.error_count, 1);
     free(file);
 }

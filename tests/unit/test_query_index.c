@@ -99,7 +99,8 @@ static uint32_t *query_set(const fixture *f, uint32_t p, uint64_t *seed, size_t 
         svdag_morton_decode(codes[i], &q[k], &q[k + 1], &q[k + 2]);
         k += 3;
     }
-    static const int face[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    static const int face[6][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                   {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
     for (size_t i = 0; i < nv && i < 500; i++) {
         const uint32_t *v = f->voxels[p] + 3 * i;
         for (int a = 0; a < 3; a++) q[k++] = v[a];
@@ -186,7 +187,8 @@ static void index_matches_plain_queries_in_every_mode(void) {
                 if (cm == SVDAG_COUNTERS_NONE && am == SVDAG_ATTRIBUTES_LOD) continue;
                 fixture f;
                 uint64_t seed = 77 + d * 11 + (uint64_t)cm * 3 + (uint64_t)am;
-                fixture_build(&f, depths[d], (svdag_counter_mode)cm, (svdag_attribute_mode)am, seed);
+                fixture_build(&f, depths[d], (svdag_counter_mode)cm, (svdag_attribute_mode)am,
+                              seed);
                 for (uint32_t p = 0; p < PARTS && f.reader; p++)
                     for (size_t b = 0; b < sizeof budgets / sizeof *budgets; b++) {
                         /* A full table at depth 12 would be 8^10 entries. */

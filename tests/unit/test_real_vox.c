@@ -27,8 +27,8 @@ static int build_and_check(const char *path, svdag_counter_mode cm, svdag_attrib
     for (size_t i = 0; i < n; i++) memcpy(rgb + 3 * i, rgba + 4 * i, 3);
     int with_rgb = cm != SVDAG_COUNTERS_NONE;
     size_t size = reference_build_and_check(xyz, rgb, n, depth, cm, am, with_rgb, 3);
-    printf("     %s: %zu voxels, depth %u, counters %d, attributes %d, %zu bytes\n", path, n,
-           depth, (int)cm, (int)am, size);
+    printf("     %s: %zu voxels, depth %u, counters %d, attributes %d, %zu bytes\n", path, n, depth,
+           (int)cm, (int)am, size);
     svdag_vox_scene_destroy(scene);
     free(xyz);
     free(rgba);

@@ -88,12 +88,14 @@ static void *build(const svdag_builder_options *o, const uint32_t *part_depths, 
                    voxels *const *lists, const step *steps, size_t step_count, size_t *out_size) {
     svdag_builder *b = NULL;
     CHECK_RESULT(svdag_builder_create(o, &b), SVDAG_OK);
-    for (uint32_t p = 0; p < parts; p++) CHECK_RESULT(svdag_builder_add_part(b, part_depths[p], NULL), SVDAG_OK);
+    for (uint32_t p = 0; p < parts; p++)
+        CHECK_RESULT(svdag_builder_add_part(b, part_depths[p], NULL), SVDAG_OK);
     for (size_t s = 0; s < step_count; s++) {
         const voxels *v = lists[steps[s].part];
-        CHECK_RESULT(svdag_builder_add_voxels(b, steps[s].part, v->xyz + 3 * steps[s].first,
-                                              o->attribute.channel_count ? v->rgb + 3 * steps[s].first : NULL,
-                                              steps[s].count),
+        CHECK_RESULT(svdag_builder_add_voxels(
+                         b, steps[s].part, v->xyz + 3 * steps[s].first,
+                         o->attribute.channel_count ? v->rgb + 3 * steps[s].first : NULL,
+                         steps[s].count),
                      SVDAG_OK);
     }
     CHECK_RESULT(svdag_builder_build(b), SVDAG_OK);
@@ -151,7 +153,8 @@ static void ordered_input_builds_the_same_file_in_every_mode(void) {
             for (int am = 0; am <= 1; am++)
                 for (int rgb = 0; rgb <= 1; rgb++) {
                     if (cm == SVDAG_COUNTERS_NONE && (am || rgb)) continue;
-                    uint64_t seed = 500 + d * 17 + (uint64_t)cm * 5 + (uint64_t)am * 2 + (uint64_t)rgb;
+                    uint64_t seed =
+                        500 + d * 17 + (uint64_t)cm * 5 + (uint64_t)am * 2 + (uint64_t)rgb;
                     uint32_t D = depths[d];
                     uint32_t pd[3] = {D, D > 3 ? D - 2 : D, D};
                     voxels v[3] = {ordered_voxels(&seed, pd[0], D > 4 ? 5000 : 60),
@@ -177,14 +180,16 @@ static void broken_order_falls_back_to_the_sorting_build(void) {
     for (int p = 0; p < 2; p++) unique(&v[p]);
     const int rgbs[] = {0, 1};
     for (int ri = 0; ri < 2; ri++) {
-        svdag_builder_options o = mode(11, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, rgbs[ri]);
+        svdag_builder_options o =
+            mode(11, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, rgbs[ri]);
         size_t n0 = v[0].n, n1 = v[1].n;
         /* The order breaks: inside one call (a later range first), across
          * calls, between parts (part 1 then part 0 again), and right at the
          * start. */
         step a[] = {{0, n0 / 2, n0 - n0 / 2}, {0, 0, n0 / 2}, {1, 0, n1}};
         check_same(&o, pd, 2, v, a, 3, seed);
-        step b[] = {{0, 0, n0 / 2}, {1, 0, n1 / 2}, {0, n0 / 2, n0 - n0 / 2}, {1, n1 / 2, n1 - n1 / 2}};
+        step b[] = {
+            {0, 0, n0 / 2}, {1, 0, n1 / 2}, {0, n0 / 2, n0 - n0 / 2}, {1, n1 / 2, n1 - n1 / 2}};
         check_same(&o, pd, 2, v, b, 4, seed);
         step c[] = {{0, 0, n0 - 1}, {0, 0, 1}, {0, n0 - 1, 1}, {1, 0, n1}};
         check_same(&o, pd, 2, v, c, 4, seed);
@@ -203,7 +208,8 @@ int main(int argc, char **argv) {
     static const test_case tests[] = {
         {"ordered_input_builds_the_same_file_in_every_mode",
          ordered_input_builds_the_same_file_in_every_mode},
-        {"broken_order_falls_back_to_the_sorting_build", broken_order_falls_back_to_the_sorting_build},
+        {"broken_order_falls_back_to_the_sorting_build",
+         broken_order_falls_back_to_the_sorting_build},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
 }

@@ -59,7 +59,9 @@ static void feed_in_pieces(svdag_codec codec) {
         if (piece > size - pos) piece = size - pos;
         svdag_error err;
         svdag_result res = svdag_reader_append(r, file + pos, piece, &err);
-        if (res) fprintf(stderr, "append: %s [%s] %s\n", svdag_result_string(res), err.rule, err.message);
+        if (res)
+            fprintf(stderr, "append: %s [%s] %s\n", svdag_result_string(res), err.rule,
+                    err.message);
         CHECK_RESULT(res, SVDAG_OK);
         pos += piece;
         uint32_t levels = svdag_reader_available_levels(r);
@@ -73,8 +75,8 @@ static void feed_in_pieces(svdag_codec codec) {
             for (int k = 0; k < 20; k++) {
                 size_t i = (size_t)(test_rand(&seed) % n);
                 svdag_node_ref a, b;
-                CHECK_RESULT(svdag_reader_node_at(r, 0, xyz[3 * i], xyz[3 * i + 1],
-                                                  xyz[3 * i + 2], levels - 1, &a),
+                CHECK_RESULT(svdag_reader_node_at(r, 0, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2],
+                                                  levels - 1, &a),
                              SVDAG_OK);
                 CHECK_RESULT(svdag_reader_node_at(whole, 0, xyz[3 * i], xyz[3 * i + 1],
                                                   xyz[3 * i + 2], levels - 1, &b),
@@ -83,9 +85,9 @@ static void feed_in_pieces(svdag_codec codec) {
                 CHECK_EQ_U64(a.child_mask, b.child_mask);
                 CHECK_EQ_U64(a.attribute_index, b.attribute_index);
                 uint8_t found;
-                CHECK_RESULT(svdag_reader_contains(r, 0, xyz[3 * i], xyz[3 * i + 1],
-                                                   xyz[3 * i + 2], &found),
-                             SVDAG_ERR_NOT_AVAILABLE);
+                CHECK_RESULT(
+                    svdag_reader_contains(r, 0, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], &found),
+                    SVDAG_ERR_NOT_AVAILABLE);
             }
         }
     }
@@ -95,9 +97,9 @@ static void feed_in_pieces(svdag_codec codec) {
     CHECK_EQ_U64(svdag_reader_available_levels(r), info.level_count);
     for (size_t i = 0; i < n; i += 13) {
         uint64_t a = 1, b = 2;
-        CHECK_RESULT(svdag_reader_attribute_index(r, 0, xyz[3 * i], xyz[3 * i + 1],
-                                                  xyz[3 * i + 2], &a),
-                     SVDAG_OK);
+        CHECK_RESULT(
+            svdag_reader_attribute_index(r, 0, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], &a),
+            SVDAG_OK);
         svdag_reader_attribute_index(whole, 0, xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], &b);
         CHECK_EQ_U64(a, b);
         uint8_t ca[3], cb[3];
@@ -146,9 +148,9 @@ static void prefix_of_first_levels_reports_their_depth(void) {
         CHECK(strcmp(err.rule, "STRM-003") == 0);
         /* The complete-file open of the same prefix must say truncated. */
         svdag_reader *t = NULL;
-        CHECK_RESULT(svdag_reader_open_memory(file, (size_t)(s.offset + s.stored_length), NULL,
-                                              &t, NULL),
-                     SVDAG_ERR_TRUNCATED);
+        CHECK_RESULT(
+            svdag_reader_open_memory(file, (size_t)(s.offset + s.stored_length), NULL, &t, NULL),
+            SVDAG_ERR_TRUNCATED);
         CHECK(t == NULL);
         svdag_reader_close(r);
     }

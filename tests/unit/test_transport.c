@@ -61,7 +61,8 @@ static built build_both(uint32_t depth, int cm, int am, int rgb, uint64_t seed, 
     svdag_write_options w = {.struct_size = sizeof w};
     CHECK_RESULT(svdag_builder_write_memory(b, &w, &out.dag, &out.dag_size, NULL), SVDAG_OK);
     w.geometry = SVDAG_GEOMETRY_TRANSPORT;
-    CHECK_RESULT(svdag_builder_write_memory(b, &w, &out.transport, &out.transport_size, NULL), SVDAG_OK);
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &out.transport, &out.transport_size, NULL),
+                 SVDAG_OK);
     svdag_builder_destroy(b);
     return out;
 }
@@ -121,7 +122,7 @@ static void check_same_reader(const svdag_reader *a, const svdag_reader *b) {
         CHECK_RESULT(svdag_reader_foreach_voxel(b, p, collect, &vb), SVDAG_OK);
         CHECK_EQ_U64(va.n, vb.n);
         CHECK(va.n == vb.n && (!va.n || (memcmp(va.xyz, vb.xyz, 12 * va.n) == 0 &&
-                                          memcmp(va.index, vb.index, 8 * va.n) == 0)));
+                                         memcmp(va.index, vb.index, 8 * va.n) == 0)));
         for (size_t i = 0; i < va.n && i < 64 && ia.attribute_stream_count; i++) {
             uint8_t ca[3], cb[3];
             CHECK_RESULT(svdag_reader_attribute(a, 0, va.index[i], ca, 3), SVDAG_OK);
@@ -143,14 +144,17 @@ static void transport_opens_to_the_same_dag_in_every_mode(void) {
             for (int am = 0; am <= 1; am++) {
                 if (cm == SVDAG_COUNTERS_NONE && am) continue;
                 int rgb = cm != SVDAG_COUNTERS_NONE;
-                built f = build_both(depths[d], cm, am, rgb, 40 + d * 7 + (uint64_t)cm * 2 + (uint64_t)am,
-                                     depths[d] > 4 ? 6000 : 40);
+                built f =
+                    build_both(depths[d], cm, am, rgb, 40 + d * 7 + (uint64_t)cm * 2 + (uint64_t)am,
+                               depths[d] > 4 ? 6000 : 40);
                 svdag_reader *a = NULL, *b = NULL;
                 svdag_error e;
                 CHECK_RESULT(svdag_reader_open_memory(f.dag, f.dag_size, NULL, &a, NULL), SVDAG_OK);
                 CHECK_RESULT(svdag_reader_open_memory(f.transport, f.transport_size, NULL, &b, &e),
                              SVDAG_OK);
-                if (!b) fprintf(stderr, "depth %u counters %d lod %d: [%s] %s\n", depths[d], cm, am, e.rule, e.message);
+                if (!b)
+                    fprintf(stderr, "depth %u counters %d lod %d: [%s] %s\n", depths[d], cm, am,
+                            e.rule, e.message);
                 if (a && b) check_same_reader(a, b);
                 svdag_reader_close(a);
                 svdag_reader_close(b);
@@ -161,7 +165,8 @@ static void transport_opens_to_the_same_dag_in_every_mode(void) {
 static void transport_streams_and_completes_with_the_last_level(void) {
     built f = build_both(10, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 1, 3, 5000);
     svdag_reader *full = NULL, *s = NULL;
-    CHECK_RESULT(svdag_reader_open_memory(f.transport, f.transport_size, NULL, &full, NULL), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_open_memory(f.transport, f.transport_size, NULL, &full, NULL),
+                 SVDAG_OK);
     CHECK_RESULT(svdag_reader_open_prefix(NULL, &s), SVDAG_OK);
     const uint8_t *p = f.transport;
     size_t step = 97, done = 0;
@@ -203,7 +208,8 @@ static void damaged_transport_bytes_fail_cleanly(void) {
         while (pf.sections[i].type != CODED_TYPE) i = (i + 1) % pf.count;
         uint64_t off = patch_get64(patch_entry(copy, i) + PATCH_DIR_OFFSET);
         size_t len = pf.sections[i].length;
-        if (len > 16) copy[off + 16 + test_rand(&seed) % (len - 16)] ^= (uint8_t)(1 + test_rand(&seed) % 255);
+        if (len > 16)
+            copy[off + 16 + test_rand(&seed) % (len - 16)] ^= (uint8_t)(1 + test_rand(&seed) % 255);
         svdag_reader *r = NULL;
         svdag_result res = svdag_reader_open_memory(copy, f.transport_size, &o, &r, NULL);
         CHECK(res == SVDAG_OK || res == SVDAG_ERR_CODEC || res == SVDAG_ERR_MALFORMED ||
@@ -240,7 +246,8 @@ static void validation_skips_coded_levels_without_a_part_table(void) {
 
 int main(int argc, char **argv) {
     static const test_case tests[] = {
-        {"transport_opens_to_the_same_dag_in_every_mode", transport_opens_to_the_same_dag_in_every_mode},
+        {"transport_opens_to_the_same_dag_in_every_mode",
+         transport_opens_to_the_same_dag_in_every_mode},
         {"transport_streams_and_completes_with_the_last_level",
          transport_streams_and_completes_with_the_last_level},
         {"damaged_transport_bytes_fail_cleanly", damaged_transport_bytes_fail_cleanly},

@@ -12,32 +12,32 @@
 
 extern int test_failures;
 
-#define CHECK(cond)                                                                  \
-    do {                                                                             \
-        if (!(cond)) {                                                               \
-            fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); \
-            test_failures++;                                                         \
-        }                                                                            \
+#define CHECK(cond)                                                                                \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond);               \
+            test_failures++;                                                                       \
+        }                                                                                          \
     } while (0)
 
-#define CHECK_EQ_U64(a, b)                                                                   \
-    do {                                                                                     \
-        unsigned long long va_ = (unsigned long long)(a), vb_ = (unsigned long long)(b);     \
-        if (va_ != vb_) {                                                                    \
-            fprintf(stderr, "%s:%d: CHECK failed: %s == %s (%llu vs %llu)\n", __FILE__,      \
-                    __LINE__, #a, #b, va_, vb_);                                             \
-            test_failures++;                                                                 \
-        }                                                                                    \
+#define CHECK_EQ_U64(a, b)                                                                         \
+    do {                                                                                           \
+        unsigned long long va_ = (unsigned long long)(a), vb_ = (unsigned long long)(b);           \
+        if (va_ != vb_) {                                                                          \
+            fprintf(stderr, "%s:%d: CHECK failed: %s == %s (%llu vs %llu)\n", __FILE__, __LINE__,  \
+                    #a, #b, va_, vb_);                                                             \
+            test_failures++;                                                                       \
+        }                                                                                          \
     } while (0)
 
-#define CHECK_RESULT(expr, expected)                                                       \
-    do {                                                                                   \
-        svdag_result r_ = (expr);                                                          \
-        if (r_ != (expected)) {                                                            \
-            fprintf(stderr, "%s:%d: %s returned %d (%s), expected %s\n", __FILE__,         \
-                    __LINE__, #expr, (int)r_, svdag_result_string(r_), #expected);         \
-            test_failures++;                                                               \
-        }                                                                                  \
+#define CHECK_RESULT(expr, expected)                                                               \
+    do {                                                                                           \
+        svdag_result r_ = (expr);                                                                  \
+        if (r_ != (expected)) {                                                                    \
+            fprintf(stderr, "%s:%d: %s returned %d (%s), expected %s\n", __FILE__, __LINE__,       \
+                    #expr, (int)r_, svdag_result_string(r_), #expected);                           \
+            test_failures++;                                                                       \
+        }                                                                                          \
     } while (0)
 
 typedef struct test_case {

@@ -109,7 +109,8 @@ static void every_independent_problem_is_reported(void) {
     if (meta < 0 || raw <= 0 || level <= 0) return;
     d[section_offset(d, meta) + 12] ^= 0x5A;
     uint8_t *before = patch_entry(d, (uint32_t)raw - 1);
-    uint64_t end = patch_get64(before + PATCH_DIR_OFFSET) + patch_get64(before + PATCH_DIR_STORED_LENGTH);
+    uint64_t end =
+        patch_get64(before + PATCH_DIR_OFFSET) + patch_get64(before + PATCH_DIR_STORED_LENGTH);
     CHECK(end < section_offset(d, raw)); /* the writer pads to 64 bytes */
     d[end] = 0x01;
     uint8_t *le = patch_entry(d, (uint32_t)level);

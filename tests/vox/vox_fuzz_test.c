@@ -11,8 +11,7 @@
 
 static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
 
-static uint32_t next_random(void)
-{
+static uint32_t next_random(void) {
     /* xorshift64* */
     rng_state ^= rng_state >> 12;
     rng_state ^= rng_state << 25;
@@ -20,15 +19,11 @@ static uint32_t next_random(void)
     return (uint32_t)((rng_state * 0x2545f4914f6cdd1dull) >> 32);
 }
 
-static size_t random_below(size_t n)
-{
-    return n ? (size_t)next_random() % n : 0;
-}
+static size_t random_below(size_t n) { return n ? (size_t)next_random() % n : 0; }
 
 static unsigned long inputs_tried, inputs_loaded;
 
-static void check_one(const uint8_t *data, size_t size)
-{
+static void check_one(const uint8_t *data, size_t size) {
     svdag_vox_options opts;
     memset(&opts, 0, sizeof(opts));
     /* Small limits keep each case fast; mutated counts then hit the limits
@@ -44,15 +39,15 @@ static void check_one(const uint8_t *data, size_t size)
     if (r != SVDAG_OK) {
         VT_CHECK(s == NULL);
         VT_CHECK(err[0] != '\0');
-        VT_CHECK(r == SVDAG_ERR_OUT_OF_MEMORY || r == SVDAG_ERR_MALFORMED || r == SVDAG_ERR_TRUNCATED ||
-                 r == SVDAG_ERR_UNSUPPORTED_VERSION || r == SVDAG_ERR_LIMIT_EXCEEDED);
+        VT_CHECK(r == SVDAG_ERR_OUT_OF_MEMORY || r == SVDAG_ERR_MALFORMED ||
+                 r == SVDAG_ERR_TRUNCATED || r == SVDAG_ERR_UNSUPPORTED_VERSION ||
+                 r == SVDAG_ERR_LIMIT_EXCEEDED);
         VT_CHECK(err_error.result == r);
         return;
     }
     inputs_loaded++;
     VT_CHECK(s != NULL);
-    if (!s)
-        return;
+    if (!s) return;
     VT_CHECK(s->voxel_count <= s->placed_voxel_count);
     VT_CHECK(s->placed_voxel_count <= opts.max_voxels);
     VT_CHECK(s->instance_count <= opts.max_instances);
@@ -62,16 +57,14 @@ static void check_one(const uint8_t *data, size_t size)
         VT_CHECK(s->z[k] >= s->bbox_min[2] && s->z[k] <= s->bbox_max[2]);
         uint8_t i = s->palette_index[k];
         VT_CHECK(i != 0 && s->r[k] == s->palette[i][0] && s->a[k] == s->palette[i][3]);
-        if (vt_failures > 20)
-            break;
+        if (vt_failures > 20) break;
     }
     svdag_vox_scene_destroy(s);
 }
 
 /* Offsets of the size fields of the top-level chunks: mutating them
  * exercises the bounds checks far more often than random positions. */
-static size_t collect_size_fields(const uint8_t *data, size_t size, size_t *out, size_t max)
-{
+static size_t collect_size_fields(const uint8_t *data, size_t size, size_t *out, size_t max) {
     size_t n = 0, pos = 20;
     while (pos + 12 <= size && n + 2 <= max) {
         out[n++] = pos + 4;
@@ -81,18 +74,16 @@ static size_t collect_size_fields(const uint8_t *data, size_t size, size_t *out,
         uint32_t children = (uint32_t)data[pos + 8] | (uint32_t)data[pos + 9] << 8 |
                             (uint32_t)data[pos + 10] << 16 | (uint32_t)data[pos + 11] << 24;
         /* Fields just inside the content (counts, ids, dict lengths). */
-        for (size_t f = 12; f < 40 && f < 12u + content && n < max; f += 4)
-            out[n++] = pos + f;
+        for (size_t f = 12; f < 40 && f < 12u + content && n < max; f += 4) out[n++] = pos + f;
         pos += 12u + (size_t)content + children;
     }
     return n;
 }
 
-static void mutate(uint8_t *buf, size_t size, const size_t *fields, size_t field_count)
-{
-    static const uint32_t interesting[] = {0u, 1u, 2u, 3u, 4u, 7u, 8u, 255u, 256u, 1023u, 1024u,
-                                           0x7fffffffu, 0x80000000u, 0xffffffffu, 0xfffffffeu,
-                                           0x10000u, 52u, 17u, 127u};
+static void mutate(uint8_t *buf, size_t size, const size_t *fields, size_t field_count) {
+    static const uint32_t interesting[] = {
+        0u,    1u,          2u,          3u,          4u,          7u,       8u,  255u, 256u, 1023u,
+        1024u, 0x7fffffffu, 0x80000000u, 0xffffffffu, 0xfffffffeu, 0x10000u, 52u, 17u,  127u};
     int edits = 1 + (int)random_below(4);
     for (int e = 0; e < edits; e++) {
         uint32_t kind = next_random() % 4;
@@ -103,20 +94,16 @@ static void mutate(uint8_t *buf, size_t size, const size_t *fields, size_t field
         } else if (size >= 4) {
             size_t at = (kind == 2 && field_count) ? fields[random_below(field_count)]
                                                    : random_below(size - 3);
-            if (at + 4 > size)
-                continue;
+            if (at + 4 > size) continue;
             uint32_t v = interesting[random_below(sizeof(interesting) / sizeof(interesting[0]))];
-            if (next_random() & 1)
-                v = (uint32_t)((int64_t)v + (int64_t)(next_random() % 9) - 4);
-            for (int b = 0; b < 4; b++)
-                buf[at + (size_t)b] = (uint8_t)(v >> (8 * b));
+            if (next_random() & 1) v = (uint32_t)((int64_t)v + (int64_t)(next_random() % 9) - 4);
+            for (int b = 0; b < 4; b++) buf[at + (size_t)b] = (uint8_t)(v >> (8 * b));
         }
     }
 }
 
 static void fuzz_input(const char *name, const uint8_t *data, size_t size, unsigned mutations,
-                       size_t max_truncations)
-{
+                       size_t max_truncations) {
     int before = vt_failures;
     unsigned long loaded_before = inputs_loaded, tried_before = inputs_tried;
 
@@ -150,8 +137,7 @@ static void fuzz_input(const char *name, const uint8_t *data, size_t size, unsig
            inputs_tried - tried_before, inputs_loaded - loaded_before);
 }
 
-static void build_scene(vt_buf *buf)
-{
+static void build_scene(vt_buf *buf) {
     static const uint8_t m0[] = {0, 0, 0, 10, 2, 0, 0, 11, 0, 2, 0, 12};
     static const uint8_t m1[] = {0, 0, 0, 20, 3, 1, 1, 21, 1, 0, 1, 22};
     vt_begin_main(buf, 150);
@@ -169,8 +155,7 @@ static void build_scene(vt_buf *buf)
     vt_put_layer(buf, 1, 1);
     uint8_t entries[256][4];
     for (int k = 0; k < 256; k++)
-        for (int c = 0; c < 4; c++)
-            entries[k][c] = (uint8_t)(k * (c + 1));
+        for (int c = 0; c < 4; c++) entries[k][c] = (uint8_t)(k * (c + 1));
     vt_put_rgba(buf, (const uint8_t(*)[4])entries);
     size_t c = vt_begin_chunk(buf, "NOTE");
     vt_put_i32(buf, 1);
@@ -179,8 +164,7 @@ static void build_scene(vt_buf *buf)
     vt_end_main(buf);
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     vt_buf scene = {0};
     build_scene(&scene);
     fuzz_input("synthetic scene", scene.data, scene.size, 20000, 100000);

@@ -12,7 +12,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { MAX_REF_NODES = 1 << 16, MAX_REF_MODELS = 1 << 16 };
+enum {
+    MAX_REF_NODES = 1 << 16,
+    MAX_REF_MODELS = 1 << 16
+};
 
 typedef struct ref_model {
     int size[3];
@@ -51,8 +54,7 @@ typedef struct reference {
     uint32_t instance_count;
 } reference;
 
-static int32_t rd32(const uint8_t *p)
-{
+static int32_t rd32(const uint8_t *p) {
     uint32_t u = (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
     int32_t v;
     memcpy(&v, &u, 4);
@@ -63,14 +65,11 @@ static int32_t rd32(const uint8_t *p)
  * leaves out empty). The shared files are well formed; this walker does not
  * defend against damage. */
 static const uint8_t *read_dict(const uint8_t *p, const char *key, char *out, size_t out_size,
-                                const char *key2, char *out2)
-{
+                                const char *key2, char *out2) {
     int n = rd32(p);
     p += 4;
-    if (out)
-        out[0] = '\0';
-    if (out2)
-        out2[0] = '\0';
+    if (out) out[0] = '\0';
+    if (out2) out2[0] = '\0';
     for (int i = 0; i < n; i++) {
         int kl = rd32(p);
         const char *k = (const char *)p + 4;
@@ -79,10 +78,8 @@ static const uint8_t *read_dict(const uint8_t *p, const char *key, char *out, si
         const char *v = (const char *)p + 4;
         p += 4 + vl;
         char *dst = NULL;
-        if (key && (size_t)kl == strlen(key) && memcmp(k, key, (size_t)kl) == 0)
-            dst = out;
-        if (key2 && (size_t)kl == strlen(key2) && memcmp(k, key2, (size_t)kl) == 0)
-            dst = out2;
+        if (key && (size_t)kl == strlen(key) && memcmp(k, key, (size_t)kl) == 0) dst = out;
+        if (key2 && (size_t)kl == strlen(key2) && memcmp(k, key2, (size_t)kl) == 0) dst = out2;
         if (dst && (size_t)vl < out_size) {
             memcpy(dst, v, (size_t)vl);
             dst[vl] = '\0';
@@ -91,20 +88,16 @@ static const uint8_t *read_dict(const uint8_t *p, const char *key, char *out, si
     return p;
 }
 
-static void rotation_matrix(int bits, double m[3][3])
-{
+static void rotation_matrix(int bits, double m[3][3]) {
     memset(m, 0, 9 * sizeof(double));
     int c0 = bits & 3, c1 = (bits >> 2) & 3, c2 = 3 - c0 - c1;
     int cols[3] = {c0, c1, c2};
-    for (int row = 0; row < 3; row++)
-        m[row][cols[row]] = (bits >> (4 + row)) & 1 ? -1.0 : 1.0;
+    for (int row = 0; row < 3; row++) m[row][cols[row]] = (bits >> (4 + row)) & 1 ? -1.0 : 1.0;
 }
 
-static int walk_chunks(reference *ref)
-{
+static int walk_chunks(reference *ref) {
     const uint8_t *d = ref->data;
-    if (ref->size < 20 || memcmp(d, "VOX ", 4) != 0 || memcmp(d + 8, "MAIN", 4) != 0)
-        return 0;
+    if (ref->size < 20 || memcmp(d, "VOX ", 4) != 0 || memcmp(d + 8, "MAIN", 4) != 0) return 0;
     size_t end = 20 + (size_t)rd32(d + 12) + (size_t)rd32(d + 16);
     size_t pos = 20 + (size_t)rd32(d + 12);
     int pending[3] = {0, 0, 0};
@@ -113,8 +106,7 @@ static int walk_chunks(reference *ref)
         size_t content = (size_t)rd32(d + pos + 4), children = (size_t)rd32(d + pos + 8);
         const uint8_t *id = d + pos;
         if (memcmp(id, "SIZE", 4) == 0) {
-            for (int i = 0; i < 3; i++)
-                pending[i] = rd32(c + 4 * i);
+            for (int i = 0; i < 3; i++) pending[i] = rd32(c + 4 * i);
         } else if (memcmp(id, "XYZI", 4) == 0) {
             ref_model *m = &ref->models[ref->model_count++];
             memcpy(m->size, pending, sizeof(pending));
@@ -122,22 +114,18 @@ static int walk_chunks(reference *ref)
             m->entries = c + 4;
         } else if (memcmp(id, "RGBA", 4) == 0) {
             ref->has_rgba = 1;
-            for (int i = 1; i < 256; i++)
-                memcpy(ref->palette[i], c + 4 * (i - 1), 4);
+            for (int i = 1; i < 256; i++) memcpy(ref->palette[i], c + 4 * (i - 1), 4);
         } else if (memcmp(id, "LAYR", 4) == 0) {
             char hidden[8];
             int layer = rd32(c);
             read_dict(c + 4, "_hidden", hidden, sizeof(hidden), NULL, NULL);
-            if (layer >= 0 && layer < 256)
-                ref->hidden_layer[layer] = hidden[0] == '1';
+            if (layer >= 0 && layer < 256) ref->hidden_layer[layer] = hidden[0] == '1';
         } else if (memcmp(id, "nTRN", 4) == 0 || memcmp(id, "nGRP", 4) == 0 ||
                    memcmp(id, "nSHP", 4) == 0) {
             int node_id = rd32(c);
-            if (node_id < 0 || node_id >= MAX_REF_NODES)
-                return 0;
+            if (node_id < 0 || node_id >= MAX_REF_NODES) return 0;
             ref_node *n = &ref->nodes[node_id];
-            if (node_id >= ref->node_count)
-                ref->node_count = node_id + 1;
+            if (node_id >= ref->node_count) ref->node_count = node_id + 1;
             if (id[1] == 'T') {
                 char hidden[8], r[64], t[64];
                 const uint8_t *p = read_dict(c + 4, "_hidden", hidden, sizeof(hidden), NULL, NULL);
@@ -149,11 +137,9 @@ static int walk_chunks(reference *ref)
                 rotation_matrix(4, n->rot);
                 if (frames > 0) {
                     read_dict(p + 16, "_r", r, sizeof(t), "_t", t);
-                    if (r[0])
-                        rotation_matrix(atoi(r), n->rot);
+                    if (r[0]) rotation_matrix(atoi(r), n->rot);
                     long long tx = 0, ty = 0, tz = 0;
-                    if (t[0] && sscanf(t, "%lld %lld %lld", &tx, &ty, &tz) != 3)
-                        return 0;
+                    if (t[0] && sscanf(t, "%lld %lld %lld", &tx, &ty, &tz) != 3) return 0;
                     n->t[0] = (double)tx;
                     n->t[1] = (double)ty;
                     n->t[2] = (double)tz;
@@ -163,8 +149,7 @@ static int walk_chunks(reference *ref)
                 n->type = 2;
                 n->child_count = rd32(p);
                 n->children = calloc((size_t)n->child_count + 1, sizeof(int));
-                for (int i = 0; i < n->child_count; i++)
-                    n->children[i] = rd32(p + 4 + 4 * i);
+                for (int i = 0; i < n->child_count; i++) n->children[i] = rd32(p + 4 + 4 * i);
             } else {
                 const uint8_t *p = read_dict(c + 4, NULL, NULL, 0, NULL, NULL);
                 n->type = 3;
@@ -176,13 +161,11 @@ static int walk_chunks(reference *ref)
     return 1;
 }
 
-static void add_voxel(reference *ref, double x, double y, double z, uint8_t index)
-{
+static void add_voxel(reference *ref, double x, double y, double z, uint8_t index) {
     if (ref->voxel_count == ref->voxel_capacity) {
         ref->voxel_capacity = ref->voxel_capacity ? 2 * ref->voxel_capacity : 4096;
         ref->voxels = realloc(ref->voxels, ref->voxel_capacity * sizeof(ref_voxel));
-        if (!ref->voxels)
-            exit(2);
+        if (!ref->voxels) exit(2);
     }
     ref_voxel *v = &ref->voxels[ref->voxel_count];
     v->x = (int32_t)x;
@@ -194,21 +177,18 @@ static void add_voxel(reference *ref, double x, double y, double z, uint8_t inde
 }
 
 static void place_model(reference *ref, int model, double rot[3][3], const double t[3],
-                        int centered)
-{
+                        int centered) {
     const ref_model *m = &ref->models[model];
     ref->instance_count++;
     for (uint32_t e = 0; e < m->count; e++) {
         const uint8_t *v = m->entries + 4 * e;
-        if (v[3] == 0)
-            continue;
+        if (v[3] == 0) continue;
         if (!centered) {
             add_voxel(ref, v[0], v[1], v[2], v[3]);
             continue;
         }
         double c[3];
-        for (int i = 0; i < 3; i++)
-            c[i] = v[i] + 0.5 - floor(m->size[i] / 2.0);
+        for (int i = 0; i < 3; i++) c[i] = v[i] + 0.5 - floor(m->size[i] / 2.0);
         double w[3];
         for (int i = 0; i < 3; i++)
             w[i] = floor(rot[i][0] * c[0] + rot[i][1] * c[1] + rot[i][2] * c[2]) + t[i];
@@ -216,33 +196,28 @@ static void place_model(reference *ref, int model, double rot[3][3], const doubl
     }
 }
 
-static void traverse(reference *ref, int node_id, double rot[3][3], const double t[3])
-{
+static void traverse(reference *ref, int node_id, double rot[3][3], const double t[3]) {
     const ref_node *n = &ref->nodes[node_id];
     if (n->type == 1) {
-        if (n->hidden || (n->layer >= 0 && n->layer < 256 && ref->hidden_layer[n->layer]))
-            return;
+        if (n->hidden || (n->layer >= 0 && n->layer < 256 && ref->hidden_layer[n->layer])) return;
         double r2[3][3], t2[3];
         for (int i = 0; i < 3; i++) {
             t2[i] = t[i];
             for (int j = 0; j < 3; j++) {
                 r2[i][j] = 0;
-                for (int k = 0; k < 3; k++)
-                    r2[i][j] += rot[i][k] * n->rot[k][j];
+                for (int k = 0; k < 3; k++) r2[i][j] += rot[i][k] * n->rot[k][j];
                 t2[i] += rot[i][j] * n->t[j];
             }
         }
         traverse(ref, n->child, r2, t2);
     } else if (n->type == 2) {
-        for (int i = 0; i < n->child_count; i++)
-            traverse(ref, n->children[i], rot, t);
+        for (int i = 0; i < n->child_count; i++) traverse(ref, n->children[i], rot, t);
     } else if (n->type == 3) {
         place_model(ref, n->model, rot, t, 1);
     }
 }
 
-static int compare_ref(const void *pa, const void *pb)
-{
+static int compare_ref(const void *pa, const void *pb) {
     const ref_voxel *a = pa, *b = pb;
     if (a->x != b->x) return a->x < b->x ? -1 : 1;
     if (a->y != b->y) return a->y < b->y ? -1 : 1;
@@ -251,22 +226,19 @@ static int compare_ref(const void *pa, const void *pb)
 }
 
 /* Keeps the last emitted voxel of each position, sorted by position. */
-static size_t resolve_overlaps(reference *ref)
-{
+static size_t resolve_overlaps(reference *ref) {
     qsort(ref->voxels, ref->voxel_count, sizeof(ref_voxel), compare_ref);
     size_t out = 0;
     for (size_t i = 0; i < ref->voxel_count; i++) {
         const ref_voxel *v = &ref->voxels[i];
         int last = i + 1 == ref->voxel_count || ref->voxels[i + 1].x != v->x ||
                    ref->voxels[i + 1].y != v->y || ref->voxels[i + 1].z != v->z;
-        if (last)
-            ref->voxels[out++] = *v;
+        if (last) ref->voxels[out++] = *v;
     }
     return out;
 }
 
-static void check_file(const char *dir, const char *name)
-{
+static void check_file(const char *dir, const char *name) {
     char path[4096];
     snprintf(path, sizeof(path), "%s/%s", dir, name);
     int before = vt_failures;
@@ -281,13 +253,11 @@ static void check_file(const char *dir, const char *name)
         vt_failures++;
         goto done;
     }
-    if (!ref->has_rgba)
-        vt_default_palette_by_rule(ref->palette);
+    if (!ref->has_rgba) vt_default_palette_by_rule(ref->palette);
 
     double identity[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, zero[3] = {0, 0, 0};
     if (ref->node_count == 0) {
-        for (int m = 0; m < ref->model_count; m++)
-            place_model(ref, m, identity, zero, 0);
+        for (int m = 0; m < ref->model_count; m++) place_model(ref, m, identity, zero, 0);
     } else {
         traverse(ref, 0, identity, zero);
     }
@@ -325,9 +295,9 @@ static void check_file(const char *dir, const char *name)
             const ref_voxel *a = &got[k], *e = &ref->voxels[k];
             if (a->x != e->x || a->y != e->y || a->z != e->z || a->index != e->index) {
                 if (mismatches++ < 5)
-                    fprintf(stderr, "%s: voxel %zu is %d %d %d #%d, expected %d %d %d #%d\n",
-                            name, k, (int)a->x, (int)a->y, (int)a->z, a->index, (int)e->x,
-                            (int)e->y, (int)e->z, e->index);
+                    fprintf(stderr, "%s: voxel %zu is %d %d %d #%d, expected %d %d %d #%d\n", name,
+                            k, (int)a->x, (int)a->y, (int)a->z, a->index, (int)e->x, (int)e->y,
+                            (int)e->z, e->index);
             }
             /* The colour must be the palette entry of that index. */
             uint32_t i = a->seq;
@@ -383,8 +353,8 @@ static void check_file(const char *dir, const char *name)
         VT_CHECK_EQ_INT(s->voxel_count, s->placed_voxel_count);
     }
 
-    printf("  %-32s v%u models %3u instances %3u voxels %7zu bbox %d %d %d .. %d %d %d%s\n",
-           name, (unsigned)s->version, (unsigned)s->model_count, (unsigned)s->instance_count,
+    printf("  %-32s v%u models %3u instances %3u voxels %7zu bbox %d %d %d .. %d %d %d%s\n", name,
+           (unsigned)s->version, (unsigned)s->model_count, (unsigned)s->instance_count,
            s->voxel_count, (int)s->bbox_min[0], (int)s->bbox_min[1], (int)s->bbox_min[2],
            (int)s->bbox_max[0], (int)s->bbox_max[1], (int)s->bbox_max[2],
            s->has_palette_chunk ? "" : " (default palette)");
@@ -392,8 +362,7 @@ static void check_file(const char *dir, const char *name)
 
 done:
     if (ref->nodes)
-        for (int i = 0; i < ref->node_count; i++)
-            free(ref->nodes[i].children);
+        for (int i = 0; i < ref->node_count; i++) free(ref->nodes[i].children);
     free(ref->nodes);
     free(ref->voxels);
     free(ref);
@@ -401,13 +370,11 @@ done:
     printf("%s %s\n", vt_failures == before ? "PASS" : "FAIL", name);
 }
 
-static int compare_names(const void *a, const void *b)
-{
+static int compare_names(const void *a, const void *b) {
     return strcmp(*(const char *const *)a, *(const char *const *)b);
 }
 
-int main(int argc, char **argv)
-{
+int main(int argc, char **argv) {
     const char *dir = argc > 1 ? argv[1] : "../shared/data/vox";
     DIR *d = opendir(dir);
     if (!d) {

@@ -10,8 +10,7 @@ static svdag_error err_error;
 static char *const err = err_error.message;
 
 static svdag_vox_scene *load(const vt_buf *buf, const svdag_vox_options *opts,
-                             svdag_result expected)
-{
+                             svdag_result expected) {
     svdag_vox_scene *scene = NULL;
     svdag_result r = svdag_vox_load_memory(buf->data, buf->size, opts, &scene, &err_error);
     if (r != expected) {
@@ -19,23 +18,19 @@ static svdag_vox_scene *load(const vt_buf *buf, const svdag_vox_options *opts,
                 svdag_result_string(r), err, (int)expected);
         vt_failures++;
     }
-    if (r != SVDAG_OK)
-        VT_CHECK(scene == NULL && err[0] != '\0');
+    if (r != SVDAG_OK) VT_CHECK(scene == NULL && err[0] != '\0');
     return scene;
 }
 
 /* Index of the voxel at (x, y, z), or -1. */
-static long find_voxel(const svdag_vox_scene *s, int32_t x, int32_t y, int32_t z)
-{
+static long find_voxel(const svdag_vox_scene *s, int32_t x, int32_t y, int32_t z) {
     for (size_t k = 0; k < s->voxel_count; k++)
-        if (s->x[k] == x && s->y[k] == y && s->z[k] == z)
-            return (long)k;
+        if (s->x[k] == x && s->y[k] == y && s->z[k] == z) return (long)k;
     return -1;
 }
 
 static void check_voxel(const svdag_vox_scene *s, int32_t x, int32_t y, int32_t z,
-                        int palette_index, int line)
-{
+                        int palette_index, int line) {
     long k = find_voxel(s, x, y, z);
     if (k < 0) {
         fprintf(stderr, "line %d: no voxel at %d %d %d\n", line, (int)x, (int)y, (int)z);
@@ -43,19 +38,17 @@ static void check_voxel(const svdag_vox_scene *s, int32_t x, int32_t y, int32_t 
         return;
     }
     if (s->palette_index[k] != palette_index) {
-        fprintf(stderr, "line %d: voxel %d %d %d has index %d, expected %d\n", line, (int)x,
-                (int)y, (int)z, s->palette_index[k], palette_index);
+        fprintf(stderr, "line %d: voxel %d %d %d has index %d, expected %d\n", line, (int)x, (int)y,
+                (int)z, s->palette_index[k], palette_index);
         vt_failures++;
     }
     const uint8_t *rgba = s->palette[s->palette_index[k]];
-    VT_CHECK(s->r[k] == rgba[0] && s->g[k] == rgba[1] && s->b[k] == rgba[2] &&
-             s->a[k] == rgba[3]);
+    VT_CHECK(s->r[k] == rgba[0] && s->g[k] == rgba[1] && s->b[k] == rgba[2] && s->a[k] == rgba[3]);
 }
 #define CHECK_VOXEL(s, x, y, z, index) check_voxel(s, x, y, z, index, __LINE__)
 
-static void check_bbox(const svdag_vox_scene *s, int32_t x0, int32_t y0, int32_t z0,
-                       int32_t x1, int32_t y1, int32_t z1)
-{
+static void check_bbox(const svdag_vox_scene *s, int32_t x0, int32_t y0, int32_t z0, int32_t x1,
+                       int32_t y1, int32_t z1) {
     VT_CHECK_EQ_INT(s->bbox_min[0], x0);
     VT_CHECK_EQ_INT(s->bbox_min[1], y0);
     VT_CHECK_EQ_INT(s->bbox_min[2], z0);
@@ -64,8 +57,7 @@ static void check_bbox(const svdag_vox_scene *s, int32_t x0, int32_t y0, int32_t
     VT_CHECK_EQ_INT(s->bbox_max[2], z1);
 }
 
-static int contains(const char *text, const char *part)
-{
+static int contains(const char *text, const char *part) {
     if (!strstr(text, part)) {
         fprintf(stderr, "  message \"%s\" lacks \"%s\"\n", text, part);
         return 0;
@@ -75,8 +67,7 @@ static int contains(const char *text, const char *part)
 
 /* ------------------------------------------------------------------ */
 
-static void default_palette_follows_its_structure(void)
-{
+static void default_palette_follows_its_structure(void) {
     uint8_t expected[256][4];
     vt_default_palette_by_rule(expected);
     VT_CHECK(memcmp(expected, svdag_vox_default_palette, sizeof(expected)) == 0);
@@ -91,8 +82,7 @@ static void default_palette_follows_its_structure(void)
     VT_CHECK(memcmp(svdag_vox_default_palette[255], e255, 4) == 0);
 }
 
-static void model_without_rgba_uses_default_palette(void)
-{
+static void model_without_rgba_uses_default_palette(void) {
     vt_buf buf = {0};
     vt_begin_main(&buf, 150);
     static const uint8_t voxels[] = {
@@ -122,16 +112,14 @@ static void model_without_rgba_uses_default_palette(void)
         if (k >= 0)
             VT_CHECK(s->r[k] == 0xff && s->g[k] == 0xcc && s->b[k] == 0xcc && s->a[k] == 0xff);
         k = find_voxel(s, 1, 0, 0);
-        if (k >= 0)
-            VT_CHECK(s->r[k] == 0xee && s->g[k] == 0 && s->b[k] == 0);
+        if (k >= 0) VT_CHECK(s->r[k] == 0xee && s->g[k] == 0 && s->b[k] == 0);
         check_bbox(s, 0, 0, 0, 2, 1, 0);
     }
     svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
-static void rgba_entry_before_the_index_gives_the_colour(void)
-{
+static void rgba_entry_before_the_index_gives_the_colour(void) {
     uint8_t entries[256][4];
     for (int k = 0; k < 256; k++) {
         entries[k][0] = (uint8_t)k;
@@ -157,24 +145,21 @@ static void rgba_entry_before_the_index_gives_the_colour(void)
         VT_CHECK(k >= 0 && s->r[k] == 99 && s->palette_index[k] == 100);
         static const uint8_t empty[4] = {0, 0, 0, 0};
         VT_CHECK(memcmp(s->palette[0], empty, 4) == 0);
-        for (int i = 1; i < 256; i++)
-            VT_CHECK(memcmp(s->palette[i], entries[i - 1], 4) == 0);
+        for (int i = 1; i < 256; i++) VT_CHECK(memcmp(s->palette[i], entries[i - 1], 4) == 0);
     }
     svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
 }
 
 /* Model 0 is 3x3x1 (pivot 1 1 0), model 1 is 4x2x2 (pivot 2 1 1). */
-static void put_two_models(vt_buf *buf)
-{
+static void put_two_models(vt_buf *buf) {
     static const uint8_t m0[] = {0, 0, 0, 10, 2, 0, 0, 11, 0, 2, 0, 12};
     static const uint8_t m1[] = {0, 0, 0, 20, 3, 1, 1, 21, 1, 0, 1, 22};
     vt_put_model(buf, 3, 3, 1, m0, 3);
     vt_put_model(buf, 4, 2, 2, m1, 3);
 }
 
-static void two_model_scene_applies_rotation_and_translation(void)
-{
+static void two_model_scene_applies_rotation_and_translation(void) {
     /* T0 -> G1 -> { T2 (t 10 20 30) -> S3 (model 0),
      *               T4 (_r 17, t -5 0 7) -> S5 (model 1) }
      * _r 17: row 0 uses column 1 negated, row 1 column 0, row 2 column 2:
@@ -212,8 +197,7 @@ static void two_model_scene_applies_rotation_and_translation(void)
     vt_buf_free(&buf);
 }
 
-static void nested_group_transforms_compose(void)
-{
+static void nested_group_transforms_compose(void) {
     /* T0 -> G1 -> T2 (_r 52, t 100 0 0) -> G3 -> T4 (t 1 2 3) -> S5 (model 0)
      * _r 52 = 4 + 16 + 32: rows (-x, -y, z), a half turn about z.
      * Composed: R = half turn, t = R (1,2,3) + (100,0,0) = (99,-2,3).
@@ -244,8 +228,7 @@ static void nested_group_transforms_compose(void)
     vt_buf_free(&buf);
 }
 
-static void mirror_rotation_flips_one_axis(void)
-{
+static void mirror_rotation_flips_one_axis(void) {
     /* _r 68 = 4 + 64: identity rows with row 2 negated (a mirror in z).
      * Model 1x1x3 (pivot 0 0 1), voxels at z = 0, 1, 2, t = 0 0 0:
      * z' = 1 - z - 1 = -z. */
@@ -271,8 +254,7 @@ static void mirror_rotation_flips_one_axis(void)
     vt_buf_free(&buf);
 }
 
-static void put_hidden_scene(vt_buf *buf)
-{
+static void put_hidden_scene(vt_buf *buf) {
     /* T0 -> G1 -> { T2 hidden (x 0), T3 on hidden layer 1 (x 10),
      *               T4 on visible layer 0 (x 20) }, each -> S5 (model 0, 1^3) */
     vt_begin_main(buf, 150);
@@ -290,8 +272,7 @@ static void put_hidden_scene(vt_buf *buf)
     vt_end_main(buf);
 }
 
-static void hidden_nodes_and_layers_are_skipped_by_default(void)
-{
+static void hidden_nodes_and_layers_are_skipped_by_default(void) {
     vt_buf buf = {0};
     put_hidden_scene(&buf);
     svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
@@ -316,8 +297,7 @@ static void hidden_nodes_and_layers_are_skipped_by_default(void)
     vt_buf_free(&buf);
 }
 
-static void later_instance_wins_an_overlap(void)
-{
+static void later_instance_wins_an_overlap(void) {
     /* Two 1^3 models with indices 5 and 9 placed at the same spot; model 2
      * holds the same coordinate twice (3 then 4). */
     vt_buf buf = {0};
@@ -350,8 +330,7 @@ static void later_instance_wins_an_overlap(void)
     vt_buf_free(&buf);
 }
 
-static void models_without_scene_graph_sit_at_the_origin(void)
-{
+static void models_without_scene_graph_sit_at_the_origin(void) {
     vt_buf buf = {0};
     vt_begin_main(&buf, 150);
     size_t pack = vt_begin_chunk(&buf, "PACK");
@@ -376,8 +355,7 @@ static void models_without_scene_graph_sit_at_the_origin(void)
     vt_buf_free(&buf);
 }
 
-static void unknown_and_metadata_chunks_are_skipped(void)
-{
+static void unknown_and_metadata_chunks_are_skipped(void) {
     vt_buf buf = {0};
     vt_begin_main(&buf, 150);
     size_t c = vt_begin_chunk(&buf, "ZZZZ");
@@ -432,8 +410,7 @@ static void unknown_and_metadata_chunks_are_skipped(void)
     vt_buf_free(&buf);
 }
 
-static void empty_scene_has_an_empty_bbox(void)
-{
+static void empty_scene_has_an_empty_bbox(void) {
     vt_buf buf = {0};
     vt_begin_main(&buf, 150);
     static const uint8_t m0[] = {0, 0, 0, 0};
@@ -451,8 +428,7 @@ static void empty_scene_has_an_empty_bbox(void)
     vt_buf_free(&buf);
 }
 
-static void pack_shifts_by_the_bbox_minimum(void)
-{
+static void pack_shifts_by_the_bbox_minimum(void) {
     vt_buf buf = {0};
     vt_begin_main(&buf, 150);
     put_two_models(&buf);
@@ -487,21 +463,17 @@ static void pack_shifts_by_the_bbox_minimum(void)
 
 /* ---- rejected input ---- */
 
-static void expect_error(const vt_buf *buf, const svdag_vox_options *opts,
-                         svdag_result expected, const char *message_part, int line)
-{
+static void expect_error(const vt_buf *buf, const svdag_vox_options *opts, svdag_result expected,
+                         const char *message_part, int line) {
     int before = vt_failures;
     svdag_vox_scene *s = load(buf, opts, expected);
     svdag_vox_scene_destroy(s);
-    if (message_part && !contains(err, message_part))
-        vt_failures++;
-    if (vt_failures != before)
-        fprintf(stderr, "  (expect_error at line %d)\n", line);
+    if (message_part && !contains(err, message_part)) vt_failures++;
+    if (vt_failures != before) fprintf(stderr, "  (expect_error at line %d)\n", line);
 }
 #define EXPECT_ERROR(buf, opts, result, part) expect_error(buf, opts, result, part, __LINE__)
 
-static void header_errors_are_reported(void)
-{
+static void header_errors_are_reported(void) {
     vt_buf buf = {0};
     vt_put_bytes(&buf, "VOXX", 4);
     vt_put_u32(&buf, 150);
@@ -524,14 +496,11 @@ static void header_errors_are_reported(void)
     VT_CHECK_EQ_INT(svdag_vox_load_memory(NULL, 10, NULL, &s, &err_error),
                     SVDAG_ERR_INVALID_ARGUMENT);
     VT_CHECK(s == NULL);
-    VT_CHECK_EQ_INT(svdag_vox_load_memory("VOX ", 4, NULL, NULL, NULL),
-                    SVDAG_ERR_INVALID_ARGUMENT);
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(NULL, 0, NULL, &s, NULL),
-                    SVDAG_ERR_TRUNCATED);
+    VT_CHECK_EQ_INT(svdag_vox_load_memory("VOX ", 4, NULL, NULL, NULL), SVDAG_ERR_INVALID_ARGUMENT);
+    VT_CHECK_EQ_INT(svdag_vox_load_memory(NULL, 0, NULL, &s, NULL), SVDAG_ERR_TRUNCATED);
 }
 
-static void every_truncation_is_rejected(void)
-{
+static void every_truncation_is_rejected(void) {
     vt_buf buf = {0};
     vt_begin_main(&buf, 150);
     put_two_models(&buf);
@@ -555,8 +524,7 @@ static void every_truncation_is_rejected(void)
     vt_buf_free(&buf);
 }
 
-static void chunk_errors_name_the_chunk_and_offset(void)
-{
+static void chunk_errors_name_the_chunk_and_offset(void) {
     vt_buf buf = {0};
 
     /* XYZI claims more voxels than it holds. SIZE is at 20, XYZI at 44. */
@@ -649,15 +617,13 @@ static void chunk_errors_name_the_chunk_and_offset(void)
 }
 
 /* One model, then a graph built by the caller, then MAIN closed. */
-static void begin_graph(vt_buf *buf)
-{
+static void begin_graph(vt_buf *buf) {
     static const uint8_t one[] = {0, 0, 0, 1};
     vt_begin_main(buf, 150);
     vt_put_model(buf, 1, 1, 1, one, 1);
 }
 
-static void scene_graph_errors_are_reported(void)
-{
+static void scene_graph_errors_are_reported(void) {
     vt_buf buf = {0};
     static const int32_t to2[] = {2};
 
@@ -734,8 +700,7 @@ static void scene_graph_errors_are_reported(void)
     vt_buf_free(&buf);
 }
 
-static void limits_are_enforced(void)
-{
+static void limits_are_enforced(void) {
     vt_buf buf = {0};
     static const uint8_t four[] = {0, 0, 0, 1, 1, 0, 0, 1, 0, 1, 0, 1, 1, 1, 0, 1};
     vt_begin_main(&buf, 150);
@@ -750,7 +715,9 @@ static void limits_are_enforced(void)
     vt_buf_free(&buf);
 
     /* Groups shared by both children of the level above: 2^levels paths. */
-    enum { levels = 40 };
+    enum {
+        levels = 40
+    };
     begin_graph(&buf);
     vt_put_transform(&buf, 0, 1, -1, NULL, NULL, 0);
     for (int32_t level = 0; level < levels; level++) {
@@ -771,16 +738,14 @@ static void limits_are_enforced(void)
 
     /* Nesting deeper than the traversal allows. */
     begin_graph(&buf);
-    for (int32_t id = 0; id < 600; id++)
-        vt_put_transform(&buf, id, id + 1, -1, NULL, NULL, 0);
+    for (int32_t id = 0; id < 600; id++) vt_put_transform(&buf, id, id + 1, -1, NULL, NULL, 0);
     vt_put_shape(&buf, 600, 0);
     vt_end_main(&buf);
     EXPECT_ERROR(&buf, NULL, SVDAG_ERR_LIMIT_EXCEEDED, "deeper");
     vt_buf_free(&buf);
 }
 
-static void errors_fill_the_svdag_error(void)
-{
+static void errors_fill_the_svdag_error(void) {
     vt_buf buf = {0};
     vt_begin_main(&buf, 150);
     size_t c = vt_begin_chunk(&buf, "XYZI");
@@ -790,7 +755,8 @@ static void errors_fill_the_svdag_error(void)
     svdag_error error;
     memset(&error, 'x', sizeof(error));
     svdag_vox_scene *s = NULL;
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, NULL, &s, &error), SVDAG_ERR_MALFORMED);
+    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, NULL, &s, &error),
+                    SVDAG_ERR_MALFORMED);
     VT_CHECK_EQ_INT(error.result, SVDAG_ERR_MALFORMED);
     VT_CHECK(memchr(error.message, '\0', sizeof(error.message)) != NULL);
     VT_CHECK(strncmp(error.message, "XYZI chunk at offset", 20) == 0);
@@ -802,8 +768,7 @@ static void errors_fill_the_svdag_error(void)
 
 /* ---- files and allocators ---- */
 
-static void load_file_reads_and_reports_io_errors(void)
-{
+static void load_file_reads_and_reports_io_errors(void) {
     vt_buf buf = {0};
     vt_begin_main(&buf, 150);
     static const uint8_t one[] = {1, 2, 3, 4};
@@ -817,19 +782,16 @@ static void load_file_reads_and_reports_io_errors(void)
         fclose(f);
         svdag_vox_scene *s = NULL;
         VT_CHECK_EQ_INT(svdag_vox_load_file(path, NULL, &s, &err_error), SVDAG_OK);
-        if (s)
-            CHECK_VOXEL(s, 1, 2, 3, 4);
+        if (s) CHECK_VOXEL(s, 1, 2, 3, 4);
         svdag_vox_scene_destroy(s);
         svdag_vox_options opts;
         memset(&opts, 0, sizeof(opts));
         opts.max_file_size = 10;
-        VT_CHECK_EQ_INT(svdag_vox_load_file(path, &opts, &s, &err_error),
-                        SVDAG_ERR_LIMIT_EXCEEDED);
+        VT_CHECK_EQ_INT(svdag_vox_load_file(path, &opts, &s, &err_error), SVDAG_ERR_LIMIT_EXCEEDED);
         remove(path);
     }
     svdag_vox_scene *s = NULL;
-    VT_CHECK_EQ_INT(svdag_vox_load_file("no/such/file.vox", NULL, &s, &err_error),
-                    SVDAG_ERR_IO);
+    VT_CHECK_EQ_INT(svdag_vox_load_file("no/such/file.vox", NULL, &s, &err_error), SVDAG_ERR_IO);
     VT_CHECK(s == NULL && contains(err, "no/such/file.vox"));
     vt_buf_free(&buf);
 }
@@ -841,11 +803,9 @@ typedef struct counting_allocator {
     long fail_at; /* the call with this number fails; -1 never */
 } counting_allocator;
 
-static void *counting_alloc(void *user, size_t size)
-{
+static void *counting_alloc(void *user, size_t size) {
     counting_allocator *a = user;
-    if (a->calls++ == a->fail_at)
-        return NULL;
+    if (a->calls++ == a->fail_at) return NULL;
     void *p = malloc(size);
     if (p) {
         a->live_blocks++;
@@ -854,16 +814,14 @@ static void *counting_alloc(void *user, size_t size)
     return p;
 }
 
-static void counting_free(void *user, void *ptr, size_t size)
-{
+static void counting_free(void *user, void *ptr, size_t size) {
     counting_allocator *a = user;
     a->live_blocks--;
     a->live_bytes -= (long long)size;
     free(ptr);
 }
 
-static void allocator_is_used_and_failures_are_clean(void)
-{
+static void allocator_is_used_and_failures_are_clean(void) {
     vt_buf buf = {0};
     put_hidden_scene(&buf);
     counting_allocator a = {0, 0, 0, -1};
@@ -873,8 +831,7 @@ static void allocator_is_used_and_failures_are_clean(void)
     opts.allocator.free = counting_free;
     opts.allocator.user = &a;
     svdag_vox_scene *s = NULL;
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, &opts, &s, &err_error),
-                    SVDAG_OK);
+    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, &opts, &s, &err_error), SVDAG_OK);
     VT_CHECK(a.live_blocks > 0);
     svdag_vox_scene_destroy(s);
     VT_CHECK_EQ_INT(a.live_blocks, 0);
@@ -885,8 +842,7 @@ static void allocator_is_used_and_failures_are_clean(void)
         counting_allocator failing = {0, 0, 0, n};
         opts.allocator.user = &failing;
         s = NULL;
-        svdag_result r =
-            svdag_vox_load_memory(buf.data, buf.size, &opts, &s, &err_error);
+        svdag_result r = svdag_vox_load_memory(buf.data, buf.size, &opts, &s, &err_error);
         VT_CHECK_EQ_INT(r, SVDAG_ERR_OUT_OF_MEMORY);
         VT_CHECK(s == NULL);
         VT_CHECK_EQ_INT(failing.live_blocks, 0);
@@ -894,8 +850,7 @@ static void allocator_is_used_and_failures_are_clean(void)
     vt_buf_free(&buf);
 }
 
-int main(void)
-{
+int main(void) {
     static const vt_test tests[] = {
         {"default_palette_follows_its_structure", default_palette_follows_its_structure},
         {"model_without_rgba_uses_default_palette", model_without_rgba_uses_default_palette},

@@ -5,34 +5,29 @@
 
 int vt_failures = 0;
 
-int vt_run_tests(const vt_test *tests, size_t count)
-{
+int vt_run_tests(const vt_test *tests, size_t count) {
     int failed_tests = 0;
     for (size_t i = 0; i < count; i++) {
         int before = vt_failures;
         tests[i].run();
         int ok = vt_failures == before;
         printf("%s %s\n", ok ? "PASS" : "FAIL", tests[i].name);
-        if (!ok)
-            failed_tests++;
+        if (!ok) failed_tests++;
     }
     printf("%zu tests, %d failed\n", count, failed_tests);
     return failed_tests ? 1 : 0;
 }
 
-void vt_buf_free(vt_buf *buf)
-{
+void vt_buf_free(vt_buf *buf) {
     free(buf->data);
     buf->data = NULL;
     buf->size = buf->capacity = 0;
 }
 
-void vt_put_bytes(vt_buf *buf, const void *bytes, size_t count)
-{
+void vt_put_bytes(vt_buf *buf, const void *bytes, size_t count) {
     if (buf->size + count > buf->capacity) {
         size_t capacity = buf->capacity ? buf->capacity : 256;
-        while (capacity < buf->size + count)
-            capacity *= 2;
+        while (capacity < buf->size + count) capacity *= 2;
         uint8_t *grown = realloc(buf->data, capacity);
         if (!grown) {
             fprintf(stderr, "test writer: out of memory\n");
@@ -41,46 +36,36 @@ void vt_put_bytes(vt_buf *buf, const void *bytes, size_t count)
         buf->data = grown;
         buf->capacity = capacity;
     }
-    if (count)
-        memcpy(buf->data + buf->size, bytes, count);
+    if (count) memcpy(buf->data + buf->size, bytes, count);
     buf->size += count;
 }
 
-void vt_put_u32(vt_buf *buf, uint32_t value)
-{
+void vt_put_u32(vt_buf *buf, uint32_t value) {
     uint8_t b[4] = {(uint8_t)value, (uint8_t)(value >> 8), (uint8_t)(value >> 16),
                     (uint8_t)(value >> 24)};
     vt_put_bytes(buf, b, 4);
 }
 
-void vt_put_i32(vt_buf *buf, int32_t value)
-{
-    vt_put_u32(buf, (uint32_t)value);
-}
+void vt_put_i32(vt_buf *buf, int32_t value) { vt_put_u32(buf, (uint32_t)value); }
 
-void vt_put_string(vt_buf *buf, const char *text)
-{
+void vt_put_string(vt_buf *buf, const char *text) {
     size_t n = strlen(text);
     vt_put_u32(buf, (uint32_t)n);
     vt_put_bytes(buf, text, n);
 }
 
-void vt_put_dict(vt_buf *buf, const char *const *pairs, int pair_count)
-{
+void vt_put_dict(vt_buf *buf, const char *const *pairs, int pair_count) {
     vt_put_i32(buf, pair_count);
-    for (int i = 0; i < 2 * pair_count; i++)
-        vt_put_string(buf, pairs[i]);
+    for (int i = 0; i < 2 * pair_count; i++) vt_put_string(buf, pairs[i]);
 }
 
-static void patch_u32(vt_buf *buf, size_t at, uint32_t value)
-{
+static void patch_u32(vt_buf *buf, size_t at, uint32_t value) {
     uint8_t b[4] = {(uint8_t)value, (uint8_t)(value >> 8), (uint8_t)(value >> 16),
                     (uint8_t)(value >> 24)};
     memcpy(buf->data + at, b, 4);
 }
 
-void vt_begin_main(vt_buf *buf, uint32_t version)
-{
+void vt_begin_main(vt_buf *buf, uint32_t version) {
     vt_put_bytes(buf, "VOX ", 4);
     vt_put_u32(buf, version);
     vt_put_bytes(buf, "MAIN", 4);
@@ -88,13 +73,9 @@ void vt_begin_main(vt_buf *buf, uint32_t version)
     vt_put_u32(buf, 0);
 }
 
-void vt_end_main(vt_buf *buf)
-{
-    patch_u32(buf, 16, (uint32_t)(buf->size - 20));
-}
+void vt_end_main(vt_buf *buf) { patch_u32(buf, 16, (uint32_t)(buf->size - 20)); }
 
-size_t vt_begin_chunk(vt_buf *buf, const char id[4])
-{
+size_t vt_begin_chunk(vt_buf *buf, const char id[4]) {
     size_t start = buf->size;
     vt_put_bytes(buf, id, 4);
     vt_put_u32(buf, 0);
@@ -102,14 +83,12 @@ size_t vt_begin_chunk(vt_buf *buf, const char id[4])
     return start;
 }
 
-void vt_end_chunk(vt_buf *buf, size_t chunk_start)
-{
+void vt_end_chunk(vt_buf *buf, size_t chunk_start) {
     patch_u32(buf, chunk_start + 4, (uint32_t)(buf->size - chunk_start - 12));
 }
 
 void vt_put_model(vt_buf *buf, int32_t sx, int32_t sy, int32_t sz, const uint8_t *xyzi,
-                  uint32_t count)
-{
+                  uint32_t count) {
     size_t c = vt_begin_chunk(buf, "SIZE");
     vt_put_i32(buf, sx);
     vt_put_i32(buf, sy);
@@ -121,9 +100,8 @@ void vt_put_model(vt_buf *buf, int32_t sx, int32_t sy, int32_t sz, const uint8_t
     vt_end_chunk(buf, c);
 }
 
-void vt_put_transform(vt_buf *buf, int32_t id, int32_t child, int32_t layer,
-                      const char *rotation, const char *translation, int hidden)
-{
+void vt_put_transform(vt_buf *buf, int32_t id, int32_t child, int32_t layer, const char *rotation,
+                      const char *translation, int hidden) {
     size_t c = vt_begin_chunk(buf, "nTRN");
     vt_put_i32(buf, id);
     const char *attributes[] = {"_name", "node", "_hidden", "1"};
@@ -148,19 +126,16 @@ void vt_put_transform(vt_buf *buf, int32_t id, int32_t child, int32_t layer,
     vt_end_chunk(buf, c);
 }
 
-void vt_put_group(vt_buf *buf, int32_t id, const int32_t *children, int32_t count)
-{
+void vt_put_group(vt_buf *buf, int32_t id, const int32_t *children, int32_t count) {
     size_t c = vt_begin_chunk(buf, "nGRP");
     vt_put_i32(buf, id);
     vt_put_dict(buf, NULL, 0);
     vt_put_i32(buf, count);
-    for (int32_t i = 0; i < count; i++)
-        vt_put_i32(buf, children[i]);
+    for (int32_t i = 0; i < count; i++) vt_put_i32(buf, children[i]);
     vt_end_chunk(buf, c);
 }
 
-void vt_put_shape(vt_buf *buf, int32_t id, int32_t model)
-{
+void vt_put_shape(vt_buf *buf, int32_t id, int32_t model) {
     size_t c = vt_begin_chunk(buf, "nSHP");
     vt_put_i32(buf, id);
     vt_put_dict(buf, NULL, 0);
@@ -170,8 +145,7 @@ void vt_put_shape(vt_buf *buf, int32_t id, int32_t model)
     vt_end_chunk(buf, c);
 }
 
-void vt_put_layer(vt_buf *buf, int32_t id, int hidden)
-{
+void vt_put_layer(vt_buf *buf, int32_t id, int hidden) {
     size_t c = vt_begin_chunk(buf, "LAYR");
     vt_put_i32(buf, id);
     const char *attributes[] = {"_name", "layer", "_hidden", hidden ? "1" : "0"};
@@ -180,18 +154,15 @@ void vt_put_layer(vt_buf *buf, int32_t id, int hidden)
     vt_end_chunk(buf, c);
 }
 
-void vt_put_rgba(vt_buf *buf, const uint8_t entries[256][4])
-{
+void vt_put_rgba(vt_buf *buf, const uint8_t entries[256][4]) {
     size_t c = vt_begin_chunk(buf, "RGBA");
     vt_put_bytes(buf, entries, 1024);
     vt_end_chunk(buf, c);
 }
 
-uint8_t *vt_read_file(const char *path, size_t *out_size)
-{
+uint8_t *vt_read_file(const char *path, size_t *out_size) {
     FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
+    if (!f) return NULL;
     uint8_t *data = NULL;
     size_t size = 0, capacity = 0;
     for (;;) {
@@ -207,8 +178,7 @@ uint8_t *vt_read_file(const char *path, size_t *out_size)
         }
         size_t n = fread(data + size, 1, capacity - size, f);
         size += n;
-        if (n == 0)
-            break;
+        if (n == 0) break;
     }
     int failed = ferror(f);
     fclose(f);
@@ -220,8 +190,7 @@ uint8_t *vt_read_file(const char *path, size_t *out_size)
     return data;
 }
 
-void vt_default_palette_by_rule(uint8_t out[256][4])
-{
+void vt_default_palette_by_rule(uint8_t out[256][4]) {
     static const uint8_t levels[6] = {0xff, 0xcc, 0x99, 0x66, 0x33, 0x00};
     static const uint8_t ramp[10] = {0xee, 0xdd, 0xbb, 0xaa, 0x88, 0x77, 0x55, 0x44, 0x22, 0x11};
     memset(out, 0, 256 * 4);
@@ -229,8 +198,7 @@ void vt_default_palette_by_rule(uint8_t out[256][4])
     for (int r = 0; r < 6; r++)
         for (int g = 0; g < 6; g++)
             for (int b = 0; b < 6; b++) {
-                if (r == 5 && g == 5 && b == 5)
-                    continue;
+                if (r == 5 && g == 5 && b == 5) continue;
                 out[i][0] = levels[r];
                 out[i][1] = levels[g];
                 out[i][2] = levels[b];
@@ -240,8 +208,7 @@ void vt_default_palette_by_rule(uint8_t out[256][4])
     /* i is 216 here: the four ramps fill 216..255. */
     for (int channel = 0; channel < 4; channel++)
         for (int k = 0; k < 10; k++, i++) {
-            for (int c = 0; c < 3; c++)
-                out[i][c] = (channel == 3 || channel == c) ? ramp[k] : 0;
+            for (int c = 0; c < 3; c++) out[i][c] = (channel == 3 || channel == c) ? ramp[k] : 0;
             out[i][3] = 255;
         }
 }

@@ -9,22 +9,22 @@
 
 extern int vt_failures;
 
-#define VT_CHECK(cond)                                                              \
-    do {                                                                            \
-        if (!(cond)) {                                                              \
-            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond); \
-            vt_failures++;                                                          \
-        }                                                                           \
+#define VT_CHECK(cond)                                                                             \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond);               \
+            vt_failures++;                                                                         \
+        }                                                                                          \
     } while (0)
 
-#define VT_CHECK_EQ_INT(actual, expected)                                            \
-    do {                                                                             \
-        long long vt_a = (long long)(actual), vt_e = (long long)(expected);          \
-        if (vt_a != vt_e) {                                                          \
-            fprintf(stderr, "%s:%d: %s is %lld, expected %lld\n", __FILE__, __LINE__, \
-                    #actual, vt_a, vt_e);                                            \
-            vt_failures++;                                                           \
-        }                                                                            \
+#define VT_CHECK_EQ_INT(actual, expected)                                                          \
+    do {                                                                                           \
+        long long vt_a = (long long)(actual), vt_e = (long long)(expected);                        \
+        if (vt_a != vt_e) {                                                                        \
+            fprintf(stderr, "%s:%d: %s is %lld, expected %lld\n", __FILE__, __LINE__, #actual,     \
+                    vt_a, vt_e);                                                                   \
+            vt_failures++;                                                                         \
+        }                                                                                          \
     } while (0)
 
 typedef struct vt_test {
@@ -63,8 +63,8 @@ void vt_end_chunk(vt_buf *buf, size_t chunk_start);
 void vt_put_model(vt_buf *buf, int32_t sx, int32_t sy, int32_t sz, const uint8_t *xyzi,
                   uint32_t count);
 /* rotation and translation may be NULL (left out of the frame). */
-void vt_put_transform(vt_buf *buf, int32_t id, int32_t child, int32_t layer,
-                      const char *rotation, const char *translation, int hidden);
+void vt_put_transform(vt_buf *buf, int32_t id, int32_t child, int32_t layer, const char *rotation,
+                      const char *translation, int hidden);
 void vt_put_group(vt_buf *buf, int32_t id, const int32_t *children, int32_t count);
 void vt_put_shape(vt_buf *buf, int32_t id, int32_t model);
 void vt_put_layer(vt_buf *buf, int32_t id, int hidden);

@@ -9,4 +9,4 @@ void bind_reader(nanobind::module_ &m);
 void bind_builder(nanobind::module_ &m);
 void bind_convert(nanobind::module_ &m);
 
-}  // namespace svdag_py
+} // namespace svdag_py

@@ -25,7 +25,7 @@ using coords_array = nb::ndarray<const uint32_t, nb::shape<-1, 3>, nb::c_contig,
 using bytes_array = nb::ndarray<const uint8_t, nb::c_contig, nb::device::cpu>;
 
 class Builder {
-public:
+  public:
     Builder(uint32_t depth, uint32_t counters, bool lod, uint32_t channel_count,
             uint32_t channel_type, uint32_t semantic, uint32_t threads, uint32_t color_codec,
             uint32_t color_metric, double color_max_error, double color_target_bits,
@@ -74,8 +74,8 @@ public:
             if (attributes->size() != count * element_size_)
                 fail(SVDAG_ERR_INVALID_ARGUMENT,
                      "attributes hold " + std::to_string(attributes->size()) + " bytes for " +
-                         std::to_string(count) + " voxels of " +
-                         std::to_string(element_size_) + " bytes");
+                         std::to_string(count) + " voxels of " + std::to_string(element_size_) +
+                         " bytes");
             attr = attributes->data();
         } else if (element_size_) {
             fail(SVDAG_ERR_INVALID_ARGUMENT, "this builder needs attributes for every voxel");
@@ -185,26 +185,24 @@ public:
         return out;
     }
 
-private:
+  private:
     svdag_builder *builder_ = nullptr;
     uint32_t element_size_ = 0;
     std::mutex mutex_;
 };
 
-}  // namespace
+} // namespace
 
 void bind_builder(nb::module_ &m) {
     nb::class_<Builder>(m, "Builder", "A libsvdag builder (low level; use svdag.Builder).")
         .def(nb::init<uint32_t, uint32_t, bool, uint32_t, uint32_t, uint32_t, uint32_t, uint32_t,
                       uint32_t, double, double, uint32_t, uint64_t, int>(),
-             "depth"_a, "counters"_a, "lod"_a, "channel_count"_a, "channel_type"_a,
-             "semantic"_a, "threads"_a, "color_codec"_a = 0, "color_metric"_a = 0,
-             "color_max_error"_a = 0.0, "color_target_bits"_a = 0.0,
-             "color_bits_per_weight"_a = 0, "color_chunk_elements"_a = 0,
-             "color_chunk_zstd_level"_a = 0)
+             "depth"_a, "counters"_a, "lod"_a, "channel_count"_a, "channel_type"_a, "semantic"_a,
+             "threads"_a, "color_codec"_a = 0, "color_metric"_a = 0, "color_max_error"_a = 0.0,
+             "color_target_bits"_a = 0.0, "color_bits_per_weight"_a = 0,
+             "color_chunk_elements"_a = 0, "color_chunk_zstd_level"_a = 0)
         .def("add_part", &Builder::add_part, "part_depth"_a, "Adds a part; returns its index.")
-        .def("add_voxels", &Builder::add_voxels, "part"_a, "coords"_a,
-             "attributes"_a = nb::none(),
+        .def("add_voxels", &Builder::add_voxels, "part"_a, "coords"_a, "attributes"_a = nb::none(),
              "Adds voxels (N x 3 uint32, C order) with their packed attributes (GIL released).")
         .def("reserve", &Builder::reserve, "part"_a, "count"_a)
         .def("set_metadata", &Builder::set_metadata, "key"_a, "value"_a)
@@ -214,8 +212,7 @@ void bind_builder(nb::module_ &m) {
         .def("write_file", &Builder::write_file, "path"_a, "codec"_a = 0, "zstd_level"_a = 0,
              "transport"_a = false, "Writes the file atomically (GIL released).")
         .def("write_bytes", &Builder::write_bytes, "codec"_a = 0, "zstd_level"_a = 0,
-             "transport"_a = false,
-             "The file as bytes (GIL released while encoding).");
+             "transport"_a = false, "The file as bytes (GIL released while encoding).");
 }
 
-}  // namespace svdag_py
+} // namespace svdag_py

@@ -103,17 +103,15 @@ nb::list list_grids(const std::string &path) {
     return out;
 }
 
-const char *c_str_or_null(const std::optional<std::string> &s) {
-    return s ? s->c_str() : nullptr;
-}
+const char *c_str_or_null(const std::optional<std::string> &s) { return s ? s->c_str() : nullptr; }
 
 nb::dict vdb_to_svdag(const std::string &in_path, const std::string &out_path,
                       std::optional<std::string> grid_name, uint32_t grid_index, int voxels,
                       double threshold, int attribute, std::optional<std::string> color_grid_name,
                       uint32_t color_grid_index, int color_format,
                       std::optional<std::string> scalar_grid_name, uint32_t scalar_grid_index,
-                      uint32_t depth, uint32_t counters, bool lod, uint32_t codec,
-                      int zstd_level, uint32_t threads) {
+                      uint32_t depth, uint32_t counters, bool lod, uint32_t codec, int zstd_level,
+                      uint32_t threads) {
     svdag_vdb_to_svdag_options o;
     std::memset(&o, 0, sizeof o);
     o.grid_name = c_str_or_null(grid_name);
@@ -168,7 +166,7 @@ nb::dict svdag_to_vdb(const std::string &in_path, const std::string &out_path,
     return stats_dict(s);
 }
 
-#else  // no converter in this build
+#else // no converter in this build
 
 [[noreturn]] void unavailable() {
     fail(SVDAG_ERR_UNSUPPORTED_FEATURE,
@@ -177,15 +175,18 @@ nb::dict svdag_to_vdb(const std::string &in_path, const std::string &out_path,
 
 #endif
 
-}  // namespace
+} // namespace
 
 void bind_convert(nb::module_ &m) {
 #ifdef SVDAG_PYTHON_HAVE_OPENVDB
     m.def("openvdb_available", [] { return true; });
     m.def("openvdb_version", [] { return std::string(svdag_vdb_openvdb_version()); });
-    m.def("nanovdb_codec_supported",
-          [](const std::string &name) { return svdag_vdb_nanovdb_codec_supported(name.c_str()) != 0; },
-          "name"_a);
+    m.def(
+        "nanovdb_codec_supported",
+        [](const std::string &name) {
+            return svdag_vdb_nanovdb_codec_supported(name.c_str()) != 0;
+        },
+        "name"_a);
     m.def("list_grids", &list_grids, "path"_a,
           "The grids of a .vdb/.nvdb file (descriptors only; GIL released while reading).");
     m.def("vdb_to_svdag", &vdb_to_svdag, "in_path"_a, "out_path"_a, "grid_name"_a.none(),
@@ -199,11 +200,13 @@ void bind_convert(nb::module_ &m) {
 #else
     m.def("openvdb_available", [] { return false; });
     m.def("openvdb_version", [] { return std::string(); });
-    m.def("nanovdb_codec_supported", [](const std::string &) { return false; }, "name"_a);
-    m.def("list_grids", [](const std::string &) -> nb::list { unavailable(); }, "path"_a);
+    m.def(
+        "nanovdb_codec_supported", [](const std::string &) { return false; }, "name"_a);
+    m.def(
+        "list_grids", [](const std::string &) -> nb::list { unavailable(); }, "path"_a);
     m.def("vdb_to_svdag", [](nb::args, nb::kwargs) -> nb::dict { unavailable(); });
     m.def("svdag_to_vdb", [](nb::args, nb::kwargs) -> nb::dict { unavailable(); });
 #endif
 }
 
-}  // namespace svdag_py
+} // namespace svdag_py

@@ -39,4 +39,4 @@ void register_error_translator() {
     });
 }
 
-}  // namespace svdag_py
+} // namespace svdag_py

@@ -14,7 +14,7 @@ namespace svdag_py {
 struct svdag_failure {
     svdag_result result;
     std::string rule;
-    uint64_t offset;  // UINT64_MAX: none
+    uint64_t offset; // UINT64_MAX: none
     std::string message;
 };
 
@@ -26,4 +26,4 @@ void check(svdag_result r, const svdag_error *error = nullptr);
 
 void register_error_translator();
 
-}  // namespace svdag_py
+} // namespace svdag_py

@@ -34,9 +34,9 @@ namespace {
 
 struct ReaderHandle {
     svdag_reader *reader = nullptr;
-    Py_buffer buffer{};        // the bytes of open_buffer, pinned
+    Py_buffer buffer{}; // the bytes of open_buffer, pinned
     bool have_buffer = false;
-    bool streaming = false;    // open_prefix: fed by append
+    bool streaming = false; // open_prefix: fed by append
     // svdag_reader_append needs the reader to itself: queries running
     // without the GIL hold this shared, append (with the GIL) exclusively.
     // Everything else runs with the GIL, so append excludes it already.
@@ -120,8 +120,7 @@ struct Averager {
           channels(s.channel_count) {
         for (int i = 0; i < 256; i++) {
             double c = i / 255.0;
-            to_linear[i] =
-                (float)(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
+            to_linear[i] = (float)(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
         }
     }
     double value(const uint8_t *e, uint32_t ch) const {
@@ -152,7 +151,9 @@ struct Averager {
             switch (type) {
             case SVDAG_CHANNEL_U8:
                 e[ch] = srgb && ch < 3 ? linear_to_srgb8(v)
-                                       : (uint8_t)std::lround(v < 0 ? 0 : v > 255 ? 255 : v);
+                                       : (uint8_t)std::lround(v < 0     ? 0
+                                                              : v > 255 ? 255
+                                                                        : v);
                 break;
             case SVDAG_CHANNEL_U16: {
                 uint16_t u = (uint16_t)std::lround(v < 0 ? 0 : v > 65535 ? 65535 : v);
@@ -177,7 +178,7 @@ using coords_out = nb::ndarray<uint32_t, nb::shape<-1, 3>, nb::c_contig, nb::dev
 using bytes_out = nb::ndarray<uint8_t, nb::c_contig, nb::device::cpu>;
 
 class Reader {
-public:
+  public:
     explicit Reader(handle_ptr h) : h_(std::move(h)) {}
 
     static Reader open_file(const std::string &path, bool use_mmap, bool skip_checksums,
@@ -185,10 +186,10 @@ public:
                             uint64_t max_decoded_section, uint64_t max_total_memory,
                             uint32_t max_depth, uint32_t max_sections, uint32_t max_parts,
                             uint32_t max_metadata_entries, uint32_t max_expansion) {
-        svdag_read_options o = make_read_options(
-            skip_checksums, decode_optional_at_open,
-            {max_file_size, max_decoded_section, max_total_memory, max_depth, max_sections,
-             max_parts, max_metadata_entries, max_expansion});
+        svdag_read_options o =
+            make_read_options(skip_checksums, decode_optional_at_open,
+                              {max_file_size, max_decoded_section, max_total_memory, max_depth,
+                               max_sections, max_parts, max_metadata_entries, max_expansion});
         auto h = std::make_shared<ReaderHandle>();
         svdag_error e;
         svdag_result r;
@@ -206,13 +207,12 @@ public:
                               uint64_t max_decoded_section, uint64_t max_total_memory,
                               uint32_t max_depth, uint32_t max_sections, uint32_t max_parts,
                               uint32_t max_metadata_entries, uint32_t max_expansion) {
-        svdag_read_options o = make_read_options(
-            skip_checksums, decode_optional_at_open,
-            {max_file_size, max_decoded_section, max_total_memory, max_depth, max_sections,
-             max_parts, max_metadata_entries, max_expansion});
+        svdag_read_options o =
+            make_read_options(skip_checksums, decode_optional_at_open,
+                              {max_file_size, max_decoded_section, max_total_memory, max_depth,
+                               max_sections, max_parts, max_metadata_entries, max_expansion});
         auto h = std::make_shared<ReaderHandle>();
-        if (PyObject_GetBuffer(data.ptr(), &h->buffer, PyBUF_SIMPLE) != 0)
-            throw nb::python_error();
+        if (PyObject_GetBuffer(data.ptr(), &h->buffer, PyBUF_SIMPLE) != 0) throw nb::python_error();
         h->have_buffer = true;
         if (!zero_copy || !h->buffer.readonly) {
             // The reader trusts the bytes it validated and reads optional
@@ -233,8 +233,7 @@ public:
         svdag_result r;
         {
             nb::gil_scoped_release release;
-            r = svdag_reader_open_memory(h->buffer.buf, (size_t)h->buffer.len, &o, &h->reader,
-                                         &e);
+            r = svdag_reader_open_memory(h->buffer.buf, (size_t)h->buffer.len, &o, &h->reader, &e);
         }
         check(r, &e);
         return Reader(std::move(h));
@@ -243,13 +242,13 @@ public:
     // Streaming: a reader fed the file in pieces (svdag_reader_open_prefix).
     static Reader open_prefix(bool skip_checksums, bool decode_optional_at_open,
                               uint64_t max_file_size, uint64_t max_decoded_section,
-                              uint64_t max_total_memory, uint32_t max_depth,
-                              uint32_t max_sections, uint32_t max_parts,
-                              uint32_t max_metadata_entries, uint32_t max_expansion) {
-        svdag_read_options o = make_read_options(
-            skip_checksums, decode_optional_at_open,
-            {max_file_size, max_decoded_section, max_total_memory, max_depth, max_sections,
-             max_parts, max_metadata_entries, max_expansion});
+                              uint64_t max_total_memory, uint32_t max_depth, uint32_t max_sections,
+                              uint32_t max_parts, uint32_t max_metadata_entries,
+                              uint32_t max_expansion) {
+        svdag_read_options o =
+            make_read_options(skip_checksums, decode_optional_at_open,
+                              {max_file_size, max_decoded_section, max_total_memory, max_depth,
+                               max_sections, max_parts, max_metadata_entries, max_expansion});
         auto h = std::make_shared<ReaderHandle>();
         h->streaming = true;
         check(svdag_reader_open_prefix(&o, &h->reader));
@@ -292,9 +291,8 @@ public:
             for (size_t k = 0; k < n && r == SVDAG_OK; k++) {
                 svdag_node_ref node;
                 std::memset(&node, 0, sizeof node);
-                svdag_result q = svdag_reader_node_at(h->reader, part, xyz[3 * k],
-                                                      xyz[3 * k + 1], xyz[3 * k + 2], level,
-                                                      &node);
+                svdag_result q = svdag_reader_node_at(h->reader, part, xyz[3 * k], xyz[3 * k + 1],
+                                                      xyz[3 * k + 2], level, &node);
                 if (q != SVDAG_OK && q != SVDAG_ERR_NOT_FOUND) r = q;
                 found.data()[k] = q == SVDAG_OK;
                 // where: level, file level, child mask per point.
@@ -343,8 +341,7 @@ public:
         for (uint32_t k = 0; k < n; k++) {
             const char *key, *value;
             size_t key_length, value_length;
-            check(svdag_reader_metadata_entry(get(), k, &key, &key_length, &value,
-                                              &value_length));
+            check(svdag_reader_metadata_entry(get(), k, &key, &key_length, &value, &value_length));
             d[nb::str(key, key_length)] = nb::str(value, value_length);
         }
         return d;
@@ -474,8 +471,8 @@ public:
         {
             nb::gil_scoped_release release;
             std::shared_lock<std::shared_mutex> reading(h->mutex);
-            r = svdag_reader_attribute_index_batch(h->reader, part, points.data(),
-                                                   points.shape(0), out.data());
+            r = svdag_reader_attribute_index_batch(h->reader, part, points.data(), points.shape(0),
+                                                   out.data());
         }
         check(r);
     }
@@ -487,8 +484,8 @@ public:
     // found gets 0 where no node contains the point (its bytes are zeroed).
     // Elements are fetched with svdag_reader_attribute_batch, in the order
     // of the points, so Morton-sorted points take the decoder's fast path.
-    void attributes_at_into(uint32_t part, uint32_t stream, uint32_t level,
-                            points_array points, bytes_out out, found_out found) const {
+    void attributes_at_into(uint32_t part, uint32_t stream, uint32_t level, points_array points,
+                            bytes_out out, found_out found) const {
         handle_ptr h = pinned();
         svdag_attribute_stream_info s{};
         s.struct_size = sizeof s;
@@ -503,9 +500,9 @@ public:
         if (found.shape(0) != n || out.size() != n * s.element_size)
             fail(SVDAG_ERR_INVALID_ARGUMENT, "output size differs from the point count");
         if (level > p.depth)
-            fail(SVDAG_ERR_INVALID_ARGUMENT,
-                 "level " + std::to_string(level) + " is below the voxels (part depth " +
-                     std::to_string(p.depth) + ")");
+            fail(SVDAG_ERR_INVALID_ARGUMENT, "level " + std::to_string(level) +
+                                                 " is below the voxels (part depth " +
+                                                 std::to_string(p.depth) + ")");
         bool lod = info.attribute_mode == SVDAG_ATTRIBUTES_LOD;
         const svdag_reader *reader = h->reader;
         const uint32_t *xyz = points.data();
@@ -526,9 +523,8 @@ public:
             } else {
                 for (size_t k = 0; k < n && r == SVDAG_OK; k++) {
                     svdag_node_ref node;
-                    svdag_result q = svdag_reader_node_at(reader, part, xyz[3 * k],
-                                                          xyz[3 * k + 1], xyz[3 * k + 2], level,
-                                                          &node);
+                    svdag_result q = svdag_reader_node_at(reader, part, xyz[3 * k], xyz[3 * k + 1],
+                                                          xyz[3 * k + 2], level, &node);
                     if (q == SVDAG_ERR_NOT_FOUND) continue;
                     if (q != SVDAG_OK) r = q;
                     first[k] = node.attribute_index;
@@ -556,7 +552,7 @@ public:
             Averager avg(s);
             std::vector<uint8_t> range;
             std::vector<double> sum(s.channel_count);
-            size_t previous = SIZE_MAX;  // sorted points often share their node
+            size_t previous = SIZE_MAX; // sorted points often share their node
             for (size_t k = 0; k < n && r == SVDAG_OK; k++) {
                 if (count[k] < 2) continue;
                 if (previous != SIZE_MAX && first[previous] == first[k] &&
@@ -566,8 +562,8 @@ public:
                 }
                 previous = k;
                 range.resize((size_t)count[k] * es);
-                r = svdag_reader_attribute_range(reader, stream, first[k], count[k],
-                                                   range.data(), range.size());
+                r = svdag_reader_attribute_range(reader, stream, first[k], count[k], range.data(),
+                                                 range.size());
                 std::fill(sum.begin(), sum.end(), 0.0);
                 for (uint64_t a = 0; a < count[k] && r == SVDAG_OK; a++)
                     for (uint32_t ch = 0; ch < s.channel_count; ch++)
@@ -598,7 +594,7 @@ public:
         auto callback = [](void *user, const uint32_t *xyz, const uint64_t *idx,
                            size_t count) -> int {
             sink *o = static_cast<sink *>(user);
-            if (count > o->capacity - o->done) return 1;  // cannot happen on a valid file
+            if (count > o->capacity - o->done) return 1; // cannot happen on a valid file
             std::memcpy(o->xyz + 3 * o->done, xyz, count * 3 * sizeof *xyz);
             if (o->index) {
                 if (!idx) {
@@ -643,15 +639,14 @@ public:
         }
         size_t bytes = (size_t)s.element_count * s.element_size;
         auto *copy = new std::vector<uint8_t>(bytes ? bytes : 1);
-        nb::capsule keep(copy, [](void *p) noexcept {
-            delete static_cast<std::vector<uint8_t> *>(p);
-        });
+        nb::capsule keep(copy,
+                         [](void *p) noexcept { delete static_cast<std::vector<uint8_t> *>(p); });
         svdag_result r;
         {
             nb::gil_scoped_release release;
             std::shared_lock<std::shared_mutex> reading(h->mutex);
-            r = svdag_reader_attribute_range(h->reader, stream, 0, s.element_count,
-                                               copy->data(), bytes);
+            r = svdag_reader_attribute_range(h->reader, stream, 0, s.element_count, copy->data(),
+                                             bytes);
         }
         check(r);
         return nb::ndarray<nb::numpy, nb::ro>(copy->data(), 2, shape, keep, nullptr,
@@ -722,7 +717,7 @@ public:
         return nb::make_tuple(out, report);
     }
 
-private:
+  private:
     const svdag_reader *get() const {
         if (!h_) fail(SVDAG_ERR_INVALID_ARGUMENT, "the reader is closed");
         return h_->reader;
@@ -744,24 +739,23 @@ private:
     handle_ptr h_;
 };
 
-}  // namespace
+} // namespace
 
 void bind_reader(nb::module_ &m) {
-    nb::class_<Reader>(m, "Reader",
-                       "An open, validated .svdag file (low level; use svdag.open()).")
+    nb::class_<Reader>(m, "Reader", "An open, validated .svdag file (low level; use svdag.open()).")
         .def_static("open_file", &Reader::open_file, "path"_a, "use_mmap"_a = false,
                     "skip_checksums"_a = false, "decode_optional_at_open"_a = false,
-                    "max_file_size"_a = 0, "max_decoded_section"_a = 0,
-                    "max_total_memory"_a = 0, "max_depth"_a = 0, "max_sections"_a = 0,
-                    "max_parts"_a = 0, "max_metadata_entries"_a = 0, "max_expansion"_a = 0,
+                    "max_file_size"_a = 0, "max_decoded_section"_a = 0, "max_total_memory"_a = 0,
+                    "max_depth"_a = 0, "max_sections"_a = 0, "max_parts"_a = 0,
+                    "max_metadata_entries"_a = 0, "max_expansion"_a = 0,
                     "Opens and validates a file, read into memory (or mapped: use_mmap, for "
                     "files nobody changes while they are open). Limits of 0 take libsvdag's "
                     "defaults.")
         .def_static("open_buffer", &Reader::open_buffer, "data"_a, "zero_copy"_a = false,
                     "skip_checksums"_a = false, "decode_optional_at_open"_a = false,
-                    "max_file_size"_a = 0, "max_decoded_section"_a = 0,
-                    "max_total_memory"_a = 0, "max_depth"_a = 0, "max_sections"_a = 0,
-                    "max_parts"_a = 0, "max_metadata_entries"_a = 0, "max_expansion"_a = 0,
+                    "max_file_size"_a = 0, "max_decoded_section"_a = 0, "max_total_memory"_a = 0,
+                    "max_depth"_a = 0, "max_sections"_a = 0, "max_parts"_a = 0,
+                    "max_metadata_entries"_a = 0, "max_expansion"_a = 0,
                     "Opens and validates a file held in a bytes-like object: referenced while "
                     "the reader or a view lives when zero_copy says its memory cannot change "
                     "and it is read-only, copied first otherwise.")
@@ -795,18 +789,18 @@ void bind_reader(nb::module_ &m) {
              "Re-runs every check (checksums, pointers, counters); raises on failure.")
         .def("contains_into", &Reader::contains_into, "part"_a, "points"_a, "out"_a,
              "Fills out[i] with 1 where voxel points[i] is set (GIL released).")
-        .def("attribute_index_into", &Reader::attribute_index_into, "part"_a, "points"_a,
-             "out"_a, "Fills out[i] with the attribute index or 2**64-1 (GIL released).")
-        .def("attributes_at_into", &Reader::attributes_at_into, "part"_a, "stream"_a,
-             "level"_a, "points"_a, "out"_a, "found"_a,
+        .def("attribute_index_into", &Reader::attribute_index_into, "part"_a, "points"_a, "out"_a,
+             "Fills out[i] with the attribute index or 2**64-1 (GIL released).")
+        .def("attributes_at_into", &Reader::attributes_at_into, "part"_a, "stream"_a, "level"_a,
+             "points"_a, "out"_a, "found"_a,
              "Fills out with the attribute of the node at level containing each point "
              "(GIL released).")
         .def("voxels_into", &Reader::voxels_into, "part"_a, "coords"_a, "index"_a,
              "Fills coords (and index unless empty) with the part's voxels in Morton "
              "order (GIL released).")
-        .def("reencode", &Reader::reencode, "path"_a.none(), "codec"_a, "metric"_a,
-             "max_error"_a, "target_bits"_a, "bits_per_weight"_a, "chunk_elements"_a,
-             "chunk_zstd_level"_a, "threads"_a, "stream_mask"_a, "zstd"_a, "zstd_level"_a,
+        .def("reencode", &Reader::reencode, "path"_a.none(), "codec"_a, "metric"_a, "max_error"_a,
+             "target_bits"_a, "bits_per_weight"_a, "chunk_elements"_a, "chunk_zstd_level"_a,
+             "threads"_a, "stream_mask"_a, "zstd"_a, "zstd_level"_a,
              "Writes the file with its colour streams re-encoded, to path or as bytes "
              "(GIL released).")
         .def("attributes", &Reader::attributes, "stream"_a,
@@ -814,4 +808,4 @@ void bind_reader(nb::module_ &m) {
              "stored uncompressed.");
 }
 
-}  // namespace svdag_py
+} // namespace svdag_py

@@ -68,11 +68,11 @@ void svdag_mesh_scene_destroy(svdag_mesh_scene *scene);
 typedef struct svdag_mesh_scene_info {
     int is_point_cloud;
     uint64_t point_count;
-    uint64_t triangle_count;     /* usable triangles, all mesh instances */
-    uint64_t degenerate_count;   /* zero-area or non-finite triangles, skipped */
-    uint32_t mesh_count;         /* mesh instances (node x mesh) */
+    uint64_t triangle_count;   /* usable triangles, all mesh instances */
+    uint64_t degenerate_count; /* zero-area or non-finite triangles, skipped */
+    uint32_t mesh_count;       /* mesh instances (node x mesh) */
     uint32_t material_count;
-    uint32_t texture_count;      /* decoded base-color textures */
+    uint32_t texture_count; /* decoded base-color textures */
     uint32_t missing_texture_count;
     double bounds_min[3], bounds_max[3];
 } svdag_mesh_scene_info;
@@ -84,9 +84,9 @@ uint32_t svdag_mesh_warning_count(const svdag_mesh_scene *scene);
 const char *svdag_mesh_warning(const svdag_mesh_scene *scene, uint32_t index);
 
 typedef enum svdag_mesh_parts {
-    SVDAG_MESH_PARTS_NONE = 0,         /* one part for everything */
-    SVDAG_MESH_PARTS_PER_MESH = 1,     /* one part per mesh instance */
-    SVDAG_MESH_PARTS_PER_MATERIAL = 2  /* one part per material */
+    SVDAG_MESH_PARTS_NONE = 0,        /* one part for everything */
+    SVDAG_MESH_PARTS_PER_MESH = 1,    /* one part per mesh instance */
+    SVDAG_MESH_PARTS_PER_MATERIAL = 2 /* one part per material */
 } svdag_mesh_parts;
 
 /* How each color sample finds its closest surface point. */
@@ -101,19 +101,19 @@ typedef enum svdag_mesh_color_query {
 } svdag_mesh_color_query;
 
 typedef struct svdag_mesh_voxelize_options {
-    uint32_t depth;              /* grid 2^depth per axis, 1..21; 0 = 10 */
+    uint32_t depth; /* grid 2^depth per axis, 1..21; 0 = 10 */
     svdag_mesh_parts parts;
     /* Optional per-part depths (part_depths[i] for part i, 0 = depth); each
      * must be <= depth. NULL: every part at depth. */
     const uint32_t *part_depths;
     size_t part_depth_count;
-    uint32_t samples;            /* color samples per voxel, 1..64; 0 = 4 */
+    uint32_t samples; /* color samples per voxel, 1..64; 0 = 4 */
     svdag_mesh_color_query color_query;
-    int geometry_only;           /* non-zero: no colors, no attribute */
-    int normals;                 /* non-zero: 3 more u8 channels, the unit
+    int geometry_only;     /* non-zero: no colors, no attribute */
+    int normals;           /* non-zero: 3 more u8 channels, the unit
                                     surface normal as (n + 1) / 2 * 255 */
-    int linear_colors;           /* non-zero: store linear RGB8, not sRGB */
-    uint32_t thread_count;       /* 0 = all online processors */
+    int linear_colors;     /* non-zero: store linear RGB8, not sRGB */
+    uint32_t thread_count; /* 0 = all online processors */
     /* Called from the calling thread: stage "voxelize" (done/total bricks
      * of the current part, part index in part). */
     void (*progress)(void *user, uint32_t part, uint64_t done, uint64_t total);
@@ -158,14 +158,14 @@ typedef int (*svdag_mesh_voxel_sink)(void *user, uint32_t part, const uint32_t *
                                      const uint8_t *attributes, size_t count);
 
 typedef struct svdag_mesh_stats {
-    uint64_t voxel_count;        /* all parts */
+    uint64_t voxel_count; /* all parts */
     uint32_t part_count;
     uint64_t triangle_brick_pairs;
-    uint64_t color_queries;      /* closest-point queries (samples) */
-    uint64_t color_fallbacks;    /* voxels colored from the overlapping triangle
+    uint64_t color_queries;   /* closest-point queries (samples) */
+    uint64_t color_fallbacks; /* voxels colored from the overlapping triangle
                                     because no query found a point inside */
-    double seconds_voxelize;     /* binning and rasterization (wall) */
-    double seconds_color;        /* wall time of the brick phase when colors are
+    double seconds_voxelize;  /* binning and rasterization (wall) */
+    double seconds_color;     /* wall time of the brick phase when colors are
                                     on (rasterization and color interleave) */
     double seconds_total;
     /* World placement: voxel (x,y,z) of a depth-d part has its center at
@@ -200,12 +200,12 @@ svdag_result svdag_mesh_build(const svdag_mesh_scene *scene,
  * the material at a point of a triangle. Pointers stay valid until
  * svdag_mesh_scene_destroy; the functions are thread-safe. */
 typedef struct svdag_mesh_geometry {
-    const float *positions;          /* 3 floats per vertex, world space */
-    const float *normals;            /* 3 per vertex (unit, world space), or NULL */
-    const uint32_t *indices;         /* 3 per triangle; usable triangles only */
+    const float *positions;  /* 3 floats per vertex, world space */
+    const float *normals;    /* 3 per vertex (unit, world space), or NULL */
+    const uint32_t *indices; /* 3 per triangle; usable triangles only */
     uint32_t vertex_count;
     uint32_t triangle_count;
-    uint32_t material;               /* for svdag_mesh_get_material */
+    uint32_t material; /* for svdag_mesh_get_material */
 } svdag_mesh_geometry;
 
 /* SVDAG_ERR_OUT_OF_BOUNDS for a mesh index >= mesh_count. */
@@ -213,14 +213,14 @@ svdag_result svdag_mesh_get_geometry(const svdag_mesh_scene *scene, uint32_t mes
                                      svdag_mesh_geometry *out_geometry);
 
 typedef struct svdag_mesh_material_info {
-    const char *name;                /* "" when the source has none */
-    float base_color[4];             /* the factor, linear RGBA */
-    float roughness, metallic;       /* factors, 0..1 */
-    int has_base_color_texture;      /* decoded and used */
+    const char *name;           /* "" when the source has none */
+    float base_color[4];        /* the factor, linear RGBA */
+    float roughness, metallic;  /* factors, 0..1 */
+    int has_base_color_texture; /* decoded and used */
     int has_metal_rough_texture;
-    int pbr;                         /* roughness and metallic come from the
+    int pbr;         /* roughness and metallic come from the
                                         source (glTF); else 1 and 0 */
-    int from_source;                 /* 0: the placeholder of a file without
+    int from_source; /* 0: the placeholder of a file without
                                         any material (an OBJ without MTL) */
 } svdag_mesh_material_info;
 
@@ -229,11 +229,11 @@ svdag_result svdag_mesh_get_material(const svdag_mesh_scene *scene, uint32_t mat
                                      svdag_mesh_material_info *out_material);
 
 typedef struct svdag_mesh_surface {
-    float base_color[4];             /* linear RGBA: factor x texture x vertex color */
-    float roughness, metallic;       /* factor x metallic-roughness texture (G, B) */
-    float normal[3];                 /* unit shading normal: interpolated vertex
+    float base_color[4];       /* linear RGBA: factor x texture x vertex color */
+    float roughness, metallic; /* factor x metallic-roughness texture (G, B) */
+    float normal[3];           /* unit shading normal: interpolated vertex
                                         normals, else the face normal */
-    float face_normal[3];            /* unit, from the winding (counter-clockwise) */
+    float face_normal[3];      /* unit, from the winding (counter-clockwise) */
 } svdag_mesh_surface;
 
 /* The surface of triangle `triangle` of mesh instance `mesh` at barycentric
@@ -241,8 +241,8 @@ typedef struct svdag_mesh_surface {
  * Textures are filtered to `footprint`, the world-space width of the area
  * the value stands for (0: the finest level). SVDAG_ERR_OUT_OF_BOUNDS for
  * an index out of range. */
-svdag_result svdag_mesh_surface_at(const svdag_mesh_scene *scene, uint32_t mesh,
-                                   uint32_t triangle, float b1, float b2, float footprint,
+svdag_result svdag_mesh_surface_at(const svdag_mesh_scene *scene, uint32_t mesh, uint32_t triangle,
+                                   float b1, float b2, float footprint,
                                    svdag_mesh_surface *out_surface);
 
 #ifdef __cplusplus

@@ -37,7 +37,8 @@ void compute_bounds(svdag_mesh_scene &scene) {
         }
     };
     if (scene.is_point_cloud) {
-        for (size_t i = 0; i + 2 < scene.points.positions.size(); i += 3) add(&scene.points.positions[i]);
+        for (size_t i = 0; i + 2 < scene.points.positions.size(); i += 3)
+            add(&scene.points.positions[i]);
     } else {
         for (const Mesh &m : scene.meshes)
             for (uint32_t i : m.indices) add(&m.positions[size_t(i) * 3]);
@@ -48,7 +49,7 @@ void compute_bounds(svdag_mesh_scene &scene) {
     }
 }
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl
 
 using namespace svdag_mesh_impl;
 
@@ -60,24 +61,28 @@ static uint64_t saturate(double v) {
 
 static std::string bytes_text(double bytes) {
     char text[48];
-    if (bytes >= 1099511627776.0) std::snprintf(text, sizeof text, "%.3g TiB", bytes / 1099511627776.0);
-    else if (bytes >= 1073741824.0) std::snprintf(text, sizeof text, "%.3g GiB", bytes / 1073741824.0);
-    else std::snprintf(text, sizeof text, "%.3g MiB", bytes / 1048576.0);
+    if (bytes >= 1099511627776.0)
+        std::snprintf(text, sizeof text, "%.3g TiB", bytes / 1099511627776.0);
+    else if (bytes >= 1073741824.0)
+        std::snprintf(text, sizeof text, "%.3g GiB", bytes / 1073741824.0);
+    else
+        std::snprintf(text, sizeof text, "%.3g MiB", bytes / 1048576.0);
     return text;
 }
 
 // Refuses work whose estimate is above max_memory before any of it starts.
-static svdag_result check_estimate(const svdag_mesh_scene &scene, const svdag_mesh_voxelize_options &o,
-                                   svdag_error *error) {
+static svdag_result check_estimate(const svdag_mesh_scene &scene,
+                                   const svdag_mesh_voxelize_options &o, svdag_error *error) {
     const uint64_t limit = memory_limit(o.max_memory);
     if (limit == UINT64_MAX) return SVDAG_OK;
     WorkEstimate w = estimate_work(scene, o);
     if (w.bytes <= double(limit)) return SVDAG_OK;
-    return fail(error, SVDAG_ERR_LIMIT_EXCEEDED,
-                "voxelizing at %u^3 needs about %.3g voxels and %s of memory, above the limit of %s "
-                "(max_memory); use a lower resolution or raise the limit",
-                1u << (o.depth ? o.depth : 10), w.voxels, bytes_text(w.bytes).c_str(),
-                bytes_text(double(limit)).c_str());
+    return fail(
+        error, SVDAG_ERR_LIMIT_EXCEEDED,
+        "voxelizing at %u^3 needs about %.3g voxels and %s of memory, above the limit of %s "
+        "(max_memory); use a lower resolution or raise the limit",
+        1u << (o.depth ? o.depth : 10), w.voxels, bytes_text(w.bytes).c_str(),
+        bytes_text(double(limit)).c_str());
 }
 
 static std::string lower_extension(const char *path) {
@@ -114,8 +119,8 @@ extern "C" svdag_result svdag_mesh_load(const char *path, const svdag_mesh_load_
         r = fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, "%s: out of memory while loading", path);
     } catch (...) {
         // Not a text for the user: the file made a reader fail unexpectedly.
-        r = fail(out_error, SVDAG_ERR_MALFORMED, "%s: the file could not be read (a reader failed on its content)",
-                 path);
+        r = fail(out_error, SVDAG_ERR_MALFORMED,
+                 "%s: the file could not be read (a reader failed on its content)", path);
     }
     if (r) {
         delete scene;
@@ -127,7 +132,8 @@ extern "C" svdag_result svdag_mesh_load(const char *path, const svdag_mesh_load_
 
 extern "C" void svdag_mesh_scene_destroy(svdag_mesh_scene *scene) { delete scene; }
 
-extern "C" void svdag_mesh_scene_get_info(const svdag_mesh_scene *scene, svdag_mesh_scene_info *out) {
+extern "C" void svdag_mesh_scene_get_info(const svdag_mesh_scene *scene,
+                                          svdag_mesh_scene_info *out) {
     std::memset(out, 0, sizeof *out);
     if (!scene) return;
     out->is_point_cloud = scene->is_point_cloud;
@@ -162,9 +168,7 @@ extern "C" uint32_t svdag_mesh_part_count(const svdag_mesh_scene *scene, svdag_m
     if (!scene) return 0;
     try {
         return uint32_t(part_specs(*scene, mode).size());
-    } catch (...) {
-        return 0;
-    }
+    } catch (...) { return 0; }
 }
 
 extern "C" const char *svdag_mesh_part_name(const svdag_mesh_scene *scene, svdag_mesh_parts mode,
@@ -173,9 +177,7 @@ extern "C" const char *svdag_mesh_part_name(const svdag_mesh_scene *scene, svdag
     std::vector<PartSpec> specs;
     try {
         specs = part_specs(*scene, mode);
-    } catch (...) {
-        return "";
-    }
+    } catch (...) { return ""; }
     if (part >= specs.size()) return "";
     // The names live in the scene (mesh and material names).
     if (mode == SVDAG_MESH_PARTS_PER_MESH && !scene->is_point_cloud)
@@ -214,9 +216,7 @@ extern "C" svdag_result svdag_mesh_estimate_build(const svdag_mesh_scene *scene,
         out_estimate->voxel_count = saturate(w.voxels);
         out_estimate->memory_bytes = saturate(w.bytes);
         return SVDAG_OK;
-    } catch (...) {
-        return SVDAG_ERR_OUT_OF_MEMORY;
-    }
+    } catch (...) { return SVDAG_ERR_OUT_OF_MEMORY; }
 }
 
 namespace {
@@ -226,7 +226,8 @@ struct BuilderSink {
     svdag_result result;
 };
 
-int add_to_builder(void *user, uint32_t part, const uint32_t *xyz, const uint8_t *attributes, size_t count) {
+int add_to_builder(void *user, uint32_t part, const uint32_t *xyz, const uint8_t *attributes,
+                   size_t count) {
     BuilderSink *s = static_cast<BuilderSink *>(user);
     s->result = svdag_builder_add_voxels(s->builder, part, xyz, attributes, count);
     return s->result != SVDAG_OK;
@@ -246,9 +247,10 @@ const char *parts_name(svdag_mesh_parts mode) {
     }
 }
 
-}  // namespace
+} // namespace
 
-static svdag_result build_into_builder(const svdag_mesh_scene *scene, const svdag_mesh_voxelize_options *options,
+static svdag_result build_into_builder(const svdag_mesh_scene *scene,
+                                       const svdag_mesh_voxelize_options *options,
                                        const svdag_builder_options *base, const char *source_name,
                                        svdag_builder **out_builder, svdag_mesh_stats *out_stats,
                                        svdag_error *out_error) {
@@ -298,29 +300,37 @@ static svdag_result build_into_builder(const svdag_mesh_scene *scene, const svda
     BuilderSink sink{builder, SVDAG_OK};
     svdag_mesh_stats stats{};
     r = svdag_mesh_voxelize(scene, &o, add_to_builder, &sink, &stats, out_error);
-    if (r && sink.result) r = fail(out_error, sink.result, "the builder refused voxels: %s", svdag_result_string(sink.result));
+    if (r && sink.result)
+        r = fail(out_error, sink.result, "the builder refused voxels: %s",
+                 svdag_result_string(sink.result));
     if (!r) {
         // Metadata: placement (section 5.1 of the spec: the voxel center is at
         // its index coordinate), color encoding and how the parts were made.
         double vs = stats.voxel_size;
         std::string size = number(vs) + " " + number(vs) + " " + number(vs);
-        std::string transform = number(vs) + " 0 0 0 0 " + number(vs) + " 0 0 0 0 " + number(vs) + " 0 " +
-                                number(stats.world_min[0] + 0.5 * vs) + " " + number(stats.world_min[1] + 0.5 * vs) +
-                                " " + number(stats.world_min[2] + 0.5 * vs) + " 1";
+        std::string transform = number(vs) + " 0 0 0 0 " + number(vs) + " 0 0 0 0 " + number(vs) +
+                                " 0 " + number(stats.world_min[0] + 0.5 * vs) + " " +
+                                number(stats.world_min[1] + 0.5 * vs) + " " +
+                                number(stats.world_min[2] + 0.5 * vs) + " 1";
         r = svdag_builder_set_metadata(builder, "svdag.voxel_size", size.c_str());
         if (!r) r = svdag_builder_set_metadata(builder, "svdag.transform", transform.c_str());
         if (!r && attribute_size)
-            r = svdag_builder_set_metadata(builder, "svdag.color_space", o.linear_colors ? "linear" : "srgb");
+            r = svdag_builder_set_metadata(builder, "svdag.color_space",
+                                           o.linear_colors ? "linear" : "srgb");
         if (!r && source_name) r = svdag_builder_set_metadata(builder, "svdag.source", source_name);
-        if (!r) r = svdag_builder_set_metadata(builder, "mesh.parts", scene->is_point_cloud ? "none" : parts_name(o.parts));
+        if (!r)
+            r = svdag_builder_set_metadata(builder, "mesh.parts",
+                                           scene->is_point_cloud ? "none" : parts_name(o.parts));
         if (!r && attribute_size) {
             std::string samples = std::to_string(o.samples ? o.samples : 4);
             r = svdag_builder_set_metadata(builder, "mesh.samples",
-                                           scene->is_point_cloud ? "points averaged" : samples.c_str());
+                                           scene->is_point_cloud ? "points averaged"
+                                                                 : samples.c_str());
         }
         if (!r && o.normals)
-            r = svdag_builder_set_metadata(builder, "mesh.attribute_layout",
-                                           "r g b (color, 8-bit) nx ny nz (unit normal, (n + 1) / 2 * 255)");
+            r = svdag_builder_set_metadata(
+                builder, "mesh.attribute_layout",
+                "r g b (color, 8-bit) nx ny nz (unit normal, (n + 1) / 2 * 255)");
         for (uint32_t p = 0; p < specs.size() && !r && specs.size() > 1; p++) {
             std::string key = "mesh.part." + std::to_string(p) + ".name";
             r = svdag_builder_set_metadata(builder, key.c_str(), specs[p].name.c_str());
@@ -344,7 +354,8 @@ extern "C" svdag_result svdag_mesh_build(const svdag_mesh_scene *scene,
     if (!scene || !out_builder) return fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out_builder = nullptr;
     try {
-        return build_into_builder(scene, options, base, source_name, out_builder, out_stats, out_error);
+        return build_into_builder(scene, options, base, source_name, out_builder, out_stats,
+                                  out_error);
     } catch (const std::bad_alloc &) {
         return fail(out_error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory while voxelizing");
     } catch (...) {

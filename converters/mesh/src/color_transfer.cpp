@@ -20,7 +20,9 @@ float closest_on_triangle(const float p[3], const float a[3], const float b[3], 
         ac[k] = c[k] - a[k];
         ap[k] = p[k] - a[k];
     }
-    auto dot = [](const float *x, const float *y) { return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]; };
+    auto dot = [](const float *x, const float *y) {
+        return x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    };
     float v, w;
     float d1 = dot(ab, ap), d2 = dot(ac, ap);
     if (d1 <= 0 && d2 <= 0) {
@@ -102,10 +104,10 @@ float radical_inverse(uint32_t i, uint32_t base) {
     return r;
 }
 
-}  // namespace
+} // namespace
 
-ColorTransfer::ColorTransfer(RTCDevice device, const svdag_mesh_scene &scene, const PartGeometry &part,
-                             const ColorOptions &options)
+ColorTransfer::ColorTransfer(RTCDevice device, const svdag_mesh_scene &scene,
+                             const PartGeometry &part, const ColorOptions &options)
     : scene_(scene), part_(part), options_(options) {
     // Sample points: the voxel center alone, or a Halton set spread over the
     // voxel (deterministic, so outputs are reproducible).
@@ -133,10 +135,10 @@ ColorTransfer::ColorTransfer(RTCDevice device, const svdag_mesh_scene &scene, co
         return;
     }
     size_t n = part.triangle_count();
-    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, part.vertices.data(), 0,
-                               3 * sizeof(float), n * 3);
-    unsigned *index = static_cast<unsigned *>(
-        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), n));
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                               part.vertices.data(), 0, 3 * sizeof(float), n * 3);
+    unsigned *index = static_cast<unsigned *>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), n));
     if (!index) {
         rtcReleaseGeometry(g);
         rtcReleaseScene(s);
@@ -173,9 +175,11 @@ void ColorTransfer::surface_color(uint32_t t, float b1, float b2, float out[4]) 
     }
     if (mat.texture >= 0 && !mesh.uvs.empty()) {
         float u = b0 * mesh.uvs[idx[0] * 2] + b1 * mesh.uvs[idx[1] * 2] + b2 * mesh.uvs[idx[2] * 2];
-        float v = b0 * mesh.uvs[idx[0] * 2 + 1] + b1 * mesh.uvs[idx[1] * 2 + 1] + b2 * mesh.uvs[idx[2] * 2 + 1];
+        float v = b0 * mesh.uvs[idx[0] * 2 + 1] + b1 * mesh.uvs[idx[1] * 2 + 1] +
+                  b2 * mesh.uvs[idx[2] * 2 + 1];
         float texel[4];
-        scene_.textures[size_t(mat.texture)].sample(u, v, part_.lod[t], mat.wrap_u, mat.wrap_v, texel);
+        scene_.textures[size_t(mat.texture)].sample(u, v, part_.lod[t], mat.wrap_u, mat.wrap_v,
+                                                    texel);
         for (int c = 0; c < 4; c++) out[c] *= texel[c];
     }
 }
@@ -238,8 +242,9 @@ bool ColorTransfer::finish(float sum[4], float nsum[3], uint32_t accepted, uint8
 // belong to the voxel's patch.
 static inline bool inside_voxel(const float p[3], uint32_t x, uint32_t y, uint32_t z) {
     const float margin = 0.05f;
-    return p[0] >= float(x) - margin && p[0] <= float(x) + 1 + margin && p[1] >= float(y) - margin &&
-           p[1] <= float(y) + 1 + margin && p[2] >= float(z) - margin && p[2] <= float(z) + 1 + margin;
+    return p[0] >= float(x) - margin && p[0] <= float(x) + 1 + margin &&
+           p[1] >= float(y) - margin && p[1] <= float(y) + 1 + margin &&
+           p[2] >= float(z) - margin && p[2] <= float(z) + 1 + margin;
 }
 
 static inline void point_on(const float *t, float b1, float b2, float p[3]) {
@@ -278,16 +283,19 @@ bool ColorTransfer::voxel_attribute(uint32_t x, uint32_t y, uint32_t z, uint32_t
     bool fallback = false;
     if (accepted == 0) {
         fallback = true;
-        if (nearest.best_triangle != UINT32_MAX) add_sample(nearest.best_triangle, nearest.b1, nearest.b2, sum, nsum);
-        else add_sample(fallback_triangle, 1.0f / 3, 1.0f / 3, sum, nsum);
+        if (nearest.best_triangle != UINT32_MAX)
+            add_sample(nearest.best_triangle, nearest.b1, nearest.b2, sum, nsum);
+        else
+            add_sample(fallback_triangle, 1.0f / 3, 1.0f / 3, sum, nsum);
         accepted = 1;
     }
     finish(sum, nsum, accepted, out);
     return fallback;
 }
 
-bool ColorTransfer::voxel_attribute_overlap(uint32_t x, uint32_t y, uint32_t z, const uint32_t *candidates,
-                                            size_t candidate_count, uint8_t *out) const {
+bool ColorTransfer::voxel_attribute_overlap(uint32_t x, uint32_t y, uint32_t z,
+                                            const uint32_t *candidates, size_t candidate_count,
+                                            uint8_t *out) const {
     float sum[4] = {0, 0, 0, 0}, nsum[3] = {0, 0, 0};
     uint32_t accepted = 0;
     float nearest_d2 = INFINITY, nb1 = 0, nb2 = 0;
@@ -322,4 +330,4 @@ bool ColorTransfer::voxel_attribute_overlap(uint32_t x, uint32_t y, uint32_t z, 
     return fallback;
 }
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

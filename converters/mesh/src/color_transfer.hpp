@@ -16,11 +16,11 @@ struct ColorOptions {
     uint32_t samples = 4;
     bool normals = false;
     bool linear = false;
-    bool embree = false;  // all samples through Embree instead of the overlap lists
+    bool embree = false; // all samples through Embree instead of the overlap lists
 };
 
 class ColorTransfer {
-public:
+  public:
     // Builds the part's Embree scene (when options.embree). device must
     // outlive this object.
     ColorTransfer(RTCDevice device, const svdag_mesh_scene &scene, const PartGeometry &part,
@@ -45,7 +45,7 @@ public:
     void surface_color(uint32_t t, float b1, float b2, float out[4]) const;
     void surface_normal(uint32_t t, float b1, float b2, float out[3]) const;
 
-private:
+  private:
     void add_sample(uint32_t t, float b1, float b2, float sum[4], float nsum[3]) const;
     bool finish(float sum[4], float nsum[3], uint32_t accepted, uint8_t *out) const;
     const svdag_mesh_scene &scene_;
@@ -56,4 +56,4 @@ private:
     float sample_offsets_[64][3];
 };
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

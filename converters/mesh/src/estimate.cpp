@@ -44,14 +44,15 @@ PartSums part_sums(const svdag_mesh_scene &scene, const PartSpec &spec) {
             double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2],
                    cz = e1[0] * e2[1] - e1[1] * e2[0];
             s.area += 0.5 * (std::fabs(cx) + std::fabs(cy) + std::fabs(cz));
-            for (const double *e : {e1, e2, e3}) s.edges += 0.5 * (std::fabs(e[0]) + std::fabs(e[1]) + std::fabs(e[2]));
+            for (const double *e : {e1, e2, e3})
+                s.edges += 0.5 * (std::fabs(e[0]) + std::fabs(e[1]) + std::fabs(e[2]));
             s.triangles += 1;
         }
     }
     return s;
 }
 
-}  // namespace
+} // namespace
 
 uint64_t memory_limit(uint64_t max_memory) {
     if (max_memory) return max_memory;
@@ -60,7 +61,8 @@ uint64_t memory_limit(uint64_t max_memory) {
     return std::max<uint64_t>(uint64_t(pages) * uint64_t(page_size) / 2, uint64_t(256) << 20);
 }
 
-WorkEstimate estimate_work(const svdag_mesh_scene &scene, const svdag_mesh_voxelize_options &options) {
+WorkEstimate estimate_work(const svdag_mesh_scene &scene,
+                           const svdag_mesh_voxelize_options &options) {
     WorkEstimate w;
     const uint32_t depth = options.depth ? options.depth : 10;
     const double attribute = double(svdag_mesh_attribute_size(&options));
@@ -88,11 +90,12 @@ WorkEstimate estimate_work(const svdag_mesh_scene &scene, const svdag_mesh_voxel
         const double brick_vs = part_vs * edge;
         // A triangle that straddles a brick border is binned to both sides:
         // half a brick more in each direction.
-        const double pairs = s.area / (brick_vs * brick_vs) + 2 * s.edges / brick_vs + 2 * s.triangles;
+        const double pairs =
+            s.area / (brick_vs * brick_vs) + 2 * s.edges / brick_vs + 2 * s.triangles;
         w.pairs = std::max(w.pairs, pairs);
     }
     w.bytes = w.pairs * double(kBytesPerPair) + w.voxels * (double(kBytesPerVoxel) + attribute);
     return w;
 }
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

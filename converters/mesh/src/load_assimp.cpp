@@ -37,12 +37,9 @@ std::string directory_of(const std::string &path) {
 WrapMode wrap_of(int mode) {
     switch (mode) {
     case aiTextureMapMode_Clamp:
-    case aiTextureMapMode_Decal:
-        return WrapMode::Clamp;
-    case aiTextureMapMode_Mirror:
-        return WrapMode::Mirror;
-    default:
-        return WrapMode::Repeat;
+    case aiTextureMapMode_Decal: return WrapMode::Clamp;
+    case aiTextureMapMode_Mirror: return WrapMode::Mirror;
+    default: return WrapMode::Repeat;
     }
 }
 
@@ -75,7 +72,8 @@ struct Loader {
         bool ok;
         const uint64_t budget = files->remaining();
         if (embedded->mHeight == 0) {
-            ok = t.decode(reinterpret_cast<const uint8_t *>(embedded->pcData), embedded->mWidth, budget, &reason);
+            ok = t.decode(reinterpret_cast<const uint8_t *>(embedded->pcData), embedded->mWidth,
+                          budget, &reason);
         } else if (texture_bytes(embedded->mWidth, embedded->mHeight) > budget) {
             ok = t.set_rgba(embedded->mWidth, embedded->mHeight, nullptr, budget, &reason);
         } else {
@@ -103,7 +101,8 @@ struct Loader {
     // texture.
     void load_pbr(const aiMaterial *m, Material &mat) {
         aiString name;
-        if (m->Get(AI_MATKEY_NAME, name) == AI_SUCCESS && std::strcmp(name.C_Str(), AI_DEFAULT_MATERIAL_NAME) == 0)
+        if (m->Get(AI_MATKEY_NAME, name) == AI_SUCCESS &&
+            std::strcmp(name.C_Str(), AI_DEFAULT_MATERIAL_NAME) == 0)
             mat.from_source = false;
         float factor = 1.0f;
         if (m->Get(AI_MATKEY_ROUGHNESS_FACTOR, factor) == AI_SUCCESS) {
@@ -117,15 +116,14 @@ struct Loader {
         aiTextureType type = aiTextureType_DIFFUSE_ROUGHNESS;
         if (m->GetTextureCount(type) == 0) type = aiTextureType_METALNESS;
         aiString texture_path;
-        if (is_gltf && m->GetTextureCount(type) > 0 && m->Get(AI_MATKEY_TEXTURE(type, 0), texture_path) == AI_SUCCESS)
+        if (is_gltf && m->GetTextureCount(type) > 0 &&
+            m->Get(AI_MATKEY_TEXTURE(type, 0), texture_path) == AI_SUCCESS)
             mat.metal_rough_texture = texture_for(texture_path.C_Str(), false);
     }
 
     void load_materials() {
         int override_texture = -1;
-        if (options.texture_override) {
-            override_texture = texture_for(options.texture_override);
-        }
+        if (options.texture_override) { override_texture = texture_for(options.texture_override); }
         for (unsigned i = 0; i < ai->mNumMaterials; i++) {
             const aiMaterial *m = ai->mMaterials[i];
             Material mat;
@@ -202,7 +200,8 @@ struct Loader {
             if (src->HasTextureCoords(0)) {
                 uv_set = 0;
             } else {
-                warn("mesh " + mesh.name + " has a texture but no texture coordinates "
+                warn("mesh " + mesh.name +
+                     " has a texture but no texture coordinates "
                      "(using the material color)");
                 uv_set = UINT32_MAX;
             }
@@ -243,17 +242,20 @@ struct Loader {
         mesh.indices.reserve(size_t(src->mNumFaces) * 3);
         for (uint32_t f = 0; f < src->mNumFaces; f++) {
             const aiFace &face = src->mFaces[f];
-            if (face.mNumIndices != 3) continue;  // points and lines are not surfaces
+            if (face.mNumIndices != 3) continue; // points and lines are not surfaces
             uint32_t a = face.mIndices[0], b = face.mIndices[1], c = face.mIndices[2];
             if (a >= nv || b >= nv || c >= nv) {
-                return fail(error, SVDAG_ERR_MALFORMED, "%s: mesh '%s', face %u: vertex index out of range", path.c_str(), mesh.name.c_str(), f);
+                return fail(error, SVDAG_ERR_MALFORMED,
+                            "%s: mesh '%s', face %u: vertex index out of range", path.c_str(),
+                            mesh.name.c_str(), f);
             }
             const float *pa = &mesh.positions[a * 3], *pb = &mesh.positions[b * 3],
                         *pc = &mesh.positions[c * 3];
             double e1[3], e2[3], n[3];
             bool finite = true;
             for (int k = 0; k < 3; k++) {
-                finite = finite && std::isfinite(pa[k]) && std::isfinite(pb[k]) && std::isfinite(pc[k]);
+                finite =
+                    finite && std::isfinite(pa[k]) && std::isfinite(pb[k]) && std::isfinite(pc[k]);
                 e1[k] = double(pb[k]) - pa[k];
                 e2[k] = double(pc[k]) - pa[k];
             }
@@ -271,19 +273,23 @@ struct Loader {
         triangle_count += mesh.indices.size() / 3;
         uint64_t limit = options.max_elements ? options.max_elements : (uint64_t(1) << 31);
         if (triangle_count > limit)
-            return fail(error, SVDAG_ERR_LIMIT_EXCEEDED, "%s: more than %llu triangles", path.c_str(),
-                        (unsigned long long)limit);
+            return fail(error, SVDAG_ERR_LIMIT_EXCEEDED, "%s: more than %llu triangles",
+                        path.c_str(), (unsigned long long)limit);
         if (!mesh.indices.empty()) scene.meshes.push_back(std::move(mesh));
         return SVDAG_OK;
     }
 
     svdag_result walk(const aiNode *node, const aiMatrix4x4 &parent, unsigned depth,
                       svdag_error *error) {
-        if (depth > 1000) return fail(error, SVDAG_ERR_MALFORMED, "%s: scene graph too deep", path.c_str());
+        if (depth > 1000)
+            return fail(error, SVDAG_ERR_MALFORMED, "%s: scene graph too deep", path.c_str());
         aiMatrix4x4 transform = parent * node->mTransformation;
         for (unsigned i = 0; i < node->mNumMeshes; i++) {
             unsigned m = node->mMeshes[i];
-            if (m >= ai->mNumMeshes) return fail(error, SVDAG_ERR_MALFORMED, "%s: node '%s' refers to mesh %u, which does not exist", path.c_str(), node->mName.C_Str(), m);
+            if (m >= ai->mNumMeshes)
+                return fail(error, SVDAG_ERR_MALFORMED,
+                            "%s: node '%s' refers to mesh %u, which does not exist", path.c_str(),
+                            node->mName.C_Str(), m);
             svdag_result r = add_instance(ai->mMeshes[m], transform, node->mName.C_Str(), error);
             if (r) return r;
         }
@@ -295,7 +301,7 @@ struct Loader {
     }
 };
 
-}  // namespace
+} // namespace
 
 namespace {
 
@@ -316,11 +322,13 @@ const char *format_name(const std::string &ext) {
 std::string plain_import_error(const std::string &path, const std::string &ext, std::string text) {
     const char *format = format_name(ext);
     const std::string what = format ? std::string(format) + " file" : "file";
-    while (!text.empty() && (text.back() == '.' || text.back() == '\n' || text.back() == ' ')) text.pop_back();
+    while (!text.empty() && (text.back() == '.' || text.back() == '\n' || text.back() == ' '))
+        text.pop_back();
     if (text.empty()) return path + ": the " + what + " could not be read (no reason given)";
     if (text.find("No suitable reader found") != std::string::npos) {
         if (!format)
-            return path + ": not a mesh format this build reads (glTF .gltf/.glb, OBJ, PLY, FBX, COLLADA, STL, "
+            return path + ": not a mesh format this build reads (glTF .gltf/.glb, OBJ, PLY, FBX, "
+                          "COLLADA, STL, "
                           "and the other formats Assimp knows)";
         return path + ": not a valid " + what + ": it is damaged, truncated or not " + format;
     }
@@ -329,29 +337,33 @@ std::string plain_import_error(const std::string &path, const std::string &ext, 
     if (text.find("bad_alloc") != std::string::npos || text.find("::_M_") != std::string::npos ||
         text.find("basic_string") != std::string::npos || text.find("std::") != std::string::npos ||
         text.find("length_error") != std::string::npos)
-        return path + ": the " + what + " declares more data than it holds (damaged or hostile file); "
-                      "it was not read";
+        return path + ": the " + what +
+               " declares more data than it holds (damaged or hostile file); "
+               "it was not read";
     // "OBJ: vertex index out of range" -> "OBJ file: vertex index out of range".
     size_t colon = text.find(": ");
     if (colon != std::string::npos && colon <= 12) {
         std::string prefix = text.substr(0, colon);
         bool tag = !prefix.empty();
-        for (char c : prefix) tag = tag && (std::isupper(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)));
+        for (char c : prefix)
+            tag = tag && (std::isupper(static_cast<unsigned char>(c)) ||
+                          std::isdigit(static_cast<unsigned char>(c)));
         if (tag) text = text.substr(colon + 2);
     }
     if (!text.empty()) text[0] = char(std::tolower(static_cast<unsigned char>(text[0])));
     return path + ": the " + what + " cannot be read: " + text;
 }
 
-}  // namespace
+} // namespace
 
 svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_options &options,
                               svdag_mesh_scene &scene, svdag_error *error) {
-    std::string ext = lower(path.substr(path.find_last_of('.') == std::string::npos ? path.size()
-                                                                                    : path.find_last_of('.')));
+    std::string ext = lower(path.substr(
+        path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.')));
     Assimp::Importer importer;
     // Points and lines are dropped (they have no surface to voxelize).
-    importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+    importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                                aiPrimitiveType_POINT | aiPrimitiveType_LINE);
     // When the extension's reader declines a file, Assimp guesses the format
     // from the content and hands it to a reader the extension never named (a
     // PLY header in a .glb reached Assimp's PLY reader, which trusts the file
@@ -363,8 +375,7 @@ svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_opt
         Assimp::BaseImporter *reader = importer.GetImporter(i);
         std::set<std::string> extensions;
         reader->GetExtensionList(extensions);
-        if (extensions.count(bare))
-            readable = reader->CanRead(path, importer.GetIOHandler(), true);
+        if (extensions.count(bare)) readable = reader->CanRead(path, importer.GetIOHandler(), true);
     }
     if (!readable)
         return fail(error, SVDAG_ERR_MALFORMED, "%s",
@@ -379,16 +390,17 @@ svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_opt
     loader.dir = directory_of(path);
     loader.is_gltf = ext == ".gltf" || ext == ".glb";
     TextureFiles files(scene, loader.dir,
-                       options.max_texture_memory ? options.max_texture_memory : (uint64_t(4) << 30));
+                       options.max_texture_memory ? options.max_texture_memory
+                                                  : (uint64_t(4) << 30));
     loader.files = &files;
     if (ext == ".obj") check_obj_libraries(path, loader.dir, scene.warnings);
     loader.load_materials();
     svdag_result r = loader.walk(ai->mRootNode, aiMatrix4x4(), 0, error);
     if (r) return r;
     if (scene.meshes.empty())
-        return fail(error, SVDAG_ERR_NOT_FOUND, "%s: empty scene: no usable triangles%s", path.c_str(),
-                    scene.degenerate_count ? " (all degenerate)" : "");
+        return fail(error, SVDAG_ERR_NOT_FOUND, "%s: empty scene: no usable triangles%s",
+                    path.c_str(), scene.degenerate_count ? " (all degenerate)" : "");
     return SVDAG_OK;
 }
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

@@ -73,9 +73,12 @@ int find(const PlyElement &e, std::initializer_list<const char *> names, bool li
 // 0..1 from a color property's value: integers by their range.
 float unit_color(double v, PlyType t) {
     switch (t) {
-    case PlyType::UInt8: case PlyType::Int8: return float(v / 255.0);
-    case PlyType::UInt16: case PlyType::Int16: return float(v / 65535.0);
-    case PlyType::Float32: case PlyType::Float64: return float(v);
+    case PlyType::UInt8:
+    case PlyType::Int8: return float(v / 255.0);
+    case PlyType::UInt16:
+    case PlyType::Int16: return float(v / 65535.0);
+    case PlyType::Float32:
+    case PlyType::Float64: return float(v);
     default: return float(v / 4294967295.0);
     }
 }
@@ -86,37 +89,43 @@ std::string texture_comment(const std::vector<uint8_t> &data, size_t header_end)
     const size_t at = header.find(key);
     if (at == std::string::npos) return std::string();
     size_t end = header.find('\n', at);
-    std::string name = header.substr(at + key.size(), end == std::string::npos ? std::string::npos : end - at - key.size());
+    std::string name = header.substr(
+        at + key.size(), end == std::string::npos ? std::string::npos : end - at - key.size());
     while (!name.empty() && (name.back() == '\r' || name.back() == ' ')) name.pop_back();
     return name;
 }
 
-}  // namespace
+} // namespace
 
-svdag_result load_ply_mesh(const std::vector<uint8_t> &data, const PlyHeader &header, const std::string &path,
-                           const svdag_mesh_load_options &options, svdag_mesh_scene &scene, svdag_error *error) {
+svdag_result load_ply_mesh(const std::vector<uint8_t> &data, const PlyHeader &header,
+                           const std::string &path, const svdag_mesh_load_options &options,
+                           svdag_mesh_scene &scene, svdag_error *error) {
     const char *file = path.c_str();
     PlyCursor cur{data.data() + header.body_offset, data.data() + data.size(), header.encoding};
     Mesh mesh;
     mesh.name = "mesh";
     size_t vertex_count = 0;
-    bool have_vertices = false, have_faces = false, have_colors = false, have_uvs = false, have_normals = false;
+    bool have_vertices = false, have_faces = false, have_colors = false, have_uvs = false,
+         have_normals = false;
     const uint64_t limit = options.max_elements ? options.max_elements : (uint64_t(1) << 31);
     std::vector<double> values;
     for (const PlyElement &e : header.elements) {
         const bool vertex = e.name == "vertex" && !have_vertices;
         const bool face = e.name == "face" && !have_faces;
-        int pos[3] = {-1, -1, -1}, nrm[3] = {-1, -1, -1}, col[4] = {-1, -1, -1, -1}, uv[2] = {-1, -1};
+        int pos[3] = {-1, -1, -1}, nrm[3] = {-1, -1, -1}, col[4] = {-1, -1, -1, -1},
+            uv[2] = {-1, -1};
         int indices = -1;
         if (vertex) {
             if (e.count > limit)
-                return fail(error, SVDAG_ERR_LIMIT_EXCEEDED, "%s: PLY element 'vertex': %llu vertices, above the limit of %llu",
+                return fail(error, SVDAG_ERR_LIMIT_EXCEEDED,
+                            "%s: PLY element 'vertex': %llu vertices, above the limit of %llu",
                             file, (unsigned long long)e.count, (unsigned long long)limit);
             pos[0] = find(e, {"x"});
             pos[1] = find(e, {"y"});
             pos[2] = find(e, {"z"});
             if (pos[0] < 0 || pos[1] < 0 || pos[2] < 0)
-                return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY element 'vertex' has no x, y and z properties", file);
+                return fail(error, SVDAG_ERR_MALFORMED,
+                            "%s: PLY element 'vertex' has no x, y and z properties", file);
             nrm[0] = find(e, {"nx"});
             nrm[1] = find(e, {"ny"});
             nrm[2] = find(e, {"nz"});
@@ -139,10 +148,12 @@ svdag_result load_ply_mesh(const std::vector<uint8_t> &data, const PlyHeader &he
         }
         if (face) {
             if (!have_vertices)
-                return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY element 'face' comes before the vertices", file);
+                return fail(error, SVDAG_ERR_MALFORMED,
+                            "%s: PLY element 'face' comes before the vertices", file);
             indices = find(e, {"vertex_indices", "vertex_index"}, true);
             if (indices < 0)
-                return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY element 'face' has no vertex_indices list", file);
+                return fail(error, SVDAG_ERR_MALFORMED,
+                            "%s: PLY element 'face' has no vertex_indices list", file);
             have_faces = true;
         }
         values.resize(e.properties.size());
@@ -152,67 +163,84 @@ svdag_result load_ply_mesh(const std::vector<uint8_t> &data, const PlyHeader &he
                 const PlyProperty &prop = e.properties[q];
                 if (!prop.is_list) {
                     if (!cur.value(prop.type, values[q]))
-                        return fail(error, SVDAG_ERR_TRUNCATED, "%s: PLY element '%s' %llu, property '%s': the data ends "
-                                    "or is not a number", file, e.name.c_str(), (unsigned long long)i, prop.name.c_str());
+                        return fail(error, SVDAG_ERR_TRUNCATED,
+                                    "%s: PLY element '%s' %llu, property '%s': the data ends "
+                                    "or is not a number",
+                                    file, e.name.c_str(), (unsigned long long)i, prop.name.c_str());
                     continue;
                 }
                 uint64_t n = 0;
                 if (!cur.length(prop, n))
-                    return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY element '%s' %llu, list '%s': a length the data "
-                                "cannot hold", file, e.name.c_str(), (unsigned long long)i, prop.name.c_str());
+                    return fail(error, SVDAG_ERR_MALFORMED,
+                                "%s: PLY element '%s' %llu, list '%s': a length the data "
+                                "cannot hold",
+                                file, e.name.c_str(), (unsigned long long)i, prop.name.c_str());
                 const bool keep = face && int(q) == indices;
                 if (keep) polygon.clear();
                 for (uint64_t k = 0; k < n; k++) {
                     double v;
                     if (!cur.value(prop.type, v))
-                        return fail(error, SVDAG_ERR_TRUNCATED, "%s: PLY element '%s' %llu, list '%s': the data ends",
-                                    file, e.name.c_str(), (unsigned long long)i, prop.name.c_str());
+                        return fail(error, SVDAG_ERR_TRUNCATED,
+                                    "%s: PLY element '%s' %llu, list '%s': the data ends", file,
+                                    e.name.c_str(), (unsigned long long)i, prop.name.c_str());
                     if (!keep) continue;
                     if (!(v >= 0 && v < double(vertex_count)) || v != std::floor(v))
-                        return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY face %llu: vertex index %.0f, but the file has "
-                                    "%zu vertices", file, (unsigned long long)i, v, vertex_count);
+                        return fail(error, SVDAG_ERR_MALFORMED,
+                                    "%s: PLY face %llu: vertex index %.0f, but the file has "
+                                    "%zu vertices",
+                                    file, (unsigned long long)i, v, vertex_count);
                     polygon.push_back(uint32_t(v));
                 }
             }
             if (vertex) {
-                for (int k = 0; k < 3; k++) mesh.positions[i * 3 + size_t(k)] = float(values[size_t(pos[k])]);
+                for (int k = 0; k < 3; k++)
+                    mesh.positions[i * 3 + size_t(k)] = float(values[size_t(pos[k])]);
                 if (have_normals)
-                    for (int k = 0; k < 3; k++) mesh.normals[i * 3 + size_t(k)] = float(values[size_t(nrm[k])]);
+                    for (int k = 0; k < 3; k++)
+                        mesh.normals[i * 3 + size_t(k)] = float(values[size_t(nrm[k])]);
                 if (have_colors) {
                     for (int k = 0; k < 3; k++) {
-                        const float c = unit_color(values[size_t(col[k])], e.properties[size_t(col[k])].type);
-                        mesh.colors[i * 4 + size_t(k)] = srgb_to_linear(std::fmin(std::fmax(c, 0.0f), 1.0f));
+                        const float c =
+                            unit_color(values[size_t(col[k])], e.properties[size_t(col[k])].type);
+                        mesh.colors[i * 4 + size_t(k)] =
+                            srgb_to_linear(std::fmin(std::fmax(c, 0.0f), 1.0f));
                     }
                     mesh.colors[i * 4 + 3] =
-                        col[3] >= 0 ? unit_color(values[size_t(col[3])], e.properties[size_t(col[3])].type) : 1.0f;
+                        col[3] >= 0
+                            ? unit_color(values[size_t(col[3])], e.properties[size_t(col[3])].type)
+                            : 1.0f;
                 }
                 if (have_uvs) {
                     mesh.uvs[i * 2] = float(values[size_t(uv[0])]);
-                    mesh.uvs[i * 2 + 1] = 1.0f - float(values[size_t(uv[1])]); // images store the top row first
+                    mesh.uvs[i * 2 + 1] =
+                        1.0f - float(values[size_t(uv[1])]); // images store the top row first
                 }
             } else if (face) {
                 // A fan: (0, k, k + 1). Zero-area and non-finite triangles
                 // are skipped and counted.
                 for (size_t k = 1; k + 1 < polygon.size(); k++) {
                     const uint32_t a = polygon[0], b = polygon[k], c = polygon[k + 1];
-                    const float *pa = &mesh.positions[size_t(a) * 3], *pb = &mesh.positions[size_t(b) * 3],
+                    const float *pa = &mesh.positions[size_t(a) * 3],
+                                *pb = &mesh.positions[size_t(b) * 3],
                                 *pc = &mesh.positions[size_t(c) * 3];
                     double e1[3], e2[3];
                     bool finite = true;
                     for (int d = 0; d < 3; d++) {
-                        finite = finite && std::isfinite(pa[d]) && std::isfinite(pb[d]) && std::isfinite(pc[d]);
+                        finite = finite && std::isfinite(pa[d]) && std::isfinite(pb[d]) &&
+                                 std::isfinite(pc[d]);
                         e1[d] = double(pb[d]) - pa[d];
                         e2[d] = double(pc[d]) - pa[d];
                     }
-                    const double nx = e1[1] * e2[2] - e1[2] * e2[1], ny = e1[2] * e2[0] - e1[0] * e2[2],
+                    const double nx = e1[1] * e2[2] - e1[2] * e2[1],
+                                 ny = e1[2] * e2[0] - e1[0] * e2[2],
                                  nz = e1[0] * e2[1] - e1[1] * e2[0];
                     if (!finite || (nx == 0 && ny == 0 && nz == 0)) {
                         scene.degenerate_count++;
                         continue;
                     }
                     if (mesh.indices.size() / 3 >= limit)
-                        return fail(error, SVDAG_ERR_LIMIT_EXCEEDED, "%s: more than %llu triangles", file,
-                                    (unsigned long long)limit);
+                        return fail(error, SVDAG_ERR_LIMIT_EXCEEDED, "%s: more than %llu triangles",
+                                    file, (unsigned long long)limit);
                     mesh.indices.insert(mesh.indices.end(), {a, b, c});
                 }
             }
@@ -227,11 +255,13 @@ svdag_result load_ply_mesh(const std::vector<uint8_t> &data, const PlyHeader &he
     const std::string texture = texture_comment(data, header.body_offset);
     if (!texture.empty()) {
         const size_t slash = path.find_last_of('/');
-        TextureFiles files(scene, slash == std::string::npos ? std::string() : path.substr(0, slash + 1),
-                           options.max_texture_memory ? options.max_texture_memory : (uint64_t(4) << 30));
+        TextureFiles files(
+            scene, slash == std::string::npos ? std::string() : path.substr(0, slash + 1),
+            options.max_texture_memory ? options.max_texture_memory : (uint64_t(4) << 30));
         material.texture = files.load(texture);
         if (material.texture >= 0 && !have_uvs) {
-            files.warn("the PLY file names texture " + texture + " but its vertices have no texture coordinates "
+            files.warn("the PLY file names texture " + texture +
+                       " but its vertices have no texture coordinates "
                        "(using the material color)");
             material.texture = -1;
         }
@@ -239,9 +269,11 @@ svdag_result load_ply_mesh(const std::vector<uint8_t> &data, const PlyHeader &he
     if (material.texture < 0 && texture.empty() && options.texture_override && have_uvs) {
         const std::string override_path = options.texture_override;
         const size_t slash = override_path.find_last_of('/');
-        TextureFiles files(scene, slash == std::string::npos ? std::string() : override_path.substr(0, slash + 1),
-                           options.max_texture_memory ? options.max_texture_memory : (uint64_t(4) << 30));
-        material.texture = files.load(slash == std::string::npos ? override_path : override_path.substr(slash + 1));
+        TextureFiles files(
+            scene, slash == std::string::npos ? std::string() : override_path.substr(0, slash + 1),
+            options.max_texture_memory ? options.max_texture_memory : (uint64_t(4) << 30));
+        material.texture = files.load(slash == std::string::npos ? override_path
+                                                                 : override_path.substr(slash + 1));
     }
     if (material.texture < 0) mesh.uvs.clear();
     scene.materials.push_back(material);
@@ -249,4 +281,4 @@ svdag_result load_ply_mesh(const std::vector<uint8_t> &data, const PlyHeader &he
     return SVDAG_OK;
 }
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

@@ -36,7 +36,8 @@ void resync_records(const std::vector<uint8_t> &data, size_t pos, size_t stride,
     auto valid = [&](size_t at) {
         if (at + stride > data.size()) return false;
         double v[6];
-        for (int k = 0; k < 6; k++) v[k] = ply_read_binary(&data[at + field_offset[k]], PlyType::Float32, big);
+        for (int k = 0; k < 6; k++)
+            v[k] = ply_read_binary(&data[at + field_offset[k]], PlyType::Float32, big);
         for (int k = 0; k < 3; k++)
             if (!std::isfinite(v[k]) || std::fabs(v[k]) > 1e20) return false;
         double len2 = v[3] * v[3] + v[4] * v[4] + v[5] * v[5];
@@ -51,7 +52,9 @@ void resync_records(const std::vector<uint8_t> &data, size_t pos, size_t stride,
             continue;
         }
         size_t t = records.empty() ? s : s - (stride - validated_end);
-        while (t + stride <= data.size() && !(valid(t) && (t + 2 * stride > data.size() || valid(t + stride)))) t++;
+        while (t + stride <= data.size() &&
+               !(valid(t) && (t + 2 * stride > data.size() || valid(t + stride))))
+            t++;
         // t > s - stride: every turn of the loop moves forward.
         (*out_resyncs)++;
         s = t;
@@ -63,7 +66,8 @@ void resync_records(const std::vector<uint8_t> &data, size_t pos, size_t stride,
 double color_value(double v, PlyType t) {
     switch (t) {
     case PlyType::UInt16: return v / 257.0;
-    case PlyType::Float32: case PlyType::Float64: return v * 255.0;
+    case PlyType::Float32:
+    case PlyType::Float64: return v * 255.0;
     default: return v;
     }
 }
@@ -74,72 +78,85 @@ uint8_t color_byte(double v, PlyType t) {
 
 // Where the vertex properties a point cloud needs are.
 struct VertexLayout {
-    int idx[6] = {-1, -1, -1, -1, -1, -1};  // x y z r g b: property indices
-    int normal[3] = {-1, -1, -1};           // float nx ny nz, for resync_records
-    std::vector<size_t> offsets;            // binary: byte offset of each property
-    size_t stride = 0;                      // binary record size
+    int idx[6] = {-1, -1, -1, -1, -1, -1}; // x y z r g b: property indices
+    int normal[3] = {-1, -1, -1};          // float nx ny nz, for resync_records
+    std::vector<size_t> offsets;           // binary: byte offset of each property
+    size_t stride = 0;                     // binary record size
     bool has_list = false;
     bool colors = false;
 };
 
 svdag_result vertex_layout(const PlyElement &vertex, const std::string &path, VertexLayout &l,
                            svdag_error *error) {
-    static const char *const names[6][3] = {{"x", "x", "x"}, {"y", "y", "y"}, {"z", "z", "z"},
-                                            {"red", "diffuse_red", "r"}, {"green", "diffuse_green", "g"},
+    static const char *const names[6][3] = {{"x", "x", "x"},
+                                            {"y", "y", "y"},
+                                            {"z", "z", "z"},
+                                            {"red", "diffuse_red", "r"},
+                                            {"green", "diffuse_green", "g"},
                                             {"blue", "diffuse_blue", "b"}};
     static const char *const normal_names[3] = {"nx", "ny", "nz"};
     for (size_t p = 0; p < vertex.properties.size(); p++) {
         const PlyProperty &pr = vertex.properties[p];
         l.offsets.push_back(l.stride);
-        if (pr.is_list) l.has_list = true;
-        else l.stride += ply_type_size(pr.type);
+        if (pr.is_list)
+            l.has_list = true;
+        else
+            l.stride += ply_type_size(pr.type);
         for (int k = 0; k < 6; k++)
             for (int a = 0; a < 3; a++)
                 if (l.idx[k] < 0 && pr.name == names[k][a] && !pr.is_list) l.idx[k] = int(p);
         for (int k = 0; k < 3; k++)
-            if (pr.name == normal_names[k] && pr.type == PlyType::Float32 && !pr.is_list) l.normal[k] = int(p);
+            if (pr.name == normal_names[k] && pr.type == PlyType::Float32 && !pr.is_list)
+                l.normal[k] = int(p);
     }
     if (l.idx[0] < 0 || l.idx[1] < 0 || l.idx[2] < 0)
-        return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY element 'vertex' has no x, y and z properties", path.c_str());
+        return fail(error, SVDAG_ERR_MALFORMED,
+                    "%s: PLY element 'vertex' has no x, y and z properties", path.c_str());
     l.colors = l.idx[3] >= 0 && l.idx[4] >= 0 && l.idx[5] >= 0;
     return SVDAG_OK;
 }
 
 svdag_result read_binary_points(const std::vector<uint8_t> &data, const PlyHeader &header,
-                                const PlyElement &vertex, const VertexLayout &l, const std::string &path,
-                                svdag_mesh_scene &scene, svdag_error *error) {
+                                const PlyElement &vertex, const VertexLayout &l,
+                                const std::string &path, svdag_mesh_scene &scene,
+                                svdag_error *error) {
     const size_t pos = header.body_offset;
     const size_t remaining = data.size() - pos;
     const bool big = header.encoding == PlyEncoding::Big;
     if (l.has_list)
-        return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY element 'vertex' has list properties, which binary point "
-                    "clouds cannot have here", path.c_str());
+        return fail(error, SVDAG_ERR_MALFORMED,
+                    "%s: PLY element 'vertex' has list properties, which binary point "
+                    "clouds cannot have here",
+                    path.c_str());
     if (l.stride == 0 || remaining < l.stride)
-        return fail(error, SVDAG_ERR_TRUNCATED, "%s: PLY data holds no complete vertex (%zu bytes, %zu per vertex)",
+        return fail(error, SVDAG_ERR_TRUNCATED,
+                    "%s: PLY data holds no complete vertex (%zu bytes, %zu per vertex)",
                     path.c_str(), remaining, l.stride);
     uint64_t n = vertex.count;
     const uint64_t present = remaining / l.stride;
-    std::vector<size_t> records;  // record offsets when resynchronized
+    std::vector<size_t> records; // record offsets when resynchronized
     bool float_xyz = vertex.properties[size_t(l.idx[0])].type == PlyType::Float32 &&
                      vertex.properties[size_t(l.idx[1])].type == PlyType::Float32 &&
                      vertex.properties[size_t(l.idx[2])].type == PlyType::Float32;
     if (n > present && float_xyz && l.normal[0] >= 0 && l.normal[1] >= 0 && l.normal[2] >= 0) {
-        size_t fields[6] = {l.offsets[size_t(l.idx[0])], l.offsets[size_t(l.idx[1])], l.offsets[size_t(l.idx[2])],
-                            l.offsets[size_t(l.normal[0])], l.offsets[size_t(l.normal[1])],
-                            l.offsets[size_t(l.normal[2])]};
+        size_t fields[6] = {l.offsets[size_t(l.idx[0])],    l.offsets[size_t(l.idx[1])],
+                            l.offsets[size_t(l.idx[2])],    l.offsets[size_t(l.normal[0])],
+                            l.offsets[size_t(l.normal[1])], l.offsets[size_t(l.normal[2])]};
         size_t resyncs = 0;
         resync_records(data, pos, l.stride, n, fields, big, records, &resyncs);
         if (resyncs == 0) {
-            records.clear();  // plainly truncated: handled below
+            records.clear(); // plainly truncated: handled below
         } else {
             char text[240];
-            std::snprintf(text, sizeof text,
-                          "binary data %llu bytes short and shifted in %zu places (damaged by a text-mode "
-                          "transfer?): %zu of %llu points recovered",
-                          (unsigned long long)(n - present) * l.stride - remaining % l.stride, resyncs,
-                          records.size(), (unsigned long long)n);
+            std::snprintf(
+                text, sizeof text,
+                "binary data %llu bytes short and shifted in %zu places (damaged by a text-mode "
+                "transfer?): %zu of %llu points recovered",
+                (unsigned long long)(n - present) * l.stride - remaining % l.stride, resyncs,
+                records.size(), (unsigned long long)n);
             scene.warnings.push_back(text);
-            if (records.empty()) return fail(error, SVDAG_ERR_MALFORMED, "%s: no valid point records", path.c_str());
+            if (records.empty())
+                return fail(error, SVDAG_ERR_MALFORMED, "%s: no valid point records", path.c_str());
             n = records.size();
         }
     }
@@ -147,7 +164,8 @@ svdag_result read_binary_points(const std::vector<uint8_t> &data, const PlyHeade
         // Real files end short (assimp's own pond.0.ply lacks 69 bytes);
         // other readers take the complete records, and so do we, loudly.
         char text[200];
-        std::snprintf(text, sizeof text, "file truncated: %llu of %llu points present, the rest dropped",
+        std::snprintf(text, sizeof text,
+                      "file truncated: %llu of %llu points present, the rest dropped",
                       (unsigned long long)present, (unsigned long long)n);
         scene.warnings.push_back(text);
         n = present;
@@ -157,20 +175,22 @@ svdag_result read_binary_points(const std::vector<uint8_t> &data, const PlyHeade
     for (uint64_t i = 0; i < n; i++) {
         const uint8_t *rec = &data[records.empty() ? pos + size_t(i) * l.stride : records[i]];
         for (int k = 0; k < 3; k++)
-            scene.points.positions[i * 3 + k] =
-                float(ply_read_binary(rec + l.offsets[size_t(l.idx[k])], vertex.properties[size_t(l.idx[k])].type, big));
+            scene.points.positions[i * 3 + k] = float(ply_read_binary(
+                rec + l.offsets[size_t(l.idx[k])], vertex.properties[size_t(l.idx[k])].type, big));
         if (l.colors)
             for (int k = 0; k < 3; k++) {
                 PlyType t = vertex.properties[size_t(l.idx[3 + k])].type;
-                scene.points.colors[i * 3 + k] = color_byte(ply_read_binary(rec + l.offsets[size_t(l.idx[3 + k])], t, big), t);
+                scene.points.colors[i * 3 + k] =
+                    color_byte(ply_read_binary(rec + l.offsets[size_t(l.idx[3 + k])], t, big), t);
             }
     }
     return SVDAG_OK;
 }
 
 svdag_result read_ascii_points(const std::vector<uint8_t> &data, const PlyHeader &header,
-                               const PlyElement &vertex, const VertexLayout &l, const std::string &path,
-                               svdag_mesh_scene &scene, svdag_error *error) {
+                               const PlyElement &vertex, const VertexLayout &l,
+                               const std::string &path, svdag_mesh_scene &scene,
+                               svdag_error *error) {
     const char *p = reinterpret_cast<const char *>(data.data()) + header.body_offset;
     const char *end = reinterpret_cast<const char *>(data.data()) + data.size();
     const uint64_t n = vertex.count;
@@ -178,9 +198,10 @@ svdag_result read_ascii_points(const std::vector<uint8_t> &data, const PlyHeader
     // truncated (or hostile) file, refused before anything is allocated.
     const uint64_t fit = (uint64_t(end - p) + 1) / ply_min_element_bytes(header, vertex);
     if (n > fit)
-        return fail(error, SVDAG_ERR_TRUNCATED, "%s: PLY element 'vertex' declares %llu points, but the %zu bytes "
-                    "after the header hold at most %llu", path.c_str(), (unsigned long long)n, size_t(end - p),
-                    (unsigned long long)fit);
+        return fail(error, SVDAG_ERR_TRUNCATED,
+                    "%s: PLY element 'vertex' declares %llu points, but the %zu bytes "
+                    "after the header hold at most %llu",
+                    path.c_str(), (unsigned long long)n, size_t(end - p), (unsigned long long)fit);
     scene.points.positions.resize(size_t(n) * 3);
     scene.points.colors.assign(size_t(n) * 3, 255);
     std::vector<double> values(vertex.properties.size());
@@ -193,29 +214,34 @@ svdag_result read_ascii_points(const std::vector<uint8_t> &data, const PlyHeader
                 const char *s = p;
                 while (p < end && !(*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')) p++;
                 if (s == p)
-                    return fail(error, SVDAG_ERR_TRUNCATED, "%s: PLY ASCII data ends at point %llu of %llu",
-                                path.c_str(), (unsigned long long)i, (unsigned long long)n);
+                    return fail(error, SVDAG_ERR_TRUNCATED,
+                                "%s: PLY ASCII data ends at point %llu of %llu", path.c_str(),
+                                (unsigned long long)i, (unsigned long long)n);
                 token.assign(s, std::min<size_t>(size_t(p - s), 64));
                 char *stop = nullptr;
                 double v = std::strtod(token.c_str(), &stop);
                 if (!stop || *stop || size_t(p - s) > 64)
-                    return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY point %llu, property '%s': '%s' is not a number",
-                                path.c_str(), (unsigned long long)i, vertex.properties[q].name.c_str(), token.c_str());
+                    return fail(error, SVDAG_ERR_MALFORMED,
+                                "%s: PLY point %llu, property '%s': '%s' is not a number",
+                                path.c_str(), (unsigned long long)i,
+                                vertex.properties[q].name.c_str(), token.c_str());
                 if (vertex.properties[q].is_list && r == 0) {
                     if (!(v >= 0 && v <= 1e6))
-                        return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY point %llu, list '%s': bad length",
-                                    path.c_str(), (unsigned long long)i, vertex.properties[q].name.c_str());
-                    reps = size_t(v);  // the list entries are read and dropped
+                        return fail(error, SVDAG_ERR_MALFORMED,
+                                    "%s: PLY point %llu, list '%s': bad length", path.c_str(),
+                                    (unsigned long long)i, vertex.properties[q].name.c_str());
+                    reps = size_t(v); // the list entries are read and dropped
                     continue;
                 }
                 values[q] = v;
             }
         }
-        for (int k = 0; k < 3; k++) scene.points.positions[i * 3 + k] = float(values[size_t(l.idx[k])]);
+        for (int k = 0; k < 3; k++)
+            scene.points.positions[i * 3 + k] = float(values[size_t(l.idx[k])]);
         if (l.colors)
             for (int k = 0; k < 3; k++)
-                scene.points.colors[i * 3 + k] =
-                    color_byte(values[size_t(l.idx[3 + k])], vertex.properties[size_t(l.idx[3 + k])].type);
+                scene.points.colors[i * 3 + k] = color_byte(
+                    values[size_t(l.idx[3 + k])], vertex.properties[size_t(l.idx[3 + k])].type);
     }
     return SVDAG_OK;
 }
@@ -238,7 +264,7 @@ size_t drop_non_finite(svdag_mesh_scene &scene) {
     return kept;
 }
 
-}  // namespace
+} // namespace
 
 bool read_whole_file(const std::string &path, std::vector<uint8_t> &out) {
     FILE *f = std::fopen(path.c_str(), "rb");
@@ -254,12 +280,13 @@ bool read_whole_file(const std::string &path, std::vector<uint8_t> &out) {
     return ok;
 }
 
-svdag_result load_ply(const std::string &path, const svdag_mesh_load_options &options, svdag_mesh_scene &scene,
-                      svdag_error *error) {
+svdag_result load_ply(const std::string &path, const svdag_mesh_load_options &options,
+                      svdag_mesh_scene &scene, svdag_error *error) {
     std::vector<uint8_t> data;
     if (!read_whole_file(path, data))
         return fail(error, SVDAG_ERR_IO, "%s: cannot read: %s", path.c_str(), std::strerror(errno));
-    if (data.empty()) return fail(error, SVDAG_ERR_MALFORMED, "%s: an empty file, not a PLY file", path.c_str());
+    if (data.empty())
+        return fail(error, SVDAG_ERR_MALFORMED, "%s: an empty file, not a PLY file", path.c_str());
     PlyHeader header;
     svdag_result r = parse_ply_header(data, path, header, error);
     if (r) return r;
@@ -270,31 +297,38 @@ svdag_result load_ply(const std::string &path, const svdag_mesh_load_options &op
             r = check_ply_body(header, data.size(), path, error);
             if (r) return r;
             if (e.name == "tristrips")
-                return fail(error, SVDAG_ERR_UNSUPPORTED_FEATURE, "%s: PLY triangle strips (element 'tristrips') are "
-                            "not read; faces are", path.c_str());
+                return fail(error, SVDAG_ERR_UNSUPPORTED_FEATURE,
+                            "%s: PLY triangle strips (element 'tristrips') are "
+                            "not read; faces are",
+                            path.c_str());
             return load_ply_mesh(data, header, path, options, scene, error);
         }
     // The vertex element has to come first for a point cloud we can read
     // without parsing other elements' lists; it does in every writer we know.
     if (header.elements.empty() || header.elements[0].name != "vertex")
-        return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY file without faces whose first element is not 'vertex'",
-                    path.c_str());
+        return fail(error, SVDAG_ERR_MALFORMED,
+                    "%s: PLY file without faces whose first element is not 'vertex'", path.c_str());
     const PlyElement &vertex = header.elements[0];
     uint64_t max_points = options.max_elements ? options.max_elements : (uint64_t(1) << 31);
     if (vertex.count > max_points)
-        return fail(error, SVDAG_ERR_LIMIT_EXCEEDED, "%s: %llu points, above the limit of %llu", path.c_str(),
-                    (unsigned long long)vertex.count, (unsigned long long)max_points);
-    if (vertex.count == 0) return fail(error, SVDAG_ERR_NOT_FOUND, "%s: an empty point cloud (0 vertices)", path.c_str());
+        return fail(error, SVDAG_ERR_LIMIT_EXCEEDED, "%s: %llu points, above the limit of %llu",
+                    path.c_str(), (unsigned long long)vertex.count, (unsigned long long)max_points);
+    if (vertex.count == 0)
+        return fail(error, SVDAG_ERR_NOT_FOUND, "%s: an empty point cloud (0 vertices)",
+                    path.c_str());
     VertexLayout layout;
     r = vertex_layout(vertex, path, layout, error);
     if (r) return r;
-    if (!layout.colors) scene.warnings.push_back("point cloud has no red/green/blue properties (voxels are white)");
-    r = header.encoding == PlyEncoding::Ascii ? read_ascii_points(data, header, vertex, layout, path, scene, error)
-                                              : read_binary_points(data, header, vertex, layout, path, scene, error);
+    if (!layout.colors)
+        scene.warnings.push_back("point cloud has no red/green/blue properties (voxels are white)");
+    r = header.encoding == PlyEncoding::Ascii
+            ? read_ascii_points(data, header, vertex, layout, path, scene, error)
+            : read_binary_points(data, header, vertex, layout, path, scene, error);
     if (r) return r;
-    if (drop_non_finite(scene) == 0) return fail(error, SVDAG_ERR_NOT_FOUND, "%s: no finite points", path.c_str());
+    if (drop_non_finite(scene) == 0)
+        return fail(error, SVDAG_ERR_NOT_FOUND, "%s: no finite points", path.c_str());
     scene.is_point_cloud = true;
     return SVDAG_OK;
 }
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

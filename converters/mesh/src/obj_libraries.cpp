@@ -19,7 +19,8 @@ bool statement(const std::string &line, const char *keyword, std::string &argume
     size_t at = line.find_first_not_of(" \t");
     if (at == std::string::npos) return false;
     const size_t n = std::char_traits<char>::length(keyword);
-    if (line.compare(at, n, keyword) != 0 || at + n >= line.size() || (line[at + n] != ' ' && line[at + n] != '\t'))
+    if (line.compare(at, n, keyword) != 0 || at + n >= line.size() ||
+        (line[at + n] != ' ' && line[at + n] != '\t'))
         return false;
     size_t begin = line.find_first_not_of(" \t", at + n);
     size_t end = line.find_last_not_of(" \t\r");
@@ -28,11 +29,12 @@ bool statement(const std::string &line, const char *keyword, std::string &argume
     return true;
 }
 
-}  // namespace
+} // namespace
 
-void check_obj_libraries(const std::string &path, const std::string &dir, std::vector<std::string> &warnings) {
+void check_obj_libraries(const std::string &path, const std::string &dir,
+                         std::vector<std::string> &warnings) {
     std::ifstream in(path);
-    if (!in) return;  // Assimp has read it; nothing to add
+    if (!in) return; // Assimp has read it; nothing to add
     std::set<std::string> defined, reported;
     std::vector<std::pair<std::string, unsigned>> used;
     bool any_library = false, library_missing = false;
@@ -48,8 +50,9 @@ void check_obj_libraries(const std::string &path, const std::string &dir, std::v
             std::ifstream library(!file.empty() && file[0] == '/' ? file : dir + file);
             if (!library) {
                 library_missing = true;
-                warnings.push_back("material library '" + name + "' (mtllib, line " + std::to_string(number) +
-                                   ") not found beside the OBJ file: its materials use the default color");
+                warnings.push_back(
+                    "material library '" + name + "' (mtllib, line " + std::to_string(number) +
+                    ") not found beside the OBJ file: its materials use the default color");
                 continue;
             }
             std::string entry, material;
@@ -61,11 +64,13 @@ void check_obj_libraries(const std::string &path, const std::string &dir, std::v
     }
     // Without any library every usemtl is undefined: one warning says it.
     if (!any_library && !used.empty()) {
-        warnings.push_back("material '" + used[0].first + "' (usemtl, line " + std::to_string(used[0].second) +
-                           ") is used but the OBJ file names no material library (mtllib): the default color is used");
+        warnings.push_back("material '" + used[0].first + "' (usemtl, line " +
+                           std::to_string(used[0].second) +
+                           ") is used but the OBJ file names no material library (mtllib): the "
+                           "default color is used");
         return;
     }
-    if (library_missing) return;  // its materials were reported with it
+    if (library_missing) return; // its materials were reported with it
     for (const auto &u : used) {
         if (defined.count(u.first) || reported.count(u.first)) continue;
         reported.insert(u.first);
@@ -78,4 +83,4 @@ void check_obj_libraries(const std::string &path, const std::string &dir, std::v
     }
 }
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

@@ -16,11 +16,11 @@ struct PartGeometry {
     // 9 floats per triangle (three voxel-space vertices), plus 4 floats of
     // padding at the end: Embree reads vertices with 16-byte loads.
     std::vector<float> vertices;
-    std::vector<uint32_t> mesh_of;   // source mesh per triangle
-    std::vector<uint32_t> first_of;  // first index (into Mesh::indices) per triangle
-    std::vector<float> lod;          // texture level of detail for one voxel
+    std::vector<uint32_t> mesh_of;  // source mesh per triangle
+    std::vector<uint32_t> first_of; // first index (into Mesh::indices) per triangle
+    std::vector<float> lod;         // texture level of detail for one voxel
     size_t triangle_count() const { return mesh_of.size(); }
     const float *triangle(size_t t) const { return &vertices[t * 9]; }
 };
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

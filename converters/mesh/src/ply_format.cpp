@@ -44,20 +44,24 @@ std::string shown(const std::string &line) {
     return line.size() > 60 ? s + "..." : s;
 }
 
-}  // namespace
+} // namespace
 
 size_t ply_type_size(PlyType t) {
     switch (t) {
-    case PlyType::Int8: case PlyType::UInt8: return 1;
-    case PlyType::Int16: case PlyType::UInt16: return 2;
-    case PlyType::Int32: case PlyType::UInt32: case PlyType::Float32: return 4;
+    case PlyType::Int8:
+    case PlyType::UInt8: return 1;
+    case PlyType::Int16:
+    case PlyType::UInt16: return 2;
+    case PlyType::Int32:
+    case PlyType::UInt32:
+    case PlyType::Float32: return 4;
     case PlyType::Float64: return 8;
     default: return 0;
     }
 }
 
-svdag_result parse_ply_header(const std::vector<uint8_t> &data, const std::string &path, PlyHeader &out,
-                              svdag_error *error) {
+svdag_result parse_ply_header(const std::vector<uint8_t> &data, const std::string &path,
+                              PlyHeader &out, svdag_error *error) {
     const char *file = path.c_str();
     size_t pos = 0;
     unsigned line_number = 0;
@@ -73,7 +77,8 @@ svdag_result parse_ply_header(const std::vector<uint8_t> &data, const std::strin
     };
     std::string line;
     if (!next_line(line) || line != "ply")
-        return fail(error, SVDAG_ERR_MALFORMED, "%s: not a PLY file (it does not start with \"ply\")", file);
+        return fail(error, SVDAG_ERR_MALFORMED,
+                    "%s: not a PLY file (it does not start with \"ply\")", file);
     bool have_format = false, ended = false;
     out = PlyHeader();
     while (next_line(line)) {
@@ -85,19 +90,24 @@ svdag_result parse_ply_header(const std::vector<uint8_t> &data, const std::strin
         }
         if (w[0] == "format" && w.size() >= 2) {
             have_format = true;
-            if (w[1] == "ascii") out.encoding = PlyEncoding::Ascii;
-            else if (w[1] == "binary_little_endian") out.encoding = PlyEncoding::Little;
-            else if (w[1] == "binary_big_endian") out.encoding = PlyEncoding::Big;
+            if (w[1] == "ascii")
+                out.encoding = PlyEncoding::Ascii;
+            else if (w[1] == "binary_little_endian")
+                out.encoding = PlyEncoding::Little;
+            else if (w[1] == "binary_big_endian")
+                out.encoding = PlyEncoding::Big;
             else
-                return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY header line %u: unknown format '%s'", file,
-                            line_number, shown(w[1]).c_str());
+                return fail(error, SVDAG_ERR_MALFORMED,
+                            "%s: PLY header line %u: unknown format '%s'", file, line_number,
+                            shown(w[1]).c_str());
         } else if (w[0] == "element" && w.size() == 3) {
             char *end = nullptr;
             errno = 0;
             unsigned long long n = std::strtoull(w[2].c_str(), &end, 10);
             if (!end || *end || w[2][0] == '-' || errno == ERANGE)
-                return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY header line %u: element '%s' has a bad count '%s'",
-                            file, line_number, shown(w[1]).c_str(), shown(w[2]).c_str());
+                return fail(error, SVDAG_ERR_MALFORMED,
+                            "%s: PLY header line %u: element '%s' has a bad count '%s'", file,
+                            line_number, shown(w[1]).c_str(), shown(w[2]).c_str());
             PlyElement e;
             e.name = w[1];
             e.count = n;
@@ -112,27 +122,31 @@ svdag_result parse_ply_header(const std::vector<uint8_t> &data, const std::strin
                 if (p.count_type == PlyType::Invalid || p.count_type == PlyType::Float32 ||
                     p.count_type == PlyType::Float64 || p.type == PlyType::Invalid)
                     return fail(error, SVDAG_ERR_MALFORMED,
-                                "%s: PLY header line %u: list property '%s' has unusable types", file, line_number,
-                                shown(p.name).c_str());
+                                "%s: PLY header line %u: list property '%s' has unusable types",
+                                file, line_number, shown(p.name).c_str());
             } else if (w.size() == 3) {
                 p.type = type_of(w[1]);
                 p.name = w[2];
                 if (p.type == PlyType::Invalid)
-                    return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY header line %u: property '%s' has the unknown type '%s'",
+                    return fail(error, SVDAG_ERR_MALFORMED,
+                                "%s: PLY header line %u: property '%s' has the unknown type '%s'",
                                 file, line_number, shown(p.name).c_str(), shown(w[1]).c_str());
             } else {
-                return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY header line %u: cannot read the property line '%s'",
-                            file, line_number, shown(line).c_str());
+                return fail(error, SVDAG_ERR_MALFORMED,
+                            "%s: PLY header line %u: cannot read the property line '%s'", file,
+                            line_number, shown(line).c_str());
             }
             out.elements.back().properties.push_back(p);
         } else {
-            return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY header line %u: unexpected line '%s'", file,
-                        line_number, shown(line).c_str());
+            return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY header line %u: unexpected line '%s'",
+                        file, line_number, shown(line).c_str());
         }
     }
     if (!ended)
-        return fail(error, SVDAG_ERR_MALFORMED, "%s: the PLY header has no end_header line (truncated?)", file);
-    if (!have_format) return fail(error, SVDAG_ERR_MALFORMED, "%s: the PLY header has no format line", file);
+        return fail(error, SVDAG_ERR_MALFORMED,
+                    "%s: the PLY header has no end_header line (truncated?)", file);
+    if (!have_format)
+        return fail(error, SVDAG_ERR_MALFORMED, "%s: the PLY header has no format line", file);
     out.body_offset = pos;
     return SVDAG_OK;
 }
@@ -140,8 +154,10 @@ svdag_result parse_ply_header(const std::vector<uint8_t> &data, const std::strin
 uint64_t ply_min_element_bytes(const PlyHeader &header, const PlyElement &element) {
     uint64_t bytes = 0;
     for (const PlyProperty &p : element.properties) {
-        if (header.encoding == PlyEncoding::Ascii) bytes += 2;
-        else bytes += ply_type_size(p.is_list ? p.count_type : p.type);
+        if (header.encoding == PlyEncoding::Ascii)
+            bytes += 2;
+        else
+            bytes += ply_type_size(p.is_list ? p.count_type : p.type);
     }
     return bytes;
 }
@@ -155,8 +171,9 @@ svdag_result check_ply_body(const PlyHeader &header, uint64_t file_size, const s
         if (e.count == 0) continue;
         uint64_t each = ply_min_element_bytes(header, e);
         if (each == 0)
-            return fail(error, SVDAG_ERR_MALFORMED, "%s: PLY element '%s' declares %" PRIu64
-                        " entries but has no properties", path.c_str(), e.name.c_str(), e.count);
+            return fail(error, SVDAG_ERR_MALFORMED,
+                        "%s: PLY element '%s' declares %" PRIu64 " entries but has no properties",
+                        path.c_str(), e.name.c_str(), e.count);
         if (e.count > left / each)
             return fail(error, SVDAG_ERR_TRUNCATED,
                         "%s: PLY element '%s' declares %" PRIu64 " entries of at least %" PRIu64
@@ -174,14 +191,38 @@ double ply_read_binary(const uint8_t *p, PlyType t, bool big) {
     switch (t) {
     case PlyType::Int8: return double(int8_t(b[0]));
     case PlyType::UInt8: return double(b[0]);
-    case PlyType::Int16: { int16_t v; std::memcpy(&v, b, 2); return v; }
-    case PlyType::UInt16: { uint16_t v; std::memcpy(&v, b, 2); return v; }
-    case PlyType::Int32: { int32_t v; std::memcpy(&v, b, 4); return v; }
-    case PlyType::UInt32: { uint32_t v; std::memcpy(&v, b, 4); return v; }
-    case PlyType::Float32: { float v; std::memcpy(&v, b, 4); return double(v); }
-    case PlyType::Float64: { double v; std::memcpy(&v, b, 8); return v; }
+    case PlyType::Int16: {
+        int16_t v;
+        std::memcpy(&v, b, 2);
+        return v;
+    }
+    case PlyType::UInt16: {
+        uint16_t v;
+        std::memcpy(&v, b, 2);
+        return v;
+    }
+    case PlyType::Int32: {
+        int32_t v;
+        std::memcpy(&v, b, 4);
+        return v;
+    }
+    case PlyType::UInt32: {
+        uint32_t v;
+        std::memcpy(&v, b, 4);
+        return v;
+    }
+    case PlyType::Float32: {
+        float v;
+        std::memcpy(&v, b, 4);
+        return double(v);
+    }
+    case PlyType::Float64: {
+        double v;
+        std::memcpy(&v, b, 8);
+        return v;
+    }
     default: return 0;
     }
 }
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

@@ -12,8 +12,22 @@
 
 namespace svdag_mesh_impl {
 
-enum class PlyType { Int8, UInt8, Int16, UInt16, Int32, UInt32, Float32, Float64, Invalid };
-enum class PlyEncoding { Ascii, Little, Big };
+enum class PlyType {
+    Int8,
+    UInt8,
+    Int16,
+    UInt16,
+    Int32,
+    UInt32,
+    Float32,
+    Float64,
+    Invalid
+};
+enum class PlyEncoding {
+    Ascii,
+    Little,
+    Big
+};
 
 struct PlyProperty {
     std::string name;
@@ -31,7 +45,7 @@ struct PlyElement {
 struct PlyHeader {
     PlyEncoding encoding = PlyEncoding::Ascii;
     std::vector<PlyElement> elements;
-    size_t body_offset = 0;  // first byte after "end_header\n"
+    size_t body_offset = 0; // first byte after "end_header\n"
 };
 
 size_t ply_type_size(PlyType type);
@@ -54,4 +68,4 @@ svdag_result check_ply_body(const PlyHeader &header, uint64_t file_size, const s
 // One binary value as a double.
 double ply_read_binary(const uint8_t *p, PlyType type, bool big_endian);
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

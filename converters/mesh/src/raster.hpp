@@ -24,10 +24,10 @@ static const int kProjC[3] = {2, 0, 1};
 struct TriangleSetup {
     double v0[3];
     double n[3];
-    double plane_d;            // n . v0
-    double en[3][3][2];        // edge normals [projection][edge][2]
-    double ed[3][3];           // edge offsets for a box of size `box`
-    int lo[3], hi[3];          // voxel bounding box (inclusive), unclipped
+    double plane_d;     // n . v0
+    double en[3][3][2]; // edge normals [projection][edge][2]
+    double ed[3][3];    // edge offsets for a box of size `box`
+    int lo[3], hi[3];   // voxel bounding box (inclusive), unclipped
 
     // box: edge length of the boxes tested (1 for voxels, the brick size
     // for bricks). The grid is [0, limit) per axis.
@@ -49,8 +49,9 @@ struct TriangleSetup {
                 double nx = -e[i][pb] * s, ny = e[i][pa] * s;
                 en[p][i][0] = nx;
                 en[p][i][1] = ny;
-                ed[p][i] = -(nx * double(v[i][pa]) + ny * double(v[i][pb])) + std::max(0.0, box * nx) +
-                           std::max(0.0, box * ny) + kGrow * (std::fabs(nx) + std::fabs(ny));
+                ed[p][i] = -(nx * double(v[i][pa]) + ny * double(v[i][pb])) +
+                           std::max(0.0, box * nx) + std::max(0.0, box * ny) +
+                           kGrow * (std::fabs(nx) + std::fabs(ny));
             }
         }
         for (int k = 0; k < 3; k++) {
@@ -96,7 +97,7 @@ struct TriangleSetup {
         int w = 0;
         if (std::fabs(n[1]) > std::fabs(n[w])) w = 1;
         if (std::fabs(n[2]) > std::fabs(n[w])) w = 2;
-        int proj_w = w == 2 ? 0 : (w == 0 ? 1 : 2);  // the projection seen along w
+        int proj_w = w == 2 ? 0 : (w == 0 ? 1 : 2); // the projection seen along w
         int u = kProjA[proj_w], v = kProjB[proj_w];
         int proj_u = (proj_w + 1) % 3, proj_v = (proj_w + 2) % 3;
         double inv_nw = 1.0 / n[w];
@@ -116,8 +117,10 @@ struct TriangleSetup {
                 pos[v] = iv;
                 for (int iw = w0; iw <= w1; iw++) {
                     pos[w] = iw;
-                    if (!projection_overlaps(proj_u, pos[kProjA[proj_u]], pos[kProjB[proj_u]])) continue;
-                    if (!projection_overlaps(proj_v, pos[kProjA[proj_v]], pos[kProjB[proj_v]])) continue;
+                    if (!projection_overlaps(proj_u, pos[kProjA[proj_u]], pos[kProjB[proj_u]]))
+                        continue;
+                    if (!projection_overlaps(proj_v, pos[kProjA[proj_v]], pos[kProjB[proj_v]]))
+                        continue;
                     emit(int(pos[0]), int(pos[1]), int(pos[2]));
                 }
             }
@@ -125,4 +128,4 @@ struct TriangleSetup {
     }
 };
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

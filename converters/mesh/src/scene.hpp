@@ -15,8 +15,8 @@ namespace svdag_mesh_impl {
 
 struct Material {
     std::string name;
-    float base_color[4] = {1, 1, 1, 1};  // linear
-    int texture = -1;                    // index into Scene::textures, -1: none
+    float base_color[4] = {1, 1, 1, 1}; // linear
+    int texture = -1;                   // index into Scene::textures, -1: none
     uint32_t uv_set = 0;
     WrapMode wrap_u = WrapMode::Repeat, wrap_v = WrapMode::Repeat;
     // Physically based parameters (svdag_mesh_surface_at): glTF's
@@ -43,11 +43,11 @@ struct Mesh {
 };
 
 struct PointCloud {
-    std::vector<float> positions;  // 3 per point
-    std::vector<uint8_t> colors;   // 3 per point, sRGB, or empty
+    std::vector<float> positions; // 3 per point
+    std::vector<uint8_t> colors;  // 3 per point, sRGB, or empty
 };
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl
 
 struct svdag_mesh_scene {
     std::vector<svdag_mesh_impl::Mesh> meshes;
@@ -74,20 +74,22 @@ svdag_result fail(svdag_error *error, svdag_result result, const char *format, .
 svdag_result load_with_assimp(const std::string &path, const svdag_mesh_load_options &options,
                               svdag_mesh_scene &scene, svdag_error *error);
 // PLY, a point cloud or a mesh (load_ply_points.cpp, load_ply_mesh.cpp).
-svdag_result load_ply(const std::string &path, const svdag_mesh_load_options &options, svdag_mesh_scene &scene,
-                      svdag_error *error);
+svdag_result load_ply(const std::string &path, const svdag_mesh_load_options &options,
+                      svdag_mesh_scene &scene, svdag_error *error);
 struct PlyHeader;
-svdag_result load_ply_mesh(const std::vector<uint8_t> &data, const PlyHeader &header, const std::string &path,
-                           const svdag_mesh_load_options &options, svdag_mesh_scene &scene, svdag_error *error);
+svdag_result load_ply_mesh(const std::vector<uint8_t> &data, const PlyHeader &header,
+                           const std::string &path, const svdag_mesh_load_options &options,
+                           svdag_mesh_scene &scene, svdag_error *error);
 
 void compute_bounds(svdag_mesh_scene &scene);
 
 // OBJ: warns about each `mtllib` library that is missing and each `usemtl`
 // material no library defines (Assimp reads on with a default material and
 // says nothing).
-void check_obj_libraries(const std::string &path, const std::string &dir, std::vector<std::string> &warnings);
+void check_obj_libraries(const std::string &path, const std::string &dir,
+                         std::vector<std::string> &warnings);
 
 // Reads a whole file; false when it cannot be opened or read.
 bool read_whole_file(const std::string &path, std::vector<uint8_t> &out);
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

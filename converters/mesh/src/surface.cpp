@@ -79,11 +79,11 @@ void normalize3(float v[3]) {
     for (int k = 0; k < 3; k++) v[k] /= len;
 }
 
-}  // namespace
+} // namespace
 
 extern "C" svdag_result svdag_mesh_surface_at(const svdag_mesh_scene *scene, uint32_t mesh_index,
-                                              uint32_t triangle, float b1, float b2, float footprint,
-                                              svdag_mesh_surface *out) {
+                                              uint32_t triangle, float b1, float b2,
+                                              float footprint, svdag_mesh_surface *out) {
     if (!scene || !out) return SVDAG_ERR_INVALID_ARGUMENT;
     if (mesh_index >= scene->meshes.size()) return SVDAG_ERR_OUT_OF_BOUNDS;
     const Mesh &mesh = scene->meshes[mesh_index];
@@ -94,14 +94,16 @@ extern "C" svdag_result svdag_mesh_surface_at(const svdag_mesh_scene *scene, uin
     for (int c = 0; c < 4; c++) out->base_color[c] = mat.base_color[c];
     if (!mesh.colors.empty()) {
         for (int c = 0; c < 4; c++)
-            out->base_color[c] *= b0 * mesh.colors[idx[0] * 4 + c] + b1 * mesh.colors[idx[1] * 4 + c] +
+            out->base_color[c] *= b0 * mesh.colors[idx[0] * 4 + c] +
+                                  b1 * mesh.colors[idx[1] * 4 + c] +
                                   b2 * mesh.colors[idx[2] * 4 + c];
     }
     out->roughness = mat.roughness;
     out->metallic = mat.metallic;
     if (!mesh.uvs.empty()) {
         float u = b0 * mesh.uvs[idx[0] * 2] + b1 * mesh.uvs[idx[1] * 2] + b2 * mesh.uvs[idx[2] * 2];
-        float v = b0 * mesh.uvs[idx[0] * 2 + 1] + b1 * mesh.uvs[idx[1] * 2 + 1] + b2 * mesh.uvs[idx[2] * 2 + 1];
+        float v = b0 * mesh.uvs[idx[0] * 2 + 1] + b1 * mesh.uvs[idx[1] * 2 + 1] +
+                  b2 * mesh.uvs[idx[2] * 2 + 1];
         float texel[4];
         if (mat.texture >= 0) {
             const Texture &tex = scene->textures[size_t(mat.texture)];
@@ -135,8 +137,10 @@ extern "C" svdag_result svdag_mesh_surface_at(const svdag_mesh_scene *scene, uin
                              b2 * mesh.normals[idx[2] * 3 + k];
         float len2 = out->normal[0] * out->normal[0] + out->normal[1] * out->normal[1] +
                      out->normal[2] * out->normal[2];
-        if (len2 > 1e-12f) normalize3(out->normal);
-        else std::memcpy(out->normal, out->face_normal, sizeof out->normal);
+        if (len2 > 1e-12f)
+            normalize3(out->normal);
+        else
+            std::memcpy(out->normal, out->face_normal, sizeof out->normal);
     } else {
         std::memcpy(out->normal, out->face_normal, sizeof out->normal);
     }

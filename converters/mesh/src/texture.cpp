@@ -59,7 +59,7 @@ static const float *linear_decode_table() {
 // least 1/3295), so one comparison finishes it. Exact, and no pow per voxel.
 uint8_t encode_srgb8(float linear) {
     static const struct Table {
-        float threshold[256];  // threshold[i]: first linear value of code i + 1
+        float threshold[256]; // threshold[i]: first linear value of code i + 1
         uint8_t code[4097];
         Table() {
             for (int i = 0; i < 255; i++) threshold[i] = srgb_to_linear((float(i) + 0.5f) / 255.0f);
@@ -106,7 +106,8 @@ bool probe_image(const uint8_t *b, size_t n, ImageHeader *out) {
                 continue;
             }
             size_t length = size_t(b[at + 2]) << 8 | b[at + 3];
-            bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+            bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
+                       marker != 0xCC;
             if (sof) {
                 out->format = "JPEG";
                 out->height = uint64_t(b[at + 5]) << 8 | b[at + 6];
@@ -132,14 +133,17 @@ bool probe_image(const uint8_t *b, size_t n, ImageHeader *out) {
 
 static std::string mib(uint64_t bytes) {
     char text[32];
-    if (bytes >= (uint64_t(1) << 30)) std::snprintf(text, sizeof text, "%.1f GiB", double(bytes) / double(1u << 30));
-    else std::snprintf(text, sizeof text, "%.1f MiB", double(bytes) / double(1u << 20));
+    if (bytes >= (uint64_t(1) << 30))
+        std::snprintf(text, sizeof text, "%.1f GiB", double(bytes) / double(1u << 30));
+    else
+        std::snprintf(text, sizeof text, "%.1f MiB", double(bytes) / double(1u << 20));
     return text;
 }
 
 // The reason an image of this size is not decoded, or "" when it may be.
 // max_bytes is what the scene's texture budget has left.
-static std::string refusal(const char *format, uint64_t w, uint64_t h, size_t file_bytes, uint64_t max_bytes) {
+static std::string refusal(const char *format, uint64_t w, uint64_t h, size_t file_bytes,
+                           uint64_t max_bytes) {
     char text[256];
     char from[64] = "";
     if (file_bytes) std::snprintf(from, sizeof from, " in a %zu-byte file", file_bytes);
@@ -149,15 +153,18 @@ static std::string refusal(const char *format, uint64_t w, uint64_t h, size_t fi
         return text;
     }
     if (w > kMaxTexels || h > kMaxTexels || w * h > kMaxTexels) {
-        std::snprintf(text, sizeof text, "a %llu x %llu %s image%s: above the limit of %llu pixels per texture",
-                      (unsigned long long)w, (unsigned long long)h, format, from, (unsigned long long)kMaxTexels);
+        std::snprintf(text, sizeof text,
+                      "a %llu x %llu %s image%s: above the limit of %llu pixels per texture",
+                      (unsigned long long)w, (unsigned long long)h, format, from,
+                      (unsigned long long)kMaxTexels);
         return text;
     }
     if (texture_bytes(w, h) > max_bytes) {
         std::snprintf(text, sizeof text,
-                      "a %llu x %llu %s image%s would take %s decoded, more than the %s of texture memory left",
-                      (unsigned long long)w, (unsigned long long)h, format, from, mib(texture_bytes(w, h)).c_str(),
-                      mib(max_bytes).c_str());
+                      "a %llu x %llu %s image%s would take %s decoded, more than the %s of texture "
+                      "memory left",
+                      (unsigned long long)w, (unsigned long long)h, format, from,
+                      mib(texture_bytes(w, h)).c_str(), mib(max_bytes).c_str());
         return text;
     }
     return std::string();
@@ -227,7 +234,8 @@ void Texture::build_mips() {
         for (uint32_t y = 0; y < dst.height; y++) {
             uint32_t y0 = std::min(2 * y, src.height - 1), y1 = std::min(2 * y + 1, src.height - 1);
             for (uint32_t x = 0; x < dst.width; x++) {
-                uint32_t x0 = std::min(2 * x, src.width - 1), x1 = std::min(2 * x + 1, src.width - 1);
+                uint32_t x0 = std::min(2 * x, src.width - 1),
+                         x1 = std::min(2 * x + 1, src.width - 1);
                 const uint8_t *t[4] = {&src.rgba[(size_t(y0) * src.width + x0) * 4],
                                        &src.rgba[(size_t(y0) * src.width + x1) * 4],
                                        &src.rgba[(size_t(y1) * src.width + x0) * 4],
@@ -256,18 +264,16 @@ static inline float fast_floor(float x) {
 // Texel index along one axis for integer coordinate i in a size-n image.
 static inline uint32_t wrap_index(int64_t i, uint32_t n, WrapMode mode) {
     int64_t m = int64_t(n);
-    if (i >= 0 && i < m) return uint32_t(i);  // the common case, no division
+    if (i >= 0 && i < m) return uint32_t(i); // the common case, no division
     switch (mode) {
-    case WrapMode::Clamp:
-        return uint32_t(std::min(std::max(i, int64_t(0)), m - 1));
+    case WrapMode::Clamp: return uint32_t(std::min(std::max(i, int64_t(0)), m - 1));
     case WrapMode::Mirror: {
         int64_t period = 2 * m;
         int64_t r = ((i % period) + period) % period;
         return uint32_t(r < m ? r : period - 1 - r);
     }
     case WrapMode::Repeat:
-    default:
-        return uint32_t(((i % m) + m) % m);
+    default: return uint32_t(((i % m) + m) % m);
     }
 }
 
@@ -315,4 +321,4 @@ void Texture::sample(float u, float v, float lod, WrapMode wrap_u, WrapMode wrap
     }
 }
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

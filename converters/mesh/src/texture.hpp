@@ -8,7 +8,11 @@
 
 namespace svdag_mesh_impl {
 
-enum class WrapMode { Repeat, Clamp, Mirror };
+enum class WrapMode {
+    Repeat,
+    Clamp,
+    Mirror
+};
 
 struct Texture {
     std::string name;
@@ -16,7 +20,7 @@ struct Texture {
     // levels[0] is the image; each next level halves both sizes (at least 1).
     struct Level {
         uint32_t width = 0, height = 0;
-        std::vector<uint8_t> rgba;  // 4 bytes per texel, row 0 at the top
+        std::vector<uint8_t> rgba; // 4 bytes per texel, row 0 at the top
     };
     std::vector<Level> levels;
 
@@ -36,8 +40,7 @@ struct Texture {
 
     // Linear RGBA at (u, v) (v = 0 at the top row) and level of detail lod
     // (0 = full resolution, fractional values blend two levels).
-    void sample(float u, float v, float lod, WrapMode wrap_u, WrapMode wrap_v,
-                float out[4]) const;
+    void sample(float u, float v, float lod, WrapMode wrap_u, WrapMode wrap_v, float out[4]) const;
     // Bilinear lookup at one level.
     void sample_level(uint32_t level, float u, float v, WrapMode wrap_u, WrapMode wrap_v,
                       float out[4]) const;
@@ -62,4 +65,4 @@ const float *srgb_decode_table();
 uint8_t encode_srgb8(float linear);
 uint8_t encode_linear8(float linear);
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

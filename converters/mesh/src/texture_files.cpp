@@ -12,8 +12,10 @@ namespace svdag_mesh_impl {
 std::string TextureFiles::resolve(std::string ref) const {
     std::replace(ref.begin(), ref.end(), '\\', '/');
     std::vector<std::string> candidates;
-    if (!ref.empty() && ref[0] == '/') candidates.push_back(ref);
-    else candidates.push_back(dir_ + ref);
+    if (!ref.empty() && ref[0] == '/')
+        candidates.push_back(ref);
+    else
+        candidates.push_back(dir_ + ref);
     size_t slash = ref.find_last_of('/');
     if (slash != std::string::npos) candidates.push_back(dir_ + ref.substr(slash + 1));
     for (const std::string &c : candidates) {
@@ -46,7 +48,8 @@ int TextureFiles::add(Texture &&texture, const std::string &key) {
     return index;
 }
 
-void TextureFiles::refuse(const std::string &key, const std::string &ref, const std::string &reason) {
+void TextureFiles::refuse(const std::string &key, const std::string &ref,
+                          const std::string &reason) {
     warn("texture " + ref + " is not used: " + reason + " (using the material color)");
     scene_.missing_texture_count++;
     by_key_[key] = -1;
@@ -71,8 +74,10 @@ int TextureFiles::load(const std::string &ref, bool srgb) {
     t.name = ref;
     t.srgb = srgb;
     bool ok = read_whole_file(path, bytes);
-    if (!ok) reason = std::string("the file cannot be read: ") + std::strerror(errno);
-    else ok = t.decode(bytes.data(), bytes.size(), remaining(), &reason);
+    if (!ok)
+        reason = std::string("the file cannot be read: ") + std::strerror(errno);
+    else
+        ok = t.decode(bytes.data(), bytes.size(), remaining(), &reason);
     if (!ok) {
         refuse(key, ref, reason);
         return -1;
@@ -80,4 +85,4 @@ int TextureFiles::load(const std::string &ref, bool srgb) {
     return add(std::move(t), key);
 }
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

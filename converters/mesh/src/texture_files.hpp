@@ -13,7 +13,7 @@
 namespace svdag_mesh_impl {
 
 class TextureFiles {
-public:
+  public:
     TextureFiles(svdag_mesh_scene &scene, const std::string &dir, uint64_t budget)
         : scene_(scene), dir_(dir), budget_(budget) {}
 
@@ -40,11 +40,11 @@ public:
     // A warning once, however many materials share its cause.
     void warn(const std::string &text);
 
-private:
+  private:
     svdag_mesh_scene &scene_;
     std::string dir_;
     uint64_t budget_, used_ = 0;
     std::map<std::string, int> by_key_;
 };
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

@@ -72,7 +72,7 @@ const LocalMorton &local_morton() {
 }
 
 struct BrickPair {
-    uint64_t brick;  // Morton code of the brick
+    uint64_t brick; // Morton code of the brick
     uint32_t triangle;
     bool operator<(const BrickPair &o) const {
         return brick != o.brick ? brick < o.brick : triangle < o.triangle;
@@ -80,8 +80,9 @@ struct BrickPair {
 };
 
 // Triangles of the part's meshes in the part's voxel space.
-void build_part_geometry(const svdag_mesh_scene &scene, const PartSpec &spec, const double world_min[3],
-                         double part_voxel_size, uint32_t depth, uint32_t samples, PartGeometry &part) {
+void build_part_geometry(const svdag_mesh_scene &scene, const PartSpec &spec,
+                         const double world_min[3], double part_voxel_size, uint32_t depth,
+                         uint32_t samples, PartGeometry &part) {
     part.depth = depth;
     part.resolution = 1u << depth;
     size_t n = 0;
@@ -100,7 +101,8 @@ void build_part_geometry(const svdag_mesh_scene &scene, const PartSpec &spec, co
             float *v = &part.vertices[t * 9];
             for (int c = 0; c < 3; c++)
                 for (int k = 0; k < 3; k++)
-                    v[c * 3 + k] = float((double(mesh.positions[mesh.indices[f + c] * 3 + k]) - world_min[k]) * inv);
+                    v[c * 3 + k] = float(
+                        (double(mesh.positions[mesh.indices[f + c] * 3 + k]) - world_min[k]) * inv);
             part.mesh_of[t] = m;
             part.first_of[t] = uint32_t(f);
             if (tex && !mesh.uvs.empty()) {
@@ -133,18 +135,20 @@ void build_part_geometry(const svdag_mesh_scene &scene, const PartSpec &spec, co
 // max_memory enforced while the work runs (the estimate is checked before
 // it starts; these catch an estimate that was too low).
 struct Budget {
-    uint64_t max_memory = 0;      // 0: none (UINT64_MAX given by the caller)
+    uint64_t max_memory = 0; // 0: none (UINT64_MAX given by the caller)
     uint64_t bytes_per_voxel = kBytesPerVoxel;
-    uint64_t voxels = 0;          // handed to the sink so far, all parts
+    uint64_t voxels = 0; // handed to the sink so far, all parts
     bool voxels_fit(uint64_t more) const {
         return max_memory == 0 || (voxels + more) <= max_memory / bytes_per_voxel;
     }
 };
 
 svdag_result over_budget(svdag_error *error, const Budget &budget, const char *what) {
-    return fail(error, SVDAG_ERR_LIMIT_EXCEEDED,
-                "%s: more memory than the limit of %llu bytes (max_memory); use a lower resolution or "
-                "raise the limit", what, (unsigned long long)budget.max_memory);
+    return fail(
+        error, SVDAG_ERR_LIMIT_EXCEEDED,
+        "%s: more memory than the limit of %llu bytes (max_memory); use a lower resolution or "
+        "raise the limit",
+        what, (unsigned long long)budget.max_memory);
 }
 
 struct ChunkOut {
@@ -154,7 +158,7 @@ struct ChunkOut {
     bool done = false;
 };
 
-}  // namespace
+} // namespace
 
 std::vector<PartSpec> part_specs(const svdag_mesh_scene &scene, svdag_mesh_parts mode) {
     std::vector<PartSpec> parts;
@@ -181,7 +185,8 @@ std::vector<PartSpec> part_specs(const svdag_mesh_scene &scene, svdag_mesh_parts
     return parts;
 }
 
-void fit_grid(const svdag_mesh_scene &scene, uint32_t depth, double world_min[3], double *voxel_size) {
+void fit_grid(const svdag_mesh_scene &scene, uint32_t depth, double world_min[3],
+              double *voxel_size) {
     double extent = 0;
     for (int k = 0; k < 3; k++) {
         world_min[k] = scene.bounds_min[k];
@@ -197,13 +202,13 @@ namespace {
 struct PartJob {
     const svdag_mesh_scene &scene;
     const PartGeometry &part;
-    const ColorTransfer *color;  // null: geometry only
+    const ColorTransfer *color; // null: geometry only
     uint32_t attribute_size;
-    uint32_t brick_bits;         // log2 of the brick edge
+    uint32_t brick_bits; // log2 of the brick edge
     uint32_t samples;
     std::vector<BrickPair> pairs;
-    std::vector<size_t> brick_start;  // brick b: pairs[brick_start[b] .. brick_start[b+1])
-    std::vector<size_t> chunk_start;  // chunk c: bricks [chunk_start[c] .. chunk_start[c+1])
+    std::vector<size_t> brick_start; // brick b: pairs[brick_start[b] .. brick_start[b+1])
+    std::vector<size_t> chunk_start; // chunk c: bricks [chunk_start[c] .. chunk_start[c+1])
 };
 
 // Per-worker scratch of one brick: the occupancy bits and, for colors,
@@ -211,7 +216,7 @@ struct PartJob {
 struct BrickScratch {
     std::vector<uint64_t> bitmap;
     std::vector<int32_t> head;
-    std::vector<std::pair<uint32_t, int32_t>> links;  // triangle, next
+    std::vector<std::pair<uint32_t, int32_t>> links; // triangle, next
     std::vector<uint32_t> candidates;
 };
 
@@ -226,7 +231,8 @@ void process_chunk(const PartJob &job, size_t chunk, BrickScratch &scratch, Chun
         size_t first = job.brick_start[b], last = job.brick_start[b + 1];
         uint32_t bx, by, bz;
         svdag_morton_decode(job.pairs[first].brick, &bx, &by, &bz);
-        int origin[3] = {int(bx << job.brick_bits), int(by << job.brick_bits), int(bz << job.brick_bits)};
+        int origin[3] = {int(bx << job.brick_bits), int(by << job.brick_bits),
+                         int(bz << job.brick_bits)};
         int clip_lo[3], clip_hi[3];
         for (int k = 0; k < 3; k++) {
             clip_lo[k] = origin[k];
@@ -239,7 +245,7 @@ void process_chunk(const PartJob &job, size_t chunk, BrickScratch &scratch, Chun
             const float *v = job.part.triangle(t);
             TriangleSetup s;
             s.init(v, v + 3, v + 6, 1.0);
-            if (s.n[0] == 0 && s.n[1] == 0 && s.n[2] == 0) continue;  // collapsed in float
+            if (s.n[0] == 0 && s.n[1] == 0 && s.n[2] == 0) continue; // collapsed in float
             bool track = job.color != nullptr;
             s.rasterize(clip_lo, clip_hi, [&](int x, int y, int z) {
                 uint32_t local = lm.encode[0][x - origin[0]] | lm.encode[1][y - origin[1]] |
@@ -270,16 +276,18 @@ void process_chunk(const PartJob &job, size_t chunk, BrickScratch &scratch, Chun
                     // Candidates in increasing triangle order (the links run
                     // backwards), so ties resolve the same way every time.
                     scratch.candidates.clear();
-                    for (int32_t l = scratch.head[local]; l >= 0; l = scratch.links[size_t(l)].second)
+                    for (int32_t l = scratch.head[local]; l >= 0;
+                         l = scratch.links[size_t(l)].second)
                         scratch.candidates.push_back(scratch.links[size_t(l)].first);
                     std::reverse(scratch.candidates.begin(), scratch.candidates.end());
                     bool fallback;
                     if (job.color->uses_embree()) {
-                        fallback = job.color->voxel_attribute(x, y, z, scratch.candidates[0], &out.attributes[at],
-                                                              &out.queries);
+                        fallback = job.color->voxel_attribute(x, y, z, scratch.candidates[0],
+                                                              &out.attributes[at], &out.queries);
                     } else {
-                        fallback = job.color->voxel_attribute_overlap(x, y, z, scratch.candidates.data(),
-                                                                      scratch.candidates.size(), &out.attributes[at]);
+                        fallback = job.color->voxel_attribute_overlap(
+                            x, y, z, scratch.candidates.data(), scratch.candidates.size(),
+                            &out.attributes[at]);
                         out.queries += job.samples;
                     }
                     if (fallback) out.fallbacks++;
@@ -289,13 +297,21 @@ void process_chunk(const PartJob &job, size_t chunk, BrickScratch &scratch, Chun
     }
 }
 
-svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &part, uint32_t part_index,
-                           const ColorTransfer *color, uint32_t attribute_size, uint32_t threads,
-                           const svdag_mesh_voxelize_options &options, svdag_mesh_voxel_sink sink,
-                           void *sink_user, svdag_mesh_stats *stats, Budget &budget, svdag_error *error) {
+svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &part,
+                           uint32_t part_index, const ColorTransfer *color, uint32_t attribute_size,
+                           uint32_t threads, const svdag_mesh_voxelize_options &options,
+                           svdag_mesh_voxel_sink sink, void *sink_user, svdag_mesh_stats *stats,
+                           Budget &budget, svdag_error *error) {
     double t0 = now_seconds();
-    PartJob job{scene, part, color, attribute_size, std::min<uint32_t>(5, part.depth),
-                options.samples ? options.samples : 4, {}, {}, {}};
+    PartJob job{scene,
+                part,
+                color,
+                attribute_size,
+                std::min<uint32_t>(5, part.depth),
+                options.samples ? options.samples : 4,
+                {},
+                {},
+                {}};
     uint32_t edge = 1u << job.brick_bits;
     int res = int(part.resolution);
 
@@ -303,53 +319,58 @@ svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &pa
     size_t n = part.triangle_count();
     std::vector<std::vector<BrickPair>> local(threads);
     // Each thread's share of the pairs the budget allows.
-    const uint64_t pair_cap = budget.max_memory ? budget.max_memory / kBytesPerPair / threads : UINT64_MAX;
-    std::atomic<int> bin_failure{0};  // 1: out of memory, 2: over the budget
+    const uint64_t pair_cap =
+        budget.max_memory ? budget.max_memory / kBytesPerPair / threads : UINT64_MAX;
+    std::atomic<int> bin_failure{0}; // 1: out of memory, 2: over the budget
     auto bin = [&](uint32_t th) {
         // An exception must not leave a std::thread (std::terminate).
         try {
-        size_t begin = n * th / threads, end = n * (th + 1) / threads;
-        std::vector<BrickPair> &out = local[th];
-        out.reserve(std::min<size_t>((end - begin) * 2, size_t(std::min<uint64_t>(pair_cap, SIZE_MAX / 2))));
-        for (size_t t = begin; t < end && !bin_failure.load(std::memory_order_relaxed); t++) {
-            const float *v = part.triangle(t);
-            TriangleSetup s;
-            s.init(v, v + 3, v + 6, double(edge));
-            int lo[3], hi[3];
-            bool inside = true;
-            for (int k = 0; k < 3; k++) {
-                lo[k] = std::max(0, s.lo[k]) >> job.brick_bits;
-                hi[k] = std::min(res - 1, s.hi[k]);
-                if (hi[k] < 0 || s.lo[k] > res - 1) inside = false;
-                hi[k] = std::max(0, hi[k]) >> job.brick_bits;
+            size_t begin = n * th / threads, end = n * (th + 1) / threads;
+            std::vector<BrickPair> &out = local[th];
+            out.reserve(std::min<size_t>((end - begin) * 2,
+                                         size_t(std::min<uint64_t>(pair_cap, SIZE_MAX / 2))));
+            for (size_t t = begin; t < end && !bin_failure.load(std::memory_order_relaxed); t++) {
+                const float *v = part.triangle(t);
+                TriangleSetup s;
+                s.init(v, v + 3, v + 6, double(edge));
+                int lo[3], hi[3];
+                bool inside = true;
+                for (int k = 0; k < 3; k++) {
+                    lo[k] = std::max(0, s.lo[k]) >> job.brick_bits;
+                    hi[k] = std::min(res - 1, s.hi[k]);
+                    if (hi[k] < 0 || s.lo[k] > res - 1) inside = false;
+                    hi[k] = std::max(0, hi[k]) >> job.brick_bits;
+                }
+                if (!inside) continue;
+                bool single = lo[0] == hi[0] && lo[1] == hi[1] && lo[2] == hi[2];
+                for (int bz = lo[2]; bz <= hi[2]; bz++)
+                    for (int by = lo[1]; by <= hi[1]; by++)
+                        for (int bx = lo[0]; bx <= hi[0]; bx++) {
+                            if (!single) {
+                                double p[3] = {double(bx) * edge, double(by) * edge,
+                                               double(bz) * edge};
+                                if (!s.box_overlaps(p, double(edge))) continue;
+                            }
+                            if (out.size() >= pair_cap) {
+                                bin_failure.store(2);
+                                return;
+                            }
+                            out.push_back(
+                                {svdag_morton_encode(uint32_t(bx), uint32_t(by), uint32_t(bz)),
+                                 uint32_t(t)});
+                        }
             }
-            if (!inside) continue;
-            bool single = lo[0] == hi[0] && lo[1] == hi[1] && lo[2] == hi[2];
-            for (int bz = lo[2]; bz <= hi[2]; bz++)
-                for (int by = lo[1]; by <= hi[1]; by++)
-                    for (int bx = lo[0]; bx <= hi[0]; bx++) {
-                        if (!single) {
-                            double p[3] = {double(bx) * edge, double(by) * edge, double(bz) * edge};
-                            if (!s.box_overlaps(p, double(edge))) continue;
-                        }
-                        if (out.size() >= pair_cap) {
-                            bin_failure.store(2);
-                            return;
-                        }
-                        out.push_back({svdag_morton_encode(uint32_t(bx), uint32_t(by), uint32_t(bz)), uint32_t(t)});
-                    }
-        }
-        } catch (...) {
-            bin_failure.store(1);
-        }
+        } catch (...) { bin_failure.store(1); }
     };
     try {
         std::vector<std::thread> pool;
         for (uint32_t th = 1; th < threads; th++) pool.emplace_back(bin, th);
         bin(0);
         for (auto &p : pool) p.join();
-        if (bin_failure.load() == 2) return over_budget(error, budget, "binning the triangles into bricks");
-        if (bin_failure.load() == 1) return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory binning triangles");
+        if (bin_failure.load() == 2)
+            return over_budget(error, budget, "binning the triangles into bricks");
+        if (bin_failure.load() == 1)
+            return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory binning triangles");
         size_t total = 0;
         for (auto &l : local) total += l.size();
         job.pairs.reserve(total);
@@ -377,7 +398,8 @@ svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &pa
     job.brick_start.push_back(job.pairs.size());
     // Runs of bricks with about the same number of pairs: enough runs to
     // balance the threads, few enough that handing them over costs nothing.
-    size_t per_chunk = std::max<size_t>(1, std::min<size_t>(64, bricks / (size_t(threads) * 64) + 1));
+    size_t per_chunk =
+        std::max<size_t>(1, std::min<size_t>(64, bricks / (size_t(threads) * 64) + 1));
     for (size_t b = 0; b < bricks; b += per_chunk) job.chunk_start.push_back(b);
     job.chunk_start.push_back(bricks);
     size_t chunks = job.chunk_start.size() - 1;
@@ -435,7 +457,8 @@ svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &pa
             break;
         }
         budget.voxels += count;
-        if (count && sink(sink_user, part_index, o.xyz.data(), color ? o.attributes.data() : nullptr, count)) {
+        if (count && sink(sink_user, part_index, o.xyz.data(),
+                          color ? o.attributes.data() : nullptr, count)) {
             result = fail(error, SVDAG_ERR_INVALID_ARGUMENT, "stopped by the sink");
         }
         if (stats) {
@@ -459,9 +482,10 @@ svdag_result voxelize_part(const svdag_mesh_scene &scene, const PartGeometry &pa
     return result;
 }
 
-svdag_result voxelize_points(const svdag_mesh_scene &scene, const svdag_mesh_voxelize_options &options,
-                             uint32_t depth, svdag_mesh_voxel_sink sink, void *sink_user,
-                             svdag_mesh_stats *stats, Budget &budget, svdag_error *error) {
+svdag_result voxelize_points(const svdag_mesh_scene &scene,
+                             const svdag_mesh_voxelize_options &options, uint32_t depth,
+                             svdag_mesh_voxel_sink sink, void *sink_user, svdag_mesh_stats *stats,
+                             Budget &budget, svdag_error *error) {
     double world_min[3], vs;
     fit_grid(scene, depth, world_min, &vs);
     size_t n = scene.points.positions.size() / 3;
@@ -490,7 +514,8 @@ svdag_result voxelize_points(const svdag_mesh_scene &scene, const svdag_mesh_vox
         size_t j = i;
         float sum[3] = {0, 0, 0};
         while (j < n && keyed[j].first == keyed[i].first) {
-            for (int k = 0; k < 3; k++) sum[k] += decode[scene.points.colors[size_t(keyed[j].second) * 3 + k]];
+            for (int k = 0; k < 3; k++)
+                sum[k] += decode[scene.points.colors[size_t(keyed[j].second) * 3 + k]];
             j++;
         }
         uint32_t x, y, z;
@@ -519,21 +544,25 @@ svdag_result voxelize_points(const svdag_mesh_scene &scene, const svdag_mesh_vox
     return SVDAG_OK;
 }
 
-}  // namespace
+} // namespace
 
-svdag_result voxelize_scene(const svdag_mesh_scene &scene, const svdag_mesh_voxelize_options &options,
-                            svdag_mesh_voxel_sink sink, void *sink_user, svdag_mesh_stats *stats,
-                            svdag_error *error) {
+svdag_result voxelize_scene(const svdag_mesh_scene &scene,
+                            const svdag_mesh_voxelize_options &options, svdag_mesh_voxel_sink sink,
+                            void *sink_user, svdag_mesh_stats *stats, svdag_error *error) {
     double t0 = now_seconds();
     uint32_t depth = options.depth ? options.depth : 10;
-    if (depth < 1 || depth > 21) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "depth %u outside 1..21", depth);
+    if (depth < 1 || depth > 21)
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "depth %u outside 1..21", depth);
     if (options.normals && scene.is_point_cloud)
-        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "normals are not available for point clouds");
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT,
+                    "normals are not available for point clouds");
     uint32_t samples = options.samples ? options.samples : 4;
-    if (samples > 64) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "samples %u outside 1..64", samples);
+    if (samples > 64)
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "samples %u outside 1..64", samples);
     uint32_t threads = thread_count_of(options.thread_count);
     Budget budget;
-    budget.max_memory = memory_limit(options.max_memory) == UINT64_MAX ? 0 : memory_limit(options.max_memory);
+    budget.max_memory =
+        memory_limit(options.max_memory) == UINT64_MAX ? 0 : memory_limit(options.max_memory);
     budget.bytes_per_voxel = kBytesPerVoxel + svdag_mesh_attribute_size(&options);
     double world_min[3], vs;
     fit_grid(scene, depth, world_min, &vs);
@@ -543,12 +572,14 @@ svdag_result voxelize_scene(const svdag_mesh_scene &scene, const svdag_mesh_voxe
     }
     if (scene.is_point_cloud) {
         if (stats) stats->part_count = 1;
-        svdag_result r = voxelize_points(scene, options, depth, sink, sink_user, stats, budget, error);
+        svdag_result r =
+            voxelize_points(scene, options, depth, sink, sink_user, stats, budget, error);
         if (stats) stats->seconds_total = now_seconds() - t0;
         return r;
     }
     std::vector<PartSpec> specs = part_specs(scene, options.parts);
-    if (options.part_depths && options.part_depth_count > 0 && options.part_depth_count != specs.size())
+    if (options.part_depths && options.part_depth_count > 0 &&
+        options.part_depth_count != specs.size())
         return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%zu part depths given for %zu parts",
                     options.part_depth_count, specs.size());
     if (stats) stats->part_count = uint32_t(specs.size());
@@ -570,7 +601,8 @@ svdag_result voxelize_scene(const svdag_mesh_scene &scene, const svdag_mesh_voxe
         uint32_t part_depth = depth;
         if (options.part_depths && options.part_depths[p]) part_depth = options.part_depths[p];
         if (part_depth > depth) {
-            result = fail(error, SVDAG_ERR_INVALID_ARGUMENT, "part %u depth %u above the depth %u", p, part_depth, depth);
+            result = fail(error, SVDAG_ERR_INVALID_ARGUMENT, "part %u depth %u above the depth %u",
+                          p, part_depth, depth);
             break;
         }
         try {
@@ -581,12 +613,13 @@ svdag_result voxelize_scene(const svdag_mesh_scene &scene, const svdag_mesh_voxe
             if (!options.geometry_only) {
                 color.reset(new ColorTransfer(device, scene, part, color_options));
                 if (!color->ok()) {
-                    result = fail(error, SVDAG_ERR_OUT_OF_MEMORY, "Embree could not build the scene of part %u", p);
+                    result = fail(error, SVDAG_ERR_OUT_OF_MEMORY,
+                                  "Embree could not build the scene of part %u", p);
                     break;
                 }
             }
-            result = voxelize_part(scene, part, p, color.get(), attribute_size, threads, options, sink, sink_user,
-                                   stats, budget, error);
+            result = voxelize_part(scene, part, p, color.get(), attribute_size, threads, options,
+                                   sink, sink_user, stats, budget, error);
         } catch (const std::bad_alloc &) {
             result = fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory in part %u", p);
         }
@@ -596,4 +629,4 @@ svdag_result voxelize_scene(const svdag_mesh_scene &scene, const svdag_mesh_voxe
     return result;
 }
 
-}  // namespace svdag_mesh_impl
+} // namespace svdag_mesh_impl

@@ -72,9 +72,9 @@ extern "C" {
 /* The converter is a static library; the attribute only matters when it is
  * linked into a shared object that re-exports it. */
 #if defined(__GNUC__)
-#  define SVDAG_VDB_API __attribute__((visibility("default")))
+#define SVDAG_VDB_API __attribute__((visibility("default")))
 #else
-#  define SVDAG_VDB_API
+#define SVDAG_VDB_API
 #endif
 
 /* ------------------------------------------------------------------ */
@@ -94,41 +94,41 @@ typedef enum svdag_vdb_grid_class {
     SVDAG_VDB_CLASS_LEVEL_SET = 1,
     SVDAG_VDB_CLASS_FOG_VOLUME = 2,
     SVDAG_VDB_CLASS_STAGGERED = 3,
-    SVDAG_VDB_CLASS_OTHER = 4,         /* NanoVDB topology, voxel-volume, tensor... */
-    SVDAG_VDB_CLASS_POINTS = 5,        /* OpenVDB point data / point index grids,
+    SVDAG_VDB_CLASS_OTHER = 4,  /* NanoVDB topology, voxel-volume, tensor... */
+    SVDAG_VDB_CLASS_POINTS = 5, /* OpenVDB point data / point index grids,
                                           NanoVDB point classes */
-    SVDAG_VDB_CLASS_INDEX = 6,         /* NanoVDB index grids (values are offsets
+    SVDAG_VDB_CLASS_INDEX = 6,  /* NanoVDB index grids (values are offsets
                                           into an external array) */
     SVDAG_VDB_CLASS_FORCE_32_BIT_ = 0x7fffffff
 } svdag_vdb_grid_class;
 
 typedef struct svdag_vdb_grid_info {
-    uint32_t index;                  /* position in the list (see selection)  */
-    uint32_t index_in_name;          /* position among grids of the same name */
-    const char *name;                /* grid name (UTF-8), never NULL; NanoVDB
+    uint32_t index;         /* position in the list (see selection)  */
+    uint32_t index_in_name; /* position among grids of the same name */
+    const char *name;       /* grid name (UTF-8), never NULL; NanoVDB
                                         grids may be unnamed ("")             */
-    const char *type;                /* OpenVDB type, e.g. "Tree_float_5_4_3",
+    const char *type;       /* OpenVDB type, e.g. "Tree_float_5_4_3",
                                         "ptdataidx" for points; NanoVDB: its
                                         type name, e.g. "float", "OnIndex"    */
-    const char *value_type;          /* "float", "bool", "mask", "vec3s", ... */
+    const char *value_type; /* "float", "bool", "mask", "vec3s", ... */
     svdag_vdb_grid_class grid_class;
-    int can_be_color;                /* a 3-component vector grid             */
-    int can_be_scalar;               /* a float or double grid                */
-    uint64_t active_voxel_count;     /* tiles expanded; UINT64_MAX when the file
+    int can_be_color;                 /* a 3-component vector grid             */
+    int can_be_scalar;                /* a float or double grid                */
+    uint64_t active_voxel_count;      /* tiles expanded; UINT64_MAX when the file
                                         does not say (then found on convert)  */
     int32_t bbox_min[3], bbox_max[3]; /* active voxels, inclusive, index space;
                                         min > max when unknown or empty      */
-    int transform_is_linear;         /* 0: frustum or other non-affine map   */
+    int transform_is_linear;          /* 0: frustum or other non-affine map   */
     double voxel_size[3];
-    double transform[16];            /* index-to-world, row-major, OpenVDB's
+    double transform[16]; /* index-to-world, row-major, OpenVDB's
                                         row-vector convention. NanoVDB: the
                                         grid record holds only the voxel size,
                                         so this is diag(voxel size, 1); the
                                         conversion uses the grid's full map */
-    const char *codec;               /* NanoVDB: "none", "zip", "blosc";
+    const char *codec;    /* NanoVDB: "none", "zip", "blosc";
                                         OpenVDB: its file_compression
                                         metadata or ""                      */
-    uint64_t point_count;            /* point grids: points, when known; else 0 */
+    uint64_t point_count; /* point grids: points, when known; else 0 */
 } svdag_vdb_grid_info;
 
 typedef struct svdag_vdb_grid_list svdag_vdb_grid_list;
@@ -148,20 +148,20 @@ SVDAG_VDB_API void svdag_vdb_grid_list_destroy(svdag_vdb_grid_list *list);
 /* What a conversion could not keep.                                    */
 /* ------------------------------------------------------------------ */
 typedef enum svdag_vdb_dropped_kind {
-    SVDAG_VDB_DROPPED_GRID = 0,       /* a grid of the file not converted        */
-    SVDAG_VDB_DROPPED_VALUES = 1,     /* the values of a converted grid (level-set
+    SVDAG_VDB_DROPPED_GRID = 0,      /* a grid of the file not converted        */
+    SVDAG_VDB_DROPPED_VALUES = 1,    /* the values of a converted grid (level-set
                                          distances, integer values, ...)         */
-    SVDAG_VDB_DROPPED_ATTRIBUTE = 2,  /* a point attribute, an attribute stream or
+    SVDAG_VDB_DROPPED_ATTRIBUTE = 2, /* a point attribute, an attribute stream or
                                          some of its channels                   */
-    SVDAG_VDB_DROPPED_POINTS = 3,     /* point positions inside their voxels     */
-    SVDAG_VDB_DROPPED_PARTS = 4,      /* svdag parts merged into one grid        */
+    SVDAG_VDB_DROPPED_POINTS = 3,    /* point positions inside their voxels     */
+    SVDAG_VDB_DROPPED_PARTS = 4,     /* svdag parts merged into one grid        */
     SVDAG_VDB_DROPPED_FORCE_32_BIT_ = 0x7fffffff
 } svdag_vdb_dropped_kind;
 
 typedef struct svdag_vdb_dropped {
     svdag_vdb_dropped_kind kind;
-    const char *name;                /* the grid, attribute or stream ("" if none) */
-    const char *message;             /* a sentence: what was dropped, how to keep it */
+    const char *name;    /* the grid, attribute or stream ("" if none) */
+    const char *message; /* a sentence: what was dropped, how to keep it */
 } svdag_vdb_dropped;
 
 /* Called from the converting thread; the strings live until it returns. */
@@ -170,8 +170,7 @@ typedef void (*svdag_vdb_report_fn)(void *user, const svdag_vdb_dropped *dropped
 /* Progress: stage is "read", "voxels", "attributes" or one of the builder's
  * stages ("sort", "levels", "attributes", "compress", "write"); done/total
  * count that stage's units. Called from the converting thread. */
-typedef void (*svdag_vdb_progress_fn)(void *user, const char *stage, uint64_t done,
-                                      uint64_t total);
+typedef void (*svdag_vdb_progress_fn)(void *user, const char *stage, uint64_t done, uint64_t total);
 
 /* ------------------------------------------------------------------ */
 /* OpenVDB / NanoVDB -> .svdag                                          */
@@ -203,7 +202,7 @@ typedef enum svdag_vdb_attribute {
      * svdag_vdb_from_svdag_file the attribute grid it names. Else none. */
     SVDAG_VDB_ATTRIBUTE_AUTO = 0,
     SVDAG_VDB_ATTRIBUTE_NONE = 1,
-    SVDAG_VDB_ATTRIBUTE_COLOR = 2,   /* needs a color grid (name or by index)  */
+    SVDAG_VDB_ATTRIBUTE_COLOR = 2, /* needs a color grid (name or by index)  */
     /* The float value of the scalar grid, or of the geometry grid itself
      * when none is chosen. */
     SVDAG_VDB_ATTRIBUTE_SCALAR = 3,
@@ -211,9 +210,9 @@ typedef enum svdag_vdb_attribute {
 } svdag_vdb_attribute;
 
 typedef enum svdag_vdb_color_format {
-    SVDAG_VDB_COLOR_SRGB8 = 0,       /* RGB u8, sRGB-encoded (semantic COLOR_SRGB);
+    SVDAG_VDB_COLOR_SRGB8 = 0,      /* RGB u8, sRGB-encoded (semantic COLOR_SRGB);
                                         linear input clamped to [0,1]        */
-    SVDAG_VDB_COLOR_LINEAR_F32 = 1,  /* RGB f32 as stored (COLOR_LINEAR)       */
+    SVDAG_VDB_COLOR_LINEAR_F32 = 1, /* RGB f32 as stored (COLOR_LINEAR)       */
     SVDAG_VDB_COLOR_FORCE_32_BIT_ = 0x7fffffff
 } svdag_vdb_color_format;
 
@@ -221,29 +220,29 @@ typedef struct svdag_vdb_to_svdag_options {
     /* The geometry grid. Zeroed (NULL name, index 0, grid_by_index 0): the
      * file's own choice, the geometry grid a file written by
      * svdag_vdb_from_svdag_file names, else the first grid. */
-    const char *grid_name;           /* see "Grid selection" above            */
+    const char *grid_name; /* see "Grid selection" above            */
     uint32_t grid_index;
-    int grid_by_index;               /* non-zero: grid_index over all grids, the
+    int grid_by_index; /* non-zero: grid_index over all grids, the
                                         name ignored (unnamed NanoVDB grids)  */
     svdag_vdb_voxel_mode voxels;
-    double threshold;                /* THRESHOLD/fog: value > threshold; 0 = 0 */
+    double threshold; /* THRESHOLD/fog: value > threshold; 0 = 0 */
     svdag_vdb_attribute attribute;
-    const char *color_grid_name;     /* a Vec3 grid, looked up at the same index
+    const char *color_grid_name; /* a Vec3 grid, looked up at the same index
                                         coordinates when its transform equals
                                         the geometry grid's, else at the voxel
                                         nearest to the world position        */
-    uint32_t color_grid_index;       /* among grids named color_grid_name     */
-    int color_grid_by_index;         /* non-zero: color_grid_index over all grids */
+    uint32_t color_grid_index;   /* among grids named color_grid_name     */
+    int color_grid_by_index;     /* non-zero: color_grid_index over all grids */
     svdag_vdb_color_format color_format;
-    const char *scalar_grid_name;    /* a float/double grid                    */
+    const char *scalar_grid_name; /* a float/double grid                    */
     uint32_t scalar_grid_index;
-    int scalar_grid_by_index;        /* non-zero: scalar_grid_index over all grids */
+    int scalar_grid_by_index; /* non-zero: scalar_grid_index over all grids */
     /* svdag build settings */
-    uint32_t depth;                  /* 0 = the smallest (>= 2) that fits     */
-    svdag_counter_mode counters;     /* 0 = per node (NONE drops attributes)  */
+    uint32_t depth;                      /* 0 = the smallest (>= 2) that fits     */
+    svdag_counter_mode counters;         /* 0 = per node (NONE drops attributes)  */
     svdag_attribute_mode attribute_mode; /* 0 = per voxel, 1 = LOD            */
-    svdag_write_options write;       /* codec NONE (default) or ZSTD          */
-    uint32_t thread_count;           /* builder threads; 0 = 1                */
+    svdag_write_options write;           /* codec NONE (default) or ZSTD          */
+    uint32_t thread_count;               /* builder threads; 0 = 1                */
     /* Bound on the voxels expanded for the builder, in bytes at about 24 per
      * voxel plus its attribute: a grid whose active voxels (tiles expanded)
      * need more is refused with SVDAG_ERR_LIMIT_EXCEEDED before any voxel
@@ -251,24 +250,24 @@ typedef struct svdag_vdb_to_svdag_options {
      * limit. OpenVDB's own reading of a .vdb is not counted (see "Untrusted
      * input"). */
     uint64_t max_memory;
-    svdag_vdb_progress_fn progress;  /* NULL: none                            */
+    svdag_vdb_progress_fn progress; /* NULL: none                            */
     void *progress_user;
-    svdag_vdb_report_fn report;      /* NULL: dropped items are only counted   */
+    svdag_vdb_report_fn report; /* NULL: dropped items are only counted   */
     void *report_user;
 } svdag_vdb_to_svdag_options;
 
 /* What a conversion did (may be NULL). */
 typedef struct svdag_vdb_convert_stats {
-    uint64_t voxel_count;            /* voxels written                        */
-    uint64_t active_voxel_count;     /* active voxels of the source grid      */
+    uint64_t voxel_count;        /* voxels written                        */
+    uint64_t active_voxel_count; /* active voxels of the source grid      */
     uint32_t depth;
     int32_t origin[3];
-    int has_attribute;               /* 0 none, 1 color, 2 scalar, 3 other    */
-    uint32_t grid_count;             /* svdag -> vdb: grids written           */
-    uint32_t dropped_count;          /* items reported as dropped             */
-    uint64_t tile_count;             /* svdag -> vdb: solid subtrees written as
+    int has_attribute;      /* 0 none, 1 color, 2 scalar, 3 other    */
+    uint32_t grid_count;    /* svdag -> vdb: grids written           */
+    uint32_t dropped_count; /* items reported as dropped             */
+    uint64_t tile_count;    /* svdag -> vdb: solid subtrees written as
                                         OpenVDB tiles                          */
-    double read_seconds;             /* reading the source                    */
+    double read_seconds;    /* reading the source                    */
     double total_seconds;
 } svdag_vdb_convert_stats;
 
@@ -298,8 +297,8 @@ SVDAG_VDB_API svdag_result svdag_vdb_nanovdb_to_svdag(const char *in_path, const
 /* .svdag -> OpenVDB                                                    */
 /* ------------------------------------------------------------------ */
 typedef enum svdag_vdb_topology_grid {
-    SVDAG_VDB_TOPOLOGY_BOOL = 0,     /* BoolGrid, value true (pyopenvdb reads it) */
-    SVDAG_VDB_TOPOLOGY_MASK = 1,     /* MaskGrid (smaller; not in pyopenvdb 10)  */
+    SVDAG_VDB_TOPOLOGY_BOOL = 0, /* BoolGrid, value true (pyopenvdb reads it) */
+    SVDAG_VDB_TOPOLOGY_MASK = 1, /* MaskGrid (smaller; not in pyopenvdb 10)  */
     SVDAG_VDB_TOPOLOGY_FORCE_32_BIT_ = 0x7fffffff
 } svdag_vdb_topology_grid;
 
@@ -312,7 +311,7 @@ typedef enum svdag_vdb_compression {
 } svdag_vdb_compression;
 
 typedef struct svdag_vdb_from_svdag_options {
-    const char *grid_name;           /* NULL: svdag.grid_name, else "voxels"  */
+    const char *grid_name; /* NULL: svdag.grid_name, else "voxels"  */
     svdag_vdb_topology_grid topology;
     /* Attribute grids, written unless no_attributes: colors as a Vec3SGrid
      * (8-bit sRGB decoded to linear [0,1] floats), 1-channel streams as a

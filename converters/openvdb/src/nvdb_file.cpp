@@ -103,16 +103,20 @@ void NanoFile::parse_segments() {
         RawHeader h;
         read_at(at, &h, sizeof h, "segment header");
         if (h.magic != kMagicNumber && h.magic != kMagicFile)
-            fail(SVDAG_ERR_MALFORMED, at == 0 ? path + ": not a NanoVDB file (no NanoVDB magic number at its start)"
-                                              : path + ": no NanoVDB segment magic at byte " + std::to_string(at) +
-                                                    " (damaged, or bytes after the last segment)");
+            fail(SVDAG_ERR_MALFORMED,
+                 at == 0 ? path + ": not a NanoVDB file (no NanoVDB magic number at its start)"
+                         : path + ": no NanoVDB segment magic at byte " + std::to_string(at) +
+                               " (damaged, or bytes after the last segment)");
         if ((h.version >> 21) != kMajor)
-            fail(SVDAG_ERR_UNSUPPORTED_VERSION, path + ": NanoVDB file version " + nanovdb_version_text(h.version) +
-                                                    "; this build reads major version " + std::to_string(kMajor));
+            fail(SVDAG_ERR_UNSUPPORTED_VERSION,
+                 path + ": NanoVDB file version " + nanovdb_version_text(h.version) +
+                     "; this build reads major version " + std::to_string(kMajor));
         if (!codec_name(h.codec))
-            fail(SVDAG_ERR_UNSUPPORTED_CODEC, path + ": NanoVDB codec " + std::to_string(h.codec) +
-                                                  " is not known to this build (it reads none, zip and blosc)");
-        if (h.grid_count == 0) fail(SVDAG_ERR_MALFORMED, path + ": a NanoVDB segment with no grids");
+            fail(SVDAG_ERR_UNSUPPORTED_CODEC,
+                 path + ": NanoVDB codec " + std::to_string(h.codec) +
+                     " is not known to this build (it reads none, zip and blosc)");
+        if (h.grid_count == 0)
+            fail(SVDAG_ERR_MALFORMED, path + ": a NanoVDB segment with no grids");
         at += sizeof h;
         const size_t first = records.size();
         for (uint32_t g = 0; g < h.grid_count; ++g) {
@@ -120,7 +124,8 @@ void NanoFile::parse_segments() {
             read_at(at, &r.meta, sizeof r.meta, "grid record");
             at += sizeof r.meta;
             if (r.meta.name_size == 0 || r.meta.name_size > size - at)
-                fail(SVDAG_ERR_TRUNCATED, path + ": a grid name runs past the end of the file (truncated?)");
+                fail(SVDAG_ERR_TRUNCATED,
+                     path + ": a grid name runs past the end of the file (truncated?)");
             std::vector<char> name(r.meta.name_size);
             read_at(at, name.data(), name.size(), "grid name");
             at += name.size();
@@ -131,9 +136,10 @@ void NanoFile::parse_segments() {
         for (size_t g = first; g < records.size(); ++g) {
             Record &r = records[g];
             if (r.meta.file_size > size - at)
-                fail(SVDAG_ERR_TRUNCATED, path + ": grid '" + r.name + "' needs " + std::to_string(r.meta.file_size) +
-                                              " bytes but the file ends after " + std::to_string(size - at) +
-                                              " (truncated?)");
+                fail(SVDAG_ERR_TRUNCATED, path + ": grid '" + r.name + "' needs " +
+                                              std::to_string(r.meta.file_size) +
+                                              " bytes but the file ends after " +
+                                              std::to_string(size - at) + " (truncated?)");
             check_sizes(r);
             r.data_offset = at;
             at += r.meta.file_size;
@@ -146,19 +152,24 @@ void NanoFile::check_sizes(const Record &r) const {
     bool ok = m.grid_size >= kMinGridBytes && m.grid_size % 32 == 0;
     // Decoded sizes are bounded by what the codec can expand to, so a
     // damaged size cannot ask for unbounded memory.
-    if (r.codec == 0) ok = ok && m.grid_size == m.file_size;
-    else ok = ok && m.file_size >= 8 && m.grid_size / kMaxExpansion <= m.file_size;
+    if (r.codec == 0)
+        ok = ok && m.grid_size == m.file_size;
+    else
+        ok = ok && m.file_size >= 8 && m.grid_size / kMaxExpansion <= m.file_size;
     if (!ok)
         fail(SVDAG_ERR_MALFORMED, path + ": grid '" + r.name + "' has inconsistent sizes (stored " +
-                                      std::to_string(m.file_size) + ", decoded " + std::to_string(m.grid_size) + ")");
+                                      std::to_string(m.file_size) + ", decoded " +
+                                      std::to_string(m.grid_size) + ")");
     if (m.grid_size > limit)
-        fail(SVDAG_ERR_LIMIT_EXCEEDED, path + ": grid '" + r.name + "' decodes to " + bytes_text(double(m.grid_size)) +
-                                           ", above the limit of " + bytes_text(double(limit)) + " (max_memory)");
+        fail(SVDAG_ERR_LIMIT_EXCEEDED,
+             path + ": grid '" + r.name + "' decodes to " + bytes_text(double(m.grid_size)) +
+                 ", above the limit of " + bytes_text(double(limit)) + " (max_memory)");
 }
 
 void NanoFile::read_at(uint64_t offset, void *out, size_t n, const char *what) {
     if (offset > size || n > size - offset)
-        fail(SVDAG_ERR_TRUNCATED, path + ": the " + std::string(what) + " at byte " + std::to_string(offset) +
+        fail(SVDAG_ERR_TRUNCATED, path + ": the " + std::string(what) + " at byte " +
+                                      std::to_string(offset) +
                                       " runs past the end of the file (truncated?)");
     in.clear();
     in.seekg(std::streamoff(offset));
@@ -172,8 +183,9 @@ const nanovdb::HostBuffer &NanoFile::decoded(size_t index) {
     if (slot) return *slot;
     const Record &r = records[index];
     if (r.raw && r.meta.grid_size > limit)
-        fail(SVDAG_ERR_LIMIT_EXCEEDED, path + ": the grid buffer of " + bytes_text(double(r.meta.grid_size)) +
-                                           " is above the limit of " + bytes_text(double(limit)) + " (max_memory)");
+        fail(SVDAG_ERR_LIMIT_EXCEEDED,
+             path + ": the grid buffer of " + bytes_text(double(r.meta.grid_size)) +
+                 " is above the limit of " + bytes_text(double(limit)) + " (max_memory)");
     slot = std::make_unique<nanovdb::HostBuffer>(nanovdb::HostBuffer::create(r.meta.grid_size));
     uint8_t *data = slot->data();
     const std::string gname = path + ": grid '" + r.name + "'";
@@ -190,7 +202,8 @@ const nanovdb::HostBuffer &NanoFile::decoded(size_t index) {
         if (end - at < 8) fail(SVDAG_ERR_TRUNCATED, gname + ": compressed data cut short");
         read_at(at, &stored, 8, "compressed block size");
         at += 8;
-        if (stored > end - at) fail(SVDAG_ERR_MALFORMED, gname + ": a compressed block runs past the grid's data");
+        if (stored > end - at)
+            fail(SVDAG_ERR_MALFORMED, gname + ": a compressed block runs past the grid's data");
         packed.resize(stored);
         read_at(at, packed.data(), stored, "compressed block");
         at += stored;
@@ -198,15 +211,18 @@ const nanovdb::HostBuffer &NanoFile::decoded(size_t index) {
             uLongf produced = uLongf(residual);
             const int status = uncompress(data, &produced, packed.data(), uLong(stored));
             if (status != Z_OK || produced != residual)
-                fail(SVDAG_ERR_MALFORMED, gname + ": ZIP data does not decode (" + zError(status) + ")");
+                fail(SVDAG_ERR_MALFORMED,
+                     gname + ": ZIP data does not decode (" + zError(status) + ")");
             residual = 0;
         } else {
             const uint64_t chunk = residual < kBloscChunk ? residual : kBloscChunk;
             size_t nbytes = 0, cbytes = 0, blocksize = 0;
-            if (stored < BLOSC_MIN_HEADER_LENGTH) fail(SVDAG_ERR_MALFORMED, gname + ": BLOSC block too short");
+            if (stored < BLOSC_MIN_HEADER_LENGTH)
+                fail(SVDAG_ERR_MALFORMED, gname + ": BLOSC block too short");
             blosc_cbuffer_sizes(packed.data(), &nbytes, &cbytes, &blocksize);
             if (nbytes != chunk || cbytes > stored)
-                fail(SVDAG_ERR_MALFORMED, gname + ": BLOSC block sizes disagree with the grid record");
+                fail(SVDAG_ERR_MALFORMED,
+                     gname + ": BLOSC block sizes disagree with the grid record");
             const int count = blosc_decompress_ctx(packed.data(), data, size_t(chunk), 1);
             if (count < 0 || uint64_t(count) != chunk)
                 fail(SVDAG_ERR_MALFORMED, gname + ": BLOSC data does not decode");
@@ -223,27 +239,30 @@ std::vector<NanoFile::Grid> NanoFile::grids() {
         const nanovdb::HostBuffer &buffer = decoded(r);
         const uint8_t *base = buffer.data();
         const uint64_t total = buffer.size();
-        const std::string where = path + (records[r].raw ? std::string(": the grid buffer")
-                                                         : ": the record of grid '" + records[r].name + "'");
+        const std::string where =
+            path + (records[r].raw ? std::string(": the grid buffer")
+                                   : ": the record of grid '" + records[r].name + "'");
         uint64_t at = 0;
         while (at < total) {
             // Raw buffers may end in padding after the last grid.
             if (records[r].raw && total - at < kMinGridBytes) break;
             if (total - at < kMinGridBytes)
-                fail(SVDAG_ERR_MALFORMED, where + " ends " + std::to_string(total - at) + " bytes into a grid");
+                fail(SVDAG_ERR_MALFORMED,
+                     where + " ends " + std::to_string(total - at) + " bytes into a grid");
             const auto *data = reinterpret_cast<const nanovdb::GridData *>(base + at);
             if (!is_grid_magic(data->mMagic)) {
                 if (records[r].raw && !out.empty()) break;
                 fail(SVDAG_ERR_MALFORMED, where + ": no grid magic at byte " + std::to_string(at));
             }
             if (data->mVersion.getMajor() != kMajor)
-                fail(SVDAG_ERR_UNSUPPORTED_VERSION, where + ": NanoVDB grid version " +
-                                                        nanovdb_version_text(data->mVersion.id()));
+                fail(SVDAG_ERR_UNSUPPORTED_VERSION,
+                     where + ": NanoVDB grid version " + nanovdb_version_text(data->mVersion.id()));
             const uint64_t grid_size = data->mGridSize;
             if (grid_size < kMinGridBytes || grid_size % 32 != 0 || grid_size > total - at)
-                fail(SVDAG_ERR_MALFORMED, where + ": grid " + std::to_string(out.size()) + " declares " +
-                                              std::to_string(grid_size) + " bytes, of which " +
-                                              std::to_string(total - at) + " are present");
+                fail(SVDAG_ERR_MALFORMED, where + ": grid " + std::to_string(out.size()) +
+                                              " declares " + std::to_string(grid_size) +
+                                              " bytes, of which " + std::to_string(total - at) +
+                                              " are present");
             Grid g;
             g.record = r;
             g.offset = at;
@@ -252,7 +271,8 @@ std::vector<NanoFile::Grid> NanoFile::grids() {
             g.name.assign(data->mGridName, strnlen(data->mGridName, sizeof data->mGridName));
             // The record names its (first) grid too; it wins when the grid
             // buffer's name was cut at 255 bytes.
-            if (at == 0 && !records[r].raw && records[r].name.size() > g.name.size()) g.name = records[r].name;
+            if (at == 0 && !records[r].raw && records[r].name.size() > g.name.size())
+                g.name = records[r].name;
             out.push_back(g);
             at += grid_size;
         }

@@ -55,7 +55,7 @@ static_assert(sizeof(nanovdb::GridData) == 672, "NanoVDB GridData is 672 bytes")
 std::string nanovdb_version_text(uint32_t version);
 
 class NanoFile {
-public:
+  public:
     /* A grid record of a segment (or the whole file, for a raw buffer). */
     struct Record {
         RawMeta meta;
@@ -83,7 +83,7 @@ public:
     std::string path;
     std::vector<Record> records;
 
-private:
+  private:
     void parse_segments();
     void parse_raw();
     void check_sizes(const Record &record) const;

@@ -32,18 +32,18 @@ namespace {
 
 /* What a grid type's values can become. */
 enum class Values {
-    Scalar,    /* float-like: a scalar attribute, surface and threshold modes */
-    Vector,    /* Vec3f, Vec3d                                             */
-    Rgba8,     /* packed 8-bit RGBA (R lowest byte): a 4-channel sRGB color */
-    Byte,      /* UInt8: one u8 channel                                     */
-    None,      /* Mask, Boolean: active states only                         */
-    Index,     /* offsets into an external array: topology                  */
-    Points,    /* PointIndex: point counts per voxel: topology              */
-    Other      /* integers, Vec4: topology, values reported as dropped      */
+    Scalar, /* float-like: a scalar attribute, surface and threshold modes */
+    Vector, /* Vec3f, Vec3d                                             */
+    Rgba8,  /* packed 8-bit RGBA (R lowest byte): a 4-channel sRGB color */
+    Byte,   /* UInt8: one u8 channel                                     */
+    None,   /* Mask, Boolean: active states only                         */
+    Index,  /* offsets into an external array: topology                  */
+    Points, /* PointIndex: point counts per voxel: topology              */
+    Other   /* integers, Vec4: topology, values reported as dropped      */
 };
 
 struct TypeInfo {
-    const char *name;    /* NanoVDB's own name (toStr of 32.9)      */
+    const char *name; /* NanoVDB's own name (toStr of 32.9)      */
     Values values;
     uint32_t leaf_size;  /* 0: read through the 32.4 template        */
     const char *refusal; /* non-null: not readable, and why          */
@@ -59,16 +59,20 @@ TypeInfo type_info(uint32_t type) {
     case 6: return {"Vec3f", Values::Vector, 0, nullptr};
     case 7: return {"Vec3d", Values::Vector, 0, nullptr};
     case 8: return {"Mask", Values::None, 0, nullptr};
-    case 9: return {"Half", Values::Other, 0, "a Half grid: NanoVDB reserves the type but defines no layout for it"};
+    case 9:
+        return {"Half", Values::Other, 0,
+                "a Half grid: NanoVDB reserves the type but defines no layout for it"};
     case 10: return {"uint32", Values::Other, 0, nullptr};
     case 11: return {"bool", Values::None, 0, nullptr};
     case 12: return {"RGBA8", Values::Rgba8, 0, nullptr};
     case 13: return {"Float4", Values::Scalar, 0, nullptr};
     case 14: return {"Float8", Values::Scalar, 0, nullptr};
     case 15: return {"Float16", Values::Scalar, 0, nullptr};
-    case 16: return {"FloatN", Values::Scalar, 0,
-                     "a FloatN grid (variable bit width per leaf) is not read by this converter; convert it to "
-                     "Float with nanovdb_convert first"};
+    case 16:
+        return {"FloatN", Values::Scalar, 0,
+                "a FloatN grid (variable bit width per leaf) is not read by this converter; "
+                "convert it to "
+                "Float with nanovdb_convert first"};
     case 17: return {"Vec4f", Values::Other, 0, nullptr};
     case 18: return {"Vec4d", Values::Other, 0, nullptr};
     case 19: return {"Index", Values::Index, 96, nullptr};
@@ -76,11 +80,15 @@ TypeInfo type_info(uint32_t type) {
     case 21: return {"IndexMask", Values::Index, 160, nullptr};
     case 22: return {"OnIndexMask", Values::Index, 160, nullptr};
     case 23: return {"PointIndex", Values::Points, 1120, nullptr};
-    case 24: return {"Vec3u8", Values::Other, 0, "Vec3u8 is a NanoVDB blind-data type, not a grid type"};
-    case 25: return {"Vec3u16", Values::Other, 0, "Vec3u16 is a NanoVDB blind-data type, not a grid type"};
+    case 24:
+        return {"Vec3u8", Values::Other, 0, "Vec3u8 is a NanoVDB blind-data type, not a grid type"};
+    case 25:
+        return {"Vec3u16", Values::Other, 0,
+                "Vec3u16 is a NanoVDB blind-data type, not a grid type"};
     case 26: return {"UInt8", Values::Byte, 0, nullptr};
     case 0: return {"?", Values::Other, 0, "the grid type is Unknown (0)"};
-    default: return {"unknown", Values::Other, 0, "an unknown grid type (a NanoVDB newer than 32.9?)"};
+    default:
+        return {"unknown", Values::Other, 0, "an unknown grid type (a NanoVDB newer than 32.9?)"};
     }
 }
 
@@ -89,7 +97,9 @@ std::string type_name(uint32_t type) {
     return std::strcmp(t.name, "unknown") == 0 ? "type " + std::to_string(type) : t.name;
 }
 
-bool is_scalar(uint32_t t) { return type_info(t).values == Values::Scalar && !type_info(t).refusal; }
+bool is_scalar(uint32_t t) {
+    return type_info(t).values == Values::Scalar && !type_info(t).refusal;
+}
 bool is_color(uint32_t t) { return type_info(t).values == Values::Vector; }
 
 svdag_vdb_grid_class class_of(uint32_t c) {
@@ -98,8 +108,10 @@ svdag_vdb_grid_class class_of(uint32_t c) {
     case 1: return SVDAG_VDB_CLASS_LEVEL_SET;
     case 2: return SVDAG_VDB_CLASS_FOG_VOLUME;
     case 3: return SVDAG_VDB_CLASS_STAGGERED;
-    case 4: case 5: return SVDAG_VDB_CLASS_POINTS;
-    case 8: case 9: return SVDAG_VDB_CLASS_INDEX;
+    case 4:
+    case 5: return SVDAG_VDB_CLASS_POINTS;
+    case 8:
+    case 9: return SVDAG_VDB_CLASS_INDEX;
     default: return SVDAG_VDB_CLASS_OTHER;
     }
 }
@@ -123,7 +135,7 @@ const char *class_text(uint32_t c) {
 /* The grid's tree data, right after its GridData. */
 const nanovdb::TreeData<3> &tree_of(const nanovdb::GridData *grid) {
     return *reinterpret_cast<const nanovdb::TreeData<3> *>(reinterpret_cast<const uint8_t *>(grid) +
-                                                          sizeof(nanovdb::GridData));
+                                                           sizeof(nanovdb::GridData));
 }
 
 /* Checks that the node arrays lie inside the buffer and that every child
@@ -131,7 +143,8 @@ const nanovdb::TreeData<3> &tree_of(const nanovdb::GridData *grid) {
  * inside the buffer. BuildT describes the root and internal nodes; leaves
  * are leaf_size bytes apart. */
 template <typename BuildT>
-void validate_tree(const nanovdb::GridData *grid, uint64_t size, uint64_t leaf_size, const std::string &gname) {
+void validate_tree(const nanovdb::GridData *grid, uint64_t size, uint64_t leaf_size,
+                   const std::string &gname) {
     using Root = nanovdb::NanoRoot<BuildT>;
     using Upper = nanovdb::NanoUpper<BuildT>;
     using Lower = nanovdb::NanoLower<BuildT>;
@@ -143,7 +156,8 @@ void validate_tree(const nanovdb::GridData *grid, uint64_t size, uint64_t leaf_s
     const uint64_t sizes[3] = {leaf_size, sizeof(Lower), sizeof(Upper)};
     for (int l = 0; l < 3; ++l) {
         const uint64_t off = tree.mNodeOffset[l], count = tree.mNodeCount[l];
-        if (count && (off > room || count > (room - off) / sizes[l])) bad("a node array lies outside the grid");
+        if (count && (off > room || count > (room - off) / sizes[l]))
+            bad("a node array lies outside the grid");
         if (count && off % 32 != 0) bad("a node array is not aligned");
     }
     const uint64_t root_off = tree.mNodeOffset[3];
@@ -160,7 +174,8 @@ void validate_tree(const nanovdb::GridData *grid, uint64_t size, uint64_t leaf_s
     // Where a child offset from a node lands, in addresses (unsigned,
     // wrapping): a pointer moved by an unchecked offset would be undefined
     // behaviour before any comparison could reject it (found by fuzz_nanovdb).
-    auto lands = [](const void *node, int64_t child, const uint8_t *base, uint64_t stride, uint64_t count) {
+    auto lands = [](const void *node, int64_t child, const uint8_t *base, uint64_t stride,
+                    uint64_t count) {
         const uint64_t d = uint64_t(reinterpret_cast<uintptr_t>(node)) + uint64_t(child) -
                            uint64_t(reinterpret_cast<uintptr_t>(base));
         return d % stride == 0 && d / stride < count;
@@ -168,19 +183,22 @@ void validate_tree(const nanovdb::GridData *grid, uint64_t size, uint64_t leaf_s
     (void)begin;
     for (uint32_t t = 0; t < table; ++t) {
         const auto *tile = root.data()->tile(t);
-        if (tile->child && !lands(root.data(), tile->child, uppers, sizeof(Upper), tree.mNodeCount[2]))
+        if (tile->child &&
+            !lands(root.data(), tile->child, uppers, sizeof(Upper), tree.mNodeCount[2]))
             bad("a root child offset does not point at an upper node");
     }
     for (uint32_t u = 0; u < tree.mNodeCount[2]; ++u) {
         const auto *node = reinterpret_cast<const Upper *>(uppers) + u;
         for (auto it = node->data()->mChildMask.beginOn(); it; ++it)
-            if (!lands(node->data(), node->data()->mTable[*it].child, lowers, sizeof(Lower), tree.mNodeCount[1]))
+            if (!lands(node->data(), node->data()->mTable[*it].child, lowers, sizeof(Lower),
+                       tree.mNodeCount[1]))
                 bad("an upper-node child offset does not point at a lower node");
     }
     for (uint32_t w = 0; w < tree.mNodeCount[1]; ++w) {
         const auto *node = reinterpret_cast<const Lower *>(lowers) + w;
         for (auto it = node->data()->mChildMask.beginOn(); it; ++it)
-            if (!lands(node->data(), node->data()->mTable[*it].child, leaves, leaf_size, tree.mNodeCount[0]))
+            if (!lands(node->data(), node->data()->mTable[*it].child, leaves, leaf_size,
+                       tree.mNodeCount[0]))
                 bad("a lower-node child offset does not point at a leaf");
     }
 }
@@ -208,7 +226,8 @@ void for_each_active(const nanovdb::GridData *grid, uint64_t leaf_size, F &&visi
         const auto &mask = *reinterpret_cast<const nanovdb::Mask<3> *>(at + 16);
         for (auto it = mask.beginOn(); it; ++it) {
             if constexpr (kValues)
-                visit(origin + Leaf::OffsetToLocalCoord(*it), reinterpret_cast<const Leaf *>(at)->getValue(*it));
+                visit(origin + Leaf::OffsetToLocalCoord(*it),
+                      reinterpret_cast<const Leaf *>(at)->getValue(*it));
             else
                 visit(origin + Leaf::OffsetToLocalCoord(*it), ValueT{});
         }
@@ -216,26 +235,32 @@ void for_each_active(const nanovdb::GridData *grid, uint64_t leaf_size, F &&visi
     auto expand = [&](const nanovdb::Coord &o, uint32_t dim, const ValueT &value) {
         for (uint32_t x = 0; x < dim; ++x)
             for (uint32_t y = 0; y < dim; ++y)
-                for (uint32_t z = 0; z < dim; ++z) visit(o.offsetBy(int32_t(x), int32_t(y), int32_t(z)), value);
+                for (uint32_t z = 0; z < dim; ++z)
+                    visit(o.offsetBy(int32_t(x), int32_t(y), int32_t(z)), value);
     };
-    const auto *lowers = reinterpret_cast<const Lower *>(tree.mNodeCount[1] ? tree_at + tree.mNodeOffset[1] : tree_at);
+    const auto *lowers = reinterpret_cast<const Lower *>(
+        tree.mNodeCount[1] ? tree_at + tree.mNodeOffset[1] : tree_at);
     for (uint32_t n = 0; n < tree.mNodeCount[1]; ++n) {
         const auto *d = lowers[n].data();
         for (auto it = d->mValueMask.beginOn(); it; ++it)
             if (!d->mChildMask.isOn(*it))
-                expand(lowers[n].offsetToGlobalCoord(*it), Leaf::DIM, kValues ? ValueT(d->mTable[*it].value) : ValueT{});
+                expand(lowers[n].offsetToGlobalCoord(*it), Leaf::DIM,
+                       kValues ? ValueT(d->mTable[*it].value) : ValueT{});
     }
-    const auto *uppers = reinterpret_cast<const Upper *>(tree.mNodeCount[2] ? tree_at + tree.mNodeOffset[2] : tree_at);
+    const auto *uppers = reinterpret_cast<const Upper *>(
+        tree.mNodeCount[2] ? tree_at + tree.mNodeOffset[2] : tree_at);
     for (uint32_t n = 0; n < tree.mNodeCount[2]; ++n) {
         const auto *d = uppers[n].data();
         for (auto it = d->mValueMask.beginOn(); it; ++it)
             if (!d->mChildMask.isOn(*it))
-                expand(uppers[n].offsetToGlobalCoord(*it), Lower::DIM, kValues ? ValueT(d->mTable[*it].value) : ValueT{});
+                expand(uppers[n].offsetToGlobalCoord(*it), Lower::DIM,
+                       kValues ? ValueT(d->mTable[*it].value) : ValueT{});
     }
     const Root &root = *reinterpret_cast<const Root *>(tree_at + tree.mNodeOffset[3]);
     for (uint32_t t = 0; t < root.data()->mTableSize; ++t) {
         const auto *tile = root.data()->tile(t);
-        if (tile->isActive()) expand(tile->origin(), Upper::DIM, kValues ? ValueT(tile->value) : ValueT{});
+        if (tile->isActive())
+            expand(tile->origin(), Upper::DIM, kValues ? ValueT(tile->value) : ValueT{});
     }
 }
 
@@ -271,12 +296,14 @@ template <typename Op> void dispatch(const NanoFile::Grid &g, Op &op, const std:
 struct Validate {
     const std::string &gname;
     template <typename BuildT, bool kValues> void run(const NanoFile::Grid &g, uint64_t leaf_size) {
-        validate_tree<BuildT>(g.data, g.size, kValues ? sizeof(nanovdb::NanoLeaf<BuildT>) : leaf_size, gname);
+        validate_tree<BuildT>(g.data, g.size,
+                              kValues ? sizeof(nanovdb::NanoLeaf<BuildT>) : leaf_size, gname);
     }
 };
 
 void validate(const NanoFile::Grid &g, const std::string &gname) {
-    if (uint32_t(g.data->mGridClass) > 64) fail(SVDAG_ERR_MALFORMED, gname + ": a damaged grid class");
+    if (uint32_t(g.data->mGridClass) > 64)
+        fail(SVDAG_ERR_MALFORMED, gname + ": a damaged grid class");
     Validate v{gname};
     dispatch(g, v, gname);
 }
@@ -303,7 +330,8 @@ void matrix_of(const nanovdb::Map &map, double m[16]) {
 }
 
 bool same_map(const nanovdb::Map &a, const nanovdb::Map &b) {
-    return std::memcmp(a.mMatD, b.mMatD, sizeof a.mMatD) == 0 && std::memcmp(a.mVecD, b.mVecD, sizeof a.mVecD) == 0;
+    return std::memcmp(a.mMatD, b.mMatD, sizeof a.mMatD) == 0 &&
+           std::memcmp(a.mVecD, b.mVecD, sizeof a.mVecD) == 0;
 }
 
 /* Value of a grid at an index coordinate of the geometry grid: the same
@@ -320,7 +348,8 @@ template <typename G> struct Lookup {
         if (same) return accessor.getValue(c);
         const nanovdb::Vec3d w = geometry.applyMap(nanovdb::Vec3d(c[0], c[1], c[2]));
         const nanovdb::Vec3d i = grid.map().applyInverseMap(w);
-        return accessor.getValue(nanovdb::Coord(int32_t(std::floor(i[0] + 0.5)), int32_t(std::floor(i[1] + 0.5)),
+        return accessor.getValue(nanovdb::Coord(int32_t(std::floor(i[0] + 0.5)),
+                                                int32_t(std::floor(i[1] + 0.5)),
                                                 int32_t(std::floor(i[2] + 0.5))));
     }
 };
@@ -344,40 +373,42 @@ struct Convert {
         using ValueT = typename Leaf::ValueType;
         const auto &grid = *reinterpret_cast<const nanovdb::NanoGrid<BuildT> *>(g.data);
         auto accessor = grid.getAccessor();
-        for_each_active<BuildT, kValues>(g.data, leaf_size, [&](const nanovdb::Coord &c, const ValueT &v) {
-            if constexpr (std::is_floating_point<ValueT>::value && kValues) {
-                if (mode == SVDAG_VDB_VOXELS_THRESHOLD && !(double(v) > threshold)) return;
-                if (mode == SVDAG_VDB_VOXELS_SURFACE && !bbox_pass) {
-                    // A superset is enough for the placement (bounding pass).
-                    if (!(v <= ValueT{})) return;
-                    static const int d[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-                    bool crossing = false;
-                    for (const auto &o : d)
-                        if (accessor.getValue(c.offsetBy(o[0], o[1], o[2])) > ValueT{}) {
-                            crossing = true;
-                            break;
-                        }
-                    if (!crossing) return;
+        for_each_active<BuildT, kValues>(
+            g.data, leaf_size, [&](const nanovdb::Coord &c, const ValueT &v) {
+                if constexpr (std::is_floating_point<ValueT>::value && kValues) {
+                    if (mode == SVDAG_VDB_VOXELS_THRESHOLD && !(double(v) > threshold)) return;
+                    if (mode == SVDAG_VDB_VOXELS_SURFACE && !bbox_pass) {
+                        // A superset is enough for the placement (bounding pass).
+                        if (!(v <= ValueT{})) return;
+                        static const int d[6][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                                    {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
+                        bool crossing = false;
+                        for (const auto &o : d)
+                            if (accessor.getValue(c.offsetBy(o[0], o[1], o[2])) > ValueT{}) {
+                                crossing = true;
+                                break;
+                            }
+                        if (!crossing) return;
+                    }
+                } else {
+                    (void)v;
+                    (void)accessor;
                 }
-            } else {
-                (void)v;
-                (void)accessor;
-            }
-            if (bbox_pass) {
-                for (int a = 0; a < 3; ++a) {
-                    if (c[a] < lo[a]) lo[a] = c[a];
-                    if (c[a] > hi[a]) hi[a] = c[a];
+                if (bbox_pass) {
+                    for (int a = 0; a < 3; ++a) {
+                        if (c[a] < lo[a]) lo[a] = c[a];
+                        if (c[a] > hi[a]) hi[a] = c[a];
+                    }
+                    ++active;
+                    return;
                 }
-                ++active;
-                return;
-            }
-            if (attribute) {
-                attribute(c, scratch);
-                sink->add(c[0], c[1], c[2], scratch);
-            } else {
-                sink->add(c[0], c[1], c[2], nullptr);
-            }
-        });
+                if (attribute) {
+                    attribute(c, scratch);
+                    sink->add(c[0], c[1], c[2], scratch);
+                } else {
+                    sink->add(c[0], c[1], c[2], nullptr);
+                }
+            });
     }
 };
 
@@ -423,7 +454,9 @@ struct MakeAttribute {
 };
 
 const char *mode_name(svdag_vdb_voxel_mode m) {
-    return m == SVDAG_VDB_VOXELS_SURFACE ? "surface" : m == SVDAG_VDB_VOXELS_THRESHOLD ? "threshold" : "active";
+    return m == SVDAG_VDB_VOXELS_SURFACE     ? "surface"
+           : m == SVDAG_VDB_VOXELS_THRESHOLD ? "threshold"
+                                             : "active";
 }
 
 GridEntry entry_of(const NanoFile &file, const NanoFile::Grid &g, size_t index) {
@@ -434,7 +467,10 @@ GridEntry entry_of(const NanoFile &file, const NanoFile::Grid &g, size_t index) 
     e.name = g.name;
     e.type = type_name(type);
     e.value_type = e.type;
-    e.codec = record.raw ? "none" : record.codec == 1 ? "zip" : record.codec == 2 ? "blosc" : "none";
+    e.codec = record.raw          ? "none"
+              : record.codec == 1 ? "zip"
+              : record.codec == 2 ? "blosc"
+                                  : "none";
     e.grid_class = class_of(klass);
     if (type_info(type).values == Values::Index) e.grid_class = SVDAG_VDB_CLASS_INDEX;
     if (type_info(type).values == Values::Points) e.grid_class = SVDAG_VDB_CLASS_POINTS;
@@ -463,8 +499,8 @@ void list_nanovdb(const std::string &path, std::vector<GridEntry> &out) {
     for (size_t g = 0; g < grids.size(); ++g) out.push_back(entry_of(file, grids[g], g));
 }
 
-void nanovdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb_to_svdag_options &o,
-                      svdag_vdb_convert_stats *stats) {
+void nanovdb_to_svdag(const char *in_path, const char *out_path,
+                      const svdag_vdb_to_svdag_options &o, svdag_vdb_convert_stats *stats) {
     const double start = now_seconds();
     const std::string path = in_path;
     const uint64_t limit = memory_limit(o.max_memory);
@@ -473,14 +509,16 @@ void nanovdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
     const std::vector<NanoFile::Grid> grids = file.grids();
     std::vector<GridEntry> entries;
     for (size_t g = 0; g < grids.size(); ++g) entries.push_back(entry_of(file, grids[g], g));
-    const size_t gi = chosen(o.grid_name, o.grid_by_index != 0)
-                          ? select_grid(entries, o.grid_name, o.grid_index, o.grid_by_index != 0, "grid", path)
-                          : 0;
+    const size_t gi =
+        chosen(o.grid_name, o.grid_by_index != 0)
+            ? select_grid(entries, o.grid_name, o.grid_index, o.grid_by_index != 0, "grid", path)
+            : 0;
     std::vector<size_t> used{gi};
     const GridEntry &entry = entries[gi];
     const NanoFile::Grid &grid = grids[gi];
-    const std::string gname = path + ": grid " + (entry.name.empty() ? "#" + std::to_string(gi) + " (unnamed)"
-                                                                     : "'" + entry.name + "'");
+    const std::string gname =
+        path + ": grid " +
+        (entry.name.empty() ? "#" + std::to_string(gi) + " (unnamed)" : "'" + entry.name + "'");
     validate(grid, gname);
     const uint32_t type = uint32_t(grid.data->mGridType);
     const TypeInfo info = type_info(type);
@@ -490,12 +528,12 @@ void nanovdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
 
     svdag_vdb_voxel_mode mode = o.voxels;
     if (mode == SVDAG_VDB_VOXELS_AUTO)
-        mode = level_set ? SVDAG_VDB_VOXELS_SURFACE
+        mode = level_set                   ? SVDAG_VDB_VOXELS_SURFACE
                : scalar && grid_class == 2 ? SVDAG_VDB_VOXELS_THRESHOLD
                                            : SVDAG_VDB_VOXELS_ACTIVE;
     if ((mode == SVDAG_VDB_VOXELS_SURFACE || mode == SVDAG_VDB_VOXELS_THRESHOLD) && !scalar)
-        fail(SVDAG_ERR_INVALID_ARGUMENT, gname + " is a " + entry.type + " grid; --" + mode_name(mode) +
-                                             " needs a float or double grid");
+        fail(SVDAG_ERR_INVALID_ARGUMENT, gname + " is a " + entry.type + " grid; --" +
+                                             mode_name(mode) + " needs a float or double grid");
 
     std::string attribute_name;
     svdag_attribute_format format{};
@@ -517,10 +555,11 @@ void nanovdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
         own_values_kept = source == gi;
     };
     if (want && color_chosen) {
-        const size_t c = select_grid(entries, o.color_grid_name, o.color_grid_index, o.color_grid_by_index != 0,
-                                     "color grid", path);
+        const size_t c = select_grid(entries, o.color_grid_name, o.color_grid_index,
+                                     o.color_grid_by_index != 0, "color grid", path);
         if (!entries[c].can_be_color)
-            fail(SVDAG_ERR_INVALID_ARGUMENT, path + ": color grid '" + entries[c].name + "' is a " + entries[c].type +
+            fail(SVDAG_ERR_INVALID_ARGUMENT, path + ": color grid '" + entries[c].name + "' is a " +
+                                                 entries[c].type +
                                                  " grid; colors need a Vec3f or Vec3d grid");
         attach(c, Values::Vector);
         const bool srgb = o.color_format == SVDAG_VDB_COLOR_SRGB8;
@@ -533,13 +572,15 @@ void nanovdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
         // volume, and one whose class is unknown (smoke-blosc.nvdb).
         size_t source = gi;
         if (scalar_chosen) {
-            source = select_grid(entries, o.scalar_grid_name, o.scalar_grid_index, o.scalar_grid_by_index != 0,
-                                 "scalar grid", path);
+            source = select_grid(entries, o.scalar_grid_name, o.scalar_grid_index,
+                                 o.scalar_grid_by_index != 0, "scalar grid", path);
             if (!entries[source].can_be_scalar)
-                fail(SVDAG_ERR_INVALID_ARGUMENT, path + ": scalar grid '" + entries[source].name + "' is a " +
-                                                     entries[source].type + " grid; a scalar attribute needs a float grid");
+                fail(SVDAG_ERR_INVALID_ARGUMENT,
+                     path + ": scalar grid '" + entries[source].name + "' is a " +
+                         entries[source].type + " grid; a scalar attribute needs a float grid");
         } else if (!scalar) {
-            fail(SVDAG_ERR_INVALID_ARGUMENT, gname + " is a " + entry.type + " grid; its values cannot be a scalar attribute");
+            fail(SVDAG_ERR_INVALID_ARGUMENT,
+                 gname + " is a " + entry.type + " grid; its values cannot be a scalar attribute");
         }
         attach(source, Values::Scalar);
         format = {1, SVDAG_CHANNEL_F32, SVDAG_SEMANTIC_SCALAR};
@@ -549,7 +590,8 @@ void nanovdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
         attach(gi, color ? Values::Vector : Values::Other);
         const bool srgb = color && o.color_format == SVDAG_VDB_COLOR_SRGB8;
         format = {3, srgb ? SVDAG_CHANNEL_U8 : SVDAG_CHANNEL_F32,
-                  color ? (srgb ? SVDAG_SEMANTIC_COLOR_SRGB : SVDAG_SEMANTIC_COLOR_LINEAR) : SVDAG_SEMANTIC_GENERIC};
+                  color ? (srgb ? SVDAG_SEMANTIC_COLOR_SRGB : SVDAG_SEMANTIC_COLOR_LINEAR)
+                        : SVDAG_SEMANTIC_GENERIC};
         has_attribute = color ? 1 : 3;
     } else if (want && o.attribute == SVDAG_VDB_ATTRIBUTE_AUTO && info.values == Values::Rgba8) {
         attach(gi, Values::Rgba8);
@@ -562,7 +604,8 @@ void nanovdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
     }
     if (o.counters == SVDAG_COUNTERS_NONE && has_attribute) {
         reporter.dropped(SVDAG_VDB_DROPPED_VALUES, attribute_name,
-                         gname + ": the attribute is dropped: --counters none stores geometry only");
+                         gname +
+                             ": the attribute is dropped: --counters none stores geometry only");
         attribute = nullptr;
         format = svdag_attribute_format{};
         has_attribute = 0;
@@ -571,14 +614,18 @@ void nanovdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
     if (want && !own_values_kept && info.values != Values::None) {
         std::string what;
         switch (info.values) {
-        case Values::Index: what = "values (offsets into an external array of an index grid)"; break;
+        case Values::Index:
+            what = "values (offsets into an external array of an index grid)";
+            break;
         case Values::Points: what = "point offsets and counts"; break;
         default: what = level_set ? "signed distances" : entry.type + " values";
         }
         const std::string keep = pick_option(entries, gi, "--scalar-grid");
-        reporter.dropped(info.values == Values::Points ? SVDAG_VDB_DROPPED_POINTS : SVDAG_VDB_DROPPED_VALUES,
-                         entry.name, gname + ": the " + what + " are not kept, only the active voxels" +
-                                         (scalar ? "; keep them with " + keep : std::string()));
+        reporter.dropped(info.values == Values::Points ? SVDAG_VDB_DROPPED_POINTS
+                                                       : SVDAG_VDB_DROPPED_VALUES,
+                         entry.name,
+                         gname + ": the " + what + " are not kept, only the active voxels" +
+                             (scalar ? "; keep them with " + keep : std::string()));
     }
     report_unused_grids(reporter, entries, used, path);
     const double read_seconds = now_seconds() - start;

@@ -56,19 +56,23 @@ svdag_result guarded(svdag_error *out_error, const char *what, const std::functi
         fill_error(out_error, f.error);
         return f.error.result;
     } catch (const std::bad_alloc &) {
-        fill_error(out_error, Failure(SVDAG_ERR_OUT_OF_MEMORY, std::string(what) + ": out of memory").error);
+        fill_error(out_error,
+                   Failure(SVDAG_ERR_OUT_OF_MEMORY, std::string(what) + ": out of memory").error);
         return SVDAG_ERR_OUT_OF_MEMORY;
     } catch (const std::exception &e) {
         // OpenVDB reports damaged files with exceptions of its own.
-        fill_error(out_error, Failure(SVDAG_ERR_MALFORMED, std::string(what) + ": " + e.what()).error);
+        fill_error(out_error,
+                   Failure(SVDAG_ERR_MALFORMED, std::string(what) + ": " + e.what()).error);
         return SVDAG_ERR_MALFORMED;
     } catch (...) {
-        fill_error(out_error, Failure(SVDAG_ERR_MALFORMED, std::string(what) + ": unexpected failure").error);
+        fill_error(out_error,
+                   Failure(SVDAG_ERR_MALFORMED, std::string(what) + ": unexpected failure").error);
         return SVDAG_ERR_MALFORMED;
     }
 }
 
-void Reporter::dropped(svdag_vdb_dropped_kind kind, const std::string &name, const std::string &message) {
+void Reporter::dropped(svdag_vdb_dropped_kind kind, const std::string &name,
+                       const std::string &message) {
     ++count_;
     if (stats_) stats_->dropped_count = count_;
     if (!fn_) return;
@@ -101,21 +105,24 @@ uint64_t default_max_memory() {
     return std::max<uint64_t>(uint64_t(pages) * uint64_t(page_size) / 2, uint64_t(256) << 20);
 }
 
-void check_voxel_budget(uint64_t voxels, size_t attribute_bytes, uint64_t max_memory, const std::string &what) {
+void check_voxel_budget(uint64_t voxels, size_t attribute_bytes, uint64_t max_memory,
+                        const std::string &what) {
     if (max_memory == UINT64_MAX) return;
     const double need = double(voxels) * double(kBuilderBytesPerVoxel + attribute_bytes);
     if (need <= double(max_memory)) return;
     std::ostringstream s;
-    s << what << " has " << voxels << " active voxels (tiles expanded); converting them needs about "
-      << bytes_text(need) << ", above the limit of " << bytes_text(double(max_memory)) << " (max_memory)";
+    s << what << " has " << voxels
+      << " active voxels (tiles expanded); converting them needs about " << bytes_text(need)
+      << ", above the limit of " << bytes_text(double(max_memory)) << " (max_memory)";
     fail(SVDAG_ERR_LIMIT_EXCEEDED, s.str());
 }
 
 bool is_color_name(const std::string &name) {
     std::string n;
     for (char c : name) n += char(std::tolower(static_cast<unsigned char>(c)));
-    return n == "cd" || n.find("color") != std::string::npos || n.find("colour") != std::string::npos ||
-           n == "rgb" || n == "rgba" || n.find("albedo") != std::string::npos || n.find("diffuse") != std::string::npos;
+    return n == "cd" || n.find("color") != std::string::npos ||
+           n.find("colour") != std::string::npos || n == "rgb" || n == "rgba" ||
+           n.find("albedo") != std::string::npos || n.find("diffuse") != std::string::npos;
 }
 
 size_t default_geometry_grid(const std::vector<GridEntry> &grids) {
@@ -138,8 +145,8 @@ std::string pick_option(const std::vector<GridEntry> &grids, size_t g, const cha
     return text;
 }
 
-void report_unused_grids(Reporter &reporter, const std::vector<GridEntry> &grids, const std::vector<size_t> &used,
-                         const std::string &path) {
+void report_unused_grids(Reporter &reporter, const std::vector<GridEntry> &grids,
+                         const std::vector<size_t> &used, const std::string &path) {
     for (size_t g = 0; g < grids.size(); ++g) {
         if (std::find(used.begin(), used.end(), g) != used.end()) continue;
         const GridEntry &e = grids[g];
@@ -150,14 +157,15 @@ void report_unused_grids(Reporter &reporter, const std::vector<GridEntry> &grids
                 ++same;
             }
         std::ostringstream s;
-        s << path << ": grid " << (e.name.empty() ? "#" + std::to_string(g) + " (unnamed)" : "'" + e.name + "'");
+        s << path << ": grid "
+          << (e.name.empty() ? "#" + std::to_string(g) + " (unnamed)" : "'" + e.name + "'");
         if (same > 1 && !e.name.empty()) s << " [" << position << "]";
         s << " (" << e.value_type << ") is not converted";
         if (e.role == "lod")
             s << ": a coarser level of detail, which the DAG holds by itself";
         else if (e.can_be_color)
-            s << "; keep it as the colors with " << pick_option(grids, g, "--color-grid") << ", or convert it with "
-              << pick_option(grids, g, "--grid");
+            s << "; keep it as the colors with " << pick_option(grids, g, "--color-grid")
+              << ", or convert it with " << pick_option(grids, g, "--grid");
         else if (e.can_be_scalar)
             s << "; keep it as the scalar attribute with " << pick_option(grids, g, "--scalar-grid")
               << ", or convert it with " << pick_option(grids, g, "--grid");
@@ -177,7 +185,8 @@ FileKind sniff_file(const char *path) {
     static const unsigned char vdb_magic[8] = {0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0};
     if (got == 8 && std::memcmp(magic, vdb_magic, 8) == 0) return FileKind::OpenVDB;
     if (got == 8 && std::memcmp(magic, "NanoVDB", 7) == 0) return FileKind::NanoVDB;
-    if (got == 8 && (std::memcmp(magic + 1, "BDVonaN", 7) == 0 || std::memcmp(magic, "BDVonaN", 7) == 0))
+    if (got == 8 &&
+        (std::memcmp(magic + 1, "BDVonaN", 7) == 0 || std::memcmp(magic, "BDVonaN", 7) == 0))
         fail(SVDAG_ERR_UNSUPPORTED_FEATURE,
              std::string(path) + ": a big-endian NanoVDB file; only little-endian files are read");
     fail(SVDAG_ERR_MALFORMED,
@@ -201,8 +210,8 @@ double now_seconds() {
     return std::chrono::duration<double>(clock::now().time_since_epoch()).count();
 }
 
-size_t select_grid(const std::vector<GridEntry> &grids, const char *name, uint32_t index, bool by_index,
-                   const char *role, const std::string &path) {
+size_t select_grid(const std::vector<GridEntry> &grids, const char *name, uint32_t index,
+                   bool by_index, const char *role, const std::string &path) {
     if (grids.empty()) fail(SVDAG_ERR_NOT_FOUND, path + ": the file holds no grids");
     if (by_index || !name || !*name) {
         if (index >= grids.size()) {
@@ -215,7 +224,8 @@ size_t select_grid(const std::vector<GridEntry> &grids, const char *name, uint32
     }
     uint32_t seen = 0;
     for (size_t g = 0; g < grids.size(); ++g) {
-        if (grids[g].name == name || (!grids[g].unique_name.empty() && grids[g].unique_name == name)) {
+        if (grids[g].name == name ||
+            (!grids[g].unique_name.empty() && grids[g].unique_name == name)) {
             if (grids[g].unique_name == name && grids[g].name != name) return g; // "name[N]"
             if (seen == index) return g;
             ++seen;
@@ -243,7 +253,8 @@ size_t attribute_size(const svdag_attribute_format &format) {
 uint8_t linear_to_srgb8(double linear) {
     if (!(linear > 0.0)) return 0; // also NaN
     if (linear >= 1.0) return 255;
-    const double s = linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(linear, 1.0 / 2.4) - 0.055;
+    const double s =
+        linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(linear, 1.0 / 2.4) - 0.055;
     return static_cast<uint8_t>(std::lround(s * 255.0));
 }
 
@@ -326,7 +337,8 @@ static const svdag_vdb_to_svdag_options &to_svdag_defaults(const svdag_vdb_to_sv
 
 static void check_to_svdag(const char *in_path, const char *out_path,
                            const svdag_vdb_to_svdag_options &o) {
-    if (!in_path || !out_path) fail(SVDAG_ERR_INVALID_ARGUMENT, "input and output paths are required");
+    if (!in_path || !out_path)
+        fail(SVDAG_ERR_INVALID_ARGUMENT, "input and output paths are required");
     if (o.voxels < SVDAG_VDB_VOXELS_AUTO || o.voxels > SVDAG_VDB_VOXELS_THRESHOLD)
         fail(SVDAG_ERR_INVALID_ARGUMENT, "unknown voxel mode");
     if (o.attribute < SVDAG_VDB_ATTRIBUTE_AUTO || o.attribute > SVDAG_VDB_ATTRIBUTE_SCALAR)
@@ -336,7 +348,8 @@ static void check_to_svdag(const char *in_path, const char *out_path,
     const bool color = chosen(o.color_grid_name, o.color_grid_by_index != 0);
     const bool scalar = chosen(o.scalar_grid_name, o.scalar_grid_by_index != 0);
     if (o.attribute == SVDAG_VDB_ATTRIBUTE_COLOR && !color)
-        fail(SVDAG_ERR_INVALID_ARGUMENT, "a color attribute needs a color grid (a name, or an index over all grids)");
+        fail(SVDAG_ERR_INVALID_ARGUMENT,
+             "a color attribute needs a color grid (a name, or an index over all grids)");
     if (color && scalar)
         fail(SVDAG_ERR_INVALID_ARGUMENT,
              "a color grid and a scalar grid were both given; a file holds one attribute stream");
@@ -347,7 +360,8 @@ static void check_to_svdag(const char *in_path, const char *out_path,
 
 SVDAG_VDB_API svdag_result svdag_vdb_to_svdag(const char *in_path, const char *out_path,
                                               const svdag_vdb_to_svdag_options *options,
-                                              svdag_vdb_convert_stats *out_stats, svdag_error *out_error) {
+                                              svdag_vdb_convert_stats *out_stats,
+                                              svdag_error *out_error) {
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     return guarded(out_error, "converting to svdag", [&] {
         const svdag_vdb_to_svdag_options &o = to_svdag_defaults(options);
@@ -382,13 +396,15 @@ static void check_to_vdb(const char *out_path, const svdag_vdb_from_svdag_option
     if (!out_path) fail(SVDAG_ERR_INVALID_ARGUMENT, "an output path is required");
     if (o.topology < SVDAG_VDB_TOPOLOGY_BOOL || o.topology > SVDAG_VDB_TOPOLOGY_MASK)
         fail(SVDAG_ERR_INVALID_ARGUMENT, "unknown topology grid type");
-    if (o.compression < SVDAG_VDB_COMPRESSION_DEFAULT || o.compression > SVDAG_VDB_COMPRESSION_BLOSC)
+    if (o.compression < SVDAG_VDB_COMPRESSION_DEFAULT ||
+        o.compression > SVDAG_VDB_COMPRESSION_BLOSC)
         fail(SVDAG_ERR_INVALID_ARGUMENT, "unknown compression");
 }
 
 SVDAG_VDB_API svdag_result svdag_vdb_from_svdag_file(const char *in_path, const char *out_path,
                                                      const svdag_vdb_from_svdag_options *options,
-                                                     svdag_vdb_convert_stats *out_stats, svdag_error *out_error) {
+                                                     svdag_vdb_convert_stats *out_stats,
+                                                     svdag_error *out_error) {
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     return guarded(out_error, "converting to OpenVDB", [&] {
         const svdag_vdb_from_svdag_options &o = to_vdb_defaults(options);
@@ -420,7 +436,8 @@ SVDAG_VDB_API svdag_result svdag_vdb_from_svdag_file(const char *in_path, const 
 
 SVDAG_VDB_API svdag_result svdag_vdb_from_reader(const svdag_reader *reader, const char *out_path,
                                                  const svdag_vdb_from_svdag_options *options,
-                                                 svdag_vdb_convert_stats *out_stats, svdag_error *out_error) {
+                                                 svdag_vdb_convert_stats *out_stats,
+                                                 svdag_error *out_error) {
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     return guarded(out_error, "converting to OpenVDB", [&] {
         const svdag_vdb_from_svdag_options &o = to_vdb_defaults(options);

@@ -40,13 +40,13 @@ svdag_result guarded(svdag_error *out_error, const char *what, const std::functi
 /* Hands what a conversion drops to the caller's report callback and
  * counts it. */
 class Reporter {
-public:
+  public:
     Reporter(svdag_vdb_report_fn fn, void *user, svdag_vdb_convert_stats *stats)
         : fn_(fn), user_(user), stats_(stats) {}
     void dropped(svdag_vdb_dropped_kind kind, const std::string &name, const std::string &message);
     uint32_t count() const { return count_; }
 
-private:
+  private:
     svdag_vdb_report_fn fn_;
     void *user_;
     svdag_vdb_convert_stats *stats_;
@@ -55,7 +55,9 @@ private:
 
 /* max_memory 0: half of the machine's physical memory. */
 uint64_t default_max_memory();
-inline uint64_t memory_limit(uint64_t max_memory) { return max_memory ? max_memory : default_max_memory(); }
+inline uint64_t memory_limit(uint64_t max_memory) {
+    return max_memory ? max_memory : default_max_memory();
+}
 
 /* "1.5 GiB" for messages. */
 std::string bytes_text(double bytes);
@@ -68,7 +70,10 @@ constexpr uint64_t kBuilderBytesPerVoxel = 24;
 void check_voxel_budget(uint64_t voxels, size_t attribute_bytes, uint64_t max_memory,
                         const std::string &what);
 
-enum class FileKind { OpenVDB, NanoVDB };
+enum class FileKind {
+    OpenVDB,
+    NanoVDB
+};
 /* Reads the first bytes of path: SVDAG_ERR_IO when it cannot be read,
  * SVDAG_ERR_MALFORMED when neither magic matches. */
 FileKind sniff_file(const char *path);
@@ -79,8 +84,8 @@ double now_seconds();
 
 /* One grid of a listing, owning its strings. */
 struct GridEntry {
-    std::string name;         /* as the user selects it ("density")        */
-    std::string unique_name;  /* OpenVDB: "density[1]"; NanoVDB: ""         */
+    std::string name;        /* as the user selects it ("density")        */
+    std::string unique_name; /* OpenVDB: "density[1]"; NanoVDB: ""         */
     std::string type;
     std::string value_type;
     std::string codec;
@@ -93,16 +98,16 @@ struct GridEntry {
     bool transform_is_linear = true;
     double voxel_size[3] = {1, 1, 1};
     double transform[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-    uint64_t file_index = 0;  /* NanoVDB: grid number in the file          */
+    uint64_t file_index = 0; /* NanoVDB: grid number in the file          */
     uint64_t point_count = 0;
-    std::string role;         /* svdag_role metadata of files svdag wrote   */
+    std::string role; /* svdag_role metadata of files svdag wrote   */
 };
 
 /* Selects a grid as svdag_openvdb.h's "Grid selection" says; by_index
  * ignores the name. role is "grid", "color grid" or "scalar grid" for the
  * message. */
-size_t select_grid(const std::vector<GridEntry> &grids, const char *name, uint32_t index, bool by_index,
-                   const char *role, const std::string &path);
+size_t select_grid(const std::vector<GridEntry> &grids, const char *name, uint32_t index,
+                   bool by_index, const char *role, const std::string &path);
 /* Whether a name or an index was given for a role. */
 inline bool chosen(const char *name, bool by_index) { return by_index || (name && *name); }
 
@@ -148,10 +153,10 @@ struct Placement {
 };
 
 struct SourceDescription {
-    std::string source_name;  /* file name for svdag.source */
+    std::string source_name; /* file name for svdag.source */
     std::string grid_name;
-    std::string grid_class;   /* "level set", "fog volume", "" */
-    std::string voxels;       /* "surface", "active", "threshold" */
+    std::string grid_class; /* "level set", "fog volume", "" */
+    std::string voxels;     /* "surface", "active", "threshold" */
     std::string attribute_grid;
 };
 
@@ -159,7 +164,7 @@ struct SourceDescription {
  * builder from the placement (origin = placement min), takes voxels in
  * batches, sets the metadata and writes atomically. */
 class VoxelSink {
-public:
+  public:
     VoxelSink(const svdag_vdb_to_svdag_options &options, const Placement &placement,
               const svdag_attribute_format &attribute);
     ~VoxelSink();
@@ -184,11 +189,10 @@ public:
     uint32_t depth() const { return depth_; }
     const int32_t *origin() const { return origin_; }
 
-private:
+  private:
     void flush();
     void check_bounds(int32_t i, int32_t j, int32_t k) {
-        if (i < min_[0] || j < min_[1] || k < min_[2] || i > max_[0] || j > max_[1] ||
-            k > max_[2])
+        if (i < min_[0] || j < min_[1] || k < min_[2] || i > max_[0] || j > max_[1] || k > max_[2])
             out_of_placement(i, j, k);
     }
     [[noreturn]] void out_of_placement(int32_t i, int32_t j, int32_t k);

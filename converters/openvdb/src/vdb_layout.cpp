@@ -43,9 +43,9 @@ struct LayoutReader {
         if (!in) fail(SVDAG_ERR_IO, path + ": cannot open: " + std::strerror(errno));
     }
     [[noreturn]] void truncated(const std::string &what) {
-        fail(SVDAG_ERR_TRUNCATED, path + ": truncated or damaged OpenVDB file: " + what + " at byte " +
-                                        std::to_string(at) + " runs past its end (" + std::to_string(size) +
-                                        " bytes)");
+        fail(SVDAG_ERR_TRUNCATED, path + ": truncated or damaged OpenVDB file: " + what +
+                                      " at byte " + std::to_string(at) + " runs past its end (" +
+                                      std::to_string(size) + " bytes)");
     }
     void bytes(void *out, uint64_t n, const char *what) {
         if (n > size - at) truncated(what);
@@ -122,7 +122,8 @@ void check_vdb_layout(const std::string &path) {
         const int64_t block_pos = r.i64("a grid position");
         const int64_t end_pos = r.i64("a grid position");
         if (grid_pos < int64_t(descriptor) || block_pos < grid_pos || end_pos < block_pos)
-            fail(SVDAG_ERR_MALFORMED, path + ": grid '" + name + "' has inconsistent byte positions");
+            fail(SVDAG_ERR_MALFORMED,
+                 path + ": grid '" + name + "' has inconsistent byte positions");
         if (uint64_t(end_pos) > r.size) {
             std::ostringstream s;
             s << path << ": truncated OpenVDB file: grid '" << name << "' ends at byte " << end_pos

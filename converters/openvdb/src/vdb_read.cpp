@@ -66,23 +66,22 @@ struct OpenFile {
         } catch (const openvdb::Exception &e) {
             fail(SVDAG_ERR_MALFORMED, path + ": cannot read the OpenVDB header: " + e.what());
         } catch (const std::bad_alloc &) {
-            fail(SVDAG_ERR_MALFORMED, path + ": the OpenVDB header asks for an impossible allocation");
+            fail(SVDAG_ERR_MALFORMED,
+                 path + ": the OpenVDB header asks for an impossible allocation");
         } catch (const std::exception &e) {
             fail(SVDAG_ERR_MALFORMED, path + ": cannot read the OpenVDB header: " + e.what());
         }
         try {
-            for (auto it = file.beginName(); it != file.endName(); ++it) grids.push_back(describe(it.gridName()));
-        } catch (const Failure &) {
-            throw;
-        } catch (const std::exception &e) {
+            for (auto it = file.beginName(); it != file.endName(); ++it)
+                grids.push_back(describe(it.gridName()));
+        } catch (const Failure &) { throw; } catch (const std::exception &e) {
             fail(SVDAG_ERR_MALFORMED, path + ": cannot read the grid descriptors: " + e.what());
         }
     }
     ~OpenFile() {
         try {
             if (file.isOpen()) file.close();
-        } catch (...) {
-        }
+        } catch (...) {}
     }
 
     GridEntry describe(const std::string &unique) {
@@ -96,7 +95,8 @@ struct OpenFile {
         e.can_be_color = is_color_type(*g);
         e.can_be_scalar = is_scalar_type(*g);
         e.transform_is_linear = transform_of(g->transform(), e.transform, e.voxel_size);
-        if (g->isType<openvdb::points::PointDataGrid>() || g->type().find("ptidx") != std::string::npos ||
+        if (g->isType<openvdb::points::PointDataGrid>() ||
+            g->type().find("ptidx") != std::string::npos ||
             g->type().find("ptdataidx") != std::string::npos)
             e.grid_class = SVDAG_VDB_CLASS_POINTS;
         try {
@@ -107,8 +107,10 @@ struct OpenFile {
                     g->metaValue<openvdb::Int64>(openvdb::GridBase::META_FILE_VOXEL_COUNT));
             if (g->getMetadata<openvdb::Vec3IMetadata>(openvdb::GridBase::META_FILE_BBOX_MIN) &&
                 g->getMetadata<openvdb::Vec3IMetadata>(openvdb::GridBase::META_FILE_BBOX_MAX)) {
-                const openvdb::Vec3i lo = g->metaValue<openvdb::Vec3i>(openvdb::GridBase::META_FILE_BBOX_MIN);
-                const openvdb::Vec3i hi = g->metaValue<openvdb::Vec3i>(openvdb::GridBase::META_FILE_BBOX_MAX);
+                const openvdb::Vec3i lo =
+                    g->metaValue<openvdb::Vec3i>(openvdb::GridBase::META_FILE_BBOX_MIN);
+                const openvdb::Vec3i hi =
+                    g->metaValue<openvdb::Vec3i>(openvdb::GridBase::META_FILE_BBOX_MAX);
                 for (int a = 0; a < 3; ++a) {
                     e.bbox_min[a] = lo[a];
                     e.bbox_max[a] = hi[a];
@@ -127,13 +129,12 @@ struct OpenFile {
             openvdb::GridBase::Ptr g = file.readGrid(e.unique_name);
             if (!g) fail(SVDAG_ERR_MALFORMED, path + ": grid '" + e.name + "' could not be read");
             return g;
-        } catch (const Failure &) {
-            throw;
-        } catch (const std::bad_alloc &) {
+        } catch (const Failure &) { throw; } catch (const std::bad_alloc &) {
             fail(SVDAG_ERR_MALFORMED, path + ": grid '" + e.name +
-                                            "' asks for an impossible allocation (damaged file?)");
+                                          "' asks for an impossible allocation (damaged file?)");
         } catch (const std::exception &e2) {
-            fail(SVDAG_ERR_MALFORMED, path + ": grid '" + e.name + "' is truncated or damaged: " + e2.what());
+            fail(SVDAG_ERR_MALFORMED,
+                 path + ": grid '" + e.name + "' is truncated or damaged: " + e2.what());
         }
     }
 };
@@ -145,7 +146,8 @@ using AttributeFn = std::function<void(const openvdb::Coord &, uint8_t *)>;
  * coordinate when the transforms agree, otherwise at the nearest voxel of
  * the world position of the voxel's center. */
 template <typename GridT, typename Encode>
-AttributeFn make_sampler(const GridT &grid, const openvdb::math::Transform &geometry, Encode encode) {
+AttributeFn make_sampler(const GridT &grid, const openvdb::math::Transform &geometry,
+                         Encode encode) {
     const bool same = grid.transform() == geometry;
     auto accessor = std::make_shared<typename GridT::ConstAccessor>(grid.getConstAccessor());
     const openvdb::math::Transform::ConstPtr own = grid.transformPtr();
@@ -207,7 +209,8 @@ struct Traversal {
      * accessor would return), the others through the accessor. Same result
      * as the generic path, several times faster on narrow bands. */
     template <typename LeafT, typename AccessorT>
-    static void surface_leaf(const LeafT &leaf, AccessorT &accessor, std::vector<openvdb::Coord> &out) {
+    static void surface_leaf(const LeafT &leaf, AccessorT &accessor,
+                             std::vector<openvdb::Coord> &out) {
         using ValueT = typename LeafT::ValueType;
         const ValueT *data = leaf.buffer().data();
         const openvdb::Coord origin = leaf.origin();
@@ -217,7 +220,8 @@ struct Traversal {
             const int x = int(n >> 6), y = int((n >> 3) & 7), z = int(n & 7);
             const openvdb::Coord c = origin.offsetBy(x, y, z);
             auto outside = [&](int dx, int dy, int dz, bool inside_leaf, openvdb::Index m) {
-                return inside_leaf ? data[m] > ValueT(0) : accessor.getValue(c.offsetBy(dx, dy, dz)) > ValueT(0);
+                return inside_leaf ? data[m] > ValueT(0)
+                                   : accessor.getValue(c.offsetBy(dx, dy, dz)) > ValueT(0);
             };
             if (outside(0, 0, 1, z < 7, n + 1) || outside(0, 0, -1, z > 0, n - 1) ||
                 outside(0, 1, 0, y < 7, n + 8) || outside(0, -1, 0, y > 0, n - 8) ||
@@ -237,10 +241,11 @@ struct Traversal {
                 if (mode == SVDAG_VDB_VOXELS_THRESHOLD) return double(v) > threshold;
                 if (mode == SVDAG_VDB_VOXELS_SURFACE) {
                     if (!(v <= ValueT(0))) return false;
-                    static const int d[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0},
-                                                {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+                    static const int d[6][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                                {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
                     for (const auto &o : d)
-                        if (accessor.getValue(c.offsetBy(o[0], o[1], o[2])) > ValueT(0)) return true;
+                        if (accessor.getValue(c.offsetBy(o[0], o[1], o[2])) > ValueT(0))
+                            return true;
                     return false;
                 }
             } else {
@@ -260,7 +265,8 @@ struct Traversal {
                 std::vector<std::vector<openvdb::Coord>> found(manager.leafCount());
                 tbb::parallel_for(manager.leafRange(), [&](const auto &range) {
                     auto local = grid.getConstAccessor();
-                    for (auto leaf = range.begin(); leaf; ++leaf) surface_leaf(*leaf, local, found[leaf.pos()]);
+                    for (auto leaf = range.begin(); leaf; ++leaf)
+                        surface_leaf(*leaf, local, found[leaf.pos()]);
                 });
                 for (auto &cells : found) {
                     for (const openvdb::Coord &c : cells) emit(c);
@@ -315,7 +321,8 @@ std::string quoted(const GridEntry &e) { return "'" + e.name + "'"; }
  * file, the attribute grid's semantic. */
 void svdag_placement_of(const openvdb::GridBase &g, Placement &placement) {
     try {
-        if (g.getMetadata<openvdb::Vec3IMetadata>("svdag_origin") && g.getMetadata<openvdb::Int32Metadata>("svdag_depth")) {
+        if (g.getMetadata<openvdb::Vec3IMetadata>("svdag_origin") &&
+            g.getMetadata<openvdb::Int32Metadata>("svdag_depth")) {
             const openvdb::Vec3i o = g.metaValue<openvdb::Vec3i>("svdag_origin");
             const int32_t d = g.metaValue<int32_t>("svdag_depth");
             if (d >= 2 && d <= 21) {
@@ -332,8 +339,7 @@ void svdag_placement_of(const openvdb::GridBase &g, Placement &placement) {
 std::string string_meta(const openvdb::GridBase &g, const char *key) {
     try {
         if (g.getMetadata<openvdb::StringMetadata>(key)) return g.metaValue<std::string>(key);
-    } catch (const openvdb::Exception &) {
-    }
+    } catch (const openvdb::Exception &) {}
     return std::string();
 }
 
@@ -358,7 +364,8 @@ struct PointColors {
                 for (int a = 0; a < 3; ++a) sum[a] += double(v[a]);
             }
         }
-        const double mean[3] = {n ? sum[0] / double(n) : 0, n ? sum[1] / double(n) : 0, n ? sum[2] / double(n) : 0};
+        const double mean[3] = {n ? sum[0] / double(n) : 0, n ? sum[1] / double(n) : 0,
+                                n ? sum[2] / double(n) : 0};
         if (format == SVDAG_VDB_COLOR_SRGB8) {
             for (int a = 0; a < 3; ++a) out[a] = linear_to_srgb8(mean[a]);
         } else {
@@ -398,15 +405,16 @@ void set_color_format(svdag_attribute_format &format, svdag_vdb_color_format col
 
 } // namespace
 
-void openvdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb_to_svdag_options &o,
-                      svdag_vdb_convert_stats *stats) {
+void openvdb_to_svdag(const char *in_path, const char *out_path,
+                      const svdag_vdb_to_svdag_options &o, svdag_vdb_convert_stats *stats) {
     const double start = now_seconds();
     OpenFile f(in_path);
     const std::string path = in_path;
     Reporter reporter(o.report, o.report_user, stats);
-    const size_t geometry_index = chosen(o.grid_name, o.grid_by_index != 0)
-                                      ? select_grid(f.grids, o.grid_name, o.grid_index, o.grid_by_index != 0, "grid", path)
-                                      : default_geometry_grid(f.grids);
+    const size_t geometry_index =
+        chosen(o.grid_name, o.grid_by_index != 0)
+            ? select_grid(f.grids, o.grid_name, o.grid_index, o.grid_by_index != 0, "grid", path)
+            : default_geometry_grid(f.grids);
     const GridEntry &entry = f.grids[geometry_index];
     std::vector<size_t> used{geometry_index};
     openvdb::GridBase::Ptr grid = f.read(entry);
@@ -415,7 +423,8 @@ void openvdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
     Placement placement;
     if (!transform_of(grid->transform(), placement.transform, placement.voxel_size))
         fail(SVDAG_ERR_UNSUPPORTED_FEATURE,
-             path + ": " + gname + " has a non-linear (frustum) transform; svdag stores affine transforms only");
+             path + ": " + gname +
+                 " has a non-linear (frustum) transform; svdag stores affine transforms only");
     svdag_placement_of(*grid, placement);
 
     const bool scalar = is_scalar_type(*grid);
@@ -450,21 +459,25 @@ void openvdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
     // A file svdag wrote names its attribute grid and its semantic.
     size_t svdag_attribute = SIZE_MAX;
     std::string svdag_semantic;
-    if (want && !color_chosen && !scalar_chosen && o.attribute == SVDAG_VDB_ATTRIBUTE_AUTO && entry.role == "geometry") {
+    if (want && !color_chosen && !scalar_chosen && o.attribute == SVDAG_VDB_ATTRIBUTE_AUTO &&
+        entry.role == "geometry") {
         const std::string name = string_meta(*grid, "svdag_attribute");
         for (size_t g = 0; g < f.grids.size() && !name.empty(); ++g)
-            if (f.grids[g].name == name && (f.grids[g].role == "color" || f.grids[g].role == "scalar")) {
+            if (f.grids[g].name == name &&
+                (f.grids[g].role == "color" || f.grids[g].role == "scalar")) {
                 svdag_attribute = g;
                 break;
             }
     }
-    if (want && (color_chosen || (svdag_attribute != SIZE_MAX && f.grids[svdag_attribute].role == "color"))) {
+    if (want && (color_chosen ||
+                 (svdag_attribute != SIZE_MAX && f.grids[svdag_attribute].role == "color"))) {
         const size_t c = color_chosen ? select_grid(f.grids, o.color_grid_name, o.color_grid_index,
                                                     o.color_grid_by_index != 0, "color grid", path)
                                       : svdag_attribute;
         const GridEntry &ce = f.grids[c];
         if (!ce.can_be_color)
-            fail(SVDAG_ERR_INVALID_ARGUMENT, path + ": color grid " + quoted(ce) + " is a " + ce.value_type +
+            fail(SVDAG_ERR_INVALID_ARGUMENT, path + ": color grid " + quoted(ce) + " is a " +
+                                                 ce.value_type +
                                                  " grid; colors need a Vec3 grid (vec3s or vec3d)");
         attribute_grid = f.read(ce);
         // Colors svdag stored as linear floats come back as such.
@@ -475,25 +488,29 @@ void openvdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
         attribute = color_sampler(*attribute_grid, grid->transform(), color_format);
         set_color_format(format, color_format);
         has_attribute = 1;
-    } else if (want && (scalar_chosen || o.attribute == SVDAG_VDB_ATTRIBUTE_SCALAR ||
-                        (svdag_attribute != SIZE_MAX && f.grids[svdag_attribute].role == "scalar") ||
-                        (o.attribute == SVDAG_VDB_ATTRIBUTE_AUTO && scalar && !level_set))) {
+    } else if (want &&
+               (scalar_chosen || o.attribute == SVDAG_VDB_ATTRIBUTE_SCALAR ||
+                (svdag_attribute != SIZE_MAX && f.grids[svdag_attribute].role == "scalar") ||
+                (o.attribute == SVDAG_VDB_ATTRIBUTE_AUTO && scalar && !level_set))) {
         if (scalar_chosen || svdag_attribute != SIZE_MAX) {
-            const size_t si = scalar_chosen ? select_grid(f.grids, o.scalar_grid_name, o.scalar_grid_index,
-                                                          o.scalar_grid_by_index != 0, "scalar grid", path)
-                                            : svdag_attribute;
+            const size_t si = scalar_chosen
+                                  ? select_grid(f.grids, o.scalar_grid_name, o.scalar_grid_index,
+                                                o.scalar_grid_by_index != 0, "scalar grid", path)
+                                  : svdag_attribute;
             const GridEntry &se = f.grids[si];
             if (!se.can_be_scalar)
-                fail(SVDAG_ERR_INVALID_ARGUMENT, path + ": scalar grid " + quoted(se) + " is a " + se.value_type +
-                                                     " grid; a scalar attribute needs a float or double grid");
+                fail(SVDAG_ERR_INVALID_ARGUMENT,
+                     path + ": scalar grid " + quoted(se) + " is a " + se.value_type +
+                         " grid; a scalar attribute needs a float or double grid");
             attribute_grid = si == geometry_index ? grid : f.read(se);
             attribute_name = se.name;
             used.push_back(si);
             own_values_kept = si == geometry_index;
         } else {
             if (!scalar)
-                fail(SVDAG_ERR_INVALID_ARGUMENT, path + ": " + gname + " is a " + entry.value_type +
-                                                     " grid; its values cannot be a scalar attribute");
+                fail(SVDAG_ERR_INVALID_ARGUMENT,
+                     path + ": " + gname + " is a " + entry.value_type +
+                         " grid; its values cannot be a scalar attribute");
             attribute_grid = grid;
             attribute_name = entry.name;
             own_values_kept = true;
@@ -528,9 +545,11 @@ void openvdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
             const auto &descriptor = leaf->attributeSet().descriptor();
             for (const auto &name_pos : descriptor.map()) {
                 if (name_pos.first == "P") continue;
-                const bool cd_usable = name_pos.first == "Cd" && descriptor.valueType(name_pos.second) == "vec3s";
+                const bool cd_usable =
+                    name_pos.first == "Cd" && descriptor.valueType(name_pos.second) == "vec3s";
                 if (cd_usable) cd = name_pos.second;
-                std::string &list = cd_usable && want && !has_attribute ? kept_attributes : dropped_attributes;
+                std::string &list =
+                    cd_usable && want && !has_attribute ? kept_attributes : dropped_attributes;
                 list += (list.empty() ? "" : ", ") + name_pos.first;
             }
         }
@@ -544,8 +563,11 @@ void openvdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
         }
         std::ostringstream s;
         s << path << ": " << gname << " holds " << point_count
-          << " points: the voxels that contain points are converted; the positions inside the voxels are dropped"
-          << (has_attribute == 1 && attribute_name == entry.name + ".Cd" ? " (Cd is kept, averaged per voxel)" : "");
+          << " points: the voxels that contain points are converted; the positions inside the "
+             "voxels are dropped"
+          << (has_attribute == 1 && attribute_name == entry.name + ".Cd"
+                  ? " (Cd is kept, averaged per voxel)"
+                  : "");
         reporter.dropped(SVDAG_VDB_DROPPED_POINTS, entry.name, s.str());
         if (!dropped_attributes.empty())
             reporter.dropped(SVDAG_VDB_DROPPED_ATTRIBUTE, entry.name,
@@ -563,10 +585,12 @@ void openvdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
     }
     if (want && !own_values_kept && has_values(*grid) && !points) {
         std::string what = level_set ? "signed distances" : entry.value_type + " values";
-        std::string keep = scalar ? "; keep them with " + pick_option(f.grids, geometry_index, "--scalar-grid")
-                                  : " (svdag attributes hold colors, vectors and float scalars)";
+        std::string keep =
+            scalar ? "; keep them with " + pick_option(f.grids, geometry_index, "--scalar-grid")
+                   : " (svdag attributes hold colors, vectors and float scalars)";
         reporter.dropped(SVDAG_VDB_DROPPED_VALUES, entry.name,
-                         path + ": the " + what + " of " + gname + " are not kept, only its voxels" + keep);
+                         path + ": the " + what + " of " + gname +
+                             " are not kept, only its voxels" + keep);
     }
     report_unused_grids(reporter, f.grids, used, path);
     const double read_seconds = now_seconds() - start;
@@ -585,7 +609,8 @@ void openvdb_to_svdag(const char *in_path, const char *out_path, const svdag_vdb
     VoxelSink sink(o, placement, format);
     Traversal traversal{sink, mode, o.threshold, attribute, o};
     if (!grid->apply<openvdb::GridTypes>(traversal))
-        fail(SVDAG_ERR_UNSUPPORTED_FEATURE, path + ": " + gname + " has the grid type " + grid->type() +
+        fail(SVDAG_ERR_UNSUPPORTED_FEATURE, path + ": " + gname + " has the grid type " +
+                                                grid->type() +
                                                 ", which this OpenVDB build does not know");
 
     SourceDescription source;

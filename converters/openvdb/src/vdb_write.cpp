@@ -66,14 +66,14 @@ openvdb::Mat4d world_matrix(const svdag_reader *reader) {
     openvdb::Mat4d m = openvdb::Mat4d::identity();
     std::string text;
     double v[16];
-    if (metadata_string(reader, "svdag.transform", text) && parse_numbers(text, v, 16) && v[3] == 0 && v[7] == 0 &&
-        v[11] == 0 && v[15] == 1) {
+    if (metadata_string(reader, "svdag.transform", text) && parse_numbers(text, v, 16) &&
+        v[3] == 0 && v[7] == 0 && v[11] == 0 && v[15] == 1) {
         for (int r = 0; r < 4; ++r)
             for (int c = 0; c < 4; ++c) m[r][c] = v[4 * r + c];
         return m;
     }
-    if (metadata_string(reader, "svdag.voxel_size", text) && parse_numbers(text, v, 3) && v[0] > 0 && v[1] > 0 &&
-        v[2] > 0) {
+    if (metadata_string(reader, "svdag.voxel_size", text) && parse_numbers(text, v, 3) &&
+        v[0] > 0 && v[1] > 0 && v[2] > 0) {
         for (int a = 0; a < 3; ++a) m[a][a] = v[a];
     }
     return m;
@@ -124,7 +124,8 @@ struct AttributeGrid {
     }
 };
 
-void write_atomically(const std::string &path, const openvdb::GridPtrVec &grids, uint32_t compression) {
+void write_atomically(const std::string &path, const openvdb::GridPtrVec &grids,
+                      uint32_t compression) {
     // A fresh name beside the target, created exclusively with mode 0666:
     // the kernel applies the umask, as for any new file (mkstemp would make
     // it 0600, and reading the umask means setting it, process-wide).
@@ -140,7 +141,8 @@ void write_atomically(const std::string &path, const openvdb::GridPtrVec &grids,
             break;
         }
         if (errno != EEXIST || attempt > 100)
-            fail(SVDAG_ERR_IO, path + ": cannot create a temporary file beside it: " + std::strerror(errno));
+            fail(SVDAG_ERR_IO,
+                 path + ": cannot create a temporary file beside it: " + std::strerror(errno));
     }
     try {
         openvdb::io::File file(tmp);
@@ -231,8 +233,8 @@ struct DagWalk {
 };
 
 template <typename TopologyGrid>
-void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_from_svdag_options &o,
-             svdag_vdb_convert_stats *stats) {
+void convert(const svdag_reader *reader, const char *out_path,
+             const svdag_vdb_from_svdag_options &o, svdag_vdb_convert_stats *stats) {
     using TopologyTree = typename TopologyGrid::TreeType;
     constexpr bool kBool = std::is_same<TopologyGrid, openvdb::BoolGrid>::value;
     Reporter reporter(o.report, o.report_user, stats);
@@ -253,7 +255,8 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
     std::vector<std::unique_ptr<AttributeGrid>> attributes;
     std::string attribute_name;
     metadata_string(reader, "openvdb.attribute_grid", attribute_name);
-    for (uint32_t s = 0; s < info.attribute_stream_count && info.counters != SVDAG_COUNTERS_NONE; ++s) {
+    for (uint32_t s = 0; s < info.attribute_stream_count && info.counters != SVDAG_COUNTERS_NONE;
+         ++s) {
         svdag_attribute_stream_info stream{};
         stream.struct_size = sizeof stream;
         r = svdag_reader_attribute_stream(reader, s, &stream);
@@ -273,15 +276,17 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
         if (!stream.decodable) {
             reporter.dropped(SVDAG_VDB_DROPPED_ATTRIBUTE, stream_label,
                              stream_label + " uses a color codec this build cannot decode (" +
-                                 svdag_color_codec_name(stream.color_codec) + "); it is not written");
+                                 svdag_color_codec_name(stream.color_codec) +
+                                 "); it is not written");
             continue;
         }
-        const bool color = stream.semantic == SVDAG_SEMANTIC_COLOR_SRGB || stream.semantic == SVDAG_SEMANTIC_COLOR_LINEAR;
+        const bool color = stream.semantic == SVDAG_SEMANTIC_COLOR_SRGB ||
+                           stream.semantic == SVDAG_SEMANTIC_COLOR_LINEAR;
         std::string base = s == 0 && !attribute_name.empty() ? attribute_name : std::string();
         if (base.empty())
             base = stream.channel_count == 1 ? name + (s ? "_value" + std::to_string(s) : "_value")
-                   : color                    ? (s ? "Cd" + std::to_string(s) : std::string("Cd"))
-                                              : name + "_vector" + (s ? std::to_string(s) : std::string());
+                   : color                   ? (s ? "Cd" + std::to_string(s) : std::string("Cd"))
+                           : name + "_vector" + (s ? std::to_string(s) : std::string());
         // Channels in groups: three to a Vec3SGrid, the rest one to a
         // FloatGrid; 1 channel keeps the base name, 3 too (and a colour's
         // alpha becomes "<base>_alpha").
@@ -303,35 +308,45 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
                 a->scalar = openvdb::FloatGrid::create(0.0f);
                 a->scalar->setName(grid_name);
                 a->scalar->setTransform(transform);
-                if (stream.semantic == SVDAG_SEMANTIC_SCALAR) a->scalar->setGridClass(openvdb::GRID_FOG_VOLUME);
-                a->scalar_access = std::make_unique<openvdb::FloatGrid::Accessor>(a->scalar->getAccessor());
+                if (stream.semantic == SVDAG_SEMANTIC_SCALAR)
+                    a->scalar->setGridClass(openvdb::GRID_FOG_VOLUME);
+                a->scalar_access =
+                    std::make_unique<openvdb::FloatGrid::Accessor>(a->scalar->getAccessor());
             } else {
                 a->vector = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
                 a->vector->setName(grid_name);
                 a->vector->setTransform(transform);
-                a->vector_access = std::make_unique<openvdb::Vec3SGrid::Accessor>(a->vector->getAccessor());
+                a->vector_access =
+                    std::make_unique<openvdb::Vec3SGrid::Accessor>(a->vector->getAccessor());
             }
             openvdb::GridBase::Ptr g = a->base();
-            g->insertMeta("svdag_role", openvdb::StringMetadata(a->count == 1 && stream.channel_count == 1
-                                                                     ? (stream.semantic == SVDAG_SEMANTIC_SCALAR ? "scalar" : "channel")
-                                                                 : color && first == 0 ? "color"
-                                                                                       : "channels"));
-            g->insertMeta("svdag_semantic", openvdb::StringMetadata(semantic_text(stream.semantic)));
+            g->insertMeta(
+                "svdag_role",
+                openvdb::StringMetadata(
+                    a->count == 1 && stream.channel_count == 1
+                        ? (stream.semantic == SVDAG_SEMANTIC_SCALAR ? "scalar" : "channel")
+                    : color && first == 0 ? "color"
+                                          : "channels"));
+            g->insertMeta("svdag_semantic",
+                          openvdb::StringMetadata(semantic_text(stream.semantic)));
             g->insertMeta("svdag_stream", openvdb::Int32Metadata(int32_t(s)));
-            g->insertMeta("svdag_channels", openvdb::Vec2IMetadata(openvdb::Vec2i(int32_t(first), int32_t(a->count))));
+            g->insertMeta("svdag_channels", openvdb::Vec2IMetadata(
+                                                openvdb::Vec2i(int32_t(first), int32_t(a->count))));
             first += a->count;
             attributes.push_back(std::move(a));
         }
         if (s > 0)
             reporter.dropped(SVDAG_VDB_DROPPED_ATTRIBUTE, stream_label,
-                             stream_label + " is written as its own grid(s); svdag_vdb_to_svdag takes one "
-                                            "attribute stream back");
+                             stream_label +
+                                 " is written as its own grid(s); svdag_vdb_to_svdag takes one "
+                                 "attribute stream back");
     }
     if (info.part_count > 1)
-        reporter.dropped(SVDAG_VDB_DROPPED_PARTS, "",
-                         "the file's " + std::to_string(info.part_count) +
-                             " parts are merged into one grid (OpenVDB grids have no parts); where parts "
-                             "share a voxel, the attribute of the last part is kept");
+        reporter.dropped(
+            SVDAG_VDB_DROPPED_PARTS, "",
+            "the file's " + std::to_string(info.part_count) +
+                " parts are merged into one grid (OpenVDB grids have no parts); where parts "
+                "share a voxel, the attribute of the last part is kept");
 
     // ---- the estimate, over the distinct DAG nodes of every part ----
     uint32_t lod_levels = o.lod_levels;
@@ -360,8 +375,8 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
     using Upper = typename TopologyTree::RootNodeType::ChildNodeType;
     // A root table entry is a std::map node: key, child pointer, tile value
     // and the tree's links, about 80 bytes with malloc's overhead.
-    double need = total.root_tiles * 80 + total.uppers * double(sizeof(Upper)) + total.lowers * double(sizeof(Lower)) +
-                  total.leaves * double(sizeof(Leaf));
+    double need = total.root_tiles * 80 + total.uppers * double(sizeof(Upper)) +
+                  total.lowers * double(sizeof(Lower)) + total.leaves * double(sizeof(Leaf));
     need *= 1.0 + (lod_levels ? 1.0 / 7.0 : 0.0); // coarser levels: a seventh more, together
     for (const auto &a : attributes)
         need += total.dense_leaves * (a->scalar ? double(sizeof(openvdb::FloatTree::LeafNodeType))
@@ -370,10 +385,12 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
     if (limit != UINT64_MAX && need > double(limit)) {
         std::ostringstream s;
         s << std::fixed << std::setprecision(0);
-        s << "the OpenVDB grids of this file need about " << bytes_text(need) << " (" << total.root_tiles
-          << " root tiles, " << total.uppers << " upper and " << total.lowers << " lower nodes, " << total.leaves
-          << " leaves" << (attributes.empty() ? "" : ", and per-voxel attribute leaves") << ") for "
-          << info.voxel_count << " voxels, above the limit of " << bytes_text(double(limit)) << " (max_memory)";
+        s << "the OpenVDB grids of this file need about " << bytes_text(need) << " ("
+          << total.root_tiles << " root tiles, " << total.uppers << " upper and " << total.lowers
+          << " lower nodes, " << total.leaves << " leaves"
+          << (attributes.empty() ? "" : ", and per-voxel attribute leaves") << ") for "
+          << info.voxel_count << " voxels, above the limit of " << bytes_text(double(limit))
+          << " (max_memory)";
         fail(SVDAG_ERR_LIMIT_EXCEEDED, s.str());
     }
 
@@ -424,19 +441,23 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
             if ((++visited & 4095) == 0 && o.progress)
                 o.progress(o.progress_user, "voxels", std::min(visited, node_total), node_total);
             if (w.memo.at(DagWalk::key(node)).solid && log_size >= 3) {
-                const openvdb::Coord lo(int32_t(x + origin[0]), int32_t(y + origin[1]), int32_t(z + origin[2]));
+                const openvdb::Coord lo(int32_t(x + origin[0]), int32_t(y + origin[1]),
+                                        int32_t(z + origin[2]));
                 const openvdb::CoordBBox box(lo, lo.offsetBy(int32_t(size - 1)));
                 topology->tree().sparseFill(box, true, true);
                 ++tiles;
                 for (uint32_t k = 1; k <= lods.size(); ++k) {
                     const openvdb::Coord l(int32_t(x >> k), int32_t(y >> k), int32_t(z >> k));
                     const int32_t extent = int32_t(std::max<int64_t>(size >> k, 1));
-                    lods[k - 1]->tree().sparseFill(openvdb::CoordBBox(l, l.offsetBy(extent - 1)), true, true);
+                    lods[k - 1]->tree().sparseFill(openvdb::CoordBBox(l, l.offsetBy(extent - 1)),
+                                                   true, true);
                 }
                 return;
             }
             for (uint32_t k = 1; k <= lods.size(); ++k)
-                if (k == log_size) set_on(lod_access[k - 1], openvdb::Coord(int32_t(x >> k), int32_t(y >> k), int32_t(z >> k)));
+                if (k == log_size)
+                    set_on(lod_access[k - 1],
+                           openvdb::Coord(int32_t(x >> k), int32_t(y >> k), int32_t(z >> k)));
             if (node.level + 2 == w.depth) {
                 uint64_t mask = 0;
                 w.check(svdag_reader_brick_mask(w.reader, w.part, &node, &mask), "reading a brick");
@@ -445,16 +466,19 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
                     bits &= bits - 1;
                     uint32_t bx, by, bz;
                     svdag_morton_decode(bit, &bx, &by, &bz);
-                    set_on(access, openvdb::Coord(int32_t(x + bx + origin[0]), int32_t(y + by + origin[1]),
-                                                  int32_t(z + bz + origin[2])));
+                    set_on(access,
+                           openvdb::Coord(int32_t(x + bx + origin[0]), int32_t(y + by + origin[1]),
+                                          int32_t(z + bz + origin[2])));
                     if (!lods.empty())
-                        set_on(lod_access[0], openvdb::Coord(int32_t((x + bx) >> 1), int32_t((y + by) >> 1),
-                                                             int32_t((z + bz) >> 1)));
+                        set_on(lod_access[0],
+                               openvdb::Coord(int32_t((x + bx) >> 1), int32_t((y + by) >> 1),
+                                              int32_t((z + bz) >> 1)));
                 }
                 return;
             }
             svdag_node_ref children[8];
-            w.check(svdag_reader_node_children(w.reader, w.part, &node, children), "reading a node");
+            w.check(svdag_reader_node_children(w.reader, w.part, &node, children),
+                    "reading a node");
             const int64_t half_size = size / 2;
             for (uint32_t i = 0; i < 8; ++i) {
                 if (!(node.child_mask >> i & 1)) continue;
@@ -483,7 +507,8 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
         std::string failure;
         svdag_result result;
     } ctx{reader, &info, &attributes, &o, 0, {}, {}, SVDAG_OK};
-    auto callback = [](void *user, const uint32_t *xyz, const uint64_t *index, size_t count) -> int {
+    auto callback = [](void *user, const uint32_t *xyz, const uint64_t *index,
+                       size_t count) -> int {
         auto &c = *static_cast<Context *>(user);
         try {
             if (!index) return 0;
@@ -493,27 +518,31 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
                 if (a->stream != stream) {
                     stream = a->stream;
                     c.elements.resize(count * a->info.element_size);
-                    c.result = svdag_reader_attribute_batch(c.reader, stream, index, count, c.elements.data(),
-                                                            c.elements.size());
+                    c.result = svdag_reader_attribute_batch(c.reader, stream, index, count,
+                                                            c.elements.data(), c.elements.size());
                     if (c.result != SVDAG_OK) return 1;
                 }
                 for (size_t n = 0; n < count; ++n) {
                     const uint32_t *p = xyz + 3 * n;
-                    const openvdb::Coord coord(static_cast<int32_t>(static_cast<int64_t>(p[0]) + origin_[0]),
-                                               static_cast<int32_t>(static_cast<int64_t>(p[1]) + origin_[1]),
-                                               static_cast<int32_t>(static_cast<int64_t>(p[2]) + origin_[2]));
+                    const openvdb::Coord coord(
+                        static_cast<int32_t>(static_cast<int64_t>(p[0]) + origin_[0]),
+                        static_cast<int32_t>(static_cast<int64_t>(p[1]) + origin_[1]),
+                        static_cast<int32_t>(static_cast<int64_t>(p[2]) + origin_[2]));
                     const uint8_t *element = c.elements.data() + n * a->info.element_size;
                     if (a->scalar_access)
-                        a->scalar_access->setValueOn(coord, channel_value(a->info, element, a->first));
+                        a->scalar_access->setValueOn(coord,
+                                                     channel_value(a->info, element, a->first));
                     else
-                        a->vector_access->setValueOn(coord, openvdb::Vec3s(channel_value(a->info, element, a->first),
-                                                                           channel_value(a->info, element, a->first + 1),
-                                                                           channel_value(a->info, element, a->first + 2)));
+                        a->vector_access->setValueOn(
+                            coord, openvdb::Vec3s(channel_value(a->info, element, a->first),
+                                                  channel_value(a->info, element, a->first + 1),
+                                                  channel_value(a->info, element, a->first + 2)));
                 }
             }
             c.done += count;
             if (c.options->progress)
-                c.options->progress(c.options->progress_user, "attributes", c.done, c.info->voxel_count);
+                c.options->progress(c.options->progress_user, "attributes", c.done,
+                                    c.info->voxel_count);
         } catch (const std::bad_alloc &) {
             c.failure = "out of memory";
             return 1;
@@ -522,7 +551,8 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
     };
     for (uint32_t part = 0; part < info.part_count && !attributes.empty(); ++part) {
         r = svdag_reader_foreach_voxel(reader, part, callback, &ctx);
-        if (!ctx.failure.empty()) fail(SVDAG_ERR_OUT_OF_MEMORY, "building the OpenVDB grids: " + ctx.failure);
+        if (!ctx.failure.empty())
+            fail(SVDAG_ERR_OUT_OF_MEMORY, "building the OpenVDB grids: " + ctx.failure);
         if (ctx.result != SVDAG_OK) fail_svdag(ctx.result, nullptr, "decoding the attributes");
         if (r != SVDAG_OK) fail_svdag(r, nullptr, "enumerating the voxels");
     }
@@ -541,11 +571,13 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
         }
     // What svdag_vdb_to_svdag needs to convert the file back as it was.
     topology->insertMeta("svdag_role", openvdb::StringMetadata("geometry"));
-    topology->insertMeta("svdag_origin", openvdb::Vec3IMetadata(openvdb::Vec3i(info.origin[0], info.origin[1],
-                                                                               info.origin[2])));
+    topology->insertMeta("svdag_origin", openvdb::Vec3IMetadata(openvdb::Vec3i(
+                                             info.origin[0], info.origin[1], info.origin[2])));
     topology->insertMeta("svdag_depth", openvdb::Int32Metadata(int32_t(info.depth)));
-    if (!attributes.empty() && attributes[0]->stream == 0 && attributes[0]->info.channel_count <= 3 + 1)
-        topology->insertMeta("svdag_attribute", openvdb::StringMetadata(attributes[0]->base()->getName()));
+    if (!attributes.empty() && attributes[0]->stream == 0 &&
+        attributes[0]->info.channel_count <= 3 + 1)
+        topology->insertMeta("svdag_attribute",
+                             openvdb::StringMetadata(attributes[0]->base()->getName()));
     openvdb::GridPtrVec grids;
     grids.push_back(topology);
     for (auto &a : attributes) grids.push_back(a->base());
@@ -554,7 +586,9 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
     uint32_t compression = UINT32_MAX;
     switch (o.compression) {
     case SVDAG_VDB_COMPRESSION_NONE: compression = openvdb::io::COMPRESS_NONE; break;
-    case SVDAG_VDB_COMPRESSION_ZIP: compression = openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK; break;
+    case SVDAG_VDB_COMPRESSION_ZIP:
+        compression = openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK;
+        break;
     case SVDAG_VDB_COMPRESSION_BLOSC:
         compression = openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK;
         break;
@@ -576,7 +610,8 @@ void convert(const svdag_reader *reader, const char *out_path, const svdag_vdb_f
 } // namespace
 
 void reader_to_openvdb(const svdag_reader *reader, const char *out_path,
-                       const svdag_vdb_from_svdag_options &options, svdag_vdb_convert_stats *stats) {
+                       const svdag_vdb_from_svdag_options &options,
+                       svdag_vdb_convert_stats *stats) {
     openvdb::initialize();
     if (options.topology == SVDAG_VDB_TOPOLOGY_MASK)
         convert<openvdb::MaskGrid>(reader, out_path, options, stats);

@@ -108,9 +108,8 @@ void VoxelSink::out_of_placement(int32_t i, int32_t j, int32_t k) {
 
 void VoxelSink::flush() {
     if (pending_ == 0) return;
-    const svdag_result r = svdag_builder_add_voxels(builder_, 0, xyz_.data(),
-                                                    attribute_size_ ? attributes_.data() : nullptr,
-                                                    pending_);
+    const svdag_result r = svdag_builder_add_voxels(
+        builder_, 0, xyz_.data(), attribute_size_ ? attributes_.data() : nullptr, pending_);
     if (r != SVDAG_OK) fail_svdag(r, nullptr, "adding voxels");
     added_ += pending_;
     pending_ = 0;
@@ -121,7 +120,8 @@ void VoxelSink::write(const char *out_path, const SourceDescription &source,
     flush();
     if (added_ == 0) {
         std::string text = "grid '" + source.grid_name + "': the selection holds no voxels";
-        if (source.voxels == "threshold") text += " (every active value is at or below the threshold)";
+        if (source.voxels == "threshold")
+            text += " (every active value is at or below the threshold)";
         if (source.voxels == "surface") text += " (no sign change between neighbouring voxels)";
         fail(SVDAG_ERR_NOT_FOUND, text);
     }

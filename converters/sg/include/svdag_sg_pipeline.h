@@ -56,18 +56,18 @@ extern "C" {
 #endif
 
 /* Lobe encodings of shaders/svdag_sg.h (stream element = K lobes). */
-#define SVDAG_SG_ENCODING_RGB8 1u    /* 8 bytes: oct axis 2x11 bits, log2 sharpness 10, RGB9E5 */
-#define SVDAG_SG_ENCODING_RGB12 2u   /* 12 bytes: oct axis 2x16 bits, half sharpness, half RGB */
-#define SVDAG_SG_ENCODING_MONO8 3u   /* 8 bytes: as RGB8 with one half amplitude (visibility) */
+#define SVDAG_SG_ENCODING_RGB8 1u  /* 8 bytes: oct axis 2x11 bits, log2 sharpness 10, RGB9E5 */
+#define SVDAG_SG_ENCODING_RGB12 2u /* 12 bytes: oct axis 2x16 bits, half sharpness, half RGB */
+#define SVDAG_SG_ENCODING_MONO8 3u /* 8 bytes: as RGB8 with one half amplitude (visibility) */
 
 /* ------------------------------------------------------------------ */
 /* Lobe codec (the writer's side of shaders/svdag_sg.h)                 */
 /* ------------------------------------------------------------------ */
 /* A lobe's values. */
 typedef struct svdag_sg_lobe_value {
-    float axis[3];                   /* unit */
-    float sharpness;                 /* > 0 */
-    float amplitude[3];              /* MONO8: amplitude[0] */
+    float axis[3];      /* unit */
+    float sharpness;    /* > 0 */
+    float amplitude[3]; /* MONO8: amplitude[0] */
 } svdag_sg_lobe_value;
 
 /* Bytes of one lobe of an encoding; 0 for an unknown one. */
@@ -91,9 +91,9 @@ float svdag_sg_half_to_float(uint16_t half);
 typedef struct svdag_sg_env svdag_sg_env;
 
 typedef struct svdag_sg_env_options {
-    float rotation_degrees;          /* turns the map about +y */
-    float intensity;                 /* radiance scale; 0 = 1 */
-    uint64_t max_texels;             /* refuse larger maps; 0 = 2^28 */
+    float rotation_degrees; /* turns the map about +y */
+    float intensity;        /* radiance scale; 0 = 1 */
+    uint64_t max_texels;    /* refuse larger maps; 0 = 2^28 */
 } svdag_sg_env_options;
 
 /* Loads an equirectangular (2:1) map: Radiance .hdr (stb_image) or
@@ -113,8 +113,8 @@ void svdag_sg_env_destroy(svdag_sg_env *env);
 
 typedef struct svdag_sg_env_info {
     uint32_t width, height;
-    uint32_t clamped_count;          /* negative channel values set to 0 */
-    float mean[3];                   /* mean radiance over the sphere */
+    uint32_t clamped_count; /* negative channel values set to 0 */
+    float mean[3];          /* mean radiance over the sphere */
     float max_luminance;
 } svdag_sg_env_info;
 void svdag_sg_env_get_info(const svdag_sg_env *env, svdag_sg_env_info *out_info);
@@ -133,30 +133,30 @@ void svdag_sg_env_preconvolved(const svdag_sg_env *env, const float direction[3]
 typedef struct svdag_sg_light_field svdag_sg_light_field;
 
 typedef struct svdag_sg_bake_options {
-    uint32_t depth;                  /* voxel grid 2^depth per axis, 2..12; 0 = 7 */
-    uint32_t directions;             /* octahedral map side R, 2..64; 0 = 16 */
+    uint32_t depth;      /* voxel grid 2^depth per axis, 2..12; 0 = 7 */
+    uint32_t directions; /* octahedral map side R, 2..64; 0 = 16 */
     /* Per pass: specular paths per direction texel and diffuse
      * (irradiance) paths per voxel; 0 = 4 and 64. */
     uint32_t samples;
     uint32_t diffuse_samples;
-    uint32_t passes;                 /* 0 = 1; with time_limit: at most this many */
+    uint32_t passes; /* 0 = 1; with time_limit: at most this many */
     /* Non-zero: stop after the pass during which this many seconds passed
      * (at least one pass; passes then defaults to 1024). */
     double time_limit;
-    uint32_t bounces;                /* indirect bounces after the first hit; 0 = 1 */
-    int direct_only;                 /* non-zero: no indirect light (bounces ignored) */
-    uint32_t visibility_samples;     /* sphere directions per voxel; 0 = 512 */
-    int no_visibility;               /* non-zero: skip the visibility bake */
+    uint32_t bounces;            /* indirect bounces after the first hit; 0 = 1 */
+    int direct_only;             /* non-zero: no indirect light (bounces ignored) */
+    uint32_t visibility_samples; /* sphere directions per voxel; 0 = 512 */
+    int no_visibility;           /* non-zero: skip the visibility bake */
     uint64_t seed;
-    uint32_t thread_count;           /* 0 = the online processors */
+    uint32_t thread_count; /* 0 = the online processors */
     /* Material overrides. A mesh whose file has no material at all (an OBJ
      * without MTL) is refused unless override_roughness is set. */
     int override_roughness;
-    float roughness;                 /* 0..1 (glTF perceptual roughness) */
+    float roughness; /* 0..1 (glTF perceptual roughness) */
     int override_metallic;
     float metallic;
     int override_base_color;
-    float base_color[3];             /* linear */
+    float base_color[3]; /* linear */
     /* Called from the calling thread: stage "voxelize", "surface",
      * "light field" (done/total voxel-passes) or "visibility". */
     void (*progress)(void *user, const char *stage, uint64_t done, uint64_t total);
@@ -165,10 +165,10 @@ typedef struct svdag_sg_bake_options {
 
 typedef struct svdag_sg_bake_stats {
     uint64_t voxel_count;
-    uint32_t passes;                 /* completed */
-    uint64_t paths;                  /* paths traced (light field and visibility) */
-    uint64_t rays;                   /* Embree queries */
-    uint64_t fallback_voxels;        /* no surface point within the voxel (used the nearest) */
+    uint32_t passes;          /* completed */
+    uint64_t paths;           /* paths traced (light field and visibility) */
+    uint64_t rays;            /* Embree queries */
+    uint64_t fallback_voxels; /* no surface point within the voxel (used the nearest) */
     double seconds_voxelize;
     double seconds_light_field;
     double seconds_visibility;
@@ -179,27 +179,28 @@ typedef struct svdag_sg_bake_stats {
  * Fails with SVDAG_ERR_INVALID_ARGUMENT (message: why) for a point cloud,
  * a mesh without materials (see override_roughness) or bad options. */
 svdag_result svdag_sg_bake(const svdag_mesh_scene *scene, const svdag_sg_env *env,
-                           const svdag_sg_bake_options *options, svdag_sg_light_field **out_light_field,
-                           svdag_sg_bake_stats *out_stats, svdag_error *out_error);
+                           const svdag_sg_bake_options *options,
+                           svdag_sg_light_field **out_light_field, svdag_sg_bake_stats *out_stats,
+                           svdag_error *out_error);
 void svdag_sg_light_field_destroy(svdag_sg_light_field *light_field);
 
 /* A voxel's surface point (world space) and material. */
 typedef struct svdag_sg_surface {
     float position[3];
-    float normal[3];                 /* unit shading normal */
-    float geometric_normal[3];       /* unit triangle normal, on the side of normal */
-    float base_color[3];             /* linear */
+    float normal[3];           /* unit shading normal */
+    float geometric_normal[3]; /* unit triangle normal, on the side of normal */
+    float base_color[3];       /* linear */
     float roughness, metallic;
 } svdag_sg_surface;
 
 typedef struct svdag_sg_light_field_info {
     uint32_t depth;
     uint64_t voxel_count;
-    uint32_t directions;             /* R: R x R texels per voxel */
+    uint32_t directions; /* R: R x R texels per voxel */
     int has_visibility;
     uint32_t passes, samples, diffuse_samples, bounces, visibility_samples;
     uint64_t seed;
-    double world_min[3];             /* voxel (x,y,z) centre: world_min + (x + 0.5) voxel_size */
+    double world_min[3]; /* voxel (x,y,z) centre: world_min + (x + 0.5) voxel_size */
     double voxel_size;
 } svdag_sg_light_field_info;
 void svdag_sg_light_field_get_info(const svdag_sg_light_field *light_field,
@@ -230,9 +231,9 @@ svdag_result svdag_sg_light_field_read(const char *path, svdag_sg_light_field **
 /* Fitting                                                              */
 /* ------------------------------------------------------------------ */
 typedef enum svdag_sg_basis {
-    SVDAG_SG_BASIS_FREE = 0,         /* free axis, sharpness, RGB amplitude per lobe */
-    SVDAG_SG_BASIS_FIXED = 1,        /* shared axes and sharpness, RGB amplitudes (baseline) */
-    SVDAG_SG_BASIS_SH = 2            /* real spherical harmonics (baseline) */
+    SVDAG_SG_BASIS_FREE = 0,  /* free axis, sharpness, RGB amplitude per lobe */
+    SVDAG_SG_BASIS_FIXED = 1, /* shared axes and sharpness, RGB amplitudes (baseline) */
+    SVDAG_SG_BASIS_SH = 2     /* real spherical harmonics (baseline) */
 } svdag_sg_basis;
 
 typedef enum svdag_sg_ordering {
@@ -245,8 +246,8 @@ typedef enum svdag_sg_ordering {
 } svdag_sg_ordering;
 
 typedef enum svdag_sg_layout {
-    SVDAG_SG_LAYOUT_LEAF = 0,        /* one element per voxel, Morton order */
-    SVDAG_SG_LAYOUT_LOD = 1          /* one per octree node, depth-first pre-order */
+    SVDAG_SG_LAYOUT_LEAF = 0, /* one element per voxel, Morton order */
+    SVDAG_SG_LAYOUT_LOD = 1   /* one per octree node, depth-first pre-order */
 } svdag_sg_layout;
 
 typedef struct svdag_sg_fit_options {
@@ -258,14 +259,14 @@ typedef struct svdag_sg_fit_options {
     /* Neighbour-smoothness weight of the consistent fit (dimensionless, per
      * unit of relative squared error); 0 = 0.002; negative = none. */
     float smoothness;
-    uint32_t iterations;             /* Levenberg-Marquardt steps per node and sweep; 0 = 4 */
-    uint32_t sweeps;                 /* Jacobi sweeps per level; 0 = 3 */
-    svdag_sg_layout layout;          /* LOD: lobes for the inner nodes too */
+    uint32_t iterations;    /* Levenberg-Marquardt steps per node and sweep; 0 = 4 */
+    uint32_t sweeps;        /* Jacobi sweeps per level; 0 = 3 */
+    svdag_sg_layout layout; /* LOD: lobes for the inner nodes too */
     /* Weight of the directions below a voxel's surface, relative to those
      * above (the light field holds mirrored values there, which views see
      * only at grazing angles): 0 = 0.1; at most 1. */
     float below_surface_weight;
-    uint32_t encoding;               /* FREE: SVDAG_SG_ENCODING_*; 0 = RGB8 */
+    uint32_t encoding; /* FREE: SVDAG_SG_ENCODING_*; 0 = RGB8 */
     /* Visibility lobes (mono) from the baked visibility, 0 = none, else 1..16. */
     uint32_t visibility_lobe_count;
     uint32_t thread_count;
@@ -289,9 +290,10 @@ typedef struct svdag_sg_stream svdag_sg_stream;
 /* Fits light_field. *out_stream receives the radiance stream; with
  * visibility_lobe_count, *out_visibility (may be NULL otherwise) the
  * visibility stream. */
-svdag_result svdag_sg_fit(const svdag_sg_light_field *light_field, const svdag_sg_fit_options *options,
-                          svdag_sg_stream **out_stream, svdag_sg_stream **out_visibility,
-                          svdag_sg_fit_stats *out_stats, svdag_error *out_error);
+svdag_result svdag_sg_fit(const svdag_sg_light_field *light_field,
+                          const svdag_sg_fit_options *options, svdag_sg_stream **out_stream,
+                          svdag_sg_stream **out_visibility, svdag_sg_fit_stats *out_stats,
+                          svdag_error *out_error);
 void svdag_sg_stream_destroy(svdag_sg_stream *stream);
 
 typedef enum svdag_sg_semantic {
@@ -302,15 +304,15 @@ typedef enum svdag_sg_semantic {
 typedef struct svdag_sg_stream_info {
     svdag_sg_semantic semantic;
     svdag_sg_basis basis;
-    uint32_t lobe_count;             /* lobes, or SH degree for SH */
-    uint32_t coefficient_count;      /* SH: (degree + 1)^2; else lobe_count */
-    uint32_t channel_count;          /* 3, or 1 for visibility */
-    uint32_t encoding;               /* FREE: lobe encoding; else 0 (half floats) */
+    uint32_t lobe_count;        /* lobes, or SH degree for SH */
+    uint32_t coefficient_count; /* SH: (degree + 1)^2; else lobe_count */
+    uint32_t channel_count;     /* 3, or 1 for visibility */
+    uint32_t encoding;          /* FREE: lobe encoding; else 0 (half floats) */
     svdag_sg_layout layout;
     uint64_t element_count;
-    uint32_t element_bytes;          /* stored bytes per element */
-    uint32_t depth;                  /* grid depth of the voxels */
-    float fixed_sharpness;           /* FIXED: the shared sharpness */
+    uint32_t element_bytes; /* stored bytes per element */
+    uint32_t depth;         /* grid depth of the voxels */
+    float fixed_sharpness;  /* FIXED: the shared sharpness */
     /* VISIBILITY: sharpness of the kernel the environment was pre-convolved
      * with (the E of the environment term: svdag_sg_env_preconvolved). */
     float kernel_sharpness;
@@ -343,22 +345,23 @@ uint64_t svdag_sg_stream_element_of(const svdag_sg_stream *stream, uint64_t voxe
 /* Measurements                                                         */
 /* ------------------------------------------------------------------ */
 typedef struct svdag_sg_error_stats {
-    double relative_rmse;            /* percent, solid-angle weighted over the texels
+    double relative_rmse; /* percent, solid-angle weighted over the texels
                                         above each voxel's surface */
-    double psnr;                     /* dB, peak = 99.9th percentile of the data */
+    double psnr;          /* dB, peak = 99.9th percentile of the data */
     uint64_t samples;
 } svdag_sg_error_stats;
 
 /* The stream (leaf elements) against the light field it was fitted to. */
-svdag_result svdag_sg_stream_error(const svdag_sg_stream *stream, const svdag_sg_light_field *light_field,
-                                   int quantized, svdag_sg_error_stats *out_stats);
+svdag_result svdag_sg_stream_error(const svdag_sg_stream *stream,
+                                   const svdag_sg_light_field *light_field, int quantized,
+                                   svdag_sg_error_stats *out_stats);
 
 typedef struct svdag_sg_filter_stats {
-    uint64_t pairs;                  /* face-adjacent voxel pairs measured */
+    uint64_t pairs; /* face-adjacent voxel pairs measured */
     /* Against the mean of the two voxels' light fields, at the midpoint:
      * lobes interpolated parameter-wise (axis lerp + normalize, sharpness
      * and amplitude lerp), and the mean of the two voxels' evaluations. */
-    double interpolated_rmse;        /* percent of the data RMS */
+    double interpolated_rmse; /* percent of the data RMS */
     double blended_rmse;
     double interpolated_psnr, blended_psnr;
     /* Mean angle (degrees) between lobe k of neighbours, weighted by energy. */
@@ -376,19 +379,19 @@ svdag_result svdag_sg_stream_filterability(const svdag_sg_stream *stream,
 typedef struct svdag_sg_file svdag_sg_file;
 
 typedef struct svdag_sg_write_options {
-    int zstd_level;                  /* 0 = 19 */
-    uint32_t chunk_elements;         /* elements per chunk; 0 = 4096 */
-    int no_shuffle;                  /* non-zero: zstd over the bytes as stored, no byte planes */
-    int raw;                         /* non-zero: chunks stored uncompressed */
+    int zstd_level;          /* 0 = 19 */
+    uint32_t chunk_elements; /* elements per chunk; 0 = 4096 */
+    int no_shuffle;          /* non-zero: zstd over the bytes as stored, no byte planes */
+    int raw;                 /* non-zero: chunks stored uncompressed */
 } svdag_sg_write_options;
 
 /* Writes the streams (1..8, all with the same element count and layout)
  * and the placement of the voxels, atomically. `source` (may be NULL) is a
  * free text such as the mesh and environment names. */
-svdag_result svdag_sg_file_write(const char *path, const svdag_sg_stream *const *streams, uint32_t count,
-                                 const svdag_sg_light_field_info *placement, const char *source,
-                                 const svdag_sg_write_options *options, uint64_t *out_bytes,
-                                 svdag_error *out_error);
+svdag_result svdag_sg_file_write(const char *path, const svdag_sg_stream *const *streams,
+                                 uint32_t count, const svdag_sg_light_field_info *placement,
+                                 const char *source, const svdag_sg_write_options *options,
+                                 uint64_t *out_bytes, svdag_error *out_error);
 /* Reads and checks a side file: every size against the bytes present,
  * every chunk decoded. */
 svdag_result svdag_sg_file_read(const char *path, svdag_sg_file **out_file, svdag_error *out_error);
@@ -429,33 +432,35 @@ svdag_result svdag_sg_tracer_voxel_surface(const svdag_sg_tracer *tracer, const 
 void svdag_sg_tracer_diffuse(const svdag_sg_tracer *tracer, const svdag_sg_surface *surface,
                              uint32_t samples, uint64_t seed, float out_rgb[3]);
 void svdag_sg_tracer_specular(const svdag_sg_tracer *tracer, const svdag_sg_surface *surface,
-                              const float direction[3], uint32_t samples, uint64_t seed, float out_rgb[3]);
+                              const float direction[3], uint32_t samples, uint64_t seed,
+                              float out_rgb[3]);
 /* A primary ray against the mesh itself: 1 and the path-traced radiance
  * back along the ray on a hit; 0 and the environment's radiance otherwise. */
-int svdag_sg_tracer_trace(const svdag_sg_tracer *tracer, const double origin[3], const double direction[3],
-                          uint32_t samples, uint64_t seed, float out_rgb[3]);
+int svdag_sg_tracer_trace(const svdag_sg_tracer *tracer, const double origin[3],
+                          const double direction[3], uint32_t samples, uint64_t seed,
+                          float out_rgb[3]);
 
 /* ------------------------------------------------------------------ */
 /* Images                                                               */
 /* ------------------------------------------------------------------ */
 /* RGBA32F linear (alpha: 1 where a surface was hit) to an OpenEXR file
  * (half floats, ZIP), atomically. */
-svdag_result svdag_sg_image_write_exr(const char *path, const float *rgba, uint32_t width, uint32_t height,
-                                      svdag_error *out_error);
+svdag_result svdag_sg_image_write_exr(const char *path, const float *rgba, uint32_t width,
+                                      uint32_t height, svdag_error *out_error);
 /* Reads an RGBA EXR into a new buffer (free with svdag_sg_image_free). */
 svdag_result svdag_sg_image_read_exr(const char *path, float **out_rgba, uint32_t *out_width,
                                      uint32_t *out_height, svdag_error *out_error);
 void svdag_sg_image_free(float *rgba);
 
 typedef struct svdag_sg_image_stats {
-    double psnr;                     /* dB over the covered pixels, peak 1 */
+    double psnr; /* dB over the covered pixels, peak 1 */
     double rmse;
-    uint64_t pixels;                 /* pixels where both images have alpha > 0 */
+    uint64_t pixels; /* pixels where both images have alpha > 0 */
 } svdag_sg_image_stats;
 /* PSNR of b against the reference a after the display transform of
  * svdag_sg_tonemap (same exposure): sRGB-encoded values in [0, 1]. */
-void svdag_sg_image_compare(const float *reference, const float *test, uint32_t width, uint32_t height,
-                            float exposure, svdag_sg_image_stats *out_stats);
+void svdag_sg_image_compare(const float *reference, const float *test, uint32_t width,
+                            uint32_t height, float exposure, svdag_sg_image_stats *out_stats);
 /* Display value of a linear channel: sRGB encoding of min(1, c * exposure). */
 float svdag_sg_tonemap(float linear, float exposure);
 

@@ -16,8 +16,9 @@ using namespace svdag_sg_impl;
 
 namespace svdag_sg_impl {
 MaterialOverride material_override_of(const svdag_sg_bake_options &o);
-svdag_result check_materials(const svdag_mesh_scene *scene, const svdag_sg_bake_options &o, svdag_error *error);
-}  // namespace svdag_sg_impl
+svdag_result check_materials(const svdag_mesh_scene *scene, const svdag_sg_bake_options &o,
+                             svdag_error *error);
+} // namespace svdag_sg_impl
 
 extern "C" svdag_result svdag_sg_env_load(const char *path, const svdag_sg_env_options *options,
                                           svdag_sg_env **out, svdag_error *error) {
@@ -52,7 +53,8 @@ extern "C" svdag_result svdag_sg_env_create(uint32_t width, uint32_t height, con
         std::vector<float> data(rgb, rgb + size_t(width) * height * 3);
         float scale = o.intensity > 0 ? o.intensity : 1.0f;
         for (float &v : data) {
-            if (!std::isfinite(v)) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "non-finite texel");
+            if (!std::isfinite(v))
+                return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "non-finite texel");
             v *= scale;
         }
         svdag_result r = env->map.set(width, height, std::move(data), o.rotation_degrees, error);
@@ -79,24 +81,27 @@ extern "C" void svdag_sg_env_get_info(const svdag_sg_env *env, svdag_sg_env_info
     out->max_luminance = env->map.max_luminance();
 }
 
-extern "C" void svdag_sg_env_radiance(const svdag_sg_env *env, const float direction[3], float out_rgb[3]) {
+extern "C" void svdag_sg_env_radiance(const svdag_sg_env *env, const float direction[3],
+                                      float out_rgb[3]) {
     Vec3 c = env->map.radiance(normalize(Vec3(direction)));
     out_rgb[0] = c.x;
     out_rgb[1] = c.y;
     out_rgb[2] = c.z;
 }
 
-extern "C" void svdag_sg_env_preconvolved(const svdag_sg_env *env, const float direction[3], float sharpness,
-                                          float out_rgb[3]) {
+extern "C" void svdag_sg_env_preconvolved(const svdag_sg_env *env, const float direction[3],
+                                          float sharpness, float out_rgb[3]) {
     Vec3 c = env->map.preconvolved(normalize(Vec3(direction)), sharpness);
     out_rgb[0] = c.x;
     out_rgb[1] = c.y;
     out_rgb[2] = c.z;
 }
 
-extern "C" svdag_result svdag_sg_tracer_create(const svdag_mesh_scene *scene, const svdag_sg_env *env,
-                                               const svdag_sg_bake_options *options, double texture_footprint,
-                                               svdag_sg_tracer **out, svdag_error *error) {
+extern "C" svdag_result svdag_sg_tracer_create(const svdag_mesh_scene *scene,
+                                               const svdag_sg_env *env,
+                                               const svdag_sg_bake_options *options,
+                                               double texture_footprint, svdag_sg_tracer **out,
+                                               svdag_error *error) {
     if (!scene || !env || !out) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out = nullptr;
     svdag_sg_bake_options o{};
@@ -107,8 +112,11 @@ extern "C" svdag_result svdag_sg_tracer_create(const svdag_mesh_scene *scene, co
     std::unique_ptr<svdag_sg_tracer> t(new (std::nothrow) svdag_sg_tracer);
     if (!t) return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory");
     try {
-        float footprint = texture_footprint > 0 && std::isfinite(texture_footprint) ? float(texture_footprint) : 0.0f;
-        t->tracer.reset(new Tracer(scene, &env->map, material_override_of(o), o.direct_only ? 0 : o.bounces, footprint));
+        float footprint = texture_footprint > 0 && std::isfinite(texture_footprint)
+                              ? float(texture_footprint)
+                              : 0.0f;
+        t->tracer.reset(new Tracer(scene, &env->map, material_override_of(o),
+                                   o.direct_only ? 0 : o.bounces, footprint));
         r = t->tracer->init(error);
         if (r) return r;
     } catch (const std::bad_alloc &) {
@@ -133,10 +141,11 @@ Surface surface_of(const svdag_sg_surface &s) {
     return o;
 }
 
-}  // namespace
+} // namespace
 
-extern "C" svdag_result svdag_sg_tracer_voxel_surface(const svdag_sg_tracer *t, const double center[3],
-                                                      double voxel_size, svdag_sg_surface *out) {
+extern "C" svdag_result svdag_sg_tracer_voxel_surface(const svdag_sg_tracer *t,
+                                                      const double center[3], double voxel_size,
+                                                      svdag_sg_surface *out) {
     if (!t || !out) return SVDAG_ERR_INVALID_ARGUMENT;
     Surface s;
     if (!t->tracer->closest_surface(center, voxel_size * 0.8661, &s) &&
@@ -154,8 +163,8 @@ extern "C" svdag_result svdag_sg_tracer_voxel_surface(const svdag_sg_tracer *t, 
     return SVDAG_OK;
 }
 
-extern "C" void svdag_sg_tracer_diffuse(const svdag_sg_tracer *t, const svdag_sg_surface *surface, uint32_t samples,
-                                        uint64_t seed, float out_rgb[3]) {
+extern "C" void svdag_sg_tracer_diffuse(const svdag_sg_tracer *t, const svdag_sg_surface *surface,
+                                        uint32_t samples, uint64_t seed, float out_rgb[3]) {
     Surface s = surface_of(*surface);
     Rng rng(stream_key(seed, 0, 0, 7));
     if (samples == 0) samples = 1;
@@ -182,8 +191,9 @@ extern "C" void svdag_sg_tracer_specular(const svdag_sg_tracer *t, const svdag_s
     out_rgb[2] = sp.z;
 }
 
-extern "C" int svdag_sg_tracer_trace(const svdag_sg_tracer *t, const double origin[3], const double direction[3],
-                                     uint32_t samples, uint64_t seed, float out_rgb[3]) {
+extern "C" int svdag_sg_tracer_trace(const svdag_sg_tracer *t, const double origin[3],
+                                     const double direction[3], uint32_t samples, uint64_t seed,
+                                     float out_rgb[3]) {
     Vec3 o{float(origin[0]), float(origin[1]), float(origin[2])};
     Vec3 d = normalize(Vec3(float(direction[0]), float(direction[1]), float(direction[2])));
     Rng rng(stream_key(seed, 0, 0, 9));

@@ -16,22 +16,22 @@ using namespace svdag_sg_impl;
 namespace {
 
 double now() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
 }
 
 struct VoxelSink {
     std::vector<uint32_t> xyz;
 };
 
-int collect_voxels(void *user, uint32_t part, const uint32_t *xyz, const uint8_t *attributes, size_t count) {
+int collect_voxels(void *user, uint32_t part, const uint32_t *xyz, const uint8_t *attributes,
+                   size_t count) {
     (void)part;
     (void)attributes;
     VoxelSink *s = static_cast<VoxelSink *>(user);
     try {
         s->xyz.insert(s->xyz.end(), xyz, xyz + count * 3);
-    } catch (const std::bad_alloc &) {
-        return 1;
-    }
+    } catch (const std::bad_alloc &) { return 1; }
     return 0;
 }
 
@@ -55,7 +55,7 @@ std::vector<Vec3> fibonacci_sphere(uint32_t count) {
     return d;
 }
 
-}  // namespace
+} // namespace
 
 namespace svdag_sg_impl {
 
@@ -73,16 +73,19 @@ MaterialOverride material_override_of(const svdag_sg_bake_options &o) {
 
 // A mesh needs real materials to be lit meaningfully: refuse the
 // placeholder of a file without any unless the caller chose a material.
-svdag_result check_materials(const svdag_mesh_scene *scene, const svdag_sg_bake_options &o, svdag_error *error) {
+svdag_result check_materials(const svdag_mesh_scene *scene, const svdag_sg_bake_options &o,
+                             svdag_error *error) {
     svdag_mesh_scene_info info;
     svdag_mesh_scene_get_info(scene, &info);
     if (info.is_point_cloud || info.mesh_count == 0)
-        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "a point cloud has no surface to light: give a mesh");
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT,
+                    "a point cloud has no surface to light: give a mesh");
     if (o.override_roughness) return SVDAG_OK;
     for (uint32_t m = 0; m < info.mesh_count; m++) {
         svdag_mesh_geometry g;
         svdag_mesh_material_info mat;
-        if (svdag_mesh_get_geometry(scene, m, &g) || svdag_mesh_get_material(scene, g.material, &mat))
+        if (svdag_mesh_get_geometry(scene, m, &g) ||
+            svdag_mesh_get_material(scene, g.material, &mat))
             return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "mesh %u has no readable material", m);
         if (!mat.from_source)
             return fail(error, SVDAG_ERR_INVALID_ARGUMENT,
@@ -92,11 +95,12 @@ svdag_result check_materials(const svdag_mesh_scene *scene, const svdag_sg_bake_
     return SVDAG_OK;
 }
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl
 
 extern "C" svdag_result svdag_sg_bake(const svdag_mesh_scene *scene, const svdag_sg_env *env,
-                                      const svdag_sg_bake_options *options, svdag_sg_light_field **out,
-                                      svdag_sg_bake_stats *out_stats, svdag_error *error) {
+                                      const svdag_sg_bake_options *options,
+                                      svdag_sg_light_field **out, svdag_sg_bake_stats *out_stats,
+                                      svdag_error *error) {
     if (!scene || !env || !out) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out = nullptr;
     svdag_sg_bake_options o{};
@@ -109,12 +113,13 @@ extern "C" svdag_result svdag_sg_bake(const svdag_mesh_scene *scene, const svdag
     if (!o.bounces) o.bounces = 1;
     if (!o.visibility_samples) o.visibility_samples = 512;
     if (o.depth < 2 || o.depth > 12)
-        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "depth %u outside 2..12 (grids up to 4096^3)", o.depth);
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT,
+                    "depth %u outside 2..12 (grids up to 4096^3)", o.depth);
     if (o.directions < 2 || o.directions > 64)
-        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "direction map %u x %u outside 2..64", o.directions,
-                    o.directions);
-    if (o.samples > 65536 || o.diffuse_samples > 1048576 || o.visibility_samples > 65536 || o.bounces > 16 ||
-        !(o.time_limit >= 0))
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "direction map %u x %u outside 2..64",
+                    o.directions, o.directions);
+    if (o.samples > 65536 || o.diffuse_samples > 1048576 || o.visibility_samples > 65536 ||
+        o.bounces > 16 || !(o.time_limit >= 0))
         return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "sample counts or bounces out of range");
     svdag_result r = check_materials(scene, o, error);
     if (r) return r;
@@ -149,7 +154,8 @@ extern "C" svdag_result svdag_sg_bake(const svdag_mesh_scene *scene, const svdag
         lf->seed = o.seed;
         lf->oct.reset(o.directions);
         const uint64_t n = lf->voxel_count;
-        if (n == 0) return fail(error, SVDAG_ERR_NOT_FOUND, "the mesh sets no voxel at this resolution");
+        if (n == 0)
+            return fail(error, SVDAG_ERR_NOT_FOUND, "the mesh sets no voxel at this resolution");
         stats.voxel_count = n;
 
         Tracer tracer(scene, &env->map, material_override_of(o), lf->bounces, float(ms.voxel_size));
@@ -166,7 +172,8 @@ extern "C" svdag_result svdag_sg_bake(const svdag_mesh_scene *scene, const svdag
             n, o.thread_count, 256,
             [&](uint64_t v) {
                 double c[3];
-                for (int k = 0; k < 3; k++) c[k] = lf->world_min[k] + (lf->xyz[v * 3 + k] + 0.5) * lf->voxel_size;
+                for (int k = 0; k < 3; k++)
+                    c[k] = lf->world_min[k] + (lf->xyz[v * 3 + k] + 0.5) * lf->voxel_size;
                 Surface s;
                 bool found = tracer.closest_surface(c, lf->voxel_size * 0.8661, &s);
                 if (!found) {
@@ -180,7 +187,8 @@ extern "C" svdag_result svdag_sg_bake(const svdag_mesh_scene *scene, const svdag
                 surfaces[v] = s;
                 svdag_sg_surface &out_s = lf->surfaces[v];
                 const Vec3 *src[4] = {&s.p, &s.n, &s.ng, &s.base_color};
-                float *dst[4] = {out_s.position, out_s.normal, out_s.geometric_normal, out_s.base_color};
+                float *dst[4] = {out_s.position, out_s.normal, out_s.geometric_normal,
+                                 out_s.base_color};
                 for (int a = 0; a < 4; a++) {
                     dst[a][0] = src[a]->x;
                     dst[a][1] = src[a]->y;
@@ -225,7 +233,9 @@ extern "C" svdag_result svdag_sg_bake(const svdag_mesh_scene *scene, const svdag
                         sv[t * 3 + 2] += sum.z;
                     }
                 },
-                [&](uint64_t done) { progress("light field", uint64_t(pass) * n + done, uint64_t(o.passes) * n); });
+                [&](uint64_t done) {
+                    progress("light field", uint64_t(pass) * n + done, uint64_t(o.passes) * n);
+                });
             passes = pass + 1;
             if (o.time_limit > 0 && now() - t_lf >= o.time_limit) break;
         }
@@ -259,7 +269,8 @@ extern "C" svdag_result svdag_sg_bake(const svdag_mesh_scene *scene, const svdag
             for (uint32_t j = 0; j < m; j++) {
                 float l = luminance(env->map.preconvolved(dirs[j], EnvMap::kMaxSharpness));
                 for (uint32_t t = 0; t < texels; t++) {
-                    float k = std::exp(kVisibilitySharpness * (dot(dirs[j], lf->oct.direction(t)) - 1.0f));
+                    float k = std::exp(kVisibilitySharpness *
+                                       (dot(dirs[j], lf->oct.direction(t)) - 1.0f));
                     weight[size_t(j) * texels + t] = k * l;
                     den[t] += k * l;
                 }
@@ -278,7 +289,8 @@ extern "C" svdag_result svdag_sg_bake(const svdag_mesh_scene *scene, const svdag
                         for (uint32_t t = 0; t < texels; t++) out_v[t] += w[t];
                     }
                     for (uint32_t t = 0; t < texels; t++)
-                        out_v[t] = den[t] > 0 ? std::min(std::max(out_v[t] / den[t], 0.0f), 1.0f) : 0.0f;
+                        out_v[t] =
+                            den[t] > 0 ? std::min(std::max(out_v[t] / den[t], 0.0f), 1.0f) : 0.0f;
                 },
                 [&](uint64_t done) { progress("visibility", done, n); });
             stats.paths += n * m;

@@ -57,7 +57,8 @@ void parallel_for(uint64_t count, uint32_t threads, uint64_t block,
     if (tick) tick(count);
 }
 
-svdag_result write_file_atomic(const char *path, const void *data, size_t size, svdag_error *error) {
+svdag_result write_file_atomic(const char *path, const void *data, size_t size,
+                               svdag_error *error) {
     std::string tmp = std::string(path) + ".tmp-" + std::to_string(uint64_t(getpid()));
     FILE *f = std::fopen(tmp.c_str(), "wb");
     if (!f) return fail(error, SVDAG_ERR_IO, "%s: cannot create: %s", path, std::strerror(errno));
@@ -72,4 +73,4 @@ svdag_result write_file_atomic(const char *path, const void *data, size_t size, 
     return SVDAG_OK;
 }
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

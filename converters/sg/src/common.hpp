@@ -75,7 +75,7 @@ inline uint64_t stream_key(uint64_t seed, uint64_t a, uint64_t b, uint64_t c) {
 
 // PCG32 (O'Neill 2014): small state, good statistics, fast.
 class Rng {
-public:
+  public:
     explicit Rng(uint64_t key) : state_(0), inc_((mix64(key) << 1) | 1) {
         next();
         state_ += mix64(key ^ 0xDA3E39CB94B95BDBull);
@@ -91,7 +91,7 @@ public:
     // Uniform in [0, 1).
     float uniform() { return float(next() >> 8) * (1.0f / 16777216.0f); }
 
-private:
+  private:
     uint64_t state_, inc_;
 };
 
@@ -110,4 +110,4 @@ void parallel_for(uint64_t count, uint32_t threads, uint64_t block,
 svdag_result write_file_atomic(const char *path, const void *data, size_t size, svdag_error *error);
 uint32_t resolve_threads(uint32_t requested);
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

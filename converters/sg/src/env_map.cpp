@@ -25,9 +25,11 @@ std::string lower_extension(const std::string &path) {
     return e;
 }
 
-svdag_result read_whole_file(const std::string &path, std::vector<unsigned char> &out, svdag_error *error) {
+svdag_result read_whole_file(const std::string &path, std::vector<unsigned char> &out,
+                             svdag_error *error) {
     FILE *f = std::fopen(path.c_str(), "rb");
-    if (!f) return fail(error, SVDAG_ERR_IO, "%s: cannot open: %s", path.c_str(), std::strerror(errno));
+    if (!f)
+        return fail(error, SVDAG_ERR_IO, "%s: cannot open: %s", path.c_str(), std::strerror(errno));
     bool ok = std::fseek(f, 0, SEEK_END) == 0;
     long size = ok ? std::ftell(f) : -1;
     ok = ok && size >= 0 && std::fseek(f, 0, SEEK_SET) == 0;
@@ -50,15 +52,16 @@ svdag_result load_hdr(const std::string &path, uint64_t max_texels, uint32_t *w,
     float *pixels = svdag_sg_hdr_decode(bytes.data(), bytes.size(), max_texels, &width, &height,
                                         &truncated, &reason);
     if (!pixels && truncated)
-        return fail(error, SVDAG_ERR_TRUNCATED, "%s: the Radiance image ends before its texels (%s)", path.c_str(),
-                    reason);
+        return fail(error, SVDAG_ERR_TRUNCATED,
+                    "%s: the Radiance image ends before its texels (%s)", path.c_str(), reason);
     if (!pixels)
-        return fail(error, SVDAG_ERR_MALFORMED, "%s: not a readable Radiance .hdr image: %s", path.c_str(),
-                    reason);
+        return fail(error, SVDAG_ERR_MALFORMED, "%s: not a readable Radiance .hdr image: %s",
+                    path.c_str(), reason);
     if (truncated) {
         svdag_sg_hdr_free(pixels);
-        return fail(error, SVDAG_ERR_TRUNCATED, "%s: the Radiance image ends before its %d x %d texels",
-                    path.c_str(), width, height);
+        return fail(error, SVDAG_ERR_TRUNCATED,
+                    "%s: the Radiance image ends before its %d x %d texels", path.c_str(), width,
+                    height);
     }
     *w = uint32_t(width);
     *h = uint32_t(height);
@@ -72,7 +75,8 @@ svdag_result load_exr(const std::string &path, uint64_t max_texels, uint32_t *w,
     // OpenEXR reports a missing file as an exception like any other; say
     // what it is first.
     FILE *f = std::fopen(path.c_str(), "rb");
-    if (!f) return fail(error, SVDAG_ERR_IO, "%s: cannot open: %s", path.c_str(), std::strerror(errno));
+    if (!f)
+        return fail(error, SVDAG_ERR_IO, "%s: cannot open: %s", path.c_str(), std::strerror(errno));
     std::fclose(f);
     try {
         // RgbaInputFile reads scanline and tiled files (level 0 of a
@@ -83,8 +87,9 @@ svdag_result load_exr(const std::string &path, uint64_t max_texels, uint32_t *w,
         if (width <= 0 || height <= 0)
             return fail(error, SVDAG_ERR_MALFORMED, "%s: empty data window", path.c_str());
         if (uint64_t(width) * uint64_t(height) > max_texels)
-            return fail(error, SVDAG_ERR_LIMIT_EXCEEDED, "%s: %lld x %lld texels, above the limit of %llu",
-                        path.c_str(), (long long)width, (long long)height, (unsigned long long)max_texels);
+            return fail(error, SVDAG_ERR_LIMIT_EXCEEDED,
+                        "%s: %lld x %lld texels, above the limit of %llu", path.c_str(),
+                        (long long)width, (long long)height, (unsigned long long)max_texels);
         Imf::Array2D<Imf::Rgba> pixels(height, width);
         file.setFrameBuffer(&pixels[0][0] - dw.min.x - dw.min.y * width, 1, size_t(width));
         file.readPixels(dw.min.y, dw.max.y);
@@ -102,7 +107,8 @@ svdag_result load_exr(const std::string &path, uint64_t max_texels, uint32_t *w,
     } catch (const std::bad_alloc &) {
         return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "%s: out of memory", path.c_str());
     } catch (const std::exception &e) {
-        return fail(error, SVDAG_ERR_MALFORMED, "%s: not a readable OpenEXR image: %s", path.c_str(), e.what());
+        return fail(error, SVDAG_ERR_MALFORMED, "%s: not a readable OpenEXR image: %s",
+                    path.c_str(), e.what());
     }
     return SVDAG_OK;
 }
@@ -112,13 +118,15 @@ size_t find_interval(const float *cdf, size_t n, float x) {
     size_t lo = 0, hi = n - 1;
     while (lo < hi) {
         size_t mid = (lo + hi) / 2;
-        if (cdf[mid] <= x) lo = mid + 1;
-        else hi = mid;
+        if (cdf[mid] <= x)
+            lo = mid + 1;
+        else
+            hi = mid;
     }
     return lo;
 }
 
-}  // namespace
+} // namespace
 
 svdag_result EnvMap::load(const std::string &path, float rotation_degrees, float intensity,
                           uint64_t max_texels, svdag_error *error) {
@@ -137,11 +145,13 @@ svdag_result EnvMap::load(const std::string &path, float rotation_degrees, float
     if (r) return r;
     if (w != 2 * h)
         return fail(error, SVDAG_ERR_INVALID_ARGUMENT,
-                    "%s: %u x %u is not an equirectangular (2:1 latitude-longitude) map", path.c_str(), w, h);
+                    "%s: %u x %u is not an equirectangular (2:1 latitude-longitude) map",
+                    path.c_str(), w, h);
     // Non-finite texels mean a damaged file; stop here rather than bake NaN.
     for (size_t i = 0; i < rgb.size(); i++) {
         if (!std::isfinite(rgb[i]))
-            return fail(error, SVDAG_ERR_MALFORMED, "%s: texel %zu has a non-finite value", path.c_str(), i / 3);
+            return fail(error, SVDAG_ERR_MALFORMED, "%s: texel %zu has a non-finite value",
+                        path.c_str(), i / 3);
         rgb[i] *= intensity > 0 ? intensity : 1.0f;
     }
     svdag_result s = set(w, h, std::move(rgb), rotation_degrees, error);
@@ -149,8 +159,8 @@ svdag_result EnvMap::load(const std::string &path, float rotation_degrees, float
     return SVDAG_OK;
 }
 
-svdag_result EnvMap::set(uint32_t width, uint32_t height, std::vector<float> rgb, float rotation_degrees,
-                         svdag_error *error) {
+svdag_result EnvMap::set(uint32_t width, uint32_t height, std::vector<float> rgb,
+                         float rotation_degrees, svdag_error *error) {
     if (width < 2 || height < 1 || rgb.size() != size_t(width) * height * 3)
         return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "bad environment map size");
     width_ = width;
@@ -180,7 +190,8 @@ svdag_result EnvMap::finish(svdag_error *error) {
     }
     mean_ = Vec3(float(sum[0] / weight), float(sum[1] / weight), float(sum[2] / weight));
     if (!(max_luminance_ > 0))
-        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "the environment map is black: it lights nothing");
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT,
+                    "the environment map is black: it lights nothing");
     build_sampling();
     return SVDAG_OK;
 }
@@ -265,7 +276,8 @@ Vec3 EnvMap::sample(float u1, float u2, Vec3 *out_radiance, float *out_pdf) cons
 float EnvMap::pdf(Vec3 d) const {
     float u, v;
     texel_of(d, &u, &v);
-    uint32_t x = std::min(uint32_t(u * width_), width_ - 1), y = std::min(uint32_t(v * height_), height_ - 1);
+    uint32_t x = std::min(uint32_t(u * width_), width_ - 1),
+             y = std::min(uint32_t(v * height_), height_ - 1);
     const float *row = &col_cdf_[size_t(y) * width_];
     float w = row[x] - (x ? row[x - 1] : 0.0f);
     float sin_theta = std::sin((float(y) + 0.5f) / height_ * kPi);
@@ -301,7 +313,9 @@ void EnvMap::build_preconvolved() const {
                     }
                 }
                 size_t i = size_t(y) * sw + x;
-                src_rad[i] = wsum > 0 ? Vec3(float(acc[0] / wsum), float(acc[1] / wsum), float(acc[2] / wsum)) : Vec3();
+                src_rad[i] = wsum > 0 ? Vec3(float(acc[0] / wsum), float(acc[1] / wsum),
+                                             float(acc[2] / wsum))
+                                      : Vec3();
                 float v = (float(y) + 0.5f) / sh;
                 src_dir[i] = direction_of((float(x) + 0.5f) / sw, v);
                 src_area[i] = std::sin(v * kPi);
@@ -317,7 +331,7 @@ void EnvMap::build_preconvolved() const {
                 double acc[3] = {0, 0, 0}, wsum = 0;
                 for (size_t i = 0; i < src_dir.size(); i++) {
                     float e = s * (dot(src_dir[i], d) - 1.0f);
-                    if (e < -17.0f) continue;  // weight below 4e-8
+                    if (e < -17.0f) continue; // weight below 4e-8
                     float k = std::exp(e) * src_area[i];
                     acc[0] += k * src_rad[i].x;
                     acc[1] += k * src_rad[i].y;
@@ -360,4 +374,4 @@ Vec3 EnvMap::preconvolved(Vec3 d, float sharpness) const {
     return bilinear(conv_[l0]) * (1 - t) + bilinear(conv_[l1]) * t;
 }
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

@@ -19,13 +19,13 @@
 namespace svdag_sg_impl {
 
 class EnvMap {
-public:
+  public:
     // Loads path; the extension picks the reader (.hdr, .pic, .exr).
     svdag_result load(const std::string &path, float rotation_degrees, float intensity,
                       uint64_t max_texels, svdag_error *error);
     // From memory (tests): width x height x 3 linear floats.
-    svdag_result set(uint32_t width, uint32_t height, std::vector<float> rgb, float rotation_degrees,
-                     svdag_error *error);
+    svdag_result set(uint32_t width, uint32_t height, std::vector<float> rgb,
+                     float rotation_degrees, svdag_error *error);
 
     uint32_t width() const { return width_; }
     uint32_t height() const { return height_; }
@@ -48,16 +48,16 @@ public:
     static constexpr float kMinSharpness = 1.0f;
     static constexpr float kMaxSharpness = 64.0f;
 
-private:
+  private:
     svdag_result finish(svdag_error *error);
     void texel_of(Vec3 d, float *u, float *v) const;
-    Vec3 direction_of(float u, float v) const;  // u, v in [0, 1]
+    Vec3 direction_of(float u, float v) const; // u, v in [0, 1]
     void build_sampling();
     void build_preconvolved() const;
 
     uint32_t width_ = 0, height_ = 0;
     std::vector<float> rgb_;
-    float rotation_ = 0;        // radians
+    float rotation_ = 0; // radians
     uint32_t clamped_ = 0;
     Vec3 mean_;
     float max_luminance_ = 0;
@@ -66,7 +66,7 @@ private:
     float total_weight_ = 0;
     // Pre-convolved levels: kLevels sharpness values, each a lat-long map
     // whose texels are at most half the kernel's angular width.
-    static constexpr int kLevels = 7;  // sharpness 1, 2, 4, ..., 64
+    static constexpr int kLevels = 7; // sharpness 1, 2, 4, ..., 64
     struct Level {
         uint32_t width = 0, height = 0;
         std::vector<float> rgb;
@@ -76,7 +76,7 @@ private:
     mutable std::once_flag conv_once_;
 };
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl
 
 // The handle of svdag_sg_pipeline.h.
 struct svdag_sg_env {

@@ -27,16 +27,17 @@ using namespace svdag_sg_impl;
 namespace {
 
 double now() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
 }
 
 struct Level {
-    std::vector<uint64_t> codes;        // Morton codes at this level, ascending
-    std::vector<uint32_t> voxels;       // voxels below each node
-    std::vector<uint64_t> parent;       // index of the parent node (level - 1)
-    std::vector<float> data;            // node light fields (empty at the leaf level)
-    std::vector<Vec3> normals;          // mean surface normal of the voxels below
-    const float *leaf_data = nullptr;   // the leaf level's: the light field itself
+    std::vector<uint64_t> codes;      // Morton codes at this level, ascending
+    std::vector<uint32_t> voxels;     // voxels below each node
+    std::vector<uint64_t> parent;     // index of the parent node (level - 1)
+    std::vector<float> data;          // node light fields (empty at the leaf level)
+    std::vector<Vec3> normals;        // mean surface normal of the voxels below
+    const float *leaf_data = nullptr; // the leaf level's: the light field itself
     const float *node(uint64_t i, uint32_t values) const {
         return leaf_data ? leaf_data + size_t(i) * values : &data[size_t(i) * values];
     }
@@ -44,17 +45,20 @@ struct Level {
 
 // Levels 0 (root) .. depth (voxels) of the voxels' octree, with node data
 // built bottom-up: channels values per texel.
-std::vector<Level> build_levels(const svdag_sg_light_field &lf, const float *leaf_data, uint32_t channels) {
+std::vector<Level> build_levels(const svdag_sg_light_field &lf, const float *leaf_data,
+                                uint32_t channels) {
     const uint32_t depth = lf.depth, values = lf.texel_count() * channels;
     std::vector<Level> levels(depth + 1);
     Level &leaf = levels[depth];
     leaf.codes.resize(size_t(lf.voxel_count));
     for (uint64_t v = 0; v < lf.voxel_count; v++)
-        leaf.codes[size_t(v)] = svdag_morton_encode(lf.xyz[v * 3], lf.xyz[v * 3 + 1], lf.xyz[v * 3 + 2]);
+        leaf.codes[size_t(v)] =
+            svdag_morton_encode(lf.xyz[v * 3], lf.xyz[v * 3 + 1], lf.xyz[v * 3 + 2]);
     leaf.voxels.assign(size_t(lf.voxel_count), 1);
     leaf.leaf_data = leaf_data;
     leaf.normals.resize(size_t(lf.voxel_count));
-    for (uint64_t v = 0; v < lf.voxel_count; v++) leaf.normals[size_t(v)] = normalize(Vec3(lf.surfaces[v].normal));
+    for (uint64_t v = 0; v < lf.voxel_count; v++)
+        leaf.normals[size_t(v)] = normalize(Vec3(lf.surfaces[v].normal));
     for (uint32_t l = depth; l-- > 0;) {
         Level &child = levels[l + 1], &node = levels[l];
         child.parent.resize(child.codes.size());
@@ -119,7 +123,8 @@ struct FitContext {
 // The mean of lobe sets (same index = same lobe): axes weighted by the
 // lobes' energies (a lobe that carries nothing barely votes), log
 // sharpness and amplitudes averaged.
-void mean_lobes(const std::vector<const Lobe *> &sets, uint32_t k_count, uint32_t channels, Lobe *out) {
+void mean_lobes(const std::vector<const Lobe *> &sets, uint32_t k_count, uint32_t channels,
+                Lobe *out) {
     for (uint32_t k = 0; k < k_count; k++) {
         Vec3 axis;
         double log_s = 0, amp[3] = {0, 0, 0}, total = 0;
@@ -138,8 +143,8 @@ void mean_lobes(const std::vector<const Lobe *> &sets, uint32_t k_count, uint32_
 }
 
 // Free lobes for every node of every level: lobes[l][node * K + k].
-svdag_result fit_free_consistent(const FitContext &ctx, const std::vector<Level> &levels, const FreeFitter &fitter,
-                                 std::vector<std::vector<Lobe>> &lobes) {
+svdag_result fit_free_consistent(const FitContext &ctx, const std::vector<Level> &levels,
+                                 const FreeFitter &fitter, std::vector<std::vector<Lobe>> &lobes) {
     const svdag_sg_fit_options &o = ctx.o;
     const uint32_t k_count = fitter.settings().lobes, values = ctx.lf.texel_count() * ctx.channels;
     const uint32_t depth = uint32_t(levels.size() - 1);
@@ -166,7 +171,8 @@ svdag_result fit_free_consistent(const FitContext &ctx, const std::vector<Level>
         const size_t count = level.codes.size();
         std::vector<Lobe> current(count * k_count), next(count * k_count);
         for (size_t i = 0; i < count; i++)
-            std::copy_n(&lobes[l - 1][size_t(level.parent[i]) * k_count], k_count, &current[i * k_count]);
+            std::copy_n(&lobes[l - 1][size_t(level.parent[i]) * k_count], k_count,
+                        &current[i * k_count]);
         std::unordered_map<uint64_t, uint32_t> index;
         index.reserve(count * 2);
         for (size_t i = 0; i < count; i++) index[level.codes[i]] = uint32_t(i);
@@ -182,8 +188,10 @@ svdag_result fit_free_consistent(const FitContext &ctx, const std::vector<Level>
                     for (int dx = -1; dx <= 1; dx++) {
                         if (!dx && !dy && !dz) continue;
                         int64_t x = c[0] + dx, y = c[1] + dy, z = c[2] + dz;
-                        if (x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side) continue;
-                        auto it = index.find(svdag_morton_encode(uint32_t(x), uint32_t(y), uint32_t(z)));
+                        if (x < 0 || y < 0 || z < 0 || x >= side || y >= side || z >= side)
+                            continue;
+                        auto it =
+                            index.find(svdag_morton_encode(uint32_t(x), uint32_t(y), uint32_t(z)));
                         if (it != index.end()) neighbours.push_back(it->second);
                     }
             first[i + 1] = uint32_t(neighbours.size());
@@ -198,7 +206,8 @@ svdag_result fit_free_consistent(const FitContext &ctx, const std::vector<Level>
                     ws.weights = w.data();
                     std::vector<const Lobe *> sets;
                     sets.push_back(&lobes[l - 1][size_t(level.parent[i]) * k_count]);
-                    for (uint32_t j = first[i]; j < first[i + 1]; j++) sets.push_back(&current[size_t(neighbours[j]) * k_count]);
+                    for (uint32_t j = first[i]; j < first[i + 1]; j++)
+                        sets.push_back(&current[size_t(neighbours[j]) * k_count]);
                     std::vector<Lobe> target(k_count);
                     mean_lobes(sets, k_count, ctx.channels, target.data());
                     Lobe *mine = &next[i * k_count];
@@ -219,10 +228,12 @@ svdag_result fit_free_consistent(const FitContext &ctx, const std::vector<Level>
     return SVDAG_OK;
 }
 
-void fit_free_independent(const FitContext &ctx, const std::vector<Level> &levels, const FreeFitter &fitter,
-                          uint32_t first_level, std::vector<std::vector<Lobe>> &lobes) {
+void fit_free_independent(const FitContext &ctx, const std::vector<Level> &levels,
+                          const FreeFitter &fitter, uint32_t first_level,
+                          std::vector<std::vector<Lobe>> &lobes) {
     const uint32_t k_count = fitter.settings().lobes, values = ctx.lf.texel_count() * ctx.channels;
-    const uint32_t iterations = (ctx.o.iterations ? ctx.o.iterations : 4) * (ctx.o.sweeps ? ctx.o.sweeps : 3) + 8;
+    const uint32_t iterations =
+        (ctx.o.iterations ? ctx.o.iterations : 4) * (ctx.o.sweeps ? ctx.o.sweeps : 3) + 8;
     lobes.assign(levels.size(), {});
     uint64_t total = 0, base = 0;
     for (uint32_t l = first_level; l < levels.size(); l++) total += levels[l].codes.size();
@@ -240,7 +251,8 @@ void fit_free_independent(const FitContext &ctx, const std::vector<Level> &level
                 const float *y = level.node(i, values);
                 fitter.greedy_init(y, mine, ws);
                 fitter.refine(y, mine, nullptr, 0, iterations, ws);
-                if (fitter.reseed_dead_lobes(y, mine, ws)) fitter.refine(y, mine, nullptr, 0, iterations, ws);
+                if (fitter.reseed_dead_lobes(y, mine, ws))
+                    fitter.refine(y, mine, nullptr, 0, iterations, ws);
                 fitter.sort_by_energy(mine);
             },
             [&](uint64_t done) { ctx.progress(base + done, total); });
@@ -274,8 +286,9 @@ void assign_elements(const std::vector<Level> &levels, svdag_sg_layout layout, s
     for (uint32_t l = 0; l <= depth; l++)
         for (size_t i = 0; i < levels[l].codes.size(); i++)
             keys.push_back({levels[l].codes[i] << (3 * (depth - l)), l, i});
-    std::sort(keys.begin(), keys.end(),
-              [](const Key &a, const Key &b) { return a.code != b.code ? a.code < b.code : a.level < b.level; });
+    std::sort(keys.begin(), keys.end(), [](const Key &a, const Key &b) {
+        return a.code != b.code ? a.code < b.code : a.level < b.level;
+    });
     for (size_t e = 0; e < keys.size(); e++) s.level_elements[keys[e].level][keys[e].node] = e;
     s.element_count = keys.size();
 }
@@ -302,8 +315,8 @@ void store_free(const std::vector<std::vector<Lobe>> &lobes, uint32_t k_count, s
 
 // The sharpness of fixed lobes: the best of a few multiples of K on a
 // voxel subsample (about as wide as the axes are apart, give or take).
-float choose_fixed_sharpness(const FitContext &ctx, const Level &leaf, const float *data, uint32_t channels,
-                             uint32_t k_count) {
+float choose_fixed_sharpness(const FitContext &ctx, const Level &leaf, const float *data,
+                             uint32_t channels, uint32_t k_count) {
     const svdag_sg_light_field &lf = ctx.lf;
     std::vector<float> w;
     const uint32_t texels = lf.texel_count();
@@ -324,7 +337,8 @@ float choose_fixed_sharpness(const FitContext &ctx, const Level &leaf, const flo
                 for (uint32_t c = 0; c < channels; c++) {
                     double m = 0;
                     for (uint32_t k = 0; k < k_count; k++)
-                        m += amp[k * channels + c] * std::exp(sharp * (dot(fitter.axes()[k], d) - 1.0f));
+                        m += amp[k * channels + c] *
+                             std::exp(sharp * (dot(fitter.axes()[k], d) - 1.0f));
                     double r = m - y[t * channels + c];
                     err += w[t] * r * r;
                 }
@@ -338,12 +352,13 @@ float choose_fixed_sharpness(const FitContext &ctx, const Level &leaf, const flo
     return best_s;
 }
 
-svdag_result fit_stream(const FitContext &ctx, svdag_sg_semantic semantic, svdag_sg_basis basis, uint32_t count,
-                        std::unique_ptr<svdag_sg_stream> &out, svdag_error *error) {
+svdag_result fit_stream(const FitContext &ctx, svdag_sg_semantic semantic, svdag_sg_basis basis,
+                        uint32_t count, std::unique_ptr<svdag_sg_stream> &out, svdag_error *error) {
     const svdag_sg_light_field &lf = ctx.lf;
     const svdag_sg_fit_options &o = ctx.o;
     const uint32_t channels = ctx.channels, texels = lf.texel_count(), values = texels * channels;
-    const float *data = semantic == SVDAG_SG_SEMANTIC_VISIBILITY ? lf.visibility.data() : lf.radiance.data();
+    const float *data =
+        semantic == SVDAG_SG_SEMANTIC_VISIBILITY ? lf.visibility.data() : lf.radiance.data();
     std::unique_ptr<svdag_sg_stream> s(new svdag_sg_stream);
     s->semantic = semantic;
     s->basis = basis;
@@ -357,8 +372,10 @@ svdag_result fit_stream(const FitContext &ctx, svdag_sg_semantic semantic, svdag
     const uint32_t first_level = o.layout == SVDAG_SG_LAYOUT_LOD ? 0 : depth;
     if (basis == SVDAG_SG_BASIS_FREE) {
         s->lobe_count = s->coefficient_count = count;
-        s->encoding = channels == 1 ? SVDAG_SG_ENCODING_MONO8 : (o.encoding ? o.encoding : SVDAG_SG_ENCODING_RGB8);
-        if (channels == 3 && s->encoding != SVDAG_SG_ENCODING_RGB8 && s->encoding != SVDAG_SG_ENCODING_RGB12)
+        s->encoding = channels == 1 ? SVDAG_SG_ENCODING_MONO8
+                                    : (o.encoding ? o.encoding : SVDAG_SG_ENCODING_RGB8);
+        if (channels == 3 && s->encoding != SVDAG_SG_ENCODING_RGB8 &&
+            s->encoding != SVDAG_SG_ENCODING_RGB12)
             return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "unknown lobe encoding %u", s->encoding);
         FreeFitSettings fs;
         fs.lobes = count;
@@ -368,8 +385,10 @@ svdag_result fit_stream(const FitContext &ctx, svdag_sg_semantic semantic, svdag
         fs.max_sharpness = std::max(8.0f, float(lf.directions) * float(lf.directions) / kPi);
         FreeFitter fitter(lf.oct, fs);
         std::vector<std::vector<Lobe>> lobes;
-        if (o.ordering == SVDAG_SG_ORDER_INDEPENDENT) fit_free_independent(ctx, levels, fitter, first_level, lobes);
-        else fit_free_consistent(ctx, levels, fitter, lobes);
+        if (o.ordering == SVDAG_SG_ORDER_INDEPENDENT)
+            fit_free_independent(ctx, levels, fitter, first_level, lobes);
+        else
+            fit_free_consistent(ctx, levels, fitter, lobes);
         store_free(lobes, count, *s);
     } else {
         const bool fixed = basis == SVDAG_SG_BASIS_FIXED;
@@ -381,7 +400,8 @@ svdag_result fit_stream(const FitContext &ctx, svdag_sg_semantic semantic, svdag
         if (fixed) {
             s->fixed_sharpness = choose_fixed_sharpness(ctx, levels[depth], data, channels, count);
             ff.reset(new FixedFitter(lf.oct, count, s->fixed_sharpness, channels));
-            for (const Vec3 &a : ff->axes()) s->fixed_axes.insert(s->fixed_axes.end(), {a.x, a.y, a.z});
+            for (const Vec3 &a : ff->axes())
+                s->fixed_axes.insert(s->fixed_axes.end(), {a.x, a.y, a.z});
         } else {
             sf.reset(new ShFitter(lf.oct, count, channels));
         }
@@ -397,11 +417,14 @@ svdag_result fit_stream(const FitContext &ctx, svdag_sg_semantic semantic, svdag
                     float v[64 * 3];
                     thread_local std::vector<float> w;
                     ctx.weights(level.normals[i], w);
-                    if (fixed) ff->fit(level.node(i, values), v, w.data());
-                    else sf->fit(level.node(i, values), v, w.data());
+                    if (fixed)
+                        ff->fit(level.node(i, values), v, w.data());
+                    else
+                        sf->fit(level.node(i, values), v, w.data());
                     float *p = &s->params[size_t(s->level_elements[l][i]) * 3 * n];
                     for (uint32_t k = 0; k < n; k++)
-                        for (uint32_t c = 0; c < 3; c++) p[k * 3 + c] = v[k * channels + (channels == 1 ? 0 : c)];
+                        for (uint32_t c = 0; c < 3; c++)
+                            p[k * 3 + c] = v[k * channels + (channels == 1 ? 0 : c)];
                 },
                 [&](uint64_t done) { ctx.progress(base + done, total); });
             base += level.codes.size();
@@ -412,9 +435,10 @@ svdag_result fit_stream(const FitContext &ctx, svdag_sg_semantic semantic, svdag
     return SVDAG_OK;
 }
 
-}  // namespace
+} // namespace
 
-extern "C" svdag_result svdag_sg_fit(const svdag_sg_light_field *lf, const svdag_sg_fit_options *options,
+extern "C" svdag_result svdag_sg_fit(const svdag_sg_light_field *lf,
+                                     const svdag_sg_fit_options *options,
                                      svdag_sg_stream **out_stream, svdag_sg_stream **out_visibility,
                                      svdag_sg_fit_stats *out_stats, svdag_error *error) {
     if (!lf || !out_stream) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
@@ -426,25 +450,28 @@ extern "C" svdag_result svdag_sg_fit(const svdag_sg_light_field *lf, const svdag
     switch (o.basis) {
     case SVDAG_SG_BASIS_FREE:
         if (!count) count = 8;
-        if (count > 16) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%u free lobes: at most 16", count);
+        if (count > 16)
+            return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%u free lobes: at most 16", count);
         break;
     case SVDAG_SG_BASIS_FIXED:
         if (!count) count = 16;
-        if (count > 64) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%u fixed lobes: at most 64", count);
+        if (count > 64)
+            return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%u fixed lobes: at most 64", count);
         break;
     case SVDAG_SG_BASIS_SH:
         if (!count) count = 2;
-        if (count > 3) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "SH degree %u: at most 3", count);
+        if (count > 3)
+            return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "SH degree %u: at most 3", count);
         break;
-    default:
-        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "unknown basis %d", int(o.basis));
+    default: return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "unknown basis %d", int(o.basis));
     }
     if (o.layout != SVDAG_SG_LAYOUT_LEAF && o.layout != SVDAG_SG_LAYOUT_LOD)
         return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "unknown layout %d", int(o.layout));
     if (o.ordering != SVDAG_SG_ORDER_CONSISTENT && o.ordering != SVDAG_SG_ORDER_INDEPENDENT)
         return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "unknown ordering %d", int(o.ordering));
     if (o.visibility_lobe_count > 16)
-        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%u visibility lobes: at most 16", o.visibility_lobe_count);
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%u visibility lobes: at most 16",
+                    o.visibility_lobe_count);
     if (!(o.below_surface_weight >= 0) || o.below_surface_weight > 1)
         return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "below_surface_weight outside 0..1");
     if (o.visibility_lobe_count && lf->visibility.empty())
@@ -457,8 +484,8 @@ extern "C" svdag_result svdag_sg_fit(const svdag_sg_light_field *lf, const svdag
         if (r) return r;
         if (o.visibility_lobe_count) {
             FitContext vctx{o, *lf, 1, "fit visibility"};
-            r = fit_stream(vctx, SVDAG_SG_SEMANTIC_VISIBILITY, SVDAG_SG_BASIS_FREE, o.visibility_lobe_count, visibility,
-                           error);
+            r = fit_stream(vctx, SVDAG_SG_SEMANTIC_VISIBILITY, SVDAG_SG_BASIS_FREE,
+                           o.visibility_lobe_count, visibility, error);
             if (r) return r;
         }
     } catch (const std::bad_alloc &) {

@@ -18,18 +18,21 @@ std::vector<Vec3> FixedFitter::fibonacci_axes(uint32_t count) {
 }
 
 FixedFitter::FixedFitter(const OctMap &oct, uint32_t lobes, float sharpness, uint32_t channels)
-    : oct_(oct), lobes_(lobes), channels_(channels), sharpness_(sharpness), axes_(fibonacci_axes(lobes)) {
+    : oct_(oct), lobes_(lobes), channels_(channels), sharpness_(sharpness),
+      axes_(fibonacci_axes(lobes)) {
     uint32_t texels = oct.texel_count();
     g_.resize(size_t(lobes) * texels);
     for (uint32_t k = 0; k < lobes; k++)
         for (uint32_t d = 0; d < texels; d++)
-            g_[size_t(k) * texels + d] = std::exp(sharpness * (dot(axes_[k], oct.direction(d)) - 1.0f));
+            g_[size_t(k) * texels + d] =
+                std::exp(sharpness * (dot(axes_[k], oct.direction(d)) - 1.0f));
     gram_.assign(size_t(lobes) * lobes, 0.0);
     for (uint32_t k = 0; k < lobes; k++)
         for (uint32_t l = 0; l < lobes; l++) {
             double s = 0;
             for (uint32_t d = 0; d < texels; d++)
-                s += double(oct.solid_angle(d)) * g_[size_t(k) * texels + d] * g_[size_t(l) * texels + d];
+                s += double(oct.solid_angle(d)) * g_[size_t(k) * texels + d] *
+                     g_[size_t(l) * texels + d];
             gram_[k * lobes + l] = s;
         }
     for (uint32_t k = 0; k < lobes; k++) gram_[k * lobes + k] *= 1.0 + 1e-9;
@@ -45,17 +48,21 @@ void FixedFitter::fit(const float *y, float *amplitudes, const float *weights) c
             for (uint32_t l = k; l < lobes_; l++) {
                 double s = 0;
                 for (uint32_t d = 0; d < texels; d++)
-                    s += double(weights[d]) * g_[size_t(k) * texels + d] * g_[size_t(l) * texels + d];
+                    s += double(weights[d]) * g_[size_t(k) * texels + d] *
+                         g_[size_t(l) * texels + d];
                 own_gram[k * lobes_ + l] = own_gram[l * lobes_ + k] = s;
             }
-        for (uint32_t k = 0; k < lobes_; k++) own_gram[k * lobes_ + k] = own_gram[k * lobes_ + k] * (1.0 + 1e-9) + 1e-30;
+        for (uint32_t k = 0; k < lobes_; k++)
+            own_gram[k * lobes_ + k] = own_gram[k * lobes_ + k] * (1.0 + 1e-9) + 1e-30;
         gram = &own_gram;
     }
     std::vector<double> rhs(size_t(lobes_) * channels_, 0.0);
     for (uint32_t k = 0; k < lobes_; k++)
         for (uint32_t d = 0; d < texels; d++) {
-            double gw = double(weights ? weights[d] : oct_.solid_angle(d)) * g_[size_t(k) * texels + d];
-            for (uint32_t c = 0; c < channels_; c++) rhs[k * channels_ + c] += gw * y[d * channels_ + c];
+            double gw =
+                double(weights ? weights[d] : oct_.solid_angle(d)) * g_[size_t(k) * texels + d];
+            for (uint32_t c = 0; c < channels_; c++)
+                rhs[k * channels_ + c] += gw * y[d * channels_ + c];
         }
     // Non-negative least squares by projected Gauss-Seidel from zero.
     for (uint32_t c = 0; c < channels_; c++) {
@@ -106,15 +113,15 @@ namespace {
 
 // The Cholesky factor (lower, in place) of the weighted Gram matrix of n
 // basis functions sampled at the texels.
-void weighted_gram_cholesky(const std::vector<float> &basis, uint32_t n, uint32_t texels, const float *weights,
-                            const OctMap &oct, std::vector<double> &chol) {
+void weighted_gram_cholesky(const std::vector<float> &basis, uint32_t n, uint32_t texels,
+                            const float *weights, const OctMap &oct, std::vector<double> &chol) {
     chol.assign(size_t(n) * n, 0.0);
     for (uint32_t i = 0; i < n; i++)
         for (uint32_t j = 0; j <= i; j++) {
             double s = 0;
             for (uint32_t d = 0; d < texels; d++)
-                s += double(weights ? weights[d] : oct.solid_angle(d)) * basis[size_t(i) * texels + d] *
-                     basis[size_t(j) * texels + d];
+                s += double(weights ? weights[d] : oct.solid_angle(d)) *
+                     basis[size_t(i) * texels + d] * basis[size_t(j) * texels + d];
             chol[i * n + j] = chol[j * n + i] = s + (i == j ? 1e-9 : 0.0);
         }
     for (uint32_t j = 0; j < n; j++) {
@@ -130,7 +137,7 @@ void weighted_gram_cholesky(const std::vector<float> &basis, uint32_t n, uint32_
     }
 }
 
-}  // namespace
+} // namespace
 
 ShFitter::ShFitter(const OctMap &oct, uint32_t degree, uint32_t channels)
     : oct_(oct), degree_(degree), n_(sh_count(degree)), channels_(channels) {
@@ -157,8 +164,8 @@ void ShFitter::fit(const float *y, float *coefficients, const float *weights) co
         std::vector<double> b(n_, 0.0);
         for (uint32_t i = 0; i < n_; i++)
             for (uint32_t d = 0; d < texels; d++)
-                b[i] += double(weights ? weights[d] : oct_.solid_angle(d)) * basis_[size_t(i) * texels + d] *
-                        y[d * channels_ + c];
+                b[i] += double(weights ? weights[d] : oct_.solid_angle(d)) *
+                        basis_[size_t(i) * texels + d] * y[d * channels_ + c];
         const std::vector<double> &L = *chol;
         for (uint32_t i = 0; i < n_; i++) {
             double s = b[i];
@@ -174,4 +181,4 @@ void ShFitter::fit(const float *y, float *coefficients, const float *weights) co
     }
 }
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

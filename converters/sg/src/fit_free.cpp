@@ -40,7 +40,7 @@ inline double target_amplitude(const Lobe *target, uint32_t k, uint32_t c) {
     return target ? double(target[k].amplitude[c]) : 0.0;
 }
 
-}  // namespace
+} // namespace
 
 FreeFitter::FreeFitter(const OctMap &oct, const FreeFitSettings &settings)
     : oct_(oct), s_(settings), texels_(oct.texel_count()) {}
@@ -48,7 +48,8 @@ FreeFitter::FreeFitter(const OctMap &oct, const FreeFitSettings &settings)
 double FreeFitter::energy(const float *y, const FitWorkspace &ws) const {
     double e = 0;
     for (uint32_t d = 0; d < texels_; d++)
-        for (uint32_t c = 0; c < s_.channels; c++) e += double(weight(ws, d)) * y[d * s_.channels + c] * y[d * s_.channels + c];
+        for (uint32_t c = 0; c < s_.channels; c++)
+            e += double(weight(ws, d)) * y[d * s_.channels + c] * y[d * s_.channels + c];
     return e;
 }
 
@@ -66,13 +67,15 @@ double FreeFitter::error(const float *y, const Lobe *lobes, FitWorkspace &ws) co
     return error_from_values(y, lobes, ws);
 }
 
-double FreeFitter::error_from_values(const float *y, const Lobe *lobes, const FitWorkspace &ws) const {
+double FreeFitter::error_from_values(const float *y, const Lobe *lobes,
+                                     const FitWorkspace &ws) const {
     double e = 0;
     const uint32_t ch = s_.channels;
     for (uint32_t d = 0; d < texels_; d++) {
         for (uint32_t c = 0; c < ch; c++) {
             float m = 0;
-            for (uint32_t k = 0; k < s_.lobes; k++) m += lobes[k].amplitude[c] * ws.g[size_t(k) * texels_ + d];
+            for (uint32_t k = 0; k < s_.lobes; k++)
+                m += lobes[k].amplitude[c] * ws.g[size_t(k) * texels_ + d];
             float r = m - y[d * ch + c];
             e += double(weight(ws, d)) * r * r;
         }
@@ -93,8 +96,9 @@ void FreeFitter::solve_amplitudes(const float *y, Lobe *lobes, const Lobe *targe
         double w = weight(ws, d);
         for (uint32_t k = 0; k < k_count; k++) {
             double gk = w * ws.g[size_t(k) * texels_ + d];
-            if (gk < 1e-9 * w) continue;  // the lobe does not reach this texel
-            for (uint32_t l = k; l < k_count; l++) ws.gram[k * k_count + l] += gk * ws.g[size_t(l) * texels_ + d];
+            if (gk < 1e-9 * w) continue; // the lobe does not reach this texel
+            for (uint32_t l = k; l < k_count; l++)
+                ws.gram[k * k_count + l] += gk * ws.g[size_t(l) * texels_ + d];
             for (uint32_t c = 0; c < ch; c++) ws.rhs[k * ch + c] += gk * y[d * ch + c];
         }
     }
@@ -106,7 +110,8 @@ void FreeFitter::solve_amplitudes(const float *y, Lobe *lobes, const Lobe *targe
         double ridge = 1e-9 * gkk + 1e-30;
         double pull = target && beta > 0 ? double(beta) * gkk : 0.0;
         ws.gram[k * k_count + k] += ridge + pull;
-        for (uint32_t c = 0; c < ch; c++) ws.rhs[k * ch + c] += pull * target_amplitude(target, k, c);
+        for (uint32_t c = 0; c < ch; c++)
+            ws.rhs[k * ch + c] += pull * target_amplitude(target, k, c);
     }
     for (uint32_t c = 0; c < ch; c++) {
         for (int sweep = 0; sweep < 40; sweep++) {
@@ -127,8 +132,8 @@ void FreeFitter::solve_amplitudes(const float *y, Lobe *lobes, const Lobe *targe
         for (uint32_t c = ch; c < 3; c++) lobes[k].amplitude[c] = lobes[k].amplitude[0];
 }
 
-double FreeFitter::objective(const float *y, const Lobe *lobes, const Lobe *target, float beta, double e0,
-                             FitWorkspace &ws) const {
+double FreeFitter::objective(const float *y, const Lobe *lobes, const Lobe *target, float beta,
+                             double e0, FitWorkspace &ws) const {
     // ws.g holds the lobes' values (the callers computed them).
     double e = error_from_values(y, lobes, ws) / e0;
     if (target && beta > 0) {
@@ -141,8 +146,8 @@ double FreeFitter::objective(const float *y, const Lobe *lobes, const Lobe *targ
     return e;
 }
 
-double FreeFitter::refine(const float *y, Lobe *lobes, const Lobe *target, float beta, uint32_t iterations,
-                          FitWorkspace &ws) const {
+double FreeFitter::refine(const float *y, Lobe *lobes, const Lobe *target, float beta,
+                          uint32_t iterations, FitWorkspace &ws) const {
     const uint32_t k_count = s_.lobes, ch = s_.channels, np = 3 * k_count;
     double e0 = std::max(energy(y, ws), 1e-30);
     lobe_values(lobes, ws);
@@ -165,7 +170,8 @@ double FreeFitter::refine(const float *y, Lobe *lobes, const Lobe *target, float
         for (uint32_t k = 0; k < k_count; k++)
             for (uint32_t l = 0; l < k_count; l++) {
                 double s = 0;
-                for (uint32_t c = 0; c < ch; c++) s += double(lobes[k].amplitude[c]) * lobes[l].amplitude[c];
+                for (uint32_t c = 0; c < ch; c++)
+                    s += double(lobes[k].amplitude[c]) * lobes[l].amplitude[c];
                 mm[k * k_count + l] = s;
             }
         for (uint32_t d = 0; d < texels_; d++) {
@@ -191,7 +197,8 @@ double FreeFitter::refine(const float *y, Lobe *lobes, const Lobe *target, float
                 q[3 * k + 1] = gv * dot(v, t2[k]);
                 q[3 * k + 2] = gv * (dot(v, lobes[k].axis) - 1.0f);
                 double rk = 0;
-                for (uint32_t c = 0; c < ch; c++) rk += double(lobes[k].amplitude[c]) * ws.residual[c];
+                for (uint32_t c = 0; c < ch; c++)
+                    rk += double(lobes[k].amplitude[c]) * ws.residual[c];
                 for (uint32_t i = 0; i < 3; i++) ws.grad[3 * k + i] += w * q[3 * k + i] * rk;
             }
             for (uint32_t a = 0; a < n_active; a++) {
@@ -250,7 +257,9 @@ double FreeFitter::refine(const float *y, Lobe *lobes, const Lobe *target, float
                 float db = float(std::max(-0.5, std::min(0.5, ws.delta[3 * k + 1])));
                 float ds = float(std::max(-1.0, std::min(1.0, ws.delta[3 * k + 2])));
                 l.axis = normalize(lobes[k].axis + t1[k] * da + t2[k] * db);
-                l.sharpness = std::min(std::max(lobes[k].sharpness * std::exp(ds), s_.min_sharpness), s_.max_sharpness);
+                l.sharpness =
+                    std::min(std::max(lobes[k].sharpness * std::exp(ds), s_.min_sharpness),
+                             s_.max_sharpness);
             }
             lobe_values(ws.trial.data(), ws);
             solve_amplitudes(y, ws.trial.data(), target, beta, ws);
@@ -282,7 +291,8 @@ void FreeFitter::greedy_init(const float *y, Lobe *lobes, FitWorkspace &ws) cons
         float best = -1;
         for (uint32_t d = 0; d < texels_; d++) {
             // Brightest where it matters: scaled by the texel's importance.
-            float l = (ch == 1 ? residual[d] : luminance(Vec3(&residual[d * 3]))) * weight(ws, d) / oct_.solid_angle(d);
+            float l = (ch == 1 ? residual[d] : luminance(Vec3(&residual[d * 3]))) * weight(ws, d) /
+                      oct_.solid_angle(d);
             if (l > best) {
                 best = l;
                 best_d = d;
@@ -302,9 +312,10 @@ void FreeFitter::greedy_init(const float *y, Lobe *lobes, FitWorkspace &ws) cons
                 for (uint32_t c = 0; c < ch; c++) gy[c] += w * g * residual[d * ch + c];
             }
             float amp[3];
-            for (uint32_t c = 0; c < 3; c++) amp[c] = c < ch && gg > 0 ? float(std::max(0.0, gy[c] / gg)) : 0.0f;
+            for (uint32_t c = 0; c < 3; c++)
+                amp[c] = c < ch && gg > 0 ? float(std::max(0.0, gy[c] / gg)) : 0.0f;
             double err = 0;
-            for (uint32_t c = 0; c < ch; c++) err -= amp[c] * gy[c];  // drop of the squared error
+            for (uint32_t c = 0; c < ch; c++) err -= amp[c] * gy[c]; // drop of the squared error
             if (err < best_err) {
                 best_err = err;
                 lobe.sharpness = sharp;
@@ -326,7 +337,7 @@ bool FreeFitter::reseed_dead_lobes(const float *y, Lobe *lobes, FitWorkspace &ws
     double e0 = energy(y, ws);
     if (!(e0 > 0)) return false;
     double err = error(y, lobes, ws);
-    if (err < 1e-3 * e0) return false;  // a good fit has no lobe to spare
+    if (err < 1e-3 * e0) return false; // a good fit has no lobe to spare
     double total = 0;
     for (uint32_t k = 0; k < k_count; k++) total += lobe_energy(lobes[k], ch);
     // The weakest lobe, if it carries almost nothing.
@@ -347,7 +358,8 @@ bool FreeFitter::reseed_dead_lobes(const float *y, Lobe *lobes, FitWorkspace &ws
         float r[3] = {0, 0, 0};
         for (uint32_t c = 0; c < ch; c++) {
             float m = 0;
-            for (uint32_t k = 0; k < k_count; k++) m += lobes[k].amplitude[c] * ws.g[size_t(k) * texels_ + d];
+            for (uint32_t k = 0; k < k_count; k++)
+                m += lobes[k].amplitude[c] * ws.g[size_t(k) * texels_ + d];
             r[c] = y[d * ch + c] - m;
         }
         float l = (ch == 1 ? r[0] : luminance(Vec3(r))) * weight(ws, d) / oct_.solid_angle(d);
@@ -366,8 +378,9 @@ bool FreeFitter::reseed_dead_lobes(const float *y, Lobe *lobes, FitWorkspace &ws
 
 void FreeFitter::sort_by_energy(Lobe *lobes) const {
     const uint32_t ch = s_.channels;
-    std::stable_sort(lobes, lobes + s_.lobes,
-                     [ch](const Lobe &a, const Lobe &b) { return lobe_energy(a, ch) > lobe_energy(b, ch); });
+    std::stable_sort(lobes, lobes + s_.lobes, [ch](const Lobe &a, const Lobe &b) {
+        return lobe_energy(a, ch) > lobe_energy(b, ch);
+    });
 }
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

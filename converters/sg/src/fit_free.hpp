@@ -32,7 +32,7 @@ inline float fast_exp_negative(float x) {
     if (!(x > -87.0f)) return 0.0f;
     float t = x * 1.44269504088896341f;
     float fi = std::floor(t);
-    float f = t - fi;  // [0, 1)
+    float f = t - fi; // [0, 1)
     float p = 1.53533e-4f;
     p = p * f + 1.33989e-3f;
     p = p * f + 9.61844e-3f;
@@ -71,9 +71,9 @@ struct FitWorkspace {
     // Texel weights of the node being fitted (solid angle times the
     // importance of the direction); NULL: the solid angles.
     const float *weights = nullptr;
-    std::vector<float> g;      // K x texels lobe values
-    std::vector<double> gram;  // K x K
-    std::vector<double> rhs;   // K x channels
+    std::vector<float> g;     // K x texels lobe values
+    std::vector<double> gram; // K x K
+    std::vector<double> rhs;  // K x channels
     std::vector<double> h, grad, delta;
     std::vector<float> hf;
     std::vector<float> residual;
@@ -81,7 +81,7 @@ struct FitWorkspace {
 };
 
 class FreeFitter {
-public:
+  public:
     FreeFitter(const OctMap &oct, const FreeFitSettings &settings);
 
     // Data energy sum_d w_d sum_c y^2 (the normalization of every error).
@@ -95,7 +95,8 @@ public:
     void greedy_init(const float *y, Lobe *lobes, FitWorkspace &ws) const;
     // Amplitudes for the current axes and sharpnesses (NNLS), pulled toward
     // target amplitudes with weight beta when target is given.
-    void solve_amplitudes(const float *y, Lobe *lobes, const Lobe *target, float beta, FitWorkspace &ws) const;
+    void solve_amplitudes(const float *y, Lobe *lobes, const Lobe *target, float beta,
+                          FitWorkspace &ws) const;
     // Levenberg-Marquardt on axes and sharpnesses (amplitudes re-solved at
     // every step); returns the final squared error. target/beta: penalty
     // beta * energy * sum_k (|u_k - t_k|^2 + (log s_k - log t_k)^2).
@@ -109,8 +110,10 @@ public:
 
     const FreeFitSettings &settings() const { return s_; }
 
-private:
-    float weight(const FitWorkspace &ws, uint32_t d) const { return ws.weights ? ws.weights[d] : oct_.solid_angle(d); }
+  private:
+    float weight(const FitWorkspace &ws, uint32_t d) const {
+        return ws.weights ? ws.weights[d] : oct_.solid_angle(d);
+    }
     void lobe_values(const Lobe *lobes, FitWorkspace &ws) const;
     double objective(const float *y, const Lobe *lobes, const Lobe *target, float beta, double e0,
                      FitWorkspace &ws) const;
@@ -119,4 +122,4 @@ private:
     uint32_t texels_;
 };
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

@@ -16,17 +16,19 @@
 
 using namespace svdag_sg_impl;
 
-extern "C" svdag_result svdag_sg_image_write_exr(const char *path, const float *rgba, uint32_t width,
-                                                 uint32_t height, svdag_error *error) {
-    if (!path || !rgba || !width || !height) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "bad image");
+extern "C" svdag_result svdag_sg_image_write_exr(const char *path, const float *rgba,
+                                                 uint32_t width, uint32_t height,
+                                                 svdag_error *error) {
+    if (!path || !rgba || !width || !height)
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "bad image");
     std::string tmp = std::string(path) + ".tmp-" + std::to_string(uint64_t(getpid()));
     try {
         std::vector<Imf::Rgba> pixels(size_t(width) * height);
         for (size_t i = 0; i < pixels.size(); i++)
             pixels[i] = Imf::Rgba(rgba[i * 4], rgba[i * 4 + 1], rgba[i * 4 + 2], rgba[i * 4 + 3]);
         {
-            Imf::RgbaOutputFile file(tmp.c_str(), int(width), int(height), Imf::WRITE_RGBA, 1, Imath::V2f(0, 0), 1,
-                                     Imf::INCREASING_Y, Imf::ZIP_COMPRESSION);
+            Imf::RgbaOutputFile file(tmp.c_str(), int(width), int(height), Imf::WRITE_RGBA, 1,
+                                     Imath::V2f(0, 0), 1, Imf::INCREASING_Y, Imf::ZIP_COMPRESSION);
             file.setFrameBuffer(pixels.data(), 1, width);
             file.writePixels(int(height));
         }
@@ -42,9 +44,11 @@ extern "C" svdag_result svdag_sg_image_write_exr(const char *path, const float *
     return SVDAG_OK;
 }
 
-extern "C" svdag_result svdag_sg_image_read_exr(const char *path, float **out_rgba, uint32_t *out_width,
-                                                uint32_t *out_height, svdag_error *error) {
-    if (!path || !out_rgba || !out_width || !out_height) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
+extern "C" svdag_result svdag_sg_image_read_exr(const char *path, float **out_rgba,
+                                                uint32_t *out_width, uint32_t *out_height,
+                                                svdag_error *error) {
+    if (!path || !out_rgba || !out_width || !out_height)
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out_rgba = nullptr;
     FILE *f = std::fopen(path, "rb");
     if (!f) return fail(error, SVDAG_ERR_IO, "%s: cannot open: %s", path, std::strerror(errno));
@@ -75,7 +79,8 @@ extern "C" svdag_result svdag_sg_image_read_exr(const char *path, float **out_rg
     } catch (const std::bad_alloc &) {
         return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
     } catch (const std::exception &e) {
-        return fail(error, SVDAG_ERR_MALFORMED, "%s: not a readable OpenEXR image: %s", path, e.what());
+        return fail(error, SVDAG_ERR_MALFORMED, "%s: not a readable OpenEXR image: %s", path,
+                    e.what());
     }
     return SVDAG_OK;
 }
@@ -89,15 +94,16 @@ extern "C" float svdag_sg_tonemap(float linear, float exposure) {
     return c <= 0.0031308f ? c * 12.92f : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
 }
 
-extern "C" void svdag_sg_image_compare(const float *a, const float *b, uint32_t width, uint32_t height,
-                                       float exposure, svdag_sg_image_stats *out) {
+extern "C" void svdag_sg_image_compare(const float *a, const float *b, uint32_t width,
+                                       uint32_t height, float exposure, svdag_sg_image_stats *out) {
     std::memset(out, 0, sizeof *out);
     double se = 0;
     uint64_t n = 0;
     for (size_t i = 0; i < size_t(width) * height; i++) {
         if (!(a[i * 4 + 3] > 0) || !(b[i * 4 + 3] > 0)) continue;
         for (int c = 0; c < 3; c++) {
-            double d = double(svdag_sg_tonemap(a[i * 4 + c], exposure)) - svdag_sg_tonemap(b[i * 4 + c], exposure);
+            double d = double(svdag_sg_tonemap(a[i * 4 + c], exposure)) -
+                       svdag_sg_tonemap(b[i * 4 + c], exposure);
             se += d * d;
         }
         n++;

@@ -19,7 +19,8 @@ constexpr char kMagic[4] = {'S', 'V', 'L', 'F'};
 constexpr uint32_t kVersion = 1;
 constexpr size_t kHeaderSize = 96;
 constexpr uint32_t kFlagVisibility = 1;
-constexpr size_t kSurfaceFloats = 14;  // position, normal, geometric normal, base color (3 each), roughness, metallic
+constexpr size_t kSurfaceFloats =
+    14; // position, normal, geometric normal, base color (3 each), roughness, metallic
 // Refuse light fields above 2^32 floats (16 GiB) when reading.
 constexpr uint64_t kMaxFloats = uint64_t(1) << 32;
 
@@ -56,11 +57,12 @@ float getf32(const uint8_t *p) {
     return v;
 }
 
-}  // namespace
+} // namespace
 
 extern "C" void svdag_sg_light_field_destroy(svdag_sg_light_field *lf) { delete lf; }
 
-extern "C" void svdag_sg_light_field_get_info(const svdag_sg_light_field *lf, svdag_sg_light_field_info *out) {
+extern "C" void svdag_sg_light_field_get_info(const svdag_sg_light_field *lf,
+                                              svdag_sg_light_field_info *out) {
     std::memset(out, 0, sizeof *out);
     if (!lf) return;
     out->depth = lf->depth;
@@ -95,15 +97,16 @@ extern "C" svdag_result svdag_sg_light_field_surface(const svdag_sg_light_field 
     return SVDAG_OK;
 }
 
-extern "C" void svdag_sg_texel_direction(uint32_t directions, uint32_t texel, float out_direction[3],
-                                         float *out_solid_angle) {
+extern "C" void svdag_sg_texel_direction(uint32_t directions, uint32_t texel,
+                                         float out_direction[3], float *out_solid_angle) {
     // The map for one resolution is small; callers in loops use OctMap.
     OctMap oct(directions);
     Vec3 d = texel < oct.texel_count() ? oct.direction(texel) : Vec3(0, 0, 1);
     out_direction[0] = d.x;
     out_direction[1] = d.y;
     out_direction[2] = d.z;
-    if (out_solid_angle) *out_solid_angle = texel < oct.texel_count() ? oct.solid_angle(texel) : 0.0f;
+    if (out_solid_angle)
+        *out_solid_angle = texel < oct.texel_count() ? oct.solid_angle(texel) : 0.0f;
 }
 
 extern "C" void svdag_sg_light_field_lookup(const svdag_sg_light_field *lf, uint64_t voxel,
@@ -124,16 +127,19 @@ extern "C" svdag_result svdag_sg_light_field_write(const svdag_sg_light_field *l
     if (!lf || !path) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     try {
         size_t n = size_t(lf->voxel_count);
-        size_t floats = n * 3 /* xyz as u32 */ + n * kSurfaceFloats + lf->radiance.size() + lf->visibility.size();
+        size_t floats = n * 3 /* xyz as u32 */ + n * kSurfaceFloats + lf->radiance.size() +
+                        lf->visibility.size();
         std::vector<uint8_t> payload(floats * 4);
         uint8_t *p = payload.data();
         for (size_t i = 0; i < n * 3; i++, p += 4) put32(p, lf->xyz[i]);
         for (size_t i = 0; i < n; i++) {
             const svdag_sg_surface &s = lf->surfaces[i];
-            const float v[kSurfaceFloats] = {s.position[0],         s.position[1],         s.position[2],
-                                             s.normal[0],           s.normal[1],           s.normal[2],
-                                             s.geometric_normal[0], s.geometric_normal[1], s.geometric_normal[2],
-                                             s.base_color[0],       s.base_color[1],       s.base_color[2],
+            const float v[kSurfaceFloats] = {s.position[0],         s.position[1],
+                                             s.position[2],         s.normal[0],
+                                             s.normal[1],           s.normal[2],
+                                             s.geometric_normal[0], s.geometric_normal[1],
+                                             s.geometric_normal[2], s.base_color[0],
+                                             s.base_color[1],       s.base_color[2],
                                              s.roughness,           s.metallic};
             for (size_t k = 0; k < kSurfaceFloats; k++, p += 4) putf32(p, v[k]);
         }
@@ -178,7 +184,8 @@ extern "C" svdag_result svdag_sg_light_field_read(const char *path, svdag_sg_lig
     try {
         uint8_t buffer[1 << 16];
         size_t got;
-        while ((got = std::fread(buffer, 1, sizeof buffer, f)) > 0) bytes.insert(bytes.end(), buffer, buffer + got);
+        while ((got = std::fread(buffer, 1, sizeof buffer, f)) > 0)
+            bytes.insert(bytes.end(), buffer, buffer + got);
     } catch (const std::bad_alloc &) {
         std::fclose(f);
         return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
@@ -186,11 +193,14 @@ extern "C" svdag_result svdag_sg_light_field_read(const char *path, svdag_sg_lig
     bool read_error = std::ferror(f) != 0;
     std::fclose(f);
     if (read_error) return fail(error, SVDAG_ERR_IO, "%s: read error", path);
-    if (bytes.size() < kHeaderSize) return fail(error, SVDAG_ERR_TRUNCATED, "%s: shorter than the header", path);
+    if (bytes.size() < kHeaderSize)
+        return fail(error, SVDAG_ERR_TRUNCATED, "%s: shorter than the header", path);
     const uint8_t *h = bytes.data();
-    if (std::memcmp(h, kMagic, 4) != 0) return fail(error, SVDAG_ERR_MALFORMED, "%s: not a light-field (.svlf) file", path);
+    if (std::memcmp(h, kMagic, 4) != 0)
+        return fail(error, SVDAG_ERR_MALFORMED, "%s: not a light-field (.svlf) file", path);
     if (get32(h + 4) != kVersion)
-        return fail(error, SVDAG_ERR_UNSUPPORTED_VERSION, "%s: light-field version %u", path, get32(h + 4));
+        return fail(error, SVDAG_ERR_UNSUPPORTED_VERSION, "%s: light-field version %u", path,
+                    get32(h + 4));
     svdag_sg_light_field *lf = new (std::nothrow) svdag_sg_light_field;
     if (!lf) return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory");
     lf->depth = get32(h + 8);
@@ -210,8 +220,8 @@ extern "C" svdag_result svdag_sg_light_field_read(const char *path, svdag_sg_lig
         delete lf;
         return fail(error, r, "%s: %s", path, why);
     };
-    if (lf->depth < 2 || lf->depth > 21 || lf->directions < 2 || lf->directions > 64 || (flags & ~kFlagVisibility) ||
-        !(lf->voxel_size > 0) || !std::isfinite(lf->voxel_size))
+    if (lf->depth < 2 || lf->depth > 21 || lf->directions < 2 || lf->directions > 64 ||
+        (flags & ~kFlagVisibility) || !(lf->voxel_size > 0) || !std::isfinite(lf->voxel_size))
         return bad(SVDAG_ERR_MALFORMED, "header field out of range");
     if ((flags & kFlagVisibility) &&
         !(lf->visibility_sharpness > 0 && lf->visibility_sharpness <= 1e4f))
@@ -220,14 +230,20 @@ extern "C" svdag_result svdag_sg_light_field_read(const char *path, svdag_sg_lig
     if (lf->voxel_count == 0 || lf->voxel_count > kMaxFloats / (texels * 4 + 16))
         return bad(SVDAG_ERR_LIMIT_EXCEEDED, "voxel count out of range");
     uint64_t n = lf->voxel_count;
-    uint64_t floats = n * 3 + n * kSurfaceFloats + n * texels * 3 + ((flags & kFlagVisibility) ? n * texels : 0);
-    unsigned long long content = ZSTD_getFrameContentSize(h + kHeaderSize, bytes.size() - kHeaderSize);
-    if (content == ZSTD_CONTENTSIZE_ERROR) return bad(SVDAG_ERR_CODEC, "the payload is not a zstd frame");
-    if (content != floats * 4) return bad(SVDAG_ERR_MALFORMED, "payload size disagrees with the header");
+    uint64_t floats =
+        n * 3 + n * kSurfaceFloats + n * texels * 3 + ((flags & kFlagVisibility) ? n * texels : 0);
+    unsigned long long content =
+        ZSTD_getFrameContentSize(h + kHeaderSize, bytes.size() - kHeaderSize);
+    if (content == ZSTD_CONTENTSIZE_ERROR)
+        return bad(SVDAG_ERR_CODEC, "the payload is not a zstd frame");
+    if (content != floats * 4)
+        return bad(SVDAG_ERR_MALFORMED, "payload size disagrees with the header");
     try {
         std::vector<uint8_t> payload(size_t(floats * 4));
-        size_t z = ZSTD_decompress(payload.data(), payload.size(), h + kHeaderSize, bytes.size() - kHeaderSize);
-        if (ZSTD_isError(z) || z != payload.size()) return bad(SVDAG_ERR_CODEC, "the payload does not decompress");
+        size_t z = ZSTD_decompress(payload.data(), payload.size(), h + kHeaderSize,
+                                   bytes.size() - kHeaderSize);
+        if (ZSTD_isError(z) || z != payload.size())
+            return bad(SVDAG_ERR_CODEC, "the payload does not decompress");
         const uint8_t *p = payload.data();
         lf->xyz.resize(size_t(n) * 3);
         uint32_t side = uint32_t(1) << lf->depth;
@@ -245,7 +261,8 @@ extern "C" svdag_result svdag_sg_light_field_read(const char *path, svdag_sg_lig
             float v[kSurfaceFloats];
             for (size_t k = 0; k < kSurfaceFloats; k++, p += 4) {
                 v[k] = getf32(p);
-                if (!std::isfinite(v[k])) return bad(SVDAG_ERR_MALFORMED, "non-finite surface value");
+                if (!std::isfinite(v[k]))
+                    return bad(SVDAG_ERR_MALFORMED, "non-finite surface value");
             }
             svdag_sg_surface &s = lf->surfaces[i];
             for (int k = 0; k < 3; k++) {
@@ -261,20 +278,20 @@ extern "C" svdag_result svdag_sg_light_field_read(const char *path, svdag_sg_lig
         for (float &r : lf->radiance) {
             r = getf32(p);
             p += 4;
-            if (!(r >= 0) || !std::isfinite(r)) return bad(SVDAG_ERR_MALFORMED, "radiance not finite and >= 0");
+            if (!(r >= 0) || !std::isfinite(r))
+                return bad(SVDAG_ERR_MALFORMED, "radiance not finite and >= 0");
         }
         if (flags & kFlagVisibility) {
             lf->visibility.resize(size_t(n * texels));
             for (float &v : lf->visibility) {
                 v = getf32(p);
                 p += 4;
-                if (!(v >= 0 && v <= 1)) return bad(SVDAG_ERR_MALFORMED, "visibility outside [0, 1]");
+                if (!(v >= 0 && v <= 1))
+                    return bad(SVDAG_ERR_MALFORMED, "visibility outside [0, 1]");
             }
         }
         lf->oct.reset(lf->directions);
-    } catch (const std::bad_alloc &) {
-        return bad(SVDAG_ERR_OUT_OF_MEMORY, "out of memory");
-    }
+    } catch (const std::bad_alloc &) { return bad(SVDAG_ERR_OUT_OF_MEMORY, "out of memory"); }
     *out = lf;
     return SVDAG_OK;
 }

@@ -26,7 +26,9 @@ struct svdag_sg_light_field {
     svdag_sg_impl::OctMap oct;
 
     uint32_t texel_count() const { return directions * directions; }
-    const float *voxel_radiance(uint64_t v) const { return &radiance[size_t(v) * texel_count() * 3]; }
+    const float *voxel_radiance(uint64_t v) const {
+        return &radiance[size_t(v) * texel_count() * 3];
+    }
     const float *voxel_visibility(uint64_t v) const {
         return visibility.empty() ? nullptr : &visibility[size_t(v) * texel_count()];
     }
@@ -37,4 +39,4 @@ namespace svdag_sg_impl {
 // Visibility kernel sharpness of the bake (kept in the stream as well).
 constexpr float kVisibilitySharpness = 8.0f;
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

@@ -38,7 +38,8 @@ void OctMap::reset(uint32_t resolution) {
 
 Vec3 OctMap::jittered(uint32_t t, float u1, float u2) const {
     uint32_t i = t % r_, j = t / r_;
-    return oct_direction(2.0f * (float(i) + u1) / float(r_) - 1.0f, 2.0f * (float(j) + u2) / float(r_) - 1.0f);
+    return oct_direction(2.0f * (float(i) + u1) / float(r_) - 1.0f,
+                         2.0f * (float(j) + u2) / float(r_) - 1.0f);
 }
 
 void OctMap::bilinear(Vec3 d, uint32_t texels[4], float weights[4]) const {
@@ -80,4 +81,4 @@ void OctMap::bilinear(Vec3 d, uint32_t texels[4], float weights[4]) const {
     weights[3] = tx * ty;
 }
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

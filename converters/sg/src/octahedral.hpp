@@ -37,7 +37,7 @@ inline void oct_coordinates(Vec3 d, float *px, float *py) {
 }
 
 class OctMap {
-public:
+  public:
     explicit OctMap(uint32_t resolution = 16) { reset(resolution); }
     void reset(uint32_t resolution);
     uint32_t resolution() const { return r_; }
@@ -52,10 +52,10 @@ public:
     // Bilinear weights of direction d: four texels and weights summing to 1.
     void bilinear(Vec3 d, uint32_t texels[4], float weights[4]) const;
 
-private:
+  private:
     uint32_t r_ = 0;
     std::vector<Vec3> dirs_;
     std::vector<float> areas_;
 };
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

@@ -78,9 +78,7 @@ uint32_t svdag_sg_codec_rgb9e5(const float rgb[3]) {
  * around the continuous one (Cigolle et al. 2014, "precise" encoding). */
 static void oct_encode(const float axis[3], uint32_t bits, uint32_t *out_qx, uint32_t *out_qy) {
     float s = fabsf(axis[0]) + fabsf(axis[1]) + fabsf(axis[2]);
-    if (!(s > 0)) {
-        s = 1;
-    }
+    if (!(s > 0)) { s = 1; }
     float x = axis[0] / s, y = axis[1] / s;
     if (axis[2] < 0) {
         float ox = (1.0f - fabsf(y)) * (x >= 0 ? 1.0f : -1.0f);
@@ -130,8 +128,9 @@ void svdag_sg_codec_encode_lobe(uint32_t encoding, const float axis[3], float sh
         uint32_t qx, qy;
         oct_encode(a, 11u, &qx, &qy);
         float l = sharpness > 0 ? log2f(sharpness) : (float)SVDAG_SG_LOG2_SHARPNESS_MIN;
-        float q = nearbyintf((l - (float)SVDAG_SG_LOG2_SHARPNESS_MIN) *
-                             ((float)SVDAG_SG_SHARPNESS_CODES / (float)SVDAG_SG_LOG2_SHARPNESS_RANGE));
+        float q =
+            nearbyintf((l - (float)SVDAG_SG_LOG2_SHARPNESS_MIN) *
+                       ((float)SVDAG_SG_SHARPNESS_CODES / (float)SVDAG_SG_LOG2_SHARPNESS_RANGE));
         if (!(q > 0)) q = 0;
         if (q > (float)SVDAG_SG_SHARPNESS_CODES) q = (float)SVDAG_SG_SHARPNESS_CODES;
         put32(out, qx | qy << 11 | (uint32_t)q << 22);
@@ -148,8 +147,10 @@ void svdag_sg_codec_encode_lobe(uint32_t encoding, const float axis[3], float sh
         float c[3];
         for (int i = 0; i < 3; i++) c[i] = amplitude[i] > 0 ? amplitude[i] : 0.0f;
         put32(out, qx | qy << 16);
-        put32(out + 4, (uint32_t)svdag_sg_codec_half(s) | (uint32_t)svdag_sg_codec_half(c[0]) << 16);
-        put32(out + 8, (uint32_t)svdag_sg_codec_half(c[1]) | (uint32_t)svdag_sg_codec_half(c[2]) << 16);
+        put32(out + 4, (uint32_t)svdag_sg_codec_half(s) | (uint32_t)svdag_sg_codec_half(c[0])
+                                                              << 16);
+        put32(out + 8, (uint32_t)svdag_sg_codec_half(c[1]) | (uint32_t)svdag_sg_codec_half(c[2])
+                                                                 << 16);
     }
 }
 
@@ -167,8 +168,8 @@ void svdag_sg_codec_decode_lobe(uint32_t encoding, const uint8_t *lobe, float ou
 
 void svdag_sg_codec_eval(uint32_t encoding, const uint8_t *element, uint32_t lobe_count,
                          const float direction[3], float out_rgb[3]) {
-    svdag_sg_rgb c = svdag_sg_eval(element, 0, lobe_count, encoding, direction[0], direction[1],
-                                   direction[2]);
+    svdag_sg_rgb c =
+        svdag_sg_eval(element, 0, lobe_count, encoding, direction[0], direction[1], direction[2]);
     out_rgb[0] = c.r;
     out_rgb[1] = c.g;
     out_rgb[2] = c.b;

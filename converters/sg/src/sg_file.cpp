@@ -82,27 +82,34 @@ void from_planes(const uint8_t *src, size_t elements, uint32_t bytes, uint8_t *d
         for (uint32_t b = 0; b < bytes; b++) dst[i * bytes + b] = src[size_t(b) * elements + i];
 }
 
-}  // namespace
+} // namespace
 
-extern "C" svdag_result svdag_sg_file_write(const char *path, const svdag_sg_stream *const *streams, uint32_t count,
-                                            const svdag_sg_light_field_info *placement, const char *source,
-                                            const svdag_sg_write_options *options, uint64_t *out_bytes,
-                                            svdag_error *error) {
-    if (!path || !streams || !placement) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
+extern "C" svdag_result svdag_sg_file_write(const char *path, const svdag_sg_stream *const *streams,
+                                            uint32_t count,
+                                            const svdag_sg_light_field_info *placement,
+                                            const char *source,
+                                            const svdag_sg_write_options *options,
+                                            uint64_t *out_bytes, svdag_error *error) {
+    if (!path || !streams || !placement)
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     if (count < 1 || count > kMaxStreams)
-        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%u streams: a side file holds 1..%u", count, kMaxStreams);
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%u streams: a side file holds 1..%u", count,
+                    kMaxStreams);
     svdag_sg_write_options o{};
     if (options) o = *options;
     const int level = o.zstd_level ? o.zstd_level : 19;
     const uint32_t chunk_elements = o.chunk_elements ? o.chunk_elements : 4096;
     const uint32_t codec = o.raw ? kCodecRaw : (o.no_shuffle ? kCodecZstd : kCodecZstdPlanes);
     size_t source_length = source ? std::strlen(source) : 0;
-    if (source_length > kMaxSource) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "source text above %u bytes", kMaxSource);
+    if (source_length > kMaxSource)
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "source text above %u bytes", kMaxSource);
     for (uint32_t i = 0; i < count; i++) {
         if (!streams[i] || !stream_description_valid(*streams[i]))
             return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "stream %u is not a valid stream", i);
-        if (streams[i]->element_count != streams[0]->element_count || streams[i]->layout != streams[0]->layout)
-            return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "the streams of a file index the same elements");
+        if (streams[i]->element_count != streams[0]->element_count ||
+            streams[i]->layout != streams[0]->layout)
+            return fail(error, SVDAG_ERR_INVALID_ARGUMENT,
+                        "the streams of a file index the same elements");
         if (uint64_t(chunk_elements) * streams[i]->element_bytes > kMaxChunkBytes)
             return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "chunks above 64 MiB");
     }
@@ -116,7 +123,8 @@ extern "C" svdag_result svdag_sg_file_write(const char *path, const svdag_sg_str
         for (int k = 0; k < 3; k++) putf64(out, 24 + 8 * size_t(k), placement->world_min[k]);
         putf64(out, 48, placement->voxel_size);
         put32(out, 56, uint32_t(source_length));
-        if (source_length) std::memcpy(&out[kHeaderSize + kDescriptorSize * count], source, source_length);
+        if (source_length)
+            std::memcpy(&out[kHeaderSize + kDescriptorSize * count], source, source_length);
         for (uint32_t i = 0; i < count; i++) {
             const svdag_sg_stream &s = *streams[i];
             uint64_t chunks = (s.element_count + chunk_elements - 1) / chunk_elements;
@@ -147,8 +155,10 @@ extern "C" svdag_result svdag_sg_file_write(const char *path, const svdag_sg_str
                     }
                     packed.resize(ZSTD_compressBound(bytes));
                     stored = ZSTD_compress(packed.data(), packed.size(), src, bytes, level);
-                    if (ZSTD_isError(stored)) return fail(error, SVDAG_ERR_CODEC, "zstd: %s", ZSTD_getErrorName(stored));
-                    payload.insert(payload.end(), packed.begin(), packed.begin() + ptrdiff_t(stored));
+                    if (ZSTD_isError(stored))
+                        return fail(error, SVDAG_ERR_CODEC, "zstd: %s", ZSTD_getErrorName(stored));
+                    payload.insert(payload.end(), packed.begin(),
+                                   packed.begin() + ptrdiff_t(stored));
                 }
                 put64(payload, index_at + size_t(c) * kChunkEntrySize, at);
                 put32(payload, index_at + size_t(c) * kChunkEntrySize + 8, uint32_t(stored));
@@ -179,8 +189,8 @@ extern "C" svdag_result svdag_sg_file_write(const char *path, const svdag_sg_str
 
 namespace {
 
-svdag_result bad(svdag_error *error, svdag_result r, const char *rule, const char *format, uint64_t a = 0,
-                 uint64_t b = 0) {
+svdag_result bad(svdag_error *error, svdag_result r, const char *rule, const char *format,
+                 uint64_t a = 0, uint64_t b = 0) {
     char text[200];
     std::snprintf(text, sizeof text, format, (unsigned long long)a, (unsigned long long)b);
     fail(error, r, "%s [%s]", text, rule);
@@ -188,19 +198,23 @@ svdag_result bad(svdag_error *error, svdag_result r, const char *rule, const cha
     return r;
 }
 
-}  // namespace
+} // namespace
 
-extern "C" svdag_result svdag_sg_file_read_memory(const void *data, size_t size, svdag_sg_file **out,
-                                                  svdag_error *error) {
+extern "C" svdag_result svdag_sg_file_read_memory(const void *data, size_t size,
+                                                  svdag_sg_file **out, svdag_error *error) {
     if (!data || !out) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out = nullptr;
     const uint8_t *b = static_cast<const uint8_t *>(data);
-    if (size < kHeaderSize) return bad(error, SVDAG_ERR_TRUNCATED, "SG-100", "shorter than the header");
-    if (std::memcmp(b, kMagic, 4) != 0) return bad(error, SVDAG_ERR_MALFORMED, "SG-100", "not an SG side file");
+    if (size < kHeaderSize)
+        return bad(error, SVDAG_ERR_TRUNCATED, "SG-100", "shorter than the header");
+    if (std::memcmp(b, kMagic, 4) != 0)
+        return bad(error, SVDAG_ERR_MALFORMED, "SG-100", "not an SG side file");
     if (get32(b + 4) != kVersion)
-        return bad(error, SVDAG_ERR_UNSUPPORTED_VERSION, "SG-100", "side-file version %llu", get32(b + 4));
+        return bad(error, SVDAG_ERR_UNSUPPORTED_VERSION, "SG-100", "side-file version %llu",
+                   get32(b + 4));
     uint32_t count = get32(b + 8);
-    if (count < 1 || count > kMaxStreams) return bad(error, SVDAG_ERR_MALFORMED, "SG-101", "stream count %llu", count);
+    if (count < 1 || count > kMaxStreams)
+        return bad(error, SVDAG_ERR_MALFORMED, "SG-101", "stream count %llu", count);
     std::unique_ptr<svdag_sg_file> file(new (std::nothrow) svdag_sg_file);
     if (!file) return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory");
     svdag_sg_light_field_info &pl = file->placement;
@@ -209,12 +223,16 @@ extern "C" svdag_result svdag_sg_file_read_memory(const void *data, size_t size,
     for (int k = 0; k < 3; k++) pl.world_min[k] = getf64(b + 24 + 8 * k);
     pl.voxel_size = getf64(b + 48);
     uint32_t source_length = get32(b + 56);
-    if (get32(b + 60) != 0) return bad(error, SVDAG_ERR_MALFORMED, "SG-101", "reserved header field is not zero");
+    if (get32(b + 60) != 0)
+        return bad(error, SVDAG_ERR_MALFORMED, "SG-101", "reserved header field is not zero");
     if (pl.depth < 2 || pl.depth > 21 || !(pl.voxel_size > 0) || !std::isfinite(pl.voxel_size))
         return bad(error, SVDAG_ERR_MALFORMED, "SG-101", "placement out of range");
-    if (source_length > kMaxSource) return bad(error, SVDAG_ERR_LIMIT_EXCEEDED, "SG-101", "source text of %llu bytes", source_length);
+    if (source_length > kMaxSource)
+        return bad(error, SVDAG_ERR_LIMIT_EXCEEDED, "SG-101", "source text of %llu bytes",
+                   source_length);
     uint64_t at = kHeaderSize + uint64_t(kDescriptorSize) * count;
-    if (size < at + source_length) return bad(error, SVDAG_ERR_TRUNCATED, "SG-100", "descriptors or source cut off");
+    if (size < at + source_length)
+        return bad(error, SVDAG_ERR_TRUNCATED, "SG-100", "descriptors or source cut off");
     file->source.assign(reinterpret_cast<const char *>(b + at), source_length);
     at += source_length;
     try {
@@ -222,9 +240,12 @@ extern "C" svdag_result svdag_sg_file_read_memory(const void *data, size_t size,
             const uint8_t *d = b + kHeaderSize + kDescriptorSize * i;
             std::unique_ptr<svdag_sg_stream> s(new svdag_sg_stream);
             uint32_t semantic = get32(d), basis = get32(d + 4), layout = get32(d + 20);
-            if (semantic > 1) return bad(error, SVDAG_ERR_MALFORMED, "SG-001", "unknown semantic %llu", semantic);
-            if (basis > 2) return bad(error, SVDAG_ERR_MALFORMED, "SG-002", "unknown basis %llu", basis);
-            if (layout > 1) return bad(error, SVDAG_ERR_MALFORMED, "SG-005", "unknown layout %llu", layout);
+            if (semantic > 1)
+                return bad(error, SVDAG_ERR_MALFORMED, "SG-001", "unknown semantic %llu", semantic);
+            if (basis > 2)
+                return bad(error, SVDAG_ERR_MALFORMED, "SG-002", "unknown basis %llu", basis);
+            if (layout > 1)
+                return bad(error, SVDAG_ERR_MALFORMED, "SG-005", "unknown layout %llu", layout);
             s->semantic = svdag_sg_semantic(semantic);
             s->basis = svdag_sg_basis(basis);
             s->lobe_count = get32(d + 8);
@@ -238,27 +259,38 @@ extern "C" svdag_result svdag_sg_file_read_memory(const void *data, size_t size,
             s->kernel_sharpness = getf32(d + 52);
             uint64_t payload_bytes = get64(d + 56);
             s->depth = pl.depth;
-            s->coefficient_count = s->basis == SVDAG_SG_BASIS_SH ? sh_count(std::min(s->lobe_count, 3u)) : s->lobe_count;
+            s->coefficient_count = s->basis == SVDAG_SG_BASIS_SH
+                                       ? sh_count(std::min(s->lobe_count, 3u))
+                                       : s->lobe_count;
             uint32_t axes = s->basis == SVDAG_SG_BASIS_FIXED ? s->lobe_count : 0;
-            if (axes > 64) return bad(error, SVDAG_ERR_MALFORMED, "SG-003", "%llu fixed lobes", axes);
-            if (payload_bytes > size - at) return bad(error, SVDAG_ERR_TRUNCATED, "SG-020", "stream %llu payload cut off", i);
+            if (axes > 64)
+                return bad(error, SVDAG_ERR_MALFORMED, "SG-003", "%llu fixed lobes", axes);
+            if (payload_bytes > size - at)
+                return bad(error, SVDAG_ERR_TRUNCATED, "SG-020", "stream %llu payload cut off", i);
             const uint8_t *p = b + at;
-            if (payload_bytes < uint64_t(axes) * 12) return bad(error, SVDAG_ERR_MALFORMED, "SG-020", "payload too short");
+            if (payload_bytes < uint64_t(axes) * 12)
+                return bad(error, SVDAG_ERR_MALFORMED, "SG-020", "payload too short");
             for (uint32_t k = 0; k < axes * 3; k++) s->fixed_axes.push_back(getf32(p + 4 * k));
             if (!stream_description_valid(*s))
-                return bad(error, SVDAG_ERR_MALFORMED, "SG-006", "stream %llu: inconsistent description", i);
+                return bad(error, SVDAG_ERR_MALFORMED, "SG-006",
+                           "stream %llu: inconsistent description", i);
             if (s->element_count == 0 || s->element_count > (uint64_t(1) << 40))
-                return bad(error, SVDAG_ERR_MALFORMED, "SG-007", "element count %llu", s->element_count);
+                return bad(error, SVDAG_ERR_MALFORMED, "SG-007", "element count %llu",
+                           s->element_count);
             // Leaf streams have one element per voxel; LOD streams more.
             if ((s->layout == SVDAG_SG_LAYOUT_LEAF && s->element_count != pl.voxel_count) ||
                 (s->layout == SVDAG_SG_LAYOUT_LOD && s->element_count <= pl.voxel_count))
-                return bad(error, SVDAG_ERR_MALFORMED, "SG-007", "element count %llu for %llu voxels", s->element_count,
-                           pl.voxel_count);
-            if (i > 0 && (s->element_count != file->streams[0]->element_count || s->layout != file->streams[0]->layout))
-                return bad(error, SVDAG_ERR_MALFORMED, "SG-007", "stream %llu indexes other elements", i);
-            if (codec > kCodecZstdPlanes) return bad(error, SVDAG_ERR_UNSUPPORTED_CODEC, "SG-022", "chunk codec %llu", codec);
+                return bad(error, SVDAG_ERR_MALFORMED, "SG-007",
+                           "element count %llu for %llu voxels", s->element_count, pl.voxel_count);
+            if (i > 0 && (s->element_count != file->streams[0]->element_count ||
+                          s->layout != file->streams[0]->layout))
+                return bad(error, SVDAG_ERR_MALFORMED, "SG-007",
+                           "stream %llu indexes other elements", i);
+            if (codec > kCodecZstdPlanes)
+                return bad(error, SVDAG_ERR_UNSUPPORTED_CODEC, "SG-022", "chunk codec %llu", codec);
             if (chunk_elements == 0 || uint64_t(chunk_elements) * s->element_bytes > kMaxChunkBytes)
-                return bad(error, SVDAG_ERR_MALFORMED, "SG-020", "chunk size %llu elements", chunk_elements);
+                return bad(error, SVDAG_ERR_MALFORMED, "SG-020", "chunk size %llu elements",
+                           chunk_elements);
             if (chunks != (s->element_count + chunk_elements - 1) / chunk_elements)
                 return bad(error, SVDAG_ERR_MALFORMED, "SG-020", "chunk count %llu", chunks);
             uint64_t index_at = uint64_t(axes) * 12;
@@ -272,23 +304,27 @@ extern "C" svdag_result svdag_sg_file_read_memory(const void *data, size_t size,
                 const uint8_t *e = p + index_at + uint64_t(c) * kChunkEntrySize;
                 uint64_t off = get64(e);
                 uint32_t stored = get32(e + 8);
-                if (get32(e + 12) != 0) return bad(error, SVDAG_ERR_MALFORMED, "SG-020", "reserved chunk field");
+                if (get32(e + 12) != 0)
+                    return bad(error, SVDAG_ERR_MALFORMED, "SG-020", "reserved chunk field");
                 // Chunks follow the index back to back, in order.
                 if (off != expected_offset || stored > payload_bytes - off)
-                    return bad(error, SVDAG_ERR_MALFORMED, "SG-021", "chunk %llu outside its place", c);
+                    return bad(error, SVDAG_ERR_MALFORMED, "SG-021", "chunk %llu outside its place",
+                               c);
                 expected_offset = off + stored;
                 uint64_t first = uint64_t(c) * chunk_elements;
                 size_t m = size_t(std::min<uint64_t>(chunk_elements, s->element_count - first));
                 size_t bytes = m * s->element_bytes;
                 uint8_t *dst = &s->data[size_t(first) * s->element_bytes];
                 if (codec == kCodecRaw) {
-                    if (stored != bytes) return bad(error, SVDAG_ERR_MALFORMED, "SG-021", "raw chunk %llu size", c);
+                    if (stored != bytes)
+                        return bad(error, SVDAG_ERR_MALFORMED, "SG-021", "raw chunk %llu size", c);
                     std::memcpy(dst, p + off, bytes);
                     continue;
                 }
                 unsigned long long content = ZSTD_getFrameContentSize(p + off, stored);
                 if (content != bytes)
-                    return bad(error, SVDAG_ERR_CODEC, "SG-021", "chunk %llu does not decode to its elements", c);
+                    return bad(error, SVDAG_ERR_CODEC, "SG-021",
+                               "chunk %llu does not decode to its elements", c);
                 planes.resize(bytes);
                 uint8_t *target = codec == kCodecZstdPlanes ? planes.data() : dst;
                 size_t z = ZSTD_decompress(target, bytes, p + off, stored);
@@ -297,7 +333,8 @@ extern "C" svdag_result svdag_sg_file_read_memory(const void *data, size_t size,
                 if (codec == kCodecZstdPlanes) from_planes(planes.data(), m, s->element_bytes, dst);
             }
             if (expected_offset != payload_bytes)
-                return bad(error, SVDAG_ERR_MALFORMED, "SG-021", "stream %llu has bytes after its chunks", i);
+                return bad(error, SVDAG_ERR_MALFORMED, "SG-021",
+                           "stream %llu has bytes after its chunks", i);
             file->stream_bytes.push_back(payload_bytes + kDescriptorSize);
             at += payload_bytes;
             file->streams.push_back(std::move(s));
@@ -305,12 +342,15 @@ extern "C" svdag_result svdag_sg_file_read_memory(const void *data, size_t size,
     } catch (const std::bad_alloc &) {
         return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory");
     }
-    if (at != size) return bad(error, SVDAG_ERR_MALFORMED, "SG-100", "%llu bytes after the last stream", size - at);
+    if (at != size)
+        return bad(error, SVDAG_ERR_MALFORMED, "SG-100", "%llu bytes after the last stream",
+                   size - at);
     *out = file.release();
     return SVDAG_OK;
 }
 
-extern "C" svdag_result svdag_sg_file_read(const char *path, svdag_sg_file **out, svdag_error *error) {
+extern "C" svdag_result svdag_sg_file_read(const char *path, svdag_sg_file **out,
+                                           svdag_error *error) {
     if (!path || !out) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out = nullptr;
     FILE *f = std::fopen(path, "rb");
@@ -319,7 +359,8 @@ extern "C" svdag_result svdag_sg_file_read(const char *path, svdag_sg_file **out
     try {
         uint8_t buffer[1 << 16];
         size_t got;
-        while ((got = std::fread(buffer, 1, sizeof buffer, f)) > 0) bytes.insert(bytes.end(), buffer, buffer + got);
+        while ((got = std::fread(buffer, 1, sizeof buffer, f)) > 0)
+            bytes.insert(bytes.end(), buffer, buffer + got);
     } catch (const std::bad_alloc &) {
         std::fclose(f);
         return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
@@ -342,7 +383,8 @@ extern "C" uint32_t svdag_sg_file_stream_count(const svdag_sg_file *file) {
 extern "C" const svdag_sg_stream *svdag_sg_file_stream(const svdag_sg_file *file, uint32_t index) {
     return file && index < file->streams.size() ? file->streams[index].get() : nullptr;
 }
-extern "C" const svdag_sg_stream *svdag_sg_file_find(const svdag_sg_file *file, svdag_sg_semantic semantic) {
+extern "C" const svdag_sg_stream *svdag_sg_file_find(const svdag_sg_file *file,
+                                                     svdag_sg_semantic semantic) {
     if (!file) return nullptr;
     for (const auto &s : file->streams)
         if (s->semantic == semantic) return s.get();
@@ -352,7 +394,9 @@ extern "C" void svdag_sg_file_placement(const svdag_sg_file *file, svdag_sg_ligh
     std::memset(out, 0, sizeof *out);
     if (file) *out = file->placement;
 }
-extern "C" const char *svdag_sg_file_source(const svdag_sg_file *file) { return file ? file->source.c_str() : ""; }
+extern "C" const char *svdag_sg_file_source(const svdag_sg_file *file) {
+    return file ? file->source.c_str() : "";
+}
 extern "C" uint64_t svdag_sg_file_stream_bytes(const svdag_sg_file *file, uint32_t index) {
     return file && index < file->stream_bytes.size() ? file->stream_bytes[index] : 0;
 }

@@ -20,7 +20,7 @@ void put16(uint8_t *p, uint16_t v) {
     p[1] = uint8_t(v >> 8);
 }
 
-}  // namespace
+} // namespace
 
 namespace svdag_sg_impl {
 
@@ -28,31 +28,37 @@ bool stream_description_valid(const svdag_sg_stream &s) {
     if (s.channel_count != 1 && s.channel_count != 3) return false;
     switch (s.basis) {
     case SVDAG_SG_BASIS_FREE:
-        if (s.lobe_count < 1 || s.lobe_count > 16 || s.coefficient_count != s.lobe_count) return false;
-        if (s.channel_count == 3 && s.encoding != SVDAG_SG_ENCODING_RGB8 && s.encoding != SVDAG_SG_ENCODING_RGB12)
+        if (s.lobe_count < 1 || s.lobe_count > 16 || s.coefficient_count != s.lobe_count)
+            return false;
+        if (s.channel_count == 3 && s.encoding != SVDAG_SG_ENCODING_RGB8 &&
+            s.encoding != SVDAG_SG_ENCODING_RGB12)
             return false;
         if (s.channel_count == 1 && s.encoding != SVDAG_SG_ENCODING_MONO8) return false;
         break;
     case SVDAG_SG_BASIS_FIXED:
-        if (s.lobe_count < 1 || s.lobe_count > 64 || s.coefficient_count != s.lobe_count || s.encoding != 0 ||
-            !(s.fixed_sharpness > 0) || s.fixed_axes.size() != size_t(s.lobe_count) * 3)
+        if (s.lobe_count < 1 || s.lobe_count > 64 || s.coefficient_count != s.lobe_count ||
+            s.encoding != 0 || !(s.fixed_sharpness > 0) ||
+            s.fixed_axes.size() != size_t(s.lobe_count) * 3)
             return false;
         break;
     case SVDAG_SG_BASIS_SH:
-        if (s.lobe_count < 1 || s.lobe_count > 3 || s.coefficient_count != sh_count(s.lobe_count) || s.encoding != 0)
+        if (s.lobe_count < 1 || s.lobe_count > 3 || s.coefficient_count != sh_count(s.lobe_count) ||
+            s.encoding != 0)
             return false;
         break;
-    default:
-        return false;
+    default: return false;
     }
-    if (s.semantic == SVDAG_SG_SEMANTIC_VISIBILITY && (s.channel_count != 1 || !(s.kernel_sharpness > 0))) return false;
-    if (s.semantic != SVDAG_SG_SEMANTIC_RADIANCE && s.semantic != SVDAG_SG_SEMANTIC_VISIBILITY) return false;
+    if (s.semantic == SVDAG_SG_SEMANTIC_VISIBILITY &&
+        (s.channel_count != 1 || !(s.kernel_sharpness > 0)))
+        return false;
+    if (s.semantic != SVDAG_SG_SEMANTIC_RADIANCE && s.semantic != SVDAG_SG_SEMANTIC_VISIBILITY)
+        return false;
     if (s.layout != SVDAG_SG_LAYOUT_LEAF && s.layout != SVDAG_SG_LAYOUT_LOD) return false;
     if (s.depth < 2 || s.depth > 21) return false;
     return s.element_bytes == s.stored_element_bytes();
 }
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl
 
 uint32_t svdag_sg_stream::stored_element_bytes() const {
     if (basis == SVDAG_SG_BASIS_FREE) return lobe_count * svdag_sg_codec_lobe_bytes(encoding);
@@ -69,7 +75,8 @@ void svdag_sg_stream::quantize() {
         if (basis == SVDAG_SG_BASIS_FREE) {
             uint32_t lb = svdag_sg_codec_lobe_bytes(encoding);
             for (uint32_t k = 0; k < lobe_count; k++)
-                svdag_sg_codec_encode_lobe(encoding, p + 7 * k, p[7 * k + 3], p + 7 * k + 4, o + k * lb);
+                svdag_sg_codec_encode_lobe(encoding, p + 7 * k, p[7 * k + 3], p + 7 * k + 4,
+                                           o + k * lb);
         } else {
             for (uint32_t i = 0; i < coefficient_count; i++)
                 for (uint32_t c = 0; c < channel_count; c++)
@@ -81,25 +88,29 @@ void svdag_sg_stream::quantize() {
 namespace {
 
 // FIXED and SH evaluation from per-coefficient values (channels 1 or 3).
-void eval_linear(const svdag_sg_stream &s, const float *values, uint32_t stride, const float v[3], float out[3]) {
+void eval_linear(const svdag_sg_stream &s, const float *values, uint32_t stride, const float v[3],
+                 float out[3]) {
     out[0] = out[1] = out[2] = 0;
     Vec3 d(v);
     if (s.basis == SVDAG_SG_BASIS_FIXED) {
         for (uint32_t k = 0; k < s.coefficient_count; k++) {
-            float g = std::exp(s.fixed_sharpness * (std::fmin(dot(Vec3(&s.fixed_axes[k * 3]), d), 1.0f) - 1.0f));
-            for (uint32_t c = 0; c < 3; c++) out[c] += g * values[k * stride + (s.channel_count == 1 ? 0 : c)];
+            float g = std::exp(s.fixed_sharpness *
+                               (std::fmin(dot(Vec3(&s.fixed_axes[k * 3]), d), 1.0f) - 1.0f));
+            for (uint32_t c = 0; c < 3; c++)
+                out[c] += g * values[k * stride + (s.channel_count == 1 ? 0 : c)];
         }
     } else {
         float b[16];
         sh_basis(s.lobe_count, d, b);
         for (uint32_t i = 0; i < s.coefficient_count; i++)
-            for (uint32_t c = 0; c < 3; c++) out[c] += b[i] * values[i * stride + (s.channel_count == 1 ? 0 : c)];
+            for (uint32_t c = 0; c < 3; c++)
+                out[c] += b[i] * values[i * stride + (s.channel_count == 1 ? 0 : c)];
         // Radiance is not negative; SH ringing below zero is clipped.
         for (uint32_t c = 0; c < 3; c++) out[c] = std::max(out[c], 0.0f);
     }
 }
 
-}  // namespace
+} // namespace
 
 void svdag_sg_stream::eval_quantized(uint64_t element, const float v[3], float out[3]) const {
     out[0] = out[1] = out[2] = 0;
@@ -110,7 +121,8 @@ void svdag_sg_stream::eval_quantized(uint64_t element, const float v[3], float o
         return;
     }
     float values[64 * 3];
-    for (uint32_t i = 0; i < coefficient_count * channel_count; i++) values[i] = svdag_sg_codec_half_value(get16(p + 2 * i));
+    for (uint32_t i = 0; i < coefficient_count * channel_count; i++)
+        values[i] = svdag_sg_codec_half_value(get16(p + 2 * i));
     eval_linear(*this, values, channel_count, v, out);
 }
 
@@ -153,14 +165,16 @@ extern "C" void svdag_sg_stream_get_info(const svdag_sg_stream *s, svdag_sg_stre
     out->kernel_sharpness = s->kernel_sharpness;
 }
 
-extern "C" const uint8_t *svdag_sg_stream_data(const svdag_sg_stream *s) { return s ? s->data.data() : nullptr; }
+extern "C" const uint8_t *svdag_sg_stream_data(const svdag_sg_stream *s) {
+    return s ? s->data.data() : nullptr;
+}
 
 extern "C" const float *svdag_sg_stream_fixed_axes(const svdag_sg_stream *s) {
     return s && !s->fixed_axes.empty() ? s->fixed_axes.data() : nullptr;
 }
 
-extern "C" void svdag_sg_stream_eval(const svdag_sg_stream *s, uint64_t element, const float direction[3],
-                                     float out_rgb[3]) {
+extern "C" void svdag_sg_stream_eval(const svdag_sg_stream *s, uint64_t element,
+                                     const float direction[3], float out_rgb[3]) {
     s->eval_quantized(element, direction, out_rgb);
 }
 
@@ -177,12 +191,14 @@ extern "C" svdag_result svdag_sg_stream_lobes(const svdag_sg_stream *s, uint64_t
     if (capacity < s->lobe_count) return SVDAG_ERR_INVALID_ARGUMENT;
     uint32_t lb = svdag_sg_codec_lobe_bytes(s->encoding);
     for (uint32_t k = 0; k < s->lobe_count; k++)
-        svdag_sg_codec_decode_lobe(s->encoding, &s->data[size_t(element) * s->element_bytes + k * lb], out[k].axis,
-                                   &out[k].sharpness, out[k].amplitude);
+        svdag_sg_codec_decode_lobe(s->encoding,
+                                   &s->data[size_t(element) * s->element_bytes + k * lb],
+                                   out[k].axis, &out[k].sharpness, out[k].amplitude);
     return SVDAG_OK;
 }
 
-extern "C" uint64_t svdag_sg_stream_element_of(const svdag_sg_stream *s, uint64_t voxel, uint32_t level) {
+extern "C" uint64_t svdag_sg_stream_element_of(const svdag_sg_stream *s, uint64_t voxel,
+                                               uint32_t level) {
     if (!s || voxel >= s->voxel_codes.size()) {
         if (s && s->layout == SVDAG_SG_LAYOUT_LEAF && voxel < s->element_count) return voxel;
         return UINT64_MAX;
@@ -200,7 +216,8 @@ namespace {
 
 // Target values of a voxel for a stream (radiance or visibility).
 const float *voxel_data(const svdag_sg_stream &s, const svdag_sg_light_field &lf, uint64_t v) {
-    return s.semantic == SVDAG_SG_SEMANTIC_VISIBILITY ? lf.voxel_visibility(v) : lf.voxel_radiance(v);
+    return s.semantic == SVDAG_SG_SEMANTIC_VISIBILITY ? lf.voxel_visibility(v)
+                                                      : lf.voxel_radiance(v);
 }
 
 uint64_t leaf_element(const svdag_sg_stream &s, uint64_t v) {
@@ -223,13 +240,15 @@ double robust_peak(const svdag_sg_stream &s, const svdag_sg_light_field &lf) {
     return std::max(double(values[k]), 1e-12);
 }
 
-}  // namespace
+} // namespace
 
-extern "C" svdag_result svdag_sg_stream_error(const svdag_sg_stream *s, const svdag_sg_light_field *lf, int quantized,
+extern "C" svdag_result svdag_sg_stream_error(const svdag_sg_stream *s,
+                                              const svdag_sg_light_field *lf, int quantized,
                                               svdag_sg_error_stats *out) {
     if (!s || !lf || !out) return SVDAG_ERR_INVALID_ARGUMENT;
     std::memset(out, 0, sizeof *out);
-    if (s->semantic == SVDAG_SG_SEMANTIC_VISIBILITY && lf->visibility.empty()) return SVDAG_ERR_NOT_FOUND;
+    if (s->semantic == SVDAG_SG_SEMANTIC_VISIBILITY && lf->visibility.empty())
+        return SVDAG_ERR_NOT_FOUND;
     if (s->depth != lf->depth) return SVDAG_ERR_INVALID_ARGUMENT;
     const uint32_t texels = lf->texel_count(), ch = s->channel_count;
     uint64_t n = lf->voxel_count;
@@ -241,10 +260,12 @@ extern "C" svdag_result svdag_sg_stream_error(const svdag_sg_stream *s, const sv
         Vec3 normal = normalize(Vec3(lf->surfaces[v].normal));
         for (uint32_t t = 0; t < texels; t++) {
             Vec3 d = lf->oct.direction(t);
-            if (dot(d, normal) < 0) continue;  // mirrored values: not measured
+            if (dot(d, normal) < 0) continue; // mirrored values: not measured
             float dir[3] = {d.x, d.y, d.z}, m[3];
-            if (quantized) s->eval_quantized(e, dir, m);
-            else s->eval_params(e, dir, m);
+            if (quantized)
+                s->eval_quantized(e, dir, m);
+            else
+                s->eval_params(e, dir, m);
             double w = lf->oct.solid_angle(t);
             for (uint32_t c = 0; c < ch; c++) {
                 double r = double(m[c]) - y[t * ch + c];
@@ -262,18 +283,20 @@ extern "C" svdag_result svdag_sg_stream_error(const svdag_sg_stream *s, const sv
     }
     out->samples = n * texels;
     out->relative_rmse = sy > 0 ? 100.0 * std::sqrt(se / sy) : 0.0;
-    double mse = se / (2.0 * kPi * double(n) * ch);  // a hemisphere per voxel
+    double mse = se / (2.0 * kPi * double(n) * ch); // a hemisphere per voxel
     double peak = robust_peak(*s, *lf);
     out->psnr = mse > 0 ? 10.0 * std::log10(peak * peak / mse) : 200.0;
     return SVDAG_OK;
 }
 
-extern "C" svdag_result svdag_sg_stream_filterability(const svdag_sg_stream *s, const svdag_sg_light_field *lf,
+extern "C" svdag_result svdag_sg_stream_filterability(const svdag_sg_stream *s,
+                                                      const svdag_sg_light_field *lf,
                                                       svdag_sg_filter_stats *out) {
     if (!s || !lf || !out) return SVDAG_ERR_INVALID_ARGUMENT;
     std::memset(out, 0, sizeof *out);
     if (s->depth != lf->depth || s->params.empty()) return SVDAG_ERR_INVALID_ARGUMENT;
-    if (s->semantic == SVDAG_SG_SEMANTIC_VISIBILITY && lf->visibility.empty()) return SVDAG_ERR_NOT_FOUND;
+    if (s->semantic == SVDAG_SG_SEMANTIC_VISIBILITY && lf->visibility.empty())
+        return SVDAG_ERR_NOT_FOUND;
     const uint32_t texels = lf->texel_count(), ch = s->channel_count;
     const uint64_t n = lf->voxel_count;
     std::unordered_map<uint64_t, uint64_t> index;
@@ -320,7 +343,7 @@ extern "C" svdag_result svdag_sg_stream_filterability(const svdag_sg_stream *s, 
             Vec3 nab = normalize(Vec3(lf->surfaces[v].normal) + Vec3(lf->surfaces[w].normal));
             for (uint32_t t = 0; t < texels; t++) {
                 Vec3 d = lf->oct.direction(t);
-                if (dot(d, nab) < 0) continue;  // measured above the surface
+                if (dot(d, nab) < 0) continue; // measured above the surface
                 float dir[3] = {d.x, d.y, d.z}, ma[3], mb[3], mi[3] = {0, 0, 0};
                 s->eval_params(ea, dir, ma);
                 s->eval_params(eb, dir, mb);
@@ -360,8 +383,10 @@ extern "C" svdag_result svdag_sg_stream_filterability(const svdag_sg_stream *s, 
     out->blended_rmse = total.energy > 0 ? 100.0 * std::sqrt(total.blend / total.energy) : 0;
     double peak = robust_peak(*s, *lf);
     double denom = 2.0 * kPi * double(total.pairs) * ch;
-    out->interpolated_psnr = total.interp > 0 ? 10.0 * std::log10(peak * peak / (total.interp / denom)) : 200.0;
-    out->blended_psnr = total.blend > 0 ? 10.0 * std::log10(peak * peak / (total.blend / denom)) : 200.0;
+    out->interpolated_psnr =
+        total.interp > 0 ? 10.0 * std::log10(peak * peak / (total.interp / denom)) : 200.0;
+    out->blended_psnr =
+        total.blend > 0 ? 10.0 * std::log10(peak * peak / (total.blend / denom)) : 200.0;
     out->mean_axis_angle = total.angle_weight > 0 ? total.angle / total.angle_weight : 0;
     return SVDAG_OK;
 }

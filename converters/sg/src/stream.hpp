@@ -12,8 +12,8 @@
 struct svdag_sg_stream {
     svdag_sg_semantic semantic = SVDAG_SG_SEMANTIC_RADIANCE;
     svdag_sg_basis basis = SVDAG_SG_BASIS_FREE;
-    uint32_t lobe_count = 0;          // lobes, or the SH degree
-    uint32_t coefficient_count = 0;   // values per element and channel
+    uint32_t lobe_count = 0;        // lobes, or the SH degree
+    uint32_t coefficient_count = 0; // values per element and channel
     uint32_t channel_count = 3;
     uint32_t encoding = 0;
     svdag_sg_layout layout = SVDAG_SG_LAYOUT_LEAF;
@@ -22,7 +22,7 @@ struct svdag_sg_stream {
     uint32_t depth = 0;
     float fixed_sharpness = 0;
     float kernel_sharpness = 0;
-    std::vector<float> fixed_axes;    // FIXED: coefficient_count x 3
+    std::vector<float> fixed_axes; // FIXED: coefficient_count x 3
     // Fitted values: FREE 7 floats a lobe (axis, sharpness, r, g, b);
     // FIXED and SH 3 a coefficient (r, g, b). Empty for streams read from
     // a file (their values are the decoded bytes).
@@ -33,7 +33,9 @@ struct svdag_sg_stream {
     std::vector<uint64_t> voxel_codes;
     std::vector<std::vector<uint64_t>> level_codes, level_elements;
 
-    uint32_t floats_per_element() const { return basis == SVDAG_SG_BASIS_FREE ? 7 * lobe_count : 3 * coefficient_count; }
+    uint32_t floats_per_element() const {
+        return basis == SVDAG_SG_BASIS_FREE ? 7 * lobe_count : 3 * coefficient_count;
+    }
     // Element bytes for the description (FREE: lobes x encoding bytes;
     // FIXED and SH: half floats, channels per coefficient).
     uint32_t stored_element_bytes() const;
@@ -49,4 +51,4 @@ namespace svdag_sg_impl {
 // Checks a description read from a file or given by a caller.
 bool stream_description_valid(const svdag_sg_stream &s);
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

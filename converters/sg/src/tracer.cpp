@@ -33,34 +33,50 @@ inline Vec3 cosine_direction(Vec3 n, float u1, float u2) {
 Vec3 closest_on_triangle(Vec3 p, Vec3 a, Vec3 b, Vec3 c, float *w1, float *w2) {
     Vec3 ab = b - a, ac = c - a, ap = p - a;
     float d1 = dot(ab, ap), d2 = dot(ac, ap);
-    if (d1 <= 0 && d2 <= 0) { *w1 = 0; *w2 = 0; return a; }
+    if (d1 <= 0 && d2 <= 0) {
+        *w1 = 0;
+        *w2 = 0;
+        return a;
+    }
     Vec3 bp = p - b;
     float d3 = dot(ab, bp), d4 = dot(ac, bp);
-    if (d3 >= 0 && d4 <= d3) { *w1 = 1; *w2 = 0; return b; }
+    if (d3 >= 0 && d4 <= d3) {
+        *w1 = 1;
+        *w2 = 0;
+        return b;
+    }
     float vc = d1 * d4 - d3 * d2;
     if (vc <= 0 && d1 >= 0 && d3 <= 0) {
         float v = d1 / (d1 - d3);
-        *w1 = v; *w2 = 0;
+        *w1 = v;
+        *w2 = 0;
         return a + ab * v;
     }
     Vec3 cp = p - c;
     float d5 = dot(ab, cp), d6 = dot(ac, cp);
-    if (d6 >= 0 && d5 <= d6) { *w1 = 0; *w2 = 1; return c; }
+    if (d6 >= 0 && d5 <= d6) {
+        *w1 = 0;
+        *w2 = 1;
+        return c;
+    }
     float vb = d5 * d2 - d1 * d6;
     if (vb <= 0 && d2 >= 0 && d6 <= 0) {
         float w = d2 / (d2 - d6);
-        *w1 = 0; *w2 = w;
+        *w1 = 0;
+        *w2 = w;
         return a + ac * w;
     }
     float va = d3 * d6 - d5 * d4;
     if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
         float w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        *w1 = 1 - w; *w2 = w;
+        *w1 = 1 - w;
+        *w2 = w;
         return b + (c - b) * w;
     }
     float denom = 1.0f / (va + vb + vc);
     float v = vb * denom, w = vc * denom;
-    *w1 = v; *w2 = w;
+    *w1 = v;
+    *w2 = w;
     return a + ab * v + ac * w;
 }
 
@@ -102,7 +118,7 @@ bool closest_callback(RTCPointQueryFunctionArguments *args) {
     return false;
 }
 
-}  // namespace
+} // namespace
 
 Brdf::Brdf(const Surface &s) {
     float m = s.metallic;
@@ -123,7 +139,8 @@ Vec3 Brdf::specular_cos(Vec3 n, Vec3 wi, Vec3 wo, float *pdf) const {
     float a2 = alpha * alpha;
     float dd = nh * nh * (a2 - 1.0f) + 1.0f;
     float d = a2 / (kPi * dd * dd);
-    float vis = 0.5f / (nl * std::sqrt(nv * nv * (1 - a2) + a2) + nv * std::sqrt(nl * nl * (1 - a2) + a2));
+    float vis =
+        0.5f / (nl * std::sqrt(nv * nv * (1 - a2) + a2) + nv * std::sqrt(nl * nl * (1 - a2) + a2));
     float g1 = 2 * nv / (nv + std::sqrt(a2 + (1 - a2) * nv * nv));
     *pdf = g1 * d / (4 * nv);
     return fresnel(f0, vh) * (d * vis * nl);
@@ -163,7 +180,8 @@ svdag_result Tracer::init(svdag_error *error) {
     svdag_mesh_scene_info info;
     svdag_mesh_scene_get_info(scene_, &info);
     if (info.is_point_cloud || info.mesh_count == 0)
-        return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "a point cloud has no surface to light: give a mesh");
+        return fail(error, SVDAG_ERR_INVALID_ARGUMENT,
+                    "a point cloud has no surface to light: give a mesh");
     device_ = rtcNewDevice("verbose=0");
     if (!device_) return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "cannot create the Embree device");
     rtc_ = rtcNewScene(device_);
@@ -187,17 +205,19 @@ svdag_result Tracer::init(svdag_error *error) {
         vertices_[m].push_back(0.0f);
         indices_[m].assign(g.indices, g.indices + size_t(g.triangle_count) * 3);
         RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-        rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices_[m].data(), 0,
-                                   3 * sizeof(float), g.vertex_count);
-        rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, indices_[m].data(), 0,
-                                   3 * sizeof(uint32_t), g.triangle_count);
+        rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                   vertices_[m].data(), 0, 3 * sizeof(float), g.vertex_count);
+        rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                   indices_[m].data(), 0, 3 * sizeof(uint32_t), g.triangle_count);
         rtcCommitGeometry(geom);
         rtcAttachGeometryByID(rtc_, geom, m);
         rtcReleaseGeometry(geom);
     }
     rtcCommitScene(rtc_);
     RTCError e = rtcGetDeviceError(device_);
-    if (e != RTC_ERROR_NONE) return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "Embree could not build the scene (%d)", int(e));
+    if (e != RTC_ERROR_NONE)
+        return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "Embree could not build the scene (%d)",
+                    int(e));
     return SVDAG_OK;
 }
 
@@ -205,7 +225,8 @@ Surface Tracer::surface_at(uint32_t mesh, uint32_t triangle, float b1, float b2,
     svdag_mesh_surface ms;
     Surface s;
     s.p = p;
-    if (svdag_mesh_surface_at(scene_, mesh, triangle, b1, b2, footprint_, &ms) != SVDAG_OK) return s;
+    if (svdag_mesh_surface_at(scene_, mesh, triangle, b1, b2, footprint_, &ms) != SVDAG_OK)
+        return s;
     s.n = Vec3(ms.normal);
     s.ng = Vec3(ms.face_normal);
     if (dot(s.ng, s.n) < 0) s.ng = -s.ng;
@@ -284,7 +305,7 @@ bool Tracer::occluded(Vec3 origin, Vec3 dir) const {
     ray.tfar = INFINITY;
     ray.mask = 0xFFFFFFFFu;
     rtcOccluded1(rtc_, &context, &ray);
-    return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
+    return ray.tfar < 0; // Embree sets tfar to -inf on a hit
 }
 
 bool Tracer::unoccluded(const Surface &s, Vec3 d) const {
@@ -387,7 +408,8 @@ Vec3 Tracer::specular(const Surface &s, Vec3 wo, Rng &rng) const {
         Vec3 wi = env_->sample(u1, u2, &le, &pl);
         float pspec;
         Vec3 fc = f.specular_cos(s.n, wi, wo, &pspec);
-        if (pl > 0 && max_component(fc) > 0 && unoccluded(s, wi)) sum += fc * le * (mis(pl, pspec) / pl);
+        if (pl > 0 && max_component(fc) > 0 && unoccluded(s, wi))
+            sum += fc * le * (mis(pl, pspec) / pl);
     }
     float u1 = rng.uniform(), u2 = rng.uniform();
     Vec3 wi;
@@ -415,4 +437,4 @@ Vec3 Tracer::primary(Vec3 origin, Vec3 dir, Rng &rng, bool *hit) const {
     return radiance_at(h, -dir, bounces_, rng);
 }
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

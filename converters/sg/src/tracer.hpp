@@ -23,10 +23,10 @@
 namespace svdag_sg_impl {
 
 struct Surface {
-    Vec3 p;            // position
-    Vec3 n;            // unit shading normal
-    Vec3 ng;           // unit geometric normal, on the side of n
-    Vec3 base_color;   // linear
+    Vec3 p;          // position
+    Vec3 n;          // unit shading normal
+    Vec3 ng;         // unit geometric normal, on the side of n
+    Vec3 base_color; // linear
     float roughness = 1, metallic = 0;
 };
 
@@ -37,7 +37,7 @@ struct MaterialOverride {
 };
 
 class Tracer {
-public:
+  public:
     // footprint: world size texture lookups are filtered to (the voxel).
     Tracer(const svdag_mesh_scene *scene, const EnvMap *env, const MaterialOverride &material,
            uint32_t bounces, float footprint);
@@ -55,8 +55,8 @@ public:
     // hemisphere of s.n by the caller): the diffuse part (view independent)
     // and the specular part are estimated separately, so that the diffuse
     // one can be computed once per voxel.
-    Vec3 diffuse(const Surface &s, Rng &rng) const;          // one sample
-    Vec3 specular(const Surface &s, Vec3 wo, Rng &rng) const;  // one sample
+    Vec3 diffuse(const Surface &s, Rng &rng) const;           // one sample
+    Vec3 specular(const Surface &s, Vec3 wo, Rng &rng) const; // one sample
     // Radiance back along a primary ray that hit the mesh (one sample, full
     // material); *hit = false and the environment when it misses.
     Vec3 primary(Vec3 origin, Vec3 dir, Rng &rng, bool *hit) const;
@@ -68,7 +68,7 @@ public:
     const EnvMap &env() const { return *env_; }
     float scene_epsilon() const { return epsilon_; }
 
-private:
+  private:
     bool intersect(Vec3 origin, Vec3 dir, Surface *out) const;
     bool occluded(Vec3 origin, Vec3 dir) const;
     Surface surface_at(uint32_t mesh, uint32_t triangle, float b1, float b2, Vec3 p) const;
@@ -85,7 +85,7 @@ private:
     float epsilon_ = 1e-5f;
     RTCDevice device_ = nullptr;
     RTCScene rtc_ = nullptr;
-    std::vector<std::vector<float>> vertices_;     // per mesh, padded for Embree
+    std::vector<std::vector<float>> vertices_; // per mesh, padded for Embree
     std::vector<std::vector<uint32_t>> indices_;
     mutable std::atomic<uint64_t> rays_{0};
 };
@@ -105,7 +105,7 @@ inline Vec3 mirror_into_hemisphere(Vec3 wo, Vec3 n) {
 struct Brdf {
     Vec3 c_diff, f0;
     float alpha;
-    float specular_probability;  // lobe selection when one sample serves both
+    float specular_probability; // lobe selection when one sample serves both
     explicit Brdf(const Surface &s);
     // f_s(wi, wo) * cos(wi) and the VNDF pdf of wi given wo (local frame
     // values: n_dot_* are cosines to the shading normal).
@@ -114,4 +114,4 @@ struct Brdf {
     bool sample_specular(Vec3 n, Vec3 wo, float u1, float u2, Vec3 *wi) const;
 };
 
-}  // namespace svdag_sg_impl
+} // namespace svdag_sg_impl

@@ -85,20 +85,20 @@ typedef struct svdag_vox_options {
  * (NULL when voxel_count is 0); entry k of each array describes voxel k.
  * Voxel order: first placement of each world position, in emission order. */
 typedef struct svdag_vox_scene {
-    size_t voxel_count;        /* unique world positions                     */
-    int32_t *x, *y, *z;        /* world coordinates                          */
-    uint8_t *r, *g, *b, *a;    /* colour from the resolved palette           */
-    uint8_t *palette_index;    /* XYZI colour index 1..255                   */
+    size_t voxel_count;     /* unique world positions                     */
+    int32_t *x, *y, *z;     /* world coordinates                          */
+    uint8_t *r, *g, *b, *a; /* colour from the resolved palette           */
+    uint8_t *palette_index; /* XYZI colour index 1..255                   */
     /* Inclusive bounding box of all voxels. When voxel_count is 0:
      * bbox_min = {0,0,0} and bbox_max = {-1,-1,-1}. */
     int32_t bbox_min[3];
     int32_t bbox_max[3];
-    uint32_t model_count;      /* SIZE+XYZI models in the file               */
-    uint32_t instance_count;   /* model placements that were flattened       */
+    uint32_t model_count;        /* SIZE+XYZI models in the file               */
+    uint32_t instance_count;     /* model placements that were flattened       */
     uint64_t placed_voxel_count; /* voxels placed before overlaps were merged */
-    uint32_t version;          /* 150 or 200                                 */
-    int has_palette_chunk;     /* 0: the default palette was used            */
-    uint8_t palette[256][4];   /* RGBA per colour index; [0] is 0,0,0,0      */
+    uint32_t version;            /* 150 or 200                                 */
+    int has_palette_chunk;       /* 0: the default palette was used            */
+    uint8_t palette[256][4];     /* RGBA per colour index; [0] is 0,0,0,0      */
 } svdag_vox_scene;
 
 /* Parses size bytes at data. On success *out_scene is a new scene and the

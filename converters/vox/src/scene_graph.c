@@ -12,20 +12,17 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int compare_node_id(const void *a, const void *b)
-{
+static int compare_node_id(const void *a, const void *b) {
     int32_t x = ((const vox_node *)a)->id, y = ((const vox_node *)b)->id;
     return (x > y) - (x < y);
 }
 
-static int compare_layer_id(const void *a, const void *b)
-{
+static int compare_layer_id(const void *a, const void *b) {
     int32_t x = ((const vox_layer *)a)->id, y = ((const vox_layer *)b)->id;
     return (x > y) - (x < y);
 }
 
-static const char *node_chunk_name(const vox_node *node)
-{
+static const char *node_chunk_name(const vox_node *node) {
     switch (node->type) {
     case VOX_NODE_TRANSFORM: return "nTRN";
     case VOX_NODE_GROUP: return "nGRP";
@@ -37,27 +34,24 @@ typedef struct graph_walk {
     vox_context *ctx;
     const vox_file *file;
     const vox_limits *limits;
-    const vox_node *nodes;   /* sorted by id */
+    const vox_node *nodes; /* sorted by id */
     size_t node_count;
     const vox_layer *layers; /* sorted by id */
     size_t layer_count;
-    uint8_t *on_path;        /* per node: currently being visited (cycle check) */
+    uint8_t *on_path; /* per node: currently being visited (cycle check) */
     uint64_t visits;
     uint64_t visit_limit;
     vox_vec *instances;
 } graph_walk;
 
-static const vox_node *find_node(const graph_walk *walk, int32_t id)
-{
+static const vox_node *find_node(const graph_walk *walk, int32_t id) {
     vox_node key;
     key.id = id;
     return bsearch(&key, walk->nodes, walk->node_count, sizeof(vox_node), compare_node_id);
 }
 
-static int layer_is_hidden(const graph_walk *walk, int32_t layer_id)
-{
-    if (walk->layer_count == 0)
-        return 0; /* bsearch must not see a NULL base */
+static int layer_is_hidden(const graph_walk *walk, int32_t layer_id) {
+    if (walk->layer_count == 0) return 0; /* bsearch must not see a NULL base */
     vox_layer key;
     key.id = layer_id;
     const vox_layer *layer =
@@ -68,8 +62,7 @@ static int layer_is_hidden(const graph_walk *walk, int32_t layer_id)
 }
 
 static svdag_result emit_instance(graph_walk *walk, const vox_node *shape,
-                                      const vox_transform *transform)
-{
+                                  const vox_transform *transform) {
     vox_context *ctx = walk->ctx;
     if (shape->model_id < 0 || (size_t)shape->model_id >= walk->file->models.count)
         return vox_fail(ctx, SVDAG_ERR_MALFORMED,
@@ -82,21 +75,18 @@ static svdag_result emit_instance(graph_walk *walk, const vox_node *shape,
                         (unsigned long long)walk->limits->max_instances);
     vox_instance *inst;
     svdag_result r = vox_vec_push(ctx, walk->instances, (void **)&inst);
-    if (r != SVDAG_OK)
-        return r;
+    if (r != SVDAG_OK) return r;
     inst->model_index = (uint32_t)shape->model_id;
     inst->centered = 1;
     inst->transform = *transform;
     return SVDAG_OK;
 }
 
-static svdag_result visit(graph_walk *walk, const vox_node *node,
-                              const vox_transform *parent, unsigned depth);
+static svdag_result visit(graph_walk *walk, const vox_node *node, const vox_transform *parent,
+                          unsigned depth);
 
-static svdag_result visit_child(graph_walk *walk, const vox_node *parent_node,
-                                    int32_t child_id, const vox_transform *transform,
-                                    unsigned depth)
-{
+static svdag_result visit_child(graph_walk *walk, const vox_node *parent_node, int32_t child_id,
+                                const vox_transform *transform, unsigned depth) {
     const vox_node *child = find_node(walk, child_id);
     if (!child)
         return vox_fail(walk->ctx, SVDAG_ERR_MALFORMED,
@@ -106,9 +96,8 @@ static svdag_result visit_child(graph_walk *walk, const vox_node *parent_node,
     return visit(walk, child, transform, depth + 1);
 }
 
-static svdag_result visit(graph_walk *walk, const vox_node *node,
-                              const vox_transform *parent, unsigned depth)
-{
+static svdag_result visit(graph_walk *walk, const vox_node *node, const vox_transform *parent,
+                          unsigned depth) {
     vox_context *ctx = walk->ctx;
     size_t index = (size_t)(node - walk->nodes);
     if (depth >= VOX_MAX_GRAPH_DEPTH)
@@ -130,8 +119,7 @@ static svdag_result visit(graph_walk *walk, const vox_node *node,
     switch (node->type) {
     case VOX_NODE_TRANSFORM: {
         int hidden = node->hidden || layer_is_hidden(walk, node->layer_id);
-        if (hidden && !walk->limits->include_hidden)
-            break;
+        if (hidden && !walk->limits->include_hidden) break;
         vox_transform composed;
         vox_transform_compose(parent, &node->transform, &composed);
         r = visit_child(walk, node, node->child_id, &composed, depth);
@@ -143,20 +131,16 @@ static svdag_result visit(graph_walk *walk, const vox_node *node,
             r = visit_child(walk, node, children[node->first_child + i], parent, depth);
         break;
     }
-    default:
-        r = emit_instance(walk, node, parent);
-        break;
+    default: r = emit_instance(walk, node, parent); break;
     }
     walk->on_path[index] = 0;
     return r;
 }
 
-static svdag_result sort_and_check_ids(vox_context *ctx, vox_file *file)
-{
+static svdag_result sort_and_check_ids(vox_context *ctx, vox_file *file) {
     /* qsort must not see a NULL base, which an empty vector has. */
     vox_node *nodes = file->nodes.data;
-    if (file->nodes.count > 1)
-        qsort(nodes, file->nodes.count, sizeof(vox_node), compare_node_id);
+    if (file->nodes.count > 1) qsort(nodes, file->nodes.count, sizeof(vox_node), compare_node_id);
     for (size_t i = 1; i < file->nodes.count; i++)
         if (nodes[i].id == nodes[i - 1].id) {
             const vox_node *a = &nodes[i - 1], *b = &nodes[i];
@@ -187,8 +171,7 @@ static svdag_result sort_and_check_ids(vox_context *ctx, vox_file *file)
 }
 
 static svdag_result place_models_at_origin(vox_context *ctx, const vox_file *file,
-                                               const vox_limits *limits, vox_vec *instances)
-{
+                                           const vox_limits *limits, vox_vec *instances) {
     if (file->models.count > limits->max_instances)
         return vox_fail(ctx, SVDAG_ERR_LIMIT_EXCEEDED,
                         "the file has %zu models, more than %llu instances (max_instances)",
@@ -196,8 +179,7 @@ static svdag_result place_models_at_origin(vox_context *ctx, const vox_file *fil
     for (size_t m = 0; m < file->models.count; m++) {
         vox_instance *inst;
         svdag_result r = vox_vec_push(ctx, instances, (void **)&inst);
-        if (r != SVDAG_OK)
-            return r;
+        if (r != SVDAG_OK) return r;
         inst->model_index = (uint32_t)m;
         inst->centered = 0;
         vox_transform_identity(&inst->transform);
@@ -205,15 +187,12 @@ static svdag_result place_models_at_origin(vox_context *ctx, const vox_file *fil
     return SVDAG_OK;
 }
 
-svdag_result vox_collect_instances(vox_context *ctx, vox_file *file,
-                                       const vox_limits *limits, vox_vec *instances)
-{
-    if (file->nodes.count == 0)
-        return place_models_at_origin(ctx, file, limits, instances);
+svdag_result vox_collect_instances(vox_context *ctx, vox_file *file, const vox_limits *limits,
+                                   vox_vec *instances) {
+    if (file->nodes.count == 0) return place_models_at_origin(ctx, file, limits, instances);
 
     svdag_result r = sort_and_check_ids(ctx, file);
-    if (r != SVDAG_OK)
-        return r;
+    if (r != SVDAG_OK) return r;
 
     graph_walk walk;
     memset(&walk, 0, sizeof(walk));
@@ -237,8 +216,8 @@ svdag_result vox_collect_instances(vox_context *ctx, vox_file *file,
 
     walk.on_path = vox_alloc(ctx, walk.node_count);
     if (!walk.on_path)
-        return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY,
-                        "out of memory for %zu scene graph nodes", walk.node_count);
+        return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY, "out of memory for %zu scene graph nodes",
+                        walk.node_count);
     memset(walk.on_path, 0, walk.node_count);
 
     vox_transform identity;

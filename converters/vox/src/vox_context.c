@@ -6,21 +6,18 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void *default_alloc(void *user, size_t size)
-{
+static void *default_alloc(void *user, size_t size) {
     (void)user;
     return malloc(size);
 }
 
-static void default_free(void *user, void *ptr, size_t size)
-{
+static void default_free(void *user, void *ptr, size_t size) {
     (void)user;
     (void)size;
     free(ptr);
 }
 
-void vox_context_init(vox_context *ctx, const svdag_vox_options *opts, svdag_error *error)
-{
+void vox_context_init(vox_context *ctx, const svdag_vox_options *opts, svdag_error *error) {
     memset(ctx, 0, sizeof(*ctx));
     /* A half-set allocator (alloc without free) cannot be used safely, so
      * both callbacks must be given for either to count. */
@@ -39,8 +36,7 @@ void vox_context_init(vox_context *ctx, const svdag_vox_options *opts, svdag_err
     }
 }
 
-svdag_result vox_fail(vox_context *ctx, svdag_result result, const char *fmt, ...)
-{
+svdag_result vox_fail(vox_context *ctx, svdag_result result, const char *fmt, ...) {
     if (ctx->err && ctx->err_size > 0) {
         va_list args;
         va_start(args, fmt);
@@ -50,36 +46,28 @@ svdag_result vox_fail(vox_context *ctx, svdag_result result, const char *fmt, ..
     return result;
 }
 
-void *vox_alloc(vox_context *ctx, size_t size)
-{
-    if (size == 0)
-        return NULL;
+void *vox_alloc(vox_context *ctx, size_t size) {
+    if (size == 0) return NULL;
     return ctx->allocator.alloc(ctx->allocator.user, size);
 }
 
-void *vox_alloc_array(vox_context *ctx, size_t count, size_t elem_size)
-{
-    if (elem_size != 0 && count > SIZE_MAX / elem_size)
-        return NULL;
+void *vox_alloc_array(vox_context *ctx, size_t count, size_t elem_size) {
+    if (elem_size != 0 && count > SIZE_MAX / elem_size) return NULL;
     return vox_alloc(ctx, count * elem_size);
 }
 
-void vox_free(vox_context *ctx, void *ptr, size_t size)
-{
-    if (ptr)
-        ctx->allocator.free(ctx->allocator.user, ptr, size);
+void vox_free(vox_context *ctx, void *ptr, size_t size) {
+    if (ptr) ctx->allocator.free(ctx->allocator.user, ptr, size);
 }
 
-void vox_vec_init(vox_vec *vec, size_t elem_size)
-{
+void vox_vec_init(vox_vec *vec, size_t elem_size) {
     vec->data = NULL;
     vec->count = 0;
     vec->capacity = 0;
     vec->elem_size = elem_size;
 }
 
-svdag_result vox_vec_push(vox_context *ctx, vox_vec *vec, void **out_elem)
-{
+svdag_result vox_vec_push(vox_context *ctx, vox_vec *vec, void **out_elem) {
     if (vec->count == vec->capacity) {
         size_t new_capacity = vec->capacity ? vec->capacity * 2 : 16;
         if (new_capacity < vec->capacity || new_capacity > SIZE_MAX / vec->elem_size)
@@ -89,8 +77,7 @@ svdag_result vox_vec_push(vox_context *ctx, vox_vec *vec, void **out_elem)
         if (!grown)
             return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY,
                             "out of memory growing an array to %zu elements", new_capacity);
-        if (vec->count)
-            memcpy(grown, vec->data, vec->count * vec->elem_size);
+        if (vec->count) memcpy(grown, vec->data, vec->count * vec->elem_size);
         vox_free(ctx, vec->data, vec->capacity * vec->elem_size);
         vec->data = grown;
         vec->capacity = new_capacity;
@@ -102,8 +89,7 @@ svdag_result vox_vec_push(vox_context *ctx, vox_vec *vec, void **out_elem)
     return SVDAG_OK;
 }
 
-void vox_vec_release(vox_context *ctx, vox_vec *vec)
-{
+void vox_vec_release(vox_context *ctx, vox_vec *vec) {
     vox_free(ctx, vec->data, vec->capacity * vec->elem_size);
     vec->data = NULL;
     vec->count = 0;

@@ -14,9 +14,9 @@
 #include <stdint.h>
 
 #if defined(__GNUC__)
-#  define VOX_PRINTF(fmt_index, first_arg) __attribute__((format(printf, fmt_index, first_arg)))
+#define VOX_PRINTF(fmt_index, first_arg) __attribute__((format(printf, fmt_index, first_arg)))
 #else
-#  define VOX_PRINTF(fmt_index, first_arg)
+#define VOX_PRINTF(fmt_index, first_arg)
 #endif
 
 /* Nesting deeper than this is refused; MagicaVoxel scenes nest a few levels,
@@ -36,8 +36,7 @@ typedef struct vox_context {
 void vox_context_init(vox_context *ctx, const svdag_vox_options *opts, svdag_error *error);
 
 /* Writes the message (if the caller gave a buffer) and returns result. */
-svdag_result vox_fail(vox_context *ctx, svdag_result result, const char *fmt, ...)
-    VOX_PRINTF(3, 4);
+svdag_result vox_fail(vox_context *ctx, svdag_result result, const char *fmt, ...) VOX_PRINTF(3, 4);
 
 /* NULL on failure or on a size that overflows; size 0 yields NULL too. */
 void *vox_alloc(vox_context *ctx, size_t size);
@@ -60,11 +59,11 @@ void vox_vec_release(vox_context *ctx, vox_vec *vec);
 /* ---- bounded reads inside one chunk (byte_cursor.c) ---- */
 
 typedef struct vox_cursor {
-    const uint8_t *data;  /* whole input */
-    size_t pos;           /* absolute offset of the next byte */
-    size_t end;           /* absolute offset one past the chunk content */
-    char chunk_id[5];     /* for messages, NUL-terminated and printable */
-    size_t chunk_offset;  /* absolute offset of the chunk header */
+    const uint8_t *data; /* whole input */
+    size_t pos;          /* absolute offset of the next byte */
+    size_t end;          /* absolute offset one past the chunk content */
+    char chunk_id[5];    /* for messages, NUL-terminated and printable */
+    size_t chunk_offset; /* absolute offset of the chunk header */
 } vox_cursor;
 
 typedef struct vox_string {
@@ -84,16 +83,12 @@ size_t vox_cursor_remaining(const vox_cursor *cur);
 
 /* Each returns SVDAG_OK, or fails with SVDAG_ERR_MALFORMED and a
  * message naming the chunk, its offset and what (a field name) was read. */
-svdag_result vox_read_u32(vox_context *ctx, vox_cursor *cur, const char *what,
-                              uint32_t *out);
-svdag_result vox_read_i32(vox_context *ctx, vox_cursor *cur, const char *what,
-                              int32_t *out);
-svdag_result vox_read_bytes(vox_context *ctx, vox_cursor *cur, const char *what,
-                                size_t count, const uint8_t **out);
-svdag_result vox_read_string(vox_context *ctx, vox_cursor *cur, const char *what,
-                                 vox_string *out);
-svdag_result vox_read_dict(vox_context *ctx, vox_cursor *cur, const char *what,
-                               vox_dict *out);
+svdag_result vox_read_u32(vox_context *ctx, vox_cursor *cur, const char *what, uint32_t *out);
+svdag_result vox_read_i32(vox_context *ctx, vox_cursor *cur, const char *what, int32_t *out);
+svdag_result vox_read_bytes(vox_context *ctx, vox_cursor *cur, const char *what, size_t count,
+                            const uint8_t **out);
+svdag_result vox_read_string(vox_context *ctx, vox_cursor *cur, const char *what, vox_string *out);
+svdag_result vox_read_dict(vox_context *ctx, vox_cursor *cur, const char *what, vox_dict *out);
 
 /* Finds key (exact, case-sensitive); returns 1 and the value, or 0. When a
  * key repeats, the first entry counts. */
@@ -104,17 +99,16 @@ int vox_dict_find(const vox_dict *dict, const char *key, vox_string *out_value);
 void vox_string_preview(const vox_string *value, char *out, size_t out_size);
 
 /* Fails with a message prefixed by "<chunk> chunk at offset <n>: ". */
-svdag_result vox_fail_chunk(vox_context *ctx, const vox_cursor *cur,
-                                svdag_result result, const char *fmt, ...)
-    VOX_PRINTF(4, 5);
+svdag_result vox_fail_chunk(vox_context *ctx, const vox_cursor *cur, svdag_result result,
+                            const char *fmt, ...) VOX_PRINTF(4, 5);
 
 /* ---- parsed file (chunk_parse.c, scene_nodes.c, metadata_chunks.c) ---- */
 
 typedef struct vox_model {
     int32_t size[3];
-    const uint8_t *entries;   /* XYZI entries inside the input, 4 bytes each */
+    const uint8_t *entries; /* XYZI entries inside the input, 4 bytes each */
     uint32_t entry_count;
-    uint32_t solid_count;     /* entries whose colour index is not 0 */
+    uint32_t solid_count; /* entries whose colour index is not 0 */
 } vox_model;
 
 /* A signed axis permutation plus translation: world[i] =
@@ -133,14 +127,14 @@ typedef enum vox_node_type {
 
 typedef struct vox_node {
     int32_t id;
-    uint8_t type;             /* vox_node_type */
-    uint8_t hidden;           /* transform: "_hidden" was "1" */
-    int32_t layer_id;         /* transform: -1 when none */
-    vox_transform transform;  /* transform: its first frame */
-    int32_t child_id;         /* transform */
-    size_t first_child;       /* group: index into vox_file.child_ids */
-    uint32_t child_count;     /* group */
-    int32_t model_id;         /* shape: its first model */
+    uint8_t type;            /* vox_node_type */
+    uint8_t hidden;          /* transform: "_hidden" was "1" */
+    int32_t layer_id;        /* transform: -1 when none */
+    vox_transform transform; /* transform: its first frame */
+    int32_t child_id;        /* transform */
+    size_t first_child;      /* group: index into vox_file.child_ids */
+    uint32_t child_count;    /* group */
+    int32_t model_id;        /* shape: its first model */
     size_t chunk_offset;
 } vox_node;
 
@@ -152,13 +146,13 @@ typedef struct vox_layer {
 
 typedef struct vox_file {
     uint32_t version;
-    vox_vec models;           /* vox_model, file order */
-    vox_vec nodes;            /* vox_node, file order (sorted by id later) */
-    vox_vec child_ids;        /* int32_t, children of all groups */
-    vox_vec layers;           /* vox_layer */
+    vox_vec models;    /* vox_model, file order */
+    vox_vec nodes;     /* vox_node, file order (sorted by id later) */
+    vox_vec child_ids; /* int32_t, children of all groups */
+    vox_vec layers;    /* vox_layer */
     int has_palette;
-    uint8_t palette[256][4];  /* by colour index; [0] empty */
-    int size_pending;         /* a SIZE chunk waits for its XYZI */
+    uint8_t palette[256][4]; /* by colour index; [0] empty */
+    int size_pending;        /* a SIZE chunk waits for its XYZI */
     int32_t pending_size[3];
     size_t pending_size_offset;
 } vox_file;
@@ -194,8 +188,8 @@ int vox_parse_translation(const vox_string *value, vox_transform *inout);
 
 typedef struct vox_instance {
     uint32_t model_index;
-    int centered;             /* 0: no scene graph, the model is not pivoted */
-    vox_transform transform;  /* composed, model space to world space */
+    int centered;            /* 0: no scene graph, the model is not pivoted */
+    vox_transform transform; /* composed, model space to world space */
 } vox_instance;
 
 typedef struct vox_limits {
@@ -206,8 +200,8 @@ typedef struct vox_limits {
 
 /* Fills instances (vox_instance) in emission order. Sorts file->nodes and
  * file->layers by id. */
-svdag_result vox_collect_instances(vox_context *ctx, vox_file *file,
-                                       const vox_limits *limits, vox_vec *instances);
+svdag_result vox_collect_instances(vox_context *ctx, vox_file *file, const vox_limits *limits,
+                                   vox_vec *instances);
 
 /* ---- voxel placement (voxel_placement.c) ---- */
 
@@ -215,8 +209,7 @@ svdag_result vox_collect_instances(vox_context *ctx, vox_file *file,
 void vox_place_voxel(const vox_instance *inst, const vox_model *model, const uint8_t v[3],
                      int64_t out_world[3]);
 
-svdag_result vox_build_scene(vox_context *ctx, const vox_file *file,
-                                 const vox_vec *instances, const vox_limits *limits,
-                                 svdag_vox_scene **out_scene);
+svdag_result vox_build_scene(vox_context *ctx, const vox_file *file, const vox_vec *instances,
+                             const vox_limits *limits, svdag_vox_scene **out_scene);
 
 #endif /* SVDAG_VOX_INTERNAL_H */

@@ -15,36 +15,29 @@ static svdag_result load_file(const char *path, const svdag_vox_options *opts,
                               svdag_vox_scene **out_scene, svdag_error *out_error);
 
 /* The result in *error too (the message is already there). */
-static svdag_result finish(svdag_error *error, svdag_result r)
-{
-    if (error)
-        error->result = r;
+static svdag_result finish(svdag_error *error, svdag_result r) {
+    if (error) error->result = r;
     return r;
 }
 
-static void resolve_limits(const svdag_vox_options *opts, vox_limits *out)
-{
+static void resolve_limits(const svdag_vox_options *opts, vox_limits *out) {
     out->max_voxels = opts && opts->max_voxels ? opts->max_voxels : DEFAULT_MAX_VOXELS;
-    if (out->max_voxels > HARD_MAX_VOXELS)
-        out->max_voxels = HARD_MAX_VOXELS;
-    out->max_instances =
-        opts && opts->max_instances ? opts->max_instances : DEFAULT_MAX_INSTANCES;
+    if (out->max_voxels > HARD_MAX_VOXELS) out->max_voxels = HARD_MAX_VOXELS;
+    out->max_instances = opts && opts->max_instances ? opts->max_instances : DEFAULT_MAX_INSTANCES;
     /* Instances are counted in a uint32 field of the scene. */
-    if (out->max_instances > UINT32_MAX)
-        out->max_instances = UINT32_MAX;
+    if (out->max_instances > UINT32_MAX) out->max_instances = UINT32_MAX;
     out->include_hidden = opts ? opts->include_hidden : 0;
 }
 
 svdag_result svdag_vox_load_memory(const void *data, size_t size, const svdag_vox_options *opts,
-                                   svdag_vox_scene **out_scene, svdag_error *out_error)
-{
+                                   svdag_vox_scene **out_scene, svdag_error *out_error) {
     vox_context ctx;
     vox_context_init(&ctx, opts, out_error);
-    if (out_scene)
-        *out_scene = NULL;
+    if (out_scene) *out_scene = NULL;
     if (!out_scene || (!data && size > 0))
-        return finish(out_error, vox_fail(&ctx, SVDAG_ERR_INVALID_ARGUMENT,
-                                          "svdag_vox_load_memory: out_scene and data must not be NULL"));
+        return finish(out_error,
+                      vox_fail(&ctx, SVDAG_ERR_INVALID_ARGUMENT,
+                               "svdag_vox_load_memory: out_scene and data must not be NULL"));
     ctx.data = data ? data : (const uint8_t *)"";
     ctx.size = size;
 
@@ -58,10 +51,8 @@ svdag_result svdag_vox_load_memory(const void *data, size_t size, const svdag_vo
     vox_vec_init(&instances, sizeof(vox_instance));
 
     svdag_result r = vox_parse_chunks(&ctx, &file);
-    if (r == SVDAG_OK)
-        r = vox_collect_instances(&ctx, &file, &limits, &instances);
-    if (r == SVDAG_OK)
-        r = vox_build_scene(&ctx, &file, &instances, &limits, out_scene);
+    if (r == SVDAG_OK) r = vox_collect_instances(&ctx, &file, &limits, &instances);
+    if (r == SVDAG_OK) r = vox_build_scene(&ctx, &file, &instances, &limits, out_scene);
 
     vox_vec_release(&ctx, &instances);
     vox_file_release(&ctx, &file);
@@ -69,18 +60,15 @@ svdag_result svdag_vox_load_memory(const void *data, size_t size, const svdag_vo
 }
 
 svdag_result svdag_vox_load_file(const char *path, const svdag_vox_options *opts,
-                                 svdag_vox_scene **out_scene, svdag_error *out_error)
-{
+                                 svdag_vox_scene **out_scene, svdag_error *out_error) {
     return finish(out_error, load_file(path, opts, out_scene, out_error));
 }
 
 static svdag_result load_file(const char *path, const svdag_vox_options *opts,
-                              svdag_vox_scene **out_scene, svdag_error *out_error)
-{
+                              svdag_vox_scene **out_scene, svdag_error *out_error) {
     vox_context ctx;
     vox_context_init(&ctx, opts, out_error);
-    if (out_scene)
-        *out_scene = NULL;
+    if (out_scene) *out_scene = NULL;
     if (!path || !out_scene)
         return vox_fail(&ctx, SVDAG_ERR_INVALID_ARGUMENT,
                         "svdag_vox_load_file: path and out_scene must not be NULL");
@@ -88,16 +76,13 @@ static svdag_result load_file(const char *path, const svdag_vox_options *opts,
         opts && opts->max_file_size ? opts->max_file_size : DEFAULT_MAX_FILE_SIZE;
 
     FILE *f = fopen(path, "rb");
-    if (!f)
-        return vox_fail(&ctx, SVDAG_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    if (!f) return vox_fail(&ctx, SVDAG_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     long length = -1;
-    if (fseek(f, 0, SEEK_END) == 0)
-        length = ftell(f);
+    if (fseek(f, 0, SEEK_END) == 0) length = ftell(f);
     if (length < 0 || fseek(f, 0, SEEK_SET) != 0) {
         int e = errno;
         fclose(f);
-        return vox_fail(&ctx, SVDAG_ERR_IO, "%s: cannot determine the size: %s", path,
-                        strerror(e));
+        return vox_fail(&ctx, SVDAG_ERR_IO, "%s: cannot determine the size: %s", path, strerror(e));
     }
     if ((uint64_t)length > max_file_size || (uint64_t)length > SIZE_MAX) {
         fclose(f);
@@ -111,8 +96,8 @@ static svdag_result load_file(const char *path, const svdag_vox_options *opts,
         buffer = vox_alloc(&ctx, size);
         if (!buffer) {
             fclose(f);
-            return vox_fail(&ctx, SVDAG_ERR_OUT_OF_MEMORY,
-                            "%s: out of memory for %zu bytes", path, size);
+            return vox_fail(&ctx, SVDAG_ERR_OUT_OF_MEMORY, "%s: out of memory for %zu bytes", path,
+                            size);
         }
         if (fread(buffer, 1, size, f) != size) {
             int e = ferror(f) ? errno : 0;

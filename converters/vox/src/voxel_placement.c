@@ -27,8 +27,7 @@ typedef struct scene_storage {
 #define HASH_EMPTY UINT32_MAX
 
 void vox_place_voxel(const vox_instance *inst, const vox_model *model, const uint8_t v[3],
-                     int64_t out_world[3])
-{
+                     int64_t out_world[3]) {
     for (int i = 0; i < 3; i++) {
         int axis = inst->transform.axis[i];
         int64_t pivot = inst->centered ? model->size[axis] / 2 : 0;
@@ -41,8 +40,7 @@ void vox_place_voxel(const vox_instance *inst, const vox_model *model, const uin
 /* Checks that the whole model box of an instance has 32-bit coordinates,
  * so that no single voxel needs checking. */
 static svdag_result check_instance_range(vox_context *ctx, const vox_instance *inst,
-                                             const vox_model *model)
-{
+                                         const vox_model *model) {
     for (int i = 0; i < 3; i++) {
         int axis = inst->transform.axis[i];
         int64_t pivot = inst->centered ? model->size[axis] / 2 : 0;
@@ -64,8 +62,7 @@ static svdag_result check_instance_range(vox_context *ctx, const vox_instance *i
     return SVDAG_OK;
 }
 
-static uint64_t hash_position(int32_t x, int32_t y, int32_t z)
-{
+static uint64_t hash_position(int32_t x, int32_t y, int32_t z) {
     /* splitmix64 finaliser over the packed coordinates */
     uint64_t h = ((uint64_t)(uint32_t)x << 32 | (uint32_t)y) ^
                  ((uint64_t)(uint32_t)z * 0x9e3779b97f4a7c15ull);
@@ -77,16 +74,13 @@ static uint64_t hash_position(int32_t x, int32_t y, int32_t z)
     return h;
 }
 
-static size_t hash_capacity_for(uint64_t count)
-{
+static size_t hash_capacity_for(uint64_t count) {
     size_t capacity = 16;
-    while (capacity < count * 2)
-        capacity *= 2;
+    while (capacity < count * 2) capacity *= 2;
     return capacity;
 }
 
-static void carve_arrays(svdag_vox_scene *s, uint8_t *block, size_t capacity)
-{
+static void carve_arrays(svdag_vox_scene *s, uint8_t *block, size_t capacity) {
     /* int32 arrays first: the block is suitably aligned for them. */
     s->x = (int32_t *)(void *)block;
     s->y = s->x + capacity;
@@ -99,8 +93,7 @@ static void carve_arrays(svdag_vox_scene *s, uint8_t *block, size_t capacity)
     s->palette_index = s->a + capacity;
 }
 
-static void compute_bbox(svdag_vox_scene *s)
-{
+static void compute_bbox(svdag_vox_scene *s) {
     if (s->voxel_count == 0) {
         for (int i = 0; i < 3; i++) {
             s->bbox_min[i] = 0;
@@ -122,14 +115,12 @@ static void compute_bbox(svdag_vox_scene *s)
 }
 
 static void place_instance(svdag_vox_scene *s, const vox_file *file, const vox_instance *inst,
-                           uint32_t *table, size_t table_mask)
-{
+                           uint32_t *table, size_t table_mask) {
     const vox_model *model = (const vox_model *)file->models.data + inst->model_index;
     for (uint32_t e = 0; e < model->entry_count; e++) {
         const uint8_t *entry = model->entries + (size_t)e * 4u;
         uint8_t color_index = entry[3];
-        if (color_index == 0)
-            continue;
+        if (color_index == 0) continue;
         int64_t world[3];
         vox_place_voxel(inst, model, entry, world);
         /* check_instance_range proved these fit. */
@@ -161,18 +152,15 @@ static void place_instance(svdag_vox_scene *s, const vox_file *file, const vox_i
     }
 }
 
-svdag_result vox_build_scene(vox_context *ctx, const vox_file *file,
-                                 const vox_vec *instances, const vox_limits *limits,
-                                 svdag_vox_scene **out_scene)
-{
+svdag_result vox_build_scene(vox_context *ctx, const vox_file *file, const vox_vec *instances,
+                             const vox_limits *limits, svdag_vox_scene **out_scene) {
     const vox_instance *inst = instances->data;
     const vox_model *models = file->models.data;
     uint64_t placed = 0;
     for (size_t i = 0; i < instances->count; i++) {
         const vox_model *model = &models[inst[i].model_index];
         svdag_result r = check_instance_range(ctx, &inst[i], model);
-        if (r != SVDAG_OK)
-            return r;
+        if (r != SVDAG_OK) return r;
         placed += model->solid_count;
         if (placed > limits->max_voxels)
             return vox_fail(ctx, SVDAG_ERR_LIMIT_EXCEEDED,
@@ -181,8 +169,7 @@ svdag_result vox_build_scene(vox_context *ctx, const vox_file *file,
     }
 
     scene_storage *storage = vox_alloc(ctx, sizeof(*storage));
-    if (!storage)
-        return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY, "out of memory for the scene");
+    if (!storage) return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY, "out of memory for the scene");
     memset(storage, 0, sizeof(*storage));
     storage->allocator = ctx->allocator;
     svdag_vox_scene *s = &storage->scene;
@@ -203,8 +190,8 @@ svdag_result vox_build_scene(vox_context *ctx, const vox_file *file,
         if (!storage->arrays || !table) {
             vox_free(ctx, table, table_capacity * sizeof(uint32_t));
             svdag_vox_scene_destroy(s);
-            return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY,
-                            "out of memory for %llu voxels", (unsigned long long)placed);
+            return vox_fail(ctx, SVDAG_ERR_OUT_OF_MEMORY, "out of memory for %llu voxels",
+                            (unsigned long long)placed);
         }
         memset(table, 0xff, table_capacity * sizeof(uint32_t));
         carve_arrays(s, storage->arrays, capacity);
@@ -228,22 +215,17 @@ svdag_result vox_build_scene(vox_context *ctx, const vox_file *file,
     return SVDAG_OK;
 }
 
-void svdag_vox_scene_destroy(svdag_vox_scene *scene)
-{
-    if (!scene)
-        return;
+void svdag_vox_scene_destroy(svdag_vox_scene *scene) {
+    if (!scene) return;
     scene_storage *storage = (scene_storage *)(void *)scene;
     svdag_allocator allocator = storage->allocator;
-    if (storage->arrays)
-        allocator.free(allocator.user, storage->arrays, storage->arrays_size);
+    if (storage->arrays) allocator.free(allocator.user, storage->arrays, storage->arrays_size);
     allocator.free(allocator.user, storage, sizeof(*storage));
 }
 
 svdag_result svdag_vox_scene_pack(const svdag_vox_scene *scene, uint32_t *out_xyz,
-                                      uint8_t *out_rgba)
-{
-    if (!scene || (!out_xyz && scene->voxel_count > 0))
-        return SVDAG_ERR_INVALID_ARGUMENT;
+                                  uint8_t *out_rgba) {
+    if (!scene || (!out_xyz && scene->voxel_count > 0)) return SVDAG_ERR_INVALID_ARGUMENT;
     for (size_t k = 0; k < scene->voxel_count; k++) {
         /* Differences of int32 values within the bbox fit in uint32. */
         out_xyz[3 * k + 0] = (uint32_t)((int64_t)scene->x[k] - scene->bbox_min[0]);
