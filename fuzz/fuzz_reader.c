@@ -9,9 +9,7 @@
  * an open reports.
  *
  * Each input runs twice: as given, and with its header, directory and
- * section checksums recomputed. Random mutations almost never keep an
- * xxh64 intact, so without the second run the fuzzer would only ever see
- * the checksum checks; with it, the structure checks behind them.
+ * section checksums recomputed (fuzz_svdag_file.h).
  *
  * All allocations go through a counting allocator that aborts on a single
  * request above 64 * size + 1 MiB or on a free with the wrong size. The
@@ -27,8 +25,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define XXH_INLINE_ALL
-#include <xxhash.h>
+#include "fuzz_svdag_file.h"
 
 #define MIB ((size_t)1 << 20)
 
@@ -61,14 +58,6 @@ static void fuzz_free(void *user, void *ptr, size_t size) {
     live_bytes -= size;
     free(p);
 }
-
-#define REQUIRE(cond)                                                                              \
-    do {                                                                                           \
-        if (!(cond)) {                                                                             \
-            fprintf(stderr, "fuzz_reader: %s:%d: %s does not hold\n", __FILE__, __LINE__, #cond);  \
-            abort();                                                                               \
-        }                                                                                          \
-    } while (0)
 
 /* ---- queries on an opened reader --------------------------------------- */
 
@@ -412,42 +401,9 @@ static void run(const uint8_t *data, size_t size) {
     REQUIRE(live_bytes == 0);
 }
 
-static uint64_t load_le(const uint8_t *p, int bytes) {
-    uint64_t v = 0;
-    for (int i = bytes - 1; i >= 0; i--) v = v << 8 | p[i];
-    return v;
-}
-
-static void store_le64(uint8_t *p, uint64_t v) {
-    for (int i = 0; i < 8; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-
-/* Recomputes the checksums a mutation broke, as far as the bytes allow
- * (header and directory layout of spec sections 3 and 4). */
-static void fix_checksums(uint8_t *d, size_t size) {
-    uint64_t count = load_le(d + 32, 4);
-    uint64_t room = (size - 64) / 48;
-    size_t entries = (size_t)(count < room ? count : room);
-    for (size_t i = 0; i < entries; i++) {
-        uint8_t *e = d + 64 + 48 * i;
-        uint64_t offset = load_le(e + 8, 8), length = load_le(e + 16, 8);
-        if (offset > size || length > size - offset) continue;
-        store_le64(e + 40, XXH64(d + offset, (size_t)length, 0));
-    }
-    store_le64(d + 48, XXH64(d + 64, entries * 48, 0));
-    store_le64(d + 56, XXH64(d, 56, 0));
-}
-
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     allocation_bound = 64 * size + MIB;
-    run(data, size);
-    if (size >= 64) {
-        uint8_t *fixed = malloc(size);
-        memcpy(fixed, data, size);
-        fix_checksums(fixed, size);
-        if (memcmp(fixed, data, size) != 0) run(fixed, size);
-        free(fixed);
-    }
+    fuzz_run_as_given_and_fixed(data, size, run);
     return 0;
 }

@@ -18,18 +18,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define XXH_INLINE_ALL
-#include <xxhash.h>
+#include "fuzz_svdag_file.h"
 
 #define MIB ((size_t)1 << 20)
-
-#define REQUIRE(cond)                                                                              \
-    do {                                                                                           \
-        if (!(cond)) {                                                                             \
-            fprintf(stderr, "fuzz_stream: %s:%d: %s does not hold\n", __FILE__, __LINE__, #cond);  \
-            abort();                                                                               \
-        }                                                                                          \
-    } while (0)
 
 static svdag_read_options options(size_t size) {
     svdag_read_options o = {.struct_size = sizeof o};
@@ -198,31 +189,6 @@ static verdict feed(const uint8_t *data, size_t size, const size_t *pieces, size
     return v;
 }
 
-static uint64_t get_le(const uint8_t *p, int bytes) {
-    uint64_t v = 0;
-    for (int i = bytes - 1; i >= 0; i--) v = v << 8 | p[i];
-    return v;
-}
-
-static void put_le64(uint8_t *p, uint64_t v) {
-    for (int i = 0; i < 8; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-
-/* Recomputes the header, directory and section checksums as far as the
- * bytes allow (spec sections 3 and 4). */
-static void fix_checksums(uint8_t *d, size_t size) {
-    uint64_t count = get_le(d + 32, 4), room = (size - 64) / 48;
-    size_t entries = (size_t)(count < room ? count : room);
-    for (size_t i = 0; i < entries; i++) {
-        uint8_t *e = d + 64 + 48 * i;
-        uint64_t offset = get_le(e + 8, 8), length = get_le(e + 16, 8);
-        if (offset > size || length > size - offset) continue;
-        put_le64(e + 40, XXH64(d + offset, (size_t)length, 0));
-    }
-    put_le64(d + 48, XXH64(d + 64, entries * 48, 0));
-    put_le64(d + 56, XXH64(d, 56, 0));
-}
-
 static void run(const uint8_t *data, size_t size) {
     svdag_read_options o = options(size);
     svdag_reader *whole = NULL;
@@ -234,7 +200,7 @@ static void run(const uint8_t *data, size_t size) {
     size_t split_count[4] = {0, 0, 0, 0};
     splits[0][split_count[0]++] = size / 2;
     splits[1][split_count[1]++] = 64;
-    if (size >= 64) splits[1][split_count[1]++] = (size_t)(48 * get_le(data + 32, 2));
+    if (size >= 64) splits[1][split_count[1]++] = (size_t)(48 * fuzz_load_le(data + 32, 2));
     uint64_t h = XXH64(data, size, 7);
     for (int i = 0; i < 8; i++) {
         splits[2][split_count[2]++] = (size_t)(h & 0x3FF);
@@ -263,7 +229,7 @@ static void run(const uint8_t *data, size_t size) {
              * it holds (a broken counter, say) before the extra bytes come,
              * one that runs past it sees them first [CONT-015]; both
              * rejections are right. */
-            bool longer = size >= 24 && get_le(data + 16, 8) < size;
+            bool longer = size >= 24 && fuzz_load_le(data + 16, 8) < size;
             if (!longer) {
                 REQUIRE(v.result == first.result);
                 REQUIRE(strcmp(v.rule, first.rule) == 0);
@@ -284,13 +250,6 @@ static void run(const uint8_t *data, size_t size) {
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-    run(data, size);
-    if (size >= 64) {
-        uint8_t *fixed = malloc(size);
-        memcpy(fixed, data, size);
-        fix_checksums(fixed, size);
-        if (memcmp(fixed, data, size) != 0) run(fixed, size);
-        free(fixed);
-    }
+    fuzz_run_as_given_and_fixed(data, size, run);
     return 0;
 }
