@@ -1,3 +1,4 @@
+add_subdirectory(support)
 add_subdirectory(unit)
 # Each folder returns early when the part it tests is not built.
 foreach(dir vox cli spec codecs mesh openvdb gpu render abi sg)

@@ -22,10 +22,10 @@ set(SVDAG_CLI_CASES
   scripting          # --format json everywhere, notes, exit 7 reasons, help, zstd default
 )
 foreach(case IN LISTS SVDAG_CLI_CASES)
-  add_test(NAME cli_${case}
+  add_test(NAME cli.${case}
     COMMAND ${SVDAG_BASH} ${SVDAG_CLI_TEST} ${case} $<TARGET_FILE:svdag_tool>
             ${CMAKE_CURRENT_BINARY_DIR}/work/${case})
-  set_tests_properties(cli_${case} PROPERTIES
+  set_tests_properties(cli.${case} PROPERTIES
     SKIP_RETURN_CODE 77
     ENVIRONMENT "PYTHON=${SVDAG_CLI_PYTHON}")
 endforeach()
@@ -33,10 +33,10 @@ endforeach()
 # Small hostile files (tests/unit/hostile_files.c), FIFOs, files rewritten
 # while in use.
 if(TARGET make_hostile_files)
-  add_test(NAME cli_hostile_input
+  add_test(NAME cli.hostile_input
     COMMAND ${SVDAG_BASH} ${SVDAG_CLI_TEST} hostile_input $<TARGET_FILE:svdag_tool>
             ${CMAKE_CURRENT_BINARY_DIR}/work/hostile_input $<TARGET_FILE:make_hostile_files>)
-  set_tests_properties(cli_hostile_input PROPERTIES
+  set_tests_properties(cli.hostile_input PROPERTIES
     SKIP_RETURN_CODE 77
     ENVIRONMENT "PYTHON=${SVDAG_CLI_PYTHON}")
 endif()
@@ -47,18 +47,18 @@ if(TARGET svdag_vox)
   add_executable(cli_vox_dump vox_dump.c)
   target_compile_options(cli_vox_dump PRIVATE ${SVDAG_WARNINGS})
   target_link_libraries(cli_vox_dump PRIVATE svdag_vox)
-  add_test(NAME cli_vox_build_matches_importer
+  add_test(NAME cli.vox_build_matches_importer
     COMMAND ${SVDAG_BASH} ${SVDAG_CLI_TEST} vox $<TARGET_FILE:svdag_tool>
             ${CMAKE_CURRENT_BINARY_DIR}/work/vox $<TARGET_FILE:cli_vox_dump>
             ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data/vox)
-  set_tests_properties(cli_vox_build_matches_importer PROPERTIES SKIP_RETURN_CODE 77)
+  set_tests_properties(cli.vox_build_matches_importer PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
 # Files that expand to more than any limit allows (make_solid_cube writes a
 # valid 3.4 KB file of 2^63 voxels), and interrupted writes.
 if(TARGET make_solid_cube)
-  add_test(NAME cli_expansion_limits
+  add_test(NAME cli.expansion_limits
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_expansion_test.sh $<TARGET_FILE:svdag_tool>
             $<TARGET_FILE:make_solid_cube> ${CMAKE_CURRENT_BINARY_DIR}/work/expansion)
-  set_tests_properties(cli_expansion_limits PROPERTIES TIMEOUT 120)
+  set_tests_properties(cli.expansion_limits PROPERTIES TIMEOUT 120)
 endif()

@@ -3,20 +3,17 @@
 # failures and the shared .vox files (test_codec_roundtrip), and the CLI
 # (encode, compare, info). Each test function is its own CTest test.
 find_package(Threads REQUIRED)
-add_library(svdag_codec_test_util STATIC codec_test_util.c)
-target_link_libraries(svdag_codec_test_util PUBLIC svdag_test_util svdag m)
-target_include_directories(svdag_codec_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-  ${PROJECT_SOURCE_DIR}/tests/unit)
-target_compile_options(svdag_codec_test_util PRIVATE ${SVDAG_WARNINGS})
 
 function(svdag_codec_test name)
   add_executable(${name} ${name}.c)
-  target_link_libraries(${name} PRIVATE svdag_codec_test_util m Threads::Threads)
+  target_link_libraries(${name} PRIVATE svdag_testing m Threads::Threads)
   target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS})
   target_compile_definitions(${name} PRIVATE
     SVDAG_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data" _POSIX_C_SOURCE=200809L)
+  # codecs.<executable without test_ and codec_>.<function> (tests/README.md)
+  string(REGEX REPLACE "^test_(codec_)?" "" what ${name})
   foreach(case ${ARGN})
-    add_test(NAME codecs.${name}.${case} COMMAND ${name} ${case})
+    add_test(NAME codecs.${what}.${case} COMMAND ${name} ${case})
   endforeach()
 endfunction()
 
@@ -36,12 +33,11 @@ svdag_codec_test(test_codec_roundtrip
   every_allocation_failure_is_reported_cleanly streamed_coded_files_decode_once_complete
   empty_streams_encode_and_open stream_with_an_unknown_section_codec_is_listed_not_decodable
   color_reports_need_their_struct_size)
+# svdag_testing brings svdag_vox (and SVDAG_TESTING_HAVE_VOX) when it is built.
 if(TARGET svdag_vox)
-  target_link_libraries(test_codec_roundtrip PRIVATE svdag_vox)
-  target_compile_definitions(test_codec_roundtrip PRIVATE CODEC_TEST_HAVE_VOX)
-  add_test(NAME codecs.test_codec_roundtrip.every_shared_vox_file_round_trips_within_the_bound
+  add_test(NAME codecs.roundtrip.every_shared_vox_file_round_trips_within_the_bound
     COMMAND test_codec_roundtrip every_shared_vox_file_round_trips_within_the_bound)
-  set_tests_properties(codecs.test_codec_roundtrip.every_shared_vox_file_round_trips_within_the_bound
+  set_tests_properties(codecs.roundtrip.every_shared_vox_file_round_trips_within_the_bound
     PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
@@ -49,14 +45,13 @@ endif()
 # and on the shared meshes voxelized at 128^3 by the fixture (issue 11).
 if(TARGET svdag_vox)
   svdag_codec_test(test_codec_bounds)
-  target_link_libraries(test_codec_bounds PRIVATE svdag_vox)
   set(svdag_bounds_meshes ${CMAKE_CURRENT_BINARY_DIR}/work/bounds-meshes)
   foreach(case palette_scene_of_the_report_stays_within_raw_and_says_what_it_missed
                every_shared_vox_model_within_raw_reported_and_monotone
                voxelized_shared_meshes_within_raw_reported_and_monotone)
-    add_test(NAME codecs.test_codec_bounds.${case}
+    add_test(NAME codecs.bounds.${case}
              COMMAND test_codec_bounds ${case} ${svdag_bounds_meshes})
-    set_tests_properties(codecs.test_codec_bounds.${case} PROPERTIES SKIP_RETURN_CODE 77)
+    set_tests_properties(codecs.bounds.${case} PROPERTIES SKIP_RETURN_CODE 77)
   endforeach()
   if(TARGET svdag_tool)
     find_program(SVDAG_CODECS_BASH bash REQUIRED)
@@ -66,7 +61,7 @@ if(TARGET svdag_vox)
                      ${svdag_bounds_meshes})
     set_tests_properties(codecs.voxelize_meshes PROPERTIES FIXTURES_SETUP codec_bounds_meshes)
     set_tests_properties(
-      codecs.test_codec_bounds.voxelized_shared_meshes_within_raw_reported_and_monotone
+      codecs.bounds.voxelized_shared_meshes_within_raw_reported_and_monotone
       PROPERTIES FIXTURES_REQUIRED codec_bounds_meshes)
   endif()
 endif()

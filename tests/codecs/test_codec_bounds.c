@@ -14,12 +14,11 @@
  *
  *   test_codec_bounds CASE [DIR]   (DIR: voxelized meshes, *.svdag) */
 #define SVDAG_EXPERIMENTAL /* re-encoding */
-#include "codec_test_util.h"
+#include "testing_file.h"
 
-#include <dirent.h>
 #include <math.h>
 
-#include "svdag_vox.h"
+#include "testing_vox.h"
 
 /* How much a stream may grow as the bound loosens. The cuts are optimal
  * over the candidates they verified, and a looser bound changes which
@@ -43,24 +42,10 @@ static uint64_t size_slack(uint64_t n) { return 64 + 16 * ((n + 8191) / 8192); }
 
 /* A raw file of a .vox scene (NULL when it has no voxels). */
 static uint8_t *vox_file(const char *path, size_t *out_size) {
-    svdag_vox_scene *scene = NULL;
-    svdag_error err;
-    if (svdag_vox_load_file(path, NULL, &scene, &err) != 0 || !scene->voxel_count) {
-        svdag_vox_scene_destroy(scene);
-        return NULL;
-    }
-    size_t n = scene->voxel_count;
-    uint32_t *xyz = malloc(12 * n);
-    uint8_t *rgba = malloc(4 * n), *rgb = malloc(3 * n);
-    svdag_vox_scene_pack(scene, xyz, rgba);
-    for (size_t i = 0; i < n; i++) memcpy(rgb + 3 * i, rgba + 4 * i, 3);
-    uint32_t extent = 0;
-    for (int a = 0; a < 3; a++) {
-        uint32_t e = (uint32_t)(scene->bbox_max[a] - scene->bbox_min[a] + 1);
-        if (e > extent) extent = e;
-    }
-    uint32_t depth = 2;
-    while ((1u << depth) < extent) depth++;
+    uint32_t *xyz = NULL, depth = 0;
+    uint8_t *rgb = NULL;
+    size_t n = 0;
+    if (!test_vox_voxels(path, &xyz, &rgb, &n, &depth)) return NULL;
     svdag_builder_options o = {.struct_size = sizeof o};
     o.depth = depth;
     o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
@@ -72,9 +57,7 @@ static uint8_t *vox_file(const char *path, size_t *out_size) {
     CHECK_RESULT(r, SVDAG_OK);
     svdag_builder_destroy(b);
     free(xyz);
-    free(rgba);
     free(rgb);
-    svdag_vox_scene_destroy(scene);
     return data;
 }
 
@@ -119,15 +102,11 @@ static uint64_t encode_and_check(const char *model, svdag_reader *r, const uint8
         }
         uint8_t *got = malloc(3 * n + 3);
         CHECK_RESULT(svdag_reader_attribute_range(cr, 0, 0, n, got, 3 * n), SVDAG_OK);
-        double limit2 = bound * 255.0 * bound * 255.0 + 1e-6, sum2 = 0;
-        uint64_t over = 0;
-        uint32_t worst = 0;
-        for (uint64_t i = 0; i < n; i++) {
-            uint32_t e2 = test_error2(want + 3 * i, got + 3 * i);
-            sum2 += e2;
-            if (e2 > worst) worst = e2;
-            over += e2 > limit2;
-        }
+        double limit2 = bound * 255.0 * bound * 255.0 + 1e-6;
+        test_color_errors m = test_measure_colors(want, got, n, limit2);
+        double sum2 = m.sum2;
+        uint64_t over = m.over;
+        uint32_t worst = m.worst2;
         CHECK(fabs(rep[0].max_error - sqrt((double)worst) / 255.0) < 1e-9);
         CHECK(fabs(rep[0].rms_error - sqrt(sum2 / (double)n) / 255.0) < 1e-9);
         if (metric == SVDAG_METRIC_MAX_RGB)
@@ -235,63 +214,44 @@ static void palette_scene_of_the_report_stays_within_raw_and_says_what_it_missed
 }
 
 static int vox_status = 0;
+static int vox_files = 0;
+static void check_vox_model(void *user, const char *path, const char *name) {
+    (void)user;
+    size_t size;
+    uint8_t *file = vox_file(path, &size);
+    if (!file) return;
+    check_model(name, file, size);
+    free(file);
+    vox_files++;
+}
+
 static void every_shared_vox_model_within_raw_reported_and_monotone(void) {
-    const char *dir = SVDAG_SHARED_DATA "/vox";
-    DIR *d = opendir(dir);
-    if (!d) {
+    vox_files = 0;
+    if (test_for_each_file(SVDAG_SHARED_DATA "/vox", ".vox", check_vox_model, NULL) < 0 ||
+        !vox_files)
         vox_status = 77;
-        return;
-    }
-    struct dirent *ent;
-    int files = 0;
-    while ((ent = readdir(d))) {
-        size_t len = strlen(ent->d_name);
-        if (len < 5 || strcmp(ent->d_name + len - 4, ".vox")) continue;
-        char path[4096];
-        snprintf(path, sizeof path, "%s/%s", dir, ent->d_name);
-        size_t size;
-        uint8_t *file = vox_file(path, &size);
-        if (!file) continue;
-        check_model(ent->d_name, file, size);
-        free(file);
-        files++;
-    }
-    closedir(d);
-    if (!files) vox_status = 77;
 }
 
 /* The voxelized meshes come from the fixture codecs.voxelize_meshes
  * (svdag voxelize at 128^3) in the directory given on the command line. */
 static const char *mesh_dir = NULL;
 static int mesh_status = 0;
+static int mesh_files = 0;
+static void check_mesh_model(void *user, const char *path, const char *name) {
+    (void)user;
+    size_t size;
+    uint8_t *file = test_read_file(path, &size);
+    if (!file) return;
+    check_model(name, file, size);
+    free(file);
+    mesh_files++;
+}
+
 static void voxelized_shared_meshes_within_raw_reported_and_monotone(void) {
-    DIR *d = mesh_dir ? opendir(mesh_dir) : NULL;
-    if (!d) {
+    mesh_files = 0;
+    if (!mesh_dir || test_for_each_file(mesh_dir, ".svdag", check_mesh_model, NULL) < 0 ||
+        !mesh_files)
         mesh_status = 77;
-        return;
-    }
-    struct dirent *ent;
-    int files = 0;
-    while ((ent = readdir(d))) {
-        size_t len = strlen(ent->d_name);
-        if (len < 7 || strcmp(ent->d_name + len - 6, ".svdag")) continue;
-        char path[4096];
-        snprintf(path, sizeof path, "%s/%s", mesh_dir, ent->d_name);
-        FILE *f = fopen(path, "rb");
-        if (!f) continue;
-        fseek(f, 0, SEEK_END);
-        long size = ftell(f);
-        fseek(f, 0, SEEK_SET);
-        uint8_t *file = malloc((size_t)size + 1);
-        size_t got = fread(file, 1, (size_t)size, f);
-        fclose(f);
-        CHECK_EQ_U64(got, (uint64_t)size);
-        check_model(ent->d_name, file, got);
-        free(file);
-        files++;
-    }
-    closedir(d);
-    if (!files) mesh_status = 77;
 }
 
 int main(int argc, char **argv) {

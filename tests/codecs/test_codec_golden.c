@@ -5,7 +5,7 @@
  * payloads, corrupted one field at a time, must be rejected with the rule
  * they break. */
 #define SVDAG_EXPERIMENTAL /* re-encoding, traversal */
-#include "codec_test_util.h"
+#include "testing_file.h"
 
 #define COLOR_SRGB 1
 

@@ -3,13 +3,12 @@
  * chunked streams, determinism across thread counts, LOD node colours,
  * re-encoding, the shared .vox files, and allocation failures. */
 #define SVDAG_EXPERIMENTAL /* re-encoding, traversal */
-#include "codec_test_util.h"
+#include "testing_file.h"
 
 #include <math.h>
 
-#ifdef CODEC_TEST_HAVE_VOX
-#include "svdag_vox.h"
-#include <dirent.h>
+#ifdef SVDAG_TESTING_HAVE_VOX
+#include "testing_vox.h"
 #endif
 
 typedef struct codec_case {
@@ -76,15 +75,10 @@ static void check_bound(const svdag_reader *r, const uint8_t *want, uint64_t n,
     uint8_t *all = malloc(3 * n + 3);
     CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, n, all, 3 * n), SVDAG_OK);
     double limit2 = max_error * 255.0 * max_error * 255.0 + 1e-6;
-    uint64_t over = 0;
-    uint32_t worst = 0;
-    double sum2 = 0;
-    for (uint64_t i = 0; i < n; i++) {
-        uint32_t e2 = test_error2(want + 3 * i, all + 3 * i);
-        sum2 += e2;
-        if (e2 > worst) worst = e2;
-        if (metric == SVDAG_METRIC_MAX_RGB && e2 > limit2) over++;
-    }
+    test_color_errors m = test_measure_colors(want, all, n, limit2);
+    uint64_t over = metric == SVDAG_METRIC_MAX_RGB ? m.over : 0;
+    uint32_t worst = m.worst2;
+    double sum2 = m.sum2;
     uint64_t allowed = rep ? rep->over_bound : 0;
     if (rep) {
         CHECK(rep->encoded);
@@ -570,96 +564,71 @@ static void every_allocation_failure_is_reported_cleanly(void) {
     free(rgb);
 }
 
-#ifdef CODEC_TEST_HAVE_VOX
+#ifdef SVDAG_TESTING_HAVE_VOX
 /* Every shared .vox model through every codec, the bound checked for
  * every colour (skipped when the data is absent). */
 static int vox_files_status = 0;
+static int vox_files = 0;
+static void round_trip_vox_file(void *user, const char *path, const char *name) {
+    (void)user;
+    uint32_t *xyz = NULL, depth = 0;
+    uint8_t *rgb = NULL;
+    size_t n = 0;
+    if (!test_vox_voxels(path, &xyz, &rgb, &n, &depth)) return;
+    size_t rs;
+    void *raw = build(xyz, rgb, n, depth, SVDAG_ATTRIBUTES_LEAF, NULL, 2, &rs, NULL);
+    svdag_reader *rr = raw ? test_open(raw, rs, NULL) : NULL;
+    CHECK(rr != NULL);
+    uint64_t count = 0;
+    uint8_t *want = NULL;
+    if (rr) {
+        svdag_info info = {.struct_size = sizeof info};
+        svdag_reader_info(rr, &info);
+        count = info.attribute_count;
+        want = malloc(3 * count + 3);
+        CHECK_RESULT(svdag_reader_attribute_range(rr, 0, 0, count, want, 3 * count), SVDAG_OK);
+    }
+    for (size_t c = 0; c < CODEC_COUNT && rr; c++) {
+        if (!codec_enabled(c)) continue;
+        svdag_reencode_options o = {.struct_size = sizeof o};
+        svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
+        o.color = &o_color;
+        o_color.codec = codecs[c].codec;
+        o_color.max_error = 0.05;
+        o_color.thread_count = 2;
+        svdag_color_report rep = {.struct_size = sizeof rep};
+        o_color.report = &rep;
+        o_color.report_count = 1;
+        void *coded = NULL;
+        size_t cs = 0;
+        svdag_result res = svdag_reencode_memory(rr, &o, &coded, &cs, NULL);
+        if (res == SVDAG_ERR_UNSUPPORTED_CODEC && codecs[c].codec == SVDAG_COLOR_NATIVE) continue;
+        CHECK_RESULT(res, SVDAG_OK);
+        svdag_reader *cr = coded ? test_open(coded, cs, NULL) : NULL;
+        CHECK(cr != NULL);
+        if (cr) {
+            svdag_attribute_stream_info si = {.struct_size = sizeof si};
+            svdag_reader_attribute_stream(cr, 0, &si);
+            printf("  %-28s %-9s %8llu colours %6.2f bits/colour\n", name, codecs[c].name,
+                   (unsigned long long)count, 8.0 * (double)si.stored_bytes / (double)count);
+            check_bound(cr, want, count, codecs[c].codec, SVDAG_METRIC_MAX_RGB, 0.05, &rep);
+        }
+        svdag_reader_close(cr);
+        svdag_buffer_free(NULL, coded, cs);
+    }
+    vox_files++;
+    free(want);
+    svdag_reader_close(rr);
+    free(raw);
+    free(xyz);
+    free(rgb);
+}
+
 static void every_shared_vox_file_round_trips_within_the_bound(void) {
-    const char *dir = SVDAG_SHARED_DATA "/vox";
-    DIR *d = opendir(dir);
-    if (!d) {
+    vox_files = 0;
+    if (test_for_each_file(SVDAG_SHARED_DATA "/vox", ".vox", round_trip_vox_file, NULL) < 0 ||
+        !vox_files)
         vox_files_status = 77;
-        return;
-    }
-    struct dirent *ent;
-    int files = 0;
-    while ((ent = readdir(d))) {
-        size_t len = strlen(ent->d_name);
-        if (len < 5 || strcmp(ent->d_name + len - 4, ".vox")) continue;
-        char path[4096];
-        snprintf(path, sizeof path, "%s/%s", dir, ent->d_name);
-        svdag_vox_scene *scene = NULL;
-        svdag_error err_error;
-        if (svdag_vox_load_file(path, NULL, &scene, &err_error) != 0 || !scene->voxel_count) {
-            svdag_vox_scene_destroy(scene);
-            continue;
-        }
-        size_t n = scene->voxel_count;
-        uint32_t *xyz = malloc(12 * n);
-        uint8_t *rgba = malloc(4 * n), *rgb = malloc(3 * n);
-        svdag_vox_scene_pack(scene, xyz, rgba);
-        for (size_t i = 0; i < n; i++) memcpy(rgb + 3 * i, rgba + 4 * i, 3);
-        uint32_t extent = 0;
-        for (int a = 0; a < 3; a++) {
-            uint32_t e = (uint32_t)(scene->bbox_max[a] - scene->bbox_min[a] + 1);
-            if (e > extent) extent = e;
-        }
-        uint32_t depth = 2;
-        while ((1u << depth) < extent) depth++;
-        size_t rs;
-        void *raw = build(xyz, rgb, n, depth, SVDAG_ATTRIBUTES_LEAF, NULL, 2, &rs, NULL);
-        svdag_reader *rr = raw ? test_open(raw, rs, NULL) : NULL;
-        CHECK(rr != NULL);
-        uint64_t count = 0;
-        uint8_t *want = NULL;
-        if (rr) {
-            svdag_info info = {.struct_size = sizeof info};
-            svdag_reader_info(rr, &info);
-            count = info.attribute_count;
-            want = malloc(3 * count + 3);
-            CHECK_RESULT(svdag_reader_attribute_range(rr, 0, 0, count, want, 3 * count), SVDAG_OK);
-        }
-        for (size_t c = 0; c < CODEC_COUNT && rr; c++) {
-            if (!codec_enabled(c)) continue;
-            svdag_reencode_options o = {.struct_size = sizeof o};
-            svdag_color_encode_options o_color = {.struct_size = sizeof o_color};
-            o.color = &o_color;
-            o_color.codec = codecs[c].codec;
-            o_color.max_error = 0.05;
-            o_color.thread_count = 2;
-            svdag_color_report rep = {.struct_size = sizeof rep};
-            o_color.report = &rep;
-            o_color.report_count = 1;
-            void *coded = NULL;
-            size_t cs = 0;
-            svdag_result res = svdag_reencode_memory(rr, &o, &coded, &cs, NULL);
-            if (res == SVDAG_ERR_UNSUPPORTED_CODEC && codecs[c].codec == SVDAG_COLOR_NATIVE)
-                continue;
-            CHECK_RESULT(res, SVDAG_OK);
-            svdag_reader *cr = coded ? test_open(coded, cs, NULL) : NULL;
-            CHECK(cr != NULL);
-            if (cr) {
-                svdag_attribute_stream_info si = {.struct_size = sizeof si};
-                svdag_reader_attribute_stream(cr, 0, &si);
-                printf("  %-28s %-9s %8llu colours %6.2f bits/colour\n", ent->d_name,
-                       codecs[c].name, (unsigned long long)count,
-                       8.0 * (double)si.stored_bytes / (double)count);
-                check_bound(cr, want, count, codecs[c].codec, SVDAG_METRIC_MAX_RGB, 0.05, &rep);
-            }
-            svdag_reader_close(cr);
-            svdag_buffer_free(NULL, coded, cs);
-        }
-        files++;
-        free(want);
-        svdag_reader_close(rr);
-        free(raw);
-        free(xyz);
-        free(rgba);
-        free(rgb);
-        svdag_vox_scene_destroy(scene);
-    }
-    closedir(d);
-    if (!files) vox_files_status = 77;
 }
 #endif
 
@@ -848,7 +817,7 @@ static const test_case tests[] = {
     {"reencode_round_trips_and_keeps_other_sections",
      reencode_round_trips_and_keeps_other_sections},
     {"every_allocation_failure_is_reported_cleanly", every_allocation_failure_is_reported_cleanly},
-#ifdef CODEC_TEST_HAVE_VOX
+#ifdef SVDAG_TESTING_HAVE_VOX
     {"every_shared_vox_file_round_trips_within_the_bound",
      every_shared_vox_file_round_trips_within_the_bound},
 #endif
@@ -856,7 +825,7 @@ static const test_case tests[] = {
 
 int main(int argc, char **argv) {
     int r = test_main(argc, argv, tests, sizeof tests / sizeof *tests);
-#ifdef CODEC_TEST_HAVE_VOX
+#ifdef SVDAG_TESTING_HAVE_VOX
     if (r == 0 && vox_files_status == 77) return 77;
 #endif
     return r;

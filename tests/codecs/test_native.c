@@ -4,7 +4,7 @@
  * and single decoders against the whole-stream one, and corrupt or
  * truncated payloads rejected with the rule they break. */
 #define SVDAG_EXPERIMENTAL /* re-encoding, traversal */
-#include "codec_test_util.h"
+#include "testing_file.h"
 
 #include <math.h>
 #include <stdbool.h>

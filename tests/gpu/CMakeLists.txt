@@ -8,9 +8,8 @@ find_package(Threads REQUIRED)
 
 function(svdag_gpu_test name)
   add_executable(${name} ${name}.c ${ARGN})
-  target_link_libraries(${name} PRIVATE svdag_test_util svdag_gpu svdag m Threads::Threads)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit
-    ${PROJECT_SOURCE_DIR}/libsvdag/src)
+  target_link_libraries(${name} PRIVATE svdag_testing svdag_gpu svdag m Threads::Threads)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/libsvdag/src)
   target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS})
   target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L
     SVDAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

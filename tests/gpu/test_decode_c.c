@@ -7,7 +7,7 @@
 #include "file_patch.h"
 #include "svdag_decode.h"
 #include "svdag_gpu_image.h"
-#include "test_util.h"
+#include "svdag_testing.h"
 #include "svdag_vox.h"
 
 #include <dirent.h>

@@ -4,7 +4,7 @@
  * reference. */
 #include "format.h"
 #include "svdag_decode.h"
-#include "test_util.h"
+#include "svdag_testing.h"
 
 #define SAME(dec, c)                                                                               \
     do {                                                                                           \

@@ -18,12 +18,12 @@ target_compile_options(mesh_test PRIVATE ${SVDAG_CXX_WARNINGS})
 set(MESH_TEST_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
 file(MAKE_DIRECTORY ${MESH_TEST_WORK})
 foreach(case watertight colors parts determinism bad_inputs points normals hostile_inputs)
-  add_test(NAME mesh_${case} COMMAND mesh_test ${case} ${SVDAG_TEST_DATA_DIR} ${MESH_TEST_WORK})
-  set_tests_properties(mesh_${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  add_test(NAME mesh.${case} COMMAND mesh_test ${case} ${SVDAG_TEST_DATA_DIR} ${MESH_TEST_WORK})
+  set_tests_properties(mesh.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()
 
 if(TARGET svdag_tool)
-  add_test(NAME mesh_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_voxelize_test.sh
+  add_test(NAME mesh.cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_voxelize_test.sh
            $<TARGET_FILE:svdag_tool> ${SVDAG_TEST_DATA_DIR} ${MESH_TEST_WORK})
-  set_tests_properties(mesh_cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  set_tests_properties(mesh.cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()

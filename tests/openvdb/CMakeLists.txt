@@ -27,10 +27,10 @@ target_link_libraries(nvdb_make PRIVATE ZLIB::ZLIB PkgConfig::VDB_CHECK_BLOSC)
 set(SVDAG_VDB_DATA ${PROJECT_SOURCE_DIR}/../shared/data/vdb)
 foreach(case grids smoke sphere rocks smoke_blosc vec_grid scene errors lod pyopenvdb
         tiles roundtrip points multigrid nvdb_batch nvdb_index nvdb_unnamed huge_tile openvdb_crash openvdb_metadata)
-  add_test(NAME openvdb_${case}
+  add_test(NAME openvdb.${case}
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/convert_test.sh ${case}
             $<TARGET_FILE:svdag_tool> $<TARGET_FILE:vdb_check> ${SVDAG_VDB_DATA}
             ${CMAKE_CURRENT_BINARY_DIR}/work_${case} $<TARGET_FILE:nvdb_make>
             $<TARGET_FILE:make_solid_cube>)
-  set_tests_properties(openvdb_${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  set_tests_properties(openvdb.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()

@@ -5,33 +5,14 @@
  * every node it passes must agree with svdag_reader_node_at, and forged
  * references must be refused without reading outside the file. */
 #define SVDAG_EXPERIMENTAL /* re-encoding, traversal */
-#include "test_util.h"
-
-typedef struct voxel_list {
-    uint32_t *xyz;
-    uint64_t *index;
-    size_t n, cap;
-} voxel_list;
-
-static int collect(void *user, const uint32_t *xyz, const uint64_t *index, size_t count) {
-    voxel_list *l = user;
-    if (l->n + count > l->cap) {
-        l->cap = (l->n + count) * 2;
-        l->xyz = realloc(l->xyz, l->cap * 3 * sizeof *l->xyz);
-        l->index = realloc(l->index, l->cap * sizeof *l->index);
-    }
-    memcpy(l->xyz + 3 * l->n, xyz, count * 3 * sizeof *xyz);
-    for (size_t i = 0; i < count; i++) l->index[l->n + i] = index ? index[i] : 0;
-    l->n += count;
-    return 0;
-}
+#include "svdag_testing.h"
 
 typedef struct walk_state {
     const svdag_reader *r;
     uint32_t part, brick_level;
     int counters;
     svdag_attribute_mode mode;
-    voxel_list found;
+    test_voxel_list found;
     size_t nodes_checked;
 } walk_state;
 
@@ -87,7 +68,7 @@ static void walk(walk_state *w, const svdag_node_ref *n, uint32_t x, uint32_t y,
             CHECK_RESULT(svdag_brick_voxel_index(w->mode, n->attribute_index, mask, b, &index),
                          SVDAG_OK);
             if (!w->counters) index = 0;
-            collect(&w->found, p, &index, 1);
+            test_collect_voxels(&w->found, p, &index, 1);
         }
         return;
     }
@@ -116,8 +97,8 @@ static void check_file(const void *data, size_t size) {
         w.brick_level = pi.depth - 2;
         w.counters = info.counters != SVDAG_COUNTERS_NONE;
         w.mode = info.attribute_mode;
-        voxel_list expected = {0};
-        CHECK_RESULT(svdag_reader_foreach_voxel(r, p, collect, &expected), SVDAG_OK);
+        test_voxel_list expected = {0};
+        CHECK_RESULT(svdag_reader_foreach_voxel(r, p, test_collect_voxels, &expected), SVDAG_OK);
         svdag_node_ref root;
         svdag_result res = svdag_reader_root_node(r, p, &root);
         if (pi.voxel_count == 0) {
@@ -134,10 +115,8 @@ static void check_file(const void *data, size_t size) {
                 w.found.index[i] != expected.index[i])
                 mismatches++;
         CHECK_EQ_U64(mismatches, 0);
-        free(w.found.xyz);
-        free(w.found.index);
-        free(expected.xyz);
-        free(expected.index);
+        test_voxel_list_free(&w.found);
+        test_voxel_list_free(&expected);
     }
     svdag_reader_close(r);
 }

@@ -9,8 +9,7 @@ find_package(Threads REQUIRED)
 
 function(svdag_sg_test name)
   add_executable(${name} ${name}.c)
-  target_link_libraries(${name} PRIVATE svdag_test_util svdag_sg svdag m Threads::Threads)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit)
+  target_link_libraries(${name} PRIVATE svdag_testing svdag_sg svdag m Threads::Threads)
   target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS})
   target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L
     SVDAG_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
@@ -53,8 +52,7 @@ endif()
 find_program(SVDAG_SG_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(SVDAG_SG_TEST_PYTHON)
   add_executable(sg_vectors sg_vectors.c)
-  target_link_libraries(sg_vectors PRIVATE svdag_sg svdag m)
-  target_include_directories(sg_vectors PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit)
+  target_link_libraries(sg_vectors PRIVATE svdag_testing svdag_sg svdag m)
   target_compile_options(sg_vectors PRIVATE ${SVDAG_WARNINGS})
   add_test(NAME sg.python_model_matches_c
     COMMAND sh -c "$<TARGET_FILE:sg_vectors> ${CMAKE_CURRENT_BINARY_DIR}/work/sg_vectors.json && ${SVDAG_SG_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_sg_model.py ${CMAKE_CURRENT_BINARY_DIR}/work/sg_vectors.json")

@@ -9,7 +9,7 @@
 #include <stdint.h>
 
 #include "svdag_sg_pipeline.h"
-#include "test_util.h"
+#include "svdag_testing.h"
 
 static inline double sg_test_uniform(uint64_t *state) {
     return (double)(test_rand(state) >> 11) * (1.0 / 9007199254740992.0);

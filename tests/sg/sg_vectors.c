@@ -7,7 +7,7 @@
 
 #include "sg_test_lobes.h"
 #include "svdag_sg_pipeline.h"
-#include "test_util.h"
+#include "svdag_testing.h"
 
 int test_failures;
 

@@ -6,7 +6,7 @@
 #include <math.h>
 
 #include "svdag_sg_pipeline.h"
-#include "test_util.h"
+#include "svdag_testing.h"
 
 /* Tolerances of spec/sg-draft.md, "Lobe encodings". */
 #define AXIS8_MAX_DEGREES 0.085  /* oct 2 x 11 bits */

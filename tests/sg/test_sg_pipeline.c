@@ -9,7 +9,7 @@
 #include <unistd.h>
 
 #include "svdag_sg_pipeline.h"
-#include "test_util.h"
+#include "svdag_testing.h"
 
 #define DATA SVDAG_SHARED_DATA
 #define SPOT DATA "/mesh_textured/spot/spot_triangulated.obj"

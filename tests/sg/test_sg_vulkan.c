@@ -9,7 +9,7 @@
 #include "svdag_gpu.h"
 #include "svdag_gpu_sg.h"
 #include "svdag_sg_pipeline.h"
-#include "test_util.h"
+#include "testing_vulkan.h"
 
 static svdag_gpu *gpu;
 
@@ -105,23 +105,5 @@ int main(int argc, char **argv) {
          glsl_evaluation_matches_c_for_every_encoding},
         {"glsl_environment_term_matches_c", glsl_environment_term_matches_c},
     };
-    svdag_gpu_options o = {SVDAG_GPU_DEVICE_ANY, 1};
-    char message[512];
-    svdag_gpu_status s = svdag_gpu_create(&o, &gpu, message, sizeof message);
-    if (s == SVDAG_GPU_NO_DEVICE) {
-        printf("SKIP: %s\n", message);
-        return 77;
-    }
-    if (s) {
-        fprintf(stderr, "svdag_gpu_create: %s: %s\n", svdag_gpu_status_string(s), message);
-        return 1;
-    }
-    int status = test_main(argc, argv, tests, sizeof tests / sizeof *tests);
-    uint32_t messages = svdag_gpu_validation_count(gpu);
-    svdag_gpu_destroy(gpu);
-    if (messages) {
-        fprintf(stderr, "FAIL: the validation layer reported %u messages\n", messages);
-        return 1;
-    }
-    return status;
+    return test_vulkan_main(argc, argv, tests, sizeof tests / sizeof *tests, &gpu);
 }

@@ -1,39 +1,14 @@
 #include "spec_text.h"
 
+#include "svdag_testing.h"
+
 #include <ctype.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 char *spec_read_text(const char *path, size_t *out_size) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    char *text = NULL;
-    size_t size = 0, capacity = 0;
-    for (;;) {
-        if (capacity - size < 4096) {
-            capacity = capacity ? capacity * 2 : 65536;
-            char *grown = realloc(text, capacity + 1);
-            if (!grown) {
-                free(text);
-                fclose(f);
-                return NULL;
-            }
-            text = grown;
-        }
-        size_t n = fread(text + size, 1, capacity - size, f);
-        size += n;
-        if (n == 0) break;
-    }
-    int failed = ferror(f);
-    fclose(f);
-    if (failed) {
-        free(text);
-        return NULL;
-    }
-    text[size] = '\0';
-    if (out_size) *out_size = size;
-    return text;
+    return (char *)test_read_file(path, out_size);
 }
 
 static int hex_digit(char c) {

@@ -4,7 +4,7 @@
  * (with an independent XXH64), read back and streamed; the attribute-index
  * example of section 7.4 is rebuilt in every counter and attribute mode. */
 #include "spec_text.h"
-#include "test_util.h"
+#include "svdag_testing.h"
 #include "worked_example.h"
 
 #define XXH_INLINE_ALL

@@ -1,4 +1,4 @@
-#include "codec_test_util.h"
+#include "testing_file.h"
 
 #include <math.h>
 
@@ -284,4 +284,16 @@ static void fa_free(void *user, void *p, size_t size) {
 svdag_allocator failing_allocator_make(failing_allocator *state) {
     svdag_allocator a = {fa_alloc, fa_free, state, NULL};
     return a;
+}
+
+test_color_errors test_measure_colors(const uint8_t *want, const uint8_t *got, uint64_t n,
+                                      double limit2) {
+    test_color_errors m = {0, 0, 0};
+    for (uint64_t i = 0; i < n; i++) {
+        uint32_t e2 = test_error2(want + 3 * i, got + 3 * i);
+        m.sum2 += e2;
+        if (e2 > m.worst2) m.worst2 = e2;
+        m.over += e2 > limit2;
+    }
+    return m;
 }

@@ -5,7 +5,7 @@
 #ifndef SVDAG_CODEC_TEST_UTIL_H
 #define SVDAG_CODEC_TEST_UTIL_H
 
-#include "test_util.h"
+#include "svdag_testing.h"
 
 /* A growable little-endian byte string. */
 typedef struct bytes {
@@ -70,6 +70,17 @@ static inline uint32_t test_error2(const uint8_t *a, const uint8_t *b) {
     }
     return s;
 }
+
+/* How decoded colours got differ from the colours wanted: the largest and
+ * the summed squared distance, and how many are above limit2 (a squared
+ * distance). */
+typedef struct test_color_errors {
+    uint32_t worst2;
+    double sum2;
+    uint64_t over;
+} test_color_errors;
+test_color_errors test_measure_colors(const uint8_t *want, const uint8_t *got, uint64_t n,
+                                      double limit2);
 
 /* The colour's own RGB565 round trip (what a single-colour fixed-ia block
  * can do at best). */

@@ -1,7 +1,7 @@
 /* Brute-force reference for the builder and the queries: sorted unique
  * Morton codes, ranks for leaf indices, and pre-order positions counted
  * level by level for LOD indices. */
-#include "reference.h"
+#include "testing_reference.h"
 
 typedef struct pair {
     uint64_t code;

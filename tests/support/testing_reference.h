@@ -2,7 +2,7 @@
 #ifndef SVDAG_TEST_REFERENCE_H
 #define SVDAG_TEST_REFERENCE_H
 
-#include "test_util.h"
+#include "svdag_testing.h"
 
 typedef struct reference {
     uint64_t *codes; /* sorted unique */

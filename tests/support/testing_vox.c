@@ -1,22 +1,7 @@
-#include "vox_test_util.h"
+#include "testing_vox.h"
 
 #include <stdlib.h>
 #include <string.h>
-
-int vt_failures = 0;
-
-int vt_run_tests(const vt_test *tests, size_t count) {
-    int failed_tests = 0;
-    for (size_t i = 0; i < count; i++) {
-        int before = vt_failures;
-        tests[i].run();
-        int ok = vt_failures == before;
-        printf("%s %s\n", ok ? "PASS" : "FAIL", tests[i].name);
-        if (!ok) failed_tests++;
-    }
-    printf("%zu tests, %d failed\n", count, failed_tests);
-    return failed_tests ? 1 : 0;
-}
 
 void vt_buf_free(vt_buf *buf) {
     free(buf->data);
@@ -158,36 +143,6 @@ void vt_put_rgba(vt_buf *buf, const uint8_t entries[256][4]) {
     size_t c = vt_begin_chunk(buf, "RGBA");
     vt_put_bytes(buf, entries, 1024);
     vt_end_chunk(buf, c);
-}
-
-uint8_t *vt_read_file(const char *path, size_t *out_size) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    uint8_t *data = NULL;
-    size_t size = 0, capacity = 0;
-    for (;;) {
-        if (size == capacity) {
-            capacity = capacity ? capacity * 2 : 65536;
-            uint8_t *grown = realloc(data, capacity);
-            if (!grown) {
-                free(data);
-                fclose(f);
-                return NULL;
-            }
-            data = grown;
-        }
-        size_t n = fread(data + size, 1, capacity - size, f);
-        size += n;
-        if (n == 0) break;
-    }
-    int failed = ferror(f);
-    fclose(f);
-    if (failed) {
-        free(data);
-        return NULL;
-    }
-    *out_size = size;
-    return data;
 }
 
 void vt_default_palette_by_rule(uint8_t out[256][4]) {

@@ -1,39 +1,11 @@
-/* Shared helpers of the .vox importer tests: checks, a test runner, and a
- * writer that builds .vox files in memory chunk by chunk. */
-#ifndef VOX_TEST_UTIL_H
-#define VOX_TEST_UTIL_H
+/* A writer that builds MagicaVoxel .vox files in memory chunk by chunk
+ * (the .vox importer tests and the fuzz seeds of tests/vox). */
+#ifndef SVDAG_TESTING_VOX_H
+#define SVDAG_TESTING_VOX_H
 
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
-
-extern int vt_failures;
-
-#define VT_CHECK(cond)                                                                             \
-    do {                                                                                           \
-        if (!(cond)) {                                                                             \
-            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond);               \
-            vt_failures++;                                                                         \
-        }                                                                                          \
-    } while (0)
-
-#define VT_CHECK_EQ_INT(actual, expected)                                                          \
-    do {                                                                                           \
-        long long vt_a = (long long)(actual), vt_e = (long long)(expected);                        \
-        if (vt_a != vt_e) {                                                                        \
-            fprintf(stderr, "%s:%d: %s is %lld, expected %lld\n", __FILE__, __LINE__, #actual,     \
-                    vt_a, vt_e);                                                                   \
-            vt_failures++;                                                                         \
-        }                                                                                          \
-    } while (0)
-
-typedef struct vt_test {
-    const char *name;
-    void (*run)(void);
-} vt_test;
-
-/* Runs every test, prints one line per test, returns the process exit code. */
-int vt_run_tests(const vt_test *tests, size_t count);
 
 /* ---- in-memory .vox writer ---- */
 
@@ -76,7 +48,13 @@ void vt_put_rgba(vt_buf *buf, const uint8_t entries[256][4]);
  * ramps), independently of the library's table. */
 void vt_default_palette_by_rule(uint8_t out[256][4]);
 
-/* Reads a whole file into a malloc'd buffer; NULL when it cannot. */
-uint8_t *vt_read_file(const char *path, size_t *out_size);
+#ifdef SVDAG_TESTING_HAVE_VOX
+/* The voxels of a .vox model as the importer gives them: coordinates and
+ * RGB colours (malloc'd, 3 * n each) and the smallest depth (at least 2)
+ * whose grid holds the scene's bounding box. Returns 0 when the file does
+ * not load or has no voxels. */
+int test_vox_voxels(const char *path, uint32_t **out_xyz, uint8_t **out_rgb, size_t *out_n,
+                    uint32_t *out_depth);
+#endif
 
-#endif /* VOX_TEST_UTIL_H */
+#endif /* SVDAG_TESTING_VOX_H */

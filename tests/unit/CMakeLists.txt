@@ -1,22 +1,21 @@
 find_package(Threads REQUIRED)
-add_library(svdag_test_util STATIC test_util.c reference.c)
-target_link_libraries(svdag_test_util PUBLIC svdag)
-target_compile_options(svdag_test_util PRIVATE ${SVDAG_WARNINGS})
 
 # svdag_file_patch (taking valid files apart and putting them back together)
 # and svdag_malformed (the catalogue of malicious files made with it) come
 # from conformance/catalogue, which the vector generator links too.
 
-# One executable per area; each test function is its own CTest test.
+# One executable per area; each test function is its own CTest test,
+# unit.<executable without test_>.<function> (tests/README.md).
 function(svdag_unit_test name)
   add_executable(${name} ${name}.c)
-  target_link_libraries(${name} PRIVATE svdag_test_util svdag m Threads::Threads)
+  target_link_libraries(${name} PRIVATE svdag_testing svdag m Threads::Threads)
   target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS})
   target_compile_definitions(${name} PRIVATE
     SVDAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SVDAG_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+  string(REGEX REPLACE "^test_" "" what ${name})
   foreach(case ${ARGN})
-    add_test(NAME ${name}.${case} COMMAND ${name} ${case})
+    add_test(NAME unit.${what}.${case} COMMAND ${name} ${case})
   endforeach()
 endfunction()
 
@@ -39,20 +38,19 @@ svdag_unit_test(test_validate_report
 target_link_libraries(test_validate_report PRIVATE svdag_file_patch)
 
 # What small hostile files can make a reader hold, and what opening costs.
+# The files (hostile_files.c) are compiled into the two programs of this
+# folder that use them.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SVDAG_TEST_ZSTD REQUIRED IMPORTED_TARGET libzstd)
-add_library(svdag_hostile_files STATIC hostile_files.c)
-target_include_directories(svdag_hostile_files PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(svdag_hostile_files PUBLIC svdag_file_patch PkgConfig::SVDAG_TEST_ZSTD)
-target_compile_options(svdag_hostile_files PRIVATE ${SVDAG_WARNINGS})
 svdag_unit_test(test_memory_bounds
   four_gib_of_streams_in_133_kb_cost_nothing_until_refused
   a_metadata_bomb_is_refused_before_decoding the_expansion_bound_can_be_raised
   concurrent_first_use_decodes_once opening_a_compressed_file_peaks_near_its_decoded_size)
-target_link_libraries(test_memory_bounds PRIVATE svdag_hostile_files)
+target_sources(test_memory_bounds PRIVATE hostile_files.c)
+target_link_libraries(test_memory_bounds PRIVATE svdag_file_patch PkgConfig::SVDAG_TEST_ZSTD)
 # Writes them out for the command-line tests: make_hostile_files DIR
-add_executable(make_hostile_files make_hostile_files.c)
-target_link_libraries(make_hostile_files PRIVATE svdag_hostile_files)
+add_executable(make_hostile_files make_hostile_files.c hostile_files.c)
+target_link_libraries(make_hostile_files PRIVATE svdag_file_patch PkgConfig::SVDAG_TEST_ZSTD)
 target_compile_options(make_hostile_files PRIVATE ${SVDAG_WARNINGS})
 
 svdag_unit_test(test_file_io
@@ -72,7 +70,7 @@ svdag_unit_test(test_streaming
 if(TARGET svdag_vox)
   svdag_unit_test(test_real_vox every_shared_vox_file_matches_the_reference)
   target_link_libraries(test_real_vox PRIVATE svdag_vox)
-  set_tests_properties(test_real_vox.every_shared_vox_file_matches_the_reference
+  set_tests_properties(unit.real_vox.every_shared_vox_file_matches_the_reference
     PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
@@ -91,7 +89,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${svdag_catalogue
 file(STRINGS ${svdag_catalogue} svdag_malicious_cases REGEX "^    {\\.name = \"[a-z0-9_]+\",")
 foreach(match IN LISTS svdag_malicious_cases)
   string(REGEX REPLACE "^    {\\.name = \"([a-z0-9_]+)\",.*$" "\\1" case "${match}")
-  add_test(NAME test_malformed.${case} COMMAND test_malformed ${case})
+  add_test(NAME unit.malformed.${case} COMMAND test_malformed ${case})
 endforeach()
 
 # Regenerates the fuzz seeds: make_fuzz_seeds fuzz/corpus/fuzz_reader

@@ -1,7 +1,7 @@
 /* The conventions of svdag.h that make the ABI freezable (issue 12): sized
  * structs, NULL options, 32-bit enums with names, versions, errors from
  * every write path. */
-#include "test_util.h"
+#include "svdag_testing.h"
 
 #include <inttypes.h>
 

@@ -1,8 +1,8 @@
 /* The builder and every query against a brute-force reference: sorted
  * unique Morton codes, ranks for leaf indices, and pre-order positions
  * counted level by level for LOD indices. */
-#include "test_util.h"
-#include "reference.h"
+#include "svdag_testing.h"
+#include "testing_reference.h"
 
 #include <pthread.h>
 

@@ -5,7 +5,7 @@
  * that file unreadable, or, where the spec tells readers to tolerate it,
  * flagged by the validator. */
 #include "file_patch.h"
-#include "test_util.h"
+#include "svdag_testing.h"
 
 /* A valid file with one metadata entry (key "abcd", value "wxyz") and an
  * RGB stream. */

@@ -2,7 +2,7 @@
  * other non-regular files, files rewritten while a reader has them open,
  * and the permissions of written files while other threads create files. */
 #define _POSIX_C_SOURCE 200809L
-#include "test_util.h"
+#include "svdag_testing.h"
 
 #include <fcntl.h>
 #include <pthread.h>

@@ -15,7 +15,7 @@
 
 #include "file_patch.h"
 #include "malformed_catalogue.h"
-#include "test_util.h"
+#include "svdag_testing.h"
 
 #include <dirent.h>
 

@@ -6,7 +6,7 @@
 #define _POSIX_C_SOURCE 200809L /* mkstemp */
 #include "file_patch.h"
 #include "hostile_files.h"
-#include "test_util.h"
+#include "svdag_testing.h"
 
 #include <pthread.h>
 #include <unistd.h>

@@ -3,7 +3,7 @@
  * clustered data in every counter and attribute mode, several parts, every
  * table size, and random, sorted, coherent and out-of-grid query sets. */
 #define SVDAG_EXPERIMENTAL
-#include "test_util.h"
+#include "svdag_testing.h"
 
 #define PARTS 3
 
@@ -15,24 +15,6 @@ typedef struct fixture {
     uint32_t *voxels[PARTS];
     size_t voxel_count[PARTS];
 } fixture;
-
-/* Clustered voxels (blobs share subtrees) of a part of depth d. */
-static uint32_t *blobs(uint64_t *seed, uint32_t d, size_t n) {
-    uint32_t *xyz = calloc(n ? 3 * n : 3, 4);
-    uint32_t size = 1u << d, cx = 0, cy = 0, cz = 0;
-    for (size_t i = 0; i < n; i++) {
-        if (i % 61 == 0) {
-            cx = (uint32_t)(test_rand(seed) % size);
-            cy = (uint32_t)(test_rand(seed) % size);
-            cz = (uint32_t)(test_rand(seed) % size);
-        }
-        uint32_t spread = size < 8 ? size : 8;
-        xyz[3 * i] = (cx + (uint32_t)(test_rand(seed) % spread)) % size;
-        xyz[3 * i + 1] = (cy + (uint32_t)(test_rand(seed) % spread)) % size;
-        xyz[3 * i + 2] = (cz + (uint32_t)(test_rand(seed) % spread)) % size;
-    }
-    return xyz;
-}
 
 static void fixture_build(fixture *f, uint32_t depth, svdag_counter_mode cm,
                           svdag_attribute_mode am, uint64_t seed) {
@@ -52,7 +34,7 @@ static void fixture_build(fixture *f, uint32_t depth, svdag_counter_mode cm,
         CHECK_RESULT(svdag_builder_add_part(b, depths[p], &id), SVDAG_OK);
         CHECK_EQ_U64(id, p);
         f->part_depth[p] = depths[p];
-        f->voxels[p] = blobs(&seed, depths[p], counts[p]);
+        f->voxels[p] = test_clustered_voxels(&seed, depths[p], counts[p], 61);
         f->voxel_count[p] = counts[p];
         if (counts[p])
             CHECK_RESULT(svdag_builder_add_voxels(b, p, f->voxels[p], NULL, counts[p]), SVDAG_OK);

@@ -1,7 +1,7 @@
 /* The builder and every query against the brute-force reference on the
  * real colored voxel sets in ../shared/data/vox/, in each counter and
  * attribute mode. Skips (exit 77) when the shared data is absent. */
-#include "reference.h"
+#include "testing_reference.h"
 #include "svdag_vox.h"
 
 #include <dirent.h>

@@ -2,7 +2,7 @@
  * build: the same bytes for the same voxels in every counter and attribute
  * mode, with several parts and duplicates, and when the order breaks at any
  * point (the streamed voxels go back to the sorting path). */
-#include "test_util.h"
+#include "svdag_testing.h"
 
 typedef struct voxels {
     uint32_t *xyz;

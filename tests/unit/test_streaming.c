@@ -1,7 +1,7 @@
 /* The prefix reader: a file fed in pieces answers node queries down to the
  * levels that have arrived, grows as bytes arrive, and ends equivalent to a
  * reader of the whole file. */
-#include "test_util.h"
+#include "svdag_testing.h"
 
 static void *build(uint32_t depth, size_t n, uint64_t seed, svdag_codec codec, size_t *out_size,
                    uint32_t **out_xyz) {

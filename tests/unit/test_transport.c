@@ -4,7 +4,7 @@
  * bytes fail cleanly. The malformed files of each coded-geometry rule are
  * in the catalogue (malformed_catalogue.c), run by test_malformed and
  * written out as conformance vectors. */
-#include "test_util.h"
+#include "svdag_testing.h"
 #include "file_patch.h"
 
 #define CODED_TYPE 0x0050u
@@ -14,23 +14,6 @@ typedef struct built {
     void *dag, *transport;
     size_t dag_size, transport_size;
 } built;
-
-static uint32_t *blobs(uint64_t *seed, uint32_t d, size_t n) {
-    uint32_t *xyz = calloc(n ? 3 * n : 3, 4);
-    uint32_t size = 1u << d, cx = 0, cy = 0, cz = 0;
-    for (size_t i = 0; i < n; i++) {
-        if (i % 71 == 0) {
-            cx = (uint32_t)(test_rand(seed) % size);
-            cy = (uint32_t)(test_rand(seed) % size);
-            cz = (uint32_t)(test_rand(seed) % size);
-        }
-        uint32_t spread = size < 8 ? size : 8;
-        xyz[3 * i] = (cx + (uint32_t)(test_rand(seed) % spread)) % size;
-        xyz[3 * i + 1] = (cy + (uint32_t)(test_rand(seed) % spread)) % size;
-        xyz[3 * i + 2] = (cz + (uint32_t)(test_rand(seed) % spread)) % size;
-    }
-    return xyz;
-}
 
 /* Three parts (full grid, a coarser one, an empty one), RGB when rgb. */
 static built build_both(uint32_t depth, int cm, int am, int rgb, uint64_t seed, size_t n) {
@@ -50,7 +33,7 @@ static built build_both(uint32_t depth, int cm, int am, int rgb, uint64_t seed, 
     for (uint32_t p = 0; p < 3; p++) {
         CHECK_RESULT(svdag_builder_add_part(b, depths[p], NULL), SVDAG_OK);
         if (!counts[p]) continue;
-        uint32_t *xyz = blobs(&seed, depths[p], counts[p]);
+        uint32_t *xyz = test_clustered_voxels(&seed, depths[p], counts[p], 71);
         uint8_t *colors = malloc(3 * counts[p]);
         for (size_t i = 0; i < 3 * counts[p]; i++) colors[i] = (uint8_t)test_rand(&seed);
         CHECK_RESULT(svdag_builder_add_voxels(b, p, xyz, rgb ? colors : NULL, counts[p]), SVDAG_OK);
@@ -70,25 +53,6 @@ static built build_both(uint32_t depth, int cm, int am, int rgb, uint64_t seed, 
 static void built_free(built *b) {
     svdag_buffer_free(NULL, b->dag, b->dag_size);
     svdag_buffer_free(NULL, b->transport, b->transport_size);
-}
-
-typedef struct voxel_list {
-    uint32_t *xyz;
-    uint64_t *index;
-    size_t n, cap;
-} voxel_list;
-
-static int collect(void *user, const uint32_t *xyz, const uint64_t *index, size_t count) {
-    voxel_list *l = user;
-    if (l->n + count > l->cap) {
-        l->cap = 2 * (l->n + count);
-        l->xyz = realloc(l->xyz, 12 * l->cap);
-        l->index = realloc(l->index, 8 * l->cap);
-    }
-    memcpy(l->xyz + 3 * l->n, xyz, 12 * count);
-    for (size_t i = 0; i < count; i++) l->index[l->n + i] = index ? index[i] : 0;
-    l->n += count;
-    return 0;
 }
 
 /* Everything a reader shows agrees between the two forms. */
@@ -117,9 +81,9 @@ static void check_same_reader(const svdag_reader *a, const svdag_reader *b) {
         CHECK_EQ_U64(pa.root, pb.root);
         CHECK_EQ_U64(pa.voxel_count, pb.voxel_count);
         CHECK_EQ_U64(pa.attribute_count, pb.attribute_count);
-        voxel_list va = {0}, vb = {0};
-        CHECK_RESULT(svdag_reader_foreach_voxel(a, p, collect, &va), SVDAG_OK);
-        CHECK_RESULT(svdag_reader_foreach_voxel(b, p, collect, &vb), SVDAG_OK);
+        test_voxel_list va = {0}, vb = {0};
+        CHECK_RESULT(svdag_reader_foreach_voxel(a, p, test_collect_voxels, &va), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_foreach_voxel(b, p, test_collect_voxels, &vb), SVDAG_OK);
         CHECK_EQ_U64(va.n, vb.n);
         CHECK(va.n == vb.n && (!va.n || (memcmp(va.xyz, vb.xyz, 12 * va.n) == 0 &&
                                          memcmp(va.index, vb.index, 8 * va.n) == 0)));
@@ -129,10 +93,8 @@ static void check_same_reader(const svdag_reader *a, const svdag_reader *b) {
             CHECK_RESULT(svdag_reader_attribute(b, 0, va.index[i], cb, 3), SVDAG_OK);
             CHECK(memcmp(ca, cb, 3) == 0);
         }
-        free(va.xyz);
-        free(va.index);
-        free(vb.xyz);
-        free(vb.index);
+        test_voxel_list_free(&va);
+        test_voxel_list_free(&vb);
     }
     CHECK_RESULT(svdag_reader_validate(b, NULL), SVDAG_OK);
 }

@@ -3,7 +3,7 @@
  * first. Files are broken with file_patch, which knows the layout from the
  * spec alone. */
 #include "file_patch.h"
-#include "test_util.h"
+#include "svdag_testing.h"
 
 typedef struct findings {
     svdag_issue items[64];

@@ -4,7 +4,8 @@
  * leak (run this under -DSVDAG_SANITIZE=ON), and a scene that loads must
  * satisfy its documented invariants. Deterministic: a fixed seed. */
 #include "svdag_vox.h"
-#include "vox_test_util.h"
+#include "svdag_testing.h"
+#include "testing_vox.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -37,27 +38,27 @@ static void check_one(const uint8_t *data, size_t size) {
     svdag_result r = svdag_vox_load_memory(data, size, &opts, &s, &err_error);
     inputs_tried++;
     if (r != SVDAG_OK) {
-        VT_CHECK(s == NULL);
-        VT_CHECK(err[0] != '\0');
-        VT_CHECK(r == SVDAG_ERR_OUT_OF_MEMORY || r == SVDAG_ERR_MALFORMED ||
-                 r == SVDAG_ERR_TRUNCATED || r == SVDAG_ERR_UNSUPPORTED_VERSION ||
-                 r == SVDAG_ERR_LIMIT_EXCEEDED);
-        VT_CHECK(err_error.result == r);
+        CHECK(s == NULL);
+        CHECK(err[0] != '\0');
+        CHECK(r == SVDAG_ERR_OUT_OF_MEMORY || r == SVDAG_ERR_MALFORMED ||
+              r == SVDAG_ERR_TRUNCATED || r == SVDAG_ERR_UNSUPPORTED_VERSION ||
+              r == SVDAG_ERR_LIMIT_EXCEEDED);
+        CHECK(err_error.result == r);
         return;
     }
     inputs_loaded++;
-    VT_CHECK(s != NULL);
+    CHECK(s != NULL);
     if (!s) return;
-    VT_CHECK(s->voxel_count <= s->placed_voxel_count);
-    VT_CHECK(s->placed_voxel_count <= opts.max_voxels);
-    VT_CHECK(s->instance_count <= opts.max_instances);
+    CHECK(s->voxel_count <= s->placed_voxel_count);
+    CHECK(s->placed_voxel_count <= opts.max_voxels);
+    CHECK(s->instance_count <= opts.max_instances);
     for (size_t k = 0; k < s->voxel_count; k++) {
-        VT_CHECK(s->x[k] >= s->bbox_min[0] && s->x[k] <= s->bbox_max[0]);
-        VT_CHECK(s->y[k] >= s->bbox_min[1] && s->y[k] <= s->bbox_max[1]);
-        VT_CHECK(s->z[k] >= s->bbox_min[2] && s->z[k] <= s->bbox_max[2]);
+        CHECK(s->x[k] >= s->bbox_min[0] && s->x[k] <= s->bbox_max[0]);
+        CHECK(s->y[k] >= s->bbox_min[1] && s->y[k] <= s->bbox_max[1]);
+        CHECK(s->z[k] >= s->bbox_min[2] && s->z[k] <= s->bbox_max[2]);
         uint8_t i = s->palette_index[k];
-        VT_CHECK(i != 0 && s->r[k] == s->palette[i][0] && s->a[k] == s->palette[i][3]);
-        if (vt_failures > 20) break;
+        CHECK(i != 0 && s->r[k] == s->palette[i][0] && s->a[k] == s->palette[i][3]);
+        if (test_failures > 20) break;
     }
     svdag_vox_scene_destroy(s);
 }
@@ -104,12 +105,12 @@ static void mutate(uint8_t *buf, size_t size, const size_t *fields, size_t field
 
 static void fuzz_input(const char *name, const uint8_t *data, size_t size, unsigned mutations,
                        size_t max_truncations) {
-    int before = vt_failures;
+    int before = test_failures;
     unsigned long loaded_before = inputs_loaded, tried_before = inputs_tried;
 
     /* The untouched input must load. */
     svdag_vox_scene *s = NULL;
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(data, size, NULL, &s, NULL), SVDAG_OK);
+    CHECK_EQ_I64(svdag_vox_load_memory(data, size, NULL, &s, NULL), SVDAG_OK);
     svdag_vox_scene_destroy(s);
 
     /* Truncations: every length for small inputs, else evenly spread ones
@@ -126,14 +127,14 @@ static void fuzz_input(const char *name, const uint8_t *data, size_t size, unsig
     size_t fields[4096];
     size_t field_count = collect_size_fields(data, size, fields, 4096);
     uint8_t *buf = malloc(size);
-    for (unsigned i = 0; i < mutations && vt_failures == before; i++) {
+    for (unsigned i = 0; i < mutations && test_failures == before; i++) {
         memcpy(buf, data, size);
         mutate(buf, size, fields, field_count);
         size_t n = (next_random() % 8 == 0) ? random_below(size + 1) : size;
         check_one(buf, n);
     }
     free(buf);
-    printf("%s %s: %lu inputs, %lu loaded\n", vt_failures == before ? "PASS" : "FAIL", name,
+    printf("%s %s: %lu inputs, %lu loaded\n", test_failures == before ? "PASS" : "FAIL", name,
            inputs_tried - tried_before, inputs_loaded - loaded_before);
 }
 
@@ -176,7 +177,7 @@ int main(int argc, char **argv) {
         char path[4096];
         snprintf(path, sizeof(path), "%s/%s", dir, files[i]);
         size_t size = 0;
-        uint8_t *data = vt_read_file(path, &size);
+        uint8_t *data = test_read_file(path, &size);
         if (!data) {
             printf("SKIP %s: not found in %s (shared data absent)\n", files[i], dir);
             continue;
@@ -184,5 +185,5 @@ int main(int argc, char **argv) {
         fuzz_input(files[i], data, size, size < 4096 ? 4000 : 1500, 1500);
         free(data);
     }
-    return vt_failures ? 1 : 0;
+    return test_failures ? 1 : 0;
 }

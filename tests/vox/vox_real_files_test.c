@@ -5,7 +5,8 @@
  * floor(R * (v + 0.5 - floor(size / 2))) + t. Exit code 77 (skipped) when
  * the folder is absent. */
 #include "svdag_vox.h"
-#include "vox_test_util.h"
+#include "svdag_testing.h"
+#include "testing_vox.h"
 
 #include <dirent.h>
 #include <math.h>
@@ -241,16 +242,16 @@ static size_t resolve_overlaps(reference *ref) {
 static void check_file(const char *dir, const char *name) {
     char path[4096];
     snprintf(path, sizeof(path), "%s/%s", dir, name);
-    int before = vt_failures;
+    int before = test_failures;
 
     reference *ref = calloc(1, sizeof(reference));
     ref->nodes = calloc(MAX_REF_NODES, sizeof(ref_node));
-    uint8_t *data = vt_read_file(path, &ref->size);
+    uint8_t *data = test_read_file(path, &ref->size);
     ref->data = data;
-    VT_CHECK(data != NULL && ref->nodes != NULL);
+    CHECK(data != NULL && ref->nodes != NULL);
     if (!data || !ref->nodes || !walk_chunks(ref)) {
         fprintf(stderr, "%s: the reference walker cannot read it\n", name);
-        vt_failures++;
+        test_failures++;
         goto done;
     }
     if (!ref->has_rgba) vt_default_palette_by_rule(ref->palette);
@@ -271,14 +272,14 @@ static void check_file(const char *dir, const char *name) {
     svdag_result r = svdag_vox_load_file(path, NULL, &s, &err_error);
     if (r != SVDAG_OK) {
         fprintf(stderr, "%s: %s: %s\n", name, svdag_result_string(r), err);
-        vt_failures++;
+        test_failures++;
         goto done;
     }
-    VT_CHECK_EQ_INT(s->model_count, ref->model_count);
-    VT_CHECK_EQ_INT(s->instance_count, ref->instance_count);
-    VT_CHECK_EQ_INT(s->has_palette_chunk, ref->has_rgba);
-    VT_CHECK_EQ_INT(s->placed_voxel_count, placed);
-    VT_CHECK_EQ_INT(s->voxel_count, unique);
+    CHECK_EQ_I64(s->model_count, ref->model_count);
+    CHECK_EQ_I64(s->instance_count, ref->instance_count);
+    CHECK_EQ_I64(s->has_palette_chunk, ref->has_rgba);
+    CHECK_EQ_I64(s->placed_voxel_count, placed);
+    CHECK_EQ_I64(s->voxel_count, unique);
 
     if (s->voxel_count == unique) {
         ref_voxel *got = malloc(unique * sizeof(ref_voxel) + 1);
@@ -308,10 +309,10 @@ static void check_file(const char *dir, const char *name) {
                     fprintf(stderr, "%s: voxel %u has the wrong colour\n", name, (unsigned)i);
             }
         }
-        VT_CHECK_EQ_INT(mismatches, 0);
+        CHECK_EQ_I64(mismatches, 0);
         if (unique > 0) {
-            VT_CHECK_EQ_INT(s->bbox_min[0], ref->voxels[0].x);
-            VT_CHECK_EQ_INT(s->bbox_max[0], ref->voxels[unique - 1].x);
+            CHECK_EQ_I64(s->bbox_min[0], ref->voxels[0].x);
+            CHECK_EQ_I64(s->bbox_max[0], ref->voxels[unique - 1].x);
             int32_t lo[3] = {INT32_MAX, INT32_MAX, INT32_MAX};
             int32_t hi[3] = {INT32_MIN, INT32_MIN, INT32_MIN};
             for (size_t k = 0; k < unique; k++) {
@@ -322,8 +323,8 @@ static void check_file(const char *dir, const char *name) {
                 }
             }
             for (int a = 0; a < 3; a++) {
-                VT_CHECK_EQ_INT(s->bbox_min[a], lo[a]);
-                VT_CHECK_EQ_INT(s->bbox_max[a], hi[a]);
+                CHECK_EQ_I64(s->bbox_min[a], lo[a]);
+                CHECK_EQ_I64(s->bbox_max[a], hi[a]);
             }
         }
         free(got);
@@ -336,21 +337,21 @@ static void check_file(const char *dir, const char *name) {
         uint32_t solid = 0;
         for (uint32_t e = 0; e < ref->models[0].count; e++)
             solid += ref->models[0].entries[4 * e + 3] != 0;
-        VT_CHECK_EQ_INT(s->voxel_count, solid);
-        VT_CHECK(s->bbox_min[0] >= 0 && s->bbox_max[0] < ref->models[0].size[0]);
-        VT_CHECK(s->bbox_min[1] >= 0 && s->bbox_max[1] < ref->models[0].size[1]);
-        VT_CHECK(s->bbox_min[2] >= 0 && s->bbox_max[2] < ref->models[0].size[2]);
+        CHECK_EQ_I64(s->voxel_count, solid);
+        CHECK(s->bbox_min[0] >= 0 && s->bbox_max[0] < ref->models[0].size[0]);
+        CHECK(s->bbox_min[1] >= 0 && s->bbox_max[1] < ref->models[0].size[1]);
+        CHECK(s->bbox_min[2] >= 0 && s->bbox_max[2] < ref->models[0].size[2]);
     }
     if (strcmp(name, "test_multiple_model_scene.vox") == 0) {
         /* Its models are 8^3 or smaller, so a span beyond 8 voxels means the
          * translations were applied; it places shared models several times. */
-        VT_CHECK(s->bbox_max[0] - s->bbox_min[0] > 64);
-        VT_CHECK(s->bbox_max[1] - s->bbox_min[1] > 64);
-        VT_CHECK(s->instance_count > s->model_count);
-        VT_CHECK(s->model_count > 1);
+        CHECK(s->bbox_max[0] - s->bbox_min[0] > 64);
+        CHECK(s->bbox_max[1] - s->bbox_min[1] > 64);
+        CHECK(s->instance_count > s->model_count);
+        CHECK(s->model_count > 1);
         /* Its tiles abut without colliding when the pivot rule is right;
          * the rule without the half-voxel shift makes 424 voxels collide. */
-        VT_CHECK_EQ_INT(s->voxel_count, s->placed_voxel_count);
+        CHECK_EQ_I64(s->voxel_count, s->placed_voxel_count);
     }
 
     printf("  %-32s v%u models %3u instances %3u voxels %7zu bbox %d %d %d .. %d %d %d%s\n", name,
@@ -367,7 +368,7 @@ done:
     free(ref->voxels);
     free(ref);
     free(data);
-    printf("%s %s\n", vt_failures == before ? "PASS" : "FAIL", name);
+    printf("%s %s\n", test_failures == before ? "PASS" : "FAIL", name);
 }
 
 static int compare_names(const void *a, const void *b) {
@@ -402,6 +403,6 @@ int main(int argc, char **argv) {
         check_file(dir, names[i]);
         free(names[i]);
     }
-    printf("%zu files, %d failed checks\n", count, vt_failures);
-    return vt_failures ? 1 : 0;
+    printf("%zu files, %d failed checks\n", count, test_failures);
+    return test_failures ? 1 : 0;
 }

@@ -1,7 +1,8 @@
 /* .vox importer on files built in memory, with expectations worked out by
  * hand in the comments. */
 #include "svdag_vox.h"
-#include "vox_test_util.h"
+#include "svdag_testing.h"
+#include "testing_vox.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -16,9 +17,9 @@ static svdag_vox_scene *load(const vt_buf *buf, const svdag_vox_options *opts,
     if (r != expected) {
         fprintf(stderr, "  load returned %d (%s: %s), expected %d\n", (int)r,
                 svdag_result_string(r), err, (int)expected);
-        vt_failures++;
+        test_failures++;
     }
-    if (r != SVDAG_OK) VT_CHECK(scene == NULL && err[0] != '\0');
+    if (r != SVDAG_OK) CHECK(scene == NULL && err[0] != '\0');
     return scene;
 }
 
@@ -34,27 +35,27 @@ static void check_voxel(const svdag_vox_scene *s, int32_t x, int32_t y, int32_t 
     long k = find_voxel(s, x, y, z);
     if (k < 0) {
         fprintf(stderr, "line %d: no voxel at %d %d %d\n", line, (int)x, (int)y, (int)z);
-        vt_failures++;
+        test_failures++;
         return;
     }
     if (s->palette_index[k] != palette_index) {
         fprintf(stderr, "line %d: voxel %d %d %d has index %d, expected %d\n", line, (int)x, (int)y,
                 (int)z, s->palette_index[k], palette_index);
-        vt_failures++;
+        test_failures++;
     }
     const uint8_t *rgba = s->palette[s->palette_index[k]];
-    VT_CHECK(s->r[k] == rgba[0] && s->g[k] == rgba[1] && s->b[k] == rgba[2] && s->a[k] == rgba[3]);
+    CHECK(s->r[k] == rgba[0] && s->g[k] == rgba[1] && s->b[k] == rgba[2] && s->a[k] == rgba[3]);
 }
 #define CHECK_VOXEL(s, x, y, z, index) check_voxel(s, x, y, z, index, __LINE__)
 
 static void check_bbox(const svdag_vox_scene *s, int32_t x0, int32_t y0, int32_t z0, int32_t x1,
                        int32_t y1, int32_t z1) {
-    VT_CHECK_EQ_INT(s->bbox_min[0], x0);
-    VT_CHECK_EQ_INT(s->bbox_min[1], y0);
-    VT_CHECK_EQ_INT(s->bbox_min[2], z0);
-    VT_CHECK_EQ_INT(s->bbox_max[0], x1);
-    VT_CHECK_EQ_INT(s->bbox_max[1], y1);
-    VT_CHECK_EQ_INT(s->bbox_max[2], z1);
+    CHECK_EQ_I64(s->bbox_min[0], x0);
+    CHECK_EQ_I64(s->bbox_min[1], y0);
+    CHECK_EQ_I64(s->bbox_min[2], z0);
+    CHECK_EQ_I64(s->bbox_max[0], x1);
+    CHECK_EQ_I64(s->bbox_max[1], y1);
+    CHECK_EQ_I64(s->bbox_max[2], z1);
 }
 
 static int contains(const char *text, const char *part) {
@@ -70,16 +71,16 @@ static int contains(const char *text, const char *part) {
 static void default_palette_follows_its_structure(void) {
     uint8_t expected[256][4];
     vt_default_palette_by_rule(expected);
-    VT_CHECK(memcmp(expected, svdag_vox_default_palette, sizeof(expected)) == 0);
+    CHECK(memcmp(expected, svdag_vox_default_palette, sizeof(expected)) == 0);
     /* A few entries known by heart. */
     static const uint8_t white[4] = {255, 255, 255, 255}, empty[4] = {0, 0, 0, 0};
     static const uint8_t e8[4] = {0xff, 0xcc, 0xcc, 0xff}, e216[4] = {0xee, 0, 0, 0xff};
     static const uint8_t e255[4] = {0x11, 0x11, 0x11, 0xff};
-    VT_CHECK(memcmp(svdag_vox_default_palette[0], empty, 4) == 0);
-    VT_CHECK(memcmp(svdag_vox_default_palette[1], white, 4) == 0);
-    VT_CHECK(memcmp(svdag_vox_default_palette[8], e8, 4) == 0);
-    VT_CHECK(memcmp(svdag_vox_default_palette[216], e216, 4) == 0);
-    VT_CHECK(memcmp(svdag_vox_default_palette[255], e255, 4) == 0);
+    CHECK(memcmp(svdag_vox_default_palette[0], empty, 4) == 0);
+    CHECK(memcmp(svdag_vox_default_palette[1], white, 4) == 0);
+    CHECK(memcmp(svdag_vox_default_palette[8], e8, 4) == 0);
+    CHECK(memcmp(svdag_vox_default_palette[216], e216, 4) == 0);
+    CHECK(memcmp(svdag_vox_default_palette[255], e255, 4) == 0);
 }
 
 static void model_without_rgba_uses_default_palette(void) {
@@ -97,22 +98,21 @@ static void model_without_rgba_uses_default_palette(void) {
 
     svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
-        VT_CHECK_EQ_INT(s->voxel_count, 4);
-        VT_CHECK_EQ_INT(s->model_count, 1);
-        VT_CHECK_EQ_INT(s->instance_count, 1);
-        VT_CHECK_EQ_INT(s->has_palette_chunk, 0);
-        VT_CHECK_EQ_INT(s->version, 150);
+        CHECK_EQ_I64(s->voxel_count, 4);
+        CHECK_EQ_I64(s->model_count, 1);
+        CHECK_EQ_I64(s->instance_count, 1);
+        CHECK_EQ_I64(s->has_palette_chunk, 0);
+        CHECK_EQ_I64(s->version, 150);
         /* No scene graph: raw model coordinates. */
         CHECK_VOXEL(s, 0, 0, 0, 1);
         CHECK_VOXEL(s, 2, 1, 0, 8);
         CHECK_VOXEL(s, 1, 0, 0, 216);
         CHECK_VOXEL(s, 1, 1, 0, 255);
-        VT_CHECK(find_voxel(s, 2, 0, 0) < 0);
+        CHECK(find_voxel(s, 2, 0, 0) < 0);
         long k = find_voxel(s, 2, 1, 0);
-        if (k >= 0)
-            VT_CHECK(s->r[k] == 0xff && s->g[k] == 0xcc && s->b[k] == 0xcc && s->a[k] == 0xff);
+        if (k >= 0) CHECK(s->r[k] == 0xff && s->g[k] == 0xcc && s->b[k] == 0xcc && s->a[k] == 0xff);
         k = find_voxel(s, 1, 0, 0);
-        if (k >= 0) VT_CHECK(s->r[k] == 0xee && s->g[k] == 0 && s->b[k] == 0);
+        if (k >= 0) CHECK(s->r[k] == 0xee && s->g[k] == 0 && s->b[k] == 0);
         check_bbox(s, 0, 0, 0, 2, 1, 0);
     }
     svdag_vox_scene_destroy(s);
@@ -136,16 +136,16 @@ static void rgba_entry_before_the_index_gives_the_colour(void) {
 
     svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
-        VT_CHECK_EQ_INT(s->has_palette_chunk, 1);
+        CHECK_EQ_I64(s->has_palette_chunk, 1);
         long k = find_voxel(s, 0, 0, 0); /* index 1 -> entry 0 */
-        VT_CHECK(k >= 0 && s->r[k] == 0 && s->g[k] == 255 && s->b[k] == 0x55 && s->a[k] == 200);
+        CHECK(k >= 0 && s->r[k] == 0 && s->g[k] == 255 && s->b[k] == 0x55 && s->a[k] == 200);
         k = find_voxel(s, 1, 0, 0); /* index 255 -> entry 254 */
-        VT_CHECK(k >= 0 && s->r[k] == 254 && s->g[k] == 1 && s->b[k] == (254 ^ 0x55));
+        CHECK(k >= 0 && s->r[k] == 254 && s->g[k] == 1 && s->b[k] == (254 ^ 0x55));
         k = find_voxel(s, 2, 0, 0); /* index 100 -> entry 99 */
-        VT_CHECK(k >= 0 && s->r[k] == 99 && s->palette_index[k] == 100);
+        CHECK(k >= 0 && s->r[k] == 99 && s->palette_index[k] == 100);
         static const uint8_t empty[4] = {0, 0, 0, 0};
-        VT_CHECK(memcmp(s->palette[0], empty, 4) == 0);
-        for (int i = 1; i < 256; i++) VT_CHECK(memcmp(s->palette[i], entries[i - 1], 4) == 0);
+        CHECK(memcmp(s->palette[0], empty, 4) == 0);
+        for (int i = 1; i < 256; i++) CHECK(memcmp(s->palette[i], entries[i - 1], 4) == 0);
     }
     svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
@@ -179,9 +179,9 @@ static void two_model_scene_applies_rotation_and_translation(void) {
 
     svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
-        VT_CHECK_EQ_INT(s->model_count, 2);
-        VT_CHECK_EQ_INT(s->instance_count, 2);
-        VT_CHECK_EQ_INT(s->voxel_count, 6);
+        CHECK_EQ_I64(s->model_count, 2);
+        CHECK_EQ_I64(s->instance_count, 2);
+        CHECK_EQ_I64(s->voxel_count, 6);
         /* Unrotated: v - pivot + t with pivot (1,1,0). */
         CHECK_VOXEL(s, 9, 19, 30, 10);  /* (0,0,0) */
         CHECK_VOXEL(s, 11, 19, 30, 11); /* (2,0,0) */
@@ -220,7 +220,7 @@ static void nested_group_transforms_compose(void) {
 
     svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
-        VT_CHECK_EQ_INT(s->voxel_count, 2);
+        CHECK_EQ_I64(s->voxel_count, 2);
         CHECK_VOXEL(s, 99, -3, 3, 1);
         CHECK_VOXEL(s, 98, -3, 3, 2);
     }
@@ -245,7 +245,7 @@ static void mirror_rotation_flips_one_axis(void) {
 
     svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
-        VT_CHECK_EQ_INT(s->version, 200);
+        CHECK_EQ_I64(s->version, 200);
         CHECK_VOXEL(s, 0, 0, 0, 1);
         CHECK_VOXEL(s, 0, 0, -1, 2);
         CHECK_VOXEL(s, 0, 0, -2, 3);
@@ -277,8 +277,8 @@ static void hidden_nodes_and_layers_are_skipped_by_default(void) {
     put_hidden_scene(&buf);
     svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
-        VT_CHECK_EQ_INT(s->instance_count, 1);
-        VT_CHECK_EQ_INT(s->voxel_count, 1);
+        CHECK_EQ_I64(s->instance_count, 1);
+        CHECK_EQ_I64(s->voxel_count, 1);
         CHECK_VOXEL(s, 20, 0, 0, 7);
     }
     svdag_vox_scene_destroy(s);
@@ -288,7 +288,7 @@ static void hidden_nodes_and_layers_are_skipped_by_default(void) {
     opts.include_hidden = 1;
     s = load(&buf, &opts, SVDAG_OK);
     if (s) {
-        VT_CHECK_EQ_INT(s->instance_count, 3);
+        CHECK_EQ_I64(s->instance_count, 3);
         CHECK_VOXEL(s, 0, 0, 0, 7);
         CHECK_VOXEL(s, 10, 0, 0, 7);
         CHECK_VOXEL(s, 20, 0, 0, 7);
@@ -321,8 +321,8 @@ static void later_instance_wins_an_overlap(void) {
 
     svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
-        VT_CHECK_EQ_INT(s->voxel_count, 2);
-        VT_CHECK_EQ_INT(s->placed_voxel_count, 4);
+        CHECK_EQ_I64(s->voxel_count, 2);
+        CHECK_EQ_I64(s->placed_voxel_count, 4);
         CHECK_VOXEL(s, 1, 1, 1, 9);
         CHECK_VOXEL(s, 50, 0, 0, 4);
     }
@@ -344,9 +344,9 @@ static void models_without_scene_graph_sit_at_the_origin(void) {
 
     svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
-        VT_CHECK_EQ_INT(s->model_count, 2);
-        VT_CHECK_EQ_INT(s->instance_count, 2);
-        VT_CHECK_EQ_INT(s->voxel_count, 3);
+        CHECK_EQ_I64(s->model_count, 2);
+        CHECK_EQ_I64(s->instance_count, 2);
+        CHECK_EQ_I64(s->voxel_count, 3);
         CHECK_VOXEL(s, 0, 0, 0, 1);
         CHECK_VOXEL(s, 1, 0, 0, 7); /* model 1 comes later in the file */
         CHECK_VOXEL(s, 0, 1, 0, 8);
@@ -401,10 +401,10 @@ static void unknown_and_metadata_chunks_are_skipped(void) {
 
     svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
-        VT_CHECK_EQ_INT(s->voxel_count, 1);
+        CHECK_EQ_I64(s->voxel_count, 1);
         CHECK_VOXEL(s, 0, 0, 0, 1); /* IMAP does not change colour index 1 */
         long k = find_voxel(s, 0, 0, 0);
-        VT_CHECK(k >= 0 && s->r[k] == 255 && s->g[k] == 255 && s->b[k] == 255);
+        CHECK(k >= 0 && s->r[k] == 255 && s->g[k] == 255 && s->b[k] == 255);
     }
     svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
@@ -418,11 +418,11 @@ static void empty_scene_has_an_empty_bbox(void) {
     vt_end_main(&buf);
     svdag_vox_scene *s = load(&buf, NULL, SVDAG_OK);
     if (s) {
-        VT_CHECK_EQ_INT(s->voxel_count, 0);
-        VT_CHECK(s->x == NULL && s->r == NULL && s->palette_index == NULL);
+        CHECK_EQ_I64(s->voxel_count, 0);
+        CHECK(s->x == NULL && s->r == NULL && s->palette_index == NULL);
         check_bbox(s, 0, 0, 0, -1, -1, -1);
         uint32_t xyz[3];
-        VT_CHECK_EQ_INT(svdag_vox_scene_pack(s, xyz, NULL), SVDAG_OK);
+        CHECK_EQ_I64(svdag_vox_scene_pack(s, xyz, NULL), SVDAG_OK);
     }
     svdag_vox_scene_destroy(s);
     vt_buf_free(&buf);
@@ -444,16 +444,16 @@ static void pack_shifts_by_the_bbox_minimum(void) {
     if (s) {
         uint32_t *xyz = malloc(s->voxel_count * 3 * sizeof(uint32_t));
         uint8_t *rgba = malloc(s->voxel_count * 4);
-        VT_CHECK_EQ_INT(svdag_vox_scene_pack(s, xyz, rgba), SVDAG_OK);
+        CHECK_EQ_I64(svdag_vox_scene_pack(s, xyz, rgba), SVDAG_OK);
         for (size_t k = 0; k < s->voxel_count; k++) {
             /* bbox min is (-6,-2,6) (see the rotation test) */
-            VT_CHECK_EQ_INT(xyz[3 * k + 0], s->x[k] + 6);
-            VT_CHECK_EQ_INT(xyz[3 * k + 1], s->y[k] + 2);
-            VT_CHECK_EQ_INT(xyz[3 * k + 2], s->z[k] - 6);
-            VT_CHECK(rgba[4 * k] == s->r[k] && rgba[4 * k + 1] == s->g[k] &&
-                     rgba[4 * k + 2] == s->b[k] && rgba[4 * k + 3] == s->a[k]);
+            CHECK_EQ_I64(xyz[3 * k + 0], s->x[k] + 6);
+            CHECK_EQ_I64(xyz[3 * k + 1], s->y[k] + 2);
+            CHECK_EQ_I64(xyz[3 * k + 2], s->z[k] - 6);
+            CHECK(rgba[4 * k] == s->r[k] && rgba[4 * k + 1] == s->g[k] &&
+                  rgba[4 * k + 2] == s->b[k] && rgba[4 * k + 3] == s->a[k]);
         }
-        VT_CHECK_EQ_INT(svdag_vox_scene_pack(s, NULL, rgba), SVDAG_ERR_INVALID_ARGUMENT);
+        CHECK_EQ_I64(svdag_vox_scene_pack(s, NULL, rgba), SVDAG_ERR_INVALID_ARGUMENT);
         free(xyz);
         free(rgba);
     }
@@ -465,11 +465,11 @@ static void pack_shifts_by_the_bbox_minimum(void) {
 
 static void expect_error(const vt_buf *buf, const svdag_vox_options *opts, svdag_result expected,
                          const char *message_part, int line) {
-    int before = vt_failures;
+    int before = test_failures;
     svdag_vox_scene *s = load(buf, opts, expected);
     svdag_vox_scene_destroy(s);
-    if (message_part && !contains(err, message_part)) vt_failures++;
-    if (vt_failures != before) fprintf(stderr, "  (expect_error at line %d)\n", line);
+    if (message_part && !contains(err, message_part)) test_failures++;
+    if (test_failures != before) fprintf(stderr, "  (expect_error at line %d)\n", line);
 }
 #define EXPECT_ERROR(buf, opts, result, part) expect_error(buf, opts, result, part, __LINE__)
 
@@ -493,11 +493,10 @@ static void header_errors_are_reported(void) {
     vt_buf_free(&buf);
 
     svdag_vox_scene *s = (svdag_vox_scene *)&buf; /* must be overwritten */
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(NULL, 10, NULL, &s, &err_error),
-                    SVDAG_ERR_INVALID_ARGUMENT);
-    VT_CHECK(s == NULL);
-    VT_CHECK_EQ_INT(svdag_vox_load_memory("VOX ", 4, NULL, NULL, NULL), SVDAG_ERR_INVALID_ARGUMENT);
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(NULL, 0, NULL, &s, NULL), SVDAG_ERR_TRUNCATED);
+    CHECK_EQ_I64(svdag_vox_load_memory(NULL, 10, NULL, &s, &err_error), SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK(s == NULL);
+    CHECK_EQ_I64(svdag_vox_load_memory("VOX ", 4, NULL, NULL, NULL), SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK_EQ_I64(svdag_vox_load_memory(NULL, 0, NULL, &s, NULL), SVDAG_ERR_TRUNCATED);
 }
 
 static void every_truncation_is_rejected(void) {
@@ -517,7 +516,7 @@ static void every_truncation_is_rejected(void) {
         svdag_result r = svdag_vox_load_memory(buf.data, n, NULL, &s, &err_error);
         if (r != SVDAG_ERR_TRUNCATED) {
             fprintf(stderr, "  prefix of %zu bytes: %d (%s)\n", n, (int)r, err);
-            vt_failures++;
+            test_failures++;
         }
         svdag_vox_scene_destroy(s);
     }
@@ -755,14 +754,13 @@ static void errors_fill_the_svdag_error(void) {
     svdag_error error;
     memset(&error, 'x', sizeof(error));
     svdag_vox_scene *s = NULL;
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, NULL, &s, &error),
-                    SVDAG_ERR_MALFORMED);
-    VT_CHECK_EQ_INT(error.result, SVDAG_ERR_MALFORMED);
-    VT_CHECK(memchr(error.message, '\0', sizeof(error.message)) != NULL);
-    VT_CHECK(strncmp(error.message, "XYZI chunk at offset", 20) == 0);
-    VT_CHECK(error.rule[0] == '\0' && error.offset == UINT64_MAX);
+    CHECK_EQ_I64(svdag_vox_load_memory(buf.data, buf.size, NULL, &s, &error), SVDAG_ERR_MALFORMED);
+    CHECK_EQ_I64(error.result, SVDAG_ERR_MALFORMED);
+    CHECK(memchr(error.message, '\0', sizeof(error.message)) != NULL);
+    CHECK(strncmp(error.message, "XYZI chunk at offset", 20) == 0);
+    CHECK(error.rule[0] == '\0' && error.offset == UINT64_MAX);
     /* The error is optional. */
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, NULL, &s, NULL), SVDAG_ERR_MALFORMED);
+    CHECK_EQ_I64(svdag_vox_load_memory(buf.data, buf.size, NULL, &s, NULL), SVDAG_ERR_MALFORMED);
     vt_buf_free(&buf);
 }
 
@@ -776,23 +774,23 @@ static void load_file_reads_and_reports_io_errors(void) {
     vt_end_main(&buf);
     char path[] = "vox_synthetic_test_tmp.vox";
     FILE *f = fopen(path, "wb");
-    VT_CHECK(f != NULL);
+    CHECK(f != NULL);
     if (f) {
-        VT_CHECK(fwrite(buf.data, 1, buf.size, f) == buf.size);
+        CHECK(fwrite(buf.data, 1, buf.size, f) == buf.size);
         fclose(f);
         svdag_vox_scene *s = NULL;
-        VT_CHECK_EQ_INT(svdag_vox_load_file(path, NULL, &s, &err_error), SVDAG_OK);
+        CHECK_EQ_I64(svdag_vox_load_file(path, NULL, &s, &err_error), SVDAG_OK);
         if (s) CHECK_VOXEL(s, 1, 2, 3, 4);
         svdag_vox_scene_destroy(s);
         svdag_vox_options opts;
         memset(&opts, 0, sizeof(opts));
         opts.max_file_size = 10;
-        VT_CHECK_EQ_INT(svdag_vox_load_file(path, &opts, &s, &err_error), SVDAG_ERR_LIMIT_EXCEEDED);
+        CHECK_EQ_I64(svdag_vox_load_file(path, &opts, &s, &err_error), SVDAG_ERR_LIMIT_EXCEEDED);
         remove(path);
     }
     svdag_vox_scene *s = NULL;
-    VT_CHECK_EQ_INT(svdag_vox_load_file("no/such/file.vox", NULL, &s, &err_error), SVDAG_ERR_IO);
-    VT_CHECK(s == NULL && contains(err, "no/such/file.vox"));
+    CHECK_EQ_I64(svdag_vox_load_file("no/such/file.vox", NULL, &s, &err_error), SVDAG_ERR_IO);
+    CHECK(s == NULL && contains(err, "no/such/file.vox"));
     vt_buf_free(&buf);
 }
 
@@ -831,27 +829,27 @@ static void allocator_is_used_and_failures_are_clean(void) {
     opts.allocator.free = counting_free;
     opts.allocator.user = &a;
     svdag_vox_scene *s = NULL;
-    VT_CHECK_EQ_INT(svdag_vox_load_memory(buf.data, buf.size, &opts, &s, &err_error), SVDAG_OK);
-    VT_CHECK(a.live_blocks > 0);
+    CHECK_EQ_I64(svdag_vox_load_memory(buf.data, buf.size, &opts, &s, &err_error), SVDAG_OK);
+    CHECK(a.live_blocks > 0);
     svdag_vox_scene_destroy(s);
-    VT_CHECK_EQ_INT(a.live_blocks, 0);
-    VT_CHECK_EQ_INT(a.live_bytes, 0);
+    CHECK_EQ_I64(a.live_blocks, 0);
+    CHECK_EQ_I64(a.live_bytes, 0);
     long total_calls = a.calls;
-    VT_CHECK(total_calls > 2);
+    CHECK(total_calls > 2);
     for (long n = 0; n < total_calls; n++) {
         counting_allocator failing = {0, 0, 0, n};
         opts.allocator.user = &failing;
         s = NULL;
         svdag_result r = svdag_vox_load_memory(buf.data, buf.size, &opts, &s, &err_error);
-        VT_CHECK_EQ_INT(r, SVDAG_ERR_OUT_OF_MEMORY);
-        VT_CHECK(s == NULL);
-        VT_CHECK_EQ_INT(failing.live_blocks, 0);
+        CHECK_EQ_I64(r, SVDAG_ERR_OUT_OF_MEMORY);
+        CHECK(s == NULL);
+        CHECK_EQ_I64(failing.live_blocks, 0);
     }
     vt_buf_free(&buf);
 }
 
 int main(void) {
-    static const vt_test tests[] = {
+    static const test_case tests[] = {
         {"default_palette_follows_its_structure", default_palette_follows_its_structure},
         {"model_without_rgba_uses_default_palette", model_without_rgba_uses_default_palette},
         {"rgba_entry_before_the_index_gives_the_colour",
@@ -877,5 +875,5 @@ int main(void) {
         {"load_file_reads_and_reports_io_errors", load_file_reads_and_reports_io_errors},
         {"allocator_is_used_and_failures_are_clean", allocator_is_used_and_failures_are_clean},
     };
-    return vt_run_tests(tests, sizeof(tests) / sizeof(tests[0]));
+    return test_run_all(tests, sizeof(tests) / sizeof(tests[0]));
 }
