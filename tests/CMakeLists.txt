@@ -15,6 +15,16 @@ if(SVDAG_LAYERS_PYTHON)
             --build ${CMAKE_BINARY_DIR} --root ${PROJECT_SOURCE_DIR})
   add_test(NAME layers.the_check_finds_what_points_up
     COMMAND ${SVDAG_LAYERS_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/test_check_layers.py)
+
+  # Every test of this build folder is named <area>.<what it checks>
+  # (tests/README.md, scripts/check_test_names.py).
+  add_test(NAME tests.names_follow_the_scheme
+    COMMAND ${SVDAG_LAYERS_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_test_names.py
+            --readme ${PROJECT_SOURCE_DIR}/tests/README.md --ctest ${CMAKE_CTEST_COMMAND}
+            --build ${CMAKE_BINARY_DIR})
+  add_test(NAME tests.the_name_check_refuses_what_breaks_the_scheme
+    COMMAND ${SVDAG_LAYERS_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_test_names.py
+            --readme ${PROJECT_SOURCE_DIR}/tests/README.md --self-test)
 endif()
 
 # One style for the tree (.clang-format): a file that drifts fails here, and
