@@ -46,11 +46,18 @@ endif()
 if(TARGET svdag_vox)
   svdag_codec_test(test_codec_bounds)
   set(svdag_bounds_meshes ${CMAKE_CURRENT_BINARY_DIR}/work/bounds-meshes)
+  # The sanitizer build runs every model and codec at three bounds of the
+  # seven (tests/README.md, "The sanitizer build"); the Release build all.
+  if(SVDAG_SANITIZE)
+    set(svdag_bounds_share --sanitizer-subset)
+  else()
+    set(svdag_bounds_share)
+  endif()
   foreach(case palette_scene_of_the_report_stays_within_raw_and_says_what_it_missed
                every_shared_vox_model_within_raw_reported_and_monotone
                voxelized_shared_meshes_within_raw_reported_and_monotone)
     add_test(NAME codecs.bounds.${case}
-             COMMAND test_codec_bounds ${case} ${svdag_bounds_meshes})
+             COMMAND test_codec_bounds ${case} ${svdag_bounds_meshes} ${svdag_bounds_share})
     set_tests_properties(codecs.bounds.${case} PROPERTIES SKIP_RETURN_CODE 77)
   endforeach()
   if(TARGET svdag_tool)

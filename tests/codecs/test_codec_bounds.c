@@ -12,7 +12,10 @@
  *   - rate: the stream does not grow as the bound loosens (by at most
  *     RATE_SLACK: see there).
  *
- *   test_codec_bounds CASE [DIR]   (DIR: voxelized meshes, *.svdag) */
+ *   test_codec_bounds CASE [DIR] [--sanitizer-subset]
+ *       DIR: the voxelized meshes (*.svdag); --sanitizer-subset (passed by
+ *       the sanitizer build, tests/README.md): every model and codec, at
+ *       the bounds of sanitizer_ladder only. */
 #define SVDAG_EXPERIMENTAL /* re-encoding */
 #include "testing_file.h"
 
@@ -29,10 +32,20 @@
  * encoder's by up to 10.6%. */
 #define RATE_SLACK 0.005
 
-static const double ladder[] = {0.0, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2};
-#define LADDER (sizeof ladder / sizeof ladder[0])
-static const double rms_ladder[] = {0.01, 0.05};
-#define RMS_LADDER (sizeof rms_ladder / sizeof rms_ladder[0])
+typedef struct bound_ladder {
+    const double *bounds;
+    size_t count;
+} bound_ladder;
+
+static const double full_max[] = {0.0, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2};
+static const double full_rms[] = {0.01, 0.05};
+/* The sanitizer build's share: the ends and the middle of the max ladder,
+ * so every encoder still runs instrumented from lossless to loose, and the
+ * rate check still compares a tighter with a looser bound. */
+static const double sanitizer_max[] = {0.0, 0.02, 0.2};
+static const double sanitizer_rms[] = {0.05};
+#define LADDER_OF(a) ((bound_ladder){a, sizeof a / sizeof a[0]})
+static bound_ladder ladder, rms_ladder;
 
 static const svdag_color_codec codecs[] = {SVDAG_COLOR_LEGACY_IB, SVDAG_COLOR_FIXED_IA,
                                            SVDAG_COLOR_NATIVE};
@@ -137,8 +150,8 @@ static void check_model(const char *model, const uint8_t *file, size_t size) {
         for (int metric = 0; metric < 2; metric++) {
             /* The rms metric on native, whose blocks are bounded by it. */
             if (metric && codecs[c] != SVDAG_COLOR_NATIVE) continue;
-            const double *bounds = metric ? rms_ladder : ladder;
-            size_t count = metric ? RMS_LADDER : LADDER;
+            const double *bounds = metric ? rms_ladder.bounds : ladder.bounds;
+            size_t count = metric ? rms_ladder.count : ladder.count;
             uint64_t best = UINT64_MAX;
             double worst_rise = 0;
             printf("  %-26s %-9s %s:", model, svdag_color_codec_name(codecs[c]),
@@ -263,7 +276,16 @@ int main(int argc, char **argv) {
         {"voxelized_shared_meshes_within_raw_reported_and_monotone",
          voxelized_shared_meshes_within_raw_reported_and_monotone},
     };
-    if (argc > 2) mesh_dir = argv[2];
+    int sanitizer_subset = 0;
+    for (int i = 2; i < argc; i++) {
+        if (!strcmp(argv[i], "--sanitizer-subset"))
+            sanitizer_subset = 1;
+        else
+            mesh_dir = argv[i];
+    }
+    ladder = sanitizer_subset ? LADDER_OF(sanitizer_max) : LADDER_OF(full_max);
+    rms_ladder = sanitizer_subset ? LADDER_OF(sanitizer_rms) : LADDER_OF(full_rms);
+    if (sanitizer_subset) printf("  sanitizer build: the bounds of sanitizer_max and _rms only\n");
     int rc = test_main(argc, argv, cases, sizeof cases / sizeof cases[0]);
     if (rc == 0 && argc > 1) {
         if (!strcmp(argv[1], cases[0].name) && palette_status) return palette_status;
