@@ -1,5 +1,8 @@
-"""svdag.to_pyopenvdb and svdag.from_pyopenvdb: the bulk path against the
-per-voxel Python loop it replaces, interleaved in one run.
+"""svdag.to_pyopenvdb and svdag.from_pyopenvdb: the bulk paths (through the
+converter library) against the per-voxel Python loops they replace,
+interleaved in one run. from_pyopenvdb is timed on the coloured BoolGrid
+that to_pyopenvdb returns and on a level-set sphere of about as many
+active voxels (its surface voxels selected).
 
     python bench/python/bench_pyopenvdb.py [--voxels N] [--repeats R]
 
@@ -45,32 +48,49 @@ def main() -> None:
     reader = svdag.build(coords, colors).open()
     n = len(coords)
     bulk_available = svdag.openvdb_available()
-    per_voxel = {"to": [], "from": []}
-    bulk = {"to": [], "from": []}
-    real = _openvdb._converter_writes_the_same
+    # A narrow-band sphere has about 4 pi r^2 * 6 active voxels (3 each side).
+    sphere = pyopenvdb.createLevelSetSphere(radius=float(np.sqrt(n / (24 * np.pi))))
+    calls = ("to_pyopenvdb", "from_pyopenvdb", "from_pyopenvdb (level-set surface)")
+    per_voxel = {c: [] for c in calls}
+    bulk = {c: [] for c in calls}
+    counts = {calls[0]: n, calls[1]: n, calls[2]: sphere.activeVoxelCount()}
+    real_to = _openvdb._converter_writes_the_same
+    real_from = _openvdb._bulk_read_possible
     for _ in range(a.repeats):
         _openvdb._converter_writes_the_same = lambda *args: False
+        _openvdb._bulk_read_possible = lambda *args: False
         t, grids = timed(lambda: svdag.to_pyopenvdb(reader))
-        per_voxel["to"].append(t)
-        _openvdb._converter_writes_the_same = real
+        per_voxel[calls[0]].append(t)
+        t, loop_colored = timed(lambda: svdag.from_pyopenvdb(grids[0], grids[1]))
+        per_voxel[calls[1]].append(t)
+        t, loop_surface = timed(lambda: svdag.from_pyopenvdb(sphere))
+        per_voxel[calls[2]].append(t)
+        _openvdb._converter_writes_the_same = real_to
+        _openvdb._bulk_read_possible = real_from
         if bulk_available:
             t, grids_bulk = timed(lambda: svdag.to_pyopenvdb(reader))
-            bulk["to"].append(t)
+            bulk[calls[0]].append(t)
             assert grids_bulk[0].activeVoxelCount() == grids[0].activeVoxelCount() == n
-        t, _ = timed(lambda: svdag.from_pyopenvdb(grids[0], grids[1]))
-        per_voxel["from"].append(t)
-    print(f"{n} voxels (sRGB8 colours), best of {a.repeats}, pyopenvdb "
+            t, colored = timed(lambda: svdag.from_pyopenvdb(grids[0], grids[1]))
+            bulk[calls[1]].append(t)
+            t, surface = timed(lambda: svdag.from_pyopenvdb(sphere))
+            bulk[calls[2]].append(t)
+            # The same files either way.
+            assert colored.to_bytes() == loop_colored.to_bytes()
+            assert surface.to_bytes() == loop_surface.to_bytes()
+    print(f"{n} voxels (sRGB8 colours) and a level-set sphere of {counts[calls[2]]} active "
+          f"voxels, best of {a.repeats}, pyopenvdb "
           f"{pyopenvdb.LIBRARY_VERSION if hasattr(pyopenvdb, 'LIBRARY_VERSION') else ''}\n")
-    print("| call | per-voxel loop (s) | µs/voxel | bulk (s) | µs/voxel | speed-up |")
-    print("|---|---:|---:|---:|---:|---:|")
-    for call in ("to", "from"):
-        p = min(per_voxel[call])
+    print("| call | voxels read | per-voxel loop (s) | µs/voxel | bulk (s) | µs/voxel | speed-up |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for call in calls:
+        p, m = min(per_voxel[call]), counts[call]
         if bulk[call]:
             b = min(bulk[call])
-            print(f"| {call}_pyopenvdb | {p:.3f} | {p / n * 1e6:.2f} | {b:.3f} | "
-                  f"{b / n * 1e6:.2f} | {p / b:.1f}x |")
+            print(f"| {call} | {m} | {p:.3f} | {p / m * 1e6:.2f} | {b:.3f} | "
+                  f"{b / m * 1e6:.2f} | {p / b:.1f}x |")
         else:
-            print(f"| {call}_pyopenvdb | {p:.3f} | {p / n * 1e6:.2f} | - | - | - |")
+            print(f"| {call} | {m} | {p:.3f} | {p / m * 1e6:.2f} | - | - | - |")
 
 
 if __name__ == "__main__":

@@ -78,6 +78,9 @@ def test_pyopenvdb_bad_inputs():
     grid.getAccessor().setValueOn((1, 1, 1), True)
     with pytest.raises(svdag.InvalidArgumentError):  # a float grid cannot give colours
         svdag.from_pyopenvdb(grid, pyopenvdb.FloatGrid())
+    grid.transform = pyopenvdb.createFrustumTransform((0, 0, 0), (10, 10, 10), 0.5, 10.0)
+    with pytest.raises(svdag.UnsupportedFeatureError, match="not linear"):
+        svdag.from_pyopenvdb(grid)
 
 
 def test_surface_agrees_with_the_file_converter(tmp_path):
@@ -133,3 +136,79 @@ def _active_voxels_sorted(grid):
     c, v = _active_voxels(grid, None)
     order = np.lexsort(c.T[::-1])
     return c[order], np.asarray(v, dtype=np.float64)[order]
+
+
+# ---- from_pyopenvdb in bulk (through the converter) against the loop ----
+
+def _shell_grids(rng):
+    coords = rng.integers(0, 60, size=(6000, 3))
+    colors = rng.integers(0, 256, size=(6000, 3), dtype=np.uint8)
+    coords, colors = unique_last(coords, colors)
+    matrix = np.diag([0.25, 0.25, 0.25, 1.0])
+    matrix[3, :3] = [1.0, -2.0, 0.5]
+    reader = svdag.build(coords, colors, origin=(-30, 4, 0), transform=matrix,
+                         metadata={"svdag.grid_name": "shell"}).open()
+    return svdag.to_pyopenvdb(reader)  # with the converter: svdag_* metadata on the grids
+
+
+def _cases(rng):
+    topology, cd = _shell_grids(rng)
+    sphere = pyopenvdb.createLevelSetSphere(radius=10.0, center=(0.5, -3.0, 2.0),
+                                            voxelSize=0.25)
+    sphere.name = "ball"
+    fog = pyopenvdb.FloatGrid()
+    fog.fill((0, 0, 0), (15, 15, 15), 1.0, True)  # an active tile of 16^3 voxels
+    values = fog.getAccessor()
+    for k in range(200):
+        values.setValueOn((20 + k % 13, -(k % 7), k // 13), float(k) / 100.0)
+    fog.gridClass = pyopenvdb.GridClass.FOG_VOLUME
+    half = sphere.deepCopy()
+    half.saveFloatAsHalf = True  # the temporary file must keep full floats
+    moved = cd.deepCopy()
+    moved.transform = pyopenvdb.createLinearTransform(0.5)  # read at index coordinates
+    return {
+        "colors_srgb8": (topology, cd, {}),
+        "colors_linear": (topology, cd, {"color_format": "linear", "lod": True}),
+        "colors_other_transform": (topology, moved, {}),
+        "surface": (sphere, None, {}),
+        "surface_scalar": (sphere, None, {"scalar": True, "threads": 2}),
+        "threshold_scalar_with_tile": (fog, None, {"threshold": 0.5, "scalar": True}),
+        "active_with_tile": (fog, None, {"voxels": "active", "depth": 6}),
+        "half_floats": (half, None, {"voxels": "threshold", "threshold": -0.1,
+                                     "scalar": True}),
+    }
+
+
+@pytest.mark.parametrize("case", ["colors_srgb8", "colors_linear", "colors_other_transform",
+                                  "surface", "surface_scalar", "threshold_scalar_with_tile",
+                                  "active_with_tile", "half_floats"])
+def test_bulk_from_pyopenvdb_equals_the_per_voxel_loop(rng, monkeypatch, case):
+    if not svdag.openvdb_available():
+        pytest.skip("the package was built without the OpenVDB converter")
+    from svdag import _openvdb
+    grid, color_grid, options = _cases(rng)[case]
+    with monkeypatch.context() as m:  # the bulk path must not fall back to the loop
+        m.setattr(_openvdb, "_grid_voxels_one_by_one",
+                  lambda *a: pytest.fail("the loop ran instead of the converter"))
+        bulk = svdag.from_pyopenvdb(grid, color_grid, **options)
+    monkeypatch.setattr(_openvdb, "_bulk_read_possible", lambda *a: False)
+    loop = svdag.from_pyopenvdb(grid, color_grid, **options)
+    assert bulk.stats.voxel_count == loop.stats.voxel_count > 0
+    # The same file, byte for byte: voxels, origin, depth, attributes, metadata.
+    assert bulk.to_bytes() == loop.to_bytes()
+
+
+def test_bulk_from_pyopenvdb_leaves_no_temporary_files(tmp_path, monkeypatch):
+    if not svdag.openvdb_available():
+        pytest.skip("the package was built without the OpenVDB converter")
+    import tempfile
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    sphere = pyopenvdb.createLevelSetSphere(radius=6.0)
+    assert svdag.from_pyopenvdb(sphere).stats.voxel_count > 0
+    with pytest.raises(svdag.InvalidArgumentError, match="no voxels"):  # nothing above it
+        svdag.from_pyopenvdb(sphere, voxels="threshold", threshold=100.0)
+    huge = pyopenvdb.BoolGrid()
+    huge.fill((0, 0, 0), (2 ** 14 - 1,) * 3, True, True)  # 2^42 voxels in 64 tiles
+    with pytest.raises(svdag.LimitExceededError):  # refused before any voxel is made
+        svdag.from_pyopenvdb(huge)
+    assert list(tmp_path.iterdir()) == []
