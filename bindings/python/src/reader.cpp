@@ -416,25 +416,35 @@ class Reader {
         i.struct_size = sizeof i;
         check(svdag_reader_info(get(), &i));
         nb::list out;
-        for (uint32_t k = 0; k < i.attribute_stream_count; k++) {
-            svdag_attribute_stream_info s{};
-            s.struct_size = sizeof s;
-            check_section(svdag_reader_attribute_stream(get(), k, &s));
-            nb::dict d;
-            d["stream"] = s.stream;
-            d["channel_count"] = s.channel_count;
-            d["dtype"] = channel_type_name(s.channel_type);
-            d["semantic"] = semantic_name(s.semantic);
-            d["element_count"] = s.element_count;
-            d["element_size"] = s.element_size;
-            d["zero_copy"] = s.data != nullptr;
-            d["color_codec"] = svdag_color_codec_name(s.color_codec);
-            d["stored_bytes"] = s.stored_bytes;
-            d["chunk_count"] = s.chunk_count;
-            d["decodable"] = s.decodable != 0;
-            out.append(d);
-        }
+        for (uint32_t k = 0; k < i.attribute_stream_count; k++) out.append(attribute_stream(k));
         return out;
+    }
+
+    nb::dict attribute_stream(uint32_t stream) const {
+        svdag_attribute_stream_info s{};
+        s.struct_size = sizeof s;
+        check_stream(svdag_reader_attribute_stream(get(), stream, &s), stream);
+        nb::dict d;
+        d["stream"] = s.stream;
+        d["channel_count"] = s.channel_count;
+        d["dtype"] = channel_type_name(s.channel_type);
+        d["semantic"] = semantic_name(s.semantic);
+        d["element_count"] = s.element_count;
+        d["element_size"] = s.element_size;
+        d["zero_copy"] = s.data != nullptr;
+        d["color_codec"] = svdag_color_codec_name(s.color_codec);
+        d["stored_bytes"] = s.stored_bytes;
+        d["chunk_count"] = s.chunk_count;
+        d["decodable"] = s.decodable != 0;
+        return d;
+    }
+
+    // Whether a stream can be used now (svdag_reader_check_stream): None,
+    // or the exception of the problem with libsvdag's rule, offset and
+    // message (NotAvailableError for one a prefix has not received yet).
+    void stream_status(uint32_t stream) const {
+        svdag_error e;
+        check(svdag_reader_check_stream(get(), stream, &e), &e);
     }
 
     void validate() const {
@@ -489,7 +499,7 @@ class Reader {
         handle_ptr h = pinned();
         svdag_attribute_stream_info s{};
         s.struct_size = sizeof s;
-        check_section(svdag_reader_attribute_stream(h->reader, stream, &s));
+        check_stream(svdag_reader_attribute_stream(h->reader, stream, &s), stream);
         svdag_info info{};
         info.struct_size = sizeof info;
         check(svdag_reader_info(h->reader, &info));
@@ -571,7 +581,7 @@ class Reader {
                 avg.store(dst + k * es, sum.data(), count[k]);
             }
         }
-        check(r);
+        check_stream(r, stream);
     }
 
     // The voxels of a part in Morton order; index_out may be empty (no
@@ -626,7 +636,7 @@ class Reader {
         handle_ptr h = pinned();
         svdag_attribute_stream_info s{};
         s.struct_size = sizeof s;
-        check_section(svdag_reader_attribute_stream(h->reader, stream, &s));
+        check_stream(svdag_reader_attribute_stream(h->reader, stream, &s), stream);
         size_t shape[2] = {(size_t)s.element_count, s.channel_count};
         // A prefix reader's buffer grows (and may move) with each append
         // until the file is complete: views only from then on.
@@ -648,7 +658,7 @@ class Reader {
             r = svdag_reader_attribute_range(h->reader, stream, 0, s.element_count, copy->data(),
                                              bytes);
         }
-        check(r);
+        check_stream(r, stream);
         return nb::ndarray<nb::numpy, nb::ro>(copy->data(), 2, shape, keep, nullptr,
                                               channel_dtype(s.channel_type));
     }
@@ -731,6 +741,16 @@ class Reader {
         svdag_result v = svdag_reader_validate(get(), &e);
         check(r, v == r ? &e : nullptr);
     }
+    // A failed call on an attribute stream, with the detail (rule, offset,
+    // message) that svdag_reader_check_stream gives for that stream when
+    // the stream is the cause; a failure it does not explain keeps its
+    // result alone.
+    void check_stream(svdag_result r, uint32_t stream) const {
+        if (r == SVDAG_OK) return;
+        svdag_error e;
+        svdag_result why = svdag_reader_check_stream(get(), stream, &e);
+        check(r, why == r ? &e : nullptr);
+    }
     handle_ptr pinned() const {
         if (!h_) fail(SVDAG_ERR_INVALID_ARGUMENT, "the reader is closed");
         return h_;
@@ -785,6 +805,11 @@ void bind_reader(nb::module_ &m) {
         .def("parts", &Reader::parts, "Per part: root level, depth, voxel and attribute counts.")
         .def("attribute_streams", &Reader::attribute_streams,
              "Per attribute stream: channels, dtype, semantic, element count.")
+        .def("attribute_stream", &Reader::attribute_stream, "stream"_a,
+             "One attribute stream's record (raises for a stream not usable yet).")
+        .def("stream_status", &Reader::stream_status, "stream"_a,
+             "Raises the problem that makes a stream unusable now, with libsvdag's rule, "
+             "offset and message (NotAvailableError for one that has not arrived).")
         .def("validate", &Reader::validate,
              "Re-runs every check (checksums, pointers, counters); raises on failure.")
         .def("contains_into", &Reader::contains_into, "part"_a, "points"_a, "out"_a,

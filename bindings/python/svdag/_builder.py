@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import os
-from typing import Any, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from . import _svdag
 from . import _args
-from ._points import voxel_coords
+from ._points import first_outside, voxel_coords
 from ._reader import Reader, open as _open
-from .errors import InvalidArgumentError
+from .errors import InvalidArgumentError, _make
 from .records import BuildStats
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -82,6 +82,9 @@ class Builder:
             float(target_bits_per_element), int(bits_per_weight), int(chunk_elements),
             int(chunk_zstd_level))
         self._depth = int(depth)
+        # Depths of the parts added, for the errors of add_voxels (part 0
+        # is implicit, of the full depth, when voxels come first).
+        self._part_depths: List[int] = []
 
     @property
     def depth(self) -> int:
@@ -90,7 +93,13 @@ class Builder:
     def add_part(self, depth: int) -> int:
         """Adds a part of grid 2**depth (<= the builder's) and returns its
         index. Part 0 exists implicitly if voxels are added first."""
-        return self._core.add_part(_args.integer(depth, "depth"))
+        depth = _args.integer(depth, "depth")
+        part = self._core.add_part(depth)
+        # An implicit part 0 made by an earlier add_voxels comes first.
+        while len(self._part_depths) < part:
+            self._part_depths.append(self._depth)
+        self._part_depths.append(depth)
+        return part
 
     def add_voxels(self, coords: object, attributes: object = None, part: int = 0) -> None:
         """Adds voxels: ``coords`` N x 3 non-negative integers (uint32 C-order
@@ -116,7 +125,32 @@ class Builder:
             a = np.ascontiguousarray(a).reshape(-1).view(np.uint8)
         elif attributes is not None:
             raise InvalidArgumentError("this builder stores no attributes (channels=0)")
-        self._core.add_voxels(int(part), c, a)
+        try:
+            self._core.add_voxels(int(part), c, a)
+        except InvalidArgumentError as e:
+            raise self._add_voxels_error(e, part, c) from None
+
+    def _add_voxels_error(self, e: InvalidArgumentError, part: int,
+                          coords: np.ndarray) -> InvalidArgumentError:
+        """libsvdag's refusal of a batch, with the row that caused it when
+        a coordinate lies outside the part's grid."""
+        call = f"add_voxels(part={part})"
+        # Part 0 is implicit, of the builder's depth, until add_part says.
+        depths = self._part_depths or [self._depth]
+        message = f"{call}: {e.message or e}"
+        row = None
+        if 0 <= part < len(depths) and len(coords):
+            side = 1 << depths[part]
+            outside = np.flatnonzero((coords >= side).any(axis=1))
+            if len(outside):
+                row = int(outside[0])
+                message = (f"{call}: {first_outside(coords.astype(np.int64), 0, side - 1)}: "
+                           f"outside the part's grid of 2**{depths[part]} = {side} voxels per "
+                           "axis (a larger depth, or set_origin, places it)")
+        out = _make(type(e), message, e.rule, e.offset)
+        out.result = e.result
+        out.call, out.row = call, row
+        return out
 
     def reserve(self, count: int, part: int = 0) -> None:
         """Reserves room for ``count`` more voxels (optional)."""

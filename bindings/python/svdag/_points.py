@@ -3,7 +3,7 @@ extension takes (without a copy when they already are)."""
 
 from __future__ import annotations
 
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -57,7 +57,29 @@ def voxel_coords(coords: object) -> np.ndarray:
         raise InvalidArgumentError(f"coords must be an N x 3 array, got shape {a.shape}")
     if a.dtype != np.uint32 and a.size:
         if a.dtype.kind == "i" and a.min() < 0:
-            raise InvalidArgumentError("coords must be non-negative (set an origin for negative positions)")
+            raise InvalidArgumentError(
+                f"coords must be non-negative: {first_outside(a, 0, None)} (set an origin "
+                "for negative positions)")
         if a.max() > 0xFFFFFFFF:
-            raise InvalidArgumentError("coords must be below 2^32")
+            raise InvalidArgumentError(
+                f"coords must be below 2^32: {first_outside(a, 0, 0xFFFFFFFF)}")
     return np.ascontiguousarray(a, dtype=np.uint32)
+
+
+_AXES = "xyz"
+
+
+def first_outside(a: np.ndarray, low: int, high: Optional[int]) -> str:
+    """Names the first row of an N x 3 array with a coordinate outside
+    [low, high] (high None: no upper bound): its index, the point, the axis
+    and the bound, e.g. "row 17 (300, 2, 5): x = 300 is above 255"."""
+    bad = a < low if high is None else (a < low) | (a > high)
+    rows = np.flatnonzero(bad.any(axis=1))
+    if not len(rows):
+        return "every row is inside"
+    row = int(rows[0])
+    axis = int(np.flatnonzero(bad[row])[0])
+    x, y, z = (int(v) for v in a[row])
+    value = int(a[row, axis])
+    side = f"below {low}" if value < low else f"above {high}"
+    return f"row {row} ({x}, {y}, {z}): {_AXES[axis]} = {value} is {side}"

@@ -12,7 +12,8 @@ import numpy as np
 from . import _svdag
 from . import _args
 from ._points import query_points
-from .errors import BoundMissedWarning, Error, InvalidArgumentError, NoAttributesError, NotAvailableError, _make
+from .errors import (BoundMissedWarning, Error, InvalidArgumentError, NoAttributesError,
+                     NotAvailableError, NotFoundError, _make)
 from .records import AttributeStream, FileInfo, FileSummary, Level, NodeQuery, Part, Section
 
 #: attribute_index of an empty voxel.
@@ -24,15 +25,74 @@ BytesLike = Union[bytes, bytearray, memoryview]
 _DTYPES = {"uint8": np.uint8, "uint16": np.uint16, "float32": np.float32}
 
 
-def _in_context(exc: Error, call: str, reader: "Reader") -> Error:
-    """exc again, its message prefixed with the call that failed and, on a
-    streaming reader, how much of the file has arrived."""
-    message = f"{call}: {exc.message or exc}"
-    if isinstance(exc, NotAvailableError) and reader.streaming and not reader.complete:
-        message += f" ({reader.available_levels} geometry levels have arrived so far)"
+def _in_context(exc: Error, call: str, reader: "Reader", *, part: Optional[int] = None,
+                level: Optional[int] = None,
+                point: Optional[Tuple[int, int, int]] = None) -> Error:
+    """exc again, its message prefixed with the call that failed (and the
+    point of a one-point query) and followed by what the reader knows about
+    the cause: the parts there are, the levels a part has, how much of a
+    streaming file has arrived. The new exception keeps the C layer's rule
+    and offset, and carries ``call`` and ``point``. (The queries' failures
+    concern the whole call, never one row of a batch: points outside the
+    grid are answers, not errors.)"""
+    where = call
+    if point is not None:
+        where += f" for point ({point[0]}, {point[1]}, {point[2]})"
+    message = f"{where}: {exc.message or exc}"
+    cause = _cause(exc, reader, part, level)
+    if cause:
+        message += f" ({cause})"
     out = _make(type(exc), message, exc.rule, exc.offset)
     out.result = exc.result
+    out.call, out.point = call, point
     return out
+
+
+def _cause(exc: Error, reader: "Reader", part: Optional[int], level: Optional[int]) -> str:
+    """Why a query failed, from the reader's own state ("" when it has
+    nothing to add). Only cheap accessors: no query runs again."""
+    core = reader._core
+    try:
+        info = core.info()
+    except Error:
+        return "the header and geometry info have not arrived yet" if reader.streaming else ""
+    arrived = core.available_levels
+    try:
+        parts = core.parts()
+    except Error:
+        parts = None
+    if isinstance(exc, NotFoundError) and part is not None and parts is not None and \
+            part >= len(parts):
+        return _part_range(len(parts))
+    if isinstance(exc, NotAvailableError) and reader.streaming and not core.complete:
+        if parts is None:
+            return "the part table has not arrived yet"
+        if level is not None and part is not None and part < len(parts):
+            file_level = min(int(parts[part]["root_level"]) + level, info["level_count"] - 1)
+            return (f"level {level} of part {part} lies in geometry level {file_level}; "
+                    f"{arrived} of {info['level_count']} geometry levels have arrived so far")
+        return (f"voxel queries need all {info['level_count']} geometry levels; "
+                f"{arrived} have arrived so far")
+    if isinstance(exc, InvalidArgumentError) and level is not None and parts is not None and \
+            part is not None and part < len(parts) and level > int(parts[part]["depth"]):
+        depth = int(parts[part]["depth"])
+        return f"part {part} has depth {depth}: levels 0 (its root) to {depth} (the voxels)"
+    if isinstance(exc, NoAttributesError) and info["counters"] == "none":
+        return "the file was built with counters='none': its voxels have no attribute index"
+    return ""
+
+
+def _part_range(count: int) -> str:
+    return f"it has parts 0..{count - 1}" if count else "it has no parts"
+
+
+def _single_point(points: object, single: bool) -> Optional[Tuple[int, int, int]]:
+    """The point of a one-point query as the caller gave it (a negative or
+    huge coordinate, not the stand-in query_points puts in its place)."""
+    if not single:
+        return None
+    x, y, z = (int(v) for v in np.asarray(points).reshape(-1)[:3])
+    return (x, y, z)
 
 
 class Reader:
@@ -226,7 +286,8 @@ class Reader:
         try:
             self._core.node_at_into(part, level, p, found, where, index, count, offset)
         except Error as e:
-            raise _in_context(e, f"node_at(level={level}, part={part})", self) from None
+            raise _in_context(e, f"node_at(level={level}, part={part})", self, part=part,
+                              level=level, point=_single_point(points, single)) from None
         out = {"found": found.view(np.bool_), "file_level": where[:, 1],
                "offset": offset, "child_mask": where[:, 2].astype(np.uint8),
                "attribute_index": index, "attribute_count": count}
@@ -245,7 +306,8 @@ class Reader:
         try:
             self._core.contains_into(part, p, out)
         except Error as e:
-            raise _in_context(e, f"contains(part={part})", self) from None
+            raise _in_context(e, f"contains(part={part})", self, part=part,
+                              point=_single_point(points, single)) from None
         found = out.view(np.bool_)
         return bool(found[0]) if single else found
 
@@ -260,7 +322,8 @@ class Reader:
         try:
             self._core.attribute_index_into(part, p, out)
         except Error as e:
-            raise _in_context(e, f"attribute_index(part={part})", self) from None
+            raise _in_context(e, f"attribute_index(part={part})", self, part=part,
+                              point=_single_point(points, single)) from None
         return int(out[0]) if single else out
 
     def colors_at(self, points: object, level: Optional[int] = None, part: int = 0,
@@ -282,19 +345,22 @@ class Reader:
         call = f"colors_at(level={level}, part={part}, stream={stream})"
         if self.streaming and not self.complete:
             self._need_arrived(call, stream)
-        streams = self.attribute_streams
-        if stream >= len(streams):
+        stream_count = int(self.info["attribute_stream_count"])
+        if stream >= stream_count:
             raise NoAttributesError(f"{call}: the file has no attribute stream {stream} "
-                                    f"(it has {len(streams)})")
-        s = streams[stream]
+                                    f"(it has {stream_count})")
+        try:
+            s = self._core.attribute_stream(stream)
+        except Error as e:
+            raise _in_context(e, call, self, part=part, level=level) from None
         parts = self.parts
         if part >= len(parts):
-            raise InvalidArgumentError(f"{call}: the file has no part {part} "
-                                       f"(it has {len(parts)})")
+            raise _make(NotFoundError, f"{call}: the file has no part {part} "
+                        f"({_part_range(len(parts))})", "", None)
         if level is None:
             level = int(parts[part]["depth"])
         if level < 0:
-            raise InvalidArgumentError("level must be >= 0")
+            raise InvalidArgumentError(f"{call}: level must be >= 0")
         p, single = query_points(points)
         dtype = np.dtype(_DTYPES[s["dtype"]])
         out = np.empty((len(p), int(s["channel_count"])), dtype=dtype)
@@ -303,7 +369,8 @@ class Reader:
             self._core.attributes_at_into(part, stream, level, p, out.view(np.uint8).reshape(-1),
                                           found)
         except Error as e:
-            raise _in_context(e, call, self) from None
+            raise _in_context(e, call, self, part=part, level=level,
+                              point=_single_point(points, single)) from None
         f = found.view(np.bool_)
         if single:
             return (out[0], bool(f[0])) if return_found else out[0]
@@ -311,7 +378,9 @@ class Reader:
 
     def _need_arrived(self, call: str, stream: int) -> None:
         """On a prefix: raises NotAvailableError naming what has not arrived
-        (the geometry info, the parts, or the attribute section)."""
+        (the geometry info, the parts, or the attribute section). Only the
+        stream asked for counts: a file's other streams may still be on
+        their way."""
         arrived = self.available_levels
         try:
             info = self.info
@@ -320,32 +389,52 @@ class Reader:
                         "arrived yet", "", None) from None
         if info.attribute_stream_count and stream < info.attribute_stream_count:
             try:
-                present = stream < len(self.attribute_streams)
+                self._core.stream_status(stream)
             except NotAvailableError:
-                present = False
-            if not present:
                 raise _make(NotAvailableError,
                             f"{call}: the attribute section (stream {stream}) has not arrived "
                             f"yet ({arrived} of {info.level_count} geometry levels have)",
-                            "", None)
+                            "", None) from None
+            except Error as e:  # a stream that arrived broken: its own rule and offset
+                raise _in_context(e, call, self) from None
 
     # ---- enumeration ---------------------------------------------------
     def voxels(self, part: int = 0) -> np.ndarray:
         """All voxels of a part, N x 3 uint32 grid coordinates in Morton order
         (a new array). Runs without the GIL."""
-        n = int(self.parts[_args.integer(part, "part")]["voxel_count"])
+        part = _args.integer(part, "part")
+        n = int(self._part(part, f"voxels(part={part})")["voxel_count"])
         coords = np.empty((n, 3), dtype=np.uint32)
-        self._core.voxels_into(part, coords, np.empty(0, dtype=np.uint64))
+        try:
+            self._core.voxels_into(part, coords, np.empty(0, dtype=np.uint64))
+        except Error as e:
+            raise _in_context(e, f"voxels(part={part})", self, part=part) from None
         return coords
 
     def voxels_with_index(self, part: int = 0) -> Tuple[np.ndarray, np.ndarray]:
         """(coords, attribute indices): the voxels of a part in Morton order
         and the uint64 attribute index of each (new arrays)."""
-        n = int(self.parts[part]["voxel_count"])
+        part = _args.integer(part, "part")
+        n = int(self._part(part, f"voxels_with_index(part={part})")["voxel_count"])
         coords = np.empty((n, 3), dtype=np.uint32)
         index = np.empty(n, dtype=np.uint64)
-        self._core.voxels_into(part, coords, index)
+        try:
+            self._core.voxels_into(part, coords, index)
+        except Error as e:
+            raise _in_context(e, f"voxels_with_index(part={part})", self, part=part) from None
         return coords, index
+
+    def _part(self, part: int, call: str) -> "Part":
+        """The part record, or NotFoundError naming the call and the parts
+        there are."""
+        try:
+            parts = self.parts
+        except Error as e:
+            raise _in_context(e, call, self, part=part) from None
+        if not 0 <= part < len(parts):
+            raise _make(NotFoundError, f"{call}: the file has no part {part} "
+                        f"({_part_range(len(parts))})", "", None)
+        return parts[part]
 
     def reencode(self, destination: Optional[PathLike] = None, *, color_codec: str = "native",
                  max_error: float = 0.0, color_metric: str = "max",
@@ -387,7 +476,11 @@ class Reader:
         ["zero_copy"]``): the array is a view of the reader's memory and
         keeps it alive (see the class docs). Coded (compressed) streams are
         decoded into a new array."""
-        return self._core.attributes(stream)
+        stream = _args.integer(stream, "stream")
+        try:
+            return self._core.attributes(stream)
+        except Error as e:
+            raise _in_context(e, f"attributes(stream={stream})", self) from None
 
     def voxel_attributes(self, part: int = 0, stream: int = 0) -> np.ndarray:
         """The attribute of each voxel of :meth:`voxels` (same order).
@@ -395,7 +488,8 @@ class Reader:
         In leaf files the voxels' attributes are the part's contiguous range
         of the stream, so this is a zero-copy slice of :meth:`attributes`
         when that is a view; in LOD files they are gathered (a copy)."""
-        p = self.parts[part]
+        part, stream = _args.integer(part, "part"), _args.integer(stream, "stream")
+        p = self._part(part, f"voxel_attributes(part={part}, stream={stream})")
         data = self.attributes(stream)
         if self.info["attribute_mode"] == "leaf":
             base = int(p["attribute_base"])

@@ -26,7 +26,7 @@ that is not a VDB raises :class:`MalformedError`, a missing grid
 from __future__ import annotations
 
 import enum
-from typing import Dict, Optional, Type
+from typing import Dict, Optional, Tuple, Type
 
 
 class Result(enum.IntEnum):
@@ -61,13 +61,22 @@ class Error(Exception):
     """Base of every svdag exception.
 
     Attributes: ``result`` (:class:`Result`), ``rule`` (spec rule id or
-    ``""``), ``offset`` (byte offset in the file or ``None``), ``message``.
+    ``""``), ``offset`` (byte offset in the file or ``None``), ``message``;
+    for a failed query or builder call also ``call``, ``point`` and ``row``
+    (``None`` where they do not apply).
     """
 
     result: Result = Result.OK
     rule: str = ""
     offset: Optional[int] = None
     message: str = ""
+    #: The call that failed, e.g. ``"colors_at(level=2, part=0, stream=0)"``
+    #: (None when the error did not come from a query or a builder call).
+    call: Optional[str] = None
+    #: The point (x, y, z) of a one-point query that failed, as given.
+    point: Optional[Tuple[int, int, int]] = None
+    #: The row of a batch (N x 3 points or coordinates) that caused it.
+    row: Optional[int] = None
 
     def __str__(self) -> str:
         text = self.message or super().__str__()

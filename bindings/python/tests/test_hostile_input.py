@@ -185,3 +185,17 @@ def test_a_fifo_is_refused_without_blocking(tmp_path):
     with pytest.raises(svdag.InputOutputError):
         svdag.open(fifo, mmap=True)
     assert time.monotonic() - start < 5
+
+
+def test_a_stream_refused_on_first_use_names_the_call_and_carries_libsvdag_detail():
+    data = hostile_files.cube_with_streams(10, 1)  # a 1 GiB stream in ~33 KB
+    with svdag.open(data) as r:
+        stream_offset = [s.offset for s in r.sections if s.type_name.startswith("attr")][0]
+        for call, run in (("colors_at(level=3, part=0, stream=0)",
+                           lambda: r.colors_at((1, 2, 3), level=3)),
+                          ("attributes(stream=0)", lambda: r.attributes(0))):
+            with pytest.raises(svdag.LimitExceededError) as e:
+                run()
+            assert str(e.value).startswith(call) and e.value.call == call
+            # svdag_reader_check_stream's detail: the rule and the section.
+            assert e.value.rule == "LIM-001" and e.value.offset == stream_offset

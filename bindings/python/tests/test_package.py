@@ -124,3 +124,56 @@ def test_prefix_errors_say_what_has_not_arrived(rng):
     r.finish()
     np.testing.assert_array_equal(r.colors_at(coords[:4], level=2),
                                   whole.colors_at(coords[:4], level=2))
+
+
+def test_query_errors_name_the_call_the_point_and_the_bound(rng):
+    coords = rng.integers(0, 64, size=(3000, 3), dtype=np.uint32)
+    colors = rng.integers(0, 256, size=(3000, 3), dtype=np.uint8)
+    coords, colors = unique_last(coords, colors)
+    data = svdag.build(coords, colors, depth=6).to_bytes()
+    r = svdag.open(data)
+    with pytest.raises(svdag.NotFoundError) as e:
+        r.contains((1, 2, 3), part=3)
+    assert str(e.value).startswith("contains(part=3) for point (1, 2, 3): ")
+    assert "it has parts 0..0" in str(e.value)
+    assert e.value.call == "contains(part=3)" and e.value.point == (1, 2, 3)
+    with pytest.raises(svdag.InvalidArgumentError) as e:
+        r.node_at(coords[:5], level=9)
+    assert "node_at(level=9, part=0)" in str(e.value)
+    assert "part 0 has depth 6: levels 0 (its root) to 6 (the voxels)" in str(e.value)
+    assert e.value.point is None and e.value.row is None  # a batch, no one row to blame
+    with pytest.raises(svdag.InvalidArgumentError, match=r"colors_at\(level=7.* depth 6"):
+        r.colors_at((0, 0, 0), level=7)
+    with pytest.raises(svdag.NotFoundError, match=r"voxels\(part=2\): the file has no part 2"):
+        r.voxels(part=2)
+    with pytest.raises(svdag.NotFoundError, match=r"colors_at.*no part 1 \(it has parts 0..0"):
+        r.colors_at(coords[:2], part=1)
+    geometry_only = svdag.build(coords, counters="none").open()
+    with pytest.raises(svdag.NoAttributesError, match="counters='none'"):
+        geometry_only.attribute_index(coords[0])
+    # A prefix: what is missing, and how much has arrived.
+    prefix = svdag.open_prefix()
+    level_sections = [s for s in r.sections if s.type_name == "geometry-level"]
+    prefix.append(data[:level_sections[2].offset])  # levels 0 and 1
+    assert prefix.available_levels == 2
+    with pytest.raises(svdag.NotAvailableError) as e:
+        prefix.contains(coords[:3])
+    assert "voxel queries need all 5 geometry levels; 2 have arrived so far" in str(e.value)
+    with pytest.raises(svdag.NotAvailableError,
+                       match=r"for point .*level 3 of part 0 lies in geometry level 3; 2 of 5"):
+        prefix.node_at(tuple(int(v) for v in coords[0]), level=3)
+
+
+def test_builder_errors_name_the_row_the_axis_and_the_bound():
+    with pytest.raises(svdag.InvalidArgumentError,
+                       match=r"row 1 \(2, -4, 0\): y = -4 is below 0 \(set an origin"):
+        svdag.build([[0, 0, 0], [2, -4, 0]])
+    b = svdag.Builder(4)
+    with pytest.raises(svdag.InvalidArgumentError) as e:
+        b.add_voxels(np.array([[1, 1, 1], [3, 2, 1], [3, 16, 2]], dtype=np.uint32))
+    assert ("add_voxels(part=0): row 2 (3, 16, 2): y = 16 is above 15: outside the part's "
+            "grid of 2**4 = 16 voxels per axis") in str(e.value)
+    assert e.value.row == 2 and e.value.call == "add_voxels(part=0)"
+    small = b.add_part(2)  # a part of 4^3 voxels beside the implicit part 0
+    with pytest.raises(svdag.InvalidArgumentError, match=r"row 0 \(4, 0, 0\): x = 4 is above 3"):
+        b.add_voxels([[4, 0, 0]], part=small)

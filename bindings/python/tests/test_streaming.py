@@ -85,3 +85,62 @@ def test_all_read_limits(scene):
     svdag.open(data, max_parts=1, max_metadata_entries=10).close()
     with pytest.raises(TypeError):
         svdag.open(data, max_everything=1)
+
+
+@pytest.mark.parametrize("layout", [dict(), dict(codec="zstd"),
+                                    dict(color_codec="native", chunk_elements=1 << 14)])
+def test_lod_colors_from_a_prefix_once_the_attribute_bytes_arrive(rng, layout):
+    # Coarse colours of an LOD file come from the attribute section: a
+    # prefix without its last byte raises "not arrived yet", the byte that
+    # completes it (no finish() needed) makes every level's colours those
+    # of the whole file.
+    coords = rng.integers(0, 128, size=(40000, 3), dtype=np.uint32)
+    colors = rng.integers(0, 256, size=(40000, 3), dtype=np.uint8)
+    coords, colors = unique_last(coords, colors)
+    codec = layout.pop("codec", "none")
+    data = svdag.build(coords, colors, depth=7, lod=True, **layout).to_bytes(codec=codec)
+    whole = svdag.open(data)
+    levels = [s for s in whole.sections if s.type_name == "geometry-level"]
+    after_levels = levels[-1].offset + levels[-1].stored_length
+    assert all(s.offset >= after_levels for s in whole.sections
+               if s.type_name not in ("metadata", "geometry-info", "part-table", "geometry-level"))
+    r = svdag.open_prefix()
+    r.append(data[:after_levels])
+    assert r.available_levels == whole.info.level_count  # all the geometry, no colour
+    assert r.node_at(coords[:20], level=2).found.all()
+    received = after_levels
+    for cut in (after_levels + 40, len(data) - 1):
+        r.append(data[received:cut])
+        received = cut
+        with pytest.raises(svdag.NotAvailableError,
+                           match=r"colors_at\(level=2, part=0, stream=0\): the attribute "
+                                 r"section \(stream 0\) has not arrived yet"):
+            r.colors_at(coords[:8], level=2)
+    r.append(data[-1:])
+    assert r.complete
+    for level in range(0, 8):
+        np.testing.assert_array_equal(r.colors_at(coords[:500], level=level),
+                                      whole.colors_at(coords[:500], level=level))
+
+
+def test_colors_of_an_arrived_stream_while_a_later_one_is_on_its_way():
+    # Only the stream asked for has to have arrived: a file of two streams
+    # (written from the spec by hostile_files) answers stream 0 from a
+    # prefix that ends inside stream 1.
+    import hostile_files
+    data = hostile_files.cube_with_streams(4, 2)  # a solid 16^3 cube, streams of zeros
+    whole = svdag.open(data)
+    second = [s for s in whole.sections if s.type_name.startswith("attr")][1]
+    r = svdag.open_prefix()
+    r.append(data[:second.offset + second.stored_length - 1])
+    assert not r.complete
+    points = np.array([[0, 0, 0], [15, 15, 15], [3, 9, 12]], dtype=np.uint32)
+    colors, found = r.colors_at(points, level=2, return_found=True)
+    assert found.all() and colors.shape == (3, 1) and (colors == 0).all()
+    np.testing.assert_array_equal(r.colors_at(points), whole.colors_at(points))
+    with pytest.raises(svdag.NotAvailableError,
+                       match=r"stream=1\): the attribute section \(stream 1\) has not arrived"):
+        r.colors_at(points, stream=1)
+    r.append(data[-1:])
+    assert r.complete
+    np.testing.assert_array_equal(r.colors_at(points, stream=1), whole.colors_at(points, stream=1))
