@@ -24,12 +24,17 @@ from svdag import _openvdb
 
 
 def shell(voxels: int) -> np.ndarray:
-    # A one-voxel-thick sphere shell: about 4 pi r^2 voxels.
+    # A one-voxel-thick sphere shell: about 4 pi r^2 voxels, found one
+    # x-slab at a time (the whole cube of a 2M-voxel shell is 500M cells).
     r = max(4, int(np.sqrt(voxels / (4 * np.pi))))
     n = 2 * r + 4
-    g = np.indices((n, n, n)).reshape(3, -1).T
-    d = np.linalg.norm(g - n / 2, axis=1)
-    return g[np.abs(d - r) < 0.5].astype(np.uint32)
+    yz = np.indices((n, n)).reshape(2, -1).T
+    slabs = []
+    for x in range(n):
+        d = np.sqrt((x - n / 2) ** 2 + ((yz - n / 2) ** 2).sum(axis=1))
+        hit = yz[np.abs(d - r) < 0.5]
+        slabs.append(np.column_stack([np.full(len(hit), x), hit]))
+    return np.concatenate(slabs).astype(np.uint32)
 
 
 def timed(fn):

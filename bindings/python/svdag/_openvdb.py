@@ -274,10 +274,10 @@ def from_pyopenvdb(grid: Any, color_grid: Any = None, *, voxels: str = "auto",
     The grids are read in bulk when the package has the OpenVDB converter
     (:func:`openvdb_available`): OpenVDB writes them to a temporary .vdb
     file (removed before this returns, whatever happens) and the converter
-    reads it in C++, about 0.5 µs per voxel instead of 8 µs for the Python
+    reads it in C++: 8-37 times faster at 200k-2M voxels than the Python
     loop over ``iterOnValues`` that a package without the converter uses
-    (pyopenvdb has no bulk read of active voxels). Both give the same
-    builder. A grid whose active tiles expand to more voxels than half of
+    (pyopenvdb has no bulk read of active voxels; figures in
+    bench/results/python.md). Both give the same builder. A grid whose active tiles expand to more voxels than half of
     the machine's memory holds is refused with
     :class:`svdag.LimitExceededError` before any voxel is made."""
     vdb = _pyopenvdb()
