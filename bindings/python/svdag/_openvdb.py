@@ -284,6 +284,7 @@ def from_pyopenvdb(grid: Any, color_grid: Any = None, *, voxels: str = "auto",
     _check_grid(vdb, grid, "grid")
     if color_grid is not None:
         _check_grid(vdb, color_grid, "color_grid")
+    threads = _args.integer(threads, "threads")
     if voxels not in ("auto", "active", "threshold", "surface"):
         raise InvalidArgumentError(
             "voxels must be 'auto', 'active', 'threshold' or 'surface', not " + repr(voxels))
@@ -382,7 +383,7 @@ def _grid_voxels_in_bulk(vdb: Any, grid: Any, color_grid: Any, voxels: str, thre
                 vdb_path, svdag_path, "geometry", 0, _VOXELS[voxels], threshold,
                 _ATTRIBUTE[attribute], "color" if color_grid is not None else None, 0,
                 _COLOR_FORMAT[color_format] if color_grid is not None else 0, None, 0, 0,
-                _COUNTERS["per_node"], False, _CODECS["none"], 0, max(1, int(threads)))
+                _COUNTERS["per_node"], False, _CODECS["none"], 0, max(1, threads))
         except NotFoundError:
             # The only grid is there by name: what is missing is voxels.
             return np.zeros((0, 3), dtype=np.int64), None
