@@ -88,40 +88,6 @@ svdag_result occ_layout(occ_tree *t, uint32_t L, uint64_t max_nodes) {
         }
     }
     t->memory += n;
-    /* Neighbours of the new level from those of the level above. */
-    uint32_t *nb = svdag_alloc(a, (size_t)(n ? n : 1) * 24);
-    if (!nb) return SVDAG_ERR_OUT_OF_MEMORY;
-    for (uint64_t q = 0; q < 6 * n; q++) nb[q] = OCC_NONE;
-    const uint32_t *old = t->nb;
-    for (uint32_t p = 0; p < t->part_count && L > 0; p++) {
-        if (!t->parts[p].nonempty || t->parts[p].root_level >= L) continue;
-        uint64_t first = t->part_first[L - 1][p], end = first + t->part_nodes[L - 1][p];
-        for (uint64_t i = first; i < end; i++) {
-            uint32_t m = up[i], q0 = fc[i], k = 0;
-            const uint32_t *on = old + 6 * i;
-            for (uint32_t c = 0; c < 8; c++) {
-                if (!((m >> c) & 1u)) continue;
-                uint32_t *qn = nb + 6 * (uint64_t)(q0 + k++);
-                for (uint32_t axis = 0; axis < 3; axis++) {
-                    uint32_t bit = 1u << axis;
-                    /* The neighbour on the side where c has its bit clear is
-                     * a sibling; on the other side it is a child of the
-                     * parent's neighbour there. */
-                    uint32_t inside = c ^ bit;
-                    uint32_t sib = (m >> inside) & 1u ? q0 + rank8(m, inside) : OCC_NONE;
-                    uint32_t M = on[2 * axis + ((c & bit) ? 1 : 0)], across = OCC_NONE;
-                    if (M != OCC_NONE && (up[M] >> inside) & 1u)
-                        across = fc[M] + rank8(up[M], inside);
-                    qn[2 * axis] = (c & bit) ? sib : across;
-                    qn[2 * axis + 1] = (c & bit) ? across : sib;
-                }
-            }
-        }
-    }
-    svdag_free(a, t->nb, (size_t)t->nb_count * 24);
-    t->nb = nb;
-    t->nb_count = n ? n : 1;
-    t->nb_level = L;
     t->laid_out = L + 1;
     return SVDAG_OK;
 }
@@ -133,10 +99,12 @@ static inline uint32_t level_class(const occ_tree *t, uint32_t L) {
 
 /* The context of child c of node i on level L (spec 7.5.3) is the bit
  * field lc << 11 | c << 8 | A << 5 | B << 2 | n. The parts that do not
- * depend on the node's own bits (A from the neighbours across, B) are
- * computed once per node into node_ctx[c]; the rest comes from
- * partial_ctx[c][bits so far]. */
+ * depend on the node's own bits (A from the neighbours across, B) come
+ * from tables indexed by the neighbours' masks, byte c of one word per
+ * node; the rest comes from partial_ctx[c][bits so far]. */
 static uint8_t partial_ctx[8][128];
+static uint64_t across_ctx[3][256]; /* byte c: A's bit from axis `axis` */
+static uint64_t plus_ctx[8];        /* byte c: B from the +x, +y, +z cells */
 static bool partial_ctx_ready;
 
 static void partial_ctx_init(void) {
@@ -150,31 +118,64 @@ static void partial_ctx_init(void) {
             }
             partial_ctx[c][partial] = (uint8_t)(A << 5 | (set > 3 ? 3 : set));
         }
+    for (uint32_t axis = 0; axis < 3; axis++) {
+        uint32_t bit = 1u << axis;
+        for (uint32_t m = 0; m < 256; m++) {
+            uint64_t w = 0;
+            for (uint32_t c = 0; c < 8; c++)
+                if (!(c & bit)) w |= (uint64_t)(((m >> (c | bit)) & 1u) << axis << 5) << (8 * c);
+            across_ctx[axis][m] = w;
+        }
+    }
+    for (uint32_t plus = 0; plus < 8; plus++) {
+        uint64_t w = 0;
+        for (uint32_t c = 0; c < 8; c++) {
+            uint32_t B = 0;
+            for (uint32_t axis = 0; axis < 3; axis++) {
+                uint32_t bit = 1u << axis;
+                B |= (c & bit) ? ((plus >> axis) & 1u) << axis : bit;
+            }
+            w |= (uint64_t)(B << 2) << (8 * c);
+        }
+        plus_ctx[plus] = w;
+    }
     partial_ctx_ready = true;
 }
 
-static inline void node_contexts(const occ_tree *t, const uint8_t *mk, uint64_t i, uint32_t lc,
-                                 uint32_t out[8]) {
-    const uint32_t *nb = t->nb + 6 * i;
-    uint32_t across[3], plus[3];
+/* The face neighbours of child c of node i (one level up, mask m, its
+ * children from q0): on the side where c has an axis bit clear the
+ * neighbour is a sibling; on the other side it is a child of the parent's
+ * neighbour there. */
+static inline void child_neighbours(const uint8_t *up, const uint32_t *fc, const uint32_t *on,
+                                    uint32_t m, uint32_t q0, uint32_t c, uint32_t out[6]) {
+    for (uint32_t axis = 0; axis < 3; axis++) {
+        uint32_t bit = 1u << axis;
+        uint32_t inside = c ^ bit;
+        uint32_t sib = (m >> inside) & 1u ? q0 + rank8(m, inside) : OCC_NONE;
+        uint32_t M = on[2 * axis + ((c & bit) ? 1 : 0)], across = OCC_NONE;
+        if (M != OCC_NONE && (up[M] >> inside) & 1u) across = fc[M] + rank8(up[M], inside);
+        out[2 * axis] = (c & bit) ? sib : across;
+        out[2 * axis + 1] = (c & bit) ? across : sib;
+    }
+}
+
+/* A << 5 | B << 2 of every child of a node with neighbours nb, byte c
+ * for child c. */
+static inline uint64_t node_contexts(const uint8_t *mk, const uint32_t nb[6]) {
+    uint64_t w = 0;
+    uint32_t plus = 0;
     for (uint32_t axis = 0; axis < 3; axis++) {
         uint32_t M = nb[2 * axis];
-        across[axis] = M != OCC_NONE ? mk[M] : 0;
-        plus[axis] = nb[2 * axis + 1] != OCC_NONE;
+        w |= across_ctx[axis][M != OCC_NONE ? mk[M] : 0];
+        plus |= (uint32_t)(nb[2 * axis + 1] != OCC_NONE) << axis;
     }
-    for (uint32_t c = 0; c < 8; c++) {
-        uint32_t A = 0, B = 0;
-        for (uint32_t axis = 0; axis < 3; axis++) {
-            uint32_t bit = 1u << axis;
-            if (c & bit) {
-                B |= plus[axis] << axis;
-            } else {
-                A |= ((across[axis] >> (c | bit)) & 1u) << axis;
-                B |= bit;
-            }
-        }
-        out[c] = lc << 11 | c << 8 | A << 5 | B << 2;
-    }
+    return w | plus_ctx[plus];
+}
+
+/* The context of decision c of a node: lc << 11 | c << 8 from the level
+ * class and the child, then the node's byte and the bits so far. */
+static inline uint32_t context(uint32_t lc, uint64_t w, uint32_t c, uint32_t partial) {
+    return lc << 11 | c << 8 | (uint32_t)(w >> (8 * c) & 0xFFu) | partial_ctx[c][partial];
 }
 
 /* ---- range coder ---------------------------------------------------- */
@@ -243,7 +244,10 @@ static inline uint8_t rc_next(rc_decoder *d) {
     return *d->in++;
 }
 
-static inline uint32_t rc_decode(rc_decoder *d, uint16_t *p) {
+/* One decision with probability *p (held by the caller, which stores it
+ * back), so that the caller can load the next decision's candidates while
+ * this one is decoded. */
+static inline uint32_t rc_decode(rc_decoder *d, uint32_t *p) {
     /* Branch-free: the decisions are data, a branch on them mispredicts. */
     uint32_t prob = *p;
     uint32_t bound = (d->range >> OCC_PROB_BITS) * prob;
@@ -253,7 +257,7 @@ static inline uint32_t rc_decode(rc_decoder *d, uint16_t *p) {
     d->range = (bound & ~m) | ((d->range - bound) & m);
     uint32_t up = prob + (((1u << OCC_PROB_BITS) - prob) >> OCC_ADAPT_SHIFT);
     uint32_t down = prob - (prob >> OCC_ADAPT_SHIFT);
-    *p = (uint16_t)((up & ~m) | (down & m));
+    *p = (up & ~m) | (down & m);
     /* With 12-bit probabilities the range can fall below 2^16: two bytes. */
     while (d->range < (1u << 24)) {
         d->range <<= 8;
@@ -264,31 +268,139 @@ static inline uint32_t rc_decode(rc_decoder *d, uint16_t *p) {
 
 /* ---- levels ----------------------------------------------------------- */
 
+typedef struct occ_coder {
+    rc_encoder *e; /* exactly one of e and d */
+    rc_decoder *d;
+    uint16_t *prob;
+} occ_coder;
+
+static inline void encode_node(const occ_coder *k, uint32_t lc, uint64_t w, uint32_t m) {
+    uint32_t partial = 0;
+    for (uint32_t c = 0; c < 8; c++) {
+        if (c == 7 && !partial) break; /* a mask is never 0: bit 7 is implied */
+        uint32_t bit = (m >> c) & 1u;
+        rc_encode(k->e, &k->prob[context(lc, w, c, partial)], bit);
+        partial |= bit << c;
+    }
+}
+
+/* The decoder's time is the chain from one decision to the next; the
+ * probability of decision c + 1 depends on bit c only through two
+ * candidates, so both are loaded before bit c is known (they are other
+ * contexts than c's: the child index is part of the context). */
+static inline uint32_t decode_node(const occ_coder *k, uint32_t lc, uint64_t w) {
+    uint16_t *prob = k->prob;
+    /* The coder's state in locals: the caller's byte stores (the masks)
+     * could alias it, which would keep it in memory. */
+    rc_decoder d = *k->d;
+    uint32_t partial = 0;
+    uint32_t at = context(lc, w, 0, 0);
+    uint32_t pv = prob[at];
+    /* Unrolled: c is then a constant in every context. */
+#pragma GCC unroll 7
+    for (uint32_t c = 0; c < 7; c++) {
+        uint32_t a0 = context(lc, w, c + 1, partial);
+        uint32_t a1 = context(lc, w, c + 1, partial | 1u << c);
+        uint32_t p0 = prob[a0], p1 = prob[a1];
+        uint32_t bit = rc_decode(&d, &pv);
+        prob[at] = (uint16_t)pv;
+        uint32_t sel = 0u - bit;
+        partial |= bit << c;
+        at = a0 ^ ((a0 ^ a1) & sel);
+        pv = p0 ^ ((p0 ^ p1) & sel);
+    }
+    if (!partial) {
+        partial = 0x80; /* bit 7 implied */
+    } else {
+        partial |= rc_decode(&d, &pv) << 7;
+        prob[at] = (uint16_t)pv;
+    }
+    *k->d = d;
+    return partial;
+}
+
+/* Codes level L node by node in order (part by part, each part's nodes
+ * parent by parent), finding each node's neighbours from its parent's
+ * (kept from the level above) as it goes, and keeping them for the next
+ * level unless L is the last: the largest level never holds its
+ * neighbours (24 bytes a node). Inlined into the encoder and the decoder,
+ * so that the two walk the same contexts. */
+static inline __attribute__((always_inline)) svdag_result code_level(occ_tree *t, uint32_t L,
+                                                                     const occ_coder *k) {
+    static const uint32_t no_neighbours[6] = {OCC_NONE, OCC_NONE, OCC_NONE,
+                                              OCC_NONE, OCC_NONE, OCC_NONE};
+    bool keep = L + 1 < t->depth;
+    uint64_t n = t->count[L];
+    uint32_t *next = NULL;
+    if (keep) {
+        next = svdag_alloc(t->a, (size_t)(n ? n : 1) * 24);
+        if (!next) return SVDAG_ERR_OUT_OF_MEMORY;
+    }
+    const uint8_t *up = L ? t->mask[L - 1] : NULL;
+    const uint32_t *fc = L ? t->first_child[L - 1] : NULL;
+    const uint32_t *old = t->nb;
+    uint8_t *mk = t->mask[L];
+    uint32_t lc = level_class(t, L);
+    for (uint32_t p = 0; p < t->part_count; p++) {
+        uint32_t R = t->parts[p].root_level;
+        if (!t->parts[p].nonempty || R > L) continue;
+        if (R == L) { /* the part's root: no neighbours */
+            uint64_t q = t->part_first[L][p];
+            uint64_t w = node_contexts(mk, no_neighbours);
+            if (k->d)
+                mk[q] = (uint8_t)decode_node(k, lc, w);
+            else
+                encode_node(k, lc, w, mk[q]);
+            if (keep) memcpy(next + 6 * q, no_neighbours, 24);
+            continue;
+        }
+        uint64_t first = t->part_first[L - 1][p], end = first + t->part_nodes[L - 1][p];
+        for (uint64_t i = first; i < end; i++) {
+            if (k->d && k->d->overrun) break;
+            uint32_t m = up[i], q = fc[i];
+            const uint32_t *on = old + 6 * i;
+            for (uint32_t c = 0; c < 8; c++) {
+                if (!((m >> c) & 1u)) continue;
+                uint32_t nb[6];
+                child_neighbours(up, fc, on, m, fc[i], c, nb);
+                uint64_t w = node_contexts(mk, nb);
+                if (k->d)
+                    mk[q] = (uint8_t)decode_node(k, lc, w);
+                else
+                    encode_node(k, lc, w, mk[q]);
+                if (keep) memcpy(next + 6 * (uint64_t)q, nb, 24);
+                q++;
+            }
+        }
+    }
+    svdag_free(t->a, t->nb, (size_t)t->nb_count * 24);
+    t->nb = next;
+    t->nb_count = keep ? (n ? n : 1) : 0;
+    t->nb_level = L;
+    return SVDAG_OK;
+}
+
+static uint16_t *new_probabilities(const svdag_allocator *a) {
+    uint16_t *prob = svdag_alloc(a, OCC_CONTEXTS * sizeof *prob);
+    if (prob)
+        for (uint32_t k = 0; k < OCC_CONTEXTS; k++) prob[k] = OCC_PROB_INIT;
+    return prob;
+}
+
 /* [OCC-020] LZMA's range encoder with the decoder's probability updates. */
 svdag_result occ_encode_level(occ_tree *t, uint32_t L, uint8_t **out, size_t *out_size) {
     if (L + 1 != t->laid_out) return SVDAG_ERR_INVALID_ARGUMENT;
-    uint16_t *prob = svdag_alloc(t->a, OCC_CONTEXTS * sizeof *prob);
+    uint16_t *prob = new_probabilities(t->a);
     if (!prob) return SVDAG_ERR_OUT_OF_MEMORY;
-    for (uint32_t k = 0; k < OCC_CONTEXTS; k++) prob[k] = OCC_PROB_INIT;
     rc_encoder e = {t->a, NULL, 0, 0, 0, 0xFFFFFFFFu, 0, 1, false};
-    const uint8_t *mk = t->mask[L];
-    uint32_t lc = level_class(t, L), ctx[8];
     partial_ctx_init();
-    for (uint64_t i = 0; i < t->count[L]; i++) {
-        uint32_t m = mk[i], partial = 0;
-        node_contexts(t, mk, i, lc, ctx);
-        for (uint32_t c = 0; c < 8; c++) {
-            if (c == 7 && !partial) break; /* a mask is never 0: bit 7 is implied */
-            uint32_t bit = (m >> c) & 1u;
-            rc_encode(&e, &prob[ctx[c] | partial_ctx[c][partial]], bit);
-            partial |= bit << c;
-        }
-    }
-    for (int k = 0; k < 5; k++) rc_shift_low(&e);
+    occ_coder k = {&e, NULL, prob};
+    svdag_result r = code_level(t, L, &k);
+    for (int i = 0; i < 5; i++) rc_shift_low(&e);
     svdag_free(t->a, prob, OCC_CONTEXTS * sizeof *prob);
-    if (e.failed) {
+    if (r || e.failed) {
         svdag_free(t->a, e.out, e.capacity);
-        return SVDAG_ERR_OUT_OF_MEMORY;
+        return r ? r : SVDAG_ERR_OUT_OF_MEMORY;
     }
     /* Hand back an exactly sized buffer so the caller frees what it got. */
     uint8_t *exact = svdag_alloc(t->a, e.size);
@@ -308,24 +420,13 @@ svdag_result occ_decode_level(occ_tree *t, uint32_t L, const uint8_t *coded, siz
     /* [OCC-012] the encoder's first byte is always 0 (its carry cache). */
     if (size < 5 || coded[0] != 0) return SVDAG_ERR_CODEC;
     rc_decoder d = {coded + 1, coded + size, 0xFFFFFFFFu, 0, false};
-    for (int k = 0; k < 4; k++) d.code = d.code << 8 | rc_next(&d);
-    uint16_t *prob = svdag_alloc(t->a, OCC_CONTEXTS * sizeof *prob);
+    for (int i = 0; i < 4; i++) d.code = d.code << 8 | rc_next(&d);
+    uint16_t *prob = new_probabilities(t->a);
     if (!prob) return SVDAG_ERR_OUT_OF_MEMORY;
-    for (uint32_t k = 0; k < OCC_CONTEXTS; k++) prob[k] = OCC_PROB_INIT;
-    uint8_t *mk = t->mask[L];
-    uint32_t lc = level_class(t, L), ctx[8];
     partial_ctx_init();
-    for (uint64_t i = 0; i < t->count[L] && !d.overrun; i++) {
-        uint32_t partial = 0;
-        node_contexts(t, mk, i, lc, ctx);
-        for (uint32_t c = 0; c < 7; c++)
-            partial |= rc_decode(&d, &prob[ctx[c] | partial_ctx[c][partial]]) << c;
-        if (!partial)
-            partial = 0x80;
-        else
-            partial |= rc_decode(&d, &prob[ctx[7] | partial_ctx[7][partial]]) << 7;
-        mk[i] = (uint8_t)partial;
-    }
+    occ_coder k = {NULL, &d, prob};
+    svdag_result r = code_level(t, L, &k);
     svdag_free(t->a, prob, OCC_CONTEXTS * sizeof *prob);
+    if (r) return r;
     return d.overrun ? SVDAG_ERR_CODEC : SVDAG_OK;
 }

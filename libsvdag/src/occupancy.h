@@ -37,8 +37,10 @@ typedef struct occ_tree {
     uint64_t *part_first[SVDAG_MAX_DEPTH];  /* per part: its first node on the level */
     uint64_t *part_nodes[SVDAG_MAX_DEPTH];  /* per part: its node count on the level */
     uint32_t *first_child[SVDAG_MAX_DEPTH]; /* per node: index of its first child below */
-    /* Face neighbours (-x, +x, -y, +y, -z, +z) of the nodes of the level
-     * being coded, as indices on that level or OCC_NONE. */
+    /* Face neighbours (-x, +x, -y, +y, -z, +z) of the nodes of level
+     * nb_level (the last one coded), as indices on that level or OCC_NONE;
+     * coding level L reads those of level L - 1 and derives its own. The
+     * last level keeps none. */
     uint32_t *nb;
     uint32_t nb_level;
     uint64_t nb_count;
@@ -50,13 +52,15 @@ void occ_tree_init(occ_tree *t, const svdag_allocator *a, uint32_t depth, uint32
                    const occ_part *parts);
 void occ_tree_free(occ_tree *t);
 
-/* Lays out level L (count, part ranges, neighbours) from level L - 1, which
- * must be complete; allocates mask[L] unless the caller set it. Fails with
+/* Lays out level L (count, part ranges, the first children of level L - 1)
+ * from level L - 1, which must be coded; allocates mask[L] unless the
+ * caller set it. Fails with
  * SVDAG_ERR_LIMIT_EXCEEDED when the level would hold 2^32 - 1 nodes or
  * more, or more than max_nodes. */
 svdag_result occ_layout(occ_tree *t, uint32_t level, uint64_t max_nodes);
 
-/* Codes level L's masks (laid out) into the bytes of a section payload
+/* Codes level L's masks (laid out; their neighbours are found on the way,
+ * from level L - 1's) into the bytes of a section payload
  * after its header; *out is allocated with the tree's allocator. */
 svdag_result occ_encode_level(occ_tree *t, uint32_t level, uint8_t **out, size_t *out_size);
 /* Decodes level L's masks from the coded bytes; SVDAG_ERR_CODEC when the

@@ -244,6 +244,77 @@ static void validation_skips_coded_levels_without_a_part_table(void) {
     built_free(&f);
 }
 
+/* Heap held by the reader while it opens: the bytes now and at the peak. */
+typedef struct heap_count {
+    size_t now, peak;
+} heap_count;
+
+static void *count_alloc(void *user, size_t size) {
+    heap_count *h = user;
+    h->now += size;
+    if (h->now > h->peak) h->peak = h->now;
+    return malloc(size);
+}
+
+static void count_free(void *user, void *ptr, size_t size) {
+    heap_count *h = user;
+    if (ptr) h->now -= size;
+    free(ptr);
+}
+
+/* Opening the transport form holds the tree while it decodes, but its
+ * largest level never holds neighbour indices (24 bytes a node, which took
+ * the peak of this sphere to 11 bytes a voxel above what the open reader
+ * keeps, and to 19x the decoded DAG at armadillo 2048^3; now 3.5): the
+ * peak stays under 6 bytes a voxel of surface above the open reader. */
+static void transport_open_peak_is_bounded(void) {
+    const uint32_t depth = 9, size = 1u << depth;
+    const double c = (size - 1) / 2.0, r0 = size * 0.45;
+    size_t n = 0, cap = 1 << 20;
+    uint32_t *xyz = malloc(12 * cap);
+    for (uint32_t z = 0; z < size; z++)
+        for (uint32_t y = 0; y < size; y++)
+            for (uint32_t x = 0; x < size; x++) {
+                double dx = x - c, dy = y - c, dz = z - c;
+                double d2 = dx * dx + dy * dy + dz * dz;
+                if (d2 > (r0 - 1) * (r0 - 1) && d2 <= r0 * r0) {
+                    if (n == cap) xyz = realloc(xyz, 12 * (cap *= 2));
+                    xyz[3 * n] = x;
+                    xyz[3 * n + 1] = y;
+                    xyz[3 * n + 2] = z;
+                    n++;
+                }
+            }
+    svdag_builder_options o = {.struct_size = sizeof o};
+    o.depth = depth;
+    o.counters = SVDAG_COUNTERS_PER_NODE;
+    svdag_builder *b = NULL;
+    CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
+    CHECK_RESULT(svdag_builder_add_voxels(b, 0, xyz, NULL, n), SVDAG_OK);
+    free(xyz);
+    svdag_write_options w = {.struct_size = sizeof w};
+    w.geometry = SVDAG_GEOMETRY_TRANSPORT;
+    void *file = NULL;
+    size_t file_size = 0;
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &file, &file_size, NULL), SVDAG_OK);
+    svdag_builder_destroy(b);
+    heap_count h = {0, 0};
+    svdag_read_options ro = {.struct_size = sizeof ro};
+    ro.allocator.alloc = count_alloc;
+    ro.allocator.free = count_free;
+    ro.allocator.user = &h;
+    svdag_reader *rd = NULL;
+    CHECK_RESULT(svdag_reader_open_memory(file, file_size, &ro, &rd, NULL), SVDAG_OK);
+    size_t held = h.now;
+    fprintf(stderr, "%zu voxels: peak %zu bytes, held after open %zu (%.2f bytes a voxel above)\n",
+            n, h.peak, held, (double)(h.peak - held) / (double)n);
+    CHECK(n > 500000);
+    CHECK(h.peak - held < 6 * n);
+    svdag_reader_close(rd);
+    CHECK_EQ_U64(h.now, 0);
+    svdag_buffer_free(NULL, file, file_size);
+}
+
 int main(int argc, char **argv) {
     static const test_case tests[] = {
         {"transport_opens_to_the_same_dag_in_every_mode",
@@ -253,6 +324,7 @@ int main(int argc, char **argv) {
         {"damaged_transport_bytes_fail_cleanly", damaged_transport_bytes_fail_cleanly},
         {"validation_skips_coded_levels_without_a_part_table",
          validation_skips_coded_levels_without_a_part_table},
+        {"transport_open_peak_is_bounded", transport_open_peak_is_bounded},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
 }
