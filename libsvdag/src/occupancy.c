@@ -142,18 +142,33 @@ static void partial_ctx_init(void) {
     partial_ctx_ready = true;
 }
 
-/* The face neighbours of child c of node i (one level up, mask m, its
- * children from q0): on the side where c has an axis bit clear the
+/* What a node's children need of their parent's face neighbour in each
+ * direction: its child mask (0 when there is none) and first child. */
+typedef struct occ_side {
+    uint32_t mask, first;
+} occ_side;
+
+static inline void parent_sides(const uint8_t *up, const uint32_t *fc, const uint32_t *on,
+                                occ_side side[6]) {
+    for (uint32_t k = 0; k < 6; k++) {
+        uint32_t M = on[k];
+        side[k].mask = M != OCC_NONE ? up[M] : 0;
+        side[k].first = M != OCC_NONE ? fc[M] : 0;
+    }
+}
+
+/* The face neighbours of child c of a node (mask m, its children from q0,
+ * its neighbours' sides): on the side where c has an axis bit clear the
  * neighbour is a sibling; on the other side it is a child of the parent's
  * neighbour there. */
-static inline void child_neighbours(const uint8_t *up, const uint32_t *fc, const uint32_t *on,
-                                    uint32_t m, uint32_t q0, uint32_t c, uint32_t out[6]) {
+static inline void child_neighbours(const occ_side side[6], uint32_t m, uint32_t q0, uint32_t c,
+                                    uint32_t out[6]) {
     for (uint32_t axis = 0; axis < 3; axis++) {
         uint32_t bit = 1u << axis;
         uint32_t inside = c ^ bit;
         uint32_t sib = (m >> inside) & 1u ? q0 + rank8(m, inside) : OCC_NONE;
-        uint32_t M = on[2 * axis + ((c & bit) ? 1 : 0)], across = OCC_NONE;
-        if (M != OCC_NONE && (up[M] >> inside) & 1u) across = fc[M] + rank8(up[M], inside);
+        const occ_side *S = &side[2 * axis + ((c & bit) ? 1 : 0)];
+        uint32_t across = (S->mask >> inside) & 1u ? S->first + rank8(S->mask, inside) : OCC_NONE;
         out[2 * axis] = (c & bit) ? sib : across;
         out[2 * axis + 1] = (c & bit) ? across : sib;
     }
@@ -168,6 +183,29 @@ static inline uint64_t node_contexts(const uint8_t *mk, const uint32_t nb[6]) {
         uint32_t M = nb[2 * axis];
         w |= across_ctx[axis][M != OCC_NONE ? mk[M] : 0];
         plus |= (uint32_t)(nb[2 * axis + 1] != OCC_NONE) << axis;
+    }
+    return w | plus_ctx[plus];
+}
+
+/* node_contexts of child c without its neighbours' indices (what the
+ * last level needs): the -x, -y, -z neighbours' masks and whether the +x,
+ * +y, +z cells exist. */
+static inline uint64_t child_contexts(const uint8_t *mk, const occ_side side[6], uint32_t m,
+                                      uint32_t q0, uint32_t c) {
+    uint64_t w = 0;
+    uint32_t plus = 0;
+    for (uint32_t axis = 0; axis < 3; axis++) {
+        uint32_t bit = 1u << axis;
+        uint32_t inside = c ^ bit, across;
+        if (c & bit) {
+            across = (m >> inside) & 1u ? mk[q0 + rank8(m, inside)] : 0;
+            plus |= ((side[2 * axis + 1].mask >> inside) & 1u) << axis;
+        } else {
+            const occ_side *S = &side[2 * axis];
+            across = (S->mask >> inside) & 1u ? mk[S->first + rank8(S->mask, inside)] : 0;
+            plus |= ((m >> inside) & 1u) << axis;
+        }
+        w |= across_ctx[axis][across];
     }
     return w | plus_ctx[plus];
 }
@@ -357,19 +395,25 @@ static inline __attribute__((always_inline)) svdag_result code_level(occ_tree *t
         uint64_t first = t->part_first[L - 1][p], end = first + t->part_nodes[L - 1][p];
         for (uint64_t i = first; i < end; i++) {
             if (k->d && k->d->overrun) break;
-            uint32_t m = up[i], q = fc[i];
-            const uint32_t *on = old + 6 * i;
-            for (uint32_t c = 0; c < 8; c++) {
-                if (!((m >> c) & 1u)) continue;
-                uint32_t nb[6];
-                child_neighbours(up, fc, on, m, fc[i], c, nb);
-                uint64_t w = node_contexts(mk, nb);
+            uint32_t m = up[i], q0 = fc[i];
+            occ_side side[6];
+            parent_sides(up, fc, old + 6 * i, side);
+            for (uint32_t bits = m; bits; bits &= bits - 1) {
+                uint32_t c = (uint32_t)__builtin_ctz(bits);
+                uint32_t q = q0 + rank8(m, c);
+                uint64_t w;
+                if (keep) {
+                    uint32_t nb[6];
+                    child_neighbours(side, m, q0, c, nb);
+                    w = node_contexts(mk, nb);
+                    memcpy(next + 6 * (uint64_t)q, nb, 24);
+                } else {
+                    w = child_contexts(mk, side, m, q0, c);
+                }
                 if (k->d)
                     mk[q] = (uint8_t)decode_node(k, lc, w);
                 else
                     encode_node(k, lc, w, mk[q]);
-                if (keep) memcpy(next + 6 * (uint64_t)q, nb, 24);
-                q++;
             }
         }
     }
