@@ -60,21 +60,25 @@ file(RELATIVE_PATH SVDAG_BIN_TO_LIB
   "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBDIR}")
 set(CMAKE_INSTALL_RPATH "$ORIGIN/${SVDAG_BIN_TO_LIB}")
 
+# Every dependency lookup (zstd, Assimp, Embree, OpenEXR, OpenVDB, Vulkan...):
+# it sets SVDAG_WITH_<PART> for the optional parts whose packages are here.
+include(cmake/SvdagDependencies.cmake)
+
 # Only libsvdag follows SVDAG_SHARED; the converters and helpers stay static.
 set(BUILD_SHARED_LIBS ${SVDAG_SHARED})
 add_subdirectory(libsvdag)
 set(BUILD_SHARED_LIBS OFF)
 add_subdirectory(converters/vox)
-if(SVDAG_BUILD_MESH)
+if(SVDAG_WITH_MESH)
   add_subdirectory(converters/mesh)
 endif()
-if(SVDAG_BUILD_MESH)
+if(SVDAG_WITH_SG)
   add_subdirectory(converters/sg)
 endif()
-if(SVDAG_BUILD_OPENVDB)
+if(SVDAG_WITH_OPENVDB)
   add_subdirectory(converters/openvdb)
 endif()
-if(SVDAG_BUILD_GPU)
+if(SVDAG_WITH_GPU)
   add_subdirectory(gpu)
 endif()
 if(SVDAG_BUILD_TOOLS)

@@ -1,9 +1,8 @@
 # Benchmarks: programs that print one stable line per figure. They are not
 # tests and are not registered with CTest; bench/run_all.sh runs them and
 # rewrites RESULTS.md.
-find_package(Threads REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(BENCH_ZSTD REQUIRED IMPORTED_TARGET libzstd)
+# Their dependencies (zstd, OpenVDB, Assimp, liblzma, libsquish, stb) come
+# from cmake/SvdagDependencies.cmake.
 
 # The procedural scenes of `svdag demo` come from the tool layer's library
 # (svdag_scene).
@@ -23,44 +22,30 @@ foreach(name bench_build bench_size bench_query scene_check bench_open bench_js_
   target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L)
   target_link_libraries(${name} PRIVATE svdag_bench_common svdag::svdag)
 endforeach()
-target_link_libraries(bench_size PRIVATE PkgConfig::BENCH_ZSTD)
+target_link_libraries(bench_size PRIVATE PkgConfig::ZSTD)
 
 # OpenVDB's mesh-to-volume on the shared meshes, the baseline of
-# bench/run_mesh.sh (Assimp loads the mesh, as in svdag_mesh). The CONFIG
-# packages come first, then OpenVDB's Find module (ENVIRONMENT.md).
-if(SVDAG_BUILD_OPENVDB)
-  find_package(TBB CONFIG QUIET)
-  find_package(assimp CONFIG QUIET)
-  if(TBB_FOUND AND assimp_FOUND)
-    list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-    find_package(OpenVDB QUIET)
-  endif()
-  if(TARGET OpenVDB::openvdb AND TARGET assimp::assimp)
+# bench/run_mesh.sh (Assimp loads the mesh, as in svdag_mesh).
+if(SVDAG_WITH_OPENVDB)
+  if(TARGET assimp::assimp)
     add_executable(bench_mesh_openvdb bench_mesh_openvdb.cpp)
     target_compile_options(bench_mesh_openvdb PRIVATE ${SVDAG_CXX_WARNINGS})
     target_link_libraries(bench_mesh_openvdb PRIVATE OpenVDB::openvdb TBB::tbb assimp::assimp)
   else()
-    message(STATUS "bench_mesh_openvdb: OpenVDB, TBB or Assimp missing; not built")
+    message(STATUS "bench_mesh_openvdb: Assimp missing (SVDAG_BUILD_MESH); not built")
   endif()
 endif()
 
 # svdag against OpenVDB and NanoVDB on the same voxel sets: queries,
-# builds, sizes (bench/run_peers.sh). OpenVDB's Find module after the
-# CONFIG packages, as everywhere; xz for the generic-coder size baseline.
-if(SVDAG_BUILD_OPENVDB)
-  find_package(TBB CONFIG QUIET)
-  if(TBB_FOUND)
-    list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-    find_package(OpenVDB QUIET)
-  endif()
-  pkg_check_modules(BENCH_LZMA IMPORTED_TARGET liblzma)
-  if(TARGET OpenVDB::openvdb AND BENCH_LZMA_FOUND)
+# builds, sizes (bench/run_peers.sh); xz for the generic-coder size baseline.
+if(SVDAG_WITH_OPENVDB)
+  if(TARGET PkgConfig::LZMA)
     add_executable(bench_peers bench_peers.cpp)
     target_compile_options(bench_peers PRIVATE ${SVDAG_CXX_WARNINGS})
     target_link_libraries(bench_peers PRIVATE svdag::svdag OpenVDB::openvdb TBB::tbb
-                          PkgConfig::BENCH_ZSTD PkgConfig::BENCH_LZMA)
+                          PkgConfig::ZSTD PkgConfig::LZMA)
   else()
-    message(STATUS "bench_peers: OpenVDB, TBB or liblzma missing; not built")
+    message(STATUS "bench_peers: liblzma missing (liblzma-dev); not built")
   endif()
 endif()
 
@@ -74,35 +59,26 @@ target_link_libraries(bench_codecs PRIVATE svdag_bench_common svdag::svdag m)
 # Colour-codec rate-distortion benchmark (run_colors.sh): BC1 through
 # libsquish (C++, hence one C++ file), ASTC through the astcenc CLI at run
 # time, stb for the TGA images handed to it.
-find_library(BENCH_SQUISH_LIBRARY squish)
-find_path(BENCH_STB_INCLUDE stb/stb_image_write.h)
-if(BENCH_SQUISH_LIBRARY AND BENCH_STB_INCLUDE)
+if(SVDAG_SQUISH_LIBRARY AND SVDAG_STB_INCLUDE_DIR)
   # stb is third-party code: bench_stb.c builds it without our warnings.
   add_executable(bench_colors bench_colors.c bench_squish.cpp bench_stb.c)
   set_source_files_properties(bench_colors.c PROPERTIES COMPILE_OPTIONS "${SVDAG_WARNINGS}")
   set_source_files_properties(bench_squish.cpp PROPERTIES COMPILE_OPTIONS "${SVDAG_CXX_WARNINGS}")
   target_compile_definitions(bench_colors PRIVATE _POSIX_C_SOURCE=200809L)
-  target_include_directories(bench_colors PRIVATE ${BENCH_STB_INCLUDE})
+  target_include_directories(bench_colors PRIVATE ${SVDAG_STB_INCLUDE_DIR})
   target_link_libraries(bench_colors PRIVATE svdag_bench_common svdag::svdag
-    PkgConfig::BENCH_ZSTD ${BENCH_SQUISH_LIBRARY} m)
+    PkgConfig::ZSTD ${SVDAG_SQUISH_LIBRARY} m)
 endif()
 
-# OpenVDB/NanoVDB comparison (bench/run_openvdb.sh). Same CMake recipe as
-# converters/openvdb: CONFIG packages first, then OpenVDB's Find module.
+# OpenVDB/NanoVDB comparison (bench/run_openvdb.sh).
 if(TARGET svdag_openvdb)
-  find_package(TBB CONFIG REQUIRED)
-  find_package(Imath CONFIG REQUIRED)
-  list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-  find_package(OpenVDB REQUIRED)
-  find_package(ZLIB REQUIRED)
-  pkg_check_modules(BENCH_BLOSC REQUIRED IMPORTED_TARGET blosc)
   add_executable(bench_openvdb bench_openvdb.cpp)
   target_compile_options(bench_openvdb PRIVATE ${SVDAG_CXX_WARNINGS})
   # The conversions run through the `svdag` tool (SVDAG_TOOL): linking
   # svdag_openvdb (hidden-visibility OpenVDB templates) into an executable
   # that compiles OpenVDB templates itself makes openvdb::initialize() crash.
   target_link_libraries(bench_openvdb PRIVATE svdag::svdag OpenVDB::openvdb
-                        ZLIB::ZLIB PkgConfig::BENCH_BLOSC)
+                        ZLIB::ZLIB PkgConfig::BLOSC)
   # The library call timed in its own process (bench_openvdb runs it).
   add_executable(bench_vdb_convert bench_vdb_convert.c)
   target_compile_options(bench_vdb_convert PRIVATE ${SVDAG_WARNINGS})

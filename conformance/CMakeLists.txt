@@ -24,11 +24,9 @@ endif()
 
 # The C half of the generator: builds files through the public API and
 # writes the malicious files of the catalogue (catalogue/, svdag_malformed).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(CONFORMANCE_ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_executable(gen_vectors tools/gen_vectors.c)
 target_link_libraries(gen_vectors PRIVATE svdag_conformance_protocol svdag_malformed svdag_file_patch
-  svdag PkgConfig::CONFORMANCE_ZSTD m)
+  svdag PkgConfig::ZSTD m)
 target_compile_options(gen_vectors PRIVATE ${SVDAG_WARNINGS})
 target_compile_definitions(gen_vectors PRIVATE SVDAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET svdag_vox)

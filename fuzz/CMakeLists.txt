@@ -17,14 +17,6 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 else()
   message(STATUS "fuzz: the C++ compiler is not clang; the C++ targets are left out (use -DCMAKE_CXX_COMPILER=clang++-14)")
 endif()
-if(svdag_fuzz_cxx AND TARGET svdag_openvdb)
-  # OpenVDB's imported target lives in converters/openvdb; find it here too,
-  # CONFIG packages first (ENVIRONMENT.md).
-  find_package(TBB CONFIG REQUIRED)
-  find_package(Imath CONFIG REQUIRED)
-  list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-  find_package(OpenVDB REQUIRED)
-endif()
 
 set(svdag_fuzz_flags -fsanitize=fuzzer,address,undefined)
 foreach(source IN LISTS svdag_fuzz_sources)

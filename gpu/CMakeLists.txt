@@ -1,9 +1,7 @@
 # svdag_gpu: the Vulkan runner of the GLSL decoders in shaders/ (C11).
 # The compute shaders are compiled to SPIR-V with glslangValidator at build
 # time and linked in as arrays, so the library needs no files at run time.
-find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(GPU_ZSTD REQUIRED IMPORTED_TARGET libzstd)
+# Vulkan and glslang are found by cmake/SvdagDependencies.cmake (SVDAG_WITH_GPU).
 
 set(SVDAG_SHADER_DIR ${PROJECT_SOURCE_DIR}/shaders)
 set(spirv_dir ${CMAKE_CURRENT_BINARY_DIR}/spirv)
@@ -32,7 +30,7 @@ target_compile_options(svdag_gpu PRIVATE ${SVDAG_WARNINGS})
 # setenv, opendir, getpid, clock_gettime
 target_compile_definitions(svdag_gpu PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(svdag_gpu PUBLIC svdag::svdag
-  PRIVATE Vulkan::Vulkan PkgConfig::GPU_ZSTD m)
+  PRIVATE Vulkan::Vulkan PkgConfig::ZSTD m)
 
 # svdag_gpu.h includes the shared C/GLSL decode header; svdag_gpu_sg.h's
 # users include the lobe header beside it.
@@ -41,6 +39,6 @@ svdag_install_component(gpu TARGET svdag_gpu
   HEADERS svdag_gpu.h svdag_gpu_image.h svdag_gpu_sg.h
     ${SVDAG_SHADER_DIR}/svdag_decode.h ${SVDAG_SHADER_DIR}/svdag_sg.h
   DEPENDENCIES "Vulkan"
-  PKG_TARGETS "GPU_ZSTD=libzstd"
+  PKG_TARGETS "ZSTD=libzstd"
   PC_REQUIRES_PRIVATE vulkan libzstd
   PC_LIBS_PRIVATE -lm)

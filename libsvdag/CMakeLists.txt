@@ -1,7 +1,4 @@
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
-find_package(Threads REQUIRED)
-
+# zstd (PkgConfig::ZSTD) and Threads come from cmake/SvdagDependencies.cmake.
 add_library(svdag
   src/result.c
   src/alloc.c

@@ -1,15 +1,8 @@
 # svdag_mesh: mesh and colored point-cloud importer with conservative
 # voxelization and color transfer. C API (include/svdag_mesh.h) over C++17:
 # Assimp 5.2 (Debian) loads the meshes, Embree 3 answers the closest-point
-# queries, stb_image decodes the textures.
-find_package(assimp CONFIG QUIET)
-find_package(embree 3 CONFIG QUIET)
-find_package(Threads REQUIRED)
-find_path(SVDAG_STB_INCLUDE_DIR stb/stb_image.h)
-if(NOT assimp_FOUND OR NOT embree_FOUND OR NOT SVDAG_STB_INCLUDE_DIR)
-  message(STATUS "svdag_mesh: Assimp, Embree 3 or stb_image missing; `svdag voxelize` is not built")
-  return()
-endif()
+# queries, stb_image decodes the textures. Added when they were found
+# (SVDAG_WITH_MESH, cmake/SvdagDependencies.cmake).
 
 add_library(svdag_mesh
   src/api.cpp

@@ -1,17 +1,7 @@
 # svdag_openvdb: .vdb/.nvdb <-> .svdag converters (C++17 over OpenVDB 10 and
 # the header-only NanoVDB of the same release), with a plain C interface
-# (include/svdag_openvdb.h).
-#
-# CONFIG packages first, then OpenVDB's Find module: its own FindTBB and
-# FindOpenEXR would otherwise shadow the CONFIG packages (ENVIRONMENT.md).
-find_package(TBB CONFIG REQUIRED)
-find_package(Imath CONFIG REQUIRED)
-set(SVDAG_OPENVDB_MODULE_DIR /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-list(APPEND CMAKE_MODULE_PATH ${SVDAG_OPENVDB_MODULE_DIR})
-find_package(OpenVDB REQUIRED)
-find_package(ZLIB REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(SVDAG_VDB_BLOSC REQUIRED IMPORTED_TARGET blosc)
+# (include/svdag_openvdb.h). OpenVDB, zlib and blosc are found by
+# cmake/SvdagDependencies.cmake (SVDAG_WITH_OPENVDB).
 
 # OpenVDB headers compile slowly (~20 s per file at -O2): only
 # vdb_read.cpp and vdb_write.cpp include them; NanoVDB is in nvdb_read.cpp.
@@ -41,7 +31,7 @@ set_target_properties(svdag_openvdb PROPERTIES
 target_compile_definitions(svdag_openvdb PRIVATE NANOVDB_USE_ZIP NANOVDB_USE_BLOSC)
 target_link_libraries(svdag_openvdb
   PUBLIC svdag::svdag
-  PRIVATE OpenVDB::openvdb ZLIB::ZLIB PkgConfig::SVDAG_VDB_BLOSC)
+  PRIVATE OpenVDB::openvdb ZLIB::ZLIB PkgConfig::BLOSC)
 # Whatever links this archive (the svdag tool, a Python module) must not
 # export the OpenVDB template instantiations compiled into it: OpenVDB
 # declares its classes with default visibility, so hidden visibility alone
@@ -50,13 +40,13 @@ target_link_libraries(svdag_openvdb
 # this archive out of the dynamic symbol table of the final binary.
 target_link_options(svdag_openvdb INTERFACE "LINKER:--exclude-libs,libsvdag_openvdb.a")
 
-# The installed config finds OpenVDB the way this file does: CONFIG
-# packages first, then OpenVDB's Find module.
+# The installed config finds OpenVDB the way SvdagDependencies.cmake does:
+# CONFIG packages first, then OpenVDB's Find module.
 svdag_install_component(openvdb TARGET svdag_openvdb CXX
   DESCRIPTION "OpenVDB and NanoVDB converters of the svdag SDK (OpenVDB 10)"
   HEADERS include/svdag_openvdb.h
   MODULE_PATH ${SVDAG_OPENVDB_MODULE_DIR}
-  DEPENDENCIES "TBB CONFIG" "Imath CONFIG" "OpenVDB" "ZLIB"
-  PKG_TARGETS "SVDAG_VDB_BLOSC=blosc"
+  DEPENDENCIES ${SVDAG_DEPS_OPENVDB}
+  PKG_TARGETS "BLOSC=blosc"
   PC_REQUIRES_PRIVATE tbb Imath blosc zlib
   PC_LIBS_PRIVATE -lopenvdb -lstdc++ -pthread -lm "-Wl,--exclude-libs,libsvdag_openvdb.a")

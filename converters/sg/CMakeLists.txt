@@ -3,21 +3,8 @@
 # Embree 3 traces the paths, OpenEXR and stb_image read the environment
 # maps, zstd compresses the side files; the lobe codec is C11 over the
 # shared C/GLSL header shaders/svdag_sg.h. Built with the mesh importer,
-# whose voxels and materials it uses.
-if(NOT TARGET svdag_mesh)
-  message(STATUS "svdag_sg: no svdag_mesh, the light-field baker is not built")
-  return()
-endif()
-find_package(embree 3 CONFIG REQUIRED)
-find_package(OpenEXR 3 CONFIG QUIET)
-find_package(Threads REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(SG_ZSTD REQUIRED IMPORTED_TARGET libzstd)
-find_path(SVDAG_SG_STB_INCLUDE_DIR stb/stb_image.h)
-if(NOT OpenEXR_FOUND OR NOT SVDAG_SG_STB_INCLUDE_DIR)
-  message(STATUS "svdag_sg: OpenEXR or stb_image missing; the light-field baker is not built")
-  return()
-endif()
+# whose voxels and materials it uses. Added when OpenEXR was found too
+# (SVDAG_WITH_SG, cmake/SvdagDependencies.cmake).
 
 add_library(svdag_sg
   src/common.cpp
@@ -40,13 +27,13 @@ add_library(svdag::sg ALIAS svdag_sg)
 target_include_directories(svdag_sg PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE src ${PROJECT_SOURCE_DIR}/shaders ${SVDAG_SG_STB_INCLUDE_DIR})
+  PRIVATE src ${PROJECT_SOURCE_DIR}/shaders ${SVDAG_STB_INCLUDE_DIR})
 target_compile_options(svdag_sg PRIVATE
   $<$<COMPILE_LANGUAGE:CXX>:${SVDAG_CXX_WARNINGS}>
   $<$<COMPILE_LANGUAGE:C>:${SVDAG_WARNINGS}>)
 target_compile_definitions(svdag_sg PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(svdag_sg PUBLIC svdag::svdag svdag_mesh
-  PRIVATE embree OpenEXR::OpenEXR PkgConfig::SG_ZSTD Threads::Threads m)
+  PRIVATE embree OpenEXR::OpenEXR PkgConfig::ZSTD Threads::Threads m)
 # The C tool links this static C++ library: it needs the C++ runtime.
 set_target_properties(svdag_sg PROPERTIES LINKER_LANGUAGE CXX)
 target_link_libraries(svdag_sg PRIVATE stdc++)
@@ -56,6 +43,6 @@ svdag_install_component(sg TARGET svdag_sg CXX
   HEADERS include/svdag_sg_pipeline.h
   COMPONENTS mesh
   DEPENDENCIES "Threads" "embree 3 CONFIG" "OpenEXR 3 CONFIG"
-  PKG_TARGETS "SG_ZSTD=libzstd"
+  PKG_TARGETS "ZSTD=libzstd"
   PC_REQUIRES_PRIVATE OpenEXR libzstd
   PC_LIBS_PRIVATE -lembree3 -lstdc++ -pthread -lm)

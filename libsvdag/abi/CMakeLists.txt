@@ -19,13 +19,10 @@ list(TRANSFORM svdag_abi_sources PREPEND "${svdag_abi_source_dir}/"
      REGEX "^[^/]")
 add_library(svdag_abi_probe SHARED ${svdag_abi_sources})
 get_target_property(svdag_abi_defines svdag COMPILE_DEFINITIONS)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(SVDAG_ABI_ZSTD REQUIRED IMPORTED_TARGET libzstd)
-find_package(Threads REQUIRED)
 target_compile_definitions(svdag_abi_probe PRIVATE ${svdag_abi_defines} SVDAG_SHARED)
 target_include_directories(svdag_abi_probe PRIVATE ${svdag_abi_source_dir}/include)
 target_compile_options(svdag_abi_probe PRIVATE -g -O1)
-target_link_libraries(svdag_abi_probe PRIVATE PkgConfig::SVDAG_ABI_ZSTD Threads::Threads m)
+target_link_libraries(svdag_abi_probe PRIVATE PkgConfig::ZSTD Threads::Threads m)
 set_target_properties(svdag_abi_probe PROPERTIES C_VISIBILITY_PRESET hidden
   OUTPUT_NAME svdag LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/probe
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

@@ -2,7 +2,6 @@
 # (test_codec_golden), round trips, chunking, LOD, re-encoding, allocation
 # failures and the shared .vox files (test_codec_roundtrip), and the CLI
 # (encode, compare, info). Each test function is its own CTest test.
-find_package(Threads REQUIRED)
 add_library(svdag_codec_test_util STATIC codec_test_util.c)
 target_link_libraries(svdag_codec_test_util PUBLIC svdag_test_util svdag m)
 target_include_directories(svdag_codec_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}

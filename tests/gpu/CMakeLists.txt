@@ -4,7 +4,6 @@
 if(NOT TARGET svdag_gpu)
   return()
 endif()
-find_package(Threads REQUIRED)
 
 function(svdag_gpu_test name)
   add_executable(${name} ${name}.c ${ARGN})
@@ -64,7 +63,6 @@ if(TARGET svdag_tool)
 endif()
 
 # The GLSL usage documented in shaders/README.md compiles.
-find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 find_program(SVDAG_GPU_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(SVDAG_GPU_TEST_PYTHON)
   add_test(NAME gpu.readme_glsl_examples_compile

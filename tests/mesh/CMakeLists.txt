@@ -9,7 +9,6 @@ if(NOT DEFINED SVDAG_TEST_DATA_DIR)
   set(SVDAG_TEST_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data")
 endif()
 
-find_package(assimp CONFIG REQUIRED)
 add_executable(mesh_test mesh_test.cpp)
 target_link_libraries(mesh_test PRIVATE svdag_mesh svdag::svdag assimp::assimp)
 target_include_directories(mesh_test PRIVATE ${SVDAG_STB_INCLUDE_DIR})

@@ -6,23 +6,16 @@ if(NOT TARGET svdag_openvdb OR NOT TARGET svdag_tool)
   return()
 endif()
 
-find_package(TBB CONFIG REQUIRED)
-find_package(Imath CONFIG REQUIRED)
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-find_package(OpenVDB REQUIRED)
-find_package(ZLIB REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(VDB_CHECK_BLOSC REQUIRED IMPORTED_TARGET blosc)
 
 add_executable(vdb_check vdb_check.cpp)
 target_compile_options(vdb_check PRIVATE ${SVDAG_CXX_WARNINGS})
-target_link_libraries(vdb_check PRIVATE OpenVDB::openvdb ZLIB::ZLIB PkgConfig::VDB_CHECK_BLOSC)
+target_link_libraries(vdb_check PRIVATE OpenVDB::openvdb ZLIB::ZLIB PkgConfig::BLOSC)
 
 # NanoVDB files in the layouts of NanoVDB 32.5+ and fVDB (batches, index
 # grids, raw buffers, unnamed grids), written with NanoVDB's own headers.
 add_executable(nvdb_make nvdb_make.cpp)
 target_compile_options(nvdb_make PRIVATE ${SVDAG_CXX_WARNINGS})
-target_link_libraries(nvdb_make PRIVATE ZLIB::ZLIB PkgConfig::VDB_CHECK_BLOSC)
+target_link_libraries(nvdb_make PRIVATE ZLIB::ZLIB PkgConfig::BLOSC)
 
 set(SVDAG_VDB_DATA ${PROJECT_SOURCE_DIR}/../shared/data/vdb)
 foreach(case grids smoke sphere rocks smoke_blosc vec_grid scene errors lod pyopenvdb

@@ -5,7 +5,6 @@
 if(NOT TARGET svdag_sg)
   return()
 endif()
-find_package(Threads REQUIRED)
 
 function(svdag_sg_test name)
   add_executable(${name} ${name}.c)

@@ -1,4 +1,3 @@
-find_package(Threads REQUIRED)
 add_library(svdag_test_util STATIC test_util.c reference.c)
 target_link_libraries(svdag_test_util PUBLIC svdag)
 target_compile_options(svdag_test_util PRIVATE ${SVDAG_WARNINGS})
@@ -39,11 +38,9 @@ svdag_unit_test(test_validate_report
 target_link_libraries(test_validate_report PRIVATE svdag_file_patch)
 
 # What small hostile files can make a reader hold, and what opening costs.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(SVDAG_TEST_ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_library(svdag_hostile_files STATIC hostile_files.c)
 target_include_directories(svdag_hostile_files PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(svdag_hostile_files PUBLIC svdag_file_patch PkgConfig::SVDAG_TEST_ZSTD)
+target_link_libraries(svdag_hostile_files PUBLIC svdag_file_patch PkgConfig::ZSTD)
 target_compile_options(svdag_hostile_files PRIVATE ${SVDAG_WARNINGS})
 svdag_unit_test(test_memory_bounds
   four_gib_of_streams_in_133_kb_cost_nothing_until_refused
