@@ -26,7 +26,7 @@ SANITIZER_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
 	$(if $(SYMBOLIZER),ASAN_SYMBOLIZER_PATH=$(SYMBOLIZER))
 
-.PHONY: all build demo test bootstrap test-release test-python test-js test-asan test-fuzz test-package clean
+.PHONY: all build demo test bootstrap test-release test-degraded test-python test-js test-asan test-fuzz test-package clean
 # The stages share the machine's cores; run them one after another.
 .NOTPARALLEL:
 
@@ -45,7 +45,7 @@ demo: bootstrap
 	mkdir -p out
 	build/tools/svdag demo out/demo.svdag
 
-test: bootstrap test-python test-release test-js test-asan test-fuzz test-package
+test: bootstrap test-python test-release test-degraded test-js test-asan test-fuzz test-package
 	@echo "make test: all stages passed"
 
 test-release: bootstrap
@@ -53,6 +53,15 @@ test-release: bootstrap
 	$(call configure,build,-DCMAKE_BUILD_TYPE=Release -DSVDAG_WERROR=ON)
 	cmake --build build -j$(JOBS)
 	cd build && $(CTEST)
+
+# A machine without the heavy optional packages (Assimp, OpenVDB, Vulkan),
+# their lookups forced to fail: configuring succeeds with one warning per
+# part, the tool builds, its CLI tests pass and the commands of the parts
+# left out say what to install (scripts/check_degraded_build.sh).
+test-degraded: bootstrap
+	@echo "== Build without the optional packages (build-degraded/)"
+	mkdir -p build-degraded/.cmake/api/v1/query && touch build-degraded/.cmake/api/v1/query/codemodel-v2
+	JOBS=$(JOBS) scripts/check_degraded_build.sh build-degraded
 
 # The Python package (bindings/python), built and installed as users get it:
 # the build tools come from a venv of Debian's Python (installed once, from
@@ -127,4 +136,4 @@ test-package: test-release
 	scripts/check_package.sh build-static vox
 
 clean:
-	rm -rf build build-asan build-fuzz build-static build-python out $(JS)/node_modules $(JS)/dist $(JS)/viewer/dist
+	rm -rf build build-asan build-fuzz build-static build-degraded build-python out $(JS)/node_modules $(JS)/dist $(JS)/viewer/dist

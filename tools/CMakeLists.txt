@@ -20,7 +20,6 @@ set(SVDAG_TOOL_SOURCES
   render_shade.c
   render_png.c
 )
-find_package(Threads REQUIRED)
 
 # The procedural scene of `svdag demo`, a library of its own because the
 # benchmarks generate the same scenes (bench/ links it; it compiles no
@@ -44,6 +43,11 @@ set_target_properties(svdag_tool PROPERTIES OUTPUT_NAME svdag)
 target_compile_options(svdag_tool PRIVATE ${SVDAG_WARNINGS})
 target_compile_definitions(svdag_tool PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(svdag_tool PRIVATE svdag_scene svdag::svdag Threads::Threads m)
+# What to install for the commands of a part this build leaves out (main.c).
+foreach(part MESH SG OPENVDB GPU)
+  target_compile_definitions(svdag_tool PRIVATE
+    "SVDAG_TOOL_PACKAGES_${part}=\"${SVDAG_PART_PACKAGES_${part}}\"")
+endforeach()
 # .vox input needs the importer; without it `svdag build x.vox` says so.
 if(TARGET svdag_vox)
   target_link_libraries(svdag_tool PRIVATE svdag_vox)
@@ -77,7 +81,6 @@ endif()
 # Cameras and PNG/EXR files of the GPU ray caster: the tool layer's part of
 # GPU rendering, a library that the benchmark and the GPU tests link too.
 if(TARGET svdag_gpu)
-  find_package(OpenEXR 3 CONFIG REQUIRED)
   add_library(svdag_gpu_output STATIC gpu_output.c)
   target_include_directories(svdag_gpu_output PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(svdag_gpu_output PRIVATE ${SVDAG_WARNINGS})

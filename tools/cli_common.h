@@ -25,7 +25,10 @@ enum {
     CLI_EXIT_RUNTIME = 4,
     CLI_EXIT_UNSUPPORTED = 5,
     CLI_EXIT_BOUND_MISSED = 6, /* written, but colours above the requested error bound */
-    CLI_EXIT_DIFFERENCE = 7
+    CLI_EXIT_DIFFERENCE = 7,
+    /* The command belongs to a part this build left out (its packages were
+     * missing when it was configured: cmake/SvdagDependencies.cmake). */
+    CLI_EXIT_NOT_BUILT = 8
 };
 
 /* Maps a library result to the exit code a command returns for it. */

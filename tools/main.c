@@ -47,6 +47,34 @@ static const command commands[] = {
 #endif
 };
 
+/* The commands of the parts this build left out, because their packages
+ * were missing or their option was off when it was configured: they say
+ * what to install rather than being unknown. The package lists come from
+ * cmake/SvdagDependencies.cmake (SVDAG_PART_PACKAGES_*). */
+typedef struct absent_command {
+    const char *name;
+    const char *part;
+    const char *packages;
+} absent_command;
+
+static const absent_command absent_commands[] = {
+#ifndef SVDAG_TOOL_HAVE_VOXELIZE
+    {"voxelize", "the mesh importer", SVDAG_TOOL_PACKAGES_MESH},
+#endif
+#ifndef SVDAG_TOOL_HAVE_SG
+    {"bake-sg", "the light-field baker", SVDAG_TOOL_PACKAGES_SG},
+    {"fit-sg", "the light-field baker", SVDAG_TOOL_PACKAGES_SG},
+    {"render-sg", "the light-field baker", SVDAG_TOOL_PACKAGES_SG},
+#endif
+#ifndef SVDAG_TOOL_HAVE_CONVERT
+    {"convert", "the OpenVDB converter", SVDAG_TOOL_PACKAGES_OPENVDB},
+#endif
+#ifndef SVDAG_TOOL_HAVE_GPU
+    {"gpu", "the Vulkan decoders", SVDAG_TOOL_PACKAGES_GPU},
+#endif
+    {NULL, NULL, NULL} /* ISO C has no empty initializer list */
+};
+
 static void print_help(FILE *out) {
     fputs("usage: svdag <command> [arguments]\n"
           "       svdag --help | --version\n"
@@ -67,8 +95,26 @@ static void print_help(FILE *out) {
           "  4  runtime error (out of memory, data does not fit, ...)\n"
           "  5  unsupported (version, feature or codec this build lacks)\n"
           "  6  bound missed (encode: written, but colours exceed --error)\n"
-          "  7  difference (reserved for comparisons)\n",
+          "  7  difference (reserved for comparisons)\n"
+          "  8  not built (the command's part was left out of this build)\n",
           out);
+    if (absent_commands[0].name) {
+        fputs("\nnot in this build (install the packages and rebuild svdag):\n", out);
+        for (const absent_command *a = absent_commands; a->name; ++a)
+            fprintf(out, "  %-10s %s: %s\n", a->name, a->part, a->packages);
+    }
+}
+
+static const absent_command *find_absent_command(const char *name) {
+    for (const absent_command *a = absent_commands; a->name; ++a)
+        if (strcmp(a->name, name) == 0) return a;
+    return NULL;
+}
+
+static int report_absent(const absent_command *absent) {
+    fprintf(stderr, "svdag %s: svdag was built without %s (install %s and rebuild)\n", absent->name,
+            absent->part, absent->packages);
+    return CLI_EXIT_NOT_BUILT;
 }
 
 static const command *find_command(const char *name) {
@@ -100,6 +146,8 @@ int main(int argc, char **argv) {
             return CLI_EXIT_OK;
         }
         found = find_command(argv[2]);
+        if (!found && find_absent_command(argv[2]))
+            return report_absent(find_absent_command(argv[2]));
         if (!found) {
             fprintf(stderr, "svdag: unknown command '%s'; run 'svdag --help'\n", argv[2]);
             return CLI_EXIT_USAGE;
@@ -110,6 +158,7 @@ int main(int argc, char **argv) {
         return found->run(2, help_argv);
     }
     found = find_command(argv[1]);
+    if (!found && find_absent_command(argv[1])) return report_absent(find_absent_command(argv[1]));
     if (!found) {
         fprintf(stderr, "svdag: unknown command '%s'; run 'svdag --help'\n", argv[1]);
         return CLI_EXIT_USAGE;
