@@ -109,12 +109,14 @@ set_tests_properties(conformance.python PROPERTIES
   FIXTURES_REQUIRED conformance_vectors SKIP_RETURN_CODE 77)
 
 # The Vulkan decoders (adapters/vulkan.*, written by the GPU work) on
-# lavapipe with the validation layer; skipped with 77 when the adapter or a
-# Vulkan device is missing.
-add_test(NAME conformance.vulkan
-  COMMAND ${harness} --json ${results}/vulkan.json --skip-unavailable ${vulkan_sample}
-          --adapter-glob "${CMAKE_CURRENT_SOURCE_DIR}/adapters/vulkan.*"
-          --env SVDAG_BUILD_DIR=${PROJECT_BINARY_DIR})
-set_tests_properties(conformance.vulkan PROPERTIES
-  FIXTURES_REQUIRED conformance_vectors SKIP_RETURN_CODE 77
-  ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json;VK_ICD_FILENAMES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
+# lavapipe with the validation layer; skipped with 77 when no Vulkan device
+# is present, not added when the GPU part is not built.
+if(TARGET vulkan_decoder)
+  add_test(NAME conformance.vulkan
+    COMMAND ${harness} --json ${results}/vulkan.json --skip-unavailable ${vulkan_sample}
+            --adapter-glob "${CMAKE_CURRENT_SOURCE_DIR}/adapters/vulkan.*"
+            --env SVDAG_BUILD_DIR=${PROJECT_BINARY_DIR})
+  set_tests_properties(conformance.vulkan PROPERTIES
+    FIXTURES_REQUIRED conformance_vectors SKIP_RETURN_CODE 77
+    ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json;VK_ICD_FILENAMES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
+endif()

@@ -21,21 +21,22 @@ fail() {
 
 generator=()
 [ -f "$build/CMakeCache.txt" ] || generator=(-G Ninja)
+mkdir -p "$build"
 # shellcheck disable=SC2086 # SVDAG_CMAKE_ARGS is a list of arguments
 cmake -S "$root" -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DSVDAG_WERROR=ON \
     -DSVDAG_BUILD_BENCH=OFF \
     -DCMAKE_DISABLE_FIND_PACKAGE_assimp=ON \
     -DCMAKE_DISABLE_FIND_PACKAGE_OpenVDB=ON \
     -DCMAKE_DISABLE_FIND_PACKAGE_Vulkan=ON \
-    ${SVDAG_CMAKE_ARGS:-} >"$build.configure.log" 2>&1 ||
-    { cat "$build.configure.log"; fail "configuring without the optional packages failed"; }
+    ${SVDAG_CMAKE_ARGS:-} >"$build/check_degraded.configure.log" 2>&1 ||
+    { cat "$build/check_degraded.configure.log"; fail "configuring without the optional packages failed"; }
 
 # One warning per part left out, naming its packages and its option. CMake
 # wraps warnings: the text is read with its line breaks and indents removed.
-warnings="$(tr -s ' \n' ' ' <"$build.configure.log")"
+warnings="$(tr -s ' \n' ' ' <"$build/check_degraded.configure.log")"
 expect_warning() {
     local part="$1" packages="$2" option="$3"
-    grep -qF "svdag: $part not built:" <<<"$warnings" || fail "no warning for $part"
+    grep -qE "svdag: $part [^:]*not built: " <<<"$warnings" || fail "no warning for $part"
     grep -qF "install $packages" <<<"$warnings" || fail "the warning for $part names no $packages"
     grep -qF -- "-D$option=OFF" <<<"$warnings" || fail "the warning for $part names no $option"
 }
@@ -52,8 +53,8 @@ for prefix in mesh_ openvdb_ gpu. sg_ conformance.vulkan; do
 done
 
 # The tool and its command-line tests.
-cmake --build "$build" -j"$jobs" --target svdag_tool make_hostile_files >"$build.build.log" 2>&1 ||
-    { tail -50 "$build.build.log"; fail "building the svdag tool without the optional parts failed"; }
+cmake --build "$build" -j"$jobs" --target svdag_tool make_hostile_files >"$build/check_degraded.build.log" 2>&1 ||
+    { tail -50 "$build/check_degraded.build.log"; fail "building the svdag tool without the optional parts failed"; }
 (cd "$build" && ctest --output-on-failure -j"$jobs" -R '^cli_')
 
 svdag="$build/tools/svdag"
