@@ -7,6 +7,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
+#include <new>
 #include <string>
 
 namespace svdag_sg_impl {
@@ -55,6 +56,25 @@ void parallel_for(uint64_t count, uint32_t threads, uint64_t block,
     worker(true);
     for (std::thread &t : pool) t.join();
     if (tick) tick(count);
+}
+
+svdag_result read_file_bytes(const char *path, std::vector<uint8_t> &bytes, svdag_error *error) {
+    FILE *f = std::fopen(path, "rb");
+    if (!f) return fail(error, SVDAG_ERR_IO, "%s: cannot open: %s", path, std::strerror(errno));
+    bytes.clear();
+    try {
+        uint8_t buffer[1 << 16];
+        size_t got;
+        while ((got = std::fread(buffer, 1, sizeof buffer, f)) > 0)
+            bytes.insert(bytes.end(), buffer, buffer + got);
+    } catch (const std::bad_alloc &) {
+        std::fclose(f);
+        return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
+    }
+    bool read_error = std::ferror(f) != 0;
+    std::fclose(f);
+    if (read_error) return fail(error, SVDAG_ERR_IO, "%s: read error", path);
+    return SVDAG_OK;
 }
 
 svdag_result write_file_atomic(const char *path, const void *data, size_t size,

@@ -108,6 +108,10 @@ void parallel_for(uint64_t count, uint32_t threads, uint64_t block,
 // Writes bytes to path atomically: a temporary file in the same folder,
 // then a rename.
 svdag_result write_file_atomic(const char *path, const void *data, size_t size, svdag_error *error);
+// Reads the whole file at path into bytes (SVDAG_ERR_IO when it cannot be
+// opened or read, SVDAG_ERR_OUT_OF_MEMORY); the caller bounds what it
+// decodes from them.
+svdag_result read_file_bytes(const char *path, std::vector<uint8_t> &bytes, svdag_error *error);
 uint32_t resolve_threads(uint32_t requested);
 
 } // namespace svdag_sg_impl

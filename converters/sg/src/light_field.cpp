@@ -9,6 +9,7 @@
 #include <cstring>
 #include <new>
 
+#include "byte_order.hpp"
 #include "light_field.hpp"
 
 using namespace svdag_sg_impl;
@@ -23,39 +24,6 @@ constexpr size_t kSurfaceFloats =
     14; // position, normal, geometric normal, base color (3 each), roughness, metallic
 // Refuse light fields above 2^32 floats (16 GiB) when reading.
 constexpr uint64_t kMaxFloats = uint64_t(1) << 32;
-
-void put32(uint8_t *p, uint32_t v) {
-    for (int i = 0; i < 4; i++) p[i] = uint8_t(v >> (8 * i));
-}
-void put64(uint8_t *p, uint64_t v) {
-    for (int i = 0; i < 8; i++) p[i] = uint8_t(v >> (8 * i));
-}
-uint32_t get32(const uint8_t *p) {
-    return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
-}
-uint64_t get64(const uint8_t *p) { return uint64_t(get32(p)) | uint64_t(get32(p + 4)) << 32; }
-void putf64(uint8_t *p, double v) {
-    uint64_t u;
-    std::memcpy(&u, &v, 8);
-    put64(p, u);
-}
-double getf64(const uint8_t *p) {
-    uint64_t u = get64(p);
-    double v;
-    std::memcpy(&v, &u, 8);
-    return v;
-}
-void putf32(uint8_t *p, float v) {
-    uint32_t u;
-    std::memcpy(&u, &v, 4);
-    put32(p, u);
-}
-float getf32(const uint8_t *p) {
-    uint32_t u = get32(p);
-    float v;
-    std::memcpy(&v, &u, 4);
-    return v;
-}
 
 } // namespace
 
@@ -178,21 +146,9 @@ extern "C" svdag_result svdag_sg_light_field_read(const char *path, svdag_sg_lig
                                                   svdag_error *error) {
     if (!path || !out) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out = nullptr;
-    FILE *f = std::fopen(path, "rb");
-    if (!f) return fail(error, SVDAG_ERR_IO, "%s: cannot open: %s", path, std::strerror(errno));
     std::vector<uint8_t> bytes;
-    try {
-        uint8_t buffer[1 << 16];
-        size_t got;
-        while ((got = std::fread(buffer, 1, sizeof buffer, f)) > 0)
-            bytes.insert(bytes.end(), buffer, buffer + got);
-    } catch (const std::bad_alloc &) {
-        std::fclose(f);
-        return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
-    }
-    bool read_error = std::ferror(f) != 0;
-    std::fclose(f);
-    if (read_error) return fail(error, SVDAG_ERR_IO, "%s: read error", path);
+    svdag_result read = read_file_bytes(path, bytes, error);
+    if (read) return read;
     if (bytes.size() < kHeaderSize)
         return fail(error, SVDAG_ERR_TRUNCATED, "%s: shorter than the header", path);
     const uint8_t *h = bytes.data();

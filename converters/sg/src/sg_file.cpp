@@ -16,6 +16,7 @@
 #include <new>
 #include <string>
 
+#include "byte_order.hpp"
 #include "fit_baselines.hpp"
 #include "stream.hpp"
 
@@ -38,39 +39,6 @@ constexpr uint32_t kCodecRaw = 0, kCodecZstd = 1, kCodecZstdPlanes = 2;
 // Readers refuse chunks above 64 MiB decoded and sources above 64 KiB.
 constexpr uint64_t kMaxChunkBytes = uint64_t(64) << 20;
 constexpr uint32_t kMaxSource = 65536;
-
-void put32(std::vector<uint8_t> &b, size_t at, uint32_t v) {
-    for (int i = 0; i < 4; i++) b[at + i] = uint8_t(v >> (8 * i));
-}
-void put64(std::vector<uint8_t> &b, size_t at, uint64_t v) {
-    for (int i = 0; i < 8; i++) b[at + i] = uint8_t(v >> (8 * i));
-}
-void putf32(std::vector<uint8_t> &b, size_t at, float v) {
-    uint32_t u;
-    std::memcpy(&u, &v, 4);
-    put32(b, at, u);
-}
-void putf64(std::vector<uint8_t> &b, size_t at, double v) {
-    uint64_t u;
-    std::memcpy(&u, &v, 8);
-    put64(b, at, u);
-}
-uint32_t get32(const uint8_t *p) {
-    return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
-}
-uint64_t get64(const uint8_t *p) { return uint64_t(get32(p)) | uint64_t(get32(p + 4)) << 32; }
-float getf32(const uint8_t *p) {
-    uint32_t u = get32(p);
-    float v;
-    std::memcpy(&v, &u, 4);
-    return v;
-}
-double getf64(const uint8_t *p) {
-    uint64_t u = get64(p);
-    double v;
-    std::memcpy(&v, &u, 8);
-    return v;
-}
 
 // Byte planes: byte b of element i goes to plane b, position i.
 void to_planes(const uint8_t *src, size_t elements, uint32_t bytes, uint8_t *dst) {
@@ -353,21 +321,9 @@ extern "C" svdag_result svdag_sg_file_read(const char *path, svdag_sg_file **out
                                            svdag_error *error) {
     if (!path || !out) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out = nullptr;
-    FILE *f = std::fopen(path, "rb");
-    if (!f) return fail(error, SVDAG_ERR_IO, "%s: cannot open: %s", path, std::strerror(errno));
     std::vector<uint8_t> bytes;
-    try {
-        uint8_t buffer[1 << 16];
-        size_t got;
-        while ((got = std::fread(buffer, 1, sizeof buffer, f)) > 0)
-            bytes.insert(bytes.end(), buffer, buffer + got);
-    } catch (const std::bad_alloc &) {
-        std::fclose(f);
-        return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
-    }
-    bool read_error = std::ferror(f) != 0;
-    std::fclose(f);
-    if (read_error) return fail(error, SVDAG_ERR_IO, "%s: read error", path);
+    svdag_result read = read_file_bytes(path, bytes, error);
+    if (read) return read;
     svdag_result r = svdag_sg_file_read_memory(bytes.data(), bytes.size(), out, error);
     if (r && error) {
         std::string m = std::string(path) + ": " + error->message;
