@@ -81,136 +81,179 @@ static uint32_t kind_of(svdag_color_codec c) {
 
 static volatile uint64_t sink;
 
-int main(int argc, char **argv) {
+/* The command line. */
+typedef struct bench_args {
+    const char *path;
+    size_t queries;
+    int repeat, frames;
+    uint32_t size, up;
+    float yaw, pitch, distance;
+} bench_args;
+
+static int parse_args(int argc, char **argv, bench_args *a) {
     if (argc < 2) {
         fprintf(stderr, "usage: bench_gpu FILE [--queries N] [--repeat R] [--frames F] [--size S] "
                         "[--yaw D] [--pitch D] [--distance X] [--up y|z]\n");
         return 1;
     }
-    size_t nq = 1u << 21;
-    int repeat = 3, frames = 3;
-    uint32_t size = 512, up = 1;
-    float yaw = 215, pitch = 25, distance = 2.0f;
+    *a = (bench_args){.path = argv[1],
+                      .queries = 1u << 21,
+                      .repeat = 3,
+                      .frames = 3,
+                      .size = 512,
+                      .up = 1,
+                      .yaw = 215,
+                      .pitch = 25,
+                      .distance = 2.0f};
     for (int i = 2; i + 1 < argc; i += 2) {
         if (!strcmp(argv[i], "--queries"))
-            nq = strtoull(argv[i + 1], NULL, 10);
+            a->queries = strtoull(argv[i + 1], NULL, 10);
         else if (!strcmp(argv[i], "--repeat"))
-            repeat = atoi(argv[i + 1]);
+            a->repeat = atoi(argv[i + 1]);
         else if (!strcmp(argv[i], "--frames"))
-            frames = atoi(argv[i + 1]);
+            a->frames = atoi(argv[i + 1]);
         else if (!strcmp(argv[i], "--size"))
-            size = (uint32_t)atoi(argv[i + 1]);
+            a->size = (uint32_t)atoi(argv[i + 1]);
         else if (!strcmp(argv[i], "--yaw"))
-            yaw = strtof(argv[i + 1], NULL);
+            a->yaw = strtof(argv[i + 1], NULL);
         else if (!strcmp(argv[i], "--pitch"))
-            pitch = strtof(argv[i + 1], NULL);
+            a->pitch = strtof(argv[i + 1], NULL);
         else if (!strcmp(argv[i], "--distance"))
-            distance = strtof(argv[i + 1], NULL);
+            a->distance = strtof(argv[i + 1], NULL);
         else if (!strcmp(argv[i], "--up"))
-            up = argv[i + 1][0] == 'z' ? 2 : 1;
+            a->up = argv[i + 1][0] == 'z' ? 2 : 1;
     }
-    if (repeat < 1) repeat = 1;
-    if (frames < 1) frames = 1;
-    FILE *f = fopen(argv[1], "rb");
+    if (a->repeat < 1) a->repeat = 1;
+    if (a->frames < 1) a->frames = 1;
+    return 0;
+}
+
+/* The file in memory, its reader, its GPU image on the device, and the
+ * header decoder's view of the same image. */
+typedef struct bench_scene {
+    uint8_t *file;
+    size_t file_size;
+    svdag_reader *reader;
+    svdag_info info;
+    svdag_part_info part_info;
+    svdag_gpu_image image;
+    svdag_gpu *gpu;
+    svdag_gpu_buffer *buffer;
+    svdag_dag dag;
+    svdag_part part;
+} bench_scene;
+
+/* Returns 0 or the exit code after printing why. */
+static int open_scene(const char *path, bench_scene *b) {
+    memset(b, 0, sizeof *b);
+    FILE *f = fopen(path, "rb");
     if (!f) {
-        perror(argv[1]);
+        perror(path);
         return 2;
     }
     fseek(f, 0, SEEK_END);
-    size_t file_size = (size_t)ftell(f);
+    b->file_size = (size_t)ftell(f);
     fseek(f, 0, SEEK_SET);
-    uint8_t *file = malloc(file_size);
-    if (!file || fread(file, 1, file_size, f) != file_size) {
-        fprintf(stderr, "cannot read %s\n", argv[1]);
+    b->file = malloc(b->file_size);
+    if (!b->file || fread(b->file, 1, b->file_size, f) != b->file_size) {
+        fprintf(stderr, "cannot read %s\n", path);
         return 2;
     }
     fclose(f);
-    svdag_reader *r = NULL;
     svdag_error e;
-    if (svdag_reader_open_memory(file, file_size, NULL, &r, &e)) {
-        fprintf(stderr, "%s: %s\n", argv[1], e.message);
+    if (svdag_reader_open_memory(b->file, b->file_size, NULL, &b->reader, &e)) {
+        fprintf(stderr, "%s: %s\n", path, e.message);
         return 3;
     }
-    svdag_gpu_image image;
-    if (svdag_gpu_image_build(r, file, file_size, &image, &e)) {
+    if (svdag_gpu_image_build(b->reader, b->file, b->file_size, &b->image, &e)) {
         fprintf(stderr, "image: %s\n", e.message);
         return 3;
     }
-    svdag_info info = {.struct_size = sizeof info};
-    svdag_reader_info(r, &info);
-    svdag_part_info pi = {.struct_size = sizeof pi};
-    svdag_reader_part(r, 0, &pi);
-    svdag_gpu *gpu = NULL;
+    b->info = (svdag_info){.struct_size = sizeof b->info};
+    svdag_reader_info(b->reader, &b->info);
+    b->part_info = (svdag_part_info){.struct_size = sizeof b->part_info};
+    svdag_reader_part(b->reader, 0, &b->part_info);
     char message[512];
     svdag_gpu_options go = {SVDAG_GPU_DEVICE_ANY, 0};
-    svdag_gpu_status gs = svdag_gpu_create(&go, &gpu, message, sizeof message);
+    svdag_gpu_status gs = svdag_gpu_create(&go, &b->gpu, message, sizeof message);
     if (gs) {
         fprintf(stderr, "no device: %s\n", message);
         return 5;
     }
-    svdag_gpu_buffer *buffer = NULL;
-    if (svdag_gpu_upload(gpu, image.data, image.size, &buffer)) {
-        fprintf(stderr, "upload: %s\n", svdag_gpu_message(gpu));
+    if (svdag_gpu_upload(b->gpu, b->image.data, b->image.size, &b->buffer)) {
+        fprintf(stderr, "upload: %s\n", svdag_gpu_message(b->gpu));
         return 4;
     }
-    printf("device %s\n", svdag_gpu_device_name(gpu));
-    printf("file_voxels %llu count\n", (unsigned long long)info.voxel_count);
-    printf("file_depth %u levels\n", info.depth);
-    svdag_dag dag = svdag_dag_load(image.data);
-    svdag_part part = svdag_part_load(image.data, &dag, 0);
+    b->dag = svdag_dag_load(b->image.data);
+    b->part = svdag_part_load(b->image.data, &b->dag, 0);
+    return 0;
+}
 
-    /* ---- point queries ---- */
+static void close_scene(bench_scene *b) {
+    svdag_gpu_buffer_destroy(b->buffer);
+    svdag_gpu_destroy(b->gpu);
+    svdag_gpu_image_free(&b->image);
+    svdag_reader_close(b->reader);
+    free(b->file);
+}
+
+/* Half of the queries at voxels of the file, half anywhere in its grid. */
+static void make_queries(const bench_scene *b, size_t nq, uint32_t *xyz, svdag_gpu_query *qs) {
     voxels vs = {0};
-    svdag_reader_foreach_voxel(r, 0, collect, &vs);
+    svdag_reader_foreach_voxel(b->reader, 0, collect, &vs);
     uint64_t seed = 1;
-    uint32_t *xyz = malloc(nq * 12);
-    svdag_gpu_query *qs = malloc(nq * sizeof *qs);
     for (size_t i = 0; i < nq; i++) {
         if (i % 2 == 0 && vs.n) {
             size_t k = (size_t)(rng(&seed) % vs.n);
             memcpy(xyz + 3 * i, vs.xyz + 3 * k, 12);
         } else {
             for (int a = 0; a < 3; a++)
-                xyz[3 * i + a] = (uint32_t)(rng(&seed) % (1ull << pi.depth));
+                xyz[3 * i + a] = (uint32_t)(rng(&seed) % (1ull << b->part_info.depth));
         }
         qs[i].x = xyz[3 * i];
         qs[i].y = xyz[3 * i + 1];
         qs[i].z = xyz[3 * i + 2];
         qs[i].part_level = SVDAG_GPU_LEVEL_VOXEL << 24;
     }
-    svdag_attribute_stream_info s0 = {.struct_size = sizeof s0};
-    int have_stream =
-        info.attribute_stream_count > 0 && svdag_reader_attribute_stream(r, 0, &s0) == SVDAG_OK;
-    svdag_gpu_stream stream0 = {have_stream ? kind_of(s0.color_codec) : 0, 0};
+}
+
+/* Point queries: the device against libsvdag's batch calls and the C
+ * header decoder, and the device's answers checked against libsvdag's. */
+static int bench_queries(const bench_scene *b, const bench_args *a, svdag_gpu_stream stream0,
+                         const svdag_attribute_stream_info *s0, int have_stream) {
+    size_t nq = a->queries;
+    uint32_t *xyz = malloc(nq * 12);
+    svdag_gpu_query *qs = malloc(nq * sizeof *qs);
+    make_queries(b, nq, xyz, qs);
     svdag_gpu_query_result *rs = malloc(nq * sizeof *rs);
     uint64_t *index = malloc(nq * 8), *found_index = malloc(nq * 8);
-    uint8_t *colours = malloc(nq * (have_stream ? s0.element_size : 1));
+    uint8_t *colours = malloc(nq * (have_stream ? s0->element_size : 1));
     double best_gpu = 1e30, best_lib = 1e30, best_hdr = 1e30;
-    for (int rep = 0; rep < repeat; rep++) {
+    for (int rep = 0; rep < a->repeat; rep++) {
         double t = 0;
-        if (svdag_gpu_run_queries(gpu, buffer, stream0, qs, nq, rs, &t)) {
-            fprintf(stderr, "queries: %s\n", svdag_gpu_message(gpu));
+        if (svdag_gpu_run_queries(b->gpu, b->buffer, stream0, qs, nq, rs, &t)) {
+            fprintf(stderr, "queries: %s\n", svdag_gpu_message(b->gpu));
             return 4;
         }
         if (t < best_gpu) best_gpu = t;
         double t0 = now();
-        svdag_reader_attribute_index_batch(r, 0, xyz, nq, index);
+        svdag_reader_attribute_index_batch(b->reader, 0, xyz, nq, index);
         size_t nf = 0;
         for (size_t i = 0; i < nq; i++)
             if (index[i] != UINT64_MAX) found_index[nf++] = index[i];
         if (have_stream)
-            svdag_reader_attribute_batch(r, s0.stream, found_index, nf, colours,
-                                         nf * s0.element_size);
+            svdag_reader_attribute_batch(b->reader, s0->stream, found_index, nf, colours,
+                                         nf * s0->element_size);
         double t1 = now() - t0;
         if (t1 < best_lib) best_lib = t1;
-        svdag_stream hs = svdag_stream_find(image.data, &dag, stream0.kind, 0);
+        svdag_stream hs = svdag_stream_find(b->image.data, &b->dag, stream0.kind, 0);
         t0 = now();
         uint64_t acc = 0;
         for (size_t i = 0; i < nq; i++) {
-            svdag_node nd = svdag_node_at(image.data, &dag, &part, xyz[3 * i], xyz[3 * i + 1],
-                                          xyz[3 * i + 2], part.depth, 1);
+            svdag_node nd = svdag_node_at(b->image.data, &b->dag, &b->part, xyz[3 * i],
+                                          xyz[3 * i + 1], xyz[3 * i + 2], b->part.depth, 1);
             if (nd.found) {
-                svdag_value v = svdag_stream_decode(image.data, &hs, nd.index);
+                svdag_value v = svdag_stream_decode(b->image.data, &hs, nd.index);
                 acc += v.c[0] + nd.index;
             }
         }
@@ -231,72 +274,81 @@ int main(int argc, char **argv) {
     printf("queries_libsvdag_batch %.3f Mq/s\n", (double)nq / best_lib * 1e-6);
     printf("queries_header_c %.3f Mq/s\n", (double)nq / best_hdr * 1e-6);
     printf("queries_ratio_device_to_libsvdag %.3f x\n", best_lib / best_gpu);
+    return 0;
+}
 
-    /* ---- colour decodes, every stream ---- */
-    for (uint32_t k = 0; k < info.attribute_stream_count; k++) {
-        svdag_attribute_stream_info si = {.struct_size = sizeof si};
-        if (svdag_reader_attribute_stream(r, k, &si)) continue;
-        svdag_gpu_stream st = {kind_of(si.color_codec), si.stream};
-        uint64_t n = si.element_count;
-        uint32_t ch = si.channel_count;
-        uint32_t *vals = malloc((size_t)n * ch * 4);
-        uint8_t *ref = malloc((size_t)n * si.element_size);
-        svdag_stream hs = svdag_stream_find(image.data, &dag, st.kind, st.param);
-        double bg = 1e30, bl = 1e30, bh = 1e30, bb = 1e30;
-        uint64_t *all = malloc((size_t)n * 8);
-        for (uint64_t i = 0; i < n; i++) all[i] = i;
-        for (int rep = 0; rep < repeat; rep++) {
-            double t = 0;
-            if (svdag_gpu_run_decode(gpu, buffer, st, 0, n, ch, vals, NULL, &t)) {
-                fprintf(stderr, "decode: %s\n", svdag_gpu_message(gpu));
-                return 4;
-            }
-            if (t < bg) bg = t;
-            /* A fresh reader each time: libsvdag keeps what it decoded. */
-            svdag_reader *fresh = NULL;
-            if (svdag_reader_open_memory(file, file_size, NULL, &fresh, &e)) return 3;
-            double t0 = now();
-            svdag_reader_attribute_range(fresh, si.stream, 0, n, ref, (size_t)n * si.element_size);
-            double t1 = now() - t0;
-            svdag_reader_close(fresh);
-            t0 = now();
-            svdag_reader_attribute_batch(r, si.stream, all, (size_t)n, ref,
-                                         (size_t)n * si.element_size);
-            double tb = now() - t0;
-            if (tb < bb) bb = tb;
-            if (t1 < bl) bl = t1;
-            t0 = now();
-            uint64_t acc = 0;
-            for (uint64_t i = 0; i < n; i++) acc += svdag_stream_decode(image.data, &hs, i).c[0];
-            sink = acc;
-            t1 = now() - t0;
-            if (t1 < bh) bh = t1;
-        }
-        size_t bad = 0;
-        for (uint64_t i = 0; i < n && si.channel_type == SVDAG_CHANNEL_U8; i++)
-            for (uint32_t c = 0; c < ch; c++)
-                if (vals[i * ch + c] != ref[i * ch + c]) bad++;
-        const char *name = kind_name(st.kind);
-        printf("decode_%s_elements %llu elements\n", name, (unsigned long long)n);
-        printf("decode_%s_wrong %zu channels\n", name, bad);
-        printf("decode_%s_device %.3f Melem/s\n", name, (double)n / bg * 1e-6);
-        printf("decode_%s_libsvdag_range %.3f Melem/s\n", name, (double)n / bl * 1e-6);
-        printf("decode_%s_libsvdag_batch %.3f Melem/s\n", name, (double)n / bb * 1e-6);
-        printf("decode_%s_header_c %.3f Melem/s\n", name, (double)n / bh * 1e-6);
-        printf("decode_%s_ratio_device_to_libsvdag %.3f x\n", name, bl / bg);
-        free(vals);
-        free(ref);
-        free(all);
-    }
-
-    /* ---- ray caster ---- */
-    svdag_gpu_camera cam;
-    gpu_orbit_camera(pi.depth, yaw, pitch, distance, 40, up, size, size, &cam);
-    double bg = 1e30;
-    for (int fr = 0; fr < frames; fr++) {
+/* One colour stream decoded whole: the device against libsvdag's range
+ * and batch calls and the C header decoder. */
+static int bench_decode_stream(const bench_scene *b, const bench_args *a, uint32_t k) {
+    svdag_attribute_stream_info si = {.struct_size = sizeof si};
+    if (svdag_reader_attribute_stream(b->reader, k, &si)) return 0;
+    svdag_gpu_stream st = {kind_of(si.color_codec), si.stream};
+    uint64_t n = si.element_count;
+    uint32_t ch = si.channel_count;
+    uint32_t *vals = malloc((size_t)n * ch * 4);
+    uint8_t *ref = malloc((size_t)n * si.element_size);
+    svdag_stream hs = svdag_stream_find(b->image.data, &b->dag, st.kind, st.param);
+    double bg = 1e30, bl = 1e30, bh = 1e30, bb = 1e30;
+    uint64_t *all = malloc((size_t)n * 8);
+    for (uint64_t i = 0; i < n; i++) all[i] = i;
+    for (int rep = 0; rep < a->repeat; rep++) {
         double t = 0;
-        if (svdag_gpu_render(gpu, buffer, 0, stream0, &cam, NULL, NULL, NULL, &t)) {
-            fprintf(stderr, "render: %s\n", svdag_gpu_message(gpu));
+        if (svdag_gpu_run_decode(b->gpu, b->buffer, st, 0, n, ch, vals, NULL, &t)) {
+            fprintf(stderr, "decode: %s\n", svdag_gpu_message(b->gpu));
+            return 4;
+        }
+        if (t < bg) bg = t;
+        /* A fresh reader each time: libsvdag keeps what it decoded. */
+        svdag_reader *fresh = NULL;
+        svdag_error e;
+        if (svdag_reader_open_memory(b->file, b->file_size, NULL, &fresh, &e)) return 3;
+        double t0 = now();
+        svdag_reader_attribute_range(fresh, si.stream, 0, n, ref, (size_t)n * si.element_size);
+        double t1 = now() - t0;
+        svdag_reader_close(fresh);
+        t0 = now();
+        svdag_reader_attribute_batch(b->reader, si.stream, all, (size_t)n, ref,
+                                     (size_t)n * si.element_size);
+        double tb = now() - t0;
+        if (tb < bb) bb = tb;
+        if (t1 < bl) bl = t1;
+        t0 = now();
+        uint64_t acc = 0;
+        for (uint64_t i = 0; i < n; i++) acc += svdag_stream_decode(b->image.data, &hs, i).c[0];
+        sink = acc;
+        t1 = now() - t0;
+        if (t1 < bh) bh = t1;
+    }
+    size_t bad = 0;
+    for (uint64_t i = 0; i < n && si.channel_type == SVDAG_CHANNEL_U8; i++)
+        for (uint32_t c = 0; c < ch; c++)
+            if (vals[i * ch + c] != ref[i * ch + c]) bad++;
+    const char *name = kind_name(st.kind);
+    printf("decode_%s_elements %llu elements\n", name, (unsigned long long)n);
+    printf("decode_%s_wrong %zu channels\n", name, bad);
+    printf("decode_%s_device %.3f Melem/s\n", name, (double)n / bg * 1e-6);
+    printf("decode_%s_libsvdag_range %.3f Melem/s\n", name, (double)n / bl * 1e-6);
+    printf("decode_%s_libsvdag_batch %.3f Melem/s\n", name, (double)n / bb * 1e-6);
+    printf("decode_%s_header_c %.3f Melem/s\n", name, (double)n / bh * 1e-6);
+    printf("decode_%s_ratio_device_to_libsvdag %.3f x\n", name, bl / bg);
+    free(vals);
+    free(ref);
+    free(all);
+    return 0;
+}
+
+/* The ray caster: frames on the device against the C header's per-pixel
+ * renderer on the same camera. */
+static int bench_render(const bench_scene *b, const bench_args *a, svdag_gpu_stream stream0) {
+    uint32_t size = a->size;
+    svdag_gpu_camera cam;
+    gpu_orbit_camera(b->part_info.depth, a->yaw, a->pitch, a->distance, 40, a->up, size, size,
+                     &cam);
+    double bg = 1e30;
+    for (int fr = 0; fr < a->frames; fr++) {
+        double t = 0;
+        if (svdag_gpu_render(b->gpu, b->buffer, 0, stream0, &cam, NULL, NULL, NULL, &t)) {
+            fprintf(stderr, "render: %s\n", svdag_gpu_message(b->gpu));
             return 4;
         }
         if (t < bg) bg = t;
@@ -309,15 +361,15 @@ int main(int argc, char **argv) {
     memcpy(c.light, cam.light, sizeof c.light);
     c.width = c.height = size;
     c.max_steps = cam.max_steps;
-    svdag_stream hs = svdag_stream_find(image.data, &dag, stream0.kind, 0);
+    svdag_stream hs = svdag_stream_find(b->image.data, &b->dag, stream0.kind, 0);
     double bh = 1e30;
     uint64_t steps = 0, hits = 0;
-    for (int fr = 0; fr < (frames < 2 ? frames : 2); fr++) {
+    for (int fr = 0; fr < (a->frames < 2 ? a->frames : 2); fr++) {
         double t0 = now();
         steps = hits = 0;
         for (uint32_t y = 0; y < size; y++)
             for (uint32_t x = 0; x < size; x++) {
-                svdag_pixel p = svdag_render_pixel(image.data, &dag, &part, &hs, &c, x, y);
+                svdag_pixel p = svdag_render_pixel(b->image.data, &b->dag, &b->part, &hs, &c, x, y);
                 steps += p.steps;
                 hits += p.hit;
             }
@@ -330,10 +382,28 @@ int main(int argc, char **argv) {
     printf("render_device %.1f ms/frame\n", bg * 1e3);
     printf("render_header_c %.1f ms/frame\n", bh * 1e3);
     printf("render_ratio_device_to_c %.3f x\n", bh / bg);
-    svdag_gpu_buffer_destroy(buffer);
-    svdag_gpu_destroy(gpu);
-    svdag_gpu_image_free(&image);
-    svdag_reader_close(r);
-    free(file);
+    return 0;
+}
+
+int main(int argc, char **argv) {
+    bench_args args;
+    int code = parse_args(argc, argv, &args);
+    if (code) return code;
+    bench_scene scene;
+    code = open_scene(args.path, &scene);
+    if (code) return code;
+    printf("device %s\n", svdag_gpu_device_name(scene.gpu));
+    printf("file_voxels %llu count\n", (unsigned long long)scene.info.voxel_count);
+    printf("file_depth %u levels\n", scene.info.depth);
+    svdag_attribute_stream_info s0 = {.struct_size = sizeof s0};
+    int have_stream = scene.info.attribute_stream_count > 0 &&
+                      svdag_reader_attribute_stream(scene.reader, 0, &s0) == SVDAG_OK;
+    svdag_gpu_stream stream0 = {have_stream ? kind_of(s0.color_codec) : 0, 0};
+    code = bench_queries(&scene, &args, stream0, &s0, have_stream);
+    for (uint32_t k = 0; !code && k < scene.info.attribute_stream_count; k++)
+        code = bench_decode_stream(&scene, &args, k);
+    if (!code) code = bench_render(&scene, &args, stream0);
+    if (code) return code;
+    close_scene(&scene);
     return 0;
 }
