@@ -13,7 +13,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     svdag_vox_options vo;
-    memset(&vo, 0, sizeof vo);
+    svdag_vox_options_init(&vo);
     vo.max_voxels = 1u << 18;
     vo.max_instances = 1u << 12;
     svdag_vox_scene *scene = NULL;

@@ -43,7 +43,11 @@ static int check_made_file(void) {
     size_t size = make_vox(data);
     svdag_vox_scene *scene = NULL;
     svdag_error error = {0};
-    svdag_result result = svdag_vox_load_memory(data, size, NULL, &scene, &error);
+    /* Options sized by this program's header (svdag_vox_options_init). */
+    svdag_vox_options options;
+    svdag_vox_options_init(&options);
+    options.max_voxels = 16;
+    svdag_result result = svdag_vox_load_memory(data, size, &options, &scene, &error);
     if (result != SVDAG_OK) { return consumer_report("svdag_vox_load_memory", result, &error); }
     int failed = scene->voxel_count != 3 || scene->has_palette_chunk;
     for (size_t i = 0; i < scene->voxel_count && !failed; ++i) {

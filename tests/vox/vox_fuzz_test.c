@@ -25,7 +25,7 @@ static unsigned long inputs_tried, inputs_loaded;
 
 static void check_one(const uint8_t *data, size_t size) {
     svdag_vox_options opts;
-    memset(&opts, 0, sizeof(opts));
+    svdag_vox_options_init(&opts);
     /* Small limits keep each case fast; mutated counts then hit the limits
      * instead of allocating. */
     opts.max_voxels = 1u << 20;

@@ -284,7 +284,7 @@ static void hidden_nodes_and_layers_are_skipped_by_default(void) {
     svdag_vox_scene_destroy(s);
 
     svdag_vox_options opts;
-    memset(&opts, 0, sizeof(opts));
+    svdag_vox_options_init(&opts);
     opts.include_hidden = 1;
     s = load(&buf, &opts, SVDAG_OK);
     if (s) {
@@ -700,6 +700,31 @@ static void scene_graph_errors_are_reported(void) {
     vt_buf_free(&buf);
 }
 
+/* svdag_vox_options grows as svdag.h's options do: an unsized struct is
+ * refused, a later header's larger struct is read when its extra bytes are
+ * zero and refused when it sets options this library lacks. */
+static void options_are_sized_by_the_caller(void) {
+    vt_buf buf = {0};
+    static const uint8_t one[] = {0, 0, 0, 1};
+    vt_begin_main(&buf, 150);
+    vt_put_model(&buf, 1, 1, 1, one, 1);
+    vt_end_main(&buf);
+    svdag_vox_options zeroed;
+    memset(&zeroed, 0, sizeof zeroed);
+    EXPECT_ERROR(&buf, &zeroed, SVDAG_ERR_INVALID_ARGUMENT, "struct_size");
+    struct {
+        svdag_vox_options options;
+        uint64_t later_option;
+    } grown;
+    memset(&grown, 0, sizeof grown);
+    svdag_vox_options_init(&grown.options);
+    grown.options.struct_size = (uint32_t)sizeof grown;
+    EXPECT_ERROR(&buf, &grown.options, SVDAG_OK, NULL);
+    grown.later_option = 1;
+    EXPECT_ERROR(&buf, &grown.options, SVDAG_ERR_UNSUPPORTED_FEATURE, "later version");
+    vt_buf_free(&buf);
+}
+
 static void limits_are_enforced(void) {
     vt_buf buf = {0};
     static const uint8_t four[] = {0, 0, 0, 1, 1, 0, 0, 1, 0, 1, 0, 1, 1, 1, 0, 1};
@@ -707,7 +732,7 @@ static void limits_are_enforced(void) {
     vt_put_model(&buf, 2, 2, 1, four, 4);
     vt_end_main(&buf);
     svdag_vox_options opts;
-    memset(&opts, 0, sizeof(opts));
+    svdag_vox_options_init(&opts);
     opts.max_voxels = 3;
     EXPECT_ERROR(&buf, &opts, SVDAG_ERR_LIMIT_EXCEEDED, "max_voxels");
     opts.max_voxels = 4;
@@ -729,7 +754,7 @@ static void limits_are_enforced(void) {
     }
     vt_put_shape(&buf, 1 + 3 * levels, 0);
     vt_end_main(&buf);
-    memset(&opts, 0, sizeof(opts));
+    svdag_vox_options_init(&opts);
     opts.max_instances = 1000;
     EXPECT_ERROR(&buf, &opts, SVDAG_ERR_LIMIT_EXCEEDED, "max_instances");
     /* With the default limits it still ends, by the instance or visit bound. */
@@ -785,7 +810,7 @@ static void load_file_reads_and_reports_io_errors(void) {
         if (s) CHECK_VOXEL(s, 1, 2, 3, 4);
         svdag_vox_scene_destroy(s);
         svdag_vox_options opts;
-        memset(&opts, 0, sizeof(opts));
+        svdag_vox_options_init(&opts);
         opts.max_file_size = 10;
         VT_CHECK_EQ_INT(svdag_vox_load_file(path, &opts, &s, &err_error), SVDAG_ERR_LIMIT_EXCEEDED);
         remove(path);
@@ -826,7 +851,7 @@ static void allocator_is_used_and_failures_are_clean(void) {
     put_hidden_scene(&buf);
     counting_allocator a = {0, 0, 0, -1};
     svdag_vox_options opts;
-    memset(&opts, 0, sizeof(opts));
+    svdag_vox_options_init(&opts);
     opts.allocator.alloc = counting_alloc;
     opts.allocator.free = counting_free;
     opts.allocator.user = &a;
@@ -873,6 +898,7 @@ int main(void) {
         {"chunk_errors_name_the_chunk_and_offset", chunk_errors_name_the_chunk_and_offset},
         {"scene_graph_errors_are_reported", scene_graph_errors_are_reported},
         {"limits_are_enforced", limits_are_enforced},
+        {"options_are_sized_by_the_caller", options_are_sized_by_the_caller},
         {"errors_fill_the_svdag_error", errors_fill_the_svdag_error},
         {"load_file_reads_and_reports_io_errors", load_file_reads_and_reports_io_errors},
         {"allocator_is_used_and_failures_are_clean", allocator_is_used_and_failures_are_clean},

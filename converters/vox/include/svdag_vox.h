@@ -39,6 +39,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "svdag.h"
 
@@ -62,8 +63,15 @@ extern "C" {
  * (svdag.h's svdag_allocator; realloc is not used). A zeroed allocator
  * means malloc/free; free receives the size that was allocated. */
 
-/* Valid when zero-initialised; zero means the default shown. */
+/* Growable, as svdag.h's options structs ("Growable structs"): struct_size
+ * is the caller's sizeof, set by svdag_vox_options_init, which also sets
+ * every other field to its default (zero, the default shown). A
+ * struct_size of 0 (a struct zeroed but not sized) fails with
+ * SVDAG_ERR_INVALID_ARGUMENT; a larger one than this library knows is
+ * accepted when its unknown trailing bytes are zero (else
+ * SVDAG_ERR_UNSUPPORTED_FEATURE). NULL options mean every default. */
 typedef struct svdag_vox_options {
+    uint32_t struct_size;
     svdag_allocator allocator;
     /* Bound on voxels placed by all instances together, counted before
      * overlaps are merged; checked before the output is allocated.
@@ -79,6 +87,12 @@ typedef struct svdag_vox_options {
     /* Non-zero: also place hidden nodes and nodes on hidden layers. */
     int include_hidden;
 } svdag_vox_options;
+
+/* Inline, so that struct_size is the size of the caller's header. */
+static inline void svdag_vox_options_init(svdag_vox_options *options) {
+    memset(options, 0, sizeof *options);
+    options->struct_size = (uint32_t)sizeof *options;
+}
 
 /* The flattened scene. Every field is read-only for the caller; release the
  * whole scene with svdag_vox_scene_destroy. Arrays hold voxel_count entries

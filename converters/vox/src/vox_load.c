@@ -20,6 +20,34 @@ static svdag_result finish(svdag_error *error, svdag_result r) {
     return r;
 }
 
+/* The caller's options sized by its header (svdag_vox.h): copied into
+ * *out, which holds every default when user is NULL. */
+static svdag_result options_in(const svdag_vox_options *user, svdag_vox_options *out) {
+    svdag_vox_options_init(out);
+    if (!user) return SVDAG_OK;
+    /* Options 1.0 are the whole struct of this header. */
+    if (user->struct_size < sizeof *out) return SVDAG_ERR_INVALID_ARGUMENT;
+    const uint8_t *bytes = (const uint8_t *)user;
+    for (size_t i = sizeof *out; i < user->struct_size; i++)
+        if (bytes[i]) return SVDAG_ERR_UNSUPPORTED_FEATURE;
+    memcpy(out, user, sizeof *out);
+    out->struct_size = (uint32_t)sizeof *out;
+    return SVDAG_OK;
+}
+
+/* The error of options_in, with its reason. */
+static svdag_result options_error(vox_context *ctx, svdag_result r, const char *function,
+                                  const svdag_vox_options *user) {
+    if (r == SVDAG_ERR_INVALID_ARGUMENT)
+        return vox_fail(ctx, r,
+                        "%s: svdag_vox_options.struct_size is %u, not set "
+                        "(svdag_vox_options_init)",
+                        function, (unsigned)user->struct_size);
+    return vox_fail(ctx, r,
+                    "%s: svdag_vox_options of a later version set options this library lacks",
+                    function);
+}
+
 static void resolve_limits(const svdag_vox_options *opts, vox_limits *out) {
     out->max_voxels = opts && opts->max_voxels ? opts->max_voxels : DEFAULT_MAX_VOXELS;
     if (out->max_voxels > HARD_MAX_VOXELS) out->max_voxels = HARD_MAX_VOXELS;
@@ -29,11 +57,17 @@ static void resolve_limits(const svdag_vox_options *opts, vox_limits *out) {
     out->include_hidden = opts ? opts->include_hidden : 0;
 }
 
-svdag_result svdag_vox_load_memory(const void *data, size_t size, const svdag_vox_options *opts,
-                                   svdag_vox_scene **out_scene, svdag_error *out_error) {
+svdag_result svdag_vox_load_memory(const void *data, size_t size,
+                                   const svdag_vox_options *user_opts, svdag_vox_scene **out_scene,
+                                   svdag_error *out_error) {
     vox_context ctx;
-    vox_context_init(&ctx, opts, out_error);
+    svdag_vox_options options;
+    svdag_result valid = options_in(user_opts, &options);
+    const svdag_vox_options *opts = &options;
+    vox_context_init(&ctx, valid == SVDAG_OK ? opts : NULL, out_error);
     if (out_scene) *out_scene = NULL;
+    if (valid != SVDAG_OK)
+        return finish(out_error, options_error(&ctx, valid, "svdag_vox_load_memory", user_opts));
     if (!out_scene || (!data && size > 0))
         return finish(out_error,
                       vox_fail(&ctx, SVDAG_ERR_INVALID_ARGUMENT,
@@ -64,11 +98,15 @@ svdag_result svdag_vox_load_file(const char *path, const svdag_vox_options *opts
     return finish(out_error, load_file(path, opts, out_scene, out_error));
 }
 
-static svdag_result load_file(const char *path, const svdag_vox_options *opts,
+static svdag_result load_file(const char *path, const svdag_vox_options *user_opts,
                               svdag_vox_scene **out_scene, svdag_error *out_error) {
     vox_context ctx;
-    vox_context_init(&ctx, opts, out_error);
+    svdag_vox_options options;
+    svdag_result valid = options_in(user_opts, &options);
+    const svdag_vox_options *opts = &options;
+    vox_context_init(&ctx, valid == SVDAG_OK ? opts : NULL, out_error);
     if (out_scene) *out_scene = NULL;
+    if (valid != SVDAG_OK) return options_error(&ctx, valid, "svdag_vox_load_file", user_opts);
     if (!path || !out_scene)
         return vox_fail(&ctx, SVDAG_ERR_INVALID_ARGUMENT,
                         "svdag_vox_load_file: path and out_scene must not be NULL");
