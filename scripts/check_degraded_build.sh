@@ -53,7 +53,7 @@ for prefix in mesh_ openvdb_ gpu. sg_ conformance.vulkan; do
 done
 
 # The tool and its command-line tests.
-cmake --build "$build" -j"$jobs" --target svdag_tool make_hostile_files >"$build/check_degraded.build.log" 2>&1 ||
+cmake --build "$build" -j"$jobs" --target svdag_tool make_hostile_files make_solid_cube cli_vox_dump >"$build/check_degraded.build.log" 2>&1 ||
     { tail -50 "$build/check_degraded.build.log"; fail "building the svdag tool without the optional parts failed"; }
 (cd "$build" && ctest --output-on-failure -j"$jobs" -R '^cli_')
 
@@ -72,7 +72,7 @@ for command in voxelize bake-sg fit-sg render-sg convert gpu; do
     grep -qE "^svdag $command: svdag was built without .+ \(install .+ and rebuild\)$" \
         "$work/$command.err" || fail "svdag $command says: $(cat "$work/$command.err")"
 done
-"$svdag" --help | grep -qE '^  convert +the OpenVDB converter: libopenvdb-dev' ||
+"$svdag" --help | grep -qE '^  the OpenVDB converter: convert \(libopenvdb-dev' ||
     fail "svdag --help does not list convert as not in this build"
 echo "check_degraded_build: configured with one warning per missing part, tool and CLI tests pass," \
     "commands of the parts left out exit 8"

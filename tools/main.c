@@ -99,9 +99,18 @@ static void print_help(FILE *out) {
           "  8  not built (the command's part was left out of this build)\n",
           out);
     if (absent_commands[0].name) {
+        /* One line per part, naming its commands: "  <part>: <commands>
+         * (<packages>)" (not indented like a command of this build). */
         fputs("\nnot in this build (install the packages and rebuild svdag):\n", out);
-        for (const absent_command *a = absent_commands; a->name; ++a)
-            fprintf(out, "  %-10s %s: %s\n", a->name, a->part, a->packages);
+        for (const absent_command *a = absent_commands; a->name; ++a) {
+            int first = a == absent_commands || strcmp(a[-1].part, a->part) != 0;
+            int last = !a[1].name || strcmp(a[1].part, a->part) != 0;
+            if (first)
+                fprintf(out, "  %s: %s", a->part, a->name);
+            else
+                fprintf(out, ", %s", a->name);
+            if (last) fprintf(out, " (%s)\n", a->packages);
+        }
     }
 }
 
