@@ -174,8 +174,9 @@ static int open_scene(const char *path, bench_scene *b) {
     b->part_info = (svdag_part_info){.struct_size = sizeof b->part_info};
     svdag_reader_part(b->reader, 0, &b->part_info);
     char message[512];
-    svdag_gpu_options go = {SVDAG_GPU_DEVICE_ANY, 0};
-    svdag_gpu_status gs = svdag_gpu_create(&go, &b->gpu, message, sizeof message);
+    svdag_gpu_options go;
+    svdag_gpu_options_init(&go);
+    svdag_result gs = svdag_gpu_create(&go, &b->gpu, message, sizeof message);
     if (gs) {
         fprintf(stderr, "no device: %s\n", message);
         return 5;

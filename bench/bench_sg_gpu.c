@@ -77,7 +77,8 @@ int main(int argc, char **argv) {
                               out_c + 4 * i);
     double c_seconds = now() - t0;
 
-    svdag_gpu_options o = {SVDAG_GPU_DEVICE_ANY, 0};
+    svdag_gpu_options o;
+    svdag_gpu_options_init(&o);
     char message[512];
     svdag_gpu *gpu = NULL;
     if (svdag_gpu_create(&o, &gpu, message, sizeof message)) {

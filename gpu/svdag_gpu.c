@@ -56,26 +56,12 @@ struct svdag_gpu_buffer {
     uint64_t address;
 };
 
-const char *svdag_gpu_status_string(svdag_gpu_status s) {
-    switch (s) {
-    case SVDAG_GPU_OK: return "ok";
-    case SVDAG_GPU_NO_DEVICE: return "no Vulkan device";
-    case SVDAG_GPU_NO_FEATURE: return "device lacks a required feature";
-    case SVDAG_GPU_NO_LAYER: return "validation layer not installed";
-    case SVDAG_GPU_VULKAN_ERROR: return "Vulkan error";
-    case SVDAG_GPU_OUT_OF_MEMORY: return "out of memory";
-    case SVDAG_GPU_TOO_LARGE: return "buffer too large for the device";
-    case SVDAG_GPU_INVALID: return "invalid image";
-    }
-    return "unknown";
-}
-
-static svdag_gpu_status fail(svdag_gpu *gpu, svdag_gpu_status s, const char *format, ...)
+static svdag_result fail(svdag_gpu *gpu, svdag_result s, const char *format, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
-static svdag_gpu_status fail(svdag_gpu *gpu, svdag_gpu_status s, const char *format, ...) {
+static svdag_result fail(svdag_gpu *gpu, svdag_result s, const char *format, ...) {
     va_list ap;
     va_start(ap, format);
     vsnprintf(gpu->message, sizeof gpu->message, format, ap);
@@ -151,15 +137,15 @@ static int device_rank(const VkPhysicalDeviceProperties *p) {
     }
 }
 
-static svdag_gpu_status make_pipeline(svdag_gpu *gpu, const uint32_t *code, size_t bytes,
-                                      VkPipeline *out) {
+static svdag_result make_pipeline(svdag_gpu *gpu, const uint32_t *code, size_t bytes,
+                                  VkPipeline *out) {
     VkShaderModuleCreateInfo mi = {.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
     mi.codeSize = bytes;
     mi.pCode = code;
     VkShaderModule module;
     VkResult vr = vkCreateShaderModule(gpu->device, &mi, NULL, &module);
     if (vr != VK_SUCCESS)
-        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkCreateShaderModule: %d", (int)vr);
+        return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkCreateShaderModule: %d", (int)vr);
     VkComputePipelineCreateInfo ci = {.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
     ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
     ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
@@ -169,15 +155,15 @@ static svdag_gpu_status make_pipeline(svdag_gpu *gpu, const uint32_t *code, size
     vr = vkCreateComputePipelines(gpu->device, VK_NULL_HANDLE, 1, &ci, NULL, out);
     vkDestroyShaderModule(gpu->device, module, NULL);
     if (vr != VK_SUCCESS)
-        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkCreateComputePipelines: %d", (int)vr);
-    return SVDAG_GPU_OK;
+        return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkCreateComputePipelines: %d", (int)vr);
+    return SVDAG_OK;
 }
 
-static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *o) {
+static svdag_result create_checked(svdag_gpu *gpu, const svdag_gpu_options *o) {
     char icd[1024];
     if (o->device == SVDAG_GPU_DEVICE_LAVAPIPE && !getenv("VK_DRIVER_FILES")) {
         if (!find_lavapipe_icd(icd, sizeof icd))
-            return fail(gpu, SVDAG_GPU_NO_DEVICE,
+            return fail(gpu, SVDAG_GPU_ERR_NO_DEVICE,
                         "no lavapipe driver found (lvp_icd*.json in /usr/share/vulkan/icd.d; "
                         "Debian package mesa-vulkan-drivers)");
         /* ENVIRONMENT.md: pin the loader, or a machine with a GPU picks that. */
@@ -186,7 +172,7 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     }
     const char *layer = "VK_LAYER_KHRONOS_validation";
     if (o->validation && !layer_present(layer))
-        return fail(gpu, SVDAG_GPU_NO_LAYER,
+        return fail(gpu, SVDAG_GPU_ERR_NO_LAYER,
                     "--validation: %s is not installed (Debian package vulkan-validationlayers)",
                     layer);
     VkApplicationInfo app = {.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO};
@@ -213,10 +199,10 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     VkResult vr = vkCreateInstance(&ii, NULL, &gpu->instance);
     const char *drivers = getenv("VK_DRIVER_FILES");
     if (vr == VK_ERROR_INCOMPATIBLE_DRIVER || vr == VK_ERROR_INITIALIZATION_FAILED)
-        return fail(gpu, SVDAG_GPU_NO_DEVICE,
+        return fail(gpu, SVDAG_GPU_ERR_NO_DEVICE,
                     "no Vulkan driver could be loaded (VK_DRIVER_FILES=%s)",
                     drivers ? drivers : "(unset)");
-    if (vr != VK_SUCCESS) return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkCreateInstance: %d", (int)vr);
+    if (vr != VK_SUCCESS) return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkCreateInstance: %d", (int)vr);
     if (o->validation) {
         PFN_vkCreateDebugUtilsMessengerEXT create =
             (PFN_vkCreateDebugUtilsMessengerEXT)vkGetInstanceProcAddr(
@@ -226,10 +212,10 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     uint32_t n = 0;
     vkEnumeratePhysicalDevices(gpu->instance, &n, NULL);
     if (n == 0)
-        return fail(gpu, SVDAG_GPU_NO_DEVICE, "no Vulkan device found (VK_DRIVER_FILES=%s)",
+        return fail(gpu, SVDAG_GPU_ERR_NO_DEVICE, "no Vulkan device found (VK_DRIVER_FILES=%s)",
                     drivers ? drivers : "(unset)");
     VkPhysicalDevice *devices = calloc(n, sizeof *devices);
-    if (!devices) return fail(gpu, SVDAG_GPU_OUT_OF_MEMORY, "no memory");
+    if (!devices) return fail(gpu, SVDAG_ERR_OUT_OF_MEMORY, "no memory");
     vkEnumeratePhysicalDevices(gpu->instance, &n, devices);
     int best = -1, best_rank = -1;
     for (uint32_t i = 0; i < n; i++) {
@@ -244,8 +230,8 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     }
     if (best < 0) {
         free(devices);
-        return fail(gpu, SVDAG_GPU_NO_DEVICE, "no lavapipe (llvmpipe) device among the %u found",
-                    n);
+        return fail(gpu, SVDAG_GPU_ERR_NO_DEVICE,
+                    "no lavapipe (llvmpipe) device among the %u found", n);
     }
     gpu->physical = devices[best];
     free(devices);
@@ -260,7 +246,7 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     vkGetPhysicalDeviceProperties2(gpu->physical, &p2);
     gpu->max_allocation = m3.maxMemoryAllocationSize;
     if (props.apiVersion < VK_API_VERSION_1_2)
-        return fail(gpu, SVDAG_GPU_NO_FEATURE, "%s supports Vulkan %u.%u; 1.2 is needed",
+        return fail(gpu, SVDAG_GPU_ERR_NO_FEATURE, "%s supports Vulkan %u.%u; 1.2 is needed",
                     gpu->device_name, VK_API_VERSION_MAJOR(props.apiVersion),
                     VK_API_VERSION_MINOR(props.apiVersion));
     VkPhysicalDeviceVulkan12Features f12 = {
@@ -269,19 +255,19 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     f2.pNext = &f12;
     vkGetPhysicalDeviceFeatures2(gpu->physical, &f2);
     if (!f2.features.shaderInt64 || !f12.bufferDeviceAddress)
-        return fail(gpu, SVDAG_GPU_NO_FEATURE, "%s lacks %s", gpu->device_name,
+        return fail(gpu, SVDAG_GPU_ERR_NO_FEATURE, "%s lacks %s", gpu->device_name,
                     !f2.features.shaderInt64 ? "shaderInt64" : "bufferDeviceAddress");
     uint32_t qn = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(gpu->physical, &qn, NULL);
     VkQueueFamilyProperties *qp = calloc(qn ? qn : 1, sizeof *qp);
-    if (!qp) return fail(gpu, SVDAG_GPU_OUT_OF_MEMORY, "no memory");
+    if (!qp) return fail(gpu, SVDAG_ERR_OUT_OF_MEMORY, "no memory");
     vkGetPhysicalDeviceQueueFamilyProperties(gpu->physical, &qn, qp);
     gpu->queue_family = UINT32_MAX;
     for (uint32_t i = 0; i < qn && gpu->queue_family == UINT32_MAX; i++)
         if (qp[i].queueFlags & VK_QUEUE_COMPUTE_BIT) gpu->queue_family = i;
     free(qp);
     if (gpu->queue_family == UINT32_MAX)
-        return fail(gpu, SVDAG_GPU_NO_FEATURE, "%s has no compute queue", gpu->device_name);
+        return fail(gpu, SVDAG_GPU_ERR_NO_FEATURE, "%s has no compute queue", gpu->device_name);
     float priority = 1.0f;
     VkDeviceQueueCreateInfo qi = {.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
     qi.queueFamilyIndex = gpu->queue_family;
@@ -299,36 +285,36 @@ static svdag_gpu_status create_checked(svdag_gpu *gpu, const svdag_gpu_options *
     di.queueCreateInfoCount = 1;
     di.pQueueCreateInfos = &qi;
     vr = vkCreateDevice(gpu->physical, &di, NULL, &gpu->device);
-    if (vr != VK_SUCCESS) return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkCreateDevice: %d", (int)vr);
+    if (vr != VK_SUCCESS) return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkCreateDevice: %d", (int)vr);
     vkGetDeviceQueue(gpu->device, gpu->queue_family, 0, &gpu->queue);
     vkGetPhysicalDeviceMemoryProperties(gpu->physical, &gpu->memory);
     VkCommandPoolCreateInfo pi = {.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     pi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
     pi.queueFamilyIndex = gpu->queue_family;
     if ((vr = vkCreateCommandPool(gpu->device, &pi, NULL, &gpu->pool)) != VK_SUCCESS)
-        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkCreateCommandPool: %d", (int)vr);
+        return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkCreateCommandPool: %d", (int)vr);
     VkCommandBufferAllocateInfo ai = {.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
     ai.commandPool = gpu->pool;
     ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
     ai.commandBufferCount = 1;
     if ((vr = vkAllocateCommandBuffers(gpu->device, &ai, &gpu->cmd)) != VK_SUCCESS)
-        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkAllocateCommandBuffers: %d", (int)vr);
+        return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkAllocateCommandBuffers: %d", (int)vr);
     VkFenceCreateInfo fi = {.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
     if ((vr = vkCreateFence(gpu->device, &fi, NULL, &gpu->fence)) != VK_SUCCESS)
-        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkCreateFence: %d", (int)vr);
+        return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkCreateFence: %d", (int)vr);
     VkPushConstantRange range = {VK_SHADER_STAGE_COMPUTE_BIT, 0, PUSH_CONSTANT_BYTES};
     VkPipelineLayoutCreateInfo li = {.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
     li.pushConstantRangeCount = 1;
     li.pPushConstantRanges = &range;
     if ((vr = vkCreatePipelineLayout(gpu->device, &li, NULL, &gpu->layout)) != VK_SUCCESS)
-        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkCreatePipelineLayout: %d", (int)vr);
-    return SVDAG_GPU_OK;
+        return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkCreatePipelineLayout: %d", (int)vr);
+    return SVDAG_OK;
 }
 
 /* Pipelines are compiled on first use: lavapipe spends a few hundred
  * milliseconds on each, and most runs need one. */
-static svdag_gpu_status pipeline(svdag_gpu *gpu, int which) {
-    if (gpu->pipelines[which]) return SVDAG_GPU_OK;
+static svdag_result pipeline(svdag_gpu *gpu, int which) {
+    if (gpu->pipelines[which]) return SVDAG_OK;
     switch (which) {
     case PIPELINE_QUERY:
         return make_pipeline(gpu, svdag_query_comp, sizeof svdag_query_comp,
@@ -342,24 +328,47 @@ static svdag_gpu_status pipeline(svdag_gpu *gpu, int which) {
     }
 }
 
-svdag_gpu_status svdag_gpu_create(const svdag_gpu_options *options, svdag_gpu **out_gpu,
-                                  char *message, size_t message_size) {
+/* The caller's options sized by its header (svdag_gpu.h), copied into *out,
+ * which holds every default when user is NULL. */
+static svdag_result options_in(const svdag_gpu_options *user, svdag_gpu_options *out) {
+    svdag_gpu_options_init(out);
+    if (!user) return SVDAG_OK;
+    /* Options 1.0 are the whole struct of this header. */
+    if (user->struct_size < sizeof *out) return SVDAG_ERR_INVALID_ARGUMENT;
+    const uint8_t *bytes = (const uint8_t *)user;
+    for (size_t i = sizeof *out; i < user->struct_size; i++)
+        if (bytes[i]) return SVDAG_ERR_UNSUPPORTED_FEATURE;
+    memcpy(out, user, sizeof *out);
+    out->struct_size = (uint32_t)sizeof *out;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_gpu_create(const svdag_gpu_options *options, svdag_gpu **out_gpu, char *message,
+                              size_t message_size) {
     *out_gpu = NULL;
-    svdag_gpu_options zero;
-    memset(&zero, 0, sizeof zero);
+    svdag_gpu_options checked;
+    svdag_result valid = options_in(options, &checked);
+    if (valid != SVDAG_OK) {
+        if (message && message_size)
+            snprintf(message, message_size, "%s",
+                     valid == SVDAG_ERR_INVALID_ARGUMENT
+                         ? "svdag_gpu_options.struct_size not set (svdag_gpu_options_init)"
+                         : "svdag_gpu_options of a later version set options this runner lacks");
+        return valid;
+    }
     svdag_gpu *gpu = calloc(1, sizeof *gpu);
     if (!gpu) {
         if (message && message_size) snprintf(message, message_size, "no memory");
-        return SVDAG_GPU_OUT_OF_MEMORY;
+        return SVDAG_ERR_OUT_OF_MEMORY;
     }
-    svdag_gpu_status s = create_checked(gpu, options ? options : &zero);
+    svdag_result s = create_checked(gpu, &checked);
     if (s) {
         if (message && message_size) snprintf(message, message_size, "%s", gpu->message);
         svdag_gpu_destroy(gpu);
         return s;
     }
     *out_gpu = gpu;
-    return SVDAG_GPU_OK;
+    return SVDAG_OK;
 }
 
 void svdag_gpu_destroy(svdag_gpu *gpu) {
@@ -398,16 +407,16 @@ static int memory_type(const svdag_gpu *gpu, uint32_t bits, VkMemoryPropertyFlag
     return -1;
 }
 
-svdag_gpu_status svdag_gpu_buffer_create(svdag_gpu *gpu, uint64_t size, svdag_gpu_buffer **out) {
+svdag_result svdag_gpu_buffer_create(svdag_gpu *gpu, uint64_t size, svdag_gpu_buffer **out) {
     *out = NULL;
     if (size == 0) size = 4;
     size = (size + 3u) & ~(uint64_t)3u;
     if (gpu->max_allocation && size > gpu->max_allocation)
-        return fail(gpu, SVDAG_GPU_TOO_LARGE,
+        return fail(gpu, SVDAG_GPU_ERR_TOO_LARGE,
                     "a buffer of %llu bytes exceeds the device's %llu-byte allocation limit",
                     (unsigned long long)size, (unsigned long long)gpu->max_allocation);
     svdag_gpu_buffer *b = calloc(1, sizeof *b);
-    if (!b) return fail(gpu, SVDAG_GPU_OUT_OF_MEMORY, "no memory");
+    if (!b) return fail(gpu, SVDAG_ERR_OUT_OF_MEMORY, "no memory");
     b->gpu = gpu;
     b->size = size;
     VkBufferCreateInfo bi = {.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
@@ -420,8 +429,8 @@ svdag_gpu_status svdag_gpu_buffer_create(svdag_gpu *gpu, uint64_t size, svdag_gp
         free(b);
         return fail(gpu,
                     vr == VK_ERROR_OUT_OF_HOST_MEMORY || vr == VK_ERROR_OUT_OF_DEVICE_MEMORY
-                        ? SVDAG_GPU_OUT_OF_MEMORY
-                        : SVDAG_GPU_VULKAN_ERROR,
+                        ? SVDAG_ERR_OUT_OF_MEMORY
+                        : SVDAG_GPU_ERR_VULKAN,
                     "vkCreateBuffer(%llu bytes): %d", (unsigned long long)size, (int)vr);
     }
     VkMemoryRequirements req;
@@ -439,7 +448,7 @@ svdag_gpu_status svdag_gpu_buffer_create(svdag_gpu *gpu, uint64_t size, svdag_gp
                         VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
     if (type < 0) {
         svdag_gpu_buffer_destroy(b);
-        return fail(gpu, SVDAG_GPU_NO_FEATURE, "no host-visible coherent memory type");
+        return fail(gpu, SVDAG_GPU_ERR_NO_FEATURE, "no host-visible coherent memory type");
     }
     VkMemoryAllocateFlagsInfo flags = {.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
     flags.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
@@ -450,19 +459,19 @@ svdag_gpu_status svdag_gpu_buffer_create(svdag_gpu *gpu, uint64_t size, svdag_gp
     vr = vkAllocateMemory(gpu->device, &mi, NULL, &b->memory);
     if (vr != VK_SUCCESS) {
         svdag_gpu_buffer_destroy(b);
-        return fail(gpu, SVDAG_GPU_OUT_OF_MEMORY, "vkAllocateMemory(%llu bytes): %d",
+        return fail(gpu, SVDAG_ERR_OUT_OF_MEMORY, "vkAllocateMemory(%llu bytes): %d",
                     (unsigned long long)req.size, (int)vr);
     }
     if ((vr = vkBindBufferMemory(gpu->device, b->buffer, b->memory, 0)) != VK_SUCCESS ||
         (vr = vkMapMemory(gpu->device, b->memory, 0, VK_WHOLE_SIZE, 0, &b->mapped)) != VK_SUCCESS) {
         svdag_gpu_buffer_destroy(b);
-        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "binding or mapping a buffer: %d", (int)vr);
+        return fail(gpu, SVDAG_GPU_ERR_VULKAN, "binding or mapping a buffer: %d", (int)vr);
     }
     VkBufferDeviceAddressInfo ai = {.sType = VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO};
     ai.buffer = b->buffer;
     b->address = vkGetBufferDeviceAddress(gpu->device, &ai);
     *out = b;
-    return SVDAG_GPU_OK;
+    return SVDAG_OK;
 }
 
 void *svdag_gpu_buffer_map(svdag_gpu_buffer *b) { return b->mapped; }
@@ -477,12 +486,12 @@ void svdag_gpu_buffer_destroy(svdag_gpu_buffer *b) {
     free(b);
 }
 
-svdag_gpu_status svdag_gpu_upload(svdag_gpu *gpu, const void *data, uint64_t size,
-                                  svdag_gpu_buffer **out) {
-    svdag_gpu_status s = svdag_gpu_buffer_create(gpu, size, out);
+svdag_result svdag_gpu_upload(svdag_gpu *gpu, const void *data, uint64_t size,
+                              svdag_gpu_buffer **out) {
+    svdag_result s = svdag_gpu_buffer_create(gpu, size, out);
     if (s) return s;
     memcpy((*out)->mapped, data, (size_t)size);
-    return SVDAG_GPU_OK;
+    return SVDAG_OK;
 }
 
 /* ---- dispatch --------------------------------------------------------- */
@@ -490,15 +499,15 @@ svdag_gpu_status svdag_gpu_upload(svdag_gpu *gpu, const void *data, uint64_t siz
 /* Records and runs one dispatch (x groups by y) of a pipeline and waits
  * for it; the barrier makes the shader's writes visible to the mapped
  * memory. */
-static svdag_gpu_status dispatch_pipeline(svdag_gpu *gpu, VkPipeline pipe, const void *push,
-                                          uint32_t push_size, uint32_t groups_x, uint32_t groups_y,
-                                          double *seconds) {
+static svdag_result dispatch_pipeline(svdag_gpu *gpu, VkPipeline pipe, const void *push,
+                                      uint32_t push_size, uint32_t groups_x, uint32_t groups_y,
+                                      double *seconds) {
     VkCommandBufferBeginInfo bi = {.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     vkResetCommandBuffer(gpu->cmd, 0);
     VkResult vr = vkBeginCommandBuffer(gpu->cmd, &bi);
     if (vr != VK_SUCCESS)
-        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkBeginCommandBuffer: %d", (int)vr);
+        return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkBeginCommandBuffer: %d", (int)vr);
     vkCmdBindPipeline(gpu->cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipe);
     vkCmdPushConstants(gpu->cmd, gpu->layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, push_size, push);
     vkCmdDispatch(gpu->cmd, groups_x, groups_y, 1);
@@ -508,23 +517,23 @@ static svdag_gpu_status dispatch_pipeline(svdag_gpu *gpu, VkPipeline pipe, const
     vkCmdPipelineBarrier(gpu->cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT,
                          0, 1, &mb, 0, NULL, 0, NULL);
     if ((vr = vkEndCommandBuffer(gpu->cmd)) != VK_SUCCESS)
-        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkEndCommandBuffer: %d", (int)vr);
+        return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkEndCommandBuffer: %d", (int)vr);
     VkSubmitInfo si = {.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO};
     si.commandBufferCount = 1;
     si.pCommandBuffers = &gpu->cmd;
     vkResetFences(gpu->device, 1, &gpu->fence);
     double t0 = now_seconds();
     if ((vr = vkQueueSubmit(gpu->queue, 1, &si, gpu->fence)) != VK_SUCCESS)
-        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkQueueSubmit: %d", (int)vr);
+        return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkQueueSubmit: %d", (int)vr);
     if ((vr = vkWaitForFences(gpu->device, 1, &gpu->fence, VK_TRUE, UINT64_MAX)) != VK_SUCCESS)
-        return fail(gpu, SVDAG_GPU_VULKAN_ERROR, "vkWaitForFences: %d", (int)vr);
+        return fail(gpu, SVDAG_GPU_ERR_VULKAN, "vkWaitForFences: %d", (int)vr);
     if (seconds) *seconds += now_seconds() - t0;
-    return SVDAG_GPU_OK;
+    return SVDAG_OK;
 }
 
-static svdag_gpu_status dispatch(svdag_gpu *gpu, int which, const void *push, uint32_t push_size,
-                                 uint32_t groups_x, uint32_t groups_y, double *seconds) {
-    svdag_gpu_status ps = pipeline(gpu, which);
+static svdag_result dispatch(svdag_gpu *gpu, int which, const void *push, uint32_t push_size,
+                             uint32_t groups_x, uint32_t groups_y, double *seconds) {
+    svdag_result ps = pipeline(gpu, which);
     if (ps) return ps;
     return dispatch_pipeline(gpu, gpu->pipelines[which], push, push_size, groups_x, groups_y,
                              seconds);
@@ -537,32 +546,33 @@ struct svdag_gpu_program {
     VkPipeline pipeline;
 };
 
-svdag_gpu_status svdag_gpu_program_create(svdag_gpu *gpu, const uint32_t *spirv, size_t bytes,
-                                          svdag_gpu_program **out) {
+svdag_result svdag_gpu_program_create(svdag_gpu *gpu, const uint32_t *spirv, size_t bytes,
+                                      svdag_gpu_program **out) {
     *out = NULL;
     if (!spirv || bytes == 0 || bytes % 4 != 0)
-        return fail(gpu, SVDAG_GPU_INVALID, "SPIR-V code must be a non-empty multiple of 4 bytes");
+        return fail(gpu, SVDAG_GPU_ERR_INVALID_IMAGE,
+                    "SPIR-V code must be a non-empty multiple of 4 bytes");
     svdag_gpu_program *p = calloc(1, sizeof *p);
-    if (!p) return fail(gpu, SVDAG_GPU_OUT_OF_MEMORY, "no memory");
+    if (!p) return fail(gpu, SVDAG_ERR_OUT_OF_MEMORY, "no memory");
     p->gpu = gpu;
-    svdag_gpu_status s = make_pipeline(gpu, spirv, bytes, &p->pipeline);
+    svdag_result s = make_pipeline(gpu, spirv, bytes, &p->pipeline);
     if (s) {
         free(p);
         return s;
     }
     *out = p;
-    return SVDAG_GPU_OK;
+    return SVDAG_OK;
 }
 
-svdag_gpu_status svdag_gpu_program_dispatch(svdag_gpu_program *p, const void *push,
-                                            uint32_t push_size, uint32_t groups_x,
-                                            uint32_t groups_y, double *out_seconds) {
+svdag_result svdag_gpu_program_dispatch(svdag_gpu_program *p, const void *push, uint32_t push_size,
+                                        uint32_t groups_x, uint32_t groups_y, double *out_seconds) {
     if (push_size > PUSH_CONSTANT_BYTES || push_size % 4 != 0)
-        return fail(p->gpu, SVDAG_GPU_INVALID, "push constants: at most %d bytes, a multiple of 4",
-                    PUSH_CONSTANT_BYTES);
+        return fail(p->gpu, SVDAG_GPU_ERR_INVALID_IMAGE,
+                    "push constants: at most %d bytes, a multiple of 4", PUSH_CONSTANT_BYTES);
     if (groups_x == 0 || groups_y == 0 || groups_x > p->gpu->max_groups_x ||
         groups_y > p->gpu->max_groups_x)
-        return fail(p->gpu, SVDAG_GPU_INVALID, "group count outside 1..%u", p->gpu->max_groups_x);
+        return fail(p->gpu, SVDAG_GPU_ERR_INVALID_IMAGE, "group count outside 1..%u",
+                    p->gpu->max_groups_x);
     return dispatch_pipeline(p->gpu, p->pipeline, push, push_size, groups_x, groups_y, out_seconds);
 }
 
@@ -590,16 +600,15 @@ _Static_assert(sizeof(svdag_dag) == 688 && sizeof(svdag_stream) == 56 && sizeof(
 _Static_assert(offsetof(gpu_context, stream) == 688 && offsetof(gpu_context, part) == 744,
                "std430 offsets of the shaders' Context block");
 
-static svdag_gpu_status make_context(svdag_gpu *gpu, const svdag_gpu_buffer *image,
-                                     svdag_gpu_stream stream, uint32_t part,
-                                     svdag_gpu_buffer **out) {
+static svdag_result make_context(svdag_gpu *gpu, const svdag_gpu_buffer *image,
+                                 svdag_gpu_stream stream, uint32_t part, svdag_gpu_buffer **out) {
     gpu_context c;
     memset(&c, 0, sizeof c);
     const unsigned char *bytes = image->mapped;
     c.dag = svdag_dag_load(bytes);
     if (c.dag.status != SVDAG_DEC_OK)
-        return fail(gpu, SVDAG_GPU_INVALID, "the decoder cannot read this image (status %u)",
-                    c.dag.status);
+        return fail(gpu, SVDAG_GPU_ERR_INVALID_IMAGE,
+                    "the decoder cannot read this image (status %u)", c.dag.status);
     c.stream = svdag_stream_find(bytes, &c.dag, stream.kind, stream.param);
     c.part = svdag_part_load(bytes, &c.dag, part);
     return svdag_gpu_upload(gpu, &c, sizeof c, out);
@@ -622,31 +631,31 @@ typedef struct batch_push {
 } batch_push;
 
 /* Splits count items into dispatches of at most max_groups_x groups. */
-static svdag_gpu_status run_batches(svdag_gpu *gpu, int which, batch_push *push, uint64_t count,
-                                    double *seconds) {
+static svdag_result run_batches(svdag_gpu *gpu, int which, batch_push *push, uint64_t count,
+                                double *seconds) {
     uint64_t per = (uint64_t)gpu->max_groups_x * LOCAL_SIZE;
     uint64_t base = push->first;
     for (uint64_t done = 0; done < count;) {
         uint64_t n = count - done < per ? count - done : per;
         push->first = base + done;
         push->count = n;
-        svdag_gpu_status s = dispatch(gpu, which, push, sizeof *push,
-                                      (uint32_t)((n + LOCAL_SIZE - 1) / LOCAL_SIZE), 1, seconds);
+        svdag_result s = dispatch(gpu, which, push, sizeof *push,
+                                  (uint32_t)((n + LOCAL_SIZE - 1) / LOCAL_SIZE), 1, seconds);
         if (s) return s;
         done += n;
     }
-    return SVDAG_GPU_OK;
+    return SVDAG_OK;
 }
 
-svdag_gpu_status svdag_gpu_run_queries(svdag_gpu *gpu, const svdag_gpu_buffer *image,
-                                       svdag_gpu_stream stream, const svdag_gpu_query *queries,
-                                       size_t count, svdag_gpu_query_result *out, double *seconds) {
+svdag_result svdag_gpu_run_queries(svdag_gpu *gpu, const svdag_gpu_buffer *image,
+                                   svdag_gpu_stream stream, const svdag_gpu_query *queries,
+                                   size_t count, svdag_gpu_query_result *out, double *seconds) {
     _Static_assert(sizeof(svdag_gpu_query_result) == 104, "std430 layout of the query shader");
     _Static_assert(sizeof(svdag_gpu_query) == 16, "std430 layout of the query shader");
     if (seconds) *seconds = 0;
-    if (count == 0) return SVDAG_GPU_OK;
+    if (count == 0) return SVDAG_OK;
     svdag_gpu_buffer *in = NULL, *res = NULL, *ctx = NULL;
-    svdag_gpu_status s = make_context(gpu, image, stream, 0, &ctx);
+    svdag_result s = make_context(gpu, image, stream, 0, &ctx);
     if (!s) s = svdag_gpu_upload(gpu, queries, (uint64_t)count * sizeof *queries, &in);
     if (!s) s = svdag_gpu_buffer_create(gpu, (uint64_t)count * sizeof *out, &res);
     if (!s) {
@@ -670,16 +679,16 @@ svdag_gpu_status svdag_gpu_run_queries(svdag_gpu *gpu, const svdag_gpu_buffer *i
     return s;
 }
 
-svdag_gpu_status svdag_gpu_run_decode(svdag_gpu *gpu, const svdag_gpu_buffer *image,
-                                      svdag_gpu_stream stream, uint64_t first, uint64_t count,
-                                      uint32_t channels, uint32_t *out_channels, uint32_t *out_ok,
-                                      double *seconds) {
+svdag_result svdag_gpu_run_decode(svdag_gpu *gpu, const svdag_gpu_buffer *image,
+                                  svdag_gpu_stream stream, uint64_t first, uint64_t count,
+                                  uint32_t channels, uint32_t *out_channels, uint32_t *out_ok,
+                                  double *seconds) {
     if (seconds) *seconds = 0;
-    if (count == 0) return SVDAG_GPU_OK;
+    if (count == 0) return SVDAG_OK;
     if (channels < 1 || channels > 16)
-        return fail(gpu, SVDAG_GPU_INVALID, "1 to 16 channels per element");
+        return fail(gpu, SVDAG_GPU_ERR_INVALID_IMAGE, "1 to 16 channels per element");
     svdag_gpu_buffer *res = NULL, *ctx = NULL;
-    svdag_gpu_status s = make_context(gpu, image, stream, 0, &ctx);
+    svdag_result s = make_context(gpu, image, stream, 0, &ctx);
     /* channels words an element, then the ok flags after all of them. */
     if (!s) s = svdag_gpu_buffer_create(gpu, count * 4u * (channels + 1u), &res);
     if (!s) {
@@ -713,16 +722,16 @@ typedef struct render_push {
     uint32_t part, stream_kind, stream_param;
 } render_push;
 
-svdag_gpu_status svdag_gpu_render(svdag_gpu *gpu, const svdag_gpu_buffer *image, uint32_t part,
-                                  svdag_gpu_stream stream, const svdag_gpu_camera *cam,
-                                  float *out_rgba32f, uint8_t *out_rgba8, uint64_t *out_index,
-                                  double *seconds) {
+svdag_result svdag_gpu_render(svdag_gpu *gpu, const svdag_gpu_buffer *image, uint32_t part,
+                              svdag_gpu_stream stream, const svdag_gpu_camera *cam,
+                              float *out_rgba32f, uint8_t *out_rgba8, uint64_t *out_index,
+                              double *seconds) {
     _Static_assert(sizeof(render_push) <= PUSH_CONSTANT_BYTES, "push constant limit");
     if (seconds) *seconds = 0;
     uint64_t pixels = (uint64_t)cam->width * cam->height;
-    if (pixels == 0) return SVDAG_GPU_OK;
+    if (pixels == 0) return SVDAG_OK;
     svdag_gpu_buffer *res = NULL, *ctx = NULL;
-    svdag_gpu_status s = make_context(gpu, image, stream, part, &ctx);
+    svdag_result s = make_context(gpu, image, stream, part, &ctx);
     if (!s) s = svdag_gpu_buffer_create(gpu, pixels * (16u + 4u + 8u), &res);
     if (s) {
         svdag_gpu_buffer_destroy(ctx);

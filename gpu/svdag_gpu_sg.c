@@ -30,19 +30,19 @@ typedef struct sg_push {
 
 _Static_assert(sizeof(svdag_gpu_sg_query) == 32, "the shader's SgQuery is 32 bytes");
 
-svdag_gpu_status svdag_gpu_sg_create(svdag_gpu *gpu, svdag_gpu_sg **out) {
+svdag_result svdag_gpu_sg_create(svdag_gpu *gpu, svdag_gpu_sg **out) {
     *out = NULL;
     svdag_gpu_sg *sg = calloc(1, sizeof *sg);
-    if (!sg) return SVDAG_GPU_OUT_OF_MEMORY;
+    if (!sg) return SVDAG_ERR_OUT_OF_MEMORY;
     sg->gpu = gpu;
-    svdag_gpu_status s =
+    svdag_result s =
         svdag_gpu_program_create(gpu, svdag_sg_eval_comp, sizeof svdag_sg_eval_comp, &sg->program);
     if (s) {
         free(sg);
         return s;
     }
     *out = sg;
-    return SVDAG_GPU_OK;
+    return SVDAG_OK;
 }
 
 void svdag_gpu_sg_destroy(svdag_gpu_sg *sg) {
@@ -51,13 +51,13 @@ void svdag_gpu_sg_destroy(svdag_gpu_sg *sg) {
     free(sg);
 }
 
-svdag_gpu_status svdag_gpu_sg_run(svdag_gpu_sg *sg, const svdag_gpu_buffer *elements,
-                                  uint32_t stride, uint32_t lobe_count, uint32_t encoding,
-                                  uint32_t mode, const svdag_gpu_sg_query *queries, size_t count,
-                                  float *out, double *out_seconds) {
-    if (count == 0) return SVDAG_GPU_OK;
+svdag_result svdag_gpu_sg_run(svdag_gpu_sg *sg, const svdag_gpu_buffer *elements, uint32_t stride,
+                              uint32_t lobe_count, uint32_t encoding, uint32_t mode,
+                              const svdag_gpu_sg_query *queries, size_t count, float *out,
+                              double *out_seconds) {
+    if (count == 0) return SVDAG_OK;
     svdag_gpu_buffer *q = NULL, *r = NULL;
-    svdag_gpu_status s = svdag_gpu_upload(sg->gpu, queries, (uint64_t)count * sizeof *queries, &q);
+    svdag_result s = svdag_gpu_upload(sg->gpu, queries, (uint64_t)count * sizeof *queries, &q);
     if (!s) s = svdag_gpu_buffer_create(sg->gpu, (uint64_t)count * 16, &r);
     uint64_t per = (uint64_t)svdag_gpu_max_groups_x(sg->gpu) * SG_LOCAL_SIZE;
     for (uint64_t done = 0; !s && done < count;) {

@@ -25,15 +25,15 @@ typedef struct svdag_gpu_sg_query {
 
 typedef struct svdag_gpu_sg svdag_gpu_sg;
 
-svdag_gpu_status svdag_gpu_sg_create(svdag_gpu *gpu, svdag_gpu_sg **out_sg);
+svdag_result svdag_gpu_sg_create(svdag_gpu *gpu, svdag_gpu_sg **out_sg);
 void svdag_gpu_sg_destroy(svdag_gpu_sg *sg);
 
 /* Evaluates count queries over the elements in `elements` (stride bytes
  * each, lobe_count lobes of `encoding`); out receives 4 floats a query
  * (r, g, b, 0). *out_seconds (may be NULL): time of the dispatches. */
-svdag_gpu_status svdag_gpu_sg_run(svdag_gpu_sg *sg, const svdag_gpu_buffer *elements,
-                                  uint32_t stride, uint32_t lobe_count, uint32_t encoding,
-                                  uint32_t mode, const svdag_gpu_sg_query *queries, size_t count,
-                                  float *out, double *out_seconds);
+svdag_result svdag_gpu_sg_run(svdag_gpu_sg *sg, const svdag_gpu_buffer *elements, uint32_t stride,
+                              uint32_t lobe_count, uint32_t encoding, uint32_t mode,
+                              const svdag_gpu_sg_query *queries, size_t count, float *out,
+                              double *out_seconds);
 
 #endif

@@ -72,8 +72,9 @@
 
 #define CMD "gpu"
 
-static int gpu_exit(svdag_gpu_status s) {
-    if (s == SVDAG_GPU_NO_DEVICE || s == SVDAG_GPU_NO_FEATURE || s == SVDAG_GPU_NO_LAYER)
+static int gpu_exit(svdag_result s) {
+    if (s == SVDAG_GPU_ERR_NO_DEVICE || s == SVDAG_GPU_ERR_NO_FEATURE ||
+        s == SVDAG_GPU_ERR_NO_LAYER)
         return CLI_EXIT_UNSUPPORTED;
     return CLI_EXIT_RUNTIME;
 }
@@ -106,9 +107,9 @@ static int device_option(int argc, char **argv, int *i, svdag_gpu_options *o) {
 
 static int open_gpu(const svdag_gpu_options *o, svdag_gpu **out) {
     char message[512];
-    svdag_gpu_status s = svdag_gpu_create(o, out, message, sizeof message);
+    svdag_result s = svdag_gpu_create(o, out, message, sizeof message);
     if (s) {
-        cli_error(CMD, NULL, "%s: %s", svdag_gpu_status_string(s), message);
+        cli_error(CMD, NULL, "%s: %s", svdag_result_string(s), message);
         return gpu_exit(s);
     }
     return 0;
@@ -195,7 +196,7 @@ static void unload(loaded *l) {
 
 static int gpu_info(int argc, char **argv) {
     svdag_gpu_options o;
-    memset(&o, 0, sizeof o);
+    svdag_gpu_options_init(&o);
     int json = 0;
     for (int i = 2; i < argc; i++) {
         int r = device_option(argc, argv, &i, &o);
@@ -225,7 +226,7 @@ static int gpu_info(int argc, char **argv) {
 
 static int gpu_decode(int argc, char **argv) {
     svdag_gpu_options o;
-    memset(&o, 0, sizeof o);
+    svdag_gpu_options_init(&o);
     const char *pos[2];
     int npos = 0;
     svdag_gpu_stream stream = {SVDAG_DEC_STREAM_RAW, 0};
@@ -302,13 +303,13 @@ static int gpu_decode(int argc, char **argv) {
     svdag_gpu_buffer *buffer = NULL;
     uint32_t *values = malloc((size_t)(count ? count : 1) * channels * 4);
     double seconds = 0;
-    svdag_gpu_status gs = values ? svdag_gpu_upload(gpu, l.image.data, l.image.size, &buffer)
-                                 : SVDAG_GPU_OUT_OF_MEMORY;
+    svdag_result gs = values ? svdag_gpu_upload(gpu, l.image.data, l.image.size, &buffer)
+                             : SVDAG_ERR_OUT_OF_MEMORY;
     if (!gs)
         gs = svdag_gpu_run_decode(gpu, buffer, stream, first, count, channels, values, NULL,
                                   &seconds);
     if (gs) {
-        cli_error(CMD, pos[0], "%s: %s", svdag_gpu_status_string(gs), svdag_gpu_message(gpu));
+        cli_error(CMD, pos[0], "%s: %s", svdag_result_string(gs), svdag_gpu_message(gpu));
         status = gpu_exit(gs);
     }
     FILE *out = NULL;
@@ -426,7 +427,7 @@ static void render_cpu(const loaded *l, uint32_t part_index, svdag_gpu_stream st
 
 static int gpu_render(int argc, char **argv) {
     svdag_gpu_options o;
-    memset(&o, 0, sizeof o);
+    svdag_gpu_options_init(&o);
     const char *pos[2];
     int npos = 0, cpu = 0, have_stream = 0, have_up = 0;
     const char *exr = NULL;
@@ -538,14 +539,14 @@ static int gpu_render(int argc, char **argv) {
     } else if (!(status = open_gpu(&o, &gpu))) {
         device = svdag_gpu_device_name(gpu);
         svdag_gpu_buffer *buffer = NULL;
-        svdag_gpu_status gs = svdag_gpu_upload(gpu, l.image.data, l.image.size, &buffer);
+        svdag_result gs = svdag_gpu_upload(gpu, l.image.data, l.image.size, &buffer);
         for (uint32_t f = 0; f < frames && !gs; f++) {
             double t = 0;
             gs = svdag_gpu_render(gpu, buffer, part, stream, &cam, rgba32f, rgba8, NULL, &t);
             total += t;
         }
         if (gs) {
-            cli_error(CMD, pos[0], "%s: %s", svdag_gpu_status_string(gs), svdag_gpu_message(gpu));
+            cli_error(CMD, pos[0], "%s: %s", svdag_result_string(gs), svdag_gpu_message(gpu));
             status = gpu_exit(gs);
         }
         svdag_gpu_buffer_destroy(buffer);

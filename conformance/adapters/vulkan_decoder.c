@@ -463,12 +463,12 @@ static int flush(protocol *p) {
         status = -1;
     }
     if (!status && !p->gpu) {
-        svdag_gpu_status gs = svdag_gpu_create(p->options, &p->gpu, p->message, sizeof p->message);
+        svdag_result gs = svdag_gpu_create(p->options, &p->gpu, p->message, sizeof p->message);
         if (gs)
-            status =
-                gs == SVDAG_GPU_NO_DEVICE || gs == SVDAG_GPU_NO_FEATURE || gs == SVDAG_GPU_NO_LAYER
-                    ? -5
-                    : -1;
+            status = gs == SVDAG_GPU_ERR_NO_DEVICE || gs == SVDAG_GPU_ERR_NO_FEATURE ||
+                             gs == SVDAG_GPU_ERR_NO_LAYER
+                         ? -5
+                         : -1;
     }
     if (!status && svdag_gpu_image_build(p->reader, p->file, p->reader_bytes, &image, &e)) {
         snprintf(p->message, sizeof p->message, "building the decoder image: %s", e.message);
@@ -634,10 +634,10 @@ static int answer_queries(const svdag_gpu_options *options, const char *file_pat
 static int print_profiles(const svdag_gpu_options *options) {
     char message[512];
     svdag_gpu *gpu = NULL;
-    svdag_gpu_status s = svdag_gpu_create(options, &gpu, message, sizeof message);
+    svdag_result s = svdag_gpu_create(options, &gpu, message, sizeof message);
     if (s) {
-        fprintf(stderr, "vulkan_decoder: no usable Vulkan device: %s: %s\n",
-                svdag_gpu_status_string(s), message);
+        fprintf(stderr, "vulkan_decoder: no usable Vulkan device: %s: %s\n", svdag_result_string(s),
+                message);
         return 77;
     }
     svdag_gpu_destroy(gpu);
@@ -648,7 +648,7 @@ static int print_profiles(const svdag_gpu_options *options) {
 
 int main(int argc, char **argv) {
     svdag_gpu_options o;
-    memset(&o, 0, sizeof o);
+    svdag_gpu_options_init(&o);
     const char *pos[3];
     int npos = 0, profiles = 0;
     for (int i = 1; i < argc; i++) {

@@ -17,23 +17,23 @@ static int query(svdag_gpu *gpu, const void *data, size_t size) {
     svdag_reader_close(reader);
     if (result != SVDAG_OK) { return consumer_report("svdag_gpu_image_build", result, &error); }
     svdag_gpu_buffer *buffer = NULL;
-    svdag_gpu_status status = svdag_gpu_upload(gpu, image.data, image.size, &buffer);
+    svdag_result status = svdag_gpu_upload(gpu, image.data, image.size, &buffer);
     int failed = 0;
-    if (status == SVDAG_GPU_OK) {
+    if (status == SVDAG_OK) {
         const uint32_t level = SVDAG_GPU_LEVEL_VOXEL << 24;
         const svdag_gpu_query queries[2] = {{1, 2, 3, level}, {7, 7, 7, level}};
         svdag_gpu_query_result results[2];
         svdag_gpu_stream no_stream = {0, 0};
         status = svdag_gpu_run_queries(gpu, buffer, no_stream, queries, 2, results, NULL);
-        if (status == SVDAG_GPU_OK &&
+        if (status == SVDAG_OK &&
             (!(results[0].flags & SVDAG_GPU_FOUND) || (results[1].flags & SVDAG_GPU_FOUND))) {
             fprintf(stderr, "the GPU found (1,2,3): %u, (7,7,7): %u\n",
                     results[0].flags & SVDAG_GPU_FOUND, results[1].flags & SVDAG_GPU_FOUND);
             failed = 1;
         }
     }
-    if (status != SVDAG_GPU_OK) {
-        fprintf(stderr, "GPU: %s: %s\n", svdag_gpu_status_string(status), svdag_gpu_message(gpu));
+    if (status != SVDAG_OK) {
+        fprintf(stderr, "GPU: %s: %s\n", svdag_result_string(status), svdag_gpu_message(gpu));
         failed = 1;
     }
     svdag_gpu_buffer_destroy(buffer);
@@ -42,16 +42,18 @@ static int query(svdag_gpu *gpu, const void *data, size_t size) {
 }
 
 int main(void) {
-    svdag_gpu_options options = {SVDAG_GPU_DEVICE_LAVAPIPE, 0};
+    svdag_gpu_options options;
+    svdag_gpu_options_init(&options);
+    options.device = SVDAG_GPU_DEVICE_LAVAPIPE;
     svdag_gpu *gpu = NULL;
     char message[512] = "";
-    svdag_gpu_status status = svdag_gpu_create(&options, &gpu, message, sizeof message);
-    if (status == SVDAG_GPU_NO_DEVICE) {
+    svdag_result status = svdag_gpu_create(&options, &gpu, message, sizeof message);
+    if (status == SVDAG_GPU_ERR_NO_DEVICE) {
         printf("svdag gpu consumer: skipped, no Vulkan device (%s)\n", message);
         return 0;
     }
-    if (status != SVDAG_GPU_OK) {
-        fprintf(stderr, "svdag_gpu_create: %s: %s\n", svdag_gpu_status_string(status), message);
+    if (status != SVDAG_OK) {
+        fprintf(stderr, "svdag_gpu_create: %s: %s\n", svdag_result_string(status), message);
         return 1;
     }
     svdag_builder *builder = NULL;

@@ -51,7 +51,7 @@ svdag_gpu_test(test_vulkan)
 target_link_libraries(test_vulkan PRIVATE svdag_gpu_output svdag_vox)
 foreach(case vulkan_queries_match_libsvdag_in_every_mode vulkan_decodes_every_codec_like_libsvdag
              vulkan_matches_libsvdag_on_shared_vox_files vulkan_render_matches_the_c_ray_caster
-             vulkan_reads_a_section_beyond_128_mib)
+             vulkan_reads_a_section_beyond_128_mib vulkan_options_are_sized_by_the_caller)
   add_test(NAME gpu.${case} COMMAND test_vulkan ${case})
   set_tests_properties(gpu.${case} PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${svdag_gpu_test_env}")
 endforeach()

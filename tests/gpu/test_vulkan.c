@@ -38,8 +38,8 @@ static int gpu_file_open(gpu_file *f, const void *data, size_t size) {
     CHECK_RESULT(svdag_reader_open_memory(data, size, NULL, &f->reader, &e), SVDAG_OK);
     if (!f->reader) return 0;
     CHECK_RESULT(svdag_gpu_image_build(f->reader, data, size, &f->image, &e), SVDAG_OK);
-    svdag_gpu_status s = svdag_gpu_upload(gpu, f->image.data, f->image.size, &f->buffer);
-    CHECK(s == SVDAG_GPU_OK);
+    svdag_result s = svdag_gpu_upload(gpu, f->image.data, f->image.size, &f->buffer);
+    CHECK(s == SVDAG_OK);
     f->info.struct_size = sizeof f->info;
     f->stream_info.struct_size = sizeof f->stream_info;
     svdag_reader_info(f->reader, &f->info);
@@ -47,7 +47,7 @@ static int gpu_file_open(gpu_file *f, const void *data, size_t size) {
         svdag_reader_attribute_stream(f->reader, 0, &f->stream_info);
         f->stream = stream_of(&f->stream_info);
     }
-    return s == SVDAG_GPU_OK;
+    return s == SVDAG_OK;
 }
 
 static void gpu_file_close(gpu_file *f) {
@@ -68,7 +68,7 @@ static void report(const char *what, const svdag_gpu_query *q, const char *detai
 /* Runs the queries on the device and checks each against libsvdag. */
 static void run_and_compare(gpu_file *f, const svdag_gpu_query *qs, size_t n) {
     svdag_gpu_query_result *rs = malloc((n ? n : 1) * sizeof *rs);
-    CHECK(svdag_gpu_run_queries(gpu, f->buffer, f->stream, qs, n, rs, NULL) == SVDAG_GPU_OK);
+    CHECK(svdag_gpu_run_queries(gpu, f->buffer, f->stream, qs, n, rs, NULL) == SVDAG_OK);
     int counters = f->info.counters != SVDAG_COUNTERS_NONE;
     uint8_t element[64];
     for (size_t i = 0; i < n; i++) {
@@ -180,7 +180,7 @@ static size_t check_decode(gpu_file *f) {
     uint32_t *ok = malloc((size_t)(n + 1) * 4);
     /* One past the end must come back as absent [ATTR-001]. */
     CHECK(svdag_gpu_run_decode(gpu, f->buffer, f->stream, 0, n + 1, ch, values, ok, NULL) ==
-          SVDAG_GPU_OK);
+          SVDAG_OK);
     uint8_t *all = malloc((size_t)(n ? n : 1) * f->stream_info.element_size);
     CHECK_RESULT(svdag_reader_attribute_range(f->reader, f->stream_info.stream, 0, n, all,
                                               (size_t)n * f->stream_info.element_size),
@@ -410,7 +410,7 @@ static void vulkan_render_matches_the_c_ray_caster(void) {
     float *rgbaf = malloc((size_t)w * h * 16);
     uint64_t *index = malloc((size_t)w * h * 8);
     CHECK(svdag_gpu_render(gpu, f.buffer, 0, f.stream, &cam, rgbaf, rgba8, index, NULL) ==
-          SVDAG_GPU_OK);
+          SVDAG_OK);
     svdag_dag dag = svdag_dag_load(f.image.data);
     svdag_part part = svdag_part_load(f.image.data, &dag, 0);
     svdag_stream s = svdag_stream_find(f.image.data, &dag, f.stream.kind, f.stream.param);
@@ -453,6 +453,35 @@ static void vulkan_render_matches_the_c_ray_caster(void) {
 /* A raw stream of 16 f32 channels over 2.2 M voxels is a 141 MB section:
  * beyond one storage-buffer binding on lavapipe (128 MiB), so it only
  * decodes right if the shaders address it as a whole (device addresses). */
+/* svdag_gpu_options grows as svdag.h's options do: an unsized struct is
+ * refused before any device is touched, a later header's larger struct is
+ * read when its extra bytes are zero and refused when it sets options this
+ * runner lacks. */
+static void vulkan_options_are_sized_by_the_caller(void) {
+    char message[512] = "";
+    svdag_gpu *other = (svdag_gpu *)message; /* must be overwritten */
+    svdag_gpu_options zeroed;
+    memset(&zeroed, 0, sizeof zeroed);
+    CHECK(svdag_gpu_create(&zeroed, &other, message, sizeof message) == SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK(other == NULL);
+    CHECK(strstr(message, "struct_size") != NULL);
+    struct {
+        svdag_gpu_options options;
+        uint64_t later_option;
+    } grown;
+    memset(&grown, 0, sizeof grown);
+    svdag_gpu_options_init(&grown.options);
+    grown.options.struct_size = (uint32_t)sizeof grown;
+    grown.later_option = 1;
+    CHECK(svdag_gpu_create(&grown.options, &other, message, sizeof message) ==
+          SVDAG_GPU_ERR_NO_FEATURE);
+    CHECK(other == NULL);
+    grown.later_option = 0;
+    grown.options.validation = 1;
+    CHECK(svdag_gpu_create(&grown.options, &other, message, sizeof message) == SVDAG_OK);
+    svdag_gpu_destroy(other);
+}
+
 static void vulkan_reads_a_section_beyond_128_mib(void) {
     const size_t n = 2200000;
     svdag_builder_options o = {.struct_size = sizeof o};
@@ -501,7 +530,7 @@ static void vulkan_reads_a_section_beyond_128_mib(void) {
     uint64_t first = n - 100000, count = 100000;
     uint32_t *values = malloc(count * 16 * 4);
     CHECK(svdag_gpu_run_decode(gpu, f.buffer, f.stream, first, count, 16, values, NULL, NULL) ==
-          SVDAG_GPU_OK);
+          SVDAG_OK);
     long long bad = 0;
     for (uint64_t i = 0; i < count; i++)
         for (int c = 0; c < 16; c++) {
@@ -535,6 +564,7 @@ int main(int argc, char **argv) {
          vulkan_matches_libsvdag_on_shared_vox_files},
         {"vulkan_render_matches_the_c_ray_caster", vulkan_render_matches_the_c_ray_caster},
         {"vulkan_reads_a_section_beyond_128_mib", vulkan_reads_a_section_beyond_128_mib},
+        {"vulkan_options_are_sized_by_the_caller", vulkan_options_are_sized_by_the_caller},
     };
     if (argc > 1 && !strcmp(argv[1], "vulkan_matches_libsvdag_on_shared_vox_files")) {
         DIR *dir = opendir(SVDAG_SHARED_DATA "/vox");
@@ -544,15 +574,17 @@ int main(int argc, char **argv) {
         }
         closedir(dir);
     }
-    svdag_gpu_options o = {SVDAG_GPU_DEVICE_ANY, 1};
+    svdag_gpu_options o;
+    svdag_gpu_options_init(&o);
+    o.validation = 1;
     char message[512];
-    svdag_gpu_status s = svdag_gpu_create(&o, &gpu, message, sizeof message);
-    if (s == SVDAG_GPU_NO_DEVICE) {
+    svdag_result s = svdag_gpu_create(&o, &gpu, message, sizeof message);
+    if (s == SVDAG_GPU_ERR_NO_DEVICE) {
         printf("SKIP: %s\n", message);
         return 77;
     }
     if (s) {
-        fprintf(stderr, "svdag_gpu_create: %s: %s\n", svdag_gpu_status_string(s), message);
+        fprintf(stderr, "svdag_gpu_create: %s: %s\n", svdag_result_string(s), message);
         return 1;
     }
     int status = test_main(argc, argv, tests, sizeof tests / sizeof *tests);

@@ -37,8 +37,7 @@ static void run_encoding(svdag_gpu_sg *sg, uint32_t encoding, uint32_t mode) {
         for (uint32_t e = 0; e < ELEMENTS; e++)
             sg_test_element(&state, encoding, k, elements + (size_t)e * stride);
         svdag_gpu_buffer *buffer = NULL;
-        CHECK(svdag_gpu_upload(gpu, elements, (uint64_t)ELEMENTS * stride, &buffer) ==
-              SVDAG_GPU_OK);
+        CHECK(svdag_gpu_upload(gpu, elements, (uint64_t)ELEMENTS * stride, &buffer) == SVDAG_OK);
         svdag_gpu_sg_query *q = calloc(QUERIES, sizeof *q);
         float *out = calloc(QUERIES, 4 * sizeof *out);
         for (uint32_t i = 0; i < QUERIES; i++) {
@@ -47,7 +46,7 @@ static void run_encoding(svdag_gpu_sg *sg, uint32_t encoding, uint32_t mode) {
             for (int c = 0; c < 3; c++) q[i].environment[c] = (float)(4 * sg_test_uniform(&state));
         }
         CHECK(svdag_gpu_sg_run(sg, buffer, stride, k, encoding, mode, q, QUERIES, out, NULL) ==
-              SVDAG_GPU_OK);
+              SVDAG_OK);
         double worst = 0;
         for (uint32_t i = 0; i < QUERIES; i++) {
             const uint8_t *element = elements + (size_t)q[i].element * stride;
@@ -83,7 +82,7 @@ static void run_encoding(svdag_gpu_sg *sg, uint32_t encoding, uint32_t mode) {
 
 static void glsl_evaluation_matches_c_for_every_encoding(void) {
     svdag_gpu_sg *sg = NULL;
-    CHECK(svdag_gpu_sg_create(gpu, &sg) == SVDAG_GPU_OK);
+    CHECK(svdag_gpu_sg_create(gpu, &sg) == SVDAG_OK);
     if (!sg) return;
     run_encoding(sg, SVDAG_SG_ENCODING_RGB8, SVDAG_GPU_SG_EVAL);
     run_encoding(sg, SVDAG_SG_ENCODING_RGB12, SVDAG_GPU_SG_EVAL);
@@ -93,7 +92,7 @@ static void glsl_evaluation_matches_c_for_every_encoding(void) {
 
 static void glsl_environment_term_matches_c(void) {
     svdag_gpu_sg *sg = NULL;
-    CHECK(svdag_gpu_sg_create(gpu, &sg) == SVDAG_GPU_OK);
+    CHECK(svdag_gpu_sg_create(gpu, &sg) == SVDAG_OK);
     if (!sg) return;
     run_encoding(sg, SVDAG_SG_ENCODING_MONO8, SVDAG_GPU_SG_ENV_TERM);
     svdag_gpu_sg_destroy(sg);
@@ -105,15 +104,17 @@ int main(int argc, char **argv) {
          glsl_evaluation_matches_c_for_every_encoding},
         {"glsl_environment_term_matches_c", glsl_environment_term_matches_c},
     };
-    svdag_gpu_options o = {SVDAG_GPU_DEVICE_ANY, 1};
+    svdag_gpu_options o;
+    svdag_gpu_options_init(&o);
+    o.validation = 1;
     char message[512];
-    svdag_gpu_status s = svdag_gpu_create(&o, &gpu, message, sizeof message);
-    if (s == SVDAG_GPU_NO_DEVICE) {
+    svdag_result s = svdag_gpu_create(&o, &gpu, message, sizeof message);
+    if (s == SVDAG_GPU_ERR_NO_DEVICE) {
         printf("SKIP: %s\n", message);
         return 77;
     }
     if (s) {
-        fprintf(stderr, "svdag_gpu_create: %s: %s\n", svdag_gpu_status_string(s), message);
+        fprintf(stderr, "svdag_gpu_create: %s: %s\n", svdag_result_string(s), message);
         return 1;
     }
     int status = test_main(argc, argv, tests, sizeof tests / sizeof *tests);
