@@ -4,7 +4,6 @@
 if(NOT TARGET svdag_gpu)
   return()
 endif()
-find_package(Threads REQUIRED)
 
 function(svdag_gpu_test name)
   add_executable(${name} ${name}.c ${ARGN})
@@ -52,7 +51,7 @@ svdag_gpu_test(test_vulkan)
 target_link_libraries(test_vulkan PRIVATE svdag_gpu_output svdag_vox)
 foreach(case vulkan_queries_match_libsvdag_in_every_mode vulkan_decodes_every_codec_like_libsvdag
              vulkan_matches_libsvdag_on_shared_vox_files vulkan_render_matches_the_c_ray_caster
-             vulkan_reads_a_section_beyond_128_mib)
+             vulkan_reads_a_section_beyond_128_mib vulkan_options_are_sized_by_the_caller)
   add_test(NAME gpu.${case} COMMAND test_vulkan ${case})
   set_tests_properties(gpu.${case} PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${svdag_gpu_test_env}")
 endforeach()
@@ -64,7 +63,6 @@ if(TARGET svdag_tool)
 endif()
 
 # The GLSL usage documented in shaders/README.md compiles.
-find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 find_program(SVDAG_GPU_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(SVDAG_GPU_TEST_PYTHON)
   add_test(NAME gpu.readme_glsl_examples_compile
