@@ -45,8 +45,8 @@
  * an option this library cannot honour), and an info struct gets those
  * bytes zeroed. Options pointers may be NULL wherever an options struct is
  * taken: NULL means every default. The structs without struct_size
- * (svdag_allocator, svdag_attribute_format, svdag_error, svdag_node_ref,
- * svdag_issue's fixed part) are frozen value types: they never change.
+ * (svdag_allocator, svdag_attribute_format, svdag_error, svdag_node_ref)
+ * are frozen value types: they never change.
  *
  * Versions. SVDAG_VERSION_* is the version of this library (SOVERSION =
  * major). The file format has its own version, SVDAG_FORMAT_VERSION_*: the
@@ -331,7 +331,8 @@ typedef struct svdag_color_encode_options {
      * (struct_size kept). The caller sets struct_size in every element to
      * sizeof(svdag_color_report), the size the elements are apart
      * (SVDAG_ERR_INVALID_ARGUMENT otherwise). The array must live until
-     * that call returns. */
+     * the call that fills it returns: a builder keeps the pointer from
+     * svdag_builder_create to svdag_builder_write_*. */
     svdag_color_report *report;
     uint32_t report_count;
 } svdag_color_encode_options;

@@ -100,7 +100,9 @@ static svdag_result open_chunks(svdag_reader *r, reader_stream *st, uint32_t ind
                               (unsigned long long)c, (unsigned long long)first,
                               (unsigned long long)count, (unsigned long long)next_element);
         uint64_t aligned = (end + 7) & ~(uint64_t)7;
-        if (offset != aligned || stored > s->decoded_length - offset)
+        /* `aligned` may lie past a section that ends off an 8-byte
+         * boundary: bound the offset before subtracting it. */
+        if (offset != aligned || offset > s->decoded_length || stored > s->decoded_length - offset)
             return svdag_fail(e, SVDAG_ERR_MALFORMED, "CHK-003", at + SVDAG_CHUNK_OFFSET,
                               "chunk %llu at %llu (+%llu bytes): expected at %llu inside the "
                               "section",

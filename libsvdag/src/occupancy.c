@@ -16,6 +16,7 @@
  * search: a node's face neighbours are its siblings or children of its
  * parent's face neighbours, so they are carried down level by level. */
 #include "occupancy.h"
+#include <pthread.h>
 
 void occ_tree_init(occ_tree *t, const svdag_allocator *a, uint32_t depth, uint32_t part_count,
                    const occ_part *parts) {
@@ -137,10 +138,9 @@ static inline uint32_t level_class(const occ_tree *t, uint32_t L) {
  * computed once per node into node_ctx[c]; the rest comes from
  * partial_ctx[c][bits so far]. */
 static uint8_t partial_ctx[8][128];
-static bool partial_ctx_ready;
+static pthread_once_t partial_ctx_once = PTHREAD_ONCE_INIT;
 
-static void partial_ctx_init(void) {
-    if (partial_ctx_ready) return; /* idempotent: racing threads write the same bytes */
+static void partial_ctx_fill(void) {
     for (uint32_t c = 0; c < 8; c++)
         for (uint32_t partial = 0; partial < 128; partial++) {
             uint32_t A = 0, set = svdag_popcount32(partial & ((1u << c) - 1u));
@@ -150,8 +150,11 @@ static void partial_ctx_init(void) {
             }
             partial_ctx[c][partial] = (uint8_t)(A << 5 | (set > 3 ? 3 : set));
         }
-    partial_ctx_ready = true;
 }
+
+/* Readers and writers of coded geometry may start on several threads at
+ * once: a plain flag would let one see the flag before the table. */
+static void partial_ctx_init(void) { pthread_once(&partial_ctx_once, partial_ctx_fill); }
 
 static inline void node_contexts(const occ_tree *t, const uint8_t *mk, uint64_t i, uint32_t lc,
                                  uint32_t out[8]) {

@@ -358,11 +358,16 @@ static svdag_result validate_checked(const svdag_reader *r, svdag_error *out_err
     for (uint32_t i = 0; i < r->section_count; i++) {
         const reader_section *rs = &r->sections[i];
         const svdag_section_info *s = &rs->info;
+        /* A lazy decode on another thread frees a zstd section's stored
+         * copy once it has the decoded bytes: hash under its lock. */
+        pthread_mutex_lock(&((svdag_reader *)r)->lazy_lock);
         const uint8_t *stored = r->base                                    ? r->base + s->offset
                                 : rs->stored                               ? rs->stored
                                 : s->codec == SVDAG_CODEC_NONE && rs->data ? rs->data
                                                                            : NULL;
-        if (stored && svdag_xxh64(stored, (size_t)s->stored_length) != s->checksum)
+        bool mismatch = stored && svdag_xxh64(stored, (size_t)s->stored_length) != s->checksum;
+        pthread_mutex_unlock(&((svdag_reader *)r)->lazy_lock);
+        if (mismatch)
             return svdag_fail(out_error, SVDAG_ERR_CHECKSUM, "DIR-005", s->offset,
                               "section %u (%s) checksum mismatch", i, s->type_name);
     }

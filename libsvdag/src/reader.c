@@ -816,7 +816,10 @@ svdag_result svdag_reader_info(const svdag_reader *r, svdag_info *out_info) {
     out.section_count = r->section_count;
     out.attribute_stream_count = r->stream_count;
     out.required_features = r->required_features;
+    /* Lazy decodes on other threads change it under their lock. */
+    pthread_mutex_lock(&((svdag_reader *)r)->lazy_lock);
     out.memory_used = r->memory_used;
+    pthread_mutex_unlock(&((svdag_reader *)r)->lazy_lock);
     svdag_struct_out(out_info, &out, sizeof out);
     return SVDAG_OK;
 }
@@ -829,7 +832,10 @@ svdag_result svdag_reader_section(const svdag_reader *r, uint32_t index,
     if (index >= r->section_count) return SVDAG_ERR_NOT_FOUND;
     svdag_section_info out = r->sections[index].info;
     out.struct_size = sizeof out;
-    out.decoded = r->sections[index].data != NULL;
+    /* The state is published after the data (release): read it first. */
+    int state = atomic_load_explicit(&r->sections[index].state, memory_order_acquire);
+    out.decoded =
+        state != SECTION_DEFERRED && state != SECTION_FAILED && r->sections[index].data != NULL;
     svdag_struct_out(out_section, &out, sizeof out);
     return SVDAG_OK;
 }

@@ -85,6 +85,11 @@ static svdag_result stream_zstd_section(svdag_reader *r, file_source *f, uint32_
         /* Decode into rs->owned directly, without a window buffer of zstd's
          * own (an optional parameter: without it zstd keeps a window). */
         (void)ZSTD_DCtx_setParameter(f->zstd, ZSTD_d_experimentalParam2, 1);
+        /* Any window the frame declares [DIR-003], as the one-shot decode
+         * of open_memory takes it: the output buffer is the section's own,
+         * so no window buffer is allocated for it. */
+        (void)ZSTD_DCtx_setParameter(f->zstd, ZSTD_d_windowLogMax,
+                                     ZSTD_dParam_getBounds(ZSTD_d_windowLogMax).upperBound);
     }
     ZSTD_DCtx_reset(f->zstd, ZSTD_reset_session_only);
     XXH64_state_t hash;
@@ -126,13 +131,38 @@ static svdag_result stream_zstd_section(svdag_reader *r, file_source *f, uint32_
     return svdag_interpret_section(r, index, e);
 }
 
+/* A section this library does not know [DIR-004], [DIR-006]: skipped, but
+ * its stored bytes kept, so that a re-encode copies it byte for byte as it
+ * does from a memory or mapped reader, and svdag_reader_validate checks
+ * it. Its size is bounded by the file's; one the memory limits cannot
+ * hold is only skipped. */
+static svdag_result keep_unknown_section(svdag_reader *r, file_source *f, uint32_t index,
+                                         svdag_error *e) {
+    reader_section *rs = &r->sections[index];
+    size_t n = (size_t)rs->info.stored_length;
+    rs->processed = 1;
+    if (n == 0 || !reader_reserve_memory(r, n)) return SVDAG_OK;
+    uint8_t *bytes = svdag_alloc(&r->allocator, n);
+    svdag_result res =
+        bytes ? read_at(f, rs->info.offset, bytes, n, e)
+              : svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
+    if (res) {
+        svdag_free(&r->allocator, bytes, n);
+        r->memory_used -= n;
+        return res;
+    }
+    rs->stored_owned = bytes;
+    rs->stored_owned_size = n;
+    rs->stored_reserved = n;
+    rs->stored = bytes;
+    return SVDAG_OK;
+}
+
 static svdag_result load_section(svdag_reader *r, file_source *f, uint32_t index, svdag_error *e) {
     reader_section *rs = &r->sections[index];
     const svdag_section_info *s = &rs->info;
-    if (!svdag_section_type_known(s->type) || s->codec > SVDAG_CODEC_ZSTD) {
-        rs->processed = 1; /* [DIR-004], [DIR-006]: skipped, not read */
-        return SVDAG_OK;
-    }
+    if (!svdag_section_type_known(s->type) || s->codec > SVDAG_CODEC_ZSTD)
+        return keep_unknown_section(r, f, index, e);
     bool deferred = svdag_section_deferrable(r, rs);
     if (s->codec == SVDAG_CODEC_ZSTD && !deferred) {
         rs->processed = 1;

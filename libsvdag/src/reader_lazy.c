@@ -97,7 +97,6 @@ static svdag_result decode_deferred(svdag_reader *r, uint32_t index) {
     svdag_error e;
     svdag_error_reset(&e);
     svdag_result res = SVDAG_OK;
-    uint64_t memory_before = r->memory_used;
     /* A chunked stream's entries live in the index section before it
      * [CHK-001]: that one first. */
     bool coded = rs->info.type == SVDAG_SECTION_COLOR_LEGACY_IB ||
@@ -116,6 +115,9 @@ static svdag_result decode_deferred(svdag_reader *r, uint32_t index) {
             res = e.result;
         }
     }
+    /* Taken after the chunk index: that one stays decoded (and counted)
+     * when this section runs out of memory and is undone. */
+    uint64_t memory_before = r->memory_used;
     /* The stored bytes are ours (a copy) or the source's; decoding a zstd
      * section replaces them by the decoded bytes, a raw one keeps them. */
     if (!res) res = svdag_error_finish(&e, svdag_decode_section(r, index, rs->stored, 0, &e));

@@ -35,6 +35,8 @@ static void free_parts(part_list *l) {
     svdag_free(l->a, l->p, l->capacity * sizeof *l->p);
 }
 
+static svdag_result compress_part(part_list *l, out_part *p, int zstd_level);
+
 /* Takes ownership of b's bytes as an uncompressed (or, when asked and
  * smaller, zstd) section. */
 static svdag_result add_buffer(part_list *l, uint32_t type, uint32_t param, codec_buffer *b,
@@ -50,6 +52,12 @@ static svdag_result add_buffer(part_list *l, uint32_t type, uint32_t param, code
     p->stored_length = b->size;
     b->data = NULL;
     b->size = b->capacity = 0;
+    return compress_part(l, p, zstd_level);
+}
+
+/* Replaces an uncompressed part's stored bytes by zstd's, when asked and
+ * smaller, and sets its checksum. */
+static svdag_result compress_part(part_list *l, out_part *p, int zstd_level) {
     if (zstd_level > 0 && p->stored_length) {
         size_t bound = ZSTD_compressBound((size_t)p->stored_length);
         uint8_t *c = svdag_alloc(l->a, bound);
@@ -68,6 +76,11 @@ static svdag_result add_buffer(part_list *l, uint32_t type, uint32_t param, code
     }
     p->checksum = svdag_xxh64(p->stored, (size_t)p->stored_length);
     return SVDAG_OK;
+}
+
+/* The level re-encoded and re-compressed sections get (0 = 19). */
+static int zstd_level_of(const svdag_reencode_options *o) {
+    return o->zstd_level ? o->zstd_level : 19;
 }
 
 static bool selected(const svdag_reencode_options *o, const reader_stream *s, uint32_t index) {
@@ -93,7 +106,7 @@ static svdag_result reencode_stream(const svdag_reader *r, const svdag_reencode_
     if (!elements) return svdag_fail(e, SVDAG_ERR_OUT_OF_MEMORY, NULL, UINT64_MAX, "out of memory");
     svdag_result res =
         svdag_reader_attribute_range(r, stream, 0, si->element_count, elements, bytes);
-    int level = o->zstd ? (o->zstd_level ? o->zstd_level : 19) : 0;
+    int level = o->zstd ? zstd_level_of(o) : 0;
     if (!res && o->color->codec == SVDAG_COLOR_RAW) {
         codec_buffer b = {a, NULL, 0, 0, false};
         uint8_t *h = codec_buffer_append(&b, NULL, SVDAG_RAW_HEADER_SIZE);
@@ -283,11 +296,20 @@ static svdag_result reencode_checked(const svdag_reader *r, const svdag_reencode
             p->stored_length = s->stored_length;
             p->decoded_length = s->decoded_length;
             p->checksum = s->checksum;
+        } else if (rs->stored) {
+            /* Stored bytes the reader kept (an unknown section of a file
+             * read by svdag_reader_open_file): byte for byte. */
+            p->stored = rs->stored;
+            p->codec = s->codec;
+            p->stored_length = s->stored_length;
+            p->decoded_length = s->decoded_length;
+            p->checksum = s->checksum;
         } else if (rs->data) {
-            /* A streaming reader keeps decoded bytes only. */
+            /* Decoded bytes only (a file or stream reader): a section that
+             * was zstd-compressed is compressed again. */
             p->stored = rs->data;
             p->stored_length = p->decoded_length = s->decoded_length;
-            p->checksum = svdag_xxh64(rs->data, (size_t)s->decoded_length);
+            res = compress_part(&l, p, s->codec == SVDAG_CODEC_ZSTD ? zstd_level_of(o) : 0);
         } else if (expand && !rs->processed) {
             /* Not arrived yet: an empty placeholder readers skip [DIR-006]. */
             p->type = 0;

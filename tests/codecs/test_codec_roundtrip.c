@@ -257,6 +257,7 @@ static void chunked_streams_decode_like_unchunked_ones(void) {
     uint8_t *rgb = malloc(3 * n);
     test_colors(rgb, n, 11);
     uint32_t *xyz = spread_voxels(n, 7);
+    size_t unaligned_ends_seen = 0;
     for (size_t c = 0; c < CODEC_COUNT; c++) {
         if (!codec_enabled(c)) continue;
         svdag_color_encode_options co = {.struct_size = sizeof co};
@@ -328,11 +329,43 @@ static void chunked_streams_decode_like_unchunked_ones(void) {
                 free(bad);
                 sec->data.data[patches[k].at] = old;
             }
+            /* The stream cut right after chunk 0, which ends off an 8-byte
+             * boundary: chunk 1's aligned offset lies past the section.
+             * The bound check once wrapped around there and the reader
+             * read the padding and chunk 1 past the section [CHK-003]. */
+            const uint8_t *entry0 = f.s[ci].data.data + 16;
+            uint64_t end0 = 0, stored0 = 0;
+            for (int k = 7; k >= 0; k--) end0 = end0 << 8 | entry0[16 + k];
+            for (int k = 7; k >= 0; k--) stored0 = stored0 << 8 | entry0[24 + k];
+            end0 += stored0;
+            if (end0 % 8 != 0 && end0 < f.s[ci + 1].data.size) {
+                unaligned_ends_seen++;
+                size_t full = f.s[ci + 1].data.size;
+                f.s[ci + 1].data.size = (size_t)end0;
+                size_t size;
+                uint8_t *bad = test_file_assemble(&f, &size);
+                svdag_error be;
+                memset(&be, 0, sizeof be);
+                svdag_reader *br = test_open(bad, size, &be);
+                CHECK(br == NULL);
+                if (br == NULL && strcmp(be.rule, "CHK-003") != 0) {
+                    fprintf(stderr,
+                            "%s stream cut after chunk 0: expected [CHK-003], got [%s] %s\n",
+                            codecs[c].name, be.rule, be.message);
+                    CHECK(0);
+                }
+                svdag_reader_close(br);
+                free(bad);
+                f.s[ci + 1].data.size = full;
+            }
             test_file_free(&f);
         }
         free(one);
         free(chunked);
     }
+    /* The cut above needs a chunk 0 that ends off an 8-byte boundary: the
+     * zstd chunks of at least one codec do. */
+    CHECK(unaligned_ends_seen > 0);
     free(xyz);
     free(rgb);
 }

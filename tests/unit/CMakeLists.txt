@@ -119,3 +119,11 @@ target_link_libraries(test_transport PRIVATE svdag_file_patch)
 add_executable(make_solid_cube make_solid_cube.c)
 target_link_libraries(make_solid_cube PRIVATE svdag_file_patch svdag)
 target_compile_options(make_solid_cube PRIVATE ${SVDAG_WARNINGS})
+
+# The reader of svdag_reader_open_file beside open_memory's (unknown
+# sections kept, zstd windows, validation beside a lazy decode).
+svdag_unit_test(test_file_reader
+  reencode_of_a_file_reader_keeps_unknown_sections_and_zstd
+  a_long_window_zstd_section_opens_from_a_file_as_from_memory
+  validation_beside_a_first_use_on_another_thread)
+target_link_libraries(test_file_reader PRIVATE svdag_file_patch)

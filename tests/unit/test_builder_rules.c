@@ -152,7 +152,7 @@ static void edit_metadata_count(patch_file *f, const void *arg) {
         uint8_t *e = s->bytes + 8 + 14 * (size_t)i;
         patch_put32(e, 6);
         patch_put32(e + 4, 0);
-        char key[8];
+        char key[16]; /* room for any u32, though i stays below 10^5 */
         snprintf(key, sizeof key, "k%05u", (unsigned)i);
         memcpy(e + 8, key, 6);
     }
