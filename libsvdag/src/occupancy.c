@@ -16,6 +16,7 @@
  * search: a node's face neighbours are its siblings or children of its
  * parent's face neighbours, so they are carried down level by level. */
 #include "occupancy.h"
+#include <pthread.h>
 
 void occ_tree_init(occ_tree *t, const svdag_allocator *a, uint32_t depth, uint32_t part_count,
                    const occ_part *parts) {
@@ -105,10 +106,9 @@ static inline uint32_t level_class(const occ_tree *t, uint32_t L) {
 static uint8_t partial_ctx[8][128];
 static uint64_t across_ctx[3][256]; /* byte c: A's bit from axis `axis` */
 static uint64_t plus_ctx[8];        /* byte c: B from the +x, +y, +z cells */
-static bool partial_ctx_ready;
+static pthread_once_t partial_ctx_once = PTHREAD_ONCE_INIT;
 
-static void partial_ctx_init(void) {
-    if (partial_ctx_ready) return; /* idempotent: racing threads write the same bytes */
+static void partial_ctx_fill(void) {
     for (uint32_t c = 0; c < 8; c++)
         for (uint32_t partial = 0; partial < 128; partial++) {
             uint32_t A = 0, set = svdag_popcount32(partial & ((1u << c) - 1u));
@@ -139,8 +139,11 @@ static void partial_ctx_init(void) {
         }
         plus_ctx[plus] = w;
     }
-    partial_ctx_ready = true;
 }
+
+/* Readers and writers of coded geometry may start on several threads at
+ * once: a plain flag would let one see the flag before the tables. */
+static void partial_ctx_init(void) { pthread_once(&partial_ctx_once, partial_ctx_fill); }
 
 /* What a node's children need of their parent's face neighbour in each
  * direction: its child mask (0 when there is none) and first child. */
