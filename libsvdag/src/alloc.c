@@ -1,8 +1,16 @@
 /* The replaceable allocator: every allocation of the library goes here. */
+/* madvise and MADV_HUGEPAGE are outside POSIX: glibc shows them with its
+ * default feature set, which must be asked for before the first include. */
+#if defined(__linux__)
+#define _DEFAULT_SOURCE
+#endif
 #include "internal.h"
 
 #include <stdint.h>
 #include <stdlib.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 static void *default_alloc(void *user, size_t size) {
     (void)user;
@@ -72,4 +80,21 @@ bool svdag_grow(const svdag_allocator *a, void **ptr, size_t *capacity, size_t n
 void svdag_buffer_free(const svdag_allocator *allocator, void *data, size_t size) {
     svdag_allocator a = svdag_allocator_or_default(allocator);
     svdag_free(&a, data, size);
+}
+
+void svdag_advise_huge_pages(const svdag_allocator *a, void *ptr, size_t size) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    /* Only memory of the library's own malloc: a caller's allocator may
+     * hand out memory whose mapping it manages itself. */
+    const size_t huge = (size_t)2 << 20;
+    if (!ptr || a->alloc != default_alloc || size < 16 * huge) return;
+    uintptr_t begin = ((uintptr_t)ptr + huge - 1) & ~(uintptr_t)(huge - 1);
+    uintptr_t end = ((uintptr_t)ptr + size) & ~(uintptr_t)(huge - 1);
+    /* A hint: where the kernel refuses it, small pages remain. */
+    if (end > begin) (void)madvise((void *)begin, end - begin, MADV_HUGEPAGE);
+#else
+    (void)a;
+    (void)ptr;
+    (void)size;
+#endif
 }

@@ -27,6 +27,16 @@ typedef struct builder_part {
     uint64_t attribute_count;
 } builder_part;
 
+/* A slot of a level's deduplication table. The key is the leaf's mask on
+ * the leaf level and the node's 64-bit content hash on node levels, so a
+ * probe compares it without touching the level's arrays (one cache miss
+ * per lookup, not two) and growing the table never re-reads content. */
+typedef struct built_slot {
+    uint64_t key;
+    uint32_t ref; /* leaf index or node word offset; SVDAG_PART_EMPTY_ROOT = empty */
+    uint32_t unused;
+} built_slot;
+
 /* One file level under construction. Node levels keep 32-bit words, the
  * leaf level 64-bit masks. The hash table maps node content to its offset
  * so that identical subtrees are stored once. */
@@ -37,8 +47,8 @@ typedef struct built_level {
     size_t leaf_count, leaf_capacity;
     uint64_t *overflow;                       /* pairs {word_offset, value} */
     size_t overflow_count, overflow_capacity; /* in pairs */
-    uint32_t *table;                          /* offsets, SVDAG_PART_EMPTY_ROOT = empty slot */
-    size_t table_capacity, table_used;
+    built_slot *table;
+    size_t table_capacity, table_used; /* in slots */
     uint64_t node_count;
     uint64_t tree_nodes; /* octree nodes at this level, all parts */
 } built_level;
@@ -52,6 +62,9 @@ typedef struct stream_pending {
     uint64_t count[8];
     bool active;
 } stream_pending;
+
+/* Bricks per batch of the streaming path (dag_stream.c). */
+#define SVDAG_STREAM_QUEUE 64
 
 typedef struct metadata_entry {
     char *key;
@@ -90,6 +103,11 @@ struct svdag_builder {
     uint64_t brick_key, brick_mask;                     /* the current brick: Morton code, voxels */
     uint32_t brick_x, brick_y, brick_z, brick_last_bit; /* its coordinates / 4, last bit set */
     stream_pending pending[SVDAG_MAX_DEPTH];
+    /* Finished bricks not yet interned: they go into the leaf level in
+     * batches, so that their table lookups (and those of the nodes they
+     * complete) can be hinted ahead and overlap. */
+    uint64_t queue_key[SVDAG_STREAM_QUEUE], queue_mask[SVDAG_STREAM_QUEUE];
+    uint32_t queue_count;
     uint8_t *attributes; /* final attribute array in index order */
     uint64_t attribute_count;
     uint64_t input_count;
@@ -103,11 +121,17 @@ static inline void builder_progress(const svdag_builder *b, const char *stage, u
 /* dag_build.c */
 svdag_result svdag_build_dag(svdag_builder *b);
 void svdag_built_levels_free(svdag_builder *b);
+/* Frees the deduplication tables, which only building needs. */
+void svdag_built_tables_free(svdag_builder *b);
 svdag_result svdag_dag_make_node(svdag_builder *b, built_level *lv, uint32_t mask,
                                  const uint32_t *child_ref, const uint64_t *child_count, uint32_t k,
                                  uint32_t *out_ref, uint64_t *out_total);
 uint32_t svdag_dag_intern_leaf(svdag_builder *b, built_level *lv, uint64_t mask,
                                svdag_result *failure);
+/* Hints that the leaf or node will be looked up soon (dag_build.c). */
+void svdag_dag_prefetch_leaf(const built_level *lv, uint64_t mask);
+void svdag_dag_prefetch_node(const svdag_builder *b, const built_level *lv, uint32_t mask,
+                             const uint32_t *child_ref, const uint64_t *child_count, uint32_t k);
 
 /* dag_stream.c */
 /* Whether the builder's configuration allows streaming at all. */

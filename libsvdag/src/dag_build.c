@@ -33,31 +33,26 @@ static uint64_t hash_words(const uint32_t *w, size_t n) {
     return mix64(h);
 }
 
-static size_t node_words(uint32_t header, svdag_counter_mode mode) {
-    size_t n = svdag_popcount32(header & 0xFFu);
-    return mode == SVDAG_COUNTERS_PER_POINTER ? 1 + 2 * n : 1 + n;
-}
-
 static bool table_init(const svdag_allocator *a, built_level *lv, size_t capacity) {
-    lv->table = svdag_alloc(a, capacity * sizeof(uint32_t));
+    lv->table = svdag_alloc(a, capacity * sizeof *lv->table);
     if (!lv->table) return false;
-    memset(lv->table, 0xFF, capacity * sizeof(uint32_t));
+    /* Every ref becomes SVDAG_PART_EMPTY_ROOT: all slots empty. */
+    memset(lv->table, 0xFF, capacity * sizeof *lv->table);
     lv->table_capacity = capacity;
     lv->table_used = 0;
     return true;
 }
 
-static uint64_t entry_hash(const built_level *lv, uint32_t ref, bool leaf,
-                           svdag_counter_mode mode) {
-    if (leaf) return mix64(lv->leaves[ref]);
-    return hash_words(lv->words + ref, node_words(lv->words[ref], mode));
+/* The home slot of a key: leaf masks are mixed first, node keys are hashes
+ * already. */
+static size_t slot_of(uint64_t key, bool leaf, size_t mask) {
+    return (size_t)(leaf ? mix64(key) : key) & mask;
 }
 
-/* Doubles the table when it is half full, re-hashing the stored content. */
-static bool table_reserve(const svdag_allocator *a, built_level *lv, bool leaf,
-                          svdag_counter_mode mode) {
+/* Doubles the table when it is half full, re-inserting the stored keys. */
+static bool table_reserve(const svdag_allocator *a, built_level *lv, bool leaf) {
     if (lv->table_used * 2 < lv->table_capacity) return true;
-    uint32_t *old = lv->table;
+    built_slot *old = lv->table;
     size_t old_cap = lv->table_capacity;
     if (!table_init(a, lv, old_cap ? old_cap * 2 : 1024)) {
         lv->table = old;
@@ -66,13 +61,13 @@ static bool table_reserve(const svdag_allocator *a, built_level *lv, bool leaf,
     }
     size_t mask = lv->table_capacity - 1;
     for (size_t i = 0; i < old_cap; i++) {
-        if (old[i] == SVDAG_PART_EMPTY_ROOT) continue;
-        size_t s = (size_t)entry_hash(lv, old[i], leaf, mode) & mask;
-        while (lv->table[s] != SVDAG_PART_EMPTY_ROOT) s = (s + 1) & mask;
+        if (old[i].ref == SVDAG_PART_EMPTY_ROOT) continue;
+        size_t s = slot_of(old[i].key, leaf, mask);
+        while (lv->table[s].ref != SVDAG_PART_EMPTY_ROOT) s = (s + 1) & mask;
         lv->table[s] = old[i];
         lv->table_used++;
     }
-    svdag_free(a, old, old_cap * sizeof(uint32_t));
+    svdag_free(a, old, old_cap * sizeof *old);
     return true;
 }
 
@@ -81,11 +76,11 @@ static bool table_reserve(const svdag_allocator *a, built_level *lv, bool leaf,
 static uint32_t intern_leaf(const svdag_allocator *a, built_level *lv, uint64_t mask,
                             svdag_result *failure) {
     *failure = SVDAG_ERR_OUT_OF_MEMORY;
-    if (!table_reserve(a, lv, true, SVDAG_COUNTERS_NONE)) return UINT32_MAX;
+    if (!table_reserve(a, lv, true)) return UINT32_MAX;
     size_t m = lv->table_capacity - 1;
-    size_t s = (size_t)mix64(mask) & m;
-    while (lv->table[s] != SVDAG_PART_EMPTY_ROOT) {
-        if (lv->leaves[lv->table[s]] == mask) return lv->table[s];
+    size_t s = slot_of(mask, true, m);
+    while (lv->table[s].ref != SVDAG_PART_EMPTY_ROOT) {
+        if (lv->table[s].key == mask) return lv->table[s].ref;
         s = (s + 1) & m;
     }
     /* [GEOM-012] pointers are u32 and 0xFFFFFFFF marks an empty part. */
@@ -98,7 +93,8 @@ static uint32_t intern_leaf(const svdag_allocator *a, built_level *lv, uint64_t 
         return UINT32_MAX;
     uint32_t idx = (uint32_t)lv->leaf_count++;
     lv->leaves[idx] = mask;
-    lv->table[s] = idx;
+    lv->table[s].key = mask;
+    lv->table[s].ref = idx;
     lv->table_used++;
     lv->node_count++;
     return idx;
@@ -108,16 +104,18 @@ static uint32_t intern_leaf(const svdag_allocator *a, built_level *lv, uint64_t 
  * counter overflow entries) if new; UINT32_MAX on failure, with the reason
  * in *failure. */
 static uint32_t intern_node(const svdag_allocator *a, built_level *lv, const uint32_t *w, size_t n,
-                            svdag_counter_mode mode, const uint64_t *overflow_values,
-                            const size_t *overflow_words, size_t overflow_n,
-                            svdag_result *failure) {
+                            const uint64_t *overflow_values, const size_t *overflow_words,
+                            size_t overflow_n, svdag_result *failure) {
     *failure = SVDAG_ERR_OUT_OF_MEMORY;
-    if (!table_reserve(a, lv, false, mode)) return UINT32_MAX;
+    if (!table_reserve(a, lv, false)) return UINT32_MAX;
     size_t m = lv->table_capacity - 1;
-    size_t s = (size_t)hash_words(w, n) & m;
-    while (lv->table[s] != SVDAG_PART_EMPTY_ROOT) {
-        uint32_t off = lv->table[s];
-        if (lv->words[off] == w[0] && memcmp(lv->words + off, w, n * 4) == 0) {
+    uint64_t h = hash_words(w, n);
+    size_t s = slot_of(h, false, m);
+    while (lv->table[s].ref != SVDAG_PART_EMPTY_ROOT) {
+        /* Only an equal hash sends the probe into the words. */
+        uint32_t off = lv->table[s].ref;
+        if (lv->table[s].key == h && lv->words[off] == w[0] &&
+            memcmp(lv->words + off, w, n * 4) == 0) {
             /* Escaped counters compare equal as words; the values behind
              * them are equal too because equal children have equal counts. */
             return off;
@@ -142,13 +140,21 @@ static uint32_t intern_node(const svdag_allocator *a, built_level *lv, const uin
         lv->overflow[2 * lv->overflow_count + 1] = overflow_values[i];
         lv->overflow_count++;
     }
-    lv->table[s] = off;
+    lv->table[s].key = h;
+    lv->table[s].ref = off;
     lv->table_used++;
     lv->node_count++;
     return off;
 }
 
-/* Leaf level: group sorted unique codes by brick. */
+/* How many leaves or nodes ahead the sorted path asks for table slots: enough
+ * to keep several misses in flight, few enough that the hinted lines are
+ * still cached when their turn comes. */
+#define PREFETCH_AHEAD 16
+
+/* Leaf level: group sorted unique codes by brick. The masks are gathered
+ * first (into cells->count) so that each lookup can hint the one
+ * PREFETCH_AHEAD bricks later. */
 static svdag_result build_leaves(svdag_builder *b, built_level *lv, const uint64_t *codes, size_t n,
                                  cell_list *cells) {
     size_t c = 0;
@@ -156,17 +162,74 @@ static svdag_result build_leaves(svdag_builder *b, built_level *lv, const uint64
         uint64_t brick = codes[i] >> 6;
         uint64_t mask = 0;
         while (i < n && (codes[i] >> 6) == brick) mask |= 1ull << (codes[i++] & 63);
+        cells->key[c] = brick;
+        cells->count[c] = mask;
+        c++;
+    }
+    for (size_t j = 0; j < c && j < PREFETCH_AHEAD; j++)
+        svdag_dag_prefetch_leaf(lv, cells->count[j]);
+    for (size_t j = 0; j < c; j++) {
+        if (j + PREFETCH_AHEAD < c) svdag_dag_prefetch_leaf(lv, cells->count[j + PREFETCH_AHEAD]);
+        uint64_t mask = cells->count[j];
         svdag_result failure;
         uint32_t ref = intern_leaf(&b->allocator, lv, mask, &failure);
         if (ref == UINT32_MAX) return failure;
-        cells->key[c] = brick;
-        cells->ref[c] = ref;
-        cells->count[c] = svdag_leaf_attribute_count(mask, b->attribute_mode);
-        c++;
+        cells->ref[j] = ref;
+        cells->count[j] = svdag_leaf_attribute_count(mask, b->attribute_mode);
     }
     cells->n = c;
     lv->tree_nodes += c;
     return SVDAG_OK;
+}
+
+/* The words of the node with child mask `mask` over the k children
+ * child_ref / child_count (in child order): header, pointers, counters, and
+ * the overflow entries of escaped counters. Returns the word count. */
+typedef struct composed_node {
+    uint32_t w[17];
+    uint64_t ov_values[8];
+    size_t ov_words[8];
+    size_t nw, ov_n;
+    uint64_t total;
+} composed_node;
+
+static void compose_node(const svdag_builder *b, uint32_t mask, const uint32_t *child_ref,
+                         const uint64_t *child_count, uint32_t k, composed_node *c) {
+    svdag_counter_mode mode = b->counters;
+    bool lod = b->attribute_mode == SVDAG_ATTRIBUTES_LOD;
+    uint64_t total = lod ? 1 : 0;
+    for (uint32_t j = 0; j < k; j++) total += child_count[j];
+    size_t ov_n = 0;
+    uint32_t header = mask;
+    if (mode == SVDAG_COUNTERS_PER_NODE) {
+        if (total >= SVDAG_NODE_COUNTER_ESCAPE) {
+            header |= SVDAG_NODE_COUNTER_ESCAPE << 8;
+            c->ov_words[ov_n] = 0;
+            c->ov_values[ov_n++] = total;
+        } else {
+            header |= (uint32_t)total << 8;
+        }
+    }
+    c->w[0] = header;
+    for (uint32_t j = 0; j < k; j++) c->w[1 + j] = child_ref[j];
+    size_t nw = 1 + k;
+    if (mode == SVDAG_COUNTERS_PER_POINTER) {
+        uint64_t prefix = 0;
+        for (uint32_t j = 0; j < k; j++) {
+            if (prefix >= SVDAG_POINTER_COUNTER_ESCAPE) {
+                c->w[1 + k + j] = SVDAG_POINTER_COUNTER_ESCAPE;
+                c->ov_words[ov_n] = 1 + k + j;
+                c->ov_values[ov_n++] = prefix;
+            } else {
+                c->w[1 + k + j] = (uint32_t)prefix;
+            }
+            prefix += child_count[j];
+        }
+        nw = 1 + 2 * (size_t)k;
+    }
+    c->nw = nw;
+    c->ov_n = ov_n;
+    c->total = total;
 }
 
 /* Interns the node with child mask `mask` over the k children child_ref /
@@ -175,47 +238,33 @@ static svdag_result build_leaves(svdag_builder *b, built_level *lv, const uint64
 svdag_result svdag_dag_make_node(svdag_builder *b, built_level *lv, uint32_t mask,
                                  const uint32_t *child_ref, const uint64_t *child_count, uint32_t k,
                                  uint32_t *out_ref, uint64_t *out_total) {
-    svdag_counter_mode mode = b->counters;
-    bool lod = b->attribute_mode == SVDAG_ATTRIBUTES_LOD;
-    uint32_t w[17];
-    uint64_t ov_values[8];
-    size_t ov_words[8];
-    uint64_t total = lod ? 1 : 0;
-    for (uint32_t j = 0; j < k; j++) total += child_count[j];
-    size_t ov_n = 0;
-    uint32_t header = mask;
-    if (mode == SVDAG_COUNTERS_PER_NODE) {
-        if (total >= SVDAG_NODE_COUNTER_ESCAPE) {
-            header |= SVDAG_NODE_COUNTER_ESCAPE << 8;
-            ov_words[ov_n] = 0;
-            ov_values[ov_n++] = total;
-        } else {
-            header |= (uint32_t)total << 8;
-        }
-    }
-    w[0] = header;
-    for (uint32_t j = 0; j < k; j++) w[1 + j] = child_ref[j];
-    size_t nw = 1 + k;
-    if (mode == SVDAG_COUNTERS_PER_POINTER) {
-        uint64_t prefix = 0;
-        for (uint32_t j = 0; j < k; j++) {
-            if (prefix >= SVDAG_POINTER_COUNTER_ESCAPE) {
-                w[1 + k + j] = SVDAG_POINTER_COUNTER_ESCAPE;
-                ov_words[ov_n] = 1 + k + j;
-                ov_values[ov_n++] = prefix;
-            } else {
-                w[1 + k + j] = (uint32_t)prefix;
-            }
-            prefix += child_count[j];
-        }
-        nw = 1 + 2 * (size_t)k;
-    }
+    composed_node c;
+    compose_node(b, mask, child_ref, child_count, k, &c);
     svdag_result failure;
-    uint32_t ref = intern_node(&b->allocator, lv, w, nw, mode, ov_values, ov_words, ov_n, &failure);
+    uint32_t ref =
+        intern_node(&b->allocator, lv, c.w, c.nw, c.ov_values, c.ov_words, c.ov_n, &failure);
     if (ref == UINT32_MAX) return failure;
     *out_ref = ref;
-    *out_total = total;
+    *out_total = c.total;
     return SVDAG_OK;
+}
+
+/* Prefetch hints: building is bound by one cache miss per lookup in the
+ * level tables, and lookups in Morton order are independent until they
+ * insert, so callers that know the next leaves or nodes ask for their slots
+ * ahead of time and the misses overlap. A hint changes nothing else (a
+ * table that grows before the lookup only wastes it). */
+void svdag_dag_prefetch_leaf(const built_level *lv, uint64_t mask) {
+    if (!lv->table) return;
+    __builtin_prefetch(&lv->table[slot_of(mask, true, lv->table_capacity - 1)]);
+}
+
+void svdag_dag_prefetch_node(const svdag_builder *b, const built_level *lv, uint32_t mask,
+                             const uint32_t *child_ref, const uint64_t *child_count, uint32_t k) {
+    if (!lv->table) return;
+    composed_node c;
+    compose_node(b, mask, child_ref, child_count, k, &c);
+    __builtin_prefetch(&lv->table[slot_of(hash_words(c.w, c.nw), false, lv->table_capacity - 1)]);
 }
 
 uint32_t svdag_dag_intern_leaf(svdag_builder *b, built_level *lv, uint64_t mask,
@@ -223,10 +272,39 @@ uint32_t svdag_dag_intern_leaf(svdag_builder *b, built_level *lv, uint64_t mask,
     return intern_leaf(&b->allocator, lv, mask, failure);
 }
 
-/* One node level: group the cells of the level below by parent, in place. */
+/* The cells [i, end) of the group that starts at i (children of one parent). */
+static size_t group_end(const cell_list *cells, size_t i) {
+    uint64_t parent = cells->key[i] >> 3;
+    size_t e = i + 1;
+    while (e < cells->n && (cells->key[e] >> 3) == parent) e++;
+    return e;
+}
+
+static void prefetch_group(svdag_builder *b, const built_level *lv, const cell_list *cells,
+                           size_t i, size_t e) {
+    uint32_t mask = 0;
+    for (size_t j = i; j < e; j++) mask |= 1u << (cells->key[j] & 7);
+    svdag_dag_prefetch_node(b, lv, mask, cells->ref + i, cells->count + i, (uint32_t)(e - i));
+}
+
+/* One node level: group the cells of the level below by parent, in place.
+ * A second cursor runs PREFETCH_AHEAD groups ahead, hinting their slots; it
+ * reads cells that the output (which trails the input) has not yet
+ * overwritten. */
 static svdag_result build_node_level(svdag_builder *b, built_level *lv, cell_list *cells) {
     size_t out = 0;
+    size_t ahead = 0;
+    for (uint32_t g = 0; g < PREFETCH_AHEAD && ahead < cells->n; g++) {
+        size_t e = group_end(cells, ahead);
+        prefetch_group(b, lv, cells, ahead, e);
+        ahead = e;
+    }
     for (size_t i = 0; i < cells->n;) {
+        if (ahead < cells->n) {
+            size_t e = group_end(cells, ahead);
+            prefetch_group(b, lv, cells, ahead, e);
+            ahead = e;
+        }
         uint64_t parent = cells->key[i] >> 3;
         uint32_t mask = 0, k = 0;
         uint32_t child_ref[8];
@@ -382,10 +460,20 @@ void svdag_built_levels_free(svdag_builder *b) {
         svdag_free(a, lv->words, lv->word_capacity * 4);
         svdag_free(a, lv->leaves, lv->leaf_capacity * 8);
         svdag_free(a, lv->overflow, lv->overflow_capacity * 16);
-        svdag_free(a, lv->table, lv->table_capacity * 4);
+        svdag_free(a, lv->table, lv->table_capacity * sizeof *lv->table);
     }
     svdag_free(a, b->levels, (b->depth - 1) * sizeof *b->levels);
     b->levels = NULL;
+}
+
+void svdag_built_tables_free(svdag_builder *b) {
+    for (uint32_t l = 0; b->levels && l + 1 < b->depth; l++) {
+        built_level *lv = &b->levels[l];
+        svdag_free(&b->allocator, lv->table, lv->table_capacity * sizeof *lv->table);
+        lv->table = NULL;
+        lv->table_capacity = 0;
+        lv->table_used = 0;
+    }
 }
 
 /* Voxelizers and generators often emit Morton order already; one read
@@ -465,6 +553,7 @@ static svdag_result sort_part(svdag_builder *b, builder_part *p, size_t *out_n,
     uint64_t *scratch = svdag_alloc(a, n * sizeof(uint64_t));
     uint32_t *values = NULL, *scratch_values = NULL;
     if (!scratch) return SVDAG_ERR_OUT_OF_MEMORY;
+    svdag_advise_huge_pages(a, scratch, n * sizeof(uint64_t));
     if (!sorted) svdag_touch_pages(scratch, n * sizeof(uint64_t), b->thread_count);
     svdag_result r = SVDAG_OK;
     if (gather) {
@@ -556,6 +645,9 @@ svdag_result svdag_build_dag(svdag_builder *b) {
             cells.ref = svdag_alloc(a, cells_n * 4);
             cells.count = svdag_alloc(a, cells_n * 8);
             if (!cells.key || !cells.ref || !cells.count) r = SVDAG_ERR_OUT_OF_MEMORY;
+            svdag_advise_huge_pages(a, cells.key, cells_n * 8);
+            svdag_advise_huge_pages(a, cells.ref, cells_n * 4);
+            svdag_advise_huge_pages(a, cells.count, cells_n * 8);
             if (!r) r = build_leaves(b, &b->levels[leaf_level], codes, n, &cells);
             for (uint32_t l = leaf_level; l-- > root_level && !r;)
                 r = build_node_level(b, &b->levels[l], &cells);
@@ -610,11 +702,6 @@ svdag_result svdag_build_dag(svdag_builder *b) {
         p->capacity = 0;
         p->count = 0;
     }
-    /* The hash tables are only needed while building. */
-    for (uint32_t l = 0; l < level_count; l++) {
-        svdag_free(a, b->levels[l].table, b->levels[l].table_capacity * 4);
-        b->levels[l].table = NULL;
-        b->levels[l].table_capacity = 0;
-    }
+    svdag_built_tables_free(b);
     return r;
 }

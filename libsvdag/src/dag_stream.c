@@ -69,17 +69,59 @@ static svdag_result push_child(svdag_builder *b, builder_part *p, int l, uint64_
     }
 }
 
+/* Interns the queued bricks in order and hands them up. The leaf lookups
+ * are hinted a few bricks ahead; then the parents that the batch completes
+ * (every group of siblings but the last, which may continue in the next
+ * batch, and the first when it continues a pending node) are hinted before
+ * the bricks go up and complete them. */
+static svdag_result drain_bricks(svdag_builder *b, builder_part *p) {
+    uint32_t n = b->queue_count;
+    b->queue_count = 0;
+    if (n == 0) return SVDAG_OK;
+    uint32_t leaf_level = b->depth - 2;
+    built_level *lv = &b->levels[leaf_level];
+    enum {
+        AHEAD = 8
+    };
+    uint32_t refs[SVDAG_STREAM_QUEUE];
+    uint64_t counts[SVDAG_STREAM_QUEUE];
+    for (uint32_t i = 0; i < n && i < AHEAD; i++) svdag_dag_prefetch_leaf(lv, b->queue_mask[i]);
+    for (uint32_t i = 0; i < n; i++) {
+        if (i + AHEAD < n) svdag_dag_prefetch_leaf(lv, b->queue_mask[i + AHEAD]);
+        svdag_result failure;
+        refs[i] = svdag_dag_intern_leaf(b, lv, b->queue_mask[i], &failure);
+        if (refs[i] == UINT32_MAX) return failure;
+        counts[i] = svdag_leaf_attribute_count(b->queue_mask[i], b->attribute_mode);
+    }
+    lv->tree_nodes += n;
+    int parent_level = (int)leaf_level - 1;
+    if (parent_level >= (int)root_level_of(b, p)) {
+        const stream_pending *pn = &b->pending[parent_level];
+        built_level *up = &b->levels[parent_level];
+        for (uint32_t i = 0; i < n;) {
+            uint64_t parent = b->queue_key[i] >> 3;
+            uint32_t e = i, mask = 0;
+            while (e < n && (b->queue_key[e] >> 3) == parent) mask |= 1u << (b->queue_key[e++] & 7);
+            bool continues = i == 0 && pn->active && pn->key == parent;
+            if (e < n && !continues)
+                svdag_dag_prefetch_node(b, up, mask, refs + i, counts + i, e - i);
+            i = e;
+        }
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        svdag_result r = push_child(b, p, parent_level, b->queue_key[i], refs[i], counts[i]);
+        if (r) return r;
+    }
+    return SVDAG_OK;
+}
+
 static svdag_result flush_brick(svdag_builder *b, builder_part *p) {
     if (!b->have_brick) return SVDAG_OK;
     b->have_brick = false;
-    uint32_t leaf_level = b->depth - 2;
-    built_level *lv = &b->levels[leaf_level];
-    svdag_result failure;
-    uint32_t ref = svdag_dag_intern_leaf(b, lv, b->brick_mask, &failure);
-    if (ref == UINT32_MAX) return failure;
-    lv->tree_nodes++;
-    return push_child(b, p, (int)leaf_level - 1, b->brick_key, ref,
-                      svdag_leaf_attribute_count(b->brick_mask, b->attribute_mode));
+    b->queue_key[b->queue_count] = b->brick_key;
+    b->queue_mask[b->queue_count] = b->brick_mask;
+    if (++b->queue_count == SVDAG_STREAM_QUEUE) return drain_bricks(b, p);
+    return SVDAG_OK;
 }
 
 /* Completes the streaming part: the last brick, then every pending node
@@ -88,6 +130,7 @@ static svdag_result close_part(svdag_builder *b, builder_part *p) {
     p->root = SVDAG_PART_EMPTY_ROOT;
     p->attribute_count = 0;
     svdag_result r = flush_brick(b, p);
+    if (!r) r = drain_bricks(b, p);
     int root_level = (int)root_level_of(b, p);
     for (int l = (int)b->depth - 3; l >= root_level && !r; l--) {
         stream_pending *pn = &b->pending[l];
@@ -134,11 +177,14 @@ svdag_result svdag_stream_add(svdag_builder *b, uint32_t part, const uint32_t *x
     uint32_t bx = b->brick_x, by = b->brick_y, bz = b->brick_z, last = b->brick_last_bit;
     uint64_t mask = b->brick_mask, streamed = p->streamed;
     bool have = b->have_brick, in_order = true;
+    /* Without a current brick, an x that no coordinate reaches (they are
+     * below 2^21) keeps the one-branch same-brick test false. */
+    if (!have) bx = UINT32_MAX;
     size_t i = 0;
     for (; i < count; i++) {
         uint32_t x = xyz[3 * i], y = xyz[3 * i + 1], z = xyz[3 * i + 2];
         uint32_t bit = brick_bit[(x & 3u) | (y & 3u) << 2 | (z & 3u) << 4];
-        if (have && (x >> 2) == bx && (y >> 2) == by && (z >> 2) == bz) {
+        if ((((x >> 2) ^ bx) | ((y >> 2) ^ by) | ((z >> 2) ^ bz)) == 0) {
             if (bit > last) {
                 mask |= 1ull << bit;
                 last = bit;
@@ -230,6 +276,11 @@ static void emit_subtree(const svdag_builder *b, key_writer *w, uint32_t l, uint
 svdag_result svdag_stream_fallback(svdag_builder *b) {
     if (!b->streaming) return SVDAG_OK;
     const svdag_allocator *a = &b->allocator;
+    /* Queued bricks are the current part's, before the current brick. */
+    if (b->stream_part < b->part_count) {
+        svdag_result r = drain_bricks(b, &b->parts[b->stream_part]);
+        if (r) return r;
+    }
     for (uint32_t pi = 0; pi <= b->stream_part && pi < b->part_count; pi++) {
         builder_part *p = &b->parts[pi];
         if (!p->streamed) continue;
@@ -300,10 +351,6 @@ svdag_result svdag_stream_finish(svdag_builder *b) {
         p->capacity = 0;
     }
     b->attribute_count = base;
-    for (uint32_t l = 0; l + 1 < b->depth; l++) {
-        svdag_free(a, b->levels[l].table, b->levels[l].table_capacity * 4);
-        b->levels[l].table = NULL;
-        b->levels[l].table_capacity = 0;
-    }
+    svdag_built_tables_free(b);
     return SVDAG_OK;
 }

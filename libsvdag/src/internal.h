@@ -139,6 +139,11 @@ void svdag_parallel_run(uint32_t count, void (*fn)(void *job), void *jobs, size_
  * that is then written at random (a radix scatter) would otherwise take its
  * page faults one at a time, in the order of the scatter. */
 void svdag_touch_pages(void *memory, size_t size, uint32_t thread_count);
+/* Asks the kernel for transparent huge pages on a large working array of
+ * the library's default allocator before it is first written: the
+ * builder's key and sort arrays take GiBs at 8192^3, and faulting them in
+ * 4 KiB pages cost a third of the build's time. No effect elsewhere. */
+void svdag_advise_huge_pages(const svdag_allocator *a, void *ptr, size_t size);
 
 /* ---- morton.c -------------------------------------------------------- */
 /* Encodes count xyz triples into Morton codes, on up to thread_count

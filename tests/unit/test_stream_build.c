@@ -204,12 +204,58 @@ static void broken_order_falls_back_to_the_sorting_build(void) {
     voxels_free(&v[1]);
 }
 
+/* The streaming path interns finished bricks in batches (64 in
+ * libsvdag/src/dag_stream.c); an order break must hand the batch's bricks
+ * back too, whatever its fill: breaks after m bricks in order leave
+ * (m - 1) % 64 of them queued (the last is still open), so these m cover
+ * an empty, a one-brick, a full-but-one and a just-drained batch. */
+static void order_break_at_every_batch_fill(void) {
+    uint64_t seed = 7;
+    const size_t n = 300;
+    /* One or two voxels in each of bricks 0..n-1 of a 512^3 grid, in order. */
+    voxels v = {calloc(2 * 3 * n, 4), calloc(2 * 3 * n, 1), 0};
+    for (size_t i = 0; i < n; i++) {
+        uint32_t bx, by, bz;
+        svdag_morton_decode(i, &bx, &by, &bz);
+        uint32_t k = i % 3 == 0 ? 2 : 1;
+        for (uint32_t j = 0; j < k; j++) {
+            /* local cells 0 and 63: Morton order inside the brick */
+            uint32_t *c = v.xyz + 3 * v.n;
+            c[0] = 4 * bx + 3 * j;
+            c[1] = 4 * by + 3 * j;
+            c[2] = 4 * bz + 3 * j;
+            for (int ch = 0; ch < 3; ch++) v.rgb[3 * v.n + ch] = (uint8_t)test_rand(&seed);
+            v.n++;
+        }
+    }
+    /* first_of[m]: index of the first voxel of brick m */
+    size_t first_of[301];
+    for (size_t i = 0, f = 0; i <= n; i++) {
+        first_of[i] = f;
+        f += i % 3 == 0 ? 2 : 1;
+    }
+    const size_t fills[] = {1, 2, 64, 65, 66, 128, 129, 130, 200};
+    uint32_t depth = 9;
+    for (int rgb = 0; rgb <= 1; rgb++)
+        for (size_t t = 0; t < sizeof fills / sizeof *fills; t++) {
+            size_t m = fills[t];
+            svdag_builder_options o =
+                mode(depth, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, rgb);
+            /* bricks 1..m in order, then brick 0 (the break), then the rest */
+            size_t a = first_of[1], z = first_of[m + 1];
+            step steps[] = {{0, a, z - a}, {0, 0, a}, {0, z, v.n - z}};
+            check_same(&o, &depth, 1, &v, steps, 3, seed + t);
+        }
+    voxels_free(&v);
+}
+
 int main(int argc, char **argv) {
     static const test_case tests[] = {
         {"ordered_input_builds_the_same_file_in_every_mode",
          ordered_input_builds_the_same_file_in_every_mode},
         {"broken_order_falls_back_to_the_sorting_build",
          broken_order_falls_back_to_the_sorting_build},
+        {"order_break_at_every_batch_fill", order_break_at_every_batch_fill},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
 }
