@@ -106,7 +106,8 @@ svdag_unit_test(test_query_index
 
 # The streaming build of Morton-ordered input against the sorting build.
 svdag_unit_test(test_stream_build
-  ordered_input_builds_the_same_file_in_every_mode broken_order_falls_back_to_the_sorting_build)
+  ordered_input_builds_the_same_file_in_every_mode broken_order_falls_back_to_the_sorting_build
+  order_break_at_every_batch_fill)
 
 # The occupancy-coded transport form of the geometry.
 svdag_unit_test(test_transport
