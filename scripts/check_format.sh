@@ -23,12 +23,14 @@ if [ "${1:-}" = "--fix" ]; then
     "$formatter" -i "${files[@]}"
     exit 0
 fi
-bad=0
-for f in "${files[@]}"; do
-    if ! "$formatter" "$f" | cmp -s - "$f"; then
-        echo "not formatted: $f (scripts/check_format.sh --fix)"
-        bad=1
-    fi
-done
-if [ "$bad" -eq 0 ]; then echo "check_format: ${#files[@]} files formatted"; fi
-exit "$bad"
+# One clang-format process for the whole tree: it names every file that
+# would change (--dry-run), and fails when there is one (--Werror).
+if "$formatter" --dry-run --Werror "${files[@]}" 2>/tmp/check_format.$$; then
+    rm -f /tmp/check_format.$$
+    echo "check_format: ${#files[@]} files formatted"
+    exit 0
+fi
+grep -o '^[^:]*: error: code should be clang-formatted' /tmp/check_format.$$ | cut -d: -f1 | sort -u |
+    sed 's/^/not formatted: /; s/$/ (scripts\/check_format.sh --fix)/'
+rm -f /tmp/check_format.$$
+exit 1

@@ -15,7 +15,9 @@
 #include "file_patch.h"
 #include "test_util.h"
 
-enum { PRIVATE_SECTION = 0x8000 };
+enum {
+    PRIVATE_SECTION = 0x8000
+};
 
 /* A coloured file, its sections zstd-compressed or not: voxels at every
  * third Morton code, or (scattered) at random, which leaves little to
