@@ -30,7 +30,7 @@ if "$formatter" --dry-run --Werror "${files[@]}" 2>/tmp/check_format.$$; then
     echo "check_format: ${#files[@]} files formatted"
     exit 0
 fi
-grep -o '^[^:]*: error: code should be clang-formatted' /tmp/check_format.$$ | cut -d: -f1 | sort -u |
+grep -o '^[^:]*:[0-9]*:[0-9]*: error' /tmp/check_format.$$ | cut -d: -f1 | sort -u |
     sed 's/^/not formatted: /; s/$/ (scripts\/check_format.sh --fix)/'
 rm -f /tmp/check_format.$$
 exit 1
