@@ -2,6 +2,7 @@
 set(SVDAG_TOOL_SOURCES
   main.c
   cli_common.c
+  cli_options.c
   cli_limits.c
   cli_output.c
   cli_ticker.c
@@ -19,6 +20,7 @@ set(SVDAG_TOOL_SOURCES
   render_camera.c
   render_shade.c
   render_png.c
+  render_options.c
 )
 find_package(Threads REQUIRED)
 

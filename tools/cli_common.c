@@ -2,7 +2,6 @@
  * cli_common.c - shared helpers of the svdag tool (see cli_common.h).
  */
 #include "cli_common.h"
-#include "cli_limits.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -175,72 +174,11 @@ void cli_text_escaped(FILE *out, const char *bytes, size_t length) {
 
 int cli_is_option(const char *arg) { return arg[0] == '-' && arg[1] != '\0'; }
 
-int cli_input_output_argument(const char *command, const char *arg, int *options_done,
-                              const char **input, const char **output,
-                              void (*print_usage)(FILE *out)) {
-    if (*options_done || !cli_is_option(arg)) {
-        if (!*input)
-            *input = arg;
-        else if (!*output)
-            *output = arg;
-        else
-            return cli_usage_error(command, "unexpected argument '%s'", arg);
-        return CLI_ARGUMENT_TAKEN;
-    }
-    if (strcmp(arg, "--") == 0) {
-        *options_done = 1;
-        return CLI_ARGUMENT_TAKEN;
-    }
-    if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
-        print_usage(stdout);
-        return -1;
-    }
-    return CLI_ARGUMENT_OPTION;
-}
-
-int cli_option_value(const char *command, int argc, char **argv, int *index, const char *name,
-                     const char **out_value) {
-    const char *arg = argv[*index];
-    size_t name_length = strlen(name);
-    if (strncmp(arg, name, name_length) != 0) return 0;
-    if (arg[name_length] == '=') {
-        *out_value = arg + name_length + 1;
-        return 1;
-    }
-    if (arg[name_length] != '\0') return 0;
-    if (*index + 1 >= argc) {
-        cli_usage_error(command, "%s needs a value", name);
-        return -1;
-    }
-    *index += 1;
-    *out_value = argv[*index];
-    return 1;
-}
-
 int cli_is_decimal(const char *text) {
     if (*text == '\0') return 0;
     for (; *text; ++text)
         if (*text < '0' || *text > '9') return 0;
     return 1;
-}
-
-int cli_parse_u32(const char *command, const char *option, const char *text, uint32_t min,
-                  uint32_t max, uint32_t *out_value) {
-    unsigned long long value;
-    char *end;
-    if (!cli_is_decimal(text)) {
-        cli_usage_error(command, "%s expects a number, got '%s'", option, text);
-        return -1;
-    }
-    errno = 0;
-    value = strtoull(text, &end, 10);
-    if (errno != 0 || *end != '\0' || value < min || value > max) {
-        cli_usage_error(command, "%s must be in %u..%u, got '%s'", option, (unsigned)min,
-                        (unsigned)max, text);
-        return -1;
-    }
-    *out_value = (uint32_t)value;
-    return 0;
 }
 
 int cli_usage_error(const char *command, const char *format, ...) {
@@ -289,11 +227,7 @@ int cli_file_up_axis(const svdag_reader *reader) {
 
 static int progress_forced;
 
-int cli_progress_option(const char *arg) {
-    if (strcmp(arg, "--progress") != 0) return 0;
-    progress_forced = 1;
-    return 1;
-}
+void cli_progress_force(void) { progress_forced = 1; }
 
 void cli_progress_begin(cli_progress *progress, const char *label, uint64_t total, int quiet) {
     progress->enabled = !quiet && (progress_forced || isatty(STDERR_FILENO));
@@ -368,52 +302,11 @@ const char *cli_codec_name(uint32_t codec) {
     }
 }
 
-int cli_zstd_option(const char *command, int argc, char **argv, int *index, int *out_level) {
-    const char *arg = argv[*index];
-    if (strcmp(arg, "--zstd") != 0 && strncmp(arg, "--zstd=", 7) != 0) return 0;
-    uint32_t level = 0;
-    const char *level_text = NULL;
-    if (arg[6] == '=')
-        level_text = arg + 7;
-    else if (*index + 1 < argc && cli_is_decimal(argv[*index + 1]))
-        level_text = argv[++*index];
-    if (level_text && cli_parse_u32(command, "--zstd", level_text, 1, 22, &level) != 0) return -1;
-    *out_level = level_text ? (int)level : CLI_ZSTD_DEFAULT_LEVEL;
-    return 1;
-}
-
-int cli_format_option(const char *command, int argc, char **argv, int *index, int *out_json) {
-    const char *value = NULL;
-    int matched = cli_option_value(command, argc, argv, index, "--format", &value);
-    if (matched <= 0) return matched;
-    if (strcmp(value, "json") == 0)
-        *out_json = 1;
-    else if (strcmp(value, "text") == 0)
-        *out_json = 0;
-    else {
-        cli_usage_error(command, "--format must be text or json, got '%s'", value);
-        return -1;
-    }
-    return 1;
-}
-
 void cli_json_number(FILE *out, double value, int decimals) {
     if (isfinite(value))
         fprintf(out, "%.*f", decimals, value);
     else
         fputs("null", out);
-}
-
-int cli_max_memory_option(const char *command, int argc, char **argv, int *index,
-                          svdag_read_options *options) {
-    const char *value = NULL;
-    int matched = cli_option_value(command, argc, argv, index, "--max-memory", &value);
-    if (matched <= 0) return matched;
-    uint64_t bytes = 0;
-    if (cli_parse_size(command, "--max-memory", value, &bytes) != 0) return -1;
-    options->max_total_memory = bytes;
-    options->max_expansion = UINT32_MAX;
-    return 1;
 }
 
 static const char *file_kind(mode_t mode) {

@@ -1,6 +1,7 @@
 /*
  * cli_common.h - what every svdag subcommand shares: exit codes, error
- * reporting, option parsing, JSON string output and terminal-only progress.
+ * reporting, JSON string output and terminal-only progress (options:
+ * cli_options.h).
  *
  * Output discipline: stdout carries only what a command is for (a report, a
  * point list written to "-"); errors, warnings, summaries and progress go to
@@ -56,15 +57,6 @@ void cli_json_cstring(FILE *out, const char *text);
  * characters as \xNN, so a metadata value cannot move the terminal cursor. */
 void cli_text_escaped(FILE *out, const char *bytes, size_t length);
 
-/* Option parsing. Options may appear before, between or after positional
- * arguments; "--" ends options. */
-
-/* `--zstd [LEVEL]` / `--zstd=LEVEL`: the level is optional, so only a
- * following decimal number is taken as it. Returns 1 when argv[*index] was
- * the option (setting *out_level, 0 when absent, and advancing *index past
- * a level), 0 for another argument, -1 after a usage error. */
-int cli_zstd_option(const char *command, int argc, char **argv, int *index, int *out_level);
-
 /* The zstd level `--zstd` without a LEVEL means in every command: a fast
  * one. `svdag demo` (2048^3, RGB8, 2 cores shared) took 6.7 s, 7.1 s,
  * 7.3 s and 79 s in all at levels 1, 2, 3 and 19, for files of 58.2, 57.2,
@@ -72,49 +64,11 @@ int cli_zstd_option(const char *command, int argc, char **argv, int *index, int 
  * ones; archives ask for --zstd 19. */
 #define CLI_ZSTD_DEFAULT_LEVEL 3
 
-/* `--format text|json` (or `--format=...`): how a command prints its
- * result. Returns 1 when argv[*index] was the option (setting *out_json),
- * 0 for another argument, -1 after a usage error. */
-int cli_format_option(const char *command, int argc, char **argv, int *index, int *out_json);
-
 /* Writes a double as a JSON number, or null when it is not finite. */
 void cli_json_number(FILE *out, double value, int decimals);
 
 /* Non-zero when arg looks like an option ("-x", "--x"), not "-" alone. */
 int cli_is_option(const char *arg);
-
-/* What the argument loops of the INPUT OUTPUT commands do alike: a
- * positional fills *input, then *output; "--" ends the options; --help and
- * -h print the usage. Returns CLI_ARGUMENT_TAKEN (go on with the next
- * argument), CLI_ARGUMENT_OPTION (an option for the command to parse), -1
- * after --help, or a usage exit code for a third positional. */
-#define CLI_ARGUMENT_TAKEN (-2)
-#define CLI_ARGUMENT_OPTION (-3)
-int cli_input_output_argument(const char *command, const char *arg, int *options_done,
-                              const char **input, const char **output,
-                              void (*print_usage)(FILE *out));
-
-/* If argv[*index] is `name` or `name=VALUE`, stores the value (taking the
- * next argument in the first case, advancing *index) and returns 1; returns
- * 0 when it is another argument; returns -1 (after printing a usage error)
- * when the value is missing. */
-int cli_option_value(const char *command, int argc, char **argv, int *index, const char *name,
-                     const char **out_value);
-
-/* Parses a decimal unsigned integer in [min, max]; 0 on success, otherwise
- * prints a usage error naming the option and returns -1. */
-int cli_parse_u32(const char *command, const char *option, const char *text, uint32_t min,
-                  uint32_t max, uint32_t *out_value);
-
-/* `--max-memory SIZE` / `--max-memory=SIZE` (cli_parse_size: suffixes K, M,
- * G, T in powers of 1024, or none): the most decoded bytes an opened file
- * may make the reader hold. It replaces the default bound (max_expansion
- * times the file size, at least 64 MiB, at most 64 GiB) with exactly this
- * one; none removes both. Returns 1 when
- * argv[*index] was the option (setting options' max_total_memory and
- * max_expansion), 0 for another argument, -1 after a usage error. */
-int cli_max_memory_option(const char *command, int argc, char **argv, int *index,
-                          svdag_read_options *options);
 
 /* Reads a whole regular file into a malloc'd buffer (*out_data, free with
  * free()). Anything else (a FIFO, a directory, a device) is refused at
@@ -155,10 +109,9 @@ typedef struct cli_progress {
 
 void cli_progress_begin(cli_progress *progress, const char *label, uint64_t total, int quiet);
 
-/* `--progress` forces progress also when stderr is not a terminal (a log
- * that wants it); `--quiet` still wins. Commands call this from their
- * argument loop: returns 1 when arg was the option. */
-int cli_progress_option(const char *arg);
+/* `--progress` (cli_options.h) forces progress also when stderr is not a
+ * terminal (a log that wants it); `--quiet` still wins. */
+void cli_progress_force(void);
 void cli_progress_update(cli_progress *progress, uint64_t done);
 void cli_progress_end(cli_progress *progress);
 

@@ -64,6 +64,7 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "sg_cli.h"
 #include "svdag.h"
 #include "svdag_mesh.h"
@@ -76,56 +77,13 @@ typedef struct bake_arguments {
     svdag_sg_env_options env_options;
     svdag_sg_fit_options fit;
     svdag_sg_write_options write;
-    int visibility_lobes_set;
+    uint32_t resolution; /* --resolution, before rounding to depth */
     int zstd, zstd_level;
-    int quiet;
+    int quiet, json;
 } bake_arguments;
 
-static void print_usage(FILE *out) {
-    fputs("usage: svdag bake-sg MESH ENV OUTPUT.svdag [--resolution N | --depth D]\n"
-          "                     [--directions R] [--samples S] [--diffuse-samples S]\n"
-          "                     [--passes P] [--time-limit SEC] [--bounces B] [--direct-only]\n"
-          "                     [--visibility-samples M] [--no-visibility] [--seed N]\n"
-          "                     [--sg FILE.svsg] [--light-field FILE.svlf] [--zstd [LEVEL]]\n"
-          "                     [--threads N] [--quiet] [options below]\n"
-          "Voxelizes MESH into OUTPUT.svdag, path traces each voxel's light field under the\n"
-          "environment map ENV (.hdr, .exr) and writes its spherical-Gaussian lobes to\n"
-          "OUTPUT.svsg.\n"
-          "  --resolution N       voxels per axis, 4..4096, rounded up to a power of 2\n"
-          "                       (default 128)\n"
-          "  --depth D            grid of 2^D voxels per axis, D in 2..12\n"
-          "  --directions R       an R x R octahedral map of directions per voxel, 2..64\n"
-          "                       (default 16)\n"
-          "  --samples S          specular paths per direction and pass, 1..65536\n"
-          "                       (default 4)\n"
-          "  --diffuse-samples S  diffuse paths per voxel and pass, 1..1048576 (default 64)\n"
-          "  --passes P           passes, 1..1000000 (default 1; with --time-limit, at most P)\n"
-          "  --time-limit SEC     stop after the pass during which SEC seconds went by,\n"
-          "                       0.001..1e7\n"
-          "  --bounces B          indirect bounces, 1..16 (default 1)\n"
-          "  --direct-only        no indirect light\n"
-          "  --visibility-samples M  sphere directions of the visibility bake, 16..65536\n"
-          "                       (default 512)\n"
-          "  --no-visibility      no visibility bake (and no visibility lobes)\n"
-          "  --seed N             random seed, 0..2^32-1 (default 1): same seed, same files\n"
-          "                       for any thread count\n"
-          "  --sg FILE.svsg       the side file (default: OUTPUT with .svsg)\n"
-          "  --light-field FILE.svlf  also keep the baked light field, for fit-sg and\n"
-          "                       render-sg --mode light-field\n"
-          "  --zstd [LEVEL]       compress OUTPUT.svdag's sections with zstd, LEVEL 1..22\n"
-          "                       (default 3, fast; 19 for archives)\n"
-          "  --threads N          threads, 1..1024 (default: all processors)\n"
-          "  --quiet, -q          no summary, warnings or progress\n"
-          "Material:\n",
-          out);
-    fputs(sg_cli_material_usage, out);
-    fputs("Environment:\n", out);
-    fputs(sg_cli_env_usage, out);
-    fputs("Fit:\n", out);
-    fputs(sg_cli_fit_usage, out);
-    fputs("Side file:\n", out);
-    fputs(sg_cli_write_usage, out);
-}
+/* --visibility-lobes not given: 4 unless --no-visibility. */
+#define VISIBILITY_LOBES_UNSET UINT32_MAX
 
 static uint32_t depth_for_resolution(uint32_t resolution) {
     uint32_t depth = 2;
@@ -133,139 +91,188 @@ static uint32_t depth_for_resolution(uint32_t resolution) {
     return depth;
 }
 
-static int parse_arguments(int argc, char **argv, bake_arguments *a) {
-    memset(a, 0, sizeof *a);
-    a->write.zstd_level = CLI_ZSTD_DEFAULT_LEVEL;
-    a->depth = 7;
-    a->bake.seed = 1;
-    a->fit.visibility_lobe_count = 4;
-    int options_done = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *arg = argv[i], *value;
-        int matched, status;
-        uint32_t u;
-        if (options_done || !cli_is_option(arg)) {
-            if (!a->mesh)
-                a->mesh = arg;
-            else if (!a->env)
-                a->env = arg;
-            else if (!a->output)
-                a->output = arg;
-            else
-                return cli_usage_error("bake-sg", "unexpected argument '%s'", arg);
-            continue;
-        }
-        if (strcmp(arg, "--") == 0) {
-            options_done = 1;
-            continue;
-        }
-        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
-            print_usage(stdout);
-            return -1;
-        }
-        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
-            a->quiet = 1;
-            continue;
-        }
-        if (strcmp(arg, "--direct-only") == 0) {
-            a->bake.direct_only = 1;
-            continue;
-        }
-        if (strcmp(arg, "--no-visibility") == 0) {
-            a->bake.no_visibility = 1;
-            continue;
-        }
-        if ((status = sg_cli_material_option("bake-sg", argc, argv, &i, &a->bake, &a->texture)) ||
-            (status = sg_cli_env_option("bake-sg", argc, argv, &i, &a->env_options)) ||
-            (status = sg_cli_write_option("bake-sg", argc, argv, &i, &a->write))) {
-            if (status < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if (strncmp(arg, "--visibility-lobes", 18) == 0) a->visibility_lobes_set = 1;
-        if ((status = sg_cli_fit_option("bake-sg", argc, argv, &i, &a->fit))) {
-            if (status < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_zstd_option("bake-sg", argc, argv, &i, &a->zstd_level)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            a->zstd = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("bake-sg", argc, argv, &i, "--resolution", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("bake-sg", "--resolution", value, 4, 4096, &u))
-                return CLI_EXIT_USAGE;
-            a->depth = depth_for_resolution(u);
-            continue;
-        }
-        if ((matched = cli_option_value("bake-sg", argc, argv, &i, "--depth", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("bake-sg", "--depth", value, 2, 12, &a->depth))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        struct {
-            const char *name;
-            uint32_t min, max;
-            uint32_t *target;
-        } numbers[] = {
-            {"--directions", 2, 64, &a->bake.directions},
-            {"--samples", 1, 65536, &a->bake.samples},
-            {"--diffuse-samples", 1, 1048576, &a->bake.diffuse_samples},
-            {"--passes", 1, 1000000, &a->bake.passes},
-            {"--bounces", 1, 16, &a->bake.bounces},
-            {"--visibility-samples", 16, 65536, &a->bake.visibility_samples},
-            {"--threads", 1, 1024, &a->threads},
-        };
-        int taken = 0;
-        for (size_t k = 0; k < sizeof numbers / sizeof numbers[0] && !taken; k++) {
-            if ((matched = cli_option_value("bake-sg", argc, argv, &i, numbers[k].name, &value)) !=
-                0) {
-                if (matched < 0 || cli_parse_u32("bake-sg", numbers[k].name, value, numbers[k].min,
-                                                 numbers[k].max, numbers[k].target))
-                    return CLI_EXIT_USAGE;
-                taken = 1;
-            }
-        }
-        if (taken) continue;
-        if ((matched = cli_option_value("bake-sg", argc, argv, &i, "--time-limit", &value)) != 0) {
-            double v;
-            if (matched < 0 || sg_cli_parse_float("bake-sg", "--time-limit", value, 0.001, 1e7, &v))
-                return CLI_EXIT_USAGE;
-            a->bake.time_limit = v;
-            continue;
-        }
-        if ((matched = cli_option_value("bake-sg", argc, argv, &i, "--seed", &value)) != 0) {
-            if (matched < 0 || !cli_is_decimal(value) || strlen(value) > 19)
-                return cli_usage_error("bake-sg", "--seed must be a decimal number");
-            a->bake.seed = strtoull(value, NULL, 10);
-            continue;
-        }
-        if ((matched = cli_option_value("bake-sg", argc, argv, &i, "--sg", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            a->sg = value;
-            continue;
-        }
-        if ((matched = cli_option_value("bake-sg", argc, argv, &i, "--light-field", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            a->light_field = value;
-            continue;
-        }
-        return cli_usage_error("bake-sg", "unknown option '%s'", arg);
-    }
-    if (!a->mesh || !a->env || !a->output)
-        return cli_usage_error("bake-sg", "needs MESH, ENV and OUTPUT.svdag");
+static int parse_resolution(const char *command, const cli_option *option, const char *value,
+                            void *base) {
+    bake_arguments *a = base;
+    (void)command;
+    (void)option;
+    (void)value;
+    a->depth = depth_for_resolution(a->resolution);
+    return 0;
+}
+
+#define FIELD(member) CLI_FIELD(bake_arguments, member)
+static const cli_option bake_rows[] = {
+    {.name = "--resolution",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(resolution),
+     .metavar = "N",
+     .min = 4,
+     .max = 4096,
+     .parse = parse_resolution,
+     .help = "voxels per axis, rounded up to a power of 2",
+     .default_text = "128"},
+    {.name = "--depth",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(depth),
+     .metavar = "D",
+     .min = 2,
+     .max = 12,
+     .help = "grid of 2^D voxels per axis"},
+    {.name = "--directions",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(bake.directions),
+     .metavar = "R",
+     .min = 2,
+     .max = 64,
+     .help = "an R x R octahedral map of directions per voxel",
+     .default_text = "16"},
+    {.name = "--samples",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(bake.samples),
+     .metavar = "S",
+     .min = 1,
+     .max = 65536,
+     .help = "specular paths per direction and pass",
+     .default_text = "4"},
+    {.name = "--diffuse-samples",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(bake.diffuse_samples),
+     .metavar = "S",
+     .min = 1,
+     .max = 1048576,
+     .help = "diffuse paths per voxel and pass",
+     .default_text = "64"},
+    {.name = "--passes",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(bake.passes),
+     .metavar = "P",
+     .min = 1,
+     .max = 1000000,
+     .help = "passes",
+     .default_text = "1; with --time-limit, at most P"},
+    {.name = "--time-limit",
+     .kind = CLI_OPTION_DOUBLE,
+     .field = FIELD(bake.time_limit),
+     .metavar = "SEC",
+     .min = 0.001,
+     .max = 1e7,
+     .unit = "seconds",
+     .help = "stop after the pass during which SEC seconds went by"},
+    {.name = "--bounces",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(bake.bounces),
+     .metavar = "B",
+     .min = 1,
+     .max = 16,
+     .help = "indirect bounces",
+     .default_text = "1"},
+    {.name = "--direct-only",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(bake.direct_only),
+     .help = "no indirect light"},
+    {.name = "--visibility-samples",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(bake.visibility_samples),
+     .metavar = "M",
+     .min = 16,
+     .max = 65536,
+     .help = "sphere directions of the visibility bake",
+     .default_text = "512"},
+    {.name = "--no-visibility",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(bake.no_visibility),
+     .help = "no visibility bake (and no visibility lobes)"},
+    {.name = "--seed",
+     .kind = CLI_OPTION_U64,
+     .field = FIELD(bake.seed),
+     .metavar = "N",
+     .help = "random seed, a decimal number: same seed, same files for any thread count",
+     .default_text = "1"},
+    {.name = "--sg",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(sg),
+     .metavar = "FILE.svsg",
+     .help = "the side file",
+     .default_text = "OUTPUT with .svsg"},
+    {.name = "--light-field",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(light_field),
+     .metavar = "FILE.svlf",
+     .help = "also keep the baked light field, for fit-sg and render-sg --mode light-field"},
+    CLI_OPTION_ZSTD(bake_arguments, zstd_level, zstd),
+    {.name = "--threads",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(threads),
+     .metavar = "N",
+     .min = 1,
+     .max = 1024,
+     .help = "threads",
+     .default_text = "all processors"},
+    CLI_OPTION_FORMAT(bake_arguments, json),
+    CLI_OPTION_PROGRESS,
+    CLI_OPTION_QUIET(bake_arguments, quiet, "no summary, warnings or progress"),
+    {0},
+};
+static const cli_option bake_texture_rows[] = {
+    SG_CLI_TEXTURE_OPTION(bake_arguments, texture),
+    {0},
+};
+#undef FIELD
+
+static const cli_command_spec bake_spec = {
+    .name = "bake-sg",
+    .arguments = "MESH ENV OUTPUT.svdag",
+    .description =
+        "Voxelizes MESH into OUTPUT.svdag, path traces each voxel's light field under the\n"
+        "environment map ENV (.hdr, .exr) and writes its spherical-Gaussian lobes to\n"
+        "OUTPUT.svsg.",
+    .min_positionals = 3,
+    .max_positionals = 3,
+    .missing = "needs MESH, ENV and OUTPUT.svdag",
+};
+
+/* What the options mean together; 0 or a usage exit code. */
+static int check_arguments(bake_arguments *a) {
     if (a->fit.basis == SVDAG_SG_BASIS_FREE && a->fit.lobe_count > 16)
         return cli_usage_error("bake-sg", "--lobes: at most 16 free lobes");
     if (a->fit.basis == SVDAG_SG_BASIS_SH && a->fit.lobe_count > 3)
         return cli_usage_error("bake-sg", "--lobes: SH degree at most 3");
     if (a->bake.no_visibility) {
-        if (a->visibility_lobes_set && a->fit.visibility_lobe_count)
+        if (a->fit.visibility_lobe_count != VISIBILITY_LOBES_UNSET && a->fit.visibility_lobe_count)
             return cli_usage_error("bake-sg", "--visibility-lobes needs the visibility bake");
         a->fit.visibility_lobe_count = 0;
+    } else if (a->fit.visibility_lobe_count == VISIBILITY_LOBES_UNSET) {
+        a->fit.visibility_lobe_count = 4;
     }
     a->bake.depth = a->depth;
     a->bake.thread_count = a->threads;
     a->fit.thread_count = a->threads;
     return 0;
+}
+
+static int parse_arguments(int argc, char **argv, bake_arguments *a) {
+    memset(a, 0, sizeof *a);
+    a->write.zstd_level = CLI_ZSTD_DEFAULT_LEVEL;
+    a->depth = 7;
+    a->bake.seed = 1;
+    a->fit.visibility_lobe_count = VISIBILITY_LOBES_UNSET;
+    const cli_option_group groups[] = {
+        {bake_rows, a, NULL},
+        {sg_cli_material_rows, &a->bake, "Material"},
+        {bake_texture_rows, a, NULL},
+        {sg_cli_env_rows, &a->env_options, "Environment"},
+        {sg_cli_fit_rows, &a->fit, "Fit"},
+        {sg_cli_write_rows, &a->write, "Side file"},
+    };
+    const char *files[3];
+    int status = cli_options_parse(&bake_spec, groups, sizeof groups / sizeof groups[0], argc, argv,
+                                   files, NULL);
+    if (status != 0) return status;
+    a->mesh = files[0];
+    a->env = files[1];
+    a->output = files[2];
+    return check_arguments(a);
 }
 
 /* OUTPUT with its .svdag extension (if any) replaced by .svsg. */
@@ -279,6 +286,94 @@ static char *side_file_name(const char *output) {
         memcpy(name + n, ".svsg", 6);
     }
     return name;
+}
+
+/* What print_summary reports. */
+typedef struct bake_summary {
+    const svdag_sg_bake_stats *bake;
+    const svdag_sg_fit_stats *fit;
+    const svdag_sg_light_field_info *placement;
+    const svdag_sg_stream *stream;
+    const char *side;
+    uint64_t side_bytes;
+    double seconds;
+} bake_summary;
+
+static const char *basis_name(uint32_t basis) {
+    return basis == SVDAG_SG_BASIS_FREE ? "free" : basis == SVDAG_SG_BASIS_FIXED ? "fixed" : "sh";
+}
+
+static void print_json_summary(const bake_arguments *a, const bake_summary *s,
+                               const svdag_sg_stream_info *si) {
+    printf("{\"mesh\": ");
+    cli_json_cstring(stdout, a->mesh);
+    printf(", \"env\": ");
+    cli_json_cstring(stdout, a->env);
+    printf(", \"output\": ");
+    cli_json_cstring(stdout, a->output);
+    printf(", \"side_file\": ");
+    cli_json_cstring(stdout, s->side);
+    printf(", \"light_field\": ");
+    if (a->light_field)
+        cli_json_cstring(stdout, a->light_field);
+    else
+        fputs("null", stdout);
+    printf(", \"voxels\": %" PRIu64 ", \"resolution\": %u, \"directions\": %u, \"passes\": %u"
+           ", \"rays\": %" PRIu64 ", \"fallback_voxels\": %" PRIu64 ", \"basis\": \"%s\""
+           ", \"elements\": %" PRIu64 ", \"element_bytes\": %u, \"side_file_bytes\": %" PRIu64,
+           s->bake->voxel_count, 1u << a->depth, s->placement->directions, s->bake->passes,
+           s->bake->rays, s->bake->fallback_voxels, basis_name(si->basis), si->element_count,
+           si->element_bytes, s->side_bytes);
+    printf(", \"relative_rmse\": ");
+    cli_json_number(stdout, s->fit->relative_rmse, 4);
+    printf(", \"relative_rmse_quantized\": ");
+    cli_json_number(stdout, s->fit->relative_rmse_quantized, 4);
+    printf(", \"psnr_quantized\": ");
+    cli_json_number(stdout, s->fit->psnr_quantized, 3);
+    printf(", \"seconds\": {\"bake\": ");
+    cli_json_number(stdout, s->bake->seconds_total, 3);
+    printf(", \"light_field\": ");
+    cli_json_number(stdout, s->bake->seconds_light_field, 3);
+    printf(", \"visibility\": ");
+    cli_json_number(stdout, s->bake->seconds_visibility, 3);
+    printf(", \"fit\": ");
+    cli_json_number(stdout, s->fit->seconds, 3);
+    printf(", \"total\": ");
+    cli_json_number(stdout, s->seconds, 3);
+    printf("}}\n");
+}
+
+/* One JSON object on stdout (JSON.md), or the lines on stderr. */
+static void print_summary(const bake_arguments *a, const bake_summary *s) {
+    svdag_sg_stream_info si;
+    svdag_sg_stream_get_info(s->stream, &si);
+    if (a->json) {
+        print_json_summary(a, s, &si);
+        return;
+    }
+    if (a->quiet) return;
+    fprintf(stderr,
+            "svdag bake-sg: %s: %" PRIu64 " voxels at %u^3, %ux%u directions, %u pass%s, "
+            "bake %.2f s (light field %.2f s, visibility %.2f s, %" PRIu64 " rays)\n",
+            a->output, s->bake->voxel_count, 1u << a->depth, s->placement->directions,
+            s->placement->directions, s->bake->passes, s->bake->passes == 1 ? "" : "es",
+            s->bake->seconds_total, s->bake->seconds_light_field, s->bake->seconds_visibility,
+            s->bake->rays);
+    fprintf(stderr,
+            "svdag bake-sg: %s: %" PRIu64 " elements x %u bytes (%s), %" PRIu64
+            " bytes on disk; fit %.2f s, light-field error %.2f%% (quantized %.2f%%), PSNR "
+            "%.2f dB\n",
+            s->side, si.element_count, si.element_bytes,
+            si.basis == SVDAG_SG_BASIS_FREE    ? "free lobes"
+            : si.basis == SVDAG_SG_BASIS_FIXED ? "fixed lobes"
+                                               : "SH",
+            s->side_bytes, s->fit->seconds, s->fit->relative_rmse, s->fit->relative_rmse_quantized,
+            s->fit->psnr_quantized);
+    if (s->bake->fallback_voxels)
+        fprintf(stderr,
+                "svdag bake-sg: note: %" PRIu64 " voxels took the nearest surface outside them\n",
+                s->bake->fallback_voxels);
+    fprintf(stderr, "svdag bake-sg: total %.2f s\n", s->seconds);
 }
 
 int cmd_bake_sg(int argc, char **argv) {
@@ -397,33 +492,14 @@ int cmd_bake_sg(int argc, char **argv) {
         code = cli_exit_code_for_result(r);
         goto done;
     }
-    if (!a.quiet) {
-        svdag_sg_stream_info si;
-        svdag_sg_stream_get_info(streams[0], &si);
-        fprintf(stderr,
-                "svdag bake-sg: %s: %" PRIu64 " voxels at %u^3, %ux%u directions, %u pass%s, "
-                "bake %.2f s (light field %.2f s, visibility %.2f s, %" PRIu64 " rays)\n",
-                a.output, bake_stats.voxel_count, 1u << a.depth, placement.directions,
-                placement.directions, bake_stats.passes, bake_stats.passes == 1 ? "" : "es",
-                bake_stats.seconds_total, bake_stats.seconds_light_field,
-                bake_stats.seconds_visibility, bake_stats.rays);
-        fprintf(stderr,
-                "svdag bake-sg: %s: %" PRIu64 " elements x %u bytes (%s), %" PRIu64
-                " bytes on disk; fit %.2f s, light-field error %.2f%% (quantized %.2f%%), PSNR "
-                "%.2f dB\n",
-                side, si.element_count, si.element_bytes,
-                si.basis == SVDAG_SG_BASIS_FREE    ? "free lobes"
-                : si.basis == SVDAG_SG_BASIS_FIXED ? "fixed lobes"
-                                                   : "SH",
-                side_bytes, fit_stats.seconds, fit_stats.relative_rmse,
-                fit_stats.relative_rmse_quantized, fit_stats.psnr_quantized);
-        if (bake_stats.fallback_voxels)
-            fprintf(stderr,
-                    "svdag bake-sg: note: %" PRIu64
-                    " voxels took the nearest surface outside them\n",
-                    bake_stats.fallback_voxels);
-        fprintf(stderr, "svdag bake-sg: total %.2f s\n", cli_now_seconds() - start);
-    }
+    bake_summary summary = {&bake_stats,
+                            &fit_stats,
+                            &placement,
+                            streams[0],
+                            side,
+                            side_bytes,
+                            cli_now_seconds() - start};
+    print_summary(&a, &summary);
 
 done:
     svdag_builder_destroy(builder);

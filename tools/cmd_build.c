@@ -61,6 +61,7 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "pointlist.h"
 #include "svdag.h"
 
@@ -88,7 +89,9 @@ typedef struct build_options {
     const char *input;
     const char *output;
     input_format format;
-    uint32_t depth; /* 0: fit the input */
+    uint32_t depth;      /* 0: fit the input */
+    uint32_t resolution; /* --resolution as given */
+    int have_depth, have_resolution;
     svdag_counter_mode counters;
     svdag_attribute_mode attribute_mode;
     int zstd;
@@ -98,40 +101,6 @@ typedef struct build_options {
     int quiet;
     int json;
 } build_options;
-
-static void print_usage(FILE *out) {
-    fputs("usage: svdag build INPUT OUTPUT [--depth D | --resolution N]\n"
-          "                   [--counters per-node|per-pointer|none] [--lod]\n"
-          "                   [--zstd [LEVEL]] [--transport] [--threads N]\n"
-          "                   [--input-format vox|xyz|xyzrgb|bin] [--format text|json]\n"
-          "                   [--progress] [--quiet]\n"
-          "Builds OUTPUT (.svdag) from INPUT: .vox (MagicaVoxel), .xyz/.txt (text point\n"
-          "list, \"x y z [r g b]\" per line) or .svpts (binary point list).\n"
-          "\n"
-          "options:\n"
-          "  --depth D          grid of 2^D voxels per axis, D in 2..21 (default: the\n"
-          "                     smallest depth that fits the input's bounding box)\n"
-          "  --resolution N     grid of N voxels per axis, 1..2097152, rounded up to a\n"
-          "                     power of 2 (said on stderr when it rounds)\n"
-          "  --counters MODE    per-node (default), per-pointer, or none (geometry only;\n"
-          "                     colours are then dropped with a warning)\n"
-          "  --lod              one attribute per octree node (level of detail) instead\n"
-          "                     of one per voxel\n"
-          "  --zstd [LEVEL]     compress the sections with zstd, LEVEL 1..22 (default 3,\n"
-          "                     fast; 19 for archives: smaller, about ten times slower)\n"
-          "  --transport        store the geometry in its transport form (spec 7.5):\n"
-          "                     coded level by level, smaller than zstd; readers rebuild\n"
-          "                     the DAG on open (needs required-feature bit 5)\n"
-          "  --threads N        builder threads, 1..1024 (default 1)\n"
-          "  --input-format F   vox, xyz (text, colours ignored), xyzrgb (text, colours\n"
-          "                     required) or bin (.svpts); default: from the extension.\n"
-          "                     (--format F with these values is a deprecated alias.)\n"
-          "  --format text|json the summary as one line on stderr (text, default) or as\n"
-          "                     one JSON object on stdout (tools/JSON.md)\n"
-          "  --progress         progress on stderr also when it is not a terminal\n"
-          "  --quiet, -q        no summary, no warnings, no progress\n",
-          out);
-}
 
 static input_format format_from_name(const char *name) {
     if (strcmp(name, "vox") == 0) return INPUT_VOX;
@@ -156,114 +125,143 @@ static uint32_t depth_for_resolution(uint32_t resolution) {
     return depth;
 }
 
+static int parse_resolution(const char *command, const cli_option *option, const char *value,
+                            void *base) {
+    build_options *options = base;
+    (void)command;
+    (void)option;
+    (void)value;
+    options->depth = depth_for_resolution(options->resolution);
+    if (options->resolution != (uint32_t)1 << options->depth)
+        fprintf(stderr, "svdag build: note: --resolution %u rounded up to %u (a power of 2)\n",
+                (unsigned)options->resolution, 1u << options->depth);
+    return 0;
+}
+
+static int parse_input_format(const char *command, const cli_option *option, const char *value,
+                              void *base) {
+    build_options *options = base;
+    options->format = format_from_name(value);
+    if (options->format == INPUT_UNKNOWN)
+        return cli_option_error(command, option, "must be vox, xyz, xyzrgb or bin, got '%s'",
+                                value);
+    return 0;
+}
+
+/* --format is the output format as in every command; the input formats it
+ * used to take are disjoint from text|json, so they stay accepted as a
+ * deprecated alias of --input-format. */
+static int parse_format(const char *command, const cli_option *option, const char *value,
+                        void *base) {
+    build_options *options = base;
+    if (strcmp(value, "json") == 0 || strcmp(value, "text") == 0)
+        return cli_option_parse_format(command, option, value, base);
+    options->format = format_from_name(value);
+    if (options->format == INPUT_UNKNOWN)
+        return cli_option_error(command, option, "must be text or json, got '%s'", value);
+    fprintf(stderr, "svdag build: warning: '--format %s' is deprecated; use '--input-format %s'\n",
+            value, value);
+    return 0;
+}
+
+static const char *const counter_names[] = {"per-node", "per-pointer", "none", NULL};
+static const int counter_values[] = {SVDAG_COUNTERS_PER_NODE, SVDAG_COUNTERS_PER_POINTER,
+                                     SVDAG_COUNTERS_NONE};
+_Static_assert(sizeof(svdag_counter_mode) == sizeof(int), "stored through an int field");
+_Static_assert(sizeof(svdag_attribute_mode) == sizeof(int), "stored through an int field");
+
+#define FIELD(member) CLI_FIELD(build_options, member)
+static const cli_option build_rows[] = {
+    {.name = "--depth",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(depth),
+     .seen = FIELD(have_depth),
+     .metavar = "D",
+     .min = SVDAG_MIN_BUILD_DEPTH,
+     .max = SVDAG_MAX_BUILD_DEPTH,
+     .help = "grid of 2^D voxels per axis",
+     .default_text = "the smallest depth that fits the input's bounding box"},
+    {.name = "--resolution",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(resolution),
+     .seen = FIELD(have_resolution),
+     .metavar = "N",
+     .min = 1,
+     .max = (uint32_t)1 << SVDAG_MAX_BUILD_DEPTH,
+     .parse = parse_resolution,
+     .help = "grid of N voxels per axis, rounded up to a power of 2 (said on stderr when it "
+             "rounds)"},
+    {.name = "--counters",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(counters),
+     .metavar = "MODE",
+     .choices = counter_names,
+     .choice_values = counter_values,
+     .help = "per-node, per-pointer, or none (geometry only; colours are then dropped with a "
+             "warning)",
+     .default_text = "per-node"},
+    {.name = "--lod",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(attribute_mode),
+     .value = SVDAG_ATTRIBUTES_LOD,
+     .help = "one attribute per octree node (level of detail) instead of one per voxel"},
+    CLI_OPTION_ZSTD(build_options, zstd_level, zstd),
+    {.name = "--transport",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(transport),
+     .help = "store the geometry in its transport form (spec 7.5): coded level by level, "
+             "smaller than zstd; readers rebuild the DAG on open (needs required-feature bit 5)"},
+    {.name = "--threads",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(threads),
+     .metavar = "N",
+     .min = 1,
+     .max = 1024,
+     .help = "builder threads",
+     .default_text = "1"},
+    {.name = "--input-format",
+     .kind = CLI_OPTION_CUSTOM,
+     .metavar = "vox|xyz|xyzrgb|bin",
+     .parse = parse_input_format,
+     .help = "vox, xyz (text, colours ignored), xyzrgb (text, colours required) or bin "
+             "(.svpts); --format F with these values is a deprecated alias",
+     .default_text = "from the extension"},
+    {.name = "--format",
+     .kind = CLI_OPTION_CUSTOM,
+     .field = FIELD(json),
+     .metavar = "text|json",
+     .parse = parse_format,
+     .help = "the summary as one line on stderr (text, default) or as one JSON object on stdout "
+             "(JSON.md)"},
+    CLI_OPTION_PROGRESS,
+    CLI_OPTION_QUIET(build_options, quiet, "no summary, no warnings, no progress"),
+    {0},
+};
+#undef FIELD
+
+static const cli_command_spec build_spec = {
+    .name = "build",
+    .arguments = "INPUT OUTPUT",
+    .description = "Builds OUTPUT (.svdag) from INPUT: .vox (MagicaVoxel), .xyz/.txt (text point\n"
+                   "list, \"x y z [r g b]\" per line) or .svpts (binary point list).",
+    .min_positionals = 2,
+    .max_positionals = 2,
+    .missing = "needs INPUT and OUTPUT",
+};
+
 static int parse_arguments(int argc, char **argv, build_options *options) {
-    int options_done = 0;
-    int have_depth = 0, have_resolution = 0;
     memset(options, 0, sizeof *options);
     options->counters = SVDAG_COUNTERS_PER_NODE;
     options->attribute_mode = SVDAG_ATTRIBUTES_LEAF;
     options->threads = 1;
-
-    for (int i = 1; i < argc; ++i) {
-        const char *arg = argv[i];
-        const char *value;
-        int matched;
-        int status;
-        status = cli_input_output_argument("build", arg, &options_done, &options->input,
-                                           &options->output, print_usage);
-        if (status == CLI_ARGUMENT_TAKEN) continue;
-        if (status != CLI_ARGUMENT_OPTION) return status;
-        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
-            options->quiet = 1;
-            continue;
-        }
-        if (strcmp(arg, "--lod") == 0) {
-            options->attribute_mode = SVDAG_ATTRIBUTES_LOD;
-            continue;
-        }
-        if (strcmp(arg, "--transport") == 0) {
-            options->transport = 1;
-            continue;
-        }
-        if ((matched = cli_zstd_option("build", argc, argv, &i, &options->zstd_level)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            options->zstd = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("build", argc, argv, &i, "--depth", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("build", "--depth", value, SVDAG_MIN_BUILD_DEPTH,
-                                             SVDAG_MAX_BUILD_DEPTH, &options->depth) != 0)
-                return CLI_EXIT_USAGE;
-            have_depth = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("build", argc, argv, &i, "--resolution", &value)) != 0) {
-            uint32_t resolution;
-            if (matched < 0 ||
-                cli_parse_u32("build", "--resolution", value, 1,
-                              (uint32_t)1 << SVDAG_MAX_BUILD_DEPTH, &resolution) != 0)
-                return CLI_EXIT_USAGE;
-            have_resolution = 1;
-            options->depth = depth_for_resolution(resolution);
-            if (resolution != (uint32_t)1 << options->depth)
-                fprintf(stderr,
-                        "svdag build: note: --resolution %u rounded up to %u (a power "
-                        "of 2)\n",
-                        (unsigned)resolution, 1u << options->depth);
-            continue;
-        }
-        if ((matched = cli_option_value("build", argc, argv, &i, "--counters", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "per-node") == 0)
-                options->counters = SVDAG_COUNTERS_PER_NODE;
-            else if (strcmp(value, "per-pointer") == 0)
-                options->counters = SVDAG_COUNTERS_PER_POINTER;
-            else if (strcmp(value, "none") == 0)
-                options->counters = SVDAG_COUNTERS_NONE;
-            else
-                return cli_usage_error(
-                    "build", "--counters must be per-node, per-pointer or none, got '%s'", value);
-            continue;
-        }
-        if ((matched = cli_option_value("build", argc, argv, &i, "--threads", &value)) != 0) {
-            if (matched < 0 ||
-                cli_parse_u32("build", "--threads", value, 1, 1024, &options->threads) != 0)
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if (cli_progress_option(arg)) continue;
-        if ((matched = cli_option_value("build", argc, argv, &i, "--input-format", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            options->format = format_from_name(value);
-            if (options->format == INPUT_UNKNOWN)
-                return cli_usage_error(
-                    "build", "--input-format must be vox, xyz, xyzrgb or bin, got '%s'", value);
-            continue;
-        }
-        /* --format is the output format as in every command; the input
-         * formats it used to take are disjoint from text|json, so they stay
-         * accepted as a deprecated alias of --input-format. */
-        if ((matched = cli_option_value("build", argc, argv, &i, "--format", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "json") == 0 || strcmp(value, "text") == 0) {
-                options->json = value[0] == 'j';
-                continue;
-            }
-            options->format = format_from_name(value);
-            if (options->format == INPUT_UNKNOWN)
-                return cli_usage_error("build", "--format must be text or json, got '%s'", value);
-            fprintf(stderr,
-                    "svdag build: warning: '--format %s' is deprecated; use "
-                    "'--input-format %s'\n",
-                    value, value);
-            continue;
-        }
-        return cli_usage_error("build", "unknown option '%s'", arg);
-    }
-    if (have_depth && have_resolution)
+    const cli_option_group groups[] = {{build_rows, options, NULL}};
+    const char *files[2];
+    int status = cli_options_parse(&build_spec, groups, 1, argc, argv, files, NULL);
+    if (status != 0) return status;
+    options->input = files[0];
+    options->output = files[1];
+    if (options->have_depth && options->have_resolution)
         return cli_usage_error("build", "give --depth or --resolution, not both");
-    if (!options->input || !options->output)
-        return cli_usage_error("build", "needs INPUT and OUTPUT");
     if (options->counters == SVDAG_COUNTERS_NONE && options->attribute_mode == SVDAG_ATTRIBUTES_LOD)
         return cli_usage_error("build", "--lod needs counters (not --counters none)");
     if (options->format == INPUT_UNKNOWN) {

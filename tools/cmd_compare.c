@@ -39,30 +39,68 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "cli_ticker.h"
 #include "svdag.h"
 
-static void print_usage(FILE *out) {
-    fputs("usage: svdag compare A B [--stream S] [--tolerance E] [--min-psnr DB]\n"
-          "                     [--format text|json] [--max-memory SIZE] [--progress]\n"
-          "PSNR and maximum error between the colours of two files with the same geometry.\n"
-          "\n"
-          "options:\n"
-          "  --stream S         the attribute stream to compare, 0..2^32-1 (default 0)\n"
-          "  --tolerance E      the largest max_error accepted: a normalized RGB distance\n"
-          "                     in [0, 2] (channels scaled to [0, 1], Euclidean; the\n"
-          "                     metric of `svdag encode --error`); default 0 (identical)\n"
-          "  --min-psnr DB      also require psnr >= DB decibels, 0..999 (default: none)\n"
-          "  --format text|json the report as text (default) or one JSON object, both\n"
-          "                     on stdout (tools/JSON.md)\n"
-          "  --max-memory SIZE  decoded bytes each file may use, K, M, G, T (powers of\n"
-          "                     1024) or none\n"
-          "  --progress         elapsed time on stderr also when it is not a terminal\n"
-          "\n"
-          "Exit 0: within the tolerances; 7: the colours differ beyond them (stderr says\n"
-          "which was exceeded), or the geometry or the stream layouts differ.\n",
-          out);
-}
+typedef struct compare_arguments {
+    uint32_t stream;
+    double tolerance, min_psnr;
+    int json;
+    svdag_read_options read_options; /* --max-memory */
+} compare_arguments;
+
+#define FIELD(member) CLI_FIELD(compare_arguments, member)
+static const cli_option compare_rows[] = {
+    {.name = "--stream",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(stream),
+     .metavar = "S",
+     .help = "the attribute stream to compare, 0..2^32-1",
+     .flags = CLI_OPTION_NO_RANGE,
+     .default_text = "0"},
+    {.name = "--tolerance",
+     .kind = CLI_OPTION_DOUBLE,
+     .field = FIELD(tolerance),
+     .metavar = "E",
+     .min = 0,
+     .max = 1000,
+     .flags = CLI_OPTION_MAX_EXCLUSIVE,
+     .help = "the largest max_error accepted: a normalized RGB distance, meaningful in [0, 2] "
+             "(channels scaled to [0, 1], Euclidean; the metric of `svdag encode --error`)",
+     .default_text = "0, identical"},
+    {.name = "--min-psnr",
+     .kind = CLI_OPTION_DOUBLE,
+     .field = FIELD(min_psnr),
+     .metavar = "DB",
+     .min = 0,
+     .max = 1000,
+     .flags = CLI_OPTION_MAX_EXCLUSIVE,
+     .unit = "decibels",
+     .help = "also require psnr >= DB",
+     .default_text = "none"},
+    CLI_OPTION_FORMAT(compare_arguments, json),
+    CLI_OPTION_MAX_MEMORY(compare_arguments, read_options),
+    {.name = "--progress",
+     .kind = CLI_OPTION_FLAG,
+     .parse = cli_option_parse_progress,
+     .help = "elapsed time on stderr also when it is not a terminal"},
+    {0},
+};
+#undef FIELD
+
+static const cli_command_spec compare_spec = {
+    .name = "compare",
+    .arguments = "A B",
+    .description =
+        "PSNR and maximum error between the colours of two files with the same geometry.\n"
+        "The report goes to stdout, as text or JSON.",
+    .notes = "Exit 0: within the tolerances; 7: the colours differ beyond them (stderr says\n"
+             "which was exceeded), or the geometry or the stream layouts differ.",
+    .min_positionals = 2,
+    .max_positionals = 2,
+    .missing = "expected two files",
+};
 
 /* Validating both files and decoding their streams takes seconds for large
  * ones: a ticker runs meanwhile (terminal or --progress) and is stopped
@@ -138,17 +176,6 @@ static int check_voxels(void *user, const uint32_t *xyz, const uint64_t *index, 
     return w->differs;
 }
 
-static int parse_number(const char *text, double *out) {
-    char *end;
-    double v = strtod(text, &end);
-    if (end == text || *end || !(v >= 0 && v < 1000)) {
-        cli_usage_error("compare", "'%s' is not a non-negative number", text);
-        return -1;
-    }
-    *out = v;
-    return 0;
-}
-
 static void print_json_names(const char *const paths[2]) {
     fputs("{\"a\": ", stdout);
     cli_json_cstring(stdout, paths[0]);
@@ -166,45 +193,16 @@ static void print_json_difference(const char *const paths[2], const char *differ
 }
 
 int cmd_compare(int argc, char **argv) {
-    const char *paths[2] = {NULL, NULL};
-    int count = 0, json = 0;
-    uint32_t stream = 0;
-    double tolerance = 0, min_psnr = -1;
-    svdag_read_options read_options = {.struct_size = sizeof read_options};
-    for (int i = 1; i < argc; ++i) {
-        const char *arg = argv[i], *value = NULL;
-        int got;
-        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
-            print_usage(stdout);
-            return CLI_EXIT_OK;
-        }
-        if (cli_progress_option(arg)) continue;
-        if ((got = cli_max_memory_option("compare", argc, argv, &i, &read_options)) != 0) {
-            if (got < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((got = cli_option_value("compare", argc, argv, &i, "--stream", &value)) != 0) {
-            if (got < 0 || cli_parse_u32("compare", "--stream", value, 0, UINT32_MAX, &stream))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((got = cli_option_value("compare", argc, argv, &i, "--tolerance", &value)) != 0) {
-            if (got < 0 || parse_number(value, &tolerance)) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((got = cli_option_value("compare", argc, argv, &i, "--min-psnr", &value)) != 0) {
-            if (got < 0 || parse_number(value, &min_psnr)) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((got = cli_format_option("compare", argc, argv, &i, &json)) != 0) {
-            if (got < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if (cli_is_option(arg)) return cli_usage_error("compare", "unknown option '%s'", arg);
-        if (count == 2) return cli_usage_error("compare", "unexpected argument '%s'", arg);
-        paths[count++] = arg;
-    }
-    if (count != 2) return cli_usage_error("compare", "expected two files");
+    const char *paths[2];
+    compare_arguments args = {.min_psnr = -1,
+                              .read_options = {.struct_size = sizeof args.read_options}};
+    const cli_option_group groups[] = {{compare_rows, &args, NULL}};
+    int parsed = cli_options_parse(&compare_spec, groups, 1, argc, argv, paths, NULL);
+    if (parsed != 0) return parsed < 0 ? CLI_EXIT_OK : parsed;
+    const uint32_t stream = args.stream;
+    const double tolerance = args.tolerance, min_psnr = args.min_psnr;
+    const int json = args.json;
+    const svdag_read_options read_options = args.read_options;
 
     int exit_code = CLI_EXIT_OK;
     busy = cli_ticker_start("svdag compare: comparing", 0);

@@ -133,6 +133,8 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
+#include "cli_ticker.h"
 #include "cli_limits.h"
 #include "cli_output.h"
 #include "svdag.h"
@@ -145,6 +147,7 @@ typedef struct convert_arguments {
     int list;
     int quiet;
     int json;
+    int zstd; /* --zstd given */
     uint64_t max_memory;
     svdag_vdb_to_svdag_options to_svdag;
     svdag_vdb_from_svdag_options to_vdb;
@@ -153,72 +156,20 @@ typedef struct convert_arguments {
     svdag_read_options read_options; /* an .svdag input: --max-memory */
 } convert_arguments;
 
-static void print_usage(FILE *out) {
-    fputs(
-        "usage: svdag convert IN.vdb|IN.nvdb OUT.svdag [--grid NAME] [--grid-index I]\n"
-        "           [--surface|--active|--threshold T] [--color-grid NAME] [--color-grid-index I]\n"
-        "           [--linear-color] [--scalar-grid NAME] [--scalar-grid-index I] "
-        "[--no-attributes]\n"
-        "           [--depth D] [--counters MODE] [--lod] [--zstd [LEVEL]] [--threads N]\n"
-        "           [--max-memory SIZE] [--format text|json] [--quiet]\n"
-        "       svdag convert IN.svdag OUT.vdb [--grid NAME] [--mask] [--no-attributes]\n"
-        "           [--lod-grids N|all] [--compression default|none|zip|blosc]\n"
-        "           [--max-memory SIZE] [--format text|json] [--quiet]\n"
-        "       svdag convert --list IN.vdb|IN.nvdb [--format text|json]\n"
-        "Converts one grid of an OpenVDB (.vdb) or NanoVDB (.nvdb) file to .svdag, or an\n"
-        ".svdag file to OpenVDB; --list lists the grids of a VDB file.\n"
-        "\n"
-        "to .svdag:\n"
-        "  --grid NAME         the grid to convert, by name (default: the grids this\n"
-        "                      command wrote from a .svdag, else the first grid)\n"
-        "  --grid-index I      the grid by position, 0..2^32-1 (among those named NAME\n"
-        "                      with --grid, else among all, in --list order)\n"
-        "  --surface           level sets: the surface voxels, <= 0 with a face\n"
-        "                      neighbour > 0 (the default)\n"
-        "  --active            level sets: every active voxel\n"
-        "  --threshold T       fog volumes: voxels with a value above T, a number in the\n"
-        "                      grid's unit (default 0)\n"
-        "  --color-grid NAME   a Vec3 grid added as RGB8 sRGB colour\n"
-        "  --color-grid-index I  the colour grid by position, 0..2^32-1\n"
-        "  --linear-color      the colour as linear RGB float instead of sRGB8\n"
-        "  --scalar-grid NAME  a float grid added as a scalar attribute\n"
-        "  --scalar-grid-index I  the scalar grid by position, 0..2^32-1\n"
-        "  --no-attributes     geometry only (also to .vdb: no value grids)\n"
-        "  --depth D           grid of 2^D voxels per axis, D in 2..21 (default: the\n"
-        "                      smallest that fits, at least 2)\n"
-        "  --counters MODE     per-node (default), per-pointer or none\n"
-        "  --lod               one attribute per octree node (level of detail)\n"
-        "  --zstd [LEVEL]      compress the sections with zstd, LEVEL 1..22 (default 3,\n"
-        "                      fast; 19 for archives)\n"
-        "  --threads N         builder threads, 1..1024\n"
-        "to .vdb:\n"
-        "  --grid NAME         the written grid's name (default: svdag.grid_name, else\n"
-        "                      \"voxels\")\n"
-        "  --mask              a MaskGrid instead of a BoolGrid (smaller; pyopenvdb 10\n"
-        "                      cannot read it)\n"
-        "  --lod-grids N|all   also N coarser topology grids NAME_lod1.., N in 0..21,\n"
-        "                      each halving the resolution; all: down to the root\n"
-        "  --compression C     default, none, zip or blosc (OpenVDB's stream codecs)\n"
-        "both:\n"
-        "  --max-memory SIZE   bound on the conversion's memory, bytes with K, M, G, T\n"
-        "                      (powers of 1024) or none; default half the physical\n"
-        "                      memory (an .svdag input: also the reader's bound)\n"
-        "  --format text|json  the summary (or --list) as text, or one JSON document on\n"
-        "                      stdout (tools/JSON.md)\n"
-        "  --quiet, -q         no summary, no progress (dropped data still warns)\n"
-        "  --list              list IN's grids on stdout instead of converting\n",
-        out);
-}
-
 /* Progress for both directions: one line per stage, terminal only. */
 typedef struct progress_state {
     cli_progress bar;
     const char *stage;
     int quiet;
+    cli_ticker *ticker; /* "converting N s" until the converter reports a stage */
 } progress_state;
 
 static void on_progress(void *user, const char *stage, uint64_t done, uint64_t total) {
     progress_state *p = user;
+    if (p->ticker) {
+        cli_ticker_stop(p->ticker);
+        p->ticker = NULL;
+    }
     if (p->stage != stage && (p->stage == NULL || strcmp(p->stage, stage) != 0)) {
         if (p->stage) cli_progress_end(&p->bar);
         cli_progress_begin(&p->bar, stage, total, p->quiet);
@@ -306,147 +257,229 @@ static int exit_code_for(svdag_result r) {
     }
 }
 
-static int parse_index(const char *option, const char *value, uint32_t *out) {
-    return cli_parse_u32("convert", option, value, 0, UINT32_MAX, out);
+_Static_assert(sizeof(svdag_vdb_voxel_mode) == sizeof(int), "stored through an int field");
+_Static_assert(sizeof(svdag_vdb_color_format) == sizeof(int), "stored through an int field");
+_Static_assert(sizeof(svdag_vdb_topology_grid) == sizeof(int), "stored through an int field");
+_Static_assert(sizeof(svdag_vdb_compression) == sizeof(int), "stored through an int field");
+_Static_assert(sizeof(svdag_counter_mode) == sizeof(int), "stored through an int field");
+_Static_assert(sizeof(svdag_attribute_mode) == sizeof(int), "stored through an int field");
+
+static int parse_threshold(const char *command, const cli_option *option, const char *value,
+                           void *base) {
+    convert_arguments *a = base;
+    (void)command;
+    (void)option;
+    (void)value;
+    a->to_svdag.voxels = SVDAG_VDB_VOXELS_THRESHOLD;
+    return 0;
 }
 
-static int parse_choice(const char *option, const char *value, const char *const *names, int count,
-                        int *out) {
-    for (int i = 0; i < count; ++i)
-        if (strcmp(value, names[i]) == 0) {
-            *out = i;
-            return 0;
-        }
-    return cli_usage_error("convert", "unknown %s '%s'", option, value);
+static int parse_no_attributes(const char *command, const cli_option *option, const char *value,
+                               void *base) {
+    convert_arguments *a = base;
+    (void)command;
+    (void)option;
+    (void)value;
+    a->to_svdag.attribute = SVDAG_VDB_ATTRIBUTE_NONE;
+    a->to_vdb.no_attributes = 1;
+    return 0;
 }
+
+static int parse_lod_grids(const char *command, const cli_option *option, const char *value,
+                           void *base) {
+    convert_arguments *a = base;
+    if (strcmp(value, "all") == 0) {
+        a->to_vdb.lod_levels = UINT32_MAX;
+        return 0;
+    }
+    if (cli_is_decimal(value) && strlen(value) <= 2 && atoi(value) <= 21) {
+        a->to_vdb.lod_levels = (uint32_t)atoi(value);
+        return 0;
+    }
+    return cli_option_error(command, option, "must be in 0..21 or all, got '%s'", value);
+}
+
+/* One bound for the converter and for the reader of an .svdag input, in
+ * place of the reader's expansion bound. */
+static int parse_max_memory(const char *command, const cli_option *option, const char *value,
+                            void *base) {
+    convert_arguments *a = base;
+    (void)command;
+    (void)option;
+    (void)value;
+    a->read_options.max_total_memory = a->max_memory;
+    a->read_options.max_expansion = UINT32_MAX;
+    return 0;
+}
+
+static const char *const counter_names[] = {"per-node", "per-pointer", "none", NULL};
+static const int counter_values[] = {SVDAG_COUNTERS_PER_NODE, SVDAG_COUNTERS_PER_POINTER,
+                                     SVDAG_COUNTERS_NONE};
+static const char *const compression_names[] = {"default", "none", "zip", "blosc", NULL};
+
+#define FIELD(member) CLI_FIELD(convert_arguments, member)
+static const cli_option to_svdag_rows[] = {
+    {.name = "--grid",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(grid_name),
+     .metavar = "NAME",
+     .help = "the grid to convert, by name (default: the grids this command wrote from a "
+             ".svdag, else the first grid); to .vdb: the written grid's name (default: "
+             "svdag.grid_name, else \"voxels\")"},
+    {.name = "--grid-index",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(to_svdag.grid_index),
+     .seen = FIELD(have_grid_index),
+     .metavar = "I",
+     .help = "the grid by position (among those named NAME with --grid, else among all, in "
+             "--list order), 0..2^32-1",
+     .flags = CLI_OPTION_NO_RANGE},
+    {.name = "--surface",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(to_svdag.voxels),
+     .value = SVDAG_VDB_VOXELS_SURFACE,
+     .help = "level sets: the surface voxels, <= 0 with a face neighbour > 0 (the default)"},
+    {.name = "--active",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(to_svdag.voxels),
+     .value = SVDAG_VDB_VOXELS_ACTIVE,
+     .help = "level sets: every active voxel"},
+    {.name = "--threshold",
+     .kind = CLI_OPTION_DOUBLE,
+     .field = FIELD(to_svdag.threshold),
+     .metavar = "T",
+     .parse = parse_threshold,
+     .help = "fog volumes: voxels with a value above T, a number in the grid's unit",
+     .default_text = "0"},
+    {.name = "--color-grid",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(to_svdag.color_grid_name),
+     .metavar = "NAME",
+     .help = "a Vec3 grid added as RGB8 sRGB colour"},
+    {.name = "--color-grid-index",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(to_svdag.color_grid_index),
+     .seen = FIELD(have_color_index),
+     .metavar = "I",
+     .help = "the colour grid by position, 0..2^32-1",
+     .flags = CLI_OPTION_NO_RANGE},
+    {.name = "--linear-color",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(to_svdag.color_format),
+     .value = SVDAG_VDB_COLOR_LINEAR_F32,
+     .help = "the colour as linear RGB float instead of sRGB8"},
+    {.name = "--scalar-grid",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(to_svdag.scalar_grid_name),
+     .metavar = "NAME",
+     .help = "a float grid added as a scalar attribute"},
+    {.name = "--scalar-grid-index",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(to_svdag.scalar_grid_index),
+     .seen = FIELD(have_scalar_index),
+     .metavar = "I",
+     .help = "the scalar grid by position, 0..2^32-1",
+     .flags = CLI_OPTION_NO_RANGE},
+    {.name = "--no-attributes",
+     .kind = CLI_OPTION_FLAG,
+     .parse = parse_no_attributes,
+     .help = "geometry only (also to .vdb: no value grids)"},
+    {.name = "--depth",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(to_svdag.depth),
+     .metavar = "D",
+     .min = 2,
+     .max = 21,
+     .help = "grid of 2^D voxels per axis",
+     .default_text = "the smallest that fits, at least 2"},
+    {.name = "--counters",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(to_svdag.counters),
+     .metavar = "MODE",
+     .choices = counter_names,
+     .choice_values = counter_values,
+     .help = "per-node, per-pointer or none",
+     .default_text = "per-node"},
+    {.name = "--lod",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(to_svdag.attribute_mode),
+     .value = SVDAG_ATTRIBUTES_LOD,
+     .help = "one attribute per octree node (level of detail)"},
+    CLI_OPTION_ZSTD(convert_arguments, to_svdag.write.zstd_level, zstd),
+    {.name = "--threads",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(to_svdag.thread_count),
+     .metavar = "N",
+     .min = 1,
+     .max = 1024,
+     .help = "builder threads"},
+    {0},
+};
+static const cli_option to_vdb_rows[] = {
+    {.name = "--mask",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(to_vdb.topology),
+     .value = SVDAG_VDB_TOPOLOGY_MASK,
+     .help = "a MaskGrid instead of a BoolGrid (smaller; pyopenvdb 10 cannot read it)"},
+    {.name = "--lod-grids",
+     .kind = CLI_OPTION_CUSTOM,
+     .metavar = "N|all",
+     .parse = parse_lod_grids,
+     .help = "also N coarser topology grids NAME_lod1.., N in 0..21, each halving the "
+             "resolution; all: down to the root"},
+    {.name = "--compression",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(to_vdb.compression),
+     .metavar = "C",
+     .choices = compression_names,
+     .help = "default, none, zip or blosc (OpenVDB's stream codecs)"},
+    {0},
+};
+static const cli_option both_rows[] = {
+    {.name = "--max-memory",
+     .kind = CLI_OPTION_SIZE,
+     .field = FIELD(max_memory),
+     .metavar = "SIZE",
+     .parse = parse_max_memory,
+     .help = "bound on the conversion's memory, bytes with K, M, G, T (powers of 1024) or none "
+             "(an .svdag input: also the reader's bound)",
+     .default_text = "half the physical memory"},
+    {.name = "--format",
+     .kind = CLI_OPTION_CUSTOM,
+     .field = FIELD(json),
+     .metavar = "text|json",
+     .parse = cli_option_parse_format,
+     .help = "the summary (or --list) as text, or one JSON document on stdout (JSON.md)"},
+    CLI_OPTION_PROGRESS,
+    CLI_OPTION_QUIET(convert_arguments, quiet,
+                     "no summary, no progress (dropped data still warns)"),
+    {.name = "--list",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(list),
+     .help = "list IN's grids on stdout instead of converting"},
+    {0},
+};
+#undef FIELD
+
+static const cli_command_spec convert_spec = {
+    .name = "convert",
+    .arguments = "IN OUT",
+    .description = "       svdag convert --list IN.vdb|IN.nvdb [--format text|json]\n"
+                   "Converts one grid of an OpenVDB (.vdb) or NanoVDB (.nvdb) file IN to an\n"
+                   ".svdag file OUT, or an .svdag file to OpenVDB; --list lists the grids of a\n"
+                   "VDB file.",
+    .max_positionals = 2,
+};
 
 static int parse_arguments(int argc, char **argv, convert_arguments *a) {
-    static const char *const counters[] = {"per-node", "per-pointer", "none"};
-    static const char *const compressions[] = {"default", "none", "zip", "blosc"};
-    static const char *const formats[] = {"text", "json"};
-    int options_done = 0;
-    for (int i = 1; i < argc; ++i) {
-        const char *arg = argv[i];
-        const char *value;
-        int matched, choice;
-        if (options_done || !cli_is_option(arg)) {
-            if (!a->input)
-                a->input = arg;
-            else if (!a->output)
-                a->output = arg;
-            else
-                return cli_usage_error("convert", "unexpected argument '%s'", arg);
-            continue;
-        }
-        if (strcmp(arg, "--") == 0) {
-            options_done = 1;
-        } else if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
-            print_usage(stdout);
-            return -1;
-        } else if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
-            a->quiet = 1;
-        } else if (strcmp(arg, "--list") == 0) {
-            a->list = 1;
-        } else if (strcmp(arg, "--surface") == 0) {
-            a->to_svdag.voxels = SVDAG_VDB_VOXELS_SURFACE;
-        } else if (strcmp(arg, "--active") == 0) {
-            a->to_svdag.voxels = SVDAG_VDB_VOXELS_ACTIVE;
-        } else if (strcmp(arg, "--linear-color") == 0) {
-            a->to_svdag.color_format = SVDAG_VDB_COLOR_LINEAR_F32;
-        } else if (strcmp(arg, "--no-attributes") == 0) {
-            a->to_svdag.attribute = SVDAG_VDB_ATTRIBUTE_NONE;
-            a->to_vdb.no_attributes = 1;
-        } else if (strcmp(arg, "--lod") == 0) {
-            a->to_svdag.attribute_mode = SVDAG_ATTRIBUTES_LOD;
-        } else if (strcmp(arg, "--mask") == 0) {
-            a->to_vdb.topology = SVDAG_VDB_TOPOLOGY_MASK;
-        } else if ((matched = cli_zstd_option("convert", argc, argv, &i,
-                                              &a->to_svdag.write.zstd_level)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            a->to_svdag.write.codec = SVDAG_CODEC_ZSTD;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--grid", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            a->grid_name = value;
-        } else if ((matched =
-                        cli_option_value("convert", argc, argv, &i, "--grid-index", &value)) != 0) {
-            if (matched < 0 || parse_index("--grid-index", value, &a->to_svdag.grid_index) != 0)
-                return CLI_EXIT_USAGE;
-            a->have_grid_index = 1;
-        } else if ((matched =
-                        cli_option_value("convert", argc, argv, &i, "--color-grid", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            a->to_svdag.color_grid_name = value;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--color-grid-index",
-                                               &value)) != 0) {
-            if (matched < 0 ||
-                parse_index("--color-grid-index", value, &a->to_svdag.color_grid_index) != 0)
-                return CLI_EXIT_USAGE;
-            a->have_color_index = 1;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--scalar-grid",
-                                               &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            a->to_svdag.scalar_grid_name = value;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--scalar-grid-index",
-                                               &value)) != 0) {
-            if (matched < 0 ||
-                parse_index("--scalar-grid-index", value, &a->to_svdag.scalar_grid_index) != 0)
-                return CLI_EXIT_USAGE;
-            a->have_scalar_index = 1;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--threshold", &value)) !=
-                   0) {
-            char *end = NULL;
-            if (matched < 0) return CLI_EXIT_USAGE;
-            errno = 0;
-            a->to_svdag.threshold = strtod(value, &end);
-            if (end == value || *end != '\0' || errno == ERANGE)
-                return cli_usage_error("convert", "--threshold needs a number, not '%s'", value);
-            a->to_svdag.voxels = SVDAG_VDB_VOXELS_THRESHOLD;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--depth", &value)) !=
-                   0) {
-            if (matched < 0 ||
-                cli_parse_u32("convert", "--depth", value, 2, 21, &a->to_svdag.depth) != 0)
-                return CLI_EXIT_USAGE;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--threads", &value)) !=
-                   0) {
-            if (matched < 0 || cli_parse_u32("convert", "--threads", value, 1, 1024,
-                                             &a->to_svdag.thread_count) != 0)
-                return CLI_EXIT_USAGE;
-        } else if ((matched =
-                        cli_option_value("convert", argc, argv, &i, "--max-memory", &value)) != 0) {
-            if (matched < 0 ||
-                cli_parse_size("convert", "--max-memory", value, &a->max_memory) != 0)
-                return CLI_EXIT_USAGE;
-            /* The same bound for the reader of an .svdag input, in place of
-             * its expansion bound (cli_max_memory_option). */
-            a->read_options.max_total_memory = a->max_memory;
-            a->read_options.max_expansion = UINT32_MAX;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--counters", &value)) !=
-                   0) {
-            if (matched < 0 || parse_choice("--counters mode", value, counters, 3, &choice) != 0)
-                return CLI_EXIT_USAGE;
-            a->to_svdag.counters = (svdag_counter_mode)choice;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--lod-grids", &value)) !=
-                   0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "all") == 0)
-                a->to_vdb.lod_levels = UINT32_MAX;
-            else if (cli_parse_u32("convert", "--lod-grids", value, 0, 21, &a->to_vdb.lod_levels) !=
-                     0)
-                return CLI_EXIT_USAGE;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--compression",
-                                               &value)) != 0) {
-            if (matched < 0 || parse_choice("--compression", value, compressions, 4, &choice) != 0)
-                return CLI_EXIT_USAGE;
-            a->to_vdb.compression = (svdag_vdb_compression)choice;
-        } else if ((matched = cli_option_value("convert", argc, argv, &i, "--format", &value)) !=
-                   0) {
-            if (matched < 0 || parse_choice("--format", value, formats, 2, &choice) != 0)
-                return CLI_EXIT_USAGE;
-            a->json = choice == 1;
-        } else {
-            return cli_usage_error("convert", "unknown option '%s'", arg);
-        }
-    }
+    const cli_option_group groups[] = {
+        {to_svdag_rows, a, "to .svdag"}, {to_vdb_rows, a, "to .vdb"}, {both_rows, a, "both"}};
+    const char *files[2];
+    int status = cli_options_parse(&convert_spec, groups, 3, argc, argv, files, NULL);
+    if (status != 0) return status;
+    a->input = files[0];
+    a->output = files[1];
+    if (a->zstd) a->to_svdag.write.codec = SVDAG_CODEC_ZSTD;
     return 0;
 }
 
@@ -682,7 +715,9 @@ static int convert_work(convert_arguments *a) {
     memset(&dropped, 0, sizeof dropped);
     memset(&stats, 0, sizeof stats);
     memset(&error, 0, sizeof error);
-    progress.quiet = a->quiet || a->json;
+    progress.quiet = a->quiet;
+    /* Opening and reading a large VDB reports nothing for seconds. */
+    progress.ticker = cli_ticker_start("converting", a->quiet);
     cli_extension(a->input, in_ext, sizeof in_ext);
     cli_extension(a->output, out_ext, sizeof out_ext);
     to_vdb = strcmp(in_ext, "svdag") == 0;
@@ -731,6 +766,7 @@ static int convert_work(convert_arguments *a) {
             error.result = r;
         }
     }
+    cli_ticker_stop(progress.ticker);
     if (progress.stage) cli_progress_end(&progress.bar);
     if (r != SVDAG_OK) {
         cli_output_abort(output);

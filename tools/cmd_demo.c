@@ -51,6 +51,8 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
+#include "cli_ticker.h"
 #include "scene_procedural.h"
 #include "svdag.h"
 
@@ -64,90 +66,72 @@ typedef struct demo_options {
     const char *output;
     uint32_t depth;
     uint32_t threads;
+    uint32_t resolution; /* --resolution as given; depth follows from it */
     int zstd;
     int zstd_level;
     int quiet;
+    int json;
 } demo_options;
 
 typedef struct demo_times {
     double generate, build, write, validate, self_check;
 } demo_times;
 
-static void print_usage(FILE *out) {
-    fputs("usage: svdag demo [OUTPUT] [--resolution N] [--threads N] [--zstd [LEVEL]]\n"
-          "                  [--quiet]\n"
-          "Writes a procedural scene of N^3 voxels (default 2048, a power of 2 in\n"
-          "16..131072) with RGB8 colors to OUTPUT (default " DEMO_DEFAULT_OUTPUT "),\n"
-          "validates it and checks point queries against the generator.\n"
-          "\n"
-          "options:\n"
-          "  --resolution N     voxels per axis, a power of 2 in 16..131072 (default 2048)\n"
-          "  --threads N        generator and builder threads, 1..64 (default 2)\n"
-          "  --zstd [LEVEL]     compress the sections with zstd, LEVEL 1..22 (default 3,\n"
-          "                     fast; 19 for archives, about ten times slower)\n"
-          "  --quiet, -q        no summary, no progress\n",
-          out);
-}
-
-static int parse_resolution(const char *text, uint32_t *out_depth) {
-    uint32_t resolution, depth = 0;
-    if (cli_parse_u32("demo", "--resolution", text, 1u << PROCEDURAL_SCENE_MIN_DEPTH,
-                      1u << PROCEDURAL_SCENE_MAX_DEPTH, &resolution) != 0)
-        return -1;
-    if ((resolution & (resolution - 1)) != 0) {
-        cli_usage_error("demo", "--resolution must be a power of 2, got '%s'", text);
-        return -1;
-    }
-    while ((1u << depth) < resolution) ++depth;
-    *out_depth = depth;
+static int parse_resolution(const char *command, const cli_option *option, const char *value,
+                            void *base) {
+    demo_options *options = base;
+    uint32_t depth = 0;
+    if ((options->resolution & (options->resolution - 1)) != 0)
+        return cli_option_error(command, option, "must be a power of 2, got '%s'", value);
+    while ((1u << depth) < options->resolution) ++depth;
+    options->depth = depth;
     return 0;
 }
 
+#define FIELD(member) CLI_FIELD(demo_options, member)
+static const cli_option demo_rows[] = {
+    {.name = "--resolution",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(resolution),
+     .metavar = "N",
+     .min = 1u << PROCEDURAL_SCENE_MIN_DEPTH,
+     .max = 1u << PROCEDURAL_SCENE_MAX_DEPTH,
+     .parse = parse_resolution,
+     .help = "voxels per axis, a power of 2",
+     .default_text = "2048"},
+    {.name = "--threads",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(threads),
+     .metavar = "N",
+     .min = 1,
+     .max = PROCEDURAL_SCENE_MAX_THREADS,
+     .help = "generator and builder threads",
+     .default_text = "2"},
+    CLI_OPTION_ZSTD(demo_options, zstd_level, zstd),
+    CLI_OPTION_FORMAT(demo_options, json),
+    CLI_OPTION_PROGRESS,
+    CLI_OPTION_QUIET(demo_options, quiet, "no summary, no progress"),
+    {0},
+};
+#undef FIELD
+
+static const cli_command_spec demo_spec = {
+    .name = "demo",
+    .arguments = "[OUTPUT]",
+    .description = "Writes a procedural scene of N^3 voxels (default 2048, a power of 2 in\n"
+                   "16..131072) with RGB8 colors to OUTPUT (default " DEMO_DEFAULT_OUTPUT "),\n"
+                   "validates it and checks point queries against the generator.",
+    .max_positionals = 1,
+};
+
 /* Returns 0 to go on, -1 after --help, or a usage exit code. */
 static int parse_arguments(int argc, char **argv, demo_options *options) {
-    int options_done = 0;
     memset(options, 0, sizeof *options);
     options->depth = DEMO_DEFAULT_DEPTH;
     options->threads = 2;
-
-    for (int i = 1; i < argc; ++i) {
-        const char *arg = argv[i];
-        const char *value;
-        int matched;
-        if (options_done || !cli_is_option(arg)) {
-            if (options->output) return cli_usage_error("demo", "unexpected argument '%s'", arg);
-            options->output = arg;
-            continue;
-        }
-        if (strcmp(arg, "--") == 0) {
-            options_done = 1;
-            continue;
-        }
-        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
-            print_usage(stdout);
-            return -1;
-        }
-        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
-            options->quiet = 1;
-            continue;
-        }
-        if ((matched = cli_zstd_option("demo", argc, argv, &i, &options->zstd_level)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            options->zstd = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("demo", argc, argv, &i, "--resolution", &value)) != 0) {
-            if (matched < 0 || parse_resolution(value, &options->depth) != 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("demo", argc, argv, &i, "--threads", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("demo", "--threads", value, 1,
-                                             PROCEDURAL_SCENE_MAX_THREADS, &options->threads) != 0)
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        return cli_usage_error("demo", "unknown option '%s'", arg);
-    }
+    const cli_option_group groups[] = {{demo_rows, options, NULL}};
+    int status = cli_options_parse(&demo_spec, groups, 1, argc, argv, &options->output, NULL);
+    if (status != 0) return status;
     if (!options->output) options->output = DEMO_DEFAULT_OUTPUT;
     return 0;
 }
@@ -230,6 +214,38 @@ static size_t self_check(const svdag_reader *reader, uint32_t depth,
     }
     *out_result = r;
     return disagreements;
+}
+
+/* The summary as one JSON object on stdout (JSON.md). */
+static void print_json_summary(const demo_options *options, const svdag_build_stats *stats,
+                               const uint64_t *level_nodes, uint64_t file_size,
+                               const demo_times *times) {
+    double voxels = stats->voxel_count ? (double)stats->voxel_count : 1.0;
+    printf("{\"output\": ");
+    cli_json_cstring(stdout, options->output);
+    printf(", \"resolution\": %u, \"depth\": %u, \"voxels\": %" PRIu64 ", \"level_nodes\": [",
+           1u << options->depth, options->depth, stats->voxel_count);
+    for (uint32_t level = 0; level < stats->level_count && level < 32; ++level)
+        printf("%s%" PRIu64, level ? ", " : "", level_nodes[level]);
+    printf("], \"file_bytes\": %" PRIu64 ", \"dag_bytes\": %" PRIu64 ", \"codec\": \"%s\"",
+           file_size, stats->dag_bytes, options->zstd ? "zstd" : "none");
+    if (options->zstd) printf(", \"zstd_level\": %d", options->zstd_level);
+    printf(", \"bits_per_voxel\": ");
+    cli_json_number(stdout, 8.0 * (double)file_size / voxels, 4);
+    printf(", \"dag_bits_per_voxel\": ");
+    cli_json_number(stdout, 8.0 * (double)stats->dag_bytes / voxels, 4);
+    printf(", \"self_check_queries\": %u, \"seconds\": {\"generate\": ",
+           3 * DEMO_SELF_CHECK_QUERIES);
+    cli_json_number(stdout, times->generate, 3);
+    printf(", \"build\": ");
+    cli_json_number(stdout, times->build, 3);
+    printf(", \"write\": ");
+    cli_json_number(stdout, times->write, 3);
+    printf(", \"validate\": ");
+    cli_json_number(stdout, times->validate, 3);
+    printf(", \"self_check\": ");
+    cli_json_number(stdout, times->self_check, 3);
+    printf("}}\n");
 }
 
 static void print_summary(const demo_options *options, const svdag_build_stats *stats,
@@ -334,7 +350,9 @@ int cmd_demo(int argc, char **argv) {
     memset(&scene_options, 0, sizeof scene_options);
     scene_options.depth = options.depth;
     scene_options.thread_count = options.threads;
+    cli_ticker *ticker = cli_ticker_start("generating", options.quiet);
     generated = procedural_scene_generate(&scene_options, &scene);
+    cli_ticker_stop(ticker);
     times.generate = cli_now_seconds() - t;
     if (generated != PROCEDURAL_SCENE_OK) {
         cli_error("demo", NULL, "generating the scene: %s",
@@ -367,7 +385,9 @@ int cmd_demo(int argc, char **argv) {
     write_options.codec = options.zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE;
     write_options.zstd_level = options.zstd_level;
     t = cli_now_seconds();
+    ticker = cli_ticker_start("writing", options.quiet);
     r = svdag_builder_write_file(builder, &write_options, options.output, &error);
+    cli_ticker_stop(ticker);
     times.write = cli_now_seconds() - t;
     svdag_builder_destroy(builder);
     if (r != SVDAG_OK) {
@@ -377,7 +397,9 @@ int cmd_demo(int argc, char **argv) {
     }
 
     t = cli_now_seconds();
+    ticker = cli_ticker_start("validating", options.quiet);
     r = svdag_reader_open_file(options.output, NULL, &reader, &error);
+    cli_ticker_stop(ticker);
     if (r == SVDAG_OK) r = svdag_reader_info(reader, &info);
     times.validate = cli_now_seconds() - t;
     if (r != SVDAG_OK) {
@@ -412,6 +434,9 @@ int cmd_demo(int argc, char **argv) {
                   3 * DEMO_SELF_CHECK_QUERIES);
         return CLI_EXIT_RUNTIME;
     }
-    if (!options.quiet) print_summary(&options, &stats, level_nodes, info.file_size, &times);
+    if (options.json)
+        print_json_summary(&options, &stats, level_nodes, info.file_size, &times);
+    else if (!options.quiet)
+        print_summary(&options, &stats, level_nodes, info.file_size, &times);
     return CLI_EXIT_OK;
 }

@@ -71,66 +71,155 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "cli_ticker.h"
 #include "svdag.h"
 
-static void print_usage(FILE *out) {
-    fputs("usage: svdag encode IN OUT --codec native|legacy-ib|fixed-ia|raw\n"
-          "                    [--error E | --rate BITS] [--metric max|rms] [--bpw N]\n"
-          "                    [--chunk N [--chunk-zstd LEVEL]] [--stream S]\n"
-          "                    [--zstd [LEVEL]] [--threads N] [--max-memory SIZE]\n"
-          "                    [--format text|json] [--progress] [--quiet]\n"
-          "Re-encodes the colour streams of IN into OUT; everything else is copied.\n"
-          "\n"
-          "options:\n"
-          "  --codec C          legacy-ib (the paper's IB layout), fixed-ia (the paper's\n"
-          "                     IA), native (this project's profile) or raw (decoded)\n"
-          "  --error E          the error bound: a normalized RGB distance in [0, 2]\n"
-          "                     (channels scaled to [0, 1], Euclidean over R, G, B; the\n"
-          "                     largest possible is sqrt(3) = 1.73); default 0.05\n"
-          "  --metric M         max (default): every colour within E; rms: each block's\n"
-          "                     root mean square error within E\n"
-          "  --rate BITS        instead of --error: the best quality at or below BITS\n"
-          "                     bits per colour, 0.01..64\n"
-          "  --bpw N            fixed-ia bits per weight, 1..8 (default 2)\n"
-          "  --chunk N          independent chunks of about N colours, 1..2^32-1 (whole\n"
-          "                     2^14-colour blocks), with a chunk index for range reads\n"
-          "  --chunk-zstd L     zstd each chunk at level L, 1..22 (needs --chunk)\n"
-          "  --stream S         re-encode only stream S, 0..63 (repeatable; default: all\n"
-          "                     the codec accepts)\n"
-          "  --zstd [LEVEL]     zstd the re-encoded unchunked stream sections, LEVEL\n"
-          "                     1..22 (default 3, fast; 19 for archives)\n"
-          "  --threads N        encoder threads, 1..64 (default 2; same output for any N)\n"
-          "  --max-memory SIZE  decoded bytes IN may use, K, M, G, T (powers of 1024) or\n"
-          "                     none; default 1024 x its size, 64 MiB..64 GiB\n"
-          "  --format text|json the summary as text on stderr (default) or one JSON\n"
-          "                     object on stdout (tools/JSON.md)\n"
-          "  --progress         elapsed time on stderr also when it is not a terminal\n"
-          "  --quiet, -q        no summary, no progress (a missed bound still warns)\n"
-          "\n"
-          "Exit 6: written, but colours are above --error (legacy-ib, fixed-ia keep\n"
-          "the raw size instead; native and raw meet any bound).\n",
-          out);
+typedef struct encode_arguments {
+    svdag_color_encode_options color;
+    svdag_read_options read_options; /* --max-memory */
+    uint64_t stream_mask;
+    uint32_t stream; /* the last --stream, added to stream_mask */
+    uint32_t threads;
+    int zstd, zstd_level;
+    int have_error;
+    int quiet, json;
+} encode_arguments;
+
+static int add_stream(const char *command, const cli_option *option, const char *value,
+                      void *base) {
+    encode_arguments *a = base;
+    (void)command;
+    (void)option;
+    (void)value;
+    a->stream_mask |= 1ull << a->stream;
+    return 0;
 }
 
-static int parse_codec(const char *text, svdag_color_codec *out) {
-    static const svdag_color_codec all[] = {SVDAG_COLOR_RAW, SVDAG_COLOR_LEGACY_IB,
-                                            SVDAG_COLOR_FIXED_IA, SVDAG_COLOR_NATIVE};
-    for (size_t i = 0; i < sizeof all / sizeof *all; ++i)
-        if (strcmp(text, svdag_color_codec_name(all[i])) == 0) {
-            *out = all[i];
-            return 0;
-        }
-    return -1;
-}
+static const char *const codec_names[] = {"native", "legacy-ib", "fixed-ia", "raw", NULL};
+static const int codec_values[] = {SVDAG_COLOR_NATIVE, SVDAG_COLOR_LEGACY_IB, SVDAG_COLOR_FIXED_IA,
+                                   SVDAG_COLOR_RAW};
+static const char *const metric_names[] = {"max", "rms", NULL};
+static const int metric_values[] = {SVDAG_METRIC_MAX_RGB, SVDAG_METRIC_RMS_RGB};
+_Static_assert(sizeof(svdag_color_codec) == sizeof(int), "stored through an int field");
+_Static_assert(sizeof(svdag_color_metric) == sizeof(int), "stored through an int field");
 
-static int parse_double(const char *option, const char *text, double min, double max, double *out) {
-    char *end;
-    double v = strtod(text, &end);
-    if (end == text || *end || !(v >= min && v <= max))
-        return cli_usage_error("encode", "%s expects a number in [%g, %g], not '%s'", option, min,
-                               max, text);
-    *out = v;
+#define FIELD(member) CLI_FIELD(encode_arguments, member)
+static const cli_option encode_rows[] = {
+    {.name = "--codec",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(color.codec),
+     .metavar = "C",
+     .flags = CLI_OPTION_REQUIRED,
+     .choices = codec_names,
+     .choice_values = codec_values,
+     .help = "legacy-ib (the paper's IB layout), fixed-ia (the paper's IA), native (this "
+             "project's profile) or raw (decoded)"},
+    {.name = "--error",
+     .kind = CLI_OPTION_DOUBLE,
+     .field = FIELD(color.max_error),
+     .seen = FIELD(have_error),
+     .metavar = "E",
+     .min = 0,
+     .max = 2,
+     .help = "the error bound: a normalized RGB distance (channels scaled to [0, 1], Euclidean "
+             "over R, G, B; the largest possible is sqrt(3) = 1.73)",
+     .default_text = "0.05"},
+    {.name = "--rate",
+     .kind = CLI_OPTION_DOUBLE,
+     .field = FIELD(color.target_bits_per_element),
+     .metavar = "BITS",
+     .min = 0.01,
+     .max = 64,
+     .unit = "bits per colour",
+     .help = "instead of --error: the best quality at or below BITS"},
+    {.name = "--metric",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(color.metric),
+     .metavar = "M",
+     .choices = metric_names,
+     .choice_values = metric_values,
+     .help = "max: every colour within E; rms: each block's root mean square error within E",
+     .default_text = "max"},
+    {.name = "--bpw",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(color.bits_per_weight),
+     .metavar = "N",
+     .min = 1,
+     .max = 8,
+     .help = "fixed-ia bits per weight",
+     .default_text = "2"},
+    {.name = "--chunk",
+     .kind = CLI_OPTION_U64,
+     .field = FIELD(color.chunk_elements),
+     .metavar = "N",
+     .min = 1,
+     .max = UINT32_MAX,
+     .help = "independent chunks of about N colours (whole 2^14-colour blocks), with a chunk "
+             "index for range reads"},
+    {.name = "--chunk-zstd",
+     .kind = CLI_OPTION_INT,
+     .field = FIELD(color.chunk_zstd_level),
+     .metavar = "L",
+     .min = 1,
+     .max = 22,
+     .help = "zstd each chunk at level L (needs --chunk)"},
+    {.name = "--stream",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(stream),
+     .metavar = "S",
+     .min = 0,
+     .max = 63,
+     .parse = add_stream,
+     .help = "re-encode only stream S (repeatable)",
+     .default_text = "all the codec accepts"},
+    CLI_OPTION_ZSTD(encode_arguments, zstd_level, zstd),
+    {.name = "--threads",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(threads),
+     .metavar = "N",
+     .min = 1,
+     .max = 64,
+     .help = "encoder threads",
+     .default_text = "2; same output for any N"},
+    CLI_OPTION_MAX_MEMORY(encode_arguments, read_options),
+    CLI_OPTION_FORMAT(encode_arguments, json),
+    {.name = "--progress",
+     .kind = CLI_OPTION_FLAG,
+     .parse = cli_option_parse_progress,
+     .help = "elapsed time on stderr also when it is not a terminal"},
+    CLI_OPTION_QUIET(encode_arguments, quiet,
+                     "no summary, no progress (a missed bound still warns)"),
+    {0},
+};
+#undef FIELD
+
+static const cli_command_spec encode_spec = {
+    .name = "encode",
+    .arguments = "IN OUT",
+    .description = "Re-encodes the colour streams of IN into OUT; everything else is copied.",
+    .notes = "Exit 6: written, but colours are above --error (legacy-ib, fixed-ia keep\n"
+             "the raw size instead; native and raw meet any bound).",
+    .min_positionals = 2,
+    .max_positionals = 2,
+    .missing = "expected IN and OUT",
+};
+
+/* Returns 0 to encode, -1 after --help, or a usage exit code. */
+static int parse_arguments(int argc, char **argv, encode_arguments *a, const char **files) {
+    memset(a, 0, sizeof *a);
+    a->color.struct_size = sizeof a->color;
+    a->color.max_error = 0.05;
+    a->read_options.struct_size = sizeof a->read_options;
+    a->threads = 2;
+    const cli_option_group groups[] = {{encode_rows, a, NULL}};
+    int status = cli_options_parse(&encode_spec, groups, 1, argc, argv, files, NULL);
+    if (status != 0) return status;
+    if (a->have_error && a->color.target_bits_per_element > 0)
+        return cli_usage_error("encode", "--error and --rate exclude each other");
+    if (a->color.chunk_zstd_level && !a->color.chunk_elements)
+        return cli_usage_error("encode", "--chunk-zstd needs --chunk");
+    a->color.thread_count = a->threads;
     return 0;
 }
 
@@ -141,124 +230,20 @@ static double stream_bits(const svdag_reader *reader, uint32_t stream) {
 }
 
 int cmd_encode(int argc, char **argv) {
-    const char *positional[2] = {NULL, NULL};
-    int positional_count = 0, quiet = 0, json = 0, have_codec = 0, have_error = 0, zstd_level = -1;
+    const char *positional[2];
+    encode_arguments a;
+    int parsed = parse_arguments(argc, argv, &a, positional);
+    if (parsed != 0) return parsed < 0 ? CLI_EXIT_OK : parsed;
     svdag_reencode_options options = {.struct_size = sizeof options};
-    svdag_color_encode_options color = {.struct_size = sizeof color};
+    svdag_color_encode_options color = a.color;
     options.color = &color;
-    color.max_error = 0.05;
-    uint32_t threads = 2;
-    svdag_read_options read_options = {.struct_size = sizeof read_options};
-    for (int i = 1; i < argc; ++i) {
-        const char *arg = argv[i], *value = NULL;
-        int got;
-        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
-            print_usage(stdout);
-            return CLI_EXIT_OK;
-        }
-        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
-            quiet = 1;
-            continue;
-        }
-        if (cli_progress_option(arg)) continue;
-        if ((got = cli_format_option("encode", argc, argv, &i, &json)) != 0) {
-            if (got < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((got = cli_max_memory_option("encode", argc, argv, &i, &read_options)) != 0) {
-            if (got < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((got = cli_zstd_option("encode", argc, argv, &i, &zstd_level)) != 0) {
-            if (got < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((got = cli_option_value("encode", argc, argv, &i, "--codec", &value)) != 0) {
-            if (got < 0) return CLI_EXIT_USAGE;
-            if (parse_codec(value, &color.codec) != 0)
-                return cli_usage_error("encode",
-                                       "unknown codec '%s' (native, legacy-ib, "
-                                       "fixed-ia or raw)",
-                                       value);
-            have_codec = 1;
-            continue;
-        }
-        if ((got = cli_option_value("encode", argc, argv, &i, "--error", &value)) != 0) {
-            if (got < 0 || parse_double("--error", value, 0, 2, &color.max_error))
-                return CLI_EXIT_USAGE;
-            have_error = 1;
-            continue;
-        }
-        if ((got = cli_option_value("encode", argc, argv, &i, "--rate", &value)) != 0) {
-            if (got < 0 || parse_double("--rate", value, 0.01, 64, &color.target_bits_per_element))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((got = cli_option_value("encode", argc, argv, &i, "--metric", &value)) != 0) {
-            if (got < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "max") == 0)
-                color.metric = SVDAG_METRIC_MAX_RGB;
-            else if (strcmp(value, "rms") == 0)
-                color.metric = SVDAG_METRIC_RMS_RGB;
-            else
-                return cli_usage_error("encode", "unknown metric '%s' (max or rms)", value);
-            continue;
-        }
-        if ((got = cli_option_value("encode", argc, argv, &i, "--bpw", &value)) != 0) {
-            if (got < 0 || cli_parse_u32("encode", "--bpw", value, 1, 8, &color.bits_per_weight))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((got = cli_option_value("encode", argc, argv, &i, "--chunk", &value)) != 0) {
-            uint32_t n;
-            if (got < 0 || cli_parse_u32("encode", "--chunk", value, 1, UINT32_MAX, &n))
-                return CLI_EXIT_USAGE;
-            color.chunk_elements = n;
-            continue;
-        }
-        if ((got = cli_option_value("encode", argc, argv, &i, "--chunk-zstd", &value)) != 0) {
-            uint32_t n;
-            if (got < 0 || cli_parse_u32("encode", "--chunk-zstd", value, 1, 22, &n))
-                return CLI_EXIT_USAGE;
-            color.chunk_zstd_level = (int)n;
-            continue;
-        }
-        if ((got = cli_option_value("encode", argc, argv, &i, "--stream", &value)) != 0) {
-            uint32_t s;
-            if (got < 0 || cli_parse_u32("encode", "--stream", value, 0, 63, &s))
-                return CLI_EXIT_USAGE;
-            options.stream_mask |= 1ull << s;
-            continue;
-        }
-        if ((got = cli_option_value("encode", argc, argv, &i, "--threads", &value)) != 0) {
-            if (got < 0 || cli_parse_u32("encode", "--threads", value, 1, 64, &threads))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if (strcmp(arg, "--") == 0) {
-            for (++i; i < argc; ++i) {
-                if (positional_count == 2)
-                    return cli_usage_error("encode", "unexpected argument '%s'", argv[i]);
-                positional[positional_count++] = argv[i];
-            }
-            break;
-        }
-        if (cli_is_option(arg)) return cli_usage_error("encode", "unknown option '%s'", arg);
-        if (positional_count == 2)
-            return cli_usage_error("encode", "unexpected argument '%s'", arg);
-        positional[positional_count++] = arg;
-    }
-    if (positional_count != 2) return cli_usage_error("encode", "expected IN and OUT");
-    if (!have_codec) return cli_usage_error("encode", "--codec is required");
-    if (have_error && color.target_bits_per_element > 0)
-        return cli_usage_error("encode", "--error and --rate exclude each other");
-    if (color.chunk_zstd_level && !color.chunk_elements)
-        return cli_usage_error("encode", "--chunk-zstd needs --chunk");
-    color.thread_count = threads;
-    if (zstd_level >= 0) {
+    options.stream_mask = a.stream_mask;
+    if (a.zstd) {
         options.zstd = 1;
-        options.zstd_level = zstd_level;
+        options.zstd_level = a.zstd_level;
     }
+    int quiet = a.quiet, json = a.json;
+    svdag_read_options read_options = a.read_options;
 
     /* The file is read whole, so that the sections copied unchanged keep
      * their stored bytes (a file reader keeps decoded bytes only). */

@@ -49,6 +49,7 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "cli_limits.h"
 #include "cli_output.h"
 #include "pointlist.h"
@@ -65,8 +66,9 @@ typedef enum output_format {
 typedef struct extract_options {
     const char *input;
     const char *output;
-    output_format format;
+    int format; /* an output_format */
     int all_parts;
+    int one_part; /* --part given */
     uint32_t part;
     int grid;
     uint64_t max_voxels;
@@ -85,95 +87,82 @@ typedef struct extract_context {
     const char *input;
 } extract_context;
 
-static void print_usage(FILE *out) {
-    fputs("usage: svdag extract FILE OUTPUT [--part P] [--format xyz|xyzrgb|bin] [--grid]\n"
-          "                     [--max-voxels N] [--max-memory SIZE]\n"
-          "Writes FILE's voxels in Morton order, with colors when FILE has RGB8 ones.\n"
-          "OUTPUT '-' is standard output.\n"
-          "  --part P             only part P, 0..parts-1 (default: all, in part order)\n"
-          "  --format F           the point list written: xyz (text, no colours), xyzrgb\n"
-          "                       (text with colours) or bin (.svpts); default: from\n"
-          "                       OUTPUT's extension (.svpts bin; .xyz, .txt, '-' text,\n"
-          "                       with colours when FILE has them)\n"
-          "  --grid               grid coordinates, without the file's origin added\n"
-          "  --max-voxels N       refuse files with more voxels than N, 1..2^64-1\n"
-          "                       (default 2^32)\n"
-          "  --max-memory SIZE    decoded bytes FILE may use (K, M, G, T suffixes, or none);\n"
-          "                       default 1024 x the file size, 64 MiB to 64 GiB\n",
-          out);
+static const char *const format_names[] = {"xyz", "xyzrgb", "bin", NULL};
+static const int format_values[] = {OUTPUT_TEXT_XYZ, OUTPUT_TEXT_RGB, OUTPUT_BINARY};
+
+#define FIELD(member) CLI_FIELD(extract_options, member)
+static const cli_option extract_rows[] = {
+    {.name = "--part",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(part),
+     .seen = FIELD(one_part),
+     .metavar = "P",
+     .flags = CLI_OPTION_NO_RANGE,
+     .help = "only part P, 0..parts-1",
+     .default_text = "all, in part order"},
+    {.name = "--format",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(format),
+     .metavar = "F",
+     .choices = format_names,
+     .choice_values = format_values,
+     .help = "the point list written: xyz (text, no colours), xyzrgb (text with colours) or bin "
+             "(.svpts)",
+     .default_text = "from OUTPUT's extension: .svpts bin; .xyz, .txt, '-' text, with colours "
+                     "when FILE has them"},
+    {.name = "--grid",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(grid),
+     .help = "grid coordinates, without the file's origin added"},
+    {.name = "--max-voxels",
+     .kind = CLI_OPTION_U64,
+     .field = FIELD(max_voxels),
+     .metavar = "N",
+     .help = "refuse files with more voxels than N",
+     .default_text = "2^32"},
+    CLI_OPTION_MAX_MEMORY(extract_options, read_options),
+    {0},
+};
+#undef FIELD
+
+static const cli_command_spec extract_spec = {
+    .name = "extract",
+    .arguments = "FILE OUTPUT",
+    .description = "Writes FILE's voxels in Morton order, with colors when FILE has RGB8 ones.\n"
+                   "OUTPUT '-' is standard output.",
+    .min_positionals = 2,
+    .max_positionals = 2,
+    .missing = "needs FILE and OUTPUT",
+};
+
+/* The format OUTPUT's name implies; 0 or a usage exit code. */
+static int format_from_output(extract_options *options) {
+    char extension[16];
+    cli_extension(options->output, extension, sizeof extension);
+    if (strcmp(options->output, "-") == 0 || strcmp(extension, "xyz") == 0 ||
+        strcmp(extension, "txt") == 0)
+        options->format = OUTPUT_TEXT;
+    else if (strcmp(extension, "svpts") == 0)
+        options->format = OUTPUT_BINARY;
+    else
+        return cli_usage_error("extract",
+                               "cannot tell the format of '%s' from its extension; use --format",
+                               options->output);
+    return 0;
 }
 
 static int parse_arguments(int argc, char **argv, extract_options *options) {
-    int options_done = 0;
     memset(options, 0, sizeof *options);
     options->read_options.struct_size = sizeof options->read_options;
-    options->all_parts = 1;
     options->max_voxels = (uint64_t)1 << 32;
-    for (int i = 1; i < argc; ++i) {
-        const char *arg = argv[i];
-        const char *value;
-        int matched;
-        int status;
-        /* "-" is a positional (standard output), not an option. */
-        status = cli_input_output_argument("extract", arg, &options_done, &options->input,
-                                           &options->output, print_usage);
-        if (status == CLI_ARGUMENT_TAKEN) continue;
-        if (status != CLI_ARGUMENT_OPTION) return status;
-        if (strcmp(arg, "--grid") == 0) {
-            options->grid = 1;
-            continue;
-        }
-        if ((matched = cli_max_memory_option("extract", argc, argv, &i, &options->read_options)) !=
-            0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("extract", argc, argv, &i, "--part", &value)) != 0) {
-            if (matched < 0 ||
-                cli_parse_u32("extract", "--part", value, 0, UINT32_MAX, &options->part) != 0)
-                return CLI_EXIT_USAGE;
-            options->all_parts = 0;
-            continue;
-        }
-        if ((matched = cli_option_value("extract", argc, argv, &i, "--max-voxels", &value)) != 0) {
-            char *end = NULL;
-            if (matched < 0) return CLI_EXIT_USAGE;
-            errno = 0;
-            options->max_voxels = strtoull(value, &end, 10);
-            if (!cli_is_decimal(value) || errno == ERANGE || *end)
-                return cli_usage_error("extract", "--max-voxels needs a count, not '%s'", value);
-            continue;
-        }
-        if ((matched = cli_option_value("extract", argc, argv, &i, "--format", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "xyz") == 0)
-                options->format = OUTPUT_TEXT_XYZ;
-            else if (strcmp(value, "xyzrgb") == 0)
-                options->format = OUTPUT_TEXT_RGB;
-            else if (strcmp(value, "bin") == 0)
-                options->format = OUTPUT_BINARY;
-            else
-                return cli_usage_error("extract", "--format must be xyz, xyzrgb or bin, got '%s'",
-                                       value);
-            continue;
-        }
-        return cli_usage_error("extract", "unknown option '%s'", arg);
-    }
-    if (!options->input || !options->output)
-        return cli_usage_error("extract", "needs FILE and OUTPUT");
-    if (options->format == OUTPUT_UNKNOWN) {
-        char extension[16];
-        cli_extension(options->output, extension, sizeof extension);
-        if (strcmp(options->output, "-") == 0 || strcmp(extension, "xyz") == 0 ||
-            strcmp(extension, "txt") == 0)
-            options->format = OUTPUT_TEXT;
-        else if (strcmp(extension, "svpts") == 0)
-            options->format = OUTPUT_BINARY;
-        else
-            return cli_usage_error(
-                "extract", "cannot tell the format of '%s' from its extension; use --format",
-                options->output);
-    }
+    const cli_option_group groups[] = {{extract_rows, options, NULL}};
+    const char *files[2];
+    int status = cli_options_parse(&extract_spec, groups, 1, argc, argv, files, NULL);
+    if (status != 0) return status;
+    options->input = files[0];
+    options->output = files[1];
+    options->all_parts = !options->one_part;
+    if (options->format == OUTPUT_UNKNOWN) return format_from_output(options);
     return 0;
 }
 

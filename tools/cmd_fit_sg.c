@@ -35,62 +35,129 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "sg_cli.h"
 #include "svdag_sg_pipeline.h"
 
-static void print_usage(FILE *out) {
-    fputs("usage: svdag fit-sg LIGHT_FIELD.svlf OUTPUT.svsg [options] [--threads N] [--quiet]\n"
-          "Fits a baked light field (svdag bake-sg --light-field) and writes the side file.\n"
-          "  --threads N         fitting threads, 1..1024 (default: all processors)\n"
-          "  --quiet, -q         no summary, no progress\n"
-          "Fit:\n",
-          out);
-    fputs(sg_cli_fit_usage, out);
-    fputs("Side file:\n", out);
-    fputs(sg_cli_write_usage, out);
+typedef struct fit_arguments {
+    const char *input, *output;
+    svdag_sg_fit_options fit;
+    svdag_sg_write_options write;
+    uint32_t threads;
+    int quiet, json;
+} fit_arguments;
+
+/* --visibility-lobes not given: 4 when the light field has visibility. */
+#define VISIBILITY_LOBES_UNSET UINT32_MAX
+
+#define FIELD(member) CLI_FIELD(fit_arguments, member)
+static const cli_option fit_rows[] = {
+    {.name = "--threads",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(threads),
+     .metavar = "N",
+     .min = 1,
+     .max = 1024,
+     .help = "fitting threads",
+     .default_text = "all processors"},
+    CLI_OPTION_FORMAT(fit_arguments, json),
+    CLI_OPTION_PROGRESS,
+    CLI_OPTION_QUIET(fit_arguments, quiet, "no summary, no progress"),
+    {0},
+};
+#undef FIELD
+
+static const cli_command_spec fit_spec = {
+    .name = "fit-sg",
+    .arguments = "LIGHT_FIELD.svlf OUTPUT.svsg",
+    .description =
+        "Fits a baked light field (svdag bake-sg --light-field) and writes the side file.",
+    .min_positionals = 2,
+    .max_positionals = 2,
+    .missing = "needs LIGHT_FIELD.svlf and OUTPUT.svsg",
+};
+
+/* Returns 0 to fit, -1 after --help, or a usage exit code. */
+static int parse_arguments(int argc, char **argv, fit_arguments *a) {
+    memset(a, 0, sizeof *a);
+    a->write.zstd_level = CLI_ZSTD_DEFAULT_LEVEL;
+    a->fit.visibility_lobe_count = VISIBILITY_LOBES_UNSET;
+    const cli_option_group groups[] = {{fit_rows, a, NULL},
+                                       {sg_cli_fit_rows, &a->fit, "Fit"},
+                                       {sg_cli_write_rows, &a->write, "Side file"}};
+    const char *files[2];
+    int status = cli_options_parse(&fit_spec, groups, 3, argc, argv, files, NULL);
+    if (status != 0) return status;
+    a->input = files[0];
+    a->output = files[1];
+    if (a->fit.basis == SVDAG_SG_BASIS_FREE && a->fit.lobe_count > 16)
+        return cli_usage_error("fit-sg", "--lobes: at most 16 free lobes");
+    if (a->fit.basis == SVDAG_SG_BASIS_SH && a->fit.lobe_count > 3)
+        return cli_usage_error("fit-sg", "--lobes: SH degree at most 3");
+    a->fit.thread_count = a->threads;
+    return 0;
+}
+
+static void print_summary(const fit_arguments *a, const svdag_sg_stream *stream,
+                          const svdag_sg_light_field *lf, const svdag_sg_fit_stats *stats,
+                          uint64_t bytes) {
+    svdag_sg_stream_info si;
+    svdag_sg_filter_stats f;
+    svdag_sg_stream_get_info(stream, &si);
+    int filter = si.basis == SVDAG_SG_BASIS_FREE &&
+                 svdag_sg_stream_filterability(stream, lf, &f) == SVDAG_OK && f.pairs;
+    if (a->json) {
+        printf("{\"input\": ");
+        cli_json_cstring(stdout, a->input);
+        printf(", \"output\": ");
+        cli_json_cstring(stdout, a->output);
+        printf(", \"elements\": %" PRIu64 ", \"element_bytes\": %u, \"file_bytes\": %" PRIu64
+               ", \"seconds\": ",
+               si.element_count, si.element_bytes, bytes);
+        cli_json_number(stdout, stats->seconds, 3);
+        printf(", \"relative_rmse\": ");
+        cli_json_number(stdout, stats->relative_rmse, 4);
+        printf(", \"relative_rmse_quantized\": ");
+        cli_json_number(stdout, stats->relative_rmse_quantized, 4);
+        printf(", \"psnr\": ");
+        cli_json_number(stdout, stats->psnr, 3);
+        printf(", \"psnr_quantized\": ");
+        cli_json_number(stdout, stats->psnr_quantized, 3);
+        printf(", \"filterability\": ");
+        if (filter) {
+            printf("{\"pairs\": %" PRIu64 ", \"interpolated_rmse\": ", f.pairs);
+            cli_json_number(stdout, f.interpolated_rmse, 4);
+            printf(", \"blended_rmse\": ");
+            cli_json_number(stdout, f.blended_rmse, 4);
+            printf(", \"mean_axis_angle\": ");
+            cli_json_number(stdout, f.mean_axis_angle, 3);
+            printf("}}\n");
+        } else {
+            printf("null}\n");
+        }
+        return;
+    }
+    if (a->quiet) return;
+    fprintf(
+        stderr,
+        "svdag fit-sg: %s: %" PRIu64 " elements x %u bytes, %" PRIu64 " bytes on disk; fit %.2f s; "
+        "light-field error %.2f%% (quantized %.2f%%), PSNR %.2f dB (quantized %.2f dB)\n",
+        a->output, si.element_count, si.element_bytes, bytes, stats->seconds, stats->relative_rmse,
+        stats->relative_rmse_quantized, stats->psnr, stats->psnr_quantized);
+    if (filter)
+        fprintf(stderr,
+                "svdag fit-sg: filterability over %" PRIu64 " neighbour pairs: interpolated lobes "
+                "%.2f%%, blended radiance %.2f%%, lobe axes %.1f degrees apart\n",
+                f.pairs, f.interpolated_rmse, f.blended_rmse, f.mean_axis_angle);
 }
 
 int cmd_fit_sg(int argc, char **argv) {
-    const char *input = NULL, *output = NULL, *value;
-    svdag_sg_fit_options fit;
-    svdag_sg_write_options write;
-    int quiet = 0, options_done = 0, visibility_set = 0, matched, status;
-    uint32_t threads = 0;
-    memset(&fit, 0, sizeof fit);
-    memset(&write, 0, sizeof write);
-    write.zstd_level = CLI_ZSTD_DEFAULT_LEVEL;
-    fit.visibility_lobe_count = 4;
-    for (int i = 1; i < argc; i++) {
-        const char *arg = argv[i];
-        status =
-            cli_input_output_argument("fit-sg", arg, &options_done, &input, &output, print_usage);
-        if (status == CLI_ARGUMENT_TAKEN) continue;
-        if (status != CLI_ARGUMENT_OPTION) return status < 0 ? CLI_EXIT_OK : status;
-        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
-            quiet = 1;
-            continue;
-        }
-        if (strncmp(arg, "--visibility-lobes", 18) == 0) visibility_set = 1;
-        if ((status = sg_cli_fit_option("fit-sg", argc, argv, &i, &fit)) ||
-            (status = sg_cli_write_option("fit-sg", argc, argv, &i, &write))) {
-            if (status < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("fit-sg", argc, argv, &i, "--threads", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("fit-sg", "--threads", value, 1, 1024, &threads))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        return cli_usage_error("fit-sg", "unknown option '%s'", arg);
-    }
-    if (!input || !output)
-        return cli_usage_error("fit-sg", "needs LIGHT_FIELD.svlf and OUTPUT.svsg");
-    if (fit.basis == SVDAG_SG_BASIS_FREE && fit.lobe_count > 16)
-        return cli_usage_error("fit-sg", "--lobes: at most 16 free lobes");
-    if (fit.basis == SVDAG_SG_BASIS_SH && fit.lobe_count > 3)
-        return cli_usage_error("fit-sg", "--lobes: SH degree at most 3");
-    fit.thread_count = threads;
-
+    fit_arguments a;
+    int status = parse_arguments(argc, argv, &a);
+    if (status != 0) return status < 0 ? CLI_EXIT_OK : status;
+    const char *input = a.input, *output = a.output;
+    int quiet = a.quiet;
+    svdag_sg_fit_options fit = a.fit;
     svdag_error error;
     memset(&error, 0, sizeof error);
     svdag_sg_light_field *lf = NULL;
@@ -102,12 +169,14 @@ int cmd_fit_sg(int argc, char **argv) {
     svdag_sg_light_field_info placement;
     svdag_sg_light_field_get_info(lf, &placement);
     if (!placement.has_visibility) {
-        if (visibility_set && fit.visibility_lobe_count) {
+        if (fit.visibility_lobe_count != VISIBILITY_LOBES_UNSET && fit.visibility_lobe_count) {
             svdag_sg_light_field_destroy(lf);
             return cli_usage_error("fit-sg", "--visibility-lobes: %s was baked without visibility",
                                    input);
         }
         fit.visibility_lobe_count = 0;
+    } else if (fit.visibility_lobe_count == VISIBILITY_LOBES_UNSET) {
+        fit.visibility_lobe_count = 4;
     }
     sg_cli_progress progress;
     sg_cli_progress_begin(&progress, quiet);
@@ -127,33 +196,14 @@ int cmd_fit_sg(int argc, char **argv) {
     snprintf(source, sizeof source, "fit of %s", cli_basename(input));
     uint64_t bytes = 0;
     const svdag_sg_stream *to_write[2] = {streams[0], streams[1]};
-    r = svdag_sg_file_write(output, to_write, streams[1] ? 2 : 1, &placement, source, &write,
+    r = svdag_sg_file_write(output, to_write, streams[1] ? 2 : 1, &placement, source, &a.write,
                             &bytes, &error);
     if (r) {
         cli_error_result("fit-sg", output, r, &error);
         code = cli_exit_code_for_result(r);
         goto done;
     }
-    if (!quiet) {
-        svdag_sg_stream_info si;
-        svdag_sg_stream_get_info(streams[0], &si);
-        fprintf(stderr,
-                "svdag fit-sg: %s: %" PRIu64 " elements x %u bytes, %" PRIu64
-                " bytes on disk; fit %.2f s; "
-                "light-field error %.2f%% (quantized %.2f%%), PSNR %.2f dB (quantized %.2f dB)\n",
-                output, si.element_count, si.element_bytes, bytes, stats.seconds,
-                stats.relative_rmse, stats.relative_rmse_quantized, stats.psnr,
-                stats.psnr_quantized);
-        if (si.basis == SVDAG_SG_BASIS_FREE) {
-            svdag_sg_filter_stats f;
-            if (svdag_sg_stream_filterability(streams[0], lf, &f) == SVDAG_OK && f.pairs)
-                fprintf(stderr,
-                        "svdag fit-sg: filterability over %" PRIu64
-                        " neighbour pairs: interpolated lobes "
-                        "%.2f%%, blended radiance %.2f%%, lobe axes %.1f degrees apart\n",
-                        f.pairs, f.interpolated_rmse, f.blended_rmse, f.mean_axis_angle);
-        }
-    }
+    print_summary(&a, streams[0], lf, &stats, bytes);
 done:
     svdag_sg_stream_destroy(streams[0]);
     svdag_sg_stream_destroy(streams[1]);

@@ -65,6 +65,7 @@
 #include "gpu_output.h"
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "svdag.h"
 #include "svdag_decode.h"
 #include "svdag_gpu.h"
@@ -81,28 +82,43 @@ static int gpu_exit(svdag_gpu_status s) {
 /* The read options of the files this command opens (--max-memory). */
 static svdag_read_options read_options = {.struct_size = sizeof read_options};
 
-/* Parses --device / --validation / --max-memory at argv[*i]; 1 taken, 0
- * not, -1 error. */
-static int device_option(int argc, char **argv, int *i, svdag_gpu_options *o) {
-    const char *v = NULL;
-    int m = cli_max_memory_option(CMD, argc, argv, i, &read_options);
-    if (m) return m;
-    if (!strcmp(argv[*i], "--validation")) {
-        o->validation = 1;
-        return 1;
-    }
-    int r = cli_option_value(CMD, argc, argv, i, "--device", &v);
-    if (r <= 0) return r;
-    if (!strcmp(v, "any"))
-        o->device = SVDAG_GPU_DEVICE_ANY;
-    else if (!strcmp(v, "lavapipe"))
-        o->device = SVDAG_GPU_DEVICE_LAVAPIPE;
-    else {
-        cli_usage_error(CMD, "--device takes any or lavapipe, not %s", v);
-        return -1;
-    }
-    return 1;
-}
+/* The options of the three subcommands. */
+typedef struct gpu_arguments {
+    svdag_gpu_options gpu;
+    svdag_read_options read_options;
+    int json;
+    svdag_gpu_stream stream;
+    const char *stream_name;
+    int have_stream;
+    uint64_t first, count;
+    int have_first, have_count;
+    const char *exr;
+    uint32_t width, height, part, frames, up;
+    int have_up, cpu;
+    float azimuth, elevation, distance, fov;
+} gpu_arguments;
+
+_Static_assert(sizeof(svdag_gpu_device_kind) == sizeof(int), "stored through an int field");
+static const char *const device_names[] = {"any", "lavapipe", NULL};
+static const int device_values[] = {SVDAG_GPU_DEVICE_ANY, SVDAG_GPU_DEVICE_LAVAPIPE};
+
+#define FIELD(member) CLI_FIELD(gpu_arguments, member)
+static const cli_option device_rows[] = {
+    {.name = "--device",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(gpu.device),
+     .choices = device_names,
+     .choice_values = device_values,
+     .help = "any: the best device present, discrete first; lavapipe: Mesa's CPU device",
+     .default_text = "any"},
+    {.name = "--validation",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(gpu.validation),
+     .help = "enable the Vulkan validation layer; any message fails the command (exit 4)"},
+    CLI_OPTION_MAX_MEMORY(gpu_arguments, read_options),
+    {0},
+};
+#undef FIELD
 
 static int open_gpu(const svdag_gpu_options *o, svdag_gpu **out) {
     char message[512];
@@ -125,17 +141,9 @@ static int finish_gpu(svdag_gpu *gpu, int status) {
     return status;
 }
 
-/* A decimal unsigned 64-bit number; 0 for anything else, overflow included. */
-static int parse_u64(const char *text, uint64_t *out) {
-    if (!cli_is_decimal(text)) return 0;
-    errno = 0;
-    unsigned long long v = strtoull(text, NULL, 10);
-    if (errno == ERANGE) return 0;
-    *out = (uint64_t)v;
-    return 1;
-}
-
-static int parse_stream(const char *text, svdag_gpu_stream *out) {
+/* raw:K, legacy-ib:K, fixed-ia:K or native:K. */
+static int parse_stream(const char *command, const cli_option *option, const char *text,
+                        void *base) {
     static const struct {
         const char *name;
         uint32_t kind;
@@ -143,16 +151,19 @@ static int parse_stream(const char *text, svdag_gpu_stream *out) {
                  {"legacy-ib", SVDAG_DEC_STREAM_LEGACY_IB},
                  {"fixed-ia", SVDAG_DEC_STREAM_FIXED_IA},
                  {"native", SVDAG_DEC_STREAM_NATIVE}};
+    gpu_arguments *a = base;
     const char *colon = strchr(text, ':');
-    if (!colon || !cli_is_decimal(colon + 1)) return 0;
-    for (size_t i = 0; i < sizeof names / sizeof *names; i++)
-        if (strlen(names[i].name) == (size_t)(colon - text) &&
-            !strncmp(text, names[i].name, (size_t)(colon - text))) {
-            out->kind = names[i].kind;
-            out->param = (uint32_t)strtoul(colon + 1, NULL, 10);
-            return 1;
-        }
-    return 0;
+    if (colon && cli_is_decimal(colon + 1) && strlen(colon + 1) <= 9)
+        for (size_t i = 0; i < sizeof names / sizeof *names; i++)
+            if (strlen(names[i].name) == (size_t)(colon - text) &&
+                !strncmp(text, names[i].name, (size_t)(colon - text))) {
+                a->stream.kind = names[i].kind;
+                a->stream.param = (uint32_t)strtoul(colon + 1, NULL, 10);
+                a->stream_name = text;
+                return 0;
+            }
+    return cli_option_error(command, option,
+                            "must be raw:K, legacy-ib:K, fixed-ia:K or native:K, got '%s'", text);
 }
 
 /* A validated file and its decoder image. */
@@ -193,20 +204,49 @@ static void unload(loaded *l) {
 
 /* ---- info ------------------------------------------------------------- */
 
+static const cli_option info_rows[] = {
+    {.name = "--format",
+     .kind = CLI_OPTION_CUSTOM,
+     .field = CLI_FIELD(gpu_arguments, json),
+     .metavar = "text|json",
+     .parse = cli_option_parse_format,
+     .help = "\"device: NAME\" (default) or one JSON object on stdout"},
+    {0},
+};
+
+static const cli_command_spec info_spec = {
+    .name = "gpu info",
+    .description = "Names the Vulkan device the other subcommands would use.",
+};
+
+/* Parses a subcommand's arguments (argv[0] its name) into *a; returns 0,
+ * -1 after --help, or a usage exit code. */
+static int parse_subcommand(const cli_command_spec *spec, const cli_option *rows, int argc,
+                            char **argv, gpu_arguments *a, const char **positionals) {
+    memset(a, 0, sizeof *a);
+    a->read_options.struct_size = sizeof a->read_options;
+    a->stream.kind = SVDAG_DEC_STREAM_RAW;
+    a->stream_name = "raw:0";
+    a->count = UINT64_MAX;
+    a->width = a->height = 512;
+    a->frames = 1;
+    a->up = 1;
+    a->azimuth = 35;
+    a->elevation = 25;
+    a->distance = 1.6f;
+    a->fov = 40;
+    const cli_option_group groups[] = {{device_rows, a, "device options"}, {rows, a, NULL}};
+    int status = cli_options_parse(spec, groups, 2, argc, argv, positionals, NULL);
+    read_options = a->read_options;
+    return status;
+}
+
 static int gpu_info(int argc, char **argv) {
-    svdag_gpu_options o;
-    memset(&o, 0, sizeof o);
-    int json = 0;
-    for (int i = 2; i < argc; i++) {
-        int r = device_option(argc, argv, &i, &o);
-        if (r < 0) return CLI_EXIT_USAGE;
-        if (r) continue;
-        if ((r = cli_format_option(CMD, argc, argv, &i, &json)) != 0) {
-            if (r < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        return cli_usage_error(CMD, "unexpected argument %s", argv[i]);
-    }
+    gpu_arguments a;
+    int parsed = parse_subcommand(&info_spec, info_rows, argc - 1, argv + 1, &a, NULL);
+    if (parsed != 0) return parsed < 0 ? CLI_EXIT_OK : parsed;
+    const svdag_gpu_options o = a.gpu;
+    const int json = a.json;
     svdag_gpu *gpu = NULL;
     int status = open_gpu(&o, &gpu);
     if (status) return status;
@@ -223,40 +263,54 @@ static int gpu_info(int argc, char **argv) {
 
 /* ---- decode ------------------------------------------------------------- */
 
+#define FIELD(member) CLI_FIELD(gpu_arguments, member)
+static const cli_option decode_rows[] = {
+    {.name = "--stream",
+     .kind = CLI_OPTION_CUSTOM,
+     .metavar = "S",
+     .parse = parse_stream,
+     .help = "raw:K, legacy-ib:K, fixed-ia:K or native:K: the attribute section of that type "
+             "with param K",
+     .default_text = "raw:0"},
+    {.name = "--first",
+     .kind = CLI_OPTION_U64,
+     .field = FIELD(first),
+     .seen = FIELD(have_first),
+     .metavar = "I",
+     .help = "first element, 0..2^64-1",
+     .default_text = "0"},
+    {.name = "--count",
+     .kind = CLI_OPTION_U64,
+     .field = FIELD(count),
+     .seen = FIELD(have_count),
+     .metavar = "N",
+     .help = "elements, 1..2^64-1",
+     .default_text = "to the end"},
+    {0},
+};
+#undef FIELD
+
+static const cli_command_spec decode_spec = {
+    .name = "gpu decode",
+    .arguments = "FILE OUT",
+    .description = "Decodes elements of a stream of FILE on the device and writes them to OUT\n"
+                   "(\"-\": stdout), one line per element after the line\n"
+                   "`svdag-gpu-decode 1 S first I count N`.",
+    .min_positionals = 2,
+    .max_positionals = 2,
+    .missing = "needs FILE and OUT",
+};
+
 static int gpu_decode(int argc, char **argv) {
-    svdag_gpu_options o;
-    memset(&o, 0, sizeof o);
+    gpu_arguments a;
     const char *pos[2];
-    int npos = 0;
-    svdag_gpu_stream stream = {SVDAG_DEC_STREAM_RAW, 0};
-    const char *stream_name = "raw:0";
-    uint64_t first = 0, count = UINT64_MAX;
-    int have_first = 0, have_count = 0;
-    for (int i = 2; i < argc; i++) {
-        const char *v = NULL;
-        int r = device_option(argc, argv, &i, &o);
-        if (r < 0) return CLI_EXIT_USAGE;
-        if (r) continue;
-        if ((r = cli_option_value(CMD, argc, argv, &i, "--stream", &v)) != 0) {
-            if (r < 0 || !parse_stream(v, &stream))
-                return cli_usage_error(CMD, "--stream takes e.g. raw:0");
-            stream_name = v;
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--first", &v)) != 0) {
-            if (r < 0 || !parse_u64(v, &first))
-                return cli_usage_error(CMD, "--first takes an index");
-            have_first = 1;
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--count", &v)) != 0) {
-            if (r < 0 || !parse_u64(v, &count))
-                return cli_usage_error(CMD, "--count takes a number");
-            have_count = 1;
-        } else if (cli_is_option(argv[i])) {
-            return cli_usage_error(CMD, "unknown option %s", argv[i]);
-        } else {
-            if (npos == 2) return cli_usage_error(CMD, "decode takes FILE OUT");
-            pos[npos++] = argv[i];
-        }
-    }
-    if (npos != 2) return cli_usage_error(CMD, "decode takes FILE OUT");
+    int parsed = parse_subcommand(&decode_spec, decode_rows, argc - 1, argv + 1, &a, pos);
+    if (parsed != 0) return parsed < 0 ? CLI_EXIT_OK : parsed;
+    const svdag_gpu_options o = a.gpu;
+    const svdag_gpu_stream stream = a.stream;
+    const char *stream_name = a.stream_name;
+    uint64_t first = a.first, count = a.count;
+    const int have_first = a.have_first, have_count = a.have_count;
     loaded l;
     int status = load(pos[0], &l);
     if (status) {
@@ -347,15 +401,6 @@ static int gpu_decode(int argc, char **argv) {
 
 /* ---- render ------------------------------------------------------------- */
 
-static int parse_float(const char *text, float *out) {
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(text, &end);
-    if (errno || !*text || *end) return 0;
-    *out = (float)v;
-    return 1;
-}
-
 /* The first colour stream present, for --stream's default. */
 static svdag_gpu_stream default_stream(const loaded *l) {
     static const uint32_t kinds[] = {SVDAG_DEC_STREAM_RAW, SVDAG_DEC_STREAM_NATIVE,
@@ -424,77 +469,157 @@ static void render_cpu(const loaded *l, uint32_t part_index, svdag_gpu_stream st
         }
 }
 
+/* WxH, each side 1..16384. */
+static int parse_size(const char *command, const cli_option *option, const char *value,
+                      void *base) {
+    gpu_arguments *a = base;
+    unsigned w = 0, h = 0;
+    char tail = 0;
+    if (sscanf(value, "%ux%u%c", &w, &h, &tail) != 2 || !w || !h || w > 16384 || h > 16384)
+        return cli_option_error(command, option,
+                                "must be WxH with 1..16384 pixels each, e.g. 512x512, got '%s'",
+                                value);
+    a->width = w;
+    a->height = h;
+    return 0;
+}
+
+/* The names of `svdag render` are the ones kept; these stay as aliases. */
+static int warn_deprecated(const char *command, const cli_option *option, const char *value,
+                           void *base) {
+    (void)value;
+    (void)base;
+    fprintf(stderr, "svdag %s: warning: %s is deprecated; use %s\n", command, option->name,
+            strcmp(option->name, "--yaw") == 0 ? "--azimuth" : "--elevation");
+    return 0;
+}
+
+static const char *const up_names[] = {"y", "z", NULL};
+static const int up_values[] = {1, 2};
+
+#define FIELD(member) CLI_FIELD(gpu_arguments, member)
+static const cli_option render_rows[] = {
+    {.name = "--exr",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(exr),
+     .metavar = "OUT.exr",
+     .help = "also write linear RGBA float OpenEXR"},
+    {.name = "--size",
+     .kind = CLI_OPTION_CUSTOM,
+     .metavar = "WxH",
+     .parse = parse_size,
+     .help = "image size in pixels, each 1..16384",
+     .default_text = "512x512"},
+    {.name = "--azimuth",
+     .kind = CLI_OPTION_FLOAT,
+     .field = FIELD(azimuth),
+     .metavar = "DEG",
+     .help = "orbit angle around the up axis in degrees",
+     .default_text = "35"},
+    {.name = "--elevation",
+     .kind = CLI_OPTION_FLOAT,
+     .field = FIELD(elevation),
+     .metavar = "DEG",
+     .min = -90,
+     .max = 90,
+     .unit = "degrees",
+     .help = "angle above the horizon",
+     .default_text = "25"},
+    {.name = "--yaw",
+     .kind = CLI_OPTION_FLOAT,
+     .field = FIELD(azimuth),
+     .metavar = "DEG",
+     .flags = CLI_OPTION_ALIAS,
+     .parse = warn_deprecated,
+     .help = "deprecated alias of --azimuth"},
+    {.name = "--pitch",
+     .kind = CLI_OPTION_FLOAT,
+     .field = FIELD(elevation),
+     .metavar = "DEG",
+     .flags = CLI_OPTION_ALIAS,
+     .parse = warn_deprecated,
+     .help = "deprecated alias of --elevation (without its range check)"},
+    {.name = "--distance",
+     .kind = CLI_OPTION_FLOAT,
+     .field = FIELD(distance),
+     .metavar = "D",
+     .min = 0,
+     .max = 3.0e38,
+     .flags = CLI_OPTION_MIN_EXCLUSIVE,
+     .range = "above 0",
+     .help = "camera distance from the box centre, in lengths of the occupied box's longest "
+             "side",
+     .default_text = "1.6"},
+    {.name = "--fov",
+     .kind = CLI_OPTION_FLOAT,
+     .field = FIELD(fov),
+     .metavar = "DEG",
+     .min = 0,
+     .max = 180,
+     .flags = CLI_OPTION_MIN_EXCLUSIVE | CLI_OPTION_MAX_EXCLUSIVE,
+     .unit = "degrees",
+     .help = "vertical field of view",
+     .default_text = "40"},
+    {.name = "--up",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(up),
+     .seen = FIELD(have_up),
+     .choices = up_names,
+     .choice_values = up_values,
+     .help = "the up axis",
+     .default_text = "the file's svdag.up_axis, else y"},
+    {.name = "--part",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(part),
+     .metavar = "P",
+     .flags = CLI_OPTION_NO_RANGE,
+     .help = "the part to render, 0..2^32-1",
+     .default_text = "0"},
+    {.name = "--stream",
+     .kind = CLI_OPTION_CUSTOM,
+     .seen = FIELD(have_stream),
+     .metavar = "S",
+     .parse = parse_stream,
+     .help = "the colours, as for decode",
+     .default_text = "the first of raw:0, native:0, fixed-ia:0, legacy-ib:0; white if none"},
+    {.name = "--frames",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(frames),
+     .metavar = "N",
+     .min = 1,
+     .max = 100000,
+     .help = "render N times and print the mean time per frame on stderr",
+     .default_text = "1"},
+    {.name = "--cpu",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(cpu),
+     .help = "render with the C build of the decoder (no device)"},
+    {0},
+};
+#undef FIELD
+
+static const cli_command_spec render_spec = {
+    .name = "gpu render",
+    .arguments = "FILE OUT.png",
+    .description = "Ray casts a part of FILE on the device to a PNG (sRGB) and, with --exr, an\n"
+                   "OpenEXR file (linear RGBA float).",
+    .min_positionals = 2,
+    .max_positionals = 2,
+    .missing = "needs FILE and OUT.png",
+};
+
 static int gpu_render(int argc, char **argv) {
-    svdag_gpu_options o;
-    memset(&o, 0, sizeof o);
+    gpu_arguments a;
     const char *pos[2];
-    int npos = 0, cpu = 0, have_stream = 0, have_up = 0;
-    const char *exr = NULL;
-    uint32_t width = 512, height = 512, part = 0, frames = 1, up = 1;
-    float yaw = 35, pitch = 25, distance = 1.6f, fov = 40;
-    svdag_gpu_stream stream = {0, 0};
-    for (int i = 2; i < argc; i++) {
-        const char *v = NULL;
-        int r = device_option(argc, argv, &i, &o);
-        if (r < 0) return CLI_EXIT_USAGE;
-        if (r) continue;
-        if (!strcmp(argv[i], "--cpu")) {
-            cpu = 1;
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--exr", &v)) != 0) {
-            if (r < 0) return CLI_EXIT_USAGE;
-            exr = v;
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--size", &v)) != 0) {
-            unsigned w = 0, h = 0;
-            char tail = 0;
-            if (r < 0 || sscanf(v, "%ux%u%c", &w, &h, &tail) != 2 || !w || !h || w > 16384 ||
-                h > 16384)
-                return cli_usage_error(CMD, "--size takes WxH, e.g. 512x512");
-            width = w;
-            height = h;
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--stream", &v)) != 0) {
-            if (r < 0 || !parse_stream(v, &stream))
-                return cli_usage_error(CMD, "--stream takes e.g. raw:0");
-            have_stream = 1;
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--part", &v)) != 0) {
-            if (r < 0 || cli_parse_u32(CMD, "--part", v, 0, UINT32_MAX, &part))
-                return CLI_EXIT_USAGE;
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--frames", &v)) != 0) {
-            if (r < 0 || cli_parse_u32(CMD, "--frames", v, 1, 100000, &frames))
-                return CLI_EXIT_USAGE;
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--up", &v)) != 0) {
-            if (r < 0 || (strcmp(v, "y") && strcmp(v, "z")))
-                return cli_usage_error(CMD, "--up takes y or z");
-            up = v[0] == 'z' ? 2 : 1;
-            have_up = 1;
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--azimuth", &v)) != 0) {
-            if (r < 0 || !parse_float(v, &yaw))
-                return cli_usage_error(CMD, "--azimuth takes degrees");
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--elevation", &v)) != 0) {
-            if (r < 0 || !parse_float(v, &pitch) || pitch < -90 || pitch > 90)
-                return cli_usage_error(CMD, "--elevation takes degrees in -90..90");
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--yaw", &v)) != 0) {
-            /* The names of `svdag render` are the ones kept; these stay as
-             * deprecated aliases. */
-            if (r < 0 || !parse_float(v, &yaw)) return cli_usage_error(CMD, "--yaw takes degrees");
-            fputs("svdag gpu: warning: --yaw is deprecated; use --azimuth\n", stderr);
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--pitch", &v)) != 0) {
-            if (r < 0 || !parse_float(v, &pitch))
-                return cli_usage_error(CMD, "--pitch takes degrees");
-            fputs("svdag gpu: warning: --pitch is deprecated; use --elevation\n", stderr);
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--distance", &v)) != 0) {
-            if (r < 0 || !parse_float(v, &distance) || distance <= 0)
-                return cli_usage_error(CMD, "--distance takes a positive number");
-        } else if ((r = cli_option_value(CMD, argc, argv, &i, "--fov", &v)) != 0) {
-            if (r < 0 || !parse_float(v, &fov) || fov <= 0 || fov >= 180)
-                return cli_usage_error(CMD, "--fov takes degrees in (0, 180)");
-        } else if (cli_is_option(argv[i])) {
-            return cli_usage_error(CMD, "unknown option %s", argv[i]);
-        } else {
-            if (npos == 2) return cli_usage_error(CMD, "render takes FILE OUT.png");
-            pos[npos++] = argv[i];
-        }
-    }
-    if (npos != 2) return cli_usage_error(CMD, "render takes FILE OUT.png");
+    int parsed = parse_subcommand(&render_spec, render_rows, argc - 1, argv + 1, &a, pos);
+    if (parsed != 0) return parsed < 0 ? CLI_EXIT_OK : parsed;
+    const svdag_gpu_options o = a.gpu;
+    const int cpu = a.cpu, have_stream = a.have_stream, have_up = a.have_up;
+    const char *exr = a.exr;
+    const uint32_t width = a.width, height = a.height, part = a.part, frames = a.frames;
+    uint32_t up = a.up;
+    const float yaw = a.azimuth, pitch = a.elevation, distance = a.distance, fov = a.fov;
+    svdag_gpu_stream stream = a.stream;
     loaded l;
     int status = load(pos[0], &l);
     if (status) {
@@ -568,68 +693,28 @@ static int gpu_render(int argc, char **argv) {
     return finish_gpu(gpu, status);
 }
 
+/* `svdag gpu --help`: the three subcommands' own help, one after another. */
 static void print_usage(FILE *out) {
-    fputs("usage: svdag gpu info   [DEVICE OPTIONS] [--format text|json]\n"
-          "       svdag gpu decode [DEVICE OPTIONS] FILE OUT [--stream S] [--first I] [--count N]\n"
-          "       svdag gpu render [DEVICE OPTIONS] FILE OUT.png [--exr OUT.exr] [--size WxH]\n"
-          "                        [--azimuth DEG] [--elevation DEG] [--distance D] [--fov DEG]\n"
-          "                        [--up y|z] [--part P] [--stream S] [--frames N] [--cpu]\n"
+    gpu_arguments a;
+    memset(&a, 0, sizeof a);
+    const cli_command_spec *specs[] = {&info_spec, &decode_spec, &render_spec};
+    const cli_option *rows[] = {info_rows, decode_rows, render_rows};
+    fputs("usage: svdag gpu info|decode|render [arguments]\n"
           "Runs the GLSL decoders of shaders/ through Vulkan: info names the device,\n"
-          "decode writes decoded elements as text, render ray casts a part to a PNG.\n"
-          "\n"
-          "device options:\n"
-          "  --device any|lavapipe  any (default): the best device present, discrete\n"
-          "                         first; lavapipe: Mesa's CPU device\n"
-          "  --validation           enable the Vulkan validation layer; any message fails\n"
-          "                         the command (exit 4)\n"
-          "  --max-memory SIZE      decoded bytes FILE may use, K, M, G, T (powers of\n"
-          "                         1024) or none; default 1024 x its size, 64 MiB..64 GiB\n"
-          "info:\n"
-          "  --format text|json     \"device: NAME\" (default) or one JSON object on stdout\n"
-          "decode:\n"
-          "  --stream S             raw:K, legacy-ib:K, fixed-ia:K or native:K: the\n"
-          "                         attribute section of that type with param K (default\n"
-          "                         raw:0)\n"
-          "  --first I              first element, 0..2^64-1 (default 0)\n"
-          "  --count N              elements, 1..2^64-1 (default: to the end)\n"
-          "  OUT                    one line per element (\"-\": stdout) after the line\n"
-          "                         `svdag-gpu-decode 1 S first I count N`\n"
-          "render:\n"
-          "  --exr OUT.exr          also write linear RGBA float OpenEXR\n"
-          "  --size WxH             image size in pixels, each 1..16384 (default 512x512)\n"
-          "  --azimuth DEG          orbit angle around the up axis in degrees (default 35)\n"
-          "  --elevation DEG        angle above the horizon in degrees, -90..90 (default 25)\n"
-          "                         (--yaw and --pitch: deprecated aliases of the two)\n"
-          "  --distance D           camera distance from the box centre, in lengths of the\n"
-          "                         occupied box's longest side, > 0 (default 1.6)\n"
-          "  --fov DEG              vertical field of view in degrees, (0, 180) (default 40)\n"
-          "  --up y|z               the up axis (default: the file's svdag.up_axis, else y)\n"
-          "  --part P               the part to render, 0..2^32-1 (default 0)\n"
-          "  --stream S             the colours, as for decode (default: the first of\n"
-          "                         raw:0, native:0, fixed-ia:0, legacy-ib:0; white if none)\n"
-          "  --frames N             render N times, 1..100000, and print the mean time per\n"
-          "                         frame on stderr (default 1)\n"
-          "  --cpu                  render with the C build of the decoder (no device)\n",
+          "decode writes decoded elements as text, render ray casts a part to a PNG.\n",
           out);
-}
-
-static int wants_help(int argc, char **argv) {
-    for (int i = 2; i < argc; i++) {
-        if (!strcmp(argv[i], "--")) return 0;
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) return 1;
+    for (int k = 0; k < 3; k++) {
+        const cli_option_group groups[] = {{device_rows, &a, "device options"},
+                                           {rows[k], &a, NULL}};
+        fputc('\n', out);
+        cli_options_print_help(specs[k], groups, 2, out);
     }
-    return 0;
 }
 
 int cmd_gpu(int argc, char **argv) {
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
         print_usage(argc < 2 ? stderr : stdout);
         return argc < 2 ? CLI_EXIT_USAGE : CLI_EXIT_OK;
-    }
-    /* `svdag gpu render --help` (any subcommand) prints the same help. */
-    if (wants_help(argc, argv)) {
-        print_usage(stdout);
-        return CLI_EXIT_OK;
     }
     if (!strcmp(argv[1], "info")) return gpu_info(argc, argv);
     if (!strcmp(argv[1], "decode")) return gpu_decode(argc, argv);

@@ -32,6 +32,7 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "svdag.h"
 
 static const char *const feature_names[] = {
@@ -39,16 +40,26 @@ static const char *const feature_names[] = {
 };
 #define FEATURE_NAME_COUNT (sizeof feature_names / sizeof feature_names[0])
 
-static void print_usage(FILE *out) {
-    fputs("usage: svdag info FILE [--format text|json] [--max-memory BYTES]\n"
-          "Describes FILE: header, section directory, geometry, levels, parts,\n"
-          "attribute streams, metadata and bits per voxel.\n"
-          "  --format text|json   text (default) for people, or one JSON object for\n"
-          "                       scripts (tools/JSON.md)\n"
-          "  --max-memory BYTES   decoded bytes FILE may use (K, M, G, T suffixes, or none);\n"
-          "                       default 1024 x the file size, 64 MiB to 64 GiB\n",
-          out);
-}
+typedef struct info_options {
+    int json;
+    svdag_read_options read_options; /* --max-memory */
+} info_options;
+
+static const cli_option info_rows[] = {
+    CLI_OPTION_FORMAT(info_options, json),
+    CLI_OPTION_MAX_MEMORY(info_options, read_options),
+    {0},
+};
+
+static const cli_command_spec info_spec = {
+    .name = "info",
+    .arguments = "FILE",
+    .description = "Describes FILE: header, section directory, geometry, levels, parts,\n"
+                   "attribute streams, metadata and bits per voxel.",
+    .min_positionals = 1,
+    .max_positionals = 1,
+    .missing = "missing FILE",
+};
 
 /* A query on an open, validated reader should not fail; if it does, say
  * so rather than print a partial report as if it were whole. */
@@ -318,7 +329,6 @@ static int print_json(const info_report *report) {
 int cmd_info(int argc, char **argv) {
     const char *path = NULL;
     const char *format = "text";
-    int options_done = 0;
     info_report report;
     svdag_reader *reader = NULL;
     svdag_error error;
@@ -326,37 +336,12 @@ int cmd_info(int argc, char **argv) {
     int status;
     svdag_read_options read_options = {.struct_size = sizeof read_options};
 
-    for (int i = 1; i < argc; ++i) {
-        const char *value;
-        int matched;
-        if (!options_done && cli_is_option(argv[i])) {
-            if (strcmp(argv[i], "--") == 0) {
-                options_done = 1;
-                continue;
-            }
-            if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-                print_usage(stdout);
-                return CLI_EXIT_OK;
-            }
-            matched = cli_max_memory_option("info", argc, argv, &i, &read_options);
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (matched) continue;
-            matched = cli_option_value("info", argc, argv, &i, "--format", &value);
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (matched) {
-                if (strcmp(value, "text") != 0 && strcmp(value, "json") != 0)
-                    return cli_usage_error("info", "--format must be text or json, got '%s'",
-                                           value);
-                format = value;
-                continue;
-            }
-            return cli_usage_error("info", "unknown option '%s'", argv[i]);
-        }
-        if (path)
-            return cli_usage_error("info", "takes one FILE (got '%s' and '%s')", path, argv[i]);
-        path = argv[i];
-    }
-    if (!path) return cli_usage_error("info", "missing FILE");
+    info_options options = {.read_options = {.struct_size = sizeof options.read_options}};
+    const cli_option_group groups[] = {{info_rows, &options, NULL}};
+    status = cli_options_parse(&info_spec, groups, 1, argc, argv, &path, NULL);
+    if (status != 0) return status < 0 ? CLI_EXIT_OK : status;
+    read_options = options.read_options;
+    if (options.json) format = "json";
 
     memset(&error, 0, sizeof error);
     r = svdag_reader_open_file(path, &read_options, &reader, &error);

@@ -88,16 +88,16 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "render_camera.h"
+#include "render_options.h"
 #include "render_png.h"
 #include "render_shade.h"
 #include "render_trace.h"
 #include "svdag.h"
 
 #define RENDER_MAX_SIZE 16384u
-#define RENDER_MAX_THREADS 256u
 #define RENDER_DEFAULT_SIZE 1024u
-#define RENDER_DEFAULT_FOV 30.0
 #define RENDER_DEFAULT_BACKGROUND 0x30343cu
 /* Lighting: the share of light that does not depend on the normal, and
  * where the light sits relative to the eye (camera axes: back, up, right),
@@ -110,260 +110,114 @@
 typedef struct render_options {
     const char *input;
     const char *output;
-    uint32_t width, height;
-    render_view view;
+    render_camera_options camera;
     uint32_t level; /* UINT32_MAX: voxels */
     uint32_t part;  /* UINT32_MAX: all */
-    render_shading shading;
+    int shading;    /* a render_shading */
     uint8_t background[3];
-    uint32_t threads;
     int quiet;
-    int have_up;                     /* --up given: it wins over the file's svdag.up_axis */
+    int json;
     svdag_read_options read_options; /* --max-memory */
 } render_options;
 
-static void print_usage(FILE *out) {
-    fputs("usage: svdag render INPUT.svdag OUTPUT.png [--size WxH]\n"
-          "                    [--view front|back|left|right|top|bottom|iso]\n"
-          "                    [--azimuth DEG] [--elevation DEG] [--up y|z]\n"
-          "                    [--fov DEG] [--distance D] [--zoom Z]\n"
-          "                    [--level L] [--part P] [--shade lambert|face|flat]\n"
-          "                    [--background RRGGBB] [--threads N] [--quiet]\n"
-          "                    [--max-memory SIZE]\n"
-          "Ray casts the coloured voxels of INPUT to OUTPUT, a PNG (.png) or a JPEG\n"
-          "(.jpg, .jpeg; quality 95), as the extension says; other names are refused.\n"
-          "\n"
-          "options:\n"
-          "  --size WxH         image size in pixels, 1..16384 each; N alone: NxN\n"
-          "                     (default 1024x1024)\n"
-          "  --view NAME        front, back, left, right, top, bottom or iso (default iso:\n"
-          "                     from front-right-above); front looks at the +z side (y up)\n"
-          "                     or the -y side (z up)\n"
-          "  --azimuth DEG      degrees from the front towards the right, replacing the\n"
-          "                     view's\n"
-          "  --elevation DEG    degrees above the horizon, -90..90, replacing the view's\n"
-          "  --up y|z           the grid axis that points up (default: the file's\n"
-          "                     svdag.up_axis metadata, z for MagicaVoxel builds; else y)\n"
-          "  --fov DEG          vertical field of view in degrees, 0 <= DEG < 170; 0 is an\n"
-          "                     orthographic projection (default 30)\n"
-          "  --distance D       eye distance from the box centre in voxels, > 0 (default:\n"
-          "                     the box just fits the image)\n"
-          "  --zoom Z           magnification after fitting, > 0 (default 1)\n"
-          "  --level L          draw the cubes of octree level L, 0..depth (default: the\n"
-          "                     depth, single voxels)\n"
-          "  --part P           draw only part P, 0..parts-1 (default: all parts)\n"
-          "  --shade MODE       lambert (default: lit near the eye, with the stored normals\n"
-          "                     when the file has them), face (face normals) or flat\n"
-          "                     (the stored colour unchanged)\n"
-          "  --background RGB   six hex digits, sRGB (default 30343c)\n"
-          "  --threads N        render threads, 1..256 (default: the online processors)\n"
-          "  --max-memory SIZE  decoded bytes INPUT may use, K, M, G, T (powers of 1024)\n"
-          "                     or none; default 1024 x its size, 64 MiB..64 GiB\n"
-          "  --quiet, -q        no summary, no warnings, no progress\n",
-          out);
-}
-
-/* A finite decimal number in [min, max]; prints a usage error otherwise. */
-static int parse_double(const char *option, const char *text, double min, double max, double *out) {
-    char *end;
-    errno = 0;
-    double v = strtod(text, &end);
-    if (!*text || *end || errno || !isfinite(v) || v < min || v > max) {
-        cli_usage_error("render", "%s must be a number in %g..%g, got '%s'", option, min, max,
-                        text);
-        return -1;
-    }
-    *out = v;
-    return 0;
-}
-
-static int parse_size(const char *text, uint32_t *width, uint32_t *height) {
-    char buffer[64];
-    size_t n = strlen(text);
-    if (n == 0 || n >= sizeof buffer) goto bad;
-    memcpy(buffer, text, n + 1);
-    char *x = strchr(buffer, 'x');
-    if (!x) x = strchr(buffer, 'X');
-    const char *w = buffer, *h = buffer;
-    if (x) {
-        *x = '\0';
-        h = x + 1;
-    }
-    if (!cli_is_decimal(w) || !cli_is_decimal(h) || strlen(w) > 6 || strlen(h) > 6) goto bad;
-    unsigned long wv = strtoul(w, NULL, 10), hv = strtoul(h, NULL, 10);
-    if (wv < 1 || hv < 1 || wv > RENDER_MAX_SIZE || hv > RENDER_MAX_SIZE) goto bad;
-    *width = (uint32_t)wv;
-    *height = (uint32_t)hv;
-    return 0;
-bad:
-    cli_usage_error("render", "--size must be WxH (or N) with 1..%u pixels each, got '%s'",
-                    RENDER_MAX_SIZE, text);
-    return -1;
-}
-
-static int parse_color(const char *text, uint8_t rgb[3]) {
-    const char *t = text[0] == '#' ? text + 1 : text;
-    if (strlen(t) != 6) goto bad;
-    for (int i = 0; i < 6; i++) {
-        char c = t[i];
-        if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F'))) goto bad;
-    }
+static int parse_color(const char *command, const cli_option *option, const char *value,
+                       void *base) {
+    render_options *o = base;
+    const char *t = value[0] == '#' ? value + 1 : value;
+    if (strlen(t) != 6 || strspn(t, "0123456789abcdefABCDEF") != 6)
+        return cli_option_error(command, option, "must be six hex digits RRGGBB, got '%s'", value);
     unsigned long v = strtoul(t, NULL, 16);
-    rgb[0] = (uint8_t)(v >> 16);
-    rgb[1] = (uint8_t)(v >> 8);
-    rgb[2] = (uint8_t)v;
+    o->background[0] = (uint8_t)(v >> 16);
+    o->background[1] = (uint8_t)(v >> 8);
+    o->background[2] = (uint8_t)v;
     return 0;
-bad:
-    cli_usage_error("render", "--background must be six hex digits RRGGBB, got '%s'", text);
-    return -1;
 }
 
-static uint32_t default_threads(void) {
-    long n = sysconf(_SC_NPROCESSORS_ONLN);
-    if (n < 1) return 1;
-    return n > (long)RENDER_MAX_THREADS ? RENDER_MAX_THREADS : (uint32_t)n;
-}
+static const char *const shade_names[] = {"lambert", "face", "flat", NULL};
+static const int shade_values[] = {RENDER_SHADE_LAMBERT, RENDER_SHADE_FACE, RENDER_SHADE_FLAT};
+
+#define FIELD(member) CLI_FIELD(render_options, member)
+static const cli_option render_option_rows[] = {
+    {.name = "--level",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(level),
+     .metavar = "L",
+     .max = 21,
+     .help = "draw the cubes of octree level L, up to the file's depth",
+     .default_text = "the depth, single voxels"},
+    {.name = "--part",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(part),
+     .metavar = "P",
+     .max = UINT32_MAX - 1,
+     .flags = CLI_OPTION_NO_RANGE,
+     .help = "draw only part P, 0..parts-1",
+     .default_text = "all parts"},
+    {.name = "--shade",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(shading),
+     .metavar = "MODE",
+     .choices = shade_names,
+     .choice_values = shade_values,
+     .help = "lambert (lit near the eye, with the stored normals when the file has them), "
+             "face (face normals) or flat (the stored colour unchanged)",
+     .default_text = "lambert"},
+    {.name = "--background",
+     .kind = CLI_OPTION_CUSTOM,
+     .metavar = "RRGGBB",
+     .parse = parse_color,
+     .help = "six hex digits, sRGB",
+     .default_text = "30343c"},
+    CLI_OPTION_MAX_MEMORY(render_options, read_options),
+    CLI_OPTION_FORMAT(render_options, json),
+    CLI_OPTION_PROGRESS,
+    CLI_OPTION_QUIET(render_options, quiet, "no summary, no warnings, no progress"),
+    {0},
+};
+#undef FIELD
+
+static const cli_option render_image_rows[] = {
+    RENDER_SIZE_OPTION("1..16384", "1024x1024"),
+    RENDER_UP_OPTION("the file's svdag.up_axis metadata, z for MagicaVoxel builds; else y"),
+    {0},
+};
+
+static const cli_command_spec render_spec = {
+    .name = "render",
+    .arguments = "INPUT.svdag OUTPUT.png",
+    .description = "Ray casts the coloured voxels of INPUT to OUTPUT, a PNG (.png) or a JPEG\n"
+                   "(.jpg, .jpeg; quality 95), as the extension says; other names are refused.",
+    .min_positionals = 2,
+    .max_positionals = 2,
+    .missing = "needs INPUT.svdag and OUTPUT.png",
+};
 
 /* Returns 0 to render, -1 after --help, or an exit code. */
 static int parse_arguments(int argc, char **argv, render_options *o) {
-    int options_done = 0;
-    const char *view_name = "iso";
-    int have_azimuth = 0, have_elevation = 0;
-    double azimuth = 0, elevation = 0;
     memset(o, 0, sizeof *o);
-    o->width = o->height = RENDER_DEFAULT_SIZE;
-    o->view.fov_deg = RENDER_DEFAULT_FOV;
-    o->view.zoom = 1;
+    render_camera_options_init(&o->camera, RENDER_DEFAULT_SIZE, RENDER_MAX_SIZE);
     o->level = UINT32_MAX;
     o->part = UINT32_MAX;
     o->shading = RENDER_SHADE_LAMBERT;
     o->background[0] = (uint8_t)(RENDER_DEFAULT_BACKGROUND >> 16);
     o->background[1] = (uint8_t)(RENDER_DEFAULT_BACKGROUND >> 8);
     o->background[2] = (uint8_t)RENDER_DEFAULT_BACKGROUND;
-    o->threads = default_threads();
     o->read_options.struct_size = sizeof o->read_options;
-
-    for (int i = 1; i < argc; ++i) {
-        const char *arg = argv[i];
-        const char *value;
-        int matched;
-        int status;
-        status = cli_input_output_argument("render", arg, &options_done, &o->input, &o->output,
-                                           print_usage);
-        if (status == CLI_ARGUMENT_TAKEN) continue;
-        if (status != CLI_ARGUMENT_OPTION) return status;
-        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
-            o->quiet = 1;
-            continue;
-        }
-        if ((matched = cli_max_memory_option("render", argc, argv, &i, &o->read_options)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--size", &value)) != 0) {
-            if (matched < 0 || parse_size(value, &o->width, &o->height) != 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--view", &value)) != 0) {
-            double a, e;
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (render_view_named(value, &a, &e) != 0)
-                return cli_usage_error(
-                    "render",
-                    "--view must be front, back, left, right, top, bottom or iso, got '%s'", value);
-            view_name = value;
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--azimuth", &value)) != 0) {
-            if (matched < 0 || parse_double("--azimuth", value, -3600, 3600, &azimuth) != 0)
-                return CLI_EXIT_USAGE;
-            have_azimuth = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--elevation", &value)) != 0) {
-            if (matched < 0 || parse_double("--elevation", value, -90, 90, &elevation) != 0)
-                return CLI_EXIT_USAGE;
-            have_elevation = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--up", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "y") == 0)
-                o->view.up = RENDER_UP_Y;
-            else if (strcmp(value, "z") == 0)
-                o->view.up = RENDER_UP_Z;
-            else
-                return cli_usage_error("render", "--up must be y or z, got '%s'", value);
-            o->have_up = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--fov", &value)) != 0) {
-            if (matched < 0 || parse_double("--fov", value, 0, 170, &o->view.fov_deg) != 0)
-                return CLI_EXIT_USAGE;
-            if (o->view.fov_deg >= 170)
-                return cli_usage_error("render", "--fov must be below 170 degrees");
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--distance", &value)) != 0) {
-            if (matched < 0 || parse_double("--distance", value, 0, 1e9, &o->view.distance) != 0)
-                return CLI_EXIT_USAGE;
-            if (!(o->view.distance > 0))
-                return cli_usage_error("render", "--distance must be above 0");
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--zoom", &value)) != 0) {
-            if (matched < 0 || parse_double("--zoom", value, 0, 1e6, &o->view.zoom) != 0)
-                return CLI_EXIT_USAGE;
-            if (!(o->view.zoom > 0)) return cli_usage_error("render", "--zoom must be above 0");
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--level", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("render", "--level", value, 0, 21, &o->level) != 0)
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--part", &value)) != 0) {
-            if (matched < 0 ||
-                cli_parse_u32("render", "--part", value, 0, UINT32_MAX - 1, &o->part) != 0)
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--shade", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "lambert") == 0)
-                o->shading = RENDER_SHADE_LAMBERT;
-            else if (strcmp(value, "face") == 0)
-                o->shading = RENDER_SHADE_FACE;
-            else if (strcmp(value, "flat") == 0)
-                o->shading = RENDER_SHADE_FLAT;
-            else
-                return cli_usage_error("render", "--shade must be lambert, face or flat, got '%s'",
-                                       value);
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--background", &value)) != 0) {
-            if (matched < 0 || parse_color(value, o->background) != 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("render", argc, argv, &i, "--threads", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("render", "--threads", value, 1, RENDER_MAX_THREADS,
-                                             &o->threads) != 0)
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        return cli_usage_error("render", "unknown option '%s'", arg);
-    }
-    if (!o->input || !o->output)
-        return cli_usage_error("render", "needs INPUT.svdag and OUTPUT.png");
+    const cli_option_group groups[] = {{render_image_rows, &o->camera, NULL},
+                                       {render_camera_option_rows, &o->camera, NULL},
+                                       {render_option_rows, o, NULL}};
+    const char *files[2];
+    int status = cli_options_parse(&render_spec, groups, 3, argc, argv, files, NULL);
+    if (status != 0) return status;
+    o->input = files[0];
+    o->output = files[1];
     /* Refused before any work: an image named .jpg must not hold a PNG. */
     if (render_image_kind_for_path(o->output) == RENDER_IMAGE_UNKNOWN)
         return cli_usage_error("render",
                                "OUTPUT must end in .png, .jpg or .jpeg (the image "
                                "format), got '%s'",
                                o->output);
-    render_view_named(view_name, &o->view.azimuth_deg, &o->view.elevation_deg);
-    if (have_azimuth) o->view.azimuth_deg = azimuth;
-    if (have_elevation) o->view.elevation_deg = elevation;
+    render_camera_options_finish(&o->camera);
     return 0;
 }
 
@@ -471,6 +325,35 @@ static void run_render(render_job *job, uint32_t threads) {
     free(ids);
 }
 
+/* The result: one line on stderr, or one JSON object on stdout (JSON.md). */
+static void print_summary(const render_options *o, double hit_share, double seconds) {
+    const render_camera_options *c = &o->camera;
+    if (o->json) {
+        printf("{\"input\": ");
+        cli_json_cstring(stdout, o->input);
+        printf(", \"output\": ");
+        cli_json_cstring(stdout, o->output);
+        printf(", \"image_format\": \"%s\", \"width\": %u, \"height\": %u, \"azimuth\": ",
+               render_image_kind_for_path(o->output) == RENDER_IMAGE_JPEG ? "jpeg" : "png",
+               c->width, c->height);
+        cli_json_number(stdout, c->view.azimuth_deg, 3);
+        printf(", \"elevation\": ");
+        cli_json_number(stdout, c->view.elevation_deg, 3);
+        printf(", \"hit_fraction\": ");
+        cli_json_number(stdout, hit_share, 6);
+        printf(", \"seconds\": ");
+        cli_json_number(stdout, seconds, 3);
+        printf(", \"threads\": %u}\n", c->threads);
+        return;
+    }
+    if (o->quiet) return;
+    fprintf(stderr,
+            "svdag render: %s: %ux%u, azimuth %g elevation %g, %.1f%% of pixels hit, "
+            "%.2f s on %u thread%s\n",
+            o->output, c->width, c->height, c->view.azimuth_deg, c->view.elevation_deg,
+            100.0 * hit_share, seconds, c->threads, c->threads == 1 ? "" : "s");
+}
+
 static int render_file(const render_options *o) {
     svdag_reader *reader = NULL;
     svdag_error error;
@@ -491,8 +374,8 @@ static int render_file(const render_options *o) {
     res = svdag_reader_info(reader, &info);
     if (res) goto library_failure;
     /* Without --up, the axis the file says its source had up. */
-    render_view view = o->view;
-    if (!o->have_up) view.up = cli_file_up_axis(reader) == 2 ? RENDER_UP_Z : RENDER_UP_Y;
+    render_view view = o->camera.view;
+    if (!o->camera.have_up) view.up = cli_file_up_axis(reader) == 2 ? RENDER_UP_Z : RENDER_UP_Y;
     if (o->part != UINT32_MAX && o->part >= info.part_count) {
         cli_error("render", o->input, "--part %u: the file has %u part%s", o->part, info.part_count,
                   info.part_count == 1 ? "" : "s");
@@ -509,7 +392,7 @@ static int render_file(const render_options *o) {
     if (res) goto library_failure;
     res = render_colors_init(&colors, reader);
     if (res) goto library_failure;
-    render_shading shading = o->shading;
+    render_shading shading = (render_shading)o->shading;
     if (!o->quiet) {
         if (!scene.has_voxels)
             cli_error("render", o->input, "warning: no voxels to draw");
@@ -522,10 +405,11 @@ static int render_file(const render_options *o) {
                       o->level);
     }
 
-    size_t bytes = (size_t)o->width * o->height * 3;
+    size_t bytes = (size_t)o->camera.width * o->camera.height * 3;
     rgb = malloc(bytes);
     if (!rgb) {
-        cli_error("render", o->output, "out of memory for a %ux%u image", o->width, o->height);
+        cli_error("render", o->output, "out of memory for a %ux%u image", o->camera.width,
+                  o->camera.height);
         code = CLI_EXIT_RUNTIME;
         goto done;
     }
@@ -540,7 +424,8 @@ static int render_file(const render_options *o) {
     job->colors = &colors;
     job->shading = shading;
     job->rgb = rgb;
-    render_camera_setup(&job->camera, &view, scene.box_min, scene.box_max, o->width, o->height);
+    render_camera_setup(&job->camera, &view, scene.box_min, scene.box_max, o->camera.width,
+                        o->camera.height);
     double length = 0;
     for (int a = 0; a < 3; a++) {
         job->light[a] = -job->camera.forward[a] * LIGHT_BACK + job->camera.up[a] * LIGHT_UP +
@@ -553,10 +438,10 @@ static int render_file(const render_options *o) {
     atomic_init(&job->hits, 0ull);
     atomic_init(&job->failed, 0);
     cli_progress progress;
-    cli_progress_begin(&progress, "render", o->height, o->quiet);
+    cli_progress_begin(&progress, "render", o->camera.height, o->quiet);
     job->progress = &progress;
     double start = cli_now_seconds();
-    run_render(job, o->threads);
+    run_render(job, o->camera.threads);
     double seconds = cli_now_seconds() - start;
     cli_progress_end(&progress);
     int failed = atomic_load(&job->failed);
@@ -567,19 +452,13 @@ static int render_file(const render_options *o) {
         goto library_failure;
     }
     char message[256];
-    if (render_image_write(o->output, render_image_kind_for_path(o->output), rgb, o->width,
-                           o->height, message, sizeof message) != 0) {
+    if (render_image_write(o->output, render_image_kind_for_path(o->output), rgb, o->camera.width,
+                           o->camera.height, message, sizeof message) != 0) {
         cli_error("render", o->output, "%s", message);
         code = CLI_EXIT_IO;
         goto done;
     }
-    if (!o->quiet)
-        fprintf(stderr,
-                "svdag render: %s: %ux%u, azimuth %g elevation %g, %.1f%% of pixels hit, "
-                "%.2f s on %u thread%s\n",
-                o->output, o->width, o->height, o->view.azimuth_deg, o->view.elevation_deg,
-                100.0 * (double)hits / ((double)o->width * o->height), seconds, o->threads,
-                o->threads == 1 ? "" : "s");
+    print_summary(o, (double)hits / ((double)o->camera.width * o->camera.height), seconds);
     goto done;
 
 library_failure:

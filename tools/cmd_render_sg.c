@@ -56,7 +56,9 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "render_camera.h"
+#include "render_options.h"
 #include "render_png.h"
 #include "render_shade.h"
 #include "render_trace.h"
@@ -76,251 +78,130 @@ typedef enum sg_mode {
 typedef struct sg_render_options {
     const char *input, *output, *env, *sg, *light_field, *mesh, *texture, *compare;
     int mode_set;
-    sg_mode mode;
-    uint32_t width, height, samples, threads, level;
+    int mode; /* an sg_mode */
+    uint32_t samples, level;
     uint64_t seed;
     double exposure;
     int black_background;
-    render_view view;
+    render_camera_options camera;
     svdag_sg_bake_options material;
     svdag_sg_env_options env_options;
     int quiet;
 } sg_render_options;
 
-static void print_usage(FILE *out) {
-    fputs(
-        "usage: svdag render-sg MODEL.svdag OUTPUT.png|OUTPUT.exr --env ENV\n"
-        "                       [--mode sg|light-field|reference|mesh|visibility|environment]\n"
-        "                       [--sg FILE.svsg] [--light-field FILE.svlf] [--mesh MESH]\n"
-        "                       [--samples N] [--seed N] [--exposure E] [--background env|black]\n"
-        "                       [--compare REFERENCE.exr] [--level L] [--size WxH]\n"
-        "                       [--view NAME] [--azimuth DEG] [--elevation DEG] [--up y|z]\n"
-        "                       [--fov DEG] [--distance D] [--zoom Z] [--threads N] [--quiet]\n"
+static const char *const mode_names[] = {"sg",         "light-field", "reference", "mesh",
+                                         "visibility", "environment", NULL};
+static const char *const background_names[] = {"env", "black", NULL};
+
+#define FIELD(member) CLI_FIELD(sg_render_options, member)
+static const cli_option render_sg_rows[] = {
+    {.name = "--env",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(env),
+     .metavar = "ENV",
+     .flags = CLI_OPTION_REQUIRED,
+     .help = "the environment map (.hdr, .exr; equirectangular, +y up)"},
+    {.name = "--mode",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(mode),
+     .seen = FIELD(mode_set),
+     .choices = mode_names,
+     .help = "sg (the voxel's lobes), light-field (the baked map, FILE.svlf), reference (path "
+             "traced from the voxel's surface point, needs --mesh), mesh (the mesh itself path "
+             "traced), visibility (grey) or environment (visibility x the pre-convolved "
+             "environment)",
+     .default_text = "sg, or what --sg, --light-field or --mesh give"},
+    {.name = "--sg",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(sg),
+     .metavar = "FILE.svsg",
+     .help = "the lobes, for --mode sg, visibility and environment"},
+    {.name = "--light-field",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(light_field),
+     .metavar = "FILE.svlf",
+     .help = "the baked light field, for --mode light-field"},
+    {.name = "--mesh",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(mesh),
+     .metavar = "MESH",
+     .help = "the mesh, for --mode reference and mesh"},
+    {.name = "--samples",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(samples),
+     .metavar = "N",
+     .min = 1,
+     .max = 1u << 20,
+     .help = "paths per pixel (reference: N specular per pixel, 16 N diffuse per voxel)",
+     .default_text = "64"},
+    {.name = "--seed",
+     .kind = CLI_OPTION_U64,
+     .field = FIELD(seed),
+     .metavar = "N",
+     .help = "random seed, a decimal number",
+     .default_text = "1"},
+    {.name = "--exposure",
+     .kind = CLI_OPTION_DOUBLE,
+     .field = FIELD(exposure),
+     .metavar = "E",
+     .min = 1e-6,
+     .max = 1e6,
+     .help = "display scale of the PNG",
+     .default_text = "1"},
+    {.name = "--background",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(black_background),
+     .metavar = "B",
+     .choices = background_names,
+     .help = "env (the environment) or black, for pixels that hit no voxel (alpha 0 either way)",
+     .default_text = "env"},
+    {.name = "--compare",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(compare),
+     .metavar = "REF.exr",
+     .help = "print \"psnr DB rmse R pixels N\" of this render against REF.exr on stdout "
+             "(display values, pixels both cover)"},
+    {.name = "--level",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(level),
+     .metavar = "L",
+     .max = 21,
+     .help = "shade the cubes of octree level L (LOD files)"},
+    CLI_OPTION_QUIET(sg_render_options, quiet, "no summary, warnings or progress"),
+    {0},
+};
+static const cli_option render_sg_texture_rows[] = {
+    SG_CLI_TEXTURE_OPTION(sg_render_options, texture),
+    {0},
+};
+#undef FIELD
+
+static const cli_option render_sg_image_rows[] = {
+    RENDER_SIZE_OPTION("1..8192", "512x512"),
+    RENDER_UP_OPTION("y"),
+    {0},
+};
+
+static const cli_command_spec render_sg_spec = {
+    .name = "render-sg",
+    .arguments = "MODEL.svdag OUTPUT.png|OUTPUT.exr",
+    .description =
         "Shades MODEL's voxels with their spherical-Gaussian lobes under ENV (or with a\n"
         "path-traced reference). OUTPUT.exr holds linear radiance, OUTPUT.png the\n"
-        "display value (sRGB of min(1, radiance x exposure)).\n"
-        "  --env ENV           the environment map (.hdr, .exr; equirectangular, +y up)\n"
-        "  --mode M            sg (the voxel's lobes; the default), light-field\n"
-        "                      (the baked map, FILE.svlf), reference (path traced from\n"
-        "                      the voxel's surface point, needs --mesh), mesh (the mesh\n"
-        "                      itself path traced), visibility (grey) or environment\n"
-        "                      (visibility x the pre-convolved environment)\n"
-        "  --sg FILE.svsg      the lobes, for --mode sg, visibility and environment\n"
-        "  --light-field FILE.svlf  the baked light field, for --mode light-field\n"
-        "  --mesh MESH         the mesh, for --mode reference and mesh\n"
-        "  --samples N         paths per pixel, 1..1048576 (default 64; reference: N\n"
-        "                      specular per pixel, 16 N diffuse per voxel)\n"
-        "  --seed N            random seed, a decimal number (default 1)\n"
-        "  --exposure E        display scale of the PNG, 1e-6..1e6 (default 1)\n"
-        "  --background B      env (default: the environment) or black, for pixels that\n"
-        "                      hit no voxel (alpha 0 either way)\n"
-        "  --compare REF.exr   print \"psnr DB rmse R pixels N\" of this render against\n"
-        "                      REF.exr on stdout (display values, pixels both cover)\n"
-        "  --level L           shade the cubes of octree level L, 0..21 (LOD files)\n"
-        "  --size WxH          image size in pixels (N alone: NxN; default 512x512)\n"
-        "  --view NAME         front, back, left, right, top, bottom or iso (default iso)\n"
-        "  --azimuth DEG       degrees from the front towards the right, -3600..3600\n"
-        "  --elevation DEG     degrees above the horizon, -90..90\n"
-        "  --up y|z            the grid axis that points up\n"
-        "  --fov DEG           vertical field of view, 0..169 degrees (0: orthographic;\n"
-        "                      default 30)\n"
-        "  --distance D        eye distance from the box centre in voxels, > 0\n"
-        "                      (default: the box just fits)\n"
-        "  --zoom Z            magnification after fitting, 1e-6..1e6 (default 1)\n"
-        "  --threads N         render threads, 1..256 (default: the online processors)\n"
-        "  --quiet, -q         no summary, warnings or progress\n"
-        "Material (reference, mesh):\n",
-        out);
-    fputs(sg_cli_material_usage, out);
-    fputs("Environment:\n", out);
-    fputs(sg_cli_env_usage, out);
-}
+        "display value (sRGB of min(1, radiance x exposure)).",
+    .min_positionals = 2,
+    .max_positionals = 2,
+    .missing = "needs MODEL.svdag and OUTPUT.png or OUTPUT.exr",
+};
 
-static int parse_size(const char *text, uint32_t *w, uint32_t *h) {
-    char buffer[32];
-    if (strlen(text) >= sizeof buffer) goto bad;
-    strcpy(buffer, text);
-    char *x = strchr(buffer, 'x');
-    const char *ws = buffer, *hs = buffer;
-    if (x) {
-        *x = '\0';
-        hs = x + 1;
-    }
-    if (!cli_is_decimal(ws) || !cli_is_decimal(hs) || strlen(ws) > 5 || strlen(hs) > 5) goto bad;
-    *w = (uint32_t)strtoul(ws, NULL, 10);
-    *h = (uint32_t)strtoul(hs, NULL, 10);
-    if (*w < 1 || *h < 1 || *w > 8192 || *h > 8192) goto bad;
-    return 0;
-bad:
-    cli_usage_error("render-sg", "--size must be WxH (or N), 1..8192 each, got '%s'", text);
-    return -1;
-}
-
-static int parse_arguments(int argc, char **argv, sg_render_options *o) {
-    memset(o, 0, sizeof *o);
-    o->width = o->height = 512;
-    o->samples = 64;
-    o->seed = 1;
-    o->exposure = 1;
-    o->level = UINT32_MAX;
-    o->view.fov_deg = 30;
-    o->view.zoom = 1;
-    long n = sysconf(_SC_NPROCESSORS_ONLN);
-    o->threads = n < 1 ? 1 : n > 256 ? 256 : (uint32_t)n;
-    const char *view_name = "iso";
-    int have_azimuth = 0, have_elevation = 0, options_done = 0;
-    double azimuth = 0, elevation = 0, v;
-    for (int i = 1; i < argc; i++) {
-        const char *arg = argv[i], *value;
-        int matched, status;
-        status = cli_input_output_argument("render-sg", arg, &options_done, &o->input, &o->output,
-                                           print_usage);
-        if (status == CLI_ARGUMENT_TAKEN) continue;
-        if (status != CLI_ARGUMENT_OPTION) return status;
-        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
-            o->quiet = 1;
-            continue;
-        }
-        if ((status =
-                 sg_cli_material_option("render-sg", argc, argv, &i, &o->material, &o->texture)) ||
-            (status = sg_cli_env_option("render-sg", argc, argv, &i, &o->env_options))) {
-            if (status < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        const char **paths[] = {&o->env, &o->sg, &o->light_field, &o->mesh, &o->compare};
-        const char *path_names[] = {"--env", "--sg", "--light-field", "--mesh", "--compare"};
-        int taken = 0;
-        for (int k = 0; k < 5 && !taken; k++)
-            if ((matched = cli_option_value("render-sg", argc, argv, &i, path_names[k], &value)) !=
-                0) {
-                if (matched < 0) return CLI_EXIT_USAGE;
-                *paths[k] = value;
-                taken = 1;
-            }
-        if (taken) continue;
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--mode", &value)) != 0) {
-            static const char *names[] = {"sg",   "light-field", "reference",
-                                          "mesh", "visibility",  "environment"};
-            if (matched < 0) return CLI_EXIT_USAGE;
-            int found = -1;
-            for (int k = 0; k < 6; k++)
-                if (strcmp(value, names[k]) == 0) found = k;
-            if (found < 0)
-                return cli_usage_error(
-                    "render-sg",
-                    "--mode must be sg, light-field, reference, mesh, visibility or "
-                    "environment, got '%s'",
-                    value);
-            o->mode = (sg_mode)found;
-            o->mode_set = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--size", &value)) != 0) {
-            if (matched < 0 || parse_size(value, &o->width, &o->height)) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--samples", &value)) != 0) {
-            if (matched < 0 ||
-                cli_parse_u32("render-sg", "--samples", value, 1, 1u << 20, &o->samples))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--seed", &value)) != 0) {
-            if (matched < 0 || !cli_is_decimal(value) || strlen(value) > 19)
-                return cli_usage_error("render-sg", "--seed must be a decimal number");
-            o->seed = strtoull(value, NULL, 10);
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--exposure", &value)) != 0) {
-            if (matched < 0 ||
-                sg_cli_parse_float("render-sg", "--exposure", value, 1e-6, 1e6, &o->exposure))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--background", &value)) !=
-            0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "env") == 0)
-                o->black_background = 0;
-            else if (strcmp(value, "black") == 0)
-                o->black_background = 1;
-            else
-                return cli_usage_error("render-sg", "--background must be env or black, got '%s'",
-                                       value);
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--level", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("render-sg", "--level", value, 0, 21, &o->level))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--view", &value)) != 0) {
-            double a, e;
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (render_view_named(value, &a, &e) != 0)
-                return cli_usage_error(
-                    "render-sg", "--view must be front, back, left, right, top, bottom or iso");
-            view_name = value;
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--azimuth", &value)) != 0) {
-            if (matched < 0 ||
-                sg_cli_parse_float("render-sg", "--azimuth", value, -3600, 3600, &azimuth))
-                return CLI_EXIT_USAGE;
-            have_azimuth = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--elevation", &value)) != 0) {
-            if (matched < 0 ||
-                sg_cli_parse_float("render-sg", "--elevation", value, -90, 90, &elevation))
-                return CLI_EXIT_USAGE;
-            have_elevation = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--up", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "y") == 0)
-                o->view.up = RENDER_UP_Y;
-            else if (strcmp(value, "z") == 0)
-                o->view.up = RENDER_UP_Z;
-            else
-                return cli_usage_error("render-sg", "--up must be y or z, got '%s'", value);
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--fov", &value)) != 0) {
-            if (matched < 0 ||
-                sg_cli_parse_float("render-sg", "--fov", value, 0, 169, &o->view.fov_deg))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--distance", &value)) != 0) {
-            if (matched < 0 || sg_cli_parse_float("render-sg", "--distance", value, 1e-6, 1e9, &v))
-                return CLI_EXIT_USAGE;
-            o->view.distance = v;
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--zoom", &value)) != 0) {
-            if (matched < 0 ||
-                sg_cli_parse_float("render-sg", "--zoom", value, 1e-6, 1e6, &o->view.zoom))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("render-sg", argc, argv, &i, "--threads", &value)) != 0) {
-            if (matched < 0 || cli_parse_u32("render-sg", "--threads", value, 1, 256, &o->threads))
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        return cli_usage_error("render-sg", "unknown option '%s'", arg);
-    }
-    if (!o->input || !o->output)
-        return cli_usage_error("render-sg", "needs MODEL.svdag and OUTPUT.png or OUTPUT.exr");
-    if (!o->env) return cli_usage_error("render-sg", "needs --env ENV (.hdr or .exr)");
+/* Which inputs each --mode needs; 0 or a usage exit code. */
+static int check_mode_inputs(sg_render_options *o) {
     if (!o->mode_set)
         o->mode = o->sg            ? MODE_SG
                   : o->light_field ? MODE_LIGHT_FIELD
                   : o->mesh        ? MODE_REFERENCE
                                    : MODE_SG;
-    switch (o->mode) {
+    switch ((sg_mode)o->mode) {
     case MODE_SG:
     case MODE_VISIBILITY:
     case MODE_ENVIRONMENT:
@@ -336,13 +217,36 @@ static int parse_arguments(int argc, char **argv, sg_render_options *o) {
             return cli_usage_error("render-sg", "--mode reference and mesh need --mesh MESH");
         break;
     }
+    return 0;
+}
+
+static int parse_arguments(int argc, char **argv, sg_render_options *o) {
+    memset(o, 0, sizeof *o);
+    render_camera_options_init(&o->camera, 512, 8192);
+    o->samples = 64;
+    o->seed = 1;
+    o->exposure = 1;
+    o->level = UINT32_MAX;
+    const cli_option_group groups[] = {
+        {render_sg_rows, o, NULL},
+        {render_sg_image_rows, &o->camera, NULL},
+        {render_camera_option_rows, &o->camera, NULL},
+        {sg_cli_material_rows, &o->material, "Material (reference, mesh)"},
+        {render_sg_texture_rows, o, NULL},
+        {sg_cli_env_rows, &o->env_options, "Environment"},
+    };
+    const char *files[2];
+    int status = cli_options_parse(&render_sg_spec, groups, sizeof groups / sizeof groups[0], argc,
+                                   argv, files, NULL);
+    if (status != 0) return status;
+    o->input = files[0];
+    o->output = files[1];
+    if ((status = check_mode_inputs(o)) != 0) return status;
     char ext[16];
     cli_extension(o->output, ext, sizeof ext);
     if (strcmp(ext, "png") != 0 && strcmp(ext, "exr") != 0)
         return cli_usage_error("render-sg", "OUTPUT must end in .png or .exr");
-    render_view_named(view_name, &o->view.azimuth_deg, &o->view.elevation_deg);
-    if (have_azimuth) o->view.azimuth_deg = azimuth;
-    if (have_elevation) o->view.elevation_deg = elevation;
+    render_camera_options_finish(&o->camera);
     return 0;
 }
 
@@ -554,7 +458,7 @@ static void run_pass(sg_job *job, int pass, const char *label) {
     cli_progress_begin(&progress, label, pass == 1 ? job->voxel_count : job->camera.height,
                        job->o->quiet);
     job->progress = &progress;
-    uint32_t threads = job->o->threads;
+    uint32_t threads = job->o->camera.threads;
     pthread_t *ids = threads > 1 ? malloc((threads - 1) * sizeof *ids) : NULL;
     uint32_t started = 0;
     for (; ids && started < threads - 1; started++)
@@ -773,13 +677,14 @@ int cmd_render_sg(int argc, char **argv) {
         job.tracer = tracer;
     }
 
-    render_camera_setup(&job.camera, &o.view, job.scene.box_min, job.scene.box_max, o.width,
-                        o.height);
-    size_t pixels = (size_t)o.width * o.height;
+    render_camera_setup(&job.camera, &o.camera.view, job.scene.box_min, job.scene.box_max,
+                        o.camera.width, o.camera.height);
+    size_t pixels = (size_t)o.camera.width * o.camera.height;
     job.hits = calloc(pixels, sizeof *job.hits);
     job.rgba = calloc(pixels * 4, sizeof *job.rgba);
     if (!job.hits || !job.rgba) {
-        cli_error("render-sg", o.output, "out of memory for a %ux%u image", o.width, o.height);
+        cli_error("render-sg", o.output, "out of memory for a %ux%u image", o.camera.width,
+                  o.camera.height);
         code = CLI_EXIT_RUNTIME;
         goto done;
     }
@@ -805,7 +710,7 @@ int cmd_render_sg(int argc, char **argv) {
     char ext[16];
     cli_extension(o.output, ext, sizeof ext);
     if (strcmp(ext, "exr") == 0) {
-        r = svdag_sg_image_write_exr(o.output, job.rgba, o.width, o.height, &error);
+        r = svdag_sg_image_write_exr(o.output, job.rgba, o.camera.width, o.camera.height, &error);
         if (r) {
             cli_error("render-sg", NULL, "%s", error.message);
             code = CLI_EXIT_IO;
@@ -822,7 +727,8 @@ int cmd_render_sg(int argc, char **argv) {
                 rgb8[p * 3 + k] = (uint8_t)lrintf(
                     svdag_sg_tonemap(job.rgba[p * 4 + k], (float)o.exposure) * 255.0f);
         char message[256];
-        if (render_png_write(o.output, rgb8, o.width, o.height, message, sizeof message) != 0) {
+        if (render_png_write(o.output, rgb8, o.camera.width, o.camera.height, message,
+                             sizeof message) != 0) {
             cli_error("render-sg", o.output, "%s", message);
             code = CLI_EXIT_IO;
             goto done;
@@ -837,15 +743,16 @@ int cmd_render_sg(int argc, char **argv) {
             code = sg_cli_exit_code(r);
             goto done;
         }
-        if (rw != o.width || rh != o.height) {
-            cli_error("render-sg", o.compare, "is %ux%u, the render %ux%u", rw, rh, o.width,
-                      o.height);
+        if (rw != o.camera.width || rh != o.camera.height) {
+            cli_error("render-sg", o.compare, "is %ux%u, the render %ux%u", rw, rh, o.camera.width,
+                      o.camera.height);
             svdag_sg_image_free(ref);
             code = CLI_EXIT_USAGE;
             goto done;
         }
         svdag_sg_image_stats st;
-        svdag_sg_image_compare(ref, job.rgba, o.width, o.height, (float)o.exposure, &st);
+        svdag_sg_image_compare(ref, job.rgba, o.camera.width, o.camera.height, (float)o.exposure,
+                               &st);
         svdag_sg_image_free(ref);
         printf("psnr %.3f rmse %.6f pixels %" PRIu64 "\n", st.psnr, st.rmse, st.pixels);
     }
@@ -854,8 +761,8 @@ int cmd_render_sg(int argc, char **argv) {
         for (size_t p = 0; p < pixels; p++) covered += job.rgba[p * 4 + 3] > 0;
         fprintf(stderr,
                 "svdag render-sg: %s: %ux%u, azimuth %g elevation %g, %.1f%% covered, %.2f s\n",
-                o.output, o.width, o.height, o.view.azimuth_deg, o.view.elevation_deg,
-                100.0 * (double)covered / (double)pixels, seconds);
+                o.output, o.camera.width, o.camera.height, o.camera.view.azimuth_deg,
+                o.camera.view.elevation_deg, 100.0 * (double)covered / (double)pixels, seconds);
     }
 done:
     free(rgb8);

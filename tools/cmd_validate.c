@@ -45,21 +45,34 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "cli_ticker.h"
 #include "svdag.h"
 
-static void print_usage(FILE *out) {
-    fputs("usage: svdag validate FILE... [--format text|json] [--max-memory BYTES] [--progress]\n"
-          "Fully validates each FILE and lists every problem: the verdict\n"
-          "'FILE: valid' or 'FILE: invalid: <result> [RULE-ID] at byte N: <message>',\n"
-          "then one line per error, warning or remark.\n"
-          "  --format text|json   text (default), or json: an array with one object per\n"
-          "                       file (tools/JSON.md)\n"
-          "  --max-memory BYTES   decoded bytes a file may use (K, M, G, T suffixes);\n"
-          "                       default 1024 x the file size, 64 MiB to 64 GiB\n"
-          "  --progress           elapsed time on stderr also when it is not a terminal\n",
-          out);
-}
+typedef struct validate_options {
+    int json;
+    svdag_read_options read_options; /* --max-memory */
+} validate_options;
+
+static const cli_option validate_rows[] = {
+    CLI_OPTION_FORMAT(validate_options, json),
+    CLI_OPTION_MAX_MEMORY(validate_options, read_options),
+    {.name = "--progress",
+     .kind = CLI_OPTION_FLAG,
+     .parse = cli_option_parse_progress,
+     .help = "elapsed time on stderr also when it is not a terminal"},
+    {0},
+};
+
+static const cli_command_spec validate_spec = {
+    .name = "validate",
+    .arguments = "FILE...",
+    .description = "Fully validates each FILE and lists every problem: the verdict\n"
+                   "'FILE: valid' or 'FILE: invalid: <result> [RULE-ID] at byte N: <message>',\n"
+                   "then one line per error, warning or remark.",
+    .min_positionals = 1,
+    .missing = "missing FILE",
+};
 
 /* The findings of one file, in the order the validator reported them. */
 typedef struct validation {
@@ -197,68 +210,33 @@ static void print_json_entry(const char *path, const validation *v, int first_fi
 
 int cmd_validate(int argc, char **argv) {
     const char **paths;
-    size_t path_count = 0;
-    int json = 0;
-    int options_done = 0;
+    unsigned path_count = 0;
     int status = CLI_EXIT_OK;
-    svdag_read_options read_options = {.struct_size = sizeof read_options};
+    validate_options options = {.read_options = {.struct_size = sizeof options.read_options}};
 
     paths = calloc((size_t)argc, sizeof *paths);
     if (!paths) {
         cli_error("validate", NULL, "out of memory");
         return CLI_EXIT_RUNTIME;
     }
-    for (int i = 1; i < argc; ++i) {
-        const char *value;
-        int matched;
-        if (!options_done && cli_is_option(argv[i])) {
-            if (strcmp(argv[i], "--") == 0) {
-                options_done = 1;
-                continue;
-            }
-            if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-                print_usage(stdout);
-                free(paths);
-                return CLI_EXIT_OK;
-            }
-            if (cli_progress_option(argv[i])) continue;
-            matched = cli_max_memory_option("validate", argc, argv, &i, &read_options);
-            if (matched) {
-                if (matched < 0) {
-                    free(paths);
-                    return CLI_EXIT_USAGE;
-                }
-                continue;
-            }
-            matched = cli_option_value("validate", argc, argv, &i, "--format", &value);
-            if (matched < 0) {
-                free(paths);
-                return CLI_EXIT_USAGE;
-            }
-            if (matched && (strcmp(value, "text") == 0 || strcmp(value, "json") == 0)) {
-                json = strcmp(value, "json") == 0;
-                continue;
-            }
-            free(paths);
-            if (matched)
-                return cli_usage_error("validate", "--format must be text or json, got '%s'",
-                                       value);
-            return cli_usage_error("validate", "unknown option '%s'", argv[i]);
-        }
-        paths[path_count++] = argv[i];
-    }
-    if (path_count == 0) {
+    /* Any number of files: the limit is the command line's. */
+    cli_command_spec spec = validate_spec;
+    spec.max_positionals = (unsigned)argc;
+    const cli_option_group groups[] = {{validate_rows, &options, NULL}};
+    status = cli_options_parse(&spec, groups, 1, argc, argv, paths, &path_count);
+    if (status != 0) {
         free(paths);
-        return cli_usage_error("validate", "missing FILE");
+        return status < 0 ? CLI_EXIT_OK : status;
     }
+    int json = options.json;
 
     if (json) fputc('[', stdout);
-    for (size_t i = 0; i < path_count; ++i) {
+    for (unsigned i = 0; i < path_count; ++i) {
         validation v;
         /* Full validation of a large file takes seconds: say it is busy
          * (terminal or --progress only), erased before the verdict. */
         cli_ticker *ticker = cli_ticker_start("svdag validate: validating", 0);
-        validate_file(paths[i], &read_options, &v);
+        validate_file(paths[i], &options.read_options, &v);
         cli_ticker_stop(ticker);
         if (json)
             print_json_entry(paths[i], &v, i == 0);

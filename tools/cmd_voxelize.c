@@ -90,6 +90,7 @@
 
 #include "cli_commands.h"
 #include "cli_common.h"
+#include "cli_options.h"
 #include "cli_limits.h"
 #include "cli_output.h"
 #include "svdag.h"
@@ -102,6 +103,8 @@ typedef struct voxelize_options {
     const char *output;
     const char *texture;
     uint32_t depth;
+    uint32_t resolution; /* --resolution as given */
+    int have_depth, have_resolution;
     svdag_mesh_parts parts;
     uint32_t samples;
     svdag_mesh_color_query color_query;
@@ -121,55 +124,6 @@ typedef struct voxelize_options {
     size_t part_depth_count;
 } voxelize_options;
 
-static void print_usage(FILE *out) {
-    fputs("usage: svdag voxelize INPUT OUTPUT [--resolution N | --depth D]\n"
-          "                      [--parts none|per-mesh|per-material] [--part-depths D,D,..]\n"
-          "                      [--samples K] [--color-query overlap|embree]\n"
-          "                      [--normals] [--no-colors] [--linear]\n"
-          "                      [--texture FILE] [--counters per-node|per-pointer|none]\n"
-          "                      [--lod] [--zstd [LEVEL]] [--transport] [--threads N]\n"
-          "                      [--max-memory SIZE] [--format text|json] [--progress]\n"
-          "                      [--quiet]\n"
-          "Voxelizes INPUT, a mesh (.gltf, .glb, .obj, .ply, ...) or a PLY point cloud\n"
-          "(vertices with red, green, blue and no faces), into OUTPUT (.svdag).\n"
-          "\n"
-          "options:\n"
-          "  --resolution N     voxels per axis over the scene's longest side, 2..2097152,\n"
-          "                     rounded up to a power of 2, at least 4 (said on stderr\n"
-          "                     when it rounds); default 1024\n"
-          "  --depth D          grid of 2^D voxels per axis, D in 2..21 (default 10)\n"
-          "  --parts MODE       none (default), per-mesh or per-material: voxelize each\n"
-          "                     mesh instance or material on its own, merged in one DAG\n"
-          "  --part-depths LIST comma-separated depth per part, each 0 (the file's depth)\n"
-          "                     or 2..21, for parts at a lower resolution\n"
-          "  --samples K        colour samples averaged per voxel, 1..64 (default 4)\n"
-          "  --color-query Q    how a colour sample finds its closest surface point:\n"
-          "                     overlap (default; among the triangles overlapping the\n"
-          "                     voxel) or embree (Embree point query, same colours, slower)\n"
-          "  --normals          also store the surface normal: 6 u8 channels\n"
-          "                     r g b nx ny nz in one stream\n"
-          "  --no-colors        geometry only (fastest); a mesh with no material, texture\n"
-          "                     or vertex colour is written so anyway (a note says so)\n"
-          "  --linear           store linear-light RGB8 instead of sRGB\n"
-          "  --texture FILE     base-colour image for materials without one\n"
-          "  --counters MODE    per-node (default), per-pointer, or none (implies\n"
-          "                     --no-colors)\n"
-          "  --lod              one attribute per octree node (level of detail)\n"
-          "  --zstd [LEVEL]     compress the sections with zstd, LEVEL 1..22 (default 3,\n"
-          "                     fast; 19 for archives)\n"
-          "  --transport        store the geometry in its transport form (spec 7.5):\n"
-          "                     coded level by level, the smallest file; readers rebuild\n"
-          "                     the DAG on open (needs required-feature bit 5)\n"
-          "  --threads N        threads, 1..256 (default: all processors)\n"
-          "  --max-memory SIZE  bound on voxelizing and building, bytes with K, M, G, T\n"
-          "                     (powers of 1024) or none; default half the physical memory\n"
-          "  --format text|json the summary as text on stderr (default) or one JSON\n"
-          "                     object on stdout (tools/JSON.md)\n"
-          "  --progress         progress on stderr also when it is not a terminal\n"
-          "  --quiet, -q        no warnings, summary or progress\n",
-          out);
-}
-
 /* The format's smallest grid is one 4^3 brick (depth 2). */
 static uint32_t depth_for_resolution(uint32_t resolution) {
     uint32_t depth = 2;
@@ -177,176 +131,201 @@ static uint32_t depth_for_resolution(uint32_t resolution) {
     return depth;
 }
 
-static int parse_part_depths(const char *text, voxelize_options *options) {
+static int parse_resolution(const char *command, const cli_option *option, const char *value,
+                            void *base) {
+    voxelize_options *options = base;
+    (void)command;
+    (void)option;
+    (void)value;
+    options->depth = depth_for_resolution(options->resolution);
+    if (options->resolution != 1u << options->depth)
+        fprintf(stderr,
+                "svdag voxelize: note: --resolution %u rounded up to %u (the grid is a power of "
+                "2, at least 4)\n",
+                (unsigned)options->resolution, 1u << options->depth);
+    return 0;
+}
+
+static int parse_part_depths(const char *command, const cli_option *option, const char *text,
+                             void *base) {
+    voxelize_options *options = base;
     const char *p = text;
+    free(options->part_depths);
+    options->part_depth_count = 0;
     options->part_depths = calloc(MAX_PART_DEPTHS, sizeof *options->part_depths);
-    if (!options->part_depths) return cli_usage_error("voxelize", "out of memory");
+    if (!options->part_depths) return cli_option_error(command, option, "needs memory");
     while (*p) {
         char *end = NULL;
         unsigned long v = strtoul(p, &end, 10);
         /* 0 is the file's depth; a part's own grid is at least one brick. */
         if (end == p || v == 1 || v > 21 || options->part_depth_count >= MAX_PART_DEPTHS)
-            return cli_usage_error("voxelize",
-                                   "--part-depths wants depths 2..21 (0: the file's) "
-                                   "separated by commas, got '%s'",
-                                   text);
+            return cli_option_error(
+                command, option, "wants depths 2..21 (0: the file's) separated by commas, got '%s'",
+                text);
         options->part_depths[options->part_depth_count++] = (uint32_t)v;
         p = end;
         if (*p == ',')
             ++p;
         else if (*p)
-            return cli_usage_error("voxelize", "--part-depths: unexpected '%c'", *p);
+            return cli_option_error(command, option, "has an unexpected '%c' in '%s'", *p, text);
     }
     return 0;
 }
 
+static const char *const parts_names[] = {"none", "per-mesh", "per-material", NULL};
+static const int parts_values[] = {SVDAG_MESH_PARTS_NONE, SVDAG_MESH_PARTS_PER_MESH,
+                                   SVDAG_MESH_PARTS_PER_MATERIAL};
+static const char *const query_names[] = {"overlap", "embree", NULL};
+static const int query_values[] = {SVDAG_MESH_COLOR_QUERY_OVERLAP, SVDAG_MESH_COLOR_QUERY_EMBREE};
+static const char *const counter_names[] = {"per-node", "per-pointer", "none", NULL};
+static const int counter_values[] = {SVDAG_COUNTERS_PER_NODE, SVDAG_COUNTERS_PER_POINTER,
+                                     SVDAG_COUNTERS_NONE};
+_Static_assert(sizeof(svdag_mesh_parts) == sizeof(int), "stored through an int field");
+_Static_assert(sizeof(svdag_mesh_color_query) == sizeof(int), "stored through an int field");
+_Static_assert(sizeof(svdag_counter_mode) == sizeof(int), "stored through an int field");
+_Static_assert(sizeof(svdag_attribute_mode) == sizeof(int), "stored through an int field");
+
+#define FIELD(member) CLI_FIELD(voxelize_options, member)
+static const cli_option voxelize_rows[] = {
+    {.name = "--resolution",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(resolution),
+     .seen = FIELD(have_resolution),
+     .metavar = "N",
+     .min = 2,
+     .max = 1u << 21,
+     .parse = parse_resolution,
+     .help = "voxels per axis over the scene's longest side, rounded up to a power of 2, at "
+             "least 4 (said on stderr when it rounds)",
+     .default_text = "1024"},
+    {.name = "--depth",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(depth),
+     .seen = FIELD(have_depth),
+     .metavar = "D",
+     .min = 2,
+     .max = 21,
+     .help = "grid of 2^D voxels per axis",
+     .default_text = "10"},
+    {.name = "--parts",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(parts),
+     .metavar = "MODE",
+     .choices = parts_names,
+     .choice_values = parts_values,
+     .help = "none, per-mesh or per-material: voxelize each mesh instance or material on its "
+             "own, merged in one DAG",
+     .default_text = "none"},
+    {.name = "--part-depths",
+     .kind = CLI_OPTION_CUSTOM,
+     .metavar = "D,D,..",
+     .parse = parse_part_depths,
+     .help = "comma-separated depth per part, each 0 (the file's depth) or 2..21, for parts at a "
+             "lower resolution"},
+    {.name = "--samples",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(samples),
+     .metavar = "K",
+     .min = 1,
+     .max = 64,
+     .help = "colour samples averaged per voxel",
+     .default_text = "4"},
+    {.name = "--color-query",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(color_query),
+     .metavar = "Q",
+     .choices = query_names,
+     .choice_values = query_values,
+     .help = "how a colour sample finds its closest surface point: overlap (among the "
+             "triangles overlapping the voxel) or embree (Embree point query, same colours, "
+             "slower)",
+     .default_text = "overlap"},
+    {.name = "--normals",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(normals),
+     .help = "also store the surface normal: 6 u8 channels r g b nx ny nz in one stream"},
+    {.name = "--no-colors",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(no_colors),
+     .help = "geometry only (fastest); a mesh with no material, texture or vertex colour is "
+             "written so anyway (a note says so)"},
+    {.name = "--geometry-only",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(no_colors),
+     .flags = CLI_OPTION_ALIAS,
+     .help = "the same as --no-colors"},
+    {.name = "--linear",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(linear),
+     .help = "store linear-light RGB8 instead of sRGB"},
+    {.name = "--texture",
+     .kind = CLI_OPTION_STRING,
+     .field = FIELD(texture),
+     .metavar = "FILE",
+     .help = "base-colour image for materials without one"},
+    {.name = "--counters",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIELD(counters),
+     .metavar = "MODE",
+     .choices = counter_names,
+     .choice_values = counter_values,
+     .help = "per-node, per-pointer, or none (implies --no-colors)",
+     .default_text = "per-node"},
+    {.name = "--lod",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(attribute_mode),
+     .value = SVDAG_ATTRIBUTES_LOD,
+     .help = "one attribute per octree node (level of detail)"},
+    CLI_OPTION_ZSTD(voxelize_options, zstd_level, zstd),
+    {.name = "--transport",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIELD(transport),
+     .help = "store the geometry in its transport form (spec 7.5): coded level by level, the "
+             "smallest file; readers rebuild the DAG on open (needs required-feature bit 5)"},
+    {.name = "--threads",
+     .kind = CLI_OPTION_UINT,
+     .field = FIELD(threads),
+     .metavar = "N",
+     .min = 1,
+     .max = 256,
+     .help = "threads",
+     .default_text = "all processors"},
+    {.name = "--max-memory",
+     .kind = CLI_OPTION_SIZE,
+     .field = FIELD(max_memory),
+     .metavar = "SIZE",
+     .help = "bound on voxelizing and building, bytes with K, M, G, T (powers of 1024) or none",
+     .default_text = "half the physical memory"},
+    CLI_OPTION_FORMAT(voxelize_options, json),
+    CLI_OPTION_PROGRESS,
+    CLI_OPTION_QUIET(voxelize_options, quiet, "no warnings, summary or progress"),
+    {0},
+};
+#undef FIELD
+
+static const cli_command_spec voxelize_spec = {
+    .name = "voxelize",
+    .arguments = "INPUT OUTPUT",
+    .description = "Voxelizes INPUT, a mesh (.gltf, .glb, .obj, .ply, ...) or a PLY point cloud\n"
+                   "(vertices with red, green, blue and no faces), into OUTPUT (.svdag).",
+    .min_positionals = 2,
+    .max_positionals = 2,
+    .missing = "needs INPUT and OUTPUT",
+};
+
 static int parse_arguments(int argc, char **argv, voxelize_options *options) {
-    int options_done = 0, have_depth = 0, have_resolution = 0;
     memset(options, 0, sizeof *options);
     options->depth = 10;
     options->samples = 4;
     options->max_memory = cli_default_max_memory();
-    for (int i = 1; i < argc; ++i) {
-        const char *arg = argv[i];
-        const char *value;
-        int matched;
-        int status;
-        status = cli_input_output_argument("voxelize", arg, &options_done, &options->input,
-                                           &options->output, print_usage);
-        if (status == CLI_ARGUMENT_TAKEN) continue;
-        if (status != CLI_ARGUMENT_OPTION) return status;
-        if (strcmp(arg, "--quiet") == 0 || strcmp(arg, "-q") == 0) {
-            options->quiet = 1;
-            continue;
-        }
-        if (strcmp(arg, "--normals") == 0) {
-            options->normals = 1;
-            continue;
-        }
-        if (strcmp(arg, "--no-colors") == 0 || strcmp(arg, "--geometry-only") == 0) {
-            options->no_colors = 1;
-            continue;
-        }
-        if (strcmp(arg, "--linear") == 0) {
-            options->linear = 1;
-            continue;
-        }
-        if (cli_progress_option(arg)) continue;
-        if ((matched = cli_format_option("voxelize", argc, argv, &i, &options->json)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if (strcmp(arg, "--lod") == 0) {
-            options->attribute_mode = SVDAG_ATTRIBUTES_LOD;
-            continue;
-        }
-        if (strcmp(arg, "--transport") == 0) {
-            options->transport = 1;
-            continue;
-        }
-        if ((matched = cli_zstd_option("voxelize", argc, argv, &i, &options->zstd_level)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            options->zstd = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--resolution", &value)) != 0) {
-            uint32_t resolution;
-            if (matched < 0 || cli_parse_u32("voxelize", "--resolution", value, 2,
-                                             (uint32_t)1 << 21, &resolution) != 0)
-                return CLI_EXIT_USAGE;
-            options->depth = depth_for_resolution(resolution);
-            have_resolution = 1;
-            if (resolution != 1u << options->depth)
-                fprintf(stderr,
-                        "svdag voxelize: note: --resolution %u rounded up to %u (the "
-                        "grid is a power of 2, at least 4)\n",
-                        (unsigned)resolution, 1u << options->depth);
-            continue;
-        }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--depth", &value)) != 0) {
-            if (matched < 0 ||
-                cli_parse_u32("voxelize", "--depth", value, 2, 21, &options->depth) != 0)
-                return CLI_EXIT_USAGE;
-            have_depth = 1;
-            continue;
-        }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--samples", &value)) != 0) {
-            if (matched < 0 ||
-                cli_parse_u32("voxelize", "--samples", value, 1, 64, &options->samples) != 0)
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--threads", &value)) != 0) {
-            if (matched < 0 ||
-                cli_parse_u32("voxelize", "--threads", value, 1, 256, &options->threads) != 0)
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--max-memory", &value)) != 0) {
-            if (matched < 0 ||
-                cli_parse_size("voxelize", "--max-memory", value, &options->max_memory) != 0)
-                return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--texture", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            options->texture = value;
-            continue;
-        }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--part-depths", &value)) !=
-            0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            free(options->part_depths);
-            options->part_depths = NULL;
-            options->part_depth_count = 0;
-            if (parse_part_depths(value, options) != 0) return CLI_EXIT_USAGE;
-            continue;
-        }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--parts", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "none") == 0)
-                options->parts = SVDAG_MESH_PARTS_NONE;
-            else if (strcmp(value, "per-mesh") == 0)
-                options->parts = SVDAG_MESH_PARTS_PER_MESH;
-            else if (strcmp(value, "per-material") == 0)
-                options->parts = SVDAG_MESH_PARTS_PER_MATERIAL;
-            else
-                return cli_usage_error(
-                    "voxelize", "--parts must be none, per-mesh or per-material, got '%s'", value);
-            continue;
-        }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--color-query", &value)) !=
-            0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "overlap") == 0)
-                options->color_query = SVDAG_MESH_COLOR_QUERY_OVERLAP;
-            else if (strcmp(value, "embree") == 0)
-                options->color_query = SVDAG_MESH_COLOR_QUERY_EMBREE;
-            else
-                return cli_usage_error("voxelize",
-                                       "--color-query must be overlap or embree, got '%s'", value);
-            continue;
-        }
-        if ((matched = cli_option_value("voxelize", argc, argv, &i, "--counters", &value)) != 0) {
-            if (matched < 0) return CLI_EXIT_USAGE;
-            if (strcmp(value, "per-node") == 0)
-                options->counters = SVDAG_COUNTERS_PER_NODE;
-            else if (strcmp(value, "per-pointer") == 0)
-                options->counters = SVDAG_COUNTERS_PER_POINTER;
-            else if (strcmp(value, "none") == 0)
-                options->counters = SVDAG_COUNTERS_NONE;
-            else
-                return cli_usage_error("voxelize",
-                                       "--counters must be per-node, per-pointer or none, got '%s'",
-                                       value);
-            continue;
-        }
-        return cli_usage_error("voxelize", "unknown option '%s'", arg);
-    }
-    if (have_depth && have_resolution)
+    const cli_option_group groups[] = {{voxelize_rows, options, NULL}};
+    const char *files[2];
+    int status = cli_options_parse(&voxelize_spec, groups, 1, argc, argv, files, NULL);
+    if (status != 0) return status;
+    options->input = files[0];
+    options->output = files[1];
+    if (options->have_depth && options->have_resolution)
         return cli_usage_error("voxelize", "give --depth or --resolution, not both");
-    if (!options->input || !options->output)
-        return cli_usage_error("voxelize", "needs INPUT and OUTPUT");
     if (options->counters == SVDAG_COUNTERS_NONE) {
         if (options->attribute_mode == SVDAG_ATTRIBUTES_LOD)
             return cli_usage_error("voxelize", "--lod needs counters (not --counters none)");

@@ -8,230 +8,217 @@
 #include <stdlib.h>
 #include <string.h>
 
-const char sg_cli_material_usage[] =
-    "  --texture FILE      base-color texture for materials without one (OBJ without MTL)\n"
-    "  --roughness R       roughness 0..1 for every surface (needed for meshes\n"
-    "                      without materials); default: the mesh's\n"
-    "  --metallic M        metallic 0..1 for every surface; default: the mesh's\n"
-    "  --albedo R,G,B      linear base color 0..1 for every surface; default: the mesh's\n";
-const char sg_cli_env_usage[] =
-    "  --env-rotation DEG  turn the environment about +y\n"
-    "  --env-intensity X   scale the environment's radiance (default 1)\n";
-const char sg_cli_fit_usage[] =
-    "  --lobes K           free lobes 1..16 (default 8); fixed lobes 1..64 (default 16);\n"
-    "                      SH degree 1..3 (default 2)\n"
-    "  --basis B           free (default), fixed (baseline) or sh (baseline)\n"
-    "  --order O           consistent (default) or independent (per-voxel, baseline)\n"
-    "  --smoothness B      neighbour-smoothness weight (default 0.002; 0 for none)\n"
-    "  --iterations N      Levenberg-Marquardt steps per node and sweep (default 4)\n"
-    "  --sweeps N          smoothing sweeps per octree level (default 3)\n"
-    "  --encoding E        rgb8 (8 bytes a lobe, default) or rgb12 (12 bytes)\n"
-    "  --below-weight W    weight 0..1 of directions below the surface (default 0.1)\n"
-    "  --visibility-lobes K  also fit K 1..16 visibility lobes (default 4; 0: none)\n"
-    "  --lod               lobes for every octree node (LOD layout, depth-first pre-order)\n";
-const char sg_cli_write_usage[] =
-    "  --zstd-level L      zstd level of the chunks, 1..22 (default 3; 19 for archives)\n"
-    "  --chunk N           elements per chunk (default 4096)\n"
-    "  --no-shuffle        zstd over the bytes as stored (no byte planes)\n"
-    "  --raw-chunks        chunks stored uncompressed\n";
+/* The library's option enums are stored through int fields by the table. */
+_Static_assert(sizeof(svdag_sg_basis) == sizeof(int), "svdag_sg_basis is an int");
+_Static_assert(sizeof(svdag_sg_ordering) == sizeof(int), "svdag_sg_ordering is an int");
+_Static_assert(sizeof(svdag_sg_layout) == sizeof(int), "svdag_sg_layout is an int");
 
-int sg_cli_parse_float(const char *command, const char *option, const char *text, double min,
-                       double max, double *out) {
-    char *end;
-    errno = 0;
-    double v = strtod(text, &end);
-    if (!*text || *end || errno || !isfinite(v) || v < min || v > max) {
-        cli_usage_error(command, "%s must be a number in %g..%g, got '%s'", option, min, max, text);
-        return -1;
+/* R,G,B: three numbers 0..1. */
+static int parse_albedo(const char *command, const cli_option *option, const char *value,
+                        void *base) {
+    svdag_sg_bake_options *bake = base;
+    float rgb[3];
+    const char *p = value;
+    for (int k = 0; k < 3; k++) {
+        char *end;
+        errno = 0;
+        double v = strtod(p, &end);
+        if (end == p || errno || !isfinite(v) || v < 0 || v > 1 || *end != (k < 2 ? ',' : '\0'))
+            return cli_option_error(command, option,
+                                    "must be three numbers R,G,B in 0..1, got '%s'", value);
+        rgb[k] = (float)v;
+        p = end + 1;
     }
-    *out = v;
+    memcpy(bake->base_color, rgb, sizeof rgb);
+    bake->override_base_color = 1;
     return 0;
 }
 
-int sg_cli_material_option(const char *command, int argc, char **argv, int *index,
-                           svdag_sg_bake_options *bake, const char **texture) {
-    const char *value;
-    int matched;
-    double v;
-    if ((matched = cli_option_value(command, argc, argv, index, "--texture", &value)) != 0) {
-        if (matched < 0) return -1;
-        *texture = value;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--roughness", &value)) != 0) {
-        if (matched < 0 || sg_cli_parse_float(command, "--roughness", value, 0, 1, &v)) return -1;
-        bake->override_roughness = 1;
-        bake->roughness = (float)v;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--metallic", &value)) != 0) {
-        if (matched < 0 || sg_cli_parse_float(command, "--metallic", value, 0, 1, &v)) return -1;
-        bake->override_metallic = 1;
-        bake->metallic = (float)v;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--albedo", &value)) != 0) {
-        if (matched < 0) return -1;
-        char buffer[128];
-        if (strlen(value) >= sizeof buffer) {
-            cli_usage_error(command, "--albedo must be R,G,B");
-            return -1;
-        }
-        strcpy(buffer, value);
-        char *parts[3] = {NULL, NULL, NULL};
-        char *save = NULL;
-        int n = 0;
-        for (char *t = strtok_r(buffer, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
-            if (n == 3) {
-                n = 4;
-                break;
-            }
-            parts[n++] = t;
-        }
-        if (n != 3) {
-            cli_usage_error(command, "--albedo must be three numbers R,G,B, got '%s'", value);
-            return -1;
-        }
-        for (int k = 0; k < 3; k++) {
-            if (sg_cli_parse_float(command, "--albedo", parts[k], 0, 1, &v)) return -1;
-            bake->base_color[k] = (float)v;
-        }
-        bake->override_base_color = 1;
-        return 1;
-    }
+#define BAKE(member) CLI_FIELD(svdag_sg_bake_options, member)
+const cli_option sg_cli_material_rows[] = {
+    {.name = "--roughness",
+     .kind = CLI_OPTION_FLOAT,
+     .field = BAKE(roughness),
+     .seen = BAKE(override_roughness),
+     .metavar = "R",
+     .min = 0,
+     .max = 1,
+     .help = "roughness for every surface (needed for meshes without materials)",
+     .default_text = "the mesh's"},
+    {.name = "--metallic",
+     .kind = CLI_OPTION_FLOAT,
+     .field = BAKE(metallic),
+     .seen = BAKE(override_metallic),
+     .metavar = "M",
+     .min = 0,
+     .max = 1,
+     .help = "metallic for every surface",
+     .default_text = "the mesh's"},
+    {.name = "--albedo",
+     .kind = CLI_OPTION_CUSTOM,
+     .metavar = "R,G,B",
+     .parse = parse_albedo,
+     .help = "linear base colour 0..1 for every surface",
+     .default_text = "the mesh's"},
+    {0},
+};
+#undef BAKE
+
+#define ENV(member) CLI_FIELD(svdag_sg_env_options, member)
+const cli_option sg_cli_env_rows[] = {
+    {.name = "--env-rotation",
+     .kind = CLI_OPTION_FLOAT,
+     .field = ENV(rotation_degrees),
+     .metavar = "DEG",
+     .min = -3600,
+     .max = 3600,
+     .unit = "degrees",
+     .help = "turn the environment about +y",
+     .default_text = "0"},
+    {.name = "--env-intensity",
+     .kind = CLI_OPTION_FLOAT,
+     .field = ENV(intensity),
+     .metavar = "X",
+     .min = 1e-6,
+     .max = 1e6,
+     .help = "scale the environment's radiance",
+     .default_text = "1"},
+    {0},
+};
+#undef ENV
+
+static const char *const basis_names[] = {"free", "fixed", "sh", NULL};
+static const int basis_values[] = {SVDAG_SG_BASIS_FREE, SVDAG_SG_BASIS_FIXED, SVDAG_SG_BASIS_SH};
+static const char *const order_names[] = {"consistent", "independent", NULL};
+static const int order_values[] = {SVDAG_SG_ORDER_CONSISTENT, SVDAG_SG_ORDER_INDEPENDENT};
+static const char *const encoding_names[] = {"rgb8", "rgb12", NULL};
+static const int encoding_values[] = {SVDAG_SG_ENCODING_RGB8, SVDAG_SG_ENCODING_RGB12};
+
+/* 0 asks for no smoothing, which the library spells as negative. */
+static int parse_smoothness(const char *command, const cli_option *option, const char *value,
+                            void *base) {
+    svdag_sg_fit_options *fit = base;
+    (void)command;
+    (void)option;
+    (void)value;
+    if (!(fit->smoothness > 0)) fit->smoothness = -1.0f;
     return 0;
 }
 
-int sg_cli_env_option(const char *command, int argc, char **argv, int *index,
-                      svdag_sg_env_options *env) {
-    const char *value;
-    int matched;
-    double v;
-    if ((matched = cli_option_value(command, argc, argv, index, "--env-rotation", &value)) != 0) {
-        if (matched < 0 || sg_cli_parse_float(command, "--env-rotation", value, -3600, 3600, &v))
-            return -1;
-        env->rotation_degrees = (float)v;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--env-intensity", &value)) != 0) {
-        if (matched < 0 || sg_cli_parse_float(command, "--env-intensity", value, 1e-6, 1e6, &v))
-            return -1;
-        env->intensity = (float)v;
-        return 1;
-    }
-    return 0;
-}
+#define FIT(member) CLI_FIELD(svdag_sg_fit_options, member)
+const cli_option sg_cli_fit_rows[] = {
+    {.name = "--lobes",
+     .kind = CLI_OPTION_UINT,
+     .field = FIT(lobe_count),
+     .metavar = "K",
+     .min = 1,
+     .max = 64,
+     .flags = CLI_OPTION_NO_RANGE,
+     .help = "free lobes 1..16 (default 8); fixed lobes 1..64 (default 16); SH degree 1..3 "
+             "(default 2)"},
+    {.name = "--basis",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIT(basis),
+     .metavar = "B",
+     .choices = basis_names,
+     .choice_values = basis_values,
+     .help = "free, fixed (baseline) or sh (baseline)",
+     .default_text = "free"},
+    {.name = "--order",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIT(ordering),
+     .metavar = "O",
+     .choices = order_names,
+     .choice_values = order_values,
+     .help = "consistent or independent (per-voxel, baseline)",
+     .default_text = "consistent"},
+    {.name = "--smoothness",
+     .kind = CLI_OPTION_FLOAT,
+     .field = FIT(smoothness),
+     .metavar = "B",
+     .min = 0,
+     .max = 100,
+     .parse = parse_smoothness,
+     .help = "neighbour-smoothness weight; 0 for none",
+     .default_text = "0.002"},
+    {.name = "--iterations",
+     .kind = CLI_OPTION_UINT,
+     .field = FIT(iterations),
+     .metavar = "N",
+     .min = 1,
+     .max = 1000,
+     .help = "Levenberg-Marquardt steps per node and sweep",
+     .default_text = "4"},
+    {.name = "--sweeps",
+     .kind = CLI_OPTION_UINT,
+     .field = FIT(sweeps),
+     .metavar = "N",
+     .min = 1,
+     .max = 100,
+     .help = "smoothing sweeps per octree level",
+     .default_text = "3"},
+    {.name = "--encoding",
+     .kind = CLI_OPTION_ENUM,
+     .field = FIT(encoding),
+     .metavar = "E",
+     .choices = encoding_names,
+     .choice_values = encoding_values,
+     .help = "rgb8 (8 bytes a lobe) or rgb12 (12 bytes)",
+     .default_text = "rgb8"},
+    {.name = "--below-weight",
+     .kind = CLI_OPTION_FLOAT,
+     .field = FIT(below_surface_weight),
+     .metavar = "W",
+     .min = 1e-6,
+     .max = 1,
+     .help = "weight of directions below the surface",
+     .default_text = "0.1"},
+    {.name = "--visibility-lobes",
+     .kind = CLI_OPTION_UINT,
+     .field = FIT(visibility_lobe_count),
+     .metavar = "K",
+     .min = 0,
+     .max = 16,
+     .help = "also fit K visibility lobes; 0: none",
+     .default_text = "4"},
+    {.name = "--lod",
+     .kind = CLI_OPTION_FLAG,
+     .field = FIT(layout),
+     .value = SVDAG_SG_LAYOUT_LOD,
+     .help = "lobes for every octree node (LOD layout, depth-first pre-order)"},
+    {0},
+};
+#undef FIT
 
-int sg_cli_fit_option(const char *command, int argc, char **argv, int *index,
-                      svdag_sg_fit_options *fit) {
-    const char *value;
-    int matched;
-    double v;
-    if (strcmp(argv[*index], "--lod") == 0) {
-        fit->layout = SVDAG_SG_LAYOUT_LOD;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--lobes", &value)) != 0) {
-        if (matched < 0 || cli_parse_u32(command, "--lobes", value, 1, 64, &fit->lobe_count))
-            return -1;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--visibility-lobes", &value)) !=
-        0) {
-        if (matched < 0 ||
-            cli_parse_u32(command, "--visibility-lobes", value, 0, 16, &fit->visibility_lobe_count))
-            return -1;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--basis", &value)) != 0) {
-        if (matched < 0) return -1;
-        if (strcmp(value, "free") == 0)
-            fit->basis = SVDAG_SG_BASIS_FREE;
-        else if (strcmp(value, "fixed") == 0)
-            fit->basis = SVDAG_SG_BASIS_FIXED;
-        else if (strcmp(value, "sh") == 0)
-            fit->basis = SVDAG_SG_BASIS_SH;
-        else {
-            cli_usage_error(command, "--basis must be free, fixed or sh, got '%s'", value);
-            return -1;
-        }
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--order", &value)) != 0) {
-        if (matched < 0) return -1;
-        if (strcmp(value, "consistent") == 0)
-            fit->ordering = SVDAG_SG_ORDER_CONSISTENT;
-        else if (strcmp(value, "independent") == 0)
-            fit->ordering = SVDAG_SG_ORDER_INDEPENDENT;
-        else {
-            cli_usage_error(command, "--order must be consistent or independent, got '%s'", value);
-            return -1;
-        }
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--smoothness", &value)) != 0) {
-        if (matched < 0 || sg_cli_parse_float(command, "--smoothness", value, 0, 100, &v))
-            return -1;
-        fit->smoothness = v > 0 ? (float)v : -1.0f;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--below-weight", &value)) != 0) {
-        if (matched < 0 || sg_cli_parse_float(command, "--below-weight", value, 1e-6, 1, &v))
-            return -1;
-        fit->below_surface_weight = (float)v;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--iterations", &value)) != 0) {
-        if (matched < 0 || cli_parse_u32(command, "--iterations", value, 1, 1000, &fit->iterations))
-            return -1;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--sweeps", &value)) != 0) {
-        if (matched < 0 || cli_parse_u32(command, "--sweeps", value, 1, 100, &fit->sweeps))
-            return -1;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--encoding", &value)) != 0) {
-        if (matched < 0) return -1;
-        if (strcmp(value, "rgb8") == 0)
-            fit->encoding = SVDAG_SG_ENCODING_RGB8;
-        else if (strcmp(value, "rgb12") == 0)
-            fit->encoding = SVDAG_SG_ENCODING_RGB12;
-        else {
-            cli_usage_error(command, "--encoding must be rgb8 or rgb12, got '%s'", value);
-            return -1;
-        }
-        return 1;
-    }
-    return 0;
-}
-
-int sg_cli_write_option(const char *command, int argc, char **argv, int *index,
-                        svdag_sg_write_options *write) {
-    const char *value;
-    int matched;
-    if (strcmp(argv[*index], "--no-shuffle") == 0) {
-        write->no_shuffle = 1;
-        return 1;
-    }
-    if (strcmp(argv[*index], "--raw-chunks") == 0) {
-        write->raw = 1;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--zstd-level", &value)) != 0) {
-        uint32_t level;
-        if (matched < 0 || cli_parse_u32(command, "--zstd-level", value, 1, 22, &level)) return -1;
-        write->zstd_level = (int)level;
-        return 1;
-    }
-    if ((matched = cli_option_value(command, argc, argv, index, "--chunk", &value)) != 0) {
-        if (matched < 0 ||
-            cli_parse_u32(command, "--chunk", value, 1, 1u << 20, &write->chunk_elements))
-            return -1;
-        return 1;
-    }
-    return 0;
-}
+#define WRITE(member) CLI_FIELD(svdag_sg_write_options, member)
+const cli_option sg_cli_write_rows[] = {
+    {.name = "--zstd-level",
+     .kind = CLI_OPTION_INT,
+     .field = WRITE(zstd_level),
+     .metavar = "L",
+     .min = 1,
+     .max = 22,
+     .help = "zstd level of the chunks",
+     .default_text = "3; 19 for archives"},
+    {.name = "--chunk",
+     .kind = CLI_OPTION_UINT,
+     .field = WRITE(chunk_elements),
+     .metavar = "N",
+     .min = 1,
+     .max = 1u << 20,
+     .help = "elements per chunk",
+     .default_text = "4096"},
+    {.name = "--no-shuffle",
+     .kind = CLI_OPTION_FLAG,
+     .field = WRITE(no_shuffle),
+     .help = "zstd over the bytes as stored (no byte planes)"},
+    {.name = "--raw-chunks",
+     .kind = CLI_OPTION_FLAG,
+     .field = WRITE(raw),
+     .help = "chunks stored uncompressed"},
+    {0},
+};
+#undef WRITE
 
 void sg_cli_progress_begin(sg_cli_progress *p, int quiet) {
     memset(p, 0, sizeof *p);

@@ -9,36 +9,30 @@
 #include <stdio.h>
 
 #include "cli_common.h"
+#include "cli_options.h"
 #include "svdag_sg_pipeline.h"
 
-/* Each parser looks at argv[*index]: 0 when it is not one of its options,
- * 1 when it took it (and its value, advancing *index), -1 after a usage
- * error it printed. */
+/* The option rows the SG commands share (cli_options.h); each group's
+ * base is the library struct named.
+ *   material (svdag_sg_bake_options): --roughness --metallic --albedo
+ *   environment (svdag_sg_env_options): --env-rotation --env-intensity
+ *   fit (svdag_sg_fit_options): --lobes --basis --order --smoothness
+ *     --iterations --sweeps --encoding --below-weight --visibility-lobes --lod
+ *   side file (svdag_sg_write_options): --zstd-level --chunk --no-shuffle
+ *     --raw-chunks */
+extern const cli_option sg_cli_material_rows[];
+extern const cli_option sg_cli_env_rows[];
+extern const cli_option sg_cli_fit_rows[];
+extern const cli_option sg_cli_write_rows[];
 
-/* --texture FILE --roughness R --metallic M --albedo R,G,B (linear 0..1) */
-int sg_cli_material_option(const char *command, int argc, char **argv, int *index,
-                           svdag_sg_bake_options *bake, const char **texture);
-/* --env-rotation DEG --env-intensity X */
-int sg_cli_env_option(const char *command, int argc, char **argv, int *index,
-                      svdag_sg_env_options *env);
-/* --lobes K --visibility-lobes K --basis free|fixed|sh --order
- * consistent|independent --smoothness B --iterations N --sweeps N
- * --encoding rgb8|rgb12 --lod */
-int sg_cli_fit_option(const char *command, int argc, char **argv, int *index,
-                      svdag_sg_fit_options *fit);
-/* --zstd-level L --chunk N --no-shuffle --raw-chunks */
-int sg_cli_write_option(const char *command, int argc, char **argv, int *index,
-                        svdag_sg_write_options *write);
-
-/* Usage lines of the options above, for the commands' help. */
-extern const char sg_cli_material_usage[];
-extern const char sg_cli_env_usage[];
-extern const char sg_cli_fit_usage[];
-extern const char sg_cli_write_usage[];
-
-/* A finite number in [min, max]; prints a usage error otherwise. */
-int sg_cli_parse_float(const char *command, const char *option, const char *text, double min,
-                       double max, double *out);
+/* --texture FILE, the base-colour texture of the material group; type and
+ * member name its const char * field. */
+#define SG_CLI_TEXTURE_OPTION(type, member)                                                        \
+    {                                                                                              \
+        .name = "--texture", .kind = CLI_OPTION_STRING, .field = CLI_FIELD(type, member),          \
+        .metavar = "FILE",                                                                         \
+        .help = "base-colour texture for materials without one (OBJ without MTL)"                  \
+    }
 
 /* Progress of the library's stages on one bar, relabelled per stage. */
 typedef struct sg_cli_progress {
