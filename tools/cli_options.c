@@ -32,9 +32,7 @@ int cli_option_error(const char *command, const cli_option *option, const char *
 
 /* ---- ranges and choices in words ------------------------------------ */
 
-static int has_range(const cli_option *o) {
-    return o->range || o->min != 0 || o->max != 0;
-}
+static int has_range(const cli_option *o) { return o->range || o->min != 0 || o->max != 0; }
 
 /* The type's own range when the row gives none. */
 static void numeric_range(const cli_option *o, double *min, double *max) {
@@ -104,10 +102,12 @@ static int in_range(const cli_option *o, double v) {
 }
 
 /* Whole numbers are parsed exactly (a uint64_t does not fit a double). */
-static int parse_integer(const char *command, const cli_option *o, const char *value, void *target) {
+static int parse_integer(const char *command, const cli_option *o, const char *value,
+                         void *target) {
     int negative = value[0] == '-' && o->kind == CLI_OPTION_INT;
     const char *digits = negative ? value + 1 : value;
-    if (!cli_is_decimal(digits)) return cli_option_error(command, o, "expects a number, got '%s'", value);
+    if (!cli_is_decimal(digits))
+        return cli_option_error(command, o, "expects a number, got '%s'", value);
     errno = 0;
     unsigned long long magnitude = strtoull(digits, NULL, 10);
     if (errno == ERANGE) return number_error(command, o, value);
@@ -207,8 +207,8 @@ static int find_option(const cli_option_group *groups, size_t group_count, const
     for (size_t g = 0; g < group_count; ++g)
         for (const cli_option *o = groups[g].options; o->name; ++o) {
             int long_match = strncmp(arg, o->name, length) == 0 && o->name[length] == '\0';
-            int short_match = o->short_name && arg[0] == '-' && arg[1] == o->short_name &&
-                              arg[2] == '\0';
+            int short_match =
+                o->short_name && arg[0] == '-' && arg[1] == o->short_name && arg[2] == '\0';
             if (!long_match && !short_match) continue;
             found->option = o;
             found->base = groups[g].base;
@@ -399,7 +399,7 @@ static void print_option(const cli_option *o, FILE *out) {
     if (o->default_text && used < sizeof text)
         snprintf(text + used, sizeof text - used,
                  o->default_text[0] >= '0' && o->default_text[0] <= '9' ? " (default %s)"
-                                                                          : " (default: %s)",
+                                                                        : " (default: %s)",
                  o->default_text);
     /* Continuation lines line up with the text column. */
     size_t indent = HELP_TEXT_COLUMN;

@@ -63,18 +63,18 @@ typedef int (*cli_option_parser)(const char *command, const cli_option *option, 
                                  void *base);
 
 struct cli_option {
-    const char *name;   /* "--size" */
-    char short_name;    /* 'q' for -q, or 0 */
+    const char *name; /* "--size" */
+    char short_name;  /* 'q' for -q, or 0 */
     cli_option_kind kind;
-    size_t field;       /* CLI_FIELD of the value, 0 for none */
-    size_t seen;        /* CLI_FIELD of an int set to 1 when the option is given, 0 none */
-    const char *metavar; /* "WxH"; ENUM rows default to the choices joined by '|' */
-    const char *help;    /* what it does; '\n' starts a new line in --help */
-    const char *unit;    /* after the range in --help: "pixels", "degrees" */
+    size_t field;             /* CLI_FIELD of the value, 0 for none */
+    size_t seen;              /* CLI_FIELD of an int set to 1 when the option is given, 0 none */
+    const char *metavar;      /* "WxH"; ENUM rows default to the choices joined by '|' */
+    const char *help;         /* what it does; '\n' starts a new line in --help */
+    const char *unit;         /* after the range in --help: "pixels", "degrees" */
     const char *default_text; /* "(default X)" in --help; NULL: none said */
-    double min, max;     /* numeric kinds; min == max == 0: the type's range */
+    double min, max;          /* numeric kinds; min == max == 0: the type's range */
     unsigned flags;
-    const char *range;   /* the range in words ("above 0"), instead of "in MIN..MAX" */
+    const char *range;          /* the range in words ("above 0"), instead of "in MIN..MAX" */
     const char *const *choices; /* ENUM: NULL-terminated names */
     const int *choice_values;   /* ENUM: what each name stores; NULL: its index */
     int value;                  /* FLAG: what it stores (0: 1); OPTIONAL: the value when absent */
@@ -136,29 +136,39 @@ int cli_option_parse_max_memory(const char *command, const cli_option *option, c
  * json), an svdag_read_options for MAX_MEMORY, the level (an int) and an
  * int set when given for ZSTD. */
 #define CLI_OPTION_QUIET(type, member, text)                                                       \
-    {.name = "--quiet", .short_name = 'q', .kind = CLI_OPTION_FLAG,                              \
-     .field = CLI_FIELD(type, member), .help = text}
+    {                                                                                              \
+        .name = "--quiet", .short_name = 'q', .kind = CLI_OPTION_FLAG,                             \
+        .field = CLI_FIELD(type, member), .help = text                                             \
+    }
 #define CLI_OPTION_FORMAT(type, member)                                                            \
-    {.name = "--format", .kind = CLI_OPTION_CUSTOM, .field = CLI_FIELD(type, member),            \
-     .metavar = "text|json",                                                                      \
-     .help = "the result as text (default) or as one JSON document on stdout (JSON.md)",         \
-     .parse = cli_option_parse_format}
+    {                                                                                              \
+        .name = "--format", .kind = CLI_OPTION_CUSTOM, .field = CLI_FIELD(type, member),           \
+        .metavar = "text|json",                                                                    \
+        .help = "the result as text (default) or as one JSON document on stdout (JSON.md)",        \
+        .parse = cli_option_parse_format                                                           \
+    }
 #define CLI_OPTION_PROGRESS                                                                        \
-    {.name = "--progress", .kind = CLI_OPTION_FLAG,                                              \
-     .help = "progress on stderr also when it is not a terminal",                                \
-     .parse = cli_option_parse_progress}
+    {                                                                                              \
+        .name = "--progress", .kind = CLI_OPTION_FLAG,                                             \
+        .help = "progress on stderr also when it is not a terminal",                               \
+        .parse = cli_option_parse_progress                                                         \
+    }
 #define CLI_OPTION_ZSTD(type, level_member, seen_member)                                           \
-    {.name = "--zstd", .kind = CLI_OPTION_INT, .field = CLI_FIELD(type, level_member),           \
-     .seen = CLI_FIELD(type, seen_member), .metavar = "LEVEL", .flags = CLI_OPTION_OPTIONAL,     \
-     .min = 1, .max = 22, .value = CLI_ZSTD_DEFAULT_LEVEL,                                        \
-     .help = "compress the sections with zstd at LEVEL",                                         \
-     .default_text = "3, fast; 19 for archives: smaller, about ten times slower"}
+    {                                                                                              \
+        .name = "--zstd", .kind = CLI_OPTION_INT, .field = CLI_FIELD(type, level_member),          \
+        .seen = CLI_FIELD(type, seen_member), .metavar = "LEVEL", .flags = CLI_OPTION_OPTIONAL,    \
+        .min = 1, .max = 22, .value = CLI_ZSTD_DEFAULT_LEVEL,                                      \
+        .help = "compress the sections with zstd at LEVEL",                                        \
+        .default_text = "3, fast; 19 for archives: smaller, about ten times slower"                \
+    }
 #define CLI_OPTION_MAX_MEMORY(type, member)                                                        \
-    {.name = "--max-memory", .kind = CLI_OPTION_CUSTOM, .field = CLI_FIELD(type, member),        \
-     .metavar = "SIZE",                                                                           \
-     .help = "decoded bytes an input file may make the reader hold: a size with K, M, G or T "   \
-             "(powers of 1024), or none",                                                         \
-     .default_text = "1024 x the file size, 64 MiB to 64 GiB",                                   \
-     .parse = cli_option_parse_max_memory}
+    {                                                                                              \
+        .name = "--max-memory", .kind = CLI_OPTION_CUSTOM, .field = CLI_FIELD(type, member),       \
+        .metavar = "SIZE",                                                                         \
+        .help = "decoded bytes an input file may make the reader hold: a size with K, M, G or T "  \
+                "(powers of 1024), or none",                                                       \
+        .default_text = "1024 x the file size, 64 MiB to 64 GiB",                                  \
+        .parse = cli_option_parse_max_memory                                                       \
+    }
 
 #endif /* SVDAG_CLI_OPTIONS_H */

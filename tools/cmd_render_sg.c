@@ -86,7 +86,7 @@ typedef struct sg_render_options {
     render_camera_options camera;
     svdag_sg_bake_options material;
     svdag_sg_env_options env_options;
-    int quiet;
+    int quiet, json;
 } sg_render_options;
 
 static const char *const mode_names[] = {"sg",         "light-field", "reference", "mesh",
@@ -167,6 +167,8 @@ static const cli_option render_sg_rows[] = {
      .metavar = "L",
      .max = 21,
      .help = "shade the cubes of octree level L (LOD files)"},
+    CLI_OPTION_FORMAT(sg_render_options, json),
+    CLI_OPTION_PROGRESS,
     CLI_OPTION_QUIET(sg_render_options, quiet, "no summary, warnings or progress"),
     {0},
 };
@@ -527,6 +529,45 @@ static int placement_from_metadata(const svdag_reader *reader, double world_min[
     return 0;
 }
 
+/* The result: one line on stderr (and --compare's on stdout), or one JSON
+ * object on stdout (JSON.md). */
+static void print_summary(const sg_render_options *o, double covered, double seconds,
+                          const svdag_sg_image_stats *compared) {
+    const render_camera_options *c = &o->camera;
+    if (o->json) {
+        printf("{\"input\": ");
+        cli_json_cstring(stdout, o->input);
+        printf(", \"output\": ");
+        cli_json_cstring(stdout, o->output);
+        printf(", \"mode\": \"%s\", \"width\": %u, \"height\": %u, \"azimuth\": ",
+               mode_names[o->mode], c->width, c->height);
+        cli_json_number(stdout, c->view.azimuth_deg, 3);
+        printf(", \"elevation\": ");
+        cli_json_number(stdout, c->view.elevation_deg, 3);
+        printf(", \"covered_fraction\": ");
+        cli_json_number(stdout, covered, 6);
+        printf(", \"seconds\": ");
+        cli_json_number(stdout, seconds, 3);
+        printf(", \"compare\": ");
+        if (compared) {
+            printf("{\"reference\": ");
+            cli_json_cstring(stdout, o->compare);
+            printf(", \"psnr\": ");
+            cli_json_number(stdout, compared->psnr, 3);
+            printf(", \"rmse\": ");
+            cli_json_number(stdout, compared->rmse, 6);
+            printf(", \"pixels\": %" PRIu64 "}}\n", compared->pixels);
+        } else {
+            printf("null}\n");
+        }
+        return;
+    }
+    if (o->quiet) return;
+    fprintf(stderr, "svdag render-sg: %s: %ux%u, azimuth %g elevation %g, %.1f%% covered, %.2f s\n",
+            o->output, c->width, c->height, c->view.azimuth_deg, c->view.elevation_deg,
+            100.0 * covered, seconds);
+}
+
 int cmd_render_sg(int argc, char **argv) {
     sg_render_options o;
     int status = parse_arguments(argc, argv, &o);
@@ -734,6 +775,7 @@ int cmd_render_sg(int argc, char **argv) {
             goto done;
         }
     }
+    svdag_sg_image_stats compared;
     if (o.compare) {
         float *ref = NULL;
         uint32_t rw, rh;
@@ -750,20 +792,16 @@ int cmd_render_sg(int argc, char **argv) {
             code = CLI_EXIT_USAGE;
             goto done;
         }
-        svdag_sg_image_stats st;
         svdag_sg_image_compare(ref, job.rgba, o.camera.width, o.camera.height, (float)o.exposure,
-                               &st);
+                               &compared);
         svdag_sg_image_free(ref);
-        printf("psnr %.3f rmse %.6f pixels %" PRIu64 "\n", st.psnr, st.rmse, st.pixels);
+        if (!o.json)
+            printf("psnr %.3f rmse %.6f pixels %" PRIu64 "\n", compared.psnr, compared.rmse,
+                   compared.pixels);
     }
-    if (!o.quiet) {
-        uint64_t covered = 0;
-        for (size_t p = 0; p < pixels; p++) covered += job.rgba[p * 4 + 3] > 0;
-        fprintf(stderr,
-                "svdag render-sg: %s: %ux%u, azimuth %g elevation %g, %.1f%% covered, %.2f s\n",
-                o.output, o.camera.width, o.camera.height, o.camera.view.azimuth_deg,
-                o.camera.view.elevation_deg, 100.0 * (double)covered / (double)pixels, seconds);
-    }
+    uint64_t covered = 0;
+    for (size_t p = 0; p < pixels; p++) covered += job.rgba[p * 4 + 3] > 0;
+    print_summary(&o, (double)covered / (double)pixels, seconds, o.compare ? &compared : NULL);
 done:
     free(rgb8);
     free(job.hits);

@@ -34,15 +34,20 @@ int render_camera_parse_size(const char *command, const cli_option *option, cons
 extern const char *const render_up_names[];
 extern const int render_up_values[];
 #define RENDER_SIZE_OPTION(range_text, default_size)                                               \
-    {.name = "--size", .kind = CLI_OPTION_CUSTOM, .metavar = "WxH",                              \
-     .parse = render_camera_parse_size,                                                           \
-     .help = "image size in pixels, " range_text " each; N alone means NxN",                     \
-     .default_text = default_size}
+    {                                                                                              \
+        .name = "--size", .kind = CLI_OPTION_CUSTOM, .metavar = "WxH",                             \
+        .parse = render_camera_parse_size,                                                         \
+        .help = "image size in pixels, " range_text " each; N alone means NxN",                    \
+        .default_text = default_size                                                               \
+    }
 #define RENDER_UP_OPTION(default_up)                                                               \
-    {.name = "--up", .kind = CLI_OPTION_ENUM, .field = CLI_FIELD(render_camera_options, view.up), \
-     .seen = CLI_FIELD(render_camera_options, have_up), .choices = render_up_names,              \
-     .choice_values = render_up_values, .help = "the grid axis that points up",                  \
-     .default_text = default_up}
+    {                                                                                              \
+        .name = "--up", .kind = CLI_OPTION_ENUM,                                                   \
+        .field = CLI_FIELD(render_camera_options, view.up),                                        \
+        .seen = CLI_FIELD(render_camera_options, have_up), .choices = render_up_names,             \
+        .choice_values = render_up_values, .help = "the grid axis that points up",                 \
+        .default_text = default_up                                                                 \
+    }
 
 /* Defaults: size x size pixels (at most max_size a side), the iso view,
  * fov 30, zoom 1, y up, the online processors (at most 256). */

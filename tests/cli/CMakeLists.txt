@@ -21,10 +21,12 @@ set(SVDAG_CLI_CASES
   bad_inputs         # exit codes and messages for broken command lines and files
   scripting          # --format json everywhere, notes, exit 7 reasons, help, zstd default
 )
+# scripting also reads the shared sample data (the SG commands' JSON).
 foreach(case IN LISTS SVDAG_CLI_CASES)
   add_test(NAME cli_${case}
     COMMAND ${SVDAG_BASH} ${SVDAG_CLI_TEST} ${case} $<TARGET_FILE:svdag_tool>
-            ${CMAKE_CURRENT_BINARY_DIR}/work/${case})
+            ${CMAKE_CURRENT_BINARY_DIR}/work/${case}
+            ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data)
   set_tests_properties(cli_${case} PROPERTIES
     SKIP_RETURN_CODE 77
     ENVIRONMENT "PYTHON=${SVDAG_CLI_PYTHON}")

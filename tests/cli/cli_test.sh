@@ -657,6 +657,83 @@ case_scripting() {
         json_check tinted_info.out "len(d['attribute_streams']) == 1"
     fi
 
+    # demo and render: their results as JSON, progress on request only.
+    run 0 demo_json "$SVDAG" demo d.svdag --resolution 32 --format json || return
+    json_check demo_json.out "d['output'] == 'd.svdag' and d['resolution'] == 32 and d['depth'] == 5"
+    json_check demo_json.out "d['file_bytes'] == $(stat -c %s d.svdag) and d['codec'] == 'none' and len(d['level_nodes']) == 4"
+    run 0 demo_info "$SVDAG" info d.svdag --format json
+    "$PYTHON" -c '
+import json, sys
+a, b = json.load(open("demo_json.out")), json.load(open("demo_info.out"))
+sys.exit(a["voxels"] != b["geometry"]["voxel_count"])' || fail "demo's JSON voxel count differs from info's"
+    grep -q "generating\|building" demo_json.err && fail "demo drew progress into a pipe"
+    run 0 demo_progress "$SVDAG" demo d2.svdag --resolution 32 --zstd --progress --format json
+    expect_grep demo_progress.err "building"
+    json_check demo_progress.out "d['codec'] == 'zstd' and d['zstd_level'] == 3"
+    run 0 render_json "$SVDAG" render d.svdag d.png --size 48x32 --view top --format json
+    json_check render_json.out "d['input'] == 'd.svdag' and d['output'] == 'd.png' and d['image_format'] == 'png'"
+    json_check render_json.out "d['width'] == 48 and d['height'] == 32 and d['elevation'] == 90 and 0 < d['hit_fraction'] <= 1"
+    expect_empty render_json.err
+    run 0 render_progress "$SVDAG" render d.svdag d.jpg --size 48 --progress
+    expect_grep render_progress.err "render"
+    run 0 render_progress_quiet "$SVDAG" render d.svdag d.jpg --size 48 --progress -q
+    expect_empty render_progress_quiet.err
+
+    # The parser's one vocabulary (tools/cli_options.c): unknown option,
+    # missing value, out of range with the range, a choice not offered, a
+    # flag given a value. Exit 1, nothing on stdout, the help hint.
+    run 1 err_unknown "$SVDAG" render d.svdag x.png --bogus
+    expect_grep err_unknown.err "svdag render: unknown option '--bogus'"
+    run 1 err_missing "$SVDAG" build colored.xyz x.svdag --depth
+    expect_grep err_missing.err "svdag build: --depth needs a value"
+    run 1 err_range "$SVDAG" render d.svdag x.png --threads 300
+    expect_grep err_range.err "svdag render: --threads must be in 1..256, got '300'"
+    run 1 err_range_real "$SVDAG" render d.svdag x.png --elevation 91
+    expect_grep err_range_real.err "--elevation must be in -90..90 degrees, got '91'"
+    run 1 err_number "$SVDAG" extract d.svdag - --part one
+    expect_grep err_number.err "svdag extract: --part expects a number, got 'one'"
+    run 1 err_choice "$SVDAG" encode c.svdag x.svdag --codec zip
+    expect_grep err_choice.err "--codec must be native, legacy-ib, fixed-ia or raw, got 'zip'"
+    run 1 err_flag_value "$SVDAG" info d.svdag --format=json --max-memory=
+    run 1 err_flag_value2 "$SVDAG" build colored.xyz x.svdag --lod=1
+    expect_grep err_flag_value2.err "--lod takes no value"
+    run 1 err_zstd "$SVDAG" demo x.svdag --zstd 23
+    expect_grep err_zstd.err "--zstd must be in 1..22, got '23'"
+    run 1 err_power "$SVDAG" demo x.svdag --resolution 100
+    expect_grep err_power.err "--resolution must be a power of 2"
+    run 1 err_required "$SVDAG" encode c.svdag x.svdag
+    expect_grep err_required.err "needs --codec"
+    for name in err_unknown err_missing err_range err_range_real err_number err_choice err_flag_value2 err_zstd err_power err_required; do
+        expect_empty "$name.out"
+        expect_grep "$name.err" "Run 'svdag "
+    done
+    [ -e x.svdag ] || [ -e x.png ] && fail "a usage error wrote a file"
+    # --name=VALUE is --name VALUE; "-" stays a positional.
+    run 0 equals_form "$SVDAG" render d.svdag eq.png --size=16 --view=front --quiet
+    run 0 dash_positional "$SVDAG" extract d.svdag - --format=xyz
+    [ "$(wc -l <dash_positional.out)" -gt 0 ] || fail "extract to - wrote nothing"
+
+    # The SG commands (builds with the SG converter, and the shared data).
+    spot=$DATA/mesh_textured/spot/spot_triangulated.obj
+    env=$DATA/env/potsdamer_platz_1k.hdr
+    if "$SVDAG" --help | grep -q '^  bake-sg' && [ -f "$spot" ] && [ -f "$env" ]; then
+        tiny="--texture $DATA/mesh_textured/spot/spot_texture.png --roughness 0.25 --resolution 8 --directions 2 --samples 1 --diffuse-samples 1 --visibility-samples 16 --lobes 2 --visibility-lobes 1"
+        run 0 bake_json "$SVDAG" bake-sg "$spot" "$env" spot.svdag $tiny --light-field spot.svlf --format json || return
+        json_check bake_json.out "d['output'] == 'spot.svdag' and d['side_file'] == 'spot.svsg' and d['light_field'] == 'spot.svlf'"
+        json_check bake_json.out "d['voxels'] > 0 and d['resolution'] == 8 and d['directions'] == 2 and d['basis'] == 'free'"
+        json_check bake_json.out "d['side_file_bytes'] == $(stat -c %s spot.svsg) and d['elements'] == d['voxels'] and d['seconds']['total'] > 0"
+        run 0 fit_json "$SVDAG" fit-sg spot.svlf sh.svsg --basis sh --lobes 1 --format json
+        json_check fit_json.out "d['input'] == 'spot.svlf' and d['output'] == 'sh.svsg' and d['file_bytes'] == $(stat -c %s sh.svsg)"
+        json_check fit_json.out "d['filterability'] is None and d['psnr'] is not None"
+        run 0 fit_free_json "$SVDAG" fit-sg spot.svlf free.svsg --lobes 2 --sweeps 1 --format json
+        json_check fit_free_json.out "d['filterability'] is None or d['filterability']['pairs'] > 0"
+        run 0 render_sg_ref "$SVDAG" render-sg spot.svdag ref.exr --env "$env" --sg spot.svsg --size 16 -q
+        run 0 render_sg_json "$SVDAG" render-sg spot.svdag sg.png --env "$env" --sg spot.svsg --size 16 --compare ref.exr --format json
+        json_check render_sg_json.out "d['mode'] == 'sg' and d['width'] == 16 and d['compare']['reference'] == 'ref.exr' and d['compare']['pixels'] > 0"
+    else
+        echo "note: bake-sg, fit-sg and render-sg JSON not checked (no SG converter or no shared data)" >&2
+    fi
+
     # Help: `svdag help C` is `svdag C --help`; it names no source file and
     # explains every option of its synopsis.
     for command in $("$SVDAG" --help | awk '/^commands:/ { on = 1; next } on && /^  [a-z]/ { print $1 } /^$/ { on = 0 }'); do
@@ -706,7 +783,7 @@ text_roundtrip) case_text_roundtrip ;;
 binary_roundtrip) case_binary_roundtrip ;;
 info_validate) case_info_validate ;;
 bad_inputs) case_bad_inputs ;;
-scripting) case_scripting ;;
+scripting) DATA=${1:-} case_scripting ;;
 vox) case_vox "$@" ;;
 *)
     echo "unknown case $CASE" >&2
