@@ -91,3 +91,22 @@ if(TARGET svdag_gpu)
   target_link_libraries(svdag_tool PRIVATE svdag_gpu svdag_gpu_output)
   target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_GPU)
 endif()
+
+# Man pages: svdag(1) and svdag-COMMAND(1), written from the tool's own
+# help (the option tables its parser reads), so they cannot fall out of
+# step with it; installed under share/man/man1 (install component "man").
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  set(SVDAG_MAN_DIR ${CMAKE_CURRENT_BINARY_DIR}/man CACHE INTERNAL "where the man pages are built")
+  add_custom_command(OUTPUT ${SVDAG_MAN_DIR}/svdag.1
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/make_man_pages.py
+            $<TARGET_FILE:svdag_tool> ${SVDAG_MAN_DIR}
+    DEPENDS svdag_tool ${CMAKE_CURRENT_SOURCE_DIR}/make_man_pages.py
+    COMMENT "Man pages from svdag --help"
+    VERBATIM)
+  add_custom_target(svdag_man ALL DEPENDS ${SVDAG_MAN_DIR}/svdag.1)
+  install(DIRECTORY ${SVDAG_MAN_DIR}/ DESTINATION ${CMAKE_INSTALL_MANDIR}/man1 COMPONENT man
+          FILES_MATCHING PATTERN "*.1")
+else()
+  message(STATUS "tools: no Python 3 interpreter, the man pages are not built")
+endif()

@@ -64,3 +64,12 @@ if(TARGET make_solid_cube)
             $<TARGET_FILE:make_solid_cube> ${CMAKE_CURRENT_BINARY_DIR}/work/expansion)
   set_tests_properties(cli_expansion_limits PROPERTIES TIMEOUT 120)
 endif()
+
+# The man pages (tools/make_man_pages.py) as `cmake --install` places them:
+# one per command, each naming every option of the command's --help.
+if(TARGET svdag_man)
+  add_test(NAME cli_man_pages
+    COMMAND ${SVDAG_CLI_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_man_pages.py
+            $<TARGET_FILE:svdag_tool> ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+            ${CMAKE_INSTALL_MANDIR}/man1 ${CMAKE_CURRENT_BINARY_DIR}/work/man_pages)
+endif()
