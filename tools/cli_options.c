@@ -331,10 +331,13 @@ static void write_wrapped(FILE *out, const char *text, size_t indent, size_t *co
     }
 }
 
-static void metavar_text(const cli_option *o, char *out, size_t size) {
+/* " METAVAR", " [METAVAR]" or " a|b|c"; the synopsis spells out the
+ * choices of an ENUM row (the bash completion offers them from there), an
+ * option line its metavar. */
+static void metavar_text(const cli_option *o, int in_synopsis, char *out, size_t size) {
     if (o->kind == CLI_OPTION_FLAG)
         out[0] = '\0';
-    else if (o->metavar)
+    else if (o->metavar && !(in_synopsis && o->choices))
         snprintf(out, size, (o->flags & CLI_OPTION_OPTIONAL) ? " [%s]" : " %s", o->metavar);
     else if (o->choices) {
         size_t used = 0;
@@ -357,7 +360,7 @@ static void print_synopsis(const cli_command_spec *spec, const cli_option_group 
     for (size_t g = 0; g < group_count; ++g)
         for (const cli_option *o = groups[g].options; o->name; ++o) {
             if (o->flags & CLI_OPTION_ALIAS) continue;
-            metavar_text(o, meta, sizeof meta);
+            metavar_text(o, 1, meta, sizeof meta);
             snprintf(item, sizeof item, (o->flags & CLI_OPTION_REQUIRED) ? "%s%s" : "[%s%s]",
                      o->name, meta);
             /* An item is one word: it never breaks inside. */
@@ -374,7 +377,7 @@ static void print_synopsis(const cli_command_spec *spec, const cli_option_group 
 
 static void print_option(const cli_option *o, FILE *out) {
     char left[256], meta[200], range[160], text[1024];
-    metavar_text(o, meta, sizeof meta);
+    metavar_text(o, 0, meta, sizeof meta);
     snprintf(left, sizeof left, "  %s%s%s%c", o->name, meta, o->short_name ? ", -" : "",
              o->short_name ? o->short_name : '\0');
     size_t column = strlen(left);

@@ -18,6 +18,14 @@ _svdag_help_options() { # COMMAND [SUBCOMMAND]: the options its --help names
     printf '%s' "${!cached}"
 }
 
+_svdag_help_choices() { # OPTION COMMAND [SUBCOMMAND]: the values its synopsis lists
+    local option=$1
+    shift
+    "${_svdag_tool:-svdag}" "$@" --help 2>/dev/null |
+        grep -oE -- "(^|[[ ])$option [a-z0-9.-]+(\|[a-zA-Z0-9.-]+)+" | head -n 1 |
+        sed -E "s/^[[ ]?$option //" | tr '|' '\n' | grep -v '[A-Z]' | tr '\n' ' '
+}
+
 _svdag() {
     local cur=${COMP_WORDS[COMP_CWORD]} prev=${COMP_WORDS[COMP_CWORD - 1]}
     _svdag_tool=${COMP_WORDS[0]}
@@ -40,24 +48,16 @@ _svdag() {
         fi
         sub=${COMP_WORDS[2]}
     fi
-    # Values with a fixed set of choices.
+    # Values with a fixed set of choices: the synopsis of --help spells
+    # them out as `--option a|b|c` (tools/cli_options.c).
     case "$prev" in
-    --format)
-        case "$command" in
-        extract) COMPREPLY=($(compgen -W "xyz xyzrgb bin" -- "$cur")) ;;
-        *) COMPREPLY=($(compgen -W "text json" -- "$cur")) ;;
-        esac
-        return ;;
-    --input-format) COMPREPLY=($(compgen -W "vox xyz xyzrgb bin" -- "$cur")); return ;;
-    --counters) COMPREPLY=($(compgen -W "per-node per-pointer none" -- "$cur")); return ;;
-    --codec) COMPREPLY=($(compgen -W "native legacy-ib fixed-ia raw" -- "$cur")); return ;;
-    --metric) COMPREPLY=($(compgen -W "max rms" -- "$cur")); return ;;
-    --up) COMPREPLY=($(compgen -W "y z" -- "$cur")); return ;;
-    --view) COMPREPLY=($(compgen -W "front back left right top bottom iso" -- "$cur")); return ;;
-    --shade) COMPREPLY=($(compgen -W "lambert face flat" -- "$cur")); return ;;
-    --parts) COMPREPLY=($(compgen -W "none per-mesh per-material" -- "$cur")); return ;;
-    --color-query) COMPREPLY=($(compgen -W "overlap embree" -- "$cur")); return ;;
-    --device) COMPREPLY=($(compgen -W "any lavapipe" -- "$cur")); return ;;
+    --*)
+        local choices
+        choices=$(_svdag_help_choices "$prev" "$command" ${sub:+"$sub"})
+        if [ -n "$choices" ]; then
+            COMPREPLY=($(compgen -W "$choices" -- "$cur"))
+            return
+        fi ;;
     esac
     if [[ $cur == -* ]]; then
         COMPREPLY=($(compgen -W "$(_svdag_help_options "$command" ${sub:+"$sub"})" -- "$cur"))
