@@ -8,7 +8,8 @@
  *                 [--passes P] [--time-limit SECONDS] [--bounces B] [--direct-only]
  *                 [--visibility-samples M] [--no-visibility] [--seed N]
  *                 [material, environment and fit options] [--sg FILE.svsg]
- *                 [--light-field FILE.svlf] [--zstd [LEVEL]] [--threads N] [--quiet]
+ *                 [--light-field FILE.svlf] [--zstd [LEVEL]] [--threads N]
+ *                 [--format text|json] [--progress] [--quiet]
  *
  * DESCRIPTION
  *   Voxelizes MESH (glTF, OBJ, ... as `svdag voxelize` does: one part,

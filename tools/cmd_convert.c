@@ -717,7 +717,7 @@ static int convert_work(convert_arguments *a) {
     memset(&error, 0, sizeof error);
     progress.quiet = a->quiet;
     /* Opening and reading a large VDB reports nothing for seconds. */
-    progress.ticker = cli_ticker_start("converting", a->quiet);
+    progress.ticker = cli_ticker_start("svdag convert: converting", a->quiet);
     cli_extension(a->input, in_ext, sizeof in_ext);
     cli_extension(a->output, out_ext, sizeof out_ext);
     to_vdb = strcmp(in_ext, "svdag") == 0;

@@ -3,7 +3,7 @@
  *
  * SYNOPSIS
  *   svdag demo [OUTPUT] [--resolution N] [--threads N] [--zstd [LEVEL]]
- *              [--quiet]
+ *              [--format text|json] [--progress] [--quiet]
  *
  * DESCRIPTION
  *   Generates the procedural scene of tools/scene_procedural.h (terrain,
@@ -27,15 +27,9 @@
  *   the resolution multiplies that by 4.
  *
  * OPTIONS
- *   OUTPUT            default out/demo.svdag
- *   --resolution N    voxels per axis, a power of 2 in 16..131072
- *                     (default 2048)
- *   --threads N       threads for the generator and the builder, 1..64
- *                     (default 2)
- *   --zstd [LEVEL]    compress level and attribute sections with zstd,
- *                     LEVEL 1..22 (default 3, fast; 19 for archives,
- *                     about ten times slower on the 2048^3 scene)
- *   --quiet, -q       no summary
+ *   `svdag demo --help` (generated from the option table below, like the
+ *   man page svdag-demo(1)). OUTPUT defaults to out/demo.svdag. With
+ *   --format json the summary is one JSON object on stdout (tools/JSON.md).
  *
  * EXIT STATUS
  *   0 written and checked; 1 usage; 2 I/O error; 3 the written file failed
@@ -350,7 +344,7 @@ int cmd_demo(int argc, char **argv) {
     memset(&scene_options, 0, sizeof scene_options);
     scene_options.depth = options.depth;
     scene_options.thread_count = options.threads;
-    cli_ticker *ticker = cli_ticker_start("generating", options.quiet);
+    cli_ticker *ticker = cli_ticker_start("svdag demo: generating", options.quiet);
     generated = procedural_scene_generate(&scene_options, &scene);
     cli_ticker_stop(ticker);
     times.generate = cli_now_seconds() - t;
@@ -385,7 +379,7 @@ int cmd_demo(int argc, char **argv) {
     write_options.codec = options.zstd ? SVDAG_CODEC_ZSTD : SVDAG_CODEC_NONE;
     write_options.zstd_level = options.zstd_level;
     t = cli_now_seconds();
-    ticker = cli_ticker_start("writing", options.quiet);
+    ticker = cli_ticker_start("svdag demo: writing", options.quiet);
     r = svdag_builder_write_file(builder, &write_options, options.output, &error);
     cli_ticker_stop(ticker);
     times.write = cli_now_seconds() - t;
@@ -397,7 +391,7 @@ int cmd_demo(int argc, char **argv) {
     }
 
     t = cli_now_seconds();
-    ticker = cli_ticker_start("validating", options.quiet);
+    ticker = cli_ticker_start("svdag demo: validating", options.quiet);
     r = svdag_reader_open_file(options.output, NULL, &reader, &error);
     cli_ticker_stop(ticker);
     if (r == SVDAG_OK) r = svdag_reader_info(reader, &info);

@@ -7,7 +7,7 @@
  *                [--order consistent|independent] [--smoothness B] [--iterations N]
  *                [--sweeps N] [--encoding rgb8|rgb12] [--visibility-lobes K] [--lod]
  *                [--zstd-level L] [--chunk N] [--no-shuffle] [--raw-chunks]
- *                [--threads N] [--quiet]
+ *                [--threads N] [--format text|json] [--progress] [--quiet]
  *
  * DESCRIPTION
  *   Fits the light field that `svdag bake-sg --light-field` kept, without

@@ -7,7 +7,8 @@
  *                [--azimuth DEG] [--elevation DEG] [--up y|z]
  *                [--fov DEG] [--distance D] [--zoom Z]
  *                [--level L] [--part P] [--shade lambert|face|flat]
- *                [--background RRGGBB] [--threads N] [--quiet]
+ *                [--background RRGGBB] [--threads N] [--max-memory SIZE]
+ *                [--format text|json] [--progress] [--quiet]
  *
  * DESCRIPTION
  *   Casts one ray per pixel into the voxels of every part of INPUT (or of
@@ -40,36 +41,13 @@
  *   order.
  *
  * OPTIONS
- *   --size WxH         image size in pixels, 1..16384 each; N alone means
- *                      NxN. Default 1024x1024.
- *   --view NAME        named direction (see above). Default iso.
- *   --azimuth DEG      degrees from the front towards the right, replacing
- *                      the view's.
- *   --elevation DEG    degrees above the horizon (-90..90), replacing the
- *                      view's.
- *   --up y|z           the grid axis that points up. Default: the file's
- *                      svdag.up_axis (z for MagicaVoxel builds), else y.
- *   --fov DEG          vertical field of view, 0 < DEG < 170; 0 gives an
- *                      orthographic projection. Default 30.
- *   --distance D       eye distance from the box center, in voxels
- *                      (perspective: the view angle stays, so the model
- *                      shrinks). Default: the box just fits.
- *   --zoom Z           magnification after fitting, > 0. Default 1.
- *   --level L          draw the cubes of level L, 0..depth. Default: depth.
- *   --part P           draw only part P. Default: all parts.
- *   --shade MODE       lambert (default): the stored color lit by a light
- *                      near the eye (above and left of it), with the file's
- *                      normal attribute (`svdag voxelize --normals`) or,
- *                      without one, the normal of the voxel face the ray
- *                      enters; face: always the face normal; flat: the
- *                      stored color unchanged.
- *   --background RGB   six hex digits, sRGB. Default 30343c.
- *   --threads N        render threads, 1..256. Default: the online CPUs.
- *   --quiet, -q        no summary, no warnings, no progress.
+ *   `svdag render --help` (generated from the option tables below and in
+ *   render_options.c, like the man page svdag-render(1)).
  *
  * OUTPUT
  *   A one-line summary on stderr unless --quiet: size, view, the share of
- *   pixels that hit a voxel, and the time.
+ *   pixels that hit a voxel, and the time; with --format json the same as
+ *   one JSON object on stdout (tools/JSON.md).
  *
  * EXIT STATUS
  *   0 written; 1 usage; 2 I/O error (input unreadable, output not
