@@ -73,8 +73,9 @@
 
 #define CMD "gpu"
 
-static int gpu_exit(svdag_gpu_status s) {
-    if (s == SVDAG_GPU_NO_DEVICE || s == SVDAG_GPU_NO_FEATURE || s == SVDAG_GPU_NO_LAYER)
+static int gpu_exit(svdag_result s) {
+    if (s == SVDAG_GPU_ERR_NO_DEVICE || s == SVDAG_GPU_ERR_NO_FEATURE ||
+        s == SVDAG_GPU_ERR_NO_LAYER)
         return CLI_EXIT_UNSUPPORTED;
     return CLI_EXIT_RUNTIME;
 }
@@ -122,9 +123,9 @@ static const cli_option device_rows[] = {
 
 static int open_gpu(const svdag_gpu_options *o, svdag_gpu **out) {
     char message[512];
-    svdag_gpu_status s = svdag_gpu_create(o, out, message, sizeof message);
+    svdag_result s = svdag_gpu_create(o, out, message, sizeof message);
     if (s) {
-        cli_error(CMD, NULL, "%s: %s", svdag_gpu_status_string(s), message);
+        cli_error(CMD, NULL, "%s: %s", svdag_result_string(s), message);
         return gpu_exit(s);
     }
     return 0;
@@ -224,6 +225,7 @@ static const cli_command_spec info_spec = {
 static int parse_subcommand(const cli_command_spec *spec, const cli_option *rows, int argc,
                             char **argv, gpu_arguments *a, const char **positionals) {
     memset(a, 0, sizeof *a);
+    svdag_gpu_options_init(&a->gpu);
     a->read_options.struct_size = sizeof a->read_options;
     a->stream.kind = SVDAG_DEC_STREAM_RAW;
     a->stream_name = "raw:0";
@@ -356,13 +358,13 @@ static int gpu_decode(int argc, char **argv) {
     svdag_gpu_buffer *buffer = NULL;
     uint32_t *values = malloc((size_t)(count ? count : 1) * channels * 4);
     double seconds = 0;
-    svdag_gpu_status gs = values ? svdag_gpu_upload(gpu, l.image.data, l.image.size, &buffer)
-                                 : SVDAG_GPU_OUT_OF_MEMORY;
+    svdag_result gs = values ? svdag_gpu_upload(gpu, l.image.data, l.image.size, &buffer)
+                             : SVDAG_ERR_OUT_OF_MEMORY;
     if (!gs)
         gs = svdag_gpu_run_decode(gpu, buffer, stream, first, count, channels, values, NULL,
                                   &seconds);
     if (gs) {
-        cli_error(CMD, pos[0], "%s: %s", svdag_gpu_status_string(gs), svdag_gpu_message(gpu));
+        cli_error(CMD, pos[0], "%s: %s", svdag_result_string(gs), svdag_gpu_message(gpu));
         status = gpu_exit(gs);
     }
     FILE *out = NULL;
@@ -663,14 +665,14 @@ static int gpu_render(int argc, char **argv) {
     } else if (!(status = open_gpu(&o, &gpu))) {
         device = svdag_gpu_device_name(gpu);
         svdag_gpu_buffer *buffer = NULL;
-        svdag_gpu_status gs = svdag_gpu_upload(gpu, l.image.data, l.image.size, &buffer);
+        svdag_result gs = svdag_gpu_upload(gpu, l.image.data, l.image.size, &buffer);
         for (uint32_t f = 0; f < frames && !gs; f++) {
             double t = 0;
             gs = svdag_gpu_render(gpu, buffer, part, stream, &cam, rgba32f, rgba8, NULL, &t);
             total += t;
         }
         if (gs) {
-            cli_error(CMD, pos[0], "%s: %s", svdag_gpu_status_string(gs), svdag_gpu_message(gpu));
+            cli_error(CMD, pos[0], "%s: %s", svdag_result_string(gs), svdag_gpu_message(gpu));
             status = gpu_exit(gs);
         }
         svdag_gpu_buffer_destroy(buffer);

@@ -1,4 +1,3 @@
-find_package(Threads REQUIRED)
 add_library(svdag_test_util STATIC test_util.c reference.c)
 target_link_libraries(svdag_test_util PUBLIC svdag)
 target_compile_options(svdag_test_util PRIVATE ${SVDAG_WARNINGS})
@@ -39,11 +38,9 @@ svdag_unit_test(test_validate_report
 target_link_libraries(test_validate_report PRIVATE svdag_file_patch)
 
 # What small hostile files can make a reader hold, and what opening costs.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(SVDAG_TEST_ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_library(svdag_hostile_files STATIC hostile_files.c)
 target_include_directories(svdag_hostile_files PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(svdag_hostile_files PUBLIC svdag_file_patch PkgConfig::SVDAG_TEST_ZSTD)
+target_link_libraries(svdag_hostile_files PUBLIC svdag_file_patch PkgConfig::ZSTD)
 target_compile_options(svdag_hostile_files PRIVATE ${SVDAG_WARNINGS})
 svdag_unit_test(test_memory_bounds
   four_gib_of_streams_in_133_kb_cost_nothing_until_refused
@@ -106,12 +103,14 @@ svdag_unit_test(test_query_index
 
 # The streaming build of Morton-ordered input against the sorting build.
 svdag_unit_test(test_stream_build
-  ordered_input_builds_the_same_file_in_every_mode broken_order_falls_back_to_the_sorting_build)
+  ordered_input_builds_the_same_file_in_every_mode broken_order_falls_back_to_the_sorting_build
+  order_break_at_every_batch_fill)
 
 # The occupancy-coded transport form of the geometry.
 svdag_unit_test(test_transport
   transport_opens_to_the_same_dag_in_every_mode transport_streams_and_completes_with_the_last_level
-  damaged_transport_bytes_fail_cleanly validation_skips_coded_levels_without_a_part_table)
+  damaged_transport_bytes_fail_cleanly validation_skips_coded_levels_without_a_part_table
+  transport_open_peak_is_bounded)
 target_link_libraries(test_transport PRIVATE svdag_file_patch)
 
 # A valid file of a few KB holding up to 2^63 voxels, for the tests of the
@@ -119,3 +118,11 @@ target_link_libraries(test_transport PRIVATE svdag_file_patch)
 add_executable(make_solid_cube make_solid_cube.c)
 target_link_libraries(make_solid_cube PRIVATE svdag_file_patch svdag)
 target_compile_options(make_solid_cube PRIVATE ${SVDAG_WARNINGS})
+
+# The reader of svdag_reader_open_file beside open_memory's (unknown
+# sections kept, zstd windows, validation beside a lazy decode).
+svdag_unit_test(test_file_reader
+  reencode_of_a_file_reader_keeps_unknown_sections_and_zstd
+  a_long_window_zstd_section_opens_from_a_file_as_from_memory
+  validation_beside_a_first_use_on_another_thread)
+target_link_libraries(test_file_reader PRIVATE svdag_file_patch)
