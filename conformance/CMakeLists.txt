@@ -24,11 +24,9 @@ endif()
 
 # The C half of the generator: builds files through the public API and
 # writes the malicious files of the catalogue (catalogue/, svdag_malformed).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(CONFORMANCE_ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_executable(gen_vectors tools/gen_vectors.c)
 target_link_libraries(gen_vectors PRIVATE svdag_conformance_protocol svdag_malformed svdag_file_patch
-  svdag PkgConfig::CONFORMANCE_ZSTD m)
+  svdag PkgConfig::ZSTD m)
 target_compile_options(gen_vectors PRIVATE ${SVDAG_WARNINGS})
 target_compile_definitions(gen_vectors PRIVATE SVDAG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET svdag_vox)
@@ -111,12 +109,14 @@ set_tests_properties(conformance.python PROPERTIES
   FIXTURES_REQUIRED conformance_vectors SKIP_RETURN_CODE 77)
 
 # The Vulkan decoders (adapters/vulkan.*, written by the GPU work) on
-# lavapipe with the validation layer; skipped with 77 when the adapter or a
-# Vulkan device is missing.
-add_test(NAME conformance.vulkan
-  COMMAND ${harness} --json ${results}/vulkan.json --skip-unavailable ${vulkan_sample}
-          --adapter-glob "${CMAKE_CURRENT_SOURCE_DIR}/adapters/vulkan.*"
-          --env SVDAG_BUILD_DIR=${PROJECT_BINARY_DIR})
-set_tests_properties(conformance.vulkan PROPERTIES
-  FIXTURES_REQUIRED conformance_vectors SKIP_RETURN_CODE 77
-  ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json;VK_ICD_FILENAMES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
+# lavapipe with the validation layer; skipped with 77 when no Vulkan device
+# is present, not added when the GPU part is not built.
+if(TARGET vulkan_decoder)
+  add_test(NAME conformance.vulkan
+    COMMAND ${harness} --json ${results}/vulkan.json --skip-unavailable ${vulkan_sample}
+            --adapter-glob "${CMAKE_CURRENT_SOURCE_DIR}/adapters/vulkan.*"
+            --env SVDAG_BUILD_DIR=${PROJECT_BINARY_DIR})
+  set_tests_properties(conformance.vulkan PROPERTIES
+    FIXTURES_REQUIRED conformance_vectors SKIP_RETURN_CODE 77
+    ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json;VK_ICD_FILENAMES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
+endif()

@@ -2,6 +2,7 @@
 set(SVDAG_TOOL_SOURCES
   main.c
   cli_common.c
+  cli_options.c
   cli_limits.c
   cli_output.c
   cli_ticker.c
@@ -19,8 +20,8 @@ set(SVDAG_TOOL_SOURCES
   render_camera.c
   render_shade.c
   render_png.c
+  render_options.c
 )
-find_package(Threads REQUIRED)
 
 # The procedural scene of `svdag demo`, a library of its own because the
 # benchmarks generate the same scenes (bench/ links it; it compiles no
@@ -44,6 +45,11 @@ set_target_properties(svdag_tool PROPERTIES OUTPUT_NAME svdag)
 target_compile_options(svdag_tool PRIVATE ${SVDAG_WARNINGS})
 target_compile_definitions(svdag_tool PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(svdag_tool PRIVATE svdag_scene svdag::svdag Threads::Threads m)
+# What to install for the commands of a part this build leaves out (main.c).
+foreach(part MESH SG OPENVDB GPU)
+  target_compile_definitions(svdag_tool PRIVATE
+    "SVDAG_TOOL_PACKAGES_${part}=\"${SVDAG_PART_PACKAGES_${part}}\"")
+endforeach()
 # .vox input needs the importer; without it `svdag build x.vox` says so.
 if(TARGET svdag_vox)
   target_link_libraries(svdag_tool PRIVATE svdag_vox)
@@ -77,7 +83,6 @@ endif()
 # Cameras and PNG/EXR files of the GPU ray caster: the tool layer's part of
 # GPU rendering, a library that the benchmark and the GPU tests link too.
 if(TARGET svdag_gpu)
-  find_package(OpenEXR 3 CONFIG REQUIRED)
   add_library(svdag_gpu_output STATIC gpu_output.c)
   target_include_directories(svdag_gpu_output PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(svdag_gpu_output PRIVATE ${SVDAG_WARNINGS})
@@ -88,4 +93,23 @@ if(TARGET svdag_gpu)
   target_sources(svdag_tool PRIVATE cmd_gpu.c)
   target_link_libraries(svdag_tool PRIVATE svdag_gpu svdag_gpu_output)
   target_compile_definitions(svdag_tool PRIVATE SVDAG_TOOL_HAVE_GPU)
+endif()
+
+# Man pages: svdag(1) and svdag-COMMAND(1), written from the tool's own
+# help (the option tables its parser reads), so they cannot fall out of
+# step with it; installed under share/man/man1 (install component "man").
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  set(SVDAG_MAN_DIR ${CMAKE_CURRENT_BINARY_DIR}/man CACHE INTERNAL "where the man pages are built")
+  add_custom_command(OUTPUT ${SVDAG_MAN_DIR}/svdag.1
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/make_man_pages.py
+            $<TARGET_FILE:svdag_tool> ${SVDAG_MAN_DIR}
+    DEPENDS svdag_tool ${CMAKE_CURRENT_SOURCE_DIR}/make_man_pages.py
+    COMMENT "Man pages from svdag --help"
+    VERBATIM)
+  add_custom_target(svdag_man ALL DEPENDS ${SVDAG_MAN_DIR}/svdag.1)
+  install(DIRECTORY ${SVDAG_MAN_DIR}/ DESTINATION ${CMAKE_INSTALL_MANDIR}/man1 COMPONENT man
+          FILES_MATCHING PATTERN "*.1")
+else()
+  message(STATUS "tools: no Python 3 interpreter, the man pages are not built")
 endif()

@@ -21,10 +21,12 @@ set(SVDAG_CLI_CASES
   bad_inputs         # exit codes and messages for broken command lines and files
   scripting          # --format json everywhere, notes, exit 7 reasons, help, zstd default
 )
+# scripting also reads the shared sample data (the SG commands' JSON).
 foreach(case IN LISTS SVDAG_CLI_CASES)
   add_test(NAME cli.${case}
     COMMAND ${SVDAG_BASH} ${SVDAG_CLI_TEST} ${case} $<TARGET_FILE:svdag_tool>
-            ${CMAKE_CURRENT_BINARY_DIR}/work/${case})
+            ${CMAKE_CURRENT_BINARY_DIR}/work/${case}
+            ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data)
   set_tests_properties(cli.${case} PROPERTIES
     SKIP_RETURN_CODE 77
     ENVIRONMENT "PYTHON=${SVDAG_CLI_PYTHON}")
@@ -61,4 +63,13 @@ if(TARGET make_solid_cube)
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_expansion_test.sh $<TARGET_FILE:svdag_tool>
             $<TARGET_FILE:make_solid_cube> ${CMAKE_CURRENT_BINARY_DIR}/work/expansion)
   set_tests_properties(cli.expansion_limits PROPERTIES TIMEOUT 120)
+endif()
+
+# The man pages (tools/make_man_pages.py) as `cmake --install` places them:
+# one per command, each naming every option of the command's --help.
+if(TARGET svdag_man)
+  add_test(NAME cli.man_pages
+    COMMAND ${SVDAG_CLI_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_man_pages.py
+            $<TARGET_FILE:svdag_tool> ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+            ${CMAKE_INSTALL_MANDIR}/man1 ${CMAKE_CURRENT_BINARY_DIR}/work/man_pages)
 endif()

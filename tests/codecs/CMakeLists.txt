@@ -2,7 +2,6 @@
 # (test_codec_golden), round trips, chunking, LOD, re-encoding, allocation
 # failures and the shared .vox files (test_codec_roundtrip), and the CLI
 # (encode, compare, info). Each test function is its own CTest test.
-find_package(Threads REQUIRED)
 
 function(svdag_codec_test name)
   add_executable(${name} ${name}.c)

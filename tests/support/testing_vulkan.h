@@ -12,15 +12,17 @@
 /* Creates the device into *gpu, runs test_main, destroys the device. */
 static inline int test_vulkan_main(int argc, char **argv, const test_case *tests, size_t count,
                                    svdag_gpu **gpu) {
-    svdag_gpu_options o = {SVDAG_GPU_DEVICE_ANY, 1};
+    svdag_gpu_options o;
+    svdag_gpu_options_init(&o);
+    o.validation = 1;
     char message[512];
-    svdag_gpu_status s = svdag_gpu_create(&o, gpu, message, sizeof message);
-    if (s == SVDAG_GPU_NO_DEVICE) {
+    svdag_result s = svdag_gpu_create(&o, gpu, message, sizeof message);
+    if (s == SVDAG_GPU_ERR_NO_DEVICE) {
         printf("SKIP: %s\n", message);
         return 77;
     }
     if (s) {
-        fprintf(stderr, "svdag_gpu_create: %s: %s\n", svdag_gpu_status_string(s), message);
+        fprintf(stderr, "svdag_gpu_create: %s: %s\n", svdag_result_string(s), message);
         return 1;
     }
     int status = test_main(argc, argv, tests, count);
