@@ -526,10 +526,16 @@ case_hostile_input() {
     # A file truncated and rewritten in place while it renders: the
     # renderer works from its own copy (mapped, it crashed or failed).
     run 0 demo "$SVDAG" demo scene.svdag --resolution 256 --quiet || return
-    "$SVDAG" render scene.svdag scene.png --size 1024x1024 --threads 1 --quiet \
+    "$SVDAG" render scene.svdag scene.png --size 1024x1024 --threads 1 --progress \
         >render_rewritten.out 2>render_rewritten.err &
-    local pid=$! size
-    sleep 0.3
+    local pid=$! size waited=0
+    # Rewrite once the render has opened the file: its first progress line
+    # comes after the open (a fixed sleep lost the race on a loaded machine).
+    while ! grep -q "render" render_rewritten.err 2>/dev/null && kill -0 "$pid" 2>/dev/null &&
+        [ "$waited" -lt 600 ]; do
+        sleep 0.1
+        waited=$((waited + 1))
+    done
     size=$(stat -c %s scene.svdag)
     : >scene.svdag
     head -c "$size" /dev/urandom >scene.svdag
