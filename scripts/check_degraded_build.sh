@@ -52,8 +52,11 @@ for prefix in mesh. openvdb. gpu. sg. conformance.vulkan; do
     fi
 done
 
-# The tool and its command-line tests.
-cmake --build "$build" -j"$jobs" --target svdag_tool make_hostile_files make_solid_cube cli_vox_dump >"$build/check_degraded.build.log" 2>&1 ||
+# The tool and its command-line tests, with what they run: cli.man_pages
+# (added with the svdag_man target) installs the pages that target writes.
+targets=(svdag_tool make_hostile_files make_solid_cube cli_vox_dump)
+grep -qE "Test +#[0-9]+: cli\.man_pages$" <<<"$tests" && targets+=(svdag_man)
+cmake --build "$build" -j"$jobs" --target "${targets[@]}" >"$build/check_degraded.build.log" 2>&1 ||
     { tail -50 "$build/check_degraded.build.log"; fail "building the svdag tool without the optional parts failed"; }
 (cd "$build" && ctest --output-on-failure --no-tests=error -j"$jobs" -R '^cli\.')
 
