@@ -100,11 +100,12 @@ else()
   set(vulkan_sample)
 endif()
 
-# The Python package, when bindings/python is built into the project's
-# venv (skips with 77 when `import svdag` fails).
+# The Python package: the wheel `make test-python` built and tested (kept in
+# build-python/venv), else one installed into the project's .venv; skips
+# with 77 when `import svdag` fails.
 add_test(NAME conformance.python
   COMMAND ${harness} --json ${results}/python.json --skip-unavailable ${python_sample}
-          --adapter "${PROJECT_SOURCE_DIR}/.venv/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/adapters/python_decoder.py")
+          --adapter "/bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/adapters/python_decoder.sh")
 set_tests_properties(conformance.python PROPERTIES
   FIXTURES_REQUIRED conformance_vectors SKIP_RETURN_CODE 77)
 

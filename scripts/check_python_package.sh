@@ -3,7 +3,7 @@
 # tests what it installs: `python -m build` makes the sdist, the wheel is
 # built from that sdist unpacked outside the repository's package folder (so
 # a file the sdist forgot fails the build), the wheel is installed into a
-# fresh venv in a temporary folder and the pytest suite runs against it.
+# fresh venv (<work-dir>/venv) and the pytest suite runs against it.
 #   scripts/check_python_package.sh <venv-python> <work-dir> [cmake -D options...]
 # <venv-python> has build, scikit-build-core, nanobind (the Makefile's .venv);
 # <work-dir> keeps dist/, the unpacked sdist and the CMake build folder
@@ -49,10 +49,12 @@ fi
 wheel="$(ls "$work"/dist/svdag-*.whl)"
 
 # A fresh venv of Debian's Python (its numpy and pyopenvdb, as users of
-# pyopenvdb have them), outside the repository, holding only the wheel and
-# pytest.
-venv="$(mktemp -d)"
-trap 'rm -rf "$venv"' EXIT
+# pyopenvdb have them), outside the package folder, holding only the wheel
+# and pytest. Made anew each run and kept afterwards in <work-dir>/venv:
+# the conformance suite's Python adapter runs the tested wheel from there
+# (conformance/adapters/python_decoder.sh).
+venv="$work/venv"
+rm -rf "$venv"
 /usr/bin/python3 -m venv --system-site-packages "$venv"
 "$venv/bin/pip" install -q --no-deps --no-index "$wheel"
 "$venv/bin/python" -c "import pytest" 2>/dev/null || "$venv/bin/pip" install -q pytest
