@@ -331,16 +331,8 @@ static svdag_result pipeline(svdag_gpu *gpu, int which) {
 /* The caller's options sized by its header (svdag_gpu.h), copied into *out,
  * which holds every default when user is NULL. */
 static svdag_result options_in(const svdag_gpu_options *user, svdag_gpu_options *out) {
-    svdag_gpu_options_init(out);
-    if (!user) return SVDAG_OK;
     /* Options 1.0 are the whole struct of this header. */
-    if (user->struct_size < sizeof *out) return SVDAG_ERR_INVALID_ARGUMENT;
-    const uint8_t *bytes = (const uint8_t *)user;
-    for (size_t i = sizeof *out; i < user->struct_size; i++)
-        if (bytes[i]) return SVDAG_ERR_UNSUPPORTED_FEATURE;
-    memcpy(out, user, sizeof *out);
-    out->struct_size = (uint32_t)sizeof *out;
-    return SVDAG_OK;
+    return svdag_options_copy_in(user, sizeof *out, sizeof *out, out);
 }
 
 svdag_result svdag_gpu_create(const svdag_gpu_options *options, svdag_gpu **out_gpu, char *message,

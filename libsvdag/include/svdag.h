@@ -181,6 +181,57 @@ typedef struct svdag_error {
 } svdag_error;
 
 /* ------------------------------------------------------------------ */
+/* Growable structs: the one implementation of the rule.               */
+/* ------------------------------------------------------------------ */
+/* The rule of "Growable structs" (top of this header) for options
+ * structs, inline so that libsvdag, the converters, the GPU runner and any
+ * library built the same way on this header apply the same one:
+ *
+ *     my_options o;  // the callee's own layout of the caller's struct
+ *     svdag_result r = svdag_options_copy_in(user, sizeof o, sizeof o, &o);
+ *
+ * (first_size becomes SVDAG_SIZE_THROUGH(my_options, last_1_0_field)
+ * once my_options has grown past its first published layout.)
+ *
+ * Copies the caller's options `user` (a struct whose first field is
+ * uint32_t struct_size) into `out`, known_size bytes of the callee's
+ * layout: the fields the caller's (older) struct lacks are zeroed, which
+ * means their defaults, and out's struct_size is set to known_size.
+ * user NULL: all of *out zeroed but struct_size, i.e. every default.
+ * SVDAG_ERR_INVALID_ARGUMENT when user->struct_size < first_size (0: a
+ * struct zeroed but not sized; first_size is the size of the first
+ * published layout, SVDAG_SIZE_THROUGH its last field once it has grown);
+ * SVDAG_ERR_UNSUPPORTED_FEATURE when the caller's struct is larger than
+ * known_size and any byte past known_size is non-zero (a newer caller set
+ * an option this library cannot honour; zero bytes are its defaults and
+ * are accepted). *out is all defaults on failure. */
+static inline svdag_result svdag_options_copy_in(const void *user, size_t first_size,
+                                                 size_t known_size, void *out) {
+    /* Byte loops, so that this header needs no <string.h> (the structs are
+     * small); struct_size is read and written as the uint32_t it is. */
+    unsigned char *to = (unsigned char *)out;
+    const unsigned char *from = (const unsigned char *)user;
+    size_t i, size;
+    for (i = 0; i < known_size; i++) to[i] = 0;
+    *(uint32_t *)out = (uint32_t)known_size;
+    if (!user) return SVDAG_OK;
+    size = *(const uint32_t *)user;
+    if (size < first_size) return SVDAG_ERR_INVALID_ARGUMENT;
+    for (i = known_size; i < size; i++)
+        if (from[i]) return SVDAG_ERR_UNSUPPORTED_FEATURE;
+    for (i = sizeof(uint32_t); i < known_size && i < size; i++) to[i] = from[i];
+    return SVDAG_OK;
+}
+
+/* The bytes of a struct up to and including `field`: the first published
+ * size of a struct that has grown since (its 1.0 layout's last field). */
+#define SVDAG_SIZE_THROUGH(type, field) (offsetof(type, field) + sizeof(((type *)0)->field))
+/* Whether the caller's struct `ptr` (struct_size first) is large enough to
+ * hold `field`: for code that reads a caller's struct in place. */
+#define SVDAG_OPTIONS_HAS_FIELD(ptr, type, field)                                                  \
+    ((size_t)(ptr)->struct_size >= SVDAG_SIZE_THROUGH(type, field))
+
+/* ------------------------------------------------------------------ */
 /* Memory.                                                             */
 /* ------------------------------------------------------------------ */
 /* All library allocations go through this. A zeroed allocator means

@@ -91,14 +91,10 @@ svdag_result svdag_error_finish(svdag_error *err, svdag_result r);
  * a struct grows in a later version, pin its 1.0 size here instead of
  * sizeof. */
 #define SVDAG_V1_SIZE(type) sizeof(type)
-/* Copies an options struct the caller sized (NULL: all defaults) into
- * *out, this library's layout, zeroing what the caller's version lacks.
- * SVDAG_ERR_INVALID_ARGUMENT below min_size (a struct zeroed but never
- * sized), SVDAG_ERR_UNSUPPORTED_FEATURE for non-zero bytes past known_size
- * (options of a later version). */
-svdag_result svdag_struct_in(const void *user, size_t min_size, size_t known_size, void *out);
+/* Options structs: svdag.h's svdag_options_copy_in, the one implementation
+ * of the rule that the converters and the GPU runner use too. */
 #define SVDAG_STRUCT_IN(user, type, out)                                                           \
-    svdag_struct_in(user, SVDAG_V1_SIZE(type), sizeof(type), out)
+    svdag_options_copy_in(user, SVDAG_V1_SIZE(type), sizeof(type), out)
 /* Output structs: checks the caller's struct_size, then copies what this
  * library filled, zeroing the caller's fields it does not know. */
 svdag_result svdag_struct_out_check(const void *user, size_t min_size);

@@ -139,23 +139,6 @@ static uint32_t struct_size_of(const void *s) {
     return n;
 }
 
-svdag_result svdag_struct_in(const void *user, size_t min_size, size_t known_size, void *out) {
-    memset(out, 0, known_size);
-    if (!user) return SVDAG_OK;
-    uint32_t size = struct_size_of(user);
-    if (size < min_size) return SVDAG_ERR_INVALID_ARGUMENT;
-    size_t copy = size < known_size ? size : known_size;
-    memcpy(out, user, copy);
-    /* Options of a later library version this one cannot honour: refused
-     * unless they are left at their default (zero). */
-    const uint8_t *tail = (const uint8_t *)user;
-    for (size_t i = known_size; i < size; i++)
-        if (tail[i]) return SVDAG_ERR_UNSUPPORTED_FEATURE;
-    uint32_t known = (uint32_t)known_size;
-    memcpy(out, &known, sizeof known);
-    return SVDAG_OK;
-}
-
 svdag_result svdag_struct_out_check(const void *user, size_t min_size) {
     if (!user) return SVDAG_ERR_INVALID_ARGUMENT;
     return struct_size_of(user) < min_size ? SVDAG_ERR_INVALID_ARGUMENT : SVDAG_OK;

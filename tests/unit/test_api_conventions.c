@@ -137,6 +137,67 @@ static void structs_from_a_later_header_are_handled(void) {
     free(file);
 }
 
+/* svdag_options_copy_in, the rule every layer applies (svdag.h): a struct
+ * that has grown since its first layout, seen from both sides. An older
+ * caller's smaller struct is read as far as it goes and the rest is the
+ * defaults; a newer caller's larger one is read as far as this library
+ * knows it; unsized and too small ones are refused; NULL is every default;
+ * on failure the copy holds the defaults. */
+typedef struct grown_options {
+    uint32_t struct_size;
+    uint32_t first;  /* the first published layout ends here */
+    uint64_t second; /* added later */
+} grown_options;
+
+static void options_copy_in_applies_the_growable_rule(void) {
+    const size_t first_size = SVDAG_SIZE_THROUGH(grown_options, first);
+    CHECK_EQ_U64(first_size, 8);
+    grown_options out;
+    memset(&out, 0xAB, sizeof out);
+    CHECK_RESULT(svdag_options_copy_in(NULL, first_size, sizeof out, &out), SVDAG_OK);
+    CHECK(out.struct_size == sizeof out && out.first == 0 && out.second == 0);
+
+    /* An older caller: struct_size 8, the bytes after it are not its own. */
+    union {
+        grown_options o;
+        uint8_t bytes[sizeof(grown_options)];
+    } older;
+    memset(&older, 0xEE, sizeof older);
+    older.o.struct_size = (uint32_t)first_size;
+    older.o.first = 5;
+    CHECK(!SVDAG_OPTIONS_HAS_FIELD(&older.o, grown_options, second));
+    CHECK(SVDAG_OPTIONS_HAS_FIELD(&older.o, grown_options, first));
+    CHECK_RESULT(svdag_options_copy_in(&older, first_size, sizeof out, &out), SVDAG_OK);
+    CHECK(out.struct_size == sizeof out && out.first == 5 && out.second == 0);
+
+    /* A newer caller: zero extra bytes accepted, the known fields read. */
+    union {
+        grown_options o;
+        uint8_t bytes[sizeof(grown_options) + 8];
+    } newer;
+    memset(&newer, 0, sizeof newer);
+    newer.o.struct_size = (uint32_t)sizeof newer;
+    newer.o.first = 7;
+    newer.o.second = 9;
+    CHECK_RESULT(svdag_options_copy_in(&newer, first_size, sizeof out, &out), SVDAG_OK);
+    CHECK(out.struct_size == sizeof out && out.first == 7 && out.second == 9);
+    newer.bytes[sizeof(grown_options) + 7] = 1;
+    CHECK_RESULT(svdag_options_copy_in(&newer, first_size, sizeof out, &out),
+                 SVDAG_ERR_UNSUPPORTED_FEATURE);
+    CHECK(out.struct_size == sizeof out && out.first == 0 && out.second == 0);
+
+    /* Zeroed but not sized, and smaller than the first layout. */
+    grown_options unsized;
+    memset(&unsized, 0, sizeof unsized);
+    unsized.first = 3;
+    CHECK_RESULT(svdag_options_copy_in(&unsized, first_size, sizeof out, &out),
+                 SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK(out.first == 0);
+    unsized.struct_size = 4;
+    CHECK_RESULT(svdag_options_copy_in(&unsized, first_size, sizeof out, &out),
+                 SVDAG_ERR_INVALID_ARGUMENT);
+}
+
 /* Every value of every enum has its own name; other values are "unknown". */
 static void every_enum_value_has_a_name(void) {
     /* counter mode, attribute mode, channel type, semantic, codec, colour
@@ -301,6 +362,7 @@ int main(int argc, char **argv) {
         {"contains_and_contains_batch_give_the_same_answers",
          contains_and_contains_batch_give_the_same_answers},
         {"builder_levels_match_the_written_file", builder_levels_match_the_written_file},
+        {"options_copy_in_applies_the_growable_rule", options_copy_in_applies_the_growable_rule},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof tests[0]);
 }
