@@ -70,7 +70,7 @@ int main(int argc, char **argv) {
         fprintf(stderr, "bench_mesh_parts: %s\n", error.message);
         return 2;
     }
-    memset(&o, 0, sizeof o);
+    svdag_mesh_voxelize_options_init(&o);
     o.depth = (uint32_t)atoi(argv[2]);
     o.parts = argc > 3 && strcmp(argv[3], "per-material") == 0 ? SVDAG_MESH_PARTS_PER_MATERIAL
                                                                : SVDAG_MESH_PARTS_PER_MESH;

@@ -104,7 +104,7 @@ static int bake(const args *a) {
         return 1;
     }
     svdag_mesh_load_options lo;
-    memset(&lo, 0, sizeof lo);
+    svdag_mesh_load_options_init(&lo);
     lo.texture_override = a->texture;
     svdag_mesh_scene *scene = NULL;
     if (svdag_mesh_load(a->mesh, &lo, &scene, &e)) {
@@ -112,7 +112,7 @@ static int bake(const args *a) {
         return 1;
     }
     svdag_sg_bake_options o;
-    memset(&o, 0, sizeof o);
+    svdag_sg_bake_options_init(&o);
     o.depth = a->depth;
     o.directions = a->directions;
     o.samples = a->samples;
@@ -156,7 +156,7 @@ static svdag_sg_stream *fit_one(const args *a, const svdag_sg_light_field *lf, s
                                 uint32_t count, svdag_sg_ordering order, float smoothness,
                                 uint32_t encoding, int print) {
     svdag_sg_fit_options fo;
-    memset(&fo, 0, sizeof fo);
+    svdag_sg_fit_options_init(&fo);
     fo.basis = basis;
     fo.lobe_count = count;
     fo.ordering = order;
@@ -365,7 +365,7 @@ static int measure(const args *a) {
         double read_seconds[3];
         for (int c = 0; c < 3; c++) {
             svdag_sg_write_options wo;
-            memset(&wo, 0, sizeof wo);
+            svdag_sg_write_options_init(&wo);
             wo.raw = c == 0;
             wo.no_shuffle = c == 1;
             char path[] = "/tmp/bench_sg_XXXXXX";
@@ -403,7 +403,7 @@ static int measure(const args *a) {
     if (li.has_visibility) {
         for (uint32_t k = 1; k <= 4; k *= 2) {
             svdag_sg_fit_options fo;
-            memset(&fo, 0, sizeof fo);
+            svdag_sg_fit_options_init(&fo);
             fo.lobe_count = 1;
             fo.visibility_lobe_count = k;
             fo.thread_count = a->threads;
@@ -423,7 +423,7 @@ static int measure(const args *a) {
     /* LOD layout: elements for the inner nodes. */
     {
         svdag_sg_fit_options fo;
-        memset(&fo, 0, sizeof fo);
+        svdag_sg_fit_options_init(&fo);
         fo.lobe_count = 6;
         fo.layout = SVDAG_SG_LAYOUT_LOD;
         fo.thread_count = a->threads;

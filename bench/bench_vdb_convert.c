@@ -33,7 +33,7 @@ int main(int argc, char **argv) {
         fprintf(stderr, "usage: bench_vdb_convert IN.vdb OUT.svdag GRID THREADS REPEATS\n");
         return 2;
     }
-    memset(&o, 0, sizeof o);
+    svdag_vdb_to_svdag_options_init(&o);
     o.grid_name = argv[3][0] ? argv[3] : NULL;
     o.thread_count = (uint32_t)atoi(argv[4]);
     o.attribute = SVDAG_VDB_ATTRIBUTE_NONE; /* topology, as the mask grids compared */

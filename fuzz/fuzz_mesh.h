@@ -14,7 +14,8 @@
 // reader's raw text, which could quote the input, is never the whole
 // message), as the Assimp path promises.
 static inline void fuzz_mesh_load_and_voxelize(const char *path, bool error_names_the_file) {
-    svdag_mesh_load_options lo{};
+    svdag_mesh_load_options lo;
+    svdag_mesh_load_options_init(&lo);
     lo.max_elements = 1u << 20;
     lo.max_texture_memory = 64u << 20;
     svdag_mesh_scene *scene = nullptr;
@@ -26,7 +27,8 @@ static inline void fuzz_mesh_load_and_voxelize(const char *path, bool error_name
             abort();
         return;
     }
-    svdag_mesh_voxelize_options vo{};
+    svdag_mesh_voxelize_options vo;
+    svdag_mesh_voxelize_options_init(&vo);
     vo.depth = 5;
     vo.thread_count = 1;
     vo.max_memory = 256u << 20;

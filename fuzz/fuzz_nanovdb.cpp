@@ -27,7 +27,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         abort();
     }
     std::string out = std::string(path) + ".svdag";
-    svdag_vdb_to_svdag_options o{};
+    svdag_vdb_to_svdag_options o;
+    svdag_vdb_to_svdag_options_init(&o);
     o.max_memory = 256u << 20;
     o.grid_index = size ? data[size - 1] % 3 : 0;
     o.grid_by_index = 1;

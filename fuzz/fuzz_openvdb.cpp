@@ -121,7 +121,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         file.close();
     } catch (const std::exception &) { return 0; }
     std::string out = std::string(path) + ".svdag";
-    svdag_vdb_to_svdag_options o{};
+    svdag_vdb_to_svdag_options o;
+    svdag_vdb_to_svdag_options_init(&o);
     o.max_memory = 256u << 20;
     o.voxels = svdag_vdb_voxel_mode(mode % 4);
     o.threshold = (mode >> 2) / 8.0;
@@ -132,7 +133,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     if (svdag_vdb_to_svdag(path, out.c_str(), &o, nullptr, &error) == SVDAG_OK) {
         // What was written reads back and converts the other way.
         std::string back = out + ".vdb";
-        svdag_vdb_from_svdag_options b{};
+        svdag_vdb_from_svdag_options b;
+        svdag_vdb_from_svdag_options_init(&b);
         b.max_memory = 256u << 20;
         if (svdag_vdb_from_svdag_file(out.c_str(), back.c_str(), &b, nullptr, &error) != SVDAG_OK &&
             error.result != SVDAG_ERR_LIMIT_EXCEEDED)

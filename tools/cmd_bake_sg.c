@@ -254,6 +254,10 @@ static int check_arguments(bake_arguments *a) {
 
 static int parse_arguments(int argc, char **argv, bake_arguments *a) {
     memset(a, 0, sizeof *a);
+    svdag_sg_bake_options_init(&a->bake);
+    svdag_sg_env_options_init(&a->env_options);
+    svdag_sg_fit_options_init(&a->fit);
+    svdag_sg_write_options_init(&a->write);
     a->write.zstd_level = CLI_ZSTD_DEFAULT_LEVEL;
     a->depth = 7;
     a->bake.seed = 1;
@@ -441,7 +445,7 @@ int cmd_bake_sg(int argc, char **argv) {
 
     /* The geometry, exactly the voxels baked: one part, colors and normals. */
     svdag_mesh_voxelize_options vo;
-    memset(&vo, 0, sizeof vo);
+    svdag_mesh_voxelize_options_init(&vo);
     vo.depth = a.depth;
     vo.normals = 1;
     vo.thread_count = a.threads;

@@ -151,6 +151,7 @@ typedef struct convert_arguments {
     uint64_t max_memory;
     svdag_vdb_to_svdag_options to_svdag;
     svdag_vdb_from_svdag_options to_vdb;
+    svdag_write_options write; /* to .svdag: to_svdag.write points here */
     const char *grid_name;
     int have_grid_index, have_color_index, have_scalar_index;
     svdag_read_options read_options; /* an .svdag input: --max-memory */
@@ -405,7 +406,7 @@ static const cli_option to_svdag_rows[] = {
      .field = FIELD(to_svdag.attribute_mode),
      .value = SVDAG_ATTRIBUTES_LOD,
      .help = "one attribute per octree node (level of detail)"},
-    CLI_OPTION_ZSTD(convert_arguments, to_svdag.write.zstd_level, zstd),
+    CLI_OPTION_ZSTD(convert_arguments, write.zstd_level, zstd),
     {.name = "--threads",
      .kind = CLI_OPTION_UINT,
      .field = FIELD(to_svdag.thread_count),
@@ -479,7 +480,7 @@ static int parse_arguments(int argc, char **argv, convert_arguments *a) {
     if (status != 0) return status;
     a->input = files[0];
     a->output = files[1];
-    if (a->zstd) a->to_svdag.write.codec = SVDAG_CODEC_ZSTD;
+    if (a->zstd) a->write.codec = SVDAG_CODEC_ZSTD;
     return 0;
 }
 
@@ -788,6 +789,10 @@ int cmd_convert(int argc, char **argv) {
     memset(&a, 0, sizeof a);
     a.max_memory = cli_default_max_memory();
     a.read_options.struct_size = sizeof a.read_options;
+    svdag_vdb_to_svdag_options_init(&a.to_svdag);
+    svdag_vdb_from_svdag_options_init(&a.to_vdb);
+    a.write.struct_size = sizeof a.write;
+    a.to_svdag.write = &a.write;
     code = parse_arguments(argc, argv, &a);
     if (code < 0) return CLI_EXIT_OK;
     if (code != 0) return code;

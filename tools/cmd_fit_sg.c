@@ -80,6 +80,8 @@ static const cli_command_spec fit_spec = {
 /* Returns 0 to fit, -1 after --help, or a usage exit code. */
 static int parse_arguments(int argc, char **argv, fit_arguments *a) {
     memset(a, 0, sizeof *a);
+    svdag_sg_fit_options_init(&a->fit);
+    svdag_sg_write_options_init(&a->write);
     a->write.zstd_level = CLI_ZSTD_DEFAULT_LEVEL;
     a->fit.visibility_lobe_count = VISIBILITY_LOBES_UNSET;
     const cli_option_group groups[] = {{fit_rows, a, NULL},

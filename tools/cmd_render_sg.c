@@ -224,6 +224,8 @@ static int check_mode_inputs(sg_render_options *o) {
 
 static int parse_arguments(int argc, char **argv, sg_render_options *o) {
     memset(o, 0, sizeof *o);
+    svdag_sg_bake_options_init(&o->material);
+    svdag_sg_env_options_init(&o->env_options);
     render_camera_options_init(&o->camera, 512, 8192);
     o->samples = 64;
     o->seed = 1;

@@ -471,7 +471,7 @@ int cmd_voxelize(int argc, char **argv) {
     }
 
     memset(&error, 0, sizeof error);
-    memset(&load_options, 0, sizeof load_options);
+    svdag_mesh_load_options_init(&load_options);
     load_options.texture_override = options.texture;
     r = svdag_mesh_load(options.input, &load_options, &scene, &error);
     if (r != SVDAG_OK) {
@@ -507,7 +507,7 @@ int cmd_voxelize(int argc, char **argv) {
                     options.input);
     }
 
-    memset(&vox_options, 0, sizeof vox_options);
+    svdag_mesh_voxelize_options_init(&vox_options);
     vox_options.depth = options.depth;
     vox_options.parts = options.parts;
     vox_options.part_depths = options.part_depths;

@@ -270,7 +270,7 @@ int sg_cli_load_inputs(const char *command, const char *mesh_path, const char *t
     }
     if (!mesh_path) return 0;
     svdag_mesh_load_options load;
-    memset(&load, 0, sizeof load);
+    svdag_mesh_load_options_init(&load);
     load.texture_override = texture;
     svdag_result r = svdag_mesh_load(mesh_path, &load, out_scene, &error);
     if (r) {

@@ -27,7 +27,8 @@ int main(void) {
     int failed = result != SVDAG_OK && consumer_report("svdag_mesh_load", result, &error);
     svdag_builder *builder = NULL;
     if (!failed) {
-        svdag_mesh_voxelize_options options = {0};
+        svdag_mesh_voxelize_options options;
+        svdag_mesh_voxelize_options_init(&options);
         options.depth = 5;
         options.thread_count = 1;
         result = svdag_mesh_build(scene, &options, NULL, "tetrahedron.obj", &builder, NULL, &error);

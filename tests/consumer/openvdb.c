@@ -1,6 +1,6 @@
 /* svdag::openvdb from the install: writes a small colored DAG, converts it
  * to a .vdb with OpenVDB, lists the grids of that file and converts it back,
- * with the same voxels. */
+ * with the same voxels (zstd-compressed, through the options structs). */
 #include "consumer_util.h"
 
 #include <svdag_openvdb.h>
@@ -43,7 +43,13 @@ int main(void) {
         }
     }
     if (!failed) {
-        result = svdag_vdb_to_svdag(vdb, back, NULL, NULL, &error);
+        /* Sized by the installed header's init; libsvdag's own write
+         * options by pointer. */
+        svdag_vdb_to_svdag_options options;
+        svdag_vdb_to_svdag_options_init(&options);
+        svdag_write_options write = {.struct_size = sizeof write, .codec = SVDAG_CODEC_ZSTD};
+        options.write = &write;
+        result = svdag_vdb_to_svdag(vdb, back, &options, NULL, &error);
         failed = result != SVDAG_OK && consumer_report("svdag_vdb_to_svdag", result, &error);
     }
     long long voxels = failed ? -1 : consumer_file_voxels(back);

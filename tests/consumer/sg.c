@@ -15,7 +15,10 @@ int main(void) {
     }
     svdag_sg_env *env = NULL;
     svdag_error error = {0};
-    svdag_result result = svdag_sg_env_create(width, height, rgb, NULL, &env, &error);
+    svdag_sg_env_options options;
+    svdag_sg_env_options_init(&options); /* sized by the installed header */
+    options.intensity = 1.0f;
+    svdag_result result = svdag_sg_env_create(width, height, rgb, &options, &env, &error);
     if (result != SVDAG_OK) { return consumer_report("svdag_sg_env_create", result, &error); }
     svdag_sg_env_info info;
     svdag_sg_env_get_info(env, &info);

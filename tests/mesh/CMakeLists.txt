@@ -16,7 +16,8 @@ target_compile_options(mesh_test PRIVATE ${SVDAG_CXX_WARNINGS})
 
 set(MESH_TEST_WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
 file(MAKE_DIRECTORY ${MESH_TEST_WORK})
-foreach(case watertight colors parts determinism bad_inputs points normals hostile_inputs)
+foreach(case watertight colors parts determinism bad_inputs points normals hostile_inputs
+             options_are_sized_by_the_caller)
   add_test(NAME mesh.${case} COMMAND mesh_test ${case} ${SVDAG_TEST_DATA_DIR} ${MESH_TEST_WORK})
   set_tests_properties(mesh.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()

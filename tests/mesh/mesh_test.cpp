@@ -60,7 +60,8 @@ void write_file(const std::string &path, const std::string &content) {
 }
 
 svdag_mesh_scene *load(const std::string &path, const char *texture = nullptr) {
-    svdag_mesh_load_options o{};
+    svdag_mesh_load_options o;
+    svdag_mesh_load_options_init(&o);
     o.texture_override = texture;
     svdag_mesh_scene *scene = nullptr;
     svdag_error e{};
@@ -123,7 +124,8 @@ void check_watertight(const std::string &path, uint32_t depth) {
     svdag_mesh_scene *scene = load(path);
     CHECK(scene, "%s loads", path.c_str());
     if (!scene) return;
-    svdag_mesh_voxelize_options o{};
+    svdag_mesh_voxelize_options o;
+    svdag_mesh_voxelize_options_init(&o);
     o.depth = depth;
     o.geometry_only = 1;
     Collected c;
@@ -337,7 +339,8 @@ double color_psnr(const std::string &path, const char *texture_override, uint32_
                   bool flip_v, svdag_mesh_color_query query, size_t *out_samples) {
     svdag_mesh_scene *scene = load(path, texture_override);
     if (!scene) return 0;
-    svdag_mesh_voxelize_options o{};
+    svdag_mesh_voxelize_options o;
+    svdag_mesh_voxelize_options_init(&o);
     o.depth = depth;
     o.color_query = query;
     OpenFile file;
@@ -490,7 +493,8 @@ int case_parts(const std::string &, const std::string &work) {
     CHECK(scene, "two squares load");
     if (!scene) return 1;
     for (svdag_mesh_parts mode : {SVDAG_MESH_PARTS_PER_MESH, SVDAG_MESH_PARTS_PER_MATERIAL}) {
-        svdag_mesh_voxelize_options o{};
+        svdag_mesh_voxelize_options o;
+        svdag_mesh_voxelize_options_init(&o);
         o.depth = 6;
         o.parts = mode;
         OpenFile file;
@@ -526,7 +530,8 @@ int case_parts(const std::string &, const std::string &work) {
     }
     // Without parts the same voxels mix the two colors: the check above
     // would see it.
-    svdag_mesh_voxelize_options o{};
+    svdag_mesh_voxelize_options o;
+    svdag_mesh_voxelize_options_init(&o);
     o.depth = 6;
     OpenFile file;
     CHECK(file.open(build_to_memory(scene, o, 1)), "single-part file opens");
@@ -565,7 +570,8 @@ int case_determinism(const std::string &data, const std::string &work) {
     if (!scene) return 1;
     std::vector<uint8_t> first;
     for (uint32_t threads : {1u, 2u, 2u, 3u}) {
-        svdag_mesh_voxelize_options o{};
+        svdag_mesh_voxelize_options o;
+        svdag_mesh_voxelize_options_init(&o);
         o.depth = 8;
         o.parts = SVDAG_MESH_PARTS_PER_MESH;
         o.thread_count = threads;
@@ -638,7 +644,8 @@ int case_bad_inputs(const std::string &, const std::string &work) {
             warned = warned || std::strstr(svdag_mesh_warning(scene, i), "badtex.png");
         }
         CHECK(warned, "the warning names the texture");
-        svdag_mesh_voxelize_options o{};
+        svdag_mesh_voxelize_options o;
+        svdag_mesh_voxelize_options_init(&o);
         o.depth = 4;
         Collected c;
         c.attribute_size = 3;
@@ -727,7 +734,8 @@ int case_bad_inputs(const std::string &, const std::string &work) {
             r = try_load(work + "/mutated.ply", &scene, &msg);
             if (r == SVDAG_OK) {
                 loaded++;
-                svdag_mesh_voxelize_options o{};
+                svdag_mesh_voxelize_options o;
+                svdag_mesh_voxelize_options_init(&o);
                 o.depth = 5;
                 Collected c;
                 c.attribute_size = 3;
@@ -759,7 +767,8 @@ int case_points(const std::string &data, const std::string &work) {
     svdag_mesh_scene *scene = load(work + "/three.ply");
     CHECK(scene, "ascii PLY loads");
     if (scene) {
-        svdag_mesh_voxelize_options o{};
+        svdag_mesh_voxelize_options o;
+        svdag_mesh_voxelize_options_init(&o);
         o.depth = 4;
         Collected c;
         c.attribute_size = 3;
@@ -785,7 +794,8 @@ int case_points(const std::string &data, const std::string &work) {
     std::printf("pond: %llu points\n", (unsigned long long)info.point_count);
     CHECK(info.is_point_cloud && info.point_count > 70000,
           "pond's points recovered (%llu of 70051)", (unsigned long long)info.point_count);
-    svdag_mesh_voxelize_options o{};
+    svdag_mesh_voxelize_options o;
+    svdag_mesh_voxelize_options_init(&o);
     o.depth = 8;
     OpenFile file;
     CHECK(file.open(build_to_memory(scene, o, 2)), "pond file opens");
@@ -807,7 +817,8 @@ int case_normals(const std::string &, const std::string &work) {
     svdag_mesh_scene *scene = load(write_sphere(work));
     CHECK(scene, "sphere loads");
     if (!scene) return 1;
-    svdag_mesh_voxelize_options o{};
+    svdag_mesh_voxelize_options o;
+    svdag_mesh_voxelize_options_init(&o);
     o.depth = 6;
     o.normals = 1;
     CHECK(svdag_mesh_attribute_size(&o) == 6, "6 bytes per voxel");
@@ -962,7 +973,8 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
             svdag_mesh_scene_get_info(scene, &info);
             CHECK(info.triangle_count == 3 && !info.is_point_cloud, "3 triangles (%llu)",
                   (unsigned long long)info.triangle_count);
-            svdag_mesh_voxelize_options o{};
+            svdag_mesh_voxelize_options o;
+            svdag_mesh_voxelize_options_init(&o);
             o.depth = 4;
             Collected c;
             c.attribute_size = 3;
@@ -1031,7 +1043,8 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
                "mtllib big.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
                "f 1/1 2/2 3/3\n");
     {
-        svdag_mesh_load_options o{};
+        svdag_mesh_load_options o;
+        svdag_mesh_load_options_init(&o);
         o.max_texture_memory = 64u << 20;
         svdag_error e{};
         r = svdag_mesh_load((work + "/big.obj").c_str(), &o, &scene, &e);
@@ -1050,7 +1063,8 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
     scene = load(work + "/tri.obj");
     CHECK(scene, "triangle loads");
     if (scene) {
-        svdag_mesh_voxelize_options o{};
+        svdag_mesh_voxelize_options o;
+        svdag_mesh_voxelize_options_init(&o);
         o.depth = 21;
         svdag_mesh_estimate estimate{};
         CHECK(svdag_mesh_estimate_build(scene, &o, &estimate) == SVDAG_OK, "estimate");
@@ -1081,6 +1095,109 @@ int case_hostile_inputs(const std::string &, const std::string &work) {
     return failures ? 1 : 0;
 }
 
+// ------------------------------------------------------ options_are_sized
+
+// A newer caller's options struct: this header's, then a field this
+// library does not know.
+template <class Options> struct Grown {
+    Options options;
+    uint64_t later_option;
+};
+
+template <class Options> Grown<Options> grown(void (*init)(Options *)) {
+    Grown<Options> g;
+    std::memset(&g, 0, sizeof g);
+    init(&g.options);
+    g.options.struct_size = uint32_t(sizeof g);
+    return g;
+}
+
+// The options structs grow as svdag.h's do ("Growable structs"): a struct
+// zeroed but not sized is refused with SVDAG_ERR_INVALID_ARGUMENT before any
+// work, a newer caller's larger struct whose extra bytes are zero is read as
+// this library's, one that sets an option this library lacks is refused.
+// Also the builder options svdag_mesh_build takes from its caller (they
+// were copied whole, whatever the caller's struct_size).
+int case_options_are_sized_by_the_caller(const std::string &, const std::string &work) {
+    const std::string path = work + "/sized.obj";
+    write_file(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n");
+    svdag_mesh_scene *scene = nullptr;
+    svdag_error e{};
+    svdag_mesh_load_options load_zeroed;
+    std::memset(&load_zeroed, 0, sizeof load_zeroed);
+    svdag_result r = svdag_mesh_load(path.c_str(), &load_zeroed, &scene, &e);
+    CHECK(r == SVDAG_ERR_INVALID_ARGUMENT && !scene, "zeroed load options refused (%d)", int(r));
+    CHECK(std::strstr(e.message, "svdag_mesh_load_options.struct_size") != nullptr, "%s",
+          e.message);
+    Grown<svdag_mesh_load_options> load_grown = grown(svdag_mesh_load_options_init);
+    load_grown.later_option = 1;
+    r = svdag_mesh_load(path.c_str(), &load_grown.options, &scene, &e);
+    CHECK(r == SVDAG_ERR_UNSUPPORTED_FEATURE && !scene, "a later option refused (%d)", int(r));
+    load_grown.later_option = 0;
+    load_grown.options.max_elements = 3; // read: the tetrahedron has 4 triangles
+    r = svdag_mesh_load(path.c_str(), &load_grown.options, &scene, &e);
+    CHECK(r != SVDAG_OK && !scene, "the known fields of a larger struct are read (%d)", int(r));
+    load_grown.options.max_elements = 0;
+    r = svdag_mesh_load(path.c_str(), &load_grown.options, &scene, &e);
+    CHECK(r == SVDAG_OK && scene, "a larger struct with zero extra bytes loads (%s)", e.message);
+    if (!scene) return 1;
+
+    svdag_mesh_voxelize_options vox_zeroed;
+    std::memset(&vox_zeroed, 0, sizeof vox_zeroed);
+    Collected c;
+    r = svdag_mesh_voxelize(scene, &vox_zeroed, collect, &c, nullptr, &e);
+    CHECK(r == SVDAG_ERR_INVALID_ARGUMENT && c.codes.empty(), "zeroed voxelize options (%d)",
+          int(r));
+    CHECK(std::strstr(e.message, "svdag_mesh_voxelize_options.struct_size") != nullptr, "%s",
+          e.message);
+    svdag_mesh_estimate estimate{};
+    CHECK(svdag_mesh_estimate_build(scene, &vox_zeroed, &estimate) == SVDAG_ERR_INVALID_ARGUMENT,
+          "estimate refuses zeroed options");
+    CHECK(svdag_mesh_attribute_size(&vox_zeroed) == 0, "no attribute size for refused options");
+    svdag_builder *builder = nullptr;
+    r = svdag_mesh_build(scene, &vox_zeroed, nullptr, nullptr, &builder, nullptr, &e);
+    CHECK(r == SVDAG_ERR_INVALID_ARGUMENT && !builder, "build refuses zeroed options (%d)", int(r));
+
+    Grown<svdag_mesh_voxelize_options> vox_grown = grown(svdag_mesh_voxelize_options_init);
+    vox_grown.options.depth = 4;
+    vox_grown.later_option = 1;
+    r = svdag_mesh_voxelize(scene, &vox_grown.options, collect, &c, nullptr, &e);
+    CHECK(r == SVDAG_ERR_UNSUPPORTED_FEATURE && c.codes.empty(), "a later option refused (%d)",
+          int(r));
+    vox_grown.later_option = 0;
+    CHECK(svdag_mesh_attribute_size(&vox_grown.options) == 3, "RGB8 for a larger struct");
+    CHECK(svdag_mesh_estimate_build(scene, &vox_grown.options, &estimate) == SVDAG_OK,
+          "estimate with a larger struct");
+    r = svdag_mesh_voxelize(scene, &vox_grown.options, collect, &c, nullptr, &e);
+    CHECK(r == SVDAG_OK && c.codes.size() == 1 && !c.codes[0].empty(), "voxelizes (%s)", e.message);
+    // Depth 4 was read from the larger struct: every voxel inside 16^3.
+    bool inside = true;
+    for (uint64_t code : c.codes.empty() ? std::vector<uint64_t>() : c.codes[0])
+        inside = inside && code < (uint64_t(1) << 12);
+    CHECK(inside, "the depth of the larger struct was used");
+
+    // The caller's builder options: refused unsized, read as far as sized.
+    svdag_builder_options base_zeroed;
+    std::memset(&base_zeroed, 0, sizeof base_zeroed);
+    r = svdag_mesh_build(scene, &vox_grown.options, &base_zeroed, nullptr, &builder, nullptr, &e);
+    CHECK(r == SVDAG_ERR_INVALID_ARGUMENT && !builder, "an unsized base is refused (%d)", int(r));
+    CHECK(std::strstr(e.message, "svdag_builder_options.struct_size") != nullptr, "%s", e.message);
+    Grown<svdag_builder_options> base_grown;
+    std::memset(&base_grown, 0, sizeof base_grown);
+    base_grown.options.struct_size = uint32_t(sizeof base_grown);
+    base_grown.later_option = 1;
+    r = svdag_mesh_build(scene, &vox_grown.options, &base_grown.options, nullptr, &builder, nullptr,
+                         &e);
+    CHECK(r == SVDAG_ERR_UNSUPPORTED_FEATURE && !builder, "a later base option (%d)", int(r));
+    base_grown.later_option = 0;
+    r = svdag_mesh_build(scene, &vox_grown.options, &base_grown.options, nullptr, &builder, nullptr,
+                         &e);
+    CHECK(r == SVDAG_OK && builder, "builds with larger structs (%s)", e.message);
+    svdag_builder_destroy(builder);
+    svdag_mesh_scene_destroy(scene);
+    return failures ? 1 : 0;
+}
+
 int main(int argc, char **argv) {
     if (argc < 4) {
         std::fprintf(stderr, "usage: mesh_test CASE DATA_DIR WORK_DIR\n");
@@ -1095,6 +1212,8 @@ int main(int argc, char **argv) {
     if (which == "points") return case_points(data, work);
     if (which == "hostile_inputs") return case_hostile_inputs(data, work);
     if (which == "normals") return case_normals(data, work);
+    if (which == "options_are_sized_by_the_caller")
+        return case_options_are_sized_by_the_caller(data, work);
     std::fprintf(stderr, "unknown case %s\n", which.c_str());
     return 2;
 }

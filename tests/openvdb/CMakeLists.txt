@@ -17,6 +17,17 @@ add_executable(nvdb_make nvdb_make.cpp)
 target_compile_options(nvdb_make PRIVATE ${SVDAG_CXX_WARNINGS})
 target_link_libraries(nvdb_make PRIVATE ZLIB::ZLIB PkgConfig::BLOSC)
 
+# The C API's options structs (svdag.h's "Growable structs").
+add_executable(test_vdb_options test_vdb_options.c)
+target_link_libraries(test_vdb_options PRIVATE svdag_testing svdag_openvdb svdag)
+target_compile_options(test_vdb_options PRIVATE ${SVDAG_WARNINGS})
+target_compile_definitions(test_vdb_options PRIVATE _POSIX_C_SOURCE=200809L
+  SVDAG_TEST_WORK="${CMAKE_CURRENT_BINARY_DIR}/work_options")
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work_options)
+foreach(case options_are_sized_by_the_caller)
+  add_test(NAME openvdb.vdb_options.${case} COMMAND test_vdb_options ${case})
+endforeach()
+
 set(SVDAG_VDB_DATA ${PROJECT_SOURCE_DIR}/../shared/data/vdb)
 foreach(case grids smoke sphere rocks smoke_blosc vec_grid scene errors lod pyopenvdb
         tiles roundtrip points multigrid nvdb_batch nvdb_index nvdb_unnamed huge_tile openvdb_crash openvdb_metadata)

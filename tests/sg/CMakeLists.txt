@@ -28,7 +28,8 @@ foreach(case environment_maps_of_the_shared_set_load bad_environment_maps_are_re
              a_mesh_without_materials_is_refused bake_is_deterministic_for_a_seed_and_any_thread_count
              light_field_files_round_trip_and_reject_damage consistent_fit_orders_lobes_between_neighbours
              side_files_round_trip_every_codec_and_reject_damage lod_elements_are_the_svdag_lod_attribute_indices
-             lobes_follow_the_view_on_a_glossy_surface mesh_surfaces_read_metallic_roughness_textures)
+             lobes_follow_the_view_on_a_glossy_surface mesh_surfaces_read_metallic_roughness_textures
+             options_are_sized_by_the_caller)
   add_test(NAME sg.pipeline.${case} COMMAND test_sg_pipeline ${case})
   set_tests_properties(sg.pipeline.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()

@@ -46,7 +46,7 @@ static void write_all(const char *path, const void *data, size_t size) {
 
 static svdag_mesh_scene *load_spot(void) {
     svdag_mesh_load_options o;
-    memset(&o, 0, sizeof o);
+    svdag_mesh_load_options_init(&o);
     o.texture_override = SPOT_TEXTURE;
     svdag_mesh_scene *scene = NULL;
     svdag_error e;
@@ -64,7 +64,7 @@ static svdag_sg_env *load_env(const char *path) {
 /* A tiny bake: spot at 16^3, 4x4 directions, a glossy material. */
 static svdag_sg_bake_options tiny_bake(uint32_t threads, uint64_t seed) {
     svdag_sg_bake_options o;
-    memset(&o, 0, sizeof o);
+    svdag_sg_bake_options_init(&o);
     o.depth = 4;
     o.directions = 4;
     o.samples = 1;
@@ -224,7 +224,7 @@ static void bake_is_deterministic_for_a_seed_and_any_thread_count(void) {
         CHECK(sum > 0);
         /* The same voxels as the importer sets at this depth. */
         svdag_mesh_voxelize_options vo;
-        memset(&vo, 0, sizeof vo);
+        svdag_mesh_voxelize_options_init(&vo);
         vo.depth = 4;
         vo.geometry_only = 1;
         svdag_builder *builder = NULL;
@@ -310,7 +310,7 @@ static void consistent_fit_orders_lobes_between_neighbours(void) {
     double rmse[2];
     for (int ordering = 0; ordering < 2 && lf; ordering++) {
         svdag_sg_fit_options fo;
-        memset(&fo, 0, sizeof fo);
+        svdag_sg_fit_options_init(&fo);
         fo.lobe_count = 4;
         fo.ordering = ordering ? SVDAG_SG_ORDER_INDEPENDENT : SVDAG_SG_ORDER_CONSISTENT;
         fo.iterations = 3;
@@ -365,7 +365,7 @@ static void side_files_round_trip_every_codec_and_reject_damage(void) {
     CHECK_RESULT(svdag_sg_bake(scene, env, &o, &lf, NULL, &e), SVDAG_OK);
     if (!lf) return;
     svdag_sg_fit_options fo;
-    memset(&fo, 0, sizeof fo);
+    svdag_sg_fit_options_init(&fo);
     fo.lobe_count = 3;
     fo.visibility_lobe_count = 2;
     fo.iterations = 2;
@@ -382,7 +382,7 @@ static void side_files_round_trip_every_codec_and_reject_damage(void) {
     const svdag_sg_stream *all[3] = {streams[0], streams[1], streams[2]};
     for (int codec = 0; codec < 3; codec++) {
         svdag_sg_write_options wo;
-        memset(&wo, 0, sizeof wo);
+        svdag_sg_write_options_init(&wo);
         wo.raw = codec == 0;
         wo.no_shuffle = codec == 1;
         wo.chunk_elements = 100; /* several chunks, the last one partial */
@@ -459,7 +459,7 @@ static void lod_elements_are_the_svdag_lod_attribute_indices(void) {
     o.no_visibility = 1;
     CHECK_RESULT(svdag_sg_bake(scene, env, &o, &lf, NULL, &e), SVDAG_OK);
     svdag_sg_fit_options fo;
-    memset(&fo, 0, sizeof fo);
+    svdag_sg_fit_options_init(&fo);
     fo.lobe_count = 2;
     fo.layout = SVDAG_SG_LAYOUT_LOD;
     fo.iterations = 1;
@@ -467,7 +467,7 @@ static void lod_elements_are_the_svdag_lod_attribute_indices(void) {
     svdag_sg_stream *s = NULL;
     CHECK_RESULT(svdag_sg_fit(lf, &fo, &s, NULL, NULL, &e), SVDAG_OK);
     svdag_mesh_voxelize_options vo;
-    memset(&vo, 0, sizeof vo);
+    svdag_mesh_voxelize_options_init(&vo);
     vo.depth = 4;
     svdag_builder_options bo = {.struct_size = sizeof bo};
     bo.attribute_mode = SVDAG_ATTRIBUTES_LOD;
@@ -525,7 +525,7 @@ static void lobes_follow_the_view_on_a_glossy_surface(void) {
     o.no_visibility = 1;
     CHECK_RESULT(svdag_sg_bake(scene, env, &o, &lf, NULL, &e), SVDAG_OK);
     svdag_sg_fit_options fo;
-    memset(&fo, 0, sizeof fo);
+    svdag_sg_fit_options_init(&fo);
     fo.lobe_count = 6;
     svdag_sg_stream *s = NULL;
     CHECK_RESULT(svdag_sg_fit(lf, &fo, &s, NULL, NULL, &e), SVDAG_OK);
@@ -624,6 +624,134 @@ static void mesh_surfaces_read_metallic_roughness_textures(void) {
     }
 }
 
+/* The options structs grow as svdag.h's do ("Growable structs"): a struct
+ * zeroed but not sized is refused with SVDAG_ERR_INVALID_ARGUMENT before
+ * any work, a newer caller's larger struct whose extra bytes are zero is
+ * read as this library's, and one that sets an option this library lacks
+ * is refused. Every options struct of svdag_sg_pipeline.h, each through a
+ * function that takes it. */
+#define GROWN(type)                                                                                \
+    struct {                                                                                       \
+        type options;                                                                              \
+        uint64_t later_option;                                                                     \
+    }
+static void options_are_sized_by_the_caller(void) {
+    svdag_error e;
+    memset(&e, 0, sizeof e);
+    float pixels[8 * 4 * 3];
+    for (int i = 0; i < 8 * 4 * 3; i++) pixels[i] = 1.0f;
+    svdag_sg_env *env = NULL;
+    svdag_sg_env_options env_zeroed;
+    memset(&env_zeroed, 0, sizeof env_zeroed);
+    CHECK_RESULT(svdag_sg_env_create(8, 4, pixels, &env_zeroed, &env, &e),
+                 SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK(env == NULL && strstr(e.message, "svdag_sg_env_options.struct_size") != NULL);
+    CHECK_RESULT(svdag_sg_env_load(POTSDAM, &env_zeroed, &env, &e), SVDAG_ERR_INVALID_ARGUMENT);
+    GROWN(svdag_sg_env_options) env_grown;
+    memset(&env_grown, 0, sizeof env_grown);
+    svdag_sg_env_options_init(&env_grown.options);
+    env_grown.options.struct_size = (uint32_t)sizeof env_grown;
+    env_grown.options.intensity = 2.0f;
+    env_grown.later_option = 1;
+    CHECK_RESULT(svdag_sg_env_create(8, 4, pixels, &env_grown.options, &env, &e),
+                 SVDAG_ERR_UNSUPPORTED_FEATURE);
+    env_grown.later_option = 0;
+    CHECK_RESULT(svdag_sg_env_create(8, 4, pixels, &env_grown.options, &env, &e), SVDAG_OK);
+    if (env) {
+        /* The known fields of the larger struct are read: intensity 2. */
+        svdag_sg_env_info info;
+        svdag_sg_env_get_info(env, &info);
+        CHECK(fabsf(info.mean[0] - 2.0f) < 1e-3f);
+        svdag_sg_env_destroy(env);
+        env = NULL;
+    }
+
+    svdag_mesh_scene *scene = load_spot();
+    env = load_env(POTSDAM);
+    if (!scene || !env) {
+        svdag_mesh_scene_destroy(scene);
+        svdag_sg_env_destroy(env);
+        return;
+    }
+    svdag_sg_light_field *lf = NULL;
+    svdag_sg_bake_options bake_zeroed;
+    memset(&bake_zeroed, 0, sizeof bake_zeroed);
+    CHECK_RESULT(svdag_sg_bake(scene, env, &bake_zeroed, &lf, NULL, &e),
+                 SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK(lf == NULL && strstr(e.message, "svdag_sg_bake_options.struct_size") != NULL);
+    svdag_sg_tracer *tracer = NULL;
+    CHECK_RESULT(svdag_sg_tracer_create(scene, env, &bake_zeroed, 0, &tracer, &e),
+                 SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK(tracer == NULL);
+    GROWN(svdag_sg_bake_options) bake_grown;
+    memset(&bake_grown, 0, sizeof bake_grown);
+    bake_grown.options = tiny_bake(1, 1);
+    bake_grown.options.depth = 3;
+    bake_grown.options.struct_size = (uint32_t)sizeof bake_grown;
+    bake_grown.later_option = 1;
+    CHECK_RESULT(svdag_sg_bake(scene, env, &bake_grown.options, &lf, NULL, &e),
+                 SVDAG_ERR_UNSUPPORTED_FEATURE);
+    bake_grown.later_option = 0;
+    CHECK_RESULT(svdag_sg_bake(scene, env, &bake_grown.options, &lf, NULL, &e), SVDAG_OK);
+    svdag_sg_env_destroy(env);
+    svdag_mesh_scene_destroy(scene);
+    if (!lf) return;
+    svdag_sg_light_field_info li;
+    svdag_sg_light_field_get_info(lf, &li);
+    CHECK(li.depth == 3 && li.directions == 4);
+
+    svdag_sg_stream *stream = NULL;
+    svdag_sg_fit_options fit_zeroed;
+    memset(&fit_zeroed, 0, sizeof fit_zeroed);
+    CHECK_RESULT(svdag_sg_fit(lf, &fit_zeroed, &stream, NULL, NULL, &e),
+                 SVDAG_ERR_INVALID_ARGUMENT);
+    CHECK(stream == NULL && strstr(e.message, "svdag_sg_fit_options.struct_size") != NULL);
+    GROWN(svdag_sg_fit_options) fit_grown;
+    memset(&fit_grown, 0, sizeof fit_grown);
+    svdag_sg_fit_options_init(&fit_grown.options);
+    fit_grown.options.struct_size = (uint32_t)sizeof fit_grown;
+    fit_grown.options.lobe_count = 2;
+    fit_grown.later_option = 1;
+    CHECK_RESULT(svdag_sg_fit(lf, &fit_grown.options, &stream, NULL, NULL, &e),
+                 SVDAG_ERR_UNSUPPORTED_FEATURE);
+    fit_grown.later_option = 0;
+    CHECK_RESULT(svdag_sg_fit(lf, &fit_grown.options, &stream, NULL, NULL, &e), SVDAG_OK);
+    if (stream) {
+        svdag_sg_stream_info si;
+        svdag_sg_stream_get_info(stream, &si);
+        CHECK(si.lobe_count == 2);
+        const char *path = SVDAG_TEST_WORK "/sized.svsg";
+        svdag_sg_write_options write_zeroed;
+        memset(&write_zeroed, 0, sizeof write_zeroed);
+        const svdag_sg_stream *streams[1] = {stream};
+        unlink(path);
+        CHECK_RESULT(svdag_sg_file_write(path, streams, 1, &li, NULL, &write_zeroed, NULL, &e),
+                     SVDAG_ERR_INVALID_ARGUMENT);
+        CHECK(strstr(e.message, "svdag_sg_write_options.struct_size") != NULL);
+        CHECK(access(path, F_OK) != 0);
+        GROWN(svdag_sg_write_options) write_grown;
+        memset(&write_grown, 0, sizeof write_grown);
+        svdag_sg_write_options_init(&write_grown.options);
+        write_grown.options.struct_size = (uint32_t)sizeof write_grown;
+        write_grown.options.raw = 1;
+        write_grown.later_option = 1;
+        CHECK_RESULT(
+            svdag_sg_file_write(path, streams, 1, &li, NULL, &write_grown.options, NULL, &e),
+            SVDAG_ERR_UNSUPPORTED_FEATURE);
+        write_grown.later_option = 0;
+        CHECK_RESULT(
+            svdag_sg_file_write(path, streams, 1, &li, NULL, &write_grown.options, NULL, &e),
+            SVDAG_OK);
+        svdag_sg_file *file = NULL;
+        CHECK_RESULT(svdag_sg_file_read(path, &file, &e), SVDAG_OK);
+        CHECK(file && svdag_sg_file_stream_count(file) == 1);
+        svdag_sg_file_destroy(file);
+        unlink(path);
+        svdag_sg_stream_destroy(stream);
+    }
+    svdag_sg_light_field_destroy(lf);
+}
+
 int main(int argc, char **argv) {
     static const test_case tests[] = {
         {"environment_maps_of_the_shared_set_load", environment_maps_of_the_shared_set_load},
@@ -642,6 +770,7 @@ int main(int argc, char **argv) {
         {"lobes_follow_the_view_on_a_glossy_surface", lobes_follow_the_view_on_a_glossy_surface},
         {"mesh_surfaces_read_metallic_roughness_textures",
          mesh_surfaces_read_metallic_roughness_textures},
+        {"options_are_sized_by_the_caller", options_are_sized_by_the_caller},
     };
     if (!have_data()) {
         printf("SKIP: %s is absent\n", DATA);

@@ -113,7 +113,7 @@ nb::dict vdb_to_svdag(const std::string &in_path, const std::string &out_path,
                       uint32_t depth, uint32_t counters, bool lod, uint32_t codec, int zstd_level,
                       uint32_t threads) {
     svdag_vdb_to_svdag_options o;
-    std::memset(&o, 0, sizeof o);
+    svdag_vdb_to_svdag_options_init(&o);
     o.grid_name = c_str_or_null(grid_name);
     o.grid_index = grid_index;
     o.voxels = (svdag_vdb_voxel_mode)voxels;
@@ -127,8 +127,12 @@ nb::dict vdb_to_svdag(const std::string &in_path, const std::string &out_path,
     o.depth = depth;
     o.counters = (svdag_counter_mode)counters;
     o.attribute_mode = lod ? SVDAG_ATTRIBUTES_LOD : SVDAG_ATTRIBUTES_LEAF;
-    o.write.codec = (svdag_codec)codec;
-    o.write.zstd_level = zstd_level;
+    svdag_write_options write;
+    std::memset(&write, 0, sizeof write);
+    write.struct_size = sizeof write;
+    write.codec = (svdag_codec)codec;
+    write.zstd_level = zstd_level;
+    o.write = &write;
     o.thread_count = threads;
     svdag_vdb_convert_stats s;
     std::memset(&s, 0, sizeof s);
@@ -147,7 +151,7 @@ nb::dict svdag_to_vdb(const std::string &in_path, const std::string &out_path,
                       std::optional<std::string> grid_name, int topology, bool no_attributes,
                       uint32_t lod_levels, int compression) {
     svdag_vdb_from_svdag_options o;
-    std::memset(&o, 0, sizeof o);
+    svdag_vdb_from_svdag_options_init(&o);
     o.grid_name = c_str_or_null(grid_name);
     o.topology = (svdag_vdb_topology_grid)topology;
     o.no_attributes = no_attributes ? 1 : 0;

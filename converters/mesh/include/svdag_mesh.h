@@ -27,6 +27,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "svdag.h"
 
@@ -36,7 +37,17 @@ extern "C" {
 
 typedef struct svdag_mesh_scene svdag_mesh_scene;
 
+/* Options structs are growable, as svdag.h's ("Growable structs"):
+ * struct_size is the caller's sizeof, set by the struct's *_init function,
+ * which also sets every other field to its default (zero; "0 = ..." below
+ * says what zero means). A struct_size of 0 (a struct zeroed but not sized)
+ * or below the first published size fails with SVDAG_ERR_INVALID_ARGUMENT;
+ * a larger one than this library knows (a newer caller's) is accepted when
+ * its unknown trailing bytes are zero, else SVDAG_ERR_UNSUPPORTED_FEATURE.
+ * Every function that takes an options pointer accepts NULL: every
+ * default. Enumerations are 32 bits wide (a FORCE32 member, never valid). */
 typedef struct svdag_mesh_load_options {
+    uint32_t struct_size; /* sizeof(svdag_mesh_load_options) */
     /* Base-color texture for materials that have none (an OBJ without an
      * MTL, such as Keenan Crane's spot); NULL: none. */
     const char *texture_override;
@@ -49,6 +60,12 @@ typedef struct svdag_mesh_load_options {
      * texture above 2^28 pixels is never decoded. */
     uint64_t max_texture_memory;
 } svdag_mesh_load_options;
+
+/* Inline, so that struct_size is the size of the caller's header. */
+static inline void svdag_mesh_load_options_init(svdag_mesh_load_options *options) {
+    memset(options, 0, sizeof *options);
+    options->struct_size = (uint32_t)sizeof *options;
+}
 
 /* Loads path. Missing or unreadable files fail with SVDAG_ERR_IO, files
  * that do not parse with SVDAG_ERR_MALFORMED, files that declare more data
@@ -84,9 +101,10 @@ uint32_t svdag_mesh_warning_count(const svdag_mesh_scene *scene);
 const char *svdag_mesh_warning(const svdag_mesh_scene *scene, uint32_t index);
 
 typedef enum svdag_mesh_parts {
-    SVDAG_MESH_PARTS_NONE = 0,        /* one part for everything */
-    SVDAG_MESH_PARTS_PER_MESH = 1,    /* one part per mesh instance */
-    SVDAG_MESH_PARTS_PER_MATERIAL = 2 /* one part per material */
+    SVDAG_MESH_PARTS_NONE = 0,         /* one part for everything */
+    SVDAG_MESH_PARTS_PER_MESH = 1,     /* one part per mesh instance */
+    SVDAG_MESH_PARTS_PER_MATERIAL = 2, /* one part per material */
+    SVDAG_MESH_PARTS_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_mesh_parts;
 
 /* How each color sample finds its closest surface point. */
@@ -97,11 +115,13 @@ typedef enum svdag_mesh_color_query {
     /* Embree rtcPointQuery over the whole part (closest-point-on-triangle
      * callback), then points outside the voxel are dropped. Same colors
      * up to ties, about 2-4x slower. */
-    SVDAG_MESH_COLOR_QUERY_EMBREE = 1
+    SVDAG_MESH_COLOR_QUERY_EMBREE = 1,
+    SVDAG_MESH_COLOR_QUERY_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_mesh_color_query;
 
 typedef struct svdag_mesh_voxelize_options {
-    uint32_t depth; /* grid 2^depth per axis, 1..21; 0 = 10 */
+    uint32_t struct_size; /* sizeof(svdag_mesh_voxelize_options) */
+    uint32_t depth;       /* grid 2^depth per axis, 1..21; 0 = 10 */
     svdag_mesh_parts parts;
     /* Optional per-part depths (part_depths[i] for part i, 0 = depth); each
      * must be <= depth. NULL: every part at depth. */
@@ -126,6 +146,12 @@ typedef struct svdag_mesh_voxelize_options {
     uint64_t max_memory;
 } svdag_mesh_voxelize_options;
 
+/* Inline, so that struct_size is the size of the caller's header. */
+static inline void svdag_mesh_voxelize_options_init(svdag_mesh_voxelize_options *options) {
+    memset(options, 0, sizeof *options);
+    options->struct_size = (uint32_t)sizeof *options;
+}
+
 /* What a voxelization will take, computed from the triangles' areas and
  * edge lengths (conservative voxelization sets about area x (|nx| + |ny| +
  * |nz|) voxels of a triangle, plus its edges) in a pass over the scene, no
@@ -142,7 +168,8 @@ svdag_result svdag_mesh_estimate_build(const svdag_mesh_scene *scene,
                                        const svdag_mesh_voxelize_options *options,
                                        svdag_mesh_estimate *out_estimate);
 
-/* Bytes per voxel attribute for these options: 0, 3 or 6. */
+/* Bytes per voxel attribute for these options: 0, 3 or 6 (NULL: the
+ * defaults, 3). 0 as well for options whose struct_size is refused. */
 uint32_t svdag_mesh_attribute_size(const svdag_mesh_voxelize_options *options);
 
 /* Parts for a mode, their names ("" when the source has none) and depths. */
@@ -185,7 +212,8 @@ svdag_result svdag_mesh_voxelize(const svdag_mesh_scene *scene,
  * (svdag.source, svdag.voxel_size, svdag.transform, svdag.color_space,
  * mesh.*) are set here; the rest of builder_options (counters, attribute
  * mode, threads, allocator, progress) is taken from base, which may be
- * NULL. source_name goes to svdag.source (NULL: none). The caller writes
+ * NULL (the defaults) and is sized as svdag.h's options structs are (a
+ * base without struct_size fails with SVDAG_ERR_INVALID_ARGUMENT). source_name goes to svdag.source (NULL: none). The caller writes
  * and destroys the builder. */
 svdag_result svdag_mesh_build(const svdag_mesh_scene *scene,
                               const svdag_mesh_voxelize_options *options,
@@ -244,6 +272,16 @@ typedef struct svdag_mesh_surface {
 svdag_result svdag_mesh_surface_at(const svdag_mesh_scene *scene, uint32_t mesh, uint32_t triangle,
                                    float b1, float b2, float footprint,
                                    svdag_mesh_surface *out_surface);
+
+/* The 32-bit enum promise, checked wherever the header is compiled. */
+#if defined(__cplusplus)
+#define SVDAG_MESH_STATIC_ASSERT_(c, m) static_assert(c, m)
+#else
+#define SVDAG_MESH_STATIC_ASSERT_(c, m) _Static_assert(c, m)
+#endif
+SVDAG_MESH_STATIC_ASSERT_(sizeof(svdag_mesh_parts) == 4, "svdag enums are 32 bits");
+SVDAG_MESH_STATIC_ASSERT_(sizeof(svdag_mesh_color_query) == 4, "svdag enums are 32 bits");
+#undef SVDAG_MESH_STATIC_ASSERT_
 
 #ifdef __cplusplus
 }

@@ -85,6 +85,20 @@ static svdag_result check_estimate(const svdag_mesh_scene &scene,
         bytes_text(double(limit)).c_str());
 }
 
+// The caller's options in this library's layout, by svdag.h's rule
+// ("Growable structs"): NULL gives every default.
+template <class Options>
+static svdag_result options_in(const Options *user, Options &out, const char *type,
+                               svdag_error *error) {
+    // The options of 1.0 are the whole structs of this header.
+    svdag_result r = svdag_options_copy_in(user, sizeof out, sizeof out, &out);
+    if (r == SVDAG_ERR_INVALID_ARGUMENT)
+        return fail(error, r, "%s.struct_size is %u, not set (%s_init)", type,
+                    unsigned(user->struct_size), type);
+    if (r) return fail(error, r, "%s of a later version sets options this library lacks", type);
+    return SVDAG_OK;
+}
+
 static std::string lower_extension(const char *path) {
     const char *dot = std::strrchr(path, '.');
     const char *slash = std::strrchr(path, '/');
@@ -98,8 +112,9 @@ extern "C" svdag_result svdag_mesh_load(const char *path, const svdag_mesh_load_
                                         svdag_mesh_scene **out_scene, svdag_error *out_error) {
     if (!path || !out_scene) return fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out_scene = nullptr;
-    svdag_mesh_load_options defaults{};
-    const svdag_mesh_load_options &o = options ? *options : defaults;
+    svdag_mesh_load_options o;
+    svdag_result valid = options_in(options, o, "svdag_mesh_load_options", out_error);
+    if (valid) return valid;
     // Assimp reports a missing file as a parse failure; say what it is.
     FILE *f = std::fopen(path, "rb");
     if (!f) return fail(out_error, SVDAG_ERR_IO, "%s: cannot open: %s", path, std::strerror(errno));
@@ -160,8 +175,9 @@ extern "C" const char *svdag_mesh_warning(const svdag_mesh_scene *scene, uint32_
 }
 
 extern "C" uint32_t svdag_mesh_attribute_size(const svdag_mesh_voxelize_options *options) {
-    if (!options || options->geometry_only) return 0;
-    return options->normals ? 6 : 3;
+    svdag_mesh_voxelize_options o;
+    if (options_in(options, o, "svdag_mesh_voxelize_options", nullptr) || o.geometry_only) return 0;
+    return o.normals ? 6 : 3;
 }
 
 extern "C" uint32_t svdag_mesh_part_count(const svdag_mesh_scene *scene, svdag_mesh_parts mode) {
@@ -192,10 +208,11 @@ extern "C" svdag_result svdag_mesh_voxelize(const svdag_mesh_scene *scene,
                                             svdag_mesh_voxel_sink sink, void *sink_user,
                                             svdag_mesh_stats *out_stats, svdag_error *out_error) {
     if (!scene || !sink) return fail(out_error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
-    svdag_mesh_voxelize_options defaults{};
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
+    svdag_mesh_voxelize_options o;
+    svdag_result valid = options_in(options, o, "svdag_mesh_voxelize_options", out_error);
+    if (valid) return valid;
     try {
-        const svdag_mesh_voxelize_options &o = options ? *options : defaults;
         svdag_result r = check_estimate(*scene, o, out_error);
         if (r) return r;
         return voxelize_scene(*scene, o, sink, sink_user, out_stats, out_error);
@@ -210,9 +227,11 @@ extern "C" svdag_result svdag_mesh_estimate_build(const svdag_mesh_scene *scene,
                                                   const svdag_mesh_voxelize_options *options,
                                                   svdag_mesh_estimate *out_estimate) {
     if (!scene || !out_estimate) return SVDAG_ERR_INVALID_ARGUMENT;
-    svdag_mesh_voxelize_options defaults{};
+    svdag_mesh_voxelize_options o;
+    svdag_result valid = options_in(options, o, "svdag_mesh_voxelize_options", nullptr);
+    if (valid) return valid;
     try {
-        WorkEstimate w = estimate_work(*scene, options ? *options : defaults);
+        WorkEstimate w = estimate_work(*scene, o);
         out_estimate->voxel_count = saturate(w.voxels);
         out_estimate->memory_bytes = saturate(w.bytes);
         return SVDAG_OK;
@@ -254,16 +273,18 @@ static svdag_result build_into_builder(const svdag_mesh_scene *scene,
                                        const svdag_builder_options *base, const char *source_name,
                                        svdag_builder **out_builder, svdag_mesh_stats *out_stats,
                                        svdag_error *out_error) {
-    svdag_mesh_voxelize_options o{};
-    if (options) o = *options;
+    svdag_mesh_voxelize_options o;
+    svdag_result valid = options_in(options, o, "svdag_mesh_voxelize_options", out_error);
+    if (valid) return valid;
     if (!o.depth) o.depth = 10;
     svdag_result estimate = check_estimate(*scene, o, out_error);
     if (estimate) return estimate;
-    // The caller's options as this header lays them out (a zeroed base
-    // without struct_size means the defaults, as this API documents).
-    svdag_builder_options bo{};
-    if (base) bo = *base;
-    bo.struct_size = sizeof bo;
+    // The caller's builder options by libsvdag's rule, read only as far as
+    // the caller's struct_size (a plain copy of *base would read past an
+    // older caller's struct). Their 1.0 size is the whole struct of svdag.h.
+    svdag_builder_options bo;
+    valid = options_in(base, bo, "svdag_builder_options", out_error);
+    if (valid) return valid;
     bo.depth = o.depth;
     uint32_t attribute_size = svdag_mesh_attribute_size(&o);
     if (attribute_size == 0) {

@@ -16,8 +16,15 @@
  *     NanoVDB version or grid type), SVDAG_ERR_LIMIT_EXCEEDED (above 2^21
  *     voxels per axis, or above max_memory), SVDAG_ERR_OUT_OF_MEMORY, and
  *     libsvdag's own codes when it fails (error->rule then names the rule);
- *   - options structs are valid when zero-initialised (zero means "default");
- *     a NULL options pointer means all defaults;
+ *   - options structs are growable, as svdag.h's ("Growable structs"):
+ *     struct_size first, the caller's sizeof, set by the struct's *_init
+ *     function with every other field at its default (zero; "0 = ..."
+ *     below says what zero means). A struct_size of 0 (a struct zeroed but
+ *     not sized) or below the first published size fails with
+ *     SVDAG_ERR_INVALID_ARGUMENT; a larger one (a newer caller's) is
+ *     accepted when its unknown trailing bytes are zero, else
+ *     SVDAG_ERR_UNSUPPORTED_FEATURE. A NULL options pointer means all
+ *     defaults. Enumerations are 32 bits wide (a FORCE32 member);
  *   - objects are released with *_destroy, which accepts NULL;
  *   - no C++ exception leaves any function; the functions are reentrant;
  *     OpenVDB is initialised on first use (thread-safe, idempotent).
@@ -62,6 +69,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "svdag.h"
 
@@ -99,7 +107,7 @@ typedef enum svdag_vdb_grid_class {
                                           NanoVDB point classes */
     SVDAG_VDB_CLASS_INDEX = 6,  /* NanoVDB index grids (values are offsets
                                           into an external array) */
-    SVDAG_VDB_CLASS_FORCE_32_BIT_ = 0x7fffffff
+    SVDAG_VDB_CLASS_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_vdb_grid_class;
 
 typedef struct svdag_vdb_grid_info {
@@ -155,7 +163,7 @@ typedef enum svdag_vdb_dropped_kind {
                                          some of its channels                   */
     SVDAG_VDB_DROPPED_POINTS = 3,    /* point positions inside their voxels     */
     SVDAG_VDB_DROPPED_PARTS = 4,     /* svdag parts merged into one grid        */
-    SVDAG_VDB_DROPPED_FORCE_32_BIT_ = 0x7fffffff
+    SVDAG_VDB_DROPPED_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_vdb_dropped_kind;
 
 typedef struct svdag_vdb_dropped {
@@ -190,7 +198,7 @@ typedef enum svdag_vdb_voxel_mode {
     /* Scalar grids: active voxels whose value is above the threshold (the
      * default for fog volumes; any float/double grid). */
     SVDAG_VDB_VOXELS_THRESHOLD = 3,
-    SVDAG_VDB_VOXELS_FORCE_32_BIT_ = 0x7fffffff
+    SVDAG_VDB_VOXELS_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_vdb_voxel_mode;
 
 typedef enum svdag_vdb_attribute {
@@ -206,17 +214,18 @@ typedef enum svdag_vdb_attribute {
     /* The float value of the scalar grid, or of the geometry grid itself
      * when none is chosen. */
     SVDAG_VDB_ATTRIBUTE_SCALAR = 3,
-    SVDAG_VDB_ATTRIBUTE_FORCE_32_BIT_ = 0x7fffffff
+    SVDAG_VDB_ATTRIBUTE_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_vdb_attribute;
 
 typedef enum svdag_vdb_color_format {
     SVDAG_VDB_COLOR_SRGB8 = 0,      /* RGB u8, sRGB-encoded (semantic COLOR_SRGB);
                                         linear input clamped to [0,1]        */
     SVDAG_VDB_COLOR_LINEAR_F32 = 1, /* RGB f32 as stored (COLOR_LINEAR)       */
-    SVDAG_VDB_COLOR_FORCE_32_BIT_ = 0x7fffffff
+    SVDAG_VDB_COLOR_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_vdb_color_format;
 
 typedef struct svdag_vdb_to_svdag_options {
+    uint32_t struct_size; /* sizeof(svdag_vdb_to_svdag_options) */
     /* The geometry grid. Zeroed (NULL name, index 0, grid_by_index 0): the
      * file's own choice, the geometry grid a file written by
      * svdag_vdb_from_svdag_file names, else the first grid. */
@@ -241,8 +250,13 @@ typedef struct svdag_vdb_to_svdag_options {
     uint32_t depth;                      /* 0 = the smallest (>= 2) that fits     */
     svdag_counter_mode counters;         /* 0 = per node (NONE drops attributes)  */
     svdag_attribute_mode attribute_mode; /* 0 = per voxel, 1 = LOD            */
-    svdag_write_options write;           /* codec NONE (default) or ZSTD          */
-    uint32_t thread_count;               /* builder threads; 0 = 1                */
+    /* How the .svdag file is written (codec NONE by default, or ZSTD; the
+     * colour codec), sized by svdag.h's rule; NULL: libsvdag's defaults. A
+     * pointer and not an embedded struct: svdag_write_options grows with
+     * libsvdag, and embedded it would move every field after it, so this
+     * struct could not keep its layout across libsvdag versions. */
+    const svdag_write_options *write;
+    uint32_t thread_count; /* builder threads; 0 = 1                */
     /* Bound on the voxels expanded for the builder, in bytes at about 24 per
      * voxel plus its attribute: a grid whose active voxels (tiles expanded)
      * need more is refused with SVDAG_ERR_LIMIT_EXCEEDED before any voxel
@@ -255,6 +269,12 @@ typedef struct svdag_vdb_to_svdag_options {
     svdag_vdb_report_fn report; /* NULL: dropped items are only counted   */
     void *report_user;
 } svdag_vdb_to_svdag_options;
+
+/* Inline, so that struct_size is the size of the caller's header. */
+static inline void svdag_vdb_to_svdag_options_init(svdag_vdb_to_svdag_options *options) {
+    memset(options, 0, sizeof *options);
+    options->struct_size = (uint32_t)sizeof *options;
+}
 
 /* What a conversion did (may be NULL). */
 typedef struct svdag_vdb_convert_stats {
@@ -299,7 +319,7 @@ SVDAG_VDB_API svdag_result svdag_vdb_nanovdb_to_svdag(const char *in_path, const
 typedef enum svdag_vdb_topology_grid {
     SVDAG_VDB_TOPOLOGY_BOOL = 0, /* BoolGrid, value true (pyopenvdb reads it) */
     SVDAG_VDB_TOPOLOGY_MASK = 1, /* MaskGrid (smaller; not in pyopenvdb 10)  */
-    SVDAG_VDB_TOPOLOGY_FORCE_32_BIT_ = 0x7fffffff
+    SVDAG_VDB_TOPOLOGY_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_vdb_topology_grid;
 
 typedef enum svdag_vdb_compression {
@@ -307,10 +327,11 @@ typedef enum svdag_vdb_compression {
     SVDAG_VDB_COMPRESSION_NONE = 1,
     SVDAG_VDB_COMPRESSION_ZIP = 2,
     SVDAG_VDB_COMPRESSION_BLOSC = 3,
-    SVDAG_VDB_COMPRESSION_FORCE_32_BIT_ = 0x7fffffff
+    SVDAG_VDB_COMPRESSION_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_vdb_compression;
 
 typedef struct svdag_vdb_from_svdag_options {
+    uint32_t struct_size;  /* sizeof(svdag_vdb_from_svdag_options) */
     const char *grid_name; /* NULL: svdag.grid_name, else "voxels"  */
     svdag_vdb_topology_grid topology;
     /* Attribute grids, written unless no_attributes: colors as a Vec3SGrid
@@ -338,6 +359,12 @@ typedef struct svdag_vdb_from_svdag_options {
     void *report_user;
 } svdag_vdb_from_svdag_options;
 
+/* Inline, so that struct_size is the size of the caller's header. */
+static inline void svdag_vdb_from_svdag_options_init(svdag_vdb_from_svdag_options *options) {
+    memset(options, 0, sizeof *options);
+    options->struct_size = (uint32_t)sizeof *options;
+}
+
 /* .svdag -> .vdb, written atomically (temporary file, then rename). All
  * parts go into the one grid (they share the origin and transform; a file
  * of several parts reports them merged). Subtrees that are full become
@@ -359,6 +386,21 @@ SVDAG_VDB_API svdag_result svdag_vdb_from_reader(const svdag_reader *reader, con
                                                  const svdag_vdb_from_svdag_options *options,
                                                  svdag_vdb_convert_stats *out_stats,
                                                  svdag_error *out_error);
+
+/* The 32-bit enum promise, checked wherever the header is compiled. */
+#if defined(__cplusplus)
+#define SVDAG_VDB_STATIC_ASSERT_(c, m) static_assert(c, m)
+#else
+#define SVDAG_VDB_STATIC_ASSERT_(c, m) _Static_assert(c, m)
+#endif
+SVDAG_VDB_STATIC_ASSERT_(sizeof(svdag_vdb_grid_class) == 4, "svdag enums are 32 bits");
+SVDAG_VDB_STATIC_ASSERT_(sizeof(svdag_vdb_dropped_kind) == 4, "svdag enums are 32 bits");
+SVDAG_VDB_STATIC_ASSERT_(sizeof(svdag_vdb_voxel_mode) == 4, "svdag enums are 32 bits");
+SVDAG_VDB_STATIC_ASSERT_(sizeof(svdag_vdb_attribute) == 4, "svdag enums are 32 bits");
+SVDAG_VDB_STATIC_ASSERT_(sizeof(svdag_vdb_color_format) == 4, "svdag enums are 32 bits");
+SVDAG_VDB_STATIC_ASSERT_(sizeof(svdag_vdb_topology_grid) == 4, "svdag enums are 32 bits");
+SVDAG_VDB_STATIC_ASSERT_(sizeof(svdag_vdb_compression) == 4, "svdag enums are 32 bits");
+#undef SVDAG_VDB_STATIC_ASSERT_
 
 #ifdef __cplusplus
 }

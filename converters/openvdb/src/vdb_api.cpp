@@ -272,6 +272,20 @@ void forward_progress(void *user, const char *stage, uint64_t done, uint64_t tot
 
 using namespace svdag_vdb;
 
+// The caller's options struct in this library's layout, by svdag.h's rule
+// ("Growable structs"; the options of 1.0 are the whole structs of
+// svdag_openvdb.h): NULL gives every default; a refused size throws.
+template <class Options> static Options options_in(const Options *user, const char *type) {
+    Options out;
+    const svdag_result r = svdag_options_copy_in(user, sizeof out, sizeof out, &out);
+    if (r == SVDAG_ERR_INVALID_ARGUMENT)
+        fail(r, std::string(type) + ".struct_size is " + std::to_string(user->struct_size) +
+                    ", not set (" + type + "_init)");
+    if (r != SVDAG_OK)
+        fail(r, std::string(type) + " of a later version sets options this library lacks");
+    return out;
+}
+
 extern "C" {
 
 SVDAG_VDB_API int svdag_vdb_nanovdb_codec_supported(const char *name) {
@@ -330,11 +344,6 @@ SVDAG_VDB_API const svdag_vdb_grid_info *svdag_vdb_grid_list_get(const svdag_vdb
 
 SVDAG_VDB_API void svdag_vdb_grid_list_destroy(svdag_vdb_grid_list *list) { delete list; }
 
-static const svdag_vdb_to_svdag_options &to_svdag_defaults(const svdag_vdb_to_svdag_options *o) {
-    static const svdag_vdb_to_svdag_options zero{};
-    return o ? *o : zero;
-}
-
 static void check_to_svdag(const char *in_path, const char *out_path,
                            const svdag_vdb_to_svdag_options &o) {
     if (!in_path || !out_path)
@@ -364,7 +373,7 @@ SVDAG_VDB_API svdag_result svdag_vdb_to_svdag(const char *in_path, const char *o
                                               svdag_error *out_error) {
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     return guarded(out_error, "converting to svdag", [&] {
-        const svdag_vdb_to_svdag_options &o = to_svdag_defaults(options);
+        const svdag_vdb_to_svdag_options o = options_in(options, "svdag_vdb_to_svdag_options");
         check_to_svdag(in_path, out_path, o);
         if (sniff_file(in_path) == FileKind::OpenVDB)
             openvdb_to_svdag(in_path, out_path, o, out_stats);
@@ -379,17 +388,12 @@ SVDAG_VDB_API svdag_result svdag_vdb_nanovdb_to_svdag(const char *in_path, const
                                                       svdag_error *out_error) {
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     return guarded(out_error, "converting to svdag", [&] {
-        const svdag_vdb_to_svdag_options &o = to_svdag_defaults(options);
+        const svdag_vdb_to_svdag_options o = options_in(options, "svdag_vdb_to_svdag_options");
         check_to_svdag(in_path, out_path, o);
         if (sniff_file(in_path) != FileKind::NanoVDB)
             fail(SVDAG_ERR_MALFORMED, std::string(in_path) + ": not a NanoVDB file");
         nanovdb_to_svdag(in_path, out_path, o, out_stats);
     });
-}
-
-static const svdag_vdb_from_svdag_options &to_vdb_defaults(const svdag_vdb_from_svdag_options *o) {
-    static const svdag_vdb_from_svdag_options zero{};
-    return o ? *o : zero;
 }
 
 static void check_to_vdb(const char *out_path, const svdag_vdb_from_svdag_options &o) {
@@ -407,7 +411,7 @@ SVDAG_VDB_API svdag_result svdag_vdb_from_svdag_file(const char *in_path, const 
                                                      svdag_error *out_error) {
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     return guarded(out_error, "converting to OpenVDB", [&] {
-        const svdag_vdb_from_svdag_options &o = to_vdb_defaults(options);
+        const svdag_vdb_from_svdag_options o = options_in(options, "svdag_vdb_from_svdag_options");
         if (!in_path) fail(SVDAG_ERR_INVALID_ARGUMENT, "an input path is required");
         check_to_vdb(out_path, o);
         const double start = now_seconds();
@@ -440,7 +444,7 @@ SVDAG_VDB_API svdag_result svdag_vdb_from_reader(const svdag_reader *reader, con
                                                  svdag_error *out_error) {
     if (out_stats) std::memset(out_stats, 0, sizeof *out_stats);
     return guarded(out_error, "converting to OpenVDB", [&] {
-        const svdag_vdb_from_svdag_options &o = to_vdb_defaults(options);
+        const svdag_vdb_from_svdag_options o = options_in(options, "svdag_vdb_from_svdag_options");
         if (!reader) fail(SVDAG_ERR_INVALID_ARGUMENT, "a reader is required");
         if (!svdag_reader_is_complete(reader))
             fail(SVDAG_ERR_INVALID_ARGUMENT, "the reader has not received the whole file");

@@ -143,11 +143,9 @@ void VoxelSink::write(const char *out_path, const SourceDescription &source,
 
     svdag_error error;
     std::memset(&error, 0, sizeof error);
-    // The converter's options are valid when zeroed: its write options get
-    // their struct_size here.
-    svdag_write_options write = options_.write;
-    write.struct_size = sizeof write;
-    r = svdag_builder_write_file(builder_, &write, out_path, &error);
+    // The caller's write options (NULL: the defaults) are checked by
+    // libsvdag, by the same rule as the converter's own.
+    r = svdag_builder_write_file(builder_, options_.write, out_path, &error);
     if (r != SVDAG_OK) fail_svdag(r, &error, out_path);
     if (stats) {
         svdag_build_stats b{};

@@ -40,13 +40,23 @@
  *     attribute index of the same file built with SVDAG_ATTRIBUTES_LOD.
  *   - The same inputs, options and seed give the same bytes for any thread
  *     count (time-limited bakes: for the same number of passes).
- *   - Options structs are valid when zeroed.
+ *   - Options structs are growable, as svdag.h's ("Growable structs"):
+ *     struct_size first, the caller's sizeof, set by the struct's *_init
+ *     function with every other field at its default (zero; "0 = ..."
+ *     below says what zero means). A struct_size of 0 (a struct zeroed but
+ *     not sized) or below the first published size fails with
+ *     SVDAG_ERR_INVALID_ARGUMENT; a larger one (a newer caller's) is
+ *     accepted when its unknown trailing bytes are zero, else
+ *     SVDAG_ERR_UNSUPPORTED_FEATURE. An options pointer may be NULL
+ *     wherever one is taken: every default.
+ *   - Enumerations are 32 bits wide (a FORCE32 member, never valid).
  */
 #ifndef SVDAG_SG_PIPELINE_H
 #define SVDAG_SG_PIPELINE_H
 
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "svdag.h"
 #include "svdag_mesh.h"
@@ -91,10 +101,17 @@ float svdag_sg_half_to_float(uint16_t half);
 typedef struct svdag_sg_env svdag_sg_env;
 
 typedef struct svdag_sg_env_options {
+    uint32_t struct_size;   /* sizeof(svdag_sg_env_options) */
     float rotation_degrees; /* turns the map about +y */
     float intensity;        /* radiance scale; 0 = 1 */
     uint64_t max_texels;    /* refuse larger maps; 0 = 2^28 */
 } svdag_sg_env_options;
+
+/* Inline, so that struct_size is the size of the caller's header. */
+static inline void svdag_sg_env_options_init(svdag_sg_env_options *options) {
+    memset(options, 0, sizeof *options);
+    options->struct_size = (uint32_t)sizeof *options;
+}
 
 /* Loads an equirectangular (2:1) map: Radiance .hdr (stb_image) or
  * OpenEXR .exr (scanline or tiled, any compression; level 0 of a mip-mapped
@@ -133,8 +150,9 @@ void svdag_sg_env_preconvolved(const svdag_sg_env *env, const float direction[3]
 typedef struct svdag_sg_light_field svdag_sg_light_field;
 
 typedef struct svdag_sg_bake_options {
-    uint32_t depth;      /* voxel grid 2^depth per axis, 2..12; 0 = 7 */
-    uint32_t directions; /* octahedral map side R, 2..64; 0 = 16 */
+    uint32_t struct_size; /* sizeof(svdag_sg_bake_options) */
+    uint32_t depth;       /* voxel grid 2^depth per axis, 2..12; 0 = 7 */
+    uint32_t directions;  /* octahedral map side R, 2..64; 0 = 16 */
     /* Per pass: specular paths per direction texel and diffuse
      * (irradiance) paths per voxel; 0 = 4 and 64. */
     uint32_t samples;
@@ -162,6 +180,12 @@ typedef struct svdag_sg_bake_options {
     void (*progress)(void *user, const char *stage, uint64_t done, uint64_t total);
     void *progress_user;
 } svdag_sg_bake_options;
+
+/* Inline, so that struct_size is the size of the caller's header. */
+static inline void svdag_sg_bake_options_init(svdag_sg_bake_options *options) {
+    memset(options, 0, sizeof *options);
+    options->struct_size = (uint32_t)sizeof *options;
+}
 
 typedef struct svdag_sg_bake_stats {
     uint64_t voxel_count;
@@ -233,7 +257,8 @@ svdag_result svdag_sg_light_field_read(const char *path, svdag_sg_light_field **
 typedef enum svdag_sg_basis {
     SVDAG_SG_BASIS_FREE = 0,  /* free axis, sharpness, RGB amplitude per lobe */
     SVDAG_SG_BASIS_FIXED = 1, /* shared axes and sharpness, RGB amplitudes (baseline) */
-    SVDAG_SG_BASIS_SH = 2     /* real spherical harmonics (baseline) */
+    SVDAG_SG_BASIS_SH = 2,    /* real spherical harmonics (baseline) */
+    SVDAG_SG_BASIS_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_sg_basis;
 
 typedef enum svdag_sg_ordering {
@@ -242,15 +267,18 @@ typedef enum svdag_sg_ordering {
     SVDAG_SG_ORDER_CONSISTENT = 0,
     /* Each voxel on its own from a greedy start, lobes sorted by energy:
      * the reference that filterability is measured against. */
-    SVDAG_SG_ORDER_INDEPENDENT = 1
+    SVDAG_SG_ORDER_INDEPENDENT = 1,
+    SVDAG_SG_ORDER_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_sg_ordering;
 
 typedef enum svdag_sg_layout {
     SVDAG_SG_LAYOUT_LEAF = 0, /* one element per voxel, Morton order */
-    SVDAG_SG_LAYOUT_LOD = 1   /* one per octree node, depth-first pre-order */
+    SVDAG_SG_LAYOUT_LOD = 1,  /* one per octree node, depth-first pre-order */
+    SVDAG_SG_LAYOUT_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_sg_layout;
 
 typedef struct svdag_sg_fit_options {
+    uint32_t struct_size; /* sizeof(svdag_sg_fit_options) */
     svdag_sg_basis basis;
     /* FREE: 1..16 lobes (0 = 8); FIXED: 1..64 (0 = 16); SH: the degree,
      * 1..3 ((degree + 1)^2 coefficients; 0 = 2). */
@@ -273,6 +301,12 @@ typedef struct svdag_sg_fit_options {
     void (*progress)(void *user, const char *stage, uint64_t done, uint64_t total);
     void *progress_user;
 } svdag_sg_fit_options;
+
+/* Inline, so that struct_size is the size of the caller's header. */
+static inline void svdag_sg_fit_options_init(svdag_sg_fit_options *options) {
+    memset(options, 0, sizeof *options);
+    options->struct_size = (uint32_t)sizeof *options;
+}
 
 typedef struct svdag_sg_fit_stats {
     uint64_t element_count;
@@ -297,8 +331,9 @@ svdag_result svdag_sg_fit(const svdag_sg_light_field *light_field,
 void svdag_sg_stream_destroy(svdag_sg_stream *stream);
 
 typedef enum svdag_sg_semantic {
-    SVDAG_SG_SEMANTIC_RADIANCE = 0,  /* `sg`: exitant radiance, RGB */
-    SVDAG_SG_SEMANTIC_VISIBILITY = 1 /* `sg-visibility`: environment visibility, mono */
+    SVDAG_SG_SEMANTIC_RADIANCE = 0,   /* `sg`: exitant radiance, RGB */
+    SVDAG_SG_SEMANTIC_VISIBILITY = 1, /* `sg-visibility`: environment visibility, mono */
+    SVDAG_SG_SEMANTIC_FORCE32 = SVDAG_ENUM_FORCE32
 } svdag_sg_semantic;
 
 typedef struct svdag_sg_stream_info {
@@ -379,11 +414,18 @@ svdag_result svdag_sg_stream_filterability(const svdag_sg_stream *stream,
 typedef struct svdag_sg_file svdag_sg_file;
 
 typedef struct svdag_sg_write_options {
+    uint32_t struct_size;    /* sizeof(svdag_sg_write_options) */
     int zstd_level;          /* 0 = 19 */
     uint32_t chunk_elements; /* elements per chunk; 0 = 4096 */
     int no_shuffle;          /* non-zero: zstd over the bytes as stored, no byte planes */
     int raw;                 /* non-zero: chunks stored uncompressed */
 } svdag_sg_write_options;
+
+/* Inline, so that struct_size is the size of the caller's header. */
+static inline void svdag_sg_write_options_init(svdag_sg_write_options *options) {
+    memset(options, 0, sizeof *options);
+    options->struct_size = (uint32_t)sizeof *options;
+}
 
 /* Writes the streams (1..8, all with the same element count and layout)
  * and the placement of the voxels, atomically. `source` (may be NULL) is a
@@ -463,6 +505,18 @@ void svdag_sg_image_compare(const float *reference, const float *test, uint32_t 
                             uint32_t height, float exposure, svdag_sg_image_stats *out_stats);
 /* Display value of a linear channel: sRGB encoding of min(1, c * exposure). */
 float svdag_sg_tonemap(float linear, float exposure);
+
+/* The 32-bit enum promise, checked wherever the header is compiled. */
+#if defined(__cplusplus)
+#define SVDAG_SG_STATIC_ASSERT_(c, m) static_assert(c, m)
+#else
+#define SVDAG_SG_STATIC_ASSERT_(c, m) _Static_assert(c, m)
+#endif
+SVDAG_SG_STATIC_ASSERT_(sizeof(svdag_sg_basis) == 4, "svdag enums are 32 bits");
+SVDAG_SG_STATIC_ASSERT_(sizeof(svdag_sg_ordering) == 4, "svdag enums are 32 bits");
+SVDAG_SG_STATIC_ASSERT_(sizeof(svdag_sg_layout) == 4, "svdag enums are 32 bits");
+SVDAG_SG_STATIC_ASSERT_(sizeof(svdag_sg_semantic) == 4, "svdag enums are 32 bits");
+#undef SVDAG_SG_STATIC_ASSERT_
 
 #ifdef __cplusplus
 }

@@ -24,8 +24,9 @@ extern "C" svdag_result svdag_sg_env_load(const char *path, const svdag_sg_env_o
                                           svdag_sg_env **out, svdag_error *error) {
     if (!path || !out) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out = nullptr;
-    svdag_sg_env_options o{};
-    if (options) o = *options;
+    svdag_sg_env_options o;
+    svdag_result valid = options_in(options, o, "svdag_sg_env_options", error);
+    if (valid) return valid;
     std::unique_ptr<svdag_sg_env> env(new (std::nothrow) svdag_sg_env);
     if (!env) return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory");
     try {
@@ -45,8 +46,9 @@ extern "C" svdag_result svdag_sg_env_create(uint32_t width, uint32_t height, con
     *out = nullptr;
     if (width != 2 * height || height == 0)
         return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%u x %u is not a 2:1 map", width, height);
-    svdag_sg_env_options o{};
-    if (options) o = *options;
+    svdag_sg_env_options o;
+    svdag_result valid = options_in(options, o, "svdag_sg_env_options", error);
+    if (valid) return valid;
     std::unique_ptr<svdag_sg_env> env(new (std::nothrow) svdag_sg_env);
     if (!env) return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory");
     try {
@@ -104,10 +106,11 @@ extern "C" svdag_result svdag_sg_tracer_create(const svdag_mesh_scene *scene,
                                                svdag_error *error) {
     if (!scene || !env || !out) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out = nullptr;
-    svdag_sg_bake_options o{};
-    if (options) o = *options;
+    svdag_sg_bake_options o;
+    svdag_result r = options_in(options, o, "svdag_sg_bake_options", error);
+    if (r) return r;
     if (!o.bounces) o.bounces = 1;
-    svdag_result r = check_materials(scene, o, error);
+    r = check_materials(scene, o, error);
     if (r) return r;
     std::unique_ptr<svdag_sg_tracer> t(new (std::nothrow) svdag_sg_tracer);
     if (!t) return fail(error, SVDAG_ERR_OUT_OF_MEMORY, "out of memory");

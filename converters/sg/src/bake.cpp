@@ -103,8 +103,9 @@ extern "C" svdag_result svdag_sg_bake(const svdag_mesh_scene *scene, const svdag
                                       svdag_error *error) {
     if (!scene || !env || !out) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out = nullptr;
-    svdag_sg_bake_options o{};
-    if (options) o = *options;
+    svdag_sg_bake_options o;
+    svdag_result valid = options_in(options, o, "svdag_sg_bake_options", error);
+    if (valid) return valid;
     if (!o.depth) o.depth = 7;
     if (!o.directions) o.directions = 16;
     if (!o.samples) o.samples = 4;
@@ -131,7 +132,8 @@ extern "C" svdag_result svdag_sg_bake(const svdag_mesh_scene *scene, const svdag
         lf.reset(new svdag_sg_light_field);
         // 1. The voxels, exactly as svdag_mesh_build sets them.
         progress("voxelize", 0, 1);
-        svdag_mesh_voxelize_options vo{};
+        svdag_mesh_voxelize_options vo;
+        svdag_mesh_voxelize_options_init(&vo);
         vo.depth = o.depth;
         vo.parts = SVDAG_MESH_PARTS_NONE;
         vo.geometry_only = 1;

@@ -21,6 +21,20 @@ svdag_result fail(svdag_error *error, svdag_result result, const char *format, .
 #endif
     ;
 
+// The caller's options struct in this library's layout, by svdag.h's rule
+// ("Growable structs"; the options of 1.0 are the whole structs of
+// svdag_sg_pipeline.h): NULL gives every default, a refused size an error
+// naming the struct (type).
+template <class Options>
+svdag_result options_in(const Options *user, Options &out, const char *type, svdag_error *error) {
+    svdag_result r = svdag_options_copy_in(user, sizeof out, sizeof out, &out);
+    if (r == SVDAG_ERR_INVALID_ARGUMENT)
+        return fail(error, r, "%s.struct_size is %u, not set (%s_init)", type,
+                    unsigned(user->struct_size), type);
+    if (r) return fail(error, r, "%s of a later version sets options this library lacks", type);
+    return SVDAG_OK;
+}
+
 struct Vec3 {
     float x = 0, y = 0, z = 0;
     Vec3() = default;

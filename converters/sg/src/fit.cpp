@@ -444,8 +444,9 @@ extern "C" svdag_result svdag_sg_fit(const svdag_sg_light_field *lf,
     if (!lf || !out_stream) return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "NULL argument");
     *out_stream = nullptr;
     if (out_visibility) *out_visibility = nullptr;
-    svdag_sg_fit_options o{};
-    if (options) o = *options;
+    svdag_sg_fit_options o;
+    svdag_result valid = options_in(options, o, "svdag_sg_fit_options", error);
+    if (valid) return valid;
     uint32_t count = o.lobe_count;
     switch (o.basis) {
     case SVDAG_SG_BASIS_FREE:

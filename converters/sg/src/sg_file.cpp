@@ -63,8 +63,9 @@ extern "C" svdag_result svdag_sg_file_write(const char *path, const svdag_sg_str
     if (count < 1 || count > kMaxStreams)
         return fail(error, SVDAG_ERR_INVALID_ARGUMENT, "%u streams: a side file holds 1..%u", count,
                     kMaxStreams);
-    svdag_sg_write_options o{};
-    if (options) o = *options;
+    svdag_sg_write_options o;
+    svdag_result valid = options_in(options, o, "svdag_sg_write_options", error);
+    if (valid) return valid;
     const int level = o.zstd_level ? o.zstd_level : 19;
     const uint32_t chunk_elements = o.chunk_elements ? o.chunk_elements : 4096;
     const uint32_t codec = o.raw ? kCodecRaw : (o.no_shuffle ? kCodecZstd : kCodecZstdPlanes);
