@@ -46,35 +46,43 @@ function(svdag_part_missing part what packages option)
     "(scripts/packages.txt), or configure with -D${option}=OFF to leave it out")
 endfunction()
 
+# svdag_part_found(<result> <part> <Debian packages> <option>
+#                  <found variable> <name> [<found variable> <name>...]):
+# sets <result> TRUE in the caller when every found variable is true, else
+# FALSE, after one svdag_part_missing line naming all that is missing.
+function(svdag_part_found result part packages option)
+  set(missing "")
+  set(pairs ${ARGN})
+  while(pairs)
+    list(POP_FRONT pairs found name)
+    if(NOT ${found})
+      list(APPEND missing "${name}")
+    endif()
+  endwhile()
+  if(missing)
+    list(JOIN missing ", " missing)
+    svdag_part_missing("${part}" "${missing}" "${packages}" ${option})
+    set(${result} FALSE PARENT_SCOPE)
+  else()
+    set(${result} TRUE PARENT_SCOPE)
+  endif()
+endfunction()
+
 # --- mesh importer (converters/mesh) and light fields (converters/sg) ------
 set(SVDAG_WITH_MESH FALSE)
 set(SVDAG_WITH_SG FALSE)
 if(SVDAG_BUILD_MESH)
   find_package(assimp CONFIG QUIET)
   find_package(embree 3 CONFIG QUIET)
-  set(missing "")
-  if(NOT assimp_FOUND)
-    list(APPEND missing Assimp)
-  endif()
-  if(NOT embree_FOUND)
-    list(APPEND missing "Embree 3")
-  endif()
-  if(NOT SVDAG_STB_INCLUDE_DIR)
-    list(APPEND missing stb_image)
-  endif()
-  if(missing)
-    list(JOIN missing ", " missing)
-    svdag_part_missing("the mesh importer (svdag voxelize, bake-sg, fit-sg, render-sg; their tests)"
-      "${missing}" "${SVDAG_PART_PACKAGES_MESH}" SVDAG_BUILD_MESH)
-  else()
-    set(SVDAG_WITH_MESH TRUE)
+  svdag_part_found(SVDAG_WITH_MESH
+    "the mesh importer (svdag voxelize, bake-sg, fit-sg, render-sg; their tests)"
+    "${SVDAG_PART_PACKAGES_MESH}" SVDAG_BUILD_MESH
+    assimp_FOUND Assimp embree_FOUND "Embree 3" SVDAG_STB_INCLUDE_DIR stb_image)
+  if(SVDAG_WITH_MESH)
     find_package(OpenEXR 3 CONFIG QUIET)
-    if(OpenEXR_FOUND)
-      set(SVDAG_WITH_SG TRUE)
-    else()
-      svdag_part_missing("the light-field baker (svdag bake-sg, fit-sg, render-sg; their tests)"
-        "OpenEXR 3" "libopenexr-dev" SVDAG_BUILD_MESH)
-    endif()
+    svdag_part_found(SVDAG_WITH_SG
+      "the light-field baker (svdag bake-sg, fit-sg, render-sg; their tests)"
+      "libopenexr-dev" SVDAG_BUILD_MESH OpenEXR_FOUND "OpenEXR 3")
   endif()
 endif()
 
@@ -98,26 +106,14 @@ if(SVDAG_BUILD_OPENVDB)
   endif()
   find_package(ZLIB QUIET)
   pkg_check_modules(BLOSC QUIET IMPORTED_TARGET blosc)
-  set(missing "")
-  if(NOT TARGET OpenVDB::openvdb)
-    list(APPEND missing OpenVDB)
+  if(TARGET OpenVDB::openvdb)
+    set(SVDAG_OPENVDB_TARGET_FOUND TRUE)
   endif()
-  if(NOT TBB_FOUND OR NOT Imath_FOUND)
-    list(APPEND missing "TBB or Imath")
-  endif()
-  if(NOT ZLIB_FOUND)
-    list(APPEND missing zlib)
-  endif()
-  if(NOT BLOSC_FOUND)
-    list(APPEND missing blosc)
-  endif()
-  if(missing)
-    list(JOIN missing ", " missing)
-    svdag_part_missing("the OpenVDB/NanoVDB converter (svdag convert, its tests, benchmarks and fuzz targets)"
-      "${missing}" "${SVDAG_PART_PACKAGES_OPENVDB}" SVDAG_BUILD_OPENVDB)
-  else()
-    set(SVDAG_WITH_OPENVDB TRUE)
-  endif()
+  svdag_part_found(SVDAG_WITH_OPENVDB
+    "the OpenVDB/NanoVDB converter (svdag convert, its tests, benchmarks and fuzz targets)"
+    "${SVDAG_PART_PACKAGES_OPENVDB}" SVDAG_BUILD_OPENVDB
+    SVDAG_OPENVDB_TARGET_FOUND OpenVDB TBB_FOUND TBB Imath_FOUND Imath ZLIB_FOUND zlib
+    BLOSC_FOUND blosc)
 endif()
 
 # --- Vulkan decoders (gpu/) and their image output (tools/) ----------------
@@ -127,22 +123,11 @@ if(SVDAG_BUILD_GPU)
   if(NOT TARGET OpenEXR::OpenEXRCore)
     find_package(OpenEXR 3 CONFIG QUIET)
   endif()
-  set(missing "")
-  if(NOT Vulkan_FOUND)
-    list(APPEND missing "Vulkan with glslangValidator")
-  endif()
-  if(NOT OpenEXR_FOUND)
-    list(APPEND missing "OpenEXR 3")
-  endif()
-  if(missing)
-    list(JOIN missing ", " missing)
-    svdag_part_missing("the Vulkan decoders (svdag gpu, the GPU tests and conformance adapter)"
-      "${missing}" "${SVDAG_PART_PACKAGES_GPU}" SVDAG_BUILD_GPU)
-  else()
-    set(SVDAG_WITH_GPU TRUE)
-  endif()
+  svdag_part_found(SVDAG_WITH_GPU
+    "the Vulkan decoders (svdag gpu, the GPU tests and conformance adapter)"
+    "${SVDAG_PART_PACKAGES_GPU}" SVDAG_BUILD_GPU
+    Vulkan_FOUND "Vulkan with glslangValidator" OpenEXR_FOUND "OpenEXR 3")
 endif()
-unset(missing)
 
 # --- benchmark baselines (bench/): optional, each benchmark says it is skipped
 if(SVDAG_BUILD_BENCH)

@@ -424,6 +424,10 @@ void cli_options_print_help(const cli_command_spec *spec, const cli_option_group
 
 /* ---- the shared rows ------------------------------------------------ */
 
+const char *const cli_counter_names[] = {"per-node", "per-pointer", "none", NULL};
+const int cli_counter_values[] = {SVDAG_COUNTERS_PER_NODE, SVDAG_COUNTERS_PER_POINTER,
+                                  SVDAG_COUNTERS_NONE};
+
 int cli_option_parse_progress(const char *command, const cli_option *option, const char *value,
                               void *base) {
     (void)command;

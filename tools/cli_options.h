@@ -171,4 +171,36 @@ int cli_option_parse_max_memory(const char *command, const cli_option *option, c
         .parse = cli_option_parse_max_memory                                                       \
     }
 
+/* Rows several commands share, spelled once: the same name, metavar,
+ * choices and range everywhere; text says what the option does for the
+ * command at hand (and maximum/default_text the thread limits it has). */
+#define CLI_OPTION_THREADS(type, member, maximum, text, default_value)                             \
+    {                                                                                              \
+        .name = "--threads", .kind = CLI_OPTION_UINT, .field = CLI_FIELD(type, member),            \
+        .metavar = "N", .min = 1, .max = maximum, .help = text, .default_text = default_value      \
+    }
+
+/* The per-node counter modes of the commands that build a file (build,
+ * voxelize, convert), stored through an int field. */
+extern const char *const cli_counter_names[];
+extern const int cli_counter_values[];
+_Static_assert(sizeof(svdag_counter_mode) == sizeof(int), "stored through an int field");
+_Static_assert(sizeof(svdag_attribute_mode) == sizeof(int), "stored through an int field");
+#define CLI_OPTION_COUNTERS(type, member, text)                                                    \
+    {                                                                                              \
+        .name = "--counters", .kind = CLI_OPTION_ENUM, .field = CLI_FIELD(type, member),           \
+        .metavar = "MODE", .choices = cli_counter_names, .choice_values = cli_counter_values,      \
+        .help = text, .default_text = "per-node"                                                   \
+    }
+#define CLI_OPTION_LOD(type, member, text)                                                         \
+    {                                                                                              \
+        .name = "--lod", .kind = CLI_OPTION_FLAG, .field = CLI_FIELD(type, member),                \
+        .value = SVDAG_ATTRIBUTES_LOD, .help = text                                                \
+    }
+#define CLI_OPTION_TRANSPORT(type, member, text)                                                   \
+    {                                                                                              \
+        .name = "--transport", .kind = CLI_OPTION_FLAG, .field = CLI_FIELD(type, member),          \
+        .help = text                                                                               \
+    }
+
 #endif /* SVDAG_CLI_OPTIONS_H */

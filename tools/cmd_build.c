@@ -164,12 +164,6 @@ static int parse_format(const char *command, const cli_option *option, const cha
     return 0;
 }
 
-static const char *const counter_names[] = {"per-node", "per-pointer", "none", NULL};
-static const int counter_values[] = {SVDAG_COUNTERS_PER_NODE, SVDAG_COUNTERS_PER_POINTER,
-                                     SVDAG_COUNTERS_NONE};
-_Static_assert(sizeof(svdag_counter_mode) == sizeof(int), "stored through an int field");
-_Static_assert(sizeof(svdag_attribute_mode) == sizeof(int), "stored through an int field");
-
 #define FIELD(member) CLI_FIELD(build_options, member)
 static const cli_option build_rows[] = {
     {.name = "--depth",
@@ -191,34 +185,18 @@ static const cli_option build_rows[] = {
      .parse = parse_resolution,
      .help = "grid of N voxels per axis, rounded up to a power of 2 (said on stderr when it "
              "rounds)"},
-    {.name = "--counters",
-     .kind = CLI_OPTION_ENUM,
-     .field = FIELD(counters),
-     .metavar = "MODE",
-     .choices = counter_names,
-     .choice_values = counter_values,
-     .help = "per-node, per-pointer, or none (geometry only; colours are then dropped with a "
-             "warning)",
-     .default_text = "per-node"},
-    {.name = "--lod",
-     .kind = CLI_OPTION_FLAG,
-     .field = FIELD(attribute_mode),
-     .value = SVDAG_ATTRIBUTES_LOD,
-     .help = "one attribute per octree node (level of detail) instead of one per voxel"},
+    CLI_OPTION_COUNTERS(
+        build_options, counters,
+        "per-node, per-pointer, or none (geometry only; colours are then dropped with a "
+        "warning)"),
+    CLI_OPTION_LOD(build_options, attribute_mode,
+                   "one attribute per octree node (level of detail) instead of one per voxel"),
     CLI_OPTION_ZSTD(build_options, zstd_level, zstd),
-    {.name = "--transport",
-     .kind = CLI_OPTION_FLAG,
-     .field = FIELD(transport),
-     .help = "store the geometry in its transport form (spec 7.5): coded level by level, "
-             "smaller than zstd; readers rebuild the DAG on open (needs required-feature bit 5)"},
-    {.name = "--threads",
-     .kind = CLI_OPTION_UINT,
-     .field = FIELD(threads),
-     .metavar = "N",
-     .min = 1,
-     .max = 1024,
-     .help = "builder threads",
-     .default_text = "1"},
+    CLI_OPTION_TRANSPORT(
+        build_options, transport,
+        "store the geometry in its transport form (spec 7.5): coded level by level, "
+        "smaller than zstd; readers rebuild the DAG on open (needs required-feature bit 5)"),
+    CLI_OPTION_THREADS(build_options, threads, 1024, "builder threads", "1"),
     {.name = "--input-format",
      .kind = CLI_OPTION_CUSTOM,
      .metavar = "vox|xyz|xyzrgb|bin",
@@ -528,7 +506,6 @@ static int svpts_add(svdag_builder *builder, const build_options *options, svpts
     free(rgb);
     return status;
 }
-
 
 /* Metadata values must be UTF-8 ([META-002]); a file name need not be. */
 static void sanitize_utf8(char *text) {

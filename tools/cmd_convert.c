@@ -261,8 +261,6 @@ _Static_assert(sizeof(svdag_vdb_voxel_mode) == sizeof(int), "stored through an i
 _Static_assert(sizeof(svdag_vdb_color_format) == sizeof(int), "stored through an int field");
 _Static_assert(sizeof(svdag_vdb_topology_grid) == sizeof(int), "stored through an int field");
 _Static_assert(sizeof(svdag_vdb_compression) == sizeof(int), "stored through an int field");
-_Static_assert(sizeof(svdag_counter_mode) == sizeof(int), "stored through an int field");
-_Static_assert(sizeof(svdag_attribute_mode) == sizeof(int), "stored through an int field");
 
 static int parse_threshold(const char *command, const cli_option *option, const char *value,
                            void *base) {
@@ -312,9 +310,6 @@ static int parse_max_memory(const char *command, const cli_option *option, const
     return 0;
 }
 
-static const char *const counter_names[] = {"per-node", "per-pointer", "none", NULL};
-static const int counter_values[] = {SVDAG_COUNTERS_PER_NODE, SVDAG_COUNTERS_PER_POINTER,
-                                     SVDAG_COUNTERS_NONE};
 static const char *const compression_names[] = {"default", "none", "zip", "blosc", NULL};
 
 #define FIELD(member) CLI_FIELD(convert_arguments, member)
@@ -392,27 +387,11 @@ static const cli_option to_svdag_rows[] = {
      .max = 21,
      .help = "grid of 2^D voxels per axis",
      .default_text = "the smallest that fits, at least 2"},
-    {.name = "--counters",
-     .kind = CLI_OPTION_ENUM,
-     .field = FIELD(to_svdag.counters),
-     .metavar = "MODE",
-     .choices = counter_names,
-     .choice_values = counter_values,
-     .help = "per-node, per-pointer or none",
-     .default_text = "per-node"},
-    {.name = "--lod",
-     .kind = CLI_OPTION_FLAG,
-     .field = FIELD(to_svdag.attribute_mode),
-     .value = SVDAG_ATTRIBUTES_LOD,
-     .help = "one attribute per octree node (level of detail)"},
+    CLI_OPTION_COUNTERS(convert_arguments, to_svdag.counters, "per-node, per-pointer or none"),
+    CLI_OPTION_LOD(convert_arguments, to_svdag.attribute_mode,
+                   "one attribute per octree node (level of detail)"),
     CLI_OPTION_ZSTD(convert_arguments, to_svdag.write.zstd_level, zstd),
-    {.name = "--threads",
-     .kind = CLI_OPTION_UINT,
-     .field = FIELD(to_svdag.thread_count),
-     .metavar = "N",
-     .min = 1,
-     .max = 1024,
-     .help = "builder threads"},
+    CLI_OPTION_THREADS(convert_arguments, to_svdag.thread_count, 1024, "builder threads", NULL),
     {0},
 };
 static const cli_option to_vdb_rows[] = {

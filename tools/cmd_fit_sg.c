@@ -52,14 +52,7 @@ typedef struct fit_arguments {
 
 #define FIELD(member) CLI_FIELD(fit_arguments, member)
 static const cli_option fit_rows[] = {
-    {.name = "--threads",
-     .kind = CLI_OPTION_UINT,
-     .field = FIELD(threads),
-     .metavar = "N",
-     .min = 1,
-     .max = 1024,
-     .help = "fitting threads",
-     .default_text = "all processors"},
+    CLI_OPTION_THREADS(fit_arguments, threads, 1024, "fitting threads", "all processors"),
     CLI_OPTION_FORMAT(fit_arguments, json),
     CLI_OPTION_PROGRESS,
     CLI_OPTION_QUIET(fit_arguments, quiet, "no summary, no progress"),

@@ -177,13 +177,8 @@ static const int parts_values[] = {SVDAG_MESH_PARTS_NONE, SVDAG_MESH_PARTS_PER_M
                                    SVDAG_MESH_PARTS_PER_MATERIAL};
 static const char *const query_names[] = {"overlap", "embree", NULL};
 static const int query_values[] = {SVDAG_MESH_COLOR_QUERY_OVERLAP, SVDAG_MESH_COLOR_QUERY_EMBREE};
-static const char *const counter_names[] = {"per-node", "per-pointer", "none", NULL};
-static const int counter_values[] = {SVDAG_COUNTERS_PER_NODE, SVDAG_COUNTERS_PER_POINTER,
-                                     SVDAG_COUNTERS_NONE};
 _Static_assert(sizeof(svdag_mesh_parts) == sizeof(int), "stored through an int field");
 _Static_assert(sizeof(svdag_mesh_color_query) == sizeof(int), "stored through an int field");
-_Static_assert(sizeof(svdag_counter_mode) == sizeof(int), "stored through an int field");
-_Static_assert(sizeof(svdag_attribute_mode) == sizeof(int), "stored through an int field");
 
 #define FIELD(member) CLI_FIELD(voxelize_options, member)
 static const cli_option voxelize_rows[] = {
@@ -263,33 +258,16 @@ static const cli_option voxelize_rows[] = {
      .field = FIELD(texture),
      .metavar = "FILE",
      .help = "base-colour image for materials without one"},
-    {.name = "--counters",
-     .kind = CLI_OPTION_ENUM,
-     .field = FIELD(counters),
-     .metavar = "MODE",
-     .choices = counter_names,
-     .choice_values = counter_values,
-     .help = "per-node, per-pointer, or none (implies --no-colors)",
-     .default_text = "per-node"},
-    {.name = "--lod",
-     .kind = CLI_OPTION_FLAG,
-     .field = FIELD(attribute_mode),
-     .value = SVDAG_ATTRIBUTES_LOD,
-     .help = "one attribute per octree node (level of detail)"},
+    CLI_OPTION_COUNTERS(voxelize_options, counters,
+                        "per-node, per-pointer, or none (implies --no-colors)"),
+    CLI_OPTION_LOD(voxelize_options, attribute_mode,
+                   "one attribute per octree node (level of detail)"),
     CLI_OPTION_ZSTD(voxelize_options, zstd_level, zstd),
-    {.name = "--transport",
-     .kind = CLI_OPTION_FLAG,
-     .field = FIELD(transport),
-     .help = "store the geometry in its transport form (spec 7.5): coded level by level, the "
-             "smallest file; readers rebuild the DAG on open (needs required-feature bit 5)"},
-    {.name = "--threads",
-     .kind = CLI_OPTION_UINT,
-     .field = FIELD(threads),
-     .metavar = "N",
-     .min = 1,
-     .max = 256,
-     .help = "threads",
-     .default_text = "all processors"},
+    CLI_OPTION_TRANSPORT(
+        voxelize_options, transport,
+        "store the geometry in its transport form (spec 7.5): coded level by level, the "
+        "smallest file; readers rebuild the DAG on open (needs required-feature bit 5)"),
+    CLI_OPTION_THREADS(voxelize_options, threads, 256, "threads", "all processors"),
     {.name = "--max-memory",
      .kind = CLI_OPTION_SIZE,
      .field = FIELD(max_memory),

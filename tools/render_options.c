@@ -102,14 +102,8 @@ const cli_option render_camera_option_rows[] = {
      .flags = CLI_OPTION_MIN_EXCLUSIVE,
      .help = "magnification after fitting",
      .default_text = "1"},
-    {.name = "--threads",
-     .kind = CLI_OPTION_UINT,
-     .field = FIELD(threads),
-     .metavar = "N",
-     .min = 1,
-     .max = RENDER_MAX_THREADS,
-     .help = "render threads",
-     .default_text = "the online processors"},
+    CLI_OPTION_THREADS(render_camera_options, threads, RENDER_MAX_THREADS, "render threads",
+                       "the online processors"),
     {0},
 };
 
