@@ -246,6 +246,24 @@ static void encoders_are_deterministic_across_thread_counts(void) {
 
 /* Chunks of whole macro blocks, zstd per chunk: the same colours as one
  * chunk, and a damaged chunk is caught by its checksum or rules. */
+/* Assembles f and checks that opening it fails, with rule when rule is not
+ * empty; what names the case in the message. */
+static void check_assembled_file_is_refused(const test_file *f, const char *rule,
+                                            const char *what) {
+    size_t size;
+    uint8_t *bad = test_file_assemble(f, &size);
+    svdag_error be;
+    memset(&be, 0, sizeof be);
+    svdag_reader *br = test_open(bad, size, &be);
+    CHECK(br == NULL);
+    if (br == NULL && rule[0] && strcmp(be.rule, rule) != 0) {
+        fprintf(stderr, "%s: expected [%s], got [%s] %s\n", what, rule, be.rule, be.message);
+        CHECK(0);
+    }
+    svdag_reader_close(br);
+    free(bad);
+}
+
 static void chunked_streams_decode_like_unchunked_ones(void) {
     size_t n = 50000;
     uint8_t *rgb = malloc(3 * n);
@@ -308,19 +326,9 @@ static void chunked_streams_decode_like_unchunked_ones(void) {
                 test_section *sec = &f.s[patches[k].in_stream ? ci + 1 : ci];
                 uint8_t old = sec->data.data[patches[k].at];
                 sec->data.data[patches[k].at] ^= patches[k].value;
-                size_t size;
-                uint8_t *bad = test_file_assemble(&f, &size);
-                svdag_error be;
-                memset(&be, 0, sizeof be);
-                svdag_reader *br = test_open(bad, size, &be);
-                CHECK(br == NULL);
-                if (br == NULL && patches[k].rule[0] && strcmp(be.rule, patches[k].rule) != 0) {
-                    fprintf(stderr, "patch %zu: expected [%s], got [%s] %s\n", k, patches[k].rule,
-                            be.rule, be.message);
-                    CHECK(0);
-                }
-                svdag_reader_close(br);
-                free(bad);
+                char what[64];
+                snprintf(what, sizeof what, "%s patch %zu", codecs[c].name, k);
+                check_assembled_file_is_refused(&f, patches[k].rule, what);
                 sec->data.data[patches[k].at] = old;
             }
             /* The stream cut right after chunk 0, which ends off an 8-byte
@@ -336,20 +344,9 @@ static void chunked_streams_decode_like_unchunked_ones(void) {
                 unaligned_ends_seen++;
                 size_t full = f.s[ci + 1].data.size;
                 f.s[ci + 1].data.size = (size_t)end0;
-                size_t size;
-                uint8_t *bad = test_file_assemble(&f, &size);
-                svdag_error be;
-                memset(&be, 0, sizeof be);
-                svdag_reader *br = test_open(bad, size, &be);
-                CHECK(br == NULL);
-                if (br == NULL && strcmp(be.rule, "CHK-003") != 0) {
-                    fprintf(stderr,
-                            "%s stream cut after chunk 0: expected [CHK-003], got [%s] %s\n",
-                            codecs[c].name, be.rule, be.message);
-                    CHECK(0);
-                }
-                svdag_reader_close(br);
-                free(bad);
+                char what[64];
+                snprintf(what, sizeof what, "%s stream cut after chunk 0", codecs[c].name);
+                check_assembled_file_is_refused(&f, "CHK-003", what);
                 f.s[ci + 1].data.size = full;
             }
             test_file_free(&f);
