@@ -145,12 +145,9 @@ svdag_result svdag_builder_add_voxels(svdag_builder *b, uint32_t part, const uin
         if (attributes) attributes = (const uint8_t *)attributes + taken * b->element_size;
         count -= taken;
     }
-    size_t old_capacity = p->capacity;
     if (!svdag_grow(&b->allocator, (void **)&p->keys, &p->capacity, p->count + count,
                     sizeof(uint64_t)))
         return SVDAG_ERR_OUT_OF_MEMORY;
-    if (p->capacity != old_capacity)
-        svdag_advise_huge_pages(&b->allocator, p->keys, p->capacity * sizeof(uint64_t));
     if (b->element_size && !p->payload_bits) {
         if (!svdag_grow(&b->allocator, (void **)&p->attributes, &p->attribute_capacity,
                         p->count + count, b->element_size))
@@ -174,12 +171,9 @@ svdag_result svdag_builder_reserve(svdag_builder *b, uint32_t part, size_t count
     if (count > SIZE_MAX / 8 - p->count) return SVDAG_ERR_LIMIT_EXCEEDED;
     /* Streaming keeps no keys; if it ends, the arrays grow then. */
     if (b->streaming) return SVDAG_OK;
-    size_t old_capacity = p->capacity;
     if (!svdag_grow(&b->allocator, (void **)&p->keys, &p->capacity, p->count + count,
                     sizeof(uint64_t)))
         return SVDAG_ERR_OUT_OF_MEMORY;
-    if (p->capacity != old_capacity)
-        svdag_advise_huge_pages(&b->allocator, p->keys, p->capacity * sizeof(uint64_t));
     if (b->element_size && !p->payload_bits &&
         !svdag_grow(&b->allocator, (void **)&p->attributes, &p->attribute_capacity,
                     p->count + count, b->element_size))

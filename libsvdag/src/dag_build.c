@@ -553,7 +553,6 @@ static svdag_result sort_part(svdag_builder *b, builder_part *p, size_t *out_n,
     uint64_t *scratch = svdag_alloc(a, n * sizeof(uint64_t));
     uint32_t *values = NULL, *scratch_values = NULL;
     if (!scratch) return SVDAG_ERR_OUT_OF_MEMORY;
-    svdag_advise_huge_pages(a, scratch, n * sizeof(uint64_t));
     if (!sorted) svdag_touch_pages(scratch, n * sizeof(uint64_t), b->thread_count);
     svdag_result r = SVDAG_OK;
     if (gather) {
@@ -645,6 +644,12 @@ svdag_result svdag_build_dag(svdag_builder *b) {
             cells.ref = svdag_alloc(a, cells_n * 4);
             cells.count = svdag_alloc(a, cells_n * 8);
             if (!cells.key || !cells.ref || !cells.count) r = SVDAG_ERR_OUT_OF_MEMORY;
+            /* Huge pages for the cell lists only. The key and sort scratch
+             * arrays are written front to back, where 4 KiB faults cost
+             * less than the kernel's compaction for 2 MiB pages once memory
+             * is fragmented: with the hint on them an 8192^3 build spent
+             * 8.6-10.6 s of system time against 4.6-5.3 s without
+             * (bench/RESULTS.md, "Builds at 8192^3"). */
             svdag_advise_huge_pages(a, cells.key, cells_n * 8);
             svdag_advise_huge_pages(a, cells.ref, cells_n * 4);
             svdag_advise_huge_pages(a, cells.count, cells_n * 8);
