@@ -1008,11 +1008,14 @@ SVDAG_API void svdag_accessor_destroy(svdag_accessor *accessor);
 SVDAG_API int svdag_accessor_contains(svdag_accessor *accessor, uint32_t x, uint32_t y, uint32_t z);
 SVDAG_API svdag_result svdag_accessor_attribute_index(svdag_accessor *accessor, uint32_t x,
                                                       uint32_t y, uint32_t z, uint64_t *out_index);
-/* The inline fast path. An accessor starts with this struct (its layout
- * is part of this experimental tier): the cached 8^3 region, as brick
- * masks by child digit. svdag_accessor_contains_inline answers a query
- * inside it without a call, as NanoVDB's header-only accessor does, and
- * calls svdag_accessor_contains for any other. */
+/* The inline fast path. An accessor starts with two of these structs (the
+ * layout is part of this experimental tier): the 8^3 region it entered
+ * last and the one before, each as brick masks by child digit, which
+ * together are one 512-bit mask indexed by the Morton code of the voxel's
+ * coordinates in the region. svdag_accessor_contains_inline answers a
+ * query inside either without a call, as NanoVDB's header-only accessor
+ * does for its last leaf, and calls svdag_accessor_contains for any other.
+ * rx is UINT32_MAX (no voxel's x >> 3) in a slot that holds no region. */
 typedef struct svdag_accessor_region {
     uint32_t rx, ry, rz; /* the region: voxel coordinates >> 3 */
     uint32_t valid;      /* non-zero once a region is cached */
@@ -1021,13 +1024,17 @@ typedef struct svdag_accessor_region {
 
 static inline int svdag_accessor_contains_inline(svdag_accessor *accessor, uint32_t x, uint32_t y,
                                                  uint32_t z) {
+    /* Morton spread of 3 bits (0bcba -> 0b00c00b00a), per axis. */
+    static const uint16_t spread_x[8] = {0, 1, 8, 9, 64, 65, 72, 73};
+    static const uint16_t spread_y[8] = {0, 2, 16, 18, 128, 130, 144, 146};
+    static const uint16_t spread_z[8] = {0, 4, 32, 36, 256, 260, 288, 292};
     const svdag_accessor_region *r = (const svdag_accessor_region *)(const void *)accessor;
-    if (r->valid && (x >> 3) == r->rx && (y >> 3) == r->ry && (z >> 3) == r->rz) {
-        uint32_t c = ((x >> 2) & 1u) | ((y >> 2) & 1u) << 1 | ((z >> 2) & 1u) << 2;
-        uint32_t b = (x & 1u) | (y & 1u) << 1 | (z & 1u) << 2 | (x & 2u) << 2 | (y & 2u) << 3 |
-                     (z & 2u) << 4;
-        return (int)((r->masks[c] >> b) & 1u);
-    }
+    uint32_t rx = x >> 3, ry = y >> 3, rz = z >> 3;
+    uint32_t i = (uint32_t)spread_x[x & 7u] | spread_y[y & 7u] | spread_z[z & 7u];
+    if (((rx ^ r[0].rx) | (ry ^ r[0].ry) | (rz ^ r[0].rz)) == 0)
+        return (int)((r[0].masks[i >> 6] >> (i & 63u)) & 1u);
+    if (((rx ^ r[1].rx) | (ry ^ r[1].ry) | (rz ^ r[1].rz)) == 0)
+        return (int)((r[1].masks[i >> 6] >> (i & 63u)) & 1u);
     return svdag_accessor_contains(accessor, x, y, z);
 }
 
