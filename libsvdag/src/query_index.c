@@ -279,65 +279,176 @@ static void qi_group(const svdag_query_index *q, const uint32_t *xyz, size_t fir
 
 /* Coherent sets: a run is a stretch of consecutive queries inside one 8^3
  * region (the node above the bricks). Up to QI_LANES run heads walk down
- * to their regions together; then each region's brick masks are fetched
- * at once and answer the whole run. */
+ * to their regions together, level by level, so that the misses of
+ * different runs overlap; then each region's brick masks are fetched at
+ * once and answer the whole run.
+ *
+ * Sorted and coherent sets visit neighbouring regions one after another,
+ * so a run head shares its upper nodes with the run before it: where the
+ * coordinates of the two agree above level l, the node at l is the one the
+ * previous run found (or its absence), and no load is made. Only the
+ * levels below that deepest shared node are walked, as an accessor does
+ * from its cached path, and the table is read only when not even the
+ * table's cell is shared. */
 typedef struct qi_run {
     size_t first, count;
 } qi_run;
 
+/* The walk of one run head: its coordinates, the nodes it found from level
+ * l0 (node[l - l0]) down to `reached` (the region level when the region
+ * exists, above it when a node on the way lacks the child). */
+typedef struct qi_walk {
+    bool valid; /* a walk is recorded */
+    uint32_t x, y, z;
+    int reached; /* deepest level with a node; l0 - 1: none (empty table cell) */
+    uint64_t node[SVDAG_MAX_DEPTH];
+} qi_walk;
+
+/* Deepest file level whose node contains both points (the region level at
+ * most), for points in the same part. */
+static inline int qi_common_level(const svdag_query_index *q, uint32_t x, uint32_t y, uint32_t z,
+                                  const qi_walk *w) {
+    uint32_t diff = (x ^ w->x) | (y ^ w->y) | (z ^ w->z);
+    int region_level = (int)q->leaf_level - 1;
+    if (!diff) return region_level;
+    int common = (int)q->depth - 1 - (31 - __builtin_clz(diff));
+    return common < region_level ? common : region_level;
+}
+
+/* Index of voxel (x, y, z) in its region's 512-bit mask (the eight brick
+ * masks by child digit): the Morton code of its coordinates in the region. */
+static inline uint32_t qi_region_bit(uint32_t x, uint32_t y, uint32_t z) {
+    static const uint16_t spread[8] = {0, 1, 8, 9, 64, 65, 72, 73};
+    return (uint32_t)spread[x & 7u] | (uint32_t)spread[y & 7u] << 1 | (uint32_t)spread[z & 7u] << 2;
+}
+
+/* Walks the n (<= QI_LANES) runs to their regions; *prev is the walk of
+ * the run before them (not valid before the first group) and gets the
+ * last. */
 static void qi_region_group(const svdag_query_index *q, const uint32_t *xyz, const qi_run *runs,
-                            size_t n, uint8_t *out_found) {
-    uint64_t node[QI_LANES];
-    uint32_t run_of[QI_LANES];
-    uint32_t live = 0, l0 = q->part.root_level + q->table_levels;
-    uint32_t region_level = q->leaf_level - 1;
+                            size_t n, qi_walk *prev, uint8_t *out_found) {
+    qi_walk lane[QI_LANES];
+    int common[QI_LANES];
+    const int l0 = (int)(q->part.root_level + q->table_levels);
+    const int region_level = (int)q->leaf_level - 1;
     for (size_t k = 0; k < n; k++) {
         const uint32_t *p = xyz + 3 * runs[k].first;
-        uint64_t start;
-        if (q->table_levels) {
-            start = q->table_node[qi_table_slot(q, p[0], p[1], p[2])];
-            if (start == SVDAG_PART_EMPTY_ROOT) continue;
-        } else {
-            start = q->part.root;
-        }
-        qi_prefetch_node(q, l0, start);
-        node[live] = start;
-        run_of[live++] = (uint32_t)k;
+        const qi_walk *before = k ? &lane[k - 1] : prev;
+        lane[k].valid = true;
+        lane[k].x = p[0];
+        lane[k].y = p[1];
+        lane[k].z = p[2];
+        common[k] = before->valid ? qi_common_level(q, p[0], p[1], p[2], before) : -1;
+        if (common[k] < l0 && q->table_levels)
+            __builtin_prefetch(q->table_node + qi_table_slot(q, p[0], p[1], p[2]));
     }
-    for (uint32_t l = l0; l < region_level && live; l++) {
-        uint32_t kept = 0, shift = q->depth - 1 - l;
-        for (uint32_t k = 0; k < live; k++) {
-            const uint32_t *p = xyz + 3 * runs[run_of[k]].first;
-            uint32_t mask = qi_word(q, l, node[k]) & 0xFFu;
-            uint32_t c = qi_child_digit(p[0], p[1], p[2], shift);
-            if (!((mask >> c) & 1u)) continue;
-            uint64_t child = qi_word(q, l, node[k] + 1 + svdag_popcount32(mask & ((1u << c) - 1u)));
-            qi_prefetch_node(q, l + 1, child);
-            node[kept] = child;
-            run_of[kept++] = run_of[k];
+    /* Level l0: shared with the run before, or from the table (or root). */
+    for (size_t k = 0; k < n; k++) {
+        const qi_walk *before = k ? &lane[k - 1] : prev;
+        uint64_t start;
+        if (common[k] >= l0) {
+            lane[k].reached = before->reached;
+            if (before->reached < l0) continue;
+            start = before->node[0];
+        } else {
+            start = q->table_levels
+                        ? q->table_node[qi_table_slot(q, lane[k].x, lane[k].y, lane[k].z)]
+                        : q->part.root;
+            if (start == SVDAG_PART_EMPTY_ROOT) {
+                lane[k].reached = l0 - 1;
+                continue;
+            }
         }
-        live = kept;
+        lane[k].node[0] = start;
+        lane[k].reached = l0;
+        qi_prefetch_node(q, (uint32_t)l0, start);
+    }
+    /* One level at a time over all lanes, so that the loads of different
+     * lanes are in flight together. A lane whose node at l + 1 is shared
+     * with the lane before copies it, or its absence. */
+    for (int l = l0; l < region_level; l++) {
+        uint32_t shift = q->depth - 1 - (uint32_t)l;
+        for (size_t k = 0; k < n; k++) {
+            qi_walk *w = &lane[k];
+            if (w->reached < l) continue;
+            if (common[k] > l) {
+                const qi_walk *before = k ? &lane[k - 1] : prev;
+                if (before->reached > l) {
+                    w->node[l + 1 - l0] = before->node[l + 1 - l0];
+                    w->reached = l + 1;
+                }
+                continue;
+            }
+            uint64_t node = w->node[l - l0];
+            uint32_t mask = qi_word(q, (uint32_t)l, node) & 0xFFu;
+            uint32_t c = qi_child_digit(w->x, w->y, w->z, shift);
+            if (!((mask >> c) & 1u)) continue;
+            uint64_t child =
+                qi_word(q, (uint32_t)l, node + 1 + svdag_popcount32(mask & ((1u << c) - 1u)));
+            qi_prefetch_node(q, (uint32_t)l + 1, child);
+            w->node[l + 1 - l0] = child;
+            w->reached = l + 1;
+        }
     }
     /* Fetch every region's bricks before reading any of them. */
-    for (uint32_t k = 0; k < live; k++) {
-        uint32_t mask = qi_word(q, region_level, node[k]) & 0xFFu, j = 0;
-        for (uint32_t c = 0; c < 8; c++)
+    const uint8_t *leaves = q->payload[q->leaf_level];
+    for (size_t k = 0; k < n; k++) {
+        if (lane[k].reached != region_level) continue;
+        uint64_t node = lane[k].node[region_level - l0];
+        uint32_t mask = qi_word(q, (uint32_t)region_level, node) & 0xFFu;
+        if (runs[k].count == 1) {
+            /* One query (a neighbour's visit, a random point): its brick. */
+            uint32_t c = qi_child_digit(lane[k].x, lane[k].y, lane[k].z, 2);
             if ((mask >> c) & 1u)
-                __builtin_prefetch(q->payload[q->leaf_level] +
-                                   8 * (uint64_t)qi_word(q, region_level, node[k] + 1 + j++));
+                __builtin_prefetch(
+                    leaves +
+                    8 * (uint64_t)qi_word(q, (uint32_t)region_level,
+                                          node + 1 + svdag_popcount32(mask & ((1u << c) - 1u))));
+            continue;
+        }
+        uint32_t count = svdag_popcount32(mask);
+        for (uint32_t j = 0; j < count; j++)
+            __builtin_prefetch(leaves +
+                               8 * (uint64_t)qi_word(q, (uint32_t)region_level, node + 1 + j));
     }
-    for (uint32_t k = 0; k < live; k++) {
+    for (size_t k = 0; k < n; k++) {
+        if (lane[k].reached != region_level) continue;
+        uint64_t node = lane[k].node[region_level - l0];
+        uint32_t mask = qi_word(q, (uint32_t)region_level, node) & 0xFFu;
+        if (runs[k].count == 1) {
+            uint32_t c = qi_child_digit(lane[k].x, lane[k].y, lane[k].z, 2);
+            if (!((mask >> c) & 1u)) continue;
+            uint64_t m = qi_leaf(q, qi_word(q, (uint32_t)region_level,
+                                            node + 1 + svdag_popcount32(mask & ((1u << c) - 1u))));
+            out_found[runs[k].first] =
+                (uint8_t)((m >> qi_brick_bit(lane[k].x, lane[k].y, lane[k].z)) & 1u);
+            continue;
+        }
         uint64_t bricks[8];
-        uint32_t mask = qi_word(q, region_level, node[k]) & 0xFFu, j = 0;
-        for (uint32_t c = 0; c < 8; c++)
-            bricks[c] =
-                (mask >> c) & 1u ? qi_leaf(q, qi_word(q, region_level, node[k] + 1 + j++)) : 0;
-        const qi_run *run = &runs[run_of[k]];
+        /* Branch-free: an absent child reads the first pointer and is
+         * masked to 0. */
+        for (uint32_t c = 0; c < 8; c++) {
+            uint32_t bit = (mask >> c) & 1u;
+            uint32_t rank = svdag_popcount32(mask & ((1u << c) - 1u)) & (0u - bit);
+            bricks[c] = qi_leaf(q, qi_word(q, (uint32_t)region_level, node + 1 + rank)) &
+                        (0ull - (uint64_t)bit);
+        }
+        const qi_run *run = &runs[k];
         for (size_t i = run->first; i < run->first + run->count; i++) {
             const uint32_t *p = xyz + 3 * i;
-            uint64_t m = bricks[qi_child_digit(p[0], p[1], p[2], 2)];
-            out_found[i] = (uint8_t)((m >> qi_brick_bit(p[0], p[1], p[2])) & 1u);
+            uint32_t b = qi_region_bit(p[0], p[1], p[2]);
+            out_found[i] = (uint8_t)((bricks[b >> 6] >> (b & 63u)) & 1u);
         }
+    }
+    if (n) {
+        /* Only the levels the next group can share need to be kept. */
+        qi_walk *last = &lane[n - 1];
+        prev->valid = true;
+        prev->x = last->x;
+        prev->y = last->y;
+        prev->z = last->z;
+        prev->reached = last->reached;
+        for (int l = l0; l <= last->reached; l++) prev->node[l - l0] = last->node[l - l0];
     }
 }
 
@@ -350,6 +461,8 @@ svdag_result svdag_query_contains_batch(const svdag_query_index *q, const uint32
     /* Parts of depth 2 have no region level: plain lanes. */
     bool regions = q->leaf_level > q->part.root_level && q->part.root != SVDAG_PART_EMPTY_ROOT;
     qi_run runs[QI_BLOCK];
+    qi_walk prev;
+    prev.valid = false;
     for (size_t b = 0; b < count; b += QI_BLOCK) {
         size_t n = count - b < QI_BLOCK ? count - b : QI_BLOCK, nr = 0;
         if (regions) {
@@ -374,7 +487,8 @@ svdag_result svdag_query_contains_batch(const svdag_query_index *q, const uint32
          * eight brick loads where one brick is enough. */
         if (regions && 4 * nr <= 3 * n) {
             for (size_t k = 0; k < nr; k += QI_LANES)
-                qi_region_group(q, xyz, runs + k, nr - k < QI_LANES ? nr - k : QI_LANES, out_found);
+                qi_region_group(q, xyz, runs + k, nr - k < QI_LANES ? nr - k : QI_LANES, &prev,
+                                out_found);
         } else {
             for (size_t i = b; i < b + n; i += QI_LANES)
                 qi_group(q, xyz, i, b + n - i < QI_LANES ? b + n - i : QI_LANES, out_found, NULL);
