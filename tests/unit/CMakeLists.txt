@@ -98,6 +98,14 @@ svdag_unit_test(test_query_index
   index_matches_plain_queries_in_every_mode table_size_follows_the_budget
   index_needs_every_level_and_a_valid_part)
 
+# The same on the real voxel sets of ../shared/data/vox.
+if(TARGET svdag_vox)
+  svdag_unit_test(test_query_real accessor_and_batches_match_the_reader_on_shared_vox_scenes)
+  target_link_libraries(test_query_real PRIVATE svdag_vox)
+  set_tests_properties(unit.query_real.accessor_and_batches_match_the_reader_on_shared_vox_scenes
+    PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+
 # The streaming build of Morton-ordered input against the sorting build.
 svdag_unit_test(test_stream_build
   ordered_input_builds_the_same_file_in_every_mode broken_order_falls_back_to_the_sorting_build
