@@ -1008,14 +1008,16 @@ SVDAG_API void svdag_accessor_destroy(svdag_accessor *accessor);
 SVDAG_API int svdag_accessor_contains(svdag_accessor *accessor, uint32_t x, uint32_t y, uint32_t z);
 SVDAG_API svdag_result svdag_accessor_attribute_index(svdag_accessor *accessor, uint32_t x,
                                                       uint32_t y, uint32_t z, uint64_t *out_index);
-/* The inline fast path. An accessor starts with two of these structs (the
- * layout is part of this experimental tier): the 8^3 region it entered
- * last and the one before, each as brick masks by child digit, which
+/* The inline fast path. An accessor starts with two of these structs and
+ * a uint32_t (the layout is part of this experimental tier): the last two
+ * 8^3 regions it entered, each as brick masks by child digit, which
  * together are one 512-bit mask indexed by the Morton code of the voxel's
- * coordinates in the region. svdag_accessor_contains_inline answers a
- * query inside either without a call, as NanoVDB's header-only accessor
- * does for its last leaf, and calls svdag_accessor_contains for any other.
- * rx is UINT32_MAX (no voxel's x >> 3) in a slot that holds no region. */
+ * coordinates in the region, and the slot (0 or 1) of the last query
+ * answered, which the next region entered does not replace.
+ * svdag_accessor_contains_inline answers a query inside either region
+ * without a call, as NanoVDB's header-only accessor does for its last
+ * leaf, and calls svdag_accessor_contains for any other. rx is UINT32_MAX
+ * (no voxel's x >> 3) in a slot that holds no region. */
 typedef struct svdag_accessor_region {
     uint32_t rx, ry, rz; /* the region: voxel coordinates >> 3 */
     uint32_t valid;      /* non-zero once a region is cached */
@@ -1031,10 +1033,15 @@ static inline int svdag_accessor_contains_inline(svdag_accessor *accessor, uint3
     const svdag_accessor_region *r = (const svdag_accessor_region *)(const void *)accessor;
     uint32_t rx = x >> 3, ry = y >> 3, rz = z >> 3;
     uint32_t i = (uint32_t)spread_x[x & 7u] | spread_y[y & 7u] | spread_z[z & 7u];
-    if (((rx ^ r[0].rx) | (ry ^ r[0].ry) | (rz ^ r[0].rz)) == 0)
+    uint32_t *last_hit = (uint32_t *)(void *)((char *)accessor + 2 * sizeof *r);
+    if (((rx ^ r[0].rx) | (ry ^ r[0].ry) | (rz ^ r[0].rz)) == 0) {
+        *last_hit = 0;
         return (int)((r[0].masks[i >> 6] >> (i & 63u)) & 1u);
-    if (((rx ^ r[1].rx) | (ry ^ r[1].ry) | (rz ^ r[1].rz)) == 0)
+    }
+    if (((rx ^ r[1].rx) | (ry ^ r[1].ry) | (rz ^ r[1].rz)) == 0) {
+        *last_hit = 1;
         return (int)((r[1].masks[i >> 6] >> (i & 63u)) & 1u);
+    }
     return svdag_accessor_contains(accessor, x, y, z);
 }
 

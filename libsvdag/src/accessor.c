@@ -6,9 +6,10 @@
  * voxels, up to eight 64-bit brick masks, loaded together when a query
  * enters the region (independent loads, so their misses overlap). A query
  * inside the region is then one mask test, as in a NanoVDB leaf of the
- * same size. Two regions are cached, the last two entered, and the inline
- * fast path of svdag.h tests both: a walk that steps over a region
- * boundary to a face neighbour and back finds both in the cache.
+ * same size. Two regions are cached, and the inline fast path of svdag.h
+ * tests both; a new region replaces the one not hit last, so a walk that
+ * steps over a region boundary to a face neighbour and back finds both in
+ * the cache.
  *
  * Any other query walks down from the deepest node it shares with one of
  * the two last descents (each kept as a path of nodes by level), or from
@@ -37,17 +38,20 @@ struct svdag_accessor {
      * voxel coordinates >> 3 (rx UINT32_MAX in a slot not used yet), and
      * their brick masks by child digit (0 where absent). */
     svdag_accessor_region region[2];
+    /* The slot of the last query answered (written by the inline path
+     * too): a descent loads into the other one. */
+    uint32_t last_hit;
     const svdag_query_index *q;
     acc_region_index region_index[2];
-    /* The slot the next region load replaces (the older one). */
-    uint32_t victim;
     /* The descents to the two regions (path[k] for region[k]), or the
-     * last failed descent in place of the older one's. */
+     * last failed descent in place of the replaced one's. */
     acc_path path[2];
 };
 
 /* svdag_accessor_contains_inline reads the regions through the handle. */
 _Static_assert(offsetof(struct svdag_accessor, region) == 0, "the regions come first");
+_Static_assert(offsetof(struct svdag_accessor, last_hit) == 2 * sizeof(svdag_accessor_region),
+               "the slot of the last hit follows them");
 
 svdag_result svdag_accessor_create(const svdag_query_index *q, svdag_accessor **out) {
     if (!q || !out) return SVDAG_ERR_INVALID_ARGUMENT;
@@ -119,9 +123,10 @@ static inline int path_common(const svdag_query_index *q, const acc_path *p, uin
     return (int)(common < p->deep ? common : p->deep);
 }
 
-/* Descends to the region of (x, y, z) and loads it into the older of the
- * two slots; returns the slot, or -1 when the voxel's cell is empty above
- * the region (the cache then keeps its regions). The walk is recorded in
+/* Descends to the region of (x, y, z) and loads it into the slot not hit
+ * last (a walk that steps to a face neighbour's region keeps the region it
+ * returns to); returns the slot, or -1 when the voxel's cell is empty
+ * above the region (the cache then keeps its regions). The walk is recorded in
  * that slot's path; it starts from whichever path shares the deeper node
  * with (x, y, z). */
 static inline __attribute__((always_inline)) int descend(svdag_accessor *a, uint32_t x, uint32_t y,
@@ -131,7 +136,7 @@ static inline __attribute__((always_inline)) int descend(svdag_accessor *a, uint
     int c0 = path_common(q, &a->path[0], x, y, z, want_index);
     int c1 = path_common(q, &a->path[1], x, y, z, want_index);
     int s0 = c0 >= (int)a->path[0].top ? c0 : -1, s1 = c1 >= (int)a->path[1].top ? c1 : -1;
-    uint32_t k = a->victim;
+    uint32_t k = a->last_hit ^ 1u;
     acc_path *src = &a->path[k ^ 1u], *dst = &a->path[k];
     int s_cur = k ? s0 : s1, s_other = k ? s1 : s0;
     int best = s_cur > s_other ? s_cur : s_other;
@@ -199,7 +204,7 @@ static inline __attribute__((always_inline)) int descend(svdag_accessor *a, uint
             node = qi_word(q, l, node + 1 + svdag_popcount32(mask & ((1u << c) - 1u)));
     }
     load_region(a, k, node, index, want_index, x, y, z);
-    a->victim = k ^ 1u;
+    a->last_hit = k;
     return (int)k;
 }
 
@@ -222,8 +227,10 @@ accessor_slot(svdag_accessor *a, uint32_t x, uint32_t y, uint32_t z, bool want_i
     uint32_t rx = x >> 3, ry = y >> 3, rz = z >> 3;
     for (int k = 0; k < 2; k++)
         if (((rx ^ a->region[k].rx) | (ry ^ a->region[k].ry) | (rz ^ a->region[k].rz)) == 0 &&
-            (!want_index || a->region_index[k].valid))
+            (!want_index || a->region_index[k].valid)) {
+            a->last_hit = (uint32_t)k;
             return k;
+        }
     /* Outside the part the top digit differs from any cached one. */
     if (((x | y | z) >> a->q->part.depth) != 0) return -1;
     if (a->q->part.root_level == a->q->leaf_level) return -1; /* one-brick part: cached */

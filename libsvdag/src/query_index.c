@@ -466,22 +466,30 @@ svdag_result svdag_query_contains_batch(const svdag_query_index *q, const uint32
     for (size_t b = 0; b < count; b += QI_BLOCK) {
         size_t n = count - b < QI_BLOCK ? count - b : QI_BLOCK, nr = 0;
         if (regions) {
-            uint32_t rx = UINT32_MAX, ry = 0, rz = 0;
+            /* The region as one key (coordinates >> 3, 21 bits each at
+             * most); UINT64_MAX after a point outside the part. The open
+             * run's count stays in a register: an increment in memory
+             * would chain every query to the one before. */
+            uint64_t key = UINT64_MAX;
+            size_t first = 0, len = 0;
             for (size_t i = b; i < b + n; i++) {
                 const uint32_t *p = xyz + 3 * i;
                 if (!qi_in_part(q, p[0], p[1], p[2])) {
-                    rx = UINT32_MAX;
+                    key = UINT64_MAX;
                     continue;
                 }
-                if (rx == p[0] >> 3 && ry == p[1] >> 3 && rz == p[2] >> 3) {
-                    runs[nr - 1].count++;
+                uint64_t k = (uint64_t)(p[0] >> 3) | (uint64_t)(p[1] >> 3) << 21 |
+                             (uint64_t)(p[2] >> 3) << 42;
+                if (k == key) {
+                    len++;
                     continue;
                 }
-                rx = p[0] >> 3;
-                ry = p[1] >> 3;
-                rz = p[2] >> 3;
-                runs[nr++] = (qi_run){i, 1};
+                if (len) runs[nr++] = (qi_run){first, len};
+                key = k;
+                first = i;
+                len = 1;
             }
+            if (len) runs[nr++] = (qi_run){first, len};
         }
         /* Mostly one query per region (random sets): a region costs up to
          * eight brick loads where one brick is enough. */
