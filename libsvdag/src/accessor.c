@@ -15,7 +15,7 @@
  * the two last descents (each kept as a path of nodes by level), or from
  * the query index's table when neither shares the table's cell.
  * Prefetching the next region in Morton order on each region load was
- * measured on the sorted and coherent sets of bench_peers and gave
+ * measured on bench_peers' sorted and coherent query sets and gave
  * nothing, so it is not done. */
 #include "query_index.h"
 
