@@ -30,7 +30,8 @@ static uint32_t *query_set(const uint32_t *xyz, size_t n, uint32_t depth, size_t
         codes[i] = svdag_morton_encode(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
     qsort(codes, n, sizeof *codes, compare_u64);
     size_t k = 0;
-    for (size_t i = 0; i < n; i++, k += 3) svdag_morton_decode(codes[i], &q[k], &q[k + 1], &q[k + 2]);
+    for (size_t i = 0; i < n; i++, k += 3)
+        svdag_morton_decode(codes[i], &q[k], &q[k + 1], &q[k + 2]);
     for (size_t i = 0; i < walk; i++) {
         uint32_t v[3];
         svdag_morton_decode(codes[i], &v[0], &v[1], &v[2]);
