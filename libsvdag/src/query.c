@@ -2,23 +2,10 @@
  * structure was proven on open (pointers land on node starts of the next
  * level, masks are non-empty, overflow entries exist), so the walks below
  * read words without further checks. */
-#include "reader_internal.h"
+#include "query_walk.h"
 
-/* Walk state per file level, kept between the queries of a batch so that a
- * query restarts from the deepest node it shares with the previous one. */
-typedef struct walker {
-    const svdag_reader *r;
-    const svdag_part_info *part;
-    bool want_index;
-    uint32_t valid;      /* levels root_level..root_level+valid-1 hold state */
-    uint32_t px, py, pz; /* previous query */
-    uint64_t node[SVDAG_MAX_DEPTH];
-    uint64_t index[SVDAG_MAX_DEPTH];
-    uint64_t count[SVDAG_MAX_DEPTH];
-} walker;
-
-static svdag_result walker_init(walker *w, const svdag_reader *r, uint32_t part,
-                                uint32_t need_levels_below_root, bool want_index) {
+svdag_result svdag_walker_init(svdag_walker *w, const svdag_reader *r, uint32_t part,
+                               uint32_t need_levels_below_root, bool want_index) {
     if (!r) return SVDAG_ERR_INVALID_ARGUMENT;
     if (!r->parts) return SVDAG_ERR_NOT_AVAILABLE;
     if (part >= r->part_count) return SVDAG_ERR_NOT_FOUND;
@@ -34,21 +21,15 @@ static svdag_result walker_init(walker *w, const svdag_reader *r, uint32_t part,
     return SVDAG_OK;
 }
 
-typedef struct walk_result {
-    int found;
-    uint32_t file_level;
-    uint64_t node; /* node word offset, or leaf index */
-    uint32_t child_mask;
-    uint64_t index, count;
-} walk_result;
-
 static uint64_t prefix_word(const reader_level *lv, uint64_t at) {
     uint32_t v = level_word(lv, at);
     return v == SVDAG_POINTER_COUNTER_ESCAPE ? svdag_overflow_lookup(lv, at) : v;
 }
 
-/* Descends to part level `target` (0 = root, part depth = voxel). */
-static void walk(walker *w, uint32_t x, uint32_t y, uint32_t z, uint32_t target, walk_result *out) {
+/* Descends to part level `target` (0 = root, part depth = voxel). Static,
+ * so that the batch loops below inline it; svdag_walk is its exported name. */
+static void walk(svdag_walker *w, uint32_t x, uint32_t y, uint32_t z, uint32_t target,
+                 svdag_walk_result *out) {
     const svdag_reader *r = w->r;
     const svdag_part_info *pi = w->part;
     uint32_t R = pi->root_level, leaf_level = r->level_count - 1;
@@ -160,6 +141,11 @@ static void walk(walker *w, uint32_t x, uint32_t y, uint32_t z, uint32_t target,
     out->count = 1;
 }
 
+void svdag_walk(svdag_walker *w, uint32_t x, uint32_t y, uint32_t z, uint32_t target,
+                svdag_walk_result *out) {
+    walk(w, x, y, z, target, out);
+}
+
 static bool in_part(const svdag_part_info *pi, uint32_t x, uint32_t y, uint32_t z) {
     uint32_t n = 1u << pi->depth;
     return x < n && y < n && z < n;
@@ -168,12 +154,12 @@ static bool in_part(const svdag_part_info *pi, uint32_t x, uint32_t y, uint32_t 
 svdag_result svdag_reader_contains(const svdag_reader *r, uint32_t part, uint32_t x, uint32_t y,
                                    uint32_t z, uint8_t *out_found) {
     if (!out_found) return SVDAG_ERR_INVALID_ARGUMENT;
-    walker w;
-    svdag_result res = walker_init(&w, r, part, SVDAG_MAX_DEPTH, false);
+    svdag_walker w;
+    svdag_result res = svdag_walker_init(&w, r, part, SVDAG_MAX_DEPTH, false);
     if (res) return res;
     *out_found = 0;
     if (!in_part(w.part, x, y, z)) return SVDAG_OK;
-    walk_result o;
+    svdag_walk_result o;
     walk(&w, x, y, z, w.part->depth, &o);
     *out_found = o.found ? 1 : 0;
     return SVDAG_OK;
@@ -182,11 +168,11 @@ svdag_result svdag_reader_contains(const svdag_reader *r, uint32_t part, uint32_
 svdag_result svdag_reader_attribute_index(const svdag_reader *r, uint32_t part, uint32_t x,
                                           uint32_t y, uint32_t z, uint64_t *out_index) {
     if (!out_index) return SVDAG_ERR_INVALID_ARGUMENT;
-    walker w;
-    svdag_result res = walker_init(&w, r, part, SVDAG_MAX_DEPTH, true);
+    svdag_walker w;
+    svdag_result res = svdag_walker_init(&w, r, part, SVDAG_MAX_DEPTH, true);
     if (res) return res;
     if (!in_part(w.part, x, y, z)) return SVDAG_ERR_NOT_FOUND;
-    walk_result o;
+    svdag_walk_result o;
     walk(&w, x, y, z, w.part->depth, &o);
     if (!o.found) return SVDAG_ERR_NOT_FOUND;
     *out_index = o.index;
@@ -196,13 +182,13 @@ svdag_result svdag_reader_attribute_index(const svdag_reader *r, uint32_t part, 
 svdag_result svdag_reader_node_at(const svdag_reader *r, uint32_t part, uint32_t x, uint32_t y,
                                   uint32_t z, uint32_t level, svdag_node_ref *out) {
     if (!out || !r) return SVDAG_ERR_INVALID_ARGUMENT;
-    walker w;
-    svdag_result res = walker_init(&w, r, part, level, r->counters != SVDAG_COUNTERS_NONE);
+    svdag_walker w;
+    svdag_result res = svdag_walker_init(&w, r, part, level, r->counters != SVDAG_COUNTERS_NONE);
     if (res) return res;
     if (level > w.part->depth) return SVDAG_ERR_INVALID_ARGUMENT;
     /* Coordinates are voxels; the node at `level` contains the voxel. */
     if (!in_part(w.part, x, y, z)) return SVDAG_ERR_NOT_FOUND;
-    walk_result o;
+    svdag_walk_result o;
     walk(&w, x, y, z, level, &o);
     if (!o.found) return SVDAG_ERR_NOT_FOUND;
     out->level = level;
@@ -217,8 +203,8 @@ svdag_result svdag_reader_node_at(const svdag_reader *r, uint32_t part, uint32_t
 svdag_result svdag_reader_contains_batch(const svdag_reader *r, uint32_t part, const uint32_t *xyz,
                                          size_t count, uint8_t *out_found) {
     if ((count && (!xyz || !out_found))) return SVDAG_ERR_INVALID_ARGUMENT;
-    walker w;
-    svdag_result res = walker_init(&w, r, part, SVDAG_MAX_DEPTH, false);
+    svdag_walker w;
+    svdag_result res = svdag_walker_init(&w, r, part, SVDAG_MAX_DEPTH, false);
     if (res) return res;
     for (size_t i = 0; i < count; i++) {
         uint32_t x = xyz[3 * i], y = xyz[3 * i + 1], z = xyz[3 * i + 2];
@@ -226,7 +212,7 @@ svdag_result svdag_reader_contains_batch(const svdag_reader *r, uint32_t part, c
             out_found[i] = 0;
             continue;
         }
-        walk_result o;
+        svdag_walk_result o;
         walk(&w, x, y, z, w.part->depth, &o);
         out_found[i] = (uint8_t)o.found;
     }
@@ -237,14 +223,14 @@ svdag_result svdag_reader_attribute_index_batch(const svdag_reader *r, uint32_t 
                                                 const uint32_t *xyz, size_t count,
                                                 uint64_t *out_index) {
     if ((count && (!xyz || !out_index))) return SVDAG_ERR_INVALID_ARGUMENT;
-    walker w;
-    svdag_result res = walker_init(&w, r, part, SVDAG_MAX_DEPTH, true);
+    svdag_walker w;
+    svdag_result res = svdag_walker_init(&w, r, part, SVDAG_MAX_DEPTH, true);
     if (res) return res;
     for (size_t i = 0; i < count; i++) {
         uint32_t x = xyz[3 * i], y = xyz[3 * i + 1], z = xyz[3 * i + 2];
         out_index[i] = UINT64_MAX;
         if (!in_part(w.part, x, y, z)) continue;
-        walk_result o;
+        svdag_walk_result o;
         walk(&w, x, y, z, w.part->depth, &o);
         if (o.found) out_index[i] = o.index;
     }
@@ -319,8 +305,8 @@ static void enumerate(enumerator *en, uint32_t level, uint64_t node, uint32_t x,
 svdag_result svdag_reader_foreach_voxel(const svdag_reader *r, uint32_t part,
                                         svdag_voxel_callback callback, void *user) {
     if (!callback) return SVDAG_ERR_INVALID_ARGUMENT;
-    walker w;
-    svdag_result res = walker_init(&w, r, part, SVDAG_MAX_DEPTH, false);
+    svdag_walker w;
+    svdag_result res = svdag_walker_init(&w, r, part, SVDAG_MAX_DEPTH, false);
     if (res) return res;
     enumerator *en = svdag_alloc(&r->allocator, sizeof *en);
     if (!en) return SVDAG_ERR_OUT_OF_MEMORY;
