@@ -22,6 +22,7 @@ add_library(svdag
   src/counters.c
   src/attributes.c
   src/query.c
+  src/filter.c
   src/query_index.c
   src/accessor.c
   src/traverse.c

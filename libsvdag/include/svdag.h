@@ -21,8 +21,8 @@
  *     signatures and its structs only grow at the end; the test suite
  *     compares the built library against a recorded baseline
  *     (libsvdag/abi/, `ctest -R abi`);
- *   - the EXPERIMENTAL tier (direct traversal, brick helpers, colour
- *     re-encoding, the query index and accessors, coded geometry expanded
+ *   - the EXPERIMENTAL tier (direct traversal, brick helpers, filtered
+ *     sampling, colour re-encoding, the query index and accessors, coded geometry expanded
  *     into DAG levels) is declared only when SVDAG_EXPERIMENTAL is defined before
  *     this header is included. Its symbols are exported, but they may change
  *     or go in any release; new API lands there first and moves to the
@@ -917,6 +917,52 @@ SVDAG_API svdag_result svdag_brick_cell_index(svdag_attribute_mode mode, uint64_
                                               uint64_t mask, uint32_t cell, uint64_t *out_index);
 SVDAG_API svdag_result svdag_brick_voxel_index(svdag_attribute_mode mode, uint64_t brick_index,
                                                uint64_t mask, uint32_t bit, uint64_t *out_index);
+
+/* ---- filtered sampling (filter.c, spec 9.8) -------------------------- */
+/* How the 16 attributes of a quad-linear sample are found. Both give the
+ * same bits (they feed the same arithmetic); NAIVE exists to compare. */
+typedef enum svdag_sample_path {
+    /* The 8 corners of a level visited in increasing Morton order, each
+     * descent restarted from the deepest node it shares with the previous
+     * one, the colours decoded in increasing index order. */
+    SVDAG_SAMPLE_FAST = 0,
+    /* 16 independent lookups: each corner from the part root
+     * (svdag_reader_node_at), each colour decoded on its own. */
+    SVDAG_SAMPLE_NAIVE = 1,
+    SVDAG_SAMPLE_PATH_FORCE32 = SVDAG_ENUM_FORCE32
+} svdag_sample_path;
+
+typedef struct svdag_sample_options {
+    uint32_t struct_size;
+    uint32_t stream; /* the colour stream to sample; default 0 */
+    svdag_sample_path path;
+    /* Non-zero: in a file without LOD attributes (leaf mode) a sample
+     * with lod > 0 is taken at lod 0 instead of failing (spec [FILT-005]). */
+    int clamp_lod;
+} svdag_sample_options;
+
+/* Quad-linear samples of a colour stream (spec 9.8): for each i,
+ * xyz_lod[4i..4i+2] is a position in the part's voxel coordinates (voxel
+ * (x,y,z) spans [x, x+1), its centre at x + 0.5) and xyz_lod[4i+3] the
+ * level of detail (0 = voxels, 1 = 2x2x2 cells, ... the part depth = the
+ * root; clamped to [0, part depth]). out_rgba[4i..4i+3] receives linear
+ * RGB in [0, 1] (sRGB streams are linearized before filtering) and the
+ * coverage: the summed weight of the occupied corners, 0 exactly when the
+ * sample is empty, which gives (0, 0, 0, 0). Needs a file with LOD
+ * attributes for lod > 0 (svdag build --lod; see clamp_lod) and a stream
+ * of 3 or 4 u8 channels, colour or generic (else
+ * SVDAG_ERR_UNSUPPORTED_FEATURE); a non-finite value fails with
+ * SVDAG_ERR_INVALID_ARGUMENT. Every input is checked before anything is
+ * written. Thread-safe; samples close together in a batch are faster.
+ * options: NULL = stream 0, the fast path, no clamping. */
+SVDAG_API svdag_result svdag_reader_sample_quadlinear(const svdag_reader *reader, uint32_t part,
+                                                      const float *xyz_lod, size_t count,
+                                                      const svdag_sample_options *options,
+                                                      float *out_rgba);
+/* One sample: the same as a batch of one. */
+SVDAG_API svdag_result svdag_reader_sample(const svdag_reader *reader, uint32_t part, float x,
+                                           float y, float z, float lod,
+                                           const svdag_sample_options *options, float out_rgba[4]);
 #endif /* SVDAG_EXPERIMENTAL */
 
 /* The 32-bit enum promise, checked wherever the header is compiled. */

@@ -63,6 +63,23 @@ svdag_unit_test(test_streaming
   prefix_reader_grows_level_by_level prefix_reader_handles_zstd_sections
   prefix_of_first_levels_reports_their_depth)
 
+# Quad-linear sampling (spec 9.8); the shared .vox model's case where the
+# importer is built.
+set(SVDAG_FILTER_TESTS worked_example_gives_the_spec_numbers
+  fast_path_equals_naive_and_reference_on_a_procedural_scene
+  an_isolated_voxel_returns_its_own_colour border_coarsest_level_and_lod_clamps
+  a_file_without_lod_colours_samples_level_0_only bad_input_is_refused_before_anything_is_written)
+if(TARGET svdag_vox)
+  svdag_unit_test(test_filter ${SVDAG_FILTER_TESTS}
+    fast_path_equals_naive_and_reference_on_a_shared_vox_model)
+  target_link_libraries(test_filter PRIVATE svdag_vox)
+  target_compile_definitions(test_filter PRIVATE SVDAG_TEST_WITH_VOX)
+  set_tests_properties(unit.filter.fast_path_equals_naive_and_reference_on_a_shared_vox_model
+    PROPERTIES SKIP_RETURN_CODE 77)
+else()
+  svdag_unit_test(test_filter ${SVDAG_FILTER_TESTS})
+endif()
+
 if(TARGET svdag_vox)
   svdag_unit_test(test_real_vox every_shared_vox_file_matches_the_reference)
   target_link_libraries(test_real_vox PRIVATE svdag_vox)
