@@ -15,6 +15,8 @@ typedef struct sample_plan {
     float weight[2][8];    /* [FILT-002] corner weights, before emptiness */
     uint32_t xyz[2][8][3]; /* each corner node's first voxel */
     uint32_t inside[2];    /* corners in the grid with non-zero weight */
+    int64_t i0[2][3];      /* the lowest corner's node coordinates */
+    uint8_t order[2][8];   /* corners in increasing Morton order */
 } sample_plan;
 
 /* What the lookups found: the colour of each corner they were asked for. */
@@ -32,6 +34,16 @@ typedef struct sampler {
     uint32_t element_size;
     bool srgb;
     svdag_walker walker; /* fast path: kept across corners and samples */
+    /* Fast path: the last 4x4x4 brick a corner of levels 0..2 fell in (an
+     * empty one too), so that the other corners in it are a mask test and
+     * a popcount instead of a descent: the bottom of the restart stack. */
+    struct {
+        bool valid;
+        uint32_t bx, by, bz; /* brick coordinates: voxel >> 2 */
+        uint64_t mask;       /* 0: no brick there */
+        uint64_t index;      /* the brick's attribute index */
+        uint64_t cell_index[8];
+    } brick;
 } sampler;
 
 /* [FILT-004] the sRGB transfer function on the 256 stored values,
@@ -60,6 +72,31 @@ static svdag_result check_sample(const sampler *s, const float *in) {
     return SVDAG_OK;
 }
 
+/* The 8 corners i0 + d in increasing Morton order, without computing
+ * codes: on axis a the two values i0 and i0 + 1 first differ at bit h, the
+ * number of trailing ones of i0, which is interleaved bit 3h + a; two
+ * corners compare on the differing axis whose bit is highest, so the order
+ * is d read as a binary number with the axes ranked by 3h + a. (An axis
+ * with i0 < 0 has only its d = 1 corners in the grid and never decides.) */
+static void corner_order(const int64_t i0[3], uint8_t order[8]) {
+    uint32_t key[3], rank[3] = {0, 1, 2};
+    for (int a = 0; a < 3; a++) {
+        uint64_t v = i0[a] < 0 ? 0 : (uint64_t)i0[a];
+        key[a] = 3u * (uint32_t)__builtin_ctzll(~v) + (uint32_t)a;
+    }
+    /* rank[0] the most significant axis. */
+    for (int i = 0; i < 3; i++)
+        for (int j = i + 1; j < 3; j++)
+            if (key[rank[j]] > key[rank[i]]) {
+                uint32_t t = rank[i];
+                rank[i] = rank[j];
+                rank[j] = t;
+            }
+    for (uint32_t n = 0; n < 8; n++)
+        order[n] = (uint8_t)(((n >> 2) & 1u) << rank[0] | ((n >> 1) & 1u) << rank[1] |
+                             (n & 1u) << rank[2]);
+}
+
 /* [FILT-002] the 8 corners of one level around p. */
 static void plan_level(const sampler *s, const float p[3], uint32_t L, sample_plan *plan,
                        uint32_t slot) {
@@ -85,6 +122,8 @@ static void plan_level(const sampler *s, const float p[3], uint32_t L, sample_pl
     }
     plan->level[slot] = L;
     plan->inside[slot] = 0;
+    corner_order(i0, plan->order[slot]);
+    for (int a = 0; a < 3; a++) plan->i0[slot][a] = i0[a];
     for (uint32_t k = 0; k < 8; k++) {
         uint32_t d[3] = {k & 1u, (k >> 1) & 1u, (k >> 2) & 1u};
         float w = (d[0] ? w1[0] : w0[0]) * (d[1] ? w1[1] : w0[1]) * (d[2] ? w1[2] : w0[2]);
@@ -180,50 +219,106 @@ static void sort_keyed(keyed *a, uint32_t n) {
     }
 }
 
-/* Morton code of a corner's first voxel, inline (it runs 16 times a sample). */
-static uint64_t spread3(uint32_t v) {
-    uint64_t x = v & 0x1fffffu;
-    x = (x | x << 32) & 0x1f00000000ffffull;
-    x = (x | x << 16) & 0x1f0000ff0000ffull;
-    x = (x | x << 8) & 0x100f00f00f00f00full;
-    x = (x | x << 4) & 0x10c30c30c30c30c3ull;
-    x = (x | x << 2) & 0x1249249249249249ull;
-    return x;
+/* A corner at level 0, 1 or 2 through the brick cache; its attribute
+ * index as [ATTR-002] / [ATTR-003] give it, or 0 when it is empty. */
+static int brick_corner(sampler *s, const uint32_t v[3], uint32_t L, uint64_t *out_index) {
+    uint32_t bx = v[0] >> 2, by = v[1] >> 2, bz = v[2] >> 2;
+    bool lod = s->r->attribute_mode == SVDAG_ATTRIBUTES_LOD;
+    if (!s->brick.valid || bx != s->brick.bx || by != s->brick.by || bz != s->brick.bz) {
+        svdag_walk_result o;
+        svdag_walk(&s->walker, v[0], v[1], v[2], s->pi->depth - 2, &o);
+        s->brick.valid = true;
+        s->brick.bx = bx;
+        s->brick.by = by;
+        s->brick.bz = bz;
+        s->brick.mask = o.found ? level_leaf(&s->r->levels[o.file_level], o.node) : 0;
+        s->brick.index = o.index;
+        uint64_t next = o.index + (lod ? 1 : 0);
+        for (uint32_t c = 0; c < 8; c++) {
+            uint32_t bits = (uint32_t)(s->brick.mask >> (8 * c)) & 0xFFu;
+            s->brick.cell_index[c] = next;
+            if (bits) next += svdag_popcount32(bits) + (lod ? 1 : 0);
+        }
+    }
+    uint64_t m = s->brick.mask;
+    if (!m) return 0;
+    if (L == 2) {
+        *out_index = s->brick.index;
+        return 1;
+    }
+    uint32_t lx = v[0] & 3u, ly = v[1] & 3u, lz = v[2] & 3u;
+    uint32_t cell = (lx >> 1) | (ly >> 1) << 1 | (lz >> 1) << 2;
+    uint32_t bits = (uint32_t)(m >> (8 * cell)) & 0xFFu;
+    if (!bits) return 0;
+    if (L == 1) {
+        *out_index = s->brick.cell_index[cell];
+        return 1;
+    }
+    uint32_t voxel = (lx & 1u) | (ly & 1u) << 1 | (lz & 1u) << 2;
+    if (!((bits >> voxel) & 1u)) return 0;
+    *out_index =
+        s->brick.cell_index[cell] + (lod ? 1 : 0) + svdag_popcount32(bits & ((1u << voxel) - 1u));
+    return 1;
 }
 
 static svdag_result lookup_fast(sampler *s, const sample_plan *plan, sample_colors *col) {
     keyed found[16];
     uint32_t nfound = 0;
     /* The corners of both levels in one increasing Morton order of their
-     * first voxels, a coarser corner before the finer ones it contains
-     * (the level is the key's low bit): consecutive descents share all but
-     * their last levels, so each restarts near the bottom from the path the
-     * walker kept, and a cell of level L+1 is walked just before its
-     * children of level L. */
-    keyed order[16];
+     * first voxels, each coarser corner before the finer ones it contains:
+     * consecutive descents share all but their last levels, so each
+     * restarts near the bottom from the path the walker kept; and since
+     * LOD indices are in pre-order, the indices then come out increasing.
+     * Each level's order is corner_order's; a finer corner goes right
+     * after its parent, which is one of the coarser corners. */
+    uint8_t seq[16];
     uint32_t n = 0;
-    for (uint32_t l = 0; l < plan->level_count; l++) {
-        col->occupied[l] = 0;
-        for (uint32_t k = 0; k < 8; k++) {
-            if (!((plan->inside[l] >> k) & 1u)) continue;
-            const uint32_t *v = plan->xyz[l][k];
-            uint64_t code = spread3(v[0]) | spread3(v[1]) << 1 | spread3(v[2]) << 2;
-            order[n].key = code << 1 | (l ? 0u : 1u);
-            order[n++].slot = l * 8 + k;
+    col->occupied[0] = col->occupied[1] = 0;
+    if (plan->level_count == 1) {
+        for (uint32_t j = 0; j < 8; j++) seq[n++] = plan->order[0][j];
+    } else {
+        uint8_t rank1[8];
+        for (uint32_t j = 0; j < 8; j++) rank1[plan->order[1][j]] = (uint8_t)j;
+        uint32_t next = 0;
+        for (uint32_t j = 0; j < 8; j++) {
+            uint32_t k = plan->order[0][j], e = 0;
+            if ((plan->inside[0] >> k) & 1u) {
+                for (uint32_t a = 0; a < 3; a++) {
+                    int64_t i = plan->i0[0][a] + (int64_t)((k >> a) & 1u);
+                    e |= (uint32_t)((i >> 1) - plan->i0[1][a]) << a;
+                }
+                for (; next <= rank1[e]; next++) seq[n++] = (uint8_t)(8 + plan->order[1][next]);
+            }
+            seq[n++] = (uint8_t)k;
         }
+        for (; next < 8; next++) seq[n++] = (uint8_t)(8 + plan->order[1][next]);
     }
-    sort_keyed(order, n);
+    keyed order[16];
+    uint32_t m = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        uint32_t l = seq[i] / 8u, k = seq[i] % 8u;
+        if ((plan->inside[l] >> k) & 1u) order[m++].slot = l * 8 + k;
+    }
+    n = m;
     for (uint32_t i = 0; i < n; i++) {
         uint32_t l = order[i].slot / 8, k = order[i].slot % 8;
         const uint32_t *v = plan->xyz[l][k];
-        svdag_walk_result o;
-        svdag_walk(&s->walker, v[0], v[1], v[2], s->pi->depth - plan->level[l], &o);
-        if (!o.found) continue;
-        found[nfound].key = o.index;
+        uint64_t index;
+        if (plan->level[l] <= 2) {
+            if (!brick_corner(s, v, plan->level[l], &index)) continue;
+        } else {
+            svdag_walk_result o;
+            svdag_walk(&s->walker, v[0], v[1], v[2], s->pi->depth - plan->level[l], &o);
+            if (!o.found) continue;
+            index = o.index;
+        }
+        found[nfound].key = index;
         found[nfound++].slot = order[i].slot;
     }
     /* Colours decoded in increasing index order, so the block decoders
-     * step forward from the previous block instead of searching. */
+     * step forward from the previous block instead of searching. The visit
+     * order made them increasing already; the insertion sort then costs a
+     * pass, and keeps the order right should a file break the pattern. */
     sort_keyed(found, nfound);
     uint64_t indices[16];
     uint8_t e[16 * 4];
@@ -248,6 +343,7 @@ static svdag_result sampler_init(sampler *s, const svdag_reader *r, uint32_t par
         return SVDAG_ERR_INVALID_ARGUMENT;
     res = svdag_walker_init(&s->walker, r, part, SVDAG_MAX_DEPTH, true);
     if (res) return res;
+    s->brick.valid = false;
     s->r = r;
     s->part = part;
     s->pi = s->walker.part;
