@@ -298,7 +298,15 @@ svdag_result svdag_reader_attribute_batch(const svdag_reader *r, uint32_t stream
     uint8_t *o = out;
     if (!s->codec) {
         const uint8_t *d = s->info.data;
-        for (size_t i = 0; i < count; i++) memcpy(o + i * es, d + indices[i] * es, es);
+        /* RGB8 and RGBA8 with a constant size, so the copy is inlined
+         * rather than a library call per element (short batches, as the
+         * filtered sampler's, are dominated by it). */
+        if (es == 3)
+            for (size_t i = 0; i < count; i++) memcpy(o + i * 3, d + indices[i] * 3, 3);
+        else if (es == 4)
+            for (size_t i = 0; i < count; i++) memcpy(o + i * 4, d + indices[i] * 4, 4);
+        else
+            for (size_t i = 0; i < count; i++) memcpy(o + i * es, d + indices[i] * es, es);
         return SVDAG_OK;
     }
     /* Runs of indices inside one chunk go to the codec together with one
