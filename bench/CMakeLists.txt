@@ -16,7 +16,8 @@ if(TARGET svdag_vox)
   target_compile_definitions(svdag_bench_common PRIVATE BENCH_HAVE_VOX)
 endif()
 
-foreach(name bench_build bench_size bench_query scene_check bench_open bench_js_peer)
+# bench_filter: quad-linear sampling, fast path against naive lookups.
+foreach(name bench_build bench_size bench_query scene_check bench_open bench_js_peer bench_filter)
   add_executable(${name} ${name}.c)
   target_compile_options(${name} PRIVATE ${SVDAG_WARNINGS})
   target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L)
