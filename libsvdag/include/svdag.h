@@ -1040,8 +1040,12 @@ SVDAG_API svdag_result svdag_accessor_contains_batch(svdag_accessor *accessor, c
  * part roots filled in and feature bit 5 cleared; every other section is
  * copied as stored. For consumers that need the random-access form as
  * bytes (a GPU upload, a file to map). A file without coded geometry comes
- * back as a canonical copy. The reader must be complete. Release *out_data
- * with svdag_buffer_free and the same allocator. */
+ * back as a canonical copy. The reader must be complete, or a stream
+ * prefix holding every level (else SVDAG_ERR_NOT_AVAILABLE, [STRM-003]):
+ * the sections of a prefix that have not arrived, and the chunk index of
+ * a stream that has not, become empty entries of type 0 that readers skip
+ * (spec 11), so the copy is a valid file without those streams. Release
+ * *out_data with svdag_buffer_free and the same allocator. */
 SVDAG_API svdag_result svdag_expand_geometry_memory(const svdag_reader *reader,
                                                     const svdag_allocator *allocator,
                                                     void **out_data, size_t *out_size,

@@ -12,7 +12,10 @@ typedef struct coded_geometry {
     occ_part *parts;
     occ_tree tree;
     bool tree_live;
-    uint32_t next;                   /* tree level expected next */
+    uint32_t next; /* tree level expected next */
+    /* What the tree levels reserved against the limits [OCC-014], given
+     * back when the tree is freed: memory_used then counts the DAG. */
+    uint64_t tree_reserved;
     uint8_t *level[SVDAG_MAX_DEPTH]; /* rebuilt geometry-level sections */
     size_t level_size[SVDAG_MAX_DEPTH];
 } coded_geometry;
@@ -132,9 +135,12 @@ static svdag_result rebuild_dag(svdag_reader *r, const reader_section *s, svdag_
     svdag_free(&r->allocator, here_count, (size_t)(here_n ? here_n : 1) * 8);
     svdag_free(&r->allocator, below, (size_t)(below_n ? below_n : 1) * 4);
     svdag_free(&r->allocator, below_count, (size_t)(below_n ? below_n : 1) * 8);
-    /* The tree is no longer needed; the DAG replaces it. */
+    /* The tree is no longer needed; the DAG replaces it, and what the
+     * tree reserved is released before the DAG's levels are counted. */
     occ_tree_free(t);
     c->tree_live = false;
+    r->memory_used -= c->tree_reserved;
+    c->tree_reserved = 0;
     for (uint32_t l = 0; l + 1 < d && !res; l++) {
         c->level[l] = level_bytes(&r->allocator, &b->levels[l], l == leaf_level, &c->level_size[l]);
         if (!c->level[l])
@@ -211,6 +217,7 @@ svdag_result svdag_check_coded_level(svdag_reader *r, const reader_section *s, s
         return svdag_fail(e, SVDAG_ERR_LIMIT_EXCEEDED, "OCC-014", s->info.offset,
                           "decoding coded level %u (%llu nodes) would exceed the memory limits", L,
                           (unsigned long long)nodes);
+    c->tree_reserved += cost;
     svdag_result res = occ_layout(&c->tree, L, nodes);
     if (res == SVDAG_ERR_LIMIT_EXCEEDED || (!res && c->tree.count[L] != nodes))
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "OCC-005", s->info.offset,

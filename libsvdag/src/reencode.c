@@ -240,6 +240,12 @@ static svdag_result add_rooted_part_table(const svdag_reader *r, part_list *l,
     return SVDAG_OK;
 }
 
+/* A chunk index of a prefix that holds it but not its stream. */
+static bool index_before_a_missing_stream(const svdag_reader *r, uint32_t i) {
+    return r->sections[i].info.type == SVDAG_SECTION_CHUNK_INDEX && i + 1 < r->section_count &&
+           !r->sections[i + 1].processed;
+}
+
 static svdag_result reencode_checked(const svdag_reader *r, const svdag_reencode_options *o,
                                      const svdag_allocator *a, bool expand, void **out_data,
                                      size_t *out_size, svdag_error *e) {
@@ -290,7 +296,14 @@ static svdag_result reencode_checked(const svdag_reader *r, const svdag_reencode
         p->type = s->type;
         p->flags = s->flags;
         p->param = s->param;
-        if (r->base) {
+        if (expand && index_before_a_missing_stream(r, i)) {
+            /* A chunk index whose stream has not arrived: a placeholder as
+             * well, since kept it would index a placeholder [CHK-001]. */
+            p->type = 0;
+            p->flags = 0;
+            p->param = 0;
+            p->checksum = svdag_xxh64(NULL, 0);
+        } else if (r->base) {
             p->stored = r->base + s->offset;
             p->codec = s->codec;
             p->stored_length = s->stored_length;

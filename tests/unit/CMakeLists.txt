@@ -107,7 +107,8 @@ svdag_unit_test(test_stream_build
 svdag_unit_test(test_transport
   transport_opens_to_the_same_dag_in_every_mode transport_streams_and_completes_with_the_last_level
   damaged_transport_bytes_fail_cleanly validation_skips_coded_levels_without_a_part_table
-  transport_open_peak_is_bounded)
+  transport_open_peak_is_bounded transport_memory_used_is_the_rebuilt_dag
+  expanding_a_prefix_before_its_stream_gives_a_file_readers_accept)
 target_link_libraries(test_transport PRIVATE svdag_file_patch)
 
 # A valid file of a few KB holding up to 2^63 voxels, for the tests of the

@@ -4,6 +4,7 @@
  * bytes fail cleanly. The malformed files of each coded-geometry rule are
  * in the catalogue (malformed_catalogue.c), run by test_malformed and
  * written out as conformance vectors. */
+#define SVDAG_EXPERIMENTAL
 #include "svdag_testing.h"
 #include "file_patch.h"
 
@@ -277,6 +278,144 @@ static void transport_open_peak_is_bounded(void) {
     svdag_buffer_free(NULL, file, file_size);
 }
 
+/* What the reader holds once a transport file is open is the DAG it
+ * rebuilt: the 64 bytes a node reserved against the limits while the tree
+ * was decoded [OCC-014] are given back with the tree (they stayed counted
+ * in memory_used, which then read 2-4x the DAG). Opened from memory, the
+ * stream stays in the caller's buffer, so the rebuilt level sections are
+ * all there is: memory_used is their size, within 1% and a page. */
+static void transport_memory_used_is_the_rebuilt_dag(void) {
+    built f = build_both(10, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF, 1, 17, 20000);
+    svdag_reader *dag = NULL, *t = NULL;
+    CHECK_RESULT(svdag_reader_open_memory(f.dag, f.dag_size, NULL, &dag, NULL), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_open_memory(f.transport, f.transport_size, NULL, &t, NULL), SVDAG_OK);
+    if (!dag || !t) return;
+    svdag_info info = {.struct_size = sizeof info};
+    CHECK_RESULT(svdag_reader_info(t, &info), SVDAG_OK);
+    uint64_t levels = 0;
+    for (uint32_t l = 0; l < info.level_count; l++) {
+        svdag_level_info li = {.struct_size = sizeof li};
+        CHECK_RESULT(svdag_reader_level(dag, l, &li), SVDAG_OK);
+        levels += li.bytes;
+    }
+    fprintf(stderr, "rebuilt DAG %llu bytes, memory_used %llu\n", (unsigned long long)levels,
+            (unsigned long long)info.memory_used);
+    CHECK(levels > 0);
+    CHECK(info.memory_used >= levels);
+    CHECK(info.memory_used <= levels + levels / 100 + 4096);
+    /* A streaming reader holds the stream bytes it kept besides. */
+    svdag_reader *s = NULL;
+    CHECK_RESULT(svdag_reader_open_prefix(NULL, &s), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_append(s, f.transport, f.transport_size, NULL), SVDAG_OK);
+    svdag_info si = {.struct_size = sizeof si};
+    CHECK_RESULT(svdag_reader_info(s, &si), SVDAG_OK);
+    CHECK(si.memory_used <= levels + levels / 100 + 4096 + f.transport_size);
+    svdag_reader_close(s);
+    svdag_reader_close(dag);
+    svdag_reader_close(t);
+    built_free(&f);
+}
+
+/* A transport file whose colours are chunked: a chunk index, then the
+ * stream, after the coded levels. */
+static void *chunked_transport(size_t *out_size) {
+    svdag_builder_options o = {.struct_size = sizeof o};
+    o.depth = 8;
+    o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
+    svdag_color_encode_options color = {.struct_size = sizeof color};
+    color.codec = SVDAG_COLOR_NATIVE;
+    color.chunk_elements = 1;
+    o.color = &color;
+    svdag_builder *b = NULL;
+    CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
+    uint64_t seed = 21;
+    size_t n = 3000;
+    uint32_t *xyz = test_clustered_voxels(&seed, 8, n, 64);
+    uint8_t *rgb = malloc(3 * n);
+    for (size_t i = 0; i < 3 * n; i++) rgb[i] = (uint8_t)(i / 97);
+    CHECK_RESULT(svdag_builder_add_voxels(b, 0, xyz, rgb, n), SVDAG_OK);
+    free(xyz);
+    free(rgb);
+    svdag_write_options w = {.struct_size = sizeof w};
+    w.geometry = SVDAG_GEOMETRY_TRANSPORT;
+    void *data = NULL;
+    CHECK_RESULT(svdag_builder_write_memory(b, &w, &data, out_size, NULL), SVDAG_OK);
+    svdag_builder_destroy(b);
+    return data;
+}
+
+/* A prefix holding every coded level and a chunk index, but not the
+ * stream it indexes, expands (the GPU image's path) to a file that readers
+ * accept: the stream has not arrived, which the prefix reader says with
+ * SVDAG_ERR_NOT_AVAILABLE, and the expanded file leaves out both its
+ * sections. It kept the index, whose stream was a placeholder, and every
+ * reader refused the copy [CHK-001]. */
+static void expanding_a_prefix_before_its_stream_gives_a_file_readers_accept(void) {
+    size_t size = 0;
+    void *file = chunked_transport(&size);
+    patch_file pf;
+    CHECK(patch_parse(&pf, file, size) == 0);
+    int index = patch_find(&pf, 0x0038u, 0);
+    CHECK(index > 0 && (uint32_t)index + 1 < pf.count);
+    if (index <= 0) return;
+    const uint8_t *entry =
+        (const uint8_t *)file + PATCH_HEADER_SIZE + (size_t)index * PATCH_ENTRY_SIZE;
+    size_t index_end = (size_t)(patch_get64(entry + PATCH_DIR_OFFSET) +
+                                patch_get64(entry + PATCH_DIR_STORED_LENGTH));
+    patch_free(&pf);
+    svdag_reader *whole = NULL, *s = NULL;
+    CHECK_RESULT(svdag_reader_open_memory(file, size, NULL, &whole, NULL), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_open_prefix(NULL, &s), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_append(s, file, index_end, NULL), SVDAG_OK);
+    svdag_info info = {.struct_size = sizeof info};
+    CHECK_RESULT(svdag_reader_info(s, &info), SVDAG_OK);
+    CHECK_EQ_U64(svdag_reader_available_levels(s), info.level_count);
+    CHECK(!svdag_reader_is_complete(s));
+    svdag_attribute_stream_info si = {.struct_size = sizeof si};
+    CHECK_RESULT(svdag_reader_attribute_stream(s, 0, &si), SVDAG_ERR_NOT_AVAILABLE);
+    void *expanded = NULL;
+    size_t expanded_size = 0;
+    svdag_error e;
+    CHECK_RESULT(svdag_expand_geometry_memory(s, NULL, &expanded, &expanded_size, &e), SVDAG_OK);
+    svdag_reader *x = NULL;
+    CHECK_RESULT(svdag_reader_open_memory(expanded, expanded_size, NULL, &x, &e), SVDAG_OK);
+    if (!x) fprintf(stderr, "the expanded prefix: [%s] %s\n", e.rule, e.message);
+    if (x && whole) {
+        svdag_info xi = {.struct_size = sizeof xi};
+        CHECK_RESULT(svdag_reader_info(x, &xi), SVDAG_OK);
+        CHECK_EQ_U64(xi.voxel_count, info.voxel_count);
+        CHECK_EQ_U64(xi.attribute_stream_count, 0);
+        CHECK_RESULT(svdag_reader_validate(x, NULL), SVDAG_OK);
+        /* Its geometry is the whole file's. */
+        test_voxel_list va = {0}, vb = {0};
+        CHECK_RESULT(svdag_reader_foreach_voxel(whole, 0, test_collect_voxels, &va), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_foreach_voxel(x, 0, test_collect_voxels, &vb), SVDAG_OK);
+        CHECK(va.n == vb.n && va.n && memcmp(va.xyz, vb.xyz, 12 * va.n) == 0);
+        test_voxel_list_free(&va);
+        test_voxel_list_free(&vb);
+    }
+    svdag_reader_close(x);
+    svdag_buffer_free(NULL, expanded, expanded_size);
+    /* With the stream, the expanded copy has it, decodable. */
+    CHECK_RESULT(svdag_reader_append(s, (const uint8_t *)file + index_end, size - index_end, NULL),
+                 SVDAG_OK);
+    CHECK(svdag_reader_is_complete(s));
+    CHECK_RESULT(svdag_expand_geometry_memory(s, NULL, &expanded, &expanded_size, NULL), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_open_memory(expanded, expanded_size, NULL, &x, NULL), SVDAG_OK);
+    if (x) {
+        uint8_t a[3], b[3];
+        uint64_t last = info.attribute_count - 1;
+        CHECK_RESULT(svdag_reader_attribute(x, 0, last, a, 3), SVDAG_OK);
+        CHECK_RESULT(svdag_reader_attribute(whole, 0, last, b, 3), SVDAG_OK);
+        CHECK(memcmp(a, b, 3) == 0);
+    }
+    svdag_reader_close(x);
+    svdag_buffer_free(NULL, expanded, expanded_size);
+    svdag_reader_close(s);
+    svdag_reader_close(whole);
+    svdag_buffer_free(NULL, file, size);
+}
+
 int main(int argc, char **argv) {
     static const test_case tests[] = {
         {"transport_opens_to_the_same_dag_in_every_mode",
@@ -287,6 +426,9 @@ int main(int argc, char **argv) {
         {"validation_skips_coded_levels_without_a_part_table",
          validation_skips_coded_levels_without_a_part_table},
         {"transport_open_peak_is_bounded", transport_open_peak_is_bounded},
+        {"transport_memory_used_is_the_rebuilt_dag", transport_memory_used_is_the_rebuilt_dag},
+        {"expanding_a_prefix_before_its_stream_gives_a_file_readers_accept",
+         expanding_a_prefix_before_its_stream_gives_a_file_readers_accept},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
 }
