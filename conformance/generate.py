@@ -148,6 +148,9 @@ ACCEPTED_MALFORMED_RULES = {
     "higher_minor_version_opens": ["CONT-021"],
     "unknown_codec_in_an_optional_section_is_skipped": ["DIR-004"],
     "unknown_optional_section_is_skipped": ["DIR-006"],
+    "chunk_index_of_an_unknown_optional_section_is_skipped": ["DIR-006", "CHK-001"],
+    "chunk_index_with_an_unknown_codec_is_skipped_with_its_stream": ["DIR-004", "CHK-001"],
+    "chunked_stream_with_an_unknown_codec_is_skipped_with_its_index": ["DIR-004", "CHK-001"],
 }
 
 

@@ -437,7 +437,11 @@ class Checker:
                 next_stream = max(next_stream, e.param) + 1
             elif e.type == CHUNK_INDEX:
                 follower = self.by_index.get(e.index + 1)
-                if follower is None or follower.type not in CODED or follower.param != e.param:
+                if follower is not None and (not follower.known or follower.codec > 1):
+                    # [CHK-001] the index of a section readers skip (an
+                    # unknown type or codec) is skipped with it.
+                    e.usable = False
+                elif follower is None or follower.type not in CODED or follower.param != e.param:
                     self.broke("CHK-001", where + ": not followed by its coded stream", profiles=base)
         if not any(e.type == GEOMETRY_INFO for e in self.entries) or \
                 not any(e.type == PART_TABLE for e in self.entries):

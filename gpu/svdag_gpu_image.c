@@ -222,10 +222,13 @@ static svdag_result image_build(const svdag_reader *reader, const void *file, si
             pb->size = s->stored_length;
         }
     }
-    /* Chunk indexes come right before their stream [CHK-001]. */
+    /* Chunk indexes come right before their stream [CHK-001]; one of an
+     * unknown codec, or of a stream of one, is skipped with its stream
+     * [DIR-004], as the reader skips them. */
     for (uint32_t i = 0; i + 1 < info.section_count && !r; i++) {
         part_bytes *ix = &parts[i], *st = &parts[i + 1];
         if (ix->info.type != SECTION_CHUNK_INDEX || !ix->data || !st->data ||
+            ix->info.codec > SVDAG_CODEC_ZSTD || st->info.codec > SVDAG_CODEC_ZSTD ||
             st->info.type < SECTION_CODED_FIRST || st->info.type > SECTION_CODED_LAST ||
             ix->info.param != st->info.param || ix->size < CHUNK_INDEX_HEADER)
             continue;

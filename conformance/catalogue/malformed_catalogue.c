@@ -431,6 +431,82 @@ static uint8_t *unknown_optional_section_is_skipped_bytes(size_t *size) {
     return close_base(&b, size);
 }
 
+/* ---- chunk indexes of streams a reader skips [CHK-001] ---------------- */
+
+#define CHUNK_INDEX_TYPE 0x0038u
+#define COLOR_NATIVE_TYPE 0x0032u
+/* Not defined by this version: where a later one could put a colour
+ * codec, whose stream would come with a chunk index as 0x0030-0x0032 do. */
+#define LATER_STREAM_TYPE 0x0033u
+
+/* The voxels of MALFORMED_BASE_RGB with their colours in a chunked
+ * native stream: a chunk index section (0x0038), then the stream. */
+static base open_chunked(void) {
+    svdag_builder_options o = {.struct_size = sizeof o};
+    o.depth = 8;
+    o.attribute.channel_count = 3;
+    o.attribute.channel_type = SVDAG_CHANNEL_U8;
+    o.attribute.semantic = SVDAG_SEMANTIC_COLOR_SRGB;
+    svdag_color_encode_options color = {.struct_size = sizeof color};
+    color.codec = SVDAG_COLOR_NATIVE;
+    color.chunk_elements = 1;
+    o.color = &color;
+    base b;
+    memset(&b, 0, sizeof b);
+    size_t size = 0;
+    uint8_t *d = build(&o, SVDAG_CODEC_NONE, 2000, 0, 1, &size);
+    if (!d || patch_parse(&b.f, d, size) != 0 || patch_find(&b.f, CHUNK_INDEX_TYPE, 0) < 0 ||
+        patch_find(&b.f, COLOR_NATIVE_TYPE, 0) < 0) {
+        fprintf(stderr, "cannot make the chunked base file\n");
+        abort();
+    }
+    free(d);
+    return b;
+}
+
+/* A stream of a type this version does not define, optional, after its
+ * chunk index: both are skipped [DIR-006], the rest of the file read. */
+static uint8_t *chunk_index_of_an_unknown_optional_section_is_skipped_bytes(size_t *size) {
+    base b = open_chunked();
+    section(&b, COLOR_NATIVE_TYPE, 0)->type = LATER_STREAM_TYPE;
+    return close_base(&b, size);
+}
+
+/* The same stream flagged required: refused for the stream [DIR-006],
+ * not for its index [CHK-001]. */
+static uint8_t *chunk_index_of_an_unknown_required_section_is_refused_bytes(size_t *size) {
+    base b = open_chunked();
+    patch_section *s = section(&b, COLOR_NATIVE_TYPE, 0);
+    s->type = LATER_STREAM_TYPE;
+    s->flags = 1;
+    return close_base(&b, size);
+}
+
+/* A chunk index with a section codec this version does not define: it is
+ * skipped [DIR-004], and with it the stream it indexes, which cannot be
+ * decoded without it (listed, not decodable); the geometry is read. */
+static uint8_t *chunk_index_with_an_unknown_codec_is_skipped_with_its_stream_bytes(size_t *size) {
+    base b = open_chunked();
+    patch_section *s = section(&b, CHUNK_INDEX_TYPE, 0);
+    s->codec = 7;
+    s->decoded_length = s->length;
+    return close_base(&b, size);
+}
+
+/* A chunked stream whose own section codec is unknown: skipped [DIR-004],
+ * and its chunk index with it. */
+static uint8_t *chunked_stream_with_an_unknown_codec_is_skipped_with_its_index_bytes(size_t *size) {
+    base b = open_chunked();
+    patch_section *s = section(&b, COLOR_NATIVE_TYPE, 0);
+    s->codec = 7;
+    s->decoded_length = s->length;
+    /* Its index is no longer right for it: what a reader that skips the
+     * stream must not check. */
+    patch_section *ci = section(&b, CHUNK_INDEX_TYPE, 0);
+    patch_put64(ci->bytes + 8, patch_get64(ci->bytes + 8) + 1);
+    return close_base(&b, size);
+}
+
 static uint8_t *second_geometry_info_is_malformed_bytes(size_t *size) {
     base b = open_base(MALFORMED_BASE_RGB);
     int gi = patch_find(&b.f, PATCH_GEOMETRY_INFO, 0);
@@ -1118,6 +1194,22 @@ static const svdag_malformed_case cases[] = {
      .rule = "",
      .result = SVDAG_OK,
      .make = unknown_optional_section_is_skipped_bytes},
+    {.name = "chunk_index_of_an_unknown_optional_section_is_skipped",
+     .rule = "",
+     .result = SVDAG_OK,
+     .make = chunk_index_of_an_unknown_optional_section_is_skipped_bytes},
+    {.name = "chunk_index_of_an_unknown_required_section_is_refused",
+     .rule = "DIR-006",
+     .result = SVDAG_ERR_UNKNOWN_REQUIRED_SECTION,
+     .make = chunk_index_of_an_unknown_required_section_is_refused_bytes},
+    {.name = "chunk_index_with_an_unknown_codec_is_skipped_with_its_stream",
+     .rule = "",
+     .result = SVDAG_OK,
+     .make = chunk_index_with_an_unknown_codec_is_skipped_with_its_stream_bytes},
+    {.name = "chunked_stream_with_an_unknown_codec_is_skipped_with_its_index",
+     .rule = "",
+     .result = SVDAG_OK,
+     .make = chunked_stream_with_an_unknown_codec_is_skipped_with_its_index_bytes},
     {.name = "second_geometry_info_is_malformed",
      .rule = "DIR-008",
      .result = SVDAG_ERR_MALFORMED,

@@ -215,7 +215,12 @@ svdag_result svdag_check_coded_stream(svdag_reader *r, uint32_t index, svdag_err
         si->stored_bytes += r->sections[index - 1].info.stored_length;
     si->chunk_count = chunk_count ? chunk_count : 1;
     st->codec = codec_for_section_type(s->type);
-    /* [DIR-004] a codec this build lacks: the stream is listed, not decoded. */
+    /* [DIR-004] a codec this build lacks: the stream is listed, not decoded.
+     * So is a chunked stream whose chunk index is skipped (an unknown
+     * section codec [DIR-004]): its chunks cannot be found without it. */
+    if (chunk_count && index > 0 && r->sections[index - 1].info.type == SVDAG_SECTION_CHUNK_INDEX &&
+        r->sections[index - 1].info.param == s->param && r->sections[index - 1].skipped)
+        st->codec = NULL;
     if (!st->codec) return SVDAG_OK;
     if (channels < st->codec->min_channels || channels > st->codec->max_channels)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CSTR-003", s->offset,

@@ -294,7 +294,13 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
                                   "section %u: %llu zstd bytes cannot decode to %llu bytes", i,
                                   (unsigned long long)s->stored_length,
                                   (unsigned long long)s->decoded_length));
-        if (!known) continue; /* [DIR-006] skipped; may appear after the levels */
+        /* [DIR-004] an optional section of an unknown codec is skipped; it
+         * keeps its place in the order and the numbering below. */
+        if (s->codec > SVDAG_CODEC_ZSTD) r->sections[i].skipped = 1;
+        if (!known) { /* [DIR-006] skipped; may appear after the levels */
+            r->sections[i].skipped = 1;
+            continue;
+        }
         int k = order_rank(s->type);
         if (k < rank || (k < 3 && k == rank &&
                          (k == 0   ? seen_meta
@@ -343,12 +349,22 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
                                       next_level ? "no coded level" : "the next level"));
             next_coded++;
         } else if (s->type == SVDAG_SECTION_CHUNK_INDEX) {
-            /* [CHK-001] right before the coded stream it indexes. */
+            /* [CHK-001] right before the coded stream it indexes. The
+             * section after it may be one this reader skips: a stream of a
+             * type it does not know (a colour codec of a later version) or
+             * of an unknown section codec. Then the index is skipped with
+             * it: an index of a stream that is not read serves nothing, and
+             * whether it belongs there is the later version's rule. A
+             * required one fails for itself below [DIR-006], [DIR-004]. */
             const uint8_t *n = p + SVDAG_DIR_ENTRY_SIZE;
             uint32_t next_type = i + 1 < r->section_count ? svdag_load32(n + SVDAG_DIR_TYPE) : 0;
-            if (i + 1 >= r->section_count || !type_is_stream(next_type) ||
-                next_type == SVDAG_SECTION_ATTRIBUTE_RAW ||
-                svdag_load32(n + SVDAG_DIR_PARAM) != s->param)
+            if (i + 1 < r->section_count &&
+                (!svdag_section_type_known(next_type) ||
+                 svdag_load32(n + SVDAG_DIR_CODEC) > SVDAG_CODEC_ZSTD)) {
+                r->sections[i].skipped = 1;
+            } else if (i + 1 >= r->section_count || !type_is_stream(next_type) ||
+                       next_type == SVDAG_SECTION_ATTRIBUTE_RAW ||
+                       svdag_load32(n + SVDAG_DIR_PARAM) != s->param)
                 ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CHK-001", at,
                                       "chunk index %u is not followed by coded stream %u", i,
                                       s->param));
@@ -439,8 +455,7 @@ svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_
     reader_section *rs = &r->sections[index];
     const svdag_section_info *s = &rs->info;
     rs->processed = 1;
-    if (!svdag_section_type_known(s->type) || s->codec > SVDAG_CODEC_ZSTD)
-        return SVDAG_OK; /* [DIR-004/006] */
+    if (rs->skipped) return SVDAG_OK; /* [DIR-004], [DIR-006], [CHK-001] */
     /* A validation reports a damaged section and still checks its
      * structure, which may say what the damage is. */
     if (!r->skip_checksums && svdag_xxh64(stored, (size_t)s->stored_length) != s->checksum) {

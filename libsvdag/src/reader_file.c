@@ -131,7 +131,7 @@ static svdag_result stream_zstd_section(svdag_reader *r, file_source *f, uint32_
     return svdag_interpret_section(r, index, e);
 }
 
-/* A section this library does not know [DIR-004], [DIR-006]: skipped, but
+/* A section this library skips [DIR-004], [DIR-006], [CHK-001]: not read, but
  * its stored bytes kept, so that a re-encode copies it byte for byte as it
  * does from a memory or mapped reader, and svdag_reader_validate checks
  * it. Its size is bounded by the file's; one the memory limits cannot
@@ -161,8 +161,7 @@ static svdag_result keep_unknown_section(svdag_reader *r, file_source *f, uint32
 static svdag_result load_section(svdag_reader *r, file_source *f, uint32_t index, svdag_error *e) {
     reader_section *rs = &r->sections[index];
     const svdag_section_info *s = &rs->info;
-    if (!svdag_section_type_known(s->type) || s->codec > SVDAG_CODEC_ZSTD)
-        return keep_unknown_section(r, f, index, e);
+    if (rs->skipped) return keep_unknown_section(r, f, index, e);
     bool deferred = svdag_section_deferrable(r, rs);
     if (s->codec == SVDAG_CODEC_ZSTD && !deferred) {
         rs->processed = 1;

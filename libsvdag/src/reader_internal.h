@@ -17,6 +17,10 @@ typedef struct reader_section {
     /* Validation (svdag_validate_*): its directory entry is broken, or
      * its content failed a check; either way nothing may rely on it. */
     int bad, failed;
+    /* An optional section this reader skips: of an unknown type [DIR-006]
+     * or codec [DIR-004], or the chunk index of such a section [CHK-001].
+     * Its bytes are neither checked nor decoded. */
+    int skipped;
     /* Optional sections decoded on first use (reader_lazy.c): the stored
      * bytes, checksum verified, until then; in memory the reader owns when
      * the source does not keep them (a file read, a stream). */

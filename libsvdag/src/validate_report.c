@@ -294,7 +294,14 @@ static void check_streams(svdag_reader *r) {
                  s->codec == SVDAG_CODEC_NONE ? s->offset + 8 : s->offset,
                  "stream %u has semantic %u, unknown to this version: read as generic", s->param,
                  semantic);
-        if (!st->info.decodable)
+        bool index_skipped = i > 0 && r->sections[i - 1].skipped &&
+                             r->sections[i - 1].info.type == SVDAG_SECTION_CHUNK_INDEX;
+        if (!st->info.decodable && index_skipped)
+            note(r, SVDAG_SEVERITY_INFO, SVDAG_ERR_UNSUPPORTED_CODEC, "DIR-004", i, s->offset,
+                 "stream %u (%s): its chunk index has a section codec readers do not know, so "
+                 "the stream cannot be decoded and its payload was not checked",
+                 s->param, svdag_color_codec_name(st->info.color_codec));
+        else if (!st->info.decodable)
             note(r, SVDAG_SEVERITY_INFO, SVDAG_ERR_UNSUPPORTED_CODEC, "", i, s->offset,
                  "stream %u (%s): this build cannot decode the codec, so its payload was not "
                  "checked",
@@ -408,6 +415,11 @@ static svdag_result validate_checked(svdag_reader *r, const uint8_t *data, size_
                  SVDAG_HEADER_SIZE + (uint64_t)i * SVDAG_DIR_ENTRY_SIZE + SVDAG_DIR_CODEC,
                  "section %u (%s): unknown codec %u, so readers skip it", i, s->type_name,
                  s->codec);
+            continue;
+        }
+        if (rs->skipped) {
+            note(r, SVDAG_SEVERITY_INFO, SVDAG_OK, "CHK-001", i, s->offset,
+                 "section %u (chunk index): the section it indexes is skipped, so it is too", i);
             continue;
         }
         const char *blocker = blocked_by(r, i);

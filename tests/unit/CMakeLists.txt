@@ -122,5 +122,6 @@ target_compile_options(make_solid_cube PRIVATE ${SVDAG_WARNINGS})
 svdag_unit_test(test_file_reader
   reencode_of_a_file_reader_keeps_unknown_sections_and_zstd
   a_long_window_zstd_section_opens_from_a_file_as_from_memory
-  validation_beside_a_first_use_on_another_thread)
-target_link_libraries(test_file_reader PRIVATE svdag_file_patch)
+  validation_beside_a_first_use_on_another_thread
+  a_stream_behind_a_skipped_chunk_index_is_listed_not_decodable)
+target_link_libraries(test_file_reader PRIVATE svdag_file_patch svdag_malformed)

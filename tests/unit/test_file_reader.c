@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "file_patch.h"
+#include "malformed_catalogue.h"
 #include "svdag_testing.h"
 
 enum {
@@ -245,6 +246,69 @@ static void validation_beside_a_first_use_on_another_thread(void) {
     free(data);
 }
 
+/* How each open path sees one file, the stream after a skipped chunk
+ * index [CHK-001], [DIR-004]: listed, not decodable, its decodes refused
+ * as a codec this build lacks, the rest of the file read. */
+static void check_stream_behind_a_skipped_index(const svdag_reader *r, const char *how) {
+    svdag_info info = {.struct_size = sizeof info};
+    CHECK_RESULT(svdag_reader_info(r, &info), SVDAG_OK);
+    CHECK_EQ_U64(info.attribute_stream_count, 1);
+    svdag_attribute_stream_info si = {.struct_size = sizeof si};
+    CHECK_RESULT(svdag_reader_attribute_stream(r, 0, &si), SVDAG_OK);
+    CHECK_EQ_U64(si.decodable, 0);
+    CHECK_EQ_U64(si.color_codec, SVDAG_COLOR_NATIVE);
+    uint8_t rgb[3];
+    CHECK_RESULT(svdag_reader_attribute(r, 0, 0, rgb, sizeof rgb), SVDAG_ERR_UNSUPPORTED_CODEC);
+    uint64_t index = 0;
+    CHECK_RESULT(svdag_reader_attribute_range(r, 0, 0, 1, rgb, sizeof rgb),
+                 SVDAG_ERR_UNSUPPORTED_CODEC);
+    CHECK_RESULT(svdag_reader_attribute_batch(r, 0, &index, 1, rgb, sizeof rgb),
+                 SVDAG_ERR_UNSUPPORTED_CODEC);
+    test_voxel_list v = {0};
+    CHECK_RESULT(svdag_reader_foreach_voxel(r, 0, test_collect_voxels, &v), SVDAG_OK);
+    CHECK_EQ_U64(v.n, info.voxel_count);
+    test_voxel_list_free(&v);
+    svdag_error e;
+    CHECK_RESULT(svdag_reader_validate(r, &e), SVDAG_OK);
+    if (e.result) fprintf(stderr, "%s: [%s] %s\n", how, e.rule, e.message);
+}
+
+static void a_stream_behind_a_skipped_chunk_index_is_listed_not_decodable(void) {
+    const svdag_malformed_case *c =
+        svdag_malformed_find("chunk_index_with_an_unknown_codec_is_skipped_with_its_stream");
+    CHECK(c != NULL);
+    if (!c) return;
+    size_t size = 0;
+    svdag_read_options limits;
+    uint8_t *d = svdag_malformed_make(c, &size, &limits);
+    for (int eager = 0; eager <= 1; eager++) {
+        svdag_read_options o = {.struct_size = sizeof o};
+        o.decode_optional_at_open = eager;
+        svdag_reader *r = NULL;
+        svdag_error e;
+        CHECK_RESULT(svdag_reader_open_memory(d, size, &o, &r, &e), SVDAG_OK);
+        if (!r) fprintf(stderr, "open_memory: [%s] %s\n", e.rule, e.message);
+        if (r) check_stream_behind_a_skipped_index(r, "open_memory");
+        svdag_reader_close(r);
+        char *path = write_temp(d, size);
+        r = NULL;
+        CHECK_RESULT(svdag_reader_open_file(path, &o, &r, &e), SVDAG_OK);
+        if (r) check_stream_behind_a_skipped_index(r, "open_file");
+        svdag_reader_close(r);
+        unlink(path);
+        free(path);
+        r = NULL;
+        CHECK_RESULT(svdag_reader_open_prefix(&o, &r), SVDAG_OK);
+        for (size_t at = 0; r && at < size; at += 1000)
+            CHECK_RESULT(svdag_reader_append(r, d + at, size - at < 1000 ? size - at : 1000, &e),
+                         SVDAG_OK);
+        CHECK(r && svdag_reader_is_complete(r));
+        if (r && svdag_reader_is_complete(r)) check_stream_behind_a_skipped_index(r, "prefix");
+        svdag_reader_close(r);
+    }
+    free(d);
+}
+
 int main(int argc, char **argv) {
     static const test_case tests[] = {
         {"reencode_of_a_file_reader_keeps_unknown_sections_and_zstd",
@@ -253,6 +317,8 @@ int main(int argc, char **argv) {
          a_long_window_zstd_section_opens_from_a_file_as_from_memory},
         {"validation_beside_a_first_use_on_another_thread",
          validation_beside_a_first_use_on_another_thread},
+        {"a_stream_behind_a_skipped_chunk_index_is_listed_not_decodable",
+         a_stream_behind_a_skipped_chunk_index_is_listed_not_decodable},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof tests[0]);
 }

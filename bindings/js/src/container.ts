@@ -170,7 +170,12 @@ function checkOrder(entries: DirectoryEntry[]): void {
   const seen = new Set<string>();
   let pendingChunkIndex: DirectoryEntry | null = null;
   for (const e of entries) {
-    if (!(e.type in KNOWN_TYPES)) continue;
+    if (!(e.type in KNOWN_TYPES)) {
+      // [CHK-001] the chunk index of a section of an unknown type (a stream
+      // of a later version) is skipped with it.
+      pendingChunkIndex = null;
+      continue;
+    }
     const at = e.entryOffset;
     const key = `${e.type}:${e.param}`;
     check(!seen.has(key), "malformed", "DIR-008", `two sections of type 0x${e.type.toString(16)} with param ${e.param}`, at);

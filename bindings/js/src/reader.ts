@@ -184,7 +184,20 @@ export class SvdagReader {
     const bad = allZero(b, previousEnd, e.offset);
     check(bad < 0, "malformed", "CONT-006", "a padding byte is not zero", bad);
     check(checksumMatches(b, e.offset, e.offset + e.storedLength, b, e.entryOffset + 40), "checksum", "DIR-005", "the section checksum does not match its stored bytes", e.entryOffset + 40);
-    if (!e.understood) return; // [DIR-004], [DIR-006]: skipped
+    if (!e.understood) {
+      // [DIR-004], [DIR-006]: skipped, and with it its chunk index
+      // [CHK-001]; a chunk index skipped leaves its stream unreadable.
+      this.pendingChunkIndex = null;
+      this.skippedChunkIndex = e.type === SectionType.chunkIndex ? e : null;
+      return;
+    }
+    const skippedIndex = this.skippedChunkIndex;
+    this.skippedChunkIndex = null;
+    if (e.type === SectionType.chunkIndex) {
+      const next = entries[e.index + 1];
+      if (next !== undefined && !next.understood) return; // skipped with its section
+    }
+    if (skippedIndex !== null && isCodedStreamType(e.type) && skippedIndex.param === e.param) return;
     const stored = b.subarray(e.offset, e.offset + e.storedLength);
     let d = stored;
     if (e.codec === Codec.zstd) {
@@ -254,6 +267,8 @@ export class SvdagReader {
   }
 
   private chunkIndexBytes: Uint8Array | null = null;
+  /** The chunk index just before, when it was skipped ([DIR-004]). */
+  private skippedChunkIndex: DirectoryEntry | null = null;
 
   /** Whether the file stores its geometry coded (spec 7.5, feature bit 5). */
   get codedGeometry(): boolean {
