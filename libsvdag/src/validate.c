@@ -92,22 +92,19 @@ svdag_result svdag_check_geometry_info(svdag_reader *r, const reader_section *s,
     return SVDAG_OK;
 }
 
-svdag_result svdag_check_part_table(svdag_reader *r, const reader_section *s, svdag_error *e) {
+/* The entries of a part table, or the first broken one. Nothing reads a
+ * table that failed: a validation then reports what needs it as not
+ * checked (spec 12.3), where entries after the broken one, never read,
+ * gave a follow-on error per part [PART-004]. */
+static svdag_result read_part_entries(svdag_reader *r, const reader_section *s, reader_part *parts,
+                                      bool *out_multi, svdag_error *e) {
     const uint8_t *t = s->data;
-    uint64_t expect =
-        SVDAG_PART_TABLE_HEADER_SIZE + (uint64_t)r->part_count * SVDAG_PART_ENTRY_SIZE;
-    if (s->info.decoded_length != expect || svdag_load32(t) != r->part_count ||
-        svdag_load32(t + 4) != 0)
-        return svdag_fail(e, SVDAG_ERR_MALFORMED, "PART-001", s->info.offset,
-                          "part table does not match the %u parts of geometry-info", r->part_count);
-    r->parts = svdag_calloc(&r->allocator, r->part_count, sizeof *r->parts);
-    if (!r->parts) return SVDAG_ERR_OUT_OF_MEMORY;
     uint64_t next_base = 0;
     bool multi = r->part_count > 1;
     for (uint32_t p = 0; p < r->part_count; p++) {
         uint64_t local = SVDAG_PART_TABLE_HEADER_SIZE + (uint64_t)p * SVDAG_PART_ENTRY_SIZE;
         const uint8_t *q = t + local;
-        svdag_part_info *pi = &r->parts[p].info;
+        svdag_part_info *pi = &parts[p].info;
         pi->root_level = svdag_load32(q + SVDAG_PART_ROOT_LEVEL);
         pi->root = svdag_load32(q + SVDAG_PART_ROOT);
         pi->voxel_count = svdag_load64(q + SVDAG_PART_VOXEL_COUNT);
@@ -129,6 +126,29 @@ svdag_result svdag_check_part_table(svdag_reader *r, const reader_section *s, sv
             return svdag_fail(e, SVDAG_ERR_MALFORMED, "PART-003", section_at(s, local + 16),
                               "part %u: attribute range not contiguous", p);
     }
+    *out_multi = multi;
+    return SVDAG_OK;
+}
+
+svdag_result svdag_check_part_table(svdag_reader *r, const reader_section *s, svdag_error *e) {
+    const uint8_t *t = s->data;
+    uint64_t expect =
+        SVDAG_PART_TABLE_HEADER_SIZE + (uint64_t)r->part_count * SVDAG_PART_ENTRY_SIZE;
+    if (s->info.decoded_length != expect || svdag_load32(t) != r->part_count ||
+        svdag_load32(t + 4) != 0)
+        return svdag_fail(e, SVDAG_ERR_MALFORMED, "PART-001", s->info.offset,
+                          "part table does not match the %u parts of geometry-info", r->part_count);
+    reader_part *parts = svdag_calloc(&r->allocator, r->part_count, sizeof *parts);
+    if (!parts) return SVDAG_ERR_OUT_OF_MEMORY;
+    bool multi = false;
+    svdag_result res = read_part_entries(r, s, parts, &multi, e);
+    if (res) {
+        svdag_free(&r->allocator, parts, r->part_count * sizeof *parts);
+        return res;
+    }
+    r->parts = parts;
+    /* The table is sound; the feature bit compares it with the header
+     * (spec 12.3: both usable), so the parts stay usable past it. */
     if (multi != !!(r->required_features & SVDAG_FEATURE_PARTS))
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CONT-030", SVDAG_HDR_REQUIRED_FEATURES,
                           "the parts feature bit disagrees with the part table");

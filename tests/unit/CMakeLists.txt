@@ -32,7 +32,8 @@ svdag_unit_test(test_api_conventions
 svdag_unit_test(test_validate_report
   a_valid_file_has_no_findings every_independent_problem_is_reported
   a_broken_level_reports_what_it_blocks what_readers_accept_gives_warnings
-  the_callback_can_stop_the_report a_broken_frame_gives_one_error)
+  the_callback_can_stop_the_report a_broken_frame_gives_one_error
+  a_broken_part_table_is_reported_once)
 target_link_libraries(test_validate_report PRIVATE svdag_file_patch)
 
 # What small hostile files can make a reader hold, and what opening costs.

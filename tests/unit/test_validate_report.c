@@ -276,6 +276,62 @@ static void a_broken_frame_gives_one_error(void) {
     free(d);
 }
 
+/* A broken part-table entry is the one problem of a file whose levels and
+ * counts are sound: what reads the table (the part roots, the counts of
+ * each part [PART-004], the totals [GEOM-004]) is reported as not checked,
+ * not as more errors. The entries after the broken one were never read, so
+ * checking them gave a follow-on PART-004 per part (spec 12.3). */
+static void a_broken_part_table_is_reported_once(void) {
+    svdag_builder_options o = {.struct_size = sizeof o};
+    o.depth = 7;
+    o.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
+    svdag_builder *b = NULL;
+    CHECK_RESULT(svdag_builder_create(&o, &b), SVDAG_OK);
+    uint64_t seed = 3;
+    for (uint32_t p = 0; p < 3; p++) {
+        uint32_t depth = p == 1 ? 5 : 7, part = 0;
+        CHECK_RESULT(svdag_builder_add_part(b, depth, &part), SVDAG_OK);
+        uint32_t *xyz = test_clustered_voxels(&seed, depth, 300, 40);
+        uint8_t rgb[900];
+        for (size_t i = 0; i < sizeof rgb; i++) rgb[i] = (uint8_t)test_rand(&seed);
+        CHECK_RESULT(svdag_builder_add_voxels(b, part, xyz, rgb, 300), SVDAG_OK);
+        free(xyz);
+    }
+    void *data = NULL;
+    size_t size = 0;
+    CHECK_RESULT(svdag_builder_write_memory(b, NULL, &data, &size, NULL), SVDAG_OK);
+    svdag_builder_destroy(b);
+    patch_file pf;
+    CHECK(patch_parse(&pf, data, size) == 0);
+    svdag_buffer_free(NULL, data, size);
+    int table = patch_find(&pf, PATCH_PART_TABLE, 0);
+    CHECK(table >= 0);
+    if (table < 0) return;
+    /* Part 0's reserved flags [PART-005]. */
+    pf.sections[table].bytes[8 + 32] = 1;
+    size_t n = 0;
+    uint8_t *broken = patch_serialize(&pf, &n);
+    patch_free(&pf);
+    svdag_reader *r = NULL;
+    svdag_error e;
+    CHECK_RESULT(svdag_reader_open_memory(broken, n, NULL, &r, &e), SVDAG_ERR_MALFORMED);
+    CHECK(strcmp(e.rule, "PART-005") == 0);
+    findings f = {.count = 0};
+    svdag_validation_summary s = {.struct_size = sizeof s};
+    CHECK_RESULT(svdag_validate_memory(broken, n, NULL, collect, &f, &s), SVDAG_ERR_MALFORMED);
+    const svdag_issue *flags = find_rule(&f, SVDAG_SEVERITY_ERROR, "PART-005");
+    CHECK(flags && flags->section == (uint32_t)table);
+    CHECK_EQ_U64(s.error_count, 1);
+    CHECK(find_rule(&f, SVDAG_SEVERITY_ERROR, "PART-004") == NULL);
+    int not_checked = 0;
+    for (size_t i = 0; i < f.count && i < 64; i++)
+        not_checked |= f.items[i].severity == SVDAG_SEVERITY_INFO &&
+                       strstr(f.items[i].message, "part table") != NULL;
+    CHECK(not_checked);
+    if (s.error_count != 1 || !not_checked) print_findings(&f);
+    free(broken);
+}
+
 int main(int argc, char **argv) {
     static const test_case tests[] = {
         {"a_valid_file_has_no_findings", a_valid_file_has_no_findings},
@@ -284,6 +340,7 @@ int main(int argc, char **argv) {
         {"what_readers_accept_gives_warnings", what_readers_accept_gives_warnings},
         {"the_callback_can_stop_the_report", the_callback_can_stop_the_report},
         {"a_broken_frame_gives_one_error", a_broken_frame_gives_one_error},
+        {"a_broken_part_table_is_reported_once", a_broken_part_table_is_reported_once},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof tests[0]);
 }
