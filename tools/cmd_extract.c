@@ -166,18 +166,28 @@ static int parse_arguments(int argc, char **argv, extract_options *options) {
     return 0;
 }
 
-/* The first RGB8 color stream, or NULL. */
-/* The first RGB8 color stream. Raw streams are read in place; coded ones
- * (legacy-ib, fixed-ia, native) are decoded once into *owned, which the
- * caller frees. Returns NULL with *result set when decoding fails. */
+/* The first RGB8 color stream, or NULL. Raw streams are read in place;
+ * coded ones (legacy-ib, fixed-ia, native) are decoded once into *owned,
+ * which the caller frees. Returns NULL with *result set when decoding
+ * fails. A stream that cannot be decoded at all (a codec, or the codec of
+ * its chunk index, this build does not know [DIR-004]) is passed over and
+ * counted in *undecodable (the first in *first_undecodable): the caller
+ * says that its colours are left out. */
 static const uint8_t *find_colors(const svdag_reader *reader, const svdag_info *info,
-                                  uint64_t *out_count, uint8_t **owned, svdag_result *result) {
+                                  uint64_t *out_count, uint8_t **owned, svdag_result *result,
+                                  uint32_t *undecodable,
+                                  svdag_attribute_stream_info *first_undecodable) {
     *owned = NULL;
     *result = SVDAG_OK;
+    *undecodable = 0;
     for (uint32_t s = 0; s < info->attribute_stream_count; ++s) {
         svdag_attribute_stream_info stream = {.struct_size = sizeof stream};
         uint8_t *decoded;
         if (svdag_reader_attribute_stream(reader, s, &stream) != SVDAG_OK) continue;
+        if (!stream.decodable) {
+            if (!(*undecodable)++) *first_undecodable = stream;
+            continue;
+        }
         if (!(stream.channel_count == 3 && stream.channel_type == SVDAG_CHANNEL_U8 &&
               stream.element_size == 3 &&
               (stream.semantic == SVDAG_SEMANTIC_COLOR_SRGB ||
@@ -329,8 +339,11 @@ int cmd_extract(int argc, char **argv) {
     }
 
     colors = NULL;
+    uint32_t undecodable = 0;
+    svdag_attribute_stream_info first_undecodable = {.struct_size = sizeof first_undecodable};
     if (info.counters != SVDAG_COUNTERS_NONE) {
-        colors = find_colors(reader, &info, &color_count, &owned_colors, &r);
+        colors = find_colors(reader, &info, &color_count, &owned_colors, &r, &undecodable,
+                             &first_undecodable);
         if (r != SVDAG_OK) {
             cli_error_result("extract", options.input, r, NULL);
             svdag_reader_close(reader);
@@ -338,10 +351,24 @@ int cmd_extract(int argc, char **argv) {
         }
     }
     if (options.format == OUTPUT_TEXT_RGB && !colors) {
+        if (undecodable) {
+            cli_error("extract", options.input,
+                      "attribute stream %u (%s) cannot be decoded (a codec this build does not "
+                      "know) for --format xyzrgb",
+                      first_undecodable.stream,
+                      svdag_color_codec_name(first_undecodable.color_codec));
+            svdag_reader_close(reader);
+            return CLI_EXIT_UNSUPPORTED;
+        }
         cli_error("extract", options.input, "has no RGB8 color stream for --format xyzrgb");
         svdag_reader_close(reader);
         return CLI_EXIT_RUNTIME;
     }
+    if (!colors && undecodable && options.format != OUTPUT_TEXT_XYZ)
+        cli_error("extract", options.input,
+                  "warning: attribute stream %u (%s) cannot be decoded (a codec this build does "
+                  "not know): the voxels are written without its colors",
+                  first_undecodable.stream, svdag_color_codec_name(first_undecodable.color_codec));
     memset(&context, 0, sizeof context);
     context.input = options.input;
     context.binary = options.format == OUTPUT_BINARY;

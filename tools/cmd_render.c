@@ -372,9 +372,15 @@ static int render_file(const render_options *o) {
     if (res) goto library_failure;
     render_shading shading = (render_shading)o->shading;
     if (!o->quiet) {
-        if (!scene.has_voxels)
-            cli_error("render", o->input, "warning: no voxels to draw");
-        else if (!colors.has_color)
+        if (!scene.has_voxels) cli_error("render", o->input, "warning: no voxels to draw");
+        if (colors.undecodable_count)
+            cli_error("render", o->input,
+                      "warning: attribute stream %u (%s) cannot be decoded (a codec this build "
+                      "does not know), so it is not drawn%s",
+                      colors.undecodable.stream,
+                      svdag_color_codec_name(colors.undecodable.color_codec),
+                      colors.undecodable_count > 1 ? ", nor the other undecodable ones" : "");
+        else if (scene.has_voxels && !colors.has_color)
             cli_error("render", o->input, "note: no color attribute; drawing grey");
         if (o->level != UINT32_MAX && o->level < info.depth && colors.has_color &&
             info.attribute_mode != SVDAG_ATTRIBUTES_LOD)

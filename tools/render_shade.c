@@ -35,6 +35,10 @@ svdag_result render_colors_init(render_colors *c, const svdag_reader *reader) {
         svdag_attribute_stream_info si = {.struct_size = sizeof si};
         res = svdag_reader_attribute_stream(reader, s, &si);
         if (res) return res;
+        if (!si.decodable) {
+            if (!c->undecodable_count++) c->undecodable = si;
+            continue;
+        }
         int color = (si.semantic == SVDAG_SEMANTIC_COLOR_SRGB ||
                      si.semantic == SVDAG_SEMANTIC_COLOR_LINEAR) &&
                     (si.channel_count == 3 || si.channel_count == 4);
@@ -57,7 +61,7 @@ svdag_result render_colors_init(render_colors *c, const svdag_reader *reader) {
         svdag_attribute_stream_info si = {.struct_size = sizeof si};
         res = svdag_reader_attribute_stream(reader, s, &si);
         if (res) return res;
-        if (si.semantic != SVDAG_SEMANTIC_GENERIC ||
+        if (!si.decodable || si.semantic != SVDAG_SEMANTIC_GENERIC ||
             (si.channel_count != 3 && si.channel_count != 6))
             continue;
         c->has_color = 1;

@@ -26,13 +26,19 @@ typedef struct render_colors {
     int has_normal;
     svdag_attribute_stream_info normal;
     uint32_t normal_channel;
+    /* Streams left out because they cannot be decoded (a codec, or the
+     * codec of their chunk index, this build does not know [DIR-004]):
+     * how many, and the first. The caller says so. */
+    uint32_t undecodable_count;
+    svdag_attribute_stream_info undecodable;
 } render_colors;
 
 /* Picks the first color stream (semantic sRGB or linear color, 3 or 4
  * channels) and the first normal stream (3 channels) of the file. Without
  * a color stream, a generic stream of 3 channels, or of 6 (color, then the
  * normal as (n + 1) / 2, as `svdag voxelize --normals` writes it), is taken
- * as color when the metadata key svdag.color_space says how it is encoded. */
+ * as color when the metadata key svdag.color_space says how it is encoded.
+ * Streams that cannot be decoded are not taken, and counted. */
 svdag_result render_colors_init(render_colors *colors, const svdag_reader *reader);
 
 /* The color of attribute `index` as sRGB8 (what the PNG stores) and as

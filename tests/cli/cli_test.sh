@@ -498,6 +498,18 @@ case_hostile_input() {
         rm -f out.vdb
     fi
 
+    # A colour stream no reader can decode (its chunk index has an unknown
+    # section codec [DIR-004]): the file is valid, the geometry extracts
+    # and renders, and each command says what it left out.
+    run 0 validate_undecodable "$SVDAG" validate undecodable_colors.svdag
+    run 0 extract_undecodable "$SVDAG" extract undecodable_colors.svdag undecodable.xyz
+    expect_grep extract_undecodable.err "cannot be decoded"
+    [ "$(wc -l < undecodable.xyz)" -gt 1000 ] || fail "extract_undecodable: voxels missing"
+    run 5 extract_undecodable_rgb "$SVDAG" extract undecodable_colors.svdag u.xyz --format xyzrgb
+    expect_grep extract_undecodable_rgb.err "cannot be decoded"
+    run 0 render_undecodable "$SVDAG" render undecodable_colors.svdag undecodable.png --size 64
+    expect_grep render_undecodable.err "cannot be decoded"
+
     # FIFOs are refused at once, never waited on (timeout 124 would fail).
     mkfifo pipe.svdag pipe.xyz || { fail "mkfifo failed"; return; }
     run 2 info_fifo timeout 20 "$SVDAG" info pipe.svdag

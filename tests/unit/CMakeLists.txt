@@ -47,7 +47,7 @@ target_sources(test_memory_bounds PRIVATE hostile_files.c)
 target_link_libraries(test_memory_bounds PRIVATE svdag_file_patch PkgConfig::ZSTD)
 # Writes them out for the command-line tests: make_hostile_files DIR
 add_executable(make_hostile_files make_hostile_files.c hostile_files.c)
-target_link_libraries(make_hostile_files PRIVATE svdag_file_patch PkgConfig::ZSTD)
+target_link_libraries(make_hostile_files PRIVATE svdag_file_patch svdag_malformed PkgConfig::ZSTD)
 target_compile_options(make_hostile_files PRIVATE ${SVDAG_WARNINGS})
 
 svdag_unit_test(test_file_io

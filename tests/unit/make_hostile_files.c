@@ -4,10 +4,15 @@
  * four_gib_streams.svdag   133 KB, four attribute streams of 1 GiB
  * stream_128_mib.svdag     ~20 KB, one attribute stream of 128 MiB
  * metadata_bomb.svdag      128 KB, metadata of 4 GiB that is not valid
+ * undecodable_colors.svdag a valid file whose chunked colour stream cannot
+ *                          be decoded: its chunk index has a section codec
+ *                          no reader knows (the catalogue's
+ *                          chunk_index_with_an_unknown_codec_is_skipped_with_its_stream)
  * With --fuzz-seeds, a small valid one for fuzz/corpus/fuzz_reader instead
  * (the fuzz target's limits refuse its streams on first use):
  * hostile_streams.svdag    two 16 MiB streams in about 2 KB */
 #include "hostile_files.h"
+#include "malformed_catalogue.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -41,5 +46,10 @@ int main(int argc, char **argv) {
     failed |= write_file(argv[1], "stream_128_mib.svdag", d, size);
     d = hostile_metadata_bomb((uint64_t)4 << 30, &size);
     failed |= write_file(argv[1], "metadata_bomb.svdag", d, size);
+    svdag_read_options limits;
+    const svdag_malformed_case *undecodable =
+        svdag_malformed_find("chunk_index_with_an_unknown_codec_is_skipped_with_its_stream");
+    d = undecodable ? svdag_malformed_make(undecodable, &size, &limits) : NULL;
+    failed |= d ? write_file(argv[1], "undecodable_colors.svdag", d, size) : 1;
     return failed;
 }
