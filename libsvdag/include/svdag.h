@@ -679,7 +679,11 @@ SVDAG_API svdag_result svdag_reader_attribute_stream(const svdag_reader *reader,
  * it went, with the detail the other attribute calls cannot return: the
  * rule and offset of the problem that makes the stream unusable (the same
  * on every call), SVDAG_OK for a usable stream, SVDAG_ERR_NOT_AVAILABLE
- * for one a streaming reader has not received yet. */
+ * for one a streaming reader has not received yet, and
+ * SVDAG_ERR_UNSUPPORTED_CODEC for one it holds but cannot decode (a codec
+ * this build lacks, or a section codec of the stream or of its chunk
+ * index that it does not know [DIR-004]: rule "DIR-004"), in a prefix as
+ * in a complete file. */
 SVDAG_API svdag_result svdag_reader_check_stream(const svdag_reader *reader, uint32_t stream,
                                                  svdag_error *out_error);
 

@@ -280,7 +280,8 @@ static svdag_result stream_for(const svdag_reader *r, uint32_t stream, const rea
     /* Its section has not arrived; or, in a complete file, it could not be
      * read (a section codec this build lacks [DIR-004]). */
     if (!r->streams || !r->streams[stream].info.element_size)
-        return r->complete ? SVDAG_ERR_UNSUPPORTED_CODEC : SVDAG_ERR_NOT_AVAILABLE;
+        return reader_stream_arrived(r, stream) ? SVDAG_ERR_UNSUPPORTED_CODEC
+                                                : SVDAG_ERR_NOT_AVAILABLE;
     const reader_stream *s = &r->streams[stream];
     if (s->info.color_codec != SVDAG_COLOR_RAW && !s->info.decodable)
         return SVDAG_ERR_UNSUPPORTED_CODEC;

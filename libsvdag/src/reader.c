@@ -882,12 +882,14 @@ svdag_result svdag_reader_part(const svdag_reader *r, uint32_t part, svdag_part_
     return SVDAG_OK;
 }
 
-/* A stream of a complete file whose section could not even be read: an
+/* A stream whose section has arrived but could not even be read: an
  * optional section with a section codec this build does not know, skipped
- * as [DIR-004] says. What its directory entry tells is all there is. */
+ * as [DIR-004] says (in a prefix too: it will not become readable). What
+ * its directory entry tells is all there is. */
 static bool stream_unreadable(const svdag_reader *r, uint32_t stream,
                               svdag_attribute_stream_info *out) {
-    if (!r->complete || (r->streams && r->streams[stream].info.element_size)) return false;
+    if (!reader_stream_arrived(r, stream) || (r->streams && r->streams[stream].info.element_size))
+        return false;
     memset(out, 0, sizeof *out);
     out->struct_size = sizeof *out;
     out->stream = stream;
@@ -932,7 +934,8 @@ svdag_result svdag_reader_attribute(const svdag_reader *r, uint32_t stream, uint
     svdag_result res = svdag_stream_ensure(r, stream, NULL);
     if (res) return res;
     if (!r->streams || !r->streams[stream].info.element_size)
-        return r->complete ? SVDAG_ERR_UNSUPPORTED_CODEC : SVDAG_ERR_NOT_AVAILABLE;
+        return reader_stream_arrived(r, stream) ? SVDAG_ERR_UNSUPPORTED_CODEC
+                                                : SVDAG_ERR_NOT_AVAILABLE;
     const svdag_attribute_stream_info *s = &r->streams[stream].info;
     if (size < s->element_size) return SVDAG_ERR_INVALID_ARGUMENT;
     /* [ATTR-001] indices are checked before they address data. */

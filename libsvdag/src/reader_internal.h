@@ -244,6 +244,17 @@ static inline bool reader_reserve_memory(svdag_reader *r, uint64_t bytes) {
     return true;
 }
 
+/* Whether stream's section has arrived (always, in a complete file): an
+ * arrived stream that holds no elements could not be read (a section codec
+ * the reader does not know [DIR-004]), one that has not arrived is not
+ * available yet. */
+static inline bool reader_stream_arrived(const svdag_reader *r, uint32_t stream) {
+    if (r->complete) return true;
+    uint32_t section =
+        r->streams && stream < r->stream_count ? r->streams[stream].section : UINT32_MAX;
+    return section != UINT32_MAX && r->sections[section].processed;
+}
+
 /* metadata.c */
 svdag_result svdag_parse_metadata(svdag_reader *r, const reader_section *s, svdag_error *e);
 

@@ -187,11 +187,27 @@ svdag_result svdag_reader_check_stream(const svdag_reader *r, uint32_t stream,
     svdag_result res = svdag_stream_ensure(r, stream, out_error);
     if (res) return svdag_error_finish(out_error, res);
     if (!r->streams || !r->streams[stream].info.element_size)
-        return r->complete
+        return reader_stream_arrived(r, stream)
                    ? svdag_fail(out_error, SVDAG_ERR_UNSUPPORTED_CODEC, "DIR-004", UINT64_MAX,
                                 "stream %u has a section codec this build does not know", stream)
                    : svdag_fail(out_error, SVDAG_ERR_NOT_AVAILABLE, NULL, UINT64_MAX,
                                 "stream %u has not arrived", stream);
+    /* Listed but not decodable: its decodes fail, so it is not usable. */
+    const reader_stream *st = &r->streams[stream];
+    if (st->info.color_codec != SVDAG_COLOR_RAW && !st->info.decodable) {
+        uint32_t section = st->section;
+        bool index_skipped = section != UINT32_MAX && section > 0 &&
+                             r->sections[section - 1].skipped &&
+                             r->sections[section - 1].info.type == SVDAG_SECTION_CHUNK_INDEX;
+        return index_skipped
+                   ? svdag_fail(out_error, SVDAG_ERR_UNSUPPORTED_CODEC, "DIR-004", UINT64_MAX,
+                                "stream %u: its chunk index has a section codec this build does "
+                                "not know",
+                                stream)
+                   : svdag_fail(out_error, SVDAG_ERR_UNSUPPORTED_CODEC, NULL, UINT64_MAX,
+                                "stream %u: this build has no %s decoder", stream,
+                                svdag_color_codec_name(st->info.color_codec));
+    }
     return SVDAG_OK;
 }
 

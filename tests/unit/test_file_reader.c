@@ -264,6 +264,9 @@ static void check_stream_behind_a_skipped_index(const svdag_reader *r, const cha
                  SVDAG_ERR_UNSUPPORTED_CODEC);
     CHECK_RESULT(svdag_reader_attribute_batch(r, 0, &index, 1, rgb, sizeof rgb),
                  SVDAG_ERR_UNSUPPORTED_CODEC);
+    svdag_error why;
+    CHECK_RESULT(svdag_reader_check_stream(r, 0, &why), SVDAG_ERR_UNSUPPORTED_CODEC);
+    CHECK(strcmp(why.rule, "DIR-004") == 0);
     test_voxel_list v = {0};
     CHECK_RESULT(svdag_reader_foreach_voxel(r, 0, test_collect_voxels, &v), SVDAG_OK);
     CHECK_EQ_U64(v.n, info.voxel_count);
@@ -309,6 +312,51 @@ static void a_stream_behind_a_skipped_chunk_index_is_listed_not_decodable(void) 
     free(d);
 }
 
+/* A prefix that holds a stream it cannot read (a section codec no reader
+ * knows [DIR-004]) says so, as the complete file does: the stream will
+ * not become readable, so it is not "not available" (that meant a stream
+ * still to come, and the answer changed once the file was complete). */
+static void a_prefix_tells_an_unreadable_stream_from_one_to_come(void) {
+    const svdag_malformed_case *c =
+        svdag_malformed_find("chunked_stream_with_an_unknown_codec_is_skipped_with_its_index");
+    CHECK(c != NULL);
+    if (!c) return;
+    size_t size = 0;
+    svdag_read_options limits;
+    uint8_t *d = svdag_malformed_make(c, &size, &limits);
+    patch_file f;
+    CHECK(patch_parse(&f, d, size) == 0);
+    free(d);
+    /* Something after the stream, so that a prefix can hold it whole. */
+    static const uint8_t later[64] = {7};
+    patch_insert(&f, f.count, PRIVATE_SECTION, 0, 0, later, sizeof later);
+    d = patch_serialize(&f, &size);
+    patch_free(&f);
+    svdag_reader *r = NULL;
+    CHECK_RESULT(svdag_reader_open_prefix(NULL, &r), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_append(r, d, size - sizeof later, NULL), SVDAG_OK);
+    CHECK(!svdag_reader_is_complete(r));
+    svdag_attribute_stream_info si = {.struct_size = sizeof si};
+    CHECK_RESULT(svdag_reader_attribute_stream(r, 0, &si), SVDAG_OK);
+    CHECK_EQ_U64(si.decodable, 0);
+    uint8_t rgb[3];
+    CHECK_RESULT(svdag_reader_attribute(r, 0, 0, rgb, sizeof rgb), SVDAG_ERR_UNSUPPORTED_CODEC);
+    svdag_error why;
+    CHECK_RESULT(svdag_reader_check_stream(r, 0, &why), SVDAG_ERR_UNSUPPORTED_CODEC);
+    /* A stream that has not arrived is still not available. */
+    svdag_reader *early = NULL;
+    CHECK_RESULT(svdag_reader_open_prefix(NULL, &early), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_append(early, d, size - 2 * sizeof later - 256, NULL), SVDAG_OK);
+    CHECK_RESULT(svdag_reader_attribute_stream(early, 0, &si), SVDAG_ERR_NOT_AVAILABLE);
+    CHECK_RESULT(svdag_reader_check_stream(early, 0, &why), SVDAG_ERR_NOT_AVAILABLE);
+    CHECK_RESULT(svdag_reader_append(r, d + size - sizeof later, sizeof later, NULL), SVDAG_OK);
+    CHECK(svdag_reader_is_complete(r));
+    CHECK_RESULT(svdag_reader_attribute(r, 0, 0, rgb, sizeof rgb), SVDAG_ERR_UNSUPPORTED_CODEC);
+    svdag_reader_close(early);
+    svdag_reader_close(r);
+    free(d);
+}
+
 int main(int argc, char **argv) {
     static const test_case tests[] = {
         {"reencode_of_a_file_reader_keeps_unknown_sections_and_zstd",
@@ -319,6 +367,8 @@ int main(int argc, char **argv) {
          validation_beside_a_first_use_on_another_thread},
         {"a_stream_behind_a_skipped_chunk_index_is_listed_not_decodable",
          a_stream_behind_a_skipped_chunk_index_is_listed_not_decodable},
+        {"a_prefix_tells_an_unreadable_stream_from_one_to_come",
+         a_prefix_tells_an_unreadable_stream_from_one_to_come},
     };
     return test_main(argc, argv, tests, sizeof tests / sizeof tests[0]);
 }
