@@ -294,7 +294,13 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
                                   "section %u: %llu zstd bytes cannot decode to %llu bytes", i,
                                   (unsigned long long)s->stored_length,
                                   (unsigned long long)s->decoded_length));
-        if (!known) continue; /* [DIR-006] skipped; may appear after the levels */
+        /* [DIR-004] an optional section of an unknown codec is skipped; it
+         * keeps its place in the order and the numbering below. */
+        if (s->codec > SVDAG_CODEC_ZSTD) r->sections[i].skipped = 1;
+        if (!known) { /* [DIR-006] skipped; may appear after the levels */
+            r->sections[i].skipped = 1;
+            continue;
+        }
         int k = order_rank(s->type);
         if (k < rank || (k < 3 && k == rank &&
                          (k == 0   ? seen_meta
@@ -343,12 +349,22 @@ svdag_result svdag_parse_directory(svdag_reader *r, const uint8_t *h, const uint
                                       next_level ? "no coded level" : "the next level"));
             next_coded++;
         } else if (s->type == SVDAG_SECTION_CHUNK_INDEX) {
-            /* [CHK-001] right before the coded stream it indexes. */
+            /* [CHK-001] right before the coded stream it indexes. The
+             * section after it may be one this reader skips: a stream of a
+             * type it does not know (a colour codec of a later version) or
+             * of an unknown section codec. Then the index is skipped with
+             * it: an index of a stream that is not read serves nothing, and
+             * whether it belongs there is the later version's rule. A
+             * required one fails for itself below [DIR-006], [DIR-004]. */
             const uint8_t *n = p + SVDAG_DIR_ENTRY_SIZE;
             uint32_t next_type = i + 1 < r->section_count ? svdag_load32(n + SVDAG_DIR_TYPE) : 0;
-            if (i + 1 >= r->section_count || !type_is_stream(next_type) ||
-                next_type == SVDAG_SECTION_ATTRIBUTE_RAW ||
-                svdag_load32(n + SVDAG_DIR_PARAM) != s->param)
+            if (i + 1 < r->section_count &&
+                (!svdag_section_type_known(next_type) ||
+                 svdag_load32(n + SVDAG_DIR_CODEC) > SVDAG_CODEC_ZSTD)) {
+                r->sections[i].skipped = 1;
+            } else if (i + 1 >= r->section_count || !type_is_stream(next_type) ||
+                       next_type == SVDAG_SECTION_ATTRIBUTE_RAW ||
+                       svdag_load32(n + SVDAG_DIR_PARAM) != s->param)
                 ENTRY_FAIL(svdag_fail(e, SVDAG_ERR_MALFORMED, "CHK-001", at,
                                       "chunk index %u is not followed by coded stream %u", i,
                                       s->param));
@@ -439,8 +455,7 @@ svdag_result svdag_process_section(svdag_reader *r, uint32_t index, const uint8_
     reader_section *rs = &r->sections[index];
     const svdag_section_info *s = &rs->info;
     rs->processed = 1;
-    if (!svdag_section_type_known(s->type) || s->codec > SVDAG_CODEC_ZSTD)
-        return SVDAG_OK; /* [DIR-004/006] */
+    if (rs->skipped) return SVDAG_OK; /* [DIR-004], [DIR-006], [CHK-001] */
     /* A validation reports a damaged section and still checks its
      * structure, which may say what the damage is. */
     if (!r->skip_checksums && svdag_xxh64(stored, (size_t)s->stored_length) != s->checksum) {
@@ -867,12 +882,14 @@ svdag_result svdag_reader_part(const svdag_reader *r, uint32_t part, svdag_part_
     return SVDAG_OK;
 }
 
-/* A stream of a complete file whose section could not even be read: an
+/* A stream whose section has arrived but could not even be read: an
  * optional section with a section codec this build does not know, skipped
- * as [DIR-004] says. What its directory entry tells is all there is. */
+ * as [DIR-004] says (in a prefix too: it will not become readable). What
+ * its directory entry tells is all there is. */
 static bool stream_unreadable(const svdag_reader *r, uint32_t stream,
                               svdag_attribute_stream_info *out) {
-    if (!r->complete || (r->streams && r->streams[stream].info.element_size)) return false;
+    if (!reader_stream_arrived(r, stream) || (r->streams && r->streams[stream].info.element_size))
+        return false;
     memset(out, 0, sizeof *out);
     out->struct_size = sizeof *out;
     out->stream = stream;
@@ -917,7 +934,8 @@ svdag_result svdag_reader_attribute(const svdag_reader *r, uint32_t stream, uint
     svdag_result res = svdag_stream_ensure(r, stream, NULL);
     if (res) return res;
     if (!r->streams || !r->streams[stream].info.element_size)
-        return r->complete ? SVDAG_ERR_UNSUPPORTED_CODEC : SVDAG_ERR_NOT_AVAILABLE;
+        return reader_stream_arrived(r, stream) ? SVDAG_ERR_UNSUPPORTED_CODEC
+                                                : SVDAG_ERR_NOT_AVAILABLE;
     const svdag_attribute_stream_info *s = &r->streams[stream].info;
     if (size < s->element_size) return SVDAG_ERR_INVALID_ARGUMENT;
     /* [ATTR-001] indices are checked before they address data. */

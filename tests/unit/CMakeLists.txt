@@ -32,7 +32,8 @@ svdag_unit_test(test_api_conventions
 svdag_unit_test(test_validate_report
   a_valid_file_has_no_findings every_independent_problem_is_reported
   a_broken_level_reports_what_it_blocks what_readers_accept_gives_warnings
-  the_callback_can_stop_the_report a_broken_frame_gives_one_error)
+  the_callback_can_stop_the_report a_broken_frame_gives_one_error
+  a_broken_part_table_is_reported_once)
 target_link_libraries(test_validate_report PRIVATE svdag_file_patch)
 
 # What small hostile files can make a reader hold, and what opening costs.
@@ -46,7 +47,7 @@ target_sources(test_memory_bounds PRIVATE hostile_files.c)
 target_link_libraries(test_memory_bounds PRIVATE svdag_file_patch PkgConfig::ZSTD)
 # Writes them out for the command-line tests: make_hostile_files DIR
 add_executable(make_hostile_files make_hostile_files.c hostile_files.c)
-target_link_libraries(make_hostile_files PRIVATE svdag_file_patch PkgConfig::ZSTD)
+target_link_libraries(make_hostile_files PRIVATE svdag_file_patch svdag_malformed PkgConfig::ZSTD)
 target_compile_options(make_hostile_files PRIVATE ${SVDAG_WARNINGS})
 
 svdag_unit_test(test_file_io
@@ -132,7 +133,8 @@ svdag_unit_test(test_stream_build
 svdag_unit_test(test_transport
   transport_opens_to_the_same_dag_in_every_mode transport_streams_and_completes_with_the_last_level
   damaged_transport_bytes_fail_cleanly validation_skips_coded_levels_without_a_part_table
-  transport_open_peak_is_bounded)
+  transport_open_peak_is_bounded transport_memory_used_is_the_rebuilt_dag
+  expanding_a_prefix_before_its_stream_gives_a_file_readers_accept)
 target_link_libraries(test_transport PRIVATE svdag_file_patch)
 
 # A valid file of a few KB holding up to 2^63 voxels, for the tests of the
@@ -146,5 +148,7 @@ target_compile_options(make_solid_cube PRIVATE ${SVDAG_WARNINGS})
 svdag_unit_test(test_file_reader
   reencode_of_a_file_reader_keeps_unknown_sections_and_zstd
   a_long_window_zstd_section_opens_from_a_file_as_from_memory
-  validation_beside_a_first_use_on_another_thread)
-target_link_libraries(test_file_reader PRIVATE svdag_file_patch)
+  validation_beside_a_first_use_on_another_thread
+  a_stream_behind_a_skipped_chunk_index_is_listed_not_decodable
+  a_prefix_tells_an_unreadable_stream_from_one_to_come)
+target_link_libraries(test_file_reader PRIVATE svdag_file_patch svdag_malformed)
