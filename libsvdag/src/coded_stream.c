@@ -215,7 +215,12 @@ svdag_result svdag_check_coded_stream(svdag_reader *r, uint32_t index, svdag_err
         si->stored_bytes += r->sections[index - 1].info.stored_length;
     si->chunk_count = chunk_count ? chunk_count : 1;
     st->codec = codec_for_section_type(s->type);
-    /* [DIR-004] a codec this build lacks: the stream is listed, not decoded. */
+    /* [DIR-004] a codec this build lacks: the stream is listed, not decoded.
+     * So is a chunked stream whose chunk index is skipped (an unknown
+     * section codec [DIR-004]): its chunks cannot be found without it. */
+    if (chunk_count && index > 0 && r->sections[index - 1].info.type == SVDAG_SECTION_CHUNK_INDEX &&
+        r->sections[index - 1].info.param == s->param && r->sections[index - 1].skipped)
+        st->codec = NULL;
     if (!st->codec) return SVDAG_OK;
     if (channels < st->codec->min_channels || channels > st->codec->max_channels)
         return svdag_fail(e, SVDAG_ERR_MALFORMED, "CSTR-003", s->offset,
@@ -275,7 +280,8 @@ static svdag_result stream_for(const svdag_reader *r, uint32_t stream, const rea
     /* Its section has not arrived; or, in a complete file, it could not be
      * read (a section codec this build lacks [DIR-004]). */
     if (!r->streams || !r->streams[stream].info.element_size)
-        return r->complete ? SVDAG_ERR_UNSUPPORTED_CODEC : SVDAG_ERR_NOT_AVAILABLE;
+        return reader_stream_arrived(r, stream) ? SVDAG_ERR_UNSUPPORTED_CODEC
+                                                : SVDAG_ERR_NOT_AVAILABLE;
     const reader_stream *s = &r->streams[stream];
     if (s->info.color_codec != SVDAG_COLOR_RAW && !s->info.decodable)
         return SVDAG_ERR_UNSUPPORTED_CODEC;
@@ -298,7 +304,15 @@ svdag_result svdag_reader_attribute_batch(const svdag_reader *r, uint32_t stream
     uint8_t *o = out;
     if (!s->codec) {
         const uint8_t *d = s->info.data;
-        for (size_t i = 0; i < count; i++) memcpy(o + i * es, d + indices[i] * es, es);
+        /* RGB8 and RGBA8 with a constant size, so the copy is inlined
+         * rather than a library call per element (short batches, as the
+         * filtered sampler's, are dominated by it). */
+        if (es == 3)
+            for (size_t i = 0; i < count; i++) memcpy(o + i * 3, d + indices[i] * 3, 3);
+        else if (es == 4)
+            for (size_t i = 0; i < count; i++) memcpy(o + i * 4, d + indices[i] * 4, 4);
+        else
+            for (size_t i = 0; i < count; i++) memcpy(o + i * es, d + indices[i] * es, es);
         return SVDAG_OK;
     }
     /* Runs of indices inside one chunk go to the codec together with one

@@ -17,6 +17,10 @@ typedef struct reader_section {
     /* Validation (svdag_validate_*): its directory entry is broken, or
      * its content failed a check; either way nothing may rely on it. */
     int bad, failed;
+    /* An optional section this reader skips: of an unknown type [DIR-006]
+     * or codec [DIR-004], or the chunk index of such a section [CHK-001].
+     * Its bytes are neither checked nor decoded. */
+    int skipped;
     /* Optional sections decoded on first use (reader_lazy.c): the stored
      * bytes, checksum verified, until then; in memory the reader owns when
      * the source does not keep them (a file read, a stream). */
@@ -238,6 +242,17 @@ static inline bool reader_reserve_memory(svdag_reader *r, uint64_t bytes) {
     if (r->memory_used > budget || bytes > budget - r->memory_used) return false;
     r->memory_used += bytes;
     return true;
+}
+
+/* Whether stream's section has arrived (always, in a complete file): an
+ * arrived stream that holds no elements could not be read (a section codec
+ * the reader does not know [DIR-004]), one that has not arrived is not
+ * available yet. */
+static inline bool reader_stream_arrived(const svdag_reader *r, uint32_t stream) {
+    if (r->complete) return true;
+    uint32_t section =
+        r->streams && stream < r->stream_count ? r->streams[stream].section : UINT32_MAX;
+    return section != UINT32_MAX && r->sections[section].processed;
 }
 
 /* metadata.c */
