@@ -648,7 +648,7 @@ svdag_result svdag_build_dag(svdag_builder *b) {
              * arrays are written front to back, where 4 KiB faults cost
              * less than the kernel's compaction for 2 MiB pages once memory
              * is fragmented: with the hint on them an 8192^3 build spent
-             * 8.6-10.6 s of system time against 4.6-5.3 s without
+             * 8.5-10.6 s of system time against 4.6-5.3 s without
              * (bench/RESULTS.md, "Builds at 8192^3"). */
             svdag_advise_huge_pages(a, cells.key, cells_n * 8);
             svdag_advise_huge_pages(a, cells.ref, cells_n * 4);

@@ -467,13 +467,8 @@ int main(int argc, char **argv) {
          header_matches_libsvdag_on_every_shared_vox_file},
     };
     if (argc > 1 && strcmp(argv[1], "header_matches_libsvdag_on_every_shared_vox_file") == 0) {
-        DIR *dir = opendir(SVDAG_SHARED_DATA "/vox");
-        if (!dir) {
-            printf("SKIP: %s/vox is absent (the shared test data sits beside the repository)\n",
-                   SVDAG_SHARED_DATA);
-            return 77;
-        }
-        closedir(dir);
+        int skip = test_skip_without_shared_data(SVDAG_SHARED_DATA "/vox");
+        if (skip) return skip;
     }
     return test_main(argc, argv, tests, sizeof tests / sizeof *tests);
 }

@@ -101,4 +101,9 @@ uint8_t *test_read_file(const char *path, size_t *out_size);
 int test_for_each_file(const char *dir, const char *suffix,
                        void (*fn)(void *user, const char *path, const char *name), void *user);
 
+/* 77 (CTest's "skipped") after saying so on stdout when the shared test
+ * data folder dir cannot be read, else 0: for main() of a test that needs
+ * ../shared/data. */
+int test_skip_without_shared_data(const char *dir);
+
 #endif

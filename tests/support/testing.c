@@ -127,3 +127,13 @@ int test_for_each_file(const char *dir, const char *suffix,
     closedir(d);
     return files;
 }
+
+int test_skip_without_shared_data(const char *dir) {
+    DIR *d = opendir(dir);
+    if (d) {
+        closedir(d);
+        return 0;
+    }
+    printf("SKIP: %s is absent (the shared test data sits beside the repository)\n", dir);
+    return 77;
+}

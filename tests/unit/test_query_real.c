@@ -9,7 +9,6 @@
 #include "svdag_testing.h"
 #include "svdag_vox.h"
 
-#include <dirent.h>
 
 static int compare_u64(const void *a, const void *b) {
     uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
@@ -145,33 +144,27 @@ static int check_file(const char *path, svdag_counter_mode cm, uint64_t *seed) {
     return 1;
 }
 
+typedef struct query_real_run {
+    int files;
+    uint64_t seed;
+} query_real_run;
+
+static void check_vox_file(void *user, const char *path, const char *name) {
+    (void)name;
+    query_real_run *run = user;
+    run->files += check_file(path, SVDAG_COUNTERS_PER_NODE, &run->seed);
+    check_file(path, SVDAG_COUNTERS_NONE, &run->seed);
+}
+
 static void accessor_and_batches_match_the_reader_on_shared_vox_scenes(void) {
-    const char *dir_path = SVDAG_SHARED_DATA "/vox";
-    DIR *dir = opendir(dir_path);
-    if (!dir) return;
-    struct dirent *e;
-    int files = 0;
-    uint64_t seed = 13;
-    while ((e = readdir(dir))) {
-        size_t len = strlen(e->d_name);
-        if (len < 5 || strcmp(e->d_name + len - 4, ".vox") != 0) continue;
-        char path[1024];
-        snprintf(path, sizeof path, "%s/%s", dir_path, e->d_name);
-        files += check_file(path, SVDAG_COUNTERS_PER_NODE, &seed);
-        check_file(path, SVDAG_COUNTERS_NONE, &seed);
-    }
-    closedir(dir);
-    CHECK(files >= 1);
+    query_real_run run = {0, 13};
+    CHECK(test_for_each_file(SVDAG_SHARED_DATA "/vox", ".vox", check_vox_file, &run) >= 1);
+    CHECK(run.files >= 1);
 }
 
 int main(int argc, char **argv) {
-    DIR *dir = opendir(SVDAG_SHARED_DATA "/vox");
-    if (!dir) {
-        printf("SKIP: %s/vox is absent (the shared test data sits beside the repository)\n",
-               SVDAG_SHARED_DATA);
-        return 77;
-    }
-    closedir(dir);
+    int skip = test_skip_without_shared_data(SVDAG_SHARED_DATA "/vox");
+    if (skip) return skip;
     static const test_case tests[] = {
         {"accessor_and_batches_match_the_reader_on_shared_vox_scenes",
          accessor_and_batches_match_the_reader_on_shared_vox_scenes},

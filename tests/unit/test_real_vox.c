@@ -4,7 +4,6 @@
 #include "testing_reference.h"
 #include "svdag_vox.h"
 
-#include <dirent.h>
 
 static int build_and_check(const char *path, svdag_counter_mode cm, svdag_attribute_mode am) {
     svdag_error err_error;
@@ -38,32 +37,22 @@ static int build_and_check(const char *path, svdag_counter_mode cm, svdag_attrib
 
 static int files_checked;
 
+static void check_vox_file(void *user, const char *path, const char *name) {
+    (void)user;
+    (void)name;
+    files_checked += build_and_check(path, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF);
+    build_and_check(path, SVDAG_COUNTERS_PER_POINTER, SVDAG_ATTRIBUTES_LOD);
+    build_and_check(path, SVDAG_COUNTERS_NONE, SVDAG_ATTRIBUTES_LEAF);
+}
+
 static void every_shared_vox_file_matches_the_reference(void) {
-    const char *dir_path = SVDAG_SHARED_DATA "/vox";
-    DIR *dir = opendir(dir_path);
-    if (!dir) return;
-    struct dirent *e;
-    while ((e = readdir(dir))) {
-        size_t len = strlen(e->d_name);
-        if (len < 5 || strcmp(e->d_name + len - 4, ".vox") != 0) continue;
-        char path[1024];
-        snprintf(path, sizeof path, "%s/%s", dir_path, e->d_name);
-        files_checked += build_and_check(path, SVDAG_COUNTERS_PER_NODE, SVDAG_ATTRIBUTES_LEAF);
-        build_and_check(path, SVDAG_COUNTERS_PER_POINTER, SVDAG_ATTRIBUTES_LOD);
-        build_and_check(path, SVDAG_COUNTERS_NONE, SVDAG_ATTRIBUTES_LEAF);
-    }
-    closedir(dir);
+    CHECK(test_for_each_file(SVDAG_SHARED_DATA "/vox", ".vox", check_vox_file, NULL) >= 1);
     CHECK(files_checked >= 1);
 }
 
 int main(int argc, char **argv) {
-    DIR *dir = opendir(SVDAG_SHARED_DATA "/vox");
-    if (!dir) {
-        printf("SKIP: %s/vox is absent (the shared test data sits beside the repository)\n",
-               SVDAG_SHARED_DATA);
-        return 77;
-    }
-    closedir(dir);
+    int skip = test_skip_without_shared_data(SVDAG_SHARED_DATA "/vox");
+    if (skip) return skip;
     static const test_case tests[] = {
         {"every_shared_vox_file_matches_the_reference",
          every_shared_vox_file_matches_the_reference},
