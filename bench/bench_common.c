@@ -243,3 +243,39 @@ size_t bench_parse_list(const char *text, uint32_t *out, size_t max) {
     }
     return count;
 }
+
+int bench_dag_file_make(const bench_voxels *v, const svdag_builder_options *options,
+                        const char *who, bench_dag_file *out) {
+    svdag_builder_options o = *options;
+    svdag_builder *builder = NULL;
+    svdag_error error;
+    memset(out, 0, sizeof *out);
+    o.depth = v->depth;
+    const int colors = o.attribute.channel_count != 0;
+    const size_t chunk = (size_t)1 << 20;
+    uint32_t *xyz = malloc(chunk * 3 * sizeof *xyz);
+    if (!xyz) return 1;
+    svdag_result r = svdag_builder_create(&o, &builder);
+    if (r == SVDAG_OK) r = svdag_builder_reserve(builder, 0, v->count);
+    for (size_t done = 0; r == SVDAG_OK && done < v->count; done += chunk) {
+        size_t n = v->count - done < chunk ? v->count - done : chunk;
+        bench_decode_codes(v->codes + done, n, xyz);
+        r = svdag_builder_add_voxels(builder, 0, xyz, colors ? v->rgb + 3 * done : NULL, n);
+    }
+    free(xyz);
+    if (r == SVDAG_OK) r = svdag_builder_write_memory(builder, NULL, &out->data, &out->size, NULL);
+    svdag_builder_destroy(builder);
+    if (r == SVDAG_OK)
+        r = svdag_reader_open_memory(out->data, out->size, NULL, &out->reader, &error);
+    if (r != SVDAG_OK) {
+        fprintf(stderr, "%s: making the file: %s\n", who, svdag_result_string(r));
+        return 1;
+    }
+    return 0;
+}
+
+void bench_dag_file_free(bench_dag_file *f) {
+    svdag_reader_close(f->reader);
+    svdag_buffer_free(NULL, f->data, f->size);
+    memset(f, 0, sizeof *f);
+}

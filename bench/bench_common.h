@@ -14,6 +14,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "svdag.h"
+
 /* Monotonic seconds. */
 double bench_now(void);
 
@@ -77,6 +79,21 @@ void bench_voxels_sort(bench_voxels *v);
 void bench_voxels_shuffle(bench_voxels *v, uint64_t seed);
 
 void bench_voxels_free(bench_voxels *v);
+
+/* A file built in memory from a voxel set, and its reader. */
+typedef struct bench_dag_file {
+    void *data;
+    size_t size;
+    svdag_reader *reader;
+} bench_dag_file;
+
+/* Builds v with options (its depth set from v; colours from v->rgb when
+ * options->attribute has elements, else none), 1 Mi voxels a call, writes
+ * the file to memory and opens it. 0, or 1 after a message that starts
+ * with who. */
+int bench_dag_file_make(const bench_voxels *v, const svdag_builder_options *options,
+                        const char *who, bench_dag_file *out);
+void bench_dag_file_free(bench_dag_file *f);
 
 /* Resident set now and its high-water mark, in bytes (Linux /proc; 0 when
  * unavailable). bench_reset_peak_rss makes the mark start again from the

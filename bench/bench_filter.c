@@ -30,45 +30,18 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef struct dag_file {
-    void *data;
-    size_t size;
-    svdag_reader *reader;
-} dag_file;
+typedef bench_dag_file dag_file;
 
 static int make_file(const bench_voxels *v, svdag_counter_mode counters, svdag_color_codec codec,
                      dag_file *out) {
     svdag_color_encode_options color = {.struct_size = sizeof color, .codec = codec};
     svdag_builder_options options = {.struct_size = sizeof options};
-    svdag_builder *builder = NULL;
-    svdag_error error;
-    memset(out, 0, sizeof *out);
-    options.depth = v->depth;
     options.counters = counters;
     options.attribute_mode = SVDAG_ATTRIBUTES_LOD;
     options.attribute = (svdag_attribute_format){3, SVDAG_CHANNEL_U8, SVDAG_SEMANTIC_COLOR_SRGB};
     options.color = codec == SVDAG_COLOR_RAW ? NULL : &color;
     options.thread_count = 2;
-    size_t chunk = (size_t)1 << 20;
-    uint32_t *xyz = malloc(chunk * 3 * sizeof *xyz);
-    if (!xyz) return 1;
-    svdag_result r = svdag_builder_create(&options, &builder);
-    if (r == SVDAG_OK) r = svdag_builder_reserve(builder, 0, v->count);
-    for (size_t done = 0; r == SVDAG_OK && done < v->count; done += chunk) {
-        size_t n = v->count - done < chunk ? v->count - done : chunk;
-        bench_decode_codes(v->codes + done, n, xyz);
-        r = svdag_builder_add_voxels(builder, 0, xyz, v->rgb + 3 * done, n);
-    }
-    free(xyz);
-    if (r == SVDAG_OK) r = svdag_builder_write_memory(builder, NULL, &out->data, &out->size, NULL);
-    svdag_builder_destroy(builder);
-    if (r == SVDAG_OK)
-        r = svdag_reader_open_memory(out->data, out->size, NULL, &out->reader, &error);
-    if (r != SVDAG_OK) {
-        fprintf(stderr, "bench_filter: making the file: %s\n", svdag_result_string(r));
-        return 1;
-    }
-    return 0;
+    return bench_dag_file_make(v, &options, "bench_filter", out);
 }
 
 static int cmp_double(const void *a, const void *b) {
@@ -204,8 +177,7 @@ int main(int argc, char **argv) {
     free(in);
     free(out_fast);
     free(out_naive);
-    svdag_reader_close(f.reader);
-    svdag_buffer_free(NULL, f.data, f.size);
+    bench_dag_file_free(&f);
     bench_voxels_free(&v);
     return 0;
 }

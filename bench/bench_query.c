@@ -79,48 +79,13 @@ static inline int hash_set_contains(const hash_set *h, uint64_t code) {
 
 /* ---- files ------------------------------------------------------------ */
 
-typedef struct dag_file {
-    void *data;
-    size_t size;
-    svdag_reader *reader;
-} dag_file;
+typedef bench_dag_file dag_file;
 
 static int make_file(const bench_voxels *v, svdag_counter_mode counters, dag_file *out) {
     svdag_builder_options options = {.struct_size = sizeof options};
-    svdag_builder *builder = NULL;
-    svdag_result r;
-    svdag_error error;
-    uint32_t *xyz = malloc(((size_t)1 << 20) * 3 * sizeof *xyz);
-    memset(out, 0, sizeof *out);
-    memset(&options, 0, sizeof options);
-    options.struct_size = sizeof options;
-    if (!xyz) return 1;
-    options.depth = v->depth;
     options.counters = counters;
     options.thread_count = 2;
-    r = svdag_builder_create(&options, &builder);
-    if (r == SVDAG_OK) r = svdag_builder_reserve(builder, 0, v->count);
-    for (size_t done = 0; r == SVDAG_OK && done < v->count; done += (size_t)1 << 20) {
-        size_t n = v->count - done < ((size_t)1 << 20) ? v->count - done : (size_t)1 << 20;
-        bench_decode_codes(v->codes + done, n, xyz);
-        r = svdag_builder_add_voxels(builder, 0, xyz, NULL, n);
-    }
-    free(xyz);
-    if (r == SVDAG_OK) r = svdag_builder_write_memory(builder, NULL, &out->data, &out->size, NULL);
-    svdag_builder_destroy(builder);
-    if (r == SVDAG_OK)
-        r = svdag_reader_open_memory(out->data, out->size, NULL, &out->reader, &error);
-    if (r != SVDAG_OK) {
-        fprintf(stderr, "bench_query: making the file: %s\n", svdag_result_string(r));
-        return 1;
-    }
-    return 0;
-}
-
-static void free_file(dag_file *f) {
-    svdag_reader_close(f->reader);
-    svdag_buffer_free(NULL, f->data, f->size);
-    memset(f, 0, sizeof *f);
+    return bench_dag_file_make(v, &options, "bench_query", out);
 }
 
 /* ---- the runs --------------------------------------------------------- */
@@ -350,8 +315,8 @@ int main(int argc, char **argv) {
     free(c.found);
     free(c.index);
     free(h.slots);
-    free_file(&per_node);
-    free_file(&per_pointer);
+    bench_dag_file_free(&per_node);
+    bench_dag_file_free(&per_pointer);
     bench_voxels_free(&v);
     return c.failed;
 }
